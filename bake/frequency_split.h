@@ -1,0 +1,53 @@
+#pragma once
+// The frequency split of a photograph (paper §7; DESIGN.md "The frequency split"):
+//   1. Marr-Hildreth edges on the sRGB-encoded Rec. 709 luma: zero crossings of
+//      L = sigma_e^2 * Laplacian(G_sigma_e * Y) whose slope |L(p) - L(q)| between 4-neighbours
+//      exceeds `edge_threshold`.
+//   2. The edge map dilated to a region of radius `region_radius` around each edge, feathered
+//      over `feather` pixels beyond it, giving a soft mask alpha in [0, 1].
+//   3. t_n = alpha * (G_sigma_g * t) + (1 - alpha) * t, in linear light: free of Mach-band
+//      producing edges, with no step at the region's border.
+//   4. t_m = t - t_n, signed, zero far from edges.
+
+#include <cstdint>
+#include <vector>
+
+#include "runtime/image.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+struct SplitOptions {
+  float sigma_e = 1.5f;          // pixels; Marr-Hildreth scale (the metric's sigma_m)
+  float edge_threshold = 0.01f;  // minimum |L(p) - L(q)| across a zero crossing (half the
+                                 // metric's T = 0.02, so every edge the metric sees is caught)
+  float sigma_g = 4.5f;          // pixels; the blur of t_n inside the region (3 sigma_e: a blurred
+                                 // step's zero-crossing slope at sigma_m falls under T for any
+                                 // contrast <= 1)
+  float region_radius = 0;       // pixels; alpha = 1 within it; 0 = 2.5 * sigma_g
+  float feather = 0;             // pixels; alpha falls to 0 over this band; 0 = sigma_g
+  // Optional: derive sigma_e from a viewing condition instead (pixels per degree of visual
+  // angle and the eye's cut-off in cycles per degree); 0 = use sigma_e as given.
+  float pixels_per_degree = 0;
+  float cutoff_cycles_per_degree = 0;
+};
+
+// sigma_e after applying the optional viewing-condition derivation.
+float effective_sigma_e(const SplitOptions& options);
+Status validate(const SplitOptions& options);
+
+struct SplitResult {
+  Image t_n;                    // linear light, same size and channels as the input
+  Image t_m;                    // linear light, signed
+  std::vector<uint8_t> edges;   // width * height, 1 on Marr-Hildreth edge pixels
+  Image alpha;                  // 1 channel, the feathered region mask
+};
+
+// Splits a linear-light image (1, 3 or 4 channels; alpha, if present, is copied to t_n and zero
+// in t_m). Multi-threaded.
+Result<SplitResult> frequency_split(const Image& linear, const SplitOptions& options = {});
+
+// Marr-Hildreth edge map of a single-channel image (already sRGB-encoded luma).
+std::vector<uint8_t> marr_hildreth_edges(const Image& luma, float sigma, float threshold);
+
+}  // namespace machtex

@@ -1,0 +1,1 @@
+// Procedural demo scenes: implementation pending (issue 2).

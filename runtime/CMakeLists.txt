@@ -1,0 +1,46 @@
+# machtex_runtime: the core runtime, built with GLM and the C++ standard library alone (it ships
+# inside players). machtex_runtime_io: the player's camera JSON and image I/O (nlohmann-json,
+# OpenImageIO). machtex-play: the player.
+
+set(MACHTEX_RUNTIME_SOURCES
+  asset.cpp
+  blend.cpp
+  camera.cpp
+  file_util.cpp
+  image.cpp
+  log.cpp
+  parallel.cpp
+  playback.cpp
+  rasterizer.cpp
+)
+add_library(machtex_runtime ${MACHTEX_RUNTIME_SOURCES})
+add_library(machtex::runtime ALIAS machtex_runtime)
+target_include_directories(machtex_runtime PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(machtex_runtime PUBLIC glm::glm Threads::Threads)
+target_compile_features(machtex_runtime PUBLIC cxx_std_17)
+
+# The dependency wall: the core runtime links GLM and threads, nothing else. (The CTest test
+# runtime_builds_with_glm_alone also compiles and links its sources without any other library.)
+get_target_property(_machtex_runtime_links machtex_runtime LINK_LIBRARIES)
+foreach(_lib IN LISTS _machtex_runtime_links)
+  if(NOT _lib MATCHES "^(glm::glm|Threads::Threads)$")
+    message(FATAL_ERROR "machtex_runtime must link GLM and the standard library only, not ${_lib}")
+  endif()
+endforeach()
+set(MACHTEX_RUNTIME_SOURCE_PATHS "")
+foreach(_src IN LISTS MACHTEX_RUNTIME_SOURCES)
+  list(APPEND MACHTEX_RUNTIME_SOURCE_PATHS "${CMAKE_CURRENT_SOURCE_DIR}/${_src}")
+endforeach()
+set(MACHTEX_RUNTIME_SOURCE_PATHS "${MACHTEX_RUNTIME_SOURCE_PATHS}" PARENT_SCOPE)
+
+add_library(machtex_runtime_io
+  io/camera_json.cpp
+  io/image_io.cpp
+)
+add_library(machtex::runtime_io ALIAS machtex_runtime_io)
+target_link_libraries(machtex_runtime_io
+  PUBLIC machtex_runtime
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO)
+
+add_executable(machtex-play player_main.cpp)
+target_link_libraries(machtex-play PRIVATE machtex_runtime machtex_runtime_io CLI11::CLI11)

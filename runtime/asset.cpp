@@ -1,0 +1,606 @@
+// The .mtex reader, writer and validation. Layout: runtime/ASSET_FORMAT.md.
+
+#include "runtime/asset.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+
+#include "runtime/file_util.h"
+
+namespace machtex {
+
+const char* to_string(SampleEncoding e) {
+  switch (e) {
+    case SampleEncoding::srgb8: return "srgb8";
+    case SampleEncoding::half: return "half";
+  }
+  return "unknown";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Small encodings
+
+namespace {
+float sign_not_zero(float v) { return v >= 0.f ? 1.f : -1.f; }
+int16_t to_snorm16(float v) {
+  return int16_t(std::lround(std::clamp(v, -1.f, 1.f) * 32767.f));
+}
+}  // namespace
+
+void encode_normal_oct(const glm::vec3& n_in, int16_t out[2]) {
+  glm::vec3 n = n_in;
+  float l1 = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
+  if (!(l1 > 0.f)) {
+    out[0] = out[1] = 0;
+    return;
+  }
+  n /= l1;
+  glm::vec2 p(n.x, n.y);
+  if (n.z < 0.f) {
+    p = glm::vec2((1.f - std::abs(n.y)) * sign_not_zero(n.x),
+                  (1.f - std::abs(n.x)) * sign_not_zero(n.y));
+  }
+  out[0] = to_snorm16(p.x);
+  out[1] = to_snorm16(p.y);
+}
+
+glm::vec3 decode_normal_oct(const int16_t in[2]) {
+  glm::vec2 p(std::max(in[0] / 32767.f, -1.f), std::max(in[1] / 32767.f, -1.f));
+  glm::vec3 n(p.x, p.y, 1.f - std::abs(p.x) - std::abs(p.y));
+  if (n.z < 0.f) {
+    n.x = (1.f - std::abs(p.y)) * sign_not_zero(p.x);
+    n.y = (1.f - std::abs(p.x)) * sign_not_zero(p.y);
+  }
+  float len = glm::length(n);
+  return len > 0.f ? n / len : glm::vec3(0, 0, 1);
+}
+
+uint16_t float_to_half(float f) {
+  uint32_t x;
+  std::memcpy(&x, &f, 4);
+  const uint32_t sign = (x >> 16) & 0x8000u;
+  const uint32_t abs = x & 0x7fffffffu;
+  if (abs >= 0x7f800000u) return uint16_t(sign | (abs > 0x7f800000u ? 0x7e00u : 0x7c00u));
+  if (abs >= 0x477ff000u) return uint16_t(sign | 0x7c00u);  // overflow -> inf
+  if (abs < 0x38800000u) {                                  // subnormal or zero
+    if (abs < 0x33000000u) return uint16_t(sign);
+    const uint32_t e = abs >> 23;
+    uint32_t m = (abs & 0x7fffffu) | 0x800000u;
+    const uint32_t shift = 126 - e;  // 14..24
+    uint32_t h = m >> shift;
+    const uint32_t rem = m & ((1u << shift) - 1), half_way = 1u << (shift - 1);
+    if (rem > half_way || (rem == half_way && (h & 1u))) ++h;
+    return uint16_t(sign | h);
+  }
+  uint32_t h = ((abs - 0x38000000u) >> 13);
+  const uint32_t rem = abs & 0x1fffu;
+  if (rem > 0x1000u || (rem == 0x1000u && (h & 1u))) ++h;
+  return uint16_t(sign | h);
+}
+
+float half_to_float(uint16_t h) {
+  const uint32_t sign = uint32_t(h & 0x8000u) << 16;
+  uint32_t e = (h >> 10) & 0x1fu, m = h & 0x3ffu, x;
+  if (e == 0) {
+    if (m == 0) {
+      x = sign;
+    } else {  // subnormal
+      e = 113;
+      while (!(m & 0x400u)) { m <<= 1; --e; }
+      x = sign | (e << 23) | ((m & 0x3ffu) << 13);
+    }
+  } else if (e == 31) {
+    x = sign | 0x7f800000u | (m << 13);
+  } else {
+    x = sign | ((e + 112) << 23) | (m << 13);
+  }
+  float f;
+  std::memcpy(&f, &x, 4);
+  return f;
+}
+
+// Slicing-by-8 CRC-32.
+uint32_t crc32(const void* data, size_t bytes, uint32_t crc) {
+  static const auto tables = [] {
+    std::array<std::array<uint32_t, 256>, 8> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[0][i] = c;
+    }
+    for (uint32_t i = 0; i < 256; ++i)
+      for (int s = 1; s < 8; ++s) t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xff];
+    return t;
+  }();
+  const uint8_t* p = static_cast<const uint8_t*>(data);
+  crc = ~crc;
+  while (bytes >= 8) {
+    uint32_t a, b;
+    std::memcpy(&a, p, 4);
+    std::memcpy(&b, p + 4, 4);
+    a ^= crc;
+    crc = tables[7][a & 0xff] ^ tables[6][(a >> 8) & 0xff] ^ tables[5][(a >> 16) & 0xff] ^
+          tables[4][a >> 24] ^ tables[3][b & 0xff] ^ tables[2][(b >> 8) & 0xff] ^
+          tables[1][(b >> 16) & 0xff] ^ tables[0][b >> 24];
+    p += 8;
+    bytes -= 8;
+  }
+  while (bytes--) crc = tables[0][(crc ^ *p++) & 0xff] ^ (crc >> 8);
+  return ~crc;
+}
+
+// ---------------------------------------------------------------------------------------------
+// On-disk records (little-endian; this implementation requires a little-endian host).
+
+namespace {
+
+static_assert(std::numeric_limits<float>::is_iec559, "IEEE floats required");
+
+constexpr char kMagic[8] = {'\x89', 'M', 'T', 'X', '\r', '\n', '\x1a', '\n'};
+constexpr size_t kAlign = 64;
+
+struct FileHeader {  // 64 bytes
+  char magic[8];
+  uint32_t version;
+  uint32_t header_bytes;
+  uint64_t file_bytes;
+  uint64_t table_offset;
+  uint32_t chunk_count;
+  uint32_t table_crc;
+  uint8_t reserved[20];
+  uint32_t header_crc;  // crc32 of bytes [0, 60)
+};
+static_assert(sizeof(FileHeader) == 64, "FileHeader layout");
+
+struct ChunkEntry {  // 32 bytes
+  char tag[4];
+  uint32_t crc;
+  uint64_t offset;
+  uint64_t bytes;
+  uint64_t count;
+};
+static_assert(sizeof(ChunkEntry) == 32, "ChunkEntry layout");
+
+struct InfoRecord {  // 64 bytes
+  uint32_t atlas_width;
+  uint32_t atlas_height;
+  uint32_t encoding;
+  uint32_t sample_bytes;
+  uint64_t texel_count;
+  uint64_t sample_count;
+  uint32_t camera_count;
+  uint32_t vertex_count;
+  uint32_t index_count;
+  float texel_size;
+  uint8_t reserved[16];
+};
+static_assert(sizeof(InfoRecord) == 64, "InfoRecord layout");
+
+struct CameraRecord {  // 232 bytes
+  uint32_t name_offset, name_bytes;
+  uint32_t image_offset, image_bytes;
+  uint32_t width, height;
+  uint32_t reserved[2];
+  double k[5];     // fx, fy, cx, cy, skew
+  double r[9];     // row-major world-to-camera rotation
+  double t[3];
+  double dist[8];  // k1 k2 p1 p2 k3 k4 k5 k6
+};
+static_assert(sizeof(CameraRecord) == 232, "CameraRecord layout");
+
+struct OptionRecord {  // 16 bytes
+  uint32_t key_offset, key_bytes, value_offset, value_bytes;
+};
+
+uint32_t tag_value(const char t[4]) {
+  uint32_t v;
+  std::memcpy(&v, t, 4);
+  return v;
+}
+std::string tag_string(const char t[4]) {
+  std::string s(t, 4);
+  for (char& c : s)
+    if (c < 32 || c > 126) c = '?';
+  return s;
+}
+
+size_t align_up(size_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
+
+size_t sample_bytes_for(SampleEncoding e) {
+  return e == SampleEncoding::srgb8 ? sizeof(Sample8) : sizeof(SampleHalf);
+}
+
+bool finite3(const float* p) {
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
+
+// Shared validation of the per-texel tables, for both the reader and validate_asset_data.
+Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, size_t vertex_count,
+                       Span<glm::vec3> positions, Span<glm::vec2> uvs, Span<uint32_t> indices,
+                       Span<TexelRecord> texels, Span<uint64_t> offsets, SampleEncoding encoding,
+                       Span<Sample8> s8, Span<SampleHalf> sh) {
+  if (width == 0 || height == 0 || width > 65536 || height > 65536)
+    return Status::error("atlas size " + std::to_string(width) + "x" + std::to_string(height) +
+                         " is out of range (1..65536)");
+  if (indices.size % 3 != 0) return Status::error("index count is not a multiple of 3");
+  if (positions.size != vertex_count || uvs.size != vertex_count)
+    return Status::error("positions and uvs must have one entry per vertex");
+  for (size_t i = 0; i < vertex_count; ++i) {
+    if (!finite3(&positions[i].x)) return Status::error("vertex " + std::to_string(i) + " is not finite");
+    if (!std::isfinite(uvs[i].x) || !std::isfinite(uvs[i].y))
+      return Status::error("uv " + std::to_string(i) + " is not finite");
+  }
+  for (size_t i = 0; i < indices.size; ++i)
+    if (indices[i] >= vertex_count)
+      return Status::error("index " + std::to_string(i) + " = " + std::to_string(indices[i]) +
+                           " is out of range (" + std::to_string(vertex_count) + " vertices)");
+  const uint64_t texel_limit = uint64_t(width) * height;
+  if (texels.size > texel_limit) return Status::error("more texel records than atlas texels");
+  if (offsets.size != texels.size + 1)
+    return Status::error("sample offsets must have texel_count + 1 entries");
+  const size_t sample_count = encoding == SampleEncoding::srgb8 ? s8.size : sh.size;
+  if (offsets[0] != 0) return Status::error("first sample offset is not 0");
+  if (offsets[texels.size] != sample_count)
+    return Status::error("last sample offset " + std::to_string(offsets[texels.size]) +
+                         " does not match the sample count " + std::to_string(sample_count));
+  for (size_t k = 0; k < texels.size; ++k) {
+    const TexelRecord& t = texels[k];
+    if (t.texel >= texel_limit)
+      return Status::error("texel record " + std::to_string(k) + " lies outside the atlas");
+    if (k > 0 && t.texel <= texels[k - 1].texel)
+      return Status::error("texel records are not strictly ascending at record " + std::to_string(k));
+    if (!finite3(t.position)) return Status::error("texel record " + std::to_string(k) + " position is not finite");
+    const uint64_t b = offsets[k], e = offsets[k + 1];
+    if (e < b || e > sample_count)
+      return Status::error("sample range of texel record " + std::to_string(k) + " is invalid");
+    if (((t.flags & kTexelUnseen) != 0) != (b == e))
+      return Status::error("texel record " + std::to_string(k) +
+                           ": the unseen flag disagrees with its sample count");
+    int previous = -1;
+    for (uint64_t s = b; s < e; ++s) {
+      const int cam = encoding == SampleEncoding::srgb8 ? s8[s].camera : sh[s].camera;
+      if (size_t(cam) >= camera_count)
+        return Status::error("sample " + std::to_string(s) + " names camera " + std::to_string(cam) +
+                             " of " + std::to_string(camera_count));
+      if (cam <= previous)
+        return Status::error("samples of texel record " + std::to_string(k) +
+                             " are not in strictly ascending camera order");
+      previous = cam;
+      if (encoding == SampleEncoding::srgb8) {
+        const Sample8& q = s8[s];
+        for (int c = 0; c < 3; ++c) {
+          const int full = int(q.t_n[c]) + int(q.t_m[c]);
+          if (full < 0 || full > 255)
+            return Status::error("sample " + std::to_string(s) + ": t_n + t_m leaves 0..255");
+        }
+      } else {
+        const SampleHalf& q = sh[s];
+        for (int c = 0; c < 3; ++c)
+          if (!std::isfinite(half_to_float(q.t_n[c])) || !std::isfinite(half_to_float(q.t_m[c])))
+            return Status::error("sample " + std::to_string(s) + " is not finite");
+      }
+    }
+  }
+  return Status::ok();
+}
+
+struct StringTable {
+  std::string bytes;
+  std::pair<uint32_t, uint32_t> add(const std::string& s) {
+    auto r = std::make_pair(uint32_t(bytes.size()), uint32_t(s.size()));
+    bytes += s;
+    return r;
+  }
+};
+
+}  // namespace
+
+Status validate_asset_data(const AssetData& d) {
+  if (d.encoding != SampleEncoding::srgb8 && d.encoding != SampleEncoding::half)
+    return Status::error("unknown sample encoding");
+  if (d.cameras.size() > 65535) return Status::error("more than 65535 cameras");
+  for (const Camera& c : d.cameras) MACHTEX_RETURN_IF_ERROR(validate(c));
+  if (d.encoding == SampleEncoding::srgb8 && !d.samples_half.empty())
+    return Status::error("half samples given for an srgb8 asset");
+  if (d.encoding == SampleEncoding::half && !d.samples8.empty())
+    return Status::error("srgb8 samples given for a half asset");
+  return validate_tables(d.atlas_width, d.atlas_height, d.cameras.size(), d.positions.size(),
+                         {d.positions.data(), d.positions.size()}, {d.uvs.data(), d.uvs.size()},
+                         {d.indices.data(), d.indices.size()}, {d.texels.data(), d.texels.size()},
+                         {d.sample_offsets.data(), d.sample_offsets.size()}, d.encoding,
+                         {d.samples8.data(), d.samples8.size()},
+                         {d.samples_half.data(), d.samples_half.size()});
+}
+
+Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
+  MACHTEX_RETURN_IF_ERROR(validate_asset_data(d));
+
+  StringTable strings;
+  std::vector<CameraRecord> cams(d.cameras.size());
+  for (size_t i = 0; i < d.cameras.size(); ++i) {
+    const Camera& c = d.cameras[i];
+    CameraRecord& r = cams[i];
+    std::memset(&r, 0, sizeof(r));
+    std::tie(r.name_offset, r.name_bytes) = strings.add(c.name);
+    std::tie(r.image_offset, r.image_bytes) = strings.add(c.image);
+    r.width = uint32_t(c.width);
+    r.height = uint32_t(c.height);
+    const double k[5] = {c.fx, c.fy, c.cx, c.cy, c.skew};
+    std::memcpy(r.k, k, sizeof(k));
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 3; ++col) r.r[row * 3 + col] = c.R[col][row];
+    for (int j = 0; j < 3; ++j) r.t[j] = c.t[j];
+    const Distortion& q = c.distortion;
+    const double dist[8] = {q.k1, q.k2, q.p1, q.p2, q.k3, q.k4, q.k5, q.k6};
+    std::memcpy(r.dist, dist, sizeof(dist));
+  }
+  std::vector<OptionRecord> opts(d.bake_options.size());
+  for (size_t i = 0; i < d.bake_options.size(); ++i) {
+    std::tie(opts[i].key_offset, opts[i].key_bytes) = strings.add(d.bake_options[i].first);
+    std::tie(opts[i].value_offset, opts[i].value_bytes) = strings.add(d.bake_options[i].second);
+  }
+
+  InfoRecord info;
+  std::memset(&info, 0, sizeof(info));
+  info.atlas_width = d.atlas_width;
+  info.atlas_height = d.atlas_height;
+  info.encoding = uint32_t(d.encoding);
+  info.sample_bytes = uint32_t(sample_bytes_for(d.encoding));
+  info.texel_count = d.texels.size();
+  info.sample_count = d.sample_count();
+  info.camera_count = uint32_t(d.cameras.size());
+  info.vertex_count = uint32_t(d.positions.size());
+  info.index_count = uint32_t(d.indices.size());
+  info.texel_size = d.texel_size;
+
+  struct Piece {
+    const char* tag;
+    const void* data;
+    size_t bytes;
+    size_t count;
+  };
+  const void* samples = d.encoding == SampleEncoding::srgb8 ? static_cast<const void*>(d.samples8.data())
+                                                           : static_cast<const void*>(d.samples_half.data());
+  const std::vector<Piece> pieces = {
+      {"INFO", &info, sizeof(info), 1},
+      {"STRS", strings.bytes.data(), strings.bytes.size(), strings.bytes.size()},
+      {"CAMS", cams.data(), cams.size() * sizeof(CameraRecord), cams.size()},
+      {"OPTS", opts.data(), opts.size() * sizeof(OptionRecord), opts.size()},
+      {"MPOS", d.positions.data(), d.positions.size() * sizeof(glm::vec3), d.positions.size()},
+      {"MUV0", d.uvs.data(), d.uvs.size() * sizeof(glm::vec2), d.uvs.size()},
+      {"MIDX", d.indices.data(), d.indices.size() * sizeof(uint32_t), d.indices.size()},
+      {"TEXL", d.texels.data(), d.texels.size() * sizeof(TexelRecord), d.texels.size()},
+      {"TOFF", d.sample_offsets.data(), d.sample_offsets.size() * sizeof(uint64_t), d.sample_offsets.size()},
+      {"SMPL", samples, d.sample_count() * sample_bytes_for(d.encoding), d.sample_count()},
+  };
+
+  std::vector<ChunkEntry> table(pieces.size());
+  size_t offset = align_up(sizeof(FileHeader) + table.size() * sizeof(ChunkEntry));
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    ChunkEntry& e = table[i];
+    std::memcpy(e.tag, pieces[i].tag, 4);
+    e.offset = offset;
+    e.bytes = pieces[i].bytes;
+    e.count = pieces[i].count;
+    e.crc = crc32(pieces[i].data, pieces[i].bytes);
+    offset = align_up(offset + pieces[i].bytes);
+  }
+  const size_t file_bytes = offset;
+
+  FileHeader h;
+  std::memset(&h, 0, sizeof(h));
+  std::memcpy(h.magic, kMagic, 8);
+  h.version = kAssetFormatVersion;
+  h.header_bytes = sizeof(FileHeader);
+  h.file_bytes = file_bytes;
+  h.table_offset = sizeof(FileHeader);
+  h.chunk_count = uint32_t(table.size());
+  h.table_crc = crc32(table.data(), table.size() * sizeof(ChunkEntry));
+  h.header_crc = crc32(&h, offsetof(FileHeader, header_crc));
+
+  std::vector<uint8_t> out(file_bytes, 0);
+  std::memcpy(out.data(), &h, sizeof(h));
+  std::memcpy(out.data() + sizeof(h), table.data(), table.size() * sizeof(ChunkEntry));
+  for (size_t i = 0; i < pieces.size(); ++i)
+    if (pieces[i].bytes) std::memcpy(out.data() + table[i].offset, pieces[i].data, pieces[i].bytes);
+  return out;
+}
+
+Status write_asset(const std::string& path, const AssetData& data) {
+  auto bytes = serialize_asset(data);
+  if (!bytes) return Status::error(path + ": " + bytes.message());
+  return write_file_atomically(path, bytes->data(), bytes->size());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+struct Asset::Storage {
+  std::vector<uint8_t> bytes;  // a loaded file image (empty for from_data)
+  AssetData data;              // from_data contents
+};
+
+Asset Asset::from_data(AssetData data) {
+  Asset a;
+  a.storage_ = std::make_shared<Storage>();
+  a.storage_->data = std::move(data);
+  const AssetData& d = a.storage_->data;
+  AssetView& v = a.view_;
+  v.atlas_width = d.atlas_width;
+  v.atlas_height = d.atlas_height;
+  v.texel_size = d.texel_size;
+  v.encoding = d.encoding;
+  v.cameras = d.cameras;
+  v.bake_options = d.bake_options;
+  v.positions = {d.positions.data(), d.positions.size()};
+  v.uvs = {d.uvs.data(), d.uvs.size()};
+  v.indices = {d.indices.data(), d.indices.size()};
+  v.texels = {d.texels.data(), d.texels.size()};
+  v.sample_offsets = {d.sample_offsets.data(), d.sample_offsets.size()};
+  v.samples8 = {d.samples8.data(), d.samples8.size()};
+  v.samples_half = {d.samples_half.data(), d.samples_half.size()};
+  return a;
+}
+
+Result<Asset> Asset::read(const std::string& path) {
+  auto bytes = read_file(path);
+  if (!bytes) return bytes.status();
+  return parse(std::move(*bytes), path);
+}
+
+Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) {
+  auto fail = [&](const std::string& what) { return Status::error(name + ": " + what); };
+  if (bytes.size() < sizeof(FileHeader)) {
+    if (bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) != 0)
+      return fail("not a machtex asset (bad magic number)");
+    return fail("truncated: " + std::to_string(bytes.size()) + " bytes is shorter than the header");
+  }
+  FileHeader h;
+  std::memcpy(&h, bytes.data(), sizeof(h));
+  if (std::memcmp(h.magic, kMagic, 8) != 0) return fail("not a machtex asset (bad magic number)");
+  if (h.header_crc != crc32(&h, offsetof(FileHeader, header_crc)))
+    return fail("corrupt: header checksum mismatch");
+  if (h.version > kAssetFormatVersion)
+    return fail("format version " + std::to_string(h.version) + " is newer than this reader (" +
+                std::to_string(kAssetFormatVersion) + "); update machtex");
+  if (h.version == 0) return fail("corrupt: format version 0");
+  if (h.file_bytes != bytes.size()) {
+    if (h.file_bytes > bytes.size())
+      return fail("truncated: " + std::to_string(bytes.size()) + " of " +
+                  std::to_string(h.file_bytes) + " bytes");
+    return fail("corrupt: " + std::to_string(bytes.size() - h.file_bytes) +
+                " unexpected bytes after the end of the asset");
+  }
+  if (h.chunk_count > 4096) return fail("corrupt: implausible chunk count");
+  const uint64_t table_end = h.table_offset + uint64_t(h.chunk_count) * sizeof(ChunkEntry);
+  if (h.table_offset < sizeof(FileHeader) || table_end > bytes.size())
+    return fail("corrupt: chunk table outside the file");
+  std::vector<ChunkEntry> table(h.chunk_count);
+  std::memcpy(table.data(), bytes.data() + h.table_offset, table.size() * sizeof(ChunkEntry));
+  if (h.table_crc != crc32(table.data(), table.size() * sizeof(ChunkEntry)))
+    return fail("corrupt: chunk table checksum mismatch");
+
+  std::map<uint32_t, const ChunkEntry*> chunks;
+  for (const ChunkEntry& e : table) {
+    const std::string tag = tag_string(e.tag);
+    if (e.offset % kAlign != 0) return fail("corrupt: chunk " + tag + " is not 64-byte aligned");
+    if (e.offset < table_end || e.offset > bytes.size() || e.bytes > bytes.size() - e.offset)
+      return fail("corrupt: chunk " + tag + " lies outside the file");
+    if (crc32(bytes.data() + e.offset, e.bytes) != e.crc)
+      return fail("corrupt: chunk " + tag + " checksum mismatch");
+    if (!chunks.emplace(tag_value(e.tag), &e).second) return fail("corrupt: duplicate chunk " + tag);
+  }
+  auto find = [&](const char* tag) -> const ChunkEntry* {
+    auto it = chunks.find(tag_value(tag));
+    return it == chunks.end() ? nullptr : it->second;
+  };
+  for (const char* tag : {"INFO", "STRS", "CAMS", "MPOS", "MUV0", "MIDX", "TEXL", "TOFF", "SMPL"})
+    if (!find(tag)) return fail(std::string("corrupt: missing chunk ") + tag);
+
+  auto expect = [&](const char* tag, uint64_t count, size_t record) -> Status {
+    const ChunkEntry* e = find(tag);
+    if (e->count != count || e->bytes != count * record)
+      return fail(std::string("corrupt: chunk ") + tag + " has " + std::to_string(e->bytes) +
+                  " bytes for " + std::to_string(e->count) + " records, expected " +
+                  std::to_string(count) + " records of " + std::to_string(record) + " bytes");
+    return Status::ok();
+  };
+
+  MACHTEX_RETURN_IF_ERROR(expect("INFO", 1, sizeof(InfoRecord)));
+  InfoRecord info;
+  std::memcpy(&info, bytes.data() + find("INFO")->offset, sizeof(info));
+  if (info.encoding != uint32_t(SampleEncoding::srgb8) && info.encoding != uint32_t(SampleEncoding::half))
+    return fail("unsupported sample encoding " + std::to_string(info.encoding));
+  const SampleEncoding encoding = SampleEncoding(info.encoding);
+  if (info.sample_bytes != sample_bytes_for(encoding)) return fail("corrupt: sample size mismatch");
+  if (info.camera_count > 65535) return fail("corrupt: implausible camera count");
+
+  MACHTEX_RETURN_IF_ERROR(expect("CAMS", info.camera_count, sizeof(CameraRecord)));
+  MACHTEX_RETURN_IF_ERROR(expect("MPOS", info.vertex_count, sizeof(glm::vec3)));
+  MACHTEX_RETURN_IF_ERROR(expect("MUV0", info.vertex_count, sizeof(glm::vec2)));
+  MACHTEX_RETURN_IF_ERROR(expect("MIDX", info.index_count, sizeof(uint32_t)));
+  MACHTEX_RETURN_IF_ERROR(expect("TEXL", info.texel_count, sizeof(TexelRecord)));
+  if (info.texel_count > uint64_t(std::numeric_limits<uint32_t>::max()))
+    return fail("corrupt: implausible texel count");
+  MACHTEX_RETURN_IF_ERROR(expect("TOFF", info.texel_count + 1, sizeof(uint64_t)));
+  MACHTEX_RETURN_IF_ERROR(expect("SMPL", info.sample_count, info.sample_bytes));
+  const ChunkEntry* strs = find("STRS");
+  if (strs->count != strs->bytes) return fail("corrupt: chunk STRS size mismatch");
+
+  Asset a;
+  a.storage_ = std::make_shared<Storage>();
+  a.storage_->bytes = std::move(bytes);
+  a.file_bytes_ = a.storage_->bytes.size();
+  const uint8_t* base = a.storage_->bytes.data();
+  const char* str_base = reinterpret_cast<const char*>(base + strs->offset);
+  auto get_string = [&](uint32_t off, uint32_t len, std::string* out) {
+    if (uint64_t(off) + len > strs->bytes) return false;
+    out->assign(str_base + off, len);
+    return true;
+  };
+
+  AssetView& v = a.view_;
+  v.atlas_width = info.atlas_width;
+  v.atlas_height = info.atlas_height;
+  v.texel_size = info.texel_size;
+  v.encoding = encoding;
+  v.cameras.resize(info.camera_count);
+  for (uint32_t i = 0; i < info.camera_count; ++i) {
+    CameraRecord r;
+    std::memcpy(&r, base + find("CAMS")->offset + i * sizeof(CameraRecord), sizeof(r));
+    Camera& c = v.cameras[i];
+    if (!get_string(r.name_offset, r.name_bytes, &c.name) ||
+        !get_string(r.image_offset, r.image_bytes, &c.image))
+      return fail("corrupt: camera " + std::to_string(i) + " string outside the string table");
+    if (r.width > 1u << 20 || r.height > 1u << 20)
+      return fail("corrupt: camera " + std::to_string(i) + " has an implausible size");
+    c.width = int(r.width);
+    c.height = int(r.height);
+    c.fx = r.k[0]; c.fy = r.k[1]; c.cx = r.k[2]; c.cy = r.k[3]; c.skew = r.k[4];
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 3; ++col) c.R[col][row] = r.r[row * 3 + col];
+    c.t = {r.t[0], r.t[1], r.t[2]};
+    Distortion& q = c.distortion;
+    q.k1 = r.dist[0]; q.k2 = r.dist[1]; q.p1 = r.dist[2]; q.p2 = r.dist[3];
+    q.k3 = r.dist[4]; q.k4 = r.dist[5]; q.k5 = r.dist[6]; q.k6 = r.dist[7];
+    Status s = validate(c);
+    if (!s) return fail("corrupt: " + s.message());
+  }
+  if (const ChunkEntry* opts = find("OPTS")) {
+    if (opts->bytes != opts->count * sizeof(OptionRecord)) return fail("corrupt: chunk OPTS size mismatch");
+    for (uint64_t i = 0; i < opts->count; ++i) {
+      OptionRecord r;
+      std::memcpy(&r, base + opts->offset + i * sizeof(OptionRecord), sizeof(r));
+      std::pair<std::string, std::string> kv;
+      if (!get_string(r.key_offset, r.key_bytes, &kv.first) ||
+          !get_string(r.value_offset, r.value_bytes, &kv.second))
+        return fail("corrupt: bake option string outside the string table");
+      v.bake_options.push_back(std::move(kv));
+    }
+  }
+  v.positions = {reinterpret_cast<const glm::vec3*>(base + find("MPOS")->offset), info.vertex_count};
+  v.uvs = {reinterpret_cast<const glm::vec2*>(base + find("MUV0")->offset), info.vertex_count};
+  v.indices = {reinterpret_cast<const uint32_t*>(base + find("MIDX")->offset), info.index_count};
+  v.texels = {reinterpret_cast<const TexelRecord*>(base + find("TEXL")->offset), size_t(info.texel_count)};
+  v.sample_offsets = {reinterpret_cast<const uint64_t*>(base + find("TOFF")->offset),
+                      size_t(info.texel_count + 1)};
+  const uint8_t* smpl = base + find("SMPL")->offset;
+  if (encoding == SampleEncoding::srgb8)
+    v.samples8 = {reinterpret_cast<const Sample8*>(smpl), size_t(info.sample_count)};
+  else
+    v.samples_half = {reinterpret_cast<const SampleHalf*>(smpl), size_t(info.sample_count)};
+
+  Status s = validate_tables(v.atlas_width, v.atlas_height, v.cameras.size(), info.vertex_count,
+                             v.positions, v.uvs, v.indices, v.texels, v.sample_offsets, encoding,
+                             v.samples8, v.samples_half);
+  if (!s) return fail("corrupt: " + s.message());
+  return a;
+}
+
+}  // namespace machtex

@@ -1,0 +1,166 @@
+#pragma once
+// The .mtex asset: the one contract between the offline baker and every runtime.
+// Byte layout and validation rules: runtime/ASSET_FORMAT.md (keep the two in step).
+//
+// Writer side: fill an AssetData (owning vectors) and call write_asset. Reader side:
+// Asset::read validates everything (sizes, offsets, indices, checksums, versions) and returns a
+// clear error for a truncated, corrupt or newer-version file; on success, view() exposes the
+// chunks in place, without copying them.
+
+#include <glm/glm.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "runtime/camera.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+constexpr uint32_t kAssetFormatVersion = 1;
+
+enum class SampleEncoding : uint32_t {
+  srgb8 = 1,  // Sample8: t_n as sRGB code values, t_m as a signed sRGB code difference
+  half = 2,   // SampleHalf: t_n and t_m as linear-light IEEE half floats (HDR photos)
+};
+const char* to_string(SampleEncoding encoding);
+
+// Per valid atlas texel (a texel centre on the proxy surface). 24 bytes.
+struct TexelRecord {
+  uint32_t texel;        // y * atlas_width + x
+  float position[3];     // world-space surface point, metres
+  int16_t normal[2];     // unit surface normal, octahedral encoding, snorm16
+  uint16_t flags;        // TexelFlags
+  uint16_t reserved;     // 0
+};
+static_assert(sizeof(TexelRecord) == 24, "TexelRecord layout");
+
+enum TexelFlags : uint16_t {
+  kTexelUnseen = 1u << 0,  // no camera sees this texel (it has no samples)
+};
+
+// One (texel, visible camera) sample in srgb8 encoding. 10 bytes.
+// Reconstruction: t (sRGB code) = t_n[c] + t_m[c], always in 0..255 by construction, so
+// t_m in linear light = lin(t_n + t_m) - lin(t_n).
+struct Sample8 {
+  uint16_t camera;  // index into the asset's cameras
+  uint8_t t_n[3];   // sRGB-encoded t_n, code values 0..255
+  int8_t t_m[3];    // t - t_n in sRGB code values (scale 1/255 of the encoded range)
+  uint8_t weight;   // the photo's feathered border weight (alpha projector), 0..255 -> 0..1
+  uint8_t reserved; // 0
+};
+static_assert(sizeof(Sample8) == 10, "Sample8 layout");
+
+// One sample in half encoding. 16 bytes.
+struct SampleHalf {
+  uint16_t camera;
+  uint16_t weight;  // unorm16
+  uint16_t t_n[3];  // IEEE 754 binary16, linear light
+  uint16_t t_m[3];  // IEEE 754 binary16, linear light, signed
+};
+static_assert(sizeof(SampleHalf) == 16, "SampleHalf layout");
+
+// Octahedral normal encoding (Cigolle et al. 2014, "A Survey of Efficient Representations for
+// Independent Unit Vectors").
+void encode_normal_oct(const glm::vec3& n, int16_t out[2]);
+glm::vec3 decode_normal_oct(const int16_t in[2]);
+
+uint16_t float_to_half(float f);
+float half_to_float(uint16_t h);
+
+// Owning, writer-side contents of an asset.
+struct AssetData {
+  uint32_t atlas_width = 0;
+  uint32_t atlas_height = 0;
+  float texel_size = 0;  // metres per texel (informative)
+  SampleEncoding encoding = SampleEncoding::srgb8;
+  std::vector<Camera> cameras;
+  std::vector<std::pair<std::string, std::string>> bake_options;  // key, value (informative)
+  // The proxy mesh with its atlas UVs (uv origin top-left, DESIGN.md), triangles.
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec2> uvs;
+  std::vector<uint32_t> indices;
+  // Texels sorted by `texel`, each once; samples of texel k are
+  // [sample_offsets[k], sample_offsets[k+1]), in ascending camera order.
+  std::vector<TexelRecord> texels;
+  std::vector<uint64_t> sample_offsets;  // texels.size() + 1 entries, first 0
+  std::vector<Sample8> samples8;         // encoding == srgb8
+  std::vector<SampleHalf> samples_half;  // encoding == half
+
+  size_t sample_count() const {
+    return encoding == SampleEncoding::srgb8 ? samples8.size() : samples_half.size();
+  }
+};
+
+template <class T>
+struct Span {
+  const T* data = nullptr;
+  size_t size = 0;
+  const T* begin() const { return data; }
+  const T* end() const { return data + size; }
+  const T& operator[](size_t i) const { return data[i]; }
+  bool empty() const { return size == 0; }
+};
+
+// Non-owning view of an asset's contents (into a loaded file or an AssetData).
+struct AssetView {
+  uint32_t atlas_width = 0;
+  uint32_t atlas_height = 0;
+  float texel_size = 0;
+  SampleEncoding encoding = SampleEncoding::srgb8;
+  std::vector<Camera> cameras;  // decoded (small)
+  std::vector<std::pair<std::string, std::string>> bake_options;
+  Span<glm::vec3> positions;
+  Span<glm::vec2> uvs;
+  Span<uint32_t> indices;
+  Span<TexelRecord> texels;
+  Span<uint64_t> sample_offsets;
+  Span<Sample8> samples8;
+  Span<SampleHalf> samples_half;
+
+  size_t sample_count() const {
+    return encoding == SampleEncoding::srgb8 ? samples8.size : samples_half.size;
+  }
+};
+
+// An asset in memory: owns its storage; view() points into it. Movable, not copyable.
+class Asset {
+ public:
+  // Reads and fully validates a .mtex file. Errors name the file and the problem.
+  static Result<Asset> read(const std::string& path);
+  // Parses and validates an in-memory file image (as read() does after loading the bytes).
+  static Result<Asset> parse(std::vector<uint8_t> bytes, const std::string& name = "<memory>");
+  // Wraps writer-side data without serialising it (tests, the demo's in-process playback).
+  static Asset from_data(AssetData data);
+
+  const AssetView& view() const { return view_; }
+  size_t file_bytes() const { return file_bytes_; }
+
+  Asset(Asset&&) = default;
+  Asset& operator=(Asset&&) = default;
+
+ private:
+  Asset() = default;
+  struct Storage;
+  std::shared_ptr<Storage> storage_;
+  AssetView view_;
+  size_t file_bytes_ = 0;
+};
+
+// Serialises `data` (which must satisfy the rules above; violations are reported, not written)
+// into a file image.
+Result<std::vector<uint8_t>> serialize_asset(const AssetData& data);
+// Writes the asset to `path` through a temporary file renamed into place.
+Status write_asset(const std::string& path, const AssetData& data);
+
+// Checks the AssetData invariants the reader enforces (sizes, sorting, indices, finiteness).
+Status validate_asset_data(const AssetData& data);
+
+// CRC-32 (ISO-HDLC / zlib polynomial 0xEDB88320), as used for every chunk.
+uint32_t crc32(const void* data, size_t bytes, uint32_t crc = 0);
+
+}  // namespace machtex

@@ -1,0 +1,3 @@
+#include "runtime/blend.h"
+
+// Implementation pending (issue 2).

@@ -1,0 +1,73 @@
+#pragma once
+// Per-view blending in texture space (DESIGN.md "Blending"; paper §3 and §7.3).
+//
+// For every texel of the asset, the cameras that see it are ranked by the penalty
+// p_i = 1 - cos(theta_i), theta_i the angle at the texel between the viewer and camera i; the k
+// best get fitness weights (Buehler's ULR or the angular k-best blend), multiplied by the sample's
+// feathered border weight and normalised. The blend mode then combines t_n and t_m.
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+#include "runtime/asset.h"
+
+namespace machtex {
+
+enum class BlendMode {
+  nearest,  // the best camera's full sample t_n + t_m
+  linear,   // sum w_i (t_n,i + t_m,i)       (Debevec / Buehler)
+  fdi,      // sum w_i t_n,i + t_m cross-faded between the two best over width W
+};
+enum class Weighting {
+  ulr,      // Buehler et al. 2001: (1 - p_i/p_t) / max(p_i, eps), epipole-consistent
+  angular,  // Debevec-style k-best: 1 - p_i/p_t
+};
+const char* to_string(BlendMode mode);
+const char* to_string(Weighting weighting);
+bool parse_blend_mode(const std::string& text, BlendMode* out);
+bool parse_weighting(const std::string& text, Weighting* out);
+
+struct BlendOptions {
+  BlendMode mode = BlendMode::fdi;
+  Weighting weighting = Weighting::ulr;
+  int k = 2;               // cameras blended per texel (the paper's two-image cross-fade); >= 1
+  float fdi_width = 0.3f;  // W in normalised weight; 0 = t_m from the best camera only
+  float ulr_epsilon = 1e-4f;  // ULR's epsilon on the penalty (avoids division by zero)
+};
+
+// The view's atlas texture. Texel state: 0 = not on the proxy (outside every chart),
+// 1 = seen (blended), 2 = unseen (no camera sees it; drawn in `unseen_colour`).
+struct ViewTexture {
+  enum State : uint8_t { kEmpty = 0, kSeen = 1, kUnseen = 2 };
+  int width = 0;
+  int height = 0;
+  std::vector<float> rgb;           // linear light, width * height * 3
+  std::vector<uint8_t> state;       // width * height
+  std::vector<uint16_t> t_m_camera; // width * height: camera t_m mostly comes from (0xffff: none)
+};
+
+constexpr uint16_t kNoCamera = 0xffff;
+
+// Blends the asset for a viewer at world position `viewer` into `out` (resized as needed; reuse
+// it across views to avoid allocation). Multi-threaded with runtime/parallel.h.
+void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
+                ViewTexture* out, const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));
+
+// Bytes of asset data one blend_view call reads (texel table, offsets and samples): the figure
+// to compare against memory bandwidth.
+size_t blend_bytes_read(const AssetView& asset);
+
+// The fitness weights of one texel, exposed for tests and tools: `penalties` of the cameras that
+// see it -> `weights` (same order, zero outside the k best, summing to 1 unless no camera).
+void fitness_weights(const float* penalties, const float* border_weights, int count,
+                     const BlendOptions& options, float* weights);
+
+// s in DESIGN.md's fdi rule: the share of the best camera's t_m.
+inline float fdi_share(float w_best, float w_second, float width) {
+  if (width <= 0.f) return w_best > w_second ? 1.f : (w_best == w_second ? 0.5f : 0.f);
+  return glm::clamp(0.5f + (w_best - w_second) / (2.f * width), 0.f, 1.f);
+}
+
+}  // namespace machtex

@@ -1,0 +1,91 @@
+#include "runtime/file_util.h"
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <system_error>
+
+#include <unistd.h>
+
+namespace machtex {
+
+namespace fs = std::filesystem;
+
+Result<std::vector<uint8_t>> read_file(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return Status::error(path + ": no such file");
+  if (fs::is_directory(path, ec)) return Status::error(path + ": is a folder, not a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::error(path + ": cannot open (" + std::strerror(errno) + ")");
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size < 0) return Status::error(path + ": cannot read its size");
+  in.seekg(0, std::ios::beg);
+  std::vector<uint8_t> bytes(static_cast<size_t>(size));
+  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
+    return Status::error(path + ": read failed");
+  return bytes;
+}
+
+Result<std::string> read_text_file(const std::string& path) {
+  auto bytes = read_file(path);
+  if (!bytes) return bytes.status();
+  return std::string(bytes->begin(), bytes->end());
+}
+
+std::string temporary_path_for(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+  return path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+}
+
+Status commit_temporary(const std::string& temporary, const std::string& path) {
+  std::error_code ec;
+  fs::rename(temporary, path, ec);
+  if (ec) {
+    fs::remove(temporary, ec);
+    return Status::error(path + ": cannot move the finished file into place");
+  }
+  return Status::ok();
+}
+
+Status write_file_atomically(const std::string& path, const void* data, size_t bytes) {
+  const std::string tmp = temporary_path_for(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return Status::error(path + ": cannot create (" + std::strerror(errno) + ")");
+    out.write(static_cast<const char*>(data), std::streamsize(bytes));
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      return Status::error(path + ": write failed (disk full?)");
+    }
+  }
+  return commit_temporary(tmp, path);
+}
+
+Status make_directories(const std::string& path) {
+  std::error_code ec;
+  if (path.empty()) return Status::ok();
+  fs::create_directories(path, ec);
+  if (ec && !fs::is_directory(path))
+    return Status::error(path + ": cannot create folder (" + ec.message() + ")");
+  return Status::ok();
+}
+
+std::string parent_path(const std::string& path) {
+  fs::path p = fs::path(path).parent_path();
+  return p.empty() ? std::string(".") : p.string();
+}
+
+std::string join_path(const std::string& base, const std::string& relative) {
+  fs::path r(relative);
+  if (r.is_absolute()) return relative;
+  return (fs::path(base) / r).lexically_normal().string();
+}
+
+}  // namespace machtex

@@ -1,0 +1,34 @@
+#pragma once
+// File helpers on the standard library alone. Outputs are written to a temporary name beside the
+// target and renamed into place, so an interrupted run never leaves a half-written file behind.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "runtime/status.h"
+
+namespace machtex {
+
+Result<std::vector<uint8_t>> read_file(const std::string& path);
+Result<std::string> read_text_file(const std::string& path);
+
+// A temporary path in the same folder as `path` (unique per process and call).
+std::string temporary_path_for(const std::string& path);
+// Renames `temporary` onto `path`; removes `temporary` on failure.
+Status commit_temporary(const std::string& temporary, const std::string& path);
+
+Status write_file_atomically(const std::string& path, const void* data, size_t bytes);
+inline Status write_file_atomically(const std::string& path, const std::string& text) {
+  return write_file_atomically(path, text.data(), text.size());
+}
+
+// Creates the folder and its parents; ok when it exists already.
+Status make_directories(const std::string& path);
+// The folder part of a path ("a/b/c.json" -> "a/b"; "c.json" -> ".").
+std::string parent_path(const std::string& path);
+// `relative` resolved against folder `base` unless it is absolute.
+std::string join_path(const std::string& base, const std::string& relative);
+
+}  // namespace machtex

@@ -1,0 +1,70 @@
+#include "runtime/image.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace machtex {
+
+float srgb_to_linear(float e) {
+  if (e <= 0.04045f) return e / 12.92f;
+  return std::pow((e + 0.055f) / 1.055f, 2.4f);
+}
+
+float linear_to_srgb(float l) {
+  if (l <= 0.0031308f) return 12.92f * l;
+  return 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
+}
+
+Image srgb_luma(const Image& linear) {
+  Image out(linear.width, linear.height, 1);
+  const size_t n = linear.pixel_count();
+  const int c = linear.channels;
+  for (size_t i = 0; i < n; ++i) {
+    const float* p = &linear.pixels[i * c];
+    auto enc = [](float v) { return linear_to_srgb(std::clamp(v, 0.f, 1.f)); };
+    out.pixels[i] = c >= 3 ? luma709(enc(p[0]), enc(p[1]), enc(p[2])) : enc(p[0]);
+  }
+  return out;
+}
+
+const float* srgb8_to_linear_table() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = srgb_to_linear(i / 255.f);
+    return t;
+  }();
+  return table.data();
+}
+
+namespace {
+// Decision thresholds between consecutive code values, in linear light: code k is chosen for
+// linear values in [threshold[k-1], threshold[k]). Exact rounding of linear_to_srgb(l) * 255.
+const std::array<float, 256>& srgb8_thresholds() {
+  static const std::array<float, 256> t = [] {
+    std::array<float, 256> th{};
+    for (int k = 0; k < 255; ++k) th[k] = srgb_to_linear((k + 0.5f) / 255.f);
+    th[255] = 2.f;
+    return th;
+  }();
+  return t;
+}
+}  // namespace
+
+uint8_t linear_to_srgb8(float l) {
+  if (!(l > 0.f)) return 0;  // also NaN
+  if (l >= 1.f) return 255;
+  const auto& th = srgb8_thresholds();
+  // Initial guess from a 4096-bin table, then correct by at most a step or two (no pow).
+  static const std::array<uint8_t, 4097> guess = [] {
+    std::array<uint8_t, 4097> g{};
+    for (int i = 0; i <= 4096; ++i) g[i] = uint8_t(std::lround(linear_to_srgb(i / 4096.f) * 255.f));
+    return g;
+  }();
+  int k = guess[int(l * 4096.f)];
+  while (k > 0 && l < th[k - 1]) --k;
+  while (k < 255 && l >= th[k]) ++k;
+  return uint8_t(k);
+}
+
+}  // namespace machtex

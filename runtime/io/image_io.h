@@ -1,0 +1,24 @@
+#pragma once
+// Image files through OpenImageIO, kept behind this header (no OIIO types outside).
+// Reading decodes to linear-light float (8/16-bit files are taken as sRGB-encoded unless their
+// metadata says linear; float formats are linear). Writing encodes sRGB for 8/16-bit formats and
+// writes linear floats for EXR. Writes go through a temporary file renamed into place.
+
+#include <string>
+
+#include "runtime/image.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+// channels: 0 = keep the file's (grey, RGB, RGBA), or 1, 3 or 4 to convert.
+Result<Image> read_image_linear(const std::string& path, int channels = 0);
+// Image size without decoding the pixels.
+Status read_image_size(const std::string& path, int* width, int* height);
+
+// Writes a linear-light image: PNG/JPEG/TIFF sRGB-encoded 8-bit, EXR as float.
+Status write_image_linear(const std::string& path, const Image& linear);
+// Writes values as they are (already encoded, or data such as masks), 8-bit, clamped to [0, 1].
+Status write_image_raw8(const std::string& path, const Image& values);
+
+}  // namespace machtex

@@ -1,0 +1,3 @@
+#include "runtime/playback.h"
+
+// Implementation pending (issue 2).

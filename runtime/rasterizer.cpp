@@ -1,0 +1,3 @@
+#include "runtime/rasterizer.h"
+
+// Implementation pending (issue 2).

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs every package machtex needs to build and test, from Debian 12's archive.
+set -euo pipefail
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libglm-dev libembree-dev libtbb-dev libeigen3-dev
+  libopenmesh-dev libosd-dev libopenvdb-dev libboost-iostreams-dev
+  libopenimageio-dev openimageio-tools
+  libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+as_root=()
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: need root or sudo to run apt-get" >&2; exit 1; }
+  as_root=(sudo)
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${as_root[@]}" apt-get update -qq
+"${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,8 @@
+# Google Benchmark programs: built by default, never run by CTest. Each speed claim measures its
+# baseline in the same run (raw Embree rays for the bake, memcpy bandwidth for the runtime).
+file(GLOB _bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
+foreach(_src IN LISTS _bench_sources)
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE machtex::bake benchmark::benchmark)
+endforeach()
