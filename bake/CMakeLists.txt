@@ -9,6 +9,8 @@ add_library(machtex_bake
   image_filters.cpp
   metrics.cpp
   photos.cpp
+  pipeline.cpp
+  proxy_io.cpp
   plot.cpp
   texel_size.cpp
 )

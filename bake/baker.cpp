@@ -1,1 +1,359 @@
-// Implementation pending (issue 2).
+// Visibility and sampling: the ray-bound stage of the bake (DESIGN.md data flow, bake/).
+
+#include "bake/baker.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include "runtime/sample_codec.h"
+
+namespace machtex {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+constexpr size_t kBlockTexels = 1024;  // fixed, so the output does not depend on thread count
+
+// A camera in the float form the hot loop uses.
+struct CameraF {
+  glm::mat3 R;  // world-to-camera
+  glm::vec3 t, center;
+  float fx, fy, cx, cy, skew;
+  float width, height, feather_px;
+  bool distorted;
+  Distortion distortion;
+
+  explicit CameraF(const Camera& c, float border_feather)
+      : R(glm::mat3(c.R)), t(glm::vec3(c.t)), center(glm::vec3(c.center())), fx(float(c.fx)),
+        fy(float(c.fy)), cx(float(c.cx)), cy(float(c.cy)), skew(float(c.skew)),
+        width(float(c.width)), height(float(c.height)),
+        feather_px(border_feather * float(std::min(c.width, c.height))),
+        distorted(!c.distortion.is_identity()), distortion(c.distortion) {}
+
+  // Frustum, photo and facing tests for surface point x with normal n. On success: the pixel,
+  // the border weight in (0, 1] and the unit direction and distance to the camera centre.
+  bool candidate(const glm::vec3& x, const glm::vec3& n, glm::vec2* pixel, float* weight,
+                 glm::vec3* dir, float* dist) const {
+    const glm::vec3 to_cam = center - x;
+    if (!(glm::dot(n, to_cam) > 0.f)) return false;
+    const glm::vec3 xc = R * x + t;
+    if (!(xc.z > 0.f)) return false;
+    float xn = xc.x / xc.z, yn = xc.y / xc.z;
+    if (distorted) {
+      const glm::dvec2 d = distortion.apply({xn, yn});
+      xn = float(d.x);
+      yn = float(d.y);
+    }
+    const float px = fx * xn + skew * yn + cx, py = fy * yn + cy;
+    const float border = std::min(std::min(px, width - px), std::min(py, height - py));
+    if (!(border > 0.f)) return false;
+    float w = 1.f;
+    if (feather_px > 0.f && border < feather_px) {
+      const float s = border / feather_px;
+      w = s * s * (3.f - 2.f * s);
+    }
+    if (!(w * 255.f >= 0.5f)) return false;  // would be stored as weight 0
+    *pixel = {px, py};
+    *weight = w;
+    *dist = glm::length(to_cam);
+    *dir = to_cam / *dist;
+    return true;
+  }
+};
+
+// Bilinear sample of t_n and t_m at continuous pixel coordinates (pixel centres at +0.5).
+inline void sample_bilinear(const SplitPhoto& p, glm::vec2 px, float out[6]) {
+  const float fx = px.x - 0.5f, fy = px.y - 0.5f;
+  const float x0f = std::floor(fx), y0f = std::floor(fy);
+  const float ax = fx - x0f, ay = fy - y0f;
+  const int x0 = std::clamp(int(x0f), 0, p.width - 1), x1 = std::clamp(int(x0f) + 1, 0, p.width - 1);
+  const int y0 = std::clamp(int(y0f), 0, p.height - 1), y1 = std::clamp(int(y0f) + 1, 0, p.height - 1);
+  const float* r0 = p.tn_tm.data() + size_t(y0) * p.width * 6;
+  const float* r1 = p.tn_tm.data() + size_t(y1) * p.width * 6;
+  const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay, w11 = ax * ay;
+  for (int c = 0; c < 6; ++c)
+    out[c] = w00 * r0[x0 * 6 + c] + w10 * r0[x1 * 6 + c] + w01 * r1[x0 * 6 + c] + w11 * r1[x1 * 6 + c];
+}
+
+}  // namespace
+
+Status validate(const BakeOptions& o) {
+  MACHTEX_RETURN_IF_ERROR(validate(o.split));
+  if (!(o.border_feather >= 0.f && o.border_feather <= 0.5f))
+    return Status::error("border feather must be in [0, 0.5] (a fraction of the photo's smaller side)");
+  if (!(o.ray_offset >= 0.f) || !std::isfinite(o.ray_offset))
+    return Status::error("ray offset must be a non-negative number of metres");
+  return Status::ok();
+}
+
+double default_ray_offset(const Mesh& proxy) {
+  const Bounds3 b = bounds(proxy);
+  return b.empty() ? 1e-4 : 1e-4 * double(glm::length(b.extent()));
+}
+
+SplitPhoto interleave(const SplitResult& s) {
+  SplitPhoto p;
+  p.width = s.t_n.width;
+  p.height = s.t_n.height;
+  p.tn_tm.resize(s.t_n.pixel_count() * 6);
+  const int ch = s.t_n.channels;
+  for (size_t i = 0; i < s.t_n.pixel_count(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const int src = std::min(c, ch - 1);
+      p.tn_tm[i * 6 + c] = s.t_n.pixels[i * ch + src];
+      p.tn_tm[i * 6 + 3 + c] = s.t_m.pixels[i * ch + src];
+    }
+  return p;
+}
+
+Result<std::vector<SplitPhoto>> split_photos(const std::vector<Image>& photos,
+                                             const SplitOptions& options, double* seconds) {
+  MACHTEX_RETURN_IF_ERROR(validate(options));
+  const auto t0 = Clock::now();
+  std::vector<SplitPhoto> out(photos.size());
+  std::vector<Status> status(photos.size());
+  tbb::parallel_for(size_t(0), photos.size(), [&](size_t i) {
+    auto split = frequency_split(photos[i], options);
+    if (!split) {
+      status[i] = split.status();
+      return;
+    }
+    out[i] = interleave(*split);
+  });
+  for (const Status& s : status)
+    if (!s) return s;
+  if (seconds) *seconds = seconds_since(t0);
+  return out;
+}
+
+Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
+                             const std::vector<Camera>& cameras,
+                             const std::vector<SplitPhoto>& photos, const BakeOptions& options,
+                             const ProgressFn& progress, BakeStats* stats) {
+  MACHTEX_RETURN_IF_ERROR(validate(options));
+  if (cameras.empty()) return Status::error("bake: no cameras");
+  if (cameras.size() > 65535) return Status::error("bake: more than 65535 cameras");
+  if (photos.size() != cameras.size()) return Status::error("bake: one photo per camera is needed");
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    MACHTEX_RETURN_IF_ERROR(validate(cameras[i]));
+    if (photos[i].width != cameras[i].width || photos[i].height != cameras[i].height)
+      return Status::error("bake: photo of camera '" + cameras[i].name + "' has the wrong size");
+  }
+  if (atlas.texels.empty()) return Status::error("bake: the atlas has no valid texels");
+
+  const auto t0 = Clock::now();
+  const float offset = float(options.ray_offset > 0 ? options.ray_offset : default_ray_offset(atlas.mesh));
+  std::vector<CameraF> cams;
+  cams.reserve(cameras.size());
+  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
+  const size_t ncam = cams.size();
+  const size_t ntex = atlas.texels.size();
+  const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
+  const bool srgb8 = options.encoding == SampleEncoding::srgb8;
+
+  struct BlockOut {
+    std::vector<uint32_t> counts;  // samples per texel
+    std::vector<Sample8> s8;
+    std::vector<SampleHalf> sh;
+    size_t rays = 0;
+  };
+  std::vector<BlockOut> blocks(nblocks);
+  std::atomic<size_t> done{0};
+  std::atomic<bool> cancelled{false};
+
+  tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+    if (cancelled.load(std::memory_order_relaxed)) return;
+    const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
+    const size_t n = end - begin;
+    // Per (texel, camera) slot: pixel and weight of a visible sample, weight 0 = not visible.
+    struct Slot {
+      glm::vec2 pixel;
+      float weight;
+    };
+    std::vector<Slot> slots(n * ncam, Slot{{0, 0}, 0.f});
+    BlockOut& out = blocks[b];
+
+    // Camera-major so that each 16-ray packet goes to one camera (coherent rays).
+    int valid[16];
+    glm::vec3 org[16], dir[16];
+    float tfar[16];
+    bool occluded[16];
+    size_t slot_of[16];
+    glm::vec2 pix[16];
+    float wgt[16];
+    for (size_t c = 0; c < ncam; ++c) {
+      int lanes = 0;
+      auto flush = [&] {
+        for (int i = lanes; i < 16; ++i) valid[i] = 0;
+        scene.occluded16(valid, org, dir, offset, tfar, occluded);
+        for (int i = 0; i < lanes; ++i)
+          if (!occluded[i]) slots[slot_of[i]] = Slot{pix[i], wgt[i]};
+        out.rays += size_t(lanes);
+        lanes = 0;
+      };
+      for (size_t k = 0; k < n; ++k) {
+        const TexelSample& ts = atlas.texels[begin + k];
+        float dist;
+        if (!cams[c].candidate(ts.position, ts.normal, &pix[lanes], &wgt[lanes], &dir[lanes], &dist))
+          continue;
+        valid[lanes] = 1;
+        org[lanes] = ts.position;
+        tfar[lanes] = dist - offset;
+        slot_of[lanes] = k * ncam + c;
+        if (++lanes == 16) flush();
+      }
+      if (lanes) flush();
+    }
+
+    // Texel-major output in ascending camera order.
+    out.counts.assign(n, 0);
+    float v[6];
+    for (size_t k = 0; k < n; ++k) {
+      for (size_t c = 0; c < ncam; ++c) {
+        const Slot& s = slots[k * ncam + c];
+        if (s.weight <= 0.f) continue;
+        sample_bilinear(photos[c], s.pixel, v);
+        if (srgb8) {
+          Sample8 q{};
+          q.camera = uint16_t(c);
+          encode_srgb8(v, v + 3, q.t_n, q.t_m);
+          q.weight = uint8_t(std::lround(s.weight * 255.f));
+          out.s8.push_back(q);
+        } else {
+          SampleHalf q{};
+          q.camera = uint16_t(c);
+          encode_half(v, v + 3, q.t_n, q.t_m);
+          q.weight = uint16_t(std::lround(s.weight * 65535.f));
+          out.sh.push_back(q);
+        }
+        ++out.counts[k];
+      }
+    }
+    const size_t finished = ++done;
+    if (progress && !progress("sampling", float(finished) / float(nblocks))) cancelled = true;
+  });
+  if (cancelled) return Status::error("bake: cancelled");
+
+  AssetData asset;
+  asset.atlas_width = uint32_t(atlas.width);
+  asset.atlas_height = uint32_t(atlas.height);
+  asset.texel_size = atlas.texel_size;
+  asset.encoding = options.encoding;
+  asset.cameras = cameras;
+  asset.positions = atlas.mesh.positions;
+  asset.uvs = atlas.mesh.uvs;
+  asset.indices = atlas.mesh.indices;
+  asset.texels.resize(ntex);
+  asset.sample_offsets.resize(ntex + 1);
+  size_t total = 0, rays = 0, unseen = 0;
+  for (const BlockOut& bo : blocks) {
+    total += srgb8 ? bo.s8.size() : bo.sh.size();
+    rays += bo.rays;
+  }
+  if (srgb8) asset.samples8.reserve(total);
+  else asset.samples_half.reserve(total);
+  uint64_t offset_acc = 0;
+  for (size_t b = 0; b < nblocks; ++b) {
+    const BlockOut& bo = blocks[b];
+    const size_t begin = b * kBlockTexels;
+    for (size_t k = 0; k < bo.counts.size(); ++k) {
+      const TexelSample& ts = atlas.texels[begin + k];
+      TexelRecord& r = asset.texels[begin + k];
+      r = TexelRecord{};
+      r.texel = ts.texel;
+      r.position[0] = ts.position.x;
+      r.position[1] = ts.position.y;
+      r.position[2] = ts.position.z;
+      encode_normal_oct(ts.normal, r.normal);
+      r.flags = bo.counts[k] == 0 ? kTexelUnseen : 0;
+      unseen += bo.counts[k] == 0;
+      asset.sample_offsets[begin + k] = offset_acc;
+      offset_acc += bo.counts[k];
+    }
+    if (srgb8) asset.samples8.insert(asset.samples8.end(), bo.s8.begin(), bo.s8.end());
+    else asset.samples_half.insert(asset.samples_half.end(), bo.sh.begin(), bo.sh.end());
+  }
+  asset.sample_offsets[ntex] = offset_acc;
+  if (offset_acc == 0)
+    return Status::error("bake: no camera sees any of the proxy (check the cameras and the proxy's position and facing)");
+
+  if (stats) {
+    stats->sampling_seconds = seconds_since(t0);
+    stats->rays = rays;
+    stats->visible_samples = offset_acc;
+    stats->texels = ntex;
+    stats->unseen_texels = unseen;
+    stats->ray_offset = offset;
+  }
+  return asset;
+}
+
+OcclusionRays collect_occlusion_rays(const Atlas& atlas, const std::vector<Camera>& cameras,
+                                     const RayScene& scene, const BakeOptions& options,
+                                     size_t max_rays) {
+  OcclusionRays rays;
+  const float offset = float(options.ray_offset > 0 ? options.ray_offset : default_ray_offset(atlas.mesh));
+  rays.t_near = offset;
+  std::vector<CameraF> cams;
+  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
+  // Same order as the bake: per block of texels, camera-major.
+  for (size_t begin = 0; begin < atlas.texels.size() && rays.origin.size() < max_rays; begin += kBlockTexels) {
+    const size_t end = std::min(atlas.texels.size(), begin + kBlockTexels);
+    for (const CameraF& cam : cams)
+      for (size_t k = begin; k < end && rays.origin.size() < max_rays; ++k) {
+        const TexelSample& ts = atlas.texels[k];
+        glm::vec2 pixel;
+        float w, dist;
+        glm::vec3 dir;
+        if (!cam.candidate(ts.position, ts.normal, &pixel, &w, &dir, &dist)) continue;
+        rays.origin.push_back(ts.position);
+        rays.direction.push_back(dir);
+        rays.t_far.push_back(dist - offset);
+      }
+  }
+  return rays;
+}
+
+double raw_occlusion_rays_per_second(const RayScene& scene, const OcclusionRays& rays, bool packets) {
+  const size_t n = rays.origin.size();
+  if (n == 0) return 0;
+  std::atomic<size_t> blocked{0};
+  const auto t0 = Clock::now();
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    size_t local = 0;
+    if (!packets) {
+      for (size_t i = r.begin(); i < r.end(); ++i)
+        local += scene.occluded(rays.origin[i], rays.direction[i], rays.t_near, rays.t_far[i]);
+    } else {
+      int valid[16];
+      bool out[16];
+      for (size_t i = r.begin(); i < r.end(); i += 16) {
+        const int lanes = int(std::min<size_t>(16, r.end() - i));
+        for (int l = 0; l < 16; ++l) valid[l] = l < lanes;
+        // Packets read 16 entries; the tail beyond `lanes` is masked off but must be readable.
+        glm::vec3 o[16], d[16];
+        float tf[16];
+        for (int l = 0; l < lanes; ++l) {
+          o[l] = rays.origin[i + l];
+          d[l] = rays.direction[i + l];
+          tf[l] = rays.t_far[i + l];
+        }
+        scene.occluded16(valid, o, d, rays.t_near, tf, out);
+        for (int l = 0; l < lanes; ++l) local += out[l];
+      }
+    }
+    blocked += local;
+  });
+  const double s = seconds_since(t0);
+  return s > 0 ? double(n) / s : 0;
+}
+
+}  // namespace machtex

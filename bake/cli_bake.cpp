@@ -1,10 +1,110 @@
+// machtex bake --proxy MESH --cameras CAMERAS.json --out ASSET.mtex [--texel-size S] ...
+
+#include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
 #include "bake/cli.h"
+#include "bake/photos.h"
+#include "bake/pipeline.h"
+#include "bake/proxy_io.h"
+#include "runtime/file_util.h"
+#include "runtime/io/camera_json.h"
 
 namespace machtex::cli {
 
+namespace {
+
+struct BakeArgs {
+  std::string proxy, cameras, out, json;
+  float texel_size = 0;
+  std::string uv = "auto";
+  std::string encoding = "srgb8";
+  PipelineOptions options;
+};
+
+nlohmann::json report_json(const PipelineReport& r, const AssetData& a, size_t bytes) {
+  nlohmann::json j;
+  j["texel_size"] = r.texel_size;
+  j["texel_size_derived"] = r.texel_size_derived;
+  j["atlas"] = {{"width", r.atlas_width}, {"height", r.atlas_height}, {"valid_texels", r.valid_texels},
+                {"generated_uvs", r.generated_uvs}, {"unseen_texels", r.stats.unseen_texels}};
+  j["cameras"] = a.cameras.size();
+  j["visible_samples"] = r.stats.visible_samples;
+  j["rays"] = r.stats.rays;
+  j["split_seconds"] = r.stats.split_seconds;
+  j["sampling_seconds"] = r.stats.sampling_seconds;
+  j["rays_per_second"] = r.stats.sampling_seconds > 0 ? r.stats.rays / r.stats.sampling_seconds : 0.0;
+  j["seconds"] = r.total_seconds;
+  j["asset_bytes"] = bytes;
+  j["encoding"] = to_string(a.encoding);
+  return j;
+}
+
+int run_bake(const BakeArgs& args) {
+  const std::string cmd = "bake";
+  PipelineOptions options = args.options;
+  options.texel_size = args.texel_size;
+  if (!parse_uv_policy(args.uv, &options.atlas.uv))
+    return report_error(cmd, "--uv must be auto, keep or generate, not '" + args.uv + "'");
+  if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
+  else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
+  else return report_error(cmd, "--encoding must be srgb8 or half, not '" + args.encoding + "'");
+
+  auto cameras = read_camera_json(args.cameras);
+  if (!cameras) return report_error(cmd, cameras.message());
+  auto proxy = load_proxy(args.proxy);
+  if (!proxy) return report_error(cmd, proxy.message());
+  auto photos = load_photos(cameras->cameras);
+  if (!photos) return report_error(cmd, photos.message());
+
+  PipelineReport rep;
+  auto asset = bake_pipeline(*proxy, cameras->cameras, *photos, options, terminal_progress(), &rep);
+  if (!asset) return report_error(cmd, asset.message());
+  auto bytes = serialize_asset(*asset);
+  if (!bytes) return report_error(cmd, args.out + ": " + bytes.message());
+  Status s = write_file_atomically(args.out, bytes->data(), bytes->size());
+  if (!s) return report_error(cmd, s.message());
+
+  const double rays_per_s = rep.stats.sampling_seconds > 0 ? rep.stats.rays / rep.stats.sampling_seconds : 0;
+  std::printf("baked %s: atlas %dx%d, %zu valid texels (%zu unseen), %zu cameras, %zu samples, %.1f MB\n",
+              args.out.c_str(), rep.atlas_width, rep.atlas_height, rep.valid_texels, rep.stats.unseen_texels,
+              asset->cameras.size(), rep.stats.visible_samples, bytes->size() / 1e6);
+  std::printf("  texel size %.4g m (%s)%s; split %.2f s, sampling %.2f s (%.1f M rays/s), total %.2f s\n",
+              rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
+              rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs", rep.stats.split_seconds,
+              rep.stats.sampling_seconds, rays_per_s / 1e6, rep.total_seconds);
+  if (!args.json.empty()) {
+    Status js = write_file_atomically(args.json, report_json(rep, *asset, bytes->size()).dump(2) + "\n");
+    if (!js) return report_error(cmd, js.message());
+  }
+  return 0;
+}
+
+}  // namespace
+
 void add_bake_command(CLI::App& app, Context& ctx) {
-  auto* cmd = app.add_subcommand("bake", "(not implemented yet)");
-  cmd->callback([&ctx] { ctx.exit_code = report_error("bake", "not implemented yet"); });
+  auto args = std::make_shared<BakeArgs>();
+  auto* cmd = app.add_subcommand("bake", "bake photographs into a .mtex asset over a proxy mesh");
+  cmd->add_option("--proxy", args->proxy, "proxy mesh (.obj)")->required();
+  cmd->add_option("--cameras", args->cameras, "camera file (project JSON)")->required();
+  cmd->add_option("--out", args->out, "output asset (.mtex)")->required();
+  cmd->add_option("--texel-size", args->texel_size, "metres per texel (default: derived from the photos)");
+  cmd->add_option("--uv", args->uv, "auto | keep | generate: the mesh's UVs or a generated atlas")->capture_default_str();
+  cmd->add_option("--encoding", args->encoding, "sample encoding: srgb8 (10 B/sample) or half (16 B/sample)")->capture_default_str();
+  SplitOptions& so = args->options.bake.split;
+  cmd->add_option("--sigma-e", so.sigma_e, "Marr-Hildreth scale, pixels")->capture_default_str();
+  cmd->add_option("--edge-threshold", so.edge_threshold, "zero-crossing slope threshold")->capture_default_str();
+  cmd->add_option("--sigma-g", so.sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
+  cmd->add_option("--region", so.region_radius, "edge region radius, pixels (0 = 2.5 sigma-g)")->capture_default_str();
+  cmd->add_option("--feather", so.feather, "region feather, pixels (0 = sigma-g)")->capture_default_str();
+  cmd->add_option("--border-feather", args->options.bake.border_feather,
+                  "photo border fade, fraction of the smaller side")->capture_default_str();
+  cmd->add_option("--ray-offset", args->options.bake.ray_offset,
+                  "occlusion ray offset, metres (0 = 1e-4 of the proxy's diagonal)")->capture_default_str();
+  cmd->add_option("--json", args->json, "also write the bake summary as JSON");
+  cmd->callback([&ctx, args] { ctx.exit_code = run_bake(*args); });
 }
 
 }  // namespace machtex::cli

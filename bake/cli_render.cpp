@@ -1,10 +1,87 @@
+// machtex render ASSET --cameras CAMERAS.json [--camera NAME] --mode MODE --out DIR
+// Renders views one by one with no state between them (render_single_view).
+
+#include <chrono>
+#include <cstdio>
+
 #include "bake/cli.h"
+#include "runtime/file_util.h"
+#include "runtime/io/camera_json.h"
+#include "runtime/io/image_io.h"
+#include "runtime/playback.h"
 
 namespace machtex::cli {
 
+namespace {
+
+struct RenderArgs {
+  std::string asset, cameras, camera, out;
+  std::string mode = "fdi", weights = "ulr";
+  int k = 2;
+  float fdi_width = 0.3f;
+};
+
+// Coverage mask as a grey image (1 = covered).
+Image mask_image(const std::vector<uint8_t>& mask, int w, int h) {
+  Image img(w, h, 1);
+  for (size_t i = 0; i < mask.size(); ++i) img.pixels[i] = mask[i] ? 1.f : 0.f;
+  return img;
+}
+
+int run_render(const RenderArgs& args) {
+  const std::string cmd = "render";
+  PlaybackOptions options;
+  if (!parse_blend_mode(args.mode, &options.blend.mode))
+    return report_error(cmd, "--mode must be nearest, linear or fdi, not '" + args.mode + "'");
+  if (!parse_weighting(args.weights, &options.blend.weighting))
+    return report_error(cmd, "--weights must be ulr or angular, not '" + args.weights + "'");
+  if (args.k < 1) return report_error(cmd, "--k must be at least 1");
+  if (!(args.fdi_width >= 0)) return report_error(cmd, "--fdi-width must be >= 0");
+  options.blend.k = args.k;
+  options.blend.fdi_width = args.fdi_width;
+
+  auto asset = Asset::read(args.asset);
+  if (!asset) return report_error(cmd, asset.message());
+  auto cams = read_camera_json(args.cameras);
+  if (!cams) return report_error(cmd, cams.message());
+  std::vector<Camera> views = cams->cameras;
+  if (!args.camera.empty()) {
+    const int i = find_camera(views, args.camera);
+    if (i < 0) return report_error(cmd, args.cameras + ": no camera named '" + args.camera + "'");
+    views = {views[size_t(i)]};
+  }
+  Status s = make_directories(args.out);
+  if (!s) return report_error(cmd, s.message());
+  double seconds = 0;
+  for (const Camera& view : views) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Frame frame = render_single_view(asset->view(), view, options);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    s = write_image_linear(join_path(args.out, view.name + ".png"), frame.color);
+    if (s) s = write_image_raw8(join_path(args.out, view.name + "_coverage.png"),
+                                mask_image(frame.coverage, frame.width, frame.height));
+    if (!s) return report_error(cmd, s.message());
+  }
+  std::printf("rendered %zu view(s) with %s (%s weights, k = %d, fdi width %.3g) into %s, %.1f ms/view\n",
+              views.size(), args.mode.c_str(), args.weights.c_str(), args.k, args.fdi_width,
+              args.out.c_str(), 1e3 * seconds / double(views.size()));
+  return 0;
+}
+
+}  // namespace
+
 void add_render_command(CLI::App& app, Context& ctx) {
-  auto* cmd = app.add_subcommand("render", "(not implemented yet)");
-  cmd->callback([&ctx] { ctx.exit_code = report_error("render", "not implemented yet"); });
+  auto args = std::make_shared<RenderArgs>();
+  auto* cmd = app.add_subcommand("render", "render views of an asset one by one (no state between views)");
+  cmd->add_option("asset", args->asset, "the .mtex asset")->required();
+  cmd->add_option("--cameras", args->cameras, "camera file (project JSON)")->required();
+  cmd->add_option("--camera", args->camera, "render only the camera with this name");
+  cmd->add_option("--mode", args->mode, "nearest | linear | fdi")->capture_default_str();
+  cmd->add_option("--weights", args->weights, "ulr | angular")->capture_default_str();
+  cmd->add_option("--k", args->k, "cameras blended per texel")->capture_default_str();
+  cmd->add_option("--fdi-width", args->fdi_width, "fdi transition width W (normalised weight)")->capture_default_str();
+  cmd->add_option("--out", args->out, "output folder")->required();
+  cmd->callback([&ctx, args] { ctx.exit_code = run_render(*args); });
 }
 
 }  // namespace machtex::cli

@@ -1,0 +1,86 @@
+#pragma once
+// The bake: for every valid atlas texel and every camera, visibility (inside the frustum and the
+// photo, front-facing, unoccluded by the proxy) and the projected t_n / t_m samples, into the
+// .mtex asset's per-texel tables (runtime/asset.h).
+//
+// Visibility of texel x (normal n) in camera C: the projection lies inside the photo; n faces C
+// (dot(n, C - x) > 0); and an occlusion ray from x towards C's centre, over the open interval
+// (ray_offset, |C - x| - ray_offset), hits nothing in the proxy's ray scene. The offset keeps the
+// ray from hitting the texel's own triangle; it defaults to 1e-4 of the proxy's bounding-box
+// diagonal (1.4 mm on the 12 m x 8 m façade).
+//
+// Weight (the paper's alpha projector): a sample's weight falls smoothly from 1 to 0 over the
+// last `border_feather` of the photo towards its border (smoothstep of the distance to the
+// nearest border over border_feather * min(width, height) pixels), so a camera's contribution
+// fades out instead of ending in a seam where its frustum ends.
+
+#include <cstddef>
+#include <vector>
+
+#include "atlas/atlas.h"
+#include "bake/frequency_split.h"
+#include "geometry/ray_scene.h"
+#include "runtime/asset.h"
+#include "runtime/camera.h"
+#include "runtime/image.h"
+#include "runtime/progress.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+struct BakeOptions {
+  SplitOptions split;                 // the frequency split of every photo
+  float border_feather = 0.05f;       // fraction of min(width, height); 0 = hard border
+  float ray_offset = 0;               // metres; 0 = 1e-4 * proxy bounding-box diagonal
+  SampleEncoding encoding = SampleEncoding::srgb8;
+};
+Status validate(const BakeOptions& options);
+
+// The photo after the frequency split, interleaved for sampling: t_n rgb, t_m rgb per pixel.
+struct SplitPhoto {
+  int width = 0;
+  int height = 0;
+  std::vector<float> tn_tm;  // width * height * 6, linear light
+};
+SplitPhoto interleave(const SplitResult& split);
+
+struct BakeStats {
+  double split_seconds = 0;      // frequency split of all photos
+  double sampling_seconds = 0;   // visibility + sampling (the ray-bound stage)
+  size_t rays = 0;               // occlusion rays cast
+  size_t visible_samples = 0;    // (texel, camera) samples stored
+  size_t texels = 0;             // valid texels
+  size_t unseen_texels = 0;      // valid texels no camera sees
+  double ray_offset = 0;         // metres, as used
+};
+
+// Splits the photos (in parallel) with options.split.
+Result<std::vector<SplitPhoto>> split_photos(const std::vector<Image>& photos,
+                                             const SplitOptions& options, double* seconds = nullptr);
+
+// Bakes the asset. `photos[i]` belongs to `cameras[i]` and has its size. Deterministic: the same
+// inputs give the same AssetData (and file bytes) for any thread count.
+Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& proxy_scene,
+                             const std::vector<Camera>& cameras,
+                             const std::vector<SplitPhoto>& photos, const BakeOptions& options,
+                             const ProgressFn& progress = {}, BakeStats* stats = nullptr);
+
+// The bake's (texel, camera) occlusion rays, for measuring raw Embree throughput on exactly the
+// rays the bake casts: one per texel and camera that passes the frustum, photo and facing tests.
+struct OcclusionRays {
+  std::vector<glm::vec3> origin;
+  std::vector<glm::vec3> direction;  // unit
+  std::vector<float> t_far;
+  float t_near = 0;
+};
+OcclusionRays collect_occlusion_rays(const Atlas& atlas, const std::vector<Camera>& cameras,
+                                     const RayScene& proxy_scene, const BakeOptions& options,
+                                     size_t max_rays);
+// Casts the rays with nothing else to do (rtcOccluded1 per ray, or 16-wide packets), in
+// parallel; returns rays per second.
+double raw_occlusion_rays_per_second(const RayScene& scene, const OcclusionRays& rays, bool packets);
+
+// Proxy bounding-box diagonal times 1e-4, the default ray offset.
+double default_ray_offset(const Mesh& proxy);
+
+}  // namespace machtex
