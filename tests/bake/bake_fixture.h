@@ -1,0 +1,62 @@
+#pragma once
+// A tiny scene built in code for the bake tests: a textured plane in y = 0 facing -y, cameras
+// in front of it, and "photographs" ray-cast from the same plane (so they agree with the proxy).
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "geometry/mesh.h"
+#include "runtime/camera.h"
+#include "runtime/image.h"
+
+namespace machtex::test {
+
+// Plane x in [x0, x0 + w], z in [0, h], uv (0,0) at the top-left.
+inline Mesh textured_plane(float x0, float w, float h) {
+  Mesh m;
+  m.positions = {{x0, 0, h}, {x0 + w, 0, h}, {x0 + w, 0, 0}, {x0, 0, 0}};
+  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  m.indices = {0, 3, 2, 0, 2, 1};
+  return m;
+}
+
+// Linear-light albedo of the painted plane at (x, z): soft stripes plus a sharp-edged square.
+inline glm::vec3 plane_pattern(float x, float z) {
+  const float stripes = 0.5f + 0.3f * std::sin(2.f * x) * std::cos(1.3f * z);
+  const bool square = x > 0.5f && x < 1.5f && z > 1.0f && z < 2.0f;
+  return square ? glm::vec3(0.9f, 0.2f, 0.1f) : glm::vec3(stripes, 0.6f * stripes, 0.3f);
+}
+
+// The plane seen by `cam`, 2x2 supersampled; background (no hit) is black.
+inline Image photograph_plane(const Camera& cam, float x0, float w, float h) {
+  Image img(cam.width, cam.height, 3);
+  const glm::dvec3 c = cam.center();
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      glm::vec3 acc(0);
+      for (int s = 0; s < 4; ++s) {
+        const glm::dvec3 d = cam.pixel_ray({x + 0.25 + 0.5 * (s & 1), y + 0.25 + 0.5 * (s >> 1)});
+        if (!(d.y > 0)) continue;
+        const double t = -c.y / d.y;
+        const glm::dvec3 p = c + t * d;
+        if (p.x < x0 || p.x > x0 + w || p.z < 0 || p.z > h) continue;
+        acc += plane_pattern(float(p.x), float(p.z));
+      }
+      img.set_rgb(x, y, acc / 4.f);
+    }
+  return img;
+}
+
+inline std::vector<Camera> plane_cameras(int count, int width = 160, int height = 120) {
+  std::vector<Camera> cams;
+  for (int i = 0; i < count; ++i) {
+    const double az = (count == 1 ? 0.0 : -0.5 + 1.0 * i / (count - 1));
+    const glm::dvec3 eye(1.0 + 5.0 * std::sin(az), -5.0 * std::cos(az), 1.6);
+    cams.push_back(look_at_camera("cam_" + std::to_string(i), width, height, 50.0, eye,
+                                  glm::dvec3(1.0, 0.0, 1.5), glm::dvec3(0, 0, 1)));
+  }
+  return cams;
+}
+
+}  // namespace machtex::test

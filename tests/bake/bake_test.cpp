@@ -1,0 +1,230 @@
+#include <gtest/gtest.h>
+
+#include <tbb/global_control.h>
+
+#include "atlas/atlas.h"
+#include "bake/baker.h"
+#include "bake/bake_fixture.h"
+#include "bake/texel_size.h"
+#include "geometry/ray_scene.h"
+#include "runtime/sample_codec.h"
+
+namespace machtex {
+namespace {
+
+// Photos with t_n = the photo and t_m = 0: sampling tests do not depend on the split.
+SplitPhoto unsplit(const Image& photo) {
+  SplitResult s;
+  s.t_n = photo;
+  s.t_m = Image(photo.width, photo.height, photo.channels, 0.f);
+  return interleave(s);
+}
+
+struct Scene {
+  Mesh proxy = test::textured_plane(-1.f, 4.f, 3.f);
+  std::vector<Camera> cameras = test::plane_cameras(3);
+  std::vector<SplitPhoto> photos;
+  Atlas atlas;
+  std::optional<RayScene> rays;
+  Scene() {
+    for (const Camera& c : cameras) photos.push_back(unsplit(test::photograph_plane(c, -1.f, 4.f, 3.f)));
+    AtlasOptions o;
+    o.texel_size = 0.05f;
+    atlas = *build_atlas(proxy, o);
+    rays.emplace(std::move(*RayScene::build(proxy)));
+  }
+};
+
+TEST(Bake, SamplesReproduceThePhotographedPattern) {
+  Scene s;
+  BakeStats stats;
+  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
+  ASSERT_TRUE(asset) << asset.message();
+  EXPECT_EQ(asset->texels.size(), s.atlas.texels.size());
+  EXPECT_GT(stats.visible_samples, asset->texels.size());  // most texels are seen more than once
+  EXPECT_EQ(stats.visible_samples, asset->samples8.size());
+  ASSERT_TRUE(validate_asset_data(*asset)) << validate_asset_data(*asset).message();
+  // Away from the sharp square, samples match the painted pattern at the texel's position.
+  double worst = 0;
+  size_t checked = 0;
+  for (size_t k = 0; k < asset->texels.size(); ++k) {
+    const TexelRecord& r = asset->texels[k];
+    const float x = r.position[0], z = r.position[2];
+    if (x > 0.3f && x < 1.7f && z > 0.8f && z < 2.2f) continue;
+    // The photos' edge pixels mix the plane with the black background.
+    if (x < -0.85f || x > 2.85f || z < 0.15f || z > 2.85f) continue;
+    for (uint64_t i = asset->sample_offsets[k]; i < asset->sample_offsets[k + 1]; ++i) {
+      glm::vec3 tn, tm;
+      decode_srgb8(asset->samples8[i], &tn, &tm);
+      const glm::vec3 expect = test::plane_pattern(x, z);
+      worst = std::max(worst, double(glm::length(tn + tm - expect)));
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 1000u);
+  EXPECT_LT(worst, 0.03);
+}
+
+TEST(Bake, TexelsOutsideEveryPhotoAreFlaggedUnseen) {
+  Scene s;
+  s.proxy = test::textured_plane(-30.f, 60.f, 3.f);  // far wider than the views
+  AtlasOptions o;
+  o.texel_size = 0.1f;
+  s.atlas = *build_atlas(s.proxy, o);
+  s.rays.emplace(std::move(*RayScene::build(s.proxy)));
+  BakeStats stats;
+  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
+  ASSERT_TRUE(asset) << asset.message();
+  EXPECT_GT(stats.unseen_texels, 0u);
+  for (size_t k = 0; k < asset->texels.size(); ++k) {
+    const bool unseen = asset->texels[k].flags & kTexelUnseen;
+    EXPECT_EQ(unseen, asset->sample_offsets[k] == asset->sample_offsets[k + 1]);
+    if (std::abs(asset->texels[k].position[0]) > 25.f) EXPECT_TRUE(unseen);
+  }
+}
+
+TEST(Bake, OccludedAndBackFacingCamerasAreLeftOut) {
+  Scene s;
+  // A blocker square 1 m in front of the plane, covering x in [0, 1], z in [1, 2].
+  Mesh proxy = s.proxy;
+  Mesh blocker = test::textured_plane(0.f, 1.f, 1.f);
+  for (auto& p : blocker.positions) { p.y = -1.f; p.z += 1.f; }
+  append(&proxy, blocker);
+  auto rays = RayScene::build(proxy);
+  ASSERT_TRUE(rays);
+  // A camera behind the wall, looking at its back: never visible (back-facing).
+  std::vector<Camera> cams = s.cameras;
+  cams.push_back(look_at_camera("behind", 160, 120, 50.0, {1, 5, 1.6}, {1, 0, 1.5}, {0, 0, 1}));
+  std::vector<SplitPhoto> photos = s.photos;
+  photos.push_back(s.photos[0]);
+  auto asset = bake_asset(s.atlas, *rays, cams, photos, BakeOptions{}, {});
+  ASSERT_TRUE(asset) << asset.message();
+  const glm::dvec3 c1 = cams[1].center();  // the middle camera, looking straight at x = 1
+  size_t shadowed = 0;
+  for (size_t k = 0; k < asset->texels.size(); ++k) {
+    const glm::vec3 x(asset->texels[k].position[0], asset->texels[k].position[1], asset->texels[k].position[2]);
+    // Does the segment texel -> camera 1 pass through the blocker (y = -1)?
+    const double t = (-1.0 - x.y) / (c1.y - x.y);
+    const glm::dvec3 p = glm::dvec3(x) + t * (c1 - glm::dvec3(x));
+    const bool blocked = p.x > 0.02 && p.x < 0.98 && p.z > 1.02 && p.z < 1.98;
+    bool has1 = false;
+    for (uint64_t i = asset->sample_offsets[k]; i < asset->sample_offsets[k + 1]; ++i) {
+      EXPECT_NE(asset->samples8[i].camera, 3) << "a back-facing camera was sampled";
+      has1 |= asset->samples8[i].camera == 1;
+    }
+    if (blocked) {
+      EXPECT_FALSE(has1);
+      ++shadowed;
+    }
+  }
+  EXPECT_GT(shadowed, 50u);
+}
+
+TEST(Bake, BorderWeightsFeatherTowardsThePhotoBorder) {
+  Scene s;
+  s.proxy = test::textured_plane(-30.f, 60.f, 3.f);
+  AtlasOptions o;
+  o.texel_size = 0.05f;
+  s.atlas = *build_atlas(s.proxy, o);
+  s.rays.emplace(std::move(*RayScene::build(s.proxy)));
+  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
+  ASSERT_TRUE(asset);
+  int min_w = 255, max_w = 0;
+  for (const Sample8& q : asset->samples8) {
+    min_w = std::min<int>(min_w, q.weight);
+    max_w = std::max<int>(max_w, q.weight);
+  }
+  EXPECT_EQ(max_w, 255);
+  EXPECT_LT(min_w, 64);
+  EXPECT_GT(min_w, 0);  // a weight that would round to 0 is not stored
+}
+
+TEST(Bake, TheAssetIsByteIdenticalForAnyThreadCount) {
+  Scene s;
+  std::vector<std::vector<uint8_t>> files;
+  for (int threads : {1, 2, 3}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
+    ASSERT_TRUE(asset);
+    auto bytes = serialize_asset(*asset);
+    ASSERT_TRUE(bytes);
+    files.push_back(std::move(*bytes));
+  }
+  EXPECT_EQ(files[0], files[1]);
+  EXPECT_EQ(files[0], files[2]);
+}
+
+TEST(Bake, HalfEncodingKeepsLinearValues) {
+  Scene s;
+  BakeOptions o;
+  o.encoding = SampleEncoding::half;
+  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, o, {});
+  ASSERT_TRUE(asset) << asset.message();
+  EXPECT_TRUE(asset->samples8.empty());
+  EXPECT_FALSE(asset->samples_half.empty());
+  EXPECT_TRUE(validate_asset_data(*asset));
+}
+
+TEST(Bake, ErrorsForUnusableInput) {
+  Scene s;
+  // Cameras that look away from the proxy.
+  std::vector<Camera> away;
+  for (const Camera& c : s.cameras) {
+    away.push_back(look_at_camera(c.name, c.width, c.height, 50.0, c.center(), c.center() + glm::dvec3(0, -1, 0), {0, 0, 1}));
+  }
+  auto none = bake_asset(s.atlas, *s.rays, away, s.photos, BakeOptions{}, {});
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.message().find("no camera sees"), std::string::npos) << none.message();
+  // A photo of the wrong size.
+  std::vector<SplitPhoto> photos = s.photos;
+  photos[1].width /= 2;
+  EXPECT_FALSE(bake_asset(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {}));
+  // Mismatched counts.
+  photos.pop_back();
+  EXPECT_FALSE(bake_asset(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {}));
+  BakeOptions bad;
+  bad.border_feather = -1;
+  EXPECT_FALSE(bake_asset(s.atlas, *s.rays, s.cameras, s.photos, bad, {}));
+}
+
+TEST(Bake, CancellingThroughProgressStopsWithAnError) {
+  Scene s;
+  auto r = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{},
+                      [](const char*, float) { return false; });
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.message().find("cancelled"), std::string::npos);
+}
+
+TEST(TexelSize, IsTheFinestFootprintOfTheCamerasThatSeeThePoint) {
+  Mesh proxy = test::textured_plane(-1.f, 4.f, 3.f);
+  auto rays = RayScene::build(proxy);
+  ASSERT_TRUE(rays);
+  // One camera straight in front at 5 m: footprint = 5 / f.
+  Camera c = look_at_camera("c", 400, 300, 60.0, {1, -5, 1.5}, {1, 0, 1.5}, {0, 0, 1});
+  auto t = derive_texel_size(proxy, *rays, {c});
+  ASSERT_TRUE(t) << t.message();
+  // Points off-centre are further away and more oblique: the median is a little above 5/f.
+  EXPECT_GT(*t, 5.0 / c.fx * 0.99);
+  EXPECT_LT(*t, 5.0 / c.fx * 1.15);
+  // A second, closer camera halves it where it sees the wall.
+  Camera near = look_at_camera("n", 400, 300, 90.0, {1, -2.5, 1.5}, {1, 0, 1.5}, {0, 0, 1});
+  auto t2 = derive_texel_size(proxy, *rays, {c, near});
+  ASSERT_TRUE(t2);
+  EXPECT_LT(*t2, *t);
+  // No camera sees the proxy: an error.
+  Camera away = look_at_camera("a", 400, 300, 60.0, {1, -5, 1.5}, {1, -10, 1.5}, {0, 0, 1});
+  EXPECT_FALSE(derive_texel_size(proxy, *rays, {away}));
+}
+
+TEST(RawRays, CollectsTheBakesRaysAndMeasuresThroughput) {
+  Scene s;
+  BakeStats stats;
+  ASSERT_TRUE(bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats));
+  OcclusionRays rays = collect_occlusion_rays(s.atlas, s.cameras, *s.rays, BakeOptions{}, size_t(1) << 30);
+  EXPECT_EQ(rays.origin.size(), stats.rays);
+  EXPECT_GT(raw_occlusion_rays_per_second(*s.rays, rays, false), 0.0);
+  EXPECT_GT(raw_occlusion_rays_per_second(*s.rays, rays, true), 0.0);
+}
+
+}  // namespace
+}  // namespace machtex

@@ -1,0 +1,202 @@
+// The bake and render commands end to end on a tiny on-disk capture, and every bad input the
+// issue lists: one line on stderr naming the file and the problem, a non-zero exit, no output.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <cstring>
+#include <fstream>
+
+#include "bake/bake_fixture.h"
+#include "common/test_util.h"
+#include "geometry/obj_io.h"
+#include "runtime/asset.h"
+#include "runtime/file_util.h"
+#include "runtime/io/camera_json.h"
+#include "runtime/io/image_io.h"
+
+namespace machtex {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Fixture {
+  std::string dir, cameras, proxy;
+  std::vector<Camera> cams;
+};
+
+Fixture make_capture() {
+  Fixture f;
+  f.dir = test::scratch_dir();
+  f.cams = test::plane_cameras(3, 96, 72);
+  fs::create_directories(f.dir + "/photos");
+  for (Camera& c : f.cams) {
+    c.image = f.dir + "/photos/" + c.name + ".png";
+    EXPECT_TRUE(write_image_linear(c.image, test::photograph_plane(c, -1.f, 4.f, 3.f)));
+  }
+  f.cameras = f.dir + "/cameras.json";
+  EXPECT_TRUE(write_camera_json(f.cameras, f.cams));
+  f.proxy = f.dir + "/proxy.obj";
+  EXPECT_TRUE(write_obj(f.proxy, test::textured_plane(-1.f, 4.f, 3.f)));
+  return f;
+}
+
+int line_count(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
+
+std::string bake_cmd(const Fixture& f, const std::string& proxy, const std::string& cameras, const std::string& out) {
+  return std::string(MACHTEX_TOOL) + " bake --proxy " + proxy + " --cameras " + cameras + " --out " + out;
+}
+
+// A bad input: exit code non-zero, one line on stderr containing `needle`, no output file.
+void expect_clean_failure(const test::CommandResult& r, const std::string& needle, const std::string& out) {
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
+  EXPECT_FALSE(fs::exists(out)) << out << " was left behind";
+  // No temporary files either.
+  for (const auto& e : fs::directory_iterator(fs::path(out).parent_path()))
+    EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST(BakeCommand, BakesAValidAssetAndRendersIt) {
+  Fixture f = make_capture();
+  const std::string out = f.dir + "/plane.mtex";
+  auto r = test::run_command(bake_cmd(f, f.proxy, f.cameras, out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("baked"), std::string::npos);
+  auto asset = Asset::read(out);
+  ASSERT_TRUE(asset) << asset.message();
+  EXPECT_EQ(asset->view().cameras.size(), 3u);
+  EXPECT_GT(asset->view().sample_count(), asset->view().texels.size);
+  // Render the middle camera back.
+  auto rr = test::run_command(std::string(MACHTEX_TOOL) + " render " + out + " --cameras " + f.cameras +
+                              " --camera cam_1 --mode fdi --out " + f.dir + "/render");
+  ASSERT_EQ(rr.exit_code, 0) << rr.err;
+  auto img = read_image_linear(f.dir + "/render/cam_1.png", 3);
+  ASSERT_TRUE(img) << img.message();
+  EXPECT_EQ(img->width, 96);
+  EXPECT_EQ(img->height, 72);
+}
+
+TEST(BakeCommand, MissingPhoto) {
+  Fixture f = make_capture();
+  fs::remove(f.cams[1].image);
+  const std::string out = f.dir + "/out.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out)), "cam_1.png: no such file", out);
+}
+
+TEST(BakeCommand, UnreadablePhoto) {
+  Fixture f = make_capture();
+  std::ofstream(f.cams[0].image) << "this is not a PNG file";
+  const std::string out = f.dir + "/out.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out)), "cam_0.png", out);
+}
+
+TEST(BakeCommand, PhotoSizeDisagreesWithItsCamera) {
+  Fixture f = make_capture();
+  ASSERT_TRUE(write_image_linear(f.cams[2].image, Image(50, 40, 3, 0.5f)));
+  const std::string out = f.dir + "/out.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out)), "50x40", out);
+}
+
+TEST(BakeCommand, MalformedCameraFiles) {
+  Fixture f = make_capture();
+  auto text = read_text_file(f.cameras);
+  ASSERT_TRUE(text);
+  struct Case {
+    std::string name, from, to, needle;
+  };
+  // Edits of the first occurrence of `from` in the camera file.
+  const std::vector<Case> cases = {
+      {"missing_key", "\"width\"", "\"wide\"", "missing key 'width'"},
+      {"wrong_type", "\"height\": 72", "\"height\": \"72\"", "'height' must be an integer"},
+      {"nan", "\"t\": [", "\"t\": [NaN, ", "not valid JSON"},
+      {"truncated", "}", "", "not valid JSON"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::string edited = *text;
+    const size_t at = edited.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.from;
+    edited.replace(at, c.from.size(), c.to);
+    const std::string path = f.dir + "/cameras_" + c.name + ".json";
+    ASSERT_TRUE(write_file_atomically(path, edited));
+    const std::string out = f.dir + "/out_" + c.name + ".mtex";
+    auto r = test::run_command(bake_cmd(f, f.proxy, path, out));
+    expect_clean_failure(r, c.needle, out);
+    EXPECT_NE(r.err.find(path), std::string::npos) << "the error should name the file: " << r.err;
+  }
+}
+
+TEST(BakeCommand, RotationThatIsNotOrthonormal) {
+  Fixture f = make_capture();
+  std::vector<Camera> cams = f.cams;
+  cams[1].R[0][0] *= 2.5;
+  const std::string path = f.dir + "/skewed.json";
+  ASSERT_TRUE(write_camera_json(path, cams));
+  const std::string out = f.dir + "/out.mtex";
+  auto r = test::run_command(bake_cmd(f, f.proxy, path, out));
+  expect_clean_failure(r, "R is not orthonormal", out);
+  EXPECT_NE(r.err.find("cam_1"), std::string::npos) << r.err;
+}
+
+TEST(BakeCommand, MissingEmptyOrUnknownProxy) {
+  Fixture f = make_capture();
+  const std::string out = f.dir + "/out.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.dir + "/nothing.obj", f.cameras, out)), "no such file", out);
+  ASSERT_TRUE(write_file_atomically(f.dir + "/empty.obj", std::string("# nothing here\n")));
+  expect_clean_failure(test::run_command(bake_cmd(f, f.dir + "/empty.obj", f.cameras, out)), "empty.obj", out);
+  ASSERT_TRUE(write_file_atomically(f.dir + "/faceless.obj", std::string("v 0 0 0\nv 1 0 0\nv 0 1 0\n")));
+  expect_clean_failure(test::run_command(bake_cmd(f, f.dir + "/faceless.obj", f.cameras, out)), "no faces", out);
+  ASSERT_TRUE(write_file_atomically(f.dir + "/mesh.xyz", std::string("1 2 3\n")));
+  expect_clean_failure(test::run_command(bake_cmd(f, f.dir + "/mesh.xyz", f.cameras, out)), "unknown mesh format", out);
+}
+
+TEST(BakeCommand, ProxyNoCameraSees) {
+  Fixture f = make_capture();
+  Mesh far = test::textured_plane(-1.f, 4.f, 3.f);
+  for (auto& p : far.positions) p.x += 500.f;
+  ASSERT_TRUE(write_obj(f.dir + "/far.obj", far));
+  const std::string out = f.dir + "/out.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.dir + "/far.obj", f.cameras, out)), "no camera sees", out);
+}
+
+TEST(RenderCommand, TruncatedCorruptAndNewerAssets) {
+  Fixture f = make_capture();
+  const std::string good = f.dir + "/plane.mtex";
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, f.cameras, good)).exit_code, 0);
+  auto bytes = read_file(good);
+  ASSERT_TRUE(bytes);
+  struct Case {
+    std::string name, needle;
+    std::vector<uint8_t> data;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"truncated", "truncated", std::vector<uint8_t>(bytes->begin(), bytes->begin() + bytes->size() / 2)});
+  std::vector<uint8_t> corrupt = *bytes;
+  corrupt[corrupt.size() - 100] ^= 0x5a;
+  cases.push_back({"corrupt", "checksum", corrupt});
+  std::vector<uint8_t> newer = *bytes;
+  newer[8] = 99;  // version field; then fix the header checksum so the version check is reached
+  const uint32_t crc = crc32(newer.data(), 60);
+  std::memcpy(newer.data() + 60, &crc, 4);
+  cases.push_back({"newer", "newer than this reader", newer});
+  cases.push_back({"empty", "truncated", {}});
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string path = f.dir + "/" + c.name + ".mtex";
+    ASSERT_TRUE(write_file_atomically(path, c.data.data(), c.data.size()));
+    const std::string out = f.dir + "/render_" + c.name;
+    auto r = test::run_command(std::string(MACHTEX_TOOL) + " render " + path + " --cameras " + f.cameras +
+                               " --mode fdi --out " + out);
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_EQ(line_count(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+}  // namespace
+}  // namespace machtex
