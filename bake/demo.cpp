@@ -3,7 +3,6 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -38,29 +37,9 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
 }
 
-// sRGB-encoded luma of linear RGB via a fine table (linear interpolation over 4096 bins;
-// error < 1e-4), for the per-texel popping measure over large atlases.
-class FastLuma {
- public:
-  FastLuma() {
-    for (int i = 0; i <= kBins; ++i) table_[size_t(i)] = linear_to_srgb(float(i) / kBins);
-  }
-  float encode(float v) const {
-    if (!(v > 0.f)) return 0.f;
-    if (v >= 1.f) return 1.f;
-    const float f = v * kBins;
-    const int i = int(f);
-    const float a = f - float(i);
-    return table_[size_t(i)] * (1.f - a) + table_[size_t(i) + 1] * a;
-  }
-  float luma(const float* rgb) const {
-    return luma709(encode(rgb[0]), encode(rgb[1]), encode(rgb[2]));
-  }
-
- private:
-  static constexpr int kBins = 4096;
-  std::array<float, kBins + 1> table_{};
-};
+inline float texel_luma_srgb(const float* rgb) {
+  return luma709(linear_to_srgb_fast(rgb[0]), linear_to_srgb_fast(rgb[1]), linear_to_srgb_fast(rgb[2]));
+}
 
 // A configuration played along the path.
 struct Run {
@@ -259,7 +238,6 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   }
   const size_t frames = cap->path_cameras.size();
   const MachBandOptions mo;
-  FastLuma fast_luma;
   std::vector<float> texel_luma;
   std::vector<uint8_t> texel_seen;
   const std::vector<size_t> image_frames = {0, frames / 2, frames ? frames - 1 : 0};
@@ -293,7 +271,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
       parallel_for(nt, 1 << 16, [&](size_t b, size_t e) {
         for (size_t i = b; i < e; ++i) {
           texel_seen[i] = tex.state[i] == ViewTexture::kSeen;
-          texel_luma[i] = texel_seen[i] ? fast_luma.luma(&tex.rgb[3 * i]) : 0.f;
+          texel_luma[i] = texel_seen[i] ? texel_luma_srgb(&tex.rgb[3 * i]) : 0.f;
         }
       });
       r.popping.add_view(texel_luma, texel_seen);

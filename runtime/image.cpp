@@ -16,14 +16,30 @@ float linear_to_srgb(float l) {
   return 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
 }
 
+float linear_to_srgb_fast(float v) {
+  constexpr int kBins = 16384;
+  static const std::array<float, kBins + 2> table = [] {
+    std::array<float, kBins + 2> t{};
+    for (int i = 0; i <= kBins; ++i) t[size_t(i)] = linear_to_srgb(float(double(i) / kBins));
+    t[kBins + 1] = t[kBins];
+    return t;
+  }();
+  if (!(v > 0.f)) return 0.f;
+  if (v >= 1.f) return 1.f;
+  const float f = v * float(kBins);
+  const int i = int(f);
+  const float a = f - float(i);
+  return table[size_t(i)] + a * (table[size_t(i) + 1] - table[size_t(i)]);
+}
+
 Image srgb_luma(const Image& linear) {
   Image out(linear.width, linear.height, 1);
   const size_t n = linear.pixel_count();
   const int c = linear.channels;
   for (size_t i = 0; i < n; ++i) {
     const float* p = &linear.pixels[i * c];
-    auto enc = [](float v) { return linear_to_srgb(std::clamp(v, 0.f, 1.f)); };
-    out.pixels[i] = c >= 3 ? luma709(enc(p[0]), enc(p[1]), enc(p[2])) : enc(p[0]);
+    out.pixels[i] = c >= 3 ? luma709(linear_to_srgb_fast(p[0]), linear_to_srgb_fast(p[1]), linear_to_srgb_fast(p[2]))
+                           : linear_to_srgb_fast(p[0]);
   }
   return out;
 }

@@ -1,0 +1,100 @@
+#pragma once
+// Synthetic capture of a built-in scene (issue 2): "photographs" on a street-level arc and
+// ground-truth images along a novel camera path, ray traced with Embree from the true geometry.
+//
+// Rendering: Lambertian surfaces under a directional sun plus ambient light, hard shadows from
+// shadow rays against the true geometry, the scene's sky for misses (geometry/facade.h). Every
+// pixel averages samples_per_pixel multi-jittered samples (one per cell of a stratified grid over
+// the pixel, and one per 1/spp column and row), with equal weights (a box filter), so edges are
+// antialiased: an aliased edge would itself register as Mach bands. The jitter is a hash of (camera name, pixel, sample), so an image is the same bit for bit
+// for any thread count. Cameras must be undistorted (their distortion is ignored).
+//
+// Output layout of write_capture (DIR):
+//   DIR/cameras.json           photo cameras (runtime/io/camera_json.h), named photo_00, photo_01..
+//   DIR/photos/photo_00.png..  the photographs, sRGB-encoded 8-bit
+//   DIR/path/cameras.json      path cameras, named path_000..; "image" = the ground-truth frame
+//   DIR/path/path_000.png..    ground-truth frames
+//   DIR/proxy.obj              the proxy plane with its uvs
+//   DIR/scene.json             scene name, light, counts and sizes (deterministic: no timings)
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geometry/facade.h"
+#include "geometry/ray_scene.h"
+#include "runtime/camera.h"
+#include "runtime/image.h"
+#include "runtime/progress.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+struct CaptureOptions {
+  SceneKind scene = SceneKind::facade;
+  int photo_count = 8;         // photographs on the arc; >= 1
+  int photo_width = 1024;      // pixels
+  int photo_height = 768;
+  int frame_count = 48;        // ground-truth frames along the novel path; 0 = no path
+  int frame_width = 1280;      // pixels
+  int frame_height = 720;
+  int samples_per_pixel = 4;   // stratified jittered samples per pixel, box-filtered; >= 1
+};
+
+// Counts within range (sizes 1..16384, photos 1..1000, frames 0..10000, samples 1..1024).
+Status validate(const CaptureOptions& options);
+
+// Photograph cameras: `count` views on a street-level arc in front of the façade, azimuths evenly
+// spread over -40..+40 degrees about the façade normal (left to right), distances between 8 and
+// 12 m from the façade centre varying from view to view, eye heights 1.6..1.8 m, all aimed near
+// the façade centre with a 64 degree horizontal field of view, so the façade fills most of the
+// frame. Named photo_00.., image "photos/photo_00.png" (relative to the capture folder).
+std::vector<Camera> capture_photo_cameras(const ProceduralScene& scene, int count, int width,
+                                          int height);
+
+// Novel-view cameras: a smooth path at 2.4..2.8 m height and about 11 m radius (higher and at a
+// different distance than the photographs) sweeping -34..+34 degrees, the aim drifting slowly
+// across the façade, 74 degree horizontal field of view (the whole façade height fits a 16:9
+// frame). With the default 48 frames there are
+// about eight frames between neighbouring photographs, dense enough that switches of source camera
+// (popping) show. Named path_000.., image "path/path_000.png".
+std::vector<Camera> capture_path_cameras(const ProceduralScene& scene, int count, int width,
+                                         int height);
+
+struct RenderStats {
+  uint64_t primary_rays = 0;
+  uint64_t shadow_rays = 0;
+  uint64_t rays() const { return primary_rays + shadow_rays; }
+};
+
+// Renders one view (linear-light RGB, camera.width x camera.height) with TBB over 16x16 tiles and
+// Embree's 16-wide ray packets. `rays` must be built from scene.geometry. Adds its ray counts to
+// *stats when given. samples_per_pixel < 1 is taken as 1.
+Image trace_view(const ProceduralScene& scene, const RayScene& rays, const Camera& camera,
+                  int samples_per_pixel, RenderStats* stats = nullptr);
+
+struct Capture {
+  CaptureOptions options;
+  ProceduralScene scene;
+  std::vector<Camera> photo_cameras;  // image paths relative to the capture folder
+  std::vector<Image> photos;          // linear RGB, one per photo camera
+  std::vector<Camera> path_cameras;
+  std::vector<Image> path_frames;     // linear RGB ground truth, one per path camera
+  RenderStats stats;                  // rays cast for all the images
+  double seconds = 0;                 // wall-clock time of building and rendering
+};
+
+// Builds the scene and renders everything in memory. Progress stage "capture" advances per
+// image; a callback returning false cancels with an error. Errors: invalid options, Embree
+// failure, cancellation.
+Result<Capture> capture_scene(const CaptureOptions& options, const ProgressFn& progress = {});
+
+// Writes the layout above into `dir` (created if needed). Each file is written to a temporary
+// name and renamed into place, the camera files last; on failure every file written by this call
+// (and any folder it created) is removed again and the error names the file.
+Status write_capture(const Capture& capture, const std::string& dir);
+
+// "1024x768" -> 1024, 768. Both positive and at most 16384; the error quotes the text.
+Status parse_image_size(const std::string& text, int* width, int* height);
+
+}  // namespace machtex
