@@ -245,25 +245,20 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   for (size_t f = 0; f < frames; ++f) {
     const Camera& cam = cap->path_cameras[f];
     const Image& truth = cap->path_frames[f];
-    const Image truth_luma = srgb_luma(truth);
-    std::vector<uint8_t> truth_mask;
-    std::optional<MachBands> truth_bands;
+    std::optional<TruthFrame> prepared;
     for (Run& r : runs) {
       const Frame& fr = r.playback->render(cam);
-      if (!truth_bands || fr.coverage != truth_mask) {
-        truth_mask = fr.coverage;
-        truth_bands = mach_bands(truth_luma, truth_mask, mo);
-      }
-      const Image luma = srgb_luma(fr.color);
-      const MachBands bands = mach_bands(luma, fr.coverage, mo);
-      const MachComparison cmp = compare_mach_bands(bands, *truth_bands, mo);
-      r.mach.push_back(double(cmp.count));
-      r.spurious.push_back(double(cmp.spurious));
-      r.missing.push_back(double(cmp.missing));
-      r.f1.push_back(cmp.f1);
-      r.fidelity.push_back(cmp.edge_fidelity);
-      r.psnr_v.push_back(std::min(99.0, psnr(fr.color, truth, fr.coverage)));
-      r.ssim_v.push_back(ssim(luma, truth_luma, bands.eroded));
+      // The coverage mask depends on the geometry and on which texels are seen, not on the mode:
+      // the truth is prepared once per frame unless a run's mask differs.
+      if (!prepared || fr.coverage != prepared->mask) prepared = prepare_truth_frame(truth, fr.coverage, mo);
+      const FrameMetrics m = measure_frame(fr.color, *prepared, mo);
+      r.mach.push_back(double(m.mach.count));
+      r.spurious.push_back(double(m.mach.spurious));
+      r.missing.push_back(double(m.mach.missing));
+      r.f1.push_back(m.mach.f1);
+      r.fidelity.push_back(m.mach.edge_fidelity);
+      r.psnr_v.push_back(std::min(99.0, m.psnr));
+      r.ssim_v.push_back(m.ssim);
       const ViewTexture& tex = r.playback->texture();
       const size_t nt = size_t(tex.width) * tex.height;
       texel_luma.resize(nt);

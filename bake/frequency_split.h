@@ -4,7 +4,9 @@
 //      L = sigma_e^2 * Laplacian(G_sigma_e * Y) whose slope |L(p) - L(q)| between 4-neighbours
 //      exceeds `edge_threshold`.
 //   2. The edge map dilated to a region of radius `region_radius` around each edge, feathered
-//      over `feather` pixels beyond it, giving a soft mask alpha in [0, 1].
+//      over `feather` pixels beyond it, giving a soft mask alpha in [0, 1]: with d the exact
+//      Euclidean distance to the nearest edge pixel, alpha = 1 for d <= R, 0 for d >= R + F and
+//      1 - smoothstep((d - R) / F) between (C1, so t_n has no kink at the region's border).
 //   3. t_n = alpha * (G_sigma_g * t) + (1 - alpha) * t, in linear light: free of Mach-band
 //      producing edges, with no step at the region's border.
 //   4. t_m = t - t_n, signed, zero far from edges.
@@ -23,17 +25,28 @@ struct SplitOptions {
                                  // metric's T = 0.02, so every edge the metric sees is caught)
   float sigma_g = 4.5f;          // pixels; the blur of t_n inside the region (3 sigma_e: a blurred
                                  // step's zero-crossing slope at sigma_m falls under T for any
-                                 // contrast <= 1)
+                                 // contrast <= 1; measured on sRGB luma, steps from near black
+                                 // to white need sigma_g >= 3, so the default has a 1.5x margin)
   float region_radius = 0;       // pixels; alpha = 1 within it; 0 = 2.5 * sigma_g
   float feather = 0;             // pixels; alpha falls to 0 over this band; 0 = sigma_g
   // Optional: derive sigma_e from a viewing condition instead (pixels per degree of visual
-  // angle and the eye's cut-off in cycles per degree); 0 = use sigma_e as given.
+  // angle and the eye's cut-off in cycles per degree); 0 = use sigma_e as given. Both or neither.
   float pixels_per_degree = 0;
   float cutoff_cycles_per_degree = 0;
 };
 
-// sigma_e after applying the optional viewing-condition derivation.
+// sigma_e after applying the optional viewing-condition derivation: the Gaussian whose frequency
+// response exp(-2 pi^2 sigma^2 f^2) has fallen to one half at the cut-off
+// f_c = cutoff_cycles_per_degree / pixels_per_degree cycles per pixel, i.e.
+//   sigma_e = sqrt(2 ln 2) / (2 pi f_c) = 0.1874 * pixels_per_degree / cutoff_cycles_per_degree.
+// (60 px/degree and a 30 cycles/degree cut-off give 0.37 px; 120 px/degree and 8 c/deg, 2.8 px.)
 float effective_sigma_e(const SplitOptions& options);
+// region_radius and feather with their 0 = default rules applied.
+float effective_region_radius(const SplitOptions& options);
+float effective_feather(const SplitOptions& options);
+// Rejects non-finite values, sigma_e, edge_threshold or sigma_g <= 0, negative region_radius or
+// feather, and a viewing condition given by half (or with a negative value); the message names
+// the parameter and its value.
 Status validate(const SplitOptions& options);
 
 struct SplitResult {
@@ -41,13 +54,21 @@ struct SplitResult {
   Image t_m;                    // linear light, signed
   std::vector<uint8_t> edges;   // width * height, 1 on Marr-Hildreth edge pixels
   Image alpha;                  // 1 channel, the feathered region mask
+  float sigma_e = 0;            // the effective parameters used (pixels)
+  float region_radius = 0;
+  float feather = 0;
 };
 
 // Splits a linear-light image (1, 3 or 4 channels; alpha, if present, is copied to t_n and zero
-// in t_m). Multi-threaded.
+// in t_m, and takes no part in the blur). Multi-threaded, deterministic. Where alpha = 0,
+// t_n == t and t_m == 0 exactly. Errors: invalid options (validate), an empty image, or a
+// channel count other than 1, 3, 4.
 Result<SplitResult> frequency_split(const Image& linear, const SplitOptions& options = {});
 
-// Marr-Hildreth edge map of a single-channel image (already sRGB-encoded luma).
+// Marr-Hildreth edge map of a single-channel image (already sRGB-encoded luma):
+// zero_crossings(scale_normalized_log(luma, sigma), threshold) over the whole image. Borders
+// clamp, so a gradient steep in sRGB that meets the image border (a linear-light ramp rising
+// from black, say) reads as a kink there and may be marked.
 std::vector<uint8_t> marr_hildreth_edges(const Image& luma, float sigma, float threshold);
 
 }  // namespace machtex

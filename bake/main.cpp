@@ -1,6 +1,7 @@
 // machtex: the offline tool (capture, split, bake, render, crossfade, demo, ...).
 
 #include <cstdio>
+#include <malloc.h>
 #include <memory>
 #include <mutex>
 
@@ -57,6 +58,11 @@ void apply_thread_count(int threads) {
 
 int main(int argc, char** argv) {
   using namespace machtex;
+  // Keep freed memory in the process: every frame, photo and texture is a large allocation, and
+  // handing it back to the kernel means paying page faults (~11 us per 4 KiB page on the VMs this
+  // runs on) to touch fresh memory again for the next one.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"machtex: texture-space baker for view-dependent texture mapping with "
                "frequency-dependent interpolation"};
   app.require_subcommand(1);

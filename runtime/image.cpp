@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
 
 namespace machtex {
 
@@ -16,20 +17,33 @@ float linear_to_srgb(float l) {
   return 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
 }
 
-float linear_to_srgb_fast(float v) {
-  constexpr int kBins = 16384;
-  static const std::array<float, kBins + 2> table = [] {
-    std::array<float, kBins + 2> t{};
-    for (int i = 0; i <= kBins; ++i) t[size_t(i)] = linear_to_srgb(float(double(i) / kBins));
-    t[kBins + 1] = t[kBins];
+namespace {
+// The power segment of the sRGB curve tabulated on a uniform grid over [0, 1] (also below the
+// knee, where it is not used, so no cell straddles the change of formula) and interpolated
+// linearly: |error| < 2e-6, largest just above the knee where the curvature is. The linear
+// segment is computed directly.
+constexpr int kSrgbTableSize = 16384;
+constexpr float kSrgbKnee = 0.0031308f;
+const float* srgb_power_table() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(kSrgbTableSize + 2);
+    for (int i = 0; i <= kSrgbTableSize; ++i)
+      t[size_t(i)] = float(1.055 * std::pow(double(i) / kSrgbTableSize, 1.0 / 2.4) - 0.055);
+    t[kSrgbTableSize + 1] = t[kSrgbTableSize];  // v == 1 reads one past the last cell
     return t;
   }();
-  if (!(v > 0.f)) return 0.f;
-  if (v >= 1.f) return 1.f;
-  const float f = v * float(kBins);
-  const int i = int(f);
-  const float a = f - float(i);
-  return table[size_t(i)] + a * (table[size_t(i) + 1] - table[size_t(i)]);
+  return table.data();
+}
+}  // namespace
+
+float linear_to_srgb_fast(float linear) {
+  static const float* table = srgb_power_table();
+  const float v = linear > 0.f ? (linear < 1.f ? linear : 1.f) : 0.f;  // NaN -> 0
+  const float pos = v * float(kSrgbTableSize);
+  const int i = int(pos);
+  const float f = pos - float(i);
+  const float power = table[i] + f * (table[i + 1] - table[i]);
+  return v <= kSrgbKnee ? 12.92f * v : power;
 }
 
 Image srgb_luma(const Image& linear) {

@@ -41,8 +41,8 @@ struct Image {
 // IEC 61966-2-1 transfer functions, exact (not the 2.2 approximation).
 float srgb_to_linear(float encoded);
 float linear_to_srgb(float linear);
-// linear_to_srgb through a 16384-bin table with linear interpolation, clamped to [0, 1]:
-// absolute error below 4e-6 (measured over 1e7 points), far cheaper than the pow.
+// linear_to_srgb of v clamped to [0, 1] (NaN -> 0): the linear segment exactly, the power
+// segment from a 16385-entry table with linear interpolation; |error| < 2e-6.
 float linear_to_srgb_fast(float linear);
 // Rec. 709 luma weights.
 inline float luma709(float r, float g, float b) { return 0.2126f * r + 0.7152f * g + 0.0722f * b; }
