@@ -5,10 +5,24 @@
 // p_i = 1 - cos(theta_i), theta_i the angle at the texel between the viewer and camera i; the k
 // best get fitness weights (Buehler's ULR or the angular k-best blend), multiplied by the sample's
 // feathered border weight and normalised. The blend mode then combines t_n and t_m.
+//
+// Rules shared by every mode (DESIGN.md "Blending" leaves these open; they are fixed here):
+// - Ranking ties go to the lower camera index (samples are stored in ascending camera order).
+// - p_t is the (k+1)-th smallest penalty, +inf when k or fewer cameras see the texel.
+// - All-zero weight sum (every one of the k best has p_i = p_t, or zero border weight): the
+//   best-ranked camera (smallest penalty) gets weight 1. Nothing is ever left black.
+// - "best" and "second" are the cameras with the largest and second-largest *final* weight
+//   (ties: the better-ranked). Without border feathering that is the smallest and second-smallest
+//   penalty; near a photo's border the feathering can reorder them, which is what it is for.
+// - fdi with no second camera of non-zero weight (one camera sees the texel, or k = 1) takes t_m
+//   from the best camera alone (s = 1), so fdi == linear == nearest there.
+// - With k = 2 the normalised weights satisfy w_best + w_second = 1, so fdi_share at width W = 1
+//   equals w_best and fdi's t_m is exactly linear's; W -> inf gives the equal mix s = 1/2.
 
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "runtime/asset.h"
@@ -29,10 +43,13 @@ const char* to_string(Weighting weighting);
 bool parse_blend_mode(const std::string& text, BlendMode* out);
 bool parse_weighting(const std::string& text, Weighting* out);
 
+constexpr int kMaxBlendCameras = 16;  // upper bound on BlendOptions::k (fixed-size selection)
+
 struct BlendOptions {
   BlendMode mode = BlendMode::fdi;
   Weighting weighting = Weighting::ulr;
-  int k = 2;               // cameras blended per texel (the paper's two-image cross-fade); >= 1
+  int k = 2;               // cameras blended per texel (the paper's two-image cross-fade);
+                           // clamped to [1, kMaxBlendCameras]
   float fdi_width = 0.3f;  // W in normalised weight; 0 = t_m from the best camera only
   float ulr_epsilon = 1e-4f;  // ULR's epsilon on the penalty (avoids division by zero)
 };
@@ -50,8 +67,12 @@ struct ViewTexture {
 
 constexpr uint16_t kNoCamera = 0xffff;
 
-// Blends the asset for a viewer at world position `viewer` into `out` (resized as needed; reuse
-// it across views to avoid allocation). Multi-threaded with runtime/parallel.h.
+// Blends the asset for a viewer at world position `viewer` (metres) into `out`. Every atlas texel
+// is written (rgb, state, t_m_camera), so `out` may be reused across views and assets; its
+// vectors are resized only when the atlas size changes (no allocation per view otherwise).
+// Unseen texels get `unseen_colour` (linear RGB), empty texels 0. Multi-threaded with
+// runtime/parallel.h; the result does not depend on the thread count. Samples must be valid as
+// the asset reader guarantees (finite halves, t_n + t_m in 0..255).
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                 ViewTexture* out, const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));
 
@@ -60,11 +81,16 @@ void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
 size_t blend_bytes_read(const AssetView& asset);
 
 // The fitness weights of one texel, exposed for tests and tools: `penalties` of the cameras that
-// see it -> `weights` (same order, zero outside the k best, summing to 1 unless no camera).
+// see it (in camera order, which breaks ties) and their border weights in [0, 1] (nullptr = all
+// 1) -> `weights` (same order, zero outside the k best, non-negative, summing to 1 when
+// count > 0; see the fallback rule above). blend_view applies the same rule (it ranks by cosine
+// and evaluates the weights in another order, so the two agree to float rounding).
 void fitness_weights(const float* penalties, const float* border_weights, int count,
                      const BlendOptions& options, float* weights);
 
-// s in DESIGN.md's fdi rule: the share of the best camera's t_m.
+// s in DESIGN.md's fdi rule: the share of the best camera's t_m,
+// s = clamp(0.5 + (w_best - w_second) / (2 W), 0, 1); W <= 0 is the step function (nearest t_m,
+// 1/2 on an exact tie).
 inline float fdi_share(float w_best, float w_second, float width) {
   if (width <= 0.f) return w_best > w_second ? 1.f : (w_best == w_second ? 0.5f : 0.f);
   return glm::clamp(0.5f + (w_best - w_second) / (2.f * width), 0.f, 1.f);

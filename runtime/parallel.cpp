@@ -37,28 +37,30 @@ class Pool {
     return int(threads_.size());
   }
 
+  // The caller drains chunks too. Workers join while the job is open; once the caller has run
+  // out of chunks it closes the job and waits only for the workers that joined, never for one
+  // that has not woken up yet (on a loaded machine that can take a whole scheduler time slice).
   void run(size_t chunks, const std::function<void(size_t)>& chunk_body) {
     std::unique_lock<std::mutex> lock(mutex_);
     job_ = &chunk_body;
     chunk_count_ = chunks;
     next_chunk_ = 0;
-    active_ = int(threads_.size());
     ++generation_;
     lock.unlock();
     wake_.notify_all();
-    drain();
+    drain(&chunk_body, chunks);
     lock.lock();
-    done_.wait(lock, [this] { return active_ == 0; });
     job_ = nullptr;
+    done_.wait(lock, [this] { return inside_ == 0; });
   }
 
  private:
-  void drain() {
+  void drain(const std::function<void(size_t)>* job, size_t chunk_count) {
     t_inside_parallel = true;
     for (;;) {
       size_t k = next_chunk_.fetch_add(1);
-      if (k >= chunk_count_) break;
-      (*job_)(k);
+      if (k >= chunk_count) break;
+      (*job)(k);
     }
     t_inside_parallel = false;
   }
@@ -71,11 +73,14 @@ class Pool {
       wake_.wait(lock, [&] { return generation_ != seen; });
       seen = generation_;
       if (stop_) return;
-      if (!job_) continue;
+      if (!job_) continue;  // the job closed before this thread woke up
+      const std::function<void(size_t)>* job = job_;
+      const size_t chunk_count = chunk_count_;
+      ++inside_;
       lock.unlock();
-      drain();
+      drain(job, chunk_count);
       lock.lock();
-      if (--active_ == 0) done_.notify_all();
+      if (--inside_ == 0) done_.notify_all();
     }
   }
 
@@ -85,7 +90,7 @@ class Pool {
   const std::function<void(size_t)>* job_ = nullptr;
   size_t chunk_count_ = 0;
   std::atomic<size_t> next_chunk_{0};
-  int active_ = 0;
+  int inside_ = 0;  // workers draining the current job
   uint64_t generation_ = 0;
   bool stop_ = false;
 };

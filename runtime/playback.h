@@ -14,7 +14,15 @@ namespace machtex {
 
 struct PlaybackOptions {
   BlendOptions blend;
-  RenderOptions render;
+  RenderOptions render;  // render.unseen_colour is also the blend's fill colour
+};
+
+// Wall-clock time spent by a Playback since construction or reset(), seconds.
+struct PlaybackTimings {
+  double blend_seconds = 0;
+  double render_seconds = 0;
+  int blends = 0;   // blend_view calls
+  int renders = 0;  // render_view calls
 };
 
 class Playback {
@@ -22,16 +30,21 @@ class Playback {
   // `asset` must outlive the Playback.
   Playback(const AssetView& asset, const PlaybackOptions& options);
 
-  // Blends the next view's atlas texture; returns it (valid until the next call).
+  // Blends the next view's atlas texture for a viewer at view.center(); returns it (valid until
+  // the next call). Counts as one view played.
   const ViewTexture& blend(const Camera& view);
-  // Blends and renders the next view; returns the frame (valid until the next call).
+  // Blends and renders the next view at the camera's resolution; returns the frame (valid until
+  // the next call). Counts as one view played. The buffers are kept between views: no
+  // allocation per view while the atlas and image sizes stay the same.
   const Frame& render(const Camera& view);
 
   const ViewTexture& texture() const { return texture_; }
   const Frame& frame() const { return frame_; }
   int views_played() const { return views_played_; }
   const PlaybackOptions& options() const { return options_; }
-  // Forgets everything learned from previous views.
+  const PlaybackTimings& timings() const { return timings_; }
+  // Forgets everything learned from previous views (views_played and timings back to 0; the
+  // buffers keep their memory).
   void reset();
 
  private:
@@ -40,9 +53,11 @@ class Playback {
   ViewTexture texture_;
   Frame frame_;
   int views_played_ = 0;
+  PlaybackTimings timings_;
 };
 
-// One view with no state: blend + render.
+// One view with no state: blend + render (allocates its buffers). When `texture_out` is given,
+// the view's atlas texture is left there.
 Frame render_single_view(const AssetView& asset, const Camera& view, const PlaybackOptions& options,
                          ViewTexture* texture_out = nullptr);
 

@@ -2,6 +2,14 @@
 // A software rasteriser that draws the proxy mesh textured with a view's atlas texture:
 // perspective-correct, bilinear, depth-tested, at the camera's resolution, with a coverage mask.
 // Pinhole only (the camera's distortion is ignored: novel views are rendered undistorted).
+//
+// Conventions (DESIGN.md "Conventions"): pixel (x, y) is sampled at its centre (x + 0.5, y + 0.5)
+// in the camera's continuous image coordinates; atlas uv (0, 0) is the top-left corner of the
+// atlas, texel (i, j) has its centre at ((i + 0.5) / W, (j + 0.5) / H). Triangles are drawn from
+// both sides (no culling), clipped against z = near_plane in camera space (never dropped) and
+// against a guard band far outside the image, snapped to 1/256 pixel and filled with the
+// top-left rule, so two triangles sharing an edge cover each pixel along it exactly once.
+// The depth test keeps the smallest camera-space z; on equal depth the earlier triangle wins.
 
 #include <glm/glm.hpp>
 
@@ -25,7 +33,7 @@ inline MeshView mesh_view(const AssetView& a) { return {a.positions, a.uvs, a.in
 struct RenderOptions {
   glm::vec3 background{0.f, 0.f, 0.f};  // linear RGB where the proxy is not drawn
   glm::vec3 unseen_colour{1.f, 0.f, 1.f};  // linear RGB where the texel is unseen
-  float near_plane = 0.01f;  // metres; triangles are clipped against it
+  float near_plane = 0.01f;  // metres, > 0; triangles are clipped against z = near_plane
 };
 
 struct Frame {
@@ -37,9 +45,13 @@ struct Frame {
   std::vector<float> depth;       // camera-space z, +inf where nothing is drawn
 };
 
-// Draws `mesh` with `texture` as seen by `camera` into `out` (resized as needed).
-// Bilinear filtering uses only texels on the proxy (states seen/unseen), renormalised; a pixel
-// is covered when the texel nearest to its uv is seen.
+// Draws `mesh` with `texture` as seen by `camera` into `out` (resized as needed; reuse it across
+// views to avoid allocation). Bilinear filtering uses only texels on the proxy (states seen and
+// unseen; unseen ones contribute options.unseen_colour), with the weights renormalised; where
+// none of the four is on the proxy the nearest texel decides, and a pixel whose uv falls on no
+// proxy texel at all is drawn in unseen_colour. A pixel is covered when the texel nearest to
+// its uv is seen. Multi-threaded over bands of rows with runtime/parallel.h; the result does not
+// depend on the thread count. Indices must be valid for the positions (the asset reader checks).
 void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
                  const RenderOptions& options, Frame* out);
 

@@ -28,6 +28,10 @@ struct Reader {
     if (!parent.contains(key)) return error(std::string("missing key '") + key + "'");
     const json& j = parent[key];
     if (!j.is_number_integer()) return error(std::string("'") + key + "' must be an integer");
+    constexpr int64_t kLimit = int64_t(1) << 30;
+    if (j.is_number_unsigned() ? j.get<uint64_t>() > uint64_t(kLimit)
+                               : (j.get<int64_t>() > kLimit || j.get<int64_t>() < -kLimit))
+      return error(std::string("'") + key + "' is out of range");
     *out = j.get<int>();
     return Status::ok();
   }
@@ -69,10 +73,11 @@ Result<CameraSet> parse_camera_json(const std::string& text, const std::string& 
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for numbers beyond double ("1e999"): both are bad input.
     std::string what = e.what();
-    const auto pos = what.find("parse error");
-    return Status::error(name + ": not valid JSON (" + (pos == std::string::npos ? what : what.substr(pos)) + ")");
+    const auto pos = what.find("] ");
+    return Status::error(name + ": not valid JSON (" + (pos == std::string::npos ? what : what.substr(pos + 2)) + ")");
   }
   if (!root.is_object() || !root.contains("cameras") || !root["cameras"].is_array())
     return Status::error(name + ": expected an object with a 'cameras' array");

@@ -1,0 +1,236 @@
+// Runtime throughput: blend_view on a synthetic 1024 x 1024 atlas whose every texel is seen by
+// 8 cameras (the target: >= 30 views/s on 2 cores, blend alone), against the baseline
+// of a plain memcpy of as many bytes as one blend reads, measured in the same run; and
+// render_view at 1280 x 720, reported separately.
+//
+//   ./runtime_bench                                 all
+//   ./runtime_bench --benchmark_filter=Blend        blending only
+//
+// Counters: views_per_second; blend_bytes_per_second (blend_bytes_read() per view);
+// memcpy_bytes_per_second (the baseline); memcpy_ratio = blend / memcpy bandwidth (1 = the blend
+// runs at memory-copy speed). Times are wall-clock (the blend is multi-threaded).
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "runtime/asset.h"
+#include "runtime/blend.h"
+#include "runtime/parallel.h"
+#include "runtime/playback.h"
+#include "runtime/rasterizer.h"
+
+namespace machtex {
+namespace {
+
+constexpr int kAtlas = 1024;
+constexpr int kCameras = 8;
+constexpr float kPlane = 8.f;  // metres: the proxy is a kPlane x kPlane square at y = 0
+
+std::vector<Camera> capture_cameras() {
+  std::vector<Camera> cams;
+  for (int i = 0; i < kCameras; ++i) {
+    const double a = (-35.0 + 70.0 * i / (kCameras - 1)) * M_PI / 180.0;
+    cams.push_back(look_at_camera("cam_" + std::to_string(i), 1024, 768, 60.0,
+                                  glm::dvec3(10 * std::sin(a), -10 * std::cos(a), 1.6),
+                                  glm::dvec3(0, 0, 0), glm::dvec3(0, 0, 1)));
+  }
+  return cams;
+}
+
+// Every texel valid and seen by all cameras; random sample codes (t_n + t_m within 0..255).
+AssetData synthetic_asset(SampleEncoding encoding) {
+  AssetData d;
+  d.atlas_width = d.atlas_height = kAtlas;
+  d.texel_size = kPlane / kAtlas;
+  d.encoding = encoding;
+  d.cameras = capture_cameras();
+  const float h = kPlane / 2;
+  d.positions = {{-h, 0, h}, {h, 0, h}, {h, 0, -h}, {-h, 0, -h}};
+  d.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  d.indices = {0, 1, 2, 0, 2, 3};
+  const size_t texels = size_t(kAtlas) * kAtlas;
+  d.texels.resize(texels);
+  d.sample_offsets.resize(texels + 1);
+  if (encoding == SampleEncoding::srgb8) d.samples8.resize(texels * kCameras);
+  else d.samples_half.resize(texels * kCameras);
+  int16_t normal[2];
+  encode_normal_oct(glm::vec3(0, -1, 0), normal);
+  std::mt19937 rng(1);
+  for (size_t k = 0; k < texels; ++k) {
+    TexelRecord& t = d.texels[k];
+    t = TexelRecord{};
+    t.texel = uint32_t(k);
+    const int i = int(k % kAtlas), j = int(k / kAtlas);
+    t.position[0] = -h + kPlane * (i + 0.5f) / kAtlas;
+    t.position[1] = 0;
+    t.position[2] = h - kPlane * (j + 0.5f) / kAtlas;
+    t.normal[0] = normal[0];
+    t.normal[1] = normal[1];
+    d.sample_offsets[k] = k * kCameras;
+    for (int c = 0; c < kCameras; ++c) {
+      const uint32_t r = rng();
+      if (encoding == SampleEncoding::srgb8) {
+        Sample8& s = d.samples8[k * kCameras + c];
+        s.camera = uint16_t(c);
+        for (int ch = 0; ch < 3; ++ch) {
+          s.t_n[ch] = uint8_t(32 + ((r >> (8 * ch)) & 127));
+          s.t_m[ch] = int8_t(int((r >> (3 * ch + 20)) & 31) - 16);
+        }
+        s.weight = uint8_t(128 + (r & 127));
+        s.reserved = 0;
+      } else {
+        SampleHalf& s = d.samples_half[k * kCameras + c];
+        s.camera = uint16_t(c);
+        s.weight = uint16_t(32768 + (r & 32767));
+        for (int ch = 0; ch < 3; ++ch) {
+          s.t_n[ch] = float_to_half(0.1f + float((r >> (8 * ch)) & 255) / 400.f);
+          s.t_m[ch] = float_to_half(float(int((r >> (3 * ch + 20)) & 31) - 16) / 300.f);
+        }
+      }
+    }
+  }
+  d.sample_offsets[texels] = texels * kCameras;
+  return d;
+}
+
+const Asset& asset(SampleEncoding encoding) {
+  static std::unique_ptr<Asset> a8, ah;
+  auto& slot = encoding == SampleEncoding::srgb8 ? a8 : ah;
+  if (!slot) slot = std::make_unique<Asset>(Asset::from_data(synthetic_asset(encoding)));
+  return *slot;
+}
+
+// The baseline: a plain copy of `bytes` bytes (warm buffers, best of several), bytes/s.
+double memcpy_bytes_per_second(size_t bytes) {
+  static size_t measured_bytes = 0;
+  static double rate = 0;
+  if (measured_bytes == bytes) return rate;
+  std::vector<uint8_t> src(bytes, 1), dst(bytes, 0);
+  double best = 1e30;
+  for (int rep = 0; rep < 8; ++rep) {
+    src[size_t(rep) * 4096 % bytes] = uint8_t(rep);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::memcpy(dst.data(), src.data(), bytes);
+    benchmark::ClobberMemory();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  benchmark::DoNotOptimize(dst.data());
+  measured_bytes = bytes;
+  rate = double(bytes) / best;
+  return rate;
+}
+
+glm::vec3 viewer_on_path(int64_t frame) {
+  const double a = (-30.0 + 60.0 * double(frame % 48) / 47.0) * M_PI / 180.0;
+  return glm::vec3(float(9 * std::sin(a)), float(-9 * std::cos(a)), 1.7f);
+}
+
+// Args: mode, weighting, threads, encoding.
+void BM_Blend(benchmark::State& state) {
+  const BlendMode mode = BlendMode(state.range(0));
+  const Weighting weighting = Weighting(state.range(1));
+  const int threads = int(state.range(2));
+  const SampleEncoding encoding = state.range(3) ? SampleEncoding::half : SampleEncoding::srgb8;
+  const AssetView& a = asset(encoding).view();
+  const size_t bytes = blend_bytes_read(a);
+  const double copy_rate = memcpy_bytes_per_second(bytes);
+  set_runtime_threads(threads);
+  BlendOptions o;
+  o.mode = mode;
+  o.weighting = weighting;
+  ViewTexture texture;
+  blend_view(a, viewer_on_path(0), o, &texture);  // sizes the output once
+  int64_t frame = 0;
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    blend_view(a, viewer_on_path(++frame), o, &texture);
+    benchmark::DoNotOptimize(texture.rgb.data());
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  set_runtime_threads(0);
+  const double views_per_second = double(state.iterations()) / seconds;
+  const double blend_rate = views_per_second * double(bytes);
+  state.counters["views_per_second"] = views_per_second;
+  state.counters["ms_per_view"] = 1e3 / views_per_second;
+  state.counters["blend_bytes_per_second"] = benchmark::Counter(blend_rate, benchmark::Counter::kDefaults,
+                                                                benchmark::Counter::kIs1024);
+  state.counters["memcpy_bytes_per_second"] = benchmark::Counter(copy_rate, benchmark::Counter::kDefaults,
+                                                                 benchmark::Counter::kIs1024);
+  state.counters["memcpy_ratio"] = blend_rate / copy_rate;
+  state.SetLabel(std::string(to_string(encoding)) + " " + to_string(mode) + " " + to_string(weighting) +
+                 " k=2, " + std::to_string(threads) + " thread(s), " + std::to_string(bytes >> 20) + " MiB/view");
+}
+
+void blend_args(benchmark::internal::Benchmark* b) {
+  for (int mode : {0, 1, 2})
+    for (int weighting : {0, 1}) b->Args({mode, weighting, 2, 0});
+  b->Args({2, 0, 1, 0});  // fdi, ulr, one thread
+  b->Args({2, 0, 2, 1});  // fdi, ulr, half encoding
+  b->Args({0, 0, 2, 1});  // nearest, ulr, half encoding
+}
+BENCHMARK(BM_Blend)->Apply(blend_args)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+void BM_Memcpy(benchmark::State& state) {
+  const size_t bytes = blend_bytes_read(asset(SampleEncoding::srgb8).view());
+  std::vector<uint8_t> src(bytes, 1), dst(bytes, 0);
+  for (auto _ : state) {
+    std::memcpy(dst.data(), src.data(), bytes);
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(bytes));
+  state.SetLabel("as many bytes as one srgb8 blend reads");
+}
+BENCHMARK(BM_Memcpy)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Args: threads. The proxy fills most of a 1280 x 720 frame, textured from a blended view.
+void BM_Render(benchmark::State& state) {
+  const AssetView& a = asset(SampleEncoding::srgb8).view();
+  BlendOptions o;
+  ViewTexture texture;
+  blend_view(a, viewer_on_path(10), o, &texture);
+  const Camera view = look_at_camera("view", 1280, 720, 50.0, glm::dvec3(viewer_on_path(10)),
+                                     glm::dvec3(0, 0, 0), glm::dvec3(0, 0, 1));
+  set_runtime_threads(int(state.range(0)));
+  Frame frame;
+  render_view(mesh_view(a), texture, view, RenderOptions{}, &frame);
+  for (auto _ : state) {
+    render_view(mesh_view(a), texture, view, RenderOptions{}, &frame);
+    benchmark::DoNotOptimize(frame.color.pixels.data());
+  }
+  set_runtime_threads(0);
+  size_t drawn = 0;
+  for (uint8_t p : frame.proxy) drawn += p;
+  state.counters["proxy_fraction"] = double(drawn) / double(frame.proxy.size());
+  state.SetLabel("1280x720, " + std::to_string(state.range(0)) + " thread(s)");
+}
+BENCHMARK(BM_Render)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// A whole view through the playback object: blend + render.
+void BM_Playback(benchmark::State& state) {
+  const AssetView& a = asset(SampleEncoding::srgb8).view();
+  PlaybackOptions options;
+  Playback playback(a, options);
+  int64_t frame = 0;
+  for (auto _ : state) {
+    const glm::vec3 eye = viewer_on_path(frame++);
+    const Camera view = look_at_camera("view", 1280, 720, 50.0, glm::dvec3(eye), glm::dvec3(0),
+                                       glm::dvec3(0, 0, 1));
+    benchmark::DoNotOptimize(playback.render(view).color.pixels.data());
+  }
+  state.counters["views_per_second"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.SetLabel("fdi ulr k=2, 1024^2 atlas x 8 cameras, 1280x720");
+}
+BENCHMARK(BM_Playback)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace machtex
+
+BENCHMARK_MAIN();

@@ -1,0 +1,155 @@
+#pragma once
+// Tiny procedural assets for the runtime tests: a square plane proxy (x, z in [-1, 1], y = 0,
+// facing -y, world +z up as in the façade scene) with a W x H texel grid on it, and capture
+// cameras on an arc in front of it. Who sees which texel and every sample's (t_n, t_m, border
+// weight) come from callbacks, so each test states exactly the property it needs.
+
+#include <glm/glm.hpp>
+
+#include <cmath>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "runtime/asset.h"
+#include "runtime/blend.h"
+#include "runtime/camera.h"
+#include "runtime/sample_codec.h"
+
+namespace machtex::test {
+
+// Cameras on an arc of radius `radius` around the plane's centre, at height 0.3, looking at the
+// centre, spread over [-spread, spread] degrees.
+inline std::vector<Camera> arc_cameras(int count, double radius = 4.0, double spread = 40.0,
+                                       int width = 64, int height = 48) {
+  std::vector<Camera> cameras;
+  for (int i = 0; i < count; ++i) {
+    const double a = count == 1 ? 0.0 : (-spread + 2.0 * spread * i / (count - 1)) * M_PI / 180.0;
+    const glm::dvec3 eye(radius * std::sin(a), -radius * std::cos(a), 0.3);
+    cameras.push_back(look_at_camera("cam_" + std::to_string(i), width, height, 60.0, eye,
+                                     glm::dvec3(0.0), glm::dvec3(0, 0, 1)));
+  }
+  return cameras;
+}
+
+// World position of texel (i, j)'s centre on the plane (uv (0, 0) is the corner x = -1, z = +1).
+inline glm::vec3 plane_point(int i, int j, int width, int height) {
+  return {-1.f + 2.f * (i + 0.5f) / float(width), 0.f, 1.f - 2.f * (j + 0.5f) / float(height)};
+}
+
+struct SampleValue {
+  glm::vec3 t_n{0.5f};
+  glm::vec3 t_m{0.f};
+  float border = 1.f;
+};
+
+struct PlaneAssetSpec {
+  int width = 8;
+  int height = 8;
+  SampleEncoding encoding = SampleEncoding::srgb8;
+  std::vector<Camera> cameras = arc_cameras(4);
+  std::function<bool(int i, int j)> on_proxy;                // default: every texel
+  std::function<bool(int i, int j, int camera)> sees;        // default: every camera
+  std::function<SampleValue(int i, int j, int camera)> sample;  // default: grey, no t_m
+};
+
+inline void append_plane_mesh(AssetData* d) {
+  d->positions = {{-1, 0, 1}, {1, 0, 1}, {1, 0, -1}, {-1, 0, -1}};
+  d->uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  d->indices = {0, 1, 2, 0, 2, 3};
+}
+
+inline AssetData make_plane_asset(const PlaneAssetSpec& spec) {
+  AssetData d;
+  d.atlas_width = uint32_t(spec.width);
+  d.atlas_height = uint32_t(spec.height);
+  d.texel_size = 2.f / float(spec.width);
+  d.encoding = spec.encoding;
+  d.cameras = spec.cameras;
+  d.bake_options = {{"fixture", "plane"}};
+  append_plane_mesh(&d);
+  d.sample_offsets.push_back(0);
+  int16_t normal[2];
+  encode_normal_oct(glm::vec3(0, -1, 0), normal);
+  for (int j = 0; j < spec.height; ++j)
+    for (int i = 0; i < spec.width; ++i) {
+      if (spec.on_proxy && !spec.on_proxy(i, j)) continue;
+      TexelRecord rec{};
+      rec.texel = uint32_t(j * spec.width + i);
+      const glm::vec3 p = plane_point(i, j, spec.width, spec.height);
+      rec.position[0] = p.x;
+      rec.position[1] = p.y;
+      rec.position[2] = p.z;
+      rec.normal[0] = normal[0];
+      rec.normal[1] = normal[1];
+      size_t seen = 0;
+      for (int c = 0; c < int(spec.cameras.size()); ++c) {
+        if (spec.sees && !spec.sees(i, j, c)) continue;
+        const SampleValue v = spec.sample ? spec.sample(i, j, c) : SampleValue{};
+        const float tn[3] = {v.t_n.x, v.t_n.y, v.t_n.z}, tm[3] = {v.t_m.x, v.t_m.y, v.t_m.z};
+        if (spec.encoding == SampleEncoding::srgb8) {
+          Sample8 s{};
+          s.camera = uint16_t(c);
+          encode_srgb8(tn, tm, s.t_n, s.t_m);
+          s.weight = uint8_t(std::lround(glm::clamp(v.border, 0.f, 1.f) * 255.f));
+          d.samples8.push_back(s);
+        } else {
+          SampleHalf s{};
+          s.camera = uint16_t(c);
+          encode_half(tn, tm, s.t_n, s.t_m);
+          s.weight = uint16_t(std::lround(glm::clamp(v.border, 0.f, 1.f) * 65535.f));
+          d.samples_half.push_back(s);
+        }
+        ++seen;
+      }
+      rec.flags = seen == 0 ? kTexelUnseen : 0;
+      d.texels.push_back(rec);
+      d.sample_offsets.push_back(d.sample_offsets.back() + seen);
+    }
+  return d;
+}
+
+// Random but reproducible sample values: t_n in [0.05, 0.6], t_m in [-0.05, 0.3] (t = t_n + t_m
+// stays in [0, 1]), border weights in [0.3, 1].
+inline std::function<SampleValue(int, int, int)> random_samples(uint32_t seed) {
+  return [seed](int i, int j, int c) {
+    std::mt19937 rng(seed * 7919u + uint32_t(i) * 104729u + uint32_t(j) * 1299709u + uint32_t(c) * 15485863u);
+    std::uniform_real_distribution<float> tn(0.05f, 0.6f), tm(-0.05f, 0.3f), border(0.3f, 1.f);
+    SampleValue v;
+    v.t_n = {tn(rng), tn(rng), tn(rng)};
+    v.t_m = {tm(rng), tm(rng), tm(rng)};
+    v.border = border(rng);
+    return v;
+  };
+}
+
+// The samples of texel record k of an asset view, decoded to linear light.
+struct DecodedSample {
+  int camera;
+  glm::vec3 t_n, t_m;
+  float border;
+};
+inline std::vector<DecodedSample> decoded_samples(const AssetView& a, size_t record) {
+  std::vector<DecodedSample> out;
+  for (uint64_t s = a.sample_offsets[record]; s < a.sample_offsets[record + 1]; ++s) {
+    DecodedSample d;
+    if (a.encoding == SampleEncoding::srgb8) {
+      decode_srgb8(a.samples8[s], &d.t_n, &d.t_m);
+      d.camera = a.samples8[s].camera;
+      d.border = a.samples8[s].weight / 255.f;
+    } else {
+      decode_half(a.samples_half[s], &d.t_n, &d.t_m);
+      d.camera = a.samples_half[s].camera;
+      d.border = a.samples_half[s].weight / 65535.f;
+    }
+    out.push_back(d);
+  }
+  return out;
+}
+
+inline glm::vec3 texture_rgb(const ViewTexture& t, uint32_t texel) {
+  return {t.rgb[3 * texel], t.rgb[3 * texel + 1], t.rgb[3 * texel + 2]};
+}
+
+}  // namespace machtex::test
