@@ -83,6 +83,77 @@ inline void sample_bilinear(const SplitPhoto& p, glm::vec2 px, float out[6]) {
     out[c] = w00 * r0[x0 * 6 + c] + w10 * r0[x1 * 6 + c] + w01 * r1[x0 * 6 + c] + w11 * r1[x1 * 6 + c];
 }
 
+
+inline void encode_sample(uint16_t camera, const float v[6], float weight, Sample8* q) {
+  q->camera = camera;
+  encode_srgb8(v, v + 3, q->t_n, q->t_m);
+  q->weight = uint8_t(std::lround(weight * 255.f));
+  q->reserved = 0;
+}
+inline void encode_sample(uint16_t camera, const float v[6], float weight, SampleHalf* q) {
+  q->camera = camera;
+  encode_half(v, v + 3, q->t_n, q->t_m);
+  q->weight = uint16_t(std::lround(weight * 65535.f));
+}
+inline bool slot_used(const Sample8& q) { return q.weight != 0; }
+inline bool slot_used(const SampleHalf& q) { return q.weight != 0; }
+
+// One block of texels [begin, end). Camera-major: each 16-ray packet goes to one camera
+// (coherent rays) and the photo is sampled for consecutive texels (coherent memory); the
+// encoded samples wait in per-(texel, camera) slots (weight 0 = not visible) and are then
+// emitted texel-major, in ascending camera order. Returns the rays cast.
+template <class S>
+size_t bake_block(const Atlas& atlas, const RayScene& scene, const std::vector<CameraF>& cams,
+                  const std::vector<SplitPhoto>& photos, size_t begin, size_t end, float offset,
+                  std::vector<S>& slots, std::vector<uint32_t>* counts, std::vector<S>* samples) {
+  const size_t n = end - begin, ncam = cams.size();
+  slots.assign(n * ncam, S{});
+  size_t rays = 0;
+  int valid[16];
+  glm::vec3 org[16], dir[16];
+  float tfar[16];
+  bool occluded[16];
+  size_t slot_of[16];
+  glm::vec2 pix[16];
+  float wgt[16];
+  float v[6];
+  for (size_t c = 0; c < ncam; ++c) {
+    int lanes = 0;
+    auto flush = [&] {
+      for (int i = lanes; i < 16; ++i) valid[i] = 0;
+      scene.occluded16(valid, org, dir, offset, tfar, occluded);
+      for (int i = 0; i < lanes; ++i) {
+        if (occluded[i]) continue;
+        sample_bilinear(photos[c], pix[i], v);
+        encode_sample(uint16_t(c), v, wgt[i], &slots[slot_of[i]]);
+      }
+      rays += size_t(lanes);
+      lanes = 0;
+    };
+    for (size_t k = 0; k < n; ++k) {
+      const TexelSample& ts = atlas.texels[begin + k];
+      float dist;
+      if (!cams[c].candidate(ts.position, ts.normal, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
+      valid[lanes] = 1;
+      org[lanes] = ts.position;
+      tfar[lanes] = dist - offset;
+      slot_of[lanes] = k * ncam + c;
+      if (++lanes == 16) flush();
+    }
+    if (lanes) flush();
+  }
+  counts->assign(n, 0);
+  samples->reserve(rays);
+  for (size_t k = 0; k < n; ++k)
+    for (size_t c = 0; c < ncam; ++c) {
+      const S& q = slots[k * ncam + c];
+      if (!slot_used(q)) continue;
+      samples->push_back(q);
+      ++(*counts)[k];
+    }
+  return rays;
+}
+
 }  // namespace
 
 Status validate(const BakeOptions& o) {
@@ -173,69 +244,13 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
     if (cancelled.load(std::memory_order_relaxed)) return;
     const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
     const size_t n = end - begin;
-    // Per (texel, camera) slot: pixel and weight of a visible sample, weight 0 = not visible.
-    struct Slot {
-      glm::vec2 pixel;
-      float weight;
-    };
-    std::vector<Slot> slots(n * ncam, Slot{{0, 0}, 0.f});
     BlockOut& out = blocks[b];
-
-    // Camera-major so that each 16-ray packet goes to one camera (coherent rays).
-    int valid[16];
-    glm::vec3 org[16], dir[16];
-    float tfar[16];
-    bool occluded[16];
-    size_t slot_of[16];
-    glm::vec2 pix[16];
-    float wgt[16];
-    for (size_t c = 0; c < ncam; ++c) {
-      int lanes = 0;
-      auto flush = [&] {
-        for (int i = lanes; i < 16; ++i) valid[i] = 0;
-        scene.occluded16(valid, org, dir, offset, tfar, occluded);
-        for (int i = 0; i < lanes; ++i)
-          if (!occluded[i]) slots[slot_of[i]] = Slot{pix[i], wgt[i]};
-        out.rays += size_t(lanes);
-        lanes = 0;
-      };
-      for (size_t k = 0; k < n; ++k) {
-        const TexelSample& ts = atlas.texels[begin + k];
-        float dist;
-        if (!cams[c].candidate(ts.position, ts.normal, &pix[lanes], &wgt[lanes], &dir[lanes], &dist))
-          continue;
-        valid[lanes] = 1;
-        org[lanes] = ts.position;
-        tfar[lanes] = dist - offset;
-        slot_of[lanes] = k * ncam + c;
-        if (++lanes == 16) flush();
-      }
-      if (lanes) flush();
-    }
-
-    // Texel-major output in ascending camera order.
-    out.counts.assign(n, 0);
-    float v[6];
-    for (size_t k = 0; k < n; ++k) {
-      for (size_t c = 0; c < ncam; ++c) {
-        const Slot& s = slots[k * ncam + c];
-        if (s.weight <= 0.f) continue;
-        sample_bilinear(photos[c], s.pixel, v);
-        if (srgb8) {
-          Sample8 q{};
-          q.camera = uint16_t(c);
-          encode_srgb8(v, v + 3, q.t_n, q.t_m);
-          q.weight = uint8_t(std::lround(s.weight * 255.f));
-          out.s8.push_back(q);
-        } else {
-          SampleHalf q{};
-          q.camera = uint16_t(c);
-          encode_half(v, v + 3, q.t_n, q.t_m);
-          q.weight = uint16_t(std::lround(s.weight * 65535.f));
-          out.sh.push_back(q);
-        }
-        ++out.counts[k];
-      }
+    if (srgb8) {
+      thread_local std::vector<Sample8> slots;
+      out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.s8);
+    } else {
+      thread_local std::vector<SampleHalf> slots;
+      out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.sh);
     }
     const size_t finished = ++done;
     if (progress && !progress("sampling", float(finished) / float(nblocks))) cancelled = true;
