@@ -87,13 +87,13 @@ inline void sample_bilinear(const SplitPhoto& p, glm::vec2 px, float out[6]) {
 inline void encode_sample(uint16_t camera, const float v[6], float weight, Sample8* q) {
   q->camera = camera;
   encode_srgb8(v, v + 3, q->t_n, q->t_m);
-  q->weight = uint8_t(std::lround(weight * 255.f));
+  q->weight = uint8_t(weight * 255.f + 0.5f);
   q->reserved = 0;
 }
 inline void encode_sample(uint16_t camera, const float v[6], float weight, SampleHalf* q) {
   q->camera = camera;
   encode_half(v, v + 3, q->t_n, q->t_m);
-  q->weight = uint16_t(std::lround(weight * 65535.f));
+  q->weight = uint16_t(weight * 65535.f + 0.5f);
 }
 inline bool slot_used(const Sample8& q) { return q.weight != 0; }
 inline bool slot_used(const SampleHalf& q) { return q.weight != 0; }
@@ -230,33 +230,6 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
   const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
   const bool srgb8 = options.encoding == SampleEncoding::srgb8;
 
-  struct BlockOut {
-    std::vector<uint32_t> counts;  // samples per texel
-    std::vector<Sample8> s8;
-    std::vector<SampleHalf> sh;
-    size_t rays = 0;
-  };
-  std::vector<BlockOut> blocks(nblocks);
-  std::atomic<size_t> done{0};
-  std::atomic<bool> cancelled{false};
-
-  tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
-    if (cancelled.load(std::memory_order_relaxed)) return;
-    const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
-    const size_t n = end - begin;
-    BlockOut& out = blocks[b];
-    if (srgb8) {
-      thread_local std::vector<Sample8> slots;
-      out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.s8);
-    } else {
-      thread_local std::vector<SampleHalf> slots;
-      out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.sh);
-    }
-    const size_t finished = ++done;
-    if (progress && !progress("sampling", float(finished) / float(nblocks))) cancelled = true;
-  });
-  if (cancelled) return Status::error("bake: cancelled");
-
   AssetData asset;
   asset.atlas_width = uint32_t(atlas.width);
   asset.atlas_height = uint32_t(atlas.height);
@@ -268,34 +241,75 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
   asset.indices = atlas.mesh.indices;
   asset.texels.resize(ntex);
   asset.sample_offsets.resize(ntex + 1);
-  size_t total = 0, rays = 0, unseen = 0;
-  for (const BlockOut& bo : blocks) {
-    total += srgb8 ? bo.s8.size() : bo.sh.size();
-    rays += bo.rays;
-  }
-  if (srgb8) asset.samples8.reserve(total);
-  else asset.samples_half.reserve(total);
+
+  // Groups of blocks are baked in parallel into per-block buffers that are reused from group to
+  // group, then appended in order to the asset. Fresh memory is expensive to touch on some
+  // machines (page faults), so the samples are written once into their final array and the
+  // scratch stays small.
+  struct BlockOut {
+    std::vector<uint32_t> counts;  // samples per texel
+    std::vector<Sample8> s8;
+    std::vector<SampleHalf> sh;
+    size_t rays = 0;
+  };
+  constexpr size_t kGroupBlocks = 64;
+  std::vector<BlockOut> blocks(std::min(nblocks, kGroupBlocks));
+  std::atomic<size_t> done{0};
+  std::atomic<bool> cancelled{false};
+  size_t rays = 0, unseen = 0;
   uint64_t offset_acc = 0;
-  for (size_t b = 0; b < nblocks; ++b) {
-    const BlockOut& bo = blocks[b];
-    const size_t begin = b * kBlockTexels;
-    for (size_t k = 0; k < bo.counts.size(); ++k) {
-      const TexelSample& ts = atlas.texels[begin + k];
-      TexelRecord& r = asset.texels[begin + k];
-      r = TexelRecord{};
-      r.texel = ts.texel;
-      r.position[0] = ts.position.x;
-      r.position[1] = ts.position.y;
-      r.position[2] = ts.position.z;
-      encode_normal_oct(ts.normal, r.normal);
-      r.flags = bo.counts[k] == 0 ? kTexelUnseen : 0;
-      unseen += bo.counts[k] == 0;
-      asset.sample_offsets[begin + k] = offset_acc;
-      offset_acc += bo.counts[k];
+  for (size_t g0 = 0; g0 < nblocks && !cancelled; g0 += kGroupBlocks) {
+    const size_t g1 = std::min(nblocks, g0 + kGroupBlocks);
+    tbb::parallel_for(g0, g1, [&](size_t b) {
+      if (cancelled.load(std::memory_order_relaxed)) return;
+      const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
+      BlockOut& out = blocks[b - g0];
+      out.s8.clear();
+      out.sh.clear();
+      if (srgb8) {
+        thread_local std::vector<Sample8> slots;
+        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.s8);
+      } else {
+        thread_local std::vector<SampleHalf> slots;
+        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.sh);
+      }
+      const size_t finished = ++done;
+      if (progress && !progress("sampling", float(finished) / float(nblocks))) cancelled = true;
+    });
+    if (cancelled) break;
+    if (g0 == 0) {
+      // Reserve the final arrays from the first group's sample density (10% margin); growth
+      // beyond that is amortised as usual.
+      size_t first = 0;
+      for (size_t b = g0; b < g1; ++b) first += srgb8 ? blocks[b - g0].s8.size() : blocks[b - g0].sh.size();
+      const size_t texels_done = std::min(ntex, g1 * kBlockTexels);
+      const size_t estimate = size_t(double(first) * double(ntex) / double(texels_done) * 1.1) + 16;
+      if (srgb8) asset.samples8.reserve(estimate);
+      else asset.samples_half.reserve(estimate);
     }
-    if (srgb8) asset.samples8.insert(asset.samples8.end(), bo.s8.begin(), bo.s8.end());
-    else asset.samples_half.insert(asset.samples_half.end(), bo.sh.begin(), bo.sh.end());
+    for (size_t b = g0; b < g1; ++b) {
+      const BlockOut& bo = blocks[b - g0];
+      const size_t begin = b * kBlockTexels;
+      rays += bo.rays;
+      for (size_t k = 0; k < bo.counts.size(); ++k) {
+        const TexelSample& ts = atlas.texels[begin + k];
+        TexelRecord& r = asset.texels[begin + k];
+        r = TexelRecord{};
+        r.texel = ts.texel;
+        r.position[0] = ts.position.x;
+        r.position[1] = ts.position.y;
+        r.position[2] = ts.position.z;
+        encode_normal_oct(ts.normal, r.normal);
+        r.flags = bo.counts[k] == 0 ? kTexelUnseen : 0;
+        unseen += bo.counts[k] == 0;
+        asset.sample_offsets[begin + k] = offset_acc;
+        offset_acc += bo.counts[k];
+      }
+      if (srgb8) asset.samples8.insert(asset.samples8.end(), bo.s8.begin(), bo.s8.end());
+      else asset.samples_half.insert(asset.samples_half.end(), bo.sh.begin(), bo.sh.end());
+    }
   }
+  if (cancelled) return Status::error("bake: cancelled");
   asset.sample_offsets[ntex] = offset_acc;
   if (offset_acc == 0)
     return Status::error("bake: no camera sees any of the proxy (check the cameras and the proxy's position and facing)");

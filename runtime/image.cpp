@@ -68,46 +68,30 @@ const float* srgb8_to_linear_table() {
   return table.data();
 }
 
-namespace {
+namespace detail {
 // Decision thresholds between consecutive code values, in linear light: code k is chosen for
 // linear values in [threshold[k-1], threshold[k]). Exact rounding of linear_to_srgb(l) * 255.
-const std::array<float, 256> kThresholds = [] {
+const std::array<float, 256> kSrgb8Thresholds = [] {
   std::array<float, 256> th{};
   for (int k = 0; k < 255; ++k) th[size_t(k)] = srgb_to_linear((k + 0.5f) / 255.f);
   th[255] = 2.f;
   return th;
 }();
-constexpr uint32_t kLowBits = 0x39000000u;  // 2^-13
 // Bins of the top 11 mantissa bits per exponent from 2^-13 to 1: each is narrow enough
 // (relative width 2^-11) to contain at most one decision threshold, so the code at the bin's
 // start plus one comparison is exact.
-const std::vector<uint8_t> kStartCode = [] {
-  std::vector<uint8_t> t(13u << 11);
-  const auto& th = kThresholds;
+const std::array<uint8_t, 13u << 11> kSrgb8StartCode = [] {
+  std::array<uint8_t, 13u << 11> t{};
   for (uint32_t i = 0; i < t.size(); ++i) {
-    const uint32_t b = kLowBits + (i << 12);
+    const uint32_t b = kSrgb8LowBits + (i << 12);
     float v;
     std::memcpy(&v, &b, 4);
     int k = 0;
-    while (k < 255 && v >= th[size_t(k)]) ++k;
+    while (k < 255 && v >= kSrgb8Thresholds[size_t(k)]) ++k;
     t[i] = uint8_t(k);
   }
   return t;
 }();
-
-}  // namespace
-
-uint8_t linear_to_srgb8(float l) {
-  if (!(l > 0.f)) return 0;  // also NaN
-  if (l >= 1.f) return 255;
-  // Below 2^-13 every value rounds to code 0 (the first decision threshold is 1.5e-4).
-  uint32_t bits;
-  std::memcpy(&bits, &l, 4);
-  if (bits < kLowBits) return 0;
-  int k = kStartCode[(bits - kLowBits) >> 12];
-  const auto& th = kThresholds;
-  k += l >= th[size_t(k)];
-  return uint8_t(k);
-}
+}  // namespace detail
 
 }  // namespace machtex

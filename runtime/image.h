@@ -5,7 +5,9 @@
 
 #include <glm/glm.hpp>
 
+#include <array>
 #include <cstddef>
+#include <cstring>
 #include <cstdint>
 #include <vector>
 
@@ -52,7 +54,23 @@ Image srgb_luma(const Image& linear);
 
 // sRGB code value (0..255) -> linear light, exact.
 const float* srgb8_to_linear_table();  // 256 entries
-// Linear light -> nearest sRGB code value, via a fine table (max error 0.5 code + 1e-3).
-uint8_t linear_to_srgb8(float linear);
+// Linear light -> the nearest sRGB code value, exactly (values clamped to [0, 1], NaN -> 0).
+inline uint8_t linear_to_srgb8(float linear);
+
+namespace detail {
+constexpr uint32_t kSrgb8LowBits = 0x39000000u;  // 2^-13: everything below rounds to code 0
+extern const std::array<float, 256> kSrgb8Thresholds;
+extern const std::array<uint8_t, 13u << 11> kSrgb8StartCode;
+}  // namespace detail
+
+inline uint8_t linear_to_srgb8(float l) {
+  if (!(l > 0.f)) return 0;
+  if (l >= 1.f) return 255;
+  uint32_t bits;
+  std::memcpy(&bits, &l, 4);
+  if (bits < detail::kSrgb8LowBits) return 0;
+  const int k = detail::kSrgb8StartCode[(bits - detail::kSrgb8LowBits) >> 12];
+  return uint8_t(k + (l >= detail::kSrgb8Thresholds[size_t(k)]));
+}
 
 }  // namespace machtex
