@@ -225,7 +225,6 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
   std::vector<CameraF> cams;
   cams.reserve(cameras.size());
   for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
-  const size_t ncam = cams.size();
   const size_t ntex = atlas.texels.size();
   const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
   const bool srgb8 = options.encoding == SampleEncoding::srgb8;
