@@ -1,7 +1,14 @@
-# machtex_atlas: texel grid over the proxy, texel -> surface samples (and later charts,
-# parameterisation, packing, the seam map).
+# machtex_atlas: charts, parameterisation, packing, texel rasterisation (texel -> surface
+# samples), the seam map.
 add_library(machtex_atlas
   atlas.cpp
+  atlas_stats.cpp
+  clean.cpp
+  pack.cpp
+  parameterize.cpp
+  segment.cpp
 )
 add_library(machtex::atlas ALIAS machtex_atlas)
-target_link_libraries(machtex_atlas PUBLIC machtex_geometry machtex_runtime)
+target_link_libraries(machtex_atlas
+  PUBLIC machtex_geometry machtex_runtime
+  PRIVATE Eigen3::Eigen TBB::tbb)

@@ -1,0 +1,3 @@
+#include "atlas/charts.h"
+
+// Implementation pending (issue 3).
