@@ -6,6 +6,7 @@ add_library(machtex_atlas
   clean.cpp
   pack.cpp
   parameterize.cpp
+  seam_map.cpp
   segment.cpp
 )
 add_library(machtex::atlas ALIAS machtex_atlas)

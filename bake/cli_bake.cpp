@@ -39,6 +39,9 @@ nlohmann::json report_json(const PipelineReport& r, const AssetData& a, size_t b
   j["seconds"] = r.total_seconds;
   j["asset_bytes"] = bytes;
   j["encoding"] = to_string(a.encoding);
+  j["charts"] = r.charts;
+  j["seam_edges"] = r.seam_edges;
+  j["seam_ghosts"] = r.seam_ghosts;
   return j;
 }
 
@@ -75,6 +78,9 @@ int run_bake(const BakeArgs& args) {
               rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
               rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs", rep.stats.split_seconds,
               rep.stats.sampling_seconds, rays_per_s / 1e6, rep.total_seconds);
+  if (rep.seam_edges > 0)
+    std::printf("  %u charts, seam map: %zu seam edges, %zu ghost texels within %.3g texels\n", rep.charts,
+                rep.seam_edges, rep.seam_ghosts, double(options.seams.radius));
   if (!args.json.empty()) {
     Status js = write_file_atomically(args.json, report_json(rep, *asset, bytes->size()).dump(2) + "\n");
     if (!js) return report_error(cmd, js.message());
@@ -103,6 +109,8 @@ void add_bake_command(CLI::App& app, Context& ctx) {
                   "photo border fade, fraction of the smaller side")->capture_default_str();
   cmd->add_option("--ray-offset", args->options.bake.ray_offset,
                   "occlusion ray offset, metres (0 = 1e-4 of the proxy's diagonal)")->capture_default_str();
+  cmd->add_option("--seam-radius", args->options.seams.radius,
+                  "texels beyond each chart border covered by the seam map")->capture_default_str();
   cmd->add_option("--json", args->json, "also write the bake summary as JSON");
   cmd->callback([&ctx, args] { ctx.exit_code = run_bake(*args); });
 }

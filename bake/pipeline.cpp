@@ -62,6 +62,18 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
   if (!asset) return asset.status();
   rep.stats.split_seconds = split_seconds;
 
+  t1 = Clock::now();
+  SeamMapData seams = build_seam_map(atlas->mesh, atlas->width, atlas->height, atlas->texels, options.seams);
+  rep.charts = seams.chart_count;
+  rep.seam_edges = seams.seam_edges;
+  if (seams.seam_edges > 0) {  // a single chart without seams needs no seam map
+    rep.seam_ghosts = seams.ghosts.size();
+    asset->texel_charts = std::move(seams.texel_chart);
+    asset->seam_ghosts = std::move(seams.ghosts);
+    asset->seam_radius = seams.radius;
+  }
+  rep.seam_seconds = since(t1);
+
   const SplitOptions& so = options.bake.split;
   asset->bake_options = {
       {"machtex_version", "0.1.0"},
@@ -76,6 +88,7 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
       {"border_feather", number(options.bake.border_feather)},
       {"ray_offset", number(rep.stats.ray_offset)},
       {"encoding", to_string(options.bake.encoding)},
+      {"seam_radius", number(options.seams.radius)},
   };
   rep.total_seconds = since(t0);
   if (report) *report = rep;

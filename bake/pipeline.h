@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "atlas/atlas.h"
+#include "atlas/seam_map.h"
 #include "bake/baker.h"
 #include "geometry/mesh.h"
 #include "runtime/asset.h"
@@ -21,6 +22,7 @@ struct PipelineOptions {
   float texel_size = 0;  // metres per texel; 0 = derive from the photos (texel_size.h)
   AtlasOptions atlas;    // its texel_size is set from the above
   BakeOptions bake;
+  SeamMapOptions seams;  // the seam map stored in the asset when the atlas has seams
 };
 
 struct PipelineReport {
@@ -31,7 +33,9 @@ struct PipelineReport {
   bool generated_uvs = false;
   std::string uv_note;
   BakeStats stats;
-  double scene_seconds = 0, texel_size_seconds = 0, atlas_seconds = 0, total_seconds = 0;
+  uint32_t charts = 0;
+  size_t seam_edges = 0, seam_ghosts = 0;
+  double scene_seconds = 0, texel_size_seconds = 0, atlas_seconds = 0, seam_seconds = 0, total_seconds = 0;
 };
 
 // `photos[i]` is cameras[i]'s photograph (linear light, the camera's size). `atlas_out` and

@@ -12,6 +12,7 @@ set(MACHTEX_RUNTIME_SOURCES
   parallel.cpp
   playback.cpp
   rasterizer.cpp
+  seam_filter.cpp
 )
 add_library(machtex_runtime ${MACHTEX_RUNTIME_SOURCES})
 add_library(machtex::runtime ALIAS machtex_runtime)

@@ -178,7 +178,9 @@ struct InfoRecord {  // 64 bytes
   uint32_t vertex_count;
   uint32_t index_count;
   float texel_size;
-  uint8_t reserved[16];
+  uint32_t pages;      // version 2; 0 (version 1 files) means 1
+  float seam_radius;   // version 2; texels
+  uint8_t reserved[8];
 };
 static_assert(sizeof(InfoRecord) == 64, "InfoRecord layout");
 
@@ -290,6 +292,40 @@ Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, siz
   return Status::ok();
 }
 
+// The atlas pages and the seam map (format version 2).
+Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t texel_count,
+                      Span<uint32_t> texel_charts, Span<SeamGhost> ghosts, float seam_radius) {
+  if (pages == 0 || height % pages != 0)
+    return Status::error("page count " + std::to_string(pages) + " does not divide the atlas height " +
+                         std::to_string(height));
+  if (texel_charts.empty()) {
+    if (!ghosts.empty()) return Status::error("seam ghosts without texel charts");
+    return Status::ok();
+  }
+  if (texel_charts.size != texel_count) return Status::error("texel charts must have one entry per texel record");
+  uint32_t chart_count = 0;
+  for (uint32_t c : texel_charts) chart_count = std::max(chart_count, c + 1);
+  if (!(seam_radius >= 0) || !std::isfinite(seam_radius)) return Status::error("seam radius is not a finite number >= 0");
+  const uint64_t texel_limit = uint64_t(width) * height;
+  for (size_t i = 0; i < ghosts.size; ++i) {
+    const SeamGhost& g = ghosts[i];
+    if (g.texel >= texel_limit) return Status::error("seam ghost " + std::to_string(i) + " lies outside the atlas");
+    if (g.chart >= chart_count || g.target_chart >= chart_count)
+      return Status::error("seam ghost " + std::to_string(i) + " names a chart that has no texel");
+    if (i > 0) {
+      const SeamGhost& p = ghosts[i - 1];
+      if (g.chart < p.chart || (g.chart == p.chart && g.texel <= p.texel))
+        return Status::error("seam ghosts are not strictly ascending by (chart, texel) at " + std::to_string(i));
+    }
+    if (!std::isfinite(g.target[0]) || !std::isfinite(g.target[1]) || g.target[0] < 0 || g.target[1] < 0 ||
+        g.target[0] > float(width) || g.target[1] > float(height))
+      return Status::error("seam ghost " + std::to_string(i) + " targets a point outside the atlas");
+    const float r2 = g.rotation[0] * g.rotation[0] + g.rotation[1] * g.rotation[1];
+    if (!(std::abs(r2 - 1.f) < 1e-3f)) return Status::error("seam ghost " + std::to_string(i) + " rotation is not a unit vector");
+  }
+  return Status::ok();
+}
+
 struct StringTable {
   std::string bytes;
   std::pair<uint32_t, uint32_t> add(const std::string& s) {
@@ -310,12 +346,15 @@ Status validate_asset_data(const AssetData& d) {
     return Status::error("half samples given for an srgb8 asset");
   if (d.encoding == SampleEncoding::half && !d.samples8.empty())
     return Status::error("srgb8 samples given for a half asset");
-  return validate_tables(d.atlas_width, d.atlas_height, d.cameras.size(), d.positions.size(),
-                         {d.positions.data(), d.positions.size()}, {d.uvs.data(), d.uvs.size()},
-                         {d.indices.data(), d.indices.size()}, {d.texels.data(), d.texels.size()},
-                         {d.sample_offsets.data(), d.sample_offsets.size()}, d.encoding,
-                         {d.samples8.data(), d.samples8.size()},
-                         {d.samples_half.data(), d.samples_half.size()});
+  MACHTEX_RETURN_IF_ERROR(validate_tables(d.atlas_width, d.atlas_height, d.cameras.size(), d.positions.size(),
+                                          {d.positions.data(), d.positions.size()}, {d.uvs.data(), d.uvs.size()},
+                                          {d.indices.data(), d.indices.size()}, {d.texels.data(), d.texels.size()},
+                                          {d.sample_offsets.data(), d.sample_offsets.size()}, d.encoding,
+                                          {d.samples8.data(), d.samples8.size()},
+                                          {d.samples_half.data(), d.samples_half.size()}));
+  return validate_seams(d.atlas_width, d.atlas_height, d.pages, d.texels.size(),
+                        {d.texel_charts.data(), d.texel_charts.size()},
+                        {d.seam_ghosts.data(), d.seam_ghosts.size()}, d.seam_radius);
 }
 
 Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
@@ -358,6 +397,8 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
   info.vertex_count = uint32_t(d.positions.size());
   info.index_count = uint32_t(d.indices.size());
   info.texel_size = d.texel_size;
+  info.pages = d.pages;
+  info.seam_radius = d.seam_radius;
 
   struct Piece {
     const char* tag;
@@ -379,17 +420,22 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
       {"TOFF", d.sample_offsets.data(), d.sample_offsets.size() * sizeof(uint64_t), d.sample_offsets.size()},
       {"SMPL", samples, d.sample_count() * sample_bytes_for(d.encoding), d.sample_count()},
   };
+  std::vector<Piece> all = pieces;
+  if (!d.texel_charts.empty()) {
+    all.push_back({"CHRT", d.texel_charts.data(), d.texel_charts.size() * sizeof(uint32_t), d.texel_charts.size()});
+    all.push_back({"SEAM", d.seam_ghosts.data(), d.seam_ghosts.size() * sizeof(SeamGhost), d.seam_ghosts.size()});
+  }
 
-  std::vector<ChunkEntry> table(pieces.size());
+  std::vector<ChunkEntry> table(all.size());
   size_t offset = align_up(sizeof(FileHeader) + table.size() * sizeof(ChunkEntry));
-  for (size_t i = 0; i < pieces.size(); ++i) {
+  for (size_t i = 0; i < all.size(); ++i) {
     ChunkEntry& e = table[i];
-    std::memcpy(e.tag, pieces[i].tag, 4);
+    std::memcpy(e.tag, all[i].tag, 4);
     e.offset = offset;
-    e.bytes = pieces[i].bytes;
-    e.count = pieces[i].count;
-    e.crc = crc32(pieces[i].data, pieces[i].bytes);
-    offset = align_up(offset + pieces[i].bytes);
+    e.bytes = all[i].bytes;
+    e.count = all[i].count;
+    e.crc = crc32(all[i].data, all[i].bytes);
+    offset = align_up(offset + all[i].bytes);
   }
   const size_t file_bytes = offset;
 
@@ -407,8 +453,8 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
   std::vector<uint8_t> out(file_bytes, 0);
   std::memcpy(out.data(), &h, sizeof(h));
   std::memcpy(out.data() + sizeof(h), table.data(), table.size() * sizeof(ChunkEntry));
-  for (size_t i = 0; i < pieces.size(); ++i)
-    if (pieces[i].bytes) std::memcpy(out.data() + table[i].offset, pieces[i].data, pieces[i].bytes);
+  for (size_t i = 0; i < all.size(); ++i)
+    if (all[i].bytes) std::memcpy(out.data() + table[i].offset, all[i].data, all[i].bytes);
   return out;
 }
 
@@ -445,6 +491,10 @@ Asset Asset::from_data(AssetData data) {
   v.sample_offsets = {d.sample_offsets.data(), d.sample_offsets.size()};
   v.samples8 = {d.samples8.data(), d.samples8.size()};
   v.samples_half = {d.samples_half.data(), d.samples_half.size()};
+  v.pages = d.pages;
+  v.texel_charts = {d.texel_charts.data(), d.texel_charts.size()};
+  v.seam_ghosts = {d.seam_ghosts.data(), d.seam_ghosts.size()};
+  v.seam_radius = d.seam_radius;
   return a;
 }
 
@@ -595,10 +645,24 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
     v.samples8 = {reinterpret_cast<const Sample8*>(smpl), size_t(info.sample_count)};
   else
     v.samples_half = {reinterpret_cast<const SampleHalf*>(smpl), size_t(info.sample_count)};
+  v.pages = info.pages == 0 ? 1 : info.pages;
+  v.seam_radius = info.seam_radius;
+  const ChunkEntry* chrt = find("CHRT");
+  const ChunkEntry* seam = find("SEAM");
+  if ((chrt == nullptr) != (seam == nullptr)) return fail("corrupt: CHRT and SEAM chunks come together");
+  if (chrt) {
+    if (chrt->count != info.texel_count || chrt->bytes != chrt->count * sizeof(uint32_t))
+      return fail("corrupt: chunk CHRT size mismatch");
+    if (seam->bytes != seam->count * sizeof(SeamGhost)) return fail("corrupt: chunk SEAM size mismatch");
+    v.texel_charts = {reinterpret_cast<const uint32_t*>(base + chrt->offset), size_t(chrt->count)};
+    v.seam_ghosts = {reinterpret_cast<const SeamGhost*>(base + seam->offset), size_t(seam->count)};
+  }
 
   Status s = validate_tables(v.atlas_width, v.atlas_height, v.cameras.size(), info.vertex_count,
                              v.positions, v.uvs, v.indices, v.texels, v.sample_offsets, encoding,
                              v.samples8, v.samples_half);
+  if (s) s = validate_seams(v.atlas_width, v.atlas_height, v.pages, v.texels.size, v.texel_charts,
+                            v.seam_ghosts, v.seam_radius);
   if (!s) return fail("corrupt: " + s.message());
   return a;
 }

@@ -21,7 +21,7 @@
 
 namespace machtex {
 
-constexpr uint32_t kAssetFormatVersion = 1;
+constexpr uint32_t kAssetFormatVersion = 2;  // 2: atlas pages, the seam map
 
 enum class SampleEncoding : uint32_t {
   srgb8 = 1,  // Sample8: t_n as sRGB code values, t_m as a signed sRGB code difference
@@ -64,6 +64,21 @@ struct SampleHalf {
 };
 static_assert(sizeof(SampleHalf) == 16, "SampleHalf layout");
 
+// The seam map (issue 3): where a chart's surface continues beyond its border. For a texel
+// `texel` outside chart `chart` but within the seam radius of it, the surface reached by
+// stepping from the chart's texels onto `texel` lies in chart `target_chart` at continuous texel
+// coordinates `target` (texel (x, y) has its centre at (x + 0.5, y + 0.5)); `rotation` is the
+// (cos, sin) of the rotation from `chart`'s texel axes to `target_chart`'s, so a filter can turn
+// directions as it crosses. 28 bytes. Ghosts are sorted by (chart, texel), each pair once.
+struct SeamGhost {
+  uint32_t texel;
+  uint32_t chart;
+  uint32_t target_chart;
+  float target[2];
+  float rotation[2];
+};
+static_assert(sizeof(SeamGhost) == 28, "SeamGhost layout");
+
 // Octahedral normal encoding (Cigolle et al. 2014, "A Survey of Efficient Representations for
 // Independent Unit Vectors").
 void encode_normal_oct(const glm::vec3& n, int16_t out[2]);
@@ -90,6 +105,12 @@ struct AssetData {
   std::vector<uint64_t> sample_offsets;  // texels.size() + 1 entries, first 0
   std::vector<Sample8> samples8;         // encoding == srgb8
   std::vector<SampleHalf> samples_half;  // encoding == half
+  // Atlas pages, stacked vertically: page p is rows [p * atlas_height / pages, (p + 1) * ...).
+  uint32_t pages = 1;
+  // The seam map (optional: both empty when the atlas has none).
+  std::vector<uint32_t> texel_charts;  // chart id per texel record
+  std::vector<SeamGhost> seam_ghosts;
+  float seam_radius = 0;               // texels: ghosts exist within this distance of a chart
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size() : samples_half.size();
@@ -121,6 +142,10 @@ struct AssetView {
   Span<uint64_t> sample_offsets;
   Span<Sample8> samples8;
   Span<SampleHalf> samples_half;
+  uint32_t pages = 1;
+  Span<uint32_t> texel_charts;
+  Span<SeamGhost> seam_ghosts;
+  float seam_radius = 0;
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size : samples_half.size;

@@ -1,0 +1,118 @@
+#include "runtime/seam_filter.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "runtime/check.h"
+#include "runtime/parallel.h"
+
+namespace machtex {
+
+SeamNeighbourhood::SeamNeighbourhood(const AssetView& asset)
+    : asset_(asset), width_(int(asset.atlas_width)), height_(int(asset.atlas_height)) {
+  chart_at_.assign(size_t(width_) * height_, kNoChart);
+  has_seams_ = !asset.texel_charts.empty();
+  uint32_t charts = 0;
+  for (size_t k = 0; k < asset.texels.size; ++k) {
+    const uint32_t c = has_seams_ ? asset.texel_charts[k] : 0u;
+    chart_at_[asset.texels[k].texel] = c;
+    charts = std::max(charts, c + 1);
+  }
+  chart_ghosts_.assign(size_t(charts) + 1, 0);
+  for (const SeamGhost& g : asset.seam_ghosts) ++chart_ghosts_[size_t(g.chart) + 1];
+  for (size_t c = 0; c < charts; ++c) chart_ghosts_[c + 1] += chart_ghosts_[c];
+}
+
+const SeamGhost* SeamNeighbourhood::find_ghost(uint32_t chart, uint32_t texel) const {
+  if (size_t(chart) + 1 >= chart_ghosts_.size()) return nullptr;
+  const SeamGhost* b = asset_.seam_ghosts.data + chart_ghosts_[chart];
+  const SeamGhost* e = asset_.seam_ghosts.data + chart_ghosts_[size_t(chart) + 1];
+  const SeamGhost* it = std::lower_bound(b, e, texel, [](const SeamGhost& g, uint32_t t) { return g.texel < t; });
+  return it != e && it->texel == texel ? it : nullptr;
+}
+
+bool SeamNeighbourhood::interpolate(const float* image, const uint8_t* valid, int channels, uint32_t chart,
+                                    float tx, float ty, bool follow_ghosts, float* out) const {
+  // Bilinear over the four texels around (tx, ty), as seen from `chart`.
+  const float fx = tx - 0.5f, fy = ty - 0.5f;
+  const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+  const float ax = fx - float(x0), ay = fy - float(y0);
+  float acc[8] = {0};
+  float total = 0;
+  float tap[8];
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      const float w = (i ? ax : 1 - ax) * (j ? ay : 1 - ay);
+      if (w <= 0) continue;
+      const int x = x0 + i, y = y0 + j;
+      if (x < 0 || y < 0 || x >= width_ || y >= height_) continue;
+      const size_t t = size_t(y) * width_ + x;
+      bool got = false;
+      if (chart_at_[t] == chart) {
+        if (!valid || valid[t]) {
+          for (int c = 0; c < channels; ++c) tap[c] = image[t * channels + c];
+          got = true;
+        }
+      } else if (follow_ghosts) {
+        if (const SeamGhost* g = find_ghost(chart, uint32_t(t)))
+          got = interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], false, tap);
+      }
+      if (!got) continue;
+      for (int c = 0; c < channels; ++c) acc[c] += w * tap[c];
+      total += w;
+    }
+  if (!(total > 0)) return false;
+  for (int c = 0; c < channels; ++c) out[c] = acc[c] / total;
+  return true;
+}
+
+bool SeamNeighbourhood::fetch(const float* image, const uint8_t* valid, int channels, uint32_t chart, int x,
+                              int y, float* out) const {
+  if (x < 0 || y < 0 || x >= width_ || y >= height_) return false;
+  const size_t t = size_t(y) * width_ + x;
+  if (chart_at_[t] == chart) {
+    if (valid && !valid[t]) return false;
+    for (int c = 0; c < channels; ++c) out[c] = image[t * channels + c];
+    return true;
+  }
+  const SeamGhost* g = find_ghost(chart, uint32_t(t));
+  if (!g) return false;
+  return interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], true, out);
+}
+
+void seam_gaussian_blur(const SeamNeighbourhood& nb, const float* image, const uint8_t* valid, int channels,
+                        float sigma, float* out) {
+  MACHTEX_CHECK(channels >= 1 && channels <= 8);
+  MACHTEX_CHECK(sigma > 0.f);
+  const int w = nb.width(), h = nb.height();
+  const int r = std::max(1, int(std::ceil(3.f * sigma)));
+  std::vector<float> kernel(size_t(2 * r + 1) * (2 * r + 1));
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx)
+      kernel[size_t(dy + r) * (2 * r + 1) + (dx + r)] =
+          (dx * dx + dy * dy <= r * r) ? std::exp(-0.5f * float(dx * dx + dy * dy) / (sigma * sigma)) : 0.f;
+  parallel_for(size_t(h), 8, [&](size_t yb, size_t ye) {
+    float v[8], acc[8];
+    for (int y = int(yb); y < int(ye); ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t t = size_t(y) * w + x;
+        const uint32_t chart = nb.chart_at(x, y);
+        if (chart == SeamNeighbourhood::kNoChart || (valid && !valid[t])) {
+          for (int c = 0; c < channels; ++c) out[t * channels + c] = image[t * channels + c];
+          continue;
+        }
+        std::fill(acc, acc + channels, 0.f);
+        float total = 0;
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            const float k = kernel[size_t(dy + r) * (2 * r + 1) + (dx + r)];
+            if (k == 0.f || !nb.fetch(image, valid, channels, chart, x + dx, y + dy, v)) continue;
+            for (int c = 0; c < channels; ++c) acc[c] += k * v[c];
+            total += k;
+          }
+        for (int c = 0; c < channels; ++c) out[t * channels + c] = total > 0 ? acc[c] / total : image[t * channels + c];
+      }
+  });
+}
+
+}  // namespace machtex

@@ -1,0 +1,54 @@
+#pragma once
+// Texel neighbourhoods that continue across chart seams (the seam map, runtime/asset.h
+// SeamGhost; built by atlas/seam_map.h). A filter at a texel of chart A reads a neighbour texel q:
+// when q belongs to A it is read directly; otherwise the seam map says where the surface beyond
+// A's border continues (a point in another chart B) and the value is interpolated there from B's
+// texels, continuing through B's own ghosts for taps that leave B. Without a ghost (an open
+// boundary, or where several charts meet at a vertex) the neighbour is missing and the filter
+// renormalises over the rest.
+
+#include <cstdint>
+#include <vector>
+
+#include "runtime/asset.h"
+
+namespace machtex {
+
+class SeamNeighbourhood {
+ public:
+  static constexpr uint32_t kNoChart = 0xffffffffu;
+
+  // The asset must outlive this object. Without a seam map every texel is its own chart's and
+  // no neighbour crosses a border (the filters then stop at chart borders).
+  explicit SeamNeighbourhood(const AssetView& asset);
+
+  bool has_seam_map() const { return has_seams_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  uint32_t chart_at(int x, int y) const { return chart_at_[size_t(y) * width_ + x]; }
+
+  // Value of `image` (width * height * channels floats; only texels marked in `valid` are read)
+  // at texel (x, y) as seen from chart `chart`. False when there is nothing to read there.
+  bool fetch(const float* image, const uint8_t* valid, int channels, uint32_t chart, int x, int y,
+             float* out) const;
+
+ private:
+  const SeamGhost* find_ghost(uint32_t chart, uint32_t texel) const;
+  bool interpolate(const float* image, const uint8_t* valid, int channels, uint32_t chart,
+                   float tx, float ty, bool follow_ghosts, float* out) const;
+
+  const AssetView& asset_;
+  int width_ = 0, height_ = 0;
+  bool has_seams_ = false;
+  std::vector<uint32_t> chart_at_;       // per atlas texel, kNoChart off the proxy
+  std::vector<uint64_t> chart_ghosts_;   // per chart: first ghost index (CSR over seam_ghosts)
+};
+
+// Gaussian blur of a texel image (width * height * channels, 1..8 channels, `valid` per texel,
+// sigma > 0 texels) over the surface: each valid texel averages its neighbourhood within
+// 3 sigma through `neighbourhood`, weights renormalised over the neighbours that exist. Invalid
+// texels are copied through.
+void seam_gaussian_blur(const SeamNeighbourhood& neighbourhood, const float* image, const uint8_t* valid,
+                        int channels, float sigma, float* out);
+
+}  // namespace machtex
