@@ -11,7 +11,8 @@ function(machtex_add_test_suite module)
     return()
   endif()
   set(_target test_${module})
-  add_executable(${_target} ${_sources} ${CMAKE_CURRENT_SOURCE_DIR}/common/test_util.cpp)
+  add_executable(${_target} ${_sources} ${CMAKE_CURRENT_SOURCE_DIR}/common/test_util.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/common/mesh_generators.cpp)
   target_link_libraries(${_target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${_target} PRIVATE
