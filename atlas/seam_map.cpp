@@ -197,8 +197,8 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
       x0 = std::min(x0, x); x1 = std::max(x1, x);
       y0 = std::min(y0, y); y1 = std::max(y1, y);
     }
-    x0 = std::max(0, x0 - r); y0 = std::max(0, y0 - r);
-    x1 = std::min(width - 1, x1 + r); y1 = std::min(height - 1, y1 + r);
+    // The window may extend beyond the atlas: ghosts there carry signed positions.
+    x0 -= r; y0 -= r; x1 += r; y1 += r;
     const int lw = x1 - x0 + 1, lh = y1 - y0 + 1;
     std::vector<uint8_t> mark(size_t(lw) * lh, 0);  // 1 = chart texel, 2 = ghost candidate
     for (uint32_t t : own) mark[size_t(int(t / uint32_t(width)) - y0) * lw + (int(t % uint32_t(width)) - x0)] = 1;
@@ -269,7 +269,8 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
       Complex rot = (b1 - b0) / (a1 - a0);
       rot /= std::abs(rot);
       SeamGhost sg;
-      sg.texel = uint32_t(size_t(g.y) * width + g.x);
+      sg.x = g.x;
+      sg.y = g.y;
       sg.chart = c;
       sg.target_chart = nearest->twin_chart;
       sg.target[0] = float(tx);
@@ -278,7 +279,7 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
       sg.rotation[1] = float(rot.imag());
       ghosts.push_back(sg);
     }
-    std::sort(ghosts.begin(), ghosts.end(), [](const SeamGhost& a, const SeamGhost& b) { return a.texel < b.texel; });
+    std::sort(ghosts.begin(), ghosts.end(), seam_ghost_less);
   });
   size_t total = 0;
   for (const auto& g : per_chart) total += g.size();

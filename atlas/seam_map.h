@@ -9,8 +9,8 @@
 //   1. charts are the components of triangles joined by edges whose two sides have the same uv at
 //      both (welded) endpoints; a border edge of A is one whose 3D neighbour lies in another chart
 //      or meets it with different uvs (a seam), or has no neighbour (an open boundary);
-//   2. ghost texels: texels not in A whose centre lies within `radius` texels of A's texel
-//      centres (exact Euclidean distance);
+//   2. ghost texels: texel positions not in A (possibly beyond the atlas's edge) whose centre
+//      lies within `radius` texels of A's texel centres (exact Euclidean distance);
 //   3. each ghost is mapped across the border edge of A nearest to it, by the similarity that
 //      takes the edge's texel coordinates in A onto its coordinates in the neighbouring chart B
 //      (rotation, uniform scale, translation; a mirrored B is handled by a reflection);
@@ -34,7 +34,7 @@ struct SeamMapOptions {
 struct SeamMapData {
   std::vector<uint32_t> triangle_chart;  // chart id per atlas mesh triangle
   std::vector<uint32_t> texel_chart;     // chart id per atlas texel sample (Atlas::texels order)
-  std::vector<SeamGhost> ghosts;         // sorted by (chart, texel)
+  std::vector<SeamGhost> ghosts;         // sorted by (chart, y, x)
   uint32_t chart_count = 0;
   float radius = 0;
   size_t seam_edges = 0;                 // border edges with a neighbour across

@@ -306,17 +306,15 @@ Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t te
   uint32_t chart_count = 0;
   for (uint32_t c : texel_charts) chart_count = std::max(chart_count, c + 1);
   if (!(seam_radius >= 0) || !std::isfinite(seam_radius)) return Status::error("seam radius is not a finite number >= 0");
-  const uint64_t texel_limit = uint64_t(width) * height;
+  const int64_t reach = int64_t(std::ceil(seam_radius)) + 1;
   for (size_t i = 0; i < ghosts.size; ++i) {
     const SeamGhost& g = ghosts[i];
-    if (g.texel >= texel_limit) return Status::error("seam ghost " + std::to_string(i) + " lies outside the atlas");
+    if (g.x < -reach || g.y < -reach || g.x >= int64_t(width) + reach || g.y >= int64_t(height) + reach)
+      return Status::error("seam ghost " + std::to_string(i) + " lies farther outside the atlas than the seam radius");
     if (g.chart >= chart_count || g.target_chart >= chart_count)
       return Status::error("seam ghost " + std::to_string(i) + " names a chart that has no texel");
-    if (i > 0) {
-      const SeamGhost& p = ghosts[i - 1];
-      if (g.chart < p.chart || (g.chart == p.chart && g.texel <= p.texel))
-        return Status::error("seam ghosts are not strictly ascending by (chart, texel) at " + std::to_string(i));
-    }
+    if (i > 0 && !seam_ghost_less(ghosts[i - 1], g))
+      return Status::error("seam ghosts are not strictly ascending by (chart, y, x) at " + std::to_string(i));
     if (!std::isfinite(g.target[0]) || !std::isfinite(g.target[1]) || g.target[0] < 0 || g.target[1] < 0 ||
         g.target[0] > float(width) || g.target[1] > float(height))
       return Status::error("seam ghost " + std::to_string(i) + " targets a point outside the atlas");

@@ -65,19 +65,26 @@ struct SampleHalf {
 static_assert(sizeof(SampleHalf) == 16, "SampleHalf layout");
 
 // The seam map (issue 3): where a chart's surface continues beyond its border. For a texel
-// `texel` outside chart `chart` but within the seam radius of it, the surface reached by
-// stepping from the chart's texels onto `texel` lies in chart `target_chart` at continuous texel
-// coordinates `target` (texel (x, y) has its centre at (x + 0.5, y + 0.5)); `rotation` is the
-// (cos, sin) of the rotation from `chart`'s texel axes to `target_chart`'s, so a filter can turn
-// directions as it crosses. 28 bytes. Ghosts are sorted by (chart, texel), each pair once.
+// position (x, y) outside chart `chart` but within the seam radius of it (possibly beyond the
+// atlas's edge, so x and y are signed), the surface reached by stepping from the chart's texels
+// onto (x, y) lies in chart `target_chart` at continuous texel coordinates `target` (texel (x, y)
+// has its centre at (x + 0.5, y + 0.5)); `rotation` is the (cos, sin) of the rotation from
+// `chart`'s texel axes to `target_chart`'s, so a filter can turn directions as it crosses.
+// 32 bytes. Ghosts are sorted by (chart, y, x), each once.
 struct SeamGhost {
-  uint32_t texel;
+  int32_t x;
+  int32_t y;
   uint32_t chart;
   uint32_t target_chart;
   float target[2];
   float rotation[2];
 };
-static_assert(sizeof(SeamGhost) == 28, "SeamGhost layout");
+static_assert(sizeof(SeamGhost) == 32, "SeamGhost layout");
+inline bool seam_ghost_less(const SeamGhost& a, const SeamGhost& b) {
+  if (a.chart != b.chart) return a.chart < b.chart;
+  if (a.y != b.y) return a.y < b.y;
+  return a.x < b.x;
+}
 
 // Octahedral normal encoding (Cigolle et al. 2014, "A Survey of Efficient Representations for
 // Independent Unit Vectors").

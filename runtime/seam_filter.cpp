@@ -23,12 +23,16 @@ SeamNeighbourhood::SeamNeighbourhood(const AssetView& asset)
   for (size_t c = 0; c < charts; ++c) chart_ghosts_[c + 1] += chart_ghosts_[c];
 }
 
-const SeamGhost* SeamNeighbourhood::find_ghost(uint32_t chart, uint32_t texel) const {
+const SeamGhost* SeamNeighbourhood::find_ghost(uint32_t chart, int x, int y) const {
   if (size_t(chart) + 1 >= chart_ghosts_.size()) return nullptr;
   const SeamGhost* b = asset_.seam_ghosts.data + chart_ghosts_[chart];
   const SeamGhost* e = asset_.seam_ghosts.data + chart_ghosts_[size_t(chart) + 1];
-  const SeamGhost* it = std::lower_bound(b, e, texel, [](const SeamGhost& g, uint32_t t) { return g.texel < t; });
-  return it != e && it->texel == texel ? it : nullptr;
+  SeamGhost key{};
+  key.chart = chart;
+  key.x = x;
+  key.y = y;
+  const SeamGhost* it = std::lower_bound(b, e, key, seam_ghost_less);
+  return it != e && it->x == x && it->y == y ? it : nullptr;
 }
 
 bool SeamNeighbourhood::interpolate(const float* image, const uint8_t* valid, int channels, uint32_t chart,
@@ -45,16 +49,16 @@ bool SeamNeighbourhood::interpolate(const float* image, const uint8_t* valid, in
       const float w = (i ? ax : 1 - ax) * (j ? ay : 1 - ay);
       if (w <= 0) continue;
       const int x = x0 + i, y = y0 + j;
-      if (x < 0 || y < 0 || x >= width_ || y >= height_) continue;
-      const size_t t = size_t(y) * width_ + x;
+      const bool inside = x >= 0 && y >= 0 && x < width_ && y < height_;
+      const size_t t = inside ? size_t(y) * width_ + x : 0;
       bool got = false;
-      if (chart_at_[t] == chart) {
+      if (inside && chart_at_[t] == chart) {
         if (!valid || valid[t]) {
           for (int c = 0; c < channels; ++c) tap[c] = image[t * channels + c];
           got = true;
         }
       } else if (follow_ghosts) {
-        if (const SeamGhost* g = find_ghost(chart, uint32_t(t)))
+        if (const SeamGhost* g = find_ghost(chart, x, y))
           got = interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], false, tap);
       }
       if (!got) continue;
@@ -68,14 +72,15 @@ bool SeamNeighbourhood::interpolate(const float* image, const uint8_t* valid, in
 
 bool SeamNeighbourhood::fetch(const float* image, const uint8_t* valid, int channels, uint32_t chart, int x,
                               int y, float* out) const {
-  if (x < 0 || y < 0 || x >= width_ || y >= height_) return false;
-  const size_t t = size_t(y) * width_ + x;
-  if (chart_at_[t] == chart) {
-    if (valid && !valid[t]) return false;
-    for (int c = 0; c < channels; ++c) out[c] = image[t * channels + c];
-    return true;
+  if (x >= 0 && y >= 0 && x < width_ && y < height_) {
+    const size_t t = size_t(y) * width_ + x;
+    if (chart_at_[t] == chart) {
+      if (valid && !valid[t]) return false;
+      for (int c = 0; c < channels; ++c) out[c] = image[t * channels + c];
+      return true;
+    }
   }
-  const SeamGhost* g = find_ghost(chart, uint32_t(t));
+  const SeamGhost* g = find_ghost(chart, x, y);
   if (!g) return false;
   return interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], true, out);
 }

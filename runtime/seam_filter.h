@@ -28,12 +28,13 @@ class SeamNeighbourhood {
   uint32_t chart_at(int x, int y) const { return chart_at_[size_t(y) * width_ + x]; }
 
   // Value of `image` (width * height * channels floats; only texels marked in `valid` are read)
-  // at texel (x, y) as seen from chart `chart`. False when there is nothing to read there.
+  // at texel (x, y) as seen from chart `chart` (x, y may lie beyond the atlas's edge, where only
+  // ghosts are). False when there is nothing to read there.
   bool fetch(const float* image, const uint8_t* valid, int channels, uint32_t chart, int x, int y,
              float* out) const;
 
  private:
-  const SeamGhost* find_ghost(uint32_t chart, uint32_t texel) const;
+  const SeamGhost* find_ghost(uint32_t chart, int x, int y) const;
   bool interpolate(const float* image, const uint8_t* valid, int channels, uint32_t chart,
                    float tx, float ty, bool follow_ghosts, float* out) const;
 

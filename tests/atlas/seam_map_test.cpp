@@ -119,7 +119,7 @@ TEST(SeamMap, GhostTargetsAreTheSurfacePointsBeyondTheBorder) {
   }
   size_t checked = 0;
   for (const SeamGhost& g : fx.seams.ghosts) {
-    const glm::vec3 c(float(g.texel % 128) + 0.5f, float(g.texel / 128) + 0.5f, 1.f);
+    const glm::vec3 c(float(g.x) + 0.5f, float(g.y) + 0.5f, 1.f);
     const glm::vec3 from_a = to_world[g.chart] * c;
     const glm::vec3 from_b = to_world[g.target_chart] * glm::vec3(g.target[0], g.target[1], 1.f);
     EXPECT_NEAR(from_a.x, from_b.x, 1e-3f);

@@ -20,7 +20,8 @@ AssetData with_seams() {
   for (uint32_t chart = 0; chart < 2; ++chart)
     for (uint32_t y = 0; y < 8; ++y) {
       SeamGhost g{};
-      g.texel = y * 8 + (chart == 0 ? 4 : 3);
+      g.x = chart == 0 ? 4 : 3;
+      g.y = int32_t(y);
       g.chart = chart;
       g.target_chart = 1 - chart;
       g.target[0] = chart == 0 ? 4.5f : 3.5f;
@@ -28,9 +29,7 @@ AssetData with_seams() {
       g.rotation[0] = 1.f;
       d.seam_ghosts.push_back(g);
     }
-  std::sort(d.seam_ghosts.begin(), d.seam_ghosts.end(), [](const SeamGhost& a, const SeamGhost& b) {
-    return a.chart != b.chart ? a.chart < b.chart : a.texel < b.texel;
-  });
+  std::sort(d.seam_ghosts.begin(), d.seam_ghosts.end(), seam_ghost_less);
   d.seam_radius = 1.f;
   d.pages = 2;
   return d;
@@ -49,7 +48,8 @@ TEST(AssetSeams, RoundTripExactly) {
   ASSERT_EQ(v.texel_charts.size, d.texel_charts.size());
   ASSERT_EQ(v.seam_ghosts.size, d.seam_ghosts.size());
   for (size_t i = 0; i < d.seam_ghosts.size(); ++i) {
-    EXPECT_EQ(v.seam_ghosts[i].texel, d.seam_ghosts[i].texel);
+    EXPECT_EQ(v.seam_ghosts[i].x, d.seam_ghosts[i].x);
+    EXPECT_EQ(v.seam_ghosts[i].y, d.seam_ghosts[i].y);
     EXPECT_EQ(v.seam_ghosts[i].target[0], d.seam_ghosts[i].target[0]);
   }
 }
@@ -73,7 +73,7 @@ TEST(AssetSeams, BrokenSeamDataIsRejected) {
       {"charts size", [](AssetData& d) { d.texel_charts.pop_back(); }, "one entry per texel"},
       {"ghost chart", [](AssetData& d) { d.seam_ghosts.back().target_chart = 7; }, "names a chart"},
       {"ghost order", [](AssetData& d) { std::swap(d.seam_ghosts[0], d.seam_ghosts[1]); }, "ascending"},
-      {"ghost outside", [](AssetData& d) { d.seam_ghosts[0].texel = 64; }, "outside the atlas"},
+      {"ghost outside", [](AssetData& d) { d.seam_ghosts[0].x = 20; }, "farther outside the atlas"},
       {"target", [](AssetData& d) { d.seam_ghosts[0].target[0] = -3.f; }, "outside the atlas"},
       {"rotation", [](AssetData& d) { d.seam_ghosts[0].rotation[0] = 0.5f; }, "unit vector"},
       {"pages", [](AssetData& d) { d.pages = 3; }, "does not divide"},
