@@ -1,11 +1,13 @@
-// Texel grid over the proxy (issue 2's first atlas): the mesh's UVs when valid, else a simple
-// chart-growing, orthographic-projection, shelf-packing fallback. The automatic atlas with
-// conformal charts and a seam map replaces the fallback in a later issue.
+// Texel grid over the proxy: the mesh's UVs when valid, else the automatic atlas of issue 3
+// (clean -> segment -> parameterise -> pack, atlas/charts.h), then texel rasterisation and the
+// gutter map.
 
 #include "atlas/atlas.h"
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cstring>
 #include <cmath>
 #include <numeric>
@@ -13,6 +15,10 @@
 #include <sstream>
 #include <unordered_map>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "atlas/detail/conservative_raster.h"
 #include "runtime/log.h"
 
 namespace machtex {
@@ -74,48 +80,106 @@ glm::dvec2 texel_coords(const glm::vec2& uv, int width, int height) {
 
 }  // namespace
 
+namespace {
+
+constexpr uint32_t kNoTriangle = UINT32_MAX;
+
+// Per texel centre, the lowest-numbered triangle that contains it (top-left rule), or
+// kNoTriangle; `claims` counts (triangle, centre) pairs. Parallel over triangles; taking the
+// lowest index keeps the result independent of the thread count.
+std::vector<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size_t* claims) {
+  std::vector<uint32_t> owner(size_t(width) * size_t(height), kNoTriangle);
+  std::atomic<size_t> total{0};
+  const size_t n = mesh.triangle_count();
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256), [&](const tbb::blocked_range<size_t>& range) {
+    size_t local = 0;
+    for (size_t t = range.begin(); t < range.end(); ++t) {
+      if (!(mesh.area(t) > 0)) continue;  // zero-area triangles own no texels
+      const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
+      for_each_texel(texel_coords(mesh.uvs[i0], width, height), texel_coords(mesh.uvs[i1], width, height),
+                     texel_coords(mesh.uvs[i2], width, height), width, height,
+                     [&](int x, int y, const glm::dvec3&) {
+                       ++local;
+                       uint32_t* o = &owner[size_t(y) * size_t(width) + size_t(x)];
+                       uint32_t seen = __atomic_load_n(o, __ATOMIC_RELAXED);
+                       while (uint32_t(t) < seen &&
+                              !__atomic_compare_exchange_n(o, &seen, uint32_t(t), true, __ATOMIC_RELAXED,
+                                                           __ATOMIC_RELAXED)) {
+                       }
+                     });
+    }
+    total += local;
+  });
+  *claims = total;
+  return owner;
+}
+
+}  // namespace
+
+size_t overlapping_texels(const Mesh& mesh, int width, int height) {
+  size_t claims = 0;
+  const std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
+  size_t claimed = 0;
+  for (uint32_t o : owner) claimed += o != kNoTriangle;
+  return claims - claimed;
+}
+
 std::vector<TexelSample> rasterize_texels(const Mesh& mesh, int width, int height, size_t* overlaps) {
-  std::vector<int32_t> owner(size_t(width) * height, -1);
-  std::vector<TexelSample> samples;
-  size_t overlap_count = 0;
+  size_t claims = 0;
+  const std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
+  // Samples in texel order: count per band of rows, then fill each band's share in parallel.
+  const size_t rows_per_band = 16;
+  const size_t bands = (size_t(height) + rows_per_band - 1) / rows_per_band;
+  std::vector<size_t> offset(bands + 1, 0);
+  tbb::parallel_for(size_t(0), bands, [&](size_t b) {
+    size_t count = 0;
+    const size_t end = std::min(size_t(height), (b + 1) * rows_per_band) * size_t(width);
+    for (size_t k = b * rows_per_band * size_t(width); k < end; ++k) count += owner[k] != kNoTriangle;
+    offset[b + 1] = count;
+  });
+  for (size_t b = 0; b < bands; ++b) offset[b + 1] += offset[b];
+  if (overlaps) *overlaps = claims - offset[bands];
+  std::vector<TexelSample> samples(offset[bands]);
   const bool normals = mesh.has_normals();
-  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
-    const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
-    const glm::vec3 fn = mesh.face_normal(t);
-    const float fl = glm::length(fn);
-    if (!(fl > 0)) continue;  // zero-area triangles own no texels
-    const glm::vec3 face_n = fn / fl;
-    for_each_texel(texel_coords(mesh.uvs[i0], width, height), texel_coords(mesh.uvs[i1], width, height),
-                   texel_coords(mesh.uvs[i2], width, height), width, height,
-                   [&](int x, int y, const glm::dvec3& b) {
-                     const size_t k = size_t(y) * width + x;
-                     if (owner[k] >= 0) {
-                       ++overlap_count;
-                       return;
-                     }
-                     owner[k] = int32_t(samples.size());
-                     TexelSample s;
-                     s.texel = uint32_t(k);
-                     s.triangle = uint32_t(t);
-                     s.barycentric = glm::vec3(b);
-                     s.position = glm::vec3(b.x * glm::dvec3(mesh.positions[i0]) +
-                                            b.y * glm::dvec3(mesh.positions[i1]) +
-                                            b.z * glm::dvec3(mesh.positions[i2]));
-                     glm::vec3 n = face_n;
-                     if (normals) {
-                       glm::vec3 vn = float(b.x) * mesh.normals[i0] + float(b.y) * mesh.normals[i1] +
-                                      float(b.z) * mesh.normals[i2];
-                       const float l = glm::length(vn);
-                       // Vertex normals that disagree with the winding are not trusted.
-                       if (l > 0 && glm::dot(vn, face_n) > 0) n = vn / l;
-                     }
-                     s.normal = n;
-                     samples.push_back(s);
-                   });
-  }
-  std::sort(samples.begin(), samples.end(),
-            [](const TexelSample& a, const TexelSample& b) { return a.texel < b.texel; });
-  if (overlaps) *overlaps = overlap_count;
+  std::vector<glm::vec3> face_normals(mesh.triangle_count());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, face_normals.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t < r.end(); ++t) {
+      const glm::vec3 fn = mesh.face_normal(t);
+      const float l = glm::length(fn);
+      face_normals[t] = l > 0 ? fn / l : glm::vec3(0);
+    }
+  });
+  tbb::parallel_for(size_t(0), bands, [&](size_t b) {
+    size_t out = offset[b];
+    const size_t end = std::min(size_t(height), (b + 1) * rows_per_band) * size_t(width);
+    for (size_t k = b * rows_per_band * size_t(width); k < end; ++k) {
+      const uint32_t t = owner[k];
+      if (t == kNoTriangle) continue;
+      const uint32_t i0 = mesh.indices[3 * size_t(t)], i1 = mesh.indices[3 * size_t(t) + 1],
+                     i2 = mesh.indices[3 * size_t(t) + 2];
+      const glm::dvec2 p0 = texel_coords(mesh.uvs[i0], width, height), p1 = texel_coords(mesh.uvs[i1], width, height),
+                       p2 = texel_coords(mesh.uvs[i2], width, height);
+      const glm::dvec2 c(double(k % size_t(width)) + 0.5, double(k / size_t(width)) + 0.5);
+      const double area = edge(p0, p1, p2);
+      const glm::dvec3 bary(edge(p1, p2, c) / area, edge(p2, p0, c) / area, edge(p0, p1, c) / area);
+      const glm::vec3 face_n = face_normals[t];
+      TexelSample& s = samples[out++];
+      s.texel = uint32_t(k);
+      s.triangle = t;
+      s.barycentric = glm::vec3(bary);
+      s.position = glm::vec3(bary.x * glm::dvec3(mesh.positions[i0]) + bary.y * glm::dvec3(mesh.positions[i1]) +
+                             bary.z * glm::dvec3(mesh.positions[i2]));
+      glm::vec3 nrm = face_n;
+      if (normals) {
+        const glm::vec3 vn = float(bary.x) * mesh.normals[i0] + float(bary.y) * mesh.normals[i1] +
+                             float(bary.z) * mesh.normals[i2];
+        const float l = glm::length(vn);
+        // Vertex normals that disagree with the winding are not trusted.
+        if (l > 0 && glm::dot(vn, face_n) > 0) nrm = vn / l;
+      }
+      s.normal = nrm;
+    }
+  });
   return samples;
 }
 
@@ -170,272 +234,313 @@ Status check_uvs(const Mesh& mesh, int width, int height) {
   }
   if (flipped) return Status::error(std::to_string(flipped) + " triangles are flipped in UV space");
   if (collapsed) return Status::error(std::to_string(collapsed) + " triangles have zero UV area");
-  size_t overlaps = 0;
-  rasterize_texels(mesh, width, height, &overlaps);
+  const size_t overlaps = overlapping_texels(mesh, width, height);
   if (overlaps) return Status::error(std::to_string(overlaps) + " texels are covered by more than one triangle");
   return Status::ok();
 }
 
 // ---------------------------------------------------------------------------------------------
-// Fallback atlas
+// Charts of a UV layout, gutters
 
 namespace {
 
-struct Chart {
-  std::vector<uint32_t> triangles;
-  std::vector<glm::dvec2> corner_uv;  // 3 per triangle, texel units, chart-local
-  glm::dvec2 size{0};                 // extent in texels
-  glm::ivec2 offset{0};               // placement in the atlas
-};
+constexpr uint32_t kNone = UINT32_MAX;
 
-struct PositionKey {
-  float x, y, z;
-  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-struct PositionHash {
-  size_t operator()(const PositionKey& k) const {
-    uint32_t a, b, c;
-    std::memcpy(&a, &k.x, 4); std::memcpy(&b, &k.y, 4); std::memcpy(&c, &k.z, 4);
-    return size_t(a) * 73856093u ^ size_t(b) * 19349663u ^ size_t(c) * 83492791u;
-  }
-};
+uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
 
-// Triangle adjacency over welded positions (so split vertices do not cut charts).
-std::vector<std::vector<uint32_t>> triangle_neighbours(const Mesh& mesh) {
-  std::unordered_map<PositionKey, uint32_t, PositionHash> weld;
-  std::vector<uint32_t> id(mesh.positions.size());
-  for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    const glm::vec3& p = mesh.positions[i];
-    id[i] = weld.emplace(PositionKey{p.x, p.y, p.z}, uint32_t(weld.size())).first->second;
-  }
-  std::unordered_map<uint64_t, std::vector<uint32_t>> edges;
+// Charts of the mesh's own UVs: components of triangles that share a vertex (OBJ splits a
+// position with several uvs into several vertices, so these are the UV islands).
+std::vector<uint32_t> uv_charts(const Mesh& mesh, uint32_t* chart_count) {
+  std::vector<uint32_t> parent(mesh.vertex_count());
+  std::iota(parent.begin(), parent.end(), 0u);
   for (size_t t = 0; t < mesh.triangle_count(); ++t)
+    for (int k = 1; k < 3; ++k) {
+      const uint32_t a = find_root(parent, mesh.indices[3 * t]), b = find_root(parent, mesh.indices[3 * t + k]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::vector<uint32_t> id(mesh.vertex_count(), kNone), chart(mesh.triangle_count());
+  uint32_t count = 0;
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const uint32_t r = find_root(parent, mesh.indices[3 * t]);
+    if (id[r] == kNone) id[r] = count++;
+    chart[t] = id[r];
+  }
+  *chart_count = count;
+  return chart;
+}
+
+// The gutter map, one window of rows at a time (a page and `padding` + 2 rows of its neighbours
+// on either side, so the gutter rows between stacked pages are shared like any other gutter;
+// only the page's own rows are emitted):
+//   1. every texel a chart's triangles touch (conservative rasterisation) belongs to that chart,
+//      a valid texel to the chart of the triangle that owns its centre;
+//   2. the charts grow by `padding` rings of 8-neighbours into unclaimed texels (a square
+//      dilation: Chebyshev distance), the first chart to arrive keeping a texel;
+//   3. from the valid texels a wavefront over 8-neighbours carries, to every claimed texel that
+//      is not valid, the valid texel of its own chart nearest to it (Euclidean distance, improved
+//      as the wave passes, as in brushfire distance transforms).
+std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint32_t>& triangle_chart, int width,
+                                       int page_height, int pages, const std::vector<TexelSample>& texels,
+                                       const std::vector<uint8_t>& valid, int padding) {
+  std::vector<GutterTexel> gutter;
+  const int grid_rows = page_height * pages;
+  const int halo = std::min(page_height, padding + 2);
+  const double grid_h = double(grid_rows);
+  // Triangles by the pages their rows touch.
+  std::vector<std::vector<uint32_t>> on_page(static_cast<size_t>(pages));
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    double lo = 1e300, hi = -1e300;
     for (int k = 0; k < 3; ++k) {
-      uint64_t a = id[mesh.indices[3 * t + k]], b = id[mesh.indices[3 * t + (k + 1) % 3]];
-      if (a == b) continue;
-      if (a > b) std::swap(a, b);
-      edges[(a << 32) | b].push_back(uint32_t(t));
+      const double y = double(mesh.uvs[mesh.indices[3 * t + size_t(k)]].y) * grid_h;
+      lo = std::min(lo, y);
+      hi = std::max(hi, y);
     }
-  std::vector<std::vector<uint32_t>> nb(mesh.triangle_count());
-  for (auto& [key, tris] : edges)
-    for (uint32_t a : tris)
-      for (uint32_t b : tris)
-        if (a != b) nb[a].push_back(b);
-  for (auto& v : nb) {
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
+    const int p0 = std::clamp(int(std::floor(lo / page_height)), 0, pages - 1);
+    const int p1 = std::clamp(int(std::floor(hi / page_height)), 0, pages - 1);
+    for (int p = p0; p <= p1; ++p) on_page[size_t(p)].push_back(uint32_t(t));
   }
-  return nb;
-}
-
-// Orthographic projection of the chart's triangles onto the plane of its area-weighted normal,
-// in texel units, aligned with the principal axes of its points.
-void project_chart(const Mesh& mesh, float texel_size, Chart* chart) {
-  glm::dvec3 n(0);
-  for (uint32_t t : chart->triangles) n += glm::dvec3(mesh.face_normal(t));
-  if (glm::length(n) < 1e-30) n = glm::dvec3(0, 0, 1);
-  n = glm::normalize(n);
-  glm::dvec3 a = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-  glm::dvec3 u = glm::normalize(glm::cross(a, n)), v = glm::cross(n, u);
-  // Principal axes in the plane.
-  std::vector<glm::dvec2> pts;
-  for (uint32_t t : chart->triangles)
-    for (int k = 0; k < 3; ++k) {
-      const glm::dvec3 p(mesh.positions[mesh.indices[3 * t + k]]);
-      pts.push_back({glm::dot(p, u), glm::dot(p, v)});
-    }
-  glm::dvec2 mean(0);
-  for (auto& p : pts) mean += p;
-  mean /= double(pts.size());
-  double sxx = 0, sxy = 0, syy = 0;
-  for (auto& p : pts) {
-    const glm::dvec2 d = p - mean;
-    sxx += d.x * d.x; sxy += d.x * d.y; syy += d.y * d.y;
-  }
-  const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);
-  const double ca = std::cos(angle), sa = std::sin(angle);
-  glm::dvec2 lo(1e300), hi(-1e300);
-  chart->corner_uv.resize(pts.size());
-  for (size_t i = 0; i < pts.size(); ++i) {
-    const glm::dvec2 d = pts[i] - mean;
-    // Image rows grow downward: negate the second axis so the chart image is not mirrored. A
-    // triangle counter-clockwise from the front then has negative edge() area in texel space.
-    const glm::dvec2 q(ca * d.x + sa * d.y, -(-sa * d.x + ca * d.y));
-    chart->corner_uv[i] = q / double(texel_size);
-    lo = glm::min(lo, chart->corner_uv[i]);
-    hi = glm::max(hi, chart->corner_uv[i]);
-  }
-  for (auto& q : chart->corner_uv) q -= lo;
-  chart->size = hi - lo;
-}
-
-// True when two triangles of the chart claim one texel centre or a triangle is flipped.
-bool chart_overlaps(const Chart& chart) {
-  const int w = int(std::ceil(chart.size.x)) + 2, h = int(std::ceil(chart.size.y)) + 2;
-  if (double(w) * h > 64e6) return true;  // absurdly large: split
-  std::vector<uint8_t> claimed(size_t(w) * h, 0);
-  bool overlap = false;
-  for (size_t i = 0; i < chart.triangles.size() && !overlap; ++i) {
-    const glm::dvec2 a = chart.corner_uv[3 * i] + 1.0, b = chart.corner_uv[3 * i + 1] + 1.0,
-                     c = chart.corner_uv[3 * i + 2] + 1.0;
-    if (edge(a, b, c) > 0) return true;  // flipped (see project_chart)
-    for_each_texel(a, b, c, w, h, [&](int x, int y, const glm::dvec3&) {
-      uint8_t& m = claimed[size_t(y) * w + x];
-      if (m) overlap = true;
-      m = 1;
-    });
-  }
-  return overlap;
-}
-
-}  // namespace
-
-namespace {
-
-Result<Atlas> generate_atlas(const Mesh& mesh, const AtlasOptions& options) {
-  const size_t tri_count = mesh.triangle_count();
-  std::vector<glm::vec3> normals(tri_count);
-  std::vector<double> areas(tri_count);
-  size_t degenerate = 0;
-  for (size_t t = 0; t < tri_count; ++t) {
-    glm::vec3 n = mesh.face_normal(t);
-    areas[t] = 0.5 * glm::length(n);
-    normals[t] = areas[t] > 0 ? glm::normalize(n) : glm::vec3(0);
-    if (!(areas[t] > 0)) ++degenerate;
-  }
-  if (degenerate == tri_count) return Status::error("atlas: every triangle has zero area");
-  if (degenerate) log_warning("atlas: " + std::to_string(degenerate) + " zero-area triangles get no texels");
-
-  // Grow charts from the largest unassigned triangle over near-coplanar neighbours.
-  const auto nb = triangle_neighbours(mesh);
-  std::vector<uint32_t> order(tri_count);
-  std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return areas[a] > areas[b]; });
-  const float cos_limit = std::cos(options.chart_angle * float(M_PI) / 180.f);
-  std::vector<int32_t> chart_of(tri_count, -1);
-  std::vector<Chart> charts;
-  for (uint32_t seed : order) {
-    if (chart_of[seed] >= 0 || !(areas[seed] > 0)) continue;
-    Chart chart;
-    const int32_t id = int32_t(charts.size());
-    std::queue<uint32_t> q;
-    q.push(seed);
-    chart_of[seed] = id;
-    while (!q.empty()) {
-      const uint32_t t = q.front();
-      q.pop();
-      chart.triangles.push_back(t);
-      for (uint32_t o : nb[t]) {
-        if (chart_of[o] >= 0 || !(areas[o] > 0)) continue;
-        if (glm::dot(normals[o], normals[seed]) < cos_limit) continue;
-        chart_of[o] = id;
-        q.push(o);
+  std::vector<uint32_t> owner, source, frontier, next;
+  for (int p = 0; p < pages; ++p) {
+    // Window rows [y0, y1) of the grid; the page is rows [p * page_height, (p + 1) * page_height).
+    const int y0 = std::max(0, p * page_height - halo), y1 = std::min(grid_rows, (p + 1) * page_height + halo);
+    const int rows = y1 - y0;
+    const size_t window = size_t(width) * size_t(rows), base = size_t(y0) * size_t(width);
+    owner.assign(window, kNone);
+    source.assign(window, kNone);
+    auto sample_range = [&](size_t from, size_t to) {
+      auto lo = std::lower_bound(texels.begin(), texels.end(), from,
+                                 [](const TexelSample& s, size_t k) { return s.texel < k; });
+      auto hi = std::lower_bound(lo, texels.end(), to, [](const TexelSample& s, size_t k) { return s.texel < k; });
+      return std::make_pair(lo, hi);
+    };
+    const auto [first, last] = sample_range(base, base + window);
+    for (auto it = first; it != last; ++it) owner[it->texel - base] = triangle_chart[it->triangle];
+    for (int q = std::max(0, p - 1); q <= std::min(pages - 1, p + 1); ++q)
+      for (uint32_t t : on_page[size_t(q)]) {
+        glm::dvec2 c[3];
+        for (int k = 0; k < 3; ++k) {
+          const glm::vec2& uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
+          c[k] = {double(uv.x) * width, double(uv.y) * grid_h - y0};
+        }
+        const uint32_t chart = triangle_chart[t];
+        detail::conservative_rows(c[0], c[1], c[2], 0.0, [&](int y, int x0, int x1) {
+          if (y < 0 || y >= rows) return;
+          for (int x = std::max(0, x0); x < std::min(width, x1); ++x) {
+            uint32_t& o = owner[size_t(y) * width + size_t(x)];
+            if (o == kNone) o = chart;
+          }
+        });
       }
+    auto for_neighbours = [&](uint32_t i, auto&& fn) {
+      const int x = int(i % uint32_t(width)), y = int(i / uint32_t(width));
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int u = x + dx, v = y + dy;
+          if ((dx || dy) && u >= 0 && v >= 0 && u < width && v < rows) fn(uint32_t(size_t(v) * width + size_t(u)));
+        }
+    };
+    // Only claimed texels next to unclaimed ones can grow.
+    auto has_neighbour = [&](uint32_t i, auto&& pred) {
+      bool any = false;
+      for_neighbours(i, [&](uint32_t j) { any = any || pred(j); });
+      return any;
+    };
+    frontier.clear();
+    for (size_t i = 0; i < window; ++i)
+      if (owner[i] != kNone && has_neighbour(uint32_t(i), [&](uint32_t j) { return owner[j] == kNone; }))
+        frontier.push_back(uint32_t(i));
+    for (int ring = 0; ring < padding && !frontier.empty(); ++ring) {
+      next.clear();
+      for (uint32_t i : frontier)
+        for_neighbours(i, [&](uint32_t j) {
+          if (owner[j] != kNone) return;
+          owner[j] = owner[i];
+          next.push_back(j);
+        });
+      frontier.swap(next);
     }
-    std::sort(chart.triangles.begin(), chart.triangles.end());
-    charts.push_back(std::move(chart));
-  }
-  // Zero-area triangles join a one-triangle chart of their own (they own no texels).
-  std::vector<Chart> final_charts;
-  for (Chart& c : charts) {
-    project_chart(mesh, options.texel_size, &c);
-    if (c.triangles.size() > 1 && chart_overlaps(c)) {
-      for (uint32_t t : c.triangles) {
-        Chart single;
-        single.triangles = {t};
-        project_chart(mesh, options.texel_size, &single);
-        final_charts.push_back(std::move(single));
+    // Nearest valid texel of the same chart.
+    // Only valid texels next to claimed texels that are not valid start the wave.
+    frontier.clear();
+    for (size_t i = 0; i < window; ++i)
+      if (valid[base + i] && owner[i] != kNone) {
+        source[i] = uint32_t(i);
+        if (has_neighbour(uint32_t(i), [&](uint32_t j) { return !valid[base + j] && owner[j] == owner[i]; }))
+          frontier.push_back(uint32_t(i));
       }
-    } else {
-      final_charts.push_back(std::move(c));
+    auto dist2 = [&](uint32_t a, uint32_t b) {
+      const int64_t ax = a % uint32_t(width), ay = a / uint32_t(width);
+      const int64_t bx = b % uint32_t(width), by = b / uint32_t(width);
+      return (ax - bx) * (ax - bx) + (ay - by) * (ay - by);
+    };
+    while (!frontier.empty()) {
+      next.clear();
+      for (uint32_t i : frontier) {
+        const uint32_t s = source[i];
+        for_neighbours(i, [&](uint32_t j) {
+          if (valid[base + j] || owner[j] != owner[i]) return;
+          if (source[j] != kNone && dist2(j, source[j]) <= dist2(j, s)) return;
+          source[j] = s;
+          next.push_back(j);
+        });
+      }
+      std::sort(next.begin(), next.end());
+      next.erase(std::unique(next.begin(), next.end()), next.end());
+      frontier.swap(next);
     }
+    const size_t own_begin = size_t(p * page_height - y0) * size_t(width);
+    const size_t own_end = own_begin + size_t(page_height) * size_t(width);
+    for (size_t i = own_begin; i < own_end; ++i)
+      if (owner[i] != kNone && !valid[base + i] && source[i] != kNone)
+        gutter.push_back({uint32_t(base + i), uint32_t(base + source[i])});
   }
-  for (size_t t = 0; t < tri_count; ++t)
-    if (!(areas[t] > 0)) {
-      Chart single;
-      single.triangles = {uint32_t(t)};
-      single.corner_uv.assign(3, glm::dvec2(0));
-      final_charts.push_back(std::move(single));
-    }
+  return gutter;
+}
 
-  // Shelf packing, tallest first. Each chart occupies its extent rounded up plus padding.
-  const int pad = std::max(0, options.padding);
-  double total_area = 0;
-  int widest = 0;
-  for (const Chart& c : final_charts) {
-    const int w = int(std::ceil(c.size.x)) + 1 + pad, h = int(std::ceil(c.size.y)) + 1 + pad;
-    total_area += double(w) * h;
-    widest = std::max(widest, w);
+// Metres per unit uv, area-weighted, of the mesh's UVs over a width x height grid: the texel
+// size the layout has.
+float uv_texel_size(const Mesh& mesh, int width, int height) {
+  double surface = 0, texels = 0;
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const glm::dvec2 a = texel_coords(mesh.uvs[mesh.indices[3 * t]], width, height);
+    const glm::dvec2 b = texel_coords(mesh.uvs[mesh.indices[3 * t + 1]], width, height);
+    const glm::dvec2 c = texel_coords(mesh.uvs[mesh.indices[3 * t + 2]], width, height);
+    surface += mesh.area(t);
+    texels += 0.5 * std::abs(edge(a, b, c));
   }
-  const int atlas_w = std::max(widest + pad, int(std::ceil(std::sqrt(total_area) * 1.05)) + pad);
-  std::vector<size_t> by_height(final_charts.size());
-  std::iota(by_height.begin(), by_height.end(), size_t(0));
-  std::stable_sort(by_height.begin(), by_height.end(), [&](size_t a, size_t b) {
-    return final_charts[a].size.y > final_charts[b].size.y;
-  });
-  int x = pad, y = pad, shelf = 0;
-  for (size_t i : by_height) {
-    Chart& c = final_charts[i];
-    const int w = int(std::ceil(c.size.x)) + 1, h = int(std::ceil(c.size.y)) + 1;
-    if (x + w + pad > atlas_w) {
-      x = pad;
-      y += shelf + pad;
-      shelf = 0;
-    }
-    c.offset = {x, y};
-    x += w + pad;
-    shelf = std::max(shelf, h);
-  }
-  const int atlas_h = y + shelf + pad;
-  if (atlas_w > options.max_size || atlas_h > options.max_size) {
+  return texels > 0 ? float(std::sqrt(surface / texels)) : 0.f;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Generated atlas
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+Result<Atlas> generate_atlas(const Mesh& mesh, const AtlasOptions& options, const ProgressFn& progress) {
+  auto cancelled = [&](float f) { return progress && !progress("atlas", f); };
+  auto t0 = Clock::now();
+  auto clean = clean_mesh(mesh);
+  if (!clean) return Status::error("atlas: " + clean.message());
+  const CleanReport& cr = clean->report;
+  if (cr.degenerate_triangles || cr.invalid_triangles) {
     std::ostringstream os;
-    os << "atlas: " << atlas_w << "x" << atlas_h << " texels at texel size " << options.texel_size
-       << " m exceeds the maximum " << options.max_size << "; use a larger --texel-size";
-    return Status::error(os.str());
+    os << "atlas: dropped " << cr.degenerate_triangles + cr.invalid_triangles << " of " << cr.input_triangles
+       << " triangles (" << cr.degenerate_triangles << " degenerate, " << cr.invalid_triangles << " invalid)";
+    log_warning(os.str());
+  }
+  const double clean_s = seconds_since(t0);
+  if (cancelled(0.1f)) return Status::error("atlas: cancelled");
+  t0 = Clock::now();
+  uint32_t chart_count = 0;
+  const std::vector<uint32_t> chart_of = segment_charts(*clean, options.segment, &chart_count);
+  const double segment_s = seconds_since(t0);
+  if (cancelled(0.3f)) return Status::error("atlas: cancelled");
+  t0 = Clock::now();
+  ParameterizeReport preport;
+  auto charts = parameterize_charts(*clean, chart_of, chart_count, options.parameterize, &preport);
+  if (!charts) return Status::error("atlas: " + charts.message());
+  const double parameterize_s = seconds_since(t0);
+  if (cancelled(0.6f)) return Status::error("atlas: cancelled");
+  t0 = Clock::now();
+  PackOptions po;
+  po.texel_size = options.texel_size;
+  po.resolution = options.resolution;
+  po.padding = options.padding;
+  po.max_size = options.max_size;
+  po.rotate = options.rotate_charts;
+  ProgressFn pack_progress;
+  if (progress) pack_progress = [&](const char* stage, float f) { return progress(stage, f); };
+  auto packed = pack_charts(*charts, po, pack_progress);
+  const size_t kept = clean->source_triangle.size();
+  if (!packed) return Status::error("atlas: " + packed.message());
+  {
+    std::ostringstream os;
+    os << "atlas: " << kept << " triangles, " << chart_count << " segments -> " << charts->size() << " charts ("
+       << preport.orthographic << " orthographic, " << preport.conformal << " conformal, " << preport.splits
+       << " splits); " << packed->pages << " page(s) of " << packed->width << "x" << packed->height
+       << " at " << packed->texel_size << " m per texel; clean " << clean_s << " s, segment " << segment_s
+       << " s, parameterise " << parameterize_s << " s, pack " << seconds_since(t0) << " s";
+    log_info(os.str());
   }
 
   Atlas atlas;
-  atlas.width = atlas_w;
-  atlas.height = atlas_h;
-  atlas.texel_size = options.texel_size;
+  atlas.timings.clean = clean_s;
+  atlas.timings.segment = segment_s;
+  atlas.timings.parameterize = parameterize_s;
+  atlas.width = packed->width;
+  atlas.page_height = packed->height;
+  atlas.pages = packed->pages;
+  atlas.height = packed->height * packed->pages;
+  atlas.texel_size = packed->texel_size;
+  atlas.padding = options.padding;
   atlas.generated_uvs = true;
+  atlas.chart_count = uint32_t(charts->size());
+  atlas.source_triangle = clean->source_triangle;
+  atlas.triangle_chart.assign(kept, kNone);
   Mesh& out = atlas.mesh;
-  const bool normals_in = mesh.has_normals();
-  const bool materials_in = mesh.materials.size() == tri_count;
-  std::vector<uint32_t> triangle_order;
-  std::vector<std::array<uint32_t, 3>> new_indices(tri_count);
-  for (const Chart& c : final_charts) {
-    // Vertices are shared inside a chart and split between charts.
-    std::unordered_map<uint32_t, uint32_t> local;
-    for (size_t i = 0; i < c.triangles.size(); ++i) {
-      const uint32_t t = c.triangles[i];
+  const bool normals = mesh.has_normals();
+  std::vector<std::array<uint32_t, 3>> corners(kept);
+  // Vertices are shared inside a chart (one per input vertex and chart) and split between
+  // charts; `stamp` marks the chart that last used an input vertex.
+  std::vector<uint32_t> stamp(mesh.vertex_count(), kNone), vertex_id(mesh.vertex_count(), kNone);
+  const double inv_ts = 1.0 / double(packed->texel_size);
+  const double grid_w = atlas.width, grid_h = atlas.height;
+  for (size_t c = 0; c < charts->size(); ++c) {
+    const Chart& chart = (*charts)[c];
+    const ChartPlacement& pl = packed->placements[c];
+    const glm::dmat2 m(pl.transform);
+    const glm::dvec2 offset = glm::dvec2(pl.offset) + glm::dvec2(0, double(pl.page) * atlas.page_height);
+    for (size_t i = 0; i < chart.triangles.size(); ++i) {
+      const uint32_t t = chart.triangles[i];
+      if (t >= kept || atlas.triangle_chart[t] != kNone)
+        return Status::error("atlas: internal: chart " + std::to_string(c) + " lists triangle " +
+                             std::to_string(t) + " out of range or twice");
+      atlas.triangle_chart[t] = uint32_t(c);
+      const uint32_t src = clean->source_triangle[t];
       for (int k = 0; k < 3; ++k) {
-        const uint32_t src = mesh.indices[3 * t + k];
-        auto [it, inserted] = local.emplace(src, uint32_t(out.positions.size()));
-        if (inserted) {
-          out.positions.push_back(mesh.positions[src]);
-          if (normals_in) out.normals.push_back(mesh.normals[src]);
-          const glm::dvec2 q = c.corner_uv[3 * i + k] + glm::dvec2(c.offset) + 0.5;
-          out.uvs.push_back(glm::vec2(float(q.x / atlas_w), float(q.y / atlas_h)));
+        const uint32_t v = mesh.indices[3 * size_t(src) + size_t(k)];
+        const glm::dvec2 q = offset + m * glm::dvec2(chart.uv[3 * i + size_t(k)]) * inv_ts;
+        const glm::vec2 uv(float(q.x / grid_w), float(q.y / grid_h));
+        if (stamp[v] != uint32_t(c) || out.uvs[vertex_id[v]] != uv) {
+          stamp[v] = uint32_t(c);
+          vertex_id[v] = uint32_t(out.positions.size());
+          out.positions.push_back(mesh.positions[v]);
+          if (normals) out.normals.push_back(mesh.normals[v]);
+          out.uvs.push_back(uv);
         }
-        new_indices[t][k] = it->second;
+        corners[t][size_t(k)] = vertex_id[v];
       }
     }
   }
-  // Keep the input's triangle order, so triangle ids stay meaningful to the caller.
-  for (size_t t = 0; t < tri_count; ++t)
-    for (int k = 0; k < 3; ++k) out.indices.push_back(new_indices[t][k]);
-  if (materials_in) out.materials = mesh.materials;
+  for (size_t t = 0; t < kept; ++t)
+    if (atlas.triangle_chart[t] == kNone)
+      return Status::error("atlas: internal: triangle " + std::to_string(t) + " is in no chart");
+  out.indices.reserve(3 * kept);
+  for (const auto& tri : corners) out.indices.insert(out.indices.end(), tri.begin(), tri.end());
+  if (clean->mesh.materials.size() == kept) out.materials = clean->mesh.materials;
+  atlas.timings.pack = seconds_since(t0);  // packing and the atlas mesh
   return atlas;
 }
 
 }  // namespace
 
-Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options) {
+Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options, const ProgressFn& progress) {
+  const auto start = std::chrono::steady_clock::now();
   MACHTEX_RETURN_IF_ERROR(validate(mesh, "atlas"));
   if (mesh.triangle_count() == 0) return Status::error("atlas: the mesh has no triangles");
-  if (!(options.texel_size > 0) || !std::isfinite(options.texel_size))
-    return Status::error("atlas: the texel size must be a positive number of metres");
+  if (!(options.texel_size >= 0) || !std::isfinite(options.texel_size) ||
+      (options.texel_size == 0 && options.resolution <= 0))
+    return Status::error("atlas: the texel size must be a positive number of metres (or give a resolution)");
+  if (options.resolution < 0) return Status::error("atlas: the resolution must be a positive number of texels");
+  if (options.max_size <= 0) return Status::error("atlas: the maximum page size must be a positive number of texels");
+  if (options.padding < 0) return Status::error("atlas: the padding must not be negative");
+  if (options.texel_size == 0 && options.resolution > options.max_size)
+    return Status::error("atlas: the resolution " + std::to_string(options.resolution) +
+                         " exceeds the maximum page size " + std::to_string(options.max_size));
 
   Result<Atlas> result = Status::error("atlas: not built");
   std::string why;
@@ -445,7 +550,8 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options) {
     if (!mesh.has_uvs()) {
       usable = Status::error("the mesh has no texture coordinates");
     } else {
-      resolution_for_uvs(mesh, options.texel_size, &w, &h);
+      if (options.texel_size > 0) resolution_for_uvs(mesh, options.texel_size, &w, &h);
+      else w = h = options.resolution;
       if (w == 0 || h == 0) usable = Status::error("the texture coordinates have no area");
       else if (w > options.max_size || h > options.max_size)
         usable = Status::error("the texture coordinates need " + std::to_string(w) + "x" +
@@ -456,9 +562,13 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options) {
     if (usable) {
       Atlas atlas;
       atlas.width = w;
-      atlas.height = h;
-      atlas.texel_size = options.texel_size;
+      atlas.height = atlas.page_height = h;
+      atlas.pages = 1;
+      atlas.texel_size = options.texel_size > 0 ? options.texel_size : uv_texel_size(mesh, w, h);
       atlas.mesh = mesh;
+      atlas.source_triangle.resize(mesh.triangle_count());
+      std::iota(atlas.source_triangle.begin(), atlas.source_triangle.end(), 0u);
+      atlas.triangle_chart = uv_charts(mesh, &atlas.chart_count);
       result = std::move(atlas);
     } else if (options.uv == UvPolicy::keep) {
       return Status::error("atlas: cannot keep the mesh's UVs: " + usable.message());
@@ -467,18 +577,30 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options) {
     }
   }
   if (!result) {
-    result = generate_atlas(mesh, options);
+    result = generate_atlas(mesh, options, progress);
     if (!result) return result;
     if (!why.empty()) {
       result->uv_note = why;
-      log_warning("atlas: generating an atlas because " + why);
+      // A mesh without UVs is the usual case; UVs that cannot be used deserve a warning.
+      if (mesh.has_uvs()) log_warning("atlas: generating an atlas because " + why);
+      else log_info("atlas: generating an atlas because " + why);
     }
   }
   Atlas& atlas = *result;
+  const auto t0 = std::chrono::steady_clock::now();
   atlas.texels = rasterize_texels(atlas.mesh, atlas.width, atlas.height);
   atlas.valid.assign(size_t(atlas.width) * atlas.height, 0);
   for (const TexelSample& s : atlas.texels) atlas.valid[s.texel] = 1;
   if (atlas.texels.empty()) return Status::error("atlas: no texel centre falls on the mesh");
+  const double raster_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  atlas.gutter = gutter_texels(atlas.mesh, atlas.triangle_chart, atlas.width, atlas.page_height, atlas.pages,
+                               atlas.texels, atlas.valid, std::max(atlas.padding, 1));
+  const auto end = std::chrono::steady_clock::now();
+  atlas.timings.texels = std::chrono::duration<double>(end - t0).count();
+  atlas.timings.total = std::chrono::duration<double>(end - start).count();
+  log_info("atlas: " + std::to_string(atlas.texels.size()) + " texels in " + std::to_string(raster_s) + " s, " +
+           std::to_string(atlas.gutter.size()) + " gutter texels in " + std::to_string(atlas.timings.texels - raster_s) +
+           " s");
   return result;
 }
 

@@ -21,6 +21,7 @@ target_link_libraries(machtex_bake
 
 add_executable(machtex
   main.cpp
+  cli_atlas.cpp
   cli_bake.cpp
   cli_capture.cpp
   cli_crossfade.cpp

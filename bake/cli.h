@@ -17,6 +17,7 @@ struct Context {
   int threads = 0;  // --threads; 0 = all cores
 };
 
+void add_atlas_command(CLI::App& app, Context& ctx);
 void add_bake_command(CLI::App& app, Context& ctx);
 void add_capture_command(CLI::App& app, Context& ctx);
 void add_crossfade_command(CLI::App& app, Context& ctx);

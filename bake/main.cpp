@@ -1,4 +1,4 @@
-// machtex: the offline tool (capture, split, bake, render, crossfade, demo, ...).
+// machtex: the offline tool (atlas, capture, split, bake, render, crossfade, demo, ...).
 
 #include <cstdio>
 #include <malloc.h>
@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
     cli::apply_thread_count(ctx.threads);
     if (verbose) set_log_level(LogLevel::info);
   });
+  cli::add_atlas_command(app, ctx);
   cli::add_bake_command(app, ctx);
   cli::add_capture_command(app, ctx);
   cli::add_crossfade_command(app, ctx);

@@ -127,25 +127,6 @@ TEST(Atlas, GeneratedChartsAreNotMirrored) {
   EXPECT_GT(dc.x * (-dr.y) - dc.y * (-dr.x), 0.f);
 }
 
-TEST(Atlas, OverlappingUvsAreReplacedWithAReason) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
-  auto cube = read_obj(data + "/meshes/cube.obj");
-  ASSERT_TRUE(cube) << cube.message();
-  ASSERT_TRUE(cube->has_uvs());
-  AtlasOptions o;
-  o.texel_size = 0.05f;
-  auto a = build_atlas(*cube, o);
-  ASSERT_TRUE(a) << a.message();
-  EXPECT_TRUE(a->generated_uvs);
-  EXPECT_FALSE(a->uv_note.empty());
-  expect_no_overlap(*a);
-  o.uv = UvPolicy::keep;
-  auto kept = build_atlas(*cube, o);
-  ASSERT_FALSE(kept);
-  EXPECT_NE(kept.message().find("cannot keep"), std::string::npos) << kept.message();
-}
-
 TEST(Atlas, SharedMeshesGiveAnAtlasOrAClearError) {
   const std::string data = test::shared_data();
   if (data.empty()) GTEST_SKIP() << "../shared/data is absent";

@@ -6,3 +6,9 @@ foreach(_src IN LISTS _bench_sources)
   add_executable(${_name} ${_src})
   target_link_libraries(${_name} PRIVATE machtex::bake benchmark::benchmark)
 endforeach()
+
+# The atlas benchmark runs on the procedural test meshes (tests/common/mesh_generators.h).
+if(TARGET atlas_bench)
+  target_sources(atlas_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/common/mesh_generators.cpp)
+  target_include_directories(atlas_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+endif()
