@@ -238,6 +238,21 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
   asset.positions = atlas.mesh.positions;
   asset.uvs = atlas.mesh.uvs;
   asset.indices = atlas.mesh.indices;
+  asset.pages = uint32_t(std::max(atlas.pages, 1));
+  asset.gutter.reserve(atlas.gutter.size());
+  {
+    // Gutter sources are grid texels; the asset names texel records (ascending by texel).
+    auto record_of = [&](uint32_t texel) {
+      auto it = std::lower_bound(atlas.texels.begin(), atlas.texels.end(), texel,
+                                 [](const TexelSample& s, uint32_t t) { return s.texel < t; });
+      return it != atlas.texels.end() && it->texel == texel ? uint32_t(it - atlas.texels.begin()) : UINT32_MAX;
+    };
+    for (const GutterTexel& g : atlas.gutter) {
+      const uint32_t source = record_of(g.source);
+      if (source == UINT32_MAX) return Status::error("bake: a gutter texel's source is not a valid texel");
+      asset.gutter.push_back({g.texel, source});
+    }
+  }
   asset.texels.resize(ntex);
   asset.sample_offsets.resize(ntex + 1);
 

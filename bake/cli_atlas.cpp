@@ -100,7 +100,7 @@ Image checker_rendering(const Atlas& atlas, int square, int tile) {
     tex.state[texel] = state;
   };
   for (const TexelSample& s : atlas.texels) set(s.texel, colour(s.texel), ViewTexture::kSeen);
-  for (const GutterTexel& g : atlas.gutter) set(g.texel, colour(g.source), ViewTexture::kSeen);
+  for (const GutterTexel& g : atlas.gutter) set(g.texel, colour(g.source), ViewTexture::kGutterSeen);
 
   const Bounds3 b = bounds(atlas.mesh);
   const glm::dvec3 centre = 0.5 * (glm::dvec3(b.min) + glm::dvec3(b.max));

@@ -28,7 +28,8 @@ nlohmann::json report_json(const PipelineReport& r, const AssetData& a, size_t b
   nlohmann::json j;
   j["texel_size"] = r.texel_size;
   j["texel_size_derived"] = r.texel_size_derived;
-  j["atlas"] = {{"width", r.atlas_width}, {"height", r.atlas_height}, {"valid_texels", r.valid_texels},
+  j["atlas"] = {{"width", r.atlas_width}, {"height", r.atlas_height}, {"pages", a.pages},
+                {"gutter_texels", a.gutter.size()}, {"valid_texels", r.valid_texels},
                 {"generated_uvs", r.generated_uvs}, {"unseen_texels", r.stats.unseen_texels}};
   j["cameras"] = a.cameras.size();
   j["visible_samples"] = r.stats.visible_samples;
@@ -51,6 +52,8 @@ int run_bake(const BakeArgs& args) {
   options.texel_size = args.texel_size;
   if (!parse_uv_policy(args.uv, &options.atlas.uv))
     return report_error(cmd, "--uv must be auto, keep or generate, not '" + args.uv + "'");
+  if (options.atlas.padding < 0) return report_error(cmd, "--padding must not be negative");
+  if (options.atlas.max_size <= 0) return report_error(cmd, "--max-size must be a positive number of texels");
   if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
   else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
   else return report_error(cmd, "--encoding must be srgb8 or half, not '" + args.encoding + "'");
@@ -71,8 +74,9 @@ int run_bake(const BakeArgs& args) {
   if (!s) return report_error(cmd, s.message());
 
   const double rays_per_s = rep.stats.sampling_seconds > 0 ? rep.stats.rays / rep.stats.sampling_seconds : 0;
-  std::printf("baked %s: atlas %dx%d, %zu valid texels (%zu unseen), %zu cameras, %zu samples, %.1f MB\n",
-              args.out.c_str(), rep.atlas_width, rep.atlas_height, rep.valid_texels, rep.stats.unseen_texels,
+  std::printf("baked %s: atlas %dx%d (%u page%s), %zu valid texels (%zu unseen), %zu cameras, %zu samples, %.1f MB\n",
+              args.out.c_str(), rep.atlas_width, rep.atlas_height, asset->pages, asset->pages == 1 ? "" : "s",
+              rep.valid_texels, rep.stats.unseen_texels,
               asset->cameras.size(), rep.stats.visible_samples, bytes->size() / 1e6);
   std::printf("  texel size %.4g m (%s)%s; split %.2f s, sampling %.2f s (%.1f M rays/s), total %.2f s\n",
               rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
@@ -98,6 +102,10 @@ void add_bake_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--out", args->out, "output asset (.mtex)")->required();
   cmd->add_option("--texel-size", args->texel_size, "metres per texel (default: derived from the photos)");
   cmd->add_option("--uv", args->uv, "auto | keep | generate: the mesh's UVs or a generated atlas")->capture_default_str();
+  cmd->add_option("--padding", args->options.atlas.padding, "generated atlas: texels of gutter between charts, at least")
+      ->capture_default_str();
+  cmd->add_option("--max-size", args->options.atlas.max_size,
+                  "generated atlas: texels per page side; more charts go to more pages")->capture_default_str();
   cmd->add_option("--encoding", args->encoding, "sample encoding: srgb8 (10 B/sample) or half (16 B/sample)")->capture_default_str();
   SplitOptions& so = args->options.bake.split;
   cmd->add_option("--sigma-e", so.sigma_e, "Marr-Hildreth scale, pixels")->capture_default_str();

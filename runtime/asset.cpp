@@ -324,6 +324,24 @@ Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t te
   return Status::ok();
 }
 
+// The gutter texels: inside the atlas, strictly ascending, not valid texels, sources in range.
+Status validate_gutter(uint32_t width, uint32_t height, Span<TexelRecord> texels, Span<GutterRecord> gutter) {
+  const uint64_t texel_count = uint64_t(width) * height;
+  size_t k = 0;  // first texel record with texel >= the current gutter texel
+  for (size_t i = 0; i < gutter.size; ++i) {
+    const GutterRecord& g = gutter[i];
+    if (g.texel >= texel_count) return Status::error("gutter texel " + std::to_string(i) + " lies outside the atlas");
+    if (i > 0 && gutter[i - 1].texel >= g.texel)
+      return Status::error("gutter texels are not strictly ascending at " + std::to_string(i));
+    if (g.source >= texels.size)
+      return Status::error("gutter texel " + std::to_string(i) + " names a texel record that does not exist");
+    while (k < texels.size && texels[k].texel < g.texel) ++k;
+    if (k < texels.size && texels[k].texel == g.texel)
+      return Status::error("gutter texel " + std::to_string(i) + " is a valid texel");
+  }
+  return Status::ok();
+}
+
 struct StringTable {
   std::string bytes;
   std::pair<uint32_t, uint32_t> add(const std::string& s) {
@@ -350,9 +368,11 @@ Status validate_asset_data(const AssetData& d) {
                                           {d.sample_offsets.data(), d.sample_offsets.size()}, d.encoding,
                                           {d.samples8.data(), d.samples8.size()},
                                           {d.samples_half.data(), d.samples_half.size()}));
-  return validate_seams(d.atlas_width, d.atlas_height, d.pages, d.texels.size(),
-                        {d.texel_charts.data(), d.texel_charts.size()},
-                        {d.seam_ghosts.data(), d.seam_ghosts.size()}, d.seam_radius);
+  MACHTEX_RETURN_IF_ERROR(validate_seams(d.atlas_width, d.atlas_height, d.pages, d.texels.size(),
+                                         {d.texel_charts.data(), d.texel_charts.size()},
+                                         {d.seam_ghosts.data(), d.seam_ghosts.size()}, d.seam_radius));
+  return validate_gutter(d.atlas_width, d.atlas_height, {d.texels.data(), d.texels.size()},
+                         {d.gutter.data(), d.gutter.size()});
 }
 
 Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
@@ -423,6 +443,8 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
     all.push_back({"CHRT", d.texel_charts.data(), d.texel_charts.size() * sizeof(uint32_t), d.texel_charts.size()});
     all.push_back({"SEAM", d.seam_ghosts.data(), d.seam_ghosts.size() * sizeof(SeamGhost), d.seam_ghosts.size()});
   }
+  if (!d.gutter.empty())
+    all.push_back({"GUTR", d.gutter.data(), d.gutter.size() * sizeof(GutterRecord), d.gutter.size()});
 
   std::vector<ChunkEntry> table(all.size());
   size_t offset = align_up(sizeof(FileHeader) + table.size() * sizeof(ChunkEntry));
@@ -493,6 +515,7 @@ Asset Asset::from_data(AssetData data) {
   v.texel_charts = {d.texel_charts.data(), d.texel_charts.size()};
   v.seam_ghosts = {d.seam_ghosts.data(), d.seam_ghosts.size()};
   v.seam_radius = d.seam_radius;
+  v.gutter = {d.gutter.data(), d.gutter.size()};
   return a;
 }
 
@@ -655,12 +678,17 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
     v.texel_charts = {reinterpret_cast<const uint32_t*>(base + chrt->offset), size_t(chrt->count)};
     v.seam_ghosts = {reinterpret_cast<const SeamGhost*>(base + seam->offset), size_t(seam->count)};
   }
+  if (const ChunkEntry* gutr = find("GUTR")) {
+    if (gutr->bytes != gutr->count * sizeof(GutterRecord)) return fail("corrupt: chunk GUTR size mismatch");
+    v.gutter = {reinterpret_cast<const GutterRecord*>(base + gutr->offset), size_t(gutr->count)};
+  }
 
   Status s = validate_tables(v.atlas_width, v.atlas_height, v.cameras.size(), info.vertex_count,
                              v.positions, v.uvs, v.indices, v.texels, v.sample_offsets, encoding,
                              v.samples8, v.samples_half);
   if (s) s = validate_seams(v.atlas_width, v.atlas_height, v.pages, v.texels.size, v.texel_charts,
                             v.seam_ghosts, v.seam_radius);
+  if (s) s = validate_gutter(v.atlas_width, v.atlas_height, v.texels, v.gutter);
   if (!s) return fail("corrupt: " + s.message());
   return a;
 }

@@ -86,6 +86,16 @@ inline bool seam_ghost_less(const SeamGhost& a, const SeamGhost& b) {
   return a.x < b.x;
 }
 
+// A gutter texel (issue 3): an atlas texel that is not valid but lies next to a chart, and the
+// texel record whose data it repeats (the nearest texel of that chart). A runtime fills it from
+// its source after blending (dilation), so that bilinear sampling of the blended texture near a
+// chart border never reads another chart or empty space. 8 bytes, strictly ascending by texel.
+struct GutterRecord {
+  uint32_t texel;   // y * atlas_width + x; not a TEXL texel
+  uint32_t source;  // index into the texel records
+};
+static_assert(sizeof(GutterRecord) == 8, "GutterRecord layout");
+
 // Octahedral normal encoding (Cigolle et al. 2014, "A Survey of Efficient Representations for
 // Independent Unit Vectors").
 void encode_normal_oct(const glm::vec3& n, int16_t out[2]);
@@ -118,6 +128,8 @@ struct AssetData {
   std::vector<uint32_t> texel_charts;  // chart id per texel record
   std::vector<SeamGhost> seam_ghosts;
   float seam_radius = 0;               // texels: ghosts exist within this distance of a chart
+  // The gutters around the charts (optional: empty = no dilation).
+  std::vector<GutterRecord> gutter;
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size() : samples_half.size();
@@ -153,6 +165,7 @@ struct AssetView {
   Span<uint32_t> texel_charts;
   Span<SeamGhost> seam_ghosts;
   float seam_radius = 0;
+  Span<GutterRecord> gutter;
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size : samples_half.size;

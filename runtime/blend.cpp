@@ -64,7 +64,7 @@ size_t blend_bytes_read(const AssetView& asset) {
   const size_t sample_bytes =
       asset.encoding == SampleEncoding::srgb8 ? sizeof(Sample8) : sizeof(SampleHalf);
   return asset.texels.size * sizeof(TexelRecord) + asset.sample_offsets.size * sizeof(uint64_t) +
-         asset.sample_count() * sample_bytes;
+         asset.sample_count() * sample_bytes + asset.gutter.size * sizeof(GutterRecord);
 }
 
 namespace {
@@ -557,6 +557,27 @@ void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
   }
   const RecordsFn fn = pick(asset.encoding, options.mode, options.weighting, job.k);
   parallel_for(job.record_count, kRecordGrain, [&](size_t begin, size_t end) { fn(job, begin, end); });
+  fill_gutter(asset, out);
+}
+
+void fill_gutter(const AssetView& asset, ViewTexture* tex) {
+  MACHTEX_CHECK(tex != nullptr);
+  MACHTEX_CHECK(tex->width == int(asset.atlas_width) && tex->height == int(asset.atlas_height));
+  const GutterRecord* gutter = asset.gutter.data;
+  const TexelRecord* texels = asset.texels.data;
+  float* rgb = tex->rgb.data();
+  uint8_t* state = tex->state.data();
+  uint16_t* camera = tex->t_m_camera.data();
+  parallel_for(asset.gutter.size, 4 * kRecordGrain, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const size_t to = gutter[i].texel, from = texels[gutter[i].source].texel;
+      rgb[3 * to] = rgb[3 * from];
+      rgb[3 * to + 1] = rgb[3 * from + 1];
+      rgb[3 * to + 2] = rgb[3 * from + 2];
+      camera[to] = camera[from];
+      state[to] = ViewTexture::shows_seen(state[from]) ? ViewTexture::kGutterSeen : ViewTexture::kGutterUnseen;
+    }
+  });
 }
 
 }  // namespace machtex

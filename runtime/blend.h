@@ -55,9 +55,16 @@ struct BlendOptions {
 };
 
 // The view's atlas texture. Texel state: 0 = not on the proxy (outside every chart),
-// 1 = seen (blended), 2 = unseen (no camera sees it; drawn in `unseen_colour`).
+// 1 = seen (blended), 2 = unseen (no camera sees it; drawn in `unseen_colour`), 3 and 4 = a
+// gutter texel (asset GutterRecord) repeating the rgb and t_m_camera of a seen (3) or unseen (4)
+// chart texel: the charts dilated outward, so that plain bilinear sampling of `rgb` near a chart
+// border reads only that chart. Metrics count kSeen texels only.
 struct ViewTexture {
-  enum State : uint8_t { kEmpty = 0, kSeen = 1, kUnseen = 2 };
+  enum State : uint8_t { kEmpty = 0, kSeen = 1, kUnseen = 2, kGutterSeen = 3, kGutterUnseen = 4 };
+  // Whether a texel carries a chart's colour (its own or, in a gutter, a neighbour's).
+  static bool has_colour(uint8_t state) { return state != kEmpty; }
+  // Whether a texel shows a seen surface point (its own or its gutter source's).
+  static bool shows_seen(uint8_t state) { return state == kSeen || state == kGutterSeen; }
   int width = 0;
   int height = 0;
   std::vector<float> rgb;           // linear light, width * height * 3
@@ -67,14 +74,18 @@ struct ViewTexture {
 
 constexpr uint16_t kNoCamera = 0xffff;
 
-// Blends the asset for a viewer at world position `viewer` (metres) into `out`. Every atlas texel
-// is written (rgb, state, t_m_camera), so `out` may be reused across views and assets; its
+// Blends the asset for a viewer at world position `viewer` (metres) into `out`, then fills the
+// asset's gutter texels from their sources. Every atlas texel is written (rgb, state, t_m_camera), so `out` may be reused across views and assets; its
 // vectors are resized only when the atlas size changes (no allocation per view otherwise).
 // Unseen texels get `unseen_colour` (linear RGB), empty texels 0. Multi-threaded with
 // runtime/parallel.h; the result does not depend on the thread count. Samples must be valid as
 // the asset reader guarantees (finite halves, t_n + t_m in 0..255).
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                 ViewTexture* out, const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));
+
+// Fills the asset's gutter texels of a blended texture (the atlas's size) from their sources;
+// blend_view calls it. For textures made otherwise (a filtered copy, say).
+void fill_gutter(const AssetView& asset, ViewTexture* texture);
 
 // Bytes of asset data one blend_view call reads (texel table, offsets and samples): the figure
 // to compare against memory bandwidth.

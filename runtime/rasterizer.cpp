@@ -159,9 +159,10 @@ struct TextureSampler {
     const float* p = &tex.rgb[3 * i];
     return {p[0], p[1], p[2]};
   }
-  glm::vec3 value(size_t i) const { return tex.state[i] == ViewTexture::kSeen ? texel(i) : unseen; }
+  glm::vec3 value(size_t i) const { return ViewTexture::shows_seen(tex.state[i]) ? texel(i) : unseen; }
 
-  // Bilinear over proxy texels, renormalised; `covered` = the nearest texel is seen.
+  // Bilinear over texels that carry a chart's colour (chart texels and the gutters dilated from
+  // them), renormalised where some do not; `covered` = the nearest texel shows a seen point.
   glm::vec3 sample(float u, float v, bool* covered) const {
     const int w = tex.width, h = tex.height;
     if (w <= 0 || h <= 0) {
@@ -177,13 +178,13 @@ struct TextureSampler {
     const int nx = int(std::clamp(std::floor(u * float(w)), 0.f, float(w - 1)));
     const int ny = int(std::clamp(std::floor(v * float(h)), 0.f, float(h - 1)));
     const size_t nearest = size_t(ny) * w + nx;
-    *covered = tex.state[nearest] == ViewTexture::kSeen;
+    *covered = ViewTexture::shows_seen(tex.state[nearest]);
     // Common case: all four texels inside the atlas and seen.
     if (ix >= 0 && iy >= 0 && ix + 1 < w && iy + 1 < h) {
       const size_t i00 = size_t(iy) * w + ix, i10 = i00 + 1, i01 = i00 + w, i11 = i01 + 1;
       const uint8_t* st = tex.state.data();
-      if (st[i00] == ViewTexture::kSeen && st[i10] == ViewTexture::kSeen &&
-          st[i01] == ViewTexture::kSeen && st[i11] == ViewTexture::kSeen) {
+      if (ViewTexture::shows_seen(st[i00]) && ViewTexture::shows_seen(st[i10]) &&
+          ViewTexture::shows_seen(st[i01]) && ViewTexture::shows_seen(st[i11])) {
         const glm::vec3 top = texel(i00) + ax * (texel(i10) - texel(i00));
         const glm::vec3 bottom = texel(i01) + ax * (texel(i11) - texel(i01));
         return top + ay * (bottom - top);

@@ -46,11 +46,13 @@ struct Frame {
 };
 
 // Draws `mesh` with `texture` as seen by `camera` into `out` (resized as needed; reuse it across
-// views to avoid allocation). Bilinear filtering uses only texels on the proxy (states seen and
-// unseen; unseen ones contribute options.unseen_colour), with the weights renormalised; where
-// none of the four is on the proxy the nearest texel decides, and a pixel whose uv falls on no
-// proxy texel at all is drawn in unseen_colour. A pixel is covered when the texel nearest to
-// its uv is seen. Multi-threaded over bands of rows with runtime/parallel.h; the result does not
+// views to avoid allocation). Bilinear filtering uses only texels that carry a chart's colour
+// (chart texels and gutter texels, ViewTexture::has_colour; unseen ones contribute
+// options.unseen_colour), with the weights renormalised, so it never needs the gutter but uses
+// it: with the asset's gutters filled, the four texels are all coloured next to chart borders
+// too. Where none of the four is coloured the nearest texel decides, and a pixel whose uv falls
+// on no such texel at all is drawn in unseen_colour. A pixel is covered when the texel nearest
+// to its uv shows a seen point (ViewTexture::shows_seen). Multi-threaded over bands of rows with runtime/parallel.h; the result does not
 // depend on the thread count. Indices must be valid for the positions (the asset reader checks).
 void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
                  const RenderOptions& options, Frame* out);

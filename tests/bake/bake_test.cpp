@@ -79,7 +79,9 @@ TEST(Bake, TexelsOutsideEveryPhotoAreFlaggedUnseen) {
   for (size_t k = 0; k < asset->texels.size(); ++k) {
     const bool unseen = asset->texels[k].flags & kTexelUnseen;
     EXPECT_EQ(unseen, asset->sample_offsets[k] == asset->sample_offsets[k + 1]);
-    if (std::abs(asset->texels[k].position[0]) > 25.f) EXPECT_TRUE(unseen);
+    if (std::abs(asset->texels[k].position[0]) > 25.f) {
+      EXPECT_TRUE(unseen);
+    }
   }
 }
 

@@ -79,6 +79,46 @@ TEST(BakeCommand, BakesAValidAssetAndRendersIt) {
   EXPECT_EQ(img->height, 72);
 }
 
+TEST(BakeCommand, GeneratedAtlasOnSeveralPages) {
+  Fixture f = make_capture();
+  // Four separate strips of the plane: four charts of about 30 x 100 texels, which do not all
+  // fit one 128 x 128 page.
+  Mesh strips;
+  for (int k = 0; k < 4; ++k) {
+    const Mesh q = test::textured_plane(-1.f + float(k), 0.9f, 3.f);
+    for (uint32_t i : q.indices) strips.indices.push_back(i + uint32_t(strips.positions.size()));
+    strips.positions.insert(strips.positions.end(), q.positions.begin(), q.positions.end());
+  }
+  const std::string proxy = f.dir + "/strips.obj";
+  ASSERT_TRUE(write_obj(proxy, strips));
+  const std::string out = f.dir + "/paged.mtex";
+  auto r = test::run_command(bake_cmd(f, proxy, f.cameras, out) + " --texel-size 0.03 --max-size 128 --padding 3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto asset = Asset::read(out);
+  ASSERT_TRUE(asset) << asset.message();
+  const AssetView& v = asset->view();
+  EXPECT_GE(v.pages, 2u);
+  EXPECT_NE(r.out.find(std::to_string(v.pages) + " pages"), std::string::npos) << r.out;
+  EXPECT_LE(v.atlas_width, 128u);
+  EXPECT_LE(v.atlas_height / v.pages, 128u);
+  EXPECT_FALSE(v.gutter.empty());
+  EXPECT_NE(std::find_if(v.bake_options.begin(), v.bake_options.end(),
+                         [](const auto& kv) { return kv.first == "uvs" && kv.second == "generated"; }),
+            v.bake_options.end());
+}
+
+TEST(BakeCommand, BadAtlasOptions) {
+  Fixture f = make_capture();
+  const std::string out = f.dir + "/out.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --padding -1"), "--padding", out);
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --max-size 0"), "--max-size", out);
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --uv sometimes"), "--uv", out);
+  // A chart larger than a page at the texel size.
+  expect_clean_failure(
+      test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --uv generate --texel-size 0.01 --max-size 16"),
+      "page", out);
+}
+
 TEST(BakeCommand, MissingPhoto) {
   Fixture f = make_capture();
   fs::remove(f.cams[1].image);

@@ -1,7 +1,12 @@
-// Format version 2: atlas pages and the seam map round-trip through the file, and the reader
-// rejects broken seam data with a message.
+// Format version 2: atlas pages, the seam map and the gutter round-trip through the file, the
+// reader rejects broken seam and gutter data with a message, and blending fills the gutter.
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <functional>
+
+#include "runtime/blend.h"
 
 #include "runtime/asset.h"
 #include "runtime_fixtures.h"
@@ -87,6 +92,80 @@ TEST(AssetSeams, BrokenSeamDataIsRejected) {
     ASSERT_FALSE(s);
     EXPECT_NE(s.message().find(c.expect), std::string::npos) << s.message();
   }
+}
+
+// An 8x8 plane whose first six columns are valid; columns 6 and 7 are a gutter repeating
+// column 5.
+AssetData with_gutter(std::function<bool(int, int, int)> sees = {}) {
+  test::PlaneAssetSpec spec;
+  spec.sees = std::move(sees);
+  spec.on_proxy = [](int i, int) { return i < 6; };
+  AssetData d = test::make_plane_asset(spec);
+  for (uint32_t y = 0; y < 8; ++y)
+    for (uint32_t x = 6; x < 8; ++x) d.gutter.push_back({y * 8 + x, y * 6 + 5});
+  return d;
+}
+
+TEST(AssetGutter, RoundTripsExactly) {
+  const AssetData d = with_gutter();
+  ASSERT_TRUE(validate_asset_data(d)) << validate_asset_data(d).message();
+  for (const GutterRecord& g : d.gutter) ASSERT_EQ(d.texels[g.source].texel, g.texel / 8 * 8 + 5);
+  auto bytes = serialize_asset(d);
+  ASSERT_TRUE(bytes) << bytes.message();
+  auto a = Asset::parse(*bytes);
+  ASSERT_TRUE(a) << a.message();
+  const AssetView& v = a->view();
+  ASSERT_EQ(v.gutter.size, d.gutter.size());
+  for (size_t i = 0; i < d.gutter.size(); ++i) {
+    EXPECT_EQ(v.gutter[i].texel, d.gutter[i].texel);
+    EXPECT_EQ(v.gutter[i].source, d.gutter[i].source);
+  }
+  // Without a gutter there is no GUTR chunk and the view's gutter is empty.
+  auto plain = Asset::parse(*serialize_asset(test::make_plane_asset(test::PlaneAssetSpec{})));
+  ASSERT_TRUE(plain) << plain.message();
+  EXPECT_TRUE(plain->view().gutter.empty());
+}
+
+TEST(AssetGutter, BrokenGutterDataIsRejected) {
+  struct Case {
+    const char* name;
+    std::function<void(AssetData&)> edit;
+    const char* expect;
+  };
+  const std::vector<Case> cases = {
+      {"outside", [](AssetData& d) { d.gutter.back().texel = 64; }, "outside the atlas"},
+      {"order", [](AssetData& d) { std::swap(d.gutter[0], d.gutter[1]); }, "strictly ascending"},
+      {"duplicate", [](AssetData& d) { d.gutter[1].texel = d.gutter[0].texel; }, "strictly ascending"},
+      {"source", [](AssetData& d) { d.gutter[3].source = uint32_t(d.texels.size()); }, "does not exist"},
+      {"valid texel", [](AssetData& d) { d.gutter.insert(d.gutter.begin(), GutterRecord{0, 1}); }, "is a valid texel"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    AssetData d = with_gutter();
+    c.edit(d);
+    const Status s = validate_asset_data(d);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.message().find(c.expect), std::string::npos) << s.message();
+    EXPECT_FALSE(serialize_asset(d));
+  }
+}
+
+TEST(AssetGutter, BlendingFillsTheGutterFromItsSources) {
+  // Column 5 is unseen in rows 0..3: its gutter copies are unseen too.
+  AssetData d = with_gutter([](int i, int j, int) { return !(i == 5 && j < 4); });
+  const Asset a = Asset::from_data(std::move(d));
+  const AssetView& v = a.view();
+  ViewTexture tex;
+  blend_view(v, glm::vec3(0, -3, 0), BlendOptions{}, &tex);
+  for (const GutterRecord& g : v.gutter) {
+    const size_t from = v.texels[g.source].texel;
+    const bool seen = g.texel / 8 >= 4;
+    EXPECT_EQ(tex.state[from], seen ? ViewTexture::kSeen : ViewTexture::kUnseen);
+    EXPECT_EQ(tex.state[g.texel], seen ? ViewTexture::kGutterSeen : ViewTexture::kGutterUnseen);
+    EXPECT_EQ(tex.t_m_camera[g.texel], tex.t_m_camera[from]);
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(tex.rgb[3 * g.texel + c], tex.rgb[3 * from + c]);
+  }
+  EXPECT_EQ(size_t(std::count(tex.state.begin(), tex.state.end(), ViewTexture::kSeen)), v.texels.size - 4);
 }
 
 }  // namespace
