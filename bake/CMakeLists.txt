@@ -1,32 +1,17 @@
-# machtex_bake: photo loading, the frequency split, visibility and sampling, the asset writer's
-# caller, synthetic capture, evaluation and metrics. machtex: the offline command-line tool.
-add_library(machtex_bake
-  baker.cpp
-  capture.cpp
-  crossfade.cpp
-  demo.cpp
-  frequency_split.cpp
-  image_filters.cpp
-  metrics.cpp
-  photos.cpp
-  pipeline.cpp
-  proxy_io.cpp
-  plot.cpp
-  texel_size.cpp
-)
+# machtex_bake: photo loading, camera importers, the frequency split, visibility and sampling,
+# the asset writer's caller, synthetic capture, the visual hull's silhouettes, evaluation and
+# metrics. machtex: the offline command-line tool (main.cpp and one cli_<command>.cpp per
+# command). Sources are found by name.
+file(GLOB _bake_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+set(_tool_sources ${_bake_sources})
+list(FILTER _bake_sources EXCLUDE REGEX "/(main|cli_[a-z_]+)\\.cpp$")
+list(FILTER _tool_sources INCLUDE REGEX "/(main|cli_[a-z_]+)\\.cpp$")
+
+add_library(machtex_bake ${_bake_sources})
 add_library(machtex::bake ALIAS machtex_bake)
 target_link_libraries(machtex_bake
   PUBLIC machtex_atlas machtex_geometry machtex_runtime machtex_runtime_io TBB::tbb
   PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json)
 
-add_executable(machtex
-  main.cpp
-  cli_atlas.cpp
-  cli_bake.cpp
-  cli_capture.cpp
-  cli_crossfade.cpp
-  cli_demo.cpp
-  cli_render.cpp
-  cli_split.cpp
-)
+add_executable(machtex ${_tool_sources})
 target_link_libraries(machtex PRIVATE machtex_bake CLI11::CLI11 nlohmann_json::nlohmann_json)
