@@ -27,8 +27,8 @@ function(machtex_add_test_suite module)
 endfunction()
 
 machtex_add_test_suite(runtime machtex::runtime machtex::runtime_io)
-machtex_add_test_suite(geometry machtex::geometry)
-machtex_add_test_suite(atlas machtex::atlas)
+machtex_add_test_suite(geometry machtex::geometry TBB::tbb)
+machtex_add_test_suite(atlas machtex::atlas TBB::tbb)
 machtex_add_test_suite(bake machtex::bake)
 
 # The runtime's dependency wall, proven by building its sources with nothing but GLM headers,
