@@ -1,0 +1,66 @@
+#pragma once
+// OpenVDB volumes as proxies: meshing a level set or fog grid from a .vdb file, and the repair
+// route for messy meshes (mesh -> signed-distance level set -> optional morphological close and
+// smoothing -> a watertight, manifold mesh). Grids stay sparse (narrow bands), so memory
+// follows the surface area, not the bounding volume. OpenVDB types stay in geometry/*.cpp.
+
+#include <optional>
+#include <string>
+
+#include "geometry/mesh.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+struct VolumeMeshOptions {
+  std::string grid;          // grid name; empty = the file's only float grid, or its first
+                             // level set when it has several
+  std::optional<float> iso;  // iso value in the grid's units; required for a fog (density)
+                             // grid; a level set defaults to 0
+  float adaptivity = 0.f;    // volumeToMesh adaptivity in [0, 1]; 0 = uniform triangles
+};
+
+struct VolumeReport {
+  std::string grid;          // the grid meshed
+  bool level_set = false;    // grid class: level set (true) or fog / unknown (false)
+  float iso = 0.f;
+  double voxel_size = 0;     // metres (the grid's uniform scale)
+  size_t active_voxels = 0;
+  size_t triangles = 0;
+  double seconds = 0;
+};
+
+// Reads `path` (.vdb) and meshes the chosen grid (quads split into triangles, outward facing,
+// counter-clockwise from outside). Errors: a missing or unreadable file, no such grid (listing
+// the grids there are), a grid that is not float-valued, a fog grid without `iso`, an empty
+// grid, or an iso value at which the grid has no surface.
+Result<Mesh> mesh_volume_file(const std::string& path, const VolumeMeshOptions& options,
+                              VolumeReport* report = nullptr);
+
+struct RemeshOptions {
+  float voxel_size = 0.f;    // metres (> 0)
+  float close_radius = 0.f;  // metres: morphological close (dilate, then erode) that fills gaps
+                             // and holes narrower than about twice this; 0 = none
+  int smooth_iterations = 0; // mean-curvature smoothing passes of the level set; 0 = none
+  float adaptivity = 0.f;    // volumeToMesh adaptivity in [0, 1]
+};
+
+struct RemeshReport {
+  size_t input_triangles = 0;
+  size_t triangles = 0;
+  size_t active_voxels = 0;
+  double seconds = 0;
+};
+
+// The watertight, manifold surface of `mesh`'s level set at `voxel_size`: holes in the input
+// are closed as the signed distance resolves them (open meshes are treated by their unsigned
+// distance shell when no inside can be told). Errors: voxel size not > 0, no usable triangle,
+// a grid that would exceed the memory limit, a result with no surface.
+Result<Mesh> remesh(const Mesh& mesh, const RemeshOptions& options, RemeshReport* report = nullptr);
+
+// Writes `mesh`'s signed-distance level set at `voxel_size` to `path` (.vdb; grid name
+// `grid`), for tests and for hulls saved as volumes.
+Status write_level_set(const std::string& path, const Mesh& mesh, float voxel_size,
+                       const std::string& grid = "surface");
+
+}  // namespace machtex
