@@ -1,72 +1,26 @@
 #include "geometry/obj_io.h"
 
-#include <charconv>
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
-#include <sstream>
 #include <unordered_map>
 
+#include "geometry/detail/obj_parse.h"
 #include "runtime/file_util.h"
 
 namespace machtex {
 
-namespace {
+namespace detail {
 
-struct Cursor {
-  const char* p;
-  const char* end;
-  void skip_space() {
-    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
-  }
-  bool at_line_end() const { return p >= end || *p == '\n' || *p == '#'; }
-  bool read_float(float* out) {
-    skip_space();
-    // std::from_chars for float is available in GCC 11+.
-    auto r = std::from_chars(p, end, *out);
-    if (r.ec != std::errc()) return false;
-    p = r.ptr;
-    return true;
-  }
-  bool read_int(long* out) {
-    auto r = std::from_chars(p, end, *out);
-    if (r.ec != std::errc()) return false;
-    p = r.ptr;
-    return true;
-  }
-  void next_line() {
-    while (p < end && *p != '\n') ++p;
-    if (p < end) ++p;
-  }
-};
-
-struct Corner {
-  long v = 0, vt = 0, vn = 0;
-  bool operator==(const Corner& o) const { return v == o.v && vt == o.vt && vn == o.vn; }
-};
-struct CornerHash {
-  size_t operator()(const Corner& c) const {
-    return size_t(c.v) * 73856093u ^ size_t(c.vt) * 19349663u ^ size_t(c.vn) * 83492791u;
-  }
-};
-
-}  // namespace
-
-Result<Mesh> parse_obj(const std::string& text, const std::string& name, ObjReadReport* report) {
-  std::vector<glm::vec3> v;
-  std::vector<glm::vec2> vt;
-  std::vector<glm::vec3> vn;
-  std::vector<Corner> corners;  // unique corners in order of first use
-  std::unordered_map<Corner, uint32_t, CornerHash> corner_index;
-  std::vector<uint32_t> indices;
-  ObjReadReport rep;
-  bool any_vt = false, any_vn = false, all_vt = true, all_vn = true;
-
-  Cursor c{text.data(), text.data() + text.size()};
+Result<ObjPolygons> parse_obj_polygons(const std::string& text, const std::string& name,
+                                       const ObjStatementHandler& other) {
+  ObjPolygons out;
+  ObjCursor c{text.data(), text.data() + text.size()};
   size_t line = 0;
   auto fail = [&](const std::string& what) {
     return Status::error(name + ":" + std::to_string(line) + ": " + what);
   };
-  std::vector<uint32_t> face;
   while (c.p < c.end) {
     ++line;
     c.skip_space();
@@ -78,21 +32,21 @@ Result<Mesh> parse_obj(const std::string& text, const std::string& name, ObjRead
       glm::vec3 p;
       if (!c.read_float(&p.x) || !c.read_float(&p.y) || !c.read_float(&p.z)) return fail("malformed vertex");
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return fail("vertex is not finite");
-      v.push_back(p);
+      out.v.push_back(p);
     } else if (key == "vt") {
       glm::vec2 t;
       if (!c.read_float(&t.x) || !c.read_float(&t.y)) return fail("malformed texture coordinate");
-      vt.push_back({t.x, 1.f - t.y});  // OBJ's origin is bottom-left
+      out.vt.push_back({t.x, 1.f - t.y});  // OBJ's origin is bottom-left
     } else if (key == "vn") {
       glm::vec3 n;
       if (!c.read_float(&n.x) || !c.read_float(&n.y) || !c.read_float(&n.z)) return fail("malformed normal");
-      vn.push_back(n);
+      out.vn.push_back(n);
     } else if (key == "f") {
-      face.clear();
+      uint32_t size = 0;
       for (;;) {
         c.skip_space();
         if (c.at_line_end()) break;
-        Corner k;
+        ObjCorner k;
         if (!c.read_int(&k.v)) return fail("malformed face");
         if (c.p < c.end && *c.p == '/') {
           ++c.p;
@@ -104,55 +58,97 @@ Result<Mesh> parse_obj(const std::string& text, const std::string& name, ObjRead
             if (!c.read_int(&k.vn)) return fail("malformed face normal index");
           }
         }
+        // Negative indices count back from the elements read so far, not from the file's end.
         auto resolve = [](long i, size_t n) -> long { return i < 0 ? long(n) + i + 1 : i; };
-        k.v = resolve(k.v, v.size());
-        if (k.v < 1 || size_t(k.v) > v.size()) return fail("face names a vertex that does not exist");
+        k.v = resolve(k.v, out.v.size());
+        if (k.v < 1 || size_t(k.v) > out.v.size()) return fail("face names a vertex that does not exist");
         if (k.vt != 0) {
-          k.vt = resolve(k.vt, vt.size());
-          if (k.vt < 1 || size_t(k.vt) > vt.size()) return fail("face names a texture coordinate that does not exist");
+          k.vt = resolve(k.vt, out.vt.size());
+          if (k.vt < 1 || size_t(k.vt) > out.vt.size())
+            return fail("face names a texture coordinate that does not exist");
         }
         if (k.vn != 0) {
-          k.vn = resolve(k.vn, vn.size());
-          if (k.vn < 1 || size_t(k.vn) > vn.size()) return fail("face names a normal that does not exist");
+          k.vn = resolve(k.vn, out.vn.size());
+          if (k.vn < 1 || size_t(k.vn) > out.vn.size()) return fail("face names a normal that does not exist");
         }
-        // UVs and normals are kept only when every corner has them.
-        if (k.vt) any_vt = true; else all_vt = false;
-        if (k.vn) any_vn = true; else all_vn = false;
-        auto [it, inserted] = corner_index.emplace(k, uint32_t(corners.size()));
-        if (inserted) corners.push_back(k);
-        face.push_back(it->second);
+        out.corners.push_back(k);
+        ++size;
       }
-      ++rep.polygons;
-      if (face.size() < 3) {
-        ++rep.degenerate_faces;
-      } else {
-        for (size_t i = 1; i + 1 < face.size(); ++i) {
-          indices.push_back(face[0]);
-          indices.push_back(face[i]);
-          indices.push_back(face[i + 1]);
-        }
-      }
+      out.face_sizes.push_back(size);
+      out.face_lines.push_back(uint32_t(line));
+    } else if (other) {
+      Status s = other(key, &c, line);
+      if (!s) return fail(s.message());
     }
-    // Other statements (o, g, s, usemtl, mtllib, l, p) carry nothing the proxy needs.
     c.next_line();
   }
-  if (v.empty()) return Status::error(name + ": no vertices");
+  return out;
+}
+
+}  // namespace detail
+
+namespace {
+
+struct CornerHash {
+  size_t operator()(const detail::ObjCorner& c) const {
+    return size_t(c.v) * 73856093u ^ size_t(c.vt) * 19349663u ^ size_t(c.vn) * 83492791u;
+  }
+};
+
+}  // namespace
+
+Result<Mesh> parse_obj(const std::string& text, const std::string& name, ObjReadReport* report) {
+  // Statements other than v, vt, vn, f (o, g, s, usemtl, mtllib, l, p) carry nothing the proxy
+  // needs.
+  auto parsed = detail::parse_obj_polygons(text, name);
+  if (!parsed) return parsed.status();
+  const detail::ObjPolygons& obj = *parsed;
+  if (obj.v.empty()) return Status::error(name + ": no vertices");
+
+  std::vector<detail::ObjCorner> corners;  // unique corners in order of first use
+  std::unordered_map<detail::ObjCorner, uint32_t, CornerHash> corner_index;
+  std::vector<uint32_t> indices;
+  ObjReadReport rep;
+  bool any_vt = false, any_vn = false, all_vt = true, all_vn = true;
+  std::vector<uint32_t> face;
+  size_t next = 0;
+  for (const uint32_t size : obj.face_sizes) {
+    face.clear();
+    for (uint32_t i = 0; i < size; ++i) {
+      const detail::ObjCorner& k = obj.corners[next++];
+      // UVs and normals are kept only when every corner has them.
+      if (k.vt) any_vt = true; else all_vt = false;
+      if (k.vn) any_vn = true; else all_vn = false;
+      auto [it, inserted] = corner_index.emplace(k, uint32_t(corners.size()));
+      if (inserted) corners.push_back(k);
+      face.push_back(it->second);
+    }
+    ++rep.polygons;
+    if (face.size() < 3) {
+      ++rep.degenerate_faces;
+    } else {
+      for (size_t i = 1; i + 1 < face.size(); ++i) {
+        indices.push_back(face[0]);
+        indices.push_back(face[i]);
+        indices.push_back(face[i + 1]);
+      }
+    }
+  }
 
   Mesh mesh;
   mesh.positions.reserve(corners.size());
   const bool keep_uvs = any_vt && all_vt;
   const bool keep_normals = any_vn && all_vn;
-  for (const Corner& k : corners) {
-    mesh.positions.push_back(v[size_t(k.v - 1)]);
-    if (keep_uvs) mesh.uvs.push_back(vt[size_t(k.vt - 1)]);
-    if (keep_normals) mesh.normals.push_back(vn[size_t(k.vn - 1)]);
+  for (const detail::ObjCorner& k : corners) {
+    mesh.positions.push_back(obj.v[size_t(k.v - 1)]);
+    if (keep_uvs) mesh.uvs.push_back(obj.vt[size_t(k.vt - 1)]);
+    if (keep_normals) mesh.normals.push_back(obj.vn[size_t(k.vn - 1)]);
   }
   mesh.indices = std::move(indices);
   rep.triangles = mesh.triangle_count();
   if (report) *report = rep;
   return mesh;
 }
-
 Result<Mesh> read_obj(const std::string& path, ObjReadReport* report) {
   auto text = read_text_file(path);
   if (!text) return text.status();

@@ -158,8 +158,9 @@ TEST(Scene, FlatHasNoReliefAndNoOccluder) {
   for (size_t t = 0; t < s.geometry.triangle_count(); ++t) {
     if (s.geometry.materials[t] == kMaterialGround) continue;
     for (int k = 0; k < 3; ++k) EXPECT_GE(s.geometry.vertex(t, k).y, 0.f);
-    if (s.geometry.materials[t] == kMaterialWall)
+    if (s.geometry.materials[t] == kMaterialWall) {
       for (int k = 0; k < 3; ++k) EXPECT_EQ(s.geometry.vertex(t, k).y, 0.f);
+    }
   }
   // A ray from the street straight at any point of the façade hits the wall at y = 0.
   auto rays = RayScene::build(s.geometry);

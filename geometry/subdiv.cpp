@@ -1,0 +1,736 @@
+#include "geometry/subdiv.h"
+
+#include <opensubdiv/far/error.h>
+#include <opensubdiv/far/primvarRefiner.h>
+#include <opensubdiv/far/topologyDescriptor.h>
+#include <opensubdiv/far/topologyRefinerFactory.h>
+#include <opensubdiv/sdc/crease.h>
+#include <opensubdiv/sdc/options.h>
+#include <opensubdiv/sdc/types.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <string_view>
+#include <unordered_map>
+
+#include "geometry/detail/obj_parse.h"
+#include "runtime/file_util.h"
+#include "runtime/log.h"
+
+namespace machtex {
+
+namespace Far = OpenSubdiv::Far;
+namespace Sdc = OpenSubdiv::Sdc;
+
+bool parse_subdiv_scheme(const std::string& text, SubdivScheme* out) {
+  if (text == "catmull-clark" || text == "catmark") {
+    *out = SubdivScheme::catmull_clark;
+    return true;
+  }
+  if (text == "loop") {
+    *out = SubdivScheme::loop;
+    return true;
+  }
+  return false;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading cages
+
+namespace {
+
+// The arguments of one `t name ni/nf/ns ints... floats... strings...` tag.
+struct ShapeTag {
+  std::string name;
+  std::vector<long> ints;
+  std::vector<float> floats;
+  std::vector<std::string> strings;
+  size_t line = 0;
+};
+
+Status parse_tag(detail::ObjCursor* c, ShapeTag* tag) {
+  std::string_view word;
+  if (!c->read_word(&word)) return Status::error("tag without a name");
+  tag->name = std::string(word);
+  if (!c->read_word(&word)) return Status::error("tag '" + tag->name + "' without its argument counts");
+  long counts[3] = {0, 0, 0};
+  {
+    detail::ObjCursor k{word.data(), word.data() + word.size()};
+    for (int i = 0; i < 3; ++i) {
+      if (i > 0) {
+        if (k.p >= k.end || *k.p != '/') return Status::error("tag '" + tag->name + "': counts must read ni/nf/ns");
+        ++k.p;
+      }
+      if (!k.read_int(&counts[i]) || counts[i] < 0 || counts[i] > 1000000)
+        return Status::error("tag '" + tag->name + "': counts must read ni/nf/ns");
+    }
+    if (k.p != k.end) return Status::error("tag '" + tag->name + "': counts must read ni/nf/ns");
+  }
+  for (long i = 0; i < counts[0]; ++i) {
+    long v;
+    c->skip_space();
+    if (!c->read_int(&v)) return Status::error("tag '" + tag->name + "': expected " + std::to_string(counts[0]) + " integers");
+    tag->ints.push_back(v);
+  }
+  for (long i = 0; i < counts[1]; ++i) {
+    float v;
+    if (!c->read_float(&v)) return Status::error("tag '" + tag->name + "': expected " + std::to_string(counts[1]) + " numbers");
+    tag->floats.push_back(v);
+  }
+  for (long i = 0; i < counts[2]; ++i) {
+    if (!c->read_word(&word)) return Status::error("tag '" + tag->name + "': expected " + std::to_string(counts[2]) + " strings");
+    tag->strings.emplace_back(word);
+  }
+  c->skip_space();
+  if (!c->at_line_end()) return Status::error("tag '" + tag->name + "': more arguments than its counts say");
+  return Status::ok();
+}
+
+// The sharpness values of a crease or corner tag: one for all elements, or one each. The
+// `1/0/1` form carries a single sharpness as a string.
+Status tag_sharpness(const ShapeTag& tag, size_t elements, std::vector<float>* out) {
+  std::vector<float> s = tag.floats;
+  if (s.empty() && tag.strings.size() == 1) {
+    float v;
+    const std::string& t = tag.strings[0];
+    auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (r.ec != std::errc() || r.ptr != t.data() + t.size())
+      return Status::error("tag '" + tag.name + "': sharpness '" + t + "' is not a number");
+    s.push_back(v);
+  }
+  if (s.size() != 1 && s.size() != elements)
+    return Status::error("tag '" + tag.name + "' needs one sharpness, or one per " +
+                         (tag.name == "crease" ? "edge" : "vertex"));
+  for (float v : s)
+    if (!std::isfinite(v) || v < 0.f) return Status::error("tag '" + tag.name + "': sharpness must be a number >= 0");
+  out->assign(elements, s[0]);
+  if (s.size() == elements) *out = s;
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<SubdivCage> read_cage(const std::string& path) {
+  auto text = read_text_file(path);
+  if (!text) return text.status();
+
+  std::vector<ShapeTag> tags;  // applied after the parse, when the vertex count is known
+  auto parsed = detail::parse_obj_polygons(*text, path, [&](std::string_view key, detail::ObjCursor* c, size_t line) {
+    if (key != "t") return Status::ok();  // o, g, s, usemtl, mtllib, l, p: nothing a cage needs
+    ShapeTag tag;
+    MACHTEX_RETURN_IF_ERROR(parse_tag(c, &tag));
+    tag.line = line;
+    tags.push_back(std::move(tag));
+    return Status::ok();
+  });
+  if (!parsed) return parsed.status();
+  const detail::ObjPolygons& obj = *parsed;
+  if (obj.v.empty()) return Status::error(path + ": no vertices");
+  if (obj.face_sizes.empty()) return Status::error(path + ": no faces");
+
+  SubdivCage cage;
+  cage.positions = obj.v;
+  bool all_vt = true;
+  for (const detail::ObjCorner& k : obj.corners) all_vt = all_vt && k.vt != 0;
+  for (size_t f = 0; f < obj.face_sizes.size(); ++f)
+    if (obj.face_sizes[f] < 3)
+      return Status::error(path + ":" + std::to_string(obj.face_lines[f]) + ": face has " +
+                           std::to_string(obj.face_sizes[f]) + " corner" + (obj.face_sizes[f] == 1 ? "" : "s") +
+                           "; a cage face needs at least 3");
+  cage.face_sizes.assign(obj.face_sizes.begin(), obj.face_sizes.end());
+  cage.face_vertices.reserve(obj.corners.size());
+  for (const detail::ObjCorner& k : obj.corners) cage.face_vertices.push_back(int(k.v - 1));
+  if (all_vt && !obj.vt.empty()) {
+    cage.uvs = obj.vt;
+    cage.face_uvs.reserve(obj.corners.size());
+    for (const detail::ObjCorner& k : obj.corners) cage.face_uvs.push_back(int(k.vt - 1));
+  }
+
+  const long vertex_count = long(cage.positions.size());
+  for (const ShapeTag& tag : tags) {
+    auto fail = [&](const std::string& what) {
+      return Status::error(path + ":" + std::to_string(tag.line) + ": " + what);
+    };
+    auto check_vertex = [&](long v) { return v >= 0 && v < vertex_count; };
+    if (tag.name == "crease") {
+      if (tag.ints.size() < 2) return fail("crease tag needs at least two vertices");
+      std::vector<float> s;
+      Status st = tag_sharpness(tag, tag.ints.size() - 1, &s);
+      if (!st) return fail(st.message());
+      for (size_t i = 0; i + 1 < tag.ints.size(); ++i) {
+        if (!check_vertex(tag.ints[i]) || !check_vertex(tag.ints[i + 1]))
+          return fail("crease names a vertex that does not exist (tag indices are 0-based; the cage has " +
+                      std::to_string(vertex_count) + " vertices)");
+        cage.creases.push_back({int(tag.ints[i]), int(tag.ints[i + 1]), s[i]});
+      }
+    } else if (tag.name == "corner") {
+      if (tag.ints.empty()) return fail("corner tag needs a vertex");
+      std::vector<float> s;
+      Status st = tag_sharpness(tag, tag.ints.size(), &s);
+      if (!st) return fail(st.message());
+      for (size_t i = 0; i < tag.ints.size(); ++i) {
+        if (!check_vertex(tag.ints[i]))
+          return fail("corner names a vertex that does not exist (tag indices are 0-based; the cage has " +
+                      std::to_string(vertex_count) + " vertices)");
+        cage.corners.push_back({int(tag.ints[i]), s[i]});
+      }
+    }
+    // Other tags (hole, interpolateboundary, facevaryingpropagatecorners, creasemethod, ...) are
+    // not part of SubdivCage.
+  }
+  return cage;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Refinement
+
+namespace {
+
+// OpenSubdiv reports problems through process-wide callbacks. They are installed once and write
+// into the calling thread's capture buffer, so concurrent refinements keep their messages apart
+// (OpenSubdiv calls them on the thread that made the failing call).
+thread_local std::string* t_osd_messages = nullptr;
+
+void osd_error(Far::ErrorType, const char* message) {
+  if (!t_osd_messages) return;
+  if (!t_osd_messages->empty()) *t_osd_messages += "; ";
+  *t_osd_messages += message;
+}
+void osd_warning(const char* message) { osd_error(Far::FAR_RUNTIME_ERROR, message); }
+
+struct OsdMessages {
+  std::string text;
+  std::string* previous;
+  OsdMessages() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+      Far::SetErrorCallback(osd_error);
+      Far::SetWarningCallback(osd_warning);
+    });
+    previous = t_osd_messages;
+    t_osd_messages = &text;
+  }
+  ~OsdMessages() { t_osd_messages = previous; }
+  OsdMessages(const OsdMessages&) = delete;
+  OsdMessages& operator=(const OsdMessages&) = delete;
+};
+
+// Primvar types in the shape PrimvarRefiner expects.
+struct Point3 {
+  float x, y, z;
+  void Clear(void* = nullptr) { x = y = z = 0.f; }
+  void AddWithWeight(const Point3& s, float w) {
+    x += w * s.x;
+    y += w * s.y;
+    z += w * s.z;
+  }
+};
+struct Point2 {
+  float x, y;
+  void Clear(void* = nullptr) { x = y = 0.f; }
+  void AddWithWeight(const Point2& s, float w) {
+    x += w * s.x;
+    y += w * s.y;
+  }
+};
+
+uint64_t edge_key(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
+}
+
+// Newell's normal of a polygon (unnormalised); robust for non-planar and concave faces.
+glm::dvec3 polygon_normal(const SubdivCage& cage, size_t first, int size) {
+  glm::dvec3 n(0.0);
+  for (int i = 0; i < size; ++i) {
+    const glm::dvec3 p = cage.positions[size_t(cage.face_vertices[first + size_t(i)])];
+    const glm::dvec3 q = cage.positions[size_t(cage.face_vertices[first + size_t((i + 1) % size)])];
+    n += glm::dvec3((p.y - q.y) * (p.z + q.z), (p.z - q.z) * (p.x + q.x), (p.x - q.x) * (p.y + q.y));
+  }
+  return n;
+}
+
+size_t default_memory_limit_mb() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return 8192;
+  return size_t(double(pages) * double(page) / 2.0 / (1024.0 * 1024.0));
+}
+
+// Bytes per face of the last level for everything refine_cage holds at its peak: OpenSubdiv's
+// topology of all levels (a third more faces than the last), the refinement tables between
+// them, the primvar buffers, and the output mesh. subdiv_bench measures about 500 (320 MB peak
+// RSS for 640 k refined quads with UVs and limit normals); 700 leaves headroom.
+constexpr double kBytesPerRefinedFace = 700.0;
+
+// The parameter domain of a cage face with n corners (SubdivSurfaceParams).
+glm::vec2 domain_corner(int k, int n) {
+  if (n == 4) {
+    static const glm::vec2 q[4] = {{0.f, 0.f}, {1.f, 0.f}, {1.f, 1.f}, {0.f, 1.f}};
+    return q[k];
+  }
+  if (n == 3) {
+    static const glm::vec2 t[3] = {{0.f, 0.f}, {1.f, 0.f}, {0.f, 1.f}};
+    return t[k];
+  }
+  const double a = 2.0 * 3.14159265358979323846 * k / n;
+  return {float(0.5 + 0.5 * std::cos(a)), float(0.5 + 0.5 * std::sin(a))};
+}
+
+struct Validated {
+  std::vector<int> crease_pairs;     // 2 per crease
+  std::vector<float> crease_weights;
+  std::vector<int> corner_vertices;
+  std::vector<float> corner_weights;
+  std::vector<int> face_uvs;         // one per corner when the cage has UVs
+  size_t refined_faces = 0;          // faces of the last level
+};
+
+Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Validated* out) {
+  const size_t nv = cage.positions.size();
+  if (nv == 0) return Status::error("the cage has no vertices");
+  if (cage.face_sizes.empty()) return Status::error("the cage has no faces");
+  if (nv > size_t(INT32_MAX)) return Status::error("the cage has too many vertices");
+  for (size_t i = 0; i < nv; ++i) {
+    const glm::vec3& p = cage.positions[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      return Status::error("cage vertex " + std::to_string(i) + " is not finite");
+  }
+  size_t corner_total = 0;
+  for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
+    const int n = cage.face_sizes[f];
+    if (n < 3)
+      return Status::error("cage face " + std::to_string(f) + " has " + std::to_string(n) +
+                           " corners; a face needs at least 3");
+    if (options.scheme == SubdivScheme::loop && n != 3)
+      return Status::error("Loop subdivision needs a triangle cage, but face " + std::to_string(f) + " has " +
+                           std::to_string(n) + " corners (use catmull-clark)");
+    corner_total += size_t(n);
+  }
+  if (corner_total != cage.face_vertices.size())
+    return Status::error("the cage's face sizes add up to " + std::to_string(corner_total) + " corners, but it lists " +
+                         std::to_string(cage.face_vertices.size()) + " face vertices");
+  {
+    size_t first = 0;
+    for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
+      for (int k = 0; k < cage.face_sizes[f]; ++k) {
+        const int v = cage.face_vertices[first + size_t(k)];
+        if (v < 0 || size_t(v) >= nv)
+          return Status::error("cage face " + std::to_string(f) + " names vertex " + std::to_string(v) +
+                               ", but the cage has " + std::to_string(nv) + " vertices");
+      }
+      first += size_t(cage.face_sizes[f]);
+    }
+  }
+
+  // Face-varying UVs: per corner, or per vertex when face_uvs is empty and sizes match.
+  if (!cage.uvs.empty()) {
+    if (!cage.face_uvs.empty()) {
+      if (cage.face_uvs.size() != corner_total)
+        return Status::error("the cage has " + std::to_string(cage.face_uvs.size()) + " face UV indices for " +
+                             std::to_string(corner_total) + " face corners");
+      for (size_t i = 0; i < corner_total; ++i)
+        if (cage.face_uvs[i] < 0 || size_t(cage.face_uvs[i]) >= cage.uvs.size())
+          return Status::error("cage face corner " + std::to_string(i) + " names UV " +
+                               std::to_string(cage.face_uvs[i]) + ", but the cage has " +
+                               std::to_string(cage.uvs.size()) + " UVs");
+      out->face_uvs = cage.face_uvs;
+    } else if (cage.uvs.size() == nv) {
+      out->face_uvs = cage.face_vertices;
+    } else {
+      return Status::error("the cage has " + std::to_string(cage.uvs.size()) +
+                           " UVs but no face UV indices (and not one UV per vertex)");
+    }
+    for (const glm::vec2& t : cage.uvs)
+      if (!std::isfinite(t.x) || !std::isfinite(t.y)) return Status::error("the cage has a UV that is not finite");
+  } else if (!cage.face_uvs.empty()) {
+    return Status::error("the cage has face UV indices but no UVs");
+  }
+
+  // Edges: the faces of each (for crease_angle), and the edges of each vertex (OpenSubdiv's
+  // valence limit).
+  struct EdgeFaces {
+    int f0 = -1, f1 = -1, count = 0;
+  };
+  std::unordered_map<uint64_t, EdgeFaces> edges;
+  edges.reserve(corner_total);
+  std::vector<size_t> face_first(cage.face_sizes.size());
+  {
+    size_t first = 0;
+    for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
+      face_first[f] = first;
+      const int n = cage.face_sizes[f];
+      for (int k = 0; k < n; ++k) {
+        const int a = cage.face_vertices[first + size_t(k)], b = cage.face_vertices[first + size_t((k + 1) % n)];
+        EdgeFaces& e = edges[edge_key(a, b)];
+        if (e.count == 0) e.f0 = int(f);
+        else if (e.count == 1) e.f1 = int(f);
+        ++e.count;
+      }
+      first += size_t(n);
+    }
+  }
+  {
+    // OpenSubdiv refuses vertices with more than 65535 incident edges or faces (Vtr's
+    // VALENCE_LIMIT), which a manifold cage never has but a non-manifold one can: a fan of
+    // many separate faces sharing one vertex.
+    constexpr size_t kValenceLimit = 65535;
+    std::vector<uint32_t> vertex_edges(nv, 0), vertex_faces(nv, 0);
+    for (const auto& [key, e] : edges) {
+      const int a = int(key >> 32), b = int(key & 0xffffffffu);
+      ++vertex_edges[size_t(a)];
+      if (b != a) ++vertex_edges[size_t(b)];
+    }
+    for (int v : cage.face_vertices) ++vertex_faces[size_t(v)];
+    for (size_t v = 0; v < nv; ++v)
+      if (vertex_edges[v] > kValenceLimit || vertex_faces[v] > kValenceLimit)
+        return Status::error("cage vertex " + std::to_string(v) + " has " + std::to_string(vertex_edges[v]) +
+                             " edges and " + std::to_string(vertex_faces[v]) +
+                             " faces (non-manifold); OpenSubdiv accepts at most " + std::to_string(kValenceLimit));
+  }
+
+  // Creases: the tags (checked), then crease_angle; the largest sharpness wins per edge.
+  std::unordered_map<uint64_t, float> crease;
+  for (size_t i = 0; i < cage.creases.size(); ++i) {
+    const SubdivCage::Crease& c = cage.creases[i];
+    const std::string what = "crease " + std::to_string(i) + " (" + std::to_string(c.a) + "-" + std::to_string(c.b) + ")";
+    if (c.a < 0 || c.b < 0 || size_t(c.a) >= nv || size_t(c.b) >= nv)
+      return Status::error(what + " names a vertex that does not exist (the cage has " + std::to_string(nv) +
+                           " vertices)");
+    if (!std::isfinite(c.sharpness) || c.sharpness < 0.f)
+      return Status::error(what + " has sharpness " + std::to_string(c.sharpness) + "; it must be >= 0");
+    if (c.a == c.b || edges.find(edge_key(c.a, c.b)) == edges.end())
+      return Status::error(what + " is not an edge of the cage");
+    float& s = crease[edge_key(c.a, c.b)];
+    s = std::max(s, std::min(c.sharpness, Sdc::Crease::SHARPNESS_INFINITE));
+  }
+  if (options.crease_angle > 0.f) {
+    const double cos_limit = std::cos(double(options.crease_angle) * 3.14159265358979323846 / 180.0);
+    for (const auto& [key, e] : edges) {
+      if (e.count != 2) continue;  // boundary and non-manifold edges have no single dihedral angle
+      const glm::dvec3 n0 = polygon_normal(cage, face_first[size_t(e.f0)], cage.face_sizes[size_t(e.f0)]);
+      const glm::dvec3 n1 = polygon_normal(cage, face_first[size_t(e.f1)], cage.face_sizes[size_t(e.f1)]);
+      const double l = glm::length(n0) * glm::length(n1);
+      if (!(l > 0.0)) continue;
+      if (glm::dot(n0, n1) / l < cos_limit) crease[key] = Sdc::Crease::SHARPNESS_INFINITE;
+    }
+  }
+  for (const auto& [key, s] : crease) {
+    if (!(s > 0.f)) continue;
+    out->crease_pairs.push_back(int(key >> 32));
+    out->crease_pairs.push_back(int(key & 0xffffffffu));
+    out->crease_weights.push_back(s);
+  }
+  std::unordered_map<int, float> corner;
+  for (size_t i = 0; i < cage.corners.size(); ++i) {
+    const SubdivCage::Corner& c = cage.corners[i];
+    if (c.vertex < 0 || size_t(c.vertex) >= nv)
+      return Status::error("corner " + std::to_string(i) + " names vertex " + std::to_string(c.vertex) +
+                           ", but the cage has " + std::to_string(nv) + " vertices");
+    if (!std::isfinite(c.sharpness) || c.sharpness < 0.f)
+      return Status::error("corner " + std::to_string(i) + " (vertex " + std::to_string(c.vertex) + ") has sharpness " +
+                           std::to_string(c.sharpness) + "; it must be >= 0");
+    float& s = corner[c.vertex];
+    s = std::max(s, std::min(c.sharpness, Sdc::Crease::SHARPNESS_INFINITE));
+  }
+  for (const auto& [v, s] : corner) {
+    if (!(s > 0.f)) continue;
+    out->corner_vertices.push_back(v);
+    out->corner_weights.push_back(s);
+  }
+
+  // Size of the result: Catmull-Clark makes an n-gon into n quads, then 4 per level; Loop makes
+  // 4 triangles of one per level.
+  if (options.level < 0 || options.level > 8)
+    return Status::error("subdivision level " + std::to_string(options.level) + " is out of range 0..8");
+  double faces = 0;
+  if (options.level == 0) faces = double(cage.face_sizes.size());
+  else if (options.scheme == SubdivScheme::loop) faces = double(cage.face_sizes.size()) * std::pow(4.0, options.level);
+  else faces = double(corner_total) * std::pow(4.0, options.level - 1);
+  const double triangles = options.level == 0 ? double(corner_total) : faces * (options.scheme == SubdivScheme::loop ? 1 : 2);
+  out->refined_faces = size_t(faces);
+  const double mb = faces * kBytesPerRefinedFace / (1024.0 * 1024.0);
+  const size_t limit_mb = options.memory_limit_mb ? options.memory_limit_mb : default_memory_limit_mb();
+  if (triangles * 3 > double(UINT32_MAX) || faces * 4 > double(INT32_MAX) || mb > double(limit_mb))
+    return Status::error("level " + std::to_string(options.level) + " of this " +
+                         std::to_string(cage.face_sizes.size()) + "-face cage makes " +
+                         std::to_string(size_t(triangles)) + " triangles and needs about " +
+                         std::to_string(size_t(mb)) + " MB; the limit is " + std::to_string(limit_mb) +
+                         " MB (lower the level)");
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, SubdivReport* report,
+                         SubdivSurfaceParams* params) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (options.scheme != SubdivScheme::catmull_clark && options.scheme != SubdivScheme::loop)
+    return Status::error("unknown subdivision scheme " + std::to_string(int(options.scheme)) +
+                         " (catmull-clark or loop)");
+  if (options.level < 0 || options.level > 8)
+    return Status::error("subdivision level " + std::to_string(options.level) + " is out of range 0..8");
+  if (!(options.crease_angle >= 0.f && options.crease_angle <= 180.f))
+    return Status::error("crease angle " + std::to_string(options.crease_angle) + " is not between 0 and 180 degrees");
+  Validated tags;
+  MACHTEX_RETURN_IF_ERROR(validate_and_tag(cage, options, &tags));
+  const bool has_uvs = !tags.face_uvs.empty();
+  const int level = options.level;
+
+  // Topology.
+  Far::TopologyDescriptor desc;
+  desc.numVertices = int(cage.positions.size());
+  desc.numFaces = int(cage.face_sizes.size());
+  desc.numVertsPerFace = cage.face_sizes.data();
+  desc.vertIndicesPerFace = cage.face_vertices.data();
+  desc.numCreases = int(tags.crease_weights.size());
+  desc.creaseVertexIndexPairs = tags.crease_pairs.data();
+  desc.creaseWeights = tags.crease_weights.data();
+  desc.numCorners = int(tags.corner_weights.size());
+  desc.cornerVertexIndices = tags.corner_vertices.data();
+  desc.cornerWeights = tags.corner_weights.data();
+  Far::TopologyDescriptor::FVarChannel uv_channel;
+  if (has_uvs) {
+    uv_channel.numValues = int(cage.uvs.size());
+    uv_channel.valueIndices = tags.face_uvs.data();
+    desc.numFVarChannels = 1;
+    desc.fvarChannels = &uv_channel;
+  }
+  Sdc::Options sdc;
+  sdc.SetVtxBoundaryInterpolation(Sdc::Options::VTX_BOUNDARY_EDGE_AND_CORNER);
+  sdc.SetFVarLinearInterpolation(options.uv_interpolation == SubdivUvInterpolation::linear
+                                     ? Sdc::Options::FVAR_LINEAR_ALL
+                                     : Sdc::Options::FVAR_LINEAR_BOUNDARIES);  // see subdiv.h
+  using Factory = Far::TopologyRefinerFactory<Far::TopologyDescriptor>;
+  const Factory::Options factory_options(
+      options.scheme == SubdivScheme::loop ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK, sdc);
+
+  OsdMessages messages;
+  std::unique_ptr<Far::TopologyRefiner> refiner(Factory::Create(desc, factory_options));
+  if (!refiner)
+    return Status::error("OpenSubdiv rejected the cage: " +
+                         (messages.text.empty() ? std::string("no reason given") : messages.text));
+  if (level > 0) {
+    Far::TopologyRefiner::UniformOptions uniform(level);
+    uniform.fullTopologyInLastLevel = true;  // PrimvarRefiner::Limit needs it
+    refiner->RefineUniform(uniform);
+  }
+  if (refiner->GetMaxLevel() != level)
+    return Status::error("OpenSubdiv did not refine the cage to level " + std::to_string(level) + ": " +
+                         (messages.text.empty() ? std::string("no reason given") : messages.text));
+
+  // Positions (vertex interpolation) and UVs (face-varying), level by level.
+  const Far::PrimvarRefiner primvars(*refiner);
+  std::vector<Point3> pos(cage.positions.size()), next_pos;
+  for (size_t i = 0; i < cage.positions.size(); ++i)
+    pos[i] = {cage.positions[i].x, cage.positions[i].y, cage.positions[i].z};
+  std::vector<Point2> uv, next_uv;
+  if (has_uvs) {
+    uv.resize(cage.uvs.size());
+    for (size_t i = 0; i < cage.uvs.size(); ++i) uv[i] = {cage.uvs[i].x, cage.uvs[i].y};
+  }
+  for (int l = 1; l <= level; ++l) {
+    const Far::TopologyLevel& child = refiner->GetLevel(l);
+    next_pos.resize(size_t(child.GetNumVertices()));
+    const Point3* src = pos.data();
+    Point3* dst = next_pos.data();
+    primvars.Interpolate(l, src, dst);
+    pos.swap(next_pos);
+    if (has_uvs) {
+      next_uv.resize(size_t(child.GetNumFVarValues(0)));
+      const Point2* src_uv = uv.data();
+      Point2* dst_uv = next_uv.data();
+      primvars.InterpolateFaceVarying(l, src_uv, dst_uv, 0);
+      uv.swap(next_uv);
+    }
+  }
+  std::vector<Point3> normal;
+  const Far::TopologyLevel& last = refiner->GetLevel(level);
+  if (options.limit) {
+    std::vector<Point3> limit_pos(pos.size());
+    const Point3* src = pos.data();
+    Point3* dst = limit_pos.data();
+    if (options.normals) {
+      std::vector<Point3> du(pos.size()), dv(pos.size());
+      Point3* dst_du = du.data();
+      Point3* dst_dv = dv.data();
+      primvars.Limit(src, dst, dst_du, dst_dv);
+      normal.resize(pos.size());
+      for (size_t i = 0; i < pos.size(); ++i) {
+        const glm::vec3 n = glm::cross(glm::vec3(du[i].x, du[i].y, du[i].z), glm::vec3(dv[i].x, dv[i].y, dv[i].z));
+        normal[i] = {n.x, n.y, n.z};
+      }
+    } else {
+      primvars.Limit(src, dst);
+    }
+    pos.swap(limit_pos);
+    if (has_uvs) {
+      std::vector<Point2> limit_uv(uv.size());
+      const Point2* src_uv = uv.data();
+      Point2* dst_uv = limit_uv.data();
+      primvars.LimitFaceVarying(src_uv, dst_uv, 0);
+      uv.swap(limit_uv);
+    }
+  }
+  if (!messages.text.empty()) log_warning("OpenSubdiv: " + messages.text);
+
+  // Cage-face parameters of every face corner of every level (SubdivSurfaceParams): a child
+  // vertex sits at its parent vertex, the midpoint of its parent edge or the centroid of its
+  // parent face, in the parent face's domain, so following the child faces down the levels
+  // needs no knowledge of OpenSubdiv's ordering conventions.
+  std::vector<uint32_t> face_origin;     // per face of the current level: its cage face
+  std::vector<glm::vec2> corner_param;   // per face corner of the current level
+  if (params) {
+    const Far::TopologyLevel& base = refiner->GetLevel(0);
+    face_origin.resize(size_t(base.GetNumFaces()));
+    corner_param.reserve(cage.face_vertices.size());
+    for (int f = 0; f < base.GetNumFaces(); ++f) {
+      face_origin[size_t(f)] = uint32_t(f);
+      const int n = base.GetFaceVertices(f).size();
+      for (int k = 0; k < n; ++k) corner_param.push_back(domain_corner(k, n));
+    }
+    std::vector<uint32_t> next_origin;
+    std::vector<glm::vec2> next_param;
+    std::vector<int> child_first(size_t(base.GetNumFaces()) + 1);  // corner offsets per face
+    std::vector<std::pair<int, glm::vec2>> local;  // child vertex -> parameter, for one parent face
+    for (int l = 0; l < level; ++l) {
+      const Far::TopologyLevel& parent = refiner->GetLevel(l);
+      const Far::TopologyLevel& child = refiner->GetLevel(l + 1);
+      // Offsets of the parent faces' corners in corner_param.
+      child_first.assign(size_t(parent.GetNumFaces()) + 1, 0);
+      for (int f = 0; f < parent.GetNumFaces(); ++f)
+        child_first[size_t(f) + 1] = child_first[size_t(f)] + parent.GetFaceVertices(f).size();
+      next_origin.assign(size_t(child.GetNumFaces()), 0);
+      std::vector<int> child_corner_first(size_t(child.GetNumFaces()) + 1, 0);
+      for (int f = 0; f < child.GetNumFaces(); ++f)
+        child_corner_first[size_t(f) + 1] = child_corner_first[size_t(f)] + child.GetFaceVertices(f).size();
+      next_param.assign(size_t(child_corner_first.back()), glm::vec2(0.f));
+      for (int f = 0; f < parent.GetNumFaces(); ++f) {
+        const auto fv = parent.GetFaceVertices(f);
+        const auto fe = parent.GetFaceEdges(f);
+        const int n = fv.size();
+        const glm::vec2* p = &corner_param[size_t(child_first[size_t(f)])];
+        local.clear();
+        glm::vec2 centre(0.f);
+        for (int k = 0; k < n; ++k) {
+          local.push_back({parent.GetVertexChildVertex(fv[k]), p[k]});
+          centre += p[k];
+          // Face-edge k joins face-vertices k and k + 1 (Vtr's convention).
+          local.push_back({parent.GetEdgeChildVertex(fe[k]), 0.5f * (p[k] + p[(k + 1) % n])});
+        }
+        if (options.scheme == SubdivScheme::catmull_clark) local.push_back({parent.GetFaceChildVertex(f), centre / float(n)});
+        const auto children = parent.GetFaceChildFaces(f);
+        for (int c = 0; c < children.size(); ++c) {
+          const int cf = children[c];
+          next_origin[size_t(cf)] = face_origin[size_t(f)];
+          const auto cv = child.GetFaceVertices(cf);
+          for (int k = 0; k < cv.size(); ++k) {
+            glm::vec2 q(0.f);
+            for (const auto& [vertex, param] : local)
+              if (vertex == cv[k]) { q = param; break; }
+            next_param[size_t(child_corner_first[size_t(cf)] + k)] = q;
+          }
+        }
+      }
+      face_origin.swap(next_origin);
+      corner_param.swap(next_param);
+    }
+  }
+
+  // Output: one vertex per (refined vertex, face-varying value); triangles fanned from corner 0.
+  Mesh mesh;
+  const int nv = last.GetNumVertices();
+  std::vector<int> first_out(size_t(nv), -1), next_out, out_value, out_vertex;
+  auto output_vertex = [&](int v, int value) -> uint32_t {
+    for (int o = first_out[size_t(v)]; o >= 0; o = next_out[size_t(o)])
+      if (out_value[size_t(o)] == value) return uint32_t(o);
+    const int o = int(out_vertex.size());
+    out_vertex.push_back(v);
+    out_value.push_back(value);
+    next_out.push_back(first_out[size_t(v)]);
+    first_out[size_t(v)] = o;
+    return uint32_t(o);
+  };
+  const size_t faces = size_t(last.GetNumFaces());
+  mesh.indices.reserve(faces * (level == 0 ? 3 : (options.scheme == SubdivScheme::loop ? 3 : 6)));
+  if (params) {
+    params->cage_face.clear();
+    params->corner_uv.clear();
+  }
+  std::vector<uint32_t> corner_out;
+  int corner_offset = 0;
+  for (size_t f = 0; f < faces; ++f) {
+    const auto fv = last.GetFaceVertices(int(f));
+    const int n = fv.size();
+    corner_out.resize(size_t(n));
+    if (has_uvs) {
+      const auto fu = last.GetFaceFVarValues(int(f), 0);
+      for (int k = 0; k < n; ++k) corner_out[size_t(k)] = output_vertex(fv[k], fu[k]);
+    } else {
+      for (int k = 0; k < n; ++k) corner_out[size_t(k)] = output_vertex(fv[k], 0);
+    }
+    for (int k = 1; k + 1 < n; ++k) {
+      mesh.indices.push_back(corner_out[0]);
+      mesh.indices.push_back(corner_out[size_t(k)]);
+      mesh.indices.push_back(corner_out[size_t(k + 1)]);
+      if (params) {
+        params->cage_face.push_back(face_origin[f]);
+        params->corner_uv.push_back(corner_param[size_t(corner_offset)]);
+        params->corner_uv.push_back(corner_param[size_t(corner_offset + k)]);
+        params->corner_uv.push_back(corner_param[size_t(corner_offset + k + 1)]);
+      }
+    }
+    corner_offset += n;
+  }
+  mesh.positions.resize(out_vertex.size());
+  for (size_t o = 0; o < out_vertex.size(); ++o) {
+    const Point3& p = pos[size_t(out_vertex[o])];
+    mesh.positions[o] = {p.x, p.y, p.z};
+  }
+  if (has_uvs) {
+    mesh.uvs.resize(out_vertex.size());
+    for (size_t o = 0; o < out_vertex.size(); ++o) {
+      const Point2& t = uv[size_t(out_value[o])];
+      mesh.uvs[o] = {t.x, t.y};
+    }
+  }
+  if (options.normals) {
+    // Area-weighted triangle normals per refined vertex: the normals without `limit`, and the
+    // fallback where the limit tangents are degenerate.
+    std::vector<glm::vec3> average(size_t(nv), glm::vec3(0.f));
+    for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+      const glm::vec3 n = mesh.face_normal(t);
+      for (int k = 0; k < 3; ++k) average[size_t(out_vertex[mesh.indices[3 * t + size_t(k)]])] += n;
+    }
+    mesh.normals.resize(out_vertex.size());
+    for (size_t o = 0; o < out_vertex.size(); ++o) {
+      const size_t v = size_t(out_vertex[o]);
+      glm::vec3 n = average[v];
+      if (!normal.empty()) {
+        const glm::vec3 l(normal[v].x, normal[v].y, normal[v].z);
+        const float ll = glm::length(l), la = glm::length(n);
+        // Limit tangents vanish or turn sideways at some sharp corners and crease ends.
+        if (ll > 0.f && std::isfinite(ll) && (la == 0.f || glm::dot(l, n) > 0.1f * ll * la)) n = l;
+      }
+      const float len = glm::length(n);
+      mesh.normals[o] = len > 0.f ? n / len : glm::vec3(0.f, 0.f, 1.f);
+    }
+  }
+
+  if (report) {
+    report->cage_faces = cage.face_sizes.size();
+    report->creases = tags.crease_weights.size();
+    report->corners = tags.corner_weights.size();
+    report->triangles = mesh.triangle_count();
+    report->uvs = has_uvs;
+    report->estimated_mb = size_t(double(tags.refined_faces) * kBytesPerRefinedFace / (1024.0 * 1024.0));
+    report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return mesh;
+}
+
+}  // namespace machtex
