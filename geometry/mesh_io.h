@@ -22,8 +22,10 @@ struct MeshReadReport {
   size_t triangles = 0;           // triangles in the result
   size_t degenerate_faces = 0;    // fewer than three distinct vertices, or an index out of
                                   // range: dropped
-  size_t duplicate_faces = 0;     // the same vertex set as an earlier face: kept
-  size_t non_manifold_edges = 0;  // edges of more than two faces: kept
+  // The next two are counted on the result's triangles, positions welded by exact equality
+  // (so a duplicated quad counts twice, and OBJ's split corners count as one vertex).
+  size_t duplicate_faces = 0;     // triangles with the vertex set of an earlier one: kept
+  size_t non_manifold_edges = 0;  // edges of more than two triangles: kept
   size_t unreferenced_vertices = 0;  // vertices no face uses: kept
   bool normals = false, uvs = false;  // attributes the result carries
   // One line for the user: what was read and what was repaired (empty counts left out).
@@ -34,11 +36,17 @@ struct MeshReadReport {
 bool is_mesh_extension(const std::string& extension);
 
 // Errors name the file: missing, unreadable, an unknown extension (listing the known ones), a
-// reader failure, no faces at all, non-finite coordinates.
+// reader failure (with OpenMesh's own words when it had any; OpenMesh's log streams are captured
+// during the read, never printed), a truncated file (checked against the counts its header
+// declares), no faces at all, non-finite coordinates. Vertices keep their file order (copies for
+// distinct corner uvs are appended), so indices round-trip; STL has no indices and OpenMesh welds
+// its corners by position. Thread-safe (OpenMesh's readers are serialised).
 Result<Mesh> read_mesh(const std::string& path, MeshReadReport* report = nullptr);
 
-// Writes by extension (.obj .ply .off .stl .om; PLY binary little-endian, STL binary), to a
-// temporary name renamed into place. Normals and UVs are written where the format holds them.
+// Writes by extension (.obj .ply .off .stl .om; PLY binary little-endian, STL binary, OM format
+// version 1.2, whose faces are vertex lists), to a temporary name renamed into place. Every
+// triangle is written as it is, non-manifold and duplicated ones too. Normals and UVs are
+// written where the format holds them (PLY, OFF, OM, OBJ; STL holds neither).
 Status write_mesh(const std::string& path, const Mesh& mesh);
 
 }  // namespace machtex

@@ -43,6 +43,9 @@ struct RemeshOptions {
                              // and holes narrower than about twice this; 0 = none
   int smooth_iterations = 0; // mean-curvature smoothing passes of the level set; 0 = none
   float adaptivity = 0.f;    // volumeToMesh adaptivity in [0, 1]
+  size_t max_voxels = 200'000'000;  // narrow-band voxel budget (about 20 bytes each while
+                                    // building), estimated from the surface area /
+                                    // voxel_size^2 before anything is allocated; 0 = no limit
 };
 
 struct RemeshReport {
@@ -52,10 +55,13 @@ struct RemeshReport {
   double seconds = 0;
 };
 
-// The watertight, manifold surface of `mesh`'s level set at `voxel_size`: holes in the input
-// are closed as the signed distance resolves them (open meshes are treated by their unsigned
-// distance shell when no inside can be told). Errors: voxel size not > 0, no usable triangle,
-// a grid that would exceed the memory limit, a result with no surface.
+// The watertight, manifold surface of `mesh`'s level set at `voxel_size`. A closed input (every
+// edge in two triangles once positions are welded and duplicates dropped) gets its signed
+// distance; any other input the unsigned distance shell around it (about one voxel thick on
+// each side), whose enclosed cavities are filled, so that a closed-off box comes back solid.
+// Holes narrower than about 2 * close_radius are closed first. Degenerate, non-finite and
+// duplicated triangles are ignored. Errors: voxel size not > 0, no usable triangle, a grid that
+// would exceed `max_voxels` (the message suggests a voxel size), a result with no surface.
 Result<Mesh> remesh(const Mesh& mesh, const RemeshOptions& options, RemeshReport* report = nullptr);
 
 // Writes `mesh`'s signed-distance level set at `voxel_size` to `path` (.vdb; grid name

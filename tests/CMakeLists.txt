@@ -27,7 +27,7 @@ function(machtex_add_test_suite module)
 endfunction()
 
 machtex_add_test_suite(runtime machtex::runtime machtex::runtime_io)
-machtex_add_test_suite(geometry machtex::geometry TBB::tbb)
+machtex_add_test_suite(geometry machtex::geometry TBB::tbb OpenVDB::openvdb)  # volume tests write grids directly
 machtex_add_test_suite(atlas machtex::atlas TBB::tbb)
 machtex_add_test_suite(bake machtex::bake)
 

@@ -7,8 +7,10 @@ foreach(_src IN LISTS _bench_sources)
   target_link_libraries(${_name} PRIVATE machtex::bake benchmark::benchmark)
 endforeach()
 
-# The atlas benchmark runs on the procedural test meshes (tests/common/mesh_generators.h).
-if(TARGET atlas_bench)
-  target_sources(atlas_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/common/mesh_generators.cpp)
-  target_include_directories(atlas_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-endif()
+# The atlas and volume benchmarks run on the procedural test meshes (tests/common/mesh_generators.h).
+foreach(_bench atlas_bench volume_bench)
+  if(TARGET ${_bench})
+    target_sources(${_bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common/mesh_generators.cpp)
+    target_include_directories(${_bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  endif()
+endforeach()

@@ -1,0 +1,465 @@
+#include "geometry/volume.h"
+
+// OpenVDB (Museth 2013) as the proxy's volume backend. Meshing is tools::volumeToMesh (dual
+// contouring of the narrow band, quads split here); the repair route is tools::meshToVolume
+// (signed when the input is closed, else the unsigned distance shell around it with its enclosed
+// cavities filled), then level-set morphology and mean-curvature flow (tools::LevelSetFilter).
+// Every OpenVDB exception stops at this file's functions and comes back as a Status.
+
+#include <openvdb/openvdb.h>
+#include <openvdb/io/File.h>
+#include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/Count.h>
+#include <openvdb/tools/LevelSetFilter.h>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tools/TopologyToLevelSet.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "runtime/file_util.h"
+
+namespace machtex {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void initialize_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+// Half width of the narrow band, in voxels, of every level set built here.
+constexpr float kHalfWidth = 3.f;
+// Half thickness, in voxels, of the shell around an open mesh's unsigned distance.
+constexpr float kShellVoxels = 1.f;
+
+std::string format_number(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+// Triangles from volumeToMesh's output, quads split along their shorter diagonal.
+Mesh polygons_to_mesh(const std::vector<openvdb::Vec3s>& points, const std::vector<openvdb::Vec3I>& triangles,
+                      const std::vector<openvdb::Vec4I>& quads, bool flip) {
+  Mesh m;
+  m.positions.reserve(points.size());
+  for (const openvdb::Vec3s& p : points) m.positions.push_back({p[0], p[1], p[2]});
+  m.indices.reserve(3 * triangles.size() + 6 * quads.size());
+  auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
+    m.indices.push_back(a);
+    if (flip) std::swap(b, c);
+    m.indices.push_back(b);
+    m.indices.push_back(c);
+  };
+  for (const openvdb::Vec3I& t : triangles) tri(t[0], t[1], t[2]);
+  for (const openvdb::Vec4I& q : quads) {
+    const glm::vec3 &a = m.positions[q[0]], &b = m.positions[q[1]], &c = m.positions[q[2]], &d = m.positions[q[3]];
+    if (glm::dot(a - c, a - c) <= glm::dot(b - d, b - d)) {
+      tri(q[0], q[1], q[2]);
+      tri(q[0], q[2], q[3]);
+    } else {
+      tri(q[0], q[1], q[3]);
+      tri(q[1], q[2], q[3]);
+    }
+  }
+  return m;
+}
+
+// volumeToMesh winds its polygons clockwise seen from outside (for level sets; it inverts
+// non-level-set grids itself, so fog volumes come out the same way): reversed here. Checked by
+// the tests (signed volume > 0 for a level-set sphere and a fog ball).
+template <class GridT>
+Mesh mesh_grid(const GridT& grid, double iso, double adaptivity) {
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> triangles;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(grid, points, triangles, quads, iso, adaptivity);
+  return polygons_to_mesh(points, triangles, quads, true);
+}
+
+std::string grid_list(const openvdb::GridPtrVec& grids) {
+  std::string s;
+  for (const openvdb::GridBase::Ptr& g : grids) {
+    if (!s.empty()) s += ", ";
+    s += "'" + g->getName() + "' (" + g->valueType() + ", " + openvdb::GridBase::gridClassToString(g->getGridClass()) + ")";
+  }
+  return s.empty() ? "none" : s;
+}
+
+bool is_float_grid(const openvdb::GridBase& g) {
+  return g.isType<openvdb::FloatGrid>() || g.isType<openvdb::DoubleGrid>();
+}
+
+template <class GridT>
+Result<Mesh> mesh_chosen_grid(const GridT& grid, const std::string& path, const VolumeMeshOptions& o,
+                              bool level_set, VolumeReport* rep) {
+  const std::string what = path + ": grid '" + grid.getName() + "'";
+  if (grid.tree().activeVoxelCount() == 0 && grid.tree().activeTileCount() == 0)
+    return Status::error(what + " is empty (no active voxels)");
+  if (!level_set && !o.iso)
+    return Status::error(what + " is a fog (density) volume: give the iso value to mesh it at");
+  const double iso = o.iso ? double(*o.iso) : 0.0;
+  if (!std::isfinite(iso)) return Status::error(what + ": the iso value is not finite");
+  Mesh m = mesh_grid(grid, iso, std::clamp(double(o.adaptivity), 0.0, 1.0));
+  if (m.triangle_count() == 0) {
+    const auto mm = openvdb::tools::minMax(grid.tree());
+    return Status::error(what + " has no surface at iso " + format_number(iso) + " (its active values range from " +
+                         format_number(double(mm.min())) + " to " + format_number(double(mm.max())) + ")");
+  }
+  rep->level_set = level_set;
+  rep->iso = float(iso);
+  rep->voxel_size = grid.transform().voxelSize()[0];
+  rep->active_voxels = size_t(grid.tree().activeVoxelCount());
+  rep->triangles = m.triangle_count();
+  return m;
+}
+
+// ------------------------------------------------------------------------------------------
+// Mesh -> level set.
+
+struct Vec3Hash {
+  size_t operator()(const glm::vec3& p) const {
+    uint32_t b[3];
+    std::memcpy(b, &p, sizeof b);
+    return size_t(b[0]) * 73856093u ^ size_t(b[1]) * 19349663u ^ size_t(b[2]) * 83492791u;
+  }
+};
+struct TriHash {
+  size_t operator()(const std::array<uint32_t, 3>& t) const {
+    return size_t(t[0]) * 73856093u ^ size_t(t[1]) * 19349663u ^ size_t(t[2]) * 83492791u;
+  }
+};
+
+// The usable triangles of a mesh: finite, with area, welded by exact position, each vertex set
+// once (a duplicate adds nothing to a distance field and would make a closed mesh look open).
+struct CleanTriangles {
+  std::vector<openvdb::Vec3s> points;  // world space
+  std::vector<openvdb::Vec3I> triangles;
+  double area = 0;
+  bool closed = false;  // every edge in exactly two triangles
+};
+
+CleanTriangles clean_triangles(const Mesh& mesh) {
+  CleanTriangles c;
+  std::unordered_map<glm::vec3, uint32_t, Vec3Hash> weld;
+  std::vector<uint32_t> id(mesh.positions.size(), UINT32_MAX);
+  auto finite = [](const glm::vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); };
+  std::unordered_set<std::array<uint32_t, 3>, TriHash> seen;
+  std::unordered_map<uint64_t, uint32_t> edges;
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    std::array<uint32_t, 3> v{};
+    bool ok = true;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = mesh.indices[3 * t + size_t(k)];
+      if (i >= mesh.positions.size() || !finite(mesh.positions[i])) { ok = false; break; }
+      if (id[i] == UINT32_MAX) {
+        auto [it, inserted] = weld.emplace(mesh.positions[i], uint32_t(c.points.size()));
+        if (inserted) c.points.emplace_back(mesh.positions[i].x, mesh.positions[i].y, mesh.positions[i].z);
+        id[i] = it->second;
+      }
+      v[size_t(k)] = id[i];
+    }
+    if (!ok || v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) continue;
+    const openvdb::Vec3d a(c.points[v[0]]), b(c.points[v[1]]), d(c.points[v[2]]);
+    const double area = 0.5 * (b - a).cross(d - a).length();
+    if (!(area > 0)) continue;
+    std::array<uint32_t, 3> key = v;
+    std::sort(key.begin(), key.end());
+    if (!seen.insert(key).second) continue;
+    c.area += area;
+    c.triangles.emplace_back(v[0], v[1], v[2]);
+    for (int e = 0; e < 3; ++e) {
+      uint32_t p = v[size_t(e)], q = v[size_t((e + 1) % 3)];
+      if (p > q) std::swap(p, q);
+      ++edges[(uint64_t(p) << 32) | q];
+    }
+  }
+  c.closed = !c.triangles.empty() &&
+             std::all_of(edges.begin(), edges.end(), [](const auto& e) { return e.second == 2; });
+  return c;
+}
+
+Status check_budget(const CleanTriangles& c, const RemeshOptions& o, const std::string& what) {
+  // Surface voxels ~ area / h^2, times the band's thickness in voxels (both sides).
+  const double h = o.voxel_size;
+  const double band = 2.0 * (kHalfWidth + kShellVoxels) + 2.0 * double(o.close_radius) / h;
+  const double estimate = c.area / (h * h) * band;
+  if (o.max_voxels > 0 && estimate > double(o.max_voxels)) {
+    const double suggested = std::sqrt(c.area * band / double(o.max_voxels));
+    return Status::error(what + ": voxel size " + format_number(h) + " m would need about " + format_number(estimate) +
+                         " narrow-band voxels for " + format_number(c.area) + " m^2 of surface (limit " +
+                         format_number(double(o.max_voxels)) + "); use a voxel size of at least " +
+                         format_number(suggested) + " m");
+  }
+  openvdb::BBoxd box;
+  for (const openvdb::Vec3s& p : c.points) box.expand(openvdb::Vec3d(p));
+  const double extent = std::max({box.extents()[0], box.extents()[1], box.extents()[2], 0.0});
+  double far = 0;
+  for (int k = 0; k < 3; ++k) far = std::max({far, std::abs(box.min()[k]), std::abs(box.max()[k])});
+  if (extent / h > 1 << 24 || far / h > 1 << 28)
+    return Status::error(what + ": voxel size " + format_number(h) + " m is too small for a mesh " +
+                         format_number(extent) + " m across");
+  return Status::ok();
+}
+
+using FloatGrid = openvdb::FloatGrid;
+
+FloatGrid::Ptr mesh_to_grid(const CleanTriangles& c, float h, bool signed_distance) {
+  const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(double(h));
+  std::vector<openvdb::Vec3s> index_points;
+  index_points.reserve(c.points.size());
+  for (const openvdb::Vec3s& p : c.points) index_points.push_back(openvdb::Vec3s(xform->worldToIndex(openvdb::Vec3d(p))));
+  openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(index_points, c.triangles);
+  if (signed_distance) {
+    FloatGrid::Ptr g = openvdb::tools::meshToVolume<FloatGrid>(adapter, *xform, kHalfWidth, kHalfWidth, 0);
+    g->setGridClass(openvdb::GRID_LEVEL_SET);
+    return g;
+  }
+  // The unsigned distance minus the shell's half thickness: a level set whose inside is the
+  // shell around the (open) surface.
+  const float band = kHalfWidth + kShellVoxels;
+  FloatGrid::Ptr g = openvdb::tools::meshToVolume<FloatGrid>(adapter, *xform, band, band,
+                                                             openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+  const float shell = kShellVoxels * h;
+  for (auto it = g->tree().beginValueOn(); it; ++it) it.setValue(*it - shell);
+  openvdb::tools::changeBackground(g->tree(), g->background() - shell);
+  g->setGridClass(openvdb::GRID_LEVEL_SET);
+  return g;
+}
+
+// The solid behind a level set, as voxels: its inside (tools::interiorMask), closed
+// morphologically by `close_voxels` (dilation then erosion with the same 3x3x3 cube, so holes
+// and gaps up to about 2 * close_voxels voxels wide are bridged), with every enclosed cavity
+// filled (a 6-connected flood fill from outside the active bounding box over a dense bit grid:
+// what it cannot reach becomes solid; skipped, cavities left hollow, when that grid would exceed
+// kMaxFillCells), then back to a narrow-band level set (tools::topologyToLevelSet). Used for
+// shells (open or messy input), whose inside is a thin sheet, and whenever a close is asked for.
+constexpr size_t kMaxFillCells = size_t(1) << 28;
+
+void fill_mask_cavities(openvdb::BoolGrid& mask) {
+  openvdb::CoordBBox box = mask.evalActiveVoxelBoundingBox();
+  if (box.empty()) return;
+  box.expand(1);
+  const openvdb::Coord lo = box.min(), dim = box.dim();
+  const size_t nx = size_t(dim.x()), ny = size_t(dim.y()), nz = size_t(dim.z());
+  if (nx * ny * nz > kMaxFillCells) return;
+  auto acc = mask.getAccessor();
+  std::vector<uint8_t> outside(nx * ny * nz, 0);
+  std::vector<size_t> stack;
+  auto index = [&](size_t x, size_t y, size_t z) { return (z * ny + y) * nx + x; };
+  auto push = [&](size_t x, size_t y, size_t z) {
+    const size_t i = index(x, y, z);
+    if (outside[i] || acc.isValueOn(lo + openvdb::Coord(int(x), int(y), int(z)))) return;
+    outside[i] = 1;
+    stack.push_back(i);
+  };
+  for (size_t z = 0; z < nz; ++z)
+    for (size_t y = 0; y < ny; ++y)
+      for (size_t x = 0; x < nx; ++x)
+        if (x == 0 || y == 0 || z == 0 || x + 1 == nx || y + 1 == ny || z + 1 == nz) push(x, y, z);
+  while (!stack.empty()) {
+    const size_t i = stack.back();
+    stack.pop_back();
+    const size_t x = i % nx, y = (i / nx) % ny, z = i / (nx * ny);
+    if (x > 0) push(x - 1, y, z);
+    if (x + 1 < nx) push(x + 1, y, z);
+    if (y > 0) push(x, y - 1, z);
+    if (y + 1 < ny) push(x, y + 1, z);
+    if (z > 0) push(x, y, z - 1);
+    if (z + 1 < nz) push(x, y, z + 1);
+  }
+  for (size_t z = 1; z + 1 < nz; ++z)
+    for (size_t y = 1; y + 1 < ny; ++y)
+      for (size_t x = 1; x + 1 < nx; ++x)
+        if (!outside[index(x, y, z)]) acc.setValueOn(lo + openvdb::Coord(int(x), int(y), int(z)), true);
+}
+
+FloatGrid::Ptr solid_level_set(const FloatGrid& g, int close_voxels) {
+  openvdb::BoolGrid::Ptr mask = openvdb::tools::sdfInteriorMask(g);
+  if (close_voxels > 0)
+    openvdb::tools::dilateActiveValues(mask->tree(), close_voxels, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::EXPAND_TILES);
+  fill_mask_cavities(*mask);
+  if (close_voxels > 0)
+    openvdb::tools::erodeActiveValues(mask->tree(), close_voxels, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                      openvdb::tools::EXPAND_TILES);
+  mask->tree().prune();
+  FloatGrid::Ptr ls = openvdb::tools::topologyToLevelSet(*mask, int(kHalfWidth), 0, 0, 1);
+  ls->setTransform(g.transform().copy());
+  ls->setGridClass(openvdb::GRID_LEVEL_SET);
+  return ls;
+}
+
+struct LevelSet {
+  FloatGrid::Ptr grid;
+  bool signed_distance = false;
+};
+
+Result<LevelSet> build_level_set(const Mesh& mesh, const RemeshOptions& o, const std::string& what,
+                                 bool force_unsigned = false) {
+  if (!(o.voxel_size > 0) || !std::isfinite(o.voxel_size))
+    return Status::error(what + ": voxel size must be > 0 (got " + format_number(o.voxel_size) + ")");
+  if (!(o.close_radius >= 0) || !std::isfinite(o.close_radius))
+    return Status::error(what + ": close radius must be >= 0");
+  const CleanTriangles c = clean_triangles(mesh);
+  if (c.triangles.empty())
+    return Status::error(what + ": no usable triangle (all " + std::to_string(mesh.triangle_count()) +
+                         " are degenerate, out of range or not finite)");
+  MACHTEX_RETURN_IF_ERROR(check_budget(c, o, what));
+  LevelSet ls;
+  ls.signed_distance = c.closed && !force_unsigned;
+  ls.grid = mesh_to_grid(c, o.voxel_size, ls.signed_distance);
+  // A shell (open input) or a close: through the voxel solid (solid_level_set). The cavities
+  // are filled between the dilation and the erosion: once the dilation has plugged a hole, the
+  // inside is enclosed and becomes solid, so the erosion cannot reopen the plug.
+  if (!ls.signed_distance || o.close_radius > 0)
+    ls.grid = solid_level_set(*ls.grid, int(std::ceil(o.close_radius / o.voxel_size)));
+  openvdb::tools::LevelSetFilter<FloatGrid> filter(*ls.grid);
+  for (int i = 0; i < o.smooth_iterations; ++i) filter.meanCurvature();
+  return ls;
+}
+
+template <class F>
+auto guarded(const std::string& what, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const openvdb::Exception& e) {
+    return Status::error(what + ": OpenVDB: " + e.what());
+  } catch (const std::bad_alloc&) {
+    return Status::error(what + ": out of memory");
+  } catch (const std::exception& e) {
+    return Status::error(what + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+Result<Mesh> mesh_volume_file(const std::string& path, const VolumeMeshOptions& options, VolumeReport* report) {
+  initialize_openvdb();
+  const auto t0 = Clock::now();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Status::error(path + ": no such file");
+  return guarded(path, [&]() -> Result<Mesh> {
+    openvdb::GridPtrVecPtr metadata;
+    openvdb::GridBase::Ptr base;
+    {
+      openvdb::io::File file(path);
+      try {
+        file.open(false);
+      } catch (const openvdb::Exception& e) {
+        return Status::error(path + ": not a readable VDB file (" + std::string(e.what()) + ")");
+      }
+      metadata = file.readAllGridMetadata();
+      std::string name = options.grid;
+      if (name.empty()) {
+        std::vector<openvdb::GridBase::Ptr> floats, level_sets;
+        for (const auto& g : *metadata)
+          if (is_float_grid(*g)) {
+            floats.push_back(g);
+            if (g->getGridClass() == openvdb::GRID_LEVEL_SET) level_sets.push_back(g);
+          }
+        if (floats.size() == 1) name = floats[0]->getName();
+        else if (!level_sets.empty()) name = level_sets[0]->getName();
+        else if (floats.empty())
+          return Status::error(path + ": no float grid to mesh (grids: " + grid_list(*metadata) + ")");
+        else
+          return Status::error(path + ": several float grids and no level set: name one (grids: " +
+                               grid_list(*metadata) + ")");
+      }
+      const auto named = std::find_if(metadata->begin(), metadata->end(),
+                                      [&](const openvdb::GridBase::Ptr& g) { return g->getName() == name; });
+      if (named == metadata->end())
+        return Status::error(path + ": no grid named '" + name + "' (grids: " + grid_list(*metadata) + ")");
+      if (!is_float_grid(**named))
+        return Status::error(path + ": grid '" + name + "' holds " + (*named)->valueType() +
+                             " values, not float: only float level sets and fog volumes can be meshed");
+      base = file.readGrid(name);
+      file.close();
+    }
+    VolumeReport rep;
+    rep.grid = base->getName();
+    const bool level_set = base->getGridClass() == openvdb::GRID_LEVEL_SET;
+    Result<Mesh> mesh = Status::error("internal");
+    if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(base))
+      mesh = mesh_chosen_grid(*f, path, options, level_set, &rep);
+    else
+      mesh = mesh_chosen_grid(*openvdb::gridPtrCast<openvdb::DoubleGrid>(base), path, options, level_set, &rep);
+    if (!mesh) return mesh.status();
+    rep.seconds = seconds_since(t0);
+    if (report) *report = rep;
+    return mesh;
+  });
+}
+
+Result<Mesh> remesh(const Mesh& mesh, const RemeshOptions& options, RemeshReport* report) {
+  initialize_openvdb();
+  const auto t0 = Clock::now();
+  const std::string what = "remesh";
+  return guarded(what, [&]() -> Result<Mesh> {
+    auto ls = build_level_set(mesh, options, what);
+    if (!ls) return ls.status();
+    const double adaptivity = std::clamp(double(options.adaptivity), 0.0, 1.0);
+    Mesh out = mesh_grid(*ls->grid, 0.0, adaptivity);
+    if (out.triangle_count() == 0 && ls->signed_distance) {
+      // A closed mesh whose inside the signed sweep could not tell (self-intersections, a mesh
+      // thinner than a voxel): its unsigned shell instead.
+      ls = build_level_set(mesh, options, what, true);
+      if (!ls) return ls.status();
+      out = mesh_grid(*ls->grid, 0.0, adaptivity);
+    }
+    if (out.triangle_count() == 0)
+      return Status::error(what + ": the level set at voxel size " + format_number(options.voxel_size) +
+                           " m has no surface (is the mesh smaller than a voxel?)");
+    if (report) {
+      report->input_triangles = mesh.triangle_count();
+      report->triangles = out.triangle_count();
+      report->active_voxels = size_t(ls->grid->tree().activeVoxelCount());
+      report->seconds = seconds_since(t0);
+    }
+    return out;
+  });
+}
+
+Status write_level_set(const std::string& path, const Mesh& mesh, float voxel_size, const std::string& grid) {
+  initialize_openvdb();
+  return guarded(path, [&]() -> Status {
+    RemeshOptions o;
+    o.voxel_size = voxel_size;
+    auto ls = build_level_set(mesh, o, path);
+    if (!ls) return ls.status();
+    ls->grid->setName(grid);
+    const std::string tmp = temporary_path_for(path);
+    try {
+      openvdb::io::File file(tmp);
+      file.write({ls->grid});
+      file.close();
+    } catch (...) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw;
+    }
+    return commit_temporary(tmp, path);
+  });
+}
+
+}  // namespace machtex
