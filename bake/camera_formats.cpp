@@ -1,7 +1,5 @@
 #include "bake/camera_formats.h"
 
-#include <OpenImageIO/imageio.h>
-
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -13,6 +11,7 @@
 #include <sstream>
 
 #include "runtime/file_util.h"
+#include "runtime/io/image_io.h"
 
 namespace machtex {
 
@@ -348,20 +347,6 @@ bool parse_camera_format(const std::string& text, CameraFormat* out) {
       return true;
     }
   return false;
-}
-
-Status read_image_size(const std::string& path, int* width, int* height) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return Status::error(path + ": no such file");
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) {
-    (void)OIIO::geterror();
-    return Status::error(path + ": not a readable image");
-  }
-  *width = in->spec().width;
-  *height = in->spec().height;
-  in->close();
-  return Status::ok();
 }
 
 Result<std::vector<Camera>> read_colmap(const std::string& path, const std::string& image_root) {

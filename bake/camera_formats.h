@@ -48,7 +48,4 @@ Result<std::vector<Camera>> read_bundler(const std::string& path, const std::str
                                          size_t* skipped = nullptr);
 Status write_bundler(const std::string& path, const std::vector<Camera>& cameras);
 
-// Width and height of an image file from its header.
-Status read_image_size(const std::string& path, int* width, int* height);
-
 }  // namespace machtex

@@ -19,6 +19,7 @@
 #include "atlas/atlas.h"
 #include "atlas/atlas_stats.h"
 #include "bake/cli.h"
+#include "bake/cli_proxy.h"
 #include "bake/proxy_io.h"
 #include "geometry/obj_io.h"
 #include "runtime/blend.h"
@@ -39,6 +40,7 @@ struct AtlasArgs {
   int max_size = 4096;
   CLI::Option* texel_size_opt = nullptr;
   CLI::Option* resolution_opt = nullptr;
+  ProxyArgs proxy_args;
 };
 
 constexpr int kDefaultResolution = 1024;
@@ -185,7 +187,9 @@ int run_atlas(const AtlasArgs& args) {
   options.padding = args.padding;
   options.max_size = args.max_size;
 
-  auto mesh = load_proxy(args.mesh);
+  auto proxy_options = to_proxy_options(args.proxy_args);
+  if (!proxy_options) return report_error(cmd, proxy_options.message());
+  auto mesh = load_proxy(args.mesh, *proxy_options);
   if (!mesh) return report_error(cmd, mesh.message());
   const auto t0 = std::chrono::steady_clock::now();
   auto atlas = build_atlas(*mesh, options, terminal_progress());
@@ -258,7 +262,10 @@ void add_atlas_command(CLI::App& app, Context& ctx) {
       "DIR/checker.png (a texel-space checkerboard on the mesh, four views); prints charts, pages, "
       "utilization, conformal_distortion, density_spread, overlapping_texels, flipped_triangles "
       "and seconds.");
-  cmd->add_option("--mesh", args->mesh, "the proxy mesh (.obj)")->required();
+  cmd->add_option("--mesh", args->mesh,
+                  "the proxy: a mesh (.obj .ply .off .stl .om), a subdivision cage (.obj with --subdiv) or a volume (.vdb)")
+      ->required();
+  add_proxy_options(cmd, &args->proxy_args);
   args->texel_size_opt = cmd->add_option("--texel-size", args->texel_size, "metres per texel");
   args->resolution_opt = cmd->add_option(
       "--resolution", args->resolution,

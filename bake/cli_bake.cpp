@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bake/cli.h"
+#include "bake/cli_proxy.h"
 #include "bake/photos.h"
 #include "bake/pipeline.h"
 #include "bake/proxy_io.h"
@@ -22,10 +23,12 @@ struct BakeArgs {
   std::string uv = "auto";
   std::string encoding = "srgb8";
   PipelineOptions options;
+  ProxyArgs proxy_args;
 };
 
-nlohmann::json report_json(const PipelineReport& r, const AssetData& a, size_t bytes) {
+nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const AssetData& a, size_t bytes) {
   nlohmann::json j;
+  j["proxy"] = {{"kind", p.kind}, {"triangles", p.triangles}, {"summary", p.summary}, {"seconds", p.seconds}};
   j["texel_size"] = r.texel_size;
   j["texel_size_derived"] = r.texel_size_derived;
   j["atlas"] = {{"width", r.atlas_width}, {"height", r.atlas_height}, {"pages", a.pages},
@@ -58,9 +61,12 @@ int run_bake(const BakeArgs& args) {
   else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
   else return report_error(cmd, "--encoding must be srgb8 or half, not '" + args.encoding + "'");
 
+  auto proxy_options = to_proxy_options(args.proxy_args);
+  if (!proxy_options) return report_error(cmd, proxy_options.message());
   auto cameras = read_camera_json(args.cameras);
   if (!cameras) return report_error(cmd, cameras.message());
-  auto proxy = load_proxy(args.proxy);
+  ProxyReport proxy_report;
+  auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
   if (!proxy) return report_error(cmd, proxy.message());
   auto photos = load_photos(cameras->cameras);
   if (!photos) return report_error(cmd, photos.message());
@@ -78,6 +84,8 @@ int run_bake(const BakeArgs& args) {
               args.out.c_str(), rep.atlas_width, rep.atlas_height, asset->pages, asset->pages == 1 ? "" : "s",
               rep.valid_texels, rep.stats.unseen_texels,
               asset->cameras.size(), rep.stats.visible_samples, bytes->size() / 1e6);
+  std::printf("  proxy: %s, %zu triangles (%s)\n", proxy_report.kind.c_str(), proxy_report.triangles,
+              proxy_report.summary.c_str());
   std::printf("  texel size %.4g m (%s)%s; split %.2f s, sampling %.2f s (%.1f M rays/s), total %.2f s\n",
               rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
               rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs", rep.stats.split_seconds,
@@ -86,7 +94,7 @@ int run_bake(const BakeArgs& args) {
     std::printf("  %u charts, seam map: %zu seam edges, %zu ghost texels within %.3g texels\n", rep.charts,
                 rep.seam_edges, rep.seam_ghosts, double(options.seams.radius));
   if (!args.json.empty()) {
-    Status js = write_file_atomically(args.json, report_json(rep, *asset, bytes->size()).dump(2) + "\n");
+    Status js = write_file_atomically(args.json, report_json(rep, proxy_report, *asset, bytes->size()).dump(2) + "\n");
     if (!js) return report_error(cmd, js.message());
   }
   return 0;
@@ -97,7 +105,10 @@ int run_bake(const BakeArgs& args) {
 void add_bake_command(CLI::App& app, Context& ctx) {
   auto args = std::make_shared<BakeArgs>();
   auto* cmd = app.add_subcommand("bake", "bake photographs into a .mtex asset over a proxy mesh");
-  cmd->add_option("--proxy", args->proxy, "proxy mesh (.obj)")->required();
+  cmd->add_option("--proxy", args->proxy,
+                  "proxy: a mesh (.obj .ply .off .stl .om), a subdivision cage (.obj with --subdiv) or a volume (.vdb)")
+      ->required();
+  add_proxy_options(cmd, &args->proxy_args);
   cmd->add_option("--cameras", args->cameras, "camera file (project JSON)")->required();
   cmd->add_option("--out", args->out, "output asset (.mtex)")->required();
   cmd->add_option("--texel-size", args->texel_size, "metres per texel (default: derived from the photos)");

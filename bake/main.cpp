@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
   cli::add_capture_command(app, ctx);
   cli::add_crossfade_command(app, ctx);
   cli::add_demo_command(app, ctx);
+  cli::add_hull_command(app, ctx);
   cli::add_render_command(app, ctx);
   cli::add_split_command(app, ctx);
   try {

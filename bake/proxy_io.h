@@ -1,15 +1,43 @@
 #pragma once
-// Loading a proxy mesh by file type. Issue 2 reads OBJ; other formats (PLY, OFF, STL, OM,
-// subdivision cages, volumes) arrive with the proxy issue.
+// Every kind of proxy a user may bring, loaded as the plain triangle mesh the rest of the
+// pipeline takes (issue 4): mesh files (geometry/mesh_io.h: OBJ, PLY, OFF, STL, OM), subdivision
+// cages refined by OpenSubdiv (geometry/subdiv.h), OpenVDB volumes meshed at an iso value
+// (geometry/volume.h; also a visual hull saved by `machtex hull` as .vdb), and, for messy
+// meshes, the level-set repair route (remesh). What was repaired is said in one warning.
 
+#include <optional>
 #include <string>
 
 #include "geometry/mesh.h"
+#include "geometry/subdiv.h"
+#include "geometry/volume.h"
 #include "runtime/status.h"
 
 namespace machtex {
 
-// Reads the proxy; errors for a missing file, an unknown format or a mesh with no triangles.
-Result<Mesh> load_proxy(const std::string& path);
+struct ProxyOptions {
+  // Subdivision: when set, the file is a polygon cage (OBJ) refined by this scheme.
+  std::optional<SubdivScheme> subdiv;
+  int subdiv_level = 2;            // uniform refinement levels
+  float crease_angle = 0.f;        // degrees; 0 = the cage's crease tags only
+  // Volumes (.vdb).
+  VolumeMeshOptions volume;        // grid name, iso value, adaptivity
+  // Repair: when remesh.voxel_size > 0, the loaded mesh (any kind) is replaced by its
+  // watertight, manifold level-set remesh.
+  RemeshOptions remesh;
+};
+
+struct ProxyReport {
+  std::string kind;      // "mesh", "subdivision", "volume", plus "+remesh"
+  std::string summary;   // one line: what was read, made and repaired
+  size_t triangles = 0;
+  double seconds = 0;
+};
+
+// Errors (one message naming the file): a missing file, an unknown format, options that do not
+// fit the file kind (--subdiv on a volume), whatever the loader rejects, a result with no
+// triangles or only zero-area ones.
+Result<Mesh> load_proxy(const std::string& path, const ProxyOptions& options = {},
+                        ProxyReport* report = nullptr);
 
 }  // namespace machtex

@@ -21,10 +21,12 @@
 namespace machtex {
 namespace {
 
+using test::expect_clean_failure;
+using test::line_count;
+
 namespace fs = std::filesystem;
 
 std::string tool() { return MACHTEX_TOOL; }
-size_t line_count(const std::string& s) { return size_t(std::count(s.begin(), s.end(), '\n')); }
 
 std::string write_mesh(const std::string& dir, const std::string& name, const Mesh& m) {
   const std::string path = dir + "/" + name;
@@ -39,19 +41,6 @@ nlohmann::json read_json(const std::string& path) {
   return nlohmann::json::parse(ss.str(), nullptr, false);
 }
 
-// A bad input: non-zero exit, one line on stderr containing `needle`, nothing written.
-void expect_clean_failure(const test::CommandResult& r, const std::string& needle, const std::string& out,
-                          const std::string& json = "") {
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_EQ(line_count(r.err), 1u) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
-  EXPECT_FALSE(fs::exists(out)) << out << " was left behind";
-  if (!json.empty()) {
-    EXPECT_FALSE(fs::exists(json)) << json << " was left behind";
-  }
-  for (const auto& e : fs::directory_iterator(fs::path(out).parent_path()))
-    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
-}
 
 TEST(AtlasCli, WritesMeshChartImagesCheckerboardAndFigures) {
   const std::string dir = test::scratch_dir();
@@ -135,7 +124,7 @@ TEST(AtlasCli, OverlappingUvsAutoRegeneratesWithOneWarningKeepFails) {
   const std::string cube = data + "/meshes/cube.obj";
   const auto r = test::run_command(tool() + " atlas --mesh " + cube + " --out " + dir + "/auto");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("more than one triangle"), std::string::npos) << r.err;
   expect_clean_failure(test::run_command(tool() + " atlas --mesh " + cube + " --uv keep --out " + dir + "/keep"),
@@ -164,14 +153,16 @@ TEST(AtlasCli, BadInputsFailCleanly) {
   flat.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
   flat.indices = {0, 1, 2};
   const std::string degenerate = write_mesh(dir, "degenerate.obj", flat);
-  std::ofstream(dir + "/mesh.ply") << "ply\n";
+  std::ofstream(dir + "/mesh.xyz") << "1 2 3\n";
+  std::ofstream(dir + "/broken.ply") << "ply\n";
   const std::string out = dir + "/out", json = dir + "/out.json";
   struct Case {
     std::string name, args, needle;
   };
   const std::vector<Case> cases = {
       {"missing file", "--mesh " + dir + "/absent.obj", "no such file"},
-      {"unknown format", "--mesh " + dir + "/mesh.ply", "unknown mesh format"},
+      {"unknown format", "--mesh " + dir + "/mesh.xyz", "unknown mesh format"},
+      {"broken ply", "--mesh " + dir + "/broken.ply", "not a valid PLY file"},
       {"nothing usable", "--mesh " + degenerate, "zero area"},
       {"both sizes", "--mesh " + good + " --texel-size 0.01 --resolution 256", "not both"},
       {"zero texel size", "--mesh " + good + " --texel-size 0", "--texel-size"},

@@ -19,6 +19,9 @@
 namespace machtex {
 namespace {
 
+using test::expect_clean_failure;
+using test::line_count;
+
 namespace fs = std::filesystem;
 
 struct Fixture {
@@ -42,22 +45,11 @@ Fixture make_capture() {
   return f;
 }
 
-int line_count(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
 
 std::string bake_cmd(const Fixture& f, const std::string& proxy, const std::string& cameras, const std::string& out) {
   return std::string(MACHTEX_TOOL) + " bake --proxy " + proxy + " --cameras " + cameras + " --out " + out;
 }
 
-// A bad input: exit code non-zero, one line on stderr containing `needle`, no output file.
-void expect_clean_failure(const test::CommandResult& r, const std::string& needle, const std::string& out) {
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_EQ(line_count(r.err), 1) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
-  EXPECT_FALSE(fs::exists(out)) << out << " was left behind";
-  // No temporary files either.
-  for (const auto& e : fs::directory_iterator(fs::path(out).parent_path()))
-    EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
-}
 
 TEST(BakeCommand, BakesAValidAssetAndRendersIt) {
   Fixture f = make_capture();

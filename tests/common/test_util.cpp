@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -51,6 +52,22 @@ CommandResult run_command(const std::string& command_line) {
 std::string shared_data() {
   std::error_code ec;
   return fs::is_directory(MACHTEX_SHARED_DATA, ec) ? std::string(MACHTEX_SHARED_DATA) : std::string();
+}
+
+int line_count(const std::string& text) { return int(std::count(text.begin(), text.end(), '\n')); }
+
+void expect_clean_failure(const CommandResult& r, const std::string& needle, const std::string& out,
+                          const std::string& also) {
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
+  EXPECT_FALSE(fs::exists(out)) << out << " was left behind";
+  if (!also.empty()) {
+    EXPECT_FALSE(fs::exists(also)) << also << " was left behind";
+  }
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fs::path(out).parent_path(), ec))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
 }  // namespace machtex::test

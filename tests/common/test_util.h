@@ -19,4 +19,12 @@ CommandResult run_command(const std::string& command_line);
 // Path of the shared data folder, or "" when it is absent (tests then skip with a message).
 std::string shared_data();
 
+// Lines in `text` (newline characters).
+int line_count(const std::string& text);
+
+// A bad input to a command: non-zero exit, exactly one line on stderr containing `needle`, and
+// neither `out` nor `also` (when given) nor any temporary file left in out's folder.
+void expect_clean_failure(const CommandResult& result, const std::string& needle, const std::string& out,
+                          const std::string& also = "");
+
 }  // namespace machtex::test

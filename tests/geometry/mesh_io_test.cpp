@@ -319,7 +319,9 @@ void expect_round_trip(const Mesh& m, const std::string& ext, bool attributes) {
     EXPECT_EQ(back->indices, m.indices);
   }
   ASSERT_EQ(back->triangle_count(), m.triangle_count());
-  if (attributes) ASSERT_TRUE(back->has_normals() && back->has_uvs());
+  if (attributes) {
+    ASSERT_TRUE(back->has_normals() && back->has_uvs());
+  }
   for (size_t c = 0; c < m.indices.size(); ++c) {
     const uint32_t a = m.indices[c], b = back->indices[c];
     EXPECT_EQ(back->positions[b], m.positions[a]);

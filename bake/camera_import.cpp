@@ -1,0 +1,147 @@
+#include "bake/camera_import.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "runtime/file_util.h"
+#include "runtime/io/camera_json.h"
+#include "runtime/io/image_io.h"
+
+namespace machtex {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// Non-empty lines with their 1-based numbers.
+std::vector<std::pair<int, std::string>> content_lines(const std::string& text) {
+  std::vector<std::pair<int, std::string>> lines;
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") != std::string::npos) lines.emplace_back(number, line);
+  }
+  return lines;
+}
+
+bool parse_count(const std::string& line, long* count) {
+  std::istringstream in(line);
+  std::string token, extra;
+  if (!(in >> token) || (in >> extra)) return false;
+  if (token.empty() || !std::all_of(token.begin(), token.end(), [](char c) { return std::isdigit((unsigned char)c); }))
+    return false;
+  *count = std::stol(token);
+  return true;
+}
+
+// A Middlebury line -> camera (image size still 0).
+Status parse_middlebury_line(const std::string& line, const std::string& folder, Camera* cam) {
+  std::istringstream in(line);
+  std::string name;
+  in >> name;
+  double v[21];
+  for (int i = 0; i < 21; ++i) {
+    std::string token;
+    if (!(in >> token)) return Status::error("expected 21 numbers after the image name, found " + std::to_string(i));
+    char* end = nullptr;
+    v[i] = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0' || !std::isfinite(v[i]))
+      return Status::error("number " + std::to_string(i + 1) + " ('" + token + "') is not a finite number");
+  }
+  std::string extra;
+  if (in >> extra) return Status::error("more than 21 numbers after the image name");
+  const double* k = v;
+  const double* r = v + 9;
+  const double* t = v + 18;
+  if (std::fabs(k[6]) > 1e-9 || std::fabs(k[7]) > 1e-9 || std::fabs(k[8] - 1.0) > 1e-9)
+    return Status::error("K's last row must be 0 0 1");
+  if (std::fabs(k[3]) > 1e-9) return Status::error("K's k21 must be 0");
+  cam->name = fs::path(name).stem().string();
+  cam->image = join_path(folder, name);
+  cam->fx = k[0];
+  cam->skew = k[1];
+  cam->cx = k[2] + 0.5;  // Middlebury: top-left pixel centre at (0, 0); machtex: (0.5, 0.5)
+  cam->fy = k[4];
+  cam->cy = k[5] + 0.5;
+  for (int row = 0; row < 3; ++row)
+    for (int col = 0; col < 3; ++col) cam->R[col][row] = r[3 * row + col];  // GLM: R[col][row]
+  cam->t = glm::dvec3(t[0], t[1], t[2]);
+  if (!(cam->fx > 0) || !(cam->fy > 0)) return Status::error("focal lengths k11 and k22 must be positive");
+  const glm::dmat3 rtr = glm::transpose(cam->R) * cam->R;
+  double worst = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) worst = std::max(worst, std::fabs(rtr[i][j] - (i == j ? 1.0 : 0.0)));
+  if (worst > 1e-4 || glm::determinant(cam->R) < 0) {
+    std::ostringstream os;
+    os << "R is not a rotation (max |R^T R - I| = " << worst << ", det R = " << glm::determinant(cam->R) << ")";
+    return Status::error(os.str());
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<std::vector<Camera>> read_middlebury_cameras(const std::string& par_path) {
+  auto text = read_text_file(par_path);
+  if (!text) return text.status();
+  const auto lines = content_lines(*text);
+  if (lines.empty()) return Status::error(par_path + ": empty file (expected a camera count)");
+  long count = 0;
+  if (!parse_count(lines[0].second, &count))
+    return Status::error(par_path + ": line " + std::to_string(lines[0].first) +
+                         ": expected the camera count, found '" + lines[0].second + "'");
+  if (count == 0) return Status::error(par_path + ": the camera count is 0");
+  if (long(lines.size()) - 1 != count)
+    return Status::error(par_path + ": the first line says " + std::to_string(count) + " cameras but " +
+                         std::to_string(lines.size() - 1) + " camera lines follow");
+  const std::string folder = parent_path(par_path);
+  std::vector<Camera> cameras(static_cast<size_t>(count));
+  std::set<std::string> names;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    const auto& [number, line] = lines[i + 1];
+    const std::string where = par_path + ": line " + std::to_string(number);
+    Camera& c = cameras[i];
+    Status s = parse_middlebury_line(line, folder, &c);
+    if (!s) return s.prefix(where);
+    if (!names.insert(c.name).second) return Status::error(where + ": camera '" + c.name + "' appears twice");
+    std::error_code ec;
+    if (!fs::exists(c.image, ec)) return Status::error(where + ": image " + c.image + " does not exist");
+    s = read_image_size(c.image, &c.width, &c.height);
+    if (!s) return s.prefix(where);
+    s = validate(c);
+    if (!s) return s.prefix(where);
+  }
+  return cameras;
+}
+
+Result<std::vector<Camera>> read_cameras(const std::string& path) {
+  auto text = read_text_file(path);
+  if (!text) return text.status();
+  const std::string ext = lower(fs::path(path).extension().string());
+  const size_t first = text->find_first_not_of(" \t\r\n");
+  const bool json = ext == ".json" || (first != std::string::npos && (*text)[first] == '{');
+  if (json) {
+    auto set = read_camera_json(path);
+    if (!set) return set.status();
+    return std::move(set->cameras);
+  }
+  long count = 0;
+  const auto lines = content_lines(*text);
+  if (!lines.empty() && parse_count(lines[0].second, &count)) return read_middlebury_cameras(path);
+  return Status::error(path + ": unknown camera file format (expected the project's JSON or a Middlebury "
+                       "*_par.txt)");
+}
+
+}  // namespace machtex
