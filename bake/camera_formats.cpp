@@ -327,28 +327,6 @@ Result<std::vector<Camera>> read_colmap_binary(const fs::path& folder, const std
 
 }  // namespace
 
-const char* to_string(CameraFormat f) {
-  switch (f) {
-    case CameraFormat::json: return "json";
-    case CameraFormat::colmap_text: return "colmap";
-    case CameraFormat::colmap_binary: return "colmap-bin";
-    case CameraFormat::nerf: return "nerf";
-    case CameraFormat::bundler: return "bundler";
-    case CameraFormat::middlebury: return "middlebury";
-  }
-  return "?";
-}
-
-bool parse_camera_format(const std::string& text, CameraFormat* out) {
-  for (CameraFormat f : {CameraFormat::json, CameraFormat::colmap_text, CameraFormat::colmap_binary, CameraFormat::nerf,
-                         CameraFormat::bundler, CameraFormat::middlebury})
-    if (text == to_string(f)) {
-      *out = f;
-      return true;
-    }
-  return false;
-}
-
 Result<std::vector<Camera>> read_colmap(const std::string& path, const std::string& image_root) {
   std::error_code ec;
   fs::path folder = fs::is_directory(path, ec) ? fs::path(path) : fs::path(path).parent_path();

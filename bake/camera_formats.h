@@ -1,5 +1,6 @@
 #pragma once
-// Camera formats of structure-from-motion and NeRF tools (issue 5), converted on the way in to
+// Camera formats of structure-from-motion and NeRF tools (issue 5; bake/camera_import.h picks
+// among them), converted on the way in to
 // machtex's camera model (runtime/camera.h: x_c = R X + t, +z forward, +y down, pixel origin at
 // the top-left corner of the top-left pixel) and back on the way out.
 //
@@ -26,15 +27,6 @@
 #include "runtime/status.h"
 
 namespace machtex {
-
-enum class CameraFormat { json, colmap_text, colmap_binary, nerf, bundler, middlebury };
-const char* to_string(CameraFormat format);
-bool parse_camera_format(const std::string& text, CameraFormat* out);  // "json", "colmap", ...
-
-struct CameraImportReport {
-  CameraFormat format = CameraFormat::json;
-  size_t skipped = 0;  // cameras in the file that were not usable (Bundler f = 0)
-};
 
 // COLMAP: `path` is the model folder or one of its cameras/images files.
 Result<std::vector<Camera>> read_colmap(const std::string& path, const std::string& image_root = "");

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 #include <sstream>
 
+#include "bake/camera_formats.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
@@ -126,22 +128,135 @@ Result<std::vector<Camera>> read_middlebury_cameras(const std::string& par_path)
   return cameras;
 }
 
-Result<std::vector<Camera>> read_cameras(const std::string& path) {
+Status write_middlebury_cameras(const std::string& par_path, const std::vector<Camera>& cameras) {
+  std::string out = std::to_string(cameras.size()) + "\n";
+  const fs::path folder = fs::path(par_path).parent_path();
+  auto num = [](double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, " %.17g", v);
+    return std::string(buf);
+  };
+  for (const Camera& c : cameras) {
+    if (!c.distortion.is_identity())
+      return Status::error(par_path + ": camera '" + c.name + "' has lens distortion, which Middlebury files cannot store");
+    const fs::path image(c.image);
+    std::string name = (image.is_absolute() && !folder.empty() ? image.lexically_relative(fs::absolute(folder)) : image).generic_string();
+    if (name.empty() || name.find(' ') != std::string::npos)
+      return Status::error(par_path + ": camera '" + c.name + "' has an image path Middlebury files cannot store");
+    out += name;
+    for (double v : {c.fx, c.skew, c.cx - 0.5, 0.0, c.fy, c.cy - 0.5, 0.0, 0.0, 1.0}) out += num(v);
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 3; ++col) out += num(c.R[col][row]);
+    for (int k = 0; k < 3; ++k) out += num(c.t[k]);
+    out += "\n";
+  }
+  if (!folder.empty()) MACHTEX_RETURN_IF_ERROR(make_directories(folder.string()));
+  return write_file_atomically(par_path, out);
+}
+
+const char* to_string(CameraFormat f) {
+  switch (f) {
+    case CameraFormat::json: return "json";
+    case CameraFormat::colmap: return "colmap";
+    case CameraFormat::nerf: return "nerf";
+    case CameraFormat::bundler: return "bundler";
+    case CameraFormat::middlebury: return "middlebury";
+  }
+  return "?";
+}
+
+bool parse_camera_format(const std::string& text, CameraFormat* out) {
+  for (CameraFormat f : {CameraFormat::json, CameraFormat::colmap, CameraFormat::nerf, CameraFormat::bundler,
+                         CameraFormat::middlebury})
+    if (text == to_string(f)) {
+      *out = f;
+      return true;
+    }
+  return false;
+}
+
+namespace {
+const char* const kFormats = "json, colmap, nerf, bundler, middlebury";
+}
+
+Result<CameraFormat> detect_camera_format(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return CameraFormat::colmap;
+  if (!fs::exists(path, ec)) return Status::error(path + ": no such file");
+  const std::string name = lower(fs::path(path).filename().string());
+  if (name == "cameras.txt" || name == "images.txt" || name == "cameras.bin" || name == "images.bin")
+    return CameraFormat::colmap;
+  if (lower(fs::path(path).extension().string()) == ".bin") return CameraFormat::colmap;
   auto text = read_text_file(path);
   if (!text) return text.status();
-  const std::string ext = lower(fs::path(path).extension().string());
+  if (text->rfind("# Bundle file", 0) == 0 || name == "bundle.out") return CameraFormat::bundler;
   const size_t first = text->find_first_not_of(" \t\r\n");
-  const bool json = ext == ".json" || (first != std::string::npos && (*text)[first] == '{');
-  if (json) {
-    auto set = read_camera_json(path);
-    if (!set) return set.status();
-    return std::move(set->cameras);
+  if (first != std::string::npos && (*text)[first] == '{') {
+    // Tell the project's {"cameras": [...]} from NeRF's {"frames": [...]} by their top-level key.
+    const size_t frames = text->find("\"frames\""), cams = text->find("\"cameras\"");
+    if (frames != std::string::npos && (cams == std::string::npos || frames < cams)) return CameraFormat::nerf;
+    return CameraFormat::json;
   }
   long count = 0;
   const auto lines = content_lines(*text);
-  if (!lines.empty() && parse_count(lines[0].second, &count)) return read_middlebury_cameras(path);
-  return Status::error(path + ": unknown camera file format (expected the project's JSON or a Middlebury "
-                       "*_par.txt)");
+  if (!lines.empty() && parse_count(lines[0].second, &count)) return CameraFormat::middlebury;
+  return Status::error(path + ": unknown camera file format (known: " + std::string(kFormats) + ")");
+}
+
+Result<std::vector<Camera>> read_cameras(const std::string& path, const std::string& format) {
+  CameraFormat f;
+  if (format == "auto" || format.empty()) {
+    auto detected = detect_camera_format(path);
+    if (!detected) return detected.status();
+    f = *detected;
+  } else if (!parse_camera_format(format, &f)) {
+    return Status::error("unknown camera format '" + format + "' (known: auto, " + std::string(kFormats) + ")");
+  }
+  switch (f) {
+    case CameraFormat::json: {
+      auto set = read_camera_json(path);
+      if (!set) return set.status();
+      return std::move(set->cameras);
+    }
+    case CameraFormat::colmap: return read_colmap(path);
+    case CameraFormat::nerf: return read_nerf_transforms(path);
+    case CameraFormat::bundler: return read_bundler(path);
+    case CameraFormat::middlebury: return read_middlebury_cameras(path);
+  }
+  return Status::error(path + ": unknown camera format");
+}
+
+Status write_cameras(const std::string& path, const std::vector<Camera>& cameras, const std::string& format) {
+  CameraFormat f;
+  if (format == "auto" || format.empty()) {
+    const std::string name = lower(fs::path(path).filename().string());
+    const std::string ext = lower(fs::path(path).extension().string());
+    auto ends_with = [&](const std::string& suffix) {
+      return name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+    };
+    if (ends_with("transforms.json")) f = CameraFormat::nerf;
+    else if (ext == ".json") f = CameraFormat::json;
+    else if (ext == ".out") f = CameraFormat::bundler;
+    else if (ends_with("_par.txt")) f = CameraFormat::middlebury;
+    else if (ext.empty() || name == "cameras.txt") f = CameraFormat::colmap;
+    else
+      return Status::error(path + ": cannot tell the camera format from the name; give it (" + std::string(kFormats) + ")");
+  } else if (!parse_camera_format(format, &f)) {
+    return Status::error("unknown camera format '" + format + "' (known: auto, " + std::string(kFormats) + ")");
+  }
+  switch (f) {
+    case CameraFormat::json: {
+      const std::string folder = parent_path(path);
+      if (!folder.empty()) MACHTEX_RETURN_IF_ERROR(make_directories(folder));
+      return write_camera_json(path, cameras);
+    }
+    case CameraFormat::colmap:
+      return write_colmap_text(fs::path(path).extension().empty() ? path : fs::path(path).parent_path().string(), cameras);
+    case CameraFormat::nerf: return write_nerf_transforms(path, cameras);
+    case CameraFormat::bundler: return write_bundler(path, cameras);
+    case CameraFormat::middlebury: return write_middlebury_cameras(path, cameras);
+  }
+  return Status::error(path + ": unknown camera format");
 }
 
 }  // namespace machtex

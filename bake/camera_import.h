@@ -22,9 +22,28 @@ namespace machtex {
 // rotation, a missing or unreadable image, a repeated name.
 Result<std::vector<Camera>> read_middlebury_cameras(const std::string& par_path);
 
-// Any camera file machtex reads: the project's JSON (runtime/io/camera_json.h; a `.json` name or
-// text starting with '{') or Middlebury (a file whose first line is a bare count, as `*_par.txt`).
-// Errors name the file. New formats add one reader and one test here.
-Result<std::vector<Camera>> read_cameras(const std::string& path);
+// Writes a Middlebury file (cx, cy back to its pixel-centre convention; no distortion).
+Status write_middlebury_cameras(const std::string& par_path, const std::vector<Camera>& cameras);
+
+// Every camera format machtex reads and writes (bake/camera_formats.h has the foreign ones).
+enum class CameraFormat { json, colmap, nerf, bundler, middlebury };
+const char* to_string(CameraFormat format);  // "json", "colmap", "nerf", "bundler", "middlebury"
+bool parse_camera_format(const std::string& text, CameraFormat* out);
+
+// The format of an existing camera path, from its name and content: a folder, or a COLMAP
+// cameras/images .txt/.bin file -> colmap; `bundle.out` or a first line "# Bundle file" ->
+// bundler; JSON with a "frames" array -> nerf, with "cameras" -> json; a first line that is a bare
+// count -> middlebury. Errors name the path and list the formats.
+Result<CameraFormat> detect_camera_format(const std::string& path);
+
+// Reads any of the formats (`format` "auto" = detect_camera_format). Image paths come out
+// resolved (absolute or relative to the working folder). Errors name the file.
+Result<std::vector<Camera>> read_cameras(const std::string& path, const std::string& format = "auto");
+
+// Writes `cameras` as `format`; "auto" picks it from the output name: a name ending in
+// "transforms.json" -> nerf, other .json -> json, .out -> bundler, _par.txt -> middlebury, a
+// folder (no extension) or cameras.txt -> colmap text. Errors name the file and what the format
+// cannot store (e.g. skew in COLMAP, k3 in transforms.json).
+Status write_cameras(const std::string& path, const std::vector<Camera>& cameras, const std::string& format = "auto");
 
 }  // namespace machtex

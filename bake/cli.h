@@ -19,6 +19,7 @@ struct Context {
 
 void add_atlas_command(CLI::App& app, Context& ctx);
 void add_bake_command(CLI::App& app, Context& ctx);
+void add_cameras_command(CLI::App& app, Context& ctx);
 void add_capture_command(CLI::App& app, Context& ctx);
 void add_crossfade_command(CLI::App& app, Context& ctx);
 void add_demo_command(CLI::App& app, Context& ctx);

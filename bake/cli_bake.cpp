@@ -11,7 +11,7 @@
 #include "bake/pipeline.h"
 #include "bake/proxy_io.h"
 #include "runtime/file_util.h"
-#include "runtime/io/camera_json.h"
+#include "bake/camera_import.h"
 
 namespace machtex::cli {
 
@@ -19,6 +19,7 @@ namespace {
 
 struct BakeArgs {
   std::string proxy, cameras, out, json;
+  std::string camera_format = "auto";
   float texel_size = 0;
   std::string uv = "auto";
   std::string encoding = "srgb8";
@@ -63,16 +64,16 @@ int run_bake(const BakeArgs& args) {
 
   auto proxy_options = to_proxy_options(args.proxy_args);
   if (!proxy_options) return report_error(cmd, proxy_options.message());
-  auto cameras = read_camera_json(args.cameras);
+  auto cameras = read_cameras(args.cameras, args.camera_format);
   if (!cameras) return report_error(cmd, cameras.message());
   ProxyReport proxy_report;
   auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
   if (!proxy) return report_error(cmd, proxy.message());
-  auto photos = load_photos(cameras->cameras);
+  auto photos = load_photos(*cameras);
   if (!photos) return report_error(cmd, photos.message());
 
   PipelineReport rep;
-  auto asset = bake_pipeline(*proxy, cameras->cameras, *photos, options, terminal_progress(), &rep);
+  auto asset = bake_pipeline(*proxy, *cameras, *photos, options, terminal_progress(), &rep);
   if (!asset) return report_error(cmd, asset.message());
   auto bytes = serialize_asset(*asset);
   if (!bytes) return report_error(cmd, args.out + ": " + bytes.message());
@@ -109,7 +110,9 @@ void add_bake_command(CLI::App& app, Context& ctx) {
                   "proxy: a mesh (.obj .ply .off .stl .om), a subdivision cage (.obj with --subdiv) or a volume (.vdb)")
       ->required();
   add_proxy_options(cmd, &args->proxy_args);
-  cmd->add_option("--cameras", args->cameras, "camera file (project JSON)")->required();
+  cmd->add_option("--cameras", args->cameras, "camera file or COLMAP model folder: project JSON, COLMAP, NeRF transforms.json, Bundler bundle.out, Middlebury *_par.txt")->required();
+  cmd->add_option("--camera-format", args->camera_format, "auto | json | colmap | nerf | bundler | middlebury")
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "output asset (.mtex)")->required();
   cmd->add_option("--texel-size", args->texel_size, "metres per texel (default: derived from the photos)");
   cmd->add_option("--uv", args->uv, "auto | keep | generate: the mesh's UVs or a generated atlas")->capture_default_str();

@@ -35,6 +35,7 @@ namespace fs = std::filesystem;
 
 struct HullArgs {
   std::string cameras, images, masks, views, out, json;
+  std::string camera_format = "auto";
   float threshold = 0.19f;
   std::string channel = "max";
   int dilate = 10;
@@ -144,7 +145,7 @@ int run_hull(const HullArgs& args) {
       return report_error(cmd, "--box: x0 < x1, y0 < y1 and z0 < z1 are required");
   }
 
-  auto cameras = read_cameras(args.cameras);
+  auto cameras = read_cameras(args.cameras, args.camera_format);
   if (!cameras) return report_error(cmd, cameras.message());
   if (cameras->empty()) return report_error(cmd, args.cameras + ": no cameras");
   std::vector<int> chosen;
@@ -311,7 +312,9 @@ void add_hull_command(CLI::App& app, Context& ctx) {
       "(IoU). Writes the hull (.obj mesh or .vdb level set grid 'hull') and, in <out stem>_iou/ "
       "beside it, every view's silhouette and an overlay (green: both, red: silhouette only, "
       "blue: hull only).");
-  cmd->add_option("--cameras", args->cameras, "camera file: the project's JSON or Middlebury *_par.txt")->required();
+  cmd->add_option("--cameras", args->cameras, "camera file or COLMAP model folder: project JSON, COLMAP, NeRF transforms.json, Bundler bundle.out, Middlebury *_par.txt")->required();
+  cmd->add_option("--camera-format", args->camera_format, "auto | json | colmap | nerf | bundler | middlebury")
+      ->capture_default_str();
   cmd->add_option("--images", args->images,
                   "folder of the photos (by the cameras' image file names); default: the camera file's paths");
   auto* masks = cmd->add_option("--masks", args->masks,

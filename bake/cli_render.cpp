@@ -6,6 +6,7 @@
 
 #include "bake/cli.h"
 #include "runtime/file_util.h"
+#include "bake/camera_import.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
 #include "runtime/playback.h"
@@ -16,6 +17,7 @@ namespace {
 
 struct RenderArgs {
   std::string asset, cameras, camera, out;
+  std::string camera_format = "auto";
   std::string mode = "fdi", weights = "ulr";
   int k = 2;
   float fdi_width = 0.3f;
@@ -42,9 +44,9 @@ int run_render(const RenderArgs& args) {
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
-  auto cams = read_camera_json(args.cameras);
+  auto cams = read_cameras(args.cameras, args.camera_format);
   if (!cams) return report_error(cmd, cams.message());
-  std::vector<Camera> views = cams->cameras;
+  std::vector<Camera> views = *cams;
   if (!args.camera.empty()) {
     const int i = find_camera(views, args.camera);
     if (i < 0) return report_error(cmd, args.cameras + ": no camera named '" + args.camera + "'");
@@ -74,7 +76,9 @@ void add_render_command(CLI::App& app, Context& ctx) {
   auto args = std::make_shared<RenderArgs>();
   auto* cmd = app.add_subcommand("render", "render views of an asset one by one (no state between views)");
   cmd->add_option("asset", args->asset, "the .mtex asset")->required();
-  cmd->add_option("--cameras", args->cameras, "camera file (project JSON)")->required();
+  cmd->add_option("--cameras", args->cameras, "camera file or COLMAP model folder: project JSON, COLMAP, NeRF transforms.json, Bundler bundle.out, Middlebury *_par.txt")->required();
+  cmd->add_option("--camera-format", args->camera_format, "auto | json | colmap | nerf | bundler | middlebury")
+      ->capture_default_str();
   cmd->add_option("--camera", args->camera, "render only the camera with this name");
   cmd->add_option("--mode", args->mode, "nearest | linear | fdi")->capture_default_str();
   cmd->add_option("--weights", args->weights, "ulr | angular")->capture_default_str();

@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
   });
   cli::add_atlas_command(app, ctx);
   cli::add_bake_command(app, ctx);
+  cli::add_cameras_command(app, ctx);
   cli::add_capture_command(app, ctx);
   cli::add_crossfade_command(app, ctx);
   cli::add_demo_command(app, ctx);
