@@ -1,6 +1,7 @@
 // Visibility and sampling: the ray-bound stage of the bake (DESIGN.md data flow, bake/).
 
 #include "bake/baker.h"
+#include "bake/image_filters.h"
 
 #include <tbb/parallel_for.h>
 
@@ -130,10 +131,19 @@ size_t bake_block(const Atlas& atlas, const RayScene& scene, const std::vector<C
       rays += size_t(lanes);
       lanes = 0;
     };
+    const SplitPhoto& photo = photos[c];
+    const bool masked = !photo.mask_weight.empty();
     for (size_t k = 0; k < n; ++k) {
       const TexelSample& ts = atlas.texels[begin + k];
       float dist;
       if (!cams[c].candidate(ts.position, ts.normal, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
+      if (masked) {
+        // The mask's weight at the pixel the texel centre projects to (no ray when it is 0).
+        const int px = std::clamp(int(pix[lanes].x), 0, photo.width - 1);
+        const int py = std::clamp(int(pix[lanes].y), 0, photo.height - 1);
+        wgt[lanes] *= photo.mask_weight[size_t(py) * photo.width + px];
+        if (!(wgt[lanes] * 255.f >= 0.5f)) continue;
+      }
       valid[lanes] = 1;
       org[lanes] = ts.position;
       tfar[lanes] = dist - offset;
@@ -160,6 +170,8 @@ Status validate(const BakeOptions& o) {
   MACHTEX_RETURN_IF_ERROR(validate(o.split));
   if (!(o.border_feather >= 0.f && o.border_feather <= 0.5f))
     return Status::error("border feather must be in [0, 0.5] (a fraction of the photo's smaller side)");
+  if (!(o.mask_feather >= 0.f && o.mask_feather <= 0.5f))
+    return Status::error("mask feather must be in [0, 0.5] (a fraction of the photo's smaller side)");
   if (!(o.ray_offset >= 0.f) || !std::isfinite(o.ray_offset))
     return Status::error("ray offset must be a non-negative number of metres");
   return Status::ok();
@@ -183,6 +195,26 @@ SplitPhoto interleave(const SplitResult& s) {
       p.tn_tm[i * 6 + 3 + c] = s.t_m.pixels[i * ch + src];
     }
   return p;
+}
+
+Status apply_mask(const std::vector<uint8_t>& mask, float feather_px, SplitPhoto* photo) {
+  const size_t n = size_t(photo->width) * size_t(photo->height);
+  if (mask.size() != n)
+    return Status::error("mask has " + std::to_string(mask.size()) + " pixels, the photo " + std::to_string(n));
+  photo->mask_weight.assign(n, 0.f);
+  if (!(feather_px > 0.f)) {
+    for (size_t i = 0; i < n; ++i) photo->mask_weight[i] = mask[i] ? 1.f : 0.f;
+    return Status::ok();
+  }
+  std::vector<uint8_t> unusable(n);
+  for (size_t i = 0; i < n; ++i) unusable[i] = mask[i] == 0;
+  const std::vector<float> d = distance_transform(unusable, photo->width, photo->height, feather_px + 1.f);
+  for (size_t i = 0; i < n; ++i) {
+    if (!mask[i]) continue;
+    const float s = std::min(d[i] / feather_px, 1.f);  // +inf (no unusable pixel near) -> 1
+    photo->mask_weight[i] = s * s * (3.f - 2.f * s);
+  }
+  return Status::ok();
 }
 
 Result<std::vector<SplitPhoto>> split_photos(const std::vector<Image>& photos,

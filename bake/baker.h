@@ -12,7 +12,9 @@
 // Weight (the paper's alpha projector): a sample's weight falls smoothly from 1 to 0 over the
 // last `border_feather` of the photo towards its border (smoothstep of the distance to the
 // nearest border over border_feather * min(width, height) pixels), so a camera's contribution
-// fades out instead of ending in a seam where its frustum ends.
+// fades out instead of ending in a seam where its frustum ends. A photo with a mask (occluders,
+// background: SplitPhoto::mask_weight) multiplies in the same ramp towards the mask's border;
+// a texel whose projection falls outside the mask gets no sample from that photo.
 
 #include <cstddef>
 #include <vector>
@@ -31,6 +33,8 @@ namespace machtex {
 struct BakeOptions {
   SplitOptions split;                 // the frequency split of every photo
   float border_feather = 0.05f;       // fraction of min(width, height); 0 = hard border
+  float mask_feather = 0.02f;         // fraction of min(width, height): mask weights ramp from 0
+                                      // at a mask border to 1 this far inside; 0 = hard
   float ray_offset = 0;               // metres; 0 = 1e-4 * proxy bounding-box diagonal
   SampleEncoding encoding = SampleEncoding::srgb8;
 };
@@ -41,8 +45,14 @@ struct SplitPhoto {
   int width = 0;
   int height = 0;
   std::vector<float> tn_tm;  // width * height * 6, linear light
+  std::vector<float> mask_weight;  // width * height in [0, 1] (apply_mask), or empty = no mask
 };
 SplitPhoto interleave(const SplitResult& split);
+
+// Masks the photo: mask (width * height, nonzero = usable) becomes mask_weight, 0 outside the
+// mask, rising as a smoothstep of the exact Euclidean distance to the nearest unusable pixel
+// over feather_px pixels (0 = hard). Errors for a mask of the wrong size.
+Status apply_mask(const std::vector<uint8_t>& mask, float feather_px, SplitPhoto* photo);
 
 struct BakeStats {
   double split_seconds = 0;      // frequency split of all photos

@@ -20,6 +20,7 @@ namespace {
 struct BakeArgs {
   std::string proxy, cameras, out, json;
   std::string camera_format = "auto";
+  std::string masks;
   float texel_size = 0;
   std::string uv = "auto";
   std::string encoding = "srgb8";
@@ -71,6 +72,11 @@ int run_bake(const BakeArgs& args) {
   if (!proxy) return report_error(cmd, proxy.message());
   auto photos = load_photos(*cameras);
   if (!photos) return report_error(cmd, photos.message());
+  if (!args.masks.empty()) {
+    auto masks = load_masks(*cameras, args.masks);
+    if (!masks) return report_error(cmd, masks.message());
+    options.masks = std::move(*masks);
+  }
 
   PipelineReport rep;
   auto asset = bake_pipeline(*proxy, *cameras, *photos, options, terminal_progress(), &rep);
@@ -127,6 +133,11 @@ void add_bake_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--sigma-g", so.sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
   cmd->add_option("--region", so.region_radius, "edge region radius, pixels (0 = 2.5 sigma-g)")->capture_default_str();
   cmd->add_option("--feather", so.feather, "region feather, pixels (0 = sigma-g)")->capture_default_str();
+  cmd->add_option("--masks", args->masks,
+                  "folder of per-photo masks (the photos' file names, or their stems .png): black = occluder or "
+                  "background, never sampled");
+  cmd->add_option("--mask-feather", args->options.bake.mask_feather,
+                  "mask weight ramp, fraction of the photo's smaller side")->capture_default_str();
   cmd->add_option("--border-feather", args->options.bake.border_feather,
                   "photo border fade, fraction of the smaller side")->capture_default_str();
   cmd->add_option("--ray-offset", args->options.bake.ray_offset,

@@ -2,6 +2,9 @@
 
 #include <tbb/parallel_for.h>
 
+#include <filesystem>
+
+#include "bake/silhouette.h"
 #include "runtime/io/image_io.h"
 
 namespace machtex {
@@ -29,6 +32,34 @@ Result<std::vector<Image>> load_photos(const std::vector<Camera>& cameras) {
   for (const Status& s : status)
     if (!s) return s;
   return photos;
+}
+
+Result<std::vector<std::vector<uint8_t>>> load_masks(const std::vector<Camera>& cameras, const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) return Status::error(folder + ": no such mask folder");
+  std::vector<std::vector<uint8_t>> masks(cameras.size());
+  std::vector<Status> status(cameras.size());
+  tbb::parallel_for(size_t(0), cameras.size(), [&](size_t i) {
+    const Camera& c = cameras[i];
+    const fs::path image(c.image);
+    fs::path path = fs::path(folder) / image.filename();
+    std::error_code e;
+    if (!fs::exists(path, e)) path = fs::path(folder) / (image.stem().string() + ".png");
+    if (!fs::exists(path, e)) {
+      status[i] = Status::error(path.string() + ": no such file (mask of camera '" + c.name + "')");
+      return;
+    }
+    auto mask = read_silhouette_mask(path.string(), c);
+    if (!mask) {
+      status[i] = mask.status();
+      return;
+    }
+    masks[i] = std::move(*mask);
+  });
+  for (const Status& s : status)
+    if (!s) return s;
+  return masks;
 }
 
 }  // namespace machtex

@@ -2,6 +2,7 @@
 // Loading the photographs named by a camera set: decoded to linear light, checked against their
 // cameras (the file exists, decodes, and has the camera's size).
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -13,5 +14,10 @@ namespace machtex {
 
 // Loads every camera's image (RGB, linear light), in parallel. Errors name the file and camera.
 Result<std::vector<Image>> load_photos(const std::vector<Camera>& cameras);
+
+// Per camera, its mask from `folder`: the file with the photo's file name, or else the photo's
+// stem with .png; a pixel is usable where any colour channel is nonzero (black = occluder or
+// background). Every camera needs one, of its photo's size. Errors name the file and camera.
+Result<std::vector<std::vector<uint8_t>>> load_masks(const std::vector<Camera>& cameras, const std::string& folder);
 
 }  // namespace machtex

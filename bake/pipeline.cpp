@@ -1,5 +1,6 @@
 #include "bake/pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -57,6 +58,15 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
 
   auto split = split_photos(photos, options.bake.split, &rep.stats.split_seconds);
   if (!split) return split.status();
+  if (!options.masks.empty()) {
+    if (options.masks.size() != cameras.size()) return Status::error("one mask (or none) per camera is needed");
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      if (options.masks[i].empty()) continue;
+      const float feather = options.bake.mask_feather * float(std::min(cameras[i].width, cameras[i].height));
+      Status s = apply_mask(options.masks[i], feather, &(*split)[i]);
+      if (!s) return Status::error("camera '" + cameras[i].name + "': " + s.message());
+    }
+  }
   const double split_seconds = rep.stats.split_seconds;
   auto asset = bake_asset(*atlas, *scene, cameras, *split, options.bake, progress, &rep.stats);
   if (!asset) return asset.status();
@@ -86,6 +96,8 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
       {"split.region_radius", number(so.region_radius)},
       {"split.feather", number(so.feather)},
       {"border_feather", number(options.bake.border_feather)},
+      {"masks", options.masks.empty() ? "none" : "per photo"},
+      {"mask_feather", number(options.bake.mask_feather)},
       {"ray_offset", number(rep.stats.ray_offset)},
       {"encoding", to_string(options.bake.encoding)},
       {"seam_radius", number(options.seams.radius)},

@@ -23,6 +23,9 @@ struct PipelineOptions {
   AtlasOptions atlas;    // its texel_size is set from the above
   BakeOptions bake;
   SeamMapOptions seams;  // the seam map stored in the asset when the atlas has seams
+  // Per camera, a mask of usable pixels (the photo's size, nonzero = usable: not an occluder or
+  // background); empty = no masks, an empty entry = that photo has none.
+  std::vector<std::vector<uint8_t>> masks;
 };
 
 struct PipelineReport {

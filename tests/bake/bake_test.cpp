@@ -141,6 +141,53 @@ TEST(Bake, BorderWeightsFeatherTowardsThePhotoBorder) {
   EXPECT_GT(min_w, 0);  // a weight that would round to 0 is not stored
 }
 
+TEST(Bake, MaskedPixelsAreNeverSampledAndWeightsFeatherTowardsTheMask) {
+  Scene s;
+  const Camera& cam = s.cameras[1];
+  // Camera 1's left half is an occluder.
+  std::vector<uint8_t> mask(size_t(cam.width) * cam.height, 1);
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width / 2; ++x) mask[size_t(y) * cam.width + x] = 0;
+  std::vector<SplitPhoto> photos = s.photos;
+  const float feather = 8.f;
+  ASSERT_TRUE(apply_mask(mask, feather, &photos[1]));
+  auto plain = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
+  auto masked = bake_asset(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {});
+  ASSERT_TRUE(plain);
+  ASSERT_TRUE(masked);
+  auto weight_of = [](const AssetData& a, size_t k, uint16_t camera) {
+    for (uint64_t i = a.sample_offsets[k]; i < a.sample_offsets[k + 1]; ++i)
+      if (a.samples8[i].camera == camera) return int(a.samples8[i].weight);
+    return -1;
+  };
+  size_t hidden = 0, ramp = 0, kept = 0;
+  for (size_t k = 0; k < masked->texels.size(); ++k) {
+    const glm::vec3 p(masked->texels[k].position[0], masked->texels[k].position[1], masked->texels[k].position[2]);
+    glm::dvec2 px;
+    if (!cam.project(glm::dvec3(p), &px)) continue;
+    const int before = weight_of(*plain, k, 1), after = weight_of(*masked, k, 1);
+    if (before < 0) continue;
+    const double inside = px.x - cam.width / 2;  // pixels into the usable half
+    if (inside < -1.0) {
+      EXPECT_EQ(after, -1) << "a masked pixel was sampled";
+      ++hidden;
+    } else if (inside > feather + 1.0) {
+      EXPECT_EQ(after, before);
+      ++kept;
+    } else if (inside > 1.0 && inside < feather - 1.0) {
+      EXPECT_LT(after, before);
+      ++ramp;
+    }
+    // The other cameras are untouched.
+    EXPECT_EQ(weight_of(*plain, k, 0), weight_of(*masked, k, 0));
+  }
+  EXPECT_GT(hidden, 100u);
+  EXPECT_GT(kept, 100u);
+  EXPECT_GT(ramp, 10u);
+  EXPECT_LT(masked->samples8.size(), plain->samples8.size());
+  EXPECT_FALSE(apply_mask(std::vector<uint8_t>(7, 1), feather, &photos[0]));
+}
+
 TEST(Bake, TheAssetIsByteIdenticalForAnyThreadCount) {
   Scene s;
   std::vector<std::vector<uint8_t>> files;

@@ -111,6 +111,38 @@ TEST(BakeCommand, BadAtlasOptions) {
       "page", out);
 }
 
+TEST(BakeCommand, MasksExcludeWhatTheyCoverAndBadMasksFailCleanly) {
+  Fixture f = make_capture();
+  fs::create_directories(f.dir + "/masks");
+  for (const Camera& c : f.cams) {
+    Image m(c.width, c.height, 1, 1.f);
+    for (int y = 0; y < c.height; ++y)
+      for (int x = 0; x < c.width / 3; ++x) m.at(x, y) = 0.f;  // the left third occluded
+    ASSERT_TRUE(write_image_linear(f.dir + "/masks/" + c.name + ".png", m));
+  }
+  const std::string plain = f.dir + "/plain.mtex", masked = f.dir + "/masked.mtex";
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, f.cameras, plain)).exit_code, 0);
+  auto r = test::run_command(bake_cmd(f, f.proxy, f.cameras, masked) + " --masks " + f.dir + "/masks");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto a = Asset::read(plain), b = Asset::read(masked);
+  ASSERT_TRUE(a) << a.message();
+  ASSERT_TRUE(b) << b.message();
+  EXPECT_LT(double(b->view().sample_count()), 0.85 * double(a->view().sample_count()));
+  bool noted = false;
+  for (const auto& kv : b->view().bake_options) noted = noted || (kv.first == "masks" && kv.second == "per photo");
+  EXPECT_TRUE(noted);
+
+  const std::string out = f.dir + "/bad.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --masks " + f.dir + "/nowhere"),
+                       "no such mask folder", out);
+  ASSERT_TRUE(write_image_linear(f.dir + "/masks/" + f.cams[1].name + ".png", Image(10, 10, 1, 1.f)));
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --masks " + f.dir + "/masks"),
+                       "10x10", out);
+  fs::remove(f.dir + "/masks/" + f.cams[1].name + ".png");
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --masks " + f.dir + "/masks"),
+                       "mask of camera 'cam_1'", out);
+}
+
 TEST(BakeCommand, MissingPhoto) {
   Fixture f = make_capture();
   fs::remove(f.cams[1].image);
