@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "runtime/check.h"
 #include "runtime/sample_codec.h"
 
 namespace machtex {
@@ -369,6 +370,118 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
     stats->ray_offset = offset;
   }
   return asset;
+}
+
+Result<ExposureReport> estimate_exposure(const Atlas& atlas, const RayScene& scene, const std::vector<Camera>& cameras,
+                                         const std::vector<SplitPhoto>& photos, const BakeOptions& options,
+                                         size_t stride) {
+  MACHTEX_RETURN_IF_ERROR(validate(options));
+  if (photos.size() != cameras.size()) return Status::error("exposure: one photo per camera is needed");
+  const size_t ncam = cameras.size();
+  ExposureReport report;
+  report.gains.assign(ncam, glm::vec3(1.f));
+  if (ncam < 2 || atlas.texels.empty()) {
+    report.unmatched_photos = ncam;
+    return report;
+  }
+  if (stride == 0) stride = std::max<size_t>(1, atlas.texels.size() / 100000);
+  const float offset = float(options.ray_offset > 0 ? options.ray_offset : default_ray_offset(atlas.mesh));
+  std::vector<CameraF> cams;
+  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
+  // Observations: per sampled texel, the (camera, t_n) of every photo that sees it well.
+  struct Observation {
+    uint32_t texel;
+    uint16_t camera;
+    glm::vec3 value;
+  };
+  const size_t picked = (atlas.texels.size() + stride - 1) / stride;
+  std::vector<std::vector<Observation>> per_chunk((picked + 1023) / 1024);
+  tbb::parallel_for(size_t(0), per_chunk.size(), [&](size_t chunk) {
+    std::vector<Observation>& out = per_chunk[chunk];
+    const size_t end = std::min(picked, (chunk + 1) * 1024);
+    for (size_t j = chunk * 1024; j < end; ++j) {
+      const TexelSample& ts = atlas.texels[j * stride];
+      const size_t first = out.size();
+      for (size_t c = 0; c < ncam; ++c) {
+        glm::vec2 px;
+        glm::vec3 dir;
+        float w, dist;
+        if (!cams[c].candidate(ts.position, ts.normal, &px, &w, &dir, &dist) || w < 0.999f) continue;
+        const SplitPhoto& p = photos[c];
+        if (!p.mask_weight.empty()) {
+          const int x = std::clamp(int(px.x), 0, p.width - 1), y = std::clamp(int(px.y), 0, p.height - 1);
+          if (p.mask_weight[size_t(y) * p.width + x] < 0.999f) continue;
+        }
+        if (scene.occluded(ts.position, dir, offset, dist - offset)) continue;
+        float v[6];
+        sample_bilinear(p, px, v);
+        const glm::vec3 tn(v[0], v[1], v[2]);
+        if (glm::any(glm::lessThan(tn, glm::vec3(0.02f))) || glm::any(glm::greaterThan(tn, glm::vec3(0.95f)))) continue;
+        out.push_back({uint32_t(j), uint16_t(c), tn});
+      }
+      if (out.size() - first < 2) out.resize(first);  // one photo alone says nothing
+    }
+  });
+  std::vector<Observation> obs;
+  for (auto& v : per_chunk) obs.insert(obs.end(), v.begin(), v.end());
+  // Group by texel (already contiguous and in order).
+  std::vector<size_t> group_start;
+  for (size_t i = 0; i < obs.size(); ++i)
+    if (i == 0 || obs[i].texel != obs[i - 1].texel) group_start.push_back(i);
+  group_start.push_back(obs.size());
+  report.texels_used = group_start.size() - 1;
+  auto median = [](std::vector<float>& v) {
+    const size_t m = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + m, v.end());
+    float hi = v[m];
+    if (v.size() % 2) return hi;
+    return 0.5f * (hi + *std::max_element(v.begin(), v.begin() + m));
+  };
+  std::vector<size_t> per_camera(ncam, 0);
+  for (const Observation& o : obs) ++per_camera[o.camera];
+  for (int channel = 0; channel < 3; ++channel) {
+    std::vector<float> gain(ncam, 1.f), reference(group_start.size() - 1, 0.f);
+    std::vector<std::vector<float>> ratios(ncam);
+    std::vector<float> values;
+    for (int iteration = 0; iteration < 8; ++iteration) {
+      for (size_t g = 0; g + 1 < group_start.size(); ++g) {
+        values.clear();
+        for (size_t i = group_start[g]; i < group_start[g + 1]; ++i) values.push_back(obs[i].value[channel] / gain[obs[i].camera]);
+        reference[g] = median(values);
+      }
+      for (auto& r : ratios) r.clear();
+      for (size_t g = 0; g + 1 < group_start.size(); ++g)
+        for (size_t i = group_start[g]; i < group_start[g + 1]; ++i)
+          ratios[obs[i].camera].push_back(obs[i].value[channel] / reference[g]);
+      double log_sum = 0;
+      size_t matched = 0;
+      for (size_t c = 0; c < ncam; ++c) {
+        if (ratios[c].empty()) continue;
+        gain[c] = median(ratios[c]);
+        log_sum += std::log(double(gain[c]));
+        ++matched;
+      }
+      const float norm = matched ? float(std::exp(-log_sum / double(matched))) : 1.f;
+      for (size_t c = 0; c < ncam; ++c)
+        if (!ratios[c].empty()) gain[c] *= norm;
+    }
+    for (size_t c = 0; c < ncam; ++c) report.gains[c][channel] = gain[c];
+  }
+  for (size_t c = 0; c < ncam; ++c) report.unmatched_photos += per_camera[c] == 0;
+  return report;
+}
+
+void apply_exposure(const std::vector<glm::vec3>& gains, std::vector<SplitPhoto>* photos) {
+  MACHTEX_CHECK(gains.size() == photos->size());
+  tbb::parallel_for(size_t(0), photos->size(), [&](size_t i) {
+    const glm::vec3 inv = 1.f / gains[i];
+    std::vector<float>& px = (*photos)[i].tn_tm;
+    for (size_t k = 0; k < px.size(); k += 6)
+      for (int c = 0; c < 3; ++c) {
+        px[k + size_t(c)] *= inv[c];
+        px[k + 3 + size_t(c)] *= inv[c];
+      }
+  });
 }
 
 OcclusionRays collect_occlusion_rays(const Atlas& atlas, const std::vector<Camera>& cameras,

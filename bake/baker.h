@@ -75,6 +75,25 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& proxy_scene,
                              const std::vector<SplitPhoto>& photos, const BakeOptions& options,
                              const ProgressFn& progress = {}, BakeStats* stats = nullptr);
 
+// Exposure (issue 5): per photo and channel, the gain by which its values differ from the
+// others' at the same surface points (auto exposure, changing light). Estimated robustly from
+// t_n at texels (every `stride`-th) that at least two photos see, unoccluded, away from their
+// borders and masks, with values in [0.02, 0.95] (no black or clipped pixels): alternately each
+// texel's reference = the median over its photos of value / gain, and each photo's gain = the
+// median over its texels of value / reference; gains normalised to a geometric mean of 1 per
+// channel. A photo that shares no usable texel with another keeps gain 1 and is counted.
+struct ExposureReport {
+  std::vector<glm::vec3> gains;   // per camera
+  size_t texels_used = 0;         // texels seen by two or more photos
+  size_t unmatched_photos = 0;    // photos left at gain 1
+};
+Result<ExposureReport> estimate_exposure(const Atlas& atlas, const RayScene& proxy_scene,
+                                         const std::vector<Camera>& cameras,
+                                         const std::vector<SplitPhoto>& photos, const BakeOptions& options,
+                                         size_t stride = 0);  // 0 = about 100 k texels
+// Divides each photo's t_n and t_m by its gains, so that the bake stores equalised samples.
+void apply_exposure(const std::vector<glm::vec3>& gains, std::vector<SplitPhoto>* photos);
+
 // The bake's (texel, camera) occlusion rays, for measuring raw Embree throughput on exactly the
 // rays the bake casts: one per texel and camera that passes the frustum, photo and facing tests.
 struct OcclusionRays {

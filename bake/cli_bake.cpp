@@ -21,6 +21,7 @@ struct BakeArgs {
   std::string proxy, cameras, out, json;
   std::string camera_format = "auto";
   std::string masks;
+  std::string exposure = "auto";
   float texel_size = 0;
   std::string uv = "auto";
   std::string encoding = "srgb8";
@@ -45,6 +46,10 @@ nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const 
   j["seconds"] = r.total_seconds;
   j["asset_bytes"] = bytes;
   j["encoding"] = to_string(a.encoding);
+  j["exposure_gains"] = nlohmann::json::array();
+  for (size_t i = 0; i < r.exposure_gains.size(); ++i)
+    j["exposure_gains"].push_back({{"camera", a.cameras[i].name},
+                                   {"gain", {r.exposure_gains[i].x, r.exposure_gains[i].y, r.exposure_gains[i].z}}});
   j["charts"] = r.charts;
   j["seam_edges"] = r.seam_edges;
   j["seam_ghosts"] = r.seam_ghosts;
@@ -59,6 +64,9 @@ int run_bake(const BakeArgs& args) {
     return report_error(cmd, "--uv must be auto, keep or generate, not '" + args.uv + "'");
   if (options.atlas.padding < 0) return report_error(cmd, "--padding must not be negative");
   if (options.atlas.max_size <= 0) return report_error(cmd, "--max-size must be a positive number of texels");
+  if (args.exposure == "auto") options.equalize_exposure = true;
+  else if (args.exposure == "off") options.equalize_exposure = false;
+  else return report_error(cmd, "--exposure must be auto or off, not '" + args.exposure + "'");
   if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
   else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
   else return report_error(cmd, "--encoding must be srgb8 or half, not '" + args.encoding + "'");
@@ -97,6 +105,12 @@ int run_bake(const BakeArgs& args) {
               rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
               rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs", rep.stats.split_seconds,
               rep.stats.sampling_seconds, rays_per_s / 1e6, rep.total_seconds);
+  if (options.equalize_exposure) {
+    glm::vec3 lo(1e30f), hi(0.f);
+    for (const glm::vec3& g : rep.exposure_gains) lo = glm::min(lo, g), hi = glm::max(hi, g);
+    std::printf("  exposure gains (R, G, B) from %zu shared texels: min (%.3f, %.3f, %.3f), max (%.3f, %.3f, %.3f)\n",
+                rep.exposure_texels, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
+  }
   if (rep.seam_edges > 0)
     std::printf("  %u charts, seam map: %zu seam edges, %zu ghost texels within %.3g texels\n", rep.charts,
                 rep.seam_edges, rep.seam_ghosts, double(options.seams.radius));
@@ -133,6 +147,9 @@ void add_bake_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--sigma-g", so.sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
   cmd->add_option("--region", so.region_radius, "edge region radius, pixels (0 = 2.5 sigma-g)")->capture_default_str();
   cmd->add_option("--feather", so.feather, "region feather, pixels (0 = sigma-g)")->capture_default_str();
+  cmd->add_option("--exposure", args->exposure,
+                  "auto: estimate per-photo, per-channel gains from shared texels and divide them out; off")
+      ->capture_default_str();
   cmd->add_option("--masks", args->masks,
                   "folder of per-photo masks (the photos' file names, or their stems .png): black = occluder or "
                   "background, never sampled");

@@ -67,6 +67,16 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
       if (!s) return Status::error("camera '" + cameras[i].name + "': " + s.message());
     }
   }
+  rep.exposure_gains.assign(cameras.size(), glm::vec3(1.f));
+  if (options.equalize_exposure) {
+    t1 = Clock::now();
+    auto exposure = estimate_exposure(*atlas, *scene, cameras, *split, options.bake);
+    if (!exposure) return exposure.status();
+    apply_exposure(exposure->gains, &*split);
+    rep.exposure_gains = exposure->gains;
+    rep.exposure_texels = exposure->texels_used;
+    rep.exposure_seconds = since(t1);
+  }
   const double split_seconds = rep.stats.split_seconds;
   auto asset = bake_asset(*atlas, *scene, cameras, *split, options.bake, progress, &rep.stats);
   if (!asset) return asset.status();
@@ -97,6 +107,7 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
       {"split.feather", number(so.feather)},
       {"border_feather", number(options.bake.border_feather)},
       {"masks", options.masks.empty() ? "none" : "per photo"},
+      {"exposure", options.equalize_exposure ? "equalised" : "as photographed"},
       {"mask_feather", number(options.bake.mask_feather)},
       {"ray_offset", number(rep.stats.ray_offset)},
       {"encoding", to_string(options.bake.encoding)},

@@ -26,6 +26,7 @@ struct PipelineOptions {
   // Per camera, a mask of usable pixels (the photo's size, nonzero = usable: not an occluder or
   // background); empty = no masks, an empty entry = that photo has none.
   std::vector<std::vector<uint8_t>> masks;
+  bool equalize_exposure = true;  // estimate per-photo gains and divide them out (baker.h)
 };
 
 struct PipelineReport {
@@ -36,6 +37,9 @@ struct PipelineReport {
   bool generated_uvs = false;
   std::string uv_note;
   BakeStats stats;
+  std::vector<glm::vec3> exposure_gains;  // per camera (all 1 when not equalised)
+  size_t exposure_texels = 0;             // texels the gains were estimated from
+  double exposure_seconds = 0;
   uint32_t charts = 0;
   size_t seam_edges = 0, seam_ghosts = 0;
   double scene_seconds = 0, texel_size_seconds = 0, atlas_seconds = 0, seam_seconds = 0, total_seconds = 0;

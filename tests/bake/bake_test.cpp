@@ -188,6 +188,69 @@ TEST(Bake, MaskedPixelsAreNeverSampledAndWeightsFeatherTowardsTheMask) {
   EXPECT_FALSE(apply_mask(std::vector<uint8_t>(7, 1), feather, &photos[0]));
 }
 
+TEST(Bake, ExposureGainsFromX07ToX13AreEqualisedWithinTwoPercent) {
+  Scene s;
+  s.cameras = test::plane_cameras(5);
+  // Known per-photo, per-channel gains between 0.7 and 1.3.
+  const std::vector<glm::vec3> truth = {{1.0f, 1.0f, 1.0f}, {0.7f, 0.8f, 0.9f}, {1.3f, 1.2f, 1.1f},
+                                        {0.85f, 1.25f, 0.75f}, {1.15f, 0.72f, 1.28f}};
+  s.photos.clear();
+  for (size_t i = 0; i < s.cameras.size(); ++i) {
+    Image photo = test::photograph_plane(s.cameras[i], -1.f, 4.f, 3.f);
+    // Plus +-5% pixel noise and a bright patch (a reflection) in the middle photo: the median
+    // estimates must not follow them.
+    uint32_t state = 12345u + uint32_t(i);
+    for (size_t p = 0; p < photo.pixel_count(); ++p)
+      for (int c = 0; c < 3; ++c) {
+        state = state * 1664525u + 1013904223u;
+        const float noise = 1.f + 0.1f * (float(state >> 8) / float(1 << 24) - 0.5f);
+        photo.pixels[p * 3 + size_t(c)] *= truth[i][c] * noise;
+      }
+    if (i == 2)
+      for (int y = 20; y < 50; ++y)
+        for (int x = 60; x < 100; ++x) photo.set_rgb(x, y, photo.rgb(x, y) * 1.6f);
+    s.photos.push_back(unsplit(photo));
+  }
+  auto report = estimate_exposure(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{});
+  ASSERT_TRUE(report) << report.message();
+  EXPECT_GT(report->texels_used, 1000u);
+  EXPECT_EQ(report->unmatched_photos, 0u);
+  // Gains are relative (geometric mean 1): compare ratios to photo 0.
+  float worst = 0.f;
+  for (size_t i = 1; i < truth.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const float expected = truth[i][c] / truth[0][c];
+      const float got = report->gains[i][c] / report->gains[0][c];
+      EXPECT_NEAR(got / expected, 1.f, 0.02f) << "photo " << i << " channel " << c;
+      worst = std::max(worst, std::abs(got / expected - 1.f));
+    }
+  std::printf("exposure: worst relative gain error %.4f over %zu shared texels\n", worst, report->texels_used);
+  // Equalised, the bake's samples of one texel agree across photos.
+  apply_exposure(report->gains, &s.photos);
+  BakeOptions o;
+  o.encoding = SampleEncoding::half;
+  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, o, {});
+  ASSERT_TRUE(asset);
+  std::vector<float> spread;
+  for (size_t k = 0; k < asset->texels.size(); ++k) {
+    const uint64_t a = asset->sample_offsets[k], b = asset->sample_offsets[k + 1];
+    if (b - a < 2) continue;
+    for (int c = 0; c < 3; ++c) {
+      float lo = 1e9f, hi = 0.f;
+      for (uint64_t i = a; i < b; ++i) {
+        const float v = half_to_float(asset->samples_half[i].t_n[c]);
+        lo = std::min(lo, v), hi = std::max(hi, v);
+      }
+      if (lo > 0.05f) spread.push_back(hi / lo - 1.f);
+    }
+  }
+  ASSERT_GT(spread.size(), 1000u);
+  std::nth_element(spread.begin(), spread.begin() + spread.size() / 2, spread.end());
+  EXPECT_LT(spread[spread.size() / 2], 0.12f) << "median spread between photos of one texel (noise: up to 10%)";
+  std::printf("exposure: median spread between the photos of one texel after equalising %.4f\n",
+              spread[spread.size() / 2]);
+}
+
 TEST(Bake, TheAssetIsByteIdenticalForAnyThreadCount) {
   Scene s;
   std::vector<std::vector<uint8_t>> files;
