@@ -211,26 +211,27 @@ class MeshImporter : public OpenMesh::IO::BaseImporter {
 // errors, and the last thing OpenMesh said can go into the message.
 class OpenMeshLogCapture {
  public:
+  // OpenMesh's mostream::disconnect does not free what connect allocated, so the streams are
+  // redirected once, for the life of the process (OpenMesh is only used for reading here, under
+  // the read mutex), and each read starts with an empty buffer.
   OpenMeshLogCapture() {
-    for (OpenMesh::mostream* s : {&omerr(), &omlog(), &omout()}) {
-      Stream st{s, s->disconnect(std::cerr), s->disconnect(std::clog), s->disconnect(std::cout)};
-      s->connect(text_);
-      streams_.push_back(st);
-    }
-  }
-  ~OpenMeshLogCapture() {
-    for (const Stream& st : streams_) {
-      st.s->flush();
-      st.s->disconnect(text_);
-      if (st.cerr) st.s->connect(std::cerr);
-      if (st.clog) st.s->connect(std::clog);
-      if (st.cout) st.s->connect(std::cout);
-    }
+    static std::once_flag once;
+    std::call_once(once, [] {
+      for (OpenMesh::mostream* s : {&omerr(), &omlog(), &omout()}) {
+        s->disconnect(std::cerr);
+        s->disconnect(std::clog);
+        s->disconnect(std::cout);
+        s->connect(buffer());
+      }
+    });
+    flush();
+    buffer().str("");
+    buffer().clear();
   }
   // The last non-empty line OpenMesh printed, or "".
   std::string last_line() {
-    for (const Stream& st : streams_) st.s->flush();
-    std::istringstream in(text_.str());
+    flush();
+    std::istringstream in(buffer().str());
     std::string line, last;
     while (std::getline(in, line)) {
       while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
@@ -240,12 +241,14 @@ class OpenMeshLogCapture {
   }
 
  private:
-  struct Stream {
-    OpenMesh::mostream* s;
-    bool cerr, clog, cout;
-  };
-  std::ostringstream text_;
-  std::vector<Stream> streams_;
+  // Never destroyed: OpenMesh's streams may still flush into it during static destruction.
+  static std::ostringstream& buffer() {
+    static std::ostringstream* b = new std::ostringstream;
+    return *b;
+  }
+  static void flush() {
+    for (OpenMesh::mostream* s : {&omerr(), &omlog(), &omout()}) s->flush();
+  }
 };
 
 // OpenMesh's reader singletons keep per-file state, and the log streams are global.
