@@ -21,8 +21,12 @@ function(machtex_add_test_suite module)
     MACHTEX_TOOL="$<TARGET_FILE:machtex>"
     MACHTEX_PLAYER="$<TARGET_FILE:machtex-play>")
   add_dependencies(${_target} machtex machtex-play)
+  set(_env "")
+  if(MACHTEX_SANITIZE)
+    set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+  endif()
   gtest_discover_tests(${_target}
-    PROPERTIES LABELS ${module}
+    PROPERTIES LABELS ${module} ${_env}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
