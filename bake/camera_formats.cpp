@@ -10,6 +10,7 @@
 #include <map>
 #include <sstream>
 
+#include "bake/detail/text_lines.h"
 #include "runtime/file_util.h"
 #include "runtime/io/image_io.h"
 
@@ -196,23 +197,11 @@ Result<std::vector<Camera>> assemble_colmap(const fs::path& folder, const std::s
   return out;
 }
 
-// Lines of a text file without comments ('#') and, unless keep_empty, without blank lines; with
-// their 1-based line numbers.
+// Lines of a text file without comments ('#') and, unless keep_empty, without blank lines.
 Result<std::vector<std::pair<int, std::string>>> text_lines(const std::string& path, bool keep_empty) {
-  std::ifstream f(path);
-  if (!f) return Status::error(path + ": cannot open");
-  std::vector<std::pair<int, std::string>> lines;
-  std::string line;
-  int n = 0;
-  while (std::getline(f, line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const size_t first = line.find_first_not_of(" \t");
-    if (first != std::string::npos && line[first] == '#') continue;
-    if (first == std::string::npos && !keep_empty) continue;
-    lines.emplace_back(n, line);
-  }
-  return lines;
+  auto text = read_text_file(path);
+  if (!text) return Status::error(path + ": cannot open");
+  return detail::text_lines(*text, keep_empty, true);
 }
 
 Result<std::vector<Camera>> read_colmap_text(const fs::path& folder, const std::string& image_root) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "bake/camera_formats.h"
+#include "bake/detail/text_lines.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
@@ -26,16 +27,7 @@ std::string lower(std::string s) {
 
 // Non-empty lines with their 1-based numbers.
 std::vector<std::pair<int, std::string>> content_lines(const std::string& text) {
-  std::vector<std::pair<int, std::string>> lines;
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") != std::string::npos) lines.emplace_back(number, line);
-  }
-  return lines;
+  return detail::text_lines(text, false, false);
 }
 
 bool parse_count(const std::string& line, long* count) {
