@@ -12,7 +12,7 @@
 #include "bake/detail/text_lines.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
+#include "bake/image_read.h"
 
 namespace machtex {
 

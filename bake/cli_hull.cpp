@@ -24,6 +24,7 @@
 #include "geometry/obj_io.h"
 #include "geometry/visual_hull.h"
 #include "runtime/file_util.h"
+#include "bake/image_read.h"
 #include "runtime/io/image_io.h"
 #include "runtime/rasterizer.h"
 

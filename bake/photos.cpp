@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "bake/silhouette.h"
-#include "runtime/io/image_io.h"
+#include "bake/image_read.h"
 
 namespace machtex {
 

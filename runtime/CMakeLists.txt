@@ -1,5 +1,5 @@
 # machtex_runtime: the core runtime, built with GLM and the C++ standard library alone (it ships
-# inside players). machtex_runtime_io: the player's camera JSON and image I/O (nlohmann-json,
+# inside players). machtex_runtime_io: the player's camera JSON and image writing (nlohmann-json,
 # OpenImageIO). machtex-play: the player.
 
 set(MACHTEX_RUNTIME_SOURCES

@@ -1,8 +1,8 @@
 #pragma once
-// Image files through OpenImageIO, kept behind this header (no OIIO types outside).
-// Reading decodes to linear-light float (8/16-bit files are taken as sRGB-encoded unless their
-// metadata says linear; float formats are linear). Writing encodes sRGB for 8/16-bit formats and
-// writes linear floats for EXR. Writes go through a temporary file renamed into place.
+// Image writing for the player and the tools, through OpenImageIO kept behind this header (no OIIO
+// types outside). Writing encodes sRGB for 8/16-bit formats and writes linear floats for EXR; writes
+// go through a temporary file renamed into place. Reading photographs is the baker's business
+// (bake/image_read.h): the runtime only ever writes images.
 
 #include <string>
 
@@ -10,11 +10,6 @@
 #include "runtime/status.h"
 
 namespace machtex {
-
-// channels: 0 = keep the file's (grey, RGB, RGBA), or 1, 3 or 4 to convert.
-Result<Image> read_image_linear(const std::string& path, int channels = 0);
-// Image size without decoding the pixels.
-Status read_image_size(const std::string& path, int* width, int* height);
 
 // Writes a linear-light image: PNG/JPEG/TIFF sRGB-encoded 8-bit, EXR as float.
 Status write_image_linear(const std::string& path, const Image& linear);

@@ -13,10 +13,10 @@
 #include <nlohmann/json.hpp>
 
 #include "atlas/atlas.h"
+#include "bake/image_read.h"
 #include "common/mesh_generators.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

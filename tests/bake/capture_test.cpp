@@ -10,10 +10,10 @@
 #include <filesystem>
 
 #include "bake/capture.h"
+#include "bake/image_read.h"
 #include "common/test_util.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

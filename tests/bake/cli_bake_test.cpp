@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "bake/bake_fixture.h"
+#include "bake/image_read.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/asset.h"

@@ -14,9 +14,9 @@
 #include <random>
 
 #include "bake/image_filters.h"
+#include "bake/image_read.h"
 #include "bake/metrics.h"
 #include "common/test_util.h"
-#include "runtime/io/image_io.h"
 #include "runtime/sample_codec.h"
 
 namespace machtex {

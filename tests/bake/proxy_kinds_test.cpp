@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bake/image_read.h"
 #include "common/mesh_generators.h"
 #include "common/test_util.h"
 #include "geometry/mesh_io.h"

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "bake/image_read.h"
 #include "common/test_util.h"
 #include "runtime/io/image_io.h"
 

@@ -7,10 +7,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bake/image_read.h"
 #include "common/test_util.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 #include "runtime/runtime_fixtures.h"
 
 namespace machtex {
