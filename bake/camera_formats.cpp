@@ -163,6 +163,32 @@ std::string colmap_image_root(const fs::path& model, const std::string& root, co
   return model.string();
 }
 
+// Photos that share one set of intrinsics (a COLMAP camera, the top-level size of a
+// transforms.json) must share their size: the intrinsics are in pixels of that size. Reads the
+// headers of the group's photos that exist (a missing one is the photo loader's error).
+Status check_shared_size(const std::string& file, const std::string& group,
+                         const std::vector<const Camera*>& members) {
+  if (members.size() < 2) return Status::ok();
+  int w0 = 0, h0 = 0;
+  const Camera* first = nullptr;
+  for (const Camera* c : members) {
+    std::error_code ec;
+    if (!fs::exists(c->image, ec)) continue;
+    int w = 0, h = 0;
+    if (!read_image_size(c->image, &w, &h)) continue;
+    if (!first) {
+      first = c, w0 = w, h0 = h;
+      continue;
+    }
+    if (w != w0 || h != h0)
+      return Status::error(file + ": mixed image sizes under " + group + ": " + fs::path(first->image).filename().string() +
+                           " is " + std::to_string(w0) + "x" + std::to_string(h0) + " but " +
+                           fs::path(c->image).filename().string() + " is " + std::to_string(w) + "x" + std::to_string(h) +
+                           " (give each image size its own camera)");
+  }
+  return Status::ok();
+}
+
 struct ColmapImage {
   std::string name;
   int camera_id = 0;
@@ -194,6 +220,10 @@ Result<std::vector<Camera>> assemble_colmap(const fs::path& folder, const std::s
     out.push_back(std::move(c));
   }
   if (out.empty()) return Status::error(images_file + ": no registered images");
+  std::map<int, std::vector<const Camera*>> shared;
+  for (size_t i = 0; i < images.size(); ++i) shared[images[i].camera_id].push_back(&out[i]);
+  for (const auto& [id, members] : shared)
+    MACHTEX_RETURN_IF_ERROR(check_shared_size(images_file, "camera " + std::to_string(id), members));
   return out;
 }
 
@@ -365,6 +395,7 @@ Result<std::vector<Camera>> read_nerf_transforms(const std::string& path) {
     return Status::error(path + ": expected an object with a 'frames' array");
   const fs::path folder = fs::path(path).parent_path();
   std::vector<Camera> out;
+  std::vector<size_t> top_level_size;  // frames whose size is the file's
   try {
     for (size_t i = 0; i < j["frames"].size(); ++i) {
       const nlohmann::json& f = j["frames"][i];
@@ -441,12 +472,16 @@ Result<std::vector<Camera>> read_nerf_transforms(const std::string& path) {
       c.t = -(c.R * centre);
       Status s = validate(c);
       if (!s) return Status::error(where + ": " + s.message());
+      if (!f.contains("w") && !f.contains("h") && j.contains("w") && j.contains("h")) top_level_size.push_back(out.size());
       out.push_back(std::move(c));
     }
   } catch (const std::exception& e) {
     return Status::error(path + ": " + e.what());
   }
   if (out.empty()) return Status::error(path + ": no frames");
+  std::vector<const Camera*> shared;
+  for (size_t i : top_level_size) shared.push_back(&out[i]);
+  MACHTEX_RETURN_IF_ERROR(check_shared_size(path, "the file's 'w' and 'h'", shared));
   return out;
 }
 

@@ -267,6 +267,32 @@ TEST(NerfTransforms, BadFilesAreClearErrors) {
   fails_with("{not json", "not valid JSON");
 }
 
+// Intrinsics are in pixels of one size: photos of different sizes sharing them (a COLMAP camera,
+// a transforms.json's top-level size) are an error naming both; their own sizes are not.
+TEST(SharedIntrinsics, MixedImageSizesAreAnError) {
+  const std::string dir = test::scratch_dir();
+  ASSERT_TRUE(write_image_linear(dir + "/a.png", Image(100, 80, 3, 0.5f)));
+  ASSERT_TRUE(write_image_linear(dir + "/b.png", Image(80, 100, 3, 0.5f)));
+  write_text(dir + "/sparse/cameras.txt", "1 PINHOLE 100 80 100 110 50 40\n2 PINHOLE 80 100 100 110 40 50\n");
+  write_text(dir + "/sparse/images.txt", "1 1 0 0 0 0 0 5 1 a.png\n\n2 1 0 0 0 0 0 5 1 b.png\n\n");
+  auto shared = read_colmap(dir + "/sparse", dir);
+  ASSERT_FALSE(shared);
+  EXPECT_NE(shared.message().find("mixed image sizes under camera 1: a.png is 100x80 but b.png is 80x100"),
+            std::string::npos) << shared.message();
+  write_text(dir + "/sparse/images.txt", "1 1 0 0 0 0 0 5 1 a.png\n\n2 1 0 0 0 0 0 5 2 b.png\n\n");
+  EXPECT_TRUE(read_colmap(dir + "/sparse", dir)) << "one camera per size is fine";
+
+  const std::string m = R"("transform_matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 5], [0, 0, 0, 1]])";
+  write_text(dir + "/transforms.json", R"({"w": 100, "h": 80, "fl_x": 90, "frames": [{"file_path": "a.png", )" + m +
+                                           R"(}, {"file_path": "b.png", )" + m + "}]}");
+  auto nerf = read_nerf_transforms(dir + "/transforms.json");
+  ASSERT_FALSE(nerf);
+  EXPECT_NE(nerf.message().find("mixed image sizes under the file's 'w' and 'h'"), std::string::npos) << nerf.message();
+  write_text(dir + "/transforms.json", R"({"w": 100, "h": 80, "fl_x": 90, "frames": [{"file_path": "a.png", )" + m +
+                                           R"(}, {"file_path": "b.png", "w": 80, "h": 100, )" + m + "}]}");
+  EXPECT_TRUE(read_nerf_transforms(dir + "/transforms.json")) << "a frame with its own size is fine";
+}
+
 TEST(Bundler, ProjectsKnownPointsAndSkipsUnregisteredCameras) {
   const std::string dir = test::scratch_dir();
   fs::create_directories(dir + "/images");

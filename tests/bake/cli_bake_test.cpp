@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "bake/bake_fixture.h"
+#include "bake/camera_import.h"
 #include "bake/image_read.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
@@ -192,6 +193,51 @@ TEST(BakeCommand, MalformedCameraFiles) {
     expect_clean_failure(r, c.needle, out);
     EXPECT_NE(r.err.find(path), std::string::npos) << "the error should name the file: " << r.err;
   }
+}
+
+// The issue's bad input for foreign camera files, through `machtex bake`: a camera naming a
+// missing image, an unsupported COLMAP camera model, a transforms.json without intrinsics, and
+// images of different sizes under one COLMAP camera.
+TEST(BakeCommand, ForeignCameraFilesFailCleanly) {
+  Fixture f = make_capture();
+  const std::string out = f.dir + "/out.mtex";
+  const std::string colmap = f.dir + "/sparse";
+  ASSERT_TRUE(write_cameras(colmap, f.cams, "colmap"));
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, colmap, out)).exit_code, 0) << "the COLMAP model bakes";
+  fs::remove(out);
+
+  // The same model with one photo gone.
+  const std::string moved = f.dir + "/cam_1_elsewhere.png";
+  fs::rename(f.cams[1].image, moved);
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, colmap, out)), "cam_1.png: no such file", out);
+  fs::rename(moved, f.cams[1].image);
+
+  // A fisheye camera model (the images file still names cameras 1-3).
+  const std::string bad_model = f.dir + "/fisheye";
+  fs::create_directories(bad_model);
+  fs::copy_file(colmap + "/images.txt", bad_model + "/images.txt");
+  std::string fisheye;
+  for (int id = 1; id <= 3; ++id) fisheye += std::to_string(id) + " OPENCV_FISHEYE 96 72 80 80 48 36 0 0 0 0\n";
+  ASSERT_TRUE(write_file_atomically(bad_model + "/cameras.txt", fisheye));
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, bad_model, out)), "OPENCV_FISHEYE is not supported", out);
+
+  // transforms.json without intrinsics.
+  const std::string nerf = f.dir + "/transforms.json";
+  ASSERT_TRUE(write_file_atomically(nerf, R"({"w": 96, "h": 72, "frames": [{"file_path": "photos/cam_0.png",
+      "transform_matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 5], [0, 0, 0, 1]]}]})"));
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, nerf, out)), "no intrinsics", out);
+
+  // Two photos of different sizes sharing COLMAP camera 1.
+  const std::string mixed = f.dir + "/mixed";
+  fs::create_directories(mixed);
+  fs::copy_file(f.cams[0].image, mixed + "/cam_0.png");  // the model's folder holds its images
+  ASSERT_TRUE(write_image_linear(mixed + "/small.png", Image(48, 36, 3, 0.5f)));
+  ASSERT_TRUE(write_file_atomically(mixed + "/cameras.txt", "1 PINHOLE 96 72 80 80 48 36\n"));
+  ASSERT_TRUE(write_file_atomically(mixed + "/images.txt",
+                                    "1 1 0 0 0 0 0 5 1 cam_0.png\n\n2 1 0 0 0 0.1 0 5 1 small.png\n\n"));
+  auto r = test::run_command(bake_cmd(f, f.proxy, mixed, out) + " --camera-format colmap");
+  expect_clean_failure(r, "mixed image sizes under camera 1", out);
+  EXPECT_NE(r.err.find("small.png is 48x36"), std::string::npos) << r.err;
 }
 
 TEST(BakeCommand, RotationThatIsNotOrthonormal) {
