@@ -1,5 +1,6 @@
 // machtex bake --proxy MESH --cameras CAMERAS.json --out ASSET.mtex [--texel-size S] ...
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
@@ -21,6 +22,7 @@ struct BakeArgs {
   std::string proxy, cameras, out, json;
   std::string camera_format = "auto";
   std::string masks;
+  std::string alpha = "auto";
   std::string exposure = "auto";
   float texel_size = 0;
   std::string uv = "auto";
@@ -29,8 +31,10 @@ struct BakeArgs {
   ProxyArgs proxy_args;
 };
 
-nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const AssetData& a, size_t bytes) {
+nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const AssetData& a, size_t bytes,
+                           size_t alpha_masks, bool mask_folder) {
   nlohmann::json j;
+  j["masks"] = {{"from_alpha", alpha_masks}, {"from_folder", mask_folder}};
   j["proxy"] = {{"kind", p.kind}, {"triangles", p.triangles}, {"summary", p.summary}, {"seconds", p.seconds}};
   j["texel_size"] = r.texel_size;
   j["texel_size_derived"] = r.texel_size_derived;
@@ -70,6 +74,8 @@ int run_bake(const BakeArgs& args) {
   if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
   else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
   else return report_error(cmd, "--encoding must be srgb8 or half, not '" + args.encoding + "'");
+  if (args.alpha != "auto" && args.alpha != "ignore")
+    return report_error(cmd, "--alpha must be auto or ignore, not '" + args.alpha + "'");
 
   auto proxy_options = to_proxy_options(args.proxy_args);
   if (!proxy_options) return report_error(cmd, proxy_options.message());
@@ -78,12 +84,15 @@ int run_bake(const BakeArgs& args) {
   ProxyReport proxy_report;
   auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
   if (!proxy) return report_error(cmd, proxy.message());
-  auto photos = load_photos(*cameras);
+  std::vector<std::vector<uint8_t>> alpha;
+  auto photos = load_photos(*cameras, args.alpha == "auto" ? &alpha : nullptr);
   if (!photos) return report_error(cmd, photos.message());
+  const size_t alpha_masks = size_t(std::count_if(alpha.begin(), alpha.end(), [](const auto& m) { return !m.empty(); }));
+  if (alpha_masks > 0) options.masks = std::move(alpha);
   if (!args.masks.empty()) {
     auto masks = load_masks(*cameras, args.masks);
     if (!masks) return report_error(cmd, masks.message());
-    options.masks = std::move(*masks);
+    options.masks = intersect_masks(std::move(options.masks), *masks);
   }
 
   PipelineReport rep;
@@ -111,11 +120,14 @@ int run_bake(const BakeArgs& args) {
     std::printf("  exposure gains (R, G, B) from %zu shared texels: min (%.3f, %.3f, %.3f), max (%.3f, %.3f, %.3f)\n",
                 rep.exposure_texels, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
   }
+  if (alpha_masks > 0 || !args.masks.empty())
+    std::printf("  masks: %zu from the photos' alpha channels%s\n", alpha_masks,
+                args.masks.empty() ? "" : (", and the folder " + args.masks).c_str());
   if (rep.seam_edges > 0)
     std::printf("  %u charts, seam map: %zu seam edges, %zu ghost texels within %.3g texels\n", rep.charts,
                 rep.seam_edges, rep.seam_ghosts, double(options.seams.radius));
   if (!args.json.empty()) {
-    Status js = write_file_atomically(args.json, report_json(rep, proxy_report, *asset, bytes->size()).dump(2) + "\n");
+    Status js = write_file_atomically(args.json, report_json(rep, proxy_report, *asset, bytes->size(), alpha_masks, !args.masks.empty()).dump(2) + "\n");
     if (!js) return report_error(cmd, js.message());
   }
   return 0;
@@ -152,7 +164,10 @@ void add_bake_command(CLI::App& app, Context& ctx) {
       ->capture_default_str();
   cmd->add_option("--masks", args->masks,
                   "folder of per-photo masks (the photos' file names, or their stems .png): black = occluder or "
-                  "background, never sampled");
+                  "background, never sampled; combined with the photos' alpha channels unless --alpha ignore");
+  cmd->add_option("--alpha", args->alpha,
+                  "auto: a photo's alpha channel masks it (transparent = never sampled); ignore")
+      ->capture_default_str();
   cmd->add_option("--mask-feather", args->options.bake.mask_feather,
                   "mask weight ramp, fraction of the photo's smaller side")->capture_default_str();
   cmd->add_option("--border-feather", args->options.bake.border_feather,

@@ -21,7 +21,11 @@ Status read_image_size(const std::string& path, int* width, int* height) {
 Result<Image> read_image_linear(const std::string& path, int channels) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return Status::error(path + ": no such file");
-  auto in = OIIO::ImageInput::open(path);
+  // Colour exactly as stored: no premultiplication by alpha (PNG and TIFF store straight alpha;
+  // OIIO would otherwise associate it, darkening or zeroing what lies under transparent pixels).
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
   if (!in) {
     std::string err = OIIO::geterror();
     return Status::error(path + ": cannot read image" + (err.empty() ? "" : " (" + err + ")"));

@@ -1,7 +1,8 @@
 #pragma once
 // Reading images through OpenImageIO, kept behind this header (no OIIO types outside). Pixels are
 // decoded to linear-light float: 8/16-bit files are taken as sRGB-encoded unless their metadata
-// says linear; float formats are linear; alpha is never decoded.
+// says linear; float formats are linear; alpha is never decoded. Alpha is straight (colour is not
+// premultiplied), as PNG and TIFF store it.
 
 #include <string>
 

@@ -31,6 +31,10 @@ Status write_pixels(const std::string& path, const Image& img, bool encode_srgb)
   if (!out) return Status::error(path + ": no image writer for this file type");
   OIIO::ImageSpec spec(img.width, img.height, img.channels, as_float ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8);
   if (!as_float && encode_srgb) spec.attribute("oiio:ColorSpace", "sRGB");
+  if (img.channels == 2 || img.channels == 4) {
+    spec.alpha_channel = img.channels - 1;
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // straight alpha: colour is written as it is
+  }
   if (!out->open(tmp, spec)) {
     return Status::error(path + ": cannot create (" + out->geterror() + ")");
   }

@@ -1,7 +1,8 @@
 #pragma once
 // Image writing for the player and the tools, through OpenImageIO kept behind this header (no OIIO
 // types outside). Writing encodes sRGB for 8/16-bit formats and writes linear floats for EXR; writes
-// go through a temporary file renamed into place. Reading photographs is the baker's business
+// go through a temporary file renamed into place. A 2- or 4-channel image's last channel is straight
+// (not premultiplied) alpha. Reading photographs is the baker's business
 // (bake/image_read.h): the runtime only ever writes images.
 
 #include <string>

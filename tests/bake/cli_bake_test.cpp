@@ -145,6 +145,67 @@ TEST(BakeCommand, MasksExcludeWhatTheyCoverAndBadMasksFailCleanly) {
                        "mask of camera 'cam_1'", out);
 }
 
+// A photo's alpha channel is its mask: the bake of RGBA photos whose left third is transparent
+// equals, byte for byte, the bake of the RGB photos with that mask from a folder; --alpha ignore
+// bakes them as if opaque; a mask folder and alpha combine.
+TEST(BakeCommand, AlphaChannelsMaskThePhotos) {
+  Fixture f = make_capture();
+  fs::create_directories(f.dir + "/masks");
+  fs::create_directories(f.dir + "/rgba");
+  std::vector<Camera> rgba = f.cams;
+  for (Camera& c : rgba) {
+    auto rgb = read_image_linear(c.image, 3);
+    ASSERT_TRUE(rgb) << rgb.message();
+    Image m(c.width, c.height, 1, 1.f), with_alpha(c.width, c.height, 4);
+    for (int y = 0; y < c.height; ++y)
+      for (int x = 0; x < c.width; ++x) {
+        const bool occluded = x < c.width / 3;
+        m.at(x, y) = occluded ? 0.f : 1.f;
+        for (int k = 0; k < 3; ++k) with_alpha.at(x, y, k) = rgb->at(x, y, k);
+        with_alpha.at(x, y, 3) = occluded ? 0.f : 1.f;
+      }
+    ASSERT_TRUE(write_image_linear(f.dir + "/masks/" + c.name + ".png", m));
+    c.image = f.dir + "/rgba/" + c.name + ".png";
+    ASSERT_TRUE(write_image_linear(c.image, with_alpha));
+  }
+  const std::string rgba_cameras = f.dir + "/rgba_cameras.json";
+  ASSERT_TRUE(write_camera_json(rgba_cameras, rgba));
+  const std::string by_folder = f.dir + "/folder.mtex", by_alpha = f.dir + "/alpha.mtex";
+  const std::string plain = f.dir + "/plain.mtex", ignored = f.dir + "/ignored.mtex", both = f.dir + "/both.mtex";
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, f.cameras, by_folder) + " --masks " + f.dir + "/masks").exit_code, 0);
+  auto r = test::run_command(bake_cmd(f, f.proxy, rgba_cameras, by_alpha) + " --json " + f.dir + "/alpha.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("masks: 3 from the photos' alpha channels"), std::string::npos) << r.out;
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, f.cameras, plain)).exit_code, 0);
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, rgba_cameras, ignored) + " --alpha ignore").exit_code, 0);
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, rgba_cameras, both) + " --masks " + f.dir + "/masks").exit_code, 0);
+  // The assets differ in the photo paths they record; their texels and samples must not.
+  auto tables = [](const std::string& path) {
+    auto a = Asset::read(path);
+    EXPECT_TRUE(a) << path << ": " << a.message();
+    std::vector<uint8_t> out;
+    if (!a) return out;
+    auto append = [&out](const auto& span) {
+      const uint8_t* b = reinterpret_cast<const uint8_t*>(span.data);
+      out.insert(out.end(), b, b + span.size * sizeof(*span.data));
+    };
+    append(a->view().texels);
+    append(a->view().sample_offsets);
+    append(a->view().samples8);
+    return out;
+  };
+  EXPECT_EQ(tables(by_alpha), tables(by_folder));
+  EXPECT_EQ(tables(both), tables(by_folder));
+  EXPECT_EQ(tables(ignored), tables(plain));
+  EXPECT_NE(tables(by_alpha), tables(plain));
+  auto json = read_text_file(f.dir + "/alpha.json");
+  ASSERT_TRUE(json);
+  EXPECT_NE(json->find("\"from_alpha\": 3"), std::string::npos) << *json;
+  const std::string out = f.dir + "/bad.mtex";
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, rgba_cameras, out) + " --alpha sometimes"),
+                       "--alpha must be auto or ignore", out);
+}
+
 TEST(BakeCommand, MissingPhoto) {
   Fixture f = make_capture();
   fs::remove(f.cams[1].image);
