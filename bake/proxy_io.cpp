@@ -6,17 +6,12 @@
 #include <filesystem>
 
 #include "geometry/mesh_io.h"
+#include "runtime/file_util.h"
 #include "runtime/log.h"
 
 namespace machtex {
 
 namespace {
-
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext;
-}
 
 std::string format(const char* fmt, double a, double b = 0) {
   char buf[160];

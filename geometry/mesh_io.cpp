@@ -37,12 +37,6 @@ namespace {
 
 constexpr const char* kKnownExtensions = ".obj .ply .off .stl .om";
 
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext;
-}
-
 // ------------------------------------------------------------------------------------------
 // The importer: a flat record of vertices, their attributes and faces (vertex lists, or the
 // halfedge loops of .om files from version 2.0 on).
@@ -849,8 +843,7 @@ std::string MeshReadReport::summary() const {
 }
 
 bool is_mesh_extension(const std::string& extension) {
-  std::string e = extension;
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const std::string e = lower_extension("x" + extension);
   return e == ".obj" || e == ".ply" || e == ".off" || e == ".stl" || e == ".om";
 }
 

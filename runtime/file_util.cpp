@@ -1,6 +1,7 @@
 #include "runtime/file_util.h"
 
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -86,6 +87,12 @@ std::string join_path(const std::string& base, const std::string& relative) {
   fs::path r(relative);
   if (r.is_absolute()) return relative;
   return (fs::path(base) / r).lexically_normal().string();
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
 }
 
 }  // namespace machtex

@@ -30,5 +30,7 @@ Status make_directories(const std::string& path);
 std::string parent_path(const std::string& path);
 // `relative` resolved against folder `base` unless it is absolute.
 std::string join_path(const std::string& base, const std::string& relative);
+// The file name's extension with its dot, lower-cased ASCII ("a/B.PLY" -> ".ply"; "" when none).
+std::string lower_extension(const std::string& path);
 
 }  // namespace machtex

@@ -12,12 +12,6 @@ namespace machtex {
 
 namespace {
 
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext;
-}
-
 bool is_float_format(const std::string& path) {
   const std::string ext = lower_extension(path);
   return ext == ".exr" || ext == ".hdr";
