@@ -131,8 +131,10 @@ std::string ply_header(const std::string& format, bool face_uvs) {
   return h + "end_header\n";
 }
 
-TEST(MeshIo, ReadsAsciiPly) {
-  std::string t = ply_header("ascii", false);
+// The fixture as text lines: "x y z nx ny nz u v" per vertex, then "n i0 i1 ..." per face (the
+// body of an ASCII PLY with normals and UVs, and of an STNOFF file).
+std::string ascii_body() {
+  std::string t;
   for (int v = 0; v < 9; ++v) {
     const glm::vec3 p = kPositions[size_t(v)], n = normal_of(v);
     t += fmt(p.x) + " " + fmt(p.y) + " " + fmt(p.z) + " " + fmt(n.x) + " " + fmt(n.y) + " " + fmt(n.z) + " " +
@@ -143,6 +145,12 @@ TEST(MeshIo, ReadsAsciiPly) {
     for (int v : f) t += " " + std::to_string(v);
     t += "\n";
   }
+  return t;
+}
+
+TEST(MeshIo, ReadsAsciiPly) {
+  std::string t = ply_header("ascii", false);
+  t += ascii_body();
   const std::string path = test::scratch_dir() + "/fixture.ply";
   write_bytes(path, t);
   Expect e;
@@ -193,16 +201,7 @@ TEST(MeshIo, PlyListPropertiesOpenMeshCannotSkipAreRefused) {
 
 TEST(MeshIo, ReadsOff) {
   std::string t = "STNOFF\n9 5 0\n";
-  for (int v = 0; v < 9; ++v) {
-    const glm::vec3 p = kPositions[size_t(v)], n = normal_of(v);
-    t += fmt(p.x) + " " + fmt(p.y) + " " + fmt(p.z) + " " + fmt(n.x) + " " + fmt(n.y) + " " + fmt(n.z) + " " +
-         fmt(file_uv_of(v).x) + " " + fmt(file_uv_of(v).y) + "\n";
-  }
-  for (const auto& f : kFaces) {
-    t += std::to_string(f.size());
-    for (int v : f) t += " " + std::to_string(v);
-    t += "\n";
-  }
+  t += ascii_body();
   const std::string path = test::scratch_dir() + "/fixture.off";
   write_bytes(path, t);
   Expect e;
