@@ -34,7 +34,7 @@ int run_render(const RenderArgs& args) {
   const std::string cmd = "render";
   PlaybackOptions options;
   if (!parse_blend_mode(args.mode, &options.blend.mode))
-    return report_error(cmd, "--mode must be nearest, linear or fdi, not '" + args.mode + "'");
+    return report_error(cmd, "--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
   if (!parse_weighting(args.weights, &options.blend.weighting))
     return report_error(cmd, "--weights must be ulr or angular, not '" + args.weights + "'");
   if (args.k < 1) return report_error(cmd, "--k must be at least 1");
@@ -80,7 +80,7 @@ void add_render_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--camera-format", args->camera_format, "auto | json | colmap | nerf | bundler | middlebury")
       ->capture_default_str();
   cmd->add_option("--camera", args->camera, "render only the camera with this name");
-  cmd->add_option("--mode", args->mode, "nearest | linear | fdi")->capture_default_str();
+  cmd->add_option("--mode", args->mode, blend_mode_names(" | "))->capture_default_str();
   cmd->add_option("--weights", args->weights, "ulr | angular")->capture_default_str();
   cmd->add_option("--k", args->k, "cameras blended per texel")->capture_default_str();
   cmd->add_option("--fdi-width", args->fdi_width, "fdi transition width W (normalised weight)")->capture_default_str();

@@ -30,6 +30,7 @@ const char* to_string(BlendMode mode) {
     case BlendMode::nearest: return "nearest";
     case BlendMode::linear: return "linear";
     case BlendMode::fdi: return "fdi";
+    case BlendMode::fdi_paper: return "fdi-paper";
   }
   return "unknown";
 }
@@ -42,13 +43,21 @@ const char* to_string(Weighting weighting) {
   return "unknown";
 }
 
+constexpr BlendMode kAllModes[] = {BlendMode::nearest, BlendMode::linear, BlendMode::fdi, BlendMode::fdi_paper};
+
 bool parse_blend_mode(const std::string& text, BlendMode* out) {
-  for (BlendMode m : {BlendMode::nearest, BlendMode::linear, BlendMode::fdi})
+  for (BlendMode m : kAllModes)
     if (text == to_string(m)) {
       *out = m;
       return true;
     }
   return false;
+}
+
+std::string blend_mode_names(const char* separator) {
+  std::string names;
+  for (BlendMode m : kAllModes) names += (names.empty() ? "" : separator) + std::string(to_string(m));
+  return names;
 }
 
 bool parse_weighting(const std::string& text, Weighting* out) {
@@ -303,10 +312,10 @@ inline void shade_pair(const BlendJob& job, const Codec& codec,
     // fdi_share with the division by 2W done once per view. No second camera of non-zero
     // weight: t_m from the best alone (blend.h).
     const float share =
-        w_other > 0.f
-            ? (job.fdi_width > 0.f ? std::clamp(0.5f + (w_best - w_other) * job.inv_two_width, 0.f, 1.f)
-                                   : fdi_share(w_best, w_other, 0.f))
-            : 1.f;
+        kMode == BlendMode::fdi_paper || !(w_other > 0.f)
+            ? 1.f
+            : (job.fdi_width > 0.f ? std::clamp(0.5f + (w_best - w_other) * job.inv_two_width, 0.f, 1.f)
+                                   : fdi_share(w_best, w_other, 0.f));
     // sum w_j t_n,j + s t_m,best + (1 - s) t_m,other with t_m = full - t_n, gathered per
     // sample: sigma_j is sample j's share of t_m.
     const float sigma0 = swap ? 1.f - share : share, sigma1 = 1.f - sigma0;
@@ -429,6 +438,14 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
         colour = glm::vec3(0.f);
         for (int j = 0; j < m; ++j)
           if (w[j] > 0.f) colour += w[j] * codec.full(*sel[j]);
+      } else if (kMode == BlendMode::fdi_paper) {
+        if (second < 0) {
+          colour = codec.full(sb);
+        } else {
+          const Sample& ss = *sel[second];
+          const float inv = 1.f / (w[best] + w[second]);  // > 0: both weights are
+          colour = (w[best] * inv) * codec.t_n(sb) + (w[second] * inv) * codec.t_n(ss) + codec.t_m(sb);
+        }
       } else {
         colour = glm::vec3(0.f);
         for (int j = 0; j < m; ++j)
@@ -482,6 +499,7 @@ RecordsFn pick(SampleEncoding encoding, BlendMode mode, Weighting weighting, int
     case BlendMode::nearest: return pick<BlendMode::nearest>(encoding, weighting, pair);
     case BlendMode::linear: return pick<BlendMode::linear>(encoding, weighting, pair);
     case BlendMode::fdi: return pick<BlendMode::fdi>(encoding, weighting, pair);
+    case BlendMode::fdi_paper: return pick<BlendMode::fdi_paper>(encoding, weighting, pair);
   }
   return pick<BlendMode::fdi>(encoding, weighting, pair);
 }

@@ -33,14 +33,22 @@ enum class BlendMode {
   nearest,  // the best camera's full sample t_n + t_m
   linear,   // sum w_i (t_n,i + t_m,i)       (Debevec / Buehler)
   fdi,      // sum w_i t_n,i + t_m cross-faded between the two best over width W
+  // The paper's own scheme (§7.3, §10), kept as a baseline: t_n cross-faded between the two
+  // highest-weighted cameras only, (w_b t_n,b + w_s t_n,s) / (w_b + w_s), and t_m from the best
+  // alone (no t_m cross-fade; W is ignored). With k = 2 it equals fdi at W = 0; with k > 2 the
+  // cameras beyond the two best are dropped, which is where its "second-best image" seams come
+  // from. One camera: its full sample.
+  fdi_paper,
 };
 enum class Weighting {
   ulr,      // Buehler et al. 2001: (1 - p_i/p_t) / max(p_i, eps), epipole-consistent
   angular,  // Debevec-style k-best: 1 - p_i/p_t
 };
-const char* to_string(BlendMode mode);
+const char* to_string(BlendMode mode);  // "nearest", "linear", "fdi", "fdi-paper"
 const char* to_string(Weighting weighting);
 bool parse_blend_mode(const std::string& text, BlendMode* out);
+// Every mode's name, separated by `separator` ("nearest, linear, fdi, fdi-paper"), for messages.
+std::string blend_mode_names(const char* separator = ", ");
 bool parse_weighting(const std::string& text, Weighting* out);
 
 constexpr int kMaxBlendCameras = 16;  // upper bound on BlendOptions::k (fixed-size selection)

@@ -1,7 +1,7 @@
 // machtex-play: plays a camera file through one Playback (runtime/playback.h), one frame per
 // camera, and writes DIR/<camera>.png (sRGB) and DIR/<camera>_coverage.png.
 //
-//   machtex-play ASSET --cameras CAMERAS.json [--camera NAME] --mode nearest|linear|fdi
+//   machtex-play ASSET --cameras CAMERAS.json [--camera NAME] --mode nearest|linear|fdi|fdi-paper
 //                [--weights ulr|angular] [--k 2] [--fdi-width 0.3] --out DIR [--threads N]
 //
 // Every input is checked before anything is written; a bad input is one line on stderr
@@ -59,7 +59,7 @@ bool safe_file_name(const std::string& name) {
 int play(const Args& args) {
   PlaybackOptions options;
   if (!parse_blend_mode(args.mode, &options.blend.mode))
-    return fail("--mode must be nearest, linear or fdi, not '" + args.mode + "'");
+    return fail("--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
   if (!parse_weighting(args.weights, &options.blend.weighting))
     return fail("--weights must be ulr or angular, not '" + args.weights + "'");
   if (args.k < 1 || args.k > kMaxBlendCameras)
@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
   app.add_option("asset", args.asset, "the .mtex asset")->required();
   app.add_option("--cameras", args.cameras, "camera file (project JSON)")->required();
   app.add_option("--camera", args.camera, "play only the camera with this name");
-  app.add_option("--mode", args.mode, "blend mode: nearest | linear | fdi")->required();
+  app.add_option("--mode", args.mode, "blend mode: " + blend_mode_names(" | "))->required();
   app.add_option("--weights", args.weights, "fitness weights: ulr | angular")->capture_default_str();
   app.add_option("--k", args.k, "cameras blended per texel")->capture_default_str();
   app.add_option("--fdi-width", args.fdi_width, "fdi transition width W in normalised weight")

@@ -151,7 +151,7 @@ TEST(FdiShare, EdgeCases) {
 }
 
 TEST(BlendNames, RoundTrip) {
-  for (BlendMode m : {BlendMode::nearest, BlendMode::linear, BlendMode::fdi}) {
+  for (BlendMode m : {BlendMode::nearest, BlendMode::linear, BlendMode::fdi, BlendMode::fdi_paper}) {
     BlendMode back;
     ASSERT_TRUE(parse_blend_mode(to_string(m), &back));
     EXPECT_EQ(back, m);
@@ -161,6 +161,8 @@ TEST(BlendNames, RoundTrip) {
     ASSERT_TRUE(parse_weighting(to_string(w), &back));
     EXPECT_EQ(back, w);
   }
+  EXPECT_EQ(blend_mode_names(), "nearest, linear, fdi, fdi-paper");
+  EXPECT_EQ(blend_mode_names(" | "), "nearest | linear | fdi | fdi-paper");
   BlendMode m;
   EXPECT_FALSE(parse_blend_mode("fdi2", &m));
   EXPECT_FALSE(parse_blend_mode("", &m));
@@ -214,6 +216,14 @@ Expected reference_blend(const AssetView& a, size_t record, const glm::vec3& vie
         e.rgb += share * s[best].t_m + (1.f - share) * s[second].t_m;
       }
       break;
+    case BlendMode::fdi_paper:
+      if (second < 0) {
+        e.rgb = s[best].t_n + s[best].t_m;
+      } else {
+        const float sum = w[best] + w[second];
+        e.rgb = (w[best] / sum) * s[best].t_n + (w[second] / sum) * s[second].t_n + s[best].t_m;
+      }
+      break;
   }
   return e;
 }
@@ -254,6 +264,31 @@ void expect_matches_reference(const AssetView& a, const glm::vec3& viewer, const
   ASSERT_GT(seen, a.texels.size / 2);
 }
 
+// The paper's scheme is fdi at W = 0 when two cameras are blended; with more, it keeps only the
+// two best for t_n (so it differs from fdi, whose t_n spans all k).
+TEST(BlendFdiPaper, IsFdiAtZeroWidthForTwoCamerasAndDropsTheRest) {
+  const AssetData d = test::make_plane_asset(random_spec(SampleEncoding::srgb8, 5));
+  const Asset asset = Asset::from_data(d);
+  const glm::vec3 viewer(0.3f, -3.f, 0.4f);
+  auto run = [&](BlendMode mode, int k, float width) {
+    BlendOptions o;
+    o.mode = mode;
+    o.k = k;
+    o.fdi_width = width;
+    ViewTexture t;
+    blend_view(asset.view(), viewer, o, &t);
+    return t;
+  };
+  const ViewTexture paper2 = run(BlendMode::fdi_paper, 2, 0.3f), fdi2 = run(BlendMode::fdi, 2, 0.f);
+  ASSERT_EQ(paper2.rgb.size(), fdi2.rgb.size());
+  for (size_t i = 0; i < paper2.rgb.size(); ++i) ASSERT_NEAR(paper2.rgb[i], fdi2.rgb[i], 1e-5f) << i;
+  EXPECT_EQ(paper2.t_m_camera, fdi2.t_m_camera);
+  const ViewTexture paper4 = run(BlendMode::fdi_paper, 4, 0.f), fdi4 = run(BlendMode::fdi, 4, 0.f);
+  size_t differ = 0;
+  for (size_t i = 0; i < paper4.rgb.size(); ++i) differ += std::abs(paper4.rgb[i] - fdi4.rgb[i]) > 1e-3f;
+  EXPECT_GT(differ, paper4.rgb.size() / 20) << "k = 4: the paper's t_n ignores the third and fourth camera";
+}
+
 class BlendReference
     : public ::testing::TestWithParam<std::tuple<SampleEncoding, BlendMode, Weighting>> {};
 
@@ -278,11 +313,14 @@ TEST_P(BlendReference, MatchesIndependentReference) {
 INSTANTIATE_TEST_SUITE_P(
     AllModes, BlendReference,
     ::testing::Combine(::testing::Values(SampleEncoding::srgb8, SampleEncoding::half),
-                       ::testing::Values(BlendMode::nearest, BlendMode::linear, BlendMode::fdi),
+                       ::testing::Values(BlendMode::nearest, BlendMode::linear, BlendMode::fdi,
+                                         BlendMode::fdi_paper),
                        ::testing::Values(Weighting::ulr, Weighting::angular)),
     [](const auto& info) {
-      return std::string(to_string(std::get<0>(info.param))) + "_" + to_string(std::get<1>(info.param)) +
-             "_" + to_string(std::get<2>(info.param));
+      std::string name = std::string(to_string(std::get<0>(info.param))) + "_" +
+                         to_string(std::get<1>(info.param)) + "_" + to_string(std::get<2>(info.param));
+      std::replace(name.begin(), name.end(), '-', '_');  // test names are identifiers
+      return name;
     });
 
 // ---------------------------------------------------------------------------------------------

@@ -118,7 +118,7 @@ TEST(Player, BadInputsGiveOneLineAndNoOutput) {
       {A + " --cameras " + quoted(bad_cameras) + " --mode fdi", "missing key 't'"},
       {A + " --cameras " + quoted(not_json) + " --mode fdi", "not valid JSON"},
       {A + " --cameras " + quoted(f.dir + "/none.json") + " --mode fdi", "no such file"},
-      {A + " --cameras " + C + " --mode blurry", "--mode must be nearest, linear or fdi"},
+      {A + " --cameras " + C + " --mode blurry", "--mode must be one of nearest, linear, fdi, fdi-paper, not 'blurry'"},
       {A + " --cameras " + C + " --mode fdi --weights buehler", "--weights must be ulr or angular"},
       {A + " --cameras " + C + " --mode fdi --camera nobody", "no camera named 'nobody'"},
       {A + " --cameras " + C + " --mode fdi --k 0", "--k must be"},
