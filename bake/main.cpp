@@ -1,4 +1,4 @@
-// machtex: the offline tool (atlas, capture, split, bake, render, crossfade, demo, ...).
+// machtex: the offline tool (atlas, capture, split, bake, render, crossfade, demo, eval, ...).
 
 #include <cstdio>
 #include <malloc.h>
@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
   cli::add_capture_command(app, ctx);
   cli::add_crossfade_command(app, ctx);
   cli::add_demo_command(app, ctx);
+  cli::add_eval_command(app, ctx);
   cli::add_hull_command(app, ctx);
   cli::add_render_command(app, ctx);
   cli::add_split_command(app, ctx);
