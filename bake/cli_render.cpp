@@ -4,9 +4,10 @@
 #include <chrono>
 #include <cstdio>
 
-#include "bake/cli.h"
-#include "runtime/file_util.h"
 #include "bake/camera_import.h"
+#include "bake/cli.h"
+#include "bake/cli_bake_options.h"
+#include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
 #include "runtime/playback.h"
@@ -18,9 +19,8 @@ namespace {
 struct RenderArgs {
   std::string asset, cameras, camera, out;
   std::string camera_format = "auto";
-  std::string mode = "fdi", weights = "ulr";
-  int k = 2;
-  float fdi_width = 0.3f;
+  std::string mode = "fdi";
+  BlendArgs blend;
 };
 
 // Coverage mask as a grey image (1 = covered).
@@ -33,14 +33,11 @@ Image mask_image(const std::vector<uint8_t>& mask, int w, int h) {
 int run_render(const RenderArgs& args) {
   const std::string cmd = "render";
   PlaybackOptions options;
+  auto blend = to_blend_options(args.blend);
+  if (!blend) return report_error(cmd, blend.message());
+  options.blend = *blend;
   if (!parse_blend_mode(args.mode, &options.blend.mode))
     return report_error(cmd, "--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
-  if (!parse_weighting(args.weights, &options.blend.weighting))
-    return report_error(cmd, "--weights must be ulr or angular, not '" + args.weights + "'");
-  if (args.k < 1) return report_error(cmd, "--k must be at least 1");
-  if (!(args.fdi_width >= 0)) return report_error(cmd, "--fdi-width must be >= 0");
-  options.blend.k = args.k;
-  options.blend.fdi_width = args.fdi_width;
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
@@ -65,7 +62,7 @@ int run_render(const RenderArgs& args) {
     if (!s) return report_error(cmd, s.message());
   }
   std::printf("rendered %zu view(s) with %s (%s weights, k = %d, fdi width %.3g) into %s, %.1f ms/view\n",
-              views.size(), args.mode.c_str(), args.weights.c_str(), args.k, args.fdi_width,
+              views.size(), args.mode.c_str(), args.blend.weights.c_str(), args.blend.k, args.blend.fdi_width,
               args.out.c_str(), 1e3 * seconds / double(views.size()));
   return 0;
 }
@@ -81,9 +78,7 @@ void add_render_command(CLI::App& app, Context& ctx) {
       ->capture_default_str();
   cmd->add_option("--camera", args->camera, "render only the camera with this name");
   cmd->add_option("--mode", args->mode, blend_mode_names(" | "))->capture_default_str();
-  cmd->add_option("--weights", args->weights, "ulr | angular")->capture_default_str();
-  cmd->add_option("--k", args->k, "cameras blended per texel")->capture_default_str();
-  cmd->add_option("--fdi-width", args->fdi_width, "fdi transition width W (normalised weight)")->capture_default_str();
+  add_blend_options(cmd, &args->blend);
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->callback([&ctx, args] { ctx.exit_code = run_render(*args); });
 }

@@ -370,5 +370,21 @@ TEST(RenderCommand, TruncatedCorruptAndNewerAssets) {
   }
 }
 
+TEST(RenderCommand, BadBlendOptions) {
+  Fixture f = make_capture();
+  const std::string asset = f.dir + "/plane.mtex";
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, f.cameras, asset)).exit_code, 0);
+  const std::string render = std::string(MACHTEX_TOOL) + " render " + asset + " --cameras " + f.cameras;
+  const std::string out = f.dir + "/render";
+  expect_clean_failure(test::run_command(render + " --mode blurry --out " + out),
+                       "--mode must be one of nearest, linear, fdi, fdi-paper", out);
+  expect_clean_failure(test::run_command(render + " --k 17 --out " + out), "--k must be between 1 and 16", out);
+  expect_clean_failure(test::run_command(render + " --weights buehler --out " + out), "--weights must be", out);
+  expect_clean_failure(test::run_command(render + " --fdi-width -1 --out " + out), "--fdi-width", out);
+  auto r = test::run_command(render + " --mode fdi-paper --k 3 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out + "/" + f.cams[0].name + ".png"));
+}
+
 }  // namespace
 }  // namespace machtex
