@@ -1,6 +1,7 @@
 // Visibility and sampling: the ray-bound stage of the bake (DESIGN.md data flow, bake/).
 
 #include "bake/baker.h"
+#include "bake/detail/sampling.h"
 #include "bake/image_filters.h"
 
 #include <tbb/parallel_for.h>
@@ -15,90 +16,14 @@
 
 namespace machtex {
 
+using namespace detail;
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-
-constexpr size_t kBlockTexels = 1024;  // fixed, so the output does not depend on thread count
-
-// A camera in the float form the hot loop uses.
-struct CameraF {
-  glm::mat3 R;  // world-to-camera
-  glm::vec3 t, center;
-  float fx, fy, cx, cy, skew;
-  float width, height, feather_px;
-  bool distorted;
-  Distortion distortion;
-
-  explicit CameraF(const Camera& c, float border_feather)
-      : R(glm::mat3(c.R)), t(glm::vec3(c.t)), center(glm::vec3(c.center())), fx(float(c.fx)),
-        fy(float(c.fy)), cx(float(c.cx)), cy(float(c.cy)), skew(float(c.skew)),
-        width(float(c.width)), height(float(c.height)),
-        feather_px(border_feather * float(std::min(c.width, c.height))),
-        distorted(!c.distortion.is_identity()), distortion(c.distortion) {}
-
-  // Frustum, photo and facing tests for surface point x with normal n. On success: the pixel,
-  // the border weight in (0, 1] and the unit direction and distance to the camera centre.
-  bool candidate(const glm::vec3& x, const glm::vec3& n, glm::vec2* pixel, float* weight,
-                 glm::vec3* dir, float* dist) const {
-    const glm::vec3 to_cam = center - x;
-    if (!(glm::dot(n, to_cam) > 0.f)) return false;
-    const glm::vec3 xc = R * x + t;
-    if (!(xc.z > 0.f)) return false;
-    float xn = xc.x / xc.z, yn = xc.y / xc.z;
-    if (distorted) {
-      const glm::dvec2 d = distortion.apply({xn, yn});
-      xn = float(d.x);
-      yn = float(d.y);
-    }
-    const float px = fx * xn + skew * yn + cx, py = fy * yn + cy;
-    const float border = std::min(std::min(px, width - px), std::min(py, height - py));
-    if (!(border > 0.f)) return false;
-    float w = 1.f;
-    if (feather_px > 0.f && border < feather_px) {
-      const float s = border / feather_px;
-      w = s * s * (3.f - 2.f * s);
-    }
-    if (!(w * 255.f >= 0.5f)) return false;  // would be stored as weight 0
-    *pixel = {px, py};
-    *weight = w;
-    *dist = glm::length(to_cam);
-    *dir = to_cam / *dist;
-    return true;
-  }
-};
-
-// Bilinear sample of t_n and t_m at continuous pixel coordinates (pixel centres at +0.5).
-inline void sample_bilinear(const SplitPhoto& p, glm::vec2 px, float out[6]) {
-  const float fx = px.x - 0.5f, fy = px.y - 0.5f;
-  const float x0f = std::floor(fx), y0f = std::floor(fy);
-  const float ax = fx - x0f, ay = fy - y0f;
-  const int x0 = std::clamp(int(x0f), 0, p.width - 1), x1 = std::clamp(int(x0f) + 1, 0, p.width - 1);
-  const int y0 = std::clamp(int(y0f), 0, p.height - 1), y1 = std::clamp(int(y0f) + 1, 0, p.height - 1);
-  const float* r0 = p.tn_tm.data() + size_t(y0) * p.width * 6;
-  const float* r1 = p.tn_tm.data() + size_t(y1) * p.width * 6;
-  const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay, w11 = ax * ay;
-  for (int c = 0; c < 6; ++c)
-    out[c] = w00 * r0[x0 * 6 + c] + w10 * r0[x1 * 6 + c] + w01 * r1[x0 * 6 + c] + w11 * r1[x1 * 6 + c];
-}
-
-
-inline void encode_sample(uint16_t camera, const float v[6], float weight, Sample8* q) {
-  q->camera = camera;
-  encode_srgb8(v, v + 3, q->t_n, q->t_m);
-  q->weight = uint8_t(weight * 255.f + 0.5f);
-  q->reserved = 0;
-}
-inline void encode_sample(uint16_t camera, const float v[6], float weight, SampleHalf* q) {
-  q->camera = camera;
-  encode_half(v, v + 3, q->t_n, q->t_m);
-  q->weight = uint16_t(weight * 65535.f + 0.5f);
-}
-inline bool slot_used(const Sample8& q) { return q.weight != 0; }
-inline bool slot_used(const SampleHalf& q) { return q.weight != 0; }
 
 // One block of texels [begin, end). Camera-major: each 16-ray packet goes to one camera
 // (coherent rays) and the photo is sampled for consecutive texels (coherent memory); the
@@ -133,18 +58,10 @@ size_t bake_block(const Atlas& atlas, const RayScene& scene, const std::vector<C
       lanes = 0;
     };
     const SplitPhoto& photo = photos[c];
-    const bool masked = !photo.mask_weight.empty();
     for (size_t k = 0; k < n; ++k) {
       const TexelSample& ts = atlas.texels[begin + k];
       float dist;
-      if (!cams[c].candidate(ts.position, ts.normal, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
-      if (masked) {
-        // The mask's weight at the pixel the texel centre projects to (no ray when it is 0).
-        const int px = std::clamp(int(pix[lanes].x), 0, photo.width - 1);
-        const int py = std::clamp(int(pix[lanes].y), 0, photo.height - 1);
-        wgt[lanes] *= photo.mask_weight[size_t(py) * photo.width + px];
-        if (!(wgt[lanes] * 255.f >= 0.5f)) continue;
-      }
+      if (!masked_candidate(cams[c], photo, ts, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
       valid[lanes] = 1;
       org[lanes] = ts.position;
       tfar[lanes] = dist - offset;
@@ -238,31 +155,20 @@ Result<std::vector<SplitPhoto>> split_photos(const std::vector<Image>& photos,
   return out;
 }
 
-Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
-                             const std::vector<Camera>& cameras,
-                             const std::vector<SplitPhoto>& photos, const BakeOptions& options,
-                             const ProgressFn& progress, BakeStats* stats) {
+namespace detail {
+
+Status check_bake_inputs(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options) {
   MACHTEX_RETURN_IF_ERROR(validate(options));
   if (cameras.empty()) return Status::error("bake: no cameras");
   if (cameras.size() > 65535) return Status::error("bake: more than 65535 cameras");
-  if (photos.size() != cameras.size()) return Status::error("bake: one photo per camera is needed");
-  for (size_t i = 0; i < cameras.size(); ++i) {
-    MACHTEX_RETURN_IF_ERROR(validate(cameras[i]));
-    if (photos[i].width != cameras[i].width || photos[i].height != cameras[i].height)
-      return Status::error("bake: photo of camera '" + cameras[i].name + "' has the wrong size");
-  }
+  for (const Camera& c : cameras) MACHTEX_RETURN_IF_ERROR(validate(c));
   if (atlas.texels.empty()) return Status::error("bake: the atlas has no valid texels");
+  return Status::ok();
+}
 
-  const auto t0 = Clock::now();
-  const float offset = float(options.ray_offset > 0 ? options.ray_offset : default_ray_offset(atlas.mesh));
-  std::vector<CameraF> cams;
-  cams.reserve(cameras.size());
-  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
-  const size_t ntex = atlas.texels.size();
-  const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
-  const bool srgb8 = options.encoding == SampleEncoding::srgb8;
-
-  AssetData asset;
+Status asset_frame(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options,
+                   AssetData* out) {
+  AssetData& asset = *out;
   asset.atlas_width = uint32_t(atlas.width);
   asset.atlas_height = uint32_t(atlas.height);
   asset.texel_size = atlas.texel_size;
@@ -273,19 +179,46 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
   asset.indices = atlas.mesh.indices;
   asset.pages = uint32_t(std::max(atlas.pages, 1));
   asset.gutter.reserve(atlas.gutter.size());
-  {
-    // Gutter sources are grid texels; the asset names texel records (ascending by texel).
-    auto record_of = [&](uint32_t texel) {
-      auto it = std::lower_bound(atlas.texels.begin(), atlas.texels.end(), texel,
-                                 [](const TexelSample& s, uint32_t t) { return s.texel < t; });
-      return it != atlas.texels.end() && it->texel == texel ? uint32_t(it - atlas.texels.begin()) : UINT32_MAX;
-    };
-    for (const GutterTexel& g : atlas.gutter) {
-      const uint32_t source = record_of(g.source);
-      if (source == UINT32_MAX) return Status::error("bake: a gutter texel's source is not a valid texel");
-      asset.gutter.push_back({g.texel, source});
-    }
+  // Gutter sources are grid texels; the asset names texel records (ascending by texel).
+  auto record_of = [&](uint32_t texel) {
+    auto it = std::lower_bound(atlas.texels.begin(), atlas.texels.end(), texel,
+                               [](const TexelSample& s, uint32_t t) { return s.texel < t; });
+    return it != atlas.texels.end() && it->texel == texel ? uint32_t(it - atlas.texels.begin()) : UINT32_MAX;
+  };
+  for (const GutterTexel& g : atlas.gutter) {
+    const uint32_t source = record_of(g.source);
+    if (source == UINT32_MAX) return Status::error("bake: a gutter texel's source is not a valid texel");
+    asset.gutter.push_back({g.texel, source});
   }
+  return Status::ok();
+}
+
+}  // namespace detail
+
+Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
+                             const std::vector<Camera>& cameras,
+                             const std::vector<SplitPhoto>& photos, const BakeOptions& options,
+                             const ProgressFn& progress, BakeStats* stats) {
+  MACHTEX_RETURN_IF_ERROR(validate(options));
+  if (cameras.empty()) return Status::error("bake: no cameras");
+  if (cameras.size() > 65535) return Status::error("bake: more than 65535 cameras");
+  if (photos.size() != cameras.size()) return Status::error("bake: one photo per camera is needed");
+  MACHTEX_RETURN_IF_ERROR(check_bake_inputs(atlas, cameras, options));
+  for (size_t i = 0; i < cameras.size(); ++i)
+    if (photos[i].width != cameras[i].width || photos[i].height != cameras[i].height)
+      return Status::error("bake: photo of camera '" + cameras[i].name + "' has the wrong size");
+
+  const auto t0 = Clock::now();
+  const float offset = ray_offset_for(atlas, options);
+  std::vector<CameraF> cams;
+  cams.reserve(cameras.size());
+  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
+  const size_t ntex = atlas.texels.size();
+  const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
+  const bool srgb8 = options.encoding == SampleEncoding::srgb8;
+
+  AssetData asset;
+  MACHTEX_RETURN_IF_ERROR(asset_frame(atlas, cameras, options, &asset));
   asset.texels.resize(ntex);
   asset.sample_offsets.resize(ntex + 1);
 
@@ -339,15 +272,7 @@ Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
       const size_t begin = b * kBlockTexels;
       rays += bo.rays;
       for (size_t k = 0; k < bo.counts.size(); ++k) {
-        const TexelSample& ts = atlas.texels[begin + k];
-        TexelRecord& r = asset.texels[begin + k];
-        r = TexelRecord{};
-        r.texel = ts.texel;
-        r.position[0] = ts.position.x;
-        r.position[1] = ts.position.y;
-        r.position[2] = ts.position.z;
-        encode_normal_oct(ts.normal, r.normal);
-        r.flags = bo.counts[k] == 0 ? kTexelUnseen : 0;
+        asset.texels[begin + k] = texel_record(atlas.texels[begin + k], bo.counts[k]);
         unseen += bo.counts[k] == 0;
         asset.sample_offsets[begin + k] = offset_acc;
         offset_acc += bo.counts[k];
@@ -378,52 +303,41 @@ Result<ExposureReport> estimate_exposure(const Atlas& atlas, const RayScene& sce
   MACHTEX_RETURN_IF_ERROR(validate(options));
   if (photos.size() != cameras.size()) return Status::error("exposure: one photo per camera is needed");
   const size_t ncam = cameras.size();
-  ExposureReport report;
-  report.gains.assign(ncam, glm::vec3(1.f));
-  if (ncam < 2 || atlas.texels.empty()) {
-    report.unmatched_photos = ncam;
-    return report;
-  }
-  if (stride == 0) stride = std::max<size_t>(1, atlas.texels.size() / 100000);
-  const float offset = float(options.ray_offset > 0 ? options.ray_offset : default_ray_offset(atlas.mesh));
+  if (ncam < 2 || atlas.texels.empty()) return solve_exposure({}, ncam);
+  stride = exposure_stride(atlas.texels.size(), stride);
+  const float offset = ray_offset_for(atlas, options);
   std::vector<CameraF> cams;
   for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
   // Observations: per sampled texel, the (camera, t_n) of every photo that sees it well.
-  struct Observation {
-    uint32_t texel;
-    uint16_t camera;
-    glm::vec3 value;
-  };
   const size_t picked = (atlas.texels.size() + stride - 1) / stride;
-  std::vector<std::vector<Observation>> per_chunk((picked + 1023) / 1024);
+  std::vector<std::vector<ExposureObservation>> per_chunk((picked + 1023) / 1024);
   tbb::parallel_for(size_t(0), per_chunk.size(), [&](size_t chunk) {
-    std::vector<Observation>& out = per_chunk[chunk];
+    std::vector<ExposureObservation>& out = per_chunk[chunk];
     const size_t end = std::min(picked, (chunk + 1) * 1024);
     for (size_t j = chunk * 1024; j < end; ++j) {
       const TexelSample& ts = atlas.texels[j * stride];
       const size_t first = out.size();
       for (size_t c = 0; c < ncam; ++c) {
-        glm::vec2 px;
-        glm::vec3 dir;
-        float w, dist;
-        if (!cams[c].candidate(ts.position, ts.normal, &px, &w, &dir, &dist) || w < 0.999f) continue;
-        const SplitPhoto& p = photos[c];
-        if (!p.mask_weight.empty()) {
-          const int x = std::clamp(int(px.x), 0, p.width - 1), y = std::clamp(int(px.y), 0, p.height - 1);
-          if (p.mask_weight[size_t(y) * p.width + x] < 0.999f) continue;
-        }
-        if (scene.occluded(ts.position, dir, offset, dist - offset)) continue;
-        float v[6];
-        sample_bilinear(p, px, v);
-        const glm::vec3 tn(v[0], v[1], v[2]);
-        if (glm::any(glm::lessThan(tn, glm::vec3(0.02f))) || glm::any(glm::greaterThan(tn, glm::vec3(0.95f)))) continue;
-        out.push_back({uint32_t(j), uint16_t(c), tn});
+        glm::vec3 tn;
+        if (observe_exposure(ts, cams[c], photos[c], scene, offset, &tn)) out.push_back({uint32_t(j), uint16_t(c), tn});
       }
       if (out.size() - first < 2) out.resize(first);  // one photo alone says nothing
     }
   });
-  std::vector<Observation> obs;
+  std::vector<ExposureObservation> obs;
   for (auto& v : per_chunk) obs.insert(obs.end(), v.begin(), v.end());
+  return solve_exposure(obs, ncam);
+}
+
+namespace detail {
+
+ExposureReport solve_exposure(const std::vector<ExposureObservation>& obs, size_t ncam) {
+  ExposureReport report;
+  report.gains.assign(ncam, glm::vec3(1.f));
+  if (ncam < 2) {
+    report.unmatched_photos = ncam;
+    return report;
+  }
   // Group by texel (already contiguous and in order).
   std::vector<size_t> group_start;
   for (size_t i = 0; i < obs.size(); ++i)
@@ -438,7 +352,7 @@ Result<ExposureReport> estimate_exposure(const Atlas& atlas, const RayScene& sce
     return 0.5f * (hi + *std::max_element(v.begin(), v.begin() + m));
   };
   std::vector<size_t> per_camera(ncam, 0);
-  for (const Observation& o : obs) ++per_camera[o.camera];
+  for (const ExposureObservation& o : obs) ++per_camera[o.camera];
   for (int channel = 0; channel < 3; ++channel) {
     std::vector<float> gain(ncam, 1.f), reference(group_start.size() - 1, 0.f);
     std::vector<std::vector<float>> ratios(ncam);
@@ -471,17 +385,23 @@ Result<ExposureReport> estimate_exposure(const Atlas& atlas, const RayScene& sce
   return report;
 }
 
-void apply_exposure(const std::vector<glm::vec3>& gains, std::vector<SplitPhoto>* photos) {
-  MACHTEX_CHECK(gains.size() == photos->size());
-  tbb::parallel_for(size_t(0), photos->size(), [&](size_t i) {
-    const glm::vec3 inv = 1.f / gains[i];
-    std::vector<float>& px = (*photos)[i].tn_tm;
-    for (size_t k = 0; k < px.size(); k += 6)
+}  // namespace detail
+
+void apply_exposure(const glm::vec3& gain, SplitPhoto* photo) {
+  const glm::vec3 inv = 1.f / gain;
+  std::vector<float>& px = photo->tn_tm;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, px.size() / 6, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t k = r.begin() * 6; k < r.end() * 6; k += 6)
       for (int c = 0; c < 3; ++c) {
         px[k + size_t(c)] *= inv[c];
         px[k + 3 + size_t(c)] *= inv[c];
       }
   });
+}
+
+void apply_exposure(const std::vector<glm::vec3>& gains, std::vector<SplitPhoto>* photos) {
+  MACHTEX_CHECK(gains.size() == photos->size());
+  for (size_t i = 0; i < photos->size(); ++i) apply_exposure(gains[i], &(*photos)[i]);
 }
 
 OcclusionRays collect_occlusion_rays(const Atlas& atlas, const std::vector<Camera>& cameras,

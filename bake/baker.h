@@ -17,6 +17,8 @@
 // a texel whose projection falls outside the mask gets no sample from that photo.
 
 #include <cstddef>
+#include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "atlas/atlas.h"
@@ -55,7 +57,8 @@ SplitPhoto interleave(const SplitResult& split);
 Status apply_mask(const std::vector<uint8_t>& mask, float feather_px, SplitPhoto* photo);
 
 struct BakeStats {
-  double split_seconds = 0;      // frequency split of all photos
+  double split_seconds = 0;      // frequency split of all photos (streamed: reading, splitting
+                                 // and masking them, both passes)
   double sampling_seconds = 0;   // visibility + sampling (the ray-bound stage)
   size_t rays = 0;               // occlusion rays cast
   size_t visible_samples = 0;    // (texel, camera) samples stored
@@ -93,6 +96,45 @@ Result<ExposureReport> estimate_exposure(const Atlas& atlas, const RayScene& pro
                                          size_t stride = 0);  // 0 = about 100 k texels
 // Divides each photo's t_n and t_m by its gains, so that the bake stores equalised samples.
 void apply_exposure(const std::vector<glm::vec3>& gains, std::vector<SplitPhoto>* photos);
+void apply_exposure(const glm::vec3& gain, SplitPhoto* photo);
+
+// The bake for photo sets too large to hold split (a 24 MP photo is 576 MB split): camera-major
+// over the whole atlas with one photo alive at a time, giving exactly the AssetData that
+// split_photos + apply_mask + (estimate_exposure, apply_exposure) + bake_asset give for the same
+// photos, byte for byte.
+//   photo(c, &p) fills p with camera c's split photo (SplitPhoto's layout, masked as apply_mask
+//   does). It is called in ascending camera order: once per camera, or, with exposure
+//   equalised, twice (a first pass records the exposure observations, the t_n of the ~100 k
+//   sampled texels in every photo, which gives the gains; the second samples). `p` is the same
+//   object on every call, so its storage is reused.
+//   Sampling: per camera, the atlas's texels in the in-memory bake's 1024-texel blocks (in
+//   parallel), with the same 16-ray packets, so the very same rays; the encoded samples are kept
+//   per camera in texel order with one bit per texel, and scattered into the texel-major CSR in
+//   ascending camera order once every camera is done.
+// Memory: the photo (24 bytes per pixel, 4 more with a mask) plus the samples (sample bytes each,
+// twice that during the final scatter), a bit per texel and camera and the exposure
+// observations (20 bytes each). Errors as bake_asset's, the photo callback's (returned as they
+// are), "a photo of the wrong size", cancellation (progress stages "exposure" and "sampling",
+// per camera).
+using SplitPhotoSource = std::function<Status(size_t camera, SplitPhoto* photo)>;
+struct StreamedBakeReport {
+  ExposureReport exposure;      // all gains 1 when not equalised
+  double photo_seconds = 0;     // in the photo callback (reading, splitting, masking)
+  double exposure_seconds = 0;  // the first pass, callback included
+};
+Result<AssetData> bake_asset_streamed(const Atlas& atlas, const RayScene& proxy_scene,
+                                      const std::vector<Camera>& cameras, const SplitPhotoSource& photo,
+                                      const BakeOptions& options, bool equalize_exposure,
+                                      const ProgressFn& progress = {}, BakeStats* stats = nullptr,
+                                      StreamedBakeReport* report = nullptr);
+
+// An upper bound on the bytes of the asset bake_asset will give (before any photo is read):
+// exact for everything but the samples, counted as every (texel, camera) that passes the
+// frustum, photo-border and facing tests (no rays: occlusion and masks only remove samples), plus
+// the seam map's `seam_ghosts` ghost records and `texel_charts` (0 or the texel count).
+uint64_t estimate_asset_bytes(const Atlas& atlas, const std::vector<Camera>& cameras,
+                              const BakeOptions& options, size_t seam_ghosts = 0, size_t texel_charts = 0,
+                              size_t option_bytes = 4096);
 
 // The bake's (texel, camera) occlusion rays, for measuring raw Embree throughput on exactly the
 // rays the bake casts: one per texel and camera that passes the frustum, photo and facing tests.

@@ -1,18 +1,20 @@
 // machtex bake --proxy MESH --cameras CAMERAS.json --out ASSET.mtex [--texel-size S] ...
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
 
+#include "bake/camera_import.h"
 #include "bake/cli.h"
+#include "bake/cli_bake_options.h"
 #include "bake/cli_proxy.h"
-#include "bake/photos.h"
 #include "bake/pipeline.h"
 #include "bake/proxy_io.h"
 #include "runtime/file_util.h"
-#include "bake/camera_import.h"
 
 namespace machtex::cli {
 
@@ -20,15 +22,10 @@ namespace {
 
 struct BakeArgs {
   std::string proxy, cameras, out, json;
-  std::string camera_format = "auto";
-  std::string masks;
-  std::string alpha = "auto";
-  std::string exposure = "auto";
-  float texel_size = 0;
-  std::string uv = "auto";
-  std::string encoding = "srgb8";
-  PipelineOptions options;
-  ProxyArgs proxy_args;
+  BakeOptionArgs common;  // the flags every baking command shares (cli_bake_options.h)
+  std::string cache_mb = "256";
+  std::string keep_split_mb = "512";
+  std::string keep_free = "0";
 };
 
 nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const AssetData& a, size_t bytes,
@@ -49,6 +46,7 @@ nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const 
   j["rays_per_second"] = r.stats.sampling_seconds > 0 ? r.stats.rays / r.stats.sampling_seconds : 0.0;
   j["seconds"] = r.total_seconds;
   j["asset_bytes"] = bytes;
+  j["estimated_asset_bytes"] = r.estimated_asset_bytes;  // the free-space check's upper bound
   j["encoding"] = to_string(a.encoding);
   j["exposure_gains"] = nlohmann::json::array();
   for (size_t i = 0; i < r.exposure_gains.size(); ++i)
@@ -62,52 +60,53 @@ nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const 
 
 int run_bake(const BakeArgs& args) {
   const std::string cmd = "bake";
-  PipelineOptions options = args.options;
-  options.texel_size = args.texel_size;
-  if (!parse_uv_policy(args.uv, &options.atlas.uv))
-    return report_error(cmd, "--uv must be auto, keep or generate, not '" + args.uv + "'");
-  if (options.atlas.padding < 0) return report_error(cmd, "--padding must not be negative");
-  if (options.atlas.max_size <= 0) return report_error(cmd, "--max-size must be a positive number of texels");
-  if (args.exposure == "auto") options.equalize_exposure = true;
-  else if (args.exposure == "off") options.equalize_exposure = false;
-  else return report_error(cmd, "--exposure must be auto or off, not '" + args.exposure + "'");
-  if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
-  else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
-  else return report_error(cmd, "--encoding must be srgb8 or half, not '" + args.encoding + "'");
-  if (args.alpha != "auto" && args.alpha != "ignore")
-    return report_error(cmd, "--alpha must be auto or ignore, not '" + args.alpha + "'");
+  auto pipeline_options = to_pipeline_options(args.common);
+  if (!pipeline_options) return report_error(cmd, pipeline_options.message());
+  PipelineOptions options = std::move(*pipeline_options);
 
-  auto proxy_options = to_proxy_options(args.proxy_args);
+  PhotoFileOptions files;
+  {
+    char* end = nullptr;
+    const long long mb = std::strtoll(args.cache_mb.c_str(), &end, 10);
+    if (args.cache_mb.empty() || *end != 0 || mb < 16 || mb > (1 << 20))
+      return report_error(cmd, "--cache-mb must be a whole number of MiB from 16 to 1048576, not '" + args.cache_mb + "'");
+    files.cache_mb = size_t(mb);
+    const long long keep = std::strtoll(args.keep_split_mb.c_str(), &end, 10);
+    if (args.keep_split_mb.empty() || *end != 0 || keep < 0 || keep > (1 << 24))
+      return report_error(cmd, "--keep-split-mb must be a whole number of MiB from 0 to 16777216, not '" +
+                                   args.keep_split_mb + "'");
+    files.keep_split_mb = size_t(keep);
+    const double gb = std::strtod(args.keep_free.c_str(), &end);
+    if (args.keep_free.empty() || *end != 0 || !(gb >= 0) || !std::isfinite(gb))
+      return report_error(cmd, "--keep-free must be a number of GB >= 0, not '" + args.keep_free + "'");
+    options.disk.keep_free_bytes = uint64_t(gb * 1e9);
+  }
+  files.alpha_masks = args.common.alpha == "auto";
+  files.mask_folder = args.common.masks;
+  options.disk.folder = parent_path(args.out);
+
+  auto proxy_options = to_proxy_options(args.common.proxy_args);
   if (!proxy_options) return report_error(cmd, proxy_options.message());
-  auto cameras = read_cameras(args.cameras, args.camera_format);
+  auto cameras = read_cameras(args.cameras, args.common.camera_format);
   if (!cameras) return report_error(cmd, cameras.message());
   ProxyReport proxy_report;
   auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
   if (!proxy) return report_error(cmd, proxy.message());
-  std::vector<std::vector<uint8_t>> alpha;
-  auto photos = load_photos(*cameras, args.alpha == "auto" ? &alpha : nullptr);
-  if (!photos) return report_error(cmd, photos.message());
-  const size_t alpha_masks = size_t(std::count_if(alpha.begin(), alpha.end(), [](const auto& m) { return !m.empty(); }));
-  if (alpha_masks > 0) options.masks = std::move(alpha);
-  if (!args.masks.empty()) {
-    auto masks = load_masks(*cameras, args.masks);
-    if (!masks) return report_error(cmd, masks.message());
-    options.masks = intersect_masks(std::move(options.masks), *masks);
-  }
 
+  // The photos are read one at a time as the bake needs them (bake_pipeline_files).
   PipelineReport rep;
-  auto asset = bake_pipeline(*proxy, *cameras, *photos, options, terminal_progress(), &rep);
+  auto asset = bake_pipeline_files(*proxy, *cameras, files, options, terminal_progress(), &rep);
   if (!asset) return report_error(cmd, asset.message());
-  auto bytes = serialize_asset(*asset);
-  if (!bytes) return report_error(cmd, args.out + ": " + bytes.message());
-  Status s = write_file_atomically(args.out, bytes->data(), bytes->size());
+  const size_t alpha_masks = rep.alpha_masks;
+  size_t file_bytes = 0;
+  Status s = write_asset(args.out, *asset, &file_bytes);
   if (!s) return report_error(cmd, s.message());
 
   const double rays_per_s = rep.stats.sampling_seconds > 0 ? rep.stats.rays / rep.stats.sampling_seconds : 0;
   std::printf("baked %s: atlas %dx%d (%u page%s), %zu valid texels (%zu unseen), %zu cameras, %zu samples, %.1f MB\n",
               args.out.c_str(), rep.atlas_width, rep.atlas_height, asset->pages, asset->pages == 1 ? "" : "s",
               rep.valid_texels, rep.stats.unseen_texels,
-              asset->cameras.size(), rep.stats.visible_samples, bytes->size() / 1e6);
+              asset->cameras.size(), rep.stats.visible_samples, file_bytes / 1e6);
   std::printf("  proxy: %s, %zu triangles (%s)\n", proxy_report.kind.c_str(), proxy_report.triangles,
               proxy_report.summary.c_str());
   std::printf("  texel size %.4g m (%s)%s; split %.2f s, sampling %.2f s (%.1f M rays/s), total %.2f s\n",
@@ -120,14 +119,14 @@ int run_bake(const BakeArgs& args) {
     std::printf("  exposure gains (R, G, B) from %zu shared texels: min (%.3f, %.3f, %.3f), max (%.3f, %.3f, %.3f)\n",
                 rep.exposure_texels, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
   }
-  if (alpha_masks > 0 || !args.masks.empty())
+  if (alpha_masks > 0 || !args.common.masks.empty())
     std::printf("  masks: %zu from the photos' alpha channels%s\n", alpha_masks,
-                args.masks.empty() ? "" : (", and the folder " + args.masks).c_str());
+                args.common.masks.empty() ? "" : (", and the folder " + args.common.masks).c_str());
   if (rep.seam_edges > 0)
     std::printf("  %u charts, seam map: %zu seam edges, %zu ghost texels within %.3g texels\n", rep.charts,
                 rep.seam_edges, rep.seam_ghosts, double(options.seams.radius));
   if (!args.json.empty()) {
-    Status js = write_file_atomically(args.json, report_json(rep, proxy_report, *asset, bytes->size(), alpha_masks, !args.masks.empty()).dump(2) + "\n");
+    Status js = write_file_atomically(args.json, report_json(rep, proxy_report, *asset, file_bytes, alpha_masks, !args.common.masks.empty()).dump(2) + "\n");
     if (!js) return report_error(cmd, js.message());
   }
   return 0;
@@ -141,41 +140,18 @@ void add_bake_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--proxy", args->proxy,
                   "proxy: a mesh (.obj .ply .off .stl .om), a subdivision cage (.obj with --subdiv) or a volume (.vdb)")
       ->required();
-  add_proxy_options(cmd, &args->proxy_args);
   cmd->add_option("--cameras", args->cameras, "camera file or COLMAP model folder: project JSON, COLMAP, NeRF transforms.json, Bundler bundle.out, Middlebury *_par.txt")->required();
-  cmd->add_option("--camera-format", args->camera_format, "auto | json | colmap | nerf | bundler | middlebury")
-      ->capture_default_str();
   cmd->add_option("--out", args->out, "output asset (.mtex)")->required();
-  cmd->add_option("--texel-size", args->texel_size, "metres per texel (default: derived from the photos)");
-  cmd->add_option("--uv", args->uv, "auto | keep | generate: the mesh's UVs or a generated atlas")->capture_default_str();
-  cmd->add_option("--padding", args->options.atlas.padding, "generated atlas: texels of gutter between charts, at least")
+  add_bake_options(cmd, &args->common);
+  cmd->add_option("--cache-mb", args->cache_mb,
+                  "MiB of decoded photo strips OpenImageIO's image cache may keep (photos are read one at a time)")
       ->capture_default_str();
-  cmd->add_option("--max-size", args->options.atlas.max_size,
-                  "generated atlas: texels per page side; more charts go to more pages")->capture_default_str();
-  cmd->add_option("--encoding", args->encoding, "sample encoding: srgb8 (10 B/sample) or half (16 B/sample)")->capture_default_str();
-  SplitOptions& so = args->options.bake.split;
-  cmd->add_option("--sigma-e", so.sigma_e, "Marr-Hildreth scale, pixels")->capture_default_str();
-  cmd->add_option("--edge-threshold", so.edge_threshold, "zero-crossing slope threshold")->capture_default_str();
-  cmd->add_option("--sigma-g", so.sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
-  cmd->add_option("--region", so.region_radius, "edge region radius, pixels (0 = 2.5 sigma-g)")->capture_default_str();
-  cmd->add_option("--feather", so.feather, "region feather, pixels (0 = sigma-g)")->capture_default_str();
-  cmd->add_option("--exposure", args->exposure,
-                  "auto: estimate per-photo, per-channel gains from shared texels and divide them out; off")
+  cmd->add_option("--keep-split-mb", args->keep_split_mb,
+                  "MiB of split photos kept between the exposure pass and the sampling pass (each saves reading and "
+                  "splitting it twice)")->capture_default_str();
+  cmd->add_option("--keep-free", args->keep_free,
+                  "GB of disk that must stay free beside the asset; checked before any photo is read")
       ->capture_default_str();
-  cmd->add_option("--masks", args->masks,
-                  "folder of per-photo masks (the photos' file names, or their stems .png): black = occluder or "
-                  "background, never sampled; combined with the photos' alpha channels unless --alpha ignore");
-  cmd->add_option("--alpha", args->alpha,
-                  "auto: a photo's alpha channel masks it (transparent = never sampled); ignore")
-      ->capture_default_str();
-  cmd->add_option("--mask-feather", args->options.bake.mask_feather,
-                  "mask weight ramp, fraction of the photo's smaller side")->capture_default_str();
-  cmd->add_option("--border-feather", args->options.bake.border_feather,
-                  "photo border fade, fraction of the smaller side")->capture_default_str();
-  cmd->add_option("--ray-offset", args->options.bake.ray_offset,
-                  "occlusion ray offset, metres (0 = 1e-4 of the proxy's diagonal)")->capture_default_str();
-  cmd->add_option("--seam-radius", args->options.seams.radius,
-                  "texels beyond each chart border covered by the seam map")->capture_default_str();
   cmd->add_option("--json", args->json, "also write the bake summary as JSON");
   cmd->callback([&ctx, args] { ctx.exit_code = run_bake(*args); });
 }

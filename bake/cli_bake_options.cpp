@@ -32,7 +32,7 @@ void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
       ->capture_default_str();
   cmd->add_option("--masks", args->masks,
                   "folder of per-photo masks (the photos' file names, or their stems .png): black = occluder or "
-                  "background, never sampled");
+                  "background, never sampled; combined with the photos' alpha channels unless --alpha ignore");
   cmd->add_option("--alpha", args->alpha,
                   "auto: a photo's alpha channel masks it (transparent = never sampled); ignore")
       ->capture_default_str();

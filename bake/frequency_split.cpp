@@ -10,6 +10,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -38,6 +39,15 @@ Status non_negative(const char* name, float v, const char* unit) {
 }
 
 float smoothstep01(float u) { return u * u * (3.f - 2.f * u); }
+
+// The feathered region's alpha at distance d (pixels) from the nearest edge pixel.
+inline float region_alpha(float d, float R, float F) {
+  if (d <= R) return 1.f;
+  if (d < R + F) return 1.f - smoothstep01((d - R) / F);
+  return 0.f;
+}
+
+int filter_radius(float sigma) { return int(std::min(std::ceil(4.f * sigma), 1e9f)); }
 
 }  // namespace
 
@@ -106,10 +116,7 @@ Result<SplitResult> frequency_split(const Image& linear, const SplitOptions& opt
       bool any = false;
       for (int x = 0; x < w; ++x) {
         const size_t p = size_t(y) * w + x;
-        const float d = r.alpha.pixels[p];
-        float a = 0.f;
-        if (d <= R) a = 1.f;
-        else if (d < R + F) a = 1.f - smoothstep01((d - R) / F);
+        const float a = region_alpha(r.alpha.pixels[p], R, F);
         r.alpha.pixels[p] = a;
         any = any || a > 0.f;
       }
@@ -127,7 +134,7 @@ Result<SplitResult> frequency_split(const Image& linear, const SplitOptions& opt
     for (size_t p = 0; p < linear.pixel_count(); ++p)
       for (int k = 0; k < 3; ++k) colour_only.pixels[p * 3 + k] = linear.pixels[p * 4 + k];
   }
-  const int radius = int(std::min(std::ceil(4.f * options.sigma_g), 1e9f));
+  const int radius = filter_radius(options.sigma_g);
   gaussian_blur_rows(c == 4 ? colour_only : linear, options.sigma_g, radius, row_in_region,
                      [&](int y, const float* blurred) {
                        const float* a = r.alpha.row(y);
@@ -145,6 +152,97 @@ Result<SplitResult> frequency_split(const Image& linear, const SplitOptions& opt
                        }
                      });
   return r;
+}
+
+int split_band_margin(const SplitOptions& options) {
+  // Output row y reads: the blur, photo rows y +- r_blur; alpha, edge pixels within the distance
+  // transform's cap (R + F, rounded up: its column pass looks ceil(R + F) + 1 rows away); an edge
+  // at row e, the LoG at rows e +- 1 (zero-crossing pairs), which reads luma rows +- r_log.
+  const int r_log = std::max(1, filter_radius(effective_sigma_e(options)));
+  const int r_blur = filter_radius(options.sigma_g);
+  const int cap_rows = int(std::ceil(effective_region_radius(options) + effective_feather(options)));
+  return std::max(r_blur, cap_rows + 1 + 1 + r_log) + 1;
+}
+
+Status frequency_split_rows(int w, int h, const RowReader& read_rows, const SplitOptions& options,
+                            float* tn_tm, int band_rows) {
+  MACHTEX_RETURN_IF_ERROR(validate(options));
+  if (w <= 0 || h <= 0) return Status::error("frequency split: empty image");
+  const float sigma_e = effective_sigma_e(options);
+  const float R = effective_region_radius(options), F = effective_feather(options);
+  const int r_log = std::max(1, filter_radius(sigma_e)), r_blur = filter_radius(options.sigma_g);
+  const int margin = split_band_margin(options);
+  band_rows = std::max(band_rows, 1);
+  // The filters cap their radii at the image's larger side and the distance transform its reach
+  // at width + height: with radii below the width a band (as wide as the photo) caps nothing the
+  // whole image would not.
+  const bool whole = h <= band_rows + 2 * margin || r_log >= w || r_blur >= w || !(R + F < float(w));
+  const size_t ws = size_t(w);
+  if (whole) {
+    Image photo(w, h, 3);
+    MACHTEX_RETURN_IF_ERROR(read_rows(0, h, photo.pixels.data()));
+    auto split = frequency_split(photo, options);
+    if (!split) return split.status();
+    const float* tn = split->t_n.pixels.data();
+    const float* tm = split->t_m.pixels.data();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, photo.pixel_count(), 1 << 16),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        for (size_t i = r.begin(); i < r.end(); ++i)
+                          for (int k = 0; k < 3; ++k) {
+                            tn_tm[i * 6 + k] = tn[i * 3 + k];
+                            tn_tm[i * 6 + 3 + k] = tm[i * 3 + k];
+                          }
+                      });
+    return Status::ok();
+  }
+
+  Image band;
+  std::vector<uint8_t> rows;
+  for (int y0 = 0; y0 < h; y0 += band_rows) {
+    const int y1 = std::min(h, y0 + band_rows);
+    const int a = std::max(0, y0 - margin), b = std::min(h, y1 + margin);
+    const int bh = b - a;
+    band.width = w;
+    band.height = bh;
+    band.channels = 3;
+    band.pixels.resize(ws * size_t(bh) * 3);
+    MACHTEX_RETURN_IF_ERROR(read_rows(a, b, band.pixels.data()));
+    // The whole-image steps on the band (frequency_split above); rows [y0, y1) are exact.
+    const std::vector<uint8_t> edges = marr_hildreth_edges(fast_srgb_luma(band), sigma_e, options.edge_threshold);
+    std::vector<float> alpha = distance_transform(edges, w, bh, R + F);
+    rows.assign(size_t(bh), 0);
+    tbb::parallel_for(tbb::blocked_range<int>(y0 - a, y1 - a, 16), [&](const tbb::blocked_range<int>& range) {
+      for (int y = range.begin(); y < range.end(); ++y) {
+        bool any = false;
+        float* al = alpha.data() + size_t(y) * ws;
+        const float* t = band.row(y);
+        float* out = tn_tm + size_t(a + y) * ws * 6;
+        for (size_t x = 0; x < ws; ++x) {
+          al[x] = region_alpha(al[x], R, F);
+          any = any || al[x] > 0.f;
+          for (int k = 0; k < 3; ++k) {
+            out[x * 6 + size_t(k)] = t[x * 3 + size_t(k)];
+            out[x * 6 + 3 + size_t(k)] = 0.f;
+          }
+        }
+        rows[size_t(y)] = any;
+      }
+    });
+    gaussian_blur_rows(band, options.sigma_g, r_blur, rows, [&](int y, const float* blurred) {
+      const float* al = alpha.data() + size_t(y) * ws;
+      const float* t = band.row(y);
+      float* out = tn_tm + size_t(a + y) * ws * 6;
+      for (size_t x = 0; x < ws; ++x) {
+        if (al[x] == 0.f) continue;
+        for (size_t k = 0; k < 3; ++k) {
+          const float v = t[x * 3 + k] + al[x] * (blurred[x * 3 + k] - t[x * 3 + k]);
+          out[x * 6 + k] = v;
+          out[x * 6 + 3 + k] = t[x * 3 + k] - v;
+        }
+      }
+    });
+  }
+  return Status::ok();
 }
 
 }  // namespace machtex

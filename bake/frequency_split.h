@@ -12,6 +12,7 @@
 //   4. t_m = t - t_n, signed, zero far from edges.
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "runtime/image.h"
@@ -64,6 +65,24 @@ struct SplitResult {
 // t_n == t and t_m == 0 exactly. Errors: invalid options (validate), an empty image, or a
 // channel count other than 1, 3, 4.
 Result<SplitResult> frequency_split(const Image& linear, const SplitOptions& options = {});
+
+// The same split of a linear-light RGB photo computed in horizontal bands, for photos too large
+// to hold the whole-image split's full-size float temporaries (large photo sets: for a 24 MP
+// photo they come to about 750 MB besides the photo and the result). read_rows(y0, y1, rgb) delivers rows [y0, y1) of the photo
+// (width * (y1 - y0) * 3 floats); bands of `band_rows` output rows are read with
+// split_band_margin() rows more above and below, which cover every filter's support (the
+// zero-crossing pairs of the LoG at sigma_e, the region radius plus feather, the blur at
+// sigma_g), so that every value is the whole-image split's, bit for bit. Photos that one band
+// would cover, or narrower than a filter's radius (whose kernels are capped by the image's larger
+// side), are split whole. Writes t_n rgb, t_m rgb per pixel (SplitPhoto's layout, baker.h) into
+// tn_tm: width * height * 6 floats, caller-owned. Besides tn_tm, memory is about
+// (band_rows + 2 * margin) * width * 30 bytes (100 MB for 6000 pixels wide). Errors: invalid options, an empty size,
+// read_rows' own errors (returned as they are).
+using RowReader = std::function<Status(int y0, int y1, float* rgb)>;
+Status frequency_split_rows(int width, int height, const RowReader& read_rows,
+                            const SplitOptions& options, float* tn_tm, int band_rows = 512);
+// Rows of context a band needs above and below its own for `options` (valid options).
+int split_band_margin(const SplitOptions& options);
 
 // Marr-Hildreth edge map of a single-channel image (already sRGB-encoded luma):
 // zero_crossings(scale_normalized_log(luma, sigma), threshold) over the whole image. Borders

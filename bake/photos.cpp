@@ -74,6 +74,15 @@ std::vector<std::vector<uint8_t>> intersect_masks(std::vector<std::vector<uint8_
   return a;
 }
 
+std::string mask_path_for(const Camera& camera, const std::string& folder) {
+  namespace fs = std::filesystem;
+  const fs::path image(camera.image);
+  fs::path path = fs::path(folder) / image.filename();
+  std::error_code ec;
+  if (!fs::exists(path, ec)) path = fs::path(folder) / (image.stem().string() + ".png");
+  return path.string();
+}
+
 Result<std::vector<std::vector<uint8_t>>> load_masks(const std::vector<Camera>& cameras, const std::string& folder) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -82,10 +91,8 @@ Result<std::vector<std::vector<uint8_t>>> load_masks(const std::vector<Camera>& 
   std::vector<Status> status(cameras.size());
   tbb::parallel_for(size_t(0), cameras.size(), [&](size_t i) {
     const Camera& c = cameras[i];
-    const fs::path image(c.image);
-    fs::path path = fs::path(folder) / image.filename();
+    const fs::path path = mask_path_for(c, folder);
     std::error_code e;
-    if (!fs::exists(path, e)) path = fs::path(folder) / (image.stem().string() + ".png");
     if (!fs::exists(path, e)) {
       status[i] = Status::error(path.string() + ": no such file (mask of camera '" + c.name + "')");
       return;

@@ -28,5 +28,8 @@ std::vector<std::vector<uint8_t>> intersect_masks(std::vector<std::vector<uint8_
 // stem with .png; a pixel is usable where any colour channel is nonzero (black = occluder or
 // background). Every camera needs one, of its photo's size. Errors name the file and camera.
 Result<std::vector<std::vector<uint8_t>>> load_masks(const std::vector<Camera>& cameras, const std::string& folder);
+// The mask file load_masks reads for a camera: `folder`/<photo file name> when it exists, else
+// `folder`/<photo stem>.png (which may not exist either).
+std::string mask_path_for(const Camera& camera, const std::string& folder);
 
 }  // namespace machtex

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 
+#include "bake/photo_cache.h"
+#include "bake/photos.h"
 #include "bake/texel_size.h"
 #include "geometry/ray_scene.h"
 
@@ -19,16 +22,46 @@ std::string number(double v) {
 }
 }  // namespace
 
-Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& cameras,
-                                const std::vector<Image>& photos, const PipelineOptions& options,
-                                const ProgressFn& progress, PipelineReport* report,
-                                Atlas* atlas_out, std::optional<RayScene>* scene_out) {
+namespace {
+
+// The bake between the atlas (and seam map) and the asset's options: the photos in memory or
+// streamed from their files.
+using BakeStage = std::function<Result<AssetData>(const Atlas&, const RayScene&, PipelineReport*)>;
+
+Status check_disk(const PipelineOptions::DiskCheck& disk, uint64_t needed, PipelineReport* rep) {
+  uint64_t free_bytes = 0;
+  if (disk.free_space) {
+    auto f = disk.free_space(disk.folder);
+    if (!f) return f.status();
+    free_bytes = *f;
+  } else {
+    std::error_code ec;
+    const auto space = std::filesystem::space(disk.folder, ec);
+    if (ec) return Status::error(disk.folder + ": cannot read its free space (" + ec.message() + ")");
+    free_bytes = space.available;
+  }
+  rep->estimated_asset_bytes = needed;
+  rep->free_bytes = free_bytes;
+  if (needed + disk.keep_free_bytes <= free_bytes) return Status::ok();
+  auto gb = [](uint64_t bytes) {
+    char buf[32];
+    const double v = double(bytes) / 1e9;
+    std::snprintf(buf, sizeof buf, v >= 100 ? "%.0f GB" : "%.3g GB", v);
+    return std::string(buf);
+  };
+  return Status::error("needs about " + gb(needed) + " in " + disk.folder +
+                       (disk.keep_free_bytes > 0 ? " (and " + gb(disk.keep_free_bytes) + " kept free)" : "") +
+                       ", only " + gb(free_bytes) + " free");
+}
+
+Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cameras, const PipelineOptions& options,
+                               bool masked, const BakeStage& bake_stage, PipelineReport* report, Atlas* atlas_out,
+                               std::optional<RayScene>* scene_out) {
   PipelineReport rep;
   const auto t0 = Clock::now();
   MACHTEX_RETURN_IF_ERROR(validate(options.bake));
   if (!(options.texel_size >= 0) || !std::isfinite(options.texel_size))
     return Status::error("texel size must be a positive number of metres (or 0 to derive it)");
-  if (photos.size() != cameras.size()) return Status::error("one photo per camera is needed");
   auto scene = RayScene::build(proxy);
   if (!scene) return Status::error("proxy: " + scene.message());
   rep.scene_seconds = since(t0);
@@ -56,43 +89,29 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
   rep.generated_uvs = atlas->generated_uvs;
   rep.uv_note = atlas->uv_note;
 
-  auto split = split_photos(photos, options.bake.split, &rep.stats.split_seconds);
-  if (!split) return split.status();
-  if (!options.masks.empty()) {
-    if (options.masks.size() != cameras.size()) return Status::error("one mask (or none) per camera is needed");
-    for (size_t i = 0; i < cameras.size(); ++i) {
-      if (options.masks[i].empty()) continue;
-      const float feather = options.bake.mask_feather * float(std::min(cameras[i].width, cameras[i].height));
-      Status s = apply_mask(options.masks[i], feather, &(*split)[i]);
-      if (!s) return Status::error("camera '" + cameras[i].name + "': " + s.message());
-    }
-  }
-  rep.exposure_gains.assign(cameras.size(), glm::vec3(1.f));
-  if (options.equalize_exposure) {
-    t1 = Clock::now();
-    auto exposure = estimate_exposure(*atlas, *scene, cameras, *split, options.bake);
-    if (!exposure) return exposure.status();
-    apply_exposure(exposure->gains, &*split);
-    rep.exposure_gains = exposure->gains;
-    rep.exposure_texels = exposure->texels_used;
-    rep.exposure_seconds = since(t1);
-  }
-  const double split_seconds = rep.stats.split_seconds;
-  auto asset = bake_asset(*atlas, *scene, cameras, *split, options.bake, progress, &rep.stats);
-  if (!asset) return asset.status();
-  rep.stats.split_seconds = split_seconds;
-
+  // The seam map depends on the atlas alone; built first, so that the disk check knows its size.
   t1 = Clock::now();
   SeamMapData seams = build_seam_map(atlas->mesh, atlas->width, atlas->height, atlas->texels, options.seams);
   rep.charts = seams.chart_count;
   rep.seam_edges = seams.seam_edges;
-  if (seams.seam_edges > 0) {  // a single chart without seams needs no seam map
+  const bool with_seams = seams.seam_edges > 0;  // a single chart without seams needs no seam map
+  rep.seam_seconds = since(t1);
+
+  if (!options.disk.folder.empty()) {
+    const uint64_t needed = estimate_asset_bytes(*atlas, cameras, options.bake, with_seams ? seams.ghosts.size() : 0,
+                                                 with_seams ? atlas->texels.size() : 0);
+    MACHTEX_RETURN_IF_ERROR(check_disk(options.disk, needed, &rep));
+  }
+
+  auto asset = bake_stage(*atlas, *scene, &rep);
+  if (!asset) return asset.status();
+
+  if (with_seams) {
     rep.seam_ghosts = seams.ghosts.size();
     asset->texel_charts = std::move(seams.texel_chart);
     asset->seam_ghosts = std::move(seams.ghosts);
     asset->seam_radius = seams.radius;
   }
-  rep.seam_seconds = since(t1);
 
   const SplitOptions& so = options.bake.split;
   asset->bake_options = {
@@ -106,7 +125,7 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
       {"split.region_radius", number(so.region_radius)},
       {"split.feather", number(so.feather)},
       {"border_feather", number(options.bake.border_feather)},
-      {"masks", options.masks.empty() ? "none" : "per photo"},
+      {"masks", masked ? "per photo" : "none"},
       {"exposure", options.equalize_exposure ? "equalised" : "as photographed"},
       {"mask_feather", number(options.bake.mask_feather)},
       {"ray_offset", number(rep.stats.ray_offset)},
@@ -118,6 +137,150 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
   if (atlas_out) *atlas_out = std::move(*atlas);
   if (scene_out) scene_out->emplace(std::move(*scene));
   return asset;
+}
+
+}  // namespace
+
+Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& cameras,
+                                const std::vector<Image>& photos, const PipelineOptions& options,
+                                const ProgressFn& progress, PipelineReport* report,
+                                Atlas* atlas_out, std::optional<RayScene>* scene_out) {
+  if (photos.size() != cameras.size()) return Status::error("one photo per camera is needed");
+  if (!options.masks.empty() && options.masks.size() != cameras.size())
+    return Status::error("one mask (or none) per camera is needed");
+  auto stage = [&](const Atlas& atlas, const RayScene& scene, PipelineReport* rep) -> Result<AssetData> {
+    auto split = split_photos(photos, options.bake.split, &rep->stats.split_seconds);
+    if (!split) return split.status();
+    for (size_t i = 0; i < options.masks.size(); ++i) {
+      if (options.masks[i].empty()) continue;
+      const float feather = options.bake.mask_feather * float(std::min(cameras[i].width, cameras[i].height));
+      Status s = apply_mask(options.masks[i], feather, &(*split)[i]);
+      if (!s) return Status::error("camera '" + cameras[i].name + "': " + s.message());
+    }
+    rep->exposure_gains.assign(cameras.size(), glm::vec3(1.f));
+    if (options.equalize_exposure) {
+      const auto t1 = Clock::now();
+      auto exposure = estimate_exposure(atlas, scene, cameras, *split, options.bake);
+      if (!exposure) return exposure.status();
+      apply_exposure(exposure->gains, &*split);
+      rep->exposure_gains = exposure->gains;
+      rep->exposure_texels = exposure->texels_used;
+      rep->exposure_seconds = since(t1);
+    }
+    const double split_seconds = rep->stats.split_seconds;
+    auto asset = bake_asset(atlas, scene, cameras, *split, options.bake, progress, &rep->stats);
+    rep->stats.split_seconds = split_seconds;
+    return asset;
+  };
+  return run_pipeline(proxy, cameras, options, !options.masks.empty(), stage, report, atlas_out, scene_out);
+}
+
+Result<AssetData> bake_pipeline_files(const Mesh& proxy, const std::vector<Camera>& cameras,
+                                      const PhotoFileOptions& files, const PipelineOptions& options,
+                                      const ProgressFn& progress, PipelineReport* report,
+                                      Atlas* atlas_out, std::optional<RayScene>* scene_out) {
+  if (files.cache_mb == 0) return Status::error("the photo cache needs at least 1 MB");
+  MACHTEX_RETURN_IF_ERROR(validate(options.bake.split));
+  // Every photo's header and mask file before anything else (load_photos' and load_masks' errors).
+  PhotoCache cache(files.cache_mb);
+  std::vector<bool> has_alpha(cameras.size(), false);
+  for (const Camera& c : cameras)
+    if (c.image.empty()) return Status::error("camera '" + c.name + "' names no image");
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    const Camera& c = cameras[i];
+    auto info = cache.info(c.image);
+    if (!info) return Status::error(info.message() + " (camera '" + c.name + "')");
+    if (info->width != c.width || info->height != c.height)
+      return Status::error(c.image + ": image is " + std::to_string(info->width) + "x" + std::to_string(info->height) +
+                           " but camera '" + c.name + "' says " + std::to_string(c.width) + "x" +
+                           std::to_string(c.height));
+    has_alpha[i] = files.alpha_masks && info->has_alpha;
+    cache.release(c.image);
+  }
+  const bool folder = !files.mask_folder.empty();
+  if (folder) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(files.mask_folder, ec))
+      return Status::error(files.mask_folder + ": no such mask folder");
+    for (const Camera& c : cameras) {
+      const std::string path = mask_path_for(c, files.mask_folder);
+      if (!std::filesystem::exists(path, ec))
+        return Status::error(path + ": no such file (mask of camera '" + c.name + "')");
+    }
+  }
+  const size_t alpha_masks = size_t(std::count(has_alpha.begin(), has_alpha.end(), true));
+  const bool masked = folder || alpha_masks > 0;
+
+  // One photo: read in bands through the cache, split, masked (alpha and folder masks combined).
+  std::vector<uint8_t> alpha;
+  auto read_split = [&](size_t i, SplitPhoto* photo) -> Status {
+    const Camera& c = cameras[i];
+    const size_t w = size_t(c.width), h = size_t(c.height);
+    photo->width = c.width;
+    photo->height = c.height;
+    photo->tn_tm.resize(w * h * 6);
+    if (has_alpha[i]) alpha.resize(w * h);
+    Status s = frequency_split_rows(
+        c.width, c.height,
+        [&](int y0, int y1, float* rgb) {
+          Status r = cache.read_rows(c.image, y0, y1, rgb, has_alpha[i] ? alpha.data() + size_t(y0) * w : nullptr);
+          return r ? r : Status::error(r.message() + " (camera '" + c.name + "')");
+        },
+        options.bake.split, photo->tn_tm.data(), files.band_rows);
+    cache.release(c.image);
+    if (!s) return s;
+    photo->mask_weight.clear();
+    std::vector<std::vector<uint8_t>> mask(1);
+    if (has_alpha[i]) mask[0] = alpha;
+    if (folder) {
+      auto from_folder = load_masks({c}, files.mask_folder);
+      if (!from_folder) return from_folder.status();
+      mask = intersect_masks(std::move(mask), *from_folder);
+    }
+    if (mask[0].empty()) return Status::ok();
+    const float feather = options.bake.mask_feather * float(std::min(c.width, c.height));
+    Status m = apply_mask(mask[0], feather, photo);
+    return m ? m : Status::error("camera '" + c.name + "': " + m.message());
+  };
+
+  // With two passes, the first pass's photos are kept for the second while they fit the budget.
+  const bool two_passes = options.equalize_exposure && cameras.size() >= 2;
+  std::vector<SplitPhoto> kept(cameras.size());
+  std::vector<int> calls(cameras.size(), 0);
+  size_t kept_bytes = 0;
+  auto split_bytes = [](const SplitPhoto& p) {
+    return (p.tn_tm.size() + p.mask_weight.size()) * sizeof(float);
+  };
+  auto photo_source = [&](size_t i, SplitPhoto* photo) -> Status {
+    if (calls[i]++ > 0 && !kept[i].tn_tm.empty()) {
+      photo->width = kept[i].width;
+      photo->height = kept[i].height;
+      photo->tn_tm = kept[i].tn_tm;
+      photo->mask_weight = kept[i].mask_weight;
+      kept_bytes -= split_bytes(kept[i]);
+      kept[i] = SplitPhoto{};
+      return Status::ok();
+    }
+    Status done = read_split(i, photo);
+    if (done && two_passes && calls[i] == 1 && kept_bytes + split_bytes(*photo) <= (files.keep_split_mb << 20)) {
+      kept[i] = *photo;
+      kept_bytes += split_bytes(*photo);
+    }
+    return done;
+  };
+
+  auto stage = [&](const Atlas& atlas, const RayScene& scene, PipelineReport* rep) -> Result<AssetData> {
+    StreamedBakeReport streamed;
+    auto asset = bake_asset_streamed(atlas, scene, cameras, photo_source, options.bake, options.equalize_exposure,
+                                     progress, &rep->stats, &streamed);
+    if (!asset) return asset.status();
+    rep->exposure_gains = streamed.exposure.gains;
+    rep->exposure_texels = streamed.exposure.texels_used;
+    rep->exposure_seconds = streamed.exposure_seconds;
+    rep->alpha_masks = alpha_masks;
+    return asset;
+  };
+  return run_pipeline(proxy, cameras, options, masked, stage, report, atlas_out, scene_out);
 }
 
 }  // namespace machtex

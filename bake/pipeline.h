@@ -3,6 +3,8 @@
 // (derived from the photos unless given), atlas, frequency split, visibility and sampling.
 // Shared by `machtex bake` and `machtex demo`.
 
+#include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +29,16 @@ struct PipelineOptions {
   // background); empty = no masks, an empty entry = that photo has none.
   std::vector<std::vector<uint8_t>> masks;
   bool equalize_exposure = true;  // estimate per-photo gains and divide them out (baker.h)
+  // Free disk space, checked once the atlas is built and before any photo is split: the bake
+  // fails up front ("needs about X GB in DIR, only Y GB free") when the asset's estimated size
+  // (estimate_asset_bytes, an upper bound) plus keep_free_bytes exceeds the space available in
+  // `folder` (where the asset will be written). Empty folder = no check.
+  struct DiskCheck {
+    std::string folder;
+    uint64_t keep_free_bytes = 0;
+    // Bytes available in a folder's file system; empty = std::filesystem::space's `available`.
+    std::function<Result<uint64_t>(const std::string& folder)> free_space;
+  } disk;
 };
 
 struct PipelineReport {
@@ -39,7 +51,10 @@ struct PipelineReport {
   BakeStats stats;
   std::vector<glm::vec3> exposure_gains;  // per camera (all 1 when not equalised)
   size_t exposure_texels = 0;             // texels the gains were estimated from
-  double exposure_seconds = 0;
+  double exposure_seconds = 0;            // (files: the first pass, reading and splitting included)
+  uint64_t estimated_asset_bytes = 0;     // the disk check's estimate (0 without a check)
+  uint64_t free_bytes = 0;                // what it found free
+  size_t alpha_masks = 0;                 // photos masked by their alpha channel (files)
   uint32_t charts = 0;
   size_t seam_edges = 0, seam_ghosts = 0;
   double scene_seconds = 0, texel_size_seconds = 0, atlas_seconds = 0, seam_seconds = 0, total_seconds = 0;
@@ -52,5 +67,29 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
                                 const ProgressFn& progress, PipelineReport* report,
                                 Atlas* atlas_out = nullptr,
                                 std::optional<RayScene>* scene_out = nullptr);
+
+// The same bake with the photos read from the cameras' image files as they are needed, for photo
+// sets too large to hold in memory (any size works; a 24 MP photo is 288 MB decoded and 576 MB
+// split): each photo is read through OpenImageIO's ImageCache (photo_cache.h), split in bands
+// (frequency_split_rows), masked and sampled camera-major (bake_asset_streamed); read twice when
+// exposure is equalised, unless kept (keep_split_mb). Gives the AssetData that load_photos +
+// load_masks + bake_pipeline give (alpha and folder masks combined as intersect_masks does),
+// byte for byte. Every photo's header (it exists, decodes, has its camera's size) and mask file
+// is checked before the bake starts. Memory: one split photo plus the samples (baker.h), the
+// cache's strips and the kept split photos.
+struct PhotoFileOptions {
+  size_t cache_mb = 256;    // MiB of decoded strips the ImageCache keeps (OIIO's max_memory_MB)
+  size_t keep_split_mb = 512;  // MiB of split photos kept from the exposure pass for the sampling
+                               // pass, in camera order while they fit (each saves a second read
+                               // and split); 0 = none
+  bool alpha_masks = true;  // a photo's alpha channel masks it (load_photos' alpha_masks)
+  std::string mask_folder;  // per-photo masks (load_masks' file naming); empty = none
+  int band_rows = 512;      // output rows per band of the frequency split
+};
+Result<AssetData> bake_pipeline_files(const Mesh& proxy, const std::vector<Camera>& cameras,
+                                      const PhotoFileOptions& files, const PipelineOptions& options,
+                                      const ProgressFn& progress, PipelineReport* report,
+                                      Atlas* atlas_out = nullptr,
+                                      std::optional<RayScene>* scene_out = nullptr);
 
 }  // namespace machtex

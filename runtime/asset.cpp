@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -375,11 +376,33 @@ Status validate_asset_data(const AssetData& d) {
                          {d.gutter.data(), d.gutter.size()});
 }
 
-Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
+namespace {
+
+// A file image's layout: header, chunk table and the pieces that go at the table's offsets (some
+// point into the layout's own records, so it is filled in place and never moved).
+struct AssetLayout {
+  struct Piece {
+    const char* tag;
+    const void* data;
+    size_t bytes;
+    size_t count;
+  };
+  StringTable strings;
+  std::vector<CameraRecord> cams;
+  std::vector<OptionRecord> opts;
+  InfoRecord info;
+  std::vector<Piece> pieces;
+  std::vector<ChunkEntry> table;
+  FileHeader header;
+  size_t file_bytes = 0;
+};
+
+Status layout_asset(const AssetData& d, AssetLayout* layout) {
   MACHTEX_RETURN_IF_ERROR(validate_asset_data(d));
 
-  StringTable strings;
-  std::vector<CameraRecord> cams(d.cameras.size());
+  StringTable& strings = layout->strings;
+  std::vector<CameraRecord>& cams = layout->cams;
+  cams.resize(d.cameras.size());
   for (size_t i = 0; i < d.cameras.size(); ++i) {
     const Camera& c = d.cameras[i];
     CameraRecord& r = cams[i];
@@ -397,13 +420,14 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
     const double dist[8] = {q.k1, q.k2, q.p1, q.p2, q.k3, q.k4, q.k5, q.k6};
     std::memcpy(r.dist, dist, sizeof(dist));
   }
-  std::vector<OptionRecord> opts(d.bake_options.size());
+  std::vector<OptionRecord>& opts = layout->opts;
+  opts.resize(d.bake_options.size());
   for (size_t i = 0; i < d.bake_options.size(); ++i) {
     std::tie(opts[i].key_offset, opts[i].key_bytes) = strings.add(d.bake_options[i].first);
     std::tie(opts[i].value_offset, opts[i].value_bytes) = strings.add(d.bake_options[i].second);
   }
 
-  InfoRecord info;
+  InfoRecord& info = layout->info;
   std::memset(&info, 0, sizeof(info));
   info.atlas_width = d.atlas_width;
   info.atlas_height = d.atlas_height;
@@ -418,15 +442,10 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
   info.pages = d.pages;
   info.seam_radius = d.seam_radius;
 
-  struct Piece {
-    const char* tag;
-    const void* data;
-    size_t bytes;
-    size_t count;
-  };
   const void* samples = d.encoding == SampleEncoding::srgb8 ? static_cast<const void*>(d.samples8.data())
                                                            : static_cast<const void*>(d.samples_half.data());
-  const std::vector<Piece> pieces = {
+  std::vector<AssetLayout::Piece>& all = layout->pieces;
+  all = {
       {"INFO", &info, sizeof(info), 1},
       {"STRS", strings.bytes.data(), strings.bytes.size(), strings.bytes.size()},
       {"CAMS", cams.data(), cams.size() * sizeof(CameraRecord), cams.size()},
@@ -438,7 +457,6 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
       {"TOFF", d.sample_offsets.data(), d.sample_offsets.size() * sizeof(uint64_t), d.sample_offsets.size()},
       {"SMPL", samples, d.sample_count() * sample_bytes_for(d.encoding), d.sample_count()},
   };
-  std::vector<Piece> all = pieces;
   if (!d.texel_charts.empty()) {
     all.push_back({"CHRT", d.texel_charts.data(), d.texel_charts.size() * sizeof(uint32_t), d.texel_charts.size()});
     all.push_back({"SEAM", d.seam_ghosts.data(), d.seam_ghosts.size() * sizeof(SeamGhost), d.seam_ghosts.size()});
@@ -446,7 +464,8 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
   if (!d.gutter.empty())
     all.push_back({"GUTR", d.gutter.data(), d.gutter.size() * sizeof(GutterRecord), d.gutter.size()});
 
-  std::vector<ChunkEntry> table(all.size());
+  std::vector<ChunkEntry>& table = layout->table;
+  table.resize(all.size());
   size_t offset = align_up(sizeof(FileHeader) + table.size() * sizeof(ChunkEntry));
   for (size_t i = 0; i < all.size(); ++i) {
     ChunkEntry& e = table[i];
@@ -457,31 +476,71 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
     e.crc = crc32(all[i].data, all[i].bytes);
     offset = align_up(offset + all[i].bytes);
   }
-  const size_t file_bytes = offset;
+  layout->file_bytes = offset;
 
-  FileHeader h;
+  FileHeader& h = layout->header;
   std::memset(&h, 0, sizeof(h));
   std::memcpy(h.magic, kMagic, 8);
   h.version = kAssetFormatVersion;
   h.header_bytes = sizeof(FileHeader);
-  h.file_bytes = file_bytes;
+  h.file_bytes = layout->file_bytes;
   h.table_offset = sizeof(FileHeader);
   h.chunk_count = uint32_t(table.size());
   h.table_crc = crc32(table.data(), table.size() * sizeof(ChunkEntry));
   h.header_crc = crc32(&h, offsetof(FileHeader, header_crc));
+  return Status::ok();
+}
 
-  std::vector<uint8_t> out(file_bytes, 0);
-  std::memcpy(out.data(), &h, sizeof(h));
-  std::memcpy(out.data() + sizeof(h), table.data(), table.size() * sizeof(ChunkEntry));
-  for (size_t i = 0; i < all.size(); ++i)
-    if (all[i].bytes) std::memcpy(out.data() + table[i].offset, all[i].data, all[i].bytes);
+}  // namespace
+
+Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
+  AssetLayout layout;
+  MACHTEX_RETURN_IF_ERROR(layout_asset(d, &layout));
+  std::vector<uint8_t> out(layout.file_bytes, 0);
+  std::memcpy(out.data(), &layout.header, sizeof(FileHeader));
+  std::memcpy(out.data() + sizeof(FileHeader), layout.table.data(), layout.table.size() * sizeof(ChunkEntry));
+  for (size_t i = 0; i < layout.pieces.size(); ++i)
+    if (layout.pieces[i].bytes)
+      std::memcpy(out.data() + layout.table[i].offset, layout.pieces[i].data, layout.pieces[i].bytes);
   return out;
 }
 
-Status write_asset(const std::string& path, const AssetData& data) {
-  auto bytes = serialize_asset(data);
-  if (!bytes) return Status::error(path + ": " + bytes.message());
-  return write_file_atomically(path, bytes->data(), bytes->size());
+Status write_asset(const std::string& path, const AssetData& data, size_t* file_bytes) {
+  // Streamed chunk by chunk (the bytes of serialize_asset), so writing never holds a second copy
+  // of the samples.
+  AssetLayout layout;
+  Status valid = layout_asset(data, &layout);
+  if (!valid) return Status::error(path + ": " + valid.message());
+  const std::string tmp = temporary_path_for(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return Status::error(path + ": cannot create (" + std::strerror(errno) + ")");
+    size_t at = 0;
+    auto put = [&](const void* bytes, size_t n) {
+      out.write(static_cast<const char*>(bytes), std::streamsize(n));
+      at += n;
+    };
+    static const char zeros[kAlign] = {};
+    auto pad_to = [&](size_t offset) {
+      while (at < offset) put(zeros, std::min(kAlign, offset - at));
+    };
+    put(&layout.header, sizeof(FileHeader));
+    put(layout.table.data(), layout.table.size() * sizeof(ChunkEntry));
+    for (size_t i = 0; i < layout.pieces.size() && out; ++i) {
+      pad_to(layout.table[i].offset);
+      put(layout.pieces[i].data, layout.pieces[i].bytes);
+    }
+    pad_to(layout.file_bytes);
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      return Status::error(path + ": write failed (disk full?)");
+    }
+  }
+  if (file_bytes) *file_bytes = layout.file_bytes;
+  return commit_temporary(tmp, path);
 }
 
 // ---------------------------------------------------------------------------------------------

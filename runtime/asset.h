@@ -199,8 +199,10 @@ class Asset {
 // Serialises `data` (which must satisfy the rules above; violations are reported, not written)
 // into a file image.
 Result<std::vector<uint8_t>> serialize_asset(const AssetData& data);
-// Writes the asset to `path` through a temporary file renamed into place.
-Status write_asset(const std::string& path, const AssetData& data);
+// Writes the asset to `path` through a temporary file renamed into place: the bytes of
+// serialize_asset, streamed chunk by chunk (no second copy in memory). `file_bytes`, when given,
+// receives the file's size.
+Status write_asset(const std::string& path, const AssetData& data, size_t* file_bytes = nullptr);
 
 // Checks the AssetData invariants the reader enforces (sizes, sorting, indices, finiteness).
 Status validate_asset_data(const AssetData& data);

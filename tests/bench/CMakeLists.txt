@@ -14,3 +14,11 @@ foreach(_bench atlas_bench volume_bench)
     target_include_directories(${_bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   endif()
 endforeach()
+
+# The large-photo-set benchmark runs `machtex bake` in child processes and writes JPEG photos.
+if(TARGET scale_bench)
+  target_link_libraries(scale_bench PRIVATE PkgConfig::OIIO)
+  target_compile_definitions(scale_bench PRIVATE MACHTEX_TOOL="$<TARGET_FILE:machtex>"
+                                                 MACHTEX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(scale_bench machtex)
+endif()

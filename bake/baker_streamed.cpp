@@ -1,0 +1,324 @@
+// The streamed bake (baker.h, bake_asset_streamed): camera-major over the whole atlas, one photo
+// alive at a time, for photo sets too large to hold split. The same building blocks as the
+// in-memory bake (detail/sampling.h) in the same blocks and packets, so the output is the same
+// bit for bit; only the order of the work differs.
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+
+#include "bake/baker.h"
+#include "bake/detail/sampling.h"
+
+namespace machtex {
+
+using namespace detail;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+constexpr size_t kGroupBlocks = 256;  // blocks baked in parallel before their samples are appended
+constexpr size_t kWordsPerBlock = kBlockTexels / 64;
+static_assert(kBlockTexels % 64 == 0, "visibility bits of a block fill whole words");
+
+inline bool bit(const std::vector<uint64_t>& bits, size_t k) { return (bits[k >> 6] >> (k & 63)) & 1u; }
+
+// One camera's samples over the atlas: a bit per texel (1 = a sample), the samples in texel order.
+template <class S>
+struct CameraSamples {
+  std::vector<uint64_t> seen;
+  std::vector<S> samples;
+};
+
+// Camera c over texels [begin, end): bake_block's loop for one camera (the same candidates, the
+// same 16-ray packets, flushed at the block's end), appending the samples in texel order and
+// setting their bits. Returns the rays cast.
+template <class S>
+size_t sample_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
+                    const SplitPhoto& photo, size_t begin, size_t end, float offset, uint64_t* seen,
+                    std::vector<S>* out) {
+  size_t rays = 0;
+  int valid[16];
+  glm::vec3 org[16], dir[16];
+  float tfar[16];
+  bool occluded[16];
+  size_t texel_of[16];
+  glm::vec2 pix[16];
+  float wgt[16];
+  float v[6];
+  int lanes = 0;
+  auto flush = [&] {
+    for (int i = lanes; i < 16; ++i) valid[i] = 0;
+    scene.occluded16(valid, org, dir, offset, tfar, occluded);
+    for (int i = 0; i < lanes; ++i) {
+      if (occluded[i]) continue;
+      sample_bilinear(photo, pix[i], v);
+      S q{};
+      encode_sample(c, v, wgt[i], &q);
+      if (!slot_used(q)) continue;
+      out->push_back(q);
+      const size_t k = texel_of[i] - begin;
+      seen[k >> 6] |= uint64_t(1) << (k & 63);
+    }
+    rays += size_t(lanes);
+    lanes = 0;
+  };
+  for (size_t k = begin; k < end; ++k) {
+    const TexelSample& ts = atlas.texels[k];
+    float dist;
+    if (!masked_candidate(cam, photo, ts, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
+    valid[lanes] = 1;
+    org[lanes] = ts.position;
+    tfar[lanes] = dist - offset;
+    texel_of[lanes] = k;
+    if (++lanes == 16) flush();
+  }
+  if (lanes) flush();
+  return rays;
+}
+
+// Camera c over the whole atlas, groups of blocks in parallel, into `out`. Returns the rays.
+template <class S>
+size_t sample_camera(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
+                     const SplitPhoto& photo, float offset, size_t reserve, CameraSamples<S>* out) {
+  const size_t ntex = atlas.texels.size();
+  const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
+  out->seen.assign(nblocks * kWordsPerBlock, 0);
+  out->samples.clear();
+  out->samples.reserve(reserve);
+  struct BlockOut {
+    std::vector<S> samples;
+    size_t rays = 0;
+  };
+  std::vector<BlockOut> blocks(std::min(nblocks, kGroupBlocks));
+  size_t rays = 0;
+  for (size_t g0 = 0; g0 < nblocks; g0 += kGroupBlocks) {
+    const size_t g1 = std::min(nblocks, g0 + kGroupBlocks);
+    tbb::parallel_for(g0, g1, [&](size_t b) {
+      BlockOut& bo = blocks[b - g0];
+      bo.samples.clear();
+      const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
+      bo.rays = sample_block(atlas, scene, cam, c, photo, begin, end, offset, &out->seen[b * kWordsPerBlock], &bo.samples);
+    });
+    for (size_t b = g0; b < g1; ++b) {
+      const BlockOut& bo = blocks[b - g0];
+      out->samples.insert(out->samples.end(), bo.samples.begin(), bo.samples.end());
+      rays += bo.rays;
+    }
+  }
+  if (out->samples.capacity() > out->samples.size() + out->samples.size() / 4) out->samples.shrink_to_fit();
+  return rays;
+}
+
+// The texel-major CSR from the per-camera samples, ascending camera order within a texel (the
+// cameras' vectors are released as they are consumed). Returns the unseen texel count.
+template <class S>
+size_t scatter_samples(const Atlas& atlas, std::vector<CameraSamples<S>>& per_camera, AssetData* asset,
+                       std::vector<S>* samples) {
+  const size_t ntex = atlas.texels.size(), ncam = per_camera.size();
+  const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
+  // Per camera and block, where the block's samples start in the camera's list; per block, its
+  // first sample in the asset.
+  std::vector<uint64_t> camera_start(ncam * (nblocks + 1)), block_start(nblocks + 1, 0);
+  tbb::parallel_for(size_t(0), ncam, [&](size_t c) {
+    uint64_t acc = 0;
+    for (size_t b = 0; b < nblocks; ++b) {
+      camera_start[c * (nblocks + 1) + b] = acc;
+      for (size_t w = 0; w < kWordsPerBlock; ++w) acc += uint64_t(__builtin_popcountll(per_camera[c].seen[b * kWordsPerBlock + w]));
+    }
+    camera_start[c * (nblocks + 1) + nblocks] = acc;
+  });
+  for (size_t b = 0; b < nblocks; ++b) {
+    uint64_t in_block = 0;
+    for (size_t c = 0; c < ncam; ++c) in_block += camera_start[c * (nblocks + 1) + b + 1] - camera_start[c * (nblocks + 1) + b];
+    block_start[b + 1] = block_start[b] + in_block;
+  }
+  samples->resize(block_start[nblocks]);
+  asset->texels.resize(ntex);
+  asset->sample_offsets.resize(ntex + 1);
+  std::atomic<size_t> unseen{0};
+  tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+    std::vector<uint64_t> cursor(ncam);
+    for (size_t c = 0; c < ncam; ++c) cursor[c] = camera_start[c * (nblocks + 1) + b];
+    uint64_t pos = block_start[b];
+    size_t local_unseen = 0;
+    const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
+    for (size_t k = begin; k < end; ++k) {
+      asset->sample_offsets[k] = pos;
+      for (size_t c = 0; c < ncam; ++c)
+        if (bit(per_camera[c].seen, k)) (*samples)[pos++] = per_camera[c].samples[cursor[c]++];
+      const uint32_t count = uint32_t(pos - asset->sample_offsets[k]);
+      asset->texels[k] = texel_record(atlas.texels[k], count);
+      local_unseen += count == 0;
+    }
+    unseen += local_unseen;
+  });
+  asset->sample_offsets[ntex] = block_start[nblocks];
+  per_camera.clear();
+  per_camera.shrink_to_fit();
+  return unseen;
+}
+
+}  // namespace
+
+Result<AssetData> bake_asset_streamed(const Atlas& atlas, const RayScene& scene, const std::vector<Camera>& cameras,
+                                      const SplitPhotoSource& photo_source, const BakeOptions& options,
+                                      bool equalize_exposure, const ProgressFn& progress, BakeStats* stats,
+                                      StreamedBakeReport* report) {
+  MACHTEX_RETURN_IF_ERROR(check_bake_inputs(atlas, cameras, options));
+  if (!photo_source) return Status::error("bake: no photo source");
+  const float offset = ray_offset_for(atlas, options);
+  std::vector<CameraF> cams;
+  cams.reserve(cameras.size());
+  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
+  const size_t ncam = cameras.size(), ntex = atlas.texels.size();
+
+  StreamedBakeReport rep;
+  SplitPhoto photo;
+  auto load = [&](size_t c) -> Status {
+    const auto t = Clock::now();
+    Status s = photo_source(c, &photo);
+    rep.photo_seconds += seconds_since(t);
+    if (!s) return s;
+    const size_t pixels = size_t(photo.width) * size_t(photo.height);
+    if (photo.width != cameras[c].width || photo.height != cameras[c].height || photo.tn_tm.size() != pixels * 6 ||
+        (!photo.mask_weight.empty() && photo.mask_weight.size() != pixels))
+      return Status::error("bake: photo of camera '" + cameras[c].name + "' has the wrong size");
+    return Status::ok();
+  };
+  auto cancelled = [&](const char* stage, size_t done) {
+    return progress && !progress(stage, float(done) / float(ncam));
+  };
+
+  // Pass 1: the exposure observations, camera by camera (estimate_exposure's, then sorted into
+  // its texel-major order).
+  rep.exposure.gains.assign(ncam, glm::vec3(1.f));
+  if (equalize_exposure) {
+    const auto t1 = Clock::now();
+    std::vector<ExposureObservation> obs;
+    if (ncam >= 2) {
+      const size_t stride = exposure_stride(ntex, 0);
+      const size_t picked = (ntex + stride - 1) / stride;
+      std::vector<std::vector<ExposureObservation>> per_chunk((picked + 1023) / 1024);
+      for (size_t c = 0; c < ncam; ++c) {
+        MACHTEX_RETURN_IF_ERROR(load(c));
+        tbb::parallel_for(size_t(0), per_chunk.size(), [&](size_t chunk) {
+          std::vector<ExposureObservation>& out = per_chunk[chunk];
+          out.clear();
+          const size_t end = std::min(picked, (chunk + 1) * 1024);
+          for (size_t j = chunk * 1024; j < end; ++j) {
+            glm::vec3 tn;
+            if (observe_exposure(atlas.texels[j * stride], cams[c], photo, scene, offset, &tn))
+              out.push_back({uint32_t(j), uint16_t(c), tn});
+          }
+        });
+        for (const auto& v : per_chunk) obs.insert(obs.end(), v.begin(), v.end());
+        if (cancelled("exposure", c + 1)) return Status::error("bake: cancelled");
+      }
+      // Texel-major, cameras ascending (keys are unique), without the texels one photo alone sees.
+      std::sort(obs.begin(), obs.end(), [](const ExposureObservation& a, const ExposureObservation& b) {
+        return a.texel != b.texel ? a.texel < b.texel : a.camera < b.camera;
+      });
+      size_t kept = 0;
+      for (size_t i = 0; i < obs.size();) {
+        size_t e = i;
+        while (e < obs.size() && obs[e].texel == obs[i].texel) ++e;
+        if (e - i >= 2)
+          for (size_t k = i; k < e; ++k) obs[kept++] = obs[k];
+        i = e;
+      }
+      obs.resize(kept);
+    }
+    rep.exposure = solve_exposure(obs, ncam);
+    rep.exposure_seconds = seconds_since(t1);
+  }
+
+  // Pass 2: sampling, camera by camera.
+  const bool srgb8 = options.encoding == SampleEncoding::srgb8;
+  std::vector<CameraSamples<Sample8>> s8(srgb8 ? ncam : 0);
+  std::vector<CameraSamples<SampleHalf>> sh(srgb8 ? 0 : ncam);
+  size_t rays = 0, reserve = 0;
+  double sampling_seconds = 0;
+  for (size_t c = 0; c < ncam; ++c) {
+    MACHTEX_RETURN_IF_ERROR(load(c));
+    if (equalize_exposure) apply_exposure(rep.exposure.gains[c], &photo);
+    const auto t2 = Clock::now();
+    if (srgb8) {
+      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, reserve, &s8[c]);
+      reserve = s8[c].samples.size() + s8[c].samples.size() / 16 + 16;
+    } else {
+      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, reserve, &sh[c]);
+      reserve = sh[c].samples.size() + sh[c].samples.size() / 16 + 16;
+    }
+    sampling_seconds += seconds_since(t2);
+    if (cancelled("sampling", c + 1)) return Status::error("bake: cancelled");
+  }
+  photo = SplitPhoto{};
+
+  const auto t3 = Clock::now();
+  AssetData asset;
+  MACHTEX_RETURN_IF_ERROR(asset_frame(atlas, cameras, options, &asset));
+  const size_t unseen = srgb8 ? scatter_samples(atlas, s8, &asset, &asset.samples8)
+                              : scatter_samples(atlas, sh, &asset, &asset.samples_half);
+  sampling_seconds += seconds_since(t3);
+  const uint64_t total = asset.sample_offsets[ntex];
+  if (total == 0)
+    return Status::error("bake: no camera sees any of the proxy (check the cameras and the proxy's position and facing)");
+  if (stats) {
+    stats->split_seconds = rep.photo_seconds;
+    stats->sampling_seconds = sampling_seconds;
+    stats->rays = rays;
+    stats->visible_samples = total;
+    stats->texels = ntex;
+    stats->unseen_texels = unseen;
+    stats->ray_offset = offset;
+  }
+  if (report) *report = std::move(rep);
+  return asset;
+}
+
+uint64_t estimate_asset_bytes(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options,
+                              size_t seam_ghosts, size_t texel_charts, size_t option_bytes) {
+  std::vector<CameraF> cams;
+  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
+  const size_t ntex = atlas.texels.size();
+  std::atomic<uint64_t> candidates{0};
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, ntex, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    uint64_t local = 0;
+    for (size_t k = r.begin(); k < r.end(); ++k)
+      for (const CameraF& cam : cams) {
+        glm::vec2 px;
+        glm::vec3 dir;
+        float w, dist;
+        local += cam.candidate(atlas.texels[k].position, atlas.texels[k].normal, &px, &w, &dir, &dist);
+      }
+    candidates += local;
+  });
+  const uint64_t sample_bytes = options.encoding == SampleEncoding::srgb8 ? sizeof(Sample8) : sizeof(SampleHalf);
+  // The file's chunks (runtime/ASSET_FORMAT.md), each 64-byte aligned; header, chunk table,
+  // info, camera records (232 bytes) and strings rounded up generously.
+  uint64_t strings = option_bytes;
+  for (const Camera& c : cameras) strings += c.name.size() + c.image.size() + 256;
+  const uint64_t chunks[] = {
+      1024 + strings,
+      uint64_t(atlas.mesh.positions.size()) * sizeof(glm::vec3),
+      uint64_t(atlas.mesh.uvs.size()) * sizeof(glm::vec2),
+      uint64_t(atlas.mesh.indices.size()) * sizeof(uint32_t),
+      uint64_t(ntex) * sizeof(TexelRecord),
+      uint64_t(ntex + 1) * sizeof(uint64_t),
+      candidates.load() * sample_bytes,
+      uint64_t(texel_charts) * sizeof(uint32_t),
+      uint64_t(seam_ghosts) * sizeof(SeamGhost),
+      uint64_t(atlas.gutter.size()) * sizeof(GutterRecord),
+  };
+  uint64_t bytes = 0;
+  for (uint64_t c : chunks) bytes += (c + 63) / 64 * 64;
+  return bytes;
+}
+
+}  // namespace machtex
