@@ -11,8 +11,8 @@
 #include <sstream>
 
 #include "bake/detail/text_lines.h"
+#include "bake/image_io.h"
 #include "runtime/file_util.h"
-#include "bake/image_read.h"
 
 namespace machtex {
 

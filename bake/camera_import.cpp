@@ -10,9 +10,9 @@
 
 #include "bake/camera_formats.h"
 #include "bake/detail/text_lines.h"
+#include "bake/image_io.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "bake/image_read.h"
 
 namespace machtex {
 

@@ -15,10 +15,10 @@
 #include <filesystem>
 #include <mutex>
 
+#include "bake/image_io.h"
 #include "geometry/obj_io.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 

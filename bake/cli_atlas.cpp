@@ -20,12 +20,12 @@
 #include "atlas/atlas_stats.h"
 #include "bake/cli.h"
 #include "bake/cli_proxy.h"
+#include "bake/image_io.h"
 #include "bake/proxy_io.h"
 #include "geometry/obj_io.h"
 #include "runtime/blend.h"
 #include "runtime/camera.h"
 #include "runtime/file_util.h"
-#include "runtime/io/image_io.h"
 #include "runtime/rasterizer.h"
 
 namespace machtex::cli {

@@ -8,10 +8,10 @@
 
 #include "bake/cli.h"
 #include "bake/crossfade.h"
+#include "bake/image_io.h"
 #include "bake/plot.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex::cli {
 

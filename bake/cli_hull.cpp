@@ -20,12 +20,11 @@
 
 #include "bake/camera_import.h"
 #include "bake/cli.h"
+#include "bake/image_io.h"
 #include "bake/silhouette.h"
 #include "geometry/obj_io.h"
 #include "geometry/visual_hull.h"
 #include "runtime/file_util.h"
-#include "bake/image_read.h"
-#include "runtime/io/image_io.h"
 #include "runtime/rasterizer.h"
 
 namespace machtex::cli {

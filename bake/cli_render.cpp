@@ -7,9 +7,9 @@
 #include "bake/camera_import.h"
 #include "bake/cli.h"
 #include "bake/cli_bake_options.h"
+#include "bake/image_io.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 #include "runtime/playback.h"
 
 namespace machtex::cli {

@@ -12,9 +12,8 @@
 
 #include "bake/cli.h"
 #include "bake/frequency_split.h"
+#include "bake/image_io.h"
 #include "runtime/file_util.h"
-#include "bake/image_read.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex::cli {
 

@@ -15,13 +15,13 @@
 
 #include "bake/capture.h"
 #include "bake/crossfade.h"
+#include "bake/image_io.h"
 #include "bake/metrics.h"
 #include "bake/pipeline.h"
 #include "bake/plot.h"
 #include "geometry/obj_io.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
 

@@ -7,12 +7,12 @@
 #include <optional>
 
 #include "bake/image_filters.h"
+#include "bake/image_io.h"
 #include "bake/texel_size.h"
-#include "runtime/check.h"
 #include "geometry/ray_scene.h"
 #include "runtime/asset.h"
+#include "runtime/check.h"
 #include "runtime/file_util.h"
-#include "runtime/io/image_io.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
 

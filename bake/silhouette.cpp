@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "bake/image_filters.h"
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 
 namespace machtex {
 

@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
+#include "bake/image_io.h"
 #include "runtime/asset.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
 

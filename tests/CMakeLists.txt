@@ -30,7 +30,7 @@ function(machtex_add_test_suite module)
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-machtex_add_test_suite(runtime machtex::runtime machtex::runtime_io machtex::bake)  # the player test reads PNGs back (bake/image_read.h)
+machtex_add_test_suite(runtime machtex::runtime machtex::runtime_io machtex::image_io)  # the player test reads PNGs back
 machtex_add_test_suite(geometry machtex::geometry TBB::tbb OpenVDB::openvdb)  # volume tests write grids directly
 machtex_add_test_suite(atlas machtex::atlas TBB::tbb)
 machtex_add_test_suite(bake machtex::bake)

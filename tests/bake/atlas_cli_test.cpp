@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "atlas/atlas.h"
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "common/mesh_generators.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"

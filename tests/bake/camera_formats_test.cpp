@@ -10,8 +10,8 @@
 #include <fstream>
 
 #include "bake/camera_formats.h"
+#include "bake/image_io.h"
 #include "common/test_util.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

@@ -8,9 +8,9 @@
 #include <fstream>
 
 #include "bake/camera_import.h"
+#include "bake/image_io.h"
 #include "common/test_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

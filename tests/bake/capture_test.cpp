@@ -10,7 +10,7 @@
 #include <filesystem>
 
 #include "bake/capture.h"
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "common/test_util.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"

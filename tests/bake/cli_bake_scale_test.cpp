@@ -7,11 +7,11 @@
 #include <filesystem>
 
 #include "bake/bake_fixture.h"
+#include "bake/image_io.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

@@ -10,13 +10,12 @@
 
 #include "bake/bake_fixture.h"
 #include "bake/camera_import.h"
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/asset.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

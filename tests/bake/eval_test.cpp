@@ -18,12 +18,11 @@
 
 #include "bake/bake_fixture.h"
 #include "bake/eval.h"
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "bake/silhouette.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

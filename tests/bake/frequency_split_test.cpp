@@ -14,7 +14,7 @@
 #include <random>
 
 #include "bake/image_filters.h"
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "bake/metrics.h"
 #include "common/test_util.h"
 #include "runtime/sample_codec.h"

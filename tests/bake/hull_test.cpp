@@ -13,11 +13,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bake/image_io.h"
 #include "bake/silhouette.h"
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

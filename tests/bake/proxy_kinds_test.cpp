@@ -10,14 +10,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "common/mesh_generators.h"
 #include "common/test_util.h"
 #include "geometry/mesh_io.h"
 #include "geometry/volume.h"
 #include "runtime/asset.h"
 #include "runtime/io/camera_json.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

@@ -9,9 +9,8 @@
 #include <fstream>
 #include <string>
 
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "common/test_util.h"
-#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

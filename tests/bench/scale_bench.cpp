@@ -41,7 +41,7 @@
 #include <vector>
 
 #include "bake/capture.h"
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "bake/photos.h"
 #include "bake/pipeline.h"
 #include "geometry/facade.h"

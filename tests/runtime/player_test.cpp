@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "bake/image_read.h"
+#include "bake/image_io.h"
 #include "common/test_util.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
