@@ -36,40 +36,11 @@ size_t bake_block(const Atlas& atlas, const RayScene& scene, const std::vector<C
   const size_t n = end - begin, ncam = cams.size();
   slots.assign(n * ncam, S{});
   size_t rays = 0;
-  int valid[16];
-  glm::vec3 org[16], dir[16];
-  float tfar[16];
-  bool occluded[16];
-  size_t slot_of[16];
-  glm::vec2 pix[16];
-  float wgt[16];
-  float v[6];
-  for (size_t c = 0; c < ncam; ++c) {
-    int lanes = 0;
-    auto flush = [&] {
-      for (int i = lanes; i < 16; ++i) valid[i] = 0;
-      scene.occluded16(valid, org, dir, offset, tfar, occluded);
-      for (int i = 0; i < lanes; ++i) {
-        if (occluded[i]) continue;
-        sample_bilinear(photos[c], pix[i], v);
-        encode_sample(uint16_t(c), v, wgt[i], &slots[slot_of[i]]);
-      }
-      rays += size_t(lanes);
-      lanes = 0;
-    };
-    const SplitPhoto& photo = photos[c];
-    for (size_t k = 0; k < n; ++k) {
-      const TexelSample& ts = atlas.texels[begin + k];
-      float dist;
-      if (!masked_candidate(cams[c], photo, ts, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
-      valid[lanes] = 1;
-      org[lanes] = ts.position;
-      tfar[lanes] = dist - offset;
-      slot_of[lanes] = k * ncam + c;
-      if (++lanes == 16) flush();
-    }
-    if (lanes) flush();
-  }
+  for (size_t c = 0; c < ncam; ++c)
+    rays += sample_camera_block(atlas, scene, cams[c], photos[c], begin, end, offset,
+                                [&](size_t texel, const float v[6], float weight) {
+                                  encode_sample(uint16_t(c), v, weight, &slots[(texel - begin) * ncam + c]);
+                                });
   counts->assign(n, 0);
   samples->reserve(rays);
   for (size_t k = 0; k < n; ++k)

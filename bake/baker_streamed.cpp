@@ -35,51 +35,22 @@ struct CameraSamples {
   std::vector<S> samples;
 };
 
-// Camera c over texels [begin, end): bake_block's loop for one camera (the same candidates, the
+// Camera c over texels [begin, end) through sample_camera_block (the same candidates, the
 // same 16-ray packets, flushed at the block's end), appending the samples in texel order and
 // setting their bits. Returns the rays cast.
 template <class S>
 size_t sample_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
                     const SplitPhoto& photo, size_t begin, size_t end, float offset, uint64_t* seen,
                     std::vector<S>* out) {
-  size_t rays = 0;
-  int valid[16];
-  glm::vec3 org[16], dir[16];
-  float tfar[16];
-  bool occluded[16];
-  size_t texel_of[16];
-  glm::vec2 pix[16];
-  float wgt[16];
-  float v[6];
-  int lanes = 0;
-  auto flush = [&] {
-    for (int i = lanes; i < 16; ++i) valid[i] = 0;
-    scene.occluded16(valid, org, dir, offset, tfar, occluded);
-    for (int i = 0; i < lanes; ++i) {
-      if (occluded[i]) continue;
-      sample_bilinear(photo, pix[i], v);
-      S q{};
-      encode_sample(c, v, wgt[i], &q);
-      if (!slot_used(q)) continue;
-      out->push_back(q);
-      const size_t k = texel_of[i] - begin;
-      seen[k >> 6] |= uint64_t(1) << (k & 63);
-    }
-    rays += size_t(lanes);
-    lanes = 0;
-  };
-  for (size_t k = begin; k < end; ++k) {
-    const TexelSample& ts = atlas.texels[k];
-    float dist;
-    if (!masked_candidate(cam, photo, ts, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
-    valid[lanes] = 1;
-    org[lanes] = ts.position;
-    tfar[lanes] = dist - offset;
-    texel_of[lanes] = k;
-    if (++lanes == 16) flush();
-  }
-  if (lanes) flush();
-  return rays;
+  return sample_camera_block(atlas, scene, cam, photo, begin, end, offset,
+                             [&](size_t texel, const float v[6], float weight) {
+                               S q{};
+                               encode_sample(c, v, weight, &q);
+                               if (!slot_used(q)) return;
+                               out->push_back(q);
+                               const size_t k = texel - begin;
+                               seen[k >> 6] |= uint64_t(1) << (k & 63);
+                             });
 }
 
 // Camera c over the whole atlas, groups of blocks in parallel, into `out`. Returns the rays.

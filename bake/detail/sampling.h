@@ -109,6 +109,48 @@ inline bool masked_candidate(const CameraF& cam, const SplitPhoto& photo, const 
   return *weight * 255.f >= 0.5f;
 }
 
+// One camera over texels [begin, end): the candidates (masked_candidate) in 16-ray occlusion
+// packets, flushed when full and at the end; for every unoccluded one, in ascending texel order,
+// emit(texel, t_n|t_m sample, weight). Both bakes walk their blocks through this, so they cast the
+// same rays and sample the same points. Returns the rays cast.
+template <class Emit>
+size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam,
+                           const SplitPhoto& photo, size_t begin, size_t end, float offset, Emit&& emit) {
+  size_t rays = 0;
+  int valid[16];
+  glm::vec3 org[16], dir[16];
+  float tfar[16];
+  bool occluded[16];
+  size_t texel_of[16];
+  glm::vec2 pix[16];
+  float wgt[16];
+  float v[6];
+  int lanes = 0;
+  auto flush = [&] {
+    for (int i = lanes; i < 16; ++i) valid[i] = 0;
+    scene.occluded16(valid, org, dir, offset, tfar, occluded);
+    for (int i = 0; i < lanes; ++i) {
+      if (occluded[i]) continue;
+      sample_bilinear(photo, pix[i], v);
+      emit(texel_of[i], v, wgt[i]);
+    }
+    rays += size_t(lanes);
+    lanes = 0;
+  };
+  for (size_t k = begin; k < end; ++k) {
+    const TexelSample& ts = atlas.texels[k];
+    float dist;
+    if (!masked_candidate(cam, photo, ts, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
+    valid[lanes] = 1;
+    org[lanes] = ts.position;
+    tfar[lanes] = dist - offset;
+    texel_of[lanes] = k;
+    if (++lanes == 16) flush();
+  }
+  if (lanes) flush();
+  return rays;
+}
+
 // Exposure observations (baker.h, estimate_exposure): the t_n of picked texel j (atlas texel
 // j * stride) in camera c, when c sees it well: unoccluded, away from the photo's border and its
 // mask, with t_n in [0.02, 0.95] in every channel.
