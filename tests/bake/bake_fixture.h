@@ -3,6 +3,7 @@
 // in front of it, and "photographs" ray-cast from the same plane (so they agree with the proxy).
 
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -28,15 +29,19 @@ inline glm::vec3 plane_pattern(float x, float z) {
   return square ? glm::vec3(0.9f, 0.2f, 0.1f) : glm::vec3(stripes, 0.6f * stripes, 0.3f);
 }
 
-// The plane seen by `cam`, 2x2 supersampled; background (no hit) is black.
-inline Image photograph_plane(const Camera& cam, float x0, float w, float h) {
+// The plane seen by `cam`, 2x2 supersampled; background (no hit) is black. `ray`, when given,
+// maps a pixel position to the world direction recorded there (a lens model, say); by default
+// the pinhole ray (cam.pixel_ray).
+inline Image photograph_plane(const Camera& cam, float x0, float w, float h,
+                              const std::function<glm::dvec3(const glm::dvec2&)>& ray = {}) {
   Image img(cam.width, cam.height, 3);
   const glm::dvec3 c = cam.center();
   for (int y = 0; y < cam.height; ++y)
     for (int x = 0; x < cam.width; ++x) {
       glm::vec3 acc(0);
       for (int s = 0; s < 4; ++s) {
-        const glm::dvec3 d = cam.pixel_ray({x + 0.25 + 0.5 * (s & 1), y + 0.25 + 0.5 * (s >> 1)});
+        const glm::dvec2 px(x + 0.25 + 0.5 * (s & 1), y + 0.25 + 0.5 * (s >> 1));
+        const glm::dvec3 d = ray ? ray(px) : cam.pixel_ray(px);
         if (!(d.y > 0)) continue;
         const double t = -c.y / d.y;
         const glm::dvec3 p = c + t * d;

@@ -207,22 +207,9 @@ struct LensCapture {
 };
 
 Image photograph_plane_through_lens(const Camera& cam) {
-  Image img(cam.width, cam.height, 3);
-  const glm::dvec3 c = cam.center();
-  for (int y = 0; y < cam.height; ++y)
-    for (int x = 0; x < cam.width; ++x) {
-      glm::vec3 acc(0);
-      for (int s = 0; s < 4; ++s) {
-        const glm::dvec2 n = undistort_normalised(cam, {x + 0.25 + 0.5 * (s & 1), y + 0.25 + 0.5 * (s >> 1)});
-        const glm::dvec3 d = glm::normalize(glm::transpose(cam.R) * glm::dvec3(n, 1.0));
-        if (!(d.y > 0)) continue;
-        const glm::dvec3 p = c + (-c.y / d.y) * d;
-        if (p.x < -1 || p.x > 3 || p.z < 0 || p.z > 3) continue;
-        acc += test::plane_pattern(float(p.x), float(p.z));
-      }
-      img.set_rgb(x, y, acc / 4.f);
-    }
-  return img;
+  return test::photograph_plane(cam, -1.f, 4.f, 3.f, [&cam](const glm::dvec2& pixel) {
+    return glm::normalize(glm::transpose(cam.R) * glm::dvec3(undistort_normalised(cam, pixel), 1.0));
+  });
 }
 
 LensCapture lens_capture(std::vector<Camera> cams, bool distort = true) {
