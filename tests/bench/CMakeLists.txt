@@ -5,13 +5,13 @@ foreach(_src IN LISTS _bench_sources)
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(${_name} ${_src})
   target_link_libraries(${_name} PRIVATE machtex::bake benchmark::benchmark)
+  target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # bench/bench_util.h, common/
 endforeach()
 
 # The atlas and volume benchmarks run on the procedural test meshes (tests/common/mesh_generators.h).
 foreach(_bench atlas_bench volume_bench)
   if(TARGET ${_bench})
     target_sources(${_bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common/mesh_generators.cpp)
-    target_include_directories(${_bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   endif()
 endforeach()
 

@@ -17,13 +17,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include <sys/resource.h>
-
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <string>
 
+#include "bench/bench_util.h"
 #include "atlas/atlas.h"
 #include "atlas/atlas_stats.h"
 #include "common/mesh_generators.h"
@@ -42,12 +41,6 @@ const Mesh& cached(const std::string& kind, int triangles) {
     it = cache.emplace(key, std::move(m)).first;
   }
   return it->second;
-}
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_maxrss) / 1024.0;  // kilobytes on Linux
 }
 
 void run_atlas(benchmark::State& state, const std::string& kind) {
@@ -85,7 +78,7 @@ void run_atlas(benchmark::State& state, const std::string& kind) {
   state.counters["density_spread"] = stats.density_spread;
   state.counters["overlapping_texels"] = double(stats.overlapping_texels);
   state.counters["flipped_triangles"] = double(stats.flipped_triangles);
-  state.counters["peak_rss_mb"] = peak_rss_mb();
+  state.counters["peak_rss_mb"] = bench::peak_rss_mb();
 }
 
 void Noisy(benchmark::State& state) { run_atlas(state, "noisy"); }

@@ -14,8 +14,6 @@
 
 #include <benchmark/benchmark.h>
 
-#include <sys/resource.h>
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -23,6 +21,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "bench/bench_util.h"
 #include "geometry/visual_hull.h"
 
 namespace machtex {
@@ -35,12 +34,6 @@ struct Ball {
   double r;
 };
 const Ball kBlob[] = {{{0.0, 0.0, 0.0}, 0.35}, {{0.3, 0.15, 0.05}, 0.22}, {{-0.2, 0.25, -0.15}, 0.18}};
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_maxrss) / 1024.0;
-}
 
 const std::vector<SilhouetteView>& views() {
   static const std::vector<SilhouetteView> v = [] {
@@ -121,7 +114,7 @@ void Blob(benchmark::State& state) {
   state.counters["occupied_voxels"] = double(report.occupied_voxels);
   state.counters["triangles"] = double(report.triangles);
   state.counters["voxel_mm"] = report.voxel_size * 1e3;
-  state.counters["peak_rss_mb"] = peak_rss_mb();
+  state.counters["peak_rss_mb"] = bench::peak_rss_mb();
   state.counters["dense_seconds"] = dense;
   state.counters["speedup"] = report.seconds > 0 ? dense / report.seconds : 0.0;
 }

@@ -268,6 +268,19 @@ void report(benchmark::State& state, const Row& row) {
   rows().push_back(row);
 }
 
+// A bake's row: its child's peak RSS and time, the asset it wrote, the disk its photos and asset use.
+Row bake_row(const char* what, int n, const Child& c, const std::string& asset) {
+  Row row;
+  row.what = what;
+  row.photos = n;
+  row.peak_rss_mb = c.peak_rss_mb;
+  row.asset_mb = double(file_size(asset)) / 1e6;
+  row.disk_mb = double(data().bytes_of(n)) / 1e6 + row.asset_mb;
+  row.seconds = c.seconds;
+  row.mp_per_s = double(n) * config().width * config().height / 1e6 / c.seconds;
+  return row;
+}
+
 void BM_StreamedBake(benchmark::State& state) {
   const Data& d = data();
   if (!d.status) return state.SkipWithError(d.status.message().c_str());
@@ -285,14 +298,7 @@ void BM_StreamedBake(benchmark::State& state) {
   std::ifstream in(json);
   std::stringstream ss;
   ss << in.rdbuf();
-  Row row;
-  row.what = "machtex bake (streamed)";
-  row.photos = n;
-  row.peak_rss_mb = c.peak_rss_mb;
-  row.asset_mb = double(file_size(out)) / 1e6;
-  row.disk_mb = double(d.bytes_of(n)) / 1e6 + row.asset_mb;
-  row.seconds = c.seconds;
-  row.mp_per_s = double(n) * config().width * config().height / 1e6 / c.seconds;
+  Row row = bake_row("machtex bake (streamed)", n, c, out);
   row.split_s = json_number(ss.str(), "split_seconds");
   row.sampling_s = json_number(ss.str(), "sampling_seconds");
   // The same file as the in-memory bake's, when that ran at this count.
@@ -332,15 +338,7 @@ void BM_InMemoryBake(benchmark::State& state) {
     state.SetIterationTime(c.seconds);
   }
   if (c.exit_code != 0) return state.SkipWithError(("in-memory bake failed: " + c.log).c_str());
-  Row row;
-  row.what = "in-memory bake (baseline)";
-  row.photos = n;
-  row.peak_rss_mb = c.peak_rss_mb;
-  row.asset_mb = double(file_size(out)) / 1e6;
-  row.disk_mb = double(d.bytes_of(n)) / 1e6 + row.asset_mb;
-  row.seconds = c.seconds;
-  row.mp_per_s = double(n) * config().width * config().height / 1e6 / c.seconds;
-  report(state, row);  // its asset stays for BM_StreamedBake to compare with
+  report(state, bake_row("in-memory bake (baseline)", n, c, out));  // its asset stays for BM_StreamedBake to compare with
 }
 
 // Raw JPEG decoding of the same files to linear RGB (read_image_linear), photos in parallel.

@@ -12,21 +12,14 @@
 
 #include <benchmark/benchmark.h>
 
-#include <sys/resource.h>
-
 #include <cmath>
 #include <cstdint>
 
+#include "bench/bench_util.h"
 #include "geometry/subdiv.h"
 
 namespace machtex {
 namespace {
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_maxrss) / 1024.0;  // kilobytes on Linux
-}
 
 // A torus around z, n x m quads, its tube radius modulated by a few waves (bumps), with a
 // (n + 1) x (m + 1) UV grid: face-varying seams where the grid wraps.
@@ -79,7 +72,7 @@ void Torus(benchmark::State& state) {
   state.counters["triangles_per_second"] = rep.seconds > 0 ? double(rep.triangles) / rep.seconds : 0.0;
   state.counters["vertices"] = double(vertices);
   state.counters["estimated_mb"] = double(rep.estimated_mb);
-  state.counters["peak_rss_mb"] = peak_rss_mb();
+  state.counters["peak_rss_mb"] = bench::peak_rss_mb();
 }
 
 BENCHMARK(Torus)->Arg(1)->Arg(0)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();

@@ -13,13 +13,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 
+#include "bench/bench_util.h"
 #include "common/mesh_generators.h"
 #include "geometry/volume.h"
 
@@ -27,12 +26,6 @@ namespace machtex {
 namespace {
 
 constexpr float kExtentVoxels = 512.f;
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_maxrss) / 1024.0;  // kilobytes on Linux
-}
 
 const std::string& sphere_level_set_file() {
   static const std::string path = [] {
@@ -60,7 +53,7 @@ void MeshLevelSet512(benchmark::State& state) {
   state.counters["triangles"] = double(triangles);
   state.counters["active_voxels"] = double(rep.active_voxels);
   state.counters["extent_voxels"] = 2.0 / rep.voxel_size;
-  state.counters["peak_rss_mb"] = peak_rss_mb();
+  state.counters["peak_rss_mb"] = bench::peak_rss_mb();
 }
 BENCHMARK(MeshLevelSet512)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(3);
 
@@ -83,7 +76,7 @@ void Remesh200k(benchmark::State& state) {
   state.counters["triangles"] = double(rep.triangles);
   state.counters["active_voxels"] = double(rep.active_voxels);
   state.counters["voxel_size_mm"] = 1000.0 * o.voxel_size;
-  state.counters["peak_rss_mb"] = peak_rss_mb();
+  state.counters["peak_rss_mb"] = bench::peak_rss_mb();
 }
 BENCHMARK(Remesh200k)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
