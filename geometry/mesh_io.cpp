@@ -28,6 +28,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "geometry/detail/hashing.h"
 #include "geometry/obj_io.h"
 #include "runtime/file_util.h"
 
@@ -457,13 +458,6 @@ Result<OffHeader> parse_off_header(const std::vector<uint8_t>& bytes, const std:
 // ------------------------------------------------------------------------------------------
 // From the importer's record to the plain Mesh.
 
-struct Vec3Hash {
-  size_t operator()(const glm::vec3& p) const {
-    uint32_t b[3];
-    std::memcpy(b, &p, sizeof b);
-    return size_t(b[0]) * 73856093u ^ size_t(b[1]) * 19349663u ^ size_t(b[2]) * 83492791u;
-  }
-};
 
 Result<Mesh> to_mesh(const MeshImporter& im, bool vertex_uvs, bool vertex_normals, const std::string& path,
                      MeshReadReport* rep) {
@@ -569,16 +563,11 @@ Result<Mesh> to_mesh(const MeshImporter& im, bool vertex_uvs, bool vertex_normal
 // Counts, on positions welded by exact equality, triangles that repeat an earlier triangle's vertex
 // set and edges shared by more than two triangles.
 void count_topology(const Mesh& mesh, MeshReadReport* rep) {
-  std::unordered_map<glm::vec3, uint32_t, Vec3Hash> weld;
+  std::unordered_map<glm::vec3, uint32_t, detail::Vec3BitsHash> weld;
   std::vector<uint32_t> id(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v)
     id[v] = weld.emplace(mesh.positions[v], uint32_t(weld.size())).first->second;
-  struct TriHash {
-    size_t operator()(const std::array<uint32_t, 3>& t) const {
-      return size_t(t[0]) * 73856093u ^ size_t(t[1]) * 19349663u ^ size_t(t[2]) * 83492791u;
-    }
-  };
-  std::unordered_set<std::array<uint32_t, 3>, TriHash> seen;
+  std::unordered_set<std::array<uint32_t, 3>, detail::Index3Hash> seen;
   std::unordered_map<uint64_t, uint32_t> edge_faces;
   for (size_t t = 0; t < mesh.triangle_count(); ++t) {
     std::array<uint32_t, 3> k{id[mesh.indices[3 * t]], id[mesh.indices[3 * t + 1]], id[mesh.indices[3 * t + 2]]};

@@ -30,6 +30,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "geometry/detail/hashing.h"
 #include "runtime/file_util.h"
 
 namespace machtex {
@@ -137,18 +138,6 @@ Result<Mesh> mesh_chosen_grid(const GridT& grid, const std::string& path, const 
 // ------------------------------------------------------------------------------------------
 // Mesh -> level set.
 
-struct Vec3Hash {
-  size_t operator()(const glm::vec3& p) const {
-    uint32_t b[3];
-    std::memcpy(b, &p, sizeof b);
-    return size_t(b[0]) * 73856093u ^ size_t(b[1]) * 19349663u ^ size_t(b[2]) * 83492791u;
-  }
-};
-struct TriHash {
-  size_t operator()(const std::array<uint32_t, 3>& t) const {
-    return size_t(t[0]) * 73856093u ^ size_t(t[1]) * 19349663u ^ size_t(t[2]) * 83492791u;
-  }
-};
 
 // The usable triangles of a mesh: finite, with area, welded by exact position, each vertex set
 // once (a duplicate adds nothing to a distance field and would make a closed mesh look open).
@@ -161,10 +150,10 @@ struct CleanTriangles {
 
 CleanTriangles clean_triangles(const Mesh& mesh) {
   CleanTriangles c;
-  std::unordered_map<glm::vec3, uint32_t, Vec3Hash> weld;
+  std::unordered_map<glm::vec3, uint32_t, detail::Vec3BitsHash> weld;
   std::vector<uint32_t> id(mesh.positions.size(), UINT32_MAX);
   auto finite = [](const glm::vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); };
-  std::unordered_set<std::array<uint32_t, 3>, TriHash> seen;
+  std::unordered_set<std::array<uint32_t, 3>, detail::Index3Hash> seen;
   std::unordered_map<uint64_t, uint32_t> edges;
   for (size_t t = 0; t < mesh.triangle_count(); ++t) {
     std::array<uint32_t, 3> v{};
