@@ -15,6 +15,7 @@
 
 #include "bake/capture.h"
 #include "bake/crossfade.h"
+#include "bake/image_filters.h"
 #include "bake/image_io.h"
 #include "bake/metrics.h"
 #include "bake/pipeline.h"
@@ -43,19 +44,30 @@ inline float texel_luma_srgb(const float* rgb) {
 
 // A configuration played along the path.
 struct Run {
-  std::string key;         // "nearest", "linear", "fdi", "fdi@0.1", ...
-  BlendOptions blend;
+  std::string key;         // "nearest", "linear", "fdi", "fdi@0.1", "fdi+smooth", ...
+  PlaybackOptions options;
   std::unique_ptr<Playback> playback;
   PoppingMeter popping;
-  std::vector<double> mach, spurious, missing, f1, fidelity, psnr_v, ssim_v;
+  std::vector<double> mach, spurious, missing, f1, fidelity, psnr_v, ssim_v, transition_spurious;
 };
+
+// The modes of the main table, in order; strategies are played with the playback object's
+// temporal coherence (their "/stateless" runs without it).
+const char* const kPathModes[] = {"nearest", "linear", "fdi", "fdi-paper", "fdi+smooth", "fdi+cut"};
+const char* const kStrategyModes[] = {"fdi+smooth", "fdi+cut"};
 
 json run_json(const Run& r) {
   const Popping p = r.popping.result();
-  return json{{"mode", to_string(r.blend.mode)},
-              {"weights", to_string(r.blend.weighting)},
-              {"k", r.blend.k},
-              {"fdi_width", r.blend.fdi_width},
+  const BlendOptions& blend = r.options.blend;
+  const bool strategy = r.options.seams.strategy != SeamStrategy::none;
+  return json{{"mode", mode_name(r.options)},
+              {"weights", to_string(blend.weighting)},
+              {"k", blend.k},
+              {"fdi_width", blend.fdi_width},
+              {"seams", to_string(r.options.seams.strategy)},
+              {"t_n_cameras", strategy ? r.options.seams.t_n_cameras : blend.k},
+              {"temporal", strategy && r.options.temporal.enabled},
+              {"transition_spurious_mean", mean(r.transition_spurious)},
               {"mach_bands_mean", mean(r.mach)},
               {"spurious_mach_bands_mean", mean(r.spurious)},
               {"missing_mach_bands_mean", mean(r.missing)},
@@ -66,6 +78,7 @@ json run_json(const Run& r) {
               {"popping", p.percentile_95},
               {"popping_mean", p.mean},
               {"per_frame", {{"mach_bands", r.mach}, {"spurious", r.spurious}, {"mach_f1", r.f1},
+                             {"transition_spurious", r.transition_spurious},
                              {"psnr", r.psnr_v}, {"ssim", r.ssim_v}, {"popping", p.fractions}}}};
 }
 
@@ -78,6 +91,48 @@ Image difference_image(const Image& a, const Image& b, const std::vector<uint8_t
                                                           linear_to_srgb(std::clamp(b.pixels[i * 3 + c], 0.f, 1.f))));
   }
   return d;
+}
+
+// Pixels within `radius` px of a t_m transition line: a line texel is a seen texel whose t_m
+// camera differs from that of a seen 4-neighbour in the atlas (the façade's proxy is one chart;
+// across chart borders atlas neighbours are not surface neighbours, and none is counted). The
+// lines are drawn through the rasteriser into the frame, so the region follows the render.
+struct TransitionScratch {
+  ViewTexture lines;
+  Frame frame;
+};
+std::vector<uint8_t> transition_region(const MeshView& mesh, const ViewTexture& tex, const Camera& camera, int radius,
+                                       TransitionScratch* scratch) {
+  ViewTexture& lines = scratch->lines;
+  lines.width = tex.width;
+  lines.height = tex.height;
+  lines.state = tex.state;
+  lines.t_m_camera = tex.t_m_camera;
+  lines.rgb.assign(tex.rgb.size(), 0.f);
+  const int w = tex.width, h = tex.height;
+  parallel_for(size_t(h), 16, [&](size_t yb, size_t ye) {
+    for (int y = int(yb); y < int(ye); ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t i = size_t(y) * w + x;
+        if (tex.state[i] != ViewTexture::kSeen) continue;
+        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+        for (int k = 0; k < 4; ++k) {
+          if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
+          const size_t j = size_t(ny[k]) * w + nx[k];
+          if (tex.state[j] == ViewTexture::kSeen && tex.t_m_camera[j] != tex.t_m_camera[i]) {
+            lines.rgb[3 * i] = 1.f;
+            break;
+          }
+        }
+      }
+  });
+  RenderOptions ro;
+  ro.unseen_colour = glm::vec3(0.f);
+  render_view(mesh, lines, camera, ro, &scratch->frame);
+  const Frame& f = scratch->frame;
+  std::vector<uint8_t> on_line(size_t(f.width) * f.height, 0);
+  for (size_t i = 0; i < on_line.size(); ++i) on_line[i] = f.coverage[i] && f.color.pixels[3 * i] > 0.f;
+  return dilate(on_line, f.width, f.height, radius);
 }
 
 Image texture_image(const ViewTexture& t) {
@@ -216,16 +271,17 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
 
   // 4. The path, in every configuration.
   std::vector<Run> runs;
-  auto add_run = [&](const std::string& key, BlendMode mode, Weighting w, float width) {
+  auto add_run = [&](const std::string& key, BlendMode mode, Weighting w, float width,
+                     SeamStrategy strategy = SeamStrategy::none, bool temporal = true) {
     Run r;
     r.key = key;
-    r.blend.mode = mode;
-    r.blend.weighting = w;
-    r.blend.k = o.k;
-    r.blend.fdi_width = width;
-    PlaybackOptions po;
-    po.blend = r.blend;
-    r.playback = std::make_unique<Playback>(asset, po);
+    r.options.blend.mode = mode;
+    r.options.blend.weighting = w;
+    r.options.blend.k = o.k;
+    r.options.blend.fdi_width = width;
+    r.options.seams.strategy = strategy;
+    r.options.temporal.enabled = temporal;
+    r.playback = std::make_unique<Playback>(asset, r.options);
     runs.push_back(std::move(r));
   };
   for (Weighting w : {Weighting::ulr, Weighting::angular}) {
@@ -233,6 +289,14 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
     add_run("nearest" + suffix, BlendMode::nearest, w, o.fdi_width);
     add_run("linear" + suffix, BlendMode::linear, w, o.fdi_width);
     add_run("fdi" + suffix, BlendMode::fdi, w, o.fdi_width);
+    if (w == Weighting::ulr) {
+      add_run("fdi-paper", BlendMode::fdi_paper, w, o.fdi_width);
+      for (SeamStrategy strategy : {SeamStrategy::smooth, SeamStrategy::cut}) {
+        const std::string name = mode_name(BlendMode::fdi, strategy);
+        add_run(name, BlendMode::fdi, w, o.fdi_width, strategy, true);
+        add_run(name + "/stateless", BlendMode::fdi, w, o.fdi_width, strategy, false);
+      }
+    }
     for (float width : o.width_sweep)
       if (width != o.fdi_width) add_run("fdi@" + fmt("%g", width) + suffix, BlendMode::fdi, w, width);
   }
@@ -241,6 +305,8 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   std::vector<float> texel_luma;
   std::vector<uint8_t> texel_seen;
   const std::vector<size_t> image_frames = {0, frames / 2, frames ? frames - 1 : 0};
+  constexpr int kTransitionRadius = 4;  // px around a t_m transition line
+  TransitionScratch transition_scratch;
   t0 = Clock::now();
   for (size_t f = 0; f < frames; ++f) {
     const Camera& cam = cap->path_cameras[f];
@@ -260,6 +326,11 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
       r.psnr_v.push_back(std::min(99.0, m.psnr));
       r.ssim_v.push_back(m.ssim);
       const ViewTexture& tex = r.playback->texture();
+      if (r.options.blend.weighting == Weighting::ulr && r.key.find('@') == std::string::npos) {
+        const std::vector<uint8_t> region =
+            transition_region(mesh_view(asset), tex, cam, kTransitionRadius, &transition_scratch);
+        r.transition_spurious.push_back(double(spurious_mach_bands_in(m.render, prepared->bands, region, mo)));
+      }
       const size_t nt = size_t(tex.width) * tex.height;
       texel_luma.resize(nt);
       texel_seen.resize(nt);
@@ -270,7 +341,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
         }
       });
       r.popping.add_view(texel_luma, texel_seen);
-      const bool main_mode = r.key == "nearest" || r.key == "linear" || r.key == "fdi";
+      const bool main_mode = std::find(std::begin(kPathModes), std::end(kPathModes), r.key) != std::end(kPathModes);
       if (o.write_images && main_mode && std::find(image_frames.begin(), image_frames.end(), f) != image_frames.end()) {
         const std::string base = join_path(dir, "images/" + cam.name + "_" + r.key);
         MACHTEX_RETURN_IF_ERROR(write_image_linear(base + ".png", fr.color));
@@ -290,13 +361,13 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
       if (r.key == key) return r;
     return runs.front();
   };
-  json modes, modes_angular;
-  for (const char* m : {"nearest", "linear", "fdi"}) {
-    modes[m] = run_json(find_run(m));
-    modes_angular[m] = run_json(find_run(std::string(m) + "/angular"));
-  }
+  json modes, modes_angular, stateless;
+  for (const char* m : kPathModes) modes[m] = run_json(find_run(m));
+  for (const char* m : {"nearest", "linear", "fdi"}) modes_angular[m] = run_json(find_run(std::string(m) + "/angular"));
+  for (const char* m : kStrategyModes) stateless[m] = run_json(find_run(std::string(m) + "/stateless"));
   report["path"] = {{"frames", frames}, {"weights", "ulr"}, {"k", o.k}, {"fdi_width", o.fdi_width},
-                    {"modes", modes}, {"seconds", path_seconds}};
+                    {"transition_radius_px", kTransitionRadius},
+                    {"modes", modes}, {"strategies_without_temporal", stateless}, {"seconds", path_seconds}};
   report["path_angular"] = {{"frames", frames}, {"weights", "angular"}, {"k", o.k}, {"fdi_width", o.fdi_width},
                             {"modes", modes_angular}};
   json sweep;
@@ -355,14 +426,25 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
 
   // 5. Runtime throughput: the blend alone, default configuration, along the path.
   {
-    PlaybackOptions po;
-    po.blend = find_run("fdi").blend;
-    Playback pb(asset, po);
-    pb.blend(cap->path_cameras.front());  // warm up buffers
     const size_t views = std::max<size_t>(frames, 24);
-    t0 = Clock::now();
-    for (size_t i = 0; i < views; ++i) pb.blend(cap->path_cameras[i % frames]);
-    const double blend_s = since(t0) / double(views);
+    // Seconds per blend along the path (a fresh playback object, buffers warmed up).
+    auto time_blend = [&](const PlaybackOptions& po) {
+      Playback pb(asset, po);
+      pb.blend(cap->path_cameras.front());
+      const auto start = Clock::now();
+      for (size_t i = 0; i < views; ++i) pb.blend(cap->path_cameras[i % frames]);
+      return since(start) / double(views);
+    };
+    const double blend_s = time_blend(find_run("fdi").options);
+    json strategy_cost;
+    for (const char* m : kStrategyModes) {
+      const double s_blend = time_blend(find_run(m).options);
+      strategy_cost[m] = {{"blend_ms", 1e3 * s_blend}, {"ratio_to_fdi", blend_s > 0 ? s_blend / blend_s : 0.0}};
+    }
+    PlaybackOptions po;
+    po.blend = find_run("fdi").options.blend;
+    Playback pb(asset, po);
+    pb.blend(cap->path_cameras.front());
     t0 = Clock::now();
     for (size_t i = 0; i < frames; ++i) pb.render(cap->path_cameras[i]);
     const double render_s = since(t0) / double(frames) - blend_s;
@@ -376,7 +458,8 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
                          {"blend_bytes", bytes},
                          {"blend_bytes_per_second", blend_s > 0 ? double(bytes) / blend_s : 0.0},
                          {"memcpy_bytes_per_second", memcpy_bytes_per_second(bytes)},
-                         {"threads", runtime_threads()}};
+                         {"threads", runtime_threads()},
+                         {"strategies", strategy_cost}};
   }
 
   // 6. Correctness: the flat scene's capture cameras rendered from its asset.
@@ -412,7 +495,6 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   DemoResult result;
   result.report_path = join_path(dir, "report.json");
   result.seconds = total;
-  MACHTEX_RETURN_IF_ERROR(write_file_atomically(result.report_path, report.dump(2) + "\n"));
 
   // The table.
   std::string t;
@@ -425,15 +507,63 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
                 br.total_seconds, rays_per_second / 1e6, raw1 / 1e6, raw16 / 1e6, bake->file_bytes / 1e6);
   t += line;
   for (const char* weights : {"ulr", "angular"}) {
-    std::snprintf(line, sizeof line, "\n%-22s %8s %9s %7s %8s %7s %7s %8s\n", (std::string("path, ") + weights + " weights").c_str(),
-                  "mach", "spurious", "F1", "fidelity", "PSNR", "SSIM", "popping");
+    const bool ulr = std::string(weights) == "ulr";
+    std::snprintf(line, sizeof line, "\n%-25s %8s %9s %7s %8s %7s %7s %8s%s\n", (std::string("path, ") + weights + " weights").c_str(),
+                  "mach", "spurious", "F1", "fidelity", "PSNR", "SSIM", "popping", ulr ? " transition" : "");
     t += line;
-    for (const char* m : {"nearest", "linear", "fdi"}) {
-      const Run& r = find_run(std::string(m) + (std::string(weights) == "ulr" ? "" : "/angular"));
-      std::snprintf(line, sizeof line, "%-22s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f\n", m, mean(r.mach), mean(r.spurious),
-                    mean(r.f1), mean(r.fidelity), mean(r.psnr_v), mean(r.ssim_v), r.popping.result().percentile_95);
+    std::vector<std::string> keys;
+    if (ulr) {
+      keys.assign(std::begin(kPathModes), std::end(kPathModes));
+      for (const char* m : kStrategyModes) keys.push_back(std::string(m) + "/stateless");
+    } else {
+      keys = {"nearest/angular", "linear/angular", "fdi/angular"};
+    }
+    for (const std::string& key : keys) {
+      const Run& r = find_run(key);
+      std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", key.substr(0, key.find("/angular")).c_str(),
+                    mean(r.mach), mean(r.spurious), mean(r.f1), mean(r.fidelity), mean(r.psnr_v), mean(r.ssim_v),
+                    r.popping.result().percentile_95);
+      t += line;
+      if (ulr) {
+        std::snprintf(line, sizeof line, " %10.0f", mean(r.transition_spurious));
+        t += line;
+      }
+      t += "\n";
+    }
+  }
+  {
+    // The issue's targets against plain fdi, and the stretch against nearest and linear.
+    const Run& fdi = find_run("fdi");
+    const Run& nearest = find_run("nearest");
+    const Run& linear = find_run("linear");
+    const double fdi_pop = fdi.popping.result().percentile_95;
+    t += "\nstrategies against fdi (spurious, popping, transition: ratio to fdi; PSNR: difference; cost: blend time ratio)\n";
+    json targets;
+    for (const char* m : kStrategyModes) {
+      const Run& r = find_run(m);
+      const double spurious = mean(r.spurious) / std::max(1e-9, mean(fdi.spurious));
+      const double popping = r.popping.result().percentile_95 / std::max(1e-9, fdi_pop);
+      const double dpsnr = mean(r.psnr_v) - mean(fdi.psnr_v);
+      const double transition = mean(r.transition_spurious) / std::max(1e-9, mean(fdi.transition_spurious));
+      const double cost = report["runtime"]["strategies"][m]["ratio_to_fdi"].get<double>();
+      const bool met = spurious <= 0.85 && popping <= 0.70 && dpsnr >= 0 && transition <= 0.5 && cost <= 2.0;
+      const double f1_gap = mean(nearest.f1) - mean(r.f1);
+      const double psnr_gap = mean(linear.psnr_v) - mean(r.psnr_v);
+      const bool stretch = f1_gap <= 0.005 && psnr_gap <= 0.3 && r.popping.result().percentile_95 <= linear.popping.result().percentile_95;
+      targets[m] = {{"spurious_ratio", spurious}, {"popping_ratio", popping}, {"psnr_difference", dpsnr},
+                    {"transition_spurious_ratio", transition}, {"blend_cost_ratio", cost}, {"targets_met", met},
+                    {"f1_below_nearest", f1_gap}, {"psnr_below_linear", psnr_gap}, {"stretch_met", stretch}};
+      std::snprintf(line, sizeof line,
+                    "%-12s spurious %.3f (<= 0.85)  popping %.3f (<= 0.70)  PSNR %+.2f dB (>= 0)  transition %.3f (<= 0.5)  "
+                    "cost %.2f (<= 2)  -> %s\n",
+                    m, spurious, popping, dpsnr, transition, cost, met ? "targets met" : "targets NOT met");
+      t += line;
+      std::snprintf(line, sizeof line, "%-12s stretch: F1 %.3f below nearest (<= 0.005), PSNR %.2f dB below linear (<= 0.3), popping %s linear's -> %s\n",
+                    "", f1_gap, psnr_gap, r.popping.result().percentile_95 <= linear.popping.result().percentile_95 ? "<=" : ">",
+                    stretch ? "met" : "not met");
       t += line;
     }
+    report["targets"] = targets;
   }
   t += "\nfdi width sweep (ulr): ";
   for (float width : o.width_sweep) {
@@ -451,6 +581,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   t += line;
   std::snprintf(line, sizeof line, "total %.1f s; report %s\n", total, result.report_path.c_str());
   t += line;
+  MACHTEX_RETURN_IF_ERROR(write_file_atomically(result.report_path, report.dump(2) + "\n"));
   result.table = t;
   return result;
 }

@@ -153,6 +153,17 @@ MachComparison compare_mach_bands(const MachBands& render, const MachBands& trut
   return c;
 }
 
+size_t spurious_mach_bands_in(const MachBands& render, const MachBands& truth, const std::vector<uint8_t>& region,
+                              const MachBandOptions& options) {
+  const int w = render.response.width, h = render.response.height;
+  MACHTEX_CHECK_EQ(w, truth.response.width);
+  MACHTEX_CHECK_EQ(h, truth.response.height);
+  MACHTEX_CHECK_EQ(region.size(), size_t(w) * h);
+  std::vector<uint8_t> inside(render.bands.size());
+  for (size_t i = 0; i < inside.size(); ++i) inside[i] = render.bands[i] && region[i];
+  return unmatched(inside, truth.bands, w, h, std::max(0, int(std::floor(options.match_radius))));
+}
+
 namespace {
 
 double psnr_impl(const Image& a, const Image& b, const std::vector<uint8_t>& mask, bool encode) {

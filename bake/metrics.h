@@ -69,6 +69,13 @@ struct MachComparison {
 MachComparison compare_mach_bands(const MachBands& render, const MachBands& truth,
                                   const MachBandOptions& options = {});
 
+// The spurious Mach band pixels of `render` (as in compare_mach_bands: no truth band pixel
+// within match_radius) that lie inside `region` (width * height bytes, nonzero = inside): the
+// count along the t_m transition lines when `region` is a band around them (the demo's
+// transition_spurious). 0 for an empty region.
+size_t spurious_mach_bands_in(const MachBands& render, const MachBands& truth,
+                              const std::vector<uint8_t>& region, const MachBandOptions& options = {});
+
 // PSNR (dB) over the mask on sRGB-encoded RGB in [0, 1] (values clamped; grey images as one
 // channel; a fourth channel ignored): 10 log10(1 / MSE), the MSE over every channel of every
 // mask pixel. +inf for identical images (reported as 99 by the tools); NaN when the mask selects

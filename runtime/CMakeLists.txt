@@ -14,6 +14,7 @@ set(MACHTEX_RUNTIME_SOURCES
   playback.cpp
   rasterizer.cpp
   seam_filter.cpp
+  seams.cpp
 )
 add_library(machtex_runtime ${MACHTEX_RUNTIME_SOURCES})
 add_library(machtex::runtime ALIAS machtex_runtime)

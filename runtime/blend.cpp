@@ -78,6 +78,9 @@ size_t blend_bytes_read(const AssetView& asset) {
 
 namespace {
 
+// Internal kernel: t_n only, plus the t_m candidates (blend_t_n). Not a user-facing mode.
+constexpr BlendMode kTnOnly = BlendMode(255);
+
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 int clamp_k(int k) { return std::clamp(k, 1, kMaxBlendCameras); }
@@ -263,6 +266,7 @@ struct BlendJob {
   float* rgb;
   uint8_t* state;
   uint16_t* t_m_camera;
+  TmCandidate* candidates;  // kTnOnly only
 };
 
 inline void write_empty(const BlendJob& job, size_t from, size_t to) {
@@ -417,6 +421,7 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
         out[2] = job.unseen_colour.z;
         job.state[texel] = ViewTexture::kUnseen;
         job.t_m_camera[texel] = kNoCamera;
+        if (kMode == kTnOnly) job.candidates[r] = TmCandidate{{kNoSample, kNoSample}, {0.f, 0.f}};
         continue;
       }
       const Sample* const* sel = chosen + t * cap;
@@ -438,6 +443,12 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
         colour = glm::vec3(0.f);
         for (int j = 0; j < m; ++j)
           if (w[j] > 0.f) colour += w[j] * codec.full(*sel[j]);
+      } else if (kMode == kTnOnly) {
+        colour = glm::vec3(0.f);
+        for (int j = 0; j < m; ++j)
+          if (w[j] > 0.f) colour += w[j] * codec.t_n(*sel[j]);
+        job.candidates[r] = TmCandidate{{uint32_t(sel[best] - samples), second < 0 ? kNoSample : uint32_t(sel[second] - samples)},
+                                        {w[best], second < 0 ? 0.f : w[second]}};
       } else if (kMode == BlendMode::fdi_paper) {
         if (second < 0) {
           colour = codec.full(sb);
@@ -495,6 +506,7 @@ RecordsFn pick(SampleEncoding encoding, Weighting weighting, bool pair) {
 
 RecordsFn pick(SampleEncoding encoding, BlendMode mode, Weighting weighting, int k) {
   const bool pair = k == 2;
+  if (mode == kTnOnly) return pick<kTnOnly>(encoding, weighting, false);
   switch (mode) {
     case BlendMode::nearest: return pick<BlendMode::nearest>(encoding, weighting, pair);
     case BlendMode::linear: return pick<BlendMode::linear>(encoding, weighting, pair);
@@ -528,8 +540,10 @@ void fitness_weights(const float* penalties, const float* border_weights, int co
   for (int j = 0; j < m; ++j) weights[ranking.item[j]] = w[j];
 }
 
-void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
-                ViewTexture* out, const glm::vec3& unseen_colour) {
+namespace {
+
+void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options, BlendMode mode,
+                ViewTexture* out, TmCandidate* candidates, const glm::vec3& unseen_colour) {
   MACHTEX_CHECK(out != nullptr);
   const size_t texel_count = size_t(asset.atlas_width) * asset.atlas_height;
   out->width = int(asset.atlas_width);
@@ -568,14 +582,30 @@ void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
   job.rgb = out->rgb.data();
   job.state = out->state.data();
   job.t_m_camera = out->t_m_camera.data();
+  job.candidates = candidates;
 
   if (job.record_count == 0) {
     write_empty(job, 0, texel_count);
     return;
   }
-  const RecordsFn fn = pick(asset.encoding, options.mode, options.weighting, job.k);
+  const RecordsFn fn = pick(asset.encoding, mode, options.weighting, job.k);
   parallel_for(job.record_count, kRecordGrain, [&](size_t begin, size_t end) { fn(job, begin, end); });
   fill_gutter(asset, out);
+}
+
+}  // namespace
+
+void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
+                ViewTexture* out, const glm::vec3& unseen_colour) {
+  blend_impl(asset, viewer, options, options.mode, out, nullptr, unseen_colour);
+}
+
+void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
+               ViewTexture* out, std::vector<TmCandidate>* candidates, const glm::vec3& unseen_colour) {
+  MACHTEX_CHECK(candidates != nullptr);
+  MACHTEX_CHECK(asset.sample_count() < size_t(kNoSample));
+  candidates->resize(asset.texels.size);
+  blend_impl(asset, viewer, options, kTnOnly, out, candidates->data(), unseen_colour);
 }
 
 void fill_gutter(const AssetView& asset, ViewTexture* tex) {
@@ -593,7 +623,7 @@ void fill_gutter(const AssetView& asset, ViewTexture* tex) {
       rgb[3 * to + 1] = rgb[3 * from + 1];
       rgb[3 * to + 2] = rgb[3 * from + 2];
       camera[to] = camera[from];
-      state[to] = ViewTexture::shows_seen(state[from]) ? ViewTexture::kGutterSeen : ViewTexture::kGutterUnseen;
+      state[to] = ViewTexture::gutter_of(state[from]);
     }
   });
 }

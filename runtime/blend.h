@@ -66,13 +66,23 @@ struct BlendOptions {
 // 1 = seen (blended), 2 = unseen (no camera sees it; drawn in `unseen_colour`), 3 and 4 = a
 // gutter texel (asset GutterRecord) repeating the rgb and t_m_camera of a seen (3) or unseen (4)
 // chart texel: the charts dilated outward, so that plain bilinear sampling of `rgb` near a chart
-// border reads only that chart. Metrics count kSeen texels only.
+// border reads only that chart; 5 = a hole, an unseen texel whose colour was filled in from its
+// neighbourhood (runtime/hole_fill.h), and 6 = a gutter texel repeating one. Metrics count kSeen
+// texels only; filled texels are drawn but never counted as seen.
 struct ViewTexture {
-  enum State : uint8_t { kEmpty = 0, kSeen = 1, kUnseen = 2, kGutterSeen = 3, kGutterUnseen = 4 };
+  enum State : uint8_t {
+    kEmpty = 0, kSeen = 1, kUnseen = 2, kGutterSeen = 3, kGutterUnseen = 4, kFilled = 5, kGutterFilled = 6
+  };
   // Whether a texel carries a chart's colour (its own or, in a gutter, a neighbour's).
   static bool has_colour(uint8_t state) { return state != kEmpty; }
   // Whether a texel shows a seen surface point (its own or its gutter source's).
   static bool shows_seen(uint8_t state) { return state == kSeen || state == kGutterSeen; }
+  // Whether a texel shows a hole filled from its neighbourhood (its own or its gutter source's).
+  static bool shows_filled(uint8_t state) { return state == kFilled || state == kGutterFilled; }
+  // The gutter state that repeats a chart texel of state `source`.
+  static uint8_t gutter_of(uint8_t source) {
+    return shows_seen(source) ? kGutterSeen : (shows_filled(source) ? kGutterFilled : kGutterUnseen);
+  }
   int width = 0;
   int height = 0;
   std::vector<float> rgb;           // linear light, width * height * 3
@@ -90,6 +100,23 @@ constexpr uint16_t kNoCamera = 0xffff;
 // the asset reader guarantees (finite halves, t_n + t_m in 0..255).
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                 ViewTexture* out, const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));
+
+// The t_m candidates of one texel record for the seam strategies (runtime/seams.h): the samples
+// of the largest and second-largest final weight (ties and fallbacks as above) and those weights.
+constexpr uint32_t kNoSample = 0xffffffffu;
+struct TmCandidate {
+  uint32_t sample[2];  // index into the asset's sample array; sample[1] = kNoSample: no second
+  float weight[2];     // normalised fitness weights (weight[1] = 0 without a second)
+};
+
+// The t_n half of a blend, for callers that choose t_m themselves (runtime/seams.h): like
+// blend_view with every texel's rgb = sum w_i t_n,i over the k best (options.mode is ignored),
+// and `candidates` (resized to the asset's texel record count, in record order) receives each
+// seen record's two best samples; unseen records get {kNoSample, kNoSample}. t_m_camera is the
+// best camera. Gutters are filled. Needs fewer than 2^32 - 1 samples (MACHTEX_CHECK).
+void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
+               ViewTexture* out, std::vector<TmCandidate>* candidates,
+               const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));
 
 // Fills the asset's gutter texels of a blended texture (the atlas's size) from their sources;
 // blend_view calls it. For textures made otherwise (a filtered copy, say).

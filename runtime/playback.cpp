@@ -9,14 +9,25 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+void blend_texture(const AssetView& asset, const PlaybackOptions& options, SeamBlender* seams,
+                   const glm::vec3& viewer, const TemporalOptions* temporal, ViewTexture* texture) {
+  if (seams)
+    seams->blend(viewer, texture, options.render.unseen_colour, temporal);
+  else
+    blend_view(asset, viewer, options.blend, texture, options.render.unseen_colour);
+}
+
 }  // namespace
 
 Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
-    : asset_(asset), options_(options) {}
+    : asset_(asset), options_(options) {
+  if (options.seams.strategy != SeamStrategy::none)
+    seams_ = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
+}
 
 const ViewTexture& Playback::blend(const Camera& view) {
   const auto start = std::chrono::steady_clock::now();
-  blend_view(asset_, glm::vec3(view.center()), options_.blend, &texture_, options_.render.unseen_colour);
+  blend_texture(asset_, options_, seams_.get(), glm::vec3(view.center()), &options_.temporal, &texture_);
   timings_.blend_seconds += seconds_since(start);
   ++timings_.blends;
   ++views_played_;
@@ -33,6 +44,7 @@ const Frame& Playback::render(const Camera& view) {
 }
 
 void Playback::reset() {
+  if (seams_) seams_->reset();
   views_played_ = 0;
   timings_ = PlaybackTimings();
 }
@@ -41,7 +53,10 @@ Frame render_single_view(const AssetView& asset, const Camera& view, const Playb
                          ViewTexture* texture_out) {
   ViewTexture local;
   ViewTexture* texture = texture_out ? texture_out : &local;
-  blend_view(asset, glm::vec3(view.center()), options.blend, texture, options.render.unseen_colour);
+  std::unique_ptr<SeamBlender> seams;
+  if (options.seams.strategy != SeamStrategy::none)
+    seams = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
+  blend_texture(asset, options, seams.get(), glm::vec3(view.center()), nullptr, texture);
   Frame frame;
   render_view(mesh_view(asset), *texture, view, options.render, &frame);
   return frame;

@@ -1,7 +1,9 @@
 #pragma once
 // The playback object: plays views one after another through the blend and the rasteriser and
-// keeps state between them (buffers now; temporal coherence lives here too). `machtex-play` and
-// the demo play camera paths through it; `render_single_view` is the stateless one-off.
+// keeps state between them: its buffers, and under a seam strategy (runtime/seams.h) the temporal
+// coherence of the t_m choice (hysteresis, and a cross-fade over a few views instead of a pop).
+// `machtex-play` and the demo play camera paths through it; `render_single_view` is the
+// stateless one-off (the same strategy, no temporal state).
 
 #include <memory>
 
@@ -9,13 +11,20 @@
 #include "runtime/blend.h"
 #include "runtime/camera.h"
 #include "runtime/rasterizer.h"
+#include "runtime/seams.h"
 
 namespace machtex {
 
 struct PlaybackOptions {
   BlendOptions blend;
-  RenderOptions render;  // render.unseen_colour is also the blend's fill colour
+  SeamOptions seams;         // strategy none: plain blend_view in blend.mode
+  TemporalOptions temporal;  // used under a seam strategy only
+  RenderOptions render;      // render.unseen_colour is also the blend's fill colour
 };
+// The name of the configuration in reports: "fdi", "fdi+smooth", ...
+inline std::string mode_name(const PlaybackOptions& options) {
+  return mode_name(options.blend.mode, options.seams.strategy);
+}
 
 // Wall-clock time spent by a Playback since construction or reset(), seconds.
 struct PlaybackTimings {
@@ -43,13 +52,14 @@ class Playback {
   int views_played() const { return views_played_; }
   const PlaybackOptions& options() const { return options_; }
   const PlaybackTimings& timings() const { return timings_; }
-  // Forgets everything learned from previous views (views_played and timings back to 0; the
-  // buffers keep their memory).
+  // Forgets everything learned from previous views (views_played and timings back to 0, the
+  // temporal state; the buffers keep their memory).
   void reset();
 
  private:
   const AssetView& asset_;
   PlaybackOptions options_;
+  std::unique_ptr<SeamBlender> seams_;  // under a seam strategy
   ViewTexture texture_;
   Frame frame_;
   int views_played_ = 0;

@@ -85,6 +85,33 @@ bool SeamNeighbourhood::fetch(const float* image, const uint8_t* valid, int chan
   return interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], true, out);
 }
 
+bool SeamNeighbourhood::locate(uint32_t chart, int x, int y, uint32_t* texel) const {
+  if (x >= 0 && y >= 0 && x < width_ && y < height_ && chart_at_[size_t(y) * width_ + x] == chart) {
+    *texel = uint32_t(size_t(y) * width_ + x);
+    return true;
+  }
+  const SeamGhost* g = find_ghost(chart, x, y);
+  if (!g) return false;
+  // The target chart's texel of largest bilinear weight around the ghost's target point.
+  const float fx = g->target[0] - 0.5f, fy = g->target[1] - 0.5f;
+  const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+  const float ax = fx - float(x0), ay = fy - float(y0);
+  float best = -1.f;
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      const int tx = x0 + i, ty = y0 + j;
+      if (tx < 0 || ty < 0 || tx >= width_ || ty >= height_) continue;
+      const size_t t = size_t(ty) * width_ + tx;
+      if (chart_at_[t] != g->target_chart) continue;
+      const float w = (i ? ax : 1 - ax) * (j ? ay : 1 - ay);
+      if (w > best) {
+        best = w;
+        *texel = uint32_t(t);
+      }
+    }
+  return best >= 0.f;
+}
+
 void seam_gaussian_blur(const SeamNeighbourhood& nb, const float* image, const uint8_t* valid, int channels,
                         float sigma, float* out) {
   MACHTEX_CHECK(channels >= 1 && channels <= 8);

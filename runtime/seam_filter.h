@@ -32,6 +32,11 @@ class SeamNeighbourhood {
   // ghosts are). False when there is nothing to read there.
   bool fetch(const float* image, const uint8_t* valid, int channels, uint32_t chart, int x, int y,
              float* out) const;
+  // The texel (index y * width + x) that shows the surface at texel (x, y) as seen from chart
+  // `chart`: (x, y) itself when it is the chart's, otherwise the texel of the chart beyond the
+  // border nearest to where the seam map says the surface continues. For values that cannot be
+  // interpolated (camera labels). False when there is none.
+  bool locate(uint32_t chart, int x, int y, uint32_t* texel) const;
 
  private:
   const SeamGhost* find_ghost(uint32_t chart, int x, int y) const;

@@ -1,0 +1,130 @@
+#pragma once
+// Seam strategies: a spatially coherent choice of the t_m camera in texture space (issue 6).
+//
+// Plain fdi (runtime/blend.h) decides per texel, from that texel's weights alone, which camera
+// its t_m comes from, and cross-fades t_m between the two best over a band of weight W. Where the
+// band is wide on the surface two copies of every misregistered edge show at partial contrast
+// (ghosts); where it is narrow the choice of camera changes along a line, and where that line
+// crosses an edge the edge breaks (the seams of the paper's §10). A strategy instead:
+// - blends t_n over `t_n_cameras` cameras (more than two, so that layouts off one arc do not show
+//   the paper's "second-best image" seams in t_n);
+// - takes t_m from ONE camera per texel, its label, chosen coherently:
+//     smooth  the label is the texel's best camera; t_m is cross-faded between labels over a
+//             Gaussian neighbourhood of `radius` texels (sigma = radius / 2) that continues across
+//             chart borders through the seam map, so a change of camera is a short spatial
+//             cross-fade instead of either a wide ghost band or a step;
+//     cut     as smooth, but texels on edge structures (where some camera's t_m is stronger than
+//             `edge_threshold`) vote: each connected structure within a tile of `cut_tile`
+//             texels takes the camera with the largest summed weight over it, so label changes
+//             run between structures, where t_m is weak for both cameras (the texture-space
+//             analogue of seam finding in image mosaicing).
+// - and, when the caller keeps a SeamBlender across views (the playback object does), applies
+//   hysteresis to every label (a texel, or a structure for `cut`, changes camera only when the
+//   new camera's weight exceeds the current one's by `hysteresis`) and cross-fades a change over
+//   `fade_views` views instead of popping. One SeamBlender per stream of views; a single render
+//   uses a fresh one (no state).
+//
+// Cost per view, on top of the t_n blend over t_n_cameras: one pass over the texels for the
+// labels and the temporal state; a separable min/max of the labels over the neighbourhood; a
+// gather of (2 radius + 1)^2 labels only where the neighbourhood holds more than one camera or a
+// fade is running; one t_m decode per texel (two during a fade). `cut` adds one pass over its edge
+// texels for the votes. Memory: ~12 bytes per atlas texel plus 16 per texel record, and for
+// texels within `radius` of a chart border a precomputed list of their neighbours (8 bytes per
+// neighbour).
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "runtime/asset.h"
+#include "runtime/blend.h"
+#include "runtime/seam_filter.h"
+
+namespace machtex {
+
+enum class SeamStrategy { none, smooth, cut };
+const char* to_string(SeamStrategy strategy);  // "none", "smooth", "cut"
+bool parse_seam_strategy(const std::string& text, SeamStrategy* out);
+std::string seam_strategy_names(const char* separator = ", ");
+// The name of a blend mode under a strategy in reports: "fdi+smooth"; the mode's own name with
+// SeamStrategy::none.
+std::string mode_name(BlendMode mode, SeamStrategy strategy);
+
+struct SeamOptions {
+  SeamStrategy strategy = SeamStrategy::none;
+  int t_n_cameras = 4;          // k of the t_n blend under a strategy; 0 = BlendOptions::k
+  float radius = 3.f;           // texels, >= 0: reach of the spatial cross-fade between labels
+                                // (Gaussian sigma radius / 2); 0 = labels switch as a step.
+                                // Across chart borders it reaches as far as the seam map does.
+  float edge_threshold = 0.05f; // cut: |t_m| in sRGB-encoded luma above which a texel is on an
+                                // edge structure
+  int cut_tile = 64;            // cut: texels; a structure is voted on per tile this size (> 0)
+};
+
+struct TemporalOptions {
+  bool enabled = true;
+  float hysteresis = 0.15f;  // normalised weight: how much a new camera must beat the current
+                             // label's weight by before the label changes (0 = none)
+  int fade_views = 4;        // views over which a label change is cross-faded (1 = at once)
+};
+
+// A texture-space blender for one asset under a seam strategy (not `none`); keeps the temporal
+// state between blend() calls. The asset must outlive it. Not thread-safe (blend() is itself
+// multi-threaded); results do not depend on the thread count.
+class SeamBlender {
+ public:
+  SeamBlender(const AssetView& asset, const BlendOptions& blend, const SeamOptions& seams);
+
+  // Blends the view of a viewer at `viewer` into `out` (resized as blend_view does). With
+  // `temporal` null or disabled, the result depends on this view alone. ViewTexture::t_m_camera
+  // is the camera with the largest share of each texel's t_m.
+  void blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
+             const TemporalOptions* temporal = nullptr);
+  // Forgets the temporal state (the next blend starts fresh).
+  void reset() { has_state_ = false; }
+
+  // Edge structures found for `cut` (0 otherwise), for reports and tests.
+  size_t structure_count() const { return structure_votes_.size(); }
+  const SeamOptions& options() const { return seams_; }
+
+ private:
+  struct Tap {
+    uint32_t texel;
+    float weight;
+  };
+
+  void build_neighbourhoods();
+  void build_structures();
+  uint32_t sample_of(size_t record, uint16_t camera) const;
+  glm::vec3 t_m(uint32_t sample) const;
+
+  const AssetView& asset_;
+  BlendOptions blend_;
+  SeamOptions seams_;
+  SeamNeighbourhood neighbourhood_;
+  int reach_ = 0;                        // window half-size in texels
+  std::vector<float> kernel_;            // (2 reach + 1)^2 Gaussian weights, 0 outside the disc
+  std::vector<uint32_t> record_of_;      // per atlas texel: texel record, or kNoRecord
+  std::vector<uint8_t> interior_;        // per record: the whole window is in the record's chart
+  std::vector<uint32_t> border_first_;   // per record + 1: CSR into border_taps_ (non-interior)
+  std::vector<Tap> border_taps_;
+  // cut
+  std::vector<uint32_t> structure_;      // per record: structure id, or kNoRecord
+  std::vector<uint16_t> structure_votes_;  // per structure: its current camera (kNoCamera: none)
+  static constexpr int kVoteSlots = 4;   // cameras tallied per structure (each texel votes for two)
+  std::vector<uint16_t> vote_camera_;    // per structure * kVoteSlots
+  std::vector<float> vote_sum_;
+  std::vector<uint32_t> vote_texels_;
+  // per view
+  std::vector<TmCandidate> candidates_;
+  std::vector<uint16_t> proposal_;       // per record: this view's label before hysteresis
+  // state, per atlas texel: the label a fade runs to, the one it runs from, views since it began
+  std::vector<uint16_t> to_, from_;
+  std::vector<uint8_t> age_;
+  std::vector<uint16_t> key_, row_min_, row_max_;
+  bool has_state_ = false;
+};
+
+}  // namespace machtex
