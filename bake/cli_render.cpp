@@ -10,6 +10,7 @@
 #include "bake/image_io.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
+#include "runtime/io/seam_flags.h"
 #include "runtime/playback.h"
 
 namespace machtex::cli {
@@ -21,6 +22,7 @@ struct RenderArgs {
   std::string camera_format = "auto";
   std::string mode = "fdi";
   BlendArgs blend;
+  SeamFlags seams;
 };
 
 // Coverage mask as a grey image (1 = covered).
@@ -38,6 +40,8 @@ int run_render(const RenderArgs& args) {
   options.blend = *blend;
   if (!parse_blend_mode(args.mode, &options.blend.mode))
     return report_error(cmd, "--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
+  Status flags = apply_seam_flags(args.seams, &options);
+  if (!flags) return report_error(cmd, flags.message());
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
@@ -62,7 +66,7 @@ int run_render(const RenderArgs& args) {
     if (!s) return report_error(cmd, s.message());
   }
   std::printf("rendered %zu view(s) with %s (%s weights, k = %d, fdi width %.3g) into %s, %.1f ms/view\n",
-              views.size(), args.mode.c_str(), args.blend.weights.c_str(), args.blend.k, args.blend.fdi_width,
+              views.size(), mode_name(options).c_str(), args.blend.weights.c_str(), args.blend.k, args.blend.fdi_width,
               args.out.c_str(), 1e3 * seconds / double(views.size()));
   return 0;
 }
@@ -79,6 +83,7 @@ void add_render_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--camera", args->camera, "render only the camera with this name");
   cmd->add_option("--mode", args->mode, blend_mode_names(" | "))->capture_default_str();
   add_blend_options(cmd, &args->blend);
+  add_seam_flags(cmd, &args->seams, /*temporal=*/false);
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->callback([&ctx, args] { ctx.exit_code = run_render(*args); });
 }

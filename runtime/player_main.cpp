@@ -21,6 +21,7 @@
 #include "runtime/asset.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
+#include "runtime/io/seam_flags.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
 
@@ -33,6 +34,7 @@ struct Args {
   int k = 2;
   float fdi_width = 0.3f;
   int threads = 0;
+  SeamFlags seams;
 };
 
 int fail(const std::string& message) {
@@ -70,6 +72,8 @@ int play(const Args& args) {
   if (args.threads < 0) return fail("--threads must be >= 0");
   options.blend.k = args.k;
   options.blend.fdi_width = args.fdi_width;
+  const Status flags = apply_seam_flags(args.seams, &options);
+  if (!flags) return fail(flags.message());
   set_runtime_threads(args.threads);
 
   auto asset = Asset::read(args.asset);
@@ -116,9 +120,11 @@ int play(const Args& args) {
 
   const PlaybackTimings& t = playback.timings();
   const double frames = double(std::max(1, playback.views_played()));
-  std::printf("machtex-play: %d frame(s), %s (%s weights, k = %d, fdi width %g), atlas %ux%u, "
+  std::printf("machtex-play: %d frame(s), %s%s (%s weights, k = %d, fdi width %g), atlas %ux%u, "
               "%zu camera(s)\n",
-              playback.views_played(), to_string(options.blend.mode),
+              playback.views_played(), mode_name(options).c_str(),
+              options.seams.strategy == SeamStrategy::none ? ""
+                  : (options.temporal.enabled ? " with temporal coherence" : " without temporal coherence"),
               to_string(options.blend.weighting), options.blend.k, double(options.blend.fdi_width),
               asset->view().atlas_width, asset->view().atlas_height, asset->view().cameras.size());
   std::printf("  blend  %.2f ms/view\n  render %.2f ms/view\n  wrote %zu file(s) to %s\n",
@@ -140,6 +146,7 @@ int main(int argc, char** argv) {
   app.add_option("--k", args.k, "cameras blended per texel")->capture_default_str();
   app.add_option("--fdi-width", args.fdi_width, "fdi transition width W in normalised weight")
       ->capture_default_str();
+  add_seam_flags(&app, &args.seams, /*temporal=*/true);
   app.add_option("--out", args.out, "output folder")->required();
   app.add_option("--threads", args.threads, "worker threads (0 = all cores)")->capture_default_str();
   try {

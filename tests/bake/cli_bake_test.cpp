@@ -380,9 +380,18 @@ TEST(RenderCommand, BadBlendOptions) {
   expect_clean_failure(test::run_command(render + " --k 17 --out " + out), "--k must be between 1 and 16", out);
   expect_clean_failure(test::run_command(render + " --weights buehler --out " + out), "--weights must be", out);
   expect_clean_failure(test::run_command(render + " --fdi-width -1 --out " + out), "--fdi-width", out);
+  expect_clean_failure(test::run_command(render + " --seams wavy --out " + out), "--seams must be one of none, smooth, cut", out);
+  expect_clean_failure(test::run_command(render + " --mode nearest --seams cut --out " + out), "needs --mode fdi", out);
+  expect_clean_failure(test::run_command(render + " --seams smooth --seam-radius 99 --out " + out), "--seam-radius", out);
+  // render has no state between views: no temporal flags.
+  expect_clean_failure(test::run_command(render + " --seams smooth --temporal on --out " + out), "--temporal", out);
   auto r = test::run_command(render + " --mode fdi-paper --k 3 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(out + "/" + f.cams[0].name + ".png"));
+  r = test::run_command(render + " --seams cut --t-n-cameras 3 --out " + out + "_cut");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("fdi+cut"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(out + "_cut/" + f.cams[0].name + ".png"));
 }
 
 }  // namespace

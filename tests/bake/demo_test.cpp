@@ -67,6 +67,22 @@ TEST_F(QuickDemo, ReportHasTheRequiredKeys) {
       EXPECT_TRUE(r["path"]["modes"][mode].contains(k)) << mode << "." << k;
       EXPECT_TRUE(r["path_angular"]["modes"][mode].contains(k)) << "angular " << mode << "." << k;
     }
+  // The seam strategies and the paper's own scheme, with the transition count; the strategies
+  // also without temporal state, their cost against fdi and the targets.
+  for (const char* mode : {"nearest", "linear", "fdi", "fdi-paper", "fdi+smooth", "fdi+cut"})
+    for (const char* k : {"spurious_mach_bands_mean", "psnr_mean", "popping", "transition_spurious_mean", "seams", "temporal"})
+      EXPECT_TRUE(r["path"]["modes"][mode].contains(k)) << mode << "." << k;
+  EXPECT_EQ(r["path"]["modes"]["fdi+cut"]["seams"], "cut");
+  EXPECT_EQ(r["path"]["modes"]["fdi+smooth"]["mode"], "fdi+smooth");
+  EXPECT_TRUE(r["path"]["modes"]["fdi+smooth"]["temporal"].get<bool>());
+  EXPECT_FALSE(r["path"]["modes"]["fdi"]["temporal"].get<bool>());
+  for (const char* mode : {"fdi+smooth", "fdi+cut"}) {
+    EXPECT_FALSE(r["path"]["strategies_without_temporal"][mode]["temporal"].get<bool>()) << mode;
+    EXPECT_GT(r["runtime"]["strategies"][mode]["ratio_to_fdi"].get<double>(), 0.0) << mode;
+    for (const char* k : {"spurious_ratio", "popping_ratio", "psnr_difference", "transition_spurious_ratio",
+                          "blend_cost_ratio", "targets_met", "stretch_met"})
+      EXPECT_TRUE(r["targets"][mode].contains(k)) << mode << "." << k;
+  }
   EXPECT_TRUE(r["capture_views"].contains("psnr_min"));
   for (const char* k : {"atlas_texels", "cameras", "views_per_second", "blend_bytes_per_second", "memcpy_bytes_per_second"})
     EXPECT_TRUE(r["runtime"].contains(k)) << k;

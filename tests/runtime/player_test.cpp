@@ -72,6 +72,20 @@ TEST(Player, PlaysEveryCameraOfTheFile) {
   EXPECT_EQ(files, 6u) << "no temporary files left behind";
 }
 
+TEST(Player, SeamStrategiesPlayWithAndWithoutTemporalState) {
+  const PlayerFixture f = make_fixture();
+  const std::string base = player() + " " + quoted(f.asset) + " --cameras " + quoted(f.cameras) + " --mode fdi";
+  for (const std::string& flags : {std::string(" --seams smooth"), std::string(" --seams cut --temporal off")}) {
+    const std::string out = f.dir + "/strategy" + std::to_string(flags.size());
+    const auto r = test::run_command(base + flags + " --out " + quoted(out));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const bool temporal = flags.find("off") == std::string::npos;
+    EXPECT_NE(r.out.find(temporal ? "fdi+smooth with temporal coherence" : "fdi+cut without temporal coherence"),
+              std::string::npos) << r.out;
+    for (const Camera& v : f.views) EXPECT_TRUE(fs::exists(out + "/" + v.name + ".png")) << v.name;
+  }
+}
+
 TEST(Player, OneNamedCamera) {
   const PlayerFixture f = make_fixture();
   const std::string out = f.dir + "/one";
@@ -128,6 +142,14 @@ TEST(Player, BadInputsGiveOneLineAndNoOutput) {
       {A + " --mode fdi", "--cameras"},
       {A + " --cameras " + C, "--mode"},
       {A + " --cameras " + C + " --mode fdi --frobnicate", "frobnicate"},
+      {A + " --cameras " + C + " --mode fdi --seams wavy", "--seams must be one of none, smooth, cut, not 'wavy'"},
+      {A + " --cameras " + C + " --mode linear --seams smooth", "--seams smooth needs --mode fdi"},
+      {A + " --cameras " + C + " --mode fdi --seams smooth --seam-radius -1", "--seam-radius"},
+      {A + " --cameras " + C + " --mode fdi --seams cut --cut-tile 0", "--cut-tile"},
+      {A + " --cameras " + C + " --mode fdi --seams smooth --t-n-cameras 40", "--t-n-cameras"},
+      {A + " --cameras " + C + " --mode fdi --seams smooth --temporal maybe", "--temporal must be on or off"},
+      {A + " --cameras " + C + " --mode fdi --seams smooth --fade-views 0", "--fade-views"},
+      {A + " --cameras " + C + " --mode fdi --seams smooth --hysteresis -0.1", "--hysteresis"},
       {"", "asset"},
   };
   int index = 0;
