@@ -64,6 +64,7 @@ struct TileRenderer {
   uint32_t seed;
   glm::mat3 camera_to_world;
   glm::vec3 centre;
+  glm::vec3 sun;  // the scene's sun radiance times the view's sun_scale
 
   // Renders the tile [x0, x1) x [y0, y1) into `image`; adds the rays cast to the counters.
   void render(int x0, int y0, int x1, int y1, Image* image, uint64_t* primary, uint64_t* shadow) const {
@@ -116,6 +117,7 @@ struct TileRenderer {
           }
 
     const glm::vec3 to_sun = scene.to_sun;
+    const bool specular = scene.specular_strength > 0.f;
     const std::vector<uint32_t>& materials = scene.geometry.materials;
     for (size_t base = 0; base < samples; base += kPacket) {
       const int count = int(std::min<size_t>(kPacket, samples - base));
@@ -154,7 +156,10 @@ struct TileRenderer {
         radiance[i] = albedo * scene.ambient;
         const float cos_sun = glm::dot(normal, to_sun);
         if (cos_sun > 0.f) {
-          direct[i] = albedo * scene.sun_radiance * cos_sun;
+          direct[i] = albedo * sun * cos_sun;
+          // Blinn-Phong towards this view's own eye. Left out, not added as zero, in Lambertian
+          // scenes, which keeps their images what they were.
+          if (specular) direct[i] += sun * scene_specular(scene, material, normal, -glm::normalize(dir[i]));
           // Offset along the normal, growing with depth to cover the hit point's float error.
           shadow_origin[i] = p + normal * (2e-4f * (1.f + hit.t));
           shadow_valid[i] = 1;
@@ -223,6 +228,13 @@ std::string zero_padded(int i, int width) {
 
 nlohmann::json vec3_json(const glm::vec3& v) { return {v.x, v.y, v.z}; }
 
+const char* material_name(uint32_t material) {
+  static const char* const names[] = {"wall", "trim", "frame", "glass", "reveal", "door",
+                                      "railing", "lamp_post", "lamp_glass", "ground", "side_wall"};
+  static_assert(sizeof names / sizeof names[0] == kMaterialCount, "one name per SceneMaterial");
+  return material < kMaterialCount ? names[material] : "unknown";
+}
+
 }  // namespace
 
 // -----------------------------------------------------------------------------------------------
@@ -246,6 +258,20 @@ std::vector<Camera> capture_photo_cameras(const ProceduralScene& scene, int coun
   for (int i = 0; i < count; ++i) {
     const double s = count == 1 ? 0.5 : double(i) / double(count - 1);
     const double azimuth = (-40.0 + 80.0 * s) * kDegree;
+    if (scene.photo_layout == PhotoLayout::street_and_upper_floors && i % 2 == 1) {
+      // From a window of the buildings across the street, looking down: a layout off a single
+      // arc (the paper's §6.1). Distances and heights vary as on the street. The aim sits below
+      // the centre so that the near bottom corner stays in frame at the widest azimuths.
+      const double distance = 16.0 + 2.0 * std::sin(2.3 * i + 0.7);            // 14..18 m
+      const double eye_height = 6.0 + 4.0 * std::fmod(0.618034 * i + 0.3, 1.0);  // 6..10 m
+      const glm::dvec3 eye(centre.x + distance * std::sin(azimuth), centre.y - distance * std::cos(azimuth),
+                           eye_height);
+      const glm::dvec3 target(centre.x + 0.25 * std::sin(1.7 * i + 0.4), centre.y, centre.z - 0.5 + 0.15 * std::cos(2.1 * i));
+      Camera c = look_at_camera("photo_" + zero_padded(i, 2), width, height, 54.0, eye, target, {0, 0, 1});
+      c.image = "photos/" + c.name + ".png";
+      cameras.push_back(std::move(c));
+      continue;
+    }
     // Distances and heights vary from view to view without a pattern that follows the azimuth,
     // as a photographer walking along the street would take them.
     const double distance = 10.0 + 2.0 * std::sin(2.3 * i + 0.7);     // 8..12 m
@@ -282,12 +308,14 @@ std::vector<Camera> capture_path_cameras(const ProceduralScene& scene, int count
 }
 
 Image trace_view(const ProceduralScene& scene, const RayScene& rays, const Camera& camera,
-                  int samples_per_pixel, RenderStats* stats) {
+                  int samples_per_pixel, RenderStats* stats, float sun_scale) {
   const int spp = std::max(samples_per_pixel, 1);
   int columns = 1, rows = 1;
   strata(spp, &columns, &rows);
+  // sun_radiance * 1 is sun_radiance exactly: the nominal light renders what it always did.
   const TileRenderer renderer{scene, rays, camera, spp, columns, rows, name_seed(camera.name),
-                              glm::mat3(glm::transpose(camera.R)), glm::vec3(camera.center())};
+                              glm::mat3(glm::transpose(camera.R)), glm::vec3(camera.center()),
+                              scene.sun_radiance * std::max(sun_scale, 0.f)};
   Image image(camera.width, camera.height, 3);
   const int tiles_x = (camera.width + kTile - 1) / kTile, tiles_y = (camera.height + kTile - 1) / kTile;
   std::atomic<uint64_t> primary{0}, shadow{0};
@@ -327,8 +355,11 @@ Result<Capture> capture_scene(const CaptureOptions& options, const ProgressFn& p
     return Status::ok();
   };
   MACHTEX_RETURN_IF_ERROR(step());
-  for (const Camera& c : cap.photo_cameras) {
-    cap.photos.push_back(trace_view(cap.scene, *rays, c, options.samples_per_pixel, &cap.stats));
+  for (size_t i = 0; i < cap.photo_cameras.size(); ++i) {
+    const float sun_scale = photo_sun_scale(cap.scene, int(i));
+    cap.photo_sun_scales.push_back(sun_scale);
+    cap.photos.push_back(trace_view(cap.scene, *rays, cap.photo_cameras[i], options.samples_per_pixel, &cap.stats,
+                                    sun_scale));
     ++done;
     MACHTEX_RETURN_IF_ERROR(step());
   }
@@ -383,6 +414,29 @@ Status write_capture(const Capture& cap, const std::string& dir) {
                 {"sky_horizon", vec3_json(cap.scene.sky_horizon)},
                 {"sky_zenith", vec3_json(cap.scene.sky_zenith)},
                 {"model", "lambertian, directional sun with shadow rays, constant ambient, linear light"}};
+  // Only the scenes that have them say more, so the other scenes' files stay as they were.
+  if (cap.scene.specular_strength > 0.f) {
+    nlohmann::json materials = nlohmann::json::array();
+    for (uint32_t m = 0; m < kMaterialCount; ++m)
+      if (cap.scene.specular_materials & (1u << m)) materials.push_back(material_name(m));
+    j["light"]["model"] =
+        "lambertian plus a Blinn-Phong lobe seen from each image's eye, directional sun with shadow rays, "
+        "constant ambient, linear light";
+    j["light"]["specular"] = {{"strength", cap.scene.specular_strength},
+                              {"exponent", cap.scene.specular_exponent},
+                              {"materials", materials}};
+  }
+  if (!cap.scene.photo_sun_scales.empty()) {
+    nlohmann::json scales = nlohmann::json::array();
+    for (size_t i = 0; i < cap.photo_cameras.size(); ++i)
+      scales.push_back({{"camera", cap.photo_cameras[i].name},
+                        {"sun_scale", i < cap.photo_sun_scales.size() ? cap.photo_sun_scales[i] : 1.f}});
+    j["photo_sun_scales"] = scales;
+    j["light"]["sun_scale"] = {
+        {"cycle", cap.scene.photo_sun_scales},
+        {"rule", "photo i is lit by sun_radiance * cycle[i % cycle length], ground-truth frames by sun_radiance"}};
+  }
+  if (cap.scene.photo_layout == PhotoLayout::street_and_upper_floors) j["photo_layout"] = "street_and_upper_floors";
   const FacadeDimensions& d = cap.scene.dimensions;
   j["facade"] = {{"min", {d.min_x, 0.0, d.min_z}}, {"max", {d.max_x, 0.0, d.max_z}},
                  {"recess_depth", d.recess_depth}, {"pilaster_depth", d.pilaster_depth},

@@ -1,9 +1,13 @@
 #pragma once
-// Synthetic capture of a built-in scene (issue 2): "photographs" on a street-level arc and
-// ground-truth images along a novel camera path, ray traced with Embree from the true geometry.
+// Synthetic capture of a built-in scene (issue 2): "photographs" on a street-level arc (or, for
+// facade-levels, from two heights) and ground-truth images along a novel camera path, ray traced
+// with Embree from the true geometry.
 //
-// Rendering: Lambertian surfaces under a directional sun plus ambient light, hard shadows from
-// shadow rays against the true geometry, the scene's sky for misses (geometry/facade.h). Every
+// Rendering: the scene's light model (geometry/facade.h): Lambertian surfaces, plus the scene's
+// Blinn-Phong lobe where it has one (facade-specular, shaded from each image's own eye), under a
+// directional sun plus ambient light, hard shadows from shadow rays against the true geometry,
+// the scene's sky for misses. Photographs are lit with the sun scaled by photo_sun_scale
+// (facade-light), ground-truth frames always with the nominal sun. Every
 // pixel averages samples_per_pixel multi-jittered samples (one per cell of a stratified grid over
 // the pixel, and one per 1/spp column and row), with equal weights (a box filter), so edges are
 // antialiased: an aliased edge would itself register as Mach bands. The jitter is a hash of (camera name, pixel, sample), so an image is the same bit for bit
@@ -15,7 +19,9 @@
 //   DIR/path/cameras.json      path cameras, named path_000..; "image" = the ground-truth frame
 //   DIR/path/path_000.png..    ground-truth frames
 //   DIR/proxy.obj              the proxy plane with its uvs
-//   DIR/scene.json             scene name, light, counts and sizes (deterministic: no timings)
+//   DIR/scene.json             scene name, light, counts and sizes (deterministic: no timings);
+//                              where the scene has them, "photo_layout", the light's "specular"
+//                              lobe and "photo_sun_scales" ([{"camera", "sun_scale"}] per photo)
 
 #include <cstdint>
 #include <string>
@@ -47,8 +53,15 @@ Status validate(const CaptureOptions& options);
 // Photograph cameras: `count` views on a street-level arc in front of the façade, azimuths evenly
 // spread over -40..+40 degrees about the façade normal (left to right), distances between 8 and
 // 12 m from the façade centre varying from view to view, eye heights 1.6..1.8 m, all aimed near
-// the façade centre with a 64 degree horizontal field of view, so the façade fills most of the
+// the façade centre with a 66 degree horizontal field of view, so the façade fills most of the
 // frame. Named photo_00.., image "photos/photo_00.png" (relative to the capture folder).
+// With PhotoLayout::street_and_upper_floors (facade-levels) the even-numbered views are exactly
+// those street views, and the odd-numbered ones, at the same evenly spread azimuths, are taken
+// from upper-floor windows across the street: 14..18 m from the façade centre, eye heights
+// 6..10 m, both varying from view to view, aimed down at a point half a metre below the façade
+// centre with a 54 degree horizontal field of view (a longer lens from farther away: the whole
+// façade fills most of the frame at about the street views' resolution). Left to right,
+// consecutive photographs alternate between the street and the upper floors.
 std::vector<Camera> capture_photo_cameras(const ProceduralScene& scene, int count, int width,
                                           int height);
 
@@ -69,15 +82,19 @@ struct RenderStats {
 
 // Renders one view (linear-light RGB, camera.width x camera.height) with TBB over 16x16 tiles and
 // Embree's 16-wide ray packets. `rays` must be built from scene.geometry. Adds its ray counts to
-// *stats when given. samples_per_pixel < 1 is taken as 1.
+// *stats when given. samples_per_pixel < 1 is taken as 1. The sun's radiance is multiplied by
+// `sun_scale` (1 = the scene's nominal light, 0 = ambient and sky only, negative taken as 0); the
+// ambient light and the sky stay as they are.
 Image trace_view(const ProceduralScene& scene, const RayScene& rays, const Camera& camera,
-                  int samples_per_pixel, RenderStats* stats = nullptr);
+                  int samples_per_pixel, RenderStats* stats = nullptr, float sun_scale = 1.f);
 
 struct Capture {
   CaptureOptions options;
   ProceduralScene scene;
   std::vector<Camera> photo_cameras;  // image paths relative to the capture folder
   std::vector<Image> photos;          // linear RGB, one per photo camera
+  std::vector<float> photo_sun_scales;  // per photo camera, the sun_scale it was rendered with
+                                        // (photo_sun_scale: 1 except in facade-light)
   std::vector<Camera> path_cameras;
   std::vector<Image> path_frames;     // linear RGB ground truth, one per path camera
   RenderStats stats;                  // rays cast for all the images

@@ -1,5 +1,6 @@
-// machtex capture --scene facade|facade-brick|flat --out DIR [--photos N] [--frames N]
+// machtex capture --scene NAME --out DIR [--photos N] [--frames N]
 //                 [--photo-size WxH] [--frame-size WxH] [--spp N]
+// NAME: facade|facade-brick|flat|facade-levels|facade-specular|facade-light (scene_kind_names).
 
 #include <cstdio>
 #include <filesystem>

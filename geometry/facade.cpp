@@ -386,12 +386,16 @@ const char* to_string(SceneKind kind) {
     case SceneKind::facade: return "facade";
     case SceneKind::facade_brick: return "facade-brick";
     case SceneKind::flat: return "flat";
+    case SceneKind::facade_levels: return "facade-levels";
+    case SceneKind::facade_specular: return "facade-specular";
+    case SceneKind::facade_light: return "facade-light";
   }
   return "unknown";
 }
 
 bool parse_scene_kind(const std::string& name, SceneKind* kind) {
-  for (SceneKind k : {SceneKind::facade, SceneKind::facade_brick, SceneKind::flat})
+  for (SceneKind k : {SceneKind::facade, SceneKind::facade_brick, SceneKind::flat, SceneKind::facade_levels,
+                      SceneKind::facade_specular, SceneKind::facade_light})
     if (name == to_string(k)) {
       *kind = k;
       return true;
@@ -399,7 +403,7 @@ bool parse_scene_kind(const std::string& name, SceneKind* kind) {
   return false;
 }
 
-const char* scene_kind_names() { return "facade|facade-brick|flat"; }
+const char* scene_kind_names() { return "facade|facade-brick|flat|facade-levels|facade-specular|facade-light"; }
 
 ProceduralScene build_scene(SceneKind kind) {
   ProceduralScene s;
@@ -437,6 +441,33 @@ ProceduralScene build_scene(SceneKind kind) {
   s.sky_horizon = {0.55f, 0.65f, 0.80f};
   s.sky_zenith = {0.22f, 0.35f, 0.62f};
   s.look_target = {0.5f * (dim.min_x + dim.max_x), 0.f, 0.5f * (dim.min_z + dim.max_z)};
+
+  switch (kind) {
+    case SceneKind::facade_levels:
+      s.photo_layout = PhotoLayout::street_and_upper_floors;
+      break;
+    case SceneKind::facade_specular:
+      // A satin finish on the plaster (wall and reveals) and the stone trim. Seen from the photos
+      // and the path, n.h on the open wall runs from about 0.6 (cameras on the left, far from the
+      // sun's mirror direction) to almost 1 (on the right, looking up at the top storey, which is
+      // near it), so the lobe adds 0 to at most 0.17 linear to lit plaster (0.63), about 0.05 on
+      // average: a sheen that visibly moves with the viewer without dominating the albedo. The
+      // brightest lit trim then reaches about 0.86 linear (0.93 sRGB), below clipping.
+      s.specular_strength = 0.15f;
+      s.specular_exponent = 16.f;
+      s.specular_materials = (1u << kMaterialWall) | (1u << kMaterialReveal) | (1u << kMaterialTrim);
+      break;
+    case SceneKind::facade_light:
+      // Eight factors within +-20% with mean 1, in an order that does not follow the azimuth, and
+      // neighbouring photographs at least 10% apart. The brightest (1.2) takes the lit sill tops to
+      // 0.76 * (1.2 * 1.15 * 0.70 + 0.22) = 0.90 linear (0.95 sRGB): nothing clips.
+      s.photo_sun_scales = {0.95f, 1.20f, 0.80f, 1.10f, 0.85f, 1.15f, 0.90f, 1.05f};
+      break;
+    case SceneKind::facade:
+    case SceneKind::facade_brick:
+    case SceneKind::flat:
+      break;
+  }
   return s;
 }
 
@@ -447,6 +478,9 @@ glm::vec3 scene_albedo(const ProceduralScene& scene, uint32_t material, const gl
         case SceneKind::facade: return plaster(p);
         case SceneKind::facade_brick: return brick(p);
         case SceneKind::flat: return flat_painting(p);
+        case SceneKind::facade_levels:
+        case SceneKind::facade_specular:
+        case SceneKind::facade_light: return plaster(p);
       }
       return plaster(p);
     case kMaterialTrim: return {0.76f, 0.73f, 0.66f};
@@ -466,6 +500,22 @@ glm::vec3 scene_albedo(const ProceduralScene& scene, uint32_t material, const gl
 glm::vec3 scene_sky(const ProceduralScene& scene, const glm::vec3& direction) {
   const float up = std::clamp(direction.z, 0.f, 1.f);
   return glm::mix(scene.sky_horizon, scene.sky_zenith, std::sqrt(up));
+}
+
+float scene_specular(const ProceduralScene& scene, uint32_t material, const glm::vec3& normal,
+                     const glm::vec3& to_viewer) {
+  if (!(scene.specular_strength > 0.f) || material >= 32u || !(scene.specular_materials & (1u << material)))
+    return 0.f;
+  const glm::vec3 half = scene.to_sun + to_viewer;
+  const float length = glm::length(half);
+  if (!(length > 1e-6f)) return 0.f;  // viewer exactly opposite the sun
+  const float cos_half = glm::dot(normal, half) / length;
+  return cos_half > 0.f ? scene.specular_strength * std::pow(cos_half, scene.specular_exponent) : 0.f;
+}
+
+float photo_sun_scale(const ProceduralScene& scene, int photo_index) {
+  if (scene.photo_sun_scales.empty() || photo_index < 0) return 1.f;
+  return scene.photo_sun_scales[size_t(photo_index) % scene.photo_sun_scales.size()];
 }
 
 }  // namespace machtex

@@ -1,6 +1,9 @@
 #pragma once
 // The built-in procedural scenes (issue 2, "Built-in scene"): a street façade whose true geometry
-// has relief that a plane proxy does not model, and a flat painted wall for correctness checks.
+// has relief that a plane proxy does not model, and a flat painted wall for correctness checks;
+// plus three variants of the plaster façade for what linear t_n blending exists for (issue 6,
+// the paper's §4.2-4.3 and §6.1): photographs from two heights, a slightly specular finish, and a
+// light that changes between photographs.
 //
 // Axes and units (DESIGN.md): metres, right-handed, +z up. The façade lies in the plane y = 0 and
 // faces -y; the street (ground plane z = 0) and every camera are at y < 0. The façade rectangle
@@ -15,6 +18,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "geometry/mesh.h"
 
@@ -24,14 +28,28 @@ enum class SceneKind {
   facade,        // plain rendered (plaster) wall: sparse, strong edges (frames, bars, railing, trim)
   facade_brick,  // the same building with the wall in brick courses: a dense texture
   flat,          // a painted wall in the plane y = 0, no relief, no occluder (ground plane only)
+  // Variants of `facade`: the same meshes, proxy, albedo and novel path; only what is named differs.
+  facade_levels,    // photographs alternately from the street and from upper floors opposite
+  facade_specular,  // plaster and trim with a small Blinn-Phong lobe (view-dependent shading)
+  facade_light,     // the sun's radiance changes from photograph to photograph
 };
 
-// "facade", "facade-brick", "flat".
+// "facade", "facade-brick", "flat", "facade-levels", "facade-specular", "facade-light".
 const char* to_string(SceneKind kind);
 // Parses the names above; false (and *kind untouched) for anything else.
 bool parse_scene_kind(const std::string& name, SceneKind* kind);
-// "facade|facade-brick|flat", for help texts and error messages.
+// "facade|facade-brick|flat|facade-levels|facade-specular|facade-light", for help texts and
+// error messages.
 const char* scene_kind_names();
+
+// Where a scene's photographs are taken from (bake/capture.h, capture_photo_cameras).
+enum class PhotoLayout {
+  street_arc,  // one arc at eye height in the street (every scene but facade-levels)
+  // Even-numbered photographs on the street arc, odd-numbered ones from upper-floor windows across
+  // the street (eye heights 6..10 m, 14..18 m away, looking down), azimuths interleaved, so
+  // consecutive photographs alternate between the two heights: not one arc.
+  street_and_upper_floors,
+};
 
 // Material ids stored in Mesh::materials (one per triangle).
 enum SceneMaterial : uint32_t {
@@ -72,13 +90,32 @@ struct ProceduralScene {
   // from -y, normals -y, uvs with (0, 0) at the top-left (x = -6, z = 8) and (1, 1) at the
   // bottom-right (x = 6, z = 0) (DESIGN.md atlas convention).
   Mesh proxy;
-  // Light, linear: radiance = albedo * (sun_radiance * max(0, n.to_sun) * unshadowed + ambient).
-  // The sun comes from the upper left in front of the wall so that recesses, pilasters, the
-  // cornice, the balcony and the lamp post cast visible shadows; the values keep the brightest
-  // lit surface below 1 (nothing clips in 8-bit sRGB).
+  // Light, linear:
+  //   radiance = albedo * ambient
+  //            + sun_radiance * sun_scale * (albedo * n.to_sun + specular) * unshadowed
+  // where n.to_sun > 0 (the first line alone where it is not), with sun_scale = 1 except in the
+  // photographs of facade-light (photo_sun_scale) and `specular` the Blinn-Phong lobe of
+  // scene_specular towards the image's eye (0 unless specular_strength > 0). The sun comes from
+  // the upper left in front of the wall so that recesses, pilasters, the cornice, the balcony and
+  // the lamp post cast visible shadows; the values keep the brightest lit surface below 1 (nothing
+  // clips in 8-bit sRGB), in every scene and every photograph.
   glm::vec3 to_sun{0.f, -1.f, 0.f};  // unit vector towards the sun
   glm::vec3 sun_radiance{1.f};
   glm::vec3 ambient{0.25f};
+  // View-dependent reflection (facade-specular): on the materials whose bit (1u << material) is
+  // set in specular_materials, the sun adds specular_strength * max(0, n.h)^specular_exponent per
+  // unit sun radiance, h the unit half vector between to_sun and the direction to the viewer
+  // (Blinn-Phong, unnormalised, untinted: the sun's colour). 0 = Lambertian, the default.
+  float specular_strength = 0.f;
+  float specular_exponent = 1.f;
+  uint32_t specular_materials = 0;
+  // Light that changes between photographs (facade-light): photograph i is lit by
+  // sun_radiance * photo_sun_scales[i % size] (a passing cloud: the sun dims or brightens, the sky
+  // and the ambient light stay); empty = 1 for every photograph. Ground-truth frames are always
+  // rendered under the nominal light (scale 1).
+  std::vector<float> photo_sun_scales;
+  // Where the photographs are taken from: street_arc in every scene but facade-levels.
+  PhotoLayout photo_layout = PhotoLayout::street_arc;
   // Rays that miss everything: sky_horizon at the horizon blending to sky_zenith straight up.
   glm::vec3 sky_horizon{0.5f};
   glm::vec3 sky_zenith{0.3f};
@@ -94,5 +131,15 @@ glm::vec3 scene_albedo(const ProceduralScene& scene, uint32_t material, const gl
 
 // Sky radiance for a ray that hits nothing (unit direction).
 glm::vec3 scene_sky(const ProceduralScene& scene, const glm::vec3& direction);
+
+// The specular term of the light model above, per unit sun radiance: the lobe on a material that
+// carries it, 0 on the others and in every scene without one. `normal` is the unit normal facing
+// the viewer, `to_viewer` the unit direction from the point to the eye. Pure and thread-safe.
+float scene_specular(const ProceduralScene& scene, uint32_t material, const glm::vec3& normal,
+                     const glm::vec3& to_viewer);
+
+// The factor on the sun's radiance in photograph `photo_index` (>= 0): photo_sun_scales cycled,
+// 1 when the scene has none.
+float photo_sun_scale(const ProceduralScene& scene, int photo_index);
 
 }  // namespace machtex

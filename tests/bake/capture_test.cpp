@@ -1,5 +1,6 @@
 // Synthetic capture: camera layouts, the renderer (hits, shadows, antialiasing, determinism
-// across thread counts) and the `machtex capture` command (layout on disk, bad input).
+// across thread counts), the issue 6 scene variants (two camera heights, a specular lobe, a sun
+// that changes per photo) and the `machtex capture` command (layout on disk, bad input).
 
 #include <gtest/gtest.h>
 
@@ -8,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "bake/capture.h"
 #include "bake/image_io.h"
@@ -114,6 +116,69 @@ TEST(CaptureCameras, PathIsSmoothNovelAndSpansThePhotos) {
   auto azimuth = [](const Camera& c) { return std::atan2(c.center().x, -c.center().y) * 180.0 / M_PI; };
   EXPECT_LT(azimuth(path.front()), azimuth(photos[1]));
   EXPECT_GT(azimuth(path.back()), azimuth(photos[6]));
+}
+
+TEST(CaptureCameras, LevelsAlternateStreetAndUpperFloors) {
+  const ProceduralScene levels = build_scene(SceneKind::facade_levels);
+  for (int count : {2, 8, 13}) {
+    SCOPED_TRACE(count);
+    const auto cams = capture_photo_cameras(levels, count, 1024, 768);
+    const auto street = capture_photo_cameras(facade(), count, 1024, 768);
+    ASSERT_EQ(int(cams.size()), count);
+    double street_top = -1e9, upper_bottom = 1e9, previous_azimuth = -1e9;
+    for (int i = 0; i < count; ++i) {
+      const Camera& c = cams[size_t(i)];
+      SCOPED_TRACE(c.name);
+      EXPECT_TRUE(validate(c).is_ok()) << validate(c).message();
+      EXPECT_EQ(c.name, street[size_t(i)].name);
+      EXPECT_EQ(c.image, street[size_t(i)].image);
+      const glm::dvec3 e = c.center();
+      const double azimuth = std::atan2(e.x, -e.y) * 180.0 / M_PI;
+      EXPECT_GT(azimuth, previous_azimuth) << "left to right";
+      previous_azimuth = azimuth;
+      if (i % 2 == 0) {
+        // The street views are the façade's own, exactly.
+        EXPECT_EQ(c.R, street[size_t(i)].R);
+        EXPECT_EQ(c.t, street[size_t(i)].t);
+        EXPECT_EQ(c.fx, street[size_t(i)].fx);
+        street_top = std::max(street_top, e.z);
+        continue;
+      }
+      upper_bottom = std::min(upper_bottom, e.z);
+      EXPECT_GE(e.z, 6.0 - 1e-9);
+      EXPECT_LE(e.z, 10.0 + 1e-9);
+      EXPECT_GE(horizontal_distance(c, levels.look_target), 14.f - 1e-4f);
+      EXPECT_LE(horizontal_distance(c, levels.look_target), 18.f + 1e-4f);
+      EXPECT_LT(c.forward().z, -0.1) << "looking down at the façade";
+      // The same azimuth as the street view this slot would have had.
+      const glm::dvec3 se = street[size_t(i)].center();
+      EXPECT_NEAR(azimuth, std::atan2(se.x, -se.y) * 180.0 / M_PI, 1e-6);
+      // The façade centre near the middle of the frame and the whole façade inside it, filling
+      // most of its width.
+      glm::dvec2 px;
+      ASSERT_TRUE(c.project(glm::dvec3(levels.look_target), &px));
+      EXPECT_NEAR(px.x, 512.0, 0.15 * 1024);
+      EXPECT_NEAR(px.y, 384.0, 0.15 * 768);
+      double left = 1e9, right = -1e9;
+      for (glm::dvec3 corner : {glm::dvec3(-6, 0, 0), glm::dvec3(6, 0, 0), glm::dvec3(-6, 0, 8), glm::dvec3(6, 0, 8)}) {
+        ASSERT_TRUE(c.project(corner, &px));
+        EXPECT_GE(px.x, 0.0);
+        EXPECT_LE(px.x, 1024.0);
+        EXPECT_GE(px.y, 0.0);
+        EXPECT_LE(px.y, 768.0);
+        left = std::min(left, px.x);
+        right = std::max(right, px.x);
+      }
+      EXPECT_GT(right - left, 0.5 * 1024);
+    }
+    // Two clearly different heights, and consecutive views alternate between them: no arc (a
+    // planar curve swept in azimuth order) rises and falls at every step.
+    EXPECT_GT(upper_bottom - street_top, 4.0);
+    for (int i = 1; i < count; ++i) {
+      const double dz = cams[size_t(i)].center().z - cams[size_t(i - 1)].center().z;
+      EXPECT_GT(i % 2 == 1 ? dz : -dz, 4.0) << i;
+    }
+  }
 }
 
 TEST(Render, CentrePixelHitsTheWall) {
@@ -225,6 +290,126 @@ TEST(Render, DeterministicAndIndependentOfThreadCount) {
   EXPECT_NE(a.pixels, other.pixels);
 }
 
+TEST(Render, SpecularWallChangesWithTheViewpointLambertianDoesNot) {
+  // A lit point of open wall (between a pilaster and a first-floor window), seen square-ish from
+  // the right, near the sun's mirror direction, and obliquely from the left.
+  const ProceduralScene shiny = build_scene(SceneKind::facade_specular);
+  const glm::dvec3 p(-2.6, 0.0, 5.5);
+  const glm::dvec3 eyes[2] = {{4.0, -8.0, 1.7}, {-10.0, -8.0, 1.7}};
+  glm::vec3 lambertian[2], specular[2];
+  for (int e = 0; e < 2; ++e) {
+    const Camera c = frontal(8, 8, eyes[e], p, 0.3);
+    lambertian[e] = trace_view(facade(), facade_rays(), c, 4).rgb(4, 4);
+    specular[e] = trace_view(shiny, facade_rays(), c, 4).rgb(4, 4);
+    // The lobe is what the shading function says it is, on top of the same diffuse light.
+    const float lobe = scene_specular(shiny, kMaterialWall, {0, -1, 0}, glm::vec3(glm::normalize(eyes[e] - p)));
+    for (int ch = 0; ch < 3; ++ch)
+      EXPECT_NEAR(specular[e][ch] - lambertian[e][ch], shiny.sun_radiance[ch] * lobe, 3e-3f) << e << " " << ch;
+  }
+  EXPECT_GT(lambertian[0].g, 0.5f) << "lit";
+  for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(lambertian[0][ch], lambertian[1][ch], 3e-3f) << "Lambertian: one value";
+  EXPECT_GT(specular[0].g - specular[1].g, 0.05f) << "specular: brighter towards the mirror direction";
+}
+
+// A small capture of `kind`.
+Capture small_capture(SceneKind kind, int photos = 8) {
+  CaptureOptions o;
+  o.scene = kind;
+  o.photo_count = photos;
+  o.photo_width = 48;
+  o.photo_height = 36;
+  o.frame_count = 3;
+  o.frame_width = 48;
+  o.frame_height = 27;
+  o.samples_per_pixel = 2;
+  auto cap = capture_scene(o);
+  EXPECT_TRUE(cap.is_ok()) << cap.message();
+  return std::move(cap.value());
+}
+
+TEST(Capture, VariantsKeepTheFacadesPathAndDifferWhereTheySay) {
+  const Capture plain = small_capture(SceneKind::facade);
+  for (SceneKind k : {SceneKind::facade_levels, SceneKind::facade_specular, SceneKind::facade_light}) {
+    const Capture v = small_capture(k);
+    SCOPED_TRACE(v.scene.name);
+    ASSERT_EQ(v.path_cameras.size(), plain.path_cameras.size());
+    for (size_t i = 0; i < v.path_cameras.size(); ++i) {
+      EXPECT_EQ(v.path_cameras[i].R, plain.path_cameras[i].R);
+      EXPECT_EQ(v.path_cameras[i].t, plain.path_cameras[i].t);
+      // Ground truth under the nominal light: only the specular scene's truth differs (it is
+      // view-dependent too).
+      EXPECT_EQ(v.path_frames[i].pixels == plain.path_frames[i].pixels, k != SceneKind::facade_specular) << i;
+    }
+    ASSERT_EQ(v.photos.size(), 8u);
+    ASSERT_EQ(v.photo_sun_scales.size(), 8u);
+    for (size_t i = 0; i < v.photos.size(); ++i) {
+      EXPECT_EQ(v.photo_sun_scales[i], photo_sun_scale(v.scene, int(i)));
+      // facade-levels: the street photos (even) are the façade's own, the upper-floor ones new.
+      const bool same = k == SceneKind::facade_levels && i % 2 == 0;
+      EXPECT_EQ(v.photos[i].pixels == plain.photos[i].pixels, same) << i;
+    }
+  }
+  for (float f : plain.photo_sun_scales) EXPECT_EQ(f, 1.f);
+}
+
+TEST(Capture, SpecularAddsAViewDependentSheenAndNothingClips) {
+  const Capture plain = small_capture(SceneKind::facade);
+  const Capture shiny = small_capture(SceneKind::facade_specular);
+  std::vector<double> mean_sheen;
+  auto check = [&](const Image& a, const Image& b) {
+    double sum = 0;
+    for (size_t i = 0; i < a.pixels.size(); ++i) {
+      EXPECT_GE(b.pixels[i], a.pixels[i] - 1e-6f) << "the lobe only adds light";
+      EXPECT_LT(b.pixels[i], 0.95f) << "nothing clips";
+      sum += b.pixels[i] - a.pixels[i];
+    }
+    return sum / double(a.pixels.size());
+  };
+  for (size_t i = 0; i < plain.photos.size(); ++i) mean_sheen.push_back(check(plain.photos[i], shiny.photos[i]));
+  for (size_t i = 0; i < plain.path_frames.size(); ++i) check(plain.path_frames[i], shiny.path_frames[i]);
+  // Visible but not dominant, and larger in the photos on the right (nearer the sun's mirror
+  // direction) than on the left.
+  const double most = *std::max_element(mean_sheen.begin(), mean_sheen.end());
+  EXPECT_GT(most, 0.01);
+  EXPECT_LT(most, 0.1);
+  EXPECT_GT(mean_sheen.back(), 2.0 * mean_sheen.front());
+}
+
+TEST(Capture, LightScalesEachPhotosSunAndTheTruthIsNominal) {
+  const Capture cap = small_capture(SceneKind::facade_light);
+  const std::vector<float>& cycle = cap.scene.photo_sun_scales;
+  ASSERT_FALSE(cycle.empty());
+  for (size_t i = 0; i < cap.photos.size(); ++i) {
+    const Camera& c = cap.photo_cameras[i];
+    SCOPED_TRACE(c.name);
+    const float f = cap.photo_sun_scales[i];
+    EXPECT_EQ(f, cycle[i % cycle.size()]);
+    // The same view under the nominal sun and without it: over the lit pixels the photo's sunlit
+    // part is f times the nominal one (the ambient light stays), and its mean intensity moves
+    // from the nominal one in the direction of f, diluted by the ambient.
+    const Image nominal = trace_view(cap.scene, facade_rays(), c, 2);
+    const Image ambient = trace_view(cap.scene, facade_rays(), c, 2, nullptr, 0.f);
+    double sun_photo = 0, sun_nominal = 0, photo = 0, nominal_sum = 0;
+    size_t lit = 0;
+    for (size_t k = 0; k < nominal.pixels.size(); ++k) {
+      if (nominal.pixels[k] - ambient.pixels[k] < 0.1f) continue;
+      ++lit;
+      sun_photo += cap.photos[i].pixels[k] - ambient.pixels[k];
+      sun_nominal += nominal.pixels[k] - ambient.pixels[k];
+      photo += cap.photos[i].pixels[k];
+      nominal_sum += nominal.pixels[k];
+    }
+    ASSERT_GT(lit, nominal.pixels.size() / 4) << "the lit façade fills a good part of the view";
+    EXPECT_NEAR(sun_photo / sun_nominal, f, 1e-4);
+    const double ratio = photo / nominal_sum;
+    EXPECT_GT((ratio - 1.0) * (f - 1.0), 0.0);
+    EXPECT_LT(std::abs(ratio - 1.0), std::abs(f - 1.0));
+  }
+  // The truth is rendered at factor 1: what trace_view gives with the nominal light.
+  for (size_t i = 0; i < cap.path_cameras.size(); ++i)
+    EXPECT_EQ(cap.path_frames[i].pixels, trace_view(cap.scene, facade_rays(), cap.path_cameras[i], 2).pixels);
+}
+
 TEST(Capture, InMemoryMatchesTheOptions) {
   CaptureOptions o;
   o.scene = SceneKind::flat;
@@ -304,6 +489,9 @@ TEST(CaptureCommand, WritesTheLayoutAndCamerasReadBack) {
   auto scene = read_text_file(dir + "/scene.json");
   ASSERT_TRUE(scene.is_ok());
   EXPECT_NE(scene->find("\"facade-brick\""), std::string::npos);
+  // What only the issue 6 variants write is absent (WritesWhatTheyVary checks that they do).
+  for (const char* key : {"photo_sun_scales", "photo_layout", "specular", "sun_scale"})
+    EXPECT_EQ(scene->find(std::string("\"") + key + "\""), std::string::npos) << key;
   // No temporary files are left behind.
   for (const auto& e : fs::recursive_directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
@@ -323,6 +511,51 @@ TEST(CaptureCommand, WritesTheLayoutAndCamerasReadBack) {
     ASSERT_NEAR(linear_to_srgb(disk->pixels[i]), linear_to_srgb(cap->photos[1].pixels[i]), 1.f / 255.f);
 }
 
+TEST(CaptureCommand, VariantsWriteWhatTheyVary) {
+  const std::string base = test::scratch_dir();
+  const std::string tool = MACHTEX_TOOL;
+  auto capture = [&](const std::string& scene) -> nlohmann::json {
+    const std::string dir = base + "/" + scene;
+    const auto r = test::run_command(tool + " capture --scene " + scene + " --out " + dir +
+                                     " --photos 9 --frames 1 --photo-size 16x12 --frame-size 16x9 --spp 1");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("captured " + scene), std::string::npos) << r.out;
+    auto text = read_text_file(dir + "/scene.json");
+    EXPECT_TRUE(text.is_ok()) << text.message();
+    return text.is_ok() ? nlohmann::json::parse(*text) : nlohmann::json();
+  };
+  // facade-light: every photo's factor, by camera name, and the cycle it comes from.
+  const nlohmann::json light = capture("facade-light");
+  EXPECT_EQ(light["scene"], "facade-light");
+  const ProceduralScene light_scene = build_scene(SceneKind::facade_light);
+  ASSERT_TRUE(light["photo_sun_scales"].is_array());
+  ASSERT_EQ(light["photo_sun_scales"].size(), 9u);
+  for (int i = 0; i < 9; ++i) {
+    const nlohmann::json& e = light["photo_sun_scales"][size_t(i)];
+    EXPECT_EQ(e["camera"], "photo_0" + std::to_string(i));
+    EXPECT_EQ(e["sun_scale"].get<float>(), photo_sun_scale(light_scene, i));
+  }
+  EXPECT_EQ(light["light"]["sun_scale"]["cycle"].get<std::vector<float>>(), light_scene.photo_sun_scales);
+  EXPECT_FALSE(light["light"].contains("specular"));
+
+  // facade-specular: the lobe's parameters and the materials that carry it.
+  const nlohmann::json shiny = capture("facade-specular");
+  const ProceduralScene shiny_scene = build_scene(SceneKind::facade_specular);
+  EXPECT_EQ(shiny["light"]["specular"]["strength"].get<float>(), shiny_scene.specular_strength);
+  EXPECT_EQ(shiny["light"]["specular"]["exponent"].get<float>(), shiny_scene.specular_exponent);
+  EXPECT_EQ(shiny["light"]["specular"]["materials"], nlohmann::json({"wall", "trim", "reveal"}));
+  EXPECT_NE(shiny["light"]["model"].get<std::string>().find("Blinn-Phong"), std::string::npos);
+  EXPECT_FALSE(shiny.contains("photo_sun_scales"));
+
+  // facade-levels: the layout, and the cameras on disk at two heights.
+  const nlohmann::json levels = capture("facade-levels");
+  EXPECT_EQ(levels["photo_layout"], "street_and_upper_floors");
+  auto cams = read_camera_json(base + "/facade-levels/cameras.json");
+  ASSERT_TRUE(cams.is_ok()) << cams.message();
+  ASSERT_EQ(cams->cameras.size(), 9u);
+  for (size_t i = 0; i < 9; ++i) EXPECT_EQ(cams->cameras[i].center().z > 5.0, i % 2 == 1) << i;
+}
+
 TEST(CaptureCommand, BadInputGivesOneLineAndNoOutput) {
   const std::string base = test::scratch_dir();
   const std::string tool = MACHTEX_TOOL;
@@ -331,7 +564,7 @@ TEST(CaptureCommand, BadInputGivesOneLineAndNoOutput) {
     std::string says;
   };
   const Case cases[] = {
-      {"--scene castle --out " + base + "/a", "unknown scene 'castle'"},
+      {"--scene castle --out " + base + "/a", std::string("unknown scene 'castle' (expected ") + scene_kind_names() + ")"},
       {"--scene flat --out " + base + "/b --photo-size 64by48", "'64by48'"},
       {"--scene flat --out " + base + "/c --frame-size 0x10", "'0x10'"},
       {"--scene flat --out " + base + "/d --spp 0", "--spp"},

@@ -1,11 +1,15 @@
 // The built-in scenes: their relief is what issue 2 says it is, the proxy covers the façade with
 // valid uvs, the flat scene is flat, and the albedo behaves (finite, in [0, 1], smooth plaster,
-// resolvable brick mortar).
+// resolvable brick mortar); the issue 6 variants of the façade differ from it only in what they
+// name (camera layout, a specular lobe, a per-photo sun).
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <set>
+#include <string>
 
 #include "geometry/facade.h"
 #include "geometry/ray_scene.h"
@@ -22,7 +26,9 @@ Bounds3 material_bounds(const Mesh& mesh, uint32_t material) {
   return b;
 }
 
-const SceneKind kAllKinds[] = {SceneKind::facade, SceneKind::facade_brick, SceneKind::flat};
+const SceneKind kAllKinds[] = {SceneKind::facade,        SceneKind::facade_brick,    SceneKind::flat,
+                               SceneKind::facade_levels, SceneKind::facade_specular, SceneKind::facade_light};
+const SceneKind kFacadeVariants[] = {SceneKind::facade_levels, SceneKind::facade_specular, SceneKind::facade_light};
 
 TEST(SceneKind, NamesRoundTrip) {
   for (SceneKind k : kAllKinds) {
@@ -31,8 +37,16 @@ TEST(SceneKind, NamesRoundTrip) {
     EXPECT_EQ(parsed, k);
   }
   EXPECT_STREQ(to_string(SceneKind::facade_brick), "facade-brick");
+  EXPECT_STREQ(to_string(SceneKind::facade_levels), "facade-levels");
+  EXPECT_STREQ(to_string(SceneKind::facade_specular), "facade-specular");
+  EXPECT_STREQ(to_string(SceneKind::facade_light), "facade-light");
+  // The list for help texts and errors names every kind, in order, and nothing else.
+  std::string names;
+  for (SceneKind k : kAllKinds) names += (names.empty() ? "" : "|") + std::string(to_string(k));
+  EXPECT_EQ(names, scene_kind_names());
   SceneKind untouched = SceneKind::flat;
-  for (const char* bad : {"", "Facade", "brick", "facade_brick", "flat "})
+  for (const char* bad : {"", "Facade", "brick", "facade_brick", "flat ", "facade_levels", "facade-level",
+                          "facade-specular ", "facade-lights"})
     EXPECT_FALSE(parse_scene_kind(bad, &untouched)) << bad;
   EXPECT_EQ(untouched, SceneKind::flat);
 }
@@ -274,6 +288,98 @@ TEST(Scene, SunCastsShadowsOfTheRelief) {
   EXPECT_TRUE(shadowed({behind.x, behind.y, 0.f}, {0, 0, 1}));
   // Under the balcony the wall is shadowed.
   EXPECT_TRUE(shadowed({0.3f, 0.f, 3.2f}, {0, -1, 0}));
+}
+
+TEST(Scene, VariantsShareTheFacadeAndDifferOnlyInWhatTheyName) {
+  const ProceduralScene plain = build_scene(SceneKind::facade);
+  for (SceneKind k : kFacadeVariants) {
+    const ProceduralScene s = build_scene(k);
+    SCOPED_TRACE(s.name);
+    EXPECT_EQ(s.geometry.positions, plain.geometry.positions);
+    EXPECT_EQ(s.geometry.normals, plain.geometry.normals);
+    EXPECT_EQ(s.geometry.indices, plain.geometry.indices);
+    EXPECT_EQ(s.geometry.materials, plain.geometry.materials);
+    EXPECT_EQ(s.proxy.positions, plain.proxy.positions);
+    EXPECT_EQ(s.proxy.uvs, plain.proxy.uvs);
+    EXPECT_EQ(s.proxy.indices, plain.proxy.indices);
+    EXPECT_EQ(s.to_sun, plain.to_sun);
+    EXPECT_EQ(s.sun_radiance, plain.sun_radiance);
+    EXPECT_EQ(s.ambient, plain.ambient);
+    EXPECT_EQ(s.look_target, plain.look_target);
+    for (float x = -5.9f; x < 6.f; x += 0.83f)
+      for (float z = 0.1f; z < 8.f; z += 0.71f)
+        for (uint32_t m : {uint32_t(kMaterialWall), uint32_t(kMaterialReveal), uint32_t(kMaterialTrim)})
+          EXPECT_EQ(scene_albedo(s, m, {x, 0.f, z}), scene_albedo(plain, m, {x, 0.f, z}));
+    EXPECT_EQ(s.photo_layout == PhotoLayout::street_and_upper_floors, k == SceneKind::facade_levels);
+    EXPECT_EQ(s.specular_strength > 0.f, k == SceneKind::facade_specular);
+    EXPECT_EQ(!s.photo_sun_scales.empty(), k == SceneKind::facade_light);
+  }
+  // The original scenes keep the plain model: street arc, Lambertian, one light.
+  for (SceneKind k : {SceneKind::facade, SceneKind::facade_brick, SceneKind::flat}) {
+    const ProceduralScene s = build_scene(k);
+    EXPECT_EQ(s.photo_layout, PhotoLayout::street_arc);
+    EXPECT_EQ(s.specular_strength, 0.f);
+    EXPECT_TRUE(s.photo_sun_scales.empty());
+    for (int i = 0; i < 20; ++i) EXPECT_EQ(photo_sun_scale(s, i), 1.f);
+  }
+}
+
+// The unit direction from p to an eye.
+glm::vec3 towards(const glm::vec3& p, const glm::vec3& eye) { return glm::normalize(eye - p); }
+
+TEST(Scene, SpecularLobeIsViewDependentSmallAndOnlyWhereNamed) {
+  const ProceduralScene shiny = build_scene(SceneKind::facade_specular);
+  const glm::vec3 n(0, -1, 0), p(-3.875f, 0.f, 3.9f);
+  // Two street views of the same wall point: one to the right (towards the sun's mirror
+  // direction, which leaves the wall down and to the right), one far to the left.
+  const glm::vec3 right{4.f, -8.f, 1.7f}, left{-10.f, -8.f, 1.7f};
+  const float near_mirror = scene_specular(shiny, kMaterialWall, n, towards(p, right));
+  const float away = scene_specular(shiny, kMaterialWall, n, towards(p, left));
+  EXPECT_GT(near_mirror, 0.02f) << "a visible sheen";
+  EXPECT_GT(near_mirror, 3.f * away) << "that depends on the viewpoint";
+  // Exactly the Blinn-Phong of the header, and never above its strength (n.h <= 1).
+  const glm::vec3 h = glm::normalize(shiny.to_sun + towards(p, right));
+  EXPECT_NEAR(near_mirror, shiny.specular_strength * std::pow(glm::dot(n, h), shiny.specular_exponent), 1e-6f);
+  // Not dominant: under half of lit plaster's diffuse reflection even in the mirror direction.
+  const glm::vec3 mirror = 2.f * glm::dot(n, shiny.to_sun) * n - shiny.to_sun;
+  const float peak = scene_specular(shiny, kMaterialWall, n, mirror);
+  EXPECT_NEAR(peak, shiny.specular_strength, 1e-5f);
+  EXPECT_LT(peak, 0.5f * scene_albedo(shiny, kMaterialWall, p).g * glm::dot(n, shiny.to_sun));
+  // Plaster and trim carry it; glass, frames, the street do not.
+  EXPECT_GT(scene_specular(shiny, kMaterialTrim, n, towards(p, right)), 0.f);
+  EXPECT_GT(scene_specular(shiny, kMaterialReveal, n, towards(p, right)), 0.f);
+  for (uint32_t m : {kMaterialGlass, kMaterialFrame, kMaterialGround, kMaterialDoor, kMaterialLampPost})
+    EXPECT_EQ(scene_specular(shiny, m, n, towards(p, right)), 0.f) << m;
+  EXPECT_EQ(scene_specular(shiny, 1000u, n, towards(p, right)), 0.f) << "unknown material";
+  // Facing away from the half vector: no lobe, no negative light.
+  EXPECT_EQ(scene_specular(shiny, kMaterialWall, -n, towards(p, right)), 0.f);
+  // Every other scene is Lambertian from every viewpoint.
+  for (SceneKind k : kAllKinds) {
+    if (k == SceneKind::facade_specular) continue;
+    const ProceduralScene s = build_scene(k);
+    for (const glm::vec3& eye : {right, left, glm::vec3(0.f, -15.f, 8.f)})
+      EXPECT_EQ(scene_specular(s, kMaterialWall, n, towards(p, eye)), 0.f) << s.name;
+  }
+}
+
+TEST(Scene, LightChangesByAFixedCycleWithinTwentyPercent) {
+  const ProceduralScene s = build_scene(SceneKind::facade_light);
+  const size_t n = s.photo_sun_scales.size();
+  ASSERT_GE(n, 4u);
+  for (size_t i = 0; i < n; ++i) {
+    const float f = photo_sun_scale(s, int(i));
+    EXPECT_EQ(f, s.photo_sun_scales[i]);
+    EXPECT_GE(f, 0.8f - 1e-6f);
+    EXPECT_LE(f, 1.2f + 1e-6f);
+    // Neighbouring photographs differ clearly (cyclically too).
+    EXPECT_GE(std::abs(f - photo_sun_scale(s, int(i + 1))), 0.1f - 1e-6f) << i;
+    EXPECT_EQ(photo_sun_scale(s, int(i + n)), f) << "the cycle repeats";
+  }
+  EXPECT_NEAR(std::accumulate(s.photo_sun_scales.begin(), s.photo_sun_scales.end(), 0.f) / float(n), 1.f, 1e-5f)
+      << "the nominal light on average";
+  const auto [lo, hi] = std::minmax_element(s.photo_sun_scales.begin(), s.photo_sun_scales.end());
+  EXPECT_GE(*hi - *lo, 0.3f) << "a real change of light";
+  EXPECT_EQ(photo_sun_scale(s, -1), 1.f);
 }
 
 }  // namespace
