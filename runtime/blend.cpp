@@ -421,7 +421,7 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
         out[2] = job.unseen_colour.z;
         job.state[texel] = ViewTexture::kUnseen;
         job.t_m_camera[texel] = kNoCamera;
-        if (kMode == kTnOnly) job.candidates[r] = TmCandidate{{kNoSample, kNoSample}, {0.f, 0.f}};
+        if (kMode == kTnOnly) job.candidates[r] = TmCandidate{{kNoSample, kNoSample}, {0.f, 0.f}, {kNoCamera, kNoCamera}, {}};
         continue;
       }
       const Sample* const* sel = chosen + t * cap;
@@ -447,8 +447,28 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
         colour = glm::vec3(0.f);
         for (int j = 0; j < m; ++j)
           if (w[j] > 0.f) colour += w[j] * codec.t_n(*sel[j]);
-        job.candidates[r] = TmCandidate{{uint32_t(sel[best] - samples), second < 0 ? kNoSample : uint32_t(sel[second] - samples)},
-                                        {w[best], second < 0 ? 0.f : w[second]}};
+        TmCandidate& c = job.candidates[r];
+        const glm::vec3 t_m_best = codec.t_m(sb);
+        c.sample[0] = uint32_t(sel[best] - samples);
+        c.weight[0] = w[best];
+        c.camera[0] = sb.camera;
+        c.t_m[0][0] = t_m_best.x;
+        c.t_m[0][1] = t_m_best.y;
+        c.t_m[0][2] = t_m_best.z;
+        if (second < 0) {
+          c.sample[1] = kNoSample;
+          c.weight[1] = 0.f;
+          c.camera[1] = kNoCamera;
+          c.t_m[1][0] = c.t_m[1][1] = c.t_m[1][2] = 0.f;
+        } else {
+          const glm::vec3 t_m_second = codec.t_m(*sel[second]);
+          c.sample[1] = uint32_t(sel[second] - samples);
+          c.weight[1] = w[second];
+          c.camera[1] = sel[second]->camera;
+          c.t_m[1][0] = t_m_second.x;
+          c.t_m[1][1] = t_m_second.y;
+          c.t_m[1][2] = t_m_second.z;
+        }
       } else if (kMode == BlendMode::fdi_paper) {
         if (second < 0) {
           colour = codec.full(sb);

@@ -107,6 +107,8 @@ constexpr uint32_t kNoSample = 0xffffffffu;
 struct TmCandidate {
   uint32_t sample[2];  // index into the asset's sample array; sample[1] = kNoSample: no second
   float weight[2];     // normalised fitness weights (weight[1] = 0 without a second)
+  uint16_t camera[2];  // their cameras (kNoCamera without)
+  float t_m[2][3];     // their t_m, linear light (0 without)
 };
 
 // The t_n half of a blend, for callers that choose t_m themselves (runtime/seams.h): like

@@ -15,7 +15,7 @@ namespace machtex {
 namespace {
 
 constexpr uint32_t kNoRecord = 0xffffffffu;
-constexpr uint16_t kFading = 0xfffe;  // label key of a texel whose fade is running
+constexpr uint64_t kNoKey = ~uint64_t(0);  // key of a texel without a label
 constexpr SeamStrategy kAllStrategies[] = {SeamStrategy::none, SeamStrategy::smooth, SeamStrategy::cut};
 constexpr size_t kGrain = 8192;
 
@@ -216,22 +216,27 @@ void SeamBlender::build_structures() {
   structure_votes_.assign(structures, kNoCamera);
 }
 
-uint32_t SeamBlender::sample_of(size_t record, uint16_t camera) const {
+bool SeamBlender::t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const {
   const TmCandidate& c = candidates_[record];
   for (int j = 0; j < 2; ++j)
-    if (c.sample[j] != kNoSample && camera_of(asset_, c.sample[j]) == camera) return c.sample[j];
-  for (uint64_t s = asset_.sample_offsets[record]; s < asset_.sample_offsets[record + 1]; ++s)
-    if (camera_of(asset_, uint32_t(s)) == camera) return uint32_t(s);
-  return kNoSample;
-}
-
-glm::vec3 SeamBlender::t_m(uint32_t sample) const {
-  glm::vec3 t_n, t_m;
-  if (asset_.encoding == SampleEncoding::srgb8)
-    decode_srgb8(asset_.samples8[sample], &t_n, &t_m);
-  else
-    decode_half(asset_.samples_half[sample], &t_n, &t_m);
-  return t_m;
+    if (c.camera[j] == camera && c.sample[j] != kNoSample) {
+      *t_m = glm::vec3(c.t_m[j][0], c.t_m[j][1], c.t_m[j][2]);
+      return true;
+    }
+  // Not among the two best (a neighbour's label, or the camera a fade runs from): the stored
+  // samples, in ascending camera order.
+  for (uint64_t s = asset_.sample_offsets[record]; s < asset_.sample_offsets[record + 1]; ++s) {
+    const uint16_t cam = camera_of(asset_, uint32_t(s));
+    if (cam < camera) continue;
+    if (cam > camera) break;
+    glm::vec3 t_n;
+    if (asset_.encoding == SampleEncoding::srgb8)
+      decode_srgb8(asset_.samples8[s], &t_n, t_m);
+    else
+      decode_half(asset_.samples_half[s], &t_n, t_m);
+    return true;
+  }
+  return false;
 }
 
 void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
@@ -249,17 +254,16 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
     to_.assign(n, kNoCamera);
     from_.assign(n, kNoCamera);
     age_.assign(n, 255);
-    key_.assign(n, kNoCamera);
-    row_min_.assign(n, kNoCamera);
-    row_max_.assign(n, kNoCamera);
+    key_.assign(n, kNoKey);
+    row_min_.assign(n, kNoKey);
+    row_max_.assign(n, kNoKey);
   }
   proposal_.resize(records);
 
   // 1. This view's label: the best camera of each texel.
   parallel_for(records, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
-      const uint32_t s = candidates_[r].sample[0];
-      proposal_[r] = s == kNoSample ? kNoCamera : camera_of(asset_, s);
+      proposal_[r] = candidates_[r].camera[0];
     }
   });
 
@@ -280,7 +284,7 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
       ++vote_texels_[id];
       for (int j = 0; j < 2; ++j) {
         if (c.sample[j] == kNoSample) continue;
-        const uint16_t cam = camera_of(asset_, c.sample[j]);
+        const uint16_t cam = c.camera[j];
         uint16_t* cams = vote_camera_.data() + size_t(id) * kVoteSlots;
         float* sums = vote_sum_.data() + size_t(id) * kVoteSlots;
         for (int i = 0; i < kVoteSlots; ++i)
@@ -315,7 +319,7 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
         const uint16_t chosen = structure_votes_[id];
         const TmCandidate& c = candidates_[r];
         for (int j = 0; j < 2; ++j)
-          if (c.sample[j] != kNoSample && c.weight[j] > 0.f && camera_of(asset_, c.sample[j]) == chosen)
+          if (c.sample[j] != kNoSample && c.weight[j] > 0.f && c.camera[j] == chosen)
             proposal_[r] = chosen;
       }
     });
@@ -341,9 +345,8 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
         float w_new = 0.f, w_current = 0.f;
         for (int j = 0; j < 2; ++j) {
           if (c.sample[j] == kNoSample) continue;
-          const uint16_t cam = camera_of(asset_, c.sample[j]);
-          if (cam == p) w_new = c.weight[j];
-          if (cam == current) w_current = c.weight[j];
+          if (c.camera[j] == p) w_new = c.weight[j];
+          if (c.camera[j] == current) w_current = c.weight[j];
         }
         change = w_new - w_current > hysteresis;
       }
@@ -359,17 +362,20 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
   auto fading = [&](size_t t) { return age_[t] < fade && from_[t] != to_[t]; };
   auto alpha = [&](size_t t) { return fading(t) ? float(age_[t]) / float(fade) : 1.f; };
 
-  // 4. Keys for the uniform test: a neighbourhood whose texels all show one label, no fade
-  // running, needs no gather. Row-wise min and max over the window's width.
+  // 4. Keys for the uniform test: a neighbourhood whose texels all show the same thing (one
+  // label, or one fade at one age) needs no gather. Row-wise min and max over the window's width.
   if (reach_ > 0) {
     parallel_for(n, 1 << 16, [&](size_t b, size_t e) {
-      for (size_t t = b; t < e; ++t) key_[t] = to_[t] == kNoCamera ? kNoCamera : (fading(t) ? kFading : to_[t]);
+      for (size_t t = b; t < e; ++t)
+        key_[t] = to_[t] == kNoCamera ? kNoKey
+                                      : (uint64_t(to_[t]) << 32) |
+                                            (fading(t) ? (uint64_t(from_[t]) << 16) | (uint64_t(age_[t]) << 8) | 1u : 0u);
     });
     parallel_for(size_t(h), 16, [&](size_t yb, size_t ye) {
       for (size_t y = yb; y < ye; ++y) {
-        const uint16_t* row = key_.data() + y * w;
+        const uint64_t* row = key_.data() + y * w;
         for (int x = 0; x < w; ++x) {
-          uint16_t lo = 0xffff, hi = 0;
+          uint64_t lo = kNoKey, hi = 0;
           for (int i = std::max(0, x - reach_); i <= std::min(w - 1, x + reach_); ++i) {
             lo = std::min(lo, row[i]);
             hi = std::max(hi, row[i]);
@@ -393,12 +399,12 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
       const int x = int(t % uint32_t(w)), y = int(t / uint32_t(w));
       bool uniform = reach_ == 0;
       if (reach_ > 0 && interior_[r]) {
-        uint16_t lo = 0xffff, hi = 0;
+        uint64_t lo = kNoKey, hi = 0;
         for (int yy = y - reach_; yy <= y + reach_; ++yy) {
           lo = std::min(lo, row_min_[size_t(yy) * w + x]);
           hi = std::max(hi, row_max_[size_t(yy) * w + x]);
         }
-        uniform = lo == hi && lo < kFading;
+        uniform = lo == hi && lo != kNoKey;
       }
       Shares shares;
       if (uniform) {
@@ -423,29 +429,26 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
         }
       }
       // Keep the cameras that see this texel.
-      uint32_t sample[kSlots];
+      glm::vec3 t_m[kSlots];
       float total = 0.f;
       int kept = 0;
       for (int i = 0; i < shares.n; ++i) {
-        const uint32_t s = sample_of(r, shares.camera[i]);
-        if (s == kNoSample) continue;
-        sample[kept] = s;
+        if (!t_m_of(r, shares.camera[i], &t_m[kept])) continue;
         shares.camera[kept] = shares.camera[i];
         shares.share[kept] = shares.share[i];
         total += shares.share[i];
         ++kept;
       }
       if (!(total > 0.f)) {  // no neighbour's camera sees it: its own label
+        if (!t_m_of(r, to_[t], &t_m[0])) continue;  // cannot happen: labels are the texel's cameras
         kept = 1;
-        sample[0] = sample_of(r, to_[t]);
         shares.camera[0] = to_[t];
         shares.share[0] = total = 1.f;
-        if (sample[0] == kNoSample) continue;  // cannot happen: labels come from the texel's samples
       }
       glm::vec3 tm(0.f);
       int best = 0;
       for (int i = 0; i < kept; ++i) {
-        tm += (shares.share[i] / total) * t_m(sample[i]);
+        tm += (shares.share[i] / total) * t_m[i];
         if (shares.share[i] > shares.share[best]) best = i;
       }
       rgb[3 * t] += tm.x;

@@ -97,8 +97,8 @@ class SeamBlender {
 
   void build_neighbourhoods();
   void build_structures();
-  uint32_t sample_of(size_t record, uint16_t camera) const;
-  glm::vec3 t_m(uint32_t sample) const;
+  // t_m of `camera` at texel record `record`; false when the camera does not see it.
+  bool t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const;
 
   const AssetView& asset_;
   BlendOptions blend_;
@@ -123,7 +123,9 @@ class SeamBlender {
   // state, per atlas texel: the label a fade runs to, the one it runs from, views since it began
   std::vector<uint16_t> to_, from_;
   std::vector<uint8_t> age_;
-  std::vector<uint16_t> key_, row_min_, row_max_;
+  // The display state of each texel as one key (labels and fade age), and its row-wise min and
+  // max over the window: a window whose min equals its max needs no gather.
+  std::vector<uint64_t> key_, row_min_, row_max_;
   bool has_state_ = false;
 };
 

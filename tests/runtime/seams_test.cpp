@@ -139,8 +139,8 @@ TEST(SeamSmooth, LabelsChangeAsAShortSpatialCrossFade) {
       EXPECT_EQ(step.t_m_camera[size_t(j * width + i)], i < boundary ? 0 : 1);
       // With radius 3: pure beyond 3 texels of the boundary, a monotone fade within.
       const float s = share0(fade, i, j);
-      if (i < boundary - 3) EXPECT_NEAR(s, 1.f, 1e-3f) << i << "," << j;
-      if (i >= boundary + 3) EXPECT_NEAR(s, 0.f, 1e-3f) << i << "," << j;
+      if (i < boundary - 3) { EXPECT_NEAR(s, 1.f, 1e-3f) << i << "," << j; }
+      if (i >= boundary + 3) { EXPECT_NEAR(s, 0.f, 1e-3f) << i << "," << j; }
       if (i == boundary - 1 || i == boundary) {
         EXPECT_GT(s, 0.05f) << i << "," << j;
         EXPECT_LT(s, 0.95f) << i << "," << j;
@@ -293,9 +293,9 @@ TEST(SeamTemporal, HysteresisKeepsTheLabelUntilTheNewCameraWinsClearly) {
     ViewTexture t;
     b.blend(at0, &t, glm::vec3(1, 0, 1), &o.temporal);
     b.blend(slightly_right, &t, glm::vec3(1, 0, 1), &o.temporal);
-    if (h == 0.f) EXPECT_EQ(t.t_m_camera, stateless.t_m_camera);
-    if (h > 0.f) EXPECT_LT(label_count(t, 1), label_count(stateless, 1)) << h;
-    if (h > 1.f) EXPECT_EQ(label_count(t, 1), 0);  // weights differ by at most 1
+    if (h == 0.f) { EXPECT_EQ(t.t_m_camera, stateless.t_m_camera); }
+    if (h > 0.f) { EXPECT_LT(label_count(t, 1), label_count(stateless, 1)) << h; }
+    if (h > 1.f) { EXPECT_EQ(label_count(t, 1), 0); }  // weights differ by at most 1
     // Back to camera 0: nothing has to change, nothing pops.
     b.blend(at0, &t, glm::vec3(1, 0, 1), &o.temporal);
     EXPECT_EQ(label_count(t, 1), 0);
