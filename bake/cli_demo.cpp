@@ -16,6 +16,8 @@ void add_demo_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--scene", *scene, std::string("built-in scene: ") + scene_kind_names())->capture_default_str();
   cmd->add_option("--k", opts->k, "cameras blended per texel")->capture_default_str();
   cmd->add_option("--fdi-width", opts->fdi_width, "default fdi width W")->capture_default_str();
+  cmd->add_flag("--scenes,!--no-scenes", opts->scenes,
+                "also play facade-levels, facade-specular and facade-light (default on)");
   cmd->callback([&ctx, opts, scene] {
     if (!parse_scene_kind(*scene, &opts->scene)) {
       ctx.exit_code = report_error("demo", "unknown scene '" + *scene + "' (" + scene_kind_names() + ")");

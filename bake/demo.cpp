@@ -164,6 +164,38 @@ double memcpy_bytes_per_second(size_t bytes) {
   return best;
 }
 
+// Per-texel buffers for the popping meter, reused across frames.
+struct TexelScratch {
+  std::vector<float> luma;
+  std::vector<uint8_t> seen;
+};
+
+// One frame of a run: its metrics against the prepared truth, and its view texture's luma into
+// the popping meter (seen texels only: holes and gutters stay out).
+FrameMetrics record_frame(Run& r, const Frame& fr, const TruthFrame& truth, const MachBandOptions& mo,
+                          TexelScratch* scratch) {
+  FrameMetrics m = measure_frame(fr.color, truth, mo);
+  r.mach.push_back(double(m.mach.count));
+  r.spurious.push_back(double(m.mach.spurious));
+  r.missing.push_back(double(m.mach.missing));
+  r.f1.push_back(m.mach.f1);
+  r.fidelity.push_back(m.mach.edge_fidelity);
+  r.psnr_v.push_back(std::min(99.0, m.psnr));
+  r.ssim_v.push_back(m.ssim);
+  const ViewTexture& tex = r.playback->texture();
+  const size_t nt = size_t(tex.width) * tex.height;
+  scratch->luma.resize(nt);
+  scratch->seen.resize(nt);
+  parallel_for(nt, 1 << 16, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) {
+      scratch->seen[i] = tex.state[i] == ViewTexture::kSeen;
+      scratch->luma[i] = scratch->seen[i] ? texel_luma_srgb(&tex.rgb[3 * i]) : 0.f;
+    }
+  });
+  r.popping.add_view(scratch->luma, scratch->seen);
+  return m;
+}
+
 struct Bake {
   PipelineReport report;
   std::optional<Asset> asset;
@@ -172,9 +204,9 @@ struct Bake {
   size_t file_bytes = 0;
 };
 
-Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, const ProgressFn& progress) {
+Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, const ProgressFn& progress,
+                          const PipelineOptions& po = {}) {
   Bake b;
-  PipelineOptions po;
   auto data = bake_pipeline(cap.scene.proxy, cap.photo_cameras, cap.photos, po, progress, &b.report,
                             &b.atlas, &b.scene);
   if (!data) return data.status();
@@ -185,6 +217,86 @@ Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, con
   b.file_bytes = asset->file_bytes();
   b.asset.emplace(std::move(*asset));
   return b;
+}
+
+// The options of a main-table mode by its report name ("fdi+smooth": fdi under the smooth
+// strategy, with temporal coherence).
+PlaybackOptions options_for(const std::string& key, int k, float fdi_width) {
+  PlaybackOptions po;
+  po.blend.k = k;
+  po.blend.fdi_width = fdi_width;
+  const size_t plus = key.find('+');
+  parse_blend_mode(key.substr(0, plus), &po.blend.mode);
+  if (plus != std::string::npos) parse_seam_strategy(key.substr(plus + 1), &po.seams.strategy);
+  return po;
+}
+
+// A scene that linear t_n blending exists for (issue 6; the paper's §4.2-4.3 and §6.1), captured
+// and baked like the façade (facade-light without exposure equalisation: the change of light is
+// the point) and its path played in the main modes at a smaller frame size (popping is measured in
+// texture space, independent of it). fdi and the strategies must stay as smooth as linear:
+// popping <= 1.1 x linear's.
+Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_width, const std::string& dir,
+                        const ProgressFn& progress, std::string* table) {
+  co.scene = kind;
+  co.frame_width = std::max(64, co.frame_width / 2);
+  co.frame_height = std::max(36, co.frame_height / 2);
+  auto cap = capture_scene(co, progress);
+  if (!cap) return cap.status();
+  PipelineOptions po;
+  po.equalize_exposure = kind != SceneKind::facade_light;
+  auto bake = bake_capture(*cap, join_path(dir, std::string(to_string(kind)) + ".mtex"), progress, po);
+  if (!bake) return bake.status();
+  const AssetView& asset = bake->asset->view();
+  std::vector<Run> runs;
+  for (const char* key : kPathModes) {
+    Run r;
+    r.key = key;
+    r.options = options_for(key, k, fdi_width);
+    r.playback = std::make_unique<Playback>(asset, r.options);
+    runs.push_back(std::move(r));
+  }
+  const MachBandOptions mo;
+  TexelScratch scratch;
+  for (size_t f = 0; f < cap->path_cameras.size(); ++f) {
+    std::optional<TruthFrame> prepared;
+    for (Run& r : runs) {
+      const Frame& fr = r.playback->render(cap->path_cameras[f]);
+      if (!prepared || fr.coverage != prepared->mask) prepared = prepare_truth_frame(cap->path_frames[f], fr.coverage, mo);
+      record_frame(r, fr, *prepared, mo, &scratch);
+    }
+    if (progress && !progress(to_string(kind), float(f + 1) / float(cap->path_cameras.size())))
+      return Status::error("demo: cancelled");
+  }
+  const double linear_popping = runs[1].popping.result().percentile_95;
+  json modes;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-16s", to_string(kind));
+  *table += line;
+  bool smooth = true;
+  for (const Run& r : runs) {
+    json m = run_json(r);
+    m.erase("per_frame");
+    m.erase("transition_spurious_mean");
+    const double pop = r.popping.result().percentile_95;
+    const bool checked = r.key != "nearest" && r.key != "linear" && r.key != "fdi-paper";
+    if (checked) {
+      m["popping_ratio_to_linear"] = linear_popping > 0 ? pop / linear_popping : 0.0;
+      m["as_smooth_as_linear"] = pop <= 1.1 * linear_popping;
+      smooth = smooth && pop <= 1.1 * linear_popping;
+    }
+    modes[r.key] = m;
+    std::snprintf(line, sizeof line, " %s %.4f/%.2f", r.key.c_str(), pop, mean(r.psnr_v));
+    *table += line;
+  }
+  *table += smooth ? "  -> fdi and strategies within 1.1x linear's popping\n" : "  -> NOT all within 1.1x linear's popping\n";
+  return json{{"photos", cap->photos.size()},
+              {"frames", cap->path_cameras.size()},
+              {"frame_size", {co.frame_width, co.frame_height}},
+              {"equalize_exposure", po.equalize_exposure},
+              {"photo_sun_scales", cap->photo_sun_scales},
+              {"modes", modes},
+              {"fdi_and_strategies_as_smooth_as_linear", smooth}};
 }
 
 }  // namespace
@@ -302,8 +414,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   }
   const size_t frames = cap->path_cameras.size();
   const MachBandOptions mo;
-  std::vector<float> texel_luma;
-  std::vector<uint8_t> texel_seen;
+  TexelScratch texel_scratch;
   const std::vector<size_t> image_frames = {0, frames / 2, frames ? frames - 1 : 0};
   constexpr int kTransitionRadius = 4;  // px around a t_m transition line
   TransitionScratch transition_scratch;
@@ -317,30 +428,13 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
       // The coverage mask depends on the geometry and on which texels are seen, not on the mode:
       // the truth is prepared once per frame unless a run's mask differs.
       if (!prepared || fr.coverage != prepared->mask) prepared = prepare_truth_frame(truth, fr.coverage, mo);
-      const FrameMetrics m = measure_frame(fr.color, *prepared, mo);
-      r.mach.push_back(double(m.mach.count));
-      r.spurious.push_back(double(m.mach.spurious));
-      r.missing.push_back(double(m.mach.missing));
-      r.f1.push_back(m.mach.f1);
-      r.fidelity.push_back(m.mach.edge_fidelity);
-      r.psnr_v.push_back(std::min(99.0, m.psnr));
-      r.ssim_v.push_back(m.ssim);
+      const FrameMetrics m = record_frame(r, fr, *prepared, mo, &texel_scratch);
       const ViewTexture& tex = r.playback->texture();
       if (r.options.blend.weighting == Weighting::ulr && r.key.find('@') == std::string::npos) {
         const std::vector<uint8_t> region =
             transition_region(mesh_view(asset), tex, cam, kTransitionRadius, &transition_scratch);
         r.transition_spurious.push_back(double(spurious_mach_bands_in(m.render, prepared->bands, region, mo)));
       }
-      const size_t nt = size_t(tex.width) * tex.height;
-      texel_luma.resize(nt);
-      texel_seen.resize(nt);
-      parallel_for(nt, 1 << 16, [&](size_t b, size_t e) {
-        for (size_t i = b; i < e; ++i) {
-          texel_seen[i] = tex.state[i] == ViewTexture::kSeen;
-          texel_luma[i] = texel_seen[i] ? texel_luma_srgb(&tex.rgb[3 * i]) : 0.f;
-        }
-      });
-      r.popping.add_view(texel_luma, texel_seen);
       const bool main_mode = std::find(std::begin(kPathModes), std::end(kPathModes), r.key) != std::end(kPathModes);
       if (o.write_images && main_mode && std::find(image_frames.begin(), image_frames.end(), f) != image_frames.end()) {
         const std::string base = join_path(dir, "images/" + cam.name + "_" + r.key);
@@ -489,6 +583,18 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
     report["capture_views"] = {{"scene", "flat"}, {"mode", "fdi"}, {"weights", "ulr"}, {"psnr_min", worst}, {"views", per_view}};
   }
 
+  // 7. The scenes linear t_n blending exists for.
+  std::string scene_table;
+  if (o.scenes) {
+    json scenes;
+    for (SceneKind kind : {SceneKind::facade_levels, SceneKind::facade_specular, SceneKind::facade_light}) {
+      auto sj = play_scene(kind, co, o.k, o.fdi_width, dir, progress, &scene_table);
+      if (!sj) return sj.status();
+      scenes[to_string(kind)] = *sj;
+    }
+    report["scenes"] = scenes;
+  }
+
   const double total = since(t_start);
   report["seconds"] = total;
   report["quick"] = o.quick;
@@ -579,6 +685,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   t += line;
   std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", report["capture_views"]["psnr_min"].get<double>());
   t += line;
+  if (!scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + scene_table;
   std::snprintf(line, sizeof line, "total %.1f s; report %s\n", total, result.report_path.c_str());
   t += line;
   MACHTEX_RETURN_IF_ERROR(write_file_atomically(result.report_path, report.dump(2) + "\n"));

@@ -22,6 +22,7 @@ struct DemoOptions {
   float fdi_width = 0.3f;            // the default fdi width W
   std::vector<float> width_sweep = {0.f, 0.1f, 0.3f, 1.f};
   bool write_images = true;
+  bool scenes = true;                // also play facade-levels, facade-specular, facade-light
 };
 
 struct DemoResult {

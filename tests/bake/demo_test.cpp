@@ -83,6 +83,18 @@ TEST_F(QuickDemo, ReportHasTheRequiredKeys) {
                           "blend_cost_ratio", "targets_met", "stretch_met"})
       EXPECT_TRUE(r["targets"][mode].contains(k)) << mode << "." << k;
   }
+  // The scenes linear t_n blending exists for, in the main modes, with the smoothness check.
+  for (const char* scene : {"facade-levels", "facade-specular", "facade-light"}) {
+    const json& sc = r["scenes"][scene];
+    for (const char* mode : {"nearest", "linear", "fdi", "fdi-paper", "fdi+smooth", "fdi+cut"})
+      for (const char* k : {"spurious_mach_bands_mean", "psnr_mean", "popping"})
+        EXPECT_TRUE(sc["modes"][mode].contains(k)) << scene << "." << mode << "." << k;
+    for (const char* mode : {"fdi", "fdi+smooth", "fdi+cut"})
+      EXPECT_TRUE(sc["modes"][mode].contains("as_smooth_as_linear")) << scene << "." << mode;
+    EXPECT_TRUE(sc.contains("fdi_and_strategies_as_smooth_as_linear")) << scene;
+  }
+  EXPECT_FALSE(r["scenes"]["facade-light"]["equalize_exposure"].get<bool>());
+  EXPECT_EQ(r["scenes"]["facade-light"]["photo_sun_scales"].size(), r["scenes"]["facade-light"]["photos"].get<size_t>());
   EXPECT_TRUE(r["capture_views"].contains("psnr_min"));
   for (const char* k : {"atlas_texels", "cameras", "views_per_second", "blend_bytes_per_second", "memcpy_bytes_per_second"})
     EXPECT_TRUE(r["runtime"].contains(k)) << k;
