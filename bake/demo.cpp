@@ -532,8 +532,17 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
     const double blend_s = time_blend(find_run("fdi").options);
     json strategy_cost;
     for (const char* m : kStrategyModes) {
-      const double s_blend = time_blend(find_run(m).options);
-      strategy_cost[m] = {{"blend_ms", 1e3 * s_blend}, {"ratio_to_fdi", blend_s > 0 ? s_blend / blend_s : 0.0}};
+      const PlaybackOptions& so = find_run(m).options;
+      const double s_blend = time_blend(so);
+      // fdi with t_n over as many cameras as the strategy's, in the same run: what the wider
+      // t_n blend costs by itself.
+      PlaybackOptions same_k;
+      same_k.blend = find_run("fdi").options.blend;
+      same_k.blend.k = so.seams.t_n_cameras > 0 ? so.seams.t_n_cameras : so.blend.k;
+      const double k_blend = time_blend(same_k);
+      strategy_cost[m] = {{"blend_ms", 1e3 * s_blend}, {"ratio_to_fdi", blend_s > 0 ? s_blend / blend_s : 0.0},
+                          {"fdi_same_k_blend_ms", 1e3 * k_blend},
+                          {"ratio_to_fdi_same_k", k_blend > 0 ? s_blend / k_blend : 0.0}};
     }
     PlaybackOptions po;
     po.blend = find_run("fdi").options.blend;
@@ -661,8 +670,10 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
                     {"f1_below_nearest", f1_gap}, {"psnr_below_linear", psnr_gap}, {"stretch_met", stretch}};
       std::snprintf(line, sizeof line,
                     "%-12s spurious %.3f (<= 0.85)  popping %.3f (<= 0.70)  PSNR %+.2f dB (>= 0)  transition %.3f (<= 0.5)  "
-                    "cost %.2f (<= 2)  -> %s\n",
-                    m, spurious, popping, dpsnr, transition, cost, met ? "targets met" : "targets NOT met");
+                    "cost %.2f (<= 2; %.2f against fdi with t_n over as many cameras)  -> %s\n",
+                    m, spurious, popping, dpsnr, transition, cost,
+                    report["runtime"]["strategies"][m]["ratio_to_fdi_same_k"].get<double>(),
+                    met ? "targets met" : "targets NOT met");
       t += line;
       std::snprintf(line, sizeof line, "%-12s stretch: F1 %.3f below nearest (<= 0.005), PSNR %.2f dB below linear (<= 0.3), popping %s linear's -> %s\n",
                     "", f1_gap, psnr_gap, r.popping.result().percentile_95 <= linear.popping.result().percentile_95 ? "<=" : ">",
