@@ -25,6 +25,7 @@ void add_crossfade_command(CLI::App& app, Context& ctx);
 void add_demo_command(CLI::App& app, Context& ctx);
 void add_eval_command(CLI::App& app, Context& ctx);
 void add_hull_command(CLI::App& app, Context& ctx);
+void add_info_command(CLI::App& app, Context& ctx);
 void add_render_command(CLI::App& app, Context& ctx);
 void add_split_command(CLI::App& app, Context& ctx);
 

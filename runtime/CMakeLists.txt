@@ -8,6 +8,7 @@ set(MACHTEX_RUNTIME_SOURCES
   blend.cpp
   camera.cpp
   file_util.cpp
+  hole_fill.cpp
   image.cpp
   log.cpp
   parallel.cpp

@@ -159,14 +159,17 @@ struct TextureSampler {
     const float* p = &tex.rgb[3 * i];
     return {p[0], p[1], p[2]};
   }
-  glm::vec3 value(size_t i) const { return ViewTexture::shows_seen(tex.state[i]) ? texel(i) : unseen; }
+  // Seen and filled texels show their rgb; unseen ones the unseen colour.
+  static bool shows_rgb(uint8_t state) { return ViewTexture::shows_seen(state) || ViewTexture::shows_filled(state); }
+  glm::vec3 value(size_t i) const { return shows_rgb(tex.state[i]) ? texel(i) : unseen; }
 
   // Bilinear over texels that carry a chart's colour (chart texels and the gutters dilated from
-  // them), renormalised where some do not; `covered` = the nearest texel shows a seen point.
-  glm::vec3 sample(float u, float v, bool* covered) const {
+  // them), renormalised where some do not; `nearest_state` = the state of the nearest texel
+  // (kEmpty outside the atlas).
+  glm::vec3 sample(float u, float v, uint8_t* nearest_state) const {
     const int w = tex.width, h = tex.height;
     if (w <= 0 || h <= 0) {
-      *covered = false;
+      *nearest_state = ViewTexture::kEmpty;
       return unseen;
     }
     const float tx = u * float(w) - 0.5f, ty = v * float(h) - 0.5f;
@@ -178,13 +181,12 @@ struct TextureSampler {
     const int nx = int(std::clamp(std::floor(u * float(w)), 0.f, float(w - 1)));
     const int ny = int(std::clamp(std::floor(v * float(h)), 0.f, float(h - 1)));
     const size_t nearest = size_t(ny) * w + nx;
-    *covered = ViewTexture::shows_seen(tex.state[nearest]);
-    // Common case: all four texels inside the atlas and seen.
+    *nearest_state = tex.state[nearest];
+    // Common case: all four texels inside the atlas and showing their rgb.
     if (ix >= 0 && iy >= 0 && ix + 1 < w && iy + 1 < h) {
       const size_t i00 = size_t(iy) * w + ix, i10 = i00 + 1, i01 = i00 + w, i11 = i01 + 1;
       const uint8_t* st = tex.state.data();
-      if (ViewTexture::shows_seen(st[i00]) && ViewTexture::shows_seen(st[i10]) &&
-          ViewTexture::shows_seen(st[i01]) && ViewTexture::shows_seen(st[i11])) {
+      if (shows_rgb(st[i00]) && shows_rgb(st[i10]) && shows_rgb(st[i01]) && shows_rgb(st[i11])) {
         const glm::vec3 top = texel(i00) + ax * (texel(i10) - texel(i00));
         const glm::vec3 bottom = texel(i01) + ax * (texel(i11) - texel(i01));
         return top + ay * (bottom - top);
@@ -226,6 +228,7 @@ void fill_band(const Scratch& scratch, int band, const TextureSampler& sampler,
     const size_t base = size_t(y) * width;
     std::fill(out->proxy.begin() + base, out->proxy.begin() + base + width, uint8_t(0));
     std::fill(out->coverage.begin() + base, out->coverage.begin() + base + width, uint8_t(0));
+    std::fill(out->filled.begin() + base, out->filled.begin() + base + width, uint8_t(0));
     std::fill(out->depth.begin() + base, out->depth.begin() + base + width, inf);
   }
   for (uint32_t k = scratch.band_start[band]; k < scratch.band_start[band + 1]; ++k) {
@@ -261,11 +264,12 @@ void fill_band(const Scratch& scratch, int band, const TextureSampler& sampler,
           if (z < out->depth[p]) {
             const float u = std::clamp(float((uz_row + t.uz.a * dx) * z_exact), t.u_min, t.u_max);
             const float v = std::clamp(float((vz_row + t.vz.a * dx) * z_exact), t.v_min, t.v_max);
-            bool covered;
-            const glm::vec3 colour = sampler.sample(u, v, &covered);
+            uint8_t nearest;
+            const glm::vec3 colour = sampler.sample(u, v, &nearest);
             out->depth[p] = z;
             out->proxy[p] = 1;
-            out->coverage[p] = covered ? 1 : 0;
+            out->coverage[p] = ViewTexture::shows_seen(nearest) ? 1 : 0;
+            out->filled[p] = ViewTexture::shows_filled(nearest) ? 1 : 0;
             crow[3 * x] = colour.x;
             crow[3 * x + 1] = colour.y;
             crow[3 * x + 2] = colour.z;
@@ -295,6 +299,7 @@ void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera&
   out->color.pixels.resize(pixels * 3);
   out->proxy.resize(pixels);
   out->coverage.resize(pixels);
+  out->filled.resize(pixels);
   out->depth.resize(pixels);
   if (pixels == 0) return;
 

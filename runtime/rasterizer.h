@@ -1,6 +1,7 @@
 #pragma once
 // A software rasteriser that draws the proxy mesh textured with a view's atlas texture:
-// perspective-correct, bilinear, depth-tested, at the camera's resolution, with a coverage mask.
+// perspective-correct, bilinear, depth-tested, at the camera's resolution, with a coverage mask
+// (and a mask of the pixels that show filled holes).
 // Pinhole only (the camera's distortion is ignored: novel views are rendered undistorted).
 //
 // Conventions (DESIGN.md "Conventions"): pixel (x, y) is sampled at its centre (x + 0.5, y + 0.5)
@@ -42,18 +43,22 @@ struct Frame {
   Image color;                    // linear RGB
   std::vector<uint8_t> proxy;     // 1 where the proxy is drawn
   std::vector<uint8_t> coverage;  // 1 where the proxy is drawn and its texel is seen
+  std::vector<uint8_t> filled;    // 1 where the proxy is drawn and its texel is a filled hole
+                                  // (runtime/hole_fill.h); never also in `coverage`
   std::vector<float> depth;       // camera-space z, +inf where nothing is drawn
 };
 
 // Draws `mesh` with `texture` as seen by `camera` into `out` (resized as needed; reuse it across
 // views to avoid allocation). Bilinear filtering uses only texels that carry a chart's colour
-// (chart texels and gutter texels, ViewTexture::has_colour; unseen ones contribute
-// options.unseen_colour), with the weights renormalised, so it never needs the gutter but uses
-// it: with the asset's gutters filled, the four texels are all coloured next to chart borders
-// too. Where none of the four is coloured the nearest texel decides, and a pixel whose uv falls
-// on no such texel at all is drawn in unseen_colour. A pixel is covered when the texel nearest
-// to its uv shows a seen point (ViewTexture::shows_seen). Multi-threaded over bands of rows with runtime/parallel.h; the result does not
-// depend on the thread count. Indices must be valid for the positions (the asset reader checks).
+// (chart texels and gutter texels, ViewTexture::has_colour: seen and filled ones contribute their
+// rgb, unseen ones options.unseen_colour), with the weights renormalised, so it never needs the
+// gutter but uses it: with the asset's gutters filled, the four texels are all coloured next to
+// chart borders too. Where none of the four is coloured the nearest texel decides, and a pixel
+// whose uv falls on no such texel at all is drawn in unseen_colour. The texel nearest to a
+// pixel's uv classifies it: covered when it shows a seen point (ViewTexture::shows_seen), filled
+// when it shows a filled hole (ViewTexture::shows_filled). Multi-threaded over bands of rows
+// with runtime/parallel.h; the result does not depend on the thread count. Indices must be valid
+// for the positions (the asset reader checks).
 void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
                  const RenderOptions& options, Frame* out);
 

@@ -307,6 +307,63 @@ TEST(Rasterizer, CoverageExcludesUnseenTexelsAndFilteringStaysOnTheProxy) {
   }
 }
 
+TEST(Rasterizer, FilledHolesAreDrawnInTheirColourAndMaskedApartFromCoverage) {
+  const int n = 64;
+  const glm::vec3 unseen(1, 0, 1), seen_colour(1, 0, 0), filled_colour(0, 0, 1);
+  // Columns < 20 seen, 20..35 filled holes, 36..43 unseen, >= 44 gutter texels repeating a filled
+  // hole; rows < 8 not on the proxy.
+  auto state_of = [](int i, int j) -> uint8_t {
+    if (j < 8) return ViewTexture::kEmpty;
+    if (i < 20) return ViewTexture::kSeen;
+    if (i < 36) return ViewTexture::kFilled;
+    if (i < 44) return ViewTexture::kUnseen;
+    return ViewTexture::kGutterFilled;
+  };
+  const ViewTexture tex = make_texture(
+      n, n,
+      [&](int i, int j) {
+        const uint8_t s = state_of(i, j);
+        return ViewTexture::shows_seen(s) ? seen_colour
+                                          : (ViewTexture::shows_filled(s) ? filled_colour : glm::vec3(0, 1, 0));
+      },
+      state_of);
+  RenderOptions o;
+  o.unseen_colour = unseen;
+  const Camera cam = head_on_camera(n, 3.0);
+  Camera shifted = cam;  // a quarter texel off the centres: bilinear filtering mixes neighbours
+  shifted.cx += 0.25;
+  shifted.cy += 0.25;
+  for (const Camera& c : {cam, shifted}) {
+    const Frame f = render(plane_mesh(), tex, c, o);
+    ASSERT_EQ(f.filled.size(), f.coverage.size());
+    size_t filled = 0;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const size_t p = size_t(y) * n + x;
+        if (!f.proxy[p]) {
+          ASSERT_EQ(f.filled[p], 0);
+          continue;
+        }
+        const glm::dvec2 uv((x + 0.5 - (c.cx - 32)) / 64.0, (y + 0.5 - (c.cy - 32)) / 64.0);
+        const int ti = std::clamp(int(std::floor(uv.x * 64)), 0, 63), tj = std::clamp(int(std::floor(uv.y * 64)), 0, 63);
+        const uint8_t nearest = state_of(ti, tj);
+        ASSERT_EQ(f.filled[p], ViewTexture::shows_filled(nearest) ? 1 : 0) << x << "," << y;
+        ASSERT_EQ(f.coverage[p], ViewTexture::shows_seen(nearest) ? 1 : 0) << x << "," << y;
+        ASSERT_FALSE(f.filled[p] && f.coverage[p]);
+        filled += f.filled[p];
+        const glm::vec3 col = f.color.rgb(x, y);
+        ASSERT_EQ(col.y, 0.f) << "the garbage colour of an unseen texel leaked in at " << x << "," << y;
+        if (y > 10 && ((x >= 22 && x < 34) || x >= 46)) {
+          EXPECT_EQ(col, filled_colour) << "a filled hole shows its rgb, at " << x << "," << y;
+        }
+        if (y > 10 && x >= 38 && x < 42) {
+          EXPECT_EQ(col, unseen);
+        }
+      }
+    EXPECT_GT(filled, size_t(20 * 50));
+  }
+}
+
 // Pixel masks of a mesh drawn whole and one triangle at a time.
 struct Masks {
   std::vector<uint8_t> whole;
