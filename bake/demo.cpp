@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <numeric>
 #include <optional>
@@ -202,7 +203,29 @@ struct Bake {
   Atlas atlas;
   std::optional<RayScene> scene;
   size_t file_bytes = 0;
+  AssetData data;  // what was written
 };
+
+// A copy of `data` in which no camera sees the texels whose surface point satisfies `inside`:
+// holes with ground truth behind them, for measuring the hole fill.
+AssetData with_holes(const AssetData& data, const std::function<bool(const glm::vec3&)>& inside) {
+  AssetData d = data;
+  d.samples8.clear();
+  d.samples_half.clear();
+  d.sample_offsets.assign(1, 0);
+  for (size_t r = 0; r < data.texels.size(); ++r) {
+    TexelRecord& rec = d.texels[r];
+    const bool hole = inside(glm::vec3(rec.position[0], rec.position[1], rec.position[2]));
+    if (hole) rec.flags |= kTexelUnseen;
+    const uint64_t b = data.sample_offsets[r], e = hole ? b : data.sample_offsets[r + 1];
+    if (data.encoding == SampleEncoding::srgb8)
+      d.samples8.insert(d.samples8.end(), data.samples8.begin() + b, data.samples8.begin() + e);
+    else
+      d.samples_half.insert(d.samples_half.end(), data.samples_half.begin() + b, data.samples_half.begin() + e);
+    d.sample_offsets.push_back(d.sample_offsets.back() + (e - b));
+  }
+  return d;
+}
 
 Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, const ProgressFn& progress,
                           const PipelineOptions& po = {}) {
@@ -216,6 +239,7 @@ Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, con
   if (!asset) return asset.status();
   b.file_bytes = asset->file_bytes();
   b.asset.emplace(std::move(*asset));
+  b.data = std::move(*data);
   return b;
 }
 
@@ -518,6 +542,44 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
     MACHTEX_RETURN_IF_ERROR(write_svg_plot(join_path(dir, "path_spurious.svg"), ps));
   }
 
+  // 4b. Holes: the same bake with the strip behind the lamp post and a patch of wall unseen, played
+  // in fdi with the holes filled, against ground truth over the filled pixels, and against the
+  // full bake's render of the same pixels (what the photographs give there).
+  {
+    const FacadeDimensions& fd = cap->scene.dimensions;
+    auto inside = [&](const glm::vec3& p) {
+      const bool strip = std::abs(p.x - fd.lamp_post.x) < 0.6f && p.z > 0.5f && p.z < fd.lamp_post_height;
+      const bool patch = p.x > 2.0f && p.x < 3.5f && p.z > 4.4f && p.z < 5.9f;
+      return strip || patch;
+    };
+    const Asset holed = Asset::from_data(with_holes(bake->data, inside));
+    PlaybackOptions po = find_run("fdi").options;
+    Playback filled(holed.view(), po), full(asset, po);
+    std::vector<double> fill_psnr, photo_psnr, pixels;
+    for (size_t f = 0; f < frames; ++f) {
+      const Frame& fr = filled.render(cap->path_cameras[f]);
+      const size_t n = size_t(std::count(fr.filled.begin(), fr.filled.end(), uint8_t(1)));
+      if (n < 100) continue;
+      const Frame& ref = full.render(cap->path_cameras[f]);
+      fill_psnr.push_back(std::min(99.0, psnr(fr.color, cap->path_frames[f], fr.filled)));
+      photo_psnr.push_back(std::min(99.0, psnr(ref.color, cap->path_frames[f], fr.filled)));
+      pixels.push_back(double(n));
+      if (o.write_images && f == frames / 2) {
+        MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/" + cap->path_cameras[f].name + "_holes_filled.png"), fr.color));
+      }
+    }
+    const HoleFill plan(holed.view());
+    report["holes"] = {{"mode", "fdi"},
+                       {"regions", "strip behind the lamp post (|x - lamp x| < 0.6 m, 0.5 m < z < lamp top), wall patch x 2..3.5 m, z 4.4..5.9 m"},
+                       {"texels", unseen_texel_count(holed.view())},
+                       {"fillable_texels", plan.fillable_count()},
+                       {"frames_measured", fill_psnr.size()},
+                       {"filled_pixels_mean", mean(pixels)},
+                       {"psnr_filled_mean", mean(fill_psnr)},
+                       {"psnr_photos_same_pixels_mean", mean(photo_psnr)},
+                       {"fill_ms", filled.timings().blends ? 1e3 * filled.timings().fill_seconds / filled.timings().blends : 0.0}};
+  }
+
   // 5. Runtime throughput: the blend alone, default configuration, along the path.
   {
     const size_t views = std::max<size_t>(frames, 24);
@@ -696,6 +758,14 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
   t += line;
   std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", report["capture_views"]["psnr_min"].get<double>());
   t += line;
+  {
+    const json& h = report["holes"];
+    std::snprintf(line, sizeof line,
+                  "holes (%zu texels made unseen, fdi): filled PSNR %.2f dB over %.0f px/frame vs %.2f dB from the photos there; fill %.1f ms/view\n",
+                  h["texels"].get<size_t>(), h["psnr_filled_mean"].get<double>(), h["filled_pixels_mean"].get<double>(),
+                  h["psnr_photos_same_pixels_mean"].get<double>(), h["fill_ms"].get<double>());
+    t += line;
+  }
   if (!scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + scene_table;
   std::snprintf(line, sizeof line, "total %.1f s; report %s\n", total, result.report_path.c_str());
   t += line;

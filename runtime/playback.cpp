@@ -17,17 +17,28 @@ void blend_texture(const AssetView& asset, const PlaybackOptions& options, SeamB
     blend_view(asset, viewer, options.blend, texture, options.render.unseen_colour);
 }
 
+std::unique_ptr<HoleFill> make_hole_fill(const AssetView& asset, const PlaybackOptions& options) {
+  if (options.holes != HoleMode::fill || unseen_texel_count(asset) == 0) return nullptr;
+  return std::make_unique<HoleFill>(asset);
+}
+
 }  // namespace
 
 Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
     : asset_(asset), options_(options) {
   if (options.seams.strategy != SeamStrategy::none)
     seams_ = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
+  holes_ = make_hole_fill(asset, options);
 }
 
 const ViewTexture& Playback::blend(const Camera& view) {
   const auto start = std::chrono::steady_clock::now();
   blend_texture(asset_, options_, seams_.get(), glm::vec3(view.center()), &options_.temporal, &texture_);
+  if (holes_) {
+    const auto fill_start = std::chrono::steady_clock::now();
+    holes_->apply(&texture_);
+    timings_.fill_seconds += seconds_since(fill_start);
+  }
   timings_.blend_seconds += seconds_since(start);
   ++timings_.blends;
   ++views_played_;
@@ -57,6 +68,7 @@ Frame render_single_view(const AssetView& asset, const Camera& view, const Playb
   if (options.seams.strategy != SeamStrategy::none)
     seams = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
   blend_texture(asset, options, seams.get(), glm::vec3(view.center()), nullptr, texture);
+  if (const std::unique_ptr<HoleFill> holes = make_hole_fill(asset, options)) holes->apply(texture);
   Frame frame;
   render_view(mesh_view(asset), *texture, view, options.render, &frame);
   return frame;

@@ -10,6 +10,7 @@
 #include "runtime/asset.h"
 #include "runtime/blend.h"
 #include "runtime/camera.h"
+#include "runtime/hole_fill.h"
 #include "runtime/rasterizer.h"
 #include "runtime/seams.h"
 
@@ -19,6 +20,8 @@ struct PlaybackOptions {
   BlendOptions blend;
   SeamOptions seams;         // strategy none: plain blend_view in blend.mode
   TemporalOptions temporal;  // used under a seam strategy only
+  HoleMode holes = HoleMode::fill;  // texels no camera sees: filled (runtime/hole_fill.h) or
+                                    // left in render.unseen_colour
   RenderOptions render;      // render.unseen_colour is also the blend's fill colour
 };
 // The name of the configuration in reports: "fdi", "fdi+smooth", ...
@@ -28,7 +31,8 @@ inline std::string mode_name(const PlaybackOptions& options) {
 
 // Wall-clock time spent by a Playback since construction or reset(), seconds.
 struct PlaybackTimings {
-  double blend_seconds = 0;
+  double blend_seconds = 0;   // blend, seam strategy and hole fill
+  double fill_seconds = 0;    // of which the hole fill
   double render_seconds = 0;
   int blends = 0;   // blend_view calls
   int renders = 0;  // render_view calls
@@ -60,6 +64,7 @@ class Playback {
   const AssetView& asset_;
   PlaybackOptions options_;
   std::unique_ptr<SeamBlender> seams_;  // under a seam strategy
+  std::unique_ptr<HoleFill> holes_;     // with HoleMode::fill and an asset that has holes
   ViewTexture texture_;
   Frame frame_;
   int views_played_ = 0;

@@ -1,5 +1,5 @@
 #pragma once
-// The seam-strategy and temporal flags shared by `machtex render` and `machtex-play` (header only:
+// The seam-strategy, hole and temporal flags shared by `machtex render` and `machtex-play` (header only:
 // both programs use CLI11 already). Defaults are the option structs' own (runtime/seams.h).
 
 #include <CLI/CLI.hpp>
@@ -21,6 +21,7 @@ struct SeamFlags {
   std::string temporal = TemporalOptions{}.enabled ? "on" : "off";
   float hysteresis = TemporalOptions{}.hysteresis;
   int fade_views = TemporalOptions{}.fade_views;
+  std::string holes = to_string(PlaybackOptions{}.holes);
 };
 
 // `temporal`: whether the program plays views through one playback object (machtex-play), so
@@ -35,6 +36,8 @@ inline void add_seam_flags(CLI::App* app, SeamFlags* f, bool temporal) {
   app->add_option("--cut-edge", f->cut_edge, "cut: sRGB luma step of t_m that marks an edge structure")
       ->capture_default_str();
   app->add_option("--cut-tile", f->cut_tile, "cut: texels; structures are voted on per tile this size")
+      ->capture_default_str();
+  app->add_option("--holes", f->holes, "fill | flag: texels no camera sees are filled from their neighbourhood or drawn in the unseen colour")
       ->capture_default_str();
   if (!temporal) return;
   app->add_option("--temporal", f->temporal, "on | off: hysteresis and fades of the t_m choice between views")
@@ -58,6 +61,8 @@ inline Status apply_seam_flags(const SeamFlags& f, PlaybackOptions* options) {
   if (f.temporal != "on" && f.temporal != "off") return Status::error("--temporal must be on or off, not '" + f.temporal + "'");
   if (!(f.hysteresis >= 0.f) || !std::isfinite(f.hysteresis)) return Status::error("--hysteresis must be a number >= 0");
   if (f.fade_views < 1 || f.fade_views > 255) return Status::error("--fade-views must be between 1 and 255");
+  if (!parse_hole_mode(f.holes, &options->holes))
+    return Status::error("--holes must be fill or flag, not '" + f.holes + "'");
   if (s.strategy != SeamStrategy::none && options->blend.mode != BlendMode::fdi)
     return Status::error("--seams " + f.seams + " needs --mode fdi (a strategy chooses fdi's t_m), not " +
                          to_string(options->blend.mode));

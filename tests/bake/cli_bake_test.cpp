@@ -383,6 +383,7 @@ TEST(RenderCommand, BadBlendOptions) {
   expect_clean_failure(test::run_command(render + " --seams wavy --out " + out), "--seams must be one of none, smooth, cut", out);
   expect_clean_failure(test::run_command(render + " --mode nearest --seams cut --out " + out), "needs --mode fdi", out);
   expect_clean_failure(test::run_command(render + " --seams smooth --seam-radius 99 --out " + out), "--seam-radius", out);
+  expect_clean_failure(test::run_command(render + " --holes maybe --out " + out), "--holes must be fill or flag", out);
   // render has no state between views: no temporal flags.
   expect_clean_failure(test::run_command(render + " --seams smooth --temporal on --out " + out), "--temporal", out);
   auto r = test::run_command(render + " --mode fdi-paper --k 3 --out " + out);

@@ -95,6 +95,11 @@ TEST_F(QuickDemo, ReportHasTheRequiredKeys) {
   }
   EXPECT_FALSE(r["scenes"]["facade-light"]["equalize_exposure"].get<bool>());
   EXPECT_EQ(r["scenes"]["facade-light"]["photo_sun_scales"].size(), r["scenes"]["facade-light"]["photos"].get<size_t>());
+  // The hole experiment: made-unseen texels, all fillable, measured against the truth.
+  EXPECT_GT(r["holes"]["texels"].get<size_t>(), 0u);
+  EXPECT_EQ(r["holes"]["fillable_texels"], r["holes"]["texels"]);
+  for (const char* k : {"psnr_filled_mean", "psnr_photos_same_pixels_mean", "filled_pixels_mean", "fill_ms"})
+    EXPECT_TRUE(r["holes"].contains(k)) << k;
   EXPECT_TRUE(r["capture_views"].contains("psnr_min"));
   for (const char* k : {"atlas_texels", "cameras", "views_per_second", "blend_bytes_per_second", "memcpy_bytes_per_second"})
     EXPECT_TRUE(r["runtime"].contains(k)) << k;

@@ -84,6 +84,7 @@ TEST(Playback, PlaysViewsLikeTheStatelessPathAndKeepsItsBuffers) {
 TEST(Playback, UnseenTexelsAreDrawnInTheFillColourAndLeftOutOfCoverage) {
   const Asset asset = Asset::from_data(demo_asset());
   PlaybackOptions options;
+  options.holes = HoleMode::flag;
   options.render.unseen_colour = {0.f, 1.f, 0.5f};
   Playback playback(asset.view(), options);
   const Camera view = look_at_camera("front", 96, 96, 2.0 * std::atan(1.0 / 3.0) * 180.0 / M_PI,
@@ -105,6 +106,35 @@ TEST(Playback, UnseenTexelsAreDrawnInTheFillColourAndLeftOutOfCoverage) {
     }
   EXPECT_GT(unseen, 0);
   EXPECT_GT(covered, 96 * 96 / 2);
+}
+
+TEST(Playback, HolesAreFilledByDefaultFlaggedAndLeftOutOfCoverage) {
+  const Asset asset = Asset::from_data(demo_asset());
+  PlaybackOptions options;
+  options.render.unseen_colour = {0.f, 1.f, 0.5f};
+  ASSERT_EQ(options.holes, HoleMode::fill);
+  const Camera view = look_at_camera("front", 96, 96, 2.0 * std::atan(1.0 / 3.0) * 180.0 / M_PI,
+                                     glm::dvec3(0, -3, 0), glm::dvec3(0), glm::dvec3(0, 0, 1));
+  for (bool single : {false, true}) {
+    Playback playback(asset.view(), options);
+    ViewTexture texture;
+    const Frame f = single ? render_single_view(asset.view(), view, options, &texture) : playback.render(view);
+    if (!single) texture = playback.texture();
+    int filled = 0;
+    for (int y = 0; y < 96; ++y)
+      for (int x = 0; x < 96; ++x) {
+        const size_t p = size_t(y) * 96 + x;
+        const bool in_hole = x >= 2 * 41 && y >= 2 * 41;
+        EXPECT_EQ(f.coverage[p], in_hole ? 0 : 1) << x << "," << y;
+        EXPECT_EQ(f.filled[p], in_hole ? 1 : 0) << x << "," << y;
+        if (in_hole) {
+          EXPECT_NE(f.color.rgb(x, y), options.render.unseen_colour) << x << "," << y;
+          ++filled;
+        }
+      }
+    EXPECT_GT(filled, 0);
+    for (size_t i = 0; i < texture.state.size(); ++i) EXPECT_NE(texture.state[i], ViewTexture::kUnseen) << i;
+  }
 }
 
 class PlaybackEncodings : public ::testing::TestWithParam<SampleEncoding> {};

@@ -75,7 +75,7 @@ TEST(Player, PlaysEveryCameraOfTheFile) {
 TEST(Player, SeamStrategiesPlayWithAndWithoutTemporalState) {
   const PlayerFixture f = make_fixture();
   const std::string base = player() + " " + quoted(f.asset) + " --cameras " + quoted(f.cameras) + " --mode fdi";
-  for (const std::string& flags : {std::string(" --seams smooth"), std::string(" --seams cut --temporal off")}) {
+  for (const std::string& flags : {std::string(" --seams smooth"), std::string(" --seams cut --temporal off --holes flag")}) {
     const std::string out = f.dir + "/strategy" + std::to_string(flags.size());
     const auto r = test::run_command(base + flags + " --out " + quoted(out));
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -150,6 +150,7 @@ TEST(Player, BadInputsGiveOneLineAndNoOutput) {
       {A + " --cameras " + C + " --mode fdi --seams smooth --temporal maybe", "--temporal must be on or off"},
       {A + " --cameras " + C + " --mode fdi --seams smooth --fade-views 0", "--fade-views"},
       {A + " --cameras " + C + " --mode fdi --seams smooth --hysteresis -0.1", "--hysteresis"},
+      {A + " --cameras " + C + " --mode fdi --holes patch", "--holes must be fill or flag, not 'patch'"},
       {"", "asset"},
   };
   int index = 0;
