@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <filesystem>
 #include <cstring>
@@ -15,6 +17,7 @@
 #include "geometry/obj_io.h"
 #include "runtime/asset.h"
 #include "runtime/file_util.h"
+#include "runtime/hole_fill.h"
 #include "runtime/io/camera_json.h"
 
 namespace machtex {
@@ -367,6 +370,21 @@ TEST(RenderCommand, TruncatedCorruptAndNewerAssets) {
     EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out));
   }
+}
+
+TEST(InfoCommand, SummarisesAnAssetAndItsHoles) {
+  Fixture f = make_capture();
+  const std::string asset = f.dir + "/plane.mtex";
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, f.cameras, asset)).exit_code, 0);
+  auto r = test::run_command(std::string(MACHTEX_TOOL) + " info " + asset + " --json " + f.dir + "/info.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* s : {"atlas", "cameras", "samples", "holes"}) EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+  std::ifstream in(f.dir + "/info.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  auto a = Asset::read(asset);
+  ASSERT_TRUE(a.is_ok());
+  EXPECT_EQ(j["holes"]["unseen_texels"].get<size_t>(), unseen_texel_count(a->view()));
+  expect_clean_failure(test::run_command(std::string(MACHTEX_TOOL) + " info " + f.dir + "/missing.mtex"), "no such file", "");
 }
 
 TEST(RenderCommand, BadBlendOptions) {
