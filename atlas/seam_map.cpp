@@ -13,6 +13,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "runtime/detail/disjoint_sets.h"
+
 namespace machtex {
 
 namespace {
@@ -20,19 +22,6 @@ namespace {
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 using Complex = std::complex<double>;
 
-struct UnionFind {
-  std::vector<uint32_t> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  uint32_t find(uint32_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  }
-  void unite(uint32_t a, uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 struct PositionKey {
   float x, y, z;
@@ -117,7 +106,7 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
     return close(s0, o0) && close(s1, o1);
   };
 
-  UnionFind uf(tri_count);
+  detail::DisjointSets uf(tri_count);
   for (auto& [key, sides] : edges)
     for (size_t i = 0; i < sides.size(); ++i)
       for (size_t j = i + 1; j < sides.size(); ++j)

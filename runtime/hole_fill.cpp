@@ -11,6 +11,7 @@
 // that a row reads -> slots in execution order. Apart from the union-finds and sorts, the work is
 // split into fixed chunks (runtime/parallel.h), so the plan does not depend on the thread count.
 
+#include "runtime/detail/disjoint_sets.h"
 #include "runtime/hole_fill.h"
 
 #include <algorithm>
@@ -58,25 +59,7 @@ constexpr double kSmoothCutoff = 2.0;  // cubes of the level
 constexpr int kMaxTaps = 32;          // candidates per smoothing row, nearest first
 constexpr int kMaxPushTaps = 4;       // candidates per push row: bilinear on a regular grid
 
-class DisjointSets {
- public:
-  explicit DisjointSets(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
-  uint32_t find(uint32_t a) {
-    while (parent_[a] != a) a = parent_[a] = parent_[parent_[a]];
-    return a;
-  }
-  // The smaller root wins, so the roots do not depend on the order of the unions.
-  void unite(uint32_t a, uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a < b) std::swap(a, b);
-    parent_[a] = b;
-  }
-
- private:
-  std::vector<uint32_t> parent_;
-};
+using detail::DisjointSets;
 
 // A directed link between two nodes of one level.
 struct Link {

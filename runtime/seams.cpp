@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "runtime/check.h"
+#include "runtime/detail/disjoint_sets.h"
 #include "runtime/image.h"
 #include "runtime/parallel.h"
 #include "runtime/sample_codec.h"
@@ -57,14 +58,6 @@ float t_m_luma_step(const AssetView& a, size_t s) {
   const float weight[3] = {0.2126f, 0.7152f, 0.0722f};
   for (int c = 0; c < 3; ++c) step += weight[c] * (linear_to_srgb_fast(full[c]) - linear_to_srgb_fast(t_n[c]));
   return std::abs(step);
-}
-
-uint32_t find_root(std::vector<uint32_t>& parent, uint32_t i) {
-  while (parent[i] != i) {
-    parent[i] = parent[parent[i]];
-    i = parent[i];
-  }
-  return i;
 }
 
 }  // namespace
@@ -186,8 +179,7 @@ void SeamBlender::build_structures() {
       edge[r] = strongest > seams_.edge_threshold;
     }
   });
-  std::vector<uint32_t> parent(records);
-  for (size_t r = 0; r < records; ++r) parent[r] = uint32_t(r);
+  detail::DisjointSets sets(records);
   const int tile = seams_.cut_tile;
   for (size_t r = 0; r < records; ++r) {
     if (!edge[r]) continue;
@@ -201,15 +193,14 @@ void SeamBlender::build_structures() {
       if (nx / tile != x / tile || ny / tile != y / tile) continue;
       const uint32_t q = record_of_[size_t(ny) * w + nx];
       if (q == kNoRecord || !edge[q] || neighbourhood_.chart_at(nx, ny) != chart) continue;
-      const uint32_t a = find_root(parent, uint32_t(r)), c = find_root(parent, q);
-      if (a != c) parent[std::max(a, c)] = std::min(a, c);
+      sets.unite(uint32_t(r), q);
     }
   }
   structure_.assign(records, kNoRecord);
   uint32_t structures = 0;
   for (size_t r = 0; r < records; ++r) {
     if (!edge[r]) continue;
-    const uint32_t root = find_root(parent, uint32_t(r));
+    const uint32_t root = sets.find(uint32_t(r));
     if (root == r) structure_[r] = structures++;
     else structure_[r] = structure_[root];  // root < r: already numbered
   }
