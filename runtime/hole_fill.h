@@ -7,16 +7,18 @@
 //
 // Algorithm: pull-push (Gortler et al., "The Lumigraph", SIGGRAPH 1996, §3.3) on the surface
 // rather than on the atlas image, with the smoothing of a cascadic multigrid (Bornemann and
-// Deuflhard 1996) at every level, so that it approximates the harmonic (diffusion) fill; compiled
-// once per asset into a fixed plan of weighted gathers.
+// Deuflhard, "The cascadic multigrid method for elliptic problems", 1996) at every level, so
+// that it approximates the harmonic (diffusion) fill; compiled once per asset into a fixed plan
+// of weighted gathers.
 // - The texel graph: texels are neighbours when they are 8-neighbours in one chart, or when a
 //   seam ghost (runtime/asset.h SeamGhost: a texel just off chart A continues in chart B at a
 //   given point) of one lands next to the other. Filling runs per connected component of it.
 // - Clusters: a node of level l + 1 is a connected piece (through the links of level l) of the
 //   level-l nodes whose centroids fall in one world-space cube of side 2^(l+1) texels. The cubes
 //   straddle chart borders wherever seams join the charts, which is what lets a chart no camera
-//   sees (the back of an object) take its neighbours' colours; a pyramid per chart could only
-//   give it one colour. Levels are built until every component is one cluster.
+//   sees (the back of an object) take its neighbours' colours at every scale; a pyramid per
+//   chart would fill its interior with one colour, its neighbours' mean. Levels are built until
+//   every component is one cluster.
 // - Pull: a cluster's value is the mean of the seen texels in it, its position their centroid.
 // - Push, from the top down: a node with no seen texel takes a convex combination of its
 //   parent and the parent's neighbours, the 4 nearest: Gaussian weights on the world distance
@@ -44,13 +46,14 @@
 // not surround it, the weights fall back to the plain Gaussian ones: still convex, no longer
 // exact for linear functions.
 //
-// Cost (tests/bench/hole_fill_bench.cpp measures it against blend_view). Construction: a few
-// hundred ns per texel record on 2 cores (union-finds, sorts per level, a small Newton solve per
-// row), a temporary table of 4 bytes per atlas texel, nothing when the asset has no holes. The
-// plan: about 75 bytes per hole. apply(): about 10 weighted taps per hole (4 for its push, a
-// third more for the coarser levels, the smoothing band's passes on top), a read of every seen
-// texel that a pull or a smoothing row needs, then fill_gutter; on a sphere seen from one side
-// (half its texels holes) about half a blend_view, with a few percent of holes a few percent.
+// Cost (tests/bench/hole_fill_bench.cpp measures it against blend_view in the same run).
+// Construction: union-finds, a sort per level and a small Newton solve per row, about 0.4 s for
+// a 1024^2 plane with 3% holes and 1.3 s for a 1024^2-atlas sphere half in holes (2 cores); a
+// temporary table of 4 bytes per atlas texel; nothing when the asset has no holes. The plan: 80
+// to 160 bytes per hole. apply(): about 10 weighted taps per hole deep inside a hole (its push,
+// a third more for the coarser levels), about 40 in the smoothing band, a read of every seen
+// texel that a pull or a smoothing row needs, then fill_gutter: about half a blend_view on the
+// sphere, 5% of one on the plane.
 
 #include <cstddef>
 #include <cstdint>
