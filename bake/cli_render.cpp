@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <memory>
 
 #include "bake/camera_import.h"
 #include "bake/cli.h"
@@ -56,9 +57,13 @@ int run_render(const RenderArgs& args) {
   Status s = make_directories(args.out);
   if (!s) return report_error(cmd, s.message());
   double seconds = 0;
+  // The hole-fill plan depends on the asset only: built once, not per view.
+  std::unique_ptr<HoleFill> holes;
+  if (options.holes == HoleMode::fill && unseen_texel_count(asset->view()) > 0)
+    holes = std::make_unique<HoleFill>(asset->view());
   for (const Camera& view : views) {
     const auto t0 = std::chrono::steady_clock::now();
-    Frame frame = render_single_view(asset->view(), view, options);
+    Frame frame = render_single_view(asset->view(), view, options, nullptr, holes.get());
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     s = write_image_linear(join_path(args.out, view.name + ".png"), frame.color);
     if (s) s = write_image_raw8(join_path(args.out, view.name + "_coverage.png"),

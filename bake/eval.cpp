@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <optional>
 
 #include "bake/image_filters.h"
@@ -197,10 +198,14 @@ Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<C
     const PinholePhoto truth =
         undistort_to_pinhole(photos[held], cam, masks.empty() || masks[held].empty() ? nullptr : &masks[held]);
     std::optional<TruthFrame> prepared;
+    // The hole-fill plan depends on the asset only: once for the modes of this view.
+    std::unique_ptr<HoleFill> holes;
+    if (playback.holes == HoleMode::fill && unseen_texel_count(asset.view()) > 0)
+      holes = std::make_unique<HoleFill>(asset.view());
     for (int m = 0; m < kEvalModeCount && !view.skipped; ++m) {
       playback.blend.mode = kEvalModes[size_t(m)];
       auto tr = Clock::now();
-      Frame frame = render_single_view(asset.view(), pinhole, playback);
+      Frame frame = render_single_view(asset.view(), pinhole, playback, nullptr, holes.get());
       view.render_seconds += since(tr);
       std::vector<uint8_t> mask(frame.coverage.size());
       size_t proxy_pixels = 0, covered = 0;

@@ -61,14 +61,18 @@ void Playback::reset() {
 }
 
 Frame render_single_view(const AssetView& asset, const Camera& view, const PlaybackOptions& options,
-                         ViewTexture* texture_out) {
+                         ViewTexture* texture_out, const HoleFill* holes) {
   ViewTexture local;
   ViewTexture* texture = texture_out ? texture_out : &local;
   std::unique_ptr<SeamBlender> seams;
   if (options.seams.strategy != SeamStrategy::none)
     seams = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
   blend_texture(asset, options, seams.get(), glm::vec3(view.center()), nullptr, texture);
-  if (const std::unique_ptr<HoleFill> holes = make_hole_fill(asset, options)) holes->apply(texture);
+  if (options.holes == HoleMode::fill) {
+    std::unique_ptr<HoleFill> own;
+    if (!holes) holes = (own = make_hole_fill(asset, options)).get();
+    if (holes) holes->apply(texture);
+  }
   Frame frame;
   render_view(mesh_view(asset), *texture, view, options.render, &frame);
   return frame;

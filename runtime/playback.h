@@ -72,8 +72,10 @@ class Playback {
 };
 
 // One view with no state: blend + render (allocates its buffers). When `texture_out` is given,
-// the view's atlas texture is left there.
+// the view's atlas texture is left there. With HoleMode::fill the asset's hole-fill plan is built
+// for the call unless `holes` gives one already built for this asset (a caller rendering many
+// single views builds it once: it depends on the asset only).
 Frame render_single_view(const AssetView& asset, const Camera& view, const PlaybackOptions& options,
-                         ViewTexture* texture_out = nullptr);
+                         ViewTexture* texture_out = nullptr, const HoleFill* holes = nullptr);
 
 }  // namespace machtex
