@@ -610,7 +610,8 @@ void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
   }
   const RecordsFn fn = pick(asset.encoding, mode, options.weighting, job.k);
   parallel_for(job.record_count, kRecordGrain, [&](size_t begin, size_t end) { fn(job, begin, end); });
-  fill_gutter(asset, out);
+  // blend_t_n's caller adds t_m and fills the gutter once, when the colours are final.
+  if (mode != kTnOnly) fill_gutter(asset, out);
 }
 
 }  // namespace

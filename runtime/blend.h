@@ -115,7 +115,7 @@ struct TmCandidate {
 // blend_view with every texel's rgb = sum w_i t_n,i over the k best (options.mode is ignored),
 // and `candidates` (resized to the asset's texel record count, in record order) receives each
 // seen record's two best samples; unseen records get {kNoSample, kNoSample}. t_m_camera is the
-// best camera. Gutters are filled. Needs fewer than 2^32 - 1 samples (MACHTEX_CHECK).
+// best camera. Gutters are NOT filled (the caller adds t_m first, then calls fill_gutter). Needs fewer than 2^32 - 1 samples (MACHTEX_CHECK).
 void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                ViewTexture* out, std::vector<TmCandidate>* candidates,
                const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));

@@ -28,7 +28,8 @@
 // labels and the temporal state; a separable min/max of the labels over the neighbourhood; a
 // gather of (2 radius + 1)^2 labels only where the neighbourhood holds more than one camera or a
 // fade is running; one t_m decode per texel (two during a fade). `cut` adds one pass over its edge
-// texels for the votes. Memory: ~12 bytes per atlas texel plus 16 per texel record, and for
+// texels for the votes. Memory: ~29 bytes per atlas texel (labels, fade state, 64-bit keys and
+// their row min/max) plus 46 per texel record (candidates, proposal), and for
 // texels within `radius` of a chart border a precomputed list of their neighbours (8 bytes per
 // neighbour).
 
