@@ -49,15 +49,13 @@ struct Shares {
 float t_m_luma_step(const AssetView& a, size_t s) {
   if (a.encoding == SampleEncoding::srgb8) {
     const Sample8& x = a.samples8[s];
-    return std::abs(0.2126f * x.t_m[0] + 0.7152f * x.t_m[1] + 0.0722f * x.t_m[2]) / 255.f;
+    return std::abs(luma709(x.t_m[0], x.t_m[1], x.t_m[2])) / 255.f;
   }
   glm::vec3 t_n, t_m;
   decode_half(a.samples_half[s], &t_n, &t_m);
   const glm::vec3 full = t_n + t_m;
-  float step = 0.f;
-  const float weight[3] = {0.2126f, 0.7152f, 0.0722f};
-  for (int c = 0; c < 3; ++c) step += weight[c] * (linear_to_srgb_fast(full[c]) - linear_to_srgb_fast(t_n[c]));
-  return std::abs(step);
+  return std::abs(luma709(linear_to_srgb_fast(full.x), linear_to_srgb_fast(full.y), linear_to_srgb_fast(full.z)) -
+                  luma709(linear_to_srgb_fast(t_n.x), linear_to_srgb_fast(t_n.y), linear_to_srgb_fast(t_n.z)));
 }
 
 }  // namespace
