@@ -1,5 +1,5 @@
 # machtex_atlas: charts, parameterisation, packing, texel rasterisation (texel -> surface
-# samples), the seam map.
+# samples), the seam map, the texel size derived from the photos.
 add_library(machtex_atlas
   atlas.cpp
   atlas_stats.cpp
@@ -8,6 +8,7 @@ add_library(machtex_atlas
   parameterize.cpp
   seam_map.cpp
   segment.cpp
+  texel_size.cpp
 )
 add_library(machtex::atlas ALIAS machtex_atlas)
 target_link_libraries(machtex_atlas

@@ -66,11 +66,6 @@ Status validate(const BakeOptions& o) {
   return Status::ok();
 }
 
-double default_ray_offset(const Mesh& proxy) {
-  const Bounds3 b = bounds(proxy);
-  return b.empty() ? 1e-4 : 1e-4 * double(glm::length(b.extent()));
-}
-
 SplitPhoto interleave(const SplitResult& s) {
   SplitPhoto p;
   p.width = s.t_n.width;

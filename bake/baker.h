@@ -151,7 +151,5 @@ OcclusionRays collect_occlusion_rays(const Atlas& atlas, const std::vector<Camer
 // parallel; returns rays per second.
 double raw_occlusion_rays_per_second(const RayScene& scene, const OcclusionRays& rays, bool packets);
 
-// Proxy bounding-box diagonal times 1e-4, the default ray offset.
-double default_ray_offset(const Mesh& proxy);
 
 }  // namespace machtex

@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "bake/image_io.h"
 #include "bake/silhouette.h"
+#include "runtime/io/image_io.h"
 
 namespace machtex {
 

@@ -5,9 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "atlas/texel_size.h"
 #include "bake/photo_cache.h"
 #include "bake/photos.h"
-#include "bake/texel_size.h"
 #include "geometry/ray_scene.h"
 
 namespace machtex {

@@ -21,7 +21,7 @@
 namespace machtex {
 
 struct PipelineOptions {
-  float texel_size = 0;  // metres per texel; 0 = derive from the photos (texel_size.h)
+  float texel_size = 0;  // metres per texel; 0 = derive from the photos (atlas/texel_size.h)
   AtlasOptions atlas;    // its texel_size is set from the above
   BakeOptions bake;
   SeamMapOptions seams;  // the seam map stored in the asset when the atlas has seams

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "bake/image_filters.h"
-#include "bake/image_io.h"
+#include "runtime/io/image_io.h"
 
 namespace machtex {
 

@@ -12,7 +12,7 @@
 //
 // Everything is plain data: build_scene() returns meshes with a material per triangle, the light,
 // and the procedural albedo is a pure function of (scene, material, world point), so the renderer
-// (bake/capture.h) and tests can evaluate it anywhere, at any sampling rate.
+// (bake/synth/capture.h) and tests can evaluate it anywhere, at any sampling rate.
 
 #include <glm/glm.hpp>
 
@@ -42,7 +42,7 @@ bool parse_scene_kind(const std::string& name, SceneKind* kind);
 // error messages.
 const char* scene_kind_names();
 
-// Where a scene's photographs are taken from (bake/capture.h, capture_photo_cameras).
+// Where a scene's photographs are taken from (bake/synth/capture.h, capture_photo_cameras).
 enum class PhotoLayout {
   street_arc,  // one arc at eye height in the street (every scene but facade-levels)
   // Even-numbered photographs on the street arc, odd-numbered ones from upper-floor windows across

@@ -127,10 +127,13 @@ void RayScene::occluded16(const int valid[16], const glm::vec3 origin[16], const
   alignas(64) int v[16];
   for (int i = 0; i < 16; ++i) {
     v[i] = valid[i] ? -1 : 0;
-    r.org_x[i] = origin[i].x; r.org_y[i] = origin[i].y; r.org_z[i] = origin[i].z;
-    r.dir_x[i] = dir[i].x; r.dir_y[i] = dir[i].y; r.dir_z[i] = dir[i].z;
+    // Skipped lanes get a well-formed empty ray rather than the caller's stale values: Embree's
+    // packet kernels check every lane's ray for finite values (an assertion in Debian's build).
+    const glm::vec3 o = valid[i] ? origin[i] : glm::vec3(0.f), d = valid[i] ? dir[i] : glm::vec3(0, 0, 1);
+    r.org_x[i] = o.x; r.org_y[i] = o.y; r.org_z[i] = o.z;
+    r.dir_x[i] = d.x; r.dir_y[i] = d.y; r.dir_z[i] = d.z;
     r.tnear[i] = t_near;
-    r.tfar[i] = t_far[i];
+    r.tfar[i] = valid[i] ? t_far[i] : t_near;
     r.time[i] = 0.f;
     r.mask[i] = 0xffffffffu;
     r.id[i] = unsigned(i);
@@ -149,8 +152,9 @@ void RayScene::intersect16(const int valid[16], const glm::vec3 origin[16], cons
   alignas(64) int v[16];
   for (int i = 0; i < 16; ++i) {
     v[i] = valid[i] ? -1 : 0;
-    rh.ray.org_x[i] = origin[i].x; rh.ray.org_y[i] = origin[i].y; rh.ray.org_z[i] = origin[i].z;
-    rh.ray.dir_x[i] = dir[i].x; rh.ray.dir_y[i] = dir[i].y; rh.ray.dir_z[i] = dir[i].z;
+    const glm::vec3 o = valid[i] ? origin[i] : glm::vec3(0.f), d = valid[i] ? dir[i] : glm::vec3(0, 0, 1);
+    rh.ray.org_x[i] = o.x; rh.ray.org_y[i] = o.y; rh.ray.org_z[i] = o.z;
+    rh.ray.dir_x[i] = d.x; rh.ray.dir_y[i] = d.y; rh.ray.dir_z[i] = d.z;
     rh.ray.tnear[i] = 0.f;
     rh.ray.tfar[i] = 1e30f;
     rh.ray.time[i] = 0.f;
@@ -173,6 +177,11 @@ void RayScene::intersect16(const int valid[16], const glm::vec3 origin[16], cons
       h.geometric_normal = {rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]};
     }
   }
+}
+
+double default_ray_offset(const Mesh& mesh) {
+  const Bounds3 b = bounds(mesh);
+  return b.empty() ? 1e-4 : 1e-4 * double(glm::length(b.extent()));
 }
 
 }  // namespace machtex

@@ -50,4 +50,9 @@ class RayScene {
   std::unique_ptr<Impl> impl_;
 };
 
+// The default offset of a secondary ray's start from the surface it leaves (so that it does not
+// hit its own triangle): 1e-4 of the mesh's bounding-box diagonal (1.4 mm on a 12 m x 8 m
+// facade), or 1e-4 m for an empty mesh.
+double default_ray_offset(const Mesh& mesh);
+
 }  // namespace machtex

@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "runtime/status.h"
 #include "geometry/mesh.h"
+#include "runtime/status.h"
 
 namespace machtex {
 

@@ -1,7 +1,5 @@
 # machtex_runtime: the core runtime, built with GLM and the C++ standard library alone (it ships
-# inside players). machtex_runtime_io: the project's camera JSON (nlohmann-json). machtex-play:
-# the player, which writes its frames through bake/'s small image library (machtex_image_io, the
-# only OpenImageIO user; DESIGN.md keeps OIIO in bake/ and the player's main).
+# inside players). The camera JSON, image files and the machtex-play player are runtime/io/.
 
 set(MACHTEX_RUNTIME_SOURCES
   asset.cpp
@@ -37,13 +35,4 @@ foreach(_src IN LISTS MACHTEX_RUNTIME_SOURCES)
 endforeach()
 set(MACHTEX_RUNTIME_SOURCE_PATHS "${MACHTEX_RUNTIME_SOURCE_PATHS}" PARENT_SCOPE)
 
-add_library(machtex_runtime_io
-  io/camera_json.cpp
-)
-add_library(machtex::runtime_io ALIAS machtex_runtime_io)
-target_link_libraries(machtex_runtime_io
-  PUBLIC machtex_runtime
-  PRIVATE nlohmann_json::nlohmann_json)
-
-add_executable(machtex-play player_main.cpp)
-target_link_libraries(machtex-play PRIVATE machtex_runtime machtex_runtime_io machtex_image_io CLI11::CLI11)
+add_subdirectory(io)

@@ -5,35 +5,52 @@
 set(MACHTEX_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Shared read-only test data (meshes, real photographs)")
 
-function(machtex_add_test_suite module)
-  file(GLOB _sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp")
+# machtex_add_test_suite(NAME DIR [TOOLS exe...] LIBS lib...): one GoogleTest executable
+# test_NAME from DIR/*_test.cpp, labelled NAME. Only suites that run the command-line tools name
+# them under TOOLS, so the others do not wait for the executables to link.
+function(machtex_add_test_suite name dir)
+  cmake_parse_arguments(PARSE_ARGV 2 _suite "" "" "TOOLS;LIBS")
+  file(GLOB _sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp")
   if(NOT _sources)
-    return()
+    message(FATAL_ERROR "test suite ${name}: no *_test.cpp in tests/${dir}")
   endif()
-  set(_target test_${module})
+  set(_target test_${name})
   add_executable(${_target} ${_sources} ${CMAKE_CURRENT_SOURCE_DIR}/common/test_util.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/common/mesh_generators.cpp)
-  target_link_libraries(${_target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${_target} PRIVATE ${_suite_LIBS} machtex::geometry GTest::gtest GTest::gtest_main)
   target_include_directories(${_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${_target} PRIVATE
     MACHTEX_SHARED_DATA="${MACHTEX_SHARED_DATA}"
-    MACHTEX_BINARY_DIR="${PROJECT_BINARY_DIR}"
-    MACHTEX_TOOL="$<TARGET_FILE:machtex>"
-    MACHTEX_PLAYER="$<TARGET_FILE:machtex-play>")
-  add_dependencies(${_target} machtex machtex-play)
+    MACHTEX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  foreach(_tool IN LISTS _suite_TOOLS)
+    if(_tool STREQUAL "machtex")
+      target_compile_definitions(${_target} PRIVATE MACHTEX_TOOL="$<TARGET_FILE:machtex>")
+    elseif(_tool STREQUAL "machtex-play")
+      target_compile_definitions(${_target} PRIVATE MACHTEX_PLAYER="$<TARGET_FILE:machtex-play>")
+    else()
+      message(FATAL_ERROR "test suite ${name}: unknown tool ${_tool}")
+    endif()
+    add_dependencies(${_target} ${_tool})
+  endforeach()
   set(_env "")
   if(MACHTEX_SANITIZE)
     set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
   endif()
   gtest_discover_tests(${_target}
-    PROPERTIES LABELS ${module} ${_env}
+    PROPERTIES LABELS ${name} ${_env}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-machtex_add_test_suite(runtime machtex::runtime machtex::runtime_io machtex::image_io)  # the player test reads PNGs back
-machtex_add_test_suite(geometry machtex::geometry TBB::tbb OpenVDB::openvdb)  # volume tests write grids directly
-machtex_add_test_suite(atlas machtex::atlas TBB::tbb)
-machtex_add_test_suite(bake machtex::bake)
+machtex_add_test_suite(runtime runtime LIBS machtex::runtime)
+machtex_add_test_suite(runtime_io runtime/io TOOLS machtex-play LIBS machtex::runtime_io)
+machtex_add_test_suite(geometry geometry LIBS machtex::geometry TBB::tbb OpenVDB::openvdb)  # volume tests write grids directly
+machtex_add_test_suite(atlas atlas LIBS machtex::atlas TBB::tbb)
+machtex_add_test_suite(bake bake LIBS machtex::bake machtex::eval)  # the split is checked with the Mach band metric
+machtex_add_test_suite(cameras bake/cameras LIBS machtex::cameras)
+machtex_add_test_suite(synth bake/synth LIBS machtex::synth TBB::tbb nlohmann_json::nlohmann_json)
+machtex_add_test_suite(eval bake/eval LIBS machtex::eval)
+machtex_add_test_suite(cli bake/cli TOOLS machtex machtex-play
+  LIBS machtex::eval machtex::cameras nlohmann_json::nlohmann_json)
 
 # The runtime's dependency wall, proven by building its sources with nothing but GLM headers,
 # the standard library and threads.

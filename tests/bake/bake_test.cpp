@@ -3,9 +3,9 @@
 #include <tbb/global_control.h>
 
 #include "atlas/atlas.h"
-#include "bake/baker.h"
+#include "atlas/texel_size.h"
 #include "bake/bake_fixture.h"
-#include "bake/texel_size.h"
+#include "bake/baker.h"
 #include "geometry/ray_scene.h"
 #include "runtime/sample_codec.h"
 

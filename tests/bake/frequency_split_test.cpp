@@ -13,10 +13,10 @@
 #include <limits>
 #include <random>
 
+#include "bake/eval/metrics.h"
 #include "bake/image_filters.h"
-#include "bake/image_io.h"
-#include "bake/metrics.h"
 #include "common/test_util.h"
+#include "runtime/io/image_io.h"
 #include "runtime/sample_codec.h"
 
 namespace machtex {

@@ -13,12 +13,12 @@
 #include "bake/bake_fixture.h"
 #include "bake/baker.h"
 #include "bake/frequency_split.h"
-#include "bake/image_io.h"
 #include "bake/photo_cache.h"
 #include "bake/photos.h"
 #include "bake/pipeline.h"
 #include "common/test_util.h"
 #include "runtime/asset.h"
+#include "runtime/io/image_io.h"
 
 namespace machtex {
 namespace {

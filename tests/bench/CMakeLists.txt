@@ -4,7 +4,7 @@ file(GLOB _bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.
 foreach(_src IN LISTS _bench_sources)
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(${_name} ${_src})
-  target_link_libraries(${_name} PRIVATE machtex::bake benchmark::benchmark)
+  target_link_libraries(${_name} PRIVATE machtex::eval machtex::synth machtex::bake benchmark::benchmark)
   target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # bench/bench_util.h, common/
 endforeach()
 

@@ -22,9 +22,9 @@
 #include <map>
 #include <string>
 
-#include "bench/bench_util.h"
 #include "atlas/atlas.h"
 #include "atlas/atlas_stats.h"
+#include "bench/bench_util.h"
 #include "common/mesh_generators.h"
 
 namespace machtex {

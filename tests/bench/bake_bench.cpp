@@ -12,9 +12,9 @@
 #include <optional>
 
 #include "atlas/atlas.h"
+#include "atlas/texel_size.h"
 #include "bake/baker.h"
-#include "bake/capture.h"
-#include "bake/texel_size.h"
+#include "bake/synth/capture.h"
 #include "geometry/facade.h"
 #include "geometry/ray_scene.h"
 

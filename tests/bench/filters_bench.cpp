@@ -9,9 +9,9 @@
 #include <cstring>
 #include <random>
 
+#include "bake/eval/metrics.h"
 #include "bake/frequency_split.h"
 #include "bake/image_filters.h"
-#include "bake/metrics.h"
 
 namespace machtex {
 namespace {

@@ -6,7 +6,7 @@
 // the raw JPEG decode throughput of the same files (read_image_linear, all cores).
 //
 // Scene: the built-in façade's plane proxy (12 m x 8 m) and its street-level arc of capture
-// cameras (bake/capture.h, the flat scene), photographs rendered analytically from a brick wall
+// cameras (bake/synth/capture.h, the flat scene), photographs rendered analytically from a brick wall
 // with windows (sharp edges everywhere, so the split's edge regions cover most of every photo)
 // under a per-photo exposure gain of 0.85..1.15 (the exposure pass has work to do). The atlas is
 // kept at 1 cm per texel (1200 x 800 texels), so the asset (about 10 bytes per sample, a sample
@@ -40,14 +40,14 @@
 #include <string>
 #include <vector>
 
-#include "bake/capture.h"
-#include "bake/image_io.h"
 #include "bake/photos.h"
 #include "bake/pipeline.h"
+#include "bake/synth/capture.h"
 #include "geometry/facade.h"
 #include "geometry/obj_io.h"
 #include "runtime/asset.h"
 #include "runtime/io/camera_json.h"
+#include "runtime/io/image_io.h"
 
 namespace fs = std::filesystem;
 

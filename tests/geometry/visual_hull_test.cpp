@@ -304,7 +304,6 @@ TEST(VisualHull, WritesALevelSetNamedHull) {
   EXPECT_FALSE(bad);
   EXPECT_NE(bad.message().find("hull.vdb"), std::string::npos);
 
-  if (&mesh_volume_file == nullptr) GTEST_SKIP() << "geometry/volume.cpp (mesh_volume_file) is not built yet";
   VolumeMeshOptions vo;
   vo.grid = "hull";
   VolumeReport vr;

@@ -1,0 +1,119 @@
+#include "bake/cli/bake_flags.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "bake/cameras/import.h"
+#include "bake/photos.h"
+#include "runtime/file_util.h"
+
+namespace machtex::cli {
+
+void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
+  add_proxy_options(cmd, &args->proxy_args);
+  cmd->add_option("--camera-format", args->camera_format, "auto | json | colmap | nerf | bundler | middlebury")
+      ->capture_default_str();
+  cmd->add_option("--texel-size", args->texel_size, "metres per texel (default: derived from the photos)");
+  cmd->add_option("--uv", args->uv, "auto | keep | generate: the mesh's UVs or a generated atlas")->capture_default_str();
+  cmd->add_option("--padding", args->options.atlas.padding, "generated atlas: texels of gutter between charts, at least")
+      ->capture_default_str();
+  cmd->add_option("--max-size", args->options.atlas.max_size,
+                  "generated atlas: texels per page side; more charts go to more pages")->capture_default_str();
+  cmd->add_option("--encoding", args->encoding, "sample encoding: srgb8 (10 B/sample) or half (16 B/sample)")->capture_default_str();
+  SplitOptions& so = args->options.bake.split;
+  cmd->add_option("--sigma-e", so.sigma_e, "Marr-Hildreth scale, pixels")->capture_default_str();
+  cmd->add_option("--edge-threshold", so.edge_threshold, "zero-crossing slope threshold")->capture_default_str();
+  cmd->add_option("--sigma-g", so.sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
+  cmd->add_option("--region", so.region_radius, "edge region radius, pixels (0 = 2.5 sigma-g)")->capture_default_str();
+  cmd->add_option("--feather", so.feather, "region feather, pixels (0 = sigma-g)")->capture_default_str();
+  cmd->add_option("--exposure", args->exposure,
+                  "auto: estimate per-photo, per-channel gains from shared texels and divide them out; off")
+      ->capture_default_str();
+  cmd->add_option("--masks", args->masks,
+                  "folder of per-photo masks (the photos' file names, or their stems .png): black = occluder or "
+                  "background, never sampled; combined with the photos' alpha channels unless --alpha ignore");
+  cmd->add_option("--alpha", args->alpha,
+                  "auto: a photo's alpha channel masks it (transparent = never sampled); ignore")
+      ->capture_default_str();
+  cmd->add_option("--mask-feather", args->options.bake.mask_feather,
+                  "mask weight ramp, fraction of the photo's smaller side")->capture_default_str();
+  cmd->add_option("--border-feather", args->options.bake.border_feather,
+                  "photo border fade, fraction of the smaller side")->capture_default_str();
+  cmd->add_option("--ray-offset", args->options.bake.ray_offset,
+                  "occlusion ray offset, metres (0 = 1e-4 of the proxy's diagonal)")->capture_default_str();
+  cmd->add_option("--seam-radius", args->options.seams.radius,
+                  "texels beyond each chart border covered by the seam map")->capture_default_str();
+}
+
+Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
+  PipelineOptions options = args.options;
+  if (!(args.texel_size >= 0) || !std::isfinite(args.texel_size))
+    return Status::error("--texel-size must be a positive number of metres");
+  options.texel_size = args.texel_size;
+  if (!parse_uv_policy(args.uv, &options.atlas.uv))
+    return Status::error("--uv must be auto, keep or generate, not '" + args.uv + "'");
+  if (options.atlas.padding < 0) return Status::error("--padding must not be negative");
+  if (options.atlas.max_size <= 0) return Status::error("--max-size must be a positive number of texels");
+  if (args.exposure == "auto") options.equalize_exposure = true;
+  else if (args.exposure == "off") options.equalize_exposure = false;
+  else return Status::error("--exposure must be auto or off, not '" + args.exposure + "'");
+  if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
+  else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
+  else return Status::error("--encoding must be srgb8 or half, not '" + args.encoding + "'");
+  if (args.alpha != "auto" && args.alpha != "ignore")
+    return Status::error("--alpha must be auto or ignore, not '" + args.alpha + "'");
+  return options;
+}
+
+Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
+                                    const BakeOptionArgs& args, const std::string& images_dir) {
+  BakeInputs in;
+  auto proxy_options = to_proxy_options(args.proxy_args);
+  if (!proxy_options) return proxy_options.status();
+  auto cameras = read_cameras(cameras_path, args.camera_format);
+  if (!cameras) return cameras.status();
+  in.cameras = std::move(*cameras);
+  if (!images_dir.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(images_dir, ec)) return Status::error(images_dir + ": no such image folder");
+    for (Camera& c : in.cameras)
+      if (!c.image.empty()) c.image = join_path(images_dir, std::filesystem::path(c.image).filename().string());
+  }
+  auto proxy = load_proxy(proxy_path, *proxy_options, &in.proxy_report);
+  if (!proxy) return proxy.status();
+  in.proxy = std::move(*proxy);
+  std::vector<std::vector<uint8_t>> alpha;
+  auto photos = load_photos(in.cameras, args.alpha == "auto" ? &alpha : nullptr);
+  if (!photos) return photos.status();
+  in.photos = std::move(*photos);
+  in.alpha_masks = size_t(std::count_if(alpha.begin(), alpha.end(), [](const auto& m) { return !m.empty(); }));
+  if (in.alpha_masks > 0) in.masks = std::move(alpha);
+  if (!args.masks.empty()) {
+    auto masks = load_masks(in.cameras, args.masks);
+    if (!masks) return masks.status();
+    in.masks = intersect_masks(std::move(in.masks), *masks);
+  }
+  return in;
+}
+
+void add_blend_options(CLI::App* cmd, BlendArgs* args) {
+  cmd->add_option("--weights", args->weights, "ulr | angular")->capture_default_str();
+  cmd->add_option("--k", args->k, "cameras blended per texel")->capture_default_str();
+  cmd->add_option("--fdi-width", args->fdi_width, "fdi transition width W (normalised weight)")->capture_default_str();
+}
+
+Result<BlendOptions> to_blend_options(const BlendArgs& args) {
+  BlendOptions o;
+  if (!parse_weighting(args.weights, &o.weighting))
+    return Status::error("--weights must be ulr or angular, not '" + args.weights + "'");
+  if (args.k < 1 || args.k > kMaxBlendCameras)
+    return Status::error("--k must be between 1 and " + std::to_string(kMaxBlendCameras) + ", not " +
+                         std::to_string(args.k));
+  if (!(args.fdi_width >= 0) || !std::isfinite(args.fdi_width)) return Status::error("--fdi-width must be >= 0");
+  o.k = args.k;
+  o.fdi_width = args.fdi_width;
+  return o;
+}
+
+}  // namespace machtex::cli

@@ -1,0 +1,71 @@
+#pragma once
+// The options of every command that bakes (`bake`, `eval`): camera format, masks, exposure,
+// texel size, atlas, encoding, frequency split, feathers, ray offset, seam radius and the shared
+// proxy options (proxy_flags.h); the same flags with the same defaults and the same messages as
+// `machtex bake`, so a capture is evaluated with exactly the options it is baked with. Also the
+// blend options of the commands that render (`--weights`, `--k`, `--fdi-width`), and loading a
+// command's inputs (proxy, cameras, photos, masks) in `machtex bake`'s order.
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+#include "bake/cli/proxy_flags.h"
+#include "bake/pipeline.h"
+#include "geometry/mesh.h"
+#include "geometry/proxy_io.h"
+#include "runtime/blend.h"
+#include "runtime/camera.h"
+#include "runtime/image.h"
+#include "runtime/status.h"
+
+namespace machtex::cli {
+
+struct BakeOptionArgs {
+  std::string camera_format = "auto";
+  std::string masks;             // folder, "" = none
+  std::string alpha = "auto";    // auto: a photo's alpha channel masks it; ignore
+  std::string exposure = "auto";
+  float texel_size = 0;
+  std::string uv = "auto";
+  std::string encoding = "srgb8";
+  PipelineOptions options;       // split, feathers, atlas padding and size, seams, ray offset
+  ProxyArgs proxy_args;
+};
+
+// Registers every flag above (not --proxy, --cameras, --out or --json, which each command words
+// itself).
+void add_bake_options(CLI::App* cmd, BakeOptionArgs* args);
+
+// The pipeline options (masks not loaded yet), or an error message naming the flag.
+Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args);
+
+struct BakeInputs {
+  Mesh proxy;
+  ProxyReport proxy_report;
+  std::vector<Camera> cameras;
+  std::vector<Image> photos;  // linear light, one per camera
+  // Per camera (an empty entry = none), the photo's alpha mask intersected with its --masks
+  // file, as `machtex bake` combines them; empty when no photo has a mask.
+  std::vector<std::vector<uint8_t>> masks;
+  size_t alpha_masks = 0;  // photos masked by their alpha channel
+};
+// Reads the cameras (--camera-format), the proxy (its options), the photos and their masks
+// (alpha channels with --alpha auto, and --masks).
+// `images_dir`, when not empty, replaces the folder of every camera's image (the file name is
+// kept), as `machtex hull --images` does. Errors name the file.
+Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
+                                    const BakeOptionArgs& args, const std::string& images_dir = "");
+
+struct BlendArgs {
+  std::string weights = "ulr";
+  int k = 2;
+  float fdi_width = 0.3f;
+};
+// --weights, --k, --fdi-width (as `machtex render`).
+void add_blend_options(CLI::App* cmd, BlendArgs* args);
+// The blend options (mode left at its default), or an error message naming the flag.
+Result<BlendOptions> to_blend_options(const BlendArgs& args);
+
+}  // namespace machtex::cli

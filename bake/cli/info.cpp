@@ -1,0 +1,92 @@
+// machtex info ASSET [--json FILE]
+// What an asset holds: atlas, cameras, samples, charts and seams, gutter, and its holes (texels no
+// camera sees, and how many of them a runtime can fill from their neighbourhood).
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "bake/cli/commands.h"
+#include "runtime/asset.h"
+#include "runtime/file_util.h"
+#include "runtime/hole_fill.h"
+
+namespace machtex::cli {
+
+namespace {
+
+struct InfoArgs {
+  std::string asset, json;
+};
+
+int run_info(const InfoArgs& args) {
+  const std::string cmd = "info";
+  auto asset = Asset::read(args.asset);
+  if (!asset) return report_error(cmd, asset.message());
+  const AssetView& a = asset->view();
+  uint32_t charts = 0;
+  for (uint32_t c : a.texel_charts) charts = std::max(charts, c + 1);
+  const size_t holes = unseen_texel_count(a);
+  // Which holes a runtime can fill needs the fill plan's connectivity (a fraction of a second).
+  const auto t0 = std::chrono::steady_clock::now();
+  const HoleFill fill(a);
+  const double plan_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double hole_percent = a.texels.size ? 100.0 * double(holes) / double(a.texels.size) : 0.0;
+
+  std::printf("%s: %.1f MB\n", args.asset.c_str(), double(asset->file_bytes()) / 1e6);
+  std::printf("atlas %u x %u (%u page%s), %zu texels, texel size %.4g m\n", a.atlas_width, a.atlas_height, a.pages,
+              a.pages == 1 ? "" : "s", a.texels.size, a.texel_size);
+  std::printf("%zu cameras, %zu samples (%s), %.2f per texel\n", a.cameras.size(), a.sample_count(),
+              to_string(a.encoding), a.texels.size ? double(a.sample_count()) / double(a.texels.size) : 0.0);
+  std::printf("mesh %zu vertices, %zu triangles\n", a.positions.size, a.indices.size / 3);
+  if (a.texel_charts.empty())
+    std::printf("no seam map\n");
+  else
+    std::printf("%u charts, seam map of %zu ghosts (radius %.3g texels)\n", charts, a.seam_ghosts.size,
+                a.seam_radius);
+  std::printf("gutter %zu texels\n", a.gutter.size);
+  std::printf("holes %zu texels no camera sees (%.2f%%): %zu fillable from their neighbourhood, %zu not "
+              "connected to a seen texel\n",
+              holes, hole_percent, fill.fillable_count(), holes - fill.fillable_count());
+
+  if (!args.json.empty()) {
+    nlohmann::json j;
+    j["asset"] = args.asset;
+    j["file_bytes"] = asset->file_bytes();
+    j["atlas"] = {{"width", a.atlas_width}, {"height", a.atlas_height}, {"pages", a.pages},
+                  {"texels", a.texels.size}, {"texel_size", a.texel_size}};
+    j["cameras"] = a.cameras.size();
+    j["samples"] = {{"count", a.sample_count()}, {"encoding", to_string(a.encoding)}};
+    j["mesh"] = {{"vertices", a.positions.size}, {"triangles", a.indices.size / 3}};
+    j["seam_map"] = {{"present", !a.texel_charts.empty()}, {"charts", charts}, {"ghosts", a.seam_ghosts.size},
+                     {"radius", a.seam_radius}};
+    j["gutter_texels"] = a.gutter.size;
+    j["holes"] = {{"unseen_texels", holes},
+                  {"fraction", a.texels.size ? double(holes) / double(a.texels.size) : 0.0},
+                  {"fillable", fill.fillable_count()},
+                  {"unfillable", holes - fill.fillable_count()},
+                  {"plan_bytes", fill.plan_bytes()},
+                  {"plan_seconds", plan_seconds}};
+    nlohmann::json options = nlohmann::json::object();
+    for (const auto& kv : a.bake_options) options[kv.first] = kv.second;
+    j["bake_options"] = options;
+    Status s = write_file_atomically(args.json, j.dump(2) + "\n");
+    if (!s) return report_error(cmd, s.message());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_info_command(CLI::App& app, Context& ctx) {
+  auto args = std::make_shared<InfoArgs>();
+  auto* cmd = app.add_subcommand("info", "summarise an asset: atlas, cameras, samples, seams, gutter, holes");
+  cmd->add_option("asset", args->asset, "the .mtex asset")->required();
+  cmd->add_option("--json", args->json, "also write the summary as JSON");
+  cmd->callback([&ctx, args] { ctx.exit_code = run_info(*args); });
+}
+
+}  // namespace machtex::cli
