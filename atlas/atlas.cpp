@@ -1,4 +1,4 @@
-// Texel grid over the proxy: the mesh's UVs when valid, else the automatic atlas of issue 3
+// Texel grid over the proxy: the mesh's UVs when valid, else the automatic atlas
 // (clean -> segment -> parameterise -> pack, atlas/charts.h), then texel rasterisation and the
 // gutter map.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Quality figures of an atlas (issue 3, `machtex atlas`), measured on the final UVs of
+// Quality figures of an atlas (`machtex atlas`), measured on the final UVs of
 // Atlas::mesh in texel units, independently of how the atlas was made.
 
 #include <cstddef>

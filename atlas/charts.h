@@ -1,5 +1,5 @@
 #pragma once
-// The automatic atlas's stages and the plain data between them (issue 3):
+// The automatic atlas's stages and the plain data between them:
 //
 //   clean_mesh        weld positions, drop degenerate triangles (counted), adjacency over welded
 //                     edges that keeps non-manifold edges (every pair of faces on an edge)

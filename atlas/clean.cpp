@@ -1,4 +1,4 @@
-// Cleaning for the automatic atlas (issue 3): weld exactly equal positions, drop triangles that
+// Cleaning for the automatic atlas: weld exactly equal positions, drop triangles that
 // have no area (or refer to nothing), and build an edge adjacency that keeps non-manifold edges,
 // so that charting never depends on the input being a manifold.
 

@@ -1,4 +1,4 @@
-// Chart packing (issue 3): every chart is turned to its minimum-area bounding rectangle (rotating
+// Chart packing: every chart is turned to its minimum-area bounding rectangle (rotating
 // calipers on its convex hull: Freeman & Shapira 1975, Toussaint 1983), rasterised conservatively
 // into a bitmap at the texel size and placed into page bitmaps that hold the already placed charts
 // dilated by the padding, so no two charts come closer than `padding` texels (the bitmap packing

@@ -1,4 +1,4 @@
-// Chart parameterisation (issue 3).
+// Chart parameterisation.
 //
 // Per chart: an orthographic projection onto the plane of the chart's average normal when every
 // triangle lies within a few degrees of it (distortion <= 1/cos of that angle); otherwise least

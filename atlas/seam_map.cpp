@@ -1,4 +1,4 @@
-// The seam map: ghost texels beyond every chart border, mapped across the border's 3D edge into
+// The seam map: crossing texels beyond every chart border, mapped across the border's 3D edge into
 // the neighbouring chart (see seam_map.h).
 
 #include "atlas/seam_map.h"
@@ -171,11 +171,11 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
     }
   }
 
-  // Ghosts, per chart in parallel (each chart's list is independent; merged in chart order).
+  // Crossings, per chart in parallel (each chart's list is independent; merged in chart order).
   const float radius = std::max(0.f, options.radius);
   const int r = int(std::ceil(radius));
   const double r2 = double(radius) * double(radius);
-  std::vector<std::vector<SeamGhost>> per_chart(charts);
+  std::vector<std::vector<SeamCrossing>> per_chart(charts);
   tbb::parallel_for(uint32_t(0), charts, [&](uint32_t c) {
     const std::vector<uint32_t>& own = chart_texels[c];
     if (own.empty() || borders[c].empty() || r == 0) return;
@@ -186,10 +186,10 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
       x0 = std::min(x0, x); x1 = std::max(x1, x);
       y0 = std::min(y0, y); y1 = std::max(y1, y);
     }
-    // The window may extend beyond the atlas: ghosts there carry signed positions.
+    // The window may extend beyond the atlas: crossings there carry signed positions.
     x0 -= r; y0 -= r; x1 += r; y1 += r;
     const int lw = x1 - x0 + 1, lh = y1 - y0 + 1;
-    std::vector<uint8_t> mark(size_t(lw) * lh, 0);  // 1 = chart texel, 2 = ghost candidate
+    std::vector<uint8_t> mark(size_t(lw) * lh, 0);  // 1 = chart texel, 2 = crossing candidate
     for (uint32_t t : own) mark[size_t(int(t / uint32_t(width)) - y0) * lw + (int(t % uint32_t(width)) - x0)] = 1;
     std::vector<glm::ivec2> candidates;
     for (uint32_t t : own) {
@@ -226,7 +226,7 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
       for (int cy = cy0; cy <= cy1; ++cy)
         for (int cx = cx0; cx <= cx1; ++cx) grid[size_t(cy) * cw + cx].push_back(i);
     }
-    std::vector<SeamGhost>& ghosts = per_chart[c];
+    std::vector<SeamCrossing>& crossings = per_chart[c];
     for (const glm::ivec2& g : candidates) {
       const glm::dvec2 p(g.x + 0.5, g.y + 0.5);
       const int reach = (r + 2) / kCell + 1;
@@ -254,10 +254,10 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
       const double tx = target.real(), ty = target.imag();
       if (!(tx >= 0 && ty >= 0 && tx < width && ty < height)) continue;
       // A target beyond B's own border (near a vertex where more charts meet) is kept: reading
-      // it follows B's ghosts onwards (runtime/seam_filter.h).
+      // it follows B's crossings onwards (runtime/seam_filter.h).
       Complex rot = (b1 - b0) / (a1 - a0);
       rot /= std::abs(rot);
-      SeamGhost sg;
+      SeamCrossing sg;
       sg.x = g.x;
       sg.y = g.y;
       sg.chart = c;
@@ -266,14 +266,14 @@ SeamMapData build_seam_map(const Mesh& mesh, int width, int height,
       sg.target[1] = float(ty);
       sg.rotation[0] = float(rot.real());
       sg.rotation[1] = float(rot.imag());
-      ghosts.push_back(sg);
+      crossings.push_back(sg);
     }
-    std::sort(ghosts.begin(), ghosts.end(), seam_ghost_less);
+    std::sort(crossings.begin(), crossings.end(), seam_crossing_less);
   });
   size_t total = 0;
   for (const auto& g : per_chart) total += g.size();
-  out.ghosts.reserve(total);
-  for (const auto& g : per_chart) out.ghosts.insert(out.ghosts.end(), g.begin(), g.end());
+  out.crossings.reserve(total);
+  for (const auto& g : per_chart) out.crossings.insert(out.crossings.end(), g.begin(), g.end());
   return out;
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// The seam map (issue 3): for every texel within a filter's reach outside a chart, where the
+// The seam map: for every texel within a filter's reach outside a chart, where the
 // surface continues: the texel coordinates on the other side of the chart border's 3D edge in
 // the neighbouring chart, and the rotation between the two charts' texel axes. With it a filter
 // over texel neighbourhoods continues across chart borders as it would on the surface
@@ -9,14 +9,14 @@
 //   1. charts are the components of triangles joined by edges whose two sides have the same uv at
 //      both (welded) endpoints; a border edge of A is one whose 3D neighbour lies in another chart
 //      or meets it with different uvs (a seam), or has no neighbour (an open boundary);
-//   2. ghost texels: texel positions not in A (possibly beyond the atlas's edge) whose centre
+//   2. crossing texels: texel positions not in A (possibly beyond the atlas's edge) whose centre
 //      lies within `radius` texels of A's texel centres (exact Euclidean distance);
-//   3. each ghost is mapped across the border edge of A nearest to it, by the similarity that
+//   3. each crossing is mapped across the border edge of A nearest to it, by the similarity that
 //      takes the edge's texel coordinates in A onto its coordinates in the neighbouring chart B
 //      (rotation, uniform scale, translation; a mirrored B is handled by a reflection);
-//   4. ghosts across open boundaries are left out (the surface ends there). A target may fall
+//   4. crossings across open boundaries are left out (the surface ends there). A target may fall
 //      beyond B's own border, near a vertex where more charts meet: readers then continue through
-//      B's ghosts (runtime/seam_filter.h), which composes the two crossings.
+//      B's crossings (runtime/seam_filter.h), which composes the two crossings.
 
 #include <cstdint>
 #include <vector>
@@ -34,7 +34,7 @@ struct SeamMapOptions {
 struct SeamMapData {
   std::vector<uint32_t> triangle_chart;  // chart id per atlas mesh triangle
   std::vector<uint32_t> texel_chart;     // chart id per atlas texel sample (Atlas::texels order)
-  std::vector<SeamGhost> ghosts;         // sorted by (chart, y, x)
+  std::vector<SeamCrossing> crossings;         // sorted by (chart, y, x)
   uint32_t chart_count = 0;
   float radius = 0;
   size_t seam_edges = 0;                 // border edges with a neighbour across

@@ -1,4 +1,4 @@
-// Chart segmentation (issue 3) by greedy chart growing, the approach of xatlas and of Sander et
+// Chart segmentation by greedy chart growing, the approach of xatlas and of Sander et
 // al., "Texture mapping progressive meshes" (SIGGRAPH 2001), with the cost terms of D-Charts
 // (Julius, Kraevoy and Sheffer, "D-Charts: quasi-developable mesh segmentation", Eurographics
 // 2005) in xatlas's form:

@@ -1,5 +1,5 @@
 #pragma once
-// The atlas texel size derived from the photos (issue 2): per surface point, the finest
+// The atlas texel size derived from the photos: per surface point, the finest
 // footprint among the cameras that see it; the median over points. A camera pixel at depth z
 // covers z / f metres across the ray; on a surface tilted by theta from the ray its footprint
 // has area (z / f)^2 / cos(theta), i.e. a side of (z / f) / sqrt(cos(theta)).

@@ -161,7 +161,7 @@ Status asset_frame(const Atlas& atlas, const std::vector<Camera>& cameras, const
 
 }  // namespace detail
 
-Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& scene,
+Result<AssetData> bake_atlas_in_memory(const Atlas& atlas, const RayScene& scene,
                              const std::vector<Camera>& cameras,
                              const std::vector<SplitPhoto>& photos, const BakeOptions& options,
                              const ProgressFn& progress, BakeStats* stats) {

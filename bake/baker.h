@@ -73,12 +73,12 @@ Result<std::vector<SplitPhoto>> split_photos(const std::vector<Image>& photos,
 
 // Bakes the asset. `photos[i]` belongs to `cameras[i]` and has its size. Deterministic: the same
 // inputs give the same AssetData (and file bytes) for any thread count.
-Result<AssetData> bake_asset(const Atlas& atlas, const RayScene& proxy_scene,
+Result<AssetData> bake_atlas_in_memory(const Atlas& atlas, const RayScene& proxy_scene,
                              const std::vector<Camera>& cameras,
                              const std::vector<SplitPhoto>& photos, const BakeOptions& options,
                              const ProgressFn& progress = {}, BakeStats* stats = nullptr);
 
-// Exposure (issue 5): per photo and channel, the gain by which its values differ from the
+// Exposure: per photo and channel, the gain by which its values differ from the
 // others' at the same surface points (auto exposure, changing light). Estimated robustly from
 // t_n at texels (every `stride`-th) that at least two photos see, unoccluded, away from their
 // borders and masks, with values in [0.02, 0.95] (no black or clipped pixels): alternately each
@@ -100,7 +100,7 @@ void apply_exposure(const glm::vec3& gain, SplitPhoto* photo);
 
 // The bake for photo sets too large to hold split (a 24 MP photo is 576 MB split): camera-major
 // over the whole atlas with one photo alive at a time, giving exactly the AssetData that
-// split_photos + apply_mask + (estimate_exposure, apply_exposure) + bake_asset give for the same
+// split_photos + apply_mask + (estimate_exposure, apply_exposure) + bake_atlas_in_memory give for the same
 // photos, byte for byte.
 //   photo(c, &p) fills p with camera c's split photo (SplitPhoto's layout, masked as apply_mask
 //   does). It is called in ascending camera order: once per camera, or, with exposure
@@ -113,7 +113,7 @@ void apply_exposure(const glm::vec3& gain, SplitPhoto* photo);
 //   ascending camera order once every camera is done.
 // Memory: the photo (24 bytes per pixel, 4 more with a mask) plus the samples (sample bytes each,
 // twice that during the final scatter), a bit per texel and camera and the exposure
-// observations (20 bytes each). Errors as bake_asset's, the photo callback's (returned as they
+// observations (20 bytes each). Errors as bake_atlas_in_memory's, the photo callback's (returned as they
 // are), "a photo of the wrong size", cancellation (progress stages "exposure" and "sampling",
 // per camera).
 using SplitPhotoSource = std::function<Status(size_t camera, SplitPhoto* photo)>;
@@ -122,18 +122,18 @@ struct StreamedBakeReport {
   double photo_seconds = 0;     // in the photo callback (reading, splitting, masking)
   double exposure_seconds = 0;  // the first pass, callback included
 };
-Result<AssetData> bake_asset_streamed(const Atlas& atlas, const RayScene& proxy_scene,
+Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& proxy_scene,
                                       const std::vector<Camera>& cameras, const SplitPhotoSource& photo,
                                       const BakeOptions& options, bool equalize_exposure,
                                       const ProgressFn& progress = {}, BakeStats* stats = nullptr,
                                       StreamedBakeReport* report = nullptr);
 
-// An upper bound on the bytes of the asset bake_asset will give (before any photo is read):
+// An upper bound on the bytes of the asset bake_atlas_in_memory will give (before any photo is read):
 // exact for everything but the samples, counted as every (texel, camera) that passes the
 // frustum, photo-border and facing tests (no rays: occlusion and masks only remove samples), plus
-// the seam map's `seam_ghosts` ghost records and `texel_charts` (0 or the texel count).
+// the seam map's `seam_crossings` crossing records and `texel_charts` (0 or the texel count).
 uint64_t estimate_asset_bytes(const Atlas& atlas, const std::vector<Camera>& cameras,
-                              const BakeOptions& options, size_t seam_ghosts = 0, size_t texel_charts = 0,
+                              const BakeOptions& options, size_t seam_crossings = 0, size_t texel_charts = 0,
                               size_t option_bytes = 4096);
 
 // The bake's (texel, camera) occlusion rays, for measuring raw Embree throughput on exactly the

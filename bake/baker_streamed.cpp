@@ -1,4 +1,4 @@
-// The streamed bake (baker.h, bake_asset_streamed): camera-major over the whole atlas, one photo
+// The streamed bake (baker.h, bake_atlas_streamed): camera-major over the whole atlas, one photo
 // alive at a time, for photo sets too large to hold split. The same building blocks as the
 // in-memory bake (detail/sampling.h) in the same blocks and packets, so the output is the same
 // bit for bit; only the order of the work differs.
@@ -137,7 +137,7 @@ size_t scatter_samples(const Atlas& atlas, std::vector<CameraSamples<S>>& per_ca
 
 }  // namespace
 
-Result<AssetData> bake_asset_streamed(const Atlas& atlas, const RayScene& scene, const std::vector<Camera>& cameras,
+Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene, const std::vector<Camera>& cameras,
                                       const SplitPhotoSource& photo_source, const BakeOptions& options,
                                       bool equalize_exposure, const ProgressFn& progress, BakeStats* stats,
                                       StreamedBakeReport* report) {
@@ -254,7 +254,7 @@ Result<AssetData> bake_asset_streamed(const Atlas& atlas, const RayScene& scene,
 }
 
 uint64_t estimate_asset_bytes(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options,
-                              size_t seam_ghosts, size_t texel_charts, size_t option_bytes) {
+                              size_t seam_crossings, size_t texel_charts, size_t option_bytes) {
   std::vector<CameraF> cams;
   for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
   const size_t ntex = atlas.texels.size();
@@ -284,7 +284,7 @@ uint64_t estimate_asset_bytes(const Atlas& atlas, const std::vector<Camera>& cam
       uint64_t(ntex + 1) * sizeof(uint64_t),
       candidates.load() * sample_bytes,
       uint64_t(texel_charts) * sizeof(uint32_t),
-      uint64_t(seam_ghosts) * sizeof(SeamGhost),
+      uint64_t(seam_crossings) * sizeof(SeamCrossing),
       uint64_t(atlas.gutter.size()) * sizeof(GutterRecord),
   };
   uint64_t bytes = 0;

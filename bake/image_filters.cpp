@@ -456,12 +456,6 @@ std::vector<uint8_t> dilate(const std::vector<uint8_t>& mask, int width, int hei
   return morphology(mask, width, height, radius, false);
 }
 
-float fast_linear_to_srgb(float linear) { return linear_to_srgb_fast(linear); }
-
-void fast_linear_to_srgb(const float* linear, float* encoded, size_t count) {
-  for (size_t i = 0; i < count; ++i) encoded[i] = linear_to_srgb_fast(linear[i]);
-}
-
 Image fast_srgb_luma(const Image& linear) {
   Image out(linear.width, linear.height, 1);
   const int c = linear.channels;
@@ -470,7 +464,7 @@ Image fast_srgb_luma(const Image& linear) {
   tbb::parallel_for(tbb::blocked_range<int>(0, linear.height, kRowGrain), [&](const tbb::blocked_range<int>& range) {
     std::vector<float> encoded(n);
     for (int y = range.begin(); y < range.end(); ++y) {
-      fast_linear_to_srgb(linear.row(y), encoded.data(), n);
+      linear_to_srgb_fast(linear.row(y), encoded.data(), n);
       const float* p = encoded.data();
       float* o = out.row(y);
       if (c >= 3) {
@@ -488,7 +482,7 @@ Image fast_srgb_encode(const Image& linear) {
   const size_t n = size_t(linear.width) * linear.channels;
   const bool alpha = linear.channels == 4;
   parallel_rows(linear.height, [&](int y) {
-    fast_linear_to_srgb(linear.row(y), out.row(y), n);
+    linear_to_srgb_fast(linear.row(y), out.row(y), n);
     if (alpha)
       for (int x = 0; x < linear.width; ++x) out.row(y)[size_t(x) * 4 + 3] = linear.row(y)[size_t(x) * 4 + 3];
   });

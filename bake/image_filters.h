@@ -60,15 +60,11 @@ std::vector<uint8_t> erode(const std::vector<uint8_t>& mask, int width, int heig
 // Binary dilation by a (2r+1)^2 square; pixels outside count as 0. O(n) for any r.
 std::vector<uint8_t> dilate(const std::vector<uint8_t>& mask, int width, int height, int radius);
 
-// linear_to_srgb_fast (runtime/image.h), and the same over arrays.
-float fast_linear_to_srgb(float linear);
-// The same over `count` values (in place allowed).
-void fast_linear_to_srgb(const float* linear, float* encoded, size_t count);
-// srgb_luma (runtime/image.h) through fast_linear_to_srgb, multi-threaded: sRGB-encoded Rec. 709
+// srgb_luma (runtime/image.h), multi-threaded: sRGB-encoded Rec. 709
 // luma in [0, 1] of a linear-light grey (1 channel) or RGB(A) image; alpha is ignored.
 // Use it for per-frame metrics: the exact srgb_luma takes ~3x the CPU time, on one thread.
 Image fast_srgb_luma(const Image& linear);
-// fast_linear_to_srgb on every colour channel of a linear-light image (alpha copied as is).
+// linear_to_srgb_fast (runtime/image.h) on every colour channel of a linear-light image (alpha copied as is).
 Image fast_srgb_encode(const Image& linear);
 // Rec. 709 luma of an image's values as they are (grey: the channel itself); on an sRGB-encoded
 // image (fast_srgb_encode) this equals fast_srgb_luma of the linear one.

@@ -1,6 +1,6 @@
 #pragma once
 // Photographs read through OpenImageIO's ImageCache, for bakes over photo sets too large to hold
-// decoded (pipeline.h, bake_pipeline_files). Rows are decoded on demand into a cache of
+// decoded (pipeline.h, bake_proxy_from_files). Rows are decoded on demand into a cache of
 // full-width strips (64 rows; untiled files such as JPEG are read scanline by scanline) whose
 // memory the caller bounds; a photo's strips and file handle are dropped once it is done
 // (release). The values are exactly load_photos' (photos.h): linear light (8/16-bit files taken

@@ -98,7 +98,7 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
   rep.seam_seconds = since(t1);
 
   if (!options.disk.folder.empty()) {
-    const uint64_t needed = estimate_asset_bytes(*atlas, cameras, options.bake, with_seams ? seams.ghosts.size() : 0,
+    const uint64_t needed = estimate_asset_bytes(*atlas, cameras, options.bake, with_seams ? seams.crossings.size() : 0,
                                                  with_seams ? atlas->texels.size() : 0);
     MACHTEX_RETURN_IF_ERROR(check_disk(options.disk, needed, &rep));
   }
@@ -107,9 +107,9 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
   if (!asset) return asset.status();
 
   if (with_seams) {
-    rep.seam_ghosts = seams.ghosts.size();
+    rep.seam_crossings = seams.crossings.size();
     asset->texel_charts = std::move(seams.texel_chart);
-    asset->seam_ghosts = std::move(seams.ghosts);
+    asset->seam_crossings = std::move(seams.crossings);
     asset->seam_radius = seams.radius;
   }
 
@@ -141,7 +141,7 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
 
 }  // namespace
 
-Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& cameras,
+Result<AssetData> bake_proxy_in_memory(const Mesh& proxy, const std::vector<Camera>& cameras,
                                 const std::vector<Image>& photos, const PipelineOptions& options,
                                 const ProgressFn& progress, PipelineReport* report,
                                 Atlas* atlas_out, std::optional<RayScene>* scene_out) {
@@ -168,14 +168,14 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
       rep->exposure_seconds = since(t1);
     }
     const double split_seconds = rep->stats.split_seconds;
-    auto asset = bake_asset(atlas, scene, cameras, *split, options.bake, progress, &rep->stats);
+    auto asset = bake_atlas_in_memory(atlas, scene, cameras, *split, options.bake, progress, &rep->stats);
     rep->stats.split_seconds = split_seconds;
     return asset;
   };
   return run_pipeline(proxy, cameras, options, !options.masks.empty(), stage, report, atlas_out, scene_out);
 }
 
-Result<AssetData> bake_pipeline_files(const Mesh& proxy, const std::vector<Camera>& cameras,
+Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Camera>& cameras,
                                       const PhotoFileOptions& files, const PipelineOptions& options,
                                       const ProgressFn& progress, PipelineReport* report,
                                       Atlas* atlas_out, std::optional<RayScene>* scene_out) {
@@ -271,7 +271,7 @@ Result<AssetData> bake_pipeline_files(const Mesh& proxy, const std::vector<Camer
 
   auto stage = [&](const Atlas& atlas, const RayScene& scene, PipelineReport* rep) -> Result<AssetData> {
     StreamedBakeReport streamed;
-    auto asset = bake_asset_streamed(atlas, scene, cameras, photo_source, options.bake, options.equalize_exposure,
+    auto asset = bake_atlas_streamed(atlas, scene, cameras, photo_source, options.bake, options.equalize_exposure,
                                      progress, &rep->stats, &streamed);
     if (!asset) return asset.status();
     rep->exposure_gains = streamed.exposure.gains;

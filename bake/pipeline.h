@@ -1,7 +1,12 @@
 #pragma once
 // The whole bake from a proxy mesh, cameras and photographs to an asset: ray scene, texel size
 // (derived from the photos unless given), atlas, frequency split, visibility and sampling.
-// Shared by `machtex bake` and `machtex demo`.
+//
+// The four bakes, by what they start from (all give the same bytes for the same photos):
+//   bake_proxy_from_files  a proxy and photo files, read one photo at a time (`machtex bake`)
+//   bake_proxy_in_memory   a proxy and decoded photos held in memory (`machtex demo`, eval)
+//   bake_atlas_streamed    an atlas and a source of split photos, one alive at a time (baker.h)
+//   bake_atlas_in_memory   an atlas and every photo split in memory (baker.h)
 
 #include <cstdint>
 #include <functional>
@@ -56,13 +61,13 @@ struct PipelineReport {
   uint64_t free_bytes = 0;                // what it found free
   size_t alpha_masks = 0;                 // photos masked by their alpha channel (files)
   uint32_t charts = 0;
-  size_t seam_edges = 0, seam_ghosts = 0;
+  size_t seam_edges = 0, seam_crossings = 0;
   double scene_seconds = 0, texel_size_seconds = 0, atlas_seconds = 0, seam_seconds = 0, total_seconds = 0;
 };
 
 // `photos[i]` is cameras[i]'s photograph (linear light, the camera's size). `atlas_out` and
 // `scene_out`, when given, receive the atlas and the proxy's ray scene (for measurements).
-Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& cameras,
+Result<AssetData> bake_proxy_in_memory(const Mesh& proxy, const std::vector<Camera>& cameras,
                                 const std::vector<Image>& photos, const PipelineOptions& options,
                                 const ProgressFn& progress, PipelineReport* report,
                                 Atlas* atlas_out = nullptr,
@@ -71,9 +76,9 @@ Result<AssetData> bake_pipeline(const Mesh& proxy, const std::vector<Camera>& ca
 // The same bake with the photos read from the cameras' image files as they are needed, for photo
 // sets too large to hold in memory (any size works; a 24 MP photo is 288 MB decoded and 576 MB
 // split): each photo is read through OpenImageIO's ImageCache (photo_cache.h), split in bands
-// (frequency_split_rows), masked and sampled camera-major (bake_asset_streamed); read twice when
+// (frequency_split_rows), masked and sampled camera-major (bake_atlas_streamed); read twice when
 // exposure is equalised, unless kept (keep_split_mb). Gives the AssetData that load_photos +
-// load_masks + bake_pipeline give (alpha and folder masks combined as intersect_masks does),
+// load_masks + bake_proxy_in_memory give (alpha and folder masks combined as intersect_masks does),
 // byte for byte. Every photo's header (it exists, decodes, has its camera's size) and mask file
 // is checked before the bake starts. Memory: one split photo plus the samples (baker.h), the
 // cache's strips and the kept split photos.
@@ -86,7 +91,7 @@ struct PhotoFileOptions {
   std::string mask_folder;  // per-photo masks (load_masks' file naming); empty = none
   int band_rows = 512;      // output rows per band of the frequency split
 };
-Result<AssetData> bake_pipeline_files(const Mesh& proxy, const std::vector<Camera>& cameras,
+Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Camera>& cameras,
                                       const PhotoFileOptions& files, const PipelineOptions& options,
                                       const ProgressFn& progress, PipelineReport* report,
                                       Atlas* atlas_out = nullptr,

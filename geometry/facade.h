@@ -1,8 +1,8 @@
 #pragma once
-// The built-in procedural scenes (issue 2, "Built-in scene"): a street façade whose true geometry
+// The built-in procedural scenes: a street façade whose true geometry
 // has relief that a plane proxy does not model, and a flat painted wall for correctness checks;
-// plus three variants of the plaster façade for what linear t_n blending exists for (issue 6,
-// the paper's §4.2-4.3 and §6.1): photographs from two heights, a slightly specular finish, and a
+// plus three variants of the plaster façade for what linear t_n blending exists for (the
+// paper's §4.2-4.3 and §6.1): photographs from two heights, a slightly specular finish, and a
 // light that changes between photographs.
 //
 // Axes and units (DESIGN.md): metres, right-handed, +z up. The façade lies in the plane y = 0 and

@@ -1,6 +1,6 @@
 #pragma once
 // Every kind of proxy a user may bring, loaded as the plain triangle mesh the rest of the
-// pipeline takes (issue 4): mesh files (geometry/mesh_io.h: OBJ, PLY, OFF, STL, OM), subdivision
+// pipeline takes: mesh files (geometry/mesh_io.h: OBJ, PLY, OFF, STL, OM), subdivision
 // cages refined by OpenSubdiv (geometry/subdiv.h), OpenVDB volumes meshed at an iso value
 // (geometry/volume.h; also a visual hull saved by `machtex hull` as .vdb), and, for messy
 // meshes, the level-set repair route (remesh). What was repaired is said in one warning.

@@ -8,7 +8,7 @@
 // (VTX_BOUNDARY_EDGE_AND_CORNER, the usual choice for open cages). Face-varying UVs, by
 // default, are bilinear on every cage face (SubdivUvInterpolation::linear, FVAR_LINEAR_ALL): a
 // surface point (cage face, u, v) gets the same UV at every level, so one atlas laid on the cage
-// serves every level (issue 4's requirement; UVs are continuous, not smooth, across cage edges
+// serves every level (UVs are continuous, not smooth, across cage edges
 // inside a chart, which a texture atlas does not need). smooth_inside_charts
 // (FVAR_LINEAR_BOUNDARIES) keeps chart borders linear, so charts stay where the packer put the
 // cage's UV polygons and seams stay consistent, and smooths UVs inside charts: exact where the

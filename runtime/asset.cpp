@@ -295,12 +295,12 @@ Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, siz
 
 // The atlas pages and the seam map (format version 2).
 Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t texel_count,
-                      Span<uint32_t> texel_charts, Span<SeamGhost> ghosts, float seam_radius) {
+                      Span<uint32_t> texel_charts, Span<SeamCrossing> crossings, float seam_radius) {
   if (pages == 0 || height % pages != 0)
     return Status::error("page count " + std::to_string(pages) + " does not divide the atlas height " +
                          std::to_string(height));
   if (texel_charts.empty()) {
-    if (!ghosts.empty()) return Status::error("seam ghosts without texel charts");
+    if (!crossings.empty()) return Status::error("seam crossings without texel charts");
     return Status::ok();
   }
   if (texel_charts.size != texel_count) return Status::error("texel charts must have one entry per texel record");
@@ -308,19 +308,19 @@ Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t te
   for (uint32_t c : texel_charts) chart_count = std::max(chart_count, c + 1);
   if (!(seam_radius >= 0) || !std::isfinite(seam_radius)) return Status::error("seam radius is not a finite number >= 0");
   const int64_t reach = int64_t(std::ceil(seam_radius)) + 1;
-  for (size_t i = 0; i < ghosts.size; ++i) {
-    const SeamGhost& g = ghosts[i];
+  for (size_t i = 0; i < crossings.size; ++i) {
+    const SeamCrossing& g = crossings[i];
     if (g.x < -reach || g.y < -reach || g.x >= int64_t(width) + reach || g.y >= int64_t(height) + reach)
-      return Status::error("seam ghost " + std::to_string(i) + " lies farther outside the atlas than the seam radius");
+      return Status::error("seam crossing " + std::to_string(i) + " lies farther outside the atlas than the seam radius");
     if (g.chart >= chart_count || g.target_chart >= chart_count)
-      return Status::error("seam ghost " + std::to_string(i) + " names a chart that has no texel");
-    if (i > 0 && !seam_ghost_less(ghosts[i - 1], g))
-      return Status::error("seam ghosts are not strictly ascending by (chart, y, x) at " + std::to_string(i));
+      return Status::error("seam crossing " + std::to_string(i) + " names a chart that has no texel");
+    if (i > 0 && !seam_crossing_less(crossings[i - 1], g))
+      return Status::error("seam crossings are not strictly ascending by (chart, y, x) at " + std::to_string(i));
     if (!std::isfinite(g.target[0]) || !std::isfinite(g.target[1]) || g.target[0] < 0 || g.target[1] < 0 ||
         g.target[0] > float(width) || g.target[1] > float(height))
-      return Status::error("seam ghost " + std::to_string(i) + " targets a point outside the atlas");
+      return Status::error("seam crossing " + std::to_string(i) + " targets a point outside the atlas");
     const float r2 = g.rotation[0] * g.rotation[0] + g.rotation[1] * g.rotation[1];
-    if (!(std::abs(r2 - 1.f) < 1e-3f)) return Status::error("seam ghost " + std::to_string(i) + " rotation is not a unit vector");
+    if (!(std::abs(r2 - 1.f) < 1e-3f)) return Status::error("seam crossing " + std::to_string(i) + " rotation is not a unit vector");
   }
   return Status::ok();
 }
@@ -371,7 +371,7 @@ Status validate_asset_data(const AssetData& d) {
                                           {d.samples_half.data(), d.samples_half.size()}));
   MACHTEX_RETURN_IF_ERROR(validate_seams(d.atlas_width, d.atlas_height, d.pages, d.texels.size(),
                                          {d.texel_charts.data(), d.texel_charts.size()},
-                                         {d.seam_ghosts.data(), d.seam_ghosts.size()}, d.seam_radius));
+                                         {d.seam_crossings.data(), d.seam_crossings.size()}, d.seam_radius));
   return validate_gutter(d.atlas_width, d.atlas_height, {d.texels.data(), d.texels.size()},
                          {d.gutter.data(), d.gutter.size()});
 }
@@ -459,7 +459,7 @@ Status layout_asset(const AssetData& d, AssetLayout* layout) {
   };
   if (!d.texel_charts.empty()) {
     all.push_back({"CHRT", d.texel_charts.data(), d.texel_charts.size() * sizeof(uint32_t), d.texel_charts.size()});
-    all.push_back({"SEAM", d.seam_ghosts.data(), d.seam_ghosts.size() * sizeof(SeamGhost), d.seam_ghosts.size()});
+    all.push_back({"SEAM", d.seam_crossings.data(), d.seam_crossings.size() * sizeof(SeamCrossing), d.seam_crossings.size()});
   }
   if (!d.gutter.empty())
     all.push_back({"GUTR", d.gutter.data(), d.gutter.size() * sizeof(GutterRecord), d.gutter.size()});
@@ -572,7 +572,7 @@ Asset Asset::from_data(AssetData data) {
   v.samples_half = {d.samples_half.data(), d.samples_half.size()};
   v.pages = d.pages;
   v.texel_charts = {d.texel_charts.data(), d.texel_charts.size()};
-  v.seam_ghosts = {d.seam_ghosts.data(), d.seam_ghosts.size()};
+  v.seam_crossings = {d.seam_crossings.data(), d.seam_crossings.size()};
   v.seam_radius = d.seam_radius;
   v.gutter = {d.gutter.data(), d.gutter.size()};
   return a;
@@ -733,9 +733,9 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
   if (chrt) {
     if (chrt->count != info.texel_count || chrt->bytes != chrt->count * sizeof(uint32_t))
       return fail("corrupt: chunk CHRT size mismatch");
-    if (seam->bytes != seam->count * sizeof(SeamGhost)) return fail("corrupt: chunk SEAM size mismatch");
+    if (seam->bytes != seam->count * sizeof(SeamCrossing)) return fail("corrupt: chunk SEAM size mismatch");
     v.texel_charts = {reinterpret_cast<const uint32_t*>(base + chrt->offset), size_t(chrt->count)};
-    v.seam_ghosts = {reinterpret_cast<const SeamGhost*>(base + seam->offset), size_t(seam->count)};
+    v.seam_crossings = {reinterpret_cast<const SeamCrossing*>(base + seam->offset), size_t(seam->count)};
   }
   if (const ChunkEntry* gutr = find("GUTR")) {
     if (gutr->bytes != gutr->count * sizeof(GutterRecord)) return fail("corrupt: chunk GUTR size mismatch");
@@ -746,7 +746,7 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
                              v.positions, v.uvs, v.indices, v.texels, v.sample_offsets, encoding,
                              v.samples8, v.samples_half);
   if (s) s = validate_seams(v.atlas_width, v.atlas_height, v.pages, v.texels.size, v.texel_charts,
-                            v.seam_ghosts, v.seam_radius);
+                            v.seam_crossings, v.seam_radius);
   if (s) s = validate_gutter(v.atlas_width, v.atlas_height, v.texels, v.gutter);
   if (!s) return fail("corrupt: " + s.message());
   return a;

@@ -64,14 +64,14 @@ struct SampleHalf {
 };
 static_assert(sizeof(SampleHalf) == 16, "SampleHalf layout");
 
-// The seam map (issue 3): where a chart's surface continues beyond its border. For a texel
+// The seam map: where a chart's surface continues beyond its border. For a texel
 // position (x, y) outside chart `chart` but within the seam radius of it (possibly beyond the
 // atlas's edge, so x and y are signed), the surface reached by stepping from the chart's texels
 // onto (x, y) lies in chart `target_chart` at continuous texel coordinates `target` (texel (x, y)
 // has its centre at (x + 0.5, y + 0.5)); `rotation` is the (cos, sin) of the rotation from
 // `chart`'s texel axes to `target_chart`'s, so a filter can turn directions as it crosses.
-// 32 bytes. Ghosts are sorted by (chart, y, x), each once.
-struct SeamGhost {
+// 32 bytes. Crossings are sorted by (chart, y, x), each once.
+struct SeamCrossing {
   int32_t x;
   int32_t y;
   uint32_t chart;
@@ -79,14 +79,14 @@ struct SeamGhost {
   float target[2];
   float rotation[2];
 };
-static_assert(sizeof(SeamGhost) == 32, "SeamGhost layout");
-inline bool seam_ghost_less(const SeamGhost& a, const SeamGhost& b) {
+static_assert(sizeof(SeamCrossing) == 32, "SeamCrossing layout");
+inline bool seam_crossing_less(const SeamCrossing& a, const SeamCrossing& b) {
   if (a.chart != b.chart) return a.chart < b.chart;
   if (a.y != b.y) return a.y < b.y;
   return a.x < b.x;
 }
 
-// A gutter texel (issue 3): an atlas texel that is not valid but lies next to a chart, and the
+// A gutter texel: an atlas texel that is not valid but lies next to a chart, and the
 // texel record whose data it repeats (the nearest texel of that chart). A runtime fills it from
 // its source after blending (dilation), so that bilinear sampling of the blended texture near a
 // chart border never reads another chart or empty space. 8 bytes, strictly ascending by texel.
@@ -126,8 +126,8 @@ struct AssetData {
   uint32_t pages = 1;
   // The seam map (optional: both empty when the atlas has none).
   std::vector<uint32_t> texel_charts;  // chart id per texel record
-  std::vector<SeamGhost> seam_ghosts;
-  float seam_radius = 0;               // texels: ghosts exist within this distance of a chart
+  std::vector<SeamCrossing> seam_crossings;
+  float seam_radius = 0;               // texels: crossings exist within this distance of a chart
   // The gutters around the charts (optional: empty = no dilation).
   std::vector<GutterRecord> gutter;
 
@@ -163,7 +163,7 @@ struct AssetView {
   Span<SampleHalf> samples_half;
   uint32_t pages = 1;
   Span<uint32_t> texel_charts;
-  Span<SeamGhost> seam_ghosts;
+  Span<SeamCrossing> seam_crossings;
   float seam_radius = 0;
   Span<GutterRecord> gutter;
 

@@ -78,8 +78,9 @@ size_t blend_bytes_read(const AssetView& asset) {
 
 namespace {
 
-// Internal kernel: t_n only, plus the t_m candidates (blend_t_n). Not a user-facing mode.
-constexpr BlendMode kTnOnly = BlendMode(255);
+// What a blend kernel writes per texel: the colour of one of the user-facing modes (blend_view),
+// or t_n alone with the two best t_m candidates (blend_t_n, for the seam strategies).
+enum class Kernel : uint8_t { nearest, linear, fdi, fdi_paper, t_n_candidates };
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
@@ -266,7 +267,7 @@ struct BlendJob {
   float* rgb;
   uint8_t* state;
   uint16_t* t_m_camera;
-  TmCandidate* candidates;  // kTnOnly only
+  TmCandidate* candidates;  // Kernel::t_n_candidates only
 };
 
 inline void write_empty(const BlendJob& job, size_t from, size_t to) {
@@ -279,7 +280,7 @@ inline void write_empty(const BlendJob& job, size_t from, size_t to) {
 // Weights and colour of one texel for k = 2 (the paper's two-image cross-fade), without
 // data-dependent branches: the same rules as rank_weights + best_two + the modes, written out for
 // n = 1..3 ranked cameras (penalty ascending). Writes the texel's rgb and t_m_camera.
-template <class Codec, BlendMode kMode, Weighting kWeighting>
+template <class Codec, Kernel kKernel, Weighting kWeighting>
 inline void shade_pair(const BlendJob& job, const Codec& codec,
                        const typename Codec::Sample* const* sel, const float* penalty, int n,
                        size_t texel) {
@@ -307,16 +308,16 @@ inline void shade_pair(const BlendJob& job, const Codec& codec,
   const bool swap = w1 > w0;  // ties: the better-ranked
   const Sample& best = swap ? s1 : s0;
   glm::vec3 colour;
-  if (kMode == BlendMode::nearest) {
+  if (kKernel == Kernel::nearest) {
     colour = codec.full(best);
-  } else if (kMode == BlendMode::linear) {
+  } else if (kKernel == Kernel::linear) {
     colour = w0 * codec.full(s0) + w1 * codec.full(s1);
   } else {
     const float w_best = swap ? w1 : w0, w_other = swap ? w0 : w1;
     // fdi_share with the division by 2W done once per view. No second camera of non-zero
     // weight: t_m from the best alone (blend.h).
     const float share =
-        kMode == BlendMode::fdi_paper || !(w_other > 0.f)
+        kKernel == Kernel::fdi_paper || !(w_other > 0.f)
             ? 1.f
             : (job.fdi_width > 0.f ? std::clamp(0.5f + (w_best - w_other) * job.inv_two_width, 0.f, 1.f)
                                    : fdi_share(w_best, w_other, 0.f));
@@ -340,7 +341,7 @@ constexpr int kBlock = 64;
 
 // Records [begin, end), plus the empty texels before each record (and after the last one), so
 // that every atlas texel is written exactly once per view whatever the chunking.
-template <class Codec, BlendMode kMode, Weighting kWeighting, bool kPair>
+template <class Codec, Kernel kKernel, Weighting kWeighting, bool kPair>
 void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t end) {
   using Sample = typename Codec::Sample;
   const Sample* samples = static_cast<const Sample*>(job.samples);
@@ -421,12 +422,12 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
         out[2] = job.unseen_colour.z;
         job.state[texel] = ViewTexture::kUnseen;
         job.t_m_camera[texel] = kNoCamera;
-        if (kMode == kTnOnly) job.candidates[r] = TmCandidate{{kNoSample, kNoSample}, {0.f, 0.f}, {kNoCamera, kNoCamera}, {}};
+        if (kKernel == Kernel::t_n_candidates) job.candidates[r] = TmCandidate{{kNoSample, kNoSample}, {0.f, 0.f}, {kNoCamera, kNoCamera}, {}};
         continue;
       }
       const Sample* const* sel = chosen + t * cap;
       if (kPair) {
-        shade_pair<Codec, kMode, kWeighting>(job, codec, sel, penalty + t * cap, n, texel);
+        shade_pair<Codec, kKernel, kWeighting>(job, codec, sel, penalty + t * cap, n, texel);
         job.state[texel] = ViewTexture::kSeen;
         continue;
       }
@@ -437,13 +438,13 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
       best_two(w, m, &best, &second);
       const Sample& sb = *sel[best];
       glm::vec3 colour;
-      if (kMode == BlendMode::nearest) {
+      if (kKernel == Kernel::nearest) {
         colour = codec.full(sb);
-      } else if (kMode == BlendMode::linear) {
+      } else if (kKernel == Kernel::linear) {
         colour = glm::vec3(0.f);
         for (int j = 0; j < m; ++j)
           if (w[j] > 0.f) colour += w[j] * codec.full(*sel[j]);
-      } else if (kMode == kTnOnly) {
+      } else if (kKernel == Kernel::t_n_candidates) {
         colour = glm::vec3(0.f);
         for (int j = 0; j < m; ++j)
           if (w[j] > 0.f) colour += w[j] * codec.t_n(*sel[j]);
@@ -469,7 +470,7 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
           c.t_m[1][1] = t_m_second.y;
           c.t_m[1][2] = t_m_second.z;
         }
-      } else if (kMode == BlendMode::fdi_paper) {
+      } else if (kKernel == Kernel::fdi_paper) {
         if (second < 0) {
           colour = codec.full(sb);
         } else {
@@ -502,38 +503,48 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
 
 using RecordsFn = void (*)(const BlendJob&, size_t, size_t);
 
-template <BlendMode kMode, Weighting kWeighting, bool kPair>
+template <Kernel kKernel, Weighting kWeighting, bool kPair>
 void run_srgb8(const BlendJob& job, size_t begin, size_t end) {
-  blend_records<Codec8, kMode, kWeighting, kPair>(job, Codec8{srgb8_to_linear_table()}, begin, end);
+  blend_records<Codec8, kKernel, kWeighting, kPair>(job, Codec8{srgb8_to_linear_table()}, begin, end);
 }
-template <BlendMode kMode, Weighting kWeighting, bool kPair>
+template <Kernel kKernel, Weighting kWeighting, bool kPair>
 void run_half(const BlendJob& job, size_t begin, size_t end) {
-  blend_records<CodecHalf, kMode, kWeighting, kPair>(job, CodecHalf{}, begin, end);
+  blend_records<CodecHalf, kKernel, kWeighting, kPair>(job, CodecHalf{}, begin, end);
 }
 
-template <BlendMode kMode, Weighting kWeighting>
+template <Kernel kKernel, Weighting kWeighting>
 RecordsFn pick(SampleEncoding encoding, bool pair) {
   if (encoding == SampleEncoding::srgb8)
-    return pair ? &run_srgb8<kMode, kWeighting, true> : &run_srgb8<kMode, kWeighting, false>;
-  return pair ? &run_half<kMode, kWeighting, true> : &run_half<kMode, kWeighting, false>;
+    return pair ? &run_srgb8<kKernel, kWeighting, true> : &run_srgb8<kKernel, kWeighting, false>;
+  return pair ? &run_half<kKernel, kWeighting, true> : &run_half<kKernel, kWeighting, false>;
 }
 
-template <BlendMode kMode>
+template <Kernel kKernel>
 RecordsFn pick(SampleEncoding encoding, Weighting weighting, bool pair) {
-  return weighting == Weighting::ulr ? pick<kMode, Weighting::ulr>(encoding, pair)
-                                     : pick<kMode, Weighting::angular>(encoding, pair);
+  return weighting == Weighting::ulr ? pick<kKernel, Weighting::ulr>(encoding, pair)
+                                     : pick<kKernel, Weighting::angular>(encoding, pair);
 }
 
-RecordsFn pick(SampleEncoding encoding, BlendMode mode, Weighting weighting, int k) {
-  const bool pair = k == 2;
-  if (mode == kTnOnly) return pick<kTnOnly>(encoding, weighting, false);
-  switch (mode) {
-    case BlendMode::nearest: return pick<BlendMode::nearest>(encoding, weighting, pair);
-    case BlendMode::linear: return pick<BlendMode::linear>(encoding, weighting, pair);
-    case BlendMode::fdi: return pick<BlendMode::fdi>(encoding, weighting, pair);
-    case BlendMode::fdi_paper: return pick<BlendMode::fdi_paper>(encoding, weighting, pair);
+RecordsFn pick(SampleEncoding encoding, Kernel kernel, Weighting weighting, int k) {
+  const bool pair = k == 2;  // the unrolled two-camera kernels (not for the candidates)
+  switch (kernel) {
+    case Kernel::nearest: return pick<Kernel::nearest>(encoding, weighting, pair);
+    case Kernel::linear: return pick<Kernel::linear>(encoding, weighting, pair);
+    case Kernel::fdi: return pick<Kernel::fdi>(encoding, weighting, pair);
+    case Kernel::fdi_paper: return pick<Kernel::fdi_paper>(encoding, weighting, pair);
+    case Kernel::t_n_candidates: return pick<Kernel::t_n_candidates>(encoding, weighting, false);
   }
-  return pick<BlendMode::fdi>(encoding, weighting, pair);
+  return pick<Kernel::fdi>(encoding, weighting, pair);
+}
+
+Kernel kernel_of(BlendMode mode) {
+  switch (mode) {
+    case BlendMode::nearest: return Kernel::nearest;
+    case BlendMode::linear: return Kernel::linear;
+    case BlendMode::fdi: return Kernel::fdi;
+    case BlendMode::fdi_paper: return Kernel::fdi_paper;
+  }
+  return Kernel::fdi;
 }
 
 // Records per parallel chunk: large enough that the pool's per-chunk cost vanishes, small
@@ -562,7 +573,7 @@ void fitness_weights(const float* penalties, const float* border_weights, int co
 
 namespace {
 
-void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options, BlendMode mode,
+void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options, Kernel kernel,
                 ViewTexture* out, TmCandidate* candidates, const glm::vec3& unseen_colour) {
   MACHTEX_CHECK(out != nullptr);
   const size_t texel_count = size_t(asset.atlas_width) * asset.atlas_height;
@@ -608,17 +619,17 @@ void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
     write_empty(job, 0, texel_count);
     return;
   }
-  const RecordsFn fn = pick(asset.encoding, mode, options.weighting, job.k);
+  const RecordsFn fn = pick(asset.encoding, kernel, options.weighting, job.k);
   parallel_for(job.record_count, kRecordGrain, [&](size_t begin, size_t end) { fn(job, begin, end); });
   // blend_t_n's caller adds t_m and fills the gutter once, when the colours are final.
-  if (mode != kTnOnly) fill_gutter(asset, out);
+  if (kernel != Kernel::t_n_candidates) fill_gutter(asset, out);
 }
 
 }  // namespace
 
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                 ViewTexture* out, const glm::vec3& unseen_colour) {
-  blend_impl(asset, viewer, options, options.mode, out, nullptr, unseen_colour);
+  blend_impl(asset, viewer, options, kernel_of(options.mode), out, nullptr, unseen_colour);
 }
 
 void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
@@ -626,7 +637,7 @@ void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptio
   MACHTEX_CHECK(candidates != nullptr);
   MACHTEX_CHECK(asset.sample_count() < size_t(kNoSample));
   candidates->resize(asset.texels.size);
-  blend_impl(asset, viewer, options, kTnOnly, out, candidates->data(), unseen_colour);
+  blend_impl(asset, viewer, options, Kernel::t_n_candidates, out, candidates->data(), unseen_colour);
 }
 
 void fill_gutter(const AssetView& asset, ViewTexture* tex) {

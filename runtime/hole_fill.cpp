@@ -5,7 +5,7 @@
 // reproduce linear functions. The stages and their properties are described in hole_fill.h.
 //
 // Construction, in order: the texel graph (8-neighbours within a chart, seam links through the
-// ghosts) and its components -> the cluster levels of the components that have both holes and
+// crossings) and its components -> the cluster levels of the components that have both holes and
 // seen texels, each level's links lifted from the one below -> per level, the push and smoothing
 // rows of its unseen nodes -> pull rows, from the top down, for every cluster with seen texels
 // that a row reads -> slots in execution order. Apart from the union-finds and sorts, the work is
@@ -229,7 +229,7 @@ HoleFill::HoleFill(const AssetView& asset, const HoleFillOptions& options)
   };
 
   // Seam links between texels of different charts: the texels of the target chart around the
-  // point where the ghost of an off-chart neighbour lands.
+  // point where the crossing of an off-chart neighbour lands.
   std::vector<Link> links0;
   if (seam_map)
     for (uint32_t k = 0; k < records; ++k) {
@@ -237,12 +237,12 @@ HoleFill::HoleFill(const AssetView& asset, const HoleFillOptions& options)
       const uint32_t c = chart(k);
       for (const auto& d : kNeighbours) {
         if (chart_record(x + d[0], y + d[1], c) != kNone) continue;
-        SeamGhost key{};
+        SeamCrossing key{};
         key.chart = c;
         key.x = x + d[0];
         key.y = y + d[1];
-        const SeamGhost* g = std::lower_bound(asset.seam_ghosts.begin(), asset.seam_ghosts.end(), key, seam_ghost_less);
-        if (g == asset.seam_ghosts.end() || g->chart != c || g->x != key.x || g->y != key.y) continue;
+        const SeamCrossing* g = std::lower_bound(asset.seam_crossings.begin(), asset.seam_crossings.end(), key, seam_crossing_less);
+        if (g == asset.seam_crossings.end() || g->chart != c || g->x != key.x || g->y != key.y) continue;
         const float fx = g->target[0] - 0.5f, fy = g->target[1] - 0.5f;
         const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
         const float ax = fx - float(x0), ay = fy - float(y0);

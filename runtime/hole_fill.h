@@ -1,5 +1,5 @@
 #pragma once
-// Hole filling in texture space (issue 6, "Holes"): texels that no camera sees get a colour from
+// Hole filling in texture space: texels that no camera sees get a colour from
 // their surface neighbourhood, continuing across chart borders through the asset's seam map, so
 // that the back of an object or the strip behind an occluder is drawn in plausible colours
 // instead of the unseen colour. Filled texels are flagged (ViewTexture::kFilled, their gutters
@@ -11,7 +11,7 @@
 // that it approximates the harmonic (diffusion) fill; compiled once per asset into a fixed plan
 // of weighted gathers.
 // - The texel graph: texels are neighbours when they are 8-neighbours in one chart, or when a
-//   seam ghost (runtime/asset.h SeamGhost: a texel just off chart A continues in chart B at a
+//   seam crossing (runtime/asset.h SeamCrossing: a texel just off chart A continues in chart B at a
 //   given point) of one lands next to the other. Filling runs per connected component of it.
 // - Clusters: a node of level l + 1 is a connected piece (through the links of level l) of the
 //   level-l nodes whose centroids fall in one world-space cube of side 2^(l+1) texels. The cubes
@@ -47,9 +47,9 @@
 // exact for linear functions.
 //
 // Cost (tests/bench/hole_fill_bench.cpp measures it against blend_view in the same run).
-// Construction: union-finds, a sort per level and a small Newton solve per row, about 0.4 s for
-// a 1024^2 plane with 3% holes and 1.3 s for a 1024^2-atlas sphere half in holes (2 cores); a
-// temporary table of 4 bytes per atlas texel; nothing when the asset has no holes. The plan: 80
+// Construction: union-finds, a sort per level and a small Newton solve per row, so O(n log n)
+// in the texels of the components with holes; a temporary table of 4 bytes per atlas texel;
+// nothing when the asset has no holes. The plan: 80
 // to 160 bytes per hole. apply(): about 10 weighted taps per hole deep inside a hole (its push,
 // a third more for the coarser levels), about 40 in the smoothing band, a read of every seen
 // texel that a pull or a smoothing row needs, then fill_gutter: about half a blend_view on the

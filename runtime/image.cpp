@@ -6,6 +6,8 @@
 #include <cstring>
 #include <vector>
 
+#include "runtime/check.h"
+
 namespace machtex {
 
 float srgb_to_linear(float e) {
@@ -45,6 +47,17 @@ float linear_to_srgb_fast(float linear) {
   const float f = pos - float(i);
   const float power = table[i] + f * (table[i + 1] - table[i]);
   return v <= kSrgbKnee ? 12.92f * v : power;
+}
+
+void linear_to_srgb_fast(const float* linear, float* encoded, size_t count) {
+  for (size_t i = 0; i < count; ++i) encoded[i] = linear_to_srgb_fast(linear[i]);
+}
+
+Image mask_image(const std::vector<uint8_t>& mask, int width, int height) {
+  MACHTEX_CHECK(mask.size() == size_t(width) * size_t(height));
+  Image image(width, height, 1);
+  for (size_t i = 0; i < mask.size(); ++i) image.pixels[i] = mask[i] ? 1.f : 0.f;
+  return image;
 }
 
 Image srgb_luma(const Image& linear) {

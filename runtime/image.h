@@ -46,8 +46,13 @@ float linear_to_srgb(float linear);
 // linear_to_srgb of v clamped to [0, 1] (NaN -> 0): the linear segment exactly, the power
 // segment from a 16385-entry table with linear interpolation; |error| < 2e-6.
 float linear_to_srgb_fast(float linear);
+// The same over `count` values (in place allowed).
+void linear_to_srgb_fast(const float* linear, float* encoded, size_t count);
 // Rec. 709 luma weights.
 inline float luma709(float r, float g, float b) { return 0.2126f * r + 0.7152f * g + 0.0722f * b; }
+
+// A mask (width * height, nonzero = set) as a grey image: 1 where set, 0 elsewhere.
+Image mask_image(const std::vector<uint8_t>& mask, int width, int height);
 
 // Linear-light RGB (or grey) image -> sRGB-encoded Rec. 709 luma in [0, 1] (inputs clamped).
 Image srgb_luma(const Image& linear);

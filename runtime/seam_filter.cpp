@@ -18,25 +18,25 @@ SeamNeighbourhood::SeamNeighbourhood(const AssetView& asset)
     chart_at_[asset.texels[k].texel] = c;
     charts = std::max(charts, c + 1);
   }
-  chart_ghosts_.assign(size_t(charts) + 1, 0);
-  for (const SeamGhost& g : asset.seam_ghosts) ++chart_ghosts_[size_t(g.chart) + 1];
-  for (size_t c = 0; c < charts; ++c) chart_ghosts_[c + 1] += chart_ghosts_[c];
+  chart_crossings_.assign(size_t(charts) + 1, 0);
+  for (const SeamCrossing& g : asset.seam_crossings) ++chart_crossings_[size_t(g.chart) + 1];
+  for (size_t c = 0; c < charts; ++c) chart_crossings_[c + 1] += chart_crossings_[c];
 }
 
-const SeamGhost* SeamNeighbourhood::find_ghost(uint32_t chart, int x, int y) const {
-  if (size_t(chart) + 1 >= chart_ghosts_.size()) return nullptr;
-  const SeamGhost* b = asset_.seam_ghosts.data + chart_ghosts_[chart];
-  const SeamGhost* e = asset_.seam_ghosts.data + chart_ghosts_[size_t(chart) + 1];
-  SeamGhost key{};
+const SeamCrossing* SeamNeighbourhood::find_crossing(uint32_t chart, int x, int y) const {
+  if (size_t(chart) + 1 >= chart_crossings_.size()) return nullptr;
+  const SeamCrossing* b = asset_.seam_crossings.data + chart_crossings_[chart];
+  const SeamCrossing* e = asset_.seam_crossings.data + chart_crossings_[size_t(chart) + 1];
+  SeamCrossing key{};
   key.chart = chart;
   key.x = x;
   key.y = y;
-  const SeamGhost* it = std::lower_bound(b, e, key, seam_ghost_less);
+  const SeamCrossing* it = std::lower_bound(b, e, key, seam_crossing_less);
   return it != e && it->x == x && it->y == y ? it : nullptr;
 }
 
 bool SeamNeighbourhood::interpolate(const float* image, const uint8_t* valid, int channels, uint32_t chart,
-                                    float tx, float ty, bool follow_ghosts, float* out) const {
+                                    float tx, float ty, bool follow_crossings, float* out) const {
   // Bilinear over the four texels around (tx, ty), as seen from `chart`.
   const float fx = tx - 0.5f, fy = ty - 0.5f;
   const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
@@ -57,8 +57,8 @@ bool SeamNeighbourhood::interpolate(const float* image, const uint8_t* valid, in
           for (int c = 0; c < channels; ++c) tap[c] = image[t * channels + c];
           got = true;
         }
-      } else if (follow_ghosts) {
-        if (const SeamGhost* g = find_ghost(chart, x, y))
+      } else if (follow_crossings) {
+        if (const SeamCrossing* g = find_crossing(chart, x, y))
           got = interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], false, tap);
       }
       if (!got) continue;
@@ -80,7 +80,7 @@ bool SeamNeighbourhood::fetch(const float* image, const uint8_t* valid, int chan
       return true;
     }
   }
-  const SeamGhost* g = find_ghost(chart, x, y);
+  const SeamCrossing* g = find_crossing(chart, x, y);
   if (!g) return false;
   return interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], true, out);
 }
@@ -90,9 +90,9 @@ bool SeamNeighbourhood::locate(uint32_t chart, int x, int y, uint32_t* texel) co
     *texel = uint32_t(size_t(y) * width_ + x);
     return true;
   }
-  const SeamGhost* g = find_ghost(chart, x, y);
+  const SeamCrossing* g = find_crossing(chart, x, y);
   if (!g) return false;
-  // The target chart's texel of largest bilinear weight around the ghost's target point.
+  // The target chart's texel of largest bilinear weight around the crossing's target point.
   const float fx = g->target[0] - 0.5f, fy = g->target[1] - 0.5f;
   const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
   const float ax = fx - float(x0), ay = fy - float(y0);

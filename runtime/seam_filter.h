@@ -1,9 +1,9 @@
 #pragma once
 // Texel neighbourhoods that continue across chart seams (the seam map, runtime/asset.h
-// SeamGhost; built by atlas/seam_map.h). A filter at a texel of chart A reads a neighbour texel q:
+// SeamCrossing; built by atlas/seam_map.h). A filter at a texel of chart A reads a neighbour texel q:
 // when q belongs to A it is read directly; otherwise the seam map says where the surface beyond
 // A's border continues (a point in another chart B) and the value is interpolated there from B's
-// texels, continuing through B's own ghosts for taps that leave B. Without a ghost (an open
+// texels, continuing through B's own crossings for taps that leave B. Without a crossing (an open
 // boundary, or where several charts meet at a vertex) the neighbour is missing and the filter
 // renormalises over the rest.
 
@@ -29,7 +29,7 @@ class SeamNeighbourhood {
 
   // Value of `image` (width * height * channels floats; only texels marked in `valid` are read)
   // at texel (x, y) as seen from chart `chart` (x, y may lie beyond the atlas's edge, where only
-  // ghosts are). False when there is nothing to read there.
+  // crossings are). False when there is nothing to read there.
   bool fetch(const float* image, const uint8_t* valid, int channels, uint32_t chart, int x, int y,
              float* out) const;
   // The texel (index y * width + x) that shows the surface at texel (x, y) as seen from chart
@@ -39,15 +39,15 @@ class SeamNeighbourhood {
   bool locate(uint32_t chart, int x, int y, uint32_t* texel) const;
 
  private:
-  const SeamGhost* find_ghost(uint32_t chart, int x, int y) const;
+  const SeamCrossing* find_crossing(uint32_t chart, int x, int y) const;
   bool interpolate(const float* image, const uint8_t* valid, int channels, uint32_t chart,
-                   float tx, float ty, bool follow_ghosts, float* out) const;
+                   float tx, float ty, bool follow_crossings, float* out) const;
 
   const AssetView& asset_;
   int width_ = 0, height_ = 0;
   bool has_seams_ = false;
   std::vector<uint32_t> chart_at_;       // per atlas texel, kNoChart off the proxy
-  std::vector<uint64_t> chart_ghosts_;   // per chart: first ghost index (CSR over seam_ghosts)
+  std::vector<uint64_t> chart_crossings_;   // per chart: first crossing index (CSR over seam_crossings)
 };
 
 // Gaussian blur of a texel image (width * height * channels, 1..8 channels, `valid` per texel,

@@ -1,5 +1,5 @@
 #pragma once
-// Seam strategies: a spatially coherent choice of the t_m camera in texture space (issue 6).
+// Seam strategies: a spatially coherent choice of the t_m camera in texture space.
 //
 // Plain fdi (runtime/blend.h) decides per texel, from that texel's weights alone, which camera
 // its t_m comes from, and cross-fades t_m between the two best over a band of weight W. Where the

@@ -1,5 +1,5 @@
 #pragma once
-// Camera formats of structure-from-motion and NeRF tools (issue 5; bake/cameras/import.h picks
+// Camera formats of structure-from-motion and NeRF tools (bake/cameras/import.h picks
 // among them), converted on the way in to
 // machtex's camera model (runtime/camera.h: x_c = R X + t, +z forward, +y down, pixel origin at
 // the top-left corner of the top-left pixel) and back on the way out.

@@ -1,6 +1,6 @@
 // machtex atlas --mesh M [--texel-size S | --resolution R] [--padding 2] [--max-size 4096]
 //               [--uv auto|keep|generate] [--json FILE] --out DIR
-// Builds the proxy's atlas (issue 3) and writes DIR/atlas.obj (the mesh with its atlas UVs),
+// Builds the proxy's atlas and writes DIR/atlas.obj (the mesh with its atlas UVs),
 // DIR/charts_<page>.png (every chart in its own colour, gutters darker) and DIR/checker.png (the
 // mesh textured with a checkerboard laid out in texel space, seen from four sides), and prints
 // the atlas figures (also written to --json).

@@ -54,7 +54,7 @@ nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const 
                                    {"gain", {r.exposure_gains[i].x, r.exposure_gains[i].y, r.exposure_gains[i].z}}});
   j["charts"] = r.charts;
   j["seam_edges"] = r.seam_edges;
-  j["seam_ghosts"] = r.seam_ghosts;
+  j["seam_crossings"] = r.seam_crossings;
   return j;
 }
 
@@ -93,9 +93,9 @@ int run_bake(const BakeArgs& args) {
   auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
   if (!proxy) return report_error(cmd, proxy.message());
 
-  // The photos are read one at a time as the bake needs them (bake_pipeline_files).
+  // The photos are read one at a time as the bake needs them (bake_proxy_from_files).
   PipelineReport rep;
-  auto asset = bake_pipeline_files(*proxy, *cameras, files, options, terminal_progress(), &rep);
+  auto asset = bake_proxy_from_files(*proxy, *cameras, files, options, terminal_progress(), &rep);
   if (!asset) return report_error(cmd, asset.message());
   const size_t alpha_masks = rep.alpha_masks;
   size_t file_bytes = 0;
@@ -123,8 +123,8 @@ int run_bake(const BakeArgs& args) {
     std::printf("  masks: %zu from the photos' alpha channels%s\n", alpha_masks,
                 args.common.masks.empty() ? "" : (", and the folder " + args.common.masks).c_str());
   if (rep.seam_edges > 0)
-    std::printf("  %u charts, seam map: %zu seam edges, %zu ghost texels within %.3g texels\n", rep.charts,
-                rep.seam_edges, rep.seam_ghosts, double(options.seams.radius));
+    std::printf("  %u charts, seam map: %zu seam edges, %zu crossing texels within %.3g texels\n", rep.charts,
+                rep.seam_edges, rep.seam_crossings, double(options.seams.radius));
   if (!args.json.empty()) {
     Status js = write_file_atomically(args.json, report_json(rep, proxy_report, *asset, file_bytes, alpha_masks, !args.common.masks.empty()).dump(2) + "\n");
     if (!js) return report_error(cmd, js.message());

@@ -97,23 +97,4 @@ Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::st
   return in;
 }
 
-void add_blend_options(CLI::App* cmd, BlendArgs* args) {
-  cmd->add_option("--weights", args->weights, "ulr | angular")->capture_default_str();
-  cmd->add_option("--k", args->k, "cameras blended per texel")->capture_default_str();
-  cmd->add_option("--fdi-width", args->fdi_width, "fdi transition width W (normalised weight)")->capture_default_str();
-}
-
-Result<BlendOptions> to_blend_options(const BlendArgs& args) {
-  BlendOptions o;
-  if (!parse_weighting(args.weights, &o.weighting))
-    return Status::error("--weights must be ulr or angular, not '" + args.weights + "'");
-  if (args.k < 1 || args.k > kMaxBlendCameras)
-    return Status::error("--k must be between 1 and " + std::to_string(kMaxBlendCameras) + ", not " +
-                         std::to_string(args.k));
-  if (!(args.fdi_width >= 0) || !std::isfinite(args.fdi_width)) return Status::error("--fdi-width must be >= 0");
-  o.k = args.k;
-  o.fdi_width = args.fdi_width;
-  return o;
-}
-
 }  // namespace machtex::cli

@@ -2,9 +2,9 @@
 // The options of every command that bakes (`bake`, `eval`): camera format, masks, exposure,
 // texel size, atlas, encoding, frequency split, feathers, ray offset, seam radius and the shared
 // proxy options (proxy_flags.h); the same flags with the same defaults and the same messages as
-// `machtex bake`, so a capture is evaluated with exactly the options it is baked with. Also the
-// blend options of the commands that render (`--weights`, `--k`, `--fdi-width`), and loading a
-// command's inputs (proxy, cameras, photos, masks) in `machtex bake`'s order.
+// `machtex bake`, so a capture is evaluated with exactly the options it is baked with. Also
+// loading a command's inputs (proxy, cameras, photos, masks) in `machtex bake`'s order. (The
+// blend flags of the commands that render are runtime/io/blend_flags.h.)
 
 #include <CLI/CLI.hpp>
 
@@ -57,15 +57,5 @@ struct BakeInputs {
 // kept), as `machtex hull --images` does. Errors name the file.
 Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
                                     const BakeOptionArgs& args, const std::string& images_dir = "");
-
-struct BlendArgs {
-  std::string weights = "ulr";
-  int k = 2;
-  float fdi_width = 0.3f;
-};
-// --weights, --k, --fdi-width (as `machtex render`).
-void add_blend_options(CLI::App* cmd, BlendArgs* args);
-// The blend options (mode left at its default), or an error message naming the flag.
-Result<BlendOptions> to_blend_options(const BlendArgs& args);
 
 }  // namespace machtex::cli

@@ -10,6 +10,7 @@
 
 #include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
+#include "runtime/io/blend_flags.h"
 #include "bake/eval/eval.h"
 #include "runtime/file_util.h"
 
@@ -21,7 +22,7 @@ struct EvalArgs {
   std::string proxy, cameras, images, out, json;
   int every = 1;
   BakeOptionArgs bake;
-  BlendArgs blend;
+  BlendFlags blend;
 };
 
 nlohmann::json mode_json(const ModeMetrics& m) {
@@ -120,8 +121,9 @@ int run_eval(const EvalArgs& args) {
     return report_error(cmd, "--every must be at least 1 (evaluate every K-th camera), not " + std::to_string(args.every));
   auto pipeline = to_pipeline_options(args.bake);
   if (!pipeline) return report_error(cmd, pipeline.message());
-  auto blend = to_blend_options(args.blend);
-  if (!blend) return report_error(cmd, blend.message());
+  BlendOptions blend;
+  const Status blend_flags = apply_blend_flags(args.blend, &blend);
+  if (!blend_flags) return report_error(cmd, blend_flags.message());
 
   auto in = load_bake_inputs(args.proxy, args.cameras, args.bake, args.images);
   if (!in) return report_error(cmd, in.message());
@@ -133,7 +135,7 @@ int run_eval(const EvalArgs& args) {
   options.pipeline = std::move(*pipeline);
   options.pipeline.masks = std::move(in->masks);
   options.every = args.every;
-  options.blend = *blend;
+  options.blend = blend;
   options.image_dir = args.out;
   auto result = evaluate_leave_one_out(in->proxy, in->cameras, in->photos, options, terminal_progress());
   if (!result) return report_error(cmd, result.message());
@@ -163,7 +165,7 @@ void add_eval_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--out", args->out, "folder for the side-by-side images (<camera>_<mode>.png)")->required();
   cmd->add_option("--json", args->json, "also write the figures as JSON");
   add_bake_options(cmd, &args->bake);
-  add_blend_options(cmd, &args->blend);
+  add_blend_flags(cmd, &args->blend);
   cmd->callback([&ctx, args] { ctx.exit_code = run_eval(*args); });
 }
 

@@ -107,12 +107,6 @@ Image overlay_image(const Image* photo, const std::vector<uint8_t>& silhouette, 
   return o;
 }
 
-Image mask_image(const std::vector<uint8_t>& mask, int w, int h) {
-  Image o(w, h, 1);
-  for (size_t p = 0; p < mask.size(); ++p) o.pixels[p] = mask[p] ? 1.f : 0.f;
-  return o;
-}
-
 nlohmann::json box_json(const Bounds3& b) {
   return {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
 }

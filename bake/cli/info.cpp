@@ -45,7 +45,7 @@ int run_info(const InfoArgs& args) {
   if (a.texel_charts.empty())
     std::printf("no seam map\n");
   else
-    std::printf("%u charts, seam map of %zu ghosts (radius %.3g texels)\n", charts, a.seam_ghosts.size,
+    std::printf("%u charts, seam map of %zu crossings (radius %.3g texels)\n", charts, a.seam_crossings.size,
                 a.seam_radius);
   std::printf("gutter %zu texels\n", a.gutter.size);
   std::printf("holes %zu texels no camera sees (%.2f%%): %zu fillable from their neighbourhood, %zu not "
@@ -61,7 +61,7 @@ int run_info(const InfoArgs& args) {
     j["cameras"] = a.cameras.size();
     j["samples"] = {{"count", a.sample_count()}, {"encoding", to_string(a.encoding)}};
     j["mesh"] = {{"vertices", a.positions.size}, {"triangles", a.indices.size / 3}};
-    j["seam_map"] = {{"present", !a.texel_charts.empty()}, {"charts", charts}, {"ghosts", a.seam_ghosts.size},
+    j["seam_map"] = {{"present", !a.texel_charts.empty()}, {"charts", charts}, {"crossings", a.seam_crossings.size},
                      {"radius", a.seam_radius}};
     j["gutter_texels"] = a.gutter.size;
     j["holes"] = {{"unseen_texels", holes},

@@ -8,6 +8,7 @@
 #include "bake/cameras/import.h"
 #include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
+#include "runtime/io/blend_flags.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
@@ -22,23 +23,15 @@ struct RenderArgs {
   std::string asset, cameras, camera, out;
   std::string camera_format = "auto";
   std::string mode = "fdi";
-  BlendArgs blend;
+  BlendFlags blend;
   SeamFlags seams;
 };
-
-// Coverage mask as a grey image (1 = covered).
-Image mask_image(const std::vector<uint8_t>& mask, int w, int h) {
-  Image img(w, h, 1);
-  for (size_t i = 0; i < mask.size(); ++i) img.pixels[i] = mask[i] ? 1.f : 0.f;
-  return img;
-}
 
 int run_render(const RenderArgs& args) {
   const std::string cmd = "render";
   PlaybackOptions options;
-  auto blend = to_blend_options(args.blend);
+  const Status blend = apply_blend_flags(args.blend, &options.blend);
   if (!blend) return report_error(cmd, blend.message());
-  options.blend = *blend;
   if (!parse_blend_mode(args.mode, &options.blend.mode))
     return report_error(cmd, "--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
   Status flags = apply_seam_flags(args.seams, &options);
@@ -87,7 +80,7 @@ void add_render_command(CLI::App& app, Context& ctx) {
       ->capture_default_str();
   cmd->add_option("--camera", args->camera, "render only the camera with this name");
   cmd->add_option("--mode", args->mode, blend_mode_names(" | "))->capture_default_str();
-  add_blend_options(cmd, &args->blend);
+  add_blend_flags(cmd, &args->blend);
   add_seam_flags(cmd, &args->seams, /*temporal=*/false);
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->callback([&ctx, args] { ctx.exit_code = run_render(*args); });

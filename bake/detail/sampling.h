@@ -202,7 +202,7 @@ inline TexelRecord texel_record(const TexelSample& ts, uint32_t sample_count) {
 Status asset_frame(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options,
                    AssetData* asset);
 
-// Checks bake_asset's preconditions on the options, cameras and atlas (not the photos).
+// Checks bake_atlas_in_memory's preconditions on the options, cameras and atlas (not the photos).
 Status check_bake_inputs(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options);
 
 inline float ray_offset_for(const Atlas& atlas, const BakeOptions& options) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "runtime/asset.h"
+#include "runtime/blend.h"
 #include "runtime/image.h"
 #include "runtime/status.h"
 
@@ -16,7 +17,7 @@ struct CrossfadeOptions {
   int camera_a = -1;      // asset camera indices; -1 = the two middle cameras
   int camera_b = -1;
   int steps = 21;         // alpha = 0, 1/(steps-1), ..., 1
-  float fdi_width = 0.3f; // W of the fdi cross-fade of t_m
+  float fdi_width = BlendOptions{}.fdi_width;  // W of the fdi cross-fade of t_m
 };
 
 struct Crossfade {

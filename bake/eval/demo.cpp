@@ -230,7 +230,7 @@ AssetData with_holes(const AssetData& data, const std::function<bool(const glm::
 Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, const ProgressFn& progress,
                           const PipelineOptions& po = {}) {
   Bake b;
-  auto data = bake_pipeline(cap.scene.proxy, cap.photo_cameras, cap.photos, po, progress, &b.report,
+  auto data = bake_proxy_in_memory(cap.scene.proxy, cap.photo_cameras, cap.photos, po, progress, &b.report,
                             &b.atlas, &b.scene);
   if (!data) return data.status();
   Status s = write_asset(asset_path, *data);
@@ -255,7 +255,7 @@ PlaybackOptions options_for(const std::string& key, int k, float fdi_width) {
   return po;
 }
 
-// A scene that linear t_n blending exists for (issue 6; the paper's §4.2-4.3 and §6.1), captured
+// A scene that linear t_n blending exists for (the paper's §4.2-4.3 and §6.1), captured
 // and baked like the façade (facade-light without exposure equalisation: the change of light is
 // the point) and its path played in the main modes at a smaller frame size (popping is measured in
 // texture space, independent of it). fdi and the strategies must stay as smooth as linear:

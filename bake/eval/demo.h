@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "geometry/facade.h"
+#include "runtime/blend.h"
 #include "runtime/progress.h"
 #include "runtime/status.h"
 
@@ -19,7 +20,7 @@ struct DemoOptions {
   bool quick = false;                // small images and few frames (for tests)
   SceneKind scene = SceneKind::facade;
   int k = 2;                         // cameras blended per texel
-  float fdi_width = 0.3f;            // the default fdi width W
+  float fdi_width = BlendOptions{}.fdi_width;  // the fdi width W of every fdi mode but the sweep
   std::vector<float> width_sweep = {0.f, 0.1f, 0.3f, 1.f};
   bool write_images = true;
   bool scenes = true;                // also play facade-levels, facade-specular, facade-light

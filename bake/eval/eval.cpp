@@ -178,7 +178,7 @@ Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<C
       if (!masks.empty()) rest.masks.push_back(masks[i]);
     }
     PipelineReport report;
-    auto data = bake_pipeline(proxy, rest_cameras, rest_photos, rest, {}, &report);
+    auto data = bake_proxy_in_memory(proxy, rest_cameras, rest_photos, rest, {}, &report);
     if (!data) return Status::error("bake without camera '" + cam.name + "': " + data.message());
     rest_photos.clear();
     result.atlas_width = report.atlas_width;

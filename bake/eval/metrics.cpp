@@ -188,8 +188,8 @@ double psnr_impl(const Image& a, const Image& b, const std::vector<uint8_t>& mas
       const float* ra = a.row(y);
       const float* rb = b.row(y);
       if (encode) {
-        fast_linear_to_srgb(ra, ea.data(), row_floats);
-        fast_linear_to_srgb(rb, eb.data(), row_floats);
+        linear_to_srgb_fast(ra, ea.data(), row_floats);
+        linear_to_srgb_fast(rb, eb.data(), row_floats);
         ra = ea.data();
         rb = eb.data();
       }
@@ -346,7 +346,7 @@ FrameMetrics measure_frame(const Image& render_linear, const TruthFrame& truth,
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& range) {
     std::vector<float> encoded(row_floats);
     for (int y = range.begin(); y < range.end(); ++y) {
-      fast_linear_to_srgb(r.row(y), encoded.data(), row_floats);
+      linear_to_srgb_fast(r.row(y), encoded.data(), row_floats);
       const float* e = encoded.data();
       float* l = luma.row(y);
       if (c >= 3) {

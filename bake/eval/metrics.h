@@ -5,12 +5,12 @@
 // bake/image_filters.h). Masks: width * height bytes, nonzero = inside; an empty vector means
 // the whole image. All functions are multi-threaded and deterministic for any thread count.
 //
-// Speed (tests/bench/filters_bench.cpp, one 1280x720 frame, CPU time on the project's 2-core
-// VM): mach_bands ~7 ms, compare_mach_bands ~2.5 ms, ssim ~7 ms, psnr ~10 ms; measure_frame
-// against a prepared truth ~24 ms (~12 ms wall on two free cores). On that VM a fresh page
-// costs ~11 us, so an 11 MB image that malloc hands back to the kernel and takes again costs
-// ~30 ms: tools that loop over frames want malloc to keep its memory (M_MMAP_THRESHOLD and
-// M_TRIM_THRESHOLD raised, or tbbmalloc_proxy).
+// Cost: every metric is a few separable passes over the frame, linear in its pixel count
+// (mach_bands: a Gaussian of radius 3 sigma_m and a Laplacian, then one pass over 4-neighbours;
+// ssim: five separable 11-tap blurs); tests/bench/filters_bench.cpp measures them (README,
+// "Benchmarks"). A 720p RGB float frame is 11 MB: when malloc hands such a buffer back to the
+// kernel and takes it again, every 4 KiB page faults anew, so tools that loop over frames want
+// malloc to keep its memory (M_MMAP_THRESHOLD and M_TRIM_THRESHOLD raised, or tbbmalloc_proxy).
 
 #include <cstdint>
 #include <vector>

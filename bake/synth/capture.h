@@ -1,5 +1,5 @@
 #pragma once
-// Synthetic capture of a built-in scene (issue 2): "photographs" on a street-level arc (or, for
+// Synthetic capture of a built-in scene: "photographs" on a street-level arc (or, for
 // facade-levels, from two heights) and ground-truth images along a novel camera path, ray traced
 // with Embree from the true geometry.
 //

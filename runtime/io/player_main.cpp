@@ -19,6 +19,7 @@
 
 #include "runtime/asset.h"
 #include "runtime/file_util.h"
+#include "runtime/io/blend_flags.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
 #include "runtime/io/seam_flags.h"
@@ -30,9 +31,8 @@ namespace {
 using namespace machtex;
 
 struct Args {
-  std::string asset, cameras, camera, mode, weights = "ulr", out;
-  int k = 2;
-  float fdi_width = 0.3f;
+  std::string asset, cameras, camera, mode, out;
+  BlendFlags blend;
   int threads = 0;
   SeamFlags seams;
 };
@@ -46,12 +46,6 @@ int fail(const std::string& message) {
   return 1;
 }
 
-Image mask_image(const std::vector<uint8_t>& mask, int width, int height) {
-  Image image(width, height, 1);
-  for (size_t i = 0; i < mask.size(); ++i) image.pixels[i] = mask[i] ? 1.f : 0.f;
-  return image;
-}
-
 // A camera name becomes a file name: it must not leave DIR.
 bool safe_file_name(const std::string& name) {
   return !name.empty() && name != "." && name != ".." &&
@@ -62,16 +56,9 @@ int play(const Args& args) {
   PlaybackOptions options;
   if (!parse_blend_mode(args.mode, &options.blend.mode))
     return fail("--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
-  if (!parse_weighting(args.weights, &options.blend.weighting))
-    return fail("--weights must be ulr or angular, not '" + args.weights + "'");
-  if (args.k < 1 || args.k > kMaxBlendCameras)
-    return fail("--k must be between 1 and " + std::to_string(kMaxBlendCameras) + ", not " +
-                std::to_string(args.k));
-  if (!(args.fdi_width >= 0) || !std::isfinite(args.fdi_width))
-    return fail("--fdi-width must be a finite number >= 0");
+  const Status blend = apply_blend_flags(args.blend, &options.blend);
+  if (!blend) return fail(blend.message());
   if (args.threads < 0) return fail("--threads must be >= 0");
-  options.blend.k = args.k;
-  options.blend.fdi_width = args.fdi_width;
   const Status flags = apply_seam_flags(args.seams, &options);
   if (!flags) return fail(flags.message());
   set_runtime_threads(args.threads);
@@ -142,10 +129,7 @@ int main(int argc, char** argv) {
   app.add_option("--cameras", args.cameras, "camera file (project JSON)")->required();
   app.add_option("--camera", args.camera, "play only the camera with this name");
   app.add_option("--mode", args.mode, "blend mode: " + blend_mode_names(" | "))->required();
-  app.add_option("--weights", args.weights, "fitness weights: ulr | angular")->capture_default_str();
-  app.add_option("--k", args.k, "cameras blended per texel")->capture_default_str();
-  app.add_option("--fdi-width", args.fdi_width, "fdi transition width W in normalised weight")
-      ->capture_default_str();
+  add_blend_flags(&app, &args.blend);
   add_seam_flags(&app, &args.seams, /*temporal=*/true);
   app.add_option("--out", args.out, "output folder")->required();
   app.add_option("--threads", args.threads, "worker threads (0 = all cores)")->capture_default_str();

@@ -1,5 +1,5 @@
 // The seam map: a blur run through it over the texture of a smooth function matches that
-// function's blur on the surface on both sides of every seam (issue 3), and a blur that stops at
+// function's blur on the surface on both sides of every seam, and a blur that stops at
 // chart borders does not.
 
 #include <gtest/gtest.h>
@@ -69,7 +69,7 @@ struct Fixture {
     data.sample_offsets.assign(data.texels.size() + 1, 0);
     AssetData plain = data;
     data.texel_charts = seams.texel_chart;
-    data.seam_ghosts = seams.ghosts;
+    data.seam_crossings = seams.crossings;
     data.seam_radius = seams.radius;
     asset.emplace(Asset::from_data(data));
     asset_plain.emplace(Asset::from_data(plain));
@@ -91,19 +91,19 @@ TEST(SeamMap, FindsTheChartsAndTheirSeams) {
   // boundary has 8 edges without.
   EXPECT_EQ(fx.seams.seam_edges, 8u);
   EXPECT_EQ(fx.seams.boundary_edges, 8u);
-  EXPECT_FALSE(fx.seams.ghosts.empty());
+  EXPECT_FALSE(fx.seams.crossings.empty());
   ASSERT_TRUE(validate_asset_data(fx.data)) << validate_asset_data(fx.data).message();
-  // Every ghost's rotation is one of the quarter turns between the charts.
-  for (const SeamGhost& g : fx.seams.ghosts) {
+  // Every crossing's rotation is one of the quarter turns between the charts.
+  for (const SeamCrossing& g : fx.seams.crossings) {
     const float c = g.rotation[0], s = g.rotation[1];
     EXPECT_NEAR(std::abs(c) + std::abs(s), 1.f, 1e-4f);
     EXPECT_NE(g.chart, g.target_chart);
   }
 }
 
-TEST(SeamMap, GhostTargetsAreTheSurfacePointsBeyondTheBorder) {
+TEST(SeamMap, CrossingTargetsAreTheSurfacePointsBeyondTheBorder) {
   Fixture fx(four_rotated_charts(), 128, 128, 6.f, linear_function);
-  // A ghost of chart A at texel centre c lies on A's extended parameterisation; the target in B
+  // A crossing of chart A at texel centre c lies on A's extended parameterisation; the target in B
   // must be the same surface point. On this flat, isometric layout that is exact: extrapolate A's
   // texel->world map to c and interpolate B's at the target.
   std::vector<glm::mat3> to_world(4);  // affine texel (x, y, 1) -> world (x, z)
@@ -118,7 +118,7 @@ TEST(SeamMap, GhostTargetsAreTheSurfacePointsBeyondTheBorder) {
     to_world[chart] = world * glm::inverse(uvs);
   }
   size_t checked = 0;
-  for (const SeamGhost& g : fx.seams.ghosts) {
+  for (const SeamCrossing& g : fx.seams.crossings) {
     const glm::vec3 c(float(g.x) + 0.5f, float(g.y) + 0.5f, 1.f);
     const glm::vec3 from_a = to_world[g.chart] * c;
     const glm::vec3 from_b = to_world[g.target_chart] * glm::vec3(g.target[0], g.target[1], 1.f);

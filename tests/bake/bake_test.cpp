@@ -38,7 +38,7 @@ struct Scene {
 TEST(Bake, SamplesReproduceThePhotographedPattern) {
   Scene s;
   BakeStats stats;
-  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
+  auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
   ASSERT_TRUE(asset) << asset.message();
   EXPECT_EQ(asset->texels.size(), s.atlas.texels.size());
   EXPECT_GT(stats.visible_samples, asset->texels.size());  // most texels are seen more than once
@@ -73,7 +73,7 @@ TEST(Bake, TexelsOutsideEveryPhotoAreFlaggedUnseen) {
   s.atlas = *build_atlas(s.proxy, o);
   s.rays.emplace(std::move(*RayScene::build(s.proxy)));
   BakeStats stats;
-  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
+  auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
   ASSERT_TRUE(asset) << asset.message();
   EXPECT_GT(stats.unseen_texels, 0u);
   for (size_t k = 0; k < asset->texels.size(); ++k) {
@@ -99,7 +99,7 @@ TEST(Bake, OccludedAndBackFacingCamerasAreLeftOut) {
   cams.push_back(look_at_camera("behind", 160, 120, 50.0, {1, 5, 1.6}, {1, 0, 1.5}, {0, 0, 1}));
   std::vector<SplitPhoto> photos = s.photos;
   photos.push_back(s.photos[0]);
-  auto asset = bake_asset(s.atlas, *rays, cams, photos, BakeOptions{}, {});
+  auto asset = bake_atlas_in_memory(s.atlas, *rays, cams, photos, BakeOptions{}, {});
   ASSERT_TRUE(asset) << asset.message();
   const glm::dvec3 c1 = cams[1].center();  // the middle camera, looking straight at x = 1
   size_t shadowed = 0;
@@ -129,7 +129,7 @@ TEST(Bake, BorderWeightsFeatherTowardsThePhotoBorder) {
   o.texel_size = 0.05f;
   s.atlas = *build_atlas(s.proxy, o);
   s.rays.emplace(std::move(*RayScene::build(s.proxy)));
-  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
+  auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
   ASSERT_TRUE(asset);
   int min_w = 255, max_w = 0;
   for (const Sample8& q : asset->samples8) {
@@ -151,8 +151,8 @@ TEST(Bake, MaskedPixelsAreNeverSampledAndWeightsFeatherTowardsTheMask) {
   std::vector<SplitPhoto> photos = s.photos;
   const float feather = 8.f;
   ASSERT_TRUE(apply_mask(mask, feather, &photos[1]));
-  auto plain = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
-  auto masked = bake_asset(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {});
+  auto plain = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
+  auto masked = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {});
   ASSERT_TRUE(plain);
   ASSERT_TRUE(masked);
   auto weight_of = [](const AssetData& a, size_t k, uint16_t camera) {
@@ -229,7 +229,7 @@ TEST(Bake, ExposureGainsFromX07ToX13AreEqualisedWithinTwoPercent) {
   apply_exposure(report->gains, &s.photos);
   BakeOptions o;
   o.encoding = SampleEncoding::half;
-  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, o, {});
+  auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, o, {});
   ASSERT_TRUE(asset);
   std::vector<float> spread;
   for (size_t k = 0; k < asset->texels.size(); ++k) {
@@ -256,7 +256,7 @@ TEST(Bake, TheAssetIsByteIdenticalForAnyThreadCount) {
   std::vector<std::vector<uint8_t>> files;
   for (int threads : {1, 2, 3}) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
-    auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
+    auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {});
     ASSERT_TRUE(asset);
     auto bytes = serialize_asset(*asset);
     ASSERT_TRUE(bytes);
@@ -270,7 +270,7 @@ TEST(Bake, HalfEncodingKeepsLinearValues) {
   Scene s;
   BakeOptions o;
   o.encoding = SampleEncoding::half;
-  auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, o, {});
+  auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, o, {});
   ASSERT_TRUE(asset) << asset.message();
   EXPECT_TRUE(asset->samples8.empty());
   EXPECT_FALSE(asset->samples_half.empty());
@@ -284,24 +284,24 @@ TEST(Bake, ErrorsForUnusableInput) {
   for (const Camera& c : s.cameras) {
     away.push_back(look_at_camera(c.name, c.width, c.height, 50.0, c.center(), c.center() + glm::dvec3(0, -1, 0), {0, 0, 1}));
   }
-  auto none = bake_asset(s.atlas, *s.rays, away, s.photos, BakeOptions{}, {});
+  auto none = bake_atlas_in_memory(s.atlas, *s.rays, away, s.photos, BakeOptions{}, {});
   ASSERT_FALSE(none);
   EXPECT_NE(none.message().find("no camera sees"), std::string::npos) << none.message();
   // A photo of the wrong size.
   std::vector<SplitPhoto> photos = s.photos;
   photos[1].width /= 2;
-  EXPECT_FALSE(bake_asset(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {}));
+  EXPECT_FALSE(bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {}));
   // Mismatched counts.
   photos.pop_back();
-  EXPECT_FALSE(bake_asset(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {}));
+  EXPECT_FALSE(bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, photos, BakeOptions{}, {}));
   BakeOptions bad;
   bad.border_feather = -1;
-  EXPECT_FALSE(bake_asset(s.atlas, *s.rays, s.cameras, s.photos, bad, {}));
+  EXPECT_FALSE(bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, bad, {}));
 }
 
 TEST(Bake, CancellingThroughProgressStopsWithAnError) {
   Scene s;
-  auto r = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{},
+  auto r = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{},
                       [](const char*, float) { return false; });
   ASSERT_FALSE(r);
   EXPECT_NE(r.message().find("cancelled"), std::string::npos);
@@ -331,7 +331,7 @@ TEST(TexelSize, IsTheFinestFootprintOfTheCamerasThatSeeThePoint) {
 TEST(RawRays, CollectsTheBakesRaysAndMeasuresThroughput) {
   Scene s;
   BakeStats stats;
-  ASSERT_TRUE(bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats));
+  ASSERT_TRUE(bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats));
   OcclusionRays rays = collect_occlusion_rays(s.atlas, s.cameras, *s.rays, BakeOptions{}, size_t(1) << 30);
   EXPECT_EQ(rays.origin.size(), stats.rays);
   EXPECT_GT(raw_occlusion_rays_per_second(*s.rays, rays, false), 0.0);

@@ -263,12 +263,12 @@ TEST(FastSrgb, MatchesTheExactTransferFunction) {
   float worst = 0;
   for (int i = -100; i <= 1100000; ++i) {
     const float l = float(i) / 1000000.f;
-    worst = std::max(worst, std::fabs(fast_linear_to_srgb(l) - linear_to_srgb(std::clamp(l, 0.f, 1.f))));
+    worst = std::max(worst, std::fabs(linear_to_srgb_fast(l) - linear_to_srgb(std::clamp(l, 0.f, 1.f))));
   }
   EXPECT_LT(worst, 2e-6f);
-  EXPECT_EQ(fast_linear_to_srgb(std::numeric_limits<float>::quiet_NaN()), 0.f);
-  EXPECT_EQ(fast_linear_to_srgb(0.f), 0.f);
-  EXPECT_NEAR(fast_linear_to_srgb(1.f), 1.f, 1e-7f);
+  EXPECT_EQ(linear_to_srgb_fast(std::numeric_limits<float>::quiet_NaN()), 0.f);
+  EXPECT_EQ(linear_to_srgb_fast(0.f), 0.f);
+  EXPECT_NEAR(linear_to_srgb_fast(1.f), 1.f, 1e-7f);
 }
 
 TEST(FastSrgb, LumaMatchesSrgbLuma) {
@@ -291,7 +291,7 @@ TEST(FastSrgb, EncodeThenLumaIsTheFastLuma) {
       if (c == 4 && i % 4 == 3) {
         ASSERT_EQ(encoded.pixels[i], in.pixels[i]);  // alpha is not encoded
       } else {
-        ASSERT_NEAR(encoded.pixels[i], fast_linear_to_srgb(in.pixels[i]), 1e-6f);
+        ASSERT_NEAR(encoded.pixels[i], linear_to_srgb_fast(in.pixels[i]), 1e-6f);
       }
     }
     const Image a = rec709_luma(encoded), b = fast_srgb_luma(in);

@@ -42,7 +42,7 @@ Result<AssetData> bake_box(const BoxScene& s, int max_size, Atlas* atlas) {
   o.texel_size = 0.025f;
   o.atlas.max_size = max_size;
   PipelineReport report;
-  return bake_pipeline(s.proxy, s.cameras, s.photos, o, {}, &report, atlas);
+  return bake_proxy_in_memory(s.proxy, s.cameras, s.photos, o, {}, &report, atlas);
 }
 
 TEST(Pipeline, TheAssetCarriesTheAtlasPagesGutterAndSeamMap) {
@@ -60,7 +60,7 @@ TEST(Pipeline, TheAssetCarriesTheAtlasPagesGutterAndSeamMap) {
     EXPECT_EQ(asset->texels[asset->gutter[i].source].texel, atlas.gutter[i].source);
   }
   EXPECT_EQ(asset->texel_charts.size(), asset->texels.size());
-  EXPECT_FALSE(asset->seam_ghosts.empty());
+  EXPECT_FALSE(asset->seam_crossings.empty());
   auto bytes = serialize_asset(*asset);
   ASSERT_TRUE(bytes) << bytes.message();
   auto parsed = Asset::parse(std::move(*bytes));

@@ -218,7 +218,7 @@ struct FileScene {
       EXPECT_TRUE(m) << m.message();
       o.masks = intersect_masks(std::move(o.masks), *m);
     }
-    auto asset = bake_pipeline(proxy, cameras, *photos, o, {}, rep);
+    auto asset = bake_proxy_in_memory(proxy, cameras, *photos, o, {}, rep);
     EXPECT_TRUE(asset) << asset.message();
     auto bytes = serialize_asset(*asset);
     EXPECT_TRUE(bytes);
@@ -227,7 +227,7 @@ struct FileScene {
   std::vector<uint8_t> streamed(const PipelineOptions& o, bool folder_masks, PhotoFileOptions files,
                                 PipelineReport* rep = nullptr) const {
     if (folder_masks) files.mask_folder = masks;
-    auto asset = bake_pipeline_files(proxy, cameras, files, o, {}, rep);
+    auto asset = bake_proxy_from_files(proxy, cameras, files, o, {}, rep);
     EXPECT_TRUE(asset) << asset.message();
     if (!asset) return {};
     auto bytes = serialize_asset(*asset);
@@ -272,7 +272,7 @@ TEST(StreamedBake, GivesTheInMemoryBakesAssetByteForByte) {
   auto photos = load_photos(s.cameras);
   ASSERT_TRUE(photos);
   PipelineOptions plain = s.options();
-  auto reference_plain = bake_pipeline(s.proxy, s.cameras, *photos, plain, {}, nullptr);
+  auto reference_plain = bake_proxy_in_memory(s.proxy, s.cameras, *photos, plain, {}, nullptr);
   ASSERT_TRUE(reference_plain);
   EXPECT_EQ(s.streamed(plain, false, no_alpha), *serialize_asset(*reference_plain));
 }
@@ -297,7 +297,7 @@ TEST(StreamedBake, EqualsBakeAssetOnAManyChartAtlasAndCancels) {
   auto rays = RayScene::build(box);
   ASSERT_TRUE(rays);
   BakeOptions o;
-  auto reference = bake_asset(*atlas, *rays, s.cameras, *split, o);
+  auto reference = bake_atlas_in_memory(*atlas, *rays, s.cameras, *split, o);
   ASSERT_TRUE(reference) << reference.message();
   size_t calls = 0;
   auto source = [&](size_t c, SplitPhoto* p) {
@@ -305,14 +305,14 @@ TEST(StreamedBake, EqualsBakeAssetOnAManyChartAtlasAndCancels) {
     *p = (*split)[c];
     return Status::ok();
   };
-  auto streamed = bake_asset_streamed(*atlas, *rays, s.cameras, source, o, false);
+  auto streamed = bake_atlas_streamed(*atlas, *rays, s.cameras, source, o, false);
   ASSERT_TRUE(streamed) << streamed.message();
   EXPECT_EQ(calls, s.cameras.size());
   EXPECT_EQ(*serialize_asset(*streamed), *serialize_asset(*reference));
   // With exposure: twice per camera, and estimate_exposure's gains.
   calls = 0;
   StreamedBakeReport report;
-  auto equalised = bake_asset_streamed(*atlas, *rays, s.cameras, source, o, true, {}, nullptr, &report);
+  auto equalised = bake_atlas_streamed(*atlas, *rays, s.cameras, source, o, true, {}, nullptr, &report);
   ASSERT_TRUE(equalised);
   EXPECT_EQ(calls, 2 * s.cameras.size());
   auto gains = estimate_exposure(*atlas, *rays, s.cameras, *split, o);
@@ -320,13 +320,13 @@ TEST(StreamedBake, EqualsBakeAssetOnAManyChartAtlasAndCancels) {
   EXPECT_EQ(report.exposure.gains, gains->gains);
   std::vector<SplitPhoto> equal = *split;
   apply_exposure(gains->gains, &equal);
-  EXPECT_EQ(*serialize_asset(*equalised), *serialize_asset(*bake_asset(*atlas, *rays, s.cameras, equal, o)));
+  EXPECT_EQ(*serialize_asset(*equalised), *serialize_asset(*bake_atlas_in_memory(*atlas, *rays, s.cameras, equal, o)));
 
-  auto cancelled = bake_asset_streamed(*atlas, *rays, s.cameras, source, o, true,
+  auto cancelled = bake_atlas_streamed(*atlas, *rays, s.cameras, source, o, true,
                                        [](const char* stage, float) { return std::string(stage) != "sampling"; });
   ASSERT_FALSE(cancelled);
   EXPECT_NE(cancelled.message().find("cancelled"), std::string::npos);
-  auto failing = bake_asset_streamed(*atlas, *rays, s.cameras,
+  auto failing = bake_atlas_streamed(*atlas, *rays, s.cameras,
                                      [](size_t c, SplitPhoto*) {
                                        return c == 3 ? Status::error("cam_3.jpg: cannot decode image") : Status::ok();
                                      },
@@ -340,18 +340,18 @@ TEST(StreamedBake, ErrorsNameThePhotoBeforeTheBakeStarts) {
   FileScene s;
   std::vector<Camera> cams = s.cameras;
   cams[3].image = s.dir + "/gone.jpg";
-  auto r = bake_pipeline_files(s.proxy, cams, {}, s.options(), {}, nullptr);
+  auto r = bake_proxy_from_files(s.proxy, cams, {}, s.options(), {}, nullptr);
   ASSERT_FALSE(r);
   EXPECT_NE(r.message().find("gone.jpg: no such file (camera 'cam_3')"), std::string::npos) << r.message();
   cams = s.cameras;
   cams[1].width = 100;
-  r = bake_pipeline_files(s.proxy, cams, {}, s.options(), {}, nullptr);
+  r = bake_proxy_from_files(s.proxy, cams, {}, s.options(), {}, nullptr);
   ASSERT_FALSE(r);
   EXPECT_NE(r.message().find("image is 200x150 but camera 'cam_1' says 100x150"), std::string::npos) << r.message();
   fs::remove(s.masks + "/cam_4.png");
   PhotoFileOptions files;
   files.mask_folder = s.masks;
-  r = bake_pipeline_files(s.proxy, s.cameras, files, s.options(), {}, nullptr);
+  r = bake_proxy_from_files(s.proxy, s.cameras, files, s.options(), {}, nullptr);
   ASSERT_FALSE(r);
   EXPECT_NE(r.message().find("mask of camera 'cam_4'"), std::string::npos) << r.message();
 }
@@ -370,7 +370,7 @@ TEST(DiskCheck, FailsUpFrontWhenTheAssetWouldNotFit) {
   };
   PipelineReport rep;
   PhotoFileOptions files;
-  auto r = bake_pipeline_files(s.proxy, s.cameras, files, o, [&](const char*, float) { return ++photos_read, true; }, &rep);
+  auto r = bake_proxy_from_files(s.proxy, s.cameras, files, o, [&](const char*, float) { return ++photos_read, true; }, &rep);
   ASSERT_FALSE(r);
   EXPECT_EQ(asked, 1u);
   EXPECT_EQ(photos_read, 0u) << "the check comes before the photos";
@@ -379,7 +379,7 @@ TEST(DiskCheck, FailsUpFrontWhenTheAssetWouldNotFit) {
   // Plenty of space: the estimate bounds the real file size from above, not by much here (no
   // occluder: only the masks remove samples).
   o.disk.free_space = [](const std::string&) -> Result<uint64_t> { return uint64_t(1) << 40; };
-  auto ok = bake_pipeline_files(s.proxy, s.cameras, files, o, {}, &rep);
+  auto ok = bake_proxy_from_files(s.proxy, s.cameras, files, o, {}, &rep);
   ASSERT_TRUE(ok) << ok.message();
   const size_t bytes = serialize_asset(*ok)->size();
   EXPECT_GE(rep.estimated_asset_bytes, bytes);
@@ -389,13 +389,13 @@ TEST(DiskCheck, FailsUpFrontWhenTheAssetWouldNotFit) {
   o.disk.keep_free_bytes = (uint64_t(1) << 40);
   auto photos = load_photos(s.cameras);
   ASSERT_TRUE(photos);
-  auto kept = bake_pipeline(s.proxy, s.cameras, *photos, o, {}, nullptr);
+  auto kept = bake_proxy_in_memory(s.proxy, s.cameras, *photos, o, {}, nullptr);
   ASSERT_FALSE(kept);
   EXPECT_NE(kept.message().find("kept free"), std::string::npos) << kept.message();
   // The real file system's free space.
   o.disk.keep_free_bytes = 0;
   o.disk.free_space = {};
-  EXPECT_TRUE(bake_pipeline_files(s.proxy, s.cameras, files, o, {}, nullptr));
+  EXPECT_TRUE(bake_proxy_from_files(s.proxy, s.cameras, files, o, {}, nullptr));
 }
 
 }  // namespace

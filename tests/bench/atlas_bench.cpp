@@ -1,6 +1,6 @@
 // The whole automatic atlas (build_atlas: clean, segment, parameterise, pack, texels and gutters)
 // on generated meshes of the issue's sizes (175 k and 1 M triangles): a noisy, bumpy closed
-// surface like a photogrammetry scan, and a terrain-like sheet with holes. Targets (issue 3):
+// surface like a photogrammetry scan, and a terrain-like sheet with holes. Targets:
 // 175 k triangles in <= 20 s, 1 M in <= 120 s on 2 cores; utilisation >= 0.70, distortion
 // <= 1.05, density spread <= 0.25.
 //

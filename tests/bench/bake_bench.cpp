@@ -54,7 +54,7 @@ void BM_BakeSampling(benchmark::State& state) {
   BakeScene& s = scene();
   BakeStats stats;
   for (auto _ : state) {
-    auto asset = bake_asset(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
+    auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, BakeOptions{}, {}, &stats);
     benchmark::DoNotOptimize(asset);
   }
   state.counters["rays"] = double(stats.rays);

@@ -127,7 +127,7 @@ AssetData sphere_asset() {
     add_samples(&d, k, sees, &rng);
   }
   d.texel_charts = seams.texel_chart;
-  d.seam_ghosts = seams.ghosts;
+  d.seam_crossings = seams.crossings;
   d.seam_radius = seams.radius;
   for (const GutterTexel& g : atlas->gutter) {
     const auto it = std::lower_bound(atlas->texels.begin(), atlas->texels.end(), g.source,

@@ -2,7 +2,7 @@
 // (6000 x 4000) stored as JPEG, each bake in a child process so that its peak RSS is its own
 // (wait4's rusage). Reported per count: peak RSS, disk used (photos + asset; the bake writes no
 // scratch), seconds, photos and megapixels per second. Baselines in the same run: the old
-// all-in-memory bake (load_photos + bake_pipeline) at the smallest count, also in a child, and
+// all-in-memory bake (load_photos + bake_proxy_in_memory) at the smallest count, also in a child, and
 // the raw JPEG decode throughput of the same files (read_image_linear, all cores).
 //
 // Scene: the built-in façade's plane proxy (12 m x 8 m) and its street-level arc of capture
@@ -321,7 +321,7 @@ void BM_StreamedBake(benchmark::State& state) {
   fs::remove(out, ec);
 }
 
-// The old path: every photo decoded and split in memory (load_photos + bake_pipeline), in a child.
+// The old path: every photo decoded and split in memory (load_photos + bake_proxy_in_memory), in a child.
 void BM_InMemoryBake(benchmark::State& state) {
   const Data& d = data();
   if (!d.status) return state.SkipWithError(d.status.message().c_str());
@@ -378,7 +378,7 @@ int in_memory_child(const std::string& arg) {
   PipelineOptions o;
   o.texel_size = kTexelSize;
   PipelineReport rep;
-  auto asset = bake_pipeline(*proxy, cameras->cameras, *photos, o, {}, &rep);
+  auto asset = bake_proxy_in_memory(*proxy, cameras->cameras, *photos, o, {}, &rep);
   if (!asset) return std::fprintf(stderr, "%s\n", asset.message().c_str()), 1;
   if (Status s = write_asset(out, *asset); !s) return std::fprintf(stderr, "%s\n", s.message().c_str()), 1;
   std::printf("split %.2f s, sampling %.2f s, total %.2f s\n", rep.stats.split_seconds, rep.stats.sampling_seconds,

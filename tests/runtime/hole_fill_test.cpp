@@ -201,7 +201,7 @@ TEST(HoleFill, FilledValuesLieWithinTheRangeOfTheSeenValues) {
 
 // Charts side by side along one flat surface strip: chart c covers surface columns
 // [c * w, (c + 1) * w) (world x = column * spacing, z = -row * spacing) but sits in the atlas at
-// x = c * (w + gap), with `gap` empty columns between charts. With the seam map, the ghosts in a
+// x = c * (w + gap), with `gap` empty columns between charts. With the seam map, the crossings in a
 // gap continue the surface into the neighbouring chart (an isometric, unrotated seam).
 struct StripSpec {
   int charts = 2;
@@ -259,25 +259,25 @@ AssetData make_strip_asset(const StripSpec& s) {
     for (int c = 0; c < s.charts; ++c)
       for (int y = 0; y < s.h; ++y)
         for (int g = 0; g < s.gap; ++g) {
-          SeamGhost ghost{};
-          ghost.chart = uint32_t(c);
-          ghost.y = y;
-          ghost.rotation[0] = 1.f;
-          ghost.target[1] = float(y) + 0.5f;
+          SeamCrossing crossing{};
+          crossing.chart = uint32_t(c);
+          crossing.y = y;
+          crossing.rotation[0] = 1.f;
+          crossing.target[1] = float(y) + 0.5f;
           if (c + 1 < s.charts) {  // beyond the right border: the next chart's column g
-            ghost.x = c * (s.w + s.gap) + s.w + g;
-            ghost.target_chart = uint32_t(c + 1);
-            ghost.target[0] = float(strip_atlas_x(s, (c + 1) * s.w + g)) + 0.5f;
-            d.seam_ghosts.push_back(ghost);
+            crossing.x = c * (s.w + s.gap) + s.w + g;
+            crossing.target_chart = uint32_t(c + 1);
+            crossing.target[0] = float(strip_atlas_x(s, (c + 1) * s.w + g)) + 0.5f;
+            d.seam_crossings.push_back(crossing);
           }
           if (c > 0) {  // beyond the left border: the previous chart's column w - 1 - g
-            ghost.x = c * (s.w + s.gap) - 1 - g;
-            ghost.target_chart = uint32_t(c - 1);
-            ghost.target[0] = float(strip_atlas_x(s, c * s.w - 1 - g)) + 0.5f;
-            d.seam_ghosts.push_back(ghost);
+            crossing.x = c * (s.w + s.gap) - 1 - g;
+            crossing.target_chart = uint32_t(c - 1);
+            crossing.target[0] = float(strip_atlas_x(s, c * s.w - 1 - g)) + 0.5f;
+            d.seam_crossings.push_back(crossing);
           }
         }
-    std::sort(d.seam_ghosts.begin(), d.seam_ghosts.end(), seam_ghost_less);
+    std::sort(d.seam_crossings.begin(), d.seam_crossings.end(), seam_crossing_less);
     d.seam_radius = float(s.gap);
   }
   return d;

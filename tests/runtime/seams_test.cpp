@@ -167,7 +167,7 @@ TEST(SeamSmooth, TheCrossFadeFollowsTheSeamMapAcrossChartBorders) {
   for (size_t k = 0; k < d.texels.size(); ++k) d.texel_charts[k] = (d.texels[k].texel % 8) < 4 ? 0u : 1u;
   for (uint32_t chart = 0; chart < 2; ++chart)
     for (int y = 0; y < 8; ++y) {
-      SeamGhost g{};
+      SeamCrossing g{};
       g.x = chart == 0 ? 4 : 3;
       g.y = y;
       g.chart = chart;
@@ -175,14 +175,14 @@ TEST(SeamSmooth, TheCrossFadeFollowsTheSeamMapAcrossChartBorders) {
       g.target[0] = chart == 0 ? 7.5f : 0.5f;
       g.target[1] = float(y) + 0.5f;
       g.rotation[0] = 1.f;
-      d.seam_ghosts.push_back(g);
+      d.seam_crossings.push_back(g);
     }
-  std::sort(d.seam_ghosts.begin(), d.seam_ghosts.end(), seam_ghost_less);
+  std::sort(d.seam_crossings.begin(), d.seam_crossings.end(), seam_crossing_less);
   d.seam_radius = 1.f;
   const Asset with_map = Asset::from_data(d);
   AssetData plain = d;
   plain.texel_charts.clear();
-  plain.seam_ghosts.clear();
+  plain.seam_crossings.clear();
   plain.seam_radius = 0.f;
   const Asset without_map = Asset::from_data(plain);
   const ViewTexture across = seam_blend(with_map.view(), strategy(SeamStrategy::smooth, 1.f), kCentre);

@@ -1,4 +1,4 @@
-// Camera importers (issue 5): known 3D points project to hand-computed pixels in every format and
+// Camera importers: known 3D points project to hand-computed pixels in every format and
 // camera model, write-then-read round trips, and bad input with a clear message.
 
 #include <gtest/gtest.h>

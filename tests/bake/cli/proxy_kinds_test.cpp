@@ -1,4 +1,4 @@
-// Every kind of proxy end to end through the command line (issue 4): a mesh file (PLY), a
+// Every kind of proxy end to end through the command line: a mesh file (PLY), a
 // subdivision cage (OBJ with --subdiv), a volume the test writes itself (.vdb), and a visual hull
 // carved by `machtex hull` from the photographs' silhouettes; each bakes a valid asset and
 // renders a view. Bad proxy input: one clear line and a non-zero exit.

@@ -1,0 +1,44 @@
+#pragma once
+// The blend flags shared by `machtex render`, `machtex eval` and `machtex-play`: --weights, --k,
+// --fdi-width (header only, as seam_flags.h: every program that takes them uses CLI11 already).
+// Defaults are BlendOptions' own (runtime/blend.h).
+
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "runtime/blend.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+struct BlendFlags {
+  std::string weights = to_string(BlendOptions{}.weighting);
+  int k = BlendOptions{}.k;
+  float fdi_width = BlendOptions{}.fdi_width;
+};
+
+inline void add_blend_flags(CLI::App* app, BlendFlags* f) {
+  app->add_option("--weights", f->weights, "fitness weights: ulr | angular")->capture_default_str();
+  app->add_option("--k", f->k, "cameras blended per texel (1 to " + std::to_string(kMaxBlendCameras) + ")")
+      ->capture_default_str();
+  app->add_option("--fdi-width", f->fdi_width, "fdi transition width W in normalised weight (0 = t_m from the best camera)")
+      ->capture_default_str();
+}
+
+// Fills options' weighting, k and fdi width (the mode is left as it is); the error names the flag.
+inline Status apply_blend_flags(const BlendFlags& f, BlendOptions* options) {
+  if (!parse_weighting(f.weights, &options->weighting))
+    return Status::error("--weights must be ulr or angular, not '" + f.weights + "'");
+  if (f.k < 1 || f.k > kMaxBlendCameras)
+    return Status::error("--k must be between 1 and " + std::to_string(kMaxBlendCameras) + ", not " +
+                         std::to_string(f.k));
+  if (!(f.fdi_width >= 0) || !std::isfinite(f.fdi_width))
+    return Status::error("--fdi-width must be a finite number >= 0");
+  options->k = f.k;
+  options->fdi_width = f.fdi_width;
+  return Status::ok();
+}
+
+}  // namespace machtex
