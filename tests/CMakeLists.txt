@@ -4,12 +4,18 @@
 
 set(MACHTEX_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Shared read-only test data (meshes, real photographs)")
+set(MACHTEX_DEMO_DIR "${PROJECT_BINARY_DIR}/test-scratch/demo")
+set(MACHTEX_DEMO_FULL_DIR "${PROJECT_BINARY_DIR}/test-scratch/demo-full-quick")
 
-# machtex_add_test_suite(NAME DIR [TOOLS exe...] LIBS lib...): one GoogleTest executable
-# test_NAME from DIR/*_test.cpp, labelled NAME. Only suites that run the command-line tools name
-# them under TOOLS, so the others do not wait for the executables to link.
+# machtex_add_test_suite(NAME DIR [LABEL label] [TOOLS exe...] [FIXTURES fixture] LIBS lib...):
+# one GoogleTest executable test_NAME from DIR/*_test.cpp, labelled LABEL (default NAME). Only
+# suites that run the command-line tools name them under TOOLS, so the others do not wait for the
+# executables to link; FIXTURES names a CTest fixture every test of the suite requires.
 function(machtex_add_test_suite name dir)
-  cmake_parse_arguments(PARSE_ARGV 2 _suite "" "" "TOOLS;LIBS")
+  cmake_parse_arguments(PARSE_ARGV 2 _suite "" "LABEL;FIXTURES" "TOOLS;LIBS")
+  if(NOT _suite_LABEL)
+    set(_suite_LABEL ${name})
+  endif()
   file(GLOB _sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp")
   if(NOT _sources)
     message(FATAL_ERROR "test suite ${name}: no *_test.cpp in tests/${dir}")
@@ -21,7 +27,10 @@ function(machtex_add_test_suite name dir)
   target_include_directories(${_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${_target} PRIVATE
     MACHTEX_SHARED_DATA="${MACHTEX_SHARED_DATA}"
-    MACHTEX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    MACHTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MACHTEX_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    MACHTEX_DEMO_DIR="${MACHTEX_DEMO_DIR}"
+    MACHTEX_DEMO_FULL_DIR="${MACHTEX_DEMO_FULL_DIR}")
   foreach(_tool IN LISTS _suite_TOOLS)
     if(_tool STREQUAL "machtex")
       target_compile_definitions(${_target} PRIVATE MACHTEX_TOOL="$<TARGET_FILE:machtex>")
@@ -32,12 +41,15 @@ function(machtex_add_test_suite name dir)
     endif()
     add_dependencies(${_target} ${_tool})
   endforeach()
-  set(_env "")
+  set(_props LABELS ${_suite_LABEL})
   if(MACHTEX_SANITIZE)
-    set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+    list(APPEND _props ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+  endif()
+  if(_suite_FIXTURES)
+    list(APPEND _props FIXTURES_REQUIRED ${_suite_FIXTURES})
   endif()
   gtest_discover_tests(${_target}
-    PROPERTIES LABELS ${name} ${_env}
+    PROPERTIES ${_props}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -51,6 +63,16 @@ machtex_add_test_suite(synth bake/synth LIBS machtex::synth TBB::tbb nlohmann_js
 machtex_add_test_suite(eval bake/eval LIBS machtex::eval)
 machtex_add_test_suite(cli bake/cli TOOLS machtex machtex-play
   LIBS machtex::eval machtex::cameras nlohmann_json::nlohmann_json)
+
+# The demo, run once as the CTest fixture "demo" before the tests that read its reports: the
+# short demo with the seam strategies added (the project's claims are asserted on it), and the
+# full study at the quick size (every report key).
+add_test(NAME demo_run
+  COMMAND machtex demo --modes nearest,linear,fdi,fdi+smooth,fdi+cut --out ${MACHTEX_DEMO_DIR})
+add_test(NAME demo_full_quick_run COMMAND machtex demo --full --quick --out ${MACHTEX_DEMO_FULL_DIR})
+set_tests_properties(demo_run demo_full_quick_run PROPERTIES FIXTURES_SETUP demo LABELS cli TIMEOUT 1200)
+machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play FIXTURES demo
+  LIBS machtex::runtime nlohmann_json::nlohmann_json)
 
 # The runtime's dependency wall, proven by building its sources with nothing but GLM headers,
 # the standard library and threads.

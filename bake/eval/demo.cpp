@@ -1,7 +1,5 @@
 #include "bake/eval/demo.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,9 +18,8 @@
 #include "bake/image_filters.h"
 #include "bake/pipeline.h"
 #include "bake/synth/capture.h"
-#include "geometry/obj_io.h"
+#include "runtime/check.h"
 #include "runtime/file_util.h"
-#include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
@@ -35,6 +32,59 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+// ---- Constants of the study, each with its reason ----
+
+// The short demo's path modes, always played; the full study plays kPathModes.
+const char* const kMainModes[] = {"nearest", "linear", "fdi"};
+// The main table, in order: strategies are played with the playback object's temporal coherence
+// (their "/stateless" runs without it, in the full study).
+const char* const kPathModes[] = {"nearest", "linear", "fdi", "fdi-paper", "fdi+smooth", "fdi+cut"};
+const char* const kStrategyModes[] = {"fdi+smooth", "fdi+cut"};
+
+// The seam strategies' targets against plain fdi, as the seam issue set them before anything
+// was measured: spurious Mach bands at most 0.85x fdi's, popping at most 0.70x, PSNR not below
+// fdi's, spurious bands along t_m transition lines at most half, and a blend at most twice as
+// expensive. The stretch goal against the single-mode optima: F1 within 0.005 of nearest's, PSNR
+// within 0.3 dB of linear's and popping no worse than linear's.
+constexpr double kTargetSpuriousRatio = 0.85;
+constexpr double kTargetPoppingRatio = 0.70;
+constexpr double kTargetPsnrDifference = 0.0;
+constexpr double kTargetTransitionRatio = 0.5;
+constexpr double kTargetCostRatio = 2.0;
+constexpr double kStretchF1BelowNearest = 0.005;
+constexpr double kStretchPsnrBelowLinear = 0.3;
+// The scenes' smoothness check: fdi and the strategies count as smooth as linear when their
+// popping is within 10% of linear's (the per-pair fractions vary by a few percent between runs
+// of the same method over slightly different paths).
+constexpr double kAsSmoothAsLinear = 1.1;
+// Spurious Mach bands are counted along t_m transition lines within this many pixels: twice the
+// metric's 2 px match radius, so that a band displaced by the transition still falls inside.
+constexpr int kTransitionRadius = 4;
+// PSNR of identical images is infinite; reports cap it here so that means stay finite.
+constexpr double kPsnrCap = 99.0;
+// Differences are drawn 4x brighter, so that small errors are visible.
+constexpr float kDifferenceGain = 4.f;
+// The hole experiment's made-unseen regions (metres, façade coordinates): the strip of wall the
+// lamp post hides from some photos, from the pavement to the lamp's top and 0.6 m to either side
+// of the post (wider than the post, so that every photo loses it), and a 1.5 m x 1.5 m patch of
+// plain wall with a window edge, between the first-floor windows. Ground truth exists behind both.
+constexpr float kHoleStripHalfWidth = 0.6f;
+constexpr float kHoleStripBottom = 0.5f;
+constexpr float kHolePatchX0 = 2.0f, kHolePatchX1 = 3.5f, kHolePatchZ0 = 4.4f, kHolePatchZ1 = 5.9f;
+// Frames with fewer filled pixels than this are left out of the hole figures (a PSNR over a
+// handful of pixels says nothing).
+constexpr size_t kHoleMinPixels = 100;
+// Runtime throughput: the full study times blends over every view of the path (at least this
+// many, repeating the path's views when it has fewer) and renders over every frame; the short
+// demo times this many views of each, spread over the path.
+constexpr size_t kMinTimedViews = 24;
+constexpr size_t kShortTimedViews = 12;
+// The quick (test) capture: small enough for seconds, large enough for a path with popping.
+constexpr int kQuickPhotos = 6, kQuickPhotoWidth = 320, kQuickPhotoHeight = 240;
+constexpr int kQuickFrames = 12, kQuickFrameWidth = 320, kQuickFrameHeight = 180;
+// Occlusion rays collected for the raw Embree baseline (the bake's own rays, capped).
+constexpr size_t kRawRayCap = 16u << 20;
+
 double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
 }
@@ -43,19 +93,30 @@ inline float texel_luma_srgb(const float* rgb) {
   return luma709(linear_to_srgb_fast(rgb[0]), linear_to_srgb_fast(rgb[1]), linear_to_srgb_fast(rgb[2]));
 }
 
-// A configuration played along the path.
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+// A configuration played along the path, and what it measured.
 struct Run {
-  std::string key;         // "nearest", "linear", "fdi", "fdi@0.1", "fdi+smooth", ...
+  std::string key;         // "nearest", "linear", "fdi", "fdi@0.1", "fdi+smooth", ".../angular"
   PlaybackOptions options;
   std::unique_ptr<Playback> playback;
   PoppingMeter popping;
   std::vector<double> mach, spurious, missing, f1, fidelity, psnr_v, ssim_v, transition_spurious;
 };
 
-// The modes of the main table, in order; strategies are played with the playback object's
-// temporal coherence (their "/stateless" runs without it).
-const char* const kPathModes[] = {"nearest", "linear", "fdi", "fdi-paper", "fdi+smooth", "fdi+cut"};
-const char* const kStrategyModes[] = {"fdi+smooth", "fdi+cut"};
+const Run& find_run(const std::vector<Run>& runs, const std::string& key) {
+  for (const Run& r : runs)
+    if (r.key == key) return r;
+  // A key the demo never plays is a bug in the demo, not bad input.
+  detail::check_failed(__FILE__, __LINE__, "demo: no run '" + key + "' was played");
+}
+bool has_run(const std::vector<Run>& runs, const std::string& key) {
+  return std::any_of(runs.begin(), runs.end(), [&](const Run& r) { return r.key == key; });
+}
 
 json run_json(const Run& r) {
   const Popping p = r.popping.result();
@@ -142,13 +203,6 @@ Image texture_image(const ViewTexture& t) {
   return img;
 }
 
-// Pinhole copy (the runtime renders undistorted views).
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
 // Copy bandwidth on `bytes` bytes, with the runtime's threads (the blend's own parallelism).
 double memcpy_bytes_per_second(size_t bytes) {
   bytes = std::max<size_t>(bytes, 1 << 20);
@@ -181,7 +235,7 @@ FrameMetrics record_frame(Run& r, const Frame& fr, const TruthFrame& truth, cons
   r.missing.push_back(double(m.mach.missing));
   r.f1.push_back(m.mach.f1);
   r.fidelity.push_back(m.mach.edge_fidelity);
-  r.psnr_v.push_back(std::min(99.0, m.psnr));
+  r.psnr_v.push_back(std::min(kPsnrCap, m.psnr));
   r.ssim_v.push_back(m.ssim);
   const ViewTexture& tex = r.playback->texture();
   const size_t nt = size_t(tex.width) * tex.height;
@@ -231,7 +285,7 @@ Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, con
                           const PipelineOptions& po = {}) {
   Bake b;
   auto data = bake_proxy_in_memory(cap.scene.proxy, cap.photo_cameras, cap.photos, po, progress, &b.report,
-                            &b.atlas, &b.scene);
+                                   &b.atlas, &b.scene);
   if (!data) return data.status();
   Status s = write_asset(asset_path, *data);
   if (!s) return s;
@@ -250,16 +304,440 @@ PlaybackOptions options_for(const std::string& key, int k, float fdi_width) {
   po.blend.k = k;
   po.blend.fdi_width = fdi_width;
   const size_t plus = key.find('+');
-  parse_blend_mode(key.substr(0, plus), &po.blend.mode);
-  if (plus != std::string::npos) parse_seam_strategy(key.substr(plus + 1), &po.seams.strategy);
+  const bool mode_ok = parse_blend_mode(key.substr(0, plus), &po.blend.mode);
+  MACHTEX_CHECK(mode_ok);
+  if (plus != std::string::npos) {
+    const bool strategy_ok = parse_seam_strategy(key.substr(plus + 1), &po.seams.strategy);
+    MACHTEX_CHECK(strategy_ok);
+  }
   return po;
 }
 
-// A scene that linear t_n blending exists for (the paper's §4.2-4.3 and §6.1), captured
-// and baked like the façade (facade-light without exposure equalisation: the change of light is
-// the point) and its path played in the main modes at a smaller frame size (popping is measured in
-// texture space, independent of it). fdi and the strategies must stay as smooth as linear:
-// popping <= 1.1 x linear's.
+// ---- The study: what every step reads and writes ----
+
+struct Study {
+  const DemoOptions& o;
+  const ProgressFn& progress;
+  const DemoStepFn& step_fn;
+  std::string dir;
+  json report;
+  CaptureOptions co;
+  std::optional<Capture> cap;
+  std::optional<Bake> bake;
+  double rays_per_second = 0, raw1 = 0, raw16 = 0;
+  std::vector<Run> runs;
+  std::string scene_table;
+
+  const AssetView& asset() const { return bake->asset->view(); }
+  const Run& run(const std::string& key) const { return find_run(runs, key); }
+  void step(const std::string& line) const {
+    if (step_fn) step_fn(line);
+  }
+  Status cancelled_unless(const char* stage, float fraction) const {
+    if (progress && !progress(stage, fraction)) return Status::error("demo: cancelled");
+    return Status::ok();
+  }
+};
+
+Status capture_step(Study& s) {
+  const DemoOptions& o = s.o;
+  s.co.scene = o.scene;
+  if (o.quick) {
+    s.co.photo_count = kQuickPhotos;
+    s.co.photo_width = kQuickPhotoWidth;
+    s.co.photo_height = kQuickPhotoHeight;
+    s.co.frame_count = kQuickFrames;
+    s.co.frame_width = kQuickFrameWidth;
+    s.co.frame_height = kQuickFrameHeight;
+  }
+  const CaptureOptions& co = s.co;
+  s.step(std::string("capture: ") + to_string(o.scene) + ", " + std::to_string(co.photo_count) + " photos " +
+         std::to_string(co.photo_width) + "x" + std::to_string(co.photo_height) + ", " +
+         std::to_string(co.frame_count) + " ground-truth frames " + std::to_string(co.frame_width) + "x" +
+         std::to_string(co.frame_height));
+  const auto t0 = Clock::now();
+  auto cap = capture_scene(co, s.progress);
+  if (!cap) return cap.status();
+  s.cap.emplace(std::move(*cap));
+  const double capture_seconds = since(t0);
+  MACHTEX_RETURN_IF_ERROR(write_capture(*s.cap, join_path(s.dir, "capture")));
+  const FacadeDimensions& fd = s.cap->scene.dimensions;
+  s.report["scene"] = {{"name", s.cap->scene.name},
+                       {"photos", s.cap->photos.size()},
+                       {"photo_size", {co.photo_width, co.photo_height}},
+                       {"proxy", "plane " + fmt("%.0f", fd.max_x - fd.min_x) + " m x " + fmt("%.0f", fd.max_z - fd.min_z) + " m"},
+                       {"frames", s.cap->path_cameras.size()},
+                       {"frame_size", {co.frame_width, co.frame_height}},
+                       {"capture_seconds", capture_seconds},
+                       {"capture_rays", s.cap->stats.rays()}};
+  return Status::ok();
+}
+
+// The bake, and raw Embree on the same rays in the same run.
+Status bake_step(Study& s) {
+  s.step("bake: atlas, frequency split, visibility and sampling -> facade.mtex");
+  auto bake = bake_capture(*s.cap, join_path(s.dir, "facade.mtex"), s.progress);
+  if (!bake) return bake.status();
+  s.bake.emplace(std::move(*bake));
+  const PipelineReport& br = s.bake->report;
+  s.report["atlas"] = {{"width", br.atlas_width}, {"height", br.atlas_height}, {"valid_texels", br.valid_texels},
+                       {"texel_size", br.texel_size}, {"unseen_texels", br.stats.unseen_texels}};
+  OcclusionRays rays = collect_occlusion_rays(s.bake->atlas, s.cap->photo_cameras, *s.bake->scene, BakeOptions{}, kRawRayCap);
+  s.raw1 = raw_occlusion_rays_per_second(*s.bake->scene, rays, false);
+  s.raw16 = raw_occlusion_rays_per_second(*s.bake->scene, rays, true);
+  s.rays_per_second = br.stats.sampling_seconds > 0 ? br.stats.rays / br.stats.sampling_seconds : 0;
+  const size_t samples = br.stats.visible_samples;
+  s.report["bake"] = {{"seconds", br.total_seconds},
+                      {"split_seconds", br.stats.split_seconds},
+                      {"sampling_seconds", br.stats.sampling_seconds},
+                      {"visible_samples", samples},
+                      {"rays", br.stats.rays},
+                      {"rays_per_second", s.rays_per_second},
+                      {"raw_embree_rays_per_second", s.raw1},
+                      {"raw_embree_packet_rays_per_second", s.raw16},
+                      {"asset_bytes", s.bake->file_bytes},
+                      {"bytes_per_sample_budget",
+                       samples ? (double(s.bake->file_bytes) - 32.0 * double(br.valid_texels)) / double(samples) : 0.0}};
+  return Status::ok();
+}
+
+// The paper's Figure 5: two photos cross-faded in texture space, linearly and with fdi.
+Status crossfade_step(Study& s) {
+  s.step("cross-fade: two photos in texture space, linear and fdi (paper Fig. 5)");
+  const AssetView& asset = s.asset();
+  CrossfadeOptions xo;
+  xo.fdi_width = s.o.fdi_width;
+  auto xf = crossfade(asset, xo);
+  if (!xf) return xf.status();
+  s.report["crossfade"] = {{"alpha", xf->alpha}, {"linear", xf->linear}, {"fdi", xf->fdi},
+                           {"cameras", {asset.cameras[size_t(xf->camera_a)].name, asset.cameras[size_t(xf->camera_b)].name}},
+                           {"fdi_width", s.o.fdi_width}, {"common_texels", xf->common_texels}};
+  PlotSpec ps;
+  ps.title = "Cross-fade of two photos in texture space (paper Fig. 5)";
+  ps.x_label = "alpha";
+  ps.y_label = "Mach band pixels";
+  ps.series = {{"linear", xf->alpha, xf->linear, "", true, true, {}},
+               {"fdi (W " + fmt("%.2g", s.o.fdi_width) + ")", xf->alpha, xf->fdi, "", true, true, {}}};
+  MACHTEX_RETURN_IF_ERROR(write_svg_plot(join_path(s.dir, "crossfade.svg"), ps));
+  if (s.o.write_images) {
+    MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/crossfade_linear_half.png"), xf->linear_half));
+    MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/crossfade_fdi_half.png"), xf->fdi_half));
+  }
+  return Status::ok();
+}
+
+// The configurations played along the path: the main modes (all of kPathModes in the full study,
+// with the strategies also without temporal state), and in the full study the angular weights
+// and the fdi width sweep.
+void plan_runs(Study& s) {
+  const DemoOptions& o = s.o;
+  const AssetView& asset = s.asset();
+  auto add_run = [&](const std::string& key, BlendMode mode, Weighting w, float width,
+                     SeamStrategy strategy = SeamStrategy::none, bool temporal = true) {
+    Run r;
+    r.key = key;
+    r.options.blend.mode = mode;
+    r.options.blend.weighting = w;
+    r.options.blend.k = o.k;
+    r.options.blend.fdi_width = width;
+    r.options.seams.strategy = strategy;
+    r.options.temporal.enabled = temporal;
+    r.playback = std::make_unique<Playback>(asset, r.options);
+    s.runs.push_back(std::move(r));
+  };
+  auto wanted = [&](const std::string& key) {
+    return o.full || std::find(std::begin(kMainModes), std::end(kMainModes), key) != std::end(kMainModes) ||
+           std::find(o.extra_modes.begin(), o.extra_modes.end(), key) != o.extra_modes.end();
+  };
+  for (Weighting w : {Weighting::ulr, Weighting::angular}) {
+    if (w == Weighting::angular && !o.full) break;
+    const std::string suffix = w == Weighting::ulr ? "" : "/angular";
+    add_run("nearest" + suffix, BlendMode::nearest, w, o.fdi_width);
+    add_run("linear" + suffix, BlendMode::linear, w, o.fdi_width);
+    add_run("fdi" + suffix, BlendMode::fdi, w, o.fdi_width);
+    if (w == Weighting::ulr) {
+      if (wanted("fdi-paper")) add_run("fdi-paper", BlendMode::fdi_paper, w, o.fdi_width);
+      for (SeamStrategy strategy : {SeamStrategy::smooth, SeamStrategy::cut}) {
+        const std::string name = mode_name(BlendMode::fdi, strategy);
+        if (!wanted(name)) continue;
+        add_run(name, BlendMode::fdi, w, o.fdi_width, strategy, true);
+        if (o.full) add_run(name + "/stateless", BlendMode::fdi, w, o.fdi_width, strategy, false);
+      }
+    }
+    if (o.full)
+      for (float width : o.width_sweep)
+        if (width != o.fdi_width) add_run("fdi@" + fmt("%g", width) + suffix, BlendMode::fdi, w, width);
+  }
+}
+
+bool is_main_mode(const std::string& key) {
+  return std::find(std::begin(kPathModes), std::end(kPathModes), key) != std::end(kPathModes);
+}
+
+// Plays every run along the path, frame by frame, measuring each frame against the truth; writes
+// the first, middle and last frames' images.
+Status play_path(Study& s) {
+  const DemoOptions& o = s.o;
+  const std::vector<Camera>& cams = s.cap->path_cameras;
+  const size_t frames = cams.size();
+  size_t main_runs = 0;
+  for (const Run& r : s.runs) main_runs += is_main_mode(r.key);
+  s.step("path: " + std::to_string(frames) + " frames in " + std::to_string(s.runs.size()) + " configurations (" +
+         std::to_string(main_runs) + " modes" + (o.full ? ", the angular weights and the fdi width sweep" : "") +
+         "), each measured against ground truth");
+  const AssetView& asset = s.asset();
+  const MachBandOptions mo;
+  TexelScratch texel_scratch;
+  TransitionScratch transition_scratch;
+  const std::vector<size_t> image_frames = {0, frames / 2, frames ? frames - 1 : 0};
+  const auto is_image_frame = [&](size_t f) {
+    return o.write_images && std::find(image_frames.begin(), image_frames.end(), f) != image_frames.end();
+  };
+  const auto t0 = Clock::now();
+  for (size_t f = 0; f < frames; ++f) {
+    const Camera& cam = cams[f];
+    const Image& truth = s.cap->path_frames[f];
+    std::optional<TruthFrame> prepared;
+    for (Run& r : s.runs) {
+      const Frame& fr = r.playback->render(cam);
+      // The coverage mask depends on the geometry and on which texels are seen, not on the mode:
+      // the truth is prepared once per frame unless a run's mask differs.
+      if (!prepared || fr.coverage != prepared->mask) prepared = prepare_truth_frame(truth, fr.coverage, mo);
+      const FrameMetrics m = record_frame(r, fr, *prepared, mo, &texel_scratch);
+      const ViewTexture& tex = r.playback->texture();
+      if (r.options.blend.weighting == Weighting::ulr && r.key.find('@') == std::string::npos) {
+        const std::vector<uint8_t> region =
+            transition_region(mesh_view(asset), tex, cam, kTransitionRadius, &transition_scratch);
+        r.transition_spurious.push_back(double(spurious_mach_bands_in(m.render, prepared->bands, region, mo)));
+      }
+      if (is_main_mode(r.key) && is_image_frame(f)) {
+        const std::string base = join_path(s.dir, "images/" + cam.name + "_" + r.key);
+        MACHTEX_RETURN_IF_ERROR(write_image_linear(base + ".png", fr.color));
+        MACHTEX_RETURN_IF_ERROR(
+            write_image_linear(base + "_diff.png", difference_image(fr.color, truth, fr.coverage, kDifferenceGain)));
+        if (r.key == "fdi" && f == frames / 2)
+          MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/" + cam.name + "_fdi_texture.png"), texture_image(tex)));
+      }
+    }
+    if (is_image_frame(f))
+      MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/" + cam.name + "_truth.png"), truth));
+    MACHTEX_RETURN_IF_ERROR(s.cancelled_unless("path", float(f + 1) / float(frames)));
+  }
+  s.report["path"]["seconds"] = since(t0);
+  return Status::ok();
+}
+
+// The path's report keys and plots.
+Status path_report(Study& s) {
+  const DemoOptions& o = s.o;
+  const size_t frames = s.cap->path_cameras.size();
+  json modes;
+  for (const char* m : kPathModes)
+    if (has_run(s.runs, m)) modes[m] = run_json(s.run(m));
+  const double seconds = s.report["path"]["seconds"].get<double>();
+  s.report["path"] = {{"frames", frames}, {"weights", "ulr"}, {"k", o.k}, {"fdi_width", o.fdi_width},
+                      {"transition_radius_px", kTransitionRadius}, {"modes", modes}, {"seconds", seconds}};
+  {
+    PlotSpec ps;
+    ps.title = "Spurious Mach band pixels along the path (ulr weights)";
+    ps.x_label = "frame";
+    ps.y_label = "spurious Mach band pixels";
+    for (const char* m : kMainModes) {
+      const Run& r = s.run(m);
+      PlotSeries series;
+      series.label = m;
+      series.x.resize(r.spurious.size());
+      std::iota(series.x.begin(), series.x.end(), 0.0);
+      series.y = r.spurious;
+      ps.series.push_back(series);
+    }
+    MACHTEX_RETURN_IF_ERROR(write_svg_plot(join_path(s.dir, "path_spurious.svg"), ps));
+  }
+  if (!o.full) return Status::ok();
+
+  json stateless, modes_angular;
+  for (const char* m : kStrategyModes) stateless[m] = run_json(s.run(std::string(m) + "/stateless"));
+  s.report["path"]["strategies_without_temporal"] = stateless;
+  for (const char* m : kMainModes) modes_angular[m] = run_json(s.run(std::string(m) + "/angular"));
+  s.report["path_angular"] = {{"frames", frames}, {"weights", "angular"}, {"k", o.k}, {"fdi_width", o.fdi_width},
+                              {"modes", modes_angular}};
+  json sweep;
+  PlotSpec sweep_plot;
+  sweep_plot.title = "fdi width sweep: ghosting vs popping (Mach band F1 against popping)";
+  sweep_plot.x_label = "popping (95th percentile of the changed-texel fraction)";
+  sweep_plot.y_label = "Mach band F1 (mean over frames)";
+  sweep_plot.y_from_zero = false;
+  for (Weighting w : {Weighting::ulr, Weighting::angular}) {
+    const std::string suffix = w == Weighting::ulr ? "" : "/angular";
+    json entries = json::array();
+    PlotSeries series;
+    series.label = std::string("fdi, ") + to_string(w);
+    series.markers = true;
+    for (float width : o.width_sweep) {
+      const Run& r = s.run(width == o.fdi_width ? "fdi" + suffix : "fdi@" + fmt("%g", width) + suffix);
+      json e = run_json(r);
+      e.erase("per_frame");
+      entries.push_back(e);
+      series.x.push_back(r.popping.result().percentile_95);
+      series.y.push_back(mean(r.f1));
+      series.point_labels.push_back("W " + fmt("%g", width));
+    }
+    sweep[to_string(w)] = entries;
+    sweep_plot.series.push_back(series);
+    for (const char* m : {"nearest", "linear"}) {
+      const Run& r = s.run(m + suffix);
+      PlotSeries point;
+      point.label = std::string(m) + ", " + to_string(w);
+      point.lines = false;
+      point.markers = true;
+      point.x = {r.popping.result().percentile_95};
+      point.y = {mean(r.f1)};
+      point.point_labels = {m};
+      sweep_plot.series.push_back(point);
+    }
+  }
+  s.report["fdi_width_sweep"] = sweep;
+  return write_svg_plot(join_path(s.dir, "fdi_width_sweep.svg"), sweep_plot);
+}
+
+// The same bake with the strip behind the lamp post and a patch of wall unseen, played in fdi
+// with the holes filled, against ground truth over the filled pixels, and against the full
+// bake's render of the same pixels (what the photographs give there).
+Status holes_step(Study& s) {
+  s.step("holes: the strip behind the lamp post and a wall patch made unseen, filled, against ground truth");
+  const FacadeDimensions& fd = s.cap->scene.dimensions;
+  auto inside = [&](const glm::vec3& p) {
+    const bool strip = std::abs(p.x - fd.lamp_post.x) < kHoleStripHalfWidth && p.z > kHoleStripBottom &&
+                       p.z < fd.lamp_post_height;
+    const bool patch = p.x > kHolePatchX0 && p.x < kHolePatchX1 && p.z > kHolePatchZ0 && p.z < kHolePatchZ1;
+    return strip || patch;
+  };
+  const Asset holed = Asset::from_data(with_holes(s.bake->data, inside));
+  const PlaybackOptions po = s.run("fdi").options;
+  Playback filled(holed.view(), po), full(s.asset(), po);
+  std::vector<double> fill_psnr, photo_psnr, pixels;
+  const size_t frames = s.cap->path_cameras.size();
+  for (size_t f = 0; f < frames; ++f) {
+    const Frame& fr = filled.render(s.cap->path_cameras[f]);
+    const size_t n = size_t(std::count(fr.filled.begin(), fr.filled.end(), uint8_t(1)));
+    if (n < kHoleMinPixels) continue;
+    const Frame& ref = full.render(s.cap->path_cameras[f]);
+    fill_psnr.push_back(std::min(kPsnrCap, psnr(fr.color, s.cap->path_frames[f], fr.filled)));
+    photo_psnr.push_back(std::min(kPsnrCap, psnr(ref.color, s.cap->path_frames[f], fr.filled)));
+    pixels.push_back(double(n));
+    if (s.o.write_images && f == frames / 2)
+      MACHTEX_RETURN_IF_ERROR(
+          write_image_linear(join_path(s.dir, "images/" + s.cap->path_cameras[f].name + "_holes_filled.png"), fr.color));
+  }
+  const HoleFill plan(holed.view());
+  const PlaybackTimings& t = filled.timings();
+  s.report["holes"] = {
+      {"mode", "fdi"},
+      {"regions", "strip behind the lamp post (|x - lamp x| < " + fmt("%g", kHoleStripHalfWidth) + " m, " +
+                      fmt("%g", kHoleStripBottom) + " m < z < lamp top), wall patch x " + fmt("%g", kHolePatchX0) + ".." +
+                      fmt("%g", kHolePatchX1) + " m, z " + fmt("%g", kHolePatchZ0) + ".." + fmt("%g", kHolePatchZ1) + " m"},
+      {"texels", unseen_texel_count(holed.view())},
+      {"fillable_texels", plan.fillable_count()},
+      {"frames_measured", fill_psnr.size()},
+      {"filled_pixels_mean", mean(pixels)},
+      {"psnr_filled_mean", mean(fill_psnr)},
+      {"psnr_photos_same_pixels_mean", mean(photo_psnr)},
+      {"fill_ms", t.blends ? 1e3 * t.fill_seconds / t.blends : 0.0}};
+  return Status::ok();
+}
+
+// Runtime throughput: the blend alone along the path (and each strategy played, against fdi and
+// against fdi with t_n over as many cameras), then blend plus rasterisation; memcpy bandwidth on
+// as many bytes as a blend reads, in the same run.
+Status runtime_step(Study& s) {
+  s.step("runtime: blend and render throughput against memory copy bandwidth");
+  const AssetView& asset = s.asset();
+  const std::vector<Camera>& cams = s.cap->path_cameras;
+  const size_t frames = cams.size();
+  const size_t views = s.o.full ? std::max(frames, kMinTimedViews) : std::min(frames, kShortTimedViews);
+  // The i-th timed view: the path's, in order; in the short demo spread evenly over it.
+  auto view = [&](size_t i) -> const Camera& { return cams[s.o.full ? i % frames : i * frames / views]; };
+  // Seconds per blend along the path (a fresh playback object, buffers warmed up).
+  auto time_blend = [&](const PlaybackOptions& po) {
+    Playback pb(asset, po);
+    pb.blend(cams.front());
+    const auto start = Clock::now();
+    for (size_t i = 0; i < views; ++i) pb.blend(view(i));
+    return since(start) / double(views);
+  };
+  const BlendOptions& fdi = s.run("fdi").options.blend;
+  PlaybackOptions fdi_only;
+  fdi_only.blend = fdi;
+  const double blend_s = time_blend(s.run("fdi").options);
+  json strategy_cost = json::object();
+  for (const char* m : kStrategyModes) {
+    if (!has_run(s.runs, m)) continue;
+    const PlaybackOptions& so = s.run(m).options;
+    const double s_blend = time_blend(so);
+    // fdi with t_n over as many cameras as the strategy's: what the wider t_n blend costs alone.
+    PlaybackOptions same_k = fdi_only;
+    same_k.blend.k = so.seams.t_n_cameras > 0 ? so.seams.t_n_cameras : so.blend.k;
+    const double k_blend = time_blend(same_k);
+    strategy_cost[m] = {{"blend_ms", 1e3 * s_blend}, {"ratio_to_fdi", blend_s > 0 ? s_blend / blend_s : 0.0},
+                        {"fdi_same_k_blend_ms", 1e3 * k_blend},
+                        {"ratio_to_fdi_same_k", k_blend > 0 ? s_blend / k_blend : 0.0}};
+  }
+  Playback pb(asset, fdi_only);
+  pb.blend(cams.front());
+  const size_t renders = s.o.full ? frames : views;
+  const auto t0 = Clock::now();
+  for (size_t i = 0; i < renders; ++i) pb.render(s.o.full ? cams[i] : view(i));
+  const double render_s = since(t0) / double(renders) - blend_s;
+  const size_t bytes = blend_bytes_read(asset);
+  s.report["runtime"] = {{"atlas_texels", asset.texels.size},
+                         {"atlas_size", {asset.atlas_width, asset.atlas_height}},
+                         {"cameras", asset.cameras.size()},
+                         {"views_per_second", blend_s > 0 ? 1.0 / blend_s : 0.0},
+                         {"blend_ms", 1e3 * blend_s},
+                         {"render_ms", 1e3 * std::max(0.0, render_s)},
+                         {"blend_bytes", bytes},
+                         {"blend_bytes_per_second", blend_s > 0 ? double(bytes) / blend_s : 0.0},
+                         {"memcpy_bytes_per_second", memcpy_bytes_per_second(bytes)},
+                         {"threads", runtime_threads()}};
+  if (!strategy_cost.empty()) s.report["runtime"]["strategies"] = strategy_cost;
+  return Status::ok();
+}
+
+// Correctness of conventions, sampling and weights: the flat scene's capture cameras rendered
+// from its asset reproduce their own photos.
+Status flat_step(Study& s) {
+  s.step("flat check: the flat wall's capture cameras rendered back against their own photos");
+  CaptureOptions fo = s.co;
+  fo.scene = SceneKind::flat;
+  fo.frame_count = 0;
+  auto flat = capture_scene(fo, s.progress);
+  if (!flat) return flat.status();
+  auto flat_bake = bake_capture(*flat, join_path(s.dir, "flat.mtex"), s.progress);
+  if (!flat_bake) return flat_bake.status();
+  json per_view = json::array();
+  double worst = 1e300;
+  PlaybackOptions po;
+  po.blend.k = s.o.k;
+  po.blend.fdi_width = s.o.fdi_width;
+  for (size_t i = 0; i < flat->photo_cameras.size(); ++i) {
+    const Camera& cam = flat->photo_cameras[i];
+    const Frame fr = render_single_view(flat_bake->asset->view(), cam, po);
+    const double p = std::min(kPsnrCap, psnr(fr.color, flat->photos[i], fr.coverage));
+    worst = std::min(worst, p);
+    per_view.push_back({{"camera", cam.name}, {"psnr", p}});
+    if (s.o.write_images && i == 0) {
+      MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/flat_" + cam.name + "_render.png"), fr.color));
+      MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/flat_" + cam.name + "_photo.png"), flat->photos[i]));
+    }
+  }
+  s.report["capture_views"] = {{"scene", "flat"}, {"mode", "fdi"}, {"weights", "ulr"}, {"psnr_min", worst}, {"views", per_view}};
+  return Status::ok();
+}
+
+// A scene that linear t_n blending exists for (the paper's §4.2-4.3 and §6.1), captured and baked
+// like the façade (facade-light without exposure equalisation: the change of light is the point)
+// and its path played in the main modes at half the frame size (popping is measured in texture
+// space, independent of it). fdi and the strategies must stay as smooth as linear.
 Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_width, const std::string& dir,
                         const ProgressFn& progress, std::string* table) {
   co.scene = kind;
@@ -292,7 +770,7 @@ Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_widt
     if (progress && !progress(to_string(kind), float(f + 1) / float(cap->path_cameras.size())))
       return Status::error("demo: cancelled");
   }
-  const double linear_popping = runs[1].popping.result().percentile_95;
+  const double linear_popping = find_run(runs, "linear").popping.result().percentile_95;
   json modes;
   char line[256];
   std::snprintf(line, sizeof line, "%-16s", to_string(kind));
@@ -306,14 +784,15 @@ Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_widt
     const bool checked = r.key != "nearest" && r.key != "linear" && r.key != "fdi-paper";
     if (checked) {
       m["popping_ratio_to_linear"] = linear_popping > 0 ? pop / linear_popping : 0.0;
-      m["as_smooth_as_linear"] = pop <= 1.1 * linear_popping;
-      smooth = smooth && pop <= 1.1 * linear_popping;
+      m["as_smooth_as_linear"] = pop <= kAsSmoothAsLinear * linear_popping;
+      smooth = smooth && pop <= kAsSmoothAsLinear * linear_popping;
     }
     modes[r.key] = m;
     std::snprintf(line, sizeof line, " %s %.4f/%.2f", r.key.c_str(), pop, mean(r.psnr_v));
     *table += line;
   }
-  *table += smooth ? "  -> fdi and strategies within 1.1x linear's popping\n" : "  -> NOT all within 1.1x linear's popping\n";
+  *table += smooth ? "  -> fdi and strategies within " + fmt("%g", kAsSmoothAsLinear) + "x linear's popping\n"
+                   : "  -> NOT all within " + fmt("%g", kAsSmoothAsLinear) + "x linear's popping\n";
   return json{{"photos", cap->photos.size()},
               {"frames", cap->path_cameras.size()},
               {"frame_size", {co.frame_width, co.frame_height}},
@@ -323,380 +802,95 @@ Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_widt
               {"fdi_and_strategies_as_smooth_as_linear", smooth}};
 }
 
-}  // namespace
-
-Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
-  const auto t_start = Clock::now();
-  const std::string dir = o.out_dir;
-  MACHTEX_RETURN_IF_ERROR(make_directories(dir));
-  MACHTEX_RETURN_IF_ERROR(make_directories(join_path(dir, "images")));
-  json report;
-
-  // 1. Capture.
-  CaptureOptions co;
-  co.scene = o.scene;
-  if (o.quick) {
-    co.photo_count = 6;
-    co.photo_width = 320;
-    co.photo_height = 240;
-    co.frame_count = 12;
-    co.frame_width = 320;
-    co.frame_height = 180;
+Status scenes_step(Study& s) {
+  json scenes;
+  for (SceneKind kind : {SceneKind::facade_levels, SceneKind::facade_specular, SceneKind::facade_light}) {
+    s.step(std::string("scene ") + to_string(kind) + ": capture, bake and the path in the main modes");
+    auto sj = play_scene(kind, s.co, s.o.k, s.o.fdi_width, s.dir, s.progress, &s.scene_table);
+    if (!sj) return sj.status();
+    scenes[to_string(kind)] = *sj;
   }
-  auto t0 = Clock::now();
-  auto cap = capture_scene(co, progress);
-  if (!cap) return cap.status();
-  const double capture_seconds = since(t0);
-  MACHTEX_RETURN_IF_ERROR(write_capture(*cap, join_path(dir, "capture")));
-  report["scene"] = {{"name", cap->scene.name},
-                     {"photos", cap->photos.size()},
-                     {"photo_size", {co.photo_width, co.photo_height}},
-                     {"proxy", "plane " + fmt("%.0f", cap->scene.dimensions.max_x - cap->scene.dimensions.min_x) +
-                                   " m x " + fmt("%.0f", cap->scene.dimensions.max_z - cap->scene.dimensions.min_z) + " m"},
-                     {"frames", cap->path_cameras.size()},
-                     {"frame_size", {co.frame_width, co.frame_height}},
-                     {"capture_seconds", capture_seconds},
-                     {"capture_rays", cap->stats.rays()}};
+  s.report["scenes"] = scenes;
+  return Status::ok();
+}
 
-  // 2. Bake.
-  auto bake = bake_capture(*cap, join_path(dir, "facade.mtex"), progress);
-  if (!bake) return bake.status();
-  const AssetView& asset = bake->asset->view();
-  const PipelineReport& br = bake->report;
-  report["atlas"] = {{"width", br.atlas_width}, {"height", br.atlas_height}, {"valid_texels", br.valid_texels},
-                     {"texel_size", br.texel_size}, {"unseen_texels", br.stats.unseen_texels}};
-  // Raw Embree on the same rays, in the same run.
-  OcclusionRays rays = collect_occlusion_rays(bake->atlas, cap->photo_cameras, *bake->scene, BakeOptions{}, 16u << 20);
-  const double raw1 = raw_occlusion_rays_per_second(*bake->scene, rays, false);
-  const double raw16 = raw_occlusion_rays_per_second(*bake->scene, rays, true);
-  rays = OcclusionRays{};
-  const double rays_per_second = br.stats.sampling_seconds > 0 ? br.stats.rays / br.stats.sampling_seconds : 0;
-  const size_t samples = br.stats.visible_samples;
-  report["bake"] = {{"seconds", br.total_seconds},
-                    {"split_seconds", br.stats.split_seconds},
-                    {"sampling_seconds", br.stats.sampling_seconds},
-                    {"visible_samples", samples},
-                    {"rays", br.stats.rays},
-                    {"rays_per_second", rays_per_second},
-                    {"raw_embree_rays_per_second", raw1},
-                    {"raw_embree_packet_rays_per_second", raw16},
-                    {"asset_bytes", bake->file_bytes},
-                    {"bytes_per_sample_budget", samples ? (double(bake->file_bytes) - 32.0 * double(br.valid_texels)) / double(samples) : 0.0}};
-
-  // 3. Cross-fade (the paper's Figure 5).
-  CrossfadeOptions xo;
-  xo.fdi_width = o.fdi_width;
-  auto xf = crossfade(asset, xo);
-  if (!xf) return xf.status();
-  report["crossfade"] = {{"alpha", xf->alpha}, {"linear", xf->linear}, {"fdi", xf->fdi},
-                         {"cameras", {asset.cameras[size_t(xf->camera_a)].name, asset.cameras[size_t(xf->camera_b)].name}},
-                         {"fdi_width", o.fdi_width}, {"common_texels", xf->common_texels}};
-  {
-    PlotSpec ps;
-    ps.title = "Cross-fade of two photos in texture space (paper Fig. 5)";
-    ps.x_label = "alpha";
-    ps.y_label = "Mach band pixels";
-    ps.series = {{"linear", xf->alpha, xf->linear, "", true, true, {}},
-                 {"fdi (W " + fmt("%.2g", o.fdi_width) + ")", xf->alpha, xf->fdi, "", true, true, {}}};
-    MACHTEX_RETURN_IF_ERROR(write_svg_plot(join_path(dir, "crossfade.svg"), ps));
-    if (o.write_images) {
-      MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/crossfade_linear_half.png"), xf->linear_half));
-      MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/crossfade_fdi_half.png"), xf->fdi_half));
-    }
+// The seam strategies against the targets (only those played; needs their blend cost).
+std::string targets_block(Study& s) {
+  std::string t;
+  char line[512];
+  const Run& fdi = s.run("fdi");
+  const Run& nearest = s.run("nearest");
+  const Run& linear = s.run("linear");
+  const double fdi_pop = fdi.popping.result().percentile_95;
+  json targets;
+  for (const char* m : kStrategyModes) {
+    if (!has_run(s.runs, m)) continue;
+    if (t.empty())
+      t = "\nstrategies against fdi (spurious, popping, transition: ratio to fdi; PSNR: difference; cost: blend time ratio)\n";
+    const Run& r = s.run(m);
+    const json& cost_json = s.report["runtime"]["strategies"][m];
+    const double spurious = mean(r.spurious) / std::max(1e-9, mean(fdi.spurious));
+    const double popping = r.popping.result().percentile_95 / std::max(1e-9, fdi_pop);
+    const double dpsnr = mean(r.psnr_v) - mean(fdi.psnr_v);
+    const double transition = mean(r.transition_spurious) / std::max(1e-9, mean(fdi.transition_spurious));
+    const double cost = cost_json["ratio_to_fdi"].get<double>();
+    const bool met = spurious <= kTargetSpuriousRatio && popping <= kTargetPoppingRatio &&
+                     dpsnr >= kTargetPsnrDifference && transition <= kTargetTransitionRatio && cost <= kTargetCostRatio;
+    const double f1_gap = mean(nearest.f1) - mean(r.f1);
+    const double psnr_gap = mean(linear.psnr_v) - mean(r.psnr_v);
+    const bool smooth = r.popping.result().percentile_95 <= linear.popping.result().percentile_95;
+    const bool stretch = f1_gap <= kStretchF1BelowNearest && psnr_gap <= kStretchPsnrBelowLinear && smooth;
+    targets[m] = {{"spurious_ratio", spurious}, {"popping_ratio", popping}, {"psnr_difference", dpsnr},
+                  {"transition_spurious_ratio", transition}, {"blend_cost_ratio", cost}, {"targets_met", met},
+                  {"f1_below_nearest", f1_gap}, {"psnr_below_linear", psnr_gap}, {"stretch_met", stretch}};
+    std::snprintf(line, sizeof line,
+                  "%-12s spurious %.3f (<= %.2f)  popping %.3f (<= %.2f)  PSNR %+.2f dB (>= %g)  transition %.3f (<= %g)  "
+                  "cost %.2f (<= %g; %.2f against fdi with t_n over as many cameras)  -> %s\n",
+                  m, spurious, kTargetSpuriousRatio, popping, kTargetPoppingRatio, dpsnr, kTargetPsnrDifference, transition,
+                  kTargetTransitionRatio, cost, kTargetCostRatio, cost_json["ratio_to_fdi_same_k"].get<double>(),
+                  met ? "targets met" : "targets NOT met");
+    t += line;
+    std::snprintf(line, sizeof line,
+                  "%-12s stretch: F1 %.3f below nearest (<= %g), PSNR %.2f dB below linear (<= %g), popping %s linear's -> %s\n",
+                  "", f1_gap, kStretchF1BelowNearest, psnr_gap, kStretchPsnrBelowLinear, smooth ? "<=" : ">",
+                  stretch ? "met" : "not met");
+    t += line;
   }
+  if (!targets.empty()) s.report["targets"] = targets;
+  return t;
+}
 
-  // 4. The path, in every configuration.
-  std::vector<Run> runs;
-  auto add_run = [&](const std::string& key, BlendMode mode, Weighting w, float width,
-                     SeamStrategy strategy = SeamStrategy::none, bool temporal = true) {
-    Run r;
-    r.key = key;
-    r.options.blend.mode = mode;
-    r.options.blend.weighting = w;
-    r.options.blend.k = o.k;
-    r.options.blend.fdi_width = width;
-    r.options.seams.strategy = strategy;
-    r.options.temporal.enabled = temporal;
-    r.playback = std::make_unique<Playback>(asset, r.options);
-    runs.push_back(std::move(r));
-  };
-  for (Weighting w : {Weighting::ulr, Weighting::angular}) {
-    const std::string suffix = w == Weighting::ulr ? "" : "/angular";
-    add_run("nearest" + suffix, BlendMode::nearest, w, o.fdi_width);
-    add_run("linear" + suffix, BlendMode::linear, w, o.fdi_width);
-    add_run("fdi" + suffix, BlendMode::fdi, w, o.fdi_width);
-    if (w == Weighting::ulr) {
-      add_run("fdi-paper", BlendMode::fdi_paper, w, o.fdi_width);
-      for (SeamStrategy strategy : {SeamStrategy::smooth, SeamStrategy::cut}) {
-        const std::string name = mode_name(BlendMode::fdi, strategy);
-        add_run(name, BlendMode::fdi, w, o.fdi_width, strategy, true);
-        add_run(name + "/stateless", BlendMode::fdi, w, o.fdi_width, strategy, false);
-      }
-    }
-    for (float width : o.width_sweep)
-      if (width != o.fdi_width) add_run("fdi@" + fmt("%g", width) + suffix, BlendMode::fdi, w, width);
-  }
-  const size_t frames = cap->path_cameras.size();
-  const MachBandOptions mo;
-  TexelScratch texel_scratch;
-  const std::vector<size_t> image_frames = {0, frames / 2, frames ? frames - 1 : 0};
-  constexpr int kTransitionRadius = 4;  // px around a t_m transition line
-  TransitionScratch transition_scratch;
-  t0 = Clock::now();
-  for (size_t f = 0; f < frames; ++f) {
-    const Camera& cam = cap->path_cameras[f];
-    const Image& truth = cap->path_frames[f];
-    std::optional<TruthFrame> prepared;
-    for (Run& r : runs) {
-      const Frame& fr = r.playback->render(cam);
-      // The coverage mask depends on the geometry and on which texels are seen, not on the mode:
-      // the truth is prepared once per frame unless a run's mask differs.
-      if (!prepared || fr.coverage != prepared->mask) prepared = prepare_truth_frame(truth, fr.coverage, mo);
-      const FrameMetrics m = record_frame(r, fr, *prepared, mo, &texel_scratch);
-      const ViewTexture& tex = r.playback->texture();
-      if (r.options.blend.weighting == Weighting::ulr && r.key.find('@') == std::string::npos) {
-        const std::vector<uint8_t> region =
-            transition_region(mesh_view(asset), tex, cam, kTransitionRadius, &transition_scratch);
-        r.transition_spurious.push_back(double(spurious_mach_bands_in(m.render, prepared->bands, region, mo)));
-      }
-      const bool main_mode = std::find(std::begin(kPathModes), std::end(kPathModes), r.key) != std::end(kPathModes);
-      if (o.write_images && main_mode && std::find(image_frames.begin(), image_frames.end(), f) != image_frames.end()) {
-        const std::string base = join_path(dir, "images/" + cam.name + "_" + r.key);
-        MACHTEX_RETURN_IF_ERROR(write_image_linear(base + ".png", fr.color));
-        MACHTEX_RETURN_IF_ERROR(write_image_linear(base + "_diff.png", difference_image(fr.color, truth, fr.coverage, 4.f)));
-        if (r.key == "fdi" && f == frames / 2)
-          MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/" + cam.name + "_fdi_texture.png"), texture_image(tex)));
-      }
-    }
-    if (o.write_images && std::find(image_frames.begin(), image_frames.end(), f) != image_frames.end())
-      MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/" + cam.name + "_truth.png"), truth));
-    if (progress && !progress("path", float(f + 1) / float(frames))) return Status::error("demo: cancelled");
-  }
-  const double path_seconds = since(t0);
-
-  auto find_run = [&](const std::string& key) -> const Run& {
-    for (const Run& r : runs)
-      if (r.key == key) return r;
-    return runs.front();
-  };
-  json modes, modes_angular, stateless;
-  for (const char* m : kPathModes) modes[m] = run_json(find_run(m));
-  for (const char* m : {"nearest", "linear", "fdi"}) modes_angular[m] = run_json(find_run(std::string(m) + "/angular"));
-  for (const char* m : kStrategyModes) stateless[m] = run_json(find_run(std::string(m) + "/stateless"));
-  report["path"] = {{"frames", frames}, {"weights", "ulr"}, {"k", o.k}, {"fdi_width", o.fdi_width},
-                    {"transition_radius_px", kTransitionRadius},
-                    {"modes", modes}, {"strategies_without_temporal", stateless}, {"seconds", path_seconds}};
-  report["path_angular"] = {{"frames", frames}, {"weights", "angular"}, {"k", o.k}, {"fdi_width", o.fdi_width},
-                            {"modes", modes_angular}};
-  json sweep;
-  PlotSpec sweep_plot;
-  sweep_plot.title = "fdi width sweep: ghosting vs popping (Mach band F1 against popping)";
-  sweep_plot.x_label = "popping (95th percentile of the changed-texel fraction)";
-  sweep_plot.y_label = "Mach band F1 (mean over frames)";
-  sweep_plot.y_from_zero = false;
-  for (Weighting w : {Weighting::ulr, Weighting::angular}) {
-    const std::string suffix = w == Weighting::ulr ? "" : "/angular";
-    json entries = json::array();
-    PlotSeries series;
-    series.label = std::string("fdi, ") + to_string(w);
-    series.markers = true;
-    for (float width : o.width_sweep) {
-      const Run& r = find_run(width == o.fdi_width ? "fdi" + suffix : "fdi@" + fmt("%g", width) + suffix);
-      json e = run_json(r);
-      e.erase("per_frame");
-      entries.push_back(e);
-      series.x.push_back(r.popping.result().percentile_95);
-      series.y.push_back(mean(r.f1));
-      series.point_labels.push_back("W " + fmt("%g", width));
-    }
-    sweep[to_string(w)] = entries;
-    sweep_plot.series.push_back(series);
-    for (const char* m : {"nearest", "linear"}) {
-      const Run& r = find_run(m + suffix);
-      PlotSeries s;
-      s.label = std::string(m) + ", " + to_string(w);
-      s.lines = false;
-      s.markers = true;
-      s.x = {r.popping.result().percentile_95};
-      s.y = {mean(r.f1)};
-      s.point_labels = {m};
-      sweep_plot.series.push_back(s);
-    }
-  }
-  report["fdi_width_sweep"] = sweep;
-  MACHTEX_RETURN_IF_ERROR(write_svg_plot(join_path(dir, "fdi_width_sweep.svg"), sweep_plot));
-  {
-    PlotSpec ps;
-    ps.title = "Spurious Mach band pixels along the path (ulr weights)";
-    ps.x_label = "frame";
-    ps.y_label = "spurious Mach band pixels";
-    for (const char* m : {"nearest", "linear", "fdi"}) {
-      const Run& r = find_run(m);
-      PlotSeries s;
-      s.label = m;
-      s.x.resize(r.spurious.size());
-      std::iota(s.x.begin(), s.x.end(), 0.0);
-      s.y = r.spurious;
-      ps.series.push_back(s);
-    }
-    MACHTEX_RETURN_IF_ERROR(write_svg_plot(join_path(dir, "path_spurious.svg"), ps));
-  }
-
-  // 4b. Holes: the same bake with the strip behind the lamp post and a patch of wall unseen, played
-  // in fdi with the holes filled, against ground truth over the filled pixels, and against the
-  // full bake's render of the same pixels (what the photographs give there).
-  {
-    const FacadeDimensions& fd = cap->scene.dimensions;
-    auto inside = [&](const glm::vec3& p) {
-      const bool strip = std::abs(p.x - fd.lamp_post.x) < 0.6f && p.z > 0.5f && p.z < fd.lamp_post_height;
-      const bool patch = p.x > 2.0f && p.x < 3.5f && p.z > 4.4f && p.z < 5.9f;
-      return strip || patch;
-    };
-    const Asset holed = Asset::from_data(with_holes(bake->data, inside));
-    PlaybackOptions po = find_run("fdi").options;
-    Playback filled(holed.view(), po), full(asset, po);
-    std::vector<double> fill_psnr, photo_psnr, pixels;
-    for (size_t f = 0; f < frames; ++f) {
-      const Frame& fr = filled.render(cap->path_cameras[f]);
-      const size_t n = size_t(std::count(fr.filled.begin(), fr.filled.end(), uint8_t(1)));
-      if (n < 100) continue;
-      const Frame& ref = full.render(cap->path_cameras[f]);
-      fill_psnr.push_back(std::min(99.0, psnr(fr.color, cap->path_frames[f], fr.filled)));
-      photo_psnr.push_back(std::min(99.0, psnr(ref.color, cap->path_frames[f], fr.filled)));
-      pixels.push_back(double(n));
-      if (o.write_images && f == frames / 2) {
-        MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/" + cap->path_cameras[f].name + "_holes_filled.png"), fr.color));
-      }
-    }
-    const HoleFill plan(holed.view());
-    report["holes"] = {{"mode", "fdi"},
-                       {"regions", "strip behind the lamp post (|x - lamp x| < 0.6 m, 0.5 m < z < lamp top), wall patch x 2..3.5 m, z 4.4..5.9 m"},
-                       {"texels", unseen_texel_count(holed.view())},
-                       {"fillable_texels", plan.fillable_count()},
-                       {"frames_measured", fill_psnr.size()},
-                       {"filled_pixels_mean", mean(pixels)},
-                       {"psnr_filled_mean", mean(fill_psnr)},
-                       {"psnr_photos_same_pixels_mean", mean(photo_psnr)},
-                       {"fill_ms", filled.timings().blends ? 1e3 * filled.timings().fill_seconds / filled.timings().blends : 0.0}};
-  }
-
-  // 5. Runtime throughput: the blend alone, default configuration, along the path.
-  {
-    const size_t views = std::max<size_t>(frames, 24);
-    // Seconds per blend along the path (a fresh playback object, buffers warmed up).
-    auto time_blend = [&](const PlaybackOptions& po) {
-      Playback pb(asset, po);
-      pb.blend(cap->path_cameras.front());
-      const auto start = Clock::now();
-      for (size_t i = 0; i < views; ++i) pb.blend(cap->path_cameras[i % frames]);
-      return since(start) / double(views);
-    };
-    const double blend_s = time_blend(find_run("fdi").options);
-    json strategy_cost;
-    for (const char* m : kStrategyModes) {
-      const PlaybackOptions& so = find_run(m).options;
-      const double s_blend = time_blend(so);
-      // fdi with t_n over as many cameras as the strategy's, in the same run: what the wider
-      // t_n blend costs by itself.
-      PlaybackOptions same_k;
-      same_k.blend = find_run("fdi").options.blend;
-      same_k.blend.k = so.seams.t_n_cameras > 0 ? so.seams.t_n_cameras : so.blend.k;
-      const double k_blend = time_blend(same_k);
-      strategy_cost[m] = {{"blend_ms", 1e3 * s_blend}, {"ratio_to_fdi", blend_s > 0 ? s_blend / blend_s : 0.0},
-                          {"fdi_same_k_blend_ms", 1e3 * k_blend},
-                          {"ratio_to_fdi_same_k", k_blend > 0 ? s_blend / k_blend : 0.0}};
-    }
-    PlaybackOptions po;
-    po.blend = find_run("fdi").options.blend;
-    Playback pb(asset, po);
-    pb.blend(cap->path_cameras.front());
-    t0 = Clock::now();
-    for (size_t i = 0; i < frames; ++i) pb.render(cap->path_cameras[i]);
-    const double render_s = since(t0) / double(frames) - blend_s;
-    const size_t bytes = blend_bytes_read(asset);
-    report["runtime"] = {{"atlas_texels", asset.texels.size},
-                         {"atlas_size", {asset.atlas_width, asset.atlas_height}},
-                         {"cameras", asset.cameras.size()},
-                         {"views_per_second", blend_s > 0 ? 1.0 / blend_s : 0.0},
-                         {"blend_ms", 1e3 * blend_s},
-                         {"render_ms", 1e3 * std::max(0.0, render_s)},
-                         {"blend_bytes", bytes},
-                         {"blend_bytes_per_second", blend_s > 0 ? double(bytes) / blend_s : 0.0},
-                         {"memcpy_bytes_per_second", memcpy_bytes_per_second(bytes)},
-                         {"threads", runtime_threads()},
-                         {"strategies", strategy_cost}};
-  }
-
-  // 6. Correctness: the flat scene's capture cameras rendered from its asset.
-  {
-    CaptureOptions fo = co;
-    fo.scene = SceneKind::flat;
-    fo.frame_count = 0;
-    auto flat = capture_scene(fo, progress);
-    if (!flat) return flat.status();
-    auto flat_bake = bake_capture(*flat, join_path(dir, "flat.mtex"), progress);
-    if (!flat_bake) return flat_bake.status();
-    json per_view = json::array();
-    double worst = 1e300;
-    PlaybackOptions po;
-    po.blend.k = o.k;
-    po.blend.fdi_width = o.fdi_width;
-    for (size_t i = 0; i < flat->photo_cameras.size(); ++i) {
-      const Frame fr = render_single_view(flat_bake->asset->view(), flat->photo_cameras[i], po);
-      const double p = std::min(99.0, psnr(fr.color, flat->photos[i], fr.coverage));
-      worst = std::min(worst, p);
-      per_view.push_back({{"camera", flat->photo_cameras[i].name}, {"psnr", p}});
-      if (o.write_images && i == 0) {
-        MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/flat_" + flat->photo_cameras[i].name + "_render.png"), fr.color));
-        MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(dir, "images/flat_" + flat->photo_cameras[i].name + "_photo.png"), flat->photos[i]));
-      }
-    }
-    report["capture_views"] = {{"scene", "flat"}, {"mode", "fdi"}, {"weights", "ulr"}, {"psnr_min", worst}, {"views", per_view}};
-  }
-
-  // 7. The scenes linear t_n blending exists for.
-  std::string scene_table;
-  if (o.scenes) {
-    json scenes;
-    for (SceneKind kind : {SceneKind::facade_levels, SceneKind::facade_specular, SceneKind::facade_light}) {
-      auto sj = play_scene(kind, co, o.k, o.fdi_width, dir, progress, &scene_table);
-      if (!sj) return sj.status();
-      scenes[to_string(kind)] = *sj;
-    }
-    report["scenes"] = scenes;
-  }
-
-  const double total = since(t_start);
-  report["seconds"] = total;
-  report["quick"] = o.quick;
-  DemoResult result;
-  result.report_path = join_path(dir, "report.json");
-  result.seconds = total;
-
-  // The table.
+// The short human summary.
+std::string summary_table(Study& s, double total) {
+  const DemoOptions& o = s.o;
+  const PipelineReport& br = s.bake->report;
   std::string t;
   char line[256];
   std::snprintf(line, sizeof line, "machtex demo: %s, %zu photos %dx%d, %zu frames %dx%d, atlas %dx%d (%zu texels)\n",
-                cap->scene.name.c_str(), cap->photos.size(), co.photo_width, co.photo_height, frames, co.frame_width,
-                co.frame_height, br.atlas_width, br.atlas_height, br.valid_texels);
+                s.cap->scene.name.c_str(), s.cap->photos.size(), s.co.photo_width, s.co.photo_height,
+                s.cap->path_cameras.size(), s.co.frame_width, s.co.frame_height, br.atlas_width, br.atlas_height,
+                br.valid_texels);
   t += line;
   std::snprintf(line, sizeof line, "bake: %.2f s, %.1f M rays/s (raw Embree %.1f M/s single, %.1f M/s packets), %.1f MB\n",
-                br.total_seconds, rays_per_second / 1e6, raw1 / 1e6, raw16 / 1e6, bake->file_bytes / 1e6);
+                br.total_seconds, s.rays_per_second / 1e6, s.raw1 / 1e6, s.raw16 / 1e6, s.bake->file_bytes / 1e6);
   t += line;
   for (const char* weights : {"ulr", "angular"}) {
     const bool ulr = std::string(weights) == "ulr";
+    if (!ulr && !o.full) break;
     std::snprintf(line, sizeof line, "\n%-25s %8s %9s %7s %8s %7s %7s %8s%s\n", (std::string("path, ") + weights + " weights").c_str(),
                   "mach", "spurious", "F1", "fidelity", "PSNR", "SSIM", "popping", ulr ? " transition" : "");
     t += line;
     std::vector<std::string> keys;
     if (ulr) {
-      keys.assign(std::begin(kPathModes), std::end(kPathModes));
-      for (const char* m : kStrategyModes) keys.push_back(std::string(m) + "/stateless");
+      for (const char* m : kPathModes)
+        if (has_run(s.runs, m)) keys.push_back(m);
+      if (o.full)
+        for (const char* m : kStrategyModes) keys.push_back(std::string(m) + "/stateless");
     } else {
       keys = {"nearest/angular", "linear/angular", "fdi/angular"};
     }
     for (const std::string& key : keys) {
-      const Run& r = find_run(key);
+      const Run& r = s.run(key);
       std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", key.substr(0, key.find("/angular")).c_str(),
                     mean(r.mach), mean(r.spurious), mean(r.f1), mean(r.fidelity), mean(r.psnr_v), mean(r.ssim_v),
                     r.popping.result().percentile_95);
@@ -709,68 +903,100 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress) {
     }
   }
   {
-    // The issue's targets against plain fdi, and the stretch against nearest and linear.
-    const Run& fdi = find_run("fdi");
-    const Run& nearest = find_run("nearest");
-    const Run& linear = find_run("linear");
-    const double fdi_pop = fdi.popping.result().percentile_95;
-    t += "\nstrategies against fdi (spurious, popping, transition: ratio to fdi; PSNR: difference; cost: blend time ratio)\n";
-    json targets;
-    for (const char* m : kStrategyModes) {
-      const Run& r = find_run(m);
-      const double spurious = mean(r.spurious) / std::max(1e-9, mean(fdi.spurious));
-      const double popping = r.popping.result().percentile_95 / std::max(1e-9, fdi_pop);
-      const double dpsnr = mean(r.psnr_v) - mean(fdi.psnr_v);
-      const double transition = mean(r.transition_spurious) / std::max(1e-9, mean(fdi.transition_spurious));
-      const double cost = report["runtime"]["strategies"][m]["ratio_to_fdi"].get<double>();
-      const bool met = spurious <= 0.85 && popping <= 0.70 && dpsnr >= 0 && transition <= 0.5 && cost <= 2.0;
-      const double f1_gap = mean(nearest.f1) - mean(r.f1);
-      const double psnr_gap = mean(linear.psnr_v) - mean(r.psnr_v);
-      const bool stretch = f1_gap <= 0.005 && psnr_gap <= 0.3 && r.popping.result().percentile_95 <= linear.popping.result().percentile_95;
-      targets[m] = {{"spurious_ratio", spurious}, {"popping_ratio", popping}, {"psnr_difference", dpsnr},
-                    {"transition_spurious_ratio", transition}, {"blend_cost_ratio", cost}, {"targets_met", met},
-                    {"f1_below_nearest", f1_gap}, {"psnr_below_linear", psnr_gap}, {"stretch_met", stretch}};
-      std::snprintf(line, sizeof line,
-                    "%-12s spurious %.3f (<= 0.85)  popping %.3f (<= 0.70)  PSNR %+.2f dB (>= 0)  transition %.3f (<= 0.5)  "
-                    "cost %.2f (<= 2; %.2f against fdi with t_n over as many cameras)  -> %s\n",
-                    m, spurious, popping, dpsnr, transition, cost,
-                    report["runtime"]["strategies"][m]["ratio_to_fdi_same_k"].get<double>(),
-                    met ? "targets met" : "targets NOT met");
-      t += line;
-      std::snprintf(line, sizeof line, "%-12s stretch: F1 %.3f below nearest (<= 0.005), PSNR %.2f dB below linear (<= 0.3), popping %s linear's -> %s\n",
-                    "", f1_gap, psnr_gap, r.popping.result().percentile_95 <= linear.popping.result().percentile_95 ? "<=" : ">",
-                    stretch ? "met" : "not met");
-      t += line;
-    }
-    report["targets"] = targets;
-  }
-  t += "\nfdi width sweep (ulr): ";
-  for (float width : o.width_sweep) {
-    const Run& r = find_run(width == o.fdi_width ? "fdi" : "fdi@" + fmt("%g", width));
-    std::snprintf(line, sizeof line, "W %g: F1 %.3f pop %.4f; ", width, mean(r.f1), r.popping.result().percentile_95);
+    // The cross-fade in one line: the mean Mach band count over the blends strictly between the
+    // two photos (at alpha 0.5 the two methods coincide by construction: equal weights split
+    // t_m evenly), against the photos' own counts.
+    const json& xf = s.report["crossfade"];
+    const std::vector<double> lin = xf["linear"], fd = xf["fdi"];
+    const auto inner_mean = [](const std::vector<double>& v) {
+      return v.size() > 2 ? std::accumulate(v.begin() + 1, v.end() - 1, 0.0) / double(v.size() - 2) : 0.0;
+    };
+    std::snprintf(line, sizeof line,
+                  "\ncross-fade of two photos (paper Fig. 5), Mach band pixels over 0 < alpha < 1: linear %.0f, fdi %.0f "
+                  "(the photos alone: %.0f and %.0f)\n",
+                  inner_mean(lin), inner_mean(fd), lin.front(), lin.back());
     t += line;
   }
-  t += "\n";
-  const json& rt = report["runtime"];
+  t += targets_block(s);
+  if (o.full) {
+    t += "\nfdi width sweep (ulr): ";
+    for (float width : o.width_sweep) {
+      const Run& r = s.run(width == o.fdi_width ? "fdi" : "fdi@" + fmt("%g", width));
+      std::snprintf(line, sizeof line, "W %g: F1 %.3f pop %.4f; ", width, mean(r.f1), r.popping.result().percentile_95);
+      t += line;
+    }
+    t += "\n";
+  }
+  const json& rt = s.report["runtime"];
   std::snprintf(line, sizeof line, "runtime: %.1f views/s blend (%.1f ms), render %.1f ms; blend %.2f GB/s vs memcpy %.2f GB/s\n",
                 rt["views_per_second"].get<double>(), rt["blend_ms"].get<double>(), rt["render_ms"].get<double>(),
                 rt["blend_bytes_per_second"].get<double>() / 1e9, rt["memcpy_bytes_per_second"].get<double>() / 1e9);
   t += line;
-  std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", report["capture_views"]["psnr_min"].get<double>());
+  std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", s.report["capture_views"]["psnr_min"].get<double>());
   t += line;
-  {
-    const json& h = report["holes"];
+  if (s.report.contains("holes")) {
+    const json& h = s.report["holes"];
     std::snprintf(line, sizeof line,
                   "holes (%zu texels made unseen, fdi): filled PSNR %.2f dB over %.0f px/frame vs %.2f dB from the photos there; fill %.1f ms/view\n",
                   h["texels"].get<size_t>(), h["psnr_filled_mean"].get<double>(), h["filled_pixels_mean"].get<double>(),
                   h["psnr_photos_same_pixels_mean"].get<double>(), h["fill_ms"].get<double>());
     t += line;
   }
-  if (!scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + scene_table;
-  std::snprintf(line, sizeof line, "total %.1f s; report %s\n", total, result.report_path.c_str());
+  if (!s.scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + s.scene_table;
+  std::snprintf(line, sizeof line, "total %.1f s; report %s\n", total, join_path(s.dir, "report.json").c_str());
   t += line;
-  MACHTEX_RETURN_IF_ERROR(write_file_atomically(result.report_path, report.dump(2) + "\n"));
-  result.table = t;
+  if (!o.full) t += "(machtex demo --full runs the whole study: fdi-paper, the seam strategies, the angular weights, the width sweep, holes and three more scenes)\n";
+  return t;
+}
+
+}  // namespace
+
+const std::vector<std::string>& demo_extra_mode_names() {
+  static const std::vector<std::string> names = {"fdi-paper", "fdi+smooth", "fdi+cut"};
+  return names;
+}
+
+Status validate(const DemoOptions& o) {
+  if (o.k < 1 || o.k > kMaxBlendCameras)
+    return Status::error("--k must be between 1 and " + std::to_string(kMaxBlendCameras) + ", not " + std::to_string(o.k));
+  if (!(o.fdi_width >= 0) || !std::isfinite(o.fdi_width)) return Status::error("--fdi-width must be a finite number >= 0");
+  const auto& names = demo_extra_mode_names();
+  for (const std::string& m : o.extra_modes)
+    if (std::find(names.begin(), names.end(), m) == names.end())
+      return Status::error("--modes: '" + m + "' is not one of nearest, linear, fdi, fdi-paper, fdi+smooth, fdi+cut");
+  for (float w : o.width_sweep)
+    if (!(w >= 0) || !std::isfinite(w)) return Status::error("the fdi width sweep takes finite widths >= 0");
+  return Status::ok();
+}
+
+Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, const DemoStepFn& step) {
+  MACHTEX_RETURN_IF_ERROR(validate(o));
+  const auto t_start = Clock::now();
+  Study s{o, progress, step, o.out_dir, json::object(), {}, {}, {}, 0, 0, 0, {}, {}};
+  MACHTEX_RETURN_IF_ERROR(make_directories(s.dir));
+  MACHTEX_RETURN_IF_ERROR(make_directories(join_path(s.dir, "images")));
+
+  MACHTEX_RETURN_IF_ERROR(capture_step(s));
+  MACHTEX_RETURN_IF_ERROR(bake_step(s));
+  MACHTEX_RETURN_IF_ERROR(crossfade_step(s));
+  plan_runs(s);
+  MACHTEX_RETURN_IF_ERROR(play_path(s));
+  MACHTEX_RETURN_IF_ERROR(path_report(s));
+  if (o.full) MACHTEX_RETURN_IF_ERROR(holes_step(s));
+  MACHTEX_RETURN_IF_ERROR(runtime_step(s));
+  MACHTEX_RETURN_IF_ERROR(flat_step(s));
+  if (o.full && o.scenes) MACHTEX_RETURN_IF_ERROR(scenes_step(s));
+
+  const double total = since(t_start);
+  s.report["seconds"] = total;
+  s.report["quick"] = o.quick;
+  s.report["full"] = o.full;
+  DemoResult result;
+  result.report_path = join_path(s.dir, "report.json");
+  result.seconds = total;
+  result.table = summary_table(s, total);  // also adds report["targets"]
+  MACHTEX_RETURN_IF_ERROR(write_file_atomically(result.report_path, s.report.dump(2) + "\n"));
+  s.step("done in " + fmt("%.1f", total) + " s: " + result.report_path);
   return result;
 }
 

@@ -1,10 +1,21 @@
 #pragma once
-// `machtex demo`: the whole pipeline on the built-in façade, measured. Synthesises the scene
-// (bake/synth/capture.h), bakes it (bake/pipeline.h), plays the novel camera path through the runtime's
-// playback object in every blend mode and both weightings, sweeps the fdi width, reproduces the
-// paper's Figure 5 cross-fade, checks the flat scene's capture views, measures bake and runtime
-// throughput against their baselines, and writes DIR/report.json, images and plots.
+// `machtex demo`: the pipeline on a built-in scene, measured, in two sizes.
+//
+// The default (about a minute on two cores) shows the method: it synthesises the façade
+// (bake/synth/capture.h), bakes it (bake/pipeline.h), plays the novel camera path through the
+// runtime's playback object in nearest, linear and fdi, reproduces the paper's Figure 5
+// cross-fade, renders the flat scene's capture cameras back against their own photos, and
+// measures bake and runtime throughput against their baselines (raw Embree rays, memory copy
+// bandwidth) in the same run.
+//
+// `full` adds the study: the paper's fdi-paper and the seam strategies (with and without
+// temporal state, against their targets), the angular weights, the fdi width sweep, the hole
+// fill, and the three scenes linear t_n blending exists for.
+//
+// It writes DIR/report.json (keys: the README's "The demo"), the capture, the assets, plots and
+// images; progress goes to the callbacks as it runs.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,14 +28,24 @@ namespace machtex {
 
 struct DemoOptions {
   std::string out_dir = "demo-out";
-  bool quick = false;                // small images and few frames (for tests)
+  bool full = false;   // the whole study (above); the default runs the short demo
+  bool quick = false;  // small photos and frames: checks the plumbing in seconds, but at that
+                       // size the figures do not show the method
   SceneKind scene = SceneKind::facade;
-  int k = 2;                         // cameras blended per texel
+  int k = BlendOptions{}.k;                    // cameras blended per texel
   float fdi_width = BlendOptions{}.fdi_width;  // the fdi width W of every fdi mode but the sweep
-  std::vector<float> width_sweep = {0.f, 0.1f, 0.3f, 1.f};
+  // Path modes played beyond nearest, linear and fdi in the short demo ("fdi-paper",
+  // "fdi+smooth", "fdi+cut"); `full` plays them all.
+  std::vector<std::string> extra_modes;
+  std::vector<float> width_sweep = {0.f, 0.1f, 0.3f, 1.f};  // full: fdi widths swept
   bool write_images = true;
-  bool scenes = true;                // also play facade-levels, facade-specular, facade-light
+  bool scenes = true;  // full: also play facade-levels, facade-specular, facade-light
 };
+// An error naming the option for a bad one (k, width, an unknown extra mode).
+Status validate(const DemoOptions& options);
+
+// The path modes the short demo can add (extra_modes), in report order.
+const std::vector<std::string>& demo_extra_mode_names();
 
 struct DemoResult {
   std::string table;        // the short human summary
@@ -32,6 +53,10 @@ struct DemoResult {
   double seconds = 0;
 };
 
-Result<DemoResult> run_demo(const DemoOptions& options, const ProgressFn& progress = {});
+// `step` is told, in a line, each step as it starts ("capture: facade, 8 photos 1024x768, ...")
+// and the total at the end; `progress` reports the long stages inside the steps.
+using DemoStepFn = std::function<void(const std::string& line)>;
+Result<DemoResult> run_demo(const DemoOptions& options, const ProgressFn& progress = {},
+                            const DemoStepFn& step = {});
 
 }  // namespace machtex
