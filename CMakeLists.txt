@@ -2,8 +2,8 @@ cmake_minimum_required(VERSION 3.20)
 project(machtex VERSION 0.1.0 LANGUAGES CXX)
 
 # machtex: texture-space baker and lightweight runtime for view-dependent texture mapping with
-# frequency-dependent interpolation (Watson, O'Brien, Wright). See README.md and
-# ../shared/DESIGN.md for the architecture.
+# frequency-dependent interpolation (Watson, O'Brien, Wright). See README.md for the layout
+# and the method.
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

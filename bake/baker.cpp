@@ -1,4 +1,4 @@
-// Visibility and sampling: the ray-bound stage of the bake (DESIGN.md data flow, bake/).
+// Visibility and sampling: the ray-bound stage of the bake (README "What it does").
 
 #include "bake/baker.h"
 #include "bake/detail/sampling.h"

@@ -1,7 +1,7 @@
 # machtex_geometry: the proxy mesh type, loaders and converters (OpenMesh formats, OpenSubdiv
 # refinement, OpenVDB level sets and meshing, the visual hull, proxy files of every kind), the
 # Embree ray scene, procedural demo scenes. Third-party types stay behind its headers
-# (DESIGN.md), so every third-party library is linked privately.
+# (README, "Layout"), so every third-party library is linked privately.
 add_library(machtex_geometry
   facade.cpp
   mesh.cpp

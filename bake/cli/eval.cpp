@@ -1,6 +1,17 @@
 // machtex eval --proxy P --cameras C [--images DIR] [--every K] [--json FILE] --out DIR
 // Leave-one-out on a real capture (bake/eval/eval.h): per held-out photo, bake without it, render its
 // camera as a pinhole camera in every mode, measure against the photo resampled to that camera.
+//
+// The --json report's keys:
+//   modes.{nearest,linear,fdi}.{psnr, ssim, mach_bands, spurious_mach_bands, missing_mach_bands,
+//     mach_f1, edge_fidelity}: means over the measured views (edge fidelity over its finite values)
+//   views[]: per held-out view: name, camera (index), skipped and skip_reason, proxy_pixels,
+//     coverage_pixels (the measured mask), eroded_pixels, photo_mach_bands, bake_seconds and
+//     bake_stages (atlas, split, exposure and sampling seconds), render_seconds, metric_seconds,
+//     and modes with the keys above
+//   cameras, every, evaluated_views, measured_views, proxy, texel_size, atlas, blend, metric,
+//   masks, exposure, bake_seconds, seconds
+// A non-finite figure (edge fidelity against a photo with no edges) is null.
 
 #include <cmath>
 #include <cstdio>

@@ -12,8 +12,45 @@
 // temporal state, against their targets), the angular weights, the fdi width sweep, the hole
 // fill, and the three scenes linear t_n blending exists for.
 //
-// It writes DIR/report.json (keys: the README's "The demo"), the capture, the assets, plots and
-// images; progress goes to the callbacks as it runs.
+// It writes DIR/report.json, the capture, the assets, plots and images; progress goes to the
+// callbacks as it runs.
+//
+// report.json keys, the short demo's (every run):
+//   scene      name, photos, photo_size, proxy, frames, frame_size, capture_seconds, capture_rays
+//   atlas      width, height, valid_texels, texel_size, unseen_texels
+//   bake       seconds, split_seconds, sampling_seconds, visible_samples, rays, rays_per_second
+//              (the bake's occlusion rays over its visibility-and-sampling stage),
+//              raw_embree_rays_per_second and raw_embree_packet_rays_per_second (exactly those rays
+//              with nothing else to do: rtcOccluded1, and 16-wide packets as the bake casts them),
+//              asset_bytes, bytes_per_sample_budget
+//   crossfade  alpha, linear, fdi (Mach band counts per alpha), cameras, fdi_width, common_texels
+//   path       frames, weights ("ulr"), k, fdi_width, transition_radius_px, seconds,
+//              modes.<mode> for nearest, linear, fdi and every --modes extra: mode, weights, k,
+//              fdi_width, seams, t_n_cameras, temporal, mach_bands_mean, spurious_mach_bands_mean,
+//              missing_mach_bands_mean, mach_f1_mean, edge_fidelity_mean, psnr_mean, ssim_mean,
+//              popping (p95), popping_mean, transition_spurious_mean (spurious Mach band pixels
+//              within 4 px of a line where the texels' t_m camera changes), per_frame.{mach_bands,
+//              spurious, mach_f1, transition_spurious, psnr, ssim, popping}
+//   runtime    atlas_texels, atlas_size, cameras, views_per_second, blend_ms, render_ms,
+//              blend_bytes, blend_bytes_per_second, memcpy_bytes_per_second, threads;
+//              strategies.<fdi+smooth|fdi+cut> when played: blend_ms, ratio_to_fdi,
+//              fdi_same_k_blend_ms, ratio_to_fdi_same_k (fdi with t_n over as many cameras)
+//   capture_views  scene ("flat"), mode, weights, psnr_min, views[{camera, psnr}]
+//   targets    <strategy> when played: spurious_ratio, popping_ratio, psnr_difference,
+//              transition_spurious_ratio, blend_cost_ratio, targets_met, f1_below_nearest,
+//              psnr_below_linear, stretch_met
+//   seconds, quick, full
+// and the full study's besides:
+//   path.modes also fdi-paper, fdi+smooth, fdi+cut; path.strategies_without_temporal.<strategy>
+//   path_angular  frames, weights ("angular"), k, fdi_width, modes.{nearest, linear, fdi}
+//   fdi_width_sweep  ulr, angular: one entry per width (the path mode keys but per_frame)
+//   holes      mode, regions, texels, fillable_texels, frames_measured, filled_pixels_mean,
+//              psnr_filled_mean (against the truth over the filled pixels),
+//              psnr_photos_same_pixels_mean (the full bake's render there), fill_ms
+//   scenes.<facade-levels|facade-specular|facade-light>  photos, frames, frame_size,
+//              equalize_exposure, photo_sun_scales, modes.<mode> (the path keys but per_frame and
+//              transition_spurious_mean, plus popping_ratio_to_linear and as_smooth_as_linear for
+//              fdi and the strategies), fdi_and_strategies_as_smooth_as_linear
 
 #include <functional>
 #include <string>

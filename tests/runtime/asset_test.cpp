@@ -170,7 +170,7 @@ TEST_P(AssetEncodings, WriteThenReadIsExact) {
 }
 
 TEST_P(AssetEncodings, MeetsTheSizeBudget) {
-  // DESIGN.md: 8-bit mode at most 10 bytes per sample plus 32 bytes per valid texel (plus the
+  // The asset format: 8-bit mode at most 10 bytes per sample plus 32 bytes per valid texel (plus the
   // small header, cameras and mesh).
   const AssetData d = sample_data(GetParam());
   const size_t per_sample = GetParam() == SampleEncoding::srgb8 ? 10 : 16;
