@@ -7,14 +7,12 @@
 # - OpenSubdiv's CMake config points at static libraries the package does not ship: find the
 #   shared osdCPU library and the headers directly.
 # - OpenVDB ships its FindOpenVDB.cmake in its own cmake folder (added to CMAKE_MODULE_PATH); it
-#   needs Boost iostreams.
+#   needs Boost iostreams. It also sets BUILD_SHARED_LIBS ON (for Boost's sake) in this scope, so
+#   machtex's own libraries are built shared.
 
-find_package(Threads REQUIRED)
-find_package(glm REQUIRED)
-if(NOT TARGET glm::glm)
-  add_library(glm::glm INTERFACE IMPORTED)
-  target_include_directories(glm::glm INTERFACE ${GLM_INCLUDE_DIRS})
-endif()
+# GLM and threads, the core runtime's only dependencies: found the way runtime/ finds them when
+# another project adds it as a subdirectory.
+include(${PROJECT_SOURCE_DIR}/runtime/cmake/MachtexRuntimeDependencies.cmake)
 
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)

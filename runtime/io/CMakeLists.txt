@@ -2,6 +2,19 @@
 # (nlohmann-json) and image files (OpenImageIO, the only user of it in the project; no OIIO type
 # appears in image_io.h). machtex-play: the player.
 
+# Found here when runtime/ is a subdirectory of another project that asked for runtime/io
+# (MACHTEX_RUNTIME_IO); the machtex build found them in cmake/MachtexDependencies.cmake.
+if(NOT TARGET nlohmann_json::nlohmann_json)
+  find_package(nlohmann_json 3 REQUIRED)
+endif()
+if(NOT TARGET CLI11::CLI11)
+  find_package(CLI11 REQUIRED)
+endif()
+if(NOT TARGET PkgConfig::OIIO)  # OpenImageIO through pkg-config: see MachtexDependencies.cmake
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+endif()
+
 add_library(machtex_runtime_io
   camera_json.cpp
   image_io.cpp
@@ -14,4 +27,4 @@ target_link_libraries(machtex_runtime_io
 add_executable(machtex-play player_main.cpp)
 target_link_libraries(machtex-play PRIVATE machtex_runtime machtex_runtime_io CLI11::CLI11)
 # Where the README says it is: build/runtime/machtex-play.
-set_target_properties(machtex-play PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/runtime)
+set_target_properties(machtex-play PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${MACHTEX_RUNTIME_BINARY_DIR})
