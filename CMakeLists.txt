@@ -27,6 +27,10 @@ if(MACHTEX_NATIVE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+include(GNUInstallDirs)  # `cmake --install`: bin/, lib/, include/machtex/, lib/cmake/machtex/
+if(NOT DEFINED CMAKE_INSTALL_RPATH)
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")  # installed tools find lib/
+endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(MachtexDependencies)
 
@@ -34,6 +38,17 @@ add_subdirectory(runtime)
 add_subdirectory(geometry)
 add_subdirectory(atlas)
 add_subdirectory(bake)
+
+# `cmake --install` puts machtex::runtime's package in place (runtime/CMakeLists.txt) and the
+# tools (bake/cli, runtime/io); when machtex's libraries are shared (cmake/MachtexDependencies.cmake
+# says why they are), the tools load these from lib/ too.
+foreach(_lib machtex_runtime_io machtex_geometry machtex_atlas machtex_bake machtex_cameras
+        machtex_synth machtex_eval)
+  get_target_property(_type ${_lib} TYPE)
+  if(_type STREQUAL "SHARED_LIBRARY")
+    install(TARGETS ${_lib} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  endif()
+endforeach()
 
 if(MACHTEX_BUILD_TESTS)
   enable_testing()

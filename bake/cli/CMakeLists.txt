@@ -19,3 +19,4 @@ target_link_libraries(machtex PRIVATE
   machtex_eval machtex_synth machtex_cameras machtex_bake CLI11::CLI11 nlohmann_json::nlohmann_json)
 # Where the README says it is: build/bake/machtex.
 set_target_properties(machtex PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bake)
+install(TARGETS machtex RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -28,3 +28,6 @@ add_executable(machtex-play player_main.cpp)
 target_link_libraries(machtex-play PRIVATE machtex_runtime machtex_runtime_io CLI11::CLI11)
 # Where the README says it is: build/runtime/machtex-play.
 set_target_properties(machtex-play PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${MACHTEX_RUNTIME_BINARY_DIR})
+if(NOT MACHTEX_RUNTIME_STANDALONE)
+  install(TARGETS machtex-play RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
