@@ -63,6 +63,43 @@ add_test(NAME runtime_builds_with_glm_alone
     -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/check_standalone.cmake)
 set_tests_properties(runtime_builds_with_glm_alone PROPERTIES LABELS runtime TIMEOUT 600)
 
+# The embedding example (runtime/examples/embed) built as a project of its own, both ways an
+# embedder gets machtex::runtime: find_package after `cmake --install` of this build tree (which
+# needs the tools built), and add_subdirectory(runtime) with nothing but GLM. It plays the plane
+# asset written by write_plane_asset. The example gets this build's compile and link options
+# (MACHTEX_SANITIZE's among them: the installed runtime needs them).
+add_executable(write_plane_asset runtime/embed/write_plane_asset.cpp)
+target_link_libraries(write_plane_asset PRIVATE machtex::runtime)
+target_include_directories(write_plane_asset PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+get_directory_property(_embed_compile_options COMPILE_OPTIONS)
+get_directory_property(_embed_link_options LINK_OPTIONS)
+string(REPLACE ";" " " _embed_compile_options "${_embed_compile_options}")
+string(REPLACE ";" " " _embed_link_options "${_embed_link_options}")
+set(_embed_env "")
+if(MACHTEX_SANITIZE)
+  set(_embed_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+endif()
+foreach(_way find_package add_subdirectory)
+  add_test(NAME runtime_embed_${_way}
+    COMMAND ${CMAKE_COMMAND}
+      -DWAY=${_way}
+      -DROOT=${PROJECT_SOURCE_DIR}
+      -DBUILD=${PROJECT_BINARY_DIR}
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/embed_${_way}
+      -DWRITE_ASSET=$<TARGET_FILE:write_plane_asset>
+      -DGENERATOR=${CMAKE_GENERATOR}
+      -DCXX=${CMAKE_CXX_COMPILER}
+      -DBINDIR=${CMAKE_INSTALL_BINDIR}
+      -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+      -DINCLUDEDIR=${CMAKE_INSTALL_INCLUDEDIR}
+      -DDOCDIR=${CMAKE_INSTALL_DOCDIR}
+      -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+      "-DCXX_FLAGS=${_embed_compile_options}"
+      "-DLINK_FLAGS=${_embed_link_options}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/embed/check_embed_example.cmake)
+  set_tests_properties(runtime_embed_${_way} PROPERTIES LABELS runtime TIMEOUT 600 ${_embed_env})
+endforeach()
+
 if(MACHTEX_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
