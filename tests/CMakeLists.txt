@@ -74,6 +74,57 @@ set_tests_properties(demo_run demo_full_quick_run PROPERTIES FIXTURES_SETUP demo
 machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play FIXTURES demo
   LIBS machtex::runtime nlohmann_json::nlohmann_json)
 
+# The browser player (runtime/web/), in Debian's headless Chromium on SwiftShader, driven by
+# puppeteer-core (README "Play in a browser"). Fixtures, in order: web_npm_ci installs the pinned
+# npm packages (runtime/web/package-lock.json) into build/web-node; web_export exports the demo's
+# façade (after the fixture demo); web_dump renders a path camera in the player and dumps its
+# blends and frames, which test_web compares with blend_view and `machtex render`. Skipped
+# (with a message) where node, npm or chromium is missing.
+find_program(MACHTEX_NODE_EXECUTABLE node)
+find_program(MACHTEX_NPM_EXECUTABLE npm)
+find_program(MACHTEX_CHROMIUM_EXECUTABLE chromium)
+if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECUTABLE)
+  set(_web_src ${PROJECT_SOURCE_DIR}/runtime/web)
+  set(_web_node ${PROJECT_BINARY_DIR}/web-node)
+  set(_web_scratch ${PROJECT_BINARY_DIR}/test-scratch/web)
+  set(_web_export ${_web_scratch}/export)
+  set(_web_dump ${_web_scratch}/player)
+  # Blends the player is checked on (NAME:MODE:WEIGHTS:K:WIDTH): the issue's three modes at the
+  # defaults (the shader's k = 2 path) and the general path with other k and weights.
+  set(_web_variants "nearest:nearest:ulr:2:0.3,linear:linear:ulr:2:0.3,fdi:fdi:ulr:2:0.3,fdi-paper_k2:fdi-paper:ulr:2:0.3,fdi_k4_angular:fdi:angular:4:0.2,linear_k3:linear:ulr:3:0.3,fdi-paper_k4:fdi-paper:ulr:4:0.3")
+  configure_file(${_web_src}/package.json ${_web_node}/package.json COPYONLY)
+  configure_file(${_web_src}/package-lock.json ${_web_node}/package-lock.json COPYONLY)
+  set(_web_env "MACHTEX_WEB_NODE=${_web_node}" "CHROMIUM=${MACHTEX_CHROMIUM_EXECUTABLE}")
+  add_test(NAME web_npm_ci
+    COMMAND ${MACHTEX_NPM_EXECUTABLE} ci --no-audit --no-fund --prefer-offline --loglevel=error
+    WORKING_DIRECTORY ${_web_node})
+  set_tests_properties(web_npm_ci PROPERTIES FIXTURES_SETUP web LABELS web TIMEOUT 600)
+  add_test(NAME web_export
+    COMMAND machtex export ${MACHTEX_DEMO_DIR}/facade.mtex --out ${_web_export} --force)
+  set_tests_properties(web_export PROPERTIES FIXTURES_REQUIRED demo FIXTURES_SETUP web LABELS web TIMEOUT 600)
+  add_test(NAME web_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_web_export} --data ${MACHTEX_DEMO_DIR}
+      --cameras capture/path/cameras.json --camera path_024 --variants ${_web_variants} --out ${_web_dump})
+  set_tests_properties(web_dump PROPERTIES FIXTURES_REQUIRED "demo;web" FIXTURES_SETUP web_dump LABELS web
+    TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  foreach(_check gltf_validator three_loader player_errors)
+    add_test(NAME web_${_check}
+      COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_export}
+        --data ${MACHTEX_DEMO_DIR} --out ${_web_scratch}/${_check})
+    set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED web LABELS web TIMEOUT 600
+      ENVIRONMENT "${_web_env}")
+  endforeach()
+  add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
+  set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
+  machtex_add_test_suite(web web TOOLS machtex FIXTURES web_dump
+    LIBS machtex::eval machtex::runtime_io)
+  target_compile_definitions(test_web PRIVATE
+    MACHTEX_WEB_DUMP="${_web_dump}"
+    MACHTEX_WEB_VARIANTS="${_web_variants}")
+else()
+  message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")
+endif()
+
 # The runtime's dependency wall, proven by building its sources with nothing but GLM headers,
 # the standard library and threads.
 add_test(NAME runtime_builds_with_glm_alone

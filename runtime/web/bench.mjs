@@ -1,0 +1,87 @@
+// The player's speed, measured next to the C++ runtime's in the same run (README "Play in a
+// browser"): blend time per view in headless Chromium (WebGL2 on SwiftShader: the CPU), the
+// time to first frame from a loopback server, `machtex-play`'s blend time on the same asset and
+// path, and an estimate (not a measurement) of a real GPU's blend time from the fetches and
+// bytes per texel.
+//
+//   node runtime/web/bench.mjs --export DIR --asset ASSET.mtex --data DEMO_DIR
+//       [--cameras capture/path/cameras.json] [--camera path_024] [--play build/runtime/machtex-play | none]
+//       [--views 20] [--json FILE]
+// Needs the npm packages (MACHTEX_WEB_NODE=build/web-node after `ctest -R web_npm_ci`).
+
+import {execFileSync} from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import {launchBrowser, openPlayer, parseArgs, run, serve} from './tests/lib.mjs';
+
+run(async () => {
+  const args = parseArgs();
+  for (const key of ['export', 'asset', 'data'])
+    if (typeof args[key] !== 'string') throw new Error(`--${key} is required`);
+  const cameras = args.cameras || 'capture/path/cameras.json', camera = args.camera || 'path_024';
+  const views = Number(args.views || 20);
+  const result = {cpuCount: os.cpus().length, cpu: os.cpus()[0]?.model};
+
+  const server = await serve({'/': args.export, '/data/': args.data});
+  const browser = await launchBrowser();
+  try {
+    // Time to first frame: a fresh page, from navigation to data-frame = ready (two runs, the
+    // second with the browser warm).
+    result.firstFrame = [];
+    for (let i = 0; i < 2; ++i) {
+      const t0 = Date.now();
+      const {page, frame} = await openPlayer(browser, `${server.url}/index.html?camera=${camera}&cameras=/data/${cameras}&mode=fdi&ui=off`);
+      if (frame !== 'ready') throw new Error(`the player says ${frame}`);
+      const inPage = await page.evaluate(() => window.machtexPlayer.firstFrameMs);
+      result.firstFrame.push({wallMs: Date.now() - t0, pageMs: inPage});
+      if (i === 1) {
+        result.info = await page.evaluate(() => window.machtexPlayer.info());
+        result.web = {};
+        for (const [name, options] of [['fdi k=2', {mode: 'fdi', k: 2}], ['nearest k=2', {mode: 'nearest', k: 2}],
+                                       ['linear k=2', {mode: 'linear', k: 2}], ['fdi k=4', {mode: 'fdi', k: 4}]]) {
+          await page.evaluate((o) => window.machtexPlayer.setOptions(o), options);
+          result.web[name] = await page.evaluate((n) => window.machtexPlayer.benchmark(n), views);
+        }
+      }
+      await page.close();
+    }
+  } finally {
+    await browser.close();
+    await server.close();
+  }
+
+  // The C++ runtime on the same asset and path (fdi, k = 2, 2 threads).
+  const play = typeof args.play === 'string' ? args.play : 'build/runtime/machtex-play';
+  if (play !== 'none') {
+    const out = fs.mkdtempSync(path.join(os.tmpdir(), 'machtex-bench-'));
+    try {
+      const text = execFileSync(play, [args.asset, '--cameras', path.join(args.data, cameras), '--mode', 'fdi', '--out', out], {encoding: 'utf8'});
+      const m = /blend\s+([\d.]+) ms\/view/.exec(text);
+      result.cpp = {fdiBlendMs: m ? Number(m[1]) : null, output: text.trim()};
+    } finally {
+      fs.rmSync(out, {recursive: true, force: true});
+    }
+  }
+
+  // Fetches and bytes per texel of the k = 2 blend pass (blend.js), and what a real GPU would
+  // take at assumed rates: an estimate.
+  const info = result.info;
+  const texels = info.atlas.width * info.atlas.height, perTexel = info.sampleCount / info.texelCount;
+  const fetches = 2 + 1 + perTexel + 2 * 2 + 2;  // table, position, the camera of every sample, t_n + t_m of the two best, gutter pass
+  const bytes = 8 + 16 + 2 * perTexel + 2 * (4 + 3) + 8 + 16 + 16;
+  const gpu = {fetchesPerTexel: fetches, bytesPerTexel: bytes, assumed: '25 Gfetch/s, 100 GB/s (an integrated GPU; a discrete one has 5-10x)'};
+  gpu.estimateMs = 1e3 * Math.max(texels * fetches / 25e9, texels * bytes / 100e9);
+  result.gpuEstimate = gpu;
+
+  const fdi = result.web['fdi k=2'];
+  console.log(`asset: ${info.atlas.width}x${info.atlas.height} atlas, ${info.texelCount} texels, ${info.sampleCount} samples (${perTexel.toFixed(2)} per texel), ${info.cameras.length} cameras`);
+  console.log(`browser: ${info.renderer}, ${result.cpuCount} cores (${result.cpu})`);
+  for (const [name, r] of Object.entries(result.web))
+    console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views`);
+  if (result.cpp) console.log(`  C++ fdi k=2    ${result.cpp.fdiBlendMs} ms/view (machtex-play, blend_view on ${result.cpuCount} cores)`);
+  console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);
+  console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server)`);
+  console.log(`real GPU, an estimate: ${fetches.toFixed(1)} fetches and ${bytes.toFixed(0)} bytes per texel -> ~${gpu.estimateMs.toFixed(2)} ms/view at ${gpu.assumed}`);
+  if (typeof args.json === 'string') fs.writeFileSync(args.json, JSON.stringify(result, null, 2));
+});

@@ -1,0 +1,689 @@
+// The GPU half of the player, on WebGL2: the asset's data as textures, and three passes per view
+// (EXTENSION.md "Playing it"):
+//   blend   one fragment per atlas texel into an atlas-sized RGBA32F target: the texel's cameras
+//           ranked by penalty, the k best weighted, t_n and t_m combined by the mode; the rules
+//           of runtime/blend.h and blend.cpp, written out again (the k = 2 arithmetic is
+//           shade_pair's, the others rank_weights + best_two's);
+//   gutter  a copy into a second target, every gutter texel taking its source's colour
+//           (blend.cpp fill_gutter);
+//   display the proxy drawn with the pinhole camera, the texture sampled by hand with texelFetch
+//           as runtime/rasterizer.cpp's TextureSampler does (bilinear over coloured texels,
+//           renormalised), sRGB-encoded.
+// The targets' alpha holds the texel's state: 0 = not on the proxy, 1 = seen, 2 = a hole (it
+// shows the fallback texture's colour).
+
+export const kModes = ['nearest', 'linear', 'fdi', 'fdi-paper'];
+export const kWeightings = ['ulr', 'angular'];
+export const kMaxK = 8;
+const kUniformCameras = 256;  // more cameras than this: centres from a texture
+export const kNearPlane = 0.01;  // metres, runtime/rasterizer.h RenderOptions::near_plane
+
+// The exact sRGB decoding of the 256 code values (IEC 61966-2-1), rounded to float32 as the
+// C++ table is (runtime/image.cpp srgb8_to_linear_table).
+export function srgb8ToLinearTable() {
+  const t = new Float32Array(256);
+  for (let i = 0; i < 256; ++i) {
+    const e = Math.fround(i / 255);
+    t[i] = e <= 0.04045 ? Math.fround(e / 12.92) : Math.fround(Math.pow((e + 0.055) / 1.055, 2.4));
+  }
+  return t;
+}
+
+const kHeader = `#version 300 es
+precision highp float;
+precision highp int;
+precision highp sampler2D;
+precision highp usampler2D;
+precision highp usampler2DArray;
+precision highp isampler2DArray;
+`;
+
+const kFullScreenVertex = `${kHeader}
+void main() {
+  // One triangle covering the viewport.
+  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+  gl_Position = vec4(p, 0.0, 1.0);
+}`;
+
+function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount}) {
+  const modeIndex = kModes.indexOf(mode);
+  return `${kHeader}
+#define K ${k}
+#define CAP ${k + 1}
+#define MODE ${modeIndex}
+#define ULR ${ulr ? 1 : 0}
+#define HALF ${half ? 1 : 0}
+#define UNIFORM_CAMERAS ${uniformCameras ? 1 : 0}
+#define NEAREST 0
+#define LINEAR 1
+#define FDI 2
+#define FDI_PAPER 3
+uniform usampler2D u_texels;      // kind, first sample lo/hi, count
+uniform sampler2D u_positions;    // xyz of the texel's surface point
+uniform sampler2D u_fallback;     // linear rgb of the fallback texture (holes)
+uniform usampler2DArray u_sampleCameras;
+uniform usampler2DArray u_sampleTn;
+#if HALF
+uniform usampler2DArray u_sampleTm;
+#else
+uniform isampler2DArray u_sampleTm;
+#endif
+#if UNIFORM_CAMERAS
+uniform vec4 u_centres[${Math.max(cameraCount, 1)}];
+uniform vec4 u_fromViewer[${Math.max(cameraCount, 1)}];
+#else
+uniform sampler2D u_centreTexture;  // 256 cameras per row: the centres, then (C - V, |C - V|^2)
+uniform int u_centreRows;
+#endif
+uniform vec4 u_lut[64];           // sRGB code -> linear
+uniform vec3 u_viewer;
+uniform float u_eps;
+uniform float u_width;
+uniform float u_invTwoWidth;
+uniform int u_samplesPerPage;
+out vec4 o_colour;
+
+float lin(uint code) { return u_lut[code >> 2u][code & 3u]; }
+
+// Per camera: its centre C, and (C - V, |C - V|^2) for the viewer V of this view.
+vec3 centre(uint camera) {
+#if UNIFORM_CAMERAS
+  return u_centres[camera].xyz;
+#else
+  return texelFetch(u_centreTexture, ivec2(camera & 255u, camera >> 8u), 0).xyz;
+#endif
+}
+vec4 fromViewer(uint camera) {
+#if UNIFORM_CAMERAS
+  return u_fromViewer[camera];
+#else
+  return texelFetch(u_centreTexture, ivec2(camera & 255u, (camera >> 8u) + uint(u_centreRows)), 0);
+#endif
+}
+
+ivec3 sampleAt(uint i) {
+  uint page = i / uint(u_samplesPerPage), within = i - page * uint(u_samplesPerPage);
+  return ivec3(within & 2047u, within >> 11u, page);
+}
+
+// The exact penalty p = 1 - cos = |a^ - c^|^2 / 2 of sample i's camera for the texel at x (a
+// the unit direction to the viewer): blend.cpp's pass 2, no cancellation at small angles.
+float penalty(uint i, vec3 x, vec3 a) {
+  vec3 c = centre(texelFetch(u_sampleCameras, sampleAt(i), 0).r) - x;
+  float cc = dot(c, c);
+  vec3 d = a - c * (cc > 0.0 ? 1.0 / sqrt(cc) : 0.0);
+  return 0.5 * dot(d, d);
+}
+
+// A sample's linear t_n and full t = t_n + t_m (sample_codec.h), and its border weight.
+void decode(uint i, out vec3 t_n, out vec3 full, out float border) {
+  ivec3 at = sampleAt(i);
+  uvec4 tn = texelFetch(u_sampleTn, at, 0);
+#if HALF
+  uvec3 tm = texelFetch(u_sampleTm, at, 0).rgb;
+  t_n = vec3(unpackHalf2x16(tn.r).x, unpackHalf2x16(tn.g).x, unpackHalf2x16(tn.b).x);
+  full = t_n + vec3(unpackHalf2x16(tm.r).x, unpackHalf2x16(tm.g).x, unpackHalf2x16(tm.b).x);
+  border = float(tn.a) * (1.0 / 65535.0);
+#else
+  uvec3 code = uvec3(ivec3(tn.rgb) + texelFetch(u_sampleTm, at, 0).rgb);
+  t_n = vec3(lin(tn.r), lin(tn.g), lin(tn.b));
+  full = vec3(lin(code.r), lin(code.g), lin(code.b));
+  border = float(tn.a) * (1.0 / 255.0);
+#endif
+}
+
+// fdi_share at W = 0 (blend.h): the step function.
+float stepShare(float w_best, float w_second) {
+  return w_best > w_second ? 1.0 : (w_best == w_second ? 0.5 : 0.0);
+}
+
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  uvec4 e = texelFetch(u_texels, p, 0);
+  if (e.r == 2u) {  // a hole: the fallback texture's colour
+    o_colour = vec4(texelFetch(u_fallback, p, 0).rgb, 2.0);
+    return;
+  }
+  if (e.r != 1u) {  // not on the proxy, or a gutter texel (the gutter pass fills it)
+    o_colour = vec4(0.0);
+    return;
+  }
+  uint first = e.g | (e.b << 16u), n = e.a;
+  vec3 x = texelFetch(u_positions, p, 0).xyz;
+  vec3 a = u_viewer - x;
+  float aa = dot(a, a);
+  float len = sqrt(aa);
+  a *= aa > 0.0 ? 1.0 / len : 0.0;
+  float twoLen = 2.0 * len;
+
+  // Rank the texel's cameras as blend.cpp's pass 1 does, without a square root or a division
+  // per camera: with e = C - V, a.c = a.e + L and |c|^2 = |e|^2 + 2 L a.e + L^2, and
+  // cos |cos| = (a.c)|a.c| / |c|^2 is compared as a ratio. A stable insertion keeping the CAP
+  // best: ties go to the earlier sample, the lower camera index.
+#if K == 2
+  // Three slots in registers (no arrays: SwiftShader indexes those through memory); empty
+  // slots hold a key every camera beats.
+  float k0 = -1e30, k1 = -1e30, k2 = -1e30, d0 = 1.0, d1 = 1.0, d2 = 1.0;
+  uint i0 = 0u, i1 = 0u, i2 = 0u;
+  for (uint s = 0u; s < n; ++s) {
+    uint i = first + s;
+    vec4 ev = fromViewer(texelFetch(u_sampleCameras, sampleAt(i), 0).r);
+    float ae = dot(a, ev.xyz);
+    float dd = ae + len;
+    float num = dd * abs(dd), den = max(twoLen * ae + (ev.w + aa), 1e-30);
+    if (num * d2 > k2 * den) {
+      if (num * d1 > k1 * den) {
+        k2 = k1; d2 = d1; i2 = i1;
+        if (num * d0 > k0 * den) {
+          k1 = k0; d1 = d0; i1 = i0;
+          k0 = num; d0 = den; i0 = i;
+        } else {
+          k1 = num; d1 = den; i1 = i;
+        }
+      } else {
+        k2 = num; d2 = den; i2 = i;
+      }
+    }
+  }
+  int ranked = int(min(n, 3u));
+  uint idx[3] = uint[3](i0, i1, i2);
+  float pen[3];
+  pen[0] = penalty(i0, x, a);
+  pen[1] = ranked > 1 ? penalty(i1, x, a) : 0.0;
+  pen[2] = ranked > 2 ? penalty(i2, x, a) : 0.0;
+#else
+  float key[CAP], den[CAP];
+  uint idx[CAP];
+  int ranked = 0;
+  for (uint s = 0u; s < n; ++s) {
+    uint i = first + s;
+    vec4 ev = fromViewer(texelFetch(u_sampleCameras, sampleAt(i), 0).r);
+    float ae = dot(a, ev.xyz);
+    float dd = ae + len;
+    float num = dd * abs(dd), dn = max(twoLen * ae + (ev.w + aa), 1e-30);
+    int j;
+    if (ranked < CAP) {
+      j = ranked++;
+    } else {
+      if (!(num * den[CAP - 1] > key[CAP - 1] * dn)) continue;
+      j = CAP - 1;
+    }
+    for (; j > 0 && key[j - 1] * dn < num * den[j - 1]; --j) {
+      key[j] = key[j - 1];
+      den[j] = den[j - 1];
+      idx[j] = idx[j - 1];
+    }
+    key[j] = num;
+    den[j] = dn;
+    idx[j] = i;
+  }
+  float pen[CAP];
+  for (int j = 0; j < ranked; ++j) pen[j] = penalty(idx[j], x, a);
+#endif
+
+  vec3 colour;
+#if K == 2
+  // shade_pair (blend.cpp): the same arithmetic, in the same order.
+  vec3 tn0, full0, tn1, full1;
+  float b0, b1;
+  decode(idx[0], tn0, full0, b0);
+  int second = ranked >= 2 ? 1 : 0;
+  decode(idx[second], tn1, full1, b1);
+  float p0 = pen[0], p1 = pen[second];
+  bool hasPt = ranked == 3;
+  float pt = pen[hasPt ? 2 : 0];
+  float f0 = hasPt ? max(pt - p0, 0.0) : 1.0;
+  float f1 = ranked < 2 ? 0.0 : (hasPt ? max(pt - p1, 0.0) : 1.0);
+  f0 *= b0;
+  f1 *= b1;
+#if ULR
+  float m0 = max(p0, u_eps), m1 = max(p1, u_eps);
+  f0 *= m1;
+  f1 *= m0;
+#endif
+  float sum = f0 + f1;
+  bool ok = sum > 0.0 && !isinf(sum);
+  float inv = 1.0 / (ok ? sum : 1.0);
+  float w0 = ok ? f0 * inv : 1.0, w1 = ok ? f1 * inv : 0.0;
+  bool swapped = w1 > w0;  // ties: the better-ranked
+#if MODE == NEAREST
+  colour = swapped ? full1 : full0;
+#elif MODE == LINEAR
+  colour = w0 * full0 + w1 * full1;
+#else
+  float w_best = swapped ? w1 : w0, w_other = swapped ? w0 : w1;
+#if MODE == FDI_PAPER
+  float share = 1.0;
+#else
+  float share = !(w_other > 0.0) ? 1.0
+      : (u_width > 0.0 ? clamp(0.5 + (w_best - w_other) * u_invTwoWidth, 0.0, 1.0) : stepShare(w_best, w_other));
+#endif
+  float sigma0 = swapped ? 1.0 - share : share, sigma1 = 1.0 - sigma0;
+  colour = (w0 - sigma0) * tn0 + sigma0 * full0 + (w1 - sigma1) * tn1 + sigma1 * full1;
+#endif
+#else
+  // rank_weights + best_two (blend.cpp).
+  int m = min(K, ranked);
+  bool hasPt = ranked > K;
+  float pt = hasPt ? pen[K] : 0.0;
+  vec3 tn[K], full[K];
+  float w[K];
+  float sum = 0.0;
+  for (int j = 0; j < m; ++j) {
+    float border;
+    decode(idx[j], tn[j], full[j], border);
+    float f = hasPt ? max(pt - pen[j], 0.0) : 1.0;
+#if ULR
+    f /= max(pen[j], u_eps);
+#endif
+    f *= border;
+    w[j] = f;
+    sum += f;
+  }
+  if (sum > 0.0 && !isinf(sum)) {
+    float inv = 1.0 / sum;
+    for (int j = 0; j < m; ++j) w[j] *= inv;
+  } else {
+    for (int j = 0; j < m; ++j) w[j] = 0.0;
+    w[0] = 1.0;
+  }
+  int best = 0;
+  for (int j = 1; j < m; ++j)
+    if (w[j] > w[best]) best = j;
+  int second = -1;
+  for (int j = 0; j < m; ++j)
+    if (j != best && w[j] > 0.0 && (second < 0 || w[j] > w[second])) second = j;
+#if MODE == NEAREST
+  colour = full[best];
+#elif MODE == LINEAR
+  colour = vec3(0.0);
+  for (int j = 0; j < m; ++j)
+    if (w[j] > 0.0) colour += w[j] * full[j];
+#elif MODE == FDI_PAPER
+  if (second < 0) {
+    colour = full[best];
+  } else {
+    float inv = 1.0 / (w[best] + w[second]);
+    colour = (w[best] * inv) * tn[best] + (w[second] * inv) * tn[second] + (full[best] - tn[best]);
+  }
+#else
+  colour = vec3(0.0);
+  for (int j = 0; j < m; ++j)
+    if (w[j] > 0.0) colour += w[j] * tn[j];
+  if (second < 0) {
+    colour += full[best] - tn[best];
+  } else {
+    float share = u_width > 0.0 ? clamp(0.5 + (w[best] - w[second]) / (2.0 * u_width), 0.0, 1.0)
+                                : stepShare(w[best], w[second]);
+    colour += share * (full[best] - tn[best]) + (1.0 - share) * (full[second] - tn[second]);
+  }
+#endif
+#endif
+  o_colour = vec4(colour, 1.0);
+}`;
+}
+
+const kGutterFragment = `${kHeader}
+uniform usampler2D u_texels;
+uniform sampler2D u_blend;
+uniform int u_atlasWidth;
+out vec4 o_colour;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  uvec4 e = texelFetch(u_texels, p, 0);
+  if (e.r == 3u) {
+    int source = int(e.g | (e.b << 16u));
+    o_colour = texelFetch(u_blend, ivec2(source % u_atlasWidth, source / u_atlasWidth), 0);
+  } else {
+    o_colour = texelFetch(u_blend, p, 0);
+  }
+}`;
+
+const kDisplayVertex = `${kHeader}
+uniform mat4 u_clip;  // world -> clip: the pinhole camera (intrinsics, [R|t], near plane)
+in vec3 a_position;
+in vec2 a_uv;
+out vec2 v_uv;
+void main() {
+  v_uv = a_uv;
+  gl_Position = u_clip * vec4(a_position, 1.0);
+}`;
+
+const kDisplayFragment = `${kHeader}
+uniform sampler2D u_view;     // the view's atlas texture, alpha = state
+uniform vec3 u_unseen;        // linear rgb where no texel is coloured (rasterizer.h unseen_colour)
+uniform bool u_coverageAlpha; // alpha = 1 where the nearest texel shows a seen point, 0.5 elsewhere
+in vec2 v_uv;
+out vec4 o_colour;
+
+vec3 value(vec4 t) { return t.a > 0.5 ? t.rgb : u_unseen; }
+
+float encode(float l) {  // linear -> sRGB (IEC 61966-2-1)
+  l = clamp(l, 0.0, 1.0);
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}
+
+void main() {
+  ivec2 size = textureSize(u_view, 0);
+  float w = float(size.x), h = float(size.y);
+  float tx = v_uv.x * w - 0.5, ty = v_uv.y * h - 0.5;
+  float fx0 = floor(tx), fy0 = floor(ty);
+  float ax = tx - fx0, ay = ty - fy0;
+  int ix = int(clamp(fx0, -2.0, w + 1.0)), iy = int(clamp(fy0, -2.0, h + 1.0));
+  ivec2 nearest = ivec2(clamp(floor(v_uv.x * w), 0.0, w - 1.0), clamp(floor(v_uv.y * h), 0.0, h - 1.0));
+  vec4 tnear = texelFetch(u_view, nearest, 0);
+  // Bilinear over the texels that carry a chart's colour, renormalised (TextureSampler::sample).
+  vec3 sum = vec3(0.0);
+  float weight = 0.0;
+  for (int dy = 0; dy < 2; ++dy) {
+    int y = iy + dy;
+    if (y < 0 || y >= size.y) continue;
+    float wy = dy == 1 ? ay : 1.0 - ay;
+    for (int dx = 0; dx < 2; ++dx) {
+      int x = ix + dx;
+      if (x < 0 || x >= size.x) continue;
+      vec4 t = texelFetch(u_view, ivec2(x, y), 0);
+      if (t.a == 0.0) continue;
+      float wt = (dx == 1 ? ax : 1.0 - ax) * wy;
+      sum += wt * value(t);
+      weight += wt;
+    }
+  }
+  vec3 colour = weight > 0.0 ? sum * (1.0 / weight) : (tnear.a == 0.0 ? u_unseen : value(tnear));
+  float alpha = u_coverageAlpha ? (tnear.a == 1.0 ? 1.0 : 0.5) : 1.0;
+  o_colour = vec4(encode(colour.r), encode(colour.g), encode(colour.b), alpha);
+}`;
+
+const kLineVertex = `${kHeader}
+uniform mat4 u_clip;
+in vec3 a_position;
+void main() { gl_Position = u_clip * vec4(a_position, 1.0); }`;
+
+const kLineFragment = `${kHeader}
+uniform vec4 u_colour;
+out vec4 o_colour;
+void main() { o_colour = u_colour; }`;
+
+function compile(gl, type, source, what) {
+  const shader = gl.createShader(type);
+  gl.shaderSource(shader, source);
+  gl.compileShader(shader);
+  if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS))
+    throw new Error(`${what}: shader does not compile: ${gl.getShaderInfoLog(shader)}`);
+  return shader;
+}
+
+function program(gl, vertex, fragment, what) {
+  const p = gl.createProgram();
+  gl.attachShader(p, compile(gl, gl.VERTEX_SHADER, vertex, what));
+  gl.attachShader(p, compile(gl, gl.FRAGMENT_SHADER, fragment, what));
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(`${what}: program does not link: ${gl.getProgramInfoLog(p)}`);
+  const uniforms = {};
+  const count = gl.getProgramParameter(p, gl.ACTIVE_UNIFORMS);
+  for (let i = 0; i < count; ++i) {
+    const info = gl.getActiveUniform(p, i);
+    const name = info.name.replace(/\[0\]$/, '');
+    uniforms[name] = gl.getUniformLocation(p, info.name);
+  }
+  return {program: p, uniforms};
+}
+
+// What a context must offer, checked before anything is uploaded: a message for the page, or null.
+export function checkLimits(gl, data) {
+  const max = gl.getParameter(gl.MAX_TEXTURE_SIZE);
+  const {width, height} = data.atlas;
+  if (width > max || height > max)
+    return `The atlas is ${width}×${height} texels, larger than this GPU's maximum texture size (${max}): this player cannot show it.`;
+  if (3 * height > max)
+    return `The atlas's positions image is ${width}×${3 * height} texels, taller than this GPU's maximum texture size (${max}): this player cannot show it.`;
+  if (data.samplePages > gl.getParameter(gl.MAX_ARRAY_TEXTURE_LAYERS))
+    return `The asset has ${data.samplePages} sample pages, more than this GPU's ${gl.getParameter(gl.MAX_ARRAY_TEXTURE_LAYERS)} texture array layers.`;
+  return null;
+}
+
+function texture2d(gl, internal, w, h, format, type, pixels) {
+  const t = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, t);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+  gl.texImage2D(gl.TEXTURE_2D, 0, internal, w, h, 0, format, type, pixels);
+  return t;
+}
+
+function textureArray(gl, internal, rows, pages, format, type, data) {
+  const t = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D_ARRAY, t);
+  gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, internal, 2048, rows, Math.max(pages, 1));
+  for (let p = 0; p < data.length; ++p) {
+    const pageRows = data[p].length / (2048 * ({[gl.RED_INTEGER]: 1, [gl.RGB_INTEGER]: 3, [gl.RGBA_INTEGER]: 4}[format]));
+    gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, p, 2048, pageRows, 1, format, type, data[p]);
+  }
+  return t;
+}
+
+export class Blender {
+  // `gl`: a WebGL2 context with EXT_color_buffer_float enabled; `data`: loadMachtexGlb's result.
+  constructor(gl, data) {
+    this.gl = gl;
+    this.data = data;
+    this.programs = new Map();
+    const {width: W, height: H} = data.atlas;
+    const half = data.encoding === 'half';
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
+    this.texels = texture2d(gl, gl.RGBA16UI, W, H, gl.RGBA_INTEGER, gl.UNSIGNED_SHORT, data.texels);
+    this.positions = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, data.positions);
+    const lut = srgb8ToLinearTable();
+    this.lut = lut;
+    const fb = data.fallback, fallback = new Float32Array(4 * W * H);
+    for (let i = 0; i < W * H; ++i)
+      for (let c = 0; c < 3; ++c) fallback[4 * i + c] = lut[fb.data[fb.channels * i + c]];
+    this.fallback = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, fallback);
+    const rows = data.samplePages > 1 ? data.rowsPerPage : Math.max(data.sampleRows[0] || 1, 1);
+    const pages = data.samplePages;
+    this.samplesPerPage = 2048 * data.rowsPerPage;
+    this.sampleCameras = textureArray(gl, gl.R16UI, rows, pages, gl.RED_INTEGER, gl.UNSIGNED_SHORT, data.sampleCameras);
+    if (half) {
+      this.sampleTn = textureArray(gl, gl.RGBA16UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_SHORT, data.sampleTn);
+      this.sampleTm = textureArray(gl, gl.RGB16UI, rows, pages, gl.RGB_INTEGER, gl.UNSIGNED_SHORT, data.sampleTm);
+    } else {
+      this.sampleTn = textureArray(gl, gl.RGBA8UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_BYTE, data.sampleTn);
+      const signed = data.sampleTm.map((d) => new Int8Array(d.buffer, d.byteOffset, d.length));
+      this.sampleTm = textureArray(gl, gl.RGB8I, rows, pages, gl.RGB_INTEGER, gl.BYTE, signed);
+    }
+    // Camera centres in float (as blend.cpp has them), with room for (C - V, |C - V|^2).
+    const n = data.cameras.length;
+    this.uniformCameras = n <= kUniformCameras;
+    this.centreRows = Math.ceil(n / 256);
+    const slots = this.uniformCameras ? n : 256 * this.centreRows;
+    this.centres = new Float32Array(4 * slots);
+    this.fromViewer = new Float32Array(4 * slots);
+    data.cameras.forEach((c, i) => this.centres.set(c.center, 4 * i));
+    if (!this.uniformCameras) {
+      const both = new Float32Array(8 * slots);
+      both.set(this.centres);
+      this.centreTexture = texture2d(gl, gl.RGBA32F, 256, 2 * this.centreRows, gl.RGBA, gl.FLOAT, both);
+    }
+
+    // The two atlas-sized targets: blend, then blend + gutter.
+    this.targets = [0, 1].map(() => {
+      const texture = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, null);
+      const fbo = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0);
+      const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
+      if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render to a ${W}×${H} float texture (status ${status})`);
+      return {texture, fbo};
+    });
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    this.view = this.targets[1].texture;
+    this.gutter = program(gl, kFullScreenVertex, kGutterFragment, 'gutter pass');
+    this.display = program(gl, kDisplayVertex, kDisplayFragment, 'display pass');
+    this.lines = program(gl, kLineVertex, kLineFragment, 'camera frusta');
+    this.emptyVao = gl.createVertexArray();
+
+    // The proxy mesh.
+    this.meshVao = gl.createVertexArray();
+    gl.bindVertexArray(this.meshVao);
+    const attribute = (name, values, size) => {
+      const buffer = gl.createBuffer();
+      gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
+      gl.bufferData(gl.ARRAY_BUFFER, values, gl.STATIC_DRAW);
+      const loc = gl.getAttribLocation(this.display.program, name);
+      gl.enableVertexAttribArray(loc);
+      gl.vertexAttribPointer(loc, size, gl.FLOAT, false, 0, 0);
+    };
+    attribute('a_position', data.mesh.positions, 3);
+    attribute('a_uv', data.mesh.uvs, 2);
+    const ib = gl.createBuffer();
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ib);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, data.mesh.indices, gl.STATIC_DRAW);
+    this.indexCount = data.mesh.indices.length;
+    gl.bindVertexArray(null);
+    this.lineVao = gl.createVertexArray();
+    this.lineBuffer = gl.createBuffer();
+    this.lineCount = 0;
+  }
+
+  blendProgram(options) {
+    const key = `${options.k}/${options.mode}/${options.weights}`;
+    let p = this.programs.get(key);
+    if (!p) {
+      p = program(this.gl, kFullScreenVertex, blendFragment({
+        k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
+        uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length,
+      }), `blend pass (${key})`);
+      this.programs.set(key, p);
+    }
+    return p;
+  }
+
+  // Blends the view for a viewer at `viewer` ([x, y, z], the asset's world frame) with
+  // `options` {mode, weights, k (1..8), fdiWidth, eps}. Returns the milliseconds it took, the
+  // GPU work included (a one-texel read-back waits for it).
+  blend(viewer, options) {
+    const gl = this.gl;
+    const {width: W, height: H} = this.data.atlas;
+    const t0 = performance.now();
+    const p = this.blendProgram(options);
+    gl.disable(gl.DEPTH_TEST);
+    gl.disable(gl.BLEND);
+    gl.bindVertexArray(this.emptyVao);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[0].fbo);
+    gl.viewport(0, 0, W, H);
+    gl.useProgram(p.program);
+    const set = (location, call) => {
+      if (location) call(location);
+    };
+    const bind = (unit, target, texture, name) => {
+      gl.activeTexture(gl.TEXTURE0 + unit);
+      gl.bindTexture(target, texture);
+      if (p.uniforms[name]) gl.uniform1i(p.uniforms[name], unit);
+    };
+    bind(0, gl.TEXTURE_2D, this.texels, 'u_texels');
+    bind(1, gl.TEXTURE_2D, this.positions, 'u_positions');
+    bind(2, gl.TEXTURE_2D, this.fallback, 'u_fallback');
+    bind(3, gl.TEXTURE_2D_ARRAY, this.sampleCameras, 'u_sampleCameras');
+    bind(4, gl.TEXTURE_2D_ARRAY, this.sampleTn, 'u_sampleTn');
+    bind(5, gl.TEXTURE_2D_ARRAY, this.sampleTm, 'u_sampleTm');
+    const f = Math.fround, v = viewer.map(f);
+    for (let i = 0; i < this.data.cameras.length; ++i) {
+      const e = [0, 1, 2].map((c) => f(this.centres[4 * i + c] - v[c]));
+      this.fromViewer.set([...e, f(f(f(e[0] * e[0]) + f(e[1] * e[1])) + f(e[2] * e[2]))], 4 * i);
+    }
+    if (this.uniformCameras) {
+      set(p.uniforms.u_centres, (l) => gl.uniform4fv(l, this.centres));
+      set(p.uniforms.u_fromViewer, (l) => gl.uniform4fv(l, this.fromViewer));
+    } else {
+      bind(6, gl.TEXTURE_2D, this.centreTexture, 'u_centreTexture');
+      gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, this.centreRows, 256, this.centreRows, gl.RGBA, gl.FLOAT, this.fromViewer);
+      set(p.uniforms.u_centreRows, (l) => gl.uniform1i(l, this.centreRows));
+    }
+    set(p.uniforms.u_lut, (l) => gl.uniform4fv(l, this.lut));
+    gl.uniform3f(p.uniforms.u_viewer, v[0], v[1], v[2]);
+    const eps = options.eps ?? 1e-4;
+    set(p.uniforms.u_eps, (l) => gl.uniform1f(l, Math.max(eps, 1e-20)));
+    const width = options.fdiWidth;
+    set(p.uniforms.u_width, (l) => gl.uniform1f(l, width));
+    set(p.uniforms.u_invTwoWidth, (l) => gl.uniform1f(l, width > 0 ? f(1 / f(2 * f(width))) : 0));
+    set(p.uniforms.u_samplesPerPage, (l) => gl.uniform1i(l, this.samplesPerPage));
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[1].fbo);
+    gl.useProgram(this.gutter.program);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, this.texels);
+    gl.uniform1i(this.gutter.uniforms.u_texels, 0);
+    gl.activeTexture(gl.TEXTURE1);
+    gl.bindTexture(gl.TEXTURE_2D, this.targets[0].texture);
+    gl.uniform1i(this.gutter.uniforms.u_blend, 1);
+    gl.uniform1i(this.gutter.uniforms.u_atlasWidth, W);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    const one = new Float32Array(4);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, one);  // waits for the passes
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    gl.bindVertexArray(null);
+    return performance.now() - t0;
+  }
+
+  // The blended view texture (after the gutter pass): RGBA float32, atlas row 0 first.
+  readBlend() {
+    const gl = this.gl;
+    const {width: W, height: H} = this.data.atlas;
+    const out = new Float32Array(4 * W * H);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[1].fbo);
+    gl.readPixels(0, 0, W, H, gl.RGBA, gl.FLOAT, out);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return out;
+  }
+
+  // Draws the proxy with the blended view into the bound framebuffer (viewport set by the
+  // caller). `clip`: 16 floats, column-major, world -> clip.
+  draw(clip, {coverageAlpha = false, unseen = [1, 0, 1]} = {}) {
+    const gl = this.gl;
+    gl.enable(gl.DEPTH_TEST);
+    gl.depthFunc(gl.LESS);
+    gl.useProgram(this.display.program);
+    gl.uniformMatrix4fv(this.display.uniforms.u_clip, false, clip);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, this.view);
+    gl.uniform1i(this.display.uniforms.u_view, 0);
+    gl.uniform3fv(this.display.uniforms.u_unseen, unseen);
+    gl.uniform1i(this.display.uniforms.u_coverageAlpha, coverageAlpha ? 1 : 0);
+    gl.bindVertexArray(this.meshVao);
+    gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
+    gl.bindVertexArray(null);
+  }
+
+  // Line segments (pairs of world points, a flat Float32Array) drawn over the frame.
+  setLines(points) {
+    const gl = this.gl;
+    gl.bindVertexArray(this.lineVao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.lineBuffer);
+    gl.bufferData(gl.ARRAY_BUFFER, points, gl.STATIC_DRAW);
+    const loc = gl.getAttribLocation(this.lines.program, 'a_position');
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 0, 0);
+    gl.bindVertexArray(null);
+    this.lineCount = points.length / 3;
+  }
+
+  drawLines(clip, colour) {
+    if (!this.lineCount) return;
+    const gl = this.gl;
+    gl.enable(gl.DEPTH_TEST);
+    gl.useProgram(this.lines.program);
+    gl.uniformMatrix4fv(this.lines.uniforms.u_clip, false, clip);
+    gl.uniform4fv(this.lines.uniforms.u_colour, colour);
+    gl.bindVertexArray(this.lineVao);
+    gl.drawArrays(gl.LINES, 0, this.lineCount);
+    gl.bindVertexArray(null);
+  }
+}

@@ -1,0 +1,298 @@
+// Reads a GLB written by `machtex export`: the glTF container, the proxy mesh (mesh 0), the
+// fallback texture and the vendor extension MACHTEX_view_dependent (runtime/web/EXTENSION.md),
+// with its data images decoded exactly (png.js) and checked against each other. Every failure
+// is an Error whose message names the file and what is wrong with it.
+
+import {decodePng} from './png.js';
+
+export const kExtension = 'MACHTEX_view_dependent';
+export const kVersion = 1;
+export const kSamplesPerRow = 2048;
+export const kMaxRowsPerPage = 4096;
+
+// Texel table kinds (EXTENSION.md "Texel table entry").
+export const kKindEmpty = 0, kKindSeen = 1, kKindHole = 2, kKindGutter = 3;
+
+const kGlbMagic = 0x46546c67, kChunkJson = 0x4e4f534a, kChunkBin = 0x004e4942;
+
+function parseGlb(buffer, name) {
+  const fail = (what) => { throw new Error(`${name}: ${what}`); };
+  if (buffer.byteLength < 20) fail('too short to be a GLB file');
+  const view = new DataView(buffer);
+  if (view.getUint32(0, true) !== kGlbMagic) fail('not a GLB file (bad magic)');
+  if (view.getUint32(4, true) !== 2) fail(`GLB version ${view.getUint32(4, true)}, expected 2`);
+  const length = view.getUint32(8, true);
+  if (length !== buffer.byteLength) fail(`truncated or padded: the header says ${length} bytes, the file has ${buffer.byteLength}`);
+  let pos = 12, json = null, bin = null;
+  while (pos + 8 <= length) {
+    const chunkLength = view.getUint32(pos, true), type = view.getUint32(pos + 4, true);
+    if (pos + 8 + chunkLength > length) fail('a chunk runs past the end of the file');
+    const data = new Uint8Array(buffer, pos + 8, chunkLength);
+    if (type === kChunkJson && json === null) {
+      try {
+        json = JSON.parse(new TextDecoder().decode(data));
+      } catch (e) {
+        fail(`its JSON chunk does not parse (${e.message})`);
+      }
+    } else if (type === kChunkBin && bin === null) {
+      bin = data;
+    }
+    pos += 8 + ((chunkLength + 3) & ~3);
+  }
+  if (json === null) fail('no JSON chunk');
+  return {json, bin: bin || new Uint8Array(0)};
+}
+
+function bufferViewBytes(gltf, bin, index, what, fail) {
+  const bv = gltf.bufferViews && gltf.bufferViews[index];
+  if (!bv) fail(`${what}: bufferView ${index} does not exist`);
+  if (bv.buffer !== 0) fail(`${what}: bufferView ${index} is not in the GLB's binary chunk`);
+  const offset = bv.byteOffset || 0;
+  if (!(offset >= 0 && bv.byteLength >= 0 && offset + bv.byteLength <= bin.length))
+    fail(`${what}: bufferView ${index} lies outside the binary chunk`);
+  return {bytes: bin.subarray(offset, offset + bv.byteLength), stride: bv.byteStride || 0};
+}
+
+const kComponents = {SCALAR: 1, VEC2: 2, VEC3: 3, VEC4: 4};
+const kComponentTypes = {5121: Uint8Array, 5123: Uint16Array, 5125: Uint32Array, 5126: Float32Array};
+
+function readAccessor(gltf, bin, index, what, fail) {
+  const acc = gltf.accessors && gltf.accessors[index];
+  if (!acc) fail(`${what}: accessor ${index} does not exist`);
+  const Type = kComponentTypes[acc.componentType];
+  const n = kComponents[acc.type];
+  if (!Type || !n) fail(`${what}: unsupported accessor type ${acc.type}/${acc.componentType}`);
+  if (acc.sparse) fail(`${what}: sparse accessors are not supported`);
+  const {bytes, stride} = bufferViewBytes(gltf, bin, acc.bufferView, what, fail);
+  const size = Type.BYTES_PER_ELEMENT * n;
+  const step = stride || size;
+  const start = acc.byteOffset || 0;
+  if (acc.count > 0 && start + (acc.count - 1) * step + size > bytes.length) fail(`${what}: accessor ${index} runs past its bufferView`);
+  const out = new Type(acc.count * n);
+  const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const get = {1: 'getUint8', 2: 'getUint16', 4: Type === Float32Array ? 'getFloat32' : 'getUint32'}[Type.BYTES_PER_ELEMENT];
+  for (let i = 0; i < acc.count; ++i)
+    for (let c = 0; c < n; ++c) out[i * n + c] = view[get](start + i * step + c * Type.BYTES_PER_ELEMENT, true);
+  return out;
+}
+
+function imageBytes(gltf, bin, index, what, fail) {
+  const image = gltf.images && gltf.images[index];
+  if (!image) fail(`${what}: image ${index} does not exist`);
+  if (image.bufferView === undefined) fail(`${what}: image ${index} is not stored in the GLB (no bufferView)`);
+  if (image.mimeType !== 'image/png') fail(`${what}: image ${index} is ${image.mimeType}, expected image/png`);
+  return bufferViewBytes(gltf, bin, image.bufferView, what, fail).bytes;
+}
+
+const isInt = (v) => Number.isInteger(v);
+const isNumArray = (v, n) => Array.isArray(v) && v.length === n && v.every((x) => typeof x === 'number' && Number.isFinite(x));
+
+function checkCamera(c, i, fail) {
+  const at = `camera ${i}${c && typeof c.name === 'string' ? ` ('${c.name}')` : ''}`;
+  if (!c || typeof c.name !== 'string' || c.name === '') fail(`${at}: no name`);
+  if (!(isInt(c.width) && c.width > 0 && isInt(c.height) && c.height > 0)) fail(`${at}: width and height must be positive integers`);
+  if (!isNumArray(c.K, 5) || !(c.K[0] > 0 && c.K[1] > 0)) fail(`${at}: K must be 5 finite numbers with positive focal lengths`);
+  if (!isNumArray(c.R, 9)) fail(`${at}: R must be 9 finite numbers`);
+  if (!isNumArray(c.t, 3)) fail(`${at}: t must be 3 finite numbers`);
+  if (!isNumArray(c.center, 3)) fail(`${at}: center must be 3 finite numbers`);
+  return {name: c.name, width: c.width, height: c.height, K: c.K.slice(), R: c.R.slice(), t: c.t.slice(), center: c.center.slice()};
+}
+
+// Loads everything the player needs from a GLB held in `buffer` (an ArrayBuffer). `name`
+// (the URL) prefixes every error message. `progress(fraction)` is called while decoding.
+export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () => {}) {
+  const fail = (what) => { throw new Error(`${name}: ${what}`); };
+  const {json: gltf, bin} = parseGlb(buffer, name);
+  const ext = gltf.extensions && gltf.extensions[kExtension];
+  if (!ext) fail(`has no ${kExtension} extension: it is a plain glTF file, not a machtex export`);
+  if (ext.version !== kVersion) fail(`${kExtension} version ${ext.version}, this player reads version ${kVersion}`);
+  const atlas = ext.atlas || {};
+  const W = atlas.width, H = atlas.height, pages = atlas.pages ?? 1;
+  if (!(isInt(W) && W > 0 && isInt(H) && H > 0)) fail('atlas width and height must be positive integers');
+  if (!(isInt(pages) && pages > 0 && H % pages === 0)) fail(`atlas pages ${pages} do not divide its height ${H}`);
+  if (ext.encoding !== 'srgb8' && ext.encoding !== 'half') fail(`unknown sample encoding '${ext.encoding}'`);
+  const half = ext.encoding === 'half';
+  if (!(isInt(ext.texelCount) && ext.texelCount >= 0)) fail('texelCount must be a non-negative integer');
+  if (!(isInt(ext.sampleCount) && ext.sampleCount >= 0)) fail('sampleCount must be a non-negative integer');
+  if (ext.samplesPerRow !== kSamplesPerRow) fail(`samplesPerRow is ${ext.samplesPerRow}, expected ${kSamplesPerRow}`);
+  const rowsPerPage = ext.rowsPerPage;
+  if (!(isInt(rowsPerPage) && rowsPerPage > 0 && rowsPerPage <= kMaxRowsPerPage)) fail(`rowsPerPage ${rowsPerPage} is not in 1..${kMaxRowsPerPage}`);
+  if (!Array.isArray(ext.cameras) || ext.cameras.length === 0 || ext.cameras.length > 65535) fail('cameras must be a list of 1..65535 cameras');
+  const cameras = ext.cameras.map((c, i) => checkCamera(c, i, fail));
+  const names = new Set();
+  for (const c of cameras) {
+    if (names.has(c.name)) fail(`two cameras are named '${c.name}'`);
+    names.add(c.name);
+  }
+
+  // The proxy: mesh 0, one triangle primitive.
+  const meshIndex = ext.mesh ?? 0;
+  const prim = gltf.meshes && gltf.meshes[meshIndex] && gltf.meshes[meshIndex].primitives && gltf.meshes[meshIndex].primitives[0];
+  if (!prim) fail(`mesh ${meshIndex} (the proxy) has no primitive`);
+  if (prim.mode !== undefined && prim.mode !== 4) fail('the proxy primitive is not a triangle list');
+  const attrs = prim.attributes || {};
+  if (attrs.POSITION === undefined || attrs.TEXCOORD_0 === undefined) fail('the proxy has no POSITION or TEXCOORD_0');
+  const positions = readAccessor(gltf, bin, attrs.POSITION, 'POSITION', fail);
+  const uvs = readAccessor(gltf, bin, attrs.TEXCOORD_0, 'TEXCOORD_0', fail);
+  if (!(positions instanceof Float32Array) || !(uvs instanceof Float32Array)) fail('POSITION and TEXCOORD_0 must be float');
+  const vertexCount = positions.length / 3;
+  if (uvs.length !== 2 * vertexCount) fail('POSITION and TEXCOORD_0 differ in count');
+  let indices;
+  if (prim.indices !== undefined) indices = Uint32Array.from(readAccessor(gltf, bin, prim.indices, 'indices', fail));
+  else indices = Uint32Array.from({length: vertexCount}, (_, i) => i);
+  if (indices.length % 3 !== 0) fail('the proxy index count is not a multiple of 3');
+  for (const i of indices) if (i >= vertexCount) fail(`proxy index ${i} is out of range (${vertexCount} vertices)`);
+  for (const v of positions) if (!Number.isFinite(v)) fail('the proxy has a non-finite vertex');
+
+  // Data images.
+  const images = ext.images || {};
+  const one = (key) => {
+    if (!isInt(images[key])) fail(`images.${key} is missing`);
+    return imageBytes(gltf, bin, images[key], `images.${key}`, fail);
+  };
+  const perPage = (key) => {
+    const list = Array.isArray(images[key]) ? images[key] : [images[key]];
+    if (!list.every(isInt)) fail(`images.${key} is missing`);
+    return list.map((index, page) => imageBytes(gltf, bin, index, `images.${key}[${page}]`, fail));
+  };
+  const samplePages = ext.sampleCount === 0 ? 0 : Math.ceil(ext.sampleCount / (kSamplesPerRow * rowsPerPage));
+  const sources = {texels: one('texels'), positions: one('positions'), sampleCameras: perPage('sampleCameras'),
+                   sampleTn: perPage('sampleTn'), sampleTm: perPage('sampleTm')};
+  for (const key of ['sampleCameras', 'sampleTn', 'sampleTm'])
+    if (sources[key].length !== Math.max(samplePages, 1) && !(samplePages === 0 && sources[key].length === 0))
+      fail(`images.${key} has ${sources[key].length} page(s), sampleCount ${ext.sampleCount} needs ${samplePages}`);
+
+  // The fallback texture: material 0's baseColorTexture.
+  const materialIndex = (ext.fallback && ext.fallback.material) ?? 0;
+  const material = gltf.materials && gltf.materials[materialIndex];
+  const texInfo = material && material.pbrMetallicRoughness && material.pbrMetallicRoughness.baseColorTexture;
+  const texture = texInfo && gltf.textures && gltf.textures[texInfo.index];
+  if (!texture || !isInt(texture.source)) fail(`material ${materialIndex} has no baseColorTexture (the fallback texture)`);
+  const fallbackBytes = imageBytes(gltf, bin, texture.source, 'the fallback texture', fail);
+
+  const jobs = [];
+  let done = 0;
+  const total = 3 + 3 * sources.sampleCameras.length;
+  const decode = (bytes, what) => {
+    const p = decodePng(bytes, `${name}: ${what}`).then((img) => {
+      progress(++done / total);
+      return img;
+    });
+    jobs.push(p);
+    return p;
+  };
+  const pTexels = decode(sources.texels, 'images.texels');
+  const pPositions = decode(sources.positions, 'images.positions');
+  const pFallback = decode(fallbackBytes, 'the fallback texture');
+  const pCams = sources.sampleCameras.map((b, i) => decode(b, `images.sampleCameras[${i}]`));
+  const pTn = sources.sampleTn.map((b, i) => decode(b, `images.sampleTn[${i}]`));
+  const pTm = sources.sampleTm.map((b, i) => decode(b, `images.sampleTm[${i}]`));
+  await Promise.all(jobs);
+  const texels = await pTexels, positionImage = await pPositions, fallback = await pFallback;
+  const sampleCameras = await Promise.all(pCams), sampleTn = await Promise.all(pTn), sampleTm = await Promise.all(pTm);
+
+  const expect = (img, what, w, h, channels, bits) => {
+    if (img.width !== w || img.height !== h) fail(`${what} is ${img.width}x${img.height}, expected ${w}x${h}`);
+    if (img.channels !== channels || img.bitDepth !== bits)
+      fail(`${what} has ${img.channels} channel(s) at ${img.bitDepth} bits, expected ${channels} at ${bits}`);
+  };
+  expect(texels, 'images.texels', W, H, 4, 16);
+  expect(positionImage, 'images.positions', W, 3 * H, 4, 8);
+  if (fallback.width !== W || fallback.height !== H) fail(`the fallback texture is ${fallback.width}x${fallback.height}, the atlas ${W}x${H}`);
+  if (fallback.bitDepth !== 8 || fallback.channels < 3) fail('the fallback texture must be 8-bit RGB or RGBA');
+  for (let p = 0; p < samplePages; ++p) {
+    const rows = p + 1 < samplePages ? rowsPerPage : Math.ceil((ext.sampleCount - p * kSamplesPerRow * rowsPerPage) / kSamplesPerRow);
+    expect(sampleCameras[p], `images.sampleCameras[${p}]`, kSamplesPerRow, rows, 1, 16);
+    expect(sampleTn[p], `images.sampleTn[${p}]`, kSamplesPerRow, rows, 4, half ? 16 : 8);
+    expect(sampleTm[p], `images.sampleTm[${p}]`, kSamplesPerRow, rows, 3, half ? 16 : 8);
+  }
+
+  // The texel table against the counts, the samples' camera indices against the cameras, and
+  // srgb8's t_n + t_m against 0..255: what the GPU reads is then always in range.
+  const table = texels.data, texelTotal = W * H;
+  let valid = 0, seenSamples = 0, maxCount = 0;
+  for (let i = 0; i < texelTotal; ++i) {
+    const kind = table[4 * i];
+    if (kind === kKindSeen) {
+      const first = table[4 * i + 1] + table[4 * i + 2] * 65536, count = table[4 * i + 3];
+      if (count === 0 || first + count > ext.sampleCount) fail(`texel (${i % W}, ${Math.floor(i / W)}) names samples outside 0..sampleCount`);
+      seenSamples += count;
+      maxCount = Math.max(maxCount, count);
+      ++valid;
+    } else if (kind === kKindHole) {
+      ++valid;
+    } else if (kind === kKindGutter) {
+      const source = table[4 * i + 1] + table[4 * i + 2] * 65536;
+      const sk = source < texelTotal ? table[4 * source] : -1;
+      if (sk !== kKindSeen && sk !== kKindHole) fail(`gutter texel (${i % W}, ${Math.floor(i / W)}) repeats texel ${source}, which is not on the proxy`);
+    } else if (kind !== kKindEmpty) {
+      fail(`texel (${i % W}, ${Math.floor(i / W)}) has an unknown kind ${kind}`);
+    }
+  }
+  if (valid !== ext.texelCount) fail(`images.texels holds ${valid} valid texels, texelCount says ${ext.texelCount}`);
+  if (seenSamples !== ext.sampleCount) fail(`images.texels names ${seenSamples} samples, sampleCount says ${ext.sampleCount}`);
+  for (let p = 0; p < samplePages; ++p) {
+    const cams = sampleCameras[p].data, base = p * kSamplesPerRow * rowsPerPage;
+    const n = Math.min(cams.length, ext.sampleCount - base);
+    for (let i = 0; i < n; ++i)
+      if (cams[i] >= cameras.length) fail(`sample ${base + i} names camera ${cams[i]}, there are ${cameras.length}`);
+    if (!half) {
+      const tn = sampleTn[p].data, tm = sampleTm[p].data;
+      for (let i = 0; i < n; ++i)
+        for (let c = 0; c < 3; ++c) {
+          const code = tn[4 * i + c] + ((tm[3 * i + c] << 24) >> 24);
+          if (code < 0 || code > 255) fail(`sample ${base + i}: t_n + t_m is outside 0..255`);
+        }
+    }
+  }
+
+  // Positions: three planes of float32 bytes (little-endian) -> xyz per texel.
+  const pos = new Float32Array(4 * texelTotal);
+  const bytes = positionImage.data, dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  for (let c = 0; c < 3; ++c)
+    for (let i = 0; i < texelTotal; ++i) pos[4 * i + c] = dv.getFloat32(4 * (c * texelTotal + i), true);
+
+  const node = gltf.nodes && gltf.nodes[ext.node ?? 0];
+  const matrix = node && isNumArray(node.matrix, 16) ? node.matrix.slice() : [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
+  const blend = ext.blend || {};
+  return {
+    name, atlas: {width: W, height: H, pages}, encoding: ext.encoding, texelCount: ext.texelCount,
+    sampleCount: ext.sampleCount, samplesPerRow: kSamplesPerRow, rowsPerPage, samplePages, maxSamplesPerTexel: maxCount,
+    cameras, mesh: {positions, uvs, indices}, matrix,
+    texels: table, positions: pos, fallback,
+    sampleCameras: sampleCameras.map((i) => i.data), sampleTn: sampleTn.map((i) => i.data), sampleTm: sampleTm.map((i) => i.data),
+    sampleRows: sampleCameras.map((i) => i.height),
+    defaults: {mode: blend.mode, weights: blend.weights, k: blend.k, fdiWidth: blend.fdiWidth},
+    fallbackViewer: ext.fallback && isNumArray(ext.fallback.viewer, 3) ? ext.fallback.viewer.slice() : null,
+  };
+}
+
+// A camera file in the project's JSON (README "Camera file (JSON)"): {"cameras": [{name, width,
+// height, K: 3x3, R: 3x3, t}]} -> the extension's camera form. Errors name the file, the camera
+// and the key.
+export function parseCameraJson(text, name) {
+  const fail = (what) => { throw new Error(`${name}: ${what}`); };
+  let json;
+  try {
+    json = JSON.parse(text);
+  } catch (e) {
+    fail(`not JSON (${e.message})`);
+  }
+  if (!json || !Array.isArray(json.cameras)) fail('no "cameras" list');
+  return json.cameras.map((c, i) => {
+    const at = `camera ${i}${c && typeof c.name === 'string' ? ` ('${c.name}')` : ''}`;
+    const mat = (key) => {
+      const m = c[key];
+      if (!Array.isArray(m) || m.length !== 3 || !m.every((r) => isNumArray(r, 3))) fail(`${at}: ${key} must be 3 rows of 3 finite numbers`);
+      return m;
+    };
+    if (!c || typeof c.name !== 'string') fail(`${at}: no name`);
+    const K = mat('K'), R = mat('R');
+    if (!isNumArray(c.t, 3)) fail(`${at}: t must be 3 finite numbers`);
+    if (!(isInt(c.width) && c.width > 0 && isInt(c.height) && c.height > 0)) fail(`${at}: width and height must be positive integers`);
+    if (!(K[0][0] > 0 && K[1][1] > 0)) fail(`${at}: K has a non-positive focal length`);
+    const Rf = R.flat();
+    const center = [0, 1, 2].map((j) => -(Rf[j] * c.t[0] + Rf[3 + j] * c.t[1] + Rf[6 + j] * c.t[2]));
+    return {name: c.name, width: c.width, height: c.height, K: [K[0][0], K[1][1], K[0][2], K[1][2], K[0][1]], R: Rf, t: c.t.slice(), center};
+  });
+}

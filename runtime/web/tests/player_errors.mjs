@@ -1,0 +1,89 @@
+// Bad input to the player: every failure gives one clear line on the page (the #message box)
+// and data-frame = "error: MESSAGE", never a blank page or a hang. Missing, truncated and
+// corrupt files, an unknown camera, a bad camera file, bad URL parameters, a browser without
+// WebGL2 or without float render targets, and an atlas larger than the GPU's maximum texture
+// size (the last three simulated by patching the page's WebGL before it loads).
+//
+//   node player_errors.mjs --export DIR --data DIR --out DIR
+
+import fs from 'node:fs';
+import path from 'node:path';
+import {launchBrowser, openPlayer, parseArgs, run, serve} from './lib.mjs';
+
+run(async () => {
+  const args = parseArgs();
+  fs.mkdirSync(args.out, {recursive: true});
+  // Broken copies of the export.
+  const glb = fs.readFileSync(path.join(args.export, 'scene.glb'));
+  fs.writeFileSync(path.join(args.out, 'truncated.glb'), glb.subarray(0, glb.length >> 1));
+  const json = JSON.parse(glb.subarray(20, 20 + glb.readUInt32LE(12)).toString('utf8'));
+  const ext = json.extensions.MACHTEX_view_dependent;
+  const view = json.bufferViews[json.images[ext.images.texels].bufferView];
+  const binStart = 20 + glb.readUInt32LE(12) + 8;
+  const flipped = Buffer.from(glb);
+  flipped[binStart + (view.byteOffset || 0) + Math.floor(view.byteLength / 2)] ^= 0x5a;  // inside the texel table's PNG
+  fs.writeFileSync(path.join(args.out, 'corrupt.glb'), flipped);
+  fs.writeFileSync(path.join(args.out, 'not-a-glb.glb'), 'hello');
+  fs.writeFileSync(path.join(args.out, 'bad-cameras.json'), '{"cameras": [{"name": "x"}]}');
+  const plain = Buffer.from(glb);  // the extension renamed away: a plain glTF
+  const at = plain.indexOf('"MACHTEX_view_dependent":{');
+  if (at > 0) plain.write('"MACHTEX_view_independent', at, 'utf8');
+  fs.writeFileSync(path.join(args.out, 'plain.glb'), plain);
+
+  const server = await serve({'/': args.export, '/bad/': args.out, '/data/': args.data});
+  const browser = await launchBrowser();
+  const noWebgl2 = `{const g = HTMLCanvasElement.prototype.getContext;
+    HTMLCanvasElement.prototype.getContext = function (t, o) { return t === 'webgl2' ? null : g.call(this, t, o); };}`;
+  const noFloat = `{const e = WebGL2RenderingContext.prototype.getExtension;
+    WebGL2RenderingContext.prototype.getExtension = function (n) { return n === 'EXT_color_buffer_float' ? null : e.call(this, n); };}`;
+  const smallGpu = `{const p = WebGL2RenderingContext.prototype.getParameter;
+    WebGL2RenderingContext.prototype.getParameter = function (n) { return n === this.MAX_TEXTURE_SIZE ? 512 : p.call(this, n); };}`;
+  const cases = [
+    ['unknown camera', '?camera=no_such_camera&ui=off', "unknown camera 'no_such_camera'"],
+    ['missing file', '?src=missing.glb', 'missing.glb: HTTP 404'],
+    ['truncated file', '?src=bad/truncated.glb', 'truncated'],
+    ['corrupt data image', '?src=bad/corrupt.glb', 'images.texels'],
+    ['not a GLB', '?src=bad/not-a-glb.glb', 'not a GLB'],
+    ['plain glTF without the extension', '?src=bad/plain.glb', 'has no MACHTEX_view_dependent extension'],
+    ['missing camera file', '?camera=path_024&cameras=/data/none.json', '/data/none.json: HTTP 404'],
+    ['bad camera file', '?camera=x&cameras=/bad/bad-cameras.json', "camera 0 ('x'): K must be"],
+    ['bad mode', '?mode=fancy', "mode must be one of nearest, linear, fdi, fdi-paper, not 'fancy'"],
+    ['bad k', '?k=12', 'k must be an integer from 1 to 8'],
+    ['bad size', '?size=big', 'size must be WxH'],
+    ['no WebGL2', '', 'it has no WebGL2', noWebgl2],
+    ['no float render targets', '', 'EXT_color_buffer_float is missing', noFloat],
+    ['atlas over the maximum texture size', '', "larger than this GPU's maximum texture size (512)", smallGpu],
+  ];
+  let passed = 0, failed = 0;
+  try {
+    for (const [what, query, expected, patch] of cases) {
+      const page = await browser.newPage();
+      if (patch) await page.evaluateOnNewDocument(patch);
+      await page.goto(`${server.url}/index.html${query}`, {waitUntil: 'domcontentloaded'});
+      let frame, shown, hidden;
+      try {
+        await page.waitForFunction(() => (document.documentElement.dataset.frame || '').startsWith('error') ||
+                                         document.documentElement.dataset.frame === 'ready', {timeout: 120000, polling: 100});
+        [frame, shown, hidden] = await page.evaluate(() => {
+          const m = document.getElementById('message');
+          return [document.documentElement.dataset.frame, m.textContent, m.hidden || getComputedStyle(m).display === 'none'];
+        });
+      } catch (e) {
+        frame = `(no frame state: ${e.message})`;
+      }
+      const ok = frame === `error: ${shown}` && !hidden && shown.includes(expected) && !shown.includes('\n');
+      console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}: ${frame}`);
+      if (ok) ++passed;
+      else {
+        ++failed;
+        console.log(`     expected an error containing "${expected}" shown on the page`);
+      }
+      await page.close();
+    }
+  } finally {
+    await browser.close();
+    await server.close();
+  }
+  console.log(`${passed} passed, ${failed} failed`);
+  if (failed) process.exit(1);
+});
