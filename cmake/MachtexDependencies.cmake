@@ -39,6 +39,7 @@ list(APPEND CMAKE_MODULE_PATH ${MACHTEX_OPENVDB_CMAKE_DIR})
 find_package(Boost REQUIRED COMPONENTS iostreams)
 find_package(OpenVDB REQUIRED)
 
+find_package(ZLIB REQUIRED)  # PNG data images of the glTF export (runtime/io/png_data.h)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 

@@ -5,7 +5,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libglm-dev libembree-dev libtbb-dev libeigen3-dev
   libopenmesh-dev libosd-dev libopenvdb-dev libboost-iostreams-dev
-  libopenimageio-dev openimageio-tools
+  libopenimageio-dev openimageio-tools zlib1g-dev
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -1,5 +1,5 @@
 #pragma once
-// The `machtex` command line: each subcommand lives in its own cli_<name>.cpp and registers
+// The `machtex` command line: each subcommand lives in its own bake/cli/<name>.cpp and registers
 // itself on the app; its callback stores the exit code in the context. Errors are one line on
 // stderr ("machtex <command>: <message>") and a non-zero exit.
 
@@ -24,6 +24,7 @@ void add_capture_command(CLI::App& app, Context& ctx);
 void add_crossfade_command(CLI::App& app, Context& ctx);
 void add_demo_command(CLI::App& app, Context& ctx);
 void add_eval_command(CLI::App& app, Context& ctx);
+void add_export_command(CLI::App& app, Context& ctx);
 void add_hull_command(CLI::App& app, Context& ctx);
 void add_info_command(CLI::App& app, Context& ctx);
 void add_render_command(CLI::App& app, Context& ctx);

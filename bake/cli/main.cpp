@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
   cli::add_crossfade_command(app, ctx);
   cli::add_demo_command(app, ctx);
   cli::add_eval_command(app, ctx);
+  cli::add_export_command(app, ctx);
   cli::add_hull_command(app, ctx);
   cli::add_info_command(app, ctx);
   cli::add_render_command(app, ctx);

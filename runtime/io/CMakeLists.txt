@@ -1,6 +1,7 @@
 # machtex_runtime_io: the runtime's file formats outside the asset: the project's camera JSON
-# (nlohmann-json) and image files (OpenImageIO, the only user of it in the project; no OIIO type
-# appears in image_io.h). machtex-play: the player.
+# (nlohmann-json), image files (OpenImageIO, the only user of it in the project; no OIIO type
+# appears in image_io.h), PNG data images (zlib) and the glTF export (runtime/web/EXTENSION.md).
+# machtex-play: the player.
 
 # Found here when runtime/ is a subdirectory of another project that asked for runtime/io
 # (MACHTEX_RUNTIME_IO); the machtex build found them in cmake/MachtexDependencies.cmake.
@@ -10,6 +11,9 @@ endif()
 if(NOT TARGET CLI11::CLI11)
   find_package(CLI11 REQUIRED)
 endif()
+if(NOT TARGET ZLIB::ZLIB)
+  find_package(ZLIB REQUIRED)
+endif()
 if(NOT TARGET PkgConfig::OIIO)  # OpenImageIO through pkg-config: see MachtexDependencies.cmake
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
@@ -17,12 +21,14 @@ endif()
 
 add_library(machtex_runtime_io
   camera_json.cpp
+  gltf_export.cpp
   image_io.cpp
+  png_data.cpp
 )
 add_library(machtex::runtime_io ALIAS machtex_runtime_io)
 target_link_libraries(machtex_runtime_io
   PUBLIC machtex_runtime
-  PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO)
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO ZLIB::ZLIB)
 
 add_executable(machtex-play player_main.cpp)
 target_link_libraries(machtex-play PRIVATE machtex_runtime machtex_runtime_io CLI11::CLI11)

@@ -1,0 +1,383 @@
+#include "runtime/io/gltf_export.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "runtime/hole_fill.h"
+#include "runtime/image.h"
+#include "runtime/io/png_data.h"
+#include "runtime/parallel.h"
+
+namespace machtex {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
+constexpr uint32_t kGlbVersion = 2;
+constexpr uint32_t kChunkJson = 0x4E4F534A;  // "JSON"
+constexpr uint32_t kChunkBin = 0x004E4942;   // "BIN\0"
+// glTF enums.
+constexpr int kFloat = 5126, kUnsignedInt = 5125;
+constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
+constexpr int kLinear = 9729, kClampToEdge = 33071;
+// The fallback's holes that no fill reaches (nothing seen connects to them) are drawn in this
+// mid grey (linear 0.2, sRGB code 124) rather than the runtime's magenta, which would stand out in
+// a viewer that is not there to inspect holes.
+constexpr float kFallbackUnfilled = 0.2f;
+// Texel table kinds (EXTENSION.md).
+constexpr uint16_t kKindSeen = 1, kKindHole = 2, kKindGutter = 3;
+
+// The binary chunk being assembled: bufferViews appended 4-byte aligned.
+struct Bin {
+  std::vector<uint8_t> bytes;
+  json views = json::array();
+  int add(const void* data, size_t n, int target = 0) {
+    while (bytes.size() % 4) bytes.push_back(0);
+    json v = {{"buffer", 0}, {"byteOffset", bytes.size()}, {"byteLength", n}};
+    if (target) v["target"] = target;
+    const uint8_t* p = static_cast<const uint8_t*>(data);
+    bytes.insert(bytes.end(), p, p + n);
+    views.push_back(v);
+    return int(views.size()) - 1;
+  }
+};
+
+// The capture cameras' mean up vector snaps to a world axis when it is within this angle of one:
+// photos are rarely held exactly level, and worlds are usually z-up or y-up.
+constexpr double kSnapUpDegrees = 15.0;
+
+// Column-major 4x4 rotation taking `up` to +Y (glTF's up); identity for a degenerate up.
+std::vector<double> up_to_y(glm::dvec3 up) {
+  std::vector<double> m = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  const double len = glm::length(up);
+  if (!(len > 1e-9)) return m;
+  up /= len;
+  const double snap = std::cos(kSnapUpDegrees * 3.14159265358979323846 / 180.0);
+  for (int axis = 0; axis < 3; ++axis)
+    if (std::abs(up[axis]) >= snap) {
+      const double sign = up[axis] > 0 ? 1.0 : -1.0;
+      up = glm::dvec3(0.0);
+      up[axis] = sign;
+    }
+  const glm::dvec3 y(0, 1, 0);
+  const glm::dvec3 axis = glm::cross(up, y);
+  const double s = glm::length(axis), c = glm::dot(up, y);
+  glm::dmat3 r(1.0);
+  if (s < 1e-12) {
+    if (c < 0) r = glm::dmat3(1, 0, 0, 0, -1, 0, 0, 0, -1);  // half turn about x
+  } else {
+    const glm::dvec3 k = axis / s;
+    const glm::dmat3 kx(0, k.z, -k.y, -k.z, 0, k.x, k.y, -k.x, 0);  // columns of [k]x
+    r = glm::dmat3(1.0) + s * kx + (1 - c) * (kx * kx);             // Rodrigues
+  }
+  for (int col = 0; col < 3; ++col)
+    for (int row = 0; row < 3; ++row) m[size_t(col) * 4 + size_t(row)] = r[col][row];
+  return m;
+}
+
+json camera_json(const Camera& c) {
+  const glm::dvec3 centre = c.center();
+  json R = json::array(), t = json::array(), d = json::array();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R.push_back(c.R[j][i]);  // glm is column-major: R[col][row]
+  for (int i = 0; i < 3; ++i) t.push_back(c.t[i]);
+  const Distortion& k = c.distortion;
+  for (double v : {k.k1, k.k2, k.p1, k.p2, k.k3, k.k4, k.k5, k.k6}) d.push_back(v);
+  return json{{"name", c.name},
+              {"width", c.width},
+              {"height", c.height},
+              {"K", {c.fx, c.fy, c.cx, c.cy, c.skew}},
+              {"R", R},
+              {"t", t},
+              {"center", {centre.x, centre.y, centre.z}},
+              {"distortion", d}};
+}
+
+// The view-independent fallback texture (linear RGB, atlas size).
+ViewTexture fallback_texture(const AssetView& asset, const BlendOptions& blend, glm::vec3* viewer, size_t* filled) {
+  glm::dvec3 mean(0.0);
+  for (const Camera& c : asset.cameras) mean += c.center();
+  if (!asset.cameras.empty()) mean /= double(asset.cameras.size());
+  *viewer = glm::vec3(mean);
+  ViewTexture tex;
+  blend_view(asset, *viewer, blend, &tex, glm::vec3(kFallbackUnfilled));
+  const HoleFill holes(asset);
+  holes.apply(&tex);
+  *filled = holes.fillable_count();
+  return tex;
+}
+
+PngData fallback_png(const ViewTexture& tex) {
+  PngData img{tex.width, tex.height, 3, 8, {}};
+  img.bytes.resize(size_t(tex.width) * tex.height * 3);
+  for (size_t i = 0; i < size_t(tex.width) * tex.height; ++i)
+    for (int c = 0; c < 3; ++c)
+      img.bytes[3 * i + c] = tex.state[i] == ViewTexture::kEmpty ? 0 : linear_to_srgb8(tex.rgb[3 * i + c]);
+  return img;
+}
+
+// The texel table (RGBA16) and the positions (float32 bytes, three planes) of the atlas.
+void texel_images(const AssetView& asset, PngData* table, PngData* positions) {
+  const size_t w = asset.atlas_width, h = asset.atlas_height;
+  *table = PngData{int(w), int(h), 4, 16, std::vector<uint8_t>(w * h * 8, 0)};
+  *positions = PngData{int(w), int(3 * h), 4, 8, std::vector<uint8_t>(w * h * 12, 0)};
+  uint16_t* t = reinterpret_cast<uint16_t*>(table->bytes.data());
+  float* p = reinterpret_cast<float*>(positions->bytes.data());
+  const size_t plane = w * h;
+  for (size_t r = 0; r < asset.texels.size; ++r) {
+    const TexelRecord& rec = asset.texels[r];
+    const size_t i = rec.texel;
+    const uint64_t first = asset.sample_offsets[r], count = asset.sample_offsets[r + 1] - first;
+    uint16_t* e = t + 4 * i;
+    e[0] = count ? kKindSeen : kKindHole;
+    if (count) {
+      e[1] = uint16_t(first & 0xffff);
+      e[2] = uint16_t(first >> 16);
+      e[3] = uint16_t(count);
+    }
+    for (int c = 0; c < 3; ++c) p[size_t(c) * plane + i] = rec.position[c];
+  }
+  for (size_t g = 0; g < asset.gutter.size; ++g) {
+    const GutterRecord& rec = asset.gutter[g];
+    const uint32_t source = asset.texels[rec.source].texel;
+    uint16_t* e = t + 4 * size_t(rec.texel);
+    e[0] = kKindGutter;
+    e[1] = uint16_t(source & 0xffff);
+    e[2] = uint16_t(source >> 16);
+  }
+}
+
+// Page `page` of the three sample images.
+void sample_images(const AssetView& asset, size_t first, size_t count, int per_row, PngData* cameras, PngData* tn,
+                   PngData* tm) {
+  const size_t rows = (count + size_t(per_row) - 1) / size_t(per_row), n = rows * size_t(per_row);
+  const bool half = asset.encoding == SampleEncoding::half;
+  const int depth = half ? 16 : 8, sb = depth / 8;
+  *cameras = PngData{per_row, int(rows), 1, 16, std::vector<uint8_t>(n * 2, 0)};
+  *tn = PngData{per_row, int(rows), 4, depth, std::vector<uint8_t>(n * 4 * size_t(sb), 0)};
+  *tm = PngData{per_row, int(rows), 3, depth, std::vector<uint8_t>(n * 3 * size_t(sb), 0)};
+  uint16_t* cam = reinterpret_cast<uint16_t*>(cameras->bytes.data());
+  if (!half) {
+    for (size_t i = 0; i < count; ++i) {
+      const Sample8& s = asset.samples8[first + i];
+      cam[i] = s.camera;
+      uint8_t* a = &tn->bytes[4 * i];
+      a[0] = s.t_n[0];
+      a[1] = s.t_n[1];
+      a[2] = s.t_n[2];
+      a[3] = s.weight;
+      uint8_t* b = &tm->bytes[3 * i];
+      std::memcpy(b, s.t_m, 3);
+    }
+  } else {
+    uint16_t* a = reinterpret_cast<uint16_t*>(tn->bytes.data());
+    uint16_t* b = reinterpret_cast<uint16_t*>(tm->bytes.data());
+    for (size_t i = 0; i < count; ++i) {
+      const SampleHalf& s = asset.samples_half[first + i];
+      cam[i] = s.camera;
+      a[4 * i] = s.t_n[0];
+      a[4 * i + 1] = s.t_n[1];
+      a[4 * i + 2] = s.t_n[2];
+      a[4 * i + 3] = s.weight;
+      b[3 * i] = s.t_m[0];
+      b[3 * i + 1] = s.t_m[1];
+      b[3 * i + 2] = s.t_m[2];
+    }
+  }
+}
+
+std::vector<uint8_t> glb(const json& gltf, std::vector<uint8_t> bin) {
+  std::string text = gltf.dump();
+  while (text.size() % 4) text.push_back(' ');
+  while (bin.size() % 4) bin.push_back(0);
+  const uint32_t total = uint32_t(12 + 8 + text.size() + 8 + bin.size());
+  std::vector<uint8_t> out;
+  out.reserve(total);
+  auto put = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
+  };
+  put(kGlbMagic);
+  put(kGlbVersion);
+  put(total);
+  put(uint32_t(text.size()));
+  put(kChunkJson);
+  out.insert(out.end(), text.begin(), text.end());
+  put(uint32_t(bin.size()));
+  put(kChunkBin);
+  out.insert(out.end(), bin.begin(), bin.end());
+  return out;
+}
+
+}  // namespace
+
+Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExportOptions& o, GltfExportReport* report,
+                                         const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  GltfExportReport rep;
+  const size_t samples = asset.sample_count();
+  if (samples >= (uint64_t(1) << 32))
+    return Status::error("export: " + std::to_string(samples) + " samples; the glTF extension holds at most 2^32");
+  if (uint64_t(asset.atlas_width) * asset.atlas_height >= (uint64_t(1) << 32))
+    return Status::error("export: an atlas of more than 2^32 texels");
+  for (size_t r = 0; r < asset.texels.size; ++r)
+    if (asset.sample_offsets[r + 1] - asset.sample_offsets[r] > 0xffff)
+      return Status::error("export: texel " + std::to_string(asset.texels[r].texel) + " has more than 65535 samples");
+  if (o.samples_per_row != 2048) return Status::error("export: samples_per_row must be 2048 (EXTENSION.md)");
+  if (o.rows_per_page < 1 || o.rows_per_page > 4096) return Status::error("export: rows_per_page must be 1..4096");
+  if (asset.positions.size == 0 || asset.indices.size == 0) return Status::error("export: the asset has no mesh");
+
+  // The fallback texture.
+  if (progress && !progress("fallback", 0.f)) return Status::error("export: cancelled");
+  const ViewTexture fallback = fallback_texture(asset, o.fallback_blend, &rep.fallback_viewer, &rep.fallback_holes_filled);
+  if (progress && !progress("fallback", 1.f)) return Status::error("export: cancelled");
+
+  // Every image's raw data, then all of them encoded in parallel.
+  const size_t per_page = size_t(o.samples_per_row) * size_t(o.rows_per_page);
+  const size_t pages = std::max<size_t>(1, (samples + per_page - 1) / per_page);
+  rep.sample_pages = int(pages);
+  // Images in order: fallback, texels, positions, then per page: cameras, tn, tm.
+  std::vector<std::function<PngData()>> makers;
+  makers.push_back([&] { return fallback_png(fallback); });
+  PngData table, positions;
+  texel_images(asset, &table, &positions);
+  makers.push_back([&] { return std::move(table); });
+  makers.push_back([&] { return std::move(positions); });
+  for (size_t p = 0; p < pages; ++p) {
+    const size_t first = p * per_page, count = samples == 0 ? 1 : std::min(per_page, samples - first);
+    for (int which = 0; which < 3; ++which)
+      makers.push_back([&asset, first, count, which, &o, samples] {
+        PngData cam, tn, tm;
+        if (samples == 0) {
+          cam = PngData{o.samples_per_row, 1, 1, 16, std::vector<uint8_t>(size_t(o.samples_per_row) * 2, 0)};
+          const int depth = asset.encoding == SampleEncoding::half ? 16 : 8;
+          tn = PngData{o.samples_per_row, 1, 4, depth, std::vector<uint8_t>(size_t(o.samples_per_row) * 4 * (depth / 8), 0)};
+          tm = PngData{o.samples_per_row, 1, 3, depth, std::vector<uint8_t>(size_t(o.samples_per_row) * 3 * (depth / 8), 0)};
+        } else {
+          sample_images(asset, first, count, o.samples_per_row, &cam, &tn, &tm);
+        }
+        return which == 0 ? std::move(cam) : which == 1 ? std::move(tn) : std::move(tm);
+      });
+  }
+  std::vector<Result<std::vector<uint8_t>>> encoded(makers.size(), Status::error("not encoded"));
+  std::vector<size_t> raw_bytes(makers.size(), 0);
+  // One image per task: the images are independent and each deflate is single-threaded.
+  parallel_for(makers.size(), 1, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) {
+      const PngData img = makers[i]();
+      raw_bytes[i] = img.bytes.size();
+      encoded[i] = encode_png(img, o.png_level);
+    }
+  });
+  for (auto& r : encoded)
+    if (!r) return Status::error("export: " + r.message());
+  if (progress && !progress("images", 1.f)) return Status::error("export: cancelled");
+
+  // The glTF JSON and the binary chunk.
+  Bin bin;
+  json gltf;
+  gltf["asset"] = {{"version", "2.0"}, {"generator", o.generator}};
+  gltf["extensionsUsed"] = {"KHR_materials_unlit", kGltfExtensionName};
+  gltf["scene"] = 0;
+  gltf["scenes"] = {{{"nodes", {0}}}};
+  glm::dvec3 up(0.0);
+  for (const Camera& c : asset.cameras) up -= glm::dvec3(c.R[0][1], c.R[1][1], c.R[2][1]);  // -(row 1 of R)
+  gltf["nodes"] = {{{"name", "proxy"}, {"mesh", 0}, {"matrix", up_to_y(up)}}};
+
+  glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+  for (const glm::vec3& p : asset.positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  const int v_pos = bin.add(asset.positions.data, asset.positions.size * sizeof(glm::vec3), kArrayBuffer);
+  const int v_uv = bin.add(asset.uvs.data, asset.uvs.size * sizeof(glm::vec2), kArrayBuffer);
+  const int v_idx = bin.add(asset.indices.data, asset.indices.size * sizeof(uint32_t), kElementArrayBuffer);
+  rep.mesh_bytes = bin.bytes.size();
+  uint32_t max_index = 0;
+  for (uint32_t i : asset.indices) max_index = std::max(max_index, i);
+  gltf["accessors"] = {
+      {{"bufferView", v_pos}, {"componentType", kFloat}, {"count", asset.positions.size}, {"type", "VEC3"},
+       {"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}},
+      {{"bufferView", v_uv}, {"componentType", kFloat}, {"count", asset.uvs.size}, {"type", "VEC2"}},
+      {{"bufferView", v_idx}, {"componentType", kUnsignedInt}, {"count", asset.indices.size}, {"type", "SCALAR"},
+       {"min", {0}}, {"max", {max_index}}}};
+  gltf["meshes"] = {{{"name", "proxy"},
+                     {"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}, {"indices", 2}, {"material", 0}}}}}};
+  gltf["materials"] = {{{"name", "fallback"},
+                        {"pbrMetallicRoughness",
+                         {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}},
+                        {"doubleSided", true},
+                        {"extensions", {{"KHR_materials_unlit", json::object()}}}}};
+  gltf["samplers"] = {{{"magFilter", kLinear}, {"minFilter", kLinear}, {"wrapS", kClampToEdge}, {"wrapT", kClampToEdge}}};
+  gltf["textures"] = {{{"sampler", 0}, {"source", 0}}};
+
+  const char* const names[3] = {"fallback", "texels", "positions"};
+  json images = json::array();
+  for (size_t i = 0; i < encoded.size(); ++i) {
+    const std::vector<uint8_t>& png = *encoded[i];
+    const int view = bin.add(png.data(), png.size());
+    std::string name = i < 3 ? names[i] : "";
+    if (i >= 3) {
+      const size_t page = (i - 3) / 3;
+      name = std::string((i - 3) % 3 == 0 ? "sampleCameras" : (i - 3) % 3 == 1 ? "sampleTn" : "sampleTm") + "_" +
+             std::to_string(page);
+      rep.sample_png_bytes += png.size();
+      rep.sample_raw_bytes += raw_bytes[i];
+    } else if (i > 0) {
+      rep.texel_png_bytes += png.size();
+    } else {
+      rep.fallback_png_bytes = png.size();
+    }
+    images.push_back({{"name", name}, {"bufferView", view}, {"mimeType", "image/png"}});
+  }
+  gltf["images"] = images;
+
+  json ext;
+  ext["version"] = kGltfExtensionVersion;
+  ext["mesh"] = 0;
+  ext["node"] = 0;
+  ext["atlas"] = {{"width", asset.atlas_width}, {"height", asset.atlas_height}, {"pages", asset.pages},
+                  {"texelSize", asset.texel_size}};
+  ext["encoding"] = to_string(asset.encoding);
+  ext["texelCount"] = asset.texels.size;
+  ext["sampleCount"] = samples;
+  json cams = json::array();
+  for (const Camera& c : asset.cameras) cams.push_back(camera_json(c));
+  ext["cameras"] = cams;
+  ext["samplesPerRow"] = o.samples_per_row;
+  ext["rowsPerPage"] = o.rows_per_page;
+  json page_cams = json::array(), page_tn = json::array(), page_tm = json::array();
+  for (size_t p = 0; p < pages; ++p) {
+    page_cams.push_back(3 + 3 * p);
+    page_tn.push_back(4 + 3 * p);
+    page_tm.push_back(5 + 3 * p);
+  }
+  ext["images"] = {{"texels", 1}, {"positions", 2}, {"sampleCameras", page_cams}, {"sampleTn", page_tn}, {"sampleTm", page_tm}};
+  ext["fallback"] = {{"material", 0}, {"viewer", {rep.fallback_viewer.x, rep.fallback_viewer.y, rep.fallback_viewer.z}}};
+  const BlendOptions& b = o.fallback_blend;
+  ext["blend"] = {{"mode", to_string(b.mode)}, {"weights", to_string(b.weighting)}, {"k", b.k}, {"fdiWidth", b.fdi_width}};
+  json bake_options = json::object();
+  for (const auto& kv : asset.bake_options) bake_options[kv.first] = kv.second;
+  ext["source"] = {{"bytes", o.source_bytes}, {"formatVersion", kAssetFormatVersion}, {"bakeOptions", bake_options}};
+  gltf["extensions"] = {{kGltfExtensionName, ext}};
+
+  gltf["bufferViews"] = bin.views;
+  while (bin.bytes.size() % 4) bin.bytes.push_back(0);
+  gltf["buffers"] = {{{"byteLength", bin.bytes.size()}}};
+  if (bin.bytes.size() + (size_t(64) << 20) >= (uint64_t(1) << 32))
+    return Status::error("export: the GLB would exceed 4 GB, glTF's limit for one binary file");
+  std::vector<uint8_t> out = glb(gltf, std::move(bin.bytes));
+  rep.glb_bytes = out.size();
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (report) *report = rep;
+  return out;
+}
+
+}  // namespace machtex

@@ -1,0 +1,115 @@
+// `machtex export`: the folder it writes (scene.glb, the player), --force, and every bad input:
+// one stderr line, a non-zero exit, and nothing half-written left behind.
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "common/test_util.h"
+#include "runtime/asset.h"
+#include "runtime/file_util.h"
+#include "runtime/runtime_fixtures.h"
+
+namespace machtex {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string tool() { return std::string(MACHTEX_TOOL); }
+
+// A small asset file in `dir`.
+std::string write_fixture_asset(const std::string& dir) {
+  test::PlaneAssetSpec spec;
+  spec.width = 24;
+  spec.height = 16;
+  const std::string path = dir + "/plane.mtex";
+  EXPECT_TRUE(write_asset(path, test::make_plane_asset(spec)));
+  return path;
+}
+
+// Nothing but what was there before: no staging or set-aside folders beside `out`.
+void expect_no_leftovers(const std::string& out) {
+  const fs::path parent = fs::path(out).parent_path();
+  for (const auto& e : fs::directory_iterator(parent)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".partial-"), std::string::npos) << name;
+    EXPECT_EQ(name.find(".old-"), std::string::npos) << name;
+  }
+}
+
+TEST(ExportCommand, WritesTheGlbAndThePlayer) {
+  const std::string dir = test::scratch_dir();
+  const std::string asset = write_fixture_asset(dir);
+  const std::string out = dir + "/web";
+  auto r = test::run_command(tool() + " export " + asset + " --out " + out + " --json " + dir + "/export.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("scene.glb"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(out + "/scene.glb"));
+  EXPECT_TRUE(fs::exists(out + "/index.html"));
+  auto glb = read_file(out + "/scene.glb");
+  ASSERT_TRUE(glb);
+  ASSERT_GT(glb->size(), 20u);
+  EXPECT_EQ(std::memcmp(glb->data(), "glTF", 4), 0);
+  auto json = read_text_file(dir + "/export.json");
+  ASSERT_TRUE(json);
+  EXPECT_NE(json->find("\"glb_bytes\""), std::string::npos);
+  expect_no_leftovers(out);
+  // The same export again is the same file, byte for byte.
+  auto again = test::run_command(tool() + " export " + asset + " --out " + dir + "/web2");
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(*read_file(dir + "/web2/scene.glb"), *glb);
+}
+
+TEST(ExportCommand, ForceReplacesAFolderAndAnEmptyOneIsUsed) {
+  const std::string dir = test::scratch_dir();
+  const std::string asset = write_fixture_asset(dir);
+  const std::string out = dir + "/web";
+  fs::create_directories(out);
+  ASSERT_EQ(test::run_command(tool() + " export " + asset + " --out " + out).exit_code, 0) << "an empty folder is fine";
+  std::ofstream(out + "/stale.txt") << "old";
+  auto refused = test::run_command(tool() + " export " + asset + " --out " + out);
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.err.find("not empty"), std::string::npos) << refused.err;
+  EXPECT_TRUE(fs::exists(out + "/stale.txt")) << "a refused export leaves the folder alone";
+  auto forced = test::run_command(tool() + " export " + asset + " --out " + out + " --force");
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_FALSE(fs::exists(out + "/stale.txt")) << "--force replaces the contents";
+  EXPECT_TRUE(fs::exists(out + "/scene.glb"));
+  expect_no_leftovers(out);
+}
+
+TEST(ExportCommand, BadInputGivesOneLineAndWritesNothing) {
+  const std::string dir = test::scratch_dir();
+  const std::string asset = write_fixture_asset(dir);
+  const std::string out = dir + "/web";
+  const std::string exp = tool() + " export ";
+  auto bytes = *read_file(asset);
+
+  // A corrupt asset (a flipped byte inside a chunk) and a newer format version.
+  std::vector<uint8_t> corrupt = bytes;
+  corrupt[corrupt.size() - 40] ^= 0xff;
+  ASSERT_TRUE(write_file_atomically(dir + "/corrupt.mtex", corrupt.data(), corrupt.size()));
+  test::expect_clean_failure(test::run_command(exp + dir + "/corrupt.mtex --out " + out), "corrupt.mtex", out);
+  std::vector<uint8_t> newer = bytes;
+  const uint32_t version = kAssetFormatVersion + 1;
+  std::memcpy(&newer[8], &version, 4);
+  const uint32_t crc = crc32(newer.data(), 60);
+  std::memcpy(&newer[60], &crc, 4);
+  ASSERT_TRUE(write_file_atomically(dir + "/newer.mtex", newer.data(), newer.size()));
+  test::expect_clean_failure(test::run_command(exp + dir + "/newer.mtex --out " + out), "newer", out);
+  test::expect_clean_failure(test::run_command(exp + dir + "/missing.mtex --out " + out), "missing.mtex", out);
+
+  // An output that is a file, bad flags, and not enough disk.
+  std::ofstream(dir + "/file") << "x";
+  test::expect_clean_failure(test::run_command(exp + asset + " --out " + dir + "/file"), "not a folder", out);
+  test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --k 9"), "at most 8", out);
+  test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --mode blurry"), "--mode", out);
+  test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --png-level 11"), "--png-level", out);
+  test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --keep-free 1e9"), "free", out);
+  expect_no_leftovers(out);
+}
+
+}  // namespace
+}  // namespace machtex

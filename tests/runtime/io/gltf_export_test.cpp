@@ -1,0 +1,319 @@
+// The glTF export (runtime/io/gltf_export.h) and its PNG data images (runtime/io/png_data.h):
+// PNG round trips byte for byte over every shape and filter-friendly or hostile data, the decoder
+// rejects broken files with a message, and a GLB decoded by an independent reading of
+// runtime/web/EXTENSION.md gives back every texel entry, position and sample of the asset.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "runtime/io/gltf_export.h"
+#include "runtime/io/png_data.h"
+#include "runtime/parallel.h"
+#include "runtime/runtime_fixtures.h"
+
+namespace machtex {
+namespace {
+
+using nlohmann::json;
+
+PngData random_image(int w, int h, int channels, int depth, int kind, uint32_t seed) {
+  PngData img{w, h, channels, depth, std::vector<uint8_t>(size_t(w) * h * channels * (depth / 8))};
+  std::mt19937 rng(seed);
+  for (size_t i = 0; i < img.bytes.size(); ++i) {
+    switch (kind) {
+      case 0: img.bytes[i] = uint8_t(rng()); break;                    // noise: filters cannot help
+      case 1: img.bytes[i] = uint8_t((i / 7) & 0xff); break;            // ramps
+      default: img.bytes[i] = uint8_t(i % 97 < 3 ? rng() : 0); break;   // sparse
+    }
+  }
+  return img;
+}
+
+TEST(PngData, RoundTripsEveryShapeByteForByte) {
+  uint32_t seed = 1;
+  for (int channels : {1, 3, 4})
+    for (int depth : {8, 16})
+      for (int kind = 0; kind < 3; ++kind)
+        for (auto [w, h] : {std::pair{1, 1}, std::pair{7, 3}, std::pair{64, 33}, std::pair{301, 5}}) {
+          const PngData img = random_image(w, h, channels, depth, kind, seed++);
+          for (int level : {0, 6}) {
+            auto png = encode_png(img, level);
+            ASSERT_TRUE(png) << png.message();
+            auto back = decode_png(png->data(), png->size());
+            ASSERT_TRUE(back) << back.message();
+            EXPECT_EQ(back->width, w);
+            EXPECT_EQ(back->height, h);
+            EXPECT_EQ(back->channels, channels);
+            EXPECT_EQ(back->bit_depth, depth);
+            EXPECT_EQ(back->bytes, img.bytes) << channels << "ch " << depth << "bit kind " << kind << " " << w << "x" << h;
+          }
+        }
+}
+
+TEST(PngData, SixteenBitSamplesAreBigEndianInTheFile) {
+  PngData img{1, 1, 1, 16, {0x34, 0x12}};  // native little-endian 0x1234
+  auto png = encode_png(img, 0);
+  ASSERT_TRUE(png);
+  // Stored block of the zlib stream: ... filter byte 0, then the sample, high byte first.
+  const std::vector<uint8_t> want = {0x00, 0x12, 0x34};
+  EXPECT_NE(std::search(png->begin(), png->end(), want.begin(), want.end()), png->end());
+}
+
+TEST(PngData, SmoothDataCompresses) {
+  PngData img{512, 256, 4, 8, std::vector<uint8_t>(512 * 256 * 4)};
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 512; ++x) {
+      const float v = 0.01f * float(x) + 3.f;  // a row of increasing floats, the same every row
+      std::memcpy(&img.bytes[(size_t(y) * 512 + x) * 4], &v, 4);
+    }
+  auto png = encode_png(img);
+  ASSERT_TRUE(png);
+  EXPECT_LT(png->size(), img.bytes.size() / 20);
+}
+
+TEST(PngData, BadInputIsAnErrorNotACrash) {
+  EXPECT_FALSE(encode_png(PngData{0, 1, 1, 8, {}}));
+  EXPECT_FALSE(encode_png(PngData{1, 1, 2, 8, {0, 0}}));
+  EXPECT_FALSE(encode_png(PngData{1, 1, 1, 4, {0}}));
+  EXPECT_FALSE(encode_png(PngData{2, 2, 1, 8, {0, 0, 0}}));  // wrong byte count
+  const PngData img = random_image(16, 16, 4, 8, 1, 7);
+  const std::vector<uint8_t> good = *encode_png(img);
+  auto expect_error = [](std::vector<uint8_t> bytes, const char* needle) {
+    auto r = decode_png(bytes.data(), bytes.size(), "x.png");
+    ASSERT_FALSE(r) << needle;
+    EXPECT_NE(r.message().find("x.png"), std::string::npos) << r.message();
+    EXPECT_NE(r.message().find(needle), std::string::npos) << r.message();
+  };
+  expect_error({}, "signature");
+  expect_error(std::vector<uint8_t>(good.begin(), good.begin() + 40), "");
+  std::vector<uint8_t> flipped = good;
+  flipped[40] ^= 0x55;  // inside IDAT: its CRC no longer matches
+  expect_error(flipped, "CRC");
+  std::vector<uint8_t> no_end(good.begin(), good.end() - 12);
+  expect_error(no_end, "IEND");
+  // Every truncation is a clean error.
+  for (size_t n = 0; n < good.size(); n += 7) {
+    auto r = decode_png(good.data(), n);
+    EXPECT_FALSE(r) << n;
+  }
+}
+
+// The asset of the runtime tests, with holes, a gutter and two encodings.
+AssetData fixture_asset(SampleEncoding encoding) {
+  test::PlaneAssetSpec spec;
+  spec.width = 37;
+  spec.height = 21;
+  spec.encoding = encoding;
+  spec.cameras = test::arc_cameras(5);
+  spec.on_proxy = [](int i, int j) { return i < 34 && j < 19; };
+  spec.sees = [](int i, int j, int c) { return (i + 2 * j + c) % 4 != 0 && !(i < 3 && j < 3); };
+  spec.sample = [](int i, int j, int c) {
+    test::SampleValue v;
+    v.t_n = glm::vec3(0.1f + 0.02f * float(i % 9), 0.3f + 0.01f * float(j), 0.05f * float(c));
+    v.t_m = glm::vec3(((i + c) % 3 == 0) ? 0.08f : -0.03f, 0.f, 0.02f);
+    v.border = 0.2f + 0.15f * float(c);
+    return v;
+  };
+  AssetData d = test::make_plane_asset(spec);
+  // Gutter: the column right of the proxy repeats its left neighbour.
+  for (uint32_t j = 0; j < 19; ++j)
+    for (size_t r = 0; r < d.texels.size(); ++r)
+      if (d.texels[r].texel == j * 37 + 33) d.gutter.push_back({j * 37 + 34, uint32_t(r)});
+  return d;
+}
+
+struct Glb {
+  json gltf;
+  std::vector<uint8_t> bin;
+};
+Glb parse_glb(const std::vector<uint8_t>& bytes) {
+  Glb g;
+  uint32_t head[5];
+  std::memcpy(head, bytes.data(), 20);
+  EXPECT_EQ(head[0], 0x46546C67u);
+  EXPECT_EQ(head[1], 2u);
+  EXPECT_EQ(head[2], bytes.size());
+  EXPECT_EQ(head[4], 0x4E4F534Au);
+  g.gltf = json::parse(bytes.begin() + 20, bytes.begin() + 20 + head[3]);
+  const size_t at = 20 + head[3];
+  uint32_t bin_head[2];
+  std::memcpy(bin_head, bytes.data() + at, 8);
+  EXPECT_EQ(bin_head[1], 0x004E4942u);
+  g.bin.assign(bytes.begin() + long(at) + 8, bytes.begin() + long(at) + 8 + bin_head[0]);
+  return g;
+}
+PngData image(const Glb& g, int index) {
+  const json& view = g.gltf["bufferViews"][g.gltf["images"][index]["bufferView"].get<int>()];
+  auto png = decode_png(g.bin.data() + view["byteOffset"].get<size_t>(), view["byteLength"].get<size_t>());
+  EXPECT_TRUE(png) << png.message();
+  return png ? *png : PngData{};
+}
+
+class GltfExport : public ::testing::TestWithParam<SampleEncoding> {};
+
+TEST_P(GltfExport, TheExtensionGivesBackEveryTexelAndSample) {
+  const AssetData data = fixture_asset(GetParam());
+  const Asset asset = Asset::from_data(data);
+  GltfExportOptions o;
+  o.rows_per_page = 1;  // 2048 samples per page: several pages
+  GltfExportReport rep;
+  auto bytes = export_gltf(asset.view(), o, &rep);
+  ASSERT_TRUE(bytes) << bytes.message();
+  EXPECT_EQ(rep.glb_bytes, bytes->size());
+  const Glb g = parse_glb(*bytes);
+  const json& ext = g.gltf["extensions"]["MACHTEX_view_dependent"];
+  EXPECT_EQ(ext["version"], 1);
+  EXPECT_EQ(g.gltf["extensionsUsed"].size(), 2u);
+  EXPECT_FALSE(g.gltf.contains("extensionsRequired"));
+  EXPECT_EQ(ext["atlas"]["width"], 37);
+  EXPECT_EQ(ext["atlas"]["height"], 21);
+  EXPECT_EQ(ext["sampleCount"], data.sample_count());
+  EXPECT_EQ(ext["texelCount"], data.texels.size());
+  ASSERT_EQ(ext["cameras"].size(), data.cameras.size());
+  for (size_t c = 0; c < data.cameras.size(); ++c) {
+    const json& jc = ext["cameras"][c];
+    EXPECT_EQ(jc["name"], data.cameras[c].name);
+    const glm::dvec3 centre = data.cameras[c].center();
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(jc["center"][i].get<double>(), centre[i], 1e-12);
+    // R row-major: x_c = R X + t reproduces the camera's transform.
+    const glm::dvec3 x(0.3, -0.7, 0.2), want = data.cameras[c].to_camera(x);
+    for (int r = 0; r < 3; ++r) {
+      double v = jc["t"][r].get<double>();
+      for (int k = 0; k < 3; ++k) v += jc["R"][3 * r + k].get<double>() * x[k];
+      EXPECT_NEAR(v, want[r], 1e-12);
+    }
+  }
+
+  // The texel table and the positions.
+  const PngData table = image(g, ext["images"]["texels"].get<int>());
+  const PngData pos = image(g, ext["images"]["positions"].get<int>());
+  ASSERT_EQ(table.width, 37);
+  ASSERT_EQ(table.height, 21);
+  ASSERT_EQ(table.channels, 4);
+  ASSERT_EQ(table.bit_depth, 16);
+  ASSERT_EQ(pos.height, 3 * 21);
+  const uint16_t* t = reinterpret_cast<const uint16_t*>(table.bytes.data());
+  const float* p = reinterpret_cast<const float*>(pos.bytes.data());
+  std::vector<int> kind(37 * 21, 0);
+  for (size_t r = 0; r < data.texels.size(); ++r) {
+    const TexelRecord& rec = data.texels[r];
+    const uint16_t* e = t + 4 * rec.texel;
+    const uint64_t first = data.sample_offsets[r], count = data.sample_offsets[r + 1] - first;
+    EXPECT_EQ(e[0], count ? 1 : 2);
+    if (count) {
+      EXPECT_EQ(e[1] | (uint64_t(e[2]) << 16), first);
+      EXPECT_EQ(e[3], count);
+    }
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(p[size_t(c) * 37 * 21 + rec.texel], rec.position[c]);
+    kind[rec.texel] = e[0];
+  }
+  for (const GutterRecord& gr : data.gutter) {
+    const uint16_t* e = t + 4 * gr.texel;
+    EXPECT_EQ(e[0], 3);
+    EXPECT_EQ(e[1] | (uint32_t(e[2]) << 16), data.texels[gr.source].texel);
+    kind[gr.texel] = 3;
+  }
+  size_t holes = 0;
+  for (int i = 0; i < 37 * 21; ++i) {
+    if (kind[i] == 0) {
+      EXPECT_EQ(t[4 * i], 0) << i;
+    }
+    holes += kind[i] == 2;
+  }
+  EXPECT_GT(holes, 0u);
+
+  // The samples, page by page.
+  const json& cams = ext["images"]["sampleCameras"];
+  ASSERT_EQ(cams.size(), (data.sample_count() + 2047) / 2048);
+  ASSERT_GE(cams.size(), 2u);
+  for (size_t page = 0; page < cams.size(); ++page) {
+    const PngData cam = image(g, cams[page].get<int>());
+    const PngData tn = image(g, ext["images"]["sampleTn"][page].get<int>());
+    const PngData tm = image(g, ext["images"]["sampleTm"][page].get<int>());
+    ASSERT_EQ(cam.width, 2048);
+    ASSERT_EQ(cam.channels, 1);
+    ASSERT_EQ(tn.channels, 4);
+    ASSERT_EQ(tm.channels, 3);
+    const uint16_t* cv = reinterpret_cast<const uint16_t*>(cam.bytes.data());
+    for (size_t k = 0; k < 2048; ++k) {
+      const size_t i = page * 2048 + k;
+      if (i >= data.sample_count()) {
+        EXPECT_EQ(cv[k], 0);
+        continue;
+      }
+      if (GetParam() == SampleEncoding::srgb8) {
+        const Sample8& s = data.samples8[i];
+        EXPECT_EQ(cv[k], s.camera);
+        EXPECT_EQ(tn.bytes[4 * k], s.t_n[0]);
+        EXPECT_EQ(tn.bytes[4 * k + 2], s.t_n[2]);
+        EXPECT_EQ(tn.bytes[4 * k + 3], s.weight);
+        EXPECT_EQ(int8_t(tm.bytes[3 * k]), s.t_m[0]);
+        EXPECT_EQ(int8_t(tm.bytes[3 * k + 2]), s.t_m[2]);
+      } else {
+        const SampleHalf& s = data.samples_half[i];
+        const uint16_t* a = reinterpret_cast<const uint16_t*>(tn.bytes.data());
+        const uint16_t* b = reinterpret_cast<const uint16_t*>(tm.bytes.data());
+        EXPECT_EQ(cv[k], s.camera);
+        EXPECT_EQ(a[4 * k + 1], s.t_n[1]);
+        EXPECT_EQ(a[4 * k + 3], s.weight);
+        EXPECT_EQ(b[3 * k + 2], s.t_m[2]);
+      }
+    }
+  }
+  // The mesh accessors and the fallback.
+  EXPECT_EQ(g.gltf["accessors"][0]["count"], data.positions.size());
+  EXPECT_EQ(g.gltf["accessors"][2]["count"], data.indices.size());
+  const PngData fallback = image(g, 0);
+  EXPECT_EQ(fallback.width, 37);
+  EXPECT_EQ(fallback.channels, 3);
+}
+
+TEST_P(GltfExport, IsDeterministicForAnyThreadCount) {
+  const Asset asset = Asset::from_data(fixture_asset(GetParam()));
+  set_runtime_threads(1);
+  auto a = export_gltf(asset.view());
+  set_runtime_threads(0);
+  auto b = export_gltf(asset.view());
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(*a, *b);
+}
+
+INSTANTIATE_TEST_SUITE_P(Encodings, GltfExport, ::testing::Values(SampleEncoding::srgb8, SampleEncoding::half),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+TEST(GltfExportScene, UpIsUpAndTheFallbackShowsTheBlend) {
+  const Asset asset = Asset::from_data(fixture_asset(SampleEncoding::srgb8));
+  GltfExportReport rep;
+  auto bytes = export_gltf(asset.view(), {}, &rep);
+  ASSERT_TRUE(bytes);
+  const Glb g = parse_glb(*bytes);
+  // The fixture's cameras look slightly down at a +z-up world: their mean up snaps to +z, and
+  // the node turns +z into glTF's +Y.
+  const json& m = g.gltf["nodes"][0]["matrix"];
+  const glm::dvec3 z_image(m[8].get<double>(), m[9].get<double>(), m[10].get<double>());  // column 2
+  EXPECT_NEAR(z_image.y, 1.0, 1e-9);
+  EXPECT_NEAR(glm::length(z_image), 1.0, 1e-9);
+  // The fallback texture is the blend from the cameras' mean centre, holes filled.
+  glm::dvec3 mean(0.0);
+  for (const Camera& c : asset.view().cameras) mean += c.center() / double(asset.view().cameras.size());
+  EXPECT_NEAR(rep.fallback_viewer.y, float(mean.y), 1e-5);
+  ViewTexture tex;
+  blend_view(asset.view(), rep.fallback_viewer, BlendOptions{}, &tex);
+  const PngData fallback = image(g, 0);
+  size_t compared = 0;
+  for (size_t i = 0; i < tex.state.size(); ++i) {
+    if (tex.state[i] != ViewTexture::kSeen) continue;
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(fallback.bytes[3 * i + c], linear_to_srgb8(tex.rgb[3 * i + c])) << i;
+    ++compared;
+  }
+  EXPECT_GT(compared, 100u);
+  EXPECT_GT(rep.fallback_holes_filled, 0u);
+}
+
+}  // namespace
+}  // namespace machtex
