@@ -25,11 +25,11 @@ namespace machtex::cli {
 struct BakeOptionArgs {
   std::string camera_format = "auto";
   std::string masks;             // folder, "" = none
-  std::string alpha = "auto";    // auto: a photo's alpha channel masks it; ignore
-  std::string exposure = "auto";
-  float texel_size = 0;
+  std::string alpha = PhotoFileOptions{}.alpha_masks ? "auto" : "ignore";  // auto: alpha masks the photo
+  std::string exposure = PipelineOptions{}.equalize_exposure ? "auto" : "off";
+  float texel_size = PipelineOptions{}.texel_size;
   std::string uv = "auto";
-  std::string encoding = "srgb8";
+  std::string encoding = to_string(BakeOptions{}.encoding);
   PipelineOptions options;       // split, feathers, atlas padding and size, seams, ray offset
   ProxyArgs proxy_args;
 };
