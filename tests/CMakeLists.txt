@@ -75,11 +75,13 @@ machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play F
   LIBS machtex::runtime nlohmann_json::nlohmann_json)
 
 # The browser player (runtime/web/), in Debian's headless Chromium on SwiftShader, driven by
-# puppeteer-core (README "Play in a browser"). Fixtures, in order: web_npm_ci installs the pinned
-# npm packages (runtime/web/package-lock.json) into build/web-node; web_export exports the demo's
-# façade (after the fixture demo); web_dump renders a path camera in the player and dumps its
-# blends and frames, which test_web compares with blend_view and `machtex render`. Skipped
-# (with a message) where node, npm or chromium is missing.
+# puppeteer-core (README "Play in a browser"). Fixtures: web_npm_ci installs the pinned npm
+# packages (runtime/web/package-lock.json) into build/web-node; per case, an asset is exported by
+# `machtex export` (the demo's façade, after the fixture demo; a small synthetic plane with
+# gutters, holes and 12 cameras in srgb8 and in half, tests/web/write_web_asset.cpp) and the
+# player renders one camera of it and dumps its blends and frames (runtime/web/tests/dump.mjs);
+# test_web compares them with blend_view and `machtex render`. Skipped (with a message) where
+# node, npm or chromium is missing.
 find_program(MACHTEX_NODE_EXECUTABLE node)
 find_program(MACHTEX_NPM_EXECUTABLE npm)
 find_program(MACHTEX_CHROMIUM_EXECUTABLE chromium)
@@ -87,31 +89,70 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   set(_web_src ${PROJECT_SOURCE_DIR}/runtime/web)
   set(_web_node ${PROJECT_BINARY_DIR}/web-node)
   set(_web_scratch ${PROJECT_BINARY_DIR}/test-scratch/web)
-  set(_web_export ${_web_scratch}/export)
-  set(_web_dump ${_web_scratch}/player)
+  set(_web_env "MACHTEX_WEB_NODE=${_web_node}" "CHROMIUM=${MACHTEX_CHROMIUM_EXECUTABLE}")
   # Blends the player is checked on (NAME:MODE:WEIGHTS:K:WIDTH): the issue's three modes at the
   # defaults (the shader's k = 2 path) and the general path with other k and weights.
-  set(_web_variants "nearest:nearest:ulr:2:0.3,linear:linear:ulr:2:0.3,fdi:fdi:ulr:2:0.3,fdi-paper_k2:fdi-paper:ulr:2:0.3,fdi_k4_angular:fdi:angular:4:0.2,linear_k3:linear:ulr:3:0.3,fdi-paper_k4:fdi-paper:ulr:4:0.3")
+  set(_web_variants "nearest:nearest:ulr:2:0.3,linear:linear:ulr:2:0.3,fdi:fdi:ulr:2:0.3,fdi-paper_k2:fdi-paper:ulr:2:0.3,fdi_w0:fdi:ulr:2:0,fdi_k4_angular:fdi:angular:4:0.2,linear_k3:linear:ulr:3:0.3,fdi-paper_k4:fdi-paper:ulr:4:0.3,nearest_k1:nearest:ulr:1:0.3,fdi_k8:fdi:ulr:8:0.5")
   configure_file(${_web_src}/package.json ${_web_node}/package.json COPYONLY)
   configure_file(${_web_src}/package-lock.json ${_web_node}/package-lock.json COPYONLY)
-  set(_web_env "MACHTEX_WEB_NODE=${_web_node}" "CHROMIUM=${MACHTEX_CHROMIUM_EXECUTABLE}")
   add_test(NAME web_npm_ci
     COMMAND ${MACHTEX_NPM_EXECUTABLE} ci --no-audit --no-fund --prefer-offline --loglevel=error
     WORKING_DIRECTORY ${_web_node})
   set_tests_properties(web_npm_ci PROPERTIES FIXTURES_SETUP web LABELS web TIMEOUT 600)
-  add_test(NAME web_export
-    COMMAND machtex export ${MACHTEX_DEMO_DIR}/facade.mtex --out ${_web_export} --force)
-  set_tests_properties(web_export PROPERTIES FIXTURES_REQUIRED demo FIXTURES_SETUP web LABELS web TIMEOUT 600)
-  add_test(NAME web_dump
-    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_web_export} --data ${MACHTEX_DEMO_DIR}
-      --cameras capture/path/cameras.json --camera path_024 --variants ${_web_variants} --out ${_web_dump})
-  set_tests_properties(web_dump PROPERTIES FIXTURES_REQUIRED "demo;web" FIXTURES_SETUP web_dump LABELS web
-    TIMEOUT 900 ENVIRONMENT "${_web_env}")
-  foreach(_check gltf_validator three_loader player_errors)
+
+  add_executable(write_web_asset web/write_web_asset.cpp)
+  target_link_libraries(write_web_asset PRIVATE machtex::runtime_io)
+  target_include_directories(write_web_asset PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  foreach(_case plane8 plane16)
+    set(_flag "")
+    if(_case STREQUAL "plane16")
+      set(_flag "--half")
+    endif()
+    add_test(NAME web_${_case}_asset COMMAND write_web_asset ${_web_scratch}/${_case} ${_flag})
+    set_tests_properties(web_${_case}_asset PROPERTIES FIXTURES_SETUP web_${_case}_asset LABELS web)
+  endforeach()
+
+  # case|asset|data folder|camera file (relative to it)|camera|dump folder, for test_web.
+  set(_web_cases "")
+  foreach(_case facade plane8 plane16)
+    if(_case STREQUAL "facade")
+      set(_asset ${MACHTEX_DEMO_DIR}/facade.mtex)
+      set(_data ${MACHTEX_DEMO_DIR})
+      set(_cams capture/path/cameras.json)
+      set(_camera path_024)
+      set(_needs demo)
+    else()
+      set(_asset ${_web_scratch}/${_case}/plane.mtex)
+      set(_data ${_web_scratch}/${_case})
+      set(_cams cameras.json)
+      set(_camera view)
+      set(_needs web_${_case}_asset)
+    endif()
+    set(_export ${_web_scratch}/${_case}/export)
+    set(_dump ${_web_scratch}/${_case}/player)
+    add_test(NAME web_${_case}_export COMMAND machtex export ${_asset} --out ${_export} --force)
+    set_tests_properties(web_${_case}_export PROPERTIES FIXTURES_REQUIRED ${_needs}
+      FIXTURES_SETUP web_${_case} LABELS web TIMEOUT 600)
+    add_test(NAME web_${_case}_dump
+      COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_export} --data ${_data}
+        --cameras ${_cams} --camera ${_camera} --variants ${_web_variants} --out ${_dump})
+    set_tests_properties(web_${_case}_dump PROPERTIES FIXTURES_REQUIRED "${_needs};web;web_${_case}"
+      FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+    add_test(NAME web_${_case}_gltf_validator
+      COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/gltf_validator.mjs --export ${_export}
+        --out ${_web_scratch}/${_case}/gltf_validator)
+    set_tests_properties(web_${_case}_gltf_validator PROPERTIES FIXTURES_REQUIRED "web;web_${_case}" LABELS web
+      TIMEOUT 600 ENVIRONMENT "${_web_env}")
+    if(_web_cases)
+      string(APPEND _web_cases ",")
+    endif()
+    string(APPEND _web_cases "${_case}|${_asset}|${_data}|${_cams}|${_camera}|${_dump}")
+  endforeach()
+  foreach(_check three_loader player_errors)
     add_test(NAME web_${_check}
-      COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_export}
+      COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_scratch}/facade/export
         --data ${MACHTEX_DEMO_DIR} --out ${_web_scratch}/${_check})
-    set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED web LABELS web TIMEOUT 600
+    set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
       ENVIRONMENT "${_web_env}")
   endforeach()
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
@@ -119,7 +160,7 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   machtex_add_test_suite(web web TOOLS machtex FIXTURES web_dump
     LIBS machtex::eval machtex::runtime_io)
   target_compile_definitions(test_web PRIVATE
-    MACHTEX_WEB_DUMP="${_web_dump}"
+    MACHTEX_WEB_CASES="${_web_cases}"
     MACHTEX_WEB_VARIANTS="${_web_variants}")
 else()
   message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")

@@ -547,11 +547,15 @@ export class Blender {
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, data.mesh.indices, gl.STATIC_DRAW);
     this.indexCount = data.mesh.indices.length;
     gl.bindVertexArray(null);
+    this.gutterPass();  // its first draw, where a driver may compile it, outside any timing
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     this.lineVao = gl.createVertexArray();
     this.lineBuffer = gl.createBuffer();
     this.lineCount = 0;
   }
 
+  // The blend program for k, mode and weights (compiled once each; a program's first draw,
+  // where a driver may compile it for real, happens here on one texel, outside the timing).
   blendProgram(options) {
     const key = `${options.k}/${options.mode}/${options.weights}`;
     let p = this.programs.get(key);
@@ -561,6 +565,7 @@ export class Blender {
         uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
+      this.blendPass(p, this.data.cameras[0].center, options, 1, 1);
     }
     return p;
   }
@@ -571,13 +576,24 @@ export class Blender {
   blend(viewer, options) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
-    const t0 = performance.now();
     const p = this.blendProgram(options);
+    const t0 = performance.now();
+    this.blendPass(p, viewer, options, W, H);
+    this.gutterPass();
+    const one = new Float32Array(4);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, one);  // waits for the passes
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return performance.now() - t0;
+  }
+
+  // The blend pass into targets[0] over the first columns × rows texels.
+  blendPass(p, viewer, options, columns, rows) {
+    const gl = this.gl;
     gl.disable(gl.DEPTH_TEST);
     gl.disable(gl.BLEND);
     gl.bindVertexArray(this.emptyVao);
     gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[0].fbo);
-    gl.viewport(0, 0, W, H);
+    gl.viewport(0, 0, columns, rows);
     gl.useProgram(p.program);
     const set = (location, call) => {
       if (location) call(location);
@@ -615,7 +631,15 @@ export class Blender {
     set(p.uniforms.u_invTwoWidth, (l) => gl.uniform1f(l, width > 0 ? f(1 / f(2 * f(width))) : 0));
     set(p.uniforms.u_samplesPerPage, (l) => gl.uniform1i(l, this.samplesPerPage));
     gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.bindVertexArray(null);
+  }
 
+  // The gutter pass: targets[0] -> targets[1], gutter texels from their sources.
+  gutterPass() {
+    const gl = this.gl;
+    const {width: W, height: H} = this.data.atlas;
+    gl.bindVertexArray(this.emptyVao);
+    gl.viewport(0, 0, W, H);
     gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[1].fbo);
     gl.useProgram(this.gutter.program);
     gl.activeTexture(gl.TEXTURE0);
@@ -626,11 +650,7 @@ export class Blender {
     gl.uniform1i(this.gutter.uniforms.u_blend, 1);
     gl.uniform1i(this.gutter.uniforms.u_atlasWidth, W);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
-    const one = new Float32Array(4);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, one);  // waits for the passes
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.bindVertexArray(null);
-    return performance.now() - t0;
   }
 
   // The blended view texture (after the gutter pass): RGBA float32, atlas row 0 first.

@@ -353,8 +353,8 @@ async function main() {
     firstFrameMs,
     info: () => ({
       atlas: data.atlas, encoding: data.encoding, sampleCount: data.sampleCount, texelCount: data.texelCount,
-      cameras: cameras.map((c) => c.name), options: {...options}, frame: frameSize(),
-      blendMs: stats.lastMs, firstFrameMs, renderer: renderer(gl),
+      cameras: data.cameras.map((c) => c.name), extraCameras: extra.map((c) => c.name), options: {...options}, frame: frameSize(),
+      blendMs: stats.lastMs, views: stats.views, firstFrameMs, renderer: renderer(gl),
       maxTextureSize: gl.getParameter(gl.MAX_TEXTURE_SIZE),
     }),
     // The blended view texture after the gutter pass, float32 RGBA (alpha = state), row 0 first.

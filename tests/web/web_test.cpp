@@ -1,17 +1,21 @@
-// The browser player (runtime/web/) against the C++ runtime, on the demo's façade asset exported
-// by `machtex export`. The Node driver runtime/web/tests/dump.mjs (the CTest fixture web_dump)
-// has rendered a path camera in headless Chromium (WebGL2 on SwiftShader) and dumped, per blend
-// variant, the blended atlas after the gutter pass (float32 RGBA, alpha = texel state) and the
-// frame (sRGB RGBA8, alpha = coverage) into MACHTEX_WEB_DUMP; these tests compare them with blend_view and with
-// `machtex render` of the same camera, with the project's own code.
+// The browser player (runtime/web/) against the C++ runtime. Per case (the demo's façade asset,
+// and the synthetic plane of write_web_asset.cpp in srgb8 and half, with gutters, holes and 12
+// cameras), `machtex export` wrote the GLB and the Node driver runtime/web/tests/dump.mjs (the
+// CTest fixture web_dump) rendered one camera in headless Chromium (WebGL2 on SwiftShader) and
+// dumped, per blend variant, the blended atlas after the gutter pass (float32 RGBA, alpha =
+// texel state) and the frame (sRGB RGBA8, alpha = coverage). These tests compare them with
+// blend_view and with `machtex render` of the same camera, with the project's own code.
+// Cases and variants: MACHTEX_WEB_CASES and MACHTEX_WEB_VARIANTS (tests/CMakeLists.txt).
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -28,142 +32,158 @@
 namespace machtex {
 namespace {
 
-namespace fs = std::filesystem;
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, separator)) out.push_back(item);
+  return out;
+}
 
-constexpr const char* kCamera = "path_024";
-const std::string kAsset = std::string(MACHTEX_DEMO_DIR) + "/facade.mtex";
-const std::string kCameraFile = "capture/path/cameras.json";  // relative to the demo folder
+struct Case {
+  std::string name, asset, data, camera_file, camera, dump;
+};
+std::vector<Case> cases() {
+  std::vector<Case> out;
+  for (const std::string& item : split(MACHTEX_WEB_CASES, ',')) {
+    const auto f = split(item, '|');
+    MACHTEX_CHECK_EQ(f.size(), size_t(6));
+    out.push_back({f[0], f[1], f[2], f[3], f[4], f[5]});
+  }
+  return out;
+}
 
-// A blend the player was asked for and the same for blend_view: MACHTEX_WEB_VARIANTS, the list
-// that tests/CMakeLists.txt also hands the driver, NAME:MODE:WEIGHTS:K:WIDTH separated by commas.
 struct Variant {
   std::string name;
   BlendOptions options;
 };
-
 std::vector<Variant> variants() {
   std::vector<Variant> out;
-  std::stringstream list(MACHTEX_WEB_VARIANTS);
-  std::string item;
-  while (std::getline(list, item, ',')) {
-    std::stringstream fields(item);
-    std::string name, mode, weights, k, width;
-    std::getline(fields, name, ':');
-    std::getline(fields, mode, ':');
-    std::getline(fields, weights, ':');
-    std::getline(fields, k, ':');
-    std::getline(fields, width, ':');
-    Variant v{name, {}};
-    const bool ok = parse_blend_mode(mode, &v.options.mode) && parse_weighting(weights, &v.options.weighting);
+  for (const std::string& item : split(MACHTEX_WEB_VARIANTS, ',')) {
+    const auto f = split(item, ':');
+    MACHTEX_CHECK_EQ(f.size(), size_t(5));
+    Variant v{f[0], {}};
+    const bool ok = parse_blend_mode(f[1], &v.options.mode) && parse_weighting(f[2], &v.options.weighting);
     MACHTEX_CHECK(ok);
-    v.options.k = std::stoi(k);
-    v.options.fdi_width = std::stof(width);
+    v.options.k = std::stoi(f[3]);
+    v.options.fdi_width = std::stof(f[4]);
     out.push_back(v);
   }
   return out;
 }
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const Variant& v, std::ostream* os) { *os << v.name; }
 
 std::vector<uint8_t> slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-// The driver's output (the CTest fixture web_dump), the asset and the camera.
-class WebPlayer : public ::testing::Test {
- protected:
-  static std::string out() { return MACHTEX_WEB_DUMP; }
-  static const Asset& asset() {
-    static Asset a = [] {
-      auto r = Asset::read(kAsset);
-      MACHTEX_CHECK(bool(r));
-      return std::move(*r);
-    }();
-    return a;
+const Asset& asset_of(const Case& c) {
+  static std::map<std::string, std::unique_ptr<Asset>> assets;
+  auto& a = assets[c.asset];
+  if (!a) {
+    auto r = Asset::read(c.asset);
+    MACHTEX_CHECK(bool(r));
+    a = std::make_unique<Asset>(std::move(*r));
   }
-  static Camera camera() {
-    auto set = read_camera_json(std::string(MACHTEX_DEMO_DIR) + "/" + kCameraFile);
-    MACHTEX_CHECK(bool(set));
-    const int i = find_camera(set->cameras, kCamera);
-    MACHTEX_CHECK(i >= 0);
-    return set->cameras[size_t(i)];
-  }
-};
+  return *a;
+}
 
-class WebBlend : public WebPlayer, public ::testing::WithParamInterface<Variant> {};
+Camera camera_of(const Case& c) {
+  auto set = read_camera_json(c.data + "/" + c.camera_file);
+  MACHTEX_CHECK(bool(set));
+  const int i = find_camera(set->cameras, c.camera);
+  MACHTEX_CHECK(i >= 0);
+  return set->cameras[size_t(i)];
+}
 
-// Over the texels blend_view sees, the player's sRGB-encoded colour is within 2/255 of the C++
-// runtime's (every channel) for at least 99.9% of them, and every texel has the same state
-// (seen, hole, off the proxy; gutters as their sources).
+std::string safe_name(std::string name) {
+  for (char& ch : name)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return name;
+}
+
+class WebBlend : public ::testing::TestWithParam<std::tuple<Case, Variant>> {};
+
+// Over the texels blend_view shows as seen (chart texels and the gutter texels that repeat
+// them), the player's sRGB-encoded colour is within 2/255 of the C++ runtime's in every channel
+// for at least 99.9% of them; and every texel has the same state (seen, hole, off the proxy;
+// gutters as their sources).
 TEST_P(WebBlend, MatchesBlendView) {
-  const Variant& v = GetParam();
-  const AssetView& view = asset().view();
+  const Case& c = std::get<0>(GetParam());
+  const Variant& v = std::get<1>(GetParam());
+  const AssetView& view = asset_of(c).view();
   ViewTexture cpp;
-  blend_view(view, glm::vec3(camera().center()), v.options, &cpp);
+  blend_view(view, glm::vec3(camera_of(c).center()), v.options, &cpp);
 
-  const std::vector<uint8_t> bytes = slurp(out() + "/blend_" + v.name + ".f32");
+  const std::string file = c.dump + "/blend_" + v.name + ".f32";
+  const std::vector<uint8_t> bytes = slurp(file);
   const size_t texels = size_t(view.atlas_width) * view.atlas_height;
-  ASSERT_EQ(bytes.size(), texels * 16) << "blend_" << v.name << ".f32";
+  ASSERT_EQ(bytes.size(), texels * 16) << file << " (the web_" << c.name << "_dump fixture writes it)";
   std::vector<float> web(texels * 4);
   std::memcpy(web.data(), bytes.data(), bytes.size());
 
-  size_t seen = 0, within = 0, state_mismatch = 0;
+  size_t seen = 0, gutter = 0, within = 0, state_mismatch = 0;
   double worst = 0;
   for (size_t i = 0; i < texels; ++i) {
     const uint8_t s = cpp.state[i];
     const float expected_state = ViewTexture::shows_seen(s) ? 1.f : (ViewTexture::has_colour(s) ? 2.f : 0.f);
     if (web[4 * i + 3] != expected_state) ++state_mismatch;
-    if (s != ViewTexture::kSeen) continue;
+    if (!ViewTexture::shows_seen(s)) continue;
     ++seen;
+    gutter += s == ViewTexture::kGutterSeen;
     double diff = 0;
-    for (int c = 0; c < 3; ++c)
-      diff = std::max(diff, double(std::abs(linear_to_srgb(web[4 * i + c]) - linear_to_srgb(cpp.rgb[3 * i + c]))));
+    for (int ch = 0; ch < 3; ++ch)
+      diff = std::max(diff, double(std::abs(linear_to_srgb(web[4 * i + ch]) - linear_to_srgb(cpp.rgb[3 * i + ch]))));
     worst = std::max(worst, diff);
     if (diff <= 2.0 / 255.0) ++within;
   }
-  ASSERT_GT(seen, texels / 2) << "the façade should be mostly seen";
+  ASSERT_GT(seen, texels / 2) << "the asset should be mostly seen";
   EXPECT_EQ(state_mismatch, 0u);
   const double fraction = double(within) / double(seen);
-  std::printf("%s: %zu seen texels, %.5f%% within 2/255, worst %.2f/255\n", v.name.c_str(), seen, 100 * fraction, 255 * worst);
-  EXPECT_GE(fraction, 0.999) << v.name << ": worst difference " << 255 * worst << "/255";
+  std::printf("%s %s: %zu texels shown seen (%zu in gutters), %.4f%% within 2/255, worst %.3f/255\n", c.name.c_str(),
+              v.name.c_str(), seen, gutter, 100 * fraction, 255 * worst);
+  EXPECT_GE(fraction, 0.999) << "worst difference " << 255 * worst << "/255";
 }
 
-INSTANTIATE_TEST_SUITE_P(Variants, WebBlend, ::testing::ValuesIn(variants()),
-                         [](const ::testing::TestParamInfo<Variant>& info) {
-                           std::string name = info.param.name;
-                           for (char& c : name)
-                             if (c == '-') c = '_';
-                           return name;
+INSTANTIATE_TEST_SUITE_P(Web, WebBlend, ::testing::Combine(::testing::ValuesIn(cases()), ::testing::ValuesIn(variants())),
+                         [](const ::testing::TestParamInfo<std::tuple<Case, Variant>>& info) {
+                           return safe_name(std::get<0>(info.param).name + "_" + std::get<1>(info.param).name);
                          });
 
-// The player's frame against `machtex render` of the same camera in the same mode: PSNR over
-// the pixels both cover (both show a seen texel there) at least 40 dB, over most of the frame.
-class WebFrame : public WebPlayer, public ::testing::WithParamInterface<const char*> {};
+// The player's frame against `machtex render` of the same camera in the same mode (holes filled,
+// as the export's fallback fills them): PSNR over the pixels both cover (both show a seen texel
+// there) at least 40 dB, the two covering the same pixels to 1%.
+class WebFrame : public ::testing::TestWithParam<std::tuple<Case, std::string>> {};
 
 TEST_P(WebFrame, MatchesMachtexRender) {
-  const std::string mode = GetParam();
-  const Camera cam = camera();
+  const Case& c = std::get<0>(GetParam());
+  const std::string& mode = std::get<1>(GetParam());
+  const Camera cam = camera_of(c);
   const std::string dir = test::scratch_dir();
-  const test::CommandResult r = test::run_command(std::string("'") + MACHTEX_TOOL + "' render '" + kAsset +
-                                                  "' --cameras '" + MACHTEX_DEMO_DIR + "/" + kCameraFile +
-                                                  "' --camera " + kCamera + " --mode " + mode + " --out '" + dir + "'");
+  const test::CommandResult r =
+      test::run_command(std::string("'") + MACHTEX_TOOL + "' render '" + c.asset + "' --cameras '" + c.data + "/" +
+                        c.camera_file + "' --camera " + c.camera + " --mode " + mode + " --out '" + dir + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto render = read_image_linear(dir + "/" + kCamera + ".png", 3);
+  auto render = read_image_linear(dir + "/" + c.camera + ".png", 3);
   ASSERT_TRUE(bool(render)) << render.message();
-  auto coverage = read_image_linear(dir + "/" + kCamera + "_coverage.png", 1);
+  auto coverage = read_image_linear(dir + "/" + c.camera + "_coverage.png", 1);
   ASSERT_TRUE(bool(coverage)) << coverage.message();
   ASSERT_EQ(render->width, cam.width);
   ASSERT_EQ(render->height, cam.height);
 
-  const std::vector<uint8_t> rgba = slurp(out() + "/frame_" + mode + ".rgba");
+  const std::vector<uint8_t> rgba = slurp(c.dump + "/frame_" + mode + ".rgba");
   const size_t pixels = size_t(cam.width) * cam.height;
   ASSERT_EQ(rgba.size(), pixels * 4) << "the player's frame is not " << cam.width << "x" << cam.height;
   Image web(cam.width, cam.height, 3), cpp(cam.width, cam.height, 3);
   std::vector<uint8_t> mask(pixels, 0);
   size_t both = 0, web_covered = 0, cpp_covered = 0;
   for (size_t i = 0; i < pixels; ++i) {
-    for (int c = 0; c < 3; ++c) {
-      web.pixels[3 * i + c] = rgba[4 * i + c] / 255.f;
-      cpp.pixels[3 * i + c] = linear_to_srgb(render->pixels[3 * i + c]);
+    for (int ch = 0; ch < 3; ++ch) {
+      web.pixels[3 * i + ch] = rgba[4 * i + ch] / 255.f;
+      cpp.pixels[3 * i + ch] = linear_to_srgb(render->pixels[3 * i + ch]);
     }
     const bool w = rgba[4 * i + 3] == 255, k = coverage->pixels[i] > 0.5f;
     web_covered += w;
@@ -172,20 +192,28 @@ TEST_P(WebFrame, MatchesMachtexRender) {
     both += mask[i];
   }
   const double p = psnr_srgb(web, cpp, mask);
-  std::printf("%s: PSNR %.2f dB over %zu pixels both cover (player %zu, render %zu of %zu)\n", mode.c_str(), p, both,
-              web_covered, cpp_covered, pixels);
+  std::printf("%s %s: PSNR %.2f dB over %zu pixels both cover (player %zu, render %zu of %zu)\n", c.name.c_str(),
+              mode.c_str(), p, both, web_covered, cpp_covered, pixels);
   EXPECT_GT(both, pixels / 4) << "too few pixels to compare";
   EXPECT_GE(double(both), 0.99 * double(std::max(web_covered, cpp_covered))) << "the two cover different pixels";
   EXPECT_GE(p, 40.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Modes, WebFrame, ::testing::Values("nearest", "linear", "fdi"));
+INSTANTIATE_TEST_SUITE_P(Web, WebFrame,
+                         ::testing::Combine(::testing::ValuesIn(cases()), ::testing::Values("nearest", "linear", "fdi")),
+                         [](const ::testing::TestParamInfo<std::tuple<Case, std::string>>& info) {
+                           return safe_name(std::get<0>(info.param).name + "_" + std::get<1>(info.param));
+                         });
 
-// The screenshots (test artefacts, in build/test-scratch/web/player/): the page in fdi mode with
-// its controls, and the bare frame; both decode and are not blank.
-TEST_F(WebPlayer, ScreenshotsSaved) {
+// The screenshots (test artefacts, in build/test-scratch/web/CASE/player/): the page in fdi
+// mode with its controls and the capture cameras' frusta, and the bare frame (ui=off); both
+// decode and are not blank.
+class WebScreenshot : public ::testing::TestWithParam<Case> {};
+
+TEST_P(WebScreenshot, SavedAndNotBlank) {
+  const Case& c = GetParam();
   for (const char* name : {"player_fdi.png", "frame_fdi.png"}) {
-    auto image = read_image_linear(out() + "/" + name, 3);
+    auto image = read_image_linear(c.dump + "/" + name, 3);
     ASSERT_TRUE(bool(image)) << image.message();
     double sum = 0, sum2 = 0;
     for (float v : image->pixels) {
@@ -194,9 +222,12 @@ TEST_F(WebPlayer, ScreenshotsSaved) {
     }
     const double n = double(image->pixels.size()), mean = sum / n;
     EXPECT_GT(sum2 / n - mean * mean, 1e-3) << name << " is (nearly) uniform";
-    std::printf("%s: %dx%d, mean %.3f (linear)\n", name, image->width, image->height, mean);
+    std::printf("%s/%s: %dx%d, mean %.3f (linear)\n", c.dump.c_str(), name, image->width, image->height, mean);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Web, WebScreenshot, ::testing::ValuesIn(cases()),
+                         [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
 
 }  // namespace
 }  // namespace machtex

@@ -8,7 +8,8 @@
 // (the camera file --cameras is relative to it). A variant is NAME:MODE:WEIGHTS:K:WIDTH (default
 // nearest, linear and fdi with ulr weights, k = 2, W = 0.3). Writes OUT/blend_NAME.f32, OUT/frame_NAME.rgba,
 // OUT/dump.json (sizes, blend times, time to first frame, the renderer) and
-// OUT/player_fdi.png (the page with its controls) and OUT/frame_fdi.png (ui=off, the frame).
+// OUT/player_fdi.png (the page with its controls), OUT/player_fdi_orbit.png (after orbiting
+// out with the mouse) and OUT/frame_fdi.png (ui=off, the frame).
 
 import fs from 'node:fs';
 import path from 'node:path';
@@ -57,6 +58,18 @@ run(async () => {
     });
     await new Promise((r) => setTimeout(r, 500));
     await shown.page.screenshot({path: path.join(args.out, 'player_fdi.png')});
+    // Orbit out with the mouse (a wheel to zoom out, a drag to turn): the view re-blends and the
+    // frusta come into sight.
+    const views = await shown.page.evaluate(() => window.machtexPlayer.info().views);
+    await shown.page.mouse.move(700, 400);
+    await shown.page.mouse.wheel({deltaY: 600});
+    await shown.page.mouse.down();
+    await shown.page.mouse.move(560, 330, {steps: 4});
+    await shown.page.mouse.up();
+    await shown.page.waitForFunction((n) => window.machtexPlayer.info().views > n, {timeout: 120000}, views);
+    await new Promise((r) => setTimeout(r, 1500));
+    await shown.page.screenshot({path: path.join(args.out, 'player_fdi_orbit.png')});
+    report.orbitViews = (await shown.page.evaluate(() => window.machtexPlayer.info().views)) - views;
     fs.writeFileSync(path.join(args.out, 'dump.json'), JSON.stringify(report, null, 2));
     console.log(`first frame after ${report.firstFrameMs.toFixed(0)} ms on ${report.info.renderer}; wrote ${args.out}`);
   } finally {

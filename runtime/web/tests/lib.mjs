@@ -14,7 +14,7 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 // require() for the pinned packages: from $MACHTEX_WEB_NODE (the folder `npm ci` ran in), else
 // from runtime/web itself.
 export function packages() {
-  const dir = process.env.MACHTEX_WEB_NODE || path.join(here, '..');
+  const dir = path.resolve(process.env.MACHTEX_WEB_NODE || path.join(here, '..'));
   if (!fs.existsSync(path.join(dir, 'node_modules')))
     throw new Error(`${dir}/node_modules does not exist: run the CTest fixture web_npm_ci (or npm ci there) first`);
   return {dir, require: createRequire(path.join(dir, 'package.json'))};
@@ -118,10 +118,14 @@ export async function openPlayer(browser, url, {timeout = 300000, viewport} = {}
   page.on('console', (m) => logs.push(`${m.type()}: ${m.text()}`));
   page.on('pageerror', (e) => logs.push(`pageerror: ${e.message}`));
   await page.goto(url, {waitUntil: 'domcontentloaded'});
-  await page.waitForFunction(() => {
-    const f = document.documentElement.dataset.frame;
-    return f === 'ready' || (f && f.startsWith('error'));
-  }, {timeout, polling: 100});
+  try {
+    await page.waitForFunction(() => {
+      const f = document.documentElement.dataset.frame;
+      return f === 'ready' || (f && f.startsWith('error'));
+    }, {timeout, polling: 100});
+  } catch (e) {
+    throw new Error(`${url}: no frame after ${timeout / 1000} s (${e.message})\n${logs.join('\n')}`);
+  }
   const frame = await page.evaluate(() => document.documentElement.dataset.frame);
   return {page, frame, logs};
 }

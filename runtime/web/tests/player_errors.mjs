@@ -23,12 +23,15 @@ run(async () => {
   const flipped = Buffer.from(glb);
   flipped[binStart + (view.byteOffset || 0) + Math.floor(view.byteLength / 2)] ^= 0x5a;  // inside the texel table's PNG
   fs.writeFileSync(path.join(args.out, 'corrupt.glb'), flipped);
-  fs.writeFileSync(path.join(args.out, 'not-a-glb.glb'), 'hello');
+  fs.writeFileSync(path.join(args.out, 'not-a-glb.glb'), '<!doctype html><p>This is a web page, not a GLB file.</p>\n'.repeat(4));
   fs.writeFileSync(path.join(args.out, 'bad-cameras.json'), '{"cameras": [{"name": "x"}]}');
   const plain = Buffer.from(glb);  // the extension renamed away: a plain glTF
   const at = plain.indexOf('"MACHTEX_view_dependent":{');
-  if (at > 0) plain.write('"MACHTEX_view_independent', at, 'utf8');
+  if (at > 0) plain.write('"MACHTEX_VIEW_DEPENDENT', at, 'utf8');  // same length: the JSON stays valid
   fs.writeFileSync(path.join(args.out, 'plain.glb'), plain);
+  // The page without its modules (a half-copied folder).
+  fs.mkdirSync(path.join(args.out, 'broken'), {recursive: true});
+  fs.copyFileSync(path.join(args.export, 'index.html'), path.join(args.out, 'broken', 'index.html'));
 
   const server = await serve({'/': args.export, '/bad/': args.out, '/data/': args.data});
   const browser = await launchBrowser();
@@ -50,16 +53,17 @@ run(async () => {
     ['bad mode', '?mode=fancy', "mode must be one of nearest, linear, fdi, fdi-paper, not 'fancy'"],
     ['bad k', '?k=12', 'k must be an integer from 1 to 8'],
     ['bad size', '?size=big', 'size must be WxH'],
+    ['the player\'s code missing', '', 'The machtex player failed to start', null, '/bad/broken/index.html'],
     ['no WebGL2', '', 'it has no WebGL2', noWebgl2],
     ['no float render targets', '', 'EXT_color_buffer_float is missing', noFloat],
     ['atlas over the maximum texture size', '', "larger than this GPU's maximum texture size (512)", smallGpu],
   ];
   let passed = 0, failed = 0;
   try {
-    for (const [what, query, expected, patch] of cases) {
+    for (const [what, query, expected, patch, pagePath = '/index.html'] of cases) {
       const page = await browser.newPage();
       if (patch) await page.evaluateOnNewDocument(patch);
-      await page.goto(`${server.url}/index.html${query}`, {waitUntil: 'domcontentloaded'});
+      await page.goto(`${server.url}${pagePath}${query}`, {waitUntil: 'domcontentloaded'});
       let frame, shown, hidden;
       try {
         await page.waitForFunction(() => (document.documentElement.dataset.frame || '').startsWith('error') ||

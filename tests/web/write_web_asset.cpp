@@ -1,0 +1,99 @@
+// Writes the small synthetic asset the browser tests blend besides the demo's façade
+// (tests/CMakeLists.txt, web_synthetic): the plane fixture of runtime_fixtures.h with what the
+// façade lacks, so that every rule of the player is compared with the C++ runtime:
+// - texels off the proxy around the chart and a 2-texel gutter repeating its border (the gutter pass);
+// - a disc of holes no camera sees (the fallback texture's colour, hole fill in the export);
+// - 12 cameras, so k up to 8 ranks more cameras than it keeps; strips seen by one or two cameras
+//   only (no p_t, no second camera); a block where every camera's border weight is zero (the
+//   all-zero fallback) and another where two cameras tie exactly;
+// - signed t_m with steps (fdi's cross-fade), in srgb8 or, with --half, the half encoding.
+// Also writes DIR/cameras.json with the novel view `view` the tests render.
+//
+//   write_web_asset DIR [--half]     -> DIR/plane.mtex, DIR/cameras.json
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "runtime/asset.h"
+#include "runtime/file_util.h"
+#include "runtime/io/camera_json.h"
+#include "runtime/runtime_fixtures.h"
+
+namespace {
+
+constexpr int kWidth = 192, kHeight = 128, kMargin = 4, kGutter = 2;
+
+bool on_proxy(int i, int j) { return i >= kMargin && i < kWidth - kMargin && j >= kMargin && j < kHeight - kMargin; }
+bool in_hole(int i, int j) { return (i - 70) * (i - 70) + (j - 60) * (j - 60) < 12 * 12; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace machtex;
+  if (argc < 2 || argc > 3 || (argc == 3 && std::strcmp(argv[2], "--half") != 0)) {
+    std::fprintf(stderr, "usage: %s DIR [--half]\n", argv[0]);
+    return 2;
+  }
+  const std::string dir = argv[1];
+  test::PlaneAssetSpec spec;
+  spec.width = kWidth;
+  spec.height = kHeight;
+  spec.encoding = argc == 3 ? SampleEncoding::half : SampleEncoding::srgb8;
+  spec.cameras = test::arc_cameras(12, 4.0, 50.0, 320, 240);
+  spec.on_proxy = on_proxy;
+  spec.sees = [](int i, int j, int c) {
+    if (in_hole(i, j)) return false;
+    if (i < 20) return c == 3;                 // one camera
+    if (i < 30) return c == 2 || c == 9;       // two
+    if (i >= 40 && i < 48 && j >= 20 && j < 28) return c == 4 || c == 7;  // two cameras, tied below
+    const unsigned h = unsigned(i / 8) * 73856093u ^ unsigned(j / 8) * 19349663u ^ unsigned(c) * 83492791u;
+    return (h >> 7) % 5 != 0;                  // blocks of texels share a camera subset
+  };
+  spec.sample = [](int i, int j, int c) {
+    test::SampleValue v;
+    const float x = float(i), y = float(j);
+    v.t_n = {0.25f + 0.15f * std::sin(0.07f * x + 0.9f * float(c)), 0.3f + 0.12f * std::cos(0.05f * y + 0.5f * float(c)),
+             0.2f + 0.002f * x};
+    const bool edge = ((i + 3 * c) / 12) % 2 == 0;  // steps whose position differs per camera
+    v.t_m = edge ? glm::vec3(0.2f, 0.15f, 0.1f) : glm::vec3(-0.04f, -0.02f, -0.03f);
+    v.border = 0.2f + 0.8f * (0.5f + 0.5f * std::sin(0.03f * x * float(c + 1) + 0.04f * y));
+    if (i >= 100 && i < 110 && j >= 80 && j < 90) v.border = 0.f;  // every camera: the fallback
+    if (i >= 40 && i < 48 && j >= 20 && j < 28) v.border = 1.f;
+    return v;
+  };
+  AssetData data = test::make_plane_asset(spec);
+  // The tie: camera 7 moved to camera 4's mirror image about the plane x = x(column 44), so on
+  // that column of the block seen by those two alone both have the same penalty.
+  {
+    const glm::vec3 p = test::plane_point(44, 24, kWidth, kHeight);
+    glm::dvec3 centre = data.cameras[4].center();
+    centre.x = 2.0 * p.x - centre.x;
+    data.cameras[7] = look_at_camera("cam_7", 320, 240, 60.0, centre, glm::dvec3(p.x, 0.0, p.z), glm::dvec3(0, 0, 1));
+  }
+  // The gutter: off-proxy texels within kGutter of the chart repeat the nearest chart texel.
+  std::vector<int> record_of(size_t(kWidth) * kHeight, -1);
+  for (size_t r = 0; r < data.texels.size(); ++r) record_of[data.texels[r].texel] = int(r);
+  for (int j = 0; j < kHeight; ++j)
+    for (int i = 0; i < kWidth; ++i) {
+      if (on_proxy(i, j)) continue;
+      const int si = std::min(std::max(i, kMargin), kWidth - kMargin - 1), sj = std::min(std::max(j, kMargin), kHeight - kMargin - 1);
+      if (std::abs(si - i) > kGutter || std::abs(sj - j) > kGutter) continue;
+      data.gutter.push_back({uint32_t(j * kWidth + i), uint32_t(record_of[size_t(sj) * kWidth + si])});
+    }
+  Status s = make_directories(dir);
+  if (s) s = write_asset(dir + "/plane.mtex", data);
+  if (s) {
+    const Camera view = look_at_camera("view", 320, 240, 55.0, glm::dvec3(0.9, -3.3, 0.7), glm::dvec3(0.1, 0.0, 0.05),
+                                       glm::dvec3(0, 0, 1));
+    s = write_camera_json(dir + "/cameras.json", {view});
+  }
+  if (!s) {
+    std::fprintf(stderr, "%s\n", s.message().c_str());
+    return 1;
+  }
+  std::printf("%s/plane.mtex: %dx%d atlas, %zu texels, %zu gutter texels, %s; %s/cameras.json: camera 'view'\n", dir.c_str(),
+              kWidth, kHeight, data.texels.size(), data.gutter.size(), to_string(spec.encoding), dir.c_str());
+  return 0;
+}
