@@ -15,13 +15,40 @@ import os from 'node:os';
 import path from 'node:path';
 import {launchBrowser, openPlayer, parseArgs, run, serve} from './tests/lib.mjs';
 
+// CPU seconds (user + system) of a process tree: the browser and its children (the GPU process,
+// where SwiftShader runs, and the renderers). Load-independent, unlike wall time on a shared
+// machine.
+function treeCpuSeconds(root) {
+  const tick = 100;  // USER_HZ: clock ticks per second on Linux
+  const procs = new Map();
+  for (const name of fs.readdirSync('/proc')) {
+    if (!/^\d+$/.test(name)) continue;
+    try {
+      const stat = fs.readFileSync(`/proc/${name}/stat`, 'utf8');
+      const f = stat.slice(stat.lastIndexOf(')') + 2).split(' ');
+      procs.set(Number(name), {ppid: Number(f[1]), cpu: (Number(f[11]) + Number(f[12])) / tick});
+    } catch {
+      // the process ended meanwhile
+    }
+  }
+  let total = 0;
+  const walk = (pid) => {
+    const p = procs.get(pid);
+    if (!p) return;
+    total += p.cpu;
+    for (const [child, c] of procs) if (c.ppid === pid) walk(child);
+  };
+  walk(root);
+  return total;
+}
+
 run(async () => {
   const args = parseArgs();
   for (const key of ['export', 'asset', 'data'])
     if (typeof args[key] !== 'string') throw new Error(`--${key} is required`);
   const cameras = args.cameras || 'capture/path/cameras.json', camera = args.camera || 'path_024';
   const views = Number(args.views || 20);
-  const result = {cpuCount: os.cpus().length, cpu: os.cpus()[0]?.model};
+  const result = {cpuCount: os.cpus().length, cpu: os.cpus()[0]?.model, loadAverage: os.loadavg()};
 
   const server = await serve({'/': args.export, '/data/': args.data});
   const browser = await launchBrowser();
@@ -41,7 +68,11 @@ run(async () => {
         for (const [name, options] of [['fdi k=2', {mode: 'fdi', k: 2}], ['nearest k=2', {mode: 'nearest', k: 2}],
                                        ['linear k=2', {mode: 'linear', k: 2}], ['fdi k=4', {mode: 'fdi', k: 4}]]) {
           await page.evaluate((o) => window.machtexPlayer.setOptions(o), options);
+          const cpu0 = treeCpuSeconds(browser.process().pid);
           result.web[name] = await page.evaluate((n) => window.machtexPlayer.benchmark(n), views);
+          // Per view: the CPU the browser spent (SwiftShader's threads, mostly), the extra
+          // redraw at the end of benchmark() included.
+          result.web[name].cpuMsPerView = 1e3 * (treeCpuSeconds(browser.process().pid) - cpu0) / views;
         }
       }
       await page.close();
@@ -76,9 +107,9 @@ run(async () => {
 
   const fdi = result.web['fdi k=2'];
   console.log(`asset: ${info.atlas.width}x${info.atlas.height} atlas, ${info.texelCount} texels, ${info.sampleCount} samples (${perTexel.toFixed(2)} per texel), ${info.cameras.length} cameras`);
-  console.log(`browser: ${info.renderer}, ${result.cpuCount} cores (${result.cpu})`);
+  console.log(`browser: ${info.renderer}, ${result.cpuCount} cores (${result.cpu}), load average ${result.loadAverage.map((l) => l.toFixed(1)).join(' ')} at the start`);
   for (const [name, r] of Object.entries(result.web))
-    console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views`);
+    console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views; ${r.cpuMsPerView.toFixed(0)} CPU ms/view`);
   if (result.cpp) console.log(`  C++ fdi k=2    ${result.cpp.fdiBlendMs} ms/view (machtex-play, blend_view on ${result.cpuCount} cores)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);
   console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server)`);

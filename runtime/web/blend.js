@@ -45,7 +45,7 @@ void main() {
   gl_Position = vec4(p, 0.0, 1.0);
 }`;
 
-function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount}) {
+function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPerPage}) {
   const modeIndex = kModes.indexOf(mode);
   return `${kHeader}
 #define K ${k}
@@ -54,6 +54,7 @@ function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount}) {
 #define ULR ${ulr ? 1 : 0}
 #define HALF ${half ? 1 : 0}
 #define UNIFORM_CAMERAS ${uniformCameras ? 1 : 0}
+#define ROWS_SHIFT ${Number.isInteger(Math.log2(rowsPerPage)) ? Math.log2(rowsPerPage) : -1}
 #define NEAREST 0
 #define LINEAR 1
 #define FDI 2
@@ -62,12 +63,10 @@ uniform usampler2D u_texels;      // kind, first sample lo/hi, count
 uniform sampler2D u_positions;    // xyz of the texel's surface point
 uniform sampler2D u_fallback;     // linear rgb of the fallback texture (holes)
 uniform usampler2DArray u_sampleCameras;
-uniform usampler2DArray u_sampleTn;
-#if HALF
-uniform usampler2DArray u_sampleTm;
-#else
-uniform isampler2DArray u_sampleTm;
-#endif
+// t_n, the border weight and t_m of a sample in one texel (packed at upload, one fetch):
+// srgb8 RG32UI: r = t_n r | g << 8 | b << 16 | weight << 24, g = t_m bytes r | g << 8 | b << 16;
+// half RGBA32UI: r = t_n r | g << 16, g = t_n b | weight << 16, b = t_m r | g << 16, a = t_m b.
+uniform usampler2DArray u_samples;
 #if UNIFORM_CAMERAS
 uniform vec4 u_centres[${Math.max(cameraCount, 1)}];
 uniform vec4 u_fromViewer[${Math.max(cameraCount, 1)}];
@@ -80,7 +79,7 @@ uniform vec3 u_viewer;
 uniform float u_eps;
 uniform float u_width;
 uniform float u_invTwoWidth;
-uniform int u_samplesPerPage;
+uniform int u_rowsPerPage;
 out vec4 o_colour;
 
 float lin(uint code) { return u_lut[code >> 2u][code & 3u]; }
@@ -101,36 +100,47 @@ vec4 fromViewer(uint camera) {
 #endif
 }
 
+// Sample i -> (column, row, page) of the sample images (EXTENSION.md "Data images"); with a
+// power-of-two rowsPerPage (the export's 4096) by shifts, no integer division per fetch.
 ivec3 sampleAt(uint i) {
-  uint page = i / uint(u_samplesPerPage), within = i - page * uint(u_samplesPerPage);
-  return ivec3(within & 2047u, within >> 11u, page);
+  uint row = i >> 11u;
+#if ROWS_SHIFT >= 0
+  return ivec3(i & 2047u, row & ((1u << ROWS_SHIFT) - 1u), row >> ROWS_SHIFT);
+#else
+  uint page = row / uint(u_rowsPerPage);
+  return ivec3(i & 2047u, row - page * uint(u_rowsPerPage), page);
+#endif
 }
 
-// The exact penalty p = 1 - cos = |a^ - c^|^2 / 2 of sample i's camera for the texel at x (a
+// The exact penalty p = 1 - cos = |a^ - c^|^2 / 2 of a camera for the texel at x (a
 // the unit direction to the viewer): blend.cpp's pass 2, no cancellation at small angles.
-float penalty(uint i, vec3 x, vec3 a) {
-  vec3 c = centre(texelFetch(u_sampleCameras, sampleAt(i), 0).r) - x;
+float penalty(uint camera, vec3 x, vec3 a) {
+  vec3 c = centre(camera) - x;
   float cc = dot(c, c);
   vec3 d = a - c * (cc > 0.0 ? 1.0 / sqrt(cc) : 0.0);
   return 0.5 * dot(d, d);
 }
 
-// A sample's linear t_n and full t = t_n + t_m (sample_codec.h), and its border weight.
-void decode(uint i, out vec3 t_n, out vec3 full, out float border) {
-  ivec3 at = sampleAt(i);
-  uvec4 tn = texelFetch(u_sampleTn, at, 0);
+// A sample's border weight, its linear t_n and its full t = t_n + t_m (sample_codec.h), from
+// its packed texel.
+uvec4 fetchSample(uint i) { return texelFetch(u_samples, sampleAt(i), 0); }
 #if HALF
-  uvec3 tm = texelFetch(u_sampleTm, at, 0).rgb;
-  t_n = vec3(unpackHalf2x16(tn.r).x, unpackHalf2x16(tn.g).x, unpackHalf2x16(tn.b).x);
-  full = t_n + vec3(unpackHalf2x16(tm.r).x, unpackHalf2x16(tm.g).x, unpackHalf2x16(tm.b).x);
-  border = float(tn.a) * (1.0 / 65535.0);
+float border(uvec4 v) { return float(v.g >> 16u) * (1.0 / 65535.0); }
+vec3 tN(uvec4 v) { return vec3(unpackHalf2x16(v.r), unpackHalf2x16(v.g).x); }
+vec3 full(uvec4 v) { return tN(v) + vec3(unpackHalf2x16(v.b), unpackHalf2x16(v.a).x); }
 #else
-  uvec3 code = uvec3(ivec3(tn.rgb) + texelFetch(u_sampleTm, at, 0).rgb);
-  t_n = vec3(lin(tn.r), lin(tn.g), lin(tn.b));
-  full = vec3(lin(code.r), lin(code.g), lin(code.b));
-  border = float(tn.a) * (1.0 / 255.0);
-#endif
+float border(uvec4 v) { return float(v.r >> 24u) * (1.0 / 255.0); }
+uvec3 codeN(uvec4 v) { return uvec3(v.r, v.r >> 8u, v.r >> 16u) & 255u; }
+vec3 tN(uvec4 v) {
+  uvec3 c = codeN(v);
+  return vec3(lin(c.r), lin(c.g), lin(c.b));
 }
+vec3 full(uvec4 v) {
+  ivec3 m = ((ivec3(uvec3(v.g, v.g >> 8u, v.g >> 16u) & 255u) ^ 128) - 128);  // signed bytes
+  uvec3 c = uvec3(ivec3(codeN(v)) + m);
+  return vec3(lin(c.r), lin(c.g), lin(c.b));
+}
+#endif
 
 // fdi_share at W = 0 (blend.h): the step function.
 float stepShare(float w_best, float w_second) {
@@ -163,11 +173,12 @@ void main() {
 #if K == 2
   // Three slots in registers (no arrays: SwiftShader indexes those through memory); empty
   // slots hold a key every camera beats.
+  // (The sample index and its camera are kept together: uvec2(i, camera).)
   float k0 = -1e30, k1 = -1e30, k2 = -1e30, d0 = 1.0, d1 = 1.0, d2 = 1.0;
-  uint i0 = 0u, i1 = 0u, i2 = 0u;
+  uvec2 i0 = uvec2(0u), i1 = uvec2(0u), i2 = uvec2(0u);
   for (uint s = 0u; s < n; ++s) {
-    uint i = first + s;
-    vec4 ev = fromViewer(texelFetch(u_sampleCameras, sampleAt(i), 0).r);
+    uvec2 i = uvec2(first + s, texelFetch(u_sampleCameras, sampleAt(first + s), 0).r);
+    vec4 ev = fromViewer(i.y);
     float ae = dot(a, ev.xyz);
     float dd = ae + len;
     float num = dd * abs(dd), den = max(twoLen * ae + (ev.w + aa), 1e-30);
@@ -186,18 +197,16 @@ void main() {
     }
   }
   int ranked = int(min(n, 3u));
-  uint idx[3] = uint[3](i0, i1, i2);
-  float pen[3];
-  pen[0] = penalty(i0, x, a);
-  pen[1] = ranked > 1 ? penalty(i1, x, a) : 0.0;
-  pen[2] = ranked > 2 ? penalty(i2, x, a) : 0.0;
+  float pen0 = penalty(i0.y, x, a);
+  float pen1 = ranked > 1 ? penalty(i1.y, x, a) : 0.0;
+  float pen2 = ranked > 2 ? penalty(i2.y, x, a) : 0.0;
 #else
   float key[CAP], den[CAP];
-  uint idx[CAP];
+  uvec2 idx[CAP];  // (sample index, camera)
   int ranked = 0;
   for (uint s = 0u; s < n; ++s) {
-    uint i = first + s;
-    vec4 ev = fromViewer(texelFetch(u_sampleCameras, sampleAt(i), 0).r);
+    uvec2 i = uvec2(first + s, texelFetch(u_sampleCameras, sampleAt(first + s), 0).r);
+    vec4 ev = fromViewer(i.y);
     float ae = dot(a, ev.xyz);
     float dd = ae + len;
     float num = dd * abs(dd), dn = max(twoLen * ae + (ev.w + aa), 1e-30);
@@ -218,24 +227,22 @@ void main() {
     idx[j] = i;
   }
   float pen[CAP];
-  for (int j = 0; j < ranked; ++j) pen[j] = penalty(idx[j], x, a);
+  for (int j = 0; j < ranked; ++j) pen[j] = penalty(idx[j].y, x, a);
 #endif
 
   vec3 colour;
 #if K == 2
-  // shade_pair (blend.cpp): the same arithmetic, in the same order.
-  vec3 tn0, full0, tn1, full1;
-  float b0, b1;
-  decode(idx[0], tn0, full0, b0);
-  int second = ranked >= 2 ? 1 : 0;
-  decode(idx[second], tn1, full1, b1);
-  float p0 = pen[0], p1 = pen[second];
+  // shade_pair (blend.cpp): the same arithmetic, in the same order; each mode decodes only
+  // what it uses.
+  uvec4 s0 = fetchSample(i0.x);
+  uvec4 s1 = ranked >= 2 ? fetchSample(i1.x) : s0;
+  float p0 = pen0, p1 = ranked >= 2 ? pen1 : pen0;
   bool hasPt = ranked == 3;
-  float pt = pen[hasPt ? 2 : 0];
+  float pt = hasPt ? pen2 : pen0;
   float f0 = hasPt ? max(pt - p0, 0.0) : 1.0;
   float f1 = ranked < 2 ? 0.0 : (hasPt ? max(pt - p1, 0.0) : 1.0);
-  f0 *= b0;
-  f1 *= b1;
+  f0 *= border(s0);
+  f1 *= border(s1);
 #if ULR
   float m0 = max(p0, u_eps), m1 = max(p1, u_eps);
   f0 *= m1;
@@ -247,9 +254,9 @@ void main() {
   float w0 = ok ? f0 * inv : 1.0, w1 = ok ? f1 * inv : 0.0;
   bool swapped = w1 > w0;  // ties: the better-ranked
 #if MODE == NEAREST
-  colour = swapped ? full1 : full0;
+  colour = full(swapped ? s1 : s0);
 #elif MODE == LINEAR
-  colour = w0 * full0 + w1 * full1;
+  colour = w0 * full(s0) + w1 * full(s1);
 #else
   float w_best = swapped ? w1 : w0, w_other = swapped ? w0 : w1;
 #if MODE == FDI_PAPER
@@ -259,24 +266,23 @@ void main() {
       : (u_width > 0.0 ? clamp(0.5 + (w_best - w_other) * u_invTwoWidth, 0.0, 1.0) : stepShare(w_best, w_other));
 #endif
   float sigma0 = swapped ? 1.0 - share : share, sigma1 = 1.0 - sigma0;
-  colour = (w0 - sigma0) * tn0 + sigma0 * full0 + (w1 - sigma1) * tn1 + sigma1 * full1;
+  colour = (w0 - sigma0) * tN(s0) + sigma0 * full(s0) + (w1 - sigma1) * tN(s1) + sigma1 * full(s1);
 #endif
 #else
   // rank_weights + best_two (blend.cpp).
   int m = min(K, ranked);
   bool hasPt = ranked > K;
   float pt = hasPt ? pen[K] : 0.0;
-  vec3 tn[K], full[K];
+  uvec4 smp[K];
   float w[K];
   float sum = 0.0;
   for (int j = 0; j < m; ++j) {
-    float border;
-    decode(idx[j], tn[j], full[j], border);
+    smp[j] = fetchSample(idx[j].x);
     float f = hasPt ? max(pt - pen[j], 0.0) : 1.0;
 #if ULR
     f /= max(pen[j], u_eps);
 #endif
-    f *= border;
+    f *= border(smp[j]);
     w[j] = f;
     sum += f;
   }
@@ -293,29 +299,33 @@ void main() {
   int second = -1;
   for (int j = 0; j < m; ++j)
     if (j != best && w[j] > 0.0 && (second < 0 || w[j] > w[second])) second = j;
+  uvec4 sb = smp[best];
 #if MODE == NEAREST
-  colour = full[best];
+  colour = full(sb);
 #elif MODE == LINEAR
   colour = vec3(0.0);
   for (int j = 0; j < m; ++j)
-    if (w[j] > 0.0) colour += w[j] * full[j];
+    if (w[j] > 0.0) colour += w[j] * full(smp[j]);
 #elif MODE == FDI_PAPER
   if (second < 0) {
-    colour = full[best];
+    colour = full(sb);
   } else {
     float inv = 1.0 / (w[best] + w[second]);
-    colour = (w[best] * inv) * tn[best] + (w[second] * inv) * tn[second] + (full[best] - tn[best]);
+    vec3 tnb = tN(sb);
+    colour = (w[best] * inv) * tnb + (w[second] * inv) * tN(smp[second]) + (full(sb) - tnb);
   }
 #else
   colour = vec3(0.0);
   for (int j = 0; j < m; ++j)
-    if (w[j] > 0.0) colour += w[j] * tn[j];
+    if (w[j] > 0.0) colour += w[j] * tN(smp[j]);
+  vec3 tmb = full(sb) - tN(sb);
   if (second < 0) {
-    colour += full[best] - tn[best];
+    colour += tmb;
   } else {
     float share = u_width > 0.0 ? clamp(0.5 + (w[best] - w[second]) / (2.0 * u_width), 0.0, 1.0)
                                 : stepShare(w[best], w[second]);
-    colour += share * (full[best] - tn[best]) + (1.0 - share) * (full[second] - tn[second]);
+    uvec4 ss = smp[second];
+    colour += share * tmb + (1.0 - share) * (full(ss) - tN(ss));
   }
 #endif
 #endif
@@ -460,7 +470,7 @@ function textureArray(gl, internal, rows, pages, format, type, data) {
   gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
   gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, internal, 2048, rows, Math.max(pages, 1));
   for (let p = 0; p < data.length; ++p) {
-    const pageRows = data[p].length / (2048 * ({[gl.RED_INTEGER]: 1, [gl.RGB_INTEGER]: 3, [gl.RGBA_INTEGER]: 4}[format]));
+    const pageRows = data[p].length / (2048 * ({[gl.RED_INTEGER]: 1, [gl.RG_INTEGER]: 2, [gl.RGB_INTEGER]: 3, [gl.RGBA_INTEGER]: 4}[format]));
     gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, p, 2048, pageRows, 1, format, type, data[p]);
   }
   return t;
@@ -488,16 +498,29 @@ export class Blender {
     this.fallback = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, fallback);
     const rows = data.samplePages > 1 ? data.rowsPerPage : Math.max(data.sampleRows[0] || 1, 1);
     const pages = data.samplePages;
-    this.samplesPerPage = 2048 * data.rowsPerPage;
     this.sampleCameras = textureArray(gl, gl.R16UI, rows, pages, gl.RED_INTEGER, gl.UNSIGNED_SHORT, data.sampleCameras);
-    if (half) {
-      this.sampleTn = textureArray(gl, gl.RGBA16UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_SHORT, data.sampleTn);
-      this.sampleTm = textureArray(gl, gl.RGB16UI, rows, pages, gl.RGB_INTEGER, gl.UNSIGNED_SHORT, data.sampleTm);
-    } else {
-      this.sampleTn = textureArray(gl, gl.RGBA8UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_BYTE, data.sampleTn);
-      const signed = data.sampleTm.map((d) => new Int8Array(d.buffer, d.byteOffset, d.length));
-      this.sampleTm = textureArray(gl, gl.RGB8I, rows, pages, gl.RGB_INTEGER, gl.BYTE, signed);
-    }
+    // t_n, weight and t_m packed into one texel per sample (one fetch in the blend pass).
+    const packed = data.sampleTn.map((tn, p) => {
+      const tm = data.sampleTm[p], count = tn.length / 4;
+      if (half) {
+        const out = new Uint32Array(4 * count);
+        for (let i = 0; i < count; ++i) {
+          out[4 * i] = tn[4 * i] | (tn[4 * i + 1] << 16);
+          out[4 * i + 1] = tn[4 * i + 2] | (tn[4 * i + 3] << 16);
+          out[4 * i + 2] = tm[3 * i] | (tm[3 * i + 1] << 16);
+          out[4 * i + 3] = tm[3 * i + 2];
+        }
+        return out;
+      }
+      const out = new Uint32Array(2 * count);
+      for (let i = 0; i < count; ++i) {
+        out[2 * i] = (tn[4 * i] | (tn[4 * i + 1] << 8) | (tn[4 * i + 2] << 16) | (tn[4 * i + 3] << 24)) >>> 0;
+        out[2 * i + 1] = tm[3 * i] | (tm[3 * i + 1] << 8) | (tm[3 * i + 2] << 16);
+      }
+      return out;
+    });
+    this.samples = half ? textureArray(gl, gl.RGBA32UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_INT, packed)
+                        : textureArray(gl, gl.RG32UI, rows, pages, gl.RG_INTEGER, gl.UNSIGNED_INT, packed);
     // Camera centres in float (as blend.cpp has them), with room for (C - V, |C - V|^2).
     const n = data.cameras.length;
     this.uniformCameras = n <= kUniformCameras;
@@ -562,7 +585,7 @@ export class Blender {
     if (!p) {
       p = program(this.gl, kFullScreenVertex, blendFragment({
         k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
-        uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length,
+        uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
       this.blendPass(p, this.data.cameras[0].center, options, 1, 1);
@@ -607,8 +630,7 @@ export class Blender {
     bind(1, gl.TEXTURE_2D, this.positions, 'u_positions');
     bind(2, gl.TEXTURE_2D, this.fallback, 'u_fallback');
     bind(3, gl.TEXTURE_2D_ARRAY, this.sampleCameras, 'u_sampleCameras');
-    bind(4, gl.TEXTURE_2D_ARRAY, this.sampleTn, 'u_sampleTn');
-    bind(5, gl.TEXTURE_2D_ARRAY, this.sampleTm, 'u_sampleTm');
+    bind(4, gl.TEXTURE_2D_ARRAY, this.samples, 'u_samples');
     const f = Math.fround, v = viewer.map(f);
     for (let i = 0; i < this.data.cameras.length; ++i) {
       const e = [0, 1, 2].map((c) => f(this.centres[4 * i + c] - v[c]));
@@ -629,7 +651,7 @@ export class Blender {
     const width = options.fdiWidth;
     set(p.uniforms.u_width, (l) => gl.uniform1f(l, width));
     set(p.uniforms.u_invTwoWidth, (l) => gl.uniform1f(l, width > 0 ? f(1 / f(2 * f(width))) : 0));
-    set(p.uniforms.u_samplesPerPage, (l) => gl.uniform1i(l, this.samplesPerPage));
+    set(p.uniforms.u_rowsPerPage, (l) => gl.uniform1i(l, this.data.rowsPerPage));
     gl.drawArrays(gl.TRIANGLES, 0, 3);
     gl.bindVertexArray(null);
   }
