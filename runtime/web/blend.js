@@ -166,76 +166,79 @@ void main() {
   a *= aa > 0.0 ? 1.0 / len : 0.0;
   float twoLen = 2.0 * len;
 
-  // Rank the texel's cameras as blend.cpp's pass 1 does, without a square root or a division
-  // per camera: with e = C - V, a.c = a.e + L and |c|^2 = |e|^2 + 2 L a.e + L^2, and
-  // cos |cos| = (a.c)|a.c| / |c|^2 is compared as a ratio. A stable insertion keeping the CAP
-  // best: ties go to the earlier sample, the lower camera index.
+  // Rank the texel's cameras as blend.cpp's pass 1 does, without a square root per camera:
+  // with e = C - V, a.c = a.e + L and |c|^2 = |e|^2 + 2 L a.e + L^2, and the key
+  // cos |cos| = (a.c)|a.c| / |c|^2 is monotone in cos. (blend.cpp compares the keys as ratios
+  // without dividing; one division here keeps a single float per slot, which SwiftShader runs
+  // faster. The two orders can differ only between cameras whose cosines agree to rounding.)
+  // A stable insertion keeping the CAP best: ties go to the earlier sample, the lower camera
+  // index. A slot holds the key and (sample offset in the texel | camera << 16).
 #if K == 2
   // Three slots in registers (no arrays: SwiftShader indexes those through memory); empty
   // slots hold a key every camera beats.
-  // (The sample index and its camera are kept together: uvec2(i, camera).)
-  float k0 = -1e30, k1 = -1e30, k2 = -1e30, d0 = 1.0, d1 = 1.0, d2 = 1.0;
-  uvec2 i0 = uvec2(0u), i1 = uvec2(0u), i2 = uvec2(0u);
+  float k0 = -1e30, k1 = -1e30, k2 = -1e30;
+  uint c0 = 0u, c1 = 0u, c2 = 0u;
   for (uint s = 0u; s < n; ++s) {
-    uvec2 i = uvec2(first + s, texelFetch(u_sampleCameras, sampleAt(first + s), 0).r);
-    vec4 ev = fromViewer(i.y);
+    uint cam = texelFetch(u_sampleCameras, sampleAt(first + s), 0).r;
+    vec4 ev = fromViewer(cam);
     float ae = dot(a, ev.xyz);
     float dd = ae + len;
-    float num = dd * abs(dd), den = max(twoLen * ae + (ev.w + aa), 1e-30);
-    if (num * d2 > k2 * den) {
-      if (num * d1 > k1 * den) {
-        k2 = k1; d2 = d1; i2 = i1;
-        if (num * d0 > k0 * den) {
-          k1 = k0; d1 = d0; i1 = i0;
-          k0 = num; d0 = den; i0 = i;
+    float key = dd * abs(dd) / max(twoLen * ae + (ev.w + aa), 1e-30);
+    uint c = s | (cam << 16u);
+    if (key > k2) {
+      if (key > k1) {
+        k2 = k1; c2 = c1;
+        if (key > k0) {
+          k1 = k0; c1 = c0;
+          k0 = key; c0 = c;
         } else {
-          k1 = num; d1 = den; i1 = i;
+          k1 = key; c1 = c;
         }
       } else {
-        k2 = num; d2 = den; i2 = i;
+        k2 = key; c2 = c;
       }
     }
   }
   int ranked = int(min(n, 3u));
-  float pen0 = penalty(i0.y, x, a);
-  float pen1 = ranked > 1 ? penalty(i1.y, x, a) : 0.0;
-  float pen2 = ranked > 2 ? penalty(i2.y, x, a) : 0.0;
+  // Exact penalties of the ranked cameras (blend.cpp's pass 2).
+  float pen0 = penalty(c0 >> 16u, x, a);
+  float pen1 = ranked > 1 ? penalty(c1 >> 16u, x, a) : 0.0;
+  float pen2 = ranked > 2 ? penalty(c2 >> 16u, x, a) : 0.0;
+  uint i0 = first + (c0 & 65535u), i1 = first + (c1 & 65535u);
 #else
-  float key[CAP], den[CAP];
-  uvec2 idx[CAP];  // (sample index, camera)
+  float key[CAP];
+  uint slot[CAP];
   int ranked = 0;
   for (uint s = 0u; s < n; ++s) {
-    uvec2 i = uvec2(first + s, texelFetch(u_sampleCameras, sampleAt(first + s), 0).r);
-    vec4 ev = fromViewer(i.y);
+    uint cam = texelFetch(u_sampleCameras, sampleAt(first + s), 0).r;
+    vec4 ev = fromViewer(cam);
     float ae = dot(a, ev.xyz);
     float dd = ae + len;
-    float num = dd * abs(dd), dn = max(twoLen * ae + (ev.w + aa), 1e-30);
+    float q = dd * abs(dd) / max(twoLen * ae + (ev.w + aa), 1e-30);
     int j;
     if (ranked < CAP) {
       j = ranked++;
     } else {
-      if (!(num * den[CAP - 1] > key[CAP - 1] * dn)) continue;
+      if (!(q > key[CAP - 1])) continue;
       j = CAP - 1;
     }
-    for (; j > 0 && key[j - 1] * dn < num * den[j - 1]; --j) {
+    for (; j > 0 && key[j - 1] < q; --j) {
       key[j] = key[j - 1];
-      den[j] = den[j - 1];
-      idx[j] = idx[j - 1];
+      slot[j] = slot[j - 1];
     }
-    key[j] = num;
-    den[j] = dn;
-    idx[j] = i;
+    key[j] = q;
+    slot[j] = s | (cam << 16u);
   }
   float pen[CAP];
-  for (int j = 0; j < ranked; ++j) pen[j] = penalty(idx[j].y, x, a);
+  for (int j = 0; j < ranked; ++j) pen[j] = penalty(slot[j] >> 16u, x, a);
 #endif
 
   vec3 colour;
 #if K == 2
   // shade_pair (blend.cpp): the same arithmetic, in the same order; each mode decodes only
   // what it uses.
-  uvec4 s0 = fetchSample(i0.x);
-  uvec4 s1 = ranked >= 2 ? fetchSample(i1.x) : s0;
+  uvec4 s0 = fetchSample(i0);
+  uvec4 s1 = ranked >= 2 ? fetchSample(i1) : s0;
   float p0 = pen0, p1 = ranked >= 2 ? pen1 : pen0;
   bool hasPt = ranked == 3;
   float pt = hasPt ? pen2 : pen0;
@@ -277,7 +280,7 @@ void main() {
   float w[K];
   float sum = 0.0;
   for (int j = 0; j < m; ++j) {
-    smp[j] = fetchSample(idx[j].x);
+    smp[j] = fetchSample(first + (slot[j] & 65535u));
     float f = hasPt ? max(pt - pen[j], 0.0) : 1.0;
 #if ULR
     f /= max(pen[j], u_eps);
@@ -484,6 +487,8 @@ export class Blender {
     this.programs = new Map();
     const {width: W, height: H} = data.atlas;
     const half = data.encoding === 'half';
+    this.hasGutter = false;  // gutter texels (kind 3) to fill after each blend
+    for (let i = 0; i < data.texels.length && !this.hasGutter; i += 4) this.hasGutter = data.texels[i] === 3;
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
     gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
     gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
@@ -588,7 +593,7 @@ export class Blender {
         uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
-      this.blendPass(p, this.data.cameras[0].center, options, 1, 1);
+      this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.targets[0]);
     }
     return p;
   }
@@ -601,21 +606,25 @@ export class Blender {
     const {width: W, height: H} = this.data.atlas;
     const p = this.blendProgram(options);
     const t0 = performance.now();
-    this.blendPass(p, viewer, options, W, H);
-    this.gutterPass();
+    if (this.hasGutter) {
+      this.blendPass(p, viewer, options, W, H, this.targets[0]);
+      this.gutterPass();
+    } else {
+      this.blendPass(p, viewer, options, W, H, this.targets[1]);  // nothing to copy
+    }
     const one = new Float32Array(4);
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, one);  // waits for the passes
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     return performance.now() - t0;
   }
 
-  // The blend pass into targets[0] over the first columns × rows texels.
-  blendPass(p, viewer, options, columns, rows) {
+  // The blend pass into `target` over its first columns × rows texels.
+  blendPass(p, viewer, options, columns, rows, target) {
     const gl = this.gl;
     gl.disable(gl.DEPTH_TEST);
     gl.disable(gl.BLEND);
     gl.bindVertexArray(this.emptyVao);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[0].fbo);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
     gl.viewport(0, 0, columns, rows);
     gl.useProgram(p.program);
     const set = (location, call) => {
