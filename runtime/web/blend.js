@@ -45,6 +45,28 @@ void main() {
   gl_Position = vec4(p, 0.0, 1.0);
 }`;
 
+// GLSL of the ranking loop with `cap` slots (k0, c0) ... in registers: a stable insertion of
+// each camera's key, nested ifs as in blend.cpp's Ranking (the k = 2 kernel is this for cap 3).
+function rankingCode(cap) {
+  const insert = (j) => {  // the new key beats slot j: shift slot j down, then decide about j - 1
+    const shift = j + 1 < cap ? `k${j + 1} = k${j}; c${j + 1} = c${j}; ` : '';
+    if (j === 0) return `${shift}k0 = key; c0 = c;`;
+    return `${shift}if (key > k${j - 1}) { ${insert(j - 1)} } else { k${j} = key; c${j} = c; }`;
+  };
+  const slots = Array.from({length: cap}, (_, j) => j);
+  return `float ${slots.map((j) => `k${j} = -1e30`).join(', ')};
+  uint ${slots.map((j) => `c${j} = 0u`).join(', ')};
+  for (uint s = 0u; s < n; ++s) {
+    uint cam = texelFetch(u_sampleCameras, sampleAt(first + s), 0).r;
+    vec4 ev = fromViewer(cam);
+    float ae = dot(a, ev.xyz);
+    float dd = ae + len;
+    float key = dd * abs(dd) / max(twoLen * ae + (ev.w + aa), 1e-30);
+    uint c = s | (cam << 16u);
+    if (key > k${cap - 1}) { ${insert(cap - 1)} }
+  }`;
+}
+
 function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPerPage}) {
   const modeIndex = kModes.indexOf(mode);
   return `${kHeader}
@@ -206,31 +228,12 @@ void main() {
   float pen2 = ranked > 2 ? penalty(c2 >> 16u, x, a) : 0.0;
   uint i0 = first + (c0 & 65535u), i1 = first + (c1 & 65535u);
 #else
-  float key[CAP];
-  uint slot[CAP];
-  int ranked = 0;
-  for (uint s = 0u; s < n; ++s) {
-    uint cam = texelFetch(u_sampleCameras, sampleAt(first + s), 0).r;
-    vec4 ev = fromViewer(cam);
-    float ae = dot(a, ev.xyz);
-    float dd = ae + len;
-    float q = dd * abs(dd) / max(twoLen * ae + (ev.w + aa), 1e-30);
-    int j;
-    if (ranked < CAP) {
-      j = ranked++;
-    } else {
-      if (!(q > key[CAP - 1])) continue;
-      j = CAP - 1;
-    }
-    for (; j > 0 && key[j - 1] < q; --j) {
-      key[j] = key[j - 1];
-      slot[j] = slot[j - 1];
-    }
-    key[j] = q;
-    slot[j] = s | (cam << 16u);
-  }
+  // CAP slots in registers, the insertion written out (rankingCode below).
+  ${rankingCode(k + 1)}
+  int ranked = int(min(n, uint(CAP)));
   float pen[CAP];
-  for (int j = 0; j < ranked; ++j) pen[j] = penalty(slot[j] >> 16u, x, a);
+  uint slot[CAP];
+  ${Array.from({length: k + 1}, (_, j) => `slot[${j}] = c${j};\n  pen[${j}] = ${j} < ranked ? penalty(c${j} >> 16u, x, a) : 0.0;`).join('\n  ')}
 #endif
 
   vec3 colour;
@@ -272,62 +275,69 @@ void main() {
   colour = (w0 - sigma0) * tN(s0) + sigma0 * full(s0) + (w1 - sigma1) * tN(s1) + sigma1 * full(s1);
 #endif
 #else
-  // rank_weights + best_two (blend.cpp).
+  // rank_weights + best_two (blend.cpp), in loops of constant bound K (unrolled by the
+  // compiler, so the arrays are indexed statically).
   int m = min(K, ranked);
   bool hasPt = ranked > K;
   float pt = hasPt ? pen[K] : 0.0;
   uvec4 smp[K];
   float w[K];
   float sum = 0.0;
-  for (int j = 0; j < m; ++j) {
-    smp[j] = fetchSample(first + (slot[j] & 65535u));
+  for (int j = 0; j < K; ++j) {
+    smp[j] = j < m ? fetchSample(first + (slot[j] & 65535u)) : uvec4(0u);
     float f = hasPt ? max(pt - pen[j], 0.0) : 1.0;
 #if ULR
     f /= max(pen[j], u_eps);
 #endif
     f *= border(smp[j]);
-    w[j] = f;
-    sum += f;
+    w[j] = j < m ? f : 0.0;
+    sum += w[j];
   }
-  if (sum > 0.0 && !isinf(sum)) {
-    float inv = 1.0 / sum;
-    for (int j = 0; j < m; ++j) w[j] *= inv;
-  } else {
-    for (int j = 0; j < m; ++j) w[j] = 0.0;
-    w[0] = 1.0;
-  }
+  bool ok = sum > 0.0 && !isinf(sum);
+  float inv = 1.0 / (ok ? sum : 1.0);
+  for (int j = 0; j < K; ++j) w[j] = ok ? w[j] * inv : (j == 0 ? 1.0 : 0.0);
+  // Largest final weight (ties: better rank), then the second largest non-zero one.
   int best = 0;
-  for (int j = 1; j < m; ++j)
-    if (w[j] > w[best]) best = j;
+  float wBest = w[0];
+  uvec4 sb = smp[0];
+  for (int j = 1; j < K; ++j)
+    if (j < m && w[j] > wBest) {
+      best = j;
+      wBest = w[j];
+      sb = smp[j];
+    }
   int second = -1;
-  for (int j = 0; j < m; ++j)
-    if (j != best && w[j] > 0.0 && (second < 0 || w[j] > w[second])) second = j;
-  uvec4 sb = smp[best];
+  float wSecond = 0.0;
+  uvec4 ss = sb;
+  for (int j = 0; j < K; ++j)
+    if (j < m && j != best && w[j] > 0.0 && (second < 0 || w[j] > wSecond)) {
+      second = j;
+      wSecond = w[j];
+      ss = smp[j];
+    }
 #if MODE == NEAREST
   colour = full(sb);
 #elif MODE == LINEAR
   colour = vec3(0.0);
-  for (int j = 0; j < m; ++j)
-    if (w[j] > 0.0) colour += w[j] * full(smp[j]);
+  for (int j = 0; j < K; ++j)
+    if (j < m && w[j] > 0.0) colour += w[j] * full(smp[j]);
 #elif MODE == FDI_PAPER
   if (second < 0) {
     colour = full(sb);
   } else {
-    float inv = 1.0 / (w[best] + w[second]);
+    float pair = 1.0 / (wBest + wSecond);
     vec3 tnb = tN(sb);
-    colour = (w[best] * inv) * tnb + (w[second] * inv) * tN(smp[second]) + (full(sb) - tnb);
+    colour = (wBest * pair) * tnb + (wSecond * pair) * tN(ss) + (full(sb) - tnb);
   }
 #else
   colour = vec3(0.0);
-  for (int j = 0; j < m; ++j)
-    if (w[j] > 0.0) colour += w[j] * tN(smp[j]);
+  for (int j = 0; j < K; ++j)
+    if (j < m && w[j] > 0.0) colour += w[j] * tN(smp[j]);
   vec3 tmb = full(sb) - tN(sb);
   if (second < 0) {
     colour += tmb;
   } else {
-    float share = u_width > 0.0 ? clamp(0.5 + (w[best] - w[second]) / (2.0 * u_width), 0.0, 1.0)
-                                : stepShare(w[best], w[second]);
-    uvec4 ss = smp[second];
+    float share = u_width > 0.0 ? clamp(0.5 + (wBest - wSecond) / (2.0 * u_width), 0.0, 1.0) : stepShare(wBest, wSecond);
     colour += share * tmb + (1.0 - share) * (full(ss) - tN(ss));
   }
 #endif
