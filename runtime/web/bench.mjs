@@ -95,14 +95,18 @@ run(async () => {
     }
   }
 
-  // Fetches and bytes per texel of the k = 2 blend pass (blend.js), and what a real GPU would
-  // take at assumed rates: an estimate.
+  // Fetches and bytes per atlas texel of a k = 2 view (blend.js: the texel table, the position,
+  // each sample's camera, the two blended samples packed in 8 bytes each, the RGBA32F write; the
+  // gutter pass, where the atlas has gutter texels, adds two fetches and a write), and what real
+  // GPUs would take at assumed rates: an estimate, not a measurement.
   const info = result.info;
   const texels = info.atlas.width * info.atlas.height, perTexel = info.sampleCount / info.texelCount;
-  const fetches = 2 + 1 + perTexel + 2 * 2 + 2;  // table, position, the camera of every sample, t_n + t_m of the two best, gutter pass
-  const bytes = 8 + 16 + 2 * perTexel + 2 * (4 + 3) + 8 + 16 + 16;
-  const gpu = {fetchesPerTexel: fetches, bytesPerTexel: bytes, assumed: '25 Gfetch/s, 100 GB/s (an integrated GPU; a discrete one has 5-10x)'};
-  gpu.estimateMs = 1e3 * Math.max(texels * fetches / 25e9, texels * bytes / 100e9);
+  const seen = info.texelCount / texels;
+  const fetches = seen * (2 + perTexel + 2) + (1 - seen) * 1;
+  const bytes = seen * (8 + 16 + 2 * perTexel + 2 * 8) + (1 - seen) * 8 + 16;
+  const gpus = [['an integrated GPU', 20e9, 50e9], ['a desktop discrete GPU', 300e9, 400e9]];
+  const gpu = {fetchesPerTexel: fetches, bytesPerTexel: bytes, estimates: gpus.map(([name, fetchRate, bandwidth]) => ({
+    name, fetchRate, bandwidth, ms: 1e3 * Math.max(texels * fetches / fetchRate, texels * bytes / bandwidth)}))};
   result.gpuEstimate = gpu;
 
   const fdi = result.web['fdi k=2'];
@@ -110,9 +114,10 @@ run(async () => {
   console.log(`browser: ${info.renderer}, ${result.cpuCount} cores (${result.cpu}), load average ${result.loadAverage.map((l) => l.toFixed(1)).join(' ')} at the start`);
   for (const [name, r] of Object.entries(result.web))
     console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views; ${r.cpuMsPerView.toFixed(0)} CPU ms/view`);
-  if (result.cpp) console.log(`  C++ fdi k=2    ${result.cpp.fdiBlendMs} ms/view (machtex-play, blend_view on ${result.cpuCount} cores)`);
+  if (result.cpp) console.log(`  C++ fdi k=2      ${result.cpp.fdiBlendMs} ms/view (machtex-play on the path's 48 views, blend_view on ${result.cpuCount} threads)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);
   console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server)`);
-  console.log(`real GPU, an estimate: ${fetches.toFixed(1)} fetches and ${bytes.toFixed(0)} bytes per texel -> ~${gpu.estimateMs.toFixed(2)} ms/view at ${gpu.assumed}`);
+  console.log(`real GPU, an estimate: ${fetches.toFixed(1)} fetches and ${bytes.toFixed(0)} bytes per atlas texel, ` +
+              gpu.estimates.map((e) => `~${e.ms.toFixed(2)} ms/view on ${e.name} (${e.fetchRate / 1e9} G fetches/s, ${e.bandwidth / 1e9} GB/s assumed)`).join('; '));
   if (typeof args.json === 'string') fs.writeFileSync(args.json, JSON.stringify(result, null, 2));
 });
