@@ -116,7 +116,8 @@ run(async () => {
     console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views; ${r.cpuMsPerView.toFixed(0)} CPU ms/view`);
   if (result.cpp) console.log(`  C++ fdi k=2      ${result.cpp.fdiBlendMs} ms/view (machtex-play on the path's 48 views, blend_view on ${result.cpuCount} threads)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);
-  console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server)`);
+  console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server); ` +
+              `in the page: ${Object.entries(info.stages).map(([k, v]) => `${k} ${(v / 1000).toFixed(2)} s`).join(', ')}`);
   console.log(`real GPU, an estimate: ${fetches.toFixed(1)} fetches and ${bytes.toFixed(0)} bytes per atlas texel, ` +
               gpu.estimates.map((e) => `~${e.ms.toFixed(2)} ms/view on ${e.name} (${e.fetchRate / 1e9} G fetches/s, ${e.bandwidth / 1e9} GB/s assumed)`).join('; '));
   if (typeof args.json === 'string') fs.writeFileSync(args.json, JSON.stringify(result, null, 2));

@@ -120,11 +120,15 @@ async function main() {
   const camerasUrl = params.get('cameras');
   const wanted = params.get('camera');
 
+  const stages = {};  // ms since the page's script started, per loading stage
+  const mark = (name) => { stages[name] = performance.now() - t0; };
   setProgress(0, `loading ${src}`);
   const extraPromise = camerasUrl ? fetchBytes(camerasUrl, () => {}).then((b) => parseCameraJson(new TextDecoder().decode(b), camerasUrl)) : Promise.resolve([]);
   const buffer = await fetchBytes(src, (got, total) =>
     setProgress(total ? 0.7 * got / total : 0.35, `loading ${src}: ${(got / 1048576).toFixed(1)}${total ? ` of ${(total / 1048576).toFixed(1)}` : ''} MB`));
+  mark('fetched');
   const data = await loadMachtexGlb(buffer, src, (f) => setProgress(0.7 + 0.25 * f, 'decoding the data images'));
+  mark('decoded');
   const extra = await extraPromise;
   const finalOptions = {...parseOptions(data.defaults)};
   Object.assign(options, finalOptions);
@@ -132,6 +136,7 @@ async function main() {
   if (limit) throw new Error(limit);
   setProgress(0.97, 'uploading to the GPU');
   const blender = new Blender(gl, data);
+  mark('uploaded');
   const cameras = [...data.cameras, ...extra.filter((c) => !data.cameras.some((d) => d.name === c.name))];
   let start = null;
   if (wanted !== null) {
@@ -346,6 +351,7 @@ async function main() {
   render();
   gl.finish();
   $('progress').hidden = true;
+  mark('firstFrame');
   const firstFrameMs = performance.now() - t0;
   if (showUi) $('status').textContent = `${src}: first frame after ${(firstFrameMs / 1000).toFixed(2)} s`;
 
@@ -354,7 +360,7 @@ async function main() {
     info: () => ({
       atlas: data.atlas, encoding: data.encoding, sampleCount: data.sampleCount, texelCount: data.texelCount,
       cameras: data.cameras.map((c) => c.name), extraCameras: extra.map((c) => c.name), options: {...options}, frame: frameSize(),
-      blendMs: stats.lastMs, views: stats.views, firstFrameMs, renderer: renderer(gl),
+      blendMs: stats.lastMs, views: stats.views, firstFrameMs, stages, renderer: renderer(gl),
       maxTextureSize: gl.getParameter(gl.MAX_TEXTURE_SIZE),
     }),
     // The blended view texture after the gutter pass, float32 RGBA (alpha = state), row 0 first.
