@@ -47,20 +47,24 @@ uint8_t paeth(uint8_t a, uint8_t b, uint8_t c) {
   return pb <= pc ? b : c;
 }
 
+// PNG's prediction of a byte by filter f (0 none, 1 sub, 2 up, 3 average, 4 Paeth) from the
+// byte to its left (a), above (b) and above-left (c).
+uint8_t predict(int f, uint8_t a, uint8_t b, uint8_t c) {
+  switch (f) {
+    case 1: return a;
+    case 2: return b;
+    case 3: return uint8_t((int(a) + int(b)) / 2);
+    case 4: return paeth(a, b, c);
+    default: return 0;
+  }
+}
+
 // Filters one row (PNG byte order) with filter `f` into out; prev is the previous row (zeros for
 // the first). bpp: bytes per pixel, at least 1.
 void filter_row(int f, const uint8_t* row, const uint8_t* prev, size_t n, size_t bpp, uint8_t* out) {
   for (size_t i = 0; i < n; ++i) {
     const uint8_t a = i >= bpp ? row[i - bpp] : 0, b = prev[i], c = i >= bpp ? prev[i - bpp] : 0;
-    uint8_t pred = 0;
-    switch (f) {
-      case 1: pred = a; break;
-      case 2: pred = b; break;
-      case 3: pred = uint8_t((int(a) + int(b)) / 2); break;
-      case 4: pred = paeth(a, b, c); break;
-      default: break;
-    }
-    out[i] = uint8_t(row[i] - pred);
+    out[i] = uint8_t(row[i] - predict(f, a, b, c));
   }
 }
 
@@ -238,15 +242,7 @@ Result<PngData> decode_png(const uint8_t* data, size_t bytes, const std::string&
     uint8_t* dst = img.bytes.data() + size_t(y) * row;
     for (size_t i = 0; i < row; ++i) {
       const uint8_t a = i >= bpp ? dst[i - bpp] : 0, b = prev[i], c = i >= bpp ? prev[i - bpp] : 0;
-      uint8_t pred = 0;
-      switch (f) {
-        case 1: pred = a; break;
-        case 2: pred = b; break;
-        case 3: pred = uint8_t((int(a) + int(b)) / 2); break;
-        case 4: pred = paeth(a, b, c); break;
-        default: break;
-      }
-      dst[i] = uint8_t(src[1 + i] + pred);
+      dst[i] = uint8_t(src[1 + i] + predict(f, a, b, c));
     }
     std::memcpy(prev.data(), dst, row);
   }

@@ -16,6 +16,7 @@
 #include "bake/eval/eval.h"
 #include "bake/silhouette.h"
 #include "common/test_util.h"
+#include "bake/eval/lens_test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
@@ -33,25 +34,6 @@ nlohmann::json read_json(const std::string& path) {
   return nlohmann::json::parse(ss.str());
 }
 
-// Normalised undistorted coordinates of a point of the real (distorted) photo: the inverse of
-// Distortion::apply by Newton's method with a numerical Jacobian.
-glm::dvec2 undistort_normalised(const Camera& cam, glm::dvec2 pixel) {
-  const double dy = (pixel.y - cam.cy) / cam.fy;
-  const glm::dvec2 d((pixel.x - cam.cx - cam.skew * dy) / cam.fx, dy);
-  glm::dvec2 n = d;
-  for (int it = 0; it < 50; ++it) {
-    const glm::dvec2 r = cam.distortion.apply(n) - d;
-    if (glm::length(r) < 1e-14) break;
-    const double h = 1e-7;
-    const glm::dvec2 jx = (cam.distortion.apply(n + glm::dvec2(h, 0)) - cam.distortion.apply(n)) / h;
-    const glm::dvec2 jy = (cam.distortion.apply(n + glm::dvec2(0, h)) - cam.distortion.apply(n)) / h;
-    const double det = jx.x * jy.y - jy.x * jx.y;
-    n -= glm::dvec2(jy.y * r.x - jy.x * r.y, -jx.y * r.x + jx.x * r.y) / det;
-  }
-  EXPECT_LT(glm::length(cam.distortion.apply(n) - d), 1e-10);
-  return n;
-}
-
 struct LensCapture {
   std::string dir, cameras, proxy;
   std::vector<Camera> cams;
@@ -59,7 +41,7 @@ struct LensCapture {
 
 Image photograph_plane_through_lens(const Camera& cam) {
   return test::photograph_plane(cam, -1.f, 4.f, 3.f, [&cam](const glm::dvec2& pixel) {
-    return glm::normalize(glm::transpose(cam.R) * glm::dvec3(undistort_normalised(cam, pixel), 1.0));
+    return glm::normalize(glm::transpose(cam.R) * glm::dvec3(test::undistort_normalised(cam, pixel), 1.0));
   });
 }
 

@@ -17,6 +17,7 @@
 #include "bake/eval/eval.h"
 #include "bake/silhouette.h"
 #include "common/test_util.h"
+#include "bake/eval/lens_test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
@@ -26,23 +27,6 @@ namespace {
 
 using test::expect_clean_failure;
 namespace fs = std::filesystem;
-
-glm::dvec2 undistort_normalised(const Camera& cam, glm::dvec2 pixel) {
-  const double dy = (pixel.y - cam.cy) / cam.fy;
-  const glm::dvec2 d((pixel.x - cam.cx - cam.skew * dy) / cam.fx, dy);
-  glm::dvec2 n = d;
-  for (int it = 0; it < 50; ++it) {
-    const glm::dvec2 r = cam.distortion.apply(n) - d;
-    if (glm::length(r) < 1e-14) break;
-    const double h = 1e-7;
-    const glm::dvec2 jx = (cam.distortion.apply(n + glm::dvec2(h, 0)) - cam.distortion.apply(n)) / h;
-    const glm::dvec2 jy = (cam.distortion.apply(n + glm::dvec2(0, h)) - cam.distortion.apply(n)) / h;
-    const double det = jx.x * jy.y - jy.x * jx.y;
-    n -= glm::dvec2(jy.y * r.x - jy.x * r.y, -jx.y * r.x + jx.x * r.y) / det;
-  }
-  EXPECT_LT(glm::length(cam.distortion.apply(n) - d), 1e-10);
-  return n;
-}
 
 // A smooth pattern over normalised image coordinates; its period is ~25 px at fx = 150, so a
 // half-pixel shift changes it by up to ~0.04 while bilinear interpolation errs by < 0.003.
@@ -70,7 +54,7 @@ Camera lens_camera(const Distortion& d) {
 Image photograph_through_lens(const Camera& cam) {
   Image img(cam.width, cam.height, 3);
   for (int y = 0; y < cam.height; ++y)
-    for (int x = 0; x < cam.width; ++x) img.set_rgb(x, y, lens_pattern(undistort_normalised(cam, {x + 0.5, y + 0.5})));
+    for (int x = 0; x < cam.width; ++x) img.set_rgb(x, y, lens_pattern(test::undistort_normalised(cam, {x + 0.5, y + 0.5})));
   return img;
 }
 Image photograph_pinhole(const Camera& cam, double shift_x = 0) {
