@@ -943,7 +943,15 @@ std::string summary_table(Study& s, double total) {
     t += line;
   }
   if (!s.scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + s.scene_table;
-  std::snprintf(line, sizeof line, "total %.1f s; report %s\n", total, join_path(s.dir, "report.json").c_str());
+  std::snprintf(line, sizeof line, "total %.1f s (", total);
+  t += line;
+  bool first = true;
+  for (const auto& [name, seconds] : s.report["step_seconds"].items()) {
+    std::snprintf(line, sizeof line, "%s%s %.1f", first ? "" : ", ", name.c_str(), seconds.get<double>());
+    t += line;
+    first = false;
+  }
+  std::snprintf(line, sizeof line, "); report %s\n", join_path(s.dir, "report.json").c_str());
   t += line;
   if (!o.full) t += "(machtex demo --full runs the whole study: fdi-paper, the seam strategies, the angular weights, the width sweep, holes and three more scenes)\n";
   return t;
@@ -976,16 +984,27 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, co
   MACHTEX_RETURN_IF_ERROR(make_directories(s.dir));
   MACHTEX_RETURN_IF_ERROR(make_directories(join_path(s.dir, "images")));
 
-  MACHTEX_RETURN_IF_ERROR(capture_step(s));
-  MACHTEX_RETURN_IF_ERROR(bake_step(s));
-  MACHTEX_RETURN_IF_ERROR(crossfade_step(s));
-  plan_runs(s);
-  MACHTEX_RETURN_IF_ERROR(play_path(s));
-  MACHTEX_RETURN_IF_ERROR(path_report(s));
-  if (o.full) MACHTEX_RETURN_IF_ERROR(holes_step(s));
-  MACHTEX_RETURN_IF_ERROR(runtime_step(s));
-  MACHTEX_RETURN_IF_ERROR(flat_step(s));
-  if (o.full && o.scenes) MACHTEX_RETURN_IF_ERROR(scenes_step(s));
+  // Each step, timed (report.step_seconds).
+  json step_seconds = json::object();
+  auto run_step = [&](const char* name, const std::function<Status(Study&)>& fn) {
+    const auto t0 = Clock::now();
+    Status st = fn(s);
+    step_seconds[name] = since(t0);
+    return st;
+  };
+  MACHTEX_RETURN_IF_ERROR(run_step("capture", capture_step));
+  MACHTEX_RETURN_IF_ERROR(run_step("bake", bake_step));
+  MACHTEX_RETURN_IF_ERROR(run_step("crossfade", crossfade_step));
+  MACHTEX_RETURN_IF_ERROR(run_step("path", [](Study& st) {
+    plan_runs(st);
+    MACHTEX_RETURN_IF_ERROR(play_path(st));
+    return path_report(st);
+  }));
+  if (o.full) MACHTEX_RETURN_IF_ERROR(run_step("holes", holes_step));
+  MACHTEX_RETURN_IF_ERROR(run_step("runtime", runtime_step));
+  MACHTEX_RETURN_IF_ERROR(run_step("flat", flat_step));
+  if (o.full && o.scenes) MACHTEX_RETURN_IF_ERROR(run_step("scenes", scenes_step));
+  s.report["step_seconds"] = step_seconds;
 
   const double total = since(t_start);
   s.report["seconds"] = total;

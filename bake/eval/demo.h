@@ -39,7 +39,8 @@
 //   targets    <strategy> when played: spurious_ratio, popping_ratio, psnr_difference,
 //              transition_spurious_ratio, blend_cost_ratio, targets_met, f1_below_nearest,
 //              psnr_below_linear, stretch_met
-//   seconds, quick, full
+//   seconds, step_seconds.<step> (capture, bake, crossfade, path, runtime, flat; full: holes,
+//   scenes), quick, full
 // and the full study's besides:
 //   path.modes also fdi-paper, fdi+smooth, fdi+cut; path.strategies_without_temporal.<strategy>
 //   path_angular  frames, weights ("angular"), k, fdi_width, modes.{nearest, linear, fdi}
