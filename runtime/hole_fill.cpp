@@ -1,15 +1,10 @@
-// Hole filling: a seam-aware pull-push (Gortler, Grzeszczuk, Szeliski and Cohen, "The Lumigraph",
-// SIGGRAPH 1996, §3.3) compiled into a fixed plan of weighted gathers; the push and smoothing
-// weights are maximum-entropy coordinates (Sukumar, "Construction of polygonal interpolants: a
-// maximum entropy approach", IJNME 2004) on a Gaussian prior, so that they stay convex and
-// reproduce linear functions. The stages and their properties are described in hole_fill.h.
+// Hole filling. The algorithm, its properties and its cost are described once, in hole_fill.h.
 //
-// Construction, in order: the texel graph (8-neighbours within a chart, seam links through the
-// crossings) and its components -> the cluster levels of the components that have both holes and
-// seen texels, each level's links lifted from the one below -> per level, the push and smoothing
-// rows of its unseen nodes -> pull rows, from the top down, for every cluster with seen texels
-// that a row reads -> slots in execution order. Apart from the union-finds and sorts, the work is
-// split into fixed chunks (runtime/parallel.h), so the plan does not depend on the thread count.
+// The constructor compiles the plan in steps: the texel graph and its active components ->
+// the cluster levels -> per level, the push and smoothing rows of its unseen nodes -> the pull
+// rows of the clusters those rows read -> slots in execution order. Apart from the union-finds
+// and sorts, the work is split into fixed chunks (runtime/parallel.h), so the plan does not
+// depend on the thread count.
 
 #include "runtime/detail/disjoint_sets.h"
 #include "runtime/hole_fill.h"
@@ -58,6 +53,29 @@ constexpr double kSmoothSigma = 1.0;   // cubes of the level
 constexpr double kSmoothCutoff = 2.0;  // cubes of the level
 constexpr int kMaxTaps = 32;          // candidates per smoothing row, nearest first
 constexpr int kMaxPushTaps = 4;       // candidates per push row: bilinear on a regular grid
+// Candidates one row's weights are solved for: the size of the solver's scratch arrays, which
+// kMaxTaps and kMaxPushTaps fit.
+constexpr int kMaxRowCandidates = 64;
+// Records or clusters per chunk of the parallel construction steps; fixed, so that the plan does
+// not depend on the thread count.
+constexpr size_t kBuildGrain = 4096;
+// A cluster's summed normal shorter than this times its texel count: its normals cancel out
+// (both sides of a thin piece), so it has no tangent plane to tilt the weights to.
+constexpr double kCancelledNormal = 1e-6;
+
+// The Newton solve of max_entropy_weights, offsets in units of the row's cube.
+constexpr int kMaxNewtonIterations = 60;  // a bound on a row's cost; a solve still going fails
+constexpr double kReproducedMean = 1e-10;  // a weighted mean this close to 0 reproduces the target
+// Below this weighted mean the minimum is near: Newton converges quadratically there, and
+// F's rounding would fool the line search, so full steps are taken.
+constexpr double kFullStepMean = 1e-4;
+constexpr double kArmijo = 1e-4;        // sufficient decrease the line search asks for, per unit slope
+constexpr double kMinLineStep = 1e-8;   // a step halved below this finds no descent: no solution
+constexpr double kMaxTilt = 1e3;        // |lambda| past this: F has no minimum (target on the hull)
+// The y_i's covariance is singular, relative to its trace squared and absolutely: they are
+// collinear (or coincide), and no tilt moves the weighted mean off their line.
+constexpr double kCollinearDet = 1e-12;
+constexpr double kSingularDet = 1e-30;
 
 using detail::DisjointSets;
 
@@ -113,14 +131,14 @@ bool max_entropy_weights(const glm::dvec2* y, const double* log_prior, int n, do
     for (int i = 0; i < n; ++i) weights[i] /= sum;
     return top + std::log(sum);
   };
-  double trial[64];
-  MACHTEX_CHECK_LE(n, 64);
+  double trial[kMaxRowCandidates];
+  MACHTEX_CHECK_LE(n, kMaxRowCandidates);
   glm::dvec2 lambda(0.0);
   double f = log_partition(lambda, w);
-  for (int iteration = 0; iteration < 60; ++iteration) {
+  for (int iteration = 0; iteration < kMaxNewtonIterations; ++iteration) {
     glm::dvec2 mean(0.0);
     for (int i = 0; i < n; ++i) mean += w[i] * y[i];
-    if (glm::length(mean) < 1e-10) return true;
+    if (glm::length(mean) < kReproducedMean) return true;
     double cxx = 0, cxy = 0, cyy = 0;
     for (int i = 0; i < n; ++i) {
       const glm::dvec2 d = y[i] - mean;
@@ -129,12 +147,10 @@ bool max_entropy_weights(const glm::dvec2* y, const double* log_prior, int n, do
       cyy += w[i] * d.y * d.y;
     }
     const double det = cxx * cyy - cxy * cxy;
-    if (!(det > 1e-12 * (cxx + cyy) * (cxx + cyy)) || !(det > 1e-30)) return false;
+    if (!(det > kCollinearDet * (cxx + cyy) * (cxx + cyy)) || !(det > kSingularDet)) return false;
     const glm::dvec2 step(-(cyy * mean.x - cxy * mean.y) / det, -(cxx * mean.y - cxy * mean.x) / det);
     const double slope = glm::dot(mean, step);  // < 0: a descent direction
-    if (glm::length(mean) < 1e-4) {
-      // Close to the minimum Newton converges quadratically, and F's rounding would fool the
-      // line search: take the full step.
+    if (glm::length(mean) < kFullStepMean) {
       lambda += step;
       f = log_partition(lambda, w);
       continue;
@@ -142,16 +158,16 @@ bool max_entropy_weights(const glm::dvec2* y, const double* log_prior, int n, do
     double t = 1.0;
     for (;;) {
       const double ft = log_partition(lambda + t * step, trial);
-      if (ft <= f + 1e-4 * t * slope) {
+      if (ft <= f + kArmijo * t * slope) {
         lambda += t * step;
         f = ft;
         std::copy(trial, trial + n, w);
         break;
       }
       t *= 0.5;
-      if (t < 1e-8) return false;
+      if (t < kMinLineStep) return false;
     }
-    if (glm::length(lambda) > 1e3) return false;
+    if (glm::length(lambda) > kMaxTilt) return false;
   }
   return false;
 }
@@ -166,16 +182,16 @@ struct NodeTap {
 // plane when possible (max_entropy_weights, offsets in units of `scale`), else the prior.
 void row_weights(const glm::vec3& target, const glm::vec3& normal, const glm::vec3* positions, int n,
                  double sigma, double scale, float* out) {
-  double log_prior[64], w[64];
-  glm::dvec2 y[64];
-  MACHTEX_CHECK_LE(n, 64);
+  double log_prior[kMaxRowCandidates], w[kMaxRowCandidates];
+  glm::dvec2 y[kMaxRowCandidates];
+  MACHTEX_CHECK_LE(n, kMaxRowCandidates);
   const glm::dvec3 t(target), nn(normal);
   for (int i = 0; i < n; ++i) {
     const glm::dvec3 d = glm::dvec3(positions[i]) - t;
     log_prior[i] = -glm::dot(d, d) / (2.0 * sigma * sigma);
   }
   bool tilted = false;
-  if (glm::length(nn) > 0.5) {
+  if (glm::length(nn) > 0.5) {  // a unit normal, not 0
     const glm::dvec3 axis = std::abs(nn.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
     const glm::dvec3 u = glm::normalize(glm::cross(nn, axis)), v = glm::cross(nn, u);
     for (int i = 0; i < n; ++i) {
@@ -193,6 +209,503 @@ void row_weights(const glm::vec3& target, const glm::vec3& normal, const glm::ve
   for (int i = 0; i < n; ++i) out[i] = float(w[i]);
 }
 
+// The texel graph of an asset (hole_fill.h) as a small value of sizes and pointers into the
+// asset and TexelGraph's tables: its records are neighbours when they are 8-neighbours in one
+// chart, or joined by a seam link. The loops of the construction copy it into a local, so that
+// it stays in registers while they write (read through a reference, every store to the
+// uint32_t tables they fill could change it).
+struct TexelView {
+  int width = 0, height = 0;
+  bool seam_map = false;
+  const TexelRecord* records = nullptr;
+  const uint64_t* sample_offsets = nullptr;
+  const uint32_t* charts = nullptr;      // chart per record (with a seam map)
+  const glm::ivec2* xy = nullptr;        // atlas texel coordinates per record
+  const uint32_t* record_at = nullptr;   // record per atlas texel, or kNone
+  const uint32_t* first_link = nullptr;  // CSR into `links` (with a seam map)
+  const Link* links = nullptr;
+
+  uint32_t chart(uint32_t k) const { return seam_map ? charts[k] : 0u; }
+  bool seen(uint32_t k) const { return sample_offsets[k] != sample_offsets[size_t(k) + 1]; }
+  glm::vec3 position(uint32_t k) const {
+    const float* p = records[k].position;
+    return glm::vec3(p[0], p[1], p[2]);
+  }
+  glm::vec3 normal(uint32_t k) const { return decode_normal_oct(records[k].normal); }
+
+  // The record at (x, y) when it belongs to chart c, else kNone.
+  uint32_t chart_record(int x, int y, uint32_t c) const {
+    if (x < 0 || y < 0 || x >= width || y >= height) return kNone;
+    const uint32_t r = record_at[size_t(y) * width + x];
+    return r != kNone && chart(r) == c ? r : kNone;
+  }
+
+  template <class Visit>
+  void for_each_neighbour(uint32_t k, Visit&& visit) const {
+    const int x = xy[k].x, y = xy[k].y;
+    const uint32_t c = chart(k);
+    for (const auto& d : kNeighbours) {
+      const uint32_t r = chart_record(x + d[0], y + d[1], c);
+      if (r != kNone) visit(r);
+    }
+    if (seam_map)
+      for (uint32_t n = first_link[k]; n < first_link[k + 1]; ++n) visit(links[n].b);
+  }
+};
+
+// The tables of the texel graph of an asset, and their view.
+class TexelGraph {
+ public:
+  explicit TexelGraph(const AssetView& asset) : asset_(asset), records_(asset.texels.size) {
+    texel_xy_.resize(records_);
+    for (uint32_t k = 0; k < records_; ++k) {
+      const uint32_t t = asset.texels[k].texel;
+      texel_xy_[k] = glm::ivec2(int(t % asset.atlas_width), int(t / asset.atlas_width));
+    }
+    record_at_.assign(size_t(asset.atlas_width) * asset.atlas_height, kNone);
+    for (uint32_t k = 0; k < records_; ++k) record_at_[asset.texels[k].texel] = k;
+    view_.width = int(asset.atlas_width);
+    view_.height = int(asset.atlas_height);
+    view_.seam_map = !asset.texel_charts.empty();
+    view_.records = asset.texels.data;
+    view_.sample_offsets = asset.sample_offsets.data;
+    view_.charts = asset.texel_charts.data;
+    view_.xy = texel_xy_.data();
+    view_.record_at = record_at_.data();
+    if (view_.seam_map) link_seams(view_);
+    std::sort(links_.begin(), links_.end());
+    links_.erase(std::unique(links_.begin(), links_.end()), links_.end());
+    first_link_.assign(view_.seam_map ? records_ + 1 : 0, 0);
+    for (const Link& l : links_) ++first_link_[l.a + 1];
+    for (size_t k = 0; k < records_ && view_.seam_map; ++k) first_link_[k + 1] += first_link_[k];
+    view_.first_link = first_link_.data();
+    view_.links = links_.data();
+  }
+  TexelGraph(const TexelGraph&) = delete;  // the view points into the tables
+  TexelGraph& operator=(const TexelGraph&) = delete;
+
+  const AssetView& asset() const { return asset_; }
+  size_t size() const { return records_; }
+  const TexelView& view() const { return view_; }
+
+ private:
+  // The seam links, both ways: from a record to the texels of the target chart around the point
+  // where the crossing of one of its off-chart neighbours lands (those with bilinear weight > 0).
+  void link_seams(const TexelView g) {
+    for (uint32_t k = 0; k < records_; ++k) {
+      const int x = g.xy[k].x, y = g.xy[k].y;
+      const uint32_t c = g.chart(k);
+      for (const auto& d : kNeighbours) {
+        if (g.chart_record(x + d[0], y + d[1], c) != kNone) continue;
+        SeamCrossing key{};
+        key.chart = c;
+        key.x = x + d[0];
+        key.y = y + d[1];
+        const SeamCrossing* s = std::lower_bound(asset_.seam_crossings.begin(), asset_.seam_crossings.end(), key, seam_crossing_less);
+        if (s == asset_.seam_crossings.end() || s->chart != c || s->x != key.x || s->y != key.y) continue;
+        const float fx = s->target[0] - 0.5f, fy = s->target[1] - 0.5f;
+        const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+        const float ax = fx - float(x0), ay = fy - float(y0);
+        for (int j = 0; j < 2; ++j)
+          for (int i = 0; i < 2; ++i) {
+            if ((i ? ax : 1 - ax) * (j ? ay : 1 - ay) <= 0.f) continue;
+            const uint32_t t = g.chart_record(x0 + i, y0 + j, s->target_chart);
+            if (t == kNone || t == k) continue;
+            links_.push_back({k, t});
+            links_.push_back({t, k});
+          }
+      }
+    }
+  }
+
+  const AssetView& asset_;
+  size_t records_;
+  std::vector<glm::ivec2> texel_xy_;
+  std::vector<uint32_t> record_at_;   // per atlas texel: its record, or kNone
+  std::vector<Link> links_;           // seam links, sorted, each once
+  std::vector<uint32_t> first_link_;  // CSR into links_ (empty without a seam map)
+  TexelView view_;
+};
+
+// The records that take part: those of the texel graph's components with both holes and seen
+// texels.
+struct ActiveRecords {
+  std::vector<uint8_t> active;     // per record
+  std::vector<uint32_t> records;   // the active ones, in order
+  std::vector<uint32_t> holes;     // the active unseen ones, in order
+  size_t components = 0;
+  glm::dvec3 lower{1e300};         // the least corner of their positions' bounding box
+};
+
+ActiveRecords find_active_records(const TexelGraph& graph) {
+  const size_t records = graph.size();
+  const TexelView g = graph.view();
+  DisjointSets components(records);
+  for (uint32_t k = 0; k < records; ++k) g.for_each_neighbour(k, [&](uint32_t r) { components.unite(k, r); });
+  std::vector<uint8_t> has_hole(records, 0), has_seen(records, 0);
+  for (uint32_t k = 0; k < records; ++k) (g.seen(k) ? has_seen : has_hole)[components.find(k)] = 1;
+  ActiveRecords out;
+  out.active.assign(records, 0);
+  for (uint32_t k = 0; k < records; ++k) {
+    const uint32_t root = components.find(k);
+    out.active[k] = has_hole[root] && has_seen[root];
+    if (!out.active[k]) continue;
+    out.components += root == k;
+    out.records.push_back(k);
+    if (!g.seen(k)) out.holes.push_back(k);
+    out.lower = glm::min(out.lower, glm::dvec3(g.position(k)));
+  }
+  return out;
+}
+
+// The texel spacing in metres, measured between horizontal neighbours of the active records (the
+// asset's texel_size is informative only, and the fallback).
+double texel_spacing(const TexelGraph& graph, const std::vector<uint32_t>& active_records) {
+  const TexelView g = graph.view();
+  double spacing = 0;
+  size_t pairs = 0;
+  for (uint32_t k : active_records) {
+    const uint32_t r = g.chart_record(g.xy[k].x + 1, g.xy[k].y, g.chart(k));
+    if (r == kNone) continue;
+    spacing += glm::length(glm::dvec3(g.position(r)) - glm::dvec3(g.position(k)));
+    ++pairs;
+  }
+  const float texel_size = graph.asset().texel_size;
+  return pairs > 0 && spacing > 0 ? spacing / double(pairs) : (texel_size > 0 ? texel_size : 1.0);
+}
+
+// The cluster levels (hole_fill.h, "Clusters"): levels[0] stands for the records (only its
+// `parent` is stored), the last level has one cluster per active component. Node i of level l is
+// a record at l = 0, a cluster above.
+struct Pyramid {
+  TexelView texels;     // level 0
+  size_t records = 0;   // nodes of level 0
+  std::vector<Level> levels;
+
+  size_t top() const { return levels.size() - 1; }
+  size_t node_count(size_t l) const { return l == 0 ? records : levels[l].size(); }
+  uint32_t seen(size_t l, uint32_t i) const { return l == 0 ? uint32_t(texels.seen(i)) : levels[l].seen[i]; }
+  uint32_t texel_count(size_t l, uint32_t i) const { return l == 0 ? 1u : levels[l].count[i]; }
+  glm::vec3 mean(size_t l, uint32_t i) const { return l == 0 ? texels.position(i) : levels[l].mean[i]; }
+  glm::vec3 seen_mean(size_t l, uint32_t i) const { return l == 0 ? texels.position(i) : levels[l].seen_mean[i]; }
+  glm::vec3 normal(size_t l, uint32_t i) const { return l == 0 ? texels.normal(i) : levels[l].normal[i]; }
+  // Where a node's value stands: the centroid of the texels it averages.
+  glm::vec3 value_position(size_t l, uint32_t i) const { return seen(l, i) > 0 ? seen_mean(l, i) : mean(l, i); }
+  // Loops pass a local copy of `texels` as g (see TexelView).
+  template <class Visit>
+  void for_each_neighbour(const TexelView& g, size_t l, uint32_t i, Visit&& visit) const {
+    if (l == 0) return g.for_each_neighbour(i, visit);
+    const Level& lv = levels[l];
+    for (uint32_t n = lv.first_neighbour[i]; n < lv.first_neighbour[i + 1]; ++n) visit(lv.neighbours[n]);
+  }
+};
+
+// The nodes of level l that are clustered: the active records at level 0, every cluster above.
+struct LevelNodes {
+  const std::vector<uint32_t>* records;  // null above level 0
+  size_t size;
+  uint32_t operator[](size_t n) const { return records ? (*records)[n] : uint32_t(n); }
+};
+
+// The key of each of `nodes` (at level l, cubes of side `cell` metres from `origin`), and the
+// nodes sorted by (key, node): runs of equal keys are the clusters of level l + 1.
+void cluster_keys(const Pyramid& pyramid, size_t l, const LevelNodes& nodes, const glm::dvec3& origin, double cell,
+                  std::vector<ClusterKey>* key_out, std::vector<std::pair<ClusterKey, uint32_t>>* keyed) {
+  std::vector<ClusterKey>& key = *key_out;
+  const size_t n_nodes = pyramid.node_count(l);
+  key.assign(n_nodes, ClusterKey{0, 0, 0, kNone});
+  parallel_for(nodes.size, kBuildGrain, [&](size_t begin, size_t end) {
+    for (size_t n = begin; n < end; ++n) {
+      const uint32_t i = nodes[n];
+      const glm::dvec3 c = glm::clamp(glm::floor((glm::dvec3(pyramid.mean(l, i)) - origin) / cell), 0.0, 1e9);
+      key[i] = {int32_t(c.x), int32_t(c.y), int32_t(c.z), 0};
+    }
+  });
+  DisjointSets pieces(n_nodes);
+  const TexelView g = pyramid.texels;
+  for (size_t n = 0; n < nodes.size; ++n) {
+    const uint32_t i = nodes[n];
+    pyramid.for_each_neighbour(g, l, i, [&](uint32_t j) {
+      if (j > i && key[j].x == key[i].x && key[j].y == key[i].y && key[j].z == key[i].z) pieces.unite(i, j);
+    });
+  }
+  keyed->resize(nodes.size);
+  for (size_t n = 0; n < nodes.size; ++n) {
+    const uint32_t i = nodes[n];
+    key[i].piece = pieces.find(i);
+    (*keyed)[n] = {key[i], i};
+  }
+  std::sort(keyed->begin(), keyed->end(), [](const auto& a, const auto& b) {
+    return a.first < b.first || (a.first == b.first && a.second < b.second);
+  });
+}
+
+// The clusters of level l + 1 from the sorted keyed nodes of level l: their children in (key,
+// node) order, their counts, centroids and mean normals; sets the parents of level l.
+Level gather_clusters(Pyramid* pyramid, size_t l, const std::vector<std::pair<ClusterKey, uint32_t>>& keyed) {
+  Level next;
+  for (size_t n = 0; n < keyed.size(); ++n)
+    if (n == 0 || !(keyed[n].first == keyed[n - 1].first)) next.first_child.push_back(uint32_t(n));
+  next.first_child.push_back(uint32_t(keyed.size()));
+  const size_t clusters = next.first_child.size() - 1;
+  next.children.resize(keyed.size());
+  next.seen.resize(clusters);
+  next.count.resize(clusters);
+  next.seen_mean.resize(clusters);
+  next.mean.resize(clusters);
+  next.normal.resize(clusters);
+  std::vector<uint32_t>& parent = pyramid->levels[l].parent;
+  if (l > 0) parent.assign(pyramid->node_count(l), kNone);
+  const Pyramid& p = *pyramid;
+  parallel_for(clusters, kBuildGrain, [&](size_t begin, size_t end) {
+    for (size_t node = begin; node < end; ++node) {
+      uint32_t seen_sum = 0, count_sum = 0;
+      glm::dvec3 seen_acc(0.0), acc(0.0), normal_acc(0.0);
+      for (uint32_t m = next.first_child[node]; m < next.first_child[node + 1]; ++m) {
+        const uint32_t c = keyed[m].second;
+        next.children[m] = c;
+        parent[c] = uint32_t(node);
+        const uint32_t sc = p.seen(l, c), cnt = p.texel_count(l, c);
+        seen_sum += sc;
+        count_sum += cnt;
+        if (sc > 0) seen_acc += double(sc) * glm::dvec3(p.seen_mean(l, c));
+        acc += double(cnt) * glm::dvec3(p.mean(l, c));
+        normal_acc += double(cnt) * glm::dvec3(p.normal(l, c));
+      }
+      next.seen[node] = seen_sum;
+      next.count[node] = count_sum;
+      next.seen_mean[node] = seen_sum > 0 ? glm::vec3(seen_acc / double(seen_sum)) : glm::vec3(0.f);
+      next.mean[node] = glm::vec3(acc / double(count_sum));
+      const double len = glm::length(normal_acc);
+      next.normal[node] = len > kCancelledNormal * count_sum ? glm::vec3(normal_acc / len) : glm::vec3(0.f);
+    }
+  });
+  return next;
+}
+
+// The neighbours of the clusters `next` of level l + 1: clusters are neighbours when texels of
+// theirs are, so per cluster its children's neighbours' clusters, each once. Chunks of clusters
+// in parallel, joined in order.
+void link_clusters(const Pyramid& pyramid, size_t l, Level* next) {
+  struct Chunk {
+    std::vector<uint32_t> count, neighbours;
+  };
+  const size_t clusters = next->size();
+  const std::vector<uint32_t>& parent = pyramid.levels[l].parent;
+  std::vector<Chunk> chunks((clusters + kBuildGrain - 1) / kBuildGrain);
+  parallel_for(clusters, kBuildGrain, [&](size_t begin, size_t end) {
+    Chunk& out = chunks[begin / kBuildGrain];
+    const TexelView g = pyramid.texels;
+    std::vector<uint32_t> row;
+    for (size_t c = begin; c < end; ++c) {
+      row.clear();
+      for (uint32_t m = next->first_child[c]; m < next->first_child[c + 1]; ++m)
+        pyramid.for_each_neighbour(g, l, next->children[m], [&](uint32_t j) {
+          const uint32_t b = parent[j];
+          if (b != uint32_t(c)) row.push_back(b);
+        });
+      std::sort(row.begin(), row.end());
+      row.erase(std::unique(row.begin(), row.end()), row.end());
+      out.count.push_back(uint32_t(row.size()));
+      out.neighbours.insert(out.neighbours.end(), row.begin(), row.end());
+    }
+  });
+  next->first_neighbour.assign(1, 0);
+  for (const Chunk& chunk : chunks) {
+    for (uint32_t n : chunk.count) next->first_neighbour.push_back(next->first_neighbour.back() + n);
+    next->neighbours.insert(next->neighbours.end(), chunk.neighbours.begin(), chunk.neighbours.end());
+  }
+}
+
+// The levels above the active records, built until every active component is one cluster.
+// Cubes have side spacing * 2^(l+1) at level l + 1 and their borders lie half a texel off the
+// least texel centre, so that a flat, axis-aligned chart's texels do not sit on them.
+Pyramid build_pyramid(const TexelGraph& graph, const ActiveRecords& active, double spacing) {
+  Pyramid pyramid{graph.view(), graph.size(), std::vector<Level>(1)};
+  pyramid.levels[0].parent.assign(graph.size(), kNone);
+  const glm::dvec3 origin = active.lower - glm::dvec3(0.5 * spacing);
+  std::vector<ClusterKey> key;
+  std::vector<std::pair<ClusterKey, uint32_t>> keyed;
+  for (size_t l = 0;; ++l) {
+    const LevelNodes nodes{l == 0 ? &active.records : nullptr, l == 0 ? active.records.size() : pyramid.node_count(l)};
+    cluster_keys(pyramid, l, nodes, origin, spacing * std::ldexp(1.0, int(l) + 1), &key, &keyed);
+    Level next = gather_clusters(&pyramid, l, keyed);
+    link_clusters(pyramid, l, &next);
+    const bool top = next.size() == active.components;
+    pyramid.levels.push_back(std::move(next));
+    MACHTEX_CHECK_LT(pyramid.levels.size(), size_t(64));
+    if (top) break;
+  }
+  Level& top = pyramid.levels.back();
+  top.parent.assign(top.size(), kNone);
+  for (uint32_t i = 0; i < top.size(); ++i) MACHTEX_CHECK_GT(top.seen[i], 0u);
+  return pyramid;
+}
+
+// A row's candidates and weights, per thread.
+struct RowScratch {
+  std::vector<uint32_t> candidates;
+  std::vector<glm::vec3> positions;
+  std::vector<float> weights;
+  std::vector<std::pair<double, uint32_t>> ranked;
+};
+
+// Keeps the distinct candidates (nodes of `level`) within `cutoff` metres of `target`, the
+// first one always, at most `cap`, nearest first (ties: the lower node), their value positions
+// in `positions`. Returns how many are kept (at the front of `candidates`).
+size_t nearest_candidates(const Pyramid& pyramid, const glm::vec3& target, size_t level, double cutoff, int cap,
+                          RowScratch* r) {
+  r->ranked.clear();
+  for (size_t m = 0; m < r->candidates.size(); ++m) {
+    const uint32_t c = r->candidates[m];
+    const double d = glm::length(glm::dvec3(pyramid.value_position(level, c)) - glm::dvec3(target));
+    if (m == 0 || d <= cutoff) r->ranked.push_back({m == 0 ? -1.0 : d, c});
+  }
+  std::sort(r->ranked.begin(), r->ranked.end());
+  size_t kept = 0;
+  r->positions.clear();
+  for (size_t m = 0; m < r->ranked.size() && kept < size_t(cap); ++m) {
+    const uint32_t c = r->ranked[m].second;
+    if (m > 0 && (c == r->ranked[0].second || c == r->ranked[m - 1].second)) continue;
+    r->candidates[kept++] = c;
+    r->positions.push_back(pyramid.value_position(level, c));
+  }
+  return kept;
+}
+
+// The row at x (unit `normal`, 0 = unknown) over the candidates in r (nodes of `level`): keeps
+// the nearest (nearest_candidates) and solves their weights (row_weights, prior `sigma`, offsets
+// in units of `scale`) into r->weights. Returns how many are kept.
+size_t weigh_row(const Pyramid& pyramid, const glm::vec3& x, const glm::vec3& normal, size_t level, double cutoff,
+                 int cap, double sigma, double scale, RowScratch* r) {
+  const size_t kept = nearest_candidates(pyramid, x, level, cutoff, cap, r);
+  r->weights.resize(kept);
+  row_weights(x, normal, r->positions.data(), int(kept), sigma, scale, r->weights.data());
+  return kept;
+}
+
+// Rows of one stage, in CSR form: row r writes node[r] from taps [first_tap[r], first_tap[r + 1]).
+struct RowSet {
+  std::vector<uint32_t> node;
+  std::vector<uint32_t> first_tap;  // CSR into taps (one entry per row; closed by `close`)
+  std::vector<NodeTap> taps;
+  void add(uint32_t n, const RowScratch& r, size_t kept) {
+    node.push_back(n);
+    first_tap.push_back(uint32_t(taps.size()));
+    for (size_t m = 0; m < kept; ++m) taps.push_back({r.candidates[m], r.weights[m]});
+  }
+  void append(const RowSet& o) {
+    const uint32_t base = uint32_t(taps.size());
+    node.insert(node.end(), o.node.begin(), o.node.end());
+    for (uint32_t t : o.first_tap) first_tap.push_back(base + t);
+    taps.insert(taps.end(), o.taps.begin(), o.taps.end());
+  }
+  void close() { first_tap.push_back(uint32_t(taps.size())); }
+};
+
+// Reused between levels by unseen_nodes.
+struct BandScratch {
+  std::vector<uint32_t> frontier, next_frontier;
+};
+
+// The unseen nodes of level l that take part, those of the smoothing band (within `band` hops of
+// a seen node, breadth first over the unseen ones) first, each part in node order; `hops` gets
+// every node's hops, kNone outside the band.
+void unseen_nodes(const Pyramid& pyramid, size_t l, const std::vector<uint8_t>& active, uint32_t band,
+                  std::vector<uint32_t>* hops, std::vector<uint32_t>* order, BandScratch* s) {
+  const size_t count = pyramid.node_count(l);
+  hops->assign(count, kNone);
+  s->frontier.clear();
+  for (uint32_t i = 0; i < count; ++i)
+    if ((l > 0 || active[i]) && pyramid.seen(l, i) > 0) {
+      (*hops)[i] = 0;
+      s->frontier.push_back(i);
+    }
+  const TexelView g = pyramid.texels;
+  for (uint32_t h = 1; h <= band && !s->frontier.empty(); ++h) {
+    s->next_frontier.clear();
+    for (uint32_t i : s->frontier)
+      pyramid.for_each_neighbour(g, l, i, [&](uint32_t q) {
+        if ((*hops)[q] == kNone) {
+          (*hops)[q] = h;
+          s->next_frontier.push_back(q);
+        }
+      });
+    s->frontier.swap(s->next_frontier);
+  }
+  order->clear();
+  for (int pass = 0; pass < 2; ++pass)
+    for (uint32_t i = 0; i < count; ++i)
+      if ((l > 0 || active[i]) && pyramid.seen(l, i) == 0 && ((*hops)[i] != kNone) == (pass == 0)) order->push_back(i);
+}
+
+// The push row of every node in `order` (level l, cubes of `cell` metres) and the smoothing row of
+// those in the band (hops != kNone). Parallel chunks joined in order.
+void unseen_rows(const Pyramid& pyramid, size_t l, double cell, const std::vector<uint32_t>& order,
+                 const std::vector<uint32_t>& hops, RowSet* push, RowSet* smooth) {
+  std::vector<std::pair<RowSet, RowSet>> chunks((order.size() + kBuildGrain - 1) / kBuildGrain);
+  parallel_for(order.size(), kBuildGrain, [&](size_t begin, size_t end) {
+    RowSet& push_rows = chunks[begin / kBuildGrain].first;
+    RowSet& smooth_rows = chunks[begin / kBuildGrain].second;
+    const TexelView g = pyramid.texels;
+    RowScratch r;
+    for (size_t n = begin; n < end; ++n) {
+      const uint32_t i = order[n];
+      const glm::vec3 x = pyramid.mean(l, i), normal = pyramid.normal(l, i);
+      const uint32_t p = pyramid.levels[l].parent[i];
+      r.candidates.assign(1, p);
+      pyramid.for_each_neighbour(g, l + 1, p, [&](uint32_t q) { r.candidates.push_back(q); });
+      push_rows.add(i, r, weigh_row(pyramid, x, normal, l + 1, kPushCutoff * 2 * cell, kMaxPushTaps,
+                                    kPushSigma * 2 * cell, 2 * cell, &r));
+      if (hops[i] == kNone) continue;
+      r.candidates.clear();
+      pyramid.for_each_neighbour(g, l, i, [&](uint32_t q) { r.candidates.push_back(q); });
+      smooth_rows.add(i, r, weigh_row(pyramid, x, normal, l, kSmoothCutoff * cell, kMaxTaps, kSmoothSigma * cell,
+                                      cell, &r));
+    }
+  });
+  for (const auto& chunk : chunks) {
+    push->append(chunk.first);
+    smooth->append(chunk.second);
+  }
+  push->close();
+  smooth->close();
+}
+
+// The pull rows, from the top down, of every cluster with seen texels that some row reads: the
+// mean of its seen children. need[l][i] starts as "node i of level l is read by a push or
+// smoothing row" and ends with the pull rows' reads added.
+std::vector<RowSet> pull_rows(const Pyramid& pyramid, const std::vector<RowSet>& push, const std::vector<RowSet>& smooth,
+                              std::vector<std::vector<uint8_t>>* need_out) {
+  const size_t top = pyramid.top();
+  std::vector<std::vector<uint8_t>>& need = *need_out;
+  need.resize(pyramid.levels.size());
+  for (size_t l = 0; l <= top; ++l) need[l].assign(pyramid.node_count(l), 0);
+  for (size_t l = 0; l < top; ++l) {
+    for (const NodeTap& t : push[l].taps) need[l + 1][t.node] = 1;
+    for (const NodeTap& t : smooth[l].taps) need[l][t.node] = 1;
+  }
+  std::vector<RowSet> pull(pyramid.levels.size());
+  for (size_t l = top; l >= 1; --l) {
+    const Level& lv = pyramid.levels[l];
+    RowSet& rows = pull[l];
+    for (uint32_t i = 0; i < lv.size(); ++i) {
+      if (!need[l][i] || lv.seen[i] == 0) continue;
+      rows.node.push_back(i);
+      rows.first_tap.push_back(uint32_t(rows.taps.size()));
+      for (uint32_t c = lv.first_child[i]; c < lv.first_child[i + 1]; ++c) {
+        const uint32_t child = lv.children[c];
+        const uint32_t sc = pyramid.seen(l - 1, child);
+        if (sc == 0) continue;
+        rows.taps.push_back({child, float(double(sc) / double(lv.seen[i]))});
+        need[l - 1][child] = 1;
+      }
+    }
+    rows.close();
+  }
+  return pull;
+}
+
 }  // namespace
 
 HoleFill::HoleFill(const AssetView& asset, const HoleFillOptions& options)
@@ -203,387 +716,34 @@ HoleFill::HoleFill(const AssetView& asset, const HoleFillOptions& options)
   row_taps_.push_back(0);
   if (hole_count_ == 0 || hole_count_ == records) return;  // nothing to fill, or nothing to fill from
 
-  const int width = int(asset.atlas_width), height = int(asset.atlas_height);
-  const bool seam_map = !asset.texel_charts.empty();
-  auto chart = [&](uint32_t k) { return seam_map ? asset.texel_charts[k] : 0u; };
-  auto seen = [&](uint32_t k) { return asset.sample_offsets[k] != asset.sample_offsets[size_t(k) + 1]; };
-  auto position = [&](uint32_t k) {
-    const float* p = asset.texels[k].position;
-    return glm::vec3(p[0], p[1], p[2]);
-  };
-  std::vector<glm::ivec2> texel_xy(records);
-  for (uint32_t k = 0; k < records; ++k) {
-    const uint32_t t = asset.texels[k].texel;
-    texel_xy[k] = glm::ivec2(int(t % asset.atlas_width), int(t / asset.atlas_width));
-  }
-  auto texel_x = [&](uint32_t k) { return texel_xy[k].x; };
-  auto texel_y = [&](uint32_t k) { return texel_xy[k].y; };
-
-  std::vector<uint32_t> record_at(size_t(width) * height, kNone);
-  for (uint32_t k = 0; k < records; ++k) record_at[asset.texels[k].texel] = k;
-  // The record at (x, y) when it belongs to chart c, else kNone.
-  auto chart_record = [&](int x, int y, uint32_t c) {
-    if (x < 0 || y < 0 || x >= width || y >= height) return kNone;
-    const uint32_t r = record_at[size_t(y) * width + x];
-    return r != kNone && chart(r) == c ? r : kNone;
-  };
-
-  // Seam links between texels of different charts: the texels of the target chart around the
-  // point where the crossing of an off-chart neighbour lands.
-  std::vector<Link> links0;
-  if (seam_map)
-    for (uint32_t k = 0; k < records; ++k) {
-      const int x = texel_x(k), y = texel_y(k);
-      const uint32_t c = chart(k);
-      for (const auto& d : kNeighbours) {
-        if (chart_record(x + d[0], y + d[1], c) != kNone) continue;
-        SeamCrossing key{};
-        key.chart = c;
-        key.x = x + d[0];
-        key.y = y + d[1];
-        const SeamCrossing* g = std::lower_bound(asset.seam_crossings.begin(), asset.seam_crossings.end(), key, seam_crossing_less);
-        if (g == asset.seam_crossings.end() || g->chart != c || g->x != key.x || g->y != key.y) continue;
-        const float fx = g->target[0] - 0.5f, fy = g->target[1] - 0.5f;
-        const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
-        const float ax = fx - float(x0), ay = fy - float(y0);
-        for (int j = 0; j < 2; ++j)
-          for (int i = 0; i < 2; ++i) {
-            if ((i ? ax : 1 - ax) * (j ? ay : 1 - ay) <= 0.f) continue;
-            const uint32_t t = chart_record(x0 + i, y0 + j, g->target_chart);
-            if (t == kNone || t == k) continue;
-            links0.push_back({k, t});
-            links0.push_back({t, k});
-          }
-      }
-    }
-  std::sort(links0.begin(), links0.end());
-  links0.erase(std::unique(links0.begin(), links0.end()), links0.end());
-  std::vector<uint32_t> first_link(seam_map ? records + 1 : 0, 0);  // CSR into links0
-  for (const Link& l : links0) ++first_link[l.a + 1];
-  for (size_t k = 0; k < records && seam_map; ++k) first_link[k + 1] += first_link[k];
-  // The texel graph: 8-neighbours within a chart, and the seam links.
-  auto for_each_texel_neighbour = [&](uint32_t k, auto&& visit) {
-    const int x = texel_x(k), y = texel_y(k);
-    const uint32_t c = chart(k);
-    for (const auto& d : kNeighbours) {
-      const uint32_t r = chart_record(x + d[0], y + d[1], c);
-      if (r != kNone) visit(r);
-    }
-    if (seam_map)
-      for (uint32_t n = first_link[k]; n < first_link[k + 1]; ++n) visit(links0[n].b);
-  };
-  DisjointSets components(records);
-  for (uint32_t k = 0; k < records; ++k) for_each_texel_neighbour(k, [&](uint32_t r) { components.unite(k, r); });
-
-  // Only components with both holes and seen texels take part.
-  std::vector<uint8_t> has_hole(records, 0), has_seen(records, 0);
-  for (uint32_t k = 0; k < records; ++k) (seen(k) ? has_seen : has_hole)[components.find(k)] = 1;
-  std::vector<uint8_t> active(records, 0);
-  std::vector<uint32_t> active_records, holes;
-  size_t active_components = 0;
-  glm::dvec3 origin(1e300);
-  for (uint32_t k = 0; k < records; ++k) {
-    const uint32_t root = components.find(k);
-    active[k] = has_hole[root] && has_seen[root];
-    if (!active[k]) continue;
-    active_components += root == k;
-    active_records.push_back(k);
-    if (!seen(k)) holes.push_back(k);
-    origin = glm::min(origin, glm::dvec3(position(k)));
-  }
-  if (holes.empty()) return;
-
-  // Texel spacing in metres, measured (the asset's texel_size is informative only).
-  double spacing = 0;
-  size_t pairs = 0;
-  for (uint32_t k : active_records) {
-    const uint32_t r = chart_record(texel_x(k) + 1, texel_y(k), chart(k));
-    if (r == kNone) continue;
-    spacing += glm::length(glm::dvec3(position(r)) - glm::dvec3(position(k)));
-    ++pairs;
-  }
-  spacing = pairs > 0 && spacing > 0 ? spacing / double(pairs) : (asset.texel_size > 0 ? asset.texel_size : 1.0);
-  // Cube borders half a texel off the first texel centres, so that a flat, axis-aligned chart's
-  // texels do not sit on them.
-  origin -= glm::dvec3(0.5 * spacing);
-
-  // The cluster hierarchy: levels[0] stands for the records (only `parent` is stored for it). A
-  // cluster of level l + 1 is a connected piece (through the links of level l) of the nodes of
-  // level l whose centroids fall in one world-space cube of side spacing * 2^(l+1): the
-  // surface's own pull-push pyramid, which straddles chart borders wherever seams join them.
-  std::vector<Level> levels(1);
-  levels[0].parent.assign(records, kNone);
-  auto node_seen = [&](size_t l, uint32_t i) -> uint32_t { return l == 0 ? uint32_t(seen(i)) : levels[l].seen[i]; };
-  auto node_count = [&](size_t l, uint32_t i) -> uint32_t { return l == 0 ? 1u : levels[l].count[i]; };
-  auto node_mean = [&](size_t l, uint32_t i) { return l == 0 ? position(i) : levels[l].mean[i]; };
-  auto node_seen_mean = [&](size_t l, uint32_t i) { return l == 0 ? position(i) : levels[l].seen_mean[i]; };
-  auto node_normal = [&](size_t l, uint32_t i) {
-    return l == 0 ? decode_normal_oct(asset.texels[i].normal) : levels[l].normal[i];
-  };
-  // Where a node's value stands: the centroid of the texels it averages.
-  auto node_value_position = [&](size_t l, uint32_t i) {
-    return node_seen(l, i) > 0 ? node_seen_mean(l, i) : node_mean(l, i);
-  };
-  auto for_each_neighbour = [&](size_t l, uint32_t i, auto&& visit) {
-    if (l == 0) return for_each_texel_neighbour(i, visit);
-    const Level& lv = levels[l];
-    for (uint32_t n = lv.first_neighbour[i]; n < lv.first_neighbour[i + 1]; ++n) visit(lv.neighbours[n]);
-  };
-  std::vector<ClusterKey> key;
-  std::vector<std::pair<ClusterKey, uint32_t>> keyed;
-  constexpr size_t kBuildGrain = 4096;
-  for (size_t l = 0;; ++l) {
-    const size_t n_nodes = l == 0 ? records : levels[l].size();
-    const size_t item_count = l == 0 ? active_records.size() : n_nodes;
-    auto item = [&](size_t n) { return l == 0 ? active_records[n] : uint32_t(n); };
-    const double cell = spacing * std::ldexp(1.0, int(l) + 1);
-    key.assign(n_nodes, ClusterKey{0, 0, 0, kNone});
-    parallel_for(item_count, kBuildGrain, [&](size_t begin, size_t end) {
-      for (size_t n = begin; n < end; ++n) {
-        const uint32_t i = item(n);
-        const glm::dvec3 c = glm::clamp(glm::floor((glm::dvec3(node_mean(l, i)) - origin) / cell), 0.0, 1e9);
-        key[i] = {int32_t(c.x), int32_t(c.y), int32_t(c.z), 0};
-      }
-    });
-    DisjointSets pieces(n_nodes);
-    for (size_t n = 0; n < item_count; ++n) {
-      const uint32_t i = item(n);
-      for_each_neighbour(l, i, [&](uint32_t j) {
-        if (j > i && key[j].x == key[i].x && key[j].y == key[i].y && key[j].z == key[i].z) pieces.unite(i, j);
-      });
-    }
-    keyed.resize(item_count);
-    for (size_t n = 0; n < item_count; ++n) {
-      const uint32_t i = item(n);
-      key[i].piece = pieces.find(i);
-      keyed[n] = {key[i], i};
-    }
-    std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
-      return a.first < b.first || (a.first == b.first && a.second < b.second);
-    });
-    // The clusters: runs of equal keys, their children in (key, node) order.
-    Level next;
-    for (size_t n = 0; n < keyed.size(); ++n)
-      if (n == 0 || !(keyed[n].first == keyed[n - 1].first)) next.first_child.push_back(uint32_t(n));
-    next.first_child.push_back(uint32_t(keyed.size()));
-    const size_t clusters = next.first_child.size() - 1;
-    next.children.resize(keyed.size());
-    next.seen.resize(clusters);
-    next.count.resize(clusters);
-    next.seen_mean.resize(clusters);
-    next.mean.resize(clusters);
-    next.normal.resize(clusters);
-    if (l > 0) levels[l].parent.assign(n_nodes, kNone);
-    parallel_for(clusters, kBuildGrain, [&](size_t begin, size_t end) {
-      for (size_t node = begin; node < end; ++node) {
-        uint32_t seen_sum = 0, count_sum = 0;
-        glm::dvec3 seen_acc(0.0), acc(0.0), normal_acc(0.0);
-        for (uint32_t m = next.first_child[node]; m < next.first_child[node + 1]; ++m) {
-          const uint32_t c = keyed[m].second;
-          next.children[m] = c;
-          levels[l].parent[c] = uint32_t(node);
-          const uint32_t sc = node_seen(l, c), cnt = node_count(l, c);
-          seen_sum += sc;
-          count_sum += cnt;
-          if (sc > 0) seen_acc += double(sc) * glm::dvec3(node_seen_mean(l, c));
-          acc += double(cnt) * glm::dvec3(node_mean(l, c));
-          normal_acc += double(cnt) * glm::dvec3(node_normal(l, c));
-        }
-        next.seen[node] = seen_sum;
-        next.count[node] = count_sum;
-        next.seen_mean[node] = seen_sum > 0 ? glm::vec3(seen_acc / double(seen_sum)) : glm::vec3(0.f);
-        next.mean[node] = glm::vec3(acc / double(count_sum));
-        const double len = glm::length(normal_acc);
-        next.normal[node] = len > 1e-6 * count_sum ? glm::vec3(normal_acc / len) : glm::vec3(0.f);
-      }
-    });
-    // Clusters are neighbours when texels of theirs are: per cluster, its children's
-    // neighbours' clusters, each once. Chunks of clusters in parallel, joined in order.
-    struct Chunk {
-      std::vector<uint32_t> count, neighbours;
-    };
-    std::vector<Chunk> chunks((clusters + kBuildGrain - 1) / kBuildGrain);
-    parallel_for(clusters, kBuildGrain, [&](size_t begin, size_t end) {
-      Chunk& out = chunks[begin / kBuildGrain];
-      std::vector<uint32_t> row;
-      for (size_t c = begin; c < end; ++c) {
-        row.clear();
-        for (uint32_t m = next.first_child[c]; m < next.first_child[c + 1]; ++m)
-          for_each_neighbour(l, next.children[m], [&](uint32_t j) {
-            const uint32_t b = levels[l].parent[j];
-            if (b != uint32_t(c)) row.push_back(b);
-          });
-        std::sort(row.begin(), row.end());
-        row.erase(std::unique(row.begin(), row.end()), row.end());
-        out.count.push_back(uint32_t(row.size()));
-        out.neighbours.insert(out.neighbours.end(), row.begin(), row.end());
-      }
-    });
-    next.first_neighbour.assign(1, 0);
-    for (const Chunk& chunk : chunks) {
-      for (uint32_t n : chunk.count) next.first_neighbour.push_back(next.first_neighbour.back() + n);
-      next.neighbours.insert(next.neighbours.end(), chunk.neighbours.begin(), chunk.neighbours.end());
-    }
-    const bool top = clusters == active_components;  // every component is one cluster
-    levels.push_back(std::move(next));
-    MACHTEX_CHECK_LT(levels.size(), size_t(64));
-    if (top) break;
-  }
-  const size_t top = levels.size() - 1;
-  levels[top].parent.assign(levels[top].size(), kNone);
-  for (uint32_t i = 0; i < levels[top].size(); ++i) MACHTEX_CHECK_GT(levels[top].seen[i], 0u);
-
-  // A row's candidates and weights, per thread.
-  struct RowScratch {
-    std::vector<uint32_t> candidates;
-    std::vector<glm::vec3> positions;
-    std::vector<float> weights;
-    std::vector<std::pair<double, uint32_t>> ranked;
-  };
-  // Keeps the distinct candidates (nodes of `level`) within `cutoff` metres of `target`, the
-  // first one always, at most `cap`, nearest first (ties: the lower node), their value positions
-  // in `positions`. Returns how many are kept (at the front of `candidates`).
-  auto nearest_candidates = [&](const glm::vec3& target, size_t level, double cutoff, int cap, RowScratch* r) {
-    r->ranked.clear();
-    for (size_t m = 0; m < r->candidates.size(); ++m) {
-      const uint32_t c = r->candidates[m];
-      const double d = glm::length(glm::dvec3(node_value_position(level, c)) - glm::dvec3(target));
-      if (m == 0 || d <= cutoff) r->ranked.push_back({m == 0 ? -1.0 : d, c});
-    }
-    std::sort(r->ranked.begin(), r->ranked.end());
-    size_t kept = 0;
-    r->positions.clear();
-    for (size_t m = 0; m < r->ranked.size() && kept < size_t(cap); ++m) {
-      const uint32_t c = r->ranked[m].second;
-      if (m > 0 && (c == r->ranked[0].second || c == r->ranked[m - 1].second)) continue;
-      r->candidates[kept++] = c;
-      r->positions.push_back(node_value_position(level, c));
-    }
-    return kept;
-  };
+  const TexelGraph graph(asset);
+  const ActiveRecords active = find_active_records(graph);
+  if (active.holes.empty()) return;
+  const double spacing = texel_spacing(graph, active.records);
+  const Pyramid pyramid = build_pyramid(graph, active, spacing);
+  const size_t top = pyramid.top();
 
   // Rows of every node with no seen texel, level by level (they are all read: a hole at level 0,
-  // a cluster of holes above, read by its children's push rows and its neighbours' smoothing):
-  // push, a convex combination of its parent and the parent's neighbours; then, for the nodes
-  // within smoothing_passes neighbours of a seen one (the band where the data enter at this
-  // scale; a hole region narrower than twice that is smoothed whole), Jacobi passes over their
-  // neighbours of the same level. The band's nodes come first, so both stages write consecutive
-  // slots. Rows are built in parallel chunks joined in order.
-  struct RowSet {
-    std::vector<uint32_t> node;
-    std::vector<uint32_t> first_tap;  // CSR into taps (one entry per row; closed by `close`)
-    std::vector<NodeTap> taps;
-    void add(uint32_t n, const RowScratch& r, size_t kept) {
-      node.push_back(n);
-      first_tap.push_back(uint32_t(taps.size()));
-      for (size_t m = 0; m < kept; ++m) taps.push_back({r.candidates[m], r.weights[m]});
-    }
-    void append(const RowSet& o) {
-      const uint32_t base = uint32_t(taps.size());
-      node.insert(node.end(), o.node.begin(), o.node.end());
-      for (uint32_t t : o.first_tap) first_tap.push_back(base + t);
-      taps.insert(taps.end(), o.taps.begin(), o.taps.end());
-    }
-    void close() { first_tap.push_back(uint32_t(taps.size())); }
-  };
-  std::vector<RowSet> push(levels.size()), smooth(levels.size());
-  std::vector<uint32_t> hops, frontier, next_frontier, order;
+  // a cluster of holes above, read by its children's push rows and its neighbours' smoothing).
+  // The band's nodes come first, so both stages write consecutive slots.
+  std::vector<RowSet> push(pyramid.levels.size()), smooth(pyramid.levels.size());
+  std::vector<uint32_t> hops, order;
+  BandScratch band_scratch;
   for (size_t l = 0; l < top; ++l) {
-    const size_t count = l == 0 ? records : levels[l].size();
-    const double cell = spacing * std::ldexp(1.0, int(l));  // this level's cube, metres
-    // Hops from the nearest seen node, breadth first over the unseen ones, up to the band.
-    const uint32_t band = uint32_t(smoothing_passes_);
-    hops.assign(count, kNone);
-    frontier.clear();
-    for (uint32_t i = 0; i < count; ++i)
-      if ((l > 0 || active[i]) && node_seen(l, i) > 0) {
-        hops[i] = 0;
-        frontier.push_back(i);
-      }
-    for (uint32_t h = 1; h <= band && !frontier.empty(); ++h) {
-      next_frontier.clear();
-      for (uint32_t i : frontier)
-        for_each_neighbour(l, i, [&](uint32_t q) {
-          if (hops[q] == kNone) {
-            hops[q] = h;
-            next_frontier.push_back(q);
-          }
-        });
-      frontier.swap(next_frontier);
-    }
-    order.clear();
-    for (int pass = 0; pass < 2; ++pass)
-      for (uint32_t i = 0; i < count; ++i)
-        if ((l > 0 || active[i]) && node_seen(l, i) == 0 && (hops[i] != kNone) == (pass == 0)) order.push_back(i);
-    std::vector<std::pair<RowSet, RowSet>> chunks((order.size() + kBuildGrain - 1) / kBuildGrain);
-    parallel_for(order.size(), kBuildGrain, [&](size_t begin, size_t end) {
-      RowSet& push_rows = chunks[begin / kBuildGrain].first;
-      RowSet& smooth_rows = chunks[begin / kBuildGrain].second;
-      RowScratch r;
-      for (size_t n = begin; n < end; ++n) {
-        const uint32_t i = order[n];
-        const glm::vec3 x = node_mean(l, i), normal = node_normal(l, i);
-        const uint32_t p = levels[l].parent[i];
-        r.candidates.assign(1, p);
-        for_each_neighbour(l + 1, p, [&](uint32_t q) { r.candidates.push_back(q); });
-        size_t kept = nearest_candidates(x, l + 1, kPushCutoff * 2 * cell, kMaxPushTaps, &r);
-        r.weights.resize(kept);
-        row_weights(x, normal, r.positions.data(), int(kept), kPushSigma * 2 * cell, 2 * cell, r.weights.data());
-        push_rows.add(i, r, kept);
-        if (hops[i] == kNone) continue;
-        r.candidates.clear();
-        for_each_neighbour(l, i, [&](uint32_t q) { r.candidates.push_back(q); });
-        kept = nearest_candidates(x, l, kSmoothCutoff * cell, kMaxTaps, &r);
-        r.weights.resize(kept);
-        row_weights(x, normal, r.positions.data(), int(kept), kSmoothSigma * cell, cell, r.weights.data());
-        smooth_rows.add(i, r, kept);
-      }
-    });
-    for (const auto& chunk : chunks) {
-      push[l].append(chunk.first);
-      smooth[l].append(chunk.second);
-    }
-    push[l].close();
-    smooth[l].close();
+    unseen_nodes(pyramid, l, active.active, uint32_t(smoothing_passes_), &hops, &order, &band_scratch);
+    unseen_rows(pyramid, l, spacing * std::ldexp(1.0, int(l)), order, hops, &push[l], &smooth[l]);
   }
-  // need[l][i]: node i of level l (with seen texels) is read by some row, so it needs a pull row.
-  std::vector<std::vector<uint8_t>> need(levels.size());
-  need[0].assign(records, 0);
-  for (size_t l = 1; l < levels.size(); ++l) need[l].assign(levels[l].size(), 0);
-  for (size_t l = 0; l < top; ++l) {
-    for (const NodeTap& t : push[l].taps) need[l + 1][t.node] = 1;
-    for (const NodeTap& t : smooth[l].taps) need[l][t.node] = 1;
-  }
-  MACHTEX_CHECK_EQ(push[0].node.size(), holes.size());
-
-  // Pull rows from the top down: every needed cluster with seen texels averages its seen children.
-  std::vector<RowSet> pull(levels.size());
-  for (size_t l = top; l >= 1; --l) {
-    const Level& lv = levels[l];
-    for (uint32_t i = 0; i < lv.size(); ++i) {
-      if (!need[l][i] || lv.seen[i] == 0) continue;
-      RowSet& rows = pull[l];
-      rows.node.push_back(i);
-      rows.first_tap.push_back(uint32_t(rows.taps.size()));
-      for (uint32_t c = lv.first_child[i]; c < lv.first_child[i + 1]; ++c) {
-        const uint32_t child = lv.children[c];
-        const uint32_t sc = node_seen(l - 1, child);
-        if (sc == 0) continue;
-        rows.taps.push_back({child, float(double(sc) / double(lv.seen[i]))});
-        need[l - 1][child] = 1;
-      }
-    }
-    pull[l].first_tap.push_back(uint32_t(pull[l].taps.size()));
-  }
+  MACHTEX_CHECK_EQ(push[0].node.size(), active.holes.size());
+  std::vector<std::vector<uint8_t>> need;
+  const std::vector<RowSet> pull = pull_rows(pyramid, push, smooth, &need);
 
   // Slots in execution order: gathered seen texels, pull levels 1..top, then from level top-1
   // down to 0 the push (new slots; the holes' last, contiguous) and the smoothing passes (over
   // the same slots).
-  std::vector<std::vector<uint32_t>> slot(levels.size());
-  slot[0].assign(records, kNone);
-  for (size_t l = 1; l < levels.size(); ++l) slot[l].assign(levels[l].size(), kNone);
+  std::vector<std::vector<uint32_t>> slot(pyramid.levels.size());
+  for (size_t l = 0; l <= top; ++l) slot[l].assign(pyramid.node_count(l), kNone);
   for (uint32_t k = 0; k < records; ++k)
-    if (need[0][k] && seen(k)) {
+    if (need[0][k] && graph.view().seen(k)) {
       slot[0][k] = uint32_t(gather_texel_.size());
       gather_texel_.push_back(asset.texels[k].texel);
     }

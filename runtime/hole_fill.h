@@ -22,8 +22,9 @@
 // - Pull: a cluster's value is the mean of the seen texels in it, its position their centroid.
 // - Push, from the top down: a node with no seen texel takes a convex combination of its
 //   parent and the parent's neighbours, the 4 nearest: Gaussian weights on the world distance
-//   (sigma half a parent cube) tilted to maximum-entropy coordinates (Sukumar 2004), so that
-//   their weighted centroid is the node's own on its tangent plane (on a regular grid: bilinear).
+//   (sigma half a parent cube) tilted to maximum-entropy coordinates (Sukumar, "Construction of
+//   polygonal interpolants: a maximum entropy approach", IJNME 2004), so that their weighted
+//   centroid is the node's own on its tangent plane (on a regular grid: bilinear).
 // - Smoothing: at every level, `smoothing_passes` Jacobi passes (the same kind of weights over
 //   the node's neighbours, seen ones held fixed) over the unseen nodes within that many
 //   neighbours of a seen one: the band where the data enter at that scale. A hole narrower than
