@@ -140,11 +140,15 @@ Result<std::vector<Chart>> parameterize_charts(const CleanMesh& mesh,
 // Packing
 
 // Each chart is turned to its minimum-area bounding rectangle (rotating calipers on its convex
-// hull), rasterised conservatively into a bitmap (every texel its triangles touch) and placed,
-// largest first, at the first free position (top-most, then left-most) in either of two quarter
-// turns, into page bitmaps that hold the placed charts dilated by `padding` texels: texels of
-// two different charts are always more than `padding` apart (Chebyshev distance), i.e. at least
-// `padding` free texels lie between them.
+// hull: Freeman & Shapira 1975, Toussaint 1983), rasterised conservatively into a bitmap at the
+// texel size (every texel its triangles touch) and placed, largest first, at the first free
+// position (top-most, then left-most) in either of two quarter turns, whichever reaches less far
+// down, into page bitmaps that hold the placed charts dilated by `padding` texels (the bitmap
+// packing of xatlas, after Lévy et al.'s "Tetris" packing in LSCM, SIGGRAPH 2002): texels of two
+// different charts are always more than `padding` apart (Chebyshev distance), i.e. at least
+// `padding` free texels lie between them. With a texel size, a few page widths are tried and the
+// densest kept, and several pages are lowered until the charts fill them about evenly; with a
+// resolution, the texel size is searched for by repeated passes (a few, at most 24).
 struct PackOptions {
   float texel_size = 0;  // metres per texel; 0 = derive from `resolution`
   int resolution = 0;    // when texel_size is 0: one resolution x resolution page, at the

@@ -1,10 +1,4 @@
-// Chart packing: every chart is turned to its minimum-area bounding rectangle (rotating
-// calipers on its convex hull: Freeman & Shapira 1975, Toussaint 1983), rasterised conservatively
-// into a bitmap at the texel size and placed into page bitmaps that hold the already placed charts
-// dilated by the padding, so no two charts come closer than `padding` texels (the bitmap packing
-// of xatlas, after Lévy et al.'s "Tetris" packing in LSCM, SIGGRAPH 2002). Charts go in by
-// decreasing size, each at the first free position in scanline order (top-most, then left-most)
-// in either of two quarter turns, whichever reaches less far down.
+// Chart packing. The algorithm is described once, in atlas/charts.h (Packing).
 //
 // Speed: a chart bitmap is kept as runs of texels per row, a page as bit rows with the longest
 // free run per row. A candidate row is rejected when one of the rows it would cover has too short
@@ -21,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <numeric>
 #include <sstream>
 
@@ -487,10 +482,318 @@ std::string metres(double v) {
   return buf;
 }
 
-}  // namespace
+// ---------------------------------------------------------------------------------------------
+// Packing at a texel size
 
-Result<PackedAtlas> pack_charts(const std::vector<Chart>& charts, const PackOptions& options,
-                                const ProgressFn& progress) {
+// Before rasterising, a chart is an error when even its short side exceeds a page, or its long
+// side exceeds this many page sides: its raster (a row table as long as the chart) would take
+// memory out of proportion. The charts in between are rejected exactly, from their rasters.
+constexpr double kMaxChartPageSides = 4096;
+// The first page width tried is the side of a square that holds the dilated bitmaps at the share
+// of its area that first-fit fills, about this.
+constexpr double kFirstFitFill = 0.9;
+// A pass over fewer bitmap texels and charts than these is cheap, so several page widths are
+// tried, these factors of that side in turn, and the densest kept.
+constexpr double kCheapPassTexels = 2e6;
+constexpr size_t kCheapPassCharts = 1500;
+constexpr double kWidthFactors[] = {1.0, 0.93, 1.07, 0.86, 1.14};
+// Lowering several pages to the charts' even share of the rows: first-fit needs a little more
+// than the exact share, so the first height tried is the share times kEvenShareSlack; a height
+// that needs more pages is grown by kPageGrowth, at most kPageAttempts times.
+constexpr double kEvenShareSlack = 1.02;
+constexpr double kPageGrowth = 1.03;
+constexpr int kPageAttempts = 8;
+
+// ---------------------------------------------------------------------------------------------
+// Packing into a resolution
+
+// Passes of the texel-size search at most; it usually stops after a few (close enough, below).
+constexpr int kResolutionPasses = 24;
+// The first texel size assumes the charts cover this share of the R x R page.
+constexpr double kInitialCoverage = 0.75;
+// A pass may use up to this many times R rows, so that a texel size that is too small still
+// measures how far it overshoots.
+constexpr int kTallPage = 4;
+// Close enough: a pass that fits and fills at least this share of the R rows, or a bracket
+// (largest failing, smallest fitting texel size) narrower than this ratio: the utilisation it
+// could still gain is below the noise of first-fit.
+constexpr double kFilledRows = 0.985;
+constexpr double kBracketRatio = 1.01;
+// Each pass rescales the texel size towards this share of R rows, a little short of R so that
+// the next pass fits.
+constexpr double kTargetRows = 0.995;
+// A rescaled size that leaves the bracket is replaced by the bracket's geometric mean, or with one
+// end only, by a step of these ratios past it.
+constexpr double kStepPastFailing = 1.05;
+constexpr double kStepPastFitting = 1.02;
+// After this many passes with none fitting, each pass doubles the largest texel size that
+// failed: a last resort where the rescaling has not reached a fitting size.
+constexpr int kDoubleAfterPasses = 16;
+// The rows a pass "uses", in R, when some chart is wider than the page at that texel size: any
+// value over 1 makes the size grow.
+constexpr double kTooWideRows = 2.0;
+
+double utilisation(const PassResult& r) {
+  return double(r.placed_texels) / (double(r.width) * r.height * r.pages);
+}
+
+// The charts in their rectangle frames (the minimum-area rectangle's side along x, t flipped),
+// with the extent of each in metres and their summed uv area.
+struct ChartFrames {
+  std::vector<ChartShape> shapes;
+  std::vector<dvec2> extents;
+  double uv_area = 0;
+};
+
+// An error names the first chart with a non-finite coordinate.
+Result<ChartFrames> chart_frames(const std::vector<Chart>& charts, bool rotate) {
+  const size_t n = charts.size();
+  ChartFrames out;
+  out.shapes.resize(n);
+  std::vector<double> chart_area(n, 0.0);
+  tbb::parallel_for(size_t(0), n, [&](size_t c) {
+    const Chart& chart = charts[c];
+    ChartShape& s = out.shapes[c];
+    const size_t corners = std::min(chart.uv.size(), 3 * chart.triangles.size()) / 3 * 3;
+    std::vector<dvec2> pts(chart.uv.begin(), chart.uv.begin() + ptrdiff_t(corners));
+    double area = 0;
+    for (size_t i = 0; i < corners; i += 3) area += 0.5 * std::abs(cross(pts[i], pts[i + 1], pts[i + 2]));
+    chart_area[c] = area;
+    dvec2 u(1, 0);
+    if (rotate) u = min_area_rect_direction(convex_hull(pts));
+    const glm::dmat2 rot(u.x, -u.y, u.y, u.x);  // columns R e_x, R e_y: R u = e_x
+    const glm::dmat2 flip(1, 0, 0, -1);
+    s.frame = flip * rot;
+    s.points.resize(corners);
+    for (size_t i = 0; i < corners; ++i) s.points[i] = s.frame * pts[i];
+  });
+  for (double a : chart_area) out.uv_area += a;
+  out.extents.assign(n, dvec2(0));
+  for (size_t c = 0; c < n; ++c) {
+    dvec2 lo(1e300), hi(-1e300);
+    for (const dvec2& p : out.shapes[c].points) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y))
+        return Status::error("pack: chart " + std::to_string(c) + " has non-finite coordinates");
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+    if (!out.shapes[c].points.empty()) out.extents[c] = hi - lo;
+  }
+  return out;
+}
+
+// Every chart's rasters, one per orientation, at one texel size (rebuilt only when it changes).
+struct ChartRasters {
+  const std::vector<ChartShape>& shapes;
+  int turns;                               // orientations: 2 with rotation, else 1
+  std::vector<std::vector<Raster>> of;     // [chart][orientation]
+  double texel_size = 0;                   // what they are rasterised at; 0 = not yet
+
+  ChartRasters(const std::vector<ChartShape>& s, int t)
+      : shapes(s), turns(t), of(s.size(), std::vector<Raster>(size_t(t))) {}
+
+  void rasterise(double ts) {
+    if (ts == texel_size) return;
+    texel_size = ts;
+    const double inv = 1.0 / ts;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, of.size()), [&](const tbb::blocked_range<size_t>& range) {
+      std::vector<std::pair<int32_t, Run>> scratch;
+      for (size_t c = range.begin(); c < range.end(); ++c)
+        for (int t = 0; t < turns; ++t) build_raster(shapes[c], t, inv, &of[c][size_t(t)], &scratch);
+    });
+  }
+
+  // Largest bitmap first (xatlas sorts by size too), ties by index.
+  std::vector<uint32_t> order() const {
+    std::vector<uint32_t> order(of.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](uint32_t a, uint32_t b) { return of[a][0].texels > of[b][0].texels; });
+    return order;
+  }
+
+  // The narrowest page width on which every chart fits in some orientation with at most
+  // `max_h` rows (INT_MAX when some chart is taller than that in every orientation), and the
+  // chart that needs it.
+  int narrowest_width(int max_h, size_t* offender) const {
+    int need = 1;
+    for (size_t c = 0; c < of.size(); ++c) {
+      int w = INT_MAX;
+      for (const Raster& r : of[c])
+        if (r.h <= max_h) w = std::min(w, r.w);
+      if (w > need) {
+        *offender = c;
+        need = w;
+      }
+    }
+    return need;
+  }
+};
+
+// The guards of pack_at_texel_size before it rasterises: a chart larger than a page, or so many
+// texels that the pages would not fit in memory, is an error that names the texel size.
+Status check_page_budget(const ChartFrames& frames, double ts, const PackOptions& options) {
+  const double page_side = double(options.max_size);
+  for (size_t c = 0; c < frames.extents.size(); ++c) {
+    const dvec2 e = frames.extents[c] / ts;
+    if (std::min(e.x, e.y) > page_side || std::max(e.x, e.y) > page_side * kMaxChartPageSides)
+      return Status::error("pack: chart " + std::to_string(c) + " needs about " +
+                           dims(int(std::min(e.x, 1e9)), int(std::min(e.y, 1e9))) + " texels at texel size " +
+                           metres(ts) + " m, over the maximum page size " + std::to_string(options.max_size) +
+                           " (--max-size); use a larger texel size");
+  }
+  const double estimated_pages = frames.uv_area / (ts * ts) / (page_side * page_side);
+  if (estimated_pages > kMaxPages)
+    return Status::error("pack: the charts need about " + std::to_string(int64_t(estimated_pages)) +
+                         " pages of " + dims(options.max_size, options.max_size) + " texels at texel size " +
+                         metres(ts) + " m (at most " + std::to_string(kMaxPages) +
+                         "); use a larger texel size or --max-size");
+  return Status::ok();
+}
+
+// The densest of the passes over a few page widths around a square for the area the dilated
+// bitmaps need (just one width when a pass is not cheap), pages max_size tall.
+Result<PassResult> densest_width(const ChartRasters& rasters, const std::vector<uint32_t>& order, int narrowest,
+                                 const PackOptions& options, const ProgressFn& progress) {
+  const int pad = options.padding;
+  double padded = 0, texels = 0;
+  for (const std::vector<Raster>& chart : rasters.of) {
+    const Raster& r = chart[0];
+    padded += double(r.texels) + 0.5 * pad * (2.0 * (r.w + r.h)) + double(pad * pad);
+    texels += double(r.texels);
+  }
+  const double side = std::sqrt(padded / kFirstFitFill);
+  const bool cheap = texels < kCheapPassTexels && rasters.of.size() < kCheapPassCharts;
+  const size_t widths = cheap ? std::size(kWidthFactors) : 1;
+  PassResult best;
+  double best_util = -1;
+  for (size_t i = 0; i < widths; ++i) {
+    const int w = std::min(options.max_size, std::max(int(std::ceil(side * kWidthFactors[i])), narrowest));
+    PassResult r = pack_pass(rasters.of, order, w, options.max_size, pad, true, progress);
+    if (r.cancelled) return Status::error("pack: cancelled");
+    MACHTEX_CHECK(r.complete);
+    const double util = utilisation(r);
+    if (util > best_util) {
+      best_util = util;
+      best = std::move(r);
+    }
+    if (w == options.max_size) break;  // wider pages are not allowed
+  }
+  return best;
+}
+
+// Several pages: the last one is only partly used, and every page has the same size, so the
+// pages are lowered until the charts fill all of them about evenly (no more pages than `best`
+// has); `best` is replaced when a lower pass is denser.
+Status lower_pages(const ChartRasters& rasters, const std::vector<uint32_t>& order, const PackOptions& options,
+                   const ProgressFn& progress, PassResult* best) {
+  const int pad = options.padding, page_h = options.max_size;
+  const int pages = best->pages;
+  const int w = best->width;
+  const double best_util = utilisation(*best);
+  const double rows = double(pages - 1) * (page_h - pad) + best->last_page_rows;
+  int h = int(std::ceil(rows / pages * kEvenShareSlack)) + pad;
+  for (const std::vector<Raster>& chart : rasters.of) {  // every chart must still fit a page in some orientation
+    int need = INT_MAX;
+    for (const Raster& r : chart)
+      if (r.w <= w) need = std::min(need, r.h + pad);
+    h = std::max(h, need);
+  }
+  for (int attempt = 0; attempt < kPageAttempts && h < page_h; ++attempt) {
+    PassResult r = pack_pass(rasters.of, order, w, h, pad, true, progress);
+    if (r.cancelled) return Status::error("pack: cancelled");
+    MACHTEX_CHECK(r.complete);
+    if (r.pages <= pages) {
+      if (utilisation(r) > best_util) *best = std::move(r);
+      break;
+    }
+    h = std::min(page_h, int(std::ceil(h * kPageGrowth)));
+  }
+  return Status::ok();
+}
+
+// Packs at the texel size options.texel_size onto pages of at most max_size square.
+Result<PassResult> pack_at_texel_size(const ChartFrames& frames, ChartRasters* rasters, const PackOptions& options,
+                                      const ProgressFn& progress) {
+  const double ts = options.texel_size;
+  MACHTEX_RETURN_IF_ERROR(check_page_budget(frames, ts, options));
+  rasters->rasterise(ts);
+  size_t offender = 0;
+  const int narrowest = rasters->narrowest_width(options.max_size - options.padding, &offender);
+  if (narrowest > options.max_size) {
+    const Raster& r = rasters->of[offender][0];
+    return Status::error("pack: chart " + std::to_string(offender) + " needs " +
+                         dims(std::min(r.w, r.h), std::max(r.w, r.h)) + " texels at texel size " + metres(ts) +
+                         " m, over the maximum page size " + std::to_string(options.max_size) +
+                         " (--max-size); use a larger texel size");
+  }
+  const std::vector<uint32_t> order = rasters->order();
+  Result<PassResult> best = densest_width(*rasters, order, narrowest, options, progress);
+  if (!best) return best;
+  if (best->pages > 1) MACHTEX_RETURN_IF_ERROR(lower_pages(*rasters, order, options, progress, &*best));
+  return best;
+}
+
+// One R x R page (R = options.resolution) at the smallest texel size that fits: pack into a page
+// R wide and up to kTallPage * R tall, rescale by the height used (texel area goes with
+// 1/texel_size^2), repeat; keep the smallest texel size whose pass used at most R rows. The
+// rasters are left at that size, which `texel_size` receives.
+Result<PassResult> pack_into_resolution(const ChartFrames& frames, ChartRasters* rasters, const PackOptions& options,
+                                        const ProgressFn& progress, double* texel_size) {
+  const size_t n = frames.shapes.size();
+  const int R = options.resolution, pad = options.padding;
+  const int tall = int(std::min<int64_t>(int64_t(R) * kTallPage, int64_t(options.max_size) * kTallPage));
+  double ts = std::sqrt(frames.uv_area / (double(R) * R * kInitialCoverage));
+  if (!(ts > 0)) {
+    double extent = 0;
+    for (const dvec2& e : frames.extents) extent = std::max({extent, e.x, e.y});
+    ts = extent > 0 ? extent / R : 1.0;
+  }
+  double fits = 0, fails = 0;  // smallest texel size that fitted, largest that did not
+  PassResult fitting;
+  for (int iteration = 0; iteration < kResolutionPasses; ++iteration) {
+    if (progress && !progress("packing", float(iteration) / float(kResolutionPasses)))
+      return Status::error("pack: cancelled");
+    rasters->rasterise(ts);
+    size_t offender = 0;
+    double used = 0;  // rows the pass needs, estimated when it ran out of rows
+    if (rasters->narrowest_width(R, &offender) <= R) {
+      PassResult r = pack_pass(rasters->of, rasters->order(), R, tall, pad, false, ProgressFn());
+      if (r.complete) {
+        used = r.height;
+        if (r.height <= R && (fits == 0 || ts < fits)) {
+          fits = ts;
+          fitting = std::move(r);
+        }
+      } else {
+        // Out of rows: extrapolate from the share of bitmap texels placed.
+        size_t all = 0;
+        for (size_t c = 0; c < n; ++c) all += rasters->of[c][0].texels;
+        used = double(tall) * double(all) / std::max<double>(1.0, double(r.placed_texels));
+      }
+    } else {
+      used = kTooWideRows * R;
+    }
+    if (used > R) fails = std::max(fails, ts);
+    if (fits == ts && used >= kFilledRows * R) break;
+    if (fits > 0 && fails > 0 && fits / fails < kBracketRatio) break;
+    double next = ts * std::sqrt(used / (kTargetRows * R));
+    if (fails > 0 && next <= fails) next = fits > 0 ? std::sqrt(fails * fits) : fails * kStepPastFailing;
+    if (fits > 0 && next >= fits) next = fails > 0 ? std::sqrt(fails * fits) : fits / kStepPastFitting;
+    if (fits == 0 && fails > 0 && iteration > kDoubleAfterPasses) next = fails * 2;
+    ts = next;
+  }
+  if (fits == 0)
+    return Status::error("pack: " + std::to_string(n) + " charts with " + std::to_string(pad) +
+                         " texels of padding do not fit a " + dims(R, R) + " atlas");
+  fitting.width = fitting.height = R;
+  fitting.pages = 1;
+  rasters->rasterise(fits);  // the placements refer to the rasters at `fits`
+  *texel_size = fits;
+  return fitting;
+}
+
+Status check_pack_options(const PackOptions& options) {
   if (!(options.texel_size >= 0) || !std::isfinite(options.texel_size))
     return Status::error("pack: the texel size must be a positive number of metres");
   if (options.resolution < 0) return Status::error("pack: the resolution must be positive");
@@ -501,237 +804,39 @@ Result<PackedAtlas> pack_charts(const std::vector<Chart>& charts, const PackOpti
   if (options.texel_size == 0 && options.resolution > options.max_size)
     return Status::error("pack: the resolution " + std::to_string(options.resolution) +
                          " exceeds the maximum page size " + std::to_string(options.max_size));
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<PackedAtlas> pack_charts(const std::vector<Chart>& charts, const PackOptions& options,
+                                const ProgressFn& progress) {
+  MACHTEX_RETURN_IF_ERROR(check_pack_options(options));
   const size_t n = charts.size();
   if (n == 0) return Status::error("pack: no charts");
-  PackedAtlas out;
-  out.placements.resize(n);
-  const int pad = options.padding;
-
-  // Chart frames: the minimum-area rectangle's side along x, t flipped.
-  std::vector<ChartShape> shapes(n);
-  std::vector<double> chart_area(n, 0.0);
-  tbb::parallel_for(size_t(0), n, [&](size_t c) {
-    const Chart& chart = charts[c];
-    ChartShape& s = shapes[c];
-    const size_t corners = std::min(chart.uv.size(), 3 * chart.triangles.size()) / 3 * 3;
-    std::vector<dvec2> pts(chart.uv.begin(), chart.uv.begin() + ptrdiff_t(corners));
-    double area = 0;
-    for (size_t i = 0; i < corners; i += 3) area += 0.5 * std::abs(cross(pts[i], pts[i + 1], pts[i + 2]));
-    chart_area[c] = area;
-    dvec2 u(1, 0);
-    if (options.rotate) u = min_area_rect_direction(convex_hull(pts));
-    const glm::dmat2 rot(u.x, -u.y, u.y, u.x);  // columns R e_x, R e_y: R u = e_x
-    const glm::dmat2 flip(1, 0, 0, -1);
-    s.frame = flip * rot;
-    s.points.resize(corners);
-    for (size_t i = 0; i < corners; ++i) s.points[i] = s.frame * pts[i];
-  });
-  double uv_area = 0;
-  for (double a : chart_area) uv_area += a;
-  std::vector<dvec2> extents(n, dvec2(0));
-  for (size_t c = 0; c < n; ++c) {
-    dvec2 lo(1e300), hi(-1e300);
-    for (const dvec2& p : shapes[c].points) {
-      if (!std::isfinite(p.x) || !std::isfinite(p.y))
-        return Status::error("pack: chart " + std::to_string(c) + " has non-finite coordinates");
-      lo = glm::min(lo, p);
-      hi = glm::max(hi, p);
-    }
-    if (!shapes[c].points.empty()) extents[c] = hi - lo;
-  }
-
-  const int turns = options.rotate ? 2 : 1;
-  std::vector<std::vector<Raster>> rasters(n, std::vector<Raster>(size_t(turns)));
-  double rasterised_at = 0;
-  auto rasterise = [&](double texel_size) {
-    if (texel_size == rasterised_at) return;
-    rasterised_at = texel_size;
-    const double inv = 1.0 / texel_size;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& range) {
-      std::vector<std::pair<int32_t, Run>> scratch;
-      for (size_t c = range.begin(); c < range.end(); ++c)
-        for (int t = 0; t < turns; ++t) build_raster(shapes[c], t, inv, &rasters[c][size_t(t)], &scratch);
-    });
-  };
-  // Largest bitmap first (xatlas sorts by size too), ties by index.
-  auto make_order = [&] {
-    std::vector<uint32_t> order(n);
-    std::iota(order.begin(), order.end(), 0u);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](uint32_t a, uint32_t b) { return rasters[a][0].texels > rasters[b][0].texels; });
-    return order;
-  };
-  // The narrowest page width on which every chart fits in some orientation with at most
-  // `max_h` rows (INT_MAX when some chart is taller than that in every orientation), and the
-  // chart that needs it.
-  auto narrowest_width = [&](int max_h, size_t* offender) {
-    int need = 1;
-    for (size_t c = 0; c < n; ++c) {
-      int w = INT_MAX;
-      for (const Raster& r : rasters[c])
-        if (r.h <= max_h) w = std::min(w, r.w);
-      if (w > need) {
-        *offender = c;
-        need = w;
-      }
-    }
-    return need;
-  };
-  PassResult best;
-
-  if (options.texel_size > 0) {
-    const double ts = options.texel_size;
-    out.texel_size = float(ts);
-    const double page_side = double(options.max_size);
-    // Guards before rasterising: a chart larger than a page, or so many texels that the pages
-    // would not fit in memory, is an error that names the texel size.
-    for (size_t c = 0; c < n; ++c) {
-      const dvec2 e = extents[c] / ts;
-      if (std::min(e.x, e.y) > page_side || std::max(e.x, e.y) > page_side * 4096)
-        return Status::error("pack: chart " + std::to_string(c) + " needs about " +
-                             dims(int(std::min(e.x, 1e9)), int(std::min(e.y, 1e9))) + " texels at texel size " +
-                             metres(ts) + " m, over the maximum page size " + std::to_string(options.max_size) +
-                             " (--max-size); use a larger texel size");
-    }
-    const double estimated_pages = uv_area / (ts * ts) / (page_side * page_side);
-    if (estimated_pages > kMaxPages)
-      return Status::error("pack: the charts need about " + std::to_string(int64_t(estimated_pages)) +
-                           " pages of " + dims(options.max_size, options.max_size) + " texels at texel size " +
-                           metres(ts) + " m (at most " + std::to_string(kMaxPages) +
-                           "); use a larger texel size or --max-size");
-    rasterise(ts);
-    const int page_h = options.max_size;
-    size_t offender = 0;
-    const int narrowest = narrowest_width(page_h - pad, &offender);
-    if (narrowest > options.max_size) {
-      const Raster& r = rasters[offender][0];
-      return Status::error("pack: chart " + std::to_string(offender) + " needs " +
-                           dims(std::min(r.w, r.h), std::max(r.w, r.h)) + " texels at texel size " + metres(ts) +
-                           " m, over the maximum page size " + std::to_string(options.max_size) +
-                           " (--max-size); use a larger texel size");
-    }
-    const std::vector<uint32_t> order = make_order();
-    double padded = 0, texels = 0;
-    for (size_t c = 0; c < n; ++c) {
-      const Raster& r = rasters[c][0];
-      padded += double(r.texels) + 0.5 * pad * (2.0 * (r.w + r.h)) + double(pad * pad);
-      texels += double(r.texels);
-    }
-    // Page width: about square for the area the dilated bitmaps need (first-fit fills about 90%
-    // of it); when a pass is cheap a few widths are tried and the densest kept.
-    const double side = std::sqrt(padded / 0.9);
-    std::vector<double> factors = {1.0};
-    if (texels < 2e6 && n < 1500) factors = {1.0, 0.93, 1.07, 0.86, 1.14};
-    double best_util = -1;
-    for (double f : factors) {
-      const int w = std::min(options.max_size, std::max(int(std::ceil(side * f)), narrowest));
-      PassResult r = pack_pass(rasters, order, w, page_h, pad, true, progress);
-      if (r.cancelled) return Status::error("pack: cancelled");
-      MACHTEX_CHECK(r.complete);
-      const double util = double(r.placed_texels) / (double(r.width) * r.height * r.pages);
-      if (util > best_util) {
-        best_util = util;
-        best = std::move(r);
-      }
-      if (w == options.max_size) break;  // wider pages are not allowed
-    }
-    // Several pages: the last one is only partly used, and every page has the same size, so
-    // lower the pages until the charts fill all of them about evenly.
-    if (best.pages > 1) {
-      const int pages = best.pages;
-      const int w = best.width;
-      const double rows = double(pages - 1) * (page_h - pad) + best.last_page_rows;
-      int h = int(std::ceil(rows / pages * 1.02)) + pad;
-      for (size_t c = 0; c < n; ++c) {  // every chart must still fit a page in some orientation
-        int need = INT_MAX;
-        for (const Raster& r : rasters[c])
-          if (r.w <= w) need = std::min(need, r.h + pad);
-        h = std::max(h, need);
-      }
-      for (int attempt = 0; attempt < 8 && h < page_h; ++attempt) {
-        PassResult r = pack_pass(rasters, order, w, h, pad, true, progress);
-        if (r.cancelled) return Status::error("pack: cancelled");
-        MACHTEX_CHECK(r.complete);
-        if (r.pages <= pages) {
-          const double util = double(r.placed_texels) / (double(r.width) * r.height * r.pages);
-          if (util > best_util) {
-            best_util = util;
-            best = std::move(r);
-          }
-          break;
-        }
-        h = std::min(page_h, int(std::ceil(h * 1.03)));
-      }
-    }
-  } else {
-    // One R x R page at the smallest texel size that fits: pack into a page R wide and up to 4R
-    // tall, rescale by the height used (texel area goes with 1/texel_size^2), repeat; keep the
-    // smallest texel size whose pass used at most R rows.
-    const int R = options.resolution;
-    const int tall = int(std::min<int64_t>(int64_t(R) * 4, int64_t(options.max_size) * 4));
-    double ts = std::sqrt(uv_area / (double(R) * R * 0.75));
-    if (!(ts > 0)) {
-      double extent = 0;
-      for (const dvec2& e : extents) extent = std::max({extent, e.x, e.y});
-      ts = extent > 0 ? extent / R : 1.0;
-    }
-    double fits = 0, fails = 0;  // smallest texel size that fitted, largest that did not
-    PassResult fitting;
-    for (int iteration = 0; iteration < 24; ++iteration) {
-      if (progress && !progress("packing", float(iteration) / 24.f)) return Status::error("pack: cancelled");
-      rasterise(ts);
-      size_t offender = 0;
-      double used = 0;  // rows the pass needs, estimated when it ran out of rows
-      if (narrowest_width(R, &offender) <= R) {
-        PassResult r = pack_pass(rasters, make_order(), R, tall, pad, false, ProgressFn());
-        if (r.complete) {
-          used = r.height;
-          if (r.height <= R && (fits == 0 || ts < fits)) {
-            fits = ts;
-            fitting = std::move(r);
-          }
-        } else {
-          // Out of rows: extrapolate from the share of bitmap texels placed.
-          size_t all = 0;
-          for (size_t c = 0; c < n; ++c) all += rasters[c][0].texels;
-          used = double(tall) * double(all) / std::max<double>(1.0, double(r.placed_texels));
-        }
-      } else {
-        used = 2.0 * R;  // a chart wider than the page: grow
-      }
-      if (used > R) fails = std::max(fails, ts);
-      // Close enough: a pass that fits and fills at least 98.5% of the rows, or a bracket
-      // within 1% (the utilisation it could still gain is below the noise of first-fit).
-      if (fits == ts && used >= 0.985 * R) break;
-      if (fits > 0 && fails > 0 && fits / fails < 1.01) break;
-      // Rescale towards R rows, a little short of it, kept inside (fails, fits).
-      double next = ts * std::sqrt(used / (0.995 * R));
-      if (fails > 0 && next <= fails) next = fits > 0 ? std::sqrt(fails * fits) : fails * 1.05;
-      if (fits > 0 && next >= fits) next = fails > 0 ? std::sqrt(fails * fits) : fits / 1.02;
-      if (fits == 0 && fails > 0 && iteration > 16) next = fails * 2;
-      ts = next;
-    }
-    if (fits == 0)
-      return Status::error("pack: " + std::to_string(n) + " charts with " + std::to_string(pad) +
-                           " texels of padding do not fit a " + dims(R, R) + " atlas");
-    best = std::move(fitting);
-    best.width = best.height = R;
-    best.pages = 1;
-    rasterise(fits);  // the placements refer to the rasters at `fits`
-    out.texel_size = float(fits);
-  }
+  Result<ChartFrames> frames = chart_frames(charts, options.rotate);
+  if (!frames) return frames.status();
+  ChartRasters rasters(frames->shapes, options.rotate ? 2 : 1);
+  double texel_size = options.texel_size;
+  const Result<PassResult> best = options.texel_size > 0
+                                      ? pack_at_texel_size(*frames, &rasters, options, progress)
+                                      : pack_into_resolution(*frames, &rasters, options, progress, &texel_size);
+  if (!best) return best.status();
   if (progress && !progress("packing", 1.f)) return Status::error("pack: cancelled");
 
-  out.width = best.width;
-  out.height = best.height;
-  out.pages = best.pages;
+  PackedAtlas out;
+  out.texel_size = float(texel_size);
+  out.width = best->width;
+  out.height = best->height;
+  out.pages = best->pages;
+  out.placements.resize(n);
   for (size_t c = 0; c < n; ++c) {
-    const Placed& p = best.placements[c];
-    const Raster& r = rasters[c][size_t(p.orientation)];
+    const Placed& p = best->placements[c];
+    const Raster& r = rasters.of[c][size_t(p.orientation)];
     const glm::dmat2 q = r.turn ? glm::dmat2(0, 1, -1, 0) : glm::dmat2(1.0);  // (x, y) -> (-y, x)
     ChartPlacement& cp = out.placements[c];
     cp.page = p.page;
-    cp.transform = glm::mat2(q * shapes[c].frame);
+    cp.transform = glm::mat2(q * frames->shapes[c].frame);
     cp.offset = glm::vec2(dvec2(p.x, p.y) + r.shift);
   }
   return out;
