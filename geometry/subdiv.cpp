@@ -290,7 +290,28 @@ struct Validated {
   size_t refined_faces = 0;          // faces of the last level
 };
 
-Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Validated* out) {
+// The faces of each cage edge (for crease_angle; keyed by edge_key) and each face's first corner.
+struct EdgeFaces {
+  int f0 = -1, f1 = -1, count = 0;
+};
+struct CageEdges {
+  std::unordered_map<uint64_t, EdgeFaces> faces;
+  std::vector<size_t> face_first;
+};
+
+// OpenSubdiv refuses vertices with more than 65535 incident edges or faces (Vtr's
+// VALENCE_LIMIT), which a manifold cage never has but a non-manifold one can: a fan of
+// many separate faces sharing one vertex.
+constexpr size_t kValenceLimit = 65535;
+// Deepest uniform refinement accepted (SubdivOptions::level): a level multiplies the faces by 4.
+constexpr int kMaxLevel = 8;
+// Limit normals that point more than acos(0.1) (about 84 degrees) away from the averaged
+// triangle normals are taken for degenerate limit tangents, and the average is used.
+constexpr float kMinLimitNormalAgreement = 0.1f;
+
+// Vertices finite; faces of at least 3 corners (triangles for Loop) naming existing vertices.
+// Returns the number of face corners in `corner_total`.
+Status check_faces(const SubdivCage& cage, const SubdivOptions& options, size_t* corner_total_out) {
   const size_t nv = cage.positions.size();
   if (nv == 0) return Status::error("the cage has no vertices");
   if (cage.face_sizes.empty()) return Status::error("the cage has no faces");
@@ -314,86 +335,90 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
   if (corner_total != cage.face_vertices.size())
     return Status::error("the cage's face sizes add up to " + std::to_string(corner_total) + " corners, but it lists " +
                          std::to_string(cage.face_vertices.size()) + " face vertices");
-  {
-    size_t first = 0;
-    for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
-      for (int k = 0; k < cage.face_sizes[f]; ++k) {
-        const int v = cage.face_vertices[first + size_t(k)];
-        if (v < 0 || size_t(v) >= nv)
-          return Status::error("cage face " + std::to_string(f) + " names vertex " + std::to_string(v) +
-                               ", but the cage has " + std::to_string(nv) + " vertices");
-      }
-      first += size_t(cage.face_sizes[f]);
+  size_t first = 0;
+  for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
+    for (int k = 0; k < cage.face_sizes[f]; ++k) {
+      const int v = cage.face_vertices[first + size_t(k)];
+      if (v < 0 || size_t(v) >= nv)
+        return Status::error("cage face " + std::to_string(f) + " names vertex " + std::to_string(v) +
+                             ", but the cage has " + std::to_string(nv) + " vertices");
     }
+    first += size_t(cage.face_sizes[f]);
   }
+  *corner_total_out = corner_total;
+  return Status::ok();
+}
 
-  // Face-varying UVs: per corner, or per vertex when face_uvs is empty and sizes match.
-  if (!cage.uvs.empty()) {
-    if (!cage.face_uvs.empty()) {
-      if (cage.face_uvs.size() != corner_total)
-        return Status::error("the cage has " + std::to_string(cage.face_uvs.size()) + " face UV indices for " +
-                             std::to_string(corner_total) + " face corners");
-      for (size_t i = 0; i < corner_total; ++i)
-        if (cage.face_uvs[i] < 0 || size_t(cage.face_uvs[i]) >= cage.uvs.size())
-          return Status::error("cage face corner " + std::to_string(i) + " names UV " +
-                               std::to_string(cage.face_uvs[i]) + ", but the cage has " +
-                               std::to_string(cage.uvs.size()) + " UVs");
-      out->face_uvs = cage.face_uvs;
-    } else if (cage.uvs.size() == nv) {
-      out->face_uvs = cage.face_vertices;
-    } else {
-      return Status::error("the cage has " + std::to_string(cage.uvs.size()) +
-                           " UVs but no face UV indices (and not one UV per vertex)");
-    }
-    for (const glm::vec2& t : cage.uvs)
-      if (!std::isfinite(t.x) || !std::isfinite(t.y)) return Status::error("the cage has a UV that is not finite");
-  } else if (!cage.face_uvs.empty()) {
-    return Status::error("the cage has face UV indices but no UVs");
+// Face-varying UV indices, one per corner (empty without UVs): the cage's own, or its vertex
+// indices when face_uvs is empty and there is one UV per vertex.
+Status face_uv_indices(const SubdivCage& cage, size_t corner_total, std::vector<int>* out) {
+  if (cage.uvs.empty()) {
+    if (!cage.face_uvs.empty()) return Status::error("the cage has face UV indices but no UVs");
+    return Status::ok();
   }
+  if (!cage.face_uvs.empty()) {
+    if (cage.face_uvs.size() != corner_total)
+      return Status::error("the cage has " + std::to_string(cage.face_uvs.size()) + " face UV indices for " +
+                           std::to_string(corner_total) + " face corners");
+    for (size_t i = 0; i < corner_total; ++i)
+      if (cage.face_uvs[i] < 0 || size_t(cage.face_uvs[i]) >= cage.uvs.size())
+        return Status::error("cage face corner " + std::to_string(i) + " names UV " +
+                             std::to_string(cage.face_uvs[i]) + ", but the cage has " +
+                             std::to_string(cage.uvs.size()) + " UVs");
+    *out = cage.face_uvs;
+  } else if (cage.uvs.size() == cage.positions.size()) {
+    *out = cage.face_vertices;
+  } else {
+    return Status::error("the cage has " + std::to_string(cage.uvs.size()) +
+                         " UVs but no face UV indices (and not one UV per vertex)");
+  }
+  for (const glm::vec2& t : cage.uvs)
+    if (!std::isfinite(t.x) || !std::isfinite(t.y)) return Status::error("the cage has a UV that is not finite");
+  return Status::ok();
+}
 
-  // Edges: the faces of each (for crease_angle), and the edges of each vertex (OpenSubdiv's
-  // valence limit).
-  struct EdgeFaces {
-    int f0 = -1, f1 = -1, count = 0;
-  };
-  std::unordered_map<uint64_t, EdgeFaces> edges;
-  edges.reserve(corner_total);
-  std::vector<size_t> face_first(cage.face_sizes.size());
-  {
-    size_t first = 0;
-    for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
-      face_first[f] = first;
-      const int n = cage.face_sizes[f];
-      for (int k = 0; k < n; ++k) {
-        const int a = cage.face_vertices[first + size_t(k)], b = cage.face_vertices[first + size_t((k + 1) % n)];
-        EdgeFaces& e = edges[edge_key(a, b)];
-        if (e.count == 0) e.f0 = int(f);
-        else if (e.count == 1) e.f1 = int(f);
-        ++e.count;
-      }
-      first += size_t(n);
+CageEdges cage_edges(const SubdivCage& cage, size_t corner_total) {
+  CageEdges out;
+  out.faces.reserve(corner_total);
+  out.face_first.resize(cage.face_sizes.size());
+  size_t first = 0;
+  for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
+    out.face_first[f] = first;
+    const int n = cage.face_sizes[f];
+    for (int k = 0; k < n; ++k) {
+      const int a = cage.face_vertices[first + size_t(k)], b = cage.face_vertices[first + size_t((k + 1) % n)];
+      EdgeFaces& e = out.faces[edge_key(a, b)];
+      if (e.count == 0) e.f0 = int(f);
+      else if (e.count == 1) e.f1 = int(f);
+      ++e.count;
     }
+    first += size_t(n);
   }
-  {
-    // OpenSubdiv refuses vertices with more than 65535 incident edges or faces (Vtr's
-    // VALENCE_LIMIT), which a manifold cage never has but a non-manifold one can: a fan of
-    // many separate faces sharing one vertex.
-    constexpr size_t kValenceLimit = 65535;
-    std::vector<uint32_t> vertex_edges(nv, 0), vertex_faces(nv, 0);
-    for (const auto& [key, e] : edges) {
-      const int a = int(key >> 32), b = int(key & 0xffffffffu);
-      ++vertex_edges[size_t(a)];
-      if (b != a) ++vertex_edges[size_t(b)];
-    }
-    for (int v : cage.face_vertices) ++vertex_faces[size_t(v)];
-    for (size_t v = 0; v < nv; ++v)
-      if (vertex_edges[v] > kValenceLimit || vertex_faces[v] > kValenceLimit)
-        return Status::error("cage vertex " + std::to_string(v) + " has " + std::to_string(vertex_edges[v]) +
-                             " edges and " + std::to_string(vertex_faces[v]) +
-                             " faces (non-manifold); OpenSubdiv accepts at most " + std::to_string(kValenceLimit));
-  }
+  return out;
+}
 
-  // Creases: the tags (checked), then crease_angle; the largest sharpness wins per edge.
+// An error for the first vertex over OpenSubdiv's valence limit.
+Status check_valence(const SubdivCage& cage, const CageEdges& edges) {
+  const size_t nv = cage.positions.size();
+  std::vector<uint32_t> vertex_edges(nv, 0), vertex_faces(nv, 0);
+  for (const auto& [key, e] : edges.faces) {
+    const int a = int(key >> 32), b = int(key & 0xffffffffu);
+    ++vertex_edges[size_t(a)];
+    if (b != a) ++vertex_edges[size_t(b)];
+  }
+  for (int v : cage.face_vertices) ++vertex_faces[size_t(v)];
+  for (size_t v = 0; v < nv; ++v)
+    if (vertex_edges[v] > kValenceLimit || vertex_faces[v] > kValenceLimit)
+      return Status::error("cage vertex " + std::to_string(v) + " has " + std::to_string(vertex_edges[v]) +
+                           " edges and " + std::to_string(vertex_faces[v]) +
+                           " faces (non-manifold); OpenSubdiv accepts at most " + std::to_string(kValenceLimit));
+  return Status::ok();
+}
+
+// The creases: the tags (checked), then crease_angle; the largest sharpness wins per edge, and
+// edges of sharpness 0 are left out.
+Status crease_tags(const SubdivCage& cage, const SubdivOptions& options, const CageEdges& edges, Validated* out) {
+  const size_t nv = cage.positions.size();
   std::unordered_map<uint64_t, float> crease;
   for (size_t i = 0; i < cage.creases.size(); ++i) {
     const SubdivCage::Crease& c = cage.creases[i];
@@ -403,17 +428,17 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
                            " vertices)");
     if (!std::isfinite(c.sharpness) || c.sharpness < 0.f)
       return Status::error(what + " has sharpness " + std::to_string(c.sharpness) + "; it must be >= 0");
-    if (c.a == c.b || edges.find(edge_key(c.a, c.b)) == edges.end())
+    if (c.a == c.b || edges.faces.find(edge_key(c.a, c.b)) == edges.faces.end())
       return Status::error(what + " is not an edge of the cage");
     float& s = crease[edge_key(c.a, c.b)];
     s = std::max(s, std::min(c.sharpness, Sdc::Crease::SHARPNESS_INFINITE));
   }
   if (options.crease_angle > 0.f) {
     const double cos_limit = std::cos(double(options.crease_angle) * 3.14159265358979323846 / 180.0);
-    for (const auto& [key, e] : edges) {
+    for (const auto& [key, e] : edges.faces) {
       if (e.count != 2) continue;  // boundary and non-manifold edges have no single dihedral angle
-      const glm::dvec3 n0 = polygon_normal(cage, face_first[size_t(e.f0)], cage.face_sizes[size_t(e.f0)]);
-      const glm::dvec3 n1 = polygon_normal(cage, face_first[size_t(e.f1)], cage.face_sizes[size_t(e.f1)]);
+      const glm::dvec3 n0 = polygon_normal(cage, edges.face_first[size_t(e.f0)], cage.face_sizes[size_t(e.f0)]);
+      const glm::dvec3 n1 = polygon_normal(cage, edges.face_first[size_t(e.f1)], cage.face_sizes[size_t(e.f1)]);
       const double l = glm::length(n0) * glm::length(n1);
       if (!(l > 0.0)) continue;
       if (glm::dot(n0, n1) / l < cos_limit) crease[key] = Sdc::Crease::SHARPNESS_INFINITE;
@@ -425,6 +450,12 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
     out->crease_pairs.push_back(int(key & 0xffffffffu));
     out->crease_weights.push_back(s);
   }
+  return Status::ok();
+}
+
+// The corner tags (checked); the largest sharpness wins per vertex, and 0 is left out.
+Status corner_tags(const SubdivCage& cage, Validated* out) {
+  const size_t nv = cage.positions.size();
   std::unordered_map<int, float> corner;
   for (size_t i = 0; i < cage.corners.size(); ++i) {
     const SubdivCage::Corner& c = cage.corners[i];
@@ -442,11 +473,21 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
     out->corner_vertices.push_back(v);
     out->corner_weights.push_back(s);
   }
+  return Status::ok();
+}
 
-  // Size of the result: Catmull-Clark makes an n-gon into n quads, then 4 per level; Loop makes
-  // 4 triangles of one per level.
-  if (options.level < 0 || options.level > 8)
-    return Status::error("subdivision level " + std::to_string(options.level) + " is out of range 0..8");
+Status check_level(const SubdivOptions& options) {
+  if (options.level < 0 || options.level > kMaxLevel)
+    return Status::error("subdivision level " + std::to_string(options.level) + " is out of range 0.." +
+                         std::to_string(kMaxLevel));
+  return Status::ok();
+}
+
+// The size of the result, checked against the index types and the memory limit: Catmull-Clark
+// makes an n-gon into n quads, then 4 per level; Loop makes 4 triangles of one per level.
+Status check_refined_size(const SubdivCage& cage, const SubdivOptions& options, size_t corner_total,
+                          Validated* out) {
+  MACHTEX_RETURN_IF_ERROR(check_level(options));
   double faces = 0;
   if (options.level == 0) faces = double(cage.face_sizes.size());
   else if (options.scheme == SubdivScheme::loop) faces = double(cage.face_sizes.size()) * std::pow(4.0, options.level);
@@ -464,24 +505,23 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
   return Status::ok();
 }
 
-}  // namespace
+// Checks the cage against the options and gathers what OpenSubdiv's descriptor needs besides
+// the faces; errors name the element and what is wrong with it.
+Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Validated* out) {
+  size_t corner_total = 0;
+  MACHTEX_RETURN_IF_ERROR(check_faces(cage, options, &corner_total));
+  MACHTEX_RETURN_IF_ERROR(face_uv_indices(cage, corner_total, &out->face_uvs));
+  const CageEdges edges = cage_edges(cage, corner_total);
+  MACHTEX_RETURN_IF_ERROR(check_valence(cage, edges));
+  MACHTEX_RETURN_IF_ERROR(crease_tags(cage, options, edges, out));
+  MACHTEX_RETURN_IF_ERROR(corner_tags(cage, out));
+  return check_refined_size(cage, options, corner_total, out);
+}
 
-Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, SubdivReport* report,
-                         SubdivSurfaceParams* params) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (options.scheme != SubdivScheme::catmull_clark && options.scheme != SubdivScheme::loop)
-    return Status::error("unknown subdivision scheme " + std::to_string(int(options.scheme)) +
-                         " (catmull-clark or loop)");
-  if (options.level < 0 || options.level > 8)
-    return Status::error("subdivision level " + std::to_string(options.level) + " is out of range 0..8");
-  if (!(options.crease_angle >= 0.f && options.crease_angle <= 180.f))
-    return Status::error("crease angle " + std::to_string(options.crease_angle) + " is not between 0 and 180 degrees");
-  Validated tags;
-  MACHTEX_RETURN_IF_ERROR(validate_and_tag(cage, options, &tags));
-  const bool has_uvs = !tags.face_uvs.empty();
-  const int level = options.level;
-
-  // Topology.
+// OpenSubdiv's refiner for the cage, refined uniformly to options.level; errors carry
+// OpenSubdiv's own messages (collected in `messages`).
+Result<std::unique_ptr<Far::TopologyRefiner>> build_refiner(const SubdivCage& cage, const SubdivOptions& options,
+                                                            const Validated& tags, const OsdMessages& messages) {
   Far::TopologyDescriptor desc;
   desc.numVertices = int(cage.positions.size());
   desc.numFaces = int(cage.face_sizes.size());
@@ -494,7 +534,7 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
   desc.cornerVertexIndices = tags.corner_vertices.data();
   desc.cornerWeights = tags.corner_weights.data();
   Far::TopologyDescriptor::FVarChannel uv_channel;
-  if (has_uvs) {
+  if (!tags.face_uvs.empty()) {
     uv_channel.numValues = int(cage.uvs.size());
     uv_channel.valueIndices = tags.face_uvs.data();
     desc.numFVarChannels = 1;
@@ -509,11 +549,11 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
   const Factory::Options factory_options(
       options.scheme == SubdivScheme::loop ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK, sdc);
 
-  OsdMessages messages;
   std::unique_ptr<Far::TopologyRefiner> refiner(Factory::Create(desc, factory_options));
   if (!refiner)
     return Status::error("OpenSubdiv rejected the cage: " +
                          (messages.text.empty() ? std::string("no reason given") : messages.text));
+  const int level = options.level;
   if (level > 0) {
     Far::TopologyRefiner::UniformOptions uniform(level);
     uniform.fullTopologyInLastLevel = true;  // PrimvarRefiner::Limit needs it
@@ -522,19 +562,35 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
   if (refiner->GetMaxLevel() != level)
     return Status::error("OpenSubdiv did not refine the cage to level " + std::to_string(level) + ": " +
                          (messages.text.empty() ? std::string("no reason given") : messages.text));
+  return refiner;
+}
 
-  // Positions (vertex interpolation) and UVs (face-varying), level by level.
-  const Far::PrimvarRefiner primvars(*refiner);
-  std::vector<Point3> pos(cage.positions.size()), next_pos;
+// The vertex data of the last level: positions (vertex interpolation) and UVs (face-varying,
+// when the cage has them), level by level, then moved to the limit surface with `limit`, with
+// the limit normals (cross product of the limit tangents; unnormalised) when `normals` is set too.
+struct RefinedPrimvars {
+  std::vector<Point3> pos;
+  std::vector<Point2> uv;
+  std::vector<Point3> limit_normal;  // empty without limit normals
+};
+
+RefinedPrimvars refine_primvars(const Far::TopologyRefiner& refiner, const SubdivCage& cage,
+                                const SubdivOptions& options, bool has_uvs) {
+  const Far::PrimvarRefiner primvars(refiner);
+  RefinedPrimvars out;
+  std::vector<Point3>& pos = out.pos;
+  std::vector<Point2>& uv = out.uv;
+  std::vector<Point3> next_pos;
+  pos.resize(cage.positions.size());
   for (size_t i = 0; i < cage.positions.size(); ++i)
     pos[i] = {cage.positions[i].x, cage.positions[i].y, cage.positions[i].z};
-  std::vector<Point2> uv, next_uv;
+  std::vector<Point2> next_uv;
   if (has_uvs) {
     uv.resize(cage.uvs.size());
     for (size_t i = 0; i < cage.uvs.size(); ++i) uv[i] = {cage.uvs[i].x, cage.uvs[i].y};
   }
-  for (int l = 1; l <= level; ++l) {
-    const Far::TopologyLevel& child = refiner->GetLevel(l);
+  for (int l = 1; l <= options.level; ++l) {
+    const Far::TopologyLevel& child = refiner.GetLevel(l);
     next_pos.resize(size_t(child.GetNumVertices()));
     const Point3* src = pos.data();
     Point3* dst = next_pos.data();
@@ -548,115 +604,120 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
       uv.swap(next_uv);
     }
   }
-  std::vector<Point3> normal;
-  const Far::TopologyLevel& last = refiner->GetLevel(level);
-  if (options.limit) {
-    std::vector<Point3> limit_pos(pos.size());
-    const Point3* src = pos.data();
-    Point3* dst = limit_pos.data();
-    if (options.normals) {
-      std::vector<Point3> du(pos.size()), dv(pos.size());
-      Point3* dst_du = du.data();
-      Point3* dst_dv = dv.data();
-      primvars.Limit(src, dst, dst_du, dst_dv);
-      normal.resize(pos.size());
-      for (size_t i = 0; i < pos.size(); ++i) {
-        const glm::vec3 n = glm::cross(glm::vec3(du[i].x, du[i].y, du[i].z), glm::vec3(dv[i].x, dv[i].y, dv[i].z));
-        normal[i] = {n.x, n.y, n.z};
-      }
-    } else {
-      primvars.Limit(src, dst);
+  if (!options.limit) return out;
+  std::vector<Point3> limit_pos(pos.size());
+  const Point3* src = pos.data();
+  Point3* dst = limit_pos.data();
+  if (options.normals) {
+    std::vector<Point3> du(pos.size()), dv(pos.size());
+    Point3* dst_du = du.data();
+    Point3* dst_dv = dv.data();
+    primvars.Limit(src, dst, dst_du, dst_dv);
+    out.limit_normal.resize(pos.size());
+    for (size_t i = 0; i < pos.size(); ++i) {
+      const glm::vec3 n = glm::cross(glm::vec3(du[i].x, du[i].y, du[i].z), glm::vec3(dv[i].x, dv[i].y, dv[i].z));
+      out.limit_normal[i] = {n.x, n.y, n.z};
     }
-    pos.swap(limit_pos);
-    if (has_uvs) {
-      std::vector<Point2> limit_uv(uv.size());
-      const Point2* src_uv = uv.data();
-      Point2* dst_uv = limit_uv.data();
-      primvars.LimitFaceVarying(src_uv, dst_uv, 0);
-      uv.swap(limit_uv);
-    }
+  } else {
+    primvars.Limit(src, dst);
   }
-  if (!messages.text.empty()) log_warning("OpenSubdiv: " + messages.text);
+  pos.swap(limit_pos);
+  if (has_uvs) {
+    std::vector<Point2> limit_uv(uv.size());
+    const Point2* src_uv = uv.data();
+    Point2* dst_uv = limit_uv.data();
+    primvars.LimitFaceVarying(src_uv, dst_uv, 0);
+    uv.swap(limit_uv);
+  }
+  return out;
+}
 
-  // Cage-face parameters of every face corner of every level (SubdivSurfaceParams): a child
-  // vertex sits at its parent vertex, the midpoint of its parent edge or the centroid of its
-  // parent face, in the parent face's domain, so following the child faces down the levels
-  // needs no knowledge of OpenSubdiv's ordering conventions.
-  std::vector<uint32_t> face_origin;     // per face of the current level: its cage face
-  std::vector<glm::vec2> corner_param;   // per face corner of the current level
-  if (params) {
-    const Far::TopologyLevel& base = refiner->GetLevel(0);
-    face_origin.resize(size_t(base.GetNumFaces()));
-    corner_param.reserve(cage.face_vertices.size());
-    for (int f = 0; f < base.GetNumFaces(); ++f) {
-      face_origin[size_t(f)] = uint32_t(f);
-      const int n = base.GetFaceVertices(f).size();
-      for (int k = 0; k < n; ++k) corner_param.push_back(domain_corner(k, n));
-    }
-    std::vector<uint32_t> next_origin;
-    std::vector<glm::vec2> next_param;
-    std::vector<int> child_first(size_t(base.GetNumFaces()) + 1);  // corner offsets per face
-    std::vector<std::pair<int, glm::vec2>> local;  // child vertex -> parameter, for one parent face
-    for (int l = 0; l < level; ++l) {
-      const Far::TopologyLevel& parent = refiner->GetLevel(l);
-      const Far::TopologyLevel& child = refiner->GetLevel(l + 1);
-      // Offsets of the parent faces' corners in corner_param.
-      child_first.assign(size_t(parent.GetNumFaces()) + 1, 0);
-      for (int f = 0; f < parent.GetNumFaces(); ++f)
-        child_first[size_t(f) + 1] = child_first[size_t(f)] + parent.GetFaceVertices(f).size();
-      next_origin.assign(size_t(child.GetNumFaces()), 0);
-      std::vector<int> child_corner_first(size_t(child.GetNumFaces()) + 1, 0);
-      for (int f = 0; f < child.GetNumFaces(); ++f)
-        child_corner_first[size_t(f) + 1] = child_corner_first[size_t(f)] + child.GetFaceVertices(f).size();
-      next_param.assign(size_t(child_corner_first.back()), glm::vec2(0.f));
-      for (int f = 0; f < parent.GetNumFaces(); ++f) {
-        const auto fv = parent.GetFaceVertices(f);
-        const auto fe = parent.GetFaceEdges(f);
-        const int n = fv.size();
-        const glm::vec2* p = &corner_param[size_t(child_first[size_t(f)])];
-        local.clear();
-        glm::vec2 centre(0.f);
-        for (int k = 0; k < n; ++k) {
-          local.push_back({parent.GetVertexChildVertex(fv[k]), p[k]});
-          centre += p[k];
-          // Face-edge k joins face-vertices k and k + 1 (Vtr's convention).
-          local.push_back({parent.GetEdgeChildVertex(fe[k]), 0.5f * (p[k] + p[(k + 1) % n])});
-        }
-        if (options.scheme == SubdivScheme::catmull_clark) local.push_back({parent.GetFaceChildVertex(f), centre / float(n)});
-        const auto children = parent.GetFaceChildFaces(f);
-        for (int c = 0; c < children.size(); ++c) {
-          const int cf = children[c];
-          next_origin[size_t(cf)] = face_origin[size_t(f)];
-          const auto cv = child.GetFaceVertices(cf);
-          for (int k = 0; k < cv.size(); ++k) {
-            glm::vec2 q(0.f);
-            for (const auto& [vertex, param] : local)
-              if (vertex == cv[k]) { q = param; break; }
-            next_param[size_t(child_corner_first[size_t(cf)] + k)] = q;
-          }
+// Cage-face parameters of every face corner of every level (SubdivSurfaceParams), down to the
+// last: a child vertex sits at its parent vertex, the midpoint of its parent edge or the centroid
+// of its parent face, in the parent face's domain, so following the child faces down the levels
+// needs no knowledge of OpenSubdiv's ordering conventions. `face_origin` gets the cage face of
+// every last-level face, `corner_param` the parameters of its corners, face by face.
+void face_parameters(const Far::TopologyRefiner& refiner, const SubdivCage& cage, const SubdivOptions& options,
+                     std::vector<uint32_t>* face_origin_out, std::vector<glm::vec2>* corner_param_out) {
+  std::vector<uint32_t>& face_origin = *face_origin_out;   // per face of the current level
+  std::vector<glm::vec2>& corner_param = *corner_param_out;  // per face corner of the current level
+  const Far::TopologyLevel& base = refiner.GetLevel(0);
+  face_origin.resize(size_t(base.GetNumFaces()));
+  corner_param.reserve(cage.face_vertices.size());
+  for (int f = 0; f < base.GetNumFaces(); ++f) {
+    face_origin[size_t(f)] = uint32_t(f);
+    const int n = base.GetFaceVertices(f).size();
+    for (int k = 0; k < n; ++k) corner_param.push_back(domain_corner(k, n));
+  }
+  std::vector<uint32_t> next_origin;
+  std::vector<glm::vec2> next_param;
+  std::vector<int> child_first(size_t(base.GetNumFaces()) + 1);  // corner offsets per face
+  std::vector<std::pair<int, glm::vec2>> local;  // child vertex -> parameter, for one parent face
+  for (int l = 0; l < options.level; ++l) {
+    const Far::TopologyLevel& parent = refiner.GetLevel(l);
+    const Far::TopologyLevel& child = refiner.GetLevel(l + 1);
+    // Offsets of the parent faces' corners in corner_param.
+    child_first.assign(size_t(parent.GetNumFaces()) + 1, 0);
+    for (int f = 0; f < parent.GetNumFaces(); ++f)
+      child_first[size_t(f) + 1] = child_first[size_t(f)] + parent.GetFaceVertices(f).size();
+    next_origin.assign(size_t(child.GetNumFaces()), 0);
+    std::vector<int> child_corner_first(size_t(child.GetNumFaces()) + 1, 0);
+    for (int f = 0; f < child.GetNumFaces(); ++f)
+      child_corner_first[size_t(f) + 1] = child_corner_first[size_t(f)] + child.GetFaceVertices(f).size();
+    next_param.assign(size_t(child_corner_first.back()), glm::vec2(0.f));
+    for (int f = 0; f < parent.GetNumFaces(); ++f) {
+      const auto fv = parent.GetFaceVertices(f);
+      const auto fe = parent.GetFaceEdges(f);
+      const int n = fv.size();
+      const glm::vec2* p = &corner_param[size_t(child_first[size_t(f)])];
+      local.clear();
+      glm::vec2 centre(0.f);
+      for (int k = 0; k < n; ++k) {
+        local.push_back({parent.GetVertexChildVertex(fv[k]), p[k]});
+        centre += p[k];
+        // Face-edge k joins face-vertices k and k + 1 (Vtr's convention).
+        local.push_back({parent.GetEdgeChildVertex(fe[k]), 0.5f * (p[k] + p[(k + 1) % n])});
+      }
+      if (options.scheme == SubdivScheme::catmull_clark) local.push_back({parent.GetFaceChildVertex(f), centre / float(n)});
+      const auto children = parent.GetFaceChildFaces(f);
+      for (int c = 0; c < children.size(); ++c) {
+        const int cf = children[c];
+        next_origin[size_t(cf)] = face_origin[size_t(f)];
+        const auto cv = child.GetFaceVertices(cf);
+        for (int k = 0; k < cv.size(); ++k) {
+          glm::vec2 q(0.f);
+          for (const auto& [vertex, param] : local)
+            if (vertex == cv[k]) { q = param; break; }
+          next_param[size_t(child_corner_first[size_t(cf)] + k)] = q;
         }
       }
-      face_origin.swap(next_origin);
-      corner_param.swap(next_param);
     }
+    face_origin.swap(next_origin);
+    corner_param.swap(next_param);
   }
+}
 
-  // Output: one vertex per (refined vertex, face-varying value); triangles fanned from corner 0.
+// The output mesh's topology: one vertex per (refined vertex, face-varying value), whose
+// refined vertex and value `out_vertex` and `out_value` receive; triangles fanned from corner 0
+// of each last-level face, with their SubdivSurfaceParams when `params` is given.
+Mesh fan_triangles(const Far::TopologyLevel& last, const SubdivOptions& options, bool has_uvs,
+                   const std::vector<uint32_t>& face_origin, const std::vector<glm::vec2>& corner_param,
+                   SubdivSurfaceParams* params, std::vector<int>* out_vertex, std::vector<int>* out_value) {
   Mesh mesh;
   const int nv = last.GetNumVertices();
-  std::vector<int> first_out(size_t(nv), -1), next_out, out_value, out_vertex;
+  std::vector<int> first_out(size_t(nv), -1), next_out;
   auto output_vertex = [&](int v, int value) -> uint32_t {
     for (int o = first_out[size_t(v)]; o >= 0; o = next_out[size_t(o)])
-      if (out_value[size_t(o)] == value) return uint32_t(o);
-    const int o = int(out_vertex.size());
-    out_vertex.push_back(v);
-    out_value.push_back(value);
+      if ((*out_value)[size_t(o)] == value) return uint32_t(o);
+    const int o = int(out_vertex->size());
+    out_vertex->push_back(v);
+    out_value->push_back(value);
     next_out.push_back(first_out[size_t(v)]);
     first_out[size_t(v)] = o;
     return uint32_t(o);
   };
   const size_t faces = size_t(last.GetNumFaces());
-  mesh.indices.reserve(faces * (level == 0 ? 3 : (options.scheme == SubdivScheme::loop ? 3 : 6)));
+  mesh.indices.reserve(faces * (options.level == 0 ? 3 : (options.scheme == SubdivScheme::loop ? 3 : 6)));
   if (params) {
     params->cage_face.clear();
     params->corner_uv.clear();
@@ -686,40 +747,73 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
     }
     corner_offset += n;
   }
+  return mesh;
+}
+
+// Unit normals of the output vertices: the limit normal where there is one and it agrees with
+// the area-weighted triangle normals of its refined vertex, else those (limit tangents vanish or
+// turn sideways at some sharp corners and crease ends).
+void vertex_normals(const std::vector<Point3>& limit_normal, int refined_vertices, const std::vector<int>& out_vertex,
+                    Mesh* mesh) {
+  std::vector<glm::vec3> average(size_t(refined_vertices), glm::vec3(0.f));
+  for (size_t t = 0; t < mesh->triangle_count(); ++t) {
+    const glm::vec3 n = mesh->face_normal(t);
+    for (int k = 0; k < 3; ++k) average[size_t(out_vertex[mesh->indices[3 * t + size_t(k)]])] += n;
+  }
+  mesh->normals.resize(out_vertex.size());
+  for (size_t o = 0; o < out_vertex.size(); ++o) {
+    const size_t v = size_t(out_vertex[o]);
+    glm::vec3 n = average[v];
+    if (!limit_normal.empty()) {
+      const glm::vec3 l(limit_normal[v].x, limit_normal[v].y, limit_normal[v].z);
+      const float ll = glm::length(l), la = glm::length(n);
+      if (ll > 0.f && std::isfinite(ll) && (la == 0.f || glm::dot(l, n) > kMinLimitNormalAgreement * ll * la)) n = l;
+    }
+    const float len = glm::length(n);
+    mesh->normals[o] = len > 0.f ? n / len : glm::vec3(0.f, 0.f, 1.f);
+  }
+}
+
+}  // namespace
+
+Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, SubdivReport* report,
+                         SubdivSurfaceParams* params) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (options.scheme != SubdivScheme::catmull_clark && options.scheme != SubdivScheme::loop)
+    return Status::error("unknown subdivision scheme " + std::to_string(int(options.scheme)) +
+                         " (catmull-clark or loop)");
+  MACHTEX_RETURN_IF_ERROR(check_level(options));
+  if (!(options.crease_angle >= 0.f && options.crease_angle <= 180.f))
+    return Status::error("crease angle " + std::to_string(options.crease_angle) + " is not between 0 and 180 degrees");
+  Validated tags;
+  MACHTEX_RETURN_IF_ERROR(validate_and_tag(cage, options, &tags));
+  const bool has_uvs = !tags.face_uvs.empty();
+
+  OsdMessages messages;
+  Result<std::unique_ptr<Far::TopologyRefiner>> refiner = build_refiner(cage, options, tags, messages);
+  if (!refiner) return refiner.status();
+  const RefinedPrimvars primvars = refine_primvars(**refiner, cage, options, has_uvs);
+  if (!messages.text.empty()) log_warning("OpenSubdiv: " + messages.text);
+  std::vector<uint32_t> face_origin;
+  std::vector<glm::vec2> corner_param;
+  if (params) face_parameters(**refiner, cage, options, &face_origin, &corner_param);
+
+  const Far::TopologyLevel& last = (*refiner)->GetLevel(options.level);
+  std::vector<int> out_vertex, out_value;
+  Mesh mesh = fan_triangles(last, options, has_uvs, face_origin, corner_param, params, &out_vertex, &out_value);
   mesh.positions.resize(out_vertex.size());
   for (size_t o = 0; o < out_vertex.size(); ++o) {
-    const Point3& p = pos[size_t(out_vertex[o])];
+    const Point3& p = primvars.pos[size_t(out_vertex[o])];
     mesh.positions[o] = {p.x, p.y, p.z};
   }
   if (has_uvs) {
     mesh.uvs.resize(out_vertex.size());
     for (size_t o = 0; o < out_vertex.size(); ++o) {
-      const Point2& t = uv[size_t(out_value[o])];
+      const Point2& t = primvars.uv[size_t(out_value[o])];
       mesh.uvs[o] = {t.x, t.y};
     }
   }
-  if (options.normals) {
-    // Area-weighted triangle normals per refined vertex: the normals without `limit`, and the
-    // fallback where the limit tangents are degenerate.
-    std::vector<glm::vec3> average(size_t(nv), glm::vec3(0.f));
-    for (size_t t = 0; t < mesh.triangle_count(); ++t) {
-      const glm::vec3 n = mesh.face_normal(t);
-      for (int k = 0; k < 3; ++k) average[size_t(out_vertex[mesh.indices[3 * t + size_t(k)]])] += n;
-    }
-    mesh.normals.resize(out_vertex.size());
-    for (size_t o = 0; o < out_vertex.size(); ++o) {
-      const size_t v = size_t(out_vertex[o]);
-      glm::vec3 n = average[v];
-      if (!normal.empty()) {
-        const glm::vec3 l(normal[v].x, normal[v].y, normal[v].z);
-        const float ll = glm::length(l), la = glm::length(n);
-        // Limit tangents vanish or turn sideways at some sharp corners and crease ends.
-        if (ll > 0.f && std::isfinite(ll) && (la == 0.f || glm::dot(l, n) > 0.1f * ll * la)) n = l;
-      }
-      const float len = glm::length(n);
-      mesh.normals[o] = len > 0.f ? n / len : glm::vec3(0.f, 0.f, 1.f);
-    }
-  }
+  if (options.normals) vertex_normals(primvars.limit_normal, last.GetNumVertices(), out_vertex, &mesh);
 
   if (report) {
     report->cage_faces = cage.face_sizes.size();
