@@ -228,94 +228,63 @@ bool SeamBlender::t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const {
   return false;
 }
 
-void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
-                        const TemporalOptions* temporal) {
-  MACHTEX_CHECK(out != nullptr);
-  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour);
+void SeamBlender::vote_structures(bool use_state, float hysteresis) {
   const size_t records = asset_.texels.size;
-  const int w = out->width, h = out->height;
-  const size_t n = size_t(w) * h;
-  const bool stateful = temporal != nullptr && temporal->enabled;
-  const bool use_state = stateful && has_state_ && to_.size() == n;
-  const int fade = stateful ? std::clamp(temporal->fade_views, 1, 255) : 1;
-  const float hysteresis = stateful ? std::max(0.f, temporal->hysteresis) : 0.f;
-  if (to_.size() != n) {
-    to_.assign(n, kNoCamera);
-    from_.assign(n, kNoCamera);
-    age_.assign(n, 255);
-    key_.assign(n, kNoKey);
-    row_min_.assign(n, kNoKey);
-    row_max_.assign(n, kNoKey);
+  const size_t structures = structure_votes_.size();
+  vote_camera_.assign(structures * kVoteSlots, kNoCamera);
+  vote_sum_.assign(structures * kVoteSlots, 0.f);
+  vote_texels_.assign(structures, 0);
+  for (size_t r = 0; r < records; ++r) {
+    const uint32_t id = structure_[r];
+    if (id == kNoRecord) continue;
+    const TmCandidate& c = candidates_[r];
+    if (c.sample[0] == kNoSample) continue;
+    ++vote_texels_[id];
+    for (int j = 0; j < 2; ++j) {
+      if (c.sample[j] == kNoSample) continue;
+      const uint16_t cam = c.camera[j];
+      uint16_t* cams = vote_camera_.data() + size_t(id) * kVoteSlots;
+      float* sums = vote_sum_.data() + size_t(id) * kVoteSlots;
+      for (int i = 0; i < kVoteSlots; ++i)
+        if (cams[i] == cam || cams[i] == kNoCamera) {
+          cams[i] = cam;
+          sums[i] += c.weight[j];
+          break;
+        }
+    }
   }
-  proposal_.resize(records);
-
-  // 1. This view's label: the best camera of each texel.
+  for (size_t id = 0; id < structures; ++id) {
+    const uint16_t* cams = vote_camera_.data() + id * kVoteSlots;
+    const float* sums = vote_sum_.data() + id * kVoteSlots;
+    int best = -1;
+    float current_sum = 0.f;
+    for (int i = 0; i < kVoteSlots && cams[i] != kNoCamera; ++i) {
+      if (best < 0 || sums[i] > sums[best] || (sums[i] == sums[best] && cams[i] < cams[best])) best = i;
+      if (cams[i] == structure_votes_[id]) current_sum = sums[i];
+    }
+    if (best < 0) {
+      structure_votes_[id] = kNoCamera;
+      continue;
+    }
+    const bool keep = use_state && structure_votes_[id] != kNoCamera && cams[best] != structure_votes_[id] &&
+                      current_sum > 0.f && sums[best] - current_sum <= hysteresis * float(vote_texels_[id]);
+    if (!keep) structure_votes_[id] = cams[best];
+  }
   parallel_for(records, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
-      proposal_[r] = candidates_[r].camera[0];
+      const uint32_t id = structure_[r];
+      if (id == kNoRecord || proposal_[r] == kNoCamera) continue;
+      const uint16_t chosen = structure_votes_[id];
+      const TmCandidate& c = candidates_[r];
+      for (int j = 0; j < 2; ++j)
+        if (c.sample[j] != kNoSample && c.weight[j] > 0.f && c.camera[j] == chosen)
+          proposal_[r] = chosen;
     }
   });
+}
 
-  // 2. cut: every structure takes the camera of the largest summed weight over it (with
-  // hysteresis on the structure's sum when stateful), its texels follow where that camera is
-  // one of their two best.
-  const bool cut = seams_.strategy == SeamStrategy::cut;
-  if (cut && !structure_votes_.empty()) {
-    const size_t structures = structure_votes_.size();
-    vote_camera_.assign(structures * kVoteSlots, kNoCamera);
-    vote_sum_.assign(structures * kVoteSlots, 0.f);
-    vote_texels_.assign(structures, 0);
-    for (size_t r = 0; r < records; ++r) {
-      const uint32_t id = structure_[r];
-      if (id == kNoRecord) continue;
-      const TmCandidate& c = candidates_[r];
-      if (c.sample[0] == kNoSample) continue;
-      ++vote_texels_[id];
-      for (int j = 0; j < 2; ++j) {
-        if (c.sample[j] == kNoSample) continue;
-        const uint16_t cam = c.camera[j];
-        uint16_t* cams = vote_camera_.data() + size_t(id) * kVoteSlots;
-        float* sums = vote_sum_.data() + size_t(id) * kVoteSlots;
-        for (int i = 0; i < kVoteSlots; ++i)
-          if (cams[i] == cam || cams[i] == kNoCamera) {
-            cams[i] = cam;
-            sums[i] += c.weight[j];
-            break;
-          }
-      }
-    }
-    for (size_t id = 0; id < structures; ++id) {
-      const uint16_t* cams = vote_camera_.data() + id * kVoteSlots;
-      const float* sums = vote_sum_.data() + id * kVoteSlots;
-      int best = -1;
-      float current_sum = 0.f;
-      for (int i = 0; i < kVoteSlots && cams[i] != kNoCamera; ++i) {
-        if (best < 0 || sums[i] > sums[best] || (sums[i] == sums[best] && cams[i] < cams[best])) best = i;
-        if (cams[i] == structure_votes_[id]) current_sum = sums[i];
-      }
-      if (best < 0) {
-        structure_votes_[id] = kNoCamera;
-        continue;
-      }
-      const bool keep = use_state && structure_votes_[id] != kNoCamera && cams[best] != structure_votes_[id] &&
-                        current_sum > 0.f && sums[best] - current_sum <= hysteresis * float(vote_texels_[id]);
-      if (!keep) structure_votes_[id] = cams[best];
-    }
-    parallel_for(records, kGrain, [&](size_t b, size_t e) {
-      for (size_t r = b; r < e; ++r) {
-        const uint32_t id = structure_[r];
-        if (id == kNoRecord || proposal_[r] == kNoCamera) continue;
-        const uint16_t chosen = structure_votes_[id];
-        const TmCandidate& c = candidates_[r];
-        for (int j = 0; j < 2; ++j)
-          if (c.sample[j] != kNoSample && c.weight[j] > 0.f && c.camera[j] == chosen)
-            proposal_[r] = chosen;
-      }
-    });
-  }
-
-  // 3. Temporal state: hysteresis on each texel's label, and the fade of a change.
-  parallel_for(records, kGrain, [&](size_t b, size_t e) {
+void SeamBlender::update_labels(bool use_state, bool cut, float hysteresis) {
+  parallel_for(asset_.texels.size, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
       const uint32_t t = asset_.texels[r].texel;
       const uint16_t p = proposal_[r];
@@ -346,42 +315,37 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
       }
     }
   });
-  has_state_ = stateful;
+}
 
-  auto fading = [&](size_t t) { return age_[t] < fade && from_[t] != to_[t]; };
-  auto alpha = [&](size_t t) { return fading(t) ? float(age_[t]) / float(fade) : 1.f; };
-
-  // 4. Keys for the uniform test: a neighbourhood whose texels all show the same thing (one
-  // label, or one fade at one age) needs no gather. Row-wise min and max over the window's width.
-  if (reach_ > 0) {
-    parallel_for(n, 1 << 16, [&](size_t b, size_t e) {
-      for (size_t t = b; t < e; ++t)
-        key_[t] = to_[t] == kNoCamera ? kNoKey
-                                      : (uint64_t(to_[t]) << 32) |
-                                            (fading(t) ? (uint64_t(from_[t]) << 16) | (uint64_t(age_[t]) << 8) | 1u : 0u);
-    });
-    parallel_for(size_t(h), 16, [&](size_t yb, size_t ye) {
-      for (size_t y = yb; y < ye; ++y) {
-        const uint64_t* row = key_.data() + y * w;
-        for (int x = 0; x < w; ++x) {
-          uint64_t lo = kNoKey, hi = 0;
-          for (int i = std::max(0, x - reach_); i <= std::min(w - 1, x + reach_); ++i) {
-            lo = std::min(lo, row[i]);
-            hi = std::max(hi, row[i]);
-          }
-          row_min_[y * w + x] = lo;
-          row_max_[y * w + x] = hi;
+void SeamBlender::uniform_keys(int fade, int w, int h) {
+  parallel_for(size_t(w) * h, 1 << 16, [&](size_t b, size_t e) {
+    for (size_t t = b; t < e; ++t)
+      key_[t] = to_[t] == kNoCamera ? kNoKey
+                                    : (uint64_t(to_[t]) << 32) |
+                                          (fading(t, fade) ? (uint64_t(from_[t]) << 16) | (uint64_t(age_[t]) << 8) | 1u : 0u);
+  });
+  parallel_for(size_t(h), 16, [&](size_t yb, size_t ye) {
+    for (size_t y = yb; y < ye; ++y) {
+      const uint64_t* row = key_.data() + y * w;
+      for (int x = 0; x < w; ++x) {
+        uint64_t lo = kNoKey, hi = 0;
+        for (int i = std::max(0, x - reach_); i <= std::min(w - 1, x + reach_); ++i) {
+          lo = std::min(lo, row[i]);
+          hi = std::max(hi, row[i]);
         }
+        row_min_[y * w + x] = lo;
+        row_max_[y * w + x] = hi;
       }
-    });
-  }
+    }
+  });
+}
 
-  // 5. t_m: each texel's label cross-faded over its neighbourhood (restricted to cameras that
-  // see it), plus the running fades.
+void SeamBlender::add_t_m(int fade, ViewTexture* out) const {
+  const int w = out->width;
   const int side = 2 * reach_ + 1;
   float* rgb = out->rgb.data();
   uint16_t* t_m_camera = out->t_m_camera.data();
-  parallel_for(records, kGrain, [&](size_t b, size_t e) {
+  parallel_for(asset_.texels.size, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
       const uint32_t t = asset_.texels[r].texel;
       if (to_[t] == kNoCamera) continue;
@@ -397,13 +361,13 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
       }
       Shares shares;
       if (uniform) {
-        const float a = alpha(t);
+        const float a = fade_alpha(t, fade);
         shares.add(to_[t], a);
         if (a < 1.f) shares.add(from_[t], 1.f - a);
       } else {
         auto add_tap = [&](uint32_t u, float k) {
           if (to_[u] == kNoCamera) return;
-          const float a = alpha(u);
+          const float a = fade_alpha(u, fade);
           shares.add(to_[u], k * a);
           if (a < 1.f) shares.add(from_[u], k * (1.f - a));
         };
@@ -446,6 +410,49 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
       t_m_camera[t] = shares.camera[best];
     }
   });
+}
+
+void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
+                        const TemporalOptions* temporal) {
+  MACHTEX_CHECK(out != nullptr);
+  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour);
+  const size_t records = asset_.texels.size;
+  const int w = out->width, h = out->height;
+  const size_t n = size_t(w) * h;
+  const bool stateful = temporal != nullptr && temporal->enabled;
+  const bool use_state = stateful && has_state_ && to_.size() == n;
+  const int fade = stateful ? std::clamp(temporal->fade_views, 1, 255) : 1;
+  const float hysteresis = stateful ? std::max(0.f, temporal->hysteresis) : 0.f;
+  if (to_.size() != n) {
+    to_.assign(n, kNoCamera);
+    from_.assign(n, kNoCamera);
+    age_.assign(n, 255);
+    key_.assign(n, kNoKey);
+    row_min_.assign(n, kNoKey);
+    row_max_.assign(n, kNoKey);
+  }
+  proposal_.resize(records);
+
+  // 1. This view's label: the best camera of each texel.
+  parallel_for(records, kGrain, [&](size_t b, size_t e) {
+    for (size_t r = b; r < e; ++r) {
+      proposal_[r] = candidates_[r].camera[0];
+    }
+  });
+  // 2. cut: every structure takes the camera of the largest summed weight over it (with
+  // hysteresis on the structure's sum when stateful), its texels follow where that camera is
+  // one of their two best.
+  const bool cut = seams_.strategy == SeamStrategy::cut;
+  if (cut && !structure_votes_.empty()) vote_structures(use_state, hysteresis);
+  // 3. Temporal state: hysteresis on each texel's label, and the fade of a change.
+  update_labels(use_state, cut, hysteresis);
+  has_state_ = stateful;
+  // 4. Keys for the uniform test: a neighbourhood whose texels all show the same thing (one
+  // label, or one fade at one age) needs no gather. Row-wise min and max over the window's width.
+  if (reach_ > 0) uniform_keys(fade, w, h);
+  // 5. t_m: each texel's label cross-faded over its neighbourhood (restricted to cameras that
+  // see it), plus the running fades.
+  add_t_m(fade, out);
   fill_gutter(asset_, out);
 }
 

@@ -100,6 +100,15 @@ class SeamBlender {
   void build_structures();
   // t_m of `camera` at texel record `record`; false when the camera does not see it.
   bool t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const;
+  // Atlas texel t is fading from from_[t] to to_[t] (age below `fade` views), and the share of
+  // to_[t] in it (1 when not fading).
+  bool fading(size_t t, int fade) const { return age_[t] < fade && from_[t] != to_[t]; }
+  float fade_alpha(size_t t, int fade) const { return fading(t, fade) ? float(age_[t]) / float(fade) : 1.f; }
+  // The steps of blend(), in its order (each commented there).
+  void vote_structures(bool use_state, float hysteresis);
+  void update_labels(bool use_state, bool cut, float hysteresis);
+  void uniform_keys(int fade, int w, int h);
+  void add_t_m(int fade, ViewTexture* out) const;
 
   const AssetView& asset_;
   BlendOptions blend_;
