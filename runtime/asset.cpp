@@ -584,112 +584,137 @@ Result<Asset> Asset::read(const std::string& path) {
   return parse(std::move(*bytes), path);
 }
 
-Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) {
-  auto fail = [&](const std::string& what) { return Status::error(name + ": " + what); };
+namespace {
+
+// Counts past these are corruption, not something to allocate for.
+constexpr uint32_t kMaxChunkCount = 4096;      // chunks in one file: far more than there are kinds
+constexpr uint32_t kMaxCameraCount = 65535;    // samples name their camera in 16 bits
+constexpr uint32_t kMaxCameraSide = 1u << 20;  // pixels, either side of a camera's image
+
+// The header of a file image, checked: magic number, checksum, version, and the file's size
+// against the bytes there are.
+Status read_header(const std::vector<uint8_t>& bytes, FileHeader* out) {
   if (bytes.size() < sizeof(FileHeader)) {
     if (bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) != 0)
-      return fail("not a machtex asset (bad magic number)");
-    return fail("truncated: " + std::to_string(bytes.size()) + " bytes is shorter than the header");
+      return Status::error("not a machtex asset (bad magic number)");
+    return Status::error("truncated: " + std::to_string(bytes.size()) + " bytes is shorter than the header");
   }
-  FileHeader h;
+  FileHeader& h = *out;
   std::memcpy(&h, bytes.data(), sizeof(h));
-  if (std::memcmp(h.magic, kMagic, 8) != 0) return fail("not a machtex asset (bad magic number)");
+  if (std::memcmp(h.magic, kMagic, 8) != 0) return Status::error("not a machtex asset (bad magic number)");
   if (h.header_crc != crc32(&h, offsetof(FileHeader, header_crc)))
-    return fail("corrupt: header checksum mismatch");
+    return Status::error("corrupt: header checksum mismatch");
   if (h.version > kAssetFormatVersion)
-    return fail("format version " + std::to_string(h.version) + " is newer than this reader (" +
-                std::to_string(kAssetFormatVersion) + "); update machtex");
-  if (h.version == 0) return fail("corrupt: format version 0");
+    return Status::error("format version " + std::to_string(h.version) + " is newer than this reader (" +
+                         std::to_string(kAssetFormatVersion) + "); update machtex");
+  if (h.version == 0) return Status::error("corrupt: format version 0");
   if (h.file_bytes != bytes.size()) {
     if (h.file_bytes > bytes.size())
-      return fail("truncated: " + std::to_string(bytes.size()) + " of " +
-                  std::to_string(h.file_bytes) + " bytes");
-    return fail("corrupt: " + std::to_string(bytes.size() - h.file_bytes) +
-                " unexpected bytes after the end of the asset");
+      return Status::error("truncated: " + std::to_string(bytes.size()) + " of " +
+                           std::to_string(h.file_bytes) + " bytes");
+    return Status::error("corrupt: " + std::to_string(bytes.size() - h.file_bytes) +
+                         " unexpected bytes after the end of the asset");
   }
-  if (h.chunk_count > 4096) return fail("corrupt: implausible chunk count");
-  const uint64_t table_end = h.table_offset + uint64_t(h.chunk_count) * sizeof(ChunkEntry);
-  if (h.table_offset < sizeof(FileHeader) || table_end > bytes.size())
-    return fail("corrupt: chunk table outside the file");
-  std::vector<ChunkEntry> table(h.chunk_count);
-  std::memcpy(table.data(), bytes.data() + h.table_offset, table.size() * sizeof(ChunkEntry));
-  if (h.table_crc != crc32(table.data(), table.size() * sizeof(ChunkEntry)))
-    return fail("corrupt: chunk table checksum mismatch");
+  return Status::ok();
+}
 
-  std::map<uint32_t, const ChunkEntry*> chunks;
-  for (const ChunkEntry& e : table) {
-    const std::string tag = tag_string(e.tag);
-    if (e.offset % kAlign != 0) return fail("corrupt: chunk " + tag + " is not 64-byte aligned");
-    if (e.offset < table_end || e.offset > bytes.size() || e.bytes > bytes.size() - e.offset)
-      return fail("corrupt: chunk " + tag + " lies outside the file");
-    if (crc32(bytes.data() + e.offset, e.bytes) != e.crc)
-      return fail("corrupt: chunk " + tag + " checksum mismatch");
-    if (!chunks.emplace(tag_value(e.tag), &e).second) return fail("corrupt: duplicate chunk " + tag);
+// The chunk table of a file image by tag: every chunk aligned, inside the file after the table,
+// its checksum right and its tag once; the chunks every asset has present.
+class ChunkIndex {
+ public:
+  Status read(const std::vector<uint8_t>& bytes, const FileHeader& h) {
+    if (h.chunk_count > kMaxChunkCount) return Status::error("corrupt: implausible chunk count");
+    const uint64_t table_end = h.table_offset + uint64_t(h.chunk_count) * sizeof(ChunkEntry);
+    if (h.table_offset < sizeof(FileHeader) || table_end > bytes.size())
+      return Status::error("corrupt: chunk table outside the file");
+    table_.resize(h.chunk_count);
+    std::memcpy(table_.data(), bytes.data() + h.table_offset, table_.size() * sizeof(ChunkEntry));
+    if (h.table_crc != crc32(table_.data(), table_.size() * sizeof(ChunkEntry)))
+      return Status::error("corrupt: chunk table checksum mismatch");
+    for (size_t i = 0; i < table_.size(); ++i) {
+      const ChunkEntry& e = table_[i];
+      const std::string tag = tag_string(e.tag);
+      if (e.offset % kAlign != 0) return Status::error("corrupt: chunk " + tag + " is not 64-byte aligned");
+      if (e.offset < table_end || e.offset > bytes.size() || e.bytes > bytes.size() - e.offset)
+        return Status::error("corrupt: chunk " + tag + " lies outside the file");
+      if (crc32(bytes.data() + e.offset, e.bytes) != e.crc)
+        return Status::error("corrupt: chunk " + tag + " checksum mismatch");
+      if (!by_tag_.emplace(tag_value(e.tag), i).second) return Status::error("corrupt: duplicate chunk " + tag);
+    }
+    for (const char* tag : {"INFO", "STRS", "CAMS", "MPOS", "MUV0", "MIDX", "TEXL", "TOFF", "SMPL"})
+      if (!find(tag)) return Status::error(std::string("corrupt: missing chunk ") + tag);
+    return Status::ok();
   }
-  auto find = [&](const char* tag) -> const ChunkEntry* {
-    auto it = chunks.find(tag_value(tag));
-    return it == chunks.end() ? nullptr : it->second;
-  };
-  for (const char* tag : {"INFO", "STRS", "CAMS", "MPOS", "MUV0", "MIDX", "TEXL", "TOFF", "SMPL"})
-    if (!find(tag)) return fail(std::string("corrupt: missing chunk ") + tag);
 
-  auto expect = [&](const char* tag, uint64_t count, size_t record) -> Status {
+  // The chunk with this tag, or null.
+  const ChunkEntry* find(const char* tag) const {
+    auto it = by_tag_.find(tag_value(tag));
+    return it == by_tag_.end() ? nullptr : &table_[it->second];
+  }
+
+  // The chunk with this tag (present) holds `count` records of `record` bytes.
+  Status expect(const char* tag, uint64_t count, size_t record) const {
     const ChunkEntry* e = find(tag);
     if (e->count != count || e->bytes != count * record)
-      return fail(std::string("corrupt: chunk ") + tag + " has " + std::to_string(e->bytes) +
-                  " bytes for " + std::to_string(e->count) + " records, expected " +
-                  std::to_string(count) + " records of " + std::to_string(record) + " bytes");
+      return Status::error(std::string("corrupt: chunk ") + tag + " has " + std::to_string(e->bytes) +
+                           " bytes for " + std::to_string(e->count) + " records, expected " +
+                           std::to_string(count) + " records of " + std::to_string(record) + " bytes");
     return Status::ok();
-  };
+  }
 
-  MACHTEX_RETURN_IF_ERROR(expect("INFO", 1, sizeof(InfoRecord)));
-  InfoRecord info;
-  std::memcpy(&info, bytes.data() + find("INFO")->offset, sizeof(info));
+ private:
+  std::vector<ChunkEntry> table_;
+  std::map<uint32_t, size_t> by_tag_;  // into table_
+};
+
+// The INFO record, checked, and the sizes of the chunks it counts.
+Status read_info(const std::vector<uint8_t>& bytes, const ChunkIndex& chunks, InfoRecord* out) {
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("INFO", 1, sizeof(InfoRecord)));
+  InfoRecord& info = *out;
+  std::memcpy(&info, bytes.data() + chunks.find("INFO")->offset, sizeof(info));
   if (info.encoding != uint32_t(SampleEncoding::srgb8) && info.encoding != uint32_t(SampleEncoding::half))
-    return fail("unsupported sample encoding " + std::to_string(info.encoding));
+    return Status::error("unsupported sample encoding " + std::to_string(info.encoding));
   const SampleEncoding encoding = SampleEncoding(info.encoding);
-  if (info.sample_bytes != sample_bytes_for(encoding)) return fail("corrupt: sample size mismatch");
-  if (info.camera_count > 65535) return fail("corrupt: implausible camera count");
+  if (info.sample_bytes != sample_bytes_for(encoding)) return Status::error("corrupt: sample size mismatch");
+  if (info.camera_count > kMaxCameraCount) return Status::error("corrupt: implausible camera count");
 
-  MACHTEX_RETURN_IF_ERROR(expect("CAMS", info.camera_count, sizeof(CameraRecord)));
-  MACHTEX_RETURN_IF_ERROR(expect("MPOS", info.vertex_count, sizeof(glm::vec3)));
-  MACHTEX_RETURN_IF_ERROR(expect("MUV0", info.vertex_count, sizeof(glm::vec2)));
-  MACHTEX_RETURN_IF_ERROR(expect("MIDX", info.index_count, sizeof(uint32_t)));
-  MACHTEX_RETURN_IF_ERROR(expect("TEXL", info.texel_count, sizeof(TexelRecord)));
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("CAMS", info.camera_count, sizeof(CameraRecord)));
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("MPOS", info.vertex_count, sizeof(glm::vec3)));
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("MUV0", info.vertex_count, sizeof(glm::vec2)));
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("MIDX", info.index_count, sizeof(uint32_t)));
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("TEXL", info.texel_count, sizeof(TexelRecord)));
   if (info.texel_count > uint64_t(std::numeric_limits<uint32_t>::max()))
-    return fail("corrupt: implausible texel count");
-  MACHTEX_RETURN_IF_ERROR(expect("TOFF", info.texel_count + 1, sizeof(uint64_t)));
-  MACHTEX_RETURN_IF_ERROR(expect("SMPL", info.sample_count, info.sample_bytes));
-  const ChunkEntry* strs = find("STRS");
-  if (strs->count != strs->bytes) return fail("corrupt: chunk STRS size mismatch");
+    return Status::error("corrupt: implausible texel count");
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("TOFF", info.texel_count + 1, sizeof(uint64_t)));
+  MACHTEX_RETURN_IF_ERROR(chunks.expect("SMPL", info.sample_count, info.sample_bytes));
+  const ChunkEntry* strs = chunks.find("STRS");
+  if (strs->count != strs->bytes) return Status::error("corrupt: chunk STRS size mismatch");
+  return Status::ok();
+}
 
-  Asset a;
-  a.storage_ = std::make_shared<Storage>();
-  a.storage_->bytes = std::move(bytes);
-  a.file_bytes_ = a.storage_->bytes.size();
-  const uint8_t* base = a.storage_->bytes.data();
-  const char* str_base = reinterpret_cast<const char*>(base + strs->offset);
-  auto get_string = [&](uint32_t off, uint32_t len, std::string* out) {
-    if (uint64_t(off) + len > strs->bytes) return false;
-    out->assign(str_base + off, len);
+// The STRS chunk: strings are (offset, length) ranges of it.
+struct StringChunk {
+  const char* base;
+  uint64_t bytes;
+  bool get(uint32_t off, uint32_t len, std::string* out) const {
+    if (uint64_t(off) + len > bytes) return false;
+    out->assign(base + off, len);
     return true;
-  };
+  }
+};
 
-  AssetView& v = a.view_;
-  v.atlas_width = info.atlas_width;
-  v.atlas_height = info.atlas_height;
-  v.texel_size = info.texel_size;
-  v.encoding = encoding;
-  v.cameras.resize(info.camera_count);
-  for (uint32_t i = 0; i < info.camera_count; ++i) {
+// The cameras of the CAMS chunk, each checked (runtime/camera.h validate).
+Status read_cameras(const uint8_t* base, const ChunkIndex& chunks, const StringChunk& strings, uint32_t count,
+                    std::vector<Camera>* out) {
+  out->resize(count);
+  for (uint32_t i = 0; i < count; ++i) {
     CameraRecord r;
-    std::memcpy(&r, base + find("CAMS")->offset + i * sizeof(CameraRecord), sizeof(r));
-    Camera& c = v.cameras[i];
-    if (!get_string(r.name_offset, r.name_bytes, &c.name) ||
-        !get_string(r.image_offset, r.image_bytes, &c.image))
-      return fail("corrupt: camera " + std::to_string(i) + " string outside the string table");
-    if (r.width > 1u << 20 || r.height > 1u << 20)
-      return fail("corrupt: camera " + std::to_string(i) + " has an implausible size");
+    std::memcpy(&r, base + chunks.find("CAMS")->offset + i * sizeof(CameraRecord), sizeof(r));
+    Camera& c = (*out)[i];
+    if (!strings.get(r.name_offset, r.name_bytes, &c.name) || !strings.get(r.image_offset, r.image_bytes, &c.image))
+      return Status::error("corrupt: camera " + std::to_string(i) + " string outside the string table");
+    if (r.width > kMaxCameraSide || r.height > kMaxCameraSide)
+      return Status::error("corrupt: camera " + std::to_string(i) + " has an implausible size");
     c.width = int(r.width);
     c.height = int(r.height);
     c.fx = r.k[0]; c.fy = r.k[1]; c.cx = r.k[2]; c.cy = r.k[3]; c.skew = r.k[4];
@@ -700,55 +725,99 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
     q.k1 = r.dist[0]; q.k2 = r.dist[1]; q.p1 = r.dist[2]; q.p2 = r.dist[3];
     q.k3 = r.dist[4]; q.k4 = r.dist[5]; q.k5 = r.dist[6]; q.k6 = r.dist[7];
     Status s = validate(c);
-    if (!s) return fail("corrupt: " + s.message());
+    if (!s) return Status::error("corrupt: " + s.message());
   }
-  if (const ChunkEntry* opts = find("OPTS")) {
-    if (opts->bytes != opts->count * sizeof(OptionRecord)) return fail("corrupt: chunk OPTS size mismatch");
-    for (uint64_t i = 0; i < opts->count; ++i) {
-      OptionRecord r;
-      std::memcpy(&r, base + opts->offset + i * sizeof(OptionRecord), sizeof(r));
-      std::pair<std::string, std::string> kv;
-      if (!get_string(r.key_offset, r.key_bytes, &kv.first) ||
-          !get_string(r.value_offset, r.value_bytes, &kv.second))
-        return fail("corrupt: bake option string outside the string table");
-      v.bake_options.push_back(std::move(kv));
-    }
+  return Status::ok();
+}
+
+// The bake options of the optional OPTS chunk.
+Status read_bake_options(const uint8_t* base, const ChunkIndex& chunks, const StringChunk& strings,
+                         std::vector<std::pair<std::string, std::string>>* out) {
+  const ChunkEntry* opts = chunks.find("OPTS");
+  if (!opts) return Status::ok();
+  if (opts->bytes != opts->count * sizeof(OptionRecord)) return Status::error("corrupt: chunk OPTS size mismatch");
+  for (uint64_t i = 0; i < opts->count; ++i) {
+    OptionRecord r;
+    std::memcpy(&r, base + opts->offset + i * sizeof(OptionRecord), sizeof(r));
+    std::pair<std::string, std::string> kv;
+    if (!strings.get(r.key_offset, r.key_bytes, &kv.first) || !strings.get(r.value_offset, r.value_bytes, &kv.second))
+      return Status::error("corrupt: bake option string outside the string table");
+    out->push_back(std::move(kv));
   }
-  v.positions = {reinterpret_cast<const glm::vec3*>(base + find("MPOS")->offset), info.vertex_count};
-  v.uvs = {reinterpret_cast<const glm::vec2*>(base + find("MUV0")->offset), info.vertex_count};
-  v.indices = {reinterpret_cast<const uint32_t*>(base + find("MIDX")->offset), info.index_count};
-  v.texels = {reinterpret_cast<const TexelRecord*>(base + find("TEXL")->offset), size_t(info.texel_count)};
-  v.sample_offsets = {reinterpret_cast<const uint64_t*>(base + find("TOFF")->offset),
+  return Status::ok();
+}
+
+// Points the view's tables into the file image (no copy): mesh, texels, samples, and the
+// optional seam map and gutter, whose chunk sizes are checked.
+Status map_tables(const uint8_t* base, const ChunkIndex& chunks, const InfoRecord& info, AssetView* view) {
+  AssetView& v = *view;
+  v.positions = {reinterpret_cast<const glm::vec3*>(base + chunks.find("MPOS")->offset), info.vertex_count};
+  v.uvs = {reinterpret_cast<const glm::vec2*>(base + chunks.find("MUV0")->offset), info.vertex_count};
+  v.indices = {reinterpret_cast<const uint32_t*>(base + chunks.find("MIDX")->offset), info.index_count};
+  v.texels = {reinterpret_cast<const TexelRecord*>(base + chunks.find("TEXL")->offset), size_t(info.texel_count)};
+  v.sample_offsets = {reinterpret_cast<const uint64_t*>(base + chunks.find("TOFF")->offset),
                       size_t(info.texel_count + 1)};
-  const uint8_t* smpl = base + find("SMPL")->offset;
-  if (encoding == SampleEncoding::srgb8)
+  const uint8_t* smpl = base + chunks.find("SMPL")->offset;
+  if (v.encoding == SampleEncoding::srgb8)
     v.samples8 = {reinterpret_cast<const Sample8*>(smpl), size_t(info.sample_count)};
   else
     v.samples_half = {reinterpret_cast<const SampleHalf*>(smpl), size_t(info.sample_count)};
   v.pages = info.pages == 0 ? 1 : info.pages;
   v.seam_radius = info.seam_radius;
-  const ChunkEntry* chrt = find("CHRT");
-  const ChunkEntry* seam = find("SEAM");
-  if ((chrt == nullptr) != (seam == nullptr)) return fail("corrupt: CHRT and SEAM chunks come together");
+  const ChunkEntry* chrt = chunks.find("CHRT");
+  const ChunkEntry* seam = chunks.find("SEAM");
+  if ((chrt == nullptr) != (seam == nullptr)) return Status::error("corrupt: CHRT and SEAM chunks come together");
   if (chrt) {
     if (chrt->count != info.texel_count || chrt->bytes != chrt->count * sizeof(uint32_t))
-      return fail("corrupt: chunk CHRT size mismatch");
-    if (seam->bytes != seam->count * sizeof(SeamCrossing)) return fail("corrupt: chunk SEAM size mismatch");
+      return Status::error("corrupt: chunk CHRT size mismatch");
+    if (seam->bytes != seam->count * sizeof(SeamCrossing)) return Status::error("corrupt: chunk SEAM size mismatch");
     v.texel_charts = {reinterpret_cast<const uint32_t*>(base + chrt->offset), size_t(chrt->count)};
     v.seam_crossings = {reinterpret_cast<const SeamCrossing*>(base + seam->offset), size_t(seam->count)};
   }
-  if (const ChunkEntry* gutr = find("GUTR")) {
-    if (gutr->bytes != gutr->count * sizeof(GutterRecord)) return fail("corrupt: chunk GUTR size mismatch");
+  if (const ChunkEntry* gutr = chunks.find("GUTR")) {
+    if (gutr->bytes != gutr->count * sizeof(GutterRecord)) return Status::error("corrupt: chunk GUTR size mismatch");
     v.gutter = {reinterpret_cast<const GutterRecord*>(base + gutr->offset), size_t(gutr->count)};
   }
+  return Status::ok();
+}
 
-  Status s = validate_tables(v.atlas_width, v.atlas_height, v.cameras.size(), info.vertex_count,
-                             v.positions, v.uvs, v.indices, v.texels, v.sample_offsets, encoding,
-                             v.samples8, v.samples_half);
+}  // namespace
+
+Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) {
+  auto fail = [&](const Status& s) { return Status::error(name + ": " + s.message()); };
+  FileHeader h;
+  ChunkIndex chunks;
+  InfoRecord info;
+  Status s = read_header(bytes, &h);
+  if (s) s = chunks.read(bytes, h);
+  if (s) s = read_info(bytes, chunks, &info);
+  if (!s) return fail(s);
+
+  Asset a;
+  a.storage_ = std::make_shared<Storage>();
+  a.storage_->bytes = std::move(bytes);
+  a.file_bytes_ = a.storage_->bytes.size();
+  const uint8_t* base = a.storage_->bytes.data();
+  const ChunkEntry* strs = chunks.find("STRS");
+  const StringChunk strings{reinterpret_cast<const char*>(base + strs->offset), strs->bytes};
+
+  AssetView& v = a.view_;
+  v.atlas_width = info.atlas_width;
+  v.atlas_height = info.atlas_height;
+  v.texel_size = info.texel_size;
+  v.encoding = SampleEncoding(info.encoding);
+  s = read_cameras(base, chunks, strings, info.camera_count, &v.cameras);
+  if (s) s = read_bake_options(base, chunks, strings, &v.bake_options);
+  if (s) s = map_tables(base, chunks, info, &v);
+  if (!s) return fail(s);
+
+  s = validate_tables(v.atlas_width, v.atlas_height, v.cameras.size(), info.vertex_count,
+                      v.positions, v.uvs, v.indices, v.texels, v.sample_offsets, v.encoding,
+                      v.samples8, v.samples_half);
   if (s) s = validate_seams(v.atlas_width, v.atlas_height, v.pages, v.texels.size, v.texel_charts,
                             v.seam_crossings, v.seam_radius);
   if (s) s = validate_gutter(v.atlas_width, v.atlas_height, v.texels, v.gutter);
-  if (!s) return fail("corrupt: " + s.message());
+  if (!s) return fail(Status::error("corrupt: " + s.message()));
   return a;
 }
 
