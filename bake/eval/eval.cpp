@@ -125,10 +125,13 @@ Status validate(const EvalOptions& o) {
   return Status::ok();
 }
 
-Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<Camera>& cameras,
-                                          const std::vector<Image>& photos, const EvalOptions& options,
-                                          const ProgressFn& progress) {
-  const auto t_start = Clock::now();
+namespace {
+
+// Identical images have an infinite PSNR; a view's is capped here so that means stay finite.
+constexpr double kMaxPsnr = 99.0;
+
+Status check_eval_inputs(const std::vector<Camera>& cameras, const std::vector<Image>& photos,
+                         const EvalOptions& options) {
   MACHTEX_RETURN_IF_ERROR(validate(options));
   if (cameras.size() < 2)
     return Status::error("leave-one-out needs at least 2 cameras, the camera set has " + std::to_string(cameras.size()));
@@ -141,6 +144,130 @@ Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<C
     if (photos[i].width != cameras[i].width || photos[i].height != cameras[i].height)
       return Status::error("camera '" + cameras[i].name + "': its photo does not have the camera's size");
   }
+  return Status::ok();
+}
+
+// The bake of every camera but `held` (options `po`, their masks taken from it), in memory; its
+// times go to `view` and `result`, the atlas's figures to `result`.
+Result<Asset> bake_without(const Mesh& proxy, const std::vector<Camera>& cameras, const std::vector<Image>& photos,
+                           const PipelineOptions& po, size_t held, ViewEval* view, EvalResult* result) {
+  const auto t0 = Clock::now();
+  const std::vector<std::vector<uint8_t>>& masks = po.masks;
+  std::vector<Camera> rest_cameras;
+  std::vector<Image> rest_photos;
+  PipelineOptions rest = po;
+  rest.masks.clear();
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    if (i == held) continue;
+    rest_cameras.push_back(cameras[i]);
+    rest_photos.push_back(photos[i]);
+    if (!masks.empty()) rest.masks.push_back(masks[i]);
+  }
+  PipelineReport report;
+  auto data = bake_proxy_in_memory(proxy, rest_cameras, rest_photos, rest, {}, &report);
+  if (!data) return Status::error("bake without camera '" + cameras[held].name + "': " + data.message());
+  rest_photos.clear();
+  result->atlas_width = report.atlas_width;
+  result->atlas_height = report.atlas_height;
+  result->valid_texels = report.valid_texels;
+  Asset asset = Asset::from_data(std::move(*data));
+  view->bake_seconds = since(t0);
+  view->atlas_seconds = report.atlas_seconds;
+  view->split_seconds = report.stats.split_seconds;
+  view->exposure_seconds = report.exposure_seconds;
+  view->sampling_seconds = report.stats.sampling_seconds;
+  result->bake_seconds += view->bake_seconds;
+  return asset;
+}
+
+// Renders the held-out camera `cam` (photo `photo`, mask `mask` or null) from `asset` in every
+// evaluated mode and measures each against the photo, into `view`; a view with nothing to
+// measure is marked skipped. Writes the side-by-side images when options.image_dir is set (made
+// once: `image_dir_made`).
+Status measure_view(const Asset& asset, const Camera& cam, const Image& photo, const std::vector<uint8_t>* mask_in,
+                    const EvalOptions& options, ViewEval* view, bool* image_dir_made) {
+  const auto t0 = Clock::now();
+  PlaybackOptions playback;
+  playback.blend = options.blend;
+  const Camera pinhole = pinhole_camera(cam);
+  const PinholePhoto truth = undistort_to_pinhole(photo, cam, mask_in);
+  std::optional<TruthFrame> prepared;
+  // The hole-fill plan depends on the asset only: once for the modes of this view.
+  std::unique_ptr<HoleFill> holes;
+  if (playback.holes == HoleMode::fill && unseen_texel_count(asset.view()) > 0)
+    holes = std::make_unique<HoleFill>(asset.view());
+  for (int m = 0; m < kEvalModeCount && !view->skipped; ++m) {
+    playback.blend.mode = kEvalModes[size_t(m)];
+    auto tr = Clock::now();
+    Frame frame = render_single_view(asset.view(), pinhole, playback, nullptr, holes.get());
+    view->render_seconds += since(tr);
+    std::vector<uint8_t> mask(frame.coverage.size());
+    size_t proxy_pixels = 0, covered = 0;
+    for (size_t i = 0; i < mask.size(); ++i) {
+      mask[i] = frame.coverage[i] && truth.valid[i];
+      covered += mask[i];
+      proxy_pixels += frame.proxy[i] != 0;
+    }
+    // Coverage depends on the geometry and on which texels are seen, not on the mode: the
+    // photo's side is prepared once per view unless a mode's mask differs.
+    if (!prepared || mask != prepared->mask) prepared = prepare_truth_frame(truth.image, std::move(mask), options.metrics);
+    view->proxy_pixels = proxy_pixels;
+    view->coverage_pixels = covered;
+    view->eroded_pixels = prepared->bands.eroded_count;
+    view->photo_mach_bands = prepared->bands.count;
+    if (prepared->bands.eroded_count == 0) {
+      view->skipped = true;
+      view->skip_reason = covered == 0 ? (proxy_pixels == 0 ? "the proxy is not in view"
+                                                            : "no remaining camera sees the proxy's visible part")
+                                       : "the coverage mask is empty once eroded by " +
+                                             std::to_string(mach_erosion_radius(options.metrics)) + " px";
+      break;
+    }
+    const FrameMetrics fm = measure_frame(frame.color, *prepared, options.metrics);
+    ModeMetrics& mm = view->modes[size_t(m)];
+    mm.psnr = std::min(kMaxPsnr, fm.psnr);
+    mm.ssim = fm.ssim;
+    mm.mach_bands = double(fm.mach.count);
+    mm.spurious = double(fm.mach.spurious);
+    mm.missing = double(fm.mach.missing);
+    mm.mach_f1 = fm.mach.f1;
+    mm.edge_fidelity = fm.mach.edge_fidelity;
+    if (!options.image_dir.empty()) {
+      if (!*image_dir_made) {
+        MACHTEX_RETURN_IF_ERROR(make_directories(options.image_dir));
+        *image_dir_made = true;
+      }
+      const std::string path = join_path(options.image_dir, cam.name + "_" + to_string(kEvalModes[size_t(m)]) + ".png");
+      MACHTEX_RETURN_IF_ERROR(write_image_raw8(path, side_by_side(prepared->srgb, frame.color, prepared->mask)));
+    }
+  }
+  view->metric_seconds = since(t0) - view->render_seconds;
+  if (view->skipped) view->modes = {};
+  return Status::ok();
+}
+
+// The means over the measured views, per mode (edge fidelity over the finite ones).
+void mean_over_views(EvalResult* result) {
+  for (size_t m = 0; m < size_t(kEvalModeCount); ++m) {
+    ModeMetrics& mean = result->mean[m];
+    const std::vector<ViewEval>& views = result->views;
+    mean.psnr = mean_of(views, [m](const ViewEval& v) { return v.modes[m].psnr; });
+    mean.ssim = mean_of(views, [m](const ViewEval& v) { return v.modes[m].ssim; });
+    mean.mach_bands = mean_of(views, [m](const ViewEval& v) { return v.modes[m].mach_bands; });
+    mean.spurious = mean_of(views, [m](const ViewEval& v) { return v.modes[m].spurious; });
+    mean.missing = mean_of(views, [m](const ViewEval& v) { return v.modes[m].missing; });
+    mean.mach_f1 = mean_of(views, [m](const ViewEval& v) { return v.modes[m].mach_f1; });
+    mean.edge_fidelity = mean_of(views, [m](const ViewEval& v) { return v.modes[m].edge_fidelity; }, true);
+  }
+}
+
+}  // namespace
+
+Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<Camera>& cameras,
+                                          const std::vector<Image>& photos, const EvalOptions& options,
+                                          const ProgressFn& progress) {
+  const auto t_start = Clock::now();
+  MACHTEX_RETURN_IF_ERROR(check_eval_inputs(cameras, photos, options));
 
   EvalResult result;
   PipelineOptions po = options.pipeline;
@@ -154,8 +281,7 @@ Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<C
   }
   result.texel_size = po.texel_size;
 
-  PlaybackOptions playback;
-  playback.blend = options.blend;
+  const std::vector<std::vector<uint8_t>>& masks = options.pipeline.masks;
   const size_t n = cameras.size(), step = size_t(options.every);
   const size_t evaluated = (n + step - 1) / step;
   bool image_dir_made = false;
@@ -164,92 +290,10 @@ Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<C
     ViewEval view;
     view.name = cam.name;
     view.camera = int(held);
-
-    // The bake without the held-out photo.
-    auto t0 = Clock::now();
-    std::vector<Camera> rest_cameras;
-    std::vector<Image> rest_photos;
-    PipelineOptions rest = po;
-    rest.masks.clear();
-    for (size_t i = 0; i < n; ++i) {
-      if (i == held) continue;
-      rest_cameras.push_back(cameras[i]);
-      rest_photos.push_back(photos[i]);
-      if (!masks.empty()) rest.masks.push_back(masks[i]);
-    }
-    PipelineReport report;
-    auto data = bake_proxy_in_memory(proxy, rest_cameras, rest_photos, rest, {}, &report);
-    if (!data) return Status::error("bake without camera '" + cam.name + "': " + data.message());
-    rest_photos.clear();
-    result.atlas_width = report.atlas_width;
-    result.atlas_height = report.atlas_height;
-    result.valid_texels = report.valid_texels;
-    const Asset asset = Asset::from_data(std::move(*data));
-    view.bake_seconds = since(t0);
-    view.atlas_seconds = report.atlas_seconds;
-    view.split_seconds = report.stats.split_seconds;
-    view.exposure_seconds = report.exposure_seconds;
-    view.sampling_seconds = report.stats.sampling_seconds;
-    result.bake_seconds += view.bake_seconds;
-
-    // The held-out photo in the pinhole frame the runtime renders.
-    t0 = Clock::now();
-    const Camera pinhole = pinhole_camera(cam);
-    const PinholePhoto truth =
-        undistort_to_pinhole(photos[held], cam, masks.empty() || masks[held].empty() ? nullptr : &masks[held]);
-    std::optional<TruthFrame> prepared;
-    // The hole-fill plan depends on the asset only: once for the modes of this view.
-    std::unique_ptr<HoleFill> holes;
-    if (playback.holes == HoleMode::fill && unseen_texel_count(asset.view()) > 0)
-      holes = std::make_unique<HoleFill>(asset.view());
-    for (int m = 0; m < kEvalModeCount && !view.skipped; ++m) {
-      playback.blend.mode = kEvalModes[size_t(m)];
-      auto tr = Clock::now();
-      Frame frame = render_single_view(asset.view(), pinhole, playback, nullptr, holes.get());
-      view.render_seconds += since(tr);
-      std::vector<uint8_t> mask(frame.coverage.size());
-      size_t proxy_pixels = 0, covered = 0;
-      for (size_t i = 0; i < mask.size(); ++i) {
-        mask[i] = frame.coverage[i] && truth.valid[i];
-        covered += mask[i];
-        proxy_pixels += frame.proxy[i] != 0;
-      }
-      // Coverage depends on the geometry and on which texels are seen, not on the mode: the
-      // photo's side is prepared once per view unless a mode's mask differs.
-      if (!prepared || mask != prepared->mask) prepared = prepare_truth_frame(truth.image, std::move(mask), options.metrics);
-      view.proxy_pixels = proxy_pixels;
-      view.coverage_pixels = covered;
-      view.eroded_pixels = prepared->bands.eroded_count;
-      view.photo_mach_bands = prepared->bands.count;
-      if (prepared->bands.eroded_count == 0) {
-        view.skipped = true;
-        view.skip_reason = covered == 0 ? (proxy_pixels == 0 ? "the proxy is not in view"
-                                                             : "no remaining camera sees the proxy's visible part")
-                                        : "the coverage mask is empty once eroded by " +
-                                              std::to_string(mach_erosion_radius(options.metrics)) + " px";
-        break;
-      }
-      const FrameMetrics fm = measure_frame(frame.color, *prepared, options.metrics);
-      ModeMetrics& mm = view.modes[size_t(m)];
-      mm.psnr = std::min(99.0, fm.psnr);
-      mm.ssim = fm.ssim;
-      mm.mach_bands = double(fm.mach.count);
-      mm.spurious = double(fm.mach.spurious);
-      mm.missing = double(fm.mach.missing);
-      mm.mach_f1 = fm.mach.f1;
-      mm.edge_fidelity = fm.mach.edge_fidelity;
-      if (!options.image_dir.empty()) {
-        if (!image_dir_made) {
-          MACHTEX_RETURN_IF_ERROR(make_directories(options.image_dir));
-          image_dir_made = true;
-        }
-        const std::string path =
-            join_path(options.image_dir, cam.name + "_" + to_string(kEvalModes[size_t(m)]) + ".png");
-        MACHTEX_RETURN_IF_ERROR(write_image_raw8(path, side_by_side(prepared->srgb, frame.color, prepared->mask)));
-      }
-    }
-    view.metric_seconds = since(t0) - view.render_seconds;
-    if (view.skipped) view.modes = {};
+    Result<Asset> asset = bake_without(proxy, cameras, photos, po, held, &view, &result);
+    if (!asset) return asset.status();
+    const std::vector<uint8_t>* mask = masks.empty() || masks[held].empty() ? nullptr : &masks[held];
+    MACHTEX_RETURN_IF_ERROR(measure_view(*asset, cam, photos[held], mask, options, &view, &image_dir_made));
     result.measured_views += !view.skipped;
     result.views.push_back(std::move(view));
     if (progress && !progress("eval", float(result.views.size()) / float(evaluated)))
@@ -258,17 +302,7 @@ Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<C
   if (result.measured_views == 0)
     return Status::error("no evaluated view could be measured (" + result.views.front().name + ": " +
                          result.views.front().skip_reason + ")");
-
-  for (size_t m = 0; m < size_t(kEvalModeCount); ++m) {
-    ModeMetrics& mean = result.mean[m];
-    mean.psnr = mean_of(result.views, [m](const ViewEval& v) { return v.modes[m].psnr; });
-    mean.ssim = mean_of(result.views, [m](const ViewEval& v) { return v.modes[m].ssim; });
-    mean.mach_bands = mean_of(result.views, [m](const ViewEval& v) { return v.modes[m].mach_bands; });
-    mean.spurious = mean_of(result.views, [m](const ViewEval& v) { return v.modes[m].spurious; });
-    mean.missing = mean_of(result.views, [m](const ViewEval& v) { return v.modes[m].missing; });
-    mean.mach_f1 = mean_of(result.views, [m](const ViewEval& v) { return v.modes[m].mach_f1; });
-    mean.edge_fidelity = mean_of(result.views, [m](const ViewEval& v) { return v.modes[m].edge_fidelity; }, true);
-  }
+  mean_over_views(&result);
   result.seconds = since(t_start);
   return result;
 }
