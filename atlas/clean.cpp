@@ -42,19 +42,15 @@ bool height_underflows(const glm::vec3& a, const glm::vec3& b, const glm::vec3& 
   return !(height > 0) || !std::isfinite(height);
 }
 
-}  // namespace
+constexpr uint32_t kNone = UINT32_MAX;
 
-Result<CleanMesh> clean_mesh(const Mesh& input) {
-  const size_t tri_count = input.triangle_count();
-  if (tri_count == 0) return Status::error("clean: the mesh has no triangles");
-  if (tri_count >= size_t(UINT32_MAX) / 3)
-    return Status::error("clean: the mesh has too many triangles (" + std::to_string(tri_count) + ")");
-  const size_t vertex_count = input.positions.size();
-
-  // Weld: vertices sorted by position (-0 as +0), ties by index, so equal positions form runs
-  // and the result does not depend on the sort's internals. Non-finite vertices weld to nothing.
+// Weld: per vertex, the lowest index of the vertices at its position (kNone for a non-finite
+// one). Vertices are sorted by position (-0 as +0), ties by index, so equal positions form runs
+// and the result does not depend on the sort's internals.
+std::vector<uint32_t> weld_representatives(const std::vector<glm::vec3>& positions) {
+  const size_t vertex_count = positions.size();
   auto key_of = [&](uint32_t v) {
-    glm::vec3 p = input.positions[v];
+    glm::vec3 p = positions[v];
     for (int k = 0; k < 3; ++k)
       if (p[k] == 0) p[k] = 0;  // -0 -> +0
     return p;
@@ -62,7 +58,7 @@ Result<CleanMesh> clean_mesh(const Mesh& input) {
   std::vector<uint32_t> order;
   order.reserve(vertex_count);
   for (uint32_t v = 0; v < vertex_count; ++v)
-    if (finite(input.positions[v])) order.push_back(v);
+    if (finite(positions[v])) order.push_back(v);
   tbb::parallel_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
     const glm::vec3 pa = key_of(a), pb = key_of(b);
     if (pa.x != pb.x) return pa.x < pb.x;
@@ -70,18 +66,21 @@ Result<CleanMesh> clean_mesh(const Mesh& input) {
     if (pa.z != pb.z) return pa.z < pb.z;
     return a < b;
   });
-  constexpr uint32_t kNone = UINT32_MAX;
-  std::vector<uint32_t> representative(vertex_count, kNone);  // lowest index of equal positions
+  std::vector<uint32_t> representative(vertex_count, kNone);
   for (size_t i = 0; i < order.size();) {
     size_t j = i + 1;
     while (j < order.size() && key_of(order[j]) == key_of(order[i])) ++j;
     for (size_t k = i; k < j; ++k) representative[order[k]] = order[i];
     i = j;
   }
+  return representative;
+}
 
-  CleanMesh out;
-  CleanReport& report = out.report;
-  report.input_triangles = tri_count;
+// The triangles of `input` over welded vertices (numbered in order of first use) into out->mesh
+// and out->source_triangle, counting the invalid and degenerate ones left out.
+void keep_usable_triangles(const Mesh& input, const std::vector<uint32_t>& representative, CleanMesh* out) {
+  const size_t tri_count = input.triangle_count(), vertex_count = input.positions.size();
+  CleanReport& report = out->report;
   const bool materials = input.materials.size() == tri_count;
   std::vector<uint32_t> welded_id(vertex_count, kNone);
   for (size_t t = 0; t < tri_count; ++t) {
@@ -105,44 +104,38 @@ Result<CleanMesh> clean_mesh(const Mesh& input) {
     for (int k = 0; k < 3; ++k) {
       uint32_t& id = welded_id[r[k]];
       if (id == kNone) {
-        id = uint32_t(out.mesh.positions.size());
-        out.mesh.positions.push_back(input.positions[r[k]]);
+        id = uint32_t(out->mesh.positions.size());
+        out->mesh.positions.push_back(input.positions[r[k]]);
       }
-      out.mesh.indices.push_back(id);
+      out->mesh.indices.push_back(id);
     }
-    out.source_triangle.push_back(uint32_t(t));
-    if (materials) out.mesh.materials.push_back(input.materials[t]);
+    out->source_triangle.push_back(uint32_t(t));
+    if (materials) out->mesh.materials.push_back(input.materials[t]);
   }
-  const size_t kept = out.source_triangle.size();
-  if (kept == 0) {
-    std::string why;
-    if (report.invalid_triangles == tri_count)
-      why = "every triangle refers to a missing or non-finite vertex";
-    else if (report.invalid_triangles == 0)
-      why = "every triangle is degenerate (zero area or a repeated vertex)";
-    else
-      why = "every triangle is degenerate (" + std::to_string(report.degenerate_triangles) +
-            ") or refers to a missing or non-finite vertex (" +
-            std::to_string(report.invalid_triangles) + ")";
-    return Status::error("clean: no usable triangle among " + std::to_string(tri_count) + ": " + why);
-  }
-  report.welded_vertices = out.mesh.positions.size();
-  const std::vector<uint32_t>& idx = out.mesh.indices;
+}
 
-  // Duplicates: triangles on one vertex triple, either winding.
-  {
-    std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> triples(kept);
-    for (size_t t = 0; t < kept; ++t) {
-      std::array<uint32_t, 3> v{idx[3 * t], idx[3 * t + 1], idx[3 * t + 2]};
-      std::sort(v.begin(), v.end());
-      triples[t] = {v, uint32_t(t)};
-    }
-    tbb::parallel_sort(triples.begin(), triples.end());
-    for (size_t i = 1; i < kept; ++i) report.duplicate_triangles += triples[i].first == triples[i - 1].first;
+// Triangles on the vertex triple of an earlier one, either winding.
+size_t count_duplicates(const std::vector<uint32_t>& idx) {
+  const size_t kept = idx.size() / 3;
+  std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> triples(kept);
+  for (size_t t = 0; t < kept; ++t) {
+    std::array<uint32_t, 3> v{idx[3 * t], idx[3 * t + 1], idx[3 * t + 2]};
+    std::sort(v.begin(), v.end());
+    triples[t] = {v, uint32_t(t)};
   }
+  tbb::parallel_sort(triples.begin(), triples.end());
+  size_t duplicates = 0;
+  for (size_t i = 1; i < kept; ++i) duplicates += triples[i].first == triples[i - 1].first;
+  return duplicates;
+}
 
-  // Edge adjacency: every corner edge keyed by its sorted welded endpoints, sorted so that the
-  // corners of one edge form a run (key, then corner, so the order is unique).
+// Edge adjacency: every corner edge keyed by its sorted welded endpoints, sorted so that the
+// corners of one edge form a run (key, then corner, so the order is unique); the CSR lists of
+// out->edge_offsets / edge_neighbours, and the boundary and non-manifold edges counted.
+void edge_adjacency(CleanMesh* out) {
+  const std::vector<uint32_t>& idx = out->mesh.indices;
+  const size_t kept = idx.size() / 3;
+  CleanReport& report = out->report;
   std::vector<std::pair<uint64_t, uint32_t>> edges(3 * kept);
   for (size_t t = 0; t < kept; ++t)
     for (int k = 0; k < 3; ++k) {
@@ -162,19 +155,48 @@ Result<CleanMesh> clean_mesh(const Mesh& input) {
       for (size_t k = i; k < j; ++k) count[edges[k].second] = uint32_t(fan - 1);
     i = j;
   }
-  out.edge_offsets.assign(3 * kept + 1, 0);
-  for (size_t c = 0; c < 3 * kept; ++c) out.edge_offsets[c + 1] = out.edge_offsets[c] + count[c];
-  out.edge_neighbours.resize(out.edge_offsets.back());
-  std::vector<uint32_t> fill(out.edge_offsets.begin(), out.edge_offsets.end() - 1);
+  out->edge_offsets.assign(3 * kept + 1, 0);
+  for (size_t c = 0; c < 3 * kept; ++c) out->edge_offsets[c + 1] = out->edge_offsets[c] + count[c];
+  out->edge_neighbours.resize(out->edge_offsets.back());
+  std::vector<uint32_t> fill(out->edge_offsets.begin(), out->edge_offsets.end() - 1);
   for (size_t i = 0; i < edges.size();) {
     size_t j = i + 1;
     while (j < edges.size() && edges[j].first == edges[i].first) ++j;
     if (j - i > 1 && j - i <= kMaxEdgeFan)
       for (size_t a = i; a < j; ++a)
         for (size_t b = i; b < j; ++b)
-          if (a != b) out.edge_neighbours[fill[edges[a].second]++] = edges[b].second / 3;
+          if (a != b) out->edge_neighbours[fill[edges[a].second]++] = edges[b].second / 3;
     i = j;
   }
+}
+
+}  // namespace
+
+Result<CleanMesh> clean_mesh(const Mesh& input) {
+  const size_t tri_count = input.triangle_count();
+  if (tri_count == 0) return Status::error("clean: the mesh has no triangles");
+  if (tri_count >= size_t(UINT32_MAX) / 3)
+    return Status::error("clean: the mesh has too many triangles (" + std::to_string(tri_count) + ")");
+
+  CleanMesh out;
+  CleanReport& report = out.report;
+  report.input_triangles = tri_count;
+  keep_usable_triangles(input, weld_representatives(input.positions), &out);
+  if (out.source_triangle.empty()) {
+    std::string why;
+    if (report.invalid_triangles == tri_count)
+      why = "every triangle refers to a missing or non-finite vertex";
+    else if (report.invalid_triangles == 0)
+      why = "every triangle is degenerate (zero area or a repeated vertex)";
+    else
+      why = "every triangle is degenerate (" + std::to_string(report.degenerate_triangles) +
+            ") or refers to a missing or non-finite vertex (" +
+            std::to_string(report.invalid_triangles) + ")";
+    return Status::error("clean: no usable triangle among " + std::to_string(tri_count) + ": " + why);
+  }
+  report.welded_vertices = out.mesh.positions.size();
+  report.duplicate_triangles = count_duplicates(out.mesh.indices);
+  edge_adjacency(&out);
   return out;
 }
 
