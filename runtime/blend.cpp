@@ -339,6 +339,84 @@ inline void shade_pair(const BlendJob& job, const Codec& codec,
 // serialise the loop: within a pass the texels are independent and the CPU overlaps them.
 constexpr int kBlock = 64;
 
+constexpr int kRankCap = kMaxBlendCameras + 1;  // ranked cameras per texel, at most
+
+// Passes 1 and 2 of blend_records are functions of their own for reading, but each
+// instantiation of blend_records must still compile to one loop nest, as if they were written
+// inline: several instantiations share a pass, so the compiler would otherwise keep it out of
+// line. Pass 3 stays in blend_records: as a function of its own, even forced inline, GCC 12
+// compiled the k > 2 kernels into 2% more instructions (callgrind).
+#if defined(__GNUC__)
+#define MACHTEX_BLEND_STEP inline __attribute__((always_inline))
+#else
+#define MACHTEX_BLEND_STEP inline
+#endif
+
+// One block's ranked cameras, between the passes (on blend_records' stack); texel t's j-th
+// entry is at t * cap + j, cap = k + 1.
+template <class Sample>
+struct RankedBlock {
+  int ranked[kBlock];                      // cameras kept per texel (<= cap; 0 = unseen)
+  const Sample* chosen[kBlock * kRankCap];  // the ranked samples, best first
+  float penalty[kBlock * kRankCap];
+  glm::vec3 position[kBlock];              // x
+  glm::vec3 to_viewer[kBlock];             // (V - x) / |V - x|
+};
+
+// Pass 1: the `cap` best cameras of each of the `count` records from `block` on. cos(theta_i)
+// needs neither acos nor a square root per camera: with a the unit direction to the viewer (at
+// distance L) and c = C_i - x = e_i + L a, e_i = C_i - V, we have a.c = a.e_i + L and
+// |c|^2 = |e_i|^2 + 2 L a.e_i + L^2, so one dot product per camera gives cos = a.c / |c|;
+// (a.c) |a.c| / |c|^2 = cos |cos| is monotone in cos and compared as a ratio, without
+// dividing. (Exact penalties for the k+1 best follow in pass 2.)
+template <class Sample, bool kPair>
+MACHTEX_BLEND_STEP void rank_block(const BlendJob& job, const Sample* samples, int cap, size_t block, int count,
+                                   Ranking* ranking, RankedBlock<Sample>* b) {
+  for (int t = 0; t < count; ++t) {
+    const size_t r = block + size_t(t);
+    const TexelRecord& rec = job.texels[r];
+    const glm::vec3 x(rec.position[0], rec.position[1], rec.position[2]);
+    glm::vec3 a = job.viewer - x;
+    const float aa = glm::dot(a, a);
+    const float length = std::sqrt(aa);
+    a *= aa > 0.f ? 1.f / length : 0.f;
+    b->position[t] = x;
+    b->to_viewer[t] = a;
+    const Sample* first = samples + job.offsets[r];
+    const uint32_t n = uint32_t(job.offsets[r + 1] - job.offsets[r]);
+    const float two_length = 2.f * length;
+    ranking->n = 0;
+    for (uint32_t s = 0; s < n; ++s) {
+      const glm::vec4& e = job.from_viewer[first[s].camera];
+      const float ae = a.x * e.x + a.y * e.y + a.z * e.z;
+      const float d = ae + length;
+      const float cc = std::max(two_length * ae + (e.w + aa), 1e-30f);
+      if (kPair)
+        ranking->insert_descending_ratio3(d * std::abs(d), cc, s);
+      else
+        ranking->insert_descending_ratio(cap, d * std::abs(d), cc, s);
+    }
+    b->ranked[t] = ranking->n;
+    for (int j = 0; j < ranking->n; ++j) b->chosen[t * cap + j] = first + ranking->item[j];
+  }
+}
+
+// Pass 2: exact penalties of the ranked cameras, p = 1 - cos = |a^ - c^|^2 / 2 for the unit
+// directions (no cancellation at the small angles that matter most).
+template <class Sample>
+MACHTEX_BLEND_STEP void exact_penalties(const BlendJob& job, int cap, int count, RankedBlock<Sample>* b) {
+  for (int t = 0; t < count; ++t) {
+    const glm::vec3 x = b->position[t], a_unit = b->to_viewer[t];
+    for (int j = 0; j < b->ranked[t]; ++j) {
+      const glm::vec4& centre = job.centres[b->chosen[t * cap + j]->camera];
+      const glm::vec3 c(centre.x - x.x, centre.y - x.y, centre.z - x.z);
+      const float cc = glm::dot(c, c);
+      const glm::vec3 diff = a_unit - c * (cc > 0.f ? 1.f / std::sqrt(cc) : 0.f);
+      b->penalty[t * cap + j] = 0.5f * glm::dot(diff, diff);
+    }
+  }
+}
+
 // Records [begin, end), plus the empty texels before each record (and after the last one), so
 // that every atlas texel is written exactly once per view whatever the chunking.
 template <class Codec, Kernel kKernel, Weighting kWeighting, bool kPair>
@@ -347,13 +425,8 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
   const Sample* samples = static_cast<const Sample*>(job.samples);
   const int k = job.k;
   const int cap = k + 1;  // p_t is the (k+1)-th smallest penalty
-  constexpr int kCap = kMaxBlendCameras + 1;
 
-  int ranked[kBlock];                   // cameras kept per texel (<= cap; 0 = unseen)
-  const Sample* chosen[kBlock * kCap];  // the ranked samples, best first
-  float penalty[kBlock * kCap];
-  glm::vec3 position[kBlock];           // x
-  glm::vec3 to_viewer[kBlock];          // (V - x) / |V - x|
+  RankedBlock<Sample> b;
   float border[kMaxBlendCameras];
   float w[kMaxBlendCameras];
   Ranking ranking;
@@ -361,52 +434,8 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
   for (size_t block = begin; block < end; block += kBlock) {
     const int count = int(std::min<size_t>(kBlock, end - block));
 
-    // Pass 1: rank the cameras of each texel. cos(theta_i) needs neither acos nor a square
-    // root per camera: with a the unit direction to the viewer (at distance L) and
-    // c = C_i - x = e_i + L a, e_i = C_i - V, we have a.c = a.e_i + L and
-    // |c|^2 = |e_i|^2 + 2 L a.e_i + L^2, so one dot product per camera gives cos = a.c / |c|;
-    // (a.c) |a.c| / |c|^2 = cos |cos| is monotone in cos and compared as a ratio, without
-    // dividing. (Exact penalties for the k+1 best follow in pass 2.)
-    for (int t = 0; t < count; ++t) {
-      const size_t r = block + size_t(t);
-      const TexelRecord& rec = job.texels[r];
-      const glm::vec3 x(rec.position[0], rec.position[1], rec.position[2]);
-      glm::vec3 a = job.viewer - x;
-      const float aa = glm::dot(a, a);
-      const float length = std::sqrt(aa);
-      a *= aa > 0.f ? 1.f / length : 0.f;
-      position[t] = x;
-      to_viewer[t] = a;
-      const Sample* first = samples + job.offsets[r];
-      const uint32_t n = uint32_t(job.offsets[r + 1] - job.offsets[r]);
-      const float two_length = 2.f * length;
-      ranking.n = 0;
-      for (uint32_t s = 0; s < n; ++s) {
-        const glm::vec4& e = job.from_viewer[first[s].camera];
-        const float ae = a.x * e.x + a.y * e.y + a.z * e.z;
-        const float d = ae + length;
-        const float cc = std::max(two_length * ae + (e.w + aa), 1e-30f);
-        if (kPair)
-          ranking.insert_descending_ratio3(d * std::abs(d), cc, s);
-        else
-          ranking.insert_descending_ratio(cap, d * std::abs(d), cc, s);
-      }
-      ranked[t] = ranking.n;
-      for (int j = 0; j < ranking.n; ++j) chosen[t * cap + j] = first + ranking.item[j];
-    }
-
-    // Pass 2: exact penalties of the ranked cameras, p = 1 - cos = |a^ - c^|^2 / 2 for the
-    // unit directions (no cancellation at the small angles that matter most).
-    for (int t = 0; t < count; ++t) {
-      const glm::vec3 x = position[t], a_unit = to_viewer[t];
-      for (int j = 0; j < ranked[t]; ++j) {
-        const glm::vec4& centre = job.centres[chosen[t * cap + j]->camera];
-        const glm::vec3 c(centre.x - x.x, centre.y - x.y, centre.z - x.z);
-        const float cc = glm::dot(c, c);
-        const glm::vec3 diff = a_unit - c * (cc > 0.f ? 1.f / std::sqrt(cc) : 0.f);
-        penalty[t * cap + j] = 0.5f * glm::dot(diff, diff);
-      }
-    }
+    rank_block<Sample, kPair>(job, samples, cap, block, count, &ranking, &b);
+    exact_penalties(job, cap, count, &b);
 
     // Pass 3: weights, the blend mode, the output (and the empty texels before each record).
     for (int t = 0; t < count; ++t) {
@@ -415,7 +444,7 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
       const size_t gap_begin = r == 0 ? 0 : size_t(job.texels[r - 1].texel) + 1;
       if (gap_begin < texel) write_empty(job, gap_begin, texel);
       float* out = job.rgb + 3 * texel;
-      const int n = ranked[t];
+      const int n = b.ranked[t];
       if (n == 0) {
         out[0] = job.unseen_colour.x;
         out[1] = job.unseen_colour.y;
@@ -425,15 +454,15 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
         if (kKernel == Kernel::t_n_candidates) job.candidates[r] = TmCandidate{{kNoSample, kNoSample}, {0.f, 0.f}, {kNoCamera, kNoCamera}, {}};
         continue;
       }
-      const Sample* const* sel = chosen + t * cap;
+      const Sample* const* sel = b.chosen + t * cap;
       if (kPair) {
-        shade_pair<Codec, kKernel, kWeighting>(job, codec, sel, penalty + t * cap, n, texel);
+        shade_pair<Codec, kKernel, kWeighting>(job, codec, sel, b.penalty + t * cap, n, texel);
         job.state[texel] = ViewTexture::kSeen;
         continue;
       }
       const int m = std::min(k, n);
       for (int j = 0; j < m; ++j) border[j] = codec.border(*sel[j]);
-      rank_weights<kWeighting>(penalty + t * cap, n, k, border, job.eps, w);
+      rank_weights<kWeighting>(b.penalty + t * cap, n, k, border, job.eps, w);
       int best, second;
       best_two(w, m, &best, &second);
       const Sample& sb = *sel[best];
