@@ -452,7 +452,8 @@ function program(gl, vertex, fragment, what) {
   return {program: p, uniforms};
 }
 
-// What a context must offer, checked before anything is uploaded: a message for the page, or null.
+// What a context must offer for an asset of these sizes ({atlas: {width, height}, samplePages},
+// from the extension), checked before anything is decoded: a message for the page, or null.
 export function checkLimits(gl, data) {
   const max = gl.getParameter(gl.MAX_TEXTURE_SIZE);
   const {width, height} = data.atlas;

@@ -99,8 +99,10 @@ function checkCamera(c, i, fail) {
 }
 
 // Loads everything the player needs from a GLB held in `buffer` (an ArrayBuffer). `name`
-// (the URL) prefixes every error message. `progress(fraction)` is called while decoding.
-export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () => {}) {
+// (the URL) prefixes every error message. `progress(fraction)` is called while decoding;
+// `limits({atlas, samplePages})`, called before decoding, returns a message that refuses the
+// file (a GPU limit) or null.
+export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () => {}, limits = () => null) {
   const fail = (what) => { throw new Error(`${name}: ${what}`); };
   const {json: gltf, bin} = parseGlb(buffer, name);
   const ext = gltf.extensions && gltf.extensions[kExtension];
@@ -156,6 +158,8 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
     return list.map((index, page) => imageBytes(gltf, bin, index, `images.${key}[${page}]`, fail));
   };
   const samplePages = ext.sampleCount === 0 ? 0 : Math.ceil(ext.sampleCount / (kSamplesPerRow * rowsPerPage));
+  const refused = limits({atlas: {width: W, height: H, pages}, samplePages});
+  if (refused) throw new Error(refused);
   const sources = {texels: one('texels'), positions: one('positions'), sampleCameras: perPage('sampleCameras'),
                    sampleTn: perPage('sampleTn'), sampleTm: perPage('sampleTm')};
   for (const key of ['sampleCameras', 'sampleTn', 'sampleTm'])

@@ -124,16 +124,16 @@ async function main() {
   const mark = (name) => { stages[name] = performance.now() - t0; };
   setProgress(0, `loading ${src}`);
   const extraPromise = camerasUrl ? fetchBytes(camerasUrl, () => {}).then((b) => parseCameraJson(new TextDecoder().decode(b), camerasUrl)) : Promise.resolve([]);
+  extraPromise.catch(() => {});  // reported where it is awaited, after the GLB's own errors
   const buffer = await fetchBytes(src, (got, total) =>
     setProgress(total ? 0.7 * got / total : 0.35, `loading ${src}: ${(got / 1048576).toFixed(1)}${total ? ` of ${(total / 1048576).toFixed(1)}` : ''} MB`));
   mark('fetched');
-  const data = await loadMachtexGlb(buffer, src, (f) => setProgress(0.7 + 0.25 * f, 'decoding the data images'));
+  // The GPU's limits are checked on the extension's sizes, before anything is decoded.
+  const data = await loadMachtexGlb(buffer, src, (f) => setProgress(0.7 + 0.25 * f, 'decoding the data images'),
+                                    (sizes) => checkLimits(gl, sizes));
   mark('decoded');
   const extra = await extraPromise;
-  const finalOptions = {...parseOptions(data.defaults)};
-  Object.assign(options, finalOptions);
-  const limit = checkLimits(gl, data);
-  if (limit) throw new Error(limit);
+  Object.assign(options, parseOptions(data.defaults));
   setProgress(0.97, 'uploading to the GPU');
   const blender = new Blender(gl, data);
   mark('uploaded');
