@@ -459,8 +459,6 @@ export function checkLimits(gl, data) {
   const {width, height} = data.atlas;
   if (width > max || height > max)
     return `The atlas is ${width}×${height} texels, larger than this GPU's maximum texture size (${max}): this player cannot show it.`;
-  if (3 * height > max)
-    return `The atlas's positions image is ${width}×${3 * height} texels, taller than this GPU's maximum texture size (${max}): this player cannot show it.`;
   if (data.samplePages > gl.getParameter(gl.MAX_ARRAY_TEXTURE_LAYERS))
     return `The asset has ${data.samplePages} sample pages, more than this GPU's ${gl.getParameter(gl.MAX_ARRAY_TEXTURE_LAYERS)} texture array layers.`;
   return null;
