@@ -128,9 +128,15 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       set(_camera view)
       set(_needs web_${_case}_asset)
     endif()
+    # The half-encoded plane is exported in pages of 8 rows (16 k samples): the player's sample
+    # texture arrays get several layers.
+    set(_export_flags "")
+    if(_case STREQUAL "plane16")
+      set(_export_flags --rows-per-page 8)
+    endif()
     set(_export ${_web_scratch}/${_case}/export)
     set(_dump ${_web_scratch}/${_case}/player)
-    add_test(NAME web_${_case}_export COMMAND machtex export ${_asset} --out ${_export} --force)
+    add_test(NAME web_${_case}_export COMMAND machtex export ${_asset} --out ${_export} --force ${_export_flags})
     set_tests_properties(web_${_case}_export PROPERTIES FIXTURES_REQUIRED ${_needs}
       FIXTURES_SETUP web_${_case} LABELS web TIMEOUT 600)
     add_test(NAME web_${_case}_dump

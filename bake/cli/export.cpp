@@ -1,5 +1,5 @@
 // machtex export ASSET.mtex --out DIR [--force] [--mode M --weights W --k K --fdi-width W]
-//                 [--png-level L] [--keep-free GB] [--json FILE]
+//                 [--png-level L] [--rows-per-page R] [--keep-free GB] [--json FILE]
 // Writes DIR/scene.glb (runtime/io/gltf_export.h, runtime/web/EXTENSION.md) and the browser
 // player (runtime/web/), a folder any static web server can serve. Everything is written into a
 // staging folder beside DIR and moved into place at the end, so a failure (a full disk, say)
@@ -37,6 +37,7 @@ struct ExportArgs {
   BlendFlags blend;
   bool force = false;
   int png_level = GltfExportOptions{}.png_level;
+  int rows_per_page = GltfExportOptions{}.rows_per_page;
 };
 
 // Writes `bytes` to `path`; the error names the file (a full disk shows here).
@@ -66,6 +67,9 @@ int run_export(const ExportArgs& args) {
                                  " for the browser player, not " + std::to_string(o.fallback_blend.k));
   if (args.png_level < 0 || args.png_level > 9) return report_error(cmd, "--png-level must be between 0 and 9");
   o.png_level = args.png_level;
+  if (args.rows_per_page < 1 || args.rows_per_page > 4096)
+    return report_error(cmd, "--rows-per-page must be between 1 and 4096");
+  o.rows_per_page = args.rows_per_page;
   char* end = nullptr;
   const double keep_free_gb = std::strtod(args.keep_free.c_str(), &end);
   if (args.keep_free.empty() || *end != 0 || !(keep_free_gb >= 0) || !std::isfinite(keep_free_gb))
@@ -168,6 +172,9 @@ void add_export_command(CLI::App& app, Context& ctx) {
       ->capture_default_str();
   add_blend_flags(cmd, &args->blend);
   cmd->add_option("--png-level", args->png_level, "zlib level of the PNG data images (0..9)")->capture_default_str();
+  cmd->add_option("--rows-per-page", args->rows_per_page,
+                  "rows of 2048 samples per sample image (fewer make more pages: for testing players)")
+      ->capture_default_str();
   cmd->add_option("--keep-free", args->keep_free, "GB of disk to leave free")->capture_default_str();
   cmd->add_option("--json", args->json, "write the export's figures as JSON");
   cmd->callback([&ctx, args] { ctx.exit_code = run_export(*args); });

@@ -107,6 +107,8 @@ TEST(ExportCommand, BadInputGivesOneLineAndWritesNothing) {
   test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --k 9"), "at most 8", out);
   test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --mode blurry"), "--mode", out);
   test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --png-level 11"), "--png-level", out);
+  test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --rows-per-page 0"), "--rows-per-page",
+                             out);
   test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --keep-free 1e9"), "free", out);
   expect_no_leftovers(out);
 }
