@@ -8,6 +8,7 @@ add_library(machtex_bake
   photo_cache.cpp
   photos.cpp
   pipeline.cpp
+  relief.cpp
   silhouette.cpp
 )
 add_library(machtex::bake ALIAS machtex_bake)

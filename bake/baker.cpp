@@ -32,12 +32,12 @@ double seconds_since(Clock::time_point t0) {
 template <class S>
 size_t bake_block(const Atlas& atlas, const RayScene& scene, const std::vector<CameraF>& cams,
                   const std::vector<SplitPhoto>& photos, size_t begin, size_t end, float offset,
-                  std::vector<S>& slots, std::vector<uint32_t>* counts, std::vector<S>* samples) {
+                  const std::vector<float>& relief, std::vector<S>& slots, std::vector<uint32_t>* counts, std::vector<S>* samples) {
   const size_t n = end - begin, ncam = cams.size();
   slots.assign(n * ncam, S{});
   size_t rays = 0;
   for (size_t c = 0; c < ncam; ++c)
-    rays += sample_camera_block(atlas, scene, cams[c], photos[c], begin, end, offset,
+    rays += sample_camera_block(atlas, scene, cams[c], photos[c], begin, end, offset, relief,
                                 [&](size_t texel, const float v[6], float weight) {
                                   encode_sample(uint16_t(c), v, weight, &slots[(texel - begin) * ncam + c]);
                                 });
@@ -63,6 +63,13 @@ Status validate(const BakeOptions& o) {
     return Status::error("mask feather must be in [0, 0.5] (a fraction of the photo's smaller side)");
   if (!(o.ray_offset >= 0.f) || !std::isfinite(o.ray_offset))
     return Status::error("ray offset must be a non-negative number of metres");
+  if (!o.relief_heights.empty()) {
+    if (!(o.relief_range > 0.f) || !std::isfinite(o.relief_range))
+      return Status::error("relief range must be a positive number of metres");
+    for (float h : o.relief_heights)
+      if (!std::isfinite(h) || std::abs(h) > o.relief_range)
+        return Status::error("relief heights must be finite and within the relief range");
+  }
   return Status::ok();
 }
 
@@ -144,6 +151,13 @@ Status asset_frame(const Atlas& atlas, const std::vector<Camera>& cameras, const
   asset.uvs = atlas.mesh.uvs;
   asset.indices = atlas.mesh.indices;
   asset.pages = uint32_t(std::max(atlas.pages, 1));
+  if (!options.relief_heights.empty()) {
+    if (options.relief_heights.size() != atlas.texels.size())
+      return Status::error("bake: " + std::to_string(options.relief_heights.size()) + " relief heights for " +
+                           std::to_string(atlas.texels.size()) + " atlas texels");
+    asset.heights = options.relief_heights;
+    asset.relief_range = options.relief_range;
+  }
   asset.gutter.reserve(atlas.gutter.size());
   // Gutter sources are grid texels; the asset names texel records (ascending by texel).
   auto record_of = [&](uint32_t texel) {
@@ -214,10 +228,10 @@ Result<AssetData> bake_atlas_in_memory(const Atlas& atlas, const RayScene& scene
       out.sh.clear();
       if (srgb8) {
         thread_local std::vector<Sample8> slots;
-        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.s8);
+        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, options.relief_heights, slots, &out.counts, &out.s8);
       } else {
         thread_local std::vector<SampleHalf> slots;
-        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, slots, &out.counts, &out.sh);
+        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, options.relief_heights, slots, &out.counts, &out.sh);
       }
       const size_t finished = ++done;
       if (progress && !progress("sampling", float(finished) / float(nblocks))) cancelled = true;

@@ -39,6 +39,13 @@ struct BakeOptions {
                                       // at a mask border to 1 this far inside; 0 = hard
   float ray_offset = 0;               // metres; 0 = 1e-4 * proxy bounding-box diagonal
   SampleEncoding encoding = SampleEncoding::srgb8;
+  // Relief (bake/relief.h): per atlas texel (Atlas::texels order), the height of the surface
+  // above the proxy along the texel's normal, metres; empty = sample the proxy itself. With
+  // heights, camera c's samples of texel x are taken where c sees x + h n, and the occlusion ray
+  // starts there (for h < 0 just past where it leaves the proxy's tangent plane, so that the
+  // proxy the point lies behind does not hide it). The asset stores them (AssetData::heights).
+  std::vector<float> relief_heights;
+  float relief_range = 0;             // metres: every |h| <= range; > 0 with heights
 };
 Status validate(const BakeOptions& options);
 

@@ -40,9 +40,10 @@ struct CameraSamples {
 // setting their bits. Returns the rays cast.
 template <class S>
 size_t sample_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
-                    const SplitPhoto& photo, size_t begin, size_t end, float offset, uint64_t* seen,
+                    const SplitPhoto& photo, size_t begin, size_t end, float offset,
+                    const std::vector<float>& relief, uint64_t* seen,
                     std::vector<S>* out) {
-  return sample_camera_block(atlas, scene, cam, photo, begin, end, offset,
+  return sample_camera_block(atlas, scene, cam, photo, begin, end, offset, relief,
                              [&](size_t texel, const float v[6], float weight) {
                                S q{};
                                encode_sample(c, v, weight, &q);
@@ -56,7 +57,8 @@ size_t sample_block(const Atlas& atlas, const RayScene& scene, const CameraF& ca
 // Camera c over the whole atlas, groups of blocks in parallel, into `out`. Returns the rays.
 template <class S>
 size_t sample_camera(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
-                     const SplitPhoto& photo, float offset, size_t reserve, CameraSamples<S>* out) {
+                     const SplitPhoto& photo, float offset, const std::vector<float>& relief, size_t reserve,
+                     CameraSamples<S>* out) {
   const size_t ntex = atlas.texels.size();
   const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
   out->seen.assign(nblocks * kWordsPerBlock, 0);
@@ -74,7 +76,7 @@ size_t sample_camera(const Atlas& atlas, const RayScene& scene, const CameraF& c
       BlockOut& bo = blocks[b - g0];
       bo.samples.clear();
       const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
-      bo.rays = sample_block(atlas, scene, cam, c, photo, begin, end, offset, &out->seen[b * kWordsPerBlock], &bo.samples);
+      bo.rays = sample_block(atlas, scene, cam, c, photo, begin, end, offset, relief, &out->seen[b * kWordsPerBlock], &bo.samples);
     });
     for (size_t b = g0; b < g1; ++b) {
       const BlockOut& bo = blocks[b - g0];
@@ -220,10 +222,10 @@ Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene,
     if (equalize_exposure) apply_exposure(rep.exposure.gains[c], &photo);
     const auto t2 = Clock::now();
     if (srgb8) {
-      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, reserve, &s8[c]);
+      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, options.relief_heights, reserve, &s8[c]);
       reserve = s8[c].samples.size() + s8[c].samples.size() / 16 + 16;
     } else {
-      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, reserve, &sh[c]);
+      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, options.relief_heights, reserve, &sh[c]);
       reserve = sh[c].samples.size() + sh[c].samples.size() / 16 + 16;
     }
     sampling_seconds += seconds_since(t2);
@@ -286,6 +288,8 @@ uint64_t estimate_asset_bytes(const Atlas& atlas, const std::vector<Camera>& cam
       uint64_t(texel_charts) * sizeof(uint32_t),
       uint64_t(seam_crossings) * sizeof(SeamCrossing),
       uint64_t(atlas.gutter.size()) * sizeof(GutterRecord),
+      options.relief_heights.empty() ? 0 : uint64_t(ntex) * sizeof(float),
+      options.relief_heights.empty() ? 0 : uint64_t(std::max(atlas.pages, 1)) * sizeof(ReliefPage),
   };
   uint64_t bytes = 0;
   for (uint64_t c : chunks) bytes += (c + 63) / 64 * 64;

@@ -8,6 +8,7 @@
 #include "atlas/texel_size.h"
 #include "bake/photo_cache.h"
 #include "bake/photos.h"
+#include "runtime/image.h"
 #include "geometry/ray_scene.h"
 
 namespace machtex {
@@ -26,7 +27,24 @@ namespace {
 
 // The bake between the atlas (and seam map) and the asset's options: the photos in memory or
 // streamed from their files.
-using BakeStage = std::function<Result<AssetData>(const Atlas&, const RayScene&, PipelineReport*)>;
+using BakeStage =
+    std::function<Result<AssetData>(const Atlas&, const RayScene&, const BakeOptions&, PipelineReport*)>;
+// The photos' sRGB luma for the relief sweep, one per camera (read only when relief is on).
+using LumaSource = std::function<Result<std::vector<LumaImage>>()>;
+
+LumaImage luma_of(const float* rgb, int width, int height, int channels) {
+  LumaImage l;
+  l.width = width;
+  l.height = height;
+  l.y.resize(size_t(width) * height);
+  for (size_t i = 0; i < l.y.size(); ++i) {
+    const float* p = rgb + i * size_t(channels);
+    const float r = linear_to_srgb_fast(p[0]);
+    const float g = channels >= 3 ? linear_to_srgb_fast(p[1]) : r, b = channels >= 3 ? linear_to_srgb_fast(p[2]) : r;
+    l.y[i] = uint8_t(std::clamp(0.2126f * r + 0.7152f * g + 0.0722f * b, 0.f, 1.f) * 255.f + 0.5f);
+  }
+  return l;
+}
 
 Status check_disk(const PipelineOptions::DiskCheck& disk, uint64_t needed, PipelineReport* rep) {
   uint64_t free_bytes = 0;
@@ -55,11 +73,13 @@ Status check_disk(const PipelineOptions::DiskCheck& disk, uint64_t needed, Pipel
 }
 
 Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cameras, const PipelineOptions& options,
-                               bool masked, const BakeStage& bake_stage, PipelineReport* report, Atlas* atlas_out,
+                               bool masked, const BakeStage& bake_stage, const LumaSource& lumas,
+                               const ProgressFn& progress, PipelineReport* report, Atlas* atlas_out,
                                std::optional<RayScene>* scene_out) {
   PipelineReport rep;
   const auto t0 = Clock::now();
   MACHTEX_RETURN_IF_ERROR(validate(options.bake));
+  if (options.relief.enabled) MACHTEX_RETURN_IF_ERROR(validate(options.relief));
   if (!(options.texel_size >= 0) || !std::isfinite(options.texel_size))
     return Status::error("texel size must be a positive number of metres (or 0 to derive it)");
   auto scene = RayScene::build(proxy);
@@ -99,11 +119,25 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
 
   if (!options.disk.folder.empty()) {
     const uint64_t needed = estimate_asset_bytes(*atlas, cameras, options.bake, with_seams ? seams.crossings.size() : 0,
-                                                 with_seams ? atlas->texels.size() : 0);
+                                                 with_seams ? atlas->texels.size() : 0) +
+                            (options.relief.enabled ? atlas->texels.size() * sizeof(float) + 4096 : 0);
     MACHTEX_RETURN_IF_ERROR(check_disk(options.disk, needed, &rep));
   }
 
-  auto asset = bake_stage(*atlas, *scene, &rep);
+  BakeOptions bake = options.bake;
+  if (options.relief.enabled) {
+    auto luma = lumas();
+    if (!luma) return luma.status();
+    auto est = estimate_relief(*atlas, seams.texel_chart, with_seams ? seams.crossings : std::vector<SeamCrossing>{},
+                               seams.radius, *scene, cameras, *luma, options.relief, progress);
+    if (!est) return est.status();
+    bake.relief_heights = std::move(est->heights);
+    bake.relief_range = est->range;
+    est->heights.clear();
+    rep.relief = true;
+    rep.relief_estimate = *est;
+  }
+  auto asset = bake_stage(*atlas, *scene, bake, &rep);
   if (!asset) return asset.status();
 
   if (with_seams) {
@@ -131,7 +165,9 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
       {"ray_offset", number(rep.stats.ray_offset)},
       {"encoding", to_string(options.bake.encoding)},
       {"seam_radius", number(options.seams.radius)},
+      {"relief", options.relief.enabled ? "auto" : "off"},
   };
+  if (options.relief.enabled) asset->bake_options.push_back({"relief_range", number(rep.relief_estimate.range)});
   rep.total_seconds = since(t0);
   if (report) *report = rep;
   if (atlas_out) *atlas_out = std::move(*atlas);
@@ -148,7 +184,8 @@ Result<AssetData> bake_proxy_in_memory(const Mesh& proxy, const std::vector<Came
   if (photos.size() != cameras.size()) return Status::error("one photo per camera is needed");
   if (!options.masks.empty() && options.masks.size() != cameras.size())
     return Status::error("one mask (or none) per camera is needed");
-  auto stage = [&](const Atlas& atlas, const RayScene& scene, PipelineReport* rep) -> Result<AssetData> {
+  auto stage = [&](const Atlas& atlas, const RayScene& scene, const BakeOptions& bake,
+                   PipelineReport* rep) -> Result<AssetData> {
     auto split = split_photos(photos, options.bake.split, &rep->stats.split_seconds);
     if (!split) return split.status();
     for (size_t i = 0; i < options.masks.size(); ++i) {
@@ -168,11 +205,22 @@ Result<AssetData> bake_proxy_in_memory(const Mesh& proxy, const std::vector<Came
       rep->exposure_seconds = since(t1);
     }
     const double split_seconds = rep->stats.split_seconds;
-    auto asset = bake_atlas_in_memory(atlas, scene, cameras, *split, options.bake, progress, &rep->stats);
+    auto asset = bake_atlas_in_memory(atlas, scene, cameras, *split, bake, progress, &rep->stats);
     rep->stats.split_seconds = split_seconds;
     return asset;
   };
-  return run_pipeline(proxy, cameras, options, !options.masks.empty(), stage, report, atlas_out, scene_out);
+  auto lumas = [&]() -> Result<std::vector<LumaImage>> {
+    std::vector<LumaImage> out(photos.size());
+    for (size_t i = 0; i < photos.size(); ++i) {
+      const Image& p = photos[i];
+      if (p.width != cameras[i].width || p.height != cameras[i].height || p.channels < 1)
+        return Status::error("camera '" + cameras[i].name + "': the photo does not have its camera's size");
+      out[i] = luma_of(p.pixels.data(), p.width, p.height, p.channels);
+    }
+    return out;
+  };
+  return run_pipeline(proxy, cameras, options, !options.masks.empty(), stage, lumas, progress, report, atlas_out,
+                      scene_out);
 }
 
 Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Camera>& cameras,
@@ -269,9 +317,10 @@ Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Cam
     return done;
   };
 
-  auto stage = [&](const Atlas& atlas, const RayScene& scene, PipelineReport* rep) -> Result<AssetData> {
+  auto stage = [&](const Atlas& atlas, const RayScene& scene, const BakeOptions& bake,
+                   PipelineReport* rep) -> Result<AssetData> {
     StreamedBakeReport streamed;
-    auto asset = bake_atlas_streamed(atlas, scene, cameras, photo_source, options.bake, options.equalize_exposure,
+    auto asset = bake_atlas_streamed(atlas, scene, cameras, photo_source, bake, options.equalize_exposure,
                                      progress, &rep->stats, &streamed);
     if (!asset) return asset.status();
     rep->exposure_gains = streamed.exposure.gains;
@@ -280,7 +329,28 @@ Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Cam
     rep->alpha_masks = alpha_masks;
     return asset;
   };
-  return run_pipeline(proxy, cameras, options, masked, stage, report, atlas_out, scene_out);
+  // The relief sweep reads every photo's luma at once: one more read of each photo, 1 byte per pixel kept.
+  auto lumas = [&]() -> Result<std::vector<LumaImage>> {
+    std::vector<LumaImage> out(cameras.size());
+    std::vector<float> rgb;
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      const Camera& c = cameras[i];
+      out[i].width = c.width;
+      out[i].height = c.height;
+      out[i].y.resize(size_t(c.width) * c.height);
+      for (int y0 = 0; y0 < c.height; y0 += files.band_rows) {
+        const int y1 = std::min(c.height, y0 + files.band_rows);
+        rgb.resize(size_t(c.width) * (y1 - y0) * 3);
+        Status r = cache.read_rows(c.image, y0, y1, rgb.data());
+        if (!r) return Status::error(r.message() + " (camera '" + c.name + "')");
+        const LumaImage band = luma_of(rgb.data(), c.width, y1 - y0, 3);
+        std::copy(band.y.begin(), band.y.end(), out[i].y.begin() + size_t(y0) * c.width);
+      }
+      cache.release(c.image);
+    }
+    return out;
+  };
+  return run_pipeline(proxy, cameras, options, masked, stage, lumas, progress, report, atlas_out, scene_out);
 }
 
 }  // namespace machtex

@@ -17,6 +17,7 @@
 #include "atlas/atlas.h"
 #include "atlas/seam_map.h"
 #include "bake/baker.h"
+#include "bake/relief.h"
 #include "geometry/mesh.h"
 #include "runtime/asset.h"
 #include "runtime/camera.h"
@@ -30,6 +31,7 @@ struct PipelineOptions {
   AtlasOptions atlas;    // its texel_size is set from the above
   BakeOptions bake;
   SeamMapOptions seams;  // the seam map stored in the asset when the atlas has seams
+  ReliefBakeOptions relief;  // heights from the photos (bake/relief.h), sampled at the displaced surface
   // Per camera, a mask of usable pixels (the photo's size, nonzero = usable: not an occluder or
   // background); empty = no masks, an empty entry = that photo has none.
   std::vector<std::vector<uint8_t>> masks;
@@ -60,6 +62,8 @@ struct PipelineReport {
   uint64_t estimated_asset_bytes = 0;     // the disk check's estimate (0 without a check)
   uint64_t free_bytes = 0;                // what it found free
   size_t alpha_masks = 0;                 // photos masked by their alpha channel (files)
+  bool relief = false;                    // heights estimated and stored
+  ReliefEstimate relief_estimate;         // its figures (heights cleared: they are in the asset)
   uint32_t charts = 0;
   size_t seam_edges = 0, seam_crossings = 0;
   double scene_seconds = 0, texel_size_seconds = 0, atlas_seconds = 0, seam_seconds = 0, total_seconds = 0;

@@ -27,6 +27,7 @@ set(MACHTEX_RUNTIME_SOURCES
   parallel.cpp
   playback.cpp
   rasterizer.cpp
+  relief.cpp
   seam_filter.cpp
   seams.cpp
 )
@@ -45,6 +46,7 @@ set(MACHTEX_RUNTIME_PUBLIC_HEADERS
   playback.h
   progress.h
   rasterizer.h
+  relief.h
   sample_codec.h
   seam_filter.h
   seams.h

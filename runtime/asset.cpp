@@ -343,6 +343,54 @@ Status validate_gutter(uint32_t width, uint32_t height, Span<TexelRecord> texels
   return Status::ok();
 }
 
+// The relief bounds per page (ReliefPage) of the heights of the texel records.
+std::vector<ReliefPage> relief_pages_of(uint32_t width, uint32_t height, uint32_t pages, Span<TexelRecord> texels,
+                                        Span<float> heights, float range) {
+  const uint32_t np = pages == 0 ? 1 : pages;
+  std::vector<ReliefPage> out(np, ReliefPage{0.f, 0.f, range, 0u});
+  std::vector<bool> seen(np, false);
+  const uint64_t page_texels = uint64_t(width) * (height / np);
+  for (size_t k = 0; k < texels.size && k < heights.size; ++k) {
+    const uint32_t p = uint32_t(std::min<uint64_t>(texels[k].texel / std::max<uint64_t>(page_texels, 1), np - 1));
+    const float h = heights[k];
+    if (!seen[p]) {
+      out[p].h_min = out[p].h_max = h;
+      seen[p] = true;
+    } else {
+      out[p].h_min = std::min(out[p].h_min, h);
+      out[p].h_max = std::max(out[p].h_max, h);
+    }
+  }
+  return out;
+}
+
+// The relief chunks: one finite height per texel record within the range, a positive finite
+// range, and page bounds that are exactly the heights' bounds.
+Status validate_relief(uint32_t width, uint32_t height, uint32_t pages, Span<TexelRecord> texels,
+                       Span<float> heights, Span<ReliefPage> relief_pages, float range) {
+  if (heights.empty() && relief_pages.empty()) return Status::ok();
+  if (heights.size != texels.size)
+    return Status::error("relief: " + std::to_string(heights.size) + " heights for " + std::to_string(texels.size) +
+                         " texel records");
+  if (!(range > 0.f) || !std::isfinite(range))
+    return Status::error("relief: the height range must be a positive number of metres");
+  for (size_t k = 0; k < heights.size; ++k)
+    if (!std::isfinite(heights[k]) || std::abs(heights[k]) > range)
+      return Status::error("relief: height " + std::to_string(k) + " is not a finite number within the range +-" +
+                           std::to_string(range) + " m");
+  if (relief_pages.empty()) return Status::ok();  // writer side: derived on writing
+  const std::vector<ReliefPage> expect = relief_pages_of(width, height, pages, texels, heights, range);
+  if (relief_pages.size != expect.size())
+    return Status::error("relief: " + std::to_string(relief_pages.size) + " page bounds for " +
+                         std::to_string(expect.size()) + " pages");
+  for (size_t p = 0; p < expect.size(); ++p) {
+    const ReliefPage& a = relief_pages[p];
+    if (a.h_min != expect[p].h_min || a.h_max != expect[p].h_max || a.range != range || a.reserved != 0)
+      return Status::error("relief: the bounds of page " + std::to_string(p) + " disagree with its heights");
+  }
+  return Status::ok();
+}
+
 struct StringTable {
   std::string bytes;
   std::pair<uint32_t, uint32_t> add(const std::string& s) {
@@ -372,8 +420,10 @@ Status validate_asset_data(const AssetData& d) {
   MACHTEX_RETURN_IF_ERROR(validate_seams(d.atlas_width, d.atlas_height, d.pages, d.texels.size(),
                                          {d.texel_charts.data(), d.texel_charts.size()},
                                          {d.seam_crossings.data(), d.seam_crossings.size()}, d.seam_radius));
-  return validate_gutter(d.atlas_width, d.atlas_height, {d.texels.data(), d.texels.size()},
-                         {d.gutter.data(), d.gutter.size()});
+  MACHTEX_RETURN_IF_ERROR(validate_gutter(d.atlas_width, d.atlas_height, {d.texels.data(), d.texels.size()},
+                                          {d.gutter.data(), d.gutter.size()}));
+  return validate_relief(d.atlas_width, d.atlas_height, d.pages, {d.texels.data(), d.texels.size()},
+                         {d.heights.data(), d.heights.size()}, {}, d.heights.empty() ? 1.f : d.relief_range);
 }
 
 namespace {
@@ -391,6 +441,7 @@ struct AssetLayout {
   std::vector<CameraRecord> cams;
   std::vector<OptionRecord> opts;
   InfoRecord info;
+  std::vector<ReliefPage> relief_pages;
   std::vector<Piece> pieces;
   std::vector<ChunkEntry> table;
   FileHeader header;
@@ -463,6 +514,13 @@ Status layout_asset(const AssetData& d, AssetLayout* layout) {
   }
   if (!d.gutter.empty())
     all.push_back({"GUTR", d.gutter.data(), d.gutter.size() * sizeof(GutterRecord), d.gutter.size()});
+  if (!d.heights.empty()) {
+    layout->relief_pages = relief_pages_of(d.atlas_width, d.atlas_height, d.pages, {d.texels.data(), d.texels.size()},
+                                           {d.heights.data(), d.heights.size()}, d.relief_range);
+    all.push_back({"HGHT", d.heights.data(), d.heights.size() * sizeof(float), d.heights.size()});
+    all.push_back({"HPAG", layout->relief_pages.data(), layout->relief_pages.size() * sizeof(ReliefPage),
+                   layout->relief_pages.size()});
+  }
 
   std::vector<ChunkEntry>& table = layout->table;
   table.resize(all.size());
@@ -549,6 +607,7 @@ Status write_asset(const std::string& path, const AssetData& data, size_t* file_
 struct Asset::Storage {
   std::vector<uint8_t> bytes;  // a loaded file image (empty for from_data)
   AssetData data;              // from_data contents
+  std::vector<ReliefPage> relief_pages;  // from_data: derived from data.heights
 };
 
 Asset Asset::from_data(AssetData data) {
@@ -575,6 +634,11 @@ Asset Asset::from_data(AssetData data) {
   v.seam_crossings = {d.seam_crossings.data(), d.seam_crossings.size()};
   v.seam_radius = d.seam_radius;
   v.gutter = {d.gutter.data(), d.gutter.size()};
+  if (!d.heights.empty()) {
+    v.heights = {d.heights.data(), d.heights.size()};
+    a.storage_->relief_pages = relief_pages_of(d.atlas_width, d.atlas_height, d.pages, v.texels, v.heights, d.relief_range);
+    v.relief_pages = {a.storage_->relief_pages.data(), a.storage_->relief_pages.size()};
+  }
   return a;
 }
 
@@ -778,6 +842,17 @@ Status map_tables(const uint8_t* base, const ChunkIndex& chunks, const InfoRecor
     if (gutr->bytes != gutr->count * sizeof(GutterRecord)) return Status::error("corrupt: chunk GUTR size mismatch");
     v.gutter = {reinterpret_cast<const GutterRecord*>(base + gutr->offset), size_t(gutr->count)};
   }
+  const ChunkEntry* hght = chunks.find("HGHT");
+  const ChunkEntry* hpag = chunks.find("HPAG");
+  if ((hght == nullptr) != (hpag == nullptr)) return Status::error("corrupt: relief: HGHT and HPAG chunks come together");
+  if (hght) {
+    if (hght->count != info.texel_count || hght->bytes != hght->count * sizeof(float))
+      return Status::error("corrupt: relief: chunk HGHT holds " + std::to_string(hght->count) + " heights for " +
+                           std::to_string(info.texel_count) + " texel records");
+    if (hpag->bytes != hpag->count * sizeof(ReliefPage)) return Status::error("corrupt: relief: chunk HPAG size mismatch");
+    v.heights = {reinterpret_cast<const float*>(base + hght->offset), size_t(hght->count)};
+    v.relief_pages = {reinterpret_cast<const ReliefPage*>(base + hpag->offset), size_t(hpag->count)};
+  }
   return Status::ok();
 }
 
@@ -817,6 +892,9 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
   if (s) s = validate_seams(v.atlas_width, v.atlas_height, v.pages, v.texels.size, v.texel_charts,
                             v.seam_crossings, v.seam_radius);
   if (s) s = validate_gutter(v.atlas_width, v.atlas_height, v.texels, v.gutter);
+  if (s && v.has_relief())
+    s = validate_relief(v.atlas_width, v.atlas_height, v.pages, v.texels, v.heights, v.relief_pages,
+                        v.relief_pages.empty() ? 0.f : v.relief_pages[0].range);
   if (!s) return fail(Status::error("corrupt: " + s.message()));
   return a;
 }

@@ -21,7 +21,7 @@
 
 namespace machtex {
 
-constexpr uint32_t kAssetFormatVersion = 2;  // 2: atlas pages, the seam map
+constexpr uint32_t kAssetFormatVersion = 2;  // 2: atlas pages, the seam map (relief: optional chunks)
 
 enum class SampleEncoding : uint32_t {
   srgb8 = 1,  // Sample8: t_n as sRGB code values, t_m as a signed sRGB code difference
@@ -96,6 +96,16 @@ struct GutterRecord {
 };
 static_assert(sizeof(GutterRecord) == 8, "GutterRecord layout");
 
+// Relief (optional, runtime/relief.h): per atlas page, the range of the texels' heights, so that
+// a runtime knows where along a viewer's ray the displaced surface can be. 16 bytes.
+struct ReliefPage {
+  float h_min;     // smallest height of the page's texel records, metres (0 for an empty page)
+  float h_max;     // largest
+  float range;     // the bake's bound: every |height| <= range (the same on every page)
+  uint32_t reserved;  // 0
+};
+static_assert(sizeof(ReliefPage) == 16, "ReliefPage layout");
+
 // Octahedral normal encoding (Cigolle et al. 2014, "A Survey of Efficient Representations for
 // Independent Unit Vectors").
 void encode_normal_oct(const glm::vec3& n, int16_t out[2]);
@@ -130,6 +140,12 @@ struct AssetData {
   float seam_radius = 0;               // texels: crossings exist within this distance of a chart
   // The gutters around the charts (optional: empty = no dilation).
   std::vector<GutterRecord> gutter;
+  // Relief (optional: empty = the proxy as it is). Per texel record, the height of the surface
+  // above the proxy along the record's normal, metres (|h| <= relief_range); the samples of a
+  // record with a height were taken where the cameras see position + h * normal. The writer
+  // derives the per-page bounds (ReliefPage) itself.
+  std::vector<float> heights;
+  float relief_range = 0;  // metres, > 0 when heights are given
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size() : samples_half.size();
@@ -166,6 +182,9 @@ struct AssetView {
   Span<SeamCrossing> seam_crossings;
   float seam_radius = 0;
   Span<GutterRecord> gutter;
+  Span<float> heights;             // empty = no relief
+  Span<ReliefPage> relief_pages;   // one per page when heights are present
+  bool has_relief() const { return !heights.empty(); }
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size : samples_half.size;

@@ -22,6 +22,7 @@
 #include "runtime/check.h"
 #include "runtime/image.h"
 #include "runtime/parallel.h"
+#include "runtime/relief.h"
 
 namespace machtex {
 
@@ -268,6 +269,10 @@ struct BlendJob {
   uint8_t* state;
   uint16_t* t_m_camera;
   TmCandidate* candidates;  // Kernel::t_n_candidates only
+  // Relief (runtime/relief.h): record r shows record source[r]'s samples, weighted at
+  // source_position[r]; null = every record its own at its own position.
+  const uint32_t* source;
+  const glm::vec3* source_position;
 };
 
 inline void write_empty(const BlendJob& job, size_t from, size_t to) {
@@ -374,16 +379,17 @@ MACHTEX_BLEND_STEP void rank_block(const BlendJob& job, const Sample* samples, i
                                    Ranking* ranking, RankedBlock<Sample>* b) {
   for (int t = 0; t < count; ++t) {
     const size_t r = block + size_t(t);
+    const size_t src = job.source ? job.source[r] : r;
     const TexelRecord& rec = job.texels[r];
-    const glm::vec3 x(rec.position[0], rec.position[1], rec.position[2]);
+    const glm::vec3 x = job.source ? job.source_position[r] : glm::vec3(rec.position[0], rec.position[1], rec.position[2]);
     glm::vec3 a = job.viewer - x;
     const float aa = glm::dot(a, a);
     const float length = std::sqrt(aa);
     a *= aa > 0.f ? 1.f / length : 0.f;
     b->position[t] = x;
     b->to_viewer[t] = a;
-    const Sample* first = samples + job.offsets[r];
-    const uint32_t n = uint32_t(job.offsets[r + 1] - job.offsets[r]);
+    const Sample* first = samples + job.offsets[src];
+    const uint32_t n = uint32_t(job.offsets[src + 1] - job.offsets[src]);
     const float two_length = 2.f * length;
     ranking->n = 0;
     for (uint32_t s = 0; s < n; ++s) {
@@ -603,8 +609,10 @@ void fitness_weights(const float* penalties, const float* border_weights, int co
 namespace {
 
 void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options, Kernel kernel,
-                ViewTexture* out, TmCandidate* candidates, const glm::vec3& unseen_colour) {
+                ViewTexture* out, TmCandidate* candidates, const glm::vec3& unseen_colour, const ReliefRemap* relief) {
   MACHTEX_CHECK(out != nullptr);
+  MACHTEX_CHECK(relief == nullptr || (relief->source.size() == asset.texels.size &&
+                                      relief->position.size() == asset.texels.size));
   const size_t texel_count = size_t(asset.atlas_width) * asset.atlas_height;
   out->width = int(asset.atlas_width);
   out->height = int(asset.atlas_height);
@@ -643,6 +651,8 @@ void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
   job.state = out->state.data();
   job.t_m_camera = out->t_m_camera.data();
   job.candidates = candidates;
+  job.source = relief ? relief->source.data() : nullptr;
+  job.source_position = relief ? relief->position.data() : nullptr;
 
   if (job.record_count == 0) {
     write_empty(job, 0, texel_count);
@@ -657,16 +667,17 @@ void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
 }  // namespace
 
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
-                ViewTexture* out, const glm::vec3& unseen_colour) {
-  blend_impl(asset, viewer, options, kernel_of(options.mode), out, nullptr, unseen_colour);
+                ViewTexture* out, const glm::vec3& unseen_colour, const ReliefRemap* relief) {
+  blend_impl(asset, viewer, options, kernel_of(options.mode), out, nullptr, unseen_colour, relief);
 }
 
 void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
-               ViewTexture* out, std::vector<TmCandidate>* candidates, const glm::vec3& unseen_colour) {
+               ViewTexture* out, std::vector<TmCandidate>* candidates, const glm::vec3& unseen_colour,
+               const ReliefRemap* relief) {
   MACHTEX_CHECK(candidates != nullptr);
   MACHTEX_CHECK(asset.sample_count() < size_t(kNoSample));
   candidates->resize(asset.texels.size);
-  blend_impl(asset, viewer, options, Kernel::t_n_candidates, out, candidates->data(), unseen_colour);
+  blend_impl(asset, viewer, options, Kernel::t_n_candidates, out, candidates->data(), unseen_colour, relief);
 }
 
 void fill_gutter(const AssetView& asset, ViewTexture* tex) {

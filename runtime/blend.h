@@ -92,14 +92,19 @@ struct ViewTexture {
 
 constexpr uint16_t kNoCamera = 0xffff;
 
+struct ReliefRemap;  // runtime/relief.h
+
 // Blends the asset for a viewer at world position `viewer` (metres) into `out`, then fills the
 // asset's gutter texels from their sources. Every atlas texel is written (rgb, state, t_m_camera), so `out` may be reused across views and assets; its
 // vectors are resized only when the atlas size changes (no allocation per view otherwise).
 // Unseen texels get `unseen_colour` (linear RGB), empty texels 0. Multi-threaded with
 // runtime/parallel.h; the result does not depend on the thread count. Samples must be valid as
 // the asset reader guarantees (finite halves, t_n + t_m in 0..255).
+// `relief` (optional, runtime/relief.h: march_relief for this viewer and asset): each record shows
+// the samples of the record its viewer ray meets on the displaced surface, weighted there.
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
-                ViewTexture* out, const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));
+                ViewTexture* out, const glm::vec3& unseen_colour = glm::vec3(1, 0, 1),
+                const ReliefRemap* relief = nullptr);
 
 // The t_m candidates of one texel record for the seam strategies (runtime/seams.h): the samples
 // of the largest and second-largest final weight (ties and fallbacks as above) and those weights.
@@ -118,7 +123,7 @@ struct TmCandidate {
 // best camera. Gutters are NOT filled (the caller adds t_m first, then calls fill_gutter). Needs fewer than 2^32 - 1 samples (MACHTEX_CHECK).
 void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                ViewTexture* out, std::vector<TmCandidate>* candidates,
-               const glm::vec3& unseen_colour = glm::vec3(1, 0, 1));
+               const glm::vec3& unseen_colour = glm::vec3(1, 0, 1), const ReliefRemap* relief = nullptr);
 
 // Fills the asset's gutter texels of a blended texture (the atlas's size) from their sources;
 // blend_view calls it. For textures made otherwise (a filtered copy, say).

@@ -10,11 +10,17 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 }
 
 void blend_texture(const AssetView& asset, const PlaybackOptions& options, SeamBlender* seams,
-                   const glm::vec3& viewer, const TemporalOptions* temporal, ViewTexture* texture) {
+                   const glm::vec3& viewer, const TemporalOptions* temporal, ViewTexture* texture,
+                   const ReliefRemap* relief) {
   if (seams)
-    seams->blend(viewer, texture, options.render.unseen_colour, temporal);
+    seams->blend(viewer, texture, options.render.unseen_colour, temporal, relief);
   else
-    blend_view(asset, viewer, options.blend, texture, options.render.unseen_colour);
+    blend_view(asset, viewer, options.blend, texture, options.render.unseen_colour, relief);
+}
+
+std::unique_ptr<ReliefField> make_relief(const AssetView& asset, const PlaybackOptions& options) {
+  if (!options.relief.enabled || !asset.has_relief()) return nullptr;
+  return std::make_unique<ReliefField>(asset);
 }
 
 std::unique_ptr<HoleFill> make_hole_fill(const AssetView& asset, const PlaybackOptions& options) {
@@ -29,11 +35,17 @@ Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
   if (options.seams.strategy != SeamStrategy::none)
     seams_ = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
   holes_ = make_hole_fill(asset, options);
+  relief_ = make_relief(asset, options);
 }
 
 const ViewTexture& Playback::blend(const Camera& view) {
   const auto start = std::chrono::steady_clock::now();
-  blend_texture(asset_, options_, seams_.get(), glm::vec3(view.center()), &options_.temporal, &texture_);
+  const glm::vec3 viewer(view.center());
+  if (relief_) {
+    march_relief(*relief_, viewer, options_.relief, &remap_);
+    timings_.relief_seconds += seconds_since(start);
+  }
+  blend_texture(asset_, options_, seams_.get(), viewer, &options_.temporal, &texture_, relief_ ? &remap_ : nullptr);
   if (holes_) {
     const auto fill_start = std::chrono::steady_clock::now();
     holes_->apply(&texture_);
@@ -67,7 +79,10 @@ Frame render_single_view(const AssetView& asset, const Camera& view, const Playb
   std::unique_ptr<SeamBlender> seams;
   if (options.seams.strategy != SeamStrategy::none)
     seams = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
-  blend_texture(asset, options, seams.get(), glm::vec3(view.center()), nullptr, texture);
+  std::unique_ptr<ReliefField> relief = make_relief(asset, options);
+  ReliefRemap remap;
+  if (relief) march_relief(*relief, glm::vec3(view.center()), options.relief, &remap);
+  blend_texture(asset, options, seams.get(), glm::vec3(view.center()), nullptr, texture, relief ? &remap : nullptr);
   if (options.holes == HoleMode::fill) {
     std::unique_ptr<HoleFill> own;
     if (!holes) holes = (own = make_hole_fill(asset, options)).get();

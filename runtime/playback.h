@@ -12,6 +12,7 @@
 #include "runtime/camera.h"
 #include "runtime/hole_fill.h"
 #include "runtime/rasterizer.h"
+#include "runtime/relief.h"
 #include "runtime/seams.h"
 
 namespace machtex {
@@ -23,6 +24,7 @@ struct PlaybackOptions {
   HoleMode holes = HoleMode::fill;  // texels no camera sees: filled (runtime/hole_fill.h) or
                                     // left in render.unseen_colour
   RenderOptions render;      // render.unseen_colour is also the blend's fill colour
+  ReliefOptions relief;      // parallax over the asset's heights (on by default when it has them)
 };
 // The name of the configuration in reports: "fdi", "fdi+smooth", ...
 inline std::string mode_name(const PlaybackOptions& options) {
@@ -31,7 +33,8 @@ inline std::string mode_name(const PlaybackOptions& options) {
 
 // Wall-clock time spent by a Playback since construction or reset(), seconds.
 struct PlaybackTimings {
-  double blend_seconds = 0;   // blend, seam strategy and hole fill
+  double blend_seconds = 0;   // relief march, blend, seam strategy and hole fill
+  double relief_seconds = 0;  // of which the relief march
   double fill_seconds = 0;    // of which the hole fill
   double render_seconds = 0;
   int blends = 0;   // blend_view calls
@@ -65,6 +68,8 @@ class Playback {
   PlaybackOptions options_;
   std::unique_ptr<SeamBlender> seams_;  // under a seam strategy
   std::unique_ptr<HoleFill> holes_;     // with HoleMode::fill and an asset that has holes
+  std::unique_ptr<ReliefField> relief_;  // with relief enabled and an asset that has heights
+  ReliefRemap remap_;
   ViewTexture texture_;
   Frame frame_;
   int views_played_ = 0;

@@ -413,9 +413,9 @@ void SeamBlender::add_t_m(int fade, ViewTexture* out) const {
 }
 
 void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
-                        const TemporalOptions* temporal) {
+                        const TemporalOptions* temporal, const ReliefRemap* relief) {
   MACHTEX_CHECK(out != nullptr);
-  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour);
+  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour, relief);
   const size_t records = asset_.texels.size;
   const int w = out->width, h = out->height;
   const size_t n = size_t(w) * h;

@@ -81,8 +81,9 @@ class SeamBlender {
   // Blends the view of a viewer at `viewer` into `out` (resized as blend_view does). With
   // `temporal` null or disabled, the result depends on this view alone. ViewTexture::t_m_camera
   // is the camera with the largest share of each texel's t_m.
+  // `relief`: as blend_view's (runtime/relief.h).
   void blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
-             const TemporalOptions* temporal = nullptr);
+             const TemporalOptions* temporal = nullptr, const ReliefRemap* relief = nullptr);
   // Forgets the temporal state (the next blend starts fresh).
   void reset() { has_state_ = false; }
 

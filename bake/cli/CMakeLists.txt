@@ -32,6 +32,7 @@ add_executable(machtex
   hull.cpp
   info.cpp
   proxy_flags.cpp
+  relief_mesh.cpp
   render.cpp
   split.cpp
   ${_web_cpp}

@@ -55,6 +55,13 @@ nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const 
   j["charts"] = r.charts;
   j["seam_edges"] = r.seam_edges;
   j["seam_crossings"] = r.seam_crossings;
+  if (r.relief) {
+    const ReliefEstimate& e = r.relief_estimate;
+    j["relief"] = {{"range", e.range}, {"confident_texels", e.confident_texels}, {"filled_texels", e.filled_texels},
+                   {"folded_texels", e.folded_texels}, {"seconds", e.seconds}};
+  } else {
+    j["relief"] = nullptr;
+  }
   return j;
 }
 
@@ -125,6 +132,17 @@ int run_bake(const BakeArgs& args) {
   if (rep.seam_edges > 0)
     std::printf("  %u charts, seam map: %zu seam edges, %zu crossing texels within %.3g texels\n", rep.charts,
                 rep.seam_edges, rep.seam_crossings, double(options.seams.radius));
+  if (rep.relief) {
+    const ReliefEstimate& e = rep.relief_estimate;
+    const double n = double(std::max<size_t>(rep.valid_texels, 1));
+    std::printf("  relief: heights within +-%.3g m, %.1f%% of texels decided by their photos, %.1f%% by their "
+                "neighbours, %.2f s\n",
+                double(e.range), 100.0 * e.confident_texels / n, 100.0 * e.filled_texels / n, e.seconds);
+    if (e.folded_texels > 0)
+      std::fprintf(stderr, "machtex bake: warning: the displaced surface folds over itself at %.2f%% of texels "
+                   "(a proxy too coarse for --relief-range %.3g m); their heights were reduced\n",
+                   100.0 * e.folded_texels / n, double(e.range));
+  }
   if (!args.json.empty()) {
     Status js = write_file_atomically(args.json, report_json(rep, proxy_report, *asset, file_bytes, alpha_masks, !args.common.masks.empty()).dump(2) + "\n");
     if (!js) return report_error(cmd, js.message());

@@ -44,6 +44,12 @@ void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
                   "occlusion ray offset, metres (0 = 1e-4 of the proxy's diagonal)")->capture_default_str();
   cmd->add_option("--seam-radius", args->options.seams.radius,
                   "texels beyond each chart border covered by the seam map")->capture_default_str();
+  cmd->add_option("--relief", args->relief,
+                  "per-texel heights from the photos, samples taken on the displaced surface: auto | off")
+      ->capture_default_str();
+  cmd->add_option("--relief-range", args->relief_range,
+                  "metres: heights within +-range (0 = 6% of the proxy's bounding-box diagonal)")
+      ->capture_default_str();
 }
 
 Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
@@ -61,6 +67,12 @@ Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
   if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
   else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
   else return Status::error("--encoding must be srgb8 or half, not '" + args.encoding + "'");
+  if (args.relief == "auto") options.relief.enabled = true;
+  else if (args.relief == "off") options.relief.enabled = false;
+  else return Status::error("--relief must be auto or off, not '" + args.relief + "'");
+  if (!(args.relief_range >= 0.f) || !std::isfinite(args.relief_range))
+    return Status::error("--relief-range must be a positive number of metres (0 = derive it from the proxy)");
+  options.relief.range = args.relief_range;
   if (args.alpha != "auto" && args.alpha != "ignore")
     return Status::error("--alpha must be auto or ignore, not '" + args.alpha + "'");
   return options;

@@ -30,6 +30,8 @@ struct BakeOptionArgs {
   float texel_size = PipelineOptions{}.texel_size;
   std::string uv = "auto";
   std::string encoding = to_string(BakeOptions{}.encoding);
+  std::string relief = ReliefBakeOptions{}.enabled ? "auto" : "off";
+  float relief_range = ReliefBakeOptions{}.range;
   PipelineOptions options;       // split, feathers, atlas padding and size, seams, ray offset
   ProxyArgs proxy_args;
 };

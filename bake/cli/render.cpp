@@ -24,6 +24,7 @@ struct RenderArgs {
   std::string camera_format = "auto";
   std::string mode = "fdi";
   BlendFlags blend;
+  std::string relief = "on";
   SeamFlags seams;
 };
 
@@ -32,6 +33,8 @@ int run_render(const RenderArgs& args) {
   PlaybackOptions options;
   const Status blend = apply_blend_flags(args.blend, &options.blend);
   if (!blend) return report_error(cmd, blend.message());
+  const Status relief = apply_relief_flag(args.relief, &options.relief);
+  if (!relief) return report_error(cmd, relief.message());
   if (!parse_blend_mode(args.mode, &options.blend.mode))
     return report_error(cmd, "--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
   Status flags = apply_seam_flags(args.seams, &options);
@@ -63,8 +66,9 @@ int run_render(const RenderArgs& args) {
                                 mask_image(frame.coverage, frame.width, frame.height));
     if (!s) return report_error(cmd, s.message());
   }
-  std::printf("rendered %zu view(s) with %s (%s weights, k = %d, fdi width %.3g) into %s, %.1f ms/view\n",
-              views.size(), mode_name(options).c_str(), args.blend.weights.c_str(), args.blend.k, args.blend.fdi_width,
+  std::printf("rendered %zu view(s) with %s%s (%s weights, k = %d, fdi width %.3g) into %s, %.1f ms/view\n",
+              views.size(), mode_name(options).c_str(),
+              asset->view().has_relief() ? (options.relief.enabled ? ", relief on" : ", relief off") : "", args.blend.weights.c_str(), args.blend.k, args.blend.fdi_width,
               args.out.c_str(), 1e3 * seconds / double(views.size()));
   return 0;
 }
@@ -81,6 +85,7 @@ void add_render_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--camera", args->camera, "render only the camera with this name");
   cmd->add_option("--mode", args->mode, blend_mode_names(" | "))->capture_default_str();
   add_blend_flags(cmd, &args->blend);
+  add_relief_flag(cmd, &args->relief);
   add_seam_flags(cmd, &args->seams, /*temporal=*/false);
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->callback([&ctx, args] { ctx.exit_code = run_render(*args); });

@@ -111,11 +111,12 @@ inline bool masked_candidate(const CameraF& cam, const SplitPhoto& photo, const 
 
 // One camera over texels [begin, end): the candidates (masked_candidate) in 16-ray occlusion
 // packets, flushed when full and at the end; for every unoccluded one, in ascending texel order,
-// emit(texel, t_n|t_m sample, weight). Both bakes walk their blocks through this, so they cast the
+// emit(texel, t_n|t_m sample, weight). `relief`: BakeOptions::relief_heights. Both bakes walk their blocks through this, so they cast the
 // same rays and sample the same points. Returns the rays cast.
 template <class Emit>
 size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam,
-                           const SplitPhoto& photo, size_t begin, size_t end, float offset, Emit&& emit) {
+                           const SplitPhoto& photo, size_t begin, size_t end, float offset,
+                           const std::vector<float>& relief, Emit&& emit) {
   size_t rays = 0;
   int valid[16];
   glm::vec3 org[16], dir[16];
@@ -137,13 +138,20 @@ size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const Came
     rays += size_t(lanes);
     lanes = 0;
   };
+  const float* heights = relief.empty() ? nullptr : relief.data();
   for (size_t k = begin; k < end; ++k) {
-    const TexelSample& ts = atlas.texels[k];
+    TexelSample ts = atlas.texels[k];
+    const float h = heights ? heights[k] : 0.f;
+    ts.position += h * ts.normal;  // the surface point the photos agree on (BakeOptions::relief_heights)
     float dist;
     if (!masked_candidate(cam, photo, ts, &pix[lanes], &wgt[lanes], &dir[lanes], &dist)) continue;
+    // Below the proxy (h < 0) the ray starts where it leaves the proxy's tangent plane.
+    float skip = 0.f;
+    if (h < 0.f) skip = std::min(-h / std::max(glm::dot(dir[lanes], ts.normal), 1e-3f), dist);
     valid[lanes] = 1;
-    org[lanes] = ts.position;
-    tfar[lanes] = dist - offset;
+    org[lanes] = ts.position + skip * dir[lanes];
+    tfar[lanes] = dist - skip - offset;
+    if (!(tfar[lanes] > offset)) continue;
     texel_of[lanes] = k;
     if (++lanes == 16) flush();
   }

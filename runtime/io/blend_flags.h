@@ -9,6 +9,7 @@
 #include <string>
 
 #include "runtime/blend.h"
+#include "runtime/relief.h"
 #include "runtime/status.h"
 
 namespace machtex {
@@ -38,6 +39,18 @@ inline Status apply_blend_flags(const BlendFlags& f, BlendOptions* options) {
     return Status::error("--fdi-width must be a finite number >= 0");
   options->k = f.k;
   options->fdi_width = f.fdi_width;
+  return Status::ok();
+}
+
+// --relief on|off of the commands that play an asset (`render`, `machtex-play`): parallax over the
+// asset's heights (runtime/relief.h); on by default, which changes nothing for an asset without them.
+inline void add_relief_flag(CLI::App* app, std::string* relief) {
+  app->add_option("--relief", *relief, "parallax over the asset's relief heights: on | off (no effect without heights)")
+      ->capture_default_str();
+}
+inline Status apply_relief_flag(const std::string& relief, ReliefOptions* options) {
+  if (!parse_relief_switch(relief, &options->enabled))
+    return Status::error("--relief must be on or off, not '" + relief + "'");
   return Status::ok();
 }
 

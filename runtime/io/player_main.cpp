@@ -33,6 +33,7 @@ using namespace machtex;
 struct Args {
   std::string asset, cameras, camera, mode, out;
   BlendFlags blend;
+  std::string relief = "on";
   int threads = 0;
   SeamFlags seams;
 };
@@ -58,6 +59,8 @@ int play(const Args& args) {
     return fail("--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
   const Status blend = apply_blend_flags(args.blend, &options.blend);
   if (!blend) return fail(blend.message());
+  const Status relief = apply_relief_flag(args.relief, &options.relief);
+  if (!relief) return fail(relief.message());
   if (args.threads < 0) return fail("--threads must be >= 0");
   const Status flags = apply_seam_flags(args.seams, &options);
   if (!flags) return fail(flags.message());
@@ -114,6 +117,9 @@ int play(const Args& args) {
                   : (options.temporal.enabled ? " with temporal coherence" : " without temporal coherence"),
               to_string(options.blend.weighting), options.blend.k, double(options.blend.fdi_width),
               asset->view().atlas_width, asset->view().atlas_height, asset->view().cameras.size());
+  if (asset->view().has_relief())
+    std::printf("  relief %s (march %.2f ms/view, included in blend)\n", options.relief.enabled ? "on" : "off",
+                1e3 * t.relief_seconds / frames);
   std::printf("  blend  %.2f ms/view\n  render %.2f ms/view\n  wrote %zu file(s) to %s\n",
               1e3 * t.blend_seconds / frames, 1e3 * t.render_seconds / frames, written.size(),
               args.out.c_str());
@@ -130,6 +136,7 @@ int main(int argc, char** argv) {
   app.add_option("--camera", args.camera, "play only the camera with this name");
   app.add_option("--mode", args.mode, "blend mode: " + blend_mode_names(" | "))->required();
   add_blend_flags(&app, &args.blend);
+  add_relief_flag(&app, &args.relief);
   add_seam_flags(&app, &args.seams, /*temporal=*/true);
   app.add_option("--out", args.out, "output folder")->required();
   app.add_option("--threads", args.threads, "worker threads (0 = all cores)")->capture_default_str();

@@ -1,0 +1,84 @@
+#pragma once
+// Relief estimation: per atlas texel, the height h of the photographed surface above the proxy,
+// along the texel's interpolated normal n, within +-range, from multi-view photo consistency.
+//
+// 1. Visibility at the proxy: the cameras that see texel x unoccluded (the bake's frustum, photo,
+//    facing and occlusion tests, baker.h), at most `max_cameras` of them, the most frontal first.
+// 2. Plane sweep (Collins 1996) in texture space, coarse to fine: for each of `heights` hypotheses h
+//    over [-range, range], then 9 finer ones around each texel's best, every camera's sRGB luma where it sees x + h n, per texel; per camera the
+//    zero-mean normalised cross-correlation (ZNCC) over the (2 window + 1)^2 texel patch between its
+//    luma and the mean of the other cameras' (leave-one-out), averaged over the cameras: a score in
+//    [-1, 1] per texel and height. The best fine height is refined by a parabola through its neighbours.
+// 3. Confidence: 0 for a texel that fewer than two cameras see, whose patch is textureless (the
+//    standard deviation of its luma under `min_contrast`), or whose best score is under `min_zncc`;
+//    otherwise best score minus mean score (how much the best height stands out).
+// 4. Regularisation over texel neighbourhoods that continue across chart borders through the seam
+//    map: a confidence-weighted median over (2 median_radius + 1)^2 texels; texels left with too
+//    little confidence around them take the weighted median of the decided ones within
+//    `fill_radius` (the neighbours decide), else keep h = 0; then a box filter of `slope_radius`
+//    texels, so that a step becomes a slope a few texels wide and the faces a height field cannot
+//    hold (a window's reveal) keep texels.
+// 5. Folds: where the displaced surface folds over itself (a proxy too curved for the range: the
+//    displaced texel frame flips), h is halved until it does not, or set to 0; the share is
+//    reported.
+// Deterministic: every stage is a per-texel function of fixed inputs, the same for any thread count.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "atlas/atlas.h"
+#include "geometry/ray_scene.h"
+#include "runtime/asset.h"
+#include "runtime/camera.h"
+#include "runtime/progress.h"
+#include "runtime/status.h"
+
+namespace machtex {
+
+struct ReliefBakeOptions {
+  bool enabled = false;        // estimate heights (`--relief auto`) or bake the proxy (`off`)
+  float range = 0;             // metres, the bound on |h|; 0 = 6% of the proxy's bounding-box diagonal
+  int heights = 17;            // coarse plane-sweep hypotheses over [-range, range] (odd: h = 0 is
+                               // one); the best is refined by 9 finer ones within a coarse step
+  int window = 2;              // ZNCC patch radius, texels (5 x 5)
+  int max_cameras = 5;         // cameras per texel in the sweep, the most frontal
+  float min_zncc = 0.6f;       // best score below which a texel does not decide its height
+  float min_contrast = 0.01f;  // sRGB luma standard deviation of a textured patch
+  int median_radius = 3;       // texels of the weighted median
+  int fill_radius = 16;        // texels within which neighbours decide for undecided texels
+  int slope_radius = 2;        // texels of the final box filter (0 = none)
+};
+// Checks the options; errors name the flag (`--relief-range`).
+Status validate(const ReliefBakeOptions& options);
+
+// sRGB-encoded Rec. 709 luma of a photo, 8 bits, the photo's size (what the sweep reads).
+struct LumaImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> y;
+};
+
+struct ReliefEstimate {
+  std::vector<float> heights;  // per atlas texel (Atlas::texels order), metres
+  float range = 0;             // metres, as used
+  size_t confident_texels = 0; // texels whose own patch decided its height
+  size_t filled_texels = 0;    // undecided texels their neighbours decided for
+  size_t folded_texels = 0;    // texels whose height was reduced so that the surface does not fold
+  double seconds = 0;
+};
+
+// `texel_chart` (per atlas texel, may be empty: one chart) and `crossings` are the seam map
+// (atlas/seam_map.h); `lumas[i]` is cameras[i]'s photo. Errors: a luma image of the wrong size,
+// bad options, cancellation (progress stage "relief").
+Result<ReliefEstimate> estimate_relief(const Atlas& atlas, const std::vector<uint32_t>& texel_chart,
+                                       const std::vector<SeamCrossing>& crossings, float seam_radius,
+                                       const RayScene& scene, const std::vector<Camera>& cameras,
+                                       const std::vector<LumaImage>& lumas, const ReliefBakeOptions& options,
+                                       const ProgressFn& progress = {});
+
+// The range the options give for a proxy (options.range, or 6% of its bounding-box diagonal).
+float relief_range_for(const Mesh& mesh, const ReliefBakeOptions& options);
+
+}  // namespace machtex

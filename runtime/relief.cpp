@@ -1,0 +1,208 @@
+// Texture-space parallax over the baked height field (runtime/relief.h). The march is parallax
+// occlusion mapping (Tatarchuk 2006; Policarpo, Oliveira and Comba 2005 for the bisection) run
+// once per texel record in texture space instead of once per pixel, with the proxy's own
+// texel-space frame per record instead of a tangent frame per vertex.
+
+#include "runtime/relief.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "runtime/parallel.h"
+#include "runtime/seam_filter.h"
+
+namespace machtex {
+
+bool parse_relief_switch(const std::string& text, bool* out) {
+  if (text == "on") *out = true;
+  else if (text == "off") *out = false;
+  else return false;
+  return true;
+}
+
+ReliefField::ReliefField(const AssetView& asset) : asset_(&asset) {
+  if (!asset.has_relief() || asset.relief_pages.size != asset.pages) return;
+  has_relief_ = true;
+  width_ = int(asset.atlas_width);
+  height_ = int(asset.atlas_height);
+  page_height_ = height_ / int(std::max<uint32_t>(asset.pages, 1));
+  const size_t records = asset.texels.size;
+  record_at_.assign(size_t(width_) * height_, -1);
+  chart_.assign(records, 0);
+  normal_.resize(records);
+  displaced_.resize(records);
+  grad_x_.assign(records, glm::vec3(0));
+  grad_y_.assign(records, glm::vec3(0));
+  for (size_t r = 0; r < records; ++r) {
+    const TexelRecord& t = asset.texels[r];
+    record_at_[t.texel] = int32_t(r);
+    if (!asset.texel_charts.empty()) chart_[r] = asset.texel_charts[r];
+    normal_[r] = decode_normal_oct(t.normal);
+    displaced_[r] = glm::vec3(t.position[0], t.position[1], t.position[2]) + asset.heights[r] * normal_[r];
+  }
+  // The texel-space frame of each record: dp/dx and dp/dy by differences with its chart
+  // neighbours (central where both exist), then the pseudo-inverse that maps a tangential world
+  // offset to a texel offset. A record with no neighbour along an axis has no frame: it never marches.
+  auto pos = [&](size_t r) {
+    const TexelRecord& t = asset.texels[r];
+    return glm::vec3(t.position[0], t.position[1], t.position[2]);
+  };
+  auto neighbour = [&](size_t r, int dx, int dy) -> int32_t {
+    const uint32_t texel = asset.texels[r].texel;
+    const int x = int(texel % uint32_t(width_)) + dx, y = int(texel / uint32_t(width_)) + dy;
+    if (x < 0 || y < 0 || x >= width_ || y >= height_) return -1;
+    const int32_t q = record_at_[size_t(y) * width_ + x];
+    return q >= 0 && chart_[size_t(q)] == chart_[r] ? q : -1;
+  };
+  parallel_for(records, 16384, [&](size_t begin, size_t end) {
+    for (size_t r = begin; r < end; ++r) {
+      glm::vec3 d[2];
+      bool ok = true;
+      for (int axis = 0; axis < 2 && ok; ++axis) {
+        const int32_t a = neighbour(r, axis == 0 ? 1 : 0, axis == 1 ? 1 : 0);
+        const int32_t b = neighbour(r, axis == 0 ? -1 : 0, axis == 1 ? -1 : 0);
+        if (a >= 0 && b >= 0) d[axis] = 0.5f * (pos(size_t(a)) - pos(size_t(b)));
+        else if (a >= 0) d[axis] = pos(size_t(a)) - pos(r);
+        else if (b >= 0) d[axis] = pos(r) - pos(size_t(b));
+        else ok = false;
+      }
+      if (!ok) continue;
+      const float xx = glm::dot(d[0], d[0]), xy = glm::dot(d[0], d[1]), yy = glm::dot(d[1], d[1]);
+      const float det = xx * yy - xy * xy;
+      if (!(det > 1e-12f * xx * yy) || !std::isfinite(det)) continue;
+      const float inv = 1.f / det;
+      grad_x_[r] = (yy * inv) * d[0] - (xy * inv) * d[1];
+      grad_y_[r] = (xx * inv) * d[1] - (xy * inv) * d[0];
+    }
+  });
+  if (!asset.texel_charts.empty()) seams_ = std::make_unique<SeamNeighbourhood>(asset);
+}
+
+ReliefField::~ReliefField() = default;
+ReliefField::ReliefField(ReliefField&&) noexcept = default;
+ReliefField& ReliefField::operator=(ReliefField&&) noexcept = default;
+
+size_t ReliefField::bytes() const {
+  return record_at_.size() * sizeof(int32_t) + chart_.size() * sizeof(uint32_t) +
+         (normal_.size() + displaced_.size() + grad_x_.size() + grad_y_.size()) * sizeof(glm::vec3);
+}
+
+namespace {
+
+// The record showing the surface at continuous texel coordinates (cx, cy) as seen from chart
+// `chart`: the texel containing them when it is the chart's, else the one the seam map says the
+// surface continues to; -1 when there is none.
+inline int32_t record_seen_from(const ReliefField& f, const std::vector<int32_t>& record_at,
+                                const std::vector<uint32_t>& chart_of, const SeamNeighbourhood* seams, int width,
+                                int height, uint32_t chart, float cx, float cy) {
+  const int x = int(std::floor(cx)), y = int(std::floor(cy));
+  if (x >= 0 && y >= 0 && x < width && y < height) {
+    const int32_t q = record_at[size_t(y) * width + x];
+    if (q >= 0 && chart_of[size_t(q)] == chart) return q;
+  }
+  (void)f;
+  if (!seams) return -1;
+  uint32_t texel;
+  if (!seams->locate(chart, x, y, &texel)) return -1;
+  return record_at[texel];
+}
+
+}  // namespace
+
+void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOptions& options, ReliefRemap* out) {
+  const AssetView& asset = *f.asset_;
+  const size_t records = asset.texels.size;
+  out->source.resize(records);
+  out->position.resize(records);
+  const bool march = f.has_relief_ && options.enabled;
+  const int max_steps = std::clamp(options.max_steps, 1, 1024);
+  const int refine = std::clamp(options.refine_steps, 0, 16);
+  const float min_cos = std::clamp(options.min_cos, 1e-3f, 1.f);
+  const int width = f.width_, height = f.height_;
+  const uint32_t page_texels = uint32_t(width) * uint32_t(std::max(f.page_height_, 1));
+  std::vector<size_t> moved_per_chunk((records + 8191) / 8192, 0);
+
+  parallel_for(records, 8192, [&](size_t begin, size_t end) {
+    size_t moved = 0;
+    for (size_t r = begin; r < end; ++r) {
+      const TexelRecord& rec = asset.texels[r];
+      uint32_t source = uint32_t(r);
+      if (march && !(rec.flags & kTexelUnseen)) {
+        const glm::vec3 p(rec.position[0], rec.position[1], rec.position[2]);
+        const glm::vec3 n = f.normal_[r];
+        glm::vec3 d = p - viewer;
+        const float len = glm::length(d);
+        const float dn = len > 0.f ? glm::dot(d, n) / len : 0.f;
+        const ReliefPage& page = asset.relief_pages[std::min<size_t>(rec.texel / page_texels, asset.relief_pages.size - 1)];
+        if (dn < 0.f && page.h_max > page.h_min && (f.grad_x_[r] != glm::vec3(0) || f.grad_y_[r] != glm::vec3(0))) {
+          d /= len;
+          // Along the ray x(z) = p + (z / dn) d, at height z above the proxy; its tangential part
+          // moves the texel coordinates by z * step, step = (grad . d_t) / dn.
+          const float dn_c = -std::max(-dn, min_cos);
+          const glm::vec3 d_t = d - dn * n;
+          const glm::vec2 step(glm::dot(f.grad_x_[r], d_t) / dn_c, glm::dot(f.grad_y_[r], d_t) / dn_c);
+          const float z_top = page.h_max, z_bottom = page.h_min;
+          const float footprint = (z_top - z_bottom) * glm::length(step);  // texels
+          if (footprint >= 0.5f) {
+            const uint32_t chart = f.chart_[r];
+            const glm::vec2 c0(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
+            const int steps = std::clamp(int(std::ceil(footprint)), 1, max_steps);
+            // The height field at height z along the ray: the record there and its height
+            // (rec < 0: nothing there, the march stops at the chart's border).
+            auto probe = [&](float z, int32_t* q) {
+              const glm::vec2 c = c0 + z * step;
+              *q = record_seen_from(f, f.record_at_, f.chart_, f.seams_.get(), width, height, chart, c.x, c.y);
+              return *q >= 0 ? asset.heights[size_t(*q)] : 0.f;
+            };
+            int32_t last = int32_t(r);
+            float z_above = z_top;
+            int32_t hit = -1;
+            float z_hit = z_bottom;
+            for (int i = 0; i <= steps; ++i) {
+              const float z = z_top - (z_top - z_bottom) * float(i) / float(steps);
+              int32_t q;
+              const float h = probe(z, &q);
+              if (q < 0) break;  // left the chart where no crossing continues it
+              if (z <= h) {
+                hit = q;
+                z_hit = z;
+                break;
+              }
+              last = q;
+              z_above = z;
+            }
+            if (hit >= 0) {
+              // Bisection between the last height above the field and the first below it.
+              float lo = z_hit, hi = z_above;
+              for (int i = 0; i < refine && hi - lo > 0.f; ++i) {
+                const float mid = 0.5f * (lo + hi);
+                int32_t q;
+                const float h = probe(mid, &q);
+                if (q < 0 || mid <= h) {
+                  if (q >= 0) hit = q;
+                  lo = mid;
+                } else {
+                  hi = mid;
+                }
+              }
+              source = uint32_t(hit);
+            } else {
+              source = uint32_t(last);
+            }
+            // A crossing on a record no camera sees keeps the record's own samples (relief.h).
+            if (asset.texels[source].flags & kTexelUnseen) source = uint32_t(r);
+          }
+        }
+      }
+      out->source[r] = source;
+      out->position[r] = f.has_relief_ ? f.displaced_[source]
+                                       : glm::vec3(rec.position[0], rec.position[1], rec.position[2]);
+      moved += source != r;
+    }
+    moved_per_chunk[begin / 8192] = moved;
+  });
+  out->moved = 0;
+  for (size_t m : moved_per_chunk) out->moved += m;
+}
+
+}  // namespace machtex

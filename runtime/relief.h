@@ -1,0 +1,92 @@
+#pragma once
+// Texture-space relief: parallax over the asset's height field (runtime/asset.h AssetData::heights,
+// chunks HGHT and HPAG in runtime/ASSET_FORMAT.md).
+//
+// An asset with relief stores, per texel record, a height h along the record's proxy normal n:
+// the surface the photos agree on is p + h n, and every sample of the record was taken where its
+// camera sees that point. Per view, a viewer at V looking through the proxy point p of record r
+// sees, instead of p, the first point where its ray meets the displaced surface. march_relief
+// finds it in texture space, as parallax occlusion mapping does: the ray's height above the proxy
+// falls linearly along its texel-space footprint, from the page's largest height to its
+// smallest, in steps of about a texel; after the first step that ends below the height field, a
+// few bisection steps place the crossing. Self-occlusion (a pilaster hiding part of a recess)
+// follows from taking the first crossing; the proxy's silhouette stays the proxy's.
+//
+// The result is a remap of the texel records: record r shows record `source[r]`'s samples, blended
+// with weights computed at `position[r]` (that record's displaced point). blend_view and
+// blend_t_n take it, so every blend mode, the seam strategies and hole filling work unchanged:
+// a record whose crossing lands on a record that no camera sees keeps its own samples, so the set
+// of seen records (and the hole-fill plan) does not change.
+//
+// Across chart borders the march continues through the seam map (runtime/seam_filter.h) for as far
+// as it reaches (the seam radius); beyond it, or without a seam map, it stops at the chart's
+// border (the crossing is clamped to the last texel of the chart on the ray).
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "runtime/asset.h"
+
+namespace machtex {
+
+struct ReliefOptions {
+  bool enabled = true;   // march when the asset has heights (false: play it as the bare proxy)
+  int max_steps = 48;    // linear steps along a ray's footprint, at most (about one per texel)
+  int refine_steps = 4;  // bisection steps after the first step below the height field
+  float min_cos = 0.2f;  // the view ray's |cos| to the normal is clamped to at least this, so that
+                         // grazing views march a bounded footprint (about 5x the height range)
+};
+// "on" / "off".
+bool parse_relief_switch(const std::string& text, bool* out);
+
+class SeamNeighbourhood;
+
+// What the march needs of an asset, built once (it depends on the asset alone): the record of every
+// atlas texel, each record's texel-space gradient of world position (from its chart neighbours),
+// the seam neighbourhood. Empty (has_relief() false) for an asset without heights. The asset must
+// outlive it.
+class ReliefField {
+ public:
+  explicit ReliefField(const AssetView& asset);
+  ~ReliefField();
+  ReliefField(ReliefField&&) noexcept;
+  ReliefField& operator=(ReliefField&&) noexcept;
+
+  bool has_relief() const { return has_relief_; }
+  const AssetView& asset() const { return *asset_; }
+  // The displaced surface point of record r: position + h * normal.
+  glm::vec3 displaced(size_t record) const { return displaced_[record]; }
+  // Bytes the field holds (the per-record tables and the texel -> record map).
+  size_t bytes() const;
+
+ private:
+  friend void march_relief(const ReliefField&, const glm::vec3&, const ReliefOptions&, struct ReliefRemap*);
+  const AssetView* asset_;
+  bool has_relief_ = false;
+  int width_ = 0, height_ = 0, page_height_ = 0;
+  std::vector<int32_t> record_at_;      // per atlas texel: its record, -1 off the proxy
+  std::vector<uint32_t> chart_;         // per record (all 0 without a seam map)
+  std::vector<glm::vec3> normal_;       // per record, unit
+  std::vector<glm::vec3> displaced_;    // per record
+  std::vector<glm::vec3> grad_x_, grad_y_;  // per record: texel offset = (grad_x . dp, grad_y . dp)
+  std::unique_ptr<SeamNeighbourhood> seams_;
+};
+
+// A view's remap of the texel records (see the top of this file). Resized to the record count.
+struct ReliefRemap {
+  std::vector<uint32_t> source;     // per record: the record whose samples the view shows there
+  std::vector<glm::vec3> position;  // per record: the surface point shown, where weights are computed
+  size_t moved = 0;                 // records whose source is another record
+};
+
+// Marches every record's ray from `viewer` (world, metres) into `out` (reused across views: no
+// allocation once sized). Multi-threaded (runtime/parallel.h), independent of the thread count.
+// A field without relief gives the identity (every record its own source at its own position).
+void march_relief(const ReliefField& field, const glm::vec3& viewer, const ReliefOptions& options,
+                  ReliefRemap* out);
+
+}  // namespace machtex
