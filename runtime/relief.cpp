@@ -134,7 +134,8 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
         const float len = glm::length(d);
         const float dn = len > 0.f ? glm::dot(d, n) / len : 0.f;
         const ReliefPage& page = asset.relief_pages[std::min<size_t>(rec.texel / page_texels, asset.relief_pages.size - 1)];
-        if (dn < 0.f && page.h_max > page.h_min && (f.grad_x_[r] != glm::vec3(0) || f.grad_y_[r] != glm::vec3(0))) {
+        if (dn < 0.f && (page.h_max != 0.f || page.h_min != 0.f) &&
+            (f.grad_x_[r] != glm::vec3(0) || f.grad_y_[r] != glm::vec3(0))) {
           d /= len;
           // Along the ray x(z) = p + (z / dn) d, at height z above the proxy; its tangential part
           // moves the texel coordinates by z * step, step = (grad . d_t) / dn.
@@ -142,8 +143,9 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
           const glm::vec3 d_t = d - dn * n;
           const glm::vec2 step(glm::dot(f.grad_x_[r], d_t) / dn_c, glm::dot(f.grad_y_[r], d_t) / dn_c);
           const float z_top = page.h_max, z_bottom = page.h_min;
-          const float footprint = (z_top - z_bottom) * glm::length(step);  // texels
-          if (footprint >= 0.5f) {
+          const float footprint = (z_top - z_bottom) * glm::length(step);  // texels marched
+          const float reach = std::max(std::abs(z_top), std::abs(z_bottom)) * glm::length(step);  // farthest offset
+          if (reach >= 0.5f) {
             const uint32_t chart = f.chart_[r];
             const glm::vec2 c0(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
             const int steps = std::clamp(int(std::ceil(footprint)), 1, max_steps);

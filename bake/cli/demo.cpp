@@ -45,6 +45,8 @@ void add_demo_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--scene", *scene, std::string("built-in scene: ") + scene_kind_names())->capture_default_str();
   cmd->add_option("--k", opts->k, "cameras blended per texel")->capture_default_str();
   cmd->add_option("--fdi-width", opts->fdi_width, "fdi width W")->capture_default_str();
+  cmd->add_flag("--relief,!--no-relief", opts->relief,
+                 "also bake with relief and play nearest, linear and fdi with parallax (default on)");
   cmd->add_flag("--scenes,!--no-scenes", opts->scenes,
                 "with --full, also play facade-levels, facade-specular and facade-light (default on)");
   cmd->callback([&ctx, opts, scene, modes] {

@@ -324,6 +324,7 @@ struct Study {
   CaptureOptions co;
   std::optional<Capture> cap;
   std::optional<Bake> bake;
+  std::optional<Bake> relief_bake;  // DemoOptions::relief
   double rays_per_second = 0, raw1 = 0, raw16 = 0;
   std::vector<Run> runs;
   std::string scene_table;
@@ -374,6 +375,51 @@ Status capture_step(Study& s) {
 }
 
 // The bake, and raw Embree on the same rays in the same run.
+
+// The relief bake of the same capture, and its heights against the true geometry: h_true by a ray
+// from p + range n along -n to the first front-facing true surface.
+Status relief_bake_step(Study& s) {
+  s.step("relief: heights from the photos, samples on the displaced surface -> facade-relief.mtex");
+  PipelineOptions po;
+  po.relief.enabled = true;
+  auto bake = bake_capture(*s.cap, join_path(s.dir, "facade-relief.mtex"), s.progress, po);
+  if (!bake) return bake.status();
+  s.relief_bake.emplace(std::move(*bake));
+  const PipelineReport& rr = s.relief_bake->report;
+  const ReliefEstimate& e = rr.relief_estimate;
+  const AssetView& v = s.relief_bake->asset->view();
+  auto truth = RayScene::build(s.cap->scene.geometry);
+  if (!truth) return truth.status();
+  std::vector<double> err;
+  for (size_t r = 0; r < v.texels.size; ++r) {
+    const TexelRecord& t = v.texels[r];
+    const glm::vec3 p(t.position[0], t.position[1], t.position[2]), n = decode_normal_oct(t.normal);
+    const RayHit hit = truth->intersect(p + e.range * n, -n, 0.f, 2.f * e.range);
+    // Beyond the range, or a face the height field cannot hold (a side, an underside).
+    if (!hit.hit || std::abs(glm::dot(glm::normalize(hit.geometric_normal), n)) < 0.5f) continue;
+    const double h_true = double(e.range) - double(hit.t);
+    err.push_back(std::abs(double(v.heights[r]) - h_true));
+  }
+  std::sort(err.begin(), err.end());
+  const auto pct = [&](double q) { return err.empty() ? 0.0 : err[std::min(err.size() - 1, size_t(q * double(err.size())))]; };
+  const double ts = std::max(1e-9, double(rr.texel_size));
+  s.report["relief"]["bake"] = {{"seconds", rr.total_seconds},
+                                {"relief_seconds", e.seconds},
+                                {"asset_bytes", s.relief_bake->file_bytes},
+                                {"range", e.range},
+                                {"confident_texels", e.confident_texels},
+                                {"filled_texels", e.filled_texels},
+                                {"folded_texels", e.folded_texels},
+                                {"plain_seconds", s.bake->report.total_seconds},
+                                {"plain_asset_bytes", s.bake->file_bytes}};
+  s.report["relief"]["height_error"] = {{"texels", err.size()},
+                                        {"median", pct(0.5)},
+                                        {"p90", pct(0.9)},
+                                        {"median_texels", pct(0.5) / ts},
+                                        {"p90_texels", pct(0.9) / ts}};
+  return Status::ok();
+}
+
 Status bake_step(Study& s) {
   s.step("bake: atlas, frequency split, visibility and sampling -> facade.mtex");
   auto bake = bake_capture(*s.cap, join_path(s.dir, "facade.mtex"), s.progress);
@@ -398,6 +444,7 @@ Status bake_step(Study& s) {
                       {"asset_bytes", s.bake->file_bytes},
                       {"bytes_per_sample_budget",
                        samples ? (double(s.bake->file_bytes) - 32.0 * double(br.valid_texels)) / double(samples) : 0.0}};
+  if (s.o.relief) MACHTEX_RETURN_IF_ERROR(relief_bake_step(s));
   return Status::ok();
 }
 
@@ -468,6 +515,14 @@ void plan_runs(Study& s) {
       for (float width : o.width_sweep)
         if (width != o.fdi_width) add_run("fdi@" + fmt("%g", width) + suffix, BlendMode::fdi, w, width);
   }
+  if (s.relief_bake)
+    for (const char* m : kMainModes) {
+      Run r;
+      r.key = std::string(m) + "/relief";
+      r.options = options_for(m, o.k, o.fdi_width);
+      r.playback = std::make_unique<Playback>(s.relief_bake->asset->view(), r.options);
+      s.runs.push_back(std::move(r));
+    }
 }
 
 bool is_main_mode(const std::string& key) {
@@ -510,13 +565,15 @@ Status play_path(Study& s) {
             transition_region(mesh_view(asset), tex, cam, kTransitionRadius, &transition_scratch);
         r.transition_spurious.push_back(double(spurious_mach_bands_in(m.render, prepared->bands, region, mo)));
       }
-      if (is_main_mode(r.key) && is_image_frame(f)) {
-        const std::string base = join_path(s.dir, "images/" + cam.name + "_" + r.key);
+      if ((is_main_mode(r.key) || r.key.find("/relief") != std::string::npos) && is_image_frame(f)) {
+        std::string file_key = r.key;
+        std::replace(file_key.begin(), file_key.end(), '/', '-');  // "fdi/relief" -> "fdi-relief"
+        const std::string base = join_path(s.dir, "images/" + cam.name + "_" + file_key);
         MACHTEX_RETURN_IF_ERROR(write_image_linear(base + ".png", fr.color));
         MACHTEX_RETURN_IF_ERROR(
             write_image_linear(base + "_diff.png", difference_image(fr.color, truth, fr.coverage, kDifferenceGain)));
-        if (r.key == "fdi" && f == frames / 2)
-          MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/" + cam.name + "_fdi_texture.png"), texture_image(tex)));
+        if ((r.key == "fdi" || r.key == "fdi/relief") && f == frames / 2)
+          MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/" + cam.name + "_" + file_key + "_texture.png"), texture_image(tex)));
       }
     }
     if (is_image_frame(f))
@@ -537,6 +594,8 @@ Status path_report(Study& s) {
   const double seconds = s.report["path"]["seconds"].get<double>();
   s.report["path"] = {{"frames", frames}, {"weights", "ulr"}, {"k", o.k}, {"fdi_width", o.fdi_width},
                       {"transition_radius_px", kTransitionRadius}, {"modes", modes}, {"seconds", seconds}};
+  if (s.relief_bake)
+    for (const char* m : kMainModes) s.report["relief"]["modes"][m] = run_json(s.run(std::string(m) + "/relief"));
   {
     PlotSpec ps;
     ps.title = "Spurious Mach band pixels along the path (ulr weights)";
@@ -700,6 +759,18 @@ Status runtime_step(Study& s) {
                          {"memcpy_bytes_per_second", memcpy_bytes_per_second(bytes)},
                          {"threads", runtime_threads()}};
   if (!strategy_cost.empty()) s.report["runtime"]["strategies"] = strategy_cost;
+  if (s.relief_bake) {
+    // fdi with the parallax march on the relief asset, against fdi on the plain asset, same views.
+    const AssetView& rv = s.relief_bake->asset->view();
+    Playback rp(rv, s.run("fdi/relief").options);
+    rp.blend(cams.front());
+    const auto r0 = Clock::now();
+    for (size_t i = 0; i < views; ++i) rp.blend(view(i));
+    const double relief_s = since(r0) / double(views);
+    s.report["relief"]["blend_ms"] = 1e3 * relief_s;
+    s.report["relief"]["fdi_blend_ms"] = 1e3 * blend_s;
+    s.report["relief"]["blend_cost_ratio"] = blend_s > 0 ? relief_s / blend_s : 0.0;
+  }
   return Status::ok();
 }
 
@@ -889,9 +960,13 @@ std::string summary_table(Study& s, double total) {
     } else {
       keys = {"nearest/angular", "linear/angular", "fdi/angular"};
     }
+    if (ulr && s.relief_bake)
+      for (const char* m : kMainModes) keys.push_back(std::string(m) + "/relief");
     for (const std::string& key : keys) {
       const Run& r = s.run(key);
-      std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", key.substr(0, key.find("/angular")).c_str(),
+      std::string label = key.substr(0, key.find("/angular"));
+      if (label.find("/relief") != std::string::npos) label = label.substr(0, label.find("/relief")) + ", relief";
+      std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", label.c_str(),
                     mean(r.mach), mean(r.spurious), mean(r.f1), mean(r.fidelity), mean(r.psnr_v), mean(r.ssim_v),
                     r.popping.result().percentile_95);
       t += line;
@@ -932,6 +1007,19 @@ std::string summary_table(Study& s, double total) {
                 rt["views_per_second"].get<double>(), rt["blend_ms"].get<double>(), rt["render_ms"].get<double>(),
                 rt["blend_bytes_per_second"].get<double>() / 1e9, rt["memcpy_bytes_per_second"].get<double>() / 1e9);
   t += line;
+  if (s.relief_bake) {
+    const json& rl = s.report["relief"];
+    std::snprintf(line, sizeof line,
+                  "relief: heights within +-%.3g m, |h - h_true| median %.3g m (%.1f texels), p90 %.3g m; bake %.1f s "
+                  "(relief %.1f s) vs %.1f s, %.1f MB vs %.1f MB; fdi blend %.1f ms vs %.1f ms (x%.2f)\n",
+                  rl["bake"]["range"].get<double>(), rl["height_error"]["median"].get<double>(),
+                  rl["height_error"]["median_texels"].get<double>(), rl["height_error"]["p90"].get<double>(),
+                  rl["bake"]["seconds"].get<double>(), rl["bake"]["relief_seconds"].get<double>(),
+                  rl["bake"]["plain_seconds"].get<double>(), rl["bake"]["asset_bytes"].get<double>() / 1e6,
+                  rl["bake"]["plain_asset_bytes"].get<double>() / 1e6, rl["blend_ms"].get<double>(),
+                  rl["fdi_blend_ms"].get<double>(), rl["blend_cost_ratio"].get<double>());
+    t += line;
+  }
   std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", s.report["capture_views"]["psnr_min"].get<double>());
   t += line;
   if (s.report.contains("holes")) {
@@ -980,7 +1068,7 @@ Status validate(const DemoOptions& o) {
 Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, const DemoStepFn& step) {
   MACHTEX_RETURN_IF_ERROR(validate(o));
   const auto t_start = Clock::now();
-  Study s{o, progress, step, o.out_dir, json::object(), {}, {}, {}, 0, 0, 0, {}, {}};
+  Study s{o, progress, step, o.out_dir, json::object(), {}, {}, {}, {}, 0, 0, 0, {}, {}};
   MACHTEX_RETURN_IF_ERROR(make_directories(s.dir));
   MACHTEX_RETURN_IF_ERROR(make_directories(join_path(s.dir, "images")));
 

@@ -39,6 +39,13 @@
 //   targets    <strategy> when played: spurious_ratio, popping_ratio, psnr_difference,
 //              transition_spurious_ratio, blend_cost_ratio, targets_met, f1_below_nearest,
 //              psnr_below_linear, stretch_met
+//   relief     (with DemoOptions::relief) bake.{seconds, relief_seconds, asset_bytes, range,
+//              confident_texels, filled_texels, folded_texels, plain_seconds, plain_asset_bytes},
+//              height_error.{texels, median, p90, median_texels, p90_texels} (|h - h_true| over
+//              texels whose true surface lies within the range along the normal and faces the
+//              front; metres, and in texel sizes), modes.<nearest|linear|fdi> (the path keys, relief
+//              on), blend_ms (fdi, relief on), fdi_blend_ms (fdi on the plain asset),
+//              blend_cost_ratio; the rows also print in the summary table as "<mode>, relief"
 //   seconds, step_seconds.<step> (capture, bake, crossfade, path, runtime, flat; full: holes,
 //   scenes), quick, full
 // and the full study's besides:
@@ -78,6 +85,9 @@ struct DemoOptions {
   std::vector<float> width_sweep = {0.f, 0.1f, 0.3f, 1.f};  // full: fdi widths swept
   bool write_images = true;
   bool scenes = true;  // full: also play facade-levels, facade-specular, facade-light
+  // Also bake the scene with relief (bake/relief.h) and play nearest, linear and fdi on it with the
+  // runtime's parallax (runtime/relief.h) along the same path, in the same run.
+  bool relief = true;
 };
 // An error naming the option for a bad one (k, width, an unknown extra mode).
 Status validate(const DemoOptions& options);

@@ -1,0 +1,211 @@
+// Relief estimation (bake/relief.h) on scenes with a known height field: a plane proxy in front of a
+// textured wall with a step (a part 6 cm proud, a part 4 cm recessed), and a wall that is the
+// proxy itself. The recovered heights are checked against the truth; the bake is deterministic
+// over thread counts; the samples are taken on the displaced surface.
+
+#include <gtest/gtest.h>
+
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "bake/bake_fixture.h"
+#include "bake/pipeline.h"
+#include "bake/relief.h"
+#include "runtime/asset.h"
+#include "runtime/playback.h"
+
+namespace machtex {
+namespace {
+
+constexpr float kTexel = 0.01f;
+
+// The true height above the proxy plane y = 0 (towards -y, the cameras) at x.
+float true_height(float x, bool step) {
+  if (!step) return 0.f;
+  return x < 1.f ? 0.06f : -0.04f;
+}
+
+// A block texture of 3 cm cells, grey levels from a hash: texture everywhere, edges at every cell.
+glm::vec3 blocks(float x, float z) {
+  const int i = int(std::floor(x / 0.03f)), j = int(std::floor(z / 0.03f));
+  uint32_t h = uint32_t(i) * 73856093u ^ uint32_t(j) * 19349663u;
+  h ^= h >> 13;
+  h *= 0x5bd1e995u;
+  h ^= h >> 15;
+  const float g = 0.1f + 0.8f * float(h & 1023u) / 1023.f;
+  return glm::vec3(g, 0.9f * g, 0.8f * g);
+}
+
+// The wall seen by `cam` (2x2 supersampled): the height field, its vertical face at the step grey.
+Image photograph_wall(const Camera& cam, bool step) {
+  Image img(cam.width, cam.height, 3);
+  const glm::dvec3 c = cam.center();
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      glm::vec3 acc(0);
+      for (int s = 0; s < 4; ++s) {
+        const glm::dvec2 px(x + 0.25 + 0.5 * (s & 1), y + 0.25 + 0.5 * (s >> 1));
+        const glm::dvec3 d = cam.pixel_ray(px);
+        if (!(d.y > 0)) continue;
+        const double ya = -true_height(0.5f, step), yb = -true_height(1.5f, step);
+        const glm::dvec3 pa = c + ((ya - c.y) / d.y) * d;
+        const glm::dvec3 pb = c + ((yb - c.y) / d.y) * d;
+        glm::vec3 v(0.5f);
+        if (!step || pa.x < 1.0) v = blocks(float(pa.x), float(pa.z));
+        else if (pb.x >= 1.0) v = blocks(float(pb.x), float(pb.z));
+        acc += v;
+      }
+      img.set_rgb(x, y, acc / 4.f);
+    }
+  return img;
+}
+
+std::vector<Camera> wall_cameras() {
+  std::vector<Camera> cams;
+  for (int i = 0; i < 5; ++i) {
+    const double az = -0.45 + 0.9 * i / 4.0;
+    const glm::dvec3 eye(1.0 + 2.5 * std::sin(az), -2.5 * std::cos(az), 0.75 + 0.2 * (i % 2));
+    cams.push_back(look_at_camera("cam_" + std::to_string(i), 320, 240, 50.0, eye, glm::dvec3(1.0, 0.0, 0.75),
+                                  glm::dvec3(0, 0, 1)));
+  }
+  return cams;
+}
+
+struct Baked {
+  AssetData data;
+  PipelineReport report;
+};
+
+Baked bake_wall(bool step, bool relief) {
+  const std::vector<Camera> cams = wall_cameras();
+  std::vector<Image> photos;
+  for (const Camera& c : cams) photos.push_back(photograph_wall(c, step));
+  PipelineOptions po;
+  po.texel_size = kTexel;
+  po.relief.enabled = relief;
+  po.relief.range = 0.15f;
+  Baked b;
+  auto data = bake_proxy_in_memory(test::textured_plane(0.f, 2.f, 1.5f), cams, photos, po, {}, &b.report);
+  EXPECT_TRUE(data) << data.message();
+  if (data) b.data = std::move(*data);
+  return b;
+}
+
+// |h - h_true| over the texels away from the step and the wall's border (where the patch and the
+// median reach past what the photos show), sorted.
+std::vector<float> height_errors(const AssetData& a, bool step) {
+  std::vector<float> err;
+  for (size_t k = 0; k < a.texels.size(); ++k) {
+    const float x = a.texels[k].position[0], z = a.texels[k].position[2];
+    if (x < 0.1f || x > 1.9f || z < 0.1f || z > 1.4f || std::abs(x - 1.f) < 0.08f) continue;
+    err.push_back(std::abs(a.heights[k] - true_height(x, step)));
+  }
+  std::sort(err.begin(), err.end());
+  return err;
+}
+
+TEST(Relief, RecoversAStepFromThePhotos) {
+  const Baked b = bake_wall(true, true);
+  ASSERT_EQ(b.data.heights.size(), b.data.texels.size());
+  EXPECT_FLOAT_EQ(b.data.relief_range, 0.15f);
+  const std::vector<float> err = height_errors(b.data, true);
+  ASSERT_GT(err.size(), 20000u);
+  const float median = err[err.size() / 2], p90 = err[err.size() * 9 / 10];
+  EXPECT_LE(median, 2.f * kTexel) << "p90 " << p90;
+  EXPECT_LE(p90, 4.f * kTexel) << "median " << median;
+  EXPECT_TRUE(b.report.relief);
+  EXPECT_GT(b.report.relief_estimate.confident_texels, b.data.texels.size() / 2);
+}
+
+TEST(Relief, FlatWallStaysOnTheProxy) {
+  const Baked b = bake_wall(false, true);
+  const std::vector<float> err = height_errors(b.data, false);
+  ASSERT_FALSE(err.empty());
+  const size_t within = size_t(std::upper_bound(err.begin(), err.end(), kTexel) - err.begin());
+  EXPECT_GE(double(within), 0.99 * double(err.size())) << "p99 " << err[err.size() * 99 / 100];
+}
+
+TEST(Relief, SamplesAreTakenOnTheDisplacedSurface) {
+  // With the heights, every camera's sample of a texel describes the same surface point, so the
+  // cameras agree with each other far better than on the bare proxy.
+  auto spread = [](const AssetData& a) {
+    double sum = 0;
+    size_t n = 0;
+    for (size_t k = 0; k < a.texels.size(); ++k) {
+      const float x = a.texels[k].position[0];
+      if (x < 0.2f || x > 1.8f || std::abs(x - 1.f) < 0.1f) continue;
+      const uint64_t b = a.sample_offsets[k], e = a.sample_offsets[k + 1];
+      if (e - b < 2) continue;
+      float lo = 1e9f, hi = -1e9f;
+      for (uint64_t s = b; s < e; ++s) {
+        const float v = float(int(a.samples8[s].t_n[1]) + a.samples8[s].t_m[1]);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      sum += hi - lo;
+      ++n;
+    }
+    return sum / double(std::max<size_t>(n, 1));
+  };
+  const Baked plain = bake_wall(true, false), relief = bake_wall(true, true);
+  EXPECT_TRUE(plain.data.heights.empty());
+  EXPECT_LT(spread(relief.data), 0.5 * spread(plain.data));
+}
+
+TEST(Relief, SameBytesForAnyThreadCount) {
+  std::vector<uint8_t> first;
+  for (int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    const Baked b = bake_wall(true, true);
+    auto bytes = serialize_asset(b.data);
+    ASSERT_TRUE(bytes) << bytes.message();
+    if (first.empty()) first = *bytes;
+    else EXPECT_TRUE(*bytes == first) << "threads " << threads;
+  }
+}
+
+TEST(Relief, PlaysWithParallaxAndBetterMatchesTheTruthOffAxis) {
+  // A view the photos do not have: the relief asset with the march against the plain one.
+  const Baked plain = bake_wall(true, false), relief = bake_wall(true, true);
+  Asset pa = Asset::from_data(plain.data), ra = Asset::from_data(relief.data);
+  const Camera view = look_at_camera("view", 320, 240, 50.0, glm::dvec3(2.6, -2.0, 1.3), glm::dvec3(1.0, 0.0, 0.75),
+                                     glm::dvec3(0, 0, 1));
+  const Image truth = photograph_wall(view, true);
+  auto error = [&](const Asset& a, bool on) {
+    PlaybackOptions o;
+    o.relief.enabled = on;
+    const Frame f = render_single_view(a.view(), view, o);
+    double sum = 0;
+    size_t n = 0;
+    for (int y = 0; y < f.height; ++y)
+      for (int x = 0; x < f.width; ++x) {
+        if (!f.coverage[size_t(y) * f.width + x]) continue;
+        sum += std::abs(double(f.color.at(x, y, 1)) - double(truth.at(x, y, 1)));
+        ++n;
+      }
+    return sum / double(std::max<size_t>(n, 1));
+  };
+  const double plain_err = error(pa, true), relief_on = error(ra, true), relief_off = error(ra, false);
+  EXPECT_LT(relief_on, 0.8 * plain_err) << "off " << relief_off;
+  EXPECT_LT(relief_on, relief_off);
+}
+
+TEST(Relief, BadOptions) {
+  ReliefBakeOptions o;
+  o.range = -1.f;
+  EXPECT_NE(validate(o).message().find("--relief-range"), std::string::npos);
+  o.range = std::nanf("");
+  EXPECT_FALSE(validate(o));
+  o.range = 0.1f;
+  EXPECT_TRUE(validate(o));
+  BakeOptions bo;
+  bo.relief_heights = {0.2f};
+  bo.relief_range = 0.1f;
+  EXPECT_FALSE(validate(bo));
+}
+
+}  // namespace
+}  // namespace machtex

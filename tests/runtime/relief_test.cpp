@@ -1,0 +1,294 @@
+// The relief chunks (HGHT, HPAG) and the texture-space parallax march (runtime/relief.h): the
+// format round-trips and refuses every corrupt relief with one clear message; assets without
+// heights write no relief chunk; the march finds the analytic crossing of a raised plane and a
+// step, is independent of the thread count, and plays through every blend mode.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "runtime/asset.h"
+#include "runtime/blend.h"
+#include "runtime/parallel.h"
+#include "runtime/playback.h"
+#include "runtime/relief.h"
+#include "runtime_fixtures.h"
+
+namespace machtex {
+namespace {
+
+using test::make_plane_asset;
+using test::PlaneAssetSpec;
+
+AssetData relief_plane(int size, const std::function<float(int, int)>& height, float range = 0.5f) {
+  PlaneAssetSpec spec;
+  spec.width = spec.height = size;
+  spec.sample = test::random_samples(7);
+  AssetData d = make_plane_asset(spec);
+  for (const TexelRecord& t : d.texels) d.heights.push_back(height(int(t.texel % uint32_t(size)), int(t.texel / uint32_t(size))));
+  d.relief_range = range;
+  return d;
+}
+
+// Rewrites chunk `tag`'s bytes through `edit` and fixes its checksum, the table's and the header's,
+// so that only the relief validation can object.
+std::vector<uint8_t> edit_chunk(std::vector<uint8_t> bytes, const char* tag,
+                                const std::function<void(uint8_t* data, size_t bytes, uint64_t* count)>& edit) {
+  uint32_t chunk_count;
+  std::memcpy(&chunk_count, bytes.data() + 32, 4);
+  for (uint32_t i = 0; i < chunk_count; ++i) {
+    uint8_t* e = bytes.data() + 64 + 32 * i;
+    if (std::memcmp(e, tag, 4) != 0) continue;
+    uint64_t offset, size, count;
+    std::memcpy(&offset, e + 8, 8);
+    std::memcpy(&size, e + 16, 8);
+    std::memcpy(&count, e + 24, 8);
+    edit(bytes.data() + offset, size_t(size), &count);
+    std::memcpy(e + 24, &count, 8);
+    const uint32_t crc = crc32(bytes.data() + offset, size_t(size));
+    std::memcpy(e + 4, &crc, 4);
+  }
+  const uint32_t table_crc = crc32(bytes.data() + 64, size_t(chunk_count) * 32);
+  std::memcpy(bytes.data() + 36, &table_crc, 4);
+  const uint32_t header_crc = crc32(bytes.data(), 60);
+  std::memcpy(bytes.data() + 60, &header_crc, 4);
+  return bytes;
+}
+
+TEST(ReliefAsset, RoundTripsHeightsAndPageBounds) {
+  AssetData d = relief_plane(16, [](int i, int) { return i < 8 ? 0.1f : -0.05f; });
+  auto bytes = serialize_asset(d);
+  ASSERT_TRUE(bytes) << bytes.message();
+  auto a = Asset::parse(*bytes, "relief.mtex");
+  ASSERT_TRUE(a) << a.message();
+  const AssetView& v = a->view();
+  ASSERT_TRUE(v.has_relief());
+  ASSERT_EQ(v.heights.size, d.texels.size());
+  for (size_t k = 0; k < d.heights.size(); ++k) EXPECT_EQ(v.heights[k], d.heights[k]);
+  ASSERT_EQ(v.relief_pages.size, 1u);
+  EXPECT_EQ(v.relief_pages[0].h_min, -0.05f);
+  EXPECT_EQ(v.relief_pages[0].h_max, 0.1f);
+  EXPECT_EQ(v.relief_pages[0].range, 0.5f);
+}
+
+TEST(ReliefAsset, WithoutHeightsNoReliefChunkIsWritten) {
+  AssetData d = relief_plane(8, [](int, int) { return 0.f; });
+  d.heights.clear();
+  auto bytes = serialize_asset(d);
+  ASSERT_TRUE(bytes);
+  const std::string text(bytes->begin(), bytes->end());
+  EXPECT_EQ(text.find("HGHT"), std::string::npos);
+  EXPECT_EQ(text.find("HPAG"), std::string::npos);
+  auto a = Asset::parse(*bytes);
+  ASSERT_TRUE(a);
+  EXPECT_FALSE(a->view().has_relief());
+}
+
+TEST(ReliefAsset, CorruptReliefIsRefusedWithOneClearMessage) {
+  AssetData d = relief_plane(8, [](int i, int) { return 0.01f * float(i); });
+  auto good = serialize_asset(d);
+  ASSERT_TRUE(good);
+  struct Case {
+    const char* name;
+    std::vector<uint8_t> bytes;
+    const char* needle;
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<Case> cases = {
+      {"nan height", edit_chunk(*good, "HGHT", [&](uint8_t* p, size_t, uint64_t*) { std::memcpy(p + 8, &nan, 4); }),
+       "height 2 is not a finite number"},
+      {"height beyond the range",
+       edit_chunk(*good, "HGHT", [&](uint8_t* p, size_t, uint64_t*) { const float h = 3.f; std::memcpy(p, &h, 4); }),
+       "within the range"},
+      {"wrong count", edit_chunk(*good, "HGHT", [&](uint8_t*, size_t, uint64_t* c) { *c -= 1; }), "heights for 64 texel records"},
+      {"bounds disagree",
+       edit_chunk(*good, "HPAG", [&](uint8_t* p, size_t, uint64_t*) { const float h = 0.3f; std::memcpy(p + 4, &h, 4); }),
+       "disagree with its heights"},
+      {"range not positive",
+       edit_chunk(*good, "HPAG", [&](uint8_t* p, size_t, uint64_t*) { const float r = -1.f; std::memcpy(p + 8, &r, 4); }),
+       "range must be a positive"},
+      {"hght alone", edit_chunk(*good, "HPAG", [&](uint8_t*, size_t, uint64_t*) {}), nullptr},
+  };
+  // HPAG renamed: HGHT without its bounds.
+  {
+    std::vector<uint8_t> b = *good;
+    uint32_t n;
+    std::memcpy(&n, b.data() + 32, 4);
+    for (uint32_t i = 0; i < n; ++i)
+      if (std::memcmp(b.data() + 64 + 32 * i, "HPAG", 4) == 0) std::memcpy(b.data() + 64 + 32 * i, "XPAG", 4);
+    cases.back().bytes = edit_chunk(b, "XPAG", [](uint8_t*, size_t, uint64_t*) {});
+    cases.back().needle = "HGHT and HPAG chunks come together";
+  }
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    auto a = Asset::parse(c.bytes, "relief.mtex");
+    ASSERT_FALSE(a);
+    EXPECT_NE(a.message().find("relief.mtex: "), std::string::npos) << a.message();
+    EXPECT_NE(a.message().find(c.needle), std::string::npos) << a.message();
+    EXPECT_EQ(a.message().find('\n'), std::string::npos);
+  }
+  // The writer refuses the same mistakes before writing.
+  AssetData bad = d;
+  bad.heights[3] = nan;
+  EXPECT_FALSE(serialize_asset(bad));
+  bad = d;
+  bad.heights.pop_back();
+  EXPECT_FALSE(serialize_asset(bad));
+  bad = d;
+  bad.relief_range = 0.f;
+  EXPECT_FALSE(serialize_asset(bad));
+}
+
+// The record the analytic crossing lands on: a viewer ray through record r's proxy point meets the
+// plane at height h (constant) at p + (h / dn) d.
+TEST(ReliefMarch, ConstantHeightShiftsByTheAnalyticParallax) {
+  const int size = 64;
+  const float h = 0.1f;  // 3.2 texels of 1/32 m
+  AssetData d = relief_plane(size, [&](int, int) { return h; });
+  Asset a = Asset::from_data(d);
+  const AssetView& v = a.view();
+  ReliefField field(v);
+  ASSERT_TRUE(field.has_relief());
+  const glm::vec3 viewer(-2.f, -2.f, 0.3f);
+  ReliefRemap remap;
+  march_relief(field, viewer, ReliefOptions{}, &remap);
+  ASSERT_EQ(remap.source.size(), v.texels.size);
+  size_t checked = 0, exact = 0;
+  for (size_t r = 0; r < v.texels.size; ++r) {
+    const TexelRecord& t = v.texels[r];
+    const int i = int(t.texel % size), j = int(t.texel / size);
+    if (i < 12 || j < 12 || i >= size - 12 || j >= size - 12) continue;
+    const glm::vec3 p(t.position[0], t.position[1], t.position[2]);
+    const glm::vec3 dir = glm::normalize(p - viewer);
+    const glm::vec3 q = p + (h / glm::dot(dir, glm::vec3(0, -1, 0))) * dir;
+    const int ei = int(std::floor((q.x + 1.f) * size / 2.f)), ej = int(std::floor((1.f - q.z) * size / 2.f));
+    const TexelRecord& s = v.texels[remap.source[r]];
+    const int si = int(s.texel % size), sj = int(s.texel / size);
+    EXPECT_LE(std::abs(si - ei), 1) << i << "," << j;
+    EXPECT_LE(std::abs(sj - ej), 1) << i << "," << j;
+    exact += si == ei && sj == ej;
+    ++checked;
+    // Weights are computed at the displaced point of the source record.
+    EXPECT_NEAR(remap.position[r].y, -h, 1e-6f);
+  }
+  EXPECT_GT(checked, 1000u);
+  EXPECT_GT(double(exact), 0.8 * double(checked));
+  EXPECT_GT(remap.moved, checked / 2);
+}
+
+TEST(ReliefMarch, AStepHidesWhatIsBehindIt) {
+  // A block 0.2 m proud for i >= 32, seen from the +x side: rays towards the low texels next to
+  // the step (i < 32) hit the block first.
+  const int size = 64;
+  AssetData d = relief_plane(size, [](int i, int) { return i >= 32 ? 0.2f : 0.f; });
+  Asset a = Asset::from_data(d);
+  ReliefField field(a.view());
+  const glm::vec3 viewer(3.f, -2.f, 0.f);  // to the +x side, 56 degrees off the normal
+  ReliefRemap remap;
+  march_relief(field, viewer, ReliefOptions{}, &remap);
+  const AssetView& v = a.view();
+  size_t hidden = 0, free_seen = 0;
+  for (size_t r = 0; r < v.texels.size; ++r) {
+    const int i = int(v.texels[r].texel % size), j = int(v.texels[r].texel / size);
+    if (j != 32) continue;
+    const int si = int(v.texels[remap.source[r]].texel % size);
+    if (i >= 36 && i < 56) {
+      // On the block's top: shifted towards the viewer (+x) by 0.2 m * tan = ~9.6 texels.
+      EXPECT_GT(si, i + 5) << i;
+    } else if (i < 20) {
+      EXPECT_EQ(si, i);  // far from the step on the low side: the proxy itself
+      ++free_seen;
+    } else if (i >= 24 && i < 30) {
+      EXPECT_GE(si, 32) << i;  // the block's edge hides the low texels next to it
+      ++hidden;
+    }
+  }
+  EXPECT_GT(hidden, 0u);
+  EXPECT_GT(free_seen, 0u);
+}
+
+TEST(ReliefMarch, SameRemapForAnyThreadCount) {
+  AssetData d = relief_plane(128, [](int i, int j) { return 0.1f * std::sin(0.2f * float(i)) * std::cos(0.15f * float(j)); });
+  Asset a = Asset::from_data(d);
+  ReliefField field(a.view());
+  ReliefRemap one, two;
+  set_runtime_threads(1);
+  march_relief(field, glm::vec3(1.f, -3.f, 0.5f), ReliefOptions{}, &one);
+  set_runtime_threads(2);
+  march_relief(field, glm::vec3(1.f, -3.f, 0.5f), ReliefOptions{}, &two);
+  set_runtime_threads(0);
+  EXPECT_EQ(one.source, two.source);
+  EXPECT_EQ(one.moved, two.moved);
+}
+
+TEST(ReliefMarch, ZeroHeightsAndReliefOffPlayExactlyAsThePlainAsset) {
+  AssetData d = relief_plane(32, [](int, int) { return 0.f; });
+  AssetData plain = d;
+  plain.heights.clear();
+  Asset a = Asset::from_data(d), p = Asset::from_data(plain);
+  const Camera view = test::arc_cameras(3)[2];
+  for (BlendMode mode : {BlendMode::nearest, BlendMode::linear, BlendMode::fdi, BlendMode::fdi_paper}) {
+    for (SeamStrategy strategy : {SeamStrategy::none, SeamStrategy::smooth}) {
+      if (strategy != SeamStrategy::none && mode != BlendMode::fdi) continue;
+      PlaybackOptions o;
+      o.blend.mode = mode;
+      o.seams.strategy = strategy;
+      const Frame fp = render_single_view(p.view(), view, o);
+      const Frame fa = render_single_view(a.view(), view, o);  // relief on, all heights 0
+      EXPECT_EQ(fa.color.pixels, fp.color.pixels) << to_string(mode);
+      o.relief.enabled = false;
+      AssetData raised = d;
+      for (float& h : raised.heights) h = 0.05f;
+      Asset r = Asset::from_data(raised);
+      const Frame fr = render_single_view(r.view(), view, o);  // relief off: the plain asset's frame
+      EXPECT_EQ(fr.color.pixels, fp.color.pixels) << to_string(mode);
+    }
+  }
+}
+
+TEST(ReliefMarch, EveryModeShowsTheSourceRecordsSamples) {
+  // nearest with relief: each texel shows exactly the nearest blend of its source record at the
+  // source's displaced point, so a texel and its source agree in colour when the source is its own.
+  AssetData d = relief_plane(64, [](int i, int) { return i >= 32 ? 0.1f : 0.f; });
+  Asset a = Asset::from_data(d);
+  ReliefField field(a.view());
+  const glm::vec3 viewer(2.f, -3.f, 0.2f);
+  ReliefRemap remap;
+  march_relief(field, viewer, ReliefOptions{}, &remap);
+  for (BlendMode mode : {BlendMode::nearest, BlendMode::linear, BlendMode::fdi, BlendMode::fdi_paper}) {
+    BlendOptions o;
+    o.mode = mode;
+    ViewTexture with, identity;
+    blend_view(a.view(), viewer, o, &with, glm::vec3(1, 0, 1), &remap);
+    ReliefRemap id;
+    id.source.resize(a.view().texels.size);
+    id.position.resize(a.view().texels.size);
+    for (size_t r = 0; r < id.source.size(); ++r) {
+      id.source[r] = uint32_t(r);
+      id.position[r] = field.displaced(r);
+    }
+    blend_view(a.view(), viewer, o, &identity, glm::vec3(1, 0, 1), &id);
+    size_t compared = 0;
+    for (size_t r = 0; r < remap.source.size(); ++r) {
+      const uint32_t texel = a.view().texels[r].texel, source_texel = a.view().texels[remap.source[r]].texel;
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(with.rgb[3 * texel + c], identity.rgb[3 * source_texel + c]);
+      EXPECT_EQ(with.state[texel], ViewTexture::kSeen);
+      ++compared;
+    }
+    EXPECT_EQ(compared, a.view().texels.size);
+  }
+}
+
+TEST(ReliefSwitch, ParsesOnAndOffOnly) {
+  bool on = false;
+  EXPECT_TRUE(parse_relief_switch("on", &on));
+  EXPECT_TRUE(on);
+  EXPECT_TRUE(parse_relief_switch("off", &on));
+  EXPECT_FALSE(on);
+  EXPECT_FALSE(parse_relief_switch("auto", &on));
+}
+
+}  // namespace
+}  // namespace machtex
