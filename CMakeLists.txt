@@ -17,9 +17,23 @@ option(MACHTEX_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MACHTEX_BUILD_BENCHMARKS "Build the Google Benchmark programs (never run by CTest)" ON)
 option(MACHTEX_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(MACHTEX_NATIVE "Optimise for the build machine's CPU (-march=native)" OFF)
+option(MACHTEX_FUZZ "Build the libFuzzer targets of tests/fuzz/ (clang), everything with ASan + UBSan" OFF)
 
 if(MACHTEX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MACHTEX_FUZZ)
+  # Every library the targets link is instrumented for coverage (fuzzer-no-link); only the
+  # targets themselves link libFuzzer's main (tests/fuzz/CMakeLists.txt). scripts/fuzz.sh.
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MACHTEX_FUZZ needs clang for libFuzzer: configure with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  if(MACHTEX_SANITIZE)
+    message(FATAL_ERROR "MACHTEX_FUZZ brings its own sanitizers: leave MACHTEX_SANITIZE off")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(MACHTEX_NATIVE)
@@ -37,5 +51,8 @@ add_subdirectory(bake)
 
 if(MACHTEX_BUILD_TESTS)
   enable_testing()
-  add_subdirectory(tests)
+  add_subdirectory(tests)  # with tests/fuzz
+elseif(MACHTEX_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

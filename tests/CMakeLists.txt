@@ -63,6 +63,9 @@ add_test(NAME runtime_builds_with_glm_alone
     -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/check_standalone.cmake)
 set_tests_properties(runtime_builds_with_glm_alone PROPERTIES LABELS runtime TIMEOUT 600)
 
+# The fuzz targets (tests/fuzz/README.md); here, their corpora replayed under CTest.
+add_subdirectory(fuzz)
+
 if(MACHTEX_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

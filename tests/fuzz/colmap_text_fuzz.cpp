@@ -1,0 +1,18 @@
+// Fuzz target: COLMAP text models (bake/cameras/formats.h, read_colmap). The input is
+// cameras.txt and images.txt, separated by fuzz::kFileSeparator.
+
+#include <cstdint>
+
+#include "bake/cameras/formats.h"
+#include "tests/fuzz/camera_fuzz.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace machtex;
+  if (fuzz::names_system_files(data, size)) return 0;
+  const std::string& folder = fuzz::camera_folder();
+  const auto files = fuzz::split_files(data, size, 2);
+  fuzz::ScratchFolder::write("cameras.txt", files[0]);
+  fuzz::ScratchFolder::write("images.txt", files[1]);
+  fuzz::check_cameras(read_colmap(folder));
+  return 0;
+}

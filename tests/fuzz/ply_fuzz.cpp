@@ -1,0 +1,11 @@
+// Fuzz target: PLY, ASCII and binary (geometry/mesh_io.h: a structural pre-check, then OpenMesh),
+// on the bytes of a whole file.
+
+#include <cstdint>
+
+#include "tests/fuzz/mesh_fuzz.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  machtex::fuzz::read_mesh_file("fuzz.ply", data, size);
+  return 0;
+}
