@@ -215,6 +215,12 @@ std::string tag_string(const char t[4]) {
 
 size_t align_up(size_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
 
+// A chunk that holds exactly `count` records of `record` bytes. Divides rather than multiplies:
+// a count near 2^64 times the record size would wrap around to the chunk's true size.
+bool holds_records(const ChunkEntry& e, uint64_t count, size_t record) {
+  return e.count == count && count <= e.bytes / record && e.bytes == count * record;
+}
+
 size_t sample_bytes_for(SampleEncoding e) {
   return e == SampleEncoding::srgb8 ? sizeof(Sample8) : sizeof(SampleHalf);
 }
@@ -307,10 +313,11 @@ Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t te
   uint32_t chart_count = 0;
   for (uint32_t c : texel_charts) chart_count = std::max(chart_count, c + 1);
   if (!(seam_radius >= 0) || !std::isfinite(seam_radius)) return Status::error("seam radius is not a finite number >= 0");
-  const int64_t reach = int64_t(std::ceil(seam_radius)) + 1;
+  // In double: a finite radius up to FLT_MAX does not fit any integer type.
+  const double reach = std::ceil(double(seam_radius)) + 1;
   for (size_t i = 0; i < crossings.size; ++i) {
     const SeamCrossing& g = crossings[i];
-    if (g.x < -reach || g.y < -reach || g.x >= int64_t(width) + reach || g.y >= int64_t(height) + reach)
+    if (g.x < -reach || g.y < -reach || g.x >= double(width) + reach || g.y >= double(height) + reach)
       return Status::error("seam crossing " + std::to_string(i) + " lies farther outside the atlas than the seam radius");
     if (g.chart >= chart_count || g.target_chart >= chart_count)
       return Status::error("seam crossing " + std::to_string(i) + " names a chart that has no texel");
@@ -608,11 +615,14 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
                 " unexpected bytes after the end of the asset");
   }
   if (h.chunk_count > 4096) return fail("corrupt: implausible chunk count");
-  const uint64_t table_end = h.table_offset + uint64_t(h.chunk_count) * sizeof(ChunkEntry);
-  if (h.table_offset < sizeof(FileHeader) || table_end > bytes.size())
+  // Compared without adding to the offset first: an offset near 2^64 would wrap the sum around.
+  if (h.table_offset < sizeof(FileHeader) || h.table_offset > bytes.size() ||
+      uint64_t(h.chunk_count) * sizeof(ChunkEntry) > bytes.size() - h.table_offset)
     return fail("corrupt: chunk table outside the file");
+  const uint64_t table_end = h.table_offset + uint64_t(h.chunk_count) * sizeof(ChunkEntry);
   std::vector<ChunkEntry> table(h.chunk_count);
-  std::memcpy(table.data(), bytes.data() + h.table_offset, table.size() * sizeof(ChunkEntry));
+  if (!table.empty())  // memcpy's pointers must not be null, even for 0 bytes
+    std::memcpy(table.data(), bytes.data() + h.table_offset, table.size() * sizeof(ChunkEntry));
   if (h.table_crc != crc32(table.data(), table.size() * sizeof(ChunkEntry)))
     return fail("corrupt: chunk table checksum mismatch");
 
@@ -635,7 +645,7 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
 
   auto expect = [&](const char* tag, uint64_t count, size_t record) -> Status {
     const ChunkEntry* e = find(tag);
-    if (e->count != count || e->bytes != count * record)
+    if (!holds_records(*e, count, record))
       return fail(std::string("corrupt: chunk ") + tag + " has " + std::to_string(e->bytes) +
                   " bytes for " + std::to_string(e->count) + " records, expected " +
                   std::to_string(count) + " records of " + std::to_string(record) + " bytes");
@@ -703,7 +713,7 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
     if (!s) return fail("corrupt: " + s.message());
   }
   if (const ChunkEntry* opts = find("OPTS")) {
-    if (opts->bytes != opts->count * sizeof(OptionRecord)) return fail("corrupt: chunk OPTS size mismatch");
+    if (!holds_records(*opts, opts->count, sizeof(OptionRecord))) return fail("corrupt: chunk OPTS size mismatch");
     for (uint64_t i = 0; i < opts->count; ++i) {
       OptionRecord r;
       std::memcpy(&r, base + opts->offset + i * sizeof(OptionRecord), sizeof(r));
@@ -731,14 +741,14 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
   const ChunkEntry* seam = find("SEAM");
   if ((chrt == nullptr) != (seam == nullptr)) return fail("corrupt: CHRT and SEAM chunks come together");
   if (chrt) {
-    if (chrt->count != info.texel_count || chrt->bytes != chrt->count * sizeof(uint32_t))
+    if (!holds_records(*chrt, info.texel_count, sizeof(uint32_t)))
       return fail("corrupt: chunk CHRT size mismatch");
-    if (seam->bytes != seam->count * sizeof(SeamCrossing)) return fail("corrupt: chunk SEAM size mismatch");
+    if (!holds_records(*seam, seam->count, sizeof(SeamCrossing))) return fail("corrupt: chunk SEAM size mismatch");
     v.texel_charts = {reinterpret_cast<const uint32_t*>(base + chrt->offset), size_t(chrt->count)};
     v.seam_crossings = {reinterpret_cast<const SeamCrossing*>(base + seam->offset), size_t(seam->count)};
   }
   if (const ChunkEntry* gutr = find("GUTR")) {
-    if (gutr->bytes != gutr->count * sizeof(GutterRecord)) return fail("corrupt: chunk GUTR size mismatch");
+    if (!holds_records(*gutr, gutr->count, sizeof(GutterRecord))) return fail("corrupt: chunk GUTR size mismatch");
     v.gutter = {reinterpret_cast<const GutterRecord*>(base + gutr->offset), size_t(gutr->count)};
   }
 

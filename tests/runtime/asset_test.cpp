@@ -339,6 +339,51 @@ TEST(AssetReader, NoByteFlipCrashesTheReader) {
   }
 }
 
+// Inputs the fuzz target found (tests/fuzz/asset_fuzz.cpp; the corpus holds each as found), and
+// the overflow its harness brought to light.
+
+TEST(AssetReader, AChunkTableOffsetNear2To64IsOutsideTheFile) {
+  // corpus/asset/crash-eeaad59d...: table_offset + chunk_count * 32 wrapped around to a small
+  // number, passed the bounds check, and the table was copied from before the file's bytes.
+  Bytes b = serialized(sample_data(SampleEncoding::srgb8));
+  put<uint64_t>(b, 24, ~uint64_t(0) - 31);
+  put<uint32_t>(b, 60, crc32(b.data(), 60));  // a valid header checksum: the bounds must catch it
+  EXPECT_NE(parse_error(b).find("corrupt: chunk table outside the file"), std::string::npos) << parse_error(b);
+}
+
+TEST(AssetReader, AnEmptyChunkTableIsCorrupt) {
+  // corpus/asset/crash-d4e583f1...: a chunk count of 0 handed memcpy a null pointer (UBSan).
+  Bytes b = serialized(sample_data(SampleEncoding::srgb8));
+  put<uint32_t>(b, 32, 0u);
+  fix_checksums(b);
+  EXPECT_NE(parse_error(b).find("corrupt: missing chunk INFO"), std::string::npos) << parse_error(b);
+}
+
+TEST(AssetReader, RecordCountsThatWrapAroundAreCorrupt) {
+  // A record count near 2^64 times the record size wraps around to the chunk's true byte size:
+  // the size checks passed, and the spans over the file ran 2^63 records past its end.
+  const AssetData d = sample_data(SampleEncoding::srgb8);
+  const Bytes good = serialized(d);
+  const uint64_t wrap = uint64_t(1) << 63;  // 10 * 2^63 and 16 * 2^63 are 0 modulo 2^64
+  {
+    Bytes b = good;
+    const Chunk smpl = find_chunk(b, "SMPL"), info = find_chunk(b, "INFO"), toff = find_chunk(b, "TOFF");
+    const uint64_t count = get<uint64_t>(b, smpl.entry + 24) + wrap;
+    put<uint64_t>(b, smpl.entry + 24, count);
+    put<uint64_t>(b, info.offset + 24, count);               // InfoRecord::sample_count
+    put<uint64_t>(b, toff.offset + toff.bytes - 8, count);   // the last texel's samples run to it
+    fix_checksums(b);
+    EXPECT_NE(parse_error(b).find("corrupt: chunk SMPL has"), std::string::npos) << parse_error(b);
+  }
+  {
+    Bytes b = good;
+    const Chunk opts = find_chunk(b, "OPTS");
+    put<uint64_t>(b, opts.entry + 24, get<uint64_t>(b, opts.entry + 24) + (uint64_t(1) << 60));  // 16 * 2^60
+    fix_checksums(b);
+    EXPECT_NE(parse_error(b).find("corrupt: chunk OPTS size mismatch"), std::string::npos) << parse_error(b);
+  }
+}
+
 TEST(AssetData, ValidationRejectsBrokenInvariants) {
   const AssetData good = sample_data(SampleEncoding::srgb8);
   ASSERT_TRUE(validate_asset_data(good).is_ok());

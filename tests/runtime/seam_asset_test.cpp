@@ -94,6 +94,21 @@ TEST(AssetSeams, BrokenSeamDataIsRejected) {
   }
 }
 
+TEST(AssetSeams, AHugeFiniteSeamRadiusIsReadWithoutOverflow) {
+  // The reader converted ceil(seam_radius) to a 64-bit integer, which a finite float above 2^63
+  // does not fit (undefined behaviour; clang's UBSan in tests/fuzz reports it). Any finite
+  // radius >= 0 is valid, and every crossing lies within this one.
+  AssetData d = with_seams();
+  d.seam_radius = 3e38f;
+  d.seam_crossings[0].x = -1000000;
+  std::sort(d.seam_crossings.begin(), d.seam_crossings.end(), seam_crossing_less);
+  auto bytes = serialize_asset(d);
+  ASSERT_TRUE(bytes) << bytes.message();
+  auto a = Asset::parse(*bytes);
+  ASSERT_TRUE(a) << a.message();
+  EXPECT_EQ(a->view().seam_radius, 3e38f);
+}
+
 // An 8x8 plane whose first six columns are valid; columns 6 and 7 are a gutter repeating
 // column 5.
 AssetData with_gutter(std::function<bool(int, int, int)> sees = {}) {
