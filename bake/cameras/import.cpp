@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -30,14 +31,16 @@ std::vector<std::pair<int, std::string>> content_lines(const std::string& text) 
   return detail::text_lines(text, false, false);
 }
 
+// A line holding a bare count and nothing else. A count too large for a long is no count (std::stol
+// would throw on it).
 bool parse_count(const std::string& line, long* count) {
   std::istringstream in(line);
   std::string token, extra;
   if (!(in >> token) || (in >> extra)) return false;
   if (token.empty() || !std::all_of(token.begin(), token.end(), [](char c) { return std::isdigit((unsigned char)c); }))
     return false;
-  *count = std::stol(token);
-  return true;
+  const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), *count);
+  return ec == std::errc() && end == token.data() + token.size();
 }
 
 // A Middlebury line -> camera (image size still 0).

@@ -107,6 +107,22 @@ TEST(MiddleburyCameras, Errors) {
   EXPECT_NE(missing.message().find("nothing_par.txt"), std::string::npos);
 }
 
+// Inputs the fuzz target found (tests/fuzz/middlebury_fuzz.cpp; the corpus holds each as found).
+
+TEST(MiddleburyCameras, ACountTooLargeForALongIsAnErrorNotAnException) {
+  // corpus/middlebury/crash-47922786...: std::stol threw std::out_of_range on the count, and
+  // nothing caught it. The format detection read the same line and threw too.
+  Fixture f;
+  const std::string path = f.par("55555555555555555555555555555555555555\r\n" + std::string(kLine) + "\n");
+  auto r = read_middlebury_cameras(path);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.message().find("line 1: expected the camera count"), std::string::npos) << r.message();
+  auto detected = detect_camera_format(path);
+  ASSERT_FALSE(detected);
+  EXPECT_NE(detected.message().find("unknown camera file format"), std::string::npos) << detected.message();
+  EXPECT_FALSE(read_cameras(path));
+}
+
 TEST(ReadCameras, DispatchesOnContent) {
   Fixture f;
   Camera c = look_at_camera("cam", 64, 48, 50, {0, 0, -3}, {0, 0, 0}, {0, 1, 0});
