@@ -58,6 +58,22 @@ Status write_pixels(const std::string& path, const Image& img, bool encode_srgb)
   return commit_temporary(tmp, path);
 }
 
+// The image file at `path`, or why there is none. OpenImageIO, given a folder, tries every
+// format's reader on it, and libheif's asks for a buffer of the folder's bogus stream size and
+// clears it (over 10 s in the sanitizer build). A name with a NUL byte is cut short there by the
+// system and names another file or folder (its prefix), so it is refused outright.
+Status check_image_file(const std::string& path) {
+  if (path.find('\0') != std::string::npos) {
+    std::string shown = path;
+    std::replace(shown.begin(), shown.end(), '\0', '?');
+    return Status::error(shown + ": the image path contains a NUL byte");
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Status::error(path + ": no such file");
+  if (!std::filesystem::is_regular_file(path, ec)) return Status::error(path + ": not an image file (a folder?)");
+  return Status::ok();
+}
+
 }  // namespace
 
 Status write_image_linear(const std::string& path, const Image& linear) {
@@ -69,8 +85,7 @@ Status write_image_raw8(const std::string& path, const Image& values) {
 }
 
 Status read_image_size(const std::string& path, int* width, int* height) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return Status::error(path + ": no such file");
+  MACHTEX_RETURN_IF_ERROR(check_image_file(path));
   auto in = OIIO::ImageInput::open(path);
   if (!in) return Status::error(path + ": cannot read image (" + OIIO::geterror() + ")");
   *width = in->spec().width;
@@ -80,8 +95,7 @@ Status read_image_size(const std::string& path, int* width, int* height) {
 }
 
 Result<Image> read_image_linear(const std::string& path, int channels) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return Status::error(path + ": no such file");
+  MACHTEX_RETURN_IF_ERROR(check_image_file(path));
   // Colour exactly as stored: no premultiplication by alpha (PNG and TIFF store straight alpha;
   // OIIO would otherwise associate it, darkening or zeroing what lies under transparent pixels).
   OIIO::ImageSpec config;

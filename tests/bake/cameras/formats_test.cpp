@@ -348,5 +348,25 @@ TEST(Bundler, BadFilesAreClearErrors) {
   EXPECT_NE(bad.message().find("fx = fy"), std::string::npos) << bad.message();
 }
 
+TEST(ColmapText, AnImageNamingAFolderIsNoPhoto) {
+  // colmap_text_fuzz, corpus/colmap_text/timeout-05752bae...: the name "." made the image the
+  // model's folder; the size check of shared intrinsics handed it to OpenImageIO, which tries
+  // every image reader on a folder (libheif's allocates and clears a buffer of a bogus size: a
+  // timeout in the fuzz build). The folder is now refused as an image before OpenImageIO sees
+  // it, so the size check passes over it (a missing or unreadable photo is the photo loader's
+  // error).
+  const std::string dir = test::scratch_dir();
+  ASSERT_TRUE(write_image_linear(dir + "/a.png", Image(4, 3, 3, 0.5f)));
+  write_text(dir + "/cameras.txt", "1 PINHOLE 4 3 2 2 2 1.5\n");
+  write_text(dir + "/images.txt", "1 1 0 0 0 0 0 5 1 a.png\n\n2 1 0 0 0 0 0 5 1 .\n\n");
+  auto cams = read_colmap(dir);
+  ASSERT_TRUE(cams) << cams.message();
+  ASSERT_EQ(cams->size(), 2u);
+  int w = 0, h = 0;
+  const Status s = read_image_size((*cams)[1].image, &w, &h);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.message().find("not an image file"), std::string::npos) << s.message();
+}
+
 }  // namespace
 }  // namespace machtex

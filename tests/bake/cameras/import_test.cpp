@@ -123,6 +123,23 @@ TEST(MiddleburyCameras, ACountTooLargeForALongIsAnErrorNotAnException) {
   EXPECT_FALSE(read_cameras(path));
 }
 
+TEST(MiddleburyCameras, AnImageNameWithANulByteIsAnError) {
+  // corpus/middlebury/timeout-0e452ce1...: the image name starts with a NUL byte, so the system
+  // saw the file's folder: it "exists", and OpenImageIO handed the folder to every image reader
+  // it has (libheif's allocates and clears a buffer of a bogus size: a timeout in the fuzz build).
+  Fixture f;
+  const std::string line = std::string("\0b.png", 6) + " 1000 0 320 0 1000 240 0 0 1 1 0 0 0 1 0 0 0 1 0 0 1";
+  auto r = read_middlebury_cameras(f.par("1\n" + line + "\n"));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.message().find("line 2"), std::string::npos) << r.message();
+  EXPECT_NE(r.message().find("the image path contains a NUL byte"), std::string::npos) << r.message();
+  // A folder is not an image either.
+  int w = 0, h = 0;
+  const Status folder = read_image_size(f.dir, &w, &h);
+  ASSERT_FALSE(folder);
+  EXPECT_NE(folder.message().find("not an image file"), std::string::npos) << folder.message();
+}
+
 TEST(ReadCameras, DispatchesOnContent) {
   Fixture f;
   Camera c = look_at_camera("cam", 64, 48, 50, {0, 0, -3}, {0, 0, 0}, {0, 1, 0});
