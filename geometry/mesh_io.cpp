@@ -17,7 +17,10 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -259,6 +262,7 @@ struct PlyProperty {
   std::string name;
   int size = 0;        // bytes of a scalar, or of a list entry
   int count_size = 0;  // bytes of a list's count; 0 = not a list
+  bool is_float = false;  // the scalar or list entry is a float or double
 };
 struct PlyElement {
   std::string name;
@@ -276,6 +280,10 @@ struct PlyHeader {
   }
 };
 
+bool ply_type_is_float(const std::string& t) {
+  return t == "float" || t == "float32" || t == "double" || t == "float64";
+}
+
 int ply_type_size(const std::string& t) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
@@ -284,47 +292,80 @@ int ply_type_size(const std::string& t) {
   return 0;
 }
 
+// The header as OpenMesh's PLY reader scans it (_PLYReader_::can_u_read): a first line "ply",
+// then whitespace-separated tokens up to the token "end_header" (not merely the text: a token
+// "xend_header" does not end it); "comment" skips the rest of its line, the other keywords take
+// their tokens. OpenMesh stops only at that token and never checks a conversion, so a header
+// without it, or with a token it cannot convert (an element count "x"), would make it loop
+// forever: such headers are refused here. Its binary body starts 12 bytes after the token before
+// "end_header" (a newline, "end_header", a newline; 14 with "\r\n"), its ASCII body right after
+// the token; data_offset is that byte, so that the checks below look at what OpenMesh will read.
 Result<PlyHeader> parse_ply_header(const std::vector<uint8_t>& bytes, const std::string& path) {
   auto fail = [&](const std::string& what) { return Status::error(path + ": not a valid PLY file: " + what); };
-  const std::string_view all(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  if (all.substr(0, 3) != "ply" || (all.size() > 3 && all[3] != '\n' && all[3] != '\r'))
-    return fail("it does not start with 'ply'");
-  const size_t end = all.find("end_header");
-  if (end == std::string_view::npos || end > (1u << 20)) return fail("no end_header line");
-  size_t eol = all.find('\n', end);
-  if (eol == std::string_view::npos) return fail("nothing after end_header");
-  PlyHeader h;
-  h.data_offset = eol + 1;
-  std::istringstream in{std::string(all.substr(0, end))};
+  constexpr size_t kMaxHeaderBytes = 1u << 20;
+  std::istringstream in(std::string(bytes.begin(), bytes.begin() + std::min(bytes.size(), kMaxHeaderBytes)));
   std::string line;
-  std::getline(in, line);  // "ply"
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    std::string key;
-    words >> key;
-    if (key == "format") {
-      words >> h.format;
-      if (h.format != "ascii" && h.format != "binary_little_endian" && h.format != "binary_big_endian")
-        return fail("unknown format '" + h.format + "'");
-    } else if (key == "element") {
+  std::getline(in, line);
+  while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+  if (line != "ply" && line != "PLY") return fail("it does not start with 'ply'");
+  PlyHeader h;
+  std::string keyword;
+  float version = 0;
+  if (!(in >> keyword) || keyword != "format") return fail("no format line");
+  if (!(in >> h.format >> version)) return fail("malformed format line");
+  if (h.format != "ascii" && h.format != "binary_little_endian" && h.format != "binary_big_endian")
+    return fail("unknown format '" + h.format + "'");
+  static const char* const kKeywords[] = {"format", "comment", "obj_info", "element", "property", "end_header"};
+  for (;;) {
+    const std::streamoff before = in.tellg();
+    if (!(in >> keyword)) return fail("no end_header line");
+    if (keyword == "end_header") {
+      if (h.format == "ascii") {
+        const std::streamoff after = in.tellg();
+        h.data_offset = after < 0 ? bytes.size() : size_t(after);
+      } else {
+        const size_t at = size_t(before);
+        const bool crlf = at + 1 < bytes.size() && bytes[at] == '\r' && bytes[at + 1] == '\n';
+        h.data_offset = at + (crlf ? 14 : 12);
+        if (h.data_offset > bytes.size()) return fail("nothing after end_header");
+      }
+      break;
+    }
+    if (keyword == "comment") {
+      std::getline(in, line);
+    } else if (keyword == "obj_info") {
+      // OpenMesh skips an unknown keyword one token at a time, so the words of this line would
+      // be read as keywords if it does not skip the line as a comment; keep them harmless.
+      std::getline(in, line);
+      std::istringstream words(line);
+      std::string word;
+      while (words >> word)
+        for (const char* k : kKeywords)
+          if (word == k) return fail("a header keyword inside obj_info ('" + line + "')");
+    } else if (keyword == "element") {
       PlyElement e;
-      if (!(words >> e.name >> e.count)) return fail("malformed element line '" + line + "'");
+      unsigned int count = 0;  // OpenMesh's type
+      if (!(in >> e.name >> count)) return fail("malformed element line");
+      e.count = count;
       h.elements.push_back(e);
-    } else if (key == "property") {
+    } else if (keyword == "property") {
       if (h.elements.empty()) return fail("a property before any element");
       std::string type;
-      words >> type;
       PlyProperty p;
+      if (!(in >> type)) return fail("malformed property line");
       if (type == "list") {
         std::string count_type, item_type;
-        words >> count_type >> item_type >> p.name;
+        if (!(in >> count_type >> item_type >> p.name)) return fail("malformed list property");
         p.count_size = ply_type_size(count_type);
         p.size = ply_type_size(item_type);
-        if (!p.count_size || !p.size) return fail("unknown list type in '" + line + "'");
+        p.is_float = ply_type_is_float(item_type);
+        if (!p.count_size || !p.size)
+          return fail("unknown list type in 'property list " + count_type + " " + item_type + " " + p.name + "'");
       } else {
-        words >> p.name;
+        if (!(in >> p.name)) return fail("malformed property line");
         p.size = ply_type_size(type);
-        if (!p.size) return fail("unknown property type in '" + line + "'");
+        p.is_float = ply_type_is_float(type);
+        if (!p.size) return fail("unknown property type in 'property " + type + " " + p.name + "'");
       }
       // OpenMesh 9's PLY reader skips an unknown property as one scalar, so any other list (a
       // MeshLab "texcoord" per corner, say) would throw the rest of the file out of step.
@@ -332,12 +373,15 @@ Result<PlyHeader> parse_ply_header(const std::vector<uint8_t>& bytes, const std:
         return Status::error(path + ": PLY list property '" + p.name + "' of element '" + h.elements.back().name +
                              "' is not supported (OpenMesh's reader cannot skip it)");
       h.elements.back().properties.push_back(p);
-    } else if (key.empty() || key == "comment" || key == "obj_info") {
     } else {
-      return fail("unknown header keyword '" + key + "'");
+      return fail("unknown header keyword '" + keyword + "'");
     }
   }
-  if (h.format.empty()) return fail("no format line");
+  // OpenMesh makes an item of an element without properties from nothing (a vertex at the
+  // origin), so its count would be backed by no bytes at all.
+  for (const PlyElement& e : h.elements)
+    if (e.count > 0 && e.properties.empty())
+      return fail("element '" + e.name + "' has " + std::to_string(e.count) + " items but no properties");
   return h;
 }
 
@@ -345,6 +389,87 @@ uint64_t read_uint(const uint8_t* p, int size, bool big_endian) {
   uint64_t v = 0;
   for (int i = 0; i < size; ++i) v |= uint64_t(p[big_endian ? size - 1 - i : i]) << (8 * i);
   return v;
+}
+
+// The whitespace-separated tokens of an ASCII body, in the order `stream >> value` reads them.
+// OpenMesh's ASCII readers never check a conversion: at a token that does not convert, their
+// stream fails and every later value is zero or stale (a stale corner count it loops over), so
+// the walks below require every token OpenMesh converts to convert completely.
+struct AsciiTokens {
+  const std::vector<uint8_t>& bytes;
+  size_t at;
+  bool next(std::string_view* token) {
+    while (at < bytes.size() && std::isspace(bytes[at])) ++at;
+    if (at >= bytes.size()) return false;
+    const size_t begin = at;
+    while (at < bytes.size() && !std::isspace(bytes[at])) ++at;
+    *token = std::string_view(reinterpret_cast<const char*>(bytes.data()) + begin, at - begin);
+    return true;
+  }
+  // What std::getline after such a read consumes: the rest of the line and its newline.
+  void skip_line() {
+    while (at < bytes.size() && bytes[at] != '\n') ++at;
+    if (at < bytes.size()) ++at;
+  }
+  size_t remaining() const { return bytes.size() - std::min(at, bytes.size()); }
+};
+
+// A whole token as an integer (an optional sign, digits), within [lowest, highest].
+bool integer_token(std::string_view t, int64_t lowest, int64_t highest, int64_t* value) {
+  if (!t.empty() && t[0] == '+') t.remove_prefix(1);
+  int64_t v = 0;
+  const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (ec != std::errc() || end != t.data() + t.size() || v < lowest || v > highest) return false;
+  *value = v;
+  return true;
+}
+// A whole token as a number (integer or decimal, optionally with an exponent).
+bool number_token(std::string_view t) {
+  if (!t.empty() && t[0] == '+') t.remove_prefix(1);
+  double v = 0;
+  const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+  return ec == std::errc() && end == t.data() + t.size();
+}
+
+// Walks an ASCII PLY body as OpenMesh reads it: per item, one token per scalar property, and
+// for a list its count and that many entries. Every item the header declares must be there: a
+// count larger than what follows would have OpenMesh loop over it (a face of 4 billion corners
+// in 40 bytes of file).
+Status check_ascii_ply(const std::vector<uint8_t>& bytes, const PlyHeader& h, const std::string& path) {
+  AsciiTokens in{bytes, h.data_offset};
+  for (const PlyElement& e : h.elements) {
+    for (uint64_t i = 0; i < e.count; ++i) {
+      auto where = [&] { return e.name + " " + std::to_string(i) + " of " + std::to_string(e.count); };
+      for (const PlyProperty& p : e.properties) {
+        auto value = [&](bool is_float) -> Status {
+          std::string_view t;
+          if (!in.next(&t))
+            return Status::error(path + ": truncated ASCII PLY: " + where() + " runs past the end of the file");
+          int64_t unused;
+          if (is_float ? !number_token(t) : !integer_token(t, INT64_MIN, INT64_MAX, &unused))
+            return Status::error(path + ": ASCII PLY: " + where() + ": '" + std::string(t) + "' is not " +
+                                 (is_float ? "a number" : "an integer") + " (property '" + p.name + "')");
+          return Status::ok();
+        };
+        if (!p.count_size) {
+          MACHTEX_RETURN_IF_ERROR(value(p.is_float));
+          continue;
+        }
+        std::string_view t;
+        if (!in.next(&t))
+          return Status::error(path + ": truncated ASCII PLY: " + where() + " runs past the end of the file");
+        int64_t n = 0;
+        const int64_t highest = p.count_size >= 4 ? int64_t(UINT32_MAX) : (int64_t(1) << (8 * p.count_size)) - 1;
+        if (!integer_token(t, 0, highest, &n))
+          return Status::error(path + ": ASCII PLY: " + where() + ": list count '" + std::string(t) + "' is not a count");
+        if (uint64_t(n) > in.remaining() / 2)  // at least a digit and a space per entry
+          return Status::error(path + ": truncated ASCII PLY: " + where() + " declares " + std::to_string(n) +
+                               " entries, more than the rest of the file holds");
+        for (int64_t k = 0; k < n; ++k) MACHTEX_RETURN_IF_ERROR(value(p.is_float));
+      }
+    }
+  }
+  return Status::ok();
 }
 
 // Walks a binary PLY body: every element item must fit in the file, and positions be finite.
@@ -403,56 +528,212 @@ Status check_ascii_finite(const std::vector<uint8_t>& bytes, size_t from, const 
 
 struct OffHeader {
   bool binary = false;
+  bool texcoords = false, colours = false, normals = false;  // the [ST][C][N] prefixes
   uint64_t vertices = 0, faces = 0;
 };
 
+// The first line as OpenMesh's OFF reader reads it (_OFFReader_::can_u_read):
+// [ST][C][N][4][n]OFF, then " BINARY" for a binary body; the prefixes say which vertex
+// attributes follow the coordinates. The body is then walked as OpenMesh will read it, because
+// OpenMesh reserves for and loops over whatever counts it reads: an ASCII body a token at a time
+// (3 coordinates, 3 more with N, then the rest of the line; per face a corner count, that many
+// indices, with C the rest of the line), a binary one as 32-bit values (per vertex 3 floats, 3
+// more with N, 3 colour ints with C, 2 floats with ST; per face a count and the indices).
 Result<OffHeader> parse_off_header(const std::vector<uint8_t>& bytes, const std::string& path) {
   auto fail = [&](const std::string& what) { return Status::error(path + ": not a valid OFF file: " + what); };
   const std::string_view all(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   const size_t eol = all.find('\n');
-  std::string first(all.substr(0, eol == std::string_view::npos ? all.size() : eol));
-  while (!first.empty() && std::isspace(static_cast<unsigned char>(first.back()))) first.pop_back();
-  const size_t off = first.find("OFF");
-  if (off == std::string::npos || off > 6) return fail("it does not start with an OFF keyword");
+  const std::string_view first = all.substr(0, eol == std::string_view::npos ? all.size() : eol);
+  if (first.size() > 1000) return fail("it does not start with an OFF keyword");
   OffHeader h;
-  h.binary = first.find("BINARY") != std::string::npos;
-  if (first.find('4') != std::string::npos && first.find('4') < off) return fail("4D vertices are not supported");
+  size_t p = 0, left = first.size() + (eol == std::string_view::npos ? 0 : 1);  // as istream::gcount
+  auto at = [&](size_t k) { return p + k < first.size() ? first[p + k] : '\0'; };
+  if (left > 1 && at(0) == 'S' && at(1) == 'T') h.texcoords = true, p += 2, left -= 2;
+  if (left > 0 && at(0) == 'C') h.colours = true, ++p, --left;
+  if (left > 0 && at(0) == 'N') h.normals = true, ++p, --left;
+  if (left > 0 && (at(0) == '4' || at(0) == 'n')) return fail("4D vertices are not supported");
+  if (left < 3 || at(0) != 'O' || at(1) != 'F' || at(2) != 'F') return fail("it does not start with an OFF keyword");
+  p += 4;
+  left = left >= 4 ? left - 4 : 0;
+  h.binary = left >= 6 && p + 6 <= first.size() && first.substr(p, 6) == "BINARY";
   if (eol == std::string_view::npos) return fail("no vertex and face counts");
   const size_t body = eol + 1;
   if (h.binary) {
     if (bytes.size() < body + 12) return fail("no vertex and face counts");
     h.vertices = read_uint(&bytes[body], 4, false);
     h.faces = read_uint(&bytes[body + 4], 4, false);
-    if (h.vertices * 12 + h.faces * 4 > bytes.size() - body)
+    const uint64_t vertex_bytes = 12 + (h.normals ? 12 : 0) + (h.colours ? 12 : 0) + (h.texcoords ? 8 : 0);
+    auto truncated = [&](const std::string& where) {
       return Status::error(path + ": truncated binary OFF: it declares " + std::to_string(h.vertices) +
-                           " vertices and " + std::to_string(h.faces) + " faces");
-  } else {
-    std::istringstream in{std::string(all.substr(body, 256))};
-    if (!(in >> h.vertices >> h.faces)) return fail("no vertex and face counts");
-    // At least "x y z\n" per vertex and "n\n" per face.
-    if (h.vertices * 6 + h.faces * 2 > bytes.size() - body)
-      return Status::error(path + ": truncated OFF: it declares " + std::to_string(h.vertices) + " vertices and " +
-                           std::to_string(h.faces) + " faces, more than the file can hold");
-    MACHTEX_RETURN_IF_ERROR(check_ascii_finite(bytes, body, path));
-    // OpenMesh's reader is line-oriented and repeats the last face past the end of the file:
-    // one non-empty line per vertex and per face must be there.
-    uint64_t lines = 0;
-    bool content = false;
-    for (size_t i = body; i < bytes.size(); ++i) {
-      if (bytes[i] == '\n') {
-        lines += content;
-        content = false;
-      } else if (!std::isspace(bytes[i])) {
-        content = true;
-      }
+                           " vertices and " + std::to_string(h.faces) + " faces" + where);
+    };
+    size_t at_byte = body + 12;
+    if (h.vertices * vertex_bytes + h.faces * 4 > bytes.size() - at_byte) return truncated("");
+    at_byte += size_t(h.vertices * vertex_bytes);
+    for (uint64_t f = 0; f < h.faces; ++f) {
+      if (bytes.size() - at_byte < 4) return truncated(", face " + std::to_string(f) + " is missing");
+      const uint64_t n = read_uint(&bytes[at_byte], 4, false);
+      at_byte += 4;
+      if (n > (bytes.size() - at_byte) / 4)
+        return truncated(", face " + std::to_string(f) + " has " + std::to_string(n) + " corners, more than the file holds");
+      at_byte += size_t(4 * n);
     }
-    lines += content;
-    if (lines < 1 + h.vertices + h.faces)
-      return Status::error(path + ": truncated OFF: it declares " + std::to_string(h.vertices) + " vertices and " +
-                           std::to_string(h.faces) + " faces, the file has " + std::to_string(lines - std::min<uint64_t>(lines, 1)) +
-                           " lines of them");
+    return h;
+  }
+  AsciiTokens in{bytes, body};
+  std::string_view t;
+  int64_t counts[3] = {0, 0, 0};  // vertices, faces, edges (unused), as OpenMesh's unsigned ints
+  for (int64_t& c : counts)
+    if (!in.next(&t) || !integer_token(t, 0, UINT32_MAX, &c)) return fail("no vertex and face counts");
+  h.vertices = uint64_t(counts[0]);
+  h.faces = uint64_t(counts[1]);
+  // At least "x y z\n" per vertex and "n\n" per face.
+  if (h.vertices * 6 + h.faces * 2 > bytes.size() - body)
+    return Status::error(path + ": truncated OFF: it declares " + std::to_string(h.vertices) + " vertices and " +
+                         std::to_string(h.faces) + " faces, more than the file can hold");
+  MACHTEX_RETURN_IF_ERROR(check_ascii_finite(bytes, body, path));
+  // OpenMesh's reader is line-oriented and repeats the last face past the end of the file:
+  // one non-empty line per vertex and per face must be there.
+  uint64_t lines = 0;
+  bool content = false;
+  for (size_t i = body; i < bytes.size(); ++i) {
+    if (bytes[i] == '\n') {
+      lines += content;
+      content = false;
+    } else if (!std::isspace(bytes[i])) {
+      content = true;
+    }
+  }
+  lines += content;
+  if (lines < 1 + h.vertices + h.faces)
+    return Status::error(path + ": truncated OFF: it declares " + std::to_string(h.vertices) + " vertices and " +
+                         std::to_string(h.faces) + " faces, the file has " + std::to_string(lines - std::min<uint64_t>(lines, 1)) +
+                         " lines of them");
+  for (uint64_t v = 0; v < h.vertices; ++v) {
+    for (int k = 0; k < (h.normals ? 6 : 3); ++k) {
+      if (!in.next(&t)) return Status::error(path + ": truncated OFF: vertex " + std::to_string(v) + " is incomplete");
+      if (!number_token(t))
+        return Status::error(path + ": OFF vertex " + std::to_string(v) + ": '" + std::string(t) + "' is not a number");
+    }
+    in.skip_line();  // colours and texture coordinates, read from the line by themselves
+  }
+  for (uint64_t f = 0; f < h.faces; ++f) {
+    const std::string where = path + ": OFF face " + std::to_string(f);
+    int64_t n = 0;
+    if (!in.next(&t)) return Status::error(path + ": truncated OFF: face " + std::to_string(f) + " is missing");
+    if (!integer_token(t, 0, UINT32_MAX, &n)) return Status::error(where + ": '" + std::string(t) + "' is not a corner count");
+    if (uint64_t(n) > in.remaining() / 2)  // at least a digit and a space per index
+      return Status::error(where + " has " + std::to_string(n) + " corners, more than the rest of the file holds");
+    for (int64_t k = 0; k < n; ++k) {
+      int64_t index = 0;
+      if (!in.next(&t)) return Status::error(path + ": truncated OFF: face " + std::to_string(f) + " is incomplete");
+      if (!integer_token(t, 0, UINT32_MAX, &index))
+        return Status::error(where + ": '" + std::string(t) + "' is not a vertex index");
+    }
+    if (h.colours) in.skip_line();
   }
   return h;
+}
+
+// Walks the chunks of an OM file as OpenMesh's OM reader (_OMReader_::read_binary) consumes
+// them. That reader asserts on chunks whose dimension it does not expect (abort() on a 1D vertex
+// position, say, in Debian's build), reads a custom property of a version 2.2 file into the
+// importer's kernel, where its size assertion fails, and loops over declared counts whatever
+// the file holds. So every chunk must have the dimension its kind asserts, fit in the file, and
+// custom chunks of 2.2 files are refused. Chunk header bits (OMFormat.hh): 0 reserved, 1 named,
+// 2-4 entity, 5-8 type, 9 signed, 10 float, 11-13 dimension - 1, 14-15 size code.
+Status check_om(const std::vector<uint8_t>& b, const std::string& path) {
+  auto fail = [&](const std::string& what) { return Status::error(path + ": not a valid OM file: " + what); };
+  const char mesh = char(b[2]);
+  const unsigned version = b[3];
+  const uint64_t counts[8] = {read_uint(&b[4], 4, false),       // 0 vertex
+                              1,                                // 1 mesh
+                              read_uint(&b[8], 4, false),       // 2 face
+                              0,
+                              read_uint(&b[12], 4, false),      // 4 edge
+                              0,
+                              2 * read_uint(&b[12], 4, false),  // 6 halfedge
+                              0};
+  constexpr unsigned kVersion2_0 = 2 << 5, kVersion2_1 = (2 << 5) | 1;
+  enum { kPos = 0, kNormal = 1, kTexcoord = 2, kStatus = 3, kColor = 4, kCustom = 6, kTopology = 7 };
+  size_t at = 16;
+  for (int chunk = 0; b.size() - at >= 2; ++chunk) {
+    const unsigned h = unsigned(read_uint(&b[at], 2, false));
+    at += 2;
+    const bool named = (h >> 1) & 1, is_float = (h >> 10) & 1;
+    const unsigned entity = (h >> 2) & 7, type = (h >> 5) & 15, dims = ((h >> 11) & 7) + 1, bits = (h >> 14) & 3;
+    const std::string where = "chunk " + std::to_string(chunk);
+    if (named) {
+      if (at >= b.size()) return fail(where + " is truncated");
+      at += 1 + size_t(b[at]);  // the property name: a length byte and the characters
+      if (at > b.size()) return fail(where + " is truncated");
+    }
+    if (entity == 7) return Status::ok();                          // the sentinel: the end
+    if (entity == 3 || entity == 5) return Status::ok();           // OpenMesh stops with an error
+    const uint64_t n = counts[entity];
+    const uint64_t scalar = is_float ? (uint64_t(1) << bits) : (uint64_t(4) << bits);  // OMFormat::scalar_size
+    const uint64_t index = uint64_t(1) << bits;  // Chunk::Integer_Size: 1, 2, 4 or 8 bytes
+    auto need_dims = [&](unsigned d, const char* what) -> Status {
+      if (dims != d)
+        return fail(where + " holds " + std::to_string(dims) + "D " + what + "; OpenMesh reads them only as " +
+                    std::to_string(d) + "D");
+      return Status::ok();
+    };
+    uint64_t bytes = n * dims * scalar;  // what OpenMesh skips of a chunk it does not know
+    if (type == kCustom) {
+      if (version > kVersion2_1) return fail(where + " is a custom property of an OM 2.2 file, which is not supported");
+      if (b.size() - at < 4) return fail(where + " is truncated");
+      bytes = 4 + read_uint(&b[at], 4, false);  // the block size, then the block
+    } else if (type == kStatus && entity != 1) {
+      MACHTEX_RETURN_IF_ERROR(need_dims(1, "status bits"));
+      bytes = n * 4;
+    } else if (entity == 0) {  // vertices
+      if (type == kPos || type == kNormal) {
+        if (bits <= 1) MACHTEX_RETURN_IF_ERROR(need_dims(3, type == kPos ? "positions" : "normals"));
+        bytes = bits == 0 ? n * 12 : bits == 1 ? n * 24 : 0;
+      } else if (type == kTexcoord) {
+        MACHTEX_RETURN_IF_ERROR(need_dims(2, "texture coordinates"));
+        bytes = n * 8;
+      } else if (type == kColor) {
+        MACHTEX_RETURN_IF_ERROR(need_dims(3, "colours"));
+        bytes = n * 3;
+      } else if (type == kTopology) {
+        bytes = n * index;
+      }
+    } else if (entity == 2) {  // faces
+      if (type == kTopology && version < kVersion2_0) {
+        if (mesh == 'P') {
+          bytes = 0;
+          for (uint64_t f = 0; f < n; ++f) {
+            if (b.size() - at - bytes < 2) return fail(where + " (faces) is truncated at face " + std::to_string(f));
+            const uint64_t corners = read_uint(&b[at + bytes], 2, false);
+            bytes += 2 + corners * index;
+            if (bytes > b.size() - at) return fail(where + " (faces) is truncated at face " + std::to_string(f));
+          }
+        } else {
+          bytes = n * (mesh == 'T' ? 3 : 4) * index;
+        }
+      } else if (type == kTopology) {
+        bytes = n * index;
+      } else if (type == kNormal) {
+        MACHTEX_RETURN_IF_ERROR(need_dims(3, "face normals"));
+        bytes = bits == 0 ? n * 12 : bits == 1 ? n * 24 : 0;
+      } else if (type == kColor) {
+        MACHTEX_RETURN_IF_ERROR(need_dims(3, "face colours"));
+        bytes = n * 3;
+      }
+    } else if (entity == 6 && type == kTopology) {  // halfedges: next, to-vertex, face of both halves
+      bytes = counts[4] * 6 * index;
+    } else if (entity == 6 && type == kTexcoord) {  // face corner uvs, one float pair per halfedge
+      MACHTEX_RETURN_IF_ERROR(need_dims(2, "texture coordinates"));
+      bytes = n * 8;
+    }
+    if (bytes > b.size() - at)
+      return Status::error(path + ": truncated OM file: " + where + " needs " + std::to_string(bytes) + " bytes, " +
+                           std::to_string(b.size() - at) + " are left");
+    at += size_t(bytes);
+  }
+  return Status::ok();
 }
 
 // ------------------------------------------------------------------------------------------
@@ -595,8 +876,12 @@ Result<Mesh> read_with_openmesh(const std::string& path, const std::string& form
   if (format == "ply") {
     auto h = parse_ply_header(b, path);
     if (!h) return h.status();
-    if (h->format == "ascii") MACHTEX_RETURN_IF_ERROR(check_ascii_finite(b, h->data_offset, path));
-    else MACHTEX_RETURN_IF_ERROR(check_binary_ply(b, *h, path));
+    if (h->format == "ascii") {
+      MACHTEX_RETURN_IF_ERROR(check_ascii_finite(b, h->data_offset, path));
+      MACHTEX_RETURN_IF_ERROR(check_ascii_ply(b, *h, path));
+    } else {
+      MACHTEX_RETURN_IF_ERROR(check_binary_ply(b, *h, path));
+    }
     declared_vertices = h->count("vertex");
     declared_faces = h->count("face");
     declared = true;
@@ -646,6 +931,7 @@ Result<Mesh> read_with_openmesh(const std::string& path, const std::string& form
     declared_faces = read_uint(&b[8], 4, false);
     if (declared_vertices * 12 > b.size())
       return Status::error(path + ": truncated OM file: it declares " + std::to_string(declared_vertices) + " vertices");
+    MACHTEX_RETURN_IF_ERROR(check_om(b, path));
     declared = true;
   }
 

@@ -38,7 +38,9 @@ bool is_mesh_extension(const std::string& extension);
 // Errors name the file: missing, unreadable, an unknown extension (listing the known ones), a
 // reader failure (with OpenMesh's own words when it had any; OpenMesh's log streams are captured
 // during the read, never printed), a truncated file (checked against the counts its header
-// declares), no faces at all, non-finite coordinates. Vertices keep their file order (copies for
+// declares), a structure on which OpenMesh's reader would assert, loop without end or allocate
+// what the file cannot hold (checked first, by reading the file as that reader will), no faces at
+// all, non-finite coordinates. Vertices keep their file order (copies for
 // distinct corner uvs are appended), so indices round-trip; STL has no indices and OpenMesh welds
 // its corners by position. Thread-safe (OpenMesh's readers are serialised).
 Result<Mesh> read_mesh(const std::string& path, MeshReadReport* report = nullptr);

@@ -469,5 +469,95 @@ TEST(MeshIo, SharedBrokenMeshesAreReadWithTheirRepairsCounted) {
   }
 }
 
+// ---- inputs the fuzz targets found (tests/fuzz/README.md); the corpus holds each one as found --
+
+TEST(MeshIo, PlyHeadersOpenMeshWouldNeverFinishAreRefused) {
+  // ply_fuzz, corpus/ply/timeout-773a9464...: "end_header" glued to the token before it. The old
+  // check found the text; OpenMesh looks for the token, read past the end and spun forever.
+  const std::string dir = test::scratch_dir();
+  const std::string start = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n";
+  write_bytes(dir + "/glued.ply", start + "property float yend_header\n");
+  expect_error(dir + "/glued.ply", {"not a valid PLY file", "no end_header"});
+  // A count OpenMesh cannot convert leaves its stream failed, and its header loop never ends.
+  write_bytes(dir + "/count.ply", "ply\nformat ascii 1.0\nelement vertex three\nproperty float x\nend_header\n");
+  expect_error(dir + "/count.ply", {"malformed element line"});
+  // OpenMesh reads the words of an obj_info line as keywords.
+  write_bytes(dir + "/info.ply", start + "obj_info property float y\nend_header\n");
+  expect_error(dir + "/info.ply", {"obj_info"});
+  // An element without properties: OpenMesh would make its 4 billion vertices out of nothing.
+  write_bytes(dir + "/empty_element.ply", "ply\nformat ascii 1.0\nelement vertex 4000000000\nend_header\n");
+  expect_error(dir + "/empty_element.ply", {"no properties"});
+}
+
+TEST(MeshIo, CornerCountsTheFileCannotHoldAreRefused) {
+  // off_fuzz, corpus/off/oom-46b55a17...: a face of 1294967295 corners in a 90-byte file made
+  // OpenMesh allocate 2 GiB for its corner list.
+  const std::string dir = test::scratch_dir();
+  write_bytes(dir + "/corners.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n1294967295 0 1 2\n");
+  expect_error(dir + "/corners.off", {"OFF face 0 has 1294967295 corners", "more than the rest of the file"});
+  std::string off = "OFF BINARY\n";
+  for (uint32_t v : {3u, 1u, 0u}) put(&off, v);
+  for (float f : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) put(&off, f);
+  for (uint32_t v : {4000000000u, 0u, 1u, 2u}) put(&off, v);
+  write_bytes(dir + "/corners_binary.off", off);
+  expect_error(dir + "/corners_binary.off", {"truncated binary OFF", "face 0 has 4000000000 corners"});
+  // A corner count OpenMesh's stream reads as 4294967295, and a token it cannot read at all.
+  write_bytes(dir + "/negative.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n-1 0 1 2\n");
+  expect_error(dir + "/negative.off", {"'-1' is not a corner count"});
+  write_bytes(dir + "/word.off", "OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n");
+  expect_error(dir + "/word.off", {"OFF vertex 1", "'zero' is not a number"});
+  // The same in ASCII PLY.
+  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                          "property float z\nelement face 1\nproperty list int int vertex_indices\nend_header\n"
+                          "0 0 0\n1 0 0\n0 1 0\n";
+  write_bytes(dir + "/corners.ply", ply + "1294967295 0 1 2\n");
+  expect_error(dir + "/corners.ply", {"face 0 of 1 declares 1294967295 entries"});
+  write_bytes(dir + "/short.ply", ply + "3 0 1\n");
+  expect_error(dir + "/short.ply", {"truncated ASCII PLY", "face 0 of 1"});
+}
+
+TEST(MeshIo, OmChunksOpenMeshWouldAssertOnAreRefused) {
+  // om_fuzz, corpus/om/crash-4e2204bb...: a vertex position chunk of 1D vectors. OpenMesh's reader
+  // asserts that positions are 3D, and Debian's build aborts on it.
+  auto om = [](uint32_t vertices, uint32_t faces, uint8_t version) {
+    std::string t = "OMT";
+    put(&t, version);
+    put(&t, vertices);
+    put(&t, faces);
+    put(&t, uint32_t(0));
+    return t;
+  };
+  auto chunk = [](std::string* t, unsigned entity, unsigned type, bool is_float, unsigned dim, unsigned bits) {
+    put(t, uint16_t((entity << 2) | (type << 5) | (unsigned(is_float) << 10) | (dim << 11) | (bits << 14)));
+  };
+  const std::string dir = test::scratch_dir();
+  std::string t = om(3, 1, (1 << 5) | 2);
+  chunk(&t, 0, 0, true, 0, 0);  // positions, 1D
+  for (int i = 0; i < 3; ++i) put(&t, float(i));
+  t += std::string(24, '\0');  // as long as 3 positions would be (a shorter file is truncated)
+  write_bytes(dir + "/positions_1d.om", t);
+  expect_error(dir + "/positions_1d.om", {"not a valid OM file", "1D positions", "only as 3D"});
+  // Texture coordinates must be 2D, colours 3D.
+  t = om(3, 1, (1 << 5) | 2);
+  chunk(&t, 0, 2, true, 2, 0);
+  t += std::string(3 * 12, '\0');
+  write_bytes(dir + "/uv_3d.om", t);
+  expect_error(dir + "/uv_3d.om", {"3D texture coordinates"});
+  // A chunk that runs past the end of the file: 3 positions of 12 bytes in 20.
+  t = om(3, 1, (1 << 5) | 2);
+  chunk(&t, 0, 0, true, 2, 0);
+  t += std::string(20, '\0');
+  write_bytes(dir + "/short.om", t);
+  expect_error(dir + "/short.om", {"truncated OM file", "chunk 0"});
+  // A custom property of an OM 2.2 file goes into the importer's empty kernel, where OpenMesh's
+  // own size assertion fails.
+  t = om(3, 1, (2 << 5) | 2);
+  chunk(&t, 0, 6, false, 0, 0);
+  put(&t, uint32_t(0));
+  t += std::string(24, '\0');
+  write_bytes(dir + "/custom.om", t);
+  expect_error(dir + "/custom.om", {"custom property", "OM 2.2"});
+}
+
 }  // namespace
 }  // namespace machtex
