@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string_view>
@@ -315,6 +316,9 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
     return Status::error("the cage's face sizes add up to " + std::to_string(corner_total) + " corners, but it lists " +
                          std::to_string(cage.face_vertices.size()) + " face vertices");
   {
+    // A face must not use a vertex twice: OpenSubdiv takes such a face (it is degenerate), but its
+    // limit masks then index past their buffers (found by tests/fuzz/cage_fuzz).
+    std::vector<size_t> last_face(nv, SIZE_MAX);
     size_t first = 0;
     for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
       for (int k = 0; k < cage.face_sizes[f]; ++k) {
@@ -322,6 +326,10 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
         if (v < 0 || size_t(v) >= nv)
           return Status::error("cage face " + std::to_string(f) + " names vertex " + std::to_string(v) +
                                ", but the cage has " + std::to_string(nv) + " vertices");
+        if (last_face[size_t(v)] == f)
+          return Status::error("cage face " + std::to_string(f) + " uses vertex " + std::to_string(v) +
+                               " more than once; a face's corners must be distinct vertices");
+        last_face[size_t(v)] = f;
       }
       first += size_t(cage.face_sizes[f]);
     }

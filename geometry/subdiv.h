@@ -98,9 +98,9 @@ struct SubdivSurfaceParams {
 // along the diagonal from their corner 0); vertices are split where face-varying UVs differ
 // (one output vertex per refined vertex and face-varying value). Errors (one message, naming
 // the face, edge or vertex): a cage OpenSubdiv rejects (its topology error text), Loop on a
-// cage with non-triangular faces, an index out of range, a face with fewer than 3 corners, a
-// crease on vertices that share no edge, a sharpness that is negative or not finite, a level
-// out of range, or a result too large for memory.
+// cage with non-triangular faces, an index out of range, a face with fewer than 3 corners or
+// one that uses a vertex twice, a crease on vertices that share no edge, a sharpness that is
+// negative or not finite, a level out of range, or a result too large for memory.
 Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options,
                          SubdivReport* report = nullptr, SubdivSurfaceParams* params = nullptr);
 

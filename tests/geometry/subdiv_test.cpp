@@ -834,6 +834,24 @@ TEST(Subdiv, BadCagesAndOptionsGiveOneClearMessage) {
   EXPECT_EQ(s, SubdivScheme::loop);
 }
 
+TEST(Subdiv, AFaceThatUsesAVertexTwiceIsAnError) {
+  // cage_fuzz, corpus/cage/crash-f38bf269...: faces with a repeated corner ("f 4 1 1") next to
+  // a fan of faces on one edge. OpenSubdiv refined the cage, and its limit masks then wrote past
+  // their buffers (AddressSanitizer: heap- and stack-buffer-overflow in Far::PrimvarRefiner).
+  std::string text = "v 1 -1 1\nv 1 1 1\nv 1 1 2\nv 4 8 7\nv 4 8 1\nf 4 1 1\nf 4 4 1\n";
+  for (int i = 0; i < 10; ++i) text += "f 4 1 5\n";
+  auto cage = read_cage(write_file("repeated.obj", text));
+  ASSERT_TRUE(cage.is_ok()) << cage.message();
+  for (bool limit : {true, false}) {
+    SubdivOptions o;
+    o.level = 1;
+    o.limit = limit;
+    auto m = refine_cage(*cage, o);
+    ASSERT_FALSE(m.is_ok());
+    EXPECT_TRUE(contains(m.message(), "cage face 0 uses vertex 0 more than once")) << m.message();
+  }
+}
+
 TEST(Subdiv, NonManifoldCages) {
   // OpenSubdiv 3.5 accepts the usual non-manifold cages (fins of three faces on an edge,
   // bow-tie vertices, duplicate faces) and refines them; so does refine_cage.
