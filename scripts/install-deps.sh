@@ -8,6 +8,7 @@ packages=(
   libopenimageio-dev openimageio-tools
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: libFuzzer, its sanitizers, llvm-symbolizer
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Builds the runtime and parser test suites with AddressSanitizer + UBSan (MACHTEX_SANITIZE=ON,
+# GCC, its own build folder) and runs them: the suites labelled runtime, runtime_io, cameras and
+# geometry, which hold the asset reader, the camera formats and the mesh and cage readers, and
+# the replay of every fuzz corpus (tests/fuzz/README.md). The other suites (atlas, bake, eval,
+# cli) exercise no reader of their own and would add most of the time. About 10 minutes on two
+# free cores, most of it the build.
+#   scripts/sanitize.sh [ctest arguments...]
+# Environment: SANITIZE_BUILD_DIR (default build-asan), JOBS, CMAKE_ARGS (extra CMake arguments).
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+build=${SANITIZE_BUILD_DIR:-build-asan}
+started=$(date +%s)
+# -O1 with line tables (-g1): AddressSanitizer's own advice, and on this machine less than half
+# the compile time of -O2 -g (the OpenVDB sources dominate), with file:line in every report.
+cmake -S . -B "$build" -G Ninja ${CMAKE_ARGS:-} -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DMACHTEX_SANITIZE=ON -DMACHTEX_FUZZ=OFF -DMACHTEX_BUILD_TESTS=ON -DMACHTEX_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$build" ${JOBS:+-j "$JOBS"} --target test_runtime test_runtime_io test_cameras test_geometry fuzz_targets
+echo "sanitize.sh: built in $(( $(date +%s) - started )) s"
+t0=$(date +%s)
+# Left out: runtime_builds_with_glm_alone recompiles the runtime without any sanitizer, and the
+# Remesh tests (OpenVDB level sets of whole meshes, no reader) take two minutes under ASan, as
+# long as everything else together.
+ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1} \
+  ctest --test-dir "$build" --output-on-failure -j "${JOBS:-2}" \
+    -L '^(runtime|runtime_io|cameras|geometry)$' -E '^(runtime_builds_with_glm_alone|Remesh\..*)$' "$@"
+echo "sanitize.sh: tests ran in $(( $(date +%s) - t0 )) s"
