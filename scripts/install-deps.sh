@@ -5,11 +5,17 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libglm-dev libembree-dev libtbb-dev libeigen3-dev
   libopenmesh-dev libosd-dev libopenvdb-dev libboost-iostreams-dev
-  libopenimageio-dev openimageio-tools
+  libopenimageio-dev openimageio-tools zlib1g-dev
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  chromium
   clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: libFuzzer, its sanitizers, llvm-symbolizer
 )
+# The browser tests (label web) also need node and npm: Debian's, unless the machine already has
+# them (from another source whose nodejs package conflicts with Debian's npm).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  packages+=(nodejs npm)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
