@@ -20,10 +20,11 @@ cmake -S . -B "$build" -G Ninja ${CMAKE_ARGS:-} -DCMAKE_BUILD_TYPE=RelWithDebInf
 cmake --build "$build" ${JOBS:+-j "$JOBS"} --target test_runtime test_runtime_io test_cameras test_geometry fuzz_targets
 echo "sanitize.sh: built in $(( $(date +%s) - started )) s"
 t0=$(date +%s)
-# Left out: runtime_builds_with_glm_alone recompiles the runtime without any sanitizer, and the
-# Remesh tests (OpenVDB level sets of whole meshes, no reader) take two minutes under ASan, as
+# Left out: runtime_builds_with_glm_alone recompiles the runtime without any sanitizer, the
+# embedding tests (runtime_embed_*) install and build the whole project, which this stage does
+# not build, and the Remesh tests (OpenVDB level sets of whole meshes, no reader) take two minutes under ASan, as
 # long as everything else together.
 ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1} \
   ctest --test-dir "$build" --output-on-failure -j "${JOBS:-2}" \
-    -L '^(runtime|runtime_io|cameras|geometry)$' -E '^(runtime_builds_with_glm_alone|Remesh\..*)$' "$@"
+    -L '^(runtime|runtime_io|cameras|geometry)$' -E '^(runtime_builds_with_glm_alone|runtime_embed_.*|Remesh\..*)$' "$@"
 echo "sanitize.sh: tests ran in $(( $(date +%s) - t0 )) s"
