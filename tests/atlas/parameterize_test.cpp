@@ -1,6 +1,6 @@
 // parameterize_charts: every chart valid (checked here by brute force, not by the library's own
 // grid and predicates), orthographic charts exact, LSCM isometric on developable surfaces, the
-// atlas-wide quality targets of issue 3 met, failing charts split, thread-count independence.
+// atlas-wide quality (area-weighted distortion and texel-density spread) within bounds, failing charts split, thread-count independence.
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>

@@ -1,5 +1,5 @@
 // The bake's visibility-and-sampling stage against raw Embree occlusion rays on exactly the same
-// (texel, camera) rays, in the same run (issue 2: rays_per_second >= 0.5 x raw).
+// (texel, camera) rays, in the same run (target: rays_per_second >= 0.5 x raw).
 //
 // Scene: the built-in façade's proxy plane (12 m x 8 m) and its 8 capture cameras at 1024x768,
 // with synthetic photographs (their content does not change the work), at the texel size the

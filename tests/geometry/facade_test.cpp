@@ -1,6 +1,6 @@
-// The built-in scenes: their relief is what issue 2 says it is, the proxy covers the façade with
+// The built-in scenes: their relief is what facade.h says it is, the proxy covers the façade with
 // valid uvs, the flat scene is flat, and the albedo behaves (finite, in [0, 1], smooth plaster,
-// resolvable brick mortar); the issue 6 variants of the façade differ from it only in what they
+// resolvable brick mortar); the variants of the façade differ from it only in what they
 // name (camera layout, a specular lobe, a per-photo sun).
 
 #include <gtest/gtest.h>

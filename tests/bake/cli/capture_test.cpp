@@ -51,7 +51,7 @@ TEST(CaptureCommand, WritesTheLayoutAndCamerasReadBack) {
   auto scene = read_text_file(dir + "/scene.json");
   ASSERT_TRUE(scene.is_ok());
   EXPECT_NE(scene->find("\"facade-brick\""), std::string::npos);
-  // What only the issue 6 variants write is absent (WritesWhatTheyVary checks that they do).
+  // What only the façade variants (camera layouts, specular, per-photo sun) write is absent (WritesWhatTheyVary checks that they do).
   for (const char* key : {"photo_sun_scales", "photo_layout", "specular", "sun_scale"})
     EXPECT_EQ(scene->find(std::string("\"") + key + "\""), std::string::npos) << key;
   // No temporary files are left behind.
