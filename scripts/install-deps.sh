@@ -9,6 +9,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   chromium
+  clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: libFuzzer, its sanitizers, llvm-symbolizer
 )
 # The browser tests (label web) also need node and npm: Debian's, unless the machine already has
 # them (from another source whose nodejs package conflicts with Debian's npm).
