@@ -856,10 +856,11 @@ Status map_tables(const uint8_t* base, const ChunkIndex& chunks, const InfoRecor
   const ChunkEntry* hpag = chunks.find("HPAG");
   if ((hght == nullptr) != (hpag == nullptr)) return Status::error("corrupt: relief: HGHT and HPAG chunks come together");
   if (hght) {
-    if (hght->count != info.texel_count || hght->bytes != hght->count * sizeof(float))
+    if (!holds_records(*hght, info.texel_count, sizeof(float)))
       return Status::error("corrupt: relief: chunk HGHT holds " + std::to_string(hght->count) + " heights for " +
                            std::to_string(info.texel_count) + " texel records");
-    if (hpag->bytes != hpag->count * sizeof(ReliefPage)) return Status::error("corrupt: relief: chunk HPAG size mismatch");
+    if (!holds_records(*hpag, hpag->count, sizeof(ReliefPage)))
+      return Status::error("corrupt: relief: chunk HPAG size mismatch");
     v.heights = {reinterpret_cast<const float*>(base + hght->offset), size_t(hght->count)};
     v.relief_pages = {reinterpret_cast<const ReliefPage*>(base + hpag->offset), size_t(hpag->count)};
   }

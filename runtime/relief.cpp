@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "runtime/parallel.h"
 #include "runtime/seam_filter.h"
@@ -33,9 +34,11 @@ ReliefField::ReliefField(const AssetView& asset) : asset_(&asset) {
   displaced_.resize(records);
   grad_x_.assign(records, glm::vec3(0));
   grad_y_.assign(records, glm::vec3(0));
+  height_at_.assign(size_t(width_) * height_, std::numeric_limits<float>::quiet_NaN());
   for (size_t r = 0; r < records; ++r) {
     const TexelRecord& t = asset.texels[r];
     record_at_[t.texel] = int32_t(r);
+    height_at_[t.texel] = asset.heights[r];
     if (!asset.texel_charts.empty()) chart_[r] = asset.texel_charts[r];
     normal_[r] = decode_normal_oct(t.normal);
     displaced_[r] = glm::vec3(t.position[0], t.position[1], t.position[2]) + asset.heights[r] * normal_[r];
@@ -76,6 +79,37 @@ ReliefField::ReliefField(const AssetView& asset) : asset_(&asset) {
     }
   });
   if (!asset.texel_charts.empty()) seams_ = std::make_unique<SeamNeighbourhood>(asset);
+  // The tile bounds, then each dilated over its 3 x 3 neighbourhood.
+  const int shifts[2] = {6, 3};  // tiles of 64 and 8 texels
+  for (int l = 0; l < 2; ++l) {
+    TileLevel& L = levels_[l];
+    L.shift = shifts[l];
+    L.size = 1 << L.shift;
+    L.tiles_x = (width_ + L.size - 1) / L.size;
+    L.tiles_y = (height_ + L.size - 1) / L.size;
+    std::vector<glm::vec2> own(size_t(L.tiles_x) * L.tiles_y, glm::vec2(0.f, 0.f));
+    std::vector<uint8_t> any(own.size(), 0);
+    for (size_t r = 0; r < records; ++r) {
+      const uint32_t t = asset.texels[r].texel;
+      const size_t tile = size_t(t / uint32_t(width_) / uint32_t(L.size)) * L.tiles_x + (t % uint32_t(width_)) / uint32_t(L.size);
+      const float h = asset.heights[r];
+      own[tile] = any[tile] ? glm::vec2(std::min(own[tile].x, h), std::max(own[tile].y, h)) : glm::vec2(h, h);
+      any[tile] = 1;
+    }
+    L.bounds.assign(own.size(), glm::vec2(0.f));
+    for (int ty = 0; ty < L.tiles_y; ++ty)
+      for (int tx = 0; tx < L.tiles_x; ++tx) {
+        glm::vec2 bnd(0.f);  // empty tiles count as the proxy (h = 0)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = tx + dx, y = ty + dy;
+            if (x < 0 || y < 0 || x >= L.tiles_x || y >= L.tiles_y) continue;
+            const glm::vec2 o = own[size_t(y) * L.tiles_x + x];
+            bnd = glm::vec2(std::min(bnd.x, o.x), std::max(bnd.y, o.y));
+          }
+        L.bounds[size_t(ty) * L.tiles_x + tx] = bnd;
+      }
+  }
 }
 
 ReliefField::~ReliefField() = default;
@@ -83,11 +117,18 @@ ReliefField::ReliefField(ReliefField&&) noexcept = default;
 ReliefField& ReliefField::operator=(ReliefField&&) noexcept = default;
 
 size_t ReliefField::bytes() const {
-  return record_at_.size() * sizeof(int32_t) + chart_.size() * sizeof(uint32_t) +
+  return record_at_.size() * sizeof(int32_t) + height_at_.size() * sizeof(float) + chart_.size() * sizeof(uint32_t) +
+         (levels_[0].bounds.size() + levels_[1].bounds.size()) * sizeof(glm::vec2) +
          (normal_.size() + displaced_.size() + grad_x_.size() + grad_y_.size()) * sizeof(glm::vec3);
 }
 
 namespace {
+
+// floor() for texel coordinates, inline (std::floor is a library call without SSE4.1).
+inline int floor_int(float v) {
+  const int i = int(v);
+  return i - (v < float(i));
+}
 
 // The record showing the surface at continuous texel coordinates (cx, cy) as seen from chart
 // `chart`: the texel containing them when it is the chart's, else the one the seam map says the
@@ -95,7 +136,7 @@ namespace {
 inline int32_t record_seen_from(const ReliefField& f, const std::vector<int32_t>& record_at,
                                 const std::vector<uint32_t>& chart_of, const SeamNeighbourhood* seams, int width,
                                 int height, uint32_t chart, float cx, float cy) {
-  const int x = int(std::floor(cx)), y = int(std::floor(cy));
+  const int x = floor_int(cx), y = floor_int(cy);
   if (x >= 0 && y >= 0 && x < width && y < height) {
     const int32_t q = record_at[size_t(y) * width + x];
     if (q >= 0 && chart_of[size_t(q)] == chart) return q;
@@ -142,21 +183,53 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
           const float dn_c = -std::max(-dn, min_cos);
           const glm::vec3 d_t = d - dn * n;
           const glm::vec2 step(glm::dot(f.grad_x_[r], d_t) / dn_c, glm::dot(f.grad_y_[r], d_t) / dn_c);
-          const float z_top = page.h_max, z_bottom = page.h_min;
+          float z_top = page.h_max, z_bottom = page.h_min;
+          const glm::vec2 c_start(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
+          // Narrow the bounds to the tiles the footprint crosses (samples a tile apart, each
+          // tile's bound covering a tile around it): coarse tiles first, then fine ones over the
+          // footprint the coarse bounds leave.
+          for (int l = 0; l < 2 && z_top > z_bottom; ++l) {
+            const ReliefField::TileLevel& L = f.levels_[l];
+            const float len = (z_top - z_bottom) * glm::length(step);
+            const int n = int(std::ceil(len / float(L.size))) + 1;
+            glm::vec2 b(std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity());
+            for (int i = 0; i <= n; ++i) {
+              const glm::vec2 c = c_start + (z_top + (z_bottom - z_top) * float(i) / float(n)) * step;
+              const int tx = std::clamp(floor_int(c.x) >> L.shift, 0, L.tiles_x - 1);
+              const int ty = std::clamp(floor_int(c.y) >> L.shift, 0, L.tiles_y - 1);
+              const glm::vec2 t = L.bounds[size_t(ty) * L.tiles_x + tx];
+              b = glm::vec2(std::min(b.x, t.x), std::max(b.y, t.y));
+            }
+            z_top = std::min(z_top, b.y);
+            z_bottom = std::max(z_bottom, b.x);
+          }
+          z_bottom = std::min(z_bottom, z_top);
           const float footprint = (z_top - z_bottom) * glm::length(step);  // texels marched
           const float reach = std::max(std::abs(z_top), std::abs(z_bottom)) * glm::length(step);  // farthest offset
           if (reach >= 0.5f) {
             const uint32_t chart = f.chart_[r];
             const glm::vec2 c0(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
-            const int steps = std::clamp(int(std::ceil(footprint)), 1, max_steps);
+            const int steps = std::clamp(int(std::ceil(0.5f * footprint)), 1, max_steps);
             // The height field at height z along the ray: the record there and its height
             // (rec < 0: nothing there, the march stops at the chart's border).
+            // One chart and no seam map (a single-chart atlas): a step reads the height image
+            // alone, and the record is looked up once, where the march ends.
+            const bool one_chart = !f.seams_;
             auto probe = [&](float z, int32_t* q) {
               const glm::vec2 c = c0 + z * step;
+              if (one_chart) {
+                const int x = floor_int(c.x), y = floor_int(c.y);
+                if (x < 0 || y < 0 || x >= width || y >= height) return *q = -1, 0.f;
+                const size_t t = size_t(y) * width + x;
+                const float h = f.height_at_[t];
+                *q = h == h ? int32_t(t) : -1;  // a texel index here, turned into a record below
+                return h == h ? h : 0.f;
+              }
               *q = record_seen_from(f, f.record_at_, f.chart_, f.seams_.get(), width, height, chart, c.x, c.y);
               return *q >= 0 ? asset.heights[size_t(*q)] : 0.f;
             };
-            int32_t last = int32_t(r);
+            auto record_of = [&](int32_t q) { return one_chart ? f.record_at_[size_t(q)] : q; };
+            int32_t last = one_chart ? int32_t(rec.texel) : int32_t(r);
             float z_above = z_top;
             int32_t hit = -1;
             float z_hit = z_bottom;
@@ -187,9 +260,9 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
                   hi = mid;
                 }
               }
-              source = uint32_t(hit);
+              source = uint32_t(record_of(hit));
             } else {
-              source = uint32_t(last);
+              source = uint32_t(record_of(last));
             }
             // A crossing on a record no camera sees keeps the record's own samples (relief.h).
             if (asset.texels[source].flags & kTexelUnseen) source = uint32_t(r);

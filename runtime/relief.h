@@ -7,9 +7,11 @@
 // camera sees that point. Per view, a viewer at V looking through the proxy point p of record r
 // sees, instead of p, the first point where its ray meets the displaced surface. march_relief
 // finds it in texture space, as parallax occlusion mapping does: the ray's height above the proxy
-// falls linearly along its texel-space footprint, from the page's largest height to its
+// falls linearly along its texel-space footprint, from the largest height it can meet to the
 // smallest, in steps of about a texel; after the first step that ends below the height field, a
-// few bisection steps place the crossing. Self-occlusion (a pilaster hiding part of a recess)
+// few bisection steps place the crossing. The bounds start as the page's (HPAG) and are narrowed
+// to those of the tiles the ray's footprint crosses (min/max tile maps of 64 and 8 texels built with
+// the field), so that on flat stretches of wall a ray costs a few probes. Self-occlusion (a pilaster hiding part of a recess)
 // follows from taking the first crossing; the proxy's silhouette stays the proxy's.
 //
 // The result is a remap of the texel records: record r shows record `source[r]`'s samples, blended
@@ -35,7 +37,7 @@ namespace machtex {
 
 struct ReliefOptions {
   bool enabled = true;   // march when the asset has heights (false: play it as the bare proxy)
-  int max_steps = 48;    // linear steps along a ray's footprint, at most (about one per texel)
+  int max_steps = 8;     // linear steps along a ray's footprint, at most (one per 2 texels below that)
   int refine_steps = 4;  // bisection steps after the first step below the height field
   float min_cos = 0.2f;  // the view ray's |cos| to the normal is clamped to at least this, so that
                          // grazing views march a bounded footprint (about 5x the height range)
@@ -69,10 +71,19 @@ class ReliefField {
   bool has_relief_ = false;
   int width_ = 0, height_ = 0, page_height_ = 0;
   std::vector<int32_t> record_at_;      // per atlas texel: its record, -1 off the proxy
+  std::vector<float> height_at_;        // per atlas texel: its record's height, NaN off the proxy
+                                        // (what a march step reads: one load)
   std::vector<uint32_t> chart_;         // per record (all 0 without a seam map)
   std::vector<glm::vec3> normal_;       // per record, unit
   std::vector<glm::vec3> displaced_;    // per record
   std::vector<glm::vec3> grad_x_, grad_y_;  // per record: texel offset = (grad_x . dp, grad_y . dp)
+  // Height bounds per tile, two levels (64 and 8 texels), each tile's over its 3 x 3 tile
+  // neighbourhood: a conservative bound on the heights within a tile size of any point of the tile.
+  struct TileLevel {
+    int size = 0, shift = 0, tiles_x = 0, tiles_y = 0;  // size = 1 << shift
+    std::vector<glm::vec2> bounds;  // (min, max)
+  };
+  TileLevel levels_[2];
   std::unique_ptr<SeamNeighbourhood> seams_;
 };
 
