@@ -105,6 +105,26 @@ TEST(Demo, ShortReportHasTheKeysOfWhatItRuns) {
   for (const char* k : {"atlas_texels", "cameras", "views_per_second", "blend_bytes_per_second", "memcpy_bytes_per_second"})
     EXPECT_TRUE(r["runtime"].contains(k)) << k;
   for (const char* k : {"path_angular", "fdi_width_sweep", "holes", "scenes"}) EXPECT_FALSE(r.contains(k)) << k << " is --full's";
+  EXPECT_FALSE(r.contains("relief")) << "run with --no-relief";
+}
+
+// The relief rows (played in the full study at the quick size): the relief bake against the
+// plain one, the heights against the truth, the three modes with parallax, the march's cost.
+TEST(Demo, FullReportHasTheReliefRows) {
+  const json& r = full_report();
+  ASSERT_TRUE(r.contains("relief"));
+  const json& rl = r["relief"];
+  for (const char* k : {"seconds", "relief_seconds", "asset_bytes", "range", "confident_texels", "plain_seconds",
+                        "plain_asset_bytes"})
+    EXPECT_TRUE(rl["bake"].contains(k)) << k;
+  EXPECT_GT(rl["bake"]["asset_bytes"].get<double>(), rl["bake"]["plain_asset_bytes"].get<double>());  // + HGHT
+  EXPECT_GT(rl["height_error"]["texels"].get<size_t>(), 0u);
+  EXPECT_LE(rl["height_error"]["median"].get<double>(), rl["height_error"]["p90"].get<double>());
+  EXPECT_LE(rl["height_error"]["p90"].get<double>(), 2.0 * rl["bake"]["range"].get<double>());
+  for (const char* mode : {"nearest", "linear", "fdi"})
+    for (const char* k : {"spurious_mach_bands_mean", "psnr_mean", "mach_f1_mean", "popping"})
+      EXPECT_TRUE(rl["modes"][mode].contains(k)) << mode << "." << k;
+  EXPECT_GT(rl["blend_cost_ratio"].get<double>(), 0.0);
 }
 
 // The full study keeps every key it had before the short demo existed.
