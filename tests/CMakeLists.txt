@@ -69,7 +69,7 @@ machtex_add_test_suite(cli bake/cli TOOLS machtex machtex-play
 # full study at the quick size (every report key, the relief rows among them; the full-size relief
 # bake and its three extra path runs would add about three minutes, so the short demo skips them).
 add_test(NAME demo_run
-  COMMAND machtex demo --modes nearest,linear,fdi,fdi+smooth,fdi+cut --no-relief --out ${MACHTEX_DEMO_DIR})
+  COMMAND machtex demo --modes nearest,linear,fdi,fdi+smooth,fdi+cut --out ${MACHTEX_DEMO_DIR})
 add_test(NAME demo_full_quick_run COMMAND machtex demo --full --quick --out ${MACHTEX_DEMO_FULL_DIR})
 set_tests_properties(demo_run demo_full_quick_run PROPERTIES FIXTURES_SETUP demo LABELS cli TIMEOUT 1200)
 machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play FIXTURES demo

@@ -45,11 +45,18 @@ void add_demo_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--scene", *scene, std::string("built-in scene: ") + scene_kind_names())->capture_default_str();
   cmd->add_option("--k", opts->k, "cameras blended per texel")->capture_default_str();
   cmd->add_option("--fdi-width", opts->fdi_width, "fdi width W")->capture_default_str();
-  cmd->add_flag("--relief,!--no-relief", opts->relief,
-                 "also bake with relief and play nearest, linear and fdi with parallax (default on)");
+  auto relief = std::make_shared<bool>(false), no_relief = std::make_shared<bool>(false);
+  cmd->add_flag("--relief", *relief,
+                "also bake with relief and play nearest, linear and fdi with parallax (on with --full)");
+  cmd->add_flag("--no-relief", *no_relief, "with --full, leave the relief rows out");
   cmd->add_flag("--scenes,!--no-scenes", opts->scenes,
                 "with --full, also play facade-levels, facade-specular and facade-light (default on)");
-  cmd->callback([&ctx, opts, scene, modes] {
+  cmd->callback([&ctx, opts, scene, modes, relief, no_relief] {
+    if (*relief && *no_relief) {
+      ctx.exit_code = report_error("demo", "--relief and --no-relief contradict each other; give one");
+      return;
+    }
+    opts->relief = *relief || (opts->full && !*no_relief);
     if (!parse_scene_kind(*scene, &opts->scene)) {
       ctx.exit_code = report_error("demo", "unknown scene '" + *scene + "' (" + scene_kind_names() + ")");
       return;

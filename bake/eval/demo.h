@@ -86,8 +86,10 @@ struct DemoOptions {
   bool write_images = true;
   bool scenes = true;  // full: also play facade-levels, facade-specular, facade-light
   // Also bake the scene with relief (bake/relief.h) and play nearest, linear and fdi on it with the
-  // runtime's parallax (runtime/relief.h) along the same path, in the same run.
-  bool relief = true;
+  // runtime's parallax (runtime/relief.h) along the same path, in the same run. The command line
+  // turns it on with --full (its height search is most of a full-size bake's time, too much
+  // for the short demo) or --relief.
+  bool relief = false;
 };
 // An error naming the option for a bad one (k, width, an unknown extra mode).
 Status validate(const DemoOptions& options);

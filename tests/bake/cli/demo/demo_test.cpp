@@ -105,7 +105,7 @@ TEST(Demo, ShortReportHasTheKeysOfWhatItRuns) {
   for (const char* k : {"atlas_texels", "cameras", "views_per_second", "blend_bytes_per_second", "memcpy_bytes_per_second"})
     EXPECT_TRUE(r["runtime"].contains(k)) << k;
   for (const char* k : {"path_angular", "fdi_width_sweep", "holes", "scenes"}) EXPECT_FALSE(r.contains(k)) << k << " is --full's";
-  EXPECT_FALSE(r.contains("relief")) << "run with --no-relief";
+  EXPECT_FALSE(r.contains("relief")) << "the short demo bakes no relief unless asked";
 }
 
 // The relief rows (played in the full study at the quick size): the relief bake against the
@@ -218,6 +218,7 @@ TEST(DemoCommand, BadOptionsFailCleanly) {
   test::expect_clean_failure(test::run_command(demo + " --modes nearest,fdi+blur"), "--modes: 'fdi+blur'", out);
   test::expect_clean_failure(test::run_command(demo + " --k 0"), "--k must be between 1 and", out);
   test::expect_clean_failure(test::run_command(demo + " --fdi-width -1"), "--fdi-width must be", out);
+  test::expect_clean_failure(test::run_command(demo + " --relief --no-relief"), "contradict", out);
 }
 
 }  // namespace
