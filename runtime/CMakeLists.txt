@@ -29,6 +29,7 @@ set(MACHTEX_RUNTIME_SOURCES
   rasterizer.cpp
   seam_filter.cpp
   seams.cpp
+  tm_strategy.cpp
 )
 # Every header of this folder is public (private helpers live in the .cpp files or detail/, which
 # is not installed); the install test checks that this list is runtime/*.h.
@@ -49,6 +50,7 @@ set(MACHTEX_RUNTIME_PUBLIC_HEADERS
   seam_filter.h
   seams.h
   status.h
+  tm_strategy.h
 )
 add_library(machtex_runtime ${MACHTEX_RUNTIME_SOURCES})
 add_library(machtex::runtime ALIAS machtex_runtime)

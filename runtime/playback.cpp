@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "runtime/check.h"
+
 namespace machtex {
 namespace {
 
@@ -29,6 +31,17 @@ Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
   if (options.seams.strategy != SeamStrategy::none)
     seams_ = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
   holes_ = make_hole_fill(asset, options);
+}
+
+Playback::Playback(const AssetView& asset, const PlaybackOptions& options, std::shared_ptr<TmStrategy> strategy)
+    : asset_(asset), options_(options), custom_strategy_(true) {
+  MACHTEX_CHECK(strategy != nullptr);
+  seams_ = std::make_unique<SeamBlender>(asset, options.blend, std::move(strategy));
+  holes_ = make_hole_fill(asset, options);
+}
+
+std::string Playback::mode_name() const {
+  return machtex::mode_name(options_, custom_strategy_ ? strategy() : nullptr);
 }
 
 const ViewTexture& Playback::blend(const Camera& view) {

@@ -24,9 +24,11 @@ struct PlaybackOptions {
                                     // left in render.unseen_colour
   RenderOptions render;      // render.unseen_colour is also the blend's fill colour
 };
-// The name of the configuration in reports: "fdi", "fdi+smooth", ...
-inline std::string mode_name(const PlaybackOptions& options) {
-  return mode_name(options.blend.mode, options.seams.strategy);
+// The name of the configuration in reports: "fdi", "fdi+smooth", ...; with a third-party
+// strategy (Playback's constructor), "fdi+" its name().
+inline std::string mode_name(const PlaybackOptions& options, const TmStrategy* strategy = nullptr) {
+  return strategy ? std::string(to_string(options.blend.mode)) + "+" + strategy->name()
+                  : mode_name(options.blend.mode, options.seams.strategy);
 }
 
 // Wall-clock time spent by a Playback since construction or reset(), seconds.
@@ -42,6 +44,10 @@ class Playback {
  public:
   // `asset` must outlive the Playback.
   Playback(const AssetView& asset, const PlaybackOptions& options);
+  // Under a strategy of one's own (runtime/tm_strategy.h; not null) instead of
+  // options.seams.strategy, with options.temporal; the strategy is prepared for `asset` here and
+  // serves this Playback alone.
+  Playback(const AssetView& asset, const PlaybackOptions& options, std::shared_ptr<TmStrategy> strategy);
 
   // Blends the next view's atlas texture for a viewer at view.center(); returns it (valid until
   // the next call). Counts as one view played.
@@ -55,6 +61,13 @@ class Playback {
   const Frame& frame() const { return frame_; }
   int views_played() const { return views_played_; }
   const PlaybackOptions& options() const { return options_; }
+  // The strategy in use: the built-in one of options().seams, or the caller's; null for none.
+  const TmStrategy* strategy() const { return seams_ ? &seams_->strategy() : nullptr; }
+  // "fdi", "fdi+smooth", "fdi+<a third-party strategy's name>".
+  std::string mode_name() const;
+  // The strategy's error (its prepare(), or its choose() on the last view: that view then shows
+  // t_n alone, or what the strategy had set); ok otherwise and without a strategy.
+  Status status() const { return seams_ ? seams_->status() : Status::ok(); }
   const PlaybackTimings& timings() const { return timings_; }
   // Forgets everything learned from previous views (views_played and timings back to 0, the
   // temporal state; the buffers keep their memory).
@@ -64,6 +77,7 @@ class Playback {
   const AssetView& asset_;
   PlaybackOptions options_;
   std::unique_ptr<SeamBlender> seams_;  // under a seam strategy
+  bool custom_strategy_ = false;
   std::unique_ptr<HoleFill> holes_;     // with HoleMode::fill and an asset that has holes
   ViewTexture texture_;
   Frame frame_;

@@ -89,20 +89,49 @@ std::string mode_name(BlendMode mode, SeamStrategy strategy) {
                                         : std::string(to_string(mode)) + "+" + to_string(strategy);
 }
 
-SeamBlender::SeamBlender(const AssetView& asset, const BlendOptions& blend, const SeamOptions& seams)
-    : asset_(asset), blend_(blend), seams_(seams), neighbourhood_(asset) {
+BuiltinSeams::BuiltinSeams(const SeamOptions& seams) : seams_(seams) {
   MACHTEX_CHECK(seams.strategy != SeamStrategy::none);
-  if (seams_.t_n_cameras > 0) blend_.k = std::min(seams_.t_n_cameras, kMaxBlendCameras);
   if (!(seams_.radius >= 0.f) || !std::isfinite(seams_.radius)) seams_.radius = 0.f;
   seams_.cut_tile = std::max(1, seams_.cut_tile);
+}
+
+Status BuiltinSeams::prepare(const AssetView& asset, const SeamNeighbourhood& neighbourhood) {
+  asset_ = &asset;
+  has_state_ = false;
+  to_.clear();
   const size_t n = size_t(asset.atlas_width) * asset.atlas_height;
   record_of_.assign(n, kNoRecord);
   for (size_t r = 0; r < asset.texels.size; ++r) record_of_[asset.texels[r].texel] = uint32_t(r);
-  build_neighbourhoods();
-  if (seams_.strategy == SeamStrategy::cut) build_structures();
+  build_neighbourhoods(neighbourhood);
+  structure_.clear();
+  structure_votes_.clear();
+  if (seams_.strategy == SeamStrategy::cut) build_structures(neighbourhood);
+  return Status::ok();
 }
 
-void SeamBlender::build_neighbourhoods() {
+std::shared_ptr<TmStrategy> make_seam_strategy(const SeamOptions& options) {
+  if (options.strategy == SeamStrategy::none) return nullptr;
+  return std::make_shared<BuiltinSeams>(options);
+}
+
+SeamBlender::SeamBlender(const AssetView& asset, const BlendOptions& blend, const SeamOptions& seams)
+    : SeamBlender(asset, blend, make_seam_strategy(seams)) {}
+
+SeamBlender::SeamBlender(const AssetView& asset, const BlendOptions& blend, std::shared_ptr<TmStrategy> strategy)
+    : asset_(asset), blend_(blend), neighbourhood_(asset), strategy_(std::move(strategy)) {
+  MACHTEX_CHECK(strategy_ != nullptr);
+  const int k = strategy_->t_n_cameras();
+  if (k > 0) blend_.k = std::min(k, kMaxBlendCameras);
+  status_ = strategy_->prepare(asset, neighbourhood_);
+  prepared_ = status_.is_ok();
+}
+
+size_t SeamBlender::structure_count() const {
+  const auto* builtin = dynamic_cast<const BuiltinSeams*>(strategy_.get());
+  return builtin ? builtin->structure_count() : 0;
+}
+
+void BuiltinSeams::build_neighbourhoods(const SeamNeighbourhood& neighbourhood) {
   reach_ = seams_.radius > 0.f ? int(std::ceil(seams_.radius)) : 0;
   const int side = 2 * reach_ + 1;
   const float sigma = std::max(seams_.radius * 0.5f, 1e-3f);
@@ -113,8 +142,8 @@ void SeamBlender::build_neighbourhoods() {
       if (d2 <= seams_.radius * seams_.radius)
         kernel_[size_t(dy + reach_) * side + (dx + reach_)] = std::exp(-0.5f * d2 / (sigma * sigma));
     }
-  const size_t records = asset_.texels.size;
-  const int w = int(asset_.atlas_width), h = int(asset_.atlas_height);
+  const size_t records = asset_->texels.size;
+  const int w = int(asset_->atlas_width), h = int(asset_->atlas_height);
   interior_.assign(records, 1);
   border_first_.assign(records + 1, 0);
   if (reach_ == 0) return;
@@ -122,16 +151,16 @@ void SeamBlender::build_neighbourhoods() {
   // taps (through the seam map) in CSR order.
   std::vector<uint32_t> count(records, 0);
   auto visit = [&](size_t r, Tap* out) {
-    const uint32_t t = asset_.texels[r].texel;
+    const uint32_t t = asset_->texels[r].texel;
     const int x = int(t % uint32_t(w)), y = int(t / uint32_t(w));
-    const uint32_t chart = neighbourhood_.chart_at(x, y);
+    const uint32_t chart = neighbourhood.chart_at(x, y);
     uint32_t kept = 0;
     for (int dy = -reach_; dy <= reach_; ++dy)
       for (int dx = -reach_; dx <= reach_; ++dx) {
         const float k = kernel_[size_t(dy + reach_) * side + (dx + reach_)];
         if (k == 0.f) continue;
         uint32_t u;
-        if (!neighbourhood_.locate(chart, x + dx, y + dy, &u)) continue;
+        if (!neighbourhood.locate(chart, x + dx, y + dy, &u)) continue;
         if (out) out[kept] = Tap{u, k};
         ++kept;
       }
@@ -139,14 +168,14 @@ void SeamBlender::build_neighbourhoods() {
   };
   parallel_for(records, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
-      const uint32_t t = asset_.texels[r].texel;
+      const uint32_t t = asset_->texels[r].texel;
       const int x = int(t % uint32_t(w)), y = int(t / uint32_t(w));
-      const uint32_t chart = neighbourhood_.chart_at(x, y);
+      const uint32_t chart = neighbourhood.chart_at(x, y);
       bool inside = x >= reach_ && y >= reach_ && x + reach_ < w && y + reach_ < h;
       for (int dy = -reach_; inside && dy <= reach_; ++dy)
         for (int dx = -reach_; dx <= reach_; ++dx)
           if (kernel_[size_t(dy + reach_) * side + (dx + reach_)] != 0.f &&
-              neighbourhood_.chart_at(x + dx, y + dy) != chart) {
+              neighbourhood.chart_at(x + dx, y + dy) != chart) {
             inside = false;
             break;
           }
@@ -162,18 +191,18 @@ void SeamBlender::build_neighbourhoods() {
   });
 }
 
-void SeamBlender::build_structures() {
+void BuiltinSeams::build_structures(const SeamNeighbourhood& neighbourhood) {
   // Edge structures: texels where some camera's t_m is a step above edge_threshold, joined with
   // their 8-neighbours of the same chart and the same tile (union-find, in record order so the
   // ids are deterministic).
-  const size_t records = asset_.texels.size;
-  const int w = int(asset_.atlas_width), h = int(asset_.atlas_height);
+  const size_t records = asset_->texels.size;
+  const int w = int(asset_->atlas_width), h = int(asset_->atlas_height);
   std::vector<uint8_t> edge(records, 0);
   parallel_for(records, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
       float strongest = 0.f;
-      for (uint64_t s = asset_.sample_offsets[r]; s < asset_.sample_offsets[r + 1]; ++s)
-        strongest = std::max(strongest, t_m_luma_step(asset_, size_t(s)));
+      for (uint64_t s = asset_->sample_offsets[r]; s < asset_->sample_offsets[r + 1]; ++s)
+        strongest = std::max(strongest, t_m_luma_step(*asset_, size_t(s)));
       edge[r] = strongest > seams_.edge_threshold;
     }
   });
@@ -181,16 +210,16 @@ void SeamBlender::build_structures() {
   const int tile = seams_.cut_tile;
   for (size_t r = 0; r < records; ++r) {
     if (!edge[r]) continue;
-    const uint32_t t = asset_.texels[r].texel;
+    const uint32_t t = asset_->texels[r].texel;
     const int x = int(t % uint32_t(w)), y = int(t / uint32_t(w));
-    const uint32_t chart = neighbourhood_.chart_at(x, y);
+    const uint32_t chart = neighbourhood.chart_at(x, y);
     const int forward[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
     for (const auto& d : forward) {
       const int nx = x + d[0], ny = y + d[1];
       if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
       if (nx / tile != x / tile || ny / tile != y / tile) continue;
       const uint32_t q = record_of_[size_t(ny) * w + nx];
-      if (q == kNoRecord || !edge[q] || neighbourhood_.chart_at(nx, ny) != chart) continue;
+      if (q == kNoRecord || !edge[q] || neighbourhood.chart_at(nx, ny) != chart) continue;
       sets.unite(uint32_t(r), q);
     }
   }
@@ -205,7 +234,7 @@ void SeamBlender::build_structures() {
   structure_votes_.assign(structures, kNoCamera);
 }
 
-bool SeamBlender::t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const {
+bool BuiltinSeams::t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const {
   const TmCandidate& c = candidates_[record];
   for (int j = 0; j < 2; ++j)
     if (c.camera[j] == camera && c.sample[j] != kNoSample) {
@@ -214,22 +243,22 @@ bool SeamBlender::t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const {
     }
   // Not among the two best (a neighbour's label, or the camera a fade runs from): the stored
   // samples, in ascending camera order.
-  for (uint64_t s = asset_.sample_offsets[record]; s < asset_.sample_offsets[record + 1]; ++s) {
-    const uint16_t cam = camera_of(asset_, uint32_t(s));
+  for (uint64_t s = asset_->sample_offsets[record]; s < asset_->sample_offsets[record + 1]; ++s) {
+    const uint16_t cam = camera_of(*asset_, uint32_t(s));
     if (cam < camera) continue;
     if (cam > camera) break;
     glm::vec3 t_n;
-    if (asset_.encoding == SampleEncoding::srgb8)
-      decode_srgb8(asset_.samples8[s], &t_n, t_m);
+    if (asset_->encoding == SampleEncoding::srgb8)
+      decode_srgb8(asset_->samples8[s], &t_n, t_m);
     else
-      decode_half(asset_.samples_half[s], &t_n, t_m);
+      decode_half(asset_->samples_half[s], &t_n, t_m);
     return true;
   }
   return false;
 }
 
-void SeamBlender::vote_structures(bool use_state, float hysteresis) {
-  const size_t records = asset_.texels.size;
+void BuiltinSeams::vote_structures(bool use_state, float hysteresis) {
+  const size_t records = asset_->texels.size;
   const size_t structures = structure_votes_.size();
   vote_camera_.assign(structures * kVoteSlots, kNoCamera);
   vote_sum_.assign(structures * kVoteSlots, 0.f);
@@ -283,10 +312,10 @@ void SeamBlender::vote_structures(bool use_state, float hysteresis) {
   });
 }
 
-void SeamBlender::update_labels(bool use_state, bool cut, float hysteresis) {
-  parallel_for(asset_.texels.size, kGrain, [&](size_t b, size_t e) {
+void BuiltinSeams::update_labels(bool use_state, bool cut, float hysteresis) {
+  parallel_for(asset_->texels.size, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
-      const uint32_t t = asset_.texels[r].texel;
+      const uint32_t t = asset_->texels[r].texel;
       const uint16_t p = proposal_[r];
       const uint16_t current = to_[t];
       if (!use_state || p == kNoCamera || current == kNoCamera) {
@@ -317,7 +346,7 @@ void SeamBlender::update_labels(bool use_state, bool cut, float hysteresis) {
   });
 }
 
-void SeamBlender::uniform_keys(int fade, int w, int h) {
+void BuiltinSeams::uniform_keys(int fade, int w, int h) {
   parallel_for(size_t(w) * h, 1 << 16, [&](size_t b, size_t e) {
     for (size_t t = b; t < e; ++t)
       key_[t] = to_[t] == kNoCamera ? kNoKey
@@ -340,14 +369,12 @@ void SeamBlender::uniform_keys(int fade, int w, int h) {
   });
 }
 
-void SeamBlender::add_t_m(int fade, ViewTexture* out) const {
-  const int w = out->width;
+void BuiltinSeams::add_t_m(int fade, TmOutput* out) const {
+  const int w = int(asset_->atlas_width);
   const int side = 2 * reach_ + 1;
-  float* rgb = out->rgb.data();
-  uint16_t* t_m_camera = out->t_m_camera.data();
-  parallel_for(asset_.texels.size, kGrain, [&](size_t b, size_t e) {
+  parallel_for(asset_->texels.size, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
-      const uint32_t t = asset_.texels[r].texel;
+      const uint32_t t = asset_->texels[r].texel;
       if (to_[t] == kNoCamera) continue;
       const int x = int(t % uint32_t(w)), y = int(t / uint32_t(w));
       bool uniform = reach_ == 0;
@@ -404,21 +431,18 @@ void SeamBlender::add_t_m(int fade, ViewTexture* out) const {
         tm += (shares.share[i] / total) * t_m[i];
         if (shares.share[i] > shares.share[best]) best = i;
       }
-      rgb[3 * t] += tm.x;
-      rgb[3 * t + 1] += tm.y;
-      rgb[3 * t + 2] += tm.z;
-      t_m_camera[t] = shares.camera[best];
+      out->set(r, t, tm, shares.camera[best]);
     }
   });
 }
 
-void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
-                        const TemporalOptions* temporal) {
-  MACHTEX_CHECK(out != nullptr);
-  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour);
-  const size_t records = asset_.texels.size;
-  const int w = out->width, h = out->height;
+Status BuiltinSeams::choose(const TmView& view, TmOutput* out) {
+  MACHTEX_CHECK(asset_ == &view.asset);  // prepare()d for this asset
+  candidates_ = view.candidates.data();
+  const size_t records = asset_->texels.size;
+  const int w = int(asset_->atlas_width), h = int(asset_->atlas_height);
   const size_t n = size_t(w) * h;
+  const TemporalOptions* temporal = view.temporal;
   const bool stateful = temporal != nullptr && temporal->enabled;
   const bool use_state = stateful && has_state_ && to_.size() == n;
   const int fade = stateful ? std::clamp(temporal->fade_views, 1, 255) : 1;
@@ -453,6 +477,20 @@ void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::ve
   // 5. t_m: each texel's label cross-faded over its neighbourhood (restricted to cameras that
   // see it), plus the running fades.
   add_t_m(fade, out);
+  candidates_ = nullptr;
+  return Status::ok();
+}
+
+void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
+                        const TemporalOptions* temporal) {
+  MACHTEX_CHECK(out != nullptr);
+  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour);
+  if (prepared_) {
+    const bool stateful = temporal != nullptr && temporal->enabled;
+    const TmView view{asset_, neighbourhood_, viewer, *out, candidates_, stateful ? temporal : nullptr};
+    TmOutput t_m(asset_, candidates_, out);
+    status_ = strategy_->choose(view, &t_m);
+  }
   fill_gutter(asset_, out);
 }
 

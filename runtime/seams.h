@@ -24,6 +24,10 @@
 //   `fade_views` views instead of popping. One SeamBlender per stream of views; a single render
 //   uses a fresh one (no state).
 //
+// Both are implementations (BuiltinSeams) of the seam strategy interface of
+// runtime/tm_strategy.h, which a third party implements to plug in its own; SeamBlender drives
+// any of them, and the enum SeamStrategy names the built-in choice.
+//
 // Cost per view, on top of the t_n blend over t_n_cameras: one pass over the texels for the
 // labels and the temporal state; a separable min/max of the labels over the neighbourhood; a
 // gather of (2 radius + 1)^2 labels only where the neighbourhood holds more than one camera or a
@@ -36,16 +40,18 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "runtime/asset.h"
 #include "runtime/blend.h"
 #include "runtime/seam_filter.h"
+#include "runtime/tm_strategy.h"
 
 namespace machtex {
 
-enum class SeamStrategy { none, smooth, cut };
+enum class SeamStrategy { none, smooth, cut };  // the built-in strategies (BuiltinSeams)
 const char* to_string(SeamStrategy strategy);  // "none", "smooth", "cut"
 bool parse_seam_strategy(const std::string& text, SeamStrategy* out);
 std::string seam_strategy_names(const char* separator = ", ");
@@ -71,20 +77,19 @@ struct TemporalOptions {
   int fade_views = 4;        // views over which a label change is cross-faded (1 = at once)
 };
 
-// A texture-space blender for one asset under a seam strategy (not `none`); keeps the temporal
-// state between blend() calls. The asset must outlive it. Not thread-safe (blend() is itself
-// multi-threaded); results do not depend on the thread count.
-class SeamBlender {
+// The built-in strategies, smooth and cut (above), as TmStrategy implementations
+// (runtime/tm_strategy.h): `options.strategy` chooses which (not none). One object per stream of
+// views: it keeps that stream's temporal state. prepare() builds the neighbourhood taps (and
+// cut's structures) for an asset; choose() runs the steps of the header comment.
+class BuiltinSeams final : public TmStrategy {
  public:
-  SeamBlender(const AssetView& asset, const BlendOptions& blend, const SeamOptions& seams);
+  explicit BuiltinSeams(const SeamOptions& options);
 
-  // Blends the view of a viewer at `viewer` into `out` (resized as blend_view does). With
-  // `temporal` null or disabled, the result depends on this view alone. ViewTexture::t_m_camera
-  // is the camera with the largest share of each texel's t_m.
-  void blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
-             const TemporalOptions* temporal = nullptr);
-  // Forgets the temporal state (the next blend starts fresh).
-  void reset() { has_state_ = false; }
+  std::string name() const override { return to_string(seams_.strategy); }
+  int t_n_cameras() const override { return seams_.t_n_cameras; }
+  Status prepare(const AssetView& asset, const SeamNeighbourhood& neighbourhood) override;
+  Status choose(const TmView& view, TmOutput* out) override;
+  void reset() override { has_state_ = false; }
 
   // Edge structures found for `cut` (0 otherwise), for reports and tests.
   size_t structure_count() const { return structure_votes_.size(); }
@@ -96,24 +101,22 @@ class SeamBlender {
     float weight;
   };
 
-  void build_neighbourhoods();
-  void build_structures();
+  void build_neighbourhoods(const SeamNeighbourhood& neighbourhood);
+  void build_structures(const SeamNeighbourhood& neighbourhood);
   // t_m of `camera` at texel record `record`; false when the camera does not see it.
   bool t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const;
   // Atlas texel t is fading from from_[t] to to_[t] (age below `fade` views), and the share of
   // to_[t] in it (1 when not fading).
   bool fading(size_t t, int fade) const { return age_[t] < fade && from_[t] != to_[t]; }
   float fade_alpha(size_t t, int fade) const { return fading(t, fade) ? float(age_[t]) / float(fade) : 1.f; }
-  // The steps of blend(), in its order (each commented there).
+  // The steps of choose(), in its order (each commented there).
   void vote_structures(bool use_state, float hysteresis);
   void update_labels(bool use_state, bool cut, float hysteresis);
   void uniform_keys(int fade, int w, int h);
-  void add_t_m(int fade, ViewTexture* out) const;
+  void add_t_m(int fade, TmOutput* out) const;
 
-  const AssetView& asset_;
-  BlendOptions blend_;
+  const AssetView* asset_ = nullptr;     // set by prepare()
   SeamOptions seams_;
-  SeamNeighbourhood neighbourhood_;
   int reach_ = 0;                        // window half-size in texels
   std::vector<float> kernel_;            // (2 reach + 1)^2 Gaussian weights, 0 outside the disc
   std::vector<uint32_t> record_of_;      // per atlas texel: texel record, or kNoRecord
@@ -128,7 +131,7 @@ class SeamBlender {
   std::vector<float> vote_sum_;
   std::vector<uint32_t> vote_texels_;
   // per view
-  std::vector<TmCandidate> candidates_;
+  const TmCandidate* candidates_ = nullptr;  // the view's (TmView::candidates), during choose()
   std::vector<uint16_t> proposal_;       // per record: this view's label before hysteresis
   // state, per atlas texel: the label a fade runs to, the one it runs from, views since it began
   std::vector<uint16_t> to_, from_;
@@ -137,6 +140,47 @@ class SeamBlender {
   // max over the window: a window whose min equals its max needs no gather.
   std::vector<uint64_t> key_, row_min_, row_max_;
   bool has_state_ = false;
+};
+
+// The built-in strategy `options.strategy` names; null for SeamStrategy::none.
+std::shared_ptr<TmStrategy> make_seam_strategy(const SeamOptions& options);
+
+// A texture-space blender for one asset under a seam strategy: blends t_n over the strategy's
+// t_n_cameras, lets the strategy choose t_m (TmStrategy::choose), fills the gutters. The strategy
+// keeps the temporal state between blend() calls. The asset must outlive it. Not thread-safe
+// (blend() is itself multi-threaded); with the built-in strategies results do not depend on the
+// thread count.
+class SeamBlender {
+ public:
+  // A built-in strategy (seams.strategy not none).
+  SeamBlender(const AssetView& asset, const BlendOptions& blend, const SeamOptions& seams);
+  // Any strategy (not null); its prepare() runs here, for this asset.
+  SeamBlender(const AssetView& asset, const BlendOptions& blend, std::shared_ptr<TmStrategy> strategy);
+
+  // Blends the view of a viewer at `viewer` into `out` (resized as blend_view does). With
+  // `temporal` null or disabled, the result depends on this view alone. ViewTexture::t_m_camera
+  // is the camera with the largest share of each texel's t_m. When the strategy fails (status()),
+  // `out` holds the view's t_n (and whatever t_m the strategy set), gutters filled.
+  void blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
+             const TemporalOptions* temporal = nullptr);
+  // Forgets the temporal state (the next blend starts fresh).
+  void reset() { strategy_->reset(); }
+  // The strategy's error from prepare() or the last blend(); ok otherwise.
+  const Status& status() const { return status_; }
+
+  // Edge structures found for `cut` (0 otherwise), for reports and tests.
+  size_t structure_count() const;
+  TmStrategy& strategy() const { return *strategy_; }
+  const BlendOptions& blend_options() const { return blend_; }  // k = the strategy's t_n cameras
+
+ private:
+  const AssetView& asset_;
+  BlendOptions blend_;
+  SeamNeighbourhood neighbourhood_;
+  std::shared_ptr<TmStrategy> strategy_;
+  std::vector<TmCandidate> candidates_;
+  Status status_;
+  bool prepared_ = false;
 };
 
 }  // namespace machtex
