@@ -1,9 +1,10 @@
-# machtex_eval: the Mach band metric and the other figures, leave-one-out evaluation, the
-# cross-fade study, plots and the demo.
+# machtex_eval: the Mach band metric and the other figures, the evaluation harness (a path
+# played against ground truth), leave-one-out evaluation, the cross-fade study, plots and the demo.
 add_library(machtex_eval
   crossfade.cpp
   demo.cpp
   eval.cpp
+  experiment.cpp
   metrics.cpp
   plot.cpp
 )

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bake/eval/crossfade.h"
+#include "bake/eval/experiment.h"
 #include "bake/eval/metrics.h"
 #include "bake/eval/plot.h"
 #include "bake/image_filters.h"
@@ -89,23 +90,18 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
 }
 
-inline float texel_luma_srgb(const float* rgb) {
-  return luma709(linear_to_srgb_fast(rgb[0]), linear_to_srgb_fast(rgb[1]), linear_to_srgb_fast(rgb[2]));
-}
-
 std::string fmt(const char* f, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
   return buf;
 }
 
-// A configuration played along the path, and what it measured.
+// A configuration played along the path (bake/eval/experiment.h), and what it measured.
 struct Run {
-  std::string key;         // "nearest", "linear", "fdi", "fdi@0.1", "fdi+smooth", ".../angular"
-  PlaybackOptions options;
-  std::unique_ptr<Playback> playback;
-  PoppingMeter popping;
-  std::vector<double> mach, spurious, missing, f1, fidelity, psnr_v, ssim_v, transition_spurious;
+  std::string key;  // "nearest", "linear", "fdi", "fdi@0.1", "fdi+smooth", ".../angular"
+  std::unique_ptr<PathExperiment> experiment;
+  const PlaybackOptions& options() const { return experiment->options(); }
+  PathFigures figures() const { return experiment->figures(); }
 };
 
 const Run& find_run(const std::vector<Run>& runs, const std::string& key) {
@@ -118,30 +114,28 @@ bool has_run(const std::vector<Run>& runs, const std::string& key) {
   return std::any_of(runs.begin(), runs.end(), [&](const Run& r) { return r.key == key; });
 }
 
-json run_json(const Run& r) {
-  const Popping p = r.popping.result();
-  const BlendOptions& blend = r.options.blend;
-  const bool strategy = r.options.seams.strategy != SeamStrategy::none;
-  return json{{"mode", mode_name(r.options)},
-              {"weights", to_string(blend.weighting)},
-              {"k", blend.k},
-              {"fdi_width", blend.fdi_width},
-              {"seams", to_string(r.options.seams.strategy)},
-              {"t_n_cameras", strategy ? r.options.seams.t_n_cameras : blend.k},
-              {"temporal", strategy && r.options.temporal.enabled},
-              {"transition_spurious_mean", mean(r.transition_spurious)},
-              {"mach_bands_mean", mean(r.mach)},
-              {"spurious_mach_bands_mean", mean(r.spurious)},
-              {"missing_mach_bands_mean", mean(r.missing)},
-              {"mach_f1_mean", mean(r.f1)},
-              {"edge_fidelity_mean", mean(r.fidelity)},
-              {"psnr_mean", mean(r.psnr_v)},
-              {"ssim_mean", mean(r.ssim_v)},
-              {"popping", p.percentile_95},
-              {"popping_mean", p.mean},
-              {"per_frame", {{"mach_bands", r.mach}, {"spurious", r.spurious}, {"mach_f1", r.f1},
-                             {"transition_spurious", r.transition_spurious},
-                             {"psnr", r.psnr_v}, {"ssim", r.ssim_v}, {"popping", p.fractions}}}};
+// A configuration's figures under the report's keys (bake/eval/demo.h: path.modes.<mode>).
+json run_json(const PathFigures& f) {
+  return json{{"mode", f.mode},
+              {"weights", f.weights},
+              {"k", f.k},
+              {"fdi_width", f.fdi_width},
+              {"seams", f.seams},
+              {"t_n_cameras", f.t_n_cameras},
+              {"temporal", f.temporal},
+              {"transition_spurious_mean", f.transition_spurious_mean()},
+              {"mach_bands_mean", f.mach_bands_mean()},
+              {"spurious_mach_bands_mean", f.spurious_mach_bands_mean()},
+              {"missing_mach_bands_mean", f.missing_mach_bands_mean()},
+              {"mach_f1_mean", f.mach_f1_mean()},
+              {"edge_fidelity_mean", f.edge_fidelity_mean()},
+              {"psnr_mean", f.psnr_mean()},
+              {"ssim_mean", f.ssim_mean()},
+              {"popping", f.popping.percentile_95},
+              {"popping_mean", f.popping.mean},
+              {"per_frame", {{"mach_bands", f.mach_bands}, {"spurious", f.spurious}, {"mach_f1", f.mach_f1},
+                             {"transition_spurious", f.transition_spurious},
+                             {"psnr", f.psnr}, {"ssim", f.ssim}, {"popping", f.popping.fractions}}}};
 }
 
 Image difference_image(const Image& a, const Image& b, const std::vector<uint8_t>& mask, float gain) {
@@ -153,48 +147,6 @@ Image difference_image(const Image& a, const Image& b, const std::vector<uint8_t
                                                           linear_to_srgb(std::clamp(b.pixels[i * 3 + c], 0.f, 1.f))));
   }
   return d;
-}
-
-// Pixels within `radius` px of a t_m transition line: a line texel is a seen texel whose t_m
-// camera differs from that of a seen 4-neighbour in the atlas (the façade's proxy is one chart;
-// across chart borders atlas neighbours are not surface neighbours, and none is counted). The
-// lines are drawn through the rasteriser into the frame, so the region follows the render.
-struct TransitionScratch {
-  ViewTexture lines;
-  Frame frame;
-};
-std::vector<uint8_t> transition_region(const MeshView& mesh, const ViewTexture& tex, const Camera& camera, int radius,
-                                       TransitionScratch* scratch) {
-  ViewTexture& lines = scratch->lines;
-  lines.width = tex.width;
-  lines.height = tex.height;
-  lines.state = tex.state;
-  lines.t_m_camera = tex.t_m_camera;
-  lines.rgb.assign(tex.rgb.size(), 0.f);
-  const int w = tex.width, h = tex.height;
-  parallel_for(size_t(h), 16, [&](size_t yb, size_t ye) {
-    for (int y = int(yb); y < int(ye); ++y)
-      for (int x = 0; x < w; ++x) {
-        const size_t i = size_t(y) * w + x;
-        if (tex.state[i] != ViewTexture::kSeen) continue;
-        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
-        for (int k = 0; k < 4; ++k) {
-          if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
-          const size_t j = size_t(ny[k]) * w + nx[k];
-          if (tex.state[j] == ViewTexture::kSeen && tex.t_m_camera[j] != tex.t_m_camera[i]) {
-            lines.rgb[3 * i] = 1.f;
-            break;
-          }
-        }
-      }
-  });
-  RenderOptions ro;
-  ro.unseen_colour = glm::vec3(0.f);
-  render_view(mesh, lines, camera, ro, &scratch->frame);
-  const Frame& f = scratch->frame;
-  std::vector<uint8_t> on_line(size_t(f.width) * f.height, 0);
-  for (size_t i = 0; i < on_line.size(); ++i) on_line[i] = f.coverage[i] && f.color.pixels[3 * i] > 0.f;
-  return dilate(on_line, f.width, f.height, radius);
 }
 
 Image texture_image(const ViewTexture& t) {
@@ -217,38 +169,6 @@ double memcpy_bytes_per_second(size_t bytes) {
   }
   if (dst[bytes / 2] != 1) return 0;  // keeps the copy observable
   return best;
-}
-
-// Per-texel buffers for the popping meter, reused across frames.
-struct TexelScratch {
-  std::vector<float> luma;
-  std::vector<uint8_t> seen;
-};
-
-// One frame of a run: its metrics against the prepared truth, and its view texture's luma into
-// the popping meter (seen texels only: holes and gutters stay out).
-FrameMetrics record_frame(Run& r, const Frame& fr, const TruthFrame& truth, const MachBandOptions& mo,
-                          TexelScratch* scratch) {
-  FrameMetrics m = measure_frame(fr.color, truth, mo);
-  r.mach.push_back(double(m.mach.count));
-  r.spurious.push_back(double(m.mach.spurious));
-  r.missing.push_back(double(m.mach.missing));
-  r.f1.push_back(m.mach.f1);
-  r.fidelity.push_back(m.mach.edge_fidelity);
-  r.psnr_v.push_back(std::min(kPsnrCap, m.psnr));
-  r.ssim_v.push_back(m.ssim);
-  const ViewTexture& tex = r.playback->texture();
-  const size_t nt = size_t(tex.width) * tex.height;
-  scratch->luma.resize(nt);
-  scratch->seen.resize(nt);
-  parallel_for(nt, 1 << 16, [&](size_t b, size_t e) {
-    for (size_t i = b; i < e; ++i) {
-      scratch->seen[i] = tex.state[i] == ViewTexture::kSeen;
-      scratch->luma[i] = scratch->seen[i] ? texel_luma_srgb(&tex.rgb[3 * i]) : 0.f;
-    }
-  });
-  r.popping.add_view(scratch->luma, scratch->seen);
-  return m;
 }
 
 struct Bake {
@@ -434,16 +354,19 @@ void plan_runs(Study& s) {
   const AssetView& asset = s.asset();
   auto add_run = [&](const std::string& key, BlendMode mode, Weighting w, float width,
                      SeamStrategy strategy = SeamStrategy::none, bool temporal = true) {
-    Run r;
-    r.key = key;
-    r.options.blend.mode = mode;
-    r.options.blend.weighting = w;
-    r.options.blend.k = o.k;
-    r.options.blend.fdi_width = width;
-    r.options.seams.strategy = strategy;
-    r.options.temporal.enabled = temporal;
-    r.playback = std::make_unique<Playback>(asset, r.options);
-    s.runs.push_back(std::move(r));
+    PlaybackOptions po;
+    po.blend.mode = mode;
+    po.blend.weighting = w;
+    po.blend.k = o.k;
+    po.blend.fdi_width = width;
+    po.seams.strategy = strategy;
+    po.temporal.enabled = temporal;
+    // Transition lines for the ulr path's modes, not for the width sweep.
+    ExperimentOptions xo;
+    xo.transition = w == Weighting::ulr && key.find('@') == std::string::npos;
+    xo.transition_radius = kTransitionRadius;
+    xo.psnr_cap = kPsnrCap;
+    s.runs.push_back(Run{key, std::make_unique<PathExperiment>(asset, po, xo)});
   };
   auto wanted = [&](const std::string& key) {
     return o.full || std::find(std::begin(kMainModes), std::end(kMainModes), key) != std::end(kMainModes) ||
@@ -485,10 +408,7 @@ Status play_path(Study& s) {
   s.step("path: " + std::to_string(frames) + " frames in " + std::to_string(s.runs.size()) + " configurations (" +
          std::to_string(main_runs) + " modes" + (o.full ? ", the angular weights and the fdi width sweep" : "") +
          "), each measured against ground truth");
-  const AssetView& asset = s.asset();
-  const MachBandOptions mo;
-  TexelScratch texel_scratch;
-  TransitionScratch transition_scratch;
+  PathScratch scratch;
   const std::vector<size_t> image_frames = {0, frames / 2, frames ? frames - 1 : 0};
   const auto is_image_frame = [&](size_t f) {
     return o.write_images && std::find(image_frames.begin(), image_frames.end(), f) != image_frames.end();
@@ -497,19 +417,12 @@ Status play_path(Study& s) {
   for (size_t f = 0; f < frames; ++f) {
     const Camera& cam = cams[f];
     const Image& truth = s.cap->path_frames[f];
-    std::optional<TruthFrame> prepared;
+    scratch.next_frame();  // the truth is prepared once per frame for every run
     for (Run& r : s.runs) {
-      const Frame& fr = r.playback->render(cam);
-      // The coverage mask depends on the geometry and on which texels are seen, not on the mode:
-      // the truth is prepared once per frame unless a run's mask differs.
-      if (!prepared || fr.coverage != prepared->mask) prepared = prepare_truth_frame(truth, fr.coverage, mo);
-      const FrameMetrics m = record_frame(r, fr, *prepared, mo, &texel_scratch);
-      const ViewTexture& tex = r.playback->texture();
-      if (r.options.blend.weighting == Weighting::ulr && r.key.find('@') == std::string::npos) {
-        const std::vector<uint8_t> region =
-            transition_region(mesh_view(asset), tex, cam, kTransitionRadius, &transition_scratch);
-        r.transition_spurious.push_back(double(spurious_mach_bands_in(m.render, prepared->bands, region, mo)));
-      }
+      auto m = r.experiment->play(cam, truth, &scratch);
+      if (!m) return m.status();
+      const Frame& fr = r.experiment->frame();
+      const ViewTexture& tex = r.experiment->texture();
       if (is_main_mode(r.key) && is_image_frame(f)) {
         const std::string base = join_path(s.dir, "images/" + cam.name + "_" + r.key);
         MACHTEX_RETURN_IF_ERROR(write_image_linear(base + ".png", fr.color));
@@ -533,7 +446,7 @@ Status path_report(Study& s) {
   const size_t frames = s.cap->path_cameras.size();
   json modes;
   for (const char* m : kPathModes)
-    if (has_run(s.runs, m)) modes[m] = run_json(s.run(m));
+    if (has_run(s.runs, m)) modes[m] = run_json(s.run(m).figures());
   const double seconds = s.report["path"]["seconds"].get<double>();
   s.report["path"] = {{"frames", frames}, {"weights", "ulr"}, {"k", o.k}, {"fdi_width", o.fdi_width},
                       {"transition_radius_px", kTransitionRadius}, {"modes", modes}, {"seconds", seconds}};
@@ -543,12 +456,12 @@ Status path_report(Study& s) {
     ps.x_label = "frame";
     ps.y_label = "spurious Mach band pixels";
     for (const char* m : kMainModes) {
-      const Run& r = s.run(m);
+      const PathFigures f = s.run(m).figures();
       PlotSeries series;
       series.label = m;
-      series.x.resize(r.spurious.size());
+      series.x.resize(f.spurious.size());
       std::iota(series.x.begin(), series.x.end(), 0.0);
-      series.y = r.spurious;
+      series.y = f.spurious;
       ps.series.push_back(series);
     }
     MACHTEX_RETURN_IF_ERROR(write_svg_plot(join_path(s.dir, "path_spurious.svg"), ps));
@@ -556,9 +469,9 @@ Status path_report(Study& s) {
   if (!o.full) return Status::ok();
 
   json stateless, modes_angular;
-  for (const char* m : kStrategyModes) stateless[m] = run_json(s.run(std::string(m) + "/stateless"));
+  for (const char* m : kStrategyModes) stateless[m] = run_json(s.run(std::string(m) + "/stateless").figures());
   s.report["path"]["strategies_without_temporal"] = stateless;
-  for (const char* m : kMainModes) modes_angular[m] = run_json(s.run(std::string(m) + "/angular"));
+  for (const char* m : kMainModes) modes_angular[m] = run_json(s.run(std::string(m) + "/angular").figures());
   s.report["path_angular"] = {{"frames", frames}, {"weights", "angular"}, {"k", o.k}, {"fdi_width", o.fdi_width},
                               {"modes", modes_angular}};
   json sweep;
@@ -574,24 +487,24 @@ Status path_report(Study& s) {
     series.label = std::string("fdi, ") + to_string(w);
     series.markers = true;
     for (float width : o.width_sweep) {
-      const Run& r = s.run(width == o.fdi_width ? "fdi" + suffix : "fdi@" + fmt("%g", width) + suffix);
-      json e = run_json(r);
+      const PathFigures f = s.run(width == o.fdi_width ? "fdi" + suffix : "fdi@" + fmt("%g", width) + suffix).figures();
+      json e = run_json(f);
       e.erase("per_frame");
       entries.push_back(e);
-      series.x.push_back(r.popping.result().percentile_95);
-      series.y.push_back(mean(r.f1));
+      series.x.push_back(f.popping.percentile_95);
+      series.y.push_back(f.mach_f1_mean());
       series.point_labels.push_back("W " + fmt("%g", width));
     }
     sweep[to_string(w)] = entries;
     sweep_plot.series.push_back(series);
     for (const char* m : {"nearest", "linear"}) {
-      const Run& r = s.run(m + suffix);
+      const PathFigures f = s.run(m + suffix).figures();
       PlotSeries point;
       point.label = std::string(m) + ", " + to_string(w);
       point.lines = false;
       point.markers = true;
-      point.x = {r.popping.result().percentile_95};
-      point.y = {mean(r.f1)};
+      point.x = {f.popping.percentile_95};
+      point.y = {f.mach_f1_mean()};
       point.point_labels = {m};
       sweep_plot.series.push_back(point);
     }
@@ -613,7 +526,7 @@ Status holes_step(Study& s) {
     return strip || patch;
   };
   const Asset holed = Asset::from_data(with_holes(s.bake->data, inside));
-  const PlaybackOptions po = s.run("fdi").options;
+  const PlaybackOptions po = s.run("fdi").options();
   Playback filled(holed.view(), po), full(s.asset(), po);
   std::vector<double> fill_psnr, photo_psnr, pixels;
   const size_t frames = s.cap->path_cameras.size();
@@ -665,14 +578,14 @@ Status runtime_step(Study& s) {
     for (size_t i = 0; i < views; ++i) pb.blend(view(i));
     return since(start) / double(views);
   };
-  const BlendOptions& fdi = s.run("fdi").options.blend;
+  const BlendOptions& fdi = s.run("fdi").options().blend;
   PlaybackOptions fdi_only;
   fdi_only.blend = fdi;
-  const double blend_s = time_blend(s.run("fdi").options);
+  const double blend_s = time_blend(s.run("fdi").options());
   json strategy_cost = json::object();
   for (const char* m : kStrategyModes) {
     if (!has_run(s.runs, m)) continue;
-    const PlaybackOptions& so = s.run(m).options;
+    const PlaybackOptions& so = s.run(m).options();
     const double s_blend = time_blend(so);
     // fdi with t_n over as many cameras as the strategy's: what the wider t_n blend costs alone.
     PlaybackOptions same_k = fdi_only;
@@ -751,36 +664,33 @@ Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_widt
   if (!bake) return bake.status();
   const AssetView& asset = bake->asset->view();
   std::vector<Run> runs;
-  for (const char* key : kPathModes) {
-    Run r;
-    r.key = key;
-    r.options = options_for(key, k, fdi_width);
-    r.playback = std::make_unique<Playback>(asset, r.options);
-    runs.push_back(std::move(r));
-  }
-  const MachBandOptions mo;
-  TexelScratch scratch;
+  ExperimentOptions xo;
+  xo.transition = false;
+  xo.psnr_cap = kPsnrCap;
+  for (const char* key : kPathModes)
+    runs.push_back(Run{key, std::make_unique<PathExperiment>(asset, options_for(key, k, fdi_width), xo)});
+  PathScratch scratch;
   for (size_t f = 0; f < cap->path_cameras.size(); ++f) {
-    std::optional<TruthFrame> prepared;
+    scratch.next_frame();
     for (Run& r : runs) {
-      const Frame& fr = r.playback->render(cap->path_cameras[f]);
-      if (!prepared || fr.coverage != prepared->mask) prepared = prepare_truth_frame(cap->path_frames[f], fr.coverage, mo);
-      record_frame(r, fr, *prepared, mo, &scratch);
+      auto m = r.experiment->play(cap->path_cameras[f], cap->path_frames[f], &scratch);
+      if (!m) return m.status();
     }
     if (progress && !progress(to_string(kind), float(f + 1) / float(cap->path_cameras.size())))
       return Status::error("demo: cancelled");
   }
-  const double linear_popping = find_run(runs, "linear").popping.result().percentile_95;
+  const double linear_popping = find_run(runs, "linear").figures().popping.percentile_95;
   json modes;
   char line[256];
   std::snprintf(line, sizeof line, "%-16s", to_string(kind));
   *table += line;
   bool smooth = true;
   for (const Run& r : runs) {
-    json m = run_json(r);
+    const PathFigures f = r.figures();
+    json m = run_json(f);
     m.erase("per_frame");
     m.erase("transition_spurious_mean");
-    const double pop = r.popping.result().percentile_95;
+    const double pop = f.popping.percentile_95;
     const bool checked = r.key != "nearest" && r.key != "linear" && r.key != "fdi-paper";
     if (checked) {
       m["popping_ratio_to_linear"] = linear_popping > 0 ? pop / linear_popping : 0.0;
@@ -788,7 +698,7 @@ Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_widt
       smooth = smooth && pop <= kAsSmoothAsLinear * linear_popping;
     }
     modes[r.key] = m;
-    std::snprintf(line, sizeof line, " %s %.4f/%.2f", r.key.c_str(), pop, mean(r.psnr_v));
+    std::snprintf(line, sizeof line, " %s %.4f/%.2f", r.key.c_str(), pop, f.psnr_mean());
     *table += line;
   }
   *table += smooth ? "  -> fdi and strategies within " + fmt("%g", kAsSmoothAsLinear) + "x linear's popping\n"
@@ -818,27 +728,27 @@ Status scenes_step(Study& s) {
 std::string targets_block(Study& s) {
   std::string t;
   char line[512];
-  const Run& fdi = s.run("fdi");
-  const Run& nearest = s.run("nearest");
-  const Run& linear = s.run("linear");
-  const double fdi_pop = fdi.popping.result().percentile_95;
+  const PathFigures fdi = s.run("fdi").figures();
+  const PathFigures nearest = s.run("nearest").figures();
+  const PathFigures linear = s.run("linear").figures();
+  const double fdi_pop = fdi.popping.percentile_95;
   json targets;
   for (const char* m : kStrategyModes) {
     if (!has_run(s.runs, m)) continue;
     if (t.empty())
       t = "\nstrategies against fdi (spurious, popping, transition: ratio to fdi; PSNR: difference; cost: blend time ratio)\n";
-    const Run& r = s.run(m);
+    const PathFigures r = s.run(m).figures();
     const json& cost_json = s.report["runtime"]["strategies"][m];
-    const double spurious = mean(r.spurious) / std::max(1e-9, mean(fdi.spurious));
-    const double popping = r.popping.result().percentile_95 / std::max(1e-9, fdi_pop);
-    const double dpsnr = mean(r.psnr_v) - mean(fdi.psnr_v);
-    const double transition = mean(r.transition_spurious) / std::max(1e-9, mean(fdi.transition_spurious));
+    const double spurious = r.spurious_mach_bands_mean() / std::max(1e-9, fdi.spurious_mach_bands_mean());
+    const double popping = r.popping.percentile_95 / std::max(1e-9, fdi_pop);
+    const double dpsnr = r.psnr_mean() - fdi.psnr_mean();
+    const double transition = r.transition_spurious_mean() / std::max(1e-9, fdi.transition_spurious_mean());
     const double cost = cost_json["ratio_to_fdi"].get<double>();
     const bool met = spurious <= kTargetSpuriousRatio && popping <= kTargetPoppingRatio &&
                      dpsnr >= kTargetPsnrDifference && transition <= kTargetTransitionRatio && cost <= kTargetCostRatio;
-    const double f1_gap = mean(nearest.f1) - mean(r.f1);
-    const double psnr_gap = mean(linear.psnr_v) - mean(r.psnr_v);
-    const bool smooth = r.popping.result().percentile_95 <= linear.popping.result().percentile_95;
+    const double f1_gap = nearest.mach_f1_mean() - r.mach_f1_mean();
+    const double psnr_gap = linear.psnr_mean() - r.psnr_mean();
+    const bool smooth = r.popping.percentile_95 <= linear.popping.percentile_95;
     const bool stretch = f1_gap <= kStretchF1BelowNearest && psnr_gap <= kStretchPsnrBelowLinear && smooth;
     targets[m] = {{"spurious_ratio", spurious}, {"popping_ratio", popping}, {"psnr_difference", dpsnr},
                   {"transition_spurious_ratio", transition}, {"blend_cost_ratio", cost}, {"targets_met", met},
@@ -890,13 +800,13 @@ std::string summary_table(Study& s, double total) {
       keys = {"nearest/angular", "linear/angular", "fdi/angular"};
     }
     for (const std::string& key : keys) {
-      const Run& r = s.run(key);
+      const PathFigures r = s.run(key).figures();
       std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", key.substr(0, key.find("/angular")).c_str(),
-                    mean(r.mach), mean(r.spurious), mean(r.f1), mean(r.fidelity), mean(r.psnr_v), mean(r.ssim_v),
-                    r.popping.result().percentile_95);
+                    r.mach_bands_mean(), r.spurious_mach_bands_mean(), r.mach_f1_mean(), r.edge_fidelity_mean(),
+                    r.psnr_mean(), r.ssim_mean(), r.popping.percentile_95);
       t += line;
       if (ulr) {
-        std::snprintf(line, sizeof line, " %10.0f", mean(r.transition_spurious));
+        std::snprintf(line, sizeof line, " %10.0f", r.transition_spurious_mean());
         t += line;
       }
       t += "\n";
@@ -921,8 +831,8 @@ std::string summary_table(Study& s, double total) {
   if (o.full) {
     t += "\nfdi width sweep (ulr): ";
     for (float width : o.width_sweep) {
-      const Run& r = s.run(width == o.fdi_width ? "fdi" : "fdi@" + fmt("%g", width));
-      std::snprintf(line, sizeof line, "W %g: F1 %.3f pop %.4f; ", width, mean(r.f1), r.popping.result().percentile_95);
+      const PathFigures r = s.run(width == o.fdi_width ? "fdi" : "fdi@" + fmt("%g", width)).figures();
+      std::snprintf(line, sizeof line, "W %g: F1 %.3f pop %.4f; ", width, r.mach_f1_mean(), r.popping.percentile_95);
       t += line;
     }
     t += "\n";
