@@ -147,4 +147,59 @@ void seam_gaussian_blur(const SeamNeighbourhood& nb, const float* image, const u
   });
 }
 
+const char* to_string(MissingTaps missing) {
+  return missing == MissingTaps::renormalise ? "renormalise" : "centre";
+}
+
+void seam_filter(const SeamNeighbourhood& nb, const float* image, const uint8_t* valid, int channels,
+                 const float* kernel, int r, MissingTaps missing, float* out) {
+  MACHTEX_CHECK(channels >= 1 && channels <= 16);
+  MACHTEX_CHECK(r >= 0 && r <= 64);
+  MACHTEX_CHECK(image != out);
+  const int w = nb.width(), h = nb.height(), side = 2 * r + 1;
+  double kernel_sum = 0;
+  for (int i = 0; i < side * side; ++i) kernel_sum += kernel[i];
+  parallel_for(size_t(h), 8, [&](size_t yb, size_t ye) {
+    float v[16], acc[16];
+    for (int y = int(yb); y < int(ye); ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t t = size_t(y) * w + x;
+        const float* own = image + t * channels;
+        float* dst = out + t * channels;
+        const uint32_t chart = nb.chart_at(x, y);
+        if (chart == SeamNeighbourhood::kNoChart || (valid && !valid[t])) {
+          std::copy(own, own + channels, dst);
+          continue;
+        }
+        std::fill(acc, acc + channels, 0.f);
+        float found = 0.f;
+        bool any = false, lost = false;
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            const float k = kernel[size_t(dy + r) * side + (dx + r)];
+            if (k == 0.f) continue;
+            const float* tap = v;
+            if (!nb.fetch(image, valid, channels, chart, x + dx, y + dy, v)) {
+              lost = true;
+              if (missing == MissingTaps::renormalise) continue;
+              tap = own;
+            }
+            for (int c = 0; c < channels; ++c) acc[c] += k * tap[c];
+            found += k;
+            any = true;
+          }
+        if (missing == MissingTaps::renormalise && lost) {
+          if (!any || found == 0.f) {
+            std::copy(own, own + channels, dst);
+            continue;
+          }
+          const float scale = float(kernel_sum) / found;
+          for (int c = 0; c < channels; ++c) dst[c] = acc[c] * scale;
+        } else {
+          std::copy(acc, acc + channels, dst);
+        }
+      }
+  });
+}
+
 }  // namespace machtex

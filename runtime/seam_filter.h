@@ -57,4 +57,20 @@ class SeamNeighbourhood {
 void seam_gaussian_blur(const SeamNeighbourhood& neighbourhood, const float* image, const uint8_t* valid,
                         int channels, float sigma, float* out);
 
+// What a filter does with the taps that have nothing to read (no crossing, an invalid texel).
+enum class MissingTaps {
+  renormalise,  // where some are missing, scale the taps that exist by sum(kernel) / sum(their
+                // weights): for smoothing kernels (positive sum); a texel with no tap keeps its value
+  centre,       // read the texel's own value there: for kernels summing to zero (derivatives)
+};
+const char* to_string(MissingTaps missing);  // "renormalise", "centre"
+
+// Any (2 radius + 1)^2 kernel (row-major, dy outer, the centre at [radius][radius]; radius
+// 0..64) over a texel image (width * height * channels, 1..16 channels), through `neighbourhood`:
+// out(t) = sum over (dx, dy) of kernel[dy][dx] * image(t + (dx, dy)), the taps continuing across
+// chart borders through the seam map as seam_gaussian_blur's do. Texels off the proxy or not in
+// `valid` are copied through. Multi-threaded; `out` must not alias `image`.
+void seam_filter(const SeamNeighbourhood& neighbourhood, const float* image, const uint8_t* valid, int channels,
+                 const float* kernel, int radius, MissingTaps missing, float* out);
+
 }  // namespace machtex
