@@ -437,7 +437,8 @@ void BuiltinSeams::add_t_m(int fade, TmOutput* out) const {
 }
 
 Status BuiltinSeams::choose(const TmView& view, TmOutput* out) {
-  MACHTEX_CHECK(asset_ == &view.asset);  // prepare()d for this asset
+  if (asset_ != &view.asset)
+    return Status::error(name() + ": prepare() it for this asset before the first view");
   candidates_ = view.candidates.data();
   const size_t records = asset_->texels.size;
   const int w = int(asset_->atlas_width), h = int(asset_->atlas_height);

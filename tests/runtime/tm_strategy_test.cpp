@@ -246,6 +246,34 @@ TEST(TmStrategy, BuiltinStrategiesAnswerTheSameIntoRecordArrays) {
     }
 }
 
+// A built-in strategy asked to choose before prepare() (or for another asset) is a status, not an
+// abort: the Python module lets a script call choose() directly.
+TEST(TmStrategy, AnUnpreparedBuiltinStrategyIsAStatus) {
+  const Asset asset = test_asset();
+  const AssetView& a = asset.view();
+  ViewTexture t_n;
+  std::vector<TmCandidate> candidates;
+  blend_t_n(a, kViewer, BlendOptions{}, &t_n, &candidates, kUnseen);
+  SeamNeighbourhood neighbourhood(a);
+  std::vector<float> t_m(3 * a.texels.size, 0.f);
+  std::vector<uint16_t> cameras(a.texels.size, 0);
+  TmOutput records(a, candidates, t_m.data(), cameras.data());
+  const TmView view{a, neighbourhood, kViewer, t_n, candidates, nullptr};
+  for (SeamStrategy kind : {SeamStrategy::smooth, SeamStrategy::cut}) {
+    SeamOptions seams;
+    seams.strategy = kind;
+    BuiltinSeams unprepared(seams);
+    const Status status = unprepared.choose(view, &records);
+    ASSERT_FALSE(status);
+    EXPECT_NE(status.message().find("prepare() it for this asset"), std::string::npos) << status.message();
+    const Asset other = test_asset();
+    ASSERT_TRUE(unprepared.prepare(other.view(), neighbourhood));
+    EXPECT_FALSE(unprepared.choose(view, &records));  // prepared for another asset
+    ASSERT_TRUE(unprepared.prepare(a, neighbourhood));
+    EXPECT_TRUE(unprepared.choose(view, &records));
+  }
+}
+
 TEST(TmStrategy, BadAnswersAreFound) {
   const Asset asset = test_asset();
   const AssetView& a = asset.view();
