@@ -11,7 +11,7 @@ what=${1:-build}
 shift || true
 bash scripts/install-deps.sh
 build=${BUILD_DIR:-build}
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" ${CMAKE_ARGS:-}
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" -DMACHTEX_REQUIRE_PYTHON=ON ${CMAKE_ARGS:-}
 cmake --build "$build" ${JOBS:+-j "$JOBS"}
 case "$what" in
   demo) "$build/bake/machtex" demo "$@" ;;

@@ -1,0 +1,68 @@
+# The Python module `machtex` (pybind11 + numpy) over the runtime, runtime/io and bake/eval
+# (README "Python"). Built when pybind11 and a Python interpreter that imports numpy are found;
+# scripts/setup.sh installs Debian's pybind11-dev, python3-dev, python3-numpy and python3-pytest,
+# so it always builds there. The module lands in ${CMAKE_CURRENT_BINARY_DIR} (PYTHONPATH=that).
+
+option(MACHTEX_REQUIRE_PYTHON "Fail the configuration when the Python module cannot be built (scripts/setup.sh sets it)" OFF)
+function(machtex_python_unavailable why)
+  if(MACHTEX_REQUIRE_PYTHON)
+    message(FATAL_ERROR "machtex Python module: ${why}")
+  endif()
+  message(STATUS "machtex Python module: skipped (${why})")
+endfunction()
+
+if(MACHTEX_SANITIZE)
+  # An instrumented module needs the sanitizer runtime loaded before the interpreter starts.
+  message(STATUS "machtex Python module: skipped (MACHTEX_SANITIZE=ON)")  # even when required
+  return()
+endif()
+
+# The interpreter the module is built for and tested with: the first of python3 on PATH and
+# /usr/bin/python3 that imports numpy (a pyenv or virtualenv python3 ahead on PATH often lacks
+# Debian's numpy), unless MACHTEX_PYTHON names one.
+set(MACHTEX_PYTHON "" CACHE FILEPATH "Python interpreter for the machtex module (empty = find one with numpy)")
+set(_machtex_python "${MACHTEX_PYTHON}")
+if(NOT _machtex_python)
+  find_program(_machtex_path_python NAMES python3 NO_CACHE)
+  foreach(_candidate IN ITEMS "${_machtex_path_python}" /usr/bin/python3)
+    if(_candidate AND EXISTS "${_candidate}")
+      execute_process(COMMAND "${_candidate}" -c "import numpy" RESULT_VARIABLE _numpy_missing
+                      OUTPUT_QUIET ERROR_QUIET)
+      if(_numpy_missing EQUAL 0)
+        set(_machtex_python "${_candidate}")
+        break()
+      endif()
+    endif()
+  endforeach()
+endif()
+if(NOT _machtex_python)
+  machtex_python_unavailable("no python3 that imports numpy; install python3-numpy")
+  return()
+endif()
+set(PYBIND11_FINDPYTHON ON)
+set(Python_EXECUTABLE "${_machtex_python}")
+find_package(pybind11 CONFIG QUIET)
+if(NOT pybind11_FOUND)
+  machtex_python_unavailable("pybind11 not found; install pybind11-dev")
+  return()
+endif()
+message(STATUS "machtex Python module: for ${_machtex_python} (pybind11 ${pybind11_VERSION})")
+
+pybind11_add_module(machtex_python NO_EXTRAS  # no LTO: a faster build; the work is in the libraries
+  module.cpp
+  py_asset.cpp
+  py_blend.cpp
+  py_eval.cpp
+  py_strategy.cpp
+)
+set_target_properties(machtex_python PROPERTIES OUTPUT_NAME machtex)
+target_link_libraries(machtex_python PRIVATE machtex::eval machtex::runtime_io machtex::runtime)
+target_include_directories(machtex_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set(MACHTEX_PYTHON_EXECUTABLE "${_machtex_python}" PARENT_SCOPE)
+set(MACHTEX_PYTHON_MODULE_DIR "${CMAKE_CURRENT_BINARY_DIR}" PARENT_SCOPE)
+
+# `cmake --install`: next to machtex's libraries, where the module finds them ($ORIGIN/..).
+set(MACHTEX_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE PATH
+    "Where `cmake --install` puts the machtex Python module (relative to the prefix)")
+set_target_properties(machtex_python PROPERTIES INSTALL_RPATH "$ORIGIN/../../")
+install(TARGETS machtex_python LIBRARY DESTINATION ${MACHTEX_PYTHON_INSTALL_DIR})
