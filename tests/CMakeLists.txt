@@ -122,6 +122,23 @@ foreach(_way find_package add_subdirectory)
   set_tests_properties(runtime_embed_${_way} PROPERTIES LABELS runtime TIMEOUT 600 ${_embed_env})
 endforeach()
 
+# The Python module's pytest suite (runtime/python/tests; label python), when the module is built
+# and its interpreter has pytest. It runs the machtex tool for the quick demo it measures against.
+if(TARGET machtex_python)
+  execute_process(COMMAND ${MACHTEX_PYTHON_EXECUTABLE} -c "import pytest" RESULT_VARIABLE _no_pytest
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_no_pytest EQUAL 0)
+    file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test-scratch)  # pytest creates its --basetemp, not parents
+    add_test(NAME python_pytest
+      COMMAND ${MACHTEX_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+        --basetemp=${PROJECT_BINARY_DIR}/test-scratch/pytest ${PROJECT_SOURCE_DIR}/runtime/python/tests)
+    set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 900
+      ENVIRONMENT "PYTHONPATH=${MACHTEX_PYTHON_MODULE_DIR};MACHTEX_TOOL=$<TARGET_FILE:machtex>")
+  else()
+    message(STATUS "machtex Python tests: skipped (${MACHTEX_PYTHON_EXECUTABLE} has no pytest; install python3-pytest)")
+  endif()
+endif()
+
 if(MACHTEX_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
