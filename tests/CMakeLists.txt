@@ -230,8 +230,11 @@ if(TARGET machtex_python)
     add_test(NAME python_pytest
       COMMAND ${MACHTEX_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
         --basetemp=${PROJECT_BINARY_DIR}/test-scratch/pytest ${PROJECT_SOURCE_DIR}/runtime/python/tests)
-    set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 900
-      ENVIRONMENT "PYTHONPATH=${MACHTEX_PYTHON_MODULE_DIR};MACHTEX_TOOL=$<TARGET_FILE:machtex>")
+    set(_python_env "PYTHONPATH=${MACHTEX_PYTHON_MODULE_DIR}" "MACHTEX_TOOL=$<TARGET_FILE:machtex>")
+    if(MACHTEX_PYTHON_PRELOAD)  # MACHTEX_SANITIZE: the interpreter itself is not instrumented
+      list(APPEND _python_env "LD_PRELOAD=${MACHTEX_PYTHON_PRELOAD}" "ASAN_OPTIONS=detect_leaks=0")
+    endif()
+    set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 1800 ENVIRONMENT "${_python_env}")
   else()
     message(STATUS "machtex Python tests: skipped (${MACHTEX_PYTHON_EXECUTABLE} has no pytest; install python3-pytest)")
   endif()

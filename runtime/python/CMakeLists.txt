@@ -12,9 +12,15 @@ function(machtex_python_unavailable why)
 endfunction()
 
 if(MACHTEX_SANITIZE)
-  # An instrumented module needs the sanitizer runtime loaded before the interpreter starts.
-  message(STATUS "machtex Python module: skipped (MACHTEX_SANITIZE=ON)")  # even when required
-  return()
+  # An instrumented module needs the sanitizer runtime loaded before the interpreter starts:
+  # LD_PRELOAD of the compiler's libasan (CTest's python_pytest sets it; tests/CMakeLists.txt).
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE _machtex_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT IS_ABSOLUTE "${_machtex_libasan}" OR NOT EXISTS "${_machtex_libasan}")
+    machtex_python_unavailable("MACHTEX_SANITIZE=ON but ${CMAKE_CXX_COMPILER} names no libasan.so to preload")
+    return()
+  endif()
+  set(MACHTEX_PYTHON_PRELOAD "${_machtex_libasan}" PARENT_SCOPE)
 endif()
 
 # The interpreter the module is built for and tested with: the first of python3 on PATH and
