@@ -1,36 +1,16 @@
-"""Zero-copy: reading an asset from Python costs its file's bytes once; the numpy views of every
-chunk, each touched, add at most 10% of the file size to peak RSS."""
-import json
-import subprocess
+"""Zero-copy: reading an asset from Python costs its file's bytes once (the runtime's reader holds
+them, as in the C++ tools); the numpy views of every chunk, each byte read, add at most 10% of the
+file size to peak RSS (bench.py measures it; README "Python")."""
+import pathlib
 import sys
 
-import machtex
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
-PROBE = r"""
-import json, resource, sys
-import numpy as np
-import machtex
-def peak():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-base = peak()
-a = machtex.Asset.read(sys.argv[1])
-loaded = peak()
-checksum = 0
-for name in ("texels", "samples", "sample_offsets", "positions", "uvs", "indices", "texel_charts",
-             "seam_crossings", "gutter"):
-    x = getattr(a, name)
-    if x.size:
-        checksum += int(x.view(np.uint8).sum(dtype=np.uint64))  # reads every byte of the view
-print(json.dumps({"base": base, "loaded": loaded, "viewed": peak(), "file_bytes": a.file_bytes}))
-"""
-
-
-def measure(path):
-    out = subprocess.run([sys.executable, "-c", PROBE, path], check=True, capture_output=True, text=True)
-    return json.loads(out.stdout)
+from bench import measure_rss  # noqa: E402
 
 
 def test_views_add_no_copy(quick_demo):
-    m = measure(quick_demo["asset_path"])
-    assert m["viewed"] - m["loaded"] <= 0.10 * m["file_bytes"], m
-    assert m["loaded"] - m["base"] <= 1.10 * m["file_bytes"], m
+    m = measure_rss(quick_demo["asset_path"])
+    assert m["file_bytes"] > 1 << 20, m
+    assert 0.9 <= m["read_fraction"] <= 1.10, m  # the probe does see the file's bytes arrive
+    assert m["views_fraction"] <= 0.10, m
