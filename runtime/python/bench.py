@@ -5,7 +5,8 @@ same run:
   Python SeamStrategy that returns the built-in smooth's answer (the cost of the strategy
   interface and its arrays, nothing else), and with examples/smooth.py's numpy re-implementation,
   against the C++ smooth strategy, over the demo's path played `--repeats` times, the playbacks
-  taking turns view by view;
+  taking turns view by view: wall time (the playback's own timer) and the process's CPU time
+  (all threads; steadier on a shared machine), medians over the views;
 - zero-copy: peak RSS of a fresh interpreter before and after Asset.read of the asset (the
   runtime's reader holds the file's bytes once, as in the C++ tools), and after reading every
   byte of every numpy view, against the asset file's size.
@@ -15,10 +16,12 @@ same run:
 DEMO_DIR is what `machtex demo` wrote (facade.mtex, capture/path/cameras.json).
 """
 import argparse
+import ctypes
 import json
 import pathlib
 import subprocess
 import sys
+import time
 
 import numpy as np
 
@@ -79,11 +82,22 @@ def measure_rss(asset_path):
     return m
 
 
+def keep_freed_memory():
+    """As the machtex tools do (bake/cli/main.cpp): freed memory stays in the process, so that the
+    large temporary arrays of a numpy strategy do not take fresh pages from the kernel every view
+    (this VM charges ~11 us a page). Applies to every strategy measured here alike."""
+    libc = ctypes.CDLL(None)
+    m_trim_threshold, m_mmap_max = -1, -4
+    libc.mallopt(m_mmap_max, 0)
+    libc.mallopt(m_trim_threshold, ctypes.c_int(2**31 - 1))
+
+
 def measure_overhead(asset, cameras, repeats):
     strategies = {"cpp-smooth": "smooth", "python-smooth": BuiltinAnswer(), "numpy-smooth": NumpySmooth()}
     plays = {name: machtex.Playback(asset, machtex.PlaybackOptions(), strategy=s) for name, s in strategies.items()}
     names = list(plays)
     per_view = {name: [] for name in names}
+    cpu = {name: [] for name in names}  # process CPU time (all threads) per view
     same = True
     for r in range(repeats):
         for p in plays.values():
@@ -92,13 +106,15 @@ def measure_overhead(asset, cameras, repeats):
             order = names[(i + r) % len(names):] + names[:(i + r) % len(names)]  # take turns
             textures = {}
             for name in order:
-                before = plays[name].timings["blend_seconds"]
+                before, cpu_before = plays[name].timings["blend_seconds"], time.process_time()
                 textures[name] = plays[name].blend(cam)
                 per_view[name].append(plays[name].timings["blend_seconds"] - before)
+                cpu[name].append(time.process_time() - cpu_before)
             same &= textures["python-smooth"].rgb.tobytes() == textures["cpp-smooth"].rgb.tobytes()
-    base = float(np.median(per_view["cpp-smooth"]))
+    base, cpu_base = float(np.median(per_view["cpp-smooth"])), float(np.median(cpu["cpp-smooth"]))
     figures = {name: {"median_ms": 1e3 * float(np.median(t)), "mean_ms": 1e3 * float(np.mean(t)),
-                      "ratio": float(np.median(t)) / base} for name, t in per_view.items()}
+                      "ratio": float(np.median(t)) / base, "cpu_median_ms": 1e3 * float(np.median(cpu[name])),
+                      "cpu_ratio": float(np.median(cpu[name])) / cpu_base} for name, t in per_view.items()}
     return {"views": len(cameras) * repeats, "python_smooth_identical": bool(same), "strategies": figures}
 
 
@@ -110,6 +126,7 @@ def main():
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = ap.parse_args()
     d = pathlib.Path(args.demo_dir)
+    keep_freed_memory()
     asset_path = str(d / "facade.mtex")
     asset = machtex.Asset.read(asset_path)
     cameras = machtex.read_cameras(str(d / "capture" / "path" / "cameras.json"))
@@ -124,9 +141,10 @@ def main():
     o, m = result["overhead"], result["rss"]
     print(f"{asset_path}: atlas {result['atlas'][0]}x{result['atlas'][1]}, {result['records']} records, "
           f"{result['threads']} threads, {o['views']} views each")
-    print(f"{'strategy':16}{'median ms':>10}{'mean ms':>10}{'x C++':>8}")
+    print(f"{'strategy':16}{'median ms':>10}{'mean ms':>10}{'x C++':>8}{'CPU ms':>10}{'x C++':>8}")
     for name, f in o["strategies"].items():
-        print(f"{name:16}{f['median_ms']:10.1f}{f['mean_ms']:10.1f}{f['ratio']:8.2f}")
+        print(f"{name:16}{f['median_ms']:10.1f}{f['mean_ms']:10.1f}{f['ratio']:8.2f}"
+              f"{f['cpu_median_ms']:10.1f}{f['cpu_ratio']:8.2f}")
     print(f"python-smooth textures identical to the C++ strategy's: {o['python_smooth_identical']}")
     mb = 1 / 2**20
     print(f"Asset.read: file {m['file_bytes'] * mb:.1f} MiB; peak RSS +{(m['loaded'] - m['base']) * mb:.1f} MiB "
