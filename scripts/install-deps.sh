@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest
   chromium
+  clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: libFuzzer, its sanitizers, llvm-symbolizer
 )
 # The browser tests (label web) also need node and npm: Debian's, unless the machine already has
 # them (from another source whose nodejs package conflicts with Debian's npm).

@@ -240,6 +240,9 @@ if(TARGET machtex_python)
   endif()
 endif()
 
+# The fuzz targets (tests/fuzz/README.md); here, their corpora replayed under CTest.
+add_subdirectory(fuzz)
+
 if(MACHTEX_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
