@@ -11,6 +11,10 @@ function(machtex_python_unavailable why)
   message(STATUS "machtex Python module: skipped (${why})")
 endfunction()
 
+if(MACHTEX_FUZZ)
+  message(STATUS "machtex Python module: skipped (MACHTEX_FUZZ=ON builds the fuzz targets only)")
+  return()
+endif()
 if(MACHTEX_SANITIZE)
   # An instrumented module needs the sanitizer runtime loaded before the interpreter starts:
   # LD_PRELOAD of the compiler's libasan (CTest's python_pytest sets it; tests/CMakeLists.txt).
