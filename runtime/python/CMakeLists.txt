@@ -17,14 +17,21 @@ if(MACHTEX_FUZZ)
 endif()
 if(MACHTEX_SANITIZE)
   # An instrumented module needs the sanitizer runtime loaded before the interpreter starts:
-  # LD_PRELOAD of the compiler's libasan (CTest's python_pytest sets it; tests/CMakeLists.txt).
-  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
-                  OUTPUT_VARIABLE _machtex_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
-  if(NOT IS_ABSOLUTE "${_machtex_libasan}" OR NOT EXISTS "${_machtex_libasan}")
-    machtex_python_unavailable("MACHTEX_SANITIZE=ON but ${CMAKE_CXX_COMPILER} names no libasan.so to preload")
-    return()
-  endif()
-  set(MACHTEX_PYTHON_PRELOAD "${_machtex_libasan}" PARENT_SCOPE)
+  # LD_PRELOAD of the compiler's libasan, and of its libstdc++ (else ASan finds no __cxa_throw to
+  # intercept and aborts at the first C++ exception); CTest's python_pytest sets it
+  # (tests/CMakeLists.txt).
+  set(_machtex_preload "")
+  foreach(_lib libasan.so libstdc++.so)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${_lib}
+                    OUTPUT_VARIABLE _machtex_lib OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(NOT IS_ABSOLUTE "${_machtex_lib}" OR NOT EXISTS "${_machtex_lib}")
+      machtex_python_unavailable("MACHTEX_SANITIZE=ON but ${CMAKE_CXX_COMPILER} names no ${_lib} to preload")
+      return()
+    endif()
+    list(APPEND _machtex_preload "${_machtex_lib}")
+  endforeach()
+  list(JOIN _machtex_preload " " _machtex_preload)
+  set(MACHTEX_PYTHON_PRELOAD "${_machtex_preload}" PARENT_SCOPE)
 endif()
 
 # The interpreter the module is built for and tested with: the first of python3 on PATH and
