@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "runtime/check.h"
+
 namespace machtex {
 namespace {
 
@@ -36,6 +38,18 @@ Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
     seams_ = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
   holes_ = make_hole_fill(asset, options);
   relief_ = make_relief(asset, options);
+}
+
+Playback::Playback(const AssetView& asset, const PlaybackOptions& options, std::shared_ptr<TmStrategy> strategy)
+    : asset_(asset), options_(options), custom_strategy_(true) {
+  MACHTEX_CHECK(strategy != nullptr);
+  seams_ = std::make_unique<SeamBlender>(asset, options.blend, std::move(strategy));
+  holes_ = make_hole_fill(asset, options);
+  relief_ = make_relief(asset, options);
+}
+
+std::string Playback::mode_name() const {
+  return machtex::mode_name(options_, custom_strategy_ ? strategy() : nullptr);
 }
 
 const ViewTexture& Playback::blend(const Camera& view) {
