@@ -14,6 +14,8 @@ add_library(machtex::bake ALIAS machtex_bake)
 target_link_libraries(machtex_bake
   PUBLIC machtex_atlas machtex_geometry machtex_runtime machtex_runtime_io TBB::tbb
   PRIVATE PkgConfig::OIIO)
+# The version recorded in every asset's bake options and in the parts of a sharded bake.
+target_compile_definitions(machtex_bake PRIVATE MACHTEX_VERSION="${PROJECT_VERSION}")
 
 add_subdirectory(cameras)
 add_subdirectory(synth)

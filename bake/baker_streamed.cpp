@@ -11,7 +11,7 @@
 #include <chrono>
 
 #include "bake/baker.h"
-#include "bake/detail/sampling.h"
+#include "bake/detail/streamed.h"
 
 namespace machtex {
 
@@ -21,119 +21,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-constexpr size_t kGroupBlocks = 256;  // blocks baked in parallel before their samples are appended
-constexpr size_t kWordsPerBlock = kBlockTexels / 64;
-static_assert(kBlockTexels % 64 == 0, "visibility bits of a block fill whole words");
-
-inline bool bit(const std::vector<uint64_t>& bits, size_t k) { return (bits[k >> 6] >> (k & 63)) & 1u; }
-
-// One camera's samples over the atlas: a bit per texel (1 = a sample), the samples in texel order.
-template <class S>
-struct CameraSamples {
-  std::vector<uint64_t> seen;
-  std::vector<S> samples;
-};
-
-// Camera c over texels [begin, end) through sample_camera_block (the same candidates, the
-// same 16-ray packets, flushed at the block's end), appending the samples in texel order and
-// setting their bits. Returns the rays cast.
-template <class S>
-size_t sample_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
-                    const SplitPhoto& photo, size_t begin, size_t end, float offset, uint64_t* seen,
-                    std::vector<S>* out) {
-  return sample_camera_block(atlas, scene, cam, photo, begin, end, offset,
-                             [&](size_t texel, const float v[6], float weight) {
-                               S q{};
-                               encode_sample(c, v, weight, &q);
-                               if (!slot_used(q)) return;
-                               out->push_back(q);
-                               const size_t k = texel - begin;
-                               seen[k >> 6] |= uint64_t(1) << (k & 63);
-                             });
-}
-
-// Camera c over the whole atlas, groups of blocks in parallel, into `out`. Returns the rays.
-template <class S>
-size_t sample_camera(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
-                     const SplitPhoto& photo, float offset, size_t reserve, CameraSamples<S>* out) {
-  const size_t ntex = atlas.texels.size();
-  const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
-  out->seen.assign(nblocks * kWordsPerBlock, 0);
-  out->samples.clear();
-  out->samples.reserve(reserve);
-  struct BlockOut {
-    std::vector<S> samples;
-    size_t rays = 0;
-  };
-  std::vector<BlockOut> blocks(std::min(nblocks, kGroupBlocks));
-  size_t rays = 0;
-  for (size_t g0 = 0; g0 < nblocks; g0 += kGroupBlocks) {
-    const size_t g1 = std::min(nblocks, g0 + kGroupBlocks);
-    tbb::parallel_for(g0, g1, [&](size_t b) {
-      BlockOut& bo = blocks[b - g0];
-      bo.samples.clear();
-      const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
-      bo.rays = sample_block(atlas, scene, cam, c, photo, begin, end, offset, &out->seen[b * kWordsPerBlock], &bo.samples);
-    });
-    for (size_t b = g0; b < g1; ++b) {
-      const BlockOut& bo = blocks[b - g0];
-      out->samples.insert(out->samples.end(), bo.samples.begin(), bo.samples.end());
-      rays += bo.rays;
-    }
-  }
-  if (out->samples.capacity() > out->samples.size() + out->samples.size() / 4) out->samples.shrink_to_fit();
-  return rays;
-}
-
-// The texel-major CSR from the per-camera samples, ascending camera order within a texel (the
-// cameras' vectors are released as they are consumed). Returns the unseen texel count.
-template <class S>
-size_t scatter_samples(const Atlas& atlas, std::vector<CameraSamples<S>>& per_camera, AssetData* asset,
-                       std::vector<S>* samples) {
-  const size_t ntex = atlas.texels.size(), ncam = per_camera.size();
-  const size_t nblocks = (ntex + kBlockTexels - 1) / kBlockTexels;
-  // Per camera and block, where the block's samples start in the camera's list; per block, its
-  // first sample in the asset.
-  std::vector<uint64_t> camera_start(ncam * (nblocks + 1)), block_start(nblocks + 1, 0);
-  tbb::parallel_for(size_t(0), ncam, [&](size_t c) {
-    uint64_t acc = 0;
-    for (size_t b = 0; b < nblocks; ++b) {
-      camera_start[c * (nblocks + 1) + b] = acc;
-      for (size_t w = 0; w < kWordsPerBlock; ++w) acc += uint64_t(__builtin_popcountll(per_camera[c].seen[b * kWordsPerBlock + w]));
-    }
-    camera_start[c * (nblocks + 1) + nblocks] = acc;
-  });
-  for (size_t b = 0; b < nblocks; ++b) {
-    uint64_t in_block = 0;
-    for (size_t c = 0; c < ncam; ++c) in_block += camera_start[c * (nblocks + 1) + b + 1] - camera_start[c * (nblocks + 1) + b];
-    block_start[b + 1] = block_start[b] + in_block;
-  }
-  samples->resize(block_start[nblocks]);
-  asset->texels.resize(ntex);
-  asset->sample_offsets.resize(ntex + 1);
-  std::atomic<size_t> unseen{0};
-  tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
-    std::vector<uint64_t> cursor(ncam);
-    for (size_t c = 0; c < ncam; ++c) cursor[c] = camera_start[c * (nblocks + 1) + b];
-    uint64_t pos = block_start[b];
-    size_t local_unseen = 0;
-    const size_t begin = b * kBlockTexels, end = std::min(ntex, begin + kBlockTexels);
-    for (size_t k = begin; k < end; ++k) {
-      asset->sample_offsets[k] = pos;
-      for (size_t c = 0; c < ncam; ++c)
-        if (bit(per_camera[c].seen, k)) (*samples)[pos++] = per_camera[c].samples[cursor[c]++];
-      const uint32_t count = uint32_t(pos - asset->sample_offsets[k]);
-      asset->texels[k] = texel_record(atlas.texels[k], count);
-      local_unseen += count == 0;
-    }
-    unseen += local_unseen;
-  });
-  asset->sample_offsets[ntex] = block_start[nblocks];
-  per_camera.clear();
-  per_camera.shrink_to_fit();
-  return unseen;
-}
 
 }  // namespace
 
@@ -166,46 +53,20 @@ Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene,
     return progress && !progress(stage, float(done) / float(ncam));
   };
 
-  // Pass 1: the exposure observations, camera by camera (estimate_exposure's, then sorted into
-  // its texel-major order).
+  // Pass 1: the exposure observations, camera by camera (estimate_exposure's), reduced to gains.
   rep.exposure.gains.assign(ncam, glm::vec3(1.f));
   if (equalize_exposure) {
     const auto t1 = Clock::now();
     std::vector<ExposureObservation> obs;
     if (ncam >= 2) {
-      const size_t stride = exposure_stride(ntex, 0);
-      const size_t picked = (ntex + stride - 1) / stride;
-      std::vector<std::vector<ExposureObservation>> per_chunk((picked + 1023) / 1024);
       for (size_t c = 0; c < ncam; ++c) {
         MACHTEX_RETURN_IF_ERROR(load(c));
-        tbb::parallel_for(size_t(0), per_chunk.size(), [&](size_t chunk) {
-          std::vector<ExposureObservation>& out = per_chunk[chunk];
-          out.clear();
-          const size_t end = std::min(picked, (chunk + 1) * 1024);
-          for (size_t j = chunk * 1024; j < end; ++j) {
-            glm::vec3 tn;
-            if (observe_exposure(atlas.texels[j * stride], cams[c], photo, scene, offset, &tn))
-              out.push_back({uint32_t(j), uint16_t(c), tn});
-          }
-        });
-        for (const auto& v : per_chunk) obs.insert(obs.end(), v.begin(), v.end());
+        const std::vector<ExposureObservation> seen = observe_camera(atlas, scene, cams[c], uint16_t(c), photo, offset);
+        obs.insert(obs.end(), seen.begin(), seen.end());
         if (cancelled("exposure", c + 1)) return Status::error("bake: cancelled");
       }
-      // Texel-major, cameras ascending (keys are unique), without the texels one photo alone sees.
-      std::sort(obs.begin(), obs.end(), [](const ExposureObservation& a, const ExposureObservation& b) {
-        return a.texel != b.texel ? a.texel < b.texel : a.camera < b.camera;
-      });
-      size_t kept = 0;
-      for (size_t i = 0; i < obs.size();) {
-        size_t e = i;
-        while (e < obs.size() && obs[e].texel == obs[i].texel) ++e;
-        if (e - i >= 2)
-          for (size_t k = i; k < e; ++k) obs[kept++] = obs[k];
-        i = e;
-      }
-      obs.resize(kept);
     }
-    rep.exposure = solve_exposure(obs, ncam);
+    rep.exposure = reduce_exposure(std::move(obs), ncam);
     rep.exposure_seconds = seconds_since(t1);
   }
 
@@ -234,8 +95,10 @@ Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene,
   const auto t3 = Clock::now();
   AssetData asset;
   MACHTEX_RETURN_IF_ERROR(asset_frame(atlas, cameras, options, &asset));
-  const size_t unseen = srgb8 ? scatter_samples(atlas, s8, &asset, &asset.samples8)
-                              : scatter_samples(atlas, sh, &asset, &asset.samples_half);
+  asset.texels.resize(ntex);
+  for (size_t k = 0; k < ntex; ++k) asset.texels[k] = texel_record(atlas.texels[k], 0);
+  const size_t unseen = srgb8 ? scatter_samples(s8, &asset, &asset.samples8)
+                              : scatter_samples(sh, &asset, &asset.samples_half);
   sampling_seconds += seconds_since(t3);
   const uint64_t total = asset.sample_offsets[ntex];
   if (total == 0)
@@ -252,6 +115,45 @@ Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene,
   if (report) *report = std::move(rep);
   return asset;
 }
+
+namespace detail {
+
+std::vector<ExposureObservation> observe_camera(const Atlas& atlas, const RayScene& scene, const CameraF& cam,
+                                                uint16_t c, const SplitPhoto& photo, float offset) {
+  const size_t stride = exposure_stride(atlas.texels.size(), 0);
+  const size_t picked = (atlas.texels.size() + stride - 1) / stride;
+  std::vector<std::vector<ExposureObservation>> per_chunk((picked + 1023) / 1024);
+  tbb::parallel_for(size_t(0), per_chunk.size(), [&](size_t chunk) {
+    std::vector<ExposureObservation>& out = per_chunk[chunk];
+    const size_t end = std::min(picked, (chunk + 1) * 1024);
+    for (size_t j = chunk * 1024; j < end; ++j) {
+      glm::vec3 tn;
+      if (observe_exposure(atlas.texels[j * stride], cam, photo, scene, offset, &tn))
+        out.push_back({uint32_t(j), c, tn});
+    }
+  });
+  std::vector<ExposureObservation> obs;
+  for (const auto& v : per_chunk) obs.insert(obs.end(), v.begin(), v.end());
+  return obs;
+}
+
+ExposureReport reduce_exposure(std::vector<ExposureObservation> obs, size_t camera_count) {
+  std::sort(obs.begin(), obs.end(), [](const ExposureObservation& a, const ExposureObservation& b) {
+    return a.texel != b.texel ? a.texel < b.texel : a.camera < b.camera;
+  });
+  size_t kept = 0;
+  for (size_t i = 0; i < obs.size();) {
+    size_t e = i;
+    while (e < obs.size() && obs[e].texel == obs[i].texel) ++e;
+    if (e - i >= 2)
+      for (size_t k = i; k < e; ++k) obs[kept++] = obs[k];
+    i = e;
+  }
+  obs.resize(kept);
+  return solve_exposure(obs, camera_count);
+}
+
+}  // namespace detail
 
 uint64_t estimate_asset_bytes(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options,
                               size_t seam_crossings, size_t texel_charts, size_t option_bytes) {

@@ -1,14 +1,18 @@
 #include "bake/pipeline.h"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 
 #include "atlas/texel_size.h"
+#include "bake/detail/photo_files.h"
+#include "bake/detail/sampling.h"
 #include "bake/photo_cache.h"
 #include "bake/photos.h"
 #include "geometry/ray_scene.h"
+#include "runtime/check.h"
 
 namespace machtex {
 
@@ -57,7 +61,35 @@ Status check_disk(const PipelineOptions::DiskCheck& disk, uint64_t needed, Pipel
 Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cameras, const PipelineOptions& options,
                                bool masked, const BakeStage& bake_stage, PipelineReport* report, Atlas* atlas_out,
                                std::optional<RayScene>* scene_out) {
-  PipelineReport rep;
+  const auto t0 = Clock::now();
+  auto plan = make_bake_plan(proxy, cameras, options, masked);
+  if (!plan) return plan.status();
+  PipelineReport rep = plan->report;
+  if (!options.disk.folder.empty()) {
+    const uint64_t needed = estimate_asset_bytes(plan->atlas, cameras, options.bake, plan->frame.seam_crossings.size(),
+                                                 plan->frame.texel_charts.size());
+    MACHTEX_RETURN_IF_ERROR(check_disk(options.disk, needed, &rep));
+  }
+
+  auto asset = bake_stage(plan->atlas, *plan->scene, &rep);
+  if (!asset) return asset.status();
+  asset->texel_charts = std::move(plan->frame.texel_charts);
+  asset->seam_crossings = std::move(plan->frame.seam_crossings);
+  asset->seam_radius = plan->frame.seam_radius;
+  asset->bake_options = std::move(plan->frame.bake_options);
+  rep.total_seconds = since(t0);
+  if (report) *report = rep;
+  if (atlas_out) *atlas_out = std::move(plan->atlas);
+  if (scene_out) scene_out->emplace(std::move(*plan->scene));
+  return asset;
+}
+
+}  // namespace
+
+Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& cameras, const PipelineOptions& options,
+                                bool masked) {
+  BakePlan plan;
+  PipelineReport& rep = plan.report;
   const auto t0 = Clock::now();
   MACHTEX_RETURN_IF_ERROR(validate(options.bake));
   if (!(options.texel_size >= 0) || !std::isfinite(options.texel_size))
@@ -89,7 +121,8 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
   rep.generated_uvs = atlas->generated_uvs;
   rep.uv_note = atlas->uv_note;
 
-  // The seam map depends on the atlas alone; built first, so that the disk check knows its size.
+  // The seam map depends on the atlas alone; built before any photo, so that the disk check
+  // knows its size.
   t1 = Clock::now();
   SeamMapData seams = build_seam_map(atlas->mesh, atlas->width, atlas->height, atlas->texels, options.seams);
   rep.charts = seams.chart_count;
@@ -97,25 +130,17 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
   const bool with_seams = seams.seam_edges > 0;  // a single chart without seams needs no seam map
   rep.seam_seconds = since(t1);
 
-  if (!options.disk.folder.empty()) {
-    const uint64_t needed = estimate_asset_bytes(*atlas, cameras, options.bake, with_seams ? seams.crossings.size() : 0,
-                                                 with_seams ? atlas->texels.size() : 0);
-    MACHTEX_RETURN_IF_ERROR(check_disk(options.disk, needed, &rep));
-  }
-
-  auto asset = bake_stage(*atlas, *scene, &rep);
-  if (!asset) return asset.status();
-
+  MACHTEX_RETURN_IF_ERROR(detail::asset_frame(*atlas, cameras, options.bake, &plan.frame));
+  plan.ray_offset = detail::ray_offset_for(*atlas, options.bake);
   if (with_seams) {
     rep.seam_crossings = seams.crossings.size();
-    asset->texel_charts = std::move(seams.texel_chart);
-    asset->seam_crossings = std::move(seams.crossings);
-    asset->seam_radius = seams.radius;
+    plan.frame.texel_charts = std::move(seams.texel_chart);
+    plan.frame.seam_crossings = std::move(seams.crossings);
+    plan.frame.seam_radius = seams.radius;
   }
-
   const SplitOptions& so = options.bake.split;
-  asset->bake_options = {
-      {"machtex_version", "0.1.0"},
+  plan.frame.bake_options = {
+      {"machtex_version", MACHTEX_VERSION},
       {"texel_size", number(texel_size)},
       {"texel_size_derived", rep.texel_size_derived ? "true" : "false"},
       {"uvs", atlas->generated_uvs ? "generated" : "mesh"},
@@ -125,21 +150,24 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
       {"split.region_radius", number(so.region_radius)},
       {"split.feather", number(so.feather)},
       {"border_feather", number(options.bake.border_feather)},
-      {"masks", masked ? "per photo" : "none"},
+      {"masks", "none"},
       {"exposure", options.equalize_exposure ? "equalised" : "as photographed"},
       {"mask_feather", number(options.bake.mask_feather)},
-      {"ray_offset", number(rep.stats.ray_offset)},
+      {"ray_offset", number(plan.ray_offset)},
       {"encoding", to_string(options.bake.encoding)},
       {"seam_radius", number(options.seams.radius)},
   };
+  set_masked(masked, &plan.frame);
+  plan.atlas = std::move(*atlas);
+  plan.scene.emplace(std::move(*scene));
   rep.total_seconds = since(t0);
-  if (report) *report = rep;
-  if (atlas_out) *atlas_out = std::move(*atlas);
-  if (scene_out) scene_out->emplace(std::move(*scene));
-  return asset;
+  return plan;
 }
 
-}  // namespace
+void set_masked(bool masked, AssetData* frame) {
+  for (auto& [key, value] : frame->bake_options)
+    if (key == "masks") value = masked ? "per photo" : "none";
+}
 
 Result<AssetData> bake_proxy_in_memory(const Mesh& proxy, const std::vector<Camera>& cameras,
                                 const std::vector<Image>& photos, const PipelineOptions& options,
@@ -179,69 +207,10 @@ Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Cam
                                       const PhotoFileOptions& files, const PipelineOptions& options,
                                       const ProgressFn& progress, PipelineReport* report,
                                       Atlas* atlas_out, std::optional<RayScene>* scene_out) {
-  if (files.cache_mb == 0) return Status::error("the photo cache needs at least 1 MB");
-  MACHTEX_RETURN_IF_ERROR(validate(options.bake.split));
   // Every photo's header and mask file before anything else (load_photos' and load_masks' errors).
-  PhotoCache cache(files.cache_mb);
-  std::vector<bool> has_alpha(cameras.size(), false);
-  for (const Camera& c : cameras)
-    if (c.image.empty()) return Status::error("camera '" + c.name + "' names no image");
-  for (size_t i = 0; i < cameras.size(); ++i) {
-    const Camera& c = cameras[i];
-    auto info = cache.info(c.image);
-    if (!info) return Status::error(info.message() + " (camera '" + c.name + "')");
-    if (info->width != c.width || info->height != c.height)
-      return Status::error(c.image + ": image is " + std::to_string(info->width) + "x" + std::to_string(info->height) +
-                           " but camera '" + c.name + "' says " + std::to_string(c.width) + "x" +
-                           std::to_string(c.height));
-    has_alpha[i] = files.alpha_masks && info->has_alpha;
-    cache.release(c.image);
-  }
-  const bool folder = !files.mask_folder.empty();
-  if (folder) {
-    std::error_code ec;
-    if (!std::filesystem::is_directory(files.mask_folder, ec))
-      return Status::error(files.mask_folder + ": no such mask folder");
-    for (const Camera& c : cameras) {
-      const std::string path = mask_path_for(c, files.mask_folder);
-      if (!std::filesystem::exists(path, ec))
-        return Status::error(path + ": no such file (mask of camera '" + c.name + "')");
-    }
-  }
-  const size_t alpha_masks = size_t(std::count(has_alpha.begin(), has_alpha.end(), true));
-  const bool masked = folder || alpha_masks > 0;
-
-  // One photo: read in bands through the cache, split, masked (alpha and folder masks combined).
-  std::vector<uint8_t> alpha;
-  auto read_split = [&](size_t i, SplitPhoto* photo) -> Status {
-    const Camera& c = cameras[i];
-    const size_t w = size_t(c.width), h = size_t(c.height);
-    photo->width = c.width;
-    photo->height = c.height;
-    photo->tn_tm.resize(w * h * 6);
-    if (has_alpha[i]) alpha.resize(w * h);
-    Status s = frequency_split_rows(
-        c.width, c.height,
-        [&](int y0, int y1, float* rgb) {
-          Status r = cache.read_rows(c.image, y0, y1, rgb, has_alpha[i] ? alpha.data() + size_t(y0) * w : nullptr);
-          return r ? r : Status::error(r.message() + " (camera '" + c.name + "')");
-        },
-        options.bake.split, photo->tn_tm.data(), files.band_rows);
-    cache.release(c.image);
-    if (!s) return s;
-    photo->mask_weight.clear();
-    std::vector<std::vector<uint8_t>> mask(1);
-    if (has_alpha[i]) mask[0] = alpha;
-    if (folder) {
-      auto from_folder = load_masks({c}, files.mask_folder);
-      if (!from_folder) return from_folder.status();
-      mask = intersect_masks(std::move(mask), *from_folder);
-    }
-    if (mask[0].empty()) return Status::ok();
-    const float feather = options.bake.mask_feather * float(std::min(c.width, c.height));
-    Status m = apply_mask(mask[0], feather, photo);
-    return m ? m : Status::error("camera '" + c.name + "': " + m.message());
-  };
+  auto opened = detail::PhotoFiles::open(cameras, 0, cameras.size(), files, options.bake);
+  if (!opened) return opened.status();
+  detail::PhotoFiles& photos = **opened;
 
   // With two passes, the first pass's photos are kept for the second while they fit the budget.
   const bool two_passes = options.equalize_exposure && cameras.size() >= 2;
@@ -261,7 +230,7 @@ Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Cam
       kept[i] = SplitPhoto{};
       return Status::ok();
     }
-    Status done = read_split(i, photo);
+    Status done = photos.read_split(i, photo);
     if (done && two_passes && calls[i] == 1 && kept_bytes + split_bytes(*photo) <= (files.keep_split_mb << 20)) {
       kept[i] = *photo;
       kept_bytes += split_bytes(*photo);
@@ -277,10 +246,80 @@ Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Cam
     rep->exposure_gains = streamed.exposure.gains;
     rep->exposure_texels = streamed.exposure.texels_used;
     rep->exposure_seconds = streamed.exposure_seconds;
-    rep->alpha_masks = alpha_masks;
+    rep->alpha_masks = photos.alpha_masks();
     return asset;
   };
-  return run_pipeline(proxy, cameras, options, masked, stage, report, atlas_out, scene_out);
+  return run_pipeline(proxy, cameras, options, photos.masked(), stage, report, atlas_out, scene_out);
 }
+
+namespace detail {
+
+Result<std::unique_ptr<PhotoFiles>> PhotoFiles::open(const std::vector<Camera>& cameras, size_t begin, size_t end,
+                                                     const PhotoFileOptions& files, const BakeOptions& options) {
+  if (files.cache_mb == 0) return Status::error("the photo cache needs at least 1 MB");
+  MACHTEX_RETURN_IF_ERROR(validate(options.split));
+  MACHTEX_CHECK(begin <= end && end <= cameras.size());
+  std::unique_ptr<PhotoFiles> p(new PhotoFiles(cameras, files, options));
+  p->has_alpha_.assign(cameras.size(), false);
+  for (size_t i = begin; i < end; ++i)
+    if (cameras[i].image.empty()) return Status::error("camera '" + cameras[i].name + "' names no image");
+  for (size_t i = begin; i < end; ++i) {
+    const Camera& c = cameras[i];
+    auto info = p->cache_.info(c.image);
+    if (!info) return Status::error(info.message() + " (camera '" + c.name + "')");
+    if (info->width != c.width || info->height != c.height)
+      return Status::error(c.image + ": image is " + std::to_string(info->width) + "x" + std::to_string(info->height) +
+                           " but camera '" + c.name + "' says " + std::to_string(c.width) + "x" +
+                           std::to_string(c.height));
+    p->has_alpha_[i] = files.alpha_masks && info->has_alpha;
+    p->cache_.release(c.image);
+  }
+  if (!files.mask_folder.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(files.mask_folder, ec))
+      return Status::error(files.mask_folder + ": no such mask folder");
+    for (size_t i = begin; i < end; ++i) {
+      const std::string path = mask_path_for(cameras[i], files.mask_folder);
+      if (!std::filesystem::exists(path, ec))
+        return Status::error(path + ": no such file (mask of camera '" + cameras[i].name + "')");
+    }
+  }
+  p->alpha_masks_ = size_t(std::count(p->has_alpha_.begin(), p->has_alpha_.end(), true));
+  return p;
+}
+
+// One photo: read in bands through the cache, split, masked (alpha and folder masks combined).
+Status PhotoFiles::read_split(size_t i, SplitPhoto* photo) {
+  const Camera& c = cameras_[i];
+  const bool alpha = has_alpha_[i];
+  const size_t w = size_t(c.width), h = size_t(c.height);
+  photo->width = c.width;
+  photo->height = c.height;
+  photo->tn_tm.resize(w * h * 6);
+  if (alpha) alpha_.resize(w * h);
+  Status s = frequency_split_rows(
+      c.width, c.height,
+      [&](int y0, int y1, float* rgb) {
+        Status r = cache_.read_rows(c.image, y0, y1, rgb, alpha ? alpha_.data() + size_t(y0) * w : nullptr);
+        return r ? r : Status::error(r.message() + " (camera '" + c.name + "')");
+      },
+      options_.split, photo->tn_tm.data(), files_.band_rows);
+  cache_.release(c.image);
+  if (!s) return s;
+  photo->mask_weight.clear();
+  std::vector<std::vector<uint8_t>> mask(1);
+  if (alpha) mask[0] = alpha_;
+  if (!files_.mask_folder.empty()) {
+    auto from_folder = load_masks({c}, files_.mask_folder);
+    if (!from_folder) return from_folder.status();
+    mask = intersect_masks(std::move(mask), *from_folder);
+  }
+  if (mask[0].empty()) return Status::ok();
+  const float feather = options_.mask_feather * float(std::min(c.width, c.height));
+  Status m = apply_mask(mask[0], feather, photo);
+  return m ? m : Status::error("camera '" + c.name + "': " + m.message());
+}
+
+}  // namespace detail
 
 }  // namespace machtex

@@ -65,6 +65,27 @@ struct PipelineReport {
   double scene_seconds = 0, texel_size_seconds = 0, atlas_seconds = 0, seam_seconds = 0, total_seconds = 0;
 };
 
+// The photo-independent half of a bake: the proxy's ray scene, the texel size (derived from the
+// cameras unless given), the atlas, its seam map and the asset's frame. Every bake builds it
+// first; a sharded bake (sharded.h) builds it once, in its atlas step, and its other steps read it.
+struct BakePlan {
+  std::optional<RayScene> scene;  // the proxy's
+  Atlas atlas;                    // (read back from an atlas part: the texels, sizes, pages, texel
+                                  // size, mesh and UV note; no gutter or triangle maps)
+  float ray_offset = 0;           // metres, as the bake casts its rays (BakeOptions::ray_offset or
+                                  // the proxy's default)
+  // The asset without its texels and samples: header, cameras, the mesh with atlas UVs, pages,
+  // the gutter, the seam map (when the atlas has seams) and the bake options.
+  AssetData frame;
+  PipelineReport report;          // texel size, atlas, seams and their timings
+};
+// `masked`: whether any photo is masked (the frame's "masks" option). Errors: the proxy's (no
+// ray scene), the texel size's, the atlas's.
+Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& cameras, const PipelineOptions& options,
+                                bool masked);
+// The frame's "masks" option for `masked` (the sharded merge learns it from the parts).
+void set_masked(bool masked, AssetData* frame);
+
 // `photos[i]` is cameras[i]'s photograph (linear light, the camera's size). `atlas_out` and
 // `scene_out`, when given, receive the atlas and the proxy's ray scene (for measurements).
 Result<AssetData> bake_proxy_in_memory(const Mesh& proxy, const std::vector<Camera>& cameras,

@@ -8,6 +8,7 @@ packages=(
   libopenimageio-dev openimageio-tools zlib1g-dev
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  slurm-wlm munge  # the cluster tests start a one-node Slurm (tests/bake/cli/cluster/)
 )
 missing=()
 for p in "${packages[@]}"; do
