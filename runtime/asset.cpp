@@ -512,9 +512,13 @@ Status write_asset(const std::string& path, const AssetData& data, size_t* file_
   Status valid = layout_asset(data, &layout);
   if (!valid) return Status::error(path + ": " + valid.message());
   const std::string tmp = temporary_path_for(path);
+  track_temporary(tmp);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return Status::error(path + ": cannot create (" + std::strerror(errno) + ")");
+    if (!out) {
+      untrack_temporary(tmp);
+      return Status::error(path + ": cannot create (" + std::strerror(errno) + ")");
+    }
     size_t at = 0;
     auto put = [&](const void* bytes, size_t n) {
       out.write(static_cast<const char*>(bytes), std::streamsize(n));
@@ -534,6 +538,7 @@ Status write_asset(const std::string& path, const AssetData& data, size_t* file_
     out.flush();
     if (!out) {
       out.close();
+      untrack_temporary(tmp);
       std::error_code ec;
       std::filesystem::remove(tmp, ec);
       return Status::error(path + ": write failed (disk full?)");

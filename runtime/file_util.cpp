@@ -39,10 +39,56 @@ Result<std::string> read_text_file(const std::string& path) {
 
 std::string temporary_path_for(const std::string& path) {
   static std::atomic<unsigned> counter{0};
-  return path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  static const std::string host = [] {
+    char name[256] = {};
+    if (::gethostname(name, sizeof name - 1) != 0 || name[0] == 0) return std::string("host");
+    std::string h(name);
+    for (char& c : h)
+      if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '_';
+    return h;
+  }();
+  return path + ".tmp-" + host + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+}
+
+namespace {
+
+// Fixed storage, so that the signal-time walk allocates nothing: a slot is `claimed` by a
+// tracker, then `ready` once its path is in place; the walk reads ready slots only.
+struct TrackedTemporary {
+  std::atomic<bool> claimed{false};
+  std::atomic<bool> ready{false};
+  char path[4096] = {};
+};
+TrackedTemporary g_tracked[16];
+
+}  // namespace
+
+void track_temporary(const std::string& temporary) {
+  if (temporary.size() >= sizeof(g_tracked[0].path)) return;
+  for (TrackedTemporary& t : g_tracked) {
+    if (t.claimed.exchange(true)) continue;
+    std::memcpy(t.path, temporary.c_str(), temporary.size() + 1);
+    t.ready.store(true);
+    return;
+  }
+}
+
+void untrack_temporary(const std::string& temporary) {
+  for (TrackedTemporary& t : g_tracked)
+    if (t.ready.load() && temporary == t.path) {
+      t.ready.store(false);
+      t.claimed.store(false);
+      return;
+    }
+}
+
+void remove_tracked_temporaries() {
+  for (TrackedTemporary& t : g_tracked)
+    if (t.ready.load()) ::unlink(t.path);
 }
 
 Status commit_temporary(const std::string& temporary, const std::string& path) {
+  untrack_temporary(temporary);
   std::error_code ec;
   fs::rename(temporary, path, ec);
   if (ec) {
@@ -54,13 +100,18 @@ Status commit_temporary(const std::string& temporary, const std::string& path) {
 
 Status write_file_atomically(const std::string& path, const void* data, size_t bytes) {
   const std::string tmp = temporary_path_for(path);
+  track_temporary(tmp);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return Status::error(path + ": cannot create (" + std::strerror(errno) + ")");
+    if (!out) {
+      untrack_temporary(tmp);
+      return Status::error(path + ": cannot create (" + std::strerror(errno) + ")");
+    }
     out.write(static_cast<const char*>(data), std::streamsize(bytes));
     out.flush();
     if (!out) {
       out.close();
+      untrack_temporary(tmp);
       std::error_code ec;
       fs::remove(tmp, ec);
       return Status::error(path + ": write failed (disk full?)");

@@ -25,12 +25,14 @@ add_executable(machtex
   bake_flags.cpp
   cameras.cpp
   capture.cpp
+  cluster.cpp
   crossfade.cpp
   demo.cpp
   eval.cpp
   export.cpp
   hull.cpp
   info.cpp
+  merge.cpp
   proxy_flags.cpp
   render.cpp
   split.cpp

@@ -4,15 +4,19 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "bake/cameras/import.h"
+#include "bake/cli/bake_command.h"
 #include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
 #include "bake/cli/proxy_flags.h"
+#include "bake/part_file.h"
 #include "bake/pipeline.h"
+#include "bake/sharded.h"
 #include "geometry/proxy_io.h"
 #include "runtime/file_util.h"
 
@@ -20,13 +24,6 @@ namespace machtex::cli {
 
 namespace {
 
-struct BakeArgs {
-  std::string proxy, cameras, out, json;
-  BakeOptionArgs common;  // the flags every baking command shares (bake_flags.h)
-  std::string cache_mb = "256";
-  std::string keep_split_mb = "512";
-  std::string keep_free = "0";
-};
 
 nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const AssetData& a, size_t bytes,
                            size_t alpha_masks, bool mask_folder) {
@@ -60,29 +57,10 @@ nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const 
 
 int run_bake(const BakeArgs& args) {
   const std::string cmd = "bake";
-  auto pipeline_options = to_pipeline_options(args.common);
+  PhotoFileOptions files;
+  auto pipeline_options = bake_pipeline_options(args, &files);
   if (!pipeline_options) return report_error(cmd, pipeline_options.message());
   PipelineOptions options = std::move(*pipeline_options);
-
-  PhotoFileOptions files;
-  {
-    char* end = nullptr;
-    const long long mb = std::strtoll(args.cache_mb.c_str(), &end, 10);
-    if (args.cache_mb.empty() || *end != 0 || mb < 16 || mb > (1 << 20))
-      return report_error(cmd, "--cache-mb must be a whole number of MiB from 16 to 1048576, not '" + args.cache_mb + "'");
-    files.cache_mb = size_t(mb);
-    const long long keep = std::strtoll(args.keep_split_mb.c_str(), &end, 10);
-    if (args.keep_split_mb.empty() || *end != 0 || keep < 0 || keep > (1 << 24))
-      return report_error(cmd, "--keep-split-mb must be a whole number of MiB from 0 to 16777216, not '" +
-                                   args.keep_split_mb + "'");
-    files.keep_split_mb = size_t(keep);
-    const double gb = std::strtod(args.keep_free.c_str(), &end);
-    if (args.keep_free.empty() || *end != 0 || !(gb >= 0) || !std::isfinite(gb))
-      return report_error(cmd, "--keep-free must be a number of GB >= 0, not '" + args.keep_free + "'");
-    options.disk.keep_free_bytes = uint64_t(gb * 1e9);
-  }
-  files.alpha_masks = args.common.alpha == "auto";
-  files.mask_folder = args.common.masks;
   options.disk.folder = parent_path(args.out);
 
   auto proxy_options = to_proxy_options(args.common.proxy_args);
@@ -132,16 +110,127 @@ int run_bake(const BakeArgs& args) {
   return 0;
 }
 
+nlohmann::json step_json(const StepReport& r, const char* step) {
+  return {{"step", step},
+          {"output", r.output},
+          {"skipped", r.skipped},
+          {"shard", to_string(r.shard)},
+          {"cameras", {r.cameras.begin, r.cameras.end}},
+          {"seconds", r.seconds},
+          {"photo_seconds", r.photo_seconds},
+          {"sampling_seconds", r.sampling_seconds},
+          {"rays", r.rays},
+          {"samples", r.samples},
+          {"observations", r.observations},
+          {"bytes_read", r.bytes_read},
+          {"bytes_written", r.bytes_written}};
+}
+
+// A step of a sharded bake (bake/sharded.h): the atlas part, or one shard's exposure statistics
+// or samples. Each is skipped when its part is current.
+int run_step(const BakeArgs& args, const CLI::App& command) {
+  const std::string cmd = "bake";
+  if (args.atlas_only && (!args.shard.empty() || !args.atlas.empty() || args.exposure_stats || !args.exposure_gains.empty()))
+    return report_error(cmd, "--atlas-only writes the atlas part alone: no --shard, --atlas, --exposure-stats or --exposure-gains");
+  PhotoFileOptions files;
+  auto pipeline_options = bake_pipeline_options(args, &files);
+  if (!pipeline_options) return report_error(cmd, pipeline_options.message());
+  ShardId shard;
+  if (!args.atlas_only) {
+    auto parsed = parse_shard(args.shard);
+    if (!parsed) return report_error(cmd, parsed.message());
+    shard = *parsed;
+    if (args.exposure_stats && !pipeline_options->equalize_exposure)
+      return report_error(cmd, "--exposure-stats is the first pass of exposure equalisation, not of --exposure off");
+    if (args.exposure_stats && !args.exposure_gains.empty())
+      return report_error(cmd, "--exposure-stats is the first pass and --exposure-gains the second: give one");
+    if (!args.exposure_gains.empty() && !pipeline_options->equalize_exposure)
+      return report_error(cmd, "--exposure-gains is for --exposure auto, not --exposure off");
+    if (!args.exposure_stats && args.exposure_gains.empty() && pipeline_options->equalize_exposure)
+      return report_error(cmd, "--shard with --exposure auto takes two passes: --exposure-stats, then --exposure-gains "
+                               "with `machtex merge` of those parts (or --exposure off)");
+  }
+  auto cameras = read_cameras(args.cameras, args.common.camera_format);
+  if (!cameras) return report_error(cmd, cameras.message());
+  auto identity = bake_identity(command, args, *cameras);
+  if (!identity) return report_error(cmd, identity.message());
+  ShardedBake bake{std::move(*identity), std::move(*cameras), std::move(*pipeline_options), files};
+  bake.options.disk.folder = parent_path(args.out);
+
+  // The plan: from the atlas part, or built here as the unsharded bake builds it.
+  auto make_plan = [&](StepReport* rep) -> Result<BakePlan> {
+    if (!args.atlas.empty()) return read_atlas_part(args.atlas, bake, rep);
+    auto proxy_options = to_proxy_options(args.common.proxy_args);
+    if (!proxy_options) return proxy_options.status();
+    auto proxy = load_proxy(args.proxy, *proxy_options);
+    if (!proxy) return proxy.status();
+    return make_bake_plan(*proxy, bake.cameras, bake.options, !files.mask_folder.empty());
+  };
+
+  StepReport rep;
+  const char* step = args.atlas_only ? "atlas" : args.exposure_stats ? "exposure" : "samples";
+  if (args.atlas_only) {
+    if (atlas_part_is_current(args.out, bake)) {
+      rep.skipped = true;
+      rep.output = args.out;
+    } else {
+      auto proxy_options = to_proxy_options(args.common.proxy_args);
+      if (!proxy_options) return report_error(cmd, proxy_options.message());
+      ProxyReport proxy_report;
+      auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
+      if (!proxy) return report_error(cmd, proxy.message());
+      auto plan = make_bake_plan(*proxy, bake.cameras, bake.options, !files.mask_folder.empty());
+      if (!plan) return report_error(cmd, plan.message());
+      Status s = write_atlas_part(args.out, bake, *proxy, *plan, &rep);
+      if (!s) return report_error(cmd, s.message());
+      std::printf("atlas part %s: atlas %dx%d, %zu valid texels, texel size %.4g m (%s), %u chart%s; %.1f MB in %.2f s\n",
+                  args.out.c_str(), plan->report.atlas_width, plan->report.atlas_height, plan->report.valid_texels,
+                  plan->report.texel_size, plan->report.texel_size_derived ? "derived from the photos" : "given",
+                  plan->report.charts, plan->report.charts == 1 ? "" : "s", double(rep.bytes_written) / 1e6, rep.seconds);
+    }
+  } else {
+    const std::string kind = args.exposure_stats ? "exposure" : "samples";
+    if (shard_part_is_current(args.out, kind, bake, shard, args.atlas, args.exposure_gains)) {
+      rep.skipped = true;
+      rep.output = args.out;
+      rep.shard = shard;
+    } else {
+      Status files_ok = check_shard_files(bake, shard);
+      if (!files_ok) return report_error(cmd, "shard " + to_string(shard) + ": " + files_ok.message());
+      auto plan = make_plan(&rep);
+      if (!plan) return report_error(cmd, plan.message());
+      const uint64_t plan_bytes = rep.bytes_read;
+      Status s = args.exposure_stats
+                     ? bake_exposure_part(args.out, bake, shard, *plan, args.atlas, &rep)
+                     : bake_samples_part(args.out, bake, shard, *plan, args.atlas, args.exposure_gains, &rep);
+      if (!s) return report_error(cmd, "shard " + to_string(shard) + ": " + s.message());
+      rep.bytes_read += plan_bytes;
+      const size_t photos = rep.cameras.end - rep.cameras.begin;
+      std::printf("shard %s (cameras %zu-%zu of %zu): %s of %zu photo%s in %s (%.1f MB) in %.2f s (photos %.2f s%s)\n",
+                  to_string(shard).c_str(), rep.cameras.begin, rep.cameras.end - 1, bake.cameras.size(),
+                  args.exposure_stats ? "exposure statistics" : "samples", photos, photos == 1 ? "" : "s",
+                  args.out.c_str(), double(rep.bytes_written) / 1e6, rep.seconds, rep.photo_seconds,
+                  args.exposure_stats ? "" : (", sampling " + std::to_string(rep.sampling_seconds).substr(0, 5) + " s").c_str());
+    }
+  }
+  if (rep.skipped)
+    std::printf("%s%s is up to date (made from these inputs), skipped\n",
+                args.atlas_only ? "" : ("shard " + to_string(shard) + ": ").c_str(), args.out.c_str());
+  if (!args.json.empty()) {
+    Status js = write_file_atomically(args.json, step_json(rep, step).dump(2) + "\n");
+    if (!js) return report_error(cmd, js.message());
+  }
+  return 0;
+}
+
 }  // namespace
 
-void add_bake_command(CLI::App& app, Context& ctx) {
-  auto args = std::make_shared<BakeArgs>();
-  auto* cmd = app.add_subcommand("bake", "bake photographs into a .mtex asset over a proxy mesh");
+void add_bake_flags(CLI::App* cmd, BakeArgs* args) {
   cmd->add_option("--proxy", args->proxy,
                   "proxy: a mesh (.obj .ply .off .stl .om), a subdivision cage (.obj with --subdiv) or a volume (.vdb)")
       ->required();
   cmd->add_option("--cameras", args->cameras, "camera file or COLMAP model folder: project JSON, COLMAP, NeRF transforms.json, Bundler bundle.out, Middlebury *_par.txt")->required();
-  cmd->add_option("--out", args->out, "output asset (.mtex)")->required();
+  cmd->add_option("--out", args->out, "output asset (.mtex); with --shard or --atlas-only, the part file")->required();
   add_bake_options(cmd, &args->common);
   cmd->add_option("--cache-mb", args->cache_mb,
                   "MiB of decoded photo strips OpenImageIO's image cache may keep (photos are read one at a time)")
@@ -153,7 +242,105 @@ void add_bake_command(CLI::App& app, Context& ctx) {
                   "GB of disk that must stay free beside the asset; checked before any photo is read")
       ->capture_default_str();
   cmd->add_option("--json", args->json, "also write the bake summary as JSON");
-  cmd->callback([&ctx, args] { ctx.exit_code = run_bake(*args); });
+  cmd->add_option("--shard", args->shard,
+                  "I/N: bake shard I of N (its photos only) into a part file at --out, for `machtex merge`");
+  cmd->add_flag("--atlas-only", args->atlas_only,
+                "write the atlas part of a sharded bake (proxy, atlas, seam map) at --out and stop");
+  cmd->add_option("--atlas", args->atlas, "with --shard: the atlas part to use instead of building the atlas");
+  cmd->add_flag("--exposure-stats", args->exposure_stats,
+                "with --shard: the first pass, the shard's exposure statistics (for `machtex merge` into gains)");
+  cmd->add_option("--exposure-gains", args->exposure_gains,
+                  "with --shard: the gains part (`machtex merge` of every shard's --exposure-stats part)");
+}
+
+bool flag_changes_asset(const std::string& name) {
+  static const char* const kNot[] = {"--help", "--out", "--json", "--cache-mb", "--keep-split-mb", "--keep-free",
+                                     "--shard", "--atlas-only", "--atlas", "--exposure-stats", "--exposure-gains"};
+  for (const char* n : kNot)
+    if (name == n) return false;
+  return true;
+}
+
+Result<PipelineOptions> bake_pipeline_options(const BakeArgs& args, PhotoFileOptions* files) {
+  auto pipeline_options = to_pipeline_options(args.common);
+  if (!pipeline_options) return pipeline_options.status();
+  PipelineOptions options = std::move(*pipeline_options);
+  char* end = nullptr;
+  const long long mb = std::strtoll(args.cache_mb.c_str(), &end, 10);
+  if (args.cache_mb.empty() || *end != 0 || mb < 16 || mb > (1 << 20))
+    return Status::error("--cache-mb must be a whole number of MiB from 16 to 1048576, not '" + args.cache_mb + "'");
+  files->cache_mb = size_t(mb);
+  const long long keep = std::strtoll(args.keep_split_mb.c_str(), &end, 10);
+  if (args.keep_split_mb.empty() || *end != 0 || keep < 0 || keep > (1 << 24))
+    return Status::error("--keep-split-mb must be a whole number of MiB from 0 to 16777216, not '" + args.keep_split_mb +
+                         "'");
+  files->keep_split_mb = size_t(keep);
+  const double gb = std::strtod(args.keep_free.c_str(), &end);
+  if (args.keep_free.empty() || *end != 0 || !(gb >= 0) || !std::isfinite(gb))
+    return Status::error("--keep-free must be a number of GB >= 0, not '" + args.keep_free + "'");
+  options.disk.keep_free_bytes = uint64_t(gb * 1e9);
+  files->alpha_masks = args.common.alpha == "auto";
+  files->mask_folder = args.common.masks;
+  return options;
+}
+
+Result<BakeIdentity> bake_identity(const CLI::App& cmd, const BakeArgs& args, const std::vector<Camera>& cameras) {
+  BakeIdentity id;
+  std::error_code ec;
+  const std::string proxy = std::filesystem::absolute(args.proxy, ec).lexically_normal().string();
+  auto stamp = stamp_file(proxy);
+  if (!stamp) return Status::error(stamp.message() + " (--proxy)");
+  id.fields.emplace_back("proxy", proxy + " (" + std::to_string(stamp->bytes) + " bytes, modified " +
+                                      std::to_string(stamp->mtime_ns) + " ns)");
+  // Every camera exactly (hexadecimal floats), its image path as the bake resolves it.
+  std::string text;
+  char buf[64];
+  auto put = [&](double v) {
+    std::snprintf(buf, sizeof buf, "%a ", v);
+    text += buf;
+  };
+  for (const Camera& c : cameras) {
+    text += c.name + "\x1f" + std::filesystem::absolute(c.image, ec).lexically_normal().string() + "\x1f" +
+            std::to_string(c.width) + " " + std::to_string(c.height) + " ";
+    for (double v : {c.fx, c.fy, c.cx, c.cy, c.skew}) put(v);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) put(c.R[i][j]);
+    for (int i = 0; i < 3; ++i) put(c.t[i]);
+    const Distortion& d = c.distortion;
+    for (double v : {d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, d.k5, d.k6}) put(v);
+    text += "\x1e";
+  }
+  id.fields.emplace_back("cameras", std::filesystem::absolute(args.cameras, ec).lexically_normal().string() + " (" +
+                                        std::to_string(cameras.size()) + " cameras, digest " + fnv1a_hex(text) + ")");
+  for (const CLI::Option* opt : cmd.get_options()) {
+    const std::string name = opt->get_name();
+    if (name.rfind("--", 0) != 0 || !flag_changes_asset(name) || name == "--proxy" || name == "--cameras") continue;
+    std::string value;
+    if (name == "--masks") {
+      value = args.common.masks.empty() ? "" : std::filesystem::absolute(args.common.masks, ec).lexically_normal().string();
+    } else if (opt->count() > 0) {
+      for (const std::string& r : opt->results()) value += (value.empty() ? "" : " ") + r;
+    } else {
+      value = opt->get_default_str();
+    }
+    id.fields.emplace_back("option " + name, value);
+  }
+  return id;
+}
+
+void add_bake_command(CLI::App& app, Context& ctx) {
+  auto args = std::make_shared<BakeArgs>();
+  auto* cmd = app.add_subcommand("bake", "bake photographs into a .mtex asset over a proxy mesh");
+  add_bake_flags(cmd, args.get());
+  cmd->callback([&ctx, args, cmd] {
+    const bool step = !args->shard.empty() || args->atlas_only;
+    if (!step && (!args->atlas.empty() || args->exposure_stats || !args->exposure_gains.empty())) {
+      ctx.exit_code = report_error("bake", "--atlas, --exposure-stats and --exposure-gains are for the steps of a "
+                                           "sharded bake: give --shard I/N");
+      return;
+    }
+    ctx.exit_code = step ? run_step(*args, *cmd) : run_bake(*args);
+  });
 }
 
 }  // namespace machtex::cli

@@ -21,12 +21,14 @@ void add_atlas_command(CLI::App& app, Context& ctx);
 void add_bake_command(CLI::App& app, Context& ctx);
 void add_cameras_command(CLI::App& app, Context& ctx);
 void add_capture_command(CLI::App& app, Context& ctx);
+void add_cluster_command(CLI::App& app, Context& ctx);
 void add_crossfade_command(CLI::App& app, Context& ctx);
 void add_demo_command(CLI::App& app, Context& ctx);
 void add_eval_command(CLI::App& app, Context& ctx);
 void add_export_command(CLI::App& app, Context& ctx);
 void add_hull_command(CLI::App& app, Context& ctx);
 void add_info_command(CLI::App& app, Context& ctx);
+void add_merge_command(CLI::App& app, Context& ctx);
 void add_render_command(CLI::App& app, Context& ctx);
 void add_split_command(CLI::App& app, Context& ctx);
 

@@ -5,10 +5,13 @@
 #include <memory>
 #include <mutex>
 
+#include <csignal>
+
 #include <tbb/global_control.h>
 #include <unistd.h>
 
 #include "bake/cli/commands.h"
+#include "runtime/file_util.h"
 #include "runtime/log.h"
 #include "runtime/parallel.h"
 
@@ -56,6 +59,18 @@ void apply_thread_count(int threads) {
 
 }  // namespace machtex::cli
 
+namespace {
+
+// A batch system stops a job with SIGTERM (its time limit, scancel) before it kills it: the file
+// being written goes first, so a stopped step leaves nothing half-written in a shared folder.
+extern "C" void remove_temporaries_and_stop(int sig) {
+  machtex::remove_tracked_temporaries();
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace machtex;
   // Keep freed memory in the process: every frame, photo and texture is a large allocation, and
@@ -63,6 +78,7 @@ int main(int argc, char** argv) {
   // runs on) to touch fresh memory again for the next one.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  for (int sig : {SIGTERM, SIGINT, SIGHUP}) std::signal(sig, remove_temporaries_and_stop);
   CLI::App app{"machtex: texture-space baker for view-dependent texture mapping with "
                "frequency-dependent interpolation"};
   app.require_subcommand(1);
@@ -78,12 +94,14 @@ int main(int argc, char** argv) {
   cli::add_bake_command(app, ctx);
   cli::add_cameras_command(app, ctx);
   cli::add_capture_command(app, ctx);
+  cli::add_cluster_command(app, ctx);
   cli::add_crossfade_command(app, ctx);
   cli::add_demo_command(app, ctx);
   cli::add_eval_command(app, ctx);
   cli::add_export_command(app, ctx);
   cli::add_hull_command(app, ctx);
   cli::add_info_command(app, ctx);
+  cli::add_merge_command(app, ctx);
   cli::add_render_command(app, ctx);
   cli::add_split_command(app, ctx);
   try {

@@ -1,0 +1,844 @@
+// Sharded bakes (sharded.h): the streamed bake's passes (detail/streamed.h) over one shard's
+// cameras, their outputs in part files (part_file.h), and the reduce and the merge over every
+// shard's parts.
+
+#include "bake/sharded.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <optional>
+
+#include "bake/detail/photo_files.h"
+#include "bake/detail/streamed.h"
+#include "bake/part_file.h"
+#include "bake/photos.h"
+#include "runtime/check.h"
+
+namespace machtex {
+
+using detail::CameraSamples;
+using detail::ExposureObservation;
+using json = nlohmann::json;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+uint32_t float_bits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+float bits_float(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+// ---- Origins: what a part is made from (sharded.h) ------------------------------------------
+
+json identity_json(const BakeIdentity& id) {
+  json fields = json::array();
+  for (const auto& [k, v] : id.fields) fields.push_back({k, v});
+  return {{"key", id.key()}, {"fields", std::move(fields)}};
+}
+
+BakeIdentity identity_from(const json& j) {
+  BakeIdentity id;
+  if (j.is_object() && j.contains("fields") && j["fields"].is_array())
+    for (const json& f : j["fields"])
+      if (f.is_array() && f.size() == 2 && f[0].is_string() && f[1].is_string())
+        id.fields.emplace_back(f[0].get<std::string>(), f[1].get<std::string>());
+  return id;
+}
+
+json stamp_json(const FileStamp& s) { return {s.path, s.bytes, s.mtime_ns}; }
+
+struct PartRef {
+  std::string role;  // "atlas", "gains", "exposure"
+  std::string path;
+  std::string digest;
+};
+
+json origin_json(const std::string& kind, const BakeIdentity& bake, ShardId shard, const std::vector<FileStamp>& files,
+                 const std::vector<PartRef>& parts) {
+  json f = json::array(), p = json::array();
+  for (const FileStamp& s : files) f.push_back(stamp_json(s));
+  for (const PartRef& r : parts) p.push_back({{"role", r.role}, {"path", r.path}, {"digest", r.digest}});
+  return {{"kind", kind},  {"machtex", machtex_version()},  {"bake", identity_json(bake)},
+          {"shard", {shard.index, shard.count}}, {"files", std::move(f)}, {"parts", std::move(p)}};
+}
+
+// A part read back: its header parsed, its digest, its origin's pieces.
+struct Part {
+  PartFile file;
+  json header;
+  std::string digest;
+  std::string kind;
+  ShardId shard;
+  BakeIdentity identity;
+  std::string key;
+  std::vector<PartRef> parts;
+  const json& content() const { return header["content"]; }
+  const json& origin() const { return header["origin"]; }
+};
+
+std::string digest_of(const json& header) {
+  json h = header;
+  h.erase("stats");
+  return fnv1a_hex(h.dump());
+}
+
+Result<Part> open_part(const std::string& path) {
+  auto file = read_part(path);
+  if (!file) return file.status();
+  Part p;
+  p.header = json::parse(file->header, nullptr, false);
+  p.file = std::move(*file);
+  const json& o = p.header.contains("origin") ? p.header["origin"] : json();
+  if (!o.is_object() || !o.contains("kind") || !o["kind"].is_string() || !o.contains("machtex") ||
+      !o["machtex"].is_string() || !o.contains("bake") || !o.contains("shard") || !o["shard"].is_array() ||
+      o["shard"].size() != 2 || !o["shard"][0].is_number_unsigned() || !o["shard"][1].is_number_unsigned() ||
+      !p.header.contains("content") || !p.header["content"].is_object())
+    return Status::error(path + ": not a machtex part file (no origin)");
+  if (o["machtex"].get<std::string>() != machtex_version())
+    return Status::error(path + ": made by machtex " + o["machtex"].get<std::string>() + ", this is machtex " +
+                         machtex_version() + " (bake it again)");
+  p.kind = o["kind"].get<std::string>();
+  p.shard = {o["shard"][0].get<uint32_t>(), o["shard"][1].get<uint32_t>()};
+  p.identity = identity_from(o["bake"]);
+  p.key = o["bake"].value("key", std::string());
+  if (o.contains("parts") && o["parts"].is_array())
+    for (const json& r : o["parts"])
+      if (r.is_object()) p.parts.push_back({r.value("role", ""), r.value("path", ""), r.value("digest", "")});
+  p.digest = digest_of(p.header);
+  return p;
+}
+
+// Whether `path` is a part whose origin is exactly `expected`.
+bool is_current(const std::string& path, const json& expected) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return false;
+  auto p = open_part(path);
+  return p && p->origin() == expected;
+}
+
+const PartRef* find_ref(const std::vector<PartRef>& refs, const std::string& role) {
+  for (const PartRef& r : refs)
+    if (r.role == role) return &r;
+  return nullptr;
+}
+
+// The part of another step that a step reads, for its origin: its path and digest.
+Result<PartRef> part_ref(const std::string& role, const std::string& path) {
+  auto d = part_digest(path);
+  if (!d) return d.status();
+  return PartRef{role, path, *d};
+}
+
+// The photo and mask files of cameras [begin, end), in camera order.
+Result<std::vector<FileStamp>> shard_files(const ShardedBake& bake, CameraRange range) {
+  std::vector<FileStamp> files;
+  for (size_t i = range.begin; i < range.end; ++i) {
+    const Camera& c = bake.cameras[i];
+    if (c.image.empty()) return Status::error("camera '" + c.name + "' names no image");
+    auto s = stamp_file(c.image);
+    if (!s) return Status::error(s.message() + " (camera '" + c.name + "')");
+    files.push_back(*s);
+    if (!bake.files.mask_folder.empty()) {
+      const std::string mask = mask_path_for(c, bake.files.mask_folder);
+      auto m = stamp_file(mask);
+      if (!m) return Status::error(mask + ": no such file (mask of camera '" + c.name + "')");
+      files.push_back(*m);
+    }
+  }
+  return files;
+}
+
+Result<json> shard_origin(const std::string& kind, const ShardedBake& bake, ShardId shard,
+                          const std::string& atlas_part, const std::string& gains_part) {
+  auto range = shard_cameras(bake.cameras, shard);
+  if (!range) return range.status();
+  auto files = shard_files(bake, *range);
+  if (!files) return files.status();
+  std::vector<PartRef> refs;
+  if (!atlas_part.empty()) {
+    auto r = part_ref("atlas", atlas_part);
+    if (!r) return r.status();
+    refs.push_back(*r);
+  }
+  if (!gains_part.empty()) {
+    auto r = part_ref("gains", gains_part);
+    if (!r) return r.status();
+    refs.push_back(*r);
+  }
+  return origin_json(kind, bake.identity, shard, *files, refs);
+}
+
+uint64_t stamped_bytes(const json& origin) {
+  uint64_t b = 0;
+  for (const json& f : origin["files"]) b += f[1].get<uint64_t>();
+  return b;
+}
+
+// ---- The frame: the asset without samples, embedded in parts as an .mtex image -------------
+
+Result<std::vector<uint8_t>> frame_bytes(const BakePlan& plan) {
+  AssetData f = plan.frame;
+  const size_t ntex = plan.atlas.texels.size();
+  f.texels.resize(ntex);
+  for (size_t k = 0; k < ntex; ++k) f.texels[k] = detail::texel_record(plan.atlas.texels[k], 0);
+  f.sample_offsets.assign(ntex + 1, 0);
+  return serialize_asset(f);
+}
+
+// The frame back, texel records included (flags as stored: unseen), without sample offsets.
+Result<AssetData> frame_from(std::vector<uint8_t> bytes, const std::string& part_path) {
+  auto asset = Asset::parse(std::move(bytes), part_path + " (frame)");
+  if (!asset) return asset.status();
+  const AssetView& v = asset->view();
+  AssetData d;
+  d.atlas_width = v.atlas_width;
+  d.atlas_height = v.atlas_height;
+  d.texel_size = v.texel_size;
+  d.encoding = v.encoding;
+  d.cameras = v.cameras;
+  d.bake_options = v.bake_options;
+  d.positions.assign(v.positions.begin(), v.positions.end());
+  d.uvs.assign(v.uvs.begin(), v.uvs.end());
+  d.indices.assign(v.indices.begin(), v.indices.end());
+  d.texels.assign(v.texels.begin(), v.texels.end());
+  d.pages = v.pages;
+  d.texel_charts.assign(v.texel_charts.begin(), v.texel_charts.end());
+  d.seam_crossings.assign(v.seam_crossings.begin(), v.seam_crossings.end());
+  d.seam_radius = v.seam_radius;
+  d.gutter.assign(v.gutter.begin(), v.gutter.end());
+  return d;
+}
+
+// ---- Exposure observations on disk: packed, so the bytes (and digests) are deterministic ----
+
+struct PackedObservation {
+  uint32_t texel;
+  uint16_t camera;
+  uint16_t zero;
+  float value[3];
+};
+static_assert(sizeof(PackedObservation) == 20, "PackedObservation layout");
+
+std::string sample_chunk(size_t camera) { return "c" + std::to_string(camera) + ".samples"; }
+std::string seen_chunk(size_t camera) { return "c" + std::to_string(camera) + ".seen"; }
+
+// The parts of one merge or reduce: every one of `kind`, of one bake and one shard count, each
+// shard once. Returns them in shard order.
+Result<std::vector<Part>> open_shard_set(const std::vector<std::string>& paths, const std::string& kind,
+                                         const std::string& what) {
+  if (paths.empty()) return Status::error("no parts given");
+  std::vector<Part> parts;
+  for (const std::string& path : paths) {
+    auto p = open_part(path);
+    if (!p) return p.status();
+    if (p->kind != kind)
+      return Status::error(path + " is " + (p->kind == "atlas" || p->kind == "exposure" ? "an " : "a ") + p->kind +
+                           " part, not " + (kind == "exposure" ? "an " : "a ") + kind + " part (" + what + ")");
+    parts.push_back(std::move(*p));
+  }
+  const Part& first = parts.front();
+  std::vector<const Part*> by_shard(first.shard.count, nullptr);
+  for (const Part& p : parts) {
+    if (p.key != first.key) {
+      const std::string diff = identity_difference(first.identity, "shard " + to_string(first.shard), p.identity,
+                                                   "shard " + to_string(p.shard));
+      return Status::error(p.file.path + " is from a different bake than " + first.file.path +
+                           (diff.empty() ? "" : " (" + diff + ")"));
+    }
+    if (p.shard.count != first.shard.count)
+      return Status::error(p.file.path + " is shard " + to_string(p.shard) + " but " + first.file.path + " is shard " +
+                           to_string(first.shard) + ": parts of bakes cut into different shard counts");
+    if (p.shard.index < 1 || p.shard.index > p.shard.count)
+      return Status::error(p.file.path + ": shard " + to_string(p.shard) + " is out of range");
+    const Part*& slot = by_shard[p.shard.index - 1];
+    if (slot)
+      return Status::error(p.file.path + " duplicates shard " + to_string(p.shard) + " (also " + slot->file.path + ")");
+    slot = &p;
+  }
+  for (uint32_t i = 0; i < first.shard.count; ++i)
+    if (!by_shard[i])
+      return Status::error("shard " + to_string(ShardId{i + 1, first.shard.count}) + " is missing (" +
+                           std::to_string(parts.size()) + " of " + std::to_string(first.shard.count) +
+                           " parts given)");
+  // Every shard read the same atlas and gains parts.
+  for (const char* role : {"atlas", "gains"}) {
+    const PartRef* a = find_ref(first.parts, role);
+    for (const Part& p : parts) {
+      const PartRef* b = find_ref(p.parts, role);
+      if ((a == nullptr) != (b == nullptr) || (a && a->digest != b->digest))
+        return Status::error(p.file.path + " was made from " + (b ? "another " : "no ") + role + " part" +
+                             (b ? " (" + b->path + ")" : "") + " than " + first.file.path +
+                             (a ? " (" + a->path + ")" : " (none)"));
+    }
+  }
+  std::vector<Part> ordered;
+  ordered.reserve(parts.size());
+  for (const Part* p : by_shard) ordered.push_back(*p);
+  return ordered;
+}
+
+Status content_error(const Part& p, const std::string& what) {
+  return Status::error(p.file.path + ": " + what + " (corrupt part?)");
+}
+
+template <class S>
+Status sample_shard(PartWriter& writer, const ShardedBake& bake, const BakePlan& plan, CameraRange range,
+                    const std::vector<glm::vec3>& gains, detail::PhotoFiles& photos, StepReport* rep,
+                    std::vector<uint64_t>* counts) {
+  const std::vector<Camera>& cameras = bake.cameras;
+  SplitPhoto photo;
+  CameraSamples<S> cs;
+  size_t reserve = 0;
+  for (size_t c = range.begin; c < range.end; ++c) {
+    auto t = Clock::now();
+    MACHTEX_RETURN_IF_ERROR(photos.read_split(c, &photo));
+    if (bake.options.equalize_exposure) apply_exposure(gains[c], &photo);
+    rep->photo_seconds += since(t);
+    t = Clock::now();
+    const detail::CameraF cam(cameras[c], bake.options.bake.border_feather);
+    rep->rays += detail::sample_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset, reserve, &cs);
+    reserve = cs.samples.size() + cs.samples.size() / 16 + 16;
+    rep->sampling_seconds += since(t);
+    MACHTEX_RETURN_IF_ERROR(writer.add_chunk(seen_chunk(c), cs.seen));
+    MACHTEX_RETURN_IF_ERROR(writer.add_chunk(sample_chunk(c), cs.samples));
+    counts->push_back(cs.samples.size());
+    rep->samples += cs.samples.size();
+  }
+  return Status::ok();
+}
+
+template <class S>
+Status read_shard_samples(const Part& p, size_t begin, size_t end, size_t ntex, std::vector<CameraSamples<S>>* out,
+                          uint64_t* bytes_read) {
+  const size_t words = detail::seen_words(ntex);
+  for (size_t c = begin; c < end; ++c) {
+    CameraSamples<S>& cs = (*out)[c];
+    MACHTEX_RETURN_IF_ERROR(read_chunk(p.file, seen_chunk(c), &cs.seen));
+    MACHTEX_RETURN_IF_ERROR(read_chunk(p.file, sample_chunk(c), &cs.samples));
+    if (cs.seen.size() != words) return content_error(p, "camera " + std::to_string(c) + "'s visibility has the wrong size");
+    uint64_t bits = 0;
+    for (uint64_t w : cs.seen) bits += uint64_t(__builtin_popcountll(w));
+    if (bits != cs.samples.size())
+      return content_error(p, "camera " + std::to_string(c) + " has " + std::to_string(cs.samples.size()) +
+                                  " samples for " + std::to_string(bits) + " visible texels");
+    for (const S& q : cs.samples)
+      if (q.camera != c) return content_error(p, "a sample of camera " + std::to_string(c) + " names another camera");
+    *bytes_read += cs.seen.size() * sizeof(uint64_t) + cs.samples.size() * sizeof(S);
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+// ---- Public ---------------------------------------------------------------------------------
+
+const char* machtex_version() { return MACHTEX_VERSION; }
+
+Result<ShardId> parse_shard(const std::string& text) {
+  const size_t slash = text.find('/');
+  auto bad = [&] { return Status::error("--shard must be I/N with 1 <= I <= N (like 2/8), not '" + text + "'"); };
+  if (slash == std::string::npos || slash == 0 || slash + 1 >= text.size()) return bad();
+  auto number = [](const std::string& s, uint32_t* out) {
+    if (s.empty() || s.size() > 9 || !std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      return false;
+    *out = uint32_t(std::stoul(s));
+    return true;
+  };
+  ShardId id;
+  if (!number(text.substr(0, slash), &id.index) || !number(text.substr(slash + 1), &id.count)) return bad();
+  if (id.count < 1 || id.index < 1 || id.index > id.count) return bad();
+  return id;
+}
+
+std::string to_string(ShardId shard) { return std::to_string(shard.index) + "/" + std::to_string(shard.count); }
+
+Result<CameraRange> shard_cameras(const std::vector<Camera>& cameras, ShardId shard) {
+  const size_t n = cameras.size(), count = shard.count;
+  if (shard.index < 1 || shard.index > shard.count) return Status::error("shard " + to_string(shard) + " is out of range");
+  if (count > n)
+    return Status::error(std::to_string(count) + " shards but only " + std::to_string(n) + " photo" +
+                         (n == 1 ? "" : "s") + ": at most one shard per photo");
+  std::vector<double> prefix(n + 1, 0.0);
+  for (size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + double(cameras[i].width) * double(cameras[i].height);
+  // cut(i): the first camera of shard i + 1 (0-based i in 0..count); each shard keeps at least one.
+  auto cut = [&](size_t i) {
+    if (i == 0) return size_t(0);
+    if (i == count) return n;
+    const double target = prefix[n] * double(i) / double(count);
+    size_t k = size_t(std::lower_bound(prefix.begin(), prefix.end(), target) - prefix.begin());
+    return k;
+  };
+  std::vector<size_t> cuts(count + 1);
+  for (size_t i = 0; i <= count; ++i) cuts[i] = cut(i);
+  for (size_t i = 1; i < count; ++i) cuts[i] = std::max(cuts[i], cuts[i - 1] + 1);
+  for (size_t i = count - 1; i >= 1; --i) cuts[i] = std::min(cuts[i], cuts[i + 1] - 1);
+  return CameraRange{cuts[shard.index - 1], cuts[shard.index]};
+}
+
+bool operator==(const FileStamp& a, const FileStamp& b) {
+  return a.path == b.path && a.bytes == b.bytes && a.mtime_ns == b.mtime_ns;
+}
+
+Result<FileStamp> stamp_file(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) return Status::error(path + ": no such file");
+  if (!std::filesystem::is_regular_file(status)) return Status::error(path + ": not a file");
+  FileStamp s;
+  s.path = path;
+  s.bytes = std::filesystem::file_size(path, ec);
+  if (ec) return Status::error(path + ": cannot read its size");
+  const auto t = std::filesystem::last_write_time(path, ec);
+  if (ec) return Status::error(path + ": cannot read its modification time");
+  s.mtime_ns = int64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
+  return s;
+}
+
+std::string BakeIdentity::key() const {
+  std::string text;
+  for (const auto& [k, v] : fields) text += k + "\x1f" + v + "\x1e";
+  return fnv1a_hex(text);
+}
+
+std::string identity_difference(const BakeIdentity& a, const std::string& a_name, const BakeIdentity& b,
+                                const std::string& b_name) {
+  std::map<std::string, std::string> in_a(a.fields.begin(), a.fields.end()), in_b(b.fields.begin(), b.fields.end());
+  auto shown = [](const std::string& v) { return v.empty() ? std::string("''") : v; };
+  for (const auto& [k, v] : in_b) {
+    auto it = in_a.find(k);
+    if (it == in_a.end()) return k + " is " + shown(v) + " in " + b_name + ", not recorded in " + a_name;
+    if (it->second != v) return k + " is " + shown(it->second) + " in " + a_name + ", " + shown(v) + " in " + b_name;
+  }
+  for (const auto& [k, v] : in_a)
+    if (!in_b.count(k)) return k + " is " + shown(v) + " in " + a_name + ", not recorded in " + b_name;
+  return "";
+}
+
+Result<std::string> part_kind(const std::string& path) {
+  auto p = open_part(path);
+  if (!p) return p.status();
+  return p->kind;
+}
+
+Result<std::string> part_digest(const std::string& path) {
+  auto p = open_part(path);
+  if (!p) return p.status();
+  return p->digest;
+}
+
+Status check_shard_files(const ShardedBake& bake, ShardId shard) {
+  auto range = shard_cameras(bake.cameras, shard);
+  if (!range) return range.status();
+  auto files = shard_files(bake, *range);
+  return files ? Status::ok() : files.status();
+}
+
+// ---- Atlas step -----------------------------------------------------------------------------
+
+bool atlas_part_is_current(const std::string& path, const ShardedBake& bake) {
+  return is_current(path, origin_json("atlas", bake.identity, {}, {}, {}));
+}
+
+Status write_atlas_part(const std::string& path, const ShardedBake& bake, const Mesh& proxy, const BakePlan& plan,
+                        StepReport* report) {
+  const auto t0 = Clock::now();
+  StepReport rep;
+  rep.output = path;
+  const json origin = origin_json("atlas", bake.identity, {}, {}, {});
+  if (is_current(path, origin)) {
+    rep.skipped = true;
+    if (report) *report = rep;
+    return Status::ok();
+  }
+  auto frame = frame_bytes(plan);
+  if (!frame) return frame.status();
+  auto writer = PartWriter::create(path);
+  if (!writer) return writer.status();
+  MACHTEX_RETURN_IF_ERROR(writer->add_chunk("proxy.positions", proxy.positions));
+  MACHTEX_RETURN_IF_ERROR(writer->add_chunk("proxy.indices", proxy.indices));
+  MACHTEX_RETURN_IF_ERROR(writer->add_chunk("texels", plan.atlas.texels));
+  MACHTEX_RETURN_IF_ERROR(writer->add_chunk("frame", *frame));
+  const Atlas& a = plan.atlas;
+  const PipelineReport& r = plan.report;
+  json header;
+  header["origin"] = origin;
+  header["content"] = {{"width", a.width},
+                       {"height", a.height},
+                       {"page_height", a.page_height},
+                       {"pages", a.pages},
+                       {"texel_size_bits", float_bits(a.texel_size)},
+                       {"padding", a.padding},
+                       {"chart_count", a.chart_count},
+                       {"generated_uvs", a.generated_uvs},
+                       {"uv_note", a.uv_note},
+                       {"ray_offset_bits", float_bits(plan.ray_offset)},
+                       {"texel_size", r.texel_size},
+                       {"texel_size_derived", r.texel_size_derived},
+                       {"valid_texels", r.valid_texels},
+                       {"charts", r.charts},
+                       {"seam_edges", r.seam_edges},
+                       {"seam_crossings", r.seam_crossings}};
+  header["stats"] = {{"scene_seconds", r.scene_seconds}, {"texel_size_seconds", r.texel_size_seconds},
+                     {"atlas_seconds", r.atlas_seconds}, {"seam_seconds", r.seam_seconds},
+                     {"plan_seconds", r.total_seconds}, {"seconds", since(t0)}};
+  MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
+  rep.seconds = since(t0);
+  if (report) *report = rep;
+  return Status::ok();
+}
+
+Result<BakePlan> read_atlas_part(const std::string& path, const ShardedBake& bake, StepReport* report) {
+  auto part = open_part(path);
+  if (!part) return part.status();
+  if (part->kind != "atlas") return Status::error(path + " is a " + part->kind + " part, not an atlas part");
+  if (part->key != bake.identity.key()) {
+    const std::string diff = identity_difference(part->identity, "the atlas part", bake.identity, "this bake");
+    return Status::error(path + " was made for a different bake" + (diff.empty() ? "" : " (" + diff + ")"));
+  }
+  const json& c = part->content();
+  BakePlan plan;
+  Mesh proxy;
+  MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "proxy.positions", &proxy.positions));
+  MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "proxy.indices", &proxy.indices));
+  MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "texels", &plan.atlas.texels));
+  std::vector<uint8_t> frame;
+  MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "frame", &frame));
+  auto scene = RayScene::build(proxy);
+  if (!scene) return Status::error(path + ": proxy: " + scene.message());
+  plan.scene.emplace(std::move(*scene));
+  auto f = frame_from(std::move(frame), path);
+  if (!f) return f.status();
+  try {
+    Atlas& a = plan.atlas;
+    a.width = c.at("width").get<int>();
+    a.height = c.at("height").get<int>();
+    a.page_height = c.at("page_height").get<int>();
+    a.pages = c.at("pages").get<int>();
+    a.texel_size = bits_float(c.at("texel_size_bits").get<uint32_t>());
+    a.padding = c.at("padding").get<int>();
+    a.chart_count = c.at("chart_count").get<uint32_t>();
+    a.generated_uvs = c.at("generated_uvs").get<bool>();
+    a.uv_note = c.at("uv_note").get<std::string>();
+    a.mesh.positions = f->positions;
+    a.mesh.uvs = f->uvs;
+    a.mesh.indices = f->indices;
+    plan.ray_offset = bits_float(c.at("ray_offset_bits").get<uint32_t>());
+    PipelineReport& r = plan.report;
+    r.texel_size = c.at("texel_size").get<float>();
+    r.texel_size_derived = c.at("texel_size_derived").get<bool>();
+    r.atlas_width = a.width;
+    r.atlas_height = a.height;
+    r.valid_texels = c.at("valid_texels").get<size_t>();
+    r.generated_uvs = a.generated_uvs;
+    r.uv_note = a.uv_note;
+    r.charts = c.at("charts").get<uint32_t>();
+    r.seam_edges = c.at("seam_edges").get<size_t>();
+    r.seam_crossings = c.at("seam_crossings").get<size_t>();
+  } catch (const json::exception&) {
+    return Status::error(path + ": the atlas part's header is incomplete (corrupt part?)");
+  }
+  if (plan.atlas.texels.size() != f->texels.size() || plan.atlas.texels.size() != plan.report.valid_texels)
+    return Status::error(path + ": the atlas's texels and its frame disagree (corrupt part?)");
+  f->texels.clear();
+  f->texels.shrink_to_fit();
+  plan.frame = std::move(*f);
+  if (report) report->bytes_read += part->file.file_bytes;
+  return plan;
+}
+
+// ---- Exposure step and reduce ---------------------------------------------------------------
+
+bool shard_part_is_current(const std::string& path, const std::string& kind, const ShardedBake& bake, ShardId shard,
+                           const std::string& atlas_part, const std::string& gains_part) {
+  auto origin = shard_origin(kind, bake, shard, atlas_part, gains_part);
+  return origin && is_current(path, *origin);
+}
+
+Status bake_exposure_part(const std::string& path, const ShardedBake& bake, ShardId shard, const BakePlan& plan,
+                          const std::string& atlas_part, StepReport* report) {
+  const auto t0 = Clock::now();
+  StepReport rep;
+  rep.output = path;
+  rep.shard = shard;
+  auto range = shard_cameras(bake.cameras, shard);
+  if (!range) return range.status();
+  rep.cameras = *range;
+  auto origin = shard_origin("exposure", bake, shard, atlas_part, "");
+  if (!origin) return origin.status();
+  if (is_current(path, *origin)) {
+    rep.skipped = true;
+    if (report) *report = rep;
+    return Status::ok();
+  }
+  MACHTEX_RETURN_IF_ERROR(detail::check_bake_inputs(plan.atlas, bake.cameras, bake.options.bake));
+  auto photos = detail::PhotoFiles::open(bake.cameras, range->begin, range->end, bake.files, bake.options.bake);
+  if (!photos) return photos.status();
+  std::vector<PackedObservation> packed;
+  // As bake_atlas_streamed: a single photo shares no texel with another.
+  if (bake.cameras.size() >= 2) {
+    SplitPhoto photo;
+    for (size_t c = range->begin; c < range->end; ++c) {
+      auto t = Clock::now();
+      MACHTEX_RETURN_IF_ERROR((*photos)->read_split(c, &photo));
+      rep.photo_seconds += since(t);
+      const detail::CameraF cam(bake.cameras[c], bake.options.bake.border_feather);
+      for (const ExposureObservation& o :
+           detail::observe_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset))
+        packed.push_back({o.texel, o.camera, 0, {o.value.x, o.value.y, o.value.z}});
+    }
+  }
+  rep.observations = packed.size();
+  rep.bytes_read = stamped_bytes(*origin);
+  auto writer = PartWriter::create(path);
+  if (!writer) return writer.status();
+  MACHTEX_RETURN_IF_ERROR(writer->add_chunk("observations", packed));
+  json header;
+  header["origin"] = *origin;
+  header["content"] = {{"cameras", {range->begin, range->end}},
+                       {"camera_count", bake.cameras.size()},
+                       {"texel_count", plan.atlas.texels.size()},
+                       {"observations", packed.size()}};
+  header["stats"] = {{"photo_seconds", rep.photo_seconds}, {"seconds", since(t0)}};
+  MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
+  rep.seconds = since(t0);
+  if (report) *report = rep;
+  return Status::ok();
+}
+
+namespace {
+
+Result<json> gains_origin(const std::vector<Part>& parts) {
+  std::vector<PartRef> refs;
+  for (const Part& p : parts) refs.push_back({"exposure", p.file.path, p.digest});
+  return origin_json("gains", parts.front().identity, {}, {}, refs);
+}
+
+}  // namespace
+
+bool gains_part_is_current(const std::string& path, const std::vector<std::string>& exposure_parts) {
+  auto parts = open_shard_set(exposure_parts, "exposure", "the reduce of the exposure statistics");
+  if (!parts) return false;
+  auto origin = gains_origin(*parts);
+  return origin && is_current(path, *origin);
+}
+
+Status reduce_exposure_parts(const std::vector<std::string>& paths, const std::string& path, StepReport* report) {
+  const auto t0 = Clock::now();
+  StepReport rep;
+  rep.output = path;
+  auto parts = open_shard_set(paths, "exposure", "the reduce takes the exposure parts of every shard");
+  if (!parts) return parts.status();
+  auto origin = gains_origin(*parts);
+  if (!origin) return origin.status();
+  if (is_current(path, *origin)) {
+    rep.skipped = true;
+    if (report) *report = rep;
+    return Status::ok();
+  }
+  size_t camera_count = 0, texel_count = 0;
+  std::vector<ExposureObservation> obs;
+  for (const Part& p : *parts) {
+    const json& c = p.content();
+    if (!c.contains("camera_count") || !c.contains("texel_count")) return content_error(p, "no camera or texel count");
+    const size_t nc = c["camera_count"].get<size_t>(), nt = c["texel_count"].get<size_t>();
+    if (&p != &parts->front() && (nc != camera_count || nt != texel_count))
+      return content_error(p, "its camera or texel count differs from shard 1's");
+    camera_count = nc;
+    texel_count = nt;
+    std::vector<PackedObservation> packed;
+    MACHTEX_RETURN_IF_ERROR(read_chunk(p.file, "observations", &packed));
+    rep.bytes_read += p.file.file_bytes;
+    for (const PackedObservation& o : packed) {
+      if (o.camera >= camera_count) return content_error(p, "an observation names camera " + std::to_string(o.camera));
+      obs.push_back({o.texel, o.camera, glm::vec3(o.value[0], o.value[1], o.value[2])});
+    }
+  }
+  rep.observations = obs.size();
+  const ExposureReport gains = detail::reduce_exposure(std::move(obs), camera_count);
+  auto writer = PartWriter::create(path);
+  if (!writer) return writer.status();
+  MACHTEX_RETURN_IF_ERROR(writer->add_chunk("gains", gains.gains));
+  json header;
+  header["origin"] = *origin;
+  header["content"] = {{"camera_count", camera_count},
+                       {"texels_used", gains.texels_used},
+                       {"unmatched_photos", gains.unmatched_photos}};
+  header["stats"] = {{"seconds", since(t0)}};
+  MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
+  rep.seconds = since(t0);
+  if (report) *report = rep;
+  return Status::ok();
+}
+
+// ---- Samples step ---------------------------------------------------------------------------
+
+Status bake_samples_part(const std::string& path, const ShardedBake& bake, ShardId shard, const BakePlan& plan,
+                         const std::string& atlas_part, const std::string& gains_part, StepReport* report) {
+  const auto t0 = Clock::now();
+  StepReport rep;
+  rep.output = path;
+  rep.shard = shard;
+  if (bake.options.equalize_exposure && gains_part.empty())
+    return Status::error("with exposure equalised, a shard is sampled with the gains of the exposure pass's reduce");
+  if (!bake.options.equalize_exposure && !gains_part.empty())
+    return Status::error("exposure gains given for a bake without exposure equalisation");
+  auto range = shard_cameras(bake.cameras, shard);
+  if (!range) return range.status();
+  rep.cameras = *range;
+  auto origin = shard_origin("samples", bake, shard, atlas_part, gains_part);
+  if (!origin) return origin.status();
+  if (is_current(path, *origin)) {
+    rep.skipped = true;
+    if (report) *report = rep;
+    return Status::ok();
+  }
+  MACHTEX_RETURN_IF_ERROR(detail::check_bake_inputs(plan.atlas, bake.cameras, bake.options.bake));
+  const size_t ncam = bake.cameras.size();
+  std::vector<glm::vec3> gains(ncam, glm::vec3(1.f));
+  size_t gains_texels = 0;
+  if (!gains_part.empty()) {
+    auto g = open_part(gains_part);
+    if (!g) return g.status();
+    if (g->kind != "gains") return Status::error(gains_part + " is a " + g->kind + " part, not a gains part");
+    if (g->key != bake.identity.key()) {
+      const std::string diff = identity_difference(g->identity, "the gains part", bake.identity, "this bake");
+      return Status::error(gains_part + " was made for a different bake" + (diff.empty() ? "" : " (" + diff + ")"));
+    }
+    MACHTEX_RETURN_IF_ERROR(read_chunk(g->file, "gains", &gains));
+    if (gains.size() != ncam) return content_error(*g, "gains for " + std::to_string(gains.size()) + " cameras");
+    gains_texels = g->content().value("texels_used", size_t(0));
+    rep.bytes_read += g->file.file_bytes;
+  }
+  if (!bake.options.disk.folder.empty()) {
+    std::vector<Camera> mine(bake.cameras.begin() + std::ptrdiff_t(range->begin),
+                             bake.cameras.begin() + std::ptrdiff_t(range->end));
+    const uint64_t needed = estimate_asset_bytes(plan.atlas, mine, bake.options.bake);
+    std::error_code ec;
+    const auto space = std::filesystem::space(bake.options.disk.folder, ec);
+    if (!ec && needed + bake.options.disk.keep_free_bytes > space.available)
+      return Status::error("needs about " + std::to_string(needed / 1000000 + 1) + " MB in " + bake.options.disk.folder +
+                           ", only " + std::to_string(space.available / 1000000) + " MB free");
+  }
+  auto photos = detail::PhotoFiles::open(bake.cameras, range->begin, range->end, bake.files, bake.options.bake);
+  if (!photos) return photos.status();
+  auto writer = PartWriter::create(path);
+  if (!writer) return writer.status();
+  std::vector<uint64_t> counts;
+  Status sampled = bake.options.bake.encoding == SampleEncoding::srgb8
+                       ? sample_shard<Sample8>(*writer, bake, plan, *range, gains, **photos, &rep, &counts)
+                       : sample_shard<SampleHalf>(*writer, bake, plan, *range, gains, **photos, &rep, &counts);
+  MACHTEX_RETURN_IF_ERROR(sampled);
+  if (shard.index == 1) {
+    auto frame = frame_bytes(plan);
+    if (!frame) return frame.status();
+    MACHTEX_RETURN_IF_ERROR(writer->add_chunk("frame", *frame));
+    MACHTEX_RETURN_IF_ERROR(writer->add_chunk("gains", gains));
+  }
+  rep.bytes_read += stamped_bytes(*origin);
+  json header;
+  header["origin"] = *origin;
+  header["content"] = {{"cameras", {range->begin, range->end}},
+                       {"camera_count", ncam},
+                       {"texel_count", plan.atlas.texels.size()},
+                       {"encoding", to_string(bake.options.bake.encoding)},
+                       {"sample_counts", counts},
+                       {"alpha_masks", (*photos)->alpha_masks()},
+                       {"rays", rep.rays},
+                       {"exposure_texels", gains_texels}};
+  header["stats"] = {{"photo_seconds", rep.photo_seconds},
+                     {"sampling_seconds", rep.sampling_seconds},
+                     {"seconds", since(t0)}};
+  MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
+  rep.seconds = since(t0);
+  if (report) *report = rep;
+  return Status::ok();
+}
+
+// ---- Merge ----------------------------------------------------------------------------------
+
+Result<AssetData> merge_samples_parts(const std::vector<std::string>& paths, MergeReport* report) {
+  const auto t0 = Clock::now();
+  MergeReport rep;
+  auto parts = open_shard_set(paths, "samples", "merge takes the samples parts of every shard");
+  if (!parts) return parts.status();
+  const Part& first = parts->front();
+  std::vector<uint8_t> frame_data;
+  MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "frame", &frame_data));
+  rep.bytes_read += frame_data.size();
+  auto frame = frame_from(std::move(frame_data), first.file.path);
+  if (!frame) return frame.status();
+  AssetData asset = std::move(*frame);
+  const size_t ncam = asset.cameras.size(), ntex = asset.texels.size();
+  MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "gains", &rep.exposure_gains));
+  if (rep.exposure_gains.size() != ncam) return content_error(first, "gains for another camera count");
+  const std::string encoding = to_string(asset.encoding);
+
+  rep.origin.identity = first.identity;
+  for (const Part& p : *parts) {
+    const json& c = p.content();
+    auto range = shard_cameras(asset.cameras, p.shard);
+    if (!range) return Status::error(p.file.path + ": " + range.message());
+    try {
+      if (c.at("camera_count").get<size_t>() != ncam || c.at("texel_count").get<size_t>() != ntex ||
+          c.at("encoding").get<std::string>() != encoding)
+        return content_error(p, "its cameras, texels or encoding differ from shard 1's frame");
+      if (c.at("cameras").at(0).get<size_t>() != range->begin || c.at("cameras").at(1).get<size_t>() != range->end)
+        return content_error(p, "its cameras are not shard " + to_string(p.shard) + "'s");
+      rep.alpha_masks += c.at("alpha_masks").get<size_t>();
+      rep.rays += c.at("rays").get<size_t>();
+      if (&p == &first) rep.exposure_texels = c.at("exposure_texels").get<size_t>();
+    } catch (const json::exception&) {
+      return content_error(p, "its header is incomplete");
+    }
+    rep.origin.parts.emplace_back(p.file.path, p.digest);
+    for (const json& f : p.origin()["files"])
+      rep.origin.files.push_back({f[0].get<std::string>(), f[1].get<uint64_t>(), f[2].get<int64_t>()});
+  }
+  for (const auto& [k, v] : asset.bake_options)
+    if (k == "exposure") rep.exposure_equalised = v == "equalised";
+
+  size_t unseen = 0;
+  if (asset.encoding == SampleEncoding::srgb8) {
+    std::vector<CameraSamples<Sample8>> per_camera(ncam);
+    for (const Part& p : *parts) {
+      auto range = shard_cameras(asset.cameras, p.shard);
+      MACHTEX_RETURN_IF_ERROR(read_shard_samples(p, range->begin, range->end, ntex, &per_camera, &rep.bytes_read));
+    }
+    unseen = detail::scatter_samples(per_camera, &asset, &asset.samples8);
+  } else {
+    std::vector<CameraSamples<SampleHalf>> per_camera(ncam);
+    for (const Part& p : *parts) {
+      auto range = shard_cameras(asset.cameras, p.shard);
+      MACHTEX_RETURN_IF_ERROR(read_shard_samples(p, range->begin, range->end, ntex, &per_camera, &rep.bytes_read));
+    }
+    unseen = detail::scatter_samples(per_camera, &asset, &asset.samples_half);
+  }
+  bool folder_masks = false;
+  for (const auto& [k, v] : asset.bake_options)
+    if (k == "masks") folder_masks = v == "per photo";
+  set_masked(folder_masks || rep.alpha_masks > 0, &asset);
+  const uint64_t total = asset.sample_offsets[ntex];
+  if (total == 0)
+    return Status::error("no camera sees any of the proxy (check the cameras and the proxy's position and facing)");
+  rep.texels = ntex;
+  rep.unseen_texels = unseen;
+  rep.samples = total;
+  rep.seconds = since(t0);
+  if (report) *report = std::move(rep);
+  return asset;
+}
+
+}  // namespace machtex
