@@ -1,0 +1,749 @@
+// The GPU half of the player, on WebGL2: the asset's data as textures, and three passes per view
+// (EXTENSION.md "Playing it"):
+//   blend   one fragment per atlas texel into an atlas-sized RGBA32F target: the texel's cameras
+//           ranked by penalty, the k best weighted, t_n and t_m combined by the mode; the rules
+//           of runtime/blend.h and blend.cpp, written out again (the k = 2 arithmetic is
+//           shade_pair's, the others rank_weights + best_two's);
+//   gutter  a copy into a second target, every gutter texel taking its source's colour
+//           (blend.cpp fill_gutter);
+//   display the proxy drawn with the pinhole camera, the texture sampled by hand with texelFetch
+//           as runtime/rasterizer.cpp's TextureSampler does (bilinear over coloured texels,
+//           renormalised), sRGB-encoded.
+// The targets' alpha holds the texel's state: 0 = not on the proxy, 1 = seen, 2 = a hole (it
+// shows the fallback texture's colour).
+
+export const kModes = ['nearest', 'linear', 'fdi', 'fdi-paper'];
+export const kWeightings = ['ulr', 'angular'];
+export const kMaxK = 8;
+const kUniformCameras = 256;  // more cameras than this: centres from a texture
+export const kNearPlane = 0.01;  // metres, runtime/rasterizer.h RenderOptions::near_plane
+
+// The exact sRGB decoding of the 256 code values (IEC 61966-2-1), rounded to float32 as the
+// C++ table is (runtime/image.cpp srgb8_to_linear_table).
+export function srgb8ToLinearTable() {
+  const t = new Float32Array(256);
+  for (let i = 0; i < 256; ++i) {
+    const e = Math.fround(i / 255);
+    t[i] = e <= 0.04045 ? Math.fround(e / 12.92) : Math.fround(Math.pow((e + 0.055) / 1.055, 2.4));
+  }
+  return t;
+}
+
+const kHeader = `#version 300 es
+precision highp float;
+precision highp int;
+precision highp sampler2D;
+precision highp usampler2D;
+precision highp usampler2DArray;
+precision highp isampler2DArray;
+`;
+
+const kFullScreenVertex = `${kHeader}
+void main() {
+  // One triangle covering the viewport.
+  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+  gl_Position = vec4(p, 0.0, 1.0);
+}`;
+
+// GLSL of the ranking loop with `cap` slots (k0, c0) ... in registers: a stable insertion of
+// each camera's key, nested ifs as in blend.cpp's Ranking (the k = 2 kernel is this for cap 3).
+function rankingCode(cap) {
+  const insert = (j) => {  // the new key beats slot j: shift slot j down, then decide about j - 1
+    const shift = j + 1 < cap ? `k${j + 1} = k${j}; c${j + 1} = c${j}; ` : '';
+    if (j === 0) return `${shift}k0 = key; c0 = c;`;
+    return `${shift}if (key > k${j - 1}) { ${insert(j - 1)} } else { k${j} = key; c${j} = c; }`;
+  };
+  const slots = Array.from({length: cap}, (_, j) => j);
+  return `float ${slots.map((j) => `k${j} = -1e30`).join(', ')};
+  uint ${slots.map((j) => `c${j} = 0u`).join(', ')};
+  for (uint s = 0u; s < n; ++s) {
+    uint cam = texelFetch(u_sampleCameras, sampleAt(first + s), 0).r;
+    vec4 ev = fromViewer(cam);
+    float ae = dot(a, ev.xyz);
+    float dd = ae + len;
+    float key = dd * abs(dd) / max(twoLen * ae + (ev.w + aa), 1e-30);
+    uint c = s | (cam << 16u);
+    if (key > k${cap - 1}) { ${insert(cap - 1)} }
+  }`;
+}
+
+function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPerPage}) {
+  const modeIndex = kModes.indexOf(mode);
+  return `${kHeader}
+#define K ${k}
+#define CAP ${k + 1}
+#define MODE ${modeIndex}
+#define ULR ${ulr ? 1 : 0}
+#define HALF ${half ? 1 : 0}
+#define UNIFORM_CAMERAS ${uniformCameras ? 1 : 0}
+#define ROWS_SHIFT ${Number.isInteger(Math.log2(rowsPerPage)) ? Math.log2(rowsPerPage) : -1}
+#define NEAREST 0
+#define LINEAR 1
+#define FDI 2
+#define FDI_PAPER 3
+uniform usampler2D u_texels;      // kind, first sample lo/hi, count
+uniform sampler2D u_positions;    // xyz of the texel's surface point
+uniform sampler2D u_fallback;     // linear rgb of the fallback texture (holes)
+uniform usampler2DArray u_sampleCameras;
+// t_n, the border weight and t_m of a sample in one texel (packed at upload, one fetch):
+// srgb8 RG32UI: r = t_n r | g << 8 | b << 16 | weight << 24, g = t_m bytes r | g << 8 | b << 16;
+// half RGBA32UI: r = t_n r | g << 16, g = t_n b | weight << 16, b = t_m r | g << 16, a = t_m b.
+uniform usampler2DArray u_samples;
+#if UNIFORM_CAMERAS
+uniform vec4 u_centres[${Math.max(cameraCount, 1)}];
+uniform vec4 u_fromViewer[${Math.max(cameraCount, 1)}];
+#else
+uniform sampler2D u_centreTexture;  // 256 cameras per row: the centres, then (C - V, |C - V|^2)
+uniform int u_centreRows;
+#endif
+uniform vec4 u_lut[64];           // sRGB code -> linear
+uniform vec3 u_viewer;
+uniform float u_eps;
+uniform float u_width;
+uniform float u_invTwoWidth;
+uniform int u_rowsPerPage;
+out vec4 o_colour;
+
+float lin(uint code) { return u_lut[code >> 2u][code & 3u]; }
+
+// Per camera: its centre C, and (C - V, |C - V|^2) for the viewer V of this view.
+vec3 centre(uint camera) {
+#if UNIFORM_CAMERAS
+  return u_centres[camera].xyz;
+#else
+  return texelFetch(u_centreTexture, ivec2(camera & 255u, camera >> 8u), 0).xyz;
+#endif
+}
+vec4 fromViewer(uint camera) {
+#if UNIFORM_CAMERAS
+  return u_fromViewer[camera];
+#else
+  return texelFetch(u_centreTexture, ivec2(camera & 255u, (camera >> 8u) + uint(u_centreRows)), 0);
+#endif
+}
+
+// Sample i -> (column, row, page) of the sample images (EXTENSION.md "Data images"); with a
+// power-of-two rowsPerPage (the export's 4096) by shifts, no integer division per fetch.
+ivec3 sampleAt(uint i) {
+  uint row = i >> 11u;
+#if ROWS_SHIFT >= 0
+  return ivec3(i & 2047u, row & ((1u << ROWS_SHIFT) - 1u), row >> ROWS_SHIFT);
+#else
+  uint page = row / uint(u_rowsPerPage);
+  return ivec3(i & 2047u, row - page * uint(u_rowsPerPage), page);
+#endif
+}
+
+// The exact penalty p = 1 - cos = |a^ - c^|^2 / 2 of a camera for the texel at x (a
+// the unit direction to the viewer): blend.cpp's pass 2, no cancellation at small angles.
+float penalty(uint camera, vec3 x, vec3 a) {
+  vec3 c = centre(camera) - x;
+  float cc = dot(c, c);
+  vec3 d = a - c * (cc > 0.0 ? 1.0 / sqrt(cc) : 0.0);
+  return 0.5 * dot(d, d);
+}
+
+// A sample's border weight, its linear t_n and its full t = t_n + t_m (sample_codec.h), from
+// its packed texel.
+uvec4 fetchSample(uint i) { return texelFetch(u_samples, sampleAt(i), 0); }
+#if HALF
+float border(uvec4 v) { return float(v.g >> 16u) * (1.0 / 65535.0); }
+vec3 tN(uvec4 v) { return vec3(unpackHalf2x16(v.r), unpackHalf2x16(v.g).x); }
+vec3 full(uvec4 v) { return tN(v) + vec3(unpackHalf2x16(v.b), unpackHalf2x16(v.a).x); }
+#else
+float border(uvec4 v) { return float(v.r >> 24u) * (1.0 / 255.0); }
+uvec3 codeN(uvec4 v) { return uvec3(v.r, v.r >> 8u, v.r >> 16u) & 255u; }
+vec3 tN(uvec4 v) {
+  uvec3 c = codeN(v);
+  return vec3(lin(c.r), lin(c.g), lin(c.b));
+}
+vec3 full(uvec4 v) {
+  ivec3 m = ((ivec3(uvec3(v.g, v.g >> 8u, v.g >> 16u) & 255u) ^ 128) - 128);  // signed bytes
+  uvec3 c = uvec3(ivec3(codeN(v)) + m);
+  return vec3(lin(c.r), lin(c.g), lin(c.b));
+}
+#endif
+
+// fdi_share at W = 0 (blend.h): the step function.
+float stepShare(float w_best, float w_second) {
+  return w_best > w_second ? 1.0 : (w_best == w_second ? 0.5 : 0.0);
+}
+
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  uvec4 e = texelFetch(u_texels, p, 0);
+  if (e.r == 2u) {  // a hole: the fallback texture's colour
+    o_colour = vec4(texelFetch(u_fallback, p, 0).rgb, 2.0);
+    return;
+  }
+  if (e.r != 1u) {  // not on the proxy, or a gutter texel (the gutter pass fills it)
+    o_colour = vec4(0.0);
+    return;
+  }
+  uint first = e.g | (e.b << 16u), n = e.a;
+  vec3 x = texelFetch(u_positions, p, 0).xyz;
+  vec3 a = u_viewer - x;
+  float aa = dot(a, a);
+  float len = sqrt(aa);
+  a *= aa > 0.0 ? 1.0 / len : 0.0;
+  float twoLen = 2.0 * len;
+
+  // Rank the texel's cameras as blend.cpp's pass 1 does, without a square root per camera:
+  // with e = C - V, a.c = a.e + L and |c|^2 = |e|^2 + 2 L a.e + L^2, and the key
+  // cos |cos| = (a.c)|a.c| / |c|^2 is monotone in cos. (blend.cpp compares the keys as ratios
+  // without dividing; one division here keeps a single float per slot, which SwiftShader runs
+  // faster. The two orders can differ only between cameras whose cosines agree to rounding.)
+  // A stable insertion keeping the CAP best: ties go to the earlier sample, the lower camera
+  // index. A slot holds the key and (sample offset in the texel | camera << 16).
+#if K == 2
+  // Three slots in registers (no arrays: SwiftShader indexes those through memory); empty
+  // slots hold a key every camera beats.
+  float k0 = -1e30, k1 = -1e30, k2 = -1e30;
+  uint c0 = 0u, c1 = 0u, c2 = 0u;
+  for (uint s = 0u; s < n; ++s) {
+    uint cam = texelFetch(u_sampleCameras, sampleAt(first + s), 0).r;
+    vec4 ev = fromViewer(cam);
+    float ae = dot(a, ev.xyz);
+    float dd = ae + len;
+    float key = dd * abs(dd) / max(twoLen * ae + (ev.w + aa), 1e-30);
+    uint c = s | (cam << 16u);
+    if (key > k2) {
+      if (key > k1) {
+        k2 = k1; c2 = c1;
+        if (key > k0) {
+          k1 = k0; c1 = c0;
+          k0 = key; c0 = c;
+        } else {
+          k1 = key; c1 = c;
+        }
+      } else {
+        k2 = key; c2 = c;
+      }
+    }
+  }
+  int ranked = int(min(n, 3u));
+  // Exact penalties of the ranked cameras (blend.cpp's pass 2).
+  float pen0 = penalty(c0 >> 16u, x, a);
+  float pen1 = ranked > 1 ? penalty(c1 >> 16u, x, a) : 0.0;
+  float pen2 = ranked > 2 ? penalty(c2 >> 16u, x, a) : 0.0;
+  uint i0 = first + (c0 & 65535u), i1 = first + (c1 & 65535u);
+#else
+  // CAP slots in registers, the insertion written out (rankingCode below).
+  ${rankingCode(k + 1)}
+  int ranked = int(min(n, uint(CAP)));
+  float pen[CAP];
+  uint slot[CAP];
+  ${Array.from({length: k + 1}, (_, j) => `slot[${j}] = c${j};\n  pen[${j}] = ${j} < ranked ? penalty(c${j} >> 16u, x, a) : 0.0;`).join('\n  ')}
+#endif
+
+  vec3 colour;
+#if K == 2
+  // shade_pair (blend.cpp): the same arithmetic, in the same order; each mode decodes only
+  // what it uses.
+  uvec4 s0 = fetchSample(i0);
+  uvec4 s1 = ranked >= 2 ? fetchSample(i1) : s0;
+  float p0 = pen0, p1 = ranked >= 2 ? pen1 : pen0;
+  bool hasPt = ranked == 3;
+  float pt = hasPt ? pen2 : pen0;
+  float f0 = hasPt ? max(pt - p0, 0.0) : 1.0;
+  float f1 = ranked < 2 ? 0.0 : (hasPt ? max(pt - p1, 0.0) : 1.0);
+  f0 *= border(s0);
+  f1 *= border(s1);
+#if ULR
+  float m0 = max(p0, u_eps), m1 = max(p1, u_eps);
+  f0 *= m1;
+  f1 *= m0;
+#endif
+  float sum = f0 + f1;
+  bool ok = sum > 0.0 && !isinf(sum);
+  float inv = 1.0 / (ok ? sum : 1.0);
+  float w0 = ok ? f0 * inv : 1.0, w1 = ok ? f1 * inv : 0.0;
+  bool swapped = w1 > w0;  // ties: the better-ranked
+#if MODE == NEAREST
+  colour = full(swapped ? s1 : s0);
+#elif MODE == LINEAR
+  colour = w0 * full(s0) + w1 * full(s1);
+#else
+  float w_best = swapped ? w1 : w0, w_other = swapped ? w0 : w1;
+#if MODE == FDI_PAPER
+  float share = 1.0;
+#else
+  float share = !(w_other > 0.0) ? 1.0
+      : (u_width > 0.0 ? clamp(0.5 + (w_best - w_other) * u_invTwoWidth, 0.0, 1.0) : stepShare(w_best, w_other));
+#endif
+  float sigma0 = swapped ? 1.0 - share : share, sigma1 = 1.0 - sigma0;
+  colour = (w0 - sigma0) * tN(s0) + sigma0 * full(s0) + (w1 - sigma1) * tN(s1) + sigma1 * full(s1);
+#endif
+#else
+  // rank_weights + best_two (blend.cpp), in loops of constant bound K (unrolled by the
+  // compiler, so the arrays are indexed statically).
+  int m = min(K, ranked);
+  bool hasPt = ranked > K;
+  float pt = hasPt ? pen[K] : 0.0;
+  uvec4 smp[K];
+  float w[K];
+  float sum = 0.0;
+  for (int j = 0; j < K; ++j) {
+    smp[j] = j < m ? fetchSample(first + (slot[j] & 65535u)) : uvec4(0u);
+    float f = hasPt ? max(pt - pen[j], 0.0) : 1.0;
+#if ULR
+    f /= max(pen[j], u_eps);
+#endif
+    f *= border(smp[j]);
+    w[j] = j < m ? f : 0.0;
+    sum += w[j];
+  }
+  bool ok = sum > 0.0 && !isinf(sum);
+  float inv = 1.0 / (ok ? sum : 1.0);
+  for (int j = 0; j < K; ++j) w[j] = ok ? w[j] * inv : (j == 0 ? 1.0 : 0.0);
+  // Largest final weight (ties: better rank), then the second largest non-zero one.
+  int best = 0;
+  float wBest = w[0];
+  uvec4 sb = smp[0];
+  for (int j = 1; j < K; ++j)
+    if (j < m && w[j] > wBest) {
+      best = j;
+      wBest = w[j];
+      sb = smp[j];
+    }
+  int second = -1;
+  float wSecond = 0.0;
+  uvec4 ss = sb;
+  for (int j = 0; j < K; ++j)
+    if (j < m && j != best && w[j] > 0.0 && (second < 0 || w[j] > wSecond)) {
+      second = j;
+      wSecond = w[j];
+      ss = smp[j];
+    }
+#if MODE == NEAREST
+  colour = full(sb);
+#elif MODE == LINEAR
+  colour = vec3(0.0);
+  for (int j = 0; j < K; ++j)
+    if (j < m && w[j] > 0.0) colour += w[j] * full(smp[j]);
+#elif MODE == FDI_PAPER
+  if (second < 0) {
+    colour = full(sb);
+  } else {
+    float pair = 1.0 / (wBest + wSecond);
+    vec3 tnb = tN(sb);
+    colour = (wBest * pair) * tnb + (wSecond * pair) * tN(ss) + (full(sb) - tnb);
+  }
+#else
+  colour = vec3(0.0);
+  for (int j = 0; j < K; ++j)
+    if (j < m && w[j] > 0.0) colour += w[j] * tN(smp[j]);
+  vec3 tmb = full(sb) - tN(sb);
+  if (second < 0) {
+    colour += tmb;
+  } else {
+    float share = u_width > 0.0 ? clamp(0.5 + (wBest - wSecond) / (2.0 * u_width), 0.0, 1.0) : stepShare(wBest, wSecond);
+    colour += share * tmb + (1.0 - share) * (full(ss) - tN(ss));
+  }
+#endif
+#endif
+  o_colour = vec4(colour, 1.0);
+}`;
+}
+
+const kGutterFragment = `${kHeader}
+uniform usampler2D u_texels;
+uniform sampler2D u_blend;
+uniform int u_atlasWidth;
+out vec4 o_colour;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  uvec4 e = texelFetch(u_texels, p, 0);
+  if (e.r == 3u) {
+    int source = int(e.g | (e.b << 16u));
+    o_colour = texelFetch(u_blend, ivec2(source % u_atlasWidth, source / u_atlasWidth), 0);
+  } else {
+    o_colour = texelFetch(u_blend, p, 0);
+  }
+}`;
+
+const kDisplayVertex = `${kHeader}
+uniform mat4 u_clip;  // world -> clip: the pinhole camera (intrinsics, [R|t], near plane)
+in vec3 a_position;
+in vec2 a_uv;
+out vec2 v_uv;
+void main() {
+  v_uv = a_uv;
+  gl_Position = u_clip * vec4(a_position, 1.0);
+}`;
+
+const kDisplayFragment = `${kHeader}
+uniform sampler2D u_view;     // the view's atlas texture, alpha = state
+uniform vec3 u_unseen;        // linear rgb where no texel is coloured (rasterizer.h unseen_colour)
+uniform bool u_coverageAlpha; // alpha = 1 where the nearest texel shows a seen point, 0.5 elsewhere
+in vec2 v_uv;
+out vec4 o_colour;
+
+vec3 value(vec4 t) { return t.a > 0.5 ? t.rgb : u_unseen; }
+
+float encode(float l) {  // linear -> sRGB (IEC 61966-2-1)
+  l = clamp(l, 0.0, 1.0);
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}
+
+void main() {
+  ivec2 size = textureSize(u_view, 0);
+  float w = float(size.x), h = float(size.y);
+  float tx = v_uv.x * w - 0.5, ty = v_uv.y * h - 0.5;
+  float fx0 = floor(tx), fy0 = floor(ty);
+  float ax = tx - fx0, ay = ty - fy0;
+  int ix = int(clamp(fx0, -2.0, w + 1.0)), iy = int(clamp(fy0, -2.0, h + 1.0));
+  ivec2 nearest = ivec2(clamp(floor(v_uv.x * w), 0.0, w - 1.0), clamp(floor(v_uv.y * h), 0.0, h - 1.0));
+  vec4 tnear = texelFetch(u_view, nearest, 0);
+  // Bilinear over the texels that carry a chart's colour, renormalised (TextureSampler::sample).
+  vec3 sum = vec3(0.0);
+  float weight = 0.0;
+  for (int dy = 0; dy < 2; ++dy) {
+    int y = iy + dy;
+    if (y < 0 || y >= size.y) continue;
+    float wy = dy == 1 ? ay : 1.0 - ay;
+    for (int dx = 0; dx < 2; ++dx) {
+      int x = ix + dx;
+      if (x < 0 || x >= size.x) continue;
+      vec4 t = texelFetch(u_view, ivec2(x, y), 0);
+      if (t.a == 0.0) continue;
+      float wt = (dx == 1 ? ax : 1.0 - ax) * wy;
+      sum += wt * value(t);
+      weight += wt;
+    }
+  }
+  vec3 colour = weight > 0.0 ? sum * (1.0 / weight) : (tnear.a == 0.0 ? u_unseen : value(tnear));
+  float alpha = u_coverageAlpha ? (tnear.a == 1.0 ? 1.0 : 0.5) : 1.0;
+  o_colour = vec4(encode(colour.r), encode(colour.g), encode(colour.b), alpha);
+}`;
+
+const kLineVertex = `${kHeader}
+uniform mat4 u_clip;
+in vec3 a_position;
+void main() { gl_Position = u_clip * vec4(a_position, 1.0); }`;
+
+const kLineFragment = `${kHeader}
+uniform vec4 u_colour;
+out vec4 o_colour;
+void main() { o_colour = u_colour; }`;
+
+function compile(gl, type, source, what) {
+  const shader = gl.createShader(type);
+  gl.shaderSource(shader, source);
+  gl.compileShader(shader);
+  if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS))
+    throw new Error(`${what}: shader does not compile: ${gl.getShaderInfoLog(shader)}`);
+  return shader;
+}
+
+function program(gl, vertex, fragment, what) {
+  const p = gl.createProgram();
+  gl.attachShader(p, compile(gl, gl.VERTEX_SHADER, vertex, what));
+  gl.attachShader(p, compile(gl, gl.FRAGMENT_SHADER, fragment, what));
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(`${what}: program does not link: ${gl.getProgramInfoLog(p)}`);
+  const uniforms = {};
+  const count = gl.getProgramParameter(p, gl.ACTIVE_UNIFORMS);
+  for (let i = 0; i < count; ++i) {
+    const info = gl.getActiveUniform(p, i);
+    const name = info.name.replace(/\[0\]$/, '');
+    uniforms[name] = gl.getUniformLocation(p, info.name);
+  }
+  return {program: p, uniforms};
+}
+
+// What a context must offer for an asset of these sizes ({atlas: {width, height}, samplePages},
+// from the extension), checked before anything is decoded: a message for the page, or null.
+export function checkLimits(gl, data) {
+  const max = gl.getParameter(gl.MAX_TEXTURE_SIZE);
+  const {width, height} = data.atlas;
+  if (width > max || height > max)
+    return `The atlas is ${width}×${height} texels, larger than this GPU's maximum texture size (${max}): this player cannot show it.`;
+  if (data.samplePages > gl.getParameter(gl.MAX_ARRAY_TEXTURE_LAYERS))
+    return `The asset has ${data.samplePages} sample pages, more than this GPU's ${gl.getParameter(gl.MAX_ARRAY_TEXTURE_LAYERS)} texture array layers.`;
+  return null;
+}
+
+function texture2d(gl, internal, w, h, format, type, pixels) {
+  const t = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, t);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+  gl.texImage2D(gl.TEXTURE_2D, 0, internal, w, h, 0, format, type, pixels);
+  return t;
+}
+
+function textureArray(gl, internal, rows, pages, format, type, data) {
+  const t = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D_ARRAY, t);
+  gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, internal, 2048, rows, Math.max(pages, 1));
+  for (let p = 0; p < data.length; ++p) {
+    const pageRows = data[p].length / (2048 * ({[gl.RED_INTEGER]: 1, [gl.RG_INTEGER]: 2, [gl.RGB_INTEGER]: 3, [gl.RGBA_INTEGER]: 4}[format]));
+    gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, p, 2048, pageRows, 1, format, type, data[p]);
+  }
+  return t;
+}
+
+export class Blender {
+  // `gl`: a WebGL2 context with EXT_color_buffer_float enabled; `data`: loadMachtexGlb's result.
+  constructor(gl, data) {
+    this.gl = gl;
+    this.data = data;
+    this.programs = new Map();
+    const {width: W, height: H} = data.atlas;
+    const half = data.encoding === 'half';
+    this.hasGutter = false;  // gutter texels (kind 3) to fill after each blend
+    for (let i = 0; i < data.texels.length && !this.hasGutter; i += 4) this.hasGutter = data.texels[i] === 3;
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
+    this.texels = texture2d(gl, gl.RGBA16UI, W, H, gl.RGBA_INTEGER, gl.UNSIGNED_SHORT, data.texels);
+    this.positions = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, data.positions);
+    const lut = srgb8ToLinearTable();
+    this.lut = lut;
+    const fb = data.fallback, fallback = new Float32Array(4 * W * H);
+    for (let i = 0; i < W * H; ++i)
+      for (let c = 0; c < 3; ++c) fallback[4 * i + c] = lut[fb.data[fb.channels * i + c]];
+    this.fallback = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, fallback);
+    const rows = data.samplePages > 1 ? data.rowsPerPage : Math.max(data.sampleRows[0] || 1, 1);
+    const pages = data.samplePages;
+    this.sampleCameras = textureArray(gl, gl.R16UI, rows, pages, gl.RED_INTEGER, gl.UNSIGNED_SHORT, data.sampleCameras);
+    // t_n, weight and t_m packed into one texel per sample (one fetch in the blend pass).
+    const packed = data.sampleTn.map((tn, p) => {
+      const tm = data.sampleTm[p], count = tn.length / 4;
+      if (half) {
+        const out = new Uint32Array(4 * count);
+        for (let i = 0; i < count; ++i) {
+          out[4 * i] = tn[4 * i] | (tn[4 * i + 1] << 16);
+          out[4 * i + 1] = tn[4 * i + 2] | (tn[4 * i + 3] << 16);
+          out[4 * i + 2] = tm[3 * i] | (tm[3 * i + 1] << 16);
+          out[4 * i + 3] = tm[3 * i + 2];
+        }
+        return out;
+      }
+      const out = new Uint32Array(2 * count);
+      for (let i = 0; i < count; ++i) {
+        out[2 * i] = (tn[4 * i] | (tn[4 * i + 1] << 8) | (tn[4 * i + 2] << 16) | (tn[4 * i + 3] << 24)) >>> 0;
+        out[2 * i + 1] = tm[3 * i] | (tm[3 * i + 1] << 8) | (tm[3 * i + 2] << 16);
+      }
+      return out;
+    });
+    this.samples = half ? textureArray(gl, gl.RGBA32UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_INT, packed)
+                        : textureArray(gl, gl.RG32UI, rows, pages, gl.RG_INTEGER, gl.UNSIGNED_INT, packed);
+    // Camera centres in float (as blend.cpp has them), with room for (C - V, |C - V|^2).
+    const n = data.cameras.length;
+    this.uniformCameras = n <= kUniformCameras;
+    this.centreRows = Math.ceil(n / 256);
+    const slots = this.uniformCameras ? n : 256 * this.centreRows;
+    this.centres = new Float32Array(4 * slots);
+    this.fromViewer = new Float32Array(4 * slots);
+    data.cameras.forEach((c, i) => this.centres.set(c.center, 4 * i));
+    if (!this.uniformCameras) {
+      const both = new Float32Array(8 * slots);
+      both.set(this.centres);
+      this.centreTexture = texture2d(gl, gl.RGBA32F, 256, 2 * this.centreRows, gl.RGBA, gl.FLOAT, both);
+    }
+
+    // The two atlas-sized targets: blend, then blend + gutter.
+    this.targets = [0, 1].map(() => {
+      const texture = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, null);
+      const fbo = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0);
+      const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
+      if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render to a ${W}×${H} float texture (status ${status})`);
+      return {texture, fbo};
+    });
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    this.view = this.targets[1].texture;
+    this.gutter = program(gl, kFullScreenVertex, kGutterFragment, 'gutter pass');
+    this.display = program(gl, kDisplayVertex, kDisplayFragment, 'display pass');
+    this.lines = program(gl, kLineVertex, kLineFragment, 'camera frusta');
+    this.emptyVao = gl.createVertexArray();
+
+    // The proxy mesh.
+    this.meshVao = gl.createVertexArray();
+    gl.bindVertexArray(this.meshVao);
+    const attribute = (name, values, size) => {
+      const buffer = gl.createBuffer();
+      gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
+      gl.bufferData(gl.ARRAY_BUFFER, values, gl.STATIC_DRAW);
+      const loc = gl.getAttribLocation(this.display.program, name);
+      gl.enableVertexAttribArray(loc);
+      gl.vertexAttribPointer(loc, size, gl.FLOAT, false, 0, 0);
+    };
+    attribute('a_position', data.mesh.positions, 3);
+    attribute('a_uv', data.mesh.uvs, 2);
+    const ib = gl.createBuffer();
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ib);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, data.mesh.indices, gl.STATIC_DRAW);
+    this.indexCount = data.mesh.indices.length;
+    gl.bindVertexArray(null);
+    this.gutterPass();  // its first draw, where a driver may compile it, outside any timing
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    this.lineVao = gl.createVertexArray();
+    this.lineBuffer = gl.createBuffer();
+    this.lineCount = 0;
+  }
+
+  // The blend program for k, mode and weights (compiled once each; a program's first draw,
+  // where a driver may compile it for real, happens here on one texel, outside the timing).
+  blendProgram(options) {
+    const key = `${options.k}/${options.mode}/${options.weights}`;
+    let p = this.programs.get(key);
+    if (!p) {
+      p = program(this.gl, kFullScreenVertex, blendFragment({
+        k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
+        uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
+      }), `blend pass (${key})`);
+      this.programs.set(key, p);
+      this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.targets[0]);
+    }
+    return p;
+  }
+
+  // Blends the view for a viewer at `viewer` ([x, y, z], the asset's world frame) with
+  // `options` {mode, weights, k (1..8), fdiWidth, eps}. Returns the milliseconds it took, the
+  // GPU work included (a one-texel read-back waits for it).
+  blend(viewer, options) {
+    const gl = this.gl;
+    const {width: W, height: H} = this.data.atlas;
+    const p = this.blendProgram(options);
+    const t0 = performance.now();
+    if (this.hasGutter) {
+      this.blendPass(p, viewer, options, W, H, this.targets[0]);
+      this.gutterPass();
+    } else {
+      this.blendPass(p, viewer, options, W, H, this.targets[1]);  // nothing to copy
+    }
+    const one = new Float32Array(4);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, one);  // waits for the passes
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return performance.now() - t0;
+  }
+
+  // The blend pass into `target` over its first columns × rows texels.
+  blendPass(p, viewer, options, columns, rows, target) {
+    const gl = this.gl;
+    gl.disable(gl.DEPTH_TEST);
+    gl.disable(gl.BLEND);
+    gl.bindVertexArray(this.emptyVao);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
+    gl.viewport(0, 0, columns, rows);
+    gl.useProgram(p.program);
+    const set = (location, call) => {
+      if (location) call(location);
+    };
+    const bind = (unit, target, texture, name) => {
+      gl.activeTexture(gl.TEXTURE0 + unit);
+      gl.bindTexture(target, texture);
+      if (p.uniforms[name]) gl.uniform1i(p.uniforms[name], unit);
+    };
+    bind(0, gl.TEXTURE_2D, this.texels, 'u_texels');
+    bind(1, gl.TEXTURE_2D, this.positions, 'u_positions');
+    bind(2, gl.TEXTURE_2D, this.fallback, 'u_fallback');
+    bind(3, gl.TEXTURE_2D_ARRAY, this.sampleCameras, 'u_sampleCameras');
+    bind(4, gl.TEXTURE_2D_ARRAY, this.samples, 'u_samples');
+    const f = Math.fround, v = viewer.map(f);
+    for (let i = 0; i < this.data.cameras.length; ++i) {
+      const e = [0, 1, 2].map((c) => f(this.centres[4 * i + c] - v[c]));
+      this.fromViewer.set([...e, f(f(f(e[0] * e[0]) + f(e[1] * e[1])) + f(e[2] * e[2]))], 4 * i);
+    }
+    if (this.uniformCameras) {
+      set(p.uniforms.u_centres, (l) => gl.uniform4fv(l, this.centres));
+      set(p.uniforms.u_fromViewer, (l) => gl.uniform4fv(l, this.fromViewer));
+    } else {
+      bind(6, gl.TEXTURE_2D, this.centreTexture, 'u_centreTexture');
+      gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, this.centreRows, 256, this.centreRows, gl.RGBA, gl.FLOAT, this.fromViewer);
+      set(p.uniforms.u_centreRows, (l) => gl.uniform1i(l, this.centreRows));
+    }
+    set(p.uniforms.u_lut, (l) => gl.uniform4fv(l, this.lut));
+    gl.uniform3f(p.uniforms.u_viewer, v[0], v[1], v[2]);
+    const eps = options.eps ?? 1e-4;
+    set(p.uniforms.u_eps, (l) => gl.uniform1f(l, Math.max(eps, 1e-20)));
+    const width = options.fdiWidth;
+    set(p.uniforms.u_width, (l) => gl.uniform1f(l, width));
+    set(p.uniforms.u_invTwoWidth, (l) => gl.uniform1f(l, width > 0 ? f(1 / f(2 * f(width))) : 0));
+    set(p.uniforms.u_rowsPerPage, (l) => gl.uniform1i(l, this.data.rowsPerPage));
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.bindVertexArray(null);
+  }
+
+  // The gutter pass: targets[0] -> targets[1], gutter texels from their sources.
+  gutterPass() {
+    const gl = this.gl;
+    const {width: W, height: H} = this.data.atlas;
+    gl.bindVertexArray(this.emptyVao);
+    gl.viewport(0, 0, W, H);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[1].fbo);
+    gl.useProgram(this.gutter.program);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, this.texels);
+    gl.uniform1i(this.gutter.uniforms.u_texels, 0);
+    gl.activeTexture(gl.TEXTURE1);
+    gl.bindTexture(gl.TEXTURE_2D, this.targets[0].texture);
+    gl.uniform1i(this.gutter.uniforms.u_blend, 1);
+    gl.uniform1i(this.gutter.uniforms.u_atlasWidth, W);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.bindVertexArray(null);
+  }
+
+  // The blended view texture (after the gutter pass): RGBA float32, atlas row 0 first.
+  readBlend() {
+    const gl = this.gl;
+    const {width: W, height: H} = this.data.atlas;
+    const out = new Float32Array(4 * W * H);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[1].fbo);
+    gl.readPixels(0, 0, W, H, gl.RGBA, gl.FLOAT, out);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return out;
+  }
+
+  // Draws the proxy with the blended view into the bound framebuffer (viewport set by the
+  // caller). `clip`: 16 floats, column-major, world -> clip.
+  draw(clip, {coverageAlpha = false, unseen = [1, 0, 1]} = {}) {
+    const gl = this.gl;
+    gl.enable(gl.DEPTH_TEST);
+    gl.depthFunc(gl.LESS);
+    gl.useProgram(this.display.program);
+    gl.uniformMatrix4fv(this.display.uniforms.u_clip, false, clip);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, this.view);
+    gl.uniform1i(this.display.uniforms.u_view, 0);
+    gl.uniform3fv(this.display.uniforms.u_unseen, unseen);
+    gl.uniform1i(this.display.uniforms.u_coverageAlpha, coverageAlpha ? 1 : 0);
+    gl.bindVertexArray(this.meshVao);
+    gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
+    gl.bindVertexArray(null);
+  }
+
+  // Line segments (pairs of world points, a flat Float32Array) drawn over the frame.
+  setLines(points) {
+    const gl = this.gl;
+    gl.bindVertexArray(this.lineVao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.lineBuffer);
+    gl.bufferData(gl.ARRAY_BUFFER, points, gl.STATIC_DRAW);
+    const loc = gl.getAttribLocation(this.lines.program, 'a_position');
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 0, 0);
+    gl.bindVertexArray(null);
+    this.lineCount = points.length / 3;
+  }
+
+  drawLines(clip, colour) {
+    if (!this.lineCount) return;
+    const gl = this.gl;
+    gl.enable(gl.DEPTH_TEST);
+    gl.useProgram(this.lines.program);
+    gl.uniformMatrix4fv(this.lines.uniforms.u_clip, false, clip);
+    gl.uniform4fv(this.lines.uniforms.u_colour, colour);
+    gl.bindVertexArray(this.lineVao);
+    gl.drawArrays(gl.LINES, 0, this.lineCount);
+    gl.bindVertexArray(null);
+  }
+}
