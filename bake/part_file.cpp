@@ -183,7 +183,8 @@ Result<PartFile> read_part(const std::string& path) {
   if (!in.read(reinterpret_cast<char*>(footer), sizeof footer)) return Status::error(path + ": read failed");
   if (std::memcmp(footer + 24, kEndMagic, 8) != 0) return not_a_part("no end marker: truncated?");
   const uint64_t header_offset = get_u64(footer), header_bytes = get_u64(footer + 8);
-  if (header_bytes > kMaxHeaderBytes || header_offset < 16 || header_offset + header_bytes + kFooterBytes != part.file_bytes)
+  if (header_bytes > kMaxHeaderBytes || header_offset < 16 || header_offset > part.file_bytes ||
+      header_offset + header_bytes + kFooterBytes != part.file_bytes)
     return not_a_part("the footer does not locate a header");
   part.header.resize(size_t(header_bytes));
   in.seekg(std::streamoff(header_offset));
