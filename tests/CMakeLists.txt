@@ -22,7 +22,7 @@ function(machtex_add_test_suite name dir)
   endif()
   set(_target test_${name})
   add_executable(${_target} ${_sources} ${CMAKE_CURRENT_SOURCE_DIR}/common/test_util.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/common/mesh_generators.cpp)
+    ${CMAKE_CURRENT_SOURCE_DIR}/common/mesh_generators.cpp ${CMAKE_CURRENT_SOURCE_DIR}/common/facade_capture.cpp)
   target_link_libraries(${_target} PRIVATE ${_suite_LIBS} machtex::geometry GTest::gtest GTest::gtest_main)
   target_include_directories(${_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${_target} PRIVATE
@@ -63,6 +63,20 @@ machtex_add_test_suite(synth bake/synth LIBS machtex::synth TBB::tbb nlohmann_js
 machtex_add_test_suite(eval bake/eval LIBS machtex::eval)
 machtex_add_test_suite(cli bake/cli TOOLS machtex machtex-play
   LIBS machtex::eval machtex::cameras nlohmann_json::nlohmann_json)
+
+# `machtex cluster slurm` through a real Slurm: the fixture "slurm" starts munged, slurmctld and
+# slurmd for this machine alone (scripts/slurm_test_cluster.sh, its slurm.conf generated in
+# MACHTEX_SLURM_DIR) before the suite and stops them after it. A cluster that does not come up
+# fails the start with the daemon's own log line, and with it every test of the suite.
+set(MACHTEX_SLURM_DIR "${PROJECT_BINARY_DIR}/test-scratch/slurm-cluster")
+add_test(NAME slurm_cluster_start
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_test_cluster.sh start ${MACHTEX_SLURM_DIR})
+add_test(NAME slurm_cluster_stop
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_test_cluster.sh stop ${MACHTEX_SLURM_DIR})
+set_tests_properties(slurm_cluster_start PROPERTIES FIXTURES_SETUP slurm LABELS cluster TIMEOUT 120)
+set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm LABELS cluster TIMEOUT 60)
+machtex_add_test_suite(cluster cluster TOOLS machtex FIXTURES slurm LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cluster PRIVATE MACHTEX_SLURM_DIR="${MACHTEX_SLURM_DIR}")
 
 # The demo, run once as the CTest fixture "demo" before the tests that read its reports: the
 # short demo with the seam strategies added (the project's claims are asserted on it), and the

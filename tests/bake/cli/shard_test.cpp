@@ -12,10 +12,7 @@
 #include <string>
 #include <vector>
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
+#include "common/facade_capture.h"
 #include "common/test_util.h"
 
 namespace machtex {
@@ -41,45 +38,19 @@ size_t count_of(const std::string& text, const std::string& what) {
   return n;
 }
 
-// The built-in façade, small: 8 photos of 200x150, captured once for the suite, with its local
-// bakes (exposure equalised and not) as the references.
+// The built-in façade (common/facade_capture.h) and its local bakes as the references.
 class ShardedBake : public ::testing::Test {
  protected:
   static std::string dir_, proxy_, cameras_, local_, local_off_;
 
-  // Kept between the suite's processes (CTest runs each test alone) while the tool is the same
-  // build; made under a lock, so that concurrent tests share one.
   static void SetUpTestSuite() {
-    const fs::path base = fs::path(MACHTEX_BINARY_DIR) / "test-scratch";
-    fs::create_directories(base);
-    dir_ = (base / "ShardedBake.capture").string();
-    proxy_ = dir_ + "/facade/proxy.obj";
-    cameras_ = dir_ + "/facade/cameras.json";
-    local_ = dir_ + "/local.mtex";
-    local_off_ = dir_ + "/local-off.mtex";
-    const std::string tool_stamp =
-        std::to_string(fs::last_write_time(kTool).time_since_epoch().count()) + " " + std::to_string(fs::file_size(kTool));
-    const int lock = ::open((base / "ShardedBake.capture.lock").c_str(), O_CREAT | O_RDWR, 0644);
-    ASSERT_GE(lock, 0);
-    ::flock(lock, LOCK_EX);
-    std::ifstream in(dir_ + "/tool-stamp");
-    std::string stamp;
-    std::getline(in, stamp);
-    if (stamp != tool_stamp) make_capture(tool_stamp);
-    ::close(lock);
-  }
-  static void make_capture(const std::string& tool_stamp) {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-    fs::create_directories(dir_);
-    auto r = run_command(kTool + " capture --scene facade --out " + dir_ +
-                         "/facade --photos 8 --frames 1 --photo-size 200x150 --frame-size 32x24 --spp 1");
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = run_command(kTool + " bake " + bake_args() + " --out " + local_);
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = run_command(kTool + " bake " + bake_args() + " --exposure off --out " + local_off_);
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    std::ofstream(dir_ + "/tool-stamp") << tool_stamp << "\n";
+    const test::FacadeCapture f =
+        test::facade_capture(kTool, (fs::path(MACHTEX_BINARY_DIR) / "test-scratch" / "facade-capture").string());
+    dir_ = f.dir;
+    proxy_ = f.proxy;
+    cameras_ = f.cameras;
+    local_ = f.local;
+    local_off_ = f.local_off;
   }
   static std::string bake_args() { return "--proxy " + proxy_ + " --cameras " + cameras_; }
   static std::string shard_cmd(const std::string& shard, const std::string& extra, const std::string& out) {
