@@ -13,7 +13,9 @@
 // per texel and camera) does not dominate memory. Generation is not measured.
 //
 //   scale_bench [--scale_dir=DIR] [--scale_counts=10,25,50] [--scale_size=6000x4000]
-//               [--scale_keep] [benchmark flags]
+//               [--scale_shards=1,2,5,10] [--scale_keep] [benchmark flags]
+// --scale_shards adds BM_ShardedBake: the largest count baked in that many shards, step by step,
+// against BM_StreamedBake's unsharded bake of it.
 // DIR defaults to the build tree's scale_bench_data/; it is removed at the end unless
 // --scale_keep. Free space is checked before anything is written.
 
@@ -36,6 +38,7 @@
 #include <filesystem>
 #include <fstream>
 #include <malloc.h>
+#include <numeric>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -59,6 +62,7 @@ struct Config {
   std::vector<int> counts = {10, 25, 50};
   int width = 6000, height = 4000;
   bool keep = false;
+  std::vector<int> shards;  // --scale_shards: sharded bakes of the largest count (BM_ShardedBake)
   std::string self;
 };
 Config& config() {
@@ -209,6 +213,7 @@ Data& data() {
 struct Child {
   int exit_code = -1;
   double seconds = 0;
+  double cpu_seconds = 0;  // user + system
   double peak_rss_mb = 0;
   std::string log;
 };
@@ -236,6 +241,7 @@ Child run_child(const std::vector<std::string>& argv, const std::string& log) {
   r.seconds = since(t0);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.peak_rss_mb = double(ru.ru_maxrss) / 1024.0;  // kilobytes on Linux
+  r.cpu_seconds = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   std::ifstream in(log);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -281,6 +287,28 @@ Row bake_row(const char* what, int n, const Child& c, const std::string& asset) 
   return row;
 }
 
+// The unsharded bake of the largest count, kept for BM_ShardedBake.
+struct Unsharded {
+  double seconds = 0, cpu_seconds = 0, peak_rss_mb = 0;
+  std::string asset;
+};
+Unsharded& unsharded() {
+  static Unsharded u;
+  return u;
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::ifstream x(a, std::ios::binary), y(b, std::ios::binary);
+  if (!x || !y || file_size(a) != file_size(b)) return false;
+  std::vector<char> bx(1 << 20), by(1 << 20);
+  while (x && y) {
+    x.read(bx.data(), std::streamsize(bx.size()));
+    y.read(by.data(), std::streamsize(by.size()));
+    if (x.gcount() != y.gcount() || std::memcmp(bx.data(), by.data(), size_t(x.gcount())) != 0) return false;
+  }
+  return true;
+}
+
 void BM_StreamedBake(benchmark::State& state) {
   const Data& d = data();
   if (!d.status) return state.SkipWithError(d.status.message().c_str());
@@ -318,6 +346,10 @@ void BM_StreamedBake(benchmark::State& state) {
     fs::remove(reference, ec);
   }
   report(state, row);
+  if (!config().shards.empty() && n == *std::max_element(config().counts.begin(), config().counts.end())) {
+    unsharded() = {c.seconds, c.cpu_seconds, c.peak_rss_mb, out};  // the baseline of BM_ShardedBake
+    return;
+  }
   fs::remove(out, ec);
 }
 
@@ -366,6 +398,149 @@ void BM_JpegDecode(benchmark::State& state) {
   report(state, row);
 }
 
+// A sharded bake of the largest count on this machine, one step after another, each a child
+// process (what one node of a cluster runs): the commands `machtex cluster slurm --emit-commands`
+// writes, each step's wall time, CPU time and peak RSS, and the bytes it read and wrote from its
+// --json. Baseline in the same run: the unsharded bake of BM_StreamedBake, which the merged asset
+// must equal byte for byte. Shards run in turn here, so a cluster's wall time is the atlas, the
+// slowest shard of each pass, the reduce and the merge.
+struct StepRun {
+  std::string step;  // atlas, exposure, reduce, samples, merge
+  int shard = 0;     // 1-based, 0 for the steps that are not sharded
+  Child child;
+  double bytes_read = 0, bytes_written = 0;
+};
+
+std::vector<std::string> split_words(const std::string& line) {
+  std::vector<std::string> words;
+  std::stringstream ss(line);
+  for (std::string w; ss >> w;) words.push_back(w);
+  return words;
+}
+
+void BM_ShardedBake(benchmark::State& state) {
+  const Data& d = data();
+  if (!d.status) return state.SkipWithError(d.status.message().c_str());
+  const Unsharded base = unsharded();
+  if (base.asset.empty()) return state.SkipWithError("the unsharded bake (BM_StreamedBake) did not run");
+  const int n = *std::max_element(config().counts.begin(), config().counts.end());
+  const int shards = int(state.range(0));
+  const std::string tag = "sharded_" + std::to_string(shards);
+  const std::string out = config().dir + "/" + tag + ".mtex", work = config().dir + "/" + tag + ".parts";
+  const std::string script = config().dir + "/" + tag + ".sh";
+  Child emit = run_child({MACHTEX_TOOL, "cluster", "slurm", "--shards", std::to_string(shards), "--emit-commands",
+                          script, "--work", work, "--keep-parts", "--", "--proxy", d.proxy, "--cameras",
+                          d.cameras_for(n), "--texel-size", std::to_string(kTexelSize), "--out", out},
+                         config().dir + "/" + tag + "_emit.log");
+  if (emit.exit_code != 0) return state.SkipWithError(("--emit-commands failed: " + emit.log).c_str());
+  std::error_code ec;
+  fs::create_directories(work, ec);
+  std::vector<StepRun> runs;
+  for (auto _ : state) {
+    std::ifstream in(script);
+    int counter = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#' || line.rfind(MACHTEX_TOOL, 0) != 0) continue;  // set, cd, mkdir, rm
+      std::vector<std::string> argv = split_words(line);
+      StepRun r;
+      const bool merge = argv[1] == "merge";
+      const auto has = [&](const char* w) { return std::find(argv.begin(), argv.end(), w) != argv.end(); };
+      r.step = has("--atlas-only") ? "atlas" : has("--exposure-stats") ? "exposure" : !merge ? "samples"
+               : line.find(".mtex") == std::string::npos ? "reduce" : "merge";
+      const auto shard = std::find(argv.begin(), argv.end(), "--shard");
+      if (shard != argv.end()) r.shard = std::atoi(std::next(shard)->c_str());
+      std::string json = work + "/" + std::to_string(counter++) + "-" + r.step + ".json";
+      const auto given = std::find(argv.begin(), argv.end(), "--json");
+      if (given != argv.end()) json = *std::next(given);
+      else argv.insert(argv.end(), {"--json", json});
+      r.child = run_child(argv, work + "/" + std::to_string(counter) + "-" + r.step + ".log");
+      if (r.child.exit_code != 0) return state.SkipWithError((line + ": " + r.child.log).c_str());
+      std::ifstream j(json);
+      std::stringstream ss;
+      ss << j.rdbuf();
+      r.bytes_read = json_number(ss.str(), "bytes_read");
+      r.bytes_written = r.step == "merge" ? json_number(ss.str(), "asset_bytes") : json_number(ss.str(), "bytes_written");
+      runs.push_back(r);
+    }
+    double wall = 0;
+    for (const StepRun& r : runs) wall += r.child.seconds;
+    state.SetIterationTime(wall);
+  }
+  const bool same = same_file(out, base.asset);
+  // Per shard: its exposure and samples steps together; per step kind: sums and extremes.
+  std::vector<double> shard_wall(size_t(shards), 0.0), shard_cpu(size_t(shards), 0.0), shard_rss(size_t(shards), 0.0);
+  double cpu = 0, atlas_s = 0, reduce_s = 0, merge_s = 0;
+  struct Io {
+    double read = 0, written = 0;
+    int count = 0;
+  };
+  std::vector<std::pair<std::string, Io>> io;
+  for (const StepRun& r : runs) {
+    cpu += r.child.cpu_seconds;
+    if (r.shard > 0) {
+      shard_wall[size_t(r.shard - 1)] += r.child.seconds;
+      shard_cpu[size_t(r.shard - 1)] += r.child.cpu_seconds;
+      shard_rss[size_t(r.shard - 1)] = std::max(shard_rss[size_t(r.shard - 1)], r.child.peak_rss_mb);
+    }
+    if (r.step == "atlas") atlas_s = r.child.seconds;
+    if (r.step == "reduce") reduce_s = r.child.seconds;
+    if (r.step == "merge") merge_s = r.child.seconds;
+    auto it = std::find_if(io.begin(), io.end(), [&](const auto& p) { return p.first == r.step; });
+    if (it == io.end()) it = io.insert(io.end(), {r.step, Io{}});
+    it->second.read += r.bytes_read;
+    it->second.written += r.bytes_written;
+    ++it->second.count;
+  }
+  const double mean = std::accumulate(shard_wall.begin(), shard_wall.end(), 0.0) / shards;
+  const double slowest = *std::max_element(shard_wall.begin(), shard_wall.end());
+  const double fastest = *std::min_element(shard_wall.begin(), shard_wall.end());
+  const double peak = *std::max_element(shard_rss.begin(), shard_rss.end());
+  state.counters["same_as_unsharded"] = same ? 1 : 0;
+  state.counters["shard_wall_max_s"] = slowest;
+  state.counters["balance_pct"] = 100.0 * std::max(slowest - mean, mean - fastest) / mean;
+  state.counters["cpu_vs_unsharded"] = cpu / base.cpu_seconds;
+  state.counters["merge_vs_unsharded"] = merge_s / base.seconds;
+  state.counters["shard_rss_vs_unsharded"] = peak / base.peak_rss_mb;
+  std::printf("\n%d shards of %d photos: merged asset %s the unsharded bake's\n", shards, n,
+              same ? "is byte for byte" : "DIFFERS FROM");
+  std::printf("  unsharded (same run): %.1f s wall, %.1f s CPU, %.0f MB peak RSS\n", base.seconds, base.cpu_seconds,
+              base.peak_rss_mb);
+  std::printf("  | shard | photos | wall s | CPU s | peak RSS MB |\n  |---|---|---|---|---|\n");
+  for (int i = 0; i < shards; ++i) {
+    int photos = 0;
+    for (const StepRun& r : runs)
+      if (r.shard == i + 1 && r.step == "samples") {
+        const size_t at = r.child.log.find("samples of ");
+        photos = at == std::string::npos ? 0 : std::atoi(r.child.log.c_str() + at + 11);
+      }
+    std::printf("  | %d | %d | %.1f | %.1f | %.0f |\n", i + 1, photos, shard_wall[size_t(i)], shard_cpu[size_t(i)],
+                shard_rss[size_t(i)]);
+  }
+  std::printf("  shard wall: mean %.1f s, slowest %.1f s, fastest %.1f s: balance within %.1f%%\n", mean, slowest,
+              fastest, 100.0 * std::max(slowest - mean, mean - fastest) / mean);
+  std::printf("  atlas %.2f s, reduce %.2f s, merge %.2f s (%.1f%% of the unsharded bake)\n", atlas_s, reduce_s,
+              merge_s, 100.0 * merge_s / base.seconds);
+  std::printf("  CPU over every step %.1f s = %.3f x the unsharded bake's; shard peak RSS %.0f MB = %.2f x\n", cpu,
+              cpu / base.cpu_seconds, peak, peak / base.peak_rss_mb);
+  std::printf("  cluster wall (atlas + slowest shard of each pass + reduce + merge) %.1f s\n",
+              [&] {
+                double w = atlas_s + reduce_s + merge_s;
+                for (const char* pass : {"exposure", "samples"}) {
+                  double m = 0;
+                  for (const StepRun& r : runs)
+                    if (r.step == pass) m = std::max(m, r.child.seconds);
+                  w += m;
+                }
+                return w;
+              }());
+  std::printf("  | step | runs | MB read | MB written |\n  |---|---|---|---|\n");
+  for (const auto& [step, v] : io)
+    std::printf("  | %s | %d | %.1f | %.1f |\n", step.c_str(), v.count, v.read / 1e6, v.written / 1e6);
+  fs::remove_all(work, ec);
+  fs::remove(out, ec);
+  fs::remove(script, ec);
+}
+
 // The child of BM_InMemoryBake: CAMERAS,PROXY,OUT.
 int in_memory_child(const std::string& arg) {
   const size_t a = arg.find(','), b = arg.find(',', a + 1);
@@ -409,6 +584,9 @@ int main(int argc, char** argv) {
       for (std::string n; std::getline(ss, n, ',');) cfg.counts.push_back(std::max(1, std::atoi(n.c_str())));
     } else if (a.rfind("--scale_size=", 0) == 0) {
       if (!parse_image_size(value("--scale_size="), &cfg.width, &cfg.height)) return 2;
+    } else if (a.rfind("--scale_shards=", 0) == 0) {
+      std::stringstream ss(value("--scale_shards="));
+      for (std::string n; std::getline(ss, n, ',');) cfg.shards.push_back(std::max(1, std::atoi(n.c_str())));
     } else if (a == "--scale_keep") cfg.keep = true;
     else rest.push_back(argv[i]);
   }
@@ -419,6 +597,8 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_InMemoryBake", BM_InMemoryBake)->Arg(smallest)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
   for (int n : cfg.counts)
     benchmark::RegisterBenchmark("BM_StreamedBake", BM_StreamedBake)->Arg(n)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+  for (int shards : cfg.shards)
+    benchmark::RegisterBenchmark("BM_ShardedBake", BM_ShardedBake)->Arg(shards)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
 
