@@ -105,18 +105,24 @@ Result<Part> open_part(const std::string& path) {
   if (!o.is_object() || !o.contains("kind") || !o["kind"].is_string() || !o.contains("machtex") ||
       !o["machtex"].is_string() || !o.contains("bake") || !o.contains("shard") || !o["shard"].is_array() ||
       o["shard"].size() != 2 || !o["shard"][0].is_number_unsigned() || !o["shard"][1].is_number_unsigned() ||
-      !p.header.contains("content") || !p.header["content"].is_object())
+      !p.header.contains("content") || !p.header["content"].is_object() || !o["bake"].is_object())
     return Status::error(path + ": not a machtex part file (no origin)");
+  const uint64_t index = o["shard"][0].get<uint64_t>(), count = o["shard"][1].get<uint64_t>();
+  if (count < 1 || count > kMaxShards || index < 1 || index > count)
+    return Status::error(path + ": not a machtex part file (shard " + std::to_string(index) + "/" +
+                         std::to_string(count) + ")");
   if (o["machtex"].get<std::string>() != machtex_version())
     return Status::error(path + ": made by machtex " + o["machtex"].get<std::string>() + ", this is machtex " +
                          machtex_version() + " (bake it again)");
   p.kind = o["kind"].get<std::string>();
-  p.shard = {o["shard"][0].get<uint32_t>(), o["shard"][1].get<uint32_t>()};
+  p.shard = {uint32_t(index), uint32_t(count)};
   p.identity = identity_from(o["bake"]);
-  p.key = o["bake"].value("key", std::string());
+  p.key = o["bake"].contains("key") && o["bake"]["key"].is_string() ? o["bake"]["key"].get<std::string>() : "";
   if (o.contains("parts") && o["parts"].is_array())
     for (const json& r : o["parts"])
-      if (r.is_object()) p.parts.push_back({r.value("role", ""), r.value("path", ""), r.value("digest", "")});
+      if (r.is_object() && r.contains("role") && r["role"].is_string() && r.contains("path") && r["path"].is_string() &&
+          r.contains("digest") && r["digest"].is_string())
+        p.parts.push_back({r["role"].get<std::string>(), r["path"].get<std::string>(), r["digest"].get<std::string>()});
   p.digest = digest_of(p.header);
   return p;
 }
@@ -360,6 +366,8 @@ Result<ShardId> parse_shard(const std::string& text) {
   ShardId id;
   if (!number(text.substr(0, slash), &id.index) || !number(text.substr(slash + 1), &id.count)) return bad();
   if (id.count < 1 || id.index < 1 || id.index > id.count) return bad();
+  if (id.count > kMaxShards)
+    return Status::error("--shard " + text + ": at most " + std::to_string(kMaxShards) + " shards");
   return id;
 }
 
@@ -800,12 +808,12 @@ Result<AssetData> merge_samples_parts(const std::vector<std::string>& paths, Mer
       rep.alpha_masks += c.at("alpha_masks").get<size_t>();
       rep.rays += c.at("rays").get<size_t>();
       if (&p == &first) rep.exposure_texels = c.at("exposure_texels").get<size_t>();
+      for (const json& f : p.origin().at("files"))
+        rep.origin.files.push_back({f.at(0).get<std::string>(), f.at(1).get<uint64_t>(), f.at(2).get<int64_t>()});
     } catch (const json::exception&) {
       return content_error(p, "its header is incomplete");
     }
     rep.origin.parts.emplace_back(p.file.path, p.digest);
-    for (const json& f : p.origin()["files"])
-      rep.origin.files.push_back({f[0].get<std::string>(), f[1].get<uint64_t>(), f[2].get<int64_t>()});
   }
   for (const auto& [k, v] : asset.bake_options)
     if (k == "exposure") rep.exposure_equalised = v == "equalised";

@@ -45,6 +45,9 @@ namespace machtex {
 // The version every part records; parts of other versions are refused.
 const char* machtex_version();
 
+// The most shards a bake may be cut into (a part naming more is refused as corrupt).
+constexpr uint32_t kMaxShards = 100000;
+
 struct ShardId {
   uint32_t index = 1;  // 1-based
   uint32_t count = 1;

@@ -166,8 +166,9 @@ Result<ClusterArgs> parse_args(const std::vector<std::string>& words) {
       MACHTEX_RETURN_IF_ERROR(value("--shards", &v));
       char* end = nullptr;
       const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != 0 || n < 1 || n > 100000)
-        return Status::error("--shards must be a whole number from 1 to 100000, not '" + v + "'");
+      if (v.empty() || *end != 0 || n < 1 || n > long(kMaxShards))
+        return Status::error("--shards must be a whole number from 1 to " + std::to_string(kMaxShards) + ", not '" +
+                             v + "'");
       a.shards = uint32_t(n);
       shards_given = true;
     } else if (w == "--wait") {
@@ -346,37 +347,62 @@ std::string array_list(const std::vector<uint32_t>& shards) {
 
 // ---- --emit-commands ----------------------------------------------------------------------------
 
+// FILE: the whole bake as a bash script, the steps in order. FILE.steps/K-NAME.txt: step K's
+// commands alone, one self-contained line each (`cd` to where the bake was given, then the
+// command), for farms that run a list of independent commands as one job (cuecmd, HTCondor's
+// `queue from`, Deadline's command-line jobs); step K+1's list may start once step K's is done.
 int emit_commands(const Plan& p, const std::string& file) {
   const std::string cmd = "cluster slurm";
+  const std::string steps_dir = file + ".steps";
   std::string text = "#!/usr/bin/env bash\n"
                      "# machtex cluster: " + std::to_string(p.shards) + " shard" + (p.shards == 1 ? "" : "s") + " of " + p.out +
                      ", parts in " + p.work + ".\n"
-                     "# The steps in dependency order: run them in order (bash this file), or give each step's lines to a\n"
-                     "# farm once the step before has finished; the lines of one step may run at once, on any machines.\n"
-                     "# Every step skips itself when its output is current, so the file may be run again after a failure.\n"
+                     "# The steps in dependency order: run them in order (bash this file), or give each step's list in\n"
+                     "# " + steps_dir + "/ to a farm once the step before has finished; the lines of one step may run at\n"
+                     "# once, on any machines. Every step skips itself when its output is current, so the file may be\n"
+                     "# run again after a failure.\n"
                      "set -euo pipefail\n"
                      "cd " + quote(p.cwd) + "\n"
                      "mkdir -p " + quote(p.work) + "\n";
+  Status made = make_directories(steps_dir);
+  if (!made) return report_error(cmd, made.message());
+  std::error_code ec;
+  for (const auto& old : fs::directory_iterator(steps_dir, ec))
+    if (old.path().extension() == ".txt") fs::remove(old.path(), ec);
+  const std::string prefix = "cd " + quote(p.cwd) + " && ";
   size_t commands = 0, number = 0;
   for (const Step& s : p.steps) {
-    text += "# step " + std::to_string(++number) + " of " + std::to_string(p.steps.size()) + ": " + s.title +
+    ++number;
+    text += "# step " + std::to_string(number) + " of " + std::to_string(p.steps.size()) + ": " + s.title +
             (s.sharded ? " (" + std::to_string(p.shards) + " command" + (p.shards == 1 ? "" : "s") + ")" : "") + "\n";
+    std::vector<std::string> lines;
     if (s.sharded) {
-      for (uint32_t i = 1; i <= p.shards; ++i, ++commands) text += join(s.command(std::to_string(i))) + "\n";
+      for (uint32_t i = 1; i <= p.shards; ++i) lines.push_back(join(s.command(std::to_string(i))));
     } else {
-      text += join(s.command("")) + "\n";
-      ++commands;
+      lines.push_back(join(s.command("")));
     }
+    std::string list;
+    for (const std::string& line : lines) {
+      text += line + "\n";
+      list += prefix + (number == 1 ? "mkdir -p " + quote(p.work) + " && " : std::string()) + line + "\n";
+    }
+    commands += lines.size();
     if (!s.cleanup.empty()) {
       std::vector<std::string> rm = {"rm", "-f"};
       rm.insert(rm.end(), s.cleanup.begin(), s.cleanup.end());
       text += "# the parts are no longer needed\n" + join(rm) + "\n";
+      list.back() = ' ';
+      list += "&& " + join(rm) + "\n";
     }
+    const std::string step_file = steps_dir + "/" + std::to_string(number) + "-" + s.name + ".txt";
+    Status w = write_file_atomically(step_file, list);
+    if (!w) return report_error(cmd, w.message());
   }
   Status s = write_file_atomically(file, text);
   if (!s) return report_error(cmd, s.message());
-  std::printf("wrote %zu steps (%zu commands) to %s: run them in order (bash %s)\n", p.steps.size(), commands,
-              file.c_str(), file.c_str());
+  std::printf("wrote %zu steps (%zu commands) to %s: run them in order (bash %s), or each step's list in %s/ on a "
+              "farm, in order\n",
+              p.steps.size(), commands, file.c_str(), file.c_str(), steps_dir.c_str());
   return 0;
 }
 

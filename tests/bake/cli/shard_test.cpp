@@ -10,8 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "bake/part_file.h"
+#include "bake/sharded.h"
 #include "common/facade_capture.h"
 #include "common/test_util.h"
 
@@ -82,6 +85,36 @@ TEST_F(ShardedBake, EmittedCommandsRunByBashGiveTheUnshardedBytesForAnyShardCoun
     for (const auto& e : fs::directory_iterator(parts))
       EXPECT_EQ(e.path().extension(), ".json") << e.path() << " left behind";
   }
+}
+
+TEST_F(ShardedBake, TheStepListsRunLineByLineAnywhereGiveTheSameBytes) {
+  const std::string dir = test::scratch_dir();
+  const std::string out = dir + "/lists.mtex", script = dir + "/lists.sh";
+  auto r = run_command(kTool + " cluster slurm --shards 3 --emit-commands " + script + " -- " + bake_args() +
+                       " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> lists;
+  for (const auto& e : fs::directory_iterator(script + ".steps")) lists.push_back(e.path().string());
+  std::sort(lists.begin(), lists.end());
+  ASSERT_EQ(lists.size(), 5u);
+  EXPECT_NE(lists[1].find("2-exposure.txt"), std::string::npos);
+  const size_t expected_lines[] = {1, 3, 1, 3, 1};
+  for (size_t k = 0; k < lists.size(); ++k) {
+    std::ifstream in(lists[k]);
+    size_t lines = 0;
+    // As a farm runs them: each line alone, from another folder, the lines of a step in any order.
+    std::vector<std::string> commands;
+    for (std::string line; std::getline(in, line);) commands.push_back(line);
+    std::reverse(commands.begin(), commands.end());
+    for (const std::string& line : commands) {
+      ++lines;
+      std::ofstream(dir + "/line.sh") << line << "\n";
+      auto run = run_command("cd / && bash " + dir + "/line.sh");
+      ASSERT_EQ(run.exit_code, 0) << line << ": " << run.err;
+    }
+    EXPECT_EQ(lines, expected_lines[k]) << lists[k];
+  }
+  EXPECT_TRUE(same_bytes(out, local_));
 }
 
 TEST_F(ShardedBake, ExposureOffIsTheShardsThenMergeInAnyOrder) {
@@ -182,6 +215,35 @@ TEST_F(ShardedBake, MergeRefusesPartsOfOtherBakesAndMissingOrDuplicatedShards) {
   auto ok = merge(p);
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
   EXPECT_TRUE(same_bytes(out, local_off_));
+}
+
+// Parts whose chunks and header are intact (their CRCs match) but whose header says impossible
+// things: refused with one line naming the part, never a crash or a huge allocation.
+TEST_F(ShardedBake, MergeRefusesPartsWithImpossibleHeaders) {
+  const std::string dir = test::scratch_dir();
+  const std::string out = dir + "/merged.mtex";
+  auto craft = [&](const std::string& name, const std::string& origin) {
+    const std::string path = dir + "/" + name;
+    auto w = PartWriter::create(path);
+    EXPECT_TRUE(w);
+    EXPECT_TRUE(w->finish("{\"origin\": " + origin + ", \"content\": {}}"));
+    return path;
+  };
+  const std::string head = R"({"kind": "samples", "machtex": ")" + std::string(machtex_version()) + R"(", "bake": {"key": "k"}, )";
+  for (const auto& [name, origin, why] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"huge.part", head + R"("shard": [1, 4000000000]})", "not a machtex part file (shard 1/4000000000)"},
+           {"zero.part", head + R"("shard": [0, 3]})", "not a machtex part file (shard 0/3)"},
+           {"past.part", head + R"("shard": [4, 3]})", "not a machtex part file (shard 4/3)"},
+           {"nobake.part", R"({"kind": "samples", "machtex": ")" + std::string(machtex_version()) +
+                               R"(", "bake": 7, "shard": [1, 1]})", "not a machtex part file (no origin)"},
+           {"old.part", R"({"kind": "samples", "machtex": "0.0.1", "bake": {}, "shard": [1, 1]})",
+            "made by machtex 0.0.1"}}) {
+    const std::string part = craft(name, origin);
+    expect_clean_failure(run_command(kTool + " merge " + part + " --out " + out), part + ": " + why, out);
+  }
+  // A whole header with no samples behind it.
+  const std::string empty = craft("empty.part", head + R"("shard": [1, 1], "parts": []})");
+  expect_clean_failure(run_command(kTool + " merge " + empty + " --out " + out), empty + ": no chunk 'frame'", out);
 }
 
 TEST_F(ShardedBake, AMissingPhotoFailsItsShardAlone) {
