@@ -234,6 +234,9 @@ foreach(_way find_package add_subdirectory)
   set_tests_properties(runtime_embed_${_way} PROPERTIES LABELS runtime TIMEOUT 600 ${_embed_env})
 endforeach()
 
+# The fuzz targets (tests/fuzz/README.md); here, their corpora replayed under CTest.
+add_subdirectory(fuzz)
+
 if(MACHTEX_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
