@@ -8,6 +8,7 @@ packages=(
   libopenimageio-dev openimageio-tools zlib1g-dev
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  slurm-wlm munge  # the cluster tests start a one-node Slurm (tests/cluster/)
   pybind11-dev python3-dev python3-numpy python3-pytest
   chromium
   clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: libFuzzer, its sanitizers, llvm-symbolizer
