@@ -12,12 +12,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <cmath>
 #include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string_view>
 #include <unordered_map>
+#include <vector>
 
 #include "geometry/detail/obj_parse.h"
 #include "runtime/file_util.h"
@@ -352,6 +354,21 @@ Status check_faces(const SubdivCage& cage, const SubdivOptions& options, size_t*
       last_face[size_t(v)] = f;
     }
     first += size_t(cage.face_sizes[f]);
+  }
+  // Nor may a face repeat another's corners (in either orientation): OpenSubdiv takes a stack of
+  // coincident faces as non-manifold edges, but its limit masks then write past their buffers
+  // (found by tests/fuzz/cage_fuzz). Faces are keyed by their sorted corners.
+  std::map<std::vector<int>, size_t> seen;
+  first = 0;
+  for (size_t f = 0; f < cage.face_sizes.size(); ++f) {
+    std::vector<int> key(cage.face_vertices.begin() + std::ptrdiff_t(first),
+                         cage.face_vertices.begin() + std::ptrdiff_t(first + size_t(cage.face_sizes[f])));
+    first += size_t(cage.face_sizes[f]);
+    std::sort(key.begin(), key.end());
+    const auto [it, added] = seen.emplace(std::move(key), f);
+    if (!added)
+      return Status::error("cage face " + std::to_string(f) + " has the corners of face " + std::to_string(it->second) +
+                           "; remove the duplicate face");
   }
   *corner_total_out = corner_total;
   return Status::ok();

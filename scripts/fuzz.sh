@@ -7,6 +7,9 @@
 # Environment:
 #   FUZZ_SECONDS    seconds per target (default 30)
 #   FUZZ_TIMEOUT    seconds one input may take before it counts as a hang (default 10)
+#   FUZZ_SEED       libFuzzer's seed (default 1: every run tries the same inputs in the same
+#                   order, as far as its time allows, so CI is repeatable; 0 = a random seed, for
+#                   hunting)
 #   FUZZ_JOBS       targets run at a time (default 2, this machine's cores)
 #   FUZZ_BUILD_DIR  build folder (default build-fuzz); CXX_FUZZ the compiler (default clang++-14)
 #   JOBS            build parallelism; CMAKE_ARGS extra CMake arguments (e.g. a compiler launcher)
@@ -19,6 +22,7 @@ cd "$root"
 build=${FUZZ_BUILD_DIR:-build-fuzz}
 seconds=${FUZZ_SECONDS:-30}
 timeout=${FUZZ_TIMEOUT:-10}
+seed=${FUZZ_SEED:-1}
 jobs=${FUZZ_JOBS:-2}
 cxx=${CXX_FUZZ:-clang++-14}
 
@@ -58,7 +62,7 @@ run_target() {
   t0=$(date +%s)
   # The writable corpus first: libFuzzer adds what it finds there, and reads the seeds too.
   if "$build/tests/fuzz/${t}_fuzz" -max_total_time="$seconds" -timeout="$timeout" -rss_limit_mb=2048 \
-       -print_final_stats=1 -dict="tests/fuzz/dict/$t.dict" -artifact_prefix="$artifacts/" \
+       -print_final_stats=1 -seed="$seed" -dict="tests/fuzz/dict/$t.dict" -artifact_prefix="$artifacts/" \
        "$corpus" "tests/fuzz/corpus/$t" >"$log" 2>&1; then
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
     cov=$(grep -o 'cov: [0-9]* ft: [0-9]*' "$log" | tail -n 1 || true)

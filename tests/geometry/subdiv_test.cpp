@@ -852,9 +852,38 @@ TEST(Subdiv, AFaceThatUsesAVertexTwiceIsAnError) {
   }
 }
 
+TEST(Subdiv, AFaceRepeatingAnotherIsAnError) {
+  // cage_fuzz, corpus/cage/crash-c81b3bd8...: triangles stacked three and four deep on the edges
+  // around one vertex. OpenSubdiv refined the cage, and its limit masks then corrupted the heap
+  // (AddressSanitizer: SEGV freeing a Vtr StackBuffer in Far::PrimvarRefiner::Limit).
+  const std::string text =
+      "v 1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv 1 1 -1\nv 1 -1 1\nv 1 1 1\nv 1 1 8\n"
+      "f 2 6 5\nf 2 7 6\nf 2 6 5\nf 2 7 6\nf 1 2 6\nf 1 2 6\nf 2 3 6\nf 1 2 6\nf 2 7 6\nf 2 6 5\nf 2 7 6\n";
+  auto cage = read_cage(write_file("stacked.obj", text));
+  ASSERT_TRUE(cage.is_ok()) << cage.message();
+  for (bool limit : {true, false}) {
+    SubdivOptions o;
+    o.level = 1;
+    o.limit = limit;
+    auto m = refine_cage(*cage, o);
+    ASSERT_FALSE(m.is_ok());
+    EXPECT_TRUE(contains(m.message(), "cage face 2 has the corners of face 0; remove the duplicate face"))
+        << m.message();
+  }
+  // The same corners in the other orientation are a duplicate too.
+  SubdivCage sheet;
+  sheet.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  sheet.face_sizes = {3, 3};
+  sheet.face_vertices = {0, 1, 2, 2, 1, 0};
+  auto m = refine_cage(sheet, SubdivOptions{});
+  ASSERT_FALSE(m.is_ok());
+  EXPECT_TRUE(contains(m.message(), "cage face 1 has the corners of face 0")) << m.message();
+}
+
 TEST(Subdiv, NonManifoldCages) {
   // OpenSubdiv 3.5 accepts the usual non-manifold cages (fins of three faces on an edge,
-  // bow-tie vertices, duplicate faces) and refines them; so does refine_cage.
+  // bow-tie vertices) and refines them; so does refine_cage. (Duplicate faces it takes too, but
+  // its limit masks break on them: refine_cage refuses them, AFaceRepeatingAnotherIsAnError.)
   SubdivCage fin;
   fin.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {1, -1, 0}, {0, -1, 0}, {1, 0, 1}, {0, 0, 1}};
   fin.face_sizes = {4, 4, 4};
