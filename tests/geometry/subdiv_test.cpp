@@ -834,6 +834,18 @@ TEST(Subdiv, BadCagesAndOptionsGiveOneClearMessage) {
   EXPECT_EQ(s, SubdivScheme::loop);
 }
 
+// refine_cage refuses `cage` at level 1, with the limit and without, with `message`.
+void expect_refused_at_level_1(const SubdivCage& cage, const std::string& message) {
+  for (bool limit : {true, false}) {
+    SubdivOptions o;
+    o.level = 1;
+    o.limit = limit;
+    auto m = refine_cage(cage, o);
+    ASSERT_FALSE(m.is_ok());
+    EXPECT_TRUE(contains(m.message(), message)) << m.message();
+  }
+}
+
 TEST(Subdiv, AFaceThatUsesAVertexTwiceIsAnError) {
   // cage_fuzz, corpus/cage/crash-f38bf269...: faces with a repeated corner ("f 4 1 1") next to
   // a fan of faces on one edge. OpenSubdiv refined the cage, and its limit masks then wrote past
@@ -842,14 +854,7 @@ TEST(Subdiv, AFaceThatUsesAVertexTwiceIsAnError) {
   for (int i = 0; i < 10; ++i) text += "f 4 1 5\n";
   auto cage = read_cage(write_file("repeated.obj", text));
   ASSERT_TRUE(cage.is_ok()) << cage.message();
-  for (bool limit : {true, false}) {
-    SubdivOptions o;
-    o.level = 1;
-    o.limit = limit;
-    auto m = refine_cage(*cage, o);
-    ASSERT_FALSE(m.is_ok());
-    EXPECT_TRUE(contains(m.message(), "cage face 0 uses vertex 0 more than once")) << m.message();
-  }
+  expect_refused_at_level_1(*cage, "cage face 0 uses vertex 0 more than once");
 }
 
 TEST(Subdiv, AFaceRepeatingAnotherIsAnError) {
@@ -861,15 +866,7 @@ TEST(Subdiv, AFaceRepeatingAnotherIsAnError) {
       "f 2 6 5\nf 2 7 6\nf 2 6 5\nf 2 7 6\nf 1 2 6\nf 1 2 6\nf 2 3 6\nf 1 2 6\nf 2 7 6\nf 2 6 5\nf 2 7 6\n";
   auto cage = read_cage(write_file("stacked.obj", text));
   ASSERT_TRUE(cage.is_ok()) << cage.message();
-  for (bool limit : {true, false}) {
-    SubdivOptions o;
-    o.level = 1;
-    o.limit = limit;
-    auto m = refine_cage(*cage, o);
-    ASSERT_FALSE(m.is_ok());
-    EXPECT_TRUE(contains(m.message(), "cage face 2 has the corners of face 0; remove the duplicate face"))
-        << m.message();
-  }
+  expect_refused_at_level_1(*cage, "cage face 2 has the corners of face 0; remove the duplicate face");
   // The same corners in the other orientation are a duplicate too.
   SubdivCage sheet;
   sheet.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
