@@ -29,11 +29,12 @@ inline glm::vec3 plane_pattern(float x, float z) {
   return square ? glm::vec3(0.9f, 0.2f, 0.1f) : glm::vec3(stripes, 0.6f * stripes, 0.3f);
 }
 
-// The plane seen by `cam`, 2x2 supersampled; background (no hit) is black. `ray`, when given,
-// maps a pixel position to the world direction recorded there (a lens model, say); by default
-// the pinhole ray (cam.pixel_ray).
-inline Image photograph_plane(const Camera& cam, float x0, float w, float h,
-                              const std::function<glm::dvec3(const glm::dvec2&)>& ray = {}) {
+// A photograph by `cam`, 2x2 supersampled: `shade(centre, ray)` gives the linear colour seen along
+// a ray, or false for background (black). `ray`, when given, maps a pixel position to the world
+// direction recorded there (a lens model, say); by default the pinhole ray (cam.pixel_ray).
+inline Image photograph(const Camera& cam,
+                        const std::function<bool(const glm::dvec3&, const glm::dvec3&, glm::vec3&)>& shade,
+                        const std::function<glm::dvec3(const glm::dvec2&)>& ray = {}) {
   Image img(cam.width, cam.height, 3);
   const glm::dvec3 c = cam.center();
   for (int y = 0; y < cam.height; ++y)
@@ -41,16 +42,27 @@ inline Image photograph_plane(const Camera& cam, float x0, float w, float h,
       glm::vec3 acc(0);
       for (int s = 0; s < 4; ++s) {
         const glm::dvec2 px(x + 0.25 + 0.5 * (s & 1), y + 0.25 + 0.5 * (s >> 1));
-        const glm::dvec3 d = ray ? ray(px) : cam.pixel_ray(px);
-        if (!(d.y > 0)) continue;
-        const double t = -c.y / d.y;
-        const glm::dvec3 p = c + t * d;
-        if (p.x < x0 || p.x > x0 + w || p.z < 0 || p.z > h) continue;
-        acc += plane_pattern(float(p.x), float(p.z));
+        glm::vec3 v;
+        if (shade(c, ray ? ray(px) : cam.pixel_ray(px), v)) acc += v;
       }
       img.set_rgb(x, y, acc / 4.f);
     }
   return img;
+}
+
+// The plane seen by `cam`; background (no hit) is black.
+inline Image photograph_plane(const Camera& cam, float x0, float w, float h,
+                              const std::function<glm::dvec3(const glm::dvec2&)>& ray = {}) {
+  return photograph(
+      cam,
+      [&](const glm::dvec3& c, const glm::dvec3& d, glm::vec3& v) {
+        if (!(d.y > 0)) return false;
+        const glm::dvec3 p = c + (-c.y / d.y) * d;
+        if (p.x < x0 || p.x > x0 + w || p.z < 0 || p.z > h) return false;
+        v = plane_pattern(float(p.x), float(p.z));
+        return true;
+      },
+      ray);
 }
 
 inline std::vector<Camera> plane_cameras(int count, int width = 160, int height = 120) {

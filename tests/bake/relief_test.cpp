@@ -39,28 +39,18 @@ glm::vec3 blocks(float x, float z) {
   return glm::vec3(g, 0.9f * g, 0.8f * g);
 }
 
-// The wall seen by `cam` (2x2 supersampled): the height field, its vertical face at the step grey.
+// The wall seen by `cam`: the height field, its vertical face at the step grey.
 Image photograph_wall(const Camera& cam, bool step) {
-  Image img(cam.width, cam.height, 3);
-  const glm::dvec3 c = cam.center();
-  for (int y = 0; y < cam.height; ++y)
-    for (int x = 0; x < cam.width; ++x) {
-      glm::vec3 acc(0);
-      for (int s = 0; s < 4; ++s) {
-        const glm::dvec2 px(x + 0.25 + 0.5 * (s & 1), y + 0.25 + 0.5 * (s >> 1));
-        const glm::dvec3 d = cam.pixel_ray(px);
-        if (!(d.y > 0)) continue;
-        const double ya = -true_height(0.5f, step), yb = -true_height(1.5f, step);
-        const glm::dvec3 pa = c + ((ya - c.y) / d.y) * d;
-        const glm::dvec3 pb = c + ((yb - c.y) / d.y) * d;
-        glm::vec3 v(0.5f);
-        if (!step || pa.x < 1.0) v = blocks(float(pa.x), float(pa.z));
-        else if (pb.x >= 1.0) v = blocks(float(pb.x), float(pb.z));
-        acc += v;
-      }
-      img.set_rgb(x, y, acc / 4.f);
-    }
-  return img;
+  return test::photograph(cam, [&](const glm::dvec3& c, const glm::dvec3& d, glm::vec3& v) {
+    if (!(d.y > 0)) return false;
+    const double ya = -true_height(0.5f, step), yb = -true_height(1.5f, step);
+    const glm::dvec3 pa = c + ((ya - c.y) / d.y) * d;
+    const glm::dvec3 pb = c + ((yb - c.y) / d.y) * d;
+    v = glm::vec3(0.5f);
+    if (!step || pa.x < 1.0) v = blocks(float(pa.x), float(pa.z));
+    else if (pb.x >= 1.0) v = blocks(float(pb.x), float(pb.z));
+    return true;
+  });
 }
 
 std::vector<Camera> wall_cameras() {
