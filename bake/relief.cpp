@@ -258,7 +258,7 @@ Result<ReliefEstimate> estimate_relief(const Atlas& atlas, const std::vector<uin
   // neighbours.
   const int J = std::max(3, options.heights | 1);
   const float coarse_step = 2.f * est.range / float(J - 1);
-  std::vector<float> best(ntex, -2.f), mean(ntex, 0.f), coarse_h(ntex, 0.f);
+  std::vector<float> best(ntex, -2.f), mean(ntex, 0.f), coarse_h(ntex, 0.f), at_proxy(ntex, -2.f);
   for (int j = 0; j < J; ++j) {
     const float h = -est.range + coarse_step * float(j);
     std::fill(pass_height.begin(), pass_height.end(), h);
@@ -269,6 +269,7 @@ Result<ReliefEstimate> estimate_relief(const Atlas& atlas, const std::vector<uin
         coarse_h[k] = h;
       }
       mean[k] += (score[k] > -2.f ? score[k] : 0.f) / float(J);
+      if (j == J / 2) at_proxy[k] = score[k];  // h = 0 exactly (J is odd)
     }
     if (progress && !progress("relief", 0.05f + 0.6f * float(j + 1) / float(J))) return Status::error("cancelled");
   }
@@ -325,6 +326,9 @@ Result<ReliefEstimate> estimate_relief(const Atlas& atlas, const std::vector<uin
         const float den = a - 2.f * b + c;
         if (den < 0.f) h += fine_step * std::clamp(0.5f * (a - c) / den, -0.5f, 0.5f);
       }
+      // The proxy is the prior: where the photos agree with it almost as well as with the best
+      // height, the texel decides for the proxy.
+      if (at_proxy[k] > -2.f && std::max(b, best[k]) - at_proxy[k] < options.proxy_margin) h = 0.f;
       raw[k] = std::clamp(h, -est.range, est.range);
       conf[k] = std::clamp(std::max(b, best[k]) - mean[k], 0.f, 1.f);
       est.confident_texels += conf[k] > 0.f;

@@ -717,6 +717,25 @@ Status flat_step(Study& s) {
     }
   }
   s.report["capture_views"] = {{"scene", "flat"}, {"mode", "fdi"}, {"weights", "ulr"}, {"psnr_min", worst}, {"views", per_view}};
+  if (!s.o.relief) return Status::ok();
+  // The flat wall is its own proxy: every true height is 0, so |h| is the estimator's error.
+  s.step("flat relief: heights of the flat wall, whose true height is 0 everywhere");
+  PipelineOptions rpo;
+  rpo.relief.enabled = true;
+  auto relief = bake_capture(*flat, join_path(s.dir, "flat-relief.mtex"), s.progress, rpo);
+  if (!relief) return relief.status();
+  const AssetView& rv = relief->asset->view();
+  const double ts = std::max(1e-9, double(relief->report.texel_size));
+  std::vector<double> abs_h(rv.heights.size);
+  for (size_t r = 0; r < rv.heights.size; ++r) abs_h[r] = std::abs(double(rv.heights[r]));
+  std::sort(abs_h.begin(), abs_h.end());
+  const size_t within = size_t(std::upper_bound(abs_h.begin(), abs_h.end(), ts) - abs_h.begin());
+  const auto pct = [&](double q) { return abs_h.empty() ? 0.0 : abs_h[std::min(abs_h.size() - 1, size_t(q * double(abs_h.size())))]; };
+  s.report["relief"]["flat"] = {{"texels", abs_h.size()},
+                                {"within_one_texel", abs_h.empty() ? 0.0 : double(within) / double(abs_h.size())},
+                                {"p99_texels", pct(0.99) / ts},
+                                {"max_texels", abs_h.empty() ? 0.0 : abs_h.back() / ts},
+                                {"confident_texels", relief->report.relief_estimate.confident_texels}};
   return Status::ok();
 }
 
@@ -934,6 +953,12 @@ std::string summary_table(Study& s, double total) {
   }
   std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", s.report["capture_views"]["psnr_min"].get<double>());
   t += line;
+  if (s.report.contains("relief") && s.report["relief"].contains("flat")) {
+    const json& fl = s.report["relief"]["flat"];
+    std::snprintf(line, sizeof line, "flat scene relief: |h| <= 1 texel for %.2f%% of texels (p99 %.2f, max %.2f texels)\n",
+                  100.0 * fl["within_one_texel"].get<double>(), fl["p99_texels"].get<double>(), fl["max_texels"].get<double>());
+    t += line;
+  }
   if (s.report.contains("holes")) {
     const json& h = s.report["holes"];
     std::snprintf(line, sizeof line,

@@ -45,7 +45,9 @@
 //              texels whose true surface lies within the range along the normal and faces the
 //              front; metres, and in texel sizes), modes.<nearest|linear|fdi> (the path keys, relief
 //              on), blend_ms (fdi, relief on), fdi_blend_ms (fdi on the plain asset),
-//              blend_cost_ratio; the rows also print in the summary table as "<mode>, relief"
+//              blend_cost_ratio, flat.{texels, within_one_texel (share with |h| <= one texel size),
+//              p99_texels, max_texels, confident_texels} (the flat wall baked with relief: its
+//              true height is 0); the rows also print in the summary table as "<mode>, relief"
 //   seconds, step_seconds.<step> (capture, bake, crossfade, path, runtime, flat; full: holes,
 //   scenes), quick, full
 // and the full study's besides:
