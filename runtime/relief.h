@@ -62,6 +62,17 @@ class ReliefField {
   const AssetView& asset() const { return *asset_; }
   // The displaced surface point of record r: position + h * normal.
   glm::vec3 displaced(size_t record) const { return displaced_[record]; }
+  // What a march of record r reads besides the heights (the glTF export hands these to the
+  // browser player, runtime/web/EXTENSION.md "Relief"): its unit normal, its texel-space frame
+  // (a tangential world offset dp moves the texel coordinates by (grad_x . dp, grad_y . dp); both
+  // zero where the record has no frame and never marches) and its chart (0 without a seam map).
+  glm::vec3 normal(size_t record) const { return normal_[record]; }
+  glm::vec3 grad_x(size_t record) const { return grad_x_[record]; }
+  glm::vec3 grad_y(size_t record) const { return grad_y_[record]; }
+  uint32_t chart(size_t record) const { return chart_[record]; }
+  // True when the march continues across chart borders through the seam map (the asset has
+  // texel charts); false for a single-chart atlas, where it stops at the atlas's proxy texels.
+  bool crosses_seams() const { return seams_ != nullptr; }
   // Bytes the field holds (the per-record tables and the texel -> record map).
   size_t bytes() const;
 

@@ -169,6 +169,28 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     endif()
     string(APPEND _web_cases "${_case}|${_asset}|${_data}|${_cams}|${_camera}|${_dump}")
   endforeach()
+  # The relief case: the plane with heights (write_web_asset --relief) exported with its relief
+  # field; the player dumps the modes with relief on (NAME:MODE:WEIGHTS:K:WIDTH:RELIEF) and the
+  # same with relief off, which test_web compares with march_relief + blend_view, with the plain
+  # blend_view and with `machtex render --relief on`.
+  set(_relief ${_web_scratch}/relief)
+  set(_web_relief_variants "nearest:nearest:ulr:2:0.3:on,linear:linear:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on,fdi_k4_angular:fdi:angular:4:0.2:on,off_nearest:nearest:ulr:2:0.3:off,off_linear:linear:ulr:2:0.3:off,off_fdi:fdi:ulr:2:0.3:off")
+  add_test(NAME web_relief_asset COMMAND write_web_asset ${_relief} --relief)
+  set_tests_properties(web_relief_asset PROPERTIES FIXTURES_SETUP web_relief_asset LABELS web)
+  add_test(NAME web_relief_export COMMAND machtex export ${_relief}/plane.mtex --out ${_relief}/export --force)
+  set_tests_properties(web_relief_export PROPERTIES FIXTURES_REQUIRED web_relief_asset
+    FIXTURES_SETUP web_relief LABELS web TIMEOUT 600)
+  add_test(NAME web_relief_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_relief}/export --data ${_relief}
+      --cameras cameras.json --camera view --variants ${_web_relief_variants} --out ${_relief}/player)
+  set_tests_properties(web_relief_dump PROPERTIES FIXTURES_REQUIRED "web_relief_asset;web;web_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  add_test(NAME web_relief_gltf_validator
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/gltf_validator.mjs --export ${_relief}/export
+      --out ${_relief}/gltf_validator)
+  set_tests_properties(web_relief_gltf_validator PROPERTIES FIXTURES_REQUIRED "web;web_relief" LABELS web
+    TIMEOUT 600 ENVIRONMENT "${_web_env}")
+  set(_web_relief_case "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player")
   foreach(_check three_loader player_errors)
     add_test(NAME web_${_check}
       COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_scratch}/facade/export
@@ -182,7 +204,9 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     LIBS machtex::eval machtex::runtime_io)
   target_compile_definitions(test_web PRIVATE
     MACHTEX_WEB_CASES="${_web_cases}"
-    MACHTEX_WEB_VARIANTS="${_web_variants}")
+    MACHTEX_WEB_VARIANTS="${_web_variants}"
+    MACHTEX_WEB_RELIEF_CASE="${_web_relief_case}"
+    MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}")
 else()
   message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")
 endif()

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <functional>
 #include <limits>
+#include <memory>
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +14,7 @@
 #include "runtime/image.h"
 #include "runtime/io/png_data.h"
 #include "runtime/parallel.h"
+#include "runtime/relief.h"
 
 namespace machtex {
 
@@ -155,6 +157,29 @@ void texel_images(const AssetView& asset, PngData* table, PngData* positions) {
   }
 }
 
+// The relief field (EXTENSION.md "Relief"): what march_relief reads per record, as float32 bytes
+// in 11 planes of the atlas's size: the height, the unit normal, the texel-space frame grad_x and
+// grad_y (the ReliefField's, so that the player marches the C++ runtime's numbers), the chart.
+constexpr int kReliefPlanes = 11;
+PngData relief_image(const AssetView& asset, const ReliefField& field) {
+  const size_t w = asset.atlas_width, h = asset.atlas_height, plane = w * h;
+  PngData img{int(w), int(kReliefPlanes * h), 4, 8, std::vector<uint8_t>(plane * kReliefPlanes * 4, 0)};
+  float* f = reinterpret_cast<float*>(img.bytes.data());
+  uint32_t* u = reinterpret_cast<uint32_t*>(img.bytes.data());
+  for (size_t r = 0; r < asset.texels.size; ++r) {
+    const size_t i = asset.texels[r].texel;
+    const glm::vec3 n = field.normal(r), gx = field.grad_x(r), gy = field.grad_y(r);
+    f[i] = asset.heights[r];
+    for (int c = 0; c < 3; ++c) {
+      f[size_t(1 + c) * plane + i] = n[c];
+      f[size_t(4 + c) * plane + i] = gx[c];
+      f[size_t(7 + c) * plane + i] = gy[c];
+    }
+    u[10 * plane + i] = field.chart(r);
+  }
+  return img;
+}
+
 // Page `page` of the three sample images.
 void sample_images(const AssetView& asset, size_t first, size_t count, int per_row, PngData* cameras, PngData* tn,
                    PngData* tm) {
@@ -266,6 +291,13 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
         return which == 0 ? std::move(cam) : which == 1 ? std::move(tn) : std::move(tm);
       });
   }
+  // Relief: one more image, last, so that an asset without heights exports as before.
+  std::unique_ptr<ReliefField> relief;
+  if (asset.has_relief()) {
+    if (asset.relief_pages.size != asset.pages) return Status::error("export: the asset's relief pages do not match its atlas pages");
+    relief = std::make_unique<ReliefField>(asset);
+    makers.push_back([&] { return relief_image(asset, *relief); });
+  }
   std::vector<Result<std::vector<uint8_t>>> encoded(makers.size(), Status::error("not encoded"));
   std::vector<size_t> raw_bytes(makers.size(), 0);
   // One image per task: the images are independent and each deflate is single-threaded.
@@ -324,7 +356,10 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
     const std::vector<uint8_t>& png = *encoded[i];
     const int view = bin.add(png.data(), png.size());
     std::string name = i < 3 ? names[i] : "";
-    if (i >= 3) {
+    if (relief && i + 1 == encoded.size()) {
+      name = "reliefField";
+      rep.relief_png_bytes = png.size();
+    } else if (i >= 3) {
       const size_t page = (i - 3) / 3;
       name = std::string((i - 3) % 3 == 0 ? "sampleCameras" : (i - 3) % 3 == 1 ? "sampleTn" : "sampleTm") + "_" +
              std::to_string(page);
@@ -363,6 +398,17 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
   ext["fallback"] = {{"material", 0}, {"viewer", {rep.fallback_viewer.x, rep.fallback_viewer.y, rep.fallback_viewer.z}}};
   const BlendOptions& b = o.fallback_blend;
   ext["blend"] = {{"mode", to_string(b.mode)}, {"weights", to_string(b.weighting)}, {"k", b.k}, {"fdiWidth", b.fdi_width}};
+  if (relief) {
+    json bounds = json::array();
+    for (const ReliefPage& p : asset.relief_pages) bounds.push_back({p.h_min, p.h_max});
+    const ReliefOptions march;
+    ext["relief"] = {{"field", int(encoded.size()) - 1},
+                     {"range", asset.relief_pages[0].range},
+                     {"pages", bounds},
+                     {"crossesSeams", relief->crosses_seams()},
+                     {"march", {{"maxSteps", march.max_steps}, {"refineSteps", march.refine_steps},
+                                {"minCos", march.min_cos}, {"tileSizes", {64, 8}}}}};
+  }
   json bake_options = json::object();
   for (const auto& kv : asset.bake_options) bake_options[kv.first] = kv.second;
   ext["source"] = {{"bytes", o.source_bytes}, {"formatVersion", kAssetFormatVersion}, {"bakeOptions", bake_options}};

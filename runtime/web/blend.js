@@ -1,5 +1,11 @@
 // The GPU half of the player, on WebGL2: the asset's data as textures, and three passes per view
-// (EXTENSION.md "Playing it"):
+// (EXTENSION.md "Playing it"), four with relief:
+//   relief  (assets with heights, relief on) one fragment per atlas texel into an atlas-sized
+//           R32UI target: the texel whose samples the view shows there, found by marching the
+//           height field along the viewer's ray in texture space as runtime/relief.cpp's
+//           march_relief does (EXTENSION.md "Relief"); the blend pass then reads that texel's
+//           camera list and weights it at that texel's displaced point (blend_view with a
+//           ReliefRemap);
 //   blend   one fragment per atlas texel into an atlas-sized RGBA32F target: the texel's cameras
 //           ranked by penalty, the k best weighted, t_n and t_m combined by the mode; the rules
 //           of runtime/blend.h and blend.cpp, written out again (the k = 2 arithmetic is
@@ -67,9 +73,10 @@ function rankingCode(cap) {
   }`;
 }
 
-function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPerPage}) {
+function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPerPage, relief}) {
   const modeIndex = kModes.indexOf(mode);
   return `${kHeader}
+#define RELIEF ${relief ? 1 : 0}
 #define K ${k}
 #define CAP ${k + 1}
 #define MODE ${modeIndex}
@@ -84,6 +91,11 @@ function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPer
 uniform usampler2D u_texels;      // kind, first sample lo/hi, count
 uniform sampler2D u_positions;    // xyz of the texel's surface point
 uniform sampler2D u_fallback;     // linear rgb of the fallback texture (holes)
+#if RELIEF
+uniform usampler2D u_remap;       // the relief pass: per texel, the texel y * width + x it shows
+uniform sampler2D u_displaced;    // per texel, its displaced point p + h n (where weights are computed)
+uniform int u_atlasWidth;
+#endif
 uniform usampler2DArray u_sampleCameras;
 // t_n, the border weight and t_m of a sample in one texel (packed at upload, one fetch):
 // srgb8 RG32UI: r = t_n r | g << 8 | b << 16 | weight << 24, g = t_m bytes r | g << 8 | b << 16;
@@ -180,8 +192,18 @@ void main() {
     o_colour = vec4(0.0);
     return;
   }
-  uint first = e.g | (e.b << 16u), n = e.a;
+#if RELIEF
+  // The relief remap: the camera list of the texel the march found, weighted at its displaced
+  // point (blend.cpp rank_block with job.source). A texel that moved nowhere still has its
+  // weights at its own displaced point, as march_relief's position[r] says.
+  uint src = texelFetch(u_remap, p, 0).r;
+  ivec2 q = ivec2(int(src % uint(u_atlasWidth)), int(src / uint(u_atlasWidth)));
+  e = texelFetch(u_texels, q, 0);
+  vec3 x = texelFetch(u_displaced, q, 0).xyz;
+#else
   vec3 x = texelFetch(u_positions, p, 0).xyz;
+#endif
+  uint first = e.g | (e.b << 16u), n = e.a;
   vec3 a = u_viewer - x;
   float aa = dot(a, a);
   float len = sqrt(aa);
@@ -343,6 +365,128 @@ void main() {
 #endif
 #endif
   o_colour = vec4(colour, 1.0);
+}`;
+}
+
+// The relief pass: march_relief (runtime/relief.cpp) for every texel of kind 1, in the same
+// order of operations (EXTENSION.md "Relief" says what differs: the march stops at a chart's
+// border where the C++ one continues through the seam map). Output: the texel shown, y * W + x.
+function reliefFragment({maxSteps, refineSteps}) {
+  return `${kHeader}
+#define MAX_STEPS ${maxSteps}
+#define REFINE_STEPS ${refineSteps}
+uniform usampler2D u_texels;
+uniform sampler2D u_positions;
+uniform sampler2D u_heightNormal;  // (h, n.xyz)
+uniform sampler2D u_gradX;         // texel-space frame: dx = grad_x . dp
+uniform sampler2D u_gradY;
+uniform usampler2D u_chart;
+uniform sampler2D u_tiles0;        // (min, max) height over the 3 x 3 tiles of 64 texels around each
+uniform sampler2D u_tiles1;        // the same for tiles of 8
+uniform sampler2D u_pages;         // (h_min, h_max) per atlas page
+uniform vec3 u_viewer;
+uniform float u_minCos;
+uniform int u_pageHeight;
+out uint o_source;
+
+ivec2 g_size;
+uint g_chart;
+
+// The texel showing the height field at texel coordinates c, seen from the marching texel's
+// chart: -1 off the atlas, off the proxy or in another chart; its height in h.
+int probe(vec2 c, out float h) {
+  h = 0.0;
+  int x = int(floor(c.x)), y = int(floor(c.y));
+  if (x < 0 || y < 0 || x >= g_size.x || y >= g_size.y) return -1;
+  ivec2 t = ivec2(x, y);
+  uint kind = texelFetch(u_texels, t, 0).r;
+  if ((kind != 1u && kind != 2u) || texelFetch(u_chart, t, 0).r != g_chart) return -1;
+  h = texelFetch(u_heightNormal, t, 0).r;
+  return y * g_size.x + x;
+}
+
+vec2 tileBound(int level, vec2 c) {
+  ivec2 tiles = level == 0 ? textureSize(u_tiles0, 0) : textureSize(u_tiles1, 0);
+  int shift = level == 0 ? 6 : 3;
+  ivec2 t = clamp(ivec2(int(floor(c.x)) >> shift, int(floor(c.y)) >> shift), ivec2(0), tiles - 1);
+  return level == 0 ? texelFetch(u_tiles0, t, 0).xy : texelFetch(u_tiles1, t, 0).xy;
+}
+
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  g_size = textureSize(u_texels, 0);
+  int self = p.y * g_size.x + p.x;
+  o_source = uint(self);
+  if (texelFetch(u_texels, p, 0).r != 1u) return;
+  vec3 pos = texelFetch(u_positions, p, 0).xyz;
+  vec3 n = texelFetch(u_heightNormal, p, 0).yzw;
+  vec3 gx = texelFetch(u_gradX, p, 0).xyz, gy = texelFetch(u_gradY, p, 0).xyz;
+  vec3 d = pos - u_viewer;
+  float len = sqrt(dot(d, d));
+  float dn = len > 0.0 ? dot(d, n) / len : 0.0;
+  vec2 page = texelFetch(u_pages, ivec2(min(p.y / u_pageHeight, textureSize(u_pages, 0).x - 1), 0), 0).xy;
+  if (!(dn < 0.0 && (page.y != 0.0 || page.x != 0.0) && (gx != vec3(0.0) || gy != vec3(0.0)))) return;
+  d /= len;
+  // Along the ray at height z above the proxy the texel coordinates move by z * step.
+  float dnc = -max(-dn, u_minCos);
+  vec3 dt = d - dn * n;
+  vec2 stepv = vec2(dot(gx, dt) / dnc, dot(gy, dt) / dnc);
+  float stepLen = sqrt(dot(stepv, stepv));
+  float zTop = page.y, zBottom = page.x;
+  vec2 c0 = vec2(p) + 0.5;
+  // The bounds narrowed to the tiles the footprint crosses, coarse then fine.
+  for (int l = 0; l < 2 && zTop > zBottom; ++l) {
+    float size = l == 0 ? 64.0 : 8.0;
+    int count = int(ceil((zTop - zBottom) * stepLen / size)) + 1;
+    vec2 b = vec2(uintBitsToFloat(0x7f800000u), -uintBitsToFloat(0x7f800000u));
+    for (int i = 0; i <= count; ++i) {
+      vec2 t = tileBound(l, c0 + (zTop + (zBottom - zTop) * float(i) / float(count)) * stepv);
+      b = vec2(min(b.x, t.x), max(b.y, t.y));
+    }
+    zTop = min(zTop, b.y);
+    zBottom = max(zBottom, b.x);
+  }
+  zBottom = min(zBottom, zTop);
+  float footprint = (zTop - zBottom) * stepLen;
+  float reach = max(abs(zTop), abs(zBottom)) * stepLen;
+  if (!(reach >= 0.5)) return;
+  g_chart = texelFetch(u_chart, p, 0).r;
+  int steps = clamp(int(ceil(0.5 * footprint)), 1, MAX_STEPS);
+  int last = self, hit = -1;
+  float zAbove = zTop, zHit = zBottom;
+  for (int i = 0; i <= steps; ++i) {
+    float z = zTop - (zTop - zBottom) * float(i) / float(steps);
+    float h;
+    int q = probe(c0 + z * stepv, h);
+    if (q < 0) break;  // left the chart
+    if (z <= h) {
+      hit = q;
+      zHit = z;
+      break;
+    }
+    last = q;
+    zAbove = z;
+  }
+  int source = last;
+  if (hit >= 0) {
+    // Bisection between the last height above the field and the first below it.
+    float lo = zHit, hi = zAbove;
+    for (int i = 0; i < REFINE_STEPS && hi - lo > 0.0; ++i) {
+      float mid = 0.5 * (lo + hi);
+      float h;
+      int q = probe(c0 + mid * stepv, h);
+      if (q < 0 || mid <= h) {
+        if (q >= 0) hit = q;
+        lo = mid;
+      } else {
+        hi = mid;
+      }
+    }
+    source = hit;
+  }
+  // A crossing on a texel no camera sees keeps the texel's own samples.
+  if (texelFetch(u_texels, ivec2(source % g_size.x, source / g_size.x), 0).r != 1u) source = self;
+  o_source = uint(source);
 }`;
 }
 
@@ -561,6 +705,7 @@ export class Blender {
     });
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     this.view = this.targets[1].texture;
+    if (data.relief) this.setUpRelief(data.relief);
     this.gutter = program(gl, kFullScreenVertex, kGutterFragment, 'gutter pass');
     this.display = program(gl, kDisplayVertex, kDisplayFragment, 'display pass');
     this.lines = program(gl, kLineVertex, kLineFragment, 'camera frusta');
@@ -591,15 +736,110 @@ export class Blender {
     this.lineCount = 0;
   }
 
+  // The relief pass's textures (EXTENSION.md "Relief"): the field as the export carries it, the
+  // displaced points p + h n (float32 arithmetic, as ReliefField computes them) and the two
+  // levels of tile bounds ReliefField builds (tiles of 64 and 8 texels, each bound over its 3 x 3
+  // tile neighbourhood, empty tiles and the proxy counting as h = 0), then the remap target.
+  setUpRelief(relief) {
+    const gl = this.gl;
+    const {width: W, height: H, pages} = this.data.atlas;
+    const f = Math.fround, kinds = this.data.texels, P = this.data.positions, HN = relief.heightNormal;
+    const onProxy = (i) => kinds[4 * i] === 1 || kinds[4 * i] === 2;
+    const displaced = new Float32Array(4 * W * H);
+    for (let i = 0; i < W * H; ++i)
+      if (onProxy(i)) for (let c = 0; c < 3; ++c) displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
+    this.reliefTextures = {
+      heightNormal: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, HN),
+      gradX: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradX),
+      gradY: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradY),
+      chart: texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, relief.chart),
+      displaced: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, displaced),
+      pages: texture2d(gl, gl.RG32F, pages, 1, gl.RG, gl.FLOAT, Float32Array.from(relief.pages.flat())),
+      tiles: [6, 3].map((shift) => {
+        const size = 1 << shift, tx = Math.ceil(W / size), ty = Math.ceil(H / size);
+        const own = new Float32Array(2 * tx * ty), any = new Uint8Array(tx * ty);
+        for (let y = 0; y < H; ++y)
+          for (let x = 0; x < W; ++x) {
+            const i = y * W + x;
+            if (!onProxy(i)) continue;
+            const t = (y >> shift) * tx + (x >> shift), h = HN[4 * i];
+            own[2 * t] = any[t] ? Math.min(own[2 * t], h) : h;
+            own[2 * t + 1] = any[t] ? Math.max(own[2 * t + 1], h) : h;
+            any[t] = 1;
+          }
+        const bounds = new Float32Array(2 * tx * ty);
+        for (let y = 0; y < ty; ++y)
+          for (let x = 0; x < tx; ++x) {
+            let lo = 0, hi = 0;
+            for (let dy = -1; dy <= 1; ++dy)
+              for (let dx = -1; dx <= 1; ++dx) {
+                const u = x + dx, v = y + dy;
+                if (u < 0 || v < 0 || u >= tx || v >= ty) continue;
+                lo = Math.min(lo, own[2 * (v * tx + u)]);
+                hi = Math.max(hi, own[2 * (v * tx + u) + 1]);
+              }
+            bounds[2 * (y * tx + x)] = lo;
+            bounds[2 * (y * tx + x) + 1] = hi;
+          }
+        return texture2d(gl, gl.RG32F, tx, ty, gl.RG, gl.FLOAT, bounds);
+      }),
+    };
+    const texture = texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, null);
+    const fbo = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0);
+    const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
+    if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render the relief pass into a ${W}×${H} R32UI texture (status ${status})`);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    this.remap = {texture, fbo};
+    this.reliefMarch = relief.march;
+    this.relief = program(gl, kFullScreenVertex, reliefFragment(relief.march), 'relief pass');
+    this.reliefPass(this.data.cameras[0].center, 1, 1);  // its first draw, outside any timing
+  }
+
+  // The relief pass into the remap target over its first columns × rows texels.
+  reliefPass(viewer, columns, rows) {
+    const gl = this.gl;
+    const p = this.relief, t = this.reliefTextures;
+    gl.disable(gl.DEPTH_TEST);
+    gl.disable(gl.BLEND);
+    gl.bindVertexArray(this.emptyVao);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.remap.fbo);
+    gl.viewport(0, 0, columns, rows);
+    gl.useProgram(p.program);
+    const bind = (unit, texture, name) => {
+      gl.activeTexture(gl.TEXTURE0 + unit);
+      gl.bindTexture(gl.TEXTURE_2D, texture);
+      if (p.uniforms[name]) gl.uniform1i(p.uniforms[name], unit);
+    };
+    bind(0, this.texels, 'u_texels');
+    bind(1, this.positions, 'u_positions');
+    bind(2, t.heightNormal, 'u_heightNormal');
+    bind(3, t.gradX, 'u_gradX');
+    bind(4, t.gradY, 'u_gradY');
+    bind(5, t.chart, 'u_chart');
+    bind(6, t.tiles[0], 'u_tiles0');
+    bind(7, t.tiles[1], 'u_tiles1');
+    bind(8, t.pages, 'u_pages');
+    const f = Math.fround;
+    gl.uniform3f(p.uniforms.u_viewer, f(viewer[0]), f(viewer[1]), f(viewer[2]));
+    gl.uniform1f(p.uniforms.u_minCos, this.reliefMarch.minCos);
+    gl.uniform1i(p.uniforms.u_pageHeight, this.data.atlas.height / this.data.atlas.pages);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.bindVertexArray(null);
+  }
+
   // The blend program for k, mode and weights (compiled once each; a program's first draw,
   // where a driver may compile it for real, happens here on one texel, outside the timing).
   blendProgram(options) {
-    const key = `${options.k}/${options.mode}/${options.weights}`;
+    const relief = this.reliefOn(options);
+    const key = `${options.k}/${options.mode}/${options.weights}${relief ? '/relief' : ''}`;
     let p = this.programs.get(key);
     if (!p) {
       p = program(this.gl, kFullScreenVertex, blendFragment({
         k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
         uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
+        relief,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
       this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.targets[0]);
@@ -607,14 +847,21 @@ export class Blender {
     return p;
   }
 
+  // Whether `options` march the relief: the asset has heights and options.relief is not false.
+  reliefOn(options) {
+    return Boolean(this.relief) && options.relief !== false;
+  }
+
   // Blends the view for a viewer at `viewer` ([x, y, z], the asset's world frame) with
-  // `options` {mode, weights, k (1..8), fdiWidth, eps}. Returns the milliseconds it took, the
-  // GPU work included (a one-texel read-back waits for it).
+  // `options` {mode, weights, k (1..8), fdiWidth, eps, relief (default true)}. Returns the
+  // milliseconds it took, the GPU work (the relief pass included) too (a one-texel read-back
+  // waits for it).
   blend(viewer, options) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
     const p = this.blendProgram(options);
     const t0 = performance.now();
+    if (this.reliefOn(options)) this.reliefPass(viewer, W, H);
     if (this.hasGutter) {
       this.blendPass(p, viewer, options, W, H, this.targets[0]);
       this.gutterPass();
@@ -649,6 +896,11 @@ export class Blender {
     bind(2, gl.TEXTURE_2D, this.fallback, 'u_fallback');
     bind(3, gl.TEXTURE_2D_ARRAY, this.sampleCameras, 'u_sampleCameras');
     bind(4, gl.TEXTURE_2D_ARRAY, this.samples, 'u_samples');
+    if (this.reliefOn(options)) {
+      bind(7, gl.TEXTURE_2D, this.remap.texture, 'u_remap');
+      bind(8, gl.TEXTURE_2D, this.reliefTextures.displaced, 'u_displaced');
+      set(p.uniforms.u_atlasWidth, (l) => gl.uniform1i(l, this.data.atlas.width));
+    }
     const f = Math.fround, v = viewer.map(f);
     for (let i = 0; i < this.data.cameras.length; ++i) {
       const e = [0, 1, 2].map((c) => f(this.centres[4 * i + c] - v[c]));

@@ -174,9 +174,32 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   if (!texture || !isInt(texture.source)) fail(`material ${materialIndex} has no baseColorTexture (the fallback texture)`);
   const fallbackBytes = imageBytes(gltf, bin, texture.source, 'the fallback texture', fail);
 
+  // Relief (optional, EXTENSION.md "Relief"): the field image and the march's parameters.
+  const reliefExt = ext.relief;
+  let relief = null;
+  if (reliefExt !== undefined) {
+    const r = reliefExt;
+    if (!r || typeof r !== 'object') fail('relief must be an object');
+    if (!isInt(r.field)) fail('relief.field is missing');
+    if (!Array.isArray(r.pages) || r.pages.length !== pages) fail(`relief.pages must list ${pages} [min, max] pair(s), one per atlas page`);
+    r.pages.forEach((b, i) => {
+      if (!isNumArray(b, 2) || !(b[0] <= b[1])) fail(`relief.pages[${i}] must be [min, max] with min <= max`);
+    });
+    if (!(typeof r.range === 'number' && r.range > 0 && Number.isFinite(r.range))) fail('relief.range must be a positive number');
+    const m = r.march || {};
+    if (!(isInt(m.maxSteps) && m.maxSteps >= 1 && m.maxSteps <= 1024)) fail('relief.march.maxSteps must be an integer from 1 to 1024');
+    if (!(isInt(m.refineSteps) && m.refineSteps >= 0 && m.refineSteps <= 16)) fail('relief.march.refineSteps must be an integer from 0 to 16');
+    if (!(typeof m.minCos === 'number' && m.minCos >= 1e-3 && m.minCos <= 1)) fail('relief.march.minCos must be a number in [0.001, 1]');
+    if (!(Array.isArray(m.tileSizes) && m.tileSizes.length === 2 && m.tileSizes[0] === 64 && m.tileSizes[1] === 8))
+      fail('relief.march.tileSizes must be [64, 8]');
+    relief = {fieldBytes: imageBytes(gltf, bin, r.field, 'relief.field', fail), range: r.range,
+              pages: r.pages.map((b) => [Math.fround(b[0]), Math.fround(b[1])]), crossesSeams: r.crossesSeams === true,
+              march: {maxSteps: m.maxSteps, refineSteps: m.refineSteps, minCos: Math.fround(m.minCos)}};
+  }
+
   const jobs = [];
   let done = 0;
-  const total = 3 + 3 * sources.sampleCameras.length;
+  const total = 3 + 3 * sources.sampleCameras.length + (relief ? 1 : 0);
   const decode = (bytes, what) => {
     const p = decodePng(bytes, `${name}: ${what}`).then((img) => {
       progress(++done / total);
@@ -191,6 +214,7 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   const pCams = sources.sampleCameras.map((b, i) => decode(b, `images.sampleCameras[${i}]`));
   const pTn = sources.sampleTn.map((b, i) => decode(b, `images.sampleTn[${i}]`));
   const pTm = sources.sampleTm.map((b, i) => decode(b, `images.sampleTm[${i}]`));
+  const pRelief = relief ? decode(relief.fieldBytes, 'relief.field') : null;
   await Promise.all(jobs);
   const texels = await pTexels, positionImage = await pPositions, fallback = await pFallback;
   const sampleCameras = await Promise.all(pCams), sampleTn = await Promise.all(pTn), sampleTm = await Promise.all(pTm);
@@ -256,6 +280,36 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   for (let c = 0; c < 3; ++c)
     for (let i = 0; i < texelTotal; ++i) pos[4 * i + c] = dv.getFloat32(4 * (c * texelTotal + i), true);
 
+  // The relief field: 11 planes of float32 bytes -> per texel (h, n) and (grad_x, grad_y), and
+  // the chart; the heights and normals checked finite on the proxy, the charts there.
+  let reliefData = null;
+  if (relief) {
+    const img = await pRelief;
+    expect(img, 'relief.field', W, 11 * H, 4, 8);
+    const rb = img.data, rv = new DataView(rb.buffer, rb.byteOffset, rb.byteLength);
+    const plane = (k, i) => rv.getFloat32(4 * (k * texelTotal + i), true);
+    const heightNormal = new Float32Array(4 * texelTotal), gradX = new Float32Array(4 * texelTotal);
+    const gradY = new Float32Array(4 * texelTotal), chart = new Uint32Array(texelTotal);
+    for (let i = 0; i < texelTotal; ++i) {
+      for (let c = 0; c < 4; ++c) heightNormal[4 * i + c] = plane(c, i);
+      for (let c = 0; c < 3; ++c) {
+        gradX[4 * i + c] = plane(4 + c, i);
+        gradY[4 * i + c] = plane(7 + c, i);
+      }
+      chart[i] = rv.getUint32(4 * (10 * texelTotal + i), true);
+      const kind = table[4 * i];
+      if (kind === kKindSeen || kind === kKindHole) {
+        for (let c = 0; c < 4; ++c)
+          if (!Number.isFinite(heightNormal[4 * i + c]) || !Number.isFinite(gradX[4 * i + c]) || !Number.isFinite(gradY[4 * i + c]))
+            fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has a non-finite height, normal or gradient`);
+        if (Math.abs(heightNormal[4 * i]) > relief.range)
+          fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has height ${heightNormal[4 * i]}, beyond relief.range ${relief.range}`);
+      }
+    }
+    reliefData = {heightNormal, gradX, gradY, chart, pages: relief.pages, range: relief.range, crossesSeams: relief.crossesSeams,
+                  march: relief.march};
+  }
+
   const node = gltf.nodes && gltf.nodes[ext.node ?? 0];
   const matrix = node && isNumArray(node.matrix, 16) ? node.matrix.slice() : [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
   const blend = ext.blend || {};
@@ -263,7 +317,7 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
     name, atlas: {width: W, height: H, pages}, encoding: ext.encoding, texelCount: ext.texelCount,
     sampleCount: ext.sampleCount, samplesPerRow: kSamplesPerRow, rowsPerPage, samplePages, maxSamplesPerTexel: maxCount,
     cameras, mesh: {positions, uvs, indices}, matrix,
-    texels: table, positions: pos, fallback,
+    texels: table, positions: pos, fallback, relief: reliefData,
     sampleCameras: sampleCameras.map((i) => i.data), sampleTn: sampleTn.map((i) => i.data), sampleTm: sampleTm.map((i) => i.data),
     sampleRows: sampleCameras.map((i) => i.height),
     defaults: {mode: blend.mode, weights: blend.weights, k: blend.k, fdiWidth: blend.fdiWidth},

@@ -7,6 +7,8 @@
 //   cameras=URL      an extra camera file in the project's JSON (README "Camera file (JSON)")
 //   mode=fdi         nearest | linear | fdi | fdi-paper      weights=ulr | angular
 //   k=2              cameras blended per texel, 1..8          width=0.3   fdi's transition width W
+//   relief=on        on | off: march the asset's heights (EXTENSION.md "Relief"); on by default,
+//                    and a file without heights plays as the bare proxy either way
 //   size=WxH         the frame's size in pixels (default: the camera's, or the window)
 //   ui=off           no overlay at all: the frame alone
 // When the first frame is drawn, document.documentElement.dataset.frame is `ready` (or
@@ -83,7 +85,9 @@ function parseOptions(defaults) {
   const wText = params.get('width');
   const fdiWidth = wText === null ? (Number.isFinite(defaults.fdiWidth) ? defaults.fdiWidth : 0.3) : Number(wText);
   if (!(Number.isFinite(fdiWidth) && fdiWidth >= 0)) throw new Error(`width must be a number ≥ 0, not '${wText}'`);
-  return {mode, weights, k, fdiWidth};
+  const rText = params.get('relief');
+  if (rText !== null && rText !== 'on' && rText !== 'off') throw new Error(`relief must be on or off, not '${rText}'`);
+  return {mode, weights, k, fdiWidth, relief: rText !== 'off'};
 }
 
 function parseSize() {
@@ -213,7 +217,7 @@ async function main() {
   const stats = {views: 0, totalMs: 0, lastMs: 0};
   let blended = null;  // {viewer, key}: what the view texture holds
   const blendIfNeeded = (viewer) => {
-    const key = `${options.mode}/${options.weights}/${options.k}/${options.fdiWidth}`;
+    const key = `${options.mode}/${options.weights}/${options.k}/${options.fdiWidth}/${blender.reliefOn(options)}`;
     if (blended && blended.key === key && blended.viewer.every((v, i) => v === viewer[i])) return false;
     const ms = blender.blend(viewer, options);
     blended = {viewer: viewer.slice(), key};
@@ -225,7 +229,8 @@ async function main() {
 
   const updateStats = () => {
     if (!showUi) return;
-    $('stats').textContent = `blend ${stats.lastMs.toFixed(1)} ms/view (mean ${(stats.totalMs / Math.max(stats.views, 1)).toFixed(1)} over ${stats.views}) · ` +
+    const relief = data.relief ? (blender.reliefOn(options) ? ', relief on' : ', relief off') : '';
+    $('stats').textContent = `blend${relief} ${stats.lastMs.toFixed(1)} ms/view (mean ${(stats.totalMs / Math.max(stats.views, 1)).toFixed(1)} over ${stats.views}) · ` +
         `${data.atlas.width}×${data.atlas.height} atlas, ${data.sampleCount.toLocaleString('en')} samples, ${data.cameras.length} cameras`;
   };
 
@@ -281,6 +286,14 @@ async function main() {
       requestRender();
     };
     for (const el of [modeSelect, weightSelect, kInput, wInput]) el.addEventListener('input', onChange);
+    const reliefBox = $('relief');
+    reliefBox.checked = blender.reliefOn(options);
+    reliefBox.disabled = !data.relief;
+    $('relief-note').textContent = data.relief ? 'march the heights' : 'the file has no heights';
+    reliefBox.addEventListener('input', () => {
+      options.relief = reliefBox.checked;
+      requestRender();
+    });
     wInput.disabled = options.mode !== 'fdi';
     const cameraSelect = $('camera');
     cameraSelect.add(new Option('free view', ''));
@@ -361,6 +374,7 @@ async function main() {
       atlas: data.atlas, encoding: data.encoding, sampleCount: data.sampleCount, texelCount: data.texelCount,
       cameras: data.cameras.map((c) => c.name), extraCameras: extra.map((c) => c.name), options: {...options}, frame: frameSize(),
       blendMs: stats.lastMs, views: stats.views, firstFrameMs, stages, renderer: renderer(gl),
+      hasRelief: Boolean(data.relief), relief: blender.reliefOn(options),
       maxTextureSize: gl.getParameter(gl.MAX_TEXTURE_SIZE),
     }),
     // The blended view texture after the gutter pass, float32 RGBA (alpha = state), row 0 first.
@@ -402,7 +416,7 @@ async function main() {
       times.sort((a, b) => a - b);
       return {views, meanMs: times.reduce((s, t) => s + t, 0) / views, medianMs: times[views >> 1], minMs: times[0]};
     },
-    // Changes the blend options ({mode, weights, k, fdiWidth}) and draws the frame again.
+    // Changes the blend options ({mode, weights, k, fdiWidth, relief}) and draws the frame again.
     setOptions: (changes) => {
       Object.assign(options, changes);
       render();

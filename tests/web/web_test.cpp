@@ -28,6 +28,7 @@
 #include "runtime/image.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
+#include "runtime/relief.h"
 
 namespace machtex {
 namespace {
@@ -56,13 +57,14 @@ std::vector<Case> cases() {
 struct Variant {
   std::string name;
   BlendOptions options;
+  bool relief = true;  // the player's relief switch (matters for assets with heights only)
 };
-std::vector<Variant> variants() {
+std::vector<Variant> variants(const std::string& list = MACHTEX_WEB_VARIANTS) {
   std::vector<Variant> out;
-  for (const std::string& item : split(MACHTEX_WEB_VARIANTS, ',')) {
+  for (const std::string& item : split(list, ',')) {
     const auto f = split(item, ':');
-    MACHTEX_CHECK_EQ(f.size(), size_t(5));
-    Variant v{f[0], {}};
+    MACHTEX_CHECK(f.size() == 5 || f.size() == 6);
+    Variant v{f[0], {}, f.size() < 6 || f[5] == "on"};
     const bool ok = parse_blend_mode(f[1], &v.options.mode) && parse_weighting(f[2], &v.options.weighting);
     MACHTEX_CHECK(ok);
     v.options.k = std::stoi(f[3]);
@@ -105,18 +107,14 @@ std::string safe_name(std::string name) {
   return name;
 }
 
-class WebBlend : public ::testing::TestWithParam<std::tuple<Case, Variant>> {};
-
 // Over the texels blend_view shows as seen (chart texels and the gutter texels that repeat
 // them), the player's sRGB-encoded colour is within 2/255 of the C++ runtime's in every channel
-// for at least 99.9% of them; and every texel has the same state (seen, hole, off the proxy;
-// gutters as their sources).
-TEST_P(WebBlend, MatchesBlendView) {
-  const Case& c = std::get<0>(GetParam());
-  const Variant& v = std::get<1>(GetParam());
+// for at least `min_fraction` of them; and every texel has the same state (seen, hole, off the
+// proxy; gutters as their sources). `relief`: the C++ blend takes this remap.
+void expect_blend_matches(const Case& c, const Variant& v, const ReliefRemap* relief, double min_fraction) {
   const AssetView& view = asset_of(c).view();
   ViewTexture cpp;
-  blend_view(view, glm::vec3(camera_of(c).center()), v.options, &cpp);
+  blend_view(view, glm::vec3(camera_of(c).center()), v.options, &cpp, glm::vec3(1, 0, 1), relief);
 
   const std::string file = c.dump + "/blend_" + v.name + ".f32";
   const std::vector<uint8_t> bytes = slurp(file);
@@ -145,7 +143,13 @@ TEST_P(WebBlend, MatchesBlendView) {
   const double fraction = double(within) / double(seen);
   std::printf("%s %s: %zu texels shown seen (%zu in gutters), %.4f%% within 2/255, worst %.3f/255\n", c.name.c_str(),
               v.name.c_str(), seen, gutter, 100 * fraction, 255 * worst);
-  EXPECT_GE(fraction, 0.999) << "worst difference " << 255 * worst << "/255";
+  EXPECT_GE(fraction, min_fraction) << "worst difference " << 255 * worst << "/255";
+}
+
+class WebBlend : public ::testing::TestWithParam<std::tuple<Case, Variant>> {};
+
+TEST_P(WebBlend, MatchesBlendView) {
+  expect_blend_matches(std::get<0>(GetParam()), std::get<1>(GetParam()), nullptr, 0.999);
 }
 
 INSTANTIATE_TEST_SUITE_P(Web, WebBlend, ::testing::Combine(::testing::ValuesIn(cases()), ::testing::ValuesIn(variants())),
@@ -156,16 +160,15 @@ INSTANTIATE_TEST_SUITE_P(Web, WebBlend, ::testing::Combine(::testing::ValuesIn(c
 // The player's frame against `machtex render` of the same camera in the same mode (holes filled,
 // as the export's fallback fills them): PSNR over the pixels both cover (both show a seen texel
 // there) at least 40 dB, the two covering the same pixels to 1%.
-class WebFrame : public ::testing::TestWithParam<std::tuple<Case, std::string>> {};
-
-TEST_P(WebFrame, MatchesMachtexRender) {
-  const Case& c = std::get<0>(GetParam());
-  const std::string& mode = std::get<1>(GetParam());
+// `relief_flag`: "" or the render's --relief argument; `variant`: the dump's frame (default: the mode).
+void expect_frame_matches(const Case& c, const std::string& mode, const std::string& relief_flag,
+                          const std::string& variant = "") {
   const Camera cam = camera_of(c);
   const std::string dir = test::scratch_dir();
   const test::CommandResult r =
       test::run_command(std::string("'") + MACHTEX_TOOL + "' render '" + c.asset + "' --cameras '" + c.data + "/" +
-                        c.camera_file + "' --camera " + c.camera + " --mode " + mode + " --out '" + dir + "'");
+                        c.camera_file + "' --camera " + c.camera + " --mode " + mode +
+                        (relief_flag.empty() ? "" : " --relief " + relief_flag) + " --out '" + dir + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto render = read_image_linear(dir + "/" + c.camera + ".png", 3);
   ASSERT_TRUE(bool(render)) << render.message();
@@ -174,7 +177,7 @@ TEST_P(WebFrame, MatchesMachtexRender) {
   ASSERT_EQ(render->width, cam.width);
   ASSERT_EQ(render->height, cam.height);
 
-  const std::vector<uint8_t> rgba = slurp(c.dump + "/frame_" + mode + ".rgba");
+  const std::vector<uint8_t> rgba = slurp(c.dump + "/frame_" + (variant.empty() ? mode : variant) + ".rgba");
   const size_t pixels = size_t(cam.width) * cam.height;
   ASSERT_EQ(rgba.size(), pixels * 4) << "the player's frame is not " << cam.width << "x" << cam.height;
   Image web(cam.width, cam.height, 3), cpp(cam.width, cam.height, 3);
@@ -192,12 +195,16 @@ TEST_P(WebFrame, MatchesMachtexRender) {
     both += mask[i];
   }
   const double p = psnr_srgb(web, cpp, mask);
-  std::printf("%s %s: PSNR %.2f dB over %zu pixels both cover (player %zu, render %zu of %zu)\n", c.name.c_str(),
-              mode.c_str(), p, both, web_covered, cpp_covered, pixels);
+  std::printf("%s %s%s: PSNR %.2f dB over %zu pixels both cover (player %zu, render %zu of %zu)\n", c.name.c_str(),
+              mode.c_str(), relief_flag.empty() ? "" : (" relief " + relief_flag).c_str(), p, both, web_covered, cpp_covered, pixels);
   EXPECT_GT(both, pixels / 4) << "too few pixels to compare";
   EXPECT_GE(double(both), 0.99 * double(std::max(web_covered, cpp_covered))) << "the two cover different pixels";
   EXPECT_GE(p, 40.0);
 }
+
+class WebFrame : public ::testing::TestWithParam<std::tuple<Case, std::string>> {};
+
+TEST_P(WebFrame, MatchesMachtexRender) { expect_frame_matches(std::get<0>(GetParam()), std::get<1>(GetParam()), ""); }
 
 INSTANTIATE_TEST_SUITE_P(Web, WebFrame,
                          ::testing::Combine(::testing::ValuesIn(cases()), ::testing::Values("nearest", "linear", "fdi")),
@@ -228,6 +235,72 @@ TEST_P(WebScreenshot, SavedAndNotBlank) {
 
 INSTANTIATE_TEST_SUITE_P(Web, WebScreenshot, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
+
+// Relief (runtime/web/EXTENSION.md "Relief"): the plane with heights of write_web_asset --relief.
+Case relief_case() {
+  const auto f = split(MACHTEX_WEB_RELIEF_CASE, '|');
+  MACHTEX_CHECK_EQ(f.size(), size_t(6));
+  return {f[0], f[1], f[2], f[3], f[4], f[5]};
+}
+
+TEST(WebReliefAsset, HasHeightsTheMarchMoves) {
+  const Case c = relief_case();
+  const AssetView& view = asset_of(c).view();
+  ASSERT_TRUE(view.has_relief());
+  const ReliefField field(view);
+  ReliefRemap remap;
+  march_relief(field, glm::vec3(camera_of(c).center()), ReliefOptions{}, &remap);
+  std::printf("the march moves %zu of %zu records for camera '%s'\n", remap.moved, remap.source.size(), c.camera.c_str());
+  EXPECT_GT(remap.moved, view.texels.size / 20) << "the relief case should move many texels";
+  // The test asset is one chart: the C++ march reads the heights alone, as the player does.
+  EXPECT_FALSE(field.crosses_seams());
+}
+
+class WebRelief : public ::testing::TestWithParam<Variant> {};
+
+// Relief on: the player's relief + blend passes against march_relief + blend_view, with the same
+// tolerance as the plain blend (2/255 for 99.9% of the texels shown seen).
+// Relief off: the plain blend_view, exactly as the cases without heights.
+TEST_P(WebRelief, MatchesMarchReliefAndBlendView) {
+  const Case c = relief_case();
+  const Variant& v = GetParam();
+  const ReliefField field(asset_of(c).view());
+  ReliefRemap remap;
+  march_relief(field, glm::vec3(camera_of(c).center()), ReliefOptions{}, &remap);
+  expect_blend_matches(c, v, v.relief ? &remap : nullptr, 0.999);
+}
+
+INSTANTIATE_TEST_SUITE_P(Web, WebRelief, ::testing::ValuesIn(variants(MACHTEX_WEB_RELIEF_VARIANTS)),
+                         [](const ::testing::TestParamInfo<Variant>& info) { return safe_name(info.param.name); });
+
+// The player's relief frame against `machtex render --relief on` (and relief off against
+// --relief off), as WebFrame.
+class WebReliefFrame : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(WebReliefFrame, MatchesMachtexRender) {
+  const std::string& variant = GetParam();
+  const bool off = variant.rfind("off_", 0) == 0;
+  Case c = relief_case();
+  expect_frame_matches(c, off ? variant.substr(4) : variant, off ? "off" : "on", variant);
+}
+
+INSTANTIATE_TEST_SUITE_P(Web, WebReliefFrame, ::testing::Values("nearest", "linear", "fdi", "off_fdi"),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return safe_name(info.param); });
+
+TEST(WebReliefScreenshot, SavedAndNotBlank) {
+  const Case c = relief_case();
+  for (const char* name : {"player_fdi.png", "frame_fdi.png"}) {
+    auto image = read_image_linear(c.dump + "/" + name, 3);
+    ASSERT_TRUE(bool(image)) << image.message();
+    double sum = 0, sum2 = 0;
+    for (float v : image->pixels) {
+      sum += v;
+      sum2 += double(v) * v;
+    }
+    const double n = double(image->pixels.size()), mean = sum / n;
+    EXPECT_GT(sum2 / n - mean * mean, 1e-3) << name << " is (nearly) uniform";
+  }
+}
 
 }  // namespace
 }  // namespace machtex

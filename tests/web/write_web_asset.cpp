@@ -8,8 +8,12 @@
 //   all-zero fallback) and another where two cameras tie exactly;
 // - signed t_m with steps (fdi's cross-fade), in srgb8 or, with --half, the half encoding.
 // Also writes DIR/cameras.json with the novel view `view` the tests render.
+// With --relief the plane carries heights (HGHT, HPAG) for the relief case: a raised block that
+// overlaps the hole disc (crossings on texels no camera sees), a round recess, a ramp and a
+// raised strip along the chart's border (marches that leave the proxy), and `view` looks more
+// obliquely, so that the march moves texels by several texels.
 //
-//   write_web_asset DIR [--half]     -> DIR/plane.mtex, DIR/cameras.json
+//   write_web_asset DIR [--half | --relief]     -> DIR/plane.mtex, DIR/cameras.json
 
 #include <cmath>
 #include <cstdio>
@@ -32,15 +36,16 @@ bool in_hole(int i, int j) { return (i - 70) * (i - 70) + (j - 60) * (j - 60) < 
 
 int main(int argc, char** argv) {
   using namespace machtex;
-  if (argc < 2 || argc > 3 || (argc == 3 && std::strcmp(argv[2], "--half") != 0)) {
-    std::fprintf(stderr, "usage: %s DIR [--half]\n", argv[0]);
+  if (argc < 2 || argc > 3 || (argc == 3 && std::strcmp(argv[2], "--half") != 0 && std::strcmp(argv[2], "--relief") != 0)) {
+    std::fprintf(stderr, "usage: %s DIR [--half | --relief]\n", argv[0]);
     return 2;
   }
   const std::string dir = argv[1];
+  const bool relief = argc == 3 && std::strcmp(argv[2], "--relief") == 0;
   test::PlaneAssetSpec spec;
   spec.width = kWidth;
   spec.height = kHeight;
-  spec.encoding = argc == 3 ? SampleEncoding::half : SampleEncoding::srgb8;
+  spec.encoding = argc == 3 && !relief ? SampleEncoding::half : SampleEncoding::srgb8;
   spec.cameras = test::arc_cameras(12, 4.0, 50.0, 320, 240);
   spec.on_proxy = on_proxy;
   spec.sees = [](int i, int j, int c) {
@@ -82,18 +87,33 @@ int main(int argc, char** argv) {
       if (std::abs(si - i) > kGutter || std::abs(sj - j) > kGutter) continue;
       data.gutter.push_back({uint32_t(j * kWidth + i), uint32_t(record_of[size_t(sj) * kWidth + si])});
     }
+  if (relief) {
+    for (const TexelRecord& t : data.texels) {
+      const int i = int(t.texel % uint32_t(kWidth)), j = int(t.texel / uint32_t(kWidth));
+      float h = 0.f;
+      if (i >= 76 && i < 110 && j >= 50 && j < 75) h = 0.1f;                                   // block over the hole's edge
+      else if ((i - 150) * (i - 150) + (j - 95) * (j - 95) < 15 * 15) h = -0.08f;                // recess
+      else if (i >= 30 && i < 70 && j >= 14 && j < 40) h = 0.0025f * float(i - 30);              // ramp
+      else if (i >= kWidth - kMargin - 6 && j >= 20 && j < 110) h = 0.06f;                       // at the border
+      data.heights.push_back(h);
+    }
+    data.relief_range = 0.2f;
+  }
   Status s = make_directories(dir);
   if (s) s = write_asset(dir + "/plane.mtex", data);
   if (s) {
-    const Camera view = look_at_camera("view", 320, 240, 55.0, glm::dvec3(0.9, -3.3, 0.7), glm::dvec3(0.1, 0.0, 0.05),
-                                       glm::dvec3(0, 0, 1));
+    const Camera view = relief ? look_at_camera("view", 320, 240, 55.0, glm::dvec3(1.7, -2.9, 1.0), glm::dvec3(0.1, 0.0, 0.05),
+                                                glm::dvec3(0, 0, 1))
+                               : look_at_camera("view", 320, 240, 55.0, glm::dvec3(0.9, -3.3, 0.7), glm::dvec3(0.1, 0.0, 0.05),
+                                                glm::dvec3(0, 0, 1));
     s = write_camera_json(dir + "/cameras.json", {view});
   }
   if (!s) {
     std::fprintf(stderr, "%s\n", s.message().c_str());
     return 1;
   }
-  std::printf("%s/plane.mtex: %dx%d atlas, %zu texels, %zu gutter texels, %s; %s/cameras.json: camera 'view'\n", dir.c_str(),
-              kWidth, kHeight, data.texels.size(), data.gutter.size(), to_string(spec.encoding), dir.c_str());
+  std::printf("%s/plane.mtex: %dx%d atlas, %zu texels, %zu gutter texels, %s%s; %s/cameras.json: camera 'view'\n", dir.c_str(),
+              kWidth, kHeight, data.texels.size(), data.gutter.size(), to_string(spec.encoding), relief ? ", heights" : "",
+              dir.c_str());
   return 0;
 }

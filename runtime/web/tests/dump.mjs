@@ -5,8 +5,9 @@
 //   node dump.mjs --export DIR --data DIR --cameras REL --camera NAME --variants V,V,... --out DIR
 //
 // DIR of --export is `machtex export`'s output (served at /), --data a folder served at /data/
-// (the camera file --cameras is relative to it). A variant is NAME:MODE:WEIGHTS:K:WIDTH (default
-// nearest, linear and fdi with ulr weights, k = 2, W = 0.3). Writes OUT/blend_NAME.f32, OUT/frame_NAME.rgba,
+// (the camera file --cameras is relative to it). A variant is NAME:MODE:WEIGHTS:K:WIDTH[:RELIEF]
+// (default nearest, linear and fdi with ulr weights, k = 2, W = 0.3; RELIEF on or off, default on:
+// the player's relief switch, which matters for files with heights only). Writes OUT/blend_NAME.f32, OUT/frame_NAME.rgba,
 // OUT/dump.json (sizes, blend times, time to first frame, the renderer) and
 // OUT/player_fdi.png (the page with its controls), OUT/player_fdi_orbit.png (after orbiting
 // out with the mouse) and OUT/frame_fdi.png (ui=off, the frame).
@@ -20,9 +21,10 @@ run(async () => {
   for (const key of ['export', 'data', 'cameras', 'camera', 'out'])
     if (typeof args[key] !== 'string') throw new Error(`--${key} is required`);
   const variants = (args.variants || 'nearest:nearest:ulr:2:0.3,linear:linear:ulr:2:0.3,fdi:fdi:ulr:2:0.3').split(',').map((v) => {
-    const [name, mode, weights, k, width] = v.split(':');
-    if (!name || !mode || !weights || !(+k >= 1) || !(+width >= 0)) throw new Error(`bad variant '${v}' (NAME:MODE:WEIGHTS:K:WIDTH)`);
-    return {name, options: {mode, weights, k: +k, fdiWidth: +width}};
+    const [name, mode, weights, k, width, relief = 'on'] = v.split(':');
+    if (!name || !mode || !weights || !(+k >= 1) || !(+width >= 0) || (relief !== 'on' && relief !== 'off'))
+      throw new Error(`bad variant '${v}' (NAME:MODE:WEIGHTS:K:WIDTH[:on|off])`);
+    return {name, options: {mode, weights, k: +k, fdiWidth: +width, relief: relief === 'on'}};
   });
   fs.mkdirSync(args.out, {recursive: true});
   const server = await serve({'/': args.export, '/data/': args.data});
@@ -45,7 +47,7 @@ run(async () => {
       report.variants[name] = {options, atlas: [blend.width, blend.height], frame: [image.width, image.height], blendMs};
       console.log(`${name}: atlas ${blend.width}x${blend.height}, frame ${image.width}x${image.height}, blend ${blendMs.toFixed(1)} ms`);
     }
-    await page.evaluate(() => window.machtexPlayer.setOptions({mode: 'fdi', weights: 'ulr', k: 2, fdiWidth: 0.3}));
+    await page.evaluate(() => window.machtexPlayer.setOptions({mode: 'fdi', weights: 'ulr', k: 2, fdiWidth: 0.3, relief: true}));
     await page.screenshot({path: path.join(args.out, 'frame_fdi.png')});
     await page.close();
     // The player as a person sees it: fdi, its controls, the capture cameras' frusta.

@@ -14,6 +14,7 @@
 #include "runtime/io/gltf_export.h"
 #include "runtime/io/png_data.h"
 #include "runtime/parallel.h"
+#include "runtime/relief.h"
 #include "runtime/runtime_fixtures.h"
 
 namespace machtex {
@@ -313,6 +314,111 @@ TEST(GltfExportScene, UpIsUpAndTheFallbackShowsTheBlend) {
   }
   EXPECT_GT(compared, 100u);
   EXPECT_GT(rep.fallback_holes_filled, 0u);
+}
+
+}  // namespace
+}  // namespace machtex
+
+namespace machtex {
+namespace {
+
+// The fixture with heights (a raised block, a ramp) for the relief export.
+AssetData relief_fixture() {
+  AssetData d = fixture_asset(SampleEncoding::srgb8);
+  for (const TexelRecord& t : d.texels) {
+    const int i = int(t.texel % 37u), j = int(t.texel / 37u);
+    d.heights.push_back(i >= 10 && i < 20 && j >= 5 && j < 12 ? 0.1f : 0.004f * float(j));
+  }
+  d.relief_range = 0.2f;
+  return d;
+}
+
+// The relief member and its field image give back the heights and exactly what ReliefField
+// marches with (normals, texel-space frames, charts), 0 off the proxy; the page bounds and the
+// march's parameters are the asset's and ReliefOptions' defaults.
+TEST(GltfExportRelief, TheFieldGivesBackWhatTheMarchReads) {
+  const Asset asset = Asset::from_data(relief_fixture());
+  const AssetView& v = asset.view();
+  ASSERT_TRUE(v.has_relief());
+  auto bytes = export_gltf(v);
+  ASSERT_TRUE(bytes) << bytes.message();
+  const Glb g = parse_glb(*bytes);
+  const json& relief = g.gltf["extensions"][kGltfExtensionName]["relief"];
+  ASSERT_TRUE(relief.is_object());
+  const int field_index = relief["field"].get<int>();
+  EXPECT_EQ(field_index, int(g.gltf["images"].size()) - 1);
+  EXPECT_EQ(g.gltf["images"][field_index]["name"], "reliefField");
+  ASSERT_EQ(relief["pages"].size(), size_t(v.pages));
+  EXPECT_EQ(relief["pages"][0][0].get<float>(), v.relief_pages[0].h_min);
+  EXPECT_EQ(relief["pages"][0][1].get<float>(), v.relief_pages[0].h_max);
+  EXPECT_EQ(relief["range"].get<float>(), 0.2f);
+  const ReliefOptions defaults;
+  EXPECT_EQ(relief["march"]["maxSteps"].get<int>(), defaults.max_steps);
+  EXPECT_EQ(relief["march"]["refineSteps"].get<int>(), defaults.refine_steps);
+  EXPECT_EQ(relief["march"]["minCos"].get<float>(), defaults.min_cos);
+  EXPECT_FALSE(relief["crossesSeams"].get<bool>());
+
+  const PngData field = image(g, field_index);
+  const size_t w = v.atlas_width, h = v.atlas_height, plane = w * h;
+  ASSERT_EQ(field.width, int(w));
+  ASSERT_EQ(field.height, int(11 * h));
+  ASSERT_EQ(field.channels, 4);
+  ASSERT_EQ(field.bit_depth, 8);
+  auto at = [&](int k, size_t i) {
+    float f;
+    std::memcpy(&f, field.bytes.data() + 4 * (size_t(k) * plane + i), 4);
+    return f;
+  };
+  const ReliefField march(v);
+  std::vector<uint8_t> on(plane, 0);
+  size_t framed = 0;
+  for (size_t r = 0; r < v.texels.size; ++r) {
+    const size_t i = v.texels[r].texel;
+    on[i] = 1;
+    EXPECT_EQ(at(0, i), v.heights[r]);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(at(1 + c, i), march.normal(r)[c]);
+      EXPECT_EQ(at(4 + c, i), march.grad_x(r)[c]);
+      EXPECT_EQ(at(7 + c, i), march.grad_y(r)[c]);
+    }
+    uint32_t chart;
+    std::memcpy(&chart, field.bytes.data() + 4 * (10 * plane + i), 4);
+    EXPECT_EQ(chart, march.chart(r));
+    framed += march.grad_x(r) != glm::vec3(0.f);
+  }
+  EXPECT_GT(framed, v.texels.size / 2);
+  for (size_t i = 0; i < plane; ++i)
+    if (!on[i])
+      for (int k = 0; k < 11; ++k) ASSERT_EQ(at(k, i), 0.f) << "texel " << i << " plane " << k;
+}
+
+// Without heights the export is the relief export minus exactly what relief adds (its member, its
+// image and that image's bytes at the end of the binary chunk): nothing else moves, so assets
+// without heights export as they did before relief.
+TEST(GltfExportRelief, WithoutHeightsNothingElseChanges) {
+  AssetData plain_data = relief_fixture();
+  plain_data.heights.clear();
+  plain_data.relief_range = 0.f;
+  const Asset with = Asset::from_data(relief_fixture()), without = Asset::from_data(std::move(plain_data));
+  ASSERT_FALSE(without.view().has_relief());
+  auto a = export_gltf(with.view());
+  auto b = export_gltf(without.view());
+  ASSERT_TRUE(a && b);
+  Glb ga = parse_glb(*a);
+  const Glb gb = parse_glb(*b);
+  EXPECT_FALSE(gb.gltf["extensions"][kGltfExtensionName].contains("relief"));
+  const int field = ga.gltf["extensions"][kGltfExtensionName]["relief"]["field"].get<int>();
+  const int view = ga.gltf["images"][field]["bufferView"].get<int>();
+  ASSERT_EQ(view, int(ga.gltf["bufferViews"].size()) - 1);
+  const size_t offset = ga.gltf["bufferViews"][view]["byteOffset"].get<size_t>();
+  ga.gltf["extensions"][kGltfExtensionName].erase("relief");
+  ga.gltf["images"].erase(size_t(field));
+  ga.gltf["bufferViews"].erase(size_t(view));
+  ga.gltf["buffers"][0]["byteLength"] = offset;
+  EXPECT_EQ(ga.gltf.dump(), gb.gltf.dump());
+  ASSERT_LE(offset, ga.bin.size());
+  EXPECT_TRUE(std::equal(gb.bin.begin(), gb.bin.end(), ga.bin.begin(), ga.bin.begin() + long(offset)) &&
+              gb.bin.size() == offset);
 }
 
 }  // namespace
