@@ -192,10 +192,16 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     TIMEOUT 600 ENVIRONMENT "${_web_env}")
   set(_web_relief_case "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player")
   foreach(_check three_loader player_errors)
+    set(_extra "")
+    set(_fixtures "web;web_facade")
+    if(_check STREQUAL "player_errors")
+      set(_extra --relief-export ${_relief}/export)
+      set(_fixtures "web;web_facade;web_relief")
+    endif()
     add_test(NAME web_${_check}
       COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_scratch}/facade/export
-        --data ${MACHTEX_DEMO_DIR} --out ${_web_scratch}/${_check})
-    set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
+        --data ${MACHTEX_DEMO_DIR} --out ${_web_scratch}/${_check} ${_extra})
+    set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED "${_fixtures}" LABELS web TIMEOUT 600
       ENVIRONMENT "${_web_env}")
   endforeach()
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)

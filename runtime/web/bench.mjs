@@ -2,7 +2,8 @@
 // browser"): blend time per view in headless Chromium (WebGL2 on SwiftShader: the CPU), the
 // time to first frame from a loopback server, `machtex-play`'s blend time on the same asset and
 // path, and an estimate (not a measurement) of a real GPU's blend time from the fetches and
-// bytes per texel.
+// bytes per texel. On an asset with heights (an export of `machtex bake --relief auto`), the
+// blend with the relief pass against the blend without it, in the same run.
 //
 //   node runtime/web/bench.mjs --export DIR --asset ASSET.mtex --data DEMO_DIR
 //       [--cameras capture/path/cameras.json] [--camera path_024] [--play build/runtime/machtex-play | none]
@@ -65,8 +66,13 @@ run(async () => {
       if (i === 1) {
         result.info = await page.evaluate(() => window.machtexPlayer.info());
         result.web = {};
-        for (const [name, options] of [['fdi k=2', {mode: 'fdi', k: 2}], ['nearest k=2', {mode: 'nearest', k: 2}],
-                                       ['linear k=2', {mode: 'linear', k: 2}], ['fdi k=4', {mode: 'fdi', k: 4}]]) {
+        // With heights, every row marches them (relief on, the default), and fdi k = 2 is also
+        // measured with relief off: the relief pass's cost, in the same run.
+        const rows = [['fdi k=2', {mode: 'fdi', k: 2}], ['nearest k=2', {mode: 'nearest', k: 2}],
+                      ['linear k=2', {mode: 'linear', k: 2}], ['fdi k=4', {mode: 'fdi', k: 4}]];
+        if (result.info.hasRelief) rows.splice(1, 0, ['fdi k=2 relief off', {mode: 'fdi', k: 2, relief: false}]);
+        for (const [name, o] of rows) {
+          const options = {relief: true, ...o};
           await page.evaluate((o) => window.machtexPlayer.setOptions(o), options);
           const cpu0 = treeCpuSeconds(browser.process().pid);
           result.web[name] = await page.evaluate((n) => window.machtexPlayer.benchmark(n), views);
@@ -114,6 +120,11 @@ run(async () => {
   console.log(`browser: ${info.renderer}, ${result.cpuCount} cores (${result.cpu}), load average ${result.loadAverage.map((l) => l.toFixed(1)).join(' ')} at the start`);
   for (const [name, r] of Object.entries(result.web))
     console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views; ${r.cpuMsPerView.toFixed(0)} CPU ms/view`);
+  if (info.hasRelief) {
+    const off = result.web['fdi k=2 relief off'];
+    console.log(`  relief: fdi k=2 with the relief pass ${fdi.meanMs.toFixed(1)} ms/view against ${off.meanMs.toFixed(1)} without, ` +
+                `${(fdi.meanMs / off.meanMs).toFixed(2)}x (mean; median ${(fdi.medianMs / off.medianMs).toFixed(2)}x)`);
+  }
   if (result.cpp) console.log(`  C++ fdi k=2      ${result.cpp.fdiBlendMs} ms/view (machtex-play on the path's 48 views, blend_view on ${result.cpuCount} threads)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);
   console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server); ` +

@@ -3,8 +3,10 @@
 // corrupt files, an unknown camera, a bad camera file, bad URL parameters, a browser without
 // WebGL2 or without float render targets, and an atlas larger than the GPU's maximum texture
 // size (the last three simulated by patching the page's WebGL before it loads).
+// With --relief-export DIR (an export of an asset with heights) also a corrupt relief field and
+// a missing march parameter.
 //
-//   node player_errors.mjs --export DIR --data DIR --out DIR
+//   node player_errors.mjs --export DIR --data DIR --out DIR [--relief-export DIR]
 
 import fs from 'node:fs';
 import path from 'node:path';
@@ -29,6 +31,23 @@ run(async () => {
   const at = plain.indexOf('"MACHTEX_view_dependent":{');
   if (at > 0) plain.write('"MACHTEX_VIEW_DEPENDENT', at, 'utf8');  // same length: the JSON stays valid
   fs.writeFileSync(path.join(args.out, 'plain.glb'), plain);
+  // Broken relief (--relief-export: an export of an asset with heights): a corrupt field image,
+  // a march parameter renamed away.
+  const reliefCases = [];
+  if (typeof args['relief-export'] === 'string') {
+    const rglb = fs.readFileSync(path.join(args['relief-export'], 'scene.glb'));
+    const rjson = JSON.parse(rglb.subarray(20, 20 + rglb.readUInt32LE(12)).toString('utf8'));
+    const field = rjson.bufferViews[rjson.images[rjson.extensions.MACHTEX_view_dependent.relief.field].bufferView];
+    const rflipped = Buffer.from(rglb);
+    rflipped[20 + rglb.readUInt32LE(12) + 8 + (field.byteOffset || 0) + Math.floor(field.byteLength / 2)] ^= 0x5a;
+    fs.writeFileSync(path.join(args.out, 'corrupt-relief.glb'), rflipped);
+    const renamed = Buffer.from(rglb);
+    const where = renamed.indexOf('"maxSteps":');
+    if (where > 0) renamed.write('"maxStepz":', where, 'utf8');
+    fs.writeFileSync(path.join(args.out, 'bad-march.glb'), renamed);
+    reliefCases.push(['corrupt relief field', '?src=bad/corrupt-relief.glb', 'relief.field'],
+                     ['relief march parameter missing', '?src=bad/bad-march.glb', 'relief.march.maxSteps must be']);
+  }
   // The page without its modules (a half-copied folder).
   fs.mkdirSync(path.join(args.out, 'broken'), {recursive: true});
   fs.copyFileSync(path.join(args.export, 'index.html'), path.join(args.out, 'broken', 'index.html'));
@@ -53,6 +72,8 @@ run(async () => {
     ['bad mode', '?mode=fancy', "mode must be one of nearest, linear, fdi, fdi-paper, not 'fancy'"],
     ['bad k', '?k=12', 'k must be an integer from 1 to 8'],
     ['bad size', '?size=big', 'size must be WxH'],
+    ['bad relief switch', '?relief=maybe', "relief must be on or off, not 'maybe'"],
+    ...reliefCases,
     ['the player\'s code missing', '', 'The machtex player failed to start', null, '/bad/broken/index.html'],
     ['no WebGL2', '', 'it has no WebGL2', noWebgl2],
     ['no float render targets', '', 'EXT_color_buffer_float is missing', noFloat],
