@@ -95,7 +95,9 @@ machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play F
 # `machtex export` (the demo's façade, after the fixture demo; a small synthetic plane with
 # gutters, holes and 12 cameras in srgb8 and in half, tests/web/write_web_asset.cpp) and the
 # player renders one camera of it and dumps its blends and frames (runtime/web/tests/dump.mjs);
-# test_web compares them with blend_view and `machtex render`. Skipped (with a message) where
+# test_web compares them with blend_view and `machtex render`; the relief cases (the plane with
+# heights, the quick full demo's façade baked with relief) with march_relief + blend_view and
+# `machtex render --relief on`. Skipped (with a message) where
 # node, npm or chromium is missing.
 find_program(MACHTEX_NODE_EXECUTABLE node)
 find_program(MACHTEX_NPM_EXECUTABLE npm)
@@ -190,7 +192,18 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --out ${_relief}/gltf_validator)
   set_tests_properties(web_relief_gltf_validator PROPERTIES FIXTURES_REQUIRED "web;web_relief" LABELS web
     TIMEOUT 600 ENVIRONMENT "${_web_env}")
-  set(_web_relief_case "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player")
+  # And the quick full demo's façade baked with --relief (a real height field, one chart).
+  set(_frelief ${_web_scratch}/facade_relief)
+  add_test(NAME web_facade_relief_export
+    COMMAND machtex export ${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex --out ${_frelief}/export --force)
+  set_tests_properties(web_facade_relief_export PROPERTIES FIXTURES_REQUIRED demo
+    FIXTURES_SETUP web_facade_relief LABELS web TIMEOUT 600)
+  add_test(NAME web_facade_relief_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_frelief}/export --data ${MACHTEX_DEMO_FULL_DIR}
+      --cameras capture/path/cameras.json --camera path_006 --variants ${_web_relief_variants} --out ${_frelief}/player)
+  set_tests_properties(web_facade_relief_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  set(_web_relief_cases "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player,facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_frelief}/player")
   foreach(_check three_loader player_errors)
     set(_extra "")
     set(_fixtures "web;web_facade")
@@ -211,7 +224,7 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   target_compile_definitions(test_web PRIVATE
     MACHTEX_WEB_CASES="${_web_cases}"
     MACHTEX_WEB_VARIANTS="${_web_variants}"
-    MACHTEX_WEB_RELIEF_CASE="${_web_relief_case}"
+    MACHTEX_WEB_RELIEF_CASES="${_web_relief_cases}"
     MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}")
 else()
   message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")

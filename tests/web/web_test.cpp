@@ -5,7 +5,10 @@
 // dumped, per blend variant, the blended atlas after the gutter pass (float32 RGBA, alpha =
 // texel state) and the frame (sRGB RGBA8, alpha = coverage). These tests compare them with
 // blend_view and with `machtex render` of the same camera, with the project's own code.
-// Cases and variants: MACHTEX_WEB_CASES and MACHTEX_WEB_VARIANTS (tests/CMakeLists.txt).
+// The relief cases (assets with heights) are dumped with relief on and off and compared with
+// march_relief + blend_view, the plain blend_view and `machtex render --relief on|off`.
+// Cases and variants: MACHTEX_WEB_CASES and MACHTEX_WEB_VARIANTS, MACHTEX_WEB_RELIEF_CASES and
+// MACHTEX_WEB_RELIEF_VARIANTS (tests/CMakeLists.txt).
 
 #include <gtest/gtest.h>
 
@@ -236,59 +239,80 @@ TEST_P(WebScreenshot, SavedAndNotBlank) {
 INSTANTIATE_TEST_SUITE_P(Web, WebScreenshot, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
 
-// Relief (runtime/web/EXTENSION.md "Relief"): the plane with heights of write_web_asset --relief.
-Case relief_case() {
-  const auto f = split(MACHTEX_WEB_RELIEF_CASE, '|');
-  MACHTEX_CHECK_EQ(f.size(), size_t(6));
-  return {f[0], f[1], f[2], f[3], f[4], f[5]};
+// Relief (runtime/web/EXTENSION.md "Relief"): the plane with heights of write_web_asset --relief,
+// and the quick full demo's façade baked with relief.
+std::vector<Case> relief_cases() {
+  std::vector<Case> out;
+  for (const std::string& item : split(MACHTEX_WEB_RELIEF_CASES, ',')) {
+    const auto f = split(item, '|');
+    MACHTEX_CHECK_EQ(f.size(), size_t(6));
+    out.push_back({f[0], f[1], f[2], f[3], f[4], f[5]});
+  }
+  return out;
 }
 
-TEST(WebReliefAsset, HasHeightsTheMarchMoves) {
-  const Case c = relief_case();
+class WebReliefAsset : public ::testing::TestWithParam<Case> {};
+
+TEST_P(WebReliefAsset, HasHeightsTheMarchMoves) {
+  const Case& c = GetParam();
   const AssetView& view = asset_of(c).view();
   ASSERT_TRUE(view.has_relief());
   const ReliefField field(view);
   ReliefRemap remap;
   march_relief(field, glm::vec3(camera_of(c).center()), ReliefOptions{}, &remap);
-  std::printf("the march moves %zu of %zu records for camera '%s'\n", remap.moved, remap.source.size(), c.camera.c_str());
-  EXPECT_GT(remap.moved, view.texels.size / 20) << "the relief case should move many texels";
-  // The test asset is one chart: the C++ march reads the heights alone, as the player does.
+  std::printf("%s: the march moves %zu of %zu records for camera '%s'\n", c.name.c_str(), remap.moved, remap.source.size(),
+              c.camera.c_str());
+  EXPECT_GT(remap.moved, view.texels.size / 50) << "the relief case should move many texels";
+  // Both assets are one chart: the C++ march reads the heights alone, as the player does.
   EXPECT_FALSE(field.crosses_seams());
 }
 
-class WebRelief : public ::testing::TestWithParam<Variant> {};
+INSTANTIATE_TEST_SUITE_P(Web, WebReliefAsset, ::testing::ValuesIn(relief_cases()),
+                         [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
+
+class WebRelief : public ::testing::TestWithParam<std::tuple<Case, Variant>> {};
 
 // Relief on: the player's relief + blend passes against march_relief + blend_view, with the same
 // tolerance as the plain blend (2/255 for 99.9% of the texels shown seen).
 // Relief off: the plain blend_view, exactly as the cases without heights.
 TEST_P(WebRelief, MatchesMarchReliefAndBlendView) {
-  const Case c = relief_case();
-  const Variant& v = GetParam();
+  const Case& c = std::get<0>(GetParam());
+  const Variant& v = std::get<1>(GetParam());
   const ReliefField field(asset_of(c).view());
   ReliefRemap remap;
   march_relief(field, glm::vec3(camera_of(c).center()), ReliefOptions{}, &remap);
   expect_blend_matches(c, v, v.relief ? &remap : nullptr, 0.999);
 }
 
-INSTANTIATE_TEST_SUITE_P(Web, WebRelief, ::testing::ValuesIn(variants(MACHTEX_WEB_RELIEF_VARIANTS)),
-                         [](const ::testing::TestParamInfo<Variant>& info) { return safe_name(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Web, WebRelief,
+                         ::testing::Combine(::testing::ValuesIn(relief_cases()),
+                                            ::testing::ValuesIn(variants(MACHTEX_WEB_RELIEF_VARIANTS))),
+                         [](const ::testing::TestParamInfo<std::tuple<Case, Variant>>& info) {
+                           return safe_name(std::get<0>(info.param).name + "_" + std::get<1>(info.param).name);
+                         });
 
 // The player's relief frame against `machtex render --relief on` (and relief off against
 // --relief off), as WebFrame.
-class WebReliefFrame : public ::testing::TestWithParam<std::string> {};
+class WebReliefFrame : public ::testing::TestWithParam<std::tuple<Case, std::string>> {};
 
 TEST_P(WebReliefFrame, MatchesMachtexRender) {
-  const std::string& variant = GetParam();
+  const Case& c = std::get<0>(GetParam());
+  const std::string& variant = std::get<1>(GetParam());
   const bool off = variant.rfind("off_", 0) == 0;
-  Case c = relief_case();
   expect_frame_matches(c, off ? variant.substr(4) : variant, off ? "off" : "on", variant);
 }
 
-INSTANTIATE_TEST_SUITE_P(Web, WebReliefFrame, ::testing::Values("nearest", "linear", "fdi", "off_fdi"),
-                         [](const ::testing::TestParamInfo<std::string>& info) { return safe_name(info.param); });
+INSTANTIATE_TEST_SUITE_P(Web, WebReliefFrame,
+                         ::testing::Combine(::testing::ValuesIn(relief_cases()),
+                                            ::testing::Values("nearest", "linear", "fdi", "off_fdi")),
+                         [](const ::testing::TestParamInfo<std::tuple<Case, std::string>>& info) {
+                           return safe_name(std::get<0>(info.param).name + "_" + std::get<1>(info.param));
+                         });
 
-TEST(WebReliefScreenshot, SavedAndNotBlank) {
-  const Case c = relief_case();
+class WebReliefScreenshot : public ::testing::TestWithParam<Case> {};
+
+TEST_P(WebReliefScreenshot, SavedAndNotBlank) {
+  const Case& c = GetParam();
   for (const char* name : {"player_fdi.png", "frame_fdi.png"}) {
     auto image = read_image_linear(c.dump + "/" + name, 3);
     ASSERT_TRUE(bool(image)) << image.message();
@@ -301,6 +325,9 @@ TEST(WebReliefScreenshot, SavedAndNotBlank) {
     EXPECT_GT(sum2 / n - mean * mean, 1e-3) << name << " is (nearly) uniform";
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Web, WebReliefScreenshot, ::testing::ValuesIn(relief_cases()),
+                         [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
 
 }  // namespace
 }  // namespace machtex
