@@ -381,6 +381,7 @@ uniform sampler2D u_heightNormal;  // (h, n.xyz)
 uniform sampler2D u_gradX;         // texel-space frame: dx = grad_x . dp
 uniform sampler2D u_gradY;
 uniform usampler2D u_chart;
+uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1; 0 off the proxy)
 uniform sampler2D u_tiles0;        // (min, max) height over the 3 x 3 tiles of 64 texels around each
 uniform sampler2D u_tiles1;        // the same for tiles of 8
 uniform sampler2D u_pages;         // (h_min, h_max) per atlas page
@@ -398,10 +399,9 @@ int probe(vec2 c, out float h) {
   h = 0.0;
   int x = int(floor(c.x)), y = int(floor(c.y));
   if (x < 0 || y < 0 || x >= g_size.x || y >= g_size.y) return -1;
-  ivec2 t = ivec2(x, y);
-  uint kind = texelFetch(u_texels, t, 0).r;
-  if ((kind != 1u && kind != 2u) || texelFetch(u_chart, t, 0).r != g_chart) return -1;
-  h = texelFetch(u_heightNormal, t, 0).r;
+  uvec2 v = texelFetch(u_probe, ivec2(x, y), 0).xy;
+  if (v.y != g_chart + 1u) return -1;  // off the proxy (0) or another chart
+  h = uintBitsToFloat(v.x);
   return y * g_size.x + x;
 }
 
@@ -746,13 +746,19 @@ export class Blender {
     const f = Math.fround, kinds = this.data.texels, P = this.data.positions, HN = relief.heightNormal;
     const onProxy = (i) => kinds[4 * i] === 1 || kinds[4 * i] === 2;
     const displaced = new Float32Array(4 * W * H);
-    for (let i = 0; i < W * H; ++i)
-      if (onProxy(i)) for (let c = 0; c < 3; ++c) displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
+    const probe = new Uint32Array(2 * W * H), probeHeights = new Float32Array(probe.buffer);
+    for (let i = 0; i < W * H; ++i) {
+      if (!onProxy(i)) continue;
+      for (let c = 0; c < 3; ++c) displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
+      probeHeights[2 * i] = HN[4 * i];
+      probe[2 * i + 1] = (relief.chart[i] + 1) >>> 0;
+    }
     this.reliefTextures = {
       heightNormal: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, HN),
       gradX: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradX),
       gradY: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradY),
       chart: texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, relief.chart),
+      probe: texture2d(gl, gl.RG32UI, W, H, gl.RG_INTEGER, gl.UNSIGNED_INT, probe),
       displaced: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, displaced),
       pages: texture2d(gl, gl.RG32F, pages, 1, gl.RG, gl.FLOAT, Float32Array.from(relief.pages.flat())),
       tiles: [6, 3].map((shift) => {
@@ -821,6 +827,7 @@ export class Blender {
     bind(6, t.tiles[0], 'u_tiles0');
     bind(7, t.tiles[1], 'u_tiles1');
     bind(8, t.pages, 'u_pages');
+    bind(9, t.probe, 'u_probe');
     const f = Math.fround;
     gl.uniform3f(p.uniforms.u_viewer, f(viewer[0]), f(viewer[1]), f(viewer[2]));
     gl.uniform1f(p.uniforms.u_minCos, this.reliefMarch.minCos);
