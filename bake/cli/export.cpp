@@ -132,10 +132,11 @@ int run_export(const ExportArgs& args) {
   std::printf("exported %s (%s) to %s: scene.glb %s (%.2fx the asset) and the player (%zu files)\n", args.asset.c_str(),
               mb(mtex).c_str(), args.out.c_str(), mb(double(rep.glb_bytes)).c_str(), double(rep.glb_bytes) / mtex,
               web_player_files().size());
-  std::printf("  samples %s as PNG (%s raw, %d page%s), texel table and positions %s, fallback %s, mesh %s\n",
+  std::printf("  samples %s as PNG (%s raw, %d page%s), texel table and positions %s, fallback %s, mesh %s%s\n",
               mb(double(rep.sample_png_bytes)).c_str(), mb(double(rep.sample_raw_bytes)).c_str(), rep.sample_pages,
               rep.sample_pages == 1 ? "" : "s", mb(double(rep.texel_png_bytes)).c_str(),
-              mb(double(rep.fallback_png_bytes)).c_str(), mb(double(rep.mesh_bytes)).c_str());
+              mb(double(rep.fallback_png_bytes)).c_str(), mb(double(rep.mesh_bytes)).c_str(),
+              rep.relief_png_bytes ? (", relief field " + mb(double(rep.relief_png_bytes))).c_str() : "");
   std::printf("  fallback: %s from the capture cameras' mean centre (%.2f, %.2f, %.2f), %zu holes filled; %.1f s\n",
               to_string(o.fallback_blend.mode), rep.fallback_viewer.x, rep.fallback_viewer.y,
               rep.fallback_viewer.z, rep.fallback_holes_filled, rep.seconds);
@@ -155,6 +156,7 @@ int run_export(const ExportArgs& args) {
                         {"fallback_viewer", {rep.fallback_viewer.x, rep.fallback_viewer.y, rep.fallback_viewer.z}},
                         {"fallback_holes_filled", rep.fallback_holes_filled},
                         {"seconds", rep.seconds}};
+    if (rep.relief_png_bytes) j["relief_png_bytes"] = rep.relief_png_bytes;
     if (Status s = write_file_atomically(args.json, j.dump(2) + "\n"); !s) return report_error(cmd, s.message());
   }
   return 0;
