@@ -192,6 +192,20 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --out ${_relief}/gltf_validator)
   set_tests_properties(web_relief_gltf_validator PROPERTIES FIXTURES_REQUIRED "web;web_relief" LABELS web
     TIMEOUT 600 ENVIRONMENT "${_web_env}")
+  # The relief plane split into two charts with a seam map (write_web_asset --relief-seams): where
+  # the C++ march crosses the split, the player's stops; measured against both.
+  set(_rseams ${_web_scratch}/relief_seams)
+  add_test(NAME web_relief_seams_asset COMMAND write_web_asset ${_rseams} --relief-seams)
+  set_tests_properties(web_relief_seams_asset PROPERTIES FIXTURES_SETUP web_relief_seams_asset LABELS web)
+  add_test(NAME web_relief_seams_export COMMAND machtex export ${_rseams}/plane.mtex --out ${_rseams}/export --force)
+  set_tests_properties(web_relief_seams_export PROPERTIES FIXTURES_REQUIRED web_relief_seams_asset
+    FIXTURES_SETUP web_relief_seams LABELS web TIMEOUT 600)
+  add_test(NAME web_relief_seams_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_rseams}/export --data ${_rseams}
+      --cameras cameras.json --camera view --variants nearest:nearest:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on --out ${_rseams}/player)
+  set_tests_properties(web_relief_seams_dump PROPERTIES FIXTURES_REQUIRED "web_relief_seams_asset;web;web_relief_seams"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  set(_web_relief_seams_case "relief_seams|${_rseams}/plane.mtex|${_rseams}|cameras.json|view|${_rseams}/player")
   # And the quick full demo's façade baked with --relief (a real height field, one chart).
   set(_frelief ${_web_scratch}/facade_relief)
   add_test(NAME web_facade_relief_export
@@ -225,6 +239,7 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     MACHTEX_WEB_CASES="${_web_cases}"
     MACHTEX_WEB_VARIANTS="${_web_variants}"
     MACHTEX_WEB_RELIEF_CASES="${_web_relief_cases}"
+    MACHTEX_WEB_RELIEF_SEAMS_CASE="${_web_relief_seams_case}"
     MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}")
 else()
   message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")

@@ -326,6 +326,40 @@ TEST_P(WebReliefScreenshot, SavedAndNotBlank) {
   }
 }
 
+// Where the asset has a seam map (EXTENSION.md "Relief", "Differences"), the C++ march continues
+// across chart borders and the player's stops. On the two-chart relief plane: the player agrees
+// with the C++ march on the same asset without seam crossings (which stops at the border too)
+// as closely as elsewhere, and the share of texels where it differs from the C++ march with the
+// seam map is measured (and bounded).
+TEST(WebReliefSeams, StopsAtChartBordersWhereCppCrosses) {
+  const auto f = split(MACHTEX_WEB_RELIEF_SEAMS_CASE, '|');
+  MACHTEX_CHECK_EQ(f.size(), size_t(6));
+  const Case crossing{f[0], f[1], f[2], f[3], f[4], f[5]};
+  Case stopping = crossing;
+  stopping.name += " without crossings";
+  stopping.asset = f[2] + "/plane-stop.mtex";
+  const glm::vec3 viewer(camera_of(crossing).center());
+  const ReliefField cross_field(asset_of(crossing).view()), stop_field(asset_of(stopping).view());
+  ASSERT_TRUE(cross_field.crosses_seams());
+  ASSERT_TRUE(stop_field.has_relief());
+  ReliefRemap cross_remap, stop_remap;
+  march_relief(cross_field, viewer, ReliefOptions{}, &cross_remap);
+  march_relief(stop_field, viewer, ReliefOptions{}, &stop_remap);
+  size_t differ = 0;
+  for (size_t r = 0; r < cross_remap.source.size(); ++r) differ += cross_remap.source[r] != stop_remap.source[r];
+  std::printf("relief_seams: crossing the seam map changes the source of %zu of %zu texels (%.2f%%)\n", differ,
+              cross_remap.source.size(), 100.0 * double(differ) / double(cross_remap.source.size()));
+  EXPECT_GT(differ, 0u) << "the case should march across the split";
+  for (const std::string mode : {"nearest", "fdi"}) {
+    Variant v{mode, {}, true};
+    MACHTEX_CHECK(parse_blend_mode(mode, &v.options.mode));
+    v.options.k = 2;
+    v.options.fdi_width = 0.3f;
+    expect_blend_matches(stopping, v, &stop_remap, 0.999);  // the player's semantics: exact
+    expect_blend_matches(crossing, v, &cross_remap, 0.9);   // the C++ runtime's: measured
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Web, WebReliefScreenshot, ::testing::ValuesIn(relief_cases()),
                          [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
 

@@ -12,9 +12,14 @@
 // overlaps the hole disc (crossings on texels no camera sees), a round recess, a ramp and a
 // raised strip along the chart's border (marches that leave the proxy), and `view` looks more
 // obliquely, so that the march moves texels by several texels.
+// With --relief-seams the same relief plane is split into two charts at column 96 with a seam map
+// that continues each across the split (the C++ march crosses it, the browser player's stops), and
+// DIR/plane-stop.mtex is the same asset without seam crossings (the C++ march stops there too).
 //
-//   write_web_asset DIR [--half | --relief]     -> DIR/plane.mtex, DIR/cameras.json
+//   write_web_asset DIR [--half | --relief | --relief-seams]
+//       -> DIR/plane.mtex (and DIR/plane-stop.mtex), DIR/cameras.json
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -36,16 +41,18 @@ bool in_hole(int i, int j) { return (i - 70) * (i - 70) + (j - 60) * (j - 60) < 
 
 int main(int argc, char** argv) {
   using namespace machtex;
-  if (argc < 2 || argc > 3 || (argc == 3 && std::strcmp(argv[2], "--half") != 0 && std::strcmp(argv[2], "--relief") != 0)) {
-    std::fprintf(stderr, "usage: %s DIR [--half | --relief]\n", argv[0]);
+  const std::string flag = argc == 3 ? argv[2] : "";
+  if (argc < 2 || argc > 3 || (argc == 3 && flag != "--half" && flag != "--relief" && flag != "--relief-seams")) {
+    std::fprintf(stderr, "usage: %s DIR [--half | --relief | --relief-seams]\n", argv[0]);
     return 2;
   }
   const std::string dir = argv[1];
-  const bool relief = argc == 3 && std::strcmp(argv[2], "--relief") == 0;
+  const bool seams = flag == "--relief-seams";
+  const bool relief = flag == "--relief" || seams;
   test::PlaneAssetSpec spec;
   spec.width = kWidth;
   spec.height = kHeight;
-  spec.encoding = argc == 3 && !relief ? SampleEncoding::half : SampleEncoding::srgb8;
+  spec.encoding = flag == "--half" ? SampleEncoding::half : SampleEncoding::srgb8;
   spec.cameras = test::arc_cameras(12, 4.0, 50.0, 320, 240);
   spec.on_proxy = on_proxy;
   spec.sees = [](int i, int j, int c) {
@@ -100,6 +107,29 @@ int main(int argc, char** argv) {
     data.relief_range = 0.2f;
   }
   Status s = make_directories(dir);
+  if (seams) {
+    // Two charts, split at column kSplit; the crossings continue each one into the other for
+    // kRadius texels (an identity map: the plane is continuous across the split).
+    constexpr int kSplit = 96, kRadius = 6;
+    for (const TexelRecord& t : data.texels) data.texel_charts.push_back(int(t.texel % uint32_t(kWidth)) < kSplit ? 0 : 1);
+    AssetData stop = data;
+    for (uint32_t chart = 0; chart < 2; ++chart)
+      for (int y = kMargin; y < kHeight - kMargin; ++y)
+        for (int g = 0; g < kRadius; ++g) {
+          SeamCrossing c{};
+          c.x = chart == 0 ? kSplit + g : kSplit - kRadius + g;
+          c.y = y;
+          c.chart = chart;
+          c.target_chart = 1 - chart;
+          c.target[0] = float(c.x) + 0.5f;
+          c.target[1] = float(y) + 0.5f;
+          c.rotation[0] = 1.f;
+          data.seam_crossings.push_back(c);
+        }
+    std::sort(data.seam_crossings.begin(), data.seam_crossings.end(), seam_crossing_less);
+    data.seam_radius = float(kRadius);
+    if (s) s = write_asset(dir + "/plane-stop.mtex", stop);
+  }
   if (s) s = write_asset(dir + "/plane.mtex", data);
   if (s) {
     const Camera view = relief ? look_at_camera("view", 320, 240, 55.0, glm::dvec3(1.7, -2.9, 1.0), glm::dvec3(0.1, 0.0, 0.05),
