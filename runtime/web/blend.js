@@ -705,11 +705,11 @@ export class Blender {
     });
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     this.view = this.targets[1].texture;
-    if (data.relief) this.setUpRelief(data.relief);
     this.gutter = program(gl, kFullScreenVertex, kGutterFragment, 'gutter pass');
     this.display = program(gl, kDisplayVertex, kDisplayFragment, 'display pass');
     this.lines = program(gl, kLineVertex, kLineFragment, 'camera frusta');
     this.emptyVao = gl.createVertexArray();
+    if (data.relief) this.setUpRelief(data.relief);
 
     // The proxy mesh.
     this.meshVao = gl.createVertexArray();
