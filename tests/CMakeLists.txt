@@ -95,7 +95,9 @@ machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play F
 # `machtex export` (the demo's façade, after the fixture demo; a small synthetic plane with
 # gutters, holes and 12 cameras in srgb8 and in half, tests/web/write_web_asset.cpp) and the
 # player renders one camera of it and dumps its blends and frames (runtime/web/tests/dump.mjs);
-# test_web compares them with blend_view and `machtex render`. Skipped (with a message) where
+# test_web compares them with blend_view and `machtex render`; the relief cases (the plane with
+# heights, the quick full demo's façade baked with relief) with march_relief + blend_view and
+# `machtex render --relief on`. Skipped (with a message) where
 # node, npm or chromium is missing.
 find_program(MACHTEX_NODE_EXECUTABLE node)
 find_program(MACHTEX_NPM_EXECUTABLE npm)
@@ -169,11 +171,64 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     endif()
     string(APPEND _web_cases "${_case}|${_asset}|${_data}|${_cams}|${_camera}|${_dump}")
   endforeach()
+  # The relief case: the plane with heights (write_web_asset --relief) exported with its relief
+  # field; the player dumps the modes with relief on (NAME:MODE:WEIGHTS:K:WIDTH:RELIEF) and the
+  # same with relief off, which test_web compares with march_relief + blend_view, with the plain
+  # blend_view and with `machtex render --relief on`.
+  set(_relief ${_web_scratch}/relief)
+  set(_web_relief_variants "nearest:nearest:ulr:2:0.3:on,linear:linear:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on,fdi_k4_angular:fdi:angular:4:0.2:on,off_nearest:nearest:ulr:2:0.3:off,off_linear:linear:ulr:2:0.3:off,off_fdi:fdi:ulr:2:0.3:off")
+  add_test(NAME web_relief_asset COMMAND write_web_asset ${_relief} --relief)
+  set_tests_properties(web_relief_asset PROPERTIES FIXTURES_SETUP web_relief_asset LABELS web)
+  add_test(NAME web_relief_export COMMAND machtex export ${_relief}/plane.mtex --out ${_relief}/export --force)
+  set_tests_properties(web_relief_export PROPERTIES FIXTURES_REQUIRED web_relief_asset
+    FIXTURES_SETUP web_relief LABELS web TIMEOUT 600)
+  add_test(NAME web_relief_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_relief}/export --data ${_relief}
+      --cameras cameras.json --camera view --variants ${_web_relief_variants} --out ${_relief}/player)
+  set_tests_properties(web_relief_dump PROPERTIES FIXTURES_REQUIRED "web_relief_asset;web;web_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  add_test(NAME web_relief_gltf_validator
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/gltf_validator.mjs --export ${_relief}/export
+      --out ${_relief}/gltf_validator)
+  set_tests_properties(web_relief_gltf_validator PROPERTIES FIXTURES_REQUIRED "web;web_relief" LABELS web
+    TIMEOUT 600 ENVIRONMENT "${_web_env}")
+  # The relief plane split into two charts with a seam map (write_web_asset --relief-seams): where
+  # the C++ march crosses the split, the player's stops; measured against both.
+  set(_rseams ${_web_scratch}/relief_seams)
+  add_test(NAME web_relief_seams_asset COMMAND write_web_asset ${_rseams} --relief-seams)
+  set_tests_properties(web_relief_seams_asset PROPERTIES FIXTURES_SETUP web_relief_seams_asset LABELS web)
+  add_test(NAME web_relief_seams_export COMMAND machtex export ${_rseams}/plane.mtex --out ${_rseams}/export --force)
+  set_tests_properties(web_relief_seams_export PROPERTIES FIXTURES_REQUIRED web_relief_seams_asset
+    FIXTURES_SETUP web_relief_seams LABELS web TIMEOUT 600)
+  add_test(NAME web_relief_seams_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_rseams}/export --data ${_rseams}
+      --cameras cameras.json --camera view --variants nearest:nearest:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on --out ${_rseams}/player)
+  set_tests_properties(web_relief_seams_dump PROPERTIES FIXTURES_REQUIRED "web_relief_seams_asset;web;web_relief_seams"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  set(_web_relief_seams_case "relief_seams|${_rseams}/plane.mtex|${_rseams}|cameras.json|view|${_rseams}/player")
+  # And the quick full demo's façade baked with --relief (a real height field, one chart).
+  set(_frelief ${_web_scratch}/facade_relief)
+  add_test(NAME web_facade_relief_export
+    COMMAND machtex export ${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex --out ${_frelief}/export --force)
+  set_tests_properties(web_facade_relief_export PROPERTIES FIXTURES_REQUIRED demo
+    FIXTURES_SETUP web_facade_relief LABELS web TIMEOUT 600)
+  add_test(NAME web_facade_relief_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_frelief}/export --data ${MACHTEX_DEMO_FULL_DIR}
+      --cameras capture/path/cameras.json --camera path_006 --variants ${_web_relief_variants} --out ${_frelief}/player)
+  set_tests_properties(web_facade_relief_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  set(_web_relief_cases "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player,facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_frelief}/player")
   foreach(_check three_loader player_errors)
+    set(_extra "")
+    set(_fixtures "web;web_facade")
+    if(_check STREQUAL "player_errors")
+      set(_extra --relief-export ${_relief}/export)
+      set(_fixtures "web;web_facade;web_relief")
+    endif()
     add_test(NAME web_${_check}
       COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_scratch}/facade/export
-        --data ${MACHTEX_DEMO_DIR} --out ${_web_scratch}/${_check})
-    set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
+        --data ${MACHTEX_DEMO_DIR} --out ${_web_scratch}/${_check} ${_extra})
+    set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED "${_fixtures}" LABELS web TIMEOUT 600
       ENVIRONMENT "${_web_env}")
   endforeach()
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
@@ -182,7 +237,10 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     LIBS machtex::eval machtex::runtime_io)
   target_compile_definitions(test_web PRIVATE
     MACHTEX_WEB_CASES="${_web_cases}"
-    MACHTEX_WEB_VARIANTS="${_web_variants}")
+    MACHTEX_WEB_VARIANTS="${_web_variants}"
+    MACHTEX_WEB_RELIEF_CASES="${_web_relief_cases}"
+    MACHTEX_WEB_RELIEF_SEAMS_CASE="${_web_relief_seams_case}"
+    MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}")
 else()
   message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")
 endif()
