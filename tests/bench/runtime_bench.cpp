@@ -9,6 +9,9 @@
 // Counters: views_per_second; blend_bytes_per_second (blend_bytes_read() per view);
 // memcpy_bytes_per_second (the baseline); memcpy_ratio = blend / memcpy bandwidth (1 = the blend
 // runs at memory-copy speed). Times are wall-clock (the blend is multi-threaded).
+// Relief: the same atlas with a height field (bumps and steps, +-0.3 m, about 38 texels):
+// the parallax march + fdi blend against fdi on the bare asset, interleaved view by view in the
+// same run (counter relief_ratio; the target: <= 1.6), and the march alone.
 
 #include <benchmark/benchmark.h>
 
@@ -24,6 +27,7 @@
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
 #include "runtime/rasterizer.h"
+#include "runtime/relief.h"
 
 namespace machtex {
 namespace {
@@ -106,6 +110,24 @@ const Asset& asset(SampleEncoding encoding) {
   return *slot;
 }
 
+// The srgb8 asset with heights: a field of smooth bumps and 0.2 m steps (a recess every 2 m),
+// within +-0.3 m; the height is along the normal (towards -y, the cameras).
+const Asset& relief_asset() {
+  static std::unique_ptr<Asset> a;
+  if (a) return *a;
+  AssetData d = synthetic_asset(SampleEncoding::srgb8);
+  d.relief_range = 0.3f;
+  d.heights.resize(d.texels.size());
+  for (size_t k = 0; k < d.texels.size(); ++k) {
+    const float x = d.texels[k].position[0], z = d.texels[k].position[2];
+    const float bumps = 0.08f * std::sin(3.f * x) * std::cos(2.f * z);
+    const bool recess = std::fmod(x + 8.f, 2.f) < 0.6f && std::fmod(z + 8.f, 2.f) < 1.0f;
+    d.heights[k] = std::clamp(bumps - (recess ? 0.2f : 0.f), -0.3f, 0.3f);
+  }
+  a = std::make_unique<Asset>(Asset::from_data(std::move(d)));
+  return *a;
+}
+
 // The baseline: a plain copy of `bytes` bytes (warm buffers, best of several), bytes/s.
 double memcpy_bytes_per_second(size_t bytes) {
   static size_t measured_bytes = 0;
@@ -176,6 +198,48 @@ void blend_args(benchmark::internal::Benchmark* b) {
   b->Args({0, 0, 2, 1});  // nearest, ulr, half encoding
 }
 BENCHMARK(BM_Blend)->Apply(blend_args)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// Args: threads. Per iteration one view with the march + fdi and the same view with fdi on the bare
+// asset (interleaved so both see the same machine load); the reported time is the pair's.
+void BM_ReliefBlend(benchmark::State& state) {
+  const AssetView& bare = asset(SampleEncoding::srgb8).view();
+  const AssetView& rel = relief_asset().view();
+  set_runtime_threads(int(state.range(0)));
+  BlendOptions o;
+  o.mode = BlendMode::fdi;
+  const ReliefField field(rel);
+  ReliefRemap remap;
+  ViewTexture texture;
+  blend_view(bare, viewer_on_path(0), o, &texture);
+  int64_t frame = 0;
+  double relief_s = 0, march_s = 0, bare_s = 0;
+  size_t moved = 0;
+  for (auto _ : state) {
+    const glm::vec3 eye = viewer_on_path(++frame);
+    auto t0 = std::chrono::steady_clock::now();
+    march_relief(field, eye, ReliefOptions{}, &remap);
+    const auto t1 = std::chrono::steady_clock::now();
+    blend_view(rel, eye, o, &texture, glm::vec3(1, 0, 1), &remap);
+    benchmark::DoNotOptimize(texture.rgb.data());
+    const auto t2 = std::chrono::steady_clock::now();
+    blend_view(bare, eye, o, &texture);
+    benchmark::DoNotOptimize(texture.rgb.data());
+    const auto t3 = std::chrono::steady_clock::now();
+    march_s += std::chrono::duration<double>(t1 - t0).count();
+    relief_s += std::chrono::duration<double>(t2 - t0).count();
+    bare_s += std::chrono::duration<double>(t3 - t2).count();
+    moved += remap.moved;
+  }
+  set_runtime_threads(0);
+  const double n = double(std::max<int64_t>(1, state.iterations()));
+  state.counters["relief_ms"] = 1e3 * relief_s / n;
+  state.counters["march_ms"] = 1e3 * march_s / n;
+  state.counters["fdi_ms"] = 1e3 * bare_s / n;
+  state.counters["relief_ratio"] = bare_s > 0 ? relief_s / bare_s : 0.0;
+  state.counters["moved_share"] = double(moved) / n / double(rel.texels.size);
+  state.SetLabel("srgb8 fdi ulr k=2 with the march vs without, " + std::to_string(state.range(0)) + " thread(s)");
+}
+BENCHMARK(BM_ReliefBlend)->Arg(2)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 void BM_Memcpy(benchmark::State& state) {
   const size_t bytes = blend_bytes_read(asset(SampleEncoding::srgb8).view());
