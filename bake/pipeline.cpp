@@ -199,6 +199,7 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
       {"seam_radius", number(options.seams.radius)},
       {"relief", options.relief.enabled ? "auto" : "off"},
   };
+  if (options.relief.enabled) plan.frame.bake_options.push_back({"relief.window", std::to_string(options.relief.window)});
   set_masked(masked, &plan.frame);
   plan.atlas = std::move(*atlas);
   plan.scene.emplace(std::move(*scene));

@@ -14,7 +14,8 @@
 //    otherwise best score minus mean score (how much the best height stands out). The proxy is the
 //    prior: a texel whose score at h = 0 is within `proxy_margin` of its best takes h = 0 (photos
 //    that agree with the proxy nearly as well do not move it; on the demo's flat wall, its own
-//    proxy, this keeps 94.7% of the texels within a texel of h = 0 instead of 89.2%).
+//    proxy, with 5 x 5 patches at the quick size, this kept 94.7% of the texels within a texel of
+//    h = 0 instead of 89.2%).
 // 4. Regularisation over texel neighbourhoods that continue across chart borders through the seam
 //    map: a confidence-weighted median over (2 median_radius + 1)^2 texels; texels left with too
 //    little confidence around them take the weighted median of the decided ones within
@@ -45,12 +46,15 @@ struct ReliefBakeOptions {
   float range = 0;             // metres, the bound on |h|; 0 = 6% of the proxy's bounding-box diagonal
   int heights = 17;            // coarse plane-sweep hypotheses over [-range, range] (odd: h = 0 is
                                // one); the best is refined by 9 finer ones within a coarse step
-  int window = 2;              // ZNCC patch radius, texels (5 x 5)
+  int window = 6;              // ZNCC patch radius, texels (13 x 13; --relief-window): a patch must
+                               // hold structure (an edge, a corner) for its score to single out a
+                               // height; on the demo's façade at 1 cm texels 5 x 5 patches mostly
+                               // held plain stucco (README "The demo", relief rows)
   int max_cameras = 5;         // cameras per texel in the sweep, the most frontal
   float min_zncc = 0.6f;       // best score below which a texel does not decide its height
   float min_contrast = 0.01f;  // sRGB luma standard deviation of a textured patch
   float proxy_margin = 0.02f;  // a texel whose score at h = 0 is within this of its best keeps h = 0
-  int median_radius = 3;       // texels of the weighted median
+  int median_radius = 6;       // texels of the weighted median (13 x 13: as wide as the patch)
   int fill_radius = 16;        // texels within which neighbours decide for undecided texels
   int slope_radius = 2;        // texels of the final box filter (0 = none)
 };

@@ -50,6 +50,9 @@ void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
   cmd->add_option("--relief-range", args->relief_range,
                   "metres: heights within +-range (0 = 6% of the proxy's bounding-box diagonal)")
       ->capture_default_str();
+  cmd->add_option("--relief-window", args->relief_window,
+                  "texels: radius of the photo-consistency patch (and of the median that regularises it), 1 to 8")
+      ->capture_default_str();
 }
 
 Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
@@ -73,6 +76,10 @@ Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
   if (!(args.relief_range >= 0.f) || !std::isfinite(args.relief_range))
     return Status::error("--relief-range must be a positive number of metres (0 = derive it from the proxy)");
   options.relief.range = args.relief_range;
+  if (args.relief_window < 1 || args.relief_window > 8)
+    return Status::error("--relief-window must be 1 to 8 texels, not " + std::to_string(args.relief_window));
+  options.relief.window = args.relief_window;
+  options.relief.median_radius = args.relief_window;
   if (args.alpha != "auto" && args.alpha != "ignore")
     return Status::error("--alpha must be auto or ignore, not '" + args.alpha + "'");
   return options;

@@ -32,6 +32,7 @@ struct BakeOptionArgs {
   std::string encoding = to_string(BakeOptions{}.encoding);
   std::string relief = ReliefBakeOptions{}.enabled ? "auto" : "off";
   float relief_range = ReliefBakeOptions{}.range;
+  int relief_window = ReliefBakeOptions{}.window;
   PipelineOptions options;       // split, feathers, atlas padding and size, seams, ray offset
   ProxyArgs proxy_args;
 };

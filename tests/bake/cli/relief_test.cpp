@@ -92,6 +92,8 @@ TEST(ReliefCommands, BadInputs) {
   expect_clean_failure(test::run_command(f.bake + " --relief auto --relief-range -1 --out " + out), "--relief-range", out);
   expect_clean_failure(test::run_command(f.bake + " --relief auto --relief-range nan --out " + out), "--relief-range", out);
   expect_clean_failure(test::run_command(f.bake + " --relief auto --relief-range inf --out " + out), "--relief-range", out);
+  expect_clean_failure(test::run_command(f.bake + " --relief auto --relief-window 0 --out " + out), "--relief-window", out);
+  expect_clean_failure(test::run_command(f.bake + " --relief auto --relief-window 9 --out " + out), "--relief-window", out);
 
   const std::string plain = f.dir + "/plain.mtex";
   ASSERT_EQ(test::run_command(f.bake + " --out " + plain).exit_code, 0);

@@ -125,8 +125,8 @@ TEST(Demo, FullReportHasTheReliefRows) {
     for (const char* k : {"spurious_mach_bands_mean", "psnr_mean", "mach_f1_mean", "popping"})
       EXPECT_TRUE(rl["modes"][mode].contains(k)) << mode << "." << k;
   EXPECT_GT(rl["blend_cost_ratio"].get<double>(), 0.0);
-  // The flat wall is its own proxy. Measured at the quick size: 94.7% of its texels within one
-  // texel size of h = 0 (89.2% before the proxy prior of ReliefBakeOptions::proxy_margin).
+  // The flat wall is its own proxy. Measured at the quick size: 97.4% of its texels within one
+  // texel size of h = 0 (with 5 x 5 patches 94.7%, and 89.2% without the proxy prior).
   const json& fl = rl["flat"];
   EXPECT_GT(fl["texels"].get<size_t>(), 0u);
   EXPECT_GE(fl["within_one_texel"].get<double>(), 0.93);
