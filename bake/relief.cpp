@@ -337,32 +337,23 @@ Result<ReliefEstimate> estimate_relief(const Atlas& atlas, const std::vector<uin
   if (progress && !progress("relief", 0.9f)) return Status::error("cancelled");
 
   // 4. Regularisation over neighbourhoods that continue across charts (seam map).
-  std::vector<TexelRecord> records;
+  // The neighbourhood of the seam map (without one: the texels of each chart, borders closed).
+  std::vector<TexelRecord> records(ntex);
+  for (size_t k = 0; k < ntex; ++k) records[k] = detail::texel_record(atlas.texels[k], 1);
   AssetView view;
-  std::unique_ptr<SeamNeighbourhood> seams;
-  if (!texel_chart.empty() && !crossings.empty()) {
-    records.resize(ntex);
-    for (size_t k = 0; k < ntex; ++k) records[k] = detail::texel_record(atlas.texels[k], 1);
-    view.atlas_width = uint32_t(W);
-    view.atlas_height = uint32_t(H);
-    view.texels = {records.data(), records.size()};
-    view.texel_charts = {texel_chart.data(), texel_chart.size()};
-    view.seam_crossings = {crossings.data(), crossings.size()};
-    view.seam_radius = seam_radius;
-    seams = std::make_unique<SeamNeighbourhood>(view);
-  }
-  auto chart_of = [&](size_t k) { return texel_chart.empty() ? 0u : texel_chart[k]; };
-  // The record seen at texel offset (dx, dy) from record k: same chart directly, else through the seam map.
-  auto neighbour = [&](size_t k, int dx, int dy) -> int32_t {
+  view.atlas_width = uint32_t(W);
+  view.atlas_height = uint32_t(H);
+  view.texels = {records.data(), records.size()};
+  view.texel_charts = {texel_chart.data(), texel_chart.size()};
+  view.seam_crossings = {crossings.data(), crossings.size()};
+  view.seam_radius = seam_radius;
+  const SeamNeighbourhood seams(view);
+  const auto chart_of = [&](size_t k) { return texel_chart.empty() ? 0u : texel_chart[k]; };
+  // The record seen at texel offset (dx, dy) from record k (SeamNeighbourhood::locate), or -1.
+  const auto neighbour = [&](size_t k, int dx, int dy) -> int32_t {
     const uint32_t texel = atlas.texels[k].texel;
-    const int x = int(texel % uint32_t(W)) + dx, y = int(texel / uint32_t(W)) + dy;
-    if (x >= 0 && y >= 0 && x < W && y < H) {
-      const int32_t q = record_at[size_t(y) * W + x];
-      if (q >= 0 && chart_of(size_t(q)) == chart_of(k)) return q;
-    }
-    if (!seams) return -1;
     uint32_t t;
-    if (!seams->locate(chart_of(k), x, y, &t)) return -1;
+    if (!seams.locate(chart_of(k), int(texel % uint32_t(W)) + dx, int(texel / uint32_t(W)) + dy, &t)) return -1;
     return record_at[t];
   };
   std::vector<float> med(ntex, 0.f), support(ntex, 0.f);

@@ -130,23 +130,6 @@ inline int floor_int(float v) {
   return i - (v < float(i));
 }
 
-// The record showing the surface at continuous texel coordinates (cx, cy) as seen from chart
-// `chart`: the texel containing them when it is the chart's, else the one the seam map says the
-// surface continues to; -1 when there is none.
-inline int32_t record_seen_from(const ReliefField& f, const std::vector<int32_t>& record_at,
-                                const std::vector<uint32_t>& chart_of, const SeamNeighbourhood* seams, int width,
-                                int height, uint32_t chart, float cx, float cy) {
-  const int x = floor_int(cx), y = floor_int(cy);
-  if (x >= 0 && y >= 0 && x < width && y < height) {
-    const int32_t q = record_at[size_t(y) * width + x];
-    if (q >= 0 && chart_of[size_t(q)] == chart) return q;
-  }
-  (void)f;
-  if (!seams) return -1;
-  uint32_t texel;
-  if (!seams->locate(chart, x, y, &texel)) return -1;
-  return record_at[texel];
-}
 
 }  // namespace
 
@@ -183,18 +166,19 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
           const float dn_c = -std::max(-dn, min_cos);
           const glm::vec3 d_t = d - dn * n;
           const glm::vec2 step(glm::dot(f.grad_x_[r], d_t) / dn_c, glm::dot(f.grad_y_[r], d_t) / dn_c);
+          const float step_len = glm::length(step);
           float z_top = page.h_max, z_bottom = page.h_min;
-          const glm::vec2 c_start(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
+          const glm::vec2 c0(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
           // Narrow the bounds to the tiles the footprint crosses (samples a tile apart, each
           // tile's bound covering a tile around it): coarse tiles first, then fine ones over the
           // footprint the coarse bounds leave.
           for (int l = 0; l < 2 && z_top > z_bottom; ++l) {
             const ReliefField::TileLevel& L = f.levels_[l];
-            const float len = (z_top - z_bottom) * glm::length(step);
-            const int n = int(std::ceil(len / float(L.size))) + 1;
+            const float span = (z_top - z_bottom) * step_len;
+            const int samples = int(std::ceil(span / float(L.size))) + 1;
             glm::vec2 b(std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity());
-            for (int i = 0; i <= n; ++i) {
-              const glm::vec2 c = c_start + (z_top + (z_bottom - z_top) * float(i) / float(n)) * step;
+            for (int i = 0; i <= samples; ++i) {
+              const glm::vec2 c = c0 + (z_top + (z_bottom - z_top) * float(i) / float(samples)) * step;
               const int tx = std::clamp(floor_int(c.x) >> L.shift, 0, L.tiles_x - 1);
               const int ty = std::clamp(floor_int(c.y) >> L.shift, 0, L.tiles_y - 1);
               const glm::vec2 t = L.bounds[size_t(ty) * L.tiles_x + tx];
@@ -204,11 +188,10 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
             z_bottom = std::max(z_bottom, b.x);
           }
           z_bottom = std::min(z_bottom, z_top);
-          const float footprint = (z_top - z_bottom) * glm::length(step);  // texels marched
-          const float reach = std::max(std::abs(z_top), std::abs(z_bottom)) * glm::length(step);  // farthest offset
+          const float footprint = (z_top - z_bottom) * step_len;  // texels marched
+          const float reach = std::max(std::abs(z_top), std::abs(z_bottom)) * step_len;  // farthest offset
           if (reach >= 0.5f) {
             const uint32_t chart = f.chart_[r];
-            const glm::vec2 c0(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
             const int steps = std::clamp(int(std::ceil(0.5f * footprint)), 1, max_steps);
             // The height field at height z along the ray: the record there and its height
             // (rec < 0: nothing there, the march stops at the chart's border).
@@ -225,7 +208,9 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
                 *q = h == h ? int32_t(t) : -1;  // a texel index here, turned into a record below
                 return h == h ? h : 0.f;
               }
-              *q = record_seen_from(f, f.record_at_, f.chart_, f.seams_.get(), width, height, chart, c.x, c.y);
+              // The record showing the surface there as seen from the ray's chart (SeamNeighbourhood::locate).
+              uint32_t texel;
+              *q = f.seams_->locate(chart, floor_int(c.x), floor_int(c.y), &texel) ? f.record_at_[texel] : -1;
               return *q >= 0 ? asset.heights[size_t(*q)] : 0.f;
             };
             auto record_of = [&](int32_t q) { return one_chart ? f.record_at_[size_t(q)] : q; };

@@ -85,11 +85,7 @@ bool SeamNeighbourhood::fetch(const float* image, const uint8_t* valid, int chan
   return interpolate(image, valid, channels, g->target_chart, g->target[0], g->target[1], true, out);
 }
 
-bool SeamNeighbourhood::locate(uint32_t chart, int x, int y, uint32_t* texel) const {
-  if (x >= 0 && y >= 0 && x < width_ && y < height_ && chart_at_[size_t(y) * width_ + x] == chart) {
-    *texel = uint32_t(size_t(y) * width_ + x);
-    return true;
-  }
+bool SeamNeighbourhood::locate_beyond(uint32_t chart, int x, int y, uint32_t* texel) const {
   const SeamCrossing* g = find_crossing(chart, x, y);
   if (!g) return false;
   // The target chart's texel of largest bilinear weight around the crossing's target point.

@@ -36,9 +36,17 @@ class SeamNeighbourhood {
   // `chart`: (x, y) itself when it is the chart's, otherwise the texel of the chart beyond the
   // border nearest to where the seam map says the surface continues. For values that cannot be
   // interpolated (camera labels). False when there is none.
-  bool locate(uint32_t chart, int x, int y, uint32_t* texel) const;
+  // Inline for the common case, (x, y) in the chart itself.
+  bool locate(uint32_t chart, int x, int y, uint32_t* texel) const {
+    if (x >= 0 && y >= 0 && x < width_ && y < height_ && chart_at_[size_t(y) * width_ + x] == chart) {
+      *texel = uint32_t(size_t(y) * width_ + x);
+      return true;
+    }
+    return locate_beyond(chart, x, y, texel);
+  }
 
  private:
+  bool locate_beyond(uint32_t chart, int x, int y, uint32_t* texel) const;
   const SeamCrossing* find_crossing(uint32_t chart, int x, int y) const;
   bool interpolate(const float* image, const uint8_t* valid, int channels, uint32_t chart,
                    float tx, float ty, bool follow_crossings, float* out) const;

@@ -320,8 +320,7 @@ Status relief_bake_step(Study& s) {
     const double h_true = double(e.range) - double(hit.t);
     err.push_back(std::abs(double(v.heights[r]) - h_true));
   }
-  std::sort(err.begin(), err.end());
-  const auto pct = [&](double q) { return err.empty() ? 0.0 : err[std::min(err.size() - 1, size_t(q * double(err.size())))]; };
+  const double median = percentile(err, 50), p90 = percentile(err, 90);
   const double ts = std::max(1e-9, double(rr.texel_size));
   s.report["relief"]["bake"] = {{"seconds", rr.total_seconds},
                                 {"relief_seconds", e.seconds},
@@ -333,10 +332,10 @@ Status relief_bake_step(Study& s) {
                                 {"plain_seconds", s.bake->report.total_seconds},
                                 {"plain_asset_bytes", s.bake->file_bytes}};
   s.report["relief"]["height_error"] = {{"texels", err.size()},
-                                        {"median", pct(0.5)},
-                                        {"p90", pct(0.9)},
-                                        {"median_texels", pct(0.5) / ts},
-                                        {"p90_texels", pct(0.9) / ts}};
+                                        {"median", median},
+                                        {"p90", p90},
+                                        {"median_texels", median / ts},
+                                        {"p90_texels", p90 / ts}};
   return Status::ok();
 }
 
@@ -728,13 +727,11 @@ Status flat_step(Study& s) {
   const double ts = std::max(1e-9, double(relief->report.texel_size));
   std::vector<double> abs_h(rv.heights.size);
   for (size_t r = 0; r < rv.heights.size; ++r) abs_h[r] = std::abs(double(rv.heights[r]));
-  std::sort(abs_h.begin(), abs_h.end());
-  const size_t within = size_t(std::upper_bound(abs_h.begin(), abs_h.end(), ts) - abs_h.begin());
-  const auto pct = [&](double q) { return abs_h.empty() ? 0.0 : abs_h[std::min(abs_h.size() - 1, size_t(q * double(abs_h.size())))]; };
+  const size_t within = size_t(std::count_if(abs_h.begin(), abs_h.end(), [&](double a) { return a <= ts; }));
   s.report["relief"]["flat"] = {{"texels", abs_h.size()},
                                 {"within_one_texel", abs_h.empty() ? 0.0 : double(within) / double(abs_h.size())},
-                                {"p99_texels", pct(0.99) / ts},
-                                {"max_texels", abs_h.empty() ? 0.0 : abs_h.back() / ts},
+                                {"p99_texels", percentile(abs_h, 99) / ts},
+                                {"max_texels", percentile(abs_h, 100) / ts},
                                 {"confident_texels", relief->report.relief_estimate.confident_texels}};
   return Status::ok();
 }
