@@ -6,6 +6,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -146,6 +147,28 @@ inline std::vector<DecodedSample> decoded_samples(const AssetView& a, size_t rec
     out.push_back(d);
   }
   return out;
+}
+
+// Cuts an 8 x 8 atlas into two charts, columns 0..3 and 4..7, whose surface continues from column
+// 3 into column 7 and from column 4 into column 0 (a cylinder cut open twice): the seam map.
+inline void cut_into_cylinder(AssetData* d) {
+  d->texel_charts.resize(d->texels.size());
+  for (size_t k = 0; k < d->texels.size(); ++k) d->texel_charts[k] = (d->texels[k].texel % 8) < 4 ? 0u : 1u;
+  d->seam_crossings.clear();
+  for (uint32_t chart = 0; chart < 2; ++chart)
+    for (int y = 0; y < 8; ++y) {
+      SeamCrossing g{};
+      g.x = chart == 0 ? 4 : 3;
+      g.y = y;
+      g.chart = chart;
+      g.target_chart = 1 - chart;
+      g.target[0] = chart == 0 ? 7.5f : 0.5f;
+      g.target[1] = float(y) + 0.5f;
+      g.rotation[0] = 1.f;
+      d->seam_crossings.push_back(g);
+    }
+  std::sort(d->seam_crossings.begin(), d->seam_crossings.end(), seam_crossing_less);
+  d->seam_radius = 1.f;
 }
 
 inline glm::vec3 texture_rgb(const ViewTexture& t, uint32_t texel) {

@@ -21,22 +21,7 @@ Asset cylinder(bool with_map) {
   test::PlaneAssetSpec spec;
   AssetData d = test::make_plane_asset(spec);
   if (!with_map) return Asset::from_data(d);
-  d.texel_charts.resize(d.texels.size());
-  for (size_t k = 0; k < d.texels.size(); ++k) d.texel_charts[k] = (d.texels[k].texel % 8) < 4 ? 0u : 1u;
-  for (uint32_t chart = 0; chart < 2; ++chart)
-    for (int y = 0; y < 8; ++y) {
-      SeamCrossing g{};
-      g.x = chart == 0 ? 4 : 3;
-      g.y = y;
-      g.chart = chart;
-      g.target_chart = 1 - chart;
-      g.target[0] = chart == 0 ? 7.5f : 0.5f;
-      g.target[1] = float(y) + 0.5f;
-      g.rotation[0] = 1.f;
-      d.seam_crossings.push_back(g);
-    }
-  std::sort(d.seam_crossings.begin(), d.seam_crossings.end(), seam_crossing_less);
-  d.seam_radius = 1.f;
+  test::cut_into_cylinder(&d);
   return Asset::from_data(d);
 }
 

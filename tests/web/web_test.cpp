@@ -218,10 +218,7 @@ INSTANTIATE_TEST_SUITE_P(Web, WebFrame,
 // The screenshots (test artefacts, in build/test-scratch/web/CASE/player/): the page in fdi
 // mode with its controls and the capture cameras' frusta, and the bare frame (ui=off); both
 // decode and are not blank.
-class WebScreenshot : public ::testing::TestWithParam<Case> {};
-
-TEST_P(WebScreenshot, SavedAndNotBlank) {
-  const Case& c = GetParam();
+void expect_screenshots_not_blank(const Case& c) {
   for (const char* name : {"player_fdi.png", "frame_fdi.png"}) {
     auto image = read_image_linear(c.dump + "/" + name, 3);
     ASSERT_TRUE(bool(image)) << image.message();
@@ -235,6 +232,10 @@ TEST_P(WebScreenshot, SavedAndNotBlank) {
     std::printf("%s/%s: %dx%d, mean %.3f (linear)\n", c.dump.c_str(), name, image->width, image->height, mean);
   }
 }
+
+class WebScreenshot : public ::testing::TestWithParam<Case> {};
+
+TEST_P(WebScreenshot, SavedAndNotBlank) { expect_screenshots_not_blank(GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(Web, WebScreenshot, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
@@ -311,20 +312,7 @@ INSTANTIATE_TEST_SUITE_P(Web, WebReliefFrame,
 
 class WebReliefScreenshot : public ::testing::TestWithParam<Case> {};
 
-TEST_P(WebReliefScreenshot, SavedAndNotBlank) {
-  const Case& c = GetParam();
-  for (const char* name : {"player_fdi.png", "frame_fdi.png"}) {
-    auto image = read_image_linear(c.dump + "/" + name, 3);
-    ASSERT_TRUE(bool(image)) << image.message();
-    double sum = 0, sum2 = 0;
-    for (float v : image->pixels) {
-      sum += v;
-      sum2 += double(v) * v;
-    }
-    const double n = double(image->pixels.size()), mean = sum / n;
-    EXPECT_GT(sum2 / n - mean * mean, 1e-3) << name << " is (nearly) uniform";
-  }
-}
+TEST_P(WebReliefScreenshot, SavedAndNotBlank) { expect_screenshots_not_blank(GetParam()); }
 
 // Where the asset has a seam map (EXTENSION.md "Relief", "Differences"), the C++ march continues
 // across chart borders and the player's stops. On the two-chart relief plane: the player agrees
