@@ -26,5 +26,8 @@ void validate(const TemporalOptions& options);
 void validate(const PlaybackOptions& options);
 BlendMode parse_mode(const std::string& text);
 SeamStrategy parse_strategy(const std::string& text);
+// SeamOptions from the Python keyword arguments, validated.
+SeamOptions seam_options(const std::string& strategy, int t_n_cameras, float radius, float edge_threshold,
+                         int cut_tile);
 
 }  // namespace machtex::py

@@ -80,6 +80,17 @@ SeamStrategy parse_strategy(const std::string& s) {
   if (!parse_seam_strategy(s, &v)) raise("seams must be one of " + seam_strategy_names() + ", not '" + s + "'");
   return v;
 }
+SeamOptions seam_options(const std::string& strategy, int t_n_cameras, float radius, float edge_threshold,
+                         int cut_tile) {
+  SeamOptions s;
+  s.strategy = parse_strategy(strategy);
+  s.t_n_cameras = t_n_cameras;
+  s.radius = radius;
+  s.edge_threshold = edge_threshold;
+  s.cut_tile = cut_tile;
+  validate(s);
+  return s;
+}
 
 namespace {
 
@@ -126,16 +137,7 @@ void bind_options(pyb::module_& m) {
                            "A built-in seam strategy's options (runtime/seams.h): strategy none | smooth | cut; t_n_cameras\n"
                            "(t_n blended over them, 0 = the blend's k); radius of the spatial t_m cross-fade (texels);\n"
                            "cut's edge_threshold (sRGB luma step of t_m) and cut_tile (texels).")
-      .def(pyb::init([](const std::string& strategy, int t_n_cameras, float radius, float edge_threshold, int cut_tile) {
-             SeamOptions s;
-             s.strategy = parse_strategy(strategy);
-             s.t_n_cameras = t_n_cameras;
-             s.radius = radius;
-             s.edge_threshold = edge_threshold;
-             s.cut_tile = cut_tile;
-             validate(s);
-             return s;
-           }),
+      .def(pyb::init(&seam_options),
            arg("strategy") = "none", arg("t_n_cameras") = SeamOptions{}.t_n_cameras, arg("radius") = SeamOptions{}.radius,
            arg("edge_threshold") = SeamOptions{}.edge_threshold, arg("cut_tile") = SeamOptions{}.cut_tile)
       .def_property("strategy", [](const SeamOptions& o) { return std::string(to_string(o.strategy)); },

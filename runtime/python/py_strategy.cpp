@@ -344,13 +344,7 @@ void bind_strategy_classes(pyb::module_& m) {
            }),
            arg("options"))
       .def(pyb::init([](const std::string& strategy, int t_n_cameras, float radius, float edge_threshold, int cut_tile) {
-             SeamOptions o;
-             o.strategy = parse_strategy(strategy);
-             o.t_n_cameras = t_n_cameras;
-             o.radius = radius;
-             o.edge_threshold = edge_threshold;
-             o.cut_tile = cut_tile;
-             validate(o);
+             const SeamOptions o = seam_options(strategy, t_n_cameras, radius, edge_threshold, cut_tile);
              if (o.strategy == SeamStrategy::none) raise("BuiltinSeams: strategy must be smooth or cut, not none");
              return std::make_shared<BuiltinSeams>(o);
            }),
