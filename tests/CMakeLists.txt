@@ -175,18 +175,24 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   # field; the player dumps the modes with relief on (NAME:MODE:WEIGHTS:K:WIDTH:RELIEF) and the
   # same with relief off, which test_web compares with march_relief + blend_view, with the plain
   # blend_view and with `machtex render --relief on`.
+  # A synthetic relief case NAME: write_web_asset FLAG writes the asset, exported and dumped in
+  # the player per variant (fixtures web_NAME_asset, web_NAME).
+  function(machtex_add_web_relief_case name flag variants)
+    set(_dir ${_web_scratch}/${name})
+    add_test(NAME web_${name}_asset COMMAND write_web_asset ${_dir} ${flag})
+    set_tests_properties(web_${name}_asset PROPERTIES FIXTURES_SETUP web_${name}_asset LABELS web)
+    add_test(NAME web_${name}_export COMMAND machtex export ${_dir}/plane.mtex --out ${_dir}/export --force)
+    set_tests_properties(web_${name}_export PROPERTIES FIXTURES_REQUIRED web_${name}_asset
+      FIXTURES_SETUP web_${name} LABELS web TIMEOUT 600)
+    add_test(NAME web_${name}_dump
+      COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_dir}/export --data ${_dir}
+        --cameras cameras.json --camera view --variants ${variants} --out ${_dir}/player)
+    set_tests_properties(web_${name}_dump PROPERTIES FIXTURES_REQUIRED "web_${name}_asset;web;web_${name}"
+      FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  endfunction()
   set(_relief ${_web_scratch}/relief)
   set(_web_relief_variants "nearest:nearest:ulr:2:0.3:on,linear:linear:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on,fdi_k4_angular:fdi:angular:4:0.2:on,off_nearest:nearest:ulr:2:0.3:off,off_linear:linear:ulr:2:0.3:off,off_fdi:fdi:ulr:2:0.3:off")
-  add_test(NAME web_relief_asset COMMAND write_web_asset ${_relief} --relief)
-  set_tests_properties(web_relief_asset PROPERTIES FIXTURES_SETUP web_relief_asset LABELS web)
-  add_test(NAME web_relief_export COMMAND machtex export ${_relief}/plane.mtex --out ${_relief}/export --force)
-  set_tests_properties(web_relief_export PROPERTIES FIXTURES_REQUIRED web_relief_asset
-    FIXTURES_SETUP web_relief LABELS web TIMEOUT 600)
-  add_test(NAME web_relief_dump
-    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_relief}/export --data ${_relief}
-      --cameras cameras.json --camera view --variants ${_web_relief_variants} --out ${_relief}/player)
-  set_tests_properties(web_relief_dump PROPERTIES FIXTURES_REQUIRED "web_relief_asset;web;web_relief"
-    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  machtex_add_web_relief_case(relief --relief "${_web_relief_variants}")
   add_test(NAME web_relief_gltf_validator
     COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/gltf_validator.mjs --export ${_relief}/export
       --out ${_relief}/gltf_validator)
@@ -195,16 +201,7 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   # The relief plane split into two charts with a seam map (write_web_asset --relief-seams): where
   # the C++ march crosses the split, the player's stops; measured against both.
   set(_rseams ${_web_scratch}/relief_seams)
-  add_test(NAME web_relief_seams_asset COMMAND write_web_asset ${_rseams} --relief-seams)
-  set_tests_properties(web_relief_seams_asset PROPERTIES FIXTURES_SETUP web_relief_seams_asset LABELS web)
-  add_test(NAME web_relief_seams_export COMMAND machtex export ${_rseams}/plane.mtex --out ${_rseams}/export --force)
-  set_tests_properties(web_relief_seams_export PROPERTIES FIXTURES_REQUIRED web_relief_seams_asset
-    FIXTURES_SETUP web_relief_seams LABELS web TIMEOUT 600)
-  add_test(NAME web_relief_seams_dump
-    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_rseams}/export --data ${_rseams}
-      --cameras cameras.json --camera view --variants nearest:nearest:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on --out ${_rseams}/player)
-  set_tests_properties(web_relief_seams_dump PROPERTIES FIXTURES_REQUIRED "web_relief_seams_asset;web;web_relief_seams"
-    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  machtex_add_web_relief_case(relief_seams --relief-seams "nearest:nearest:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on")
   set(_web_relief_seams_case "relief_seams|${_rseams}/plane.mtex|${_rseams}|cameras.json|view|${_rseams}/player")
   # And the quick full demo's façade baked with --relief (a real height field, one chart).
   set(_frelief ${_web_scratch}/facade_relief)
