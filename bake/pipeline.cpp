@@ -56,6 +56,17 @@ LumaImage luma_of(const float* rgb, int width, int height, int channels) {
 
 namespace {
 
+// The relief estimate's figures in the asset's bake options (`machtex info` shows them).
+void add_relief_figures(const ReliefEstimate& e, std::vector<std::pair<std::string, std::string>>* options) {
+  options->push_back({"relief_range", number(e.range)});
+  options->push_back({"relief.regions", std::to_string(e.regions)});
+  options->push_back({"relief.kept_regions", std::to_string(e.kept_regions)});
+  options->push_back({"relief.kept_texels", std::to_string(e.kept_texels)});
+  options->push_back({"relief.heldout_rms_proxy", number(e.heldout_rms_proxy)});
+  options->push_back({"relief.heldout_rms_relief", number(e.heldout_rms_relief)});
+  options->push_back({"relief.heldout_rms_kept", number(e.heldout_rms_kept)});
+}
+
 Status check_disk(const PipelineOptions::DiskCheck& disk, uint64_t needed, PipelineReport* rep) {
   uint64_t free_bytes = 0;
   if (disk.free_space) {
@@ -104,12 +115,16 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
     auto est = estimate_relief(plan->atlas, plan->frame.texel_charts, plan->frame.seam_crossings, plan->frame.seam_radius,
                                *plan->scene, cameras, *luma, options.relief, progress);
     if (!est) return est.status();
-    bake.relief_heights = std::move(est->heights);
-    bake.relief_range = est->range;
+    // Heights only where the self-check kept some: otherwise the asset is the plain bake's.
+    const bool any = std::any_of(est->heights.begin(), est->heights.end(), [](float h) { return h != 0.f; });
+    if (any) {
+      bake.relief_heights = std::move(est->heights);
+      bake.relief_range = est->range;
+    }
     est->heights.clear();
     rep.relief = true;
     rep.relief_estimate = *est;
-    plan->frame.bake_options.push_back({"relief_range", number(est->range)});
+    add_relief_figures(*est, &plan->frame.bake_options);
   }
   auto asset = bake_stage(plan->atlas, *plan->scene, bake, &rep);
   if (!asset) return asset.status();

@@ -5,27 +5,40 @@
 // 1. Visibility at the proxy: the cameras that see texel x unoccluded (the bake's frustum, photo,
 //    facing and occlusion tests, baker.h), at most `max_cameras` of them, the most frontal first.
 // 2. Plane sweep (Collins 1996) in texture space, coarse to fine: for each of `heights` hypotheses h
-//    over [-range, range], then 9 finer ones around each texel's best, every camera's sRGB luma where it sees x + h n, per texel; per camera the
-//    zero-mean normalised cross-correlation (ZNCC) over the (2 window + 1)^2 texel patch between its
-//    luma and the mean of the other cameras' (leave-one-out), averaged over the cameras: a score in
-//    [-1, 1] per texel and height. The best fine height is refined by a parabola through its neighbours.
+//    over [-range, range], then 9 finer ones around each texel's best, every camera's sRGB luma
+//    where it sees x + h n, per texel; per camera the zero-mean normalised cross-correlation (ZNCC)
+//    over the (2 window + 1)^2 texel patch between its luma and the mean of the other cameras'
+//    (leave-one-out), averaged over the cameras: a score in [-1, 1] per texel and height. The best
+//    fine height is refined by a parabola through its neighbours. Three estimators run the sweep
+//    side by side on the same photos: the texel's max_cameras most frontal cameras, and the
+//    max_cameras most frontal of each of two folds (the cameras of even and of odd index in the
+//    camera list, interleaved along a capture).
 // 3. Confidence: 0 for a texel that fewer than two cameras see, whose patch is textureless (the
 //    standard deviation of its luma under `min_contrast`), or whose best score is under `min_zncc`;
 //    otherwise best score minus mean score (how much the best height stands out). The proxy is the
-//    prior: a texel whose score at h = 0 is within `proxy_margin` of its best takes h = 0 (photos
-//    that agree with the proxy nearly as well do not move it; on the demo's flat wall, its own
-//    proxy, with 5 x 5 patches at the quick size, this kept 94.7% of the texels within a texel of
-//    h = 0 instead of 89.2%).
+//    prior: a texel whose score at h = 0 is within `proxy_margin` of its best takes h = 0.
 // 4. Regularisation over texel neighbourhoods that continue across chart borders through the seam
 //    map: a confidence-weighted median over (2 median_radius + 1)^2 texels; texels left with too
 //    little confidence around them take the weighted median of the decided ones within
 //    `fill_radius` (the neighbours decide), else keep h = 0; then a box filter of `slope_radius`
 //    texels, so that a step becomes a slope a few texels wide and the faces a height field cannot
-//    hold (a window's reveal) keep texels.
-// 5. Folds: where the displaced surface folds over itself (a proxy too curved for the range: the
+//    hold (a window's reveal) keep texels. Per estimator.
+// 5. Self-check (two-fold cross-validation over the cameras): the atlas is cut into regions (tiles
+//    of `region_size` texels within one chart). In each, the heights of one fold are scored on the
+//    photos of the other, which did not choose them: the squared sRGB luma error of each held-out
+//    camera against the mean of the choosing fold's cameras, where each sees the displaced point,
+//    summed over the region and both folds, against the same error at h = 0. A region keeps its
+//    heights (those of every camera) only when that error with relief is below (1 - min_gain)
+//    times the error on the proxy; every other region keeps h = 0. Textureless and smooth-shaded surfaces
+//    therefore stay on the proxy: there the photos agree as well on the proxy as anywhere, and no
+//    height lowers the error. Where a kept region meets one that keeps the proxy, the slope filter
+//    runs over both, so that the border is a slope. Fewer than four cameras (two per fold): nothing
+//    can be checked and every texel keeps h = 0.
+// 6. Folds: where the displaced surface folds over itself (a proxy too curved for the range: the
 //    displaced texel frame flips), h is halved until it does not, or set to 0; the share is
 //    reported.
-// Deterministic: every stage is a per-texel function of fixed inputs, the same for any thread count.
+// Deterministic: every stage is a per-texel function of fixed inputs (the patch sums are exact
+// integers), the same for any thread count.
 
 #include <cstddef>
 #include <cstdint>
@@ -57,8 +70,14 @@ struct ReliefBakeOptions {
   int median_radius = 6;       // texels of the weighted median (13 x 13: as wide as the patch)
   int fill_radius = 16;        // texels within which neighbours decide for undecided texels
   int slope_radius = 2;        // texels of the final box filter (0 = none)
+  bool self_check = true;      // keep heights only where held-out photos confirm them (step 5);
+                               // false keeps every height (for studying the estimator)
+  int region_size = 32;        // texels, the side of a self-check region (within one chart)
+  float min_gain = 0.05f;      // a region keeps relief when its held-out error is below
+                               // (1 - min_gain) times the proxy's (both folds pooled)
+  int min_region_samples = 64; // held-out samples (both folds) a region needs to keep relief
 };
-// Checks the options; errors name the flag (`--relief-range`).
+// Checks the options (errors name the option, not a command-line flag).
 Status validate(const ReliefBakeOptions& options);
 
 // sRGB-encoded Rec. 709 luma of a photo, 8 bits, the photo's size (what the sweep reads).
@@ -74,6 +93,15 @@ struct ReliefEstimate {
   size_t confident_texels = 0; // texels whose own patch decided its height
   size_t filled_texels = 0;    // undecided texels their neighbours decided for
   size_t folded_texels = 0;    // texels whose height was reduced so that the surface does not fold
+  // The self-check (step 5); all 0 without it or with fewer than four cameras.
+  size_t regions = 0;          // self-check regions
+  size_t kept_regions = 0;     // regions that keep their heights
+  size_t kept_texels = 0;      // texels of those regions
+  size_t checked_samples = 0;  // held-out (texel, camera) samples the check compared
+  // RMS sRGB luma error of the held-out cameras against the choosing fold, over those samples:
+  double heldout_rms_proxy = 0;   // at h = 0 everywhere
+  double heldout_rms_relief = 0;  // at the folds' heights everywhere
+  double heldout_rms_kept = 0;    // with the check's decision (kept regions at their heights)
   double seconds = 0;
 };
 

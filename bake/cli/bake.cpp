@@ -54,8 +54,18 @@ nlohmann::json report_json(const PipelineReport& r, const ProxyReport& p, const 
   j["seam_crossings"] = r.seam_crossings;
   if (r.relief) {
     const ReliefEstimate& e = r.relief_estimate;
-    j["relief"] = {{"range", e.range}, {"confident_texels", e.confident_texels}, {"filled_texels", e.filled_texels},
-                   {"folded_texels", e.folded_texels}, {"seconds", e.seconds}};
+    j["relief"] = {{"range", e.range},
+                   {"confident_texels", e.confident_texels},
+                   {"filled_texels", e.filled_texels},
+                   {"folded_texels", e.folded_texels},
+                   {"regions", e.regions},
+                   {"kept_regions", e.kept_regions},
+                   {"kept_texels", e.kept_texels},
+                   {"kept_texel_share", r.valid_texels ? double(e.kept_texels) / double(r.valid_texels) : 0.0},
+                   {"heldout_rms", {{"proxy", e.heldout_rms_proxy}, {"relief", e.heldout_rms_relief},
+                                    {"kept", e.heldout_rms_kept}, {"samples", e.checked_samples}}},
+                   {"heights_stored", !a.heights.empty()},
+                   {"seconds", e.seconds}};
   } else {
     j["relief"] = nullptr;
   }
@@ -116,6 +126,14 @@ int run_bake(const BakeArgs& args) {
     std::printf("  relief: heights within +-%.3g m, %.1f%% of texels decided by their photos, %.1f%% by their "
                 "neighbours, %.2f s\n",
                 double(e.range), 100.0 * e.confident_texels / n, 100.0 * e.filled_texels / n, e.seconds);
+    if (e.regions > 0)
+      std::printf("  relief self-check: %zu of %zu regions (%.1f%% of texels) keep their heights; held-out RMS luma "
+                  "error %.4f on the proxy, %.4f with relief everywhere, %.4f as kept\n",
+                  e.kept_regions, e.regions, 100.0 * e.kept_texels / n, e.heldout_rms_proxy, e.heldout_rms_relief,
+                  e.heldout_rms_kept);
+    else
+      std::printf("  relief self-check: fewer than 4 cameras, the heights cannot be checked on held-out photos; "
+                  "the proxy is kept\n");
     if (e.folded_texels > 0)
       std::fprintf(stderr, "machtex bake: warning: the displaced surface folds over itself at %.2f%% of texels "
                    "(a proxy too coarse for --relief-range %.3g m); their heights were reduced\n",

@@ -1,4 +1,4 @@
-// machtex capture --scene NAME --out DIR [--photos N] [--frames N]
+// machtex capture --scene NAME --out DIR [--photos N] [--frames N] [--orbit N]
 //                 [--photo-size WxH] [--frame-size WxH] [--spp N]
 // NAME: facade|facade-brick|flat|facade-levels|facade-specular|facade-light (scene_kind_names).
 
@@ -63,9 +63,9 @@ int run_capture(CaptureArgs args) {
 
   const CaptureOptions& o = args.options;
   const double mrays = double(cap->stats.rays()) / 1e6;
-  std::printf("captured %s into %s: %d photos %dx%d, %d frames %dx%d, %d spp, %zu triangles\n",
+  std::printf("captured %s into %s: %d photos %dx%d, %d frames and %d orbit frames %dx%d, %d spp, %zu triangles\n",
               cap->scene.name.c_str(), args.out.c_str(), o.photo_count, o.photo_width, o.photo_height,
-              o.frame_count, o.frame_width, o.frame_height, o.samples_per_pixel,
+              o.frame_count, o.orbit_count, o.frame_width, o.frame_height, o.samples_per_pixel,
               cap->scene.geometry.triangle_count());
   std::printf("  rendered in %.2f s: %.1f M rays (%.1f M primary, %.1f M shadow), %.1f M rays/s\n",
               cap->seconds, mrays, cap->stats.primary_rays / 1e6, cap->stats.shadow_rays / 1e6,
@@ -83,6 +83,9 @@ void add_capture_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->add_option("--photos", args->options.photo_count, "number of photographs")->capture_default_str();
   cmd->add_option("--frames", args->options.frame_count, "ground-truth frames along the novel path")
+      ->capture_default_str();
+  cmd->add_option("--orbit", args->options.orbit_count,
+                  "ground-truth frames off the path, up to 30 degrees beyond the photos' directions (0 = none)")
       ->capture_default_str();
   cmd->add_option("--photo-size", args->photo_size, "photograph size WIDTHxHEIGHT")->capture_default_str();
   cmd->add_option("--frame-size", args->frame_size, "ground-truth frame size WIDTHxHEIGHT")->capture_default_str();

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
 #include <memory>
 
 #include <nlohmann/json.hpp>
@@ -21,6 +23,24 @@ namespace {
 struct InfoArgs {
   std::string asset, json;
 };
+
+// The relief self-check's figures from the bake options (bake/pipeline.cpp add_relief_figures),
+// or null when the asset was baked without relief.
+nlohmann::json relief_json(const AssetView& a) {
+  std::map<std::string, std::string> o(a.bake_options.begin(), a.bake_options.end());
+  if (o.count("relief") == 0 || o["relief"] != "auto") return nullptr;
+  auto num = [&](const char* key) { return o.count(key) ? std::atof(o[key].c_str()) : 0.0; };
+  const double regions = num("relief.regions"), texels = double(a.texels.size);
+  return {{"heights_stored", a.has_relief()},
+          {"range", num("relief_range")},
+          {"regions", regions},
+          {"kept_regions", num("relief.kept_regions")},
+          {"kept_region_share", regions > 0 ? num("relief.kept_regions") / regions : 0.0},
+          {"kept_texels", num("relief.kept_texels")},
+          {"kept_texel_share", texels > 0 ? num("relief.kept_texels") / texels : 0.0},
+          {"heldout_rms", {{"proxy", num("relief.heldout_rms_proxy")}, {"relief", num("relief.heldout_rms_relief")},
+                           {"kept", num("relief.heldout_rms_kept")}}}};
+}
 
 int run_info(const InfoArgs& args) {
   const std::string cmd = "info";
@@ -52,8 +72,21 @@ int run_info(const InfoArgs& args) {
               "connected to a seen texel\n",
               holes, hole_percent, fill.fillable_count(), holes - fill.fillable_count());
 
+  const nlohmann::json relief = relief_json(a);
+  if (relief.is_null()) {
+    std::printf("relief: none (baked with --relief off)\n");
+  } else {
+    std::printf("relief: %s; %.0f of %.0f self-check regions (%.1f%% of texels) keep heights; held-out RMS luma "
+                "error %.4f on the proxy, %.4f with relief everywhere, %.4f as kept\n",
+                a.has_relief() ? "heights stored" : "no heights stored (no region kept them)",
+                relief["kept_regions"].get<double>(), relief["regions"].get<double>(),
+                100.0 * relief["kept_texel_share"].get<double>(), relief["heldout_rms"]["proxy"].get<double>(),
+                relief["heldout_rms"]["relief"].get<double>(), relief["heldout_rms"]["kept"].get<double>());
+  }
+
   if (!args.json.empty()) {
     nlohmann::json j;
+    j["relief"] = relief;
     j["asset"] = args.asset;
     j["file_bytes"] = asset->file_bytes();
     j["atlas"] = {{"width", a.atlas_width}, {"height", a.atlas_height}, {"pages", a.pages},

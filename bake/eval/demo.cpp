@@ -296,6 +296,20 @@ Status capture_step(Study& s) {
 
 // The bake, and raw Embree on the same rays in the same run.
 
+// Height of record r (0 when the asset stores none: the self-check kept no region).
+double height_of(const AssetView& v, size_t r) { return v.heights.empty() ? 0.0 : double(v.heights[r]); }
+
+// The self-check's figures (bake/relief.h step 5).
+json self_check_json(const ReliefEstimate& e, size_t texels) {
+  return {{"regions", e.regions},
+          {"kept_regions", e.kept_regions},
+          {"kept_texels", e.kept_texels},
+          {"kept_texel_share", texels ? double(e.kept_texels) / double(texels) : 0.0},
+          {"heldout_rms_proxy", e.heldout_rms_proxy},
+          {"heldout_rms_relief", e.heldout_rms_relief},
+          {"heldout_rms_kept", e.heldout_rms_kept}};
+}
+
 // The relief bake of the same capture, and its heights against the true geometry: h_true by a ray
 // from p + range n along -n to the first front-facing true surface.
 Status relief_bake_step(Study& s) {
@@ -318,7 +332,7 @@ Status relief_bake_step(Study& s) {
     // Beyond the range, or a face the height field cannot hold (a side, an underside).
     if (!hit.hit || std::abs(glm::dot(glm::normalize(hit.geometric_normal), n)) < 0.5f) continue;
     const double h_true = double(e.range) - double(hit.t);
-    err.push_back(std::abs(double(v.heights[r]) - h_true));
+    err.push_back(std::abs(height_of(v, r) - h_true));
   }
   const double median = percentile(err, 50), p90 = percentile(err, 90);
   const double ts = std::max(1e-9, double(rr.texel_size));
@@ -331,6 +345,7 @@ Status relief_bake_step(Study& s) {
                                 {"folded_texels", e.folded_texels},
                                 {"plain_seconds", s.bake->report.total_seconds},
                                 {"plain_asset_bytes", s.bake->file_bytes}};
+  s.report["relief"]["self_check"] = self_check_json(e, v.texels.size);
   s.report["relief"]["height_error"] = {{"texels", err.size()},
                                         {"median", median},
                                         {"p90", p90},
@@ -725,14 +740,15 @@ Status flat_step(Study& s) {
   if (!relief) return relief.status();
   const AssetView& rv = relief->asset->view();
   const double ts = std::max(1e-9, double(relief->report.texel_size));
-  std::vector<double> abs_h(rv.heights.size);
-  for (size_t r = 0; r < rv.heights.size; ++r) abs_h[r] = std::abs(double(rv.heights[r]));
+  std::vector<double> abs_h(rv.texels.size);
+  for (size_t r = 0; r < rv.texels.size; ++r) abs_h[r] = std::abs(height_of(rv, r));
   const size_t within = size_t(std::count_if(abs_h.begin(), abs_h.end(), [&](double a) { return a <= ts; }));
   s.report["relief"]["flat"] = {{"texels", abs_h.size()},
                                 {"within_one_texel", abs_h.empty() ? 0.0 : double(within) / double(abs_h.size())},
                                 {"p99_texels", percentile(abs_h, 99) / ts},
                                 {"max_texels", percentile(abs_h, 100) / ts},
-                                {"confident_texels", relief->report.relief_estimate.confident_texels}};
+                                {"confident_texels", relief->report.relief_estimate.confident_texels},
+                                {"self_check", self_check_json(relief->report.relief_estimate, rv.texels.size)}};
   return Status::ok();
 }
 
@@ -947,13 +963,24 @@ std::string summary_table(Study& s, double total) {
                   rl["bake"]["plain_asset_bytes"].get<double>() / 1e6, rl["blend_ms"].get<double>(),
                   rl["fdi_blend_ms"].get<double>(), rl["blend_cost_ratio"].get<double>());
     t += line;
+    const json& sc = rl["self_check"];
+    std::snprintf(line, sizeof line,
+                  "relief self-check: %zu of %zu regions (%.1f%% of texels) keep heights; held-out RMS luma %.4f on "
+                  "the proxy, %.4f with every height, %.4f as kept\n",
+                  sc["kept_regions"].get<size_t>(), sc["regions"].get<size_t>(),
+                  100.0 * sc["kept_texel_share"].get<double>(), sc["heldout_rms_proxy"].get<double>(),
+                  sc["heldout_rms_relief"].get<double>(), sc["heldout_rms_kept"].get<double>());
+    t += line;
   }
   std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", s.report["capture_views"]["psnr_min"].get<double>());
   t += line;
   if (s.report.contains("relief") && s.report["relief"].contains("flat")) {
     const json& fl = s.report["relief"]["flat"];
-    std::snprintf(line, sizeof line, "flat scene relief: |h| <= 1 texel for %.2f%% of texels (p99 %.2f, max %.2f texels)\n",
-                  100.0 * fl["within_one_texel"].get<double>(), fl["p99_texels"].get<double>(), fl["max_texels"].get<double>());
+    std::snprintf(line, sizeof line,
+                  "flat scene relief: |h| <= 1 texel for %.2f%% of texels (p99 %.2f, max %.2f texels); %zu of %zu "
+                  "regions keep heights\n",
+                  100.0 * fl["within_one_texel"].get<double>(), fl["p99_texels"].get<double>(), fl["max_texels"].get<double>(),
+                  fl["self_check"]["kept_regions"].get<size_t>(), fl["self_check"]["regions"].get<size_t>());
     t += line;
   }
   if (s.report.contains("holes")) {

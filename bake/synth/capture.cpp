@@ -243,6 +243,7 @@ Status validate(const CaptureOptions& o) {
   auto in = [](int v, int lo, int hi) { return v >= lo && v <= hi; };
   if (!in(o.photo_count, 1, 1000)) return Status::error("--photos must be between 1 and 1000, not " + std::to_string(o.photo_count));
   if (!in(o.frame_count, 0, 10000)) return Status::error("--frames must be between 0 and 10000, not " + std::to_string(o.frame_count));
+  if (!in(o.orbit_count, 0, 10000)) return Status::error("--orbit must be between 0 and 10000, not " + std::to_string(o.orbit_count));
   if (!in(o.photo_width, 1, 16384) || !in(o.photo_height, 1, 16384))
     return Status::error("photo size must be between 1 and 16384 pixels per side");
   if (!in(o.frame_width, 1, 16384) || !in(o.frame_height, 1, 16384))
@@ -307,6 +308,25 @@ std::vector<Camera> capture_path_cameras(const ProceduralScene& scene, int count
   return cameras;
 }
 
+std::vector<Camera> capture_orbit_cameras(const ProceduralScene& scene, int count, int width, int height) {
+  std::vector<Camera> cameras;
+  const glm::dvec3 centre(scene.look_target);
+  for (int i = 0; i < count; ++i) {
+    const double s = double(i) / double(count);
+    const double azimuth = 70.0 * std::sin(2.0 * M_PI * s) * kDegree;
+    const double elevation = (-13.0 - 25.0 * std::cos(2.0 * M_PI * s)) * kDegree;
+    double distance = 10.0;
+    if (elevation < 0.0) distance = std::min(distance, (centre.z - 0.4) / -std::sin(elevation));
+    const glm::dvec3 dir(std::cos(elevation) * std::sin(azimuth), -std::cos(elevation) * std::cos(azimuth),
+                         std::sin(elevation));
+    Camera c = look_at_camera("orbit_" + zero_padded(i, 3), width, height, 74.0, centre + distance * dir, centre,
+                              {0, 0, 1});
+    c.image = "orbit/" + c.name + ".png";
+    cameras.push_back(std::move(c));
+  }
+  return cameras;
+}
+
 Image trace_view(const ProceduralScene& scene, const RayScene& rays, const Camera& camera,
                   int samples_per_pixel, RenderStats* stats, float sun_scale) {
   const int spp = std::max(samples_per_pixel, 1);
@@ -346,8 +366,9 @@ Result<Capture> capture_scene(const CaptureOptions& options, const ProgressFn& p
   if (!rays) return Status(rays.status()).prefix(std::string("scene ") + cap.scene.name);
   cap.photo_cameras = capture_photo_cameras(cap.scene, options.photo_count, options.photo_width, options.photo_height);
   cap.path_cameras = capture_path_cameras(cap.scene, options.frame_count, options.frame_width, options.frame_height);
+  cap.orbit_cameras = capture_orbit_cameras(cap.scene, options.orbit_count, options.frame_width, options.frame_height);
 
-  const size_t total = cap.photo_cameras.size() + cap.path_cameras.size();
+  const size_t total = cap.photo_cameras.size() + cap.path_cameras.size() + cap.orbit_cameras.size();
   size_t done = 0;
   auto step = [&]() -> Status {
     if (progress && !progress("capture", float(done) / float(total)))
@@ -368,19 +389,27 @@ Result<Capture> capture_scene(const CaptureOptions& options, const ProgressFn& p
     ++done;
     MACHTEX_RETURN_IF_ERROR(step());
   }
+  for (const Camera& c : cap.orbit_cameras) {
+    cap.orbit_frames.push_back(trace_view(cap.scene, *rays, c, options.samples_per_pixel, &cap.stats));
+    ++done;
+    MACHTEX_RETURN_IF_ERROR(step());
+  }
   cap.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return cap;
 }
 
 Status write_capture(const Capture& cap, const std::string& dir) {
-  if (cap.photos.size() != cap.photo_cameras.size() || cap.path_frames.size() != cap.path_cameras.size())
+  if (cap.photos.size() != cap.photo_cameras.size() || cap.path_frames.size() != cap.path_cameras.size() ||
+      cap.orbit_frames.size() != cap.orbit_cameras.size())
     return Status::error(dir + ": the capture's images and cameras disagree in number");
+  const bool orbit = !cap.orbit_cameras.empty();
   WriteLog log;
   auto fail = [&](Status s) {
     log.roll_back();
     return s;
   };
-  for (const std::string& folder : {dir, join_path(dir, "photos"), join_path(dir, "path")}) {
+  for (const std::string& folder : {dir, join_path(dir, "photos"), join_path(dir, "path"), join_path(dir, "orbit")}) {
+    if (!orbit && folder == join_path(dir, "orbit")) continue;
     Status s = make_folder(folder, &log);
     if (!s) return fail(s);
   }
@@ -394,6 +423,8 @@ Status write_capture(const Capture& cap, const std::string& dir) {
   for (size_t i = 0; i < cap.photos.size(); ++i) jobs.push_back({&cap.photos[i], join_path(dir, cap.photo_cameras[i].image)});
   for (size_t i = 0; i < cap.path_frames.size(); ++i)
     jobs.push_back({&cap.path_frames[i], join_path(dir, cap.path_cameras[i].image)});
+  for (size_t i = 0; i < cap.orbit_frames.size(); ++i)
+    jobs.push_back({&cap.orbit_frames[i], join_path(dir, cap.orbit_cameras[i].image)});
   std::vector<Status> statuses(jobs.size());
   tbb::parallel_for(size_t(0), jobs.size(), [&](size_t i) {
     statuses[i] = write_image_linear(jobs[i].path, *jobs[i].image);
@@ -450,6 +481,10 @@ Status write_capture(const Capture& cap, const std::string& dir) {
   j["proxy"] = "proxy.obj";
   j["cameras"] = "cameras.json";
   j["path_cameras"] = "path/cameras.json";
+  if (orbit) {
+    j["orbit_frames"] = cap.orbit_cameras.size();
+    j["orbit_cameras"] = "orbit/cameras.json";
+  }
   const std::string scene_path = join_path(dir, "scene.json");
   if (Status s = write_file_atomically(scene_path, j.dump(2) + "\n"); !s) return fail(s);
   log.add_file(scene_path);
@@ -462,6 +497,11 @@ Status write_capture(const Capture& cap, const std::string& dir) {
   const std::string path_cameras = join_path(dir, "path/cameras.json");
   if (Status s = write_camera_json(path_cameras, with_paths(cap.path_cameras)); !s) return fail(s);
   log.add_file(path_cameras);
+  if (orbit) {
+    const std::string orbit_cameras = join_path(dir, "orbit/cameras.json");
+    if (Status s = write_camera_json(orbit_cameras, with_paths(cap.orbit_cameras)); !s) return fail(s);
+    log.add_file(orbit_cameras);
+  }
   const std::string photo_cameras = join_path(dir, "cameras.json");
   if (Status s = write_camera_json(photo_cameras, with_paths(cap.photo_cameras)); !s) return fail(s);
   return Status::ok();

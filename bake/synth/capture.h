@@ -18,6 +18,8 @@
 //   DIR/photos/photo_00.png..  the photographs, sRGB-encoded 8-bit
 //   DIR/path/cameras.json      path cameras, named path_000..; "image" = the ground-truth frame
 //   DIR/path/path_000.png..    ground-truth frames
+//   DIR/orbit/cameras.json     off-path cameras (capture_orbit_cameras), named orbit_000..;
+//   DIR/orbit/orbit_000.png..  "image" = their ground-truth frames (when orbit_count > 0)
 //   DIR/proxy.obj              the proxy plane with its uvs
 //   DIR/scene.json             scene name, light, counts and sizes (deterministic: no timings);
 //                              where the scene has them, "photo_layout", the light's "specular"
@@ -44,10 +46,13 @@ struct CaptureOptions {
   int frame_count = 48;        // ground-truth frames along the novel path; 0 = no path
   int frame_width = 1280;      // pixels
   int frame_height = 720;
+  int orbit_count = 24;        // ground-truth frames off the path and the photos' directions
+                               // (capture_orbit_cameras), the frames' size; 0 = none
   int samples_per_pixel = 4;   // stratified jittered samples per pixel, box-filtered; >= 1
 };
 
-// Counts within range (sizes 1..16384, photos 1..1000, frames 0..10000, samples 1..1024).
+// Counts within range (sizes 1..16384, photos 1..1000, frames and orbit frames 0..10000, samples
+// 1..1024).
 Status validate(const CaptureOptions& options);
 
 // Photograph cameras: `count` views on a street-level arc in front of the façade, azimuths evenly
@@ -74,6 +79,16 @@ std::vector<Camera> capture_photo_cameras(const ProceduralScene& scene, int coun
 std::vector<Camera> capture_path_cameras(const ProceduralScene& scene, int count, int width,
                                          int height);
 
+// Off-path cameras, for what a viewer sees beyond the capture: `count` views on a closed loop in
+// the directions from the façade centre, parameter s = i / count. Azimuth 70 sin(2 pi s) degrees
+// about the façade normal, 30 degrees beyond the photographs' +-40 at either end; the eye's
+// elevation as seen from the centre -13 - 25 cos(2 pi s) degrees, where the street photographs
+// see it from about -13: from 38 degrees below (close to the ground, looking up) at s = 0 to 12
+// above (looking down) at s = 1/2. 10 m from the centre, closer where the eye would be under 0.4 m
+// above the ground; aimed at the centre with the path's 74 degree horizontal field of view.
+// Named orbit_000.., image "orbit/orbit_000.png".
+std::vector<Camera> capture_orbit_cameras(const ProceduralScene& scene, int count, int width, int height);
+
 struct RenderStats {
   uint64_t primary_rays = 0;
   uint64_t shadow_rays = 0;
@@ -97,6 +112,8 @@ struct Capture {
                                         // (photo_sun_scale: 1 except in facade-light)
   std::vector<Camera> path_cameras;
   std::vector<Image> path_frames;     // linear RGB ground truth, one per path camera
+  std::vector<Camera> orbit_cameras;  // capture_orbit_cameras
+  std::vector<Image> orbit_frames;    // linear RGB ground truth, one per orbit camera
   RenderStats stats;                  // rays cast for all the images
   double seconds = 0;                 // wall-clock time of building and rendering
 };

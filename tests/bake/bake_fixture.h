@@ -3,6 +3,7 @@
 // in front of it, and "photographs" ray-cast from the same plane (so they agree with the proxy).
 
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -72,6 +73,47 @@ inline std::vector<Camera> plane_cameras(int count, int width = 160, int height 
     const glm::dvec3 eye(1.0 + 5.0 * std::sin(az), -5.0 * std::cos(az), 1.6);
     cams.push_back(look_at_camera("cam_" + std::to_string(i), width, height, 50.0, eye,
                                   glm::dvec3(1.0, 0.0, 1.5), glm::dvec3(0, 0, 1)));
+  }
+  return cams;
+}
+
+// A wall with a step that the plane proxy textured_plane(0, 2, 1.5) (y = 0) does not model: for
+// x < 1 it stands 6 cm proud of the proxy (towards the cameras, -y), for x >= 1 it is 4 cm
+// recessed, its vertical face at the step grey; a block texture of 3 cm cells, grey levels from a
+// hash, gives texture and edges everywhere. Without `step` the wall is the proxy itself.
+inline float step_wall_height(float x, bool step) {
+  if (!step) return 0.f;
+  return x < 1.f ? 0.06f : -0.04f;
+}
+inline glm::vec3 step_wall_blocks(float x, float z) {
+  const int i = int(std::floor(x / 0.03f)), j = int(std::floor(z / 0.03f));
+  uint32_t h = uint32_t(i) * 73856093u ^ uint32_t(j) * 19349663u;
+  h ^= h >> 13;
+  h *= 0x5bd1e995u;
+  h ^= h >> 15;
+  const float g = 0.1f + 0.8f * float(h & 1023u) / 1023.f;
+  return glm::vec3(g, 0.9f * g, 0.8f * g);
+}
+inline Image photograph_step_wall(const Camera& cam, bool step) {
+  return photograph(cam, [&](const glm::dvec3& c, const glm::dvec3& d, glm::vec3& v) {
+    if (!(d.y > 0)) return false;
+    const double ya = -step_wall_height(0.5f, step), yb = -step_wall_height(1.5f, step);
+    const glm::dvec3 pa = c + ((ya - c.y) / d.y) * d;
+    const glm::dvec3 pb = c + ((yb - c.y) / d.y) * d;
+    v = glm::vec3(0.5f);
+    if (!step || pa.x < 1.0) v = step_wall_blocks(float(pa.x), float(pa.z));
+    else if (pb.x >= 1.0) v = step_wall_blocks(float(pb.x), float(pb.z));
+    return true;
+  });
+}
+// Cameras 2.5 m in front of the wall, azimuths -0.45..0.45 rad, heights alternating.
+inline std::vector<Camera> step_wall_cameras(int count = 5, int width = 320, int height = 240) {
+  std::vector<Camera> cams;
+  for (int i = 0; i < count; ++i) {
+    const double az = count == 1 ? 0.0 : -0.45 + 0.9 * i / double(count - 1);
+    const glm::dvec3 eye(1.0 + 2.5 * std::sin(az), -2.5 * std::cos(az), 0.75 + 0.2 * (i % 2));
+    cams.push_back(look_at_camera("cam_" + std::to_string(i), width, height, 50.0, eye, glm::dvec3(1.0, 0.0, 0.75),
+                                  glm::dvec3(0, 0, 1)));
   }
   return cams;
 }

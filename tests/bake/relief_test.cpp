@@ -22,60 +22,21 @@ namespace {
 
 constexpr float kTexel = 0.01f;
 
-// The true height above the proxy plane y = 0 (towards -y, the cameras) at x.
-float true_height(float x, bool step) {
-  if (!step) return 0.f;
-  return x < 1.f ? 0.06f : -0.04f;
-}
-
-// A block texture of 3 cm cells, grey levels from a hash: texture everywhere, edges at every cell.
-glm::vec3 blocks(float x, float z) {
-  const int i = int(std::floor(x / 0.03f)), j = int(std::floor(z / 0.03f));
-  uint32_t h = uint32_t(i) * 73856093u ^ uint32_t(j) * 19349663u;
-  h ^= h >> 13;
-  h *= 0x5bd1e995u;
-  h ^= h >> 15;
-  const float g = 0.1f + 0.8f * float(h & 1023u) / 1023.f;
-  return glm::vec3(g, 0.9f * g, 0.8f * g);
-}
-
-// The wall seen by `cam`: the height field, its vertical face at the step grey.
-Image photograph_wall(const Camera& cam, bool step) {
-  return test::photograph(cam, [&](const glm::dvec3& c, const glm::dvec3& d, glm::vec3& v) {
-    if (!(d.y > 0)) return false;
-    const double ya = -true_height(0.5f, step), yb = -true_height(1.5f, step);
-    const glm::dvec3 pa = c + ((ya - c.y) / d.y) * d;
-    const glm::dvec3 pb = c + ((yb - c.y) / d.y) * d;
-    v = glm::vec3(0.5f);
-    if (!step || pa.x < 1.0) v = blocks(float(pa.x), float(pa.z));
-    else if (pb.x >= 1.0) v = blocks(float(pb.x), float(pb.z));
-    return true;
-  });
-}
-
-std::vector<Camera> wall_cameras() {
-  std::vector<Camera> cams;
-  for (int i = 0; i < 5; ++i) {
-    const double az = -0.45 + 0.9 * i / 4.0;
-    const glm::dvec3 eye(1.0 + 2.5 * std::sin(az), -2.5 * std::cos(az), 0.75 + 0.2 * (i % 2));
-    cams.push_back(look_at_camera("cam_" + std::to_string(i), 320, 240, 50.0, eye, glm::dvec3(1.0, 0.0, 0.75),
-                                  glm::dvec3(0, 0, 1)));
-  }
-  return cams;
-}
+float true_height(float x, bool step) { return test::step_wall_height(x, step); }
+Image photograph_wall(const Camera& cam, bool step) { return test::photograph_step_wall(cam, step); }
+std::vector<Camera> wall_cameras() { return test::step_wall_cameras(); }
 
 struct Baked {
   AssetData data;
   PipelineReport report;
 };
 
-Baked bake_wall(bool step, bool relief) {
-  const std::vector<Camera> cams = wall_cameras();
-  std::vector<Image> photos;
-  for (const Camera& c : cams) photos.push_back(photograph_wall(c, step));
+Baked bake_photos(const std::vector<Camera>& cams, const std::vector<Image>& photos, bool relief,
+                  bool self_check = true) {
   PipelineOptions po;
   po.texel_size = kTexel;
   po.relief.enabled = relief;
+  po.relief.self_check = self_check;
   po.relief.range = 0.15f;
   Baked b;
   auto data = bake_proxy_in_memory(test::textured_plane(0.f, 2.f, 1.5f), cams, photos, po, {}, &b.report);
@@ -84,6 +45,29 @@ Baked bake_wall(bool step, bool relief) {
   return b;
 }
 
+Baked bake_wall(bool step, bool relief, bool self_check = true) {
+  const std::vector<Camera> cams = wall_cameras();
+  std::vector<Image> photos;
+  for (const Camera& c : cams) photos.push_back(photograph_wall(c, step));
+  return bake_photos(cams, photos, relief, self_check);
+}
+
+// The stepped wall without texture: one albedo, lit by a light that changes slowly over the wall
+// (the same for every camera: Lambertian, view-independent). Nothing in the photos says where
+// the surface is.
+Image photograph_plain_wall(const Camera& cam) {
+  return test::photograph(cam, [&](const glm::dvec3& c, const glm::dvec3& d, glm::vec3& v) {
+    if (!(d.y > 0)) return false;
+    const glm::dvec3 p = c + ((-true_height(0.5f, true) - c.y) / d.y) * d;
+    const float shade = 0.35f + 0.3f * float(std::cos(1.7 * p.x) * std::sin(0.9 * p.z + 0.4));
+    v = glm::vec3(0.8f, 0.7f, 0.6f) * shade;
+    return true;
+  });
+}
+
+// Heights of an asset, 0 everywhere when it stores none.
+float height_of(const AssetData& a, size_t k) { return a.heights.empty() ? 0.f : a.heights[k]; }
+
 // |h - h_true| over the texels away from the step and the wall's border (where the patch and the
 // median reach past what the photos show), sorted.
 std::vector<float> height_errors(const AssetData& a, bool step) {
@@ -91,7 +75,7 @@ std::vector<float> height_errors(const AssetData& a, bool step) {
   for (size_t k = 0; k < a.texels.size(); ++k) {
     const float x = a.texels[k].position[0], z = a.texels[k].position[2];
     if (x < 0.1f || x > 1.9f || z < 0.1f || z > 1.4f || std::abs(x - 1.f) < 0.08f) continue;
-    err.push_back(std::abs(a.heights[k] - true_height(x, step)));
+    err.push_back(std::abs(height_of(a, k) - true_height(x, step)));
   }
   std::sort(err.begin(), err.end());
   return err;
@@ -111,11 +95,54 @@ TEST(Relief, RecoversAStepFromThePhotos) {
 }
 
 TEST(Relief, FlatWallStaysOnTheProxy) {
-  const Baked b = bake_wall(false, true);
-  const std::vector<float> err = height_errors(b.data, false);
+  // The estimator alone keeps 99% of the texels within a texel of the truth ...
+  const Baked unchecked = bake_wall(false, true, false);
+  const std::vector<float> err = height_errors(unchecked.data, false);
   ASSERT_FALSE(err.empty());
   const size_t within = size_t(std::upper_bound(err.begin(), err.end(), kTexel) - err.begin());
   EXPECT_GE(double(within), 0.99 * double(err.size())) << "p99 " << err[err.size() * 99 / 100];
+  // ... and the self-check finds nothing the proxy does not explain as well: no region keeps
+  // heights, and the asset stores none.
+  const Baked b = bake_wall(false, true);
+  const ReliefEstimate& e = b.report.relief_estimate;
+  EXPECT_GT(e.regions, 20u);
+  EXPECT_EQ(e.kept_regions, 0u);
+  EXPECT_EQ(e.kept_texels, 0u);
+  EXPECT_TRUE(b.data.heights.empty());
+  EXPECT_GT(e.checked_samples, b.data.texels.size());
+  EXPECT_NEAR(e.heldout_rms_kept, e.heldout_rms_proxy, 1e-9);
+}
+
+TEST(Relief, TexturelessWallStaysOnTheProxy) {
+  // The step is there, but no photo shows it: whatever heights the sweep picks, they cannot
+  // explain the held-out photos better than the proxy.
+  const std::vector<Camera> cams = wall_cameras();
+  std::vector<Image> photos;
+  for (const Camera& c : cams) photos.push_back(photograph_plain_wall(c));
+  const Baked b = bake_photos(cams, photos, true);
+  EXPECT_EQ(b.report.relief_estimate.kept_regions, 0u);
+  EXPECT_TRUE(b.data.heights.empty());
+}
+
+TEST(Relief, SelfCheckKeepsTheStepAndLowersTheHeldOutError) {
+  const Baked b = bake_wall(true, true);
+  const ReliefEstimate& e = b.report.relief_estimate;
+  // Regions over the textured wall away from its border keep their heights.
+  EXPECT_GT(double(e.kept_texels), 0.6 * double(b.data.texels.size()));
+  EXPECT_GT(e.kept_regions, e.regions / 2);
+  EXPECT_LT(e.heldout_rms_relief, 0.8 * e.heldout_rms_proxy);
+  EXPECT_LE(e.heldout_rms_kept, e.heldout_rms_relief);
+}
+
+TEST(Relief, FewerThanFourCamerasKeepTheProxy) {
+  std::vector<Camera> cams = wall_cameras();
+  cams.resize(3);
+  std::vector<Image> photos;
+  for (const Camera& c : cams) photos.push_back(photograph_wall(c, true));
+  const Baked b = bake_photos(cams, photos, true);
+  EXPECT_TRUE(b.report.relief);
+  EXPECT_EQ(b.report.relief_estimate.regions, 0u);
+  EXPECT_TRUE(b.data.heights.empty());
 }
 
 TEST(Relief, SamplesAreTakenOnTheDisplacedSurface) {
@@ -186,10 +213,18 @@ TEST(Relief, PlaysWithParallaxAndBetterMatchesTheTruthOffAxis) {
 TEST(Relief, BadOptions) {
   ReliefBakeOptions o;
   o.range = -1.f;
-  EXPECT_NE(validate(o).message().find("--relief-range"), std::string::npos);
+  EXPECT_NE(validate(o).message().find("height range"), std::string::npos);
+  EXPECT_EQ(validate(o).message().find("--"), std::string::npos);  // a library names no flag
   o.range = std::nanf("");
   EXPECT_FALSE(validate(o));
   o.range = 0.1f;
+  EXPECT_TRUE(validate(o));
+  o.region_size = 2;
+  EXPECT_FALSE(validate(o));
+  o.region_size = 32;
+  o.min_gain = 1.f;
+  EXPECT_FALSE(validate(o));
+  o.min_gain = 0.05f;
   EXPECT_TRUE(validate(o));
   BakeOptions bo;
   bo.relief_heights = {0.2f};

@@ -23,9 +23,10 @@ namespace fs = std::filesystem;
 TEST(CaptureCommand, WritesTheLayoutAndCamerasReadBack) {
   const std::string dir = test::scratch_dir() + "/cap";
   const auto r = test::run_command(std::string(MACHTEX_TOOL) + " capture --scene facade-brick --out " + dir +
-                                   " --photos 3 --frames 4 --photo-size 48x36 --frame-size 40x24 --spp 4");
+                                   " --photos 3 --frames 4 --orbit 5 --photo-size 48x36 --frame-size 40x24 --spp 4");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("rays/s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("4 frames and 5 orbit frames 40x24"), std::string::npos) << r.out;
 
   auto photos = read_camera_json(dir + "/cameras.json");
   ASSERT_TRUE(photos.is_ok()) << photos.message();
@@ -47,6 +48,12 @@ TEST(CaptureCommand, WritesTheLayoutAndCamerasReadBack) {
   ASSERT_TRUE(read_image_size(path->cameras[3].image, &w, &h).is_ok()) << path->cameras[3].image;
   EXPECT_EQ(w, 40);
   EXPECT_EQ(h, 24);
+  auto orbit = read_camera_json(dir + "/orbit/cameras.json");
+  ASSERT_TRUE(orbit.is_ok()) << orbit.message();
+  ASSERT_EQ(orbit->cameras.size(), 5u);
+  EXPECT_EQ(orbit->cameras[4].name, "orbit_004");
+  ASSERT_TRUE(read_image_size(orbit->cameras[4].image, &w, &h).is_ok()) << orbit->cameras[4].image;
+  EXPECT_EQ(w, 40);
   EXPECT_TRUE(fs::exists(dir + "/proxy.obj"));
   auto scene = read_text_file(dir + "/scene.json");
   ASSERT_TRUE(scene.is_ok());
@@ -131,6 +138,7 @@ TEST(CaptureCommand, BadInputGivesOneLineAndNoOutput) {
       {"--scene flat --out " + base + "/c --frame-size 0x10", "'0x10'"},
       {"--scene flat --out " + base + "/d --spp 0", "--spp"},
       {"--scene flat --out " + base + "/e --photos 0", "--photos"},
+      {"--scene flat --out " + base + "/f --orbit -1", "--orbit"},
   };
   for (const Case& c : cases) {
     const auto r = test::run_command(tool + " capture " + c.args);

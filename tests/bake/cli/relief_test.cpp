@@ -27,41 +27,52 @@ struct Capture {
   std::string dir, cameras, proxy, bake;
 };
 
+// The stepped wall of the bake fixture (test::photograph_step_wall): heights the self-check keeps.
 Capture make_capture() {
   Capture f;
   f.dir = test::scratch_dir();
-  std::vector<Camera> cams = test::plane_cameras(3, 96, 72);
+  std::vector<Camera> cams = test::step_wall_cameras(5, 160, 120);
   fs::create_directories(f.dir + "/photos");
   for (Camera& c : cams) {
     c.image = f.dir + "/photos/" + c.name + ".png";
-    EXPECT_TRUE(write_image_linear(c.image, test::photograph_plane(c, -1.f, 4.f, 3.f)));
+    EXPECT_TRUE(write_image_linear(c.image, test::photograph_step_wall(c, true)));
   }
   f.cameras = f.dir + "/cameras.json";
   EXPECT_TRUE(write_camera_json(f.cameras, cams));
   f.proxy = f.dir + "/proxy.obj";
-  EXPECT_TRUE(write_obj(f.proxy, test::textured_plane(-1.f, 4.f, 3.f)));
-  f.bake = std::string(MACHTEX_TOOL) + " bake --proxy " + f.proxy + " --cameras " + f.cameras;
+  EXPECT_TRUE(write_obj(f.proxy, test::textured_plane(0.f, 2.f, 1.5f)));
+  f.bake = std::string(MACHTEX_TOOL) + " bake --proxy " + f.proxy + " --cameras " + f.cameras + " --texel-size 0.01";
   return f;
 }
 
 TEST(ReliefCommands, BakeRenderPlayAndMesh) {
   Capture f = make_capture();
   const std::string asset = f.dir + "/relief.mtex", json = f.dir + "/relief.json";
-  auto r = test::run_command(f.bake + " --relief auto --relief-range 0.2 --out " + asset + " --json " + json);
+  auto r = test::run_command(f.bake + " --relief auto --relief-range 0.15 --out " + asset + " --json " + json);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("relief: heights within +-0.2 m"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("relief: heights within +-0.15 m"), std::string::npos) << r.out;
   auto a = Asset::read(asset);
   ASSERT_TRUE(a) << a.message();
   EXPECT_TRUE(a->view().has_relief());
   std::ifstream js(json);
   const nlohmann::json report = nlohmann::json::parse(js);
-  EXPECT_FLOAT_EQ(report["relief"]["range"].get<float>(), 0.2f);
+  EXPECT_FLOAT_EQ(report["relief"]["range"].get<float>(), 0.15f);
 
-  // The photos are of the proxy plane itself: most heights stay near 0 (the accuracy itself is
-  // tested in test_bake, on photos sharp enough for it; these are 96 x 72 of soft stripes).
-  size_t near_zero = 0;
-  for (float h : a->view().heights) near_zero += std::abs(h) <= 0.05f;
-  EXPECT_GT(double(near_zero), 0.75 * double(a->view().heights.size));
+  // The wall stands 6 cm proud left of x = 1 and 4 cm recessed right of it (the accuracy itself is
+  // tested in test_bake, on larger photos): the signs are those of the truth for most texels.
+  size_t right_sign = 0, far_from_step = 0;
+  for (size_t r = 0; r < a->view().texels.size; ++r) {
+    const float x = a->view().texels[r].position[0], h = a->view().heights[r];
+    if (std::abs(x - 1.f) < 0.2f || x < 0.1f || x > 1.9f) continue;
+    ++far_from_step;
+    right_sign += x < 1.f ? h > 0.02f : h < -0.015f;
+  }
+  EXPECT_GT(double(right_sign), 0.6 * double(far_from_step));
+  EXPECT_GT(report["relief"]["kept_texel_share"].get<double>(), 0.5);
+  EXPECT_LT(report["relief"]["heldout_rms"]["kept"].get<double>(), report["relief"]["heldout_rms"]["proxy"].get<double>());
+  r = test::run_command(std::string(MACHTEX_TOOL) + " info " + asset);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("relief: heights stored;"), std::string::npos) << r.out;
 
   const std::string render = std::string(MACHTEX_TOOL) + " render " + asset + " --cameras " + f.cameras;
   r = test::run_command(render + " --out " + f.dir + "/on");

@@ -48,6 +48,7 @@ const Scene& scene() {
     co.photo_width = 256;
     co.photo_height = 192;
     co.frame_count = 3;
+    co.orbit_count = 0;
     co.frame_width = 160;
     co.frame_height = 90;
     co.samples_per_pixel = 2;

@@ -118,6 +118,48 @@ TEST(CaptureCameras, PathIsSmoothNovelAndSpansThePhotos) {
   EXPECT_GT(azimuth(path.back()), azimuth(photos[6]));
 }
 
+TEST(CaptureCameras, OrbitLeavesThePhotosDirectionsBy30Degrees) {
+  const ProceduralScene& s = facade();
+  const auto photos = capture_photo_cameras(s, 8, 1024, 768);
+  const auto orbit = capture_orbit_cameras(s, 24, 640, 360);
+  ASSERT_EQ(orbit.size(), 24u);
+  EXPECT_EQ(orbit[0].name, "orbit_000");
+  EXPECT_EQ(orbit[23].image, "orbit/orbit_023.png");
+  const glm::dvec3 centre(s.look_target);
+  // Directions from the façade centre: azimuth about its normal (-y) and elevation.
+  auto azimuth = [&](const Camera& c) {
+    const glm::dvec3 d = c.center() - centre;
+    return std::atan2(d.x, -d.y) * 180.0 / M_PI;
+  };
+  auto elevation = [&](const Camera& c) {
+    const glm::dvec3 d = glm::normalize(c.center() - centre);
+    return std::asin(d.z) * 180.0 / M_PI;
+  };
+  double photo_lo = 1e9, photo_hi = -1e9, photo_low_el = 1e9;
+  for (const Camera& p : photos) {
+    photo_lo = std::min(photo_lo, azimuth(p));
+    photo_hi = std::max(photo_hi, azimuth(p));
+    photo_low_el = std::min(photo_low_el, elevation(p));
+  }
+  double lo = 1e9, hi = -1e9, low_el = 1e9, high_el = -1e9;
+  for (const Camera& c : orbit) {
+    EXPECT_TRUE(validate(c).is_ok());
+    EXPECT_EQ(c.width, 640);
+    EXPECT_GT(c.center().z, 0.39) << c.name << " above the ground";
+    EXPECT_LT(c.center().y, 0.0) << c.name << " in front of the façade";
+    lo = std::min(lo, azimuth(c));
+    hi = std::max(hi, azimuth(c));
+    low_el = std::min(low_el, elevation(c));
+    high_el = std::max(high_el, elevation(c));
+  }
+  // 30 degrees beyond the photos' span at either end (to the step of the loop), from below and
+  // from above.
+  EXPECT_NEAR(lo, photo_lo - 30.0, 2.0);
+  EXPECT_NEAR(hi, photo_hi + 30.0, 2.0);
+  EXPECT_LT(low_el, photo_low_el - 20.0);
+  EXPECT_GT(high_el, 10.0);
+}
+
 TEST(CaptureCameras, LevelsAlternateStreetAndUpperFloors) {
   const ProceduralScene levels = build_scene(SceneKind::facade_levels);
   for (int count : {2, 8, 13}) {
@@ -419,6 +461,7 @@ TEST(Capture, InMemoryMatchesTheOptions) {
   o.frame_count = 2;
   o.frame_width = 32;
   o.frame_height = 18;
+  o.orbit_count = 2;
   int calls = 0;
   float last = -1;
   auto cap = capture_scene(o, [&](const char* stage, float f) {
@@ -432,11 +475,14 @@ TEST(Capture, InMemoryMatchesTheOptions) {
   EXPECT_EQ(cap->scene.name, "flat");
   ASSERT_EQ(cap->photos.size(), 3u);
   ASSERT_EQ(cap->path_frames.size(), 2u);
+  ASSERT_EQ(cap->orbit_frames.size(), 2u);
+  EXPECT_EQ(cap->orbit_cameras[1].name, "orbit_001");
   EXPECT_EQ(cap->photos[0].width, 40);
   EXPECT_EQ(cap->path_frames[1].height, 18);
-  EXPECT_EQ(calls, 6);
+  EXPECT_EQ(cap->orbit_frames[1].height, 18);
+  EXPECT_EQ(calls, 8);
   EXPECT_FLOAT_EQ(last, 1.f);
-  EXPECT_EQ(cap->stats.primary_rays, uint64_t(4 * (3 * 40 * 30 + 2 * 32 * 18)));
+  EXPECT_EQ(cap->stats.primary_rays, uint64_t(4 * (3 * 40 * 30 + 4 * 32 * 18)));
   // Cancelling stops with an error.
   auto cancelled = capture_scene(o, [](const char*, float f) { return f < 0.3f; });
   ASSERT_FALSE(cancelled.is_ok());
