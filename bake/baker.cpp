@@ -32,7 +32,7 @@ double seconds_since(Clock::time_point t0) {
 template <class S>
 size_t bake_block(const Atlas& atlas, const RayScene& scene, const std::vector<CameraF>& cams,
                   const std::vector<SplitPhoto>& photos, size_t begin, size_t end, float offset,
-                  const std::vector<float>& relief, std::vector<S>& slots, std::vector<uint32_t>* counts, std::vector<S>* samples) {
+                  const ReliefSurface& relief, std::vector<S>& slots, std::vector<uint32_t>* counts, std::vector<S>* samples) {
   const size_t n = end - begin, ncam = cams.size();
   slots.assign(n * ncam, S{});
   size_t rays = 0;
@@ -139,6 +139,40 @@ Status check_bake_inputs(const Atlas& atlas, const std::vector<Camera>& cameras,
   return Status::ok();
 }
 
+Result<ReliefSurface> ReliefSurface::build(const Atlas& atlas, const std::vector<float>& heights) {
+  ReliefSurface out;
+  if (heights.empty()) return out;
+  MACHTEX_CHECK_EQ(heights.size(), atlas.texels.size());
+  out.heights = &heights;
+  out.offset = std::max(1.5f * atlas.texel_size, float(default_ray_offset(atlas.mesh)));
+  const int W = atlas.width, H = atlas.height;
+  std::vector<int32_t> at(size_t(W) * H, -1);
+  for (size_t k = 0; k < atlas.texels.size(); ++k) at[atlas.texels[k].texel] = int32_t(k);
+  Mesh mesh;
+  mesh.positions.resize(atlas.texels.size());
+  for (size_t k = 0; k < atlas.texels.size(); ++k)
+    mesh.positions[k] = atlas.texels[k].position + heights[k] * atlas.texels[k].normal;
+  auto chart = [&](int32_t k) {
+    const uint32_t t = atlas.texels[size_t(k)].triangle;
+    return t < atlas.triangle_chart.size() ? atlas.triangle_chart[t] : 0u;
+  };
+  for (int y = 0; y + 1 < H; ++y)
+    for (int x = 0; x + 1 < W; ++x) {
+      const int32_t a = at[size_t(y) * W + x], b = at[size_t(y) * W + x + 1], c = at[size_t(y + 1) * W + x],
+                    d = at[size_t(y + 1) * W + x + 1];
+      if (a < 0 || b < 0 || c < 0 || d < 0) continue;
+      if (chart(b) != chart(a) || chart(c) != chart(a) || chart(d) != chart(a)) continue;
+      if (heights[size_t(a)] == 0.f && heights[size_t(b)] == 0.f && heights[size_t(c)] == 0.f && heights[size_t(d)] == 0.f)
+        continue;  // on the proxy: its own test covers it
+      for (int32_t v : {a, b, d, a, d, c}) mesh.indices.push_back(uint32_t(v));
+    }
+  if (mesh.indices.empty()) return out;
+  auto scene = RayScene::build(mesh);
+  if (!scene) return Status::error("relief: the displaced surface: " + scene.message());
+  out.scene.emplace(std::move(*scene));
+  return out;
+}
+
 Status asset_frame(const Atlas& atlas, const std::vector<Camera>& cameras, const BakeOptions& options,
                    AssetData* out) {
   AssetData& asset = *out;
@@ -190,6 +224,8 @@ Result<AssetData> bake_atlas_in_memory(const Atlas& atlas, const RayScene& scene
 
   const auto t0 = Clock::now();
   const float offset = ray_offset_for(atlas, options);
+  auto relief = ReliefSurface::build(atlas, options.relief_heights);
+  if (!relief) return relief.status();
   std::vector<CameraF> cams;
   cams.reserve(cameras.size());
   for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
@@ -228,10 +264,10 @@ Result<AssetData> bake_atlas_in_memory(const Atlas& atlas, const RayScene& scene
       out.sh.clear();
       if (srgb8) {
         thread_local std::vector<Sample8> slots;
-        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, options.relief_heights, slots, &out.counts, &out.s8);
+        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, *relief, slots, &out.counts, &out.s8);
       } else {
         thread_local std::vector<SampleHalf> slots;
-        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, options.relief_heights, slots, &out.counts, &out.sh);
+        out.rays = bake_block(atlas, scene, cams, photos, begin, end, offset, *relief, slots, &out.counts, &out.sh);
       }
       const size_t finished = ++done;
       if (progress && !progress("sampling", float(finished) / float(nblocks))) cancelled = true;

@@ -31,6 +31,8 @@ Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene,
   MACHTEX_RETURN_IF_ERROR(check_bake_inputs(atlas, cameras, options));
   if (!photo_source) return Status::error("bake: no photo source");
   const float offset = ray_offset_for(atlas, options);
+  auto relief = ReliefSurface::build(atlas, options.relief_heights);
+  if (!relief) return relief.status();
   std::vector<CameraF> cams;
   cams.reserve(cameras.size());
   for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
@@ -81,11 +83,11 @@ Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene,
     if (equalize_exposure) apply_exposure(rep.exposure.gains[c], &photo);
     const auto t2 = Clock::now();
     if (srgb8) {
-      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, options.relief_heights, reserve,
+      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, *relief, reserve,
                             &s8[c]);
       reserve = s8[c].samples.size() + s8[c].samples.size() / 16 + 16;
     } else {
-      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, options.relief_heights, reserve,
+      rays += sample_camera(atlas, scene, cams[c], uint16_t(c), photo, offset, *relief, reserve,
                             &sh[c]);
       reserve = sh[c].samples.size() + sh[c].samples.size() / 16 + 16;
     }

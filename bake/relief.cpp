@@ -969,14 +969,19 @@ std::vector<uint8_t> self_check(const Sweep& s, const Neighbours& nb, const std:
       r.e_0[f] += b.error[k];
       r.n[f] += a.count[k];
     }
+  // A gain below one 8-bit grey level squared per sample is within the photos' quantisation and
+  // the sampling's interpolation: it says nothing about the surface.
+  const double floor_gain = 1.0 / (255.0 * 255.0);
   std::vector<uint8_t> keep_region(regions, 0);
   double e_h = 0, e_0 = 0, e_kept = 0;
   size_t n = 0;
   for (size_t g = 0; g < regions; ++g) {
     const Sums& r = sums[g];
     // Pooled over both folds (two-fold cross-validation's error).
-    const bool keep = r.n[0] + r.n[1] >= size_t(o.min_region_samples) &&
-                      r.e_h[0] + r.e_h[1] < (1.0 - o.min_gain) * (r.e_0[0] + r.e_0[1]);
+    const double eh = r.e_h[0] + r.e_h[1], e0 = r.e_0[0] + r.e_0[1];
+    const size_t rn = r.n[0] + r.n[1];
+    const bool keep = rn >= size_t(o.min_region_samples) && eh < (1.0 - o.min_gain) * e0 &&
+                      e0 - eh >= floor_gain * double(rn);
     keep_region[g] = keep;
     est->kept_regions += keep;
     for (int f = 0; f < 2; ++f) {

@@ -29,7 +29,8 @@
 //    camera against the mean of the choosing fold's cameras, where each sees the displaced point,
 //    summed over the region and both folds, against the same error at h = 0. A region keeps its
 //    heights (those of every camera) only when that error with relief is below (1 - min_gain)
-//    times the error on the proxy; every other region keeps h = 0. Textureless and smooth-shaded surfaces
+//    times the error on the proxy, and by at least one 8-bit grey level squared per sample (a gain
+//    within the photos' quantisation says nothing of the surface). Every other region keeps h = 0. Textureless and smooth-shaded surfaces
 //    therefore stay on the proxy: there the photos agree as well on the proxy as anywhere, and no
 //    height lowers the error. Where a kept region meets one that keeps the proxy, the slope filter
 //    runs over both, so that the border is a slope. Fewer than four cameras (two per fold): nothing

@@ -315,7 +315,7 @@ Status sample_shard(PartWriter& writer, const ShardedBake& bake, const BakePlan&
     rep->photo_seconds += since(t);
     t = Clock::now();
     const detail::CameraF cam(cameras[c], bake.options.bake.border_feather);
-    rep->rays += detail::sample_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset, {}, reserve, &cs);
+    rep->rays += detail::sample_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset, detail::ReliefSurface{}, reserve, &cs);
     reserve = cs.samples.size() + cs.samples.size() / 16 + 16;
     rep->sampling_seconds += since(t);
     MACHTEX_RETURN_IF_ERROR(writer.add_chunk(seen_chunk(c), cs.seen));

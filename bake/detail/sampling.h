@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "atlas/atlas.h"
@@ -109,19 +110,34 @@ inline bool masked_candidate(const CameraF& cam, const SplitPhoto& photo, const 
   return *weight * 255.f >= 0.5f;
 }
 
+// Sampling on the displaced surface (BakeOptions::relief_heights): the heights, and the ray scene
+// of the surface the photos agree on where it leaves the proxy (the texel grid displaced by h,
+// two triangles per 2 x 2 block of one chart's texels of which any has h != 0), so that a camera
+// that the displaced surface hides from a point (a sill over a recess, the reveal of a window)
+// gives that point no sample. Empty: the bare proxy.
+struct ReliefSurface {
+  const std::vector<float>* heights = nullptr;  // per atlas texel
+  std::optional<RayScene> scene;                // null where no block leaves the proxy
+  float offset = 0;  // the displaced test starts 1.5 texels out, past the texel's own triangles
+  // An error only when Embree cannot build the scene.
+  static Result<ReliefSurface> build(const Atlas& atlas, const std::vector<float>& heights);
+};
+
 // One camera over texels [begin, end): the candidates (masked_candidate) in 16-ray occlusion
 // packets, flushed when full and at the end; for every unoccluded one, in ascending texel order,
-// emit(texel, t_n|t_m sample, weight). `relief`: BakeOptions::relief_heights. Both bakes walk their blocks through this, so they cast the
-// same rays and sample the same points. Returns the rays cast.
+// emit(texel, t_n|t_m sample, weight). With relief, each texel is sampled where the camera sees it
+// displaced, and must be unoccluded by the proxy and by the displaced surface. Both bakes walk
+// their blocks through this, so they cast the same rays and sample the same points. Returns the
+// rays cast.
 template <class Emit>
 size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam,
                            const SplitPhoto& photo, size_t begin, size_t end, float offset,
-                           const std::vector<float>& relief, Emit&& emit) {
+                           const ReliefSurface& relief, Emit&& emit) {
   size_t rays = 0;
   int valid[16];
-  glm::vec3 org[16], dir[16];
-  float tfar[16];
-  bool occluded[16];
+  glm::vec3 org[16], dir[16], displaced[16];
+  float tfar[16], tfar_displaced[16];
+  bool occluded[16], occluded_displaced[16];
   size_t texel_of[16];
   glm::vec2 pix[16];
   float wgt[16];
@@ -130,6 +146,12 @@ size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const Came
   auto flush = [&] {
     for (int i = lanes; i < 16; ++i) valid[i] = 0;
     scene.occluded16(valid, org, dir, offset, tfar, occluded);
+    if (relief.scene) {
+      int open[16];
+      for (int i = 0; i < 16; ++i) open[i] = valid[i] && !occluded[i];
+      relief.scene->occluded16(open, displaced, dir, relief.offset, tfar_displaced, occluded_displaced);
+      for (int i = 0; i < lanes; ++i) occluded[i] = occluded[i] || occluded_displaced[i];
+    }
     for (int i = 0; i < lanes; ++i) {
       if (occluded[i]) continue;
       sample_bilinear(photo, pix[i], v);
@@ -138,7 +160,7 @@ size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const Came
     rays += size_t(lanes);
     lanes = 0;
   };
-  const float* heights = relief.empty() ? nullptr : relief.data();
+  const float* heights = relief.heights && !relief.heights->empty() ? relief.heights->data() : nullptr;
   for (size_t k = begin; k < end; ++k) {
     TexelSample ts = atlas.texels[k];
     const float h = heights ? heights[k] : 0.f;
@@ -152,6 +174,8 @@ size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const Came
     org[lanes] = ts.position + skip * dir[lanes];
     tfar[lanes] = dist - skip - offset;
     if (!(tfar[lanes] > offset)) continue;
+    displaced[lanes] = ts.position;
+    tfar_displaced[lanes] = dist - offset;
     texel_of[lanes] = k;
     if (++lanes == 16) flush();
   }

@@ -40,7 +40,7 @@ struct CameraSamples {
 template <class S>
 size_t sample_block(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
                     const SplitPhoto& photo, size_t begin, size_t end, float offset,
-                    const std::vector<float>& relief, uint64_t* seen, std::vector<S>* out) {
+                    const ReliefSurface& relief, uint64_t* seen, std::vector<S>* out) {
   return sample_camera_block(atlas, scene, cam, photo, begin, end, offset, relief,
                              [&](size_t texel, const float v[6], float weight) {
                                S q{};
@@ -57,7 +57,7 @@ size_t sample_block(const Atlas& atlas, const RayScene& scene, const CameraF& ca
 // the proxy). Returns the rays cast.
 template <class S>
 size_t sample_camera(const Atlas& atlas, const RayScene& scene, const CameraF& cam, uint16_t c,
-                     const SplitPhoto& photo, float offset, const std::vector<float>& relief, size_t reserve,
+                     const SplitPhoto& photo, float offset, const ReliefSurface& relief, size_t reserve,
                      CameraSamples<S>* out) {
   const size_t ntex = atlas.texels.size();
   const size_t nblocks = block_count(ntex);

@@ -82,7 +82,7 @@ constexpr size_t kMinTimedViews = 24;
 constexpr size_t kShortTimedViews = 12;
 // The quick (test) capture: small enough for seconds, large enough for a path with popping.
 constexpr int kQuickPhotos = 6, kQuickPhotoWidth = 320, kQuickPhotoHeight = 240;
-constexpr int kQuickFrames = 12, kQuickFrameWidth = 320, kQuickFrameHeight = 180;
+constexpr int kQuickFrames = 12, kQuickFrameWidth = 320, kQuickFrameHeight = 180, kQuickOrbitFrames = 8;
 // Occlusion rays collected for the raw Embree baseline (the bake's own rays, capped).
 constexpr size_t kRawRayCap = 16u << 20;
 
@@ -247,6 +247,7 @@ struct Study {
   std::optional<Bake> relief_bake;  // DemoOptions::relief
   double rays_per_second = 0, raw1 = 0, raw16 = 0;
   std::vector<Run> runs;
+  std::vector<Run> orbit_runs;  // the main modes (and their relief runs) on the orbit
   std::string scene_table;
 
   const AssetView& asset() const { return bake->asset->view(); }
@@ -270,12 +271,13 @@ Status capture_step(Study& s) {
     s.co.frame_count = kQuickFrames;
     s.co.frame_width = kQuickFrameWidth;
     s.co.frame_height = kQuickFrameHeight;
+    s.co.orbit_count = kQuickOrbitFrames;
   }
   const CaptureOptions& co = s.co;
   s.step(std::string("capture: ") + to_string(o.scene) + ", " + std::to_string(co.photo_count) + " photos " +
          std::to_string(co.photo_width) + "x" + std::to_string(co.photo_height) + ", " +
-         std::to_string(co.frame_count) + " ground-truth frames " + std::to_string(co.frame_width) + "x" +
-         std::to_string(co.frame_height));
+         std::to_string(co.frame_count) + " ground-truth frames and " + std::to_string(co.orbit_count) +
+         " orbit frames " + std::to_string(co.frame_width) + "x" + std::to_string(co.frame_height));
   const auto t0 = Clock::now();
   auto cap = capture_scene(co, s.progress);
   if (!cap) return cap.status();
@@ -288,6 +290,7 @@ Status capture_step(Study& s) {
                        {"photo_size", {co.photo_width, co.photo_height}},
                        {"proxy", "plane " + fmt("%.0f", fd.max_x - fd.min_x) + " m x " + fmt("%.0f", fd.max_z - fd.min_z) + " m"},
                        {"frames", s.cap->path_cameras.size()},
+                       {"orbit_frames", s.cap->orbit_cameras.size()},
                        {"frame_size", {co.frame_width, co.frame_height}},
                        {"capture_seconds", capture_seconds},
                        {"capture_rays", s.cap->stats.rays()}};
@@ -513,6 +516,52 @@ Status play_path(Study& s) {
   return Status::ok();
 }
 
+// The orbit (capture_orbit_cameras): off the path and up to 30 degrees beyond the photos'
+// directions, where relief must not do harm. The main modes on the plain asset and, with relief,
+// on the relief asset, measured like the path (its popping over the loop's coarser steps); the
+// images of every 4th frame.
+Status orbit_step(Study& s) {
+  const std::vector<Camera>& cams = s.cap->orbit_cameras;
+  if (cams.empty()) return Status::ok();
+  const DemoOptions& o = s.o;
+  ExperimentOptions xo;
+  xo.transition = true;
+  xo.transition_radius = kTransitionRadius;
+  xo.psnr_cap = kPsnrCap;
+  for (const char* m : kMainModes)
+    s.orbit_runs.push_back(Run{m, std::make_unique<PathExperiment>(s.asset(), options_for(m, o.k, o.fdi_width), xo)});
+  if (s.relief_bake)
+    for (const char* m : kMainModes)
+      s.orbit_runs.push_back(Run{std::string(m) + "/relief", std::make_unique<PathExperiment>(
+                                                                 s.relief_bake->asset->view(), options_for(m, o.k, o.fdi_width), xo)});
+  s.step("orbit: " + std::to_string(cams.size()) + " frames off the path, up to 30 degrees beyond the photos, in " +
+         std::to_string(s.orbit_runs.size()) + " configurations");
+  PathScratch scratch;
+  const auto t0 = Clock::now();
+  for (size_t f = 0; f < cams.size(); ++f) {
+    const Image& truth = s.cap->orbit_frames[f];
+    scratch.next_frame();
+    const bool images = o.write_images && f % 4 == 0;
+    for (Run& r : s.orbit_runs) {
+      auto m = r.experiment->play(cams[f], truth, &scratch);
+      if (!m) return m.status();
+      if (!images || (r.key != "fdi" && r.key != "fdi/relief")) continue;
+      const Frame& fr = r.experiment->frame();
+      const std::string base = join_path(s.dir, "images/" + cams[f].name + (r.key == "fdi" ? "_fdi" : "_fdi-relief"));
+      MACHTEX_RETURN_IF_ERROR(write_image_linear(base + ".png", fr.color));
+      MACHTEX_RETURN_IF_ERROR(
+          write_image_linear(base + "_diff.png", difference_image(fr.color, truth, fr.coverage, kDifferenceGain)));
+    }
+    if (images) MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/" + cams[f].name + "_truth.png"), truth));
+    MACHTEX_RETURN_IF_ERROR(s.cancelled_unless("orbit", float(f + 1) / float(cams.size())));
+  }
+  json modes;
+  for (const Run& r : s.orbit_runs) modes[r.key] = run_json(r.figures());
+  s.report["orbit"] = {{"frames", cams.size()}, {"weights", "ulr"}, {"k", o.k}, {"fdi_width", o.fdi_width},
+                       {"modes", modes}, {"seconds", since(t0)}};
+  return Status::ok();
+}
+
 // The path's report keys and plots.
 Status path_report(Study& s) {
   const DemoOptions& o = s.o;
@@ -710,6 +759,7 @@ Status flat_step(Study& s) {
   CaptureOptions fo = s.co;
   fo.scene = SceneKind::flat;
   fo.frame_count = 0;
+  fo.orbit_count = 0;
   auto flat = capture_scene(fo, s.progress);
   if (!flat) return flat.status();
   auto flat_bake = bake_capture(*flat, join_path(s.dir, "flat.mtex"), s.progress);
@@ -759,6 +809,7 @@ Status flat_step(Study& s) {
 Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_width, const std::string& dir,
                         const ProgressFn& progress, std::string* table) {
   co.scene = kind;
+  co.orbit_count = 0;
   co.frame_width = std::max(64, co.frame_width / 2);
   co.frame_height = std::max(36, co.frame_height / 2);
   auto cap = capture_scene(co, progress);
@@ -921,6 +972,21 @@ std::string summary_table(Study& s, double total) {
       t += "\n";
     }
   }
+  if (!s.orbit_runs.empty()) {
+    std::snprintf(line, sizeof line, "\n%-25s %8s %9s %7s %8s %7s %7s %8s\n",
+                  ("orbit (" + std::to_string(s.cap->orbit_cameras.size()) + " frames off the path)").c_str(), "mach",
+                  "spurious", "F1", "fidelity", "PSNR", "SSIM", "popping");
+    t += line;
+    for (const Run& run : s.orbit_runs) {
+      const PathFigures r = run.figures();
+      std::string label = run.key;
+      if (label.find("/relief") != std::string::npos) label = label.substr(0, label.find("/relief")) + ", relief";
+      std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f\n", label.c_str(),
+                    r.mach_bands_mean(), r.spurious_mach_bands_mean(), r.mach_f1_mean(), r.edge_fidelity_mean(),
+                    r.psnr_mean(), r.ssim_mean(), r.popping.percentile_95);
+      t += line;
+    }
+  }
   {
     // The cross-fade in one line: the mean Mach band count over the blends strictly between the
     // two photos (at alpha 0.5 the two methods coincide by construction: equal weights split
@@ -1029,7 +1095,7 @@ Status validate(const DemoOptions& o) {
 Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, const DemoStepFn& step) {
   MACHTEX_RETURN_IF_ERROR(validate(o));
   const auto t_start = Clock::now();
-  Study s{o, progress, step, o.out_dir, json::object(), {}, {}, {}, {}, 0, 0, 0, {}, {}};
+  Study s{o, progress, step, o.out_dir, json::object(), {}, {}, {}, {}, 0, 0, 0, {}, {}, {}};
   MACHTEX_RETURN_IF_ERROR(make_directories(s.dir));
   MACHTEX_RETURN_IF_ERROR(make_directories(join_path(s.dir, "images")));
 
@@ -1049,6 +1115,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, co
     MACHTEX_RETURN_IF_ERROR(play_path(st));
     return path_report(st);
   }));
+  MACHTEX_RETURN_IF_ERROR(run_step("orbit", orbit_step));
   if (o.full) MACHTEX_RETURN_IF_ERROR(run_step("holes", holes_step));
   MACHTEX_RETURN_IF_ERROR(run_step("runtime", runtime_step));
   MACHTEX_RETURN_IF_ERROR(run_step("flat", flat_step));

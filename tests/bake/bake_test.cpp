@@ -35,6 +35,43 @@ struct Scene {
   }
 };
 
+TEST(Bake, WithReliefTheDisplacedSurfaceOccludes) {
+  // Heights that recess the wall 40 cm right of x = 1: the recess's left wall hides its floor
+  // near it from the camera on the left (within 0.4 m * tan of its angle, about 22 cm), not from
+  // the camera on the right; the bare proxy hides nothing.
+  Scene s;
+  AtlasOptions o;
+  o.texel_size = 0.02f;
+  s.atlas = *build_atlas(s.proxy, o);
+  BakeOptions bo;
+  bo.relief_range = 0.5f;
+  for (const TexelSample& t : s.atlas.texels) bo.relief_heights.push_back(t.position.x > 1.f ? -0.4f : 0.f);
+  auto asset = bake_atlas_in_memory(s.atlas, *s.rays, s.cameras, s.photos, bo, {});
+  ASSERT_TRUE(asset) << asset.message();
+  auto seen_by = [&](size_t k, uint16_t camera) {
+    for (uint64_t i = asset->sample_offsets[k]; i < asset->sample_offsets[k + 1]; ++i)
+      if (asset->samples8[i].camera == camera) return true;
+    return false;
+  };
+  size_t near = 0, near_left = 0, near_right = 0, far = 0, far_left = 0;
+  for (size_t k = 0; k < s.atlas.texels.size(); ++k) {
+    const glm::vec3 p = s.atlas.texels[k].position;
+    if (p.z < 0.5f || p.z > 2.5f) continue;
+    if (p.x > 1.03f && p.x < 1.17f) {
+      ++near;
+      near_left += seen_by(k, 0);
+      near_right += seen_by(k, 2);
+    } else if (p.x > 1.4f && p.x < 2.5f) {
+      ++far;
+      far_left += seen_by(k, 0);
+    }
+  }
+  ASSERT_GT(near, 100u);
+  EXPECT_EQ(near_left, 0u);
+  EXPECT_GT(double(near_right), 0.95 * double(near));
+  EXPECT_GT(double(far_left), 0.95 * double(far));
+}
+
 TEST(Bake, SamplesReproduceThePhotographedPattern) {
   Scene s;
   BakeStats stats;
