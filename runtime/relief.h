@@ -9,16 +9,28 @@
 // finds it in texture space, as parallax occlusion mapping does: the ray's height above the proxy
 // falls linearly along its texel-space footprint, from the largest height it can meet to the
 // smallest, in steps of about a texel; after the first step that ends below the height field, a
-// few bisection steps place the crossing. The bounds start as the page's (HPAG) and are narrowed
-// to those of the tiles the ray's footprint crosses (min/max tile maps of 64 and 8 texels built with
-// the field), so that on flat stretches of wall a ray costs a few probes. Self-occlusion (a pilaster hiding part of a recess)
-// follows from taking the first crossing; the proxy's silhouette stays the proxy's.
+// few bisection steps place the crossing. The bounds are those of the tiles the ray's footprint
+// crosses (min/max maps of 8-texel tiles built with the field, each over its 3 x 3 tiles), so that
+// on flat stretches of wall a ray costs a few probes; records whose tiles hold no height at all
+// never march (the field keeps the list of the others). Self-occlusion (a pilaster hiding part of a
+// recess) follows from taking the first crossing; the proxy's silhouette stays the proxy's.
+//
+// The heights were checked (bake/relief.h, the self-check) on photos taken from the cameras'
+// directions; beyond them their parallax is extrapolated, and a height field's slopes (a sill's
+// underside, a reveal) stretch. So as the viewer leaves those directions the march turns toward
+// them: per 8-texel tile, theta is the angle between the direction to the viewer and the nearest
+// direction to a camera that sees a texel of the tile; the march's direction is the viewer's
+// within fade_start, the checked direction (the mean direction to the cameras near the nearest)
+// beyond fade_end, and a blend in between; alpha (the viewer's share) and the checked direction
+// are interpolated bilinearly between tile centres, so that nothing steps. A view between two
+// cameras of a capture marches as it is; a view from far below or beside every camera shows the
+// surface as its nearest cameras saw it, as the plain bake would, and cannot tear.
 //
 // The result is a remap of the texel records: record r shows record `source[r]`'s samples, blended
-// with weights computed at `position[r]` (that record's displaced point). blend_view and
-// blend_t_n take it, so every blend mode, the seam strategies and hole filling work unchanged:
-// a record whose crossing lands on a record that no camera sees keeps its own samples, so the set
-// of seen records (and the hole-fill plan) does not change.
+// with weights computed at `position[r]` (that record's displaced point). blend_view and blend_t_n take it, so every blend mode, the
+// seam strategies and hole filling work unchanged: a record whose crossing lands on a record that
+// no camera sees keeps its own samples, so the set of seen records (and the hole-fill plan) does
+// not change.
 //
 // Across chart borders the march continues through the seam map (runtime/seam_filter.h) for as far
 // as it reaches (the seam radius); beyond it, or without a seam map, it stops at the chart's
@@ -41,6 +53,11 @@ struct ReliefOptions {
   int refine_steps = 4;  // bisection steps after the first step below the height field
   float min_cos = 0.2f;  // the view ray's |cos| to the normal is clamped to at least this, so that
                          // grazing views march a bounded footprint (about 5x the height range)
+  // The turn toward the cameras' directions (top of this file), degrees from the nearest camera
+  // direction: the viewer's own direction within fade_start (about the spacing of a capture's
+  // neighbouring photos), the cameras' beyond fade_end. fade_end <= 0: always the viewer's.
+  float fade_start = 10.f;
+  float fade_end = 25.f;
 };
 // "on" / "off".
 bool parse_relief_switch(const std::string& text, bool* out);
@@ -75,9 +92,13 @@ class ReliefField {
   bool crosses_seams() const { return seams_ != nullptr; }
   // Bytes the field holds (the per-record tables and the texel -> record map).
   size_t bytes() const;
+  // Records that can move (a non-zero height within a tile of them).
+  size_t active_count() const { return active_.size(); }
 
  private:
   friend void march_relief(const ReliefField&, const glm::vec3&, const ReliefOptions&, struct ReliefRemap*);
+  friend class ReliefMarcher;
+  void build_tiles();
   const AssetView* asset_;
   bool has_relief_ = false;
   int width_ = 0, height_ = 0, page_height_ = 0;
@@ -88,13 +109,19 @@ class ReliefField {
   std::vector<glm::vec3> normal_;       // per record, unit
   std::vector<glm::vec3> displaced_;    // per record
   std::vector<glm::vec3> grad_x_, grad_y_;  // per record: texel offset = (grad_x . dp, grad_y . dp)
-  // Height bounds per tile, two levels (64 and 8 texels), each tile's over its 3 x 3 tile
-  // neighbourhood: a conservative bound on the heights within a tile size of any point of the tile.
-  struct TileLevel {
-    int size = 0, shift = 0, tiles_x = 0, tiles_y = 0;  // size = 1 << shift
-    std::vector<glm::vec2> bounds;  // (min, max)
-  };
-  TileLevel levels_[2];
+  // Height bounds per 8-texel tile, each over its 3 x 3 tile neighbourhood: a conservative bound on
+  // the heights within a tile of any point of the tile.
+  static constexpr int kTileShift = 3;
+  int tiles_x_ = 0, tiles_y_ = 0;
+  std::vector<glm::vec2> bounds_;  // (min, max)
+  std::vector<uint32_t> active_;   // the records whose tile bound is not (0, 0): the only ones that march
+  // The fade (per tile): the point it is measured from (the record nearest the tile's centre) and
+  // the cameras that see a texel of the tile (fade_cameras_[fade_offsets_[t] .. fade_offsets_[t+1])).
+  std::vector<glm::vec3> fade_point_;
+  std::vector<uint8_t> fade_has_point_;
+  std::vector<uint32_t> fade_offsets_;
+  std::vector<uint16_t> fade_cameras_;
+  std::vector<glm::vec3> camera_centres_;
   std::unique_ptr<SeamNeighbourhood> seams_;
 };
 
@@ -103,11 +130,15 @@ struct ReliefRemap {
   std::vector<uint32_t> source;     // per record: the record whose samples the view shows there
   std::vector<glm::vec3> position;  // per record: the surface point shown, where weights are computed
   size_t moved = 0;                 // records whose source is another record
+  float mean_fade = 1.f;            // the mean share of the viewer's direction (alpha) over the
+                                    // records that can move
+  const void* identity_of = nullptr;  // the field whose still records this remap already holds
 };
 
 // Marches every record's ray from `viewer` (world, metres) into `out` (reused across views: no
-// allocation once sized). Multi-threaded (runtime/parallel.h), independent of the thread count.
-// A field without relief gives the identity (every record its own source at its own position).
+// allocation once sized, and records that cannot move are written once). Multi-threaded
+// (runtime/parallel.h), independent of the thread count. A field without relief, or relief off,
+// gives the identity (every record its own source at its displaced point).
 void march_relief(const ReliefField& field, const glm::vec3& viewer, const ReliefOptions& options,
                   ReliefRemap* out);
 

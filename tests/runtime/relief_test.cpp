@@ -22,6 +22,13 @@ namespace {
 using test::make_plane_asset;
 using test::PlaneAssetSpec;
 
+// The march's geometry without the fade toward the proxy (the full heights from every viewer).
+ReliefOptions no_fade() {
+  ReliefOptions o;
+  o.fade_end = 0.f;
+  return o;
+}
+
 AssetData relief_plane(int size, const std::function<float(int, int)>& height, float range = 0.5f) {
   PlaneAssetSpec spec;
   spec.width = spec.height = size;
@@ -153,7 +160,7 @@ TEST(ReliefMarch, ConstantHeightShiftsByTheAnalyticParallax) {
   ASSERT_TRUE(field.has_relief());
   const glm::vec3 viewer(-2.f, -2.f, 0.3f);
   ReliefRemap remap;
-  march_relief(field, viewer, ReliefOptions{}, &remap);
+  march_relief(field, viewer, no_fade(), &remap);
   ASSERT_EQ(remap.source.size(), v.texels.size);
   size_t checked = 0, exact = 0;
   for (size_t r = 0; r < v.texels.size; ++r) {
@@ -187,7 +194,7 @@ TEST(ReliefMarch, AStepHidesWhatIsBehindIt) {
   ReliefField field(a.view());
   const glm::vec3 viewer(3.f, -2.f, 0.f);  // to the +x side, 56 degrees off the normal
   ReliefRemap remap;
-  march_relief(field, viewer, ReliefOptions{}, &remap);
+  march_relief(field, viewer, no_fade(), &remap);
   const AssetView& v = a.view();
   size_t hidden = 0, free_seen = 0;
   for (size_t r = 0; r < v.texels.size; ++r) {
@@ -218,6 +225,7 @@ TEST(ReliefMarch, SameRemapForAnyThreadCount) {
   march_relief(field, glm::vec3(1.f, -3.f, 0.5f), ReliefOptions{}, &one);
   set_runtime_threads(2);
   march_relief(field, glm::vec3(1.f, -3.f, 0.5f), ReliefOptions{}, &two);
+  EXPECT_GT(one.moved, 0u);
   set_runtime_threads(0);
   EXPECT_EQ(one.source, two.source);
   EXPECT_EQ(one.moved, two.moved);
@@ -256,7 +264,7 @@ TEST(ReliefMarch, EveryModeShowsTheSourceRecordsSamples) {
   ReliefField field(a.view());
   const glm::vec3 viewer(2.f, -3.f, 0.2f);
   ReliefRemap remap;
-  march_relief(field, viewer, ReliefOptions{}, &remap);
+  march_relief(field, viewer, no_fade(), &remap);
   for (BlendMode mode : {BlendMode::nearest, BlendMode::linear, BlendMode::fdi, BlendMode::fdi_paper}) {
     BlendOptions o;
     o.mode = mode;
@@ -279,6 +287,47 @@ TEST(ReliefMarch, EveryModeShowsTheSourceRecordsSamples) {
     }
     EXPECT_EQ(compared, a.view().texels.size);
   }
+}
+
+TEST(ReliefMarch, BeyondTheCamerasItMarchesAlongTheirDirections) {
+  // The fixture's cameras stand on an arc at 0.3 m height, 4 m away, azimuths -40..40 degrees,
+  // looking level at the plane; a plane 0.1 m proud (3.2 texels).
+  const int size = 64;
+  AssetData d = relief_plane(size, [&](int, int) { return 0.1f; });
+  Asset a = Asset::from_data(d);
+  const AssetView& v = a.view();
+  ReliefField field(v);
+  // The mean vertical shift (texels) of the source records over the plane's middle.
+  auto vertical_shift = [&](const ReliefRemap& m) {
+    double sum = 0;
+    size_t n = 0;
+    for (size_t r = 0; r < v.texels.size; ++r) {
+      const int i = int(v.texels[r].texel % size), j = int(v.texels[r].texel / size);
+      if (i < 16 || i >= 48 || j < 16 || j >= 48) continue;
+      sum += double(int(v.texels[m.source[r]].texel / size) - j);
+      ++n;
+    }
+    return sum / double(n);
+  };
+  ReliefRemap faded, full;
+  // At a camera's own position: exactly the march without the fade.
+  const glm::vec3 at_camera = glm::vec3(v.cameras[1].center());
+  march_relief(field, at_camera, ReliefOptions{}, &faded);
+  march_relief(field, at_camera, no_fade(), &full);
+  EXPECT_EQ(faded.source, full.source);
+  EXPECT_FLOAT_EQ(faded.mean_fade, 1.f);
+  // Far above every camera (60 degrees up): the viewer's own direction would shift the plane by
+  // 0.1 m * tan 60 = 5.5 texels; marched along the cameras' level directions it hardly shifts.
+  const glm::vec3 above(0.f, -2.f, 3.5f);
+  march_relief(field, above, ReliefOptions{}, &faded);
+  march_relief(field, above, no_fade(), &full);
+  EXPECT_FLOAT_EQ(faded.mean_fade, 0.f);
+  EXPECT_GT(std::abs(vertical_shift(full)), 4.0);
+  EXPECT_LT(std::abs(vertical_shift(faded)), 1.0);
+  // In between (about 17 degrees above the arc): part of the way.
+  march_relief(field, glm::vec3(0.f, -3.8f, 1.5f), ReliefOptions{}, &faded);
+  EXPECT_GT(faded.mean_fade, 0.1f);
+  EXPECT_LT(faded.mean_fade, 0.9f);
 }
 
 TEST(ReliefSwitch, ParsesOnAndOffOnly) {
