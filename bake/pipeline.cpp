@@ -108,24 +108,16 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
     MACHTEX_RETURN_IF_ERROR(check_disk(options.disk, needed, &rep));
   }
 
-  BakeOptions bake = options.bake;
   if (options.relief.enabled) {
     auto luma = lumas();
     if (!luma) return luma.status();
-    auto est = estimate_relief(plan->atlas, plan->frame.texel_charts, plan->frame.seam_crossings, plan->frame.seam_radius,
-                               *plan->scene, cameras, *luma, options.relief, progress);
-    if (!est) return est.status();
-    // Heights only where the self-check kept some: otherwise the asset is the plain bake's.
-    const bool any = std::any_of(est->heights.begin(), est->heights.end(), [](float h) { return h != 0.f; });
-    if (any) {
-      bake.relief_heights = std::move(est->heights);
-      bake.relief_range = est->range;
-    }
-    est->heights.clear();
-    rep.relief = true;
-    rep.relief_estimate = *est;
-    add_relief_figures(*est, &plan->frame.bake_options);
+    MACHTEX_RETURN_IF_ERROR(estimate_plan_relief(cameras, options.relief, *luma, progress, &*plan));
+    rep.relief = plan->report.relief;
+    rep.relief_estimate = plan->report.relief_estimate;
   }
+  BakeOptions bake = options.bake;
+  bake.relief_heights = std::move(plan->relief_heights);
+  bake.relief_range = plan->relief_range;
   auto asset = bake_stage(plan->atlas, *plan->scene, bake, &rep);
   if (!asset) return asset.status();
   asset->texel_charts = std::move(plan->frame.texel_charts);
@@ -140,6 +132,35 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
 }
 
 }  // namespace
+
+Status estimate_plan_relief(const std::vector<Camera>& cameras, const ReliefBakeOptions& options,
+                            const std::vector<LumaImage>& lumas, const ProgressFn& progress, BakePlan* plan) {
+  auto est = estimate_relief(plan->atlas, plan->frame.texel_charts, plan->frame.seam_crossings, plan->frame.seam_radius,
+                             *plan->scene, cameras, lumas, options, progress);
+  if (!est) return est.status();
+  // Heights only where the self-check kept some: otherwise the asset is the plain bake's.
+  const bool any = std::any_of(est->heights.begin(), est->heights.end(), [](float h) { return h != 0.f; });
+  plan->relief_heights.clear();
+  plan->relief_range = 0.f;
+  if (any) {
+    plan->relief_heights = std::move(est->heights);
+    plan->relief_range = est->range;
+  }
+  est->heights.clear();
+  plan->report.relief = true;
+  plan->report.relief_estimate = *est;
+  add_relief_figures(*est, &plan->frame.bake_options);
+  return Status::ok();
+}
+
+Result<std::vector<LumaImage>> read_photo_lumas(const std::vector<Camera>& cameras, const PhotoFileOptions& files,
+                                                const BakeOptions& options) {
+  auto opened = detail::PhotoFiles::open(cameras, 0, cameras.size(), files, options);
+  if (!opened) return opened.status();
+  std::vector<LumaImage> out(cameras.size());
+  for (size_t i = 0; i < cameras.size(); ++i) MACHTEX_RETURN_IF_ERROR((*opened)->read_luma(i, &out[i]));
+  return out;
+}
 
 Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& cameras, const PipelineOptions& options,
                                 bool masked) {

@@ -81,12 +81,21 @@ struct BakePlan {
   // The asset without its texels and samples: header, cameras, the mesh with atlas UVs, pages,
   // the gutter, the seam map (when the atlas has seams) and the bake options.
   AssetData frame;
-  PipelineReport report;          // texel size, atlas, seams and their timings
+  PipelineReport report;          // texel size, atlas, seams and their timings (and relief's)
+  // With relief (estimate_plan_relief): per atlas texel, the heights the samples are taken at;
+  // empty when the self-check kept none (the bake is then the plain one's), or without relief.
+  std::vector<float> relief_heights;
+  float relief_range = 0;         // metres, with heights
 };
 // `masked`: whether any photo is masked (the frame's "masks" option). Errors: the proxy's (no
 // ray scene), the texel size's, the atlas's.
 Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& cameras, const PipelineOptions& options,
                                 bool masked);
+// The relief step of a bake (bake/relief.h) on a plan: the heights from every camera's photo as
+// sRGB luma (`lumas`, one per camera), into plan->relief_heights and relief_range, their figures
+// into plan->report (relief, relief_estimate) and the frame's bake options. Errors: the estimate's.
+Status estimate_plan_relief(const std::vector<Camera>& cameras, const ReliefBakeOptions& options,
+                            const std::vector<LumaImage>& lumas, const ProgressFn& progress, BakePlan* plan);
 // The frame's "masks" option for `masked` (the sharded merge learns it from the parts).
 void set_masked(bool masked, AssetData* frame);
 
@@ -116,6 +125,11 @@ struct PhotoFileOptions {
   std::string mask_folder;  // per-photo masks (load_masks' file naming); empty = none
   int band_rows = 512;      // output rows per band of the frequency split
 };
+// Every camera's photo read from its file as sRGB luma (what the relief sweep reads): one photo at a
+// time, 1 byte per pixel kept. Errors name the file.
+Result<std::vector<LumaImage>> read_photo_lumas(const std::vector<Camera>& cameras, const PhotoFileOptions& files,
+                                                const BakeOptions& options);
+
 Result<AssetData> bake_proxy_from_files(const Mesh& proxy, const std::vector<Camera>& cameras,
                                       const PhotoFileOptions& files, const PipelineOptions& options,
                                       const ProgressFn& progress, PipelineReport* report,

@@ -43,6 +43,32 @@ float bits_float(uint32_t u) {
 
 // ---- Origins: what a part is made from (sharded.h) ------------------------------------------
 
+// The relief estimate's figures in an atlas part (its heights are a chunk of their own).
+json relief_json(const ReliefEstimate& e) {
+  return {{"range_bits", float_bits(e.range)},     {"confident_texels", e.confident_texels},
+          {"filled_texels", e.filled_texels},      {"folded_texels", e.folded_texels},
+          {"regions", e.regions},                  {"kept_regions", e.kept_regions},
+          {"kept_texels", e.kept_texels},          {"checked_samples", e.checked_samples},
+          {"heldout_rms_proxy", e.heldout_rms_proxy}, {"heldout_rms_relief", e.heldout_rms_relief},
+          {"heldout_rms_kept", e.heldout_rms_kept}, {"seconds", e.seconds}};
+}
+ReliefEstimate relief_from(const json& j) {
+  ReliefEstimate e;
+  e.range = bits_float(j.at("range_bits").get<uint32_t>());
+  e.confident_texels = j.at("confident_texels").get<size_t>();
+  e.filled_texels = j.at("filled_texels").get<size_t>();
+  e.folded_texels = j.at("folded_texels").get<size_t>();
+  e.regions = j.at("regions").get<size_t>();
+  e.kept_regions = j.at("kept_regions").get<size_t>();
+  e.kept_texels = j.at("kept_texels").get<size_t>();
+  e.checked_samples = j.at("checked_samples").get<size_t>();
+  e.heldout_rms_proxy = j.at("heldout_rms_proxy").get<double>();
+  e.heldout_rms_relief = j.at("heldout_rms_relief").get<double>();
+  e.heldout_rms_kept = j.at("heldout_rms_kept").get<double>();
+  e.seconds = j.at("seconds").get<double>();
+  return e;
+}
+
 json identity_json(const BakeIdentity& id) {
   json fields = json::array();
   for (const auto& [k, v] : id.fields) fields.push_back({k, v});
@@ -305,6 +331,8 @@ Status sample_shard(PartWriter& writer, const ShardedBake& bake, const BakePlan&
                     const std::vector<glm::vec3>& gains, detail::PhotoFiles& photos, StepReport* rep,
                     std::vector<uint64_t>* counts) {
   const std::vector<Camera>& cameras = bake.cameras;
+  auto relief = detail::ReliefSurface::build(plan.atlas, plan.relief_heights);
+  if (!relief) return relief.status();
   SplitPhoto photo;
   CameraSamples<S> cs;
   size_t reserve = 0;
@@ -315,7 +343,7 @@ Status sample_shard(PartWriter& writer, const ShardedBake& bake, const BakePlan&
     rep->photo_seconds += since(t);
     t = Clock::now();
     const detail::CameraF cam(cameras[c], bake.options.bake.border_feather);
-    rep->rays += detail::sample_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset, detail::ReliefSurface{}, reserve, &cs);
+    rep->rays += detail::sample_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset, *relief, reserve, &cs);
     reserve = cs.samples.size() + cs.samples.size() / 16 + 16;
     rep->sampling_seconds += since(t);
     MACHTEX_RETURN_IF_ERROR(writer.add_chunk(seen_chunk(c), cs.seen));
@@ -456,8 +484,20 @@ Status check_shard_files(const ShardedBake& bake, ShardId shard) {
 
 // ---- Atlas step -----------------------------------------------------------------------------
 
+// The atlas part's origin: with relief, the heights come from every photo, so their stamps too.
+Result<json> atlas_origin(const ShardedBake& bake) {
+  std::vector<FileStamp> files;
+  if (bake.options.relief.enabled) {
+    auto stamps = shard_files(bake, CameraRange{0, bake.cameras.size()});
+    if (!stamps) return stamps.status();
+    files = std::move(*stamps);
+  }
+  return origin_json("atlas", bake.identity, {}, files, {});
+}
+
 bool atlas_part_is_current(const std::string& path, const ShardedBake& bake) {
-  return is_current(path, origin_json("atlas", bake.identity, {}, {}, {}));
+  auto origin = atlas_origin(bake);
+  return origin && is_current(path, *origin);
 }
 
 Status write_atlas_part(const std::string& path, const ShardedBake& bake, const Mesh& proxy, const BakePlan& plan,
@@ -465,7 +505,9 @@ Status write_atlas_part(const std::string& path, const ShardedBake& bake, const 
   const auto t0 = Clock::now();
   StepReport rep;
   rep.output = path;
-  const json origin = origin_json("atlas", bake.identity, {}, {}, {});
+  auto made_from = atlas_origin(bake);
+  if (!made_from) return made_from.status();
+  const json& origin = *made_from;
   if (is_current(path, origin)) {
     rep.skipped = true;
     if (report) *report = rep;
@@ -478,7 +520,9 @@ Status write_atlas_part(const std::string& path, const ShardedBake& bake, const 
   MACHTEX_RETURN_IF_ERROR(writer->add_chunk("proxy.positions", proxy.positions));
   MACHTEX_RETURN_IF_ERROR(writer->add_chunk("proxy.indices", proxy.indices));
   MACHTEX_RETURN_IF_ERROR(writer->add_chunk("texels", plan.atlas.texels));
+  MACHTEX_RETURN_IF_ERROR(writer->add_chunk("triangle_chart", plan.atlas.triangle_chart));
   MACHTEX_RETURN_IF_ERROR(writer->add_chunk("frame", *frame));
+  if (!plan.relief_heights.empty()) MACHTEX_RETURN_IF_ERROR(writer->add_chunk("relief.heights", plan.relief_heights));
   const Atlas& a = plan.atlas;
   const PipelineReport& r = plan.report;
   json header;
@@ -498,7 +542,9 @@ Status write_atlas_part(const std::string& path, const ShardedBake& bake, const 
                        {"valid_texels", r.valid_texels},
                        {"charts", r.charts},
                        {"seam_edges", r.seam_edges},
-                       {"seam_crossings", r.seam_crossings}};
+                       {"seam_crossings", r.seam_crossings},
+                       {"relief_range_bits", float_bits(plan.relief_range)}};
+  if (r.relief) header["content"]["relief"] = relief_json(r.relief_estimate);
   header["stats"] = {{"scene_seconds", r.scene_seconds}, {"texel_size_seconds", r.texel_size_seconds},
                      {"atlas_seconds", r.atlas_seconds}, {"seam_seconds", r.seam_seconds},
                      {"plan_seconds", r.total_seconds}, {"seconds", since(t0)}};
@@ -522,6 +568,9 @@ Result<BakePlan> read_atlas_part(const std::string& path, const ShardedBake& bak
   MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "proxy.positions", &proxy.positions));
   MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "proxy.indices", &proxy.indices));
   MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "texels", &plan.atlas.texels));
+  MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "triangle_chart", &plan.atlas.triangle_chart));
+  if (part->file.find("relief.heights"))
+    MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "relief.heights", &plan.relief_heights));
   std::vector<uint8_t> frame;
   MACHTEX_RETURN_IF_ERROR(read_chunk(part->file, "frame", &frame));
   auto scene = RayScene::build(proxy);
@@ -555,11 +604,29 @@ Result<BakePlan> read_atlas_part(const std::string& path, const ShardedBake& bak
     r.charts = c.at("charts").get<uint32_t>();
     r.seam_edges = c.at("seam_edges").get<size_t>();
     r.seam_crossings = c.at("seam_crossings").get<size_t>();
+    plan.relief_range = bits_float(c.at("relief_range_bits").get<uint32_t>());
+    if (c.contains("relief")) {
+      r.relief = true;
+      r.relief_estimate = relief_from(c.at("relief"));
+    }
   } catch (const json::exception&) {
     return Status::error(path + ": the atlas part's header is incomplete (corrupt part?)");
   }
   if (plan.atlas.texels.size() != f->texels.size() || plan.atlas.texels.size() != plan.report.valid_texels)
     return Status::error(path + ": the atlas's texels and its frame disagree (corrupt part?)");
+  for (const TexelSample& t : plan.atlas.texels)
+    if (t.triangle >= plan.atlas.triangle_chart.size())
+      return Status::error(path + ": a texel's triangle has no chart (corrupt part?)");
+  if (!plan.relief_heights.empty()) {
+    if (plan.relief_heights.size() != plan.atlas.texels.size() || !(plan.relief_range > 0.f))
+      return Status::error(path + ": the relief heights do not match the atlas (corrupt part?)");
+    for (float h : plan.relief_heights)
+      if (!std::isfinite(h) || std::abs(h) > plan.relief_range)
+        return Status::error(path + ": a relief height is not within the relief range (corrupt part?)");
+  }
+  if (bake.options.relief.enabled != plan.report.relief)
+    return Status::error(path + ": the atlas part was made " + (plan.report.relief ? "with" : "without") +
+                         " relief, this bake is " + (bake.options.relief.enabled ? "with" : "without") + " it");
   f->texels.clear();
   f->texels.shrink_to_fit();
   plan.frame = std::move(*f);
@@ -754,6 +821,7 @@ Status bake_samples_part(const std::string& path, const ShardedBake& bake, Shard
     if (!frame) return frame.status();
     MACHTEX_RETURN_IF_ERROR(writer->add_chunk("frame", *frame));
     MACHTEX_RETURN_IF_ERROR(writer->add_chunk("gains", gains));
+    if (!plan.relief_heights.empty()) MACHTEX_RETURN_IF_ERROR(writer->add_chunk("relief.heights", plan.relief_heights));
   }
   rep.bytes_read += stamped_bytes(*origin);
   json header;
@@ -765,7 +833,8 @@ Status bake_samples_part(const std::string& path, const ShardedBake& bake, Shard
                        {"sample_counts", counts},
                        {"alpha_masks", (*photos)->alpha_masks()},
                        {"rays", rep.rays},
-                       {"exposure_texels", gains_texels}};
+                       {"exposure_texels", gains_texels},
+                       {"relief_range_bits", float_bits(plan.relief_range)}};
   header["stats"] = {{"photo_seconds", rep.photo_seconds},
                      {"sampling_seconds", rep.sampling_seconds},
                      {"seconds", since(t0)}};
@@ -792,6 +861,11 @@ Result<AssetData> merge_samples_parts(const std::vector<std::string>& paths, Mer
   const size_t ncam = asset.cameras.size(), ntex = asset.texels.size();
   MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "gains", &rep.exposure_gains));
   if (rep.exposure_gains.size() != ncam) return content_error(first, "gains for another camera count");
+  if (first.file.find("relief.heights")) {
+    MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "relief.heights", &asset.heights));
+    asset.relief_range = bits_float(first.content().value("relief_range_bits", 0u));
+    if (asset.heights.size() != ntex) return content_error(first, "relief heights for another texel count");
+  }
   const std::string encoding = to_string(asset.encoding);
 
   rep.origin.identity = first.identity;

@@ -214,6 +214,7 @@ class ReliefMarcher {
     };
     const float w[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
     const Aim* q[4] = {&at(x0, y0), &at(x0 + 1, y0), &at(x0, y0 + 1), &at(x0 + 1, y0 + 1)};
+    if (q[0]->alpha >= 1.f && q[1]->alpha >= 1.f && q[2]->alpha >= 1.f && q[3]->alpha >= 1.f) return Aim{};
     Aim out{0.f, glm::vec3(0.f)};
     for (int i = 0; i < 4; ++i) {
       out.alpha += w[i] * q[i]->alpha;

@@ -171,9 +171,6 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
   PhotoFileOptions files;
   auto pipeline_options = bake_pipeline_options(args, &files);
   if (!pipeline_options) return report_error(cmd, pipeline_options.message());
-  if (pipeline_options->relief.enabled)
-    return report_error(cmd, "--relief auto compares every photo at once and does not shard yet: bake it without "
-                             "--shard or --atlas-only (or with --relief off)");
   ShardId shard;
   if (!args.atlas_only) {
     auto parsed = parse_shard(args.shard);
@@ -196,14 +193,23 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
   ShardedBake bake{std::move(*identity), std::move(*cameras), std::move(*pipeline_options), files};
   bake.options.disk.folder = parent_path(args.out);
 
-  // The plan: from the atlas part, or built here as the unsharded bake builds it.
+  // The plan as the unsharded bake makes it: with relief, its heights from every photo.
+  auto plan_with_relief = [&](const Mesh& proxy) -> Result<BakePlan> {
+    auto plan = make_bake_plan(proxy, bake.cameras, bake.options, !files.mask_folder.empty());
+    if (!plan || !bake.options.relief.enabled) return plan;
+    auto lumas = read_photo_lumas(bake.cameras, files, bake.options.bake);
+    if (!lumas) return lumas.status();
+    MACHTEX_RETURN_IF_ERROR(estimate_plan_relief(bake.cameras, bake.options.relief, *lumas, terminal_progress(), &*plan));
+    return plan;
+  };
+  // The plan: from the atlas part, or built here.
   auto make_plan = [&](StepReport* rep) -> Result<BakePlan> {
     if (!args.atlas.empty()) return read_atlas_part(args.atlas, bake, rep);
     auto proxy_options = to_proxy_options(args.common.proxy_args);
     if (!proxy_options) return proxy_options.status();
     auto proxy = load_proxy(args.proxy, *proxy_options);
     if (!proxy) return proxy.status();
-    return make_bake_plan(*proxy, bake.cameras, bake.options, !files.mask_folder.empty());
+    return plan_with_relief(*proxy);
   };
 
   StepReport rep;
@@ -218,7 +224,7 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
       ProxyReport proxy_report;
       auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
       if (!proxy) return report_error(cmd, proxy.message());
-      auto plan = make_bake_plan(*proxy, bake.cameras, bake.options, !files.mask_folder.empty());
+      auto plan = plan_with_relief(*proxy);
       if (!plan) return report_error(cmd, plan.message());
       Status s = write_atlas_part(args.out, bake, *proxy, *plan, &rep);
       if (!s) return report_error(cmd, s.message());

@@ -15,6 +15,7 @@
 
 #include "bake/part_file.h"
 #include "bake/sharded.h"
+#include "runtime/asset.h"
 #include "common/facade_capture.h"
 #include "common/test_util.h"
 
@@ -115,6 +116,42 @@ TEST_F(ShardedBake, TheStepListsRunLineByLineAnywhereGiveTheSameBytes) {
     EXPECT_EQ(lines, expected_lines[k]) << lists[k];
   }
   EXPECT_TRUE(same_bytes(out, local_));
+}
+
+TEST_F(ShardedBake, WithReliefTheMergedAssetIsTheLocalBakesBytes) {
+  // The atlas step estimates the heights from every photo; the shards sample on the displaced
+  // surface; the merge carries the heights: the unsharded relief bake's bytes.
+  const std::string dir = test::scratch_dir();
+  const std::string local = dir + "/local-relief.mtex";
+  auto r = run_command(kTool + " bake " + bake_args() + " --relief auto --out " + local);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto asset = Asset::read(local);
+  ASSERT_TRUE(asset) << asset.message();
+  ASSERT_TRUE(asset->view().has_relief()) << "the self-check kept no heights: nothing to compare";
+  for (uint32_t n : {1u, 3u}) {
+    const std::string out = dir + "/relief" + std::to_string(n) + ".mtex";
+    r = emit_and_run(n, out, "", bake_args() + " --relief auto");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(same_bytes(out, local)) << n << " shards: " << out << " differs from the local relief bake";
+  }
+  // A shard step without an atlas part estimates the heights itself: the same samples.
+  std::vector<std::string> parts;
+  for (int i = 1; i <= 2; ++i) {
+    parts.push_back(dir + "/own" + std::to_string(i) + ".part");
+    r = run_command(shard_cmd(std::to_string(i) + "/2", "--relief auto --exposure off", parts.back()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const std::string off_local = dir + "/local-relief-off.mtex", merged = dir + "/own.mtex";
+  ASSERT_EQ(run_command(kTool + " bake " + bake_args() + " --relief auto --exposure off --out " + off_local).exit_code, 0);
+  r = run_command(kTool + " merge " + parts[1] + " " + parts[0] + " --out " + merged);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(same_bytes(merged, off_local));
+  // An atlas part made without relief is refused by a relief shard, with one line.
+  const std::string plain_atlas = dir + "/plain-atlas.part";
+  ASSERT_EQ(run_command(kTool + " bake " + bake_args() + " --atlas-only --out " + plain_atlas).exit_code, 0);
+  expect_clean_failure(run_command(shard_cmd("1/2", "--relief auto --exposure off --atlas " + plain_atlas,
+                                             dir + "/refused.part")),
+                       "different bake", dir + "/refused.part");
 }
 
 TEST_F(ShardedBake, ExposureOffIsTheShardsThenMergeInAnyOrder) {
