@@ -162,8 +162,6 @@ Result<ReliefSurface> ReliefSurface::build(const Atlas& atlas, const std::vector
                     d = at[size_t(y + 1) * W + x + 1];
       if (a < 0 || b < 0 || c < 0 || d < 0) continue;
       if (chart(b) != chart(a) || chart(c) != chart(a) || chart(d) != chart(a)) continue;
-      if (heights[size_t(a)] == 0.f && heights[size_t(b)] == 0.f && heights[size_t(c)] == 0.f && heights[size_t(d)] == 0.f)
-        continue;  // on the proxy: its own test covers it
       for (int32_t v : {a, b, d, a, d, c}) mesh.indices.push_back(uint32_t(v));
     }
   if (mesh.indices.empty()) return out;

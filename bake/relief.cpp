@@ -21,6 +21,7 @@
 
 #include "bake/detail/sampling.h"
 #include "runtime/image.h"
+#include "runtime/relief.h"
 #include "runtime/seam_filter.h"
 
 namespace machtex {
@@ -876,46 +877,117 @@ std::vector<float> regularise(const Sweep& s, const Neighbours& nb, const std::v
   return box_filter(nb, filled, o.slope_radius, s.range);
 }
 
-// Per texel, the squared luma error (sRGB, [0, 1]) of the held-out fold's cameras against the mean
-// of the chosen fold's cameras, every camera where it sees the texel displaced by heights[k]; and
-// how many held-out cameras that sums (0 where either fold has none).
+// A fold's heights as the runtime's march reads them (runtime/relief.h): the texel records, the
+// heights, the page bounds, the seam map; no samples (the march's turn toward the cameras is off
+// in the check, so nothing reads them).
+class FoldField {
+ public:
+  FoldField(const Sweep& s, const std::vector<float>& heights, const std::vector<uint32_t>& texel_chart,
+            const std::vector<SeamCrossing>& crossings, float seam_radius, const std::vector<Camera>& cameras)
+      : heights_(heights) {
+    const Atlas& atlas = *s.atlas;
+    const size_t ntex = atlas.texels.size();
+    records_.resize(ntex);
+    for (size_t k = 0; k < ntex; ++k) records_[k] = detail::texel_record(atlas.texels[k], 1);
+    offsets_.assign(ntex + 1, 0);
+    const int pages = std::max(atlas.pages, 1);
+    pages_.assign(size_t(pages), ReliefPage{0.f, 0.f, s.range, 0u});
+    const uint32_t page_texels = uint32_t(atlas.width) * uint32_t(std::max(atlas.page_height, 1));
+    std::vector<uint8_t> any(pages_.size(), 0);
+    for (size_t k = 0; k < ntex; ++k) {
+      ReliefPage& p = pages_[std::min<size_t>(atlas.texels[k].texel / page_texels, pages_.size() - 1)];
+      const float h = heights_[k];
+      p.h_min = any[&p - pages_.data()] ? std::min(p.h_min, h) : h;
+      p.h_max = any[&p - pages_.data()] ? std::max(p.h_max, h) : h;
+      any[&p - pages_.data()] = 1;
+    }
+    view_.atlas_width = uint32_t(atlas.width);
+    view_.atlas_height = uint32_t(atlas.height);
+    view_.texel_size = atlas.texel_size;
+    view_.cameras = cameras;
+    view_.texels = {records_.data(), records_.size()};
+    view_.sample_offsets = {offsets_.data(), offsets_.size()};
+    view_.pages = uint32_t(pages);
+    view_.texel_charts = {texel_chart.data(), texel_chart.size()};
+    view_.seam_crossings = {crossings.data(), crossings.size()};
+    view_.seam_radius = seam_radius;
+    view_.heights = {heights_.data(), heights_.size()};
+    view_.relief_pages = {pages_.data(), pages_.size()};
+    field_.emplace(view_);
+  }
+  const ReliefField& field() const { return *field_; }
+
+ private:
+  std::vector<float> heights_;
+  std::vector<TexelRecord> records_;
+  std::vector<uint64_t> offsets_;
+  std::vector<ReliefPage> pages_;
+  AssetView view_;
+  std::optional<ReliefField> field_;
+};
+
+// The held-out render error of one fold's heights, per texel: what a render from each camera c of
+// the held-out fold shows against what c photographed. A render from c shows, through the proxy
+// point of texel r, the texel s the march from c lands on, in the colour of the choosing fold's
+// cameras there (their mean sRGB luma where they see s displaced by its height); c photographed
+// its luma where it sees r's proxy point. On the proxy (h = 0) s = r and the choosing fold's
+// cameras are read at r's proxy point. Squared errors in [0, 1], summed per texel over the
+// held-out cameras that see it; `count` of them, both errors over the same cameras. Every other
+// texel of every other row is checked (`checked`).
 struct HeldOut {
-  std::vector<float> error;
+  std::vector<float> error_h, error_0;
   std::vector<uint8_t> count;
 };
-HeldOut held_out_error(const Sweep& s, const float* heights, int chosen_fold) {
+HeldOut held_out_render(const Sweep& s, const FoldField& fold, const std::vector<float>& heights, int chosen_fold,
+                        const std::vector<uint32_t>& checked, const std::vector<Camera>& cameras) {
   const size_t ntex = s.atlas->texels.size();
-  HeldOut ho;
-  ho.error.assign(ntex, 0.f);
-  ho.count.assign(ntex, 0);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, ntex, 2048), [&](const tbb::blocked_range<size_t>& rr) {
-    std::vector<int16_t> held;
-    for (size_t k = rr.begin(); k < rr.end(); ++k) {
-      const float h = heights ? heights[k] : 0.f;
-      int chosen_sum = 0, chosen_n = 0;
-      held.clear();
-      for (int j = 0; j < s.K; ++j) {
-        const uint16_t c = s.camera(k, j);
-        if (c == kNoCamera) break;
-        const bool chosen = s.in(k, j, 1 + chosen_fold), held_out = s.in(k, j, 2 - chosen_fold);
-        if (!chosen && !held_out) continue;
-        const int16_t l = s.luma(k, c, h);
-        if (l == kAbsent) continue;
-        if (chosen) {
-          chosen_sum += l;
-          ++chosen_n;
-        } else {
-          held.push_back(l);
+  // The choosing fold's mean luma at every texel, displaced and on the proxy (-1: none sees it).
+  auto chosen_mean = [&](const std::vector<float>* h) {
+    std::vector<float> mean(ntex, -1.f);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, ntex, 2048), [&](const tbb::blocked_range<size_t>& rr) {
+      for (size_t k = rr.begin(); k < rr.end(); ++k) {
+        int sum = 0, n = 0;
+        for (int j = 0; j < s.K; ++j) {
+          const uint16_t c = s.camera(k, j);
+          if (c == kNoCamera) break;
+          if (!s.in(k, j, 1 + chosen_fold)) continue;
+          const int16_t l = s.luma(k, c, h ? (*h)[k] : 0.f);
+          if (l == kAbsent) continue;
+          sum += l;
+          ++n;
         }
+        if (n > 0) mean[k] = float(sum) / (float(n) * kLumaScale);
       }
-      if (chosen_n == 0 || held.empty()) continue;
-      const float mean = float(chosen_sum) / float(chosen_n);
-      float e = 0.f;
-      for (int16_t l : held) e += (float(l) - mean) * (float(l) - mean);
-      ho.error[k] = e / (kLumaScale * kLumaScale);
-      ho.count[k] = uint8_t(held.size());
-    }
-  });
+    });
+    return mean;
+  };
+  const std::vector<float> shown_h = chosen_mean(&heights), shown_0 = chosen_mean(nullptr);
+  HeldOut ho;
+  ho.error_h.assign(ntex, 0.f);
+  ho.error_0.assign(ntex, 0.f);
+  ho.count.assign(ntex, 0);
+  ReliefOptions march;
+  march.fade_end = 0.f;  // the march from the camera itself: its direction is a checked one
+  std::vector<uint32_t> source;
+  const int held_estimator = 2 - chosen_fold;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (fold_of(uint16_t(c)) == chosen_fold) continue;
+    march_records(fold.field(), glm::vec3(cameras[c].center()), march, checked, &source);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, checked.size(), 2048), [&](const tbb::blocked_range<size_t>& rr) {
+      for (size_t i = rr.begin(); i < rr.end(); ++i) {
+        const size_t r = checked[i];
+        bool held = false;
+        for (int j = 0; j < s.K && !held; ++j) held = s.camera(r, j) == c && s.in(r, j, held_estimator);
+        if (!held || shown_h[source[i]] < 0.f || shown_0[r] < 0.f) continue;
+        const int16_t truth = s.luma(r, uint16_t(c), 0.f);
+        if (truth == kAbsent) continue;
+        const float t = float(truth) / kLumaScale;
+        ho.error_h[r] += (t - shown_h[source[i]]) * (t - shown_h[source[i]]);
+        ho.error_0[r] += (t - shown_0[r]) * (t - shown_0[r]);
+        ++ho.count[r];
+      }
+    });
+  }
   return ho;
 }
 
@@ -945,15 +1017,22 @@ std::vector<uint32_t> region_of_texels(const Sweep& s, const Neighbours& nb, int
 // against at the proxy, on the other fold's cameras. Returns per texel whether its region keeps
 // relief, and fills the estimate's figures.
 std::vector<uint8_t> self_check(const Sweep& s, const Neighbours& nb, const std::array<std::vector<float>, 2>& fold_heights,
-                                const ReliefBakeOptions& o, ReliefEstimate* est) {
+                                const std::vector<uint32_t>& texel_chart, const std::vector<SeamCrossing>& crossings,
+                                float seam_radius, const std::vector<Camera>& cameras, const ReliefBakeOptions& o,
+                                ReliefEstimate* est) {
   const size_t ntex = s.atlas->texels.size();
   size_t regions = 0;
   const std::vector<uint32_t> region = region_of_texels(s, nb, o.region_size, &regions);
+  std::vector<uint32_t> checked;
+  for (size_t k = 0; k < ntex; ++k) {
+    const uint32_t t = s.texel(k).texel;
+    if ((t % uint32_t(s.W)) % 2 == 0 && (t / uint32_t(s.W)) % 2 == 0) checked.push_back(uint32_t(k));
+  }
   // Fold f chose heights fold_heights[f]; the other fold's cameras (held out) score them.
-  std::array<HeldOut, 2> at_h, at_0;
+  std::array<HeldOut, 2> held;
   for (int f = 0; f < 2; ++f) {
-    at_h[size_t(f)] = held_out_error(s, fold_heights[size_t(f)].data(), f);
-    at_0[size_t(f)] = held_out_error(s, nullptr, f);
+    const FoldField fold(s, fold_heights[size_t(f)], texel_chart, crossings, seam_radius, cameras);
+    held[size_t(f)] = held_out_render(s, fold, fold_heights[size_t(f)], f, checked, cameras);
   }
   struct Sums {
     double e_h[2] = {0, 0}, e_0[2] = {0, 0};
@@ -962,12 +1041,12 @@ std::vector<uint8_t> self_check(const Sweep& s, const Neighbours& nb, const std:
   std::vector<Sums> sums(regions);
   for (size_t k = 0; k < ntex; ++k)
     for (int f = 0; f < 2; ++f) {
-      const HeldOut &a = at_h[size_t(f)], &b = at_0[size_t(f)];
-      if (a.count[k] == 0 || a.count[k] != b.count[k]) continue;  // the same samples at both heights
+      const HeldOut& h = held[size_t(f)];
+      if (h.count[k] == 0) continue;
       Sums& r = sums[region[k]];
-      r.e_h[f] += a.error[k];
-      r.e_0[f] += b.error[k];
-      r.n[f] += a.count[k];
+      r.e_h[f] += h.error_h[k];
+      r.e_0[f] += h.error_0[k];
+      r.n[f] += h.count[k];
     }
   // A gain below one 8-bit grey level squared per sample is within the photos' quantisation and
   // the sampling's interpolation: it says nothing about the surface.
@@ -980,8 +1059,9 @@ std::vector<uint8_t> self_check(const Sweep& s, const Neighbours& nb, const std:
     // Pooled over both folds (two-fold cross-validation's error).
     const double eh = r.e_h[0] + r.e_h[1], e0 = r.e_0[0] + r.e_0[1];
     const size_t rn = r.n[0] + r.n[1];
+    // ... and each fold's heights must lower the other fold's error (both halves agree).
     const bool keep = rn >= size_t(o.min_region_samples) && eh < (1.0 - o.min_gain) * e0 &&
-                      e0 - eh >= floor_gain * double(rn);
+                      e0 - eh >= floor_gain * double(rn) && r.e_h[0] < r.e_0[0] && r.e_h[1] < r.e_0[1];
     keep_region[g] = keep;
     est->kept_regions += keep;
     for (int f = 0; f < 2; ++f) {
@@ -1128,7 +1208,8 @@ Result<ReliefEstimate> estimate_relief(const Atlas& atlas, const std::vector<uin
   }
   if (progress && !progress("relief", 0.9f)) return Status::error("cancelled");
   std::vector<uint8_t> keep(ntex, 1);
-  if (options.self_check) keep = self_check(s, nb, {heights[1], heights[2]}, options, &est);
+  if (options.self_check)
+    keep = self_check(s, nb, {heights[1], heights[2]}, texel_chart, crossings, seam_radius, cameras, options, &est);
   est.heights = apply_decision(nb, heights[0], keep, options.slope_radius);
   for (size_t k = 0; k < ntex; ++k) est.kept_texels += keep[k];
   est.folded_texels = reduce_folds(s, nb, &est.heights);

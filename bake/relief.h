@@ -25,16 +25,20 @@
 //    hold (a window's reveal) keep texels. Per estimator.
 // 5. Self-check (two-fold cross-validation over the cameras): the atlas is cut into regions (tiles
 //    of `region_size` texels within one chart). In each, the heights of one fold are scored on the
-//    photos of the other, which did not choose them: the squared sRGB luma error of each held-out
-//    camera against the mean of the choosing fold's cameras, where each sees the displaced point,
-//    summed over the region and both folds, against the same error at h = 0. A region keeps its
-//    heights (those of every camera) only when that error with relief is below (1 - min_gain)
-//    times the error on the proxy, and by at least one 8-bit grey level squared per sample (a gain
-//    within the photos' quantisation says nothing of the surface). Every other region keeps h = 0. Textureless and smooth-shaded surfaces
-//    therefore stay on the proxy: there the photos agree as well on the proxy as anywhere, and no
-//    height lowers the error. Where a kept region meets one that keeps the proxy, the slope filter
-//    runs over both, so that the border is a slope. Fewer than four cameras (two per fold): nothing
-//    can be checked and every texel keeps h = 0.
+//    photos of the other, which did not choose them, by rendering them as a player would: for every
+//    camera c of the held-out fold and every texel r it sees (every other texel of every other
+//    row), the runtime's march (runtime/relief.h, from c) finds the texel s a render from c shows
+//    through r's proxy point, and the squared error between c's sRGB luma there and the mean luma
+//    of the choosing fold's cameras where they see s displaced is summed over the region; on the
+//    proxy, s = r at h = 0. A region keeps its heights (those of every camera) only when the
+//    error with relief, both folds pooled, is below (1 - min_gain) times the error on the proxy
+//    and by at least one 8-bit grey level squared per sample (a gain within the photos'
+//    quantisation says nothing of the surface), and each fold's heights lower the other fold's
+//    error. Every other region keeps h = 0. Textureless and smooth-shaded surfaces therefore stay
+//    on the proxy: there no height lowers what held-out photos see, and speckled heights raise it.
+//    Where a kept region meets one that keeps the proxy, the slope filter runs over both, so that
+//    the border is a slope. Fewer than four cameras (two per fold): nothing can be checked and
+//    every texel keeps h = 0.
 // 6. Folds: where the displaced surface folds over itself (a proxy too curved for the range: the
 //    displaced texel frame flips), h is halved until it does not, or set to 0; the share is
 //    reported.
@@ -99,7 +103,7 @@ struct ReliefEstimate {
   size_t kept_regions = 0;     // regions that keep their heights
   size_t kept_texels = 0;      // texels of those regions
   size_t checked_samples = 0;  // held-out (texel, camera) samples the check compared
-  // RMS sRGB luma error of the held-out cameras against the choosing fold, over those samples:
+  // RMS sRGB luma error of the held-out cameras' renders (step 5), over those samples:
   double heldout_rms_proxy = 0;   // at h = 0 everywhere
   double heldout_rms_relief = 0;  // at the folds' heights everywhere
   double heldout_rms_kept = 0;    // with the check's decision (kept regions at their heights)

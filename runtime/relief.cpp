@@ -377,6 +377,40 @@ uint32_t ReliefMarcher::march(size_t r, const glm::vec3& d) const {
   return (asset_.texels[source].flags & kTexelUnseen) ? uint32_t(r) : source;
 }
 
+// The march's direction at record r: the viewer's, turned toward the checked direction as alpha
+// falls (relief.h).
+static glm::vec3 march_direction(const ReliefField& f, const ReliefMarcher& marcher, size_t r, const glm::vec3& p,
+                          float* alpha) {
+  const ReliefMarcher::Aim aim = marcher.aim_at(r);
+  *alpha = aim.alpha;
+  glm::vec3 to_viewer = marcher.viewer() - p;
+  const float len = glm::length(to_viewer);
+  to_viewer = len > 0.f ? to_viewer / len : f.normal(r);
+  glm::vec3 w = aim.alpha >= 1.f ? to_viewer : aim.alpha * to_viewer + (1.f - aim.alpha) * aim.checked;
+  const float wl = glm::length(w);
+  return -(wl > 0.f ? w / wl : to_viewer);
+}
+
+void march_records(const ReliefField& f, const glm::vec3& viewer, const ReliefOptions& options,
+                   const std::vector<uint32_t>& records, std::vector<uint32_t>* sources) {
+  sources->resize(records.size());
+  if (!f.has_relief_ || !options.enabled) {
+    std::copy(records.begin(), records.end(), sources->begin());
+    return;
+  }
+  const ReliefMarcher marcher(f, viewer, options);
+  const AssetView& asset = *f.asset_;
+  parallel_for(records.size(), 4096, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const size_t r = records[i];
+      const TexelRecord& t = asset.texels[r];
+      float alpha;
+      const glm::vec3 d = march_direction(f, marcher, r, glm::vec3(t.position[0], t.position[1], t.position[2]), &alpha);
+      (*sources)[i] = marcher.march(r, d);
+    }
+  });
+}
+
 void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOptions& options, ReliefRemap* out) {
   const AssetView& asset = *f.asset_;
   const size_t records = asset.texels.size;
@@ -410,19 +444,13 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
     double sum = 0;
     for (size_t i = begin; i < end; ++i) {
       const size_t r = f.active_[i];
-      const ReliefMarcher::Aim aim = marcher.aim_at(r);
-      glm::vec3 to_viewer = viewer - proxy_point(r);
-      const float len = glm::length(to_viewer);
-      to_viewer = len > 0.f ? to_viewer / len : f.normal_[r];
-      // The march's direction turns from the viewer's toward the checked one as alpha falls.
-      glm::vec3 w = aim.alpha >= 1.f ? to_viewer : aim.alpha * to_viewer + (1.f - aim.alpha) * aim.checked;
-      const float wl = glm::length(w);
-      w = wl > 0.f ? w / wl : to_viewer;
-      const uint32_t source = marcher.march(r, -w);
+      float alpha;
+      const glm::vec3 d = march_direction(f, marcher, r, proxy_point(r), &alpha);
+      const uint32_t source = marcher.march(r, d);
       out->source[r] = source;
       out->position[r] = f.displaced_[source];
       m += source != r;
-      sum += aim.alpha;
+      sum += alpha;
     }
     moved[begin / chunk] = m;
     fade[begin / chunk] = sum;

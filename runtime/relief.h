@@ -97,6 +97,8 @@ class ReliefField {
 
  private:
   friend void march_relief(const ReliefField&, const glm::vec3&, const ReliefOptions&, struct ReliefRemap*);
+  friend void march_records(const ReliefField&, const glm::vec3&, const ReliefOptions&, const std::vector<uint32_t>&,
+                            std::vector<uint32_t>*);
   friend class ReliefMarcher;
   void build_tiles();
   const AssetView* asset_;
@@ -141,5 +143,11 @@ struct ReliefRemap {
 // gives the identity (every record its own source at its displaced point).
 void march_relief(const ReliefField& field, const glm::vec3& viewer, const ReliefOptions& options,
                   ReliefRemap* out);
+
+// march_relief's source records for `records` alone (indices of texel records), into `sources`
+// (resized): what a view shows at those records, for a caller that samples a view (the bake's
+// self-check). A field without relief, or relief off, gives every record itself.
+void march_records(const ReliefField& field, const glm::vec3& viewer, const ReliefOptions& options,
+                   const std::vector<uint32_t>& records, std::vector<uint32_t>* sources);
 
 }  // namespace machtex

@@ -111,13 +111,16 @@ inline bool masked_candidate(const CameraF& cam, const SplitPhoto& photo, const 
 }
 
 // Sampling on the displaced surface (BakeOptions::relief_heights): the heights, and the ray scene
-// of the surface the photos agree on where it leaves the proxy (the texel grid displaced by h,
-// two triangles per 2 x 2 block of one chart's texels of which any has h != 0), so that a camera
-// that the displaced surface hides from a point (a sill over a recess, the reveal of a window)
-// gives that point no sample. Empty: the bare proxy.
+// of the surface the photos agree on (the texel grid displaced by h: two triangles per 2 x 2
+// block of one chart's texels), which is the occluder of every displaced texel instead of the
+// proxy: a camera the displaced surface hides from a point (a sill over a recess, the reveal of a
+// window) gives that point no sample, and a point below the proxy is not hidden by the proxy it
+// lies under. Texels on the proxy (h = 0) are tested against the proxy as the plain bake tests
+// them, so that where the self-check kept no heights the samples are the plain bake's. Empty:
+// the bare proxy.
 struct ReliefSurface {
   const std::vector<float>* heights = nullptr;  // per atlas texel
-  std::optional<RayScene> scene;                // null where no block leaves the proxy
+  std::optional<RayScene> scene;                // the displaced texel grid
   float offset = 0;  // the displaced test starts 1.5 texels out, past the texel's own triangles
   // An error only when Embree cannot build the scene.
   static Result<ReliefSurface> build(const Atlas& atlas, const std::vector<float>& heights);
@@ -126,7 +129,7 @@ struct ReliefSurface {
 // One camera over texels [begin, end): the candidates (masked_candidate) in 16-ray occlusion
 // packets, flushed when full and at the end; for every unoccluded one, in ascending texel order,
 // emit(texel, t_n|t_m sample, weight). With relief, each texel is sampled where the camera sees it
-// displaced, and must be unoccluded by the proxy and by the displaced surface. Both bakes walk
+// displaced (ReliefSurface says against what it is tested). Both bakes walk
 // their blocks through this, so they cast the same rays and sample the same points. Returns the
 // rays cast.
 template <class Emit>
@@ -137,7 +140,7 @@ size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const Came
   int valid[16];
   glm::vec3 org[16], dir[16], displaced[16];
   float tfar[16], tfar_displaced[16];
-  bool occluded[16], occluded_displaced[16];
+  bool occluded[16], occluded_displaced[16], moved[16];
   size_t texel_of[16];
   glm::vec2 pix[16];
   float wgt[16];
@@ -145,12 +148,18 @@ size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const Came
   int lanes = 0;
   auto flush = [&] {
     for (int i = lanes; i < 16; ++i) valid[i] = 0;
-    scene.occluded16(valid, org, dir, offset, tfar, occluded);
+    // Texels on the proxy (h = 0) are tested against it, as the plain bake tests them; displaced
+    // ones against the displaced surface.
+    int on_proxy[16], off_proxy[16];
+    for (int i = 0; i < 16; ++i) {
+      on_proxy[i] = valid[i] && !moved[i];
+      off_proxy[i] = valid[i] && moved[i];
+    }
+    scene.occluded16(on_proxy, org, dir, offset, tfar, occluded);
     if (relief.scene) {
-      int open[16];
-      for (int i = 0; i < 16; ++i) open[i] = valid[i] && !occluded[i];
-      relief.scene->occluded16(open, displaced, dir, relief.offset, tfar_displaced, occluded_displaced);
-      for (int i = 0; i < lanes; ++i) occluded[i] = occluded[i] || occluded_displaced[i];
+      relief.scene->occluded16(off_proxy, displaced, dir, relief.offset, tfar_displaced, occluded_displaced);
+      for (int i = 0; i < lanes; ++i)
+        if (moved[i]) occluded[i] = occluded_displaced[i];
     }
     for (int i = 0; i < lanes; ++i) {
       if (occluded[i]) continue;
@@ -171,11 +180,12 @@ size_t sample_camera_block(const Atlas& atlas, const RayScene& scene, const Came
     float skip = 0.f;
     if (h < 0.f) skip = std::min(-h / std::max(glm::dot(dir[lanes], ts.normal), 1e-3f), dist);
     valid[lanes] = 1;
+    moved[lanes] = h != 0.f && relief.scene;
     org[lanes] = ts.position + skip * dir[lanes];
     tfar[lanes] = dist - skip - offset;
-    if (!(tfar[lanes] > offset)) continue;
     displaced[lanes] = ts.position;
     tfar_displaced[lanes] = dist - offset;
+    if (!(moved[lanes] ? tfar_displaced[lanes] > relief.offset : tfar[lanes] > offset)) continue;
     texel_of[lanes] = k;
     if (++lanes == 16) flush();
   }

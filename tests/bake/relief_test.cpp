@@ -131,7 +131,7 @@ TEST(Relief, SelfCheckKeepsTheStepAndLowersTheHeldOutError) {
   EXPECT_GT(double(e.kept_texels), 0.6 * double(b.data.texels.size()));
   EXPECT_GT(e.kept_regions, e.regions / 2);
   EXPECT_LT(e.heldout_rms_relief, 0.8 * e.heldout_rms_proxy);
-  EXPECT_LE(e.heldout_rms_kept, e.heldout_rms_relief);
+  EXPECT_LT(e.heldout_rms_kept, 0.8 * e.heldout_rms_proxy);
 }
 
 TEST(Relief, FewerThanFourCamerasKeepTheProxy) {
