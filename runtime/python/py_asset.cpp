@@ -228,6 +228,18 @@ void bind_asset_class(pyb::module_& m) {
          "'x', 'y' (i4, possibly outside the atlas) just off chart 'chart', the surface continues in\n"
          "'target_chart' at texel coordinates 'target' (2,) f4; 'rotation' (2,) f4 = (cos, sin) between the\n"
          "charts' texel axes. Sorted by (chart, y, x); empty without a seam map.")
+      .def_property_readonly("has_relief", [](const pyb::object& s) { return av(s).has_relief(); },
+                             "whether the asset stores relief heights (chunks HGHT and HPAG)")
+      .def_property_readonly("heights", [](const pyb::object& s) {
+        const AssetView& a = av(s);
+        return view_of(a.heights.data, {pyb::ssize_t(a.heights.size)}, s);
+      }, "(texel records,) float32: the height h of each record along its normal, metres (HGHT): its samples\n"
+         "were taken where the cameras see position + h * normal; empty without relief")
+      .def_property_readonly("relief_pages", [](const pyb::object& s) {
+        const AssetView& a = av(s);
+        return view(pyb::dtype::of<float>(), {pyb::ssize_t(a.relief_pages.size), 3}, {16, 4}, a.relief_pages.data, s);
+      }, "(pages, 3) float32: per atlas page h_min, h_max of its heights and the bake's range (HPAG); empty\n"
+         "without relief")
       .def_property_readonly("gutter", [](const pyb::object& s) {
         const AssetView& a = av(s);
         return view(gutter_dtype(), {pyb::ssize_t(a.gutter.size)}, {8}, a.gutter.data, s);

@@ -7,6 +7,7 @@
 #include "py_bind_types.h"
 #include "py_common.h"
 #include "runtime/blend.h"
+#include "runtime/relief.h"
 #include "runtime/hole_fill.h"
 #include "runtime/playback.h"
 #include "runtime/rasterizer.h"
@@ -60,7 +61,17 @@ void validate(const TemporalOptions& t) {
   if (!(t.hysteresis >= 0.f) || !std::isfinite(t.hysteresis)) raise("hysteresis must be a number >= 0");
   if (t.fade_views < 1 || t.fade_views > 255) raise("fade_views must be between 1 and 255");
 }
+void validate_relief(const ReliefOptions& o) {
+  if (o.max_steps < 1 || o.max_steps > 1024) raise("relief max_steps must be 1 to 1024");
+  if (o.refine_steps < 0 || o.refine_steps > 16) raise("relief refine_steps must be 0 to 16");
+  if (!(o.min_cos > 0.f && o.min_cos <= 1.f)) raise("relief min_cos must be in (0, 1]");
+  if (!std::isfinite(o.fade_start) || !std::isfinite(o.fade_end) || o.fade_start < 0.f ||
+      (o.fade_end > 0.f && o.fade_end <= o.fade_start))
+    raise("relief fade_start must be >= 0 degrees and fade_end above it (or <= 0: no turn)");
+}
+
 void validate(const PlaybackOptions& o) {
+  validate_relief(o.relief);
   validate(o.blend);
   validate(o.seams);
   validate(o.temporal);
@@ -190,23 +201,51 @@ void bind_options(pyb::module_& m) {
                     [](RenderOptions& r, const pyb::handle& v) { r.unseen_colour = to_vec3(v, "unseen_colour"); })
       .def_readwrite("near_plane", &RenderOptions::near_plane);
 
+  pyb::class_<ReliefOptions>(m, "ReliefOptions",
+                             "The parallax march over an asset's heights (runtime/relief.h): enabled (march when the asset\n"
+                             "has heights), max_steps, refine_steps, min_cos, and the turn toward the cameras' directions\n"
+                             "between fade_start and fade_end degrees from the nearest camera (fade_end <= 0: none).")
+      .def(pyb::init([](bool enabled, int max_steps, int refine_steps, float min_cos, float fade_start, float fade_end) {
+             ReliefOptions o;
+             o.enabled = enabled;
+             o.max_steps = max_steps;
+             o.refine_steps = refine_steps;
+             o.min_cos = min_cos;
+             o.fade_start = fade_start;
+             o.fade_end = fade_end;
+             validate_relief(o);
+             return o;
+           }),
+           arg("enabled") = ReliefOptions{}.enabled, arg("max_steps") = ReliefOptions{}.max_steps,
+           arg("refine_steps") = ReliefOptions{}.refine_steps, arg("min_cos") = ReliefOptions{}.min_cos,
+           arg("fade_start") = ReliefOptions{}.fade_start, arg("fade_end") = ReliefOptions{}.fade_end)
+      .def_readwrite("enabled", &ReliefOptions::enabled)
+      .def_readwrite("max_steps", &ReliefOptions::max_steps, "linear steps along a ray's footprint, at most")
+      .def_readwrite("refine_steps", &ReliefOptions::refine_steps, "bisection steps after the first step below")
+      .def_readwrite("min_cos", &ReliefOptions::min_cos, "the view ray's |cos| to the normal is clamped to this")
+      .def_readwrite("fade_start", &ReliefOptions::fade_start, "degrees: the viewer's own direction within")
+      .def_readwrite("fade_end", &ReliefOptions::fade_end, "degrees: the cameras' directions beyond (<= 0: no turn)");
+
   pyb::class_<PlaybackOptions>(m, "PlaybackOptions",
                                "Everything the playback object does per view: blend (BlendOptions), seams (SeamOptions: a\n"
                                "built-in strategy), temporal (TemporalOptions), holes 'fill' | 'flag', render (RenderOptions;\n"
-                               "its unseen_colour is also the blend's).")
+                               "its unseen_colour is also the blend's), relief (ReliefOptions: the parallax march over an\n"
+                               "asset's heights).")
       .def(pyb::init([](const BlendOptions& blend, const SeamOptions& seams, const TemporalOptions& temporal,
-                        const std::string& holes, const RenderOptions& render) {
+                        const std::string& holes, const RenderOptions& render, const ReliefOptions& relief) {
              PlaybackOptions o;
              o.blend = blend;
              o.seams = seams;
              o.temporal = temporal;
              o.holes = parse_holes(holes);
              o.render = render;
+             o.relief = relief;
              validate(o);
              return o;
            }),
            arg("blend") = BlendOptions{}, arg("seams") = SeamOptions{}, arg("temporal") = TemporalOptions{},
-           arg("holes") = "fill", arg("render") = RenderOptions{})
+           arg("holes") = "fill", arg("render") = RenderOptions{}, arg("relief") = ReliefOptions{})
+      .def_readwrite("relief", &PlaybackOptions::relief)
       .def_readwrite("blend", &PlaybackOptions::blend)
       .def_readwrite("seams", &PlaybackOptions::seams)
       .def_readwrite("temporal", &PlaybackOptions::temporal)
@@ -447,15 +486,21 @@ void bind_neighbourhood(pyb::module_& m) {
 void bind_blend_functions(pyb::module_& m) {
   m.def(
       "blend_view",
-      [](const Asset& asset, const pyb::handle& viewer, const BlendOptions& options, const pyb::handle& unseen) {
+      [](const Asset& asset, const pyb::handle& viewer, const BlendOptions& options, const pyb::handle& unseen,
+         const ReliefRemap* relief) {
         validate(options);
+        if (relief && relief->source.size() != asset.view().texels.size)
+          raise("relief: the remap is of another asset (" + std::to_string(relief->source.size()) + " records, the asset has " +
+                std::to_string(asset.view().texels.size) + ")");
         ViewTexture out;
-        blend_view(asset.view(), to_vec3(viewer, "viewer"), options, &out, to_vec3(unseen, "unseen_colour"));
+        blend_view(asset.view(), to_vec3(viewer, "viewer"), options, &out, to_vec3(unseen, "unseen_colour"), relief);
         return out;
       },
       arg("asset"), arg("viewer"), arg("options") = BlendOptions{}, arg("unseen_colour") = std::vector<float>{1, 0, 1},
+      arg("relief") = nullptr,
       "The view texture for a viewer at world position `viewer` (metres) in options.mode, gutters filled\n"
-      "(no seam strategy, no hole fill: Playback does those).");
+      "(no seam strategy, no hole fill: Playback does those). `relief`: a ReliefRemap of this asset for this\n"
+      "viewer (ReliefField.march), so that each record shows the samples the parallax march lands on.");
   m.def(
       "blend_t_n",
       [](const Asset& asset, const pyb::handle& viewer, const BlendOptions& options, const pyb::handle& unseen) {
@@ -535,10 +580,55 @@ void bind_blend_functions(pyb::module_& m) {
 
 }  // namespace
 
+// The relief march (runtime/relief.h): ReliefField over an asset with heights, its march into a
+// ReliefRemap of numpy arrays.
+void bind_relief(pyb::module_& m) {
+  pyb::class_<ReliefRemap>(m, "ReliefRemap",
+                           "A view's remap of the texel records (runtime/relief.h): record r shows record source[r]'s\n"
+                           "samples, with weights computed at position[r].")
+      .def_property_readonly("source", [](const ReliefRemap& r) {
+        pyb::array_t<uint32_t> a(pyb::ssize_t(r.source.size()));
+        std::copy(r.source.begin(), r.source.end(), a.mutable_data());
+        return a;
+      }, "(records,) uint32: the record whose samples the view shows at each record (a copy)")
+      .def_property_readonly("position", [](const ReliefRemap& r) {
+        pyb::array_t<float> a({pyb::ssize_t(r.position.size()), pyb::ssize_t(3)});
+        std::memcpy(a.mutable_data(), r.position.data(), r.position.size() * sizeof(glm::vec3));
+        return a;
+      }, "(records, 3) float32: the surface point shown, world metres (a copy)")
+      .def_readonly("moved", &ReliefRemap::moved, "records whose source is another record")
+      .def_readonly("mean_fade", &ReliefRemap::mean_fade, "mean share of the viewer's own direction in the march");
+  struct PyReliefField {
+    pyb::object asset;  // keeps it alive
+    std::unique_ptr<ReliefField> field;
+  };
+  pyb::class_<PyReliefField>(m, "ReliefField",
+                             "What the parallax march needs of an asset, built once (runtime/relief.h ReliefField).")
+      .def(pyb::init([](const pyb::object& asset) {
+             return PyReliefField{asset, std::make_unique<ReliefField>(asset.cast<const Asset&>().view())};
+           }),
+           arg("asset"))
+      .def_property_readonly("has_relief", [](const PyReliefField& f) { return f.field->has_relief(); },
+                             "whether the asset has heights (without, the march is the identity)")
+      .def_property_readonly("active_count", [](const PyReliefField& f) { return f.field->active_count(); },
+                             "records with a height within a tile of them: the only ones that can move")
+      .def(
+          "march",
+          [](const PyReliefField& f, const pyb::handle& viewer, const ReliefOptions& options) {
+            validate_relief(options);
+            ReliefRemap out;
+            march_relief(*f.field, to_vec3(viewer, "viewer"), options, &out);
+            return out;
+          },
+          arg("viewer"), arg("options") = ReliefOptions{},
+          "The remap for a viewer at world position `viewer` (metres): pass it to blend_view(relief=...).");
+}
+
 void bind_blend(pyb::module_& m) {
   bind_options(m);
   bind_texture(m);
   bind_neighbourhood(m);
+  bind_relief(m);
   bind_blend_functions(m);
 }
 

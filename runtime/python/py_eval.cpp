@@ -261,8 +261,10 @@ void bind_capture(pyb::module_& m) {
       "frames along a novel path (sizes (width, height) in pixels, spp samples per pixel). README 'Capture'.");
   m.def(
       "bake",
-      [](const PyCapture& c, const std::string& path, float texel_size, bool equalize_exposure, const std::string& encoding) {
+      [](const PyCapture& c, const std::string& path, float texel_size, bool equalize_exposure, const std::string& encoding,
+         bool relief) {
         PipelineOptions po;
+        po.relief.enabled = relief;
         if (!(texel_size >= 0.f) || !std::isfinite(texel_size)) raise("texel_size must be a finite number >= 0 (0 = derive)");
         po.texel_size = texel_size;
         po.equalize_exposure = equalize_exposure;
@@ -276,8 +278,10 @@ void bind_capture(pyb::module_& m) {
         return take(Asset::read(path));
       },
       arg("capture"), arg("path"), arg("texel_size") = 0.f, arg("equalize_exposure") = true, arg("encoding") = "srgb8",
+      arg("relief") = false,
       "Bakes a capture's photographs onto its proxy as `machtex bake` would (texel size in metres, 0 = derived\n"
-      "from the photos), writes the asset to `path` and returns it, read back.");
+      "from the photos), writes the asset to `path` and returns it, read back. relief=True: `--relief auto` (heights\n"
+      "from the photos where the self-check keeps them; asset.heights, asset.bake_options 'relief.*').");
 }
 
 pyb::dict figures_dict(const PathFigures& f) {
