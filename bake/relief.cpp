@@ -294,7 +294,7 @@ class BandScorer {
     int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
   };
   std::vector<Box> boxes_;                 // per camera, the texels where it has luma (estimator's)
-  std::vector<uint32_t> q_, col_;          // 6 planes of patch quantities, their column sums
+  std::vector<uint32_t> ring_, colsum_;    // rows of patch quantities (6 channels), their column sums
   std::vector<uint32_t> prefix_;
   std::vector<float> score_sum_, score_n_;  // per texel of the output rows
 };
@@ -385,10 +385,15 @@ void BandScorer::score_camera(const Sweep& s, const Grid& g, int e, uint16_t c) 
   if (oy0 >= oy1) return;
   const int iy0 = std::max(ya_, oy0 - r), iy1 = std::min(yb_, oy1 + r);
   const int ix0 = std::max(0, b.x0 - r), ix1 = std::min(g.W, b.x1 + 1 + r);
-  const int rw = ix1 - ix0, rh = iy1 - iy0;
-  const size_t plane = size_t(rw) * size_t(rh);
-  q_.assign(plane * 6, 0u);
-  for (int y = iy0; y < iy1; ++y)
+  const int rw = ix1 - ix0;
+  // The patch quantities of one row (6 channels of rw cells: 1, x, y, x^2, y^2, xy where c has
+  // luma and the texel a second camera, else 0), kept for the 2r + 2 rows a window slides over.
+  const int ring = 2 * r + 2;
+  ring_.resize(size_t(ring) * 6 * size_t(rw));
+  auto row_of = [&](int y) { return ring_.data() + size_t((y - iy0) % ring) * 6 * size_t(rw); };
+  auto fill_row = [&](int y) {
+    uint32_t* q = row_of(y);
+    std::fill(q, q + 6 * size_t(rw), 0u);
     for (int x = ix0; x < ix1; ++x) {
       const size_t i = size_t(y - ya_) * g.W + size_t(x);
       if (count_[i] < 2) continue;
@@ -399,46 +404,46 @@ void BandScorer::score_camera(const Sweep& s, const Grid& g, int e, uint16_t c) 
         if (s.camera(size_t(k), j) == c && s.in(size_t(k), j, e)) v = l[j];
       if (v == kAbsent) continue;
       const uint32_t xv = uint32_t(v), yv = uint32_t((sum_[i] - v) / (count_[i] - 1));
-      const size_t p = size_t(y - iy0) * rw + size_t(x - ix0);
-      q_[p] = 1u;
-      q_[plane + p] = xv;
-      q_[2 * plane + p] = yv;
-      q_[3 * plane + p] = xv * xv;
-      q_[4 * plane + p] = yv * yv;
-      q_[5 * plane + p] = xv * yv;
+      const size_t p = size_t(x - ix0);
+      q[p] = 1u;
+      q[rw + p] = xv;
+      q[2 * rw + p] = yv;
+      q[3 * rw + p] = xv * xv;
+      q[4 * rw + p] = yv * yv;
+      q[5 * rw + p] = xv * yv;
     }
-  // Column sums over the window's rows, for the output rows.
-  const int orh = oy1 - oy0;
-  col_.assign(size_t(orh) * rw * 6, 0u);
-  for (int ch = 0; ch < 6; ++ch) {
-    const uint32_t* in = q_.data() + size_t(ch) * plane;
-    uint32_t* o = col_.data() + size_t(ch) * size_t(orh) * rw;
-    // The first output row sums its window; each next one adds the row entering it and takes
-    // away the row leaving it.
-    for (int yy = std::max(iy0, oy0 - r); yy < std::min(iy1, oy0 + r + 1); ++yy) {
-      const uint32_t* src = in + size_t(yy - iy0) * rw;
-      for (int x = 0; x < rw; ++x) o[x] += src[x];
-    }
-    for (int y = oy0 + 1; y < oy1; ++y) {
-      const uint32_t* prev = o + size_t(y - 1 - oy0) * rw;
-      uint32_t* row = o + size_t(y - oy0) * rw;
-      const int enter = y + r, leave = y - r - 1;
-      const uint32_t* add = enter < iy1 ? in + size_t(enter - iy0) * rw : nullptr;
-      const uint32_t* sub = leave >= iy0 ? in + size_t(leave - iy0) * rw : nullptr;
-      for (int x = 0; x < rw; ++x) row[x] = prev[x] + (add ? add[x] : 0u) - (sub ? sub[x] : 0u);
-    }
+  };
+  // Column sums over the window's rows, slid down the output rows: the row entering is added, the
+  // row leaving taken away (sums modulo 2^32 of values whose window sums stay below 2^31).
+  colsum_.assign(6 * size_t(rw), 0u);
+  for (int yy = std::max(iy0, oy0 - r); yy < std::min(iy1, oy0 + r + 1); ++yy) {
+    fill_row(yy);
+    const uint32_t* q = row_of(yy);
+    for (size_t i = 0; i < 6 * size_t(rw); ++i) colsum_[i] += q[i];
   }
   prefix_.resize(size_t(rw + 1) * 6);
   for (int y = oy0; y < oy1; ++y) {
+    if (y > oy0) {
+      const int enter = y + r, leave = y - r - 1;
+      if (leave >= iy0) {
+        const uint32_t* q = row_of(leave);
+        for (size_t i = 0; i < 6 * size_t(rw); ++i) colsum_[i] -= q[i];
+      }
+      if (enter < iy1) {
+        fill_row(enter);
+        const uint32_t* q = row_of(enter);
+        for (size_t i = 0; i < 6 * size_t(rw); ++i) colsum_[i] += q[i];
+      }
+    }
     for (int ch = 0; ch < 6; ++ch) {
-      const uint32_t* row = col_.data() + (size_t(ch) * orh + size_t(y - oy0)) * rw;
+      const uint32_t* col = colsum_.data() + size_t(ch) * rw;
       uint32_t* p = prefix_.data() + size_t(ch) * (rw + 1);
       p[0] = 0u;
-      for (int x = 0; x < rw; ++x) p[x + 1] = p[x] + row[x];
+      for (int x = 0; x < rw; ++x) p[x + 1] = p[x] + col[x];
     }
+    const uint32_t* centre = row_of(y);
     for (int x = std::max(ix0, b.x0); x <= std::min(ix1 - 1, b.x1); ++x) {
-      const size_t qi = size_t(y - iy0) * rw + size_t(x - ix0);
-      if (q_[qi] == 0u) continue;  // c has no luma here (or the texel no second camera)
+      if (centre[x - ix0] == 0u) continue;  // c has no luma here (or the texel no second camera)
       if (!g.scored[size_t(y) * g.W + x]) continue;
       const int lo = std::max(0, x - r - ix0), hi = std::min(rw, x + r + 1 - ix0);
       uint32_t w[6];
