@@ -14,6 +14,8 @@
 #include "bake/bake_fixture.h"
 #include "bake/pipeline.h"
 #include "bake/relief.h"
+#include "bake/synth/capture.h"
+#include "geometry/ray_scene.h"
 #include "runtime/asset.h"
 #include "runtime/playback.h"
 
@@ -132,6 +134,43 @@ TEST(Relief, SelfCheckKeepsTheStepAndLowersTheHeldOutError) {
   EXPECT_GT(e.kept_regions, e.regions / 2);
   EXPECT_LT(e.heldout_rms_relief, 0.8 * e.heldout_rms_proxy);
   EXPECT_LT(e.heldout_rms_kept, 0.8 * e.heldout_rms_proxy);
+}
+
+TEST(Relief, KeepsTheFacadesRecessedWindows) {
+  // The built-in façade at the quick demo's size (6 photos of 320 x 240): the plane proxy misses
+  // its window recesses (0.25 m deep). Where the true surface is recessed, the self-check keeps the
+  // heights the photos give.
+  CaptureOptions co;
+  co.photo_count = 6;
+  co.photo_width = 320;
+  co.photo_height = 240;
+  co.frame_count = 0;
+  co.orbit_count = 0;
+  auto cap = capture_scene(co);
+  ASSERT_TRUE(cap) << cap.message();
+  PipelineOptions po;
+  po.relief.enabled = true;
+  PipelineReport rep;
+  auto data = bake_proxy_in_memory(cap->scene.proxy, cap->photo_cameras, cap->photos, po, {}, &rep);
+  ASSERT_TRUE(data) << data.message();
+  ASSERT_FALSE(data->heights.empty());
+  auto truth = RayScene::build(cap->scene.geometry);
+  ASSERT_TRUE(truth);
+  const float range = rep.relief_estimate.range;
+  size_t recessed = 0, recovered = 0;
+  for (size_t k = 0; k < data->texels.size(); ++k) {
+    const TexelRecord& t = data->texels[k];
+    const glm::vec3 p(t.position[0], t.position[1], t.position[2]), n = decode_normal_oct(t.normal);
+    const RayHit hit = truth->intersect(p + range * n, -n, 0.f, 2.f * range);
+    if (!hit.hit || std::abs(glm::dot(glm::normalize(hit.geometric_normal), n)) < 0.5f) continue;
+    const float h_true = range - hit.t;
+    if (h_true > -0.2f) continue;  // the recesses' floors (glazing), not the wall or the frames
+    ++recessed;
+    recovered += data->heights[k] < -0.1f;
+  }
+  ASSERT_GT(recessed, 1000u);
+  EXPECT_GT(double(recovered), 0.5 * double(recessed)) << recovered << " of " << recessed;
+  std::printf("recessed texels recovered: %zu of %zu\n", recovered, recessed);
 }
 
 TEST(Relief, FewerThanFourCamerasKeepTheProxy) {

@@ -117,20 +117,36 @@ TEST(Demo, FullReportHasTheReliefRows) {
   for (const char* k : {"seconds", "relief_seconds", "asset_bytes", "range", "confident_texels", "plain_seconds",
                         "plain_asset_bytes"})
     EXPECT_TRUE(rl["bake"].contains(k)) << k;
-  EXPECT_GT(rl["bake"]["asset_bytes"].get<double>(), rl["bake"]["plain_asset_bytes"].get<double>());  // + HGHT
+  // The self-check keeps heights on the façade (its recesses, pilasters and cornice) and finds
+  // that they lower the held-out error; on the flat wall, its own proxy, it keeps none.
+  const json& sc = rl["self_check"];
+  EXPECT_GT(sc["kept_regions"].get<size_t>(), 0u);
+  EXPECT_LT(sc["heldout_rms_kept"].get<double>(), sc["heldout_rms_proxy"].get<double>());
+  EXPECT_EQ(rl["flat"]["self_check"]["kept_regions"].get<size_t>(), 0u);
+  EXPECT_GE(rl["flat"]["within_one_texel"].get<double>(), 0.99);
+  // Heights against the true geometry, at the quick size (measured 0.7 texels at the median).
   EXPECT_GT(rl["height_error"]["texels"].get<size_t>(), 0u);
-  EXPECT_LE(rl["height_error"]["median"].get<double>(), rl["height_error"]["p90"].get<double>());
-  EXPECT_LE(rl["height_error"]["p90"].get<double>(), 2.0 * rl["bake"]["range"].get<double>());
+  EXPECT_LE(rl["height_error"]["median_texels"].get<double>(), 2.0);
   for (const char* mode : {"nearest", "linear", "fdi"})
     for (const char* k : {"spurious_mach_bands_mean", "psnr_mean", "mach_f1_mean", "popping"})
       EXPECT_TRUE(rl["modes"][mode].contains(k)) << mode << "." << k;
   EXPECT_GT(rl["blend_cost_ratio"].get<double>(), 0.0);
-  // The flat wall is its own proxy. Measured at the quick size: 97.4% of its texels within one
-  // texel size of h = 0 (with 5 x 5 patches 94.7%, and 89.2% without the proxy prior).
-  const json& fl = rl["flat"];
-  EXPECT_GT(fl["texels"].get<size_t>(), 0u);
-  EXPECT_GE(fl["within_one_texel"].get<double>(), 0.93);
-  EXPECT_LE(fl["p99_texels"].get<double>(), fl["max_texels"].get<double>());
+}
+
+TEST(Demo, OrbitFramesWithReliefAreNoWorseThanWithout) {
+  // Off the path and up to 30 degrees beyond the photos, where unchecked heights tore. Measured at
+  // the quick size: PSNR higher with relief in every mode (fdi 16.43 -> 16.77 dB); spurious Mach
+  // bands lower for nearest and fdi and 2% higher for linear (320 -> 327 pixels; at the full size
+  // lower in every mode, README "The demo"), within this test's 5%.
+  const json& r = full_report();
+  ASSERT_TRUE(r.contains("orbit"));
+  const json& m = r["orbit"]["modes"];
+  EXPECT_GT(r["orbit"]["frames"].get<size_t>(), 0u);
+  for (const std::string mode : {"nearest", "linear", "fdi"}) {
+    const json &off = m[mode], &on = m[mode + "/relief"];
+    EXPECT_GE(on["psnr_mean"].get<double>(), off["psnr_mean"].get<double>()) << mode;
+    EXPECT_LE(on["spurious_mach_bands_mean"].get<double>(), 1.05 * off["spurious_mach_bands_mean"].get<double>()) << mode;
+  }
 }
 
 // The full study keeps every key it had before the short demo existed.
