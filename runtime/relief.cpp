@@ -199,6 +199,11 @@ class ReliefMarcher {
   Aim aim_at(size_t r) const {
     if (tile_aim_.empty()) return Aim{};
     const uint32_t texel = asset_.texels[r].texel;
+    {
+      const int tx = std::min(int(texel % uint32_t(f_.width_)) >> ReliefField::kTileShift, f_.tiles_x_ - 1);
+      const int ty = std::min(int(texel / uint32_t(f_.width_)) >> ReliefField::kTileShift, f_.tiles_y_ - 1);
+      if (all_viewer_[size_t(ty) * f_.tiles_x_ + tx]) return Aim{};  // every tile around: alpha 1
+    }
     const int size = 1 << ReliefField::kTileShift;
     const float fx = (float(texel % uint32_t(f_.width_)) + 0.5f) / float(size) - 0.5f;
     const float fy = (float(texel / uint32_t(f_.width_)) + 0.5f) / float(size) - 0.5f;
@@ -265,6 +270,21 @@ class ReliefMarcher {
         a.alpha = std::clamp((end - nearest * (180.f / 3.14159265f)) / (end - start), 0.f, 1.f);
       }
     });
+    // Tiles whose 3 x 3 tiles all march along the viewer's direction (the bilinear aim of any of
+    // their records is alpha 1 then, whatever the weights).
+    all_viewer_.assign(tile_aim_.size(), 0);
+    for (int ty = 0; ty < f_.tiles_y_; ++ty)
+      for (int tx = 0; tx < f_.tiles_x_; ++tx) {
+        bool all = true;
+        for (int dy = -1; dy <= 1 && all; ++dy)
+          for (int dx = -1; dx <= 1 && all; ++dx) {
+            const int x = tx + dx, y = ty + dy;
+            if (x < 0 || y < 0 || x >= f_.tiles_x_ || y >= f_.tiles_y_) continue;
+            const size_t t = size_t(y) * f_.tiles_x_ + x;
+            all = !f_.fade_has_point_[t] || tile_aim_[t].alpha >= 1.f;
+          }
+        all_viewer_[size_t(ty) * f_.tiles_x_ + tx] = all;
+      }
   }
 
   const ReliefField& f_;
@@ -274,6 +294,7 @@ class ReliefMarcher {
   float min_cos_;
   uint32_t page_texels_;
   std::vector<Aim> tile_aim_;
+  std::vector<uint8_t> all_viewer_;  // per tile: its 3 x 3 tiles all have alpha 1 (or no point)
 };
 
 uint32_t ReliefMarcher::march(size_t r, const glm::vec3& d) const {
@@ -386,7 +407,8 @@ static glm::vec3 march_direction(const ReliefField& f, const ReliefMarcher& marc
   glm::vec3 to_viewer = marcher.viewer() - p;
   const float len = glm::length(to_viewer);
   to_viewer = len > 0.f ? to_viewer / len : f.normal(r);
-  glm::vec3 w = aim.alpha >= 1.f ? to_viewer : aim.alpha * to_viewer + (1.f - aim.alpha) * aim.checked;
+  if (aim.alpha >= 1.f) return -to_viewer;
+  const glm::vec3 w = aim.alpha * to_viewer + (1.f - aim.alpha) * aim.checked;
   const float wl = glm::length(w);
   return -(wl > 0.f ? w / wl : to_viewer);
 }
