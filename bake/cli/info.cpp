@@ -75,6 +75,9 @@ int run_info(const InfoArgs& args) {
   const nlohmann::json relief = relief_json(a);
   if (relief.is_null()) {
     std::printf("relief: none (baked with --relief off)\n");
+  } else if (relief["regions"].get<double>() == 0) {
+    std::printf("relief: %s; not self-checked (fewer than four cameras, or baked by a version without the check)\n",
+                a.has_relief() ? "heights stored" : "no heights stored");
   } else {
     std::printf("relief: %s; %.0f of %.0f self-check regions (%.1f%% of texels) keep heights; held-out RMS luma "
                 "error %.4f on the proxy, %.4f with relief everywhere, %.4f as kept\n",
