@@ -95,6 +95,13 @@ class ReliefField {
   // Records that can move (a non-zero height within a tile of them).
   size_t active_count() const { return active_.size(); }
 
+  // ---- Read-only views for exporters (runtime/io/gltf_export.cpp hands the browser player what
+  // the march reads; runtime/web/EXTENSION.md "Relief"). They change nothing of the march. ----
+  // The seam neighbourhood the march's probes go through (SeamNeighbourhood::locate); nullptr
+  // when it does not cross seams (crosses_seams() false).
+  const SeamNeighbourhood* seam_neighbourhood() const { return seams_.get(); }
+  // ---- end of the exporters' views ----
+
  private:
   friend void march_relief(const ReliefField&, const glm::vec3&, const ReliefOptions&, struct ReliefRemap*);
   friend class ReliefMarcher;

@@ -198,8 +198,8 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --out ${_relief}/gltf_validator)
   set_tests_properties(web_relief_gltf_validator PROPERTIES FIXTURES_REQUIRED "web;web_relief" LABELS web
     TIMEOUT 600 ENVIRONMENT "${_web_env}")
-  # The relief plane split into two charts with a seam map (write_web_asset --relief-seams): where
-  # the C++ march crosses the split, the player's stops; measured against both.
+  # The relief plane split into two charts with a seam map (write_web_asset --relief-seams): the
+  # march crosses the split through the seam map, in the player as in the C++ runtime.
   set(_rseams ${_web_scratch}/relief_seams)
   machtex_add_web_relief_case(relief_seams --relief-seams "nearest:nearest:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on")
   set(_web_relief_seams_case "relief_seams|${_rseams}/plane.mtex|${_rseams}|cameras.json|view|${_rseams}/player")
@@ -219,8 +219,8 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     set(_extra "")
     set(_fixtures "web;web_facade")
     if(_check STREQUAL "player_errors")
-      set(_extra --relief-export ${_relief}/export)
-      set(_fixtures "web;web_facade;web_relief")
+      set(_extra --relief-export ${_relief}/export --seams-export ${_rseams}/export)
+      set(_fixtures "web;web_facade;web_relief;web_relief_seams")
     endif()
     add_test(NAME web_${_check}
       COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_scratch}/facade/export

@@ -15,6 +15,7 @@
 #include "runtime/io/png_data.h"
 #include "runtime/parallel.h"
 #include "runtime/relief.h"
+#include "runtime/seam_filter.h"
 
 namespace machtex {
 
@@ -180,6 +181,21 @@ PngData relief_image(const AssetView& asset, const ReliefField& field) {
   return img;
 }
 
+// The seam crossings the relief march probes through (EXTENSION.md "Relief"): per crossing of the
+// seam map where SeamNeighbourhood::locate finds a texel, in the asset's order (chart, y, x), one
+// row of four little-endian 32-bit values: x, y (signed), the chart, and that texel (y * width + x).
+PngData relief_crossings_image(const AssetView& asset, const SeamNeighbourhood& seams) {
+  std::vector<uint32_t> rows;
+  for (const SeamCrossing& g : asset.seam_crossings) {
+    uint32_t texel;
+    if (!seams.locate(g.chart, g.x, g.y, &texel)) continue;
+    rows.insert(rows.end(), {uint32_t(g.x), uint32_t(g.y), g.chart, texel});
+  }
+  PngData img{4, int(rows.size() / 4), 4, 8, std::vector<uint8_t>(rows.size() * 4)};
+  std::memcpy(img.bytes.data(), rows.data(), img.bytes.size());
+  return img;
+}
+
 // Page `page` of the three sample images.
 void sample_images(const AssetView& asset, size_t first, size_t count, int per_row, PngData* cameras, PngData* tn,
                    PngData* tm) {
@@ -291,12 +307,24 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
         return which == 0 ? std::move(cam) : which == 1 ? std::move(tn) : std::move(tm);
       });
   }
-  // Relief: one more image, last, so that an asset without heights exports as before.
+  // Relief: one more image, last, so that an asset without heights exports as before; and after
+  // it the seam crossings the march probes through, where it crosses seams and there are any.
   std::unique_ptr<ReliefField> relief;
+  int relief_field = -1, relief_crossings = -1;
+  size_t relief_crossing_count = 0;
   if (asset.has_relief()) {
     if (asset.relief_pages.size != asset.pages) return Status::error("export: the asset's relief pages do not match its atlas pages");
     relief = std::make_unique<ReliefField>(asset);
+    relief_field = int(makers.size());
     makers.push_back([&] { return relief_image(asset, *relief); });
+    if (const SeamNeighbourhood* seams = relief->seam_neighbourhood()) {
+      PngData crossings = relief_crossings_image(asset, *seams);
+      relief_crossing_count = size_t(crossings.height);
+      if (relief_crossing_count > 0) {
+        relief_crossings = int(makers.size());
+        makers.push_back([c = std::move(crossings)]() mutable { return std::move(c); });
+      }
+    }
   }
   std::vector<Result<std::vector<uint8_t>>> encoded(makers.size(), Status::error("not encoded"));
   std::vector<size_t> raw_bytes(makers.size(), 0);
@@ -356,9 +384,9 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
     const std::vector<uint8_t>& png = *encoded[i];
     const int view = bin.add(png.data(), png.size());
     std::string name = i < 3 ? names[i] : "";
-    if (relief && i + 1 == encoded.size()) {
-      name = "reliefField";
-      rep.relief_png_bytes = png.size();
+    if (int(i) == relief_field || int(i) == relief_crossings) {
+      name = int(i) == relief_field ? "reliefField" : "reliefCrossings";
+      rep.relief_png_bytes += png.size();
     } else if (i >= 3) {
       const size_t page = (i - 3) / 3;
       name = std::string((i - 3) % 3 == 0 ? "sampleCameras" : (i - 3) % 3 == 1 ? "sampleTn" : "sampleTm") + "_" +
@@ -402,12 +430,15 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
     json bounds = json::array();
     for (const ReliefPage& p : asset.relief_pages) bounds.push_back({p.h_min, p.h_max});
     const ReliefOptions march;
-    ext["relief"] = {{"field", int(encoded.size()) - 1},
+    ext["relief"] = {{"field", relief_field},
                      {"range", asset.relief_pages[0].range},
                      {"pages", bounds},
                      {"crossesSeams", relief->crosses_seams()},
                      {"march", {{"maxSteps", march.max_steps}, {"refineSteps", march.refine_steps},
-                                {"minCos", march.min_cos}, {"tileSizes", {64, 8}}}}};
+                                {"minCos", march.min_cos}, {"tileSizes", {8}},
+                                {"fadeStart", march.fade_start}, {"fadeEnd", march.fade_end}}}};
+    if (relief_crossings >= 0)
+      ext["relief"]["crossings"] = {{"image", relief_crossings}, {"count", relief_crossing_count}};
   }
   json bake_options = json::object();
   for (const auto& kv : asset.bake_options) bake_options[kv.first] = kv.second;

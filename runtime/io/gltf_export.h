@@ -44,7 +44,7 @@ struct GltfExportReport {
   size_t sample_png_bytes = 0;    // every sample page
   size_t sample_raw_bytes = 0;    // the same before PNG: 9 bytes per srgb8 sample
   int sample_pages = 0;
-  size_t relief_png_bytes = 0;    // the relief field image (0 for an asset without heights)
+  size_t relief_png_bytes = 0;    // the relief field image and its seam crossings (0 without heights)
   glm::vec3 fallback_viewer{0.f};
   size_t fallback_holes_filled = 0;
   double seconds = 0;

@@ -2,8 +2,10 @@
 // (EXTENSION.md "Playing it"), four with relief:
 //   relief  (assets with heights, relief on) one fragment per atlas texel into an atlas-sized
 //           R32UI target: the texel whose samples the view shows there, found by marching the
-//           height field along the viewer's ray in texture space as runtime/relief.cpp's
-//           march_relief does (EXTENSION.md "Relief"); the blend pass then reads that texel's
+//           height field in texture space as runtime/relief.cpp's march_relief does, along the
+//           viewer's ray turned toward the cameras by a per-tile aim (computed per view on the
+//           CPU, one texel per 8-texel tile) and across chart borders through the seam crossings
+//           (EXTENSION.md "Relief"); the blend pass then reads that texel's
 //           camera list and weights it at that texel's displaced point (blend_view with a
 //           ReliefRemap);
 //   blend   one fragment per atlas texel into an atlas-sized RGBA32F target: the texel's cameras
@@ -42,6 +44,7 @@ precision highp sampler2D;
 precision highp usampler2D;
 precision highp usampler2DArray;
 precision highp isampler2DArray;
+precision highp isampler2D;
 `;
 
 const kFullScreenVertex = `${kHeader}
@@ -92,9 +95,8 @@ uniform usampler2D u_texels;      // kind, first sample lo/hi, count
 uniform sampler2D u_positions;    // xyz of the texel's surface point
 uniform sampler2D u_fallback;     // linear rgb of the fallback texture (holes)
 #if RELIEF
-uniform usampler2D u_remap;       // the relief pass: per texel, the texel y * width + x it shows
+uniform usampler2D u_remap;       // the relief pass: per texel, the texel x | y << 16 it shows
 uniform sampler2D u_displaced;    // per texel, its displaced point p + h n (where weights are computed)
-uniform int u_atlasWidth;
 #endif
 uniform usampler2DArray u_sampleCameras;
 // t_n, the border weight and t_m of a sample in one texel (packed at upload, one fetch):
@@ -197,7 +199,7 @@ void main() {
   // point (blend.cpp rank_block with job.source). A texel that moved nowhere still has its
   // weights at its own displaced point, as march_relief's position[r] says.
   uint src = texelFetch(u_remap, p, 0).r;
-  ivec2 q = ivec2(int(src % uint(u_atlasWidth)), int(src / uint(u_atlasWidth)));
+  ivec2 q = ivec2(src & 65535u, src >> 16u);
   e = texelFetch(u_texels, q, 0);
   vec3 x = texelFetch(u_displaced, q, 0).xyz;
 #else
@@ -368,23 +370,33 @@ void main() {
 }`;
 }
 
-// The relief pass: march_relief (runtime/relief.cpp) for every texel of kind 1, in the same
-// order of operations (EXTENSION.md "Relief" says what differs: the march stops at a chart's
-// border where the C++ one continues through the seam map). Output: the texel shown, y * W + x.
-function reliefFragment({maxSteps, refineSteps}) {
+// The relief pass: march_relief (runtime/relief.cpp) for every texel on the proxy, in the same
+// order of operations (EXTENSION.md "Marching it"): the march's direction turned toward the
+// cameras by the per-tile aim (bilinear between tile centres), one level of 8-texel tile bounds,
+// probes that continue across chart borders through the seam crossings as
+// SeamNeighbourhood::locate does. Output: the texel shown, x | y << 16 (an atlas is at most 8192
+// texels wide: no integer division, which SwiftShader does lane by lane). Holes (kind 2) march
+// too, but the blend pass never reads their remap.
+function reliefFragment({maxSteps, refineSteps, fade, crossingSteps}) {
   return `${kHeader}
 #define MAX_STEPS ${maxSteps}
 #define REFINE_STEPS ${refineSteps}
+#define FADE ${fade ? 1 : 0}
+#define CROSSING_STEPS ${crossingSteps}
 uniform usampler2D u_texels;
-uniform sampler2D u_positions;
-uniform sampler2D u_heightNormal;  // (h, n.xyz)
-uniform sampler2D u_gradX;         // texel-space frame: dx = grad_x . dp
-uniform sampler2D u_gradY;
-uniform usampler2D u_chart;
 uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1; 0 off the proxy)
-uniform sampler2D u_tiles0;        // (min, max) height over the 3 x 3 tiles of 64 texels around each
-uniform sampler2D u_tiles1;        // the same for tiles of 8
+uniform sampler2D u_frame0;        // per texel: (proxy point p, n.x)
+uniform sampler2D u_frame1;        // (grad_x, n.y): texel-space frame, dx = grad_x . dp
+uniform sampler2D u_frame2;        // (grad_y, n.z)
+uniform sampler2D u_tiles;         // per 8-texel tile: (min, max) height over its 3 x 3 tiles and 0
 uniform sampler2D u_pages;         // (h_min, h_max) per atlas page
+#if FADE
+uniform sampler2D u_aim;           // per tile, this view: (checked direction, alpha); alpha -1: no point
+#endif
+#if CROSSING_STEPS > 0
+uniform isampler2D u_crossings;    // (x, y, chart, texel x | y << 16), ascending by (chart, y, x), 2048 per row
+uniform int u_crossingCount;
+#endif
 uniform vec3 u_viewer;
 uniform float u_minCos;
 uniform int u_pageHeight;
@@ -393,55 +405,116 @@ out uint o_source;
 ivec2 g_size;
 uint g_chart;
 
+#if CROSSING_STEPS > 0
+ivec4 crossingAt(int i) { return texelFetch(u_crossings, ivec2(i & 2047, i >> 11), 0); }
+// The texel the seam map continues chart g_chart's (x, y) into (a binary search of the crossings,
+// SeamNeighbourhood::find_crossing), -1 where there is none.
+int crossing(int x, int y) {
+  int chart = int(g_chart), lo = 0, n = u_crossingCount;
+  for (int i = 0; i < CROSSING_STEPS && n > 0; ++i) {
+    int part = n >> 1, m = lo + part;
+    ivec4 e = crossingAt(m);
+    if (e.z < chart || (e.z == chart && (e.y < y || (e.y == y && e.x < x)))) {
+      lo = m + 1;
+      n -= part + 1;
+    } else {
+      n = part;
+    }
+  }
+  if (lo >= u_crossingCount) return -1;
+  ivec4 e = crossingAt(lo);
+  return e.z == chart && e.y == y && e.x == x ? e.w : -1;
+}
+#endif
+
+#if FADE
+// Tile t's aim, or mine (the marching texel's own tile's) for a tile off the atlas or without a point.
+vec4 aimAt(ivec2 t, vec4 mine, ivec2 tiles) {
+  if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, tiles))) return mine;
+  vec4 v = texelFetch(u_aim, t, 0);
+  return v.w >= 0.0 ? v : mine;
+}
+#endif
+
 // The texel showing the height field at texel coordinates c, seen from the marching texel's
-// chart: -1 off the atlas, off the proxy or in another chart; its height in h.
+// chart (SeamNeighbourhood::locate): the texel itself when it is the chart's, else the one the
+// seam map continues it into, else -1; its height in h.
 int probe(vec2 c, out float h) {
   h = 0.0;
   int x = int(floor(c.x)), y = int(floor(c.y));
-  if (x < 0 || y < 0 || x >= g_size.x || y >= g_size.y) return -1;
-  uvec2 v = texelFetch(u_probe, ivec2(x, y), 0).xy;
-  if (v.y != g_chart + 1u) return -1;  // off the proxy (0) or another chart
-  h = uintBitsToFloat(v.x);
-  return y * g_size.x + x;
-}
-
-vec2 tileBound(int level, vec2 c) {
-  ivec2 tiles = level == 0 ? textureSize(u_tiles0, 0) : textureSize(u_tiles1, 0);
-  int shift = level == 0 ? 6 : 3;
-  ivec2 t = clamp(ivec2(int(floor(c.x)) >> shift, int(floor(c.y)) >> shift), ivec2(0), tiles - 1);
-  return level == 0 ? texelFetch(u_tiles0, t, 0).xy : texelFetch(u_tiles1, t, 0).xy;
+  if (x >= 0 && y >= 0 && x < g_size.x && y < g_size.y) {
+    uvec2 v = texelFetch(u_probe, ivec2(x, y), 0).xy;
+    if (v.y == g_chart + 1u) {
+      h = uintBitsToFloat(v.x);
+      return x | (y << 16);
+    }
+  }
+#if CROSSING_STEPS > 0
+  int t = crossing(x, y);
+  if (t >= 0) h = uintBitsToFloat(texelFetch(u_probe, ivec2(t & 65535, t >> 16), 0).x);
+  return t;
+#else
+  return -1;
+#endif
 }
 
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
   g_size = textureSize(u_texels, 0);
-  int self = p.y * g_size.x + p.x;
+  int self = p.x | (p.y << 16);
   o_source = uint(self);
-  if (texelFetch(u_texels, p, 0).r != 1u) return;
-  vec3 pos = texelFetch(u_positions, p, 0).xyz;
-  vec3 n = texelFetch(u_heightNormal, p, 0).yzw;
-  vec3 gx = texelFetch(u_gradX, p, 0).xyz, gy = texelFetch(u_gradY, p, 0).xyz;
-  vec3 d = pos - u_viewer;
-  float len = sqrt(dot(d, d));
-  float dn = len > 0.0 ? dot(d, n) / len : 0.0;
-  vec2 page = texelFetch(u_pages, ivec2(min(p.y / u_pageHeight, textureSize(u_pages, 0).x - 1), 0), 0).xy;
-  if (!(dn < 0.0 && (page.y != 0.0 || page.x != 0.0) && (gx != vec3(0.0) || gy != vec3(0.0)))) return;
-  d /= len;
+  uint chartPlusOne = texelFetch(u_probe, p, 0).y;
+  if (chartPlusOne == 0u) return;  // off the proxy
+  // Only texels whose own tile's bound is not (0, 0) march (ReliefField's active records).
+  ivec2 tiles = textureSize(u_tiles, 0), tile = p >> 3;
+  vec2 own = texelFetch(u_tiles, tile, 0).xy;
+  if (own.x == 0.0 && own.y == 0.0) return;
+  vec4 f0 = texelFetch(u_frame0, p, 0), f1 = texelFetch(u_frame1, p, 0), f2 = texelFetch(u_frame2, p, 0);
+  vec3 pos = f0.xyz, n = vec3(f0.w, f1.w, f2.w), gx = f1.xyz, gy = f2.xyz;
+  if (gx == vec3(0.0) && gy == vec3(0.0)) return;  // no frame
+  vec3 toViewer = u_viewer - pos;
+  float len = length(toViewer);
+  toViewer = len > 0.0 ? toViewer / len : n;
+  vec3 w = toViewer;
+#if FADE
+  // The aim (ReliefMarcher::aim_at): the tiles' (alpha, checked) bilinear between tile centres; a
+  // tile off the atlas or without a point takes this texel's own tile's.
+  vec2 fxy = (vec2(p) + 0.5) / 8.0 - 0.5;
+  ivec2 t0 = ivec2(floor(fxy));
+  vec2 a = fxy - vec2(t0);
+  vec4 mine = texelFetch(u_aim, tile, 0);
+  vec4 q0 = aimAt(t0, mine, tiles), q1 = aimAt(t0 + ivec2(1, 0), mine, tiles);
+  vec4 q2 = aimAt(t0 + ivec2(0, 1), mine, tiles), q3 = aimAt(t0 + ivec2(1, 1), mine, tiles);
+  float w0 = (1.0 - a.x) * (1.0 - a.y), w1 = a.x * (1.0 - a.y), w2 = (1.0 - a.x) * a.y, w3 = a.x * a.y;
+  float alpha = w0 * q0.w + w1 * q1.w + w2 * q2.w + w3 * q3.w;
+  vec3 checked = w0 * q0.xyz + w1 * q1.xyz + w2 * q2.xyz + w3 * q3.xyz;
+  float cl = length(checked);
+  if (cl > 0.0) checked /= cl;
+  else alpha = 1.0;  // no camera anywhere near: the viewer's own direction
+  if (!(alpha >= 1.0)) w = alpha * toViewer + (1.0 - alpha) * checked;
+#endif
+  float wl = length(w);
+  w = wl > 0.0 ? w / wl : toViewer;
+  vec3 d = -w;
+  float dn = dot(d, n);
+  if (!(dn < 0.0)) return;
   // Along the ray at height z above the proxy the texel coordinates move by z * step.
   float dnc = -max(-dn, u_minCos);
   vec3 dt = d - dn * n;
   vec2 stepv = vec2(dot(gx, dt) / dnc, dot(gy, dt) / dnc);
-  float stepLen = sqrt(dot(stepv, stepv));
+  float stepLen = length(stepv);
+  vec2 page = texelFetch(u_pages, ivec2(min(p.y / u_pageHeight, textureSize(u_pages, 0).x - 1), 0), 0).xy;
   float zTop = page.y, zBottom = page.x;
   vec2 c0 = vec2(p) + 0.5;
-  // The bounds narrowed to the tiles the footprint crosses, coarse then fine.
-  for (int l = 0; l < 2 && zTop > zBottom; ++l) {
-    float size = l == 0 ? 64.0 : 8.0;
-    int count = int(ceil((zTop - zBottom) * stepLen / size)) + 1;
+  // The bounds narrowed to the tiles the footprint crosses.
+  if (zTop > zBottom) {
+    int count = int(ceil((zTop - zBottom) * stepLen / 8.0)) + 1;
     vec2 b = vec2(uintBitsToFloat(0x7f800000u), -uintBitsToFloat(0x7f800000u));
     for (int i = 0; i <= count; ++i) {
-      vec2 t = tileBound(l, c0 + (zTop + (zBottom - zTop) * float(i) / float(count)) * stepv);
-      b = vec2(min(b.x, t.x), max(b.y, t.y));
+      vec2 c = c0 + (zTop + (zBottom - zTop) * float(i) / float(count)) * stepv;
+      ivec2 t = clamp(ivec2(int(floor(c.x)) >> 3, int(floor(c.y)) >> 3), ivec2(0), tiles - 1);
+      vec2 tb = texelFetch(u_tiles, t, 0).xy;
+      b = vec2(min(b.x, tb.x), max(b.y, tb.y));
     }
     zTop = min(zTop, b.y);
     zBottom = max(zBottom, b.x);
@@ -450,7 +523,7 @@ void main() {
   float footprint = (zTop - zBottom) * stepLen;
   float reach = max(abs(zTop), abs(zBottom)) * stepLen;
   if (!(reach >= 0.5)) return;
-  g_chart = texelFetch(u_chart, p, 0).r;
+  g_chart = chartPlusOne - 1u;
   int steps = clamp(int(ceil(0.5 * footprint)), 1, MAX_STEPS);
   int last = self, hit = -1;
   float zAbove = zTop, zHit = zBottom;
@@ -458,7 +531,7 @@ void main() {
     float z = zTop - (zTop - zBottom) * float(i) / float(steps);
     float h;
     int q = probe(c0 + z * stepv, h);
-    if (q < 0) break;  // left the chart
+    if (q < 0) break;  // left the chart where no crossing continues it
     if (z <= h) {
       hit = q;
       zHit = z;
@@ -485,7 +558,7 @@ void main() {
     source = hit;
   }
   // A crossing on a texel no camera sees keeps the texel's own samples.
-  if (texelFetch(u_texels, ivec2(source % g_size.x, source / g_size.x), 0).r != 1u) source = self;
+  if (texelFetch(u_texels, ivec2(source & 65535, source >> 16), 0).r != 1u) source = self;
   o_source = uint(source);
 }`;
 }
@@ -736,59 +809,107 @@ export class Blender {
     this.lineCount = 0;
   }
 
-  // The relief pass's textures (EXTENSION.md "Relief"): the field as the export carries it, the
-  // displaced points p + h n (float32 arithmetic, as ReliefField computes them) and the two
-  // levels of tile bounds ReliefField builds (tiles of 64 and 8 texels, each bound over its 3 x 3
-  // tile neighbourhood, empty tiles and the proxy counting as h = 0), then the remap target.
+  // The relief pass's textures (EXTENSION.md "Relief"): per texel the proxy point, normal and
+  // texel-space frame packed in three RGBA32F textures, what a probe reads (height bits, chart + 1)
+  // and the displaced points p + h n (float32 arithmetic, as ReliefField computes them); what
+  // ReliefField::build_tiles builds from the field, per 8-texel tile: the height bound (over its
+  // 3 x 3 tile neighbourhood, empty tiles and the proxy counting as h = 0) and the aim's reference
+  // point and cameras; the seam crossings; then the remap target.
   setUpRelief(relief) {
     const gl = this.gl;
-    const {width: W, height: H, pages} = this.data.atlas;
-    const f = Math.fround, kinds = this.data.texels, P = this.data.positions, HN = relief.heightNormal;
+    const data = this.data;
+    const {width: W, height: H, pages} = data.atlas;
+    const f = Math.fround, kinds = data.texels, P = data.positions, HN = relief.heightNormal;
     const onProxy = (i) => kinds[4 * i] === 1 || kinds[4 * i] === 2;
     const displaced = new Float32Array(4 * W * H);
+    const frames = [0, 1, 2].map(() => new Float32Array(4 * W * H));
     const probe = new Uint32Array(2 * W * H), probeHeights = new Float32Array(probe.buffer);
     for (let i = 0; i < W * H; ++i) {
       if (!onProxy(i)) continue;
-      for (let c = 0; c < 3; ++c) displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
+      for (let c = 0; c < 3; ++c) {
+        displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
+        frames[0][4 * i + c] = P[4 * i + c];
+        frames[1][4 * i + c] = relief.gradX[4 * i + c];
+        frames[2][4 * i + c] = relief.gradY[4 * i + c];
+        frames[c][4 * i + 3] = HN[4 * i + 1 + c];
+      }
       probeHeights[2 * i] = HN[4 * i];
       probe[2 * i + 1] = (relief.chart[i] + 1) >>> 0;
     }
+    // Per tile: its own (min, max) height and the reference point of the aim (the texel nearest
+    // the tile's centre, the first in texel order on ties), then the bound over 3 x 3 tiles.
+    const tx = Math.ceil(W / 8), ty = Math.ceil(H / 8), tiles = tx * ty;
+    const own = new Float32Array(2 * tiles), any = new Uint8Array(tiles);
+    const point = new Float32Array(3 * tiles), nearest = new Float32Array(tiles).fill(Infinity);
+    for (let y = 0; y < H; ++y)
+      for (let x = 0; x < W; ++x) {
+        const i = y * W + x;
+        if (!onProxy(i)) continue;
+        const t = (y >> 3) * tx + (x >> 3), h = HN[4 * i];
+        own[2 * t] = any[t] ? Math.min(own[2 * t], h) : h;
+        own[2 * t + 1] = any[t] ? Math.max(own[2 * t + 1], h) : h;
+        any[t] = 1;
+        const cx = (x & 7) - 3.5, cy = (y & 7) - 3.5, d = cx * cx + cy * cy;
+        if (d < nearest[t]) {
+          nearest[t] = d;
+          point.set(P.subarray(4 * i, 4 * i + 3), 3 * t);
+        }
+      }
+    const bounds = new Float32Array(2 * tiles);
+    for (let y = 0; y < ty; ++y)
+      for (let x = 0; x < tx; ++x) {
+        let lo = 0, hi = 0;
+        for (let dy = -1; dy <= 1; ++dy)
+          for (let dx = -1; dx <= 1; ++dx) {
+            const u = x + dx, v = y + dy;
+            if (u < 0 || v < 0 || u >= tx || v >= ty) continue;
+            lo = Math.min(lo, own[2 * (v * tx + u)]);
+            hi = Math.max(hi, own[2 * (v * tx + u) + 1]);
+          }
+        bounds[2 * (y * tx + x)] = lo;
+        bounds[2 * (y * tx + x) + 1] = hi;
+      }
+    // The cameras that have a sample in a texel of each tile, ascending (CSR over the tiles).
+    const perPage = data.samplesPerRow * data.rowsPerPage, stamp = new Int32Array(data.cameras.length).fill(-1);
+    const offsets = new Uint32Array(tiles + 1), list = [];
+    for (let t = 0; t < tiles; ++t) {
+      const start = list.length, x0 = (t % tx) * 8, y0 = Math.floor(t / tx) * 8;
+      for (let y = y0; y < Math.min(y0 + 8, H); ++y)
+        for (let x = x0; x < Math.min(x0 + 8, W); ++x) {
+          const i = y * W + x;
+          if (kinds[4 * i] !== 1) continue;
+          const first = kinds[4 * i + 1] + kinds[4 * i + 2] * 65536, count = kinds[4 * i + 3];
+          for (let s = first; s < first + count; ++s) {
+            const c = data.sampleCameras[Math.floor(s / perPage)][s % perPage];
+            if (stamp[c] !== t) {
+              stamp[c] = t;
+              list.push(c);
+            }
+          }
+        }
+      const mine = list.slice(start).sort((a, b) => a - b);
+      for (let k = 0; k < mine.length; ++k) list[start + k] = mine[k];
+      offsets[t + 1] = list.length;
+    }
+    this.aimTiles = {tx, ty, hasPoint: any, point, offsets, cameras: Uint16Array.from(list),
+                     centres: data.cameras.map((c) => c.center.map(f)), out: new Float32Array(4 * tiles)};
+    // The seam crossings, 2048 per row (RGBA32I: x, y, chart, texel x | y << 16).
+    const crossingCount = relief.crossings.length / 4;
+    let crossings = null;
+    if (crossingCount > 0) {
+      const rows = Math.ceil(crossingCount / 2048), padded = new Int32Array(4 * 2048 * rows);
+      padded.set(relief.crossings);
+      for (let i = 0; i < crossingCount; ++i) padded[4 * i + 3] = (padded[4 * i + 3] % W) | (Math.floor(padded[4 * i + 3] / W) << 16);
+      crossings = texture2d(gl, gl.RGBA32I, 2048, rows, gl.RGBA_INTEGER, gl.INT, padded);
+    }
     this.reliefTextures = {
-      heightNormal: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, HN),
-      gradX: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradX),
-      gradY: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradY),
-      chart: texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, relief.chart),
+      frames: frames.map((values) => texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, values)),
       probe: texture2d(gl, gl.RG32UI, W, H, gl.RG_INTEGER, gl.UNSIGNED_INT, probe),
       displaced: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, displaced),
       pages: texture2d(gl, gl.RG32F, pages, 1, gl.RG, gl.FLOAT, Float32Array.from(relief.pages.flat())),
-      tiles: [6, 3].map((shift) => {
-        const size = 1 << shift, tx = Math.ceil(W / size), ty = Math.ceil(H / size);
-        const own = new Float32Array(2 * tx * ty), any = new Uint8Array(tx * ty);
-        for (let y = 0; y < H; ++y)
-          for (let x = 0; x < W; ++x) {
-            const i = y * W + x;
-            if (!onProxy(i)) continue;
-            const t = (y >> shift) * tx + (x >> shift), h = HN[4 * i];
-            own[2 * t] = any[t] ? Math.min(own[2 * t], h) : h;
-            own[2 * t + 1] = any[t] ? Math.max(own[2 * t + 1], h) : h;
-            any[t] = 1;
-          }
-        const bounds = new Float32Array(2 * tx * ty);
-        for (let y = 0; y < ty; ++y)
-          for (let x = 0; x < tx; ++x) {
-            let lo = 0, hi = 0;
-            for (let dy = -1; dy <= 1; ++dy)
-              for (let dx = -1; dx <= 1; ++dx) {
-                const u = x + dx, v = y + dy;
-                if (u < 0 || v < 0 || u >= tx || v >= ty) continue;
-                lo = Math.min(lo, own[2 * (v * tx + u)]);
-                hi = Math.max(hi, own[2 * (v * tx + u) + 1]);
-              }
-            bounds[2 * (y * tx + x)] = lo;
-            bounds[2 * (y * tx + x) + 1] = hi;
-          }
-        return texture2d(gl, gl.RG32F, tx, ty, gl.RG, gl.FLOAT, bounds);
-      }),
+      tiles: texture2d(gl, gl.RG32F, tx, ty, gl.RG, gl.FLOAT, bounds),
+      aim: texture2d(gl, gl.RGBA32F, tx, ty, gl.RGBA, gl.FLOAT, null),
+      crossings, crossingCount,
     };
     const texture = texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, null);
     const fbo = gl.createFramebuffer();
@@ -798,15 +919,71 @@ export class Blender {
     if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render the relief pass into a ${W}×${H} R32UI texture (status ${status})`);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     this.remap = {texture, fbo};
-    this.reliefMarch = relief.march;
-    this.relief = program(gl, kFullScreenVertex, reliefFragment(relief.march), 'relief pass');
+    const m = relief.march;
+    this.reliefMarch = m;
+    // Lower-bound steps for the crossings (a binary search over n needs floor(log2 n) + 1).
+    const crossingSteps = crossingCount > 0 ? Math.floor(Math.log2(crossingCount)) + 1 : 0;
+    this.relief = program(gl, kFullScreenVertex, reliefFragment({...m, fade: m.fadeEnd > 0, crossingSteps}), 'relief pass');
     this.reliefPass(this.data.cameras[0].center, 1, 1);  // its first draw, outside any timing
+  }
+
+  // The aim of every tile for a viewer at V (ReliefMarcher::aim_tiles, in float32 as the C++
+  // runtime computes it): from the tile's reference point p, theta_c is the angle between the
+  // direction to V and the direction to each camera c of the tile; alpha = 1 within fadeStart of
+  // the nearest, 0 beyond fadeEnd; the checked direction is the sum of the cameras' directions
+  // weighted by max(0, 1 - (theta_c - nearest) / max(fadeStart, 1 degree)), normalised.
+  // RGBA: (checked, alpha); alpha -1 for a tile without a point.
+  aimPass(viewer) {
+    const f = Math.fround, m = this.reliefMarch, a = this.aimTiles, out = a.out;
+    const clamp = (v, lo, hi) => Math.min(Math.max(v, lo), hi);
+    const start = clamp(m.fadeStart, 0, 180), end = Math.max(clamp(m.fadeEnd, 0, 180), f(start + f(1e-3)));
+    const width = f(Math.max(start, 1) * f(f(3.14159265) / 180)), toDegrees = f(180 / f(3.14159265));
+    const span = f(end - start);
+    const dot = (u, v) => f(f(f(u[0] * v[0]) + f(u[1] * v[1])) + f(u[2] * v[2]));
+    const normalize = (v) => {  // glm::normalize: v * (1 / sqrt(v . v))
+      const s = f(1 / f(Math.sqrt(dot(v, v))));
+      return [f(v[0] * s), f(v[1] * s), f(v[2] * s)];
+    };
+    const V = viewer.map(f), p = [0, 0, 0], thetas = [], dirs = [];
+    for (let t = 0; t < a.hasPoint.length; ++t) {
+      if (!a.hasPoint[t]) {
+        out.set([0, 0, 0, -1], 4 * t);
+        continue;
+      }
+      for (let c = 0; c < 3; ++c) p[c] = a.point[3 * t + c];
+      const toViewer = normalize([f(V[0] - p[0]), f(V[1] - p[1]), f(V[2] - p[2])]);
+      let nearest = f(1e9);
+      thetas.length = dirs.length = 0;
+      for (let k = a.offsets[t]; k < a.offsets[t + 1]; ++k) {
+        const C = a.centres[a.cameras[k]];
+        const u = normalize([f(C[0] - p[0]), f(C[1] - p[1]), f(C[2] - p[2])]);
+        const theta = f(Math.acos(clamp(dot(toViewer, u), -1, 1)));
+        thetas.push(theta);
+        dirs.push(u);
+        nearest = Math.min(nearest, theta);
+      }
+      if (thetas.length === 0) {
+        out.set([0, 0, 0, 1], 4 * t);  // nothing to turn to
+        continue;
+      }
+      const sum = [0, 0, 0];
+      for (let k = 0; k < thetas.length; ++k) {
+        const s = Math.max(0, f(1 - f(f(thetas[k] - nearest) / width)));
+        for (let c = 0; c < 3; ++c) sum[c] = f(sum[c] + f(s * dirs[k][c]));
+      }
+      out.set(normalize(sum), 4 * t);
+      out[4 * t + 3] = clamp(f(f(end - f(nearest * toDegrees)) / span), 0, 1);
+    }
+    const gl = this.gl;
+    gl.bindTexture(gl.TEXTURE_2D, this.reliefTextures.aim);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, a.tx, a.ty, gl.RGBA, gl.FLOAT, out);
   }
 
   // The relief pass into the remap target over its first columns × rows texels.
   reliefPass(viewer, columns, rows) {
     const gl = this.gl;
     const p = this.relief, t = this.reliefTextures;
+    if (this.reliefMarch.fadeEnd > 0) this.aimPass(viewer);
     gl.disable(gl.DEPTH_TEST);
     gl.disable(gl.BLEND);
     gl.bindVertexArray(this.emptyVao);
@@ -819,15 +996,15 @@ export class Blender {
       if (p.uniforms[name]) gl.uniform1i(p.uniforms[name], unit);
     };
     bind(0, this.texels, 'u_texels');
-    bind(1, this.positions, 'u_positions');
-    bind(2, t.heightNormal, 'u_heightNormal');
-    bind(3, t.gradX, 'u_gradX');
-    bind(4, t.gradY, 'u_gradY');
-    bind(5, t.chart, 'u_chart');
-    bind(6, t.tiles[0], 'u_tiles0');
-    bind(7, t.tiles[1], 'u_tiles1');
-    bind(8, t.pages, 'u_pages');
-    bind(9, t.probe, 'u_probe');
+    bind(1, t.probe, 'u_probe');
+    t.frames.forEach((frame, i) => bind(2 + i, frame, `u_frame${i}`));
+    bind(5, t.tiles, 'u_tiles');
+    bind(6, t.pages, 'u_pages');
+    bind(7, t.aim, 'u_aim');
+    if (t.crossings) {
+      bind(8, t.crossings, 'u_crossings');
+      gl.uniform1i(p.uniforms.u_crossingCount, t.crossingCount);
+    }
     const f = Math.fround;
     gl.uniform3f(p.uniforms.u_viewer, f(viewer[0]), f(viewer[1]), f(viewer[2]));
     gl.uniform1f(p.uniforms.u_minCos, this.reliefMarch.minCos);
@@ -906,7 +1083,6 @@ export class Blender {
     if (this.reliefOn(options)) {
       bind(7, gl.TEXTURE_2D, this.remap.texture, 'u_remap');
       bind(8, gl.TEXTURE_2D, this.reliefTextures.displaced, 'u_displaced');
-      set(p.uniforms.u_atlasWidth, (l) => gl.uniform1i(l, this.data.atlas.width));
     }
     const f = Math.fround, v = viewer.map(f);
     for (let i = 0; i < this.data.cameras.length; ++i) {

@@ -190,16 +190,27 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
     if (!(isInt(m.maxSteps) && m.maxSteps >= 1 && m.maxSteps <= 1024)) fail('relief.march.maxSteps must be an integer from 1 to 1024');
     if (!(isInt(m.refineSteps) && m.refineSteps >= 0 && m.refineSteps <= 16)) fail('relief.march.refineSteps must be an integer from 0 to 16');
     if (!(typeof m.minCos === 'number' && m.minCos >= 1e-3 && m.minCos <= 1)) fail('relief.march.minCos must be a number in [0.001, 1]');
-    if (!(Array.isArray(m.tileSizes) && m.tileSizes.length === 2 && m.tileSizes[0] === 64 && m.tileSizes[1] === 8))
-      fail('relief.march.tileSizes must be [64, 8]');
+    if (!(Array.isArray(m.tileSizes) && m.tileSizes.length === 1 && m.tileSizes[0] === 8))
+      fail('relief.march.tileSizes must be [8]');
+    for (const key of ['fadeStart', 'fadeEnd'])
+      if (!(typeof m[key] === 'number' && m[key] >= 0 && m[key] <= 180)) fail(`relief.march.${key} must be a number of degrees from 0 to 180`);
+    if (r.crossesSeams !== undefined && typeof r.crossesSeams !== 'boolean') fail('relief.crossesSeams must be true or false');
+    const c = r.crossings;
+    if (c !== undefined) {
+      if (r.crossesSeams !== true) fail('relief.crossings is present but relief.crossesSeams is not true');
+      if (!c || typeof c !== 'object' || !isInt(c.image)) fail('relief.crossings.image is missing');
+      if (!(isInt(c.count) && c.count > 0)) fail('relief.crossings.count must be a positive integer');
+    }
     relief = {fieldBytes: imageBytes(gltf, bin, r.field, 'relief.field', fail), range: r.range,
               pages: r.pages.map((b) => [Math.fround(b[0]), Math.fround(b[1])]), crossesSeams: r.crossesSeams === true,
-              march: {maxSteps: m.maxSteps, refineSteps: m.refineSteps, minCos: Math.fround(m.minCos)}};
+              crossingBytes: c ? imageBytes(gltf, bin, c.image, 'relief.crossings', fail) : null, crossingCount: c ? c.count : 0,
+              march: {maxSteps: m.maxSteps, refineSteps: m.refineSteps, minCos: Math.fround(m.minCos),
+                      fadeStart: Math.fround(m.fadeStart), fadeEnd: Math.fround(m.fadeEnd)}};
   }
 
   const jobs = [];
   let done = 0;
-  const total = 3 + 3 * sources.sampleCameras.length + (relief ? 1 : 0);
+  const total = 3 + 3 * sources.sampleCameras.length + (relief ? 1 : 0) + (relief && relief.crossingBytes ? 1 : 0);
   const decode = (bytes, what) => {
     const p = decodePng(bytes, `${name}: ${what}`).then((img) => {
       progress(++done / total);
@@ -215,6 +226,7 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   const pTn = sources.sampleTn.map((b, i) => decode(b, `images.sampleTn[${i}]`));
   const pTm = sources.sampleTm.map((b, i) => decode(b, `images.sampleTm[${i}]`));
   const pRelief = relief ? decode(relief.fieldBytes, 'relief.field') : null;
+  const pCrossings = relief && relief.crossingBytes ? decode(relief.crossingBytes, 'relief.crossings') : null;
   await Promise.all(jobs);
   const texels = await pTexels, positionImage = await pPositions, fallback = await pFallback;
   const sampleCameras = await Promise.all(pCams), sampleTn = await Promise.all(pTn), sampleTm = await Promise.all(pTm);
@@ -302,12 +314,33 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
         for (let c = 0; c < 4; ++c)
           if (!Number.isFinite(heightNormal[4 * i + c]) || !Number.isFinite(gradX[4 * i + c]) || !Number.isFinite(gradY[4 * i + c]))
             fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has a non-finite height, normal or gradient`);
+        if (chart[i] >= 0x7fffffff) fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) names chart ${chart[i]}, beyond 2^31 - 2`);
         if (Math.abs(heightNormal[4 * i]) > relief.range)
           fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has height ${heightNormal[4 * i]}, beyond relief.range ${relief.range}`);
       }
     }
+    // The seam crossings: (x, y, chart, texel) per row, strictly ascending by (chart, y, x), each
+    // naming a texel on the proxy; the march's binary search and its probes rely on both.
+    let crossings = new Int32Array(0);
+    if (pCrossings) {
+      const ci = await pCrossings;
+      expect(ci, 'relief.crossings', 4, relief.crossingCount, 4, 8);
+      const cb = ci.data;
+      crossings = new Int32Array(cb.buffer.slice(cb.byteOffset, cb.byteOffset + cb.byteLength));
+      for (let i = 0; i < relief.crossingCount; ++i) {
+        const [x, y, ch, texel] = [crossings[4 * i], crossings[4 * i + 1], crossings[4 * i + 2] >>> 0, crossings[4 * i + 3] >>> 0];
+        const at = `relief.crossings: crossing ${i} (chart ${ch}, x ${x}, y ${y})`;
+        if (ch > 0x7fffffff) fail(`${at} names chart ${ch}, beyond 2^31 - 1`);
+        if (!(texel < texelTotal && (table[4 * texel] === kKindSeen || table[4 * texel] === kKindHole)))
+          fail(`${at} leads to texel ${texel}, which is not on the proxy`);
+        if (i > 0) {
+          const [px, py, pc] = [crossings[4 * i - 4], crossings[4 * i - 3], crossings[4 * i - 2]];
+          if (!(pc < ch || (pc === ch && (py < y || (py === y && px < x))))) fail(`${at} is not after crossing ${i - 1} in (chart, y, x) order`);
+        }
+      }
+    }
     reliefData = {heightNormal, gradX, gradY, chart, pages: relief.pages, range: relief.range, crossesSeams: relief.crossesSeams,
-                  march: relief.march};
+                  crossings, march: relief.march};
   }
 
   const node = gltf.nodes && gltf.nodes[ext.node ?? 0];

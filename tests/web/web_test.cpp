@@ -261,8 +261,8 @@ TEST_P(WebReliefAsset, HasHeightsTheMarchMoves) {
   const ReliefField field(view);
   ReliefRemap remap;
   march_relief(field, glm::vec3(camera_of(c).center()), ReliefOptions{}, &remap);
-  std::printf("%s: the march moves %zu of %zu records for camera '%s'\n", c.name.c_str(), remap.moved, remap.source.size(),
-              c.camera.c_str());
+  std::printf("%s: the march moves %zu of %zu records for camera '%s' (%zu can move; mean fade %.3f)\n", c.name.c_str(),
+              remap.moved, remap.source.size(), c.camera.c_str(), field.active_count(), remap.mean_fade);
   EXPECT_GT(remap.moved, view.texels.size / 50) << "the relief case should move many texels";
   // Both assets are one chart: the C++ march reads the heights alone, as the player does.
   EXPECT_FALSE(field.crosses_seams());
@@ -314,17 +314,16 @@ class WebReliefScreenshot : public ::testing::TestWithParam<Case> {};
 
 TEST_P(WebReliefScreenshot, SavedAndNotBlank) { expect_screenshots_not_blank(GetParam()); }
 
-// Where the asset has a seam map (EXTENSION.md "Relief", "Differences"), the C++ march continues
-// across chart borders and the player's stops. On the two-chart relief plane: the player agrees
-// with the C++ march on the same asset without seam crossings (which stops at the border too)
-// as closely as elsewhere, and the share of texels where it differs from the C++ march with the
-// seam map is measured (and bounded).
-TEST(WebReliefSeams, StopsAtChartBordersWhereCppCrosses) {
+// Where the asset has a seam map (EXTENSION.md "Relief"), the march continues across chart
+// borders through it, in the player as in the C++ runtime. On the two-chart relief plane the
+// player matches march_relief with its seam crossings within 2/255 for 99.9% of the seen texels
+// (the figure); and the crossings matter there: the C++ march on the same asset without
+// them (which stops at the split) shows other texels.
+TEST(WebReliefSeams, CrossesChartBordersAsCppDoes) {
   const auto f = split(MACHTEX_WEB_RELIEF_SEAMS_CASE, '|');
   MACHTEX_CHECK_EQ(f.size(), size_t(6));
   const Case crossing{f[0], f[1], f[2], f[3], f[4], f[5]};
   Case stopping = crossing;
-  stopping.name += " without crossings";
   stopping.asset = f[2] + "/plane-stop.mtex";
   const glm::vec3 viewer(camera_of(crossing).center());
   const ReliefField cross_field(asset_of(crossing).view()), stop_field(asset_of(stopping).view());
@@ -335,16 +334,16 @@ TEST(WebReliefSeams, StopsAtChartBordersWhereCppCrosses) {
   march_relief(stop_field, viewer, ReliefOptions{}, &stop_remap);
   size_t differ = 0;
   for (size_t r = 0; r < cross_remap.source.size(); ++r) differ += cross_remap.source[r] != stop_remap.source[r];
-  std::printf("relief_seams: crossing the seam map changes the source of %zu of %zu texels (%.2f%%)\n", differ,
-              cross_remap.source.size(), 100.0 * double(differ) / double(cross_remap.source.size()));
+  std::printf("relief_seams: crossing the seam map changes the source of %zu of %zu texels (%.2f%%); mean fade %.3f\n",
+              differ, cross_remap.source.size(), 100.0 * double(differ) / double(cross_remap.source.size()),
+              cross_remap.mean_fade);
   EXPECT_GT(differ, 0u) << "the case should march across the split";
   for (const std::string mode : {"nearest", "fdi"}) {
     Variant v{mode, {}, true};
     MACHTEX_CHECK(parse_blend_mode(mode, &v.options.mode));
     v.options.k = 2;
     v.options.fdi_width = 0.3f;
-    expect_blend_matches(stopping, v, &stop_remap, 0.999);  // the player's semantics: exact
-    expect_blend_matches(crossing, v, &cross_remap, 0.9);   // the C++ runtime's: measured
+    expect_blend_matches(crossing, v, &cross_remap, 0.999);
   }
 }
 

@@ -13,8 +13,9 @@
 // raised strip along the chart's border (marches that leave the proxy), and `view` looks more
 // obliquely, so that the march moves texels by several texels.
 // With --relief-seams the same relief plane is split into two charts at column 96 with a seam map
-// that continues each across the split (the C++ march crosses it, the browser player's stops), and
-// DIR/plane-stop.mtex is the same asset without seam crossings (the C++ march stops there too).
+// that continues each across the split (the march crosses it, in the C++ runtime and in the
+// browser player), and DIR/plane-stop.mtex is the same asset without seam crossings (where the
+// march stops at the split).
 //
 //   write_web_asset DIR [--half | --relief | --relief-seams]
 //       -> DIR/plane.mtex (and DIR/plane-stop.mtex), DIR/cameras.json

@@ -4,9 +4,10 @@
 // WebGL2 or without float render targets, and an atlas larger than the GPU's maximum texture
 // size (the last three simulated by patching the page's WebGL before it loads).
 // With --relief-export DIR (an export of an asset with heights) also a corrupt relief field and
-// a missing march parameter.
+// missing or wrong march parameters; with --seams-export DIR (one with heights and a seam map) a
+// corrupt seam crossings image and a crossing count that disagrees with it.
 //
-//   node player_errors.mjs --export DIR --data DIR --out DIR [--relief-export DIR]
+//   node player_errors.mjs --export DIR --data DIR --out DIR [--relief-export DIR] [--seams-export DIR]
 
 import fs from 'node:fs';
 import path from 'node:path';
@@ -47,6 +48,37 @@ run(async () => {
     fs.writeFileSync(path.join(args.out, 'bad-march.glb'), renamed);
     reliefCases.push(['corrupt relief field', '?src=bad/corrupt-relief.glb', 'relief.field'],
                      ['relief march parameter missing', '?src=bad/bad-march.glb', 'relief.march.maxSteps must be']);
+    // Same-length edits of the JSON: the old two tile levels, the fade's end renamed away.
+    const edits = [['bad-tiles.glb', '"tileSizes":[8]', '"tileSizes":[6]', 'relief.march.tileSizes must be [8]'],
+                   ['bad-fade.glb', '"fadeEnd":', '"fadeEnX":', 'relief.march.fadeEnd must be a number']];
+    for (const [file, from, to, expected] of edits) {
+      const edited = Buffer.from(rglb);
+      const where = edited.indexOf(from);
+      if (where < 0) throw new Error(`the relief export has no ${from}`);
+      edited.write(to, where, 'utf8');
+      fs.writeFileSync(path.join(args.out, file), edited);
+      reliefCases.push([`relief ${file.slice(4, -4)}`, `?src=bad/${file}`, expected]);
+    }
+  }
+  if (typeof args['seams-export'] === 'string') {
+    const sglb = fs.readFileSync(path.join(args['seams-export'], 'scene.glb'));
+    const jsonLength = sglb.readUInt32LE(12);
+    const sjson = JSON.parse(sglb.subarray(20, 20 + jsonLength).toString('utf8'));
+    const crossings = sjson.extensions.MACHTEX_view_dependent.relief.crossings;
+    if (!crossings) throw new Error('the seams export has no relief.crossings');
+    const image = sjson.bufferViews[sjson.images[crossings.image].bufferView];
+    const sflipped = Buffer.from(sglb);
+    sflipped[20 + jsonLength + 8 + (image.byteOffset || 0) + Math.floor(image.byteLength / 2)] ^= 0x5a;
+    fs.writeFileSync(path.join(args.out, 'corrupt-crossings.glb'), sflipped);
+    // One crossing fewer than the image holds, written with the same number of digits.
+    const from = `"count":${crossings.count}`, to = `"count":${String(crossings.count - 1).padStart(String(crossings.count).length, '0')}`;
+    const recounted = Buffer.from(sglb);
+    const where = recounted.indexOf(from, recounted.indexOf('"crossings":'));
+    if (where < 0 || crossings.count < 10) throw new Error(`the seams export has no ${from} to change`);
+    recounted.write(to.replace(/:0+(?=\d)/, (m) => `:${' '.repeat(m.length - 1)}`), where, 'utf8');
+    fs.writeFileSync(path.join(args.out, 'bad-crossing-count.glb'), recounted);
+    reliefCases.push(['corrupt seam crossings', '?src=bad/corrupt-crossings.glb', 'relief.crossings'],
+                     ['seam crossing count', '?src=bad/bad-crossing-count.glb', `relief.crossings is 4x${crossings.count}, expected 4x${crossings.count - 1}`]);
   }
   // The page without its modules (a half-copied folder).
   fs.mkdirSync(path.join(args.out, 'broken'), {recursive: true});
