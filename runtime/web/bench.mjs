@@ -80,6 +80,30 @@ run(async () => {
           // redraw at the end of benchmark() included.
           result.web[name].cpuMsPerView = 1e3 * (treeCpuSeconds(browser.process().pid) - cpu0) / views;
         }
+        // The relief pass's cost as a ratio: fdi k = 2 with and without it, in blocks of 6 views
+        // taken alternately (as runtime_bench's BM_ReliefBlend interleaves), so that a change of
+        // load on a shared machine weighs on both sides alike; the first view of each block (after
+        // the switch) is left out of the figures.
+        if (result.info.hasRelief) {
+          const sides = {on: {ms: [], cpu: 0}, off: {ms: [], cpu: 0}};
+          for (let block = 0; block < Math.max(2, Math.round(views / 5)); ++block)
+            for (const side of block % 2 ? ['off', 'on'] : ['on', 'off']) {
+              await page.evaluate((o) => window.machtexPlayer.setOptions(o), {mode: 'fdi', k: 2, relief: side === 'on'});
+              await page.evaluate(() => window.machtexPlayer.benchmark(1));
+              const cpu0 = treeCpuSeconds(browser.process().pid);
+              const r = await page.evaluate(() => window.machtexPlayer.benchmark(5));
+              sides[side].cpu += treeCpuSeconds(browser.process().pid) - cpu0;
+              sides[side].ms.push(...r.ms);
+            }
+          const per = ({ms, cpu}) => {
+            const sorted = ms.slice().sort((a, b) => a - b);
+            return {views: ms.length, meanMs: ms.reduce((a, b) => a + b, 0) / ms.length, medianMs: sorted[ms.length >> 1],
+                    cpuMsPerView: 1e3 * cpu / ms.length};
+          };
+          const on = per(sides.on), off = per(sides.off);
+          result.reliefInterleaved = {on, off, ratio: on.meanMs / off.meanMs, medianRatio: on.medianMs / off.medianMs,
+                                      cpuRatio: on.cpuMsPerView / off.cpuMsPerView};
+        }
       }
       await page.close();
     }
@@ -122,8 +146,11 @@ run(async () => {
     console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views; ${r.cpuMsPerView.toFixed(0)} CPU ms/view`);
   if (info.hasRelief) {
     const off = result.web['fdi k=2 relief off'];
+    const r = result.reliefInterleaved;
     console.log(`  relief: fdi k=2 with the relief pass ${fdi.meanMs.toFixed(1)} ms/view against ${off.meanMs.toFixed(1)} without, ` +
-                `${(fdi.meanMs / off.meanMs).toFixed(2)}x (mean; median ${(fdi.medianMs / off.medianMs).toFixed(2)}x)`);
+                `${(fdi.meanMs / off.meanMs).toFixed(2)}x (mean; median ${(fdi.medianMs / off.medianMs).toFixed(2)}x); interleaved over ` +
+                `${r.on.views} + ${r.off.views} views: ${r.on.meanMs.toFixed(1)} against ${r.off.meanMs.toFixed(1)} ms/view, ${r.ratio.toFixed(2)}x ` +
+                `(median ${r.medianRatio.toFixed(2)}x; CPU ${r.on.cpuMsPerView.toFixed(0)} against ${r.off.cpuMsPerView.toFixed(0)} ms/view, ${r.cpuRatio.toFixed(2)}x)`);
   }
   if (result.cpp) console.log(`  C++ fdi k=2      ${result.cpp.fdiBlendMs} ms/view (machtex-play on the path's 48 views, blend_view on ${result.cpuCount} threads)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);

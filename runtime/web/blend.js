@@ -1,17 +1,15 @@
 // The GPU half of the player, on WebGL2: the asset's data as textures, and three passes per view
-// (EXTENSION.md "Playing it"), four with relief:
-//   relief  (assets with heights, relief on) one fragment per atlas texel into an atlas-sized
-//           R32UI target: the texel whose samples the view shows there, found by marching the
-//           height field in texture space as runtime/relief.cpp's march_relief does, along the
-//           viewer's ray turned toward the cameras by a per-tile aim (computed per view on the
-//           CPU, one texel per 8-texel tile) and across chart borders through the seam crossings
-//           (EXTENSION.md "Relief"); the blend pass then reads that texel's
-//           camera list and weights it at that texel's displaced point (blend_view with a
-//           ReliefRemap);
+// (EXTENSION.md "Playing it"):
 //   blend   one fragment per atlas texel into an atlas-sized RGBA32F target: the texel's cameras
 //           ranked by penalty, the k best weighted, t_n and t_m combined by the mode; the rules
 //           of runtime/blend.h and blend.cpp, written out again (the k = 2 arithmetic is
-//           shade_pair's, the others rank_weights + best_two's);
+//           shade_pair's, the others rank_weights + best_two's). With relief (an asset with
+//           heights, relief on) each fragment first marches the height field in texture space
+//           as runtime/relief.cpp's march_relief does (reliefCode: along the viewer's ray turned
+//           toward the cameras by a per-tile aim, computed per view on the CPU, and across chart
+//           borders through the seam crossings; EXTENSION.md "Relief"), then blends the camera
+//           list of the texel the march found, weighted at that texel's displaced point
+//           (blend_view with a ReliefRemap);
 //   gutter  a copy into a second target, every gutter texel taking its source's colour
 //           (blend.cpp fill_gutter);
 //   display the proxy drawn with the pinhole camera, the texture sampled by hand with texelFetch
@@ -76,6 +74,7 @@ function rankingCode(cap) {
   }`;
 }
 
+// `relief`: null, or the march's parameters (reliefCode) for an asset with heights, relief on.
 function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPerPage, relief}) {
   const modeIndex = kModes.indexOf(mode);
   return `${kHeader}
@@ -94,10 +93,6 @@ function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPer
 uniform usampler2D u_texels;      // kind, first sample lo/hi, count
 uniform sampler2D u_positions;    // xyz of the texel's surface point
 uniform sampler2D u_fallback;     // linear rgb of the fallback texture (holes)
-#if RELIEF
-uniform usampler2D u_remap;       // the relief pass: per texel, the texel x | y << 16 it shows
-uniform sampler2D u_displaced;    // per texel, its displaced point p + h n (where weights are computed)
-#endif
 uniform usampler2DArray u_sampleCameras;
 // t_n, the border weight and t_m of a sample in one texel (packed at upload, one fetch):
 // srgb8 RG32UI: r = t_n r | g << 8 | b << 16 | weight << 24, g = t_m bytes r | g << 8 | b << 16;
@@ -117,7 +112,7 @@ uniform float u_width;
 uniform float u_invTwoWidth;
 uniform int u_rowsPerPage;
 out vec4 o_colour;
-
+${relief ? reliefCode(relief) : ''}
 float lin(uint code) { return u_lut[code >> 2u][code & 3u]; }
 
 // Per camera: its centre C, and (C - V, |C - V|^2) for the viewer V of this view.
@@ -195,12 +190,17 @@ void main() {
     return;
   }
 #if RELIEF
-  // The relief remap: the camera list of the texel the march found, weighted at its displaced
-  // point (blend.cpp rank_block with job.source). A texel that moved nowhere still has its
-  // weights at its own displaced point, as march_relief's position[r] says.
-  uint src = texelFetch(u_remap, p, 0).r;
-  ivec2 q = ivec2(src & 65535u, src >> 16u);
-  e = texelFetch(u_texels, q, 0);
+  // The camera list of the texel the march found, weighted at its displaced point (blend.cpp
+  // rank_block with a ReliefRemap). A texel that moved nowhere still has its weights at its own
+  // displaced point (its proxy point where it cannot march: its height is 0 there), as
+  // march_relief's position[r] says; a crossing on a hole keeps the texel's own samples.
+  int src = reliefSource(p);
+  ivec2 q = ivec2(src & 65535, src >> 16);
+  if (q != p) {
+    uvec4 eq = texelFetch(u_texels, q, 0);
+    if (eq.r == 1u) e = eq;
+    else q = p;
+  }
   vec3 x = texelFetch(u_displaced, q, 0).xyz;
 #else
   vec3 x = texelFetch(u_positions, p, 0).xyz;
@@ -370,20 +370,20 @@ void main() {
 }`;
 }
 
-// The relief pass: march_relief (runtime/relief.cpp) for every texel on the proxy, in the same
-// order of operations (EXTENSION.md "Marching it"): the march's direction turned toward the
-// cameras by the per-tile aim (bilinear between tile centres), one level of 8-texel tile bounds,
-// probes that continue across chart borders through the seam crossings as
-// SeamNeighbourhood::locate does. Output: the texel shown, x | y << 16 (an atlas is at most 8192
-// texels wide: no integer division, which SwiftShader does lane by lane). Holes (kind 2) march
-// too, but the blend pass never reads their remap.
-function reliefFragment({maxSteps, refineSteps, fade, crossingSteps}) {
-  return `${kHeader}
+// The relief march, part of the blend pass: march_relief (runtime/relief.cpp) for one texel, in
+// the same order of operations (EXTENSION.md "Marching it"): the march's direction turned toward
+// the cameras by the per-tile aim (bilinear between tile centres), one level of 8-texel tile
+// bounds, probes that continue across chart borders through the seam crossings as
+// SeamNeighbourhood::locate does. reliefSource(p) gives the texel shown, x | y << 16 (an atlas is
+// at most 8192 texels wide: no integer division, which SwiftShader does lane by lane); the blend
+// keeps the texel's own samples where that texel is a hole. In the blend pass rather than a pass
+// of its own: under SwiftShader a pass costs about a quarter of a blend before it does anything.
+function reliefCode({maxSteps, refineSteps, fade, crossingSteps}) {
+  return `
 #define MAX_STEPS ${maxSteps}
 #define REFINE_STEPS ${refineSteps}
 #define FADE ${fade ? 1 : 0}
 #define CROSSING_STEPS ${crossingSteps}
-uniform usampler2D u_texels;
 uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1; 0 off the proxy)
 uniform sampler2D u_frame0;        // per texel: (proxy point p, n.x)
 uniform sampler2D u_frame1;        // (grad_x, n.y): texel-space frame, dx = grad_x . dp
@@ -391,16 +391,16 @@ uniform sampler2D u_frame2;        // (grad_y, n.z)
 uniform sampler2D u_tiles;         // per 8-texel tile: (min, max) height over its 3 x 3 tiles and 0
 uniform sampler2D u_pages;         // (h_min, h_max) per atlas page
 #if FADE
-uniform sampler2D u_aim;           // per tile, this view: (checked direction, alpha); alpha -1: no point
+uniform sampler2D u_aim;           // per tile, this view: (checked direction, alpha); alpha -1: no point,
+                                   // 2: alpha 1 here and in the 3 x 3 tiles around (the texels' alpha is 1)
 #endif
 #if CROSSING_STEPS > 0
 uniform isampler2D u_crossings;    // (x, y, chart, texel x | y << 16), ascending by (chart, y, x), 2048 per row
 uniform int u_crossingCount;
 #endif
-uniform vec3 u_viewer;
 uniform float u_minCos;
 uniform int u_pageHeight;
-out uint o_source;
+uniform sampler2D u_displaced;     // per texel, its displaced point p + h n (where weights are computed)
 
 ivec2 g_size;
 uint g_chart;
@@ -432,7 +432,7 @@ int crossing(int x, int y) {
 vec4 aimAt(ivec2 t, vec4 mine, ivec2 tiles) {
   if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, tiles))) return mine;
   vec4 v = texelFetch(u_aim, t, 0);
-  return v.w >= 0.0 ? v : mine;
+  return v.w >= 0.0 ? vec4(v.xyz, min(v.w, 1.0)) : mine;
 }
 #endif
 
@@ -458,20 +458,17 @@ int probe(vec2 c, out float h) {
 #endif
 }
 
-void main() {
-  ivec2 p = ivec2(gl_FragCoord.xy);
+// The texel whose samples the view shows at texel p (of kind 1), x | y << 16.
+int reliefSource(ivec2 p) {
   g_size = textureSize(u_texels, 0);
   int self = p.x | (p.y << 16);
-  o_source = uint(self);
-  uint chartPlusOne = texelFetch(u_probe, p, 0).y;
-  if (chartPlusOne == 0u) return;  // off the proxy
   // Only texels whose own tile's bound is not (0, 0) march (ReliefField's active records).
   ivec2 tiles = textureSize(u_tiles, 0), tile = p >> 3;
   vec2 own = texelFetch(u_tiles, tile, 0).xy;
-  if (own.x == 0.0 && own.y == 0.0) return;
+  if (own.x == 0.0 && own.y == 0.0) return self;
   vec4 f0 = texelFetch(u_frame0, p, 0), f1 = texelFetch(u_frame1, p, 0), f2 = texelFetch(u_frame2, p, 0);
   vec3 pos = f0.xyz, n = vec3(f0.w, f1.w, f2.w), gx = f1.xyz, gy = f2.xyz;
-  if (gx == vec3(0.0) && gy == vec3(0.0)) return;  // no frame
+  if (gx == vec3(0.0) && gy == vec3(0.0)) return self;  // no frame
   vec3 toViewer = u_viewer - pos;
   float len = length(toViewer);
   toViewer = len > 0.0 ? toViewer / len : n;
@@ -483,21 +480,23 @@ void main() {
   ivec2 t0 = ivec2(floor(fxy));
   vec2 a = fxy - vec2(t0);
   vec4 mine = texelFetch(u_aim, tile, 0);
-  vec4 q0 = aimAt(t0, mine, tiles), q1 = aimAt(t0 + ivec2(1, 0), mine, tiles);
-  vec4 q2 = aimAt(t0 + ivec2(0, 1), mine, tiles), q3 = aimAt(t0 + ivec2(1, 1), mine, tiles);
-  float w0 = (1.0 - a.x) * (1.0 - a.y), w1 = a.x * (1.0 - a.y), w2 = (1.0 - a.x) * a.y, w3 = a.x * a.y;
-  float alpha = w0 * q0.w + w1 * q1.w + w2 * q2.w + w3 * q3.w;
-  vec3 checked = w0 * q0.xyz + w1 * q1.xyz + w2 * q2.xyz + w3 * q3.xyz;
-  float cl = length(checked);
-  if (cl > 0.0) checked /= cl;
-  else alpha = 1.0;  // no camera anywhere near: the viewer's own direction
-  if (!(alpha >= 1.0)) w = alpha * toViewer + (1.0 - alpha) * checked;
+  if (mine.w < 1.5) {  // else every tile this texel reads has alpha 1: so has the texel
+    vec4 q0 = aimAt(t0, mine, tiles), q1 = aimAt(t0 + ivec2(1, 0), mine, tiles);
+    vec4 q2 = aimAt(t0 + ivec2(0, 1), mine, tiles), q3 = aimAt(t0 + ivec2(1, 1), mine, tiles);
+    float w0 = (1.0 - a.x) * (1.0 - a.y), w1 = a.x * (1.0 - a.y), w2 = (1.0 - a.x) * a.y, w3 = a.x * a.y;
+    float alpha = w0 * q0.w + w1 * q1.w + w2 * q2.w + w3 * q3.w;
+    vec3 checked = w0 * q0.xyz + w1 * q1.xyz + w2 * q2.xyz + w3 * q3.xyz;
+    float cl = length(checked);
+    if (cl > 0.0) checked /= cl;
+    else alpha = 1.0;  // no camera anywhere near: the viewer's own direction
+    if (!(alpha >= 1.0)) w = alpha * toViewer + (1.0 - alpha) * checked;
+  }
 #endif
   float wl = length(w);
   w = wl > 0.0 ? w / wl : toViewer;
   vec3 d = -w;
   float dn = dot(d, n);
-  if (!(dn < 0.0)) return;
+  if (!(dn < 0.0)) return self;
   // Along the ray at height z above the proxy the texel coordinates move by z * step.
   float dnc = -max(-dn, u_minCos);
   vec3 dt = d - dn * n;
@@ -522,8 +521,8 @@ void main() {
   zBottom = min(zBottom, zTop);
   float footprint = (zTop - zBottom) * stepLen;
   float reach = max(abs(zTop), abs(zBottom)) * stepLen;
-  if (!(reach >= 0.5)) return;
-  g_chart = chartPlusOne - 1u;
+  if (!(reach >= 0.5)) return self;
+  g_chart = texelFetch(u_probe, p, 0).y - 1u;
   int steps = clamp(int(ceil(0.5 * footprint)), 1, MAX_STEPS);
   int last = self, hit = -1;
   float zAbove = zTop, zHit = zBottom;
@@ -557,9 +556,7 @@ void main() {
     }
     source = hit;
   }
-  // A crossing on a texel no camera sees keeps the texel's own samples.
-  if (texelFetch(u_texels, ivec2(source & 65535, source >> 16), 0).r != 1u) source = self;
-  o_source = uint(source);
+  return source;
 }`;
 }
 
@@ -809,12 +806,12 @@ export class Blender {
     this.lineCount = 0;
   }
 
-  // The relief pass's textures (EXTENSION.md "Relief"): per texel the proxy point, normal and
+  // The relief march's textures (EXTENSION.md "Relief"): per texel the proxy point, normal and
   // texel-space frame packed in three RGBA32F textures, what a probe reads (height bits, chart + 1)
   // and the displaced points p + h n (float32 arithmetic, as ReliefField computes them); what
   // ReliefField::build_tiles builds from the field, per 8-texel tile: the height bound (over its
   // 3 x 3 tile neighbourhood, empty tiles and the proxy counting as h = 0) and the aim's reference
-  // point and cameras; the seam crossings; then the remap target.
+  // point and cameras; the seam crossings.
   setUpRelief(relief) {
     const gl = this.gl;
     const data = this.data;
@@ -892,7 +889,8 @@ export class Blender {
       offsets[t + 1] = list.length;
     }
     this.aimTiles = {tx, ty, hasPoint: any, point, offsets, cameras: Uint16Array.from(list),
-                     centres: data.cameras.map((c) => c.center.map(f)), out: new Float32Array(4 * tiles)};
+                     centres: data.cameras.map((c) => c.center.map(f)), out: new Float32Array(4 * tiles),
+                     calm: new Uint8Array(tiles)};
     // The seam crossings, 2048 per row (RGBA32I: x, y, chart, texel x | y << 16).
     const crossingCount = relief.crossings.length / 4;
     let crossings = null;
@@ -911,20 +909,9 @@ export class Blender {
       aim: texture2d(gl, gl.RGBA32F, tx, ty, gl.RGBA, gl.FLOAT, null),
       crossings, crossingCount,
     };
-    const texture = texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, null);
-    const fbo = gl.createFramebuffer();
-    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
-    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0);
-    const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
-    if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render the relief pass into a ${W}×${H} R32UI texture (status ${status})`);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    this.remap = {texture, fbo};
     const m = relief.march;
-    this.reliefMarch = m;
     // Lower-bound steps for the crossings (a binary search over n needs floor(log2 n) + 1).
-    const crossingSteps = crossingCount > 0 ? Math.floor(Math.log2(crossingCount)) + 1 : 0;
-    this.relief = program(gl, kFullScreenVertex, reliefFragment({...m, fade: m.fadeEnd > 0, crossingSteps}), 'relief pass');
-    this.reliefPass(this.data.cameras[0].center, 1, 1);  // its first draw, outside any timing
+    this.reliefMarch = {...m, fade: m.fadeEnd > 0, crossingSteps: crossingCount > 0 ? Math.floor(Math.log2(crossingCount)) + 1 : 0};
   }
 
   // The aim of every tile for a viewer at V (ReliefMarcher::aim_tiles, in float32 as the C++
@@ -974,43 +961,24 @@ export class Blender {
       out.set(normalize(sum), 4 * t);
       out[4 * t + 3] = clamp(f(f(end - f(nearest * toDegrees)) / span), 0, 1);
     }
+    // Alpha 2 marks a tile whose texels all have alpha 1 (every tile with a point in its 3 x 3
+    // neighbourhood has alpha 1, and the bilinear weights, multiples of 1/256, sum to 1 exactly):
+    // the march skips the aim there.
+    const {tx, ty} = a, calm = a.calm;
+    for (let y = 0; y < ty; ++y)
+      for (let x = 0; x < tx; ++x) {
+        let all = out[4 * (y * tx + x) + 3] === 1;
+        for (let dy = -1; dy <= 1 && all; ++dy)
+          for (let dx = -1; dx <= 1 && all; ++dx) {
+            const u = x + dx, v = y + dy;
+            if (u >= 0 && v >= 0 && u < tx && v < ty) all = out[4 * (v * tx + u) + 3] === 1 || out[4 * (v * tx + u) + 3] === -1;
+          }
+        calm[y * tx + x] = all;
+      }
+    for (let t = 0; t < tx * ty; ++t) if (calm[t]) out[4 * t + 3] = 2;
     const gl = this.gl;
     gl.bindTexture(gl.TEXTURE_2D, this.reliefTextures.aim);
     gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, a.tx, a.ty, gl.RGBA, gl.FLOAT, out);
-  }
-
-  // The relief pass into the remap target over its first columns × rows texels.
-  reliefPass(viewer, columns, rows) {
-    const gl = this.gl;
-    const p = this.relief, t = this.reliefTextures;
-    if (this.reliefMarch.fadeEnd > 0) this.aimPass(viewer);
-    gl.disable(gl.DEPTH_TEST);
-    gl.disable(gl.BLEND);
-    gl.bindVertexArray(this.emptyVao);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, this.remap.fbo);
-    gl.viewport(0, 0, columns, rows);
-    gl.useProgram(p.program);
-    const bind = (unit, texture, name) => {
-      gl.activeTexture(gl.TEXTURE0 + unit);
-      gl.bindTexture(gl.TEXTURE_2D, texture);
-      if (p.uniforms[name]) gl.uniform1i(p.uniforms[name], unit);
-    };
-    bind(0, this.texels, 'u_texels');
-    bind(1, t.probe, 'u_probe');
-    t.frames.forEach((frame, i) => bind(2 + i, frame, `u_frame${i}`));
-    bind(5, t.tiles, 'u_tiles');
-    bind(6, t.pages, 'u_pages');
-    bind(7, t.aim, 'u_aim');
-    if (t.crossings) {
-      bind(8, t.crossings, 'u_crossings');
-      gl.uniform1i(p.uniforms.u_crossingCount, t.crossingCount);
-    }
-    const f = Math.fround;
-    gl.uniform3f(p.uniforms.u_viewer, f(viewer[0]), f(viewer[1]), f(viewer[2]));
-    gl.uniform1f(p.uniforms.u_minCos, this.reliefMarch.minCos);
-    gl.uniform1i(p.uniforms.u_pageHeight, this.data.atlas.height / this.data.atlas.pages);
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
-    gl.bindVertexArray(null);
   }
 
   // The blend program for k, mode and weights (compiled once each; a program's first draw,
@@ -1023,7 +991,7 @@ export class Blender {
       p = program(this.gl, kFullScreenVertex, blendFragment({
         k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
         uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
-        relief,
+        relief: relief ? this.reliefMarch : null,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
       this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.targets[0]);
@@ -1033,19 +1001,18 @@ export class Blender {
 
   // Whether `options` march the relief: the asset has heights and options.relief is not false.
   reliefOn(options) {
-    return Boolean(this.relief) && options.relief !== false;
+    return Boolean(this.reliefMarch) && options.relief !== false;
   }
 
   // Blends the view for a viewer at `viewer` ([x, y, z], the asset's world frame) with
   // `options` {mode, weights, k (1..8), fdiWidth, eps, relief (default true)}. Returns the
-  // milliseconds it took, the GPU work (the relief pass included) too (a one-texel read-back
+  // milliseconds it took, the GPU work (the relief march included) too (a one-texel read-back
   // waits for it).
   blend(viewer, options) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
     const p = this.blendProgram(options);
     const t0 = performance.now();
-    if (this.reliefOn(options)) this.reliefPass(viewer, W, H);
     if (this.hasGutter) {
       this.blendPass(p, viewer, options, W, H, this.targets[0]);
       this.gutterPass();
@@ -1066,6 +1033,7 @@ export class Blender {
     gl.bindVertexArray(this.emptyVao);
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
     gl.viewport(0, 0, columns, rows);
+    if (this.reliefOn(options) && this.reliefMarch.fade) this.aimPass(viewer);
     gl.useProgram(p.program);
     const set = (location, call) => {
       if (location) call(location);
@@ -1081,8 +1049,19 @@ export class Blender {
     bind(3, gl.TEXTURE_2D_ARRAY, this.sampleCameras, 'u_sampleCameras');
     bind(4, gl.TEXTURE_2D_ARRAY, this.samples, 'u_samples');
     if (this.reliefOn(options)) {
-      bind(7, gl.TEXTURE_2D, this.remap.texture, 'u_remap');
-      bind(8, gl.TEXTURE_2D, this.reliefTextures.displaced, 'u_displaced');
+      const t = this.reliefTextures;
+      bind(5, gl.TEXTURE_2D, t.probe, 'u_probe');
+      t.frames.forEach((frame, i) => bind(7 + i, gl.TEXTURE_2D, frame, `u_frame${i}`));
+      bind(10, gl.TEXTURE_2D, t.tiles, 'u_tiles');
+      bind(11, gl.TEXTURE_2D, t.pages, 'u_pages');
+      bind(12, gl.TEXTURE_2D, t.aim, 'u_aim');
+      if (t.crossings) {
+        bind(13, gl.TEXTURE_2D, t.crossings, 'u_crossings');
+        set(p.uniforms.u_crossingCount, (l) => gl.uniform1i(l, t.crossingCount));
+      }
+      bind(14, gl.TEXTURE_2D, t.displaced, 'u_displaced');
+      set(p.uniforms.u_minCos, (l) => gl.uniform1f(l, this.reliefMarch.minCos));
+      set(p.uniforms.u_pageHeight, (l) => gl.uniform1i(l, this.data.atlas.height / this.data.atlas.pages));
     }
     const f = Math.fround, v = viewer.map(f);
     for (let i = 0; i < this.data.cameras.length; ++i) {

@@ -413,8 +413,9 @@ async function main() {
       }
       blended = null;
       render();
+      const each = times.slice();
       times.sort((a, b) => a - b);
-      return {views, meanMs: times.reduce((s, t) => s + t, 0) / views, medianMs: times[views >> 1], minMs: times[0]};
+      return {views, meanMs: times.reduce((s, t) => s + t, 0) / views, medianMs: times[views >> 1], minMs: times[0], ms: each};
     },
     // Changes the blend options ({mode, weights, k, fdiWidth, relief}) and draws the frame again.
     setOptions: (changes) => {
