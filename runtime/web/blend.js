@@ -378,18 +378,24 @@ void main() {
 // at most 8192 texels wide: no integer division, which SwiftShader does lane by lane); the blend
 // keeps the texel's own samples where that texel is a hole. In the blend pass rather than a pass
 // of its own: under SwiftShader a pass costs about a quarter of a blend before it does anything.
-function reliefCode({maxSteps, refineSteps, fade, crossingSteps}) {
+function reliefCode({maxSteps, refineSteps, fade, crossingSteps, pages}) {
   return `
+#define PAGES ${pages}
 #define MAX_STEPS ${maxSteps}
 #define REFINE_STEPS ${refineSteps}
 #define FADE ${fade ? 1 : 0}
 #define CROSSING_STEPS ${crossingSteps}
 uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1; 0 off the proxy)
 uniform sampler2D u_frame0;        // per texel: (proxy point p, n.x)
-uniform sampler2D u_frame1;        // (grad_x, n.y): texel-space frame, dx = grad_x . dp
-uniform sampler2D u_frame2;        // (grad_y, n.z)
+uniform sampler2D u_frame1;        // (grad_x, n.y): texel-space frame, dx = grad_x . dp; grad_x and
+uniform sampler2D u_frame2;        // (grad_y, n.z)   grad_y 0 where the texel cannot march
 uniform sampler2D u_tiles;         // per 8-texel tile: (min, max) height over its 3 x 3 tiles and 0
+#if PAGES == 1
+uniform vec2 u_page;               // (h_min, h_max) of the atlas's one page
+#else
 uniform sampler2D u_pages;         // (h_min, h_max) per atlas page
+uniform float u_pageHeight;
+#endif
 #if FADE
 uniform sampler2D u_aim;           // per tile, this view: (checked direction, alpha); alpha -1: no point,
                                    // 2: alpha 1 here and in the 3 x 3 tiles around (the texels' alpha is 1)
@@ -399,7 +405,6 @@ uniform isampler2D u_crossings;    // (x, y, chart, texel x | y << 16), ascendin
 uniform int u_crossingCount;
 #endif
 uniform float u_minCos;
-uniform int u_pageHeight;
 uniform sampler2D u_displaced;     // per texel, its displaced point p + h n (where weights are computed)
 
 ivec2 g_size;
@@ -428,11 +433,10 @@ int crossing(int x, int y) {
 #endif
 
 #if FADE
-// Tile t's aim, or mine (the marching texel's own tile's) for a tile off the atlas or without a point.
-vec4 aimAt(ivec2 t, vec4 mine, ivec2 tiles) {
-  if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, tiles))) return mine;
-  vec4 v = texelFetch(u_aim, t, 0);
-  return v.w >= 0.0 ? vec4(v.xyz, min(v.w, 1.0)) : mine;
+// Tile t's aim (alpha -1 off the atlas or without a point).
+vec4 aimAt(ivec2 t, ivec2 tiles) {
+  vec4 v = texelFetch(u_aim, clamp(t, ivec2(0), tiles - 1), 0);
+  return t == clamp(t, ivec2(0), tiles - 1) ? v : vec4(0.0, 0.0, 0.0, -1.0);
 }
 #endif
 
@@ -462,13 +466,11 @@ int probe(vec2 c, out float h) {
 int reliefSource(ivec2 p) {
   g_size = textureSize(u_texels, 0);
   int self = p.x | (p.y << 16);
-  // Only texels whose own tile's bound is not (0, 0) march (ReliefField's active records).
   ivec2 tiles = textureSize(u_tiles, 0), tile = p >> 3;
-  vec2 own = texelFetch(u_tiles, tile, 0).xy;
-  if (own.x == 0.0 && own.y == 0.0) return self;
   vec4 f0 = texelFetch(u_frame0, p, 0), f1 = texelFetch(u_frame1, p, 0), f2 = texelFetch(u_frame2, p, 0);
   vec3 pos = f0.xyz, n = vec3(f0.w, f1.w, f2.w), gx = f1.xyz, gy = f2.xyz;
-  if (gx == vec3(0.0) && gy == vec3(0.0)) return self;  // no frame
+  // No frame, or its own tile's bound is (0, 0) (only ReliefField's active records march).
+  if (gx == vec3(0.0) && gy == vec3(0.0)) return self;
   vec3 toViewer = u_viewer - pos;
   float len = length(toViewer);
   toViewer = len > 0.0 ? toViewer / len : n;
@@ -479,10 +481,20 @@ int reliefSource(ivec2 p) {
   vec2 fxy = (vec2(p) + 0.5) / 8.0 - 0.5;
   ivec2 t0 = ivec2(floor(fxy));
   vec2 a = fxy - vec2(t0);
-  vec4 mine = texelFetch(u_aim, tile, 0);
+  vec4 q0 = aimAt(t0, tiles), q1 = aimAt(t0 + ivec2(1, 0), tiles);
+  vec4 q2 = aimAt(t0 + ivec2(0, 1), tiles), q3 = aimAt(t0 + ivec2(1, 1), tiles);
+  // The texel's own tile is one of the four; a tile off the atlas or without a point takes its.
+  ivec2 mi = tile - t0;
+  vec4 mine = mi.y == 0 ? (mi.x == 0 ? q0 : q1) : (mi.x == 0 ? q2 : q3);
   if (mine.w < 1.5) {  // else every tile this texel reads has alpha 1: so has the texel
-    vec4 q0 = aimAt(t0, mine, tiles), q1 = aimAt(t0 + ivec2(1, 0), mine, tiles);
-    vec4 q2 = aimAt(t0 + ivec2(0, 1), mine, tiles), q3 = aimAt(t0 + ivec2(1, 1), mine, tiles);
+    if (q0.w < 0.0) q0 = mine;
+    if (q1.w < 0.0) q1 = mine;
+    if (q2.w < 0.0) q2 = mine;
+    if (q3.w < 0.0) q3 = mine;
+    q0.w = min(q0.w, 1.0);
+    q1.w = min(q1.w, 1.0);
+    q2.w = min(q2.w, 1.0);
+    q3.w = min(q3.w, 1.0);
     float w0 = (1.0 - a.x) * (1.0 - a.y), w1 = a.x * (1.0 - a.y), w2 = (1.0 - a.x) * a.y, w3 = a.x * a.y;
     float alpha = w0 * q0.w + w1 * q1.w + w2 * q2.w + w3 * q3.w;
     vec3 checked = w0 * q0.xyz + w1 * q1.xyz + w2 * q2.xyz + w3 * q3.xyz;
@@ -502,7 +514,11 @@ int reliefSource(ivec2 p) {
   vec3 dt = d - dn * n;
   vec2 stepv = vec2(dot(gx, dt) / dnc, dot(gy, dt) / dnc);
   float stepLen = length(stepv);
-  vec2 page = texelFetch(u_pages, ivec2(min(p.y / u_pageHeight, textureSize(u_pages, 0).x - 1), 0), 0).xy;
+#if PAGES == 1
+  vec2 page = u_page;
+#else
+  vec2 page = texelFetch(u_pages, ivec2(min(int((float(p.y) + 0.5) / u_pageHeight), PAGES - 1), 0), 0).xy;
+#endif
   float zTop = page.y, zBottom = page.x;
   vec2 c0 = vec2(p) + 0.5;
   // The bounds narrowed to the tiles the footprint crosses.
@@ -866,6 +882,13 @@ export class Blender {
         bounds[2 * (y * tx + x)] = lo;
         bounds[2 * (y * tx + x) + 1] = hi;
       }
+    // Only the texels whose own tile's bound is not (0, 0) march: the others get no frame, which
+    // the march reads as "keeps its own samples" (one fetch fewer per texel).
+    for (let i = 0; i < W * H; ++i) {
+      const t = (Math.floor(i / W) >> 3) * tx + ((i % W) >> 3);
+      if (bounds[2 * t] === 0 && bounds[2 * t + 1] === 0)
+        for (let c = 0; c < 3; ++c) frames[1][4 * i + c] = frames[2][4 * i + c] = 0;
+    }
     // The cameras that have a sample in a texel of each tile, ascending (CSR over the tiles).
     const perPage = data.samplesPerRow * data.rowsPerPage, stamp = new Int32Array(data.cameras.length).fill(-1);
     const offsets = new Uint32Array(tiles + 1), list = [];
@@ -911,7 +934,8 @@ export class Blender {
     };
     const m = relief.march;
     // Lower-bound steps for the crossings (a binary search over n needs floor(log2 n) + 1).
-    this.reliefMarch = {...m, fade: m.fadeEnd > 0, crossingSteps: crossingCount > 0 ? Math.floor(Math.log2(crossingCount)) + 1 : 0};
+    this.reliefMarch = {...m, fade: m.fadeEnd > 0, crossingSteps: crossingCount > 0 ? Math.floor(Math.log2(crossingCount)) + 1 : 0,
+                        pages};
   }
 
   // The aim of every tile for a viewer at V (ReliefMarcher::aim_tiles, in float32 as the C++
@@ -1053,7 +1077,8 @@ export class Blender {
       bind(5, gl.TEXTURE_2D, t.probe, 'u_probe');
       t.frames.forEach((frame, i) => bind(7 + i, gl.TEXTURE_2D, frame, `u_frame${i}`));
       bind(10, gl.TEXTURE_2D, t.tiles, 'u_tiles');
-      bind(11, gl.TEXTURE_2D, t.pages, 'u_pages');
+      if (this.reliefMarch.pages > 1) bind(11, gl.TEXTURE_2D, t.pages, 'u_pages');
+      else set(p.uniforms.u_page, (l) => gl.uniform2f(l, ...this.data.relief.pages[0]));
       bind(12, gl.TEXTURE_2D, t.aim, 'u_aim');
       if (t.crossings) {
         bind(13, gl.TEXTURE_2D, t.crossings, 'u_crossings');
@@ -1061,7 +1086,7 @@ export class Blender {
       }
       bind(14, gl.TEXTURE_2D, t.displaced, 'u_displaced');
       set(p.uniforms.u_minCos, (l) => gl.uniform1f(l, this.reliefMarch.minCos));
-      set(p.uniforms.u_pageHeight, (l) => gl.uniform1i(l, this.data.atlas.height / this.data.atlas.pages));
+      set(p.uniforms.u_pageHeight, (l) => gl.uniform1f(l, this.data.atlas.height / this.data.atlas.pages));
     }
     const f = Math.fround, v = viewer.map(f);
     for (let i = 0; i < this.data.cameras.length; ++i) {
