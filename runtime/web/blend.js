@@ -378,9 +378,10 @@ void main() {
 // at most 8192 texels wide: no integer division, which SwiftShader does lane by lane); the blend
 // keeps the texel's own samples where that texel is a hole. In the blend pass rather than a pass
 // of its own: under SwiftShader a pass costs about a quarter of a blend before it does anything.
-function reliefCode({maxSteps, refineSteps, fade, crossingSteps, pages}) {
+function reliefCode({maxSteps, refineSteps, fade, crossingSteps, pages, oneChart}) {
   return `
 #define PAGES ${pages}
+#define ONE_CHART ${oneChart ? 1 : 0}
 #define MAX_STEPS ${maxSteps}
 #define REFINE_STEPS ${refineSteps}
 #define FADE ${fade ? 1 : 0}
@@ -538,7 +539,11 @@ int reliefSource(ivec2 p) {
   float footprint = (zTop - zBottom) * stepLen;
   float reach = max(abs(zTop), abs(zBottom)) * stepLen;
   if (!(reach >= 0.5)) return self;
+#if ONE_CHART
+  g_chart = 0u;
+#else
   g_chart = texelFetch(u_probe, p, 0).y - 1u;
+#endif
   int steps = clamp(int(ceil(0.5 * footprint)), 1, MAX_STEPS);
   int last = self, hit = -1;
   float zAbove = zTop, zHit = zBottom;
@@ -935,7 +940,7 @@ export class Blender {
     const m = relief.march;
     // Lower-bound steps for the crossings (a binary search over n needs floor(log2 n) + 1).
     this.reliefMarch = {...m, fade: m.fadeEnd > 0, crossingSteps: crossingCount > 0 ? Math.floor(Math.log2(crossingCount)) + 1 : 0,
-                        pages};
+                        pages, oneChart: crossingCount === 0 && relief.chart.every((c, i) => c === 0 || !onProxy(i))};
   }
 
   // The aim of every tile for a viewer at V (ReliefMarcher::aim_tiles, in float32 as the C++
@@ -943,7 +948,8 @@ export class Blender {
   // direction to V and the direction to each camera c of the tile; alpha = 1 within fadeStart of
   // the nearest, 0 beyond fadeEnd; the checked direction is the sum of the cameras' directions
   // weighted by max(0, 1 - (theta_c - nearest) / max(fadeStart, 1 degree)), normalised.
-  // RGBA: (checked, alpha); alpha -1 for a tile without a point.
+  // RGBA: (checked, alpha); alpha -1 for a tile without a point. Returns whether some tile's
+  // alpha is below 1.
   aimPass(viewer) {
     const f = Math.fround, m = this.reliefMarch, a = this.aimTiles, out = a.out;
     const clamp = (v, lo, hi) => Math.min(Math.max(v, lo), hi);
@@ -999,28 +1005,39 @@ export class Blender {
           }
         calm[y * tx + x] = all;
       }
-    for (let t = 0; t < tx * ty; ++t) if (calm[t]) out[4 * t + 3] = 2;
+    let turns = false;
+    for (let t = 0; t < tx * ty; ++t) {
+      if (calm[t]) out[4 * t + 3] = 2;
+      else if (a.hasPoint[t]) turns = true;
+    }
+    if (!turns) return false;
     const gl = this.gl;
+    gl.activeTexture(gl.TEXTURE12);  // the aim's unit in the blend pass
     gl.bindTexture(gl.TEXTURE_2D, this.reliefTextures.aim);
     gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, a.tx, a.ty, gl.RGBA, gl.FLOAT, out);
+    return true;
   }
 
   // The blend program for k, mode and weights (compiled once each; a program's first draw,
   // where a driver may compile it for real, happens here on one texel, outside the timing).
-  blendProgram(options) {
+  // With relief, two programs: the march with the aim, and without it for views where every
+  // tile's alpha is 1 (the aim changes nothing there; under SwiftShader, which runs every branch
+  // of a shader, code that a branch would skip still costs).
+  blendProgram(options, aim = true) {
     const relief = this.reliefOn(options);
-    const key = `${options.k}/${options.mode}/${options.weights}${relief ? '/relief' : ''}`;
-    let p = this.programs.get(key);
-    if (!p) {
-      p = program(this.gl, kFullScreenVertex, blendFragment({
+    const base = `${options.k}/${options.mode}/${options.weights}${relief ? '/relief' : ''}`;
+    for (const withAim of relief && this.reliefMarch.fade ? [true, false] : [false]) {
+      const key = `${base}${withAim ? '/aim' : ''}`;
+      if (this.programs.has(key)) continue;
+      const p = program(this.gl, kFullScreenVertex, blendFragment({
         k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
         uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
-        relief: relief ? this.reliefMarch : null,
+        relief: relief ? {...this.reliefMarch, fade: withAim} : null,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
       this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.targets[0]);
     }
-    return p;
+    return this.programs.get(`${base}${relief && this.reliefMarch.fade && aim ? '/aim' : ''}`);
   }
 
   // Whether `options` march the relief: the asset has heights and options.relief is not false.
@@ -1035,8 +1052,10 @@ export class Blender {
   blend(viewer, options) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
-    const p = this.blendProgram(options);
+    this.blendProgram(options);  // compiled outside the timing
     const t0 = performance.now();
+    const aim = this.reliefOn(options) && this.reliefMarch.fade && this.aimPass(viewer);
+    const p = this.blendProgram(options, aim);
     if (this.hasGutter) {
       this.blendPass(p, viewer, options, W, H, this.targets[0]);
       this.gutterPass();
@@ -1057,7 +1076,6 @@ export class Blender {
     gl.bindVertexArray(this.emptyVao);
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
     gl.viewport(0, 0, columns, rows);
-    if (this.reliefOn(options) && this.reliefMarch.fade) this.aimPass(viewer);
     gl.useProgram(p.program);
     const set = (location, call) => {
       if (location) call(location);
