@@ -98,11 +98,11 @@ run(async () => {
           const per = ({ms, cpu}) => {
             const sorted = ms.slice().sort((a, b) => a - b);
             return {views: ms.length, meanMs: ms.reduce((a, b) => a + b, 0) / ms.length, medianMs: sorted[ms.length >> 1],
-                    cpuMsPerView: 1e3 * cpu / ms.length};
+                    minMs: sorted[0], cpuMsPerView: 1e3 * cpu / ms.length};
           };
           const on = per(sides.on), off = per(sides.off);
           result.reliefInterleaved = {on, off, ratio: on.meanMs / off.meanMs, medianRatio: on.medianMs / off.medianMs,
-                                      cpuRatio: on.cpuMsPerView / off.cpuMsPerView};
+                                      minRatio: on.minMs / off.minMs, cpuRatio: on.cpuMsPerView / off.cpuMsPerView};
         }
       }
       await page.close();
@@ -150,7 +150,7 @@ run(async () => {
     console.log(`  relief: fdi k=2 with the relief pass ${fdi.meanMs.toFixed(1)} ms/view against ${off.meanMs.toFixed(1)} without, ` +
                 `${(fdi.meanMs / off.meanMs).toFixed(2)}x (mean; median ${(fdi.medianMs / off.medianMs).toFixed(2)}x); interleaved over ` +
                 `${r.on.views} + ${r.off.views} views: ${r.on.meanMs.toFixed(1)} against ${r.off.meanMs.toFixed(1)} ms/view, ${r.ratio.toFixed(2)}x ` +
-                `(median ${r.medianRatio.toFixed(2)}x; CPU ${r.on.cpuMsPerView.toFixed(0)} against ${r.off.cpuMsPerView.toFixed(0)} ms/view, ${r.cpuRatio.toFixed(2)}x)`);
+                `(median ${r.medianRatio.toFixed(2)}x, fastest views ${r.on.minMs.toFixed(1)} against ${r.off.minMs.toFixed(1)} ms, ${r.minRatio.toFixed(2)}x; CPU ${r.on.cpuMsPerView.toFixed(0)} against ${r.off.cpuMsPerView.toFixed(0)} ms/view, ${r.cpuRatio.toFixed(2)}x)`);
   }
   if (result.cpp) console.log(`  C++ fdi k=2      ${result.cpp.fdiBlendMs} ms/view (machtex-play on the path's 48 views, blend_view on ${result.cpuCount} threads)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);

@@ -180,7 +180,18 @@ float stepShare(float w_best, float w_second) {
 
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
+#if RELIEF
+  // The camera list of the texel the march found, weighted at its displaced point (blend.cpp
+  // rank_block with a ReliefRemap). A texel that moved nowhere still has its weights at its own
+  // displaced point (its proxy point where it cannot march: its height is 0 there), as
+  // march_relief's position[r] says. Texels that cannot march (holes among them) are their own
+  // source, and the march never ends on a hole: the kind below is p's own.
+  int src = reliefSource(p);
+  ivec2 q = ivec2(src & 65535, src >> 16);
+  uvec4 e = texelFetch(u_texels, q, 0);
+#else
   uvec4 e = texelFetch(u_texels, p, 0);
+#endif
   if (e.r == 2u) {  // a hole: the fallback texture's colour
     o_colour = vec4(texelFetch(u_fallback, p, 0).rgb, 2.0);
     return;
@@ -190,17 +201,6 @@ void main() {
     return;
   }
 #if RELIEF
-  // The camera list of the texel the march found, weighted at its displaced point (blend.cpp
-  // rank_block with a ReliefRemap). A texel that moved nowhere still has its weights at its own
-  // displaced point (its proxy point where it cannot march: its height is 0 there), as
-  // march_relief's position[r] says; a crossing on a hole keeps the texel's own samples.
-  int src = reliefSource(p);
-  ivec2 q = ivec2(src & 65535, src >> 16);
-  if (q != p) {
-    uvec4 eq = texelFetch(u_texels, q, 0);
-    if (eq.r == 1u) e = eq;
-    else q = p;
-  }
   vec3 x = texelFetch(u_displaced, q, 0).xyz;
 #else
   vec3 x = texelFetch(u_positions, p, 0).xyz;
@@ -386,7 +386,8 @@ function reliefCode({maxSteps, refineSteps, fade, crossingSteps, pages, oneChart
 #define REFINE_STEPS ${refineSteps}
 #define FADE ${fade ? 1 : 0}
 #define CROSSING_STEPS ${crossingSteps}
-uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1; 0 off the proxy)
+uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1 | 2^31 for a hole;
+                                   // 0 off the proxy)
 uniform sampler2D u_frame0;        // per texel: (proxy point p, n.x)
 uniform sampler2D u_frame1;        // (grad_x, n.y): texel-space frame, dx = grad_x . dp; grad_x and
 uniform sampler2D u_frame2;        // (grad_y, n.z)   grad_y 0 where the texel cannot march
@@ -410,6 +411,7 @@ uniform sampler2D u_displaced;     // per texel, its displaced point p + h n (wh
 
 ivec2 g_size;
 uint g_chart;
+bool g_unseen;  // the texel of the last probe that found one is a hole
 
 #if CROSSING_STEPS > 0
 ivec4 crossingAt(int i) { return texelFetch(u_crossings, ivec2(i & 2047, i >> 11), 0); }
@@ -449,21 +451,27 @@ int probe(vec2 c, out float h) {
   int x = int(floor(c.x)), y = int(floor(c.y));
   if (x >= 0 && y >= 0 && x < g_size.x && y < g_size.y) {
     uvec2 v = texelFetch(u_probe, ivec2(x, y), 0).xy;
-    if (v.y == g_chart + 1u) {
+    if ((v.y & 0x7fffffffu) == g_chart + 1u) {
       h = uintBitsToFloat(v.x);
+      g_unseen = v.y >= 0x80000000u;
       return x | (y << 16);
     }
   }
 #if CROSSING_STEPS > 0
   int t = crossing(x, y);
-  if (t >= 0) h = uintBitsToFloat(texelFetch(u_probe, ivec2(t & 65535, t >> 16), 0).x);
+  if (t >= 0) {
+    uvec2 v = texelFetch(u_probe, ivec2(t & 65535, t >> 16), 0).xy;
+    h = uintBitsToFloat(v.x);
+    g_unseen = v.y >= 0x80000000u;
+  }
   return t;
 #else
   return -1;
 #endif
 }
 
-// The texel whose samples the view shows at texel p (of kind 1), x | y << 16.
+// The texel whose samples the view shows at texel p, x | y << 16: p itself where p cannot march
+// (off the proxy, a gutter or a hole: no frame), and where the march ends on a hole.
 int reliefSource(ivec2 p) {
   g_size = textureSize(u_texels, 0);
   int self = p.x | (p.y << 16);
@@ -542,10 +550,11 @@ int reliefSource(ivec2 p) {
 #if ONE_CHART
   g_chart = 0u;
 #else
-  g_chart = texelFetch(u_probe, p, 0).y - 1u;
+  g_chart = (texelFetch(u_probe, p, 0).y & 0x7fffffffu) - 1u;
 #endif
   int steps = clamp(int(ceil(0.5 * footprint)), 1, MAX_STEPS);
   int last = self, hit = -1;
+  bool lastUnseen = false, hitUnseen = false;
   float zAbove = zTop, zHit = zBottom;
   for (int i = 0; i <= steps; ++i) {
     float z = zTop - (zTop - zBottom) * float(i) / float(steps);
@@ -554,13 +563,16 @@ int reliefSource(ivec2 p) {
     if (q < 0) break;  // left the chart where no crossing continues it
     if (z <= h) {
       hit = q;
+      hitUnseen = g_unseen;
       zHit = z;
       break;
     }
     last = q;
+    lastUnseen = g_unseen;
     zAbove = z;
   }
   int source = last;
+  bool unseen = lastUnseen;
   if (hit >= 0) {
     // Bisection between the last height above the field and the first below it.
     float lo = zHit, hi = zAbove;
@@ -569,15 +581,20 @@ int reliefSource(ivec2 p) {
       float h;
       int q = probe(c0 + mid * stepv, h);
       if (q < 0 || mid <= h) {
-        if (q >= 0) hit = q;
+        if (q >= 0) {
+          hit = q;
+          hitUnseen = g_unseen;
+        }
         lo = mid;
       } else {
         hi = mid;
       }
     }
     source = hit;
+    unseen = hitUnseen;
   }
-  return source;
+  // A crossing on a texel no camera sees keeps the texel's own samples.
+  return unseen ? self : source;
 }`;
 }
 
@@ -844,15 +861,16 @@ export class Blender {
     const probe = new Uint32Array(2 * W * H), probeHeights = new Float32Array(probe.buffer);
     for (let i = 0; i < W * H; ++i) {
       if (!onProxy(i)) continue;
+      const seen = kinds[4 * i] === 1;  // holes never march (no frame), and mark their probe
       for (let c = 0; c < 3; ++c) {
         displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
         frames[0][4 * i + c] = P[4 * i + c];
-        frames[1][4 * i + c] = relief.gradX[4 * i + c];
-        frames[2][4 * i + c] = relief.gradY[4 * i + c];
+        frames[1][4 * i + c] = seen ? relief.gradX[4 * i + c] : 0;
+        frames[2][4 * i + c] = seen ? relief.gradY[4 * i + c] : 0;
         frames[c][4 * i + 3] = HN[4 * i + 1 + c];
       }
       probeHeights[2 * i] = HN[4 * i];
-      probe[2 * i + 1] = (relief.chart[i] + 1) >>> 0;
+      probe[2 * i + 1] = ((relief.chart[i] + 1) | (seen ? 0 : 0x80000000)) >>> 0;
     }
     // Per tile: its own (min, max) height and the reference point of the aim (the texel nearest
     // the tile's centre, the first in texel order on ties), then the bound over 3 x 3 tiles.
