@@ -934,9 +934,17 @@ export class Blender {
       for (let k = 0; k < mine.length; ++k) list[start + k] = mine[k];
       offsets[t + 1] = list.length;
     }
-    this.aimTiles = {tx, ty, hasPoint: any, point, offsets, cameras: Uint16Array.from(list),
-                     centres: data.cameras.map((c) => c.center.map(f)), out: new Float32Array(4 * tiles),
-                     calm: new Uint8Array(tiles)};
+    // Per (tile, camera): u = glm::normalize(C - p), the direction from the tile's point to the camera.
+    const dirs = new Float32Array(3 * list.length), centres = data.cameras.map((c) => c.center.map(f));
+    for (let t = 0; t < tiles; ++t)
+      for (let k = offsets[t]; k < offsets[t + 1]; ++k) {
+        const C = centres[list[k]];
+        const x = f(C[0] - point[3 * t]), y = f(C[1] - point[3 * t + 1]), z = f(C[2] - point[3 * t + 2]);
+        const inv = f(1 / f(Math.sqrt(f(f(f(x * x) + f(y * y)) + f(z * z)))));
+        dirs.set([f(x * inv), f(y * inv), f(z * inv)], 3 * k);
+      }
+    this.aimTiles = {tx, ty, hasPoint: any, point, offsets, dirs, dots: new Float32Array(list.length),
+                     nearest: new Float32Array(tiles), out: new Float32Array(4 * tiles), calm: new Uint8Array(tiles)};
     // The seam crossings, 2048 per row (RGBA32I: x, y, chart, texel x | y << 16).
     const crossingCount = relief.crossings.length / 4;
     let crossings = null;
@@ -963,51 +971,61 @@ export class Blender {
 
   // The aim of every tile for a viewer at V (ReliefMarcher::aim_tiles, in float32 as the C++
   // runtime computes it): from the tile's reference point p, theta_c is the angle between the
-  // direction to V and the direction to each camera c of the tile; alpha = 1 within fadeStart of
-  // the nearest, 0 beyond fadeEnd; the checked direction is the sum of the cameras' directions
-  // weighted by max(0, 1 - (theta_c - nearest) / max(fadeStart, 1 degree)), normalised.
-  // RGBA: (checked, alpha); alpha -1 for a tile without a point. Returns whether some tile's
-  // alpha is below 1.
+  // direction to V and the direction u_c to each camera c of the tile (precomputed: it does not
+  // depend on V); alpha = 1 within fadeStart of the nearest, 0 beyond fadeEnd; the checked
+  // direction is the sum of the u_c weighted by max(0, 1 - (theta_c - nearest) / max(fadeStart,
+  // 1 degree)), normalised. RGBA: (checked, alpha); alpha -1 for a tile without a point, 2 for a
+  // tile whose texels all have alpha 1. Returns whether some tile's alpha is below 1; where none
+  // is, the checked directions are not computed (the march does not read them).
   aimPass(viewer) {
-    const f = Math.fround, m = this.reliefMarch, a = this.aimTiles, out = a.out;
+    const f = Math.fround, m = this.reliefMarch, a = this.aimTiles, out = a.out, dots = a.dots, dirs = a.dirs;
     const clamp = (v, lo, hi) => Math.min(Math.max(v, lo), hi);
     const start = clamp(m.fadeStart, 0, 180), end = Math.max(clamp(m.fadeEnd, 0, 180), f(start + f(1e-3)));
     const width = f(Math.max(start, 1) * f(f(3.14159265) / 180)), toDegrees = f(180 / f(3.14159265));
     const span = f(end - start);
-    const dot = (u, v) => f(f(f(u[0] * v[0]) + f(u[1] * v[1])) + f(u[2] * v[2]));
-    const normalize = (v) => {  // glm::normalize: v * (1 / sqrt(v . v))
-      const s = f(1 / f(Math.sqrt(dot(v, v))));
-      return [f(v[0] * s), f(v[1] * s), f(v[2] * s)];
-    };
-    const V = viewer.map(f), p = [0, 0, 0], thetas = [], dirs = [];
-    for (let t = 0; t < a.hasPoint.length; ++t) {
+    const V0 = f(viewer[0]), V1 = f(viewer[1]), V2 = f(viewer[2]);
+    const tiles = a.hasPoint.length;
+    let turns = false;
+    for (let t = 0; t < tiles; ++t) {
+      out[4 * t] = out[4 * t + 1] = out[4 * t + 2] = 0;
       if (!a.hasPoint[t]) {
-        out.set([0, 0, 0, -1], 4 * t);
+        out[4 * t + 3] = -1;
         continue;
       }
-      for (let c = 0; c < 3; ++c) p[c] = a.point[3 * t + c];
-      const toViewer = normalize([f(V[0] - p[0]), f(V[1] - p[1]), f(V[2] - p[2])]);
-      let nearest = f(1e9);
-      thetas.length = dirs.length = 0;
+      // to_viewer = glm::normalize(V - p) = v * (1 / sqrt(v . v)).
+      const x = f(V0 - a.point[3 * t]), y = f(V1 - a.point[3 * t + 1]), z = f(V2 - a.point[3 * t + 2]);
+      const inv = f(1 / f(Math.sqrt(f(f(f(x * x) + f(y * y)) + f(z * z)))));
+      const vx = f(x * inv), vy = f(y * inv), vz = f(z * inv);
+      // The nearest camera is the one of largest cosine (acos is monotone).
+      let best = -Infinity;
       for (let k = a.offsets[t]; k < a.offsets[t + 1]; ++k) {
-        const C = a.centres[a.cameras[k]];
-        const u = normalize([f(C[0] - p[0]), f(C[1] - p[1]), f(C[2] - p[2])]);
-        const theta = f(Math.acos(clamp(dot(toViewer, u), -1, 1)));
-        thetas.push(theta);
-        dirs.push(u);
-        nearest = Math.min(nearest, theta);
+        dots[k] = f(f(f(vx * dirs[3 * k]) + f(vy * dirs[3 * k + 1])) + f(vz * dirs[3 * k + 2]));
+        best = Math.max(best, dots[k]);
       }
-      if (thetas.length === 0) {
-        out.set([0, 0, 0, 1], 4 * t);  // nothing to turn to
+      if (best === -Infinity) {
+        out[4 * t + 3] = 1;  // nothing to turn to
         continue;
       }
-      const sum = [0, 0, 0];
-      for (let k = 0; k < thetas.length; ++k) {
-        const s = Math.max(0, f(1 - f(f(thetas[k] - nearest) / width)));
-        for (let c = 0; c < 3; ++c) sum[c] = f(sum[c] + f(s * dirs[k][c]));
-      }
-      out.set(normalize(sum), 4 * t);
+      const nearest = f(Math.acos(clamp(best, -1, 1)));
+      a.nearest[t] = nearest;
       out[4 * t + 3] = clamp(f(f(end - f(nearest * toDegrees)) / span), 0, 1);
+      if (out[4 * t + 3] < 1) turns = true;
+    }
+    if (!turns) return false;
+    for (let t = 0; t < tiles; ++t) {
+      if (!a.hasPoint[t] || a.offsets[t] === a.offsets[t + 1]) continue;
+      let sx = 0, sy = 0, sz = 0;
+      for (let k = a.offsets[t]; k < a.offsets[t + 1]; ++k) {
+        const theta = f(Math.acos(clamp(dots[k], -1, 1)));
+        const w = Math.max(0, f(1 - f(f(theta - a.nearest[t]) / width)));
+        sx = f(sx + f(w * dirs[3 * k]));
+        sy = f(sy + f(w * dirs[3 * k + 1]));
+        sz = f(sz + f(w * dirs[3 * k + 2]));
+      }
+      const inv = f(1 / f(Math.sqrt(f(f(f(sx * sx) + f(sy * sy)) + f(sz * sz)))));
+      out[4 * t] = f(sx * inv);
+      out[4 * t + 1] = f(sy * inv);
+      out[4 * t + 2] = f(sz * inv);
     }
     // Alpha 2 marks a tile whose texels all have alpha 1 (every tile with a point in its 3 x 3
     // neighbourhood has alpha 1, and the bilinear weights, multiples of 1/256, sum to 1 exactly):
@@ -1023,12 +1041,7 @@ export class Blender {
           }
         calm[y * tx + x] = all;
       }
-    let turns = false;
-    for (let t = 0; t < tx * ty; ++t) {
-      if (calm[t]) out[4 * t + 3] = 2;
-      else if (a.hasPoint[t]) turns = true;
-    }
-    if (!turns) return false;
+    for (let t = 0; t < tx * ty; ++t) if (calm[t]) out[4 * t + 3] = 2;
     const gl = this.gl;
     gl.activeTexture(gl.TEXTURE12);  // the aim's unit in the blend pass
     gl.bindTexture(gl.TEXTURE_2D, this.reliefTextures.aim);
@@ -1036,8 +1049,6 @@ export class Blender {
     return true;
   }
 
-  // The blend program for k, mode and weights (compiled once each; a program's first draw,
-  // where a driver may compile it for real, happens here on one texel, outside the timing).
   // With relief, two programs: the march with the aim, and without it for views where every
   // tile's alpha is 1 (the aim changes nothing there; under SwiftShader, which runs every branch
   // of a shader, code that a branch would skip still costs).
