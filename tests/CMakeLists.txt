@@ -214,7 +214,14 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --cameras capture/path/cameras.json --camera path_006 --variants ${_web_relief_variants} --out ${_frelief}/player)
   set_tests_properties(web_facade_relief_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade_relief"
     FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
-  set(_web_relief_cases "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player,facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_frelief}/player")
+  # The same from an orbit frame beyond the photos' directions (orbit_000: most tiles beyond 10
+  # degrees of every camera), where the march turns toward the cameras.
+  add_test(NAME web_facade_relief_orbit_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_frelief}/export --data ${MACHTEX_DEMO_FULL_DIR}
+      --cameras capture/orbit/cameras.json --camera orbit_000 --variants ${_web_relief_variants} --out ${_frelief}/player_orbit)
+  set_tests_properties(web_facade_relief_orbit_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  set(_web_relief_cases "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player,facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_frelief}/player,facade_relief_orbit|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/orbit/cameras.json|orbit_000|${_frelief}/player_orbit")
   foreach(_check three_loader player_errors)
     set(_extra "")
     set(_fixtures "web;web_facade")

@@ -3,7 +3,8 @@
 // time to first frame from a loopback server, `machtex-play`'s blend time on the same asset and
 // path, and an estimate (not a measurement) of a real GPU's blend time from the fetches and
 // bytes per texel. On an asset with heights (an export of `machtex bake --relief auto`), the
-// blend with the relief pass against the blend without it, in the same run.
+// blend with the relief march against the blend without it, in the same run: in rows one after
+// the other, and interleaved in blocks of views (the ratio to quote on a shared machine).
 //
 //   node runtime/web/bench.mjs --export DIR --asset ASSET.mtex --data DEMO_DIR
 //       [--cameras capture/path/cameras.json] [--camera path_024] [--play build/runtime/machtex-play | none]

@@ -241,7 +241,8 @@ INSTANTIATE_TEST_SUITE_P(Web, WebScreenshot, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
 
 // Relief (runtime/web/EXTENSION.md "Relief"): the plane with heights of write_web_asset --relief,
-// and the quick full demo's façade baked with relief.
+// and the quick full demo's façade baked with relief, from a path frame and from an orbit frame
+// beyond the photos' directions (where the march turns toward the cameras).
 std::vector<Case> relief_cases() {
   std::vector<Case> out;
   for (const std::string& item : split(MACHTEX_WEB_RELIEF_CASES, ',')) {
@@ -264,7 +265,7 @@ TEST_P(WebReliefAsset, HasHeightsTheMarchMoves) {
   std::printf("%s: the march moves %zu of %zu records for camera '%s' (%zu can move; mean fade %.3f)\n", c.name.c_str(),
               remap.moved, remap.source.size(), c.camera.c_str(), field.active_count(), remap.mean_fade);
   EXPECT_GT(remap.moved, view.texels.size / 50) << "the relief case should move many texels";
-  // Both assets are one chart: the C++ march reads the heights alone, as the player does.
+  // These assets are one chart (the two-chart plane is WebReliefSeams's).
   EXPECT_FALSE(field.crosses_seams());
 }
 
