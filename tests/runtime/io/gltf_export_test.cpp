@@ -16,6 +16,7 @@
 #include "runtime/parallel.h"
 #include "runtime/relief.h"
 #include "runtime/runtime_fixtures.h"
+#include "runtime/seam_filter.h"
 
 namespace machtex {
 namespace {
@@ -390,6 +391,64 @@ TEST(GltfExportRelief, TheFieldGivesBackWhatTheMarchReads) {
   for (size_t i = 0; i < plane; ++i)
     if (!on[i])
       for (int k = 0; k < 11; ++k) ASSERT_EQ(at(k, i), 0.f) << "texel " << i << " plane " << k;
+}
+
+// With texel charts and a seam map the relief member lists the crossings the march probes
+// through: per crossing where SeamNeighbourhood::locate finds a texel, in the asset's order, its
+// x, y, chart and that texel; a crossing that leads nowhere is left out. The march's parameters
+// are one tile level of 8 texels and the fade's.
+TEST(GltfExportRelief, TheCrossingsAreTheTexelsTheMarchProbes) {
+  AssetData d = relief_fixture();
+  constexpr int kSplit = 17, kRadius = 3;
+  for (const TexelRecord& t : d.texels) d.texel_charts.push_back(int(t.texel % 37u) < kSplit ? 0 : 1);
+  for (uint32_t chart = 0; chart < 2; ++chart)
+    for (int y = -1; y < 19; ++y)  // row -1: above the atlas, to rows off the proxy (nowhere)
+      for (int g = 0; g < kRadius; ++g) {
+        SeamCrossing c{};
+        c.x = chart == 0 ? kSplit + g : kSplit - kRadius + g;
+        c.y = y;
+        c.chart = chart;
+        c.target_chart = 1 - chart;
+        c.target[0] = float(c.x) + 0.5f + 0.3f * float(g % 2);  // off the texel centre: locate picks
+        c.target[1] = y < 0 ? 20.5f : float(y) + 0.5f;          // the largest bilinear weight
+        c.rotation[0] = 1.f;
+        d.seam_crossings.push_back(c);
+      }
+  std::sort(d.seam_crossings.begin(), d.seam_crossings.end(), seam_crossing_less);
+  d.seam_radius = float(kRadius);
+  const Asset asset = Asset::from_data(std::move(d));
+  const AssetView& v = asset.view();
+  auto bytes = export_gltf(v);
+  ASSERT_TRUE(bytes) << bytes.message();
+  const Glb g = parse_glb(*bytes);
+  const json& relief = g.gltf["extensions"][kGltfExtensionName]["relief"];
+  EXPECT_TRUE(relief["crossesSeams"].get<bool>());
+  const ReliefOptions defaults;
+  EXPECT_EQ(relief["march"]["tileSizes"], json::array({8}));
+  EXPECT_EQ(relief["march"]["fadeStart"].get<float>(), defaults.fade_start);
+  EXPECT_EQ(relief["march"]["fadeEnd"].get<float>(), defaults.fade_end);
+  ASSERT_TRUE(relief.contains("crossings"));
+  const int index = relief["crossings"]["image"].get<int>();
+  EXPECT_EQ(index, int(g.gltf["images"].size()) - 1);
+  EXPECT_EQ(relief["field"].get<int>(), index - 1);
+  EXPECT_EQ(g.gltf["images"][index]["name"], "reliefCrossings");
+  const PngData img = image(g, index);
+  const SeamNeighbourhood seams(v);
+  std::vector<uint32_t> expected;
+  for (const SeamCrossing& c : v.seam_crossings) {
+    uint32_t texel;
+    if (seams.locate(c.chart, c.x, c.y, &texel)) expected.insert(expected.end(), {uint32_t(c.x), uint32_t(c.y), c.chart, texel});
+  }
+  ASSERT_GT(expected.size(), 0u);
+  EXPECT_LT(expected.size(), 4 * v.seam_crossings.size) << "the crossings above the atlas lead nowhere";
+  EXPECT_EQ(relief["crossings"]["count"].get<size_t>(), expected.size() / 4);
+  ASSERT_EQ(img.width, 4);
+  ASSERT_EQ(img.height, int(expected.size() / 4));
+  ASSERT_EQ(img.channels, 4);
+  ASSERT_EQ(img.bit_depth, 8);
+  std::vector<uint32_t> got(expected.size());
+  std::memcpy(got.data(), img.bytes.data(), got.size() * 4);
+  EXPECT_EQ(got, expected);
 }
 
 // Without heights the export is the relief export minus exactly what relief adds (its member, its
