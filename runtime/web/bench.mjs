@@ -68,7 +68,7 @@ run(async () => {
         result.info = await page.evaluate(() => window.machtexPlayer.info());
         result.web = {};
         // With heights, every row marches them (relief on, the default), and fdi k = 2 is also
-        // measured with relief off: the relief pass's cost, in the same run.
+        // measured with relief off: the relief march's cost, in the same run.
         const rows = [['fdi k=2', {mode: 'fdi', k: 2}], ['nearest k=2', {mode: 'nearest', k: 2}],
                       ['linear k=2', {mode: 'linear', k: 2}], ['fdi k=4', {mode: 'fdi', k: 4}]];
         if (result.info.hasRelief) rows.splice(1, 0, ['fdi k=2 relief off', {mode: 'fdi', k: 2, relief: false}]);
@@ -81,7 +81,7 @@ run(async () => {
           // redraw at the end of benchmark() included.
           result.web[name].cpuMsPerView = 1e3 * (treeCpuSeconds(browser.process().pid) - cpu0) / views;
         }
-        // The relief pass's cost as a ratio: fdi k = 2 with and without it, in blocks of 6 views
+        // The relief march's cost as a ratio: fdi k = 2 with and without it, in blocks of 6 views
         // taken alternately (as runtime_bench's BM_ReliefBlend interleaves), so that a change of
         // load on a shared machine weighs on both sides alike; the first view of each block (after
         // the switch) is left out of the figures.
@@ -148,7 +148,7 @@ run(async () => {
   if (info.hasRelief) {
     const off = result.web['fdi k=2 relief off'];
     const r = result.reliefInterleaved;
-    console.log(`  relief: fdi k=2 with the relief pass ${fdi.meanMs.toFixed(1)} ms/view against ${off.meanMs.toFixed(1)} without, ` +
+    console.log(`  relief: fdi k=2 with the relief march ${fdi.meanMs.toFixed(1)} ms/view against ${off.meanMs.toFixed(1)} without, ` +
                 `${(fdi.meanMs / off.meanMs).toFixed(2)}x (mean; median ${(fdi.medianMs / off.medianMs).toFixed(2)}x); interleaved over ` +
                 `${r.on.views} + ${r.off.views} views: ${r.on.meanMs.toFixed(1)} against ${r.off.meanMs.toFixed(1)} ms/view, ${r.ratio.toFixed(2)}x ` +
                 `(median ${r.medianRatio.toFixed(2)}x, fastest views ${r.on.minMs.toFixed(1)} against ${r.off.minMs.toFixed(1)} ms, ${r.minRatio.toFixed(2)}x; CPU ${r.on.cpuMsPerView.toFixed(0)} against ${r.off.cpuMsPerView.toFixed(0)} ms/view, ${r.cpuRatio.toFixed(2)}x)`);
