@@ -375,9 +375,11 @@ void main() {
 // the cameras by the per-tile aim (bilinear between tile centres), one level of 8-texel tile
 // bounds, probes that continue across chart borders through the seam crossings as
 // SeamNeighbourhood::locate does. reliefSource(p) gives the texel shown, x | y << 16 (an atlas is
-// at most 8192 texels wide: no integer division, which SwiftShader does lane by lane); the blend
-// keeps the texel's own samples where that texel is a hole. In the blend pass rather than a pass
-// of its own: under SwiftShader a pass costs about a quarter of a blend before it does anything.
+// at most 8192 texels wide: no integer division, which SwiftShader does lane by lane). In the
+// blend pass rather than a pass of its own (no remap target written and read back). SwiftShader
+// runs both sides of every branch with the lanes masked (only loops end early), so the code is
+// kept short rather than full of early exits; what does not apply to an asset or a view (the
+// aim, the crossings, the chart) is compiled out.
 function reliefCode({maxSteps, refineSteps, fade, crossingSteps, pages, oneChart}) {
   return `
 #define PAGES ${pages}
