@@ -5,13 +5,70 @@
 // size (the last three simulated by patching the page's WebGL before it loads).
 // With --relief-export DIR (an export of an asset with heights) also a corrupt relief field and
 // missing or wrong march parameters; with --seams-export DIR (one with heights and a seam map) a
-// corrupt seam crossings image and a crossing count that disagrees with it.
+// corrupt seam crossings image, a crossing count that disagrees with it, and well-formed images
+// whose crossings are out of order or lead off the proxy.
 //
 //   node player_errors.mjs --export DIR --data DIR --out DIR [--relief-export DIR] [--seams-export DIR]
 
 import fs from 'node:fs';
 import path from 'node:path';
+import zlib from 'node:zlib';
+import {decodePng} from '../png.js';
 import {launchBrowser, openPlayer, parseArgs, run, serve} from './lib.mjs';
+
+// An RGBA 8-bit PNG of `bytes` (row by row, no filter).
+function rgbaPng(width, height, bytes) {
+  const table = Array.from({length: 256}, (_, n) => {
+    let c = n;
+    for (let k = 0; k < 8; ++k) c = c & 1 ? 0xedb88320 ^ (c >>> 1) : c >>> 1;
+    return c >>> 0;
+  });
+  const chunk = (type, data) => {
+    const out = Buffer.alloc(12 + data.length);
+    out.writeUInt32BE(data.length, 0);
+    out.write(type, 4, 'latin1');
+    data.copy(out, 8);
+    let c = 0xffffffff;
+    for (const b of out.subarray(4, 8 + data.length)) c = table[(c ^ b) & 0xff] ^ (c >>> 8);
+    out.writeUInt32BE((c ^ 0xffffffff) >>> 0, 8 + data.length);
+    return out;
+  };
+  const raw = Buffer.alloc(height * (4 * width + 1));
+  for (let y = 0; y < height; ++y) Buffer.from(bytes.subarray(4 * width * y, 4 * width * (y + 1))).copy(raw, y * (4 * width + 1) + 1);
+  const ihdr = Buffer.alloc(13);
+  ihdr.writeUInt32BE(width, 0);
+  ihdr.writeUInt32BE(height, 4);
+  ihdr[8] = 8;
+  ihdr[9] = 6;
+  return Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]), chunk('IHDR', ihdr),
+                        chunk('IDAT', zlib.deflateSync(raw)), chunk('IEND', Buffer.alloc(0))]);
+}
+
+// A copy of the GLB `glb` (its JSON `json`) whose image `index` is `png`, appended to the binary
+// chunk in a bufferView of its own.
+function withImage(glb, json, index, png) {
+  const jsonLength = glb.readUInt32LE(12), bin = glb.subarray(20 + jsonLength + 8);
+  const gltf = structuredClone(json);
+  const offset = (bin.length + 3) & ~3;
+  gltf.bufferViews.push({buffer: 0, byteOffset: offset, byteLength: png.length});
+  gltf.images[index].bufferView = gltf.bufferViews.length - 1;
+  const newBin = Buffer.alloc((offset + png.length + 3) & ~3);
+  bin.copy(newBin);
+  png.copy(newBin, offset);
+  gltf.buffers[0].byteLength = newBin.length;
+  let text = JSON.stringify(gltf);
+  while (text.length % 4) text += ' ';
+  const head = Buffer.alloc(20);
+  head.writeUInt32LE(0x46546c67, 0);
+  head.writeUInt32LE(2, 4);
+  head.writeUInt32LE(20 + text.length + 8 + newBin.length, 8);
+  head.writeUInt32LE(text.length, 12);
+  head.writeUInt32LE(0x4e4f534a, 16);
+  const binHead = Buffer.alloc(8);
+  binHead.writeUInt32LE(newBin.length, 0);
+  binHead.writeUInt32LE(0x004e4942, 4);
+  return Buffer.concat([head, Buffer.from(text, 'utf8'), binHead, newBin]);
+}
 
 run(async () => {
   const args = parseArgs();
@@ -77,6 +134,19 @@ run(async () => {
     if (where < 0 || crossings.count < 10) throw new Error(`the seams export has no ${from} to change`);
     recounted.write(to.replace(/:0+(?=\d)/, (m) => `:${' '.repeat(m.length - 1)}`), where, 'utf8');
     fs.writeFileSync(path.join(args.out, 'bad-crossing-count.glb'), recounted);
+    // Well-formed crossings images with bad rows: two rows swapped (out of (chart, y, x) order),
+    // and a crossing that leads to texel 0, off the proxy.
+    const rows = new Uint32Array((await decodePng(sglb.subarray(20 + jsonLength + 8 + (image.byteOffset || 0),
+                                                                20 + jsonLength + 8 + (image.byteOffset || 0) + image.byteLength))).data.slice().buffer);
+    const swapped = rows.slice();
+    swapped.set(rows.subarray(4, 8), 0);
+    swapped.set(rows.subarray(0, 4), 4);
+    const nowhere = rows.slice();
+    nowhere[3] = 0;
+    for (const [file, values] of [['unsorted-crossings.glb', swapped], ['crossing-off-proxy.glb', nowhere]])
+      fs.writeFileSync(path.join(args.out, file), withImage(sglb, sjson, crossings.image, rgbaPng(4, crossings.count, new Uint8Array(values.buffer))));
+    reliefCases.push(['seam crossings out of order', '?src=bad/unsorted-crossings.glb', 'relief.crossings: crossing 1 (chart'],
+                     ['seam crossing off the proxy', '?src=bad/crossing-off-proxy.glb', 'leads to texel 0, which is not on the proxy']);
     reliefCases.push(['corrupt seam crossings', '?src=bad/corrupt-crossings.glb', 'relief.crossings'],
                      ['seam crossing count', '?src=bad/bad-crossing-count.glb', `relief.crossings is 4x${crossings.count}, expected 4x${crossings.count - 1}`]);
   }
