@@ -198,8 +198,8 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --out ${_relief}/gltf_validator)
   set_tests_properties(web_relief_gltf_validator PROPERTIES FIXTURES_REQUIRED "web;web_relief" LABELS web
     TIMEOUT 600 ENVIRONMENT "${_web_env}")
-  # The relief plane split into two charts with a seam map (write_web_asset --relief-seams): where
-  # the C++ march crosses the split, the player's stops; measured against both.
+  # The relief plane split into two charts with a seam map (write_web_asset --relief-seams): the
+  # march crosses the split through the seam map, in the player as in the C++ runtime.
   set(_rseams ${_web_scratch}/relief_seams)
   machtex_add_web_relief_case(relief_seams --relief-seams "nearest:nearest:ulr:2:0.3:on,fdi:fdi:ulr:2:0.3:on")
   set(_web_relief_seams_case "relief_seams|${_rseams}/plane.mtex|${_rseams}|cameras.json|view|${_rseams}/player")
@@ -214,13 +214,20 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --cameras capture/path/cameras.json --camera path_006 --variants ${_web_relief_variants} --out ${_frelief}/player)
   set_tests_properties(web_facade_relief_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade_relief"
     FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
-  set(_web_relief_cases "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player,facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_frelief}/player")
+  # The same from an orbit frame beyond the photos' directions (orbit_000: most tiles beyond 10
+  # degrees of every camera), where the march turns toward the cameras.
+  add_test(NAME web_facade_relief_orbit_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/dump.mjs --export ${_frelief}/export --data ${MACHTEX_DEMO_FULL_DIR}
+      --cameras capture/orbit/cameras.json --camera orbit_000 --variants ${_web_relief_variants} --out ${_frelief}/player_orbit)
+  set_tests_properties(web_facade_relief_orbit_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  set(_web_relief_cases "relief|${_relief}/plane.mtex|${_relief}|cameras.json|view|${_relief}/player,facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_frelief}/player,facade_relief_orbit|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/orbit/cameras.json|orbit_000|${_frelief}/player_orbit")
   foreach(_check three_loader player_errors)
     set(_extra "")
     set(_fixtures "web;web_facade")
     if(_check STREQUAL "player_errors")
-      set(_extra --relief-export ${_relief}/export)
-      set(_fixtures "web;web_facade;web_relief")
+      set(_extra --relief-export ${_relief}/export --seams-export ${_rseams}/export)
+      set(_fixtures "web;web_facade;web_relief;web_relief_seams")
     endif()
     add_test(NAME web_${_check}
       COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/${_check}.mjs --export ${_web_scratch}/facade/export

@@ -1,15 +1,15 @@
 // The GPU half of the player, on WebGL2: the asset's data as textures, and three passes per view
-// (EXTENSION.md "Playing it"), four with relief:
-//   relief  (assets with heights, relief on) one fragment per atlas texel into an atlas-sized
-//           R32UI target: the texel whose samples the view shows there, found by marching the
-//           height field along the viewer's ray in texture space as runtime/relief.cpp's
-//           march_relief does (EXTENSION.md "Relief"); the blend pass then reads that texel's
-//           camera list and weights it at that texel's displaced point (blend_view with a
-//           ReliefRemap);
+// (EXTENSION.md "Playing it"):
 //   blend   one fragment per atlas texel into an atlas-sized RGBA32F target: the texel's cameras
 //           ranked by penalty, the k best weighted, t_n and t_m combined by the mode; the rules
 //           of runtime/blend.h and blend.cpp, written out again (the k = 2 arithmetic is
-//           shade_pair's, the others rank_weights + best_two's);
+//           shade_pair's, the others rank_weights + best_two's). With relief (an asset with
+//           heights, relief on) each fragment first marches the height field in texture space
+//           as runtime/relief.cpp's march_relief does (reliefCode: along the viewer's ray turned
+//           toward the cameras by a per-tile aim, computed per view on the CPU, and across chart
+//           borders through the seam crossings; EXTENSION.md "Relief"), then blends the camera
+//           list of the texel the march found, weighted at that texel's displaced point
+//           (blend_view with a ReliefRemap);
 //   gutter  a copy into a second target, every gutter texel taking its source's colour
 //           (blend.cpp fill_gutter);
 //   display the proxy drawn with the pinhole camera, the texture sampled by hand with texelFetch
@@ -42,6 +42,7 @@ precision highp sampler2D;
 precision highp usampler2D;
 precision highp usampler2DArray;
 precision highp isampler2DArray;
+precision highp isampler2D;
 `;
 
 const kFullScreenVertex = `${kHeader}
@@ -73,6 +74,7 @@ function rankingCode(cap) {
   }`;
 }
 
+// `relief`: null, or the march's parameters (reliefCode) for an asset with heights, relief on.
 function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPerPage, relief}) {
   const modeIndex = kModes.indexOf(mode);
   return `${kHeader}
@@ -91,11 +93,6 @@ function blendFragment({k, mode, ulr, half, uniformCameras, cameraCount, rowsPer
 uniform usampler2D u_texels;      // kind, first sample lo/hi, count
 uniform sampler2D u_positions;    // xyz of the texel's surface point
 uniform sampler2D u_fallback;     // linear rgb of the fallback texture (holes)
-#if RELIEF
-uniform usampler2D u_remap;       // the relief pass: per texel, the texel y * width + x it shows
-uniform sampler2D u_displaced;    // per texel, its displaced point p + h n (where weights are computed)
-uniform int u_atlasWidth;
-#endif
 uniform usampler2DArray u_sampleCameras;
 // t_n, the border weight and t_m of a sample in one texel (packed at upload, one fetch):
 // srgb8 RG32UI: r = t_n r | g << 8 | b << 16 | weight << 24, g = t_m bytes r | g << 8 | b << 16;
@@ -115,7 +112,7 @@ uniform float u_width;
 uniform float u_invTwoWidth;
 uniform int u_rowsPerPage;
 out vec4 o_colour;
-
+${relief ? reliefCode(relief) : ''}
 float lin(uint code) { return u_lut[code >> 2u][code & 3u]; }
 
 // Per camera: its centre C, and (C - V, |C - V|^2) for the viewer V of this view.
@@ -183,7 +180,18 @@ float stepShare(float w_best, float w_second) {
 
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
+#if RELIEF
+  // The camera list of the texel the march found, weighted at its displaced point (blend.cpp
+  // rank_block with a ReliefRemap). A texel that moved nowhere still has its weights at its own
+  // displaced point (its proxy point where it cannot march: its height is 0 there), as
+  // march_relief's position[r] says. Texels that cannot march (holes among them) are their own
+  // source, and the march never ends on a hole: the kind below is p's own.
+  int src = reliefSource(p);
+  ivec2 q = ivec2(src & 65535, src >> 16);
+  uvec4 e = texelFetch(u_texels, q, 0);
+#else
   uvec4 e = texelFetch(u_texels, p, 0);
+#endif
   if (e.r == 2u) {  // a hole: the fallback texture's colour
     o_colour = vec4(texelFetch(u_fallback, p, 0).rgb, 2.0);
     return;
@@ -193,12 +201,6 @@ void main() {
     return;
   }
 #if RELIEF
-  // The relief remap: the camera list of the texel the march found, weighted at its displaced
-  // point (blend.cpp rank_block with job.source). A texel that moved nowhere still has its
-  // weights at its own displaced point, as march_relief's position[r] says.
-  uint src = texelFetch(u_remap, p, 0).r;
-  ivec2 q = ivec2(int(src % uint(u_atlasWidth)), int(src / uint(u_atlasWidth)));
-  e = texelFetch(u_texels, q, 0);
   vec3 x = texelFetch(u_displaced, q, 0).xyz;
 #else
   vec3 x = texelFetch(u_positions, p, 0).xyz;
@@ -368,80 +370,177 @@ void main() {
 }`;
 }
 
-// The relief pass: march_relief (runtime/relief.cpp) for every texel of kind 1, in the same
-// order of operations (EXTENSION.md "Relief" says what differs: the march stops at a chart's
-// border where the C++ one continues through the seam map). Output: the texel shown, y * W + x.
-function reliefFragment({maxSteps, refineSteps}) {
-  return `${kHeader}
+// The relief march, part of the blend pass: march_relief (runtime/relief.cpp) for one texel, in
+// the same order of operations (EXTENSION.md "Marching it"): the march's direction turned toward
+// the cameras by the per-tile aim (bilinear between tile centres), one level of 8-texel tile
+// bounds, probes that continue across chart borders through the seam crossings as
+// SeamNeighbourhood::locate does. reliefSource(p) gives the texel shown, x | y << 16 (an atlas is
+// at most 8192 texels wide: no integer division, which SwiftShader does lane by lane). In the
+// blend pass rather than a pass of its own (no remap target written and read back). SwiftShader
+// runs both sides of every branch with the lanes masked (only loops end early), so the code is
+// kept short rather than full of early exits; what does not apply to an asset or a view (the
+// aim, the crossings, the chart) is compiled out.
+function reliefCode({maxSteps, refineSteps, fade, crossingSteps, pages, oneChart}) {
+  return `
+#define PAGES ${pages}
+#define ONE_CHART ${oneChart ? 1 : 0}
 #define MAX_STEPS ${maxSteps}
 #define REFINE_STEPS ${refineSteps}
-uniform usampler2D u_texels;
-uniform sampler2D u_positions;
-uniform sampler2D u_heightNormal;  // (h, n.xyz)
-uniform sampler2D u_gradX;         // texel-space frame: dx = grad_x . dp
-uniform sampler2D u_gradY;
-uniform usampler2D u_chart;
-uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1; 0 off the proxy)
-uniform sampler2D u_tiles0;        // (min, max) height over the 3 x 3 tiles of 64 texels around each
-uniform sampler2D u_tiles1;        // the same for tiles of 8
+#define FADE ${fade ? 1 : 0}
+#define CROSSING_STEPS ${crossingSteps}
+uniform usampler2D u_probe;        // what a probe reads, one fetch: (h bits, chart + 1 | 2^31 for a hole;
+                                   // 0 off the proxy)
+uniform sampler2D u_frame0;        // per texel: (proxy point p, n.x)
+uniform sampler2D u_frame1;        // (grad_x, n.y): texel-space frame, dx = grad_x . dp; grad_x and
+uniform sampler2D u_frame2;        // (grad_y, n.z)   grad_y 0 where the texel cannot march
+uniform sampler2D u_tiles;         // per 8-texel tile: (min, max) height over its 3 x 3 tiles and 0
+#if PAGES == 1
+uniform vec2 u_page;               // (h_min, h_max) of the atlas's one page
+#else
 uniform sampler2D u_pages;         // (h_min, h_max) per atlas page
-uniform vec3 u_viewer;
+uniform float u_pageHeight;
+#endif
+#if FADE
+uniform sampler2D u_aim;           // per tile, this view: (checked direction, alpha); alpha -1: no point,
+                                   // 2: alpha 1 here and in the 3 x 3 tiles around (the texels' alpha is 1)
+#endif
+#if CROSSING_STEPS > 0
+uniform isampler2D u_crossings;    // (x, y, chart, texel x | y << 16), ascending by (chart, y, x), 2048 per row
+uniform int u_crossingCount;
+#endif
 uniform float u_minCos;
-uniform int u_pageHeight;
-out uint o_source;
+uniform sampler2D u_displaced;     // per texel, its displaced point p + h n (where weights are computed)
 
 ivec2 g_size;
 uint g_chart;
+bool g_unseen;  // the texel of the last probe that found one is a hole
+
+#if CROSSING_STEPS > 0
+ivec4 crossingAt(int i) { return texelFetch(u_crossings, ivec2(i & 2047, i >> 11), 0); }
+// The texel the seam map continues chart g_chart's (x, y) into (a binary search of the crossings,
+// SeamNeighbourhood::find_crossing), -1 where there is none.
+int crossing(int x, int y) {
+  int chart = int(g_chart), lo = 0, n = u_crossingCount;
+  for (int i = 0; i < CROSSING_STEPS && n > 0; ++i) {
+    int part = n >> 1, m = lo + part;
+    ivec4 e = crossingAt(m);
+    if (e.z < chart || (e.z == chart && (e.y < y || (e.y == y && e.x < x)))) {
+      lo = m + 1;
+      n -= part + 1;
+    } else {
+      n = part;
+    }
+  }
+  if (lo >= u_crossingCount) return -1;
+  ivec4 e = crossingAt(lo);
+  return e.z == chart && e.y == y && e.x == x ? e.w : -1;
+}
+#endif
+
+#if FADE
+// Tile t's aim (alpha -1 off the atlas or without a point).
+vec4 aimAt(ivec2 t, ivec2 tiles) {
+  vec4 v = texelFetch(u_aim, clamp(t, ivec2(0), tiles - 1), 0);
+  return t == clamp(t, ivec2(0), tiles - 1) ? v : vec4(0.0, 0.0, 0.0, -1.0);
+}
+#endif
 
 // The texel showing the height field at texel coordinates c, seen from the marching texel's
-// chart: -1 off the atlas, off the proxy or in another chart; its height in h.
+// chart (SeamNeighbourhood::locate): the texel itself when it is the chart's, else the one the
+// seam map continues it into, else -1; its height in h.
 int probe(vec2 c, out float h) {
   h = 0.0;
   int x = int(floor(c.x)), y = int(floor(c.y));
-  if (x < 0 || y < 0 || x >= g_size.x || y >= g_size.y) return -1;
-  uvec2 v = texelFetch(u_probe, ivec2(x, y), 0).xy;
-  if (v.y != g_chart + 1u) return -1;  // off the proxy (0) or another chart
-  h = uintBitsToFloat(v.x);
-  return y * g_size.x + x;
+  if (x >= 0 && y >= 0 && x < g_size.x && y < g_size.y) {
+    uvec2 v = texelFetch(u_probe, ivec2(x, y), 0).xy;
+    if ((v.y & 0x7fffffffu) == g_chart + 1u) {
+      h = uintBitsToFloat(v.x);
+      g_unseen = v.y >= 0x80000000u;
+      return x | (y << 16);
+    }
+  }
+#if CROSSING_STEPS > 0
+  int t = crossing(x, y);
+  if (t >= 0) {
+    uvec2 v = texelFetch(u_probe, ivec2(t & 65535, t >> 16), 0).xy;
+    h = uintBitsToFloat(v.x);
+    g_unseen = v.y >= 0x80000000u;
+  }
+  return t;
+#else
+  return -1;
+#endif
 }
 
-vec2 tileBound(int level, vec2 c) {
-  ivec2 tiles = level == 0 ? textureSize(u_tiles0, 0) : textureSize(u_tiles1, 0);
-  int shift = level == 0 ? 6 : 3;
-  ivec2 t = clamp(ivec2(int(floor(c.x)) >> shift, int(floor(c.y)) >> shift), ivec2(0), tiles - 1);
-  return level == 0 ? texelFetch(u_tiles0, t, 0).xy : texelFetch(u_tiles1, t, 0).xy;
-}
-
-void main() {
-  ivec2 p = ivec2(gl_FragCoord.xy);
+// The texel whose samples the view shows at texel p, x | y << 16: p itself where p cannot march
+// (off the proxy, a gutter or a hole: no frame), and where the march ends on a hole.
+int reliefSource(ivec2 p) {
   g_size = textureSize(u_texels, 0);
-  int self = p.y * g_size.x + p.x;
-  o_source = uint(self);
-  if (texelFetch(u_texels, p, 0).r != 1u) return;
-  vec3 pos = texelFetch(u_positions, p, 0).xyz;
-  vec3 n = texelFetch(u_heightNormal, p, 0).yzw;
-  vec3 gx = texelFetch(u_gradX, p, 0).xyz, gy = texelFetch(u_gradY, p, 0).xyz;
-  vec3 d = pos - u_viewer;
-  float len = sqrt(dot(d, d));
-  float dn = len > 0.0 ? dot(d, n) / len : 0.0;
-  vec2 page = texelFetch(u_pages, ivec2(min(p.y / u_pageHeight, textureSize(u_pages, 0).x - 1), 0), 0).xy;
-  if (!(dn < 0.0 && (page.y != 0.0 || page.x != 0.0) && (gx != vec3(0.0) || gy != vec3(0.0)))) return;
-  d /= len;
+  int self = p.x | (p.y << 16);
+  ivec2 tiles = textureSize(u_tiles, 0), tile = p >> 3;
+  vec4 f0 = texelFetch(u_frame0, p, 0), f1 = texelFetch(u_frame1, p, 0), f2 = texelFetch(u_frame2, p, 0);
+  vec3 pos = f0.xyz, n = vec3(f0.w, f1.w, f2.w), gx = f1.xyz, gy = f2.xyz;
+  // No frame, or its own tile's bound is (0, 0) (only ReliefField's active records march).
+  if (gx == vec3(0.0) && gy == vec3(0.0)) return self;
+  vec3 toViewer = u_viewer - pos;
+  float len = length(toViewer);
+  toViewer = len > 0.0 ? toViewer / len : n;
+  vec3 w = toViewer;
+#if FADE
+  // The aim (ReliefMarcher::aim_at): the tiles' (alpha, checked) bilinear between tile centres; a
+  // tile off the atlas or without a point takes this texel's own tile's.
+  vec2 fxy = (vec2(p) + 0.5) / 8.0 - 0.5;
+  ivec2 t0 = ivec2(floor(fxy));
+  vec2 a = fxy - vec2(t0);
+  vec4 q0 = aimAt(t0, tiles), q1 = aimAt(t0 + ivec2(1, 0), tiles);
+  vec4 q2 = aimAt(t0 + ivec2(0, 1), tiles), q3 = aimAt(t0 + ivec2(1, 1), tiles);
+  // The texel's own tile is one of the four; a tile off the atlas or without a point takes its.
+  ivec2 mi = tile - t0;
+  vec4 mine = mi.y == 0 ? (mi.x == 0 ? q0 : q1) : (mi.x == 0 ? q2 : q3);
+  if (mine.w < 1.5) {  // else every tile this texel reads has alpha 1: so has the texel
+    if (q0.w < 0.0) q0 = mine;
+    if (q1.w < 0.0) q1 = mine;
+    if (q2.w < 0.0) q2 = mine;
+    if (q3.w < 0.0) q3 = mine;
+    q0.w = min(q0.w, 1.0);
+    q1.w = min(q1.w, 1.0);
+    q2.w = min(q2.w, 1.0);
+    q3.w = min(q3.w, 1.0);
+    float w0 = (1.0 - a.x) * (1.0 - a.y), w1 = a.x * (1.0 - a.y), w2 = (1.0 - a.x) * a.y, w3 = a.x * a.y;
+    float alpha = w0 * q0.w + w1 * q1.w + w2 * q2.w + w3 * q3.w;
+    vec3 checked = w0 * q0.xyz + w1 * q1.xyz + w2 * q2.xyz + w3 * q3.xyz;
+    float cl = length(checked);
+    if (cl > 0.0) checked /= cl;
+    else alpha = 1.0;  // no camera anywhere near: the viewer's own direction
+    if (!(alpha >= 1.0)) w = alpha * toViewer + (1.0 - alpha) * checked;
+  }
+#endif
+  float wl = length(w);
+  w = wl > 0.0 ? w / wl : toViewer;
+  vec3 d = -w;
+  float dn = dot(d, n);
+  if (!(dn < 0.0)) return self;
   // Along the ray at height z above the proxy the texel coordinates move by z * step.
   float dnc = -max(-dn, u_minCos);
   vec3 dt = d - dn * n;
   vec2 stepv = vec2(dot(gx, dt) / dnc, dot(gy, dt) / dnc);
-  float stepLen = sqrt(dot(stepv, stepv));
+  float stepLen = length(stepv);
+#if PAGES == 1
+  vec2 page = u_page;
+#else
+  vec2 page = texelFetch(u_pages, ivec2(min(int((float(p.y) + 0.5) / u_pageHeight), PAGES - 1), 0), 0).xy;
+#endif
   float zTop = page.y, zBottom = page.x;
   vec2 c0 = vec2(p) + 0.5;
-  // The bounds narrowed to the tiles the footprint crosses, coarse then fine.
-  for (int l = 0; l < 2 && zTop > zBottom; ++l) {
-    float size = l == 0 ? 64.0 : 8.0;
-    int count = int(ceil((zTop - zBottom) * stepLen / size)) + 1;
+  // The bounds narrowed to the tiles the footprint crosses.
+  if (zTop > zBottom) {
+    int count = int(ceil((zTop - zBottom) * stepLen / 8.0)) + 1;
     vec2 b = vec2(uintBitsToFloat(0x7f800000u), -uintBitsToFloat(0x7f800000u));
     for (int i = 0; i <= count; ++i) {
-      vec2 t = tileBound(l, c0 + (zTop + (zBottom - zTop) * float(i) / float(count)) * stepv);
-      b = vec2(min(b.x, t.x), max(b.y, t.y));
+      vec2 c = c0 + (zTop + (zBottom - zTop) * float(i) / float(count)) * stepv;
+      ivec2 t = clamp(ivec2(int(floor(c.x)) >> 3, int(floor(c.y)) >> 3), ivec2(0), tiles - 1);
+      vec2 tb = texelFetch(u_tiles, t, 0).xy;
+      b = vec2(min(b.x, tb.x), max(b.y, tb.y));
     }
     zTop = min(zTop, b.y);
     zBottom = max(zBottom, b.x);
@@ -449,25 +548,33 @@ void main() {
   zBottom = min(zBottom, zTop);
   float footprint = (zTop - zBottom) * stepLen;
   float reach = max(abs(zTop), abs(zBottom)) * stepLen;
-  if (!(reach >= 0.5)) return;
-  g_chart = texelFetch(u_chart, p, 0).r;
+  if (!(reach >= 0.5)) return self;
+#if ONE_CHART
+  g_chart = 0u;
+#else
+  g_chart = (texelFetch(u_probe, p, 0).y & 0x7fffffffu) - 1u;
+#endif
   int steps = clamp(int(ceil(0.5 * footprint)), 1, MAX_STEPS);
   int last = self, hit = -1;
+  bool lastUnseen = false, hitUnseen = false;
   float zAbove = zTop, zHit = zBottom;
   for (int i = 0; i <= steps; ++i) {
     float z = zTop - (zTop - zBottom) * float(i) / float(steps);
     float h;
     int q = probe(c0 + z * stepv, h);
-    if (q < 0) break;  // left the chart
+    if (q < 0) break;  // left the chart where no crossing continues it
     if (z <= h) {
       hit = q;
+      hitUnseen = g_unseen;
       zHit = z;
       break;
     }
     last = q;
+    lastUnseen = g_unseen;
     zAbove = z;
   }
   int source = last;
+  bool unseen = lastUnseen;
   if (hit >= 0) {
     // Bisection between the last height above the field and the first below it.
     float lo = zHit, hi = zAbove;
@@ -476,17 +583,20 @@ void main() {
       float h;
       int q = probe(c0 + mid * stepv, h);
       if (q < 0 || mid <= h) {
-        if (q >= 0) hit = q;
+        if (q >= 0) {
+          hit = q;
+          hitUnseen = g_unseen;
+        }
         lo = mid;
       } else {
         hi = mid;
       }
     }
     source = hit;
+    unseen = hitUnseen;
   }
   // A crossing on a texel no camera sees keeps the texel's own samples.
-  if (texelFetch(u_texels, ivec2(source % g_size.x, source / g_size.x), 0).r != 1u) source = self;
-  o_source = uint(source);
+  return unseen ? self : source;
 }`;
 }
 
@@ -736,139 +846,247 @@ export class Blender {
     this.lineCount = 0;
   }
 
-  // The relief pass's textures (EXTENSION.md "Relief"): the field as the export carries it, the
-  // displaced points p + h n (float32 arithmetic, as ReliefField computes them) and the two
-  // levels of tile bounds ReliefField builds (tiles of 64 and 8 texels, each bound over its 3 x 3
-  // tile neighbourhood, empty tiles and the proxy counting as h = 0), then the remap target.
+  // The relief march's textures (EXTENSION.md "Relief"): per texel the proxy point, normal and
+  // texel-space frame packed in three RGBA32F textures, what a probe reads (height bits, chart + 1)
+  // and the displaced points p + h n (float32 arithmetic, as ReliefField computes them); what
+  // ReliefField::build_tiles builds from the field, per 8-texel tile: the height bound (over its
+  // 3 x 3 tile neighbourhood, empty tiles and the proxy counting as h = 0) and the aim's reference
+  // point and cameras; the seam crossings.
   setUpRelief(relief) {
     const gl = this.gl;
-    const {width: W, height: H, pages} = this.data.atlas;
-    const f = Math.fround, kinds = this.data.texels, P = this.data.positions, HN = relief.heightNormal;
+    const data = this.data;
+    const {width: W, height: H, pages} = data.atlas;
+    const f = Math.fround, kinds = data.texels, P = data.positions, HN = relief.heightNormal;
     const onProxy = (i) => kinds[4 * i] === 1 || kinds[4 * i] === 2;
     const displaced = new Float32Array(4 * W * H);
+    const frames = [0, 1, 2].map(() => new Float32Array(4 * W * H));
     const probe = new Uint32Array(2 * W * H), probeHeights = new Float32Array(probe.buffer);
     for (let i = 0; i < W * H; ++i) {
       if (!onProxy(i)) continue;
-      for (let c = 0; c < 3; ++c) displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
+      const seen = kinds[4 * i] === 1;  // holes never march (no frame), and mark their probe
+      for (let c = 0; c < 3; ++c) {
+        displaced[4 * i + c] = f(P[4 * i + c] + f(HN[4 * i] * HN[4 * i + 1 + c]));
+        frames[0][4 * i + c] = P[4 * i + c];
+        frames[1][4 * i + c] = seen ? relief.gradX[4 * i + c] : 0;
+        frames[2][4 * i + c] = seen ? relief.gradY[4 * i + c] : 0;
+        frames[c][4 * i + 3] = HN[4 * i + 1 + c];
+      }
       probeHeights[2 * i] = HN[4 * i];
-      probe[2 * i + 1] = (relief.chart[i] + 1) >>> 0;
+      probe[2 * i + 1] = ((relief.chart[i] + 1) | (seen ? 0 : 0x80000000)) >>> 0;
+    }
+    // Per tile: its own (min, max) height and the reference point of the aim (the texel nearest
+    // the tile's centre, the first in texel order on ties), then the bound over 3 x 3 tiles.
+    const tx = Math.ceil(W / 8), ty = Math.ceil(H / 8), tiles = tx * ty;
+    const own = new Float32Array(2 * tiles), any = new Uint8Array(tiles);
+    const point = new Float32Array(3 * tiles), nearest = new Float32Array(tiles).fill(Infinity);
+    for (let y = 0; y < H; ++y)
+      for (let x = 0; x < W; ++x) {
+        const i = y * W + x;
+        if (!onProxy(i)) continue;
+        const t = (y >> 3) * tx + (x >> 3), h = HN[4 * i];
+        own[2 * t] = any[t] ? Math.min(own[2 * t], h) : h;
+        own[2 * t + 1] = any[t] ? Math.max(own[2 * t + 1], h) : h;
+        any[t] = 1;
+        const cx = (x & 7) - 3.5, cy = (y & 7) - 3.5, d = cx * cx + cy * cy;
+        if (d < nearest[t]) {
+          nearest[t] = d;
+          point.set(P.subarray(4 * i, 4 * i + 3), 3 * t);
+        }
+      }
+    const bounds = new Float32Array(2 * tiles);
+    for (let y = 0; y < ty; ++y)
+      for (let x = 0; x < tx; ++x) {
+        let lo = 0, hi = 0;
+        for (let dy = -1; dy <= 1; ++dy)
+          for (let dx = -1; dx <= 1; ++dx) {
+            const u = x + dx, v = y + dy;
+            if (u < 0 || v < 0 || u >= tx || v >= ty) continue;
+            lo = Math.min(lo, own[2 * (v * tx + u)]);
+            hi = Math.max(hi, own[2 * (v * tx + u) + 1]);
+          }
+        bounds[2 * (y * tx + x)] = lo;
+        bounds[2 * (y * tx + x) + 1] = hi;
+      }
+    // Only the texels whose own tile's bound is not (0, 0) march: the others get no frame, which
+    // the march reads as "keeps its own samples" (one fetch fewer per texel).
+    for (let i = 0; i < W * H; ++i) {
+      const t = (Math.floor(i / W) >> 3) * tx + ((i % W) >> 3);
+      if (bounds[2 * t] === 0 && bounds[2 * t + 1] === 0)
+        for (let c = 0; c < 3; ++c) frames[1][4 * i + c] = frames[2][4 * i + c] = 0;
+    }
+    // The cameras that have a sample in a texel of each tile, ascending (CSR over the tiles).
+    const perPage = data.samplesPerRow * data.rowsPerPage, stamp = new Int32Array(data.cameras.length).fill(-1);
+    const offsets = new Uint32Array(tiles + 1), list = [];
+    for (let t = 0; t < tiles; ++t) {
+      const start = list.length, x0 = (t % tx) * 8, y0 = Math.floor(t / tx) * 8;
+      for (let y = y0; y < Math.min(y0 + 8, H); ++y)
+        for (let x = x0; x < Math.min(x0 + 8, W); ++x) {
+          const i = y * W + x;
+          if (kinds[4 * i] !== 1) continue;
+          const first = kinds[4 * i + 1] + kinds[4 * i + 2] * 65536, count = kinds[4 * i + 3];
+          for (let s = first; s < first + count; ++s) {
+            const c = data.sampleCameras[Math.floor(s / perPage)][s % perPage];
+            if (stamp[c] !== t) {
+              stamp[c] = t;
+              list.push(c);
+            }
+          }
+        }
+      const mine = list.slice(start).sort((a, b) => a - b);
+      for (let k = 0; k < mine.length; ++k) list[start + k] = mine[k];
+      offsets[t + 1] = list.length;
+    }
+    // Per (tile, camera): u = glm::normalize(C - p), the direction from the tile's point to the camera.
+    const dirs = new Float32Array(3 * list.length), centres = data.cameras.map((c) => c.center.map(f));
+    for (let t = 0; t < tiles; ++t)
+      for (let k = offsets[t]; k < offsets[t + 1]; ++k) {
+        const C = centres[list[k]];
+        const x = f(C[0] - point[3 * t]), y = f(C[1] - point[3 * t + 1]), z = f(C[2] - point[3 * t + 2]);
+        const inv = f(1 / f(Math.sqrt(f(f(f(x * x) + f(y * y)) + f(z * z)))));
+        dirs.set([f(x * inv), f(y * inv), f(z * inv)], 3 * k);
+      }
+    this.aimTiles = {tx, ty, hasPoint: any, point, offsets, dirs, dots: new Float32Array(list.length),
+                     nearest: new Float32Array(tiles), out: new Float32Array(4 * tiles), calm: new Uint8Array(tiles)};
+    // The seam crossings, 2048 per row (RGBA32I: x, y, chart, texel x | y << 16).
+    const crossingCount = relief.crossings.length / 4;
+    let crossings = null;
+    if (crossingCount > 0) {
+      const rows = Math.ceil(crossingCount / 2048), padded = new Int32Array(4 * 2048 * rows);
+      padded.set(relief.crossings);
+      for (let i = 0; i < crossingCount; ++i) padded[4 * i + 3] = (padded[4 * i + 3] % W) | (Math.floor(padded[4 * i + 3] / W) << 16);
+      crossings = texture2d(gl, gl.RGBA32I, 2048, rows, gl.RGBA_INTEGER, gl.INT, padded);
     }
     this.reliefTextures = {
-      heightNormal: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, HN),
-      gradX: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradX),
-      gradY: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, relief.gradY),
-      chart: texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, relief.chart),
+      frames: frames.map((values) => texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, values)),
       probe: texture2d(gl, gl.RG32UI, W, H, gl.RG_INTEGER, gl.UNSIGNED_INT, probe),
       displaced: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, displaced),
       pages: texture2d(gl, gl.RG32F, pages, 1, gl.RG, gl.FLOAT, Float32Array.from(relief.pages.flat())),
-      tiles: [6, 3].map((shift) => {
-        const size = 1 << shift, tx = Math.ceil(W / size), ty = Math.ceil(H / size);
-        const own = new Float32Array(2 * tx * ty), any = new Uint8Array(tx * ty);
-        for (let y = 0; y < H; ++y)
-          for (let x = 0; x < W; ++x) {
-            const i = y * W + x;
-            if (!onProxy(i)) continue;
-            const t = (y >> shift) * tx + (x >> shift), h = HN[4 * i];
-            own[2 * t] = any[t] ? Math.min(own[2 * t], h) : h;
-            own[2 * t + 1] = any[t] ? Math.max(own[2 * t + 1], h) : h;
-            any[t] = 1;
-          }
-        const bounds = new Float32Array(2 * tx * ty);
-        for (let y = 0; y < ty; ++y)
-          for (let x = 0; x < tx; ++x) {
-            let lo = 0, hi = 0;
-            for (let dy = -1; dy <= 1; ++dy)
-              for (let dx = -1; dx <= 1; ++dx) {
-                const u = x + dx, v = y + dy;
-                if (u < 0 || v < 0 || u >= tx || v >= ty) continue;
-                lo = Math.min(lo, own[2 * (v * tx + u)]);
-                hi = Math.max(hi, own[2 * (v * tx + u) + 1]);
-              }
-            bounds[2 * (y * tx + x)] = lo;
-            bounds[2 * (y * tx + x) + 1] = hi;
-          }
-        return texture2d(gl, gl.RG32F, tx, ty, gl.RG, gl.FLOAT, bounds);
-      }),
+      tiles: texture2d(gl, gl.RG32F, tx, ty, gl.RG, gl.FLOAT, bounds),
+      aim: texture2d(gl, gl.RGBA32F, tx, ty, gl.RGBA, gl.FLOAT, null),
+      crossings, crossingCount,
     };
-    const texture = texture2d(gl, gl.R32UI, W, H, gl.RED_INTEGER, gl.UNSIGNED_INT, null);
-    const fbo = gl.createFramebuffer();
-    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
-    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0);
-    const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
-    if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render the relief pass into a ${W}×${H} R32UI texture (status ${status})`);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    this.remap = {texture, fbo};
-    this.reliefMarch = relief.march;
-    this.relief = program(gl, kFullScreenVertex, reliefFragment(relief.march), 'relief pass');
-    this.reliefPass(this.data.cameras[0].center, 1, 1);  // its first draw, outside any timing
+    const m = relief.march;
+    // Lower-bound steps for the crossings (a binary search over n needs floor(log2 n) + 1).
+    this.reliefMarch = {...m, fade: m.fadeEnd > 0, crossingSteps: crossingCount > 0 ? Math.floor(Math.log2(crossingCount)) + 1 : 0,
+                        pages, oneChart: crossingCount === 0 && relief.chart.every((c, i) => c === 0 || !onProxy(i))};
   }
 
-  // The relief pass into the remap target over its first columns × rows texels.
-  reliefPass(viewer, columns, rows) {
+  // The aim of every tile for a viewer at V (ReliefMarcher::aim_tiles, in float32 as the C++
+  // runtime computes it): from the tile's reference point p, theta_c is the angle between the
+  // direction to V and the direction u_c to each camera c of the tile (precomputed: it does not
+  // depend on V); alpha = 1 within fadeStart of the nearest, 0 beyond fadeEnd; the checked
+  // direction is the sum of the u_c weighted by max(0, 1 - (theta_c - nearest) / max(fadeStart,
+  // 1 degree)), normalised. RGBA: (checked, alpha); alpha -1 for a tile without a point, 2 for a
+  // tile whose texels all have alpha 1. Returns whether some tile's alpha is below 1; where none
+  // is, the checked directions are not computed (the march does not read them).
+  aimPass(viewer) {
+    const f = Math.fround, m = this.reliefMarch, a = this.aimTiles, out = a.out, dots = a.dots, dirs = a.dirs;
+    const clamp = (v, lo, hi) => Math.min(Math.max(v, lo), hi);
+    const start = clamp(m.fadeStart, 0, 180), end = Math.max(clamp(m.fadeEnd, 0, 180), f(start + f(1e-3)));
+    const width = f(Math.max(start, 1) * f(f(3.14159265) / 180)), toDegrees = f(180 / f(3.14159265));
+    const span = f(end - start);
+    const V0 = f(viewer[0]), V1 = f(viewer[1]), V2 = f(viewer[2]);
+    const tiles = a.hasPoint.length;
+    let turns = false;
+    for (let t = 0; t < tiles; ++t) {
+      out[4 * t] = out[4 * t + 1] = out[4 * t + 2] = 0;
+      if (!a.hasPoint[t]) {
+        out[4 * t + 3] = -1;
+        continue;
+      }
+      // to_viewer = glm::normalize(V - p) = v * (1 / sqrt(v . v)).
+      const x = f(V0 - a.point[3 * t]), y = f(V1 - a.point[3 * t + 1]), z = f(V2 - a.point[3 * t + 2]);
+      const inv = f(1 / f(Math.sqrt(f(f(f(x * x) + f(y * y)) + f(z * z)))));
+      const vx = f(x * inv), vy = f(y * inv), vz = f(z * inv);
+      // The nearest camera is the one of largest cosine (acos is monotone).
+      let best = -Infinity;
+      for (let k = a.offsets[t]; k < a.offsets[t + 1]; ++k) {
+        dots[k] = f(f(f(vx * dirs[3 * k]) + f(vy * dirs[3 * k + 1])) + f(vz * dirs[3 * k + 2]));
+        best = Math.max(best, dots[k]);
+      }
+      if (best === -Infinity) {
+        out[4 * t + 3] = 1;  // nothing to turn to
+        continue;
+      }
+      const nearest = f(Math.acos(clamp(best, -1, 1)));
+      a.nearest[t] = nearest;
+      out[4 * t + 3] = clamp(f(f(end - f(nearest * toDegrees)) / span), 0, 1);
+      if (out[4 * t + 3] < 1) turns = true;
+    }
+    if (!turns) return false;
+    for (let t = 0; t < tiles; ++t) {
+      if (!a.hasPoint[t] || a.offsets[t] === a.offsets[t + 1]) continue;
+      let sx = 0, sy = 0, sz = 0;
+      for (let k = a.offsets[t]; k < a.offsets[t + 1]; ++k) {
+        const theta = f(Math.acos(clamp(dots[k], -1, 1)));
+        const w = Math.max(0, f(1 - f(f(theta - a.nearest[t]) / width)));
+        sx = f(sx + f(w * dirs[3 * k]));
+        sy = f(sy + f(w * dirs[3 * k + 1]));
+        sz = f(sz + f(w * dirs[3 * k + 2]));
+      }
+      const inv = f(1 / f(Math.sqrt(f(f(f(sx * sx) + f(sy * sy)) + f(sz * sz)))));
+      out[4 * t] = f(sx * inv);
+      out[4 * t + 1] = f(sy * inv);
+      out[4 * t + 2] = f(sz * inv);
+    }
+    // Alpha 2 marks a tile whose texels all have alpha 1 (every tile with a point in its 3 x 3
+    // neighbourhood has alpha 1, and the bilinear weights, multiples of 1/256, sum to 1 exactly):
+    // the march skips the aim there.
+    const {tx, ty} = a, calm = a.calm;
+    for (let y = 0; y < ty; ++y)
+      for (let x = 0; x < tx; ++x) {
+        let all = out[4 * (y * tx + x) + 3] === 1;
+        for (let dy = -1; dy <= 1 && all; ++dy)
+          for (let dx = -1; dx <= 1 && all; ++dx) {
+            const u = x + dx, v = y + dy;
+            if (u >= 0 && v >= 0 && u < tx && v < ty) all = out[4 * (v * tx + u) + 3] === 1 || out[4 * (v * tx + u) + 3] === -1;
+          }
+        calm[y * tx + x] = all;
+      }
+    for (let t = 0; t < tx * ty; ++t) if (calm[t]) out[4 * t + 3] = 2;
     const gl = this.gl;
-    const p = this.relief, t = this.reliefTextures;
-    gl.disable(gl.DEPTH_TEST);
-    gl.disable(gl.BLEND);
-    gl.bindVertexArray(this.emptyVao);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, this.remap.fbo);
-    gl.viewport(0, 0, columns, rows);
-    gl.useProgram(p.program);
-    const bind = (unit, texture, name) => {
-      gl.activeTexture(gl.TEXTURE0 + unit);
-      gl.bindTexture(gl.TEXTURE_2D, texture);
-      if (p.uniforms[name]) gl.uniform1i(p.uniforms[name], unit);
-    };
-    bind(0, this.texels, 'u_texels');
-    bind(1, this.positions, 'u_positions');
-    bind(2, t.heightNormal, 'u_heightNormal');
-    bind(3, t.gradX, 'u_gradX');
-    bind(4, t.gradY, 'u_gradY');
-    bind(5, t.chart, 'u_chart');
-    bind(6, t.tiles[0], 'u_tiles0');
-    bind(7, t.tiles[1], 'u_tiles1');
-    bind(8, t.pages, 'u_pages');
-    bind(9, t.probe, 'u_probe');
-    const f = Math.fround;
-    gl.uniform3f(p.uniforms.u_viewer, f(viewer[0]), f(viewer[1]), f(viewer[2]));
-    gl.uniform1f(p.uniforms.u_minCos, this.reliefMarch.minCos);
-    gl.uniform1i(p.uniforms.u_pageHeight, this.data.atlas.height / this.data.atlas.pages);
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
-    gl.bindVertexArray(null);
+    gl.activeTexture(gl.TEXTURE12);  // the aim's unit in the blend pass
+    gl.bindTexture(gl.TEXTURE_2D, this.reliefTextures.aim);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, a.tx, a.ty, gl.RGBA, gl.FLOAT, out);
+    return true;
   }
 
-  // The blend program for k, mode and weights (compiled once each; a program's first draw,
-  // where a driver may compile it for real, happens here on one texel, outside the timing).
-  blendProgram(options) {
+  // With relief, two programs: the march with the aim, and without it for views where every
+  // tile's alpha is 1 (the aim changes nothing there; under SwiftShader, which runs every branch
+  // of a shader, code that a branch would skip still costs).
+  blendProgram(options, aim = true) {
     const relief = this.reliefOn(options);
-    const key = `${options.k}/${options.mode}/${options.weights}${relief ? '/relief' : ''}`;
-    let p = this.programs.get(key);
-    if (!p) {
-      p = program(this.gl, kFullScreenVertex, blendFragment({
+    const base = `${options.k}/${options.mode}/${options.weights}${relief ? '/relief' : ''}`;
+    for (const withAim of relief && this.reliefMarch.fade ? [true, false] : [false]) {
+      const key = `${base}${withAim ? '/aim' : ''}`;
+      if (this.programs.has(key)) continue;
+      const p = program(this.gl, kFullScreenVertex, blendFragment({
         k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
         uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
-        relief,
+        relief: relief ? {...this.reliefMarch, fade: withAim} : null,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
       this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.targets[0]);
     }
-    return p;
+    return this.programs.get(`${base}${relief && this.reliefMarch.fade && aim ? '/aim' : ''}`);
   }
 
   // Whether `options` march the relief: the asset has heights and options.relief is not false.
   reliefOn(options) {
-    return Boolean(this.relief) && options.relief !== false;
+    return Boolean(this.reliefMarch) && options.relief !== false;
   }
 
   // Blends the view for a viewer at `viewer` ([x, y, z], the asset's world frame) with
   // `options` {mode, weights, k (1..8), fdiWidth, eps, relief (default true)}. Returns the
-  // milliseconds it took, the GPU work (the relief pass included) too (a one-texel read-back
+  // milliseconds it took, the GPU work (the relief march included) too (a one-texel read-back
   // waits for it).
   blend(viewer, options) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
-    const p = this.blendProgram(options);
+    this.blendProgram(options);  // compiled outside the timing
     const t0 = performance.now();
-    if (this.reliefOn(options)) this.reliefPass(viewer, W, H);
+    const aim = this.reliefOn(options) && this.reliefMarch.fade && this.aimPass(viewer);
+    const p = this.blendProgram(options, aim);
     if (this.hasGutter) {
       this.blendPass(p, viewer, options, W, H, this.targets[0]);
       this.gutterPass();
@@ -904,9 +1122,20 @@ export class Blender {
     bind(3, gl.TEXTURE_2D_ARRAY, this.sampleCameras, 'u_sampleCameras');
     bind(4, gl.TEXTURE_2D_ARRAY, this.samples, 'u_samples');
     if (this.reliefOn(options)) {
-      bind(7, gl.TEXTURE_2D, this.remap.texture, 'u_remap');
-      bind(8, gl.TEXTURE_2D, this.reliefTextures.displaced, 'u_displaced');
-      set(p.uniforms.u_atlasWidth, (l) => gl.uniform1i(l, this.data.atlas.width));
+      const t = this.reliefTextures;
+      bind(5, gl.TEXTURE_2D, t.probe, 'u_probe');
+      t.frames.forEach((frame, i) => bind(7 + i, gl.TEXTURE_2D, frame, `u_frame${i}`));
+      bind(10, gl.TEXTURE_2D, t.tiles, 'u_tiles');
+      if (this.reliefMarch.pages > 1) bind(11, gl.TEXTURE_2D, t.pages, 'u_pages');
+      else set(p.uniforms.u_page, (l) => gl.uniform2f(l, ...this.data.relief.pages[0]));
+      bind(12, gl.TEXTURE_2D, t.aim, 'u_aim');
+      if (t.crossings) {
+        bind(13, gl.TEXTURE_2D, t.crossings, 'u_crossings');
+        set(p.uniforms.u_crossingCount, (l) => gl.uniform1i(l, t.crossingCount));
+      }
+      bind(14, gl.TEXTURE_2D, t.displaced, 'u_displaced');
+      set(p.uniforms.u_minCos, (l) => gl.uniform1f(l, this.reliefMarch.minCos));
+      set(p.uniforms.u_pageHeight, (l) => gl.uniform1f(l, this.data.atlas.height / this.data.atlas.pages));
     }
     const f = Math.fround, v = viewer.map(f);
     for (let i = 0; i < this.data.cameras.length; ++i) {
