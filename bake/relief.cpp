@@ -285,7 +285,7 @@ class BandScorer {
  private:
   void sample(const Sweep& s, const Grid& g, unsigned estimators, const std::array<const float*, kEstimators>& heights);
   void score_estimator(const Sweep& s, const Grid& g, int e, float* out);
-  void score_camera(const Sweep& s, const Grid& g, int e, uint16_t c);
+  void score_camera(const Sweep& s, const Grid& g, uint16_t c);
 
   int y0_ = 0, y1_ = 0, ya_ = 0, yb_ = 0;  // output rows, sampled rows (with the patch's halo)
   std::array<std::vector<int16_t>, kEstimators> luma_;  // per estimator: (row - ya) * W + x, K slots
@@ -295,6 +295,8 @@ class BandScorer {
   };
   std::vector<Box> boxes_;                 // per camera, the texels where it has luma (estimator's)
   std::vector<uint32_t> ring_, colsum_;    // rows of patch quantities (6 channels), their column sums
+  std::vector<int> plane_of_;              // per camera, its plane in camera_luma_ (-1: none)
+  std::vector<int16_t> camera_luma_;       // per camera plane, its luma per texel of the sampled rows
   std::vector<uint32_t> prefix_;
   std::vector<float> score_sum_, score_n_;  // per texel of the output rows
 };
@@ -361,11 +363,30 @@ void BandScorer::score_estimator(const Sweep& s, const Grid& g, int e, float* ou
         b = Box{std::min(b.x0, x), std::max(b.x1, x), std::min(b.y0, y), std::max(b.y1, y)};
       }
     }
+  // Every camera's luma in a plane of its own over the sampled rows (kAbsent where it has none),
+  // so that its patch rows read it without searching the texels' camera lists.
+  plane_of_.assign(s.cams.size(), -1);
+  int planes = 0;
+  for (size_t c = 0; c < s.cams.size(); ++c)
+    if (boxes_[c].x1 >= boxes_[c].x0) plane_of_[c] = planes++;
+  camera_luma_.assign(size_t(planes) * n, kAbsent);
+  for (int y = ya_; y < yb_; ++y)
+    for (int x = 0; x < g.W; ++x) {
+      const int32_t k = g.record_at[size_t(y) * g.W + x];
+      if (k < 0) continue;
+      const size_t i = size_t(y - ya_) * g.W + size_t(x);
+      const int16_t* l = luma_[size_t(e)].data() + i * size_t(s.K);
+      for (int j = 0; j < s.K; ++j) {
+        const uint16_t c = s.camera(size_t(k), j);
+        if (c == kNoCamera) break;
+        if (l[j] != kAbsent && s.in(size_t(k), j, e)) camera_luma_[size_t(plane_of_[c]) * n + i] = l[j];
+      }
+    }
   const size_t out_n = size_t(y1_ - y0_) * size_t(g.W);
   score_sum_.assign(out_n, 0.f);
   score_n_.assign(out_n, 0.f);
   for (size_t c = 0; c < s.cams.size(); ++c)  // camera order: the same sums for any thread count
-    if (boxes_[c].x1 >= boxes_[c].x0) score_camera(s, g, e, uint16_t(c));
+    if (plane_of_[c] >= 0) score_camera(s, g, uint16_t(c));
   for (int y = y0_; y < y1_; ++y)
     for (int x = 0; x < g.W; ++x) {
       const int32_t k = g.record_at[size_t(y) * g.W + x];
@@ -378,7 +399,7 @@ void BandScorer::score_estimator(const Sweep& s, const Grid& g, int e, float* ou
 // Camera c's ZNCC against the mean of the estimator's other cameras, over the texels of the output
 // rows where it has luma, added to the running scores. Patch sums by columns, then rows (prefix
 // sums modulo 2^32: every window sum is below 2^31, so its difference of prefixes is exact).
-void BandScorer::score_camera(const Sweep& s, const Grid& g, int e, uint16_t c) {
+void BandScorer::score_camera(const Sweep& s, const Grid& g, uint16_t c) {
   const Box& b = boxes_[c];
   const int r = g.r;
   const int oy0 = std::max(y0_, b.y0), oy1 = std::min(y1_, b.y1 + 1);
@@ -391,18 +412,14 @@ void BandScorer::score_camera(const Sweep& s, const Grid& g, int e, uint16_t c) 
   const int ring = 2 * r + 2;
   ring_.resize(size_t(ring) * 6 * size_t(rw));
   auto row_of = [&](int y) { return ring_.data() + size_t((y - iy0) % ring) * 6 * size_t(rw); };
+  const int16_t* luma = camera_luma_.data() + size_t(plane_of_[c]) * size_t(yb_ - ya_) * size_t(g.W);
   auto fill_row = [&](int y) {
     uint32_t* q = row_of(y);
     std::fill(q, q + 6 * size_t(rw), 0u);
     for (int x = ix0; x < ix1; ++x) {
       const size_t i = size_t(y - ya_) * g.W + size_t(x);
-      if (count_[i] < 2) continue;
-      const int32_t k = g.record_at[size_t(y) * g.W + x];
-      const int16_t* l = luma_[size_t(e)].data() + i * size_t(s.K);
-      int32_t v = kAbsent;
-      for (int j = 0; j < s.K && v == kAbsent; ++j)
-        if (s.camera(size_t(k), j) == c && s.in(size_t(k), j, e)) v = l[j];
-      if (v == kAbsent) continue;
+      const int32_t v = luma[i];
+      if (v == kAbsent || count_[i] < 2) continue;
       const uint32_t xv = uint32_t(v), yv = uint32_t((sum_[i] - v) / (count_[i] - 1));
       const size_t p = size_t(x - ix0);
       q[p] = 1u;

@@ -388,9 +388,10 @@ TEST(GltfExportRelief, TheFieldGivesBackWhatTheMarchReads) {
     framed += march.grad_x(r) != glm::vec3(0.f);
   }
   EXPECT_GT(framed, v.texels.size / 2);
-  for (size_t i = 0; i < plane; ++i)
-    if (!on[i])
-      for (int k = 0; k < 11; ++k) ASSERT_EQ(at(k, i), 0.f) << "texel " << i << " plane " << k;
+  for (size_t i = 0; i < plane; ++i) {
+    if (on[i]) continue;
+    for (int k = 0; k < 11; ++k) ASSERT_EQ(at(k, i), 0.f) << "texel " << i << " plane " << k;
+  }
 }
 
 // With texel charts and a seam map the relief member lists the crossings the march probes
