@@ -39,16 +39,21 @@
 //   targets    <strategy> when played: spurious_ratio, popping_ratio, psnr_difference,
 //              transition_spurious_ratio, blend_cost_ratio, targets_met, f1_below_nearest,
 //              psnr_below_linear, stretch_met
+//   orbit      frames, weights, k, fdi_width, seconds, modes.<nearest|linear|fdi> and, with relief,
+//              modes.<mode>/relief: the path keys over the capture's orbit frames
+//              (capture_orbit_cameras: off the path, up to 30 degrees beyond the photos)
 //   relief     (with DemoOptions::relief) bake.{seconds, relief_seconds, asset_bytes, range,
 //              confident_texels, filled_texels, folded_texels, plain_seconds, plain_asset_bytes},
+//              self_check.{regions, kept_regions, kept_texels, kept_texel_share, heldout_rms_proxy,
+//              heldout_rms_relief, heldout_rms_kept} (bake/relief.h step 5),
 //              height_error.{texels, median, p90, median_texels, p90_texels} (|h - h_true| over
 //              texels whose true surface lies within the range along the normal and faces the
 //              front; metres, and in texel sizes), modes.<nearest|linear|fdi> (the path keys, relief
 //              on), blend_ms (fdi, relief on), fdi_blend_ms (fdi on the plain asset),
 //              blend_cost_ratio, flat.{texels, within_one_texel (share with |h| <= one texel size),
-//              p99_texels, max_texels, confident_texels} (the flat wall baked with relief: its
-//              true height is 0); the rows also print in the summary table as "<mode>, relief"
-//   seconds, step_seconds.<step> (capture, bake, crossfade, path, runtime, flat; full: holes,
+//              p99_texels, max_texels, confident_texels, self_check} (the flat wall baked with relief:
+//              its true height is 0); the rows also print in the summary table as "<mode>, relief"
+//   seconds, step_seconds.<step> (capture, bake, crossfade, path, orbit, runtime, flat; full: holes,
 //   scenes), quick, full
 // and the full study's besides:
 //   path.modes also fdi-paper, fdi+smooth, fdi+cut; path.strategies_without_temporal.<strategy>
