@@ -52,7 +52,7 @@ add_subdirectory(runtime)
 add_subdirectory(geometry)
 add_subdirectory(atlas)
 add_subdirectory(bake)
-add_subdirectory(runtime/python)  # the Python module, when pybind11 and numpy are found
+add_subdirectory(python)  # the Python module, when pybind11 and numpy are found
 
 # `cmake --install` puts machtex::runtime's package in place (runtime/CMakeLists.txt) and the
 # tools (bake/cli, runtime/io); when machtex's libraries are shared (cmake/MachtexDependencies.cmake

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   slurm-wlm munge  # the cluster tests start a one-node Slurm (tests/cluster/)
   pybind11-dev python3-dev python3-numpy python3-pytest
+  python3-pip python3-venv python3-setuptools python3-wheel  # pip install --no-build-isolation ./python
   chromium
   clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: libFuzzer, its sanitizers, llvm-symbolizer
 )

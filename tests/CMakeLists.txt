@@ -297,7 +297,7 @@ foreach(_way find_package add_subdirectory)
   set_tests_properties(runtime_embed_${_way} PROPERTIES LABELS runtime TIMEOUT 600 ${_embed_env})
 endforeach()
 
-# The Python module's pytest suite (runtime/python/tests; label python), when the module is built
+# The Python module's pytest suite (python/tests; label python), when the module is built
 # and its interpreter has pytest. It runs the machtex tool for the quick demo it measures against.
 if(TARGET machtex_python)
   execute_process(COMMAND ${MACHTEX_PYTHON_EXECUTABLE} -c "import pytest" RESULT_VARIABLE _no_pytest
@@ -306,12 +306,21 @@ if(TARGET machtex_python)
     file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test-scratch)  # pytest creates its --basetemp, not parents
     add_test(NAME python_pytest
       COMMAND ${MACHTEX_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
-        --basetemp=${PROJECT_BINARY_DIR}/test-scratch/pytest ${PROJECT_SOURCE_DIR}/runtime/python/tests)
+        --basetemp=${PROJECT_BINARY_DIR}/test-scratch/pytest ${PROJECT_SOURCE_DIR}/python/tests)
     set(_python_env "PYTHONPATH=${MACHTEX_PYTHON_MODULE_DIR}" "MACHTEX_TOOL=$<TARGET_FILE:machtex>")
     if(MACHTEX_PYTHON_PRELOAD)  # MACHTEX_SANITIZE: the interpreter itself is not instrumented
       list(APPEND _python_env "LD_PRELOAD=${MACHTEX_PYTHON_PRELOAD}" "ASAN_OPTIONS=detect_leaks=0")
     endif()
     set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 1800 ENVIRONMENT "${_python_env}")
+    # The pip package into a fresh venv, then pytest from the root without environment variables
+    # (python/tests/pip_install_test.sh). Not under the sanitizers: the module is not instrumented
+    # for a plain interpreter there.
+    if(NOT MACHTEX_SANITIZE)
+      add_test(NAME python_pip_install
+        COMMAND bash ${PROJECT_SOURCE_DIR}/python/tests/pip_install_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+          ${MACHTEX_PYTHON_EXECUTABLE} ${MACHTEX_DEMO_DIR}/facade.mtex ${PROJECT_BINARY_DIR}/test-scratch/pip)
+      set_tests_properties(python_pip_install PROPERTIES LABELS python TIMEOUT 1800 FIXTURES_REQUIRED demo)
+    endif()
   else()
     message(STATUS "machtex Python tests: skipped (${MACHTEX_PYTHON_EXECUTABLE} has no pytest; install python3-pytest)")
   endif()

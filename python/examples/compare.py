@@ -2,7 +2,7 @@
 own harness): fdi, the built-in fdi+smooth and fdi+cut, smooth.py's numpy fdi+smooth and the
 bilateral label smoothing of bilateral.py. Prints the demo's table (README "The demo").
 
-    PYTHONPATH=build/runtime/python python3 runtime/python/examples/compare.py DEMO_DIR [--truth files] [--modes fdi,fdi+bilateral]
+    PYTHONPATH=build/python python3 python/examples/compare.py DEMO_DIR [--truth files] [--modes fdi,fdi+bilateral]
 
 DEMO_DIR is what `machtex demo` wrote. The ground truth is the demo's own (a fresh capture of the
 façade at the demo's sizes, float frames, so the built-in rows are the demo report's) or, with

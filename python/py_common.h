@@ -99,6 +99,9 @@ pyb::dtype candidate_dtype();
 bool interrupted_progress(const char*, float);
 void check_interrupt();
 
+// The path of machtex tool `name` (module tool_path), or None.
+pyb::object find_tool(const std::string& name);
+
 void bind_asset(pyb::module_& m);
 void bind_blend(pyb::module_& m);
 void bind_strategy(pyb::module_& m);

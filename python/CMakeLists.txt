@@ -75,11 +75,34 @@ pybind11_add_module(machtex_python NO_EXTRAS  # no LTO: a faster build; the work
 set_target_properties(machtex_python PROPERTIES OUTPUT_NAME machtex)
 target_link_libraries(machtex_python PRIVATE machtex::eval machtex::runtime_io machtex::runtime)
 target_include_directories(machtex_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(machtex_python PRIVATE MACHTEX_VERSION="${PROJECT_VERSION}"
+  MACHTEX_BUILD_TOOL="$<TARGET_FILE:machtex>" MACHTEX_BUILD_PLAYER="$<TARGET_FILE:machtex-play>")
 set(MACHTEX_PYTHON_EXECUTABLE "${_machtex_python}" PARENT_SCOPE)
 set(MACHTEX_PYTHON_MODULE_DIR "${CMAKE_CURRENT_BINARY_DIR}" PARENT_SCOPE)
 
 # `cmake --install`: next to machtex's libraries, where the module finds them ($ORIGIN/..).
 set(MACHTEX_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE PATH
     "Where `cmake --install` puts the machtex Python module (relative to the prefix)")
-set_target_properties(machtex_python PROPERTIES INSTALL_RPATH "$ORIGIN/../../")
 install(TARGETS machtex_python LIBRARY DESTINATION ${MACHTEX_PYTHON_INSTALL_DIR})
+
+# The pip package (python/setup.py: `cmake --install BUILD --component python_package --prefix
+# SITE`, not part of a plain install): the module at the top of site-packages, machtex's shared
+# libraries in machtex.libs/ and the tools in machtex.libs/bin/, where machtex.tool_path() looks
+# first. Each target's install RPATH covers both layouts.
+set(_machtex_package_libs machtex.libs)
+install(TARGETS machtex_python LIBRARY DESTINATION . COMPONENT python_package EXCLUDE_FROM_ALL)
+set_target_properties(machtex_python PROPERTIES INSTALL_RPATH "$ORIGIN/../../;$ORIGIN/${_machtex_package_libs}")
+foreach(_lib machtex_runtime machtex_runtime_io machtex_geometry machtex_atlas machtex_bake machtex_cameras
+        machtex_synth machtex_eval)
+  get_target_property(_type ${_lib} TYPE)
+  if(_type STREQUAL "SHARED_LIBRARY")
+    install(TARGETS ${_lib} LIBRARY DESTINATION ${_machtex_package_libs} COMPONENT python_package EXCLUDE_FROM_ALL)
+    if(NOT _lib STREQUAL "machtex_runtime")  # the core runtime loads no machtex library
+      set_target_properties(${_lib} PROPERTIES INSTALL_RPATH "${CMAKE_INSTALL_RPATH};$ORIGIN")
+    endif()
+  endif()
+endforeach()
+foreach(_tool machtex machtex-play)
+  install(TARGETS ${_tool} RUNTIME DESTINATION ${_machtex_package_libs}/bin COMPONENT python_package EXCLUDE_FROM_ALL)
+  set_target_properties(${_tool} PROPERTIES INSTALL_RPATH "${CMAKE_INSTALL_RPATH};$ORIGIN/..")
+endforeach()

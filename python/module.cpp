@@ -4,7 +4,12 @@
 
 #include <Python.h>
 
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
 #include <optional>
+#include <vector>
 
 #include "py_common.h"
 #include "runtime/parallel.h"
@@ -20,6 +25,26 @@ std::string one_line(const std::string& message) {
 }
 
 void raise(const std::string& message) { throw Error(one_line(message)); }
+
+pyb::object find_tool(const std::string& name) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  const pyb::object file = pyb::module_::import("machtex").attr("__file__");
+  if (!file.is_none()) candidates.push_back(fs::path(file.cast<std::string>()).parent_path() / "machtex.libs" / "bin" / name);
+  candidates.push_back(fs::path(name == "machtex" ? MACHTEX_BUILD_TOOL : MACHTEX_BUILD_PLAYER));
+  if (const char* path = std::getenv("PATH")) {
+    std::string dirs = path;
+    for (size_t start = 0; start <= dirs.size();) {
+      const size_t end = std::min(dirs.find(':', start), dirs.size());
+      if (end > start) candidates.push_back(fs::path(dirs.substr(start, end - start)) / name);
+      start = end + 1;
+    }
+  }
+  std::error_code ec;
+  for (const fs::path& c : candidates)
+    if (fs::is_regular_file(c, ec) && access(c.c_str(), X_OK) == 0) return pyb::str(c.string());
+  return pyb::none();
+}
 
 namespace {
 // Both are touched with the GIL held only.
@@ -197,7 +222,16 @@ PYBIND11_MODULE(machtex, m) {
       PyErr_SetString(error.ptr(), e.what());
     }
   });
-  m.attr("__version__") = "0.1.0";
+  m.attr("__version__") = MACHTEX_VERSION;  // the project's one version (CMakeLists.txt)
+  m.def(
+      "tool_path",
+      [](const std::string& name) -> pybind11::object {
+        if (name != "machtex" && name != "machtex-play") mp::raise("tool_path: 'machtex' or 'machtex-play', not '" + name + "'");
+        return mp::find_tool(name);
+      },
+      pybind11::arg("name") = "machtex",
+      "The path of a machtex tool ('machtex' or 'machtex-play'), or None: next to the installed module\n"
+      "(machtex.libs/bin, where pip puts them), in the build tree the module was built in, or on PATH.");
   m.def("set_threads", &machtex::set_runtime_threads, pybind11::arg("threads"),
         "Worker threads of the runtime's and the metrics' loops (0 = all cores). Results never depend on it.");
   m.def("threads", &machtex::runtime_threads, "Worker threads in use.");

@@ -11,13 +11,14 @@ same run:
   runtime's reader holds the file's bytes once, as in the C++ tools), and after reading every
   byte of every numpy view, against the asset file's size.
 
-    PYTHONPATH=build/runtime/python python3 runtime/python/bench.py DEMO_DIR [--repeats 3] [--views N] [--json]
+    PYTHONPATH=build/python python3 python/bench.py DEMO_DIR [--repeats 3] [--views N] [--json]
 
 DEMO_DIR is what `machtex demo` wrote (facade.mtex, capture/path/cameras.json).
 """
 import argparse
 import ctypes
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -75,7 +76,11 @@ print(json.dumps({"base": base, "loaded": loaded, "viewed": peak(), "file_bytes"
 
 def measure_rss(asset_path):
     """Peak RSS of a fresh interpreter before and after Asset.read and after reading every view."""
-    out = subprocess.run([sys.executable, "-c", RSS_PROBE, asset_path], check=True, capture_output=True, text=True)
+    # The probe imports the module this process imported (installed, or the build tree's).
+    where = os.path.dirname(machtex.__file__)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (where, os.environ.get("PYTHONPATH")) if p))
+    out = subprocess.run([sys.executable, "-c", RSS_PROBE, asset_path], check=True, capture_output=True, text=True,
+                         env=env)
     m = json.loads(out.stdout)
     m["read_fraction"] = (m["loaded"] - m["base"]) / m["file_bytes"]
     m["views_fraction"] = (m["viewed"] - m["loaded"]) / m["file_bytes"]

@@ -1,9 +1,13 @@
 """Fixtures of the machtex Python tests (CTest runs them: label python).
 
-CTest sets PYTHONPATH to the built module and MACHTEX_TOOL to build/bake/machtex. By hand:
-    PYTHONPATH=build/runtime/python MACHTEX_TOOL=build/bake/machtex python3 -m pytest runtime/python/tests
+`pytest` from the repository root runs them (pytest.ini there), with the machtex module the
+interpreter imports: the one pip installed (pip install --no-build-isolation ./python), else the
+build tree's (build/python, or $MACHTEX_BUILD_DIR/python). The tests that run the machtex tool find
+it with machtex.tool_path() (next to the installed module, the build tree, PATH) unless
+MACHTEX_TOOL names it, and skip, saying so, when there is none.
 Everything runs on small captures so that the suite takes a minute or two on two shared cores.
 """
+import importlib
 import json
 import os
 import pathlib
@@ -14,9 +18,36 @@ import numpy as np
 import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
 sys.path.insert(0, str(HERE.parent / "examples"))
 
-import machtex  # noqa: E402
+
+def import_machtex():
+    """The installed module, else the build tree's; None when neither imports."""
+    try:
+        return importlib.import_module("machtex")
+    except ImportError:
+        pass
+    build = pathlib.Path(os.environ.get("MACHTEX_BUILD_DIR", ROOT / "build")) / "python"
+    if build.is_dir():
+        sys.path.insert(0, str(build))
+        try:
+            return importlib.import_module("machtex")
+        except ImportError:
+            pass
+    return None
+
+
+machtex = import_machtex()
+MISSING = None if machtex else ("the machtex module is neither installed (pip install --no-build-isolation ./python) "
+                                "nor built (build/python)")
+if MISSING:
+    collect_ignore_glob = ["test_*.py"]
+
+
+def pytest_report_header(config):
+    return f"machtex tests: skipped, {MISSING}" if MISSING else f"machtex {machtex.__version__} from {machtex.__file__}"
+
 
 # The quick demo's capture (bake/eval/demo.cpp kQuick*): the demo's own figures are reproduced
 # from it by machtex.experiment.
@@ -25,9 +56,11 @@ QUICK_MODES = ["nearest", "linear", "fdi", "fdi+smooth", "fdi+cut"]
 
 
 def tool():
-    path = os.environ.get("MACHTEX_TOOL")
+    """The machtex tool: $MACHTEX_TOOL, else machtex.tool_path(); the test skips when there is none."""
+    path = os.environ.get("MACHTEX_TOOL") or machtex.tool_path("machtex")
     if not path or not os.path.exists(path):
-        pytest.fail("MACHTEX_TOOL must name the machtex tool (build/bake/machtex); CTest sets it")
+        pytest.skip("the machtex tool is not found (not next to the module, in the build tree or on PATH; "
+                    "MACHTEX_TOOL may name it)")
     return path
 
 
