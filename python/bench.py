@@ -58,6 +58,8 @@ import numpy as np
 import machtex
 def peak():
     return int(re.search(r"VmHWM:\s+(\d+) kB", open("/proc/self/status").read()).group(1)) * 1024
+def resident(kind):
+    return int(re.search(kind + r":\s+(\d+) kB", open("/proc/self/status").read()).group(1)) * 1024
 def reset_peak():
     with open("/proc/self/clear_refs", "w") as f:
         f.write("5")
@@ -65,12 +67,14 @@ reset_peak()
 base = peak()
 a = machtex.Asset.read(sys.argv[1])
 loaded = peak()
+anon, mapped = resident("RssAnon"), resident("RssFile")
 for name in ("texels", "samples", "sample_offsets", "positions", "uvs", "indices", "texel_charts",
              "seam_crossings", "gutter"):
     x = getattr(a, name)
     if x.size:
         x.view(np.uint8).sum(dtype=np.uint64)  # reads every byte of the view
-print(json.dumps({"base": base, "loaded": loaded, "viewed": peak(), "file_bytes": a.file_bytes}))
+print(json.dumps({"base": base, "loaded": loaded, "viewed": peak(), "file_bytes": a.file_bytes,
+                  "viewed_anon": resident("RssAnon") - anon, "viewed_file": resident("RssFile") - mapped}))
 """
 
 
@@ -84,6 +88,10 @@ def measure_rss(asset_path):
     m = json.loads(out.stdout)
     m["read_fraction"] = (m["loaded"] - m["base"]) / m["file_bytes"]
     m["views_fraction"] = (m["viewed"] - m["loaded"]) / m["file_bytes"]
+    # The views read the mapped file: its pages arrive as page cache shared with the kernel (file
+    # RSS, dropped under memory pressure), not as a copy (anonymous RSS).
+    m["views_anon_fraction"] = m["viewed_anon"] / m["file_bytes"]
+    m["views_file_fraction"] = m["viewed_file"] / m["file_bytes"]
     return m
 
 
@@ -153,8 +161,8 @@ def main():
     print(f"python-smooth textures identical to the C++ strategy's: {o['python_smooth_identical']}")
     mb = 1 / 2**20
     print(f"Asset.read: file {m['file_bytes'] * mb:.1f} MiB; peak RSS +{(m['loaded'] - m['base']) * mb:.1f} MiB "
-          f"({100 * m['read_fraction']:.1f}% of the file) on read, +{(m['viewed'] - m['loaded']) * mb:.2f} MiB "
-          f"({100 * m['views_fraction']:.2f}%) reading every view")
+          f"({100 * m['read_fraction']:.1f}% of the file) on read; reading every view then adds "
+          f"{100 * m['views_anon_fraction']:.2f}% anonymous and {100 * m['views_file_fraction']:.1f}% mapped file pages")
 
 
 if __name__ == "__main__":

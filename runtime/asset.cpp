@@ -2,6 +2,13 @@
 
 #include "runtime/asset.h"
 
+#if defined(__unix__) || defined(__APPLE__)
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -136,6 +143,58 @@ uint32_t crc32(const void* data, size_t bytes, uint32_t crc) {
   return ~crc;
 }
 
+namespace {
+
+// Drops the pages of a read-only file mapping that a sequential pass has read, so that validating
+// an asset does not make the whole file resident: the kernel reads a page back from its page cache
+// when it is used again, so releasing one that is still needed is only slower, never wrong. Off
+// (every call a no-op) for a file image in memory.
+class PageRelease {
+ public:
+  static constexpr size_t kWindow = 256u << 10;  // bytes of each array read before they are dropped
+
+  PageRelease() = default;
+  PageRelease(const uint8_t* begin, size_t bytes) : begin_(begin), end_(begin + bytes) {}
+
+  // Elements [0, i) of `span` have been read: drops their whole pages once more than a window of
+  // them is still resident.
+  template <class T>
+  void read_up_to(const Span<T>& span, size_t i) {
+    if (!begin_ || span.empty()) return;
+    const uint8_t* start = reinterpret_cast<const uint8_t*>(span.data);
+    const uint8_t* upto = start + std::min(i, span.size) * sizeof(T);
+    const uint8_t*& done = released_[start];
+    if (!done) done = start;
+    if (size_t(upto - done) < kWindow && i < span.size) return;
+    drop(done, upto);
+    done = upto;
+  }
+  // All of `span` has been read.
+  template <class T>
+  void read_all(const Span<T>& span) {
+    read_up_to(span, span.size);
+  }
+  // Bytes [from, to) of the file have been read.
+  void drop(const uint8_t* from, const uint8_t* to) {
+    if (!begin_) return;
+    from = std::max(from, begin_);
+    to = std::min(to, end_);
+    const uintptr_t page = page_size();
+    const uintptr_t a = (reinterpret_cast<uintptr_t>(from) + page - 1) / page * page;
+    const uintptr_t b = reinterpret_cast<uintptr_t>(to) / page * page;
+    if (b > a) release_pages(reinterpret_cast<void*>(a), b - a);
+  }
+
+ private:
+  static uintptr_t page_size();
+  static void release_pages(void* begin, size_t bytes);
+  const uint8_t* begin_ = nullptr;
+  const uint8_t* end_ = nullptr;
+  std::map<const uint8_t*, const uint8_t*> released_;  // per array read: released up to
+};
+
+}  // namespace
+
 // ---------------------------------------------------------------------------------------------
 // On-disk records (little-endian; this implementation requires a little-endian host).
 
@@ -233,7 +292,9 @@ bool finite3(const float* p) {
 Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, size_t vertex_count,
                        Span<glm::vec3> positions, Span<glm::vec2> uvs, Span<uint32_t> indices,
                        Span<TexelRecord> texels, Span<uint64_t> offsets, SampleEncoding encoding,
-                       Span<Sample8> s8, Span<SampleHalf> sh) {
+                       Span<Sample8> s8, Span<SampleHalf> sh, PageRelease* release = nullptr) {
+  PageRelease none;
+  PageRelease& rel = release ? *release : none;
   if (width == 0 || height == 0 || width > 65536 || height > 65536)
     return Status::error("atlas size " + std::to_string(width) + "x" + std::to_string(height) +
                          " is out of range (1..65536)");
@@ -249,6 +310,9 @@ Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, siz
     if (indices[i] >= vertex_count)
       return Status::error("index " + std::to_string(i) + " = " + std::to_string(indices[i]) +
                            " is out of range (" + std::to_string(vertex_count) + " vertices)");
+  rel.read_all(positions);
+  rel.read_all(uvs);
+  rel.read_all(indices);
   const uint64_t texel_limit = uint64_t(width) * height;
   if (texels.size > texel_limit) return Status::error("more texel records than atlas texels");
   if (offsets.size != texels.size + 1)
@@ -259,6 +323,12 @@ Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, siz
     return Status::error("last sample offset " + std::to_string(offsets[texels.size]) +
                          " does not match the sample count " + std::to_string(sample_count));
   for (size_t k = 0; k < texels.size; ++k) {
+    if ((k & 4095) == 0) {
+      rel.read_up_to(texels, k);
+      rel.read_up_to(offsets, k);
+      if (encoding == SampleEncoding::srgb8) rel.read_up_to(s8, offsets[k]);
+      else rel.read_up_to(sh, offsets[k]);
+    }
     const TexelRecord& t = texels[k];
     if (t.texel >= texel_limit)
       return Status::error("texel record " + std::to_string(k) + " lies outside the atlas");
@@ -296,12 +366,19 @@ Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, siz
       }
     }
   }
+  rel.read_all(texels);
+  rel.read_all(offsets);
+  rel.read_all(s8);
+  rel.read_all(sh);
   return Status::ok();
 }
 
 // The atlas pages and the seam map (format version 2).
 Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t texel_count,
-                      Span<uint32_t> texel_charts, Span<SeamCrossing> crossings, float seam_radius) {
+                      Span<uint32_t> texel_charts, Span<SeamCrossing> crossings, float seam_radius,
+                      PageRelease* release = nullptr) {
+  PageRelease none;
+  PageRelease& rel = release ? *release : none;
   if (pages == 0 || height % pages != 0)
     return Status::error("page count " + std::to_string(pages) + " does not divide the atlas height " +
                          std::to_string(height));
@@ -311,7 +388,11 @@ Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t te
   }
   if (texel_charts.size != texel_count) return Status::error("texel charts must have one entry per texel record");
   uint32_t chart_count = 0;
-  for (uint32_t c : texel_charts) chart_count = std::max(chart_count, c + 1);
+  for (size_t k = 0; k < texel_charts.size; ++k) {
+    chart_count = std::max(chart_count, texel_charts[k] + 1);
+    if ((k & 4095) == 0) rel.read_up_to(texel_charts, k);
+  }
+  rel.read_all(texel_charts);
   if (!(seam_radius >= 0) || !std::isfinite(seam_radius)) return Status::error("seam radius is not a finite number >= 0");
   // In double: a finite radius up to FLT_MAX does not fit any integer type.
   const double reach = std::ceil(double(seam_radius)) + 1;
@@ -328,12 +409,17 @@ Status validate_seams(uint32_t width, uint32_t height, uint32_t pages, size_t te
       return Status::error("seam crossing " + std::to_string(i) + " targets a point outside the atlas");
     const float r2 = g.rotation[0] * g.rotation[0] + g.rotation[1] * g.rotation[1];
     if (!(std::abs(r2 - 1.f) < 1e-3f)) return Status::error("seam crossing " + std::to_string(i) + " rotation is not a unit vector");
+    if ((i & 4095) == 0) rel.read_up_to(crossings, i);
   }
+  rel.read_all(crossings);
   return Status::ok();
 }
 
 // The gutter texels: inside the atlas, strictly ascending, not valid texels, sources in range.
-Status validate_gutter(uint32_t width, uint32_t height, Span<TexelRecord> texels, Span<GutterRecord> gutter) {
+Status validate_gutter(uint32_t width, uint32_t height, Span<TexelRecord> texels, Span<GutterRecord> gutter,
+                       PageRelease* release = nullptr) {
+  PageRelease none;
+  PageRelease& rel = release ? *release : none;
   const uint64_t texel_count = uint64_t(width) * height;
   size_t k = 0;  // first texel record with texel >= the current gutter texel
   for (size_t i = 0; i < gutter.size; ++i) {
@@ -346,18 +432,28 @@ Status validate_gutter(uint32_t width, uint32_t height, Span<TexelRecord> texels
     while (k < texels.size && texels[k].texel < g.texel) ++k;
     if (k < texels.size && texels[k].texel == g.texel)
       return Status::error("gutter texel " + std::to_string(i) + " is a valid texel");
+    if ((i & 4095) == 0) {
+      rel.read_up_to(gutter, i);
+      rel.read_up_to(texels, k);
+    }
   }
+  rel.read_all(gutter);
+  rel.read_all(texels);
   return Status::ok();
 }
 
 // The relief bounds per page (ReliefPage) of the heights of the texel records.
 std::vector<ReliefPage> relief_pages_of(uint32_t width, uint32_t height, uint32_t pages, Span<TexelRecord> texels,
-                                        Span<float> heights, float range) {
+                                        Span<float> heights, float range, PageRelease* release = nullptr) {
   const uint32_t np = pages == 0 ? 1 : pages;
   std::vector<ReliefPage> out(np, ReliefPage{0.f, 0.f, range, 0u});
   std::vector<bool> seen(np, false);
   const uint64_t page_texels = uint64_t(width) * (height / np);
   for (size_t k = 0; k < texels.size && k < heights.size; ++k) {
+    if (release && (k & 4095) == 0) {
+      release->read_up_to(texels, k);
+      release->read_up_to(heights, k);
+    }
     const uint32_t p = uint32_t(std::min<uint64_t>(texels[k].texel / std::max<uint64_t>(page_texels, 1), np - 1));
     const float h = heights[k];
     if (!seen[p]) {
@@ -374,19 +470,25 @@ std::vector<ReliefPage> relief_pages_of(uint32_t width, uint32_t height, uint32_
 // The relief chunks: one finite height per texel record within the range, a positive finite
 // range, and page bounds that are exactly the heights' bounds.
 Status validate_relief(uint32_t width, uint32_t height, uint32_t pages, Span<TexelRecord> texels,
-                       Span<float> heights, Span<ReliefPage> relief_pages, float range) {
+                       Span<float> heights, Span<ReliefPage> relief_pages, float range, PageRelease* release = nullptr) {
+  PageRelease none;
+  PageRelease& rel = release ? *release : none;
   if (heights.empty() && relief_pages.empty()) return Status::ok();
   if (heights.size != texels.size)
     return Status::error("relief: " + std::to_string(heights.size) + " heights for " + std::to_string(texels.size) +
                          " texel records");
   if (!(range > 0.f) || !std::isfinite(range))
     return Status::error("relief: the height range must be a positive number of metres");
-  for (size_t k = 0; k < heights.size; ++k)
+  for (size_t k = 0; k < heights.size; ++k) {
     if (!std::isfinite(heights[k]) || std::abs(heights[k]) > range)
       return Status::error("relief: height " + std::to_string(k) + " is not a finite number within the range +-" +
                            std::to_string(range) + " m");
+    if ((k & 4095) == 0) rel.read_up_to(heights, k);
+  }
   if (relief_pages.empty()) return Status::ok();  // writer side: derived on writing
-  const std::vector<ReliefPage> expect = relief_pages_of(width, height, pages, texels, heights, range);
+  const std::vector<ReliefPage> expect = relief_pages_of(width, height, pages, texels, heights, range, &rel);
+  rel.read_all(heights);
+  rel.read_all(texels);
   if (relief_pages.size != expect.size())
     return Status::error("relief: " + std::to_string(relief_pages.size) + " page bounds for " +
                          std::to_string(expect.size()) + " pages");
@@ -616,10 +718,66 @@ Status write_asset(const std::string& path, const AssetData& data, size_t* file_
 // ---------------------------------------------------------------------------------------------
 // Reading
 
+namespace {
+
+// A regular file mapped read-only and private (POSIX); false (nothing mapped) for anything else,
+// an empty file included, which the caller then reads for its error.
+bool map_file(const std::string& path, const uint8_t** data, size_t* bytes) {
+#if defined(__unix__) || defined(__APPLE__)
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat st;
+  void* p = MAP_FAILED;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
+    p = ::mmap(nullptr, size_t(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (p == MAP_FAILED) return false;
+  *data = static_cast<const uint8_t*>(p);
+  *bytes = size_t(st.st_size);
+  return true;
+#else
+  (void)path, (void)data, (void)bytes;
+  return false;
+#endif
+}
+
+void unmap_file(const uint8_t* data, size_t bytes) {
+#if defined(__unix__) || defined(__APPLE__)
+  if (data) ::munmap(const_cast<uint8_t*>(data), bytes);
+#else
+  (void)data, (void)bytes;
+#endif
+}
+
+uintptr_t PageRelease::page_size() {
+#if defined(__unix__) || defined(__APPLE__)
+  static const uintptr_t size = uintptr_t(::sysconf(_SC_PAGESIZE));
+  return size;
+#else
+  return 4096;
+#endif
+}
+
+void PageRelease::release_pages(void* begin, size_t bytes) {
+#if defined(__unix__) || defined(__APPLE__)
+  ::madvise(begin, bytes, MADV_DONTNEED);
+#else
+  (void)begin, (void)bytes;
+#endif
+}
+
+}  // namespace
+
 struct Asset::Storage {
-  std::vector<uint8_t> bytes;  // a loaded file image (empty for from_data)
+  std::vector<uint8_t> bytes;  // a file image in memory (parse)
+  const uint8_t* mapped = nullptr;  // or the file mapped read-only (read)
+  size_t mapped_bytes = 0;
   AssetData data;              // from_data contents
   std::vector<ReliefPage> relief_pages;  // from_data: derived from data.heights
+  Storage() = default;
+  Storage(const Storage&) = delete;
+  Storage& operator=(const Storage&) = delete;
+  ~Storage() { unmap_file(mapped, mapped_bytes); }
 };
 
 Asset Asset::from_data(AssetData data) {
@@ -655,6 +813,11 @@ Asset Asset::from_data(AssetData data) {
 }
 
 Result<Asset> Asset::read(const std::string& path) {
+  // Mapped read-only, so that opening the file costs no copy of it: the validation reads it
+  // sequentially and drops what it has read (PageRelease); what the views are then used for is
+  // read back from the page cache as it is touched. A file that cannot be mapped is read.
+  auto storage = std::make_shared<Storage>();
+  if (map_file(path, &storage->mapped, &storage->mapped_bytes)) return parse_storage(std::move(storage), path);
   auto bytes = read_file(path);
   if (!bytes) return bytes.status();
   return parse(std::move(*bytes), path);
@@ -667,9 +830,29 @@ constexpr uint32_t kMaxChunkCount = 4096;      // chunks in one file: far more t
 constexpr uint32_t kMaxCameraCount = 65535;    // samples name their camera in 16 bits
 constexpr uint32_t kMaxCameraSide = 1u << 20;  // pixels, either side of a camera's image
 
+// A file image: bytes in memory or mapped.
+struct FileImage {
+  const uint8_t* base = nullptr;
+  size_t bytes = 0;
+  const uint8_t* data() const { return base; }
+  size_t size() const { return bytes; }
+};
+
+// crc32 of [data, data + bytes) in windows, each dropped from a mapping once read.
+uint32_t checksum(const uint8_t* data, uint64_t bytes, PageRelease* release) {
+  uint32_t crc = 0;
+  for (uint64_t at = 0; at < bytes;) {
+    const uint64_t n = std::min<uint64_t>(bytes - at, PageRelease::kWindow);
+    crc = crc32(data + at, size_t(n), crc);
+    if (release) release->drop(data + at, data + at + n);
+    at += n;
+  }
+  return crc;
+}
+
 // The header of a file image, checked: magic number, checksum, version, and the file's size
 // against the bytes there are.
-Status read_header(const std::vector<uint8_t>& bytes, FileHeader* out) {
+Status read_header(const FileImage& bytes, FileHeader* out) {
   if (bytes.size() < sizeof(FileHeader)) {
     if (bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) != 0)
       return Status::error("not a machtex asset (bad magic number)");
@@ -698,7 +881,7 @@ Status read_header(const std::vector<uint8_t>& bytes, FileHeader* out) {
 // its checksum right and its tag once; the chunks every asset has present.
 class ChunkIndex {
  public:
-  Status read(const std::vector<uint8_t>& bytes, const FileHeader& h) {
+  Status read(const FileImage& bytes, const FileHeader& h, PageRelease* release) {
     if (h.chunk_count > kMaxChunkCount) return Status::error("corrupt: implausible chunk count");
     // Compared without adding to the offset first: an offset near 2^64 would wrap the sum around.
     if (h.table_offset < sizeof(FileHeader) || h.table_offset > bytes.size() ||
@@ -716,7 +899,7 @@ class ChunkIndex {
       if (e.offset % kAlign != 0) return Status::error("corrupt: chunk " + tag + " is not 64-byte aligned");
       if (e.offset < table_end || e.offset > bytes.size() || e.bytes > bytes.size() - e.offset)
         return Status::error("corrupt: chunk " + tag + " lies outside the file");
-      if (crc32(bytes.data() + e.offset, e.bytes) != e.crc)
+      if (checksum(bytes.data() + e.offset, e.bytes, release) != e.crc)
         return Status::error("corrupt: chunk " + tag + " checksum mismatch");
       if (!by_tag_.emplace(tag_value(e.tag), i).second) return Status::error("corrupt: duplicate chunk " + tag);
     }
@@ -747,7 +930,7 @@ class ChunkIndex {
 };
 
 // The INFO record, checked, and the sizes of the chunks it counts.
-Status read_info(const std::vector<uint8_t>& bytes, const ChunkIndex& chunks, InfoRecord* out) {
+Status read_info(const FileImage& bytes, const ChunkIndex& chunks, InfoRecord* out) {
   MACHTEX_RETURN_IF_ERROR(chunks.expect("INFO", 1, sizeof(InfoRecord)));
   InfoRecord& info = *out;
   std::memcpy(&info, bytes.data() + chunks.find("INFO")->offset, sizeof(info));
@@ -875,20 +1058,28 @@ Status map_tables(const uint8_t* base, const ChunkIndex& chunks, const InfoRecor
 }  // namespace
 
 Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) {
+  auto storage = std::make_shared<Storage>();
+  storage->bytes = std::move(bytes);
+  return parse_storage(std::move(storage), name);
+}
+
+Result<Asset> Asset::parse_storage(std::shared_ptr<Storage> storage, const std::string& name) {
   auto fail = [&](const Status& s) { return Status::error(name + ": " + s.message()); };
+  const FileImage image = storage->mapped ? FileImage{storage->mapped, storage->mapped_bytes}
+                                          : FileImage{storage->bytes.data(), storage->bytes.size()};
+  PageRelease release = storage->mapped ? PageRelease(image.base, image.bytes) : PageRelease();
   FileHeader h;
   ChunkIndex chunks;
   InfoRecord info;
-  Status s = read_header(bytes, &h);
-  if (s) s = chunks.read(bytes, h);
-  if (s) s = read_info(bytes, chunks, &info);
+  Status s = read_header(image, &h);
+  if (s) s = chunks.read(image, h, &release);
+  if (s) s = read_info(image, chunks, &info);
   if (!s) return fail(s);
 
   Asset a;
-  a.storage_ = std::make_shared<Storage>();
-  a.storage_->bytes = std::move(bytes);
-  a.file_bytes_ = a.storage_->bytes.size();
-  const uint8_t* base = a.storage_->bytes.data();
+  a.storage_ = std::move(storage);
+  a.file_bytes_ = image.size();
+  const uint8_t* base = image.data();
   const ChunkEntry* strs = chunks.find("STRS");
   const StringChunk strings{reinterpret_cast<const char*>(base + strs->offset), strs->bytes};
 
@@ -904,13 +1095,13 @@ Result<Asset> Asset::parse(std::vector<uint8_t> bytes, const std::string& name) 
 
   s = validate_tables(v.atlas_width, v.atlas_height, v.cameras.size(), info.vertex_count,
                       v.positions, v.uvs, v.indices, v.texels, v.sample_offsets, v.encoding,
-                      v.samples8, v.samples_half);
+                      v.samples8, v.samples_half, &release);
   if (s) s = validate_seams(v.atlas_width, v.atlas_height, v.pages, v.texels.size, v.texel_charts,
-                            v.seam_crossings, v.seam_radius);
-  if (s) s = validate_gutter(v.atlas_width, v.atlas_height, v.texels, v.gutter);
+                            v.seam_crossings, v.seam_radius, &release);
+  if (s) s = validate_gutter(v.atlas_width, v.atlas_height, v.texels, v.gutter, &release);
   if (s && v.has_relief())
     s = validate_relief(v.atlas_width, v.atlas_height, v.pages, v.texels, v.heights, v.relief_pages,
-                        v.relief_pages.empty() ? 0.f : v.relief_pages[0].range);
+                        v.relief_pages.empty() ? 0.f : v.relief_pages[0].range, &release);
   if (!s) return fail(Status::error("corrupt: " + s.message()));
   return a;
 }

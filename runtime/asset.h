@@ -194,7 +194,10 @@ struct AssetView {
 // An asset in memory: owns its storage; view() points into it. Movable, not copyable.
 class Asset {
  public:
-  // Reads and fully validates a .mtex file. Errors name the file and the problem.
+  // Reads and fully validates a .mtex file. Errors name the file and the problem. The file is
+  // mapped read-only rather than copied (the views point into the mapping; opening it keeps a
+  // few MiB of it resident, not the file): it must not be changed in place while the asset is
+  // open (machtex's writers replace a file by renaming a new one over it, which is safe).
   static Result<Asset> read(const std::string& path);
   // Parses and validates an in-memory file image (as read() does after loading the bytes).
   static Result<Asset> parse(std::vector<uint8_t> bytes, const std::string& name = "<memory>");
@@ -210,6 +213,7 @@ class Asset {
  private:
   Asset() = default;
   struct Storage;
+  static Result<Asset> parse_storage(std::shared_ptr<Storage> storage, const std::string& name);
   std::shared_ptr<Storage> storage_;
   AssetView view_;
   size_t file_bytes_ = 0;

@@ -182,6 +182,54 @@ INSTANTIATE_TEST_SUITE_P(Encodings, AssetEncodings,
                          ::testing::Values(SampleEncoding::srgb8, SampleEncoding::half),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
+#if defined(__linux__)
+// Peak resident bytes of this process since the last reset_peak_rss() (Linux /proc).
+size_t peak_rss() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmHWM:", 0) == 0) return size_t(std::stoull(line.substr(6))) * 1024;
+  return 0;
+}
+bool reset_peak_rss() { return bool(std::ofstream("/proc/self/clear_refs") << "5"); }
+
+TEST(AssetReader, OpeningAFileAddsLittleToPeakResidentMemory) {
+  // The reader maps the file and checks it in one streaming pass that drops what it has read:
+  // opening a 150 MiB asset adds at most a tenth of it to the peak, and the views still read every
+  // byte exactly. (What a pass holds is a constant, not a share: the kernel maps the page cache's
+  // large folios whole, a few MiB ahead of each of the arrays checked side by side.)
+  test::PlaneAssetSpec spec;
+  spec.width = 1024;
+  spec.height = 1024;
+  spec.cameras = test::arc_cameras(12);
+  spec.sample = [](int i, int j, int c) {  // cheap, and every byte differs from its neighbours
+    test::SampleValue v;
+    v.t_n = {float((i * 7 + c) % 200) / 255.f, float((j * 5) % 200) / 255.f, 0.2f};
+    v.t_m = {0.f, 0.01f, float((i + j + c) % 50) / 255.f};
+    return v;
+  };
+  const std::string path = test::scratch_dir() + "/big.mtex";
+  uint64_t expect_sum = 0;
+  {
+    const AssetData d = test::make_plane_asset(spec);
+    for (const Sample8& s : d.samples8) expect_sum += s.t_n[0] + uint8_t(s.t_m[2]);
+    ASSERT_TRUE(write_asset(path, d).is_ok());
+  }
+  std::ifstream probe(path, std::ios::binary | std::ios::ate);
+  const size_t file_bytes = size_t(probe.tellg());
+  ASSERT_GT(file_bytes, size_t(140) << 20);
+  if (!reset_peak_rss() || peak_rss() == 0) GTEST_SKIP() << "this kernel does not reset the peak RSS";
+  const size_t before = peak_rss();
+  auto asset = Asset::read(path);
+  ASSERT_TRUE(asset.is_ok()) << asset.message();
+  const size_t opened = peak_rss();
+  EXPECT_LE(opened - before, file_bytes / 10) << "file " << file_bytes << " bytes";
+  uint64_t sum = 0;
+  for (const Sample8& s : asset->view().samples8) sum += s.t_n[0] + uint8_t(s.t_m[2]);
+  EXPECT_EQ(sum, expect_sum);
+}
+#endif
+
 TEST(AssetReader, EmptyAndMissingFiles) {
   const std::string dir = test::scratch_dir();
   const std::string empty = dir + "/empty.mtex";
