@@ -183,6 +183,18 @@ INSTANTIATE_TEST_SUITE_P(Encodings, AssetEncodings,
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
 #if defined(__linux__)
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kUnderAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kUnderAddressSanitizer = true;
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
+
 // Peak resident bytes of this process since the last reset_peak_rss() (Linux /proc).
 size_t peak_rss() {
   std::ifstream status("/proc/self/status");
@@ -219,6 +231,7 @@ TEST(AssetReader, OpeningAFileAddsLittleToPeakResidentMemory) {
   const size_t file_bytes = size_t(probe.tellg());
   ASSERT_GT(file_bytes, size_t(140) << 20);
   if (!reset_peak_rss() || peak_rss() == 0) GTEST_SKIP() << "this kernel does not reset the peak RSS";
+  if (kUnderAddressSanitizer) GTEST_SKIP() << "AddressSanitizer's shadow and quarantine are in the peak RSS";
   const size_t before = peak_rss();
   auto asset = Asset::read(path);
   ASSERT_TRUE(asset.is_ok()) << asset.message();
