@@ -15,6 +15,7 @@
 #include "runtime/blend.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -95,9 +96,10 @@ float clamp_epsilon(float eps) { return std::isfinite(eps) && eps > 1e-20f ? eps
 // without dividing).
 struct Ranking {
   int n = 0;
-  float key[kMaxBlendCameras + 1];
-  float den[kMaxBlendCameras + 1];
-  uint32_t item[kMaxBlendCameras + 1];
+  // k + 1 kept, and kRankSpare + 1 more when a RankCache measures the gaps after them.
+  float key[kMaxBlendCameras + 2 + kRankSpare];
+  float den[kMaxBlendCameras + 2 + kRankSpare];
+  uint32_t item[kMaxBlendCameras + 2 + kRankSpare];
 
   inline void insert_ascending(int cap, float k, uint32_t i) {
     int j;
@@ -273,6 +275,12 @@ struct BlendJob {
   // source_position[r]; null = every record its own at its own position.
   const uint32_t* source;
   const glm::vec3* source_position;
+  // RankCache's arrays (null: rank every record), and per chunk the records reused.
+  glm::vec3* rank_direction;
+  float* rank_guard;
+  uint16_t* rank_item;
+  uint8_t* rank_count;
+  std::atomic<size_t>* reused;
 };
 
 inline void write_empty(const BlendJob& job, size_t from, size_t to) {
@@ -368,15 +376,104 @@ struct RankedBlock {
   glm::vec3 to_viewer[kBlock];             // (V - x) / |V - x|
 };
 
+// The chord |a - c^| between the unit direction a from x to the viewer and the unit direction c^
+// to camera i's centre: 2 sin(theta_i / 2), monotone in theta_i and, unlike acos of the cosine,
+// precise at small angles.
+inline float chord_to(const BlendJob& job, const glm::vec3& a, const glm::vec3& x, uint16_t camera) {
+  const glm::vec4& centre = job.centres[camera];
+  const glm::vec3 c(centre.x - x.x, centre.y - x.y, centre.z - x.z);
+  const float cc = glm::dot(c, c);
+  const glm::vec3 chord = a - c * (cc > 0.f ? 1.f / std::sqrt(cc) : 0.f);
+  return std::sqrt(glm::dot(chord, chord));
+}
+
+// How far the direction to the viewer may move, as the chord |a - a_0|, before the camera at
+// chord q_in (the worst kept) and the one at q_out >= q_in (the best left out) can trade places
+// in the ranking with kRankTolerance to spare (blend.h): each camera's chord moves by at most
+// |a - a_0| (the triangle inequality in R^3), and after a move of t = (q_out - q_in) / 2 - delta
+// their cosines, 1 - q^2 / 2, still differ by (q_out'^2 - q_in'^2) / 2 >= 2 delta (q_in + delta),
+// which is kRankTolerance for delta = tol / (q_in + sqrt(q_in^2 + 2 tol)). Less 1e-6 for the
+// chords' own rounding. Negative: no move is safe.
+inline float rank_move_bound(float q_in, float q_out) {
+  const float delta = kRankTolerance / (q_in + std::sqrt(q_in * q_in + 2.f * kRankTolerance));
+  return 0.5f * (q_out - q_in) - delta - 1e-6f;
+}
+
+// The ranking key of camera e = (C_i - V, |C_i - V|^2) for a record at distance `length` in
+// unit direction `a` from the viewer: cos |cos| as num / den (rank_block).
+struct Scorer {
+  glm::vec3 a;
+  float length, two_length, aa;
+  inline void operator()(const glm::vec4& e, float* num, float* den) const {
+    const float ae = a.x * e.x + a.y * e.y + a.z * e.z;
+    const float d = ae + length;
+    *num = d * std::abs(d);
+    *den = std::max(two_length * ae + (e.w + aa), 1e-30f);
+  }
+};
+
+// Ranks the n samples of one record into `ranking` (its `cap` best), keys as rank_block states.
+// With `wide`, kRankSpare + 1 more, for the gaps a RankCache chooses from (remember_ranking).
+template <class Sample, bool kPair>
+MACHTEX_BLEND_STEP void rank_samples(const BlendJob& job, const Sample* first, uint32_t n, const Scorer& score,
+                                     int cap, bool wide, Ranking* ranking) {
+  ranking->n = 0;
+  for (uint32_t s = 0; s < n; ++s) {
+    float num, cc;
+    score(job.from_viewer[first[s].camera], &num, &cc);
+    if (kPair && !wide)
+      ranking->insert_descending_ratio3(num, cc, s);
+    else
+      ranking->insert_descending_ratio(wide ? cap + kRankSpare + 1 : cap, num, cc, s);
+  }
+}
+
+// Stores in the RankCache what record r's next views need from its wide ranking (cap +
+// kRankSpare + 1 best of its n samples): the samples to rank again while the set of its `cap`
+// best cannot have changed, and the turn that guards them. Any j = cap .. cap + kRankSpare best
+// will do (the cap best are among them while no camera outside the j can pass one inside), so
+// it keeps the j with the widest gap to the next camera; all n when they fit.
+template <class Sample>
+MACHTEX_BLEND_STEP void remember_ranking(const BlendJob& job, const glm::vec3& a, const glm::vec3& x,
+                                         const Sample* first, uint32_t n, int cap, size_t r, const Ranking* ranking) {
+  int keep = ranking->n;
+  float guard = std::numeric_limits<float>::infinity();  // every camera kept: no set can differ
+  if (n > uint32_t(cap + kRankSpare)) {
+    // The j whose gap to the next camera is widest (the tolerance matters at the margin only).
+    float q[kRankSpare + 2];
+    for (int j = 0; j < kRankSpare + 2; ++j) q[j] = chord_to(job, a, x, first[ranking->item[cap - 1 + j]].camera);
+    int widest = 0;
+    for (int j = 1; j <= kRankSpare; ++j)
+      if (q[j + 1] - q[j] > q[widest + 1] - q[widest]) widest = j;
+    keep = cap + widest;
+    const float move = rank_move_bound(q[widest], q[widest + 1]);
+    guard = move > 0.f ? move * move * (1.f - 1e-4f) : -1.f;
+    if (!(move > 0.f)) keep = cap;
+  }
+  job.rank_direction[r] = a;
+  job.rank_guard[r] = guard;
+  job.rank_count[r] = uint8_t(keep);
+  uint16_t* kept = job.rank_item + r * size_t(cap + kRankSpare);
+  for (int j = 0; j < keep; ++j) {  // ascending sample index: the order the full pass meets them
+    const uint16_t item = uint16_t(ranking->item[j]);
+    int i = j;
+    for (; i > 0 && kept[i - 1] > item; --i) kept[i] = kept[i - 1];
+    kept[i] = item;
+  }
+}
+
 // Pass 1: the `cap` best cameras of each of the `count` records from `block` on. cos(theta_i)
 // needs neither acos nor a square root per camera: with a the unit direction to the viewer (at
 // distance L) and c = C_i - x = e_i + L a, e_i = C_i - V, we have a.c = a.e_i + L and
 // |c|^2 = |e_i|^2 + 2 L a.e_i + L^2, so one dot product per camera gives cos = a.c / |c|;
 // (a.c) |a.c| / |c|^2 = cos |cos| is monotone in cos and compared as a ratio, without
-// dividing. (Exact penalties for the k+1 best follow in pass 2.)
+// dividing. (Exact penalties for the k+1 best follow in pass 2.) With a RankCache, a record
+// whose set cannot have changed (blend.h) scores only its kept samples. Returns the records
+// reused.
 template <class Sample, bool kPair>
-MACHTEX_BLEND_STEP void rank_block(const BlendJob& job, const Sample* samples, int cap, size_t block, int count,
-                                   Ranking* ranking, RankedBlock<Sample>* b) {
+MACHTEX_BLEND_STEP size_t rank_block(const BlendJob& job, const Sample* samples, int cap, size_t block, int count,
+                                     Ranking* ranking, RankedBlock<Sample>* b) {
+  size_t reused = 0;
   for (int t = 0; t < count; ++t) {
     const size_t r = block + size_t(t);
     const size_t src = job.source ? job.source[r] : r;
@@ -390,21 +487,34 @@ MACHTEX_BLEND_STEP void rank_block(const BlendJob& job, const Sample* samples, i
     b->to_viewer[t] = a;
     const Sample* first = samples + job.offsets[src];
     const uint32_t n = uint32_t(job.offsets[src + 1] - job.offsets[src]);
-    const float two_length = 2.f * length;
-    ranking->n = 0;
-    for (uint32_t s = 0; s < n; ++s) {
-      const glm::vec4& e = job.from_viewer[first[s].camera];
-      const float ae = a.x * e.x + a.y * e.y + a.z * e.z;
-      const float d = ae + length;
-      const float cc = std::max(two_length * ae + (e.w + aa), 1e-30f);
-      if (kPair)
-        ranking->insert_descending_ratio3(d * std::abs(d), cc, s);
-      else
-        ranking->insert_descending_ratio(cap, d * std::abs(d), cc, s);
+    const Scorer score{a, length, 2.f * length, aa};
+    if (!job.rank_guard) {
+      rank_samples<Sample, kPair>(job, first, n, score, cap, false, ranking);
+    } else {
+      const glm::vec3 turn = a - job.rank_direction[r];
+      const uint16_t* kept = job.rank_item + r * size_t(cap + kRankSpare);
+      if (glm::dot(turn, turn) < job.rank_guard[r]) {
+        // The kept samples, in their order in the record: the full pass's keys and comparisons.
+        ranking->n = 0;
+        for (int j = 0; j < job.rank_count[r]; ++j) {
+          float num, cc;
+          score(job.from_viewer[first[kept[j]].camera], &num, &cc);
+          if (kPair)
+            ranking->insert_descending_ratio3(num, cc, kept[j]);
+          else
+            ranking->insert_descending_ratio(cap, num, cc, kept[j]);
+        }
+        ++reused;
+      } else {
+        rank_samples<Sample, kPair>(job, first, n, score, cap, true, ranking);
+        remember_ranking(job, a, x, first, n, cap, r, ranking);
+        ranking->n = std::min(ranking->n, cap);  // the k+1 best: the wide ranking's first
+      }
     }
     b->ranked[t] = ranking->n;
     for (int j = 0; j < ranking->n; ++j) b->chosen[t * cap + j] = first + ranking->item[j];
   }
+  return reused;
 }
 
 // Pass 2: exact penalties of the ranked cameras, p = 1 - cos = |a^ - c^|^2 / 2 for the unit
@@ -436,11 +546,12 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
   float border[kMaxBlendCameras];
   float w[kMaxBlendCameras];
   Ranking ranking;
+  size_t reused = 0;
 
   for (size_t block = begin; block < end; block += kBlock) {
     const int count = int(std::min<size_t>(kBlock, end - block));
 
-    rank_block<Sample, kPair>(job, samples, cap, block, count, &ranking, &b);
+    reused += rank_block<Sample, kPair>(job, samples, cap, block, count, &ranking, &b);
     exact_penalties(job, cap, count, &b);
 
     // Pass 3: weights, the blend mode, the output (and the empty texels before each record).
@@ -534,6 +645,7 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
     }
   }
   if (end == job.record_count) write_empty(job, size_t(job.texels[end - 1].texel) + 1, job.texel_count);
+  if (job.reused) job.reused->fetch_add(reused, std::memory_order_relaxed);
 }
 
 using RecordsFn = void (*)(const BlendJob&, size_t, size_t);
@@ -608,9 +720,42 @@ void fitness_weights(const float* penalties, const float* border_weights, int co
 
 namespace {
 
+}  // namespace
+
+// RankCache's storage, sized for an asset and k (rankings forgotten when either changes).
+struct RankCacheAccess {
+  static void prepare(RankCache* c, const AssetView& asset, int k) {
+    const size_t records = asset.texels.size;
+    if (c->asset_ != asset.texels.data || c->records_ != records || c->k_ != k) {
+      c->asset_ = asset.texels.data;
+      c->k_ = k;
+      c->direction_.assign(records, glm::vec3(0.f));
+      c->guard_.assign(records, -1.f);  // rank every record on the first view
+      c->item_.assign(records * size_t(k + 1 + kRankSpare), 0);
+      c->count_.assign(records, 0);
+      c->records_ = records;
+    }
+  }
+  static void attach(RankCache* c, BlendJob* job, std::atomic<size_t>* reused) {
+    job->rank_direction = c->direction_.data();
+    job->rank_guard = c->guard_.data();
+    job->rank_item = c->item_.data();
+    job->rank_count = c->count_.data();
+    job->reused = reused;
+  }
+  static void count(RankCache* c, size_t reused) {
+    c->reused_ = reused;
+    c->reranked_ = c->records_ - reused;
+  }
+};
+
+namespace {
+
 void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options, Kernel kernel,
-                ViewTexture* out, TmCandidate* candidates, const glm::vec3& unseen_colour, const ReliefRemap* relief) {
+                ViewTexture* out, TmCandidate* candidates, const glm::vec3& unseen_colour, const ReliefRemap* relief,
+                RankCache* ranks) {
   MACHTEX_CHECK(out != nullptr);
+  MACHTEX_CHECK(relief == nullptr || ranks == nullptr);
   MACHTEX_CHECK(relief == nullptr || (relief->source.size() == asset.texels.size &&
                                       relief->position.size() == asset.texels.size));
   const size_t texel_count = size_t(asset.atlas_width) * asset.atlas_height;
@@ -653,6 +798,16 @@ void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
   job.candidates = candidates;
   job.source = relief ? relief->source.data() : nullptr;
   job.source_position = relief ? relief->position.data() : nullptr;
+  job.rank_direction = nullptr;
+  job.rank_guard = nullptr;
+  job.rank_item = nullptr;
+  job.rank_count = nullptr;
+  job.reused = nullptr;
+  std::atomic<size_t> reused{0};
+  if (ranks) {
+    RankCacheAccess::prepare(ranks, asset, job.k);
+    RankCacheAccess::attach(ranks, &job, &reused);
+  }
 
   if (job.record_count == 0) {
     write_empty(job, 0, texel_count);
@@ -660,6 +815,7 @@ void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
   }
   const RecordsFn fn = pick(asset.encoding, kernel, options.weighting, job.k);
   parallel_for(job.record_count, kRecordGrain, [&](size_t begin, size_t end) { fn(job, begin, end); });
+  if (ranks) RankCacheAccess::count(ranks, reused.load());
   // blend_t_n's caller adds t_m and fills the gutter once, when the colours are final.
   if (kernel != Kernel::t_n_candidates) fill_gutter(asset, out);
 }
@@ -667,17 +823,17 @@ void blend_impl(const AssetView& asset, const glm::vec3& viewer, const BlendOpti
 }  // namespace
 
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
-                ViewTexture* out, const glm::vec3& unseen_colour, const ReliefRemap* relief) {
-  blend_impl(asset, viewer, options, kernel_of(options.mode), out, nullptr, unseen_colour, relief);
+                ViewTexture* out, const glm::vec3& unseen_colour, const ReliefRemap* relief, RankCache* ranks) {
+  blend_impl(asset, viewer, options, kernel_of(options.mode), out, nullptr, unseen_colour, relief, ranks);
 }
 
 void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                ViewTexture* out, std::vector<TmCandidate>* candidates, const glm::vec3& unseen_colour,
-               const ReliefRemap* relief) {
+               const ReliefRemap* relief, RankCache* ranks) {
   MACHTEX_CHECK(candidates != nullptr);
   MACHTEX_CHECK(asset.sample_count() < size_t(kNoSample));
   candidates->resize(asset.texels.size);
-  blend_impl(asset, viewer, options, Kernel::t_n_candidates, out, candidates->data(), unseen_colour, relief);
+  blend_impl(asset, viewer, options, Kernel::t_n_candidates, out, candidates->data(), unseen_colour, relief, ranks);
 }
 
 void fill_gutter(const AssetView& asset, ViewTexture* tex) {

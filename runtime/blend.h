@@ -94,6 +94,43 @@ constexpr uint16_t kNoCamera = 0xffff;
 
 struct ReliefRemap;  // runtime/relief.h
 
+// Incremental ranking: the k+1 best cameras of every texel record, kept from the view that
+// ranked them, so that the next views rank again only the texels whose set can have changed.
+// Bound: the ranking by cos theta_i is the ranking by the chord q_i = |a - c_i| between the unit
+// direction a from the texel's point x to the viewer and the unit direction c_i to camera i
+// (cos = 1 - q^2 / 2). The c_i do not move with the viewer, so when a moves to a', every q_i
+// moves by at most |a' - a| (the triangle inequality). With q_in the chord of the worst camera a
+// texel keeps and q_out that of the best it leaves out, at the view that ranked it, no camera
+// from outside can pass one inside while |a' - a| < (q_out - q_in) / 2 less a margin that keeps
+// their cosines kRankTolerance apart (the rounding allowance of the ranking's float keys). The
+// texel stores a, the kept samples and that bound squared; each later view compares |a' - a|^2
+// with it and ranks again only where it fails. A texel keeps the j best, j = k+1 .. k+1+kRankSpare,
+// with the widest gap after them (the k+1 best are among them), or all its cameras when they fit,
+// which never need ranking again. Kept texels score only those and rank them with the full pass's
+// keys and comparisons, so the output is the full re-blend's, bit for bit. Used without relief
+// (a relief march moves x and the record shown per view).
+constexpr float kRankTolerance = 1e-4f;  // in cos theta: ~1000x the rounding of the keys at scene scales
+constexpr int kRankSpare = 1;  // cameras a texel may keep beyond the k+1 best
+class RankCache {
+ public:
+  // Forgets every ranking (the next view ranks every texel).
+  void clear() { records_ = 0; }
+  // Of the last view blended through this cache: records whose ranking was reused / ranked again.
+  size_t reused() const { return reused_; }
+  size_t reranked() const { return reranked_; }
+
+ private:
+  friend struct RankCacheAccess;
+  const void* asset_ = nullptr;  // what the rankings are of: the asset's texel table, k
+  size_t records_ = 0;
+  int k_ = 0;
+  std::vector<glm::vec3> direction_;  // a_0 per record (0: not ranked yet)
+  std::vector<float> guard_;          // reuse while |a - a_0|^2 < guard (negative: never, inf: always)
+  std::vector<uint16_t> item_;        // per record k+1+kRankSpare entries: the kept samples' index in its list, ascending
+  std::vector<uint8_t> count_;        // entries of item_ in use per record
+  size_t reused_ = 0, reranked_ = 0;
+};
+
 // Blends the asset for a viewer at world position `viewer` (metres) into `out`, then fills the
 // asset's gutter texels from their sources. Every atlas texel is written (rgb, state, t_m_camera), so `out` may be reused across views and assets; its
 // vectors are resized only when the atlas size changes (no allocation per view otherwise).
@@ -102,9 +139,11 @@ struct ReliefRemap;  // runtime/relief.h
 // the asset reader guarantees (finite halves, t_n + t_m in 0..255).
 // `relief` (optional, runtime/relief.h: march_relief for this viewer and asset): each record shows
 // the samples of the record its viewer ray meets on the displaced surface, weighted there.
+// `ranks` (optional, not with `relief`): rankings kept between views (RankCache); the output is
+// the same with or without it.
 void blend_view(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                 ViewTexture* out, const glm::vec3& unseen_colour = glm::vec3(1, 0, 1),
-                const ReliefRemap* relief = nullptr);
+                const ReliefRemap* relief = nullptr, RankCache* ranks = nullptr);
 
 // The t_m candidates of one texel record for the seam strategies (runtime/seams.h): the samples
 // of the largest and second-largest final weight (ties and fallbacks as above) and those weights.
@@ -123,7 +162,8 @@ struct TmCandidate {
 // best camera. Gutters are NOT filled (the caller adds t_m first, then calls fill_gutter). Needs fewer than 2^32 - 1 samples (MACHTEX_CHECK).
 void blend_t_n(const AssetView& asset, const glm::vec3& viewer, const BlendOptions& options,
                ViewTexture* out, std::vector<TmCandidate>* candidates,
-               const glm::vec3& unseen_colour = glm::vec3(1, 0, 1), const ReliefRemap* relief = nullptr);
+               const glm::vec3& unseen_colour = glm::vec3(1, 0, 1), const ReliefRemap* relief = nullptr,
+               RankCache* ranks = nullptr);
 
 // Fills the asset's gutter texels of a blended texture (the atlas's size) from their sources;
 // blend_view calls it. For textures made otherwise (a filtered copy, say).

@@ -13,11 +13,11 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 
 void blend_texture(const AssetView& asset, const PlaybackOptions& options, SeamBlender* seams,
                    const glm::vec3& viewer, const TemporalOptions* temporal, ViewTexture* texture,
-                   const ReliefRemap* relief) {
+                   const ReliefRemap* relief, RankCache* ranks = nullptr) {
   if (seams)
-    seams->blend(viewer, texture, options.render.unseen_colour, temporal, relief);
+    seams->blend(viewer, texture, options.render.unseen_colour, temporal, relief, ranks);
   else
-    blend_view(asset, viewer, options.blend, texture, options.render.unseen_colour, relief);
+    blend_view(asset, viewer, options.blend, texture, options.render.unseen_colour, relief, ranks);
 }
 
 std::unique_ptr<ReliefField> make_relief(const AssetView& asset, const PlaybackOptions& options) {
@@ -59,7 +59,13 @@ const ViewTexture& Playback::blend(const Camera& view) {
     march_relief(*relief_, viewer, options_.relief, &remap_);
     timings_.relief_seconds += seconds_since(start);
   }
-  blend_texture(asset_, options_, seams_.get(), viewer, &options_.temporal, &texture_, relief_ ? &remap_ : nullptr);
+  RankCache* ranks = options_.incremental && !relief_ ? &ranks_ : nullptr;
+  blend_texture(asset_, options_, seams_.get(), viewer, &options_.temporal, &texture_, relief_ ? &remap_ : nullptr,
+                ranks);
+  if (ranks) {
+    timings_.ranks_reused += ranks->reused();
+    timings_.ranks_computed += ranks->reranked();
+  }
   if (holes_) {
     const auto fill_start = std::chrono::steady_clock::now();
     holes_->apply(&texture_);
@@ -82,6 +88,7 @@ const Frame& Playback::render(const Camera& view) {
 
 void Playback::reset() {
   if (seams_) seams_->reset();
+  ranks_.clear();
   views_played_ = 0;
   timings_ = PlaybackTimings();
 }

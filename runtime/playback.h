@@ -25,6 +25,10 @@ struct PlaybackOptions {
                                     // left in render.unseen_colour
   RenderOptions render;      // render.unseen_colour is also the blend's fill colour
   ReliefOptions relief;      // parallax over the asset's heights (on by default when it has them)
+  bool incremental = false;  // reuse each texel's camera ranking while the viewer moves little
+                             // (RankCache, runtime/blend.h): the same textures bit for bit, and
+                             // ~75% of the rankings reused along the demo path, but no faster on
+                             // the CPU yet (README "Incremental playback"); not under relief
 };
 // The name of the configuration in reports: "fdi", "fdi+smooth", ...; with a third-party
 // strategy (Playback's constructor), "fdi+" its name().
@@ -41,6 +45,8 @@ struct PlaybackTimings {
   double render_seconds = 0;
   int blends = 0;   // blend_view calls
   int renders = 0;  // render_view calls
+  size_t ranks_reused = 0;    // texel records whose camera ranking was reused (incremental)
+  size_t ranks_computed = 0;  // texel records ranked afresh
 };
 
 class Playback {
@@ -84,6 +90,7 @@ class Playback {
   std::unique_ptr<HoleFill> holes_;     // with HoleMode::fill and an asset that has holes
   std::unique_ptr<ReliefField> relief_;  // with relief enabled and an asset that has heights
   ReliefRemap remap_;
+  RankCache ranks_;  // with options.incremental and no relief
   ViewTexture texture_;
   Frame frame_;
   int views_played_ = 0;

@@ -483,9 +483,9 @@ Status BuiltinSeams::choose(const TmView& view, TmOutput* out) {
 }
 
 void SeamBlender::blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
-                        const TemporalOptions* temporal, const ReliefRemap* relief) {
+                        const TemporalOptions* temporal, const ReliefRemap* relief, RankCache* ranks) {
   MACHTEX_CHECK(out != nullptr);
-  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour, relief);
+  blend_t_n(asset_, viewer, blend_, out, &candidates_, unseen_colour, relief, ranks);
   if (prepared_) {
     const bool stateful = temporal != nullptr && temporal->enabled;
     const TmView view{asset_, neighbourhood_, viewer, *out, candidates_, stateful ? temporal : nullptr};

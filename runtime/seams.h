@@ -162,8 +162,10 @@ class SeamBlender {
   // is the camera with the largest share of each texel's t_m. When the strategy fails (status()),
   // `out` holds the view's t_n (and whatever t_m the strategy set), gutters filled.
   // `relief`: as blend_view's (runtime/relief.h).
+  // `ranks`: as blend_view's (rankings kept between views; the same output).
   void blend(const glm::vec3& viewer, ViewTexture* out, const glm::vec3& unseen_colour,
-             const TemporalOptions* temporal = nullptr, const ReliefRemap* relief = nullptr);
+             const TemporalOptions* temporal = nullptr, const ReliefRemap* relief = nullptr,
+             RankCache* ranks = nullptr);
   // Forgets the temporal state (the next blend starts fresh).
   void reset() { strategy_->reset(); }
   // The strategy's error from prepare() or the last blend(); ok otherwise.

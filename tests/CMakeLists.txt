@@ -87,7 +87,7 @@ add_test(NAME demo_run
 add_test(NAME demo_full_quick_run COMMAND machtex demo --full --quick --out ${MACHTEX_DEMO_FULL_DIR})
 set_tests_properties(demo_run demo_full_quick_run PROPERTIES FIXTURES_SETUP demo LABELS cli TIMEOUT 1200)
 machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play FIXTURES demo
-  LIBS machtex::runtime nlohmann_json::nlohmann_json)
+  LIBS machtex::runtime machtex::runtime_io nlohmann_json::nlohmann_json)
 
 # The browser player (runtime/web/), in Debian's headless Chromium on SwiftShader, driven by
 # puppeteer-core (README "Play in a browser"). Fixtures: web_npm_ci installs the pinned npm

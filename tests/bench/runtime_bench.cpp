@@ -153,7 +153,7 @@ glm::vec3 viewer_on_path(int64_t frame) {
   return glm::vec3(float(9 * std::sin(a)), float(-9 * std::cos(a)), 1.7f);
 }
 
-// Args: mode, weighting, threads, encoding.
+// Args: mode, weighting, threads, encoding, k.
 void BM_Blend(benchmark::State& state) {
   const BlendMode mode = BlendMode(state.range(0));
   const Weighting weighting = Weighting(state.range(1));
@@ -166,6 +166,7 @@ void BM_Blend(benchmark::State& state) {
   BlendOptions o;
   o.mode = mode;
   o.weighting = weighting;
+  o.k = state.range(4);
   ViewTexture texture;
   blend_view(a, viewer_on_path(0), o, &texture);  // sizes the output once
   int64_t frame = 0;
@@ -187,17 +188,47 @@ void BM_Blend(benchmark::State& state) {
                                                                  benchmark::Counter::kIs1024);
   state.counters["memcpy_ratio"] = blend_rate / copy_rate;
   state.SetLabel(std::string(to_string(encoding)) + " " + to_string(mode) + " " + to_string(weighting) +
-                 " k=2, " + std::to_string(threads) + " thread(s), " + std::to_string(bytes >> 20) + " MiB/view");
+                 " k=" + std::to_string(o.k) + ", " + std::to_string(threads) + " thread(s), " + std::to_string(bytes >> 20) + " MiB/view");
 }
 
 void blend_args(benchmark::internal::Benchmark* b) {
   for (int mode : {0, 1, 2})
-    for (int weighting : {0, 1}) b->Args({mode, weighting, 2, 0});
-  b->Args({2, 0, 1, 0});  // fdi, ulr, one thread
-  b->Args({2, 0, 2, 1});  // fdi, ulr, half encoding
-  b->Args({0, 0, 2, 1});  // nearest, ulr, half encoding
+    for (int weighting : {0, 1}) b->Args({mode, weighting, 2, 0, 2});
+  b->Args({2, 0, 1, 0, 2});  // fdi, ulr, one thread
+  b->Args({2, 0, 2, 1, 2});  // fdi, ulr, half encoding
+  b->Args({0, 0, 2, 1, 2});  // nearest, ulr, half encoding
+  b->Args({2, 0, 2, 0, 4});  // fdi, ulr, k = 4
 }
 BENCHMARK(BM_Blend)->Apply(blend_args)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// Incremental playback (RankCache): consecutive frames of the same path as BM_Blend, each texel
+// ranked again only when its set of k+1 cameras can have changed; the baseline is BM_Blend with
+// the same arguments in the same run. Args: mode, k.
+void BM_BlendIncremental(benchmark::State& state) {
+  const AssetView& a = asset(SampleEncoding::srgb8).view();
+  set_runtime_threads(2);
+  BlendOptions o;
+  o.mode = BlendMode(state.range(0));
+  o.k = int(state.range(1));
+  ViewTexture texture;
+  RankCache ranks;
+  int64_t frame = 0;
+  blend_view(a, viewer_on_path(frame), o, &texture, glm::vec3(1, 0, 1), nullptr, &ranks);
+  double seconds = 0, reused = 0, records = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    blend_view(a, viewer_on_path(++frame), o, &texture, glm::vec3(1, 0, 1), nullptr, &ranks);
+    benchmark::DoNotOptimize(texture.rgb.data());
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    reused += double(ranks.reused());
+    records += double(ranks.reused() + ranks.reranked());
+  }
+  set_runtime_threads(0);
+  state.counters["ms_per_view"] = 1e3 * seconds / double(state.iterations());
+  state.counters["reused_share"] = reused / std::max(records, 1.0);
+  state.SetLabel(std::string("srgb8 ") + to_string(o.mode) + " ulr k=" + std::to_string(o.k) + ", 2 threads, incremental");
+}
+BENCHMARK(BM_BlendIncremental)->Args({2, 2})->Args({2, 4})->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 // Args: threads. Per iteration one view with the march + fdi and the same view with fdi on the bare
 // asset (interleaved so both see the same machine load); the reported time is the pair's.

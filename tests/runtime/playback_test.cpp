@@ -81,6 +81,39 @@ TEST(Playback, PlaysViewsLikeTheStatelessPathAndKeepsItsBuffers) {
   EXPECT_EQ(playback.timings().blends, 0);
 }
 
+TEST(RankCache, ReusedRankingsGiveTheFullBlendBitForBit) {
+  // Twelve cameras around the plane, viewers 0.5 degrees apart: most texels keep their ranking
+  // from view to view; every texture equals the full blend's; a change of k or of asset forgets.
+  PlaneAssetSpec spec;
+  spec.width = 40;
+  spec.height = 40;
+  spec.cameras = test::arc_cameras(12, 4.0, 70.0, 96, 72);
+  spec.sample = test::random_samples(3);
+  const Asset asset = Asset::from_data(test::make_plane_asset(spec));
+  for (int k : {1, 2, 4}) {
+    BlendOptions o;
+    o.k = k;
+    RankCache ranks;
+    ViewTexture a, b;
+    size_t reused = 0;
+    for (int i = 0; i < 40; ++i) {
+      const double t = (-10.0 + 0.5 * i) * M_PI / 180.0;
+      const glm::vec3 viewer(float(3.5 * std::sin(t)), float(-3.5 * std::cos(t)), 0.3f);
+      blend_view(asset.view(), viewer, o, &a, glm::vec3(1, 0, 1), nullptr, &ranks);
+      blend_view(asset.view(), viewer, o, &b);
+      ASSERT_EQ(0, std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float))) << "k " << k << " view " << i;
+      ASSERT_EQ(a.t_m_camera, b.t_m_camera);
+      EXPECT_EQ(ranks.reused() + ranks.reranked(), asset.view().texels.size);
+      if (i == 0) EXPECT_EQ(ranks.reused(), 0u);
+      reused += ranks.reused();
+    }
+    EXPECT_GT(double(reused), 0.5 * 39 * double(asset.view().texels.size)) << "k " << k;
+    o.k = k + 1;  // another k: every texel ranked afresh
+    blend_view(asset.view(), glm::vec3(0, -3.5f, 0.3f), o, &a, glm::vec3(1, 0, 1), nullptr, &ranks);
+    EXPECT_EQ(ranks.reused(), 0u);
+  }
+}
+
 TEST(Playback, UnseenTexelsAreDrawnInTheFillColourAndLeftOutOfCoverage) {
   const Asset asset = Asset::from_data(demo_asset());
   PlaybackOptions options;
