@@ -94,12 +94,12 @@ float clamp_epsilon(float eps) { return std::isfinite(eps) && eps > 1e-20f ? eps
 // their arrival (camera) order. Either by a key (smaller is better: fitness_weights ranks
 // penalties) or by a ratio key/den with den > 0 (larger is better: blend_view ranks cosines
 // without dividing).
-struct Ranking {
+template <int kCapacity>
+struct RankingOf {
   int n = 0;
-  // k + 1 kept, and kRankSpare + 1 more when a RankCache measures the gaps after them.
-  float key[kMaxBlendCameras + 2 + kRankSpare];
-  float den[kMaxBlendCameras + 2 + kRankSpare];
-  uint32_t item[kMaxBlendCameras + 2 + kRankSpare];
+  float key[kCapacity];
+  float den[kCapacity];
+  uint32_t item[kCapacity];
 
   inline void insert_ascending(int cap, float k, uint32_t i) {
     int j;
@@ -167,6 +167,10 @@ struct Ranking {
     }
   }
 };
+// k + 1 kept; and kRankSpare + 1 more for a RankCache, which measures the gaps after them (a type
+// of its own: the larger arrays cost the plain pass 1.2% more instructions).
+using Ranking = RankingOf<kMaxBlendCameras + 1>;
+using WideRanking = RankingOf<kMaxBlendCameras + 2 + kRankSpare>;
 
 // Fitness weights of the k best into w[0..m), m = min(k, n), from the penalties of the n ranked
 // cameras (ascending, n <= k + 1) and the border weights of the first m; normalised, with the
@@ -414,9 +418,9 @@ struct Scorer {
 
 // Ranks the n samples of one record into `ranking` (its `cap` best), keys as rank_block states.
 // With `wide`, kRankSpare + 1 more, for the gaps a RankCache chooses from (remember_ranking).
-template <class Sample, bool kPair>
+template <class Sample, bool kPair, class R>
 MACHTEX_BLEND_STEP void rank_samples(const BlendJob& job, const Sample* first, uint32_t n, const Scorer& score,
-                                     int cap, bool wide, Ranking* ranking) {
+                                     int cap, bool wide, R* ranking) {
   ranking->n = 0;
   for (uint32_t s = 0; s < n; ++s) {
     float num, cc;
@@ -435,7 +439,7 @@ MACHTEX_BLEND_STEP void rank_samples(const BlendJob& job, const Sample* first, u
 // it keeps the j with the widest gap to the next camera; all n when they fit.
 template <class Sample>
 MACHTEX_BLEND_STEP void remember_ranking(const BlendJob& job, const glm::vec3& a, const glm::vec3& x,
-                                         const Sample* first, uint32_t n, int cap, size_t r, const Ranking* ranking) {
+                                         const Sample* first, uint32_t n, int cap, size_t r, const WideRanking* ranking) {
   int keep = ranking->n;
   float guard = std::numeric_limits<float>::infinity();  // every camera kept: no set can differ
   if (n > uint32_t(cap + kRankSpare)) {
@@ -470,9 +474,9 @@ MACHTEX_BLEND_STEP void remember_ranking(const BlendJob& job, const glm::vec3& a
 // dividing. (Exact penalties for the k+1 best follow in pass 2.) With a RankCache, a record
 // whose set cannot have changed (blend.h) scores only its kept samples. Returns the records
 // reused.
-template <class Sample, bool kPair>
+template <class Sample, bool kPair, bool kCached, class R>
 MACHTEX_BLEND_STEP size_t rank_block(const BlendJob& job, const Sample* samples, int cap, size_t block, int count,
-                                     Ranking* ranking, RankedBlock<Sample>* b) {
+                                     R* ranking, RankedBlock<Sample>* b) {
   size_t reused = 0;
   for (int t = 0; t < count; ++t) {
     const size_t r = block + size_t(t);
@@ -488,7 +492,7 @@ MACHTEX_BLEND_STEP size_t rank_block(const BlendJob& job, const Sample* samples,
     const Sample* first = samples + job.offsets[src];
     const uint32_t n = uint32_t(job.offsets[src + 1] - job.offsets[src]);
     const Scorer score{a, length, 2.f * length, aa};
-    if (!job.rank_guard) {
+    if constexpr (!kCached) {
       rank_samples<Sample, kPair>(job, first, n, score, cap, false, ranking);
     } else {
       const glm::vec3 turn = a - job.rank_direction[r];
@@ -546,12 +550,17 @@ void blend_records(const BlendJob& job, const Codec& codec, size_t begin, size_t
   float border[kMaxBlendCameras];
   float w[kMaxBlendCameras];
   Ranking ranking;
+  WideRanking wide_ranking;
   size_t reused = 0;
 
   for (size_t block = begin; block < end; block += kBlock) {
     const int count = int(std::min<size_t>(kBlock, end - block));
 
-    reused += rank_block<Sample, kPair>(job, samples, cap, block, count, &ranking, &b);
+    // The RankCache's pass apart, so that the plain one stays as tight as without it.
+    if (job.rank_guard)
+      reused += rank_block<Sample, kPair, true>(job, samples, cap, block, count, &wide_ranking, &b);
+    else
+      rank_block<Sample, kPair, false>(job, samples, cap, block, count, &ranking, &b);
     exact_penalties(job, cap, count, &b);
 
     // Pass 3: weights, the blend mode, the output (and the empty texels before each record).
