@@ -91,7 +91,7 @@ machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play F
 
 # The browser player (runtime/web/), in Debian's headless Chromium on SwiftShader, driven by
 # puppeteer-core (README "Play in a browser"). Fixtures: web_npm_ci installs the pinned npm
-# packages (runtime/web/package-lock.json) into build/web-node; per case, an asset is exported by
+# packages (runtime/web/tests/package-lock.json) into build/web-node; per case, an asset is exported by
 # `machtex export` (the demo's façade, after the fixture demo; a small synthetic plane with
 # gutters, holes and 12 cameras in srgb8 and in half, tests/web/write_web_asset.cpp) and the
 # player renders one camera of it and dumps its blends and frames (runtime/web/tests/dump.mjs);
@@ -110,8 +110,8 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   # Blends the player is checked on (NAME:MODE:WEIGHTS:K:WIDTH): the issue's three modes at the
   # defaults (the shader's k = 2 path) and the general path with other k and weights.
   set(_web_variants "nearest:nearest:ulr:2:0.3,linear:linear:ulr:2:0.3,fdi:fdi:ulr:2:0.3,fdi-paper_k2:fdi-paper:ulr:2:0.3,fdi_w0:fdi:ulr:2:0,fdi_k4_angular:fdi:angular:4:0.2,linear_k3:linear:ulr:3:0.3,fdi-paper_k4:fdi-paper:ulr:4:0.3,nearest_k1:nearest:ulr:1:0.3,fdi_k8:fdi:ulr:8:0.5")
-  configure_file(${_web_src}/package.json ${_web_node}/package.json COPYONLY)
-  configure_file(${_web_src}/package-lock.json ${_web_node}/package-lock.json COPYONLY)
+  configure_file(${_web_src}/tests/package.json ${_web_node}/package.json COPYONLY)
+  configure_file(${_web_src}/tests/package-lock.json ${_web_node}/package-lock.json COPYONLY)
   add_test(NAME web_npm_ci
     COMMAND ${MACHTEX_NPM_EXECUTABLE} ci --no-audit --no-fund --prefer-offline --loglevel=error
     WORKING_DIRECTORY ${_web_node})

@@ -11,10 +11,10 @@ import {fileURLToPath} from 'node:url';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 
-// require() for the pinned packages: from $MACHTEX_WEB_NODE (the folder `npm ci` ran in), else
-// from runtime/web itself.
+// require() for the pinned packages (runtime/web/tests/package.json): from $MACHTEX_WEB_NODE (the
+// folder `npm ci` ran in), else from runtime/web/tests itself.
 export function packages() {
-  const dir = path.resolve(process.env.MACHTEX_WEB_NODE || path.join(here, '..'));
+  const dir = path.resolve(process.env.MACHTEX_WEB_NODE || here);
   if (!fs.existsSync(path.join(dir, 'node_modules')))
     throw new Error(`${dir}/node_modules does not exist: run the CTest fixture web_npm_ci (or npm ci there) first`);
   return {dir, require: createRequire(path.join(dir, 'package.json'))};
