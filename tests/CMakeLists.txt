@@ -235,6 +235,13 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED "${_fixtures}" LABELS web TIMEOUT 600
       ENVIRONMENT "${_web_env}")
   endforeach()
+  # The player's GL lifetime: a lost and restored context draws the same frame, dispose() frees
+  # every GL object it made.
+  add_test(NAME web_player_context
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/player_context.mjs --export ${_web_scratch}/facade/export
+      --data ${MACHTEX_DEMO_DIR} --cameras capture/cameras.json --camera photo_03)
+  set_tests_properties(web_player_context PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
+    ENVIRONMENT "${_web_env}")
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
   machtex_add_test_suite(web web TOOLS machtex FIXTURES web_dump

@@ -1,28 +1,47 @@
-// The GPU half of the player, on WebGL2: the asset's data as textures, and three passes per view
-// (EXTENSION.md "Playing it"):
-//   blend   one fragment per atlas texel into an atlas-sized RGBA32F target: the texel's cameras
-//           ranked by penalty, the k best weighted, t_n and t_m combined by the mode; the rules
-//           of runtime/blend.h and blend.cpp, written out again (the k = 2 arithmetic is
-//           shade_pair's, the others rank_weights + best_two's). With relief (an asset with
-//           heights, relief on) each fragment first marches the height field in texture space
-//           as runtime/relief.cpp's march_relief does (reliefCode: along the viewer's ray turned
-//           toward the cameras by a per-tile aim, computed per view on the CPU, and across chart
-//           borders through the seam crossings; EXTENSION.md "Relief"), then blends the camera
-//           list of the texel the march found, weighted at that texel's displaced point
-//           (blend_view with a ReliefRemap);
-//   gutter  a copy into a second target, every gutter texel taking its source's colour
-//           (blend.cpp fill_gutter);
-//   display the proxy drawn with the pinhole camera, the texture sampled by hand with texelFetch
-//           as runtime/rasterizer.cpp's TextureSampler does (bilinear over coloured texels,
-//           renormalised), sRGB-encoded.
-// The targets' alpha holds the texel's state: 0 = not on the proxy, 1 = seen, 2 = a hole (it
-// shows the fallback texture's colour).
+// The blend path of machtex in the browser, on WebGL2 (EXTENSION.md "Playing it"): the asset's data
+// as textures, and two passes per view into a view target (an atlas-sized RGBA32F texture):
+//   blend   one fragment per atlas texel: the texel's cameras ranked by penalty, the k best
+//           weighted, t_n and t_m combined by the mode; the rules of runtime/blend.h and
+//           blend.cpp, written out again (the k = 2 arithmetic is shade_pair's, the others
+//           rank_weights + best_two's). With relief (an asset with heights, relief on) each
+//           fragment first marches the height field in texture space as runtime/relief.cpp's
+//           march_relief does (reliefCode: along the viewer's ray turned toward the cameras by a
+//           per-tile aim, computed per view on the CPU, and across chart borders through the seam
+//           crossings; EXTENSION.md "Relief"), then blends the camera list of the texel the march
+//           found, weighted at that texel's displaced point (blend_view with a ReliefRemap);
+//   gutter  a copy into the view target, every gutter texel taking its source's colour
+//           (blend.cpp fill_gutter).
+// The view target's alpha holds the texel's state: 0 = not on the proxy, 1 = seen, 2 = a hole (it
+// shows the fallback texture's colour). Drawing the proxy with it is display.js's (the player)
+// or three/MachtexViewDependent.js's (three.js); both sample it with display.js's kViewSampling.
+// This is the one blend path in JS: the player and the three.js plugin both call Blender.blend.
 
 export const kModes = ['nearest', 'linear', 'fdi', 'fdi-paper'];
 export const kWeightings = ['ulr', 'angular'];
 export const kMaxK = 8;
 const kUniformCameras = 256;  // more cameras than this: centres from a texture
 export const kNearPlane = 0.01;  // metres, runtime/rasterizer.h RenderOptions::near_plane
+
+// The blend options of a view, {mode, weights, k, fdiWidth, relief}: the message for a bad value
+// of one, or null. `label` names it for the reader (a URL parameter, a property), `text` is the
+// value as the reader gave it.
+export function blendOptionError(key, value, label = key, text = value) {
+  switch (key) {
+    case 'mode': return kModes.includes(value) ? null : `${label} must be one of ${kModes.join(', ')}, not '${text}'`;
+    case 'weights': return kWeightings.includes(value) ? null : `${label} must be ulr or angular, not '${text}'`;
+    case 'k': return Number.isInteger(value) && value >= 1 && value <= kMaxK ? null : `${label} must be an integer from 1 to ${kMaxK}, not '${text}'`;
+    case 'fdiWidth': return Number.isFinite(value) && value >= 0 ? null : `${label} must be a number ≥ 0, not '${text}'`;
+    case 'relief': return typeof value === 'boolean' ? null : `${label} must be true or false, not '${text}'`;
+    default: return `'${key}' is not a blend option (mode, weights, k, fdiWidth, relief)`;
+  }
+}
+
+// The options a view starts with: the export's defaults (the extension's `blend`), each replaced
+// by the player's own (fdi, ulr, k = 2, W = 0.3) where it is missing or bad; relief on.
+export function defaultBlendOptions(defaults = {}) {
+  const pick = (key, fallback) => (blendOptionError(key, defaults[key]) === null ? defaults[key] : fallback);
+  return {mode: pick('mode', 'fdi'), weights: pick('weights', 'ulr'), k: pick('k', 2), fdiWidth: pick('fdiWidth', 0.3), relief: true};
+}
 
 // The exact sRGB decoding of the 256 code values (IEC 61966-2-1), rounded to float32 as the
 // C++ table is (runtime/image.cpp srgb8_to_linear_table).
@@ -35,7 +54,7 @@ export function srgb8ToLinearTable() {
   return t;
 }
 
-const kHeader = `#version 300 es
+export const kHeader = `#version 300 es
 precision highp float;
 precision highp int;
 precision highp sampler2D;
@@ -616,86 +635,38 @@ void main() {
   }
 }`;
 
-const kDisplayVertex = `${kHeader}
-uniform mat4 u_clip;  // world -> clip: the pinhole camera (intrinsics, [R|t], near plane)
-in vec3 a_position;
-in vec2 a_uv;
-out vec2 v_uv;
-void main() {
-  v_uv = a_uv;
-  gl_Position = u_clip * vec4(a_position, 1.0);
-}`;
-
-const kDisplayFragment = `${kHeader}
-uniform sampler2D u_view;     // the view's atlas texture, alpha = state
-uniform vec3 u_unseen;        // linear rgb where no texel is coloured (rasterizer.h unseen_colour)
-uniform bool u_coverageAlpha; // alpha = 1 where the nearest texel shows a seen point, 0.5 elsewhere
-in vec2 v_uv;
-out vec4 o_colour;
-
-vec3 value(vec4 t) { return t.a > 0.5 ? t.rgb : u_unseen; }
-
-float encode(float l) {  // linear -> sRGB (IEC 61966-2-1)
-  l = clamp(l, 0.0, 1.0);
-  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
-}
-
-void main() {
-  ivec2 size = textureSize(u_view, 0);
-  float w = float(size.x), h = float(size.y);
-  float tx = v_uv.x * w - 0.5, ty = v_uv.y * h - 0.5;
-  float fx0 = floor(tx), fy0 = floor(ty);
-  float ax = tx - fx0, ay = ty - fy0;
-  int ix = int(clamp(fx0, -2.0, w + 1.0)), iy = int(clamp(fy0, -2.0, h + 1.0));
-  ivec2 nearest = ivec2(clamp(floor(v_uv.x * w), 0.0, w - 1.0), clamp(floor(v_uv.y * h), 0.0, h - 1.0));
-  vec4 tnear = texelFetch(u_view, nearest, 0);
-  // Bilinear over the texels that carry a chart's colour, renormalised (TextureSampler::sample).
-  vec3 sum = vec3(0.0);
-  float weight = 0.0;
-  for (int dy = 0; dy < 2; ++dy) {
-    int y = iy + dy;
-    if (y < 0 || y >= size.y) continue;
-    float wy = dy == 1 ? ay : 1.0 - ay;
-    for (int dx = 0; dx < 2; ++dx) {
-      int x = ix + dx;
-      if (x < 0 || x >= size.x) continue;
-      vec4 t = texelFetch(u_view, ivec2(x, y), 0);
-      if (t.a == 0.0) continue;
-      float wt = (dx == 1 ? ax : 1.0 - ax) * wy;
-      sum += wt * value(t);
-      weight += wt;
-    }
-  }
-  vec3 colour = weight > 0.0 ? sum * (1.0 / weight) : (tnear.a == 0.0 ? u_unseen : value(tnear));
-  float alpha = u_coverageAlpha ? (tnear.a == 1.0 ? 1.0 : 0.5) : 1.0;
-  o_colour = vec4(encode(colour.r), encode(colour.g), encode(colour.b), alpha);
-}`;
-
-const kLineVertex = `${kHeader}
-uniform mat4 u_clip;
-in vec3 a_position;
-void main() { gl_Position = u_clip * vec4(a_position, 1.0); }`;
-
-const kLineFragment = `${kHeader}
-uniform vec4 u_colour;
-out vec4 o_colour;
-void main() { o_colour = u_colour; }`;
-
 function compile(gl, type, source, what) {
   const shader = gl.createShader(type);
   gl.shaderSource(shader, source);
   gl.compileShader(shader);
-  if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS))
-    throw new Error(`${what}: shader does not compile: ${gl.getShaderInfoLog(shader)}`);
+  if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS)) {
+    const log = gl.getShaderInfoLog(shader);
+    gl.deleteShader(shader);
+    throw new Error(`${what}: shader does not compile: ${log}`);
+  }
   return shader;
 }
 
-function program(gl, vertex, fragment, what) {
+// A linked program and its uniforms' locations by name ({program, uniforms}); its shaders are
+// deleted once it is linked (the program keeps what it needs), so deleting the program frees all.
+export function createProgram(gl, vertex, fragment, what) {
+  const shaders = [];
   const p = gl.createProgram();
-  gl.attachShader(p, compile(gl, gl.VERTEX_SHADER, vertex, what));
-  gl.attachShader(p, compile(gl, gl.FRAGMENT_SHADER, fragment, what));
-  gl.linkProgram(p);
-  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(`${what}: program does not link: ${gl.getProgramInfoLog(p)}`);
+  try {
+    shaders.push(compile(gl, gl.VERTEX_SHADER, vertex, what));
+    shaders.push(compile(gl, gl.FRAGMENT_SHADER, fragment, what));
+    for (const s of shaders) gl.attachShader(p, s);
+    gl.linkProgram(p);
+    if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(`${what}: program does not link: ${gl.getProgramInfoLog(p)}`);
+  } catch (e) {
+    gl.deleteProgram(p);
+    throw e;
+  } finally {
+    for (const s of shaders) {
+      gl.detachShader(p, s);
+      gl.deleteShader(s);
+    }
+  }
   const uniforms = {};
   const count = gl.getProgramParameter(p, gl.ACTIVE_UNIFORMS);
   for (let i = 0; i < count; ++i) {
@@ -704,6 +675,22 @@ function program(gl, vertex, fragment, what) {
     uniforms[name] = gl.getUniformLocation(p, info.name);
   }
   return {program: p, uniforms};
+}
+
+// The state the passes rely on, whatever the host (a three.js app, the player) left set: no
+// blending, depth, stencil, scissor, culling or discard, every colour channel written, and
+// uploads and read-backs of tightly packed rows from client memory.
+export function neutralState(gl) {
+  for (const cap of [gl.BLEND, gl.CULL_FACE, gl.DEPTH_TEST, gl.STENCIL_TEST, gl.SCISSOR_TEST, gl.POLYGON_OFFSET_FILL,
+                     gl.SAMPLE_ALPHA_TO_COVERAGE, gl.SAMPLE_COVERAGE, gl.RASTERIZER_DISCARD]) gl.disable(cap);
+  gl.colorMask(true, true, true, true);
+  gl.bindBuffer(gl.PIXEL_UNPACK_BUFFER, null);
+  gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+  for (const [key, value] of [[gl.UNPACK_ALIGNMENT, 1], [gl.UNPACK_FLIP_Y_WEBGL, false], [gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false],
+                              [gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE], [gl.UNPACK_ROW_LENGTH, 0], [gl.UNPACK_IMAGE_HEIGHT, 0],
+                              [gl.UNPACK_SKIP_PIXELS, 0], [gl.UNPACK_SKIP_ROWS, 0], [gl.UNPACK_SKIP_IMAGES, 0],
+                              [gl.PACK_ALIGNMENT, 4], [gl.PACK_ROW_LENGTH, 0], [gl.PACK_SKIP_PIXELS, 0], [gl.PACK_SKIP_ROWS, 0]])
+    gl.pixelStorei(key, value);
 }
 
 // What a context must offer for an asset of these sizes ({atlas: {width, height}, samplePages},
@@ -743,31 +730,66 @@ function textureArray(gl, internal, rows, pages, format, type, data) {
 }
 
 export class Blender {
-  // `gl`: a WebGL2 context with EXT_color_buffer_float enabled; `data`: loadMachtexGlb's result.
+  // `gl`: a WebGL2 context with EXT_color_buffer_float enabled; `data`: loadMachtexGlb's (or
+  // readMachtexGltf's) result, kept for the life of the blender. Every GL object it makes is
+  // freed by dispose(). It leaves the context's state changed: a host that caches GL state (three.js)
+  // resets its cache after each call (WebGLRenderer.resetState()).
   constructor(gl, data) {
     this.gl = gl;
     this.data = data;
     this.programs = new Map();
+    this.owned = [];  // [kind, object]: every GL object made, for dispose()
     const {width: W, height: H} = data.atlas;
-    const half = data.encoding === 'half';
     this.hasGutter = false;  // gutter texels (kind 3) to fill after each blend
     for (let i = 0; i < data.texels.length && !this.hasGutter; i += 4) this.hasGutter = data.texels[i] === 3;
-    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
-    gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
-    gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
-    this.texels = texture2d(gl, gl.RGBA16UI, W, H, gl.RGBA_INTEGER, gl.UNSIGNED_SHORT, data.texels);
-    this.positions = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, data.positions);
+    neutralState(gl);
+    this.texels = this.texture2d(gl.RGBA16UI, W, H, gl.RGBA_INTEGER, gl.UNSIGNED_SHORT, data.texels);
+    this.positions = this.texture2d(gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, data.positions);
     const lut = srgb8ToLinearTable();
     this.lut = lut;
     const fb = data.fallback, fallback = new Float32Array(4 * W * H);
     for (let i = 0; i < W * H; ++i)
       for (let c = 0; c < 3; ++c) fallback[4 * i + c] = lut[fb.data[fb.channels * i + c]];
-    this.fallback = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, fallback);
+    this.fallback = this.texture2d(gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, fallback);
+    this.uploadSamples();
+    this.uploadCameras();
+    // The blend pass's target where the atlas has gutters (the gutter pass copies it into the view).
+    this.scratch = this.hasGutter ? this.createView() : null;
+    this.defaultView = this.createView();
+    this.warmUp = this.createView(1, 1);  // a program's first draw, outside any timing
+    this.gutter = this.program(kFullScreenVertex, kGutterFragment, 'gutter pass');
+    this.emptyVao = this.own('VertexArray', gl.createVertexArray());
+    if (data.relief) this.setUpRelief(data.relief);
+    if (this.hasGutter) this.gutterPass(this.defaultView);  // its first draw, where a driver may compile it, outside any timing
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  }
+
+  own(kind, object) {
+    this.owned.push([kind, object]);
+    return object;
+  }
+
+  texture2d(...args) {
+    return this.own('Texture', texture2d(this.gl, ...args));
+  }
+
+  textureArray(...args) {
+    return this.own('Texture', textureArray(this.gl, ...args));
+  }
+
+  program(vertex, fragment, what) {
+    const p = createProgram(this.gl, vertex, fragment, what);
+    this.own('Program', p.program);
+    return p;
+  }
+
+  // The sample images as two texture arrays: the camera indices, and t_n, the border weight and
+  // t_m packed into one texel per sample (one fetch in the blend pass).
+  uploadSamples() {
+    const gl = this.gl, data = this.data, half = data.encoding === 'half';
     const rows = data.samplePages > 1 ? data.rowsPerPage : Math.max(data.sampleRows[0] || 1, 1);
     const pages = data.samplePages;
-    this.sampleCameras = textureArray(gl, gl.R16UI, rows, pages, gl.RED_INTEGER, gl.UNSIGNED_SHORT, data.sampleCameras);
-    // t_n, weight and t_m packed into one texel per sample (one fetch in the blend pass).
+    this.sampleCameras = this.textureArray(gl.R16UI, rows, pages, gl.RED_INTEGER, gl.UNSIGNED_SHORT, data.sampleCameras);
     const packed = data.sampleTn.map((tn, p) => {
       const tm = data.sampleTm[p], count = tn.length / 4;
       if (half) {
@@ -787,9 +809,14 @@ export class Blender {
       }
       return out;
     });
-    this.samples = half ? textureArray(gl, gl.RGBA32UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_INT, packed)
-                        : textureArray(gl, gl.RG32UI, rows, pages, gl.RG_INTEGER, gl.UNSIGNED_INT, packed);
-    // Camera centres in float (as blend.cpp has them), with room for (C - V, |C - V|^2).
+    this.samples = half ? this.textureArray(gl.RGBA32UI, rows, pages, gl.RGBA_INTEGER, gl.UNSIGNED_INT, packed)
+                        : this.textureArray(gl.RG32UI, rows, pages, gl.RG_INTEGER, gl.UNSIGNED_INT, packed);
+  }
+
+  // Camera centres in float (as blend.cpp has them), with room for (C - V, |C - V|^2): uniforms,
+  // or a texture beyond kUniformCameras cameras.
+  uploadCameras() {
+    const gl = this.gl, data = this.data;
     const n = data.cameras.length;
     this.uniformCameras = n <= kUniformCameras;
     this.centreRows = Math.ceil(n / 256);
@@ -800,50 +827,40 @@ export class Blender {
     if (!this.uniformCameras) {
       const both = new Float32Array(8 * slots);
       both.set(this.centres);
-      this.centreTexture = texture2d(gl, gl.RGBA32F, 256, 2 * this.centreRows, gl.RGBA, gl.FLOAT, both);
+      this.centreTexture = this.texture2d(gl.RGBA32F, 256, 2 * this.centreRows, gl.RGBA, gl.FLOAT, both);
     }
+  }
 
-    // The two atlas-sized targets: blend, then blend + gutter.
-    this.targets = [0, 1].map(() => {
-      const texture = texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, null);
-      const fbo = gl.createFramebuffer();
-      gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
-      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0);
-      const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
-      if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render to a ${W}×${H} float texture (status ${status})`);
-      return {texture, fbo};
-    });
+  // A view target: an atlas-sized (or W × H) RGBA32F texture (nearest filtering; display.js
+  // samples it by hand) and its framebuffer; `viewer` and `key` say what it holds (null: nothing).
+  createView(W = this.data.atlas.width, H = this.data.atlas.height) {
+    const gl = this.gl;
+    const texture = this.texture2d(gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, null);
+    const fbo = this.own('Framebuffer', gl.createFramebuffer());
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0);
+    const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    this.view = this.targets[1].texture;
-    this.gutter = program(gl, kFullScreenVertex, kGutterFragment, 'gutter pass');
-    this.display = program(gl, kDisplayVertex, kDisplayFragment, 'display pass');
-    this.lines = program(gl, kLineVertex, kLineFragment, 'camera frusta');
-    this.emptyVao = gl.createVertexArray();
-    if (data.relief) this.setUpRelief(data.relief);
+    if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`this GPU cannot render to a ${W}×${H} float texture (status ${status})`);
+    return {texture, fbo, viewer: null, key: null};
+  }
 
-    // The proxy mesh.
-    this.meshVao = gl.createVertexArray();
-    gl.bindVertexArray(this.meshVao);
-    const attribute = (name, values, size) => {
-      const buffer = gl.createBuffer();
-      gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
-      gl.bufferData(gl.ARRAY_BUFFER, values, gl.STATIC_DRAW);
-      const loc = gl.getAttribLocation(this.display.program, name);
-      gl.enableVertexAttribArray(loc);
-      gl.vertexAttribPointer(loc, size, gl.FLOAT, false, 0, 0);
-    };
-    attribute('a_position', data.mesh.positions, 3);
-    attribute('a_uv', data.mesh.uvs, 2);
-    const ib = gl.createBuffer();
-    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ib);
-    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, data.mesh.indices, gl.STATIC_DRAW);
-    this.indexCount = data.mesh.indices.length;
-    gl.bindVertexArray(null);
-    this.gutterPass();  // its first draw, where a driver may compile it, outside any timing
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    this.lineVao = gl.createVertexArray();
-    this.lineBuffer = gl.createBuffer();
-    this.lineCount = 0;
+  // Frees a view target made by createView().
+  deleteView(view) {
+    const gl = this.gl;
+    gl.deleteFramebuffer(view.fbo);
+    gl.deleteTexture(view.texture);
+    this.owned = this.owned.filter(([, object]) => object !== view.fbo && object !== view.texture);
+    view.fbo = view.texture = null;
+  }
+
+  // Frees every GL object the blender made (its view targets among them). After a lost context
+  // there is nothing to free, and the calls do nothing.
+  dispose() {
+    const gl = this.gl;
+    for (const [kind, object] of this.owned.reverse()) gl[`delete${kind}`](object);
+    this.owned = [];
+    this.programs.clear();
   }
 
   // The relief march's textures (EXTENSION.md "Relief"): per texel the proxy point, normal and
@@ -954,15 +971,15 @@ export class Blender {
       const rows = Math.ceil(crossingCount / 2048), padded = new Int32Array(4 * 2048 * rows);
       padded.set(relief.crossings);
       for (let i = 0; i < crossingCount; ++i) padded[4 * i + 3] = (padded[4 * i + 3] % W) | (Math.floor(padded[4 * i + 3] / W) << 16);
-      crossings = texture2d(gl, gl.RGBA32I, 2048, rows, gl.RGBA_INTEGER, gl.INT, padded);
+      crossings = this.texture2d(gl.RGBA32I, 2048, rows, gl.RGBA_INTEGER, gl.INT, padded);
     }
     this.reliefTextures = {
-      frames: frames.map((values) => texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, values)),
-      probe: texture2d(gl, gl.RG32UI, W, H, gl.RG_INTEGER, gl.UNSIGNED_INT, probe),
-      displaced: texture2d(gl, gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, displaced),
-      pages: texture2d(gl, gl.RG32F, pages, 1, gl.RG, gl.FLOAT, Float32Array.from(relief.pages.flat())),
-      tiles: texture2d(gl, gl.RG32F, tx, ty, gl.RG, gl.FLOAT, bounds),
-      aim: texture2d(gl, gl.RGBA32F, tx, ty, gl.RGBA, gl.FLOAT, null),
+      frames: frames.map((values) => this.texture2d(gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, values)),
+      probe: this.texture2d(gl.RG32UI, W, H, gl.RG_INTEGER, gl.UNSIGNED_INT, probe),
+      displaced: this.texture2d(gl.RGBA32F, W, H, gl.RGBA, gl.FLOAT, displaced),
+      pages: this.texture2d(gl.RG32F, pages, 1, gl.RG, gl.FLOAT, Float32Array.from(relief.pages.flat())),
+      tiles: this.texture2d(gl.RG32F, tx, ty, gl.RG, gl.FLOAT, bounds),
+      aim: this.texture2d(gl.RGBA32F, tx, ty, gl.RGBA, gl.FLOAT, null),
       crossings, crossingCount,
     };
     const m = relief.march;
@@ -1060,13 +1077,13 @@ export class Blender {
     for (const withAim of relief && this.reliefMarch.fade ? [true, false] : [false]) {
       const key = `${base}${withAim ? '/aim' : ''}`;
       if (this.programs.has(key)) continue;
-      const p = program(this.gl, kFullScreenVertex, blendFragment({
+      const p = this.program(kFullScreenVertex, blendFragment({
         k: options.k, mode: options.mode, ulr: options.weights === 'ulr', half: this.data.encoding === 'half',
         uniformCameras: this.uniformCameras, cameraCount: this.data.cameras.length, rowsPerPage: this.data.rowsPerPage,
         relief: relief ? {...this.reliefMarch, fade: withAim} : null,
       }), `blend pass (${key})`);
       this.programs.set(key, p);
-      this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.targets[0]);
+      this.blendPass(p, this.data.cameras[0].center, options, 1, 1, this.warmUp);  // a driver may compile it here
     }
     return this.programs.get(`${base}${relief && this.reliefMarch.fade && aim ? '/aim' : ''}`);
   }
@@ -1076,34 +1093,49 @@ export class Blender {
     return Boolean(this.reliefMarch) && options.relief !== false;
   }
 
-  // Blends the view for a viewer at `viewer` ([x, y, z], the asset's world frame) with
-  // `options` {mode, weights, k (1..8), fdiWidth, eps, relief (default true)}. Returns the
-  // milliseconds it took, the GPU work (the relief march included) too (a one-texel read-back
-  // waits for it).
-  blend(viewer, options) {
+  // What a view blended with `options` depends on besides the viewer.
+  optionsKey(options) {
+    return `${options.mode}/${options.weights}/${options.k}/${options.fdiWidth}/${options.eps ?? ''}/${this.reliefOn(options)}`;
+  }
+
+  // Whether `view` holds the blend for a viewer at `viewer` with `options` (the blend depends on
+  // the viewer's position only: EXTENSION.md "Playing it").
+  holds(view, viewer, options) {
+    return view.viewer !== null && view.key === this.optionsKey(options) && view.viewer.every((v, i) => v === viewer[i]);
+  }
+
+  // Blends the view for a viewer at `viewer` ([x, y, z], the asset's world frame) with `options`
+  // {mode, weights, k (1..8), fdiWidth, eps, relief (default true)} into `view` (a createView()
+  // target; default: the blender's own). Returns the milliseconds it took; with `wait` (default)
+  // the GPU work too (the relief march included): a one-texel read-back waits for it. Without
+  // `wait` nothing stalls the pipeline, and the time is the CPU's alone.
+  blend(viewer, options, view = this.defaultView, {wait = true} = {}) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
+    neutralState(gl);
     this.blendProgram(options);  // compiled outside the timing
     const t0 = performance.now();
     const aim = this.reliefOn(options) && this.reliefMarch.fade && this.aimPass(viewer);
     const p = this.blendProgram(options, aim);
     if (this.hasGutter) {
-      this.blendPass(p, viewer, options, W, H, this.targets[0]);
-      this.gutterPass();
+      this.blendPass(p, viewer, options, W, H, this.scratch);
+      this.gutterPass(view);
     } else {
-      this.blendPass(p, viewer, options, W, H, this.targets[1]);  // nothing to copy
+      this.blendPass(p, viewer, options, W, H, view);  // nothing to copy
     }
-    const one = new Float32Array(4);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, one);  // waits for the passes
+    if (wait) {
+      const one = new Float32Array(4);
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, one);  // waits for the passes
+    }
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    view.viewer = viewer.slice();
+    view.key = this.optionsKey(options);
     return performance.now() - t0;
   }
 
-  // The blend pass into `target` over its first columns × rows texels.
+  // The blend pass into `target` (a view target) over its first columns × rows texels.
   blendPass(p, viewer, options, columns, rows, target) {
     const gl = this.gl;
-    gl.disable(gl.DEPTH_TEST);
-    gl.disable(gl.BLEND);
     gl.bindVertexArray(this.emptyVao);
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
     gl.viewport(0, 0, columns, rows);
@@ -1121,22 +1153,7 @@ export class Blender {
     bind(2, gl.TEXTURE_2D, this.fallback, 'u_fallback');
     bind(3, gl.TEXTURE_2D_ARRAY, this.sampleCameras, 'u_sampleCameras');
     bind(4, gl.TEXTURE_2D_ARRAY, this.samples, 'u_samples');
-    if (this.reliefOn(options)) {
-      const t = this.reliefTextures;
-      bind(5, gl.TEXTURE_2D, t.probe, 'u_probe');
-      t.frames.forEach((frame, i) => bind(7 + i, gl.TEXTURE_2D, frame, `u_frame${i}`));
-      bind(10, gl.TEXTURE_2D, t.tiles, 'u_tiles');
-      if (this.reliefMarch.pages > 1) bind(11, gl.TEXTURE_2D, t.pages, 'u_pages');
-      else set(p.uniforms.u_page, (l) => gl.uniform2f(l, ...this.data.relief.pages[0]));
-      bind(12, gl.TEXTURE_2D, t.aim, 'u_aim');
-      if (t.crossings) {
-        bind(13, gl.TEXTURE_2D, t.crossings, 'u_crossings');
-        set(p.uniforms.u_crossingCount, (l) => gl.uniform1i(l, t.crossingCount));
-      }
-      bind(14, gl.TEXTURE_2D, t.displaced, 'u_displaced');
-      set(p.uniforms.u_minCos, (l) => gl.uniform1f(l, this.reliefMarch.minCos));
-      set(p.uniforms.u_pageHeight, (l) => gl.uniform1f(l, this.data.atlas.height / this.data.atlas.pages));
-    }
+    if (this.reliefOn(options)) this.bindRelief(p, bind, set);
     const f = Math.fround, v = viewer.map(f);
     for (let i = 0; i < this.data.cameras.length; ++i) {
       const e = [0, 1, 2].map((c) => f(this.centres[4 * i + c] - v[c]));
@@ -1162,76 +1179,52 @@ export class Blender {
     gl.bindVertexArray(null);
   }
 
-  // The gutter pass: targets[0] -> targets[1], gutter texels from their sources.
-  gutterPass() {
+  // The relief march's textures and uniforms for the blend pass `p`.
+  bindRelief(p, bind, set) {
+    const gl = this.gl, t = this.reliefTextures;
+    bind(5, gl.TEXTURE_2D, t.probe, 'u_probe');
+    t.frames.forEach((frame, i) => bind(7 + i, gl.TEXTURE_2D, frame, `u_frame${i}`));
+    bind(10, gl.TEXTURE_2D, t.tiles, 'u_tiles');
+    if (this.reliefMarch.pages > 1) bind(11, gl.TEXTURE_2D, t.pages, 'u_pages');
+    else set(p.uniforms.u_page, (l) => gl.uniform2f(l, ...this.data.relief.pages[0]));
+    bind(12, gl.TEXTURE_2D, t.aim, 'u_aim');
+    if (t.crossings) {
+      bind(13, gl.TEXTURE_2D, t.crossings, 'u_crossings');
+      set(p.uniforms.u_crossingCount, (l) => gl.uniform1i(l, t.crossingCount));
+    }
+    bind(14, gl.TEXTURE_2D, t.displaced, 'u_displaced');
+    set(p.uniforms.u_minCos, (l) => gl.uniform1f(l, this.reliefMarch.minCos));
+    set(p.uniforms.u_pageHeight, (l) => gl.uniform1f(l, this.data.atlas.height / this.data.atlas.pages));
+  }
+
+  // The gutter pass: the scratch target -> `view`, gutter texels from their sources.
+  gutterPass(view) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
     gl.bindVertexArray(this.emptyVao);
     gl.viewport(0, 0, W, H);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[1].fbo);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, view.fbo);
     gl.useProgram(this.gutter.program);
     gl.activeTexture(gl.TEXTURE0);
     gl.bindTexture(gl.TEXTURE_2D, this.texels);
     gl.uniform1i(this.gutter.uniforms.u_texels, 0);
     gl.activeTexture(gl.TEXTURE1);
-    gl.bindTexture(gl.TEXTURE_2D, this.targets[0].texture);
+    gl.bindTexture(gl.TEXTURE_2D, this.scratch.texture);
     gl.uniform1i(this.gutter.uniforms.u_blend, 1);
     gl.uniform1i(this.gutter.uniforms.u_atlasWidth, W);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
     gl.bindVertexArray(null);
   }
 
-  // The blended view texture (after the gutter pass): RGBA float32, atlas row 0 first.
-  readBlend() {
+  // A view's blended texture (after the gutter pass): RGBA float32, atlas row 0 first.
+  readBlend(view = this.defaultView) {
     const gl = this.gl;
     const {width: W, height: H} = this.data.atlas;
     const out = new Float32Array(4 * W * H);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets[1].fbo);
+    neutralState(gl);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, view.fbo);
     gl.readPixels(0, 0, W, H, gl.RGBA, gl.FLOAT, out);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     return out;
-  }
-
-  // Draws the proxy with the blended view into the bound framebuffer (viewport set by the
-  // caller). `clip`: 16 floats, column-major, world -> clip.
-  draw(clip, {coverageAlpha = false, unseen = [1, 0, 1]} = {}) {
-    const gl = this.gl;
-    gl.enable(gl.DEPTH_TEST);
-    gl.depthFunc(gl.LESS);
-    gl.useProgram(this.display.program);
-    gl.uniformMatrix4fv(this.display.uniforms.u_clip, false, clip);
-    gl.activeTexture(gl.TEXTURE0);
-    gl.bindTexture(gl.TEXTURE_2D, this.view);
-    gl.uniform1i(this.display.uniforms.u_view, 0);
-    gl.uniform3fv(this.display.uniforms.u_unseen, unseen);
-    gl.uniform1i(this.display.uniforms.u_coverageAlpha, coverageAlpha ? 1 : 0);
-    gl.bindVertexArray(this.meshVao);
-    gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
-    gl.bindVertexArray(null);
-  }
-
-  // Line segments (pairs of world points, a flat Float32Array) drawn over the frame.
-  setLines(points) {
-    const gl = this.gl;
-    gl.bindVertexArray(this.lineVao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.lineBuffer);
-    gl.bufferData(gl.ARRAY_BUFFER, points, gl.STATIC_DRAW);
-    const loc = gl.getAttribLocation(this.lines.program, 'a_position');
-    gl.enableVertexAttribArray(loc);
-    gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 0, 0);
-    gl.bindVertexArray(null);
-    this.lineCount = points.length / 3;
-  }
-
-  drawLines(clip, colour) {
-    if (!this.lineCount) return;
-    const gl = this.gl;
-    gl.enable(gl.DEPTH_TEST);
-    gl.useProgram(this.lines.program);
-    gl.uniformMatrix4fv(this.lines.uniforms.u_clip, false, clip);
-    gl.uniform4fv(this.lines.uniforms.u_colour, colour);
-    gl.bindVertexArray(this.lineVao);
-    gl.drawArrays(gl.LINES, 0, this.lineCount);
-    gl.bindVertexArray(null);
   }
 }

@@ -103,8 +103,51 @@ function checkCamera(c, i, fail) {
 // `limits({atlas, samplePages})`, called before decoding, returns a message that refuses the
 // file (a GPU limit) or null.
 export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () => {}, limits = () => null) {
+  const {json, bin} = parseGlb(buffer, name);
+  return readMachtexGltf(json, bin, name, progress, limits);
+}
+
+// The same from a glTF already parsed: its JSON and its binary buffer 0 (a Uint8Array), as a
+// glTF loader holds them (three.js's GLTFParser: parser.json and the 'buffer' 0 dependency).
+export async function readMachtexGltf(gltf, bin, name = 'scene.glb', progress = () => {}, limits = () => null) {
   const fail = (what) => { throw new Error(`${name}: ${what}`); };
-  const {json: gltf, bin} = parseGlb(buffer, name);
+  const head = readHeader(gltf, fail);
+  const {ext, W, H, pages, half, rowsPerPage} = head;
+  const mesh = readProxy(gltf, bin, ext, fail);
+  const samplePages = ext.sampleCount === 0 ? 0 : Math.ceil(ext.sampleCount / (kSamplesPerRow * rowsPerPage));
+  const sources = dataImageSources(gltf, bin, ext, samplePages, limits, fail);
+  const fallbackBytes = fallbackImage(gltf, bin, ext, fail);
+  const relief = ext.relief === undefined ? null : readReliefHeader(gltf, bin, ext.relief, pages, fail);
+  const images = await decodeImages(sources, fallbackBytes, relief, name, progress);
+  checkImageSizes(images, head, samplePages, fail);
+  const table = images.texels.data;
+  const maxCount = checkTexelTable(table, W, H, ext, fail);
+  checkSamples(images, head, samplePages, fail);
+
+  // Positions: three planes of float32 bytes (little-endian) -> xyz per texel.
+  const texelTotal = W * H, pos = new Float32Array(4 * texelTotal);
+  const bytes = images.positions.data, dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  for (let c = 0; c < 3; ++c)
+    for (let i = 0; i < texelTotal; ++i) pos[4 * i + c] = dv.getFloat32(4 * (c * texelTotal + i), true);
+  const reliefData = relief ? readReliefField(images, relief, table, W, H, fail) : null;
+
+  const node = gltf.nodes && gltf.nodes[ext.node ?? 0];
+  const matrix = node && isNumArray(node.matrix, 16) ? node.matrix.slice() : [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
+  const blend = ext.blend || {};
+  return {
+    name, atlas: {width: W, height: H, pages}, encoding: ext.encoding, texelCount: ext.texelCount,
+    sampleCount: ext.sampleCount, samplesPerRow: kSamplesPerRow, rowsPerPage, samplePages, maxSamplesPerTexel: maxCount,
+    cameras: head.cameras, mesh, matrix, meshIndex: ext.mesh ?? 0, nodeIndex: ext.node ?? 0,
+    texels: table, positions: pos, fallback: images.fallback, relief: reliefData,
+    sampleCameras: images.sampleCameras.map((i) => i.data), sampleTn: images.sampleTn.map((i) => i.data),
+    sampleTm: images.sampleTm.map((i) => i.data), sampleRows: images.sampleCameras.map((i) => i.height),
+    defaults: {mode: blend.mode, weights: blend.weights, k: blend.k, fdiWidth: blend.fdiWidth},
+    fallbackViewer: ext.fallback && isNumArray(ext.fallback.viewer, 3) ? ext.fallback.viewer.slice() : null,
+  };
+}
+
+// The extension object's header: version, atlas, encoding, counts, sample layout, cameras.
+function readHeader(gltf, fail) {
   const ext = gltf.extensions && gltf.extensions[kExtension];
   if (!ext) fail(`has no ${kExtension} extension: it is a plain glTF file, not a machtex export`);
   if (ext.version !== kVersion) fail(`${kExtension} version ${ext.version}, this player reads version ${kVersion}`);
@@ -113,7 +156,6 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   if (!(isInt(W) && W > 0 && isInt(H) && H > 0)) fail('atlas width and height must be positive integers');
   if (!(isInt(pages) && pages > 0 && H % pages === 0)) fail(`atlas pages ${pages} do not divide its height ${H}`);
   if (ext.encoding !== 'srgb8' && ext.encoding !== 'half') fail(`unknown sample encoding '${ext.encoding}'`);
-  const half = ext.encoding === 'half';
   if (!(isInt(ext.texelCount) && ext.texelCount >= 0)) fail('texelCount must be a non-negative integer');
   if (!(isInt(ext.sampleCount) && ext.sampleCount >= 0)) fail('sampleCount must be a non-negative integer');
   if (ext.samplesPerRow !== kSamplesPerRow) fail(`samplesPerRow is ${ext.samplesPerRow}, expected ${kSamplesPerRow}`);
@@ -126,8 +168,11 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
     if (names.has(c.name)) fail(`two cameras are named '${c.name}'`);
     names.add(c.name);
   }
+  return {ext, W, H, pages, half: ext.encoding === 'half', rowsPerPage, cameras};
+}
 
-  // The proxy: mesh 0, one triangle primitive.
+// The proxy: mesh `ext.mesh` (0), one triangle primitive with POSITION and TEXCOORD_0.
+function readProxy(gltf, bin, ext, fail) {
   const meshIndex = ext.mesh ?? 0;
   const prim = gltf.meshes && gltf.meshes[meshIndex] && gltf.meshes[meshIndex].primitives && gltf.meshes[meshIndex].primitives[0];
   if (!prim) fail(`mesh ${meshIndex} (the proxy) has no primitive`);
@@ -145,8 +190,11 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   if (indices.length % 3 !== 0) fail('the proxy index count is not a multiple of 3');
   for (const i of indices) if (i >= vertexCount) fail(`proxy index ${i} is out of range (${vertexCount} vertices)`);
   for (const v of positions) if (!Number.isFinite(v)) fail('the proxy has a non-finite vertex');
+  return {positions, uvs, indices};
+}
 
-  // Data images.
+// The data images' PNG bytes, after the GPU's limits are checked on the extension's sizes.
+function dataImageSources(gltf, bin, ext, samplePages, limits, fail) {
   const images = ext.images || {};
   const one = (key) => {
     if (!isInt(images[key])) fail(`images.${key} is missing`);
@@ -157,99 +205,106 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
     if (!list.every(isInt)) fail(`images.${key} is missing`);
     return list.map((index, page) => imageBytes(gltf, bin, index, `images.${key}[${page}]`, fail));
   };
-  const samplePages = ext.sampleCount === 0 ? 0 : Math.ceil(ext.sampleCount / (kSamplesPerRow * rowsPerPage));
-  const refused = limits({atlas: {width: W, height: H, pages}, samplePages});
+  const refused = limits({atlas: {width: ext.atlas.width, height: ext.atlas.height, pages: ext.atlas.pages ?? 1}, samplePages});
   if (refused) throw new Error(refused);
   const sources = {texels: one('texels'), positions: one('positions'), sampleCameras: perPage('sampleCameras'),
                    sampleTn: perPage('sampleTn'), sampleTm: perPage('sampleTm')};
   for (const key of ['sampleCameras', 'sampleTn', 'sampleTm'])
     if (sources[key].length !== Math.max(samplePages, 1) && !(samplePages === 0 && sources[key].length === 0))
       fail(`images.${key} has ${sources[key].length} page(s), sampleCount ${ext.sampleCount} needs ${samplePages}`);
+  return sources;
+}
 
-  // The fallback texture: material 0's baseColorTexture.
+// The fallback texture's PNG bytes: material `fallback.material` (0)'s baseColorTexture.
+function fallbackImage(gltf, bin, ext, fail) {
   const materialIndex = (ext.fallback && ext.fallback.material) ?? 0;
   const material = gltf.materials && gltf.materials[materialIndex];
   const texInfo = material && material.pbrMetallicRoughness && material.pbrMetallicRoughness.baseColorTexture;
   const texture = texInfo && gltf.textures && gltf.textures[texInfo.index];
   if (!texture || !isInt(texture.source)) fail(`material ${materialIndex} has no baseColorTexture (the fallback texture)`);
-  const fallbackBytes = imageBytes(gltf, bin, texture.source, 'the fallback texture', fail);
+  return imageBytes(gltf, bin, texture.source, 'the fallback texture', fail);
+}
 
-  // Relief (optional, EXTENSION.md "Relief"): the field image and the march's parameters.
-  const reliefExt = ext.relief;
-  let relief = null;
-  if (reliefExt !== undefined) {
-    const r = reliefExt;
-    if (!r || typeof r !== 'object') fail('relief must be an object');
-    if (!isInt(r.field)) fail('relief.field is missing');
-    if (!Array.isArray(r.pages) || r.pages.length !== pages) fail(`relief.pages must list ${pages} [min, max] pair(s), one per atlas page`);
-    r.pages.forEach((b, i) => {
-      if (!isNumArray(b, 2) || !(b[0] <= b[1])) fail(`relief.pages[${i}] must be [min, max] with min <= max`);
-    });
-    if (!(typeof r.range === 'number' && r.range > 0 && Number.isFinite(r.range))) fail('relief.range must be a positive number');
-    const m = r.march || {};
-    if (!(isInt(m.maxSteps) && m.maxSteps >= 1 && m.maxSteps <= 1024)) fail('relief.march.maxSteps must be an integer from 1 to 1024');
-    if (!(isInt(m.refineSteps) && m.refineSteps >= 0 && m.refineSteps <= 16)) fail('relief.march.refineSteps must be an integer from 0 to 16');
-    if (!(typeof m.minCos === 'number' && m.minCos >= 1e-3 && m.minCos <= 1)) fail('relief.march.minCos must be a number in [0.001, 1]');
-    if (!(Array.isArray(m.tileSizes) && m.tileSizes.length === 1 && m.tileSizes[0] === 8))
-      fail('relief.march.tileSizes must be [8]');
-    for (const key of ['fadeStart', 'fadeEnd'])
-      if (!(typeof m[key] === 'number' && m[key] >= 0 && m[key] <= 180)) fail(`relief.march.${key} must be a number of degrees from 0 to 180`);
-    if (r.crossesSeams !== undefined && typeof r.crossesSeams !== 'boolean') fail('relief.crossesSeams must be true or false');
-    const c = r.crossings;
-    if (c !== undefined) {
-      if (r.crossesSeams !== true) fail('relief.crossings is present but relief.crossesSeams is not true');
-      if (!c || typeof c !== 'object' || !isInt(c.image)) fail('relief.crossings.image is missing');
-      if (!(isInt(c.count) && c.count > 0)) fail('relief.crossings.count must be a positive integer');
-    }
-    relief = {fieldBytes: imageBytes(gltf, bin, r.field, 'relief.field', fail), range: r.range,
-              pages: r.pages.map((b) => [Math.fround(b[0]), Math.fround(b[1])]), crossesSeams: r.crossesSeams === true,
-              crossingBytes: c ? imageBytes(gltf, bin, c.image, 'relief.crossings', fail) : null, crossingCount: c ? c.count : 0,
-              march: {maxSteps: m.maxSteps, refineSteps: m.refineSteps, minCos: Math.fround(m.minCos),
-                      fadeStart: Math.fround(m.fadeStart), fadeEnd: Math.fround(m.fadeEnd)}};
+// Relief (optional, EXTENSION.md "Relief"): the field image's bytes and the march's parameters.
+function readReliefHeader(gltf, bin, r, pages, fail) {
+  if (!r || typeof r !== 'object') fail('relief must be an object');
+  if (!isInt(r.field)) fail('relief.field is missing');
+  if (!Array.isArray(r.pages) || r.pages.length !== pages) fail(`relief.pages must list ${pages} [min, max] pair(s), one per atlas page`);
+  r.pages.forEach((b, i) => {
+    if (!isNumArray(b, 2) || !(b[0] <= b[1])) fail(`relief.pages[${i}] must be [min, max] with min <= max`);
+  });
+  if (!(typeof r.range === 'number' && r.range > 0 && Number.isFinite(r.range))) fail('relief.range must be a positive number');
+  const m = r.march || {};
+  if (!(isInt(m.maxSteps) && m.maxSteps >= 1 && m.maxSteps <= 1024)) fail('relief.march.maxSteps must be an integer from 1 to 1024');
+  if (!(isInt(m.refineSteps) && m.refineSteps >= 0 && m.refineSteps <= 16)) fail('relief.march.refineSteps must be an integer from 0 to 16');
+  if (!(typeof m.minCos === 'number' && m.minCos >= 1e-3 && m.minCos <= 1)) fail('relief.march.minCos must be a number in [0.001, 1]');
+  if (!(Array.isArray(m.tileSizes) && m.tileSizes.length === 1 && m.tileSizes[0] === 8))
+    fail('relief.march.tileSizes must be [8]');
+  for (const key of ['fadeStart', 'fadeEnd'])
+    if (!(typeof m[key] === 'number' && m[key] >= 0 && m[key] <= 180)) fail(`relief.march.${key} must be a number of degrees from 0 to 180`);
+  if (r.crossesSeams !== undefined && typeof r.crossesSeams !== 'boolean') fail('relief.crossesSeams must be true or false');
+  const c = r.crossings;
+  if (c !== undefined) {
+    if (r.crossesSeams !== true) fail('relief.crossings is present but relief.crossesSeams is not true');
+    if (!c || typeof c !== 'object' || !isInt(c.image)) fail('relief.crossings.image is missing');
+    if (!(isInt(c.count) && c.count > 0)) fail('relief.crossings.count must be a positive integer');
   }
+  return {fieldBytes: imageBytes(gltf, bin, r.field, 'relief.field', fail), range: r.range,
+          pages: r.pages.map((b) => [Math.fround(b[0]), Math.fround(b[1])]), crossesSeams: r.crossesSeams === true,
+          crossingBytes: c ? imageBytes(gltf, bin, c.image, 'relief.crossings', fail) : null, crossingCount: c ? c.count : 0,
+          march: {maxSteps: m.maxSteps, refineSteps: m.refineSteps, minCos: Math.fround(m.minCos),
+                  fadeStart: Math.fround(m.fadeStart), fadeEnd: Math.fround(m.fadeEnd)}};
+}
 
-  const jobs = [];
+// Every PNG decoded (png.js), all at once; `progress(fraction)` after each.
+async function decodeImages(sources, fallbackBytes, relief, name, progress) {
   let done = 0;
   const total = 3 + 3 * sources.sampleCameras.length + (relief ? 1 : 0) + (relief && relief.crossingBytes ? 1 : 0);
-  const decode = (bytes, what) => {
-    const p = decodePng(bytes, `${name}: ${what}`).then((img) => {
-      progress(++done / total);
-      return img;
-    });
-    jobs.push(p);
-    return p;
+  const decode = (bytes, what) => decodePng(bytes, `${name}: ${what}`).then((img) => {
+    progress(++done / total);
+    return img;
+  });
+  const jobs = {
+    texels: decode(sources.texels, 'images.texels'),
+    positions: decode(sources.positions, 'images.positions'),
+    fallback: decode(fallbackBytes, 'the fallback texture'),
+    sampleCameras: Promise.all(sources.sampleCameras.map((b, i) => decode(b, `images.sampleCameras[${i}]`))),
+    sampleTn: Promise.all(sources.sampleTn.map((b, i) => decode(b, `images.sampleTn[${i}]`))),
+    sampleTm: Promise.all(sources.sampleTm.map((b, i) => decode(b, `images.sampleTm[${i}]`))),
+    field: relief ? decode(relief.fieldBytes, 'relief.field') : null,
+    crossings: relief && relief.crossingBytes ? decode(relief.crossingBytes, 'relief.crossings') : null,
   };
-  const pTexels = decode(sources.texels, 'images.texels');
-  const pPositions = decode(sources.positions, 'images.positions');
-  const pFallback = decode(fallbackBytes, 'the fallback texture');
-  const pCams = sources.sampleCameras.map((b, i) => decode(b, `images.sampleCameras[${i}]`));
-  const pTn = sources.sampleTn.map((b, i) => decode(b, `images.sampleTn[${i}]`));
-  const pTm = sources.sampleTm.map((b, i) => decode(b, `images.sampleTm[${i}]`));
-  const pRelief = relief ? decode(relief.fieldBytes, 'relief.field') : null;
-  const pCrossings = relief && relief.crossingBytes ? decode(relief.crossingBytes, 'relief.crossings') : null;
-  await Promise.all(jobs);
-  const texels = await pTexels, positionImage = await pPositions, fallback = await pFallback;
-  const sampleCameras = await Promise.all(pCams), sampleTn = await Promise.all(pTn), sampleTm = await Promise.all(pTm);
+  // Every decode settles before the first failure is reported (no decode is left running).
+  const keys = Object.keys(jobs), settled = await Promise.allSettled(keys.map((k) => jobs[k]));
+  const failed = settled.find((s) => s.status === 'rejected');
+  if (failed) throw failed.reason;
+  return Object.fromEntries(keys.map((k, i) => [k, settled[i].value]));
+}
 
-  const expect = (img, what, w, h, channels, bits) => {
-    if (img.width !== w || img.height !== h) fail(`${what} is ${img.width}x${img.height}, expected ${w}x${h}`);
-    if (img.channels !== channels || img.bitDepth !== bits)
-      fail(`${what} has ${img.channels} channel(s) at ${img.bitDepth} bits, expected ${channels} at ${bits}`);
-  };
-  expect(texels, 'images.texels', W, H, 4, 16);
-  expect(positionImage, 'images.positions', W, 3 * H, 4, 8);
+const expectImage = (fail) => (img, what, w, h, channels, bits) => {
+  if (img.width !== w || img.height !== h) fail(`${what} is ${img.width}x${img.height}, expected ${w}x${h}`);
+  if (img.channels !== channels || img.bitDepth !== bits)
+    fail(`${what} has ${img.channels} channel(s) at ${img.bitDepth} bits, expected ${channels} at ${bits}`);
+};
+
+function checkImageSizes(images, {ext, W, H, half, rowsPerPage}, samplePages, fail) {
+  const expect = expectImage(fail);
+  expect(images.texels, 'images.texels', W, H, 4, 16);
+  expect(images.positions, 'images.positions', W, 3 * H, 4, 8);
+  const fallback = images.fallback;
   if (fallback.width !== W || fallback.height !== H) fail(`the fallback texture is ${fallback.width}x${fallback.height}, the atlas ${W}x${H}`);
   if (fallback.bitDepth !== 8 || fallback.channels < 3) fail('the fallback texture must be 8-bit RGB or RGBA');
   for (let p = 0; p < samplePages; ++p) {
     const rows = p + 1 < samplePages ? rowsPerPage : Math.ceil((ext.sampleCount - p * kSamplesPerRow * rowsPerPage) / kSamplesPerRow);
-    expect(sampleCameras[p], `images.sampleCameras[${p}]`, kSamplesPerRow, rows, 1, 16);
-    expect(sampleTn[p], `images.sampleTn[${p}]`, kSamplesPerRow, rows, 4, half ? 16 : 8);
-    expect(sampleTm[p], `images.sampleTm[${p}]`, kSamplesPerRow, rows, 3, half ? 16 : 8);
+    expect(images.sampleCameras[p], `images.sampleCameras[${p}]`, kSamplesPerRow, rows, 1, 16);
+    expect(images.sampleTn[p], `images.sampleTn[${p}]`, kSamplesPerRow, rows, 4, half ? 16 : 8);
+    expect(images.sampleTm[p], `images.sampleTm[${p}]`, kSamplesPerRow, rows, 3, half ? 16 : 8);
   }
+}
 
-  // The texel table against the counts, the samples' camera indices against the cameras, and
-  // srgb8's t_n + t_m against 0..255: what the GPU reads is then always in range.
-  const table = texels.data, texelTotal = W * H;
+// The texel table against the counts; returns the largest sample count of a texel.
+function checkTexelTable(table, W, H, ext, fail) {
+  const texelTotal = W * H;
   let valid = 0, seenSamples = 0, maxCount = 0;
   for (let i = 0; i < texelTotal; ++i) {
     const kind = table[4 * i];
@@ -271,13 +326,19 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   }
   if (valid !== ext.texelCount) fail(`images.texels holds ${valid} valid texels, texelCount says ${ext.texelCount}`);
   if (seenSamples !== ext.sampleCount) fail(`images.texels names ${seenSamples} samples, sampleCount says ${ext.sampleCount}`);
+  return maxCount;
+}
+
+// The samples' camera indices against the cameras, and srgb8's t_n + t_m against 0..255: what
+// the GPU reads is then always in range.
+function checkSamples(images, {ext, half, rowsPerPage, cameras}, samplePages, fail) {
   for (let p = 0; p < samplePages; ++p) {
-    const cams = sampleCameras[p].data, base = p * kSamplesPerRow * rowsPerPage;
+    const cams = images.sampleCameras[p].data, base = p * kSamplesPerRow * rowsPerPage;
     const n = Math.min(cams.length, ext.sampleCount - base);
     for (let i = 0; i < n; ++i)
       if (cams[i] >= cameras.length) fail(`sample ${base + i} names camera ${cams[i]}, there are ${cameras.length}`);
     if (!half) {
-      const tn = sampleTn[p].data, tm = sampleTm[p].data;
+      const tn = images.sampleTn[p].data, tm = images.sampleTm[p].data;
       for (let i = 0; i < n; ++i)
         for (let c = 0; c < 3; ++c) {
           const code = tn[4 * i + c] + ((tm[3 * i + c] << 24) >> 24);
@@ -285,77 +346,58 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
         }
     }
   }
+}
 
-  // Positions: three planes of float32 bytes (little-endian) -> xyz per texel.
-  const pos = new Float32Array(4 * texelTotal);
-  const bytes = positionImage.data, dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
-  for (let c = 0; c < 3; ++c)
-    for (let i = 0; i < texelTotal; ++i) pos[4 * i + c] = dv.getFloat32(4 * (c * texelTotal + i), true);
-
-  // The relief field: 11 planes of float32 bytes -> per texel (h, n) and (grad_x, grad_y), and
-  // the chart; the heights and normals checked finite on the proxy, the charts there.
-  let reliefData = null;
-  if (relief) {
-    const img = await pRelief;
-    expect(img, 'relief.field', W, 11 * H, 4, 8);
-    const rb = img.data, rv = new DataView(rb.buffer, rb.byteOffset, rb.byteLength);
-    const plane = (k, i) => rv.getFloat32(4 * (k * texelTotal + i), true);
-    const heightNormal = new Float32Array(4 * texelTotal), gradX = new Float32Array(4 * texelTotal);
-    const gradY = new Float32Array(4 * texelTotal), chart = new Uint32Array(texelTotal);
-    for (let i = 0; i < texelTotal; ++i) {
-      for (let c = 0; c < 4; ++c) heightNormal[4 * i + c] = plane(c, i);
-      for (let c = 0; c < 3; ++c) {
-        gradX[4 * i + c] = plane(4 + c, i);
-        gradY[4 * i + c] = plane(7 + c, i);
-      }
-      chart[i] = rv.getUint32(4 * (10 * texelTotal + i), true);
-      const kind = table[4 * i];
-      if (kind === kKindSeen || kind === kKindHole) {
-        for (let c = 0; c < 4; ++c)
-          if (!Number.isFinite(heightNormal[4 * i + c]) || !Number.isFinite(gradX[4 * i + c]) || !Number.isFinite(gradY[4 * i + c]))
-            fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has a non-finite height, normal or gradient`);
-        if (chart[i] >= 0x7fffffff) fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) names chart ${chart[i]}, beyond 2^31 - 2`);
-        if (Math.abs(heightNormal[4 * i]) > relief.range)
-          fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has height ${heightNormal[4 * i]}, beyond relief.range ${relief.range}`);
-      }
+// The relief field: 11 planes of float32 bytes -> per texel (h, n) and (grad_x, grad_y), and the
+// chart; the heights and normals checked finite on the proxy, the charts there; and the seam
+// crossings.
+function readReliefField(images, relief, table, W, H, fail) {
+  const texelTotal = W * H;
+  expectImage(fail)(images.field, 'relief.field', W, 11 * H, 4, 8);
+  const rb = images.field.data, rv = new DataView(rb.buffer, rb.byteOffset, rb.byteLength);
+  const plane = (k, i) => rv.getFloat32(4 * (k * texelTotal + i), true);
+  const heightNormal = new Float32Array(4 * texelTotal), gradX = new Float32Array(4 * texelTotal);
+  const gradY = new Float32Array(4 * texelTotal), chart = new Uint32Array(texelTotal);
+  for (let i = 0; i < texelTotal; ++i) {
+    for (let c = 0; c < 4; ++c) heightNormal[4 * i + c] = plane(c, i);
+    for (let c = 0; c < 3; ++c) {
+      gradX[4 * i + c] = plane(4 + c, i);
+      gradY[4 * i + c] = plane(7 + c, i);
     }
-    // The seam crossings: (x, y, chart, texel) per row, strictly ascending by (chart, y, x), each
-    // naming a texel on the proxy; the march's binary search and its probes rely on both.
-    let crossings = new Int32Array(0);
-    if (pCrossings) {
-      const ci = await pCrossings;
-      expect(ci, 'relief.crossings', 4, relief.crossingCount, 4, 8);
-      const cb = ci.data;
-      crossings = new Int32Array(cb.buffer.slice(cb.byteOffset, cb.byteOffset + cb.byteLength));
-      for (let i = 0; i < relief.crossingCount; ++i) {
-        const [x, y, ch, texel] = [crossings[4 * i], crossings[4 * i + 1], crossings[4 * i + 2] >>> 0, crossings[4 * i + 3] >>> 0];
-        const at = `relief.crossings: crossing ${i} (chart ${ch}, x ${x}, y ${y})`;
-        if (ch > 0x7fffffff) fail(`${at} names chart ${ch}, beyond 2^31 - 1`);
-        if (!(texel < texelTotal && (table[4 * texel] === kKindSeen || table[4 * texel] === kKindHole)))
-          fail(`${at} leads to texel ${texel}, which is not on the proxy`);
-        if (i > 0) {
-          const [px, py, pc] = [crossings[4 * i - 4], crossings[4 * i - 3], crossings[4 * i - 2]];
-          if (!(pc < ch || (pc === ch && (py < y || (py === y && px < x))))) fail(`${at} is not after crossing ${i - 1} in (chart, y, x) order`);
-        }
-      }
+    chart[i] = rv.getUint32(4 * (10 * texelTotal + i), true);
+    const kind = table[4 * i];
+    if (kind === kKindSeen || kind === kKindHole) {
+      for (let c = 0; c < 4; ++c)
+        if (!Number.isFinite(heightNormal[4 * i + c]) || !Number.isFinite(gradX[4 * i + c]) || !Number.isFinite(gradY[4 * i + c]))
+          fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has a non-finite height, normal or gradient`);
+      if (chart[i] >= 0x7fffffff) fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) names chart ${chart[i]}, beyond 2^31 - 2`);
+      if (Math.abs(heightNormal[4 * i]) > relief.range)
+        fail(`relief.field: texel (${i % W}, ${Math.floor(i / W)}) has height ${heightNormal[4 * i]}, beyond relief.range ${relief.range}`);
     }
-    reliefData = {heightNormal, gradX, gradY, chart, pages: relief.pages, range: relief.range, crossesSeams: relief.crossesSeams,
-                  crossings, march: relief.march};
   }
+  const crossings = images.crossings ? readCrossings(images.crossings, relief.crossingCount, table, texelTotal, fail) : new Int32Array(0);
+  return {heightNormal, gradX, gradY, chart, pages: relief.pages, range: relief.range, crossesSeams: relief.crossesSeams,
+          crossings, march: relief.march};
+}
 
-  const node = gltf.nodes && gltf.nodes[ext.node ?? 0];
-  const matrix = node && isNumArray(node.matrix, 16) ? node.matrix.slice() : [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
-  const blend = ext.blend || {};
-  return {
-    name, atlas: {width: W, height: H, pages}, encoding: ext.encoding, texelCount: ext.texelCount,
-    sampleCount: ext.sampleCount, samplesPerRow: kSamplesPerRow, rowsPerPage, samplePages, maxSamplesPerTexel: maxCount,
-    cameras, mesh: {positions, uvs, indices}, matrix,
-    texels: table, positions: pos, fallback, relief: reliefData,
-    sampleCameras: sampleCameras.map((i) => i.data), sampleTn: sampleTn.map((i) => i.data), sampleTm: sampleTm.map((i) => i.data),
-    sampleRows: sampleCameras.map((i) => i.height),
-    defaults: {mode: blend.mode, weights: blend.weights, k: blend.k, fdiWidth: blend.fdiWidth},
-    fallbackViewer: ext.fallback && isNumArray(ext.fallback.viewer, 3) ? ext.fallback.viewer.slice() : null,
-  };
+// The seam crossings: (x, y, chart, texel) per row, strictly ascending by (chart, y, x), each
+// naming a texel on the proxy; the march's binary search and its probes rely on both.
+function readCrossings(ci, count, table, texelTotal, fail) {
+  expectImage(fail)(ci, 'relief.crossings', 4, count, 4, 8);
+  const cb = ci.data;
+  const crossings = new Int32Array(cb.buffer.slice(cb.byteOffset, cb.byteOffset + cb.byteLength));
+  for (let i = 0; i < count; ++i) {
+    const [x, y, ch, texel] = [crossings[4 * i], crossings[4 * i + 1], crossings[4 * i + 2] >>> 0, crossings[4 * i + 3] >>> 0];
+    const at = `relief.crossings: crossing ${i} (chart ${ch}, x ${x}, y ${y})`;
+    if (ch > 0x7fffffff) fail(`${at} names chart ${ch}, beyond 2^31 - 1`);
+    if (!(texel < texelTotal && (table[4 * texel] === kKindSeen || table[4 * texel] === kKindHole)))
+      fail(`${at} leads to texel ${texel}, which is not on the proxy`);
+    if (i > 0) {
+      const [px, py, pc] = [crossings[4 * i - 4], crossings[4 * i - 3], crossings[4 * i - 2]];
+      if (!(pc < ch || (pc === ch && (py < y || (py === y && px < x))))) fail(`${at} is not after crossing ${i - 1} in (chart, y, x) order`);
+    }
+  }
+  return crossings;
 }
 
 // A camera file in the project's JSON (README "Camera file (JSON)"): {"cameras": [{name, width,

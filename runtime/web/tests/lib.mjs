@@ -110,9 +110,10 @@ export async function launchBrowser({width = 1280, height = 800} = {}) {
 }
 
 // Opens `url` in a new page and waits until the player has set data-frame to `ready` or
-// `error: ...`; returns {page, frame, logs}.
-export async function openPlayer(browser, url, {timeout = 300000, viewport} = {}) {
-  const page = await browser.newPage();
+// `error: ...`; returns {page, frame, logs}. `page`: a page made beforehand (to patch it before
+// it loads), else a new one.
+export async function openPlayer(browser, url, {timeout = 300000, viewport, page: given} = {}) {
+  const page = given || await browser.newPage();
   if (viewport) await page.setViewport({deviceScaleFactor: 1, ...viewport});
   const logs = [];
   page.on('console', (m) => logs.push(`${m.type()}: ${m.text()}`));

@@ -1,0 +1,172 @@
+// Drawing the proxy with a blended view (EXTENSION.md "Playing it", step 4). kViewSampling is the
+// rule, in GLSL, that every drawer of a view shares: the player's display pass below and the
+// three.js plugin's material (three/MachtexViewDependent.js) both sample the view texture with it,
+// as runtime/rasterizer.cpp's TextureSampler does (bilinear over the texels that carry a colour,
+// renormalised), so that one frame matches `machtex render` whichever of them draws it.
+
+import {createProgram, kHeader} from './blend.js';
+
+// GLSL ES 3.00. machtexSampleView(view, uv, unseen): the view texture (a Blender view target,
+// alpha = texel state) at atlas uv (glTF's convention: (0, 0) the top-left corner), linear rgb;
+// `unseen` where none of the four texels carries a colour and the nearest is off the proxy. Its
+// alpha is 1 where the nearest texel shows a seen point, 0.5 elsewhere (the player's coverage).
+export const kViewSampling = `
+vec3 machtexTexelValue(vec4 t, vec3 unseen) { return t.a > 0.5 ? t.rgb : unseen; }
+
+vec4 machtexSampleView(sampler2D view, vec2 uv, vec3 unseen) {
+  ivec2 size = textureSize(view, 0);
+  float w = float(size.x), h = float(size.y);
+  float tx = uv.x * w - 0.5, ty = uv.y * h - 0.5;
+  float fx0 = floor(tx), fy0 = floor(ty);
+  float ax = tx - fx0, ay = ty - fy0;
+  int ix = int(clamp(fx0, -2.0, w + 1.0)), iy = int(clamp(fy0, -2.0, h + 1.0));
+  ivec2 nearest = ivec2(clamp(floor(uv.x * w), 0.0, w - 1.0), clamp(floor(uv.y * h), 0.0, h - 1.0));
+  vec4 tnear = texelFetch(view, nearest, 0);
+  // Bilinear over the texels that carry a chart's colour, renormalised (TextureSampler::sample).
+  vec3 sum = vec3(0.0);
+  float weight = 0.0;
+  for (int dy = 0; dy < 2; ++dy) {
+    int y = iy + dy;
+    if (y < 0 || y >= size.y) continue;
+    float wy = dy == 1 ? ay : 1.0 - ay;
+    for (int dx = 0; dx < 2; ++dx) {
+      int x = ix + dx;
+      if (x < 0 || x >= size.x) continue;
+      vec4 t = texelFetch(view, ivec2(x, y), 0);
+      if (t.a == 0.0) continue;
+      float wt = (dx == 1 ? ax : 1.0 - ax) * wy;
+      sum += wt * machtexTexelValue(t, unseen);
+      weight += wt;
+    }
+  }
+  vec3 colour = weight > 0.0 ? sum * (1.0 / weight) : (tnear.a == 0.0 ? unseen : machtexTexelValue(tnear, unseen));
+  return vec4(colour, tnear.a == 1.0 ? 1.0 : 0.5);
+}
+`;
+
+const kDisplayVertex = `${kHeader}
+uniform mat4 u_clip;  // world -> clip: the pinhole camera (intrinsics, [R|t], near plane)
+in vec3 a_position;
+in vec2 a_uv;
+out vec2 v_uv;
+void main() {
+  v_uv = a_uv;
+  gl_Position = u_clip * vec4(a_position, 1.0);
+}`;
+
+const kDisplayFragment = `${kHeader}
+uniform sampler2D u_view;     // the view's atlas texture, alpha = state
+uniform vec3 u_unseen;        // linear rgb where no texel is coloured (rasterizer.h unseen_colour)
+uniform bool u_coverageAlpha; // alpha = 1 where the nearest texel shows a seen point, 0.5 elsewhere
+in vec2 v_uv;
+out vec4 o_colour;
+${kViewSampling}
+float encode(float l) {  // linear -> sRGB (IEC 61966-2-1)
+  l = clamp(l, 0.0, 1.0);
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}
+
+void main() {
+  vec4 s = machtexSampleView(u_view, v_uv, u_unseen);
+  o_colour = vec4(encode(s.r), encode(s.g), encode(s.b), u_coverageAlpha ? s.a : 1.0);
+}`;
+
+const kLineVertex = `${kHeader}
+uniform mat4 u_clip;
+in vec3 a_position;
+void main() { gl_Position = u_clip * vec4(a_position, 1.0); }`;
+
+const kLineFragment = `${kHeader}
+uniform vec4 u_colour;
+out vec4 o_colour;
+void main() { o_colour = u_colour; }`;
+
+// The player's drawer: the proxy mesh ({positions, uvs, indices} in the asset's world frame) drawn
+// with a view texture through a world -> clip matrix, sRGB-encoded; and line segments (the capture
+// cameras' frusta) over it. dispose() frees what it made.
+export class ProxyDisplay {
+  constructor(gl, mesh) {
+    this.gl = gl;
+    this.display = createProgram(gl, kDisplayVertex, kDisplayFragment, 'display pass');
+    this.lines = createProgram(gl, kLineVertex, kLineFragment, 'camera frusta');
+    this.buffers = [];
+    this.meshVao = gl.createVertexArray();
+    gl.bindVertexArray(this.meshVao);
+    const attribute = (name, values, size) => {
+      const buffer = this.buffer(gl.ARRAY_BUFFER, values);
+      const loc = gl.getAttribLocation(this.display.program, name);
+      gl.enableVertexAttribArray(loc);
+      gl.vertexAttribPointer(loc, size, gl.FLOAT, false, 0, 0);
+      return buffer;
+    };
+    attribute('a_position', mesh.positions, 3);
+    attribute('a_uv', mesh.uvs, 2);
+    this.buffer(gl.ELEMENT_ARRAY_BUFFER, mesh.indices);
+    this.indexCount = mesh.indices.length;
+    gl.bindVertexArray(null);
+    this.lineVao = gl.createVertexArray();
+    this.lineBuffer = this.buffer(gl.ARRAY_BUFFER, new Float32Array(0));
+    this.lineCount = 0;
+  }
+
+  buffer(target, values) {
+    const gl = this.gl, buffer = gl.createBuffer();
+    gl.bindBuffer(target, buffer);
+    gl.bufferData(target, values, gl.STATIC_DRAW);
+    this.buffers.push(buffer);
+    return buffer;
+  }
+
+  // Draws the proxy with `view` (a texture) into the bound framebuffer (viewport set by the
+  // caller). `clip`: 16 floats, column-major, world -> clip.
+  draw(view, clip, {coverageAlpha = false, unseen = [1, 0, 1]} = {}) {
+    const gl = this.gl;
+    gl.enable(gl.DEPTH_TEST);
+    gl.depthFunc(gl.LESS);
+    gl.useProgram(this.display.program);
+    gl.uniformMatrix4fv(this.display.uniforms.u_clip, false, clip);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, view);
+    gl.uniform1i(this.display.uniforms.u_view, 0);
+    gl.uniform3fv(this.display.uniforms.u_unseen, unseen);
+    gl.uniform1i(this.display.uniforms.u_coverageAlpha, coverageAlpha ? 1 : 0);
+    gl.bindVertexArray(this.meshVao);
+    gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
+    gl.bindVertexArray(null);
+  }
+
+  // Line segments (pairs of world points, a flat Float32Array) drawn over the frame.
+  setLines(points) {
+    const gl = this.gl;
+    gl.bindVertexArray(this.lineVao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.lineBuffer);
+    gl.bufferData(gl.ARRAY_BUFFER, points, gl.STATIC_DRAW);
+    const loc = gl.getAttribLocation(this.lines.program, 'a_position');
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 0, 0);
+    gl.bindVertexArray(null);
+    this.lineCount = points.length / 3;
+  }
+
+  drawLines(clip, colour) {
+    if (!this.lineCount) return;
+    const gl = this.gl;
+    gl.enable(gl.DEPTH_TEST);
+    gl.useProgram(this.lines.program);
+    gl.uniformMatrix4fv(this.lines.uniforms.u_clip, false, clip);
+    gl.uniform4fv(this.lines.uniforms.u_colour, colour);
+    gl.bindVertexArray(this.lineVao);
+    gl.drawArrays(gl.LINES, 0, this.lineCount);
+    gl.bindVertexArray(null);
+  }
+
+  dispose() {
+    const gl = this.gl;
+    for (const b of this.buffers) gl.deleteBuffer(b);
+    gl.deleteVertexArray(this.meshVao);
+    gl.deleteVertexArray(this.lineVao);
+    gl.deleteProgram(this.display.program);
+    gl.deleteProgram(this.lines.program);
+    this.buffers = [];
+  }
+}
