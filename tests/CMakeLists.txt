@@ -244,6 +244,25 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     ENVIRONMENT "${_web_env}")
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
+
+  # The three.js plugin (runtime/web/three/, README "Play in a three.js app"): the façade and the relief façade
+  # rendered through it in a three.js scene (three_plugin.mjs --dump: the view texture and the
+  # frame, which test_web compares with blend_view and `machtex render`), then its behaviour in an
+  # app (--checks: two assets, a second camera in a second viewport, dispose() counted on the
+  # context, a lost and restored context, bad files, resizing, lights and tone mapping).
+  set(_web_three ${_web_scratch}/three)
+  set(_web_three_cases "three_facade|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_03|${_web_three}/facade_photo_03,three_facade_second|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_06|${_web_three}/facade_photo_06,three_facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_web_three}/facade_relief_path_006")
+  set(_web_three_exports "${MACHTEX_DEMO_DIR}/facade.mtex=${_web_scratch}/facade/export,${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex=${_frelief}/export")
+  add_test(NAME web_three_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/three_plugin.mjs --dump --cases ${_web_three_cases}
+      --exports ${_web_three_exports})
+  set_tests_properties(web_three_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade;web_facade_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  add_test(NAME web_three_plugin
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/three_plugin.mjs --checks --facade-export ${_web_scratch}/facade/export
+      --plane-export ${_web_scratch}/plane8/export --out ${_web_three}/checks)
+  set_tests_properties(web_three_plugin PROPERTIES FIXTURES_REQUIRED "web;web_facade;web_plane8" LABELS web TIMEOUT 900
+    ENVIRONMENT "${_web_env}")
   machtex_add_test_suite(web web TOOLS machtex FIXTURES web_dump
     LIBS machtex::eval machtex::runtime_io)
   target_compile_definitions(test_web PRIVATE
@@ -251,7 +270,8 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     MACHTEX_WEB_VARIANTS="${_web_variants}"
     MACHTEX_WEB_RELIEF_CASES="${_web_relief_cases}"
     MACHTEX_WEB_RELIEF_SEAMS_CASE="${_web_relief_seams_case}"
-    MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}")
+    MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}"
+    MACHTEX_WEB_THREE_CASES="${_web_three_cases}")
 else()
   message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")
 endif()

@@ -7,8 +7,9 @@
 // blend_view and with `machtex render` of the same camera, with the project's own code.
 // The relief cases (assets with heights) are dumped with relief on and off and compared with
 // march_relief + blend_view, the plain blend_view and `machtex render --relief on|off`.
+// The three.js plugin's view textures and frames (WebThree) are compared the same way.
 // Cases and variants: MACHTEX_WEB_CASES and MACHTEX_WEB_VARIANTS, MACHTEX_WEB_RELIEF_CASES and
-// MACHTEX_WEB_RELIEF_VARIANTS (tests/CMakeLists.txt).
+// MACHTEX_WEB_RELIEF_VARIANTS, MACHTEX_WEB_THREE_CASES (tests/CMakeLists.txt).
 
 #include <gtest/gtest.h>
 
@@ -164,8 +165,11 @@ INSTANTIATE_TEST_SUITE_P(Web, WebBlend, ::testing::Combine(::testing::ValuesIn(c
 // as the export's fallback fills them): PSNR over the pixels both cover (both show a seen texel
 // there) at least 40 dB, the two covering the same pixels to 1%.
 // `relief_flag`: "" or the render's --relief argument; `variant`: the dump's frame (default: the mode).
+// `drawn_alpha`: the frame's alpha is 255 wherever the proxy is drawn (a three.js frame), not only
+// where it shows a seen texel: then it must cover 99% of the render's covered pixels, and may draw
+// more (holes, texels no camera sees).
 void expect_frame_matches(const Case& c, const std::string& mode, const std::string& relief_flag,
-                          const std::string& variant = "") {
+                          const std::string& variant = "", bool drawn_alpha = false) {
   const Camera cam = camera_of(c);
   const std::string dir = test::scratch_dir();
   const test::CommandResult r =
@@ -201,7 +205,8 @@ void expect_frame_matches(const Case& c, const std::string& mode, const std::str
   std::printf("%s %s%s: PSNR %.2f dB over %zu pixels both cover (player %zu, render %zu of %zu)\n", c.name.c_str(),
               mode.c_str(), relief_flag.empty() ? "" : (" relief " + relief_flag).c_str(), p, both, web_covered, cpp_covered, pixels);
   EXPECT_GT(both, pixels / 4) << "too few pixels to compare";
-  EXPECT_GE(double(both), 0.99 * double(std::max(web_covered, cpp_covered))) << "the two cover different pixels";
+  EXPECT_GE(double(both), 0.99 * double(drawn_alpha ? cpp_covered : std::max(web_covered, cpp_covered)))
+      << "the two cover different pixels";
   EXPECT_GE(p, 40.0);
 }
 
@@ -349,6 +354,40 @@ TEST(WebReliefSeams, CrossesChartBordersAsCppDoes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Web, WebReliefScreenshot, ::testing::ValuesIn(relief_cases()),
+                         [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
+
+// The three.js plugin (runtime/web/three/MachtexViewDependent.js): an asset played in a three.js
+// scene, rendered from one camera (runtime/web/tests/three_plugin.mjs --dump). Its view texture
+// against blend_view (march_relief + blend_view where the asset has heights, relief on), within
+// 2/255 for 99.9% of the seen texels as the player; its frame against `machtex render` at 40 dB
+// over the pixels both cover. Cases: MACHTEX_WEB_THREE_CASES (tests/CMakeLists.txt).
+std::vector<Case> three_cases() {
+  std::vector<Case> out;
+  for (const std::string& item : split(MACHTEX_WEB_THREE_CASES, ',')) {
+    const auto f = split(item, '|');
+    MACHTEX_CHECK_EQ(f.size(), size_t(6));
+    out.push_back({f[0], f[1], f[2], f[3], f[4], f[5]});
+  }
+  return out;
+}
+
+class WebThree : public ::testing::TestWithParam<Case> {};
+
+TEST_P(WebThree, ViewMatchesBlendView) {
+  const Case& c = GetParam();
+  const Variant v = variants("three:fdi:ulr:2:0.3:on")[0];
+  const AssetView& view = asset_of(c).view();
+  ReliefRemap remap;
+  if (view.has_relief()) march_relief(ReliefField(view), glm::vec3(camera_of(c).center()), ReliefOptions{}, &remap);
+  expect_blend_matches(c, v, view.has_relief() ? &remap : nullptr, 0.999);
+}
+
+TEST_P(WebThree, FrameMatchesMachtexRender) {
+  const Case& c = GetParam();
+  expect_frame_matches(c, "fdi", asset_of(c).view().has_relief() ? "on" : "", "three", true);
+}
+
+INSTANTIATE_TEST_SUITE_P(Web, WebThree, ::testing::ValuesIn(three_cases()),
                          [](const ::testing::TestParamInfo<Case>& info) { return safe_name(info.param.name); });
 
 }  // namespace
