@@ -263,6 +263,17 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --plane-export ${_web_scratch}/plane8/export --out ${_web_three}/checks)
   set_tests_properties(web_three_plugin PROPERTIES FIXTURES_REQUIRED "web;web_facade;web_plane8" LABELS web TIMEOUT 900
     ENVIRONMENT "${_web_env}")
+  # The npm package: its version is the project's, its files the player's (runtime/web/FILES) and
+  # the plugin; `npm pack`, then the example app (examples/three) installed from the tarball into a
+  # folder of its own and run headless.
+  add_test(NAME web_package
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/package_check.mjs --version ${PROJECT_VERSION})
+  set_tests_properties(web_package PROPERTIES LABELS web TIMEOUT 60)
+  add_test(NAME web_npm_pack_example
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/pack_example.mjs --example ${PROJECT_SOURCE_DIR}/examples/three
+      --export ${_web_scratch}/facade/export --out ${_web_scratch}/pack)
+  set_tests_properties(web_npm_pack_example PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 900
+    ENVIRONMENT "${_web_env};MACHTEX_NPM=${MACHTEX_NPM_EXECUTABLE}")
   machtex_add_test_suite(web web TOOLS machtex FIXTURES web_dump
     LIBS machtex::eval machtex::runtime_io)
   target_compile_definitions(test_web PRIVATE
