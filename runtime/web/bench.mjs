@@ -4,7 +4,10 @@
 // path, and an estimate (not a measurement) of a real GPU's blend time from the fetches and
 // bytes per texel. On an asset with heights (an export of `machtex bake --relief auto`), the
 // blend with the relief march against the blend without it, in the same run: in rows one after
-// the other, and interleaved in blocks of views (the ratio to quote on a shared machine).
+// the other, and interleaved in blocks of views (the ratio to quote on a shared machine). The
+// three.js plugin's blend against the player's, fdi k = 2, interleaved the same way in the same
+// browser (tests/three_plugin.html's benchmark: the asset alone in a three.js scene at the same
+// camera, moved as the player's viewer is).
 //
 //   node runtime/web/bench.mjs --export DIR --asset ASSET.mtex --data DEMO_DIR
 //       [--cameras capture/path/cameras.json] [--camera path_024] [--play build/runtime/machtex-play | none]
@@ -15,7 +18,11 @@ import {execFileSync} from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import {launchBrowser, openPlayer, parseArgs, run, serve} from './tests/lib.mjs';
+import {fileURLToPath} from 'node:url';
+import {parseCameraJson} from './mtex_gltf.js';
+import {launchBrowser, openPlayer, packages, parseArgs, run, serve} from './tests/lib.mjs';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
 
 // CPU seconds (user + system) of a process tree: the browser and its children (the GPU process,
 // where SwiftShader runs, and the renderers). Load-independent, unlike wall time on a shared
@@ -52,7 +59,8 @@ run(async () => {
   const views = Number(args.views || 20);
   const result = {cpuCount: os.cpus().length, cpu: os.cpus()[0]?.model, loadAverage: os.loadavg()};
 
-  const server = await serve({'/': args.export, '/data/': args.data});
+  const server = await serve({'/': args.export, '/data/': args.data, '/node_modules/': path.join(packages().dir, 'node_modules'),
+                              '/web/': here, '/test/': path.join(here, 'tests')});
   const browser = await launchBrowser();
   try {
     // Time to first frame: a fresh page, from navigation to data-frame = ready (two runs, the
@@ -105,6 +113,7 @@ run(async () => {
           result.reliefInterleaved = {on, off, ratio: on.meanMs / off.meanMs, medianRatio: on.medianMs / off.medianMs,
                                       minRatio: on.minMs / off.minMs, cpuRatio: on.cpuMsPerView / off.cpuMsPerView};
         }
+        result.plugin = await pluginAgainstPlayer(browser, server, page, args, cameras, camera, views);
       }
       await page.close();
     }
@@ -153,6 +162,13 @@ run(async () => {
                 `${r.on.views} + ${r.off.views} views: ${r.on.meanMs.toFixed(1)} against ${r.off.meanMs.toFixed(1)} ms/view, ${r.ratio.toFixed(2)}x ` +
                 `(median ${r.medianRatio.toFixed(2)}x, fastest views ${r.on.minMs.toFixed(1)} against ${r.off.minMs.toFixed(1)} ms, ${r.minRatio.toFixed(2)}x; CPU ${r.on.cpuMsPerView.toFixed(0)} against ${r.off.cpuMsPerView.toFixed(0)} ms/view, ${r.cpuRatio.toFixed(2)}x)`);
   }
+  const pr = result.plugin;
+  console.log(`  three.js plugin, fdi k=2, interleaved with the player over ${pr.plugin.views} + ${pr.player.views} views: ` +
+              `${pr.plugin.meanMs.toFixed(1)} against ${pr.player.meanMs.toFixed(1)} ms/view, ${pr.ratio.toFixed(2)}x ` +
+              `(median ${pr.medianRatio.toFixed(2)}x, fastest ${pr.plugin.minMs.toFixed(1)} against ${pr.player.minMs.toFixed(1)} ms; ` +
+              `CPU ${pr.plugin.cpuMsPerView.toFixed(0)} against ${pr.player.cpuMsPerView.toFixed(0)} ms/view); the plugin's whole frame ` +
+              `(blend + three.js's draw) ${pr.plugin.frameMeanMs.toFixed(1)} ms; target plugin <= player: ` +
+              `${pr.medianRatio <= 1.05 ? 'met' : 'missed'} (median ratio, 5% for noise)`);
   if (result.cpp) console.log(`  C++ fdi k=2      ${result.cpp.fdiBlendMs} ms/view (machtex-play on the path's 48 views, blend_view on ${result.cpuCount} threads)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);
   console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server); ` +
@@ -161,3 +177,39 @@ run(async () => {
               gpu.estimates.map((e) => `~${e.ms.toFixed(2)} ms/view on ${e.name} (${e.fetchRate / 1e9} G fetches/s, ${e.bandwidth / 1e9} GB/s assumed)`).join('; '));
   if (typeof args.json === 'string') fs.writeFileSync(args.json, JSON.stringify(result, null, 2));
 });
+
+// The three.js plugin's blend against the player's (`playerPage`, already at `camera`), fdi k = 2,
+// in blocks of 5 views taken alternately (the first view of each block, after the switch, left
+// out), the browser's CPU per view beside the wall time.
+async function pluginAgainstPlayer(browser, server, playerPage, args, cameras, camera, views) {
+  const file = path.join(args.data, cameras);
+  const cam = parseCameraJson(fs.readFileSync(file, 'utf8'), file).find((c) => c.name === camera);
+  if (!cam) throw new Error(`${file} has no camera ${camera}`);
+  const {page, frame, logs} = await openPlayer(browser, `${server.url}/test/three_plugin.html`);
+  if (frame !== 'ready') throw new Error(`three_plugin.html says ${frame}\n${logs.join('\n')}`);
+  const options = {mode: 'fdi', weights: 'ulr', k: 2, fdiWidth: 0.3, relief: true};
+  await playerPage.evaluate((o) => window.machtexPlayer.setOptions(o), options);
+  const sides = {plugin: {ms: [], frameMs: [], cpu: 0}, player: {ms: [], cpu: 0}};
+  const take = {
+    plugin: async (n) => page.evaluate((c, n, o) => window.machtexThree.benchmark('/scene.glb', c, n, o), cam, n, options),
+    player: async (n) => playerPage.evaluate((n) => window.machtexPlayer.benchmark(n), n),
+  };
+  for (let block = 0; block < Math.max(2, Math.round(views / 5)); ++block)
+    for (const side of block % 2 ? ['player', 'plugin'] : ['plugin', 'player']) {
+      await take[side](1);
+      const cpu0 = treeCpuSeconds(browser.process().pid);
+      const r = await take[side](5);
+      sides[side].cpu += treeCpuSeconds(browser.process().pid) - cpu0;
+      sides[side].ms.push(...r.ms);
+      if (r.frameMs) sides[side].frameMs.push(...r.frameMs);
+    }
+  await page.close();
+  const per = ({ms, frameMs, cpu}) => {
+    const sorted = ms.slice().sort((a, b) => a - b);
+    return {views: ms.length, meanMs: ms.reduce((a, b) => a + b, 0) / ms.length, medianMs: sorted[ms.length >> 1], minMs: sorted[0],
+            cpuMsPerView: 1e3 * cpu / ms.length, ...(frameMs ? {frameMeanMs: frameMs.reduce((a, b) => a + b, 0) / frameMs.length} : {})};
+  };
+  const plugin = per(sides.plugin), player = per(sides.player);
+  return {plugin, player, ratio: plugin.meanMs / player.meanMs, medianRatio: plugin.medianMs / player.medianMs,
+          cpuRatio: plugin.cpuMsPerView / player.cpuMsPerView};
+}
