@@ -11,13 +11,14 @@ same run:
   runtime's reader holds the file's bytes once, as in the C++ tools), and after reading every
   byte of every numpy view, against the asset file's size.
 
-    PYTHONPATH=build/runtime/python python3 runtime/python/bench.py DEMO_DIR [--repeats 3] [--views N] [--json]
+    PYTHONPATH=build/python python3 python/bench.py DEMO_DIR [--repeats 3] [--views N] [--json]
 
 DEMO_DIR is what `machtex demo` wrote (facade.mtex, capture/path/cameras.json).
 """
 import argparse
 import ctypes
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -57,6 +58,8 @@ import numpy as np
 import machtex
 def peak():
     return int(re.search(r"VmHWM:\s+(\d+) kB", open("/proc/self/status").read()).group(1)) * 1024
+def resident(kind):
+    return int(re.search(kind + r":\s+(\d+) kB", open("/proc/self/status").read()).group(1)) * 1024
 def reset_peak():
     with open("/proc/self/clear_refs", "w") as f:
         f.write("5")
@@ -64,21 +67,31 @@ reset_peak()
 base = peak()
 a = machtex.Asset.read(sys.argv[1])
 loaded = peak()
+anon, mapped = resident("RssAnon"), resident("RssFile")
 for name in ("texels", "samples", "sample_offsets", "positions", "uvs", "indices", "texel_charts",
              "seam_crossings", "gutter"):
     x = getattr(a, name)
     if x.size:
         x.view(np.uint8).sum(dtype=np.uint64)  # reads every byte of the view
-print(json.dumps({"base": base, "loaded": loaded, "viewed": peak(), "file_bytes": a.file_bytes}))
+print(json.dumps({"base": base, "loaded": loaded, "viewed": peak(), "file_bytes": a.file_bytes,
+                  "viewed_anon": resident("RssAnon") - anon, "viewed_file": resident("RssFile") - mapped}))
 """
 
 
 def measure_rss(asset_path):
     """Peak RSS of a fresh interpreter before and after Asset.read and after reading every view."""
-    out = subprocess.run([sys.executable, "-c", RSS_PROBE, asset_path], check=True, capture_output=True, text=True)
+    # The probe imports the module this process imported (installed, or the build tree's).
+    where = os.path.dirname(machtex.__file__)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (where, os.environ.get("PYTHONPATH")) if p))
+    out = subprocess.run([sys.executable, "-c", RSS_PROBE, asset_path], check=True, capture_output=True, text=True,
+                         env=env)
     m = json.loads(out.stdout)
     m["read_fraction"] = (m["loaded"] - m["base"]) / m["file_bytes"]
     m["views_fraction"] = (m["viewed"] - m["loaded"]) / m["file_bytes"]
+    # The views read the mapped file: its pages arrive as page cache shared with the kernel (file
+    # RSS, dropped under memory pressure), not as a copy (anonymous RSS).
+    m["views_anon_fraction"] = m["viewed_anon"] / m["file_bytes"]
+    m["views_file_fraction"] = m["viewed_file"] / m["file_bytes"]
     return m
 
 
@@ -148,8 +161,8 @@ def main():
     print(f"python-smooth textures identical to the C++ strategy's: {o['python_smooth_identical']}")
     mb = 1 / 2**20
     print(f"Asset.read: file {m['file_bytes'] * mb:.1f} MiB; peak RSS +{(m['loaded'] - m['base']) * mb:.1f} MiB "
-          f"({100 * m['read_fraction']:.1f}% of the file) on read, +{(m['viewed'] - m['loaded']) * mb:.2f} MiB "
-          f"({100 * m['views_fraction']:.2f}%) reading every view")
+          f"({100 * m['read_fraction']:.1f}% of the file) on read; reading every view then adds "
+          f"{100 * m['views_anon_fraction']:.2f}% anonymous and {100 * m['views_file_fraction']:.1f}% mapped file pages")
 
 
 if __name__ == "__main__":
