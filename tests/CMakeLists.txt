@@ -91,7 +91,7 @@ machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play F
 
 # The browser player (runtime/web/), in Debian's headless Chromium on SwiftShader, driven by
 # puppeteer-core (README "Play in a browser"). Fixtures: web_npm_ci installs the pinned npm
-# packages (runtime/web/package-lock.json) into build/web-node; per case, an asset is exported by
+# packages (runtime/web/tests/package-lock.json) into build/web-node; per case, an asset is exported by
 # `machtex export` (the demo's façade, after the fixture demo; a small synthetic plane with
 # gutters, holes and 12 cameras in srgb8 and in half, tests/web/write_web_asset.cpp) and the
 # player renders one camera of it and dumps its blends and frames (runtime/web/tests/dump.mjs);
@@ -110,8 +110,8 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   # Blends the player is checked on (NAME:MODE:WEIGHTS:K:WIDTH): the issue's three modes at the
   # defaults (the shader's k = 2 path) and the general path with other k and weights.
   set(_web_variants "nearest:nearest:ulr:2:0.3,linear:linear:ulr:2:0.3,fdi:fdi:ulr:2:0.3,fdi-paper_k2:fdi-paper:ulr:2:0.3,fdi_w0:fdi:ulr:2:0,fdi_k4_angular:fdi:angular:4:0.2,linear_k3:linear:ulr:3:0.3,fdi-paper_k4:fdi-paper:ulr:4:0.3,nearest_k1:nearest:ulr:1:0.3,fdi_k8:fdi:ulr:8:0.5")
-  configure_file(${_web_src}/package.json ${_web_node}/package.json COPYONLY)
-  configure_file(${_web_src}/package-lock.json ${_web_node}/package-lock.json COPYONLY)
+  configure_file(${_web_src}/tests/package.json ${_web_node}/package.json COPYONLY)
+  configure_file(${_web_src}/tests/package-lock.json ${_web_node}/package-lock.json COPYONLY)
   add_test(NAME web_npm_ci
     COMMAND ${MACHTEX_NPM_EXECUTABLE} ci --no-audit --no-fund --prefer-offline --loglevel=error
     WORKING_DIRECTORY ${_web_node})
@@ -235,8 +235,45 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     set_tests_properties(web_${_check} PROPERTIES FIXTURES_REQUIRED "${_fixtures}" LABELS web TIMEOUT 600
       ENVIRONMENT "${_web_env}")
   endforeach()
+  # The player's GL lifetime: a lost and restored context draws the same frame, dispose() frees
+  # every GL object it made.
+  add_test(NAME web_player_context
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/player_context.mjs --export ${_web_scratch}/facade/export
+      --data ${MACHTEX_DEMO_DIR} --cameras capture/cameras.json --camera photo_03)
+  set_tests_properties(web_player_context PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
+    ENVIRONMENT "${_web_env}")
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
+
+  # The three.js plugin (runtime/web/three/, README "Play in a three.js app"): the façade and the relief façade
+  # rendered through it in a three.js scene (three_plugin.mjs --dump: the view texture and the
+  # frame, which test_web compares with blend_view and `machtex render`), then its behaviour in an
+  # app (--checks: two assets, a second camera in a second viewport, dispose() counted on the
+  # context, a lost and restored context, bad files, resizing, lights and tone mapping).
+  set(_web_three ${_web_scratch}/three)
+  set(_web_three_cases "three_facade|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_03|${_web_three}/facade_photo_03,three_facade_second|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_06|${_web_three}/facade_photo_06,three_facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_web_three}/facade_relief_path_006")
+  set(_web_three_exports "${MACHTEX_DEMO_DIR}/facade.mtex=${_web_scratch}/facade/export,${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex=${_frelief}/export")
+  add_test(NAME web_three_dump
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/three_plugin.mjs --dump --cases ${_web_three_cases}
+      --exports ${_web_three_exports})
+  set_tests_properties(web_three_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade;web_facade_relief"
+    FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
+  add_test(NAME web_three_plugin
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/three_plugin.mjs --checks --facade-export ${_web_scratch}/facade/export
+      --plane-export ${_web_scratch}/plane8/export --out ${_web_three}/checks)
+  set_tests_properties(web_three_plugin PROPERTIES FIXTURES_REQUIRED "web;web_facade;web_plane8" LABELS web TIMEOUT 900
+    ENVIRONMENT "${_web_env}")
+  # The npm package: its version is the project's, its files the player's (runtime/web/FILES) and
+  # the plugin; `npm pack`, then the example app (examples/three) installed from the tarball into a
+  # folder of its own and run headless.
+  add_test(NAME web_package
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/package_check.mjs --version ${PROJECT_VERSION})
+  set_tests_properties(web_package PROPERTIES LABELS web TIMEOUT 60)
+  add_test(NAME web_npm_pack_example
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/pack_example.mjs --example ${PROJECT_SOURCE_DIR}/examples/three
+      --export ${_web_scratch}/facade/export --out ${_web_scratch}/pack)
+  set_tests_properties(web_npm_pack_example PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 900
+    ENVIRONMENT "${_web_env};MACHTEX_NPM=${MACHTEX_NPM_EXECUTABLE}")
   machtex_add_test_suite(web web TOOLS machtex FIXTURES web_dump
     LIBS machtex::eval machtex::runtime_io)
   target_compile_definitions(test_web PRIVATE
@@ -244,7 +281,8 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     MACHTEX_WEB_VARIANTS="${_web_variants}"
     MACHTEX_WEB_RELIEF_CASES="${_web_relief_cases}"
     MACHTEX_WEB_RELIEF_SEAMS_CASE="${_web_relief_seams_case}"
-    MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}")
+    MACHTEX_WEB_RELIEF_VARIANTS="${_web_relief_variants}"
+    MACHTEX_WEB_THREE_CASES="${_web_three_cases}")
 else()
   message(STATUS "browser tests (label web) skipped: node, npm or chromium not found (scripts/install-deps.sh installs them)")
 endif()

@@ -11,10 +11,10 @@ import {fileURLToPath} from 'node:url';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 
-// require() for the pinned packages: from $MACHTEX_WEB_NODE (the folder `npm ci` ran in), else
-// from runtime/web itself.
+// require() for the pinned packages (runtime/web/tests/package.json): from $MACHTEX_WEB_NODE (the
+// folder `npm ci` ran in), else from runtime/web/tests itself.
 export function packages() {
-  const dir = path.resolve(process.env.MACHTEX_WEB_NODE || path.join(here, '..'));
+  const dir = path.resolve(process.env.MACHTEX_WEB_NODE || here);
   if (!fs.existsSync(path.join(dir, 'node_modules')))
     throw new Error(`${dir}/node_modules does not exist: run the CTest fixture web_npm_ci (or npm ci there) first`);
   return {dir, require: createRequire(path.join(dir, 'package.json'))};
@@ -110,9 +110,10 @@ export async function launchBrowser({width = 1280, height = 800} = {}) {
 }
 
 // Opens `url` in a new page and waits until the player has set data-frame to `ready` or
-// `error: ...`; returns {page, frame, logs}.
-export async function openPlayer(browser, url, {timeout = 300000, viewport} = {}) {
-  const page = await browser.newPage();
+// `error: ...`; returns {page, frame, logs}. `page`: a page made beforehand (to patch it before
+// it loads), else a new one.
+export async function openPlayer(browser, url, {timeout = 300000, viewport, page: given} = {}) {
+  const page = given || await browser.newPage();
   if (viewport) await page.setViewport({deviceScaleFactor: 1, ...viewport});
   const logs = [];
   page.on('console', (m) => logs.push(`${m.type()}: ${m.text()}`));
