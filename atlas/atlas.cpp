@@ -20,6 +20,7 @@
 
 #include "atlas/detail/conservative_raster.h"
 #include "runtime/log.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -417,8 +418,6 @@ float uv_texel_size(const Mesh& mesh, int width, int height) {
 // ---------------------------------------------------------------------------------------------
 // Generated atlas
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 Result<Atlas> generate_atlas(const Mesh& mesh, const AtlasOptions& options, const ProgressFn& progress) {
   auto cancelled = [&](float f) { return progress && !progress("atlas", f); };
@@ -592,7 +591,7 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options, const P
   atlas.valid.assign(size_t(atlas.width) * atlas.height, 0);
   for (const TexelSample& s : atlas.texels) atlas.valid[s.texel] = 1;
   if (atlas.texels.empty()) return Status::error("atlas: no texel centre falls on the mesh");
-  const double raster_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double raster_s = seconds_since(t0);
   atlas.gutter = gutter_texels(atlas.mesh, atlas.triangle_chart, atlas.width, atlas.page_height, atlas.pages,
                                atlas.texels, atlas.valid, std::max(atlas.padding, 1));
   const auto end = std::chrono::steady_clock::now();

@@ -13,17 +13,13 @@
 
 #include "runtime/check.h"
 #include "runtime/sample_codec.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
 using namespace detail;
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // One block of texels [begin, end). Camera-major: each 16-ray packet goes to one camera
 // (coherent rays) and the photo is sampled for consecutive texels (coherent memory); the

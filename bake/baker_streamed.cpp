@@ -12,6 +12,7 @@
 
 #include "bake/baker.h"
 #include "bake/detail/streamed.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -19,8 +20,6 @@ using namespace detail;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 }  // namespace
 

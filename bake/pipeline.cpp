@@ -14,12 +14,11 @@
 #include "geometry/ray_scene.h"
 #include "runtime/check.h"
 #include "runtime/image.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 std::string number(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.6g", v);
@@ -124,7 +123,7 @@ Result<AssetData> run_pipeline(const Mesh& proxy, const std::vector<Camera>& cam
   asset->seam_crossings = std::move(plan->frame.seam_crossings);
   asset->seam_radius = plan->frame.seam_radius;
   asset->bake_options = std::move(plan->frame.bake_options);
-  rep.total_seconds = since(t0);
+  rep.total_seconds = seconds_since(t0);
   if (report) *report = rep;
   if (atlas_out) *atlas_out = std::move(plan->atlas);
   if (scene_out) scene_out->emplace(std::move(*plan->scene));
@@ -173,7 +172,7 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
     return Status::error("texel size must be a positive number of metres (or 0 to derive it)");
   auto scene = RayScene::build(proxy);
   if (!scene) return Status::error("proxy: " + scene.message());
-  rep.scene_seconds = since(t0);
+  rep.scene_seconds = seconds_since(t0);
 
   auto t1 = Clock::now();
   float texel_size = options.texel_size;
@@ -184,14 +183,14 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
     rep.texel_size_derived = true;
   }
   rep.texel_size = texel_size;
-  rep.texel_size_seconds = since(t1);
+  rep.texel_size_seconds = seconds_since(t1);
 
   t1 = Clock::now();
   AtlasOptions ao = options.atlas;
   ao.texel_size = texel_size;
   auto atlas = build_atlas(proxy, ao);
   if (!atlas) return atlas.status();
-  rep.atlas_seconds = since(t1);
+  rep.atlas_seconds = seconds_since(t1);
   rep.atlas_width = atlas->width;
   rep.atlas_height = atlas->height;
   rep.valid_texels = atlas->texels.size();
@@ -205,7 +204,7 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
   rep.charts = seams.chart_count;
   rep.seam_edges = seams.seam_edges;
   const bool with_seams = seams.seam_edges > 0;  // a single chart without seams needs no seam map
-  rep.seam_seconds = since(t1);
+  rep.seam_seconds = seconds_since(t1);
 
   MACHTEX_RETURN_IF_ERROR(detail::asset_frame(*atlas, cameras, options.bake, &plan.frame));
   plan.ray_offset = detail::ray_offset_for(*atlas, options.bake);
@@ -239,7 +238,7 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
   set_masked(masked, &plan.frame);
   plan.atlas = std::move(*atlas);
   plan.scene.emplace(std::move(*scene));
-  rep.total_seconds = since(t0);
+  rep.total_seconds = seconds_since(t0);
   return plan;
 }
 
@@ -273,7 +272,7 @@ Result<AssetData> bake_proxy_in_memory(const Mesh& proxy, const std::vector<Came
       apply_exposure(exposure->gains, &*split);
       rep->exposure_gains = exposure->gains;
       rep->exposure_texels = exposure->texels_used;
-      rep->exposure_seconds = since(t1);
+      rep->exposure_seconds = seconds_since(t1);
     }
     const double split_seconds = rep->stats.split_seconds;
     auto asset = bake_atlas_in_memory(atlas, scene, cameras, *split, bake, progress, &rep->stats);

@@ -23,6 +23,7 @@
 #include "runtime/image.h"
 #include "runtime/relief.h"
 #include "runtime/seam_filter.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -49,8 +50,6 @@ float relief_range_for(const Mesh& mesh, const ReliefBakeOptions& options) {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 constexpr uint16_t kNoCamera = 0xffff;
 constexpr int16_t kAbsent = -1;

@@ -18,6 +18,7 @@
 #include "bake/part_file.h"
 #include "bake/photos.h"
 #include "runtime/check.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -27,8 +28,6 @@ using json = nlohmann::json;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 uint32_t float_bits(float f) {
   uint32_t u;
@@ -340,12 +339,12 @@ Status sample_shard(PartWriter& writer, const ShardedBake& bake, const BakePlan&
     auto t = Clock::now();
     MACHTEX_RETURN_IF_ERROR(photos.read_split(c, &photo));
     if (bake.options.equalize_exposure) apply_exposure(gains[c], &photo);
-    rep->photo_seconds += since(t);
+    rep->photo_seconds += seconds_since(t);
     t = Clock::now();
     const detail::CameraF cam(cameras[c], bake.options.bake.border_feather);
     rep->rays += detail::sample_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset, *relief, reserve, &cs);
     reserve = cs.samples.size() + cs.samples.size() / 16 + 16;
-    rep->sampling_seconds += since(t);
+    rep->sampling_seconds += seconds_since(t);
     MACHTEX_RETURN_IF_ERROR(writer.add_chunk(seen_chunk(c), cs.seen));
     MACHTEX_RETURN_IF_ERROR(writer.add_chunk(sample_chunk(c), cs.samples));
     counts->push_back(cs.samples.size());
@@ -547,9 +546,9 @@ Status write_atlas_part(const std::string& path, const ShardedBake& bake, const 
   if (r.relief) header["content"]["relief"] = relief_json(r.relief_estimate);
   header["stats"] = {{"scene_seconds", r.scene_seconds}, {"texel_size_seconds", r.texel_size_seconds},
                      {"atlas_seconds", r.atlas_seconds}, {"seam_seconds", r.seam_seconds},
-                     {"plan_seconds", r.total_seconds}, {"seconds", since(t0)}};
+                     {"plan_seconds", r.total_seconds}, {"seconds", seconds_since(t0)}};
   MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
-  rep.seconds = since(t0);
+  rep.seconds = seconds_since(t0);
   if (report) *report = rep;
   return Status::ok();
 }
@@ -668,7 +667,7 @@ Status bake_exposure_part(const std::string& path, const ShardedBake& bake, Shar
     for (size_t c = range->begin; c < range->end; ++c) {
       auto t = Clock::now();
       MACHTEX_RETURN_IF_ERROR((*photos)->read_split(c, &photo));
-      rep.photo_seconds += since(t);
+      rep.photo_seconds += seconds_since(t);
       const detail::CameraF cam(bake.cameras[c], bake.options.bake.border_feather);
       for (const ExposureObservation& o :
            detail::observe_camera(plan.atlas, *plan.scene, cam, uint16_t(c), photo, plan.ray_offset))
@@ -686,9 +685,9 @@ Status bake_exposure_part(const std::string& path, const ShardedBake& bake, Shar
                        {"camera_count", bake.cameras.size()},
                        {"texel_count", plan.atlas.texels.size()},
                        {"observations", packed.size()}};
-  header["stats"] = {{"photo_seconds", rep.photo_seconds}, {"seconds", since(t0)}};
+  header["stats"] = {{"photo_seconds", rep.photo_seconds}, {"seconds", seconds_since(t0)}};
   MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
-  rep.seconds = since(t0);
+  rep.seconds = seconds_since(t0);
   if (report) *report = rep;
   return Status::ok();
 }
@@ -751,9 +750,9 @@ Status reduce_exposure_parts(const std::vector<std::string>& paths, const std::s
   header["content"] = {{"camera_count", camera_count},
                        {"texels_used", gains.texels_used},
                        {"unmatched_photos", gains.unmatched_photos}};
-  header["stats"] = {{"seconds", since(t0)}};
+  header["stats"] = {{"seconds", seconds_since(t0)}};
   MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
-  rep.seconds = since(t0);
+  rep.seconds = seconds_since(t0);
   if (report) *report = rep;
   return Status::ok();
 }
@@ -837,9 +836,9 @@ Status bake_samples_part(const std::string& path, const ShardedBake& bake, Shard
                        {"relief_range_bits", float_bits(plan.relief_range)}};
   header["stats"] = {{"photo_seconds", rep.photo_seconds},
                      {"sampling_seconds", rep.sampling_seconds},
-                     {"seconds", since(t0)}};
+                     {"seconds", seconds_since(t0)}};
   MACHTEX_RETURN_IF_ERROR(writer->finish(header.dump(), &rep.bytes_written));
-  rep.seconds = since(t0);
+  rep.seconds = seconds_since(t0);
   if (report) *report = rep;
   return Status::ok();
 }
@@ -918,7 +917,7 @@ Result<AssetData> merge_samples_parts(const std::vector<std::string>& paths, Mer
   rep.texels = ntex;
   rep.unseen_texels = unseen;
   rep.samples = total;
-  rep.seconds = since(t0);
+  rep.seconds = seconds_since(t0);
   if (report) *report = std::move(rep);
   return asset;
 }

@@ -8,6 +8,7 @@
 #include "geometry/mesh_io.h"
 #include "runtime/file_util.h"
 #include "runtime/log.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -80,7 +81,7 @@ Result<Mesh> load_proxy(const std::string& path, const ProxyOptions& options, Pr
   for (size_t t = 0; t < mesh->triangle_count(); ++t) with_area += mesh->area(t) > 0;
   if (with_area == 0) return Status::error(path + ": every face has zero area");
   rep.triangles = mesh->triangle_count();
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = seconds_since(t0);
   if (report) *report = rep;
   return mesh;
 }

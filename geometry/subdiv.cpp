@@ -24,6 +24,7 @@
 #include "geometry/detail/obj_parse.h"
 #include "runtime/file_util.h"
 #include "runtime/log.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -847,7 +848,7 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
     report->triangles = mesh.triangle_count();
     report->uvs = has_uvs;
     report->estimated_mb = size_t(double(tags.refined_faces) * kBytesPerRefinedFace / (1024.0 * 1024.0));
-    report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report->seconds = seconds_since(t0);
   }
   return mesh;
 }

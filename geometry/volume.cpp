@@ -32,15 +32,11 @@
 
 #include "geometry/detail/hashing.h"
 #include "runtime/file_util.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 void initialize_openvdb() {
   static std::once_flag once;

@@ -52,6 +52,7 @@ set(MACHTEX_RUNTIME_PUBLIC_HEADERS
   seam_filter.h
   seams.h
   status.h
+  timing.h
   tm_strategy.h
 )
 add_library(machtex_runtime ${MACHTEX_RUNTIME_SOURCES})

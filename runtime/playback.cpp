@@ -3,13 +3,10 @@
 #include <chrono>
 
 #include "runtime/check.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 void blend_texture(const AssetView& asset, const PlaybackOptions& options, SeamBlender* seams,
                    const glm::vec3& viewer, const TemporalOptions* temporal, ViewTexture* texture,

@@ -27,6 +27,7 @@
 #include "runtime/file_util.h"
 #include "runtime/io/image_io.h"
 #include "runtime/rasterizer.h"
+#include "runtime/timing.h"
 
 namespace machtex::cli {
 
@@ -193,7 +194,7 @@ int run_atlas(const AtlasArgs& args) {
   if (!mesh) return report_error(cmd, mesh.message());
   const auto t0 = std::chrono::steady_clock::now();
   auto atlas = build_atlas(*mesh, options, terminal_progress());
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = seconds_since(t0);
   if (!atlas) return report_error(cmd, args.mesh + ": " + atlas.message());
   AtlasStats stats = atlas_stats(*atlas);
   stats.seconds = seconds;

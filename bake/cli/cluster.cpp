@@ -29,6 +29,7 @@
 #include "bake/cli/commands.h"
 #include "bake/sharded.h"
 #include "runtime/file_util.h"
+#include "runtime/timing.h"
 
 namespace machtex::cli {
 
@@ -493,7 +494,7 @@ void wait_for(const std::string& id) {
           state != "SUSPENDED" && state != "REQUEUED" && state != "RESIZING")
         return;
     }
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double elapsed = seconds_since(t0);
     std::this_thread::sleep_for(std::chrono::duration<double>(std::min(30.0, 0.5 + elapsed / 20.0)));
   }
 }

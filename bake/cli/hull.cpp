@@ -26,6 +26,7 @@
 #include "runtime/file_util.h"
 #include "runtime/io/image_io.h"
 #include "runtime/rasterizer.h"
+#include "runtime/timing.h"
 
 namespace machtex::cli {
 
@@ -251,7 +252,7 @@ int run_hull(const HullArgs& args) {
 
   const HullReport& r = hull->report;
   const Bounds3 mb = bounds(mesh);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = seconds_since(start);
   if (!args.json.empty()) {
     nlohmann::json j;
     j["out"] = args.out;

@@ -15,6 +15,7 @@
 #include "runtime/asset.h"
 #include "runtime/file_util.h"
 #include "runtime/hole_fill.h"
+#include "runtime/timing.h"
 
 namespace machtex::cli {
 
@@ -53,7 +54,7 @@ int run_info(const InfoArgs& args) {
   // Which holes a runtime can fill needs the fill plan's connectivity (a fraction of a second).
   const auto t0 = std::chrono::steady_clock::now();
   const HoleFill fill(a);
-  const double plan_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double plan_seconds = seconds_since(t0);
   const double hole_percent = a.texels.size ? 100.0 * double(holes) / double(a.texels.size) : 0.0;
 
   std::printf("%s: %.1f MB\n", args.asset.c_str(), double(asset->file_bytes()) / 1e6);

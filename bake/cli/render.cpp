@@ -14,6 +14,7 @@
 #include "runtime/io/image_io.h"
 #include "runtime/io/seam_flags.h"
 #include "runtime/playback.h"
+#include "runtime/timing.h"
 
 namespace machtex::cli {
 
@@ -60,7 +61,7 @@ int run_render(const RenderArgs& args) {
   for (const Camera& view : views) {
     const auto t0 = std::chrono::steady_clock::now();
     Frame frame = render_single_view(asset->view(), view, options, nullptr, holes.get());
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    seconds += seconds_since(t0);
     s = write_image_linear(join_path(args.out, view.name + ".png"), frame.color);
     if (s) s = write_image_raw8(join_path(args.out, view.name + "_coverage.png"),
                                 mask_image(frame.coverage, frame.width, frame.height));

@@ -24,14 +24,13 @@
 #include "runtime/io/image_io.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
 namespace {
 
 using nlohmann::json;
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // ---- Constants of the study, each with its reason ----
 
@@ -164,7 +163,7 @@ double memcpy_bytes_per_second(size_t bytes) {
   for (int rep = 0; rep < 5; ++rep) {
     const auto t0 = Clock::now();
     parallel_for(bytes, chunk, [&](size_t b, size_t e) { std::memcpy(dst.data() + b, src.data() + b, e - b); });
-    const double s = since(t0);
+    const double s = seconds_since(t0);
     if (s > 0) best = std::max(best, double(bytes) / s);
   }
   if (dst[bytes / 2] != 1) return 0;  // keeps the copy observable
@@ -282,7 +281,7 @@ Status capture_step(Study& s) {
   auto cap = capture_scene(co, s.progress);
   if (!cap) return cap.status();
   s.cap.emplace(std::move(*cap));
-  const double capture_seconds = since(t0);
+  const double capture_seconds = seconds_since(t0);
   MACHTEX_RETURN_IF_ERROR(write_capture(*s.cap, join_path(s.dir, "capture")));
   const FacadeDimensions& fd = s.cap->scene.dimensions;
   s.report["scene"] = {{"name", s.cap->scene.name},
@@ -512,7 +511,7 @@ Status play_path(Study& s) {
       MACHTEX_RETURN_IF_ERROR(write_image_linear(join_path(s.dir, "images/" + cam.name + "_truth.png"), truth));
     MACHTEX_RETURN_IF_ERROR(s.cancelled_unless("path", float(f + 1) / float(frames)));
   }
-  s.report["path"]["seconds"] = since(t0);
+  s.report["path"]["seconds"] = seconds_since(t0);
   return Status::ok();
 }
 
@@ -558,7 +557,7 @@ Status orbit_step(Study& s) {
   json modes;
   for (const Run& r : s.orbit_runs) modes[r.key] = run_json(r.figures());
   s.report["orbit"] = {{"frames", cams.size()}, {"weights", "ulr"}, {"k", o.k}, {"fdi_width", o.fdi_width},
-                       {"modes", modes}, {"seconds", since(t0)}};
+                       {"modes", modes}, {"seconds", seconds_since(t0)}};
   return Status::ok();
 }
 
@@ -700,7 +699,7 @@ Status runtime_step(Study& s) {
     pb.blend(cams.front());
     const auto start = Clock::now();
     for (size_t i = 0; i < views; ++i) pb.blend(view(i));
-    return since(start) / double(views);
+    return seconds_since(start) / double(views);
   };
   const BlendOptions& fdi = s.run("fdi").options().blend;
   PlaybackOptions fdi_only;
@@ -724,7 +723,7 @@ Status runtime_step(Study& s) {
   const size_t renders = s.o.full ? frames : views;
   const auto t0 = Clock::now();
   for (size_t i = 0; i < renders; ++i) pb.render(s.o.full ? cams[i] : view(i));
-  const double render_s = since(t0) / double(renders) - blend_s;
+  const double render_s = seconds_since(t0) / double(renders) - blend_s;
   const size_t bytes = blend_bytes_read(asset);
   s.report["runtime"] = {{"atlas_texels", asset.texels.size},
                          {"atlas_size", {asset.atlas_width, asset.atlas_height}},
@@ -744,7 +743,7 @@ Status runtime_step(Study& s) {
     rp.blend(cams.front());
     const auto r0 = Clock::now();
     for (size_t i = 0; i < views; ++i) rp.blend(view(i));
-    const double relief_s = since(r0) / double(views);
+    const double relief_s = seconds_since(r0) / double(views);
     s.report["relief"]["blend_ms"] = 1e3 * relief_s;
     s.report["relief"]["fdi_blend_ms"] = 1e3 * blend_s;
     s.report["relief"]["blend_cost_ratio"] = blend_s > 0 ? relief_s / blend_s : 0.0;
@@ -1104,7 +1103,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, co
   auto run_step = [&](const char* name, const std::function<Status(Study&)>& fn) {
     const auto t0 = Clock::now();
     Status st = fn(s);
-    step_seconds[name] = since(t0);
+    step_seconds[name] = seconds_since(t0);
     return st;
   };
   MACHTEX_RETURN_IF_ERROR(run_step("capture", capture_step));
@@ -1122,7 +1121,7 @@ Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, co
   if (o.full && o.scenes) MACHTEX_RETURN_IF_ERROR(run_step("scenes", scenes_step));
   s.report["step_seconds"] = step_seconds;
 
-  const double total = since(t_start);
+  const double total = seconds_since(t_start);
   s.report["seconds"] = total;
   s.report["quick"] = o.quick;
   s.report["full"] = o.full;

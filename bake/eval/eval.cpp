@@ -16,13 +16,12 @@
 #include "runtime/io/image_io.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Bilinear taps whose weight is below this do not make a pixel depend on a masked source pixel
 // (with zero distortion, rounding leaves weights of ~1e-13 on the neighbours).
@@ -171,7 +170,7 @@ Result<Asset> bake_without(const Mesh& proxy, const std::vector<Camera>& cameras
   result->atlas_height = report.atlas_height;
   result->valid_texels = report.valid_texels;
   Asset asset = Asset::from_data(std::move(*data));
-  view->bake_seconds = since(t0);
+  view->bake_seconds = seconds_since(t0);
   view->atlas_seconds = report.atlas_seconds;
   view->split_seconds = report.stats.split_seconds;
   view->exposure_seconds = report.exposure_seconds;
@@ -200,7 +199,7 @@ Status measure_view(const Asset& asset, const Camera& cam, const Image& photo, c
     playback.blend.mode = kEvalModes[size_t(m)];
     auto tr = Clock::now();
     Frame frame = render_single_view(asset.view(), pinhole, playback, nullptr, holes.get());
-    view->render_seconds += since(tr);
+    view->render_seconds += seconds_since(tr);
     std::vector<uint8_t> mask(frame.coverage.size());
     size_t proxy_pixels = 0, covered = 0;
     for (size_t i = 0; i < mask.size(); ++i) {
@@ -241,7 +240,7 @@ Status measure_view(const Asset& asset, const Camera& cam, const Image& photo, c
       MACHTEX_RETURN_IF_ERROR(write_image_raw8(path, side_by_side(prepared->srgb, frame.color, prepared->mask)));
     }
   }
-  view->metric_seconds = since(t0) - view->render_seconds;
+  view->metric_seconds = seconds_since(t0) - view->render_seconds;
   if (view->skipped) view->modes = {};
   return Status::ok();
 }
@@ -303,7 +302,7 @@ Result<EvalResult> evaluate_leave_one_out(const Mesh& proxy, const std::vector<C
     return Status::error("no evaluated view could be measured (" + result.views.front().name + ": " +
                          result.views.front().skip_reason + ")");
   mean_over_views(&result);
-  result.seconds = since(t_start);
+  result.seconds = seconds_since(t_start);
   return result;
 }
 

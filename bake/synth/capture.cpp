@@ -19,6 +19,7 @@
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -394,7 +395,7 @@ Result<Capture> capture_scene(const CaptureOptions& options, const ProgressFn& p
     ++done;
     MACHTEX_RETURN_IF_ERROR(step());
   }
-  cap.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  cap.seconds = seconds_since(start);
   return cap;
 }
 

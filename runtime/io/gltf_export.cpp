@@ -16,6 +16,7 @@
 #include "runtime/parallel.h"
 #include "runtime/relief.h"
 #include "runtime/seam_filter.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 
@@ -452,7 +453,7 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
     return Status::error("export: the GLB would exceed 4 GB, glTF's limit for one binary file");
   std::vector<uint8_t> out = glb(gltf, std::move(bin.bytes));
   rep.glb_bytes = out.size();
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = seconds_since(t0);
   if (report) *report = rep;
   return out;
 }

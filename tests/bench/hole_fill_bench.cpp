@@ -28,15 +28,12 @@
 #include "runtime/blend.h"
 #include "runtime/hole_fill.h"
 #include "runtime/parallel.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 namespace {
 
 constexpr int kCameras = 8;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Cameras on an arc at `radius` in front of the origin (on the -y side), looking at it.
 std::vector<Camera> arc_cameras(double radius, double height) {

@@ -23,6 +23,7 @@
 
 #include "bench/bench_util.h"
 #include "geometry/visual_hull.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 namespace {
@@ -89,7 +90,7 @@ double dense_seconds(const HullReport& r, int slabs) {
     kept += k;
   });
   benchmark::DoNotOptimize(kept.load());
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double s = seconds_since(t0);
   return s * double(r.dims.z) / slabs;
 }
 

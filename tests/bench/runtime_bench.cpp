@@ -28,6 +28,7 @@
 #include "runtime/playback.h"
 #include "runtime/rasterizer.h"
 #include "runtime/relief.h"
+#include "runtime/timing.h"
 
 namespace machtex {
 namespace {
@@ -140,7 +141,7 @@ double memcpy_bytes_per_second(size_t bytes) {
     const auto t0 = std::chrono::steady_clock::now();
     std::memcpy(dst.data(), src.data(), bytes);
     benchmark::ClobberMemory();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    best = std::min(best, seconds_since(t0));
   }
   benchmark::DoNotOptimize(dst.data());
   measured_bytes = bytes;
@@ -175,7 +176,7 @@ void BM_Blend(benchmark::State& state) {
     const auto t0 = std::chrono::steady_clock::now();
     blend_view(a, viewer_on_path(++frame), o, &texture);
     benchmark::DoNotOptimize(texture.rgb.data());
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    seconds += seconds_since(t0);
   }
   set_runtime_threads(0);
   const double views_per_second = double(state.iterations()) / seconds;
@@ -219,7 +220,7 @@ void BM_BlendIncremental(benchmark::State& state) {
     const auto t0 = std::chrono::steady_clock::now();
     blend_view(a, viewer_on_path(++frame), o, &texture, glm::vec3(1, 0, 1), nullptr, &ranks);
     benchmark::DoNotOptimize(texture.rgb.data());
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    seconds += seconds_since(t0);
     reused += double(ranks.reused());
     records += double(ranks.reused() + ranks.reranked());
   }

@@ -51,6 +51,7 @@
 #include "runtime/asset.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
+#include "runtime/timing.h"
 
 namespace fs = std::filesystem;
 
@@ -70,8 +71,6 @@ Config& config() {
   return c;
 }
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // The painted wall at (x, z) metres: bricks with mortar, windows with frames, in linear light.
 glm::vec3 wall(double x, double z) {
@@ -197,7 +196,7 @@ Data generate() {
     for (size_t i : d.subset(n)) cams.push_back(d.cameras[i]);
     if (Status s = write_camera_json(d.cameras_for(n), cams); !s) return d.status = s, d;
   }
-  d.generate_seconds = since(t0);
+  d.generate_seconds = seconds_since(t0);
   uint64_t total = 0;
   for (uint64_t b : d.photo_bytes) total += b;
   std::printf("generated %d photos %dx%d as JPEG in %.0f s, %.1f MB each on average, in %s\n", max, cfg.width,
@@ -238,7 +237,7 @@ Child run_child(const std::vector<std::string>& argv, const std::string& log) {
   int status = 0;
   rusage ru{};
   wait4(pid, &status, 0, &ru);
-  r.seconds = since(t0);
+  r.seconds = seconds_since(t0);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.peak_rss_mb = double(ru.ru_maxrss) / 1024.0;  // kilobytes on Linux
   r.cpu_seconds = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
@@ -386,7 +385,7 @@ void BM_JpegDecode(benchmark::State& state) {
       auto img = read_image_linear(d.cameras[pick[i]].image, 3);
       benchmark::DoNotOptimize(img);
     });
-    seconds = since(t0);
+    seconds = seconds_since(t0);
     state.SetIterationTime(seconds);
   }
   Row row;
