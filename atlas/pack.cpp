@@ -640,14 +640,14 @@ Status check_page_budget(const ChartFrames& frames, double ts, const PackOptions
       return Status::error("pack: chart " + std::to_string(c) + " needs about " +
                            dims(int(std::min(e.x, 1e9)), int(std::min(e.y, 1e9))) + " texels at texel size " +
                            metres(ts) + " m, over the maximum page size " + std::to_string(options.max_size) +
-                           " (--max-size); use a larger texel size");
+                           "; use a larger texel size or maximum page size");
   }
   const double estimated_pages = frames.uv_area / (ts * ts) / (page_side * page_side);
   if (estimated_pages > kMaxPages)
     return Status::error("pack: the charts need about " + std::to_string(int64_t(estimated_pages)) +
                          " pages of " + dims(options.max_size, options.max_size) + " texels at texel size " +
                          metres(ts) + " m (at most " + std::to_string(kMaxPages) +
-                         "); use a larger texel size or --max-size");
+                         "); use a larger texel size or maximum page size");
   return Status::ok();
 }
 
@@ -725,7 +725,7 @@ Result<PassResult> pack_at_texel_size(const ChartFrames& frames, ChartRasters* r
     return Status::error("pack: chart " + std::to_string(offender) + " needs " +
                          dims(std::min(r.w, r.h), std::max(r.w, r.h)) + " texels at texel size " + metres(ts) +
                          " m, over the maximum page size " + std::to_string(options.max_size) +
-                         " (--max-size); use a larger texel size");
+                         "; use a larger texel size or maximum page size");
   }
   const std::vector<uint32_t> order = rasters->order();
   Result<PassResult> best = densest_width(*rasters, order, narrowest, options, progress);

@@ -382,7 +382,7 @@ const char* machtex_version() { return MACHTEX_VERSION; }
 
 Result<ShardId> parse_shard(const std::string& text) {
   const size_t slash = text.find('/');
-  auto bad = [&] { return Status::error("--shard must be I/N with 1 <= I <= N (like 2/8), not '" + text + "'"); };
+  auto bad = [&] { return Status::error("a shard is I/N with 1 <= I <= N (like 2/8), not '" + text + "'"); };
   if (slash == std::string::npos || slash == 0 || slash + 1 >= text.size()) return bad();
   auto number = [](const std::string& s, uint32_t* out) {
     if (s.empty() || s.size() > 9 || !std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; }))
@@ -394,7 +394,7 @@ Result<ShardId> parse_shard(const std::string& text) {
   if (!number(text.substr(0, slash), &id.index) || !number(text.substr(slash + 1), &id.count)) return bad();
   if (id.count < 1 || id.index < 1 || id.index > id.count) return bad();
   if (id.count > kMaxShards)
-    return Status::error("--shard " + text + ": at most " + std::to_string(kMaxShards) + " shards");
+    return Status::error("shard " + text + ": at most " + std::to_string(kMaxShards) + " shards");
   return id;
 }
 

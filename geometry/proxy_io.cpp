@@ -30,7 +30,7 @@ Result<Mesh> load_proxy(const std::string& path, const ProxyOptions& options, Pr
   ProxyReport rep;
   Result<Mesh> mesh = Status::error("not loaded");
   if (ext == ".vdb") {
-    if (options.subdiv) return Status::error(path + ": --subdiv refines a polygon cage, not a volume");
+    if (options.subdiv) return Status::error(path + ": subdivision refines a polygon cage, not a volume");
     VolumeReport vr;
     mesh = mesh_volume_file(path, options.volume, &vr);
     if (!mesh) return mesh.status();
@@ -74,7 +74,7 @@ Result<Mesh> load_proxy(const std::string& path, const ProxyOptions& options, Pr
                    std::to_string(rr.input_triangles) + " -> " + std::to_string(rr.triangles) + " triangles";
     mesh = std::move(fixed);
   } else if (options.remesh.voxel_size < 0) {
-    return Status::error("--remesh must be a positive voxel size in metres");
+    return Status::error("the remesh voxel size must be a positive number of metres");
   }
   if (mesh->triangle_count() == 0) return Status::error(path + ": the mesh has no faces");
   size_t with_area = 0;

@@ -174,7 +174,7 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
   ShardId shard;
   if (!args.atlas_only) {
     auto parsed = parse_shard(args.shard);
-    if (!parsed) return report_error(cmd, parsed.message());
+    if (!parsed) return report_error(cmd, "--shard: " + parsed.message());
     shard = *parsed;
     if (args.exposure_stats && !pipeline_options->equalize_exposure)
       return report_error(cmd, "--exposure-stats is the first pass of exposure equalisation, not of --exposure off");

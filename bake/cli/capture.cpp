@@ -54,7 +54,9 @@ int run_capture(CaptureArgs args) {
     return report_error(cmd, "--photo-size: " + s.message());
   if (Status s = parse_image_size(args.frame_size, &args.options.frame_width, &args.options.frame_height); !s)
     return report_error(cmd, "--frame-size: " + s.message());
-  if (Status s = validate(args.options); !s) return report(cmd, s);
+  if (Status s = validate(args.options); !s)
+    return report_error(cmd, with_flag(s.message(), {{"photo count", "--photos"}, {"frame count", "--frames"},
+                                                     {"orbit frame count", "--orbit"}, {"samples per pixel", "--spp"}}));
   if (Status s = check_writable_folder(args.out); !s) return report(cmd, s);
 
   auto cap = capture_scene(args.options, terminal_progress());

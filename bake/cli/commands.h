@@ -5,7 +5,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <initializer_list>
 #include <string>
+#include <utility>
 
 #include "runtime/progress.h"
 #include "runtime/status.h"
@@ -38,6 +40,10 @@ int report_error(const std::string& command, const std::string& message);
 inline int report(const std::string& command, const Status& s) {
   return s ? 0 : report_error(command, s.message());
 }
+// A library error that names an option ("photo count must be ...") with the flag that sets it in
+// front ("--photos: photo count must be ..."), for the first of `flags` (option name, flag) whose
+// option name the message starts with; the message unchanged otherwise.
+std::string with_flag(const std::string& message, std::initializer_list<std::pair<const char*, const char*>> flags);
 
 // A progress bar on stderr when it is a terminal; a no-op callback otherwise.
 ProgressFn terminal_progress();

@@ -68,7 +68,8 @@ void add_demo_command(CLI::App& app, Context& ctx) {
     }
     const Status v = validate(*opts);
     if (!v) {
-      ctx.exit_code = report_error("demo", v.message());
+      ctx.exit_code = report_error("demo", with_flag(v.message(), {{"k ", "--k"}, {"fdi width", "--fdi-width"},
+                                                                   {"mode '", "--modes"}}));
       return;
     }
     // One line per step on stderr as it starts; on a terminal, a progress bar under it.

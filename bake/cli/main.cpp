@@ -22,6 +22,12 @@ int report_error(const std::string& command, const std::string& message) {
   return 1;
 }
 
+std::string with_flag(const std::string& message, std::initializer_list<std::pair<const char*, const char*>> flags) {
+  for (const auto& [option, flag] : flags)
+    if (message.rfind(option, 0) == 0) return std::string(flag) + ": " + message;
+  return message;
+}
+
 ProgressFn terminal_progress() {
   if (!::isatty(2)) return [](const char*, float) { return true; };
   struct State {

@@ -1080,12 +1080,13 @@ const std::vector<std::string>& demo_extra_mode_names() {
 
 Status validate(const DemoOptions& o) {
   if (o.k < 1 || o.k > kMaxBlendCameras)
-    return Status::error("--k must be between 1 and " + std::to_string(kMaxBlendCameras) + ", not " + std::to_string(o.k));
-  if (!(o.fdi_width >= 0) || !std::isfinite(o.fdi_width)) return Status::error("--fdi-width must be a finite number >= 0");
+    return Status::error("k (cameras blended) must be between 1 and " + std::to_string(kMaxBlendCameras) + ", not " +
+                         std::to_string(o.k));
+  if (!(o.fdi_width >= 0) || !std::isfinite(o.fdi_width)) return Status::error("fdi width must be a finite number >= 0");
   const auto& names = demo_extra_mode_names();
   for (const std::string& m : o.extra_modes)
     if (std::find(names.begin(), names.end(), m) == names.end())
-      return Status::error("--modes: '" + m + "' is not one of nearest, linear, fdi, fdi-paper, fdi+smooth, fdi+cut");
+      return Status::error("mode '" + m + "' is not one of nearest, linear, fdi, fdi-paper, fdi+smooth, fdi+cut");
   for (float w : o.width_sweep)
     if (!(w >= 0) || !std::isfinite(w)) return Status::error("the fdi width sweep takes finite widths >= 0");
   return Status::ok();

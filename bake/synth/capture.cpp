@@ -242,15 +242,16 @@ const char* material_name(uint32_t material) {
 
 Status validate(const CaptureOptions& o) {
   auto in = [](int v, int lo, int hi) { return v >= lo && v <= hi; };
-  if (!in(o.photo_count, 1, 1000)) return Status::error("--photos must be between 1 and 1000, not " + std::to_string(o.photo_count));
-  if (!in(o.frame_count, 0, 10000)) return Status::error("--frames must be between 0 and 10000, not " + std::to_string(o.frame_count));
-  if (!in(o.orbit_count, 0, 10000)) return Status::error("--orbit must be between 0 and 10000, not " + std::to_string(o.orbit_count));
+  if (!in(o.photo_count, 1, 1000)) return Status::error("photo count must be between 1 and 1000, not " + std::to_string(o.photo_count));
+  if (!in(o.frame_count, 0, 10000)) return Status::error("frame count must be between 0 and 10000, not " + std::to_string(o.frame_count));
+  if (!in(o.orbit_count, 0, 10000))
+    return Status::error("orbit frame count must be between 0 and 10000, not " + std::to_string(o.orbit_count));
   if (!in(o.photo_width, 1, 16384) || !in(o.photo_height, 1, 16384))
     return Status::error("photo size must be between 1 and 16384 pixels per side");
   if (!in(o.frame_width, 1, 16384) || !in(o.frame_height, 1, 16384))
     return Status::error("frame size must be between 1 and 16384 pixels per side");
   if (!in(o.samples_per_pixel, 1, 1024))
-    return Status::error("--spp must be between 1 and 1024, not " + std::to_string(o.samples_per_pixel));
+    return Status::error("samples per pixel must be between 1 and 1024, not " + std::to_string(o.samples_per_pixel));
   return Status::ok();
 }
 

@@ -136,9 +136,9 @@ TEST(CaptureCommand, BadInputGivesOneLineAndNoOutput) {
       {"--scene castle --out " + base + "/a", std::string("unknown scene 'castle' (expected ") + scene_kind_names() + ")"},
       {"--scene flat --out " + base + "/b --photo-size 64by48", "'64by48'"},
       {"--scene flat --out " + base + "/c --frame-size 0x10", "'0x10'"},
-      {"--scene flat --out " + base + "/d --spp 0", "--spp"},
-      {"--scene flat --out " + base + "/e --photos 0", "--photos"},
-      {"--scene flat --out " + base + "/f --orbit -1", "--orbit"},
+      {"--scene flat --out " + base + "/d --spp 0", "--spp: samples per pixel must be between 1 and 1024"},
+      {"--scene flat --out " + base + "/e --photos 0", "--photos: photo count must be"},
+      {"--scene flat --out " + base + "/f --orbit -1", "--orbit: orbit frame count must be"},
   };
   for (const Case& c : cases) {
     const auto r = test::run_command(tool + " capture " + c.args);

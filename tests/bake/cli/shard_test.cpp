@@ -302,7 +302,7 @@ TEST_F(ShardedBake, BadArgumentsAreOneClearLine) {
   const std::string dir = test::scratch_dir();
   const std::string out = dir + "/x.part";
   for (const char* bad : {"0/3", "4/3", "2", "a/b", "1/0", "-1/3"})
-    expect_clean_failure(run_command(shard_cmd(bad, "--exposure off", out)), "--shard must be I/N", out);
+    expect_clean_failure(run_command(shard_cmd(bad, "--exposure off", out)), "--shard: a shard is I/N", out);
   expect_clean_failure(run_command(shard_cmd("9/9", "--exposure off", out)), "9 shards but only 8 photos", out);
   expect_clean_failure(run_command(shard_cmd("1/2", "--exposure off --exposure-stats", out)),
                        "--exposure-stats is the first pass of exposure equalisation", out);

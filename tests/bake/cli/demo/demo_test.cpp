@@ -238,8 +238,8 @@ TEST(DemoCommand, BadOptionsFailCleanly) {
   const std::string demo = std::string(MACHTEX_TOOL) + " demo --quick --out " + out;
   test::expect_clean_failure(test::run_command(demo + " --scene nowhere"), "unknown scene", out);
   test::expect_clean_failure(test::run_command(demo + " --modes nearest,fdi+blur"), "--modes: 'fdi+blur'", out);
-  test::expect_clean_failure(test::run_command(demo + " --k 0"), "--k must be between 1 and", out);
-  test::expect_clean_failure(test::run_command(demo + " --fdi-width -1"), "--fdi-width must be", out);
+  test::expect_clean_failure(test::run_command(demo + " --k 0"), "--k: k (cameras blended) must be between 1 and", out);
+  test::expect_clean_failure(test::run_command(demo + " --fdi-width -1"), "--fdi-width: fdi width must be", out);
   test::expect_clean_failure(test::run_command(demo + " --relief --no-relief"), "contradict", out);
 }
 
