@@ -72,7 +72,7 @@ TEST(SplitCli, WritesTheFigureImagesAndASummary) {
   EXPECT_GT(edges->at(29, 32) + edges->at(30, 32), 0.5f);
 }
 
-TEST(SplitCli, AcceptsParametersAndARealPhoto) {
+TEST(SplitCli, AcceptsParameters) {
   const std::string dir = test::scratch_dir();
   const std::string photo = write_photo(dir);
   auto r = test::run_command(tool() + " split " + photo + " --out " + dir + "/a --sigma-e 1 --threshold 0.02 "
@@ -82,13 +82,17 @@ TEST(SplitCli, AcceptsParametersAndARealPhoto) {
   r = test::run_command(tool() + " split " + photo + " --out " + dir + "/b --pixels-per-degree 40 --cutoff 4");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("sigma_e 1.87"), std::string::npos) << r.out;
+}
+
+TEST(SplitCli, SplitsARealPhoto) {
   const std::string data = test::shared_data();
-  if (data.empty()) return;
   const std::string real = data + "/dinoSparseRing/dinoSR0001.png";
-  if (!fs::exists(real)) return;
-  r = test::run_command(tool() + " split " + real + " --out " + dir + "/dino");
+  if (data.empty() || !fs::exists(real)) GTEST_SKIP() << "needs the shared data's dinoSparseRing photos";
+  const std::string dir = test::scratch_dir();
+  const auto r = test::run_command(tool() + " split " + real + " --out " + dir + "/dino");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir + "/dino/t_n.png"));
+  EXPECT_TRUE(fs::exists(dir + "/dino/t_m.png"));
 }
 
 void expect_clean_failure(const std::string& args, const std::string& out, const std::string& needle) {

@@ -191,7 +191,7 @@ TEST(Demo, FullReportHasEveryKey) {
   EXPECT_GE(r["fdi_width_sweep"]["angular"].size(), 4u);
 }
 
-TEST(Demo, FiguresHoldByConstruction) {
+TEST(Demo, FiguresMeetTheirMeasuredFloors) {
   for (const json* rp : {&short_report(), &full_report()}) {
     const json& r = *rp;
     ASSERT_FALSE(r.is_null());
@@ -202,13 +202,15 @@ TEST(Demo, FiguresHoldByConstruction) {
     // A cross-fade's ends are single photographs: linear and fdi agree there.
     EXPECT_EQ(r["crossfade"]["linear"][0], r["crossfade"]["fdi"][0]);
     EXPECT_EQ(r["crossfade"]["linear"][20], r["crossfade"]["fdi"][20]);
+    // The path in every main mode, against floors under what was measured when this was written
+    // (the short demo / the quick full study): PSNR 19.65-20.26 / 21.0-21.55 dB, SSIM
+    // 0.839-0.840 / 0.830-0.835, Mach band F1 0.874-0.883 / 0.968-0.972. A regression of the bake
+    // or the blend that costs a dB, a few hundredths of SSIM or of F1 fails here.
     for (const char* mode : {"nearest", "linear", "fdi"}) {
       const json& m = r["path"]["modes"][mode];
-      EXPECT_GE(m["mach_f1_mean"].get<double>(), 0.0);
-      EXPECT_LE(m["mach_f1_mean"].get<double>(), 1.0);
-      EXPECT_GT(m["psnr_mean"].get<double>(), 10.0);
-      EXPECT_LE(m["ssim_mean"].get<double>(), 1.0);
-      EXPECT_GE(m["popping"].get<double>(), 0.0);
+      EXPECT_GT(m["psnr_mean"].get<double>(), 18.5) << mode;
+      EXPECT_GT(m["ssim_mean"].get<double>(), 0.80) << mode;
+      EXPECT_GT(m["mach_f1_mean"].get<double>(), 0.84) << mode;
     }
   }
 }
