@@ -84,6 +84,7 @@ int run_bake(const BakeArgs& args) {
   if (!proxy_options) return report_error(cmd, proxy_options.message());
   auto cameras = read_cameras(args.cameras, args.common.camera_format);
   if (!cameras) return report_error(cmd, cameras.message());
+  if (Status s = use_image_folder(args.images, &*cameras); !s) return report_error(cmd, "--images: " + s.message());
   ProxyReport proxy_report;
   auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
   if (!proxy) return report_error(cmd, proxy.message());
@@ -188,6 +189,7 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
   }
   auto cameras = read_cameras(args.cameras, args.common.camera_format);
   if (!cameras) return report_error(cmd, cameras.message());
+  if (Status s = use_image_folder(args.images, &*cameras); !s) return report_error(cmd, "--images: " + s.message());
   auto identity = bake_identity(command, args, *cameras);
   if (!identity) return report_error(cmd, identity.message());
   ShardedBake bake{std::move(*identity), std::move(*cameras), std::move(*pipeline_options), files};
@@ -275,6 +277,7 @@ void add_bake_flags(CLI::App* cmd, BakeArgs* args) {
                   "proxy: a mesh (.obj .ply .off .stl .om), a subdivision cage (.obj with --subdiv) or a volume (.vdb)")
       ->required();
   cmd->add_option("--cameras", args->cameras, "camera file or COLMAP model folder: project JSON, COLMAP, NeRF transforms.json, Bundler bundle.out, Middlebury *_par.txt")->required();
+  cmd->add_option("--images", args->images, "folder of the photos (default: the camera file's image paths)");
   cmd->add_option("--out", args->out, "output asset (.mtex); with --shard or --atlas-only, the part file")->required();
   add_bake_options(cmd, &args->common);
   cmd->add_option("--cache-mb", args->cache_mb,

@@ -19,7 +19,7 @@
 namespace machtex::cli {
 
 struct BakeArgs {
-  std::string proxy, cameras, out, json;
+  std::string proxy, cameras, images, out, json;
   BakeOptionArgs common;  // the flags every baking command shares (bake_flags.h)
   std::string cache_mb = "256";
   std::string keep_split_mb = "512";

@@ -85,6 +85,15 @@ Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
   return options;
 }
 
+Status use_image_folder(const std::string& images_dir, std::vector<Camera>* cameras) {
+  if (images_dir.empty()) return Status::ok();
+  std::error_code ec;
+  if (!std::filesystem::is_directory(images_dir, ec)) return Status::error(images_dir + ": no such image folder");
+  for (Camera& c : *cameras)
+    if (!c.image.empty()) c.image = join_path(images_dir, std::filesystem::path(c.image).filename().string());
+  return Status::ok();
+}
+
 Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
                                     const BakeOptionArgs& args, const std::string& images_dir) {
   BakeInputs in;
@@ -93,12 +102,7 @@ Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::st
   auto cameras = read_cameras(cameras_path, args.camera_format);
   if (!cameras) return cameras.status();
   in.cameras = std::move(*cameras);
-  if (!images_dir.empty()) {
-    std::error_code ec;
-    if (!std::filesystem::is_directory(images_dir, ec)) return Status::error(images_dir + ": no such image folder");
-    for (Camera& c : in.cameras)
-      if (!c.image.empty()) c.image = join_path(images_dir, std::filesystem::path(c.image).filename().string());
-  }
+  MACHTEX_RETURN_IF_ERROR(use_image_folder(images_dir, &in.cameras));
   auto proxy = load_proxy(proxy_path, *proxy_options, &in.proxy_report);
   if (!proxy) return proxy.status();
   in.proxy = std::move(*proxy);

@@ -54,10 +54,13 @@ struct BakeInputs {
   std::vector<std::vector<uint8_t>> masks;
   size_t alpha_masks = 0;  // photos masked by their alpha channel
 };
+// `images_dir`, when not empty, replaces the folder of every camera's image (the file name is
+// kept): the one rule of every command's --images. An error names a folder that does not exist.
+Status use_image_folder(const std::string& images_dir, std::vector<Camera>* cameras);
+
 // Reads the cameras (--camera-format), the proxy (its options), the photos and their masks
 // (alpha channels with --alpha auto, and --masks).
-// `images_dir`, when not empty, replaces the folder of every camera's image (the file name is
-// kept), as `machtex hull --images` does. Errors name the file.
+// `images_dir`: as use_image_folder. Errors name the file.
 Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
                                     const BakeOptionArgs& args, const std::string& images_dir = "");
 

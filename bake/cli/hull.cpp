@@ -19,6 +19,7 @@
 #include <tbb/parallel_for.h>
 
 #include "bake/cameras/import.h"
+#include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
 #include "bake/silhouette.h"
 #include "geometry/obj_io.h"
@@ -143,6 +144,7 @@ int run_hull(const HullArgs& args) {
   auto cameras = read_cameras(args.cameras, args.camera_format);
   if (!cameras) return report_error(cmd, cameras.message());
   if (cameras->empty()) return report_error(cmd, args.cameras + ": no cameras");
+  if (Status s = use_image_folder(args.images, &*cameras); !s) return report_error(cmd, "--images: " + s.message());
   std::vector<int> chosen;
   if (!args.views.empty()) {
     auto sel = select_views(args.views, *cameras);
@@ -165,7 +167,7 @@ int run_hull(const HullArgs& args) {
       status[i] = Status::error("camera '" + c.name + "' names no image");
       return;
     }
-    const std::string photo = args.images.empty() ? c.image : join_path(args.images, file_name(c.image));
+    const std::string& photo = c.image;
     if (!args.masks.empty()) {
       auto m = read_silhouette_mask(join_path(args.masks, file_name(c.image)), c);
       if (!m) {

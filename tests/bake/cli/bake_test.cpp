@@ -208,6 +208,30 @@ TEST(BakeCommand, AlphaChannelsMaskThePhotos) {
                        "--alpha must be auto or ignore", out);
 }
 
+TEST(BakeCommand, ImagesFolderReplacesTheCamerasPhotoFolders) {
+  // The photos moved to another folder: --images finds them there by file name, and the asset is
+  // the one baked from the original paths; a folder that does not exist is one clear error.
+  Fixture f = make_capture();
+  fs::rename(f.dir + "/photos", f.dir + "/moved");
+  const std::string out = f.dir + "/moved.mtex";
+  auto r = test::run_command(bake_cmd(f, f.proxy, f.cameras, out) + " --images " + f.dir + "/moved");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto moved = Asset::read(out);
+  ASSERT_TRUE(moved) << moved.message();
+  fs::rename(f.dir + "/moved", f.dir + "/photos");
+  const std::string plain = f.dir + "/plain.mtex";
+  r = test::run_command(bake_cmd(f, f.proxy, f.cameras, plain));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto original = Asset::read(plain);
+  ASSERT_TRUE(original) << original.message();
+  ASSERT_EQ(moved->view().samples8.size, original->view().samples8.size);
+  EXPECT_EQ(0, std::memcmp(moved->view().samples8.data, original->view().samples8.data,
+                           moved->view().samples8.size * sizeof(Sample8)));
+  expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/none.mtex") + " --images " + f.dir +
+                                         "/nowhere"),
+                       "--images: " + f.dir + "/nowhere: no such image folder", f.dir + "/none.mtex");
+}
+
 TEST(BakeCommand, MissingPhoto) {
   Fixture f = make_capture();
   fs::remove(f.cams[1].image);
