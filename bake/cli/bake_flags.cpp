@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "bake/cameras/import.h"
@@ -9,6 +10,25 @@
 #include "runtime/file_util.h"
 
 namespace machtex::cli {
+
+void add_split_flags(CLI::App* cmd, SplitOptions* o) {
+  cmd->add_option("--sigma-e", o->sigma_e, "Marr-Hildreth scale, pixels")->capture_default_str();
+  cmd->add_option("--edge-threshold", o->edge_threshold, "minimum |L(p) - L(q)| across an edge's zero crossing")
+      ->capture_default_str();
+  cmd->add_option_function<float>(
+         "--threshold",
+         [o](float v) {
+           std::fprintf(stderr, "machtex: --threshold is deprecated; use --edge-threshold\n");
+           o->edge_threshold = v;
+         },
+         "deprecated spelling of --edge-threshold")
+      ->group("");  // hidden from --help
+  cmd->add_option("--sigma-g", o->sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
+  cmd->add_option("--region", o->region_radius, "region radius around edges where alpha = 1, pixels (0 = 2.5 sigma_g)")
+      ->capture_default_str();
+  cmd->add_option("--feather", o->feather, "width of alpha's fall-off beyond the region, pixels (0 = sigma_g)")
+      ->capture_default_str();
+}
 
 void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
   add_proxy_options(cmd, &args->proxy_args);
@@ -21,12 +41,7 @@ void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
   cmd->add_option("--max-size", args->options.atlas.max_size,
                   "generated atlas: texels per page side; more charts go to more pages")->capture_default_str();
   cmd->add_option("--encoding", args->encoding, "sample encoding: srgb8 (10 B/sample) or half (16 B/sample)")->capture_default_str();
-  SplitOptions& so = args->options.bake.split;
-  cmd->add_option("--sigma-e", so.sigma_e, "Marr-Hildreth scale, pixels")->capture_default_str();
-  cmd->add_option("--edge-threshold", so.edge_threshold, "zero-crossing slope threshold")->capture_default_str();
-  cmd->add_option("--sigma-g", so.sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
-  cmd->add_option("--region", so.region_radius, "edge region radius, pixels (0 = 2.5 sigma-g)")->capture_default_str();
-  cmd->add_option("--feather", so.feather, "region feather, pixels (0 = sigma-g)")->capture_default_str();
+  add_split_flags(cmd, &args->options.bake.split);
   cmd->add_option("--exposure", args->exposure,
                   "auto: estimate per-photo, per-channel gains from shared texels and divide them out; off")
       ->capture_default_str();

@@ -37,6 +37,11 @@ struct BakeOptionArgs {
   ProxyArgs proxy_args;
 };
 
+// The frequency split's flags, one name per option for every command that splits photos (bake,
+// split, eval): --sigma-e, --edge-threshold, --sigma-g, --region, --feather. The old spelling
+// --threshold still works and warns that it is deprecated.
+void add_split_flags(CLI::App* cmd, SplitOptions* options);
+
 // Registers every flag above (not --proxy, --cameras, --out or --json, which each command words
 // itself).
 void add_bake_options(CLI::App* cmd, BakeOptionArgs* args);

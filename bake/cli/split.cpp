@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
 #include "bake/frequency_split.h"
 #include "runtime/file_util.h"
@@ -41,7 +42,7 @@ Status validate_flags(const SplitOptions& options) {
   Status s = validate(options);
   if (s) return s;
   static const std::pair<const char*, const char*> kFlags[] = {
-      {"sigma_e", "--sigma-e"},           {"edge_threshold", "--threshold"},
+      {"sigma_e", "--sigma-e"},           {"edge_threshold", "--edge-threshold"},
       {"sigma_g", "--sigma-g"},           {"region_radius", "--region"},
       {"feather", "--feather"},           {"pixels_per_degree", "--pixels-per-degree"},
       {"cutoff_cycles_per_degree", "--cutoff"}};
@@ -136,14 +137,7 @@ void add_split_command(CLI::App& app, Context& ctx) {
   cmd->add_option("photo", args->photo, "input photograph (any format OpenImageIO reads)")->required();
   cmd->add_option("--out", args->out, "output folder (created if needed)")->required();
   SplitOptions& o = args->options;
-  cmd->add_option("--sigma-e", o.sigma_e, "Marr-Hildreth scale, pixels")->capture_default_str();
-  cmd->add_option("--threshold", o.edge_threshold,
-                  "minimum |L(p) - L(q)| across an edge's zero crossing")->capture_default_str();
-  cmd->add_option("--sigma-g", o.sigma_g, "blur of t_n near edges, pixels")->capture_default_str();
-  cmd->add_option("--region", o.region_radius,
-                  "region radius around edges where alpha = 1, pixels (0 = 2.5 sigma_g)")->capture_default_str();
-  cmd->add_option("--feather", o.feather,
-                  "width of alpha's fall-off beyond the region, pixels (0 = sigma_g)")->capture_default_str();
+  add_split_flags(cmd, &o);
   cmd->add_option("--pixels-per-degree", o.pixels_per_degree,
                   "viewing condition: pixels per degree of visual angle; with --cutoff, derives "
                   "sigma_e (0 = off)");

@@ -82,6 +82,16 @@ TEST(SplitCli, AcceptsParameters) {
   r = test::run_command(tool() + " split " + photo + " --out " + dir + "/b --pixels-per-degree 40 --cutoff 4");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("sigma_e 1.87"), std::string::npos) << r.out;
+  // The old spelling of --edge-threshold still works, and says it is deprecated.
+  r = test::run_command(tool() + " split " + photo + " --out " + dir + "/c --edge-threshold 0.02");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("deprecated"), std::string::npos) << r.err;
+  const auto old = test::run_command(tool() + " split " + photo + " --out " + dir + "/d --threshold 0.02");
+  EXPECT_EQ(old.exit_code, 0) << old.err;
+  EXPECT_NE(old.err.find("--threshold is deprecated; use --edge-threshold"), std::string::npos) << old.err;
+  auto a = read_image_linear(dir + "/c/t_m.png", 3), b = read_image_linear(dir + "/d/t_m.png", 3);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->pixels, b->pixels);
 }
 
 TEST(SplitCli, SplitsARealPhoto) {
@@ -114,7 +124,7 @@ TEST(SplitCli, BadInputGivesOneLineAndNoOutput) {
   }
   expect_clean_failure(dir + "/garbage.png --out " + out, out, "garbage.png");
   expect_clean_failure(photo + " --out " + out + " --sigma-e 0", out, "--sigma-e: sigma_e");
-  expect_clean_failure(photo + " --out " + out + " --threshold nan", out, "--threshold: edge_threshold");
+  expect_clean_failure(photo + " --out " + out + " --edge-threshold nan", out, "--edge-threshold: edge_threshold");
   expect_clean_failure(photo + " --out " + out + " --region -3", out, "--region: region_radius");
   expect_clean_failure(photo + " --out " + out + " --pixels-per-degree 60", out, "--cutoff");
   expect_clean_failure(photo + " --out " + out + " --sigma-e abc", out, "sigma-e");
