@@ -268,9 +268,8 @@ void bind_capture(pyb::module_& m) {
         if (!(texel_size >= 0.f) || !std::isfinite(texel_size)) raise("texel_size must be a finite number >= 0 (0 = derive)");
         po.texel_size = texel_size;
         po.equalize_exposure = equalize_exposure;
-        if (encoding == "srgb8") po.bake.encoding = SampleEncoding::srgb8;
-        else if (encoding == "half") po.bake.encoding = SampleEncoding::half;
-        else raise("encoding must be srgb8 or half, not '" + encoding + "'");
+        if (!parse_sample_encoding(encoding, &po.bake.encoding))
+          raise("encoding must be srgb8 or half, not '" + encoding + "'");
         PipelineReport report;
         AssetData data = take(bake_proxy_in_memory(c.capture.scene.proxy, c.capture.photo_cameras, c.capture.photos, po,
                                                    interrupted_progress, &report));

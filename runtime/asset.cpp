@@ -31,6 +31,15 @@ const char* to_string(SampleEncoding e) {
   return "unknown";
 }
 
+bool parse_sample_encoding(const std::string& text, SampleEncoding* out) {
+  for (SampleEncoding e : {SampleEncoding::srgb8, SampleEncoding::half})
+    if (text == to_string(e)) {
+      *out = e;
+      return true;
+    }
+  return false;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Small encodings
 

@@ -28,6 +28,8 @@ enum class SampleEncoding : uint32_t {
   half = 2,   // SampleHalf: t_n and t_m as linear-light IEEE half floats (HDR photos)
 };
 const char* to_string(SampleEncoding encoding);
+// "srgb8" or "half" (to_string's names) -> the encoding; false for anything else.
+bool parse_sample_encoding(const std::string& text, SampleEncoding* out);
 
 // Per valid atlas texel (a texel centre on the proxy surface). 24 bytes.
 struct TexelRecord {

@@ -82,9 +82,8 @@ Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
   if (args.exposure == "auto") options.equalize_exposure = true;
   else if (args.exposure == "off") options.equalize_exposure = false;
   else return Status::error("--exposure must be auto or off, not '" + args.exposure + "'");
-  if (args.encoding == "srgb8") options.bake.encoding = SampleEncoding::srgb8;
-  else if (args.encoding == "half") options.bake.encoding = SampleEncoding::half;
-  else return Status::error("--encoding must be srgb8 or half, not '" + args.encoding + "'");
+  if (!parse_sample_encoding(args.encoding, &options.bake.encoding))
+    return Status::error("--encoding must be srgb8 or half, not '" + args.encoding + "'");
   if (args.relief == "auto") options.relief.enabled = true;
   else if (args.relief == "off") options.relief.enabled = false;
   else return Status::error("--relief must be auto or off, not '" + args.relief + "'");

@@ -487,6 +487,19 @@ TEST(AssetData, ValidationRejectsBrokenInvariants) {
   rejects(d, "zero atlas");
 }
 
+TEST(AssetEncodingHelpers, SampleEncodingNamesParseBack) {
+  for (SampleEncoding e : {SampleEncoding::srgb8, SampleEncoding::half}) {
+    SampleEncoding parsed = e == SampleEncoding::srgb8 ? SampleEncoding::half : SampleEncoding::srgb8;
+    EXPECT_TRUE(parse_sample_encoding(to_string(e), &parsed));
+    EXPECT_EQ(parsed, e);
+  }
+  SampleEncoding untouched = SampleEncoding::half;
+  for (const char* bad : {"", "SRGB8", "float", "half "}) {
+    EXPECT_FALSE(parse_sample_encoding(bad, &untouched)) << bad;
+    EXPECT_EQ(untouched, SampleEncoding::half);
+  }
+}
+
 TEST(AssetEncodingHelpers, HalfRoundTripsEveryFiniteCode) {
   for (uint32_t code = 0; code < 65536; ++code) {
     if ((code & 0x7c00u) == 0x7c00u) continue;
