@@ -160,6 +160,15 @@ bool is_current(const std::string& path, const json& expected) {
   return p && p->origin() == expected;
 }
 
+// Whether a step's output at `path` is already what it would make from `origin`: then the step
+// is reported skipped (`rep` into `report`) and makes nothing.
+bool skip_if_current(const std::string& path, const json& origin, StepReport* rep, StepReport* report) {
+  if (!is_current(path, origin)) return false;
+  rep->skipped = true;
+  if (report) *report = *rep;
+  return true;
+}
+
 const PartRef* find_ref(const std::vector<PartRef>& refs, const std::string& role) {
   for (const PartRef& r : refs)
     if (r.role == role) return &r;
@@ -507,11 +516,7 @@ Status write_atlas_part(const std::string& path, const ShardedBake& bake, const 
   auto made_from = atlas_origin(bake);
   if (!made_from) return made_from.status();
   const json& origin = *made_from;
-  if (is_current(path, origin)) {
-    rep.skipped = true;
-    if (report) *report = rep;
-    return Status::ok();
-  }
+  if (skip_if_current(path, origin, &rep, report)) return Status::ok();
   auto frame = frame_bytes(plan);
   if (!frame) return frame.status();
   auto writer = PartWriter::create(path);
@@ -652,11 +657,7 @@ Status bake_exposure_part(const std::string& path, const ShardedBake& bake, Shar
   rep.cameras = *range;
   auto origin = shard_origin("exposure", bake, shard, atlas_part, "");
   if (!origin) return origin.status();
-  if (is_current(path, *origin)) {
-    rep.skipped = true;
-    if (report) *report = rep;
-    return Status::ok();
-  }
+  if (skip_if_current(path, *origin, &rep, report)) return Status::ok();
   MACHTEX_RETURN_IF_ERROR(detail::check_bake_inputs(plan.atlas, bake.cameras, bake.options.bake));
   auto photos = detail::PhotoFiles::open(bake.cameras, range->begin, range->end, bake.files, bake.options.bake);
   if (!photos) return photos.status();
@@ -717,11 +718,7 @@ Status reduce_exposure_parts(const std::vector<std::string>& paths, const std::s
   if (!parts) return parts.status();
   auto origin = gains_origin(*parts);
   if (!origin) return origin.status();
-  if (is_current(path, *origin)) {
-    rep.skipped = true;
-    if (report) *report = rep;
-    return Status::ok();
-  }
+  if (skip_if_current(path, *origin, &rep, report)) return Status::ok();
   size_t camera_count = 0, texel_count = 0;
   std::vector<ExposureObservation> obs;
   for (const Part& p : *parts) {
@@ -774,11 +771,7 @@ Status bake_samples_part(const std::string& path, const ShardedBake& bake, Shard
   rep.cameras = *range;
   auto origin = shard_origin("samples", bake, shard, atlas_part, gains_part);
   if (!origin) return origin.status();
-  if (is_current(path, *origin)) {
-    rep.skipped = true;
-    if (report) *report = rep;
-    return Status::ok();
-  }
+  if (skip_if_current(path, *origin, &rep, report)) return Status::ok();
   MACHTEX_RETURN_IF_ERROR(detail::check_bake_inputs(plan.atlas, bake.cameras, bake.options.bake));
   const size_t ncam = bake.cameras.size();
   std::vector<glm::vec3> gains(ncam, glm::vec3(1.f));
