@@ -113,189 +113,219 @@ nlohmann::json box_json(const Bounds3& b) {
   return {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}};
 }
 
-int run_hull(const HullArgs& args) {
-  const std::string cmd = "hull";
-  const auto start = std::chrono::steady_clock::now();
-  const std::string ext = fs::path(args.out).extension().string();
-  if (ext != ".obj" && ext != ".vdb") return report_error(cmd, "--out must end in .obj or .vdb, not '" + args.out + "'");
-  SilhouetteOptions so;
-  so.threshold = args.threshold;
-  so.dilate = args.dilate;
-  so.erode = args.erode;
-  if (args.channel == "max") so.channel = SilhouetteChannel::max;
-  else if (args.channel == "luma") so.channel = SilhouetteChannel::luma;
-  else return report_error(cmd, "--silhouette-channel must be max or luma, not '" + args.channel + "'");
-  if (!(so.threshold >= 0.f && so.threshold < 1.f)) return report_error(cmd, "--silhouette-threshold must be in [0, 1)");
-  if (so.dilate < 0) return report_error(cmd, "--dilate must not be negative");
-  if (so.erode < 0) return report_error(cmd, "--erode must not be negative");
-  if (args.resolution < 8 || args.resolution > 4096) return report_error(cmd, "--resolution must be in [8, 4096]");
-  if (args.min_views < 1) return report_error(cmd, "--min-views must be at least 1");
-  HullOptions ho;
-  ho.resolution = args.resolution;
-  ho.min_views = args.min_views;
+// The silhouette and carving options of the flags, checked.
+Status hull_options(const HullArgs& args, SilhouetteOptions* so, HullOptions* ho) {
+  so->threshold = args.threshold;
+  so->dilate = args.dilate;
+  so->erode = args.erode;
+  if (args.channel == "max") so->channel = SilhouetteChannel::max;
+  else if (args.channel == "luma") so->channel = SilhouetteChannel::luma;
+  else return Status::error("--silhouette-channel must be max or luma, not '" + args.channel + "'");
+  if (!(so->threshold >= 0.f && so->threshold < 1.f)) return Status::error("--silhouette-threshold must be in [0, 1)");
+  if (so->dilate < 0) return Status::error("--dilate must not be negative");
+  if (so->erode < 0) return Status::error("--erode must not be negative");
+  if (args.resolution < 8 || args.resolution > 4096) return Status::error("--resolution must be in [8, 4096]");
+  if (args.min_views < 1) return Status::error("--min-views must be at least 1");
+  ho->resolution = args.resolution;
+  ho->min_views = args.min_views;
   if (!args.box.empty()) {
-    if (args.box.size() != 6) return report_error(cmd, "--box takes six numbers: x0 y0 z0 x1 y1 z1");
-    ho.box.add({args.box[0], args.box[1], args.box[2]});
-    ho.box.add({args.box[3], args.box[4], args.box[5]});
+    if (args.box.size() != 6) return Status::error("--box takes six numbers: x0 y0 z0 x1 y1 z1");
+    ho->box.add({args.box[0], args.box[1], args.box[2]});
+    ho->box.add({args.box[3], args.box[4], args.box[5]});
     if (!(args.box[0] < args.box[3] && args.box[1] < args.box[4] && args.box[2] < args.box[5]))
-      return report_error(cmd, "--box: x0 < x1, y0 < y1 and z0 < z1 are required");
+      return Status::error("--box: x0 < x1, y0 < y1 and z0 < z1 are required");
   }
+  return Status::ok();
+}
 
-  auto cameras = read_cameras(args.cameras, args.camera_format);
-  if (!cameras) return report_error(cmd, cameras.message());
-  if (cameras->empty()) return report_error(cmd, args.cameras + ": no cameras");
-  if (Status s = use_image_folder(args.images, &*cameras); !s) return report_error(cmd, "--images: " + s.message());
-  std::vector<int> chosen;
+// The cameras (with --images) and the indices of the views to carve from (--views, or all).
+Status hull_views(const HullArgs& args, std::vector<Camera>* cameras, std::vector<int>* chosen) {
+  auto read = read_cameras(args.cameras, args.camera_format);
+  if (!read) return read.status();
+  if (read->empty()) return Status::error(args.cameras + ": no cameras");
+  *cameras = std::move(*read);
+  if (Status s = use_image_folder(args.images, cameras); !s) return s.prefix("--images");
   if (!args.views.empty()) {
     auto sel = select_views(args.views, *cameras);
-    if (!sel) return report_error(cmd, sel.message());
-    chosen = std::move(*sel);
+    if (!sel) return sel.status();
+    *chosen = std::move(*sel);
   } else {
-    for (size_t i = 0; i < cameras->size(); ++i) chosen.push_back(int(i));
+    for (size_t i = 0; i < cameras->size(); ++i) chosen->push_back(int(i));
   }
-  if (int(chosen.size()) < args.min_views)
-    return report_error(cmd, std::to_string(chosen.size()) + " views but --min-views is " + std::to_string(args.min_views));
+  if (int(chosen->size()) < args.min_views)
+    return Status::error(std::to_string(chosen->size()) + " views but --min-views is " + std::to_string(args.min_views));
+  return Status::ok();
+}
+
+// One view's silhouette: its mask (--masks; the photo then only for the overlay), or its photo
+// thresholded; `photo` receives the photo when there is one of the camera's size.
+Status read_silhouette(const HullArgs& args, const SilhouetteOptions& so, const Camera& c, SilhouetteView* view,
+                       Image* photo) {
+  view->camera = c;
+  if (c.image.empty()) return Status::error("camera '" + c.name + "' names no image");
+  if (!args.masks.empty()) {
+    auto m = read_silhouette_mask(join_path(args.masks, file_name(c.image)), c);
+    if (!m) return m.status();
+    view->inside = std::move(*m);
+    auto p = read_image_linear(c.image, 3);  // for the overlays only; optional with masks
+    if (p && p->width == c.width && p->height == c.height) *photo = std::move(*p);
+    return Status::ok();
+  }
+  auto p = read_image_linear(c.image, 3);
+  if (!p) return Status::error(p.message() + " (camera '" + c.name + "')");
+  if (p->width != c.width || p->height != c.height)
+    return Status::error(c.image + ": image is " + std::to_string(p->width) + "x" + std::to_string(p->height) +
+                         " but camera '" + c.name + "' says " + std::to_string(c.width) + "x" +
+                         std::to_string(c.height));
+  view->inside = threshold_silhouette(*p, so);
+  *photo = std::move(*p);
+  return Status::ok();
+}
+
+// Reprojection check: the hull drawn into every view against its silhouette (IoU), and the
+// overlay images of both.
+std::vector<ViewCheck> check_reprojection(const Mesh& mesh, const std::vector<SilhouetteView>& views,
+                                          const std::vector<Image>& photos, std::vector<Image>* overlays) {
+  std::vector<ViewCheck> checks(views.size());
+  overlays->assign(views.size(), Image());
+  const std::vector<glm::vec2> uvs(mesh.positions.size(), glm::vec2(0.5f));
+  MeshView mv{{mesh.positions.data(), mesh.positions.size()}, {uvs.data(), uvs.size()},
+              {mesh.indices.data(), mesh.indices.size()}};
+  ViewTexture texture;
+  texture.width = texture.height = 1;
+  texture.rgb = {1.f, 1.f, 1.f};
+  texture.state = {ViewTexture::kSeen};
+  texture.t_m_camera = {0};
+  RenderOptions ro;
+  ro.near_plane = 1e-4f;
+  Frame frame;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const Camera& c = views[i].camera;
+    render_view(mv, texture, c, ro, &frame);
+    size_t both = 0, either = 0, s = 0, m = 0;
+    for (size_t p = 0; p < frame.proxy.size(); ++p) {
+      const bool a = views[i].inside[p] != 0, b = frame.proxy[p] != 0;
+      both += a && b;
+      either += a || b;
+      s += a;
+      m += b;
+    }
+    checks[i] = {c.name, either ? double(both) / double(either) : 1.0, s, m};
+    (*overlays)[i] =
+        overlay_image(photos[i].empty() ? nullptr : &photos[i], views[i].inside, frame.proxy, c.width, c.height);
+  }
+  return checks;
+}
+
+struct IouSummary {
+  double mean = 0, lo = 1, hi = 0;
+};
+IouSummary summarise(const std::vector<ViewCheck>& checks) {
+  IouSummary u;
+  for (const ViewCheck& v : checks) {
+    u.mean += v.iou;
+    u.lo = std::min(u.lo, v.iou);
+    u.hi = std::max(u.hi, v.iou);
+  }
+  u.mean /= double(checks.size());
+  return u;
+}
+
+// The --json report.
+nlohmann::json hull_json(const HullArgs& args, const SilhouetteOptions& so, size_t camera_count, const VisualHull& hull,
+                         const std::vector<ViewCheck>& checks, const std::string& iou_dir, double seconds) {
+  const HullReport& r = hull.report;
+  const IouSummary u = summarise(checks);
+  nlohmann::json j;
+  j["out"] = args.out;
+  j["cameras"] = camera_count;
+  j["views"] = checks.size();
+  j["silhouettes"] = args.masks.empty()
+                         ? nlohmann::json{{"source", "threshold"}, {"threshold", so.threshold},
+                                          {"channel", args.channel}, {"dilate", so.dilate}, {"erode", so.erode}}
+                         : nlohmann::json{{"source", "masks"}, {"folder", args.masks}};
+  j["resolution"] = args.resolution;
+  j["min_views"] = args.min_views;
+  j["voxel_size"] = r.voxel_size;
+  j["dims"] = {r.dims.x, r.dims.y, r.dims.z};
+  j["carve_box"] = box_json(r.box);
+  j["box"] = box_json(bounds(hull.mesh));
+  j["occupied_voxels"] = r.occupied_voxels;
+  j["triangles"] = r.triangles;
+  j["hull_seconds"] = r.seconds;
+  j["seconds"] = seconds;
+  j["mean_iou"] = u.mean;
+  j["min_iou"] = u.lo;
+  j["max_iou"] = u.hi;
+  j["overlays"] = iou_dir;
+  nlohmann::json per = nlohmann::json::array();
+  for (const ViewCheck& v : checks)
+    per.push_back({{"name", v.name}, {"iou", v.iou}, {"silhouette_pixels", v.silhouette_pixels},
+                   {"hull_pixels", v.hull_pixels}});
+  j["per_view"] = per;
+  return j;
+}
+
+// The overlays first (each renamed into place by the image writer), then the hull.
+Status write_hull_outputs(const HullArgs& args, const VisualHull& hull, const std::vector<SilhouetteView>& views,
+                          const std::vector<ViewCheck>& checks, const std::vector<Image>& overlays,
+                          const std::string& iou_dir) {
+  MACHTEX_RETURN_IF_ERROR(make_directories(iou_dir));
+  for (size_t i = 0; i < views.size(); ++i) {
+    MACHTEX_RETURN_IF_ERROR(write_image_raw8(join_path(iou_dir, checks[i].name + "_silhouette.png"),
+                                             mask_image(views[i].inside, views[i].camera.width, views[i].camera.height)));
+    MACHTEX_RETURN_IF_ERROR(write_image_raw8(join_path(iou_dir, checks[i].name + ".png"), overlays[i]));
+  }
+  return fs::path(args.out).extension() == ".vdb" ? write_hull_vdb(args.out, hull) : write_obj(args.out, hull.mesh);
+}
+
+void print_hull(const HullArgs& args, const VisualHull& hull, const std::vector<ViewCheck>& checks,
+                const std::string& iou_dir, double seconds) {
+  const HullReport& r = hull.report;
+  const Bounds3 mb = bounds(hull.mesh);
+  const IouSummary u = summarise(checks);
+  std::printf("hull %s: %zu triangles from %zu views, %dx%dx%d voxels of %.4g mm, %zu occupied, %.2f s carving\n",
+              args.out.c_str(), r.triangles, checks.size(), r.dims.x, r.dims.y, r.dims.z, r.voxel_size * 1e3,
+              r.occupied_voxels, r.seconds);
+  std::printf("box (%.6f %.6f %.6f) .. (%.6f %.6f %.6f)\n", mb.min.x, mb.min.y, mb.min.z, mb.max.x, mb.max.y,
+              mb.max.z);
+  std::printf("mean IoU %.3f (min %.3f, max %.3f) over %zu views:", u.mean, u.lo, u.hi, checks.size());
+  for (const ViewCheck& v : checks) std::printf(" %s %.3f", v.name.c_str(), v.iou);
+  std::printf("\noverlays in %s; %.2f s\n", iou_dir.c_str(), seconds);
+}
+
+Status run_hull(const HullArgs& args) {
+  const auto start = Clock::now();
+  const std::string ext = fs::path(args.out).extension().string();
+  if (ext != ".obj" && ext != ".vdb") return Status::error("--out must end in .obj or .vdb, not '" + args.out + "'");
+  SilhouetteOptions so;
+  HullOptions ho;
+  MACHTEX_RETURN_IF_ERROR(hull_options(args, &so, &ho));
+  std::vector<Camera> cameras;
+  std::vector<int> chosen;
+  MACHTEX_RETURN_IF_ERROR(hull_views(args, &cameras, &chosen));
 
   // Silhouettes, in parallel.
   std::vector<SilhouetteView> views(chosen.size());
   std::vector<Image> photos(chosen.size());
   std::vector<Status> status(chosen.size());
   tbb::parallel_for(size_t(0), chosen.size(), [&](size_t i) {
-    const Camera& c = (*cameras)[size_t(chosen[i])];
-    views[i].camera = c;
-    if (c.image.empty()) {
-      status[i] = Status::error("camera '" + c.name + "' names no image");
-      return;
-    }
-    const std::string& photo = c.image;
-    if (!args.masks.empty()) {
-      auto m = read_silhouette_mask(join_path(args.masks, file_name(c.image)), c);
-      if (!m) {
-        status[i] = m.status();
-        return;
-      }
-      views[i].inside = std::move(*m);
-      auto p = read_image_linear(photo, 3);  // for the overlays only; optional with masks
-      if (p && p->width == c.width && p->height == c.height) photos[i] = std::move(*p);
-      return;
-    }
-    auto p = read_image_linear(photo, 3);
-    if (!p) {
-      status[i] = Status::error(p.message() + " (camera '" + c.name + "')");
-      return;
-    }
-    if (p->width != c.width || p->height != c.height) {
-      status[i] = Status::error(photo + ": image is " + std::to_string(p->width) + "x" + std::to_string(p->height) +
-                                " but camera '" + c.name + "' says " + std::to_string(c.width) + "x" +
-                                std::to_string(c.height));
-      return;
-    }
-    views[i].inside = threshold_silhouette(*p, so);
-    photos[i] = std::move(*p);
+    status[i] = read_silhouette(args, so, cameras[size_t(chosen[i])], &views[i], &photos[i]);
   });
-  for (const Status& s : status)
-    if (!s) return report_error(cmd, s.message());
+  for (const Status& s : status) MACHTEX_RETURN_IF_ERROR(s);
 
   auto hull = carve_visual_hull(views, ho);
-  if (!hull) return report_error(cmd, hull.message());
-  const Mesh& mesh = hull->mesh;
-
-  // Reprojection check: the hull drawn into every view against its silhouette.
-  std::vector<ViewCheck> checks(views.size());
-  std::vector<Image> overlays(views.size());
-  {
-    const std::vector<glm::vec2> uvs(mesh.positions.size(), glm::vec2(0.5f));
-    MeshView mv{{mesh.positions.data(), mesh.positions.size()}, {uvs.data(), uvs.size()},
-                {mesh.indices.data(), mesh.indices.size()}};
-    ViewTexture texture;
-    texture.width = texture.height = 1;
-    texture.rgb = {1.f, 1.f, 1.f};
-    texture.state = {ViewTexture::kSeen};
-    texture.t_m_camera = {0};
-    RenderOptions ro;
-    ro.near_plane = 1e-4f;
-    Frame frame;
-    for (size_t i = 0; i < views.size(); ++i) {
-      const Camera& c = views[i].camera;
-      render_view(mv, texture, c, ro, &frame);
-      size_t both = 0, either = 0, s = 0, m = 0;
-      for (size_t p = 0; p < frame.proxy.size(); ++p) {
-        const bool a = views[i].inside[p] != 0, b = frame.proxy[p] != 0;
-        both += a && b;
-        either += a || b;
-        s += a;
-        m += b;
-      }
-      checks[i] = {c.name, either ? double(both) / double(either) : 1.0, s, m};
-      overlays[i] = overlay_image(photos[i].empty() ? nullptr : &photos[i], views[i].inside, frame.proxy, c.width,
-                                  c.height);
-    }
-  }
-  double mean = 0, lo = 1, hi = 0;
-  for (const ViewCheck& v : checks) {
-    mean += v.iou;
-    lo = std::min(lo, v.iou);
-    hi = std::max(hi, v.iou);
-  }
-  mean /= double(checks.size());
-
-  // Outputs: the overlays first (each renamed into place by the image writer), then the hull.
+  if (!hull) return hull.status();
+  std::vector<Image> overlays;
+  const std::vector<ViewCheck> checks = check_reprojection(hull->mesh, views, photos, &overlays);
   const std::string iou_dir = join_path(parent_path(args.out), fs::path(args.out).stem().string() + "_iou");
-  Status s = make_directories(iou_dir);
-  if (!s) return report_error(cmd, s.message());
-  for (size_t i = 0; i < views.size(); ++i) {
-    s = write_image_raw8(join_path(iou_dir, checks[i].name + "_silhouette.png"),
-                         mask_image(views[i].inside, views[i].camera.width, views[i].camera.height));
-    if (s) s = write_image_raw8(join_path(iou_dir, checks[i].name + ".png"), overlays[i]);
-    if (!s) return report_error(cmd, s.message());
-  }
-  s = ext == ".vdb" ? write_hull_vdb(args.out, *hull) : write_obj(args.out, mesh);
-  if (!s) return report_error(cmd, s.message());
-
-  const HullReport& r = hull->report;
-  const Bounds3 mb = bounds(mesh);
+  MACHTEX_RETURN_IF_ERROR(write_hull_outputs(args, *hull, views, checks, overlays, iou_dir));
   const double seconds = seconds_since(start);
-  if (!args.json.empty()) {
-    nlohmann::json j;
-    j["out"] = args.out;
-    j["cameras"] = cameras->size();
-    j["views"] = views.size();
-    j["silhouettes"] = args.masks.empty()
-                           ? nlohmann::json{{"source", "threshold"}, {"threshold", so.threshold},
-                                            {"channel", args.channel}, {"dilate", so.dilate}, {"erode", so.erode}}
-                           : nlohmann::json{{"source", "masks"}, {"folder", args.masks}};
-    j["resolution"] = args.resolution;
-    j["min_views"] = args.min_views;
-    j["voxel_size"] = r.voxel_size;
-    j["dims"] = {r.dims.x, r.dims.y, r.dims.z};
-    j["carve_box"] = box_json(r.box);
-    j["box"] = box_json(mb);
-    j["occupied_voxels"] = r.occupied_voxels;
-    j["triangles"] = r.triangles;
-    j["hull_seconds"] = r.seconds;
-    j["seconds"] = seconds;
-    j["mean_iou"] = mean;
-    j["min_iou"] = lo;
-    j["max_iou"] = hi;
-    j["overlays"] = iou_dir;
-    nlohmann::json per = nlohmann::json::array();
-    for (const ViewCheck& v : checks)
-      per.push_back({{"name", v.name}, {"iou", v.iou}, {"silhouette_pixels", v.silhouette_pixels},
-                     {"hull_pixels", v.hull_pixels}});
-    j["per_view"] = per;
-    s = write_file_atomically(args.json, j.dump(2) + "\n");
-    if (!s) return report_error(cmd, s.message());
-  }
-
-  std::printf("hull %s: %zu triangles from %zu views, %dx%dx%d voxels of %.4g mm, %zu occupied, %.2f s carving\n",
-              args.out.c_str(), r.triangles, views.size(), r.dims.x, r.dims.y, r.dims.z, r.voxel_size * 1e3,
-              r.occupied_voxels, r.seconds);
-  std::printf("box (%.6f %.6f %.6f) .. (%.6f %.6f %.6f)\n", mb.min.x, mb.min.y, mb.min.z, mb.max.x, mb.max.y,
-              mb.max.z);
-  std::printf("mean IoU %.3f (min %.3f, max %.3f) over %zu views:", mean, lo, hi, checks.size());
-  for (const ViewCheck& v : checks) std::printf(" %s %.3f", v.name.c_str(), v.iou);
-  std::printf("\noverlays in %s; %.2f s\n", iou_dir.c_str(), seconds);
-  return 0;
+  if (!args.json.empty())
+    MACHTEX_RETURN_IF_ERROR(
+        write_file_atomically(args.json, hull_json(args, so, cameras.size(), *hull, checks, iou_dir, seconds).dump(2) + "\n"));
+  print_hull(args, *hull, checks, iou_dir, seconds);
+  return Status::ok();
 }
 
 }  // namespace
@@ -333,7 +363,7 @@ void add_hull_command(CLI::App& app, Context& ctx) {
       ->expected(6);
   cmd->add_option("--out", args->out, "output hull: .obj mesh or .vdb level set")->required();
   cmd->add_option("--json", args->json, "also write the summary as JSON");
-  cmd->callback([args, &ctx] { ctx.exit_code = run_hull(*args); });
+  cmd->callback([args, &ctx] { ctx.exit_code = report("hull", run_hull(*args)); });
 }
 
 }  // namespace machtex::cli
