@@ -143,19 +143,11 @@ void bind_camera(pyb::module_& m) {
 
 const AssetView& av(const pyb::object& self) { return self.cast<const Asset&>().view(); }
 
-void bind_asset_class(pyb::module_& m) {
-  m.attr("TEXEL_DTYPE") = texel_dtype();
-  m.attr("SAMPLE8_DTYPE") = sample8_dtype();
-  m.attr("SAMPLE_HALF_DTYPE") = sample_half_dtype();
-  m.attr("SEAM_CROSSING_DTYPE") = seam_crossing_dtype();
-  m.attr("GUTTER_DTYPE") = gutter_dtype();
-  m.attr("TEXEL_UNSEEN") = int(kTexelUnseen);
+using AssetClass = pyb::class_<Asset>;
 
-  pyb::class_<Asset>(m, "Asset",
-                     "A loaded, validated .mtex asset (runtime/ASSET_FORMAT.md). Its arrays are read-only numpy\n"
-                     "views of the file's chunks, without copies; they keep the asset alive. Records are structured\n"
-                     "dtypes with the format's field names (asset.texels['position'] is an (n, 3) view).")
-      .def_static(
+// Asset.read / parse and the header: atlas size, texel size, encoding, pages, options, cameras.
+void bind_asset_reading(AssetClass& c) {
+  c.def_static(
           "read", [](const std::string& path) { return take(Asset::read(path)); }, arg("path"),
           "Reads and validates a .mtex file; a truncated, corrupt or newer file raises machtex.Error naming it.")
       .def_static(
@@ -185,8 +177,12 @@ void bind_asset_class(pyb::module_& m) {
         return d;
       }, "the bake options recorded in the file (informative text)")
       .def_property_readonly("cameras", [](const pyb::object& s) { return av(s).cameras; },
-                             "the capture cameras (a list of machtex.Camera; samples name them by index)")
-      .def_property_readonly("positions", [](const pyb::object& s) {
+                             "the capture cameras (a list of machtex.Camera; samples name them by index)");
+}
+
+// The mesh and the texel tables, as numpy views of the chunks.
+void bind_asset_tables(AssetClass& c) {
+  c.def_property_readonly("positions", [](const pyb::object& s) {
         const AssetView& a = av(s);
         return view_of(reinterpret_cast<const float*>(a.positions.data), {pyb::ssize_t(a.positions.size), 3}, s);
       }, "(vertices, 3) float32: the proxy mesh's vertex positions, world metres (chunk MPOS)")
@@ -216,8 +212,12 @@ void bind_asset_class(pyb::module_& m) {
       }, "(samples,) the (texel, visible camera) samples as stored (SMPL), per record in ascending camera\n"
          "order. srgb8: SAMPLE8_DTYPE, 'camera' u2, 't_n' (3,) u1 sRGB codes, 't_m' (3,) i1 signed code\n"
          "difference (code(t) = t_n + t_m), 'weight' u1 border weight /255. half: SAMPLE_HALF_DTYPE, 'camera'\n"
-         "u2, 'weight' u2 unorm16, 't_n' and 't_m' (3,) f2 linear light. decode_samples() gives linear float32.")
-      .def_property_readonly("texel_charts", [](const pyb::object& s) {
+         "u2, 'weight' u2 unorm16, 't_n' and 't_m' (3,) f2 linear light. decode_samples() gives linear float32.");
+}
+
+// The seam map, the relief heights and the gutter, as numpy views.
+void bind_asset_seams_and_relief(AssetClass& c) {
+  c.def_property_readonly("texel_charts", [](const pyb::object& s) {
         const AssetView& a = av(s);
         return view_of(a.texel_charts.data, {pyb::ssize_t(a.texel_charts.size)}, s);
       }, "(texel records,) uint32 chart id per record (CHRT); empty without a seam map")
@@ -244,8 +244,12 @@ void bind_asset_class(pyb::module_& m) {
         const AssetView& a = av(s);
         return view(gutter_dtype(), {pyb::ssize_t(a.gutter.size)}, {8}, a.gutter.data, s);
       }, "(gutter texels,) GUTTER_DTYPE (GUTR): 'texel' u4 atlas index of a texel around a chart, 'source' u4\n"
-         "the texel record whose colour it repeats after each blend")
-      .def(
+         "the texel record whose colour it repeats after each blend");
+}
+
+// Arrays derived from the tables (new arrays, not views) and repr.
+void bind_asset_derived(AssetClass& c) {
+  c.def(
           "decode_samples",
           [](const pyb::object& s, pyb::ssize_t start, pyb::object stop_obj) {
             const AssetView& a = av(s);
@@ -318,6 +322,24 @@ void bind_asset_class(pyb::module_& m) {
                std::to_string(a.texels.size) + " texels, " + std::to_string(a.cameras.size()) + " cameras, " +
                std::to_string(a.sample_count()) + " samples (" + to_string(a.encoding) + ")>";
       });
+}
+
+void bind_asset_class(pyb::module_& m) {
+  m.attr("TEXEL_DTYPE") = texel_dtype();
+  m.attr("SAMPLE8_DTYPE") = sample8_dtype();
+  m.attr("SAMPLE_HALF_DTYPE") = sample_half_dtype();
+  m.attr("SEAM_CROSSING_DTYPE") = seam_crossing_dtype();
+  m.attr("GUTTER_DTYPE") = gutter_dtype();
+  m.attr("TEXEL_UNSEEN") = int(kTexelUnseen);
+
+  AssetClass c(m, "Asset",
+               "A loaded, validated .mtex asset (runtime/ASSET_FORMAT.md). Its arrays are read-only numpy\n"
+               "views of the file's chunks, without copies; they keep the asset alive. Records are structured\n"
+               "dtypes with the format's field names (asset.texels['position'] is an (n, 3) view).");
+  bind_asset_reading(c);
+  bind_asset_tables(c);
+  bind_asset_seams_and_relief(c);
+  bind_asset_derived(c);
 }
 
 }  // namespace
