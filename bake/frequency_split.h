@@ -1,5 +1,5 @@
 #pragma once
-// The frequency split of a photograph (paper §7; README "The frequency split"):
+// The frequency split of a photograph (paper §7; docs/method.md "The frequency split"):
 //   1. Marr-Hildreth edges on the sRGB-encoded Rec. 709 luma: zero crossings of
 //      L = sigma_e^2 * Laplacian(G_sigma_e * Y) whose slope |L(p) - L(q)| between 4-neighbours
 //      exceeds `edge_threshold`.

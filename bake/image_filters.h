@@ -37,7 +37,7 @@ void gaussian_blur_rows(const Image& in, float sigma, int radius, const std::vec
 // that by ~1e-3). Hence: 0 on constants and ramps, sigma^2 (2a + 2b) on a x^2 + b y^2 + c xy.
 Image scale_normalized_log(const Image& in, float sigma);
 
-// Marr-Hildreth zero crossings of a single-channel response L (README "The Mach band metric"): for every
+// Marr-Hildreth zero crossings of a single-channel response L (docs/method.md "The Mach band metric"): for every
 // 4-neighbour pair (p, q) whose signs differ (sign in {-1, 0, +1}, so that a crossing exactly
 // on a pixel, where L = 0, is found on that pixel) with |L(p) - L(q)| > threshold, the pixel of
 // the pair with the smaller |L| is marked (on a tie, the first in raster order). A pixel is

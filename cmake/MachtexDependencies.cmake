@@ -1,7 +1,7 @@
 # Third-party dependencies, each found once here and wrapped in an imported target, so that module
 # CMakeLists only name targets. Every package comes from Debian (scripts/install-deps.sh).
 #
-# Debian quirks worked around (see README "Building"):
+# Debian quirks worked around (see docs/building.md "Building"):
 # - OpenImageIO's CMake config names an OpenCV include folder that is not installed: use its
 #   pkg-config file instead.
 # - OpenSubdiv's CMake config points at static libraries the package does not ship: find the

@@ -5,7 +5,7 @@
 // paper's §4.2-4.3 and §6.1): photographs from two heights, a slightly specular finish, and a
 // light that changes between photographs.
 //
-// Axes and units (README "Conventions"): metres, right-handed, +z up. The façade lies in the plane y = 0 and
+// Axes and units (docs/method.md "Conventions"): metres, right-handed, +z up. The façade lies in the plane y = 0 and
 // faces -y; the street (ground plane z = 0) and every camera are at y < 0. The façade rectangle
 // is x in [-6, 6], z in [0, 8]; relief goes into the wall (+y: window and door recesses) and out
 // of it (-y: pilasters, sills, hoods, string course, cornice, balcony, lamp post).
@@ -88,7 +88,7 @@ struct ProceduralScene {
   Mesh geometry;
   // The proxy: the plane of the façade rectangle, 4 vertices, 2 triangles counter-clockwise seen
   // from -y, normals -y, uvs with (0, 0) at the top-left (x = -6, z = 8) and (1, 1) at the
-  // bottom-right (x = 6, z = 0) (README "Conventions", atlas).
+  // bottom-right (x = 6, z = 0) (docs/method.md "Conventions", atlas).
   Mesh proxy;
   // Light, linear:
   //   radiance = albedo * ambient

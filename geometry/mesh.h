@@ -15,7 +15,7 @@ namespace machtex {
 struct Mesh {
   std::vector<glm::vec3> positions;  // metres
   std::vector<glm::vec3> normals;    // per vertex, optional (empty or positions.size())
-  std::vector<glm::vec2> uvs;        // per vertex, optional; origin top-left (README "Conventions")
+  std::vector<glm::vec2> uvs;        // per vertex, optional; origin top-left (docs/method.md "Conventions")
   std::vector<uint32_t> indices;     // 3 per triangle, counter-clockwise seen from the front
   std::vector<uint32_t> materials;   // per triangle, optional (procedural scenes)
 

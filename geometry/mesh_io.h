@@ -5,7 +5,7 @@
 // halfedge mesh would refuse (non-manifold fans, duplicated faces, complex vertices) are kept,
 // and what was repaired is counted instead of silently dropped. Polygons are fan-triangulated;
 // vertex normals and UVs are kept when the file has them (per-vertex or per face corner, the
-// latter split into distinct vertices); uv origin top-left (README "Conventions": v flipped where the
+// latter split into distinct vertices); uv origin top-left (docs/method.md "Conventions": v flipped where the
 // format's origin is bottom-left).
 
 #include <string>

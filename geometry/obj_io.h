@@ -1,7 +1,7 @@
 #pragma once
 // Wavefront OBJ, the proxy's first format: v, vt, vn and f (polygons fan-triangulated, negative
 // indices, v/vt/vn combinations split into distinct vertices). OBJ's vt origin is bottom-left:
-// v is flipped on the way in and out (README "Conventions"). Other formats arrive with the OpenMesh
+// v is flipped on the way in and out (docs/method.md "Conventions"). Other formats arrive with the OpenMesh
 // importer (geometry/mesh_io.h, a later issue).
 
 #include <string>

@@ -1,5 +1,5 @@
 # The Python module `machtex` (pybind11 + numpy) over the runtime, runtime/io and bake/eval
-# (README "Python"). Built when pybind11 and a Python interpreter that imports numpy are found;
+# (docs/python.md "Python"). Built when pybind11 and a Python interpreter that imports numpy are found;
 # scripts/setup.sh installs Debian's pybind11-dev, python3-dev, python3-numpy and python3-pytest,
 # so it always builds there. The module lands in ${CMAKE_CURRENT_BINARY_DIR} (PYTHONPATH=that).
 

@@ -1,4 +1,4 @@
-"""The Python module's two measured figures (README "Python"), each against its baseline in the
+"""The Python module's two measured figures (docs/python.md "Python"), each against its baseline in the
 same run:
 
 - strategy overhead: the playback's blend time per view (strategy and hole fill included) with a

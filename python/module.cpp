@@ -1,4 +1,4 @@
-// The machtex Python module (README "Python"): the runtime's texture space as numpy arrays, the
+// The machtex Python module (docs/python.md "Python"): the runtime's texture space as numpy arrays, the
 // blend, seam strategies written in Python, the rasteriser, the metrics, the built-in scenes and
 // the evaluation harness. This file: the module, its exception and the shared helpers.
 
@@ -209,7 +209,7 @@ PYBIND11_MODULE(machtex, m) {
       "blend (nearest, linear, fdi, fdi-paper), seam strategies written in Python (subclass\n"
       "SeamStrategy), the playback object, the software rasteriser, the Mach band metric and the other\n"
       "figures, capture of the built-in scenes and the evaluation harness (experiment), with the same\n"
-      "code as the C++ tools. Conventions (README 'Conventions'): metres; colours in linear light\n"
+      "code as the C++ tools. Conventions (docs/method.md 'Conventions'): metres; colours in linear light\n"
       "unless a name says sRGB; atlas texel (x, y) has index y * atlas_width + x, row 0 at the top;\n"
       "cameras in the OpenCV/COLMAP convention. Every failure machtex detects raises machtex.Error\n"
       "with the one-line message the command-line tools print.";

@@ -118,7 +118,7 @@ HoleMode parse_holes(const std::string& s) {
 
 void bind_options(pyb::module_& m) {
   pyb::class_<BlendOptions>(m, "BlendOptions",
-                            "The per-view blend (runtime/blend.h, README 'Blending'): mode nearest | linear | fdi | fdi-paper;\n"
+                            "The per-view blend (runtime/blend.h, docs/method.md 'Blending'): mode nearest | linear | fdi | fdi-paper;\n"
                             "weighting ulr | angular; k cameras per texel (1..16); fdi_width W in normalised weight.")
       .def(pyb::init([](const std::string& mode, const std::string& weighting, int k, float fdi_width, float ulr_epsilon) {
              BlendOptions o;
@@ -539,7 +539,7 @@ void bind_blend_functions(pyb::module_& m) {
         return adopt(std::move(w), {p.size()});
       },
       arg("penalties"), arg("border_weights") = pyb::none(), arg("options") = BlendOptions{},
-      "One texel's fitness weights from its cameras' penalties p_i = 1 - cos(theta_i) (README 'Blending').");
+      "One texel's fitness weights from its cameras' penalties p_i = 1 - cos(theta_i) (docs/method.md 'Blending').");
   m.def("fdi_share", &fdi_share, arg("w_best"), arg("w_second"), arg("width"),
         "fdi's share of the best camera's t_m: clamp(0.5 + (w_best - w_second) / (2 W), 0, 1).");
   m.def(

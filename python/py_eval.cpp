@@ -103,7 +103,7 @@ void bind_metrics(pyb::module_& m) {
       arg("luma"), arg("mask") = pyb::none(), arg("sigma") = MachBandOptions{}.sigma,
       arg("threshold") = MachBandOptions{}.threshold,
       "The Mach band pixels of an sRGB luma image (srgb_luma) within `mask` (None = everywhere) eroded by\n"
-      "ceil(3 sigma) + 1 px (README 'The Mach band metric'; sigma in pixels, threshold T on |L(p) - L(q)|).");
+      "ceil(3 sigma) + 1 px (docs/method.md 'The Mach band metric'; sigma in pixels, threshold T on |L(p) - L(q)|).");
   m.def(
       "compare_mach_bands",
       [](const MachBands& render, const MachBands& truth, float match_radius) {
@@ -160,7 +160,7 @@ void bind_metrics(pyb::module_& m) {
     size_t texels = 0;
   };
   pyb::class_<PyPoppingMeter>(m, "PoppingMeter",
-                              "Popping in texture space (README 'The Mach band metric'): per consecutive pair of views, the\n"
+                              "Popping in texture space (docs/method.md 'The Mach band metric'): per consecutive pair of views, the\n"
                               "fraction of texels seen in both whose sRGB luma changes by more than `threshold`.")
       .def(pyb::init([](float threshold) {
              if (!(threshold >= 0.f) || !std::isfinite(threshold)) raise("threshold must be a finite number >= 0");
@@ -258,7 +258,7 @@ void bind_capture(pyb::module_& m) {
       arg("spp") = CaptureOptions{}.samples_per_pixel,
       "Renders a built-in scene (facade, facade-brick, flat, facade-levels, facade-specular, facade-light) with\n"
       "Embree from its true geometry: `photos` photographs on a street-level arc and `frames` ground-truth\n"
-      "frames along a novel path (sizes (width, height) in pixels, spp samples per pixel). README 'Capture'.");
+      "frames along a novel path (sizes (width, height) in pixels, spp samples per pixel). docs/capture.md 'Capture'.");
   m.def(
       "bake",
       [](const PyCapture& c, const std::string& path, float texel_size, bool equalize_exposure, const std::string& encoding,

@@ -2,7 +2,7 @@
 # inside players). The camera JSON, image files and the machtex-play player are runtime/io/.
 #
 # This file works two ways: inside the machtex build, and as add_subdirectory(<machtex>/runtime)
-# of another project, which then needs nothing but GLM (README, "Embedding the runtime"). Outside
+# of another project, which then needs nothing but GLM (docs/embedding.md "Embedding the runtime"). Outside
 # machtex it finds GLM and threads itself, builds runtime/io only when MACHTEX_RUNTIME_IO is ON
 # (it needs nlohmann-json, OpenImageIO and CLI11) and installs nothing.
 

@@ -124,7 +124,7 @@ struct AssetData {
   SampleEncoding encoding = SampleEncoding::srgb8;
   std::vector<Camera> cameras;
   std::vector<std::pair<std::string, std::string>> bake_options;  // key, value (informative)
-  // The proxy mesh with its atlas UVs (uv origin top-left, README "Conventions"), triangles.
+  // The proxy mesh with its atlas UVs (uv origin top-left, docs/method.md "Conventions"), triangles.
   std::vector<glm::vec3> positions;
   std::vector<glm::vec2> uvs;
   std::vector<uint32_t> indices;

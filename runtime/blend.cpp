@@ -1,6 +1,6 @@
 // Per-view blending in texture space: fitness weights (Buehler et al. 2001 ULR, and the
 // Debevec-style angular k-best blend) and the blend modes nearest / linear / fdi (Watson,
-// O'Brien, Wright §7.3; README "Blending"). The rules that the paper and the README leave open
+// O'Brien, Wright §7.3; docs/method.md "Blending"). The rules that the paper and the README leave open
 // are stated in blend.h.
 //
 // The inner loop is what the runtime's speed target is about (>= 30 views/s for a 1024^2 atlas

@@ -1,12 +1,12 @@
 #pragma once
-// Per-view blending in texture space (README "Blending"; paper §3 and §7.3).
+// Per-view blending in texture space (docs/method.md "Blending"; paper §3 and §7.3).
 //
 // For every texel of the asset, the cameras that see it are ranked by the penalty
 // p_i = 1 - cos(theta_i), theta_i the angle at the texel between the viewer and camera i; the k
 // best get fitness weights (Buehler's ULR or the angular k-best blend), multiplied by the sample's
 // feathered border weight and normalised. The blend mode then combines t_n and t_m.
 //
-// Rules shared by every mode (README "Blending" leaves these open; they are fixed here):
+// Rules shared by every mode (docs/method.md "Blending" leaves these open; they are fixed here):
 // - Ranking ties go to the lower camera index (samples are stored in ascending camera order).
 // - p_t is the (k+1)-th smallest penalty, +inf when k or fewer cameras see the texel.
 // - All-zero weight sum (every one of the k best has p_i = p_t, or zero border weight): the
@@ -181,7 +181,7 @@ size_t blend_bytes_read(const AssetView& asset);
 void fitness_weights(const float* penalties, const float* border_weights, int count,
                      const BlendOptions& options, float* weights);
 
-// s in the fdi rule (README "Blending"): the share of the best camera's t_m,
+// s in the fdi rule (docs/method.md "Blending"): the share of the best camera's t_m,
 // s = clamp(0.5 + (w_best - w_second) / (2 W), 0, 1); W <= 0 is the step function (nearest t_m,
 // 1/2 on an exact tie).
 inline float fdi_share(float w_best, float w_second, float width) {

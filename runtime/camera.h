@@ -1,7 +1,7 @@
 #pragma once
 // The camera model shared by the asset, the rasteriser, the baker and every importer.
 //
-// Pinhole with optional lens distortion, OpenCV/COLMAP convention (README "Conventions"):
+// Pinhole with optional lens distortion, OpenCV/COLMAP convention (docs/method.md "Conventions"):
 //   x_c = R * X + t            (R world-to-camera, +z forward, +x right, +y down)
 //   (x', y') = distort(x_c.x / x_c.z, x_c.y / x_c.z)
 //   pixel = (fx * x' + skew * y' + cx, fy * y' + cy)

@@ -28,7 +28,7 @@ struct PlaybackOptions {
   bool incremental = false;  // reuse each texel's camera ranking while the viewer moves little
                              // (RankCache, runtime/blend.h): the same textures bit for bit, and
                              // ~75% of the rankings reused along the demo path, but no faster on
-                             // the CPU yet (README "Incremental playback"); not under relief
+                             // the CPU yet (docs/play.md "Incremental playback"); not under relief
 };
 // The name of the configuration in reports: "fdi", "fdi+smooth", ...; with a third-party
 // strategy (Playback's constructor), "fdi+" its name().

@@ -4,7 +4,7 @@
 // (and a mask of the pixels that show filled holes).
 // Pinhole only (the camera's distortion is ignored: novel views are rendered undistorted).
 //
-// Conventions (README "Conventions"): pixel (x, y) is sampled at its centre (x + 0.5, y + 0.5)
+// Conventions (docs/method.md "Conventions"): pixel (x, y) is sampled at its centre (x + 0.5, y + 0.5)
 // in the camera's continuous image coordinates; atlas uv (0, 0) is the top-left corner of the
 // atlas, texel (i, j) has its centre at ((i + 0.5) / W, (j + 0.5) / H). Triangles are drawn from
 // both sides (no culling), clipped against z = near_plane in camera space (never dropped) and

@@ -90,7 +90,7 @@ machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play F
   LIBS machtex::runtime machtex::runtime_io nlohmann_json::nlohmann_json)
 
 # The browser player (runtime/web/), in Debian's headless Chromium on SwiftShader, driven by
-# puppeteer-core (README "Play in a browser"). Fixtures: web_npm_ci installs the pinned npm
+# puppeteer-core (docs/browser.md "Play in a browser"). Fixtures: web_npm_ci installs the pinned npm
 # packages (runtime/web/tests/package-lock.json) into build/web-node; per case, an asset is exported by
 # `machtex export` (the demo's façade, after the fixture demo; a small synthetic plane with
 # gutters, holes and 12 cameras in srgb8 and in half, tests/web/write_web_asset.cpp) and the
@@ -245,7 +245,7 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
 
-  # The three.js plugin (runtime/web/three/, README "Play in a three.js app"): the façade and the relief façade
+  # The three.js plugin (runtime/web/three/, docs/browser.md "Play in a three.js app"): the façade and the relief façade
   # rendered through it in a three.js scene (three_plugin.mjs --dump: the view texture and the
   # frame, which test_web compares with blend_view and `machtex render`), then its behaviour in an
   # app (--checks: two assets, a second camera in a second viewport, dispose() counted on the
@@ -369,4 +369,12 @@ add_subdirectory(fuzz)
 
 if(MACHTEX_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+
+# The docs: every relative link in the repository's Markdown resolves inside it
+# (tests/docs/check_links.py).
+find_program(MACHTEX_DOCS_PYTHON NAMES python3 python)
+if(MACHTEX_DOCS_PYTHON)
+  add_test(NAME docs_links COMMAND ${MACHTEX_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs_links PROPERTIES LABELS docs)
 endif()

@@ -5,7 +5,7 @@
 // Middlebury multi-view stereo (`*_par.txt`, Seitz et al. 2006): the first line is the camera
 // count, then one line per image: `name k11 k12 k13 k21 k22 k23 k31 k32 k33 r11 .. r33 t1 t2 t3`,
 // P = K [R | t], R world-to-camera, image origin top-left, x right, y down. Its K has the centre
-// of the top-left pixel at (0, 0), so cx and cy gain 0.5 (README "Conventions"); k12 is the
+// of the top-left pixel at (0, 0), so cx and cy gain 0.5 (docs/method.md "Conventions"); k12 is the
 // skew. The camera is named after the image file without its extension.
 
 #include <string>

@@ -1,8 +1,8 @@
 #pragma once
-// Leave-one-out evaluation on real captures (README "Leave-one-out evaluation"): for each held-out photo,
+// Leave-one-out evaluation on real captures (docs/evaluation.md "Leave-one-out evaluation"): for each held-out photo,
 // bake the asset from the other photos, render the held-out camera as a pinhole camera in every
 // blend mode, and measure the render against the held-out photo inside the coverage mask with
-// the metrics of bake/eval/metrics.h (README "The Mach band metric"). `machtex eval` is this plus
+// the metrics of bake/eval/metrics.h (docs/method.md "The Mach band metric"). `machtex eval` is this plus
 // a table, a JSON report and side-by-side images.
 //
 // The comparison frame is the held-out camera without its lens distortion: same fx, fy, cx, cy,
@@ -45,7 +45,7 @@ struct PinholePhoto {
 // For pinhole pixel (x, y), centre p = (x + 0.5, y + 0.5): normalised coordinates
 // n = ((p.x - cx - skew n.y) / fx, (p.y - cy) / fy), distorted d = camera.distortion.apply(n),
 // source s = (fx d.x + skew d.y + cx, fy d.y + cy) in the photo's continuous coordinates
-// (README "Conventions": pixel (i, j)'s centre is (i + 0.5, j + 0.5)). The value is the photo's bilinear
+// (docs/method.md "Conventions": pixel (i, j)'s centre is (i + 0.5, j + 0.5)). The value is the photo's bilinear
 // interpolation at s (edge pixels clamped within the outer half pixel). A pixel is valid when s
 // lies inside [0, width] x [0, height] and, when `mask` is given (width * height, nonzero =
 // usable), every source pixel with a non-negligible bilinear weight is usable. With zero
@@ -64,7 +64,7 @@ struct EvalOptions {
   PipelineOptions pipeline;
   int every = 1;           // evaluate cameras 0, every, 2 every, ... (>= 1)
   BlendOptions blend;      // weighting, k, fdi_width; the mode is each of kEvalModes in turn
-  MachBandOptions metrics; // the frozen defaults of README "The Mach band metric"
+  MachBandOptions metrics; // the frozen defaults of docs/method.md "The Mach band metric"
   // When non-empty, one side-by-side PNG per evaluated view and mode is written here,
   // "<camera>_<mode>.png": resampled photo | render | 4 x |difference| in sRGB, the difference
   // drawn only inside the measured mask (dark blue outside it); the folder is made when the

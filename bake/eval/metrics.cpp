@@ -1,4 +1,4 @@
-// The evaluation metrics of README "The Mach band metric": the Mach band count of Watson, O'Brien and Wright
+// The evaluation metrics of docs/method.md "The Mach band metric": the Mach band count of Watson, O'Brien and Wright
 // (paper §6, Fig. 5: zero crossings of the scale-normalised LoG of the perceptual luma whose
 // slope exceeds a threshold), its comparison against ground truth (spurious / missing bands,
 // F1, edge fidelity), PSNR, SSIM (Wang, Bovik, Sheikh and Simoncelli, IEEE TIP 13(4), 2004) and

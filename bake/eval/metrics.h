@@ -1,5 +1,5 @@
 #pragma once
-// The metrics of README ("The Mach band metric", paper §6 and Fig. 5), with its frozen
+// The metrics of docs/method.md ("The Mach band metric", paper §6 and Fig. 5), with its frozen
 // defaults. The same code measures every mode. Images in: linear-light RGB; the metrics read
 // sRGB-encoded Rec. 709 luma in [0, 1] (srgb_luma, or the faster fast_srgb_luma of
 // bake/image_filters.h). Masks: width * height bytes, nonzero = inside; an empty vector means
@@ -115,7 +115,7 @@ struct FrameMetrics {
 FrameMetrics measure_frame(const Image& render_linear, const TruthFrame& truth,
                            const MachBandOptions& options = {});
 
-// Popping in texture space (README "The Mach band metric"): for consecutive view textures (sRGB luma per texel) the
+// Popping in texture space (docs/method.md "The Mach band metric"): for consecutive view textures (sRGB luma per texel) the
 // fraction of `seen` texels whose luma changes by more than `threshold`; the result's
 // percentile_95 is the reported figure.
 struct PoppingOptions {

@@ -104,7 +104,7 @@ struct TileRenderer {
               const float sx = (float(i) + (float((j + rotate_x) % rows) + jx) / float(rows)) / float(columns);
               const float sy = (float(j) + (float((i + rotate_y) % columns) + jy) / float(columns)) / float(rows);
               // Pixel (x, y) covers [x, x + 1) x [y, y + 1) in continuous image coordinates
-              // (README "Conventions": the top-left pixel's centre is (0.5, 0.5)).
+              // (docs/method.md "Conventions": the top-left pixel's centre is (0.5, 0.5)).
               const float u = float(x) + sx, v = float(y) + sy;
               const float yn = (v - cy) * inv_fy;
               const float xn = (u - cx - skew * yn) * inv_fx;

@@ -62,7 +62,7 @@ struct ObjCorner {
 
 struct ObjPolygons {
   std::vector<glm::vec3> v;
-  std::vector<glm::vec2> vt;  // v already flipped: origin top-left (README "Conventions")
+  std::vector<glm::vec2> vt;  // v already flipped: origin top-left (docs/method.md "Conventions")
   std::vector<glm::vec3> vn;
   std::vector<ObjCorner> corners;    // the corners of every face, face after face
   std::vector<uint32_t> face_sizes;  // corners per face, as written (may be < 3)

@@ -1,4 +1,4 @@
-"""The metrics from Python: the properties README 'The Mach band metric' states."""
+"""The metrics from Python: the properties docs/method.md 'The Mach band metric' states."""
 import numpy as np
 import pytest
 

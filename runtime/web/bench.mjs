@@ -1,4 +1,4 @@
-// The player's speed, measured next to the C++ runtime's in the same run (README "Play in a
+// The player's speed, measured next to the C++ runtime's in the same run (docs/browser.md "Play in a
 // browser"): blend time per view in headless Chromium (WebGL2 on SwiftShader: the CPU), the
 // time to first frame from a loopback server, `machtex-play`'s blend time on the same asset and
 // path, and an estimate (not a measurement) of a real GPU's blend time from the fetches and

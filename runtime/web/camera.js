@@ -1,4 +1,4 @@
-// The pinhole camera model of the project (README "Conventions"): x_c = R·X + t, +z forward,
+// The pinhole camera model of the project (docs/method.md "Conventions"): x_c = R·X + t, +z forward,
 // +x right, +y down, pixel = (fx·x/z + skew·y/z + cx, fy·y/z + cy) with the origin at the
 // top-left corner of the top-left pixel (pixel centres at +0.5, as GL's are). A camera here is
 // {name, width, height, K: [fx, fy, cx, cy, skew], R: 9 numbers row-major, t: 3, center: 3}.

@@ -3,10 +3,10 @@
 // plugin shares) and draws it with the pinhole camera (display.js, camera.js, player_view.js);
 // player_controls.js has the panel and the gestures.
 //
-// URL parameters (README "Play in a browser"):
+// URL parameters (docs/browser.md "Play in a browser"):
 //   src=URL          the GLB (default scene.glb beside the page)
 //   camera=NAME      render exactly this camera (a capture camera, or one of `cameras`)
-//   cameras=URL      an extra camera file in the project's JSON (README "Camera file (JSON)")
+//   cameras=URL      an extra camera file in the project's JSON (docs/formats.md "Camera file (JSON)")
 //   mode=fdi         nearest | linear | fdi | fdi-paper      weights=ulr | angular
 //   k=2              cameras blended per texel, 1..8          width=0.3   fdi's transition width W
 //   relief=on        on | off: march the asset's heights (EXTENSION.md "Relief"); on by default,
@@ -79,7 +79,7 @@ async function fetchBytes(url, onProgress) {
   return out.buffer;
 }
 
-// The blend options: the export's defaults, then the URL's (README "Play in a browser").
+// The blend options: the export's defaults, then the URL's (docs/browser.md "Play in a browser").
 function parseOptions(defaults) {
   const options = defaultBlendOptions(defaults);
   const take = (param, key, parse) => {

@@ -1,4 +1,4 @@
-// The frequency split (README "The frequency split"): storage round trip, t_m's support, the
+// The frequency split (docs/method.md "The frequency split"): storage round trip, t_m's support, the
 // edge map on synthetic steps and ramps, and that t_n carries no Mach bands at the metric's scale.
 
 #include "bake/frequency_split.h"

@@ -1,5 +1,5 @@
 // Blending (runtime/blend.h): fitness weights, the three modes, both encodings, unseen texels,
-// thread-count independence. README "Blending"; paper §3 and §7.3.
+// thread-count independence. docs/method.md "Blending"; paper §3 and §7.3.
 
 #include <gtest/gtest.h>
 
@@ -179,7 +179,7 @@ struct Expected {
 };
 
 // Penalties computed as 1 - dot of normalised directions (double precision), weights from the
-// public fitness_weights, the modes written out from README "Blending".
+// public fitness_weights, the modes written out from docs/method.md "Blending".
 Expected reference_blend(const AssetView& a, size_t record, const glm::vec3& viewer,
                          const BlendOptions& o) {
   const TexelRecord& rec = a.texels[record];

@@ -1,5 +1,5 @@
 # The embedding example as a project of its own, linked to machtex::runtime alone, found one of
-# two ways (README, "Embedding the runtime"):
+# two ways (docs/embedding.md "Embedding the runtime"):
 #   cmake -S . -B build -DCMAKE_PREFIX_PATH=/where/machtex/is/installed   # find_package(machtex)
 #   cmake -S . -B build -DMACHTEX_SOURCE_DIR=/path/to/machtex             # add_subdirectory(runtime)
 cmake_minimum_required(VERSION 3.20)

@@ -1,4 +1,4 @@
-// The metrics of README "The Mach band metric": the Mach band count, spurious / missing bands
+// The metrics of docs/method.md "The Mach band metric": the Mach band count, spurious / missing bands
 // and F1 on synthetic edges (single, shifted and doubled), PSNR, SSIM against a brute force,
 // popping and percentiles.
 

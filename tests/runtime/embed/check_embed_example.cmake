@@ -1,5 +1,5 @@
 # Builds and runs the embedding example (runtime/examples/embed) as a project of its own, the
-# two ways an embedder gets machtex::runtime (README, "Embedding the runtime"):
+# two ways an embedder gets machtex::runtime (docs/embedding.md "Embedding the runtime"):
 #   WAY=find_package     `cmake --install` the machtex build tree BUILD into a fresh prefix, check
 #                        what landed there, and build the example against it with find_package;
 #   WAY=add_subdirectory build the example with the runtime's sources added as a subdirectory.
