@@ -176,30 +176,47 @@ TEST(Clean, CorpusProperties) {
   }
 }
 
+struct BrokenCase {
+  const char* file;
+  size_t degenerate;
+  bool usable;
+};
+
+void expect_cleaned(const std::string& dir, const BrokenCase& c);
+
+TEST(Clean, BrokenMeshes) {
+  // Inputs written here: the defects, not any data folder's files.
+  const std::string dir = test::write_broken_obj_meshes(test::scratch_dir() + "/meshes");
+  for (const BrokenCase& c : {BrokenCase{"degenerate_edge.obj", 1, true}, BrokenCase{"zero_length_edge.obj", 1, true},
+                              BrokenCase{"zero_area_face.obj", 1, false}, BrokenCase{"duplicate_edge.obj", 0, true},
+                              BrokenCase{"double_sided.obj", 0, true}})
+    expect_cleaned(dir, c);
+}
+
 TEST(Clean, SharedBrokenMeshes) {
   const std::string dir = test::shared_data();
-  if (dir.empty()) GTEST_SKIP() << "no shared data";
-  struct Case {
-    const char* file;
-    size_t degenerate;
-    bool usable;
-  };
-  for (const Case& c : {Case{"degenerate_edge.obj", 1, true}, Case{"zero_length_edge.obj", 1, true},
-                        Case{"zero_area_face.obj", 1, false}, Case{"duplicate_edge.obj", 0, true},
-                        Case{"double_sided.obj", 0, true}, Case{"cube.obj", 0, true}, Case{"gazebo.obj", 0, true}}) {
-    SCOPED_TRACE(c.file);
-    auto mesh = read_obj(dir + "/meshes/" + c.file);
-    ASSERT_TRUE(mesh) << mesh.message();
-    auto cm = clean_mesh(*mesh);
-    if (!c.usable) {
-      ASSERT_FALSE(cm);
-      EXPECT_NE(cm.message().find("degenerate"), std::string::npos) << cm.message();
-      continue;
-    }
-    ASSERT_TRUE(cm) << cm.message();
-    EXPECT_EQ(cm->report.degenerate_triangles, c.degenerate);
-    expect_adjacency_consistent(*cm);
+  if (dir.empty()) GTEST_SKIP() << "needs the shared data's test meshes";
+  for (const BrokenCase& c : {BrokenCase{"degenerate_edge.obj", 1, true}, BrokenCase{"zero_length_edge.obj", 1, true},
+                              BrokenCase{"zero_area_face.obj", 1, false}, BrokenCase{"duplicate_edge.obj", 0, true},
+                              BrokenCase{"double_sided.obj", 0, true}, BrokenCase{"cube.obj", 0, true},
+                              BrokenCase{"gazebo.obj", 0, true}})
+    expect_cleaned(dir + "/meshes", c);
+}
+
+// Reads `c.file` from `dir` and cleans it: its degenerate triangles counted, or refused.
+void expect_cleaned(const std::string& dir, const BrokenCase& c) {
+  SCOPED_TRACE(c.file);
+  auto mesh = read_obj(dir + "/" + c.file);
+  ASSERT_TRUE(mesh) << mesh.message();
+  auto cm = clean_mesh(*mesh);
+  if (!c.usable) {
+    ASSERT_FALSE(cm);
+    EXPECT_NE(cm.message().find("degenerate"), std::string::npos) << cm.message();
+    return;
   }
+  ASSERT_TRUE(cm) << cm.message();
+  EXPECT_EQ(cm->report.degenerate_triangles, c.degenerate);
+  expect_adjacency_consistent(*cm);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <unordered_map>
@@ -383,6 +385,37 @@ Mesh unwelded(const Mesh& mesh) {
   }
   m.materials = mesh.materials;
   return m;
+}
+
+std::vector<std::pair<std::string, std::string>> broken_obj_meshes() {
+  return {
+      {"degenerate_edge.obj",
+       "# a triangle that names one vertex twice, beside a good one\n"
+       "v 0 0 0\nv 2 0 0\nv 2 0 -2\nv 0 0.5 -2\n"
+       "f 1 2 3\nf 1 1 3\n"},
+      {"zero_length_edge.obj",
+       "# vertices 1 and 2 coincide: the second triangle has an edge of length 0\n"
+       "v 0 0 0\nv 0 0 0\nv 2 0 -2\nv 2 0.5 0\n"
+       "f 1 4 3\nf 1 2 3\n"},
+      {"zero_area_face.obj",
+       "# three collinear vertices\n"
+       "v -2 0 0\nv 0.5 0 0\nv 3 0 0\n"
+       "f 1 2 3\n"},
+      {"duplicate_edge.obj",
+       "# the edge from (0,0,0) to (2,0,-2) twice, on vertices of each triangle's own\n"
+       "v 0 0 0\nv 2 0 0\nv 2 0 -2\nv 0 0 0\nv 2 0 -2\nv 0 1 -2\n"
+       "f 1 2 3\nf 4 5 6\n"},
+      {"double_sided.obj",
+       "# a quad, and the same quad reversed on its own vertices\n"
+       "v 0 0 0\nv 2 0 0\nv 2 0 -2\nv 0 0 -2\nv 0 0 0\nv 2 0 0\nv 2 0 -2\nv 0 0 -2\n"
+       "f 1 2 3\nf 1 3 4\nf 7 6 5\nf 8 7 5\n"},
+  };
+}
+
+std::string write_broken_obj_meshes(const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  for (const auto& [name, text] : broken_obj_meshes()) std::ofstream(dir + "/" + name, std::ios::binary) << text;
+  return dir;
 }
 
 }  // namespace machtex::test

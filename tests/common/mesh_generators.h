@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "geometry/mesh.h"
@@ -73,5 +74,19 @@ struct NamedMesh {
 // fan, duplicate faces, zero-area faces, an unwelded box, a terrain with holes, a noisy closed
 // surface.
 std::vector<NamedMesh> generated_corpus();
+
+// Small OBJ files with the defects a mesh reader and the atlas's cleaning must survive, written
+// here (not read from any data folder), each as (file name, OBJ text):
+//   degenerate_edge.obj   a good triangle and one that repeats a vertex index (1 degenerate);
+//   zero_length_edge.obj  a good triangle and one with two distinct vertices at one position
+//                         (1 degenerate);
+//   zero_area_face.obj    a single triangle of three collinear vertices (nothing usable);
+//   duplicate_edge.obj    two triangles meeting along an edge whose vertices are duplicated
+//                         (the same positions, other indices; nothing degenerate);
+//   double_sided.obj      a quad and its reversed copy on vertices of their own (nothing
+//                         degenerate).
+std::vector<std::pair<std::string, std::string>> broken_obj_meshes();
+// Writes them into `dir` (created); returns `dir`.
+std::string write_broken_obj_meshes(const std::string& dir);
 
 }  // namespace machtex::test

@@ -446,27 +446,41 @@ TEST(MeshIo, NonFiniteCoordinates) {
   expect_error(dir + "/nan.stl", {"triangle 3", "non-finite"});
 }
 
+void expect_read_and_round_trip(const std::string& path, const std::string& scratch);
+
+TEST(MeshIo, BrokenMeshesAreReadWithTheirRepairsCounted) {
+  // Inputs written here: the defects, not any data folder's files.
+  const std::string scratch = test::scratch_dir();
+  const std::string dir = test::write_broken_obj_meshes(scratch + "/meshes");
+  for (const char* name : {"duplicate_edge.obj", "double_sided.obj", "zero_area_face.obj"})
+    expect_read_and_round_trip(dir + "/" + name, scratch);
+}
+
 TEST(MeshIo, SharedBrokenMeshesAreReadWithTheirRepairsCounted) {
   const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "no shared data folder";
-  for (const char* name : {"duplicate_edge.obj", "double_sided.obj", "zero_area_face.obj", "cube.obj", "gazebo.obj"}) {
-    const std::string path = data + "/meshes/" + name;
-    if (!std::ifstream(path)) continue;
-    MeshReadReport rep;
-    auto m = read_mesh(path, &rep);
-    ASSERT_TRUE(m.is_ok()) << m.message();
-    EXPECT_GT(m->triangle_count(), 0u) << name;
-    EXPECT_FALSE(rep.summary().empty());
-    // Written as PLY and read back, nothing changes.
-    const std::string ply = test::scratch_dir() + "/copy.ply";
-    ASSERT_TRUE(write_mesh(ply, *m).is_ok());
-    MeshReadReport rep2;
-    auto back = read_mesh(ply, &rep2);
-    ASSERT_TRUE(back.is_ok()) << back.message();
-    EXPECT_EQ(back->indices, m->indices) << name;
-    EXPECT_EQ(rep2.duplicate_faces, rep.duplicate_faces) << name;
-    EXPECT_EQ(rep2.non_manifold_edges, rep.non_manifold_edges) << name;
-  }
+  if (data.empty()) GTEST_SKIP() << "needs the shared data's test meshes";
+  for (const char* name : {"duplicate_edge.obj", "double_sided.obj", "zero_area_face.obj", "cube.obj", "gazebo.obj"})
+    expect_read_and_round_trip(data + "/meshes/" + name, test::scratch_dir());
+}
+
+// Reads `path` (its repairs reported), writes it as PLY into `scratch` and reads that back
+// unchanged.
+void expect_read_and_round_trip(const std::string& path, const std::string& scratch) {
+  SCOPED_TRACE(path);
+  MeshReadReport rep;
+  auto m = read_mesh(path, &rep);
+  ASSERT_TRUE(m.is_ok()) << m.message();
+  EXPECT_GT(m->triangle_count(), 0u);
+  EXPECT_FALSE(rep.summary().empty());
+  // Written as PLY and read back, nothing changes.
+  const std::string ply = scratch + "/copy.ply";
+  ASSERT_TRUE(write_mesh(ply, *m).is_ok());
+  MeshReadReport rep2;
+  auto back = read_mesh(ply, &rep2);
+  ASSERT_TRUE(back.is_ok()) << back.message();
+  EXPECT_EQ(back->indices, m->indices);
+  EXPECT_EQ(rep2.duplicate_faces, rep.duplicate_faces);
+  EXPECT_EQ(rep2.non_manifold_edges, rep.non_manifold_edges);
 }
 
 // ---- inputs the fuzz targets found (tests/fuzz/README.md); the corpus holds each one as found --
