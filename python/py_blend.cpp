@@ -116,7 +116,8 @@ HoleMode parse_holes(const std::string& s) {
   return h;
 }
 
-void bind_options(pyb::module_& m) {
+// machtex.BlendOptions.
+void bind_blend_options(pyb::module_& m) {
   pyb::class_<BlendOptions>(m, "BlendOptions",
                             "The per-view blend (runtime/blend.h, docs/method.md 'Blending'): mode nearest | linear | fdi | fdi-paper;\n"
                             "weighting ulr | angular; k cameras per texel (1..16); fdi_width W in normalised weight.")
@@ -144,6 +145,10 @@ void bind_options(pyb::module_& m) {
                "', k=" + std::to_string(o.k) + ", fdi_width=" + std::to_string(o.fdi_width) + ")";
       });
 
+}
+
+// machtex.SeamOptions and TemporalOptions.
+void bind_seam_options(pyb::module_& m) {
   pyb::class_<SeamOptions>(m, "SeamOptions",
                            "A built-in seam strategy's options (runtime/seams.h): strategy none | smooth | cut; t_n_cameras\n"
                            "(t_n blended over them, 0 = the blend's k); radius of the spatial t_m cross-fade (texels);\n"
@@ -183,6 +188,10 @@ void bind_options(pyb::module_& m) {
                ", hysteresis=" + std::to_string(t.hysteresis) + ", fade_views=" + std::to_string(t.fade_views) + ")";
       });
 
+}
+
+// machtex.RenderOptions and ReliefOptions.
+void bind_render_options(pyb::module_& m) {
   pyb::class_<RenderOptions>(m, "RenderOptions",
                              "The rasteriser's options: background and unseen_colour (linear RGB), near_plane (metres).")
       .def(pyb::init([](const pyb::handle& background, const pyb::handle& unseen, float near_plane) {
@@ -226,6 +235,10 @@ void bind_options(pyb::module_& m) {
       .def_readwrite("fade_start", &ReliefOptions::fade_start, "degrees: the viewer's own direction within")
       .def_readwrite("fade_end", &ReliefOptions::fade_end, "degrees: the cameras' directions beyond (<= 0: no turn)");
 
+}
+
+// machtex.PlaybackOptions, over the others.
+void bind_playback_options(pyb::module_& m) {
   pyb::class_<PlaybackOptions>(m, "PlaybackOptions",
                                "Everything the playback object does per view: blend (BlendOptions), seams (SeamOptions: a\n"
                                "built-in strategy), temporal (TemporalOptions), holes 'fill' | 'flag', render (RenderOptions;\n"
@@ -254,6 +267,13 @@ void bind_options(pyb::module_& m) {
       .def_readwrite("render", &PlaybackOptions::render)
       .def_property_readonly("mode_name", [](const PlaybackOptions& o) { return mode_name(o); },
                              "'fdi', 'fdi+smooth', ... as reports name it");
+}
+
+void bind_options(pyb::module_& m) {
+  bind_blend_options(m);
+  bind_seam_options(m);
+  bind_render_options(m);
+  bind_playback_options(m);
 }
 
 void bind_texture(pyb::module_& m) {

@@ -68,7 +68,8 @@ pyb::dict popping_dict(const Popping& p) {
   return d;
 }
 
-void bind_metrics(pyb::module_& m) {
+// machtex.MachBands.
+void bind_mach_bands(pyb::module_& m) {
   pyb::class_<MachBands>(m, "MachBands",
                          "The Mach band response of one image (bake/eval/metrics.h): response L = sigma^2 Laplacian(G_sigma * Y)\n"
                          "(H, W) float32; bands (H, W) bool, the Mach band pixels inside the eroded mask; eroded (H, W) bool,\n"
@@ -88,7 +89,10 @@ void bind_metrics(pyb::module_& m) {
       .def_readonly("count", &MachBands::count)
       .def_readonly("eroded_count", &MachBands::eroded_count)
       .def_readonly("edge_energy", &MachBands::edge_energy);
+}
 
+// The metric functions: Mach bands, their comparison, PSNR, SSIM, frame metrics, percentile.
+void bind_metric_functions(pyb::module_& m) {
   m.def(
       "srgb_luma", [](const pyb::handle& image) { return from_image(fast_srgb_luma(to_image(image, 0, "image"))); },
       arg("image"),
@@ -154,7 +158,10 @@ void bind_metrics(pyb::module_& m) {
       "Everything the harness measures per frame, render (H, W, 3) against truth (linear RGB) in `mask` (the\n"
       "frame's coverage): the compare_mach_bands keys plus psnr and ssim.");
   m.def("percentile", &percentile, arg("values"), arg("p"), "numpy's default (linear) percentile, p in [0, 100].");
+}
 
+// machtex.PoppingMeter.
+void bind_popping_meter(pyb::module_& m) {
   struct PyPoppingMeter {
     PoppingMeter meter;
     size_t texels = 0;
@@ -196,6 +203,12 @@ void bind_metrics(pyb::module_& m) {
         p.meter.reset();
         p.texels = 0;
       });
+}
+
+void bind_metrics(pyb::module_& m) {
+  bind_mach_bands(m);
+  bind_metric_functions(m);
+  bind_popping_meter(m);
 }
 
 struct PyCapture {

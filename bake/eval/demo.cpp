@@ -925,120 +925,107 @@ std::string targets_block(Study& s) {
   return t;
 }
 
-// The short human summary.
-std::string summary_table(Study& s, double total) {
-  const DemoOptions& o = s.o;
-  const PipelineReport& br = s.bake->report;
-  std::string t;
+// One row of a path or orbit table: "label" and the figures; "fdi/relief" reads "fdi, relief".
+std::string figures_row(std::string label, const PathFigures& r) {
+  if (label.find("/relief") != std::string::npos) label = label.substr(0, label.find("/relief")) + ", relief";
   char line[256];
-  std::snprintf(line, sizeof line, "machtex demo: %s, %zu photos %dx%d, %zu frames %dx%d, atlas %dx%d (%zu texels)\n",
-                s.cap->scene.name.c_str(), s.cap->photos.size(), s.co.photo_width, s.co.photo_height,
-                s.cap->path_cameras.size(), s.co.frame_width, s.co.frame_height, br.atlas_width, br.atlas_height,
-                br.valid_texels);
-  t += line;
-  std::snprintf(line, sizeof line, "bake: %.2f s, %.1f M rays/s (raw Embree %.1f M/s single, %.1f M/s packets), %.1f MB\n",
-                br.total_seconds, s.rays_per_second / 1e6, s.raw1 / 1e6, s.raw16 / 1e6, s.bake->file_bytes / 1e6);
-  t += line;
+  std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", label.c_str(), r.mach_bands_mean(),
+                r.spurious_mach_bands_mean(), r.mach_f1_mean(), r.edge_fidelity_mean(), r.psnr_mean(), r.ssim_mean(),
+                r.popping.percentile_95);
+  return line;
+}
+
+std::string figures_header(const std::string& title, bool transition) {
+  char line[256];
+  std::snprintf(line, sizeof line, "\n%-25s %8s %9s %7s %8s %7s %7s %8s%s\n", title.c_str(), "mach", "spurious", "F1",
+                "fidelity", "PSNR", "SSIM", "popping", transition ? " transition" : "");
+  return line;
+}
+
+// The path tables: ulr weights (every mode run, the strategies stateless with --full, the
+// relief rows), and with --full the angular weights.
+std::string path_tables(Study& s) {
+  std::string t;
   for (const char* weights : {"ulr", "angular"}) {
     const bool ulr = std::string(weights) == "ulr";
-    if (!ulr && !o.full) break;
-    std::snprintf(line, sizeof line, "\n%-25s %8s %9s %7s %8s %7s %7s %8s%s\n", (std::string("path, ") + weights + " weights").c_str(),
-                  "mach", "spurious", "F1", "fidelity", "PSNR", "SSIM", "popping", ulr ? " transition" : "");
-    t += line;
+    if (!ulr && !s.o.full) break;
+    t += figures_header(std::string("path, ") + weights + " weights", ulr);
     std::vector<std::string> keys;
     if (ulr) {
       for (const char* m : kPathModes)
         if (has_run(s.runs, m)) keys.push_back(m);
-      if (o.full)
+      if (s.o.full)
         for (const char* m : kStrategyModes) keys.push_back(std::string(m) + "/stateless");
+      if (s.relief_bake)
+        for (const char* m : kMainModes) keys.push_back(std::string(m) + "/relief");
     } else {
       keys = {"nearest/angular", "linear/angular", "fdi/angular"};
     }
-    if (ulr && s.relief_bake)
-      for (const char* m : kMainModes) keys.push_back(std::string(m) + "/relief");
     for (const std::string& key : keys) {
       const PathFigures r = s.run(key).figures();
-      std::string label = key.substr(0, key.find("/angular"));
-      if (label.find("/relief") != std::string::npos) label = label.substr(0, label.find("/relief")) + ", relief";
-      std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", label.c_str(),
-                    r.mach_bands_mean(), r.spurious_mach_bands_mean(), r.mach_f1_mean(), r.edge_fidelity_mean(),
-                    r.psnr_mean(), r.ssim_mean(), r.popping.percentile_95);
-      t += line;
-      if (ulr) {
-        std::snprintf(line, sizeof line, " %10.0f", r.transition_spurious_mean());
-        t += line;
-      }
+      t += figures_row(key.substr(0, key.find("/angular")), r);
+      if (ulr) t += fmt(" %10.0f", r.transition_spurious_mean());
       t += "\n";
     }
   }
-  if (!s.orbit_runs.empty()) {
-    std::snprintf(line, sizeof line, "\n%-25s %8s %9s %7s %8s %7s %7s %8s\n",
-                  ("orbit (" + std::to_string(s.cap->orbit_cameras.size()) + " frames off the path)").c_str(), "mach",
-                  "spurious", "F1", "fidelity", "PSNR", "SSIM", "popping");
-    t += line;
-    for (const Run& run : s.orbit_runs) {
-      const PathFigures r = run.figures();
-      std::string label = run.key;
-      if (label.find("/relief") != std::string::npos) label = label.substr(0, label.find("/relief")) + ", relief";
-      std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f\n", label.c_str(),
-                    r.mach_bands_mean(), r.spurious_mach_bands_mean(), r.mach_f1_mean(), r.edge_fidelity_mean(),
-                    r.psnr_mean(), r.ssim_mean(), r.popping.percentile_95);
-      t += line;
-    }
-  }
-  {
-    // The cross-fade in one line: the mean Mach band count over the blends strictly between the
-    // two photos (at alpha 0.5 the two methods coincide by construction: equal weights split
-    // t_m evenly), against the photos' own counts.
-    const json& xf = s.report["crossfade"];
-    const std::vector<double> lin = xf["linear"], fd = xf["fdi"];
-    const auto inner_mean = [](const std::vector<double>& v) {
-      return v.size() > 2 ? std::accumulate(v.begin() + 1, v.end() - 1, 0.0) / double(v.size() - 2) : 0.0;
-    };
-    std::snprintf(line, sizeof line,
-                  "\ncross-fade of two photos (paper Fig. 5), Mach band pixels over 0 < alpha < 1: linear %.0f, fdi %.0f "
-                  "(the photos alone: %.0f and %.0f)\n",
-                  inner_mean(lin), inner_mean(fd), lin.front(), lin.back());
-    t += line;
-  }
-  t += targets_block(s);
-  if (o.full) {
-    t += "\nfdi width sweep (ulr): ";
-    for (float width : o.width_sweep) {
-      const PathFigures r = s.run(width == o.fdi_width ? "fdi" : "fdi@" + fmt("%g", width)).figures();
-      std::snprintf(line, sizeof line, "W %g: F1 %.3f pop %.4f; ", width, r.mach_f1_mean(), r.popping.percentile_95);
-      t += line;
-    }
-    t += "\n";
-  }
-  const json& rt = s.report["runtime"];
-  std::snprintf(line, sizeof line, "runtime: %.1f views/s blend (%.1f ms), render %.1f ms; blend %.2f GB/s vs memcpy %.2f GB/s\n",
-                rt["views_per_second"].get<double>(), rt["blend_ms"].get<double>(), rt["render_ms"].get<double>(),
-                rt["blend_bytes_per_second"].get<double>() / 1e9, rt["memcpy_bytes_per_second"].get<double>() / 1e9);
-  t += line;
-  if (s.relief_bake) {
-    const json& rl = s.report["relief"];
-    std::snprintf(line, sizeof line,
-                  "relief: heights within +-%.3g m, |h - h_true| median %.3g m (%.1f texels), p90 %.3g m; bake %.1f s "
-                  "(relief %.1f s) vs %.1f s, %.1f MB vs %.1f MB; fdi blend %.1f ms vs %.1f ms (x%.2f)\n",
-                  rl["bake"]["range"].get<double>(), rl["height_error"]["median"].get<double>(),
-                  rl["height_error"]["median_texels"].get<double>(), rl["height_error"]["p90"].get<double>(),
-                  rl["bake"]["seconds"].get<double>(), rl["bake"]["relief_seconds"].get<double>(),
-                  rl["bake"]["plain_seconds"].get<double>(), rl["bake"]["asset_bytes"].get<double>() / 1e6,
-                  rl["bake"]["plain_asset_bytes"].get<double>() / 1e6, rl["blend_ms"].get<double>(),
-                  rl["fdi_blend_ms"].get<double>(), rl["blend_cost_ratio"].get<double>());
-    t += line;
-    const json& sc = rl["self_check"];
-    std::snprintf(line, sizeof line,
-                  "relief self-check: %zu of %zu regions (%.1f%% of texels) keep heights; held-out RMS luma %.4f on "
-                  "the proxy, %.4f with every height, %.4f as kept\n",
-                  sc["kept_regions"].get<size_t>(), sc["regions"].get<size_t>(),
-                  100.0 * sc["kept_texel_share"].get<double>(), sc["heldout_rms_proxy"].get<double>(),
-                  sc["heldout_rms_relief"].get<double>(), sc["heldout_rms_kept"].get<double>());
-    t += line;
-  }
-  std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n", s.report["capture_views"]["psnr_min"].get<double>());
-  t += line;
+  return t;
+}
+
+std::string orbit_table(const Study& s) {
+  if (s.orbit_runs.empty()) return "";
+  std::string t =
+      figures_header("orbit (" + std::to_string(s.cap->orbit_cameras.size()) + " frames off the path)", false);
+  for (const Run& run : s.orbit_runs) t += figures_row(run.key, run.figures()) + "\n";
+  return t;
+}
+
+// The cross-fade in one line: the mean Mach band count over the blends strictly between the two
+// photos (at alpha 0.5 the two methods coincide by construction: equal weights split t_m evenly),
+// against the photos' own counts.
+std::string crossfade_line(const Study& s) {
+  const json& xf = s.report["crossfade"];
+  const std::vector<double> lin = xf["linear"], fd = xf["fdi"];
+  const auto inner_mean = [](const std::vector<double>& v) {
+    return v.size() > 2 ? std::accumulate(v.begin() + 1, v.end() - 1, 0.0) / double(v.size() - 2) : 0.0;
+  };
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "\ncross-fade of two photos (paper Fig. 5), Mach band pixels over 0 < alpha < 1: linear %.0f, fdi %.0f "
+                "(the photos alone: %.0f and %.0f)\n",
+                inner_mean(lin), inner_mean(fd), lin.front(), lin.back());
+  return line;
+}
+
+// The relief bake's two lines: heights, costs, and the self-check.
+std::string relief_lines(const Study& s) {
+  const json& rl = s.report["relief"];
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "relief: heights within +-%.3g m, |h - h_true| median %.3g m (%.1f texels), p90 %.3g m; bake %.1f s "
+                "(relief %.1f s) vs %.1f s, %.1f MB vs %.1f MB; fdi blend %.1f ms vs %.1f ms (x%.2f)\n",
+                rl["bake"]["range"].get<double>(), rl["height_error"]["median"].get<double>(),
+                rl["height_error"]["median_texels"].get<double>(), rl["height_error"]["p90"].get<double>(),
+                rl["bake"]["seconds"].get<double>(), rl["bake"]["relief_seconds"].get<double>(),
+                rl["bake"]["plain_seconds"].get<double>(), rl["bake"]["asset_bytes"].get<double>() / 1e6,
+                rl["bake"]["plain_asset_bytes"].get<double>() / 1e6, rl["blend_ms"].get<double>(),
+                rl["fdi_blend_ms"].get<double>(), rl["blend_cost_ratio"].get<double>());
+  std::string t = line;
+  const json& sc = rl["self_check"];
+  std::snprintf(line, sizeof line,
+                "relief self-check: %zu of %zu regions (%.1f%% of texels) keep heights; held-out RMS luma %.4f on "
+                "the proxy, %.4f with every height, %.4f as kept\n",
+                sc["kept_regions"].get<size_t>(), sc["regions"].get<size_t>(), 100.0 * sc["kept_texel_share"].get<double>(),
+                sc["heldout_rms_proxy"].get<double>(), sc["heldout_rms_relief"].get<double>(),
+                sc["heldout_rms_kept"].get<double>());
+  return t + line;
+}
+
+// The flat scene's lines (capture views, and its relief with --full) and the holes' with --full.
+std::string flat_and_holes_lines(const Study& s) {
+  char line[512];
+  std::snprintf(line, sizeof line, "flat scene capture views: min PSNR %.2f dB\n",
+                s.report["capture_views"]["psnr_min"].get<double>());
+  std::string t = line;
   if (s.report.contains("relief") && s.report["relief"].contains("flat")) {
     const json& fl = s.report["relief"]["flat"];
     std::snprintf(line, sizeof line,
@@ -1056,17 +1043,49 @@ std::string summary_table(Study& s, double total) {
                   h["psnr_photos_same_pixels_mean"].get<double>(), h["fill_ms"].get<double>());
     t += line;
   }
-  if (!s.scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + s.scene_table;
-  std::snprintf(line, sizeof line, "total %.1f s (", total);
+  return t;
+}
+
+// The short human summary.
+std::string summary_table(Study& s, double total) {
+  const DemoOptions& o = s.o;
+  const PipelineReport& br = s.bake->report;
+  std::string t;
+  char line[256];
+  std::snprintf(line, sizeof line, "machtex demo: %s, %zu photos %dx%d, %zu frames %dx%d, atlas %dx%d (%zu texels)\n",
+                s.cap->scene.name.c_str(), s.cap->photos.size(), s.co.photo_width, s.co.photo_height,
+                s.cap->path_cameras.size(), s.co.frame_width, s.co.frame_height, br.atlas_width, br.atlas_height,
+                br.valid_texels);
   t += line;
+  std::snprintf(line, sizeof line, "bake: %.2f s, %.1f M rays/s (raw Embree %.1f M/s single, %.1f M/s packets), %.1f MB\n",
+                br.total_seconds, s.rays_per_second / 1e6, s.raw1 / 1e6, s.raw16 / 1e6, s.bake->file_bytes / 1e6);
+  t += line;
+  t += path_tables(s) + orbit_table(s) + crossfade_line(s) + targets_block(s);
+  if (o.full) {
+    t += "\nfdi width sweep (ulr): ";
+    for (float width : o.width_sweep) {
+      const PathFigures r = s.run(width == o.fdi_width ? "fdi" : "fdi@" + fmt("%g", width)).figures();
+      std::snprintf(line, sizeof line, "W %g: F1 %.3f pop %.4f; ", width, r.mach_f1_mean(), r.popping.percentile_95);
+      t += line;
+    }
+    t += "\n";
+  }
+  const json& rt = s.report["runtime"];
+  std::snprintf(line, sizeof line, "runtime: %.1f views/s blend (%.1f ms), render %.1f ms; blend %.2f GB/s vs memcpy %.2f GB/s\n",
+                rt["views_per_second"].get<double>(), rt["blend_ms"].get<double>(), rt["render_ms"].get<double>(),
+                rt["blend_bytes_per_second"].get<double>() / 1e9, rt["memcpy_bytes_per_second"].get<double>() / 1e9);
+  t += line;
+  if (s.relief_bake) t += relief_lines(s);
+  t += flat_and_holes_lines(s);
+  if (!s.scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + s.scene_table;
+  t += fmt("total %.1f s (", total);
   bool first = true;
   for (const auto& [name, seconds] : s.report["step_seconds"].items()) {
     std::snprintf(line, sizeof line, "%s%s %.1f", first ? "" : ", ", name.c_str(), seconds.get<double>());
     t += line;
     first = false;
   }
-  std::snprintf(line, sizeof line, "); report %s\n", join_path(s.dir, "report.json").c_str());
-  t += line;
+  t += "); report " + join_path(s.dir, "report.json") + "\n";
   if (!o.full) t += "(machtex demo --full runs the whole study: fdi-paper, the seam strategies, the angular weights, the width sweep, holes and three more scenes)\n";
   return t;
 }

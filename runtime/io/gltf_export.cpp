@@ -258,12 +258,8 @@ std::vector<uint8_t> glb(const json& gltf, std::vector<uint8_t> bin) {
   return out;
 }
 
-}  // namespace
-
-Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExportOptions& o, GltfExportReport* report,
-                                         const ProgressFn& progress) {
-  const auto t0 = std::chrono::steady_clock::now();
-  GltfExportReport rep;
+// What the extension cannot hold, or options it does not take: an error, or ok.
+Status check_exportable(const AssetView& asset, const GltfExportOptions& o) {
   const size_t samples = asset.sample_count();
   if (samples >= (uint64_t(1) << 32))
     return Status::error("export: " + std::to_string(samples) + " samples; the glTF extension holds at most 2^32");
@@ -275,27 +271,33 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
   if (o.samples_per_row != 2048) return Status::error("export: samples_per_row must be 2048 (EXTENSION.md)");
   if (o.rows_per_page < 1 || o.rows_per_page > 4096) return Status::error("export: rows_per_page must be 1..4096");
   if (asset.positions.size == 0 || asset.indices.size == 0) return Status::error("export: the asset has no mesh");
+  if (asset.has_relief() && asset.relief_pages.size != asset.pages)
+    return Status::error("export: the asset's relief pages do not match its atlas pages");
+  return Status::ok();
+}
 
-  // The fallback texture.
-  if (progress && !progress("fallback", 0.f)) return Status::error("export: cancelled");
-  const ViewTexture fallback = fallback_texture(asset, o.fallback_blend, &rep.fallback_viewer, &rep.fallback_holes_filled);
-  if (progress && !progress("fallback", 1.f)) return Status::error("export: cancelled");
-
-  // Every image's raw data, then all of them encoded in parallel.
-  const size_t per_page = size_t(o.samples_per_row) * size_t(o.rows_per_page);
-  const size_t pages = std::max<size_t>(1, (samples + per_page - 1) / per_page);
-  rep.sample_pages = int(pages);
-  // Images in order: fallback, texels, positions, then per page: cameras, tn, tm.
-  std::vector<std::function<PngData()>> makers;
-  makers.push_back([&] { return fallback_png(fallback); });
+// The GLB's images, in order: fallback, texels, positions, then per page cameras, tn, tm; then
+// the relief field and its seam crossings when the asset has heights (last, so that an asset
+// without heights exports as before). Each maker builds one image's raw data.
+struct ImagePlan {
+  ViewTexture fallback;
   PngData table, positions;
-  texel_images(asset, &table, &positions);
-  makers.push_back([&] { return std::move(table); });
-  makers.push_back([&] { return std::move(positions); });
-  for (size_t p = 0; p < pages; ++p) {
+  std::unique_ptr<ReliefField> relief;
+  std::vector<std::function<PngData()>> makers;
+  size_t pages = 1;
+  int relief_field = -1, relief_crossings = -1;
+  size_t relief_crossing_count = 0;
+};
+
+// The sample pages' makers (empty images when the asset has no samples).
+void plan_sample_images(const AssetView& asset, const GltfExportOptions& o, ImagePlan* plan) {
+  const size_t samples = asset.sample_count();
+  const size_t per_page = size_t(o.samples_per_row) * size_t(o.rows_per_page);
+  plan->pages = std::max<size_t>(1, (samples + per_page - 1) / per_page);
+  for (size_t p = 0; p < plan->pages; ++p) {
     const size_t first = p * per_page, count = samples == 0 ? 1 : std::min(per_page, samples - first);
     for (int which = 0; which < 3; ++which)
-      makers.push_back([&asset, first, count, which, &o, samples] {
+      plan->makers.push_back([&asset, first, count, which, &o, samples] {
         PngData cam, tn, tm;
         if (samples == 0) {
           cam = PngData{o.samples_per_row, 1, 1, 16, std::vector<uint8_t>(size_t(o.samples_per_row) * 2, 0)};
@@ -308,101 +310,130 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
         return which == 0 ? std::move(cam) : which == 1 ? std::move(tn) : std::move(tm);
       });
   }
-  // Relief: one more image, last, so that an asset without heights exports as before; and after
-  // it the seam crossings the march probes through, where it crosses seams and there are any.
-  std::unique_ptr<ReliefField> relief;
-  int relief_field = -1, relief_crossings = -1;
-  size_t relief_crossing_count = 0;
-  if (asset.has_relief()) {
-    if (asset.relief_pages.size != asset.pages) return Status::error("export: the asset's relief pages do not match its atlas pages");
-    relief = std::make_unique<ReliefField>(asset);
-    relief_field = int(makers.size());
-    makers.push_back([&] { return relief_image(asset, *relief); });
-    if (const SeamNeighbourhood* seams = relief->seam_neighbourhood()) {
-      PngData crossings = relief_crossings_image(asset, *seams);
-      relief_crossing_count = size_t(crossings.height);
-      if (relief_crossing_count > 0) {
-        relief_crossings = int(makers.size());
-        makers.push_back([c = std::move(crossings)]() mutable { return std::move(c); });
-      }
+}
+
+// The relief field's maker and, where the march crosses seams and there are any, the crossings'.
+void plan_relief_images(const AssetView& asset, ImagePlan* plan) {
+  if (!asset.has_relief()) return;
+  plan->relief = std::make_unique<ReliefField>(asset);
+  plan->relief_field = int(plan->makers.size());
+  const ReliefField* relief = plan->relief.get();
+  plan->makers.push_back([&asset, relief] { return relief_image(asset, *relief); });
+  if (const SeamNeighbourhood* seams = relief->seam_neighbourhood()) {
+    PngData crossings = relief_crossings_image(asset, *seams);
+    plan->relief_crossing_count = size_t(crossings.height);
+    if (plan->relief_crossing_count > 0) {
+      plan->relief_crossings = int(plan->makers.size());
+      plan->makers.push_back([c = std::move(crossings)]() mutable { return std::move(c); });
     }
   }
-  std::vector<Result<std::vector<uint8_t>>> encoded(makers.size(), Status::error("not encoded"));
-  std::vector<size_t> raw_bytes(makers.size(), 0);
-  // One image per task: the images are independent and each deflate is single-threaded.
-  parallel_for(makers.size(), 1, [&](size_t b, size_t e) {
+}
+
+// Every image made and encoded, one per task (the images are independent and each deflate is
+// single-threaded); `raw_bytes` gets each image's raw size.
+Result<std::vector<std::vector<uint8_t>>> encode_images(const ImagePlan& plan, int png_level,
+                                                        std::vector<size_t>* raw_bytes) {
+  std::vector<Result<std::vector<uint8_t>>> encoded(plan.makers.size(), Status::error("not encoded"));
+  raw_bytes->assign(plan.makers.size(), 0);
+  parallel_for(plan.makers.size(), 1, [&](size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) {
-      const PngData img = makers[i]();
-      raw_bytes[i] = img.bytes.size();
-      encoded[i] = encode_png(img, o.png_level);
+      const PngData img = plan.makers[i]();
+      (*raw_bytes)[i] = img.bytes.size();
+      encoded[i] = encode_png(img, png_level);
     }
   });
-  for (auto& r : encoded)
+  std::vector<std::vector<uint8_t>> out;
+  for (auto& r : encoded) {
     if (!r) return Status::error("export: " + r.message());
-  if (progress && !progress("images", 1.f)) return Status::error("export: cancelled");
+    out.push_back(std::move(*r));
+  }
+  return out;
+}
 
-  // The glTF JSON and the binary chunk.
-  Bin bin;
-  json gltf;
-  gltf["asset"] = {{"version", "2.0"}, {"generator", o.generator}};
-  gltf["extensionsUsed"] = {"KHR_materials_unlit", kGltfExtensionName};
-  gltf["scene"] = 0;
-  gltf["scenes"] = {{{"nodes", {0}}}};
+// The scene, the proxy mesh (its arrays into `bin`) and the fallback material.
+void mesh_json(const AssetView& asset, Bin* bin, json* gltf, GltfExportReport* rep) {
+  json& g = *gltf;
+  g["scene"] = 0;
+  g["scenes"] = {{{"nodes", {0}}}};
   glm::dvec3 up(0.0);
   for (const Camera& c : asset.cameras) up -= glm::dvec3(c.R[0][1], c.R[1][1], c.R[2][1]);  // -(row 1 of R)
-  gltf["nodes"] = {{{"name", "proxy"}, {"mesh", 0}, {"matrix", up_to_y(up)}}};
-
+  g["nodes"] = {{{"name", "proxy"}, {"mesh", 0}, {"matrix", up_to_y(up)}}};
   glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
   for (const glm::vec3& p : asset.positions) {
     lo = glm::min(lo, p);
     hi = glm::max(hi, p);
   }
-  const int v_pos = bin.add(asset.positions.data, asset.positions.size * sizeof(glm::vec3), kArrayBuffer);
-  const int v_uv = bin.add(asset.uvs.data, asset.uvs.size * sizeof(glm::vec2), kArrayBuffer);
-  const int v_idx = bin.add(asset.indices.data, asset.indices.size * sizeof(uint32_t), kElementArrayBuffer);
-  rep.mesh_bytes = bin.bytes.size();
+  const int v_pos = bin->add(asset.positions.data, asset.positions.size * sizeof(glm::vec3), kArrayBuffer);
+  const int v_uv = bin->add(asset.uvs.data, asset.uvs.size * sizeof(glm::vec2), kArrayBuffer);
+  const int v_idx = bin->add(asset.indices.data, asset.indices.size * sizeof(uint32_t), kElementArrayBuffer);
+  rep->mesh_bytes = bin->bytes.size();
   uint32_t max_index = 0;
   for (uint32_t i : asset.indices) max_index = std::max(max_index, i);
-  gltf["accessors"] = {
+  g["accessors"] = {
       {{"bufferView", v_pos}, {"componentType", kFloat}, {"count", asset.positions.size}, {"type", "VEC3"},
        {"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}},
       {{"bufferView", v_uv}, {"componentType", kFloat}, {"count", asset.uvs.size}, {"type", "VEC2"}},
       {{"bufferView", v_idx}, {"componentType", kUnsignedInt}, {"count", asset.indices.size}, {"type", "SCALAR"},
        {"min", {0}}, {"max", {max_index}}}};
-  gltf["meshes"] = {{{"name", "proxy"},
-                     {"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}, {"indices", 2}, {"material", 0}}}}}};
-  gltf["materials"] = {{{"name", "fallback"},
-                        {"pbrMetallicRoughness",
-                         {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}},
-                        {"doubleSided", true},
-                        {"extensions", {{"KHR_materials_unlit", json::object()}}}}};
-  gltf["samplers"] = {{{"magFilter", kLinear}, {"minFilter", kLinear}, {"wrapS", kClampToEdge}, {"wrapT", kClampToEdge}}};
-  gltf["textures"] = {{{"sampler", 0}, {"source", 0}}};
+  g["meshes"] = {{{"name", "proxy"},
+                  {"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}, {"indices", 2}, {"material", 0}}}}}};
+  g["materials"] = {{{"name", "fallback"},
+                     {"pbrMetallicRoughness",
+                      {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}},
+                     {"doubleSided", true},
+                     {"extensions", {{"KHR_materials_unlit", json::object()}}}}};
+  g["samplers"] = {{{"magFilter", kLinear}, {"minFilter", kLinear}, {"wrapS", kClampToEdge}, {"wrapT", kClampToEdge}}};
+  g["textures"] = {{{"sampler", 0}, {"source", 0}}};
+}
 
+// The encoded images into `bin`, named, with their sizes counted in the report.
+json images_json(const std::vector<std::vector<uint8_t>>& encoded, const std::vector<size_t>& raw_bytes,
+                 const ImagePlan& plan, Bin* bin, GltfExportReport* rep) {
   const char* const names[3] = {"fallback", "texels", "positions"};
   json images = json::array();
   for (size_t i = 0; i < encoded.size(); ++i) {
-    const std::vector<uint8_t>& png = *encoded[i];
-    const int view = bin.add(png.data(), png.size());
+    const std::vector<uint8_t>& png = encoded[i];
+    const int view = bin->add(png.data(), png.size());
     std::string name = i < 3 ? names[i] : "";
-    if (int(i) == relief_field || int(i) == relief_crossings) {
-      name = int(i) == relief_field ? "reliefField" : "reliefCrossings";
-      rep.relief_png_bytes += png.size();
+    if (int(i) == plan.relief_field || int(i) == plan.relief_crossings) {
+      name = int(i) == plan.relief_field ? "reliefField" : "reliefCrossings";
+      rep->relief_png_bytes += png.size();
     } else if (i >= 3) {
       const size_t page = (i - 3) / 3;
       name = std::string((i - 3) % 3 == 0 ? "sampleCameras" : (i - 3) % 3 == 1 ? "sampleTn" : "sampleTm") + "_" +
              std::to_string(page);
-      rep.sample_png_bytes += png.size();
-      rep.sample_raw_bytes += raw_bytes[i];
+      rep->sample_png_bytes += png.size();
+      rep->sample_raw_bytes += raw_bytes[i];
     } else if (i > 0) {
-      rep.texel_png_bytes += png.size();
+      rep->texel_png_bytes += png.size();
     } else {
-      rep.fallback_png_bytes = png.size();
+      rep->fallback_png_bytes = png.size();
     }
     images.push_back({{"name", name}, {"bufferView", view}, {"mimeType", "image/png"}});
   }
-  gltf["images"] = images;
+  return images;
+}
 
+// The extension's relief entry: the field, its bounds per page and the march's parameters.
+json relief_json(const AssetView& asset, const ImagePlan& plan) {
+  json bounds = json::array();
+  for (const ReliefPage& p : asset.relief_pages) bounds.push_back({p.h_min, p.h_max});
+  const ReliefOptions march;
+  json relief = {{"field", plan.relief_field},
+                 {"range", asset.relief_pages[0].range},
+                 {"pages", bounds},
+                 {"crossesSeams", plan.relief->crosses_seams()},
+                 {"march", {{"maxSteps", march.max_steps}, {"refineSteps", march.refine_steps},
+                            {"minCos", march.min_cos}, {"tileSizes", {8}},
+                            {"fadeStart", march.fade_start}, {"fadeEnd", march.fade_end}}}};
+  if (plan.relief_crossings >= 0)
+    relief["crossings"] = {{"image", plan.relief_crossings}, {"count", plan.relief_crossing_count}};
+  return relief;
+}
+
+// The MACHTEX_view_dependent extension (EXTENSION.md).
+json extension_json(const AssetView& asset, const GltfExportOptions& o, const ImagePlan& plan,
+                    const GltfExportReport& rep) {
   json ext;
   ext["version"] = kGltfExtensionVersion;
   ext["mesh"] = 0;
@@ -411,14 +442,14 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
                   {"texelSize", asset.texel_size}};
   ext["encoding"] = to_string(asset.encoding);
   ext["texelCount"] = asset.texels.size;
-  ext["sampleCount"] = samples;
+  ext["sampleCount"] = asset.sample_count();
   json cams = json::array();
   for (const Camera& c : asset.cameras) cams.push_back(camera_json(c));
   ext["cameras"] = cams;
   ext["samplesPerRow"] = o.samples_per_row;
   ext["rowsPerPage"] = o.rows_per_page;
   json page_cams = json::array(), page_tn = json::array(), page_tm = json::array();
-  for (size_t p = 0; p < pages; ++p) {
+  for (size_t p = 0; p < plan.pages; ++p) {
     page_cams.push_back(3 + 3 * p);
     page_tn.push_back(4 + 3 * p);
     page_tm.push_back(5 + 3 * p);
@@ -427,25 +458,45 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
   ext["fallback"] = {{"material", 0}, {"viewer", {rep.fallback_viewer.x, rep.fallback_viewer.y, rep.fallback_viewer.z}}};
   const BlendOptions& b = o.fallback_blend;
   ext["blend"] = {{"mode", to_string(b.mode)}, {"weights", to_string(b.weighting)}, {"k", b.k}, {"fdiWidth", b.fdi_width}};
-  if (relief) {
-    json bounds = json::array();
-    for (const ReliefPage& p : asset.relief_pages) bounds.push_back({p.h_min, p.h_max});
-    const ReliefOptions march;
-    ext["relief"] = {{"field", relief_field},
-                     {"range", asset.relief_pages[0].range},
-                     {"pages", bounds},
-                     {"crossesSeams", relief->crosses_seams()},
-                     {"march", {{"maxSteps", march.max_steps}, {"refineSteps", march.refine_steps},
-                                {"minCos", march.min_cos}, {"tileSizes", {8}},
-                                {"fadeStart", march.fade_start}, {"fadeEnd", march.fade_end}}}};
-    if (relief_crossings >= 0)
-      ext["relief"]["crossings"] = {{"image", relief_crossings}, {"count", relief_crossing_count}};
-  }
+  if (plan.relief) ext["relief"] = relief_json(asset, plan);
   json bake_options = json::object();
   for (const auto& kv : asset.bake_options) bake_options[kv.first] = kv.second;
   ext["source"] = {{"bytes", o.source_bytes}, {"formatVersion", kAssetFormatVersion}, {"bakeOptions", bake_options}};
-  gltf["extensions"] = {{kGltfExtensionName, ext}};
+  return ext;
+}
 
+}  // namespace
+
+Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExportOptions& o, GltfExportReport* report,
+                                         const ProgressFn& progress) {
+  const auto t0 = Clock::now();
+  GltfExportReport rep;
+  MACHTEX_RETURN_IF_ERROR(check_exportable(asset, o));
+
+  ImagePlan plan;
+  if (progress && !progress("fallback", 0.f)) return Status::error("export: cancelled");
+  plan.fallback = fallback_texture(asset, o.fallback_blend, &rep.fallback_viewer, &rep.fallback_holes_filled);
+  if (progress && !progress("fallback", 1.f)) return Status::error("export: cancelled");
+  texel_images(asset, &plan.table, &plan.positions);
+  plan.makers.push_back([&plan] { return fallback_png(plan.fallback); });
+  plan.makers.push_back([&plan] { return std::move(plan.table); });
+  plan.makers.push_back([&plan] { return std::move(plan.positions); });
+  plan_sample_images(asset, o, &plan);
+  plan_relief_images(asset, &plan);
+  rep.sample_pages = int(plan.pages);
+  std::vector<size_t> raw_bytes;
+  auto encoded = encode_images(plan, o.png_level, &raw_bytes);
+  if (!encoded) return encoded.status();
+  if (progress && !progress("images", 1.f)) return Status::error("export: cancelled");
+
+  // The glTF JSON and the binary chunk.
+  Bin bin;
+  json gltf;
+  gltf["asset"] = {{"version", "2.0"}, {"generator", o.generator}};
+  gltf["extensionsUsed"] = {"KHR_materials_unlit", kGltfExtensionName};
+  mesh_json(asset, &bin, &gltf, &rep);
+  gltf["images"] = images_json(*encoded, raw_bytes, plan, &bin, &rep);
+  gltf["extensions"] = {{kGltfExtensionName, extension_json(asset, o, plan, rep)}};
   gltf["bufferViews"] = bin.views;
   while (bin.bytes.size() % 4) bin.bytes.push_back(0);
   gltf["buffers"] = {{{"byteLength", bin.bytes.size()}}};
