@@ -285,6 +285,10 @@ class BandScorer {
   void sample(const Sweep& s, const Grid& g, unsigned estimators, const std::array<const float*, kEstimators>& heights);
   void score_estimator(const Sweep& s, const Grid& g, int e, float* out);
   void score_camera(const Sweep& s, const Grid& g, uint16_t c);
+  // f(i, x, y, c, luma) for every sample of estimator e over the sampled rows that has a luma:
+  // i its index in the band, (x, y) its texel, c its camera.
+  template <class F>
+  void for_each_luma(const Sweep& s, const Grid& g, int e, F f) const;
 
   int y0_ = 0, y1_ = 0, ya_ = 0, yb_ = 0;  // output rows, sampled rows (with the patch's halo)
   std::array<std::vector<int16_t>, kEstimators> luma_;  // per estimator: (row - ya) * W + x, K slots
@@ -340,11 +344,8 @@ void BandScorer::sample(const Sweep& s, const Grid& g, unsigned estimators,
     }
 }
 
-void BandScorer::score_estimator(const Sweep& s, const Grid& g, int e, float* out) {
-  const size_t n = size_t(yb_ - ya_) * size_t(g.W);
-  count_.assign(n, 0);
-  sum_.assign(n, 0);
-  boxes_.assign(s.cams.size(), Box{});
+template <class F>
+void BandScorer::for_each_luma(const Sweep& s, const Grid& g, int e, F f) const {
   for (int y = ya_; y < yb_; ++y)
     for (int x = 0; x < g.W; ++x) {
       const int32_t k = g.record_at[size_t(y) * g.W + x];
@@ -354,14 +355,23 @@ void BandScorer::score_estimator(const Sweep& s, const Grid& g, int e, float* ou
       for (int j = 0; j < s.K; ++j) {
         const uint16_t c = s.camera(size_t(k), j);
         if (c == kNoCamera) break;
-        if (l[j] == kAbsent || !s.in(size_t(k), j, e)) continue;
-        ++count_[i];
-        sum_[i] += l[j];
-        Box& b = boxes_[c];
-        if (b.x1 < b.x0) b = Box{x, x, y, y};
-        b = Box{std::min(b.x0, x), std::max(b.x1, x), std::min(b.y0, y), std::max(b.y1, y)};
+        if (l[j] != kAbsent && s.in(size_t(k), j, e)) f(i, x, y, c, l[j]);
       }
     }
+}
+
+void BandScorer::score_estimator(const Sweep& s, const Grid& g, int e, float* out) {
+  const size_t n = size_t(yb_ - ya_) * size_t(g.W);
+  count_.assign(n, 0);
+  sum_.assign(n, 0);
+  boxes_.assign(s.cams.size(), Box{});
+  for_each_luma(s, g, e, [&](size_t i, int x, int y, uint16_t c, int16_t l) {
+    ++count_[i];
+    sum_[i] += l;
+    Box& b = boxes_[c];
+    if (b.x1 < b.x0) b = Box{x, x, y, y};
+    b = Box{std::min(b.x0, x), std::max(b.x1, x), std::min(b.y0, y), std::max(b.y1, y)};
+  });
   // Every camera's luma in a plane of its own over the sampled rows (kAbsent where it has none),
   // so that its patch rows read it without searching the texels' camera lists.
   plane_of_.assign(s.cams.size(), -1);
@@ -369,18 +379,9 @@ void BandScorer::score_estimator(const Sweep& s, const Grid& g, int e, float* ou
   for (size_t c = 0; c < s.cams.size(); ++c)
     if (boxes_[c].x1 >= boxes_[c].x0) plane_of_[c] = planes++;
   camera_luma_.assign(size_t(planes) * n, kAbsent);
-  for (int y = ya_; y < yb_; ++y)
-    for (int x = 0; x < g.W; ++x) {
-      const int32_t k = g.record_at[size_t(y) * g.W + x];
-      if (k < 0) continue;
-      const size_t i = size_t(y - ya_) * g.W + size_t(x);
-      const int16_t* l = luma_[size_t(e)].data() + i * size_t(s.K);
-      for (int j = 0; j < s.K; ++j) {
-        const uint16_t c = s.camera(size_t(k), j);
-        if (c == kNoCamera) break;
-        if (l[j] != kAbsent && s.in(size_t(k), j, e)) camera_luma_[size_t(plane_of_[c]) * n + i] = l[j];
-      }
-    }
+  for_each_luma(s, g, e, [&](size_t i, int, int, uint16_t c, int16_t l) {
+    camera_luma_[size_t(plane_of_[c]) * n + i] = l;
+  });
   const size_t out_n = size_t(y1_ - y0_) * size_t(g.W);
   score_sum_.assign(out_n, 0.f);
   score_n_.assign(out_n, 0.f);
