@@ -111,6 +111,8 @@ struct ReliefRemap;  // runtime/relief.h
 // (a relief march moves x and the record shown per view).
 constexpr float kRankTolerance = 1e-4f;  // in cos theta: ~1000x the rounding of the keys at scene scales
 constexpr int kRankSpare = 1;  // cameras a texel may keep beyond the k+1 best
+// A RankCache serves one asset at a time (it recognises a new texel table or k and starts over,
+// but not an asset freed and another read into the same memory: clear() it when you switch).
 class RankCache {
  public:
   // Forgets every ranking (the next view ranks every texel).
