@@ -18,6 +18,7 @@ option(MACHTEX_BUILD_BENCHMARKS "Build the Google Benchmark programs (never run 
 option(MACHTEX_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(MACHTEX_NATIVE "Optimise for the build machine's CPU (-march=native)" OFF)
 option(MACHTEX_FUZZ "Build the libFuzzer targets of tests/fuzz/ (clang), everything with ASan + UBSan" OFF)
+option(MACHTEX_WERROR "Treat compiler warnings as errors (CI's GCC build: scripts/setup.sh test)" OFF)
 
 if(MACHTEX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -39,7 +40,11 @@ endif()
 if(MACHTEX_NATIVE)
   add_compile_options(-march=native)
 endif()
+# Unused parameters stay allowed: interface overrides and callbacks name what they are given.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(MACHTEX_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 include(GNUInstallDirs)  # `cmake --install`: bin/, lib/, include/machtex/, lib/cmake/machtex/
 if(NOT DEFINED CMAKE_INSTALL_RPATH)

@@ -2,6 +2,7 @@
 
 #include "bake/baker.h"
 #include "bake/detail/sampling.h"
+#include "bake/detail/streamed.h"
 #include "bake/image_filters.h"
 
 #include <tbb/parallel_for.h>
@@ -314,29 +315,15 @@ Result<ExposureReport> estimate_exposure(const Atlas& atlas, const RayScene& sce
   if (photos.size() != cameras.size()) return Status::error("exposure: one photo per camera is needed");
   const size_t ncam = cameras.size();
   if (ncam < 2 || atlas.texels.empty()) return solve_exposure({}, ncam);
-  stride = exposure_stride(atlas.texels.size(), stride);
   const float offset = ray_offset_for(atlas, options);
-  std::vector<CameraF> cams;
-  for (const Camera& c : cameras) cams.emplace_back(c, options.border_feather);
-  // Observations: per sampled texel, the (camera, t_n) of every photo that sees it well.
-  const size_t picked = (atlas.texels.size() + stride - 1) / stride;
-  std::vector<std::vector<ExposureObservation>> per_chunk((picked + 1023) / 1024);
-  tbb::parallel_for(size_t(0), per_chunk.size(), [&](size_t chunk) {
-    std::vector<ExposureObservation>& out = per_chunk[chunk];
-    const size_t end = std::min(picked, (chunk + 1) * 1024);
-    for (size_t j = chunk * 1024; j < end; ++j) {
-      const TexelSample& ts = atlas.texels[j * stride];
-      const size_t first = out.size();
-      for (size_t c = 0; c < ncam; ++c) {
-        glm::vec3 tn;
-        if (observe_exposure(ts, cams[c], photos[c], scene, offset, &tn)) out.push_back({uint32_t(j), uint16_t(c), tn});
-      }
-      if (out.size() - first < 2) out.resize(first);  // one photo alone says nothing
-    }
-  });
+  // Every camera's observations, reduced as the streamed and sharded bakes reduce theirs.
   std::vector<ExposureObservation> obs;
-  for (auto& v : per_chunk) obs.insert(obs.end(), v.begin(), v.end());
-  return solve_exposure(obs, ncam);
+  for (size_t c = 0; c < ncam; ++c) {
+    const std::vector<ExposureObservation> seen =
+        observe_camera(atlas, scene, CameraF(cameras[c], options.border_feather), uint16_t(c), photos[c], offset, stride);
+    obs.insert(obs.end(), seen.begin(), seen.end());
+  }
+  return reduce_exposure(std::move(obs), ncam);
 }
 
 namespace detail {

@@ -122,8 +122,8 @@ Result<AssetData> bake_atlas_streamed(const Atlas& atlas, const RayScene& scene,
 namespace detail {
 
 std::vector<ExposureObservation> observe_camera(const Atlas& atlas, const RayScene& scene, const CameraF& cam,
-                                                uint16_t c, const SplitPhoto& photo, float offset) {
-  const size_t stride = exposure_stride(atlas.texels.size(), 0);
+                                                uint16_t c, const SplitPhoto& photo, float offset, size_t stride) {
+  stride = exposure_stride(atlas.texels.size(), stride);
   const size_t picked = (atlas.texels.size() + stride - 1) / stride;
   std::vector<std::vector<ExposureObservation>> per_chunk((picked + 1023) / 1024);
   tbb::parallel_for(size_t(0), per_chunk.size(), [&](size_t chunk) {

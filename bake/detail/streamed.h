@@ -90,9 +90,9 @@ size_t sample_camera(const Atlas& atlas, const RayScene& scene, const CameraF& c
 }
 
 // Camera c's exposure observations: observe_exposure at every picked texel (every
-// exposure_stride-th of the atlas), in ascending texel order.
+// exposure_stride(texels, stride)-th of the atlas), in ascending texel order.
 std::vector<ExposureObservation> observe_camera(const Atlas& atlas, const RayScene& scene, const CameraF& cam,
-                                                uint16_t c, const SplitPhoto& photo, float offset);
+                                                uint16_t c, const SplitPhoto& photo, float offset, size_t stride = 0);
 
 // The gains from every camera's observations in any order (estimate_exposure's): sorted
 // texel-major with cameras ascending (the keys are unique), the texels one photo alone sees

@@ -219,6 +219,12 @@ Result<PngData> decode_png(const uint8_t* data, size_t bytes, const std::string&
   const size_t bpp = size_t(img.channels) * size_t(img.bit_depth / 8);
   if (row > (std::numeric_limits<size_t>::max() / 2) / size_t(img.height)) return fail("image too large");
   const size_t raw_size = (row + 1) * size_t(img.height);
+  // Deflate expands at most 1032:1 (a 258-byte match in 2 bits), so a header larger than its data
+  // can hold is refused before its rows are allocated.
+  constexpr size_t kMaxInflation = 1032;
+  if (raw_size / kMaxInflation > idat.size())
+    return fail("image data of " + std::to_string(idat.size()) + " bytes is too short for a " + std::to_string(img.width) +
+                " x " + std::to_string(img.height) + " image");
   std::vector<uint8_t> raw(raw_size);
   z_stream zs{};
   if (inflateInit(&zs) != Z_OK) return fail("zlib's inflateInit failed");

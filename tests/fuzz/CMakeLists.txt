@@ -19,9 +19,12 @@ if(MACHTEX_FUZZ)
     ${_src}/runtime/image.cpp ${_src}/runtime/log.cpp)
   target_include_directories(machtex_fuzz_runtime PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(machtex_fuzz_runtime PUBLIC glm::glm Threads::Threads)
-  add_library(machtex_fuzz_runtime_io STATIC ${_src}/runtime/io/camera_json.cpp ${_src}/runtime/io/image_io.cpp)
+  add_library(machtex_fuzz_runtime_io STATIC ${_src}/runtime/io/camera_json.cpp ${_src}/runtime/io/image_io.cpp
+    ${_src}/runtime/io/png_data.cpp)
   target_link_libraries(machtex_fuzz_runtime_io
-    PUBLIC machtex_fuzz_runtime PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO)
+    PUBLIC machtex_fuzz_runtime ZLIB::ZLIB PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO)
+  add_library(machtex_fuzz_bake STATIC ${_src}/bake/part_file.cpp)
+  target_link_libraries(machtex_fuzz_bake PUBLIC machtex_fuzz_runtime PRIVATE nlohmann_json::nlohmann_json)
   add_library(machtex_fuzz_cameras STATIC ${_src}/bake/cameras/formats.cpp ${_src}/bake/cameras/import.cpp)
   target_link_libraries(machtex_fuzz_cameras PUBLIC machtex_fuzz_runtime_io PRIVATE nlohmann_json::nlohmann_json)
   add_library(machtex_fuzz_geometry STATIC
@@ -32,7 +35,7 @@ if(MACHTEX_FUZZ)
 endif()
 
 # machtex_add_fuzz_target(NAME ROOM): <NAME>_fuzz from <NAME>_fuzz.cpp, linking the room's
-# library (runtime, runtime_io, cameras or geometry), and the CTest test fuzz_corpus.<NAME>
+# library (runtime, runtime_io, cameras, geometry or bake), and the CTest test fuzz_corpus.<NAME>
 # (labels: ROOM and fuzz) that replays corpus/<NAME>/.
 function(machtex_add_fuzz_target name room)
   set(_target ${name}_fuzz)
@@ -61,6 +64,8 @@ endfunction()
 
 machtex_add_fuzz_target(asset runtime)
 machtex_add_fuzz_target(camera_json runtime_io)
+machtex_add_fuzz_target(png runtime_io)
+machtex_add_fuzz_target(part bake)
 machtex_add_fuzz_target(colmap_text cameras)
 machtex_add_fuzz_target(colmap_binary cameras)
 machtex_add_fuzz_target(nerf cameras)
@@ -77,5 +82,9 @@ machtex_add_fuzz_target(cage geometry)
 #   cmake --build build --target fuzz_make_corpus && build/tests/fuzz/fuzz_make_corpus tests/fuzz/corpus
 if(NOT MACHTEX_FUZZ)
   add_executable(fuzz_make_corpus EXCLUDE_FROM_ALL make_corpus.cpp)
-  target_link_libraries(fuzz_make_corpus PRIVATE machtex::cameras machtex::geometry OpenMeshCore)
+  target_link_libraries(fuzz_make_corpus PRIVATE machtex::cameras machtex::geometry machtex::bake machtex::runtime_io
+                                                 OpenMeshCore)
+  # OpenMesh's property arrays push default-constructed (uninitialised by design) vectors, which
+  # GCC 12 reports through the inlined allocator when this file adds vertices.
+  target_compile_options(fuzz_make_corpus PRIVATE -Wno-maybe-uninitialized)
 endif()

@@ -20,11 +20,13 @@
 #include <vector>
 
 #include "bake/cameras/formats.h"
+#include "bake/part_file.h"
 #include "bake/cameras/import.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_io.h"
 #include "runtime/asset.h"
 #include "runtime/io/camera_json.h"
+#include "runtime/io/png_data.h"
 #include "tests/runtime/runtime_fixtures.h"
 #include "tests/fuzz/fuzz_util.h"
 
@@ -110,6 +112,51 @@ void asset_seeds() {
     if (k.seams) seed("asset", std::string("truncated-") + k.name, s.substr(0, s.size() / 2));
   }
   seed("asset", "magic-only.mtex", "\x89MTX\r\n\x1a\n");
+}
+
+// --- PNG data images and part files ---------------------------------------------------------------
+
+void png_seeds() {
+  struct Kind {
+    const char* name;
+    int width, height, channels, bit_depth;
+  };
+  for (const Kind& k : {Kind{"grey8.png", 5, 3, 1, 8}, Kind{"rgb8.png", 4, 4, 3, 8}, Kind{"rgba16.png", 3, 2, 4, 16}}) {
+    PngData img;
+    img.width = k.width;
+    img.height = k.height;
+    img.channels = k.channels;
+    img.bit_depth = k.bit_depth;
+    img.bytes.resize(img.row_bytes() * size_t(img.height));
+    for (size_t i = 0; i < img.bytes.size(); ++i) img.bytes[i] = uint8_t(i * 37 + (i / 7) * 11);  // every filter pays
+    auto bytes = encode_png(img, 6);
+    if (!bytes) must(bytes.status());
+    const std::string s(bytes->begin(), bytes->end());
+    seed("png", k.name, s);
+    if (k.channels == 3) seed("png", std::string("truncated-") + k.name, s.substr(0, s.size() - 20));
+  }
+  seed("png", "signature-only.png", "\x89PNG\r\n\x1a\n");
+}
+
+void part_seeds() {
+  const fs::path path = g_scratch / "seed.part";
+  auto writer = PartWriter::create(path.string());
+  if (!writer) must(writer.status());
+  const std::vector<uint32_t> counts = {3, 1, 4, 1, 5};
+  must(writer->add_chunk("counts", counts));
+  must(writer->begin_chunk("samples"));
+  const std::string samples = "abcdefgh";
+  must(writer->append(samples.data(), 4));
+  must(writer->append(samples.data() + 4, 4));
+  must(writer->end_chunk());
+  must(writer->finish(R"({"kind": "samples", "shard": 1, "of": 2})"));
+  const std::string good = slurp(path);
+  seed("part", "two-chunks.part", good);
+  seed("part", "truncated.part", good.substr(0, good.size() - 40));
+  auto empty = PartWriter::create((g_scratch / "empty.part").string());
+  if (!empty) must(empty.status());
+  must(empty->finish("{}"));
+  seed("part", "no-chunks.part", slurp(g_scratch / "empty.part"));
 }
 
 // --- camera files -------------------------------------------------------------------------------
@@ -300,6 +347,8 @@ int main(int argc, char** argv) {
   g_corpus = argv[1];
   g_scratch = fuzz::ScratchFolder::path();
   asset_seeds();
+  png_seeds();
+  part_seeds();
   camera_json_seeds();
   colmap_seeds();
   nerf_seeds();

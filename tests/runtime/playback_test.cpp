@@ -104,7 +104,9 @@ TEST(RankCache, ReusedRankingsGiveTheFullBlendBitForBit) {
       ASSERT_EQ(0, std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float))) << "k " << k << " view " << i;
       ASSERT_EQ(a.t_m_camera, b.t_m_camera);
       EXPECT_EQ(ranks.reused() + ranks.reranked(), asset.view().texels.size);
-      if (i == 0) EXPECT_EQ(ranks.reused(), 0u);
+      if (i == 0) {
+        EXPECT_EQ(ranks.reused(), 0u);
+      }
       reused += ranks.reused();
     }
     EXPECT_GT(double(reused), 0.5 * 39 * double(asset.view().texels.size)) << "k " << k;

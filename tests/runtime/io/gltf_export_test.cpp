@@ -105,6 +105,23 @@ TEST(PngData, BadInputIsAnErrorNotACrash) {
   }
 }
 
+// A header that claims more rows than its data could inflate to is refused before the rows are
+// allocated: before the bound, a PNG of a few dozen bytes claiming 65535 x 65535 RGBA16 made the
+// decoder allocate 34 GB (found while writing the png fuzz target).
+TEST(PngData, AHeaderLargerThanItsDataCanHoldIsRefusedBeforeAllocating) {
+  std::vector<uint8_t> png = *encode_png(random_image(4, 4, 4, 16, 1, 3));
+  auto put_be = [&](size_t at, uint32_t v) {
+    for (int i = 0; i < 4; ++i) png[at + i] = uint8_t(v >> (24 - 8 * i));
+  };
+  put_be(16, 65535);  // IHDR's width and height (after the signature, the length and the type)
+  put_be(20, 65535);
+  put_be(29, crc32(png.data() + 12, 17));  // IHDR's CRC, over its type and body
+  auto r = decode_png(png.data(), png.size(), "huge.png");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.message().find("huge.png: image data of"), std::string::npos) << r.message();
+  EXPECT_NE(r.message().find("is too short for a 65535 x 65535 image"), std::string::npos) << r.message();
+}
+
 // The asset of the runtime tests, with holes, a gutter and two encodings.
 AssetData fixture_asset(SampleEncoding encoding) {
   test::PlaneAssetSpec spec;

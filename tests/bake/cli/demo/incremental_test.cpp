@@ -58,7 +58,9 @@ TEST_P(IncrementalPlayback, IsTheFullReblendAlongThePathAndTheOrbit) {
                 cameras->cameras.size());
     // Frames 1.3 degrees apart along the path: most texels keep their two best cameras and the
     // third (the first view ranks them all).
-    if (std::strcmp(set, "path") == 0) EXPECT_GT(share, 0.5) << c.name;
+    if (std::strcmp(set, "path") == 0) {
+      EXPECT_GT(share, 0.5) << c.name;
+    }
   }
 }
 
