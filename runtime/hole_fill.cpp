@@ -1,4 +1,4 @@
-// Hole filling. The algorithm, its properties and its cost are described once, in hole_fill.h.
+// Hole filling. The algorithm, its properties and its cost are described once, in docs/holes.md.
 //
 // The constructor compiles the plan in steps: the texel graph and its active components ->
 // the cluster levels -> per level, the push and smoothing rows of its unseen nodes -> the pull
@@ -209,9 +209,9 @@ void row_weights(const glm::vec3& target, const glm::vec3& normal, const glm::ve
   for (int i = 0; i < n; ++i) out[i] = float(w[i]);
 }
 
-// The texel graph of an asset (hole_fill.h) as a small value of sizes and pointers into the
-// asset and TexelGraph's tables: its records are neighbours when they are 8-neighbours in one
-// chart, or joined by a seam link. The loops of the construction copy it into a local, so that
+// The texel graph of an asset (docs/holes.md "Algorithm") as a small value of sizes and pointers
+// into the asset and TexelGraph's tables: its records are neighbours when they are 8-neighbours in
+// one chart, or joined by a seam link. The loops of the construction copy it into a local, so that
 // it stays in registers while they write (read through a reference, every store to the
 // uint32_t tables they fill could change it).
 struct TexelView {
@@ -374,8 +374,8 @@ double texel_spacing(const TexelGraph& graph, const std::vector<uint32_t>& activ
   return pairs > 0 && spacing > 0 ? spacing / double(pairs) : (texel_size > 0 ? texel_size : 1.0);
 }
 
-// The cluster levels (hole_fill.h, "Clusters"): levels[0] stands for the records (only its
-// `parent` is stored), the last level has one cluster per active component. Node i of level l is
+// The cluster levels (docs/holes.md "Algorithm", Clusters): levels[0] stands for the records (only
+// its `parent` is stored), the last level has one cluster per active component. Node i of level l is
 // a record at l = 0, a cluster above.
 struct Pyramid {
   TexelView texels;     // level 0

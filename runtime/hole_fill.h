@@ -1,60 +1,15 @@
 #pragma once
-// Hole filling in texture space: texels that no camera sees get a colour from
-// their surface neighbourhood, continuing across chart borders through the asset's seam map, so
-// that the back of an object or the strip behind an occluder is drawn in plausible colours
-// instead of the unseen colour. Filled texels are flagged (ViewTexture::kFilled, their gutters
-// kGutterFilled) and never count as seen: metrics keep leaving them out of their masks.
+// Hole filling in texture space: texels that no camera sees get a colour from their surface
+// neighbourhood, continuing across chart borders through the asset's seam map, in low frequencies
+// only (pull-push on the surface, Gortler et al., "The Lumigraph", SIGGRAPH 1996, §3.3, with
+// cascadic multigrid smoothing), compiled once per asset into a fixed plan of weighted gathers.
+// Filled texels are flagged (ViewTexture::kFilled, their gutters kGutterFilled) and never count as
+// seen: metrics keep leaving them out of their masks.
 //
-// Algorithm: pull-push (Gortler et al., "The Lumigraph", SIGGRAPH 1996, §3.3) on the surface
-// rather than on the atlas image, with the smoothing of a cascadic multigrid (Bornemann and
-// Deuflhard, "The cascadic multigrid method for elliptic problems", 1996) at every level, so
-// that it approximates the harmonic (diffusion) fill; compiled once per asset into a fixed plan
-// of weighted gathers.
-// - The texel graph: texels are neighbours when they are 8-neighbours in one chart, or when a
-//   seam crossing (runtime/asset.h SeamCrossing: a texel just off chart A continues in chart B at a
-//   given point) of one lands next to the other. Filling runs per connected component of it.
-// - Clusters: a node of level l + 1 is a connected piece (through the links of level l) of the
-//   level-l nodes whose centroids fall in one world-space cube of side 2^(l+1) texels. The cubes
-//   straddle chart borders wherever seams join the charts, which is what lets a chart no camera
-//   sees (the back of an object) take its neighbours' colours at every scale; a pyramid per
-//   chart would fill its interior with one colour, its neighbours' mean. Levels are built until
-//   every component is one cluster.
-// - Pull: a cluster's value is the mean of the seen texels in it, its position their centroid.
-// - Push, from the top down: a node with no seen texel takes a convex combination of its
-//   parent and the parent's neighbours, the 4 nearest: Gaussian weights on the world distance
-//   (sigma half a parent cube) tilted to maximum-entropy coordinates (Sukumar, "Construction of
-//   polygonal interpolants: a maximum entropy approach", IJNME 2004), so that their weighted
-//   centroid is the node's own on its tangent plane (on a regular grid: bilinear).
-// - Smoothing: at every level, `smoothing_passes` Jacobi passes (the same kind of weights over
-//   the node's neighbours, seen ones held fixed) over the unseen nodes within that many
-//   neighbours of a seen one: the band where the data enter at that scale. A hole narrower than
-//   about twice that is smoothed whole at some level; deeper in, the push interpolates the
-//   smoothed coarser levels.
-// Everything but the colours is independent of the view (the hole set is fixed per asset), so
-// the constructor does the geometry once and apply() only runs the plan.
-//
-// Properties. Every filled value is a convex combination of seen values of the same view (it
-// lies within their range, channel by channel: a maximum principle); the plan is fixed, so the
-// fill is deterministic and independent of the thread count; a linear function of the surface
-// position is reproduced to rounding inside holes enclosed by seen texels on flat, isometric
-// charts, across seams between such charts too.
-//
-// Limits. The fill is smooth: it fills in low frequencies only, never texture or edges; far from
-// the seen texels (deep in a whole unseen chart) it relaxes towards the mean of its
-// surroundings, as a harmonic fill does. Holes with no path to a seen texel through neighbours
-// and seams (an island chart without a seam map, or an asset nothing is seen in) are not filled:
-// they stay kUnseen in the unseen colour. Near open boundaries, and where a node's candidates do
-// not surround it, the weights fall back to the plain Gaussian ones: still convex, no longer
-// exact for linear functions.
-//
-// Cost (tests/bench/hole_fill_bench.cpp measures it against blend_view in the same run).
-// Construction: union-finds, a sort per level and a small Newton solve per row, so O(n log n)
-// in the texels of the components with holes; a temporary table of 4 bytes per atlas texel;
-// nothing when the asset has no holes. The plan: 80
-// to 160 bytes per hole. apply(): about 10 weighted taps per hole deep inside a hole (its push,
-// a third more for the coarser levels), about 40 in the smoothing band, a read of every seen
-// texel that a pull or a smoothing row needs, then fill_gutter: about half a blend_view on the
-// sphere, 5% of one on the plane.
+// Guarantees: every filled value is a convex combination of seen values of the same view (within
+// their range, channel by channel); the fill is deterministic and independent of the thread count;
+// holes with no path to a seen texel through neighbours and seams stay kUnseen in the unseen colour.
+// The algorithm, its properties, limits and cost: docs/holes.md.
 
 #include <cstddef>
 #include <cstdint>
