@@ -649,7 +649,7 @@ void build_grids(float min_contrast, Sweep* s) {
   for (Grid* g : {&f, &c}) g->min_count = 0.6f * float((2 * g->r + 1) * (2 * g->r + 1));
 }
 
-// One estimator's raw height and confidence per texel (relief.h step 3).
+// One estimator's raw height and confidence per texel (docs/relief.md step 3).
 void decide_heights(const SweepTrack& t, float fine_step, float range,
                     const ReliefBakeOptions& o, std::vector<float>* raw, std::vector<float>* conf) {
   const size_t ntex = t.best.size();
@@ -829,7 +829,7 @@ std::vector<float> window_counts(const Neighbours& nb, const Sweep& s, const std
   return out;
 }
 
-// Regularisation (relief.h step 4): the confidence-weighted median, the neighbours' decision for
+// Regularisation (docs/relief.md step 4): the confidence-weighted median, the neighbours' decision for
 // undecided texels, the slope filter. Returns the heights and counts the texels filled. Interior
 // texels (Neighbours::interior) whose window holds nothing to decide are skipped, by exact counts.
 std::vector<float> regularise(const Sweep& s, const Neighbours& nb, const std::vector<float>& raw,
@@ -1035,7 +1035,7 @@ std::vector<uint32_t> region_of_texels(const Sweep& s, const Neighbours& nb, int
   return region;
 }
 
-// The self-check (relief.h step 5): per region, the held-out error at the heights each fold chose
+// The self-check (docs/relief.md step 5): per region, the held-out error at the heights each fold chose
 // against at the proxy, on the other fold's cameras. Returns per texel whether its region keeps
 // relief, and fills the estimate's figures.
 std::vector<uint8_t> self_check(const Sweep& s, const Neighbours& nb, const std::array<std::vector<float>, 2>& fold_heights,
@@ -1133,7 +1133,7 @@ std::vector<float> apply_decision(const Neighbours& nb, const std::vector<float>
   return out;
 }
 
-// Folds (relief.h step 6): where the displaced texel frame flips against the proxy's, halve h
+// Folds (docs/relief.md step 6): where the displaced texel frame flips against the proxy's, halve h
 // (five times at most, then 0). Returns the texels folded at first.
 size_t reduce_folds(const Sweep& s, const Neighbours& nb, std::vector<float>* heights) {
   std::vector<float>& out = *heights;

@@ -1,49 +1,11 @@
 #pragma once
 // Relief estimation: per atlas texel, the height h of the photographed surface above the proxy,
-// along the texel's interpolated normal n, within +-range, from multi-view photo consistency.
-//
-// 1. Visibility at the proxy: the cameras that see texel x unoccluded (the bake's frustum, photo,
-//    facing and occlusion tests, baker.h), at most `max_cameras` of them, the most frontal first.
-// 2. Plane sweep (Collins 1996) in texture space, coarse to fine: for each of `heights` hypotheses h
-//    over [-range, range], then 9 finer ones around each texel's best, every camera's sRGB luma
-//    where it sees x + h n, per texel; per camera the zero-mean normalised cross-correlation (ZNCC)
-//    over the (2 window + 1)^2 texel patch between its luma and the mean of the other cameras'
-//    (leave-one-out), averaged over the cameras: a score in [-1, 1] per texel and height. The best
-//    fine height is refined by a parabola through its neighbours. Three estimators run the sweep
-//    side by side on the same photos: the texel's max_cameras most frontal cameras, and the
-//    max_cameras most frontal of each of two folds (the cameras of even and of odd index in the
-//    camera list, interleaved along a capture).
-// 3. Confidence: 0 for a texel that fewer than two cameras see, whose patch is textureless (the
-//    standard deviation of its luma under `min_contrast`), or whose best score is under `min_zncc`;
-//    otherwise best score minus mean score (how much the best height stands out). The proxy is the
-//    prior: a texel whose score at h = 0 is within `proxy_margin` of its best takes h = 0.
-// 4. Regularisation over texel neighbourhoods that continue across chart borders through the seam
-//    map: a confidence-weighted median over (2 median_radius + 1)^2 texels; texels left with too
-//    little confidence around them take the weighted median of the decided ones within
-//    `fill_radius` (the neighbours decide), else keep h = 0; then a box filter of `slope_radius`
-//    texels, so that a step becomes a slope a few texels wide and the faces a height field cannot
-//    hold (a window's reveal) keep texels. Per estimator.
-// 5. Self-check (two-fold cross-validation over the cameras): the atlas is cut into regions (tiles
-//    of `region_size` texels within one chart). In each, the heights of one fold are scored on the
-//    photos of the other, which did not choose them, by rendering them as a player would: for every
-//    camera c of the held-out fold and every texel r it sees (every other texel of every other
-//    row), the runtime's march (runtime/relief.h, from c) finds the texel s a render from c shows
-//    through r's proxy point, and the squared error between c's sRGB luma there and the mean luma
-//    of the choosing fold's cameras where they see s displaced is summed over the region; on the
-//    proxy, s = r at h = 0. A region keeps its heights (those of every camera) only when the
-//    error with relief, both folds pooled, is below (1 - min_gain) times the error on the proxy
-//    and by at least one 8-bit grey level squared per sample (a gain within the photos'
-//    quantisation says nothing of the surface), and each fold's heights lower the other fold's
-//    error. Every other region keeps h = 0. Textureless and smooth-shaded surfaces therefore stay
-//    on the proxy: there no height lowers what held-out photos see, and speckled heights raise it.
-//    Where a kept region meets one that keeps the proxy, the slope filter runs over both, so that
-//    the border is a slope. Fewer than four cameras (two per fold): nothing can be checked and
-//    every texel keeps h = 0.
-// 6. Folds: where the displaced surface folds over itself (a proxy too curved for the range: the
-//    displaced texel frame flips), h is halved until it does not, or set to 0; the share is
-//    reported.
-// Deterministic: every stage is a per-texel function of fixed inputs (the patch sums are exact
-// integers), the same for any thread count.
+// along the texel's interpolated normal n, within +-range, from multi-view photo consistency: a
+// plane sweep in texture space (Collins 1996) scored by ZNCC over texel patches, regularised over
+// texel neighbourhoods that continue across chart borders, and kept only in the regions where a
+// two-fold cross-validation over the cameras (the self-check, step 5) confirms it; everywhere else
+// h = 0, the proxy. Deterministic: the same heights for any thread count.
+// The six steps: docs/relief.md "Estimation".
 
 #include <cstddef>
 #include <cstdint>

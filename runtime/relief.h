@@ -1,40 +1,16 @@
 #pragma once
 // Texture-space relief: parallax over the asset's height field (runtime/asset.h AssetData::heights,
-// chunks HGHT and HPAG in runtime/ASSET_FORMAT.md).
-//
-// An asset with relief stores, per texel record, a height h along the record's proxy normal n:
-// the surface the photos agree on is p + h n, and every sample of the record was taken where its
-// camera sees that point. Per view, a viewer at V looking through the proxy point p of record r
-// sees, instead of p, the first point where its ray meets the displaced surface. march_relief
-// finds it in texture space, as parallax occlusion mapping does: the ray's height above the proxy
-// falls linearly along its texel-space footprint, from the largest height it can meet to the
-// smallest, in steps of about a texel; after the first step that ends below the height field, a
-// few bisection steps place the crossing. The bounds are those of the tiles the ray's footprint
-// crosses (min/max maps of 8-texel tiles built with the field, each over its 3 x 3 tiles), so that
-// on flat stretches of wall a ray costs a few probes; records whose tiles hold no height at all
-// never march (the field keeps the list of the others). Self-occlusion (a pilaster hiding part of a
-// recess) follows from taking the first crossing; the proxy's silhouette stays the proxy's.
-//
-// The heights were checked (bake/relief.h, the self-check) on photos taken from the cameras'
-// directions; beyond them their parallax is extrapolated, and a height field's slopes (a sill's
-// underside, a reveal) stretch. So as the viewer leaves those directions the march turns toward
-// them: per 8-texel tile, theta is the angle between the direction to the viewer and the nearest
-// direction to a camera that sees a texel of the tile; the march's direction is the viewer's
-// within fade_start, the checked direction (the mean direction to the cameras near the nearest)
-// beyond fade_end, and a blend in between; alpha (the viewer's share) and the checked direction
-// are interpolated bilinearly between tile centres, so that nothing steps. A view between two
-// cameras of a capture marches as it is; a view from far below or beside every camera shows the
-// surface as its nearest cameras saw it, as the plain bake would, and cannot tear.
-//
-// The result is a remap of the texel records: record r shows record `source[r]`'s samples, blended
-// with weights computed at `position[r]` (that record's displaced point). blend_view and blend_t_n take it, so every blend mode, the
-// seam strategies and hole filling work unchanged: a record whose crossing lands on a record that
-// no camera sees keeps its own samples, so the set of seen records (and the hole-fill plan) does
-// not change.
-//
-// Across chart borders the march continues through the seam map (runtime/seam_filter.h) for as far
-// as it reaches (the seam radius); beyond it, or without a seam map, it stops at the chart's
-// border (the crossing is clamped to the last texel of the chart on the ray).
+// chunks HGHT and HPAG in runtime/ASSET_FORMAT.md). Per view, march_relief finds for every texel
+// record r the first point where the viewer's ray through r's proxy point meets the displaced
+// surface p + h n, marching in texture space as parallax occlusion mapping does, and gives a remap:
+// record r shows record source[r]'s samples, blended with weights computed at position[r].
+// blend_view and blend_t_n take it, so every blend mode, the seam strategies and hole filling work
+// unchanged: a crossing on a record no camera sees keeps the record's own samples, so the set of
+// seen records (and the hole-fill plan) does not change. As the viewer leaves the cameras'
+// directions the march turns toward them (ReliefOptions::fade_start, fade_end), so that a view from
+// far below or beside the capture cannot tear; across chart borders it continues through the seam
+// map as far as it reaches, else it stops at the chart's border.
+// The march, its bounds and the turn: docs/relief.md "Parallax".
 
 #include <glm/glm.hpp>
 
@@ -53,7 +29,7 @@ struct ReliefOptions {
   int refine_steps = 4;  // bisection steps after the first step below the height field
   float min_cos = 0.2f;  // the view ray's |cos| to the normal is clamped to at least this, so that
                          // grazing views march a bounded footprint (about 5x the height range)
-  // The turn toward the cameras' directions (top of this file), degrees from the nearest camera
+  // The turn toward the cameras' directions (docs/relief.md), degrees from the nearest camera
   // direction: the viewer's own direction within fade_start (about the spacing of a capture's
   // neighbouring photos), the cameras' beyond fade_end. fade_end <= 0: always the viewer's.
   float fade_start = 10.f;
