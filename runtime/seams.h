@@ -1,41 +1,15 @@
 #pragma once
-// Seam strategies: a spatially coherent choice of the t_m camera in texture space.
-//
-// Plain fdi (runtime/blend.h) decides per texel, from that texel's weights alone, which camera
-// its t_m comes from, and cross-fades t_m between the two best over a band of weight W. Where the
-// band is wide on the surface two copies of every misregistered edge show at partial contrast
-// (ghosts); where it is narrow the choice of camera changes along a line, and where that line
-// crosses an edge the edge breaks (the seams of the paper's §10). A strategy instead:
-// - blends t_n over `t_n_cameras` cameras (more than two, so that layouts off one arc do not show
-//   the paper's "second-best image" seams in t_n);
-// - takes t_m from ONE camera per texel, its label, chosen coherently:
-//     smooth  the label is the texel's best camera; t_m is cross-faded between labels over a
-//             Gaussian neighbourhood of `radius` texels (sigma = radius / 2) that continues across
-//             chart borders through the seam map, so a change of camera is a short spatial
-//             cross-fade instead of either a wide ghost band or a step;
-//     cut     as smooth, but texels on edge structures (where some camera's t_m is stronger than
-//             `edge_threshold`) vote: each connected structure within a tile of `cut_tile`
-//             texels takes the camera with the largest summed weight over it, so label changes
-//             run between structures, where t_m is weak for both cameras (the texture-space
-//             analogue of seam finding in image mosaicing).
-// - and, when the caller keeps a SeamBlender across views (the playback object does), applies
-//   hysteresis to every label (a texel, or a structure for `cut`, changes camera only when the
-//   new camera's weight exceeds the current one's by `hysteresis`) and cross-fades a change over
-//   `fade_views` views instead of popping. One SeamBlender per stream of views; a single render
-//   uses a fresh one (no state).
-//
-// Both are implementations (BuiltinSeams) of the seam strategy interface of
-// runtime/tm_strategy.h, which a third party implements to plug in its own; SeamBlender drives
-// any of them, and the enum SeamStrategy names the built-in choice.
-//
-// Cost per view, on top of the t_n blend over t_n_cameras: one pass over the texels for the
-// labels and the temporal state; a separable min/max of the labels over the neighbourhood; a
-// gather of (2 radius + 1)^2 labels only where the neighbourhood holds more than one camera or a
-// fade is running; one t_m decode per texel (two during a fade). `cut` adds one pass over its edge
-// texels for the votes. Memory: ~29 bytes per atlas texel (labels, fade state, 64-bit keys and
-// their row min/max) plus 46 per texel record (candidates, proposal), and for
-// texels within `radius` of a chart border a precomputed list of their neighbours (8 bytes per
-// neighbour).
+// Seam strategies: a spatially coherent choice of the t_m camera in texture space. Plain fdi
+// (runtime/blend.h) picks each texel's t_m camera from that texel's weights alone, so its changes
+// of camera run through edges (the paper's §10 seams). A strategy blends t_n over `t_n_cameras`
+// cameras and takes t_m from ONE camera per texel, its label, chosen coherently over texel
+// neighbourhoods that continue across chart borders through the seam map: `smooth` cross-fades
+// between labels over a Gaussian of `radius` texels, `cut` lets edge structures vote so that label
+// changes run between them. Through a SeamBlender kept across views, labels have hysteresis and a
+// change fades over `fade_views` views; one SeamBlender per stream of views, a single render uses a
+// fresh one (no state). Both are BuiltinSeams, implementations of the interface of
+// runtime/tm_strategy.h; the enum SeamStrategy names them.
+// How each chooses, its cost per view and its memory: docs/seams.md.
 
 #include <glm/glm.hpp>
 
@@ -80,7 +54,7 @@ struct TemporalOptions {
 // The built-in strategies, smooth and cut (above), as TmStrategy implementations
 // (runtime/tm_strategy.h): `options.strategy` chooses which (not none). One object per stream of
 // views: it keeps that stream's temporal state. prepare() builds the neighbourhood taps (and
-// cut's structures) for an asset; choose() runs the steps of the header comment.
+// cut's structures) for an asset; choose() runs the steps of docs/seams.md.
 class BuiltinSeams final : public TmStrategy {
  public:
   explicit BuiltinSeams(const SeamOptions& options);
