@@ -372,9 +372,17 @@ if(MACHTEX_BUILD_BENCHMARKS)
 endif()
 
 # The docs: every relative link in the repository's Markdown resolves inside it
-# (tests/docs/check_links.py).
+# (tests/docs/check_links.py), and the demo's report matches its documented schema.
 find_program(MACHTEX_DOCS_PYTHON NAMES python3 python)
 if(MACHTEX_DOCS_PYTHON)
   add_test(NAME docs_links COMMAND ${MACHTEX_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs_links PROPERTIES LABELS docs)
+  # The demo's report.json, from both demo fixtures, against its schema (the tables of
+  # docs/demo-report.md, tests/docs/check_report_schema.py): an undocumented key, a missing required
+  # one or a wrong type fails; --self-test checks that each of those is caught.
+  add_test(NAME docs_report_schema
+    COMMAND ${MACHTEX_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_report_schema.py
+            --schema ${PROJECT_SOURCE_DIR}/docs/demo-report.md --self-test
+            ${MACHTEX_DEMO_DIR}/report.json ${MACHTEX_DEMO_FULL_DIR}/report.json)
+  set_tests_properties(docs_report_schema PROPERTIES LABELS docs FIXTURES_REQUIRED demo)
 endif()

@@ -113,7 +113,7 @@ bool has_run(const std::vector<Run>& runs, const std::string& key) {
   return std::any_of(runs.begin(), runs.end(), [&](const Run& r) { return r.key == key; });
 }
 
-// A configuration's figures under the report's keys (bake/eval/demo.h: path.modes.<mode>).
+// A configuration's figures under the report's keys (docs/demo-report.md: record `run`).
 json run_json(const PathFigures& f) {
   return json{{"mode", f.mode},
               {"weights", f.weights},
@@ -301,7 +301,7 @@ Status capture_step(Study& s) {
 // Height of record r (0 when the asset stores none: the self-check kept no region).
 double height_of(const AssetView& v, size_t r) { return v.heights.empty() ? 0.0 : double(v.heights[r]); }
 
-// The self-check's figures (bake/relief.h step 5).
+// The self-check's figures (docs/relief.md step 5; docs/demo-report.md: record `self_check`).
 json self_check_json(const ReliefEstimate& e, size_t texels) {
   return {{"regions", e.regions},
           {"kept_regions", e.kept_regions},

@@ -2,7 +2,7 @@
 // The evaluation harness: a camera path played through the playback object (runtime/playback.h)
 // in one configuration (a blend mode, a built-in seam strategy or one's own, runtime/tm_strategy.h),
 // every frame measured against its ground truth with the metrics of bake/eval/metrics.h. What the
-// demo reports per mode (report.json path.modes.<mode>, bake/eval/demo.h) is exactly this; the
+// demo reports per mode (report.json path.modes.<mode>, docs/demo-report.md) is exactly this; the
 // Python module's machtex.experiment runs the same code, so a strategy written there and a
 // built-in one are compared with the same figures.
 //
