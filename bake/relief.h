@@ -29,7 +29,7 @@ struct ReliefBakeOptions {
   int window = 6;              // ZNCC patch radius, texels (13 x 13; --relief-window): a patch must
                                // hold structure (an edge, a corner) for its score to single out a
                                // height; on the demo's façade at 1 cm texels 5 x 5 patches mostly
-                               // held plain stucco (README "The demo", relief rows)
+                               // held plain stucco (docs/benchmarks.md "The demo with relief")
   int max_cameras = 5;         // cameras per texel in the sweep, the most frontal
   float min_zncc = 0.6f;       // best score below which a texel does not decide its height
   float min_contrast = 0.01f;  // sRGB luma standard deviation of a textured patch

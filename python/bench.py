@@ -1,5 +1,5 @@
-"""The Python module's two measured figures (docs/python.md "Python"), each against its baseline in the
-same run:
+"""The Python module's two measured figures (docs/benchmarks.md "The Python module"), each against
+its baseline in the same run:
 
 - strategy overhead: the playback's blend time per view (strategy and hole fill included) with a
   Python SeamStrategy that returns the built-in smooth's answer (the cost of the strategy

@@ -7,8 +7,8 @@
 //
 // Cost: every metric is a few separable passes over the frame, linear in its pixel count
 // (mach_bands: a Gaussian of radius 3 sigma_m and a Laplacian, then one pass over 4-neighbours;
-// ssim: five separable 11-tap blurs); tests/bench/filters_bench.cpp measures them (README,
-// "Benchmarks"). A 720p RGB float frame is 11 MB: when malloc hands such a buffer back to the
+// ssim: five separable 11-tap blurs); tests/bench/filters_bench.cpp measures them
+// (docs/benchmarks.md). A 720p RGB float frame is 11 MB: when malloc hands such a buffer back to the
 // kernel and takes it again, every 4 KiB page faults anew, so tools that loop over frames want
 // malloc to keep its memory (M_MMAP_THRESHOLD and M_TRIM_THRESHOLD raised, or tbbmalloc_proxy).
 

@@ -137,7 +137,7 @@ TEST(Demo, OrbitFramesWithReliefAreNoWorseThanWithout) {
   // Off the path and up to 30 degrees beyond the photos, where unchecked heights tore. Measured at
   // the quick size: PSNR higher with relief in every mode (fdi 16.43 -> 16.77 dB); spurious Mach
   // bands lower for nearest and fdi and 2% higher for linear (320 -> 327 pixels; at the full size
-  // lower in every mode, README "The demo"), within this test's 5%.
+  // lower in every mode, docs/benchmarks.md "The demo with relief"), within this test's 5%.
   const json& r = full_report();
   ASSERT_TRUE(r.contains("orbit"));
   const json& m = r["orbit"]["modes"];
