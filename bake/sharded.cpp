@@ -7,9 +7,11 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <optional>
 
@@ -18,6 +20,7 @@
 #include "bake/part_file.h"
 #include "bake/photos.h"
 #include "runtime/check.h"
+#include "runtime/file_util.h"
 #include "runtime/timing.h"
 
 namespace machtex {
@@ -362,23 +365,136 @@ Status sample_shard(PartWriter& writer, const ShardedBake& bake, const BakePlan&
   return Status::ok();
 }
 
+// ---- The merge's streams ----------------------------------------------------------------------
+// The merge never holds the samples: a first pass counts each texel's samples from every
+// camera's visibility bits (one camera's bits at a time), which gives the asset's offsets and
+// flags; a second walks the texels in blocks of a bounded sample count, reading each camera's
+// bits and samples for the block from its part and scattering them, cameras ascending, into the
+// block's texel-major order, which goes straight to the asset file (write_asset_streamed). Memory:
+// the frame, 4 bytes per texel while counting, and one block (MergeOptions::block_samples samples
+// and the cameras' bits for it), whatever the number of photos.
+
+// Where camera c's chunks lie in its part, and how far the second pass has read them.
+struct CameraStream {
+  size_t part = 0;  // index into the parts and their open files
+  PartChunk seen, samples;
+  uint64_t sample_count = 0;
+  uint64_t read = 0;  // samples consumed
+  uint32_t crc = 0;   // of the samples consumed
+};
+
+Status read_at(std::ifstream& in, const Part& p, const PartChunk& chunk, uint64_t at, void* out, size_t bytes) {
+  in.clear();
+  in.seekg(std::streamoff(chunk.offset + at));
+  if (bytes > 0 && !in.read(static_cast<char*>(out), std::streamsize(bytes)))
+    return Status::error(p.file.path + ": chunk '" + chunk.name + "' cannot be read (truncated?)");
+  return Status::ok();
+}
+
+// Pass 1: every camera's chunks located and checked (the bits' size and CRC, a sample per bit),
+// and each texel's sample count.
 template <class S>
-Status read_shard_samples(const Part& p, size_t begin, size_t end, size_t ntex, std::vector<CameraSamples<S>>* out,
-                          uint64_t* bytes_read) {
+Status count_samples(const std::vector<Part>& parts, const std::vector<CameraRange>& ranges, size_t ntex,
+                     std::vector<CameraStream>* streams, std::vector<uint32_t>* counts, uint64_t* bytes_read) {
   const size_t words = detail::seen_words(ntex);
-  for (size_t c = begin; c < end; ++c) {
-    CameraSamples<S>& cs = (*out)[c];
-    MACHTEX_RETURN_IF_ERROR(read_chunk(p.file, seen_chunk(c), &cs.seen));
-    MACHTEX_RETURN_IF_ERROR(read_chunk(p.file, sample_chunk(c), &cs.samples));
-    if (cs.seen.size() != words) return content_error(p, "camera " + std::to_string(c) + "'s visibility has the wrong size");
-    uint64_t bits = 0;
-    for (uint64_t w : cs.seen) bits += uint64_t(__builtin_popcountll(w));
-    if (bits != cs.samples.size())
-      return content_error(p, "camera " + std::to_string(c) + " has " + std::to_string(cs.samples.size()) +
-                                  " samples for " + std::to_string(bits) + " visible texels");
-    for (const S& q : cs.samples)
-      if (q.camera != c) return content_error(p, "a sample of camera " + std::to_string(c) + " names another camera");
-    *bytes_read += cs.seen.size() * sizeof(uint64_t) + cs.samples.size() * sizeof(S);
+  counts->assign(ntex, 0);
+  std::vector<uint64_t> seen;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const Part& p = parts[i];
+    for (size_t c = ranges[i].begin; c < ranges[i].end; ++c) {
+      CameraStream& cs = (*streams)[c];
+      cs.part = i;
+      const PartChunk* bits = p.file.find(seen_chunk(c));
+      const PartChunk* samples = p.file.find(sample_chunk(c));
+      if (!bits || !samples) return Status::error(p.file.path + ": no chunk '" + (bits ? sample_chunk(c) : seen_chunk(c)) + "'");
+      cs.seen = *bits;
+      cs.samples = *samples;
+      if (cs.samples.bytes % sizeof(S) != 0)
+        return content_error(p, "camera " + std::to_string(c) + "'s samples are not whole records");
+      cs.sample_count = cs.samples.bytes / sizeof(S);
+      MACHTEX_RETURN_IF_ERROR(read_chunk(p.file, seen_chunk(c), &seen));
+      if (seen.size() != words) return content_error(p, "camera " + std::to_string(c) + "'s visibility has the wrong size");
+      uint64_t set = 0;
+      for (size_t w = 0; w < words; ++w)
+        for (uint64_t b = seen[w]; b; b &= b - 1) {
+          const size_t k = w * 64 + size_t(__builtin_ctzll(b));
+          if (k >= ntex) return content_error(p, "camera " + std::to_string(c) + " sees a texel beyond the atlas");
+          ++(*counts)[k];
+          ++set;
+        }
+      if (set != cs.sample_count)
+        return content_error(p, "camera " + std::to_string(c) + " has " + std::to_string(cs.sample_count) +
+                                    " samples for " + std::to_string(set) + " visible texels");
+      *bytes_read += seen.size() * sizeof(uint64_t);
+    }
+  }
+  return Status::ok();
+}
+
+// Pass 2: the samples of texels [k0, k1) (k0 a multiple of 64), cameras ascending within a texel,
+// into `out`; each camera's stream advanced past them.
+template <class S>
+Status scatter_block(const std::vector<Part>& parts, std::vector<std::ifstream>& files, const AssetData& frame,
+                     size_t k0, size_t k1, std::vector<CameraStream>* streams, std::vector<S>* out,
+                     std::vector<uint64_t>* fill, std::vector<uint64_t>* bits, std::vector<S>* taken) {
+  const std::vector<uint64_t>& offsets = frame.sample_offsets;
+  const size_t w0 = k0 / 64, w1 = (k1 + 63) / 64;
+  out->resize(size_t(offsets[k1] - offsets[k0]));
+  fill->resize(k1 - k0);
+  for (size_t k = k0; k < k1; ++k) (*fill)[k - k0] = offsets[k] - offsets[k0];
+  bits->resize(w1 - w0);
+  for (size_t c = 0; c < streams->size(); ++c) {
+    CameraStream& cs = (*streams)[c];
+    const Part& p = parts[cs.part];
+    std::ifstream& in = files[cs.part];
+    MACHTEX_RETURN_IF_ERROR(read_at(in, p, cs.seen, w0 * sizeof(uint64_t), bits->data(), bits->size() * sizeof(uint64_t)));
+    uint64_t n = 0;
+    for (uint64_t w : *bits) n += uint64_t(__builtin_popcountll(w));
+    if (n > cs.sample_count - cs.read) return content_error(p, "camera " + std::to_string(c) + " changed while merging");
+    taken->resize(size_t(n));
+    MACHTEX_RETURN_IF_ERROR(read_at(in, p, cs.samples, cs.read * sizeof(S), taken->data(), size_t(n) * sizeof(S)));
+    cs.crc = crc32(taken->data(), size_t(n) * sizeof(S), cs.crc);
+    cs.read += n;
+    size_t j = 0;
+    for (size_t w = w0; w < w1; ++w)
+      for (uint64_t b = (*bits)[w - w0]; b; b &= b - 1) {
+        const size_t k = w * 64 + size_t(__builtin_ctzll(b));
+        const S& q = (*taken)[j++];
+        if (q.camera != c) return content_error(p, "a sample of camera " + std::to_string(c) + " names another camera");
+        if (k >= k1 || (*fill)[k - k0] >= offsets[k + 1] - offsets[k0])
+          return content_error(p, "camera " + std::to_string(c) + " changed while merging");
+        (*out)[size_t((*fill)[k - k0]++)] = q;
+      }
+  }
+  return Status::ok();
+}
+
+// Pass 2 over the whole atlas, block by block into the sink; then every stream must be consumed
+// whole and match its CRC.
+template <class S>
+Status stream_samples(const std::vector<Part>& parts, const AssetData& frame, uint64_t block_samples,
+                      std::vector<CameraStream>* streams, SampleSink& sink, uint64_t* bytes_read) {
+  std::vector<std::ifstream> files;
+  for (const Part& p : parts) {
+    files.emplace_back(p.file.path, std::ios::binary);
+    if (!files.back()) return Status::error(p.file.path + ": cannot open (" + std::strerror(errno) + ")");
+  }
+  const size_t ntex = frame.texels.size();
+  const std::vector<uint64_t>& offsets = frame.sample_offsets;
+  std::vector<S> out, taken;
+  std::vector<uint64_t> fill, bits;
+  for (size_t k0 = 0; k0 < ntex;) {
+    size_t k1 = std::min(ntex, k0 + 64);  // at least one word of texels, then as many as the budget allows
+    while (k1 < ntex && offsets[std::min(ntex, k1 + 64)] - offsets[k0] <= block_samples) k1 = std::min(ntex, k1 + 64);
+    MACHTEX_RETURN_IF_ERROR(scatter_block(parts, files, frame, k0, k1, streams, &out, &fill, &bits, &taken));
+    MACHTEX_RETURN_IF_ERROR(sink.put(out.data(), out.size()));
+    *bytes_read += out.size() * sizeof(S);
+    k0 = k1;
+  }
+  for (size_t c = 0; c < streams->size(); ++c) {
+    const CameraStream& cs = (*streams)[c];
+    if (cs.read != cs.sample_count || cs.crc != cs.samples.crc32)
+      return Status::error(parts[cs.part].file.path + ": chunk '" + cs.samples.name + "' checksum mismatch (corrupt)");
   }
   return Status::ok();
 }
@@ -838,21 +954,24 @@ Status bake_samples_part(const std::string& path, const ShardedBake& bake, Shard
 
 // ---- Merge ----------------------------------------------------------------------------------
 
-Result<AssetData> merge_samples_parts(const std::vector<std::string>& paths, MergeReport* report) {
-  const auto t0 = Clock::now();
-  MergeReport rep;
+namespace {
+
+// The merge's first half: the parts opened and checked against shard 1's frame, the frame with
+// its gains and heights, the report's origin and counts.
+Result<AssetData> open_merge(const std::vector<std::string>& paths, std::vector<Part>* parts_out,
+                             std::vector<CameraRange>* ranges, MergeReport* rep) {
   auto parts = open_shard_set(paths, "samples", "merge takes the samples parts of every shard");
   if (!parts) return parts.status();
   const Part& first = parts->front();
   std::vector<uint8_t> frame_data;
   MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "frame", &frame_data));
-  rep.bytes_read += frame_data.size();
+  rep->bytes_read += frame_data.size();
   auto frame = frame_from(std::move(frame_data), first.file.path);
   if (!frame) return frame.status();
   AssetData asset = std::move(*frame);
   const size_t ncam = asset.cameras.size(), ntex = asset.texels.size();
-  MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "gains", &rep.exposure_gains));
-  if (rep.exposure_gains.size() != ncam) return content_error(first, "gains for another camera count");
+  MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "gains", &rep->exposure_gains));
+  if (rep->exposure_gains.size() != ncam) return content_error(first, "gains for another camera count");
   if (first.file.find("relief.heights")) {
     MACHTEX_RETURN_IF_ERROR(read_chunk(first.file, "relief.heights", &asset.heights));
     asset.relief_range = bits_float(first.content().value("relief_range_bits", 0u));
@@ -860,59 +979,103 @@ Result<AssetData> merge_samples_parts(const std::vector<std::string>& paths, Mer
   }
   const std::string encoding = to_string(asset.encoding);
 
-  rep.origin.identity = first.identity;
+  rep->origin.identity = first.identity;
   for (const Part& p : *parts) {
     const json& c = p.content();
     auto range = shard_cameras(asset.cameras, p.shard);
     if (!range) return Status::error(p.file.path + ": " + range.message());
+    ranges->push_back(*range);
     try {
       if (c.at("camera_count").get<size_t>() != ncam || c.at("texel_count").get<size_t>() != ntex ||
           c.at("encoding").get<std::string>() != encoding)
         return content_error(p, "its cameras, texels or encoding differ from shard 1's frame");
       if (c.at("cameras").at(0).get<size_t>() != range->begin || c.at("cameras").at(1).get<size_t>() != range->end)
         return content_error(p, "its cameras are not shard " + to_string(p.shard) + "'s");
-      rep.alpha_masks += c.at("alpha_masks").get<size_t>();
-      rep.rays += c.at("rays").get<size_t>();
-      if (&p == &first) rep.exposure_texels = c.at("exposure_texels").get<size_t>();
+      rep->alpha_masks += c.at("alpha_masks").get<size_t>();
+      rep->rays += c.at("rays").get<size_t>();
+      if (&p == &first) rep->exposure_texels = c.at("exposure_texels").get<size_t>();
       for (const json& f : p.origin().at("files"))
-        rep.origin.files.push_back({f.at(0).get<std::string>(), f.at(1).get<uint64_t>(), f.at(2).get<int64_t>()});
+        rep->origin.files.push_back({f.at(0).get<std::string>(), f.at(1).get<uint64_t>(), f.at(2).get<int64_t>()});
     } catch (const json::exception&) {
       return content_error(p, "its header is incomplete");
     }
-    rep.origin.parts.emplace_back(p.file.path, p.digest);
+    rep->origin.parts.emplace_back(p.file.path, p.digest);
   }
   for (const auto& [k, v] : asset.bake_options)
-    if (k == "exposure") rep.exposure_equalised = v == "equalised";
-
-  size_t unseen = 0;
-  if (asset.encoding == SampleEncoding::srgb8) {
-    std::vector<CameraSamples<Sample8>> per_camera(ncam);
-    for (const Part& p : *parts) {
-      auto range = shard_cameras(asset.cameras, p.shard);
-      MACHTEX_RETURN_IF_ERROR(read_shard_samples(p, range->begin, range->end, ntex, &per_camera, &rep.bytes_read));
-    }
-    unseen = detail::scatter_samples(per_camera, &asset, &asset.samples8);
-  } else {
-    std::vector<CameraSamples<SampleHalf>> per_camera(ncam);
-    for (const Part& p : *parts) {
-      auto range = shard_cameras(asset.cameras, p.shard);
-      MACHTEX_RETURN_IF_ERROR(read_shard_samples(p, range->begin, range->end, ntex, &per_camera, &rep.bytes_read));
-    }
-    unseen = detail::scatter_samples(per_camera, &asset, &asset.samples_half);
-  }
+    if (k == "exposure") rep->exposure_equalised = v == "equalised";
   bool folder_masks = false;
   for (const auto& [k, v] : asset.bake_options)
     if (k == "masks") folder_masks = v == "per photo";
-  set_masked(folder_masks || rep.alpha_masks > 0, &asset);
-  const uint64_t total = asset.sample_offsets[ntex];
-  if (total == 0)
+  set_masked(folder_masks || rep->alpha_masks > 0, &asset);
+  *parts_out = std::move(*parts);
+  return asset;
+}
+
+// The asset's size from its frame and sample count (chunks padded to 64 bytes, a generous
+// allowance for the header), against the free space of `path`'s folder.
+Status check_free_space(const AssetData& a, uint64_t samples, const std::string& path, uint64_t keep_free_bytes) {
+  const uint64_t sample_bytes = a.encoding == SampleEncoding::srgb8 ? sizeof(Sample8) : sizeof(SampleHalf);
+  const uint64_t needed = (1u << 20) + a.cameras.size() * 1024 + a.positions.size() * 20 + a.indices.size() * 4 +
+                          a.texels.size() * (sizeof(TexelRecord) + 12) + samples * sample_bytes +
+                          a.seam_crossings.size() * sizeof(SeamCrossing) + a.gutter.size() * sizeof(GutterRecord) +
+                          a.heights.size() * sizeof(float);
+  std::error_code ec;
+  const std::string folder = parent_path(path);
+  const auto space = std::filesystem::space(folder, ec);
+  if (!ec && needed + keep_free_bytes > space.available)
+    return Status::error("the asset needs about " + std::to_string(needed / 1000000 + 1) + " MB in " + folder + ", only " +
+                         std::to_string(space.available / 1000000) + " MB free");
+  return Status::ok();
+}
+
+template <class S>
+Status merge_streamed(const std::vector<Part>& parts, const std::vector<CameraRange>& ranges, AssetData* frame,
+                      const std::string& path, const MergeOptions& options, MergeReport* rep, size_t* file_bytes) {
+  const size_t ntex = frame->texels.size();
+  std::vector<CameraStream> streams(frame->cameras.size());
+  {
+    std::vector<uint32_t> counts;
+    MACHTEX_RETURN_IF_ERROR(count_samples<S>(parts, ranges, ntex, &streams, &counts, &rep->bytes_read));
+    frame->sample_offsets.assign(ntex + 1, 0);
+    for (size_t k = 0; k < ntex; ++k) {
+      frame->sample_offsets[k + 1] = frame->sample_offsets[k] + counts[k];
+      frame->texels[k].flags = counts[k] == 0 ? kTexelUnseen : 0;
+      rep->unseen_texels += counts[k] == 0;
+    }
+  }
+  rep->texels = ntex;
+  rep->samples = frame->sample_offsets[ntex];
+  if (rep->samples == 0)
     return Status::error("no camera sees any of the proxy (check the cameras and the proxy's position and facing)");
-  rep.texels = ntex;
-  rep.unseen_texels = unseen;
-  rep.samples = total;
+  MACHTEX_RETURN_IF_ERROR(check_free_space(*frame, rep->samples, path, options.keep_free_bytes));
+  const uint64_t block = std::max<uint64_t>(1, options.block_samples);
+  return write_asset_streamed(
+      path, *frame,
+      [&](SampleSink& sink) { return stream_samples<S>(parts, *frame, block, &streams, sink, &rep->bytes_read); },
+      file_bytes);
+}
+
+}  // namespace
+
+Status merge_samples_parts(const std::vector<std::string>& paths, const std::string& path, const MergeOptions& options,
+                           MergeReport* report) {
+  const auto t0 = Clock::now();
+  MergeReport rep;
+  std::vector<Part> parts;
+  std::vector<CameraRange> ranges;
+  auto frame = open_merge(paths, &parts, &ranges, &rep);
+  if (!frame) return frame.status();
+  size_t file_bytes = 0;
+  MACHTEX_RETURN_IF_ERROR(frame->encoding == SampleEncoding::srgb8
+                              ? merge_streamed<Sample8>(parts, ranges, &*frame, path, options, &rep, &file_bytes)
+                              : merge_streamed<SampleHalf>(parts, ranges, &*frame, path, options, &rep, &file_bytes));
+  rep.atlas_width = frame->atlas_width;
+  rep.atlas_height = frame->atlas_height;
+  for (const Camera& c : frame->cameras) rep.camera_names.push_back(c.name);
+  rep.file_bytes = file_bytes;
   rep.seconds = seconds_since(t0);
   if (report) *report = std::move(rep);
-  return asset;
+  return Status::ok();
 }
 
 }  // namespace machtex

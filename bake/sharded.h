@@ -26,7 +26,7 @@
 // missing or duplicated shards, with one line naming the part.
 //
 // Memory: a shard step holds one split photo and one camera's samples (it writes them camera by
-// camera); the merge holds every sample twice, as the unsharded bake's scatter does.
+// camera); the merge streams the samples from the parts to the asset (merge_samples_parts).
 
 #include <cstddef>
 #include <cstdint>
@@ -154,9 +154,22 @@ struct MergeReport {
   size_t texels = 0, unseen_texels = 0, samples = 0, rays = 0;
   double seconds = 0;
   uint64_t bytes_read = 0;
+  uint32_t atlas_width = 0, atlas_height = 0;
+  std::vector<std::string> camera_names;
+  size_t file_bytes = 0;  // of the asset written
 };
-// Merge: every samples part of one bake, in any order, into the asset.
-Result<AssetData> merge_samples_parts(const std::vector<std::string>& parts, MergeReport* report);
+// Merge: every samples part of one bake, in any order, into the asset at `path` (written through
+// a temporary renamed into place; nothing is left on an error). Streamed: the samples go from the
+// parts to the file block by block and are never all held (memory: the asset's frame and a block
+// of samples, whatever the number of photos).
+struct MergeOptions {
+  uint64_t keep_free_bytes = 0;  // refused before writing when the asset would leave less free in its folder
+  // Samples per block of the streamed pass, about (a block is at least 64 texels): its memory, 8
+  // or 16 bytes a sample twice, against one read per camera and block.
+  uint64_t block_samples = uint64_t(1) << 20;
+};
+Status merge_samples_parts(const std::vector<std::string>& parts, const std::string& path, const MergeOptions& options,
+                           MergeReport* report);
 // The kind of a part ("atlas", "exposure", "gains", "samples"), for the merge command to tell
 // the reduce from the merge; an error naming the path for a file that is not a part.
 Result<std::string> part_kind(const std::string& path);

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 
@@ -297,11 +298,40 @@ bool finite3(const float* p) {
   return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
 }
 
+// One sample's rules (index s, of texel record k; `previous` is the camera of the record's sample
+// before it, -1 for its first): for validate_tables and for write_asset_streamed's sink.
+Status check_sample(uint64_t s, size_t k, int cam, size_t camera_count, int previous) {
+  if (size_t(cam) >= camera_count)
+    return Status::error("sample " + std::to_string(s) + " names camera " + std::to_string(cam) + " of " +
+                         std::to_string(camera_count));
+  if (cam <= previous)
+    return Status::error("samples of texel record " + std::to_string(k) + " are not in strictly ascending camera order");
+  return Status::ok();
+}
+Status check_sample(uint64_t s, size_t k, const Sample8& q, size_t camera_count, int previous) {
+  MACHTEX_RETURN_IF_ERROR(check_sample(s, k, int(q.camera), camera_count, previous));
+  for (int c = 0; c < 3; ++c) {
+    const int full = int(q.t_n[c]) + int(q.t_m[c]);
+    if (full < 0 || full > 255) return Status::error("sample " + std::to_string(s) + ": t_n + t_m leaves 0..255");
+  }
+  return Status::ok();
+}
+Status check_sample(uint64_t s, size_t k, const SampleHalf& q, size_t camera_count, int previous) {
+  MACHTEX_RETURN_IF_ERROR(check_sample(s, k, int(q.camera), camera_count, previous));
+  for (int c = 0; c < 3; ++c)
+    if (!std::isfinite(half_to_float(q.t_n[c])) || !std::isfinite(half_to_float(q.t_m[c])))
+      return Status::error("sample " + std::to_string(s) + " is not finite");
+  return Status::ok();
+}
+
 // Shared validation of the per-texel tables, for both the reader and validate_asset_data.
+// `streamed_samples` (write_asset_streamed): the samples are not given (s8 and sh are empty) but
+// will be this many, and are checked as they arrive.
 Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, size_t vertex_count,
                        Span<glm::vec3> positions, Span<glm::vec2> uvs, Span<uint32_t> indices,
                        Span<TexelRecord> texels, Span<uint64_t> offsets, SampleEncoding encoding,
-                       Span<Sample8> s8, Span<SampleHalf> sh, PageRelease* release = nullptr) {
+                       Span<Sample8> s8, Span<SampleHalf> sh, PageRelease* release = nullptr,
+                       const uint64_t* streamed_samples = nullptr) {
   PageRelease none;
   PageRelease& rel = release ? *release : none;
   if (width == 0 || height == 0 || width > 65536 || height > 65536)
@@ -326,7 +356,8 @@ Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, siz
   if (texels.size > texel_limit) return Status::error("more texel records than atlas texels");
   if (offsets.size != texels.size + 1)
     return Status::error("sample offsets must have texel_count + 1 entries");
-  const size_t sample_count = encoding == SampleEncoding::srgb8 ? s8.size : sh.size;
+  const size_t sample_count =
+      streamed_samples ? size_t(*streamed_samples) : encoding == SampleEncoding::srgb8 ? s8.size : sh.size;
   if (offsets[0] != 0) return Status::error("first sample offset is not 0");
   if (offsets[texels.size] != sample_count)
     return Status::error("last sample offset " + std::to_string(offsets[texels.size]) +
@@ -350,28 +381,15 @@ Status validate_tables(uint32_t width, uint32_t height, size_t camera_count, siz
     if (((t.flags & kTexelUnseen) != 0) != (b == e))
       return Status::error("texel record " + std::to_string(k) +
                            ": the unseen flag disagrees with its sample count");
+    if (streamed_samples) continue;
     int previous = -1;
     for (uint64_t s = b; s < e; ++s) {
-      const int cam = encoding == SampleEncoding::srgb8 ? s8[s].camera : sh[s].camera;
-      if (size_t(cam) >= camera_count)
-        return Status::error("sample " + std::to_string(s) + " names camera " + std::to_string(cam) +
-                             " of " + std::to_string(camera_count));
-      if (cam <= previous)
-        return Status::error("samples of texel record " + std::to_string(k) +
-                             " are not in strictly ascending camera order");
-      previous = cam;
       if (encoding == SampleEncoding::srgb8) {
-        const Sample8& q = s8[s];
-        for (int c = 0; c < 3; ++c) {
-          const int full = int(q.t_n[c]) + int(q.t_m[c]);
-          if (full < 0 || full > 255)
-            return Status::error("sample " + std::to_string(s) + ": t_n + t_m leaves 0..255");
-        }
+        MACHTEX_RETURN_IF_ERROR(check_sample(s, k, s8[s], camera_count, previous));
+        previous = s8[s].camera;
       } else {
-        const SampleHalf& q = sh[s];
-        for (int c = 0; c < 3; ++c)
-          if (!std::isfinite(half_to_float(q.t_n[c])) || !std::isfinite(half_to_float(q.t_m[c])))
-            return Status::error("sample " + std::to_string(s) + " is not finite");
+        MACHTEX_RETURN_IF_ERROR(check_sample(s, k, sh[s], camera_count, previous));
+        previous = sh[s].camera;
       }
     }
   }
@@ -520,7 +538,11 @@ struct StringTable {
 
 }  // namespace
 
-Status validate_asset_data(const AssetData& d) {
+namespace {
+
+// validate_asset_data, or (streamed_samples given: write_asset_streamed) of a frame whose samples
+// are to come.
+Status validate_data(const AssetData& d, const uint64_t* streamed_samples) {
   if (d.encoding != SampleEncoding::srgb8 && d.encoding != SampleEncoding::half)
     return Status::error("unknown sample encoding");
   if (d.cameras.size() > 65535) return Status::error("more than 65535 cameras");
@@ -534,7 +556,8 @@ Status validate_asset_data(const AssetData& d) {
                                           {d.indices.data(), d.indices.size()}, {d.texels.data(), d.texels.size()},
                                           {d.sample_offsets.data(), d.sample_offsets.size()}, d.encoding,
                                           {d.samples8.data(), d.samples8.size()},
-                                          {d.samples_half.data(), d.samples_half.size()}));
+                                          {d.samples_half.data(), d.samples_half.size()}, nullptr,
+                                          streamed_samples));
   MACHTEX_RETURN_IF_ERROR(validate_seams(d.atlas_width, d.atlas_height, d.pages, d.texels.size(),
                                          {d.texel_charts.data(), d.texel_charts.size()},
                                          {d.seam_crossings.data(), d.seam_crossings.size()}, d.seam_radius));
@@ -543,6 +566,10 @@ Status validate_asset_data(const AssetData& d) {
   return validate_relief(d.atlas_width, d.atlas_height, d.pages, {d.texels.data(), d.texels.size()},
                          {d.heights.data(), d.heights.size()}, {}, d.heights.empty() ? 1.f : d.relief_range);
 }
+
+}  // namespace
+
+Status validate_asset_data(const AssetData& d) { return validate_data(d, nullptr); }
 
 namespace {
 
@@ -566,8 +593,13 @@ struct AssetLayout {
   size_t file_bytes = 0;
 };
 
-Status layout_asset(const AssetData& d, AssetLayout* layout) {
-  MACHTEX_RETURN_IF_ERROR(validate_asset_data(d));
+// `streamed` (write_asset_streamed): d's samples are to come, sample_offsets.back() of them; the
+// SMPL piece has no data and its CRC is left to the writer.
+Status layout_asset(const AssetData& d, AssetLayout* layout, bool streamed = false) {
+  const uint64_t streamed_count = d.sample_offsets.empty() ? 0 : d.sample_offsets.back();
+  if (streamed && d.sample_count() != 0) return Status::error("a streamed asset's frame holds samples");
+  MACHTEX_RETURN_IF_ERROR(validate_data(d, streamed ? &streamed_count : nullptr));
+  const size_t sample_count = streamed ? size_t(streamed_count) : d.sample_count();
 
   StringTable& strings = layout->strings;
   std::vector<CameraRecord>& cams = layout->cams;
@@ -603,7 +635,7 @@ Status layout_asset(const AssetData& d, AssetLayout* layout) {
   info.encoding = uint32_t(d.encoding);
   info.sample_bytes = uint32_t(sample_bytes_for(d.encoding));
   info.texel_count = d.texels.size();
-  info.sample_count = d.sample_count();
+  info.sample_count = sample_count;
   info.camera_count = uint32_t(d.cameras.size());
   info.vertex_count = uint32_t(d.positions.size());
   info.index_count = uint32_t(d.indices.size());
@@ -624,7 +656,7 @@ Status layout_asset(const AssetData& d, AssetLayout* layout) {
       {"MIDX", d.indices.data(), d.indices.size() * sizeof(uint32_t), d.indices.size()},
       {"TEXL", d.texels.data(), d.texels.size() * sizeof(TexelRecord), d.texels.size()},
       {"TOFF", d.sample_offsets.data(), d.sample_offsets.size() * sizeof(uint64_t), d.sample_offsets.size()},
-      {"SMPL", samples, d.sample_count() * sample_bytes_for(d.encoding), d.sample_count()},
+      {"SMPL", streamed ? nullptr : samples, sample_count * sample_bytes_for(d.encoding), sample_count},
   };
   if (!d.texel_charts.empty()) {
     all.push_back({"CHRT", d.texel_charts.data(), d.texel_charts.size() * sizeof(uint32_t), d.texel_charts.size()});
@@ -649,7 +681,7 @@ Status layout_asset(const AssetData& d, AssetLayout* layout) {
     e.offset = offset;
     e.bytes = all[i].bytes;
     e.count = all[i].count;
-    e.crc = crc32(all[i].data, all[i].bytes);
+    e.crc = all[i].data ? crc32(all[i].data, all[i].bytes) : 0;  // streamed samples: the writer's
     offset = align_up(offset + all[i].bytes);
   }
   layout->file_bytes = offset;
@@ -681,14 +713,62 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& d) {
   return out;
 }
 
-Status write_asset(const std::string& path, const AssetData& data, size_t* file_bytes) {
-  // Streamed chunk by chunk (the bytes of serialize_asset), so writing never holds a second copy
-  // of the samples.
-  AssetLayout layout;
-  Status valid = layout_asset(data, &layout);
-  if (!valid) return Status::error(path + ": " + valid.message());
+namespace {
+
+// write_asset_streamed's sink: checks each sample as validate_asset_data would (check_sample, the
+// record each belongs to from the frame's offsets), writes it and keeps the chunk's CRC.
+class StreamSink final : public SampleSink {
+ public:
+  StreamSink(std::ofstream& out, const AssetData& frame, size_t* at)
+      : out_(out), frame_(frame), at_(at), expected_(frame.sample_offsets.back()) {}
+  Status put(const Sample8* samples, size_t count) override { return take(samples, count, SampleEncoding::srgb8); }
+  Status put(const SampleHalf* samples, size_t count) override { return take(samples, count, SampleEncoding::half); }
+  uint64_t count() const { return count_; }
+  uint32_t crc() const { return crc_; }
+
+ private:
+  template <class S>
+  Status take(const S* samples, size_t count, SampleEncoding encoding) {
+    if (encoding != frame_.encoding)
+      return Status::error(std::string("samples of another encoding than the asset's (") + to_string(frame_.encoding) + ")");
+    if (count > expected_ - count_)
+      return Status::error("more samples than the sample offsets hold (" + std::to_string(expected_) + ")");
+    const std::vector<uint64_t>& offsets = frame_.sample_offsets;
+    for (size_t i = 0; i < count; ++i) {
+      const uint64_t s = count_ + i;
+      while (offsets[record_ + 1] <= s) ++record_, previous_ = -1;
+      MACHTEX_RETURN_IF_ERROR(check_sample(s, record_, samples[i], frame_.cameras.size(), previous_));
+      previous_ = int(samples[i].camera);
+    }
+    out_.write(reinterpret_cast<const char*>(samples), std::streamsize(count * sizeof(S)));
+    crc_ = crc32(samples, count * sizeof(S), crc_);
+    count_ += count;
+    *at_ += count * sizeof(S);
+    return Status::ok();
+  }
+  std::ofstream& out_;
+  const AssetData& frame_;
+  size_t* at_;
+  const uint64_t expected_;
+  uint64_t count_ = 0;
+  uint32_t crc_ = 0;
+  size_t record_ = 0;
+  int previous_ = -1;
+};
+
+// Writes a laid-out asset through a temporary file renamed into place, piece by piece (no second
+// copy in memory). With `samples` (write_asset_streamed) the SMPL piece comes from it, and the
+// header and table are written again at the end with its CRC.
+Status write_layout(const std::string& path, AssetLayout& layout, const AssetData& data,
+                    const std::function<Status(SampleSink&)>* samples, size_t* file_bytes) {
   const std::string tmp = temporary_path_for(path);
   track_temporary(tmp);
+  auto fail = [&](const std::string& what) {
+    untrack_temporary(tmp);
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    return Status::error(path + ": " + what);
+  };
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) {
@@ -708,20 +788,57 @@ Status write_asset(const std::string& path, const AssetData& data, size_t* file_
     put(layout.table.data(), layout.table.size() * sizeof(ChunkEntry));
     for (size_t i = 0; i < layout.pieces.size() && out; ++i) {
       pad_to(layout.table[i].offset);
-      put(layout.pieces[i].data, layout.pieces[i].bytes);
+      if (samples && std::strncmp(layout.pieces[i].tag, "SMPL", 4) == 0) {
+        StreamSink sink(out, data, &at);
+        Status s = (*samples)(sink);
+        if (!s) {
+          out.close();
+          return fail(s.message());
+        }
+        if (sink.count() != layout.table[i].count) {
+          out.close();
+          return fail("the sample writer gave " + std::to_string(sink.count()) + " samples of the " +
+                      std::to_string(layout.table[i].count) + " the sample offsets hold");
+        }
+        layout.table[i].crc = sink.crc();
+      } else {
+        put(layout.pieces[i].data, layout.pieces[i].bytes);
+      }
     }
     pad_to(layout.file_bytes);
+    if (samples) {  // the table and header again, with the samples' CRC
+      FileHeader& h = layout.header;
+      h.table_crc = crc32(layout.table.data(), layout.table.size() * sizeof(ChunkEntry));
+      h.header_crc = crc32(&h, offsetof(FileHeader, header_crc));
+      out.seekp(0);
+      out.write(reinterpret_cast<const char*>(&h), sizeof(FileHeader));
+      out.write(reinterpret_cast<const char*>(layout.table.data()), std::streamsize(layout.table.size() * sizeof(ChunkEntry)));
+    }
     out.flush();
     if (!out) {
       out.close();
-      untrack_temporary(tmp);
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      return Status::error(path + ": write failed (disk full?)");
+      return fail("write failed (disk full?)");
     }
   }
   if (file_bytes) *file_bytes = layout.file_bytes;
   return commit_temporary(tmp, path);
+}
+
+}  // namespace
+
+Status write_asset(const std::string& path, const AssetData& data, size_t* file_bytes) {
+  AssetLayout layout;
+  Status valid = layout_asset(data, &layout);
+  if (!valid) return Status::error(path + ": " + valid.message());
+  return write_layout(path, layout, data, nullptr, file_bytes);
+}
+
+Status write_asset_streamed(const std::string& path, const AssetData& frame,
+                            const std::function<Status(SampleSink&)>& write_samples, size_t* file_bytes) {
+  AssetLayout layout;
+  Status valid = layout_asset(frame, &layout, true);
+  if (!valid) return Status::error(path + ": " + valid.message());
+  return write_layout(path, layout, frame, &write_samples, file_bytes);
 }
 
 // ---------------------------------------------------------------------------------------------

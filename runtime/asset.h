@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -228,6 +229,24 @@ Result<std::vector<uint8_t>> serialize_asset(const AssetData& data);
 // serialize_asset, streamed chunk by chunk (no second copy in memory). `file_bytes`, when given,
 // receives the file's size.
 Status write_asset(const std::string& path, const AssetData& data, size_t* file_bytes = nullptr);
+
+// Where write_asset_streamed's sample writer puts the samples: texel record by record in order
+// (the frame's sample_offsets), in pieces of any size, of the asset's encoding. Each sample is
+// checked as validate_asset_data checks samples; the first error is returned (and should be
+// returned by the writer, which write_asset_streamed then reports).
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual Status put(const Sample8* samples, size_t count) = 0;
+  virtual Status put(const SampleHalf* samples, size_t count) = 0;
+};
+// write_asset with the samples streamed instead of held: `frame` is the asset without its samples
+// (samples8 and samples_half empty; sample_offsets, texel flags and everything else complete), and
+// `write_samples` is called once to hand the sink all sample_offsets.back() samples. The same
+// bytes as write_asset of the whole data; on any error (the frame's, the writer's, too few
+// samples) nothing is left at `path`.
+Status write_asset_streamed(const std::string& path, const AssetData& frame,
+                            const std::function<Status(SampleSink&)>& write_samples, size_t* file_bytes = nullptr);
 
 // Checks the AssetData invariants the reader enforces (sizes, sorting, indices, finiteness).
 Status validate_asset_data(const AssetData& data);

@@ -102,29 +102,13 @@ int run_merge(const MergeArgs& args) {
     return 0;
   }
   MergeReport rep;
-  auto asset = merge_samples_parts(args.parts, &rep);
-  if (!asset) return report_error(cmd, asset.message());
-  {
-    // The asset's chunks, each padded to 64 bytes, and a generous allowance for its header.
-    const AssetData& a = *asset;
-    const uint64_t sample_bytes = a.encoding == SampleEncoding::srgb8 ? sizeof(Sample8) : sizeof(SampleHalf);
-    const uint64_t needed = (1u << 20) + a.cameras.size() * 1024 + a.positions.size() * 20 + a.indices.size() * 4 +
-                            a.texels.size() * (sizeof(TexelRecord) + 12) + a.sample_count() * sample_bytes +
-                            a.seam_crossings.size() * sizeof(SeamCrossing) + a.gutter.size() * sizeof(GutterRecord);
-    std::error_code ec;
-    const std::string folder = parent_path(args.out);
-    const auto space = std::filesystem::space(folder, ec);
-    const uint64_t keep = uint64_t(keep_gb * 1e9);
-    if (!ec && needed + keep > space.available)
-      return report_error(cmd, "needs about " + std::to_string(needed / 1000000 + 1) + " MB in " + folder + ", only " +
-                                   std::to_string(space.available / 1000000) + " MB free");
-  }
-  size_t file_bytes = 0;
-  Status s = write_asset(args.out, *asset, &file_bytes);
+  MergeOptions options;
+  options.keep_free_bytes = uint64_t(keep_gb * 1e9);
+  Status s = merge_samples_parts(args.parts, args.out, options, &rep);
   if (!s) return report_error(cmd, s.message());
   std::printf("merged %zu parts into %s: atlas %ux%u, %zu valid texels (%zu unseen), %zu cameras, %zu samples, %.1f MB in %.2f s\n",
-              args.parts.size(), args.out.c_str(), asset->atlas_width, asset->atlas_height, rep.texels,
-              rep.unseen_texels, asset->cameras.size(), rep.samples, file_bytes / 1e6, rep.seconds);
+              args.parts.size(), args.out.c_str(), rep.atlas_width, rep.atlas_height, rep.texels, rep.unseen_texels,
+              rep.camera_names.size(), rep.samples, rep.file_bytes / 1e6, rep.seconds);
   if (rep.exposure_equalised) {
     glm::vec3 lo(1e30f), hi(0.f);
     for (const glm::vec3& g : rep.exposure_gains) lo = glm::min(lo, g), hi = glm::max(hi, g);
@@ -139,19 +123,19 @@ int run_merge(const MergeArgs& args) {
     for (const FileStamp& f : rep.origin.files) files.push_back({f.path, f.bytes, f.mtime_ns});
     for (const auto& [k, v] : rep.origin.identity.fields) fields.push_back({k, v});
     for (size_t i = 0; i < rep.exposure_gains.size(); ++i)
-      gains.push_back({{"camera", asset->cameras[i].name},
+      gains.push_back({{"camera", rep.camera_names[i]},
                        {"gain", {rep.exposure_gains[i].x, rep.exposure_gains[i].y, rep.exposure_gains[i].z}}});
     const json j = {
         {"step", "merge"},
         {"asset", stamp_json(*stamp)},
         {"origin", {{"bake", {{"key", rep.origin.identity.key()}, {"fields", fields}}}, {"parts", parts}, {"files", files}}},
         {"shards", args.parts.size()},
-        {"cameras", asset->cameras.size()},
+        {"cameras", rep.camera_names.size()},
         {"texels", rep.texels},
         {"unseen_texels", rep.unseen_texels},
         {"visible_samples", rep.samples},
         {"rays", rep.rays},
-        {"asset_bytes", file_bytes},
+        {"asset_bytes", rep.file_bytes},
         {"bytes_read", rep.bytes_read},
         {"seconds", rep.seconds},
         {"exposure_gains", gains},

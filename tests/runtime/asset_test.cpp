@@ -5,7 +5,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <functional>
+#include <iterator>
 #include <limits>
 #include <random>
 
@@ -167,6 +170,69 @@ TEST_P(AssetEncodings, WriteThenReadIsExact) {
   for (const char* tag : {"TEXL", "TOFF", "SMPL", "MPOS"}) EXPECT_EQ(find_chunk(original, tag).offset % 64, 0u);
   // from_data exposes the same view.
   expect_same_view(d, Asset::from_data(d).view());
+}
+
+Bytes file_bytes_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return Bytes(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The asset without its samples, and a writer that hands them over in pieces of `piece` samples.
+template <class S>
+std::function<Status(SampleSink&)> pieces_of(const std::vector<S>& samples, size_t piece) {
+  return [&samples, piece](SampleSink& sink) {
+    for (size_t at = 0; at < samples.size(); at += piece)
+      MACHTEX_RETURN_IF_ERROR(sink.put(samples.data() + at, std::min(piece, samples.size() - at)));
+    return Status::ok();
+  };
+}
+AssetData frame_of(AssetData d) {
+  d.samples8.clear();
+  d.samples_half.clear();
+  return d;
+}
+
+TEST_P(AssetEncodings, StreamedSamplesGiveWriteAssetsBytes) {
+  const AssetData d = sample_data(GetParam());
+  const std::string path = test::scratch_dir() + "/streamed.mtex";
+  const Bytes original = serialized(d);
+  for (size_t piece : {size_t(1), size_t(7), size_t(1) << 20}) {
+    size_t bytes = 0;
+    const Status s = GetParam() == SampleEncoding::srgb8
+                         ? write_asset_streamed(path, frame_of(d), pieces_of(d.samples8, piece), &bytes)
+                         : write_asset_streamed(path, frame_of(d), pieces_of(d.samples_half, piece), &bytes);
+    ASSERT_TRUE(s.is_ok()) << s.message();
+    EXPECT_EQ(bytes, original.size());
+    EXPECT_EQ(file_bytes_of(path), original) << "pieces of " << piece;
+  }
+}
+
+TEST(AssetWriter, StreamedSamplesAreCheckedAndAFailureLeavesNothing) {
+  const AssetData d = sample_data(SampleEncoding::srgb8);
+  ASSERT_GT(d.samples8.size(), 2u);
+  const std::string path = test::scratch_dir() + "/bad-streamed.mtex";
+  auto expect_refused = [&](const AssetData& frame, const std::function<Status(SampleSink&)>& writer, const char* needle) {
+    std::remove(path.c_str());
+    const Status s = write_asset_streamed(path, frame, writer);
+    ASSERT_FALSE(s.is_ok()) << needle;
+    EXPECT_EQ(s.message().rfind(path + ": ", 0), 0u) << s.message();
+    EXPECT_NE(s.message().find(needle), std::string::npos) << s.message();
+    EXPECT_FALSE(std::filesystem::exists(path)) << needle;
+    for (const auto& e : std::filesystem::directory_iterator(test::scratch_dir()))
+      EXPECT_EQ(e.path().filename().string().find("bad-streamed.mtex."), std::string::npos) << e.path();
+  };
+  const std::vector<Sample8> fewer(d.samples8.begin(), d.samples8.end() - 1);
+  expect_refused(frame_of(d), pieces_of(fewer, 5), "the sample writer gave");
+  std::vector<Sample8> more = d.samples8;
+  more.push_back(d.samples8.back());
+  expect_refused(frame_of(d), pieces_of(more, 5), "more samples than the sample offsets hold");
+  std::vector<Sample8> bad_camera = d.samples8;
+  bad_camera[1].camera = uint16_t(d.cameras.size());
+  expect_refused(frame_of(d), pieces_of(bad_camera, 5), "names camera");
+  const std::vector<SampleHalf> half(d.samples8.size());
+  expect_refused(frame_of(d), pieces_of(half, 5), "another encoding");
+  expect_refused(frame_of(d), [](SampleSink&) { return Status::error("the parts ran dry"); }, "the parts ran dry");
+  expect_refused(d, pieces_of(d.samples8, 5), "holds samples");
 }
 
 TEST_P(AssetEncodings, MeetsTheSizeBudget) {

@@ -174,6 +174,69 @@ TEST_F(ShardedBake, ExposureOffIsTheShardsThenMergeInAnyOrder) {
   }
 }
 
+// The merge streams the samples block by block: any block size gives the same bytes, down to one
+// word of texels per block.
+TEST_F(ShardedBake, TheStreamedMergeGivesTheSameBytesForAnyBlockSize) {
+  const std::string dir = test::scratch_dir();
+  std::vector<std::string> parts;
+  for (int i = 1; i <= 3; ++i) {
+    parts.push_back(dir + "/s" + std::to_string(i) + ".part");
+    auto r = run_command(shard_cmd(std::to_string(i) + "/3", "--exposure off", parts.back()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  for (uint64_t block : {uint64_t(1), uint64_t(777), uint64_t(1) << 40}) {
+    const std::string out = dir + "/merged-" + std::to_string(block) + ".mtex";
+    MergeOptions options;
+    options.block_samples = block;
+    MergeReport rep;
+    const Status s = merge_samples_parts(parts, out, options, &rep);
+    ASSERT_TRUE(s.is_ok()) << s.message();
+    EXPECT_TRUE(same_bytes(out, local_off_)) << "block of " << block << " samples";
+    EXPECT_GT(rep.samples, 0u);
+    EXPECT_EQ(rep.file_bytes, fs::file_size(out));
+  }
+}
+
+// A part whose samples or visibility bits were damaged after it was written (its chunk CRCs no
+// longer match) fails the merge with one line naming the part and the chunk, and leaves no asset.
+TEST_F(ShardedBake, TheMergeRefusesDamagedSamplesAndLeavesNoAsset) {
+  const std::string dir = test::scratch_dir();
+  std::vector<std::string> parts;
+  for (int i = 1; i <= 2; ++i) {
+    parts.push_back(dir + "/s" + std::to_string(i) + ".part");
+    auto r = run_command(shard_cmd(std::to_string(i) + "/2", "--exposure off", parts.back()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  auto part = read_part(parts[1]);
+  ASSERT_TRUE(part) << part.message();
+  const PartChunk* samples = nullptr;
+  const PartChunk* seen = nullptr;
+  for (const PartChunk& c : part->chunks) {
+    if (!samples && c.name.size() > 8 && c.name.substr(c.name.size() - 8) == ".samples" && c.bytes > 16) samples = &c;
+    if (!seen && c.name.size() > 5 && c.name.substr(c.name.size() - 5) == ".seen" && c.bytes > 0) seen = &c;
+  }
+  ASSERT_TRUE(samples && seen);
+  const std::string out = dir + "/merged.mtex";
+  auto damaged = [&](const PartChunk& chunk, uint64_t at) {
+    const std::string copy = dir + "/damaged-" + chunk.name + ".part";
+    fs::copy_file(parts[1], copy, fs::copy_options::overwrite_existing);
+    std::fstream f(copy, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(std::streamoff(chunk.offset + at));
+    char byte = 0;
+    f.read(&byte, 1);
+    byte = char(byte ^ 0x10);  // a weight bit of a sample, or a visibility bit that stays within the atlas
+    f.seekp(std::streamoff(chunk.offset + at));
+    f.write(&byte, 1);
+    return copy;
+  };
+  const std::string bad_samples = damaged(*samples, 7);
+  expect_clean_failure(run_command(kTool + " merge " + parts[0] + " " + bad_samples + " --out " + out),
+                       bad_samples + ": chunk '" + samples->name + "' checksum mismatch (corrupt)", out);
+  const std::string bad_seen = damaged(*seen, 0);
+  expect_clean_failure(run_command(kTool + " merge " + parts[0] + " " + bad_seen + " --out " + out),
+                       bad_seen + ": chunk '" + seen->name + "' checksum mismatch (corrupt)", out);
+}
+
 TEST_F(ShardedBake, ShardsAreBalancedContiguousRangesCoveringEveryPhotoOnce) {
   const std::string dir = test::scratch_dir();
   size_t next = 0;
