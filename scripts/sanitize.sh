@@ -17,7 +17,8 @@ started=$(date +%s)
 cmake -S . -B "$build" -G Ninja ${CMAKE_ARGS:-} -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DMACHTEX_SANITIZE=ON -DMACHTEX_FUZZ=OFF -DMACHTEX_BUILD_TESTS=ON -DMACHTEX_BUILD_BENCHMARKS=OFF >/dev/null
-cmake --build "$build" ${JOBS:+-j "$JOBS"} --target test_runtime test_runtime_io test_cameras test_geometry fuzz_targets
+cmake --build "$build" ${JOBS:+-j "$JOBS"} --target test_runtime test_runtime_io test_cameras test_geometry test_atlas test_bake \
+  fuzz_targets
 echo "sanitize.sh: built in $(( $(date +%s) - started )) s"
 t0=$(date +%s)
 # Left out: runtime_builds_with_glm_alone recompiles the runtime without any sanitizer, the
@@ -26,5 +27,5 @@ t0=$(date +%s)
 # long as everything else together.
 ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1} \
   ctest --test-dir "$build" --output-on-failure -j "${JOBS:-2}" \
-    -L '^(runtime|runtime_io|cameras|geometry)$' -E '^(runtime_builds_with_glm_alone|runtime_embed_.*|Remesh\..*)$' "$@"
+    -L '^(runtime|runtime_io|cameras|geometry|atlas|bake)$' -E '^(runtime_builds_with_glm_alone|runtime_embed_.*|Remesh\..*)$' "$@"
 echo "sanitize.sh: tests ran in $(( $(date +%s) - t0 )) s"

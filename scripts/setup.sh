@@ -5,7 +5,8 @@
 #                                  (scripts/sanitize.sh: the reader suites under ASan + UBSan)
 #                                  and the fuzz stage (scripts/fuzz.sh: every fuzz target for
 #                                  FUZZ_SECONDS, default 30); CI runs exactly this.
-#                                  SANITIZE=0 or FUZZ_SECONDS=0 leave a stage out
+#                                  SANITIZE=0 or FUZZ_SECONDS=0 leave a stage out; the test
+#                                  build treats warnings as errors (WERROR=OFF to only warn)
 #   setup.sh build                 only build
 # Environment: BUILD_DIR (default build), BUILD_TYPE (default Release), JOBS, CMAKE_ARGS (extra
 # CMake arguments for every build), and those of scripts/sanitize.sh and scripts/fuzz.sh.
@@ -16,7 +17,11 @@ what=${1:-build}
 shift || true
 bash scripts/install-deps.sh
 build=${BUILD_DIR:-build}
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" -DMACHTEX_REQUIRE_PYTHON=ON ${CMAKE_ARGS:-}
+# The test build (CI's) treats warnings as errors (GCC, -Wall -Wextra); a user's build only warns.
+werror=OFF
+[ "$what" != test ] || werror=${WERROR:-ON}
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" -DMACHTEX_REQUIRE_PYTHON=ON \
+  -DMACHTEX_WERROR="$werror" ${CMAKE_ARGS:-}
 cmake --build "$build" ${JOBS:+-j "$JOBS"}
 case "$what" in
   demo) "$build/bake/machtex" demo "$@" ;;
