@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Builds the runtime and parser test suites with AddressSanitizer + UBSan (MACHTEX_SANITIZE=ON,
-# GCC, its own build folder) and runs them: the suites labelled runtime, runtime_io, cameras and
-# geometry, which hold the asset reader, the camera formats and the mesh and cage readers, and
-# the replay of every fuzz corpus (tests/fuzz/README.md). The other suites (atlas, bake, eval,
-# cli) exercise no reader of their own and would add most of the time. About 10 minutes on two
-# free cores, most of it the build.
+# Builds the runtime, parser, atlas and bake test suites with AddressSanitizer + UBSan
+# (MACHTEX_SANITIZE=ON, GCC, its own build folder) and runs them: the suites labelled runtime,
+# runtime_io, cameras, geometry, atlas and bake, which hold the asset reader and writer, the camera
+# formats, the mesh and cage readers, the atlas, the bake's passes and part files, and the replay of
+# every fuzz corpus (tests/fuzz/README.md). The eval and cli suites run the same code through the
+# tools and would add most of the time.
 #   scripts/sanitize.sh [ctest arguments...]
 # Environment: SANITIZE_BUILD_DIR (default build-asan), JOBS, CMAKE_ARGS (extra CMake arguments).
 set -euo pipefail
