@@ -244,6 +244,16 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     ENVIRONMENT "${_web_env}")
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
+  # ESLint (pinned in the tests' lockfile) over the project's JavaScript with eslint.config.js:
+  # the recommended rules and a few more that catch bugs, browser globals for the player, Node's
+  # for the tests. Any finding, an error or a warning, fails.
+  add_test(NAME web_lint
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_node}/node_modules/eslint/bin/eslint.js
+      --config ${PROJECT_SOURCE_DIR}/eslint.config.js --max-warnings 0
+      runtime/web examples/three eslint.config.js
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(web_lint PROPERTIES FIXTURES_REQUIRED web LABELS web TIMEOUT 120
+    ENVIRONMENT "MACHTEX_WEB_NODE=${_web_node}")
 
   # The three.js plugin (runtime/web/three/, docs/browser.md "Play in a three.js app"): the façade and the relief façade
   # rendered through it in a three.js scene (three_plugin.mjs --dump: the view texture and the

@@ -112,7 +112,7 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
 export async function readMachtexGltf(gltf, bin, name = 'scene.glb', progress = () => {}, limits = () => null) {
   const fail = (what) => { throw new Error(`${name}: ${what}`); };
   const head = readHeader(gltf, fail);
-  const {ext, W, H, pages, half, rowsPerPage} = head;
+  const {ext, W, H, pages, rowsPerPage} = head;
   const mesh = readProxy(gltf, bin, ext, fail);
   const samplePages = ext.sampleCount === 0 ? 0 : Math.ceil(ext.sampleCount / (kSamplesPerRow * rowsPerPage));
   const sources = dataImageSources(gltf, bin, ext, samplePages, limits, fail);

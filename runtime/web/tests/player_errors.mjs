@@ -14,7 +14,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import zlib from 'node:zlib';
 import {decodePng} from '../png.js';
-import {launchBrowser, openPlayer, parseArgs, run, serve} from './lib.mjs';
+import {launchBrowser, parseArgs, run, serve} from './lib.mjs';
 
 // An RGBA 8-bit PNG of `bytes` (row by row, no filter).
 function rgbaPng(width, height, bytes) {
