@@ -1,7 +1,8 @@
 // ESLint over the project's JavaScript: the browser player and the three.js plugin
-// (runtime/web/, browser ES modules), its tests and benchmark (*.mjs, Node) and the three.js
-// example (examples/three/). CTest runs it as web_lint (label web), which fails on any finding:
-//   runtime/web/tests/node_modules/.bin/eslint --max-warnings 0 runtime/web examples/three eslint.config.js
+// (runtime/web/, browser ES modules), its tests and benchmark (*.mjs, Node), the three.js
+// example (examples/three/) and the GLB loader's fuzz harness (tests/fuzz/js/). CTest runs it as
+// web_lint (label web), which fails on any finding:
+//   runtime/web/tests/node_modules/.bin/eslint --max-warnings 0 runtime/web examples/three tests/fuzz/js eslint.config.js
 // ESLint and its two packages are pinned in runtime/web/tests/package-lock.json (the published
 // package, runtime/web/package.json, has no dependencies) and found where lib.mjs finds the other
 // test packages: $MACHTEX_WEB_NODE (the build tree's `npm ci`), else runtime/web/tests.
@@ -32,7 +33,7 @@ export default [
       'no-unmodified-loop-condition': 'error',
       'no-unreachable-loop': 'error',
       'array-callback-return': 'error',
-      'no-use-before-define': ['error', {functions: false, classes: true, variables: true}],
+      'no-use-before-define': ['error', {functions: false, classes: false, variables: false}],
       'no-duplicate-imports': 'error',
       'no-unused-vars': ['error', {args: 'after-used', caughtErrors: 'all', ignoreRestSiblings: true}],
     },

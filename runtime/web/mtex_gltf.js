@@ -1,7 +1,8 @@
 // Reads a GLB written by `machtex export`: the glTF container, the proxy mesh (mesh 0), the
 // fallback texture and the vendor extension MACHTEX_view_dependent (runtime/web/EXTENSION.md),
 // with its data images decoded exactly (png.js) and checked against each other. Every failure
-// is an Error whose message names the file and what is wrong with it.
+// is an Error whose message, one line, names the file and what is wrong with it; no other error
+// escapes on any input (tests/fuzz/js/glb_fuzz.mjs feeds it broken files to hold it to that).
 
 import {decodePng} from './png.js';
 
@@ -14,6 +15,21 @@ export const kMaxRowsPerPage = 4096;
 export const kKindEmpty = 0, kKindSeen = 1, kKindHole = 2, kKindGutter = 3;
 
 const kGlbMagic = 0x46546c67, kChunkJson = 0x4e4f534a, kChunkBin = 0x004e4942;
+
+// A value of the file's JSON as messages show it: as JSON (a string in quotes), on one line, at
+// most 60 characters.
+const clip = (t) => (t.length > 60 ? `${t.slice(0, 57)}...` : t);
+const show = (v) => clip(String(JSON.stringify(v)));
+// The same for a value that should be a string: as it is where it has no control characters.
+const showString = (v) => (typeof v === 'string' && !/\p{Cc}/u.test(v) ? clip(v) : show(v));
+
+// A message of someone else's (JSON.parse's) on one line.
+const oneLine = (m) => String(m).replace(/\s+/g, ' ').slice(0, 200);
+
+// list[index] where list is an array and index one of its indices, else undefined: an index from
+// the file never reaches Array.prototype ('length', 'constructor') or a hole.
+const isIndex = (list, index) => Array.isArray(list) && Number.isInteger(index) && index >= 0 && index < list.length;
+const element = (list, index) => (isIndex(list, index) ? list[index] : undefined);
 
 function parseGlb(buffer, name) {
   const fail = (what) => { throw new Error(`${name}: ${what}`); };
@@ -32,7 +48,7 @@ function parseGlb(buffer, name) {
       try {
         json = JSON.parse(new TextDecoder().decode(data));
       } catch (e) {
-        fail(`its JSON chunk does not parse (${e.message})`);
+        fail(`its JSON chunk does not parse (${oneLine(e.message)})`);
       }
     } else if (type === kChunkBin && bin === null) {
       bin = data;
@@ -44,29 +60,36 @@ function parseGlb(buffer, name) {
 }
 
 function bufferViewBytes(gltf, bin, index, what, fail) {
-  const bv = gltf.bufferViews && gltf.bufferViews[index];
-  if (!bv) fail(`${what}: bufferView ${index} does not exist`);
+  const bv = element(gltf.bufferViews, index);
+  if (!bv || typeof bv !== 'object') fail(`${what}: bufferView ${show(index)} does not exist`);
   if (bv.buffer !== 0) fail(`${what}: bufferView ${index} is not in the GLB's binary chunk`);
-  const offset = bv.byteOffset || 0;
-  if (!(offset >= 0 && bv.byteLength >= 0 && offset + bv.byteLength <= bin.length))
+  const offset = bv.byteOffset ?? 0;
+  if (!(isInt(offset) && offset >= 0 && isInt(bv.byteLength) && bv.byteLength >= 0 && offset + bv.byteLength <= bin.length))
     fail(`${what}: bufferView ${index} lies outside the binary chunk`);
-  return {bytes: bin.subarray(offset, offset + bv.byteLength), stride: bv.byteStride || 0};
+  // glTF 2.0 (3.6.2.4): a stride is a multiple of 4 from 4 to 252.
+  const stride = bv.byteStride ?? 0;
+  if (!(stride === 0 || (isInt(stride) && stride >= 4 && stride <= 252 && stride % 4 === 0)))
+    fail(`${what}: bufferView ${index} has byteStride ${show(bv.byteStride)}, not a multiple of 4 from 4 to 252`);
+  return {bytes: bin.subarray(offset, offset + bv.byteLength), stride};
 }
 
-const kComponents = {SCALAR: 1, VEC2: 2, VEC3: 3, VEC4: 4};
-const kComponentTypes = {5121: Uint8Array, 5123: Uint16Array, 5125: Uint32Array, 5126: Float32Array};
+const kComponents = new Map([['SCALAR', 1], ['VEC2', 2], ['VEC3', 3], ['VEC4', 4]]);
+const kComponentTypes = new Map([[5121, Uint8Array], [5123, Uint16Array], [5125, Uint32Array], [5126, Float32Array]]);
 
 function readAccessor(gltf, bin, index, what, fail) {
-  const acc = gltf.accessors && gltf.accessors[index];
-  if (!acc) fail(`${what}: accessor ${index} does not exist`);
-  const Type = kComponentTypes[acc.componentType];
-  const n = kComponents[acc.type];
-  if (!Type || !n) fail(`${what}: unsupported accessor type ${acc.type}/${acc.componentType}`);
+  const acc = element(gltf.accessors, index);
+  if (!acc || typeof acc !== 'object') fail(`${what}: accessor ${show(index)} does not exist`);
+  const Type = kComponentTypes.get(acc.componentType);
+  const n = kComponents.get(acc.type);
+  if (!Type || !n) fail(`${what}: unsupported accessor type ${showString(acc.type)}/${show(acc.componentType)}`);
   if (acc.sparse) fail(`${what}: sparse accessors are not supported`);
+  if (!(isInt(acc.count) && acc.count >= 0)) fail(`${what}: accessor ${index} has count ${show(acc.count)}, not a non-negative integer`);
+  const start = acc.byteOffset ?? 0;
+  if (!(isInt(start) && start >= 0)) fail(`${what}: accessor ${index} has byteOffset ${show(acc.byteOffset)}, not a non-negative integer`);
   const {bytes, stride} = bufferViewBytes(gltf, bin, acc.bufferView, what, fail);
   const size = Type.BYTES_PER_ELEMENT * n;
   const step = stride || size;
-  const start = acc.byteOffset || 0;
+  if (step < size) fail(`${what}: accessor ${index}'s bufferView has byteStride ${step}, less than its elements' ${size} bytes`);
   if (acc.count > 0 && start + (acc.count - 1) * step + size > bytes.length) fail(`${what}: accessor ${index} runs past its bufferView`);
   const out = new Type(acc.count * n);
   const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
@@ -77,10 +100,10 @@ function readAccessor(gltf, bin, index, what, fail) {
 }
 
 function imageBytes(gltf, bin, index, what, fail) {
-  const image = gltf.images && gltf.images[index];
-  if (!image) fail(`${what}: image ${index} does not exist`);
+  const image = element(gltf.images, index);
+  if (!image || typeof image !== 'object') fail(`${what}: image ${show(index)} does not exist`);
   if (image.bufferView === undefined) fail(`${what}: image ${index} is not stored in the GLB (no bufferView)`);
-  if (image.mimeType !== 'image/png') fail(`${what}: image ${index} is ${image.mimeType}, expected image/png`);
+  if (image.mimeType !== 'image/png') fail(`${what}: image ${index} is ${showString(image.mimeType)}, expected image/png`);
   return bufferViewBytes(gltf, bin, image.bufferView, what, fail).bytes;
 }
 
@@ -88,7 +111,7 @@ const isInt = (v) => Number.isInteger(v);
 const isNumArray = (v, n) => Array.isArray(v) && v.length === n && v.every((x) => typeof x === 'number' && Number.isFinite(x));
 
 function checkCamera(c, i, fail) {
-  const at = `camera ${i}${c && typeof c.name === 'string' ? ` ('${c.name}')` : ''}`;
+  const at = `camera ${i}${c && typeof c.name === 'string' ? ` ('${showString(c.name)}')` : ''}`;
   if (!c || typeof c.name !== 'string' || c.name === '') fail(`${at}: no name`);
   if (!(isInt(c.width) && c.width > 0 && isInt(c.height) && c.height > 0)) fail(`${at}: width and height must be positive integers`);
   if (!isNumArray(c.K, 5) || !(c.K[0] > 0 && c.K[1] > 0)) fail(`${at}: K must be 5 finite numbers with positive focal lengths`);
@@ -131,7 +154,7 @@ export async function readMachtexGltf(gltf, bin, name = 'scene.glb', progress = 
     for (let i = 0; i < texelTotal; ++i) pos[4 * i + c] = dv.getFloat32(4 * (c * texelTotal + i), true);
   const reliefData = relief ? readReliefField(images, relief, table, W, H, fail) : null;
 
-  const node = gltf.nodes && gltf.nodes[ext.node ?? 0];
+  const node = element(gltf.nodes, ext.node ?? 0);
   const matrix = node && isNumArray(node.matrix, 16) ? node.matrix.slice() : [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
   const blend = ext.blend || {};
   return {
@@ -150,22 +173,22 @@ export async function readMachtexGltf(gltf, bin, name = 'scene.glb', progress = 
 function readHeader(gltf, fail) {
   const ext = gltf.extensions && gltf.extensions[kExtension];
   if (!ext) fail(`has no ${kExtension} extension: it is a plain glTF file, not a machtex export`);
-  if (ext.version !== kVersion) fail(`${kExtension} version ${ext.version}, this player reads version ${kVersion}`);
+  if (ext.version !== kVersion) fail(`${kExtension} version ${show(ext.version)}, this player reads version ${kVersion}`);
   const atlas = ext.atlas || {};
   const W = atlas.width, H = atlas.height, pages = atlas.pages ?? 1;
   if (!(isInt(W) && W > 0 && isInt(H) && H > 0)) fail('atlas width and height must be positive integers');
-  if (!(isInt(pages) && pages > 0 && H % pages === 0)) fail(`atlas pages ${pages} do not divide its height ${H}`);
-  if (ext.encoding !== 'srgb8' && ext.encoding !== 'half') fail(`unknown sample encoding '${ext.encoding}'`);
+  if (!(isInt(pages) && pages > 0 && H % pages === 0)) fail(`atlas pages ${show(pages)} do not divide its height ${H}`);
+  if (ext.encoding !== 'srgb8' && ext.encoding !== 'half') fail(`unknown sample encoding '${showString(ext.encoding)}'`);
   if (!(isInt(ext.texelCount) && ext.texelCount >= 0)) fail('texelCount must be a non-negative integer');
   if (!(isInt(ext.sampleCount) && ext.sampleCount >= 0)) fail('sampleCount must be a non-negative integer');
-  if (ext.samplesPerRow !== kSamplesPerRow) fail(`samplesPerRow is ${ext.samplesPerRow}, expected ${kSamplesPerRow}`);
+  if (ext.samplesPerRow !== kSamplesPerRow) fail(`samplesPerRow is ${show(ext.samplesPerRow)}, expected ${kSamplesPerRow}`);
   const rowsPerPage = ext.rowsPerPage;
-  if (!(isInt(rowsPerPage) && rowsPerPage > 0 && rowsPerPage <= kMaxRowsPerPage)) fail(`rowsPerPage ${rowsPerPage} is not in 1..${kMaxRowsPerPage}`);
+  if (!(isInt(rowsPerPage) && rowsPerPage > 0 && rowsPerPage <= kMaxRowsPerPage)) fail(`rowsPerPage ${show(rowsPerPage)} is not in 1..${kMaxRowsPerPage}`);
   if (!Array.isArray(ext.cameras) || ext.cameras.length === 0 || ext.cameras.length > 65535) fail('cameras must be a list of 1..65535 cameras');
   const cameras = ext.cameras.map((c, i) => checkCamera(c, i, fail));
   const names = new Set();
   for (const c of cameras) {
-    if (names.has(c.name)) fail(`two cameras are named '${c.name}'`);
+    if (names.has(c.name)) fail(`two cameras are named '${showString(c.name)}'`);
     names.add(c.name);
   }
   return {ext, W, H, pages, half: ext.encoding === 'half', rowsPerPage, cameras};
@@ -174,8 +197,9 @@ function readHeader(gltf, fail) {
 // The proxy: mesh `ext.mesh` (0), one triangle primitive with POSITION and TEXCOORD_0.
 function readProxy(gltf, bin, ext, fail) {
   const meshIndex = ext.mesh ?? 0;
-  const prim = gltf.meshes && gltf.meshes[meshIndex] && gltf.meshes[meshIndex].primitives && gltf.meshes[meshIndex].primitives[0];
-  if (!prim) fail(`mesh ${meshIndex} (the proxy) has no primitive`);
+  const mesh = element(gltf.meshes, meshIndex);
+  const prim = mesh && element(mesh.primitives, 0);
+  if (!prim || typeof prim !== 'object') fail(`mesh ${show(meshIndex)} (the proxy) has no primitive`);
   if (prim.mode !== undefined && prim.mode !== 4) fail('the proxy primitive is not a triangle list');
   const attrs = prim.attributes || {};
   if (attrs.POSITION === undefined || attrs.TEXCOORD_0 === undefined) fail('the proxy has no POSITION or TEXCOORD_0');
@@ -212,16 +236,19 @@ function dataImageSources(gltf, bin, ext, samplePages, limits, fail) {
   for (const key of ['sampleCameras', 'sampleTn', 'sampleTm'])
     if (sources[key].length !== Math.max(samplePages, 1) && !(samplePages === 0 && sources[key].length === 0))
       fail(`images.${key} has ${sources[key].length} page(s), sampleCount ${ext.sampleCount} needs ${samplePages}`);
+  const counts = ['sampleCameras', 'sampleTn', 'sampleTm'].map((key) => sources[key].length);
+  if (counts[1] !== counts[0] || counts[2] !== counts[0])
+    fail(`images.sampleCameras, sampleTn and sampleTm have ${counts.join(', ')} pages, not one each`);
   return sources;
 }
 
 // The fallback texture's PNG bytes: material `fallback.material` (0)'s baseColorTexture.
 function fallbackImage(gltf, bin, ext, fail) {
   const materialIndex = (ext.fallback && ext.fallback.material) ?? 0;
-  const material = gltf.materials && gltf.materials[materialIndex];
+  const material = element(gltf.materials, materialIndex);
   const texInfo = material && material.pbrMetallicRoughness && material.pbrMetallicRoughness.baseColorTexture;
-  const texture = texInfo && gltf.textures && gltf.textures[texInfo.index];
-  if (!texture || !isInt(texture.source)) fail(`material ${materialIndex} has no baseColorTexture (the fallback texture)`);
+  const texture = texInfo && element(gltf.textures, texInfo.index);
+  if (!texture || !isInt(texture.source)) fail(`material ${show(materialIndex)} has no baseColorTexture (the fallback texture)`);
   return imageBytes(gltf, bin, texture.source, 'the fallback texture', fail);
 }
 
@@ -294,8 +321,10 @@ function checkImageSizes(images, {ext, W, H, half, rowsPerPage}, samplePages, fa
   const fallback = images.fallback;
   if (fallback.width !== W || fallback.height !== H) fail(`the fallback texture is ${fallback.width}x${fallback.height}, the atlas ${W}x${H}`);
   if (fallback.bitDepth !== 8 || fallback.channels < 3) fail('the fallback texture must be 8-bit RGB or RGBA');
-  for (let p = 0; p < samplePages; ++p) {
-    const rows = p + 1 < samplePages ? rowsPerPage : Math.ceil((ext.sampleCount - p * kSamplesPerRow * rowsPerPage) / kSamplesPerRow);
+  // Every page given, also the one empty page of an asset without samples (one row, as the export writes it).
+  for (let p = 0; p < images.sampleCameras.length; ++p) {
+    const rows = samplePages === 0 ? 1 : p + 1 < samplePages ? rowsPerPage
+      : Math.ceil((ext.sampleCount - p * kSamplesPerRow * rowsPerPage) / kSamplesPerRow);
     expect(images.sampleCameras[p], `images.sampleCameras[${p}]`, kSamplesPerRow, rows, 1, 16);
     expect(images.sampleTn[p], `images.sampleTn[${p}]`, kSamplesPerRow, rows, 4, half ? 16 : 8);
     expect(images.sampleTm[p], `images.sampleTm[${p}]`, kSamplesPerRow, rows, 3, half ? 16 : 8);
@@ -409,11 +438,11 @@ export function parseCameraJson(text, name) {
   try {
     json = JSON.parse(text);
   } catch (e) {
-    fail(`not JSON (${e.message})`);
+    fail(`not JSON (${oneLine(e.message)})`);
   }
   if (!json || !Array.isArray(json.cameras)) fail('no "cameras" list');
   return json.cameras.map((c, i) => {
-    const at = `camera ${i}${c && typeof c.name === 'string' ? ` ('${c.name}')` : ''}`;
+    const at = `camera ${i}${c && typeof c.name === 'string' ? ` ('${showString(c.name)}')` : ''}`;
     const mat = (key) => {
       const m = c[key];
       if (!Array.isArray(m) || m.length !== 3 || !m.every((r) => isNumArray(r, 3))) fail(`${at}: ${key} must be 3 rows of 3 finite numbers`);

@@ -23,17 +23,24 @@ function crc32(bytes, start, end) {
   return (c ^ 0xffffffff) >>> 0;
 }
 
+// The zlib stream's `expected` bytes. The output grows with what the stream yields (doubling,
+// from 1 MiB), so that a small file whose IHDR claims a huge image costs no huge allocation.
 async function inflate(parts, expected) {
   if (typeof DecompressionStream === 'undefined')
     throw new Error('this browser has no DecompressionStream (needed to decode PNG)');
   const stream = new Blob(parts).stream().pipeThrough(new DecompressionStream('deflate'));
   const reader = stream.getReader();
-  const out = new Uint8Array(expected);
+  let out = new Uint8Array(Math.min(expected, 1 << 20));
   let size = 0;
   for (;;) {
     const {done, value} = await reader.read();
     if (done) break;
     if (size + value.length > expected) throw new Error('image data longer than its size says');
+    if (size + value.length > out.length) {
+      const grown = new Uint8Array(Math.min(expected, Math.max(2 * out.length, size + value.length)));
+      grown.set(out.subarray(0, size));
+      out = grown;
+    }
     out.set(value, size);
     size += value.length;
   }
@@ -90,20 +97,21 @@ export async function decodePng(bytes, name = 'PNG') {
   while (pos < bytes.length && !ended) {
     if (pos + 12 > bytes.length) fail('truncated chunk');
     const length = view.getUint32(pos);
-    const type = String.fromCharCode(bytes[pos + 4], bytes[pos + 5], bytes[pos + 6], bytes[pos + 7]);
+    const code = String.fromCharCode(bytes[pos + 4], bytes[pos + 5], bytes[pos + 6], bytes[pos + 7]);
+    const type = /^[A-Za-z]{4}$/.test(code) ? code : JSON.stringify(code);  // as messages show it: one line
     const data = pos + 8, end = data + length;
     if (length > 0x7fffffff || end + 4 > bytes.length) fail(`chunk ${type} runs past the end of the file`);
     if (crc32(bytes, pos + 4, end) !== view.getUint32(end)) fail(`chunk ${type} fails its CRC`);
-    if (type === 'IHDR') {
+    if (code === 'IHDR') {
       if (length !== 13) fail('IHDR has the wrong size');
       header = {
         width: view.getUint32(data), height: view.getUint32(data + 4), bitDepth: bytes[data + 8],
         colourType: bytes[data + 9], compression: bytes[data + 10], filter: bytes[data + 11],
         interlace: bytes[data + 12],
       };
-    } else if (type === 'IDAT') {
+    } else if (code === 'IDAT') {
       idat.push(bytes.subarray(data, end));
-    } else if (type === 'IEND') {
+    } else if (code === 'IEND') {
       ended = true;
     } else if (!header) {
       fail(`chunk ${type} before IHDR`);

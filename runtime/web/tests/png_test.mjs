@@ -93,3 +93,25 @@ test('corrupt PNGs are refused with a message', async () => {
   const low = Buffer.concat([good.subarray(0, 8), chunk('IHDR', ihdr), chunk('IDAT', filter9), chunk('IEND', Buffer.alloc(0))]);
   await assert.rejects(decodePng(new Uint8Array(low), 'x.png'), /bit depth 4 is not supported/);
 });
+
+// Seen while writing the GLB loader's fuzz harness (tests/fuzz/README.md): a message must be one line, and
+// a huge IHDR over a tiny file must cost nothing (it found the second).
+test('a chunk type of control bytes is shown on one line', async () => {
+  const good = encode(5, 4, 6, 8, Buffer.alloc(80, 7), 0);
+  const png = Buffer.concat([good.subarray(0, 8), chunk('\nA\nB', Buffer.alloc(0)), good.subarray(8)]);
+  await assert.rejects(decodePng(new Uint8Array(png), 'x.png'),
+                       (e) => e.constructor === Error && e.message === 'x.png: chunk "\\nA\\nB" before IHDR');
+});
+
+test('a PNG whose IHDR claims 2 GB of pixels over a few bytes of data costs no 2 GB buffer', async () => {
+  const ihdr = Buffer.alloc(13);
+  ihdr.writeUInt32BE(65535, 0);
+  ihdr.writeUInt32BE(32767, 4);  // grey 8-bit: 65536 x 32767 bytes with the filter bytes, just under 2^31
+  ihdr[8] = 8;
+  const png = Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]), chunk('IHDR', ihdr),
+                             chunk('IDAT', zlib.deflateSync(Buffer.alloc(100))), chunk('IEND', Buffer.alloc(0))]);
+  const before = process.memoryUsage().arrayBuffers;
+  await assert.rejects(decodePng(new Uint8Array(png), 'x.png'), /x.png: corrupt image data \(image data is 100 bytes, its size says 2147418112\)/);
+  // ArrayBuffers are counted from their allocation until they are collected, a 2 GB one too.
+  assert.ok(process.memoryUsage().arrayBuffers - before < 64 * 2 ** 20, 'the decoder allocated the claimed size');
+});

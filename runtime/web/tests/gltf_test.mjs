@@ -1,0 +1,91 @@
+// mtex_gltf.js against broken GLBs: minimal versions of what the loader's fuzz harness found
+// (tests/fuzz/README.md, "The browser player's GLB loader"), each refused with one Error of the
+// loader's own whose message, one line, names the file and what is wrong. The GLBs are the
+// harness's seeds (tests/fuzz/corpus/glb) with one edit.
+// Runs in Node: node --test gltf_test.mjs
+
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import test from 'node:test';
+import {fileURLToPath} from 'node:url';
+import {loadMachtexGlb} from '../mtex_gltf.js';
+import {encodePng, glbBytes, readGlb, writeGlb} from '../../../tests/fuzz/js/glb_io.mjs';
+
+const corpus = path.join(path.dirname(fileURLToPath(import.meta.url)), '../../../tests/fuzz/corpus/glb');
+
+// The seed `name` with `edit(json, views)` applied, as an ArrayBuffer.
+function edited(name, edit) {
+  const {json, views} = readGlb(fs.readFileSync(path.join(corpus, name)));
+  edit(json, views);
+  const b = writeGlb(json, views);
+  return b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength);
+}
+const ext = (json) => json.extensions.MACHTEX_view_dependent;
+
+// The loader refuses `buffer` with one Error (the class itself) of one line matching `expected`.
+async function refused(buffer, expected) {
+  await assert.rejects(loadMachtexGlb(buffer, 't.glb'), (e) => {
+    assert.equal(e.constructor, Error, `${e.constructor.name}: ${e.message}`);
+    assert.ok(!/[\r\n]/.test(e.message), `more than one line: ${JSON.stringify(e.message)}`);
+    assert.match(e.message, expected);
+    return true;
+  });
+}
+
+test('every seed loads', async () => {
+  for (const name of fs.readdirSync(corpus).filter((f) => f.endsWith('.glb'))) {
+    const b = fs.readFileSync(path.join(corpus, name));
+    await loadMachtexGlb(b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength), name);
+  }
+});
+
+test('an accessor count that is negative or not an integer is an error, not a RangeError', async () => {
+  for (const [count, shown] of [[-3, '-3'], [2.5, '2.5'], ['4', '"4"']])
+    await refused(edited('srgb8.glb', (json) => { json.accessors[0].count = count; }),
+                  new RegExp(`^t.glb: POSITION: accessor 0 has count ${shown}, not a non-negative integer$`));
+  await refused(edited('srgb8.glb', (json) => { json.accessors[2].byteOffset = -4; }),
+                /^t.glb: indices: accessor 2 has byteOffset -4, not a non-negative integer$/);
+});
+
+test('a byteStride that is negative or shorter than an element is an error', async () => {
+  await refused(edited('srgb8.glb', (json) => { json.bufferViews[0].byteStride = -12; }),
+                /^t.glb: POSITION: bufferView 0 has byteStride -12, not a multiple of 4 from 4 to 252$/);
+  await refused(edited('srgb8.glb', (json) => { json.bufferViews[0].byteStride = 4; }),
+                /^t.glb: POSITION: accessor 0's bufferView has byteStride 4, less than its elements' 12 bytes$/);
+});
+
+test('names of Object.prototype are no accessor types and no indices', async () => {
+  await refused(edited('srgb8.glb', (json) => { json.accessors[0].componentType = 'toString'; }),
+                /^t.glb: POSITION: unsupported accessor type VEC3\/"toString"$/);
+  await refused(edited('srgb8.glb', (json) => { json.accessors[1].type = 'constructor'; }),
+                /^t.glb: TEXCOORD_0: unsupported accessor type constructor\/5126$/);
+  await refused(edited('srgb8.glb', (json) => { json.meshes[0].primitives[0].attributes.POSITION = 'length'; }),
+                /^t.glb: POSITION: accessor "length" does not exist$/);
+});
+
+test('a JSON value with its own toString, or with a line break, is shown as JSON', async () => {
+  await refused(edited('srgb8.glb', (json) => { json.accessors[0].bufferView = {toString: 1, valueOf: 1}; }),
+                /^t.glb: POSITION: bufferView \{"toString":1,"valueOf":1\} does not exist$/);
+  await refused(edited('srgb8.glb', (json) => { ext(json).encoding = 'srgb8\nhalf'; }),
+                /^t.glb: unknown sample encoding '"srgb8\\nhalf"'$/);
+  await refused(edited('srgb8.glb', (json) => { ext(json).cameras[1].name = ext(json).cameras[0].name = 'a\nb'.repeat(40); }),
+                /^t.glb: two cameras are named '"a\\nba\\nb.*\.\.\.'$/);
+});
+
+test('a JSON chunk that does not parse is reported on one line', async () => {
+  const {json, views} = readGlb(fs.readFileSync(path.join(corpus, 'srgb8.glb')));
+  const text = JSON.stringify(json, null, 1).replace('"mesh": 0', '"mesh": ,');  // a line break near the error
+  const bin = Buffer.concat(views.map((v) => Buffer.concat([v, Buffer.alloc((4 - (v.length % 4)) % 4)])));
+  const b = glbBytes(Buffer.from(text), bin);
+  await refused(b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength), /^t.glb: its JSON chunk does not parse \(.*\)$/);
+});
+
+test('the sample images of an asset without samples come one page each, of one row', async () => {
+  await refused(edited('holes.glb', (json) => { ext(json).images.sampleTn = []; }),
+                /^t.glb: images.sampleCameras, sampleTn and sampleTm have 1, 0, 1 pages, not one each$/);
+  await refused(edited('holes.glb', (json, views) => {
+    views[json.images[ext(json).images.sampleCameras[0]].bufferView] =
+      encodePng({width: 4, height: 1, channels: 1, bitDepth: 16, data: new Uint16Array(4)});
+  }), /^t.glb: images.sampleCameras\[0\] is 4x1, expected 2048x1$/);
+});
