@@ -244,13 +244,23 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
     ENVIRONMENT "${_web_env}")
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
+  # The GLB loader (mtex_gltf.js) against broken files: minimal cases of what its fuzz harness
+  # found (gltf_test.mjs), then the harness over its corpus, as the C++ targets' fuzz_corpus.NAME
+  # (every seed loads, every past finding is refused with an error of the loader's own), and 500
+  # mutations with seed 1, a few seconds (tests/fuzz/README.md; scripts/fuzz.sh runs it for longer).
+  add_test(NAME web_gltf_loader COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/gltf_test.mjs)
+  set_tests_properties(web_gltf_loader PROPERTIES LABELS web TIMEOUT 120)
+  add_test(NAME fuzz_corpus.glb
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/fuzz/js/glb_fuzz.mjs --runs 500 --seed 1 --timeout 10
+      --artifacts ${_web_scratch}/glb_fuzz/artifacts ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/glb)
+  set_tests_properties(fuzz_corpus.glb PROPERTIES LABELS "web;fuzz" TIMEOUT 120)
   # ESLint (pinned in the tests' lockfile) over the project's JavaScript with eslint.config.js:
   # the recommended rules and a few more that catch bugs, browser globals for the player, Node's
   # for the tests. Any finding, an error or a warning, fails.
   add_test(NAME web_lint
     COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_node}/node_modules/eslint/bin/eslint.js
       --config ${PROJECT_SOURCE_DIR}/eslint.config.js --max-warnings 0
-      runtime/web examples/three eslint.config.js
+      runtime/web examples/three tests/fuzz/js eslint.config.js
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(web_lint PROPERTIES FIXTURES_REQUIRED web LABELS web TIMEOUT 120
     ENVIRONMENT "MACHTEX_WEB_NODE=${_web_node}")
