@@ -35,7 +35,7 @@ for f in tests/fuzz/*_fuzz.cpp; do
   all_targets+=("$name")
 done
 cxx_target_count=${#all_targets[@]}
-all_targets+=(glb)  # last: it takes the free slot of the last round of 2 (13 C++ targets)
+all_targets+=(glb)  # last: with an odd number of C++ targets (15) it takes the free slot of the last round of 2
 node=$(command -v node || true)
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
