@@ -123,7 +123,7 @@ void bind_camera(pyb::module_& m) {
 
   m.def(
       "read_cameras", [](const std::string& path) { return take(read_camera_json(path)).cameras; }, arg("path"),
-      "Reads the project's camera file (JSON, docs/formats.md 'Camera file'); image paths come back resolved\n"
+      "Reads the project's camera file (JSON, docs/cameras.md 'Camera file (JSON)'); image paths come back resolved\n"
       "against the file's folder. Every key is checked (machtex.Error names the file, camera and key).");
   m.def(
       "write_cameras", [](const std::string& path, const std::vector<Camera>& cameras) { check(write_camera_json(path, cameras)); },

@@ -1,5 +1,5 @@
 #pragma once
-// The project's camera file (JSON), docs/formats.md "Camera file". Image paths inside the file are
+// The project's camera file (JSON), docs/cameras.md "Camera file (JSON)". Image paths inside the file are
 // relative to the file's folder; read_camera_json resolves them, write_camera_json writes them
 // relative to the output file's folder when they lie below it.
 //

@@ -429,7 +429,7 @@ function readCrossings(ci, count, table, texelTotal, fail) {
   return crossings;
 }
 
-// A camera file in the project's JSON (docs/formats.md "Camera file (JSON)"): {"cameras": [{name, width,
+// A camera file in the project's JSON (docs/cameras.md "Camera file (JSON)"): {"cameras": [{name, width,
 // height, K: 3x3, R: 3x3, t}]} -> the extension's camera form. Errors name the file, the camera
 // and the key.
 export function parseCameraJson(text, name) {

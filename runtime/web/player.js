@@ -6,7 +6,7 @@
 // URL parameters (docs/browser.md "Play in a browser"):
 //   src=URL          the GLB (default scene.glb beside the page)
 //   camera=NAME      render exactly this camera (a capture camera, or one of `cameras`)
-//   cameras=URL      an extra camera file in the project's JSON (docs/formats.md "Camera file (JSON)")
+//   cameras=URL      an extra camera file in the project's JSON (docs/cameras.md "Camera file (JSON)")
 //   mode=fdi         nearest | linear | fdi | fdi-paper      weights=ulr | angular
 //   k=2              cameras blended per texel, 1..8          width=0.3   fdi's transition width W
 //   relief=on        on | off: march the asset's heights (EXTENSION.md "Relief"); on by default,
