@@ -479,6 +479,123 @@ bool cast_ray(const Mesh& m, const glm::vec3& origin, const glm::vec3& dir, size
   return best < 1e30f;
 }
 
+constexpr float kLevelTexels = 512.f;  // the atlas the claim is made for
+
+// The cage refined at levels 1 to 4 with `rule`, each with its parametric structure.
+void refine_levels(const SubdivCage& cage, SubdivUvInterpolation rule, std::vector<Mesh>* meshes,
+                   std::vector<SubdivSurfaceParams>* params) {
+  for (int level = 1; level <= 4; ++level) {
+    SubdivOptions o;
+    o.level = level;
+    o.uv_interpolation = rule;
+    SubdivReport rep;
+    SubdivSurfaceParams p;
+    auto m = refine_cage(cage, o, &rep, &p);
+    ASSERT_TRUE(m.is_ok()) << m.message();
+    ASSERT_TRUE(rep.uvs);
+    ASSERT_TRUE(m->has_uvs());
+    ASSERT_EQ(p.cage_face.size(), m->triangle_count());
+    ASSERT_EQ(p.corner_uv.size(), m->indices.size());
+    meshes->push_back(std::move(*m));
+    params->push_back(std::move(p));
+  }
+}
+
+// Over 17 x 17 points per cage face, corners and edges (chart borders and seams) included, plus
+// an offset grid whose points fall inside triangles at every level: the worst UV difference (in
+// texels) between every two levels, of level 4 from the cage's bilinear UVs, and of positions.
+struct LevelDifferences {
+  float uv[4][4] = {};
+  float bilinear = 0, position = 0;
+  size_t points = 0;
+  float worst() const {
+    float w = 0;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) w = std::max(w, uv[a][b]);
+    return w;
+  }
+};
+void measure_levels(const SubdivCage& cage, const std::vector<ParamLocator>& locators, LevelDifferences* out) {
+  LevelDifferences& r = *out;
+  for (uint32_t f = 0; f < cage.face_sizes.size(); ++f) {
+    const glm::vec2* c = &cage.uvs[0];
+    const int* fu = &cage.face_uvs[4 * f];
+    for (int pass = 0; pass < 2; ++pass)
+      for (int j = 0; j <= 16; ++j)
+        for (int i = 0; i <= 16; ++i) {
+          glm::vec2 q(i / 16.f, j / 16.f);
+          if (pass == 1) q = glm::fract(q * 0.937f + glm::vec2(0.0618f, 0.0314f));
+          SurfaceSample s[4];
+          for (int l = 0; l < 4; ++l) ASSERT_TRUE(locators[size_t(l)].sample(f, q, &s[l])) << f << " " << q.x << "," << q.y;
+          for (int a = 0; a < 4; ++a)
+            for (int b = a + 1; b < 4; ++b) {
+              const glm::vec2 d = glm::abs(s[a].uv - s[b].uv) * kLevelTexels;
+              r.uv[a][b] = std::max({r.uv[a][b], d.x, d.y});
+              r.position = std::max(r.position, glm::length(s[a].position - s[b].position));
+            }
+          // How far the refined UVs are from the cage's own bilinear UVs: zero for the affine
+          // cross and for the linear rule, not where smoothing around an irregular vertex works.
+          const glm::vec2 bilinear = (1 - q.x) * (1 - q.y) * c[fu[0]] + q.x * (1 - q.y) * c[fu[1]] +
+                                     q.x * q.y * c[fu[2]] + (1 - q.x) * q.y * c[fu[3]];
+          const glm::vec2 d = glm::abs(s[3].uv - bilinear) * kLevelTexels;
+          r.bilinear = std::max({r.bilinear, d.x, d.y});
+          ++r.points;
+        }
+  }
+}
+
+// For reference, points identified by rays from the centre (2000 directions, a Fibonacci sphere),
+// compared where every level's hit lies in the same cage face: the worst UV difference of levels
+// 1, 2, 3 from level 4.
+void measure_along_rays(const std::vector<Mesh>& meshes, const std::vector<SubdivSurfaceParams>& params,
+                        float ray_worst[3]) {
+  for (int l = 0; l < 3; ++l) ray_worst[l] = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const float z = 1.f - 2.f * (float(k) + 0.5f) / 2000.f, r = std::sqrt(1.f - z * z);
+    const float phi = 2.39996323f * float(k);
+    const glm::vec3 dir(r * std::cos(phi), r * std::sin(phi), z);
+    size_t tri[4];
+    glm::vec2 uv[4];
+    for (int l = 0; l < 4; ++l)
+      ASSERT_TRUE(cast_ray(meshes[size_t(l)], glm::vec3(0.f), dir, &tri[l], &uv[l])) << "closed around the centre";
+    bool same_face = true;
+    for (int l = 1; l < 4; ++l) same_face = same_face && params[size_t(l)].cage_face[tri[l]] == params[0].cage_face[tri[0]];
+    if (!same_face) continue;
+    for (int l = 0; l < 3; ++l) {
+      const glm::vec2 d = glm::abs(uv[l] - uv[3]) * kLevelTexels;
+      ray_worst[l] = std::max({ray_worst[l], d.x, d.y});
+    }
+  }
+}
+
+// Chart borders are linear (both rules): at every level, cage vertices on a chart's border keep
+// their cage UVs exactly, so charts stay where the atlas put them.
+void expect_chart_borders_kept(const SubdivCage& cage, const std::vector<ParamLocator>& locators) {
+  std::map<std::pair<int, int>, int> uv_edge_faces;
+  for (size_t f = 0; f < cage.face_sizes.size(); ++f)
+    for (int k = 0; k < 4; ++k) {
+      const int a = cage.face_uvs[4 * f + size_t(k)], b = cage.face_uvs[4 * f + size_t((k + 1) % 4)];
+      ++uv_edge_faces[{std::min(a, b), std::max(a, b)}];
+    }
+  std::set<int> border;
+  for (const auto& [e, count] : uv_edge_faces)
+    if (count == 1) border.insert({e.first, e.second});
+  size_t checked = 0;
+  for (size_t l = 0; l < locators.size(); ++l)
+    for (uint32_t f = 0; f < cage.face_sizes.size(); ++f)
+      for (int k = 0; k < 4; ++k) {
+        const int value = cage.face_uvs[4 * f + size_t(k)];
+        if (!border.count(value)) continue;
+        const glm::vec2 corner[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+        SurfaceSample s;
+        ASSERT_TRUE(locators[l].sample(f, corner[k], &s));
+        EXPECT_NEAR(s.uv.x, cage.uvs[size_t(value)].x, 1e-5f);
+        EXPECT_NEAR(s.uv.y, cage.uvs[size_t(value)].y, 1e-5f);
+        ++checked;
+      }
+  EXPECT_GT(checked, 0u);
+}
+
 TEST(Subdiv, SameSurfacePointMapsToTheSameTexelAtLevels1To4) {
   // The issue's claim: "the same surface point maps to the same texel, within one texel, at
   // levels 1 to 4" (atlas 512^2).
@@ -503,7 +620,6 @@ TEST(Subdiv, SameSurfacePointMapsToTheSameTexelAtLevels1To4) {
   // 2.5, 1.3, 0.64. So the claim holds at levels 1..4 for the linear rule and for affine
   // layouts; around irregular interior UV vertices the smooth rule converges (halving per
   // level) but is within one texel only from level 3 on, on a cage of 2x2 quads per face.
-  constexpr float kTexels = 512.f;
   struct Layout {
     const char* name;
     int grid;
@@ -524,128 +640,42 @@ TEST(Subdiv, SameSurfacePointMapsToTheSameTexelAtLevels1To4) {
     const SubdivCage cage = cube_cage(layout.grid, layout.uvs);
     std::vector<Mesh> meshes;
     std::vector<SubdivSurfaceParams> params;
-    for (int level = 1; level <= 4; ++level) {
-      SubdivOptions o;
-      o.level = level;
-      o.uv_interpolation = layout.rule;
-      SubdivReport rep;
-      SubdivSurfaceParams p;
-      auto m = refine_cage(cage, o, &rep, &p);
-      ASSERT_TRUE(m.is_ok()) << m.message();
-      ASSERT_TRUE(rep.uvs);
-      ASSERT_TRUE(m->has_uvs());
-      ASSERT_EQ(p.cage_face.size(), m->triangle_count());
-      ASSERT_EQ(p.corner_uv.size(), m->indices.size());
-      meshes.push_back(std::move(*m));
-      params.push_back(std::move(p));
-    }
+    ASSERT_NO_FATAL_FAILURE(refine_levels(cage, layout.rule, &meshes, &params));
     std::vector<ParamLocator> locators;
     for (size_t i = 0; i < meshes.size(); ++i) locators.emplace_back(meshes[i], params[i]);
 
-    // 17 x 17 points per cage face, corners and edges (chart borders and seams) included, plus
-    // an offset grid whose points fall inside triangles at every level.
-    float worst[4][4] = {}, worst_bilinear = 0, worst_position = 0;
-    size_t points = 0;
-    for (uint32_t f = 0; f < cage.face_sizes.size(); ++f) {
-      const glm::vec2* c = &cage.uvs[0];
-      const int* fu = &cage.face_uvs[4 * f];
-      for (int pass = 0; pass < 2; ++pass)
-        for (int j = 0; j <= 16; ++j)
-          for (int i = 0; i <= 16; ++i) {
-            glm::vec2 q(i / 16.f, j / 16.f);
-            if (pass == 1) q = glm::fract(q * 0.937f + glm::vec2(0.0618f, 0.0314f));
-            SurfaceSample s[4];
-            for (int l = 0; l < 4; ++l) ASSERT_TRUE(locators[size_t(l)].sample(f, q, &s[l])) << f << " " << q.x << "," << q.y;
-            for (int a = 0; a < 4; ++a)
-              for (int b = a + 1; b < 4; ++b) {
-                const glm::vec2 d = glm::abs(s[a].uv - s[b].uv) * kTexels;
-                worst[a][b] = std::max({worst[a][b], d.x, d.y});
-                worst_position = std::max(worst_position, glm::length(s[a].position - s[b].position));
-              }
-            // How far the refined UVs are from the cage's own bilinear UVs: zero for the affine
-            // cross and for the linear rule, not where smoothing around an irregular vertex works.
-            const glm::vec2 bilinear = (1 - q.x) * (1 - q.y) * c[fu[0]] + q.x * (1 - q.y) * c[fu[1]] +
-                                       q.x * q.y * c[fu[2]] + (1 - q.x) * q.y * c[fu[3]];
-            const glm::vec2 d = glm::abs(s[3].uv - bilinear) * kTexels;
-            worst_bilinear = std::max({worst_bilinear, d.x, d.y});
-            ++points;
-          }
-    }
-    float worst_all = 0;
-    for (int a = 0; a < 4; ++a)
-      for (int b = a + 1; b < 4; ++b) worst_all = std::max(worst_all, worst[a][b]);
+    LevelDifferences d;
+    ASSERT_NO_FATAL_FAILURE(measure_levels(cage, locators, &d));
     std::printf("%s: %zu points, worst UV difference (texels of 512) levels 1-2 %.3f, 2-3 %.3f, 3-4 %.3f, "
                 "any two of 1..4 %.3f; level 4 from the cage's bilinear UVs %.2f\n",
-                layout.name, points, worst[0][1], worst[1][2], worst[2][3], worst_all, worst_bilinear);
+                layout.name, d.points, d.uv[0][1], d.uv[1][2], d.uv[2][3], d.worst(), d.bilinear);
     const bool affine = layout.uvs == CubeUvs::cross || layout.rule == SubdivUvInterpolation::linear;
     if (affine) {
-      EXPECT_LE(worst_all, 1.f) << "the issue's claim";
-      EXPECT_LT(worst_bilinear, 0.01f);
+      EXPECT_LE(d.worst(), 1.f) << "the issue's claim";
+      EXPECT_LT(d.bilinear, 0.01f);
     } else {
-      EXPECT_GT(worst_bilinear, 2.f) << "the hexagons exercise face-varying smoothing";
+      EXPECT_GT(d.bilinear, 2.f) << "the hexagons exercise face-varying smoothing";
       // Converging: each level at most 0.6 times the previous difference ...
-      EXPECT_LT(worst[1][2], 0.6f * worst[0][1]);
-      EXPECT_LT(worst[2][3], 0.6f * worst[1][2]);
+      EXPECT_LT(d.uv[1][2], 0.6f * d.uv[0][1]);
+      EXPECT_LT(d.uv[2][3], 0.6f * d.uv[1][2]);
       // ... and within one texel from level 3 on the finer cage.
       if (layout.grid == 2) {
-        EXPECT_LE(worst[2][3], 1.f);
+        EXPECT_LE(d.uv[2][3], 1.f);
       }
     }
     // The same point of the surface, so positions agree up to the coarse levels' error: level-1
     // vertices are on the limit surface, but between them the flat triangles sag and their
     // linear parameterisation drifts along the surface (0.06 m on the 1x1 cage).
-    EXPECT_LT(worst_position, 0.08f / float(layout.grid));
+    EXPECT_LT(d.position, 0.08f / float(layout.grid));
 
-    // For reference, points identified by rays from the centre (2000 directions, a Fibonacci
-    // sphere), compared where every level's hit lies in the same cage face.
     if (layout.grid == 2 && layout.rule == SubdivUvInterpolation::linear) {
-      float ray_worst[4] = {};
-      for (int k = 0; k < 2000; ++k) {
-        const float z = 1.f - 2.f * (float(k) + 0.5f) / 2000.f, r = std::sqrt(1.f - z * z);
-        const float phi = 2.39996323f * float(k);
-        const glm::vec3 dir(r * std::cos(phi), r * std::sin(phi), z);
-        size_t tri[4];
-        glm::vec2 uv[4];
-        for (int l = 0; l < 4; ++l)
-          ASSERT_TRUE(cast_ray(meshes[size_t(l)], glm::vec3(0.f), dir, &tri[l], &uv[l])) << "closed around the centre";
-        bool same_face = true;
-        for (int l = 1; l < 4; ++l) same_face = same_face && params[size_t(l)].cage_face[tri[l]] == params[0].cage_face[tri[0]];
-        if (!same_face) continue;
-        for (int l = 0; l < 3; ++l) {
-          const glm::vec2 d = glm::abs(uv[l] - uv[3]) * kTexels;
-          ray_worst[l] = std::max({ray_worst[l], d.x, d.y});
-        }
-      }
+      float ray_worst[3];
+      ASSERT_NO_FATAL_FAILURE(measure_along_rays(meshes, params, ray_worst));
       std::printf("  along rays from the centre instead: levels 1, 2, 3 from level 4: %.2f, %.2f, %.2f texels\n",
                   ray_worst[0], ray_worst[1], ray_worst[2]);
       EXPECT_LT(ray_worst[2], ray_worst[0]) << "the geometry converges too";
     }
-
-    // Chart borders are linear (both rules): at every level, cage vertices on a chart's border
-    // keep their cage UVs exactly, so charts stay where the atlas put them.
-    std::map<std::pair<int, int>, int> uv_edge_faces;
-    for (size_t f = 0; f < cage.face_sizes.size(); ++f)
-      for (int k = 0; k < 4; ++k) {
-        const int a = cage.face_uvs[4 * f + size_t(k)], b = cage.face_uvs[4 * f + size_t((k + 1) % 4)];
-        ++uv_edge_faces[{std::min(a, b), std::max(a, b)}];
-      }
-    std::set<int> border;
-    for (const auto& [e, count] : uv_edge_faces)
-      if (count == 1) border.insert({e.first, e.second});
-    size_t checked = 0;
-    for (size_t l = 0; l < meshes.size(); ++l)
-      for (uint32_t f = 0; f < cage.face_sizes.size(); ++f)
-        for (int k = 0; k < 4; ++k) {
-          const int value = cage.face_uvs[4 * f + size_t(k)];
-          if (!border.count(value)) continue;
-          const glm::vec2 corner[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-          SurfaceSample s;
-          ASSERT_TRUE(locators[l].sample(f, corner[k], &s));
-          EXPECT_NEAR(s.uv.x, cage.uvs[size_t(value)].x, 1e-5f);
-          EXPECT_NEAR(s.uv.y, cage.uvs[size_t(value)].y, 1e-5f);
-          ++checked;
-        }
-    EXPECT_GT(checked, 0u);
+    expect_chart_borders_kept(cage, locators);
   }
 }
 
