@@ -60,6 +60,14 @@ class ShardedBake : public ::testing::Test {
   static std::string shard_cmd(const std::string& shard, const std::string& extra, const std::string& out) {
     return kTool + " bake " + bake_args() + " --shard " + shard + " " + extra + " --out " + out;
   }
+  // The N samples parts of an --exposure off bake, dir/s1.part .. dir/sN.part.
+  static void exposure_off_shards(const std::string& dir, int n, std::vector<std::string>* parts) {
+    for (int i = 1; i <= n; ++i) {
+      parts->push_back(dir + "/s" + std::to_string(i) + ".part");
+      auto r = run_command(shard_cmd(std::to_string(i) + "/" + std::to_string(n), "--exposure off", parts->back()));
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+    }
+  }
   // The emitted commands of an N-shard bake of `out`, run by bash.
   static test::CommandResult emit_and_run(uint32_t shards, const std::string& out, const std::string& extra = "",
                                           const std::string& args = bake_args()) {
@@ -157,11 +165,7 @@ TEST_F(ShardedBake, WithReliefTheMergedAssetIsTheLocalBakesBytes) {
 TEST_F(ShardedBake, ExposureOffIsTheShardsThenMergeInAnyOrder) {
   const std::string dir = test::scratch_dir();
   std::vector<std::string> parts;
-  for (int i = 1; i <= 3; ++i) {
-    parts.push_back(dir + "/s" + std::to_string(i) + ".part");
-    auto r = run_command(shard_cmd(std::to_string(i) + "/3", "--exposure off", parts.back()));
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
+  ASSERT_NO_FATAL_FAILURE(exposure_off_shards(dir, 3, &parts));
   std::vector<std::string> order = {parts[2], parts[0], parts[1]};
   for (int k = 0; k < 2; ++k) {
     const std::string out = dir + "/merged" + std::to_string(k) + ".mtex";
@@ -179,11 +183,7 @@ TEST_F(ShardedBake, ExposureOffIsTheShardsThenMergeInAnyOrder) {
 TEST_F(ShardedBake, TheStreamedMergeGivesTheSameBytesForAnyBlockSize) {
   const std::string dir = test::scratch_dir();
   std::vector<std::string> parts;
-  for (int i = 1; i <= 3; ++i) {
-    parts.push_back(dir + "/s" + std::to_string(i) + ".part");
-    auto r = run_command(shard_cmd(std::to_string(i) + "/3", "--exposure off", parts.back()));
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
+  ASSERT_NO_FATAL_FAILURE(exposure_off_shards(dir, 3, &parts));
   for (uint64_t block : {uint64_t(1), uint64_t(777), uint64_t(1) << 40}) {
     const std::string out = dir + "/merged-" + std::to_string(block) + ".mtex";
     MergeOptions options;
@@ -202,11 +202,7 @@ TEST_F(ShardedBake, TheStreamedMergeGivesTheSameBytesForAnyBlockSize) {
 TEST_F(ShardedBake, TheMergeRefusesDamagedSamplesAndLeavesNoAsset) {
   const std::string dir = test::scratch_dir();
   std::vector<std::string> parts;
-  for (int i = 1; i <= 2; ++i) {
-    parts.push_back(dir + "/s" + std::to_string(i) + ".part");
-    auto r = run_command(shard_cmd(std::to_string(i) + "/2", "--exposure off", parts.back()));
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
+  ASSERT_NO_FATAL_FAILURE(exposure_off_shards(dir, 2, &parts));
   auto part = read_part(parts[1]);
   ASSERT_TRUE(part) << part.message();
   const PartChunk* samples = nullptr;
