@@ -1,7 +1,9 @@
 #include "common/mesh_generators.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -100,6 +102,59 @@ void compact(Mesh* m) {
     i = remap[i];
   }
   m->positions = std::move(positions);
+}
+
+// Appends a closed or open piece to `m`: `corners` and triangles on them, each wound so that its
+// normal points away from `inside` (the pieces are convex, or a roof seen from below).
+void append_piece(Mesh* m, const std::vector<glm::vec3>& corners, const std::vector<uint32_t>& triangles,
+                  const glm::vec3& inside) {
+  const uint32_t base = uint32_t(m->positions.size());
+  m->positions.insert(m->positions.end(), corners.begin(), corners.end());
+  for (size_t i = 0; i < triangles.size(); i += 3) {
+    uint32_t a = base + triangles[i], b = base + triangles[i + 1], c = base + triangles[i + 2];
+    const glm::vec3 pa = m->positions[a], pb = m->positions[b], pc = m->positions[c];
+    if (glm::dot(glm::cross(pb - pa, pc - pa), (pa + pb + pc) / 3.f - inside) < 0) std::swap(b, c);
+    m->indices.insert(m->indices.end(), {a, b, c});
+  }
+}
+
+// A box around `centre` with half-extents `half` along `along` (unit, horizontal), y and their
+// cross product: 8 corners, 12 triangles.
+void append_box(Mesh* m, const glm::vec3& centre, const glm::vec3& along, const glm::vec3& half) {
+  const glm::vec3 up(0, 1, 0), across = glm::cross(along, up);
+  std::vector<glm::vec3> corners;
+  for (int i = 0; i < 8; ++i)
+    corners.push_back(centre + (i & 1 ? 1.f : -1.f) * half.x * along + (i & 2 ? 1.f : -1.f) * half.y * up +
+                      (i & 4 ? 1.f : -1.f) * half.z * across);
+  // Faces -along, +along, -y, +y, -across, +across, each a quad split in two.
+  std::vector<uint32_t> triangles;
+  for (const std::array<uint32_t, 4>& q : {std::array<uint32_t, 4>{0, 2, 6, 4}, {1, 3, 7, 5}, {0, 1, 5, 4},
+                                           {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 5, 7, 6}})
+    triangles.insert(triangles.end(), {q[0], q[1], q[2], q[0], q[2], q[3]});
+  append_piece(m, corners, triangles, centre);
+}
+
+// Corner k of a regular octagon of circumradius r around the y axis at height y (a flat side
+// faces +z).
+glm::vec3 octagon_corner(int k, float r, float y) {
+  const float a = kPi / 8 + kPi / 4 * float(k % 8);
+  return {r * std::sin(a), y, r * std::cos(a)};
+}
+
+// A closed octagonal prism from y0 to y1: 16 corners, 8 side quads and two caps fanned from
+// one corner, 28 triangles.
+void append_octagonal_prism(Mesh* m, float r, float y0, float y1) {
+  std::vector<glm::vec3> corners;
+  for (float y : {y0, y1})
+    for (int k = 0; k < 8; ++k) corners.push_back(octagon_corner(k, r, y));
+  std::vector<uint32_t> triangles;
+  for (uint32_t k = 0; k < 8; ++k) {
+    const uint32_t n = (k + 1) % 8;
+    triangles.insert(triangles.end(), {k, n, 8 + n, k, 8 + n, 8 + k});
+  }
+  for (uint32_t cap : {0u, 8u})
+    for (uint32_t k = 1; k + 1 < 8; ++k) triangles.insert(triangles.end(), {cap, cap + k, cap + k + 1});
+  append_piece(m, corners, triangles, glm::vec3(0, (y0 + y1) / 2, 0));
 }
 
 }  // namespace
@@ -361,6 +416,67 @@ Mesh with_zero_area_faces(const Mesh& mesh, int count) {
   return m;
 }
 
+Mesh pavilion() {
+  constexpr float kSlab = 0.35f;          // floor slab thickness; its top is the floor
+  constexpr float kEaves = kSlab + 3.4f;  // pillar tops, ring beam top, roof edge
+  constexpr float kPillarRadius = 2.35f;  // octagon the pillars' axes stand on
+  Mesh m;
+  append_octagonal_prism(&m, 2.8f, 0, kSlab);
+  for (int k = 0; k < 8; ++k) {
+    const glm::vec3 base = octagon_corner(k, kPillarRadius, 0);
+    const glm::vec3 tangent = glm::normalize(glm::vec3(base.z, 0, -base.x));
+    append_box(&m, base + glm::vec3(0, (kSlab + kEaves) / 2, 0), tangent, {0.13f, (kEaves - kSlab) / 2, 0.13f});
+  }
+  // Side k runs from pillar k to pillar k + 1; side 7 faces +z and is left open.
+  for (int k = 0; k < 8; ++k) {
+    const glm::vec3 a = octagon_corner(k, kPillarRadius, 0), b = octagon_corner(k + 1, kPillarRadius, 0);
+    const glm::vec3 along = glm::normalize(b - a), middle = (a + b) / 2.f;
+    const float half_length = glm::length(b - a) / 2;
+    append_box(&m, middle + glm::vec3(0, kEaves - 0.125f, 0), along, {half_length, 0.125f, 0.1f});
+    if (k == 7) continue;
+    constexpr float kLowRail = kSlab + 0.35f, kHighRail = kSlab + 0.95f;
+    for (float y : {kLowRail, kHighRail}) append_box(&m, middle + glm::vec3(0, y, 0), along, {half_length, 0.04f, 0.05f});
+    for (float t : {0.25f, 0.5f, 0.75f})
+      append_box(&m, a + t * (b - a) + glm::vec3(0, (kLowRail + kHighRail) / 2, 0), along,
+                 {0.04f, (kHighRail - kLowRail) / 2, 0.04f});
+  }
+  // The roof: two sloping bands of 8 quads over the eaves, closed at the top by a flat octagon,
+  // open below.
+  std::vector<glm::vec3> roof;
+  for (const glm::vec2& ring : {glm::vec2(3.2f, kEaves), glm::vec2(1.9f, kEaves + 0.8f), glm::vec2(0.9f, kEaves + 1.25f)})
+    for (int k = 0; k < 8; ++k) roof.push_back(octagon_corner(k, ring.x, ring.y));
+  std::vector<uint32_t> triangles;
+  for (uint32_t band = 0; band < 2; ++band)
+    for (uint32_t k = 0; k < 8; ++k) {
+      const uint32_t lo = 8 * band, hi = lo + 8, n = (k + 1) % 8;
+      triangles.insert(triangles.end(), {lo + k, lo + n, hi + n, lo + k, hi + n, hi + k});
+    }
+  for (uint32_t k = 1; k + 1 < 8; ++k) triangles.insert(triangles.end(), {16, 16 + k, 16 + k + 1});
+  append_piece(&m, roof, triangles, glm::vec3(0, kEaves - 10, 0));
+  append_octagonal_prism(&m, 0.6f, kEaves + 1.25f, kEaves + 1.7f);
+  return m;
+}
+
+Mesh uv_cube() {
+  Mesh m;
+  // Face by face (axis, side): corners counter-clockwise seen from outside, uv (0,0) (1,0) (1,1)
+  // (0,1) on each.
+  for (int axis = 0; axis < 3; ++axis)
+    for (float side : {-1.f, 1.f}) {
+      glm::vec3 n(0), u(0), v(0);
+      n[axis] = side;
+      u[(axis + 1) % 3] = side;
+      v[(axis + 2) % 3] = 1;
+      const uint32_t base = uint32_t(m.positions.size());
+      for (const glm::vec2& q : {glm::vec2(0, 0), glm::vec2(1, 0), glm::vec2(1, 1), glm::vec2(0, 1)}) {
+        m.positions.push_back(n + (2 * q.x - 1) * u + (2 * q.y - 1) * v);
+        m.uvs.push_back(q);
+      }
+      add_quad(&m, base, base + 1, base + 2, base + 3);
+    }
+  return m;
+}
+
 std::vector<NamedMesh> generated_corpus() {
   std::vector<NamedMesh> c;
   c.push_back({"sphere", sphere(3)});
@@ -410,6 +526,52 @@ std::vector<std::pair<std::string, std::string>> broken_obj_meshes() {
        "v 0 0 0\nv 2 0 0\nv 2 0 -2\nv 0 0 -2\nv 0 0 0\nv 2 0 0\nv 2 0 -2\nv 0 0 -2\n"
        "f 1 2 3\nf 1 3 4\nf 7 6 5\nf 8 7 5\n"},
   };
+}
+
+std::string obj_text(const Mesh& mesh) {
+  std::string text;
+  char line[96];
+  // Distinct values numbered in order of first use, 1-based as OBJ counts.
+  auto number = [&](auto& seen, const auto& value, auto&& write) {
+    auto [it, inserted] = seen.emplace(value, uint32_t(seen.size() + 1));
+    if (inserted) write(value);
+    return it->second;
+  };
+  std::map<std::array<float, 3>, uint32_t> positions;
+  std::map<std::array<float, 2>, uint32_t> uvs;
+  std::vector<uint32_t> position_of(mesh.positions.size()), uv_of(mesh.has_uvs() ? mesh.positions.size() : 0);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    const glm::vec3& p = mesh.positions[i];
+    position_of[i] = number(positions, std::array<float, 3>{p.x, p.y, p.z}, [&](const std::array<float, 3>& q) {
+      std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", double(q[0]), double(q[1]), double(q[2]));
+      text += line;
+    });
+  }
+  for (size_t i = 0; i < uv_of.size(); ++i) {
+    const glm::vec2& uv = mesh.uvs[i];
+    // OBJ's vt origin is bottom-left, the mesh's top-left.
+    uv_of[i] = number(uvs, std::array<float, 2>{uv.x, 1 - uv.y}, [&](const std::array<float, 2>& q) {
+      std::snprintf(line, sizeof line, "vt %.9g %.9g\n", double(q[0]), double(q[1]));
+      text += line;
+    });
+  }
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    text += "f";
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = mesh.indices[3 * t + size_t(k)];
+      text += " " + std::to_string(position_of[i]);
+      if (!uv_of.empty()) text += "/" + std::to_string(uv_of[i]);
+    }
+    text += "\n";
+  }
+  return text;
+}
+
+std::vector<std::pair<std::string, std::string>> generated_obj_meshes() {
+  std::vector<std::pair<std::string, std::string>> files = broken_obj_meshes();
+  files.push_back({"cube.obj", obj_text(uv_cube())});
+  files.push_back({"pavilion.obj", obj_text(pavilion())});
+  return files;
 }
 
 std::string write_broken_obj_meshes(const std::string& dir) {

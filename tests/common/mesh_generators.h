@@ -56,6 +56,22 @@ Mesh terrain_with_holes(int target_triangles, uint32_t seed = 1);
 // per-vertex jitter (a fraction of the edge length). Radius about 1 m.
 Mesh noisy_closed_surface(int target_triangles, uint32_t seed = 1);
 
+// A stand-in for an architectural model such as the shared data's gazebo.obj, an octagonal garden
+// pavilion about 6.4 m across and 5.5 m tall with y up: a floor slab, eight pillars, two rails
+// with three balusters between them on seven sides (the eighth is the entrance), a ring beam, a
+// roof and a lantern on it, each part a separate piece: 706 triangles in 54 edge-connected
+// components, 51 of them boxes. Every component is closed but the roof, an open sheet whose eaves
+// are one boundary loop of 8 edges. Parts touch or pass through one another (the pillars stand on
+// the slab, the rails run into the pillars, the lantern sits on the roof's flat top) without
+// sharing a vertex. (gazebo.obj: 730 triangles, 56 components, 53 of them boxes, 8 boundary
+// edges, all on its roof.)
+Mesh pavilion();
+
+// A 2 m cube around the origin whose six faces each map onto the whole UV square, so every texel
+// is claimed by six faces (the shared data's cube.obj, a modeller's default cube, does the same):
+// 8 positions, 4 uvs, 12 triangles.
+Mesh uv_cube();
+
 // Modifiers for broken-input corpora.
 // Appends a copy of every `every`-th triangle (same vertices, same winding).
 Mesh with_duplicate_faces(const Mesh& mesh, int every = 7);
@@ -88,5 +104,13 @@ std::vector<NamedMesh> generated_corpus();
 std::vector<std::pair<std::string, std::string>> broken_obj_meshes();
 // Writes them into `dir` (created); returns `dir`.
 std::string write_broken_obj_meshes(const std::string& dir);
+
+// OBJ text of `mesh`: one v per distinct position and one vt per distinct uv (so a corner names
+// its position and its uv separately, as a modeller's export does), then the faces.
+std::string obj_text(const Mesh& mesh);
+
+// The OBJ files the mesh-file tests walk, generated: the broken meshes above, cube.obj
+// (uv_cube()) and pavilion.obj (pavilion()), as (file name, OBJ text).
+std::vector<std::pair<std::string, std::string>> generated_obj_meshes();
 
 }  // namespace machtex::test

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "common/mesh_generators.h"
+
 namespace machtex::test {
 
 namespace fs = std::filesystem;
@@ -52,6 +54,24 @@ CommandResult run_command(const std::string& command_line) {
 std::string shared_data() {
   std::error_code ec;
   return fs::is_directory(MACHTEX_SHARED_DATA, ec) ? std::string(MACHTEX_SHARED_DATA) : std::string();
+}
+
+std::vector<std::string> mesh_files(const std::string& dir) {
+  fs::create_directories(dir);
+  std::vector<std::string> paths;
+  for (const auto& [name, text] : generated_obj_meshes()) {
+    paths.push_back(dir + "/" + name);
+    std::ofstream(paths.back(), std::ios::binary) << text;
+  }
+  const std::string data = shared_data();
+  std::error_code ec;
+  if (data.empty() || !fs::is_directory(data + "/meshes", ec)) return paths;
+  std::vector<std::string> shared;
+  for (const auto& entry : fs::directory_iterator(data + "/meshes"))
+    if (entry.path().extension() == ".obj") shared.push_back(entry.path().string());
+  std::sort(shared.begin(), shared.end());
+  paths.insert(paths.end(), shared.begin(), shared.end());
+  return paths;
 }
 
 int line_count(const std::string& text) { return int(std::count(text.begin(), text.end(), '\n')); }

@@ -2,6 +2,7 @@
 // Helpers shared by the test suites: scratch folders, running the command-line tools.
 
 #include <string>
+#include <vector>
 
 namespace machtex::test {
 
@@ -18,6 +19,12 @@ CommandResult run_command(const std::string& command_line);
 
 // Path of the shared data folder, or "" when it is absent (tests then skip with a message).
 std::string shared_data();
+
+// The OBJ files the mesh tests walk, generated first: generated_obj_meshes()
+// (common/mesh_generators.h: the broken meshes, cube.obj, pavilion.obj) written into `dir`
+// (created), then, when the shared data folder is present, every meshes/*.obj in it (the real
+// gazebo.obj, cube.obj and broken meshes), by name. Paths; a test picks files by file name.
+std::vector<std::string> mesh_files(const std::string& dir);
 
 // Lines in `text` (newline characters).
 int line_count(const std::string& text);
