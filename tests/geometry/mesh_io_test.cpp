@@ -8,8 +8,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 
 #include "common/mesh_generators.h"
 #include "common/test_util.h"
@@ -448,19 +450,18 @@ TEST(MeshIo, NonFiniteCoordinates) {
 
 void expect_read_and_round_trip(const std::string& path, const std::string& scratch);
 
-TEST(MeshIo, BrokenMeshesAreReadWithTheirRepairsCounted) {
-  // Inputs written here: the defects, not any data folder's files.
+TEST(MeshIo, MeshFilesAreReadWithTheirRepairsCounted) {
+  // The generated files (broken meshes, cube, pavilion), and the shared data's when it is present.
   const std::string scratch = test::scratch_dir();
-  const std::string dir = test::write_broken_obj_meshes(scratch + "/meshes");
-  for (const char* name : {"duplicate_edge.obj", "double_sided.obj", "zero_area_face.obj"})
-    expect_read_and_round_trip(dir + "/" + name, scratch);
-}
-
-TEST(MeshIo, SharedBrokenMeshesAreReadWithTheirRepairsCounted) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "needs the shared data's test meshes";
-  for (const char* name : {"duplicate_edge.obj", "double_sided.obj", "zero_area_face.obj", "cube.obj", "gazebo.obj"})
-    expect_read_and_round_trip(data + "/meshes/" + name, test::scratch_dir());
+  const std::set<std::string> names = {"duplicate_edge.obj", "double_sided.obj", "zero_area_face.obj",
+                                       "cube.obj",           "pavilion.obj",     "gazebo.obj"};
+  size_t read = 0;
+  for (const std::string& path : test::mesh_files(scratch + "/meshes")) {
+    if (!names.count(std::filesystem::path(path).filename().string())) continue;
+    expect_read_and_round_trip(path, scratch);
+    ++read;
+  }
+  EXPECT_EQ(read, test::shared_data().empty() ? 5u : 10u);  // gazebo.obj stands where pavilion.obj does
 }
 
 // Reads `path` (its repairs reported), writes it as PLY into `scratch` and reads that back

@@ -1,11 +1,14 @@
 // The OBJ reader and writer: round trips with uvs (and OBJ's flipped v), triangulation,
-// negative indices, errors that name the line, and the broken meshes in ../shared/data/meshes.
+// negative indices, errors that name the line, and the mesh files (generated, and the shared
+// data's when present).
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <utility>
 
+#include "common/mesh_generators.h"
 #include "common/test_util.h"
 #include "geometry/facade.h"
 #include "geometry/obj_io.h"
@@ -121,25 +124,39 @@ TEST(ObjIo, DegenerateFacesAreCountedNotFatal) {
   EXPECT_EQ(m->triangle_count(), 1u);
 }
 
-TEST(ObjIo, SharedBrokenMeshesLoadOrFailCleanly) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
-  const std::string folder = data + "/meshes";
-  int seen = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
-    if (entry.path().extension() != ".obj") continue;
-    ++seen;
+TEST(ObjIo, MeshFilesLoadOrFailCleanly) {
+  const std::string dir = test::scratch_dir() + "/meshes";
+  const std::vector<std::string> files = test::mesh_files(dir);
+  for (const std::string& path : files) {
+    SCOPED_TRACE(path);
     ObjReadReport rep;
-    auto m = read_obj(entry.path().string(), &rep);
+    auto m = read_obj(path, &rep);
     if (!m.is_ok()) {
-      EXPECT_NE(m.message().find(entry.path().filename().string()), std::string::npos) << m.message();
+      EXPECT_NE(m.message().find(std::filesystem::path(path).filename().string()), std::string::npos) << m.message();
       continue;
     }
-    EXPECT_TRUE(validate(*m, entry.path().string()).is_ok()) << entry.path();
+    EXPECT_TRUE(validate(*m, path).is_ok());
     EXPECT_EQ(rep.triangles, m->triangle_count());
   }
-  EXPECT_GE(seen, 6);
-  auto gazebo = read_obj(folder + "/gazebo.obj");
+  // The generated meshes come back corner by corner as they were made.
+  for (const auto& [name, made] : {std::pair{"pavilion.obj", test::pavilion()}, std::pair{"cube.obj", test::uv_cube()}}) {
+    SCOPED_TRACE(name);
+    auto back = read_obj(dir + "/" + name);
+    ASSERT_TRUE(back.is_ok()) << back.message();
+    ASSERT_EQ(back->triangle_count(), made.triangle_count());
+    ASSERT_EQ(back->has_uvs(), made.has_uvs());
+    for (size_t t = 0; t < made.triangle_count(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(back->vertex(t, k), made.vertex(t, k));
+        if (made.has_uvs()) {
+          ASSERT_EQ(back->uvs[back->indices[3 * t + k]], made.uvs[made.indices[3 * t + k]]);
+        }
+      }
+  }
+  const std::string data = test::shared_data();
+  if (data.empty()) return;
+  EXPECT_GE(files.size(), test::generated_obj_meshes().size() + 6);  // the shared meshes were walked too
+  auto gazebo = read_obj(data + "/meshes/gazebo.obj");
   ASSERT_TRUE(gazebo.is_ok()) << gazebo.message();
   EXPECT_GT(gazebo->triangle_count(), 500u);
 }

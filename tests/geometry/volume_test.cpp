@@ -1,7 +1,7 @@
 // OpenVDB volumes (geometry/volume.h): level sets and fog grids meshed back closed, outward and
 // near the surface they came from; grid choice by name and every error the header lists; and
-// remeshing messy meshes (soup, fans, duplicates, unwelded, open sheets, the shared broken
-// meshes) into watertight, consistently oriented manifolds near the input.
+// remeshing messy meshes (soup, fans, duplicates, unwelded, open sheets, the mesh files:
+// broken meshes, cube, pavilion) into watertight, consistently oriented manifolds near the input.
 
 #include <gtest/gtest.h>
 
@@ -329,20 +329,23 @@ TEST(Remesh, CloseRadiusFillsAHoleThatTheVoxelSizeAloneDoesNot) {
   EXPECT_NEAR(signed_volume(*closed), 1.0, 0.25);
 }
 
-TEST(Remesh, SharedBrokenMeshes) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "no shared data folder";
-  size_t meshed = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(data + "/meshes")) {
-    if (entry.path().extension() != ".obj") continue;
-    SCOPED_TRACE(entry.path().string());
-    auto in = read_mesh(entry.path().string());
+TEST(Remesh, MeshFilesBecomeClosedManifoldsNearTheInput) {
+  const std::vector<std::string> files = test::mesh_files(test::scratch_dir() + "/meshes");
+  size_t meshed = 0, unusable = 0;
+  for (const std::string& path : files) {
+    SCOPED_TRACE(path);
+    auto in = read_mesh(path);
     ASSERT_TRUE(in.is_ok()) << in.message();
     const Bounds3 b = bounds(*in);
     RemeshOptions o;
     o.voxel_size = glm::length(b.extent()) / 64.f;
     auto m = remesh(*in, o);
-    if (!m && m.message().find("no usable triangle") != std::string::npos) continue;  // all zero-area
+    if (std::filesystem::path(path).filename() == "zero_area_face.obj") {  // nothing but collinear corners
+      ASSERT_FALSE(m.is_ok());
+      EXPECT_NE(m.message().find("no usable triangle"), std::string::npos) << m.message();
+      ++unusable;
+      continue;
+    }
     ASSERT_TRUE(m.is_ok()) << m.message();
     EXPECT_GT(m->triangle_count(), 0u);
     EXPECT_EQ(closed_manifold_problem(*m), "");
@@ -350,7 +353,8 @@ TEST(Remesh, SharedBrokenMeshes) {
     EXPECT_LE(max_distance(*m, *in), 2.5f * o.voxel_size);
     ++meshed;
   }
-  EXPECT_GT(meshed, 0u);
+  EXPECT_EQ(unusable, test::shared_data().empty() ? 1u : 2u);
+  EXPECT_GE(meshed, 6u);
 }
 
 TEST(Remesh, Errors) {
