@@ -1,12 +1,14 @@
 // The whole automatic atlas (clean -> segment -> parameterise -> pack -> texels, gutters) over a
-// corpus of inputs: the shared meshes and generated ones. Properties that must hold on every
-// input: no texel centre claimed twice, no flipped triangle, charts at least `padding` texels
-// apart (checked by brute force, independently of the packer), pages within max_size, the texel
-// size honoured, gutter sources valid texels of the right chart.
+// corpus of inputs: generated meshes and the mesh files (generated, and the shared data's when
+// present). Properties that must hold on every input: no texel centre claimed twice, no flipped
+// triangle, charts at least `padding` texels apart (checked by brute force, independently of the
+// packer), pages within max_size, the texel size honoured, gutter sources valid texels of the
+// right chart.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <utility>
@@ -41,14 +43,13 @@ std::vector<Input> generated_corpus() {
   };
 }
 
-std::vector<Input> shared_corpus() {
+// The mesh files (common/test_util.h mesh_files): generated, and the shared data's when present.
+std::vector<Input> file_corpus(const std::string& dir) {
   std::vector<Input> inputs;
-  const std::string data = test::shared_data();
-  if (data.empty()) return inputs;
-  for (const char* name : {"gazebo.obj", "cube.obj", "double_sided.obj", "degenerate_edge.obj", "duplicate_edge.obj",
-                           "zero_area_face.obj", "zero_length_edge.obj"}) {
-    auto mesh = read_obj(data + "/meshes/" + name);
-    if (mesh) inputs.push_back({name, *mesh});
+  for (const std::string& path : test::mesh_files(dir)) {
+    auto mesh = read_obj(path);
+    EXPECT_TRUE(mesh) << mesh.message();
+    if (mesh) inputs.push_back({path, *mesh});
   }
   return inputs;
 }
@@ -193,10 +194,9 @@ TEST(AtlasCorpus, GeneratedMeshes) {
   }
 }
 
-TEST(AtlasCorpus, SharedMeshes) {
-  const std::vector<Input> inputs = shared_corpus();
-  if (inputs.empty()) GTEST_SKIP() << "../shared/data/meshes is absent";
-  for (const Input& in : inputs) {
+TEST(AtlasCorpus, MeshFiles) {
+  size_t sound = 0;
+  for (const Input& in : file_corpus(test::scratch_dir() + "/meshes")) {
     SCOPED_TRACE(in.name);
     AtlasOptions o;
     o.texel_size = texel_size_for(in.mesh, 150e3);
@@ -208,7 +208,9 @@ TEST(AtlasCorpus, SharedMeshes) {
       continue;
     }
     expect_sound_atlas(*a, o);
+    ++sound;
   }
+  EXPECT_GE(sound, test::shared_data().empty() ? 6u : 12u);  // all but zero_area_face.obj
 }
 
 TEST(AtlasCorpus, EveryPaddingKeepsChartsApart) {
@@ -298,28 +300,32 @@ TEST(AtlasCorpus, AResolutionGivesOnePageOfThatSize) {
 }
 
 TEST(AtlasCorpus, OverlappingMeshUvsKeepIsAnErrorAutoReplacesThemWithOneWarning) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
-  auto cube = read_obj(data + "/meshes/cube.obj");
-  ASSERT_TRUE(cube) << cube.message();
-  ASSERT_TRUE(cube->has_uvs());
-  AtlasOptions o;
-  o.texel_size = 0.02f;
-  o.uv = UvPolicy::keep;
-  auto kept = build_atlas(*cube, o);
-  ASSERT_FALSE(kept);
-  EXPECT_NE(kept.message().find("cannot keep"), std::string::npos) << kept.message();
-  EXPECT_NE(kept.message().find("more than one triangle"), std::string::npos) << kept.message();
+  // The generated cube.obj (its six faces on one UV square), and the shared one when present.
+  std::vector<Input> cubes;
+  for (Input& in : file_corpus(test::scratch_dir() + "/meshes"))
+    if (std::filesystem::path(in.name).filename() == "cube.obj") cubes.push_back(std::move(in));
+  ASSERT_EQ(cubes.size(), test::shared_data().empty() ? 1u : 2u);
+  for (const Input& cube : cubes) {
+    SCOPED_TRACE(cube.name);
+    ASSERT_TRUE(cube.mesh.has_uvs());
+    AtlasOptions o;
+    o.texel_size = 0.02f;
+    o.uv = UvPolicy::keep;
+    auto kept = build_atlas(cube.mesh, o);
+    ASSERT_FALSE(kept);
+    EXPECT_NE(kept.message().find("cannot keep"), std::string::npos) << kept.message();
+    EXPECT_NE(kept.message().find("more than one triangle"), std::string::npos) << kept.message();
 
-  o.uv = UvPolicy::automatic;
-  Result<Atlas> a = Status::error("not run");
-  const std::vector<std::string> warnings = warnings_during([&] { a = build_atlas(*cube, o); });
-  ASSERT_TRUE(a) << a.message();
-  EXPECT_TRUE(a->generated_uvs);
-  ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_NE(warnings[0].find("more than one triangle"), std::string::npos) << warnings[0];
-  EXPECT_EQ(a->uv_note.empty(), false);
-  expect_sound_atlas(*a, o);
+    o.uv = UvPolicy::automatic;
+    Result<Atlas> a = Status::error("not run");
+    const std::vector<std::string> warnings = warnings_during([&] { a = build_atlas(cube.mesh, o); });
+    ASSERT_TRUE(a) << a.message();
+    EXPECT_TRUE(a->generated_uvs);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("more than one triangle"), std::string::npos) << warnings[0];
+    EXPECT_EQ(a->uv_note.empty(), false);
+    expect_sound_atlas(*a, o);
+  }
 }
 
 TEST(AtlasCorpus, AMeshWithoutUvsGeneratesWithoutAWarning) {

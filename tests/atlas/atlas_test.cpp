@@ -127,13 +127,11 @@ TEST(Atlas, GeneratedChartsAreNotMirrored) {
   EXPECT_GT(dc.x * (-dr.y) - dc.y * (-dr.x), 0.f);
 }
 
-TEST(Atlas, SharedMeshesGiveAnAtlasOrAClearError) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
-  for (const char* name : {"gazebo.obj", "cube.obj", "double_sided.obj", "degenerate_edge.obj",
-                           "duplicate_edge.obj", "zero_area_face.obj", "zero_length_edge.obj"}) {
-    SCOPED_TRACE(name);
-    auto mesh = read_obj(data + "/meshes/" + name);
+TEST(Atlas, MeshFilesGiveAnAtlasOrAClearError) {
+  size_t atlases = 0;
+  for (const std::string& path : test::mesh_files(test::scratch_dir() + "/meshes")) {
+    SCOPED_TRACE(path);
+    auto mesh = read_obj(path);
     if (!mesh) {
       EXPECT_FALSE(mesh.message().empty());
       continue;
@@ -149,7 +147,10 @@ TEST(Atlas, SharedMeshesGiveAnAtlasOrAClearError) {
     expect_no_overlap(*a);
     EXPECT_FALSE(a->texels.empty());
     EXPECT_LE(a->width, o.max_size);
+    ++atlases;
   }
+  // All but zero_area_face.obj have something to map.
+  EXPECT_GE(atlases, test::shared_data().empty() ? 6u : 12u);
 }
 
 TEST(Atlas, BadInputIsAnError) {

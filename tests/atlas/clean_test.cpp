@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <set>
@@ -176,37 +178,28 @@ TEST(Clean, CorpusProperties) {
   }
 }
 
-struct BrokenCase {
+// What cleaning must find in each mesh file, generated or shared (common/test_util.h mesh_files).
+struct FileCase {
   const char* file;
   size_t degenerate;
   bool usable;
+  size_t boundary_edges;  // after welding
+};
+constexpr FileCase kFileCases[] = {
+    {"degenerate_edge.obj", 1, true, 3},   // the good triangle alone
+    {"zero_length_edge.obj", 1, true, 3},  // likewise
+    {"zero_area_face.obj", 1, false, 0},
+    {"duplicate_edge.obj", 0, true, 4},    // two triangles joined once welded
+    {"double_sided.obj", 0, true, 0},      // each rim edge has a triangle of either side
+    {"cube.obj", 0, true, 0},
+    {"pavilion.obj", 0, true, 8},          // the roof's eaves
+    {"gazebo.obj", 0, true, 8},            // likewise
 };
 
-void expect_cleaned(const std::string& dir, const BrokenCase& c);
-
-TEST(Clean, BrokenMeshes) {
-  // Inputs written here: the defects, not any data folder's files.
-  const std::string dir = test::write_broken_obj_meshes(test::scratch_dir() + "/meshes");
-  for (const BrokenCase& c : {BrokenCase{"degenerate_edge.obj", 1, true}, BrokenCase{"zero_length_edge.obj", 1, true},
-                              BrokenCase{"zero_area_face.obj", 1, false}, BrokenCase{"duplicate_edge.obj", 0, true},
-                              BrokenCase{"double_sided.obj", 0, true}})
-    expect_cleaned(dir, c);
-}
-
-TEST(Clean, SharedBrokenMeshes) {
-  const std::string dir = test::shared_data();
-  if (dir.empty()) GTEST_SKIP() << "needs the shared data's test meshes";
-  for (const BrokenCase& c : {BrokenCase{"degenerate_edge.obj", 1, true}, BrokenCase{"zero_length_edge.obj", 1, true},
-                              BrokenCase{"zero_area_face.obj", 1, false}, BrokenCase{"duplicate_edge.obj", 0, true},
-                              BrokenCase{"double_sided.obj", 0, true}, BrokenCase{"cube.obj", 0, true},
-                              BrokenCase{"gazebo.obj", 0, true}})
-    expect_cleaned(dir + "/meshes", c);
-}
-
-// Reads `c.file` from `dir` and cleans it: its degenerate triangles counted, or refused.
-void expect_cleaned(const std::string& dir, const BrokenCase& c) {
-  SCOPED_TRACE(c.file);
-  auto mesh = read_obj(dir + "/" + c.file);
+// Reads `path` and cleans it: its degenerate triangles and boundary edges counted, or refused.
+void expect_cleaned(const std::string& path, const FileCase& c) {
+  SCOPED_TRACE(path);
+  auto mesh = read_obj(path);
   ASSERT_TRUE(mesh) << mesh.message();
   auto cm = clean_mesh(*mesh);
   if (!c.usable) {
@@ -216,7 +209,23 @@ void expect_cleaned(const std::string& dir, const BrokenCase& c) {
   }
   ASSERT_TRUE(cm) << cm.message();
   EXPECT_EQ(cm->report.degenerate_triangles, c.degenerate);
+  EXPECT_EQ(cm->report.boundary_edges, c.boundary_edges);
   expect_adjacency_consistent(*cm);
+}
+
+TEST(Clean, MeshFilesHaveTheirDefectsCounted) {
+  size_t cleaned = 0;
+  for (const std::string& path : test::mesh_files(test::scratch_dir() + "/meshes")) {
+    const std::string name = std::filesystem::path(path).filename().string();
+    const FileCase* c = std::find_if(std::begin(kFileCases), std::end(kFileCases),
+                                     [&](const FileCase& f) { return name == f.file; });
+    if (c == std::end(kFileCases)) continue;
+    expect_cleaned(path, *c);
+    ++cleaned;
+  }
+  // Every case generated (gazebo.obj stands for pavilion.obj), and each again from the shared data.
+  const size_t cases = std::size(kFileCases) - 1;
+  EXPECT_EQ(cleaned, test::shared_data().empty() ? cases : 2 * cases);
 }
 
 }  // namespace

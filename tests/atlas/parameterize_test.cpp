@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <vector>
 
@@ -188,20 +189,21 @@ TEST(Parameterize, CorpusChartsAreValid) {
   }
 }
 
-TEST(Parameterize, SharedMeshesChartsAreValid) {
-  const std::string dir = test::shared_data();
-  if (dir.empty()) GTEST_SKIP() << "no shared data";
-  for (const char* f : {"cube.obj", "degenerate_edge.obj", "double_sided.obj", "duplicate_edge.obj", "gazebo.obj",
-                        "zero_length_edge.obj"}) {
-    SCOPED_TRACE(f);
-    auto m = read_obj(dir + "/meshes/" + f);
+TEST(Parameterize, MeshFilesChartsAreValid) {
+  size_t charted = 0;
+  for (const std::string& path : test::mesh_files(test::scratch_dir() + "/meshes")) {
+    if (std::filesystem::path(path).filename() == "zero_area_face.obj") continue;  // nothing to chart
+    SCOPED_TRACE(path);
+    auto m = read_obj(path);
     ASSERT_TRUE(m) << m.message();
     Charted a = build(*m);
     expect_valid(a);
     const Quality q = atlas_quality(a);
     EXPECT_LE(q.distortion, 1.05);
     EXPECT_LE(q.spread, 0.25);
+    ++charted;
   }
+  EXPECT_GE(charted, test::shared_data().empty() ? 6u : 12u);
 }
 
 TEST(Parameterize, OrthographicChartsOfAPlaneHaveNoDistortion) {

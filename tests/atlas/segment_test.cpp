@@ -7,6 +7,7 @@
 #include <array>
 #include <tuple>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <set>
 
@@ -89,16 +90,17 @@ TEST(Segment, CorpusChartsPartitionTheMeshIntoConnectedManifolds) {
   }
 }
 
-TEST(Segment, SharedMeshesPartitionIntoConnectedManifolds) {
-  const std::string dir = test::shared_data();
-  if (dir.empty()) GTEST_SKIP() << "no shared data";
-  for (const char* f : {"cube.obj", "degenerate_edge.obj", "double_sided.obj", "duplicate_edge.obj", "gazebo.obj",
-                        "zero_length_edge.obj"}) {
-    SCOPED_TRACE(f);
-    auto m = read_obj(dir + "/meshes/" + f);
+TEST(Segment, MeshFilesPartitionIntoConnectedManifolds) {
+  size_t partitioned = 0;
+  for (const std::string& path : test::mesh_files(test::scratch_dir() + "/meshes")) {
+    if (std::filesystem::path(path).filename() == "zero_area_face.obj") continue;  // nothing to segment
+    SCOPED_TRACE(path);
+    auto m = read_obj(path);
     ASSERT_TRUE(m) << m.message();
     expect_valid_partition(segment(*m));
+    ++partitioned;
   }
+  EXPECT_GE(partitioned, test::shared_data().empty() ? 6u : 12u);
 }
 
 TEST(Segment, PlanarRegionsBecomeSingleCharts) {
@@ -149,12 +151,17 @@ TEST(Segment, DoesNotOverSegment) {
   // A noisy scan-like surface: hundreds of triangles per chart on average.
   Segmented noisy = segment(test::noisy_closed_surface(50000));
   EXPECT_LE(noisy.count, noisy.chart_of.size() / 150);
+  // A pavilion of planar facets: at most one chart per facet, 51 boxes of 6, the floor slab and
+  // the lantern of 10 each, the roof's 17 (measured: 327, some roof facets merged; capping charts
+  // at 2 m^2, which splits only the slab's caps and the roof's larger facets, gives 359).
+  Segmented pavilion = segment(test::pavilion());
+  EXPECT_LE(pavilion.count, 51u * 6 + 2 * 10 + 17);  // 343
   const std::string dir = test::shared_data();
   if (!dir.empty()) {
     auto m = read_obj(dir + "/meshes/gazebo.obj");
     ASSERT_TRUE(m);
     Segmented gazebo = segment(*m);
-    EXPECT_LE(gazebo.count, 340u);  // xatlas: 304
+    EXPECT_LE(gazebo.count, 340u);  // xatlas: 304; measured: 324
   }
 }
 
