@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -117,33 +118,52 @@ TEST(AtlasCli, TexelSizeAndSeveralPages) {
   EXPECT_TRUE(uvs) << uvs.message();
 }
 
-TEST(AtlasCli, OverlappingUvsAutoRegeneratesWithOneWarningKeepFails) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
-  const std::string dir = test::scratch_dir();
-  const std::string cube = data + "/meshes/cube.obj";
-  const auto r = test::run_command(tool() + " atlas --mesh " + cube + " --out " + dir + "/auto");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(line_count(r.err), 1) << r.err;
-  EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("more than one triangle"), std::string::npos) << r.err;
-  expect_clean_failure(test::run_command(tool() + " atlas --mesh " + cube + " --uv keep --out " + dir + "/keep"),
-                       "cannot keep the mesh's UVs", dir + "/keep");
+// The mesh files (common/test_util.h mesh_files) named `name`: the generated one, and the shared
+// data's when present.
+std::vector<std::string> mesh_files_named(const std::string& dir, const std::string& name) {
+  std::vector<std::string> paths;
+  for (const std::string& path : test::mesh_files(dir))
+    if (fs::path(path).filename() == name) paths.push_back(path);
+  return paths;
 }
 
-TEST(AtlasCli, Gazebo) {
-  const std::string data = test::shared_data();
-  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+TEST(AtlasCli, OverlappingUvsAutoRegeneratesWithOneWarningKeepFails) {
   const std::string dir = test::scratch_dir();
-  const auto r = test::run_command(tool() + " atlas --mesh " + data + "/meshes/gazebo.obj --json " + dir +
-                                   "/gazebo.json --out " + dir + "/out");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const nlohmann::json j = read_json(dir + "/gazebo.json");
-  ASSERT_FALSE(j.is_discarded());
-  EXPECT_EQ(j["overlapping_texels"].get<int>(), 0);
-  EXPECT_EQ(j["flipped_triangles"].get<int>(), 0);
-  EXPECT_EQ(j["width"].get<int>(), 1024);  // the default resolution
-  std::printf("gazebo: %s\n", r.out.c_str());
+  const std::vector<std::string> cubes = mesh_files_named(dir + "/meshes", "cube.obj");
+  ASSERT_EQ(cubes.size(), test::shared_data().empty() ? 1u : 2u);
+  for (size_t i = 0; i < cubes.size(); ++i) {
+    const std::string& cube = cubes[i];
+    SCOPED_TRACE(cube);
+    const std::string out = dir + "/" + std::to_string(i);
+    const auto r = test::run_command(tool() + " atlas --mesh " + cube + " --out " + out + "/auto");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(line_count(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("more than one triangle"), std::string::npos) << r.err;
+    expect_clean_failure(test::run_command(tool() + " atlas --mesh " + cube + " --uv keep --out " + out + "/keep"),
+                         "cannot keep the mesh's UVs", out + "/keep");
+  }
+}
+
+TEST(AtlasCli, Pavilion) {
+  // The generated pavilion.obj, and the shared gazebo.obj it stands in for when present.
+  const std::string dir = test::scratch_dir();
+  std::vector<std::string> meshes = mesh_files_named(dir + "/meshes", "pavilion.obj");
+  const std::string data = test::shared_data();
+  if (!data.empty()) meshes.push_back(data + "/meshes/gazebo.obj");
+  for (const std::string& mesh : meshes) {
+    SCOPED_TRACE(mesh);
+    const std::string name = fs::path(mesh).stem().string();
+    const auto r = test::run_command(tool() + " atlas --mesh " + mesh + " --json " + dir + "/" + name + ".json --out " +
+                                     dir + "/" + name);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = read_json(dir + "/" + name + ".json");
+    ASSERT_FALSE(j.is_discarded());
+    EXPECT_EQ(j["overlapping_texels"].get<int>(), 0);
+    EXPECT_EQ(j["flipped_triangles"].get<int>(), 0);
+    EXPECT_EQ(j["width"].get<int>(), 1024);  // the default resolution
+    std::printf("%s: %s\n", name.c_str(), r.out.c_str());
+  }
 }
 
 TEST(AtlasCli, BadInputsFailCleanly) {
