@@ -57,19 +57,18 @@ Mesh terrain_with_holes(int target_triangles, uint32_t seed = 1);
 Mesh noisy_closed_surface(int target_triangles, uint32_t seed = 1);
 
 // A stand-in for an architectural model such as the shared data's gazebo.obj, an octagonal garden
-// pavilion about 6.4 m across and 5.5 m tall with y up: a floor slab, eight pillars, two rails
-// with three balusters between them on seven sides (the eighth is the entrance), a ring beam, a
-// roof and a lantern on it, each part a separate piece: 706 triangles in 54 edge-connected
-// components, 51 of them boxes. Every component is closed but the roof, an open sheet whose eaves
-// are one boundary loop of 8 edges. Parts touch or pass through one another (the pillars stand on
-// the slab, the rails run into the pillars, the lantern sits on the roof's flat top) without
-// sharing a vertex. (gazebo.obj: 730 triangles, 56 components, 53 of them boxes, 8 boundary
-// edges, all on its roof.)
+// pavilion 5.9 m across and 5.45 m tall, y up: a floor slab, eight pillars, two rails with three
+// balusters between them on seven sides (the eighth is the entrance), a ring beam, a roof and a
+// lantern on it, each part a separate piece: 706 triangles in 54 edge-connected components, 51 of
+// them boxes. Every component is closed but the roof, an open sheet whose eaves are one boundary
+// loop of 8 edges. Parts touch or pass through one another (the pillars stand on the slab, the
+// rails run into the pillars, the lantern sits on the roof's flat top) without sharing a vertex.
+// (gazebo.obj: 730 triangles, 56 components, 53 of them boxes, 8 boundary edges, all on its roof.)
 Mesh pavilion();
 
 // A 2 m cube around the origin whose six faces each map onto the whole UV square, so every texel
 // is claimed by six faces (the shared data's cube.obj, a modeller's default cube, does the same):
-// 8 positions, 4 uvs, 12 triangles.
+// 24 vertices (in obj_text: 8 positions, 4 uvs), 12 triangles.
 Mesh uv_cube();
 
 // Modifiers for broken-input corpora.
