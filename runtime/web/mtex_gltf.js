@@ -1,8 +1,10 @@
 // Reads a GLB written by `machtex export`: the glTF container, the proxy mesh (mesh 0), the
 // fallback texture and the vendor extension MACHTEX_view_dependent (runtime/web/EXTENSION.md),
-// with its data images decoded exactly (png.js) and checked against each other. Every failure
-// is an Error whose message, one line, names the file and what is wrong with it; no other error
-// escapes on any input (tests/fuzz/js/glb_fuzz.mjs feeds it broken files to hold it to that).
+// with its data images decoded exactly (png.js) and checked against each other; and, from the
+// first bytes of a file still arriving, what the player draws before that (readGlbHead,
+// proxyByteEnd, readMachtexProxy: the proxy and the fallback image). Every failure is an Error
+// whose message, one line, names the file and what is wrong with it; no other error escapes on
+// any input (tests/fuzz/js/glb_fuzz.mjs feeds it broken files to hold it to that).
 
 import {decodePng} from './png.js';
 
@@ -130,6 +132,67 @@ export async function loadMachtexGlb(buffer, name = 'scene.glb', progress = () =
   return readMachtexGltf(json, bin, name, progress, limits);
 }
 
+// The start of a GLB that is still arriving, `prefix` (a Uint8Array of its first bytes): null
+// until its JSON chunk and the binary chunk's header are in, then {json, binStart, binLength}:
+// the parsed JSON, the file offset of the binary chunk's first byte and the length it declares
+// (0 without a binary chunk). Throws on bytes that are no GLB; the whole file's parse
+// (loadMachtexGlb) is the one that says what is wrong with a file.
+export function readGlbHead(prefix, name = 'scene.glb') {
+  const fail = (what) => { throw new Error(`${name}: ${what}`); };
+  if (prefix.length < 20) return null;
+  const view = new DataView(prefix.buffer, prefix.byteOffset, prefix.byteLength);
+  if (view.getUint32(0, true) !== kGlbMagic) fail('not a GLB file (bad magic)');
+  if (view.getUint32(4, true) !== 2) fail(`GLB version ${view.getUint32(4, true)}, expected 2`);
+  const length = view.getUint32(8, true), jsonLength = view.getUint32(12, true);
+  if (view.getUint32(16, true) !== kChunkJson) fail('its first chunk is not JSON');
+  const jsonEnd = 20 + ((jsonLength + 3) & ~3);
+  if (prefix.length < Math.min(jsonEnd + 8, length)) return null;
+  let json;
+  try {
+    json = JSON.parse(new TextDecoder().decode(prefix.subarray(20, 20 + jsonLength)));
+  } catch (e) {
+    fail(`its JSON chunk does not parse (${oneLine(e.message)})`);
+  }
+  const hasBin = jsonEnd + 8 <= length && view.getUint32(jsonEnd + 4, true) === kChunkBin;
+  return {json, binStart: jsonEnd + 8, binLength: hasBin ? view.getUint32(jsonEnd, true) : 0};
+}
+
+// How many bytes of the binary chunk readMachtexProxy reads (the proxy's accessors and the
+// fallback image lie within them), or Infinity where the JSON does not say.
+export function proxyByteEnd(gltf) {
+  const ext = gltf && gltf.extensions && gltf.extensions[kExtension];
+  if (!ext) return Infinity;
+  const fail = () => { throw new Error('not readable early'); };
+  let prim, image;
+  try {
+    prim = proxyPrimitive(gltf, ext, fail);
+    image = element(gltf.images, fallbackImageIndex(gltf, ext, fail));
+  } catch {
+    return Infinity;
+  }
+  const attrs = prim.attributes || {};
+  const accessors = [attrs.POSITION, attrs.TEXCOORD_0, prim.indices].filter((a) => a !== undefined).map((a) => element(gltf.accessors, a));
+  let end = 0;
+  for (const index of [...accessors.map((acc) => acc && acc.bufferView), image && image.bufferView]) {
+    const bv = element(gltf.bufferViews, index), offset = bv && (bv.byteOffset ?? 0);
+    if (!bv || !isInt(offset) || !isInt(bv.byteLength)) return Infinity;
+    end = Math.max(end, offset + bv.byteLength);
+  }
+  return end;
+}
+
+// What the player draws before the view-dependent data is decoded: the extension's header (the
+// atlas and the cameras), the proxy mesh and the fallback texture's PNG bytes (`fallbackPng`,
+// for the browser's own image decoder), from the JSON and the binary chunk's first
+// proxyByteEnd(gltf) bytes or more (`bin`, a Uint8Array). Errors as readMachtexGltf's.
+export function readMachtexProxy(gltf, bin, name = 'scene.glb') {
+  const fail = (what) => { throw new Error(`${name}: ${what}`); };
+  const head = readHeader(gltf, fail);
+  const mesh = readProxy(gltf, bin, head.ext, fail);
+  const fallbackPng = fallbackImage(gltf, bin, head.ext, fail);
+  return {name, atlas: {width: head.W, height: head.H, pages: head.pages}, cameras: head.cameras, mesh, fallbackPng};
+}
+
 // The same from a glTF already parsed: its JSON and its binary buffer 0 (a Uint8Array), as a
 // glTF loader holds them (three.js's GLTFParser: parser.json and the 'buffer' 0 dependency).
 export async function readMachtexGltf(gltf, bin, name = 'scene.glb', progress = () => {}, limits = () => null) {
@@ -195,11 +258,16 @@ function readHeader(gltf, fail) {
 }
 
 // The proxy: mesh `ext.mesh` (0), one triangle primitive with POSITION and TEXCOORD_0.
-function readProxy(gltf, bin, ext, fail) {
+function proxyPrimitive(gltf, ext, fail) {
   const meshIndex = ext.mesh ?? 0;
   const mesh = element(gltf.meshes, meshIndex);
   const prim = mesh && element(mesh.primitives, 0);
   if (!prim || typeof prim !== 'object') fail(`mesh ${show(meshIndex)} (the proxy) has no primitive`);
+  return prim;
+}
+
+function readProxy(gltf, bin, ext, fail) {
+  const prim = proxyPrimitive(gltf, ext, fail);
   if (prim.mode !== undefined && prim.mode !== 4) fail('the proxy primitive is not a triangle list');
   const attrs = prim.attributes || {};
   if (attrs.POSITION === undefined || attrs.TEXCOORD_0 === undefined) fail('the proxy has no POSITION or TEXCOORD_0');
@@ -243,13 +311,17 @@ function dataImageSources(gltf, bin, ext, samplePages, limits, fail) {
 }
 
 // The fallback texture's PNG bytes: material `fallback.material` (0)'s baseColorTexture.
-function fallbackImage(gltf, bin, ext, fail) {
+function fallbackImageIndex(gltf, ext, fail) {
   const materialIndex = (ext.fallback && ext.fallback.material) ?? 0;
   const material = element(gltf.materials, materialIndex);
   const texInfo = material && material.pbrMetallicRoughness && material.pbrMetallicRoughness.baseColorTexture;
   const texture = texInfo && element(gltf.textures, texInfo.index);
   if (!texture || !isInt(texture.source)) fail(`material ${show(materialIndex)} has no baseColorTexture (the fallback texture)`);
-  return imageBytes(gltf, bin, texture.source, 'the fallback texture', fail);
+  return texture.source;
+}
+
+function fallbackImage(gltf, bin, ext, fail) {
+  return imageBytes(gltf, bin, fallbackImageIndex(gltf, ext, fail), 'the fallback texture', fail);
 }
 
 // Relief (optional, EXTENSION.md "Relief"): the field image's bytes and the march's parameters.

@@ -8,11 +8,11 @@
 //
 // Each input must load, and then keep what the loader promises (checkLoaded below), or be refused
 // with one Error (the class itself, not a TypeError or RangeError from deep inside) whose message
-// is one line naming the file, or the limits callback's message. Anything else is a finding: an
-// error of another kind, a broken promise, an unhandled rejection (counted against the input
-// running), an input that takes longer than the timeout (each runs in a worker thread, terminated
-// then), one that runs the worker out of memory or makes the loader allocate more than 256 MB of
-// ArrayBuffers.
+// is one line naming the file, or the limits callback's message; the player's early read of it
+// (checkEarly) likewise. Anything else is a finding: an error of another kind, a broken promise,
+// an unhandled rejection (counted against the input running), an input that takes longer than the
+// timeout (each runs in a worker thread, terminated then), one that runs the worker out of memory
+// or makes the loader allocate more than 256 MB of ArrayBuffers.
 //
 //   node tests/fuzz/js/glb_fuzz.mjs [--seconds S] [--runs N] [--seed N] [--timeout S] [--artifacts DIR]
 //        [--report FILE] [--keep-going] CORPUS_DIR_OR_FILE...
@@ -136,6 +136,37 @@ function checkLoaded(d, progress) {
   return null;
 }
 
+// The player's early read of the same input (readGlbHead, proxyByteEnd, readMachtexProxy: what it
+// draws while the rest arrives), on the file's first bytes as the player calls it: it refuses as
+// the loader does (judgeError), and where the whole file loaded (`data`) it reads the same proxy
+// and fallback image from no more than the bytes proxyByteEnd names. The reason it does not, or null.
+async function checkEarly(early, decodePng, buffer, data) {
+  const bytes = new Uint8Array(buffer);
+  try {
+    const head = early.readGlbHead(bytes, kName);
+    if (!head) return data ? 'it loaded, but readGlbHead found no JSON chunk in the whole file' : null;
+    const end = head.binStart + early.proxyByteEnd(head.json);
+    if (!Number.isFinite(end)) return data ? 'it loaded, but proxyByteEnd does not say where the proxy ends' : null;
+    if (end > bytes.length) return data ? `it loaded, but proxyByteEnd names ${end} bytes of a file of ${bytes.length}` : null;
+    const prefix = bytes.slice(0, end);
+    if (!early.readGlbHead(prefix, kName)) return `readGlbHead finds the JSON chunk in the whole file but not in its first ${end} bytes`;
+    const proxy = early.readMachtexProxy(head.json, prefix.subarray(head.binStart, Math.min(end, head.binStart + head.binLength)), kName);
+    if (!data) return null;
+    const same = (a, b) => a.length === b.length && a.every((v, i) => Object.is(v, b[i]));
+    const {positions, uvs, indices} = data.mesh;
+    if (!same(proxy.mesh.positions, positions) || !same(proxy.mesh.uvs, uvs) || !same(proxy.mesh.indices, indices))
+      return 'readMachtexProxy read another proxy mesh than the loader';
+    if (proxy.atlas.width !== data.atlas.width || proxy.atlas.height !== data.atlas.height ||
+        JSON.stringify(proxy.cameras) !== JSON.stringify(data.cameras))
+      return 'readMachtexProxy read another atlas or other cameras than the loader';
+    if (!same((await decodePng(proxy.fallbackPng, kName)).data, data.fallback.data)) return 'readMachtexProxy read another fallback image';
+    return null;
+  } catch (e) {
+    const reason = judgeError(e, null);
+    return reason ? `the early read: ${reason}` : null;
+  }
+}
+
 // Whether `e`, thrown by the loader, is a refusal of its own: the reason it is not, or null.
 function judgeError(e, limitsMessage) {
   if (!(e instanceof Error)) return `it threw a non-Error (${typeof e}: ${String(e).slice(0, 200)})`;
@@ -177,7 +208,9 @@ const kGl = {MAX_TEXTURE_SIZE: 0x0d33, MAX_ARRAY_TEXTURE_LAYERS: 0x88ff,
              getParameter(p) { return p === this.MAX_TEXTURE_SIZE ? 8192 : 2048; }};
 
 async function workerMain() {
-  const {loadMachtexGlb} = await import('../../../runtime/web/mtex_gltf.js');
+  const early = await import('../../../runtime/web/mtex_gltf.js');
+  const {loadMachtexGlb} = early;
+  const {decodePng} = await import('../../../runtime/web/png.js');
   const {checkLimits} = await import('../../../runtime/web/blend.js');
   let current = -1;
   const report = (reply) => parentPort.postMessage({id: current, ...reply});
@@ -193,11 +226,15 @@ async function workerMain() {
     try {
       const data = await loadMachtexGlb(buffer, kName, (fraction) => progress.push(fraction), limits);
       const broken = checkLoaded(data, progress);
-      reply = broken ? {verdict: 'crash', reason: `it loaded, but ${broken}`} : {verdict: 'loaded'};
+      const earlyBroken = broken ? null : await checkEarly(early, decodePng, buffer, data);
+      reply = broken ? {verdict: 'crash', reason: `it loaded, but ${broken}`}
+        : earlyBroken ? {verdict: 'crash', reason: earlyBroken} : {verdict: 'loaded'};
     } catch (e) {
       const reason = judgeError(e, limitsMessage);
       reply = reason ? {verdict: 'crash', reason, stack: e && e.stack ? String(e.stack).split('\n').slice(0, 6).join('\n') : ''}
                      : {verdict: 'rejected', message: e.message, site: failSite(e)};
+      const earlyBroken = reason ? null : await checkEarly(early, decodePng, buffer, null);
+      if (earlyBroken) reply = {verdict: 'crash', reason: earlyBroken};
     }
     // A rejection left unhandled by the loader surfaces before the next macrotask.
     await new Promise((resolve) => { setImmediate(resolve); });
