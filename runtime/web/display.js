@@ -46,8 +46,8 @@ vec4 machtexSampleView(sampler2D view, vec2 uv, vec3 unseen) {
 
 const kDisplayVertex = `${kHeader}
 uniform mat4 u_clip;  // world -> clip: the pinhole camera (intrinsics, [R|t], near plane)
-in vec3 a_position;
-in vec2 a_uv;
+layout(location = 0) in vec3 a_position;  // fixed locations: both programs draw the one mesh VAO
+layout(location = 1) in vec2 a_uv;
 out vec2 v_uv;
 void main() {
   v_uv = a_uv;
@@ -71,6 +71,23 @@ void main() {
   o_colour = vec4(encode(s.r), encode(s.g), encode(s.b), u_coverageAlpha ? s.a : 1.0);
 }`;
 
+// The glTF's own material, as any glTF viewer shows it before the view-dependent data is in: the
+// fallback texture (SRGB8_ALPHA8, so that the bilinear filter works in linear light), clamped to
+// its edges, unlit (KHR_materials_unlit), sRGB-encoded.
+const kFallbackFragment = `${kHeader}
+uniform sampler2D u_texture;
+in vec2 v_uv;
+out vec4 o_colour;
+float encode(float l) {
+  l = clamp(l, 0.0, 1.0);
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}
+
+void main() {
+  vec3 c = texture(u_texture, v_uv).rgb;
+  o_colour = vec4(encode(c.r), encode(c.g), encode(c.b), 1.0);
+}`;
+
 const kLineVertex = `${kHeader}
 uniform mat4 u_clip;
 in vec3 a_position;
@@ -82,8 +99,9 @@ out vec4 o_colour;
 void main() { o_colour = u_colour; }`;
 
 // The player's drawer: the proxy mesh ({positions, uvs, indices} in the asset's world frame) drawn
-// with a view texture through a world -> clip matrix, sRGB-encoded; and line segments (the capture
-// cameras' frusta) over it. dispose() frees what it made.
+// with a view texture through a world -> clip matrix, sRGB-encoded, or with the fallback texture
+// while the view-dependent data loads; and line segments (the capture cameras' frusta) over it.
+// dispose() frees what it made.
 export class ProxyDisplay {
   constructor(gl, mesh) {
     this.gl = gl;
@@ -107,6 +125,48 @@ export class ProxyDisplay {
     this.lineVao = gl.createVertexArray();
     this.lineBuffer = this.buffer(gl.ARRAY_BUFFER, new Float32Array(0));
     this.lineCount = 0;
+    this.fallback = null;  // {program, texture} from setFallback() until dropFallback()
+  }
+
+  // The fallback texture, `image` (an ImageBitmap of the glTF's baseColorTexture, decoded without
+  // colour conversion), uploaded with the glTF's sampler (bilinear, clamp to edge).
+  setFallback(image) {
+    const gl = this.gl;
+    this.dropFallback();
+    const program = createProgram(gl, kDisplayVertex, kFallbackFragment, 'fallback texture');
+    const texture = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, texture);
+    for (const [key, value] of [[gl.TEXTURE_MIN_FILTER, gl.LINEAR], [gl.TEXTURE_MAG_FILTER, gl.LINEAR],
+                                [gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE], [gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE]])
+      gl.texParameteri(gl.TEXTURE_2D, key, value);
+    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+    gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.SRGB8_ALPHA8, gl.RGBA, gl.UNSIGNED_BYTE, image);
+    this.fallback = {program, texture};
+  }
+
+  // Draws the proxy with the fallback texture (setFallback), as draw() does with a view.
+  drawFallback(clip) {
+    const gl = this.gl, {program, texture} = this.fallback;
+    gl.enable(gl.DEPTH_TEST);
+    gl.depthFunc(gl.LESS);
+    gl.useProgram(program.program);
+    gl.uniformMatrix4fv(program.uniforms.u_clip, false, clip);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, texture);
+    gl.uniform1i(program.uniforms.u_texture, 0);
+    gl.bindVertexArray(this.meshVao);
+    gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
+    gl.bindVertexArray(null);
+  }
+
+  // Frees the fallback texture and its program (once the view-dependent frame is drawn).
+  dropFallback() {
+    if (!this.fallback) return;
+    this.gl.deleteTexture(this.fallback.texture);
+    this.gl.deleteProgram(this.fallback.program.program);
+    this.fallback = null;
   }
 
   buffer(target, values) {
@@ -162,6 +222,7 @@ export class ProxyDisplay {
 
   dispose() {
     const gl = this.gl;
+    this.dropFallback();
     for (const b of this.buffers) gl.deleteBuffer(b);
     gl.deleteVertexArray(this.meshVao);
     gl.deleteVertexArray(this.lineVao);
