@@ -13,11 +13,15 @@
 //                    and a file without heights plays as the bare proxy either way
 //   size=WxH         the frame's size in pixels (default: the camera's, or the window)
 //   ui=off           no overlay at all: the frame alone
-// When the first frame is drawn, document.documentElement.dataset.frame is `ready` (or
-// `error: MESSAGE`, the message also on the page). window.machtexPlayer is a small hook for
-// tests and benchmarks (readBlend, readFrame, benchmark).
+// Loading order: as soon as the GLB's JSON, its proxy mesh and its fallback texture have arrived
+// (the first bytes of the file's binary chunk), the proxy is drawn with the fallback texture
+// (decoded by the browser) and document.documentElement.dataset.frame is `fallback`; the rest of
+// the file arrives, its data images are decoded and checked, and when the first view-dependent
+// frame is drawn, dataset.frame is `ready` (or, at any stage, `error: MESSAGE`, the message also
+// on the page). window.machtexPlayer is a small hook for tests and benchmarks (info, readBlend,
+// readFrame, benchmark); its times are milliseconds since navigation (performance.now()).
 
-import {loadMachtexGlb, parseCameraJson} from './mtex_gltf.js';
+import {loadMachtexGlb, parseCameraJson, proxyByteEnd, readGlbHead, readMachtexProxy} from './mtex_gltf.js';
 import {Blender, blendOptionError, checkLimits, defaultBlendOptions} from './blend.js';
 import {clipMatrix, vec3} from './camera.js';
 import {ProxyDisplay} from './display.js';
@@ -27,13 +31,16 @@ import {PlayerView} from './player_view.js';
 const params = new URLSearchParams(location.search);
 const showUi = params.get('ui') !== 'off';
 const $ = (id) => document.getElementById(id);
-const t0 = performance.now();
 
 function setFrame(state) {
   document.documentElement.dataset.frame = state;
 }
 
+// Set once the page shows an error: a fallback frame still on its way is not drawn over it.
+let failed = false;
+
 function showError(message) {
+  failed = true;
   const box = $('message');
   box.textContent = message;
   box.hidden = false;
@@ -42,15 +49,20 @@ function showError(message) {
   console.error(message);
 }
 
+// The loading bar; over the frame's bottom edge once the fallback frame is drawn ('fallback':
+// the text then says that the frame shows the fallback texture).
+let progressNote = '', progressShown = [0, ''];
 function setProgress(fraction, text) {
   if (!showUi) return;
+  progressShown = [fraction, text];
   $('progress').hidden = false;
   $('progress-bar').style.width = `${(100 * Math.max(0, Math.min(1, fraction))).toFixed(1)}%`;
-  $('progress-text').textContent = text;
+  $('progress-text').textContent = `${progressNote}${text}`;
 }
 
-// fetch with progress; errors name the URL.
-async function fetchBytes(url, onProgress) {
+// fetch with progress; errors name the URL. `onPrefix(bytes)`, after each piece that arrives,
+// sees the file's first bytes so far (a Uint8Array whose contents never change afterwards).
+async function fetchBytes(url, onProgress, onPrefix = () => {}) {
   let response;
   try {
     response = await fetch(url);
@@ -61,22 +73,44 @@ async function fetchBytes(url, onProgress) {
   const total = Number(response.headers.get('Content-Length')) || 0;
   if (!response.body) return new Uint8Array(await response.arrayBuffer()).buffer;
   const reader = response.body.getReader();
-  const parts = [];
-  let received = 0;
+  let out = new Uint8Array(total || 1 << 20), received = 0;
   for (;;) {
     const {done, value} = await reader.read();
     if (done) break;
-    parts.push(value);
+    if (received + value.length > out.length) {
+      const grown = new Uint8Array(Math.max(2 * out.length, received + value.length));
+      grown.set(out.subarray(0, received));
+      out = grown;
+    }
+    out.set(value, received);
     received += value.length;
     onProgress(received, total);
+    onPrefix(out.subarray(0, received));
   }
-  const out = new Uint8Array(received);
-  let at = 0;
-  for (const p of parts) {
-    out.set(p, at);
-    at += p.length;
-  }
-  return out.buffer;
+  return received === out.length ? out.buffer : out.buffer.slice(0, received);
+}
+
+// A watcher of the GLB's first bytes (fetchBytes' onPrefix) that calls `ready(proxy)` once,
+// when the JSON, the proxy mesh and the fallback image are in (mtex_gltf.js readMachtexProxy).
+// A file it cannot read that far is left to the whole file's load, which says what is wrong.
+function proxyWatcher(name, ready) {
+  let head = null, end = Infinity, done = false;
+  return (prefix) => {
+    if (done) return;
+    try {
+      if (!head) {
+        head = readGlbHead(prefix, name);
+        if (!head) return;
+        end = head.binStart + proxyByteEnd(head.json);
+      }
+      if (prefix.length < end) return;
+      done = true;
+      const bin = prefix.subarray(head.binStart, Math.min(prefix.length, head.binStart + head.binLength));
+      ready(readMachtexProxy(head.json, bin, name));
+    } catch {
+      done = true;
+    }
+  };
 }
 
 // The blend options: the export's defaults, then the URL's (docs/browser.md "Play in a browser").
@@ -127,10 +161,41 @@ function openContext(canvas) {
   return gl;
 }
 
+const kBackground = [0.12, 0.12, 0.13, 1];
+
+// Binds `target` (a framebuffer; null: the canvas), sets the viewport and clears it; returns the
+// world -> clip matrix of `view` (player_view.js) for a width × height frame.
+function beginFrame(gl, view, width, height, clear, target) {
+  const v = view.current(width, height);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, target);
+  gl.viewport(0, 0, width, height);
+  gl.clearColor(...clear);
+  gl.clearDepth(1);
+  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+  return clipMatrix(v.K, v.R, v.t, width, height, view.farFrom(v.center));
+}
+
+// The canvas at the frame's size (a fixed size shown at that many CSS pixels), before a draw.
+function fitCanvas(canvas, view) {
+  const fixed = view.fixedSize();
+  if (fixed && !canvas.classList.contains('fixed')) {
+    canvas.classList.add('fixed');
+    canvas.style.width = `${fixed[0] / (window.devicePixelRatio || 1)}px`;
+    canvas.style.height = `${fixed[1] / (window.devicePixelRatio || 1)}px`;
+  }
+  const [w, h] = view.frameSize();
+  if (canvas.width !== w || canvas.height !== h) {
+    canvas.width = w;
+    canvas.height = h;
+  }
+  return [w, h];
+}
+
 // The page's state once the asset is loaded: the blender (blend.js) and the drawer (display.js)
 // over one context, the camera (player_view.js) and the blend options.
 class Player {
-  constructor({gl, canvas, data, options, view}) {
+  // `display`: the ProxyDisplay that drew the fallback frame, if one did (else one is made).
+  constructor({gl, canvas, data, options, view, display = null}) {
     Object.assign(this, {gl, canvas, data, options, view});
     this.showUi = showUi;
     this.showFrusta = false;
@@ -138,14 +203,14 @@ class Player {
     this.stats = {views: 0, totalMs: 0, lastMs: 0, restores: 0};
     this.pending = false;
     this.lost = false;
-    this.createGlObjects();
+    this.createGlObjects(display);
   }
 
   // Everything the player keeps on the GPU, from the decoded asset: made at load and again after
   // a lost context is restored.
-  createGlObjects() {
+  createGlObjects(display = null) {
     this.blender = new Blender(this.gl, this.data);
-    this.display = new ProxyDisplay(this.gl, this.data.mesh);
+    this.display = display || new ProxyDisplay(this.gl, this.data.mesh);
     if (this.lines) this.display.setLines(this.lines);
   }
 
@@ -192,16 +257,9 @@ class Player {
   }
 
   // Draws the frame into `target` (a framebuffer; null: the canvas), blending first if needed.
-  drawFrame(width, height, {coverageAlpha = false, clear = [0.12, 0.12, 0.13, 1], target = null} = {}) {
-    const gl = this.gl;
-    const view = this.view.current(width, height);
-    this.blendIfNeeded(view.center);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, target);
-    const clip = clipMatrix(view.K, view.R, view.t, width, height, this.view.farFrom(view.center));
-    gl.viewport(0, 0, width, height);
-    gl.clearColor(...clear);
-    gl.clearDepth(1);
-    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+  drawFrame(width, height, {coverageAlpha = false, clear = kBackground, target = null} = {}) {
+    this.blendIfNeeded(this.view.current(width, height).center);
+    const clip = beginFrame(this.gl, this.view, width, height, clear, target);
     this.display.draw(this.blender.defaultView.texture, clip, {coverageAlpha});
     if (this.showFrusta) this.display.drawLines(clip, [1.0, 0.75, 0.2, 1]);
   }
@@ -209,11 +267,7 @@ class Player {
   render() {
     this.pending = false;
     if (!this.blender) return;  // a lost context, or disposed
-    const [w, h] = this.view.frameSize();
-    if (this.canvas.width !== w || this.canvas.height !== h) {
-      this.canvas.width = w;
-      this.canvas.height = h;
-    }
+    const [w, h] = fitCanvas(this.canvas, this.view);
     this.drawFrame(w, h);
     this.updateStats();
   }
@@ -274,15 +328,20 @@ class Player {
   }
 }
 
-// window.machtexPlayer: a small hook for tests and benchmarks.
-function testHooks(player, {extra, stages, firstFrameMs}) {
+// window.machtexPlayer: a small hook for tests and benchmarks. `stages`: ms since navigation
+// (performance.now()) at each loading stage: script (player.js starts), fallbackFrame (drawn;
+// absent where the file could not be read early), fetched, decoded, uploaded, viewFrame (the first
+// view-dependent frame drawn).
+function testHooks(player, {extra, stages}) {
   const {gl, data} = player;
+  const fallbackFrameMs = stages.fallbackFrame ?? null, viewFrameMs = stages.viewFrame;
   return {
-    firstFrameMs,
+    fallbackFrameMs,
+    viewFrameMs,
     info: () => ({
       atlas: data.atlas, encoding: data.encoding, sampleCount: data.sampleCount, texelCount: data.texelCount,
       cameras: data.cameras.map((c) => c.name), extraCameras: extra.map((c) => c.name), options: {...player.options},
-      frame: player.view.frameSize(), blendMs: player.stats.lastMs, views: player.stats.views, firstFrameMs, stages,
+      frame: player.view.frameSize(), blendMs: player.stats.lastMs, views: player.stats.views, fallbackFrameMs, viewFrameMs, stages,
       renderer: rendererName(gl), hasRelief: Boolean(data.relief), relief: player.blender ? player.blender.reliefOn(player.options) : null,
       restores: player.stats.restores,
       maxTextureSize: gl.getParameter(gl.MAX_TEXTURE_SIZE),
@@ -328,65 +387,120 @@ function watchContext(player, canvas) {
   });
 }
 
-// Fetches and decodes the GLB (and the extra camera file), URL errors first.
-async function load(gl, stages) {
-  const mark = (name) => { stages[name] = performance.now() - t0; };
+// The capture cameras, then those of the extra camera file that do not share a name with one.
+const allCameras = (own, extra) => [...own, ...extra.filter((c) => !own.some((d) => d.name === c.name))];
+
+// The fallback frame: the proxy drawn with the glTF's own texture (EXTENSION.md "Fallback
+// texture"), decoded by the browser off the main thread, while the rest of the file arrives and
+// its data images are decoded. Returns {view, display} for the player to go on with, or null
+// where nothing was drawn (a camera or size it cannot show yet, an image the browser does not
+// decode): the whole file's load then says what is wrong, if anything.
+async function drawFallback(gl, canvas, proxy, {size, extraPromise, stages}) {
+  if (typeof createImageBitmap !== 'function' || checkLimits(gl, {atlas: proxy.atlas, samplePages: 0})) return null;
+  let display = null;
+  try {
+    const image = await createImageBitmap(new Blob([proxy.fallbackPng], {type: 'image/png'}),
+                                          {colorSpaceConversion: 'none', premultiplyAlpha: 'none'});
+    const wanted = params.get('camera');
+    const start = wanted === null ? null : allCameras(proxy.cameras, await extraPromise).find((c) => c.name === wanted);
+    if (failed || start === undefined || image.width !== proxy.atlas.width || image.height !== proxy.atlas.height) {
+      image.close();
+      return null;
+    }
+    const view = new PlayerView(proxy, {size, bare: !showUi, start, canvas});
+    display = new ProxyDisplay(gl, proxy.mesh);
+    display.setFallback(image);
+    image.close();
+    const [w, h] = fitCanvas(canvas, view);
+    display.drawFallback(beginFrame(gl, view, w, h, kBackground, null));
+    gl.finish();
+    stages.fallbackFrame = performance.now();
+    if (showUi) {
+      progressNote = 'the fallback texture (not view-dependent) · ';
+      $('progress').classList.add('below');
+      setProgress(...progressShown);
+    }
+    setFrame('fallback');
+    return {view, display};
+  } catch {
+    if (display) display.dispose();
+    return null;
+  }
+}
+
+// Fetches and decodes the GLB (and the extra camera file), URL errors first; the fallback frame
+// as soon as the file's first bytes allow (drawFallback). `fallback.promise` is that frame's.
+async function load(gl, canvas, size, stages, fallback) {
+  const mark = (name) => { stages[name] = performance.now(); };
   parseOptions({});  // URL errors first, before the download
   const src = params.get('src') || 'scene.glb';
   const camerasUrl = params.get('cameras');
   setProgress(0, `loading ${src}`);
   const extraPromise = camerasUrl ? fetchBytes(camerasUrl, () => {}).then((b) => parseCameraJson(new TextDecoder().decode(b), camerasUrl)) : Promise.resolve([]);
   extraPromise.catch(() => {});  // reported where it is awaited, after the GLB's own errors
+  const watch = proxyWatcher(src, (proxy) => {
+    fallback.promise = drawFallback(gl, canvas, proxy, {size, extraPromise: extraPromise.catch(() => []), stages});
+  });
   const buffer = await fetchBytes(src, (got, total) =>
-    setProgress(total ? 0.7 * got / total : 0.35, `loading ${src}: ${(got / 1048576).toFixed(1)}${total ? ` of ${(total / 1048576).toFixed(1)}` : ''} MB`));
+    setProgress(total ? 0.7 * got / total : 0.35, `loading ${src}: ${(got / 1048576).toFixed(1)}${total ? ` of ${(total / 1048576).toFixed(1)}` : ''} MB`), watch);
   mark('fetched');
   // The GPU's limits are checked on the extension's sizes, before anything is decoded.
   const data = await loadMachtexGlb(buffer, src, (f) => setProgress(0.7 + 0.25 * f, 'decoding the data images'),
                                     (sizes) => checkLimits(gl, sizes));
   mark('decoded');
   const extra = await extraPromise;
-  const cameras = [...data.cameras, ...extra.filter((c) => !data.cameras.some((d) => d.name === c.name))];
+  const cameras = allCameras(data.cameras, extra);
   const wanted = params.get('camera');
   let start = null;
   if (wanted !== null) {
     start = cameras.find((c) => c.name === wanted);
     if (!start) throw new Error(`unknown camera '${wanted}': ${src} has ${data.cameras.map((c) => c.name).join(', ')}${camerasUrl ? `; ${camerasUrl} has ${extra.length} more` : ''}`);
   }
-  return {src, data, extra, cameras, start};
+  return {src, data, extra, cameras, start, early: await fallback.promise};
 }
 
-async function main() {
+async function main(fallback) {
+  const stages = {script: performance.now()};
   setFrame('loading');
   if (!showUi) document.body.classList.add('bare');
   const canvas = $('view');
   const gl = openContext(canvas);
   const size = parseSize();
-  const stages = {};  // ms since the page's script started, per loading stage
-  const {src, data, extra, cameras, start} = await load(gl, stages);
+  const {src, data, extra, cameras, start, early} = await load(gl, canvas, size, stages, fallback);
   const options = parseOptions(data.defaults);
   setProgress(0.97, 'uploading to the GPU');
-  const view = new PlayerView(data, {size, bare: !showUi, start, canvas});
-  const player = new Player({gl, canvas, data, options, view});
-  stages.uploaded = performance.now() - t0;
-  const fixed = view.fixedSize();
-  if (fixed) {
-    canvas.classList.add('fixed');
-    canvas.style.width = `${fixed[0] / (window.devicePixelRatio || 1)}px`;
-    canvas.style.height = `${fixed[1] / (window.devicePixelRatio || 1)}px`;
+  let view;
+  if (early) {
+    view = early.view;
+    view.data = data;
+  } else {
+    view = new PlayerView(data, {size, bare: !showUi, start, canvas});
   }
+  const player = new Player({gl, canvas, data, options, view, display: early && early.display});
+  stages.uploaded = performance.now();
   if (showUi) setUpPanel(player, cameras);
   setUpGestures(player, canvas);
   watchContext(player, canvas);
 
-  // The first frame, synchronously, then the page is ready.
+  // The first view-dependent frame, synchronously, then the page is ready.
   player.render();
   gl.finish();
+  player.display.dropFallback();
   $('progress').hidden = true;
-  stages.firstFrame = performance.now() - t0;
-  const firstFrameMs = performance.now() - t0;
-  if (showUi) $('status').textContent = `${src}: first frame after ${(firstFrameMs / 1000).toFixed(2)} s`;
-  window.machtexPlayer = testHooks(player, {extra, stages, firstFrameMs});
+  stages.viewFrame = performance.now();
+  if (showUi) {
+    const at = (ms) => `${(ms / 1000).toFixed(2)} s`;
+    $('status').textContent = `${src}: ${early ? `the fallback texture after ${at(stages.fallbackFrame)}, ` : ''}the view-dependent frame after ${at(stages.viewFrame)}`;
+  }
+  window.machtexPlayer = testHooks(player, {extra, stages});
   setFrame('ready');
 }
 
-main().catch((e) => showError(e && e.message ? e.message : String(e)));
+// An error at any stage is one line on the page, over the fallback frame if it was drawn (whose
+// GL objects are then freed).
+const fallback = {promise: Promise.resolve(null)};
+main(fallback).catch((e) => {
+  showError(e && e.message ? e.message : String(e));
+  fallback.promise.then((early) => early && early.display.dispose());
+});
+

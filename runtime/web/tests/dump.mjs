@@ -8,8 +8,8 @@
 // (the camera file --cameras is relative to it). A variant is NAME:MODE:WEIGHTS:K:WIDTH[:RELIEF]
 // (default nearest, linear and fdi with ulr weights, k = 2, W = 0.3; RELIEF on or off, default on:
 // the player's relief switch, which matters for files with heights only). Writes OUT/blend_NAME.f32, OUT/frame_NAME.rgba,
-// OUT/dump.json (sizes, blend times, time to first frame, the renderer) and
-// OUT/player_fdi.png (the page with its controls), OUT/player_fdi_orbit.png (after orbiting
+// OUT/dump.json (sizes, blend times, times to the fallback and the first view-dependent frame, the
+// renderer) and OUT/player_fdi.png (the page with its controls), OUT/player_fdi_orbit.png (after orbiting
 // out with the mouse) and OUT/frame_fdi.png (ui=off, the frame).
 
 import fs from 'node:fs';
@@ -37,7 +37,8 @@ run(async () => {
     const {page, frame, logs} = await openPlayer(browser, query(`mode=${first.mode}&weights=${first.weights}&k=${first.k}&width=${first.fdiWidth}&ui=off`));
     if (frame !== 'ready') throw new Error(`the player says ${frame}\n${logs.join('\n')}`);
     report.info = await page.evaluate(() => window.machtexPlayer.info());
-    report.firstFrameMs = report.info.firstFrameMs;
+    report.fallbackFrameMs = report.info.fallbackFrameMs;
+    report.viewFrameMs = report.info.viewFrameMs;
     for (const {name, options} of variants) {
       const blendMs = await page.evaluate((o) => window.machtexPlayer.setOptions(o), options);
       const blend = await page.evaluate(() => window.machtexPlayer.readBlend());
@@ -73,7 +74,8 @@ run(async () => {
     await shown.page.screenshot({path: path.join(args.out, 'player_fdi_orbit.png')});
     report.orbitViews = (await shown.page.evaluate(() => window.machtexPlayer.info().views)) - views;
     fs.writeFileSync(path.join(args.out, 'dump.json'), JSON.stringify(report, null, 2));
-    console.log(`first frame after ${report.firstFrameMs.toFixed(0)} ms on ${report.info.renderer}; wrote ${args.out}`);
+    console.log(`fallback frame after ${report.fallbackFrameMs === null ? '(none)' : `${report.fallbackFrameMs.toFixed(0)} ms`}, ` +
+                `view-dependent frame after ${report.viewFrameMs.toFixed(0)} ms (from navigation) on ${report.info.renderer}; wrote ${args.out}`);
   } finally {
     await browser.close();
     await server.close();
