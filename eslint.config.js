@@ -48,7 +48,7 @@ export default [
   {
     files: ['runtime/web/tests/*.mjs', 'runtime/web/bench.mjs'],
     languageOptions: {
-      globals: Object.fromEntries(['window', 'document', 'getComputedStyle', 'ImageData', 'WebGL2RenderingContext']
+      globals: Object.fromEntries(['window', 'document', 'getComputedStyle', 'ImageData', 'WebGL2RenderingContext', 'MutationObserver']
         .map((name) => [name, 'readonly'])),
     },
   },

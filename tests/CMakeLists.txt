@@ -242,6 +242,16 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --data ${MACHTEX_DEMO_DIR} --cameras capture/cameras.json --camera photo_03)
   set_tests_properties(web_player_context PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
     ENVIRONMENT "${_web_env}")
+  # The player's loading order: the fallback texture on the proxy first (data-frame `fallback`, its
+  # pixels against the GLB's fallback PNG drawn on the mesh in Node), then the view-dependent frame
+  # (the one readFrame() gives); the UI says it is loading meanwhile; a corrupt data image after
+  # the fallback frame still ends in one line on the page. Times printed, not asserted.
+  add_test(NAME web_player_first_frame
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/player_first_frame.mjs --export ${_web_scratch}/facade/export
+      --data ${MACHTEX_DEMO_DIR} --cameras capture/path/cameras.json --camera path_024
+      --out ${_web_scratch}/player_first_frame)
+  set_tests_properties(web_player_first_frame PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
+    ENVIRONMENT "${_web_env}")
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
   # The GLB loader (mtex_gltf.js) against broken files: minimal cases of what its fuzz harness
