@@ -1,6 +1,7 @@
 // The player's speed, measured next to the C++ runtime's in the same run (docs/browser.md "Play in a
 // browser"): blend time per view in headless Chromium (WebGL2 on SwiftShader: the CPU), the
-// time to first frame from a loopback server, `machtex-play`'s blend time on the same asset and
+// times from navigation to the fallback frame and to the first view-dependent frame from a
+// loopback server (the median of --loads fresh pages), `machtex-play`'s blend time on the same asset and
 // path, and an estimate (not a measurement) of a real GPU's blend time from the fetches and
 // bytes per texel. On an asset with heights (an export of `machtex bake --relief auto`), the
 // blend with the relief march against the blend without it, in the same run: in rows one after
@@ -11,7 +12,7 @@
 //
 //   node runtime/web/bench.mjs --export DIR --asset ASSET.mtex --data DEMO_DIR
 //       [--cameras capture/path/cameras.json] [--camera path_024] [--play build/runtime/machtex-play | none]
-//       [--views 20] [--json FILE]
+//       [--views 20] [--loads 5] [--json FILE]
 // Needs the npm packages (MACHTEX_WEB_NODE=build/web-node after `ctest -R web_npm_ci`).
 
 import {execFileSync} from 'node:child_process';
@@ -56,23 +57,25 @@ run(async () => {
   for (const key of ['export', 'asset', 'data'])
     if (typeof args[key] !== 'string') throw new Error(`--${key} is required`);
   const cameras = args.cameras || 'capture/path/cameras.json', camera = args.camera || 'path_024';
-  const views = Number(args.views || 20);
+  const views = Number(args.views || 20), loads = Math.max(1, Number(args.loads || 5));
   const result = {cpuCount: os.cpus().length, cpu: os.cpus()[0]?.model, loadAverage: os.loadavg()};
 
   const server = await serve({'/': args.export, '/data/': args.data, '/node_modules/': path.join(packages().dir, 'node_modules'),
                               '/web/': here, '/test/': path.join(here, 'tests')});
   const browser = await launchBrowser();
   try {
-    // Time to first frame: a fresh page, from navigation to data-frame = ready (two runs, the
-    // second with the browser warm).
-    result.firstFrame = [];
-    for (let i = 0; i < 2; ++i) {
+    // The first frames: `loads` fresh pages (the first with the browser cold), each from
+    // navigation to the fallback frame (data-frame = fallback) and to the first view-dependent
+    // frame (ready), as the page's performance.now() has them; the blend rows on the last page.
+    result.loads = [];
+    for (let i = 0; i < loads; ++i) {
       const t0 = Date.now();
       const {page, frame} = await openPlayer(browser, `${server.url}/index.html?camera=${camera}&cameras=/data/${cameras}&mode=fdi&ui=off`);
       if (frame !== 'ready') throw new Error(`the player says ${frame}`);
-      const inPage = await page.evaluate(() => window.machtexPlayer.firstFrameMs);
-      result.firstFrame.push({wallMs: Date.now() - t0, pageMs: inPage});
-      if (i === 1) {
+      const hook = await page.evaluate(() => ({fallbackFrameMs: window.machtexPlayer.fallbackFrameMs,
+                                               viewFrameMs: window.machtexPlayer.viewFrameMs, stages: window.machtexPlayer.info().stages}));
+      result.loads.push({wallMs: Date.now() - t0, ...hook});
+      if (i === loads - 1) {
         result.info = await page.evaluate(() => window.machtexPlayer.info());
         result.web = {};
         // With heights, every row marches them (relief on, the default), and fdi k = 2 is also
@@ -171,8 +174,20 @@ run(async () => {
               `${pr.medianRatio <= 1.05 ? 'met' : 'missed'} (median ratio, 5% for noise)`);
   if (result.cpp) console.log(`  C++ fdi k=2      ${result.cpp.fdiBlendMs} ms/view (machtex-play on the path's 48 views, blend_view on ${result.cpuCount} threads)`);
   console.log(`  target >= 5 views/s under SwiftShader: ${1000 / fdi.meanMs >= 5 ? 'met' : 'missed'} (${(1000 / fdi.meanMs).toFixed(1)} views/s)`);
-  console.log(`time to first frame: ${result.firstFrame.map((f) => `${(f.wallMs / 1000).toFixed(2)} s`).join(', then ')} (navigation to data-frame=ready, loopback server); ` +
-              `in the page: ${Object.entries(info.stages).map(([k, v]) => `${k} ${(v / 1000).toFixed(2)} s`).join(', ')}`);
+  const median = (values) => {
+    const sorted = values.filter((v) => typeof v === 'number').sort((a, b) => a - b);
+    return sorted.length ? sorted[sorted.length >> 1] : null;
+  };
+  const sec = (ms) => (ms === null ? '(none)' : `${(ms / 1000).toFixed(2)} s`);
+  const stageNames = [...new Set(result.loads.flatMap((l) => Object.keys(l.stages)))];
+  result.firstFrames = {fallbackFrameMs: median(result.loads.map((l) => l.fallbackFrameMs)),
+                        viewFrameMs: median(result.loads.map((l) => l.viewFrameMs)),
+                        stages: Object.fromEntries(stageNames.map((k) => [k, median(result.loads.map((l) => l.stages[k]))]))};
+  const ff = result.firstFrames;
+  console.log(`first frames from navigation (loopback server), median of ${loads} loads: the fallback texture ${sec(ff.fallbackFrameMs)} ` +
+              `(${result.loads.map((l) => sec(l.fallbackFrameMs)).join(', ')}; target <= 0.5 s: ${ff.fallbackFrameMs !== null && ff.fallbackFrameMs <= 500 ? 'met' : 'missed'}), ` +
+              `the view-dependent frame ${sec(ff.viewFrameMs)} (${result.loads.map((l) => sec(l.viewFrameMs)).join(', ')}); ` +
+              `stages (medians): ${Object.entries(ff.stages).map(([k, v]) => `${k} ${sec(v)}`).join(', ')}`);
   console.log(`real GPU, an estimate: ${fetches.toFixed(1)} fetches and ${bytes.toFixed(0)} bytes per atlas texel, ` +
               gpu.estimates.map((e) => `~${e.ms.toFixed(2)} ms/view on ${e.name} (${e.fetchRate / 1e9} G fetches/s, ${e.bandwidth / 1e9} GB/s assumed)`).join('; '));
   if (typeof args.json === 'string') fs.writeFileSync(args.json, JSON.stringify(result, null, 2));
