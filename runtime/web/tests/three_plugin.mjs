@@ -10,7 +10,8 @@
 //   node three_plugin.mjs --checks --facade-export DIR --plane-export DIR --out DIR
 //     the plugin in an app: two assets in one scene, a second camera in a second viewport, view
 //     caching, resizing, lights and tone mapping, dispose() counted on the context, a lost and
-//     restored context, bad files; each check prints ok or FAIL, and any FAIL fails the test.
+//     restored context, {progressive: true} (the fallback texture first), bad files; each check
+//     prints ok or FAIL, and any FAIL fails the test.
 
 import fs from 'node:fs';
 import path from 'node:path';
@@ -190,6 +191,16 @@ async function checks(browser, args) {
     await step('context loss', async (page) => {
       const r = await page.evaluate(() => window.machtexThree.contextLoss('/facade/scene.glb', 'photo_03'));
       check('a lost and restored context draws the same frame again', r.wasLost && r.restores === 1 && r.ready && r.same && r.drawn > 0.2, r);
+    });
+    await step('progressive', async (page) => {
+      const r = await page.evaluate(() => window.machtexThree.progressive('/facade/scene.glb', 'photo_03'));
+      check('progressive: loadAsync resolves with the glTF\'s own material (the fallback texture) drawn, not ready yet',
+            !r.early.ready && r.early.ownMaterial && r.fallback.drawn > 0.2 && r.fallback.lumaStd > 0.03, {early: r.early, fallback: r.fallback});
+      check('progressive: once `loaded` resolves, the view-dependent material and the frame a plain load draws',
+            r.playing === true && r.ready && r.viewMaterial && r.drawn > 0.2 && r.sameAsPlain && r.errors.length === 0,
+            {playing: r.playing, ready: r.ready, viewMaterial: r.viewMaterial, drawn: r.drawn, sameAsPlain: r.sameAsPlain, errors: r.errors});
+      console.log(`     from loadAsync: the fallback frame after ${r.ms.fallback} ms, the view-dependent frame after ${r.ms.view} ms ` +
+                  `(a plain load's first frame after ${r.ms.plain} ms)`);
     });
     await step('bad files', async (page) => {
       const cases = [['/bad/plain.glb', 'has no MACHTEX_view_dependent extension'], ['/bad/corrupt.glb', 'images.texels'],

@@ -11,6 +11,9 @@
 //
 // Like three.js's own plugins it needs no other dependency, and a file it cannot play keeps the
 // glTF's own material (the export's fallback texture) with one console error naming the file.
+// While it reads the extension's data (decodes its data images, uploads them), loadAsync waits;
+// with {progressive: true} it does not: the meshes show the glTF's own material until the
+// view-dependent one replaces it, and `loaded` resolves then (true, or false where it cannot play).
 
 import {ExternalTexture, Matrix4, MeshBasicMaterial, Vector3} from 'three';
 import {Blender, blendOptionError, checkLimits, defaultBlendOptions} from '../blend.js';
@@ -55,14 +58,19 @@ export class MachtexViewDependentPlugin {
   // the file's name in messages (default: found as fileLabel says). `maxViews`: view textures
   // kept, one per (camera, mesh) that renders the asset, least recently used reused beyond that
   // (each is an atlas-sized RGBA32F texture). `toneMapped`: whether the renderer's tone mapping
-  // applies to the asset (default false: it shows its photographs' colours).
-  constructor(parser, {renderer = null, name = null, maxViews = 4, toneMapped = false} = {}) {
+  // applies to the asset (default false: it shows its photographs' colours). `progressive`: whether
+  // loadAsync resolves before the data is read, with the glTF's own material (the fallback
+  // texture) on the meshes until `loaded` resolves (default false: loadAsync waits for it).
+  constructor(parser, {renderer = null, name = null, maxViews = 4, toneMapped = false, progressive = false} = {}) {
     this.name = kExtension;
     this.parser = parser;
     this.renderer = renderer;
     this.fileName = name;
     this.maxViews = Math.max(1, maxViews | 0);
     this.toneMapped = toneMapped;
+    this.progressive = progressive;
+    this.loaded = Promise.resolve(false);  // resolves with `ready` once the data is read (afterRoot)
+    this.disposed = false;
     this.data = null;
     this.blender = null;
     this.error = null;  // the message when the file cannot be played
@@ -107,17 +115,27 @@ export class MachtexViewDependentPlugin {
     const json = this.parser.json;
     const declared = (json.extensionsUsed || []).includes(kExtension);
     if (!declared && !(json.extensions && json.extensions[kExtension])) return;  // a plain glTF
-    const label = this.fileName || fileLabel(this.parser);
+    this.loaded = this.load(result, this.fileName || fileLabel(this.parser));
+    if (!this.progressive) await this.loaded;
+  }
+
+  // Reads the extension's data and gives the proxy meshes the view-dependent material; true if the
+  // asset plays (else the glTF's own material stays, and one message says why).
+  async load(result, label) {
     try {
       const gl = this.context(label);
+      const json = this.parser.json;
       const buffer = json.buffers && json.buffers.length ? await this.parser.getDependency('buffer', 0) : new ArrayBuffer(0);
       this.data = await readMachtexGltf(json, new Uint8Array(buffer), label, () => {}, (sizes) => checkLimits(gl, sizes));
       this.options = {...defaultBlendOptions(this.data.defaults), relief: this.options.relief};
       this.meshes = proxyMeshes(result, this.parser, this.data.meshIndex);
       if (this.meshes.length === 0) throw new Error(`${label}: mesh ${this.data.meshIndex} (the proxy) is in no scene of the file`);
+      if (this.disposed) return false;  // disposed while the data was read (progressive)
       this.start();
+      return true;
     } catch (e) {
       this.fail(e, label);
+      return false;
     }
   }
 
@@ -292,6 +310,7 @@ export class MachtexViewDependentPlugin {
   // Frees every GL object the plugin made (textures, framebuffers, programs) and gives the meshes
   // their own material (the fallback texture) back.
   dispose() {
+    this.disposed = true;
     const canvas = this.renderer && this.renderer.domElement;
     if (canvas) {
       canvas.removeEventListener('webglcontextlost', this.onLost);
