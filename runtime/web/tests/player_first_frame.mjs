@@ -2,11 +2,12 @@
 // with the GLB's fallback texture as soon as the file's first bytes are in (data-frame
 // `fallback`), then the view-dependent frame (`ready`). A recorder installed before the page
 // loads keeps every change of data-frame, in order, with the canvas's pixels at that moment
-// (WebGL's drawing buffer, preserved). Checked, at a capture camera without the UI:
+// (WebGL's drawing buffer, preserved). Checked: the export puts the proxy and the fallback image
+// before the data images (EXTENSION.md "Fallback texture"); at a capture camera without the UI:
 //   - the states: loading, fallback, ready, nothing else, and the hook's two times in that order;
 //   - the fallback frame against the fallback texture on the mesh: the GLB's fallback PNG (png.js)
 //     drawn here on the proxy through the camera (perspective-correct uv, bilinear in linear
-//     light, clamped to the edges: the glTF's sampler), within 40 dB PSNR over the pixels the
+//     light, clamped to the edges: the glTF's sampler), PSNR >= 40 dB over the pixels the
 //     proxy covers away from its silhouette, and the background where it does not;
 //   - the ready frame on the canvas is, byte for byte over the proxy, the frame readFrame() returns
 //     (the one dump.mjs hands test_web, which compares it with `machtex render`), and not the
@@ -143,7 +144,8 @@ run(async () => {
   const camerasFile = path.join(args.data, args.cameras);
   const camera = [...proxy.cameras, ...parseCameraJson(fs.readFileSync(camerasFile, 'utf8'), camerasFile)].find((c) => c.name === args.camera);
   if (!camera) throw new Error(`no camera ${args.camera} in the GLB or ${camerasFile}`);
-  console.log(`scene.glb: ${glb.length} bytes; the fallback frame needs its first ${head.binStart + proxyByteEnd(head.json)}`);
+  const proxyEnd = proxyByteEnd(head.json);
+  console.log(`scene.glb: ${glb.length} bytes; the fallback frame needs its first ${head.binStart + proxyEnd}`);
   // A corrupt texel table (the data image after the fallback), as player_errors.mjs makes it.
   const texels = head.json.bufferViews[head.json.images[head.json.extensions.MACHTEX_view_dependent.images.texels].bufferView];
   const corrupt = Buffer.from(glb);
@@ -157,6 +159,13 @@ run(async () => {
     results.push(ok);
     console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}${detail === undefined ? '' : `: ${JSON.stringify(detail)}`}`);
   };
+  // The export's layout (EXTENSION.md "Fallback texture"): the proxy and the fallback image before
+  // every data image in the binary chunk.
+  const fallbackIndex = head.json.textures[head.json.materials[0].pbrMetallicRoughness.baseColorTexture.index].source;
+  const firstData = Math.min(...head.json.images.filter((_, i) => i !== fallbackIndex)
+    .map((image) => head.json.bufferViews[image.bufferView].byteOffset || 0));
+  check('the GLB has the proxy and the fallback image before every data image', proxyEnd <= firstData,
+        {proxyEnd, firstDataImage: firstData, binary: head.binLength});
   // Opens the player with `query` and waits for `ready` or an error; the recorded states.
   const open = async (query) => {
     const page = await browser.newPage();
