@@ -12,7 +12,9 @@
 //
 //   node runtime/web/bench.mjs --export DIR --asset ASSET.mtex --data DEMO_DIR
 //       [--cameras capture/path/cameras.json] [--camera path_024] [--play build/runtime/machtex-play | none]
-//       [--views 20] [--loads 5] [--json FILE]
+//       [--views 20] [--loads 5] [--network MS,MBITS] [--json FILE]
+// --network: the first frames' loads over an emulated link of that latency and bandwidth (Chromium's
+// network emulation) rather than the bare loopback.
 // Needs the npm packages (MACHTEX_WEB_NODE=build/web-node after `ctest -R web_npm_ci`).
 
 import {execFileSync} from 'node:child_process';
@@ -58,6 +60,8 @@ run(async () => {
     if (typeof args[key] !== 'string') throw new Error(`--${key} is required`);
   const cameras = args.cameras || 'capture/path/cameras.json', camera = args.camera || 'path_024';
   const views = Number(args.views || 20), loads = Math.max(1, Number(args.loads || 5));
+  const network = typeof args.network === 'string' ? args.network.split(',').map(Number) : null;
+  if (network && !(network.length === 2 && network[0] >= 0 && network[1] > 0)) throw new Error('--network is MS,MBITS');
   const result = {cpuCount: os.cpus().length, cpu: os.cpus()[0]?.model, loadAverage: os.loadavg()};
 
   const server = await serve({'/': args.export, '/data/': args.data, '/node_modules/': path.join(packages().dir, 'node_modules'),
@@ -70,7 +74,10 @@ run(async () => {
     result.loads = [];
     for (let i = 0; i < loads; ++i) {
       const t0 = Date.now();
-      const {page, frame} = await openPlayer(browser, `${server.url}/index.html?camera=${camera}&cameras=/data/${cameras}&mode=fdi&ui=off`);
+      const given = await browser.newPage();
+      if (network) await given.emulateNetworkConditions({latency: network[0], download: network[1] * 125000, upload: network[1] * 125000});
+      const {page, frame} = await openPlayer(browser, `${server.url}/index.html?camera=${camera}&cameras=/data/${cameras}&mode=fdi&ui=off`, {page: given});
+      if (network) await page.emulateNetworkConditions(null);
       if (frame !== 'ready') throw new Error(`the player says ${frame}`);
       const hook = await page.evaluate(() => ({fallbackFrameMs: window.machtexPlayer.fallbackFrameMs,
                                                viewFrameMs: window.machtexPlayer.viewFrameMs, stages: window.machtexPlayer.info().stages}));
@@ -184,7 +191,7 @@ run(async () => {
                         viewFrameMs: median(result.loads.map((l) => l.viewFrameMs)),
                         stages: Object.fromEntries(stageNames.map((k) => [k, median(result.loads.map((l) => l.stages[k]))]))};
   const ff = result.firstFrames;
-  console.log(`first frames from navigation (loopback server), median of ${loads} loads: the fallback texture ${sec(ff.fallbackFrameMs)} ` +
+  console.log(`first frames from navigation (loopback server${network ? `, emulated ${network[0]} ms / ${network[1]} Mbit/s` : ''}), median of ${loads} loads: the fallback texture ${sec(ff.fallbackFrameMs)} ` +
               `(${result.loads.map((l) => sec(l.fallbackFrameMs)).join(', ')}; target <= 0.5 s: ${ff.fallbackFrameMs !== null && ff.fallbackFrameMs <= 500 ? 'met' : 'missed'}), ` +
               `the view-dependent frame ${sec(ff.viewFrameMs)} (${result.loads.map((l) => sec(l.viewFrameMs)).join(', ')}); ` +
               `stages (medians): ${Object.entries(ff.stages).map(([k, v]) => `${k} ${sec(v)}`).join(', ')}`);
