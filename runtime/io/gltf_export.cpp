@@ -278,7 +278,9 @@ Status check_exportable(const AssetView& asset, const GltfExportOptions& o) {
 
 // The GLB's images, in order: fallback, texels, positions, then per page cameras, tn, tm; then
 // the relief field and its seam crossings when the asset has heights (last, so that an asset
-// without heights exports as before). Each maker builds one image's raw data.
+// without heights exports as before). Each maker builds one image's raw data. The fallback comes
+// right after the mesh's arrays in the binary chunk, so that the browser player draws it from the
+// file's first bytes (EXTENSION.md "Fallback texture").
 struct ImagePlan {
   ViewTexture fallback;
   PngData table, positions;
