@@ -15,6 +15,11 @@ foreach(_bench atlas_bench volume_bench)
   endif()
 endforeach()
 
+# The atlas benchmark also runs on the shared meshes (tests/CMakeLists.txt: MACHTEX_SHARED_DATA).
+if(TARGET atlas_bench)
+  target_compile_definitions(atlas_bench PRIVATE MACHTEX_SHARED_DATA="${MACHTEX_SHARED_DATA}")
+endif()
+
 # The large-photo-set benchmark runs `machtex bake` in child processes and writes JPEG photos.
 if(TARGET scale_bench)
   target_link_libraries(scale_bench PRIVATE PkgConfig::OIIO)
