@@ -127,6 +127,11 @@ struct Raster {
   size_t texels = 0;
   int widest_row = 0;                // the row with the longest run
   int narrowest = 0;                 // the shortest row_longest among non-empty rows
+  // Rows 0 .. h-1 coarse to fine (0, h/2, h/4, 3h/4, h/8, ...), the order they are tested in:
+  // what blocks a position is usually another chart many rows tall, which a few spread-out rows
+  // find where a top-down test would pass every row above it first. Which row finds a block
+  // does not change the result, only how soon.
+  std::vector<int32_t> probe_order;
 };
 
 dvec2 quarter_turn(const dvec2& p, int turn) { return turn ? dvec2(-p.y, p.x) : p; }
@@ -187,6 +192,11 @@ void build_raster(const ChartShape& shape, int turn, double inv_texel, Raster* r
     if (longest > 0) r->narrowest = std::min(r->narrowest, longest);
   }
   if (r->narrowest == INT32_MAX) r->narrowest = 0;
+  r->probe_order.clear();
+  int top = 1;
+  while (top <= r->h / 2) top *= 2;
+  for (int step = top; step >= 1; step /= 2)
+    for (int k = step == top ? 0 : step; k < r->h; k += step == top ? step : 2 * step) r->probe_order.push_back(k);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -315,7 +325,7 @@ bool find_position(const Page& page, const Raster& r, int y_end, int* out_x, int
   for (int y = page.first_open_row; y <= last_y; ++y) {
     if (page.longest[size_t(y + widest)] < widest_run) continue;
     bool rows_ok = true;
-    for (int k = 0; k < r.h; ++k) {
+    for (const int32_t k : r.probe_order) {
       const int32_t free_run = page.longest[size_t(y + k)];
       if (free_run < r.row_longest[size_t(k)]) {
         rows_ok = false;
@@ -335,8 +345,8 @@ bool find_position(const Page& page, const Raster& r, int y_end, int* out_x, int
     while (x + r.w <= page.width) {
       bool blocked = false;
       for (int n = -1; n < r.h && !blocked; ++n) {
-        const int k = n < 0 ? hint : n;
-        if (n == hint) continue;
+        const int k = n < 0 ? hint : r.probe_order[size_t(n)];
+        if (n >= 0 && k == hint) continue;
         for (uint32_t i = r.row_begin[size_t(k)]; i < r.row_begin[size_t(k) + 1]; ++i) {
           const Run& run = r.runs[i];
           const int c = page.last_occupied(y + k, x + run.lo, x + run.hi);
