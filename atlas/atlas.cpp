@@ -46,32 +46,62 @@ inline bool is_top_left(const glm::dvec2& a, const glm::dvec2& b) {
   return (d.y == 0 && d.x < 0) || d.y > 0;
 }
 
-// Calls fn(x, y, barycentric) for every texel centre inside the triangle (texel coordinates).
+// The texel centres a triangle (texel coordinates) contains under the top-left rule, as one run
+// per row: calls fn(y, x_begin, x_end) for every row y in [row_begin, row_end) and inside the
+// image with the texels [x_begin, x_end) of that row whose centres are inside. Each edge function
+// evaluated in floating point is monotonic along a row (every operation in it rounds
+// monotonically), so each edge's test holds on a prefix or a suffix of the row and all three on
+// one interval; its ends are estimated from the edges' crossings with the row and settled by the
+// per-centre test itself, so a run holds exactly the centres that test accepts.
 template <class Fn>
-void for_each_texel(glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 p2, int width, int height, Fn&& fn) {
-  double area = edge(p0, p1, p2);
+void for_each_centre_run(glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 p2, int width, int height, int row_begin,
+                         int row_end, Fn&& fn) {
+  const double area = edge(p0, p1, p2);
   if (!(std::abs(area) > 0)) return;
-  bool swapped = false;
-  if (area < 0) {
-    std::swap(p1, p2);
-    area = -area;
-    swapped = true;
-  }
-  const int x0 = std::max(0, int(std::floor(std::min({p0.x, p1.x, p2.x}) - 0.5)));
-  const int x1 = std::min(width - 1, int(std::ceil(std::max({p0.x, p1.x, p2.x}) - 0.5)));
-  const int y0 = std::max(0, int(std::floor(std::min({p0.y, p1.y, p2.y}) - 0.5)));
-  const int y1 = std::min(height - 1, int(std::ceil(std::max({p0.y, p1.y, p2.y}) - 0.5)));
-  const bool tl0 = is_top_left(p1, p2), tl1 = is_top_left(p2, p0), tl2 = is_top_left(p0, p1);
+  if (area < 0) std::swap(p1, p2);
+  const double min_x = std::min({p0.x, p1.x, p2.x}), max_x = std::max({p0.x, p1.x, p2.x});
+  const double min_y = std::min({p0.y, p1.y, p2.y}), max_y = std::max({p0.y, p1.y, p2.y});
+  if (!std::isfinite(min_x) || !std::isfinite(max_x) || !std::isfinite(min_y) || !std::isfinite(max_y)) return;
+  const int x0 = std::max(0, int(std::floor(std::max(min_x - 0.5, -1.0))));
+  const int x1 = std::min(width - 1, int(std::ceil(std::min(max_x - 0.5, double(width)))));
+  const int y0 = std::max(row_begin, int(std::floor(std::max(min_y - 0.5, -1.0))));
+  const int y1 = std::min({height - 1, row_end - 1, int(std::ceil(std::min(max_y - 0.5, double(height))))});
+  if (x0 > x1) return;
+  struct Edge {
+    glm::dvec2 a, b;
+    bool top_left;
+  };
+  const Edge edges[3] = {{p1, p2, is_top_left(p1, p2)}, {p2, p0, is_top_left(p2, p0)}, {p0, p1, is_top_left(p0, p1)}};
   for (int y = y0; y <= y1; ++y) {
-    for (int x = x0; x <= x1; ++x) {
-      const glm::dvec2 c(x + 0.5, y + 0.5);
-      const double w0 = edge(p1, p2, c), w1 = edge(p2, p0, c), w2 = edge(p0, p1, c);
-      if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-      if ((w0 == 0 && !tl0) || (w1 == 0 && !tl1) || (w2 == 0 && !tl2)) continue;
-      glm::dvec3 b(w0 / area, w1 / area, w2 / area);
-      if (swapped) std::swap(b.y, b.z);
-      fn(x, y, b);
+    const double cy = y + 0.5;
+    int lo = x0, hi = x1;  // inclusive
+    for (const Edge& e : edges) {
+      auto inside = [&](int x) {
+        const double w = edge(e.a, e.b, glm::dvec2(x + 0.5, cy));
+        return !(w < 0) && !(w == 0 && !e.top_left);
+      };
+      const double dy = e.b.y - e.a.y;
+      if (dy == 0) {  // the same all along the row
+        if (!inside(lo)) lo = hi + 1;
+      } else {
+        // The centre column where the edge crosses the row, clamped to the candidates.
+        const double cross = e.a.x + (e.b.x - e.a.x) * (cy - e.a.y) / dy - 0.5;
+        const double at = std::clamp(cross, double(lo) - 1, double(hi) + 1);
+        if (dy < 0) {  // inside from the crossing rightwards
+          int x = std::max(lo, int(std::ceil(at)));
+          while (x > lo && inside(x - 1)) --x;
+          while (x <= hi && !inside(x)) ++x;
+          lo = x;
+        } else {  // inside up to the crossing
+          int x = std::min(hi, int(std::floor(at)));
+          while (x < hi && inside(x + 1)) ++x;
+          while (x >= lo && !inside(x)) --x;
+          hi = x;
+        }
+      }
+      if (lo > hi) break;
     }
+    if (lo <= hi) fn(y, lo, hi + 1);
   }
 }
 
@@ -84,92 +114,140 @@ glm::dvec2 texel_coords(const glm::vec2& uv, int width, int height) {
 namespace {
 
 constexpr uint32_t kNoTriangle = UINT32_MAX;
+// Texel rows per band: the unit of parallel work of the texel rasterisation.
+constexpr int kBandRows = 16;
+
+// Per band of kBandRows rows, the triangles (ascending) whose texel-centre rows reach into it.
+struct TriangleBands {
+  std::vector<uint32_t> offsets;    // bands + 1
+  std::vector<uint32_t> triangles;  // of band b: triangles[offsets[b] .. offsets[b + 1])
+};
+
+TriangleBands triangle_bands(const Mesh& mesh, int width, int height) {
+  const size_t n = mesh.triangle_count(), bands = (size_t(height) + kBandRows - 1) / kBandRows;
+  std::vector<std::pair<int, int>> range(n, {0, -1});  // bands [first, last]
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t < r.end(); ++t) {
+      if (!(mesh.area(t) > 0)) continue;  // zero-area triangles own no texels
+      double lo = 1e300, hi = -1e300;
+      for (int k = 0; k < 3; ++k) {
+        const double y = texel_coords(mesh.uvs[mesh.indices[3 * t + size_t(k)]], width, height).y;
+        lo = std::min(lo, y);
+        hi = std::max(hi, y);
+      }
+      if (!(lo <= hi) || hi < 0.5 || lo > height - 0.5) continue;
+      const int y0 = std::max(0, int(std::floor(std::max(lo - 0.5, -1.0))));
+      const int y1 = std::min(height - 1, int(std::ceil(hi - 0.5)));
+      if (y0 <= y1) range[t] = {y0 / kBandRows, y1 / kBandRows};
+    }
+  });
+  TriangleBands out;
+  out.offsets.assign(bands + 1, 0);
+  for (const auto& [first, last] : range)
+    for (int b = first; b <= last; ++b) ++out.offsets[size_t(b) + 1];
+  for (size_t b = 0; b < bands; ++b) out.offsets[b + 1] += out.offsets[b];
+  out.triangles.resize(out.offsets[bands]);
+  std::vector<uint32_t> next(out.offsets.begin(), out.offsets.end() - 1);
+  for (size_t t = 0; t < n; ++t)
+    for (int b = range[t].first; b <= range[t].second; ++b) out.triangles[next[size_t(b)]++] = uint32_t(t);
+  return out;
+}
+
+// Calls fn(triangle, y, x_begin, x_end) for the centre runs (for_each_centre_run) of every
+// triangle in band b, triangles ascending.
+template <class Fn>
+void for_each_run_in_band(const Mesh& mesh, const TriangleBands& bands, size_t b, int width, int height, Fn&& fn) {
+  const int row_begin = int(b) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
+  for (uint32_t i = bands.offsets[b]; i < bands.offsets[b + 1]; ++i) {
+    const uint32_t t = bands.triangles[i];
+    const uint32_t i0 = mesh.indices[3 * size_t(t)], i1 = mesh.indices[3 * size_t(t) + 1],
+                   i2 = mesh.indices[3 * size_t(t) + 2];
+    for_each_centre_run(texel_coords(mesh.uvs[i0], width, height), texel_coords(mesh.uvs[i1], width, height),
+                        texel_coords(mesh.uvs[i2], width, height), width, height, row_begin, row_end,
+                        [&](int y, int xa, int xb) { fn(t, y, xa, xb); });
+  }
+}
 
 // Per texel centre, the lowest-numbered triangle that contains it (top-left rule), or
-// kNoTriangle; `claims` counts (triangle, centre) pairs. Parallel over triangles; taking the
-// lowest index keeps the result independent of the thread count.
+// kNoTriangle; `claims` counts (triangle, centre) pairs. Parallel over bands of rows, each
+// visiting its triangles in ascending order, so the first to claim a centre is the lowest
+// whatever the thread count.
 std::vector<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size_t* claims) {
   std::vector<uint32_t> owner(size_t(width) * size_t(height), kNoTriangle);
+  const TriangleBands bands = triangle_bands(mesh, width, height);
   std::atomic<size_t> total{0};
-  const size_t n = mesh.triangle_count();
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256), [&](const tbb::blocked_range<size_t>& range) {
+  tbb::parallel_for(size_t(0), bands.offsets.size() - 1, [&](size_t b) {
     size_t local = 0;
-    for (size_t t = range.begin(); t < range.end(); ++t) {
-      if (!(mesh.area(t) > 0)) continue;  // zero-area triangles own no texels
-      const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
-      for_each_texel(texel_coords(mesh.uvs[i0], width, height), texel_coords(mesh.uvs[i1], width, height),
-                     texel_coords(mesh.uvs[i2], width, height), width, height,
-                     [&](int x, int y, const glm::dvec3&) {
-                       ++local;
-                       uint32_t* o = &owner[size_t(y) * size_t(width) + size_t(x)];
-                       uint32_t seen = __atomic_load_n(o, __ATOMIC_RELAXED);
-                       while (uint32_t(t) < seen &&
-                              !__atomic_compare_exchange_n(o, &seen, uint32_t(t), true, __ATOMIC_RELAXED,
-                                                           __ATOMIC_RELAXED)) {
-                       }
-                     });
-    }
+    for_each_run_in_band(mesh, bands, b, width, height, [&](uint32_t t, int y, int xa, int xb) {
+      local += size_t(xb - xa);
+      uint32_t* row = owner.data() + size_t(y) * size_t(width);
+      for (int x = xa; x < xb; ++x)
+        if (row[x] == kNoTriangle) row[x] = t;
+    });
     total += local;
   });
   *claims = total;
   return owner;
 }
 
-}  // namespace
-
-size_t overlapping_texels(const Mesh& mesh, int width, int height) {
-  size_t claims = 0;
-  const std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
-  size_t claimed = 0;
-  for (uint32_t o : owner) claimed += o != kNoTriangle;
-  return claims - claimed;
-}
-
-std::vector<TexelSample> rasterize_texels(const Mesh& mesh, int width, int height, size_t* overlaps) {
+// The samples of rasterize_texels and, when `valid` is given, width * height flags (1 where a
+// texel has a sample).
+std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, size_t* overlaps,
+                                       std::vector<uint8_t>* valid) {
   size_t claims = 0;
   const std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
   // Samples in texel order: count per band of rows, then fill each band's share in parallel.
-  const size_t rows_per_band = 16;
-  const size_t bands = (size_t(height) + rows_per_band - 1) / rows_per_band;
+  const size_t bands = (size_t(height) + kBandRows - 1) / kBandRows;
+  const size_t texel_count = size_t(width) * size_t(height);
+  if (valid) valid->resize(texel_count);
   std::vector<size_t> offset(bands + 1, 0);
   tbb::parallel_for(size_t(0), bands, [&](size_t b) {
     size_t count = 0;
-    const size_t end = std::min(size_t(height), (b + 1) * rows_per_band) * size_t(width);
-    for (size_t k = b * rows_per_band * size_t(width); k < end; ++k) count += owner[k] != kNoTriangle;
+    const size_t begin = b * kBandRows * size_t(width), end = std::min(texel_count, (b + 1) * kBandRows * size_t(width));
+    for (size_t k = begin; k < end; ++k) count += owner[k] != kNoTriangle;
+    if (valid)
+      for (size_t k = begin; k < end; ++k) (*valid)[k] = owner[k] != kNoTriangle;
     offset[b + 1] = count;
   });
   for (size_t b = 0; b < bands; ++b) offset[b + 1] += offset[b];
   if (overlaps) *overlaps = claims - offset[bands];
   std::vector<TexelSample> samples(offset[bands]);
   const bool normals = mesh.has_normals();
-  std::vector<glm::vec3> face_normals(mesh.triangle_count());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, face_normals.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t t = r.begin(); t < r.end(); ++t) {
-      const glm::vec3 fn = mesh.face_normal(t);
-      const float l = glm::length(fn);
-      face_normals[t] = l > 0 ? fn / l : glm::vec3(0);
-    }
-  });
   tbb::parallel_for(size_t(0), bands, [&](size_t b) {
     size_t out = offset[b];
-    const size_t end = std::min(size_t(height), (b + 1) * rows_per_band) * size_t(width);
-    for (size_t k = b * rows_per_band * size_t(width); k < end; ++k) {
+    const size_t begin = b * kBandRows * size_t(width), end = std::min(texel_count, (b + 1) * kBandRows * size_t(width));
+    // Neighbouring texels mostly share a triangle: its corners are looked up once per run.
+    uint32_t cached = kNoTriangle, i0 = 0, i1 = 0, i2 = 0;
+    glm::dvec2 p0(0), p1(0), p2(0);
+    glm::dvec3 q0(0), q1(0), q2(0);
+    double area = 0;
+    glm::vec3 face_n(0);
+    for (size_t k = begin; k < end; ++k) {
       const uint32_t t = owner[k];
       if (t == kNoTriangle) continue;
-      const uint32_t i0 = mesh.indices[3 * size_t(t)], i1 = mesh.indices[3 * size_t(t) + 1],
-                     i2 = mesh.indices[3 * size_t(t) + 2];
-      const glm::dvec2 p0 = texel_coords(mesh.uvs[i0], width, height), p1 = texel_coords(mesh.uvs[i1], width, height),
-                       p2 = texel_coords(mesh.uvs[i2], width, height);
+      if (t != cached) {
+        cached = t;
+        i0 = mesh.indices[3 * size_t(t)];
+        i1 = mesh.indices[3 * size_t(t) + 1];
+        i2 = mesh.indices[3 * size_t(t) + 2];
+        p0 = texel_coords(mesh.uvs[i0], width, height);
+        p1 = texel_coords(mesh.uvs[i1], width, height);
+        p2 = texel_coords(mesh.uvs[i2], width, height);
+        q0 = glm::dvec3(mesh.positions[i0]);
+        q1 = glm::dvec3(mesh.positions[i1]);
+        q2 = glm::dvec3(mesh.positions[i2]);
+        area = edge(p0, p1, p2);
+        const glm::vec3 fn = mesh.face_normal(t);
+        const float l = glm::length(fn);
+        face_n = l > 0 ? fn / l : glm::vec3(0);
+      }
       const glm::dvec2 c(double(k % size_t(width)) + 0.5, double(k / size_t(width)) + 0.5);
-      const double area = edge(p0, p1, p2);
       const glm::dvec3 bary(edge(p1, p2, c) / area, edge(p2, p0, c) / area, edge(p0, p1, c) / area);
-      const glm::vec3 face_n = face_normals[t];
       TexelSample& s = samples[out++];
       s.texel = uint32_t(k);
       s.triangle = t;
       s.barycentric = glm::vec3(bary);
-      s.position = glm::vec3(bary.x * glm::dvec3(mesh.positions[i0]) + bary.y * glm::dvec3(mesh.positions[i1]) +
-                             bary.z * glm::dvec3(mesh.positions[i2]));
+      s.position = glm::vec3(bary.x * q0 + bary.y * q1 + bary.z * q2);
       glm::vec3 nrm = face_n;
       if (normals) {
         const glm::vec3 vn = float(bary.x) * mesh.normals[i0] + float(bary.y) * mesh.normals[i1] +
@@ -182,6 +260,35 @@ std::vector<TexelSample> rasterize_texels(const Mesh& mesh, int width, int heigh
     }
   });
   return samples;
+}
+
+}  // namespace
+
+size_t overlapping_texels(const Mesh& mesh, int width, int height) {
+  // Claims minus claimed centres, per band from the union of its runs: no per-texel work.
+  const TriangleBands bands = triangle_bands(mesh, width, height);
+  std::atomic<size_t> total{0};
+  tbb::parallel_for(size_t(0), bands.offsets.size() - 1, [&](size_t b) {
+    std::vector<std::pair<int64_t, int64_t>> runs;  // [begin, end) as texel indices
+    size_t claims = 0;
+    for_each_run_in_band(mesh, bands, b, width, height, [&](uint32_t, int y, int xa, int xb) {
+      claims += size_t(xb - xa);
+      runs.emplace_back(int64_t(y) * width + xa, int64_t(y) * width + xb);
+    });
+    std::sort(runs.begin(), runs.end());
+    int64_t covered = 0, end = INT64_MIN;
+    for (const auto& [a, z] : runs) {
+      if (z <= end) continue;
+      covered += z - std::max(a, end);
+      end = z;
+    }
+    total += claims - size_t(covered);
+  });
+  return total;
+}
+
+std::vector<TexelSample> rasterize_texels(const Mesh& mesh, int width, int height, size_t* overlaps) {
+  return texel_samples(mesh, width, height, overlaps, nullptr);
 }
 
 void resolution_for_uvs(const Mesh& mesh, float texel_size, int* width, int* height) {
@@ -587,9 +694,7 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options, const P
   }
   Atlas& atlas = *result;
   const auto t0 = std::chrono::steady_clock::now();
-  atlas.texels = rasterize_texels(atlas.mesh, atlas.width, atlas.height);
-  atlas.valid.assign(size_t(atlas.width) * atlas.height, 0);
-  for (const TexelSample& s : atlas.texels) atlas.valid[s.texel] = 1;
+  atlas.texels = texel_samples(atlas.mesh, atlas.width, atlas.height, nullptr, &atlas.valid);
   if (atlas.texels.empty()) return Status::error("atlas: no texel centre falls on the mesh");
   const double raster_s = seconds_since(t0);
   atlas.gutter = gutter_texels(atlas.mesh, atlas.triangle_chart, atlas.width, atlas.page_height, atlas.pages,
