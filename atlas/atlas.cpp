@@ -190,12 +190,12 @@ std::vector<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size
   return owner;
 }
 
-// The samples of rasterize_texels and, when `valid` is given, width * height flags (1 where a
-// texel has a sample).
+// The samples of rasterize_texels and, when given, width * height flags (`valid`: 1 where a
+// texel has a sample) and the triangle of each texel's sample or kNoTriangle (`texel_triangle`).
 std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, size_t* overlaps,
-                                       std::vector<uint8_t>* valid) {
+                                       std::vector<uint8_t>* valid, std::vector<uint32_t>* texel_triangle = nullptr) {
   size_t claims = 0;
-  const std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
+  std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
   // Samples in texel order: count per band of rows, then fill each band's share in parallel.
   const size_t bands = (size_t(height) + kBandRows - 1) / kBandRows;
   const size_t texel_count = size_t(width) * size_t(height);
@@ -259,6 +259,7 @@ std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, 
       s.normal = nrm;
     }
   });
+  if (texel_triangle) *texel_triangle = std::move(owner);
   return samples;
 }
 
@@ -380,6 +381,66 @@ std::vector<uint32_t> uv_charts(const Mesh& mesh, uint32_t* chart_count) {
   return chart;
 }
 
+// A window of texels as bit rows (bit x % 64 of word x / 64 of a row is texel x), for finding
+// the texels next to a set without visiting the neighbours of every texel.
+struct BitRows {
+  int width = 0, rows = 0, words = 0;
+  std::vector<uint64_t> bits;
+
+  // Bit set where pred(texel index in the window) holds.
+  template <class Pred>
+  void assign(int w, int r, Pred&& pred) {
+    width = w;
+    rows = r;
+    words = (w + 63) / 64;
+    bits.assign(size_t(words) * size_t(r), 0);
+    for (int y = 0; y < r; ++y)
+      for (int word = 0; word < words; ++word) {
+        const int x0 = word * 64, n = std::min(64, w - x0);
+        const size_t first = size_t(y) * size_t(w) + size_t(x0);
+        uint64_t v = 0;
+        for (int b = 0; b < n; ++b) v |= uint64_t(pred(first + size_t(b)) ? 1 : 0) << b;
+        bits[size_t(y) * words + size_t(word)] = v;
+      }
+  }
+  // Every texel with one of the set's texels among its 8 neighbours or itself (a 3 x 3 dilation
+  // clipped to the window).
+  BitRows dilated() const {
+    BitRows h = *this, out = *this;
+    for (int y = 0; y < rows; ++y) {
+      const uint64_t* r = bits.data() + size_t(y) * words;
+      uint64_t* o = h.bits.data() + size_t(y) * words;
+      for (int w = 0; w < words; ++w) {
+        const uint64_t left = (r[w] << 1) | (w > 0 ? r[w - 1] >> 63 : 0);
+        const uint64_t right = (r[w] >> 1) | (w + 1 < words ? r[w + 1] << 63 : 0);
+        o[w] = r[w] | left | right;
+      }
+      if (width % 64) o[words - 1] &= (1ull << (width % 64)) - 1;
+    }
+    for (int y = 0; y < rows; ++y)
+      for (int w = 0; w < words; ++w) {
+        uint64_t v = h.bits[size_t(y) * words + size_t(w)];
+        if (y > 0) v |= h.bits[size_t(y - 1) * words + size_t(w)];
+        if (y + 1 < rows) v |= h.bits[size_t(y + 1) * words + size_t(w)];
+        out.bits[size_t(y) * words + size_t(w)] = v;
+      }
+    return out;
+  }
+  // Calls fn(texel index) for every set bit of rows [y0, y1) where `also` (same shape) is set
+  // too, ascending.
+  template <class Fn>
+  void for_each_and(const BitRows& also, int y0, int y1, Fn&& fn) const {
+    for (int y = y0; y < y1; ++y)
+      for (int w = 0; w < words; ++w) {
+        uint64_t v = bits[size_t(y) * words + size_t(w)] & also.bits[size_t(y) * words + size_t(w)];
+        while (v) {
+          fn(size_t(y) * size_t(width) + size_t(w) * 64 + size_t(__builtin_ctzll(v)));
+          v &= v - 1;
+        }
+      }
+  }
+};
+
 // The gutter map, one window of rows at a time (a page and `padding` + 2 rows of its neighbours
 // on either side, so the gutter rows between stacked pages are shared like any other gutter;
 // only the page's own rows are emitted):
@@ -390,8 +451,11 @@ std::vector<uint32_t> uv_charts(const Mesh& mesh, uint32_t* chart_count) {
 //   3. from the valid texels a wavefront over 8-neighbours carries, to every claimed texel that
 //      is not valid, the valid texel of its own chart nearest to it (Euclidean distance, improved
 //      as the wave passes, as in brushfire distance transforms).
+// The texels next to a set (where a ring or the wave starts) are found with bit rows, and each
+// round of the wave visits its texels in ascending order, so only the texels near chart borders
+// are visited one by one.
 std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint32_t>& triangle_chart, int width,
-                                       int page_height, int pages, const std::vector<TexelSample>& texels,
+                                       int page_height, int pages, const std::vector<uint32_t>& texel_triangle,
                                        const std::vector<uint8_t>& valid, int padding) {
   std::vector<GutterTexel> gutter;
   const int grid_rows = page_height * pages;
@@ -411,21 +475,18 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
     for (int p = p0; p <= p1; ++p) on_page[size_t(p)].push_back(uint32_t(t));
   }
   std::vector<uint32_t> owner, source, frontier, next;
+  BitRows unclaimed, claimed, gutter_bits, valid_bits, marks;
   for (int p = 0; p < pages; ++p) {
     // Window rows [y0, y1) of the grid; the page is rows [p * page_height, (p + 1) * page_height).
     const int y0 = std::max(0, p * page_height - halo), y1 = std::min(grid_rows, (p + 1) * page_height + halo);
     const int rows = y1 - y0;
     const size_t window = size_t(width) * size_t(rows), base = size_t(y0) * size_t(width);
-    owner.assign(window, kNone);
+    owner.resize(window);
     source.assign(window, kNone);
-    auto sample_range = [&](size_t from, size_t to) {
-      auto lo = std::lower_bound(texels.begin(), texels.end(), from,
-                                 [](const TexelSample& s, size_t k) { return s.texel < k; });
-      auto hi = std::lower_bound(lo, texels.end(), to, [](const TexelSample& s, size_t k) { return s.texel < k; });
-      return std::make_pair(lo, hi);
-    };
-    const auto [first, last] = sample_range(base, base + window);
-    for (auto it = first; it != last; ++it) owner[it->texel - base] = triangle_chart[it->triangle];
+    for (size_t i = 0; i < window; ++i) {
+      const uint32_t t = texel_triangle[base + i];
+      owner[i] = t == kNoTriangle ? kNone : triangle_chart[t];
+    }
     for (int q = std::max(0, p - 1); q <= std::min(pages - 1, p + 1); ++q)
       for (uint32_t t : on_page[size_t(q)]) {
         glm::dvec2 c[3];
@@ -456,10 +517,11 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
       for_neighbours(i, [&](uint32_t j) { any = any || pred(j); });
       return any;
     };
+    // The claimed texels next to unclaimed ones: claimed and in the unclaimed set's dilation.
     frontier.clear();
-    for (size_t i = 0; i < window; ++i)
-      if (owner[i] != kNone && has_neighbour(uint32_t(i), [&](uint32_t j) { return owner[j] == kNone; }))
-        frontier.push_back(uint32_t(i));
+    unclaimed.assign(width, rows, [&](size_t i) { return owner[i] == kNone; });
+    claimed.assign(width, rows, [&](size_t i) { return owner[i] != kNone; });
+    claimed.for_each_and(unclaimed.dilated(), 0, rows, [&](size_t i) { frontier.push_back(uint32_t(i)); });
     for (int ring = 0; ring < padding && !frontier.empty(); ++ring) {
       next.clear();
       for (uint32_t i : frontier)
@@ -470,40 +532,56 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
         });
       frontier.swap(next);
     }
-    // Nearest valid texel of the same chart.
-    // Only valid texels next to claimed texels that are not valid start the wave.
+    // Nearest valid texel of the same chart. The wave starts from the valid texels next to a
+    // claimed texel of their chart that is not valid: found among the valid texels in the
+    // dilation of all claimed texels that are not valid (gutter_bits).
     frontier.clear();
-    for (size_t i = 0; i < window; ++i)
-      if (valid[base + i] && owner[i] != kNone) {
+    gutter_bits.assign(width, rows, [&](size_t i) { return owner[i] != kNone && !valid[base + i]; });
+    valid_bits.assign(width, rows, [&](size_t i) { return valid[base + i] && owner[i] != kNone; });
+    valid_bits.for_each_and(gutter_bits.dilated(), 0, rows, [&](size_t i) {
+      if (has_neighbour(uint32_t(i), [&](uint32_t j) { return !valid[base + j] && owner[j] == owner[i]; })) {
         source[i] = uint32_t(i);
-        if (has_neighbour(uint32_t(i), [&](uint32_t j) { return !valid[base + j] && owner[j] == owner[i]; }))
-          frontier.push_back(uint32_t(i));
+        frontier.push_back(uint32_t(i));
       }
-    auto dist2 = [&](uint32_t a, uint32_t b) {
-      const int64_t ax = a % uint32_t(width), ay = a / uint32_t(width);
-      const int64_t bx = b % uint32_t(width), by = b / uint32_t(width);
-      return (ax - bx) * (ax - bx) + (ay - by) * (ay - by);
-    };
+    });
+    // Each round's texels in ascending order, each once: marked in bit rows as they are reached,
+    // then collected row by row over the rows reached.
+    marks.assign(width, rows, [](size_t) { return false; });
     while (!frontier.empty()) {
-      next.clear();
+      int mark_lo = rows, mark_hi = -1;
       for (uint32_t i : frontier) {
-        const uint32_t s = source[i];
-        for_neighbours(i, [&](uint32_t j) {
-          if (valid[base + j] || owner[j] != owner[i]) return;
-          if (source[j] != kNone && dist2(j, source[j]) <= dist2(j, s)) return;
-          source[j] = s;
-          next.push_back(j);
-        });
+        const uint32_t s = source[i], chart = owner[i];
+        const int64_t sx = s % uint32_t(width), sy = s / uint32_t(width);
+        const int x = int(i % uint32_t(width)), y = int(i / uint32_t(width));
+        for (int v = std::max(0, y - 1); v <= std::min(rows - 1, y + 1); ++v)
+          for (int u = std::max(0, x - 1); u <= std::min(width - 1, x + 1); ++u) {
+            const uint32_t j = uint32_t(size_t(v) * width + size_t(u));
+            if (j == i || valid[base + j] || owner[j] != chart) continue;
+            if (source[j] != kNone) {
+              const int64_t d = (u - sx) * (u - sx) + (v - sy) * (v - sy);
+              const uint32_t o = source[j];
+              const int64_t ox = u - int64_t(o % uint32_t(width)), oy = v - int64_t(o / uint32_t(width));
+              if (ox * ox + oy * oy <= d) continue;
+            }
+            source[j] = s;
+            marks.bits[size_t(v) * marks.words + size_t(u >> 6)] |= 1ull << (u & 63);
+            mark_lo = std::min(mark_lo, v);
+            mark_hi = std::max(mark_hi, v);
+          }
       }
-      std::sort(next.begin(), next.end());
-      next.erase(std::unique(next.begin(), next.end()), next.end());
-      frontier.swap(next);
+      frontier.clear();
+      for (int v = mark_lo; v <= mark_hi; ++v)
+        for (int w = 0; w < marks.words; ++w) {
+          uint64_t& m = marks.bits[size_t(v) * marks.words + size_t(w)];
+          for (uint64_t b = m; b; b &= b - 1)
+            frontier.push_back(uint32_t(size_t(v) * width + size_t(w) * 64 + size_t(__builtin_ctzll(b))));
+          m = 0;
+        }
     }
-    const size_t own_begin = size_t(p * page_height - y0) * size_t(width);
-    const size_t own_end = own_begin + size_t(page_height) * size_t(width);
-    for (size_t i = own_begin; i < own_end; ++i)
-      if (owner[i] != kNone && !valid[base + i] && source[i] != kNone)
-        gutter.push_back({uint32_t(base + i), uint32_t(base + source[i])});
+    const int own = p * page_height - y0;
+    gutter_bits.for_each_and(gutter_bits, own, own + page_height, [&](size_t i) {
+      if (source[i] != kNone) gutter.push_back({uint32_t(base + i), uint32_t(base + source[i])});
+    });
   }
   return gutter;
 }
@@ -694,11 +772,12 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options, const P
   }
   Atlas& atlas = *result;
   const auto t0 = std::chrono::steady_clock::now();
-  atlas.texels = texel_samples(atlas.mesh, atlas.width, atlas.height, nullptr, &atlas.valid);
+  std::vector<uint32_t> texel_triangle;
+  atlas.texels = texel_samples(atlas.mesh, atlas.width, atlas.height, nullptr, &atlas.valid, &texel_triangle);
   if (atlas.texels.empty()) return Status::error("atlas: no texel centre falls on the mesh");
   const double raster_s = seconds_since(t0);
   atlas.gutter = gutter_texels(atlas.mesh, atlas.triangle_chart, atlas.width, atlas.page_height, atlas.pages,
-                               atlas.texels, atlas.valid, std::max(atlas.padding, 1));
+                               texel_triangle, atlas.valid, std::max(atlas.padding, 1));
   const auto end = std::chrono::steady_clock::now();
   atlas.timings.texels = std::chrono::duration<double>(end - t0).count();
   atlas.timings.total = std::chrono::duration<double>(end - start).count();
