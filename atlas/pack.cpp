@@ -315,25 +315,39 @@ struct Page {
 };
 
 // First position (top-most row, then left-most column) where raster r fits on the page with
-// y + h <= y_end; false when there is none.
-bool find_position(const Page& page, const Raster& r, int y_end, int* out_x, int* out_y) {
+// y + h <= y_end; false when there is none. `window` is scratch.
+bool find_position(const Page& page, const Raster& r, int y_end, int* out_x, int* out_y, std::vector<int>* window) {
   const int last_y = std::min(y_end, page.height) - r.h;
   if (r.w > page.width) return false;
   const int widest = r.widest_row;
   const int32_t widest_run = r.row_longest[size_t(widest)];
   int hint = widest;  // the row that blocked last: checked first
+  // The shortest of the page rows' longest free runs over rows [y, y + h), kept as y grows
+  // (a monotonic queue of row indices, each row entering once): when even it holds the chart's
+  // longest row, every row does, and the row-by-row test is skipped. That is the usual case for
+  // tall, narrow charts, whose rows all find a gap that wide.
+  std::vector<int>& queue = *window;
+  queue.resize(size_t(std::max(0, last_y + r.h - page.first_open_row)));
+  size_t head = 0, tail = 0;
+  int entered = page.first_open_row;  // rows below this have entered the queue
   for (int y = page.first_open_row; y <= last_y; ++y) {
     if (page.longest[size_t(y + widest)] < widest_run) continue;
-    bool rows_ok = true;
-    for (const int32_t k : r.probe_order) {
-      const int32_t free_run = page.longest[size_t(y + k)];
-      if (free_run < r.row_longest[size_t(k)]) {
-        rows_ok = false;
-        // A page row shorter than every chart row blocks every y that would cover it.
-        if (free_run < r.narrowest) y += k;
-        break;
-      }
+    for (; entered < y + r.h; ++entered) {
+      while (tail > head && page.longest[size_t(queue[tail - 1])] >= page.longest[size_t(entered)]) --tail;
+      queue[tail++] = entered;
     }
+    while (queue[head] < y) ++head;
+    bool rows_ok = true;
+    if (page.longest[size_t(queue[head])] < widest_run)
+      for (const int32_t k : r.probe_order) {
+        const int32_t free_run = page.longest[size_t(y + k)];
+        if (free_run < r.row_longest[size_t(k)]) {
+          rows_ok = false;
+          // A page row shorter than every chart row blocks every y that would cover it.
+          if (free_run < r.narrowest) y += k;
+          break;
+        }
+      }
     if (!rows_ok) continue;
     // Start where the widest row's longest run first finds room.
     int x = 0;
@@ -438,6 +452,7 @@ PassResult pack_pass(const std::vector<std::vector<Raster>>& rasters, const std:
   pages.emplace_back(page_w, page_h);
   const int y_end = multi_page ? page_h - padding : page_h;
   std::vector<Run> scratch;
+  std::vector<int> window;
   size_t done = 0;
   for (uint32_t c : order) {
     if (progress && (done & 63) == 0 && !progress("packing", float(done) / float(order.size()))) {
@@ -453,7 +468,7 @@ PassResult pack_pass(const std::vector<std::vector<Raster>>& rasters, const std:
         int x, y;
         // A position reaching further down than the best so far cannot win.
         const int limit = best_o < 0 ? y_end : std::min(y_end, best_bottom);
-        if (!find_position(pages[p], r, limit, &x, &y)) continue;
+        if (!find_position(pages[p], r, limit, &x, &y, &window)) continue;
         const int bottom = y + r.h;
         if (bottom < best_bottom || (bottom == best_bottom && (y < best_y || (y == best_y && x < best_x)))) {
           best_bottom = bottom;
