@@ -19,6 +19,7 @@
 #include <tbb/parallel_for.h>
 
 #include "atlas/detail/conservative_raster.h"
+#include "atlas/detail/huge_pages.h"
 #include "runtime/log.h"
 #include "runtime/timing.h"
 
@@ -172,8 +173,8 @@ void for_each_run_in_band(const Mesh& mesh, const TriangleBands& bands, size_t b
 // kNoTriangle; `claims` counts (triangle, centre) pairs. Parallel over bands of rows, each
 // visiting its triangles in ascending order, so the first to claim a centre is the lowest
 // whatever the thread count.
-std::vector<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size_t* claims) {
-  std::vector<uint32_t> owner(size_t(width) * size_t(height), kNoTriangle);
+detail::HugeArray<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size_t* claims) {
+  detail::HugeArray<uint32_t> owner(size_t(width) * size_t(height), kNoTriangle);
   const TriangleBands bands = triangle_bands(mesh, width, height);
   std::atomic<size_t> total{0};
   tbb::parallel_for(size_t(0), bands.offsets.size() - 1, [&](size_t b) {
@@ -193,9 +194,10 @@ std::vector<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size
 // The samples of rasterize_texels and, when given, width * height flags (`valid`: 1 where a
 // texel has a sample) and the triangle of each texel's sample or kNoTriangle (`texel_triangle`).
 std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, size_t* overlaps,
-                                       std::vector<uint8_t>* valid, std::vector<uint32_t>* texel_triangle = nullptr) {
+                                       std::vector<uint8_t>* valid,
+                                       detail::HugeArray<uint32_t>* texel_triangle = nullptr) {
   size_t claims = 0;
-  std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
+  detail::HugeArray<uint32_t> owner = claim_texels(mesh, width, height, &claims);
   // Samples in texel order: count per band of rows, then fill each band's share in parallel.
   const size_t bands = (size_t(height) + kBandRows - 1) / kBandRows;
   const size_t texel_count = size_t(width) * size_t(height);
@@ -211,7 +213,8 @@ std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, 
   });
   for (size_t b = 0; b < bands; ++b) offset[b + 1] += offset[b];
   if (overlaps) *overlaps = claims - offset[bands];
-  std::vector<TexelSample> samples(offset[bands]);
+  std::vector<TexelSample> samples;
+  detail::assign_on_huge_pages(&samples, offset[bands], TexelSample{});
   const bool normals = mesh.has_normals();
   tbb::parallel_for(size_t(0), bands, [&](size_t b) {
     size_t out = offset[b];
@@ -455,7 +458,7 @@ struct BitRows {
 // round of the wave visits its texels in ascending order, so only the texels near chart borders
 // are visited one by one.
 std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint32_t>& triangle_chart, int width,
-                                       int page_height, int pages, const std::vector<uint32_t>& texel_triangle,
+                                       int page_height, int pages, const detail::HugeArray<uint32_t>& texel_triangle,
                                        const std::vector<uint8_t>& valid, int padding) {
   std::vector<GutterTexel> gutter;
   const int grid_rows = page_height * pages;
@@ -474,15 +477,14 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
     const int p1 = std::clamp(int(std::floor(hi / page_height)), 0, pages - 1);
     for (int p = p0; p <= p1; ++p) on_page[size_t(p)].push_back(uint32_t(t));
   }
-  std::vector<uint32_t> owner, source, frontier, next;
+  std::vector<uint32_t> frontier, next;
   BitRows unclaimed, claimed, gutter_bits, valid_bits, marks;
   for (int p = 0; p < pages; ++p) {
     // Window rows [y0, y1) of the grid; the page is rows [p * page_height, (p + 1) * page_height).
     const int y0 = std::max(0, p * page_height - halo), y1 = std::min(grid_rows, (p + 1) * page_height + halo);
     const int rows = y1 - y0;
     const size_t window = size_t(width) * size_t(rows), base = size_t(y0) * size_t(width);
-    owner.resize(window);
-    source.assign(window, kNone);
+    detail::HugeArray<uint32_t> owner(window, kNone), source(window, kNone);
     for (size_t i = 0; i < window; ++i) {
       const uint32_t t = texel_triangle[base + i];
       owner[i] = t == kNoTriangle ? kNone : triangle_chart[t];
@@ -772,7 +774,7 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options, const P
   }
   Atlas& atlas = *result;
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<uint32_t> texel_triangle;
+  detail::HugeArray<uint32_t> texel_triangle;
   atlas.texels = texel_samples(atlas.mesh, atlas.width, atlas.height, nullptr, &atlas.valid, &texel_triangle);
   if (atlas.texels.empty()) return Status::error("atlas: no texel centre falls on the mesh");
   const double raster_s = seconds_since(t0);
