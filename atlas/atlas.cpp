@@ -782,9 +782,10 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options, const P
                                texel_triangle, atlas.valid, std::max(atlas.padding, 1));
   const auto end = std::chrono::steady_clock::now();
   atlas.timings.texels = std::chrono::duration<double>(end - t0).count();
+  atlas.timings.gutter = atlas.timings.texels - raster_s;
   atlas.timings.total = std::chrono::duration<double>(end - start).count();
   log_info("atlas: " + std::to_string(atlas.texels.size()) + " texels in " + std::to_string(raster_s) + " s, " +
-           std::to_string(atlas.gutter.size()) + " gutter texels in " + std::to_string(atlas.timings.texels - raster_s) +
+           std::to_string(atlas.gutter.size()) + " gutter texels in " + std::to_string(atlas.timings.gutter) +
            " s");
   return result;
 }

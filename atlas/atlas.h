@@ -74,6 +74,7 @@ struct GutterTexel {
 struct AtlasTimings {
   double clean = 0, segment = 0, parameterize = 0, pack = 0;
   double texels = 0;  // texel rasterisation and the gutter map
+  double gutter = 0;  // of which the gutter map
   double total = 0;
 };
 

@@ -17,7 +17,7 @@
 // auto): every mesh in ../shared/data/meshes and each given with --mesh FILE (loaded as the
 // command loads it). Five runs; `seconds` and the stage counters are the fastest run's, and
 // uv_seconds is its time to the packed UVs (clean to pack, what xatlas::Generate makes), the
-// rest being texel samples and gutters. docs/benchmarks.md ("Atlas against xatlas") compares
+// rest being texel samples (texel_seconds, of which gutter_seconds for the gutters). docs/benchmarks.md ("Atlas against xatlas") compares
 // these with xatlas, built outside the project.
 //
 //   atlas_bench --benchmark_filter='Noisy/175000'
@@ -85,6 +85,7 @@ void run_atlas(benchmark::State& state, const std::string& kind) {
   state.counters["parameterize_seconds"] = timings.parameterize;
   state.counters["pack_seconds"] = timings.pack;
   state.counters["texel_seconds"] = timings.texels;
+  state.counters["gutter_seconds"] = timings.gutter;
   state.counters["seconds_per_clean"] = timings.clean > 0 ? timings.total / timings.clean : 0.0;
   state.counters["charts"] = double(stats.charts);
   state.counters["pages"] = stats.pages;
@@ -131,6 +132,7 @@ void run_mesh(benchmark::State& state, const Mesh& mesh) {
   state.counters["parameterize_seconds"] = best.parameterize;
   state.counters["pack_seconds"] = best.pack;
   state.counters["texel_seconds"] = best.texels;
+  state.counters["gutter_seconds"] = best.gutter;
   state.counters["seconds_per_clean"] = best.clean > 0 ? best.total / best.clean : 0.0;
   state.counters["charts"] = double(stats.charts);
   state.counters["utilization"] = stats.utilization;
