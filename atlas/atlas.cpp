@@ -191,6 +191,64 @@ detail::HugeArray<uint32_t> claim_texels(const Mesh& mesh, int width, int height
   return owner;
 }
 
+// Texels per call of fill_samples: its per-texel arrays stay in L1.
+constexpr int kSampleChunk = 64;
+
+// The samples of texels (x .. x + n - 1, y), all owned by triangle t, into out[0 .. n). Written as
+// loops over arrays of the texels (the compiler vectorises them); every value is computed by the
+// same operations in the same order as one texel at a time: barycentrics from the edge functions
+// divided by the area, the position and the normal interpolated with them.
+void fill_samples(const Mesh& mesh, bool normals, uint32_t t, int width, int height, int x, int y, int n,
+                  TexelSample* out) {
+  const uint32_t i0 = mesh.indices[3 * size_t(t)], i1 = mesh.indices[3 * size_t(t) + 1],
+                 i2 = mesh.indices[3 * size_t(t) + 2];
+  const glm::dvec2 p0 = texel_coords(mesh.uvs[i0], width, height), p1 = texel_coords(mesh.uvs[i1], width, height),
+                   p2 = texel_coords(mesh.uvs[i2], width, height);
+  const glm::dvec3 q0(mesh.positions[i0]), q1(mesh.positions[i1]), q2(mesh.positions[i2]);
+  const double area = edge(p0, p1, p2);
+  const glm::vec3 fn = mesh.face_normal(t);
+  const float fl = glm::length(fn);
+  const glm::vec3 face_n = fl > 0 ? fn / fl : glm::vec3(0);
+  const double cy = double(y) + 0.5;
+  // edge(a, b, c) = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x), per texel c.
+  const glm::dvec2 a[3] = {p1, p2, p0}, e[3] = {p2, p0, p1};
+  double bary[3][kSampleChunk];
+  for (int k = 0; k < 3; ++k) {
+    const double dx = e[k].x - a[k].x, dy = e[k].y - a[k].y, along = dx * (cy - a[k].y), ax = a[k].x;
+    for (int i = 0; i < n; ++i) bary[k][i] = (along - dy * ((double(x + i) + 0.5) - ax)) / area;
+  }
+  float fb[3][kSampleChunk], pos[3][kSampleChunk], nrm[3][kSampleChunk];
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < n; ++i) fb[k][i] = float(bary[k][i]);
+  for (int c = 0; c < 3; ++c)
+    for (int i = 0; i < n; ++i) pos[c][i] = float(bary[0][i] * q0[c] + bary[1][i] * q1[c] + bary[2][i] * q2[c]);
+  if (normals) {
+    const glm::vec3 n0 = mesh.normals[i0], n1 = mesh.normals[i1], n2 = mesh.normals[i2];
+    float vn[3][kSampleChunk];
+    for (int c = 0; c < 3; ++c)
+      for (int i = 0; i < n; ++i) vn[c][i] = fb[0][i] * n0[c] + fb[1][i] * n1[c] + fb[2][i] * n2[c];
+    for (int i = 0; i < n; ++i) {
+      const float l = std::sqrt(vn[0][i] * vn[0][i] + vn[1][i] * vn[1][i] + vn[2][i] * vn[2][i]);
+      const float d = vn[0][i] * face_n.x + vn[1][i] * face_n.y + vn[2][i] * face_n.z;
+      // Vertex normals that disagree with the winding are not trusted.
+      const bool trusted = l > 0 && d > 0;
+      for (int c = 0; c < 3; ++c) nrm[c][i] = trusted ? vn[c][i] / l : face_n[c];
+    }
+  } else {
+    for (int c = 0; c < 3; ++c)
+      for (int i = 0; i < n; ++i) nrm[c][i] = face_n[c];
+  }
+  const uint32_t first = uint32_t(size_t(y) * size_t(width) + size_t(x));
+  for (int i = 0; i < n; ++i) {
+    TexelSample& s = out[i];
+    s.texel = first + uint32_t(i);
+    s.triangle = t;
+    s.barycentric = {fb[0][i], fb[1][i], fb[2][i]};
+    s.position = {pos[0][i], pos[1][i], pos[2][i]};
+    s.normal = {nrm[0][i], nrm[1][i], nrm[2][i]};
+  }
+}
+
 // The samples of rasterize_texels and, when given, width * height flags (`valid`: 1 where a
 // texel has a sample) and the triangle of each texel's sample or kNoTriangle (`texel_triangle`).
 std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, size_t* overlaps,
@@ -218,48 +276,24 @@ std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, 
   const bool normals = mesh.has_normals();
   tbb::parallel_for(size_t(0), bands, [&](size_t b) {
     size_t out = offset[b];
-    const size_t begin = b * kBandRows * size_t(width), end = std::min(texel_count, (b + 1) * kBandRows * size_t(width));
-    // Neighbouring texels mostly share a triangle: its corners are looked up once per run.
-    uint32_t cached = kNoTriangle, i0 = 0, i1 = 0, i2 = 0;
-    glm::dvec2 p0(0), p1(0), p2(0);
-    glm::dvec3 q0(0), q1(0), q2(0);
-    double area = 0;
-    glm::vec3 face_n(0);
-    for (size_t k = begin; k < end; ++k) {
-      const uint32_t t = owner[k];
-      if (t == kNoTriangle) continue;
-      if (t != cached) {
-        cached = t;
-        i0 = mesh.indices[3 * size_t(t)];
-        i1 = mesh.indices[3 * size_t(t) + 1];
-        i2 = mesh.indices[3 * size_t(t) + 2];
-        p0 = texel_coords(mesh.uvs[i0], width, height);
-        p1 = texel_coords(mesh.uvs[i1], width, height);
-        p2 = texel_coords(mesh.uvs[i2], width, height);
-        q0 = glm::dvec3(mesh.positions[i0]);
-        q1 = glm::dvec3(mesh.positions[i1]);
-        q2 = glm::dvec3(mesh.positions[i2]);
-        area = edge(p0, p1, p2);
-        const glm::vec3 fn = mesh.face_normal(t);
-        const float l = glm::length(fn);
-        face_n = l > 0 ? fn / l : glm::vec3(0);
+    const int row_begin = int(b) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
+    for (int y = row_begin; y < row_end; ++y) {
+      const uint32_t* row = owner.data() + size_t(y) * size_t(width);
+      for (int x = 0; x < width;) {
+        const uint32_t t = row[x];
+        if (t == kNoTriangle) {
+          ++x;
+          continue;
+        }
+        int run_end = x + 1;
+        while (run_end < width && row[run_end] == t) ++run_end;
+        for (; x < run_end;) {
+          const int n = std::min(kSampleChunk, run_end - x);
+          fill_samples(mesh, normals, t, width, height, x, y, n, samples.data() + out);
+          out += size_t(n);
+          x += n;
+        }
       }
-      const glm::dvec2 c(double(k % size_t(width)) + 0.5, double(k / size_t(width)) + 0.5);
-      const glm::dvec3 bary(edge(p1, p2, c) / area, edge(p2, p0, c) / area, edge(p0, p1, c) / area);
-      TexelSample& s = samples[out++];
-      s.texel = uint32_t(k);
-      s.triangle = t;
-      s.barycentric = glm::vec3(bary);
-      s.position = glm::vec3(bary.x * q0 + bary.y * q1 + bary.z * q2);
-      glm::vec3 nrm = face_n;
-      if (normals) {
-        const glm::vec3 vn = float(bary.x) * mesh.normals[i0] + float(bary.y) * mesh.normals[i1] +
-                             float(bary.z) * mesh.normals[i2];
-        const float l = glm::length(vn);
-        // Vertex normals that disagree with the winding are not trusted.
-        if (l > 0 && glm::dot(vn, face_n) > 0) nrm = vn / l;
-      }
-      s.normal = nrm;
     }
   });
   if (texel_triangle) *texel_triangle = std::move(owner);
