@@ -418,6 +418,17 @@ std::vector<uint32_t> uv_charts(const Mesh& mesh, uint32_t* chart_count) {
   return chart;
 }
 
+// i / width for i < 2^32 and width <= 2^16 by a multiplication: (i * ceil(2^48 / width)) >> 48
+// errs by less than i / 2^48 <= 2^-16 <= 1 / width, so the floor is exact.
+struct RowOf {
+  uint64_t magic = 0;
+  uint32_t width = 1;
+  explicit RowOf(uint32_t w) : magic(((uint64_t(1) << 48) + w - 1) / w), width(w) {}
+  uint32_t operator()(uint32_t i) const {
+    return width <= (1u << 16) ? uint32_t((unsigned __int128)i * magic >> 48) : i / width;
+  }
+};
+
 // A window of texels as bit rows (bit x % 64 of word x / 64 of a row is texel x), for finding
 // the texels next to a set without visiting the neighbours of every texel.
 struct BitRows {
@@ -439,6 +450,44 @@ struct BitRows {
         for (int b = 0; b < n; ++b) v |= uint64_t(pred(first + size_t(b)) ? 1 : 0) << b;
         bits[size_t(y) * words + size_t(word)] = v;
       }
+  }
+  // Bit set where bytes[texel index] is 1 (bytes are 0 or 1).
+  void assign_bytes(int w, int r, const uint8_t* bytes) {
+    assign(w, r, [](size_t) { return false; });
+    for (int y = 0; y < r; ++y)
+      for (int word = 0; word < words; ++word) {
+        const int x0 = word * 64, n = std::min(64, w - x0);
+        const uint8_t* b = bytes + size_t(y) * size_t(w) + size_t(x0);
+        uint64_t v = 0;
+        int i = 0;
+        for (; i + 8 <= n; i += 8) {  // eight 0/1 bytes to eight bits
+          uint64_t e;
+          std::memcpy(&e, b + i, 8);
+          e |= e >> 7;
+          e |= e >> 14;
+          e |= e >> 28;
+          v |= (e & 0xff) << i;
+        }
+        for (; i < n; ++i) v |= uint64_t(b[i] != 0) << i;
+        bits[size_t(y) * words + size_t(word)] = v;
+      }
+  }
+  void set(int x, int y) { bits[size_t(y) * words + size_t(x >> 6)] |= 1ull << (x & 63); }
+  // The texels of the window not in the set.
+  BitRows complement() const {
+    BitRows out = *this;
+    for (int y = 0; y < rows; ++y) {
+      uint64_t* o = out.bits.data() + size_t(y) * words;
+      for (int w = 0; w < words; ++w) o[w] = ~o[w];
+      if (width % 64) o[words - 1] &= (1ull << (width % 64)) - 1;
+    }
+    return out;
+  }
+  // The texels of the set not in `other` (same shape).
+  BitRows minus(const BitRows& other) const {
+    BitRows out = *this;
+    for (size_t i = 0; i < bits.size(); ++i) out.bits[i] &= ~other.bits[i];
+    return out;
   }
   // Every texel with one of the set's texels among its 8 neighbours or itself (a 3 x 3 dilation
   // clipped to the window).
@@ -512,7 +561,7 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
     for (int p = p0; p <= p1; ++p) on_page[size_t(p)].push_back(uint32_t(t));
   }
   std::vector<uint32_t> frontier, next;
-  BitRows unclaimed, claimed, gutter_bits, valid_bits, marks;
+  BitRows claimed, gutter_bits, valid_bits, marks;
   for (int p = 0; p < pages; ++p) {
     // Window rows [y0, y1) of the grid; the page is rows [p * page_height, (p + 1) * page_height).
     const int y0 = std::max(0, p * page_height - halo), y1 = std::min(grid_rows, (p + 1) * page_height + halo);
@@ -539,8 +588,9 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
           }
         });
       }
+    const RowOf row_of{uint32_t(width)};
     auto for_neighbours = [&](uint32_t i, auto&& fn) {
-      const int x = int(i % uint32_t(width)), y = int(i / uint32_t(width));
+      const int y = int(row_of(i)), x = int(i - uint32_t(y) * uint32_t(width));
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           const int u = x + dx, v = y + dy;
@@ -555,9 +605,8 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
     };
     // The claimed texels next to unclaimed ones: claimed and in the unclaimed set's dilation.
     frontier.clear();
-    unclaimed.assign(width, rows, [&](size_t i) { return owner[i] == kNone; });
     claimed.assign(width, rows, [&](size_t i) { return owner[i] != kNone; });
-    claimed.for_each_and(unclaimed.dilated(), 0, rows, [&](size_t i) { frontier.push_back(uint32_t(i)); });
+    claimed.for_each_and(claimed.complement().dilated(), 0, rows, [&](size_t i) { frontier.push_back(uint32_t(i)); });
     for (int ring = 0; ring < padding && !frontier.empty(); ++ring) {
       next.clear();
       for (uint32_t i : frontier)
@@ -565,6 +614,8 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
           if (owner[j] != kNone) return;
           owner[j] = owner[i];
           next.push_back(j);
+          const uint32_t v = row_of(j);
+          claimed.set(int(j - v * uint32_t(width)), int(v));
         });
       frontier.swap(next);
     }
@@ -572,8 +623,8 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
     // claimed texel of their chart that is not valid: found among the valid texels in the
     // dilation of all claimed texels that are not valid (gutter_bits).
     frontier.clear();
-    gutter_bits.assign(width, rows, [&](size_t i) { return owner[i] != kNone && !valid[base + i]; });
-    valid_bits.assign(width, rows, [&](size_t i) { return valid[base + i] && owner[i] != kNone; });
+    valid_bits.assign_bytes(width, rows, valid.data() + base);  // valid texels are all claimed
+    gutter_bits = claimed.minus(valid_bits);
     valid_bits.for_each_and(gutter_bits.dilated(), 0, rows, [&](size_t i) {
       if (has_neighbour(uint32_t(i), [&](uint32_t j) { return !valid[base + j] && owner[j] == owner[i]; })) {
         source[i] = uint32_t(i);
@@ -587,16 +638,16 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
       int mark_lo = rows, mark_hi = -1;
       for (uint32_t i : frontier) {
         const uint32_t s = source[i], chart = owner[i];
-        const int64_t sx = s % uint32_t(width), sy = s / uint32_t(width);
-        const int x = int(i % uint32_t(width)), y = int(i / uint32_t(width));
+        const int64_t sy = row_of(s), sx = int64_t(s) - sy * width;
+        const int y = int(row_of(i)), x = int(i - uint32_t(y) * uint32_t(width));
         for (int v = std::max(0, y - 1); v <= std::min(rows - 1, y + 1); ++v)
           for (int u = std::max(0, x - 1); u <= std::min(width - 1, x + 1); ++u) {
             const uint32_t j = uint32_t(size_t(v) * width + size_t(u));
             if (j == i || valid[base + j] || owner[j] != chart) continue;
             if (source[j] != kNone) {
               const int64_t d = (u - sx) * (u - sx) + (v - sy) * (v - sy);
-              const uint32_t o = source[j];
-              const int64_t ox = u - int64_t(o % uint32_t(width)), oy = v - int64_t(o / uint32_t(width));
+              const uint32_t o = source[j], o_row = row_of(o);
+              const int64_t ox = u - (int64_t(o) - int64_t(o_row) * width), oy = v - int64_t(o_row);
               if (ox * ox + oy * oy <= d) continue;
             }
             source[j] = s;
