@@ -81,6 +81,69 @@ TEST(Atlas, ATexelOnASharedEdgeBelongsToOneTriangle) {
   EXPECT_EQ(overlaps, 0u);
 }
 
+// The rasteriser finds each row's texel centres as one run per triangle; on random triangles,
+// many with corners on texel centres (edges through them), overlapping and partly outside the
+// image, it must claim exactly the centres the per-centre test (edge functions, top-left rule)
+// accepts, each for the lowest-numbered triangle, and count the same overlaps.
+TEST(Atlas, RasterisationMatchesThePerCentreTestOnRandomTriangles) {
+  const int w = 37, h = 29;
+  uint32_t state = 12345;
+  auto next = [&] { return state = state * 1664525u + 1013904223u; };
+  auto edge = [](const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c) {
+    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+  };
+  auto top_left = [](const glm::dvec2& a, const glm::dvec2& b) { return (b.y == a.y && b.x < a.x) || b.y > a.y; };
+  for (int round = 0; round < 20; ++round) {
+    Mesh m;
+    for (int t = 0; t < 60; ++t) {
+      const uint32_t base = uint32_t(m.positions.size());
+      for (int k = 0; k < 3; ++k) {
+        float u = float(next() % 4096) / 4096.f * 1.2f - 0.1f, v = float(next() % 4096) / 4096.f * 1.2f - 0.1f;
+        if (next() % 2) u = (float(next() % w) + 0.5f) / w, v = (float(next() % h) + 0.5f) / h;
+        m.uvs.push_back({u, v});
+        m.positions.push_back({u, v, float(k)});
+      }
+      m.indices.insert(m.indices.end(), {base, base + 1, base + 2});
+    }
+    std::vector<uint32_t> owner(size_t(w) * h, UINT32_MAX);
+    size_t claims = 0;
+    for (uint32_t t = 0; t < m.triangle_count(); ++t) {
+      if (!(m.area(t) > 0)) continue;
+      glm::dvec2 p[3];
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec2& uv = m.uvs[m.indices[3 * t + size_t(k)]];
+        p[k] = {double(uv.x) * w, double(uv.y) * h};
+      }
+      const double area = edge(p[0], p[1], p[2]);
+      if (area == 0) continue;
+      if (area < 0) std::swap(p[1], p[2]);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const glm::dvec2 c(x + 0.5, y + 0.5);
+          bool in = true;
+          for (int k = 0; k < 3; ++k) {
+            const glm::dvec2 &a = p[(k + 1) % 3], &b = p[(k + 2) % 3];
+            const double e = edge(a, b, c);
+            in = in && e >= 0 && !(e == 0 && !top_left(a, b));
+          }
+          if (!in) continue;
+          ++claims;
+          uint32_t& o = owner[size_t(y) * w + size_t(x)];
+          o = std::min(o, t);
+        }
+    }
+    size_t claimed = 0;
+    for (uint32_t o : owner) claimed += o != UINT32_MAX;
+    ASSERT_GT(claims, claimed);  // the triangles overlap
+    size_t overlaps = 0;
+    const std::vector<TexelSample> samples = rasterize_texels(m, w, h, &overlaps);
+    ASSERT_EQ(samples.size(), claimed) << "round " << round;
+    for (const TexelSample& s : samples) ASSERT_EQ(s.triangle, owner[s.texel]) << "round " << round << " texel " << s.texel;
+    EXPECT_EQ(overlaps, claims - claimed) << "round " << round;
+    EXPECT_EQ(overlapping_texels(m, w, h), claims - claimed) << "round " << round;
+  }
+}
+
 TEST(Atlas, GeneratesChartsWhenTheMeshHasNoUvs) {
   AtlasOptions o;
   o.texel_size = 0.05f;
