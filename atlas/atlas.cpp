@@ -19,6 +19,7 @@
 #include <tbb/parallel_for.h>
 
 #include "atlas/detail/conservative_raster.h"
+#include "atlas/detail/huge_pages.h"
 #include "runtime/log.h"
 #include "runtime/timing.h"
 
@@ -46,32 +47,62 @@ inline bool is_top_left(const glm::dvec2& a, const glm::dvec2& b) {
   return (d.y == 0 && d.x < 0) || d.y > 0;
 }
 
-// Calls fn(x, y, barycentric) for every texel centre inside the triangle (texel coordinates).
+// The texel centres a triangle (texel coordinates) contains under the top-left rule, as one run
+// per row: calls fn(y, x_begin, x_end) for every row y in [row_begin, row_end) and inside the
+// image with the texels [x_begin, x_end) of that row whose centres are inside. Each edge function
+// evaluated in floating point is monotonic along a row (every operation in it rounds
+// monotonically), so each edge's test holds on a prefix or a suffix of the row and all three on
+// one interval; its ends are estimated from the edges' crossings with the row and settled by the
+// per-centre test itself, so a run holds exactly the centres that test accepts.
 template <class Fn>
-void for_each_texel(glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 p2, int width, int height, Fn&& fn) {
-  double area = edge(p0, p1, p2);
+void for_each_centre_run(glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 p2, int width, int height, int row_begin,
+                         int row_end, Fn&& fn) {
+  const double area = edge(p0, p1, p2);
   if (!(std::abs(area) > 0)) return;
-  bool swapped = false;
-  if (area < 0) {
-    std::swap(p1, p2);
-    area = -area;
-    swapped = true;
-  }
-  const int x0 = std::max(0, int(std::floor(std::min({p0.x, p1.x, p2.x}) - 0.5)));
-  const int x1 = std::min(width - 1, int(std::ceil(std::max({p0.x, p1.x, p2.x}) - 0.5)));
-  const int y0 = std::max(0, int(std::floor(std::min({p0.y, p1.y, p2.y}) - 0.5)));
-  const int y1 = std::min(height - 1, int(std::ceil(std::max({p0.y, p1.y, p2.y}) - 0.5)));
-  const bool tl0 = is_top_left(p1, p2), tl1 = is_top_left(p2, p0), tl2 = is_top_left(p0, p1);
+  if (area < 0) std::swap(p1, p2);
+  const double min_x = std::min({p0.x, p1.x, p2.x}), max_x = std::max({p0.x, p1.x, p2.x});
+  const double min_y = std::min({p0.y, p1.y, p2.y}), max_y = std::max({p0.y, p1.y, p2.y});
+  if (!std::isfinite(min_x) || !std::isfinite(max_x) || !std::isfinite(min_y) || !std::isfinite(max_y)) return;
+  const int x0 = std::max(0, int(std::floor(std::max(min_x - 0.5, -1.0))));
+  const int x1 = std::min(width - 1, int(std::ceil(std::min(max_x - 0.5, double(width)))));
+  const int y0 = std::max(row_begin, int(std::floor(std::max(min_y - 0.5, -1.0))));
+  const int y1 = std::min({height - 1, row_end - 1, int(std::ceil(std::min(max_y - 0.5, double(height))))});
+  if (x0 > x1) return;
+  struct Edge {
+    glm::dvec2 a, b;
+    bool top_left;
+  };
+  const Edge edges[3] = {{p1, p2, is_top_left(p1, p2)}, {p2, p0, is_top_left(p2, p0)}, {p0, p1, is_top_left(p0, p1)}};
   for (int y = y0; y <= y1; ++y) {
-    for (int x = x0; x <= x1; ++x) {
-      const glm::dvec2 c(x + 0.5, y + 0.5);
-      const double w0 = edge(p1, p2, c), w1 = edge(p2, p0, c), w2 = edge(p0, p1, c);
-      if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-      if ((w0 == 0 && !tl0) || (w1 == 0 && !tl1) || (w2 == 0 && !tl2)) continue;
-      glm::dvec3 b(w0 / area, w1 / area, w2 / area);
-      if (swapped) std::swap(b.y, b.z);
-      fn(x, y, b);
+    const double cy = y + 0.5;
+    int lo = x0, hi = x1;  // inclusive
+    for (const Edge& e : edges) {
+      auto inside = [&](int x) {
+        const double w = edge(e.a, e.b, glm::dvec2(x + 0.5, cy));
+        return !(w < 0) && !(w == 0 && !e.top_left);
+      };
+      const double dy = e.b.y - e.a.y;
+      if (dy == 0) {  // the same all along the row
+        if (!inside(lo)) lo = hi + 1;
+      } else {
+        // The centre column where the edge crosses the row, clamped to the candidates.
+        const double cross = e.a.x + (e.b.x - e.a.x) * (cy - e.a.y) / dy - 0.5;
+        const double at = std::clamp(cross, double(lo) - 1, double(hi) + 1);
+        if (dy < 0) {  // inside from the crossing rightwards
+          int x = std::max(lo, int(std::ceil(at)));
+          while (x > lo && inside(x - 1)) --x;
+          while (x <= hi && !inside(x)) ++x;
+          lo = x;
+        } else {  // inside up to the crossing
+          int x = std::min(hi, int(std::floor(at)));
+          while (x < hi && inside(x + 1)) ++x;
+          while (x >= lo && !inside(x)) --x;
+          hi = x;
+        }
+      }
+      if (lo > hi) break;
     }
+    if (lo <= hi) fn(y, lo, hi + 1);
   }
 }
 
@@ -84,104 +115,218 @@ glm::dvec2 texel_coords(const glm::vec2& uv, int width, int height) {
 namespace {
 
 constexpr uint32_t kNoTriangle = UINT32_MAX;
+// Texel rows per band: the unit of parallel work of the texel rasterisation.
+constexpr int kBandRows = 16;
+
+// Per band of kBandRows rows, the triangles (ascending) whose texel-centre rows reach into it.
+struct TriangleBands {
+  std::vector<uint32_t> offsets;    // bands + 1
+  std::vector<uint32_t> triangles;  // of band b: triangles[offsets[b] .. offsets[b + 1])
+};
+
+TriangleBands triangle_bands(const Mesh& mesh, int width, int height) {
+  const size_t n = mesh.triangle_count(), bands = (size_t(height) + kBandRows - 1) / kBandRows;
+  std::vector<std::pair<int, int>> range(n, {0, -1});  // bands [first, last]
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t < r.end(); ++t) {
+      if (!(mesh.area(t) > 0)) continue;  // zero-area triangles own no texels
+      double lo = 1e300, hi = -1e300;
+      for (int k = 0; k < 3; ++k) {
+        const double y = texel_coords(mesh.uvs[mesh.indices[3 * t + size_t(k)]], width, height).y;
+        lo = std::min(lo, y);
+        hi = std::max(hi, y);
+      }
+      if (!(lo <= hi) || hi < 0.5 || lo > height - 0.5) continue;
+      const int y0 = std::max(0, int(std::floor(std::max(lo - 0.5, -1.0))));
+      const int y1 = std::min(height - 1, int(std::ceil(hi - 0.5)));
+      if (y0 <= y1) range[t] = {y0 / kBandRows, y1 / kBandRows};
+    }
+  });
+  TriangleBands out;
+  out.offsets.assign(bands + 1, 0);
+  for (const auto& [first, last] : range)
+    for (int b = first; b <= last; ++b) ++out.offsets[size_t(b) + 1];
+  for (size_t b = 0; b < bands; ++b) out.offsets[b + 1] += out.offsets[b];
+  out.triangles.resize(out.offsets[bands]);
+  std::vector<uint32_t> next(out.offsets.begin(), out.offsets.end() - 1);
+  for (size_t t = 0; t < n; ++t)
+    for (int b = range[t].first; b <= range[t].second; ++b) out.triangles[next[size_t(b)]++] = uint32_t(t);
+  return out;
+}
+
+// Calls fn(triangle, y, x_begin, x_end) for the centre runs (for_each_centre_run) of every
+// triangle in band b, triangles ascending.
+template <class Fn>
+void for_each_run_in_band(const Mesh& mesh, const TriangleBands& bands, size_t b, int width, int height, Fn&& fn) {
+  const int row_begin = int(b) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
+  for (uint32_t i = bands.offsets[b]; i < bands.offsets[b + 1]; ++i) {
+    const uint32_t t = bands.triangles[i];
+    const uint32_t i0 = mesh.indices[3 * size_t(t)], i1 = mesh.indices[3 * size_t(t) + 1],
+                   i2 = mesh.indices[3 * size_t(t) + 2];
+    for_each_centre_run(texel_coords(mesh.uvs[i0], width, height), texel_coords(mesh.uvs[i1], width, height),
+                        texel_coords(mesh.uvs[i2], width, height), width, height, row_begin, row_end,
+                        [&](int y, int xa, int xb) { fn(t, y, xa, xb); });
+  }
+}
 
 // Per texel centre, the lowest-numbered triangle that contains it (top-left rule), or
-// kNoTriangle; `claims` counts (triangle, centre) pairs. Parallel over triangles; taking the
-// lowest index keeps the result independent of the thread count.
-std::vector<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size_t* claims) {
-  std::vector<uint32_t> owner(size_t(width) * size_t(height), kNoTriangle);
+// kNoTriangle; `claims` counts (triangle, centre) pairs. Parallel over bands of rows, each
+// visiting its triangles in ascending order, so the first to claim a centre is the lowest
+// whatever the thread count.
+detail::HugeArray<uint32_t> claim_texels(const Mesh& mesh, int width, int height, size_t* claims) {
+  detail::HugeArray<uint32_t> owner(size_t(width) * size_t(height), kNoTriangle);
+  const TriangleBands bands = triangle_bands(mesh, width, height);
   std::atomic<size_t> total{0};
-  const size_t n = mesh.triangle_count();
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256), [&](const tbb::blocked_range<size_t>& range) {
+  tbb::parallel_for(size_t(0), bands.offsets.size() - 1, [&](size_t b) {
     size_t local = 0;
-    for (size_t t = range.begin(); t < range.end(); ++t) {
-      if (!(mesh.area(t) > 0)) continue;  // zero-area triangles own no texels
-      const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
-      for_each_texel(texel_coords(mesh.uvs[i0], width, height), texel_coords(mesh.uvs[i1], width, height),
-                     texel_coords(mesh.uvs[i2], width, height), width, height,
-                     [&](int x, int y, const glm::dvec3&) {
-                       ++local;
-                       uint32_t* o = &owner[size_t(y) * size_t(width) + size_t(x)];
-                       uint32_t seen = __atomic_load_n(o, __ATOMIC_RELAXED);
-                       while (uint32_t(t) < seen &&
-                              !__atomic_compare_exchange_n(o, &seen, uint32_t(t), true, __ATOMIC_RELAXED,
-                                                           __ATOMIC_RELAXED)) {
-                       }
-                     });
-    }
+    for_each_run_in_band(mesh, bands, b, width, height, [&](uint32_t t, int y, int xa, int xb) {
+      local += size_t(xb - xa);
+      uint32_t* row = owner.data() + size_t(y) * size_t(width);
+      for (int x = xa; x < xb; ++x)
+        if (row[x] == kNoTriangle) row[x] = t;
+    });
     total += local;
   });
   *claims = total;
   return owner;
 }
 
-}  // namespace
+// Texels per call of fill_samples: its per-texel arrays stay in L1.
+constexpr int kSampleChunk = 64;
 
-size_t overlapping_texels(const Mesh& mesh, int width, int height) {
-  size_t claims = 0;
-  const std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
-  size_t claimed = 0;
-  for (uint32_t o : owner) claimed += o != kNoTriangle;
-  return claims - claimed;
+// The samples of texels (x .. x + n - 1, y), all owned by triangle t, into out[0 .. n). Written as
+// loops over arrays of the texels (the compiler vectorises them); every value is computed by the
+// same operations in the same order as one texel at a time: barycentrics from the edge functions
+// divided by the area, the position and the normal interpolated with them.
+void fill_samples(const Mesh& mesh, bool normals, uint32_t t, int width, int height, int x, int y, int n,
+                  TexelSample* out) {
+  const uint32_t i0 = mesh.indices[3 * size_t(t)], i1 = mesh.indices[3 * size_t(t) + 1],
+                 i2 = mesh.indices[3 * size_t(t) + 2];
+  const glm::dvec2 p0 = texel_coords(mesh.uvs[i0], width, height), p1 = texel_coords(mesh.uvs[i1], width, height),
+                   p2 = texel_coords(mesh.uvs[i2], width, height);
+  const glm::dvec3 q0(mesh.positions[i0]), q1(mesh.positions[i1]), q2(mesh.positions[i2]);
+  const double area = edge(p0, p1, p2);
+  const glm::vec3 fn = mesh.face_normal(t);
+  const float fl = glm::length(fn);
+  const glm::vec3 face_n = fl > 0 ? fn / fl : glm::vec3(0);
+  const double cy = double(y) + 0.5;
+  // edge(a, b, c) = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x), per texel c.
+  const glm::dvec2 a[3] = {p1, p2, p0}, e[3] = {p2, p0, p1};
+  double bary[3][kSampleChunk];
+  for (int k = 0; k < 3; ++k) {
+    const double dx = e[k].x - a[k].x, dy = e[k].y - a[k].y, along = dx * (cy - a[k].y), ax = a[k].x;
+    for (int i = 0; i < n; ++i) bary[k][i] = (along - dy * ((double(x + i) + 0.5) - ax)) / area;
+  }
+  float fb[3][kSampleChunk], pos[3][kSampleChunk], nrm[3][kSampleChunk];
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < n; ++i) fb[k][i] = float(bary[k][i]);
+  for (int c = 0; c < 3; ++c)
+    for (int i = 0; i < n; ++i) pos[c][i] = float(bary[0][i] * q0[c] + bary[1][i] * q1[c] + bary[2][i] * q2[c]);
+  if (normals) {
+    const glm::vec3 n0 = mesh.normals[i0], n1 = mesh.normals[i1], n2 = mesh.normals[i2];
+    float vn[3][kSampleChunk];
+    for (int c = 0; c < 3; ++c)
+      for (int i = 0; i < n; ++i) vn[c][i] = fb[0][i] * n0[c] + fb[1][i] * n1[c] + fb[2][i] * n2[c];
+    for (int i = 0; i < n; ++i) {
+      const float l = std::sqrt(vn[0][i] * vn[0][i] + vn[1][i] * vn[1][i] + vn[2][i] * vn[2][i]);
+      const float d = vn[0][i] * face_n.x + vn[1][i] * face_n.y + vn[2][i] * face_n.z;
+      // Vertex normals that disagree with the winding are not trusted.
+      const bool trusted = l > 0 && d > 0;
+      for (int c = 0; c < 3; ++c) nrm[c][i] = trusted ? vn[c][i] / l : face_n[c];
+    }
+  } else {
+    for (int c = 0; c < 3; ++c)
+      for (int i = 0; i < n; ++i) nrm[c][i] = face_n[c];
+  }
+  const uint32_t first = uint32_t(size_t(y) * size_t(width) + size_t(x));
+  for (int i = 0; i < n; ++i) {
+    TexelSample& s = out[i];
+    s.texel = first + uint32_t(i);
+    s.triangle = t;
+    s.barycentric = {fb[0][i], fb[1][i], fb[2][i]};
+    s.position = {pos[0][i], pos[1][i], pos[2][i]};
+    s.normal = {nrm[0][i], nrm[1][i], nrm[2][i]};
+  }
 }
 
-std::vector<TexelSample> rasterize_texels(const Mesh& mesh, int width, int height, size_t* overlaps) {
+// The samples of rasterize_texels and, when given, width * height flags (`valid`: 1 where a
+// texel has a sample) and the triangle of each texel's sample or kNoTriangle (`texel_triangle`).
+std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, size_t* overlaps,
+                                       std::vector<uint8_t>* valid,
+                                       detail::HugeArray<uint32_t>* texel_triangle = nullptr) {
   size_t claims = 0;
-  const std::vector<uint32_t> owner = claim_texels(mesh, width, height, &claims);
+  detail::HugeArray<uint32_t> owner = claim_texels(mesh, width, height, &claims);
   // Samples in texel order: count per band of rows, then fill each band's share in parallel.
-  const size_t rows_per_band = 16;
-  const size_t bands = (size_t(height) + rows_per_band - 1) / rows_per_band;
+  const size_t bands = (size_t(height) + kBandRows - 1) / kBandRows;
+  const size_t texel_count = size_t(width) * size_t(height);
+  if (valid) valid->resize(texel_count);
   std::vector<size_t> offset(bands + 1, 0);
   tbb::parallel_for(size_t(0), bands, [&](size_t b) {
     size_t count = 0;
-    const size_t end = std::min(size_t(height), (b + 1) * rows_per_band) * size_t(width);
-    for (size_t k = b * rows_per_band * size_t(width); k < end; ++k) count += owner[k] != kNoTriangle;
+    const size_t begin = b * kBandRows * size_t(width), end = std::min(texel_count, (b + 1) * kBandRows * size_t(width));
+    for (size_t k = begin; k < end; ++k) count += owner[k] != kNoTriangle;
+    if (valid)
+      for (size_t k = begin; k < end; ++k) (*valid)[k] = owner[k] != kNoTriangle;
     offset[b + 1] = count;
   });
   for (size_t b = 0; b < bands; ++b) offset[b + 1] += offset[b];
   if (overlaps) *overlaps = claims - offset[bands];
-  std::vector<TexelSample> samples(offset[bands]);
+  std::vector<TexelSample> samples;
+  detail::assign_on_huge_pages(&samples, offset[bands], TexelSample{});
   const bool normals = mesh.has_normals();
-  std::vector<glm::vec3> face_normals(mesh.triangle_count());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, face_normals.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t t = r.begin(); t < r.end(); ++t) {
-      const glm::vec3 fn = mesh.face_normal(t);
-      const float l = glm::length(fn);
-      face_normals[t] = l > 0 ? fn / l : glm::vec3(0);
-    }
-  });
   tbb::parallel_for(size_t(0), bands, [&](size_t b) {
     size_t out = offset[b];
-    const size_t end = std::min(size_t(height), (b + 1) * rows_per_band) * size_t(width);
-    for (size_t k = b * rows_per_band * size_t(width); k < end; ++k) {
-      const uint32_t t = owner[k];
-      if (t == kNoTriangle) continue;
-      const uint32_t i0 = mesh.indices[3 * size_t(t)], i1 = mesh.indices[3 * size_t(t) + 1],
-                     i2 = mesh.indices[3 * size_t(t) + 2];
-      const glm::dvec2 p0 = texel_coords(mesh.uvs[i0], width, height), p1 = texel_coords(mesh.uvs[i1], width, height),
-                       p2 = texel_coords(mesh.uvs[i2], width, height);
-      const glm::dvec2 c(double(k % size_t(width)) + 0.5, double(k / size_t(width)) + 0.5);
-      const double area = edge(p0, p1, p2);
-      const glm::dvec3 bary(edge(p1, p2, c) / area, edge(p2, p0, c) / area, edge(p0, p1, c) / area);
-      const glm::vec3 face_n = face_normals[t];
-      TexelSample& s = samples[out++];
-      s.texel = uint32_t(k);
-      s.triangle = t;
-      s.barycentric = glm::vec3(bary);
-      s.position = glm::vec3(bary.x * glm::dvec3(mesh.positions[i0]) + bary.y * glm::dvec3(mesh.positions[i1]) +
-                             bary.z * glm::dvec3(mesh.positions[i2]));
-      glm::vec3 nrm = face_n;
-      if (normals) {
-        const glm::vec3 vn = float(bary.x) * mesh.normals[i0] + float(bary.y) * mesh.normals[i1] +
-                             float(bary.z) * mesh.normals[i2];
-        const float l = glm::length(vn);
-        // Vertex normals that disagree with the winding are not trusted.
-        if (l > 0 && glm::dot(vn, face_n) > 0) nrm = vn / l;
+    const int row_begin = int(b) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
+    for (int y = row_begin; y < row_end; ++y) {
+      const uint32_t* row = owner.data() + size_t(y) * size_t(width);
+      for (int x = 0; x < width;) {
+        const uint32_t t = row[x];
+        if (t == kNoTriangle) {
+          ++x;
+          continue;
+        }
+        int run_end = x + 1;
+        while (run_end < width && row[run_end] == t) ++run_end;
+        for (; x < run_end;) {
+          const int n = std::min(kSampleChunk, run_end - x);
+          fill_samples(mesh, normals, t, width, height, x, y, n, samples.data() + out);
+          out += size_t(n);
+          x += n;
+        }
       }
-      s.normal = nrm;
     }
   });
+  if (texel_triangle) *texel_triangle = std::move(owner);
   return samples;
+}
+
+}  // namespace
+
+size_t overlapping_texels(const Mesh& mesh, int width, int height) {
+  // Claims minus claimed centres, per band from the union of its runs: no per-texel work.
+  const TriangleBands bands = triangle_bands(mesh, width, height);
+  std::atomic<size_t> total{0};
+  tbb::parallel_for(size_t(0), bands.offsets.size() - 1, [&](size_t b) {
+    std::vector<std::pair<int64_t, int64_t>> runs;  // [begin, end) as texel indices
+    size_t claims = 0;
+    for_each_run_in_band(mesh, bands, b, width, height, [&](uint32_t, int y, int xa, int xb) {
+      claims += size_t(xb - xa);
+      runs.emplace_back(int64_t(y) * width + xa, int64_t(y) * width + xb);
+    });
+    std::sort(runs.begin(), runs.end());
+    int64_t covered = 0, end = INT64_MIN;
+    for (const auto& [a, z] : runs) {
+      if (z <= end) continue;
+      covered += z - std::max(a, end);
+      end = z;
+    }
+    total += claims - size_t(covered);
+  });
+  return total;
+}
+
+std::vector<TexelSample> rasterize_texels(const Mesh& mesh, int width, int height, size_t* overlaps) {
+  return texel_samples(mesh, width, height, overlaps, nullptr);
 }
 
 void resolution_for_uvs(const Mesh& mesh, float texel_size, int* width, int* height) {
@@ -273,6 +418,115 @@ std::vector<uint32_t> uv_charts(const Mesh& mesh, uint32_t* chart_count) {
   return chart;
 }
 
+// i / width for i < 2^32 and width <= 2^16 by a multiplication: (i * ceil(2^48 / width)) >> 48
+// errs by less than i / 2^48 <= 2^-16 <= 1 / width, so the floor is exact.
+struct RowOf {
+  uint64_t magic = 0;
+  uint32_t width = 1;
+  explicit RowOf(uint32_t w) : magic(((uint64_t(1) << 48) + w - 1) / w), width(w) {}
+  uint32_t operator()(uint32_t i) const {
+    return width <= (1u << 16) ? uint32_t((unsigned __int128)i * magic >> 48) : i / width;
+  }
+};
+
+// A window of texels as bit rows (bit x % 64 of word x / 64 of a row is texel x), for finding
+// the texels next to a set without visiting the neighbours of every texel.
+struct BitRows {
+  int width = 0, rows = 0, words = 0;
+  std::vector<uint64_t> bits;
+
+  // Bit set where pred(texel index in the window) holds.
+  template <class Pred>
+  void assign(int w, int r, Pred&& pred) {
+    width = w;
+    rows = r;
+    words = (w + 63) / 64;
+    bits.assign(size_t(words) * size_t(r), 0);
+    for (int y = 0; y < r; ++y)
+      for (int word = 0; word < words; ++word) {
+        const int x0 = word * 64, n = std::min(64, w - x0);
+        const size_t first = size_t(y) * size_t(w) + size_t(x0);
+        uint64_t v = 0;
+        for (int b = 0; b < n; ++b) v |= uint64_t(pred(first + size_t(b)) ? 1 : 0) << b;
+        bits[size_t(y) * words + size_t(word)] = v;
+      }
+  }
+  // Bit set where bytes[texel index] is 1 (bytes are 0 or 1).
+  void assign_bytes(int w, int r, const uint8_t* bytes) {
+    assign(w, r, [](size_t) { return false; });
+    for (int y = 0; y < r; ++y)
+      for (int word = 0; word < words; ++word) {
+        const int x0 = word * 64, n = std::min(64, w - x0);
+        const uint8_t* b = bytes + size_t(y) * size_t(w) + size_t(x0);
+        uint64_t v = 0;
+        int i = 0;
+        for (; i + 8 <= n; i += 8) {  // eight 0/1 bytes to eight bits
+          uint64_t e;
+          std::memcpy(&e, b + i, 8);
+          e |= e >> 7;
+          e |= e >> 14;
+          e |= e >> 28;
+          v |= (e & 0xff) << i;
+        }
+        for (; i < n; ++i) v |= uint64_t(b[i] != 0) << i;
+        bits[size_t(y) * words + size_t(word)] = v;
+      }
+  }
+  void set(int x, int y) { bits[size_t(y) * words + size_t(x >> 6)] |= 1ull << (x & 63); }
+  // The texels of the window not in the set.
+  BitRows complement() const {
+    BitRows out = *this;
+    for (int y = 0; y < rows; ++y) {
+      uint64_t* o = out.bits.data() + size_t(y) * words;
+      for (int w = 0; w < words; ++w) o[w] = ~o[w];
+      if (width % 64) o[words - 1] &= (1ull << (width % 64)) - 1;
+    }
+    return out;
+  }
+  // The texels of the set not in `other` (same shape).
+  BitRows minus(const BitRows& other) const {
+    BitRows out = *this;
+    for (size_t i = 0; i < bits.size(); ++i) out.bits[i] &= ~other.bits[i];
+    return out;
+  }
+  // Every texel with one of the set's texels among its 8 neighbours or itself (a 3 x 3 dilation
+  // clipped to the window).
+  BitRows dilated() const {
+    BitRows h = *this, out = *this;
+    for (int y = 0; y < rows; ++y) {
+      const uint64_t* r = bits.data() + size_t(y) * words;
+      uint64_t* o = h.bits.data() + size_t(y) * words;
+      for (int w = 0; w < words; ++w) {
+        const uint64_t left = (r[w] << 1) | (w > 0 ? r[w - 1] >> 63 : 0);
+        const uint64_t right = (r[w] >> 1) | (w + 1 < words ? r[w + 1] << 63 : 0);
+        o[w] = r[w] | left | right;
+      }
+      if (width % 64) o[words - 1] &= (1ull << (width % 64)) - 1;
+    }
+    for (int y = 0; y < rows; ++y)
+      for (int w = 0; w < words; ++w) {
+        uint64_t v = h.bits[size_t(y) * words + size_t(w)];
+        if (y > 0) v |= h.bits[size_t(y - 1) * words + size_t(w)];
+        if (y + 1 < rows) v |= h.bits[size_t(y + 1) * words + size_t(w)];
+        out.bits[size_t(y) * words + size_t(w)] = v;
+      }
+    return out;
+  }
+  // Calls fn(texel index) for every set bit of rows [y0, y1) where `also` (same shape) is set
+  // too, ascending.
+  template <class Fn>
+  void for_each_and(const BitRows& also, int y0, int y1, Fn&& fn) const {
+    for (int y = y0; y < y1; ++y)
+      for (int w = 0; w < words; ++w) {
+        uint64_t v = bits[size_t(y) * words + size_t(w)] & also.bits[size_t(y) * words + size_t(w)];
+        while (v) {
+          fn(size_t(y) * size_t(width) + size_t(w) * 64 + size_t(__builtin_ctzll(v)));
+          v &= v - 1;
+        }
+      }
+  }
+};
+
 // The gutter map, one window of rows at a time (a page and `padding` + 2 rows of its neighbours
 // on either side, so the gutter rows between stacked pages are shared like any other gutter;
 // only the page's own rows are emitted):
@@ -283,8 +537,11 @@ std::vector<uint32_t> uv_charts(const Mesh& mesh, uint32_t* chart_count) {
 //   3. from the valid texels a wavefront over 8-neighbours carries, to every claimed texel that
 //      is not valid, the valid texel of its own chart nearest to it (Euclidean distance, improved
 //      as the wave passes, as in brushfire distance transforms).
+// The texels next to a set (where a ring or the wave starts) are found with bit rows, and each
+// round of the wave visits its texels in ascending order, so only the texels near chart borders
+// are visited one by one.
 std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint32_t>& triangle_chart, int width,
-                                       int page_height, int pages, const std::vector<TexelSample>& texels,
+                                       int page_height, int pages, const detail::HugeArray<uint32_t>& texel_triangle,
                                        const std::vector<uint8_t>& valid, int padding) {
   std::vector<GutterTexel> gutter;
   const int grid_rows = page_height * pages;
@@ -303,22 +560,18 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
     const int p1 = std::clamp(int(std::floor(hi / page_height)), 0, pages - 1);
     for (int p = p0; p <= p1; ++p) on_page[size_t(p)].push_back(uint32_t(t));
   }
-  std::vector<uint32_t> owner, source, frontier, next;
+  std::vector<uint32_t> frontier, next;
+  BitRows claimed, gutter_bits, valid_bits, marks;
   for (int p = 0; p < pages; ++p) {
     // Window rows [y0, y1) of the grid; the page is rows [p * page_height, (p + 1) * page_height).
     const int y0 = std::max(0, p * page_height - halo), y1 = std::min(grid_rows, (p + 1) * page_height + halo);
     const int rows = y1 - y0;
     const size_t window = size_t(width) * size_t(rows), base = size_t(y0) * size_t(width);
-    owner.assign(window, kNone);
-    source.assign(window, kNone);
-    auto sample_range = [&](size_t from, size_t to) {
-      auto lo = std::lower_bound(texels.begin(), texels.end(), from,
-                                 [](const TexelSample& s, size_t k) { return s.texel < k; });
-      auto hi = std::lower_bound(lo, texels.end(), to, [](const TexelSample& s, size_t k) { return s.texel < k; });
-      return std::make_pair(lo, hi);
-    };
-    const auto [first, last] = sample_range(base, base + window);
-    for (auto it = first; it != last; ++it) owner[it->texel - base] = triangle_chart[it->triangle];
+    detail::HugeArray<uint32_t> owner(window, kNone), source(window, kNone);
+    for (size_t i = 0; i < window; ++i) {
+      const uint32_t t = texel_triangle[base + i];
+      owner[i] = t == kNoTriangle ? kNone : triangle_chart[t];
+    }
     for (int q = std::max(0, p - 1); q <= std::min(pages - 1, p + 1); ++q)
       for (uint32_t t : on_page[size_t(q)]) {
         glm::dvec2 c[3];
@@ -335,8 +588,9 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
           }
         });
       }
+    const RowOf row_of{uint32_t(width)};
     auto for_neighbours = [&](uint32_t i, auto&& fn) {
-      const int x = int(i % uint32_t(width)), y = int(i / uint32_t(width));
+      const int y = int(row_of(i)), x = int(i - uint32_t(y) * uint32_t(width));
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           const int u = x + dx, v = y + dy;
@@ -349,10 +603,10 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
       for_neighbours(i, [&](uint32_t j) { any = any || pred(j); });
       return any;
     };
+    // The claimed texels next to unclaimed ones: claimed and in the unclaimed set's dilation.
     frontier.clear();
-    for (size_t i = 0; i < window; ++i)
-      if (owner[i] != kNone && has_neighbour(uint32_t(i), [&](uint32_t j) { return owner[j] == kNone; }))
-        frontier.push_back(uint32_t(i));
+    claimed.assign(width, rows, [&](size_t i) { return owner[i] != kNone; });
+    claimed.for_each_and(claimed.complement().dilated(), 0, rows, [&](size_t i) { frontier.push_back(uint32_t(i)); });
     for (int ring = 0; ring < padding && !frontier.empty(); ++ring) {
       next.clear();
       for (uint32_t i : frontier)
@@ -360,43 +614,61 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
           if (owner[j] != kNone) return;
           owner[j] = owner[i];
           next.push_back(j);
+          const uint32_t v = row_of(j);
+          claimed.set(int(j - v * uint32_t(width)), int(v));
         });
       frontier.swap(next);
     }
-    // Nearest valid texel of the same chart.
-    // Only valid texels next to claimed texels that are not valid start the wave.
+    // Nearest valid texel of the same chart. The wave starts from the valid texels next to a
+    // claimed texel of their chart that is not valid: found among the valid texels in the
+    // dilation of all claimed texels that are not valid (gutter_bits).
     frontier.clear();
-    for (size_t i = 0; i < window; ++i)
-      if (valid[base + i] && owner[i] != kNone) {
+    valid_bits.assign_bytes(width, rows, valid.data() + base);  // valid texels are all claimed
+    gutter_bits = claimed.minus(valid_bits);
+    valid_bits.for_each_and(gutter_bits.dilated(), 0, rows, [&](size_t i) {
+      if (has_neighbour(uint32_t(i), [&](uint32_t j) { return !valid[base + j] && owner[j] == owner[i]; })) {
         source[i] = uint32_t(i);
-        if (has_neighbour(uint32_t(i), [&](uint32_t j) { return !valid[base + j] && owner[j] == owner[i]; }))
-          frontier.push_back(uint32_t(i));
+        frontier.push_back(uint32_t(i));
       }
-    auto dist2 = [&](uint32_t a, uint32_t b) {
-      const int64_t ax = a % uint32_t(width), ay = a / uint32_t(width);
-      const int64_t bx = b % uint32_t(width), by = b / uint32_t(width);
-      return (ax - bx) * (ax - bx) + (ay - by) * (ay - by);
-    };
+    });
+    // Each round's texels in ascending order, each once: marked in bit rows as they are reached,
+    // then collected row by row over the rows reached.
+    marks.assign(width, rows, [](size_t) { return false; });
     while (!frontier.empty()) {
-      next.clear();
+      int mark_lo = rows, mark_hi = -1;
       for (uint32_t i : frontier) {
-        const uint32_t s = source[i];
-        for_neighbours(i, [&](uint32_t j) {
-          if (valid[base + j] || owner[j] != owner[i]) return;
-          if (source[j] != kNone && dist2(j, source[j]) <= dist2(j, s)) return;
-          source[j] = s;
-          next.push_back(j);
-        });
+        const uint32_t s = source[i], chart = owner[i];
+        const int64_t sy = row_of(s), sx = int64_t(s) - sy * width;
+        const int y = int(row_of(i)), x = int(i - uint32_t(y) * uint32_t(width));
+        for (int v = std::max(0, y - 1); v <= std::min(rows - 1, y + 1); ++v)
+          for (int u = std::max(0, x - 1); u <= std::min(width - 1, x + 1); ++u) {
+            const uint32_t j = uint32_t(size_t(v) * width + size_t(u));
+            if (j == i || valid[base + j] || owner[j] != chart) continue;
+            if (source[j] != kNone) {
+              const int64_t d = (u - sx) * (u - sx) + (v - sy) * (v - sy);
+              const uint32_t o = source[j], o_row = row_of(o);
+              const int64_t ox = u - (int64_t(o) - int64_t(o_row) * width), oy = v - int64_t(o_row);
+              if (ox * ox + oy * oy <= d) continue;
+            }
+            source[j] = s;
+            marks.bits[size_t(v) * marks.words + size_t(u >> 6)] |= 1ull << (u & 63);
+            mark_lo = std::min(mark_lo, v);
+            mark_hi = std::max(mark_hi, v);
+          }
       }
-      std::sort(next.begin(), next.end());
-      next.erase(std::unique(next.begin(), next.end()), next.end());
-      frontier.swap(next);
+      frontier.clear();
+      for (int v = mark_lo; v <= mark_hi; ++v)
+        for (int w = 0; w < marks.words; ++w) {
+          uint64_t& m = marks.bits[size_t(v) * marks.words + size_t(w)];
+          for (uint64_t b = m; b; b &= b - 1)
+            frontier.push_back(uint32_t(size_t(v) * width + size_t(w) * 64 + size_t(__builtin_ctzll(b))));
+          m = 0;
+        }
     }
-    const size_t own_begin = size_t(p * page_height - y0) * size_t(width);
-    const size_t own_end = own_begin + size_t(page_height) * size_t(width);
-    for (size_t i = own_begin; i < own_end; ++i)
-      if (owner[i] != kNone && !valid[base + i] && source[i] != kNone)
-        gutter.push_back({uint32_t(base + i), uint32_t(base + source[i])});
+    const int own = p * page_height - y0;
+    gutter_bits.for_each_and(gutter_bits, own, own + page_height, [&](size_t i) {
+      if (source[i] != kNone) gutter.push_back({uint32_t(base + i), uint32_t(base + source[i])});
+    });
   }
   return gutter;
 }
@@ -587,18 +859,18 @@ Result<Atlas> build_atlas(const Mesh& mesh, const AtlasOptions& options, const P
   }
   Atlas& atlas = *result;
   const auto t0 = std::chrono::steady_clock::now();
-  atlas.texels = rasterize_texels(atlas.mesh, atlas.width, atlas.height);
-  atlas.valid.assign(size_t(atlas.width) * atlas.height, 0);
-  for (const TexelSample& s : atlas.texels) atlas.valid[s.texel] = 1;
+  detail::HugeArray<uint32_t> texel_triangle;
+  atlas.texels = texel_samples(atlas.mesh, atlas.width, atlas.height, nullptr, &atlas.valid, &texel_triangle);
   if (atlas.texels.empty()) return Status::error("atlas: no texel centre falls on the mesh");
   const double raster_s = seconds_since(t0);
   atlas.gutter = gutter_texels(atlas.mesh, atlas.triangle_chart, atlas.width, atlas.page_height, atlas.pages,
-                               atlas.texels, atlas.valid, std::max(atlas.padding, 1));
+                               texel_triangle, atlas.valid, std::max(atlas.padding, 1));
   const auto end = std::chrono::steady_clock::now();
   atlas.timings.texels = std::chrono::duration<double>(end - t0).count();
+  atlas.timings.gutter = atlas.timings.texels - raster_s;
   atlas.timings.total = std::chrono::duration<double>(end - start).count();
   log_info("atlas: " + std::to_string(atlas.texels.size()) + " texels in " + std::to_string(raster_s) + " s, " +
-           std::to_string(atlas.gutter.size()) + " gutter texels in " + std::to_string(atlas.timings.texels - raster_s) +
+           std::to_string(atlas.gutter.size()) + " gutter texels in " + std::to_string(atlas.timings.gutter) +
            " s");
   return result;
 }
