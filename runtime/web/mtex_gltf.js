@@ -145,7 +145,9 @@ export function readGlbHead(prefix, name = 'scene.glb') {
   if (view.getUint32(4, true) !== 2) fail(`GLB version ${view.getUint32(4, true)}, expected 2`);
   const length = view.getUint32(8, true), jsonLength = view.getUint32(12, true);
   if (view.getUint32(16, true) !== kChunkJson) fail('its first chunk is not JSON');
-  const jsonEnd = 20 + ((jsonLength + 3) & ~3);
+  // Chunk lengths are uint32: padded in plain arithmetic (& would wrap them to int32).
+  if (20 + jsonLength > length) fail('a chunk runs past the end of the file');
+  const jsonEnd = 20 + Math.ceil(jsonLength / 4) * 4;
   if (prefix.length < Math.min(jsonEnd + 8, length)) return null;
   let json;
   try {
@@ -153,7 +155,7 @@ export function readGlbHead(prefix, name = 'scene.glb') {
   } catch (e) {
     fail(`its JSON chunk does not parse (${oneLine(e.message)})`);
   }
-  const hasBin = jsonEnd + 8 <= length && view.getUint32(jsonEnd + 4, true) === kChunkBin;
+  const hasBin = jsonEnd + 8 <= Math.min(length, prefix.length) && view.getUint32(jsonEnd + 4, true) === kChunkBin;
   return {json, binStart: jsonEnd + 8, binLength: hasBin ? view.getUint32(jsonEnd, true) : 0};
 }
 

@@ -9,7 +9,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import test from 'node:test';
 import {fileURLToPath} from 'node:url';
-import {loadMachtexGlb} from '../mtex_gltf.js';
+import {loadMachtexGlb, readGlbHead} from '../mtex_gltf.js';
 import {encodePng, glbBytes, readGlb, writeGlb} from '../../../tests/fuzz/js/glb_io.mjs';
 
 const corpus = path.join(path.dirname(fileURLToPath(import.meta.url)), '../../../tests/fuzz/corpus/glb');
@@ -79,6 +79,18 @@ test('a JSON chunk that does not parse is reported on one line', async () => {
   const bin = Buffer.concat(views.map((v) => Buffer.concat([v, Buffer.alloc((4 - (v.length % 4)) % 4)])));
   const b = glbBytes(Buffer.from(text), bin);
   await refused(b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength), /^t.glb: its JSON chunk does not parse \(.*\)$/);
+});
+
+// glb/crash-7bc87fd9…: a JSON chunk length of 2^31 - 2 wrapped to a negative offset in the early
+// read's padding ((n + 3) & ~3 is int32), which then read before the buffer (a RangeError).
+test('the early read refuses a JSON chunk longer than the file, with no RangeError', () => {
+  const bytes = new Uint8Array(fs.readFileSync(path.join(corpus, 'srgb8.glb')));
+  new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength).setUint32(12, 0x7ffffffe, true);
+  assert.throws(() => readGlbHead(bytes, 't.glb'), (e) => {
+    assert.equal(e.constructor, Error, `${e.constructor.name}: ${e.message}`);
+    assert.equal(e.message, 't.glb: a chunk runs past the end of the file');
+    return true;
+  });
 });
 
 test('the sample images of an asset without samples come one page each, of one row', async () => {
