@@ -527,6 +527,95 @@ struct BitRows {
   }
 };
 
+// Triangles by the gutter windows' pages their rows touch.
+std::vector<std::vector<uint32_t>> triangles_by_page(const Mesh& mesh, int page_height, int pages) {
+  const double grid_h = double(page_height) * pages;
+  std::vector<std::vector<uint32_t>> on_page(static_cast<size_t>(pages));
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    double lo = 1e300, hi = -1e300;
+    for (int k = 0; k < 3; ++k) {
+      const double y = double(mesh.uvs[mesh.indices[3 * t + size_t(k)]].y) * grid_h;
+      lo = std::min(lo, y);
+      hi = std::max(hi, y);
+    }
+    const int p0 = std::clamp(int(std::floor(lo / page_height)), 0, pages - 1);
+    const int p1 = std::clamp(int(std::floor(hi / page_height)), 0, pages - 1);
+    for (int p = p0; p <= p1; ++p) on_page[size_t(p)].push_back(uint32_t(t));
+  }
+  return on_page;
+}
+
+// Step 1 of the gutter map over window rows [y0, y0 + rows) of page p: each texel's chart, that
+// of the triangle owning its centre, then of the first triangle of this and the neighbouring
+// pages that touches it (conservative rasterisation).
+void claim_window(const Mesh& mesh, const std::vector<uint32_t>& triangle_chart,
+                  const std::vector<std::vector<uint32_t>>& on_page, const detail::HugeArray<uint32_t>& texel_triangle,
+                  int width, int page_height, int pages, int p, int y0, int rows, detail::HugeArray<uint32_t>* owner) {
+  const double grid_h = double(page_height) * pages;
+  const size_t window = size_t(width) * size_t(rows), base = size_t(y0) * size_t(width);
+  for (size_t i = 0; i < window; ++i) {
+    const uint32_t t = texel_triangle[base + i];
+    (*owner)[i] = t == kNoTriangle ? kNone : triangle_chart[t];
+  }
+  for (int q = std::max(0, p - 1); q <= std::min(pages - 1, p + 1); ++q)
+    for (uint32_t t : on_page[size_t(q)]) {
+      glm::dvec2 c[3];
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec2& uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
+        c[k] = {double(uv.x) * width, double(uv.y) * grid_h - y0};
+      }
+      const uint32_t chart = triangle_chart[t];
+      detail::conservative_rows(c[0], c[1], c[2], 0.0, [&](int y, int x0, int x1) {
+        if (y < 0 || y >= rows) return;
+        for (int x = std::max(0, x0); x < std::min(width, x1); ++x) {
+          uint32_t& o = (*owner)[size_t(y) * width + size_t(x)];
+          if (o == kNone) o = chart;
+        }
+      });
+    }
+}
+
+// Step 3 of the gutter map: the wavefront from `frontier` (valid texels, their own sources) that
+// gives every claimed texel that is not valid (`valid`: the window's bytes) the nearest valid
+// texel of its chart. Each round's texels in ascending order, each once: marked in bit rows as
+// they are reached, then collected row by row over the rows reached.
+void run_wave(const detail::HugeArray<uint32_t>& owner, const uint8_t* valid, int width, int rows,
+              std::vector<uint32_t>* frontier, BitRows* marks, detail::HugeArray<uint32_t>* source) {
+  const RowOf row_of{uint32_t(width)};
+  marks->assign(width, rows, [](size_t) { return false; });
+  while (!frontier->empty()) {
+    int mark_lo = rows, mark_hi = -1;
+    for (uint32_t i : *frontier) {
+      const uint32_t s = (*source)[i], chart = owner[i];
+      const int64_t sy = row_of(s), sx = int64_t(s) - sy * width;
+      const int y = int(row_of(i)), x = int(i - uint32_t(y) * uint32_t(width));
+      for (int v = std::max(0, y - 1); v <= std::min(rows - 1, y + 1); ++v)
+        for (int u = std::max(0, x - 1); u <= std::min(width - 1, x + 1); ++u) {
+          const uint32_t j = uint32_t(size_t(v) * width + size_t(u));
+          if (j == i || valid[j] || owner[j] != chart) continue;
+          if ((*source)[j] != kNone) {
+            const int64_t d = (u - sx) * (u - sx) + (v - sy) * (v - sy);
+            const uint32_t o = (*source)[j], o_row = row_of(o);
+            const int64_t ox = u - (int64_t(o) - int64_t(o_row) * width), oy = v - int64_t(o_row);
+            if (ox * ox + oy * oy <= d) continue;
+          }
+          (*source)[j] = s;
+          marks->bits[size_t(v) * marks->words + size_t(u >> 6)] |= 1ull << (u & 63);
+          mark_lo = std::min(mark_lo, v);
+          mark_hi = std::max(mark_hi, v);
+        }
+    }
+    frontier->clear();
+    for (int v = mark_lo; v <= mark_hi; ++v)
+      for (int w = 0; w < marks->words; ++w) {
+        uint64_t& m = marks->bits[size_t(v) * marks->words + size_t(w)];
+        for (uint64_t b = m; b; b &= b - 1)
+          frontier->push_back(uint32_t(size_t(v) * width + size_t(w) * 64 + size_t(__builtin_ctzll(b))));
+        m = 0;
+      }
+  }
+}
+
 // The gutter map, one window of rows at a time (a page and `padding` + 2 rows of its neighbours
 // on either side, so the gutter rows between stacked pages are shared like any other gutter;
 // only the page's own rows are emitted):
@@ -546,20 +635,7 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
   std::vector<GutterTexel> gutter;
   const int grid_rows = page_height * pages;
   const int halo = std::min(page_height, padding + 2);
-  const double grid_h = double(grid_rows);
-  // Triangles by the pages their rows touch.
-  std::vector<std::vector<uint32_t>> on_page(static_cast<size_t>(pages));
-  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
-    double lo = 1e300, hi = -1e300;
-    for (int k = 0; k < 3; ++k) {
-      const double y = double(mesh.uvs[mesh.indices[3 * t + size_t(k)]].y) * grid_h;
-      lo = std::min(lo, y);
-      hi = std::max(hi, y);
-    }
-    const int p0 = std::clamp(int(std::floor(lo / page_height)), 0, pages - 1);
-    const int p1 = std::clamp(int(std::floor(hi / page_height)), 0, pages - 1);
-    for (int p = p0; p <= p1; ++p) on_page[size_t(p)].push_back(uint32_t(t));
-  }
+  const std::vector<std::vector<uint32_t>> on_page = triangles_by_page(mesh, page_height, pages);
   std::vector<uint32_t> frontier, next;
   BitRows claimed, gutter_bits, valid_bits, marks;
   for (int p = 0; p < pages; ++p) {
@@ -568,26 +644,7 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
     const int rows = y1 - y0;
     const size_t window = size_t(width) * size_t(rows), base = size_t(y0) * size_t(width);
     detail::HugeArray<uint32_t> owner(window, kNone), source(window, kNone);
-    for (size_t i = 0; i < window; ++i) {
-      const uint32_t t = texel_triangle[base + i];
-      owner[i] = t == kNoTriangle ? kNone : triangle_chart[t];
-    }
-    for (int q = std::max(0, p - 1); q <= std::min(pages - 1, p + 1); ++q)
-      for (uint32_t t : on_page[size_t(q)]) {
-        glm::dvec2 c[3];
-        for (int k = 0; k < 3; ++k) {
-          const glm::vec2& uv = mesh.uvs[mesh.indices[3 * t + size_t(k)]];
-          c[k] = {double(uv.x) * width, double(uv.y) * grid_h - y0};
-        }
-        const uint32_t chart = triangle_chart[t];
-        detail::conservative_rows(c[0], c[1], c[2], 0.0, [&](int y, int x0, int x1) {
-          if (y < 0 || y >= rows) return;
-          for (int x = std::max(0, x0); x < std::min(width, x1); ++x) {
-            uint32_t& o = owner[size_t(y) * width + size_t(x)];
-            if (o == kNone) o = chart;
-          }
-        });
-      }
+    claim_window(mesh, triangle_chart, on_page, texel_triangle, width, page_height, pages, p, y0, rows, &owner);
     const RowOf row_of{uint32_t(width)};
     auto for_neighbours = [&](uint32_t i, auto&& fn) {
       const int y = int(row_of(i)), x = int(i - uint32_t(y) * uint32_t(width));
@@ -631,40 +688,7 @@ std::vector<GutterTexel> gutter_texels(const Mesh& mesh, const std::vector<uint3
         frontier.push_back(uint32_t(i));
       }
     });
-    // Each round's texels in ascending order, each once: marked in bit rows as they are reached,
-    // then collected row by row over the rows reached.
-    marks.assign(width, rows, [](size_t) { return false; });
-    while (!frontier.empty()) {
-      int mark_lo = rows, mark_hi = -1;
-      for (uint32_t i : frontier) {
-        const uint32_t s = source[i], chart = owner[i];
-        const int64_t sy = row_of(s), sx = int64_t(s) - sy * width;
-        const int y = int(row_of(i)), x = int(i - uint32_t(y) * uint32_t(width));
-        for (int v = std::max(0, y - 1); v <= std::min(rows - 1, y + 1); ++v)
-          for (int u = std::max(0, x - 1); u <= std::min(width - 1, x + 1); ++u) {
-            const uint32_t j = uint32_t(size_t(v) * width + size_t(u));
-            if (j == i || valid[base + j] || owner[j] != chart) continue;
-            if (source[j] != kNone) {
-              const int64_t d = (u - sx) * (u - sx) + (v - sy) * (v - sy);
-              const uint32_t o = source[j], o_row = row_of(o);
-              const int64_t ox = u - (int64_t(o) - int64_t(o_row) * width), oy = v - int64_t(o_row);
-              if (ox * ox + oy * oy <= d) continue;
-            }
-            source[j] = s;
-            marks.bits[size_t(v) * marks.words + size_t(u >> 6)] |= 1ull << (u & 63);
-            mark_lo = std::min(mark_lo, v);
-            mark_hi = std::max(mark_hi, v);
-          }
-      }
-      frontier.clear();
-      for (int v = mark_lo; v <= mark_hi; ++v)
-        for (int w = 0; w < marks.words; ++w) {
-          uint64_t& m = marks.bits[size_t(v) * marks.words + size_t(w)];
-          for (uint64_t b = m; b; b &= b - 1)
-            frontier.push_back(uint32_t(size_t(v) * width + size_t(w) * 64 + size_t(__builtin_ctzll(b))));
-          m = 0;
-        }
-    }
+    run_wave(owner, valid.data() + base, width, rows, &frontier, &marks, &source);
     const int own = p * page_height - y0;
     gutter_bits.for_each_and(gutter_bits, own, own + page_height, [&](size_t i) {
       if (source[i] != kNone) gutter.push_back({uint32_t(base + i), uint32_t(base + source[i])});
