@@ -54,6 +54,79 @@ function treeCpuSeconds(root) {
   return total;
 }
 
+// The player's blend rows on `page`, `views` views each, with the CPU the browser spent per view.
+// With heights, every row marches them (relief on, the default), and fdi k = 2 is also measured
+// with relief off: the relief march's cost, in the same run.
+async function blendRows(browser, page, views, hasRelief) {
+  const web = {};
+  const rows = [['fdi k=2', {mode: 'fdi', k: 2}], ['nearest k=2', {mode: 'nearest', k: 2}],
+                ['linear k=2', {mode: 'linear', k: 2}], ['fdi k=4', {mode: 'fdi', k: 4}]];
+  if (hasRelief) rows.splice(1, 0, ['fdi k=2 relief off', {mode: 'fdi', k: 2, relief: false}]);
+  for (const [name, o] of rows) {
+    const options = {relief: true, ...o};
+    await page.evaluate((o) => window.machtexPlayer.setOptions(o), options);
+    const cpu0 = treeCpuSeconds(browser.process().pid);
+    web[name] = await page.evaluate((n) => window.machtexPlayer.benchmark(n), views);
+    // Per view: the CPU the browser spent (SwiftShader's threads, mostly), the extra
+    // redraw at the end of benchmark() included.
+    web[name].cpuMsPerView = 1e3 * (treeCpuSeconds(browser.process().pid) - cpu0) / views;
+  }
+  return web;
+}
+
+// The relief march's cost as a ratio: fdi k = 2 with and without it, in blocks of 6 views taken
+// alternately (as runtime_bench's BM_ReliefBlend interleaves), so that a change of load on a
+// shared machine weighs on both sides alike; the first view of each block (after the switch) is
+// left out of the figures.
+async function reliefInterleaved(browser, page, views) {
+  const sides = {on: {ms: [], cpu: 0}, off: {ms: [], cpu: 0}};
+  for (let block = 0; block < Math.max(2, Math.round(views / 5)); ++block)
+    for (const side of block % 2 ? ['off', 'on'] : ['on', 'off']) {
+      await page.evaluate((o) => window.machtexPlayer.setOptions(o), {mode: 'fdi', k: 2, relief: side === 'on'});
+      await page.evaluate(() => window.machtexPlayer.benchmark(1));
+      const cpu0 = treeCpuSeconds(browser.process().pid);
+      const r = await page.evaluate(() => window.machtexPlayer.benchmark(5));
+      sides[side].cpu += treeCpuSeconds(browser.process().pid) - cpu0;
+      sides[side].ms.push(...r.ms);
+    }
+  const per = ({ms, cpu}) => {
+    const sorted = ms.slice().sort((a, b) => a - b);
+    return {views: ms.length, meanMs: ms.reduce((a, b) => a + b, 0) / ms.length, medianMs: sorted[ms.length >> 1],
+            minMs: sorted[0], cpuMsPerView: 1e3 * cpu / ms.length};
+  };
+  const on = per(sides.on), off = per(sides.off);
+  return {on, off, ratio: on.meanMs / off.meanMs, medianRatio: on.medianMs / off.medianMs,
+          minRatio: on.minMs / off.minMs, cpuRatio: on.cpuMsPerView / off.cpuMsPerView};
+}
+
+// The C++ runtime on the same asset and path (fdi, k = 2, 2 threads); null with --play none.
+function cppBaseline(args, cameras) {
+  const play = typeof args.play === 'string' ? args.play : 'build/runtime/machtex-play';
+  if (play === 'none') return null;
+  const out = fs.mkdtempSync(path.join(os.tmpdir(), 'machtex-bench-'));
+  try {
+    const text = execFileSync(play, [args.asset, '--cameras', path.join(args.data, cameras), '--mode', 'fdi', '--out', out], {encoding: 'utf8'});
+    const m = /blend\s+([\d.]+) ms\/view/.exec(text);
+    return {fdiBlendMs: m ? Number(m[1]) : null, output: text.trim()};
+  } finally {
+    fs.rmSync(out, {recursive: true, force: true});
+  }
+}
+
+// Fetches and bytes per atlas texel of a k = 2 view (blend.js: the texel table, the position,
+// each sample's camera, the two blended samples packed in 8 bytes each, the RGBA32F write; the
+// gutter pass, where the atlas has gutter texels, adds two fetches and a write), and what real
+// GPUs would take at assumed rates: an estimate, not a measurement.
+function gpuEstimate(info) {
+  const texels = info.atlas.width * info.atlas.height, perTexel = info.sampleCount / info.texelCount;
+  const seen = info.texelCount / texels;
+  const fetches = seen * (2 + perTexel + 2) + (1 - seen) * 1;
+  const bytes = seen * (8 + 16 + 2 * perTexel + 2 * 8) + (1 - seen) * 8 + 16;
+  const gpus = [['an integrated GPU', 20e9, 50e9], ['a desktop discrete GPU', 300e9, 400e9]];
+  return {fetchesPerTexel: fetches, bytesPerTexel: bytes, estimates: gpus.map(([name, fetchRate, bandwidth]) => ({
+    name, fetchRate, bandwidth, ms: 1e3 * Math.max(texels * fetches / fetchRate, texels * bytes / bandwidth)}))};
+}
+
 run(async () => {
   const args = parseArgs();
   for (const key of ['export', 'asset', 'data'])
@@ -84,45 +157,12 @@ run(async () => {
       result.loads.push({wallMs: Date.now() - t0, ...hook});
       if (i === loads - 1) {
         result.info = await page.evaluate(() => window.machtexPlayer.info());
-        result.web = {};
-        // With heights, every row marches them (relief on, the default), and fdi k = 2 is also
-        // measured with relief off: the relief march's cost, in the same run.
-        const rows = [['fdi k=2', {mode: 'fdi', k: 2}], ['nearest k=2', {mode: 'nearest', k: 2}],
-                      ['linear k=2', {mode: 'linear', k: 2}], ['fdi k=4', {mode: 'fdi', k: 4}]];
-        if (result.info.hasRelief) rows.splice(1, 0, ['fdi k=2 relief off', {mode: 'fdi', k: 2, relief: false}]);
-        for (const [name, o] of rows) {
-          const options = {relief: true, ...o};
-          await page.evaluate((o) => window.machtexPlayer.setOptions(o), options);
-          const cpu0 = treeCpuSeconds(browser.process().pid);
-          result.web[name] = await page.evaluate((n) => window.machtexPlayer.benchmark(n), views);
-          // Per view: the CPU the browser spent (SwiftShader's threads, mostly), the extra
-          // redraw at the end of benchmark() included.
-          result.web[name].cpuMsPerView = 1e3 * (treeCpuSeconds(browser.process().pid) - cpu0) / views;
-        }
+        result.web = await blendRows(browser, page, views, result.info.hasRelief);
         // The relief march's cost as a ratio: fdi k = 2 with and without it, in blocks of 6 views
         // taken alternately (as runtime_bench's BM_ReliefBlend interleaves), so that a change of
         // load on a shared machine weighs on both sides alike; the first view of each block (after
         // the switch) is left out of the figures.
-        if (result.info.hasRelief) {
-          const sides = {on: {ms: [], cpu: 0}, off: {ms: [], cpu: 0}};
-          for (let block = 0; block < Math.max(2, Math.round(views / 5)); ++block)
-            for (const side of block % 2 ? ['off', 'on'] : ['on', 'off']) {
-              await page.evaluate((o) => window.machtexPlayer.setOptions(o), {mode: 'fdi', k: 2, relief: side === 'on'});
-              await page.evaluate(() => window.machtexPlayer.benchmark(1));
-              const cpu0 = treeCpuSeconds(browser.process().pid);
-              const r = await page.evaluate(() => window.machtexPlayer.benchmark(5));
-              sides[side].cpu += treeCpuSeconds(browser.process().pid) - cpu0;
-              sides[side].ms.push(...r.ms);
-            }
-          const per = ({ms, cpu}) => {
-            const sorted = ms.slice().sort((a, b) => a - b);
-            return {views: ms.length, meanMs: ms.reduce((a, b) => a + b, 0) / ms.length, medianMs: sorted[ms.length >> 1],
-                    minMs: sorted[0], cpuMsPerView: 1e3 * cpu / ms.length};
-          };
-          const on = per(sides.on), off = per(sides.off);
-          result.reliefInterleaved = {on, off, ratio: on.meanMs / off.meanMs, medianRatio: on.medianMs / off.medianMs,
-                                      minRatio: on.minMs / off.minMs, cpuRatio: on.cpuMsPerView / off.cpuMsPerView};
-        }
+        if (result.info.hasRelief) result.reliefInterleaved = await reliefInterleaved(browser, page, views);
         result.plugin = await pluginAgainstPlayer(browser, server, page, args, cameras, camera, views);
       }
       await page.close();
@@ -132,35 +172,13 @@ run(async () => {
     await server.close();
   }
 
-  // The C++ runtime on the same asset and path (fdi, k = 2, 2 threads).
-  const play = typeof args.play === 'string' ? args.play : 'build/runtime/machtex-play';
-  if (play !== 'none') {
-    const out = fs.mkdtempSync(path.join(os.tmpdir(), 'machtex-bench-'));
-    try {
-      const text = execFileSync(play, [args.asset, '--cameras', path.join(args.data, cameras), '--mode', 'fdi', '--out', out], {encoding: 'utf8'});
-      const m = /blend\s+([\d.]+) ms\/view/.exec(text);
-      result.cpp = {fdiBlendMs: m ? Number(m[1]) : null, output: text.trim()};
-    } finally {
-      fs.rmSync(out, {recursive: true, force: true});
-    }
-  }
+  result.cpp = cppBaseline(args, cameras);
 
-  // Fetches and bytes per atlas texel of a k = 2 view (blend.js: the texel table, the position,
-  // each sample's camera, the two blended samples packed in 8 bytes each, the RGBA32F write; the
-  // gutter pass, where the atlas has gutter texels, adds two fetches and a write), and what real
-  // GPUs would take at assumed rates: an estimate, not a measurement.
   const info = result.info;
-  const texels = info.atlas.width * info.atlas.height, perTexel = info.sampleCount / info.texelCount;
-  const seen = info.texelCount / texels;
-  const fetches = seen * (2 + perTexel + 2) + (1 - seen) * 1;
-  const bytes = seen * (8 + 16 + 2 * perTexel + 2 * 8) + (1 - seen) * 8 + 16;
-  const gpus = [['an integrated GPU', 20e9, 50e9], ['a desktop discrete GPU', 300e9, 400e9]];
-  const gpu = {fetchesPerTexel: fetches, bytesPerTexel: bytes, estimates: gpus.map(([name, fetchRate, bandwidth]) => ({
-    name, fetchRate, bandwidth, ms: 1e3 * Math.max(texels * fetches / fetchRate, texels * bytes / bandwidth)}))};
-  result.gpuEstimate = gpu;
+  result.gpuEstimate = gpuEstimate(info);
 
   const fdi = result.web['fdi k=2'];
-  console.log(`asset: ${info.atlas.width}x${info.atlas.height} atlas, ${info.texelCount} texels, ${info.sampleCount} samples (${perTexel.toFixed(2)} per texel), ${info.cameras.length} cameras`);
+  console.log(`asset: ${info.atlas.width}x${info.atlas.height} atlas, ${info.texelCount} texels, ${info.sampleCount} samples (${(info.sampleCount / info.texelCount).toFixed(2)} per texel), ${info.cameras.length} cameras`);
   console.log(`browser: ${info.renderer}, ${result.cpuCount} cores (${result.cpu}), load average ${result.loadAverage.map((l) => l.toFixed(1)).join(' ')} at the start`);
   for (const [name, r] of Object.entries(result.web))
     console.log(`  web ${name.padEnd(12)} ${r.meanMs.toFixed(1)} ms/view mean, ${r.medianMs.toFixed(1)} median (${(1000 / r.meanMs).toFixed(1)} views/s) over ${r.views} views; ${r.cpuMsPerView.toFixed(0)} CPU ms/view`);
@@ -195,7 +213,8 @@ run(async () => {
               `(${result.loads.map((l) => sec(l.fallbackFrameMs)).join(', ')}; target <= 0.5 s: ${ff.fallbackFrameMs !== null && ff.fallbackFrameMs <= 500 ? 'met' : 'missed'}), ` +
               `the view-dependent frame ${sec(ff.viewFrameMs)} (${result.loads.map((l) => sec(l.viewFrameMs)).join(', ')}); ` +
               `stages (medians): ${Object.entries(ff.stages).map(([k, v]) => `${k} ${sec(v)}`).join(', ')}`);
-  console.log(`real GPU, an estimate: ${fetches.toFixed(1)} fetches and ${bytes.toFixed(0)} bytes per atlas texel, ` +
+  const gpu = result.gpuEstimate;
+  console.log(`real GPU, an estimate: ${gpu.fetchesPerTexel.toFixed(1)} fetches and ${gpu.bytesPerTexel.toFixed(0)} bytes per atlas texel, ` +
               gpu.estimates.map((e) => `~${e.ms.toFixed(2)} ms/view on ${e.name} (${e.fetchRate / 1e9} G fetches/s, ${e.bandwidth / 1e9} GB/s assumed)`).join('; '));
   if (typeof args.json === 'string') fs.writeFileSync(args.json, JSON.stringify(result, null, 2));
 });

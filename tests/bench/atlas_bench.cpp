@@ -58,6 +58,25 @@ const Mesh& cached(const std::string& kind, int triangles) {
   return it->second;
 }
 
+// The counters every atlas benchmark reports: the stages' seconds and the atlas's figures.
+void report_atlas(benchmark::State& state, const Mesh& mesh, const AtlasTimings& timings, const AtlasStats& stats) {
+  state.counters["triangles"] = double(mesh.triangle_count());
+  state.counters["seconds"] = timings.total;
+  state.counters["clean_seconds"] = timings.clean;
+  state.counters["segment_seconds"] = timings.segment;
+  state.counters["parameterize_seconds"] = timings.parameterize;
+  state.counters["pack_seconds"] = timings.pack;
+  state.counters["texel_seconds"] = timings.texels;
+  state.counters["gutter_seconds"] = timings.gutter;
+  state.counters["seconds_per_clean"] = timings.clean > 0 ? timings.total / timings.clean : 0.0;
+  state.counters["charts"] = double(stats.charts);
+  state.counters["utilization"] = stats.utilization;
+  state.counters["conformal_distortion"] = stats.conformal_distortion;
+  state.counters["density_spread"] = stats.density_spread;
+  state.counters["overlapping_texels"] = double(stats.overlapping_texels);
+  state.counters["flipped_triangles"] = double(stats.flipped_triangles);
+}
+
 void run_atlas(benchmark::State& state, const std::string& kind) {
   const Mesh& mesh = cached(kind, int(state.range(0)));
   double area = 0;
@@ -78,22 +97,8 @@ void run_atlas(benchmark::State& state, const std::string& kind) {
     timings = atlas->timings;
     state.ResumeTiming();
   }
-  state.counters["triangles"] = double(mesh.triangle_count());
-  state.counters["seconds"] = timings.total;
-  state.counters["clean_seconds"] = timings.clean;
-  state.counters["segment_seconds"] = timings.segment;
-  state.counters["parameterize_seconds"] = timings.parameterize;
-  state.counters["pack_seconds"] = timings.pack;
-  state.counters["texel_seconds"] = timings.texels;
-  state.counters["gutter_seconds"] = timings.gutter;
-  state.counters["seconds_per_clean"] = timings.clean > 0 ? timings.total / timings.clean : 0.0;
-  state.counters["charts"] = double(stats.charts);
+  report_atlas(state, mesh, timings, stats);
   state.counters["pages"] = stats.pages;
-  state.counters["utilization"] = stats.utilization;
-  state.counters["conformal_distortion"] = stats.conformal_distortion;
-  state.counters["density_spread"] = stats.density_spread;
-  state.counters["overlapping_texels"] = double(stats.overlapping_texels);
-  state.counters["flipped_triangles"] = double(stats.flipped_triangles);
   state.counters["peak_rss_mb"] = bench::peak_rss_mb();
 }
 
@@ -124,22 +129,8 @@ void run_mesh(benchmark::State& state, const Mesh& mesh) {
     state.ResumeTiming();
   }
   const AtlasStats stats = atlas_stats(*kept);
-  state.counters["triangles"] = double(mesh.triangle_count());
-  state.counters["seconds"] = best.total;
+  report_atlas(state, mesh, best, stats);
   state.counters["uv_seconds"] = best.clean + best.segment + best.parameterize + best.pack;
-  state.counters["clean_seconds"] = best.clean;
-  state.counters["segment_seconds"] = best.segment;
-  state.counters["parameterize_seconds"] = best.parameterize;
-  state.counters["pack_seconds"] = best.pack;
-  state.counters["texel_seconds"] = best.texels;
-  state.counters["gutter_seconds"] = best.gutter;
-  state.counters["seconds_per_clean"] = best.clean > 0 ? best.total / best.clean : 0.0;
-  state.counters["charts"] = double(stats.charts);
-  state.counters["utilization"] = stats.utilization;
-  state.counters["conformal_distortion"] = stats.conformal_distortion;
-  state.counters["density_spread"] = stats.density_spread;
-  state.counters["overlapping_texels"] = double(stats.overlapping_texels);
-  state.counters["flipped_triangles"] = double(stats.flipped_triangles);
 }
 
 // The shared meshes and the --mesh files, loaded once; a file that does not load is reported
