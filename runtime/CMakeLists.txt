@@ -57,6 +57,12 @@ set(MACHTEX_RUNTIME_PUBLIC_HEADERS
 )
 add_library(machtex_runtime ${MACHTEX_RUNTIME_SOURCES})
 add_library(machtex::runtime ALIAS machtex_runtime)
+# The relief march's AVX-512 kernel repeats the scalar march's arithmetic lane by lane; without
+# contraction neither becomes a fused multiply-add, so both give the same bits on every build
+# (and the browser player's march the same as either).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(relief.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+endif()
 set_target_properties(machtex_runtime PROPERTIES EXPORT_NAME runtime)  # machtex::runtime when installed
 target_include_directories(machtex_runtime PUBLIC
   $<BUILD_INTERFACE:${MACHTEX_ROOT_DIR}>

@@ -7,12 +7,42 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "runtime/parallel.h"
 #include "runtime/seam_filter.h"
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define MACHTEX_RELIEF_AVX512 1
+#include <immintrin.h>
+#else
+#define MACHTEX_RELIEF_AVX512 0
+#endif
+
+#include "runtime/detail/relief_kernel.h"
+
 namespace machtex {
+
+namespace detail {
+namespace {
+ReliefKernel g_relief_kernel = ReliefKernel::best;
+
+bool cpu_has_avx512() {
+#if MACHTEX_RELIEF_AVX512
+  static const bool has = __builtin_cpu_supports("avx512f");
+  return has;
+#else
+  return false;
+#endif
+}
+}  // namespace
+
+void set_relief_kernel(ReliefKernel kernel) { g_relief_kernel = kernel; }
+const char* relief_kernel_name() {
+  return g_relief_kernel == ReliefKernel::best && cpu_has_avx512() ? "avx512" : "scalar";
+}
+}  // namespace detail
 
 bool parse_relief_switch(const std::string& text, bool* out) {
   if (text == "on") *out = true;
@@ -34,11 +64,16 @@ ReliefField::ReliefField(const AssetView& asset) : asset_(&asset) {
   displaced_.resize(records);
   grad_x_.assign(records, glm::vec3(0));
   grad_y_.assign(records, glm::vec3(0));
-  height_at_.assign(size_t(width_) * height_, std::numeric_limits<float>::quiet_NaN());
+  cells_.assign(size_t(width_) * height_, Cell{std::numeric_limits<float>::quiet_NaN(), -1});
+  centre_.resize(records);
+  page_.resize(records);
+  const uint32_t page_texels = uint32_t(width_) * uint32_t(std::max(page_height_, 1));
   for (size_t r = 0; r < records; ++r) {
     const TexelRecord& t = asset.texels[r];
     record_at_[t.texel] = int32_t(r);
-    height_at_[t.texel] = asset.heights[r];
+    centre_[r] = glm::vec2(float(t.texel % uint32_t(width_)) + 0.5f, float(t.texel / uint32_t(width_)) + 0.5f);
+    page_[r] = uint32_t(std::min<size_t>(t.texel / page_texels, asset.relief_pages.size - 1));
+    cells_[t.texel] = Cell{asset.heights[r], (t.flags & kTexelUnseen) ? -1 : int32_t(r)};
     if (!asset.texel_charts.empty()) chart_[r] = asset.texel_charts[r];
     normal_[r] = decode_normal_oct(t.normal);
     displaced_[r] = glm::vec3(t.position[0], t.position[1], t.position[2]) + asset.heights[r] * normal_[r];
@@ -159,7 +194,8 @@ ReliefField::ReliefField(ReliefField&&) noexcept = default;
 ReliefField& ReliefField::operator=(ReliefField&&) noexcept = default;
 
 size_t ReliefField::bytes() const {
-  return record_at_.size() * sizeof(int32_t) + height_at_.size() * sizeof(float) + chart_.size() * sizeof(uint32_t) +
+  return record_at_.size() * sizeof(int32_t) + cells_.size() * sizeof(Cell) + chart_.size() * sizeof(uint32_t) +
+         centre_.size() * sizeof(glm::vec2) + page_.size() * sizeof(uint32_t) +
          bounds_.size() * sizeof(glm::vec2) + active_.size() * sizeof(uint32_t) +
          (normal_.size() + displaced_.size() + grad_x_.size() + grad_y_.size()) * sizeof(glm::vec3) +
          fade_point_.size() * (sizeof(glm::vec3) + 1) + fade_offsets_.size() * sizeof(uint32_t) +
@@ -190,9 +226,12 @@ class ReliefMarcher {
 
   ReliefMarcher(const ReliefField& f, const glm::vec3& viewer, const ReliefOptions& o)
       : f_(f), asset_(*f.asset_), viewer_(viewer), max_steps_(std::clamp(o.max_steps, 1, 1024)),
-        refine_(std::clamp(o.refine_steps, 0, 16)), min_cos_(std::clamp(o.min_cos, 1e-3f, 1.f)),
-        page_texels_(uint32_t(f.width_) * uint32_t(std::max(f.page_height_, 1))) {
+        refine_(std::clamp(o.refine_steps, 0, 16)), min_cos_(std::clamp(o.min_cos, 1e-3f, 1.f)) {
     aim_tiles(o);
+    // The kernel indexes records (3 r), texels and tiles (2 t) in 32-bit lanes.
+    const uint64_t texels = uint64_t(f.width_) * uint64_t(f.height_);
+    avx512_ = std::strcmp(detail::relief_kernel_name(), "avx512") == 0 && 3 * uint64_t(asset_.texels.size) < (1ull << 31) &&
+              texels < (1ull << 31);
   }
 
   // Record r's aim: the tiles' aims, bilinear between tile centres.
@@ -234,6 +273,10 @@ class ReliefMarcher {
   // Record r's crossing, marched along direction `d` (unit, from the viewer's side into the
   // surface): its source record.
   uint32_t march(size_t r, const glm::vec3& d) const;
+
+  // The sources of n records (their march directions as march_direction gives them), and each
+  // one's alpha: the kernel chosen by detail::set_relief_kernel, the same bits either way.
+  void march_batch(const uint32_t* records, size_t n, uint32_t* sources, float* alphas) const;
 
   const glm::vec3& viewer() const { return viewer_; }
 
@@ -287,14 +330,22 @@ class ReliefMarcher {
       }
   }
 
+#if MACHTEX_RELIEF_AVX512
+  // Up to 16 records at once (n <= 16), lane for lane the scalar march_direction and march; the
+  // bits of the lanes it leaves to them (returned): a record whose aim turns, a probe beyond the
+  // ray's chart (where the seam map decides).
+  uint32_t march16(const uint32_t* records, int n, uint32_t* sources, float* alphas) const;
+#endif
+
   const ReliefField& f_;
   const AssetView& asset_;
   glm::vec3 viewer_;
   int max_steps_, refine_;
   float min_cos_;
-  uint32_t page_texels_;
+  bool avx512_ = false;  // march16 runs the batches
   std::vector<Aim> tile_aim_;
-  std::vector<uint8_t> all_viewer_;  // per tile: its 3 x 3 tiles all have alpha 1 (or no point)
+  std::vector<int32_t> all_viewer_;  // per tile: its 3 x 3 tiles all have alpha 1 (or no point);
+                                     // 32-bit for the kernel's gathers
 };
 
 uint32_t ReliefMarcher::march(size_t r, const glm::vec3& d) const {
@@ -310,10 +361,10 @@ uint32_t ReliefMarcher::march(size_t r, const glm::vec3& d) const {
   const glm::vec3 d_t = d - dn * n;
   const glm::vec2 step(glm::dot(f_.grad_x_[r], d_t) / dn_c, glm::dot(f_.grad_y_[r], d_t) / dn_c);
   const float step_len = glm::length(step);
-  const ReliefPage& page = asset_.relief_pages[std::min<size_t>(rec.texel / page_texels_, asset_.relief_pages.size - 1)];
+  const ReliefPage& page = asset_.relief_pages[f_.page_[r]];
   float z_top = page.h_max, z_bottom = page.h_min;
   const int width = f_.width_, height = f_.height_;
-  const glm::vec2 c0(float(rec.texel % uint32_t(width)) + 0.5f, float(rec.texel / uint32_t(width)) + 0.5f);
+  const glm::vec2 c0 = f_.centre_[r];
   // Narrow the bounds to the tiles the footprint crosses (samples a tile apart, each tile's bound
   // covering a tile around it).
   if (z_top > z_bottom) {
@@ -348,7 +399,7 @@ uint32_t ReliefMarcher::march(size_t r, const glm::vec3& d) const {
       const int x = floor_int(c.x), y = floor_int(c.y);
       if (x < 0 || y < 0 || x >= width || y >= height) return *q = -1, 0.f;
       const size_t t = size_t(y) * width + x;
-      const float h = f_.height_at_[t];
+      const float h = f_.cells_[t].h;
       *q = h == h ? int32_t(t) : -1;  // a texel index here, turned into a record below
       return h == h ? h : 0.f;
     }
@@ -413,6 +464,277 @@ static glm::vec3 march_direction(const ReliefField& f, const ReliefMarcher& marc
   return -(wl > 0.f ? w / wl : to_viewer);
 }
 
+void ReliefMarcher::march_batch(const uint32_t* records, size_t n, uint32_t* sources, float* alphas) const {
+  auto scalar = [&](size_t i) {
+    const size_t r = records[i];
+    const TexelRecord& t = asset_.texels[r];
+    const glm::vec3 d = march_direction(f_, *this, r, glm::vec3(t.position[0], t.position[1], t.position[2]), &alphas[i]);
+    sources[i] = march(r, d);
+  };
+#if MACHTEX_RELIEF_AVX512
+  if (avx512_) {
+    for (size_t i = 0; i < n; i += 16) {
+      // The per-record tables two batches ahead (gathers do not set off the hardware's prefetch).
+      for (size_t j = i + 32; j < std::min(n, i + 48); j += 2) {
+        const size_t q = records[j];
+        __builtin_prefetch(&asset_.texels[q]);
+        __builtin_prefetch(&f_.normal_[q]);
+        __builtin_prefetch(&f_.grad_x_[q]);
+        __builtin_prefetch(&f_.grad_y_[q]);
+        __builtin_prefetch(&f_.centre_[q]);
+      }
+      uint32_t rest = march16(records + i, int(std::min<size_t>(16, n - i)), sources + i, alphas + i);
+      for (; rest; rest &= rest - 1) scalar(i + size_t(__builtin_ctz(rest)));
+    }
+    return;
+  }
+#endif
+  for (size_t i = 0; i < n; ++i) scalar(i);
+}
+
+#if MACHTEX_RELIEF_AVX512
+// The kernel's vector arithmetic: each helper is the scalar march's operation lane by lane.
+#define MACHTEX_AVX512 __attribute__((target("avx512f"), always_inline)) inline
+// GCC 12's AVX-512 intrinsics start several conversions from _mm512_undefined_*(), which its
+// uninitialised-use analysis reports once they are inlined: a known false positive (GCC bug 105593).
+#if !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+namespace {
+MACHTEX_AVX512 __m512i floor_int16(__m512 v) {  // floor_int per lane: int(v) - (v < float(int(v)))
+  const __m512i i = _mm512_cvttps_epi32(v);
+  const __mmask16 below = _mm512_cmp_ps_mask(v, _mm512_cvtepi32_ps(i), _CMP_LT_OQ);
+  return _mm512_mask_sub_epi32(i, below, i, _mm512_set1_epi32(1));
+}
+MACHTEX_AVX512 __m512 neg16(__m512 v) {  // -v (AVX-512F has no float xor)
+  return _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(v), _mm512_set1_epi32(int32_t(0x80000000u))));
+}
+MACHTEX_AVX512 __m512 abs16(__m512 v) {
+  return _mm512_castsi512_ps(_mm512_and_si512(_mm512_castps_si512(v), _mm512_set1_epi32(0x7fffffff)));
+}
+MACHTEX_AVX512 __m512 dot3(__m512 ax, __m512 ay, __m512 az, __m512 bx, __m512 by, __m512 bz) {  // glm::dot
+  return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(ax, bx), _mm512_mul_ps(ay, by)), _mm512_mul_ps(az, bz));
+}
+MACHTEX_AVX512 __m512 gather_f(__mmask16 m, __m512i index, const float* base) {
+  return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), m, index, base, 4);
+}
+MACHTEX_AVX512 __m512i gather_i(__mmask16 m, __m512i index, const void* base) {
+  return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, index, base, 4);
+}
+// A TexelRecord field (bytes `offset` into the record) of records 3 * index3 / 3: 24-byte records.
+MACHTEX_AVX512 __m512 gather_record_f(__mmask16 m, __m512i index3, const TexelRecord* texels, size_t offset) {
+  return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), m, index3, reinterpret_cast<const char*>(texels) + offset, 8);
+}
+MACHTEX_AVX512 __m512i gather_record_i(__mmask16 m, __m512i index3, const TexelRecord* texels, size_t offset) {
+  return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, index3, reinterpret_cast<const char*>(texels) + offset, 8);
+}
+}  // namespace
+
+// One probe of 16 rays at heights z (march's probe): the texel there and its height; `valid` the
+// lanes with a texel of the ray's own chart (one chart: any proxy texel) and `beyond` the lanes a
+// multi-chart march must hand to the seam map (the scalar march).
+struct Probe16 {
+  __m512i texel;
+  __m512 h;
+  __mmask16 valid, beyond;
+};
+
+// The rays of a batch: texel = c0 + z step; the atlas; a multi-chart field's chart map and each
+// ray's chart (chart_map null: one chart).
+struct Probe16Rays {
+  __m512 c0x, c0y, sx, sy;
+  __m512i width, height, chart;
+  const float* height_at;  // the cells' heights, 8 bytes apart
+  const uint32_t* chart_map;
+};
+
+// One probe of the lanes of m at heights z (march()'s probe).
+MACHTEX_AVX512 Probe16 probe16(const Probe16Rays& a, __m512 z, __mmask16 m) {
+  Probe16 p;
+  const __m512i x = floor_int16(_mm512_add_ps(a.c0x, _mm512_mul_ps(z, a.sx)));
+  const __m512i y = floor_int16(_mm512_add_ps(a.c0y, _mm512_mul_ps(z, a.sy)));
+  const __mmask16 in = _mm512_mask_cmpge_epi32_mask(m, x, _mm512_setzero_si512()) &
+                       _mm512_mask_cmpge_epi32_mask(m, y, _mm512_setzero_si512()) &
+                       _mm512_mask_cmplt_epi32_mask(m, x, a.width) & _mm512_mask_cmplt_epi32_mask(m, y, a.height);
+  p.texel = _mm512_add_epi32(_mm512_mullo_epi32(y, a.width), x);
+  if (!a.chart_map) {
+    p.h = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), in, p.texel, a.height_at, 8);
+    p.valid = _mm512_mask_cmp_ps_mask(in, p.h, p.h, _CMP_EQ_OQ);
+    p.h = _mm512_maskz_mov_ps(p.valid, p.h);
+    p.beyond = 0;
+  } else {
+    p.valid = _mm512_mask_cmpeq_epi32_mask(in, gather_i(in, p.texel, a.chart_map), a.chart);
+    p.h = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), p.valid, p.texel, a.height_at, 8);
+    p.beyond = m & ~p.valid;
+  }
+  return p;
+}
+
+__attribute__((target("avx512f")))
+uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* sources, float* alphas) const {
+  const __mmask16 live = n >= 16 ? __mmask16(0xffff) : __mmask16((1u << n) - 1);
+  const __m512i r = _mm512_maskz_loadu_epi32(live, records);
+  const __m512i r2 = _mm512_add_epi32(r, r), r3 = _mm512_add_epi32(r2, r);
+  const TexelRecord* texels = asset_.texels.data;
+  const float* normal = &f_.normal_[0].x;
+  const float* gx_base = &f_.grad_x_[0].x;
+  const float* gy_base = &f_.grad_y_[0].x;
+  const __m512i one = _mm512_set1_epi32(1), two = _mm512_set1_epi32(2);
+  const __m512i r3y = _mm512_add_epi32(r3, one), r3z = _mm512_add_epi32(r3, two);
+  const __m512 c0x = gather_f(live, r2, &f_.centre_[0].x), c0y = gather_f(live, _mm512_add_epi32(r2, one), &f_.centre_[0].x);
+  // march_direction for the lanes whose aim is the viewer's own direction.
+  const __m512 px = gather_record_f(live, r3, texels, 4), py = gather_record_f(live, r3, texels, 8),
+               pz = gather_record_f(live, r3, texels, 12);
+  const __m512 nx = gather_f(live, r3, normal), ny = gather_f(live, r3y, normal), nz = gather_f(live, r3z, normal);
+  __m512 tx = _mm512_sub_ps(_mm512_set1_ps(viewer_.x), px), ty = _mm512_sub_ps(_mm512_set1_ps(viewer_.y), py),
+         tz = _mm512_sub_ps(_mm512_set1_ps(viewer_.z), pz);
+  const __m512 len = _mm512_sqrt_ps(dot3(tx, ty, tz, tx, ty, tz));
+  const __mmask16 far = _mm512_cmp_ps_mask(len, _mm512_setzero_ps(), _CMP_GT_OQ);
+  tx = _mm512_mask_div_ps(nx, far, tx, len);
+  ty = _mm512_mask_div_ps(ny, far, ty, len);
+  tz = _mm512_mask_div_ps(nz, far, tz, len);
+  const __m512 dx = neg16(tx), dy = neg16(ty), dz = neg16(tz);
+  __m512 alpha = _mm512_set1_ps(1.f);
+  uint32_t rest = 0;  // lanes for the scalar march
+  if (!tile_aim_.empty()) {
+    const __m512i tile_x = _mm512_min_epi32(_mm512_srai_epi32(_mm512_cvttps_epi32(c0x), ReliefField::kTileShift),
+                                            _mm512_set1_epi32(f_.tiles_x_ - 1));
+    const __m512i tile_y = _mm512_min_epi32(_mm512_srai_epi32(_mm512_cvttps_epi32(c0y), ReliefField::kTileShift),
+                                            _mm512_set1_epi32(f_.tiles_y_ - 1));
+    const __m512i tile = _mm512_add_epi32(_mm512_mullo_epi32(tile_y, _mm512_set1_epi32(f_.tiles_x_)), tile_x);
+    rest = _mm512_mask_cmpeq_epi32_mask(live, gather_i(live, tile, all_viewer_.data()), _mm512_setzero_si512());
+  }
+  // The march (march()): the lanes that return their own record drop out of `act`.
+  const __m512i flags = gather_record_i(live, r3, texels, 20);
+  __mmask16 act = live & ~__mmask16(rest) & ~_mm512_test_epi32_mask(flags, _mm512_set1_epi32(kTexelUnseen));
+  const __m512 gxx = gather_f(act, r3, gx_base), gxy = gather_f(act, r3y, gx_base), gxz = gather_f(act, r3z, gx_base);
+  const __m512 gyx = gather_f(act, r3, gy_base), gyy = gather_f(act, r3y, gy_base), gyz = gather_f(act, r3z, gy_base);
+  {
+    const __m512 zero = _mm512_setzero_ps();
+    const __mmask16 gx0 = _mm512_cmp_ps_mask(gxx, zero, _CMP_EQ_OQ) & _mm512_cmp_ps_mask(gxy, zero, _CMP_EQ_OQ) &
+                          _mm512_cmp_ps_mask(gxz, zero, _CMP_EQ_OQ);
+    const __mmask16 gy0 = _mm512_cmp_ps_mask(gyx, zero, _CMP_EQ_OQ) & _mm512_cmp_ps_mask(gyy, zero, _CMP_EQ_OQ) &
+                          _mm512_cmp_ps_mask(gyz, zero, _CMP_EQ_OQ);
+    act &= ~(gx0 & gy0);
+  }
+  const __m512 dn = dot3(dx, dy, dz, nx, ny, nz);
+  act &= _mm512_cmp_ps_mask(dn, _mm512_setzero_ps(), _CMP_LT_OQ);
+  // dn_c = -max(-dn, min_cos); d_t = d - dn n; step = (grad . d_t) / dn_c.
+  const __m512 neg_dn = neg16(dn), min_cos = _mm512_set1_ps(min_cos_);
+  const __m512 dn_c = neg16(_mm512_mask_blend_ps(_mm512_cmp_ps_mask(neg_dn, min_cos, _CMP_LT_OQ), neg_dn, min_cos));
+  const __m512 dtx = _mm512_sub_ps(dx, _mm512_mul_ps(dn, nx)), dty = _mm512_sub_ps(dy, _mm512_mul_ps(dn, ny)),
+               dtz = _mm512_sub_ps(dz, _mm512_mul_ps(dn, nz));
+  const __m512 sx = _mm512_div_ps(dot3(gxx, gxy, gxz, dtx, dty, dtz), dn_c);
+  const __m512 sy = _mm512_div_ps(dot3(gyx, gyy, gyz, dtx, dty, dtz), dn_c);
+  const __m512 step_len = _mm512_sqrt_ps(_mm512_add_ps(_mm512_mul_ps(sx, sx), _mm512_mul_ps(sy, sy)));
+  const __m512i page4 = _mm512_slli_epi32(gather_i(act, r, f_.page_.data()), 2);
+  const float* pages = reinterpret_cast<const float*>(asset_.relief_pages.data);
+  __m512 z_top = gather_f(act, _mm512_add_epi32(page4, one), pages), z_bottom = gather_f(act, page4, pages);
+  // The bounds of the tiles the footprint crosses.
+  {
+    const __mmask16 narrow = act & _mm512_cmp_ps_mask(z_top, z_bottom, _CMP_GT_OQ);
+    const __m512 span = _mm512_mul_ps(_mm512_sub_ps(z_top, z_bottom), step_len);
+    const __m512i samples = _mm512_add_epi32(
+        _mm512_cvttps_epi32(_mm512_roundscale_ps(_mm512_div_ps(span, _mm512_set1_ps(float(1 << ReliefField::kTileShift))),
+                                                 _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC)),
+        one);
+    const __m512 samples_f = _mm512_cvtepi32_ps(samples), down = _mm512_sub_ps(z_bottom, z_top);
+    const __m512i max_tx = _mm512_set1_epi32(f_.tiles_x_ - 1), max_ty = _mm512_set1_epi32(f_.tiles_y_ - 1);
+    const __m512i tiles_x = _mm512_set1_epi32(f_.tiles_x_), zero_i = _mm512_setzero_si512();
+    const float* bounds = &f_.bounds_[0].x;
+    __m512 b_min = _mm512_set1_ps(std::numeric_limits<float>::infinity()), b_max = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
+    for (int i = 0;; ++i) {
+      const __mmask16 m = _mm512_mask_cmple_epi32_mask(narrow, _mm512_set1_epi32(i), samples);
+      if (!m) break;
+      const __m512 zs = _mm512_add_ps(z_top, _mm512_div_ps(_mm512_mul_ps(down, _mm512_set1_ps(float(i))), samples_f));
+      const __m512i bx = _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(floor_int16(_mm512_add_ps(c0x, _mm512_mul_ps(zs, sx))),
+                                                                               ReliefField::kTileShift), zero_i), max_tx);
+      const __m512i by = _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(floor_int16(_mm512_add_ps(c0y, _mm512_mul_ps(zs, sy))),
+                                                                               ReliefField::kTileShift), zero_i), max_ty);
+      const __m512i t2 = _mm512_slli_epi32(_mm512_add_epi32(_mm512_mullo_epi32(by, tiles_x), bx), 1);
+      b_min = _mm512_mask_min_ps(b_min, m, gather_f(m, t2, bounds), b_min);
+      b_max = _mm512_mask_max_ps(b_max, m, gather_f(m, _mm512_add_epi32(t2, one), bounds), b_max);
+    }
+    z_top = _mm512_mask_min_ps(z_top, narrow, b_max, z_top);
+    z_bottom = _mm512_mask_max_ps(z_bottom, narrow, b_min, z_bottom);
+  }
+  z_bottom = _mm512_min_ps(z_top, z_bottom);
+  const __m512 height_span = _mm512_sub_ps(z_top, z_bottom);
+  const __m512 footprint = _mm512_mul_ps(height_span, step_len);
+  const __m512 reach = _mm512_mul_ps(_mm512_max_ps(abs16(z_bottom), abs16(z_top)), step_len);
+  act &= ~_mm512_cmp_ps_mask(reach, _mm512_set1_ps(0.5f), _CMP_LT_OQ);
+  const __m512i steps = _mm512_min_epi32(
+      _mm512_max_epi32(_mm512_cvttps_epi32(_mm512_roundscale_ps(_mm512_mul_ps(_mm512_set1_ps(0.5f), footprint),
+                                                                _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC)),
+                       one),
+      _mm512_set1_epi32(max_steps_));
+  const __m512 steps_f = _mm512_cvtepi32_ps(steps);
+  // probe(z) for the lanes of m.
+  Probe16Rays rays{c0x, c0y, sx, sy, _mm512_set1_epi32(f_.width_), _mm512_set1_epi32(f_.height_),
+                   _mm512_setzero_si512(), &f_.cells_[0].h, nullptr};
+  if (f_.seams_) {
+    rays.chart_map = f_.seams_->chart_map();
+    rays.chart = gather_i(act, r, f_.chart_.data());
+  }
+  // The linear steps, from z_top down.
+  __m512i hit = _mm512_setzero_si512(), last = gather_record_i(act, r3, texels, 0);
+  __mmask16 hit_mask = 0, beyond = 0;
+  __m512 z_above = z_top, z_hit = z_bottom;
+  {
+    // Each step probes every lane that has not run out of steps, whether or not it has already
+    // crossed, so that its loads need not wait for the previous step's.
+    __mmask16 run = act;
+    for (int i = 0;; ++i) {
+      const __mmask16 due = _mm512_mask_cmple_epi32_mask(act, _mm512_set1_epi32(i), steps);
+      run &= due;
+      if (!run) break;
+      const __m512 z = _mm512_sub_ps(z_top, _mm512_div_ps(_mm512_mul_ps(height_span, _mm512_set1_ps(float(i))), steps_f));
+      const Probe16 p = probe16(rays, z, due);
+      beyond |= p.beyond & run;
+      run &= p.valid;  // a lane that left the chart stops (hit stays none)
+      const __mmask16 below = _mm512_mask_cmp_ps_mask(run, z, p.h, _CMP_LE_OQ);
+      hit = _mm512_mask_mov_epi32(hit, below, p.texel);
+      z_hit = _mm512_mask_mov_ps(z_hit, below, z);
+      hit_mask |= below;
+      run &= ~below;
+      last = _mm512_mask_mov_epi32(last, run, p.texel);
+      z_above = _mm512_mask_mov_ps(z_above, run, z);
+    }
+  }
+  // Bisection between the last height above the field and the first below it.
+  {
+    __m512 lo = z_hit, hi = z_above;
+    __mmask16 run = hit_mask & ~beyond;
+    for (int i = 0; i < refine_ && run; ++i) {
+      run = _mm512_mask_cmp_ps_mask(run, _mm512_sub_ps(hi, lo), _mm512_setzero_ps(), _CMP_GT_OQ);
+      if (!run) break;
+      const __m512 mid = _mm512_mul_ps(_mm512_set1_ps(0.5f), _mm512_add_ps(lo, hi));
+      const Probe16 p = probe16(rays, mid, run);
+      beyond |= p.beyond;
+      run &= ~p.beyond;
+      const __mmask16 take = run & (~p.valid | _mm512_mask_cmp_ps_mask(p.valid, mid, p.h, _CMP_LE_OQ));
+      hit = _mm512_mask_mov_epi32(hit, take & p.valid, p.texel);
+      lo = _mm512_mask_mov_ps(lo, take, mid);
+      hi = _mm512_mask_mov_ps(hi, run & ~take, mid);
+    }
+  }
+  // The source: the crossing's record, unless no camera sees it.
+  act &= ~beyond;
+  const __m512i source_texel = _mm512_mask_mov_epi32(last, hit_mask, hit);
+  const __m512i source = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), act, source_texel, &f_.cells_[0].seen_record, 8);
+  const __mmask16 seen = _mm512_mask_cmpge_epi32_mask(act, source, _mm512_setzero_si512());
+  _mm512_mask_storeu_epi32(sources, live, _mm512_mask_mov_epi32(r, seen, source));
+  _mm512_mask_storeu_ps(alphas, live, alpha);
+  return (rest | beyond) & live;
+}
+#if !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#undef MACHTEX_AVX512
+#endif
+
 void march_records(const ReliefField& f, const glm::vec3& viewer, const ReliefOptions& options,
                    const std::vector<uint32_t>& records, std::vector<uint32_t>* sources) {
   sources->resize(records.size());
@@ -421,15 +743,9 @@ void march_records(const ReliefField& f, const glm::vec3& viewer, const ReliefOp
     return;
   }
   const ReliefMarcher marcher(f, viewer, options);
-  const AssetView& asset = *f.asset_;
   parallel_for(records.size(), 4096, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      const size_t r = records[i];
-      const TexelRecord& t = asset.texels[r];
-      float alpha;
-      const glm::vec3 d = march_direction(f, marcher, r, glm::vec3(t.position[0], t.position[1], t.position[2]), &alpha);
-      (*sources)[i] = marcher.march(r, d);
-    }
+    float alphas[4096];
+    marcher.march_batch(records.data() + begin, end - begin, sources->data() + begin, alphas);
   });
 }
 
@@ -458,21 +774,23 @@ void march_relief(const ReliefField& f, const glm::vec3& viewer, const ReliefOpt
     if (!march) return;
   }
   const ReliefMarcher marcher(f, viewer, options);
-  const size_t active = f.active_.size(), chunk = 4096;
+  const size_t active = f.active_.size();
+  constexpr size_t chunk = 4096;
   std::vector<size_t> moved((active + chunk - 1) / chunk, 0);
   std::vector<double> fade(moved.size(), 0.0);
   parallel_for(active, chunk, [&](size_t begin, size_t end) {
+    uint32_t sources[chunk];
+    float alphas[chunk];
+    marcher.march_batch(f.active_.data() + begin, end - begin, sources, alphas);
     size_t m = 0;
     double sum = 0;
     for (size_t i = begin; i < end; ++i) {
       const size_t r = f.active_[i];
-      float alpha;
-      const glm::vec3 d = march_direction(f, marcher, r, proxy_point(r), &alpha);
-      const uint32_t source = marcher.march(r, d);
+      const uint32_t source = sources[i - begin];
       out->source[r] = source;
       out->position[r] = f.displaced_[source];
       m += source != r;
-      sum += alpha;
+      sum += alphas[i - begin];
     }
     moved[begin / chunk] = m;
     fade[begin / chunk] = sum;

@@ -88,12 +88,20 @@ class ReliefField {
   bool has_relief_ = false;
   int width_ = 0, height_ = 0, page_height_ = 0;
   std::vector<int32_t> record_at_;      // per atlas texel: its record, -1 off the proxy
-  std::vector<float> height_at_;        // per atlas texel: its record's height, NaN off the proxy
-                                        // (what a march step reads: one load)
+  // Per atlas texel, what a march step reads (one load) and what a crossing there shows (the same
+  // cache line): its record's height (NaN off the proxy) and its record (-1 off the proxy and where
+  // no camera sees the record).
+  struct Cell {
+    float h;
+    int32_t seen_record;
+  };
+  std::vector<Cell> cells_;
   std::vector<uint32_t> chart_;         // per record (all 0 without a seam map)
   std::vector<glm::vec3> normal_;       // per record, unit
   std::vector<glm::vec3> displaced_;    // per record
   std::vector<glm::vec3> grad_x_, grad_y_;  // per record: texel offset = (grad_x . dp, grad_y . dp)
+  std::vector<glm::vec2> centre_;       // per record: its texel's centre, texel coordinates
+  std::vector<uint32_t> page_;          // per record: its page (the bounds a march starts from)
   // Height bounds per 8-texel tile, each over its 3 x 3 tile neighbourhood: a conservative bound on
   // the heights within a tile of any point of the tile.
   static constexpr int kTileShift = 3;

@@ -26,6 +26,8 @@ class SeamNeighbourhood {
   int width() const { return width_; }
   int height() const { return height_; }
   uint32_t chart_at(int x, int y) const { return chart_at_[size_t(y) * width_ + x]; }
+  // The chart of every atlas texel, row-major (what chart_at reads; for kernels that gather it).
+  const uint32_t* chart_map() const { return chart_at_.data(); }
 
   // Value of `image` (width * height * channels floats; only texels marked in `valid` are read)
   // at texel (x, y) as seen from chart `chart` (x, y may lie beyond the atlas's edge, where only

@@ -24,6 +24,7 @@
 
 #include "runtime/asset.h"
 #include "runtime/blend.h"
+#include "runtime/detail/relief_kernel.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
 #include "runtime/rasterizer.h"
@@ -269,9 +270,31 @@ void BM_ReliefBlend(benchmark::State& state) {
   state.counters["fdi_ms"] = 1e3 * bare_s / n;
   state.counters["relief_ratio"] = bare_s > 0 ? relief_s / bare_s : 0.0;
   state.counters["moved_share"] = double(moved) / n / double(rel.texels.size);
-  state.SetLabel("srgb8 fdi ulr k=2 with the march vs without, " + std::to_string(state.range(0)) + " thread(s)");
+  state.SetLabel("srgb8 fdi ulr k=2 with the march (" + std::string(detail::relief_kernel_name()) + ") vs without, " +
+                 std::to_string(state.range(0)) + " thread(s)");
 }
 BENCHMARK(BM_ReliefBlend)->Arg(2)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// The march alone, the AVX-512 kernel against the scalar march it repeats bit for bit (the
+// baseline, same run). Args: kernel (0 scalar, 1 best), threads.
+void BM_ReliefMarch(benchmark::State& state) {
+  const AssetView& rel = relief_asset().view();
+  detail::set_relief_kernel(state.range(0) ? detail::ReliefKernel::best : detail::ReliefKernel::scalar);
+  set_runtime_threads(int(state.range(1)));
+  const ReliefField field(rel);
+  ReliefRemap remap;
+  int64_t frame = 0;
+  for (auto _ : state) {
+    march_relief(field, viewer_on_path(++frame), ReliefOptions{}, &remap);
+    benchmark::DoNotOptimize(remap.source.data());
+  }
+  set_runtime_threads(0);
+  state.counters["records_per_second"] =
+      benchmark::Counter(double(field.active_count()) * double(state.iterations()), benchmark::Counter::kIsRate);
+  state.SetLabel(std::string(detail::relief_kernel_name()) + " kernel, " + std::to_string(state.range(1)) + " thread(s)");
+  detail::set_relief_kernel(detail::ReliefKernel::best);
+}
+BENCHMARK(BM_ReliefMarch)->Args({0, 2})->Args({1, 2})->Args({0, 1})->Args({1, 1})->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
 void BM_Memcpy(benchmark::State& state) {
   const size_t bytes = blend_bytes_read(asset(SampleEncoding::srgb8).view());

@@ -5,12 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 
 #include "runtime/asset.h"
 #include "runtime/blend.h"
+#include "runtime/detail/relief_kernel.h"
 #include "runtime/parallel.h"
 #include "runtime/playback.h"
 #include "runtime/relief.h"
@@ -328,6 +331,93 @@ TEST(ReliefMarch, BeyondTheCamerasItMarchesAlongTheirDirections) {
   march_relief(field, glm::vec3(0.f, -3.8f, 1.5f), ReliefOptions{}, &faded);
   EXPECT_GT(faded.mean_fade, 0.1f);
   EXPECT_LT(faded.mean_fade, 0.9f);
+}
+
+// The AVX-512 kernel (where the CPU has it) against the scalar march: the same sources and
+// positions bit for bit, on a field with steps, a ramp, bumps, texels off the proxy and texels no
+// camera sees, from viewers on the cameras' arc, beyond it (the aim turns), grazing and behind;
+// and the same on that plane cut into two charts with a seam map (probes that cross it).
+ReliefRemap march_with(detail::ReliefKernel kernel, const ReliefField& field, const glm::vec3& viewer,
+                       const ReliefOptions& o) {
+  detail::set_relief_kernel(kernel);
+  ReliefRemap remap;
+  march_relief(field, viewer, o, &remap);
+  detail::set_relief_kernel(detail::ReliefKernel::best);
+  return remap;
+}
+
+AssetData kernel_plane(bool two_charts) {
+  const int size = 96;
+  PlaneAssetSpec spec;
+  spec.width = spec.height = size;
+  spec.sample = test::random_samples(3);
+  spec.on_proxy = [](int i, int j) { return !(i >= 60 && i < 66 && j >= 10 && j < 40) && !(i < 3 && j < 3); };
+  spec.sees = [](int i, int j, int c) { return !(i >= 20 && i < 26 && j >= 50 && j < 58) || c == 99; };
+  AssetData d = make_plane_asset(spec);
+  for (const TexelRecord& t : d.texels) {
+    const int i = int(t.texel % uint32_t(size)), j = int(t.texel / uint32_t(size));
+    float h = 0.04f * std::sin(0.21f * float(i)) * std::cos(0.17f * float(j));
+    if (i >= 40 && i < 56 && j >= 30 && j < 50) h = 0.12f;          // a block
+    if ((i - 70) * (i - 70) + (j - 70) * (j - 70) < 100) h = -0.1f;  // a recess
+    if (i >= 10 && i < 30 && j >= 70) h = 0.005f * float(i - 10);     // a ramp
+    d.heights.push_back(h);
+  }
+  d.relief_range = 0.2f;
+  if (two_charts) {
+    constexpr int kSplit = 48, kRadius = 5;
+    for (const TexelRecord& t : d.texels) d.texel_charts.push_back(int(t.texel % uint32_t(size)) < kSplit ? 0 : 1);
+    for (uint32_t chart = 0; chart < 2; ++chart)
+      for (int y = 0; y < size; ++y)
+        for (int g = 0; g < kRadius; ++g) {
+          SeamCrossing c{};
+          c.x = chart == 0 ? kSplit + g : kSplit - kRadius + g;
+          c.y = y;
+          c.chart = chart;
+          c.target_chart = 1 - chart;
+          c.target[0] = float(c.x) + 0.5f;
+          c.target[1] = float(y) + 0.5f;
+          c.rotation[0] = 1.f;
+          d.seam_crossings.push_back(c);
+        }
+    std::sort(d.seam_crossings.begin(), d.seam_crossings.end(), seam_crossing_less);
+    d.seam_radius = float(kRadius);
+  }
+  return d;
+}
+
+TEST(ReliefKernel, TheVectorMarchGivesTheScalarMarchsBits) {
+  if (std::string(detail::relief_kernel_name()) != "avx512") GTEST_SKIP() << "no AVX-512 on this CPU: the scalar march alone runs";
+  for (bool two_charts : {false, true}) {
+    Asset a = Asset::from_data(kernel_plane(two_charts));
+    ReliefField field(a.view());
+    ASSERT_TRUE(field.has_relief());
+    ASSERT_EQ(field.crosses_seams(), two_charts);
+    const std::vector<glm::vec3> viewers = {
+        glm::vec3(a.view().cameras[1].center()),  // a camera
+        {0.5f, -3.f, 0.3f}, {-2.5f, -2.5f, 0.4f},  // between and beside the cameras
+        {0.f, -2.f, 3.5f}, {0.f, -3.8f, 1.5f},      // above them: the aim turns
+        {4.f, -0.3f, 0.f}, {0.f, 2.f, 0.f},        // grazing, behind the plane
+        {0.f, -1e-7f, 0.f}};                        // on the plane
+    size_t moved = 0;
+    for (const glm::vec3& viewer : viewers)
+      for (const ReliefOptions& o : {ReliefOptions{}, no_fade()}) {
+        const ReliefRemap scalar = march_with(detail::ReliefKernel::scalar, field, viewer, o);
+        const ReliefRemap vector = march_with(detail::ReliefKernel::best, field, viewer, o);
+        ASSERT_EQ(vector.source, scalar.source) << "two charts " << two_charts << ", viewer " << viewer.x << "," << viewer.y << "," << viewer.z;
+        ASSERT_EQ(std::memcmp(vector.position.data(), scalar.position.data(), scalar.position.size() * sizeof(glm::vec3)), 0);
+        EXPECT_EQ(vector.moved, scalar.moved);
+        EXPECT_EQ(vector.mean_fade, scalar.mean_fade);
+        moved += scalar.moved;
+        std::vector<uint32_t> records, vs, ss;  // march_records over every record, in a scrambled order
+        for (size_t r = 0; r < a.view().texels.size; ++r) records.push_back(uint32_t((r * 7919) % a.view().texels.size));
+        detail::set_relief_kernel(detail::ReliefKernel::scalar);
+        march_records(field, viewer, o, records, &ss);
+        detail::set_relief_kernel(detail::ReliefKernel::best);
+        march_records(field, viewer, o, records, &vs);
+        ASSERT_EQ(vs, ss);
+      }
+    EXPECT_GT(moved, 10000u);  // the march moves records: the comparison is not of identities
+  }
 }
 
 TEST(ReliefSwitch, ParsesOnAndOffOnly) {
