@@ -514,6 +514,26 @@ MACHTEX_AVX512 __m512 neg16(__m512 v) {  // -v (AVX-512F has no float xor)
 MACHTEX_AVX512 __m512 abs16(__m512 v) {
   return _mm512_castsi512_ps(_mm512_and_si512(_mm512_castps_si512(v), _mm512_set1_epi32(0x7fffffff)));
 }
+// 16 consecutive vec3 (48 floats) into their x, y and z lanes.
+MACHTEX_AVX512 void load_vec3x16(const float* p, __m512* x, __m512* y, __m512* z) {
+  const __m512 a = _mm512_loadu_ps(p), b = _mm512_loadu_ps(p + 16), c = _mm512_loadu_ps(p + 32);
+  const __m512i x1 = _mm512_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 30, 0, 0, 0, 0, 0);
+  const __m512i x2 = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 17, 20, 23, 26, 29);
+  const __m512i y1 = _mm512_setr_epi32(1, 4, 7, 10, 13, 16, 19, 22, 25, 28, 31, 0, 0, 0, 0, 0);
+  const __m512i y2 = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 18, 21, 24, 27, 30);
+  const __m512i z1 = _mm512_setr_epi32(2, 5, 8, 11, 14, 17, 20, 23, 26, 29, 0, 0, 0, 0, 0, 0);
+  const __m512i z2 = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 16, 19, 22, 25, 28, 31);
+  *x = _mm512_permutex2var_ps(_mm512_permutex2var_ps(a, x1, b), x2, c);
+  *y = _mm512_permutex2var_ps(_mm512_permutex2var_ps(a, y1, b), y2, c);
+  *z = _mm512_permutex2var_ps(_mm512_permutex2var_ps(a, z1, b), z2, c);
+}
+// 16 consecutive vec2 (32 floats) into their x and y lanes.
+MACHTEX_AVX512 void load_vec2x16(const float* p, __m512* x, __m512* y) {
+  const __m512 a = _mm512_loadu_ps(p), b = _mm512_loadu_ps(p + 16);
+  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  *x = _mm512_permutex2var_ps(a, even, b);
+  *y = _mm512_permutex2var_ps(a, _mm512_add_epi32(even, _mm512_set1_epi32(1)), b);
+}
 MACHTEX_AVX512 __m512 dot3(__m512 ax, __m512 ay, __m512 az, __m512 bx, __m512 by, __m512 bz) {  // glm::dot
   return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(ax, bx), _mm512_mul_ps(ay, by)), _mm512_mul_ps(az, bz));
 }
@@ -583,11 +603,19 @@ uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* source
   const float* gy_base = &f_.grad_y_[0].x;
   const __m512i one = _mm512_set1_epi32(1), two = _mm512_set1_epi32(2);
   const __m512i r3y = _mm512_add_epi32(r3, one), r3z = _mm512_add_epi32(r3, two);
-  const __m512 c0x = gather_f(live, r2, &f_.centre_[0].x), c0y = gather_f(live, _mm512_add_epi32(r2, one), &f_.centre_[0].x);
+  // 16 consecutive records (the usual case: the active list is in record order) load their
+  // tables; any others gather them.
+  const bool run16 = n == 16 && records[15] - records[0] == 15;
+  const size_t r0 = records[0];
+  __m512 c0x, c0y;
+  if (run16) load_vec2x16(&f_.centre_[r0].x, &c0x, &c0y);
+  else c0x = gather_f(live, r2, &f_.centre_[0].x), c0y = gather_f(live, _mm512_add_epi32(r2, one), &f_.centre_[0].x);
   // march_direction for the lanes whose aim is the viewer's own direction.
   const __m512 px = gather_record_f(live, r3, texels, 4), py = gather_record_f(live, r3, texels, 8),
                pz = gather_record_f(live, r3, texels, 12);
-  const __m512 nx = gather_f(live, r3, normal), ny = gather_f(live, r3y, normal), nz = gather_f(live, r3z, normal);
+  __m512 nx, ny, nz;
+  if (run16) load_vec3x16(normal + 3 * r0, &nx, &ny, &nz);
+  else nx = gather_f(live, r3, normal), ny = gather_f(live, r3y, normal), nz = gather_f(live, r3z, normal);
   __m512 tx = _mm512_sub_ps(_mm512_set1_ps(viewer_.x), px), ty = _mm512_sub_ps(_mm512_set1_ps(viewer_.y), py),
          tz = _mm512_sub_ps(_mm512_set1_ps(viewer_.z), pz);
   const __m512 len = _mm512_sqrt_ps(dot3(tx, ty, tz, tx, ty, tz));
@@ -609,8 +637,14 @@ uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* source
   // The march (march()): the lanes that return their own record drop out of `act`.
   const __m512i flags = gather_record_i(live, r3, texels, 20);
   __mmask16 act = live & ~__mmask16(rest) & ~_mm512_test_epi32_mask(flags, _mm512_set1_epi32(kTexelUnseen));
-  const __m512 gxx = gather_f(act, r3, gx_base), gxy = gather_f(act, r3y, gx_base), gxz = gather_f(act, r3z, gx_base);
-  const __m512 gyx = gather_f(act, r3, gy_base), gyy = gather_f(act, r3y, gy_base), gyz = gather_f(act, r3z, gy_base);
+  __m512 gxx, gxy, gxz, gyx, gyy, gyz;  // (lanes outside act are not read)
+  if (run16) {
+    load_vec3x16(gx_base + 3 * r0, &gxx, &gxy, &gxz);
+    load_vec3x16(gy_base + 3 * r0, &gyx, &gyy, &gyz);
+  } else {
+    gxx = gather_f(act, r3, gx_base), gxy = gather_f(act, r3y, gx_base), gxz = gather_f(act, r3z, gx_base);
+    gyx = gather_f(act, r3, gy_base), gyy = gather_f(act, r3y, gy_base), gyz = gather_f(act, r3z, gy_base);
+  }
   {
     const __m512 zero = _mm512_setzero_ps();
     const __mmask16 gx0 = _mm512_cmp_ps_mask(gxx, zero, _CMP_EQ_OQ) & _mm512_cmp_ps_mask(gxy, zero, _CMP_EQ_OQ) &
@@ -629,7 +663,7 @@ uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* source
   const __m512 sx = _mm512_div_ps(dot3(gxx, gxy, gxz, dtx, dty, dtz), dn_c);
   const __m512 sy = _mm512_div_ps(dot3(gyx, gyy, gyz, dtx, dty, dtz), dn_c);
   const __m512 step_len = _mm512_sqrt_ps(_mm512_add_ps(_mm512_mul_ps(sx, sx), _mm512_mul_ps(sy, sy)));
-  const __m512i page4 = _mm512_slli_epi32(gather_i(act, r, f_.page_.data()), 2);
+  const __m512i page4 = _mm512_slli_epi32(run16 ? _mm512_loadu_si512(f_.page_.data() + r0) : gather_i(act, r, f_.page_.data()), 2);
   const float* pages = reinterpret_cast<const float*>(asset_.relief_pages.data);
   __m512 z_top = gather_f(act, _mm512_add_epi32(page4, one), pages), z_bottom = gather_f(act, page4, pages);
   // The bounds of the tiles the footprint crosses.
@@ -644,6 +678,8 @@ uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* source
     const __m512i max_tx = _mm512_set1_epi32(f_.tiles_x_ - 1), max_ty = _mm512_set1_epi32(f_.tiles_y_ - 1);
     const __m512i tiles_x = _mm512_set1_epi32(f_.tiles_x_), zero_i = _mm512_setzero_si512();
     const float* bounds = &f_.bounds_[0].x;
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const __m512i odd = _mm512_add_epi32(even, one);
     __m512 b_min = _mm512_set1_ps(std::numeric_limits<float>::infinity()), b_max = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
     for (int i = 0;; ++i) {
       const __mmask16 m = _mm512_mask_cmple_epi32_mask(narrow, _mm512_set1_epi32(i), samples);
@@ -653,9 +689,14 @@ uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* source
                                                                                ReliefField::kTileShift), zero_i), max_tx);
       const __m512i by = _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(floor_int16(_mm512_add_ps(c0y, _mm512_mul_ps(zs, sy))),
                                                                                ReliefField::kTileShift), zero_i), max_ty);
-      const __m512i t2 = _mm512_slli_epi32(_mm512_add_epi32(_mm512_mullo_epi32(by, tiles_x), bx), 1);
-      b_min = _mm512_mask_min_ps(b_min, m, gather_f(m, t2, bounds), b_min);
-      b_max = _mm512_mask_max_ps(b_max, m, gather_f(m, _mm512_add_epi32(t2, one), bounds), b_max);
+      // Each tile's (min, max) as one 8-byte element: two gathers of 8 pairs, split into mins and maxes.
+      const __m512i t = _mm512_add_epi32(_mm512_mullo_epi32(by, tiles_x), bx);
+      const __m512 lo = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m & 0xff),
+                                                                        _mm512_castsi512_si256(t), bounds, 8));
+      const __m512 hi = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m >> 8),
+                                                                        _mm512_extracti64x4_epi64(t, 1), bounds, 8));
+      b_min = _mm512_mask_min_ps(b_min, m, _mm512_permutex2var_ps(lo, even, hi), b_min);
+      b_max = _mm512_mask_max_ps(b_max, m, _mm512_permutex2var_ps(lo, odd, hi), b_max);
     }
     z_top = _mm512_mask_min_ps(z_top, narrow, b_max, z_top);
     z_bottom = _mm512_mask_max_ps(z_bottom, narrow, b_min, z_bottom);
@@ -676,7 +717,7 @@ uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* source
                    _mm512_setzero_si512(), &f_.cells_[0].h, nullptr};
   if (f_.seams_) {
     rays.chart_map = f_.seams_->chart_map();
-    rays.chart = gather_i(act, r, f_.chart_.data());
+    rays.chart = run16 ? _mm512_loadu_si512(f_.chart_.data() + r0) : gather_i(act, r, f_.chart_.data());
   }
   // The linear steps, from z_top down.
   __m512i hit = _mm512_setzero_si512(), last = gather_record_i(act, r3, texels, 0);
