@@ -363,25 +363,7 @@ AssetData kernel_plane(bool two_charts) {
     d.heights.push_back(h);
   }
   d.relief_range = 0.2f;
-  if (two_charts) {
-    constexpr int kSplit = 48, kRadius = 5;
-    for (const TexelRecord& t : d.texels) d.texel_charts.push_back(int(t.texel % uint32_t(size)) < kSplit ? 0 : 1);
-    for (uint32_t chart = 0; chart < 2; ++chart)
-      for (int y = 0; y < size; ++y)
-        for (int g = 0; g < kRadius; ++g) {
-          SeamCrossing c{};
-          c.x = chart == 0 ? kSplit + g : kSplit - kRadius + g;
-          c.y = y;
-          c.chart = chart;
-          c.target_chart = 1 - chart;
-          c.target[0] = float(c.x) + 0.5f;
-          c.target[1] = float(y) + 0.5f;
-          c.rotation[0] = 1.f;
-          d.seam_crossings.push_back(c);
-        }
-    std::sort(d.seam_crossings.begin(), d.seam_crossings.end(), seam_crossing_less);
-    d.seam_radius = float(kRadius);
-  }
+  if (two_charts) test::split_into_two_charts(&d, size, 48, 5, 0, size);
   return d;
 }
 

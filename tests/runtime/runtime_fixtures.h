@@ -171,6 +171,28 @@ inline void cut_into_cylinder(AssetData* d) {
   d->seam_radius = 1.f;
 }
 
+// Splits a plane asset `width` texels wide into two charts at column `split` (chart 0 left of it),
+// with a seam map that continues each chart into the other for `radius` texels over rows
+// y0..y1-1: an identity map, the plane being continuous across the split.
+inline void split_into_two_charts(AssetData* d, int width, int split, int radius, int y0, int y1) {
+  for (const TexelRecord& t : d->texels) d->texel_charts.push_back(int(t.texel % uint32_t(width)) < split ? 0 : 1);
+  for (uint32_t chart = 0; chart < 2; ++chart)
+    for (int y = y0; y < y1; ++y)
+      for (int g = 0; g < radius; ++g) {
+        SeamCrossing c{};
+        c.x = chart == 0 ? split + g : split - radius + g;
+        c.y = y;
+        c.chart = chart;
+        c.target_chart = 1 - chart;
+        c.target[0] = float(c.x) + 0.5f;
+        c.target[1] = float(y) + 0.5f;
+        c.rotation[0] = 1.f;
+        d->seam_crossings.push_back(c);
+      }
+  std::sort(d->seam_crossings.begin(), d->seam_crossings.end(), seam_crossing_less);
+  d->seam_radius = float(radius);
+}
+
 inline glm::vec3 texture_rgb(const ViewTexture& t, uint32_t texel) {
   return {t.rgb[3 * texel], t.rgb[3 * texel + 1], t.rgb[3 * texel + 2]};
 }

@@ -112,23 +112,11 @@ int main(int argc, char** argv) {
     // Two charts, split at column kSplit; the crossings continue each one into the other for
     // kRadius texels (an identity map: the plane is continuous across the split).
     constexpr int kSplit = 96, kRadius = 6;
-    for (const TexelRecord& t : data.texels) data.texel_charts.push_back(int(t.texel % uint32_t(kWidth)) < kSplit ? 0 : 1);
-    AssetData stop = data;
-    for (uint32_t chart = 0; chart < 2; ++chart)
-      for (int y = kMargin; y < kHeight - kMargin; ++y)
-        for (int g = 0; g < kRadius; ++g) {
-          SeamCrossing c{};
-          c.x = chart == 0 ? kSplit + g : kSplit - kRadius + g;
-          c.y = y;
-          c.chart = chart;
-          c.target_chart = 1 - chart;
-          c.target[0] = float(c.x) + 0.5f;
-          c.target[1] = float(y) + 0.5f;
-          c.rotation[0] = 1.f;
-          data.seam_crossings.push_back(c);
-        }
-    std::sort(data.seam_crossings.begin(), data.seam_crossings.end(), seam_crossing_less);
-    data.seam_radius = float(kRadius);
+    const float no_seams_radius = data.seam_radius;
+    test::split_into_two_charts(&data, kWidth, kSplit, kRadius, kMargin, kHeight - kMargin);
+    AssetData stop = data;  // the same charts without a seam map: the march stops at the split
+    stop.seam_crossings.clear();
+    stop.seam_radius = no_seams_radius;
     if (s) s = write_asset(dir + "/plane-stop.mtex", stop);
   }
   if (s) s = write_asset(dir + "/plane.mtex", data);
