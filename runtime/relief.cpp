@@ -592,183 +592,231 @@ MACHTEX_AVX512 Probe16 probe16(const Probe16Rays& a, __m512 z, __mmask16 m) {
   return p;
 }
 
-__attribute__((target("avx512f")))
-uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* sources, float* alphas) const {
-  const __mmask16 live = n >= 16 ? __mmask16(0xffff) : __mmask16((1u << n) - 1);
-  const __m512i r = _mm512_maskz_loadu_epi32(live, records);
-  const __m512i r2 = _mm512_add_epi32(r, r), r3 = _mm512_add_epi32(r2, r);
-  const TexelRecord* texels = asset_.texels.data;
-  const float* normal = &f_.normal_[0].x;
-  const float* gx_base = &f_.grad_x_[0].x;
-  const float* gy_base = &f_.grad_y_[0].x;
-  const __m512i one = _mm512_set1_epi32(1), two = _mm512_set1_epi32(2);
-  const __m512i r3y = _mm512_add_epi32(r3, one), r3z = _mm512_add_epi32(r3, two);
-  // 16 consecutive records (the usual case: the active list is in record order) load their
-  // tables; any others gather them.
-  const bool run16 = n == 16 && records[15] - records[0] == 15;
-  const size_t r0 = records[0];
-  __m512 c0x, c0y;
-  if (run16) load_vec2x16(&f_.centre_[r0].x, &c0x, &c0y);
-  else c0x = gather_f(live, r2, &f_.centre_[0].x), c0y = gather_f(live, _mm512_add_epi32(r2, one), &f_.centre_[0].x);
-  // march_direction for the lanes whose aim is the viewer's own direction.
-  const __m512 px = gather_record_f(live, r3, texels, 4), py = gather_record_f(live, r3, texels, 8),
-               pz = gather_record_f(live, r3, texels, 12);
-  __m512 nx, ny, nz;
-  if (run16) load_vec3x16(normal + 3 * r0, &nx, &ny, &nz);
-  else nx = gather_f(live, r3, normal), ny = gather_f(live, r3y, normal), nz = gather_f(live, r3z, normal);
-  __m512 tx = _mm512_sub_ps(_mm512_set1_ps(viewer_.x), px), ty = _mm512_sub_ps(_mm512_set1_ps(viewer_.y), py),
-         tz = _mm512_sub_ps(_mm512_set1_ps(viewer_.z), pz);
+// ReliefField::kTileShift, for the kernel's free functions (checked in march16).
+constexpr int kTileShift16 = 3;
+
+// What a batch reads of the field, as flat arrays (the kernel's steps are free functions).
+struct Tables16 {
+  const TexelRecord* texels;
+  const float *normal, *grad_x, *grad_y, *centre;  // vec3, vec3, vec3, vec2 per record
+  const uint32_t *page, *chart;                   // per record
+  const float* pages;                             // ReliefPage: (h_min, h_max, range, 0) per page
+  const float* bounds;                            // (min, max) per tile
+  int tiles_x, tiles_y;
+};
+
+// A batch's lanes between the steps (march()'s locals, 16 records at a time). Lanes leave `act`
+// where march() returns the record itself.
+struct Lanes16 {
+  __mmask16 live, act;
+  bool run16;  // 16 consecutive records: their tables are loaded, not gathered
+  size_t r0;
+  __m512i r, r3;
+  __m512 c0x, c0y, nx, ny, nz, dx, dy, dz;  // texel centre, normal, march direction
+  __m512 sx, sy, step_len, z_top, z_bottom;  // texel offset per unit height, the heights marched
+};
+
+// The records, their texel centres and normals, and march_direction where the aim is the
+// viewer's own direction: d = -(viewer - p) / |viewer - p| (the normal at the viewer's point).
+MACHTEX_AVX512 void load_lanes16(const Tables16& t, const uint32_t* records, int n, const glm::vec3& viewer, Lanes16* l) {
+  l->live = n >= 16 ? __mmask16(0xffff) : __mmask16((1u << n) - 1);
+  l->r = _mm512_maskz_loadu_epi32(l->live, records);
+  const __m512i r2 = _mm512_add_epi32(l->r, l->r), one = _mm512_set1_epi32(1);
+  l->r3 = _mm512_add_epi32(r2, l->r);
+  l->run16 = n == 16 && records[15] - records[0] == 15;
+  l->r0 = records[0];
+  if (l->run16) {
+    load_vec2x16(t.centre + 2 * l->r0, &l->c0x, &l->c0y);
+    load_vec3x16(t.normal + 3 * l->r0, &l->nx, &l->ny, &l->nz);
+  } else {
+    l->c0x = gather_f(l->live, r2, t.centre);
+    l->c0y = gather_f(l->live, _mm512_add_epi32(r2, one), t.centre);
+    l->nx = gather_f(l->live, l->r3, t.normal);
+    l->ny = gather_f(l->live, _mm512_add_epi32(l->r3, one), t.normal);
+    l->nz = gather_f(l->live, _mm512_add_epi32(l->r3, _mm512_set1_epi32(2)), t.normal);
+  }
+  const __m512 px = gather_record_f(l->live, l->r3, t.texels, 4), py = gather_record_f(l->live, l->r3, t.texels, 8),
+               pz = gather_record_f(l->live, l->r3, t.texels, 12);
+  __m512 tx = _mm512_sub_ps(_mm512_set1_ps(viewer.x), px), ty = _mm512_sub_ps(_mm512_set1_ps(viewer.y), py),
+         tz = _mm512_sub_ps(_mm512_set1_ps(viewer.z), pz);
   const __m512 len = _mm512_sqrt_ps(dot3(tx, ty, tz, tx, ty, tz));
   const __mmask16 far = _mm512_cmp_ps_mask(len, _mm512_setzero_ps(), _CMP_GT_OQ);
-  tx = _mm512_mask_div_ps(nx, far, tx, len);
-  ty = _mm512_mask_div_ps(ny, far, ty, len);
-  tz = _mm512_mask_div_ps(nz, far, tz, len);
-  const __m512 dx = neg16(tx), dy = neg16(ty), dz = neg16(tz);
-  __m512 alpha = _mm512_set1_ps(1.f);
-  uint32_t rest = 0;  // lanes for the scalar march
+  l->dx = neg16(_mm512_mask_div_ps(l->nx, far, tx, len));
+  l->dy = neg16(_mm512_mask_div_ps(l->ny, far, ty, len));
+  l->dz = neg16(_mm512_mask_div_ps(l->nz, far, tz, len));
+  l->act = l->live & ~_mm512_test_epi32_mask(gather_record_i(l->live, l->r3, t.texels, 20), _mm512_set1_epi32(kTexelUnseen));
+}
+
+// march()'s frame: no march without a frame or facing away; the texel offset per unit height
+// along the ray, step = (grad . d_t) / dn_c with dn_c = -max(-dn, min_cos), d_t = d - dn n; the
+// page's heights.
+MACHTEX_AVX512 void frame16(const Tables16& t, float min_cos_clamp, Lanes16* l) {
+  __m512 gxx, gxy, gxz, gyx, gyy, gyz;  // (lanes outside act are not read)
+  if (l->run16) {
+    load_vec3x16(t.grad_x + 3 * l->r0, &gxx, &gxy, &gxz);
+    load_vec3x16(t.grad_y + 3 * l->r0, &gyx, &gyy, &gyz);
+  } else {
+    const __m512i r3y = _mm512_add_epi32(l->r3, _mm512_set1_epi32(1)), r3z = _mm512_add_epi32(l->r3, _mm512_set1_epi32(2));
+    gxx = gather_f(l->act, l->r3, t.grad_x), gxy = gather_f(l->act, r3y, t.grad_x), gxz = gather_f(l->act, r3z, t.grad_x);
+    gyx = gather_f(l->act, l->r3, t.grad_y), gyy = gather_f(l->act, r3y, t.grad_y), gyz = gather_f(l->act, r3z, t.grad_y);
+  }
+  const __m512 zero = _mm512_setzero_ps();
+  const __mmask16 gx0 = _mm512_cmp_ps_mask(gxx, zero, _CMP_EQ_OQ) & _mm512_cmp_ps_mask(gxy, zero, _CMP_EQ_OQ) &
+                        _mm512_cmp_ps_mask(gxz, zero, _CMP_EQ_OQ);
+  const __mmask16 gy0 = _mm512_cmp_ps_mask(gyx, zero, _CMP_EQ_OQ) & _mm512_cmp_ps_mask(gyy, zero, _CMP_EQ_OQ) &
+                        _mm512_cmp_ps_mask(gyz, zero, _CMP_EQ_OQ);
+  l->act &= ~(gx0 & gy0);
+  const __m512 dn = dot3(l->dx, l->dy, l->dz, l->nx, l->ny, l->nz);
+  l->act &= _mm512_cmp_ps_mask(dn, zero, _CMP_LT_OQ);
+  const __m512 neg_dn = neg16(dn), min_cos = _mm512_set1_ps(min_cos_clamp);
+  const __m512 dn_c = neg16(_mm512_mask_blend_ps(_mm512_cmp_ps_mask(neg_dn, min_cos, _CMP_LT_OQ), neg_dn, min_cos));
+  const __m512 dtx = _mm512_sub_ps(l->dx, _mm512_mul_ps(dn, l->nx)), dty = _mm512_sub_ps(l->dy, _mm512_mul_ps(dn, l->ny)),
+               dtz = _mm512_sub_ps(l->dz, _mm512_mul_ps(dn, l->nz));
+  l->sx = _mm512_div_ps(dot3(gxx, gxy, gxz, dtx, dty, dtz), dn_c);
+  l->sy = _mm512_div_ps(dot3(gyx, gyy, gyz, dtx, dty, dtz), dn_c);
+  l->step_len = _mm512_sqrt_ps(_mm512_add_ps(_mm512_mul_ps(l->sx, l->sx), _mm512_mul_ps(l->sy, l->sy)));
+  const __m512i page4 =
+      _mm512_slli_epi32(l->run16 ? _mm512_loadu_si512(t.page + l->r0) : gather_i(l->act, l->r, t.page), 2);
+  l->z_top = gather_f(l->act, _mm512_add_epi32(page4, _mm512_set1_epi32(1)), t.pages);
+  l->z_bottom = gather_f(l->act, page4, t.pages);
+}
+
+// march()'s narrowing to the bounds of the tiles the footprint crosses, samples a tile apart.
+MACHTEX_AVX512 void narrow16(const Tables16& t, Lanes16* l) {
+  const __m512 z_top = l->z_top, z_bottom = l->z_bottom;
+  const __m512i one = _mm512_set1_epi32(1);
+  const __mmask16 narrow = l->act & _mm512_cmp_ps_mask(z_top, z_bottom, _CMP_GT_OQ);
+  if (!narrow) return;
+  const __m512 span = _mm512_mul_ps(_mm512_sub_ps(z_top, z_bottom), l->step_len);
+  const __m512i samples = _mm512_add_epi32(
+      _mm512_cvttps_epi32(_mm512_roundscale_ps(_mm512_div_ps(span, _mm512_set1_ps(float(1 << kTileShift16))),
+                                               _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC)),
+      one);
+  const __m512 samples_f = _mm512_cvtepi32_ps(samples), down = _mm512_sub_ps(z_bottom, z_top);
+  const __m512i max_tx = _mm512_set1_epi32(t.tiles_x - 1), max_ty = _mm512_set1_epi32(t.tiles_y - 1);
+  const __m512i tiles_x = _mm512_set1_epi32(t.tiles_x), zero_i = _mm512_setzero_si512();
+  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  const __m512i odd = _mm512_add_epi32(even, one);
+  __m512 b_min = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+  __m512 b_max = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
+  for (int i = 0;; ++i) {
+    const __mmask16 m = _mm512_mask_cmple_epi32_mask(narrow, _mm512_set1_epi32(i), samples);
+    if (!m) break;
+    const __m512 zs = _mm512_add_ps(z_top, _mm512_div_ps(_mm512_mul_ps(down, _mm512_set1_ps(float(i))), samples_f));
+    const __m512i x = floor_int16(_mm512_add_ps(l->c0x, _mm512_mul_ps(zs, l->sx)));
+    const __m512i y = floor_int16(_mm512_add_ps(l->c0y, _mm512_mul_ps(zs, l->sy)));
+    const __m512i bx = _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(x, kTileShift16), zero_i), max_tx);
+    const __m512i by = _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(y, kTileShift16), zero_i), max_ty);
+    // Each tile's (min, max) as one 8-byte element: two gathers of 8 pairs, split into mins and maxes.
+    const __m512i tile = _mm512_add_epi32(_mm512_mullo_epi32(by, tiles_x), bx);
+    const __m512 lo = _mm512_castsi512_ps(
+        _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m & 0xff), _mm512_castsi512_si256(tile), t.bounds, 8));
+    const __m512 hi = _mm512_castsi512_ps(
+        _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m >> 8), _mm512_extracti64x4_epi64(tile, 1), t.bounds, 8));
+    b_min = _mm512_mask_min_ps(b_min, m, _mm512_permutex2var_ps(lo, even, hi), b_min);
+    b_max = _mm512_mask_max_ps(b_max, m, _mm512_permutex2var_ps(lo, odd, hi), b_max);
+  }
+  l->z_top = _mm512_mask_min_ps(z_top, narrow, b_max, z_top);
+  l->z_bottom = _mm512_mask_max_ps(z_bottom, narrow, b_min, z_bottom);
+}
+
+// Where the linear steps and the bisection leave a batch: the texel of the crossing (hit_mask) or
+// of the last step above the field, and the lanes that reached beyond their chart.
+struct Crossing16 {
+  __m512i hit, last;
+  __mmask16 hit_mask = 0, beyond = 0;
+};
+
+// march()'s linear steps from z_top down, then the bisection between the last height above the
+// field and the first below it.
+MACHTEX_AVX512 Crossing16 cross16(const Probe16Rays& rays, const Lanes16& l, __mmask16 act, int max_steps, int refine,
+                                  __m512i own_texel) {
+  Crossing16 c;
+  c.hit = _mm512_setzero_si512();
+  c.last = own_texel;
+  const __m512 height_span = _mm512_sub_ps(l.z_top, l.z_bottom);
+  const __m512i steps = _mm512_min_epi32(
+      _mm512_max_epi32(_mm512_cvttps_epi32(_mm512_roundscale_ps(_mm512_mul_ps(_mm512_set1_ps(0.5f), _mm512_mul_ps(height_span, l.step_len)),
+                                                                _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC)),
+                       _mm512_set1_epi32(1)),
+      _mm512_set1_epi32(max_steps));
+  const __m512 steps_f = _mm512_cvtepi32_ps(steps);
+  __m512 z_above = l.z_top, z_hit = l.z_bottom;
+  // Each step probes every lane that has not run out of steps, whether or not it has already
+  // crossed, so that its loads need not wait for the previous step's.
+  __mmask16 run = act;
+  for (int i = 0;; ++i) {
+    const __mmask16 due = _mm512_mask_cmple_epi32_mask(act, _mm512_set1_epi32(i), steps);
+    run &= due;
+    if (!run) break;
+    const __m512 z = _mm512_sub_ps(l.z_top, _mm512_div_ps(_mm512_mul_ps(height_span, _mm512_set1_ps(float(i))), steps_f));
+    const Probe16 p = probe16(rays, z, due);
+    c.beyond |= p.beyond & run;
+    run &= p.valid;  // a lane that left the chart stops (hit stays none)
+    const __mmask16 below = _mm512_mask_cmp_ps_mask(run, z, p.h, _CMP_LE_OQ);
+    c.hit = _mm512_mask_mov_epi32(c.hit, below, p.texel);
+    z_hit = _mm512_mask_mov_ps(z_hit, below, z);
+    c.hit_mask |= below;
+    run &= ~below;
+    c.last = _mm512_mask_mov_epi32(c.last, run, p.texel);
+    z_above = _mm512_mask_mov_ps(z_above, run, z);
+  }
+  __m512 lo = z_hit, hi = z_above;
+  run = c.hit_mask & ~c.beyond;
+  for (int i = 0; i < refine && run; ++i) {
+    run = _mm512_mask_cmp_ps_mask(run, _mm512_sub_ps(hi, lo), _mm512_setzero_ps(), _CMP_GT_OQ);
+    if (!run) break;
+    const __m512 mid = _mm512_mul_ps(_mm512_set1_ps(0.5f), _mm512_add_ps(lo, hi));
+    const Probe16 p = probe16(rays, mid, run);
+    c.beyond |= p.beyond;
+    run &= ~p.beyond;
+    const __mmask16 take = run & (~p.valid | _mm512_mask_cmp_ps_mask(p.valid, mid, p.h, _CMP_LE_OQ));
+    c.hit = _mm512_mask_mov_epi32(c.hit, take & p.valid, p.texel);
+    lo = _mm512_mask_mov_ps(lo, take, mid);
+    hi = _mm512_mask_mov_ps(hi, run & ~take, mid);
+  }
+  return c;
+}
+
+__attribute__((target("avx512f")))
+uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* sources, float* alphas) const {
+  static_assert(kTileShift16 == ReliefField::kTileShift, "the kernel's tiles are the field's");
+  const Tables16 t{asset_.texels.data, &f_.normal_[0].x, &f_.grad_x_[0].x, &f_.grad_y_[0].x, &f_.centre_[0].x,
+                   f_.page_.data(), f_.chart_.data(), reinterpret_cast<const float*>(asset_.relief_pages.data),
+                   &f_.bounds_[0].x, f_.tiles_x_, f_.tiles_y_};
+  Lanes16 l;
+  load_lanes16(t, records, n, viewer_, &l);
+  // The lanes whose aim can turn (a tile around them with alpha < 1) go to the scalar march.
+  uint32_t rest = 0;
   if (!tile_aim_.empty()) {
-    const __m512i tile_x = _mm512_min_epi32(_mm512_srai_epi32(_mm512_cvttps_epi32(c0x), ReliefField::kTileShift),
+    const __m512i tile_x = _mm512_min_epi32(_mm512_srai_epi32(_mm512_cvttps_epi32(l.c0x), ReliefField::kTileShift),
                                             _mm512_set1_epi32(f_.tiles_x_ - 1));
-    const __m512i tile_y = _mm512_min_epi32(_mm512_srai_epi32(_mm512_cvttps_epi32(c0y), ReliefField::kTileShift),
+    const __m512i tile_y = _mm512_min_epi32(_mm512_srai_epi32(_mm512_cvttps_epi32(l.c0y), ReliefField::kTileShift),
                                             _mm512_set1_epi32(f_.tiles_y_ - 1));
     const __m512i tile = _mm512_add_epi32(_mm512_mullo_epi32(tile_y, _mm512_set1_epi32(f_.tiles_x_)), tile_x);
-    rest = _mm512_mask_cmpeq_epi32_mask(live, gather_i(live, tile, all_viewer_.data()), _mm512_setzero_si512());
+    rest = _mm512_mask_cmpeq_epi32_mask(l.live, gather_i(l.live, tile, all_viewer_.data()), _mm512_setzero_si512());
   }
-  // The march (march()): the lanes that return their own record drop out of `act`.
-  const __m512i flags = gather_record_i(live, r3, texels, 20);
-  __mmask16 act = live & ~__mmask16(rest) & ~_mm512_test_epi32_mask(flags, _mm512_set1_epi32(kTexelUnseen));
-  __m512 gxx, gxy, gxz, gyx, gyy, gyz;  // (lanes outside act are not read)
-  if (run16) {
-    load_vec3x16(gx_base + 3 * r0, &gxx, &gxy, &gxz);
-    load_vec3x16(gy_base + 3 * r0, &gyx, &gyy, &gyz);
-  } else {
-    gxx = gather_f(act, r3, gx_base), gxy = gather_f(act, r3y, gx_base), gxz = gather_f(act, r3z, gx_base);
-    gyx = gather_f(act, r3, gy_base), gyy = gather_f(act, r3y, gy_base), gyz = gather_f(act, r3z, gy_base);
-  }
-  {
-    const __m512 zero = _mm512_setzero_ps();
-    const __mmask16 gx0 = _mm512_cmp_ps_mask(gxx, zero, _CMP_EQ_OQ) & _mm512_cmp_ps_mask(gxy, zero, _CMP_EQ_OQ) &
-                          _mm512_cmp_ps_mask(gxz, zero, _CMP_EQ_OQ);
-    const __mmask16 gy0 = _mm512_cmp_ps_mask(gyx, zero, _CMP_EQ_OQ) & _mm512_cmp_ps_mask(gyy, zero, _CMP_EQ_OQ) &
-                          _mm512_cmp_ps_mask(gyz, zero, _CMP_EQ_OQ);
-    act &= ~(gx0 & gy0);
-  }
-  const __m512 dn = dot3(dx, dy, dz, nx, ny, nz);
-  act &= _mm512_cmp_ps_mask(dn, _mm512_setzero_ps(), _CMP_LT_OQ);
-  // dn_c = -max(-dn, min_cos); d_t = d - dn n; step = (grad . d_t) / dn_c.
-  const __m512 neg_dn = neg16(dn), min_cos = _mm512_set1_ps(min_cos_);
-  const __m512 dn_c = neg16(_mm512_mask_blend_ps(_mm512_cmp_ps_mask(neg_dn, min_cos, _CMP_LT_OQ), neg_dn, min_cos));
-  const __m512 dtx = _mm512_sub_ps(dx, _mm512_mul_ps(dn, nx)), dty = _mm512_sub_ps(dy, _mm512_mul_ps(dn, ny)),
-               dtz = _mm512_sub_ps(dz, _mm512_mul_ps(dn, nz));
-  const __m512 sx = _mm512_div_ps(dot3(gxx, gxy, gxz, dtx, dty, dtz), dn_c);
-  const __m512 sy = _mm512_div_ps(dot3(gyx, gyy, gyz, dtx, dty, dtz), dn_c);
-  const __m512 step_len = _mm512_sqrt_ps(_mm512_add_ps(_mm512_mul_ps(sx, sx), _mm512_mul_ps(sy, sy)));
-  const __m512i page4 = _mm512_slli_epi32(run16 ? _mm512_loadu_si512(f_.page_.data() + r0) : gather_i(act, r, f_.page_.data()), 2);
-  const float* pages = reinterpret_cast<const float*>(asset_.relief_pages.data);
-  __m512 z_top = gather_f(act, _mm512_add_epi32(page4, one), pages), z_bottom = gather_f(act, page4, pages);
-  // The bounds of the tiles the footprint crosses.
-  {
-    const __mmask16 narrow = act & _mm512_cmp_ps_mask(z_top, z_bottom, _CMP_GT_OQ);
-    const __m512 span = _mm512_mul_ps(_mm512_sub_ps(z_top, z_bottom), step_len);
-    const __m512i samples = _mm512_add_epi32(
-        _mm512_cvttps_epi32(_mm512_roundscale_ps(_mm512_div_ps(span, _mm512_set1_ps(float(1 << ReliefField::kTileShift))),
-                                                 _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC)),
-        one);
-    const __m512 samples_f = _mm512_cvtepi32_ps(samples), down = _mm512_sub_ps(z_bottom, z_top);
-    const __m512i max_tx = _mm512_set1_epi32(f_.tiles_x_ - 1), max_ty = _mm512_set1_epi32(f_.tiles_y_ - 1);
-    const __m512i tiles_x = _mm512_set1_epi32(f_.tiles_x_), zero_i = _mm512_setzero_si512();
-    const float* bounds = &f_.bounds_[0].x;
-    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
-    const __m512i odd = _mm512_add_epi32(even, one);
-    __m512 b_min = _mm512_set1_ps(std::numeric_limits<float>::infinity()), b_max = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
-    for (int i = 0;; ++i) {
-      const __mmask16 m = _mm512_mask_cmple_epi32_mask(narrow, _mm512_set1_epi32(i), samples);
-      if (!m) break;
-      const __m512 zs = _mm512_add_ps(z_top, _mm512_div_ps(_mm512_mul_ps(down, _mm512_set1_ps(float(i))), samples_f));
-      const __m512i bx = _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(floor_int16(_mm512_add_ps(c0x, _mm512_mul_ps(zs, sx))),
-                                                                               ReliefField::kTileShift), zero_i), max_tx);
-      const __m512i by = _mm512_min_epi32(_mm512_max_epi32(_mm512_srai_epi32(floor_int16(_mm512_add_ps(c0y, _mm512_mul_ps(zs, sy))),
-                                                                               ReliefField::kTileShift), zero_i), max_ty);
-      // Each tile's (min, max) as one 8-byte element: two gathers of 8 pairs, split into mins and maxes.
-      const __m512i t = _mm512_add_epi32(_mm512_mullo_epi32(by, tiles_x), bx);
-      const __m512 lo = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m & 0xff),
-                                                                        _mm512_castsi512_si256(t), bounds, 8));
-      const __m512 hi = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(_mm512_setzero_si512(), __mmask8(m >> 8),
-                                                                        _mm512_extracti64x4_epi64(t, 1), bounds, 8));
-      b_min = _mm512_mask_min_ps(b_min, m, _mm512_permutex2var_ps(lo, even, hi), b_min);
-      b_max = _mm512_mask_max_ps(b_max, m, _mm512_permutex2var_ps(lo, odd, hi), b_max);
-    }
-    z_top = _mm512_mask_min_ps(z_top, narrow, b_max, z_top);
-    z_bottom = _mm512_mask_max_ps(z_bottom, narrow, b_min, z_bottom);
-  }
-  z_bottom = _mm512_min_ps(z_top, z_bottom);
-  const __m512 height_span = _mm512_sub_ps(z_top, z_bottom);
-  const __m512 footprint = _mm512_mul_ps(height_span, step_len);
-  const __m512 reach = _mm512_mul_ps(_mm512_max_ps(abs16(z_bottom), abs16(z_top)), step_len);
-  act &= ~_mm512_cmp_ps_mask(reach, _mm512_set1_ps(0.5f), _CMP_LT_OQ);
-  const __m512i steps = _mm512_min_epi32(
-      _mm512_max_epi32(_mm512_cvttps_epi32(_mm512_roundscale_ps(_mm512_mul_ps(_mm512_set1_ps(0.5f), footprint),
-                                                                _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC)),
-                       one),
-      _mm512_set1_epi32(max_steps_));
-  const __m512 steps_f = _mm512_cvtepi32_ps(steps);
-  // probe(z) for the lanes of m.
-  Probe16Rays rays{c0x, c0y, sx, sy, _mm512_set1_epi32(f_.width_), _mm512_set1_epi32(f_.height_),
+  l.act &= ~__mmask16(rest);
+  frame16(t, min_cos_, &l);
+  narrow16(t, &l);
+  l.z_bottom = _mm512_min_ps(l.z_top, l.z_bottom);
+  const __m512 reach = _mm512_mul_ps(_mm512_max_ps(abs16(l.z_bottom), abs16(l.z_top)), l.step_len);
+  __mmask16 act = l.act & ~_mm512_cmp_ps_mask(reach, _mm512_set1_ps(0.5f), _CMP_LT_OQ);
+  Probe16Rays rays{l.c0x, l.c0y, l.sx, l.sy, _mm512_set1_epi32(f_.width_), _mm512_set1_epi32(f_.height_),
                    _mm512_setzero_si512(), &f_.cells_[0].h, nullptr};
   if (f_.seams_) {
     rays.chart_map = f_.seams_->chart_map();
-    rays.chart = run16 ? _mm512_loadu_si512(f_.chart_.data() + r0) : gather_i(act, r, f_.chart_.data());
+    rays.chart = l.run16 ? _mm512_loadu_si512(t.chart + l.r0) : gather_i(act, l.r, t.chart);
   }
-  // The linear steps, from z_top down.
-  __m512i hit = _mm512_setzero_si512(), last = gather_record_i(act, r3, texels, 0);
-  __mmask16 hit_mask = 0, beyond = 0;
-  __m512 z_above = z_top, z_hit = z_bottom;
-  {
-    // Each step probes every lane that has not run out of steps, whether or not it has already
-    // crossed, so that its loads need not wait for the previous step's.
-    __mmask16 run = act;
-    for (int i = 0;; ++i) {
-      const __mmask16 due = _mm512_mask_cmple_epi32_mask(act, _mm512_set1_epi32(i), steps);
-      run &= due;
-      if (!run) break;
-      const __m512 z = _mm512_sub_ps(z_top, _mm512_div_ps(_mm512_mul_ps(height_span, _mm512_set1_ps(float(i))), steps_f));
-      const Probe16 p = probe16(rays, z, due);
-      beyond |= p.beyond & run;
-      run &= p.valid;  // a lane that left the chart stops (hit stays none)
-      const __mmask16 below = _mm512_mask_cmp_ps_mask(run, z, p.h, _CMP_LE_OQ);
-      hit = _mm512_mask_mov_epi32(hit, below, p.texel);
-      z_hit = _mm512_mask_mov_ps(z_hit, below, z);
-      hit_mask |= below;
-      run &= ~below;
-      last = _mm512_mask_mov_epi32(last, run, p.texel);
-      z_above = _mm512_mask_mov_ps(z_above, run, z);
-    }
-  }
-  // Bisection between the last height above the field and the first below it.
-  {
-    __m512 lo = z_hit, hi = z_above;
-    __mmask16 run = hit_mask & ~beyond;
-    for (int i = 0; i < refine_ && run; ++i) {
-      run = _mm512_mask_cmp_ps_mask(run, _mm512_sub_ps(hi, lo), _mm512_setzero_ps(), _CMP_GT_OQ);
-      if (!run) break;
-      const __m512 mid = _mm512_mul_ps(_mm512_set1_ps(0.5f), _mm512_add_ps(lo, hi));
-      const Probe16 p = probe16(rays, mid, run);
-      beyond |= p.beyond;
-      run &= ~p.beyond;
-      const __mmask16 take = run & (~p.valid | _mm512_mask_cmp_ps_mask(p.valid, mid, p.h, _CMP_LE_OQ));
-      hit = _mm512_mask_mov_epi32(hit, take & p.valid, p.texel);
-      lo = _mm512_mask_mov_ps(lo, take, mid);
-      hi = _mm512_mask_mov_ps(hi, run & ~take, mid);
-    }
-  }
+  const Crossing16 c = cross16(rays, l, act, max_steps_, refine_, gather_record_i(act, l.r3, t.texels, 0));
   // The source: the crossing's record, unless no camera sees it.
-  act &= ~beyond;
-  const __m512i source_texel = _mm512_mask_mov_epi32(last, hit_mask, hit);
+  act &= ~c.beyond;
+  const __m512i source_texel = _mm512_mask_mov_epi32(c.last, c.hit_mask, c.hit);
   const __m512i source = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), act, source_texel, &f_.cells_[0].seen_record, 8);
   const __mmask16 seen = _mm512_mask_cmpge_epi32_mask(act, source, _mm512_setzero_si512());
-  _mm512_mask_storeu_epi32(sources, live, _mm512_mask_mov_epi32(r, seen, source));
-  _mm512_mask_storeu_ps(alphas, live, alpha);
-  return (rest | beyond) & live;
+  _mm512_mask_storeu_epi32(sources, l.live, _mm512_mask_mov_epi32(l.r, seen, source));
+  _mm512_mask_storeu_ps(alphas, l.live, _mm512_set1_ps(1.f));
+  return (rest | c.beyond) & l.live;
 }
 #if !defined(__clang__)
 #pragma GCC diagnostic pop
