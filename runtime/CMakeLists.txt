@@ -31,6 +31,7 @@ set(MACHTEX_RUNTIME_SOURCES
   seam_filter.cpp
   seams.cpp
   tm_strategy.cpp
+  voxel_index.cpp
 )
 # Every header of this folder is public (private helpers live in the .cpp files or detail/, which
 # is not installed); the install test checks that this list is runtime/*.h.
@@ -54,6 +55,7 @@ set(MACHTEX_RUNTIME_PUBLIC_HEADERS
   status.h
   timing.h
   tm_strategy.h
+  voxel_index.h
 )
 add_library(machtex_runtime ${MACHTEX_RUNTIME_SOURCES})
 add_library(machtex::runtime ALIAS machtex_runtime)

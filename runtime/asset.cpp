@@ -21,6 +21,7 @@
 #include <map>
 
 #include "runtime/file_util.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 
@@ -538,6 +539,38 @@ struct StringTable {
 
 }  // namespace
 
+// A volume asset's layout (ASSET_FORMAT.md "Volume assets"): the grid, the records' texels (record
+// r at texel r, rows of kVolumeRowTexels, one page), no seam map or gutter, and the brick table.
+// An atlas asset (no bricks) passes.
+Status validate_volume(uint32_t width, uint32_t height, uint32_t pages, Span<TexelRecord> texels,
+                       Span<uint32_t> texel_charts, Span<GutterRecord> gutter, const VoxelGrid& grid,
+                       Span<VoxelBrick> bricks, PageRelease* release = nullptr) {
+  if (bricks.empty()) return Status::ok();
+  PageRelease none;
+  PageRelease& rel = release ? *release : none;
+  if (!(std::isfinite(grid.origin[0]) && std::isfinite(grid.origin[1]) && std::isfinite(grid.origin[2])))
+    return Status::error("volume: the grid's origin is not finite");
+  if (!(grid.voxel_size > 0.f) || !std::isfinite(grid.voxel_size))
+    return Status::error("volume: the voxel size must be a positive number of metres");
+  const uint64_t rows = std::max<uint64_t>(1, (uint64_t(texels.size) + kVolumeRowTexels - 1) / kVolumeRowTexels);
+  if (width != kVolumeRowTexels || height != rows || pages != 1)
+    return Status::error("volume: " + std::to_string(texels.size) + " records are laid out in a " +
+                         std::to_string(kVolumeRowTexels) + "x" + std::to_string(rows) + " texel grid of one page, not " +
+                         std::to_string(width) + "x" + std::to_string(height) + " in " + std::to_string(pages));
+  if (!texel_charts.empty()) return Status::error("volume: a volume asset has no charts or seam map");
+  if (!gutter.empty()) return Status::error("volume: a volume asset has no gutter");
+  for (size_t r = 0; r < texels.size; ++r) {
+    if (texels[r].texel != r)
+      return Status::error("volume: texel record " + std::to_string(r) + " is at texel " + std::to_string(texels[r].texel) +
+                           ", not at its own index");
+    if ((r & 65535u) == 0) rel.read_up_to(texels, r);
+  }
+  rel.read_all(texels);
+  MACHTEX_RETURN_IF_ERROR(validate_voxel_bricks(bricks, texels.size));
+  rel.read_all(bricks);
+  return Status::ok();
+}
+
 namespace {
 
 // validate_asset_data, or (streamed_samples given: write_asset_streamed) of a frame whose samples
@@ -563,13 +596,23 @@ Status validate_data(const AssetData& d, const uint64_t* streamed_samples) {
                                          {d.seam_crossings.data(), d.seam_crossings.size()}, d.seam_radius));
   MACHTEX_RETURN_IF_ERROR(validate_gutter(d.atlas_width, d.atlas_height, {d.texels.data(), d.texels.size()},
                                           {d.gutter.data(), d.gutter.size()}));
-  return validate_relief(d.atlas_width, d.atlas_height, d.pages, {d.texels.data(), d.texels.size()},
-                         {d.heights.data(), d.heights.size()}, {}, d.heights.empty() ? 1.f : d.relief_range);
+  MACHTEX_RETURN_IF_ERROR(validate_relief(d.atlas_width, d.atlas_height, d.pages, {d.texels.data(), d.texels.size()},
+                                          {d.heights.data(), d.heights.size()}, {},
+                                          d.heights.empty() ? 1.f : d.relief_range));
+  return validate_volume(d.atlas_width, d.atlas_height, d.pages, {d.texels.data(), d.texels.size()},
+                         {d.texel_charts.data(), d.texel_charts.size()}, {d.gutter.data(), d.gutter.size()},
+                         d.voxel_grid, {d.voxel_bricks.data(), d.voxel_bricks.size()});
 }
 
 }  // namespace
 
 Status validate_asset_data(const AssetData& d) { return validate_data(d, nullptr); }
+
+Status require_atlas_asset(const AssetView& asset, const std::string& name) {
+  if (!asset.is_volume()) return Status::ok();
+  return Status::error(name + ": a volume asset (" + std::to_string(asset.texels.size) +
+                       " voxels): this version of machtex plays, renders and exports atlas assets only");
+}
 
 namespace {
 
@@ -672,6 +715,11 @@ Status layout_asset(const AssetData& d, AssetLayout* layout, bool streamed = fal
                    layout->relief_pages.size()});
   }
 
+  if (!d.voxel_bricks.empty()) {
+    all.push_back({"VOXG", &d.voxel_grid, sizeof(VoxelGrid), 1});
+    all.push_back({"VOXB", d.voxel_bricks.data(), d.voxel_bricks.size() * sizeof(VoxelBrick), d.voxel_bricks.size()});
+  }
+
   std::vector<ChunkEntry>& table = layout->table;
   table.resize(all.size());
   size_t offset = align_up(sizeof(FileHeader) + table.size() * sizeof(ChunkEntry));
@@ -689,7 +737,7 @@ Status layout_asset(const AssetData& d, AssetLayout* layout, bool streamed = fal
   FileHeader& h = layout->header;
   std::memset(&h, 0, sizeof(h));
   std::memcpy(h.magic, kMagic, 8);
-  h.version = kAssetFormatVersion;
+  h.version = d.voxel_bricks.empty() ? 2u : kAssetFormatVersion;  // atlas assets stay readable by version-2 readers
   h.header_bytes = sizeof(FileHeader);
   h.file_bytes = layout->file_bytes;
   h.table_offset = sizeof(FileHeader);
@@ -935,6 +983,8 @@ Asset Asset::from_data(AssetData data) {
     a.storage_->relief_pages = relief_pages_of(d.atlas_width, d.atlas_height, d.pages, v.texels, v.heights, d.relief_range);
     v.relief_pages = {a.storage_->relief_pages.data(), a.storage_->relief_pages.size()};
   }
+  v.voxel_grid = d.voxel_grid;
+  v.voxel_bricks = {d.voxel_bricks.data(), d.voxel_bricks.size()};
   return a;
 }
 
@@ -1137,7 +1187,8 @@ Status read_bake_options(const uint8_t* base, const ChunkIndex& chunks, const St
 
 // Points the view's tables into the file image (no copy): mesh, texels, samples, and the
 // optional seam map and gutter, whose chunk sizes are checked.
-Status map_tables(const uint8_t* base, const ChunkIndex& chunks, const InfoRecord& info, AssetView* view) {
+Status map_tables(const uint8_t* base, const ChunkIndex& chunks, const InfoRecord& info, uint32_t version,
+                  AssetView* view) {
   AssetView& v = *view;
   v.positions = {reinterpret_cast<const glm::vec3*>(base + chunks.find("MPOS")->offset), info.vertex_count};
   v.uvs = {reinterpret_cast<const glm::vec2*>(base + chunks.find("MUV0")->offset), info.vertex_count};
@@ -1178,6 +1229,17 @@ Status map_tables(const uint8_t* base, const ChunkIndex& chunks, const InfoRecor
     v.heights = {reinterpret_cast<const float*>(base + hght->offset), size_t(hght->count)};
     v.relief_pages = {reinterpret_cast<const ReliefPage*>(base + hpag->offset), size_t(hpag->count)};
   }
+  const ChunkEntry* voxg = chunks.find("VOXG");
+  const ChunkEntry* voxb = chunks.find("VOXB");
+  if ((voxg == nullptr) != (voxb == nullptr)) return Status::error("corrupt: volume: VOXG and VOXB chunks come together");
+  if (voxb) {
+    if (version < 3) return Status::error("corrupt: volume chunks in a version " + std::to_string(version) + " file");
+    if (!holds_records(*voxg, 1, sizeof(VoxelGrid))) return Status::error("corrupt: volume: chunk VOXG size mismatch");
+    if (!holds_records(*voxb, voxb->count, sizeof(VoxelBrick)) || voxb->count == 0)
+      return Status::error("corrupt: volume: chunk VOXB size mismatch");
+    std::memcpy(&v.voxel_grid, base + voxg->offset, sizeof(VoxelGrid));
+    v.voxel_bricks = {reinterpret_cast<const VoxelBrick*>(base + voxb->offset), size_t(voxb->count)};
+  }
   return Status::ok();
 }
 
@@ -1216,7 +1278,7 @@ Result<Asset> Asset::parse_storage(std::shared_ptr<Storage> storage, const std::
   v.encoding = SampleEncoding(info.encoding);
   s = read_cameras(base, chunks, strings, info.camera_count, &v.cameras);
   if (s) s = read_bake_options(base, chunks, strings, &v.bake_options);
-  if (s) s = map_tables(base, chunks, info, &v);
+  if (s) s = map_tables(base, chunks, info, h.version, &v);
   if (!s) return fail(s);
 
   s = validate_tables(v.atlas_width, v.atlas_height, v.cameras.size(), info.vertex_count,
@@ -1228,6 +1290,8 @@ Result<Asset> Asset::parse_storage(std::shared_ptr<Storage> storage, const std::
   if (s && v.has_relief())
     s = validate_relief(v.atlas_width, v.atlas_height, v.pages, v.texels, v.heights, v.relief_pages,
                         v.relief_pages.empty() ? 0.f : v.relief_pages[0].range, &release);
+  if (s) s = validate_volume(v.atlas_width, v.atlas_height, v.pages, v.texels, v.texel_charts, v.gutter, v.voxel_grid,
+                             v.voxel_bricks, &release);
   if (!s) return fail(Status::error("corrupt: " + s.message()));
   return a;
 }

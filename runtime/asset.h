@@ -22,7 +22,8 @@
 
 namespace machtex {
 
-constexpr uint32_t kAssetFormatVersion = 2;  // 2: atlas pages, the seam map (relief: optional chunks)
+constexpr uint32_t kAssetFormatVersion = 3;  // 2: atlas pages, the seam map (relief: optional chunks);
+                                             // 3: volume assets (atlas assets are still written as 2)
 
 enum class SampleEncoding : uint32_t {
   srgb8 = 1,  // Sample8: t_n as sRGB code values, t_m as a signed sRGB code difference
@@ -109,6 +110,32 @@ struct ReliefPage {
 };
 static_assert(sizeof(ReliefPage) == 16, "ReliefPage layout");
 
+// ---- Volume assets (ASSET_FORMAT.md "Volume assets"; the index: runtime/voxel_index.h) ----
+// Records per row of a volume asset's texel layout (its atlas_width).
+constexpr uint32_t kVolumeRowTexels = 2048;
+// Brick coordinates lie in (-kVoxelBrickLimit, kVoxelBrickLimit), so that every voxel coordinate,
+// 8 * brick + 7, and every neighbour's fits an int32.
+constexpr int32_t kVoxelBrickLimit = 1 << 27;
+
+// Chunk VOXG (32 bytes): the grid. Voxel (i, j, k) is the cube origin + voxel_size * [i, i + 1) x
+// [j, j + 1) x [k, k + 1), world metres.
+struct VoxelGrid {
+  float origin[3];
+  float voxel_size;        // metres, > 0
+  uint32_t reserved[4];    // 0
+};
+static_assert(sizeof(VoxelGrid) == 32, "VoxelGrid layout");
+
+// Chunk VOXB, one per brick that holds a voxel (80 bytes). Voxel (8x + a, 8y + b, 8z + c), a, b, c
+// in 0..7, is in the brick when bit a + 8 b of occupancy[c] is set; the brick's voxels are the
+// records first, first + 1, ... in the order of those bits (c, then b, then a ascending).
+struct VoxelBrick {
+  int32_t x, y, z;
+  uint32_t first;
+  uint64_t occupancy[8];
+};
+static_assert(sizeof(VoxelBrick) == 80, "VoxelBrick layout");
+
 // Octahedral normal encoding (Cigolle et al. 2014, "A Survey of Efficient Representations for
 // Independent Unit Vectors").
 void encode_normal_oct(const glm::vec3& n, int16_t out[2]);
@@ -149,6 +176,11 @@ struct AssetData {
   // derives the per-page bounds (ReliefPage) itself.
   std::vector<float> heights;
   float relief_range = 0;  // metres, > 0 when heights are given
+  // A volume asset (optional: no bricks = an atlas asset): texel record r is voxel r of the brick
+  // table, its texel r itself, in rows of kVolumeRowTexels (atlas_width; atlas_height the rows
+  // the records fill; one page, no seam map, no gutter).
+  VoxelGrid voxel_grid{};
+  std::vector<VoxelBrick> voxel_bricks;
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size() : samples_half.size();
@@ -188,6 +220,9 @@ struct AssetView {
   Span<float> heights;             // empty = no relief
   Span<ReliefPage> relief_pages;   // one per page when heights are present
   bool has_relief() const { return !heights.empty(); }
+  VoxelGrid voxel_grid{};          // a volume asset's grid (all 0 for an atlas asset)
+  Span<VoxelBrick> voxel_bricks;   // empty = an atlas asset
+  bool is_volume() const { return !voxel_bricks.empty(); }
 
   size_t sample_count() const {
     return encoding == SampleEncoding::srgb8 ? samples8.size : samples_half.size;
@@ -226,6 +261,11 @@ class Asset {
 // into a file image.
 Result<std::vector<uint8_t>> serialize_asset(const AssetData& data);
 // Writes the asset to `path` through a temporary file renamed into place: the bytes of
+// Ok for an atlas asset. For a volume asset (AssetView::is_volume), the one line that a tool which
+// plays, renders or exports atlas assets only gives, naming `name` (the file): volume assets are
+// read and validated, their voxel index built (runtime/voxel_index.h), but not yet drawn.
+Status require_atlas_asset(const AssetView& asset, const std::string& name);
+
 // serialize_asset, streamed chunk by chunk (no second copy in memory). `file_bytes`, when given,
 // receives the file's size.
 Status write_asset(const std::string& path, const AssetData& data, size_t* file_bytes = nullptr);

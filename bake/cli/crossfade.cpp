@@ -27,6 +27,8 @@ int run_crossfade(const CrossfadeArgs& args) {
   const std::string cmd = "crossfade";
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
+  if (Status atlas = require_atlas_asset(asset->view(), args.asset); !atlas)
+    return report_error(cmd, atlas.message());
   CrossfadeOptions o = args.options;
   const auto& cams = asset->view().cameras;
   if (!args.photos.empty()) {

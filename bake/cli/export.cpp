@@ -86,6 +86,8 @@ int run_export(const ExportArgs& args) {
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
+  if (Status atlas = require_atlas_asset(asset->view(), args.asset); !atlas)
+    return report_error(cmd, atlas.message());
   o.source_bytes = asset->file_bytes();
   GltfExportReport rep;
   auto glb = export_gltf(asset->view(), o, &rep, terminal_progress());

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -16,6 +17,7 @@
 #include "runtime/file_util.h"
 #include "runtime/hole_fill.h"
 #include "runtime/timing.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex::cli {
 
@@ -51,10 +53,12 @@ int run_info(const InfoArgs& args) {
   uint32_t charts = 0;
   for (uint32_t c : a.texel_charts) charts = std::max(charts, c + 1);
   const size_t holes = unseen_texel_count(a);
-  // Which holes a runtime can fill needs the fill plan's connectivity (a fraction of a second).
+  // Which holes a runtime can fill needs the fill plan's connectivity (a fraction of a second);
+  // the plan reads an atlas's neighbourhoods, so a volume asset has none yet.
   const auto t0 = std::chrono::steady_clock::now();
-  const HoleFill fill(a);
+  const std::optional<HoleFill> fill = a.is_volume() ? std::nullopt : std::optional<HoleFill>(std::in_place, a);
   const double plan_seconds = seconds_since(t0);
+  const size_t fillable = fill ? fill->fillable_count() : 0;
   const double hole_percent = a.texels.size ? 100.0 * double(holes) / double(a.texels.size) : 0.0;
 
   std::printf("%s: %.1f MB\n", args.asset.c_str(), double(asset->file_bytes()) / 1e6);
@@ -69,9 +73,18 @@ int run_info(const InfoArgs& args) {
     std::printf("%u charts, seam map of %zu crossings (radius %.3g texels)\n", charts, a.seam_crossings.size,
                 a.seam_radius);
   std::printf("gutter %zu texels\n", a.gutter.size);
-  std::printf("holes %zu texels no camera sees (%.2f%%): %zu fillable from their neighbourhood, %zu not "
-              "connected to a seen texel\n",
-              holes, hole_percent, fill.fillable_count(), holes - fill.fillable_count());
+  if (a.is_volume()) {
+    const VoxelIndex index(a.voxel_bricks);
+    std::printf("volume: %zu voxels in %zu bricks of 8^3, voxel size %.4g m, index %.2f bytes per voxel "
+                "(this version plays atlas assets only)\n",
+                a.texels.size, a.voxel_bricks.size, a.voxel_grid.voxel_size,
+                double(a.voxel_bricks.size * sizeof(VoxelBrick) + index.bytes()) / double(a.texels.size));
+    std::printf("holes %zu texels no camera sees (%.2f%%)\n", holes, hole_percent);
+  } else {
+    std::printf("holes %zu texels no camera sees (%.2f%%): %zu fillable from their neighbourhood, %zu not "
+                "connected to a seen texel\n",
+                holes, hole_percent, fillable, holes - fillable);
+  }
 
   const nlohmann::json relief = relief_json(a);
   if (relief.is_null()) {
@@ -103,10 +116,16 @@ int run_info(const InfoArgs& args) {
     j["gutter_texels"] = a.gutter.size;
     j["holes"] = {{"unseen_texels", holes},
                   {"fraction", a.texels.size ? double(holes) / double(a.texels.size) : 0.0},
-                  {"fillable", fill.fillable_count()},
-                  {"unfillable", holes - fill.fillable_count()},
-                  {"plan_bytes", fill.plan_bytes()},
+                  {"fillable", fillable},
+                  {"unfillable", holes - fillable},
+                  {"plan_bytes", fill ? fill->plan_bytes() : 0},
                   {"plan_seconds", plan_seconds}};
+    j["volume"] = nullptr;
+    if (a.is_volume())
+      j["volume"] = {{"voxels", a.texels.size},
+                     {"bricks", a.voxel_bricks.size},
+                     {"voxel_size", a.voxel_grid.voxel_size},
+                     {"origin", {a.voxel_grid.origin[0], a.voxel_grid.origin[1], a.voxel_grid.origin[2]}}};
     nlohmann::json options = nlohmann::json::object();
     for (const auto& kv : a.bake_options) options[kv.first] = kv.second;
     j["bake_options"] = options;

@@ -29,6 +29,8 @@ int run_relief_mesh(const ReliefMeshArgs& args) {
   if (args.step < 1) return report_error(cmd, "--step must be a whole number of texels >= 1");
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
+  if (Status atlas = require_atlas_asset(asset->view(), args.asset); !atlas)
+    return report_error(cmd, atlas.message());
   const AssetView& v = asset->view();
   if (!v.has_relief())
     return report_error(cmd, args.asset + ": the asset has no relief heights (bake it with --relief auto)");

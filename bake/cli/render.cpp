@@ -43,6 +43,8 @@ int run_render(const RenderArgs& args) {
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
+  if (Status atlas = require_atlas_asset(asset->view(), args.asset); !atlas)
+    return report_error(cmd, atlas.message());
   auto cams = read_cameras(args.cameras, args.camera_format);
   if (!cams) return report_error(cmd, cams.message());
   std::vector<Camera> views = *cams;

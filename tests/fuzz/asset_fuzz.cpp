@@ -5,7 +5,8 @@
 // that the header and chunk table locate (as tests/runtime/asset_test.cpp's fix_checksums does)
 // before parsing; stale checksums are that test's business. Layout: runtime/ASSET_FORMAT.md.
 // An asset that passes is read from end to end, so that a view pointing outside its storage is
-// an AddressSanitizer report rather than a silent pass.
+// an AddressSanitizer report rather than a silent pass; a volume asset's index must map every
+// record to its voxel and back.
 
 #include <cstdint>
 #include <cstring>
@@ -13,6 +14,7 @@
 
 #include "runtime/asset.h"
 #include "runtime/check.h"
+#include "runtime/voxel_index.h"
 #include "tests/fuzz/fuzz_util.h"
 
 namespace {
@@ -70,7 +72,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   volatile uint32_t sum = sum_bytes(v.positions) + sum_bytes(v.uvs) + sum_bytes(v.indices) +
                           sum_bytes(v.texels) + sum_bytes(v.sample_offsets) + sum_bytes(v.samples8) +
                           sum_bytes(v.samples_half) + sum_bytes(v.texel_charts) +
-                          sum_bytes(v.seam_crossings) + sum_bytes(v.gutter);
+                          sum_bytes(v.seam_crossings) + sum_bytes(v.gutter) + sum_bytes(v.heights) +
+                          sum_bytes(v.relief_pages) + sum_bytes(v.voxel_bricks);
   (void)sum;
+  // A volume asset that passes: every record's voxel leads back to it through the index.
+  if (v.is_volume()) {
+    const machtex::VoxelIndex index(v.voxel_bricks);
+    MACHTEX_CHECK(index.voxel_count() == v.texels.size);
+    for (size_t r = 0; r < v.texels.size; ++r) MACHTEX_CHECK(index.find(index.voxel(r)) == int64_t(r));
+  }
   return 0;
 }

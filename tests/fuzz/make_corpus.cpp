@@ -112,6 +112,9 @@ void asset_seeds() {
     if (k.seams) seed("asset", std::string("truncated-") + k.name, s.substr(0, s.size() / 2));
   }
   seed("asset", "magic-only.mtex", "\x89MTX\r\n\x1a\n");
+  auto volume = serialize_asset(test::volume_asset(test::sphere_shell(3.f, glm::vec3(0.f))));  // 3 voxels across
+  if (!volume) must(volume.status());
+  seed("asset", "volume.mtex", std::string(volume->begin(), volume->end()));
 }
 
 // --- PNG data images and part files ---------------------------------------------------------------

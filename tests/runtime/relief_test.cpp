@@ -22,6 +22,7 @@
 namespace machtex {
 namespace {
 
+using test::edit_chunk;
 using test::make_plane_asset;
 using test::PlaneAssetSpec;
 
@@ -40,31 +41,6 @@ AssetData relief_plane(int size, const std::function<float(int, int)>& height, f
   for (const TexelRecord& t : d.texels) d.heights.push_back(height(int(t.texel % uint32_t(size)), int(t.texel / uint32_t(size))));
   d.relief_range = range;
   return d;
-}
-
-// Rewrites chunk `tag`'s bytes through `edit` and fixes its checksum, the table's and the header's,
-// so that only the relief validation can object.
-std::vector<uint8_t> edit_chunk(std::vector<uint8_t> bytes, const char* tag,
-                                const std::function<void(uint8_t* data, size_t bytes, uint64_t* count)>& edit) {
-  uint32_t chunk_count;
-  std::memcpy(&chunk_count, bytes.data() + 32, 4);
-  for (uint32_t i = 0; i < chunk_count; ++i) {
-    uint8_t* e = bytes.data() + 64 + 32 * i;
-    if (std::memcmp(e, tag, 4) != 0) continue;
-    uint64_t offset, size, count;
-    std::memcpy(&offset, e + 8, 8);
-    std::memcpy(&size, e + 16, 8);
-    std::memcpy(&count, e + 24, 8);
-    edit(bytes.data() + offset, size_t(size), &count);
-    std::memcpy(e + 24, &count, 8);
-    const uint32_t crc = crc32(bytes.data() + offset, size_t(size));
-    std::memcpy(e + 4, &crc, 4);
-  }
-  const uint32_t table_crc = crc32(bytes.data() + 64, size_t(chunk_count) * 32);
-  std::memcpy(bytes.data() + 36, &table_crc, 4);
-  const uint32_t header_crc = crc32(bytes.data(), 60);
-  std::memcpy(bytes.data() + 60, &header_crc, 4);
-  return bytes;
 }
 
 TEST(ReliefAsset, RoundTripsHeightsAndPageBounds) {

@@ -8,9 +8,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "runtime/asset.h"
@@ -191,6 +193,102 @@ inline void split_into_two_charts(AssetData* d, int width, int split, int radius
       }
   std::sort(d->seam_crossings.begin(), d->seam_crossings.end(), seam_crossing_less);
   d->seam_radius = float(radius);
+}
+
+// Rewrites chunk `tag`'s bytes through `edit` and fixes its checksum, the table's and the header's,
+// so that only the validation of the chunk's contents can object.
+inline std::vector<uint8_t> edit_chunk(std::vector<uint8_t> bytes, const char* tag,
+                                const std::function<void(uint8_t* data, size_t bytes, uint64_t* count)>& edit) {
+  uint32_t chunk_count;
+  std::memcpy(&chunk_count, bytes.data() + 32, 4);
+  for (uint32_t i = 0; i < chunk_count; ++i) {
+    uint8_t* e = bytes.data() + 64 + 32 * i;
+    if (std::memcmp(e, tag, 4) != 0) continue;
+    uint64_t offset, size, count;
+    std::memcpy(&offset, e + 8, 8);
+    std::memcpy(&size, e + 16, 8);
+    std::memcpy(&count, e + 24, 8);
+    edit(bytes.data() + offset, size_t(size), &count);
+    std::memcpy(e + 24, &count, 8);
+    const uint32_t crc = crc32(bytes.data() + offset, size_t(size));
+    std::memcpy(e + 4, &crc, 4);
+  }
+  const uint32_t table_crc = crc32(bytes.data() + 64, size_t(chunk_count) * 32);
+  std::memcpy(bytes.data() + 36, &table_crc, 4);
+  const uint32_t header_crc = crc32(bytes.data(), 60);
+  std::memcpy(bytes.data() + 60, &header_crc, 4);
+  return bytes;
+}
+
+// The voxels a sphere of `radius` voxels about `centre` passes through (their centres within
+// half a voxel diagonal of it), possibly at negative coordinates.
+inline std::vector<glm::ivec3> sphere_shell(float radius, glm::vec3 centre) {
+  std::vector<glm::ivec3> out;
+  const int lo = int(std::floor(centre.x - radius)) - 2, hi = int(std::ceil(centre.x + radius)) + 2;
+  for (int z = lo; z <= hi; ++z)
+    for (int y = lo; y <= hi; ++y)
+      for (int x = lo; x <= hi; ++x) {
+        const float d = glm::length(glm::vec3(x, y, z) + 0.5f - centre);
+        if (std::abs(d - radius) < 0.866f) out.push_back({x, y, z});
+      }
+  return out;
+}
+
+// The brick table of a voxel set, records in the index's order (bricks by (z, y, x), then the
+// bits within each brick); `order` gets the voxels in record order.
+inline std::vector<VoxelBrick> bricks_of(const std::vector<glm::ivec3>& voxels, std::vector<glm::ivec3>* order) {
+  std::vector<VoxelBrick> bricks;
+  std::vector<std::tuple<int, int, int, int, int>> keys;  // (brick z, y, x, word, bit)
+  for (const glm::ivec3& v : voxels) keys.push_back({v.z >> 3, v.y >> 3, v.x >> 3, v.z & 7, (v.x & 7) + 8 * (v.y & 7)});
+  std::vector<size_t> idx(voxels.size());
+  for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
+  order->clear();
+  for (size_t i : idx) {
+    const auto& [bz, by, bx, word, bit] = keys[i];
+    if (bricks.empty() || bricks.back().x != bx || bricks.back().y != by || bricks.back().z != bz) {
+      VoxelBrick b{};
+      b.x = bx, b.y = by, b.z = bz;
+      b.first = uint32_t(order->size());
+      bricks.push_back(b);
+    }
+    bricks.back().occupancy[word] |= uint64_t(1) << bit;
+    order->push_back(voxels[i]);
+  }
+  return bricks;
+}
+
+// A volume asset of `voxels` (one camera; records unseen but for every 7th, which has a sample).
+inline AssetData volume_asset(const std::vector<glm::ivec3>& voxels) {
+  AssetData d;
+  std::vector<glm::ivec3> order;
+  d.voxel_bricks = bricks_of(voxels, &order);
+  d.voxel_grid = VoxelGrid{{-1.f, -2.f, 0.5f}, 0.01f, {0, 0, 0, 0}};
+  d.atlas_width = kVolumeRowTexels;
+  d.atlas_height = uint32_t((order.size() + kVolumeRowTexels - 1) / kVolumeRowTexels);
+  d.texel_size = d.voxel_grid.voxel_size;
+  d.cameras = arc_cameras(1);
+  d.sample_offsets.push_back(0);
+  for (size_t r = 0; r < order.size(); ++r) {
+    TexelRecord t{};
+    t.texel = uint32_t(r);
+    const glm::vec3 p = glm::vec3(d.voxel_grid.origin[0], d.voxel_grid.origin[1], d.voxel_grid.origin[2]) +
+                        (glm::vec3(order[r]) + 0.5f) * d.voxel_grid.voxel_size;
+    for (int c = 0; c < 3; ++c) t.position[c] = p[c];
+    encode_normal_oct(glm::vec3(0, -1, 0), t.normal);
+    if (r % 7 == 0) {
+      Sample8 s{};
+      s.camera = 0;
+      s.t_n[0] = s.t_n[1] = s.t_n[2] = 100;
+      s.weight = 255;
+      d.samples8.push_back(s);
+    } else {
+      t.flags = kTexelUnseen;
+    }
+    d.texels.push_back(t);
+    d.sample_offsets.push_back(d.samples8.size());
+  }
+  return d;
 }
 
 inline glm::vec3 texture_rgb(const ViewTexture& t, uint32_t texel) {

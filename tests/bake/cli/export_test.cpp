@@ -10,6 +10,7 @@
 #include "common/test_util.h"
 #include "runtime/asset.h"
 #include "runtime/file_util.h"
+#include "runtime/io/camera_json.h"
 #include "runtime/runtime_fixtures.h"
 
 namespace machtex {
@@ -111,6 +112,32 @@ TEST(ExportCommand, BadInputGivesOneLineAndWritesNothing) {
                              out);
   test::expect_clean_failure(test::run_command(exp + asset + " --out " + out + " --keep-free 1e9"), "free", out);
   expect_no_leftovers(out);
+}
+
+// Volume assets (ASSET_FORMAT.md "Volume assets") are read and validated, and `machtex info`
+// describes them, but this version plays, renders and exports atlas assets only: each of those
+// tools refuses one with one line, exits non-zero and writes nothing.
+TEST(VolumeAssetTools, InfoDescribesOneTheOthersRefuseItWithOneLine) {
+  const std::string dir = test::scratch_dir();
+  const std::string asset = dir + "/volume.mtex";
+  ASSERT_TRUE(write_asset(asset, test::volume_asset(test::sphere_shell(5.f, glm::vec3(0.f)))));
+  ASSERT_TRUE(write_camera_json(dir + "/cameras.json", test::arc_cameras(2)));
+  auto info = test::run_command(tool() + " info " + asset + " --json " + dir + "/info.json");
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("volume: "), std::string::npos) << info.out;
+  EXPECT_NE(read_file(dir + "/info.json")->size(), 0u);
+  const std::string refused = "a volume asset";
+  auto expect_refused = [&](const std::string& command, const std::string& out) {
+    const auto r = test::run_command(command);
+    test::expect_clean_failure(r, refused, out);
+    EXPECT_NE(r.err.find("volume.mtex"), std::string::npos) << r.err;
+  };
+  expect_refused(tool() + " export " + asset + " --out " + dir + "/web", dir + "/web");
+  expect_refused(tool() + " render " + asset + " --cameras " + dir + "/cameras.json --out " + dir + "/frames",
+                 dir + "/frames");
+  expect_refused(std::string(MACHTEX_PLAYER) + " " + asset + " --cameras " + dir + "/cameras.json --mode fdi --out " +
+                     dir + "/play",
+                 dir + "/play");
 }
 
 }  // namespace

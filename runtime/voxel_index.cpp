@@ -1,0 +1,119 @@
+// The voxel index (runtime/voxel_index.h).
+
+#include "runtime/voxel_index.h"
+
+#include <algorithm>
+#include <string>
+
+namespace machtex {
+
+namespace {
+
+int popcount64(uint64_t v) { return __builtin_popcountll(v); }
+
+// (z, y, x) lexicographic order of brick coordinates.
+bool brick_less(const VoxelBrick& a, const VoxelBrick& b) {
+  if (a.z != b.z) return a.z < b.z;
+  if (a.y != b.y) return a.y < b.y;
+  return a.x < b.x;
+}
+
+uint64_t brick_hash(int32_t x, int32_t y, int32_t z) {
+  uint64_t h = uint64_t(uint32_t(x)) * 0x9E3779B97F4A7C15ull;
+  h ^= uint64_t(uint32_t(y)) * 0xC2B2AE3D27D4EB4Full + (h >> 29);
+  h ^= uint64_t(uint32_t(z)) * 0x165667B19E3779F9ull + (h >> 32);
+  return h ^ (h >> 31);
+}
+
+}  // namespace
+
+Status validate_voxel_bricks(Span<VoxelBrick> bricks, size_t records) {
+  uint64_t voxels = 0;
+  for (size_t i = 0; i < bricks.size; ++i) {
+    const VoxelBrick& b = bricks[i];
+    const std::string at = "voxel brick " + std::to_string(i);
+    for (int32_t c : {b.x, b.y, b.z})
+      if (c <= -kVoxelBrickLimit || c >= kVoxelBrickLimit)
+        return Status::error(at + " lies outside the grid's range (brick coordinates within +-2^27)");
+    if (i > 0 && !brick_less(bricks[i - 1], b))
+      return Status::error("voxel bricks are not strictly ascending by (z, y, x) at " + std::to_string(i));
+    int count = 0;
+    for (uint64_t word : b.occupancy) count += popcount64(word);
+    if (count == 0) return Status::error(at + " holds no voxel");
+    if (b.first != voxels)
+      return Status::error(at + " starts at record " + std::to_string(b.first) + ", after " + std::to_string(voxels) +
+                           " voxels");
+    voxels += uint64_t(count);
+    if (voxels > records) break;  // reported below, before any first could wrap
+  }
+  if (voxels != records)
+    return Status::error("voxel bricks hold " + std::string(voxels > records ? "more than " : "") + std::to_string(voxels) +
+                         " voxels for " + std::to_string(records) + " texel records");
+  return Status::ok();
+}
+
+VoxelIndex::VoxelIndex(Span<VoxelBrick> bricks) : bricks_(bricks) {
+  size_t size = 1;
+  while (size < 2 * bricks.size) size <<= 1;
+  slots_.assign(size, 0u);
+  for (size_t i = 0; i < bricks.size; ++i) {
+    const VoxelBrick& b = bricks[i];
+    size_t s = size_t(brick_hash(b.x, b.y, b.z)) & (size - 1);
+    while (slots_[s] != 0u) s = (s + 1) & (size - 1);
+    slots_[s] = uint32_t(i + 1);
+  }
+  if (bricks.size) {
+    const VoxelBrick& last = bricks[bricks.size - 1];
+    voxels_ = last.first;
+    for (uint64_t word : last.occupancy) voxels_ += size_t(popcount64(word));
+  }
+}
+
+int64_t VoxelIndex::brick_of(const glm::ivec3& b) const {
+  if (slots_.empty()) return -1;
+  const size_t mask = slots_.size() - 1;
+  for (size_t s = size_t(brick_hash(b.x, b.y, b.z)) & mask;; s = (s + 1) & mask) {
+    const uint32_t slot = slots_[s];
+    if (slot == 0u) return -1;
+    const VoxelBrick& k = bricks_[slot - 1];
+    if (k.x == b.x && k.y == b.y && k.z == b.z) return int64_t(slot - 1);
+  }
+}
+
+int64_t VoxelIndex::find(const glm::ivec3& v) const {
+  const int64_t i = brick_of(glm::ivec3(v.x >> 3, v.y >> 3, v.z >> 3));  // arithmetic shifts: floor
+  if (i < 0) return -1;
+  const VoxelBrick& b = bricks_[size_t(i)];
+  const int word = v.z & 7, bit = (v.x & 7) + 8 * (v.y & 7);
+  if (!((b.occupancy[word] >> bit) & 1u)) return -1;
+  int64_t rank = popcount64(b.occupancy[word] & ((uint64_t(1) << bit) - 1));
+  for (int w = 0; w < word; ++w) rank += popcount64(b.occupancy[w]);
+  return int64_t(b.first) + rank;
+}
+
+glm::ivec3 VoxelIndex::voxel(size_t record) const {
+  // The last brick whose first record is at or before the record.
+  const VoxelBrick* b = std::upper_bound(bricks_.begin(), bricks_.end(), record,
+                                         [](size_t r, const VoxelBrick& k) { return r < k.first; }) - 1;
+  size_t rank = record - b->first;
+  int word = 0;
+  for (; word < 8; ++word) {
+    const size_t n = size_t(popcount64(b->occupancy[word]));
+    if (rank < n) break;
+    rank -= n;
+  }
+  uint64_t bits = b->occupancy[word];
+  for (; rank > 0; --rank) bits &= bits - 1;  // drop the lower set bits
+  const int bit = __builtin_ctzll(bits);
+  return glm::ivec3(8 * b->x + (bit & 7), 8 * b->y + (bit >> 3), 8 * b->z + word);
+}
+
+void VoxelIndex::neighbours(const glm::ivec3& v, int64_t out[26]) const {
+  int n = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (dx || dy || dz) out[n++] = find(v + glm::ivec3(dx, dy, dz));
+}
+
+}  // namespace machtex
