@@ -16,7 +16,7 @@ if(MACHTEX_FUZZ)
   set(_src ${PROJECT_SOURCE_DIR})
   add_library(machtex_fuzz_runtime STATIC
     ${_src}/runtime/asset.cpp ${_src}/runtime/camera.cpp ${_src}/runtime/file_util.cpp
-    ${_src}/runtime/image.cpp ${_src}/runtime/log.cpp)
+    ${_src}/runtime/image.cpp ${_src}/runtime/log.cpp ${_src}/runtime/voxel_index.cpp)
   target_include_directories(machtex_fuzz_runtime PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(machtex_fuzz_runtime PUBLIC glm::glm Threads::Threads)
   add_library(machtex_fuzz_runtime_io STATIC ${_src}/runtime/io/camera_json.cpp ${_src}/runtime/io/image_io.cpp
