@@ -27,6 +27,7 @@
 #include <filesystem>
 #include <mutex>
 #include <sstream>
+#include <tuple>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -393,6 +394,90 @@ Result<Mesh> mesh_volume_file(const std::string& path, const VolumeMeshOptions& 
     rep.seconds = seconds_since(t0);
     if (report) *report = rep;
     return mesh;
+  });
+}
+
+namespace {
+
+// The point of triangle (a, b, c) nearest p (Ericson, Real-Time Collision Detection, 5.1.5).
+glm::dvec3 closest_on_triangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const glm::dvec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const glm::dvec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+}  // namespace
+
+Result<std::vector<SurfaceVoxel>> surface_voxels(const Mesh& mesh, float voxel_size, size_t max_voxels) {
+  initialize_openvdb();
+  const std::string what = "surface voxels";
+  if (!(voxel_size > 0) || !std::isfinite(voxel_size))
+    return Status::error(what + ": voxel size must be > 0 (got " + format_number(voxel_size) + ")");
+  return guarded(what, [&]() -> Result<std::vector<SurfaceVoxel>> {
+    const double h = voxel_size;
+    // The usable triangles, in index space, and the mesh triangle of each.
+    std::vector<openvdb::Vec3s> points;
+    std::vector<openvdb::Vec3I> triangles;
+    std::vector<uint32_t> source;
+    double area = 0;
+    for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+      const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
+      if (i0 >= mesh.positions.size() || i1 >= mesh.positions.size() || i2 >= mesh.positions.size()) continue;
+      const glm::dvec3 a(mesh.positions[i0]), b(mesh.positions[i1]), c(mesh.positions[i2]);
+      const double twice = glm::length(glm::cross(b - a, c - a));
+      if (!(twice > 0) || !std::isfinite(twice)) continue;
+      area += 0.5 * twice;
+      const uint32_t base = uint32_t(points.size());
+      for (const glm::dvec3& p : {a, b, c}) points.push_back(openvdb::Vec3s(float(p.x / h), float(p.y / h), float(p.z / h)));
+      triangles.push_back(openvdb::Vec3I(base, base + 1, base + 2));
+      source.push_back(uint32_t(t));
+    }
+    if (triangles.empty())
+      return Status::error(what + ": no usable triangle (all " + std::to_string(mesh.triangle_count()) +
+                           " are degenerate, out of range or not finite)");
+    // About 1.5 voxels per voxel_size^2 of surface (one layer, thicker where it is oblique).
+    const double estimate = 1.5 * area / (h * h) + double(triangles.size());
+    if (max_voxels > 0 && estimate > double(max_voxels))
+      return Status::error(what + ": about " + std::to_string(size_t(estimate)) + " voxels at " + format_number(h) +
+                           " m exceed the budget of " + std::to_string(max_voxels) + "; a voxel size of " +
+                           format_number(h * std::sqrt(estimate / double(max_voxels)) * 1.01) + " m would fit");
+    const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(h);
+    openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
+    openvdb::Int32Grid::Ptr nearest = openvdb::Int32Grid::create(-1);
+    openvdb::util::NullInterrupter interrupt;
+    openvdb::tools::meshToVolume<FloatGrid>(interrupt, adapter, *xform, 2.f, 2.f,
+                                            openvdb::tools::UNSIGNED_DISTANCE_FIELD, nearest.get());
+    std::vector<SurfaceVoxel> out;
+    for (auto it = nearest->tree().cbeginValueOn(); it; ++it) {
+      const int32_t prim = *it;
+      if (prim < 0 || size_t(prim) >= triangles.size()) continue;
+      const openvdb::Coord ijk = it.getCoord();
+      const glm::dvec3 centre = h * glm::dvec3(ijk.x(), ijk.y(), ijk.z());
+      const uint32_t t = source[size_t(prim)];
+      const glm::dvec3 q = closest_on_triangle(centre, glm::dvec3(mesh.vertex(t, 0)), glm::dvec3(mesh.vertex(t, 1)),
+                                               glm::dvec3(mesh.vertex(t, 2)));
+      const glm::dvec3 off = (q - centre) / h;
+      if (!(off.x >= -0.5 && off.x < 0.5 && off.y >= -0.5 && off.y < 0.5 && off.z >= -0.5 && off.z < 0.5)) continue;
+      out.push_back({ijk.x(), ijk.y(), ijk.z(), t, glm::vec3(q)});
+    }
+    std::sort(out.begin(), out.end(), [](const SurfaceVoxel& a, const SurfaceVoxel& b) {
+      return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
+    });
+    return out;
   });
 }
 

@@ -4,8 +4,10 @@
 // smoothing -> a watertight, manifold mesh). Grids stay sparse (narrow bands), so memory
 // follows the surface area, not the bounding volume. OpenVDB types stay in geometry/*.cpp.
 
+#include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "geometry/mesh.h"
 #include "runtime/status.h"
@@ -63,6 +65,26 @@ struct RemeshReport {
 // duplicated triangles are ignored. Errors: voxel size not > 0, no usable triangle, a grid that
 // would exceed `max_voxels` (the message suggests a voxel size), a result with no surface.
 Result<Mesh> remesh(const Mesh& mesh, const RemeshOptions& options, RemeshReport* report = nullptr);
+
+// A voxel the surface passes through, for a volumetric texture space (runtime/ASSET_FORMAT.md
+// "Volume assets"): voxel (i, j, k) of a grid of voxel_size is the cube centred on
+// voxel_size * (i, j, k), side voxel_size (half-open: [c - s/2, c + s/2) per axis).
+struct SurfaceVoxel {
+  int32_t x = 0, y = 0, z = 0;
+  uint32_t triangle = 0;  // the mesh triangle that holds `point`
+  glm::vec3 point{0};     // the surface point nearest the voxel's centre, world metres (in the voxel)
+};
+
+// The voxels of `mesh`'s surface at `voxel_size`: those that hold the point of the surface nearest
+// their centre (a thin layer over the surface: of a plane with unit normal n, the voxels whose
+// centre lies within voxel_size / (2 max_k |n_k|) of it, one or two per column along its dominant
+// axis; 1.19 per voxel_size^2 of a sphere's area), from OpenVDB's mesh-to-volume and its
+// closest-primitive grid. Open and closed meshes alike; degenerate and non-finite triangles are ignored. Ascending by
+// (z, y, x). Errors: voxel size not > 0, no usable triangle, more than about `max_voxels` voxels
+// (estimated from the surface area before anything is allocated; the message names a voxel size
+// that fits).
+Result<std::vector<SurfaceVoxel>> surface_voxels(const Mesh& mesh, float voxel_size,
+                                                 size_t max_voxels = 200'000'000);
 
 // Writes `mesh`'s signed-distance level set at `voxel_size` to `path` (.vdb; grid name
 // `grid`), for tests and for hulls saved as volumes.

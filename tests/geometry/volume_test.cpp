@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
+#include <tuple>
 
 #include "common/mesh_generators.h"
 #include "common/test_util.h"
@@ -375,6 +377,106 @@ TEST(Remesh, Errors) {
   EXPECT_NE(huge.message().find("narrow-band voxels"), std::string::npos) << huge.message();
   EXPECT_NE(huge.message().find("use a voxel size of at least"), std::string::npos) << huge.message();
   EXPECT_FALSE(write_level_set(test::scratch_dir() + "/x.vdb", flat, 0.1f).is_ok());
+}
+
+// surface_voxels: a plane through voxel centres gives exactly one layer; on a sphere every voxel
+// holds its surface point, that point is on the mesh, and no point of the surface is far from a
+// voxel; an oblique plane's voxels are those within h / (2 n_z) of it; bad input is refused.
+TEST(SurfaceVoxels, APlaneThroughTheCentresIsOneLayer) {
+  Mesh m;
+  m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  m.indices = {0, 1, 2, 0, 2, 3};
+  auto v = surface_voxels(m, 0.1f);
+  ASSERT_TRUE(v) << v.message();
+  ASSERT_EQ(v->size(), 21u * 21u);  // centres -1.0, -0.9, ..., 1.0 on x and y, z = 0
+  for (const SurfaceVoxel& s : *v) {
+    EXPECT_EQ(s.z, 0);
+    EXPECT_LE(std::abs(s.x), 10);
+    EXPECT_NEAR(s.point.x, 0.1f * float(s.x), 1e-5f);
+    EXPECT_EQ(s.point.z, 0.f);
+  }
+  for (size_t i = 1; i < v->size(); ++i)
+    EXPECT_LT(std::make_tuple((*v)[i - 1].z, (*v)[i - 1].y, (*v)[i - 1].x), std::make_tuple((*v)[i].z, (*v)[i].y, (*v)[i].x));
+}
+
+TEST(SurfaceVoxels, OnASphereEachVoxelHoldsItsSurfacePoint) {
+  const float h = 0.05f;
+  const Mesh m = test::sphere(4, 1.f);
+  auto v = surface_voxels(m, h);
+  ASSERT_TRUE(v) << v.message();
+  std::set<std::tuple<int, int, int>> cells;
+  for (const SurfaceVoxel& s : *v) {
+    const glm::vec3 c = h * glm::vec3(s.x, s.y, s.z);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(s.point[k] - c[k], -0.5f * h - 1e-6f);
+      EXPECT_LT(s.point[k] - c[k], 0.5f * h + 1e-6f);
+    }
+    EXPECT_NEAR(glm::length(s.point), 1.f, 0.02f);  // on the polygonal sphere
+    ASSERT_LT(s.triangle, m.triangle_count());
+    cells.insert({s.x, s.y, s.z});
+  }
+  EXPECT_EQ(cells.size(), v->size());
+  const double per_area = double(v->size()) * h * h / (4.0 * M_PI);
+  std::printf("sphere r = 1 m at %.2f m: %zu voxels, %.2f per voxel_size^2 of surface\n", h, v->size(), per_area);
+  EXPECT_GT(per_area, 1.0);
+  EXPECT_LT(per_area, 1.8);
+  // No hole: every vertex of the mesh is within one voxel diagonal of a voxel's centre.
+  for (const glm::vec3& p : m.positions) {
+    const glm::ivec3 c(glm::round(p / h));
+    bool near = false;
+    for (int dz = -1; dz <= 1 && !near; ++dz)
+      for (int dy = -1; dy <= 1 && !near; ++dy)
+        for (int dx = -1; dx <= 1 && !near; ++dx) near = cells.count({c.x + dx, c.y + dy, c.z + dz}) > 0;
+    EXPECT_TRUE(near) << p.x << "," << p.y << "," << p.z;
+  }
+}
+
+TEST(SurfaceVoxels, AnObliquePlaneHoldsItsCentresWithinHalfAVoxelOverNz) {
+  // z = a x + b y + 0.013 (slopes whose multiples of the voxel size do not repeat, so that the
+  // plane crosses the columns at every phase): a voxel holds its foot point when its centre lies
+  // within h / (2 n_z) of the plane (n_z the dominant component of the unit normal), so a column
+  // of voxels along z holds one or two, 1 / n_z^2 = 1 + a^2 + b^2 on average.
+  Mesh m;
+  for (glm::vec2 p : {glm::vec2(-1, -1), glm::vec2(1, -1), glm::vec2(1, 1), glm::vec2(-1, 1)})
+    m.positions.push_back({p.x, p.y, 0.31415f * p.x + 0.21828f * p.y + 0.013f});
+  m.indices = {0, 1, 2, 0, 2, 3};
+  const float h = 0.02f;
+  auto v = surface_voxels(m, h);
+  ASSERT_TRUE(v) << v.message();
+  const glm::vec3 n = glm::normalize(glm::vec3(-0.31415f, -0.21828f, 1.f));
+  std::map<std::pair<int, int>, int> per_column;
+  for (const SurfaceVoxel& s : *v) {
+    if (std::abs(s.x) > 40 || std::abs(s.y) > 40) continue;  // away from the edges
+    ++per_column[{s.x, s.y}];
+    const glm::vec3 c = h * glm::vec3(s.x, s.y, s.z);
+    EXPECT_LT(std::abs(glm::dot(c - glm::vec3(0, 0, 0.013f), n)), 0.5f * h / n.z + 1e-5f);
+  }
+  EXPECT_EQ(per_column.size(), 81u * 81u);
+  double total = 0;
+  for (const auto& [column, count] : per_column) {
+    EXPECT_TRUE(count == 1 || count == 2) << column.first << "," << column.second << ": " << count;
+    total += count;
+  }
+  EXPECT_NEAR(total / double(per_column.size()), 1.0 / double(n.z * n.z), 0.02);
+}
+
+TEST(SurfaceVoxels, BadInputIsRefusedWithOneLine) {
+  const Mesh m = test::sphere(2, 1.f);
+  for (float h : {0.f, -1.f, std::nanf("")}) {
+    auto v = surface_voxels(m, h);
+    ASSERT_FALSE(v);
+    EXPECT_NE(v.message().find("voxel size"), std::string::npos) << v.message();
+  }
+  Mesh flat;
+  flat.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  flat.indices = {0, 1, 2};
+  auto none = surface_voxels(flat, 0.1f);
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.message().find("no usable triangle"), std::string::npos) << none.message();
+  auto big = surface_voxels(m, 1e-4f, 1'000'000);
+  ASSERT_FALSE(big);
+  EXPECT_NE(big.message().find("would fit"), std::string::npos) << big.message();
+  EXPECT_EQ(big.message().find('\n'), std::string::npos);
 }
 
 }  // namespace
