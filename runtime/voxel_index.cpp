@@ -52,6 +52,32 @@ Status validate_voxel_bricks(Span<VoxelBrick> bricks, size_t records) {
   return Status::ok();
 }
 
+bool voxel_record_less(const glm::ivec3& a, const glm::ivec3& b) {
+  const glm::ivec3 ba(a.x >> 3, a.y >> 3, a.z >> 3), bb(b.x >> 3, b.y >> 3, b.z >> 3);
+  if (ba.z != bb.z) return ba.z < bb.z;
+  if (ba.y != bb.y) return ba.y < bb.y;
+  if (ba.x != bb.x) return ba.x < bb.x;
+  if ((a.z & 7) != (b.z & 7)) return (a.z & 7) < (b.z & 7);
+  if ((a.y & 7) != (b.y & 7)) return (a.y & 7) < (b.y & 7);
+  return (a.x & 7) < (b.x & 7);
+}
+
+std::vector<VoxelBrick> build_voxel_bricks(const std::vector<glm::ivec3>& voxels) {
+  std::vector<VoxelBrick> bricks;
+  for (size_t r = 0; r < voxels.size(); ++r) {
+    const glm::ivec3 v = voxels[r];
+    const int32_t bx = v.x >> 3, by = v.y >> 3, bz = v.z >> 3;
+    if (bricks.empty() || bricks.back().x != bx || bricks.back().y != by || bricks.back().z != bz) {
+      VoxelBrick b{};
+      b.x = bx, b.y = by, b.z = bz;
+      b.first = uint32_t(r);
+      bricks.push_back(b);
+    }
+    bricks.back().occupancy[v.z & 7] |= uint64_t(1) << ((v.x & 7) + 8 * (v.y & 7));
+  }
+  return bricks;
+}
+
 VoxelIndex::VoxelIndex(Span<VoxelBrick> bricks) : bricks_(bricks) {
   size_t size = 1;
   while (size < 2 * bricks.size) size <<= 1;

@@ -28,6 +28,14 @@ namespace machtex {
 // voxels before it, and as many voxels as records. One line naming the first problem.
 Status validate_voxel_bricks(Span<VoxelBrick> bricks, size_t records);
 
+// True when voxel a comes before voxel b in a volume asset's record order: by brick (z, y, x),
+// then within the brick by z, y, x.
+bool voxel_record_less(const glm::ivec3& a, const glm::ivec3& b);
+// The brick table of `voxels`, given in record order (voxel_record_less, each once): record r is
+// voxels[r]. Coordinates must lie within 8 * kVoxelBrickLimit; the result passes
+// validate_voxel_bricks.
+std::vector<VoxelBrick> build_voxel_bricks(const std::vector<glm::ivec3>& voxels);
+
 // Lookups over a validated brick table (it must outlive the index). Built in O(bricks).
 class VoxelIndex {
  public:

@@ -12,13 +12,13 @@
 #include <functional>
 #include <random>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include "runtime/asset.h"
 #include "runtime/blend.h"
 #include "runtime/camera.h"
 #include "runtime/sample_codec.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex::test {
 
@@ -234,28 +234,12 @@ inline std::vector<glm::ivec3> sphere_shell(float radius, glm::vec3 centre) {
   return out;
 }
 
-// The brick table of a voxel set, records in the index's order (bricks by (z, y, x), then the
-// bits within each brick); `order` gets the voxels in record order.
-inline std::vector<VoxelBrick> bricks_of(const std::vector<glm::ivec3>& voxels, std::vector<glm::ivec3>* order) {
-  std::vector<VoxelBrick> bricks;
-  std::vector<std::tuple<int, int, int, int, int>> keys;  // (brick z, y, x, word, bit)
-  for (const glm::ivec3& v : voxels) keys.push_back({v.z >> 3, v.y >> 3, v.x >> 3, v.z & 7, (v.x & 7) + 8 * (v.y & 7)});
-  std::vector<size_t> idx(voxels.size());
-  for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-  std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
-  order->clear();
-  for (size_t i : idx) {
-    const auto& [bz, by, bx, word, bit] = keys[i];
-    if (bricks.empty() || bricks.back().x != bx || bricks.back().y != by || bricks.back().z != bz) {
-      VoxelBrick b{};
-      b.x = bx, b.y = by, b.z = bz;
-      b.first = uint32_t(order->size());
-      bricks.push_back(b);
-    }
-    bricks.back().occupancy[word] |= uint64_t(1) << bit;
-    order->push_back(voxels[i]);
-  }
-  return bricks;
+// The brick table of a voxel set, records in the index's order (runtime/voxel_index.h);
+// `order` gets the voxels in record order.
+inline std::vector<VoxelBrick> bricks_of(std::vector<glm::ivec3> voxels, std::vector<glm::ivec3>* order) {
+  std::sort(voxels.begin(), voxels.end(), voxel_record_less);
+  *order = voxels;
+  return build_voxel_bricks(voxels);
 }
 
 // A volume asset of `voxels` (one camera; records unseen but for every 7th, which has a sample).
