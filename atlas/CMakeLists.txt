@@ -9,6 +9,7 @@ add_library(machtex_atlas
   seam_map.cpp
   segment.cpp
   texel_size.cpp
+  volume_atlas.cpp
 )
 add_library(machtex::atlas ALIAS machtex_atlas)
 target_link_libraries(machtex_atlas

@@ -29,6 +29,7 @@
 
 #include "atlas/charts.h"
 #include "geometry/mesh.h"
+#include "runtime/asset.h"
 #include "runtime/progress.h"
 #include "runtime/status.h"
 
@@ -98,7 +99,20 @@ struct Atlas {
   bool generated_uvs = false;
   std::string uv_note;              // why the mesh's UVs were not used (when generated)
   AtlasTimings timings;
+  // A volumetric texture space (build_volume_atlas; runtime/ASSET_FORMAT.md "Volume assets"):
+  // texel r is voxel r of the brick table. Empty for an atlas of charts.
+  VoxelGrid voxel_grid{};
+  std::vector<VoxelBrick> voxel_bricks;
+  bool is_volume() const { return !voxel_bricks.empty(); }
 };
+
+// The texture space of the voxels `mesh`'s surface passes through at `voxel_size` metres
+// (geometry/volume.h surface_voxels) instead of an atlas of charts: texel r is the r-th voxel in
+// record order (runtime/voxel_index.h), laid out in rows of kVolumeRowTexels, at the surface point
+// nearest the voxel's centre, with the triangle's interpolated normal there (the face normal
+// without vertex normals). No charts, gutter or UVs (the mesh keeps zero UVs). Errors: those of
+// surface_voxels, and more voxels than 32-bit texel indices hold.
+Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_voxels = 200'000'000);
 
 // Errors (one message naming the problem) for an invalid mesh or options, a mesh with nothing
 // usable, UVs that `keep` cannot keep, a chart larger than a page at the texel size, or

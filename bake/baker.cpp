@@ -180,6 +180,8 @@ Status asset_frame(const Atlas& atlas, const std::vector<Camera>& cameras, const
   asset.uvs = atlas.mesh.uvs;
   asset.indices = atlas.mesh.indices;
   asset.pages = uint32_t(std::max(atlas.pages, 1));
+  asset.voxel_grid = atlas.voxel_grid;
+  asset.voxel_bricks = atlas.voxel_bricks;
   if (!options.relief_heights.empty()) {
     if (options.relief_heights.size() != atlas.texels.size())
       return Status::error("bake: " + std::to_string(options.relief_heights.size()) + " relief heights for " +

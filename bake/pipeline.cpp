@@ -188,7 +188,7 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
   t1 = Clock::now();
   AtlasOptions ao = options.atlas;
   ao.texel_size = texel_size;
-  auto atlas = build_atlas(proxy, ao);
+  auto atlas = options.volume ? build_volume_atlas(proxy, texel_size) : build_atlas(proxy, ao);
   if (!atlas) return atlas.status();
   rep.atlas_seconds = seconds_since(t1);
   rep.atlas_width = atlas->width;
@@ -200,7 +200,8 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
   // The seam map depends on the atlas alone; built before any photo, so that the disk check
   // knows its size.
   t1 = Clock::now();
-  SeamMapData seams = build_seam_map(atlas->mesh, atlas->width, atlas->height, atlas->texels, options.seams);
+  SeamMapData seams = options.volume ? SeamMapData{}  // voxels: their neighbours are the grid's
+                                     : build_seam_map(atlas->mesh, atlas->width, atlas->height, atlas->texels, options.seams);
   rep.charts = seams.chart_count;
   rep.seam_edges = seams.seam_edges;
   const bool with_seams = seams.seam_edges > 0;  // a single chart without seams needs no seam map
@@ -219,7 +220,8 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
       {"machtex_version", MACHTEX_VERSION},
       {"texel_size", number(texel_size)},
       {"texel_size_derived", rep.texel_size_derived ? "true" : "false"},
-      {"uvs", atlas->generated_uvs ? "generated" : "mesh"},
+      {"uvs", options.volume ? "none" : atlas->generated_uvs ? "generated" : "mesh"},
+      {"texture_space", options.volume ? "volume" : "atlas"},
       {"split.sigma_e", number(effective_sigma_e(so))},
       {"split.edge_threshold", number(so.edge_threshold)},
       {"split.sigma_g", number(so.sigma_g)},

@@ -29,6 +29,8 @@ namespace machtex {
 struct PipelineOptions {
   float texel_size = 0;  // metres per texel; 0 = derive from the photos (atlas/texel_size.h)
   AtlasOptions atlas;    // its texel_size is set from the above
+  bool volume = false;   // the texture space: the voxels of the proxy's surface at the texel size
+                         // (atlas/atlas.h build_volume_atlas) instead of an atlas of its charts
   BakeOptions bake;
   SeamMapOptions seams;  // the seam map stored in the asset when the atlas has seams
   ReliefBakeOptions relief;  // heights from the photos (bake/relief.h), sampled at the displaced surface

@@ -172,6 +172,8 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
   PhotoFileOptions files;
   auto pipeline_options = bake_pipeline_options(args, &files);
   if (!pipeline_options) return report_error(cmd, pipeline_options.message());
+  if (pipeline_options->volume)
+    return report_error(cmd, "--texture-space volume is not sharded yet: bake it in one process (no --shard or --atlas-only)");
   ShardId shard;
   if (!args.atlas_only) {
     auto parsed = parse_shard(args.shard);

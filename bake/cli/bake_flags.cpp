@@ -36,6 +36,10 @@ void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
       ->capture_default_str();
   cmd->add_option("--texel-size", args->texel_size, "metres per texel (default: derived from the photos)");
   cmd->add_option("--uv", args->uv, "auto | keep | generate: the mesh's UVs or a generated atlas")->capture_default_str();
+  cmd->add_option("--texture-space", args->texture_space,
+                  "atlas: texels of an atlas of the proxy's charts; volume: the voxels its surface passes through "
+                  "(runtime/ASSET_FORMAT.md \"Volume assets\"; played by a later version)")
+      ->capture_default_str();
   cmd->add_option("--padding", args->options.atlas.padding, "generated atlas: texels of gutter between charts, at least")
       ->capture_default_str();
   cmd->add_option("--max-size", args->options.atlas.max_size,
@@ -77,6 +81,9 @@ Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
   options.texel_size = args.texel_size;
   if (!parse_uv_policy(args.uv, &options.atlas.uv))
     return Status::error("--uv must be auto, keep or generate, not '" + args.uv + "'");
+  if (args.texture_space == "volume") options.volume = true;
+  else if (args.texture_space != "atlas")
+    return Status::error("--texture-space must be atlas or volume, not '" + args.texture_space + "'");
   if (options.atlas.padding < 0) return Status::error("--padding must not be negative");
   if (options.atlas.max_size <= 0) return Status::error("--max-size must be a positive number of texels");
   if (args.exposure == "auto") options.equalize_exposure = true;
@@ -94,6 +101,9 @@ Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args) {
     return Status::error("--relief-window must be 1 to 8 texels, not " + std::to_string(args.relief_window));
   options.relief.window = args.relief_window;
   options.relief.median_radius = args.relief_window;
+  if (options.volume && options.relief.enabled)
+    return Status::error("--relief auto needs --texture-space atlas (relief over voxels is not built yet)");
+  if (options.volume && args.uv != "auto") return Status::error("--uv is for --texture-space atlas: voxels have no UVs");
   if (args.alpha != "auto" && args.alpha != "ignore")
     return Status::error("--alpha must be auto or ignore, not '" + args.alpha + "'");
   return options;

@@ -29,6 +29,7 @@ struct BakeOptionArgs {
   std::string exposure = PipelineOptions{}.equalize_exposure ? "auto" : "off";
   float texel_size = PipelineOptions{}.texel_size;
   std::string uv = "auto";
+  std::string texture_space = "atlas";
   std::string encoding = to_string(BakeOptions{}.encoding);
   std::string relief = ReliefBakeOptions{}.enabled ? "auto" : "off";
   float relief_range = ReliefBakeOptions{}.range;

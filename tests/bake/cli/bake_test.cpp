@@ -15,10 +15,12 @@
 #include "common/test_util.h"
 #include "geometry/obj_io.h"
 #include "runtime/asset.h"
+#include "runtime/blend.h"
 #include "runtime/file_util.h"
 #include "runtime/hole_fill.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 namespace {
@@ -73,6 +75,87 @@ TEST(BakeCommand, BakesAValidAssetAndRendersIt) {
   ASSERT_TRUE(img) << img.message();
   EXPECT_EQ(img->width, 96);
   EXPECT_EQ(img->height, 72);
+}
+
+// --texture-space volume (issue 25's first steps): the same capture baked into the voxels of the
+// proxy's surface gives a valid volume asset whose records are those voxels, seen by the photos
+// as the atlas's texels are; its bad combinations are refused with one line.
+TEST(BakeCommand, VolumeTextureSpaceBakesTheSurfacesVoxels) {
+  Fixture f = make_capture();
+  const std::string atlas = f.dir + "/atlas.mtex", volume = f.dir + "/volume.mtex";
+  auto r = test::run_command(bake_cmd(f, f.proxy, f.cameras, atlas));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_command(bake_cmd(f, f.proxy, f.cameras, volume) + " --texture-space volume");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto a = Asset::read(atlas), v = Asset::read(volume);
+  ASSERT_TRUE(a) << a.message();
+  ASSERT_TRUE(v) << v.message();
+  ASSERT_TRUE(v->view().is_volume());
+  ASSERT_FALSE(a->view().is_volume());
+  const AssetView& va = a->view();
+  const AssetView& vv = v->view();
+  const VoxelIndex index(vv.voxel_bricks);
+  ASSERT_EQ(index.voxel_count(), vv.texels.size);
+  // The plane is axis-aligned: about one voxel per atlas texel (the texel size is the voxel size).
+  const double ratio = double(vv.texels.size) / double(va.texels.size);
+  std::printf("atlas %zu texels, volume %zu voxels (%.3fx); samples %zu against %zu\n", va.texels.size,
+              vv.texels.size, ratio, vv.sample_count(), va.sample_count());
+  EXPECT_GT(ratio, 0.9);
+  EXPECT_LT(ratio, 1.3);
+  // Each record at its voxel: its surface point inside the voxel's cube.
+  const float h = vv.voxel_grid.voxel_size;
+  for (size_t k = 0; k < vv.texels.size; k += 7) {
+    const glm::ivec3 c = index.voxel(k);
+    for (int axis = 0; axis < 3; ++axis) {
+      const float lo = vv.voxel_grid.origin[axis] + h * float(c[axis]);
+      EXPECT_GE(vv.texels[k].position[axis], lo - 1e-5f);
+      EXPECT_LE(vv.texels[k].position[axis], lo + h + 1e-5f);
+    }
+  }
+  // The photos see the voxels as they see the texels: the share of records seen agrees, and so
+  // does the mean blended colour of the seen records away from the plane's border (where the
+  // voxels beyond the last texel centre repeat the border's colour).
+  glm::vec3 lo(1e9f), hi(-1e9f);
+  for (const TexelRecord& t : va.texels)
+    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], t.position[c]), hi[c] = std::max(hi[c], t.position[c]);
+  auto inner = [&](const TexelRecord& t) {
+    for (int c = 0; c < 3; ++c)
+      if (hi[c] - lo[c] > 1e-3f && (t.position[c] < lo[c] + 0.1f * (hi[c] - lo[c]) || t.position[c] > hi[c] - 0.1f * (hi[c] - lo[c])))
+        return false;
+    return true;
+  };
+  auto mean_seen = [&](const AssetView& asset, double* seen_share) {
+    ViewTexture t;
+    BlendOptions o;
+    blend_view(asset, glm::vec3(asset.cameras[1].center()), o, &t);
+    glm::dvec3 sum(0);
+    size_t n = 0, seen = 0;
+    for (size_t k = 0; k < asset.texels.size; ++k) {
+      const uint32_t texel = asset.texels[k].texel;
+      if (t.state[texel] != ViewTexture::kSeen) continue;
+      ++seen;
+      if (!inner(asset.texels[k])) continue;
+      sum += glm::dvec3(t.rgb[3 * texel], t.rgb[3 * texel + 1], t.rgb[3 * texel + 2]);
+      ++n;
+    }
+    *seen_share = double(seen) / double(asset.texels.size);
+    return sum / double(std::max<size_t>(n, 1));
+  };
+  double seen_atlas, seen_volume;
+  const glm::dvec3 ma = mean_seen(va, &seen_atlas), mv = mean_seen(vv, &seen_volume);
+  EXPECT_NEAR(seen_volume, seen_atlas, 0.03);
+  std::printf("seen %.3f against %.3f; mean colour inside (%.4f %.4f %.4f) against (%.4f %.4f %.4f)\n", seen_volume,
+              seen_atlas, mv.x, mv.y, mv.z, ma.x, ma.y, ma.z);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(mv[c], ma[c], 0.01) << c;
+  // Bad combinations: one line, nothing written.
+  test::expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/x.mtex") + " --texture-space voxels"),
+                             "--texture-space must be atlas or volume", f.dir + "/x.mtex");
+  test::expect_clean_failure(
+      test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/x.mtex") + " --texture-space volume --relief auto"),
+      "--relief auto needs --texture-space atlas", f.dir + "/x.mtex");
+  test::expect_clean_failure(
+      test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/x.part") + " --texture-space volume --shard 1/2"),
+      "not sharded yet", f.dir + "/x.part");
 }
 
 TEST(BakeCommand, GeneratedAtlasOnSeveralPages) {
