@@ -611,7 +611,7 @@ Status validate_asset_data(const AssetData& d) { return validate_data(d, nullptr
 Status require_atlas_asset(const AssetView& asset, const std::string& name) {
   if (!asset.is_volume()) return Status::ok();
   return Status::error(name + ": a volume asset (" + std::to_string(asset.texels.size) +
-                       " voxels): this version of machtex plays, renders and exports atlas assets only");
+                       " voxels): this command takes atlas assets only for now");
 }
 
 namespace {

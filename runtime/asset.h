@@ -262,8 +262,8 @@ class Asset {
 Result<std::vector<uint8_t>> serialize_asset(const AssetData& data);
 // Writes the asset to `path` through a temporary file renamed into place: the bytes of
 // Ok for an atlas asset. For a volume asset (AssetView::is_volume), the one line that a tool which
-// plays, renders or exports atlas assets only gives, naming `name` (the file): volume assets are
-// read and validated, their voxel index built (runtime/voxel_index.h), but not yet drawn.
+// exports atlas assets only gives, naming `name` (the file): `machtex export`, `crossfade` and
+// `relief-mesh` for now (render_asset_view and Playback draw volume assets).
 Status require_atlas_asset(const AssetView& asset, const std::string& name);
 
 // serialize_asset, streamed chunk by chunk (no second copy in memory). `file_bytes`, when given,

@@ -23,11 +23,19 @@ std::unique_ptr<ReliefField> make_relief(const AssetView& asset, const PlaybackO
 }
 
 std::unique_ptr<HoleFill> make_hole_fill(const AssetView& asset, const PlaybackOptions& options) {
-  if (options.holes != HoleMode::fill || unseen_texel_count(asset) == 0) return nullptr;
+  // A volume asset's holes stay holes: the fill reads an atlas's neighbourhoods.
+  if (options.holes != HoleMode::fill || asset.is_volume() || unseen_texel_count(asset) == 0) return nullptr;
   return std::make_unique<HoleFill>(asset);
 }
 
 }  // namespace
+
+Status check_playback(const AssetView& asset, const PlaybackOptions& options, const std::string& name) {
+  if (asset.is_volume() && options.seams.strategy != SeamStrategy::none)
+    return Status::error(name + ": a volume asset plays with --seams none for now (the seam strategies read an "
+                                "atlas's neighbourhoods)");
+  return Status::ok();
+}
 
 Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
     : asset_(asset), options_(options) {
@@ -77,7 +85,7 @@ const ViewTexture& Playback::blend(const Camera& view) {
 const Frame& Playback::render(const Camera& view) {
   blend(view);
   const auto start = std::chrono::steady_clock::now();
-  render_view(mesh_view(asset_), texture_, view, options_.render, &frame_);
+  render_asset_view(asset_, texture_, view, options_.render, &frame_);
   timings_.render_seconds += seconds_since(start);
   ++timings_.renders;
   return frame_;
@@ -107,7 +115,7 @@ Frame render_single_view(const AssetView& asset, const Camera& view, const Playb
     if (holes) holes->apply(texture);
   }
   Frame frame;
-  render_view(mesh_view(asset), *texture, view, options.render, &frame);
+  render_asset_view(asset, *texture, view, options.render, &frame);
   return frame;
 }
 

@@ -97,6 +97,11 @@ class Playback {
   PlaybackTimings timings_;
 };
 
+// Ok when `asset` can be played with `options`; for a volume asset (AssetView::is_volume) an error
+// naming `name` under a seam strategy, which reads an atlas's neighbourhoods (a volume's holes are
+// not filled either: they show the unseen colour).
+Status check_playback(const AssetView& asset, const PlaybackOptions& options, const std::string& name);
+
 // One view with no state: blend + render (allocates its buffers). When `texture_out` is given,
 // the view's atlas texture is left there. With HoleMode::fill the asset's hole-fill plan is built
 // for the call unless `holes` gives one already built for this asset (a caller rendering many

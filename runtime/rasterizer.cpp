@@ -211,10 +211,59 @@ struct TextureSampler {
     if (weight > 0.f) return sum * (1.f / weight);
     return tex.state[nearest] == ViewTexture::kEmpty ? unseen : value(nearest);
   }
+  // fill_band's call: the pixel's uv decides.
+  glm::vec3 sample(float u, float v, int, int, double, uint8_t* nearest_state) const { return sample(u, v, nearest_state); }
 };
 
-void fill_band(const Scratch& scratch, int band, const TextureSampler& sampler,
-               const RenderOptions& options, Frame* out) {
+// A volume asset's blended voxels (runtime/voxel_index.h): the pixel's surface point, from its
+// depth on the camera ray through the pixel's centre, reads the 8 voxels around it trilinearly
+// over those that show their rgb, renormalised (TextureSampler's rule in 3D); where none does, the
+// voxel holding the point decides, and a point in no voxel is unseen_colour. The voxel holding the
+// point classifies the pixel.
+struct VolumeSampler {
+  const ViewTexture& tex;
+  glm::vec3 unseen;
+  const VoxelIndex& index;
+  glm::dvec3 origin;
+  double inv_voxel;
+  const Camera& camera;
+  glm::dmat3 to_world;  // the camera's R^T
+
+  glm::vec3 value(size_t record) const {
+    const uint8_t st = tex.state[record];
+    if (!TextureSampler::shows_rgb(st)) return unseen;
+    const float* p = &tex.rgb[3 * record];
+    return {p[0], p[1], p[2]};
+  }
+  glm::vec3 sample(float, float, int x, int y, double z, uint8_t* nearest_state) const {
+    const glm::dvec3 cam(((x + 0.5 - camera.cx) - camera.skew * ((y + 0.5 - camera.cy) / camera.fy)) / camera.fx * z,
+                         (y + 0.5 - camera.cy) / camera.fy * z, z);
+    const glm::dvec3 world = to_world * (cam - camera.t);
+    const glm::dvec3 g = (world - origin) * inv_voxel;  // voxel (i, j, k) covers [i, i + 1)
+    const glm::ivec3 holder(int(std::floor(g.x)), int(std::floor(g.y)), int(std::floor(g.z)));
+    const int64_t own = index.find(holder);
+    *nearest_state = own >= 0 ? tex.state[size_t(own)] : uint8_t(ViewTexture::kEmpty);
+    const glm::dvec3 c = g - 0.5;  // trilinear between voxel centres
+    const glm::ivec3 i0(int(std::floor(c.x)), int(std::floor(c.y)), int(std::floor(c.z)));
+    const glm::dvec3 a = c - glm::dvec3(i0);
+    glm::vec3 sum(0.f);
+    float weight = 0.f;
+    for (int dz = 0; dz < 2; ++dz)
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) {
+          const int64_t r = index.find(i0 + glm::ivec3(dx, dy, dz));
+          if (r < 0 || !TextureSampler::shows_rgb(tex.state[size_t(r)])) continue;
+          const float w = float((dx ? a.x : 1 - a.x) * (dy ? a.y : 1 - a.y) * (dz ? a.z : 1 - a.z));
+          sum += w * value(size_t(r));
+          weight += w;
+        }
+    if (weight > 0.f) return sum * (1.f / weight);
+    return own >= 0 ? value(size_t(own)) : unseen;
+  }
+};
+
+template <class Sampler>
+void fill_band(const Scratch& scratch, int band, const Sampler& sampler, const RenderOptions& options, Frame* out) {
   const int width = out->width;
   const int row0 = band * kBandRows, row1 = std::min(out->height, row0 + kBandRows);
   const float inf = std::numeric_limits<float>::infinity();
@@ -265,7 +314,7 @@ void fill_band(const Scratch& scratch, int band, const TextureSampler& sampler,
             const float u = std::clamp(float((uz_row + t.uz.a * dx) * z_exact), t.u_min, t.u_max);
             const float v = std::clamp(float((vz_row + t.vz.a * dx) * z_exact), t.v_min, t.v_max);
             uint8_t nearest;
-            const glm::vec3 colour = sampler.sample(u, v, &nearest);
+            const glm::vec3 colour = sampler.sample(u, v, x, y, z_exact, &nearest);
             out->depth[p] = z;
             out->proxy[p] = 1;
             out->coverage[p] = ViewTexture::shows_seen(nearest) ? 1 : 0;
@@ -283,8 +332,13 @@ void fill_band(const Scratch& scratch, int band, const TextureSampler& sampler,
 
 }  // namespace
 
-void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
-                 const RenderOptions& options, Frame* out) {
+namespace {
+
+// Sizes `out`, clips, projects and bins `mesh`'s triangles into the thread's scratch; then each
+// band is filled through `sampler`.
+template <class Sampler>
+void draw(const MeshView& mesh, const Sampler& sampler, const ViewTexture& texture, const Camera& camera,
+          const RenderOptions& options, Frame* out) {
   MACHTEX_CHECK(out != nullptr);
   MACHTEX_CHECK_EQ(mesh.positions.size, mesh.uvs.size);
   MACHTEX_CHECK_EQ(texture.rgb.size(), size_t(texture.width) * texture.height * 3);
@@ -366,11 +420,34 @@ void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera&
     scratch.band_start[0] = 0;
   }
 
-  const TextureSampler sampler{texture, options.unseen_colour};
   const Scratch& shared = scratch;  // the band workers read the caller's scratch
   parallel_for(size_t(bands), 1, [&](size_t begin, size_t end) {
     for (size_t b = begin; b < end; ++b) fill_band(shared, int(b), sampler, options, out);
   });
+}
+
+}  // namespace
+
+void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
+                 const RenderOptions& options, Frame* out) {
+  draw(mesh, TextureSampler{texture, options.unseen_colour}, texture, camera, options, out);
+}
+
+void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const VoxelIndex& index,
+                        const VoxelGrid& grid, const Camera& camera, const RenderOptions& options, Frame* out) {
+  MACHTEX_CHECK_EQ(texture.rgb.size() / 3, size_t(texture.width) * texture.height);
+  MACHTEX_CHECK_LE(index.voxel_count(), texture.state.size());
+  const VolumeSampler sampler{texture, options.unseen_colour, index,
+                              glm::dvec3(grid.origin[0], grid.origin[1], grid.origin[2]), 1.0 / double(grid.voxel_size),
+                              camera, glm::transpose(camera.R)};
+  draw(mesh, sampler, texture, camera, options, out);
+}
+
+void render_asset_view(const AssetView& asset, const ViewTexture& texture, const Camera& camera,
+                       const RenderOptions& options, Frame* out) {
+  if (!asset.is_volume()) return render_view(mesh_view(asset), texture, camera, options, out);
+  const VoxelIndex index(asset.voxel_bricks);
+  render_volume_view(mesh_view(asset), texture, index, asset.voxel_grid, camera, options, out);
 }
 
 }  // namespace machtex

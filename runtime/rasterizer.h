@@ -21,6 +21,7 @@
 #include "runtime/blend.h"
 #include "runtime/camera.h"
 #include "runtime/image.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 
@@ -61,5 +62,18 @@ struct Frame {
 // for the positions (the asset reader checks).
 void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
                  const RenderOptions& options, Frame* out);
+
+// The same for a volume asset (runtime/ASSET_FORMAT.md "Volume assets"; `texture` its blend, one
+// texel per voxel record): any mesh of the surface, its uvs unused. Each pixel's surface point (its
+// depth on the ray through the pixel's centre) reads the 8 voxels around it trilinearly, over
+// those that show their rgb, renormalised as above; where none does, the voxel holding the point
+// decides; a point in no voxel of the grid is drawn in unseen_colour. The voxel holding the point
+// classifies the pixel (covered, filled). `index` is the asset's (VoxelIndex over its bricks).
+void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const VoxelIndex& index,
+                        const VoxelGrid& grid, const Camera& camera, const RenderOptions& options, Frame* out);
+
+// render_view of the asset's mesh for an atlas asset, render_volume_view for a volume asset.
+void render_asset_view(const AssetView& asset, const ViewTexture& texture, const Camera& camera,
+                       const RenderOptions& options, Frame* out);
 
 }  // namespace machtex

@@ -9,7 +9,7 @@
 //
 // The grid is cut into bricks of 8 x 8 x 8 voxels; the file holds, per brick that holds a voxel,
 // its coordinates, the record of its first voxel and a 512-bit occupancy mask, the bricks strictly
-// ascending by (z, y, x): 80 bytes per brick, 1.1 bytes per voxel on a sphere 60 voxels across (the types:
+// ascending by (z, y, x): 80 bytes per brick, 1.1 bytes per voxel on a sphere of radius 60 voxels (the types:
 // runtime/asset.h VoxelGrid, VoxelBrick).
 
 #include <glm/glm.hpp>

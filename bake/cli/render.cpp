@@ -43,8 +43,8 @@ int run_render(const RenderArgs& args) {
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
-  if (Status atlas = require_atlas_asset(asset->view(), args.asset); !atlas)
-    return report_error(cmd, atlas.message());
+  if (Status playable = check_playback(asset->view(), options, args.asset); !playable)
+    return report_error(cmd, playable.message());
   auto cams = read_cameras(args.cameras, args.camera_format);
   if (!cams) return report_error(cmd, cams.message());
   std::vector<Camera> views = *cams;
@@ -58,7 +58,7 @@ int run_render(const RenderArgs& args) {
   double seconds = 0;
   // The hole-fill plan depends on the asset only: built once, not per view.
   std::unique_ptr<HoleFill> holes;
-  if (options.holes == HoleMode::fill && unseen_texel_count(asset->view()) > 0)
+  if (options.holes == HoleMode::fill && !asset->view().is_volume() && unseen_texel_count(asset->view()) > 0)
     holes = std::make_unique<HoleFill>(asset->view());
   for (const Camera& view : views) {
     const auto t0 = std::chrono::steady_clock::now();

@@ -68,8 +68,7 @@ int play(const Args& args) {
 
   auto asset = Asset::read(args.asset);
   if (!asset) return fail(asset.message());
-  if (Status atlas = require_atlas_asset(asset->view(), args.asset); !atlas)
-    return fail(atlas.message());
+  if (Status playable = check_playback(asset->view(), options, args.asset); !playable) return fail(playable.message());
   auto cameras = read_camera_json(args.cameras);
   if (!cameras) return fail(cameras.message());
   std::vector<Camera> views = cameras->cameras;

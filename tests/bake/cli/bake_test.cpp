@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <cstring>
 #include <fstream>
@@ -147,6 +148,25 @@ TEST(BakeCommand, VolumeTextureSpaceBakesTheSurfacesVoxels) {
   std::printf("seen %.3f against %.3f; mean colour inside (%.4f %.4f %.4f) against (%.4f %.4f %.4f)\n", seen_volume,
               seen_atlas, mv.x, mv.y, mv.z, ma.x, ma.y, ma.z);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(mv[c], ma[c], 0.01) << c;
+  // Rendered from a photo's camera through the volume lookup, the volume asset gives the atlas
+  // asset's frame: the same pixels drawn, and close colours where both are seen.
+  for (const char* which : {"atlas", "volume"}) {
+    auto rr = test::run_command(std::string(MACHTEX_TOOL) + " render " + f.dir + "/" + which + ".mtex --cameras " +
+                                f.cameras + " --camera cam_1 --mode fdi --out " + f.dir + "/render_" + which);
+    ASSERT_EQ(rr.exit_code, 0) << rr.err;
+  }
+  auto ia = read_image_linear(f.dir + "/render_atlas/cam_1.png", 3), iv = read_image_linear(f.dir + "/render_volume/cam_1.png", 3);
+  ASSERT_TRUE(ia && iv);
+  double se = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < ia->pixels.size(); ++i) {
+    const double d = double(ia->pixels[i]) - double(iv->pixels[i]);
+    se += d * d;
+    ++n;
+  }
+  const double psnr = 10.0 * std::log10(1.0 / std::max(se / double(n), 1e-12));
+  std::printf("render of cam_1, volume against atlas: %.2f dB\n", psnr);
+  EXPECT_GT(psnr, 30.0);
   // Bad combinations: one line, nothing written.
   test::expect_clean_failure(test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/x.mtex") + " --texture-space voxels"),
                              "--texture-space must be atlas or volume", f.dir + "/x.mtex");

@@ -114,10 +114,10 @@ TEST(ExportCommand, BadInputGivesOneLineAndWritesNothing) {
   expect_no_leftovers(out);
 }
 
-// Volume assets (ASSET_FORMAT.md "Volume assets") are read and validated, and `machtex info`
-// describes them, but this version plays, renders and exports atlas assets only: each of those
-// tools refuses one with one line, exits non-zero and writes nothing.
-TEST(VolumeAssetTools, InfoDescribesOneTheOthersRefuseItWithOneLine) {
+// Volume assets (ASSET_FORMAT.md "Volume assets"): `machtex info` describes them, `render` and
+// `machtex-play` play them with --seams none; `export` (and a seam strategy) refuse them with one
+// line, a non-zero exit and nothing written.
+TEST(VolumeAssetTools, InfoDescribesOneExportRefusesIt) {
   const std::string dir = test::scratch_dir();
   const std::string asset = dir + "/volume.mtex";
   ASSERT_TRUE(write_asset(asset, test::volume_asset(test::sphere_shell(5.f, glm::vec3(0.f)))));
@@ -126,18 +126,17 @@ TEST(VolumeAssetTools, InfoDescribesOneTheOthersRefuseItWithOneLine) {
   EXPECT_EQ(info.exit_code, 0) << info.err;
   EXPECT_NE(info.out.find("volume: "), std::string::npos) << info.out;
   EXPECT_NE(read_file(dir + "/info.json")->size(), 0u);
-  const std::string refused = "a volume asset";
-  auto expect_refused = [&](const std::string& command, const std::string& out) {
+  auto expect_refused = [&](const std::string& command, const std::string& needle, const std::string& out) {
     const auto r = test::run_command(command);
-    test::expect_clean_failure(r, refused, out);
+    test::expect_clean_failure(r, needle, out);
     EXPECT_NE(r.err.find("volume.mtex"), std::string::npos) << r.err;
   };
-  expect_refused(tool() + " export " + asset + " --out " + dir + "/web", dir + "/web");
-  expect_refused(tool() + " render " + asset + " --cameras " + dir + "/cameras.json --out " + dir + "/frames",
-                 dir + "/frames");
-  expect_refused(std::string(MACHTEX_PLAYER) + " " + asset + " --cameras " + dir + "/cameras.json --mode fdi --out " +
+  expect_refused(tool() + " export " + asset + " --out " + dir + "/web", "a volume asset", dir + "/web");
+  expect_refused(tool() + " render " + asset + " --cameras " + dir + "/cameras.json --seams smooth --out " + dir + "/frames",
+                 "--seams none", dir + "/frames");
+  expect_refused(std::string(MACHTEX_PLAYER) + " " + asset + " --cameras " + dir + "/cameras.json --mode fdi --seams smooth --out " +
                      dir + "/play",
-                 dir + "/play");
+                 "--seams none", dir + "/play");
 }
 
 }  // namespace
