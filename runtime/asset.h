@@ -261,14 +261,14 @@ class Asset {
 // into a file image.
 Result<std::vector<uint8_t>> serialize_asset(const AssetData& data);
 // Writes the asset to `path` through a temporary file renamed into place: the bytes of
-// Ok for an atlas asset. For a volume asset (AssetView::is_volume), the one line that a tool which
-// exports atlas assets only gives, naming `name` (the file): `machtex export`, `crossfade` and
-// `relief-mesh` for now (render_asset_view and Playback draw volume assets).
-Status require_atlas_asset(const AssetView& asset, const std::string& name);
-
 // serialize_asset, streamed chunk by chunk (no second copy in memory). `file_bytes`, when given,
 // receives the file's size.
 Status write_asset(const std::string& path, const AssetData& data, size_t* file_bytes = nullptr);
+
+// Ok for an atlas asset. For a volume asset (AssetView::is_volume), the one line that a tool which
+// takes atlas assets only gives, naming `name` (the file): `machtex export`, `crossfade` and
+// `relief-mesh` for now (render_asset_view and Playback draw volume assets).
+Status require_atlas_asset(const AssetView& asset, const std::string& name);
 
 // Where write_asset_streamed's sample writer puts the samples: texel record by record in order
 // (the frame's sample_offsets), in pieces of any size, of the asset's encoding. Each sample is
