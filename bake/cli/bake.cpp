@@ -99,15 +99,21 @@ int run_bake(const BakeArgs& args) {
   if (!s) return report_error(cmd, s.message());
 
   const double rays_per_s = rep.stats.sampling_seconds > 0 ? rep.stats.rays / rep.stats.sampling_seconds : 0;
-  std::printf("baked %s: atlas %dx%d (%u page%s), %zu valid texels (%zu unseen), %zu cameras, %zu samples, %.1f MB\n",
-              args.out.c_str(), rep.atlas_width, rep.atlas_height, asset->pages, asset->pages == 1 ? "" : "s",
-              rep.valid_texels, rep.stats.unseen_texels,
-              asset->cameras.size(), rep.stats.visible_samples, file_bytes / 1e6);
+  if (!asset->voxel_bricks.empty())
+    std::printf("baked %s: volume of %zu voxels (%zu unseen) in %zu bricks of 8^3, %zu cameras, %zu samples, %.1f MB\n",
+                args.out.c_str(), rep.valid_texels, rep.stats.unseen_texels, asset->voxel_bricks.size(),
+                asset->cameras.size(), rep.stats.visible_samples, file_bytes / 1e6);
+  else
+    std::printf("baked %s: atlas %dx%d (%u page%s), %zu valid texels (%zu unseen), %zu cameras, %zu samples, %.1f MB\n",
+                args.out.c_str(), rep.atlas_width, rep.atlas_height, asset->pages, asset->pages == 1 ? "" : "s",
+                rep.valid_texels, rep.stats.unseen_texels, asset->cameras.size(), rep.stats.visible_samples,
+                file_bytes / 1e6);
   std::printf("  proxy: %s, %zu triangles (%s)\n", proxy_report.kind.c_str(), proxy_report.triangles,
               proxy_report.summary.c_str());
   std::printf("  texel size %.4g m (%s)%s; split %.2f s, sampling %.2f s (%.1f M rays/s), total %.2f s\n",
               rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
-              rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs", rep.stats.split_seconds,
+              !asset->voxel_bricks.empty() ? ", the proxy's surface voxels" : rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs",
+              rep.stats.split_seconds,
               rep.stats.sampling_seconds, rays_per_s / 1e6, rep.total_seconds);
   if (options.equalize_exposure) {
     glm::vec3 lo(1e30f), hi(0.f);

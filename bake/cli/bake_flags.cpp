@@ -38,7 +38,7 @@ void add_bake_options(CLI::App* cmd, BakeOptionArgs* args) {
   cmd->add_option("--uv", args->uv, "auto | keep | generate: the mesh's UVs or a generated atlas")->capture_default_str();
   cmd->add_option("--texture-space", args->texture_space,
                   "atlas: texels of an atlas of the proxy's charts; volume: the voxels its surface passes through "
-                  "(runtime/ASSET_FORMAT.md \"Volume assets\"; played by a later version)")
+                  "(runtime/ASSET_FORMAT.md \"Volume assets\")")
       ->capture_default_str();
   cmd->add_option("--padding", args->options.atlas.padding, "generated atlas: texels of gutter between charts, at least")
       ->capture_default_str();
