@@ -249,6 +249,24 @@ void fill_samples(const Mesh& mesh, bool normals, uint32_t t, int width, int hei
   }
 }
 
+}  // namespace
+
+glm::vec3 sample_normal(const Mesh& mesh, uint32_t triangle, const glm::vec3& b) {
+  const glm::vec3 fn = mesh.face_normal(triangle);
+  const float fl = glm::length(fn);
+  const glm::vec3 face_n = fl > 0 ? fn / fl : glm::vec3(0);
+  if (!mesh.has_normals()) return face_n;
+  const uint32_t* idx = &mesh.indices[3 * size_t(triangle)];
+  const glm::vec3 n0 = mesh.normals[idx[0]], n1 = mesh.normals[idx[1]], n2 = mesh.normals[idx[2]];
+  const glm::vec3 vn(b[0] * n0[0] + b[1] * n1[0] + b[2] * n2[0], b[0] * n0[1] + b[1] * n1[1] + b[2] * n2[1],
+                     b[0] * n0[2] + b[1] * n1[2] + b[2] * n2[2]);
+  const float l = std::sqrt(vn[0] * vn[0] + vn[1] * vn[1] + vn[2] * vn[2]);
+  const float d = vn[0] * face_n.x + vn[1] * face_n.y + vn[2] * face_n.z;
+  return l > 0 && d > 0 ? vn / l : face_n;  // vertex normals that disagree with the winding are not trusted
+}
+
+namespace {
+
 // The samples of rasterize_texels and, when given, width * height flags (`valid`: 1 where a
 // texel has a sample) and the triangle of each texel's sample or kNoTriangle (`texel_triangle`).
 std::vector<TexelSample> texel_samples(const Mesh& mesh, int width, int height, size_t* overlaps,

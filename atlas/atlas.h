@@ -106,11 +106,15 @@ struct Atlas {
   bool is_volume() const { return !voxel_bricks.empty(); }
 };
 
+// The normal of a texel sample at `barycentric` in mesh triangle `triangle`: the interpolated vertex
+// normal, normalised, where the mesh has vertex normals that agree with the triangle's winding,
+// else the face normal (every TexelSample's rule; rasterize_texels applies it in vectorised form).
+glm::vec3 sample_normal(const Mesh& mesh, uint32_t triangle, const glm::vec3& barycentric);
+
 // The texture space of the voxels `mesh`'s surface passes through at `voxel_size` metres
 // (geometry/volume.h surface_voxels) instead of an atlas of charts: texel r is the r-th voxel in
 // record order (runtime/voxel_index.h), laid out in rows of kVolumeRowTexels, at the surface point
-// nearest the voxel's centre, with the triangle's interpolated normal there (the face normal
-// without vertex normals). No charts, gutter or UVs (the mesh keeps zero UVs). Errors: those of
+// nearest the voxel's centre, with sample_normal there. No charts, gutter or UVs (the mesh keeps zero UVs). Errors: those of
 // surface_voxels, and more voxels than 32-bit texel indices hold.
 Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_voxels = 200'000'000);
 

@@ -46,16 +46,7 @@ Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_
     const double q1 = glm::dot(q, e1), q2 = glm::dot(q, e2), det = d11 * d22 - d12 * d12;
     const double b1 = det > 0 ? (d22 * q1 - d12 * q2) / det : 0.0, b2 = det > 0 ? (d11 * q2 - d12 * q1) / det : 0.0;
     s.barycentric = glm::vec3(float(1.0 - b1 - b2), float(b1), float(b2));
-    glm::vec3 n;
-    if (mesh.has_normals()) {
-      const uint32_t* idx = &mesh.indices[3 * size_t(v.triangle)];
-      n = s.barycentric.x * mesh.normals[idx[0]] + s.barycentric.y * mesh.normals[idx[1]] +
-          s.barycentric.z * mesh.normals[idx[2]];
-    } else {
-      n = glm::vec3(glm::cross(e1, e2));
-    }
-    const float len = glm::length(n);
-    s.normal = len > 0.f ? n / len : glm::vec3(glm::normalize(glm::cross(e1, e2)));
+    s.normal = sample_normal(mesh, v.triangle, s.barycentric);
     a.valid[r] = 1;
   }
   // Voxel (i, j, k) is centred on voxel_size * (i, j, k): the grid's corner is half a voxel below.

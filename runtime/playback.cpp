@@ -43,6 +43,7 @@ Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
     seams_ = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
   holes_ = make_hole_fill(asset, options);
   relief_ = make_relief(asset, options);
+  if (asset.is_volume()) voxels_ = std::make_unique<VoxelIndex>(asset.voxel_bricks);
 }
 
 Playback::Playback(const AssetView& asset, const PlaybackOptions& options, std::shared_ptr<TmStrategy> strategy)
@@ -51,6 +52,7 @@ Playback::Playback(const AssetView& asset, const PlaybackOptions& options, std::
   seams_ = std::make_unique<SeamBlender>(asset, options.blend, std::move(strategy));
   holes_ = make_hole_fill(asset, options);
   relief_ = make_relief(asset, options);
+  if (asset.is_volume()) voxels_ = std::make_unique<VoxelIndex>(asset.voxel_bricks);
 }
 
 std::string Playback::mode_name() const {
@@ -85,7 +87,10 @@ const ViewTexture& Playback::blend(const Camera& view) {
 const Frame& Playback::render(const Camera& view) {
   blend(view);
   const auto start = std::chrono::steady_clock::now();
-  render_asset_view(asset_, texture_, view, options_.render, &frame_);
+  if (voxels_)
+    render_volume_view(mesh_view(asset_), texture_, *voxels_, asset_.voxel_grid, view, options_.render, &frame_);
+  else
+    render_view(mesh_view(asset_), texture_, view, options_.render, &frame_);
   timings_.render_seconds += seconds_since(start);
   ++timings_.renders;
   return frame_;

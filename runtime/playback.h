@@ -14,6 +14,7 @@
 #include "runtime/rasterizer.h"
 #include "runtime/relief.h"
 #include "runtime/seams.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 
@@ -89,6 +90,7 @@ class Playback {
   bool custom_strategy_ = false;
   std::unique_ptr<HoleFill> holes_;     // with HoleMode::fill and an asset that has holes
   std::unique_ptr<ReliefField> relief_;  // with relief enabled and an asset that has heights
+  std::unique_ptr<VoxelIndex> voxels_;   // a volume asset's index (built once, read by every render)
   ReliefRemap remap_;
   RankCache ranks_;  // with options.incremental and no relief
   ViewTexture texture_;

@@ -241,22 +241,24 @@ struct VolumeSampler {
     const glm::dvec3 world = to_world * (cam - camera.t);
     const glm::dvec3 g = (world - origin) * inv_voxel;  // voxel (i, j, k) covers [i, i + 1)
     const glm::ivec3 holder(int(std::floor(g.x)), int(std::floor(g.y)), int(std::floor(g.z)));
-    const int64_t own = index.find(holder);
-    *nearest_state = own >= 0 ? tex.state[size_t(own)] : uint8_t(ViewTexture::kEmpty);
     const glm::dvec3 c = g - 0.5;  // trilinear between voxel centres
     const glm::ivec3 i0(int(std::floor(c.x)), int(std::floor(c.y)), int(std::floor(c.z)));
     const glm::dvec3 a = c - glm::dvec3(i0);
     glm::vec3 sum(0.f);
     float weight = 0.f;
+    int64_t own = -1;  // the holder is one of the 8 (floor(g) is floor(g - 0.5) or one more)
     for (int dz = 0; dz < 2; ++dz)
       for (int dy = 0; dy < 2; ++dy)
         for (int dx = 0; dx < 2; ++dx) {
-          const int64_t r = index.find(i0 + glm::ivec3(dx, dy, dz));
+          const glm::ivec3 v = i0 + glm::ivec3(dx, dy, dz);
+          const int64_t r = index.find(v);
+          if (v == holder) own = r;
           if (r < 0 || !TextureSampler::shows_rgb(tex.state[size_t(r)])) continue;
           const float w = float((dx ? a.x : 1 - a.x) * (dy ? a.y : 1 - a.y) * (dz ? a.z : 1 - a.z));
           sum += w * value(size_t(r));
           weight += w;
         }
+    *nearest_state = own >= 0 ? tex.state[size_t(own)] : uint8_t(ViewTexture::kEmpty);
     if (weight > 0.f) return sum * (1.f / weight);
     return own >= 0 ? value(size_t(own)) : unseen;
   }

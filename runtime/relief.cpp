@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "runtime/parallel.h"
@@ -38,10 +37,11 @@ bool cpu_has_avx512() {
 }
 }  // namespace
 
+// The AVX-512 kernel runs the next march.
+static bool avx512_kernel() { return g_relief_kernel == ReliefKernel::best && cpu_has_avx512(); }
+
 void set_relief_kernel(ReliefKernel kernel) { g_relief_kernel = kernel; }
-const char* relief_kernel_name() {
-  return g_relief_kernel == ReliefKernel::best && cpu_has_avx512() ? "avx512" : "scalar";
-}
+const char* relief_kernel_name() { return avx512_kernel() ? "avx512" : "scalar"; }
 }  // namespace detail
 
 bool parse_relief_switch(const std::string& text, bool* out) {
@@ -230,8 +230,7 @@ class ReliefMarcher {
     aim_tiles(o);
     // The kernel indexes records (3 r), texels and tiles (2 t) in 32-bit lanes.
     const uint64_t texels = uint64_t(f.width_) * uint64_t(f.height_);
-    avx512_ = std::strcmp(detail::relief_kernel_name(), "avx512") == 0 && 3 * uint64_t(asset_.texels.size) < (1ull << 31) &&
-              texels < (1ull << 31);
+    avx512_ = detail::avx512_kernel() && 3 * uint64_t(asset_.texels.size) < (1ull << 31) && texels < (1ull << 31);
   }
 
   // Record r's aim: the tiles' aims, bilinear between tile centres.
@@ -543,15 +542,14 @@ MACHTEX_AVX512 __m512 gather_f(__mmask16 m, __m512i index, const float* base) {
 MACHTEX_AVX512 __m512i gather_i(__mmask16 m, __m512i index, const void* base) {
   return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, index, base, 4);
 }
-// A TexelRecord field (bytes `offset` into the record) of records 3 * index3 / 3: 24-byte records.
+// A TexelRecord field (bytes `offset` into the record) of the records index3 / 3 (24-byte records, so
+// index3 = 3 r with scale 8).
 MACHTEX_AVX512 __m512 gather_record_f(__mmask16 m, __m512i index3, const TexelRecord* texels, size_t offset) {
   return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), m, index3, reinterpret_cast<const char*>(texels) + offset, 8);
 }
 MACHTEX_AVX512 __m512i gather_record_i(__mmask16 m, __m512i index3, const TexelRecord* texels, size_t offset) {
   return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, index3, reinterpret_cast<const char*>(texels) + offset, 8);
 }
-}  // namespace
-
 // One probe of 16 rays at heights z (march's probe): the texel there and its height; `valid` the
 // lanes with a texel of the ray's own chart (one chart: any proxy texel) and `beyond` the lanes a
 // multi-chart march must hand to the seam map (the scalar march).
@@ -777,6 +775,8 @@ MACHTEX_AVX512 Crossing16 cross16(const Probe16Rays& rays, const Lanes16& l, __m
   }
   return c;
 }
+
+}  // namespace
 
 __attribute__((target("avx512f")))
 uint32_t ReliefMarcher::march16(const uint32_t* records, int n, uint32_t* sources, float* alphas) const {
