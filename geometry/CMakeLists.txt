@@ -16,4 +16,4 @@ add_library(machtex_geometry
 add_library(machtex::geometry ALIAS machtex_geometry)
 target_link_libraries(machtex_geometry
   PUBLIC machtex_runtime
-  PRIVATE embree OpenMeshCore machtex::opensubdiv OpenVDB::openvdb Boost::iostreams TBB::tbb)
+  PRIVATE machtex_runtime_io embree OpenMeshCore machtex::opensubdiv OpenVDB::openvdb Boost::iostreams TBB::tbb)

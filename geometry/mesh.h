@@ -48,4 +48,10 @@ Bounds3 bounds(const Mesh& mesh);
 // Appends `other` to `mesh` (indices shifted). Attributes present on one side only are dropped.
 void append(Mesh* mesh, const Mesh& other);
 
+// The same surface in finer triangles: each triangle's edges cut into `cuts` equal parts (cuts^2
+// triangles each, same winding), positions, normals and uvs interpolated linearly, materials
+// repeated. Triangles that share an edge's two vertices share its new vertices (the same
+// positions bit for bit), so the result stays watertight where `mesh` is. cuts >= 1.
+Mesh refine_uniform(const Mesh& mesh, int cuts);
+
 }  // namespace machtex

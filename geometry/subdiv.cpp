@@ -21,7 +21,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "geometry/detail/obj_parse.h"
+#include "runtime/io/obj_parse.h"
 #include "runtime/file_util.h"
 #include "runtime/log.h"
 #include "runtime/timing.h"

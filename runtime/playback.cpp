@@ -1,6 +1,7 @@
 #include "runtime/playback.h"
 
 #include <chrono>
+#include <cmath>
 
 #include "runtime/check.h"
 #include "runtime/timing.h"
@@ -28,17 +29,28 @@ std::unique_ptr<HoleFill> make_hole_fill(const AssetView& asset, const PlaybackO
   return std::make_unique<HoleFill>(asset);
 }
 
+// The mesh a view draws: the caller's (options.mesh) when it has triangles, else the asset's.
+MeshView drawn_mesh(const AssetView& asset, const PlaybackOptions& options) {
+  return options.mesh.indices.size > 0 ? options.mesh : mesh_view(asset);
+}
+
 }  // namespace
 
 Status check_playback(const AssetView& asset, const PlaybackOptions& options, const std::string& name) {
   if (asset.is_volume() && options.seams.strategy != SeamStrategy::none)
     return Status::error(name + ": a volume asset plays with --seams none for now (the seam strategies read an "
                                 "atlas's neighbourhoods)");
+  if (options.mesh.indices.size > 0 && !asset.is_volume())
+    return Status::error(name + ": only a volume asset plays on another mesh (an atlas asset's texels are its own "
+                                "mesh's uvs; bake with --texture-space volume)");
+  if (!(options.render.volume_reach >= 0.f) || !std::isfinite(options.render.volume_reach))
+    return Status::error(name + ": the volume reach must be a finite number of voxels >= 0");
   return Status::ok();
 }
 
 Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
     : asset_(asset), options_(options) {
+  MACHTEX_CHECK(options.mesh.indices.size == 0 || asset.is_volume());  // check_playback says so in one line
   if (options.seams.strategy != SeamStrategy::none)
     seams_ = std::make_unique<SeamBlender>(asset, options.blend, options.seams);
   holes_ = make_hole_fill(asset, options);
@@ -49,6 +61,7 @@ Playback::Playback(const AssetView& asset, const PlaybackOptions& options)
 Playback::Playback(const AssetView& asset, const PlaybackOptions& options, std::shared_ptr<TmStrategy> strategy)
     : asset_(asset), options_(options), custom_strategy_(true) {
   MACHTEX_CHECK(strategy != nullptr);
+  MACHTEX_CHECK(options.mesh.indices.size == 0 || asset.is_volume());
   seams_ = std::make_unique<SeamBlender>(asset, options.blend, std::move(strategy));
   holes_ = make_hole_fill(asset, options);
   relief_ = make_relief(asset, options);
@@ -88,7 +101,7 @@ const Frame& Playback::render(const Camera& view) {
   blend(view);
   const auto start = std::chrono::steady_clock::now();
   if (voxels_)
-    render_volume_view(mesh_view(asset_), texture_, *voxels_, asset_.voxel_grid, view, options_.render, &frame_);
+    render_volume_view(drawn_mesh(asset_, options_), texture_, *voxels_, asset_.voxel_grid, view, options_.render, &frame_);
   else
     render_view(mesh_view(asset_), texture_, view, options_.render, &frame_);
   timings_.render_seconds += seconds_since(start);
@@ -105,6 +118,7 @@ void Playback::reset() {
 
 Frame render_single_view(const AssetView& asset, const Camera& view, const PlaybackOptions& options,
                          ViewTexture* texture_out, const HoleFill* holes) {
+  MACHTEX_CHECK(options.mesh.indices.size == 0 || asset.is_volume());
   ViewTexture local;
   ViewTexture* texture = texture_out ? texture_out : &local;
   std::unique_ptr<SeamBlender> seams;
@@ -120,7 +134,7 @@ Frame render_single_view(const AssetView& asset, const Camera& view, const Playb
     if (holes) holes->apply(texture);
   }
   Frame frame;
-  render_asset_view(asset, *texture, view, options.render, &frame);
+  render_asset_view(asset, drawn_mesh(asset, options), *texture, view, options.render, &frame);
   return frame;
 }
 

@@ -26,6 +26,10 @@ struct PlaybackOptions {
                                     // left in render.unseen_colour
   RenderOptions render;      // render.unseen_colour is also the blend's fill colour
   ReliefOptions relief;      // parallax over the asset's heights (on by default when it has them)
+  MeshView mesh;             // drawn instead of the asset's own mesh when it has triangles: any
+                             // mesh of the surface, for a volume asset only (check_playback), its
+                             // arrays outliving the Playback; each pixel's point reads the voxels
+                             // around it (render_volume_view, render.volume_reach)
   bool incremental = false;  // reuse each texel's camera ranking while the viewer moves little
                              // (RankCache, runtime/blend.h): the same textures bit for bit, and
                              // ~75% of the rankings reused along the demo path, but no faster on
@@ -99,9 +103,11 @@ class Playback {
   PlaybackTimings timings_;
 };
 
-// Ok when `asset` can be played with `options`; for a volume asset (AssetView::is_volume) an error
-// naming `name` under a seam strategy, which reads an atlas's neighbourhoods (a volume's holes are
-// not filled either: they show the unseen colour).
+// Ok when `asset` can be played with `options`; else one line naming `name`: a volume asset
+// (AssetView::is_volume) under a seam strategy, which reads an atlas's neighbourhoods (a volume's
+// holes are not filled either: they show the unseen colour); a mesh of one's own (options.mesh)
+// for an atlas asset, whose texels are its own mesh's uvs; a negative or non-finite
+// render.volume_reach.
 Status check_playback(const AssetView& asset, const PlaybackOptions& options, const std::string& name);
 
 // One view with no state: blend + render (allocates its buffers). When `texture_out` is given,

@@ -217,15 +217,16 @@ struct TextureSampler {
 
 // A volume asset's blended voxels (runtime/voxel_index.h): the pixel's surface point, from its
 // depth on the camera ray through the pixel's centre, reads the 8 voxels around it trilinearly
-// over those that show their rgb, renormalised (TextureSampler's rule in 3D); where none does, the
-// voxel holding the point decides, and a point in no voxel is unseen_colour. The voxel holding the
-// point classifies the pixel.
+// over those that show their rgb, renormalised (TextureSampler's rule in 3D). Where none does, the
+// nearest voxel that does within `reach` voxels decides (its state classifies the pixel); beyond,
+// the voxel holding the point decides, and a point in no voxel is unseen_colour.
 struct VolumeSampler {
   const ViewTexture& tex;
   glm::vec3 unseen;
   const VoxelIndex& index;
   glm::dvec3 origin;
   double inv_voxel;
+  double reach;  // voxels
   const Camera& camera;
   glm::dmat3 to_world;  // the camera's R^T
 
@@ -234,6 +235,26 @@ struct VolumeSampler {
     if (!TextureSampler::shows_rgb(st)) return unseen;
     const float* p = &tex.rgb[3 * record];
     return {p[0], p[1], p[2]};
+  }
+  // The record of the nearest voxel within `reach` of grid point g (voxel units, voxel (i, j, k)
+  // centred at (i, j, k) + 0.5) that shows its rgb, the lower record on a tie; -1 when none.
+  int64_t nearest_shown(const glm::dvec3& g) const {
+    const int span = int(std::ceil(reach));
+    const glm::ivec3 holder(int(std::floor(g.x)), int(std::floor(g.y)), int(std::floor(g.z)));
+    int64_t best = -1;
+    double best_d2 = reach * reach;
+    for (int dz = -span; dz <= span; ++dz)
+      for (int dy = -span; dy <= span; ++dy)
+        for (int dx = -span; dx <= span; ++dx) {
+          const glm::ivec3 v = holder + glm::ivec3(dx, dy, dz);
+          const glm::dvec3 d = glm::dvec3(v) + 0.5 - g;
+          const double d2 = glm::dot(d, d);
+          if (d2 > best_d2) continue;
+          const int64_t r = index.find(v);
+          if (r < 0 || !TextureSampler::shows_rgb(tex.state[size_t(r)])) continue;
+          if (d2 < best_d2 || best < 0 || r < best) best = r, best_d2 = d2;
+        }
+    return best;
   }
   glm::vec3 sample(float, float, int x, int y, double z, uint8_t* nearest_state) const {
     const glm::dvec3 cam(((x + 0.5 - camera.cx) - camera.skew * ((y + 0.5 - camera.cy) / camera.fy)) / camera.fx * z,
@@ -258,8 +279,15 @@ struct VolumeSampler {
           sum += w * value(size_t(r));
           weight += w;
         }
+    if (weight > 0.f) {
+      *nearest_state = own >= 0 ? tex.state[size_t(own)] : uint8_t(ViewTexture::kEmpty);
+      return sum * (1.f / weight);
+    }
+    if (const int64_t near = reach > 0 ? nearest_shown(g) : -1; near >= 0) {
+      *nearest_state = tex.state[size_t(near)];
+      return value(size_t(near));
+    }
     *nearest_state = own >= 0 ? tex.state[size_t(own)] : uint8_t(ViewTexture::kEmpty);
-    if (weight > 0.f) return sum * (1.f / weight);
     return own >= 0 ? value(size_t(own)) : unseen;
   }
 };
@@ -342,7 +370,8 @@ template <class Sampler>
 void draw(const MeshView& mesh, const Sampler& sampler, const ViewTexture& texture, const Camera& camera,
           const RenderOptions& options, Frame* out) {
   MACHTEX_CHECK(out != nullptr);
-  MACHTEX_CHECK_EQ(mesh.positions.size, mesh.uvs.size);
+  const bool uvs = mesh.uvs.size > 0;  // a volume's sampler reads none
+  if (uvs) MACHTEX_CHECK_EQ(mesh.positions.size, mesh.uvs.size);
   MACHTEX_CHECK_EQ(texture.rgb.size(), size_t(texture.width) * texture.height * 3);
   MACHTEX_CHECK_EQ(texture.state.size(), size_t(texture.width) * texture.height);
   const int width = std::max(0, camera.width), height = std::max(0, camera.height);
@@ -387,7 +416,7 @@ void draw(const MeshView& mesh, const Sampler& sampler, const ViewTexture& textu
     for (int i = 0; i < 3; ++i) {
       const uint32_t index = mesh.indices[3 * tri + i];
       MACHTEX_CHECK_LT(size_t(index), mesh.positions.size);
-      poly[0][i] = {camera.to_camera(glm::dvec3(mesh.positions[index])), glm::dvec2(mesh.uvs[index])};
+      poly[0][i] = {camera.to_camera(glm::dvec3(mesh.positions[index])), uvs ? glm::dvec2(mesh.uvs[index]) : glm::dvec2(0)};
     }
     for (const ClipPlane& plane : planes)
       for (int i = 0; i < 3; ++i) all_inside = all_inside && plane.eval(poly[0][i].p) >= 0;
@@ -432,6 +461,7 @@ void draw(const MeshView& mesh, const Sampler& sampler, const ViewTexture& textu
 
 void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
                  const RenderOptions& options, Frame* out) {
+  MACHTEX_CHECK_EQ(mesh.positions.size, mesh.uvs.size);
   draw(mesh, TextureSampler{texture, options.unseen_colour}, texture, camera, options, out);
 }
 
@@ -441,15 +471,15 @@ void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const 
   MACHTEX_CHECK_LE(index.voxel_count(), texture.state.size());
   const VolumeSampler sampler{texture, options.unseen_colour, index,
                               glm::dvec3(grid.origin[0], grid.origin[1], grid.origin[2]), 1.0 / double(grid.voxel_size),
-                              camera, glm::transpose(camera.R)};
+                              double(options.volume_reach), camera, glm::transpose(camera.R)};
   draw(mesh, sampler, texture, camera, options, out);
 }
 
-void render_asset_view(const AssetView& asset, const ViewTexture& texture, const Camera& camera,
+void render_asset_view(const AssetView& asset, const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
                        const RenderOptions& options, Frame* out) {
-  if (!asset.is_volume()) return render_view(mesh_view(asset), texture, camera, options, out);
+  if (!asset.is_volume()) return render_view(mesh, texture, camera, options, out);
   const VoxelIndex index(asset.voxel_bricks);
-  render_volume_view(mesh_view(asset), texture, index, asset.voxel_grid, camera, options, out);
+  render_volume_view(mesh, texture, index, asset.voxel_grid, camera, options, out);
 }
 
 }  // namespace machtex

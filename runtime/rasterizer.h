@@ -27,7 +27,7 @@ namespace machtex {
 
 struct MeshView {
   Span<glm::vec3> positions;
-  Span<glm::vec2> uvs;  // atlas uv, origin top-left
+  Span<glm::vec2> uvs;  // atlas uv, origin top-left (one per position; a volume's mesh may have none)
   Span<uint32_t> indices;
 };
 inline MeshView mesh_view(const AssetView& a) { return {a.positions, a.uvs, a.indices}; }
@@ -36,6 +36,10 @@ struct RenderOptions {
   glm::vec3 background{0.f, 0.f, 0.f};  // linear RGB where the proxy is not drawn
   glm::vec3 unseen_colour{1.f, 0.f, 1.f};  // linear RGB where the texel is unseen
   float near_plane = 0.01f;  // metres, > 0; triangles are clipped against z = near_plane
+  // Volume assets: a pixel whose 8 voxels show no rgb (its surface point off the asset's band of
+  // voxels, as on a mesh other than the baked one) takes the nearest voxel that does within this
+  // many voxel sizes of the point (to the voxel's centre); beyond it the pixel is a hole. >= 0.
+  float volume_reach = 2.f;
 };
 
 struct Frame {
@@ -66,14 +70,17 @@ void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera&
 // The same for a volume asset (runtime/ASSET_FORMAT.md "Volume assets"; `texture` its blend, one
 // texel per voxel record): any mesh of the surface, its uvs unused. Each pixel's surface point (its
 // depth on the ray through the pixel's centre) reads the 8 voxels around it trilinearly, over
-// those that show their rgb, renormalised as above; where none does, the voxel holding the point
-// decides; a point in no voxel of the grid is drawn in unseen_colour. The voxel holding the point
-// classifies the pixel (covered, filled). `index` is the asset's (VoxelIndex over its bricks).
+// those that show their rgb, renormalised as above. Where none does, the nearest voxel that does
+// within options.volume_reach voxel sizes of the point decides (ties: the lower record); beyond
+// that the voxel holding the point decides, and a point in no voxel of the grid is drawn in
+// unseen_colour. The voxel holding the point classifies the pixel (covered, filled), or the
+// nearest voxel where that one decides. `index` is the asset's (VoxelIndex over its bricks).
 void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const VoxelIndex& index,
                         const VoxelGrid& grid, const Camera& camera, const RenderOptions& options, Frame* out);
 
-// render_view of the asset's mesh for an atlas asset, render_volume_view for a volume asset.
-void render_asset_view(const AssetView& asset, const ViewTexture& texture, const Camera& camera,
+// render_view of `mesh` for an atlas asset (its own mesh: mesh_view(asset)), render_volume_view
+// of `mesh` (any mesh of the surface) for a volume asset.
+void render_asset_view(const AssetView& asset, const MeshView& mesh, const ViewTexture& texture, const Camera& camera,
                        const RenderOptions& options, Frame* out);
 
 }  // namespace machtex

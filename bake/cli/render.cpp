@@ -1,4 +1,4 @@
-// machtex render ASSET --cameras CAMERAS.json [--camera NAME] --mode MODE --out DIR
+// machtex render ASSET --cameras CAMERAS.json [--camera NAME] --mode MODE [--mesh M] --out DIR
 // Renders views one by one with no state between them (render_single_view).
 
 #include <chrono>
@@ -8,6 +8,7 @@
 #include "bake/cameras/import.h"
 #include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
+#include "geometry/mesh_io.h"
 #include "runtime/io/blend_flags.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
@@ -26,6 +27,7 @@ struct RenderArgs {
   std::string mode = "fdi";
   BlendFlags blend;
   std::string relief = "on";
+  VolumeFlags volume;
   SeamFlags seams;
 };
 
@@ -36,6 +38,8 @@ int run_render(const RenderArgs& args) {
   if (!blend) return report_error(cmd, blend.message());
   const Status relief = apply_relief_flag(args.relief, &options.relief);
   if (!relief) return report_error(cmd, relief.message());
+  if (const Status volume = apply_volume_flags(args.volume, &options.render); !volume)
+    return report_error(cmd, volume.message());
   if (!parse_blend_mode(args.mode, &options.blend.mode))
     return report_error(cmd, "--mode must be one of " + blend_mode_names() + ", not '" + args.mode + "'");
   Status flags = apply_seam_flags(args.seams, &options);
@@ -43,6 +47,13 @@ int run_render(const RenderArgs& args) {
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
+  Result<Mesh> mesh = Mesh{};
+  if (!args.volume.mesh.empty()) {
+    mesh = read_mesh(args.volume.mesh);
+    if (!mesh) return report_error(cmd, mesh.message());
+    if (mesh->triangle_count() == 0) return report_error(cmd, args.volume.mesh + ": no triangles");
+    options.mesh = {{mesh->positions.data(), mesh->positions.size()}, {}, {mesh->indices.data(), mesh->indices.size()}};
+  }
   if (Status playable = check_playback(asset->view(), options, args.asset); !playable)
     return report_error(cmd, playable.message());
   auto cams = read_cameras(args.cameras, args.camera_format);
@@ -69,8 +80,9 @@ int run_render(const RenderArgs& args) {
                                 mask_image(frame.coverage, frame.width, frame.height));
     if (!s) return report_error(cmd, s.message());
   }
-  std::printf("rendered %zu view(s) with %s%s (%s weights, k = %d, fdi width %.3g) into %s, %.1f ms/view\n",
+  std::printf("rendered %zu view(s) with %s%s%s (%s weights, k = %d, fdi width %.3g) into %s, %.1f ms/view\n",
               views.size(), mode_name(options).c_str(),
+              args.volume.mesh.empty() ? "" : (" on " + args.volume.mesh).c_str(),
               asset->view().has_relief() ? (options.relief.enabled ? ", relief on" : ", relief off") : "", args.blend.weights.c_str(), args.blend.k, args.blend.fdi_width,
               args.out.c_str(), 1e3 * seconds / double(views.size()));
   return 0;
@@ -89,6 +101,7 @@ void add_render_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--mode", args->mode, blend_mode_names(" | "))->capture_default_str();
   add_blend_flags(cmd, &args->blend);
   add_relief_flag(cmd, &args->relief);
+  add_volume_flags(cmd, &args->volume, "obj, ply, off, stl, om");
   add_seam_flags(cmd, &args->seams, /*temporal=*/false);
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->callback([&ctx, args] { ctx.exit_code = run_render(*args); });

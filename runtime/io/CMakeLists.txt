@@ -1,6 +1,7 @@
 # machtex_runtime_io: the runtime's file formats outside the asset: the project's camera JSON
 # (nlohmann-json), image files (OpenImageIO, the only user of it in the project; no OIIO type
-# appears in image_io.h), PNG data images (zlib) and the glTF export (runtime/web/EXTENSION.md).
+# appears in image_io.h), PNG data images (zlib), the glTF export (runtime/web/EXTENSION.md) and
+# OBJ meshes (the tokeniser the geometry's readers share, and the meshes a player draws).
 # machtex-play: the player.
 
 # Found here when runtime/ is a subdirectory of another project that asked for runtime/io
@@ -21,8 +22,10 @@ endif()
 
 add_library(machtex_runtime_io
   camera_json.cpp
+  draw_mesh.cpp
   gltf_export.cpp
   image_io.cpp
+  obj_parse.cpp
   png_data.cpp
 )
 add_library(machtex::runtime_io ALIAS machtex_runtime_io)

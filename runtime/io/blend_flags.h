@@ -1,6 +1,7 @@
 #pragma once
 // The blend flags shared by `machtex render`, `machtex eval` and `machtex-play`: --weights, --k,
-// --fdi-width (header only, as seam_flags.h: every program that takes them uses CLI11 already).
+// --fdi-width, and --relief, --mesh, --volume-reach (header only, as seam_flags.h: every program
+// that takes them uses CLI11 already).
 // Defaults are BlendOptions' own (runtime/blend.h).
 
 #include <CLI/CLI.hpp>
@@ -9,6 +10,7 @@
 #include <string>
 
 #include "runtime/blend.h"
+#include "runtime/rasterizer.h"
 #include "runtime/relief.h"
 #include "runtime/status.h"
 
@@ -51,6 +53,25 @@ inline void add_relief_flag(CLI::App* app, std::string* relief) {
 inline Status apply_relief_flag(const std::string& relief, ReliefOptions* options) {
   if (!parse_relief_switch(relief, &options->enabled))
     return Status::error("--relief must be on or off, not '" + relief + "'");
+  return Status::ok();
+}
+
+// --mesh M and --volume-reach of the commands that draw an asset: a volume asset drawn on a mesh
+// other than its own (PlaybackOptions::mesh), and how far its pixels reach for a seen voxel
+// (RenderOptions::volume_reach). Each command reads the mesh its own way (`formats` for the help).
+struct VolumeFlags {
+  std::string mesh;
+  float reach = RenderOptions{}.volume_reach;
+};
+inline void add_volume_flags(CLI::App* app, VolumeFlags* f, const std::string& formats) {
+  app->add_option("--mesh", f->mesh, "volume asset: draw this mesh of the surface (" + formats + ") instead of its own");
+  app->add_option("--volume-reach", f->reach,
+                  "volume asset: voxel sizes a pixel off the voxels reaches for the nearest seen one (beyond: a hole)")
+      ->capture_default_str();
+}
+inline Status apply_volume_flags(const VolumeFlags& f, RenderOptions* options) {
+  if (!(f.reach >= 0) || !std::isfinite(f.reach)) return Status::error("--volume-reach must be a finite number >= 0");
+  options->volume_reach = f.reach;
   return Status::ok();
 }
 

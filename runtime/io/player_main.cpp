@@ -2,7 +2,7 @@
 // camera, and writes DIR/<camera>.png (sRGB) and DIR/<camera>_coverage.png.
 //
 //   machtex-play ASSET --cameras CAMERAS.json [--camera NAME] --mode nearest|linear|fdi|fdi-paper
-//                [--weights ulr|angular] [--k 2] [--fdi-width 0.3] --out DIR [--threads N]
+//                [--weights ulr|angular] [--k 2] [--fdi-width 0.3] [--mesh M.obj] --out DIR [--threads N]
 //
 // Every input is checked before anything is written; a bad input is one line on stderr
 // ("machtex-play: ...") and exit code 1, and a failure while writing removes what this run
@@ -21,6 +21,7 @@
 #include "runtime/file_util.h"
 #include "runtime/io/blend_flags.h"
 #include "runtime/io/camera_json.h"
+#include "runtime/io/draw_mesh.h"
 #include "runtime/io/image_io.h"
 #include "runtime/io/seam_flags.h"
 #include "runtime/parallel.h"
@@ -34,6 +35,7 @@ struct Args {
   std::string asset, cameras, camera, mode, out;
   BlendFlags blend;
   std::string relief = "on";
+  VolumeFlags volume;
   int threads = 0;
   SeamFlags seams;
 };
@@ -61,6 +63,7 @@ int play(const Args& args) {
   if (!blend) return fail(blend.message());
   const Status relief = apply_relief_flag(args.relief, &options.relief);
   if (!relief) return fail(relief.message());
+  if (const Status volume = apply_volume_flags(args.volume, &options.render); !volume) return fail(volume.message());
   if (args.threads < 0) return fail("--threads must be >= 0");
   const Status flags = apply_seam_flags(args.seams, &options);
   if (!flags) return fail(flags.message());
@@ -68,6 +71,12 @@ int play(const Args& args) {
 
   auto asset = Asset::read(args.asset);
   if (!asset) return fail(asset.message());
+  Result<DrawMesh> mesh = DrawMesh{};
+  if (!args.volume.mesh.empty()) {
+    mesh = read_draw_mesh(args.volume.mesh);
+    if (!mesh) return fail(mesh.message());
+    options.mesh = mesh->view();
+  }
   if (Status playable = check_playback(asset->view(), options, args.asset); !playable) return fail(playable.message());
   auto cameras = read_camera_json(args.cameras);
   if (!cameras) return fail(cameras.message());
@@ -118,6 +127,8 @@ int play(const Args& args) {
                   : (options.temporal.enabled ? " with temporal coherence" : " without temporal coherence"),
               to_string(options.blend.weighting), options.blend.k, double(options.blend.fdi_width),
               asset->view().atlas_width, asset->view().atlas_height, asset->view().cameras.size());
+  if (options.mesh.indices.size > 0)
+    std::printf("  drawn on %s (%zu triangles)\n", args.volume.mesh.c_str(), options.mesh.indices.size / 3);
   if (asset->view().has_relief())
     std::printf("  relief %s (march %.2f ms/view, included in blend)\n", options.relief.enabled ? "on" : "off",
                 1e3 * t.relief_seconds / frames);
@@ -138,6 +149,7 @@ int main(int argc, char** argv) {
   app.add_option("--mode", args.mode, "blend mode: " + blend_mode_names(" | "))->required();
   add_blend_flags(&app, &args.blend);
   add_relief_flag(&app, &args.relief);
+  add_volume_flags(&app, &args.volume, ".obj");
   add_seam_flags(&app, &args.seams, /*temporal=*/true);
   app.add_option("--out", args.out, "output folder")->required();
   app.add_option("--threads", args.threads, "worker threads (0 = all cores)")->capture_default_str();

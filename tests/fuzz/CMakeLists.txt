@@ -29,7 +29,7 @@ if(MACHTEX_FUZZ)
   target_link_libraries(machtex_fuzz_cameras PUBLIC machtex_fuzz_runtime_io PRIVATE nlohmann_json::nlohmann_json)
   add_library(machtex_fuzz_geometry STATIC
     ${_src}/geometry/mesh.cpp ${_src}/geometry/mesh_io.cpp ${_src}/geometry/obj_io.cpp
-    ${_src}/geometry/subdiv.cpp)
+    ${_src}/geometry/subdiv.cpp ${_src}/runtime/io/obj_parse.cpp)
   target_link_libraries(machtex_fuzz_geometry
     PUBLIC machtex_fuzz_runtime PRIVATE OpenMeshCore machtex::opensubdiv)
 endif()

@@ -14,6 +14,7 @@
 #include "bake/bake_fixture.h"
 #include "bake/cameras/import.h"
 #include "common/test_util.h"
+#include "geometry/mesh_io.h"
 #include "geometry/obj_io.h"
 #include "runtime/asset.h"
 #include "runtime/blend.h"
@@ -176,6 +177,73 @@ TEST(BakeCommand, VolumeTextureSpaceBakesTheSurfacesVoxels) {
   test::expect_clean_failure(
       test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/x.part") + " --texture-space volume --shard 1/2"),
       "not sharded yet", f.dir + "/x.part");
+}
+
+// A volume asset plays on any mesh of its surface (`render --mesh`, `machtex-play --mesh`): the
+// plane proxy cut 16 times finer draws the frame the proxy draws; an atlas asset, a mesh file that
+// is not one and a negative reach are refused with one line.
+TEST(BakeCommand, AVolumeAssetPlaysOnAnotherMeshOfItsSurface) {
+  Fixture f = make_capture();
+  const std::string volume = f.dir + "/volume.mtex", atlas = f.dir + "/atlas.mtex";
+  auto r = test::run_command(bake_cmd(f, f.proxy, f.cameras, volume) + " --texture-space volume");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_command(bake_cmd(f, f.proxy, f.cameras, atlas));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto proxy = read_obj(f.proxy);
+  ASSERT_TRUE(proxy) << proxy.message();
+  const Mesh fine = refine_uniform(*proxy, 16);
+  ASSERT_TRUE(write_mesh(f.dir + "/fine.ply", fine));
+  ASSERT_TRUE(write_obj(f.dir + "/fine.obj", fine));
+  const std::string render = std::string(MACHTEX_TOOL) + " render " + volume + " --cameras " + f.cameras +
+                             " --camera cam_1 --mode fdi --out ";
+  const std::string play = std::string(MACHTEX_PLAYER) + " " + volume + " --cameras " + f.cameras +
+                           " --camera cam_1 --mode fdi --out ";
+  r = test::run_command(render + f.dir + "/own");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_command(render + f.dir + "/fine_render --mesh " + f.dir + "/fine.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(" on " + f.dir + "/fine.ply"), std::string::npos) << r.out;
+  r = test::run_command(play + f.dir + "/fine_play --mesh " + f.dir + "/fine.obj");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("drawn on " + f.dir + "/fine.obj (" + std::to_string(fine.triangle_count()) + " triangles)"),
+            std::string::npos) << r.out;
+  auto own = read_image_linear(f.dir + "/own/cam_1.png", 3);
+  ASSERT_TRUE(own) << own.message();
+  for (const char* which : {"fine_render", "fine_play"}) {
+    auto img = read_image_linear(f.dir + "/" + which + "/cam_1.png", 3);
+    ASSERT_TRUE(img) << img.message();
+    ASSERT_EQ(img->pixels.size(), own->pixels.size());
+    int worst = 0;  // in 8-bit steps of the sRGB files
+    for (size_t i = 0; i < own->pixels.size(); ++i)
+      worst = std::max(worst, int(std::lround(255.0 * std::abs(double(own->pixels[i]) - double(img->pixels[i])))));
+    EXPECT_LE(worst, 1) << which;
+  }
+  // The mesh drawn is the one given: the left half of the plane leaves the right half black.
+  ASSERT_TRUE(write_obj(f.dir + "/left.obj", test::textured_plane(-1.f, 2.f, 3.f)));
+  r = test::run_command(play + f.dir + "/left --mesh " + f.dir + "/left.obj");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto left = read_image_linear(f.dir + "/left/cam_1.png", 3);
+  ASSERT_TRUE(left) << left.message();
+  auto lit = [](const Image& im) {
+    size_t n = 0;
+    for (size_t p = 0; p < im.pixel_count(); ++p) n += im.pixels[3 * p] + im.pixels[3 * p + 1] + im.pixels[3 * p + 2] > 0.f;
+    return n;
+  };
+  EXPECT_GT(lit(*own), 0u);
+  EXPECT_LT(double(lit(*left)), 0.7 * double(lit(*own)));
+  auto expect_refused = [&](const std::string& command, const std::string& needle, const std::string& out) {
+    test::expect_clean_failure(test::run_command(command), needle, out);
+  };
+  expect_refused(std::string(MACHTEX_TOOL) + " render " + atlas + " --cameras " + f.cameras + " --mesh " + f.dir +
+                     "/fine.ply --out " + f.dir + "/x1",
+                 "only a volume asset plays on another mesh", f.dir + "/x1");
+  expect_refused(std::string(MACHTEX_PLAYER) + " " + atlas + " --cameras " + f.cameras + " --mode fdi --mesh " + f.dir +
+                     "/fine.obj --out " + f.dir + "/x2",
+                 "only a volume asset plays on another mesh", f.dir + "/x2");
+  expect_refused(play + f.dir + "/x3 --mesh " + f.dir + "/fine.ply", "fine.ply: not an .obj file", f.dir + "/x3");
+  expect_refused(render + f.dir + "/x4 --mesh " + f.dir + "/missing.obj", "missing.obj", f.dir + "/x4");
+  expect_refused(render + f.dir + "/x5 --volume-reach -1", "--volume-reach must be a finite number >= 0", f.dir + "/x5");
+  expect_refused(play + f.dir + "/x6 --volume-reach nan", "--volume-reach", f.dir + "/x6");
 }
 
 TEST(BakeCommand, GeneratedAtlasOnSeveralPages) {

@@ -1,8 +1,9 @@
 #pragma once
-// The OBJ tokeniser shared by read_obj (triangle meshes, geometry/obj_io.h) and read_cage
-// (subdivision cages, geometry/subdiv.h): one pass over the text that keeps polygons as
-// polygons and resolves negative indices. What each reader makes of the polygons (fans, or
-// OpenSubdiv faces) is its own business. Implemented in geometry/obj_io.cpp.
+// The OBJ tokeniser shared by read_obj (triangle meshes, geometry/obj_io.h), read_cage
+// (subdivision cages, geometry/subdiv.h) and read_draw_mesh (the meshes a player draws,
+// runtime/io/draw_mesh.h): one pass over the text that keeps polygons as polygons and resolves
+// negative indices. What each reader makes of the polygons (fans, or OpenSubdiv faces) is its own
+// business. The standard library and GLM only.
 
 #include <glm/glm.hpp>
 

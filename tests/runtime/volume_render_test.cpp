@@ -1,0 +1,198 @@
+// Drawing a volume asset (runtime/rasterizer.h render_volume_view): any mesh of the surface reads
+// the voxels around its points trilinearly; points off the band of voxels reach for the nearest
+// seen voxel within RenderOptions::volume_reach, beyond which they are holes; Playback draws a
+// mesh of one's own (PlaybackOptions::mesh) and check_playback refuses what cannot play.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "runtime/playback.h"
+#include "runtime/rasterizer.h"
+#include "runtime/runtime_fixtures.h"
+
+namespace machtex {
+namespace {
+
+constexpr int kSide = 40;            // voxels along x and z
+constexpr float kVoxel = 0.1f;       // metres
+const VoxelGrid kGrid{{-2.f, -0.05f, -2.f}, kVoxel, {0, 0, 0, 0}};  // voxel (i, 0, k) centred on y = 0
+
+// One layer of voxels (i, 0, k), 0 <= i, k < kSide: the band a bake of the plane y = 0 gives.
+struct VoxelPlane {
+  std::vector<glm::ivec3> order;  // record order
+  std::vector<VoxelBrick> bricks;
+  VoxelIndex index;
+  ViewTexture texture;            // voxel (i, 0, k) shows (i, k, 0.5) / kSide, every one seen
+
+  VoxelPlane() {
+    std::vector<glm::ivec3> voxels;
+    for (int k = 0; k < kSide; ++k)
+      for (int i = 0; i < kSide; ++i) voxels.push_back({i, 0, k});
+    bricks = test::bricks_of(voxels, &order);
+    index = VoxelIndex({bricks.data(), bricks.size()});
+    texture.width = int(kVolumeRowTexels);
+    texture.height = int((order.size() + kVolumeRowTexels - 1) / kVolumeRowTexels);
+    const size_t n = size_t(texture.width) * size_t(texture.height);
+    texture.rgb.assign(3 * n, 0.f);
+    texture.state.assign(n, ViewTexture::kEmpty);
+    texture.t_m_camera.assign(n, kNoCamera);
+    for (size_t r = 0; r < order.size(); ++r) {
+      texture.rgb[3 * r] = float(order[r].x) / kSide;
+      texture.rgb[3 * r + 1] = float(order[r].z) / kSide;
+      texture.rgb[3 * r + 2] = 0.5f;
+      texture.state[r] = ViewTexture::kSeen;
+    }
+  }
+  // The trilinear colour at world x, z on the voxels' centre plane, inside the band.
+  static glm::vec2 expected_rg(double x, double z) {
+    return {float(((x - kGrid.origin[0]) / kVoxel - 0.5) / kSide), float(((z - kGrid.origin[2]) / kVoxel - 0.5) / kSide)};
+  }
+};
+
+// The square [-1, 1]^2 at height y, each edge cut into `cuts` (2 cuts^2 triangles).
+struct Square {
+  std::vector<glm::vec3> positions;
+  std::vector<uint32_t> indices;
+  Square(float y, int cuts) {
+    for (int j = 0; j <= cuts; ++j)
+      for (int i = 0; i <= cuts; ++i)
+        positions.push_back({-1.f + 2.f * float(i) / float(cuts), y, -1.f + 2.f * float(j) / float(cuts)});
+    for (int j = 0; j < cuts; ++j)
+      for (int i = 0; i < cuts; ++i) {
+        const uint32_t a = uint32_t(j * (cuts + 1) + i), b = a + 1, c = a + uint32_t(cuts) + 1, d = c + 1;
+        for (uint32_t v : {a, b, d, a, d, c}) indices.push_back(v);
+      }
+  }
+  MeshView view() const { return {{positions.data(), positions.size()}, {}, {indices.data(), indices.size()}}; }
+};
+
+Camera front_camera() {
+  return look_at_camera("front", 64, 64, 40.0, glm::dvec3(0.3, -3.0, 0.2), glm::dvec3(0), glm::dvec3(0, 0, 1));
+}
+
+Frame draw(const VoxelPlane& p, const Square& mesh, RenderOptions o = {}) {
+  Frame f;
+  render_volume_view(mesh.view(), p.texture, p.index, kGrid, front_camera(), o, &f);
+  return f;
+}
+
+// The world point pixel (x, y) shows at depth z (render_volume_view's own rule).
+glm::dvec3 pixel_point(const Camera& cam, int x, int y, double z) {
+  const glm::dvec3 c(((x + 0.5 - cam.cx) - cam.skew * ((y + 0.5 - cam.cy) / cam.fy)) / cam.fx * z,
+                     (y + 0.5 - cam.cy) / cam.fy * z, z);
+  return glm::transpose(cam.R) * (c - cam.t);
+}
+
+TEST(VolumeRender, TheSurfacesPointsReadTheVoxelsTrilinearly) {
+  const VoxelPlane p;
+  const Frame f = draw(p, Square(0.f, 1));
+  const Camera cam = front_camera();
+  size_t covered = 0;
+  for (int y = 0; y < f.height; ++y)
+    for (int x = 0; x < f.width; ++x) {
+      const size_t i = size_t(y) * f.width + x;
+      if (!f.proxy[i]) continue;
+      ASSERT_TRUE(f.coverage[i]) << x << "," << y;
+      ++covered;
+      const glm::dvec3 w = pixel_point(cam, x, y, f.depth[i]);
+      EXPECT_NEAR(w.y, 0.0, 1e-5);
+      const glm::vec2 rg = VoxelPlane::expected_rg(w.x, w.z);
+      EXPECT_NEAR(f.color.row(y)[3 * x], rg.x, 2e-5) << x << "," << y;
+      EXPECT_NEAR(f.color.row(y)[3 * x + 1], rg.y, 2e-5) << x << "," << y;
+      EXPECT_NEAR(f.color.row(y)[3 * x + 2], 0.5f, 1e-6);
+    }
+  EXPECT_GT(covered, 1500u);  // the square fills most of the 64 x 64 view
+}
+
+TEST(VolumeRender, AFinerTessellationOfTheSameSurfaceDrawsTheSameFrame) {
+  const VoxelPlane p;
+  const Frame coarse = draw(p, Square(0.f, 1)), fine = draw(p, Square(0.f, 16));
+  ASSERT_EQ(coarse.proxy, fine.proxy);
+  EXPECT_EQ(coarse.coverage, fine.coverage);
+  float worst = 0.f;
+  for (size_t i = 0; i < coarse.color.pixels.size(); ++i)
+    worst = std::max(worst, std::abs(coarse.color.pixels[i] - fine.color.pixels[i]));
+  EXPECT_LT(worst, 1e-5f);
+}
+
+TEST(VolumeRender, PointsOffTheBandReachForTheNearestSeenVoxelAndBeyondAreHoles) {
+  const VoxelPlane p;
+  const Camera cam = front_camera();
+  // 1.5 voxels in front of the voxels' centres: none of a point's 8 voxels is in the band.
+  const Square off(-0.15f, 1);
+  const Frame near = draw(p, off);  // reach 2 (the default)
+  size_t drawn = 0;
+  for (int y = 0; y < near.height; ++y)
+    for (int x = 0; x < near.width; ++x) {
+      const size_t i = size_t(y) * near.width + x;
+      if (!near.proxy[i]) continue;
+      ++drawn;
+      ASSERT_TRUE(near.coverage[i]) << x << "," << y;
+      // The nearest voxel is the one straight behind the point: its colour, not a blend.
+      const glm::dvec3 w = pixel_point(cam, x, y, near.depth[i]);
+      const int vi = int(std::floor((w.x - kGrid.origin[0]) / kVoxel)), vk = int(std::floor((w.z - kGrid.origin[2]) / kVoxel));
+      EXPECT_FLOAT_EQ(near.color.row(y)[3 * x], float(vi) / kSide) << x << "," << y;
+      EXPECT_FLOAT_EQ(near.color.row(y)[3 * x + 1], float(vk) / kSide) << x << "," << y;
+    }
+  EXPECT_GT(drawn, 1500u);
+  for (const float reach : {1.f, 0.f}) {
+    RenderOptions o;
+    o.volume_reach = reach;
+    o.unseen_colour = {1.f, 0.f, 1.f};
+    const Frame holes = draw(p, off, o);
+    EXPECT_EQ(holes.proxy, near.proxy);
+    for (size_t i = 0; i < holes.proxy.size(); ++i) {
+      if (!holes.proxy[i]) continue;
+      ASSERT_FALSE(holes.coverage[i]) << "reach " << reach;
+      ASSERT_EQ(holes.color.pixels[3 * i], 1.f);
+      ASSERT_EQ(holes.color.pixels[3 * i + 1], 0.f);
+    }
+  }
+}
+
+TEST(VolumeRender, TheReachTakesOnlySeenVoxels) {
+  VoxelPlane p;
+  // Every voxel with odd i unseen: a point off the band over one takes a seen neighbour.
+  for (size_t r = 0; r < p.order.size(); ++r)
+    if (p.order[r].x % 2) p.texture.state[r] = ViewTexture::kUnseen;
+  const Frame f = draw(p, Square(-0.15f, 1));
+  for (size_t i = 0; i < f.proxy.size(); ++i) {
+    if (!f.proxy[i]) continue;
+    ASSERT_TRUE(f.coverage[i]);
+    const float vi = f.color.pixels[3 * i] * kSide;
+    ASSERT_NEAR(vi, std::round(vi), 1e-4);
+    ASSERT_EQ(int(std::round(vi)) % 2, 0);  // a seen voxel's colour
+  }
+}
+
+TEST(VolumeRender, PlaybackDrawsTheCallersMeshAndCheckPlaybackRefusesWhatCannotPlay) {
+  const Asset volume = Asset::from_data(test::volume_asset(test::sphere_shell(12.f, glm::vec3(0.f))));
+  const Square mesh(0.f, 4);
+  PlaybackOptions o;
+  o.mesh = mesh.view();
+  EXPECT_TRUE(check_playback(volume.view(), o, "v.mtex").is_ok());
+  // The fixture's volume asset has no mesh of its own: only the caller's is drawn.
+  auto drawn = [&](const PlaybackOptions& options) {
+    Playback playback(volume.view(), options);
+    const Frame& f = playback.render(front_camera());
+    return size_t(std::count(f.proxy.begin(), f.proxy.end(), uint8_t(1)));
+  };
+  EXPECT_GT(drawn(o), 1500u);
+  EXPECT_EQ(drawn(PlaybackOptions{}), 0u);
+  const Asset atlas = Asset::from_data(test::make_plane_asset({}));
+  const Status refused = check_playback(atlas.view(), o, "a.mtex");
+  ASSERT_FALSE(refused.is_ok());
+  EXPECT_NE(refused.message().find("a.mtex: only a volume asset plays on another mesh"), std::string::npos)
+      << refused.message();
+  EXPECT_EQ(refused.message().find('\n'), std::string::npos);
+  PlaybackOptions bad;
+  bad.render.volume_reach = -1.f;
+  EXPECT_FALSE(check_playback(volume.view(), bad, "v.mtex").is_ok());
+  bad.render.volume_reach = std::nanf("");
+  EXPECT_FALSE(check_playback(volume.view(), bad, "v.mtex").is_ok());
+}
+
+}  // namespace
+}  // namespace machtex
