@@ -29,6 +29,7 @@
 
 #include "atlas/charts.h"
 #include "geometry/mesh.h"
+#include "geometry/volume.h"
 #include "runtime/asset.h"
 #include "runtime/progress.h"
 #include "runtime/status.h"
@@ -117,6 +118,10 @@ glm::vec3 sample_normal(const Mesh& mesh, uint32_t triangle, const glm::vec3& ba
 // nearest the voxel's centre, with sample_normal there. No charts, gutter or UVs (the mesh keeps zero UVs). Errors: those of
 // surface_voxels, and more voxels than 32-bit texel indices hold.
 Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_voxels = 200'000'000);
+// The same over voxels found elsewhere (a level set's, geometry/volume.h level_set_surface_voxels,
+// each with its normal: its texel's triangle is then 0 with barycentric (1, 0, 0), unused), in
+// any order; `mesh` is the surface the bake's rays and the asset's drawing use.
+Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, std::vector<SurfaceVoxel> voxels);
 
 // Errors (one message naming the problem) for an invalid mesh or options, a mesh with nothing
 // usable, UVs that `keep` cannot keep, a chart larger than a page at the texel size, or

@@ -12,7 +12,10 @@ namespace machtex {
 Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_voxels) {
   auto found = surface_voxels(mesh, voxel_size, max_voxels);
   if (!found) return found.status();
-  std::vector<SurfaceVoxel>& voxels = *found;
+  return build_volume_atlas(mesh, voxel_size, std::move(*found));
+}
+
+Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, std::vector<SurfaceVoxel> voxels) {
   if (voxels.size() >= (uint64_t(1) << 32))
     return Status::error("volume texture space: " + std::to_string(voxels.size()) + " voxels exceed 2^32 texels");
   auto coord = [](const SurfaceVoxel& v) { return glm::ivec3(v.x, v.y, v.z); };
@@ -37,8 +40,16 @@ Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_
     order[r] = coord(v);
     TexelSample& s = a.texels[r];
     s.texel = uint32_t(r);
-    s.triangle = v.triangle;
     s.position = v.point;
+    a.valid[r] = 1;
+    if (v.normal != glm::vec3(0.f)) {  // a level set's voxel: its gradient, no triangle
+      s.triangle = 0;
+      s.barycentric = glm::vec3(1.f, 0.f, 0.f);
+      s.normal = v.normal;
+      continue;
+    }
+    if (v.triangle >= mesh.triangle_count()) return Status::error("volume texture space: a voxel names no triangle");
+    s.triangle = v.triangle;
     // Barycentric coordinates of the point in its triangle (it lies on the triangle).
     const glm::dvec3 p0(mesh.vertex(v.triangle, 0)), p1(mesh.vertex(v.triangle, 1)), p2(mesh.vertex(v.triangle, 2));
     const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0, q = glm::dvec3(v.point) - p0;
@@ -47,7 +58,6 @@ Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_
     const double b1 = det > 0 ? (d22 * q1 - d12 * q2) / det : 0.0, b2 = det > 0 ? (d11 * q2 - d12 * q1) / det : 0.0;
     s.barycentric = glm::vec3(float(1.0 - b1 - b2), float(b1), float(b2));
     s.normal = sample_normal(mesh, v.triangle, s.barycentric);
-    a.valid[r] = 1;
   }
   // Voxel (i, j, k) is centred on voxel_size * (i, j, k): the grid's corner is half a voxel below.
   const float half = -0.5f * voxel_size;

@@ -188,7 +188,15 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
   t1 = Clock::now();
   AtlasOptions ao = options.atlas;
   ao.texel_size = texel_size;
-  auto atlas = options.volume ? build_volume_atlas(proxy, texel_size) : build_atlas(proxy, ao);
+  Result<Atlas> atlas = Status::error("no atlas");
+  if (!options.volume) {
+    atlas = build_atlas(proxy, ao);
+  } else if (options.surface_voxels) {
+    auto voxels = options.surface_voxels(texel_size);
+    atlas = voxels ? build_volume_atlas(proxy, texel_size, std::move(*voxels)) : Result<Atlas>(voxels.status());
+  } else {
+    atlas = build_volume_atlas(proxy, texel_size);
+  }
   if (!atlas) return atlas.status();
   rep.atlas_seconds = seconds_since(t1);
   rep.atlas_width = atlas->width;

@@ -31,6 +31,9 @@ struct PipelineOptions {
   AtlasOptions atlas;    // its texel_size is set from the above
   bool volume = false;   // the texture space: the voxels of the proxy's surface at the texel size
                          // (atlas/atlas.h build_volume_atlas) instead of an atlas of its charts
+  // With `volume`: the voxels at a voxel size when they come from elsewhere than the proxy mesh
+  // (a level-set proxy's own, geometry/volume.h level_set_surface_voxels); unset: the mesh's.
+  std::function<Result<std::vector<SurfaceVoxel>>(float voxel_size)> surface_voxels;
   BakeOptions bake;
   SeamMapOptions seams;  // the seam map stored in the asset when the atlas has seams
   ReliefBakeOptions relief;  // heights from the photos (bake/relief.h), sampled at the displaced surface

@@ -3,6 +3,7 @@
 # Embree ray scene, procedural demo scenes. Third-party types stay behind its headers
 # (README, "Layout"), so every third-party library is linked privately.
 add_library(machtex_geometry
+  decimate.cpp
   facade.cpp
   mesh.cpp
   mesh_io.cpp
@@ -16,4 +17,4 @@ add_library(machtex_geometry
 add_library(machtex::geometry ALIAS machtex_geometry)
 target_link_libraries(machtex_geometry
   PUBLIC machtex_runtime
-  PRIVATE machtex_runtime_io embree OpenMeshCore machtex::opensubdiv OpenVDB::openvdb Boost::iostreams TBB::tbb)
+  PRIVATE machtex_runtime_io embree OpenMeshCore OpenMeshTools machtex::opensubdiv OpenVDB::openvdb Boost::iostreams TBB::tbb)

@@ -35,6 +35,8 @@ Result<Mesh> load_proxy(const std::string& path, const ProxyOptions& options, Pr
     mesh = mesh_volume_file(path, options.volume, &vr);
     if (!mesh) return mesh.status();
     rep.kind = "volume";
+    rep.level_set = vr.level_set;
+    rep.voxel_size = vr.voxel_size;
     rep.summary = "grid '" + vr.grid + "' (" + (vr.level_set ? "level set" : "fog") + "), iso " +
                   format("%g", vr.iso) + ", voxel " + format("%g m", vr.voxel_size) + ", " +
                   std::to_string(vr.active_voxels) + " active voxels";
@@ -70,6 +72,7 @@ Result<Mesh> load_proxy(const std::string& path, const ProxyOptions& options, Pr
     auto fixed = remesh(*mesh, options.remesh, &rr);
     if (!fixed) return Status::error(path + ": remesh: " + fixed.message());
     rep.kind += "+remesh";
+    rep.level_set = false;
     rep.summary += "; remeshed at " + format("%g m", options.remesh.voxel_size) + ": " +
                    std::to_string(rr.input_triangles) + " -> " + std::to_string(rr.triangles) + " triangles";
     mesh = std::move(fixed);

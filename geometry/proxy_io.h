@@ -32,6 +32,9 @@ struct ProxyReport {
   std::string summary;   // one line: what was read, made and repaired
   size_t triangles = 0;
   double seconds = 0;
+  double voxel_size = 0;   // a .vdb volume's grid voxel, metres
+  bool level_set = false;  // a .vdb level set, not remeshed: its surface voxels can come from the
+                           // grid itself (geometry/volume.h level_set_surface_voxels)
 };
 
 // Errors (one message naming the file): a missing file, an unknown format, options that do not

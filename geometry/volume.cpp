@@ -10,6 +10,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Count.h>
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -30,6 +31,8 @@
 #include <tuple>
 #include <unordered_map>
 #include <unordered_set>
+
+#include <tbb/parallel_for.h>
 
 #include "geometry/detail/hashing.h"
 #include "runtime/file_util.h"
@@ -340,48 +343,57 @@ auto guarded(const std::string& what, F&& f) -> decltype(f()) {
 
 }  // namespace
 
+namespace {
+
+// The grid of `path` that `name` names, or (empty) the file's only float grid, or its first level
+// set when it has several; checked to hold float or double values.
+Result<openvdb::GridBase::Ptr> read_chosen_grid(const std::string& path, const std::string& grid_name) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Status::error(path + ": no such file");
+  openvdb::io::File file(path);
+  try {
+    file.open(false);
+  } catch (const openvdb::Exception& e) {
+    return Status::error(path + ": not a readable VDB file (" + std::string(e.what()) + ")");
+  }
+  const openvdb::GridPtrVecPtr metadata = file.readAllGridMetadata();
+  std::string name = grid_name;
+  if (name.empty()) {
+    std::vector<openvdb::GridBase::Ptr> floats, level_sets;
+    for (const auto& g : *metadata)
+      if (is_float_grid(*g)) {
+        floats.push_back(g);
+        if (g->getGridClass() == openvdb::GRID_LEVEL_SET) level_sets.push_back(g);
+      }
+    if (floats.size() == 1) name = floats[0]->getName();
+    else if (!level_sets.empty()) name = level_sets[0]->getName();
+    else if (floats.empty())
+      return Status::error(path + ": no float grid to mesh (grids: " + grid_list(*metadata) + ")");
+    else
+      return Status::error(path + ": several float grids and no level set: name one (grids: " + grid_list(*metadata) +
+                           ")");
+  }
+  const auto named = std::find_if(metadata->begin(), metadata->end(),
+                                  [&](const openvdb::GridBase::Ptr& g) { return g->getName() == name; });
+  if (named == metadata->end())
+    return Status::error(path + ": no grid named '" + name + "' (grids: " + grid_list(*metadata) + ")");
+  if (!is_float_grid(**named))
+    return Status::error(path + ": grid '" + name + "' holds " + (*named)->valueType() +
+                         " values, not float: only float level sets and fog volumes can be meshed");
+  openvdb::GridBase::Ptr base = file.readGrid(name);
+  file.close();
+  return base;
+}
+
+}  // namespace
+
 Result<Mesh> mesh_volume_file(const std::string& path, const VolumeMeshOptions& options, VolumeReport* report) {
   initialize_openvdb();
   const auto t0 = Clock::now();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return Status::error(path + ": no such file");
   return guarded(path, [&]() -> Result<Mesh> {
-    openvdb::GridPtrVecPtr metadata;
-    openvdb::GridBase::Ptr base;
-    {
-      openvdb::io::File file(path);
-      try {
-        file.open(false);
-      } catch (const openvdb::Exception& e) {
-        return Status::error(path + ": not a readable VDB file (" + std::string(e.what()) + ")");
-      }
-      metadata = file.readAllGridMetadata();
-      std::string name = options.grid;
-      if (name.empty()) {
-        std::vector<openvdb::GridBase::Ptr> floats, level_sets;
-        for (const auto& g : *metadata)
-          if (is_float_grid(*g)) {
-            floats.push_back(g);
-            if (g->getGridClass() == openvdb::GRID_LEVEL_SET) level_sets.push_back(g);
-          }
-        if (floats.size() == 1) name = floats[0]->getName();
-        else if (!level_sets.empty()) name = level_sets[0]->getName();
-        else if (floats.empty())
-          return Status::error(path + ": no float grid to mesh (grids: " + grid_list(*metadata) + ")");
-        else
-          return Status::error(path + ": several float grids and no level set: name one (grids: " +
-                               grid_list(*metadata) + ")");
-      }
-      const auto named = std::find_if(metadata->begin(), metadata->end(),
-                                      [&](const openvdb::GridBase::Ptr& g) { return g->getName() == name; });
-      if (named == metadata->end())
-        return Status::error(path + ": no grid named '" + name + "' (grids: " + grid_list(*metadata) + ")");
-      if (!is_float_grid(**named))
-        return Status::error(path + ": grid '" + name + "' holds " + (*named)->valueType() +
-                             " values, not float: only float level sets and fog volumes can be meshed");
-      base = file.readGrid(name);
-      file.close();
-    }
+    auto chosen = read_chosen_grid(path, options.grid);
+    if (!chosen) return chosen.status();
+    const openvdb::GridBase::Ptr base = *chosen;
     VolumeReport rep;
     rep.grid = base->getName();
     const bool level_set = base->getGridClass() == openvdb::GRID_LEVEL_SET;
@@ -478,6 +490,111 @@ Result<std::vector<SurfaceVoxel>> surface_voxels(const Mesh& mesh, float voxel_s
       return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
     });
     return out;
+  });
+}
+
+namespace {
+
+// level_set_surface_voxels over one grid type (float or double values).
+template <class GridT>
+Result<std::vector<SurfaceVoxel>> level_set_voxels(const GridT& grid, const std::string& what, double h,
+                                                   size_t max_voxels) {
+  const openvdb::Vec3d scale = grid.transform().voxelSize();
+  const double g = scale[0];
+  if (!(std::abs(scale[1] - g) <= 1e-9 * g && std::abs(scale[2] - g) <= 1e-9 * g) || !grid.transform().isLinear())
+    return Status::error(what + " has non-uniform or non-linear voxels; only uniform level sets are read");
+  // The band's half width in metres (a level set's background value): the asset's voxel centres
+  // within sqrt(3)/2 voxel of the surface need a signed distance there, with a gradient beside.
+  const double band = std::abs(double(grid.background()));
+  const double need = 0.87 * h + g;
+  if (!(band >= need))
+    return Status::error(what + ": its narrow band (+-" + format_number(band) + " m) is thinner than a voxel of " +
+                         format_number(h) + " m needs; a voxel size up to " + format_number(std::max(0.0, (band - g) / 0.87)) +
+                         " m fits, or rebuild the level set with a wider band");
+  const double area_estimate = double(grid.tree().activeVoxelCount()) * g * g / (2.0 * band / g);
+  const double estimate = 1.5 * area_estimate / (h * h);
+  if (max_voxels > 0 && estimate > double(max_voxels))
+    return Status::error(what + ": about " + std::to_string(size_t(estimate)) + " voxels at " + format_number(h) +
+                         " m exceed the budget of " + std::to_string(max_voxels) + "; a voxel size of " +
+                         format_number(h * std::sqrt(estimate / double(max_voxels)) * 1.01) + " m would fit");
+  using LeafT = typename GridT::TreeType::LeafNodeType;
+  std::vector<const LeafT*> leaves;
+  for (auto it = grid.tree().cbeginLeaf(); it; ++it) leaves.push_back(it.getLeaf());
+  std::vector<std::vector<SurfaceVoxel>> found(leaves.size());
+  const double reach = 0.87 * (h + g) * 1.05;  // grid voxels whose cube can hold a kept centre
+  tbb::parallel_for(size_t(0), leaves.size(), [&](size_t l) {
+    typename GridT::ConstAccessor acc = grid.getConstAccessor();
+    openvdb::tools::GridSampler<typename GridT::ConstAccessor, openvdb::tools::BoxSampler> phi(acc, grid.transform());
+    auto gradient = [&](const glm::dvec3& p) {
+      const double d = 0.5 * g;
+      glm::dvec3 out;
+      for (int a = 0; a < 3; ++a) {
+        openvdb::Vec3d lo(p.x, p.y, p.z), hi(p.x, p.y, p.z);
+        lo[a] -= d;
+        hi[a] += d;
+        out[a] = (double(phi.wsSample(hi)) - double(phi.wsSample(lo))) / (2.0 * d);
+      }
+      return out;
+    };
+    for (auto it = leaves[l]->cbeginValueOn(); it; ++it) {
+      if (!(std::abs(double(*it)) <= reach)) continue;
+      const openvdb::Vec3d w = grid.transform().indexToWorld(it.getCoord());
+      // The asset's voxel centres h * (i, j, k) inside this grid voxel's cube [w - g/2, w + g/2).
+      glm::ivec3 lo, hi;
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = int(std::ceil((w[a] - 0.5 * g) / h));
+        hi[a] = int(std::ceil((w[a] + 0.5 * g) / h));  // exclusive
+      }
+      for (int z = lo.z; z < hi.z; ++z)
+        for (int y = lo.y; y < hi.y; ++y)
+          for (int x = lo.x; x < hi.x; ++x) {
+            const glm::dvec3 c = h * glm::dvec3(x, y, z);
+            const double d0 = double(phi.wsSample(openvdb::Vec3d(c.x, c.y, c.z)));
+            if (!(std::abs(d0) <= 0.87 * h)) continue;  // the nearest surface point is farther than the voxel reaches
+            glm::dvec3 p = c;
+            double d = d0;
+            glm::dvec3 n(0);
+            for (int step = 0; step < 2; ++step) {
+              n = gradient(p);
+              const double n2 = glm::dot(n, n);
+              if (!(n2 > 1e-12)) break;
+              p -= (d / n2) * n;
+              d = double(phi.wsSample(openvdb::Vec3d(p.x, p.y, p.z)));
+            }
+            const glm::dvec3 off = (p - c) / h;
+            if (!(off.x >= -0.5 && off.x < 0.5 && off.y >= -0.5 && off.y < 0.5 && off.z >= -0.5 && off.z < 0.5))
+              continue;
+            n = gradient(p);
+            const double len = glm::length(n);
+            if (!(len > 1e-6)) continue;
+            found[l].push_back({x, y, z, 0u, glm::vec3(p), glm::vec3(n / len)});
+          }
+    }
+  });
+  std::vector<SurfaceVoxel> out;
+  for (std::vector<SurfaceVoxel>& f : found) out.insert(out.end(), f.begin(), f.end());
+  std::sort(out.begin(), out.end(),
+            [](const SurfaceVoxel& a, const SurfaceVoxel& b) { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); });
+  if (out.empty()) return Status::error(what + " has no surface voxel at " + format_number(h) + " m");
+  return out;
+}
+
+}  // namespace
+
+Result<std::vector<SurfaceVoxel>> level_set_surface_voxels(const std::string& path, const VolumeMeshOptions& options,
+                                                           float voxel_size, size_t max_voxels) {
+  initialize_openvdb();
+  if (!(voxel_size > 0) || !std::isfinite(voxel_size))
+    return Status::error(path + ": surface voxels: voxel size must be > 0 (got " + format_number(voxel_size) + ")");
+  return guarded(path, [&]() -> Result<std::vector<SurfaceVoxel>> {
+    auto chosen = read_chosen_grid(path, options.grid);
+    if (!chosen) return chosen.status();
+    const openvdb::GridBase::Ptr base = *chosen;
+    const std::string what = path + ": grid '" + base->getName() + "'";
+    if (base->getGridClass() != openvdb::GRID_LEVEL_SET)
+      return Status::error(what + " is not a level set: its surface voxels need a signed distance (mesh it instead)");
+    if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) return level_set_voxels(*f, what, voxel_size, max_voxels);
+    return level_set_voxels(*openvdb::gridPtrCast<openvdb::DoubleGrid>(base), what, voxel_size, max_voxels);
   });
 }
 

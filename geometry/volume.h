@@ -71,8 +71,10 @@ Result<Mesh> remesh(const Mesh& mesh, const RemeshOptions& options, RemeshReport
 // voxel_size * (i, j, k), side voxel_size (half-open: [c - s/2, c + s/2) per axis).
 struct SurfaceVoxel {
   int32_t x = 0, y = 0, z = 0;
-  uint32_t triangle = 0;  // the mesh triangle that holds `point`
+  uint32_t triangle = 0;  // the mesh triangle that holds `point` (surface_voxels; 0 from a level set)
   glm::vec3 point{0};     // the surface point nearest the voxel's centre, world metres (in the voxel)
+  glm::vec3 normal{0};    // a level set's unit gradient at `point` (level_set_surface_voxels); zero
+                          // from a mesh, whose triangle gives the normal
 };
 
 // The voxels of `mesh`'s surface at `voxel_size`: those that hold the point of the surface nearest
@@ -85,6 +87,18 @@ struct SurfaceVoxel {
 // that fits).
 Result<std::vector<SurfaceVoxel>> surface_voxels(const Mesh& mesh, float voxel_size,
                                                  size_t max_voxels = 200'000'000);
+
+// The same voxels of a level set's zero crossing, read from the grid of `path` that
+// mesh_volume_file would mesh (options.grid; iso and adaptivity unused), with no mesh: voxel
+// (i, j, k) is kept when the surface point nearest its centre c, found by two Newton steps
+// p <- p - phi(p) grad phi(p) / |grad phi(p)|^2 from c (phi trilinear in the grid, its gradient by
+// central differences half a grid voxel apart), lies in the voxel; the voxel's normal is the unit
+// gradient at p. Ascending by (z, y, x). Errors: a missing or unreadable file or grid (as
+// mesh_volume_file), a grid that is not a level set, non-uniform grid voxels, voxel_size not > 0,
+// a narrow band thinner than a voxel of `voxel_size` (the message names the widest voxel size the
+// band holds), more than about `max_voxels` voxels, no voxel at all.
+Result<std::vector<SurfaceVoxel>> level_set_surface_voxels(const std::string& path, const VolumeMeshOptions& options,
+                                                           float voxel_size, size_t max_voxels = 200'000'000);
 
 // Writes `mesh`'s signed-distance level set at `voxel_size` to `path` (.vdb; grid name
 // `grid`), for tests and for hulls saved as volumes.

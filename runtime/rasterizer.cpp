@@ -217,9 +217,10 @@ struct TextureSampler {
 
 // A volume asset's blended voxels (runtime/voxel_index.h): the pixel's surface point, from its
 // depth on the camera ray through the pixel's centre, reads the 8 voxels around it trilinearly
-// over those that show their rgb, renormalised (TextureSampler's rule in 3D). Where none does, the
-// nearest voxel that does within `reach` voxels decides (its state classifies the pixel); beyond,
-// the voxel holding the point decides, and a point in no voxel is unseen_colour.
+// over those that show their rgb, renormalised (TextureSampler's rule in 3D); the nearest of the 8
+// that the band holds classifies the pixel, and decides its colour where none shows rgb. A point
+// none of whose 8 is in the band takes the nearest voxel that shows rgb within `reach` voxels (its
+// state classifies the pixel); beyond, it is a hole (unseen_colour, kEmpty).
 struct VolumeSampler {
   const ViewTexture& tex;
   glm::vec3 unseen;
@@ -261,34 +262,41 @@ struct VolumeSampler {
                          (y + 0.5 - camera.cy) / camera.fy * z, z);
     const glm::dvec3 world = to_world * (cam - camera.t);
     const glm::dvec3 g = (world - origin) * inv_voxel;  // voxel (i, j, k) covers [i, i + 1)
-    const glm::ivec3 holder(int(std::floor(g.x)), int(std::floor(g.y)), int(std::floor(g.z)));
     const glm::dvec3 c = g - 0.5;  // trilinear between voxel centres
     const glm::ivec3 i0(int(std::floor(c.x)), int(std::floor(c.y)), int(std::floor(c.z)));
     const glm::dvec3 a = c - glm::dvec3(i0);
     glm::vec3 sum(0.f);
     float weight = 0.f;
-    int64_t own = -1;  // the holder is one of the 8 (floor(g) is floor(g - 0.5) or one more)
+    // The nearest of the 8 that the band holds classifies the pixel: the holder when it is in the
+    // band (the voxel holding a point is the one whose centre is nearest), else the band's voxel
+    // nearest the point (a curved or oblique surface passes through voxels whose centre's nearest
+    // surface point lies in a neighbour, which are not in the band).
+    int64_t nearest = -1;
+    double nearest_d2 = 0;
     for (int dz = 0; dz < 2; ++dz)
       for (int dy = 0; dy < 2; ++dy)
         for (int dx = 0; dx < 2; ++dx) {
           const glm::ivec3 v = i0 + glm::ivec3(dx, dy, dz);
           const int64_t r = index.find(v);
-          if (v == holder) own = r;
-          if (r < 0 || !TextureSampler::shows_rgb(tex.state[size_t(r)])) continue;
+          if (r < 0) continue;
+          const glm::dvec3 d = glm::dvec3(v) + 0.5 - g;
+          if (const double d2 = glm::dot(d, d); nearest < 0 || d2 < nearest_d2) nearest = r, nearest_d2 = d2;
+          if (!TextureSampler::shows_rgb(tex.state[size_t(r)])) continue;
           const float w = float((dx ? a.x : 1 - a.x) * (dy ? a.y : 1 - a.y) * (dz ? a.z : 1 - a.z));
           sum += w * value(size_t(r));
           weight += w;
         }
-    if (weight > 0.f) {
-      *nearest_state = own >= 0 ? tex.state[size_t(own)] : uint8_t(ViewTexture::kEmpty);
-      return sum * (1.f / weight);
+    if (nearest >= 0) {
+      *nearest_state = tex.state[size_t(nearest)];
+      return weight > 0.f ? sum * (1.f / weight) : value(size_t(nearest));
     }
+    // Off the band: the nearest seen voxel within reach, else a hole.
     if (const int64_t near = reach > 0 ? nearest_shown(g) : -1; near >= 0) {
       *nearest_state = tex.state[size_t(near)];
       return value(size_t(near));
     }
-    *nearest_state = own >= 0 ? tex.state[size_t(own)] : uint8_t(ViewTexture::kEmpty);
-    return own >= 0 ? value(size_t(own)) : unseen;
+    *nearest_state = uint8_t(ViewTexture::kEmpty);
+    return unseen;
   }
 };
 

@@ -70,11 +70,13 @@ void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera&
 // The same for a volume asset (runtime/ASSET_FORMAT.md "Volume assets"; `texture` its blend, one
 // texel per voxel record): any mesh of the surface, its uvs unused. Each pixel's surface point (its
 // depth on the ray through the pixel's centre) reads the 8 voxels around it trilinearly, over
-// those that show their rgb, renormalised as above. Where none does, the nearest voxel that does
-// within options.volume_reach voxel sizes of the point decides (ties: the lower record); beyond
-// that the voxel holding the point decides, and a point in no voxel of the grid is drawn in
-// unseen_colour. The voxel holding the point classifies the pixel (covered, filled), or the
-// nearest voxel where that one decides. `index` is the asset's (VoxelIndex over its bricks).
+// those that show their rgb, renormalised as above. The nearest of those 8 voxels that the asset
+// holds classifies the pixel (covered, filled) and, where none of them shows rgb, gives its colour
+// (a hole among seen voxels stays a hole): the voxel holding the point when the asset has it.
+// Where the asset holds none of the 8 (a mesh that leaves the baked band of voxels), the nearest
+// voxel that shows rgb within options.volume_reach voxel sizes of the point decides (ties: the
+// lower record); beyond that the pixel is drawn in unseen_colour and not covered. `index` is the
+// asset's (VoxelIndex over its bricks).
 void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const VoxelIndex& index,
                         const VoxelGrid& grid, const Camera& camera, const RenderOptions& options, Frame* out);
 

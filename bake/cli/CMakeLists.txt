@@ -33,6 +33,7 @@ add_executable(machtex
   hull.cpp
   info.cpp
   merge.cpp
+  mesh.cpp
   proxy_flags.cpp
   relief_mesh.cpp
   render.cpp

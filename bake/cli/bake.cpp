@@ -88,6 +88,7 @@ int run_bake(const BakeArgs& args) {
   ProxyReport proxy_report;
   auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
   if (!proxy) return report_error(cmd, proxy.message());
+  use_level_set_voxels(args.proxy, *proxy_options, proxy_report, &options);
 
   // The photos are read one at a time as the bake needs them (bake_proxy_from_files).
   PipelineReport rep;
@@ -112,7 +113,7 @@ int run_bake(const BakeArgs& args) {
               proxy_report.summary.c_str());
   std::printf("  texel size %.4g m (%s)%s; split %.2f s, sampling %.2f s (%.1f M rays/s), total %.2f s\n",
               rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
-              !asset->voxel_bricks.empty() ? ", the proxy's surface voxels" : rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs",
+              !asset->voxel_bricks.empty() ? (options.surface_voxels ? ", the level set's surface voxels" : ", the proxy's surface voxels") : rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs",
               rep.stats.split_seconds,
               rep.stats.sampling_seconds, rays_per_s / 1e6, rep.total_seconds);
   if (options.equalize_exposure) {

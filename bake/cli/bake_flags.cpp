@@ -7,6 +7,7 @@
 
 #include "bake/cameras/import.h"
 #include "bake/photos.h"
+#include "geometry/volume.h"
 #include "runtime/file_util.h"
 
 namespace machtex::cli {
@@ -118,6 +119,18 @@ Status use_image_folder(const std::string& images_dir, std::vector<Camera>* came
   return Status::ok();
 }
 
+void use_level_set_voxels(const std::string& proxy_path, const ProxyOptions& proxy, const ProxyReport& report,
+                          PipelineOptions* options) {
+  if (!options->volume || !report.level_set) return;
+  // The voxels sit on the level set's zero crossing, the occlusion rays meet its mesh, which
+  // departs from it by up to about half a grid voxel: unless --ray-offset says otherwise, rays
+  // start a grid voxel out so that a voxel does not shadow itself.
+  if (options->bake.ray_offset == 0.f) options->bake.ray_offset = float(report.voxel_size);
+  options->surface_voxels = [proxy_path, volume = proxy.volume](float voxel_size) {
+    return level_set_surface_voxels(proxy_path, volume, voxel_size);
+  };
+}
+
 Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
                                     const BakeOptionArgs& args, const std::string& images_dir) {
   BakeInputs in;
@@ -130,6 +143,8 @@ Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::st
   auto proxy = load_proxy(proxy_path, *proxy_options, &in.proxy_report);
   if (!proxy) return proxy.status();
   in.proxy = std::move(*proxy);
+  in.proxy_path = proxy_path;
+  in.proxy_options = *proxy_options;
   std::vector<std::vector<uint8_t>> alpha;
   auto photos = load_photos(in.cameras, args.alpha == "auto" ? &alpha : nullptr);
   if (!photos) return photos.status();

@@ -52,6 +52,8 @@ Result<PipelineOptions> to_pipeline_options(const BakeOptionArgs& args);
 
 struct BakeInputs {
   Mesh proxy;
+  std::string proxy_path;
+  ProxyOptions proxy_options;
   ProxyReport proxy_report;
   std::vector<Camera> cameras;
   std::vector<Image> photos;  // linear light, one per camera
@@ -67,6 +69,15 @@ Status use_image_folder(const std::string& images_dir, std::vector<Camera>* came
 // Reads the cameras (--camera-format), the proxy (its options), the photos and their masks
 // (alpha channels with --alpha auto, and --masks).
 // `images_dir`: as use_image_folder. Errors name the file.
+// With --texture-space volume (options->volume) and a level-set proxy (a .vdb level set, not
+// remeshed: report.level_set), the bake's voxels come from the grid itself
+// (geometry/volume.h level_set_surface_voxels) instead of from its mesh, which the bake's rays
+// and the asset's drawing still use; occlusion rays then start a grid voxel out unless
+// --ray-offset is given (the mesh departs from the zero crossing by up to about half a voxel).
+// Otherwise nothing changes.
+void use_level_set_voxels(const std::string& proxy_path, const ProxyOptions& proxy, const ProxyReport& report,
+                          PipelineOptions* options);
+
 Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
                                     const BakeOptionArgs& args, const std::string& images_dir = "");
 

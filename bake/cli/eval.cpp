@@ -1,4 +1,4 @@
-// machtex eval --proxy P --cameras C [--images DIR] [--every K] [--json FILE] --out DIR
+// machtex eval --proxy P --cameras C [--images DIR] [--every K] [--texture-space volume [--mesh M]] [--json FILE] --out DIR
 // Leave-one-out on a real capture (bake/eval/eval.h): per held-out photo, bake without it, render its
 // camera as a pinhole camera in every mode, measure against the photo resampled to that camera.
 //
@@ -9,7 +9,8 @@
 //     coverage_pixels (the measured mask), eroded_pixels, photo_mach_bands, bake_seconds and
 //     bake_stages (atlas, split, exposure and sampling seconds), render_seconds, metric_seconds,
 //     and modes with the keys above
-//   cameras, every, evaluated_views, measured_views, proxy, texel_size, atlas, blend, metric,
+//   cameras, every, evaluated_views, measured_views, proxy, texel_size, atlas, texture_space
+//   ("atlas" | "volume"), voxels (volume), mesh (the mesh played on, or null), blend, metric,
 //   masks, exposure, bake_seconds, seconds
 // A non-finite figure (edge fidelity against a photo with no edges) is null.
 
@@ -23,6 +24,7 @@
 #include "bake/cli/commands.h"
 #include "runtime/io/blend_flags.h"
 #include "bake/eval/eval.h"
+#include "geometry/mesh_io.h"
 #include "runtime/file_util.h"
 
 namespace machtex::cli {
@@ -34,6 +36,7 @@ struct EvalArgs {
   int every = 1;
   BakeOptionArgs bake;
   BlendFlags blend;
+  VolumeFlags volume;
 };
 
 nlohmann::json mode_json(const ModeMetrics& m) {
@@ -59,6 +62,9 @@ nlohmann::json report_json(const EvalArgs& args, const BakeInputs& in, const Eva
   j["texel_size"] = r.texel_size;
   j["texel_size_derived"] = r.texel_size_derived;
   j["atlas"] = {{"width", r.atlas_width}, {"height", r.atlas_height}, {"valid_texels", r.valid_texels}};
+  j["texture_space"] = r.volume ? "volume" : "atlas";
+  if (r.volume) j["voxels"] = r.valid_texels;
+  j["mesh"] = args.volume.mesh.empty() ? nlohmann::json(nullptr) : nlohmann::json(args.volume.mesh);
   j["blend"] = {{"weights", to_string(o.blend.weighting)}, {"k", o.blend.k}, {"fdi_width", o.blend.fdi_width}};
   j["metric"] = {{"sigma", o.metrics.sigma}, {"threshold", o.metrics.threshold},
                  {"match_radius", o.metrics.match_radius}, {"erosion_radius", mach_erosion_radius(o.metrics)}};
@@ -102,8 +108,13 @@ void print_table(const EvalArgs& args, const BakeInputs& in, const EvalResult& r
   std::printf("machtex eval: %zu cameras, %zu views held out (every %d), %zu measured; proxy %s, %zu triangles\n",
               in.cameras.size(), r.views.size(), args.every, r.measured_views, in.proxy_report.kind.c_str(),
               in.proxy_report.triangles);
-  std::printf("  atlas %dx%d, %zu valid texels, texel size %.4g m (%s)\n", r.atlas_width, r.atlas_height,
-              r.valid_texels, r.texel_size, r.texel_size_derived ? "derived from all cameras" : "given");
+  if (r.volume)
+    std::printf("  volume of %zu voxels, voxel size %.4g m (%s)%s\n", r.valid_texels, r.texel_size,
+                r.texel_size_derived ? "derived from all cameras" : "given",
+                args.volume.mesh.empty() ? "" : (", played on " + args.volume.mesh).c_str());
+  else
+    std::printf("  atlas %dx%d, %zu valid texels, texel size %.4g m (%s)\n", r.atlas_width, r.atlas_height,
+                r.valid_texels, r.texel_size, r.texel_size_derived ? "derived from all cameras" : "given");
   std::printf("\n%-16s %9s   %-22s   %-22s %7s\n", "view", "coverage", "PSNR nearest/linear/fdi",
               "F1 nearest/linear/fdi", "bake s");
   for (const ViewEval& v : r.views) {
@@ -135,6 +146,10 @@ int run_eval(const EvalArgs& args) {
   BlendOptions blend;
   const Status blend_flags = apply_blend_flags(args.blend, &blend);
   if (!blend_flags) return report_error(cmd, blend_flags.message());
+  RenderOptions render;
+  if (const Status volume = apply_volume_flags(args.volume, &render); !volume) return report_error(cmd, volume.message());
+  if (!args.volume.mesh.empty() && !pipeline->volume)
+    return report_error(cmd, "--mesh needs --texture-space volume (an atlas bake's texels are its proxy's uvs)");
 
   auto in = load_bake_inputs(args.proxy, args.cameras, args.bake, args.images);
   if (!in) return report_error(cmd, in.message());
@@ -145,9 +160,17 @@ int run_eval(const EvalArgs& args) {
   EvalOptions options;
   options.pipeline = std::move(*pipeline);
   options.pipeline.masks = std::move(in->masks);
+  use_level_set_voxels(in->proxy_path, in->proxy_options, in->proxy_report, &options.pipeline);
   options.every = args.every;
   options.blend = blend;
   options.image_dir = args.out;
+  options.volume_reach = render.volume_reach;
+  if (!args.volume.mesh.empty()) {
+    auto mesh = read_mesh(args.volume.mesh);
+    if (!mesh) return report_error(cmd, mesh.message());
+    if (mesh->triangle_count() == 0) return report_error(cmd, args.volume.mesh + ": no triangles");
+    options.play_mesh = std::move(*mesh);
+  }
   auto result = evaluate_leave_one_out(in->proxy, in->cameras, in->photos, options, terminal_progress());
   if (!result) return report_error(cmd, result.message());
   if (!args.json.empty()) {
@@ -177,6 +200,7 @@ void add_eval_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--json", args->json, "also write the figures as JSON");
   add_bake_options(cmd, &args->bake);
   add_blend_flags(cmd, &args->blend);
+  add_volume_flags(cmd, &args->volume, "obj, ply, off, stl, om");
   cmd->callback([&ctx, args] { ctx.exit_code = run_eval(*args); });
 }
 

@@ -109,6 +109,7 @@ int main(int argc, char** argv) {
   cli::add_info_command(app, ctx);
   cli::add_relief_mesh_command(app, ctx);
   cli::add_merge_command(app, ctx);
+  cli::add_mesh_command(app, ctx);
   cli::add_render_command(app, ctx);
   cli::add_split_command(app, ctx);
   try {

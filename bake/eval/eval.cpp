@@ -121,6 +121,11 @@ Status validate(const EvalOptions& o) {
     return Status::error("k must be between 1 and " + std::to_string(kMaxBlendCameras));
   if (!(o.blend.fdi_width >= 0) || !std::isfinite(o.blend.fdi_width))
     return Status::error("the fdi width must be a finite number >= 0");
+  if (o.play_mesh.triangle_count() > 0 && !o.pipeline.volume)
+    return Status::error("only a volume bake plays on another mesh (--texture-space volume)");
+  if (o.play_mesh.triangle_count() > 0) MACHTEX_RETURN_IF_ERROR(validate(o.play_mesh, "the mesh to play on"));
+  if (!(o.volume_reach >= 0) || !std::isfinite(o.volume_reach))
+    return Status::error("the volume reach must be a finite number of voxels >= 0");
   return Status::ok();
 }
 
@@ -169,6 +174,7 @@ Result<Asset> bake_without(const Mesh& proxy, const std::vector<Camera>& cameras
   result->atlas_width = report.atlas_width;
   result->atlas_height = report.atlas_height;
   result->valid_texels = report.valid_texels;
+  result->volume = po.volume;
   Asset asset = Asset::from_data(std::move(*data));
   view->bake_seconds = seconds_since(t0);
   view->atlas_seconds = report.atlas_seconds;
@@ -188,12 +194,17 @@ Status measure_view(const Asset& asset, const Camera& cam, const Image& photo, c
   const auto t0 = Clock::now();
   PlaybackOptions playback;
   playback.blend = options.blend;
+  playback.render.volume_reach = options.volume_reach;
+  const Mesh& drawn = options.play_mesh;
+  if (drawn.triangle_count() > 0)
+    playback.mesh = {{drawn.positions.data(), drawn.positions.size()}, {}, {drawn.indices.data(), drawn.indices.size()}};
   const Camera pinhole = pinhole_camera(cam);
   const PinholePhoto truth = undistort_to_pinhole(photo, cam, mask_in);
   std::optional<TruthFrame> prepared;
   // The hole-fill plan depends on the asset only: once for the modes of this view.
   std::unique_ptr<HoleFill> holes;
-  if (playback.holes == HoleMode::fill && unseen_texel_count(asset.view()) > 0)
+  // (A volume's holes stay holes: the fill reads an atlas's neighbourhoods.)
+  if (playback.holes == HoleMode::fill && !asset.view().is_volume() && unseen_texel_count(asset.view()) > 0)
     holes = std::make_unique<HoleFill>(asset.view());
   for (int m = 0; m < kEvalModeCount && !view->skipped; ++m) {
     playback.blend.mode = kEvalModes[size_t(m)];

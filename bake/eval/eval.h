@@ -26,6 +26,7 @@
 #include "bake/pipeline.h"
 #include "geometry/mesh.h"
 #include "runtime/blend.h"
+#include "runtime/rasterizer.h"
 #include "runtime/camera.h"
 #include "runtime/image.h"
 #include "runtime/progress.h"
@@ -70,6 +71,11 @@ struct EvalOptions {
   // drawn only inside the measured mask (dark blue outside it); the folder is made when the
   // first image is written.
   std::string image_dir;
+  // A volume bake (pipeline.volume) is drawn on this mesh of the surface instead of the proxy when
+  // it has triangles (PlaybackOptions::mesh; runtime/rasterizer.h volume_reach), so that one bake
+  // is measured on several meshes; an atlas bake refuses it.
+  Mesh play_mesh;
+  float volume_reach = RenderOptions{}.volume_reach;
 };
 Status validate(const EvalOptions& options);
 
@@ -107,7 +113,8 @@ struct EvalResult {
   float texel_size = 0;         // metres per texel, as used by every bake
   bool texel_size_derived = false;
   int atlas_width = 0, atlas_height = 0;
-  size_t valid_texels = 0;
+  size_t valid_texels = 0;      // atlas texels or, for a volume bake, voxels
+  bool volume = false;          // a volume bake (EvalOptions::pipeline.volume)
   double seconds = 0;           // the whole evaluation
   double bake_seconds = 0;      // the bakes' share
 };

@@ -479,5 +479,71 @@ TEST(SurfaceVoxels, BadInputIsRefusedWithOneLine) {
   EXPECT_EQ(big.message().find('\n'), std::string::npos);
 }
 
+// An analytic sphere's level set read without a mesh (level_set_surface_voxels): each voxel holds
+// its surface point on the sphere, with the radial normal, and the voxels are those a fine mesh of
+// the same sphere gives.
+TEST(SurfaceVoxels, ALevelSetGivesItsSurfacesVoxelsWithoutAMesh) {
+  openvdb::initialize();
+  const std::string path = test::scratch_dir() + "/ball.vdb";
+  const openvdb::Vec3f centre(0.13f, -0.07f, 0.02f);
+  auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(0.5f, centre, 0.01f);  // band +-3 voxels
+  ls->setName("ball");
+  openvdb::io::File(path).write({ls});
+  const float h = 0.012f;
+  auto v = level_set_surface_voxels(path, {}, h);
+  ASSERT_TRUE(v) << v.message();
+  const glm::vec3 o(centre.x(), centre.y(), centre.z());
+  std::set<std::tuple<int, int, int>> cells;
+  for (const SurfaceVoxel& s : *v) {
+    const glm::vec3 c = h * glm::vec3(s.x, s.y, s.z);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GE(s.point[k] - c[k], -0.5f * h - 1e-6f);
+      ASSERT_LT(s.point[k] - c[k], 0.5f * h + 1e-6f);
+    }
+    EXPECT_NEAR(glm::length(s.point - o), 0.5f, 0.001f);
+    EXPECT_GT(glm::dot(s.normal, glm::normalize(s.point - o)), 0.999f);
+    cells.insert({s.x, s.y, s.z});
+  }
+  EXPECT_EQ(cells.size(), v->size());
+  for (size_t i = 1; i < v->size(); ++i)
+    ASSERT_LT(std::make_tuple((*v)[i - 1].z, (*v)[i - 1].y, (*v)[i - 1].x), std::make_tuple((*v)[i].z, (*v)[i].y, (*v)[i].x));
+  // The same voxels as a fine mesh of the sphere (its polygons within 0.3 mm of it), but where
+  // the two surfaces put a voxel's nearest point either side of its border.
+  Mesh ball = test::sphere(6, 0.5f);
+  for (glm::vec3& p : ball.positions) p += o;
+  auto from_mesh = surface_voxels(ball, h);
+  ASSERT_TRUE(from_mesh) << from_mesh.message();
+  size_t both = 0;
+  for (const SurfaceVoxel& s : *from_mesh) both += cells.count({s.x, s.y, s.z});
+  const double jaccard = double(both) / double(v->size() + from_mesh->size() - both);
+  std::printf("sphere r = 0.5 m at %.3f m: level set %zu voxels, mesh %zu, Jaccard %.3f\n", h, v->size(),
+              from_mesh->size(), jaccard);
+  EXPECT_GT(jaccard, 0.9);
+}
+
+TEST(SurfaceVoxels, LevelSetErrorsAreOneLine) {
+  const std::string grids = write_test_grids();  // "surface": level set at 0.02 m, band +-0.06 m
+  auto expect_error = [](const Result<std::vector<SurfaceVoxel>>& r, const std::string& needle) {
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.message().find(needle), std::string::npos) << r.message();
+    EXPECT_EQ(r.message().find('\n'), std::string::npos);
+  };
+  VolumeMeshOptions fog;
+  fog.grid = "density";
+  expect_error(level_set_surface_voxels(grids, fog, 0.02f), "is not a level set");
+  VolumeMeshOptions surface;
+  surface.grid = "surface";
+  expect_error(level_set_surface_voxels(grids, surface, 0.1f), "narrow band");
+  expect_error(level_set_surface_voxels(grids, surface, 0.f), "voxel size must be > 0");
+  expect_error(level_set_surface_voxels(grids, surface, 0.02f, 100), "exceed the budget");
+  expect_error(level_set_surface_voxels(grids + ".missing.vdb", surface, 0.02f), "no such file");
+  VolumeMeshOptions missing;
+  missing.grid = "nope";
+  expect_error(level_set_surface_voxels(grids, missing, 0.02f), "no grid named 'nope'");
+  auto ok = level_set_surface_voxels(grids, surface, 0.02f);
+  ASSERT_TRUE(ok) << ok.message();
+  EXPECT_GT(ok->size(), 1000u);
+}
+
 }  // namespace
 }  // namespace machtex

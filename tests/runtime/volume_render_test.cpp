@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "runtime/playback.h"
 #include "runtime/rasterizer.h"
@@ -26,10 +27,12 @@ struct VoxelPlane {
   VoxelIndex index;
   ViewTexture texture;            // voxel (i, 0, k) shows (i, k, 0.5) / kSide, every one seen
 
-  VoxelPlane() {
+  // `keep(i, k)`: whether the band holds voxel (i, 0, k) (default: all).
+  explicit VoxelPlane(const std::function<bool(int, int)>& keep = nullptr) {
     std::vector<glm::ivec3> voxels;
     for (int k = 0; k < kSide; ++k)
-      for (int i = 0; i < kSide; ++i) voxels.push_back({i, 0, k});
+      for (int i = 0; i < kSide; ++i)
+        if (!keep || keep(i, k)) voxels.push_back({i, 0, k});
     bricks = test::bricks_of(voxels, &order);
     index = VoxelIndex({bricks.data(), bricks.size()});
     texture.width = int(kVolumeRowTexels);
@@ -115,6 +118,27 @@ TEST(VolumeRender, AFinerTessellationOfTheSameSurfaceDrawsTheSameFrame) {
   for (size_t i = 0; i < coarse.color.pixels.size(); ++i)
     worst = std::max(worst, std::abs(coarse.color.pixels[i] - fine.color.pixels[i]));
   EXPECT_LT(worst, 1e-5f);
+}
+
+// A curved or oblique surface passes through voxels that the band does not hold (their centre's
+// nearest surface point lies in a neighbour): the pixels whose points they hold are covered all
+// the same, classified and coloured by the band's voxels around them.
+TEST(VolumeRender, AVoxelTheBandLacksDoesNotHoleThePixelsItHolds) {
+  const VoxelPlane p([](int i, int k) { return (i + 2 * k) % 5 != 0; });  // a fifth of the voxels gone
+  const Frame f = draw(p, Square(0.f, 1));
+  const Camera cam = front_camera();
+  size_t in_lacking = 0;
+  for (int y = 0; y < f.height; ++y)
+    for (int x = 0; x < f.width; ++x) {
+      const size_t i = size_t(y) * f.width + x;
+      if (!f.proxy[i]) continue;
+      ASSERT_TRUE(f.coverage[i]) << x << "," << y;
+      const glm::dvec3 w = pixel_point(cam, x, y, f.depth[i]);
+      const int vi = int(std::floor((w.x - kGrid.origin[0]) / kVoxel)), vk = int(std::floor((w.z - kGrid.origin[2]) / kVoxel));
+      in_lacking += (vi + 2 * vk) % 5 == 0;
+      EXPECT_NEAR(f.color.row(y)[3 * x + 2], 0.5f, 1e-6);
+    }
+  EXPECT_GT(in_lacking, 200u);
 }
 
 TEST(VolumeRender, PointsOffTheBandReachForTheNearestSeenVoxelAndBeyondAreHoles) {
