@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "py_common.h"
+#include "runtime/io/draw_mesh.h"
 #include "runtime/parallel.h"
 
 namespace machtex::py {
@@ -176,9 +177,36 @@ pyb::dtype seam_crossing_dtype() {
                     {0, 4, 8, 12, 16, 24}, 32);
 }
 pyb::dtype gutter_dtype() { return make_dtype({{"texel", "<u4"}, {"source", "<u4"}}, {0, 4}, 8); }
+pyb::dtype voxel_brick_dtype() {
+  return make_dtype({{"x", "<i4"}, {"y", "<i4"}, {"z", "<i4"}, {"first", "<u4"}, {"occupancy", "(8,)<u8"}}, {0, 4, 8, 12, 16},
+                    80);
+}
 pyb::dtype candidate_dtype() {
   return make_dtype({{"sample", "(2,)<u4"}, {"weight", "(2,)<f4"}, {"camera", "(2,)<u2"}, {"t_m", "(2,3)<f4"}},
                     {0, 8, 16, 20}, 44);
+}
+
+// py_common.h
+std::shared_ptr<DrawMesh> draw_mesh_from(const pyb::object& mesh) {
+  if (mesh.is_none()) return nullptr;
+  if (!pyb::isinstance<pyb::tuple>(mesh) || pyb::len(mesh) != 2) raise("mesh: expected (positions (n, 3), indices (m, 3))");
+  const pyb::tuple t = pyb::reinterpret_borrow<pyb::tuple>(mesh);
+  auto p = pyb::array_t<float, pyb::array::c_style | pyb::array::forcecast>::ensure(t[0]);
+  auto i = pyb::array_t<int64_t, pyb::array::c_style | pyb::array::forcecast>::ensure(t[1]);
+  if (!p || p.ndim() != 2 || p.shape(1) != 3) raise("mesh: positions must be an (n, 3) array");
+  if (!i || i.ndim() != 2 || i.shape(1) != 3 || i.shape(0) == 0) raise("mesh: indices must be an (m, 3) array, m > 0");
+  auto out = std::make_shared<DrawMesh>();
+  for (pyb::ssize_t v = 0; v < p.shape(0); ++v) {
+    const glm::vec3 q(p.at(v, 0), p.at(v, 1), p.at(v, 2));
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) raise("mesh: position " + std::to_string(v) + " is not finite");
+    out->positions.push_back(q);
+  }
+  for (pyb::ssize_t k = 0; k < i.size(); ++k) {
+    const int64_t v = i.data()[k];
+    if (v < 0 || v >= p.shape(0)) raise("mesh: index " + std::to_string(v) + " names no position");
+    out->indices.push_back(uint32_t(v));
+  }
+  return out;
 }
 
 bool interrupted_progress(const char*, float) {

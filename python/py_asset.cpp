@@ -9,6 +9,7 @@
 #include "runtime/io/image_io.h"
 #include "runtime/parallel.h"
 #include "runtime/sample_codec.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex::py {
 namespace {
@@ -247,6 +248,54 @@ void bind_asset_seams_and_relief(AssetClass& c) {
          "the texel record whose colour it repeats after each blend");
 }
 
+// A volume asset's grid and voxel index (runtime/ASSET_FORMAT.md "Volume assets").
+void bind_asset_volume(AssetClass& c) {
+  c.def_property_readonly("is_volume", [](const pyb::object& s) { return av(s).is_volume(); },
+                          "whether the asset's texel records are the voxels of a sparse grid (bake --texture-space volume)")
+      .def_property_readonly("voxel_grid", [](const pyb::object& s) -> pyb::object {
+        const AssetView& a = av(s);
+        if (!a.is_volume()) return pyb::none();
+        pyb::dict d;
+        d["origin"] = pyb::make_tuple(a.voxel_grid.origin[0], a.voxel_grid.origin[1], a.voxel_grid.origin[2]);
+        d["voxel_size"] = a.voxel_grid.voxel_size;
+        return d;
+      }, "{'origin': the corner of voxel (0, 0, 0), world metres, 'voxel_size': metres} (VOXG); None for an atlas\n"
+         "asset. Voxel (i, j, k) covers origin + voxel_size * [i, i + 1) x [j, j + 1) x [k, k + 1).")
+      .def_property_readonly("voxel_bricks", [](const pyb::object& s) {
+        const AssetView& a = av(s);
+        return view(voxel_brick_dtype(), {pyb::ssize_t(a.voxel_bricks.size)}, {80}, a.voxel_bricks.data, s);
+      }, "(bricks,) VOXEL_BRICK_DTYPE (VOXB, 80 bytes): the index, bricks of 8^3 voxels strictly ascending by\n"
+         "(z, y, x): 'x', 'y', 'z' i4 brick coordinates (voxels 8 x .. 8 x + 7), 'first' u4 the record of its\n"
+         "first voxel, 'occupancy' (8,) u8: voxel (a, b, c) of the brick is bit a + 8 b of word c. Empty for an\n"
+         "atlas asset.")
+      .def("voxel_coords", [](const pyb::object& s) {
+        const AssetView& a = av(s);
+        if (!a.is_volume()) raise("voxel_coords: not a volume asset (it has no voxel grid)");
+        const VoxelIndex index(a.voxel_bricks);
+        std::vector<int32_t> out(3 * index.voxel_count());
+        parallel_for(index.voxel_count(), 1 << 14, [&](size_t b, size_t e) {
+          for (size_t r = b; r < e; ++r) {
+            const glm::ivec3 v = index.voxel(r);
+            out[3 * r] = v.x, out[3 * r + 1] = v.y, out[3 * r + 2] = v.z;
+          }
+        });
+        return adopt(std::move(out), {pyb::ssize_t(index.voxel_count()), 3});
+      }, "(texel records, 3) int32: each record's voxel (i, j, k), decoded from the index (a new array)")
+      .def("voxel_records", [](const pyb::object& s, const pyb::handle& coords) {
+        const AssetView& a = av(s);
+        if (!a.is_volume()) raise("voxel_records: not a volume asset (it has no voxel grid)");
+        auto c = pyb::array_t<int32_t, pyb::array::c_style | pyb::array::forcecast>::ensure(coords);
+        if (!c || c.ndim() != 2 || c.shape(1) != 3) raise("voxel_records: expected an (n, 3) array of voxel coordinates");
+        const VoxelIndex index(a.voxel_bricks);
+        const size_t n = size_t(c.shape(0));
+        std::vector<int64_t> out(n);
+        const int32_t* p = c.data();
+        for (size_t i = 0; i < n; ++i) out[i] = index.find({p[3 * i], p[3 * i + 1], p[3 * i + 2]});
+        return adopt(std::move(out), {pyb::ssize_t(n)});
+      }, pyb::arg("coords"), "(n,) int64: the texel record of each voxel (i, j, k) of `coords` (n, 3), -1 where the grid\n"
+         "has none");
+}
+
 // Arrays derived from the tables (new arrays, not views) and repr.
 void bind_asset_derived(AssetClass& c) {
   c.def(
@@ -330,6 +379,7 @@ void bind_asset_class(pyb::module_& m) {
   m.attr("SAMPLE_HALF_DTYPE") = sample_half_dtype();
   m.attr("SEAM_CROSSING_DTYPE") = seam_crossing_dtype();
   m.attr("GUTTER_DTYPE") = gutter_dtype();
+  m.attr("VOXEL_BRICK_DTYPE") = voxel_brick_dtype();
   m.attr("TEXEL_UNSEEN") = int(kTexelUnseen);
 
   AssetClass c(m, "Asset",
@@ -339,6 +389,7 @@ void bind_asset_class(pyb::module_& m) {
   bind_asset_reading(c);
   bind_asset_tables(c);
   bind_asset_seams_and_relief(c);
+  bind_asset_volume(c);
   bind_asset_derived(c);
 }
 

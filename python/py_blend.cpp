@@ -6,6 +6,7 @@
 
 #include "py_bind_types.h"
 #include "py_common.h"
+#include "runtime/io/draw_mesh.h"
 #include "runtime/blend.h"
 #include "runtime/relief.h"
 #include "runtime/hole_fill.h"
@@ -193,22 +194,27 @@ void bind_seam_options(pyb::module_& m) {
 // machtex.RenderOptions and ReliefOptions.
 void bind_render_options(pyb::module_& m) {
   pyb::class_<RenderOptions>(m, "RenderOptions",
-                             "The rasteriser's options: background and unseen_colour (linear RGB), near_plane (metres).")
-      .def(pyb::init([](const pyb::handle& background, const pyb::handle& unseen, float near_plane) {
+                             "The rasteriser's options: background and unseen_colour (linear RGB), near_plane (metres),\n"
+                             "volume_reach (voxel sizes; volume assets: how far a pixel off the voxels reaches).")
+      .def(pyb::init([](const pyb::handle& background, const pyb::handle& unseen, float near_plane, float volume_reach) {
              RenderOptions r;
              r.background = to_vec3(background, "background");
              r.unseen_colour = to_vec3(unseen, "unseen_colour");
              r.near_plane = near_plane;
+             r.volume_reach = volume_reach;
              if (!(near_plane > 0.f) || !std::isfinite(near_plane)) raise("near_plane must be a finite number > 0");
+             if (!(volume_reach >= 0.f) || !std::isfinite(volume_reach)) raise("volume_reach must be a finite number >= 0");
              return r;
            }),
            arg("background") = std::vector<float>{0, 0, 0}, arg("unseen_colour") = std::vector<float>{1, 0, 1},
-           arg("near_plane") = RenderOptions{}.near_plane)
+           arg("near_plane") = RenderOptions{}.near_plane, arg("volume_reach") = RenderOptions{}.volume_reach)
       .def_property("background", [](const RenderOptions& r) { return from_vec3(r.background); },
                     [](RenderOptions& r, const pyb::handle& v) { r.background = to_vec3(v, "background"); })
       .def_property("unseen_colour", [](const RenderOptions& r) { return from_vec3(r.unseen_colour); },
                     [](RenderOptions& r, const pyb::handle& v) { r.unseen_colour = to_vec3(v, "unseen_colour"); })
-      .def_readwrite("near_plane", &RenderOptions::near_plane);
+      .def_readwrite("near_plane", &RenderOptions::near_plane)
+      .def_readwrite("volume_reach", &RenderOptions::volume_reach,
+                     "volume assets: voxel sizes a pixel off the baked voxels reaches for the nearest seen one");
 
   pyb::class_<ReliefOptions>(m, "ReliefOptions",
                              "The parallax march over an asset's heights (runtime/relief.h): enabled (march when the asset\n"
@@ -564,17 +570,25 @@ void bind_blend_functions(pyb::module_& m) {
         "fdi's share of the best camera's t_m: clamp(0.5 + (w_best - w_second) / (2 W), 0, 1).");
   m.def(
       "render_view",
-      [](const Asset& asset, const ViewTexture& texture, const Camera& camera, const RenderOptions& options) {
+      [](const Asset& asset, const ViewTexture& texture, const Camera& camera, const RenderOptions& options,
+         const pyb::object& mesh) {
         check_texture(asset.view(), texture, "texture");
         check(validate(camera));
         if (camera.width > 16384 || camera.height > 16384) raise("render_view: camera larger than 16384 pixels");
+        if (!(options.volume_reach >= 0.f) || !std::isfinite(options.volume_reach))
+          raise("volume_reach must be a finite number >= 0");
+        const std::shared_ptr<DrawMesh> own = draw_mesh_from(mesh);
+        if (own && !asset.view().is_volume())
+          raise("render_view: only a volume asset is drawn on another mesh (an atlas asset's texels are its mesh's uvs)");
         Frame f;
-        render_view(mesh_view(asset.view()), texture, camera, options, &f);
+        render_asset_view(asset.view(), own ? own->view() : mesh_view(asset.view()), texture, camera, options, &f);
         return f;
       },
-      arg("asset"), arg("texture"), arg("camera"), arg("options") = RenderOptions{},
+      arg("asset"), arg("texture"), arg("camera"), arg("options") = RenderOptions{}, arg("mesh") = pyb::none(),
       "The software rasteriser: draws the asset's proxy mesh with `texture` as `camera` sees it (pinhole,\n"
-      "bilinear, depth-tested, its resolution; distortion ignored).");
+      "bilinear, depth-tested, its resolution; distortion ignored). A volume asset reads its voxels\n"
+      "trilinearly at each pixel's surface point, and `mesh` (positions (n, 3), indices (m, 3)) draws another\n"
+      "mesh of its surface.");
 
   struct PyHoleFill {
     pyb::object asset;  // keeps it alive
@@ -582,6 +596,8 @@ void bind_blend_functions(pyb::module_& m) {
   };
   pyb::class_<PyHoleFill>(m, "HoleFill", "The asset's hole-fill plan (runtime/hole_fill.h): build once, apply per view.")
       .def(pyb::init([](const pyb::object& asset) {
+             if (asset.cast<const Asset&>().view().is_volume())
+               raise("HoleFill: a volume asset's holes are not filled (the fill reads an atlas's neighbourhoods)");
              return PyHoleFill{asset, std::make_unique<HoleFill>(asset.cast<const Asset&>().view())};
            }),
            arg("asset"))

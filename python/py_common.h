@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "runtime/image.h"
+#include "runtime/io/draw_mesh.h"
 #include "runtime/status.h"
 
 namespace machtex::py {
@@ -92,6 +93,10 @@ pyb::dtype sample8_dtype();
 pyb::dtype sample_half_dtype();
 pyb::dtype seam_crossing_dtype();
 pyb::dtype gutter_dtype();
+pyb::dtype voxel_brick_dtype();
+// A mesh of one's own for a volume asset (PlaybackOptions::mesh): None, or (positions (n, 3)
+// float, indices (m, 3) integer), copied; a bad array raises machtex.Error.
+std::shared_ptr<DrawMesh> draw_mesh_from(const pyb::object& mesh);
 pyb::dtype candidate_dtype();
 
 // A ProgressFn that cancels on Ctrl-C (PyErr_CheckSignals), so long calls stay interruptible.

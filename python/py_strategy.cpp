@@ -8,6 +8,7 @@
 
 #include "py_bind_types.h"
 #include "py_common.h"
+#include "runtime/io/draw_mesh.h"
 #include "runtime/seams.h"
 #include "runtime/tm_strategy.h"
 
@@ -218,7 +219,10 @@ namespace {
 struct PyPlayback {
   pyb::object asset, strategy;
   std::unique_ptr<Playback> playback;
+  std::shared_ptr<DrawMesh> mesh;  // a volume asset's mesh of one's own (PlaybackOptions::mesh)
 };
+
+
 
 struct PySeamBlender {
   pyb::object asset, strategy;
@@ -360,12 +364,20 @@ void bind_drivers(pyb::module_& m) {
   pyb::class_<PyPlayback>(m, "Playback",
                           "The playback object (runtime/playback.h): plays views one after another through the blend, the\n"
                           "seam strategy (options.seams, or `strategy`: a SeamStrategy, 'smooth', 'cut'), the hole fill and\n"
-                          "the rasteriser, keeping the temporal state between them. Keeps its asset and strategy alive.")
-      .def(pyb::init([](const pyb::object& asset, PlaybackOptions options, const pyb::object& strategy) {
+                          "the rasteriser, keeping the temporal state between them. Keeps its asset and strategy alive.\n"
+                          "mesh: a volume asset drawn on another mesh of its surface, (positions (n, 3), indices (m, 3))\n"
+                          "(copied); an atlas asset refuses one.")
+      .def(pyb::init([](const pyb::object& asset, PlaybackOptions options, const pyb::object& strategy,
+                        const pyb::object& mesh) {
              validate(options);
              std::shared_ptr<TmStrategy> s = strategy_from(strategy, &options);
-             PyPlayback p{asset, strategy, nullptr};
+             PyPlayback p{asset, strategy, nullptr, draw_mesh_from(mesh)};
              const AssetView& a = asset.cast<const Asset&>().view();
+             if (p.mesh) options.mesh = p.mesh->view();
+             // A strategy of one's own reads the neighbourhoods as a built-in one does.
+             PlaybackOptions checked = options;
+             if (s) checked.seams.strategy = SeamStrategy::smooth;
+             check(check_playback(a, checked, "asset"));
              {
                CallScope scope(pyb::none(), asset);
                p.playback = s ? std::make_unique<Playback>(a, options, s) : std::make_unique<Playback>(a, options);
@@ -373,7 +385,7 @@ void bind_drivers(pyb::module_& m) {
              check(p.playback->status());
              return p;
            }),
-           arg("asset"), arg("options") = PlaybackOptions{}, arg("strategy") = pyb::none())
+           arg("asset"), arg("options") = PlaybackOptions{}, arg("strategy") = pyb::none(), arg("mesh") = pyb::none())
       .def(
           "render",
           [](const pyb::object& self, const Camera& camera) {

@@ -1,4 +1,5 @@
 // machtex demo [--out DIR] [--full] [--quick] [--modes LIST] [--scene NAME] [--k K] [--fdi-width W]
+//              [--relief | --no-relief] [--texture-space atlas|volume]
 
 #include <unistd.h>
 
@@ -49,14 +50,24 @@ void add_demo_command(CLI::App& app, Context& ctx) {
   cmd->add_flag("--relief", *relief,
                 "also bake with relief and play nearest, linear and fdi with parallax (on with --full)");
   cmd->add_flag("--no-relief", *no_relief, "with --full, leave the relief rows out");
+  auto texture_space = std::make_shared<std::string>("atlas");
+  cmd->add_option("--texture-space", *texture_space,
+                  "volume: also bake the voxels of the proxy's surface and play them on the proxy and on it cut 16x "
+                  "finer (on with --full)")
+      ->capture_default_str();
   cmd->add_flag("--scenes,!--no-scenes", opts->scenes,
                 "with --full, also play facade-levels, facade-specular and facade-light (default on)");
-  cmd->callback([&ctx, opts, scene, modes, relief, no_relief] {
+  cmd->callback([&ctx, opts, scene, modes, relief, no_relief, texture_space] {
     if (*relief && *no_relief) {
       ctx.exit_code = report_error("demo", "--relief and --no-relief contradict each other; give one");
       return;
     }
     opts->relief = *relief || (opts->full && !*no_relief);
+    if (*texture_space != "atlas" && *texture_space != "volume") {
+      ctx.exit_code = report_error("demo", "--texture-space must be atlas or volume, not '" + *texture_space + "'");
+      return;
+    }
+    opts->volume = *texture_space == "volume" || opts->full;
     if (!parse_scene_kind(*scene, &opts->scene)) {
       ctx.exit_code = report_error("demo", "unknown scene '" + *scene + "' (" + scene_kind_names() + ")");
       return;

@@ -81,6 +81,8 @@ constexpr size_t kMinTimedViews = 24;
 constexpr size_t kShortTimedViews = 12;
 // The quick (test) capture: small enough for seconds, large enough for a path with popping.
 constexpr int kQuickPhotos = 6, kQuickPhotoWidth = 320, kQuickPhotoHeight = 240;
+// The volume rows' second mesh: the proxy with each triangle's edges cut this many times.
+constexpr int kVolumeFineCuts = 16;
 constexpr int kQuickFrames = 12, kQuickFrameWidth = 320, kQuickFrameHeight = 180, kQuickOrbitFrames = 8;
 // Occlusion rays collected for the raw Embree baseline (the bake's own rays, capped).
 constexpr size_t kRawRayCap = 16u << 20;
@@ -244,6 +246,8 @@ struct Study {
   std::optional<Capture> cap;
   std::optional<Bake> bake;
   std::optional<Bake> relief_bake;  // DemoOptions::relief
+  std::optional<Bake> volume_bake;  // DemoOptions::volume
+  Mesh volume_fine_mesh;            // its proxy cut kVolumeFineCuts times finer, played on too
   double rays_per_second = 0, raw1 = 0, raw16 = 0;
   std::vector<Run> runs;
   std::vector<Run> orbit_runs;  // the main modes (and their relief runs) on the orbit
@@ -356,6 +360,35 @@ Status relief_bake_step(Study& s) {
   return Status::ok();
 }
 
+// The volume texture space's bake of the same capture (DemoOptions::volume) and the finer mesh of
+// its proxy that the same asset also plays on.
+Status volume_bake_step(Study& s) {
+  s.step("volume: the voxels of the proxy's surface -> facade-volume.mtex");
+  PipelineOptions po;
+  po.volume = true;
+  auto bake = bake_capture(*s.cap, join_path(s.dir, "facade-volume.mtex"), s.progress, po);
+  if (!bake) return bake.status();
+  s.volume_bake.emplace(std::move(*bake));
+  s.volume_fine_mesh = refine_uniform(s.cap->scene.proxy, kVolumeFineCuts);
+  const PipelineReport& vr = s.volume_bake->report;
+  const AssetView& v = s.volume_bake->asset->view();
+  const AssetView& a = s.asset();
+  const double vs = double(v.sample_count()), as = double(a.sample_count());
+  s.report["volume"]["bake"] = {{"seconds", vr.total_seconds},
+                                {"voxels", v.texels.size},
+                                {"bricks", v.voxel_bricks.size},
+                                {"asset_bytes", s.volume_bake->file_bytes},
+                                {"samples", v.sample_count()},
+                                {"bytes_per_sample", vs > 0 ? double(s.volume_bake->file_bytes) / vs : 0.0},
+                                {"atlas_seconds", s.bake->report.total_seconds},
+                                {"atlas_texels", a.texels.size},
+                                {"atlas_asset_bytes", s.bake->file_bytes},
+                                {"atlas_bytes_per_sample", as > 0 ? double(s.bake->file_bytes) / as : 0.0},
+                                {"fine_mesh_triangles", s.volume_fine_mesh.triangle_count()},
+                                {"proxy_triangles", s.cap->scene.proxy.triangle_count()}};
+  return Status::ok();
+}
+
 Status bake_step(Study& s) {
   s.step("bake: atlas, frequency split, visibility and sampling -> facade.mtex");
   auto bake = bake_capture(*s.cap, join_path(s.dir, "facade.mtex"), s.progress);
@@ -381,6 +414,7 @@ Status bake_step(Study& s) {
                       {"bytes_per_sample_budget",
                        samples ? (double(s.bake->file_bytes) - 32.0 * double(br.valid_texels)) / double(samples) : 0.0}};
   if (s.o.relief) MACHTEX_RETURN_IF_ERROR(relief_bake_step(s));
+  if (s.o.volume) MACHTEX_RETURN_IF_ERROR(volume_bake_step(s));
   return Status::ok();
 }
 
@@ -464,6 +498,20 @@ void plan_runs(Study& s) {
       s.runs.push_back(Run{std::string(m) + "/relief",
                            std::make_unique<PathExperiment>(s.relief_bake->asset->view(), options_for(m, o.k, o.fdi_width), xo)});
     }
+  if (s.volume_bake) {
+    // The same modes on the volume asset, on its proxy; and fdi on the proxy cut finer.
+    ExperimentOptions xo;
+    xo.transition = true;
+    xo.transition_radius = kTransitionRadius;
+    xo.psnr_cap = kPsnrCap;
+    const AssetView& v = s.volume_bake->asset->view();
+    for (const char* m : kMainModes)
+      s.runs.push_back(Run{std::string(m) + "/volume", std::make_unique<PathExperiment>(v, options_for(m, o.k, o.fdi_width), xo)});
+    PlaybackOptions fine = options_for("fdi", o.k, o.fdi_width);
+    const Mesh& fm = s.volume_fine_mesh;
+    fine.mesh = {{fm.positions.data(), fm.positions.size()}, {}, {fm.indices.data(), fm.indices.size()}};
+    s.runs.push_back(Run{"fdi/volume-fine", std::make_unique<PathExperiment>(v, fine, xo)});
+  }
 }
 
 bool is_main_mode(const std::string& key) {
@@ -573,6 +621,10 @@ Status path_report(Study& s) {
                       {"transition_radius_px", kTransitionRadius}, {"modes", modes}, {"seconds", seconds}};
   if (s.relief_bake)
     for (const char* m : kMainModes) s.report["relief"]["modes"][m] = run_json(s.run(std::string(m) + "/relief").figures());
+  if (s.volume_bake) {
+    for (const char* m : kMainModes) s.report["volume"]["modes"][m] = run_json(s.run(std::string(m) + "/volume").figures());
+    s.report["volume"]["modes"]["fdi/fine"] = run_json(s.run("fdi/volume-fine").figures());
+  }
   {
     PlotSpec ps;
     ps.title = "Spurious Mach band pixels along the path (ulr weights)";
@@ -925,9 +977,14 @@ std::string targets_block(Study& s) {
   return t;
 }
 
-// One row of a path or orbit table: "label" and the figures; "fdi/relief" reads "fdi, relief".
+// One row of a path or orbit table: "label" and the figures; "fdi/relief" reads "fdi, relief",
+// "fdi/volume-fine" "fdi, volume, 16x mesh".
 std::string figures_row(std::string label, const PathFigures& r) {
-  if (label.find("/relief") != std::string::npos) label = label.substr(0, label.find("/relief")) + ", relief";
+  if (label.find("/volume-fine") != std::string::npos)
+    label = label.substr(0, label.find('/')) + ", volume, " + std::to_string(kVolumeFineCuts) + "x mesh";
+  else if (label.find('/') != std::string::npos && label.find("/angular") == std::string::npos &&
+           label.find("/stateless") == std::string::npos)
+    label = label.substr(0, label.find('/')) + ", " + label.substr(label.find('/') + 1);
   char line[256];
   std::snprintf(line, sizeof line, "%-25s %8.0f %9.0f %7.3f %8.3f %7.2f %7.4f %8.4f", label.c_str(), r.mach_bands_mean(),
                 r.spurious_mach_bands_mean(), r.mach_f1_mean(), r.edge_fidelity_mean(), r.psnr_mean(), r.ssim_mean(),
@@ -958,6 +1015,10 @@ std::string path_tables(Study& s) {
         for (const char* m : kStrategyModes) keys.push_back(std::string(m) + "/stateless");
       if (s.relief_bake)
         for (const char* m : kMainModes) keys.push_back(std::string(m) + "/relief");
+      if (s.volume_bake) {
+        for (const char* m : kMainModes) keys.push_back(std::string(m) + "/volume");
+        keys.push_back("fdi/volume-fine");
+      }
     } else {
       keys = {"nearest/angular", "linear/angular", "fdi/angular"};
     }
@@ -1076,6 +1137,16 @@ std::string summary_table(Study& s, double total) {
                 rt["blend_bytes_per_second"].get<double>() / 1e9, rt["memcpy_bytes_per_second"].get<double>() / 1e9);
   t += line;
   if (s.relief_bake) t += relief_lines(s);
+  if (s.volume_bake) {
+    const json& vb = s.report["volume"]["bake"];
+    std::snprintf(line, sizeof line,
+                  "volume: %zu voxels in %zu bricks (%zu atlas texels); bake %.1f s vs %.1f s, %.1f vs %.1f bytes per "
+                  "sample; also drawn on the proxy cut %dx finer (%zu triangles)\n",
+                  vb["voxels"].get<size_t>(), vb["bricks"].get<size_t>(), vb["atlas_texels"].get<size_t>(),
+                  vb["seconds"].get<double>(), vb["atlas_seconds"].get<double>(), vb["bytes_per_sample"].get<double>(),
+                  vb["atlas_bytes_per_sample"].get<double>(), kVolumeFineCuts, vb["fine_mesh_triangles"].get<size_t>());
+    t += line;
+  }
   t += flat_and_holes_lines(s);
   if (!s.scene_table.empty()) t += "\nscenes (popping/PSNR per mode):\n" + s.scene_table;
   t += fmt("total %.1f s (", total);
@@ -1114,7 +1185,7 @@ Status validate(const DemoOptions& o) {
 Result<DemoResult> run_demo(const DemoOptions& o, const ProgressFn& progress, const DemoStepFn& step) {
   MACHTEX_RETURN_IF_ERROR(validate(o));
   const auto t_start = Clock::now();
-  Study s{o, progress, step, o.out_dir, json::object(), {}, {}, {}, {}, 0, 0, 0, {}, {}, {}};
+  Study s{o, progress, step, o.out_dir, json::object(), {}, {}, {}, {}, {}, {}, 0, 0, 0, {}, {}, {}};
   MACHTEX_RETURN_IF_ERROR(make_directories(s.dir));
   MACHTEX_RETURN_IF_ERROR(make_directories(join_path(s.dir, "images")));
 

@@ -46,6 +46,11 @@ struct DemoOptions {
   // turns it on with --full (its height search is most of a full-size bake's time, too much
   // for the short demo) or --relief.
   bool relief = false;
+  // Also bake the scene into the volume texture space (the voxels of its proxy's surface,
+  // facade-volume.mtex) and play nearest, linear and fdi on it along the same path, and fdi on the
+  // proxy cut 16 times finer (one asset, another mesh), in the same run. The command line turns
+  // it on with --texture-space volume, and --full.
+  bool volume = false;
 };
 // An error naming the option for a bad one (k, width, an unknown extra mode).
 Status validate(const DemoOptions& options);

@@ -36,35 +36,46 @@ PathScratch::~PathScratch() = default;
 
 namespace {
 
+// Whether seen texel record i has a seen neighbour with another t_m camera: its 4 atlas neighbours,
+// or a volume asset's 26 voxel neighbours (`voxels`).
+bool on_transition(const ViewTexture& tex, const VoxelIndex* voxels, size_t i) {
+  auto differs = [&](size_t j) { return tex.state[j] == ViewTexture::kSeen && tex.t_m_camera[j] != tex.t_m_camera[i]; };
+  if (voxels) {
+    int64_t n[26];
+    voxels->neighbours(voxels->voxel(i), n);
+    for (const int64_t j : n)
+      if (j >= 0 && differs(size_t(j))) return true;
+    return false;
+  }
+  const int w = tex.width, h = tex.height, x = int(i % size_t(w)), y = int(i / size_t(w));
+  const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+  for (int k = 0; k < 4; ++k)
+    if (nx[k] >= 0 && ny[k] >= 0 && nx[k] < w && ny[k] < h && differs(size_t(ny[k]) * w + nx[k])) return true;
+  return false;
+}
+
 // Pixels within `radius` px of a t_m transition line (experiment.h), drawn through the rasteriser
-// into the frame so that the region follows the render.
-std::vector<uint8_t> transition_region(const MeshView& mesh, const ViewTexture& tex, const Camera& camera, int radius,
-                                       ViewTexture* lines, Frame* frame) {
+// into the frame (the volume lookup for a volume asset) so that the region follows the render.
+std::vector<uint8_t> transition_region(const AssetView& asset, const PlaybackOptions& options, const VoxelIndex* voxels,
+                                       const ViewTexture& tex, const Camera& camera, int radius, ViewTexture* lines,
+                                       Frame* frame) {
   lines->width = tex.width;
   lines->height = tex.height;
   lines->state = tex.state;
   lines->t_m_camera = tex.t_m_camera;
   lines->rgb.assign(tex.rgb.size(), 0.f);
-  const int w = tex.width, h = tex.height;
-  parallel_for(size_t(h), 16, [&](size_t yb, size_t ye) {
-    for (int y = int(yb); y < int(ye); ++y)
-      for (int x = 0; x < w; ++x) {
-        const size_t i = size_t(y) * w + x;
-        if (tex.state[i] != ViewTexture::kSeen) continue;
-        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
-        for (int k = 0; k < 4; ++k) {
-          if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
-          const size_t j = size_t(ny[k]) * w + nx[k];
-          if (tex.state[j] == ViewTexture::kSeen && tex.t_m_camera[j] != tex.t_m_camera[i]) {
-            lines->rgb[3 * i] = 1.f;
-            break;
-          }
-        }
-      }
+  const size_t records = voxels ? voxels->voxel_count() : size_t(tex.width) * size_t(tex.height);
+  parallel_for(records, 1 << 12, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i)
+      if (tex.state[i] == ViewTexture::kSeen && on_transition(tex, voxels, i)) lines->rgb[3 * i] = 1.f;
   });
-  RenderOptions ro;
+  RenderOptions ro = options.render;
   ro.unseen_colour = glm::vec3(0.f);
-  render_view(mesh, *lines, camera, ro, frame);
+  const MeshView mesh = options.mesh.indices.size > 0 ? options.mesh : mesh_view(asset);
+  if (voxels)
+    render_volume_view(mesh, *lines, *voxels, asset.voxel_grid, camera, ro, frame);
+  else
+    render_view(mesh, *lines, camera, ro, frame);
   const Frame& f = *frame;
   std::vector<uint8_t> on_line(size_t(f.width) * f.height, 0);
   for (size_t i = 0; i < on_line.size(); ++i) on_line[i] = f.coverage[i] && f.color.pixels[3 * i] > 0.f;
@@ -89,12 +100,16 @@ PathFigures describe(const Playback& playback) {
 
 PathExperiment::PathExperiment(const AssetView& asset, const PlaybackOptions& options, const ExperimentOptions& experiment)
     : asset_(asset), playback_(asset, options), experiment_(experiment), popping_(experiment.popping),
-      figures_(describe(playback_)) {}
+      figures_(describe(playback_)) {
+  if (asset.is_volume()) voxels_ = std::make_unique<VoxelIndex>(asset.voxel_bricks);
+}
 
 PathExperiment::PathExperiment(const AssetView& asset, const PlaybackOptions& options, std::shared_ptr<TmStrategy> strategy,
                                const ExperimentOptions& experiment)
     : asset_(asset), playback_(asset, options, std::move(strategy)), experiment_(experiment),
-      popping_(experiment.popping), figures_(describe(playback_)) {}
+      popping_(experiment.popping), figures_(describe(playback_)) {
+  if (asset.is_volume()) voxels_ = std::make_unique<VoxelIndex>(asset.voxel_bricks);
+}
 
 Result<FrameMetrics> PathExperiment::play(const Camera& camera, const Image& truth, PathScratch* scratch) {
   if (truth.width != camera.width || truth.height != camera.height || truth.channels != 3)
@@ -131,7 +146,8 @@ Result<FrameMetrics> PathExperiment::play(const Camera& camera, const Image& tru
   popping_.add_view(b.luma, b.seen);
   if (experiment_.transition) {
     const std::vector<uint8_t> region =
-        transition_region(mesh_view(asset_), tex, camera, experiment_.transition_radius, &b.lines, &b.frame);
+        transition_region(asset_, playback_.options(), voxels_.get(), tex, camera, experiment_.transition_radius, &b.lines,
+                          &b.frame);
     figures_.transition_spurious.push_back(
         double(spurious_mach_bands_in(m.render, prepared.bands, region, experiment_.mach)));
   }

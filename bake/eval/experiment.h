@@ -11,8 +11,8 @@
 // (capped at psnr_cap) and SSIM; the view texture's sRGB luma into the popping meter (seen texels
 // only); and, with `transition`, the spurious Mach band pixels within transition_radius px of a
 // t_m transition line (a seen texel whose t_m camera differs from a seen 4-neighbour's in the
-// atlas, drawn through the rasteriser: across chart borders atlas neighbours are not surface
-// neighbours, and none is counted). Cost per frame: a render, measure_frame (~24 ms CPU at 720p),
+// atlas, or of a volume asset's 26 voxel neighbours, drawn through the rasteriser: across chart
+// borders atlas neighbours are not surface neighbours, and none is counted). Cost per frame: a render, measure_frame (~24 ms CPU at 720p),
 // a pass over the atlas for the popping luma, and with `transition` a second render.
 
 #include <memory>
@@ -25,6 +25,7 @@
 #include "runtime/progress.h"
 #include "runtime/status.h"
 #include "runtime/tm_strategy.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 
@@ -106,6 +107,7 @@ class PathExperiment {
   ExperimentOptions experiment_;
   PoppingMeter popping_;
   PathFigures figures_;  // per-frame figures so far (popping filled in by figures())
+  std::unique_ptr<VoxelIndex> voxels_;  // a volume asset's, for its transition lines
 };
 
 // A whole path: `truth[i]` is the ground truth of `cameras[i]`. `strategy` may be null. Progress

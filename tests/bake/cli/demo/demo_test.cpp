@@ -133,6 +133,30 @@ TEST(Demo, FullReportHasTheReliefRows) {
   EXPECT_GT(rl["blend_cost_ratio"].get<double>(), 0.0);
 }
 
+// The volume rows (played in the full study at the quick size): the façade baked into the voxels
+// of its proxy plays the atlas asset's path figures, on its proxy and on the proxy cut 16x finer.
+// Measured at the quick size: fdi 21.23 dB against the atlas's 21.24, spurious bands 110 against
+// 106, the same on the finer mesh; 15.8 bytes per sample against 15.6.
+TEST(Demo, FullReportHasTheVolumeRows) {
+  const json& r = full_report();
+  ASSERT_TRUE(r.contains("volume"));
+  const json& vb = r["volume"]["bake"];
+  for (const char* k : {"seconds", "voxels", "bricks", "asset_bytes", "samples", "bytes_per_sample", "atlas_seconds",
+                        "atlas_texels", "atlas_asset_bytes", "atlas_bytes_per_sample", "fine_mesh_triangles",
+                        "proxy_triangles"})
+    EXPECT_TRUE(vb.contains(k)) << k;
+  EXPECT_LE(vb["bytes_per_sample"].get<double>(), 1.1 * vb["atlas_bytes_per_sample"].get<double>());
+  EXPECT_EQ(vb["fine_mesh_triangles"].get<size_t>(), 256u * vb["proxy_triangles"].get<size_t>());
+  const json& vm = r["volume"]["modes"];
+  for (const char* mode : {"nearest", "linear", "fdi"}) {
+    const double atlas = mode_value(r, mode, "psnr_mean"), volume = vm[mode]["psnr_mean"].get<double>();
+    EXPECT_NEAR(volume, atlas, 0.3) << mode;
+    EXPECT_LE(vm[mode]["spurious_mach_bands_mean"].get<double>(), 1.05 * mode_value(r, mode, "spurious_mach_bands_mean") + 2.0)
+        << mode;
+  }
+  EXPECT_NEAR(vm["fdi/fine"]["psnr_mean"].get<double>(), vm["fdi"]["psnr_mean"].get<double>(), 0.1);
+}
+
 TEST(Demo, OrbitFramesWithReliefAreNoWorseThanWithout) {
   // Off the path and up to 30 degrees beyond the photos, where unchecked heights tore. Measured at
   // the quick size: PSNR higher with relief in every mode (fdi 16.43 -> 16.77 dB); spurious Mach
