@@ -596,8 +596,6 @@ void bind_blend_functions(pyb::module_& m) {
   };
   pyb::class_<PyHoleFill>(m, "HoleFill", "The asset's hole-fill plan (runtime/hole_fill.h): build once, apply per view.")
       .def(pyb::init([](const pyb::object& asset) {
-             if (asset.cast<const Asset&>().view().is_volume())
-               raise("HoleFill: a volume asset's holes are not filled (the fill reads an atlas's neighbourhoods)");
              return PyHoleFill{asset, std::make_unique<HoleFill>(asset.cast<const Asset&>().view())};
            }),
            arg("asset"))

@@ -15,6 +15,7 @@
 
 #include "runtime/check.h"
 #include "runtime/parallel.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 
@@ -709,12 +710,17 @@ std::vector<RowSet> pull_rows(const Pyramid& pyramid, const std::vector<RowSet>&
 }  // namespace
 
 HoleFill::HoleFill(const AssetView& asset, const HoleFillOptions& options)
-    : asset_(asset), smoothing_passes_(std::max(0, options.smoothing_passes)) {
+    : asset_(asset),
+      smoothing_passes_(std::max(0, asset.is_volume() ? options.volume_smoothing_passes : options.smoothing_passes)) {
   const size_t records = asset.texels.size;
   hole_count_ = unseen_texel_count(asset);
   stage_rows_.push_back(0);
   row_taps_.push_back(0);
   if (hole_count_ == 0 || hole_count_ == records) return;  // nothing to fill, or nothing to fill from
+  if (asset.is_volume()) {
+    build_volume_plan();
+    return;
+  }
 
   const TexelGraph graph(asset);
   const ActiveRecords active = find_active_records(graph);
@@ -774,6 +780,85 @@ HoleFill::HoleFill(const AssetView& asset, const HoleFillOptions& options)
   }
   for (uint32_t k : push[0].node) fill_texel_.push_back(asset.texels[k].texel);  // band first
   MACHTEX_CHECK_LT(slot_count_, size_t(kNone));
+}
+
+void HoleFill::build_volume_plan() {
+  // A volume's record r is texel r. Layers out from the seen voxels over the 26 neighbours
+  // (breadth first, in record order within a layer: deterministic); each hole of layer d reads its
+  // neighbours of layers < d with weights 1 / |offset|, normalised, then every filled voxel is
+  // smoothed over all its seen or filled neighbours (Jacobi, smoothing_passes_ times).
+  const AssetView& a = asset_;
+  const size_t records = a.texels.size;
+  const VoxelIndex index(a.voxel_bricks);
+  auto seen = [&](size_t r) { return a.sample_offsets[r + 1] > a.sample_offsets[r]; };
+  std::vector<uint32_t> layer(records, kNone);
+  std::vector<uint32_t> frontier, next, holes;  // holes in layer order
+  for (uint32_t r = 0; r < records; ++r)
+    if (seen(r)) layer[r] = 0, frontier.push_back(r);
+  int64_t nb[26];
+  for (uint32_t d = 1; !frontier.empty(); ++d) {
+    next.clear();
+    for (const uint32_t r : frontier) {
+      index.neighbours(index.voxel(r), nb);
+      for (const int64_t q : nb)
+        if (q >= 0 && layer[size_t(q)] == kNone) {
+          layer[size_t(q)] = d;
+          next.push_back(uint32_t(q));
+        }
+    }
+    std::sort(next.begin(), next.end());
+    holes.insert(holes.end(), next.begin(), next.end());
+    frontier.swap(next);
+  }
+  if (holes.empty()) return;
+  // The weight of each of the 26 offsets, in neighbours()'s order (dz, dy, dx over -1..1, centre left out).
+  float offset_weight[26];
+  for (int i = 0, k = 0; i < 27; ++i) {
+    if (i == 13) continue;
+    const int dx = i % 3 - 1, dy = (i / 3) % 3 - 1, dz = i / 9 - 1;
+    offset_weight[k++] = 1.f / std::sqrt(float(dx * dx + dy * dy + dz * dz));
+  }
+  // Slots: the seen neighbours of holes (gathered), then the holes in layer order.
+  std::vector<uint32_t> slot(records, kNone);
+  for (const uint32_t h : holes) {
+    index.neighbours(index.voxel(h), nb);
+    for (const int64_t q : nb)
+      if (q >= 0 && layer[size_t(q)] == 0 && slot[size_t(q)] == kNone) {
+        slot[size_t(q)] = uint32_t(gather_texel_.size());
+        gather_texel_.push_back(uint32_t(q));
+      }
+  }
+  hole_slot_ = uint32_t(gather_texel_.size());
+  for (size_t i = 0; i < holes.size(); ++i) slot[holes[i]] = hole_slot_ + uint32_t(i);
+  slot_count_ = size_t(hole_slot_) + holes.size();
+  // One row per hole: taps on the neighbours `take` accepts, their weights normalised.
+  auto add_row = [&](uint32_t h, const auto& take) {
+    row_slot_.push_back(slot[h]);
+    index.neighbours(index.voxel(h), nb);
+    const size_t first = taps_.size();
+    float total = 0.f;
+    for (int k = 0; k < 26; ++k)
+      if (nb[k] >= 0 && take(uint32_t(nb[k]))) {
+        taps_.push_back({slot[size_t(nb[k])], offset_weight[k]});
+        total += offset_weight[k];
+      }
+    for (size_t t = first; t < taps_.size(); ++t) taps_[t].weight /= total;
+    row_taps_.push_back(uint32_t(taps_.size()));
+  };
+  for (size_t begin = 0; begin < holes.size();) {  // a stage per layer
+    const uint32_t d = layer[holes[begin]];
+    size_t end = begin;
+    while (end < holes.size() && layer[holes[end]] == d) add_row(holes[end++], [&](uint32_t q) { return layer[q] < d; });
+    stage_rows_.push_back(uint32_t(row_slot_.size()));
+    stage_repeat_.push_back(1);
+    begin = end;
+  }
+  if (smoothing_passes_ > 0) {
+    for (const uint32_t h : holes) add_row(h, [&](uint32_t q) { return layer[q] != kNone; });
+    stage_rows_.push_back(uint32_t(row_slot_.size()));
+    stage_repeat_.push_back(uint32_t(smoothing_passes_));
+  }
+  fill_texel_ = holes;  // texel r is record r
 }
 
 size_t HoleFill::tap_count() const {

@@ -36,10 +36,17 @@ size_t unseen_texel_count(const AssetView& asset);
 struct HoleFillOptions {
   int smoothing_passes = 4;  // Jacobi passes per level over the unseen nodes within that many
                              // neighbours of a seen one (< 0 is 0; 0 = the pull-push alone)
+  int volume_smoothing_passes = 16;  // volume assets: Jacobi passes over all filled voxels after
+                                     // the layer fill, which alone does not follow a gradient
+                                     // (docs/holes.md "Volume assets"; < 0 is 0)
 };
 
 // The fill plan of one asset. Build it once (it reads the texel table, the charts and the seam
-// map, not the samples), then apply() it to every view the asset is blended into.
+// map, not the samples), then apply() it to every view the asset is blended into. A volume asset
+// (runtime/voxel_index.h) is filled over its voxels' 26 neighbours instead: layer by layer out
+// from the seen voxels (each hole the mean of its neighbours nearer the seen ones, weighted by
+// inverse distance), then volume_smoothing_passes Jacobi passes over the filled voxels; the same
+// guarantees (convex combinations of seen values, deterministic, unreachable holes left unseen).
 class HoleFill {
  public:
   // The asset must outlive this object.
@@ -64,6 +71,8 @@ class HoleFill {
     uint32_t source;  // slot
     float weight;
   };
+
+  void build_volume_plan();  // the constructor's route for a volume asset
 
   const AssetView& asset_;
   size_t hole_count_ = 0;

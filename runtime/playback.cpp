@@ -24,8 +24,7 @@ std::unique_ptr<ReliefField> make_relief(const AssetView& asset, const PlaybackO
 }
 
 std::unique_ptr<HoleFill> make_hole_fill(const AssetView& asset, const PlaybackOptions& options) {
-  // A volume asset's holes stay holes: the fill reads an atlas's neighbourhoods.
-  if (options.holes != HoleMode::fill || asset.is_volume() || unseen_texel_count(asset) == 0) return nullptr;
+  if (options.holes != HoleMode::fill || unseen_texel_count(asset) == 0) return nullptr;
   return std::make_unique<HoleFill>(asset);
 }
 

@@ -69,7 +69,7 @@ int run_render(const RenderArgs& args) {
   double seconds = 0;
   // The hole-fill plan depends on the asset only: built once, not per view.
   std::unique_ptr<HoleFill> holes;
-  if (options.holes == HoleMode::fill && !asset->view().is_volume() && unseen_texel_count(asset->view()) > 0)
+  if (options.holes == HoleMode::fill && unseen_texel_count(asset->view()) > 0)
     holes = std::make_unique<HoleFill>(asset->view());
   for (const Camera& view : views) {
     const auto t0 = std::chrono::steady_clock::now();

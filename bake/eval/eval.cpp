@@ -203,8 +203,7 @@ Status measure_view(const Asset& asset, const Camera& cam, const Image& photo, c
   std::optional<TruthFrame> prepared;
   // The hole-fill plan depends on the asset only: once for the modes of this view.
   std::unique_ptr<HoleFill> holes;
-  // (A volume's holes stay holes: the fill reads an atlas's neighbourhoods.)
-  if (playback.holes == HoleMode::fill && !asset.view().is_volume() && unseen_texel_count(asset.view()) > 0)
+  if (playback.holes == HoleMode::fill && unseen_texel_count(asset.view()) > 0)
     holes = std::make_unique<HoleFill>(asset.view());
   for (int m = 0; m < kEvalModeCount && !view->skipped; ++m) {
     playback.blend.mode = kEvalModes[size_t(m)];

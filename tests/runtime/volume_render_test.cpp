@@ -9,7 +9,9 @@
 #include <cmath>
 #include <functional>
 
+#include "runtime/hole_fill.h"
 #include "runtime/playback.h"
+#include "runtime/sample_codec.h"
 #include "runtime/rasterizer.h"
 #include "runtime/runtime_fixtures.h"
 
@@ -216,6 +218,95 @@ TEST(VolumeRender, PlaybackDrawsTheCallersMeshAndCheckPlaybackRefusesWhatCannotP
   EXPECT_FALSE(check_playback(volume.view(), bad, "v.mtex").is_ok());
   bad.render.volume_reach = std::nanf("");
   EXPECT_FALSE(check_playback(volume.view(), bad, "v.mtex").is_ok());
+}
+
+// A volume asset of voxels (i, 0, k), 0 <= i, k < 40, and an island at (100..103, 0, 100..103): the
+// disc of radius 6 voxels about (20, 20) and the island unseen, every other voxel seen by camera 0
+// in a linear ramp (i / 40 in red, k / 40 in green).
+AssetData ramp_with_holes() {
+  std::vector<glm::ivec3> voxels;
+  for (int k = 0; k < kSide; ++k)
+    for (int i = 0; i < kSide; ++i) voxels.push_back({i, 0, k});
+  for (int k = 100; k < 104; ++k)
+    for (int i = 100; i < 104; ++i) voxels.push_back({i, 0, k});
+  AssetData d = test::volume_asset(voxels);
+  const VoxelIndex index({d.voxel_bricks.data(), d.voxel_bricks.size()});
+  d.samples8.clear();
+  d.sample_offsets.assign(1, 0);
+  for (size_t r = 0; r < d.texels.size(); ++r) {
+    const glm::ivec3 v = index.voxel(r);
+    const bool hole = v.x >= 100 || (v.x - 20) * (v.x - 20) + (v.z - 20) * (v.z - 20) <= 36;
+    d.texels[r].flags = hole ? kTexelUnseen : 0;
+    if (!hole) {
+      Sample8 s{};
+      const float t_n[3] = {float(v.x) / kSide, float(v.z) / kSide, 0.5f}, t_m[3] = {0, 0, 0};
+      encode_srgb8(t_n, t_m, s.t_n, s.t_m);
+      s.weight = 255;
+      d.samples8.push_back(s);
+    }
+    d.sample_offsets.push_back(d.samples8.size());
+  }
+  return d;
+}
+
+TEST(VolumeHoleFill, FillsHolesFromTheVoxelsAroundThemAndLeavesUnreachableOnes) {
+  const Asset asset = Asset::from_data(ramp_with_holes());
+  const AssetView& v = asset.view();
+  const VoxelIndex index(v.voxel_bricks);
+  // The layer fill alone extrapolates from one side; the Jacobi passes relax it toward the ramp
+  // (measured: 0.099 with none, 0.047 with 4, 0.0099 with 16, the default, 0.0013 with 64: the
+  // seen values' own 8-bit rounding).
+  std::vector<double> worst_of;
+  for (int passes : {0, 4, 16, 64}) {
+    HoleFillOptions ho;
+    ho.volume_smoothing_passes = passes;
+    ViewTexture tt;
+    blend_view(v, glm::vec3(0, -5, 0), BlendOptions{}, &tt);
+    HoleFill(v, ho).apply(&tt);
+    double w = 0;
+    for (size_t r = 0; r < v.texels.size; ++r) {
+      const glm::ivec3 c = index.voxel(r);
+      if (c.x < 100 && (v.texels[r].flags & kTexelUnseen)) w = std::max(w, std::abs(double(tt.rgb[3 * r]) - double(c.x) / kSide));
+    }
+    worst_of.push_back(w);
+  }
+  for (size_t i = 1; i < worst_of.size(); ++i) EXPECT_LT(worst_of[i], worst_of[i - 1]) << i;
+  EXPECT_LT(worst_of.back(), 0.003);
+  const HoleFill fill(v);
+  EXPECT_EQ(fill.hole_count(), 113u + 16u);  // the disc (113 lattice points) and the island
+  EXPECT_EQ(fill.fillable_count(), 113u);
+  ViewTexture t;
+  blend_view(v, glm::vec3(0, -5, 0), BlendOptions{}, &t);
+  float lo = 1e9f, hi = -1e9f;
+  for (size_t r = 0; r < v.texels.size; ++r)
+    if (t.state[r] == ViewTexture::kSeen) lo = std::min(lo, t.rgb[3 * r]), hi = std::max(hi, t.rgb[3 * r]);
+  fill.apply(&t);
+  double worst = 0;
+  for (size_t r = 0; r < v.texels.size; ++r) {
+    const glm::ivec3 c = index.voxel(r);
+    if (c.x >= 100) {
+      EXPECT_EQ(t.state[r], ViewTexture::kUnseen) << "no path to a seen voxel";
+      continue;
+    }
+    if (!(v.texels[r].flags & kTexelUnseen)) continue;
+    ASSERT_EQ(t.state[r], ViewTexture::kFilled);
+    EXPECT_EQ(t.t_m_camera[r], kNoCamera);
+    EXPECT_GE(t.rgb[3 * r], lo - 1e-6f);  // a convex combination of seen values
+    EXPECT_LE(t.rgb[3 * r], hi + 1e-6f);
+    // The ramp runs through the disc: the fill follows it (its low frequencies).
+    worst = std::max(worst, std::abs(double(t.rgb[3 * r]) - double(c.x) / kSide));
+    worst = std::max(worst, std::abs(double(t.rgb[3 * r + 1]) - double(c.z) / kSide));
+  }
+  std::printf("volume hole fill: worst |filled - ramp| %.4f\n", worst);
+  EXPECT_LT(worst, 0.015);
+  // Applying twice changes nothing; a Playback fills them too.
+  ViewTexture again = t;
+  fill.apply(&again);
+  EXPECT_EQ(again.rgb, t.rgb);
+  Playback playback(v, PlaybackOptions{});
+  const ViewTexture& played = playback.blend(look_at_camera("c", 8, 8, 40.0, glm::dvec3(0, -5, 0), glm::dvec3(0),
+                                                           glm::dvec3(0, 0, 1)));
+  EXPECT_EQ(played.state, t.state);
 }
 
 }  // namespace
