@@ -374,10 +374,7 @@ void bind_drivers(pyb::module_& m) {
              PyPlayback p{asset, strategy, nullptr, draw_mesh_from(mesh)};
              const AssetView& a = asset.cast<const Asset&>().view();
              if (p.mesh) options.mesh = p.mesh->view();
-             // A strategy of one's own reads the neighbourhoods as a built-in one does.
-             PlaybackOptions checked = options;
-             if (s) checked.seams.strategy = SeamStrategy::smooth;
-             check(check_playback(a, checked, "asset"));
+             check(check_playback(a, options, "asset"));
              {
                CallScope scope(pyb::none(), asset);
                p.playback = s ? std::make_unique<Playback>(a, options, s) : std::make_unique<Playback>(a, options);

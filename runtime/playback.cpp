@@ -36,9 +36,6 @@ MeshView drawn_mesh(const AssetView& asset, const PlaybackOptions& options) {
 }  // namespace
 
 Status check_playback(const AssetView& asset, const PlaybackOptions& options, const std::string& name) {
-  if (asset.is_volume() && options.seams.strategy != SeamStrategy::none)
-    return Status::error(name + ": a volume asset plays with --seams none for now (the seam strategies read an "
-                                "atlas's neighbourhoods)");
   if (options.mesh.indices.size > 0 && !asset.is_volume())
     return Status::error(name + ": only a volume asset plays on another mesh (an atlas asset's texels are its own "
                                 "mesh's uvs; bake with --texture-space volume)");

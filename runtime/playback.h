@@ -103,9 +103,8 @@ class Playback {
   PlaybackTimings timings_;
 };
 
-// Ok when `asset` can be played with `options`; else one line naming `name`: a volume asset
-// (AssetView::is_volume) under a seam strategy, which reads an atlas's neighbourhoods; a mesh of
-// one's own (options.mesh)
+// Ok when `asset` can be played with `options`; else one line naming `name`: a mesh of one's own
+// (options.mesh)
 // for an atlas asset, whose texels are its own mesh's uvs; a negative or non-finite
 // render.volume_reach.
 Status check_playback(const AssetView& asset, const PlaybackOptions& options, const std::string& name);

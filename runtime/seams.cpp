@@ -11,6 +11,7 @@
 #include "runtime/image.h"
 #include "runtime/parallel.h"
 #include "runtime/sample_codec.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 namespace {
@@ -102,9 +103,14 @@ Status BuiltinSeams::prepare(const AssetView& asset, const SeamNeighbourhood& ne
   const size_t n = size_t(asset.atlas_width) * asset.atlas_height;
   record_of_.assign(n, kNoRecord);
   for (size_t r = 0; r < asset.texels.size; ++r) record_of_[asset.texels[r].texel] = uint32_t(r);
-  build_neighbourhoods(neighbourhood);
   structure_.clear();
   structure_votes_.clear();
+  if (asset.is_volume()) {
+    build_volume_neighbourhoods();
+    if (seams_.strategy == SeamStrategy::cut) build_volume_structures(edge_records());
+    return Status::ok();
+  }
+  build_neighbourhoods(neighbourhood);
   if (seams_.strategy == SeamStrategy::cut) build_structures(neighbourhood);
   return Status::ok();
 }
@@ -122,7 +128,11 @@ SeamBlender::SeamBlender(const AssetView& asset, const BlendOptions& blend, std:
   MACHTEX_CHECK(strategy_ != nullptr);
   const int k = strategy_->t_n_cameras();
   if (k > 0) blend_.k = std::min(k, kMaxBlendCameras);
-  status_ = strategy_->prepare(asset, neighbourhood_);
+  if (asset.is_volume() && !dynamic_cast<const BuiltinSeams*>(strategy_.get()))
+    status_ = Status::error(strategy_->name() + ": a strategy of one's own reads an atlas's neighbourhoods "
+                            "(SeamNeighbourhood); a volume asset takes the built-in smooth or cut");
+  else
+    status_ = strategy_->prepare(asset, neighbourhood_);
   prepared_ = status_.is_ok();
 }
 
@@ -191,12 +201,8 @@ void BuiltinSeams::build_neighbourhoods(const SeamNeighbourhood& neighbourhood) 
   });
 }
 
-void BuiltinSeams::build_structures(const SeamNeighbourhood& neighbourhood) {
-  // Edge structures: texels where some camera's t_m is a step above edge_threshold, joined with
-  // their 8-neighbours of the same chart and the same tile (union-find, in record order so the
-  // ids are deterministic).
+std::vector<uint8_t> BuiltinSeams::edge_records() const {
   const size_t records = asset_->texels.size;
-  const int w = int(asset_->atlas_width), h = int(asset_->atlas_height);
   std::vector<uint8_t> edge(records, 0);
   parallel_for(records, kGrain, [&](size_t b, size_t e) {
     for (size_t r = b; r < e; ++r) {
@@ -206,6 +212,30 @@ void BuiltinSeams::build_structures(const SeamNeighbourhood& neighbourhood) {
       edge[r] = strongest > seams_.edge_threshold;
     }
   });
+  return edge;
+}
+
+// Numbers the structures of `sets` over the edge records, in record order (deterministic ids).
+static void number_structures(const std::vector<uint8_t>& edge, detail::DisjointSets& sets, std::vector<uint32_t>* structure,
+                       std::vector<uint16_t>* votes) {
+  structure->assign(edge.size(), kNoRecord);
+  uint32_t structures = 0;
+  for (size_t r = 0; r < edge.size(); ++r) {
+    if (!edge[r]) continue;
+    const uint32_t root = sets.find(uint32_t(r));
+    if (root == r) (*structure)[r] = structures++;
+    else (*structure)[r] = (*structure)[root];  // root < r: already numbered
+  }
+  votes->assign(structures, kNoCamera);
+}
+
+void BuiltinSeams::build_structures(const SeamNeighbourhood& neighbourhood) {
+  // Edge structures: texels where some camera's t_m is a step above edge_threshold, joined with
+  // their 8-neighbours of the same chart and the same tile (union-find, in record order so the
+  // ids are deterministic).
+  const size_t records = asset_->texels.size;
+  const int w = int(asset_->atlas_width), h = int(asset_->atlas_height);
+  const std::vector<uint8_t> edge = edge_records();
   detail::DisjointSets sets(records);
   const int tile = seams_.cut_tile;
   for (size_t r = 0; r < records; ++r) {
@@ -223,15 +253,72 @@ void BuiltinSeams::build_structures(const SeamNeighbourhood& neighbourhood) {
       sets.unite(uint32_t(r), q);
     }
   }
-  structure_.assign(records, kNoRecord);
-  uint32_t structures = 0;
-  for (size_t r = 0; r < records; ++r) {
+  number_structures(edge, sets, &structure_, &structure_votes_);
+}
+
+void BuiltinSeams::build_volume_neighbourhoods() {
+  // The window's offsets within the ball of `radius` voxels, dz, then dy, then dx ascending, and
+  // their Gaussian weights (the atlas kernel's, in 3D).
+  reach_ = seams_.radius > 0.f ? int(std::ceil(seams_.radius)) : 0;
+  const float sigma = std::max(seams_.radius * 0.5f, 1e-3f);
+  const size_t records = asset_->texels.size;
+  interior_.assign(records, 0);  // every record gathers its taps: there is no grid window
+  border_first_.assign(records + 1, 0);
+  border_taps_.clear();
+  if (reach_ == 0) return;
+  std::vector<std::pair<glm::ivec3, float>> offsets;
+  for (int dz = -reach_; dz <= reach_; ++dz)
+    for (int dy = -reach_; dy <= reach_; ++dy)
+      for (int dx = -reach_; dx <= reach_; ++dx) {
+        const float d2 = float(dx * dx + dy * dy + dz * dz);
+        if (d2 <= seams_.radius * seams_.radius) offsets.push_back({{dx, dy, dz}, std::exp(-0.5f * d2 / (sigma * sigma))});
+      }
+  const VoxelIndex index(asset_->voxel_bricks);
+  std::vector<uint32_t> count(records, 0);
+  auto visit = [&](size_t r, Tap* out) {
+    const glm::ivec3 v = index.voxel(r);
+    uint32_t kept = 0;
+    for (const auto& [d, k] : offsets) {
+      const int64_t q = index.find(v + d);
+      if (q < 0) continue;
+      if (out) out[kept] = Tap{uint32_t(q), k};  // a volume's texel is its record
+      ++kept;
+    }
+    return kept;
+  };
+  parallel_for(records, kGrain, [&](size_t b, size_t e) {
+    for (size_t r = b; r < e; ++r) count[r] = visit(r, nullptr);
+  });
+  for (size_t r = 0; r < records; ++r) border_first_[r + 1] = border_first_[r] + count[r];
+  border_taps_.resize(border_first_[records]);
+  parallel_for(records, kGrain, [&](size_t b, size_t e) {
+    for (size_t r = b; r < e; ++r) visit(r, border_taps_.data() + border_first_[r]);
+  });
+}
+
+void BuiltinSeams::build_volume_structures(const std::vector<uint8_t>& edge) {
+  // The atlas's rule over the voxels: edge records joined with their 26-neighbours in the same
+  // cube of cut_tile voxels (the 13 neighbours after a voxel in (dz, dy, dx) order, so each pair
+  // once).
+  const VoxelIndex index(asset_->voxel_bricks);
+  const int tile = seams_.cut_tile;
+  auto tile_of = [tile](const glm::ivec3& v) {
+    auto f = [tile](int c) { return c >= 0 ? c / tile : -((-c - 1) / tile) - 1; };
+    return glm::ivec3(f(v.x), f(v.y), f(v.z));
+  };
+  detail::DisjointSets sets(edge.size());
+  int64_t nb[26];
+  for (size_t r = 0; r < edge.size(); ++r) {
     if (!edge[r]) continue;
-    const uint32_t root = sets.find(uint32_t(r));
-    if (root == r) structure_[r] = structures++;
-    else structure_[r] = structure_[root];  // root < r: already numbered
+    const glm::ivec3 v = index.voxel(r);
+    index.neighbours(v, nb);
+    for (int k = 13; k < 26; ++k) {
+      const int64_t q = nb[k];
+      if (q < 0 || !edge[size_t(q)] || tile_of(index.voxel(size_t(q))) != tile_of(v)) continue;
+      sets.unite(uint32_t(r), uint32_t(q));
+    }
   }
-  structure_votes_.assign(structures, kNoCamera);
+  number_structures(edge, sets, &structure_, &structure_votes_);
 }
 
 bool BuiltinSeams::t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const {
@@ -474,7 +561,7 @@ Status BuiltinSeams::choose(const TmView& view, TmOutput* out) {
   has_state_ = stateful;
   // 4. Keys for the uniform test: a neighbourhood whose texels all show the same thing (one
   // label, or one fade at one age) needs no gather. Row-wise min and max over the window's width.
-  if (reach_ > 0) uniform_keys(fade, w, h);
+  if (reach_ > 0 && !asset_->is_volume()) uniform_keys(fade, w, h);  // a volume gathers every window
   // 5. t_m: each texel's label cross-faded over its neighbourhood (restricted to cameras that
   // see it), plus the running fades.
   add_t_m(fade, out);

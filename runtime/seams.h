@@ -5,7 +5,10 @@
 // cameras and takes t_m from ONE camera per texel, its label, chosen coherently over texel
 // neighbourhoods that continue across chart borders through the seam map: `smooth` cross-fades
 // between labels over a Gaussian of `radius` texels, `cut` lets edge structures vote so that label
-// changes run between them. Through a SeamBlender kept across views, labels have hysteresis and a
+// changes run between them. On a volume asset (runtime/voxel_index.h) the neighbourhoods are the
+// voxels': a window is the voxels within `radius` voxels (a 3D Gaussian), a structure's texels join
+// over the 26 neighbours in a cube of cut_tile voxels. Through a SeamBlender kept across views,
+// labels have hysteresis and a
 // change fades over `fade_views` views; one SeamBlender per stream of views, a single render uses a
 // fresh one (no state). Both are BuiltinSeams, implementations of the interface of
 // runtime/tm_strategy.h; the enum SeamStrategy names them.
@@ -77,6 +80,11 @@ class BuiltinSeams final : public TmStrategy {
 
   void build_neighbourhoods(const SeamNeighbourhood& neighbourhood);
   void build_structures(const SeamNeighbourhood& neighbourhood);
+  // A volume asset's (runtime/voxel_index.h): every record's taps are the voxels within `radius`
+  // voxels of it (a 3D Gaussian), its structures join 26-neighbours within a tile's cube.
+  void build_volume_neighbourhoods();
+  void build_volume_structures(const std::vector<uint8_t>& edge);
+  std::vector<uint8_t> edge_records() const;  // cut: records where some camera's t_m is a step
   // t_m of `camera` at texel record `record`; false when the camera does not see it.
   bool t_m_of(size_t record, uint16_t camera, glm::vec3* t_m) const;
   // Atlas texel t is fading from from_[t] to to_[t] (age below `fade` views), and the share of

@@ -507,6 +507,9 @@ void plan_runs(Study& s) {
     const AssetView& v = s.volume_bake->asset->view();
     for (const char* m : kMainModes)
       s.runs.push_back(Run{std::string(m) + "/volume", std::make_unique<PathExperiment>(v, options_for(m, o.k, o.fdi_width), xo)});
+    for (const char* m : kStrategyModes)  // the seam strategies over the voxels' neighbours, as on the atlas
+      if (has_run(s.runs, m))
+        s.runs.push_back(Run{std::string(m) + "/volume", std::make_unique<PathExperiment>(v, options_for(m, o.k, o.fdi_width), xo)});
     PlaybackOptions fine = options_for("fdi", o.k, o.fdi_width);
     const Mesh& fm = s.volume_fine_mesh;
     fine.mesh = {{fm.positions.data(), fm.positions.size()}, {}, {fm.indices.data(), fm.indices.size()}};
@@ -623,6 +626,9 @@ Status path_report(Study& s) {
     for (const char* m : kMainModes) s.report["relief"]["modes"][m] = run_json(s.run(std::string(m) + "/relief").figures());
   if (s.volume_bake) {
     for (const char* m : kMainModes) s.report["volume"]["modes"][m] = run_json(s.run(std::string(m) + "/volume").figures());
+    for (const char* m : kStrategyModes)
+      if (has_run(s.runs, std::string(m) + "/volume"))
+        s.report["volume"]["modes"][m] = run_json(s.run(std::string(m) + "/volume").figures());
     s.report["volume"]["modes"]["fdi/fine"] = run_json(s.run("fdi/volume-fine").figures());
   }
   {
@@ -1017,6 +1023,8 @@ std::string path_tables(Study& s) {
         for (const char* m : kMainModes) keys.push_back(std::string(m) + "/relief");
       if (s.volume_bake) {
         for (const char* m : kMainModes) keys.push_back(std::string(m) + "/volume");
+        for (const char* m : kStrategyModes)
+          if (has_run(s.runs, std::string(m) + "/volume")) keys.push_back(std::string(m) + "/volume");
         keys.push_back("fdi/volume-fine");
       }
     } else {

@@ -73,5 +73,5 @@ def test_playback_draws_another_mesh_of_the_surface(volume, quick_demo):
         machtex.Playback(asset, machtex.PlaybackOptions(), mesh=(positions, indices))
     with pytest.raises(machtex.Error, match="names no position"):
         machtex.Playback(volume, machtex.PlaybackOptions(), mesh=(positions, indices + len(positions)))
-    with pytest.raises(machtex.Error, match="seams none"):
-        machtex.Playback(volume, machtex.PlaybackOptions(seams=machtex.SeamOptions(strategy="smooth")))
+    smooth = machtex.Playback(volume, machtex.PlaybackOptions(seams=machtex.SeamOptions(strategy="smooth"))).render(cam)
+    assert np.array_equal(smooth.proxy, own.proxy)

@@ -115,7 +115,7 @@ TEST(ExportCommand, BadInputGivesOneLineAndWritesNothing) {
 }
 
 // Volume assets (ASSET_FORMAT.md "Volume assets"): `machtex info` describes them, `render` and
-// `machtex-play` play them with --seams none; `export` (and a seam strategy) refuse them with one
+// `machtex-play` play them (a seam strategy too); `export` refuses them with one
 // line, a non-zero exit and nothing written.
 TEST(VolumeAssetTools, InfoDescribesOneExportRefusesIt) {
   const std::string dir = test::scratch_dir();
@@ -132,11 +132,10 @@ TEST(VolumeAssetTools, InfoDescribesOneExportRefusesIt) {
     EXPECT_NE(r.err.find("volume.mtex"), std::string::npos) << r.err;
   };
   expect_refused(tool() + " export " + asset + " --out " + dir + "/web", "a volume asset", dir + "/web");
-  expect_refused(tool() + " render " + asset + " --cameras " + dir + "/cameras.json --seams smooth --out " + dir + "/frames",
-                 "--seams none", dir + "/frames");
-  expect_refused(std::string(MACHTEX_PLAYER) + " " + asset + " --cameras " + dir + "/cameras.json --mode fdi --seams smooth --out " +
-                     dir + "/play",
-                 "--seams none", dir + "/play");
+  // The seam strategies play over the voxels' neighbours.
+  const auto played = test::run_command(std::string(MACHTEX_PLAYER) + " " + asset + " --cameras " + dir +
+                                        "/cameras.json --mode fdi --seams smooth --out " + dir + "/play");
+  EXPECT_EQ(played.exit_code, 0) << played.err;
 }
 
 }  // namespace

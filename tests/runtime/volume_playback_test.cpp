@@ -1,17 +1,21 @@
-// Drawing a volume asset (runtime/rasterizer.h render_volume_view): any mesh of the surface reads
-// the voxels around its points trilinearly; points off the band of voxels reach for the nearest
-// seen voxel within RenderOptions::volume_reach, beyond which they are holes; Playback draws a
-// mesh of one's own (PlaybackOptions::mesh) and check_playback refuses what cannot play.
+// Playing a volume asset. Drawing (runtime/rasterizer.h render_volume_view): any mesh of the
+// surface reads the voxels around its points trilinearly; points off the band of voxels reach for
+// the nearest seen voxel within RenderOptions::volume_reach, beyond which they are holes; Playback
+// draws a mesh of one's own (PlaybackOptions::mesh) and check_playback refuses what cannot play.
+// The hole fill and the seam strategies over the voxels' neighbours: on a plane, whose voxels
+// are one layer, the strategies give what they give on the same plane's atlas.
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <numeric>
 
 #include "runtime/hole_fill.h"
 #include "runtime/playback.h"
 #include "runtime/sample_codec.h"
+#include "runtime/tm_strategy.h"
 #include "runtime/rasterizer.h"
 #include "runtime/runtime_fixtures.h"
 
@@ -307,6 +311,107 @@ TEST(VolumeHoleFill, FillsHolesFromTheVoxelsAroundThemAndLeavesUnreachableOnes) 
   const ViewTexture& played = playback.blend(look_at_camera("c", 8, 8, 40.0, glm::dvec3(0, -5, 0), glm::dvec3(0),
                                                            glm::dvec3(0, 0, 1)));
   EXPECT_EQ(played.state, t.state);
+}
+
+// The plane asset of the runtime fixtures as a volume asset: texel (i, j) becomes voxel
+// (i, 0, -j - 1) (the voxel that holds its point), with the same record table and samples.
+AssetData volume_of_plane(const AssetData& atlas) {
+  const float h = 2.f / float(atlas.atlas_width);
+  std::vector<glm::ivec3> voxels;
+  for (const TexelRecord& t : atlas.texels)
+    voxels.push_back({int(t.texel % atlas.atlas_width), 0, -int(t.texel / atlas.atlas_width) - 1});
+  std::vector<size_t> order(voxels.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return voxel_record_less(voxels[a], voxels[b]); });
+  AssetData v = atlas;
+  v.voxel_grid = VoxelGrid{{-1.f, -0.5f * h, 1.f}, h, {0, 0, 0, 0}};
+  v.atlas_width = kVolumeRowTexels;
+  v.atlas_height = uint32_t((voxels.size() + kVolumeRowTexels - 1) / kVolumeRowTexels);
+  v.texels.clear();
+  v.samples8.clear();
+  v.sample_offsets.assign(1, 0);
+  std::vector<glm::ivec3> sorted;
+  for (size_t r = 0; r < order.size(); ++r) {
+    const size_t k = order[r];
+    TexelRecord t = atlas.texels[k];
+    t.texel = uint32_t(r);
+    v.texels.push_back(t);
+    for (uint64_t s = atlas.sample_offsets[k]; s < atlas.sample_offsets[k + 1]; ++s) v.samples8.push_back(atlas.samples8[s]);
+    v.sample_offsets.push_back(v.samples8.size());
+    sorted.push_back(voxels[k]);
+  }
+  v.voxel_bricks = build_voxel_bricks(sorted);
+  v.uvs.assign(v.positions.size(), glm::vec2(0.f));
+  return v;
+}
+
+TEST(VolumeSeams, OnAPlaneTheStrategiesGiveTheAtlassChoiceOverTheVoxelsNeighbours) {
+  test::PlaneAssetSpec spec;
+  spec.width = spec.height = 48;
+  spec.cameras = test::arc_cameras(4);
+  spec.sample = [](int i, int j, int c) {
+    test::SampleValue v;
+    v.t_n = glm::vec3(0.2f + 0.5f * i / 47.f, 0.2f + 0.5f * j / 47.f, 0.1f + 0.2f * c);
+    v.t_m = glm::vec3(((i / 6 + j / 6 + c) % 2) ? 0.1f : -0.05f, 0.02f * c, 0.f);
+    return v;
+  };
+  const AssetData atlas_data = test::make_plane_asset(spec);
+  const Asset atlas = Asset::from_data(atlas_data), volume = Asset::from_data(volume_of_plane(atlas_data));
+  const AssetView &a = atlas.view(), &v = volume.view();
+  ASSERT_TRUE(v.is_volume());
+  const VoxelIndex index(v.voxel_bricks);
+  // Each volume record's atlas texel.
+  std::vector<uint32_t> texel_of(v.texels.size);
+  for (size_t r = 0; r < v.texels.size; ++r) {
+    const glm::ivec3 c = index.voxel(r);
+    texel_of[r] = uint32_t((-c.z - 1) * spec.width + c.x);
+  }
+  for (const SeamStrategy strategy : {SeamStrategy::smooth, SeamStrategy::cut}) {
+    PlaybackOptions o;
+    o.blend.mode = BlendMode::fdi;
+    o.seams.strategy = strategy;
+    ASSERT_TRUE(check_playback(v, o, "v.mtex").is_ok());
+    Playback pa(a, o), pv(v, o);
+    PlaybackOptions plain = o;
+    plain.seams.strategy = SeamStrategy::none;
+    Playback pp(v, plain);
+    double worst = 0;
+    size_t changed = 0, unlike_plain = 0;
+    for (int step = 0; step < 9; ++step) {  // a viewer sweeping the arc: labels change and fade
+      const double t = -0.7 + 0.175 * step;
+      const Camera view = look_at_camera("v", 32, 32, 60.0, glm::dvec3(4 * std::sin(t), -4 * std::cos(t), 0.4),
+                                         glm::dvec3(0), glm::dvec3(0, 0, 1));
+      const ViewTexture &ta = pa.blend(view), &tv = pv.blend(view), &tp = pp.blend(view);
+      ASSERT_TRUE(pa.status().is_ok() && pv.status().is_ok()) << pv.status().message();
+      for (size_t i = 0; i < tv.rgb.size(); ++i) unlike_plain += std::abs(tv.rgb[i] - tp.rgb[i]) > 1e-3f;
+      for (size_t r = 0; r < v.texels.size; ++r) {
+        const uint32_t t = texel_of[r];
+        ASSERT_EQ(tv.state[r], ta.state[t]);
+        changed += step > 0 && tv.t_m_camera[r] != ta.t_m_camera[t];
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, double(std::abs(tv.rgb[3 * r + c] - ta.rgb[3 * t + c])));
+      }
+    }
+    std::printf("%s: volume against atlas, worst |rgb| %.2g, t_m cameras differing %zu\n", to_string(strategy), worst,
+                changed);
+    EXPECT_LT(worst, 1e-4) << to_string(strategy);
+    EXPECT_EQ(changed, 0u) << to_string(strategy);
+    EXPECT_GT(unlike_plain, 100u) << to_string(strategy) << ": the strategy changes nothing here, so the test shows nothing";
+  }
+}
+
+TEST(VolumeSeams, AStrategyOfOnesOwnIsRefusedOnAVolume) {
+  const Asset volume = Asset::from_data(volume_of_plane(test::make_plane_asset({})));
+  struct Own final : TmStrategy {
+    std::string name() const override { return "own"; }
+    int t_n_cameras() const override { return 2; }
+    Status prepare(const AssetView&, const SeamNeighbourhood&) override { return Status::ok(); }
+    Status choose(const TmView&, TmOutput*) override { return Status::ok(); }
+    void reset() override {}
+  };
+  Playback p(volume.view(), PlaybackOptions{}, std::make_shared<Own>());
+  ASSERT_FALSE(p.status().is_ok());
+  EXPECT_NE(p.status().message().find("own: a strategy of one's own reads an atlas's neighbourhoods"), std::string::npos)
+      << p.status().message();
 }
 
 }  // namespace
