@@ -225,11 +225,23 @@ struct VolumeSampler {
   const ViewTexture& tex;
   glm::vec3 unseen;
   const VoxelIndex& index;
-  glm::dvec3 origin;
-  double inv_voxel;
   double reach;  // voxels
-  const Camera& camera;
-  glm::dmat3 to_world;  // the camera's R^T
+  // Pixel (x, y) at camera depth z shows the point start + z (base + (x + 0.5) ax + (y + 0.5) ay)
+  // in grid units (voxel (i, j, k) covers [i, i + 1)): the camera ray folded into the grid once.
+  glm::dvec3 start, base, ax, ay;
+  VoxelIndex::BrickCache cache;  // per band: fill_band samples through its own copy
+
+  VolumeSampler(const ViewTexture& t, const glm::vec3& unseen_colour, const VoxelIndex& i, const VoxelGrid& grid,
+                double reach_voxels, const Camera& c)
+      : tex(t), unseen(unseen_colour), index(i), reach(reach_voxels) {
+    const double inv = 1.0 / double(grid.voxel_size);
+    const glm::dmat3 to_world = glm::transpose(c.R);
+    const glm::dvec3 origin(grid.origin[0], grid.origin[1], grid.origin[2]);
+    start = (-(to_world * c.t) - origin) * inv;
+    ax = inv * (to_world * glm::dvec3(1.0 / c.fx, 0, 0));
+    ay = inv * (to_world * glm::dvec3(-c.skew / (c.fx * c.fy), 1.0 / c.fy, 0));
+    base = inv * (to_world * glm::dvec3(-c.cx / c.fx + c.skew * c.cy / (c.fx * c.fy), -c.cy / c.fy, 1.0));
+  }
 
   glm::vec3 value(size_t record) const {
     const uint8_t st = tex.state[record];
@@ -257,35 +269,43 @@ struct VolumeSampler {
         }
     return best;
   }
-  glm::vec3 sample(float, float, int x, int y, double z, uint8_t* nearest_state) const {
-    const glm::dvec3 cam(((x + 0.5 - camera.cx) - camera.skew * ((y + 0.5 - camera.cy) / camera.fy)) / camera.fx * z,
-                         (y + 0.5 - camera.cy) / camera.fy * z, z);
-    const glm::dvec3 world = to_world * (cam - camera.t);
-    const glm::dvec3 g = (world - origin) * inv_voxel;  // voxel (i, j, k) covers [i, i + 1)
+  static int floor_int(double v) {  // std::floor is a libm call on plain x86-64
+    const int i = int(v);
+    return i - (v < double(i));
+  }
+  glm::vec3 sample(float, float, int x, int y, double z, uint8_t* nearest_state) {
+    const glm::dvec3 g = start + z * (base + (x + 0.5) * ax + (y + 0.5) * ay);
     const glm::dvec3 c = g - 0.5;  // trilinear between voxel centres
-    const glm::ivec3 i0(int(std::floor(c.x)), int(std::floor(c.y)), int(std::floor(c.z)));
+    const glm::ivec3 i0(floor_int(c.x), floor_int(c.y), floor_int(c.z));
     const glm::dvec3 a = c - glm::dvec3(i0);
     glm::vec3 sum(0.f);
     float weight = 0.f;
+    int64_t cube[8];
+    index.find_cube(i0, cube, &cache);
     // The nearest of the 8 that the band holds classifies the pixel: the holder when it is in the
     // band (the voxel holding a point is the one whose centre is nearest), else the band's voxel
     // nearest the point (a curved or oblique surface passes through voxels whose centre's nearest
     // surface point lies in a neighbour, which are not in the band).
-    int64_t nearest = -1;
-    double nearest_d2 = 0;
-    for (int dz = 0; dz < 2; ++dz)
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx) {
-          const glm::ivec3 v = i0 + glm::ivec3(dx, dy, dz);
-          const int64_t r = index.find(v);
-          if (r < 0) continue;
-          const glm::dvec3 d = glm::dvec3(v) + 0.5 - g;
-          if (const double d2 = glm::dot(d, d); nearest < 0 || d2 < nearest_d2) nearest = r, nearest_d2 = d2;
-          if (!TextureSampler::shows_rgb(tex.state[size_t(r)])) continue;
-          const float w = float((dx ? a.x : 1 - a.x) * (dy ? a.y : 1 - a.y) * (dz ? a.z : 1 - a.z));
-          sum += w * value(size_t(r));
-          weight += w;
-        }
+    const glm::ivec3 holder(floor_int(g.x), floor_int(g.y), floor_int(g.z));
+    int64_t nearest = cube[(holder.x - i0.x) + 2 * (holder.y - i0.y) + 4 * (holder.z - i0.z)];
+    if (nearest < 0) {
+      double nearest_d2 = 0;
+      for (int k = 0; k < 8; ++k) {
+        if (cube[k] < 0) continue;
+        const glm::dvec3 d = glm::dvec3(i0 + glm::ivec3(k & 1, (k >> 1) & 1, k >> 2)) + 0.5 - g;
+        if (const double d2 = glm::dot(d, d); nearest < 0 || d2 < nearest_d2) nearest = cube[k], nearest_d2 = d2;
+      }
+    }
+    const float wx[2] = {float(1 - a.x), float(a.x)}, wy[2] = {float(1 - a.y), float(a.y)},
+                wz[2] = {float(1 - a.z), float(a.z)};
+    for (int k = 0; k < 8; ++k) {
+      const int64_t r = cube[k];
+      if (r < 0 || !TextureSampler::shows_rgb(tex.state[size_t(r)])) continue;
+      const float w = wx[k & 1] * wy[(k >> 1) & 1] * wz[k >> 2];
+      const float* p = &tex.rgb[3 * size_t(r)];
+      sum += w * glm::vec3(p[0], p[1], p[2]);
+      weight += w;
+    }
     if (nearest >= 0) {
       *nearest_state = tex.state[size_t(nearest)];
       return weight > 0.f ? sum * (1.f / weight) : value(size_t(nearest));
@@ -301,7 +321,8 @@ struct VolumeSampler {
 };
 
 template <class Sampler>
-void fill_band(const Scratch& scratch, int band, const Sampler& sampler, const RenderOptions& options, Frame* out) {
+void fill_band(const Scratch& scratch, int band, const Sampler& shared, const RenderOptions& options, Frame* out) {
+  Sampler sampler = shared;  // the band's own (a sampler may keep a cache)
   const int width = out->width;
   const int row0 = band * kBandRows, row1 = std::min(out->height, row0 + kBandRows);
   const float inf = std::numeric_limits<float>::infinity();
@@ -477,9 +498,7 @@ void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const 
                         const VoxelGrid& grid, const Camera& camera, const RenderOptions& options, Frame* out) {
   MACHTEX_CHECK_EQ(texture.rgb.size() / 3, size_t(texture.width) * texture.height);
   MACHTEX_CHECK_LE(index.voxel_count(), texture.state.size());
-  const VolumeSampler sampler{texture, options.unseen_colour, index,
-                              glm::dvec3(grid.origin[0], grid.origin[1], grid.origin[2]), 1.0 / double(grid.voxel_size),
-                              double(options.volume_reach), camera, glm::transpose(camera.R)};
+  const VolumeSampler sampler(texture, options.unseen_colour, index, grid, double(options.volume_reach), camera);
   draw(mesh, sampler, texture, camera, options, out);
 }
 

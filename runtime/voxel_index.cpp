@@ -9,7 +9,18 @@ namespace machtex {
 
 namespace {
 
-int popcount64(uint64_t v) { return __builtin_popcountll(v); }
+// The runtime builds for plain x86-64, where __builtin_popcountll is a call into libgcc: the SWAR
+// count inlines (a few instructions; the hardware's where the target has it).
+inline int popcount64(uint64_t v) {
+#if defined(__POPCNT__) || !defined(__x86_64__)
+  return __builtin_popcountll(v);
+#else
+  v = v - ((v >> 1) & 0x5555555555555555ull);
+  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+  v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return int((v * 0x0101010101010101ull) >> 56);
+#endif
+}
 
 // (z, y, x) lexicographic order of brick coordinates.
 bool brick_less(const VoxelBrick& a, const VoxelBrick& b) {
@@ -88,6 +99,14 @@ VoxelIndex::VoxelIndex(Span<VoxelBrick> bricks) : bricks_(bricks) {
     while (slots_[s] != 0u) s = (s + 1) & (size - 1);
     slots_[s] = uint32_t(i + 1);
   }
+  word_rank_.resize(8 * bricks.size);
+  for (size_t i = 0; i < bricks.size; ++i) {
+    uint16_t before = 0;
+    for (int w = 0; w < 8; ++w) {
+      word_rank_[8 * i + size_t(w)] = before;
+      before = uint16_t(before + popcount64(bricks[i].occupancy[w]));
+    }
+  }
   if (bricks.size) {
     const VoxelBrick& last = bricks[bricks.size - 1];
     voxels_ = last.first;
@@ -106,15 +125,71 @@ int64_t VoxelIndex::brick_of(const glm::ivec3& b) const {
   }
 }
 
-int64_t VoxelIndex::find(const glm::ivec3& v) const {
-  const int64_t i = brick_of(glm::ivec3(v.x >> 3, v.y >> 3, v.z >> 3));  // arithmetic shifts: floor
-  if (i < 0) return -1;
-  const VoxelBrick& b = bricks_[size_t(i)];
+inline int64_t VoxelIndex::record_in(int64_t brick, const glm::ivec3& v) const {
+  if (brick < 0) return -1;
+  const VoxelBrick& b = bricks_[size_t(brick)];
   const int word = v.z & 7, bit = (v.x & 7) + 8 * (v.y & 7);
-  if (!((b.occupancy[word] >> bit) & 1u)) return -1;
-  int64_t rank = popcount64(b.occupancy[word] & ((uint64_t(1) << bit) - 1));
-  for (int w = 0; w < word; ++w) rank += popcount64(b.occupancy[w]);
-  return int64_t(b.first) + rank;
+  const uint64_t bits = b.occupancy[word];
+  if (!((bits >> bit) & 1u)) return -1;
+  return int64_t(b.first) + word_rank_[8 * size_t(brick) + size_t(word)] +
+         popcount64(bits & ((uint64_t(1) << bit) - 1));
+}
+
+int64_t VoxelIndex::find(const glm::ivec3& v) const {
+  return record_in(brick_of(glm::ivec3(v.x >> 3, v.y >> 3, v.z >> 3)), v);  // arithmetic shifts: floor
+}
+
+void VoxelIndex::find_cube(const glm::ivec3& lo, int64_t out[8], BrickCache* cache) const {
+  const glm::ivec3 b0(lo.x >> 3, lo.y >> 3, lo.z >> 3), b1((lo.x + 1) >> 3, (lo.y + 1) >> 3, (lo.z + 1) >> 3);
+  // Per (sx, sy, sz) in {0, 1}^3, the brick at b0 or b1 on each axis: looked up once per
+  // distinct brick (an axis where b1 is b0 takes the entry with that bit clear, already found).
+  const int differs = int(b1.x != b0.x) | int(b1.y != b0.y) << 1 | int(b1.z != b0.z) << 2;
+  if (differs == 0) {  // all eight in one brick (7 in 8 per axis): two of its occupancy words
+    int64_t i = -1;
+    if (cache) {
+      const int slot = (b0.x ^ (b0.y << 1) ^ (b0.z << 2)) & 3;
+      if (cache->coord[slot] != b0) cache->coord[slot] = b0, cache->brick[slot] = brick_of(b0);
+      i = cache->brick[slot];
+    } else {
+      i = brick_of(b0);
+    }
+    if (i < 0) {
+      for (int k = 0; k < 8; ++k) out[k] = -1;
+      return;
+    }
+    const VoxelBrick& b = bricks_[size_t(i)];
+    const int bit = (lo.x & 7) + 8 * (lo.y & 7);
+    for (int dz = 0; dz < 2; ++dz) {
+      const int word = (lo.z & 7) + dz;
+      const uint64_t bits = b.occupancy[word];
+      const int64_t first = int64_t(b.first) + word_rank_[8 * size_t(i) + size_t(word)];
+      for (int k = 0; k < 4; ++k) {
+        const int at = bit + (k & 1) + 8 * (k >> 1);
+        out[4 * dz + k] = (bits >> at) & 1u ? first + popcount64(bits & ((uint64_t(1) << at) - 1)) : -1;
+      }
+    }
+    return;
+  }
+  int64_t brick[8];
+  for (int k = 0; k < 8; ++k) {
+    if ((k & differs) != k) {
+      brick[k] = brick[k & differs];
+      continue;
+    }
+    const glm::ivec3 b(k & 1 ? b1.x : b0.x, k & 2 ? b1.y : b0.y, k & 4 ? b1.z : b0.z);
+    if (!cache) {
+      brick[k] = brick_of(b);
+      continue;
+    }
+    const int slot = (b.x ^ (b.y << 1) ^ (b.z << 2)) & 3;
+    if (cache->coord[slot] != b) cache->coord[slot] = b, cache->brick[slot] = brick_of(b);
+    brick[k] = cache->brick[slot];
+  }
+  for (int k = 0; k < 8; ++k) {
+    const glm::ivec3 v = lo + glm::ivec3(k & 1, (k >> 1) & 1, k >> 2);
+    const int sx = (v.x >> 3) != b0.x, sy = (v.y >> 3) != b0.y, sz = (v.z >> 3) != b0.z;
+    out[k] = record_in(brick[sx + 2 * sy + 4 * sz], v);
+  }
 }
 
 glm::ivec3 VoxelIndex::voxel(size_t record) const {

@@ -15,6 +15,7 @@
 #include <glm/glm.hpp>
 
 #include <cstddef>
+#include <climits>
 #include <cstdint>
 #include <vector>
 
@@ -49,15 +50,31 @@ class VoxelIndex {
   // The records of v's 26 neighbours (-1 where none), dz, then dy, then dx ascending over
   // -1..1, (0, 0, 0) left out.
   void neighbours(const glm::ivec3& v, int64_t out[26]) const;
+  // The records of the 2 x 2 x 2 voxels lo + (dx, dy, dz), dx, dy, dz in {0, 1}, at out[dx + 2 dy
+  // + 4 dz] (-1 where none): what find() gives each, with one hash probe per brick they touch
+  // (a trilinear lookup's eight).
+  // `cache` (optional, one per thread) remembers the last bricks looked up: coherent lookups, a
+  // render's neighbouring pixels, probe the hash once per brick they enter.
+  struct BrickCache {
+    glm::ivec3 coord[4];
+    int64_t brick[4];
+    BrickCache() {
+      for (int i = 0; i < 4; ++i) coord[i] = glm::ivec3(INT32_MIN), brick[i] = -1;
+    }
+  };
+  void find_cube(const glm::ivec3& lo, int64_t out[8], BrickCache* cache = nullptr) const;
 
   size_t brick_count() const { return bricks_.size; }
   size_t voxel_count() const { return voxels_; }
-  // Bytes the index holds besides the brick table (its hash of the bricks).
-  size_t bytes() const { return slots_.size() * sizeof(uint32_t); }
+  // Bytes the index holds besides the brick table (its hash of the bricks, each brick's word ranks).
+  size_t bytes() const { return slots_.size() * sizeof(uint32_t) + word_rank_.size() * sizeof(uint16_t); }
 
  private:
   int64_t brick_of(const glm::ivec3& b) const;  // index into bricks_, -1 none
+  // The record of voxel (x, y, z) & 7 of brick i (-1 when it holds none).
+  int64_t record_in(int64_t brick, const glm::ivec3& v) const;
   Span<VoxelBrick> bricks_;
+  std::vector<uint16_t> word_rank_;  // per brick, 8: the voxels in its occupancy words before each
   size_t voxels_ = 0;
   std::vector<uint32_t> slots_;  // open addressing over brick coordinates: brick index + 1, 0 empty
 };

@@ -12,6 +12,10 @@
 // Relief: the same atlas with a height field (bumps and steps, +-0.3 m, about 38 texels):
 // the parallax march + fdi blend against fdi on the bare asset, interleaved view by view in the
 // same run (counter relief_ratio; the target: <= 1.6), and the march alone.
+// Volume: the same plane as a volume asset (one voxel per texel, tests/runtime/runtime_fixtures.h
+// volume_of_plane), blended and drawn through the voxel lookup against the atlas asset,
+// interleaved view by view (counters blend_ratio = volume views/s over the atlas's, target >= 0.8;
+// render_ratio = the volume render's time over the atlas sampler's, target <= 1.5).
 
 #include <benchmark/benchmark.h>
 
@@ -29,7 +33,9 @@
 #include "runtime/playback.h"
 #include "runtime/rasterizer.h"
 #include "runtime/relief.h"
+#include "runtime/runtime_fixtures.h"
 #include "runtime/timing.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 namespace {
@@ -330,6 +336,45 @@ void BM_Render(benchmark::State& state) {
   state.SetLabel("1280x720, " + std::to_string(state.range(0)) + " thread(s)");
 }
 BENCHMARK(BM_Render)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The atlas asset and its volume twin, interleaved view by view: fdi ulr k = 2 blends, then each
+// texture drawn at 1280 x 720 on the plane (the atlas sampler against the voxel lookup).
+void BM_VolumeAgainstAtlas(benchmark::State& state) {
+  static const Asset volume = Asset::from_data(test::volume_of_plane(synthetic_asset(SampleEncoding::srgb8)));
+  const AssetView &a = asset(SampleEncoding::srgb8).view(), &v = volume.view();
+  const VoxelIndex index(v.voxel_bricks);
+  BlendOptions o;
+  ViewTexture ta, tv;
+  Frame fa, fv;
+  double blend_a = 0, blend_v = 0, render_a = 0, render_v = 0;
+  int64_t frame = 0;
+  for (auto _ : state) {
+    const glm::vec3 eye = viewer_on_path(frame++);
+    const Camera view = look_at_camera("view", 1280, 720, 50.0, glm::dvec3(eye), glm::dvec3(0), glm::dvec3(0, 0, 1));
+    auto t0 = std::chrono::steady_clock::now();
+    blend_view(a, eye, o, &ta);
+    blend_a += seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    blend_view(v, eye, o, &tv);
+    blend_v += seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    render_view(mesh_view(a), ta, view, RenderOptions{}, &fa);
+    render_a += seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    render_volume_view(mesh_view(v), tv, index, v.voxel_grid, view, RenderOptions{}, &fv);
+    render_v += seconds_since(t0);
+    benchmark::DoNotOptimize(fv.color.pixels.data());
+  }
+  const double n = double(std::max<int64_t>(frame, 1));
+  state.counters["atlas_blend_ms"] = 1e3 * blend_a / n;
+  state.counters["volume_blend_ms"] = 1e3 * blend_v / n;
+  state.counters["blend_ratio"] = blend_v > 0 ? blend_a / blend_v : 0.0;
+  state.counters["atlas_render_ms"] = 1e3 * render_a / n;
+  state.counters["volume_render_ms"] = 1e3 * render_v / n;
+  state.counters["render_ratio"] = render_a > 0 ? render_v / render_a : 0.0;
+  state.SetLabel("1024^2 texels = voxels x 8 cameras, fdi ulr k=2, 1280x720");
+}
+BENCHMARK(BM_VolumeAgainstAtlas)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 // A whole view through the playback object: blend + render.
 void BM_Playback(benchmark::State& state) {

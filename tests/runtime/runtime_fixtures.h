@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <numeric>
 #include <random>
 #include <string>
 #include <vector>
@@ -277,6 +278,42 @@ inline AssetData volume_asset(const std::vector<glm::ivec3>& voxels) {
 
 inline glm::vec3 texture_rgb(const ViewTexture& t, uint32_t texel) {
   return {t.rgb[3 * texel], t.rgb[3 * texel + 1], t.rgb[3 * texel + 2]};
+}
+
+// A plane asset (make_plane_asset, the runtime benchmark's: texel (i, j) at x = x0 + (i + 0.5) h,
+// z = z1 - (j + 0.5) h, y = 0, with h its texel size) as a volume asset: texel (i, j) becomes
+// voxel (i, 0, -j - 1), the voxel that holds its point, with the same records and samples (srgb8),
+// in the volume's record order.
+inline AssetData volume_of_plane(const AssetData& atlas) {
+  const float h = atlas.texel_size;
+  float x0 = 1e30f, z1 = -1e30f;
+  for (const glm::vec3& p : atlas.positions) x0 = std::min(x0, p.x), z1 = std::max(z1, p.z);
+  std::vector<glm::ivec3> voxels;
+  for (const TexelRecord& t : atlas.texels)
+    voxels.push_back({int(t.texel % atlas.atlas_width), 0, -int(t.texel / atlas.atlas_width) - 1});
+  std::vector<size_t> order(voxels.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return voxel_record_less(voxels[a], voxels[b]); });
+  AssetData v = atlas;
+  v.voxel_grid = VoxelGrid{{x0, -0.5f * h, z1}, h, {0, 0, 0, 0}};
+  v.atlas_width = kVolumeRowTexels;
+  v.atlas_height = uint32_t((voxels.size() + kVolumeRowTexels - 1) / kVolumeRowTexels);
+  v.texels.clear();
+  v.samples8.clear();
+  v.sample_offsets.assign(1, 0);
+  std::vector<glm::ivec3> sorted;
+  for (size_t r = 0; r < order.size(); ++r) {
+    const size_t k = order[r];
+    TexelRecord t = atlas.texels[k];
+    t.texel = uint32_t(r);
+    v.texels.push_back(t);
+    for (uint64_t s = atlas.sample_offsets[k]; s < atlas.sample_offsets[k + 1]; ++s) v.samples8.push_back(atlas.samples8[s]);
+    v.sample_offsets.push_back(v.samples8.size());
+    sorted.push_back(voxels[k]);
+  }
+  v.voxel_bricks = build_voxel_bricks(sorted);
+  v.uvs.assign(v.positions.size(), glm::vec2(0.f));
+  return v;
 }
 
 }  // namespace machtex::test

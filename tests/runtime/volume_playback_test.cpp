@@ -313,38 +313,6 @@ TEST(VolumeHoleFill, FillsHolesFromTheVoxelsAroundThemAndLeavesUnreachableOnes) 
   EXPECT_EQ(played.state, t.state);
 }
 
-// The plane asset of the runtime fixtures as a volume asset: texel (i, j) becomes voxel
-// (i, 0, -j - 1) (the voxel that holds its point), with the same record table and samples.
-AssetData volume_of_plane(const AssetData& atlas) {
-  const float h = 2.f / float(atlas.atlas_width);
-  std::vector<glm::ivec3> voxels;
-  for (const TexelRecord& t : atlas.texels)
-    voxels.push_back({int(t.texel % atlas.atlas_width), 0, -int(t.texel / atlas.atlas_width) - 1});
-  std::vector<size_t> order(voxels.size());
-  std::iota(order.begin(), order.end(), size_t(0));
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return voxel_record_less(voxels[a], voxels[b]); });
-  AssetData v = atlas;
-  v.voxel_grid = VoxelGrid{{-1.f, -0.5f * h, 1.f}, h, {0, 0, 0, 0}};
-  v.atlas_width = kVolumeRowTexels;
-  v.atlas_height = uint32_t((voxels.size() + kVolumeRowTexels - 1) / kVolumeRowTexels);
-  v.texels.clear();
-  v.samples8.clear();
-  v.sample_offsets.assign(1, 0);
-  std::vector<glm::ivec3> sorted;
-  for (size_t r = 0; r < order.size(); ++r) {
-    const size_t k = order[r];
-    TexelRecord t = atlas.texels[k];
-    t.texel = uint32_t(r);
-    v.texels.push_back(t);
-    for (uint64_t s = atlas.sample_offsets[k]; s < atlas.sample_offsets[k + 1]; ++s) v.samples8.push_back(atlas.samples8[s]);
-    v.sample_offsets.push_back(v.samples8.size());
-    sorted.push_back(voxels[k]);
-  }
-  v.voxel_bricks = build_voxel_bricks(sorted);
-  v.uvs.assign(v.positions.size(), glm::vec2(0.f));
-  return v;
-}
-
 TEST(VolumeSeams, OnAPlaneTheStrategiesGiveTheAtlassChoiceOverTheVoxelsNeighbours) {
   test::PlaneAssetSpec spec;
   spec.width = spec.height = 48;
@@ -356,7 +324,7 @@ TEST(VolumeSeams, OnAPlaneTheStrategiesGiveTheAtlassChoiceOverTheVoxelsNeighbour
     return v;
   };
   const AssetData atlas_data = test::make_plane_asset(spec);
-  const Asset atlas = Asset::from_data(atlas_data), volume = Asset::from_data(volume_of_plane(atlas_data));
+  const Asset atlas = Asset::from_data(atlas_data), volume = Asset::from_data(test::volume_of_plane(atlas_data));
   const AssetView &a = atlas.view(), &v = volume.view();
   ASSERT_TRUE(v.is_volume());
   const VoxelIndex index(v.voxel_bricks);
@@ -400,7 +368,7 @@ TEST(VolumeSeams, OnAPlaneTheStrategiesGiveTheAtlassChoiceOverTheVoxelsNeighbour
 }
 
 TEST(VolumeSeams, AStrategyOfOnesOwnIsRefusedOnAVolume) {
-  const Asset volume = Asset::from_data(volume_of_plane(test::make_plane_asset({})));
+  const Asset volume = Asset::from_data(test::volume_of_plane(test::make_plane_asset({})));
   struct Own final : TmStrategy {
     std::string name() const override { return "own"; }
     int t_n_cameras() const override { return 2; }

@@ -70,6 +70,26 @@ TEST(VoxelIndex, TheNeighboursAreABruteForceSearchs) {
   EXPECT_GT(found, order.size());  // a surface voxel has several neighbours on the surface
 }
 
+TEST(VoxelIndex, ACubesLookupIsItsEightFinds) {
+  const std::vector<glm::ivec3> shell = test::sphere_shell(13.f, glm::vec3(-3.7f, 5.2f, -9.1f));
+  std::vector<glm::ivec3> order;
+  const std::vector<VoxelBrick> bricks = test::bricks_of(shell, &order);
+  const VoxelIndex index({bricks.data(), bricks.size()});
+  size_t found = 0;
+  for (int z = -26; z <= 8; ++z)
+    for (int y = -12; y <= 22; ++y)
+      for (int x = -20; x <= 14; ++x) {  // every corner, across brick borders and negative coordinates
+        int64_t cube[8];
+        index.find_cube({x, y, z}, cube);
+        for (int k = 0; k < 8; ++k) {
+          ASSERT_EQ(cube[k], index.find(glm::ivec3(x, y, z) + glm::ivec3(k & 1, (k >> 1) & 1, k >> 2)))
+              << x << "," << y << "," << z << " corner " << k;
+          found += cube[k] >= 0;
+        }
+      }
+  EXPECT_GT(found, 8 * shell.size() / 2);
+}
+
 TEST(VoxelIndex, HoldsFewBytesPerVoxelOnASurface) {
   std::vector<glm::ivec3> order;
   const std::vector<VoxelBrick> bricks = bricks_of(sphere_shell(60.f, glm::vec3(0.f)), &order);
