@@ -262,6 +262,8 @@ Result<AssetData> frame_from(std::vector<uint8_t> bytes, const std::string& part
   d.seam_crossings.assign(v.seam_crossings.begin(), v.seam_crossings.end());
   d.seam_radius = v.seam_radius;
   d.gutter.assign(v.gutter.begin(), v.gutter.end());
+  d.voxel_grid = v.voxel_grid;
+  d.voxel_bricks.assign(v.voxel_bricks.begin(), v.voxel_bricks.end());
   return d;
 }
 
@@ -712,6 +714,8 @@ Result<BakePlan> read_atlas_part(const std::string& path, const ShardedBake& bak
     a.mesh.positions = f->positions;
     a.mesh.uvs = f->uvs;
     a.mesh.indices = f->indices;
+    a.voxel_grid = f->voxel_grid;  // a volume texture space's grid and index (none for an atlas)
+    a.voxel_bricks = f->voxel_bricks;
     plan.ray_offset = bits_float(c.at("ray_offset_bits").get<uint32_t>());
     PipelineReport& r = plan.report;
     r.texel_size = c.at("texel_size").get<float>();

@@ -179,8 +179,6 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
   PhotoFileOptions files;
   auto pipeline_options = bake_pipeline_options(args, &files);
   if (!pipeline_options) return report_error(cmd, pipeline_options.message());
-  if (pipeline_options->volume)
-    return report_error(cmd, "--texture-space volume is not sharded yet: bake it in one process (no --shard or --atlas-only)");
   ShardId shard;
   if (!args.atlas_only) {
     auto parsed = parse_shard(args.shard);
@@ -218,8 +216,10 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
     if (!args.atlas.empty()) return read_atlas_part(args.atlas, bake, rep);
     auto proxy_options = to_proxy_options(args.common.proxy_args);
     if (!proxy_options) return proxy_options.status();
-    auto proxy = load_proxy(args.proxy, *proxy_options);
+    ProxyReport proxy_report;
+    auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
     if (!proxy) return proxy.status();
+    use_level_set_voxels(args.proxy, *proxy_options, proxy_report, &bake.options);
     return plan_with_relief(*proxy);
   };
 
@@ -235,6 +235,7 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
       ProxyReport proxy_report;
       auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
       if (!proxy) return report_error(cmd, proxy.message());
+      use_level_set_voxels(args.proxy, *proxy_options, proxy_report, &bake.options);
       auto plan = plan_with_relief(*proxy);
       if (!plan) return report_error(cmd, plan.message());
       Status s = write_atlas_part(args.out, bake, *proxy, *plan, &rep);

@@ -174,9 +174,6 @@ TEST(BakeCommand, VolumeTextureSpaceBakesTheSurfacesVoxels) {
   test::expect_clean_failure(
       test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/x.mtex") + " --texture-space volume --relief auto"),
       "--relief auto needs --texture-space atlas", f.dir + "/x.mtex");
-  test::expect_clean_failure(
-      test::run_command(bake_cmd(f, f.proxy, f.cameras, f.dir + "/x.part") + " --texture-space volume --shard 1/2"),
-      "not sharded yet", f.dir + "/x.part");
 }
 
 // A volume asset plays on any mesh of its surface (`render --mesh`, `machtex-play --mesh`): the

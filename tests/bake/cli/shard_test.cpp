@@ -126,6 +126,24 @@ TEST_F(ShardedBake, TheStepListsRunLineByLineAnywhereGiveTheSameBytes) {
   EXPECT_TRUE(same_bytes(out, local_));
 }
 
+TEST_F(ShardedBake, VolumeBakesShardedGiveTheUnshardedBytes) {
+  // --texture-space volume: the atlas part carries the voxel grid and index in its frame, the
+  // shards sample the voxels, the merge writes the volume asset: the unsharded bake's bytes.
+  const std::string dir = test::scratch_dir();
+  const std::string local = dir + "/local-volume.mtex";
+  auto r = run_command(kTool + " bake " + bake_args() + " --texture-space volume --out " + local);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto asset = Asset::read(local);
+  ASSERT_TRUE(asset) << asset.message();
+  ASSERT_TRUE(asset->view().is_volume());
+  for (uint32_t n : {1u, 3u}) {
+    const std::string out = dir + "/volume" + std::to_string(n) + ".mtex";
+    r = emit_and_run(n, out, "", bake_args() + " --texture-space volume");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(same_bytes(out, local)) << n << " shards: " << out << " differs from the local volume bake";
+  }
+}
+
 TEST_F(ShardedBake, WithReliefTheMergedAssetIsTheLocalBakesBytes) {
   // The atlas step estimates the heights from every photo; the shards sample on the displaced
   // surface; the merge carries the heights: the unsharded relief bake's bytes.
