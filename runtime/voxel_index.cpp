@@ -144,15 +144,14 @@ void VoxelIndex::find_cube(const glm::ivec3& lo, int64_t out[8], BrickCache* cac
   // Per (sx, sy, sz) in {0, 1}^3, the brick at b0 or b1 on each axis: looked up once per
   // distinct brick (an axis where b1 is b0 takes the entry with that bit clear, already found).
   const int differs = int(b1.x != b0.x) | int(b1.y != b0.y) << 1 | int(b1.z != b0.z) << 2;
+  auto lookup = [&](const glm::ivec3& b) {  // through the cache when there is one
+    if (!cache) return brick_of(b);
+    const int slot = (b.x ^ (b.y << 1) ^ (b.z << 2)) & 3;
+    if (cache->coord[slot] != b) cache->coord[slot] = b, cache->brick[slot] = brick_of(b);
+    return cache->brick[slot];
+  };
   if (differs == 0) {  // all eight in one brick (7 in 8 per axis): two of its occupancy words
-    int64_t i = -1;
-    if (cache) {
-      const int slot = (b0.x ^ (b0.y << 1) ^ (b0.z << 2)) & 3;
-      if (cache->coord[slot] != b0) cache->coord[slot] = b0, cache->brick[slot] = brick_of(b0);
-      i = cache->brick[slot];
-    } else {
-      i = brick_of(b0);
-    }
+    const int64_t i = lookup(b0);
     if (i < 0) {
       for (int k = 0; k < 8; ++k) out[k] = -1;
       return;
@@ -176,14 +175,7 @@ void VoxelIndex::find_cube(const glm::ivec3& lo, int64_t out[8], BrickCache* cac
       brick[k] = brick[k & differs];
       continue;
     }
-    const glm::ivec3 b(k & 1 ? b1.x : b0.x, k & 2 ? b1.y : b0.y, k & 4 ? b1.z : b0.z);
-    if (!cache) {
-      brick[k] = brick_of(b);
-      continue;
-    }
-    const int slot = (b.x ^ (b.y << 1) ^ (b.z << 2)) & 3;
-    if (cache->coord[slot] != b) cache->coord[slot] = b, cache->brick[slot] = brick_of(b);
-    brick[k] = cache->brick[slot];
+    brick[k] = lookup(glm::ivec3(k & 1 ? b1.x : b0.x, k & 2 ? b1.y : b0.y, k & 4 ? b1.z : b0.z));
   }
   for (int k = 0; k < 8; ++k) {
     const glm::ivec3 v = lo + glm::ivec3(k & 1, (k >> 1) & 1, k >> 2);
