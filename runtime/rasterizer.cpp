@@ -230,6 +230,8 @@ struct VolumeSampler {
   // in grid units (voxel (i, j, k) covers [i, i + 1)): the camera ray folded into the grid once.
   glm::dvec3 start, base, ax, ay;
   VoxelIndex::BrickCache cache;  // per band: fill_band samples through its own copy
+  glm::ivec3 last_i0{INT32_MIN};  // the last pixel's cube and its records (neighbouring pixels
+  int64_t last_cube[8]{};         // often read the same eight voxels)
 
   VolumeSampler(const ViewTexture& t, const glm::vec3& unseen_colour, const VoxelIndex& i, const VoxelGrid& grid,
                 double reach_voxels, const Camera& c)
@@ -280,8 +282,11 @@ struct VolumeSampler {
     const glm::dvec3 a = c - glm::dvec3(i0);
     glm::vec3 sum(0.f);
     float weight = 0.f;
-    int64_t cube[8];
-    index.find_cube(i0, cube, &cache);
+    if (i0 != last_i0) {
+      index.find_cube(i0, last_cube, &cache);
+      last_i0 = i0;
+    }
+    const int64_t* cube = last_cube;
     // The nearest of the 8 that the band holds classifies the pixel: the holder when it is in the
     // band (the voxel holding a point is the one whose centre is nearest), else the band's voxel
     // nearest the point (a curved or oblique surface passes through voxels whose centre's nearest
