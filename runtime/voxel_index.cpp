@@ -146,7 +146,7 @@ void VoxelIndex::find_cube(const glm::ivec3& lo, int64_t out[8], BrickCache* cac
   const int differs = int(b1.x != b0.x) | int(b1.y != b0.y) << 1 | int(b1.z != b0.z) << 2;
   auto lookup = [&](const glm::ivec3& b) {  // through the cache when there is one
     if (!cache) return brick_of(b);
-    const int slot = (b.x ^ (b.y << 1) ^ (b.z << 2)) & 3;
+    const uint32_t slot = (uint32_t(b.x) ^ (uint32_t(b.y) << 1) ^ (uint32_t(b.z) << 2)) & 3u;
     if (cache->coord[slot] != b) cache->coord[slot] = b, cache->brick[slot] = brick_of(b);
     return cache->brick[slot];
   };

@@ -17,6 +17,7 @@
 #include "bake/silhouette.h"
 #include "common/test_util.h"
 #include "bake/eval/lens_test_util.h"
+#include "geometry/mesh.h"
 #include "geometry/obj_io.h"
 #include "runtime/io/camera_json.h"
 #include "runtime/io/image_io.h"
@@ -227,6 +228,32 @@ TEST(EvalCommand, BadInputs) {
   // A missing mask folder.
   expect_clean_failure(test::run_command(cmd(f.proxy, f.cameras) + " --masks " + f.dir + "/no_masks"), "no_masks", json,
                        out);
+}
+
+// --texture-space volume with --mesh: one bake per held-out view, measured on another mesh of the
+// surface (the plane cut 8 times finer gives the proxy's own figures); --mesh alone is refused.
+TEST(EvalCommand, AVolumeBakeIsMeasuredOnAnotherMesh) {
+  const LensCapture f = lens_capture(test::plane_cameras(3, 64, 48), false);
+  auto proxy = read_obj(f.proxy);
+  ASSERT_TRUE(proxy) << proxy.message();
+  const std::string fine = f.dir + "/fine.obj";
+  ASSERT_TRUE(write_obj(fine, refine_uniform(*proxy, 8)));
+  const std::string base = eval_cmd(f.proxy, f.cameras, f.dir + "/eval") + " --every 2 --texture-space volume";
+  auto own = test::run_command(base + " --json " + f.dir + "/own.json");
+  ASSERT_EQ(own.exit_code, 0) << own.err;
+  auto other = test::run_command(base + " --mesh " + fine + " --json " + f.dir + "/fine.json");
+  ASSERT_EQ(other.exit_code, 0) << other.err;
+  EXPECT_NE(other.out.find("played on " + fine), std::string::npos) << other.out;
+  const nlohmann::json a = read_json(f.dir + "/own.json"), b = read_json(f.dir + "/fine.json");
+  EXPECT_EQ(a["texture_space"], "volume");
+  EXPECT_TRUE(a["mesh"].is_null());
+  EXPECT_EQ(b["mesh"], fine);
+  EXPECT_GT(b["voxels"].get<size_t>(), 0u);
+  for (const char* mode : kModes)
+    EXPECT_NEAR(b["modes"][mode]["psnr"].get<double>(), a["modes"][mode]["psnr"].get<double>(), 0.01) << mode;
+  expect_clean_failure(test::run_command(eval_cmd(f.proxy, f.cameras, f.dir + "/x") + " --mesh " + fine + " --json " +
+                                         f.dir + "/x.json"),
+                       "--mesh needs --texture-space volume", f.dir + "/x.json", f.dir + "/x");
 }
 
 TEST(EvalCommand, DinoSparseRingWithItsVisualHull) {
