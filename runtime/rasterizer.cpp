@@ -230,8 +230,6 @@ struct VolumeSampler {
   // in grid units (voxel (i, j, k) covers [i, i + 1)): the camera ray folded into the grid once.
   glm::dvec3 start, base, ax, ay;
   VoxelIndex::BrickCache cache;  // per band: fill_band samples through its own copy
-  glm::ivec3 last_i0{INT32_MIN};  // the last pixel's cube and its records (neighbouring pixels
-  int64_t last_cube[8]{};         // often read the same eight voxels)
 
   VolumeSampler(const ViewTexture& t, const glm::vec3& unseen_colour, const VoxelIndex& i, const VoxelGrid& grid,
                 double reach_voxels, const Camera& c)
@@ -282,17 +280,14 @@ struct VolumeSampler {
     const glm::dvec3 a = c - glm::dvec3(i0);
     glm::vec3 sum(0.f);
     float weight = 0.f;
-    if (i0 != last_i0) {
-      index.find_cube(i0, last_cube, &cache);
-      last_i0 = i0;
-    }
-    const int64_t* cube = last_cube;
+    int64_t cube[8];
+    index.find_cube(i0, cube, &cache);
     // The nearest of the 8 that the band holds classifies the pixel: the holder when it is in the
     // band (the voxel holding a point is the one whose centre is nearest), else the band's voxel
     // nearest the point (a curved or oblique surface passes through voxels whose centre's nearest
     // surface point lies in a neighbour, which are not in the band).
-    const glm::ivec3 holder(floor_int(g.x), floor_int(g.y), floor_int(g.z));
-    int64_t nearest = cube[(holder.x - i0.x) + 2 * (holder.y - i0.y) + 4 * (holder.z - i0.z)];
+    // (floor(g) is i0 or i0 + 1 per axis: the one past where a reaches 1/2.)
+    int64_t nearest = cube[int(a.x >= 0.5) + 2 * int(a.y >= 0.5) + 4 * int(a.z >= 0.5)];
     if (nearest < 0) {
       double nearest_d2 = 0;
       for (int k = 0; k < 8; ++k) {
