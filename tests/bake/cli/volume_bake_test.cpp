@@ -89,6 +89,38 @@ TEST(VolumeBake, ALevelSetsVoxelsCarryThePaintOfItsSurface) {
               "paint| %.4f\n", v.texels.size, per_area, seen, belt, mean);
   EXPECT_GT(belt, v.texels.size / 3);
   EXPECT_LT(mean, 0.005);
+
+  // The asset drawn on a decimated mesh of the ball (a quarter of the grid's mesh's triangles)
+  // shows the frame its own mesh shows, but along the silhouette the coarser polygon moves.
+  const std::string tool = std::string(MACHTEX_TOOL);
+  auto m = test::run_command(tool + " mesh " + ball + " --decimate 0.25 --out " + dir + "/lod.obj");
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  const std::string render = tool + " render " + out + " --cameras " + dir + "/cameras.json --camera cam_1 --mode fdi --out ";
+  auto a = test::run_command(render + dir + "/own");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  auto b = test::run_command(render + dir + "/lod --mesh " + dir + "/lod.obj");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  auto own = read_image_linear(dir + "/own/cam_1.png", 3), lod = read_image_linear(dir + "/lod/cam_1.png", 3);
+  auto own_cov = read_image_linear(dir + "/own/cam_1_coverage.png", 1), lod_cov = read_image_linear(dir + "/lod/cam_1_coverage.png", 1);
+  ASSERT_TRUE(own && lod && own_cov && lod_cov);
+  double se = 0;
+  size_t both = 0, either = 0;
+  for (size_t p = 0; p < own_cov->pixels.size(); ++p) {
+    const bool in_a = own_cov->pixels[p] > 0.5f, in_b = lod_cov->pixels[p] > 0.5f;
+    either += in_a || in_b;
+    if (!(in_a && in_b)) continue;
+    ++both;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(own->pixels[3 * p + c]) - double(lod->pixels[3 * p + c]);
+      se += d * d;
+    }
+  }
+  ASSERT_GT(both, 1000u);
+  const double psnr = 10.0 * std::log10(3.0 * double(both) / std::max(se, 1e-12));
+  std::printf("level-set ball on a decimated mesh: %.1f dB over %zu pixels both cover (%.3f of either)\n", psnr, both,
+              double(both) / double(either));
+  EXPECT_GT(psnr, 35.0);
+  EXPECT_GT(double(both) / double(either), 0.95);
 }
 
 TEST(MeshCommand, DecimatesRefinesAndRefusesWithOneLine) {
