@@ -112,15 +112,13 @@ struct Atlas {
 // else the face normal (every TexelSample's rule; rasterize_texels applies it in vectorised form).
 glm::vec3 sample_normal(const Mesh& mesh, uint32_t triangle, const glm::vec3& barycentric);
 
-// The texture space of the voxels `mesh`'s surface passes through at `voxel_size` metres
-// (geometry/volume.h surface_voxels) instead of an atlas of charts: texel r is the r-th voxel in
-// record order (runtime/voxel_index.h), laid out in rows of kVolumeRowTexels, at the surface point
-// nearest the voxel's centre, with sample_normal there. No charts, gutter or UVs (the mesh keeps zero UVs). Errors: those of
-// surface_voxels, and more voxels than 32-bit texel indices hold.
-Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_voxels = 200'000'000);
-// The same over voxels found elsewhere (a level set's, geometry/volume.h level_set_surface_voxels,
-// each with its normal: its texel's triangle is then 0 with barycentric (1, 0, 0), unused), in
-// any order; `mesh` is the surface the bake's rays and the asset's drawing use.
+// The texture space of the voxels a surface passes through at `voxel_size` metres (geometry/volume.h:
+// surface_voxels of `mesh`, or level_set_surface_voxels of a level set) instead of an atlas of
+// charts: texel r is the r-th voxel in record order (runtime/voxel_index.h; `voxels` in any
+// order), laid out in rows of kVolumeRowTexels, at its surface point, with sample_normal there
+// (a level set's voxel brings its own normal: its triangle is then 0 with barycentric (1, 0, 0),
+// unused). No charts, gutter or UVs (the mesh, which the bake's rays and the asset's drawing use,
+// keeps zero UVs). Errors: a voxel naming no triangle, more voxels than 32-bit texel indices hold.
 Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, std::vector<SurfaceVoxel> voxels);
 
 // Errors (one message naming the problem) for an invalid mesh or options, a mesh with nothing

@@ -9,12 +9,6 @@
 
 namespace machtex {
 
-Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, size_t max_voxels) {
-  auto found = surface_voxels(mesh, voxel_size, max_voxels);
-  if (!found) return found.status();
-  return build_volume_atlas(mesh, voxel_size, std::move(*found));
-}
-
 Result<Atlas> build_volume_atlas(const Mesh& mesh, float voxel_size, std::vector<SurfaceVoxel> voxels) {
   if (voxels.size() >= (uint64_t(1) << 32))
     return Status::error("volume texture space: " + std::to_string(voxels.size()) + " voxels exceed 2^32 texels");

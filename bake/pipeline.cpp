@@ -191,11 +191,9 @@ Result<BakePlan> make_bake_plan(const Mesh& proxy, const std::vector<Camera>& ca
   Result<Atlas> atlas = Status::error("no atlas");
   if (!options.volume) {
     atlas = build_atlas(proxy, ao);
-  } else if (options.surface_voxels) {
-    auto voxels = options.surface_voxels(texel_size);
-    atlas = voxels ? build_volume_atlas(proxy, texel_size, std::move(*voxels)) : Result<Atlas>(voxels.status());
   } else {
-    atlas = build_volume_atlas(proxy, texel_size);
+    auto voxels = options.surface_voxels ? options.surface_voxels(texel_size) : surface_voxels(proxy, texel_size);
+    atlas = voxels ? build_volume_atlas(proxy, texel_size, std::move(*voxels)) : Result<Atlas>(voxels.status());
   }
   if (!atlas) return atlas.status();
   rep.atlas_seconds = seconds_since(t1);

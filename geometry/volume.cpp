@@ -341,10 +341,6 @@ auto guarded(const std::string& what, F&& f) -> decltype(f()) {
   }
 }
 
-}  // namespace
-
-namespace {
-
 // The grid of `path` that `name` names, or (empty) the file's only float grid, or its first level
 // set when it has several; checked to hold float or double values.
 Result<openvdb::GridBase::Ptr> read_chosen_grid(const std::string& path, const std::string& grid_name) {
@@ -411,6 +407,24 @@ Result<Mesh> mesh_volume_file(const std::string& path, const VolumeMeshOptions& 
 
 namespace {
 
+// A voxel's surface point at `off` voxels from its centre lies in the voxel (half-open cube).
+bool in_voxel(const glm::dvec3& off) {
+  return off.x >= -0.5 && off.x < 0.5 && off.y >= -0.5 && off.y < 0.5 && off.z >= -0.5 && off.z < 0.5;
+}
+
+// The error for about `estimate` voxels at `h` m beyond `max_voxels` (0: no limit), naming a size that fits.
+Status voxel_budget(const std::string& what, double estimate, double h, size_t max_voxels) {
+  if (max_voxels == 0 || estimate <= double(max_voxels)) return Status::ok();
+  return Status::error(what + ": about " + std::to_string(size_t(estimate)) + " voxels at " + format_number(h) +
+                       " m exceed the budget of " + std::to_string(max_voxels) + "; a voxel size of " +
+                       format_number(h * std::sqrt(estimate / double(max_voxels)) * 1.01) + " m would fit");
+}
+
+void sort_zyx(std::vector<SurfaceVoxel>* voxels) {
+  std::sort(voxels->begin(), voxels->end(),
+            [](const SurfaceVoxel& a, const SurfaceVoxel& b) { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); });
+}
+
 // The point of triangle (a, b, c) nearest p (Ericson, Real-Time Collision Detection, 5.1.5).
 glm::dvec3 closest_on_triangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
   const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
@@ -462,11 +476,7 @@ Result<std::vector<SurfaceVoxel>> surface_voxels(const Mesh& mesh, float voxel_s
       return Status::error(what + ": no usable triangle (all " + std::to_string(mesh.triangle_count()) +
                            " are degenerate, out of range or not finite)");
     // About 1.5 voxels per voxel_size^2 of surface (one layer, thicker where it is oblique).
-    const double estimate = 1.5 * area / (h * h) + double(triangles.size());
-    if (max_voxels > 0 && estimate > double(max_voxels))
-      return Status::error(what + ": about " + std::to_string(size_t(estimate)) + " voxels at " + format_number(h) +
-                           " m exceed the budget of " + std::to_string(max_voxels) + "; a voxel size of " +
-                           format_number(h * std::sqrt(estimate / double(max_voxels)) * 1.01) + " m would fit");
+    MACHTEX_RETURN_IF_ERROR(voxel_budget(what, 1.5 * area / (h * h) + double(triangles.size()), h, max_voxels));
     const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(h);
     openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
     openvdb::Int32Grid::Ptr nearest = openvdb::Int32Grid::create(-1);
@@ -483,12 +493,10 @@ Result<std::vector<SurfaceVoxel>> surface_voxels(const Mesh& mesh, float voxel_s
       const glm::dvec3 q = closest_on_triangle(centre, glm::dvec3(mesh.vertex(t, 0)), glm::dvec3(mesh.vertex(t, 1)),
                                                glm::dvec3(mesh.vertex(t, 2)));
       const glm::dvec3 off = (q - centre) / h;
-      if (!(off.x >= -0.5 && off.x < 0.5 && off.y >= -0.5 && off.y < 0.5 && off.z >= -0.5 && off.z < 0.5)) continue;
+      if (!in_voxel(off)) continue;
       out.push_back({ijk.x(), ijk.y(), ijk.z(), t, glm::vec3(q)});
     }
-    std::sort(out.begin(), out.end(), [](const SurfaceVoxel& a, const SurfaceVoxel& b) {
-      return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
-    });
+    sort_zyx(&out);
     return out;
   });
 }
@@ -512,11 +520,7 @@ Result<std::vector<SurfaceVoxel>> level_set_voxels(const GridT& grid, const std:
                          format_number(h) + " m needs; a voxel size up to " + format_number(std::max(0.0, (band - g) / 0.87)) +
                          " m fits, or rebuild the level set with a wider band");
   const double area_estimate = double(grid.tree().activeVoxelCount()) * g * g / (2.0 * band / g);
-  const double estimate = 1.5 * area_estimate / (h * h);
-  if (max_voxels > 0 && estimate > double(max_voxels))
-    return Status::error(what + ": about " + std::to_string(size_t(estimate)) + " voxels at " + format_number(h) +
-                         " m exceed the budget of " + std::to_string(max_voxels) + "; a voxel size of " +
-                         format_number(h * std::sqrt(estimate / double(max_voxels)) * 1.01) + " m would fit");
+  MACHTEX_RETURN_IF_ERROR(voxel_budget(what, 1.5 * area_estimate / (h * h), h, max_voxels));
   using LeafT = typename GridT::TreeType::LeafNodeType;
   std::vector<const LeafT*> leaves;
   for (auto it = grid.tree().cbeginLeaf(); it; ++it) leaves.push_back(it.getLeaf());
@@ -562,8 +566,7 @@ Result<std::vector<SurfaceVoxel>> level_set_voxels(const GridT& grid, const std:
               d = double(phi.wsSample(openvdb::Vec3d(p.x, p.y, p.z)));
             }
             const glm::dvec3 off = (p - c) / h;
-            if (!(off.x >= -0.5 && off.x < 0.5 && off.y >= -0.5 && off.y < 0.5 && off.z >= -0.5 && off.z < 0.5))
-              continue;
+            if (!in_voxel(off)) continue;
             n = gradient(p);
             const double len = glm::length(n);
             if (!(len > 1e-6)) continue;
@@ -573,8 +576,7 @@ Result<std::vector<SurfaceVoxel>> level_set_voxels(const GridT& grid, const std:
   });
   std::vector<SurfaceVoxel> out;
   for (std::vector<SurfaceVoxel>& f : found) out.insert(out.end(), f.begin(), f.end());
-  std::sort(out.begin(), out.end(),
-            [](const SurfaceVoxel& a, const SurfaceVoxel& b) { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); });
+  sort_zyx(&out);
   if (out.empty()) return Status::error(what + " has no surface voxel at " + format_number(h) + " m");
   return out;
 }

@@ -12,7 +12,6 @@
 #include <vector>
 
 #include "py_common.h"
-#include "runtime/io/draw_mesh.h"
 #include "runtime/parallel.h"
 
 namespace machtex::py {

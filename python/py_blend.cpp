@@ -6,7 +6,6 @@
 
 #include "py_bind_types.h"
 #include "py_common.h"
-#include "runtime/io/draw_mesh.h"
 #include "runtime/blend.h"
 #include "runtime/relief.h"
 #include "runtime/hole_fill.h"
@@ -575,11 +574,11 @@ void bind_blend_functions(pyb::module_& m) {
         check_texture(asset.view(), texture, "texture");
         check(validate(camera));
         if (camera.width > 16384 || camera.height > 16384) raise("render_view: camera larger than 16384 pixels");
-        if (!(options.volume_reach >= 0.f) || !std::isfinite(options.volume_reach))
-          raise("volume_reach must be a finite number >= 0");
         const std::shared_ptr<DrawMesh> own = draw_mesh_from(mesh);
-        if (own && !asset.view().is_volume())
-          raise("render_view: only a volume asset is drawn on another mesh (an atlas asset's texels are its mesh's uvs)");
+        PlaybackOptions drawn;  // the playback's rules for a mesh of one's own and the reach
+        drawn.render = options;
+        if (own) drawn.mesh = own->view();
+        check(check_playback(asset.view(), drawn, "render_view"));
         Frame f;
         render_asset_view(asset.view(), own ? own->view() : mesh_view(asset.view()), texture, camera, options, &f);
         return f;

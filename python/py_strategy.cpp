@@ -8,7 +8,6 @@
 
 #include "py_bind_types.h"
 #include "py_common.h"
-#include "runtime/io/draw_mesh.h"
 #include "runtime/seams.h"
 #include "runtime/tm_strategy.h"
 
@@ -221,8 +220,6 @@ struct PyPlayback {
   std::unique_ptr<Playback> playback;
   std::shared_ptr<DrawMesh> mesh;  // a volume asset's mesh of one's own (PlaybackOptions::mesh)
 };
-
-
 
 struct PySeamBlender {
   pyb::object asset, strategy;

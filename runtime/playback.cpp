@@ -28,12 +28,11 @@ std::unique_ptr<HoleFill> make_hole_fill(const AssetView& asset, const PlaybackO
   return std::make_unique<HoleFill>(asset);
 }
 
-// The mesh a view draws: the caller's (options.mesh) when it has triangles, else the asset's.
+}  // namespace
+
 MeshView drawn_mesh(const AssetView& asset, const PlaybackOptions& options) {
   return options.mesh.indices.size > 0 ? options.mesh : mesh_view(asset);
 }
-
-}  // namespace
 
 Status check_playback(const AssetView& asset, const PlaybackOptions& options, const std::string& name) {
   if (options.mesh.indices.size > 0 && !asset.is_volume())

@@ -103,6 +103,10 @@ class Playback {
   PlaybackTimings timings_;
 };
 
+// The mesh a view of `asset` draws under `options`: options.mesh when it has triangles, else the
+// asset's own.
+MeshView drawn_mesh(const AssetView& asset, const PlaybackOptions& options);
+
 // Ok when `asset` can be played with `options`; else one line naming `name`: a mesh of one's own
 // (options.mesh)
 // for an atlas asset, whose texels are its own mesh's uvs; a negative or non-finite

@@ -100,7 +100,10 @@ int run_bake(const BakeArgs& args) {
   if (!s) return report_error(cmd, s.message());
 
   const double rays_per_s = rep.stats.sampling_seconds > 0 ? rep.stats.rays / rep.stats.sampling_seconds : 0;
-  if (!asset->voxel_bricks.empty())
+  const bool volume = !asset->voxel_bricks.empty();
+  const char* texels_from = volume ? (options.surface_voxels ? ", the level set's surface voxels" : ", the proxy's surface voxels")
+                                   : (rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs");
+  if (volume)
     std::printf("baked %s: volume of %zu voxels (%zu unseen) in %zu bricks of 8^3, %zu cameras, %zu samples, %.1f MB\n",
                 args.out.c_str(), rep.valid_texels, rep.stats.unseen_texels, asset->voxel_bricks.size(),
                 asset->cameras.size(), rep.stats.visible_samples, file_bytes / 1e6);
@@ -113,9 +116,7 @@ int run_bake(const BakeArgs& args) {
               proxy_report.summary.c_str());
   std::printf("  texel size %.4g m (%s)%s; split %.2f s, sampling %.2f s (%.1f M rays/s), total %.2f s\n",
               rep.texel_size, rep.texel_size_derived ? "derived from the photos" : "given",
-              !asset->voxel_bricks.empty() ? (options.surface_voxels ? ", the level set's surface voxels" : ", the proxy's surface voxels") : rep.generated_uvs ? ", generated UVs" : ", the mesh's UVs",
-              rep.stats.split_seconds,
-              rep.stats.sampling_seconds, rays_per_s / 1e6, rep.total_seconds);
+              texels_from, rep.stats.split_seconds, rep.stats.sampling_seconds, rays_per_s / 1e6, rep.total_seconds);
   if (options.equalize_exposure) {
     glm::vec3 lo(1e30f), hi(0.f);
     for (const glm::vec3& g : rep.exposure_gains) lo = glm::min(lo, g), hi = glm::max(hi, g);
@@ -211,15 +212,20 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
     MACHTEX_RETURN_IF_ERROR(estimate_plan_relief(bake.cameras, bake.options.relief, *lumas, terminal_progress(), &*plan));
     return plan;
   };
-  // The plan: from the atlas part, or built here.
-  auto make_plan = [&](StepReport* rep) -> Result<BakePlan> {
-    if (!args.atlas.empty()) return read_atlas_part(args.atlas, bake, rep);
+  // The proxy, and with it a level-set proxy's own voxels for a volume bake.
+  auto load_step_proxy = [&]() -> Result<Mesh> {
     auto proxy_options = to_proxy_options(args.common.proxy_args);
     if (!proxy_options) return proxy_options.status();
     ProxyReport proxy_report;
     auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
+    if (proxy) use_level_set_voxels(args.proxy, *proxy_options, proxy_report, &bake.options);
+    return proxy;
+  };
+  // The plan: from the atlas part, or built here.
+  auto make_plan = [&](StepReport* rep) -> Result<BakePlan> {
+    if (!args.atlas.empty()) return read_atlas_part(args.atlas, bake, rep);
+    auto proxy = load_step_proxy();
     if (!proxy) return proxy.status();
-    use_level_set_voxels(args.proxy, *proxy_options, proxy_report, &bake.options);
     return plan_with_relief(*proxy);
   };
 
@@ -230,12 +236,8 @@ int run_step(const BakeArgs& args, const CLI::App& command) {
       rep.skipped = true;
       rep.output = args.out;
     } else {
-      auto proxy_options = to_proxy_options(args.common.proxy_args);
-      if (!proxy_options) return report_error(cmd, proxy_options.message());
-      ProxyReport proxy_report;
-      auto proxy = load_proxy(args.proxy, *proxy_options, &proxy_report);
+      auto proxy = load_step_proxy();
       if (!proxy) return report_error(cmd, proxy.message());
-      use_level_set_voxels(args.proxy, *proxy_options, proxy_report, &bake.options);
       auto plan = plan_with_relief(*proxy);
       if (!plan) return report_error(cmd, plan.message());
       Status s = write_atlas_part(args.out, bake, *proxy, *plan, &rep);

@@ -7,6 +7,7 @@
 
 #include "bake/cameras/import.h"
 #include "bake/photos.h"
+#include "geometry/mesh_io.h"
 #include "geometry/volume.h"
 #include "runtime/file_util.h"
 
@@ -129,6 +130,12 @@ void use_level_set_voxels(const std::string& proxy_path, const ProxyOptions& pro
   options->surface_voxels = [proxy_path, volume = proxy.volume](float voxel_size) {
     return level_set_surface_voxels(proxy_path, volume, voxel_size);
   };
+}
+
+Result<Mesh> read_play_mesh(const std::string& path) {
+  auto mesh = read_mesh(path);
+  if (mesh && mesh->triangle_count() == 0) return Status::error(path + ": no triangles");
+  return mesh;
 }
 
 Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,

@@ -78,6 +78,9 @@ Status use_image_folder(const std::string& images_dir, std::vector<Camera>* came
 void use_level_set_voxels(const std::string& proxy_path, const ProxyOptions& proxy, const ProxyReport& report,
                           PipelineOptions* options);
 
+// The mesh of `--mesh M` (render, eval): any mesh file geometry/mesh_io.h reads, with a triangle.
+Result<Mesh> read_play_mesh(const std::string& path);
+
 Result<BakeInputs> load_bake_inputs(const std::string& proxy_path, const std::string& cameras_path,
                                     const BakeOptionArgs& args, const std::string& images_dir = "");
 

@@ -24,7 +24,6 @@
 #include "bake/cli/commands.h"
 #include "runtime/io/blend_flags.h"
 #include "bake/eval/eval.h"
-#include "geometry/mesh_io.h"
 #include "runtime/file_util.h"
 
 namespace machtex::cli {
@@ -166,9 +165,8 @@ int run_eval(const EvalArgs& args) {
   options.image_dir = args.out;
   options.volume_reach = render.volume_reach;
   if (!args.volume.mesh.empty()) {
-    auto mesh = read_mesh(args.volume.mesh);
+    auto mesh = read_play_mesh(args.volume.mesh);
     if (!mesh) return report_error(cmd, mesh.message());
-    if (mesh->triangle_count() == 0) return report_error(cmd, args.volume.mesh + ": no triangles");
     options.play_mesh = std::move(*mesh);
   }
   auto result = evaluate_leave_one_out(in->proxy, in->cameras, in->photos, options, terminal_progress());

@@ -8,7 +8,6 @@
 #include <cstdlib>
 #include <map>
 #include <memory>
-#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -53,12 +52,11 @@ int run_info(const InfoArgs& args) {
   uint32_t charts = 0;
   for (uint32_t c : a.texel_charts) charts = std::max(charts, c + 1);
   const size_t holes = unseen_texel_count(a);
-  // Which holes a runtime can fill needs the fill plan's connectivity (a fraction of a second);
-  // the plan reads an atlas's neighbourhoods, so a volume asset has none yet.
+  // Which holes a runtime can fill needs the fill plan's connectivity (a fraction of a second).
   const auto t0 = std::chrono::steady_clock::now();
-  const std::optional<HoleFill> fill = a.is_volume() ? std::nullopt : std::optional<HoleFill>(std::in_place, a);
+  const HoleFill fill(a);
   const double plan_seconds = seconds_since(t0);
-  const size_t fillable = fill ? fill->fillable_count() : 0;
+  const size_t fillable = fill.fillable_count();
   const double hole_percent = a.texels.size ? 100.0 * double(holes) / double(a.texels.size) : 0.0;
 
   std::printf("%s: %.1f MB\n", args.asset.c_str(), double(asset->file_bytes()) / 1e6);
@@ -75,16 +73,13 @@ int run_info(const InfoArgs& args) {
   std::printf("gutter %zu texels\n", a.gutter.size);
   if (a.is_volume()) {
     const VoxelIndex index(a.voxel_bricks);
-    std::printf("volume: %zu voxels in %zu bricks of 8^3, voxel size %.4g m, index %.2f bytes per voxel "
-                "(this version plays atlas assets only)\n",
+    std::printf("volume: %zu voxels in %zu bricks of 8^3, voxel size %.4g m, index %.2f bytes per voxel\n",
                 a.texels.size, a.voxel_bricks.size, a.voxel_grid.voxel_size,
                 double(a.voxel_bricks.size * sizeof(VoxelBrick) + index.bytes()) / double(a.texels.size));
-    std::printf("holes %zu texels no camera sees (%.2f%%)\n", holes, hole_percent);
-  } else {
-    std::printf("holes %zu texels no camera sees (%.2f%%): %zu fillable from their neighbourhood, %zu not "
-                "connected to a seen texel\n",
-                holes, hole_percent, fillable, holes - fillable);
   }
+  std::printf("holes %zu texels no camera sees (%.2f%%): %zu fillable from their neighbourhood, %zu not "
+              "connected to a seen texel\n",
+              holes, hole_percent, fillable, holes - fillable);
 
   const nlohmann::json relief = relief_json(a);
   if (relief.is_null()) {
@@ -118,7 +113,7 @@ int run_info(const InfoArgs& args) {
                   {"fraction", a.texels.size ? double(holes) / double(a.texels.size) : 0.0},
                   {"fillable", fillable},
                   {"unfillable", holes - fillable},
-                  {"plan_bytes", fill ? fill->plan_bytes() : 0},
+                  {"plan_bytes", fill.plan_bytes()},
                   {"plan_seconds", plan_seconds}};
     j["volume"] = nullptr;
     if (a.is_volume())

@@ -8,7 +8,6 @@
 #include "bake/cameras/import.h"
 #include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
-#include "geometry/mesh_io.h"
 #include "runtime/io/blend_flags.h"
 #include "runtime/file_util.h"
 #include "runtime/io/camera_json.h"
@@ -49,9 +48,8 @@ int run_render(const RenderArgs& args) {
   if (!asset) return report_error(cmd, asset.message());
   Result<Mesh> mesh = Mesh{};
   if (!args.volume.mesh.empty()) {
-    mesh = read_mesh(args.volume.mesh);
+    mesh = read_play_mesh(args.volume.mesh);
     if (!mesh) return report_error(cmd, mesh.message());
-    if (mesh->triangle_count() == 0) return report_error(cmd, args.volume.mesh + ": no triangles");
     options.mesh = {{mesh->positions.data(), mesh->positions.size()}, {}, {mesh->indices.data(), mesh->indices.size()}};
   }
   if (Status playable = check_playback(asset->view(), options, args.asset); !playable)

@@ -220,6 +220,16 @@ Result<Bake> bake_capture(const Capture& cap, const std::string& asset_path, con
 
 // The options of a main-table mode by its report name ("fdi+smooth": fdi under the smooth
 // strategy, with temporal coherence).
+// How every path and orbit run is measured: the PSNR cap, and with `transition` the spurious
+// bands along t_m transition lines within kTransitionRadius.
+ExperimentOptions measured(bool transition) {
+  ExperimentOptions xo;
+  xo.transition = transition;
+  xo.transition_radius = kTransitionRadius;
+  xo.psnr_cap = kPsnrCap;
+  return xo;
+}
+
 PlaybackOptions options_for(const std::string& key, int k, float fdi_width) {
   PlaybackOptions po;
   po.blend.k = k;
@@ -360,6 +370,15 @@ Status relief_bake_step(Study& s) {
   return Status::ok();
 }
 
+// The volume asset's path runs, in report order: the main modes and the seam strategies the path
+// plays, each "<mode>/volume" (the finer mesh's run is "fdi/volume-fine").
+std::vector<std::string> volume_modes(const std::vector<Run>& runs) {
+  std::vector<std::string> modes(std::begin(kMainModes), std::end(kMainModes));
+  for (const char* m : kStrategyModes)
+    if (has_run(runs, m)) modes.push_back(m);
+  return modes;
+}
+
 // The volume texture space's bake of the same capture (DemoOptions::volume) and the finer mesh of
 // its proxy that the same asset also plays on.
 Status volume_bake_step(Study& s) {
@@ -459,10 +478,7 @@ void plan_runs(Study& s) {
     po.seams.strategy = strategy;
     po.temporal.enabled = temporal;
     // Transition lines for the ulr path's modes, not for the width sweep.
-    ExperimentOptions xo;
-    xo.transition = w == Weighting::ulr && key.find('@') == std::string::npos;
-    xo.transition_radius = kTransitionRadius;
-    xo.psnr_cap = kPsnrCap;
+    const ExperimentOptions xo = measured(w == Weighting::ulr && key.find('@') == std::string::npos);
     s.runs.push_back(Run{key, std::make_unique<PathExperiment>(asset, po, xo)});
   };
   auto wanted = [&](const std::string& key) {
@@ -491,25 +507,16 @@ void plan_runs(Study& s) {
   if (s.relief_bake)
     for (const char* m : kMainModes) {
       // The same modes on the relief asset, the runtime's parallax on (PlaybackOptions::relief).
-      ExperimentOptions xo;
-      xo.transition = true;
-      xo.transition_radius = kTransitionRadius;
-      xo.psnr_cap = kPsnrCap;
+      const ExperimentOptions xo = measured(true);
       s.runs.push_back(Run{std::string(m) + "/relief",
                            std::make_unique<PathExperiment>(s.relief_bake->asset->view(), options_for(m, o.k, o.fdi_width), xo)});
     }
   if (s.volume_bake) {
     // The same modes on the volume asset, on its proxy; and fdi on the proxy cut finer.
-    ExperimentOptions xo;
-    xo.transition = true;
-    xo.transition_radius = kTransitionRadius;
-    xo.psnr_cap = kPsnrCap;
+    const ExperimentOptions xo = measured(true);
     const AssetView& v = s.volume_bake->asset->view();
-    for (const char* m : kMainModes)
-      s.runs.push_back(Run{std::string(m) + "/volume", std::make_unique<PathExperiment>(v, options_for(m, o.k, o.fdi_width), xo)});
-    for (const char* m : kStrategyModes)  // the seam strategies over the voxels' neighbours, as on the atlas
-      if (has_run(s.runs, m))
-        s.runs.push_back(Run{std::string(m) + "/volume", std::make_unique<PathExperiment>(v, options_for(m, o.k, o.fdi_width), xo)});
+    for (const std::string& m : volume_modes(s.runs))  // the strategies over the voxels' neighbours
+      s.runs.push_back(Run{m + "/volume", std::make_unique<PathExperiment>(v, options_for(m, o.k, o.fdi_width), xo)});
     PlaybackOptions fine = options_for("fdi", o.k, o.fdi_width);
     const Mesh& fm = s.volume_fine_mesh;
     fine.mesh = {{fm.positions.data(), fm.positions.size()}, {}, {fm.indices.data(), fm.indices.size()}};
@@ -574,10 +581,7 @@ Status orbit_step(Study& s) {
   const std::vector<Camera>& cams = s.cap->orbit_cameras;
   if (cams.empty()) return Status::ok();
   const DemoOptions& o = s.o;
-  ExperimentOptions xo;
-  xo.transition = true;
-  xo.transition_radius = kTransitionRadius;
-  xo.psnr_cap = kPsnrCap;
+  const ExperimentOptions xo = measured(true);
   for (const char* m : kMainModes)
     s.orbit_runs.push_back(Run{m, std::make_unique<PathExperiment>(s.asset(), options_for(m, o.k, o.fdi_width), xo)});
   if (s.relief_bake)
@@ -625,10 +629,7 @@ Status path_report(Study& s) {
   if (s.relief_bake)
     for (const char* m : kMainModes) s.report["relief"]["modes"][m] = run_json(s.run(std::string(m) + "/relief").figures());
   if (s.volume_bake) {
-    for (const char* m : kMainModes) s.report["volume"]["modes"][m] = run_json(s.run(std::string(m) + "/volume").figures());
-    for (const char* m : kStrategyModes)
-      if (has_run(s.runs, std::string(m) + "/volume"))
-        s.report["volume"]["modes"][m] = run_json(s.run(std::string(m) + "/volume").figures());
+    for (const std::string& m : volume_modes(s.runs)) s.report["volume"]["modes"][m] = run_json(s.run(m + "/volume").figures());
     s.report["volume"]["modes"]["fdi/fine"] = run_json(s.run("fdi/volume-fine").figures());
   }
   {
@@ -877,9 +878,7 @@ Result<json> play_scene(SceneKind kind, CaptureOptions co, int k, float fdi_widt
   if (!bake) return bake.status();
   const AssetView& asset = bake->asset->view();
   std::vector<Run> runs;
-  ExperimentOptions xo;
-  xo.transition = false;
-  xo.psnr_cap = kPsnrCap;
+  const ExperimentOptions xo = measured(false);
   for (const char* key : kPathModes)
     runs.push_back(Run{key, std::make_unique<PathExperiment>(asset, options_for(key, k, fdi_width), xo)});
   PathScratch scratch;
@@ -1022,9 +1021,7 @@ std::string path_tables(Study& s) {
       if (s.relief_bake)
         for (const char* m : kMainModes) keys.push_back(std::string(m) + "/relief");
       if (s.volume_bake) {
-        for (const char* m : kMainModes) keys.push_back(std::string(m) + "/volume");
-        for (const char* m : kStrategyModes)
-          if (has_run(s.runs, std::string(m) + "/volume")) keys.push_back(std::string(m) + "/volume");
+        for (const std::string& m : volume_modes(s.runs)) keys.push_back(m + "/volume");
         keys.push_back("fdi/volume-fine");
       }
     } else {

@@ -71,7 +71,7 @@ std::vector<uint8_t> transition_region(const AssetView& asset, const PlaybackOpt
   });
   RenderOptions ro = options.render;
   ro.unseen_colour = glm::vec3(0.f);
-  const MeshView mesh = options.mesh.indices.size > 0 ? options.mesh : mesh_view(asset);
+  const MeshView mesh = drawn_mesh(asset, options);
   if (voxels)
     render_volume_view(mesh, *lines, *voxels, asset.voxel_grid, camera, ro, frame);
   else
