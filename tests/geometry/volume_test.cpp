@@ -399,6 +399,15 @@ TEST(SurfaceVoxels, APlaneThroughTheCentresIsOneLayer) {
     EXPECT_LT(std::make_tuple((*v)[i - 1].z, (*v)[i - 1].y, (*v)[i - 1].x), std::make_tuple((*v)[i].z, (*v)[i].y, (*v)[i].x));
 }
 
+// A surface voxel's point lies in its cube (centred on h * (x, y, z), half-open).
+void expect_point_in_its_voxel(const SurfaceVoxel& s, float h) {
+  const glm::vec3 c = h * glm::vec3(s.x, s.y, s.z);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GE(s.point[k] - c[k], -0.5f * h - 1e-6f) << s.x << "," << s.y << "," << s.z;
+    EXPECT_LT(s.point[k] - c[k], 0.5f * h + 1e-6f) << s.x << "," << s.y << "," << s.z;
+  }
+}
+
 TEST(SurfaceVoxels, OnASphereEachVoxelHoldsItsSurfacePoint) {
   const float h = 0.05f;
   const Mesh m = test::sphere(4, 1.f);
@@ -406,11 +415,7 @@ TEST(SurfaceVoxels, OnASphereEachVoxelHoldsItsSurfacePoint) {
   ASSERT_TRUE(v) << v.message();
   std::set<std::tuple<int, int, int>> cells;
   for (const SurfaceVoxel& s : *v) {
-    const glm::vec3 c = h * glm::vec3(s.x, s.y, s.z);
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_GE(s.point[k] - c[k], -0.5f * h - 1e-6f);
-      EXPECT_LT(s.point[k] - c[k], 0.5f * h + 1e-6f);
-    }
+    expect_point_in_its_voxel(s, h);
     EXPECT_NEAR(glm::length(s.point), 1.f, 0.02f);  // on the polygonal sphere
     ASSERT_LT(s.triangle, m.triangle_count());
     cells.insert({s.x, s.y, s.z});
@@ -495,11 +500,7 @@ TEST(SurfaceVoxels, ALevelSetGivesItsSurfacesVoxelsWithoutAMesh) {
   const glm::vec3 o(centre.x(), centre.y(), centre.z());
   std::set<std::tuple<int, int, int>> cells;
   for (const SurfaceVoxel& s : *v) {
-    const glm::vec3 c = h * glm::vec3(s.x, s.y, s.z);
-    for (int k = 0; k < 3; ++k) {
-      ASSERT_GE(s.point[k] - c[k], -0.5f * h - 1e-6f);
-      ASSERT_LT(s.point[k] - c[k], 0.5f * h + 1e-6f);
-    }
+    expect_point_in_its_voxel(s, h);
     EXPECT_NEAR(glm::length(s.point - o), 0.5f, 0.001f);
     EXPECT_GT(glm::dot(s.normal, glm::normalize(s.point - o)), 0.999f);
     cells.insert({s.x, s.y, s.z});

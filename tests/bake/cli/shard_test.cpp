@@ -78,6 +78,16 @@ class ShardedBake : public ::testing::Test {
     EXPECT_NE(r.out.find("wrote 5 steps"), std::string::npos) << r.out;
     return run_command("bash " + script);
   }
+  // 1 and 3 shards of the bake with `extra` arguments, run by bash, give `local`'s bytes.
+  static void expect_shards_give(const std::string& dir, const std::string& name, const std::string& extra,
+                                 const std::string& local) {
+    for (uint32_t n : {1u, 3u}) {
+      const std::string out = dir + "/" + name + std::to_string(n) + ".mtex";
+      auto r = emit_and_run(n, out, "", bake_args() + " " + extra);
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      EXPECT_TRUE(same_bytes(out, local)) << n << " shards: " << out << " differs from " << local;
+    }
+  }
 };
 std::string ShardedBake::dir_, ShardedBake::proxy_, ShardedBake::cameras_, ShardedBake::local_,
     ShardedBake::local_off_;
@@ -136,12 +146,7 @@ TEST_F(ShardedBake, VolumeBakesShardedGiveTheUnshardedBytes) {
   auto asset = Asset::read(local);
   ASSERT_TRUE(asset) << asset.message();
   ASSERT_TRUE(asset->view().is_volume());
-  for (uint32_t n : {1u, 3u}) {
-    const std::string out = dir + "/volume" + std::to_string(n) + ".mtex";
-    r = emit_and_run(n, out, "", bake_args() + " --texture-space volume");
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_TRUE(same_bytes(out, local)) << n << " shards: " << out << " differs from the local volume bake";
-  }
+  expect_shards_give(dir, "volume", "--texture-space volume", local);
 }
 
 TEST_F(ShardedBake, WithReliefTheMergedAssetIsTheLocalBakesBytes) {
@@ -154,12 +159,7 @@ TEST_F(ShardedBake, WithReliefTheMergedAssetIsTheLocalBakesBytes) {
   auto asset = Asset::read(local);
   ASSERT_TRUE(asset) << asset.message();
   ASSERT_TRUE(asset->view().has_relief()) << "the self-check kept no heights: nothing to compare";
-  for (uint32_t n : {1u, 3u}) {
-    const std::string out = dir + "/relief" + std::to_string(n) + ".mtex";
-    r = emit_and_run(n, out, "", bake_args() + " --relief auto");
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_TRUE(same_bytes(out, local)) << n << " shards: " << out << " differs from the local relief bake";
-  }
+  expect_shards_give(dir, "relief", "--relief auto", local);
   // A shard step without an atlas part estimates the heights itself: the same samples.
   std::vector<std::string> parts;
   for (int i = 1; i <= 2; ++i) {
