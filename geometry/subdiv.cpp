@@ -292,6 +292,8 @@ struct Validated {
   std::vector<float> corner_weights;
   std::vector<int> face_uvs;         // one per corner when the cage has UVs
   size_t refined_faces = 0;          // faces of the last level
+  // The first cage edge shared by more than two faces (count 0: none), for limit_tangents_fit.
+  int book_a = -1, book_b = -1, book_faces = 0;
 };
 
 // The faces of each cage edge (for crease_angle; keyed by edge_key) and each face's first corner.
@@ -539,6 +541,12 @@ Status validate_and_tag(const SubdivCage& cage, const SubdivOptions& options, Va
   MACHTEX_RETURN_IF_ERROR(face_uv_indices(cage, corner_total, &out->face_uvs));
   const CageEdges edges = cage_edges(cage, corner_total);
   MACHTEX_RETURN_IF_ERROR(check_valence(cage, edges));
+  for (const auto& [key, e] : edges.faces)
+    if (e.count > 2 && (out->book_faces == 0 || key < edge_key(out->book_a, out->book_b))) {
+      out->book_a = int(key >> 32);
+      out->book_b = int(key & 0xffffffffu);
+      out->book_faces = e.count;
+    }
   MACHTEX_RETURN_IF_ERROR(crease_tags(cage, options, edges, out));
   MACHTEX_RETURN_IF_ERROR(corner_tags(cage, out));
   return check_refined_size(cage, options, corner_total, out);
@@ -591,9 +599,27 @@ Result<std::unique_ptr<Far::TopologyRefiner>> build_refiner(const SubdivCage& ca
   return refiner;
 }
 
+// Whether PrimvarRefiner::Limit may compute tangents. It sizes its mask buffers for at most as
+// many faces per vertex as the last level's largest valence (the most edges at a vertex, or
+// corners of a face), which a manifold surface never exceeds. A vertex on an edge that more than
+// two faces share can have more faces than that, and its tangent masks (which weigh every face)
+// then write past the buffers (found by tests/fuzz/cage_fuzz). The position masks stay safe:
+// OpenSubdiv gives such vertices the crease or corner rule, whose position masks weigh no faces.
+// The bound here is the true one or below it, so a `true` is safe.
+bool limit_tangents_fit(const Far::TopologyRefiner& refiner, const Validated& tags) {
+  if (tags.book_faces == 0) return true;
+  const Far::TopologyLevel& last = refiner.GetLevel(refiner.GetMaxLevel());
+  int valence = 0;
+  for (int v = 0; v < last.GetNumVertices(); ++v) valence = std::max(valence, last.GetVertexEdges(v).size());
+  for (int f = 0; f < last.GetNumFaces(); ++f) valence = std::max(valence, last.GetFaceVertices(f).size());
+  for (int v = 0; v < last.GetNumVertices(); ++v)
+    if (last.GetVertexFaces(v).size() > valence) return false;
+  return true;
+}
+
 // The vertex data of the last level: positions (vertex interpolation) and UVs (face-varying,
 // when the cage has them), level by level, then moved to the limit surface with `limit`, with
-// the limit normals (cross product of the limit tangents; unnormalised) when `normals` is set too.
+// the limit normals (cross product of the limit tangents; unnormalised) when `tangents` is set.
 struct RefinedPrimvars {
   std::vector<Point3> pos;
   std::vector<Point2> uv;
@@ -601,7 +627,7 @@ struct RefinedPrimvars {
 };
 
 RefinedPrimvars refine_primvars(const Far::TopologyRefiner& refiner, const SubdivCage& cage,
-                                const SubdivOptions& options, bool has_uvs) {
+                                const SubdivOptions& options, bool has_uvs, bool tangents) {
   const Far::PrimvarRefiner primvars(refiner);
   RefinedPrimvars out;
   std::vector<Point3>& pos = out.pos;
@@ -634,7 +660,7 @@ RefinedPrimvars refine_primvars(const Far::TopologyRefiner& refiner, const Subdi
   std::vector<Point3> limit_pos(pos.size());
   const Point3* src = pos.data();
   Point3* dst = limit_pos.data();
-  if (options.normals) {
+  if (tangents) {
     std::vector<Point3> du(pos.size()), dv(pos.size());
     Point3* dst_du = du.data();
     Point3* dst_dv = dv.data();
@@ -818,7 +844,14 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
   OsdMessages messages;
   Result<std::unique_ptr<Far::TopologyRefiner>> refiner = build_refiner(cage, options, tags, messages);
   if (!refiner) return refiner.status();
-  const RefinedPrimvars primvars = refine_primvars(**refiner, cage, options, has_uvs);
+  bool tangents = options.limit && options.normals;
+  if (tangents && !limit_tangents_fit(**refiner, tags)) {
+    tangents = false;
+    log_warning("cage edge " + std::to_string(tags.book_a) + "-" + std::to_string(tags.book_b) + " is shared by " +
+                std::to_string(tags.book_faces) +
+                " faces: OpenSubdiv has no limit tangents there, so the normals are the refined triangles' averages");
+  }
+  const RefinedPrimvars primvars = refine_primvars(**refiner, cage, options, has_uvs, tangents);
   if (!messages.text.empty()) log_warning("OpenSubdiv: " + messages.text);
   std::vector<uint32_t> face_origin;
   std::vector<glm::vec2> corner_param;
@@ -847,6 +880,7 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
     report->corners = tags.corner_weights.size();
     report->triangles = mesh.triangle_count();
     report->uvs = has_uvs;
+    report->limit_normals = tangents;
     report->estimated_mb = size_t(double(tags.refined_faces) * kBytesPerRefinedFace / (1024.0 * 1024.0));
     report->seconds = seconds_since(t0);
   }

@@ -70,7 +70,9 @@ struct SubdivOptions {
   bool limit = true;         // move refined vertices (and their UVs) to the limit surface
   SubdivUvInterpolation uv_interpolation = SubdivUvInterpolation::linear;
   bool normals = true;       // per-vertex normals: the limit surface's (cross product of its
-                             // tangents) with `limit`, else area-weighted triangle normals
+                             // tangents) with `limit`, else area-weighted triangle normals (also
+                             // when the cage has an edge of more than two faces, where OpenSubdiv
+                             // has no limit tangents: a warning says so, SubdivReport too)
   size_t memory_limit_mb = 0;  // refuse refinements estimated to need more; 0 = half the RAM
 };
 
@@ -79,6 +81,7 @@ struct SubdivReport {
   size_t creases = 0, corners = 0;  // tagged and from crease_angle
   size_t triangles = 0;
   bool uvs = false;                 // the result carries the refined face-varying UVs
+  bool limit_normals = false;       // the normals are the limit surface's (see SubdivOptions::normals)
   double seconds = 0;
   size_t estimated_mb = 0;          // the memory estimate checked against memory_limit_mb
 };

@@ -907,6 +907,57 @@ TEST(Subdiv, AFaceRepeatingAnotherIsAnError) {
   EXPECT_TRUE(contains(m.message(), "cage face 1 has the corners of face 0")) << m.message();
 }
 
+TEST(Subdiv, LimitOnAnEdgeOfManyFaces) {
+  // cage_fuzz (CI, stop 30): twelve triangles on one edge, a "book". At level 1 the vertex in the
+  // middle of that edge has 24 faces but 14 edges, more faces than OpenSubdiv's limit masks hold:
+  // PrimvarRefiner::Limit with tangents corrupted the heap (AddressSanitizer: SEGV freeing a Vtr
+  // StackBuffer). refine_cage moves the vertices to the limit without tangents there, and the
+  // normals are the triangles' averages.
+  SubdivCage book;
+  book.positions = {{0, 0, 0}, {0, 0, 1}};
+  for (int i = 0; i < 12; ++i) {
+    const float a = 6.2831853f * float(i) / 12.f;
+    book.positions.push_back({std::cos(a), std::sin(a), 0.5f});
+    book.face_sizes.push_back(3);
+    book.face_vertices.insert(book.face_vertices.end(), {0, 1, 2 + i});
+  }
+  for (int level : {0, 1, 3}) {
+    SubdivOptions o;
+    o.level = level;
+    SubdivReport report;
+    auto m = refine_cage(book, o, &report);
+    ASSERT_TRUE(m.is_ok()) << m.message();
+    // On the cage itself the edge's ends have 13 edges and 12 faces: that fits.
+    EXPECT_EQ(report.limit_normals, level == 0) << level;
+    ASSERT_EQ(m->normals.size(), m->positions.size());
+    for (const glm::vec3& n : m->normals) EXPECT_NEAR(glm::length(n), 1.f, 1e-4f);
+    // The limit positions do not depend on the normals: the same refinement without them.
+    o.normals = false;
+    auto plain = refine_cage(book, o);
+    ASSERT_TRUE(plain.is_ok()) << plain.message();
+    ASSERT_EQ(plain->positions.size(), m->positions.size());
+    for (size_t i = 0; i < m->positions.size(); ++i) EXPECT_EQ(plain->positions[i], m->positions[i]) << i;
+  }
+  // The book edge is an infinitely sharp crease: its vertices' limit stays on the edge's line.
+  SubdivOptions o;
+  o.level = 2;
+  auto m = refine_cage(book, o);
+  ASSERT_TRUE(m.is_ok()) << m.message();
+  size_t on_edge = 0;
+  for (const glm::vec3& p : m->positions)
+    if (std::abs(p.x) < 1e-6f && std::abs(p.y) < 1e-6f) ++on_edge;
+  EXPECT_GE(on_edge, 5u);  // the two ends and three points between them, at level 2
+
+  // A manifold cage keeps the limit surface's normals.
+  SubdivCage quad;
+  quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  quad.face_sizes = {4};
+  quad.face_vertices = {0, 1, 2, 3};
+  SubdivReport report;
+  ASSERT_TRUE(refine_cage(quad, o, &report).is_ok());
+  EXPECT_TRUE(report.limit_normals);
+}
+
 TEST(Subdiv, NonManifoldCages) {
   // OpenSubdiv 3.5 accepts the usual non-manifold cages (fins of three faces on an edge,
   // bow-tie vertices) and refines them; so does refine_cage. (Duplicate faces it takes too, but
@@ -917,9 +968,12 @@ TEST(Subdiv, NonManifoldCages) {
   fin.face_vertices = {0, 1, 2, 3, 1, 0, 5, 4, 0, 1, 6, 7};
   SubdivOptions o;
   o.level = 2;
-  auto m = refine_cage(fin, o);
+  SubdivReport report;
+  auto m = refine_cage(fin, o, &report);
   ASSERT_TRUE(m.is_ok()) << m.message();
   EXPECT_EQ(m->triangle_count(), 3u * 16u * 2u);
+  // Along the fin's edge OpenSubdiv has no limit tangents (see LimitOnAnEdgeOfManyFaces).
+  EXPECT_FALSE(report.limit_normals);
 
   // What it refuses is a vertex with more than 65535 incident edges or faces (Vtr's valence
   // limit): here 40000 separate triangles sharing one vertex, a non-manifold "hedgehog".
