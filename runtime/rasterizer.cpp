@@ -274,7 +274,10 @@ struct VolumeSampler {
     return i - (v < double(i));
   }
   glm::vec3 sample(float, float, int x, int y, double z, uint8_t* nearest_state) {
-    const glm::dvec3 g = start + z * (base + (x + 0.5) * ax + (y + 0.5) * ay);
+    return sample_grid(start + z * (base + (x + 0.5) * ax + (y + 0.5) * ay), nearest_state);
+  }
+  // The same at grid point g (voxel units).
+  glm::vec3 sample_grid(const glm::dvec3& g, uint8_t* nearest_state) {
     const glm::dvec3 c = g - 0.5;  // trilinear between voxel centres
     const glm::ivec3 i0(floor_int(c.x), floor_int(c.y), floor_int(c.z));
     const glm::dvec3 a = c - glm::dvec3(i0);
@@ -492,6 +495,18 @@ void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera&
                  const RenderOptions& options, Frame* out) {
   MACHTEX_CHECK_EQ(mesh.positions.size, mesh.uvs.size);
   draw(mesh, TextureSampler{texture, options.unseen_colour}, texture, camera, options, out);
+}
+
+glm::vec3 sample_volume(const ViewTexture& texture, const VoxelIndex& index, const VoxelGrid& grid,
+                        const glm::vec3& point, const RenderOptions& options, uint8_t* state) {
+  Camera unused;  // the sampler's ray, which sample_grid does not read
+  unused.fx = unused.fy = 1.0;
+  VolumeSampler sampler(texture, options.unseen_colour, index, grid, double(options.volume_reach), unused);
+  const glm::dvec3 origin(grid.origin[0], grid.origin[1], grid.origin[2]);
+  uint8_t st = 0;
+  const glm::vec3 rgb = sampler.sample_grid((glm::dvec3(point) - origin) / double(grid.voxel_size), &st);
+  if (state) *state = st;
+  return rgb;
 }
 
 void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const VoxelIndex& index,

@@ -1,5 +1,6 @@
 // machtex export ASSET.mtex --out DIR [--force] [--mode M --weights W --k K --fdi-width W]
-//                 [--png-level L] [--rows-per-page R] [--keep-free GB] [--json FILE]
+//                 [--mesh M --volume-reach R] [--png-level L] [--rows-per-page R] [--keep-free GB]
+//                 [--json FILE]
 // Writes DIR/scene.glb (runtime/io/gltf_export.h, runtime/web/EXTENSION.md) and the browser
 // player (runtime/web/), a folder any static web server can serve. Everything is written into a
 // staging folder beside DIR and moved into place at the end, so a failure (a full disk, say)
@@ -16,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bake/cli/bake_flags.h"
 #include "bake/cli/commands.h"
 #include "bake/cli/web_player.h"
 #include "runtime/asset.h"
@@ -35,6 +37,7 @@ constexpr int kPlayerMaxK = 8;
 struct ExportArgs {
   std::string asset, out, json, mode = to_string(BlendOptions{}.mode), keep_free = "0";
   BlendFlags blend;
+  VolumeFlags volume;
   bool force = false;
   int png_level = GltfExportOptions{}.png_level;
   int rows_per_page = GltfExportOptions{}.rows_per_page;
@@ -84,10 +87,18 @@ int run_export(const ExportArgs& args) {
   if (!out_empty && !args.force)
     return report_error(cmd, args.out + ": exists and is not empty (--force replaces its contents)");
 
+  RenderOptions render;
+  if (Status s = apply_volume_flags(args.volume, &render); !s) return report_error(cmd, s.message());
+  o.volume_reach = render.volume_reach;
+
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
-  if (Status atlas = require_atlas_asset(asset->view(), args.asset); !atlas)
-    return report_error(cmd, atlas.message());
+  Result<Mesh> mesh = Mesh{};
+  if (!args.volume.mesh.empty()) {
+    mesh = read_play_mesh(args.volume.mesh);
+    if (!mesh) return report_error(cmd, mesh.message());
+    o.mesh = {{mesh->positions.data(), mesh->positions.size()}, {}, {mesh->indices.data(), mesh->indices.size()}};
+  }
   o.source_bytes = asset->file_bytes();
   GltfExportReport rep;
   auto glb = export_gltf(asset->view(), o, &rep, terminal_progress());
@@ -175,6 +186,7 @@ void add_export_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--mode", args->mode, "the fallback texture's blend and the player's default: " + blend_mode_names(" | "))
       ->capture_default_str();
   add_blend_flags(cmd, &args->blend);
+  add_volume_flags(cmd, &args->volume, "obj, ply, off, stl, om");
   cmd->add_option("--png-level", args->png_level, "zlib level of the PNG data images (0..9)")->capture_default_str();
   cmd->add_option("--rows-per-page", args->rows_per_page,
                   "rows of 2048 samples per sample image (fewer make more pages: for testing players)")

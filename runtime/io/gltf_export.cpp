@@ -17,6 +17,7 @@
 #include "runtime/relief.h"
 #include "runtime/seam_filter.h"
 #include "runtime/timing.h"
+#include "runtime/voxel_index.h"
 
 namespace machtex {
 
@@ -258,6 +259,33 @@ std::vector<uint8_t> glb(const json& gltf, std::vector<uint8_t> bin) {
   return out;
 }
 
+// The mesh the file is drawn with: a volume asset's own or the options' (GltfExportOptions::mesh).
+MeshView drawn_mesh(const AssetView& asset, const GltfExportOptions& o) {
+  return o.mesh.indices.size > 0 ? o.mesh : mesh_view(asset);
+}
+
+// The brick table as a data image (EXTENSION.md "Volume assets"): row b the 80 bytes of brick b.
+PngData bricks_image(const AssetView& asset) {
+  const size_t n = asset.voxel_bricks.size;
+  PngData img{int(sizeof(VoxelBrick) / 4), int(n), 4, 8, std::vector<uint8_t>(n * sizeof(VoxelBrick))};
+  std::memcpy(img.bytes.data(), asset.voxel_bricks.data, img.bytes.size());
+  return img;
+}
+
+// A volume asset's fallback at each vertex of `mesh`: the volume lookup of the fallback blend
+// (its holes filled), mid grey where it finds nothing.
+std::vector<glm::vec3> fallback_colours(const AssetView& asset, const ViewTexture& fallback, const MeshView& mesh,
+                                        float reach) {
+  const VoxelIndex index(asset.voxel_bricks);
+  RenderOptions ro;
+  ro.unseen_colour = glm::vec3(kFallbackUnfilled);
+  ro.volume_reach = reach;
+  std::vector<glm::vec3> out(mesh.positions.size);
+  for (size_t v = 0; v < out.size(); ++v)
+    out[v] = sample_volume(fallback, index, asset.voxel_grid, mesh.positions[v], ro);
+  return out;
+}
+
 // What the extension cannot hold, or options it does not take: an error, or ok.
 Status check_exportable(const AssetView& asset, const GltfExportOptions& o) {
   const size_t samples = asset.sample_count();
@@ -270,15 +298,22 @@ Status check_exportable(const AssetView& asset, const GltfExportOptions& o) {
       return Status::error("export: texel " + std::to_string(asset.texels[r].texel) + " has more than 65535 samples");
   if (o.samples_per_row != 2048) return Status::error("export: samples_per_row must be 2048 (EXTENSION.md)");
   if (o.rows_per_page < 1 || o.rows_per_page > 4096) return Status::error("export: rows_per_page must be 1..4096");
-  if (asset.positions.size == 0 || asset.indices.size == 0) return Status::error("export: the asset has no mesh");
+  if (!asset.is_volume() && o.mesh.indices.size > 0)
+    return Status::error("export: --mesh plays volume assets only; an atlas asset's texels are its own mesh's uvs");
+  const MeshView mesh = drawn_mesh(asset, o);
+  if (mesh.positions.size == 0 || mesh.indices.size == 0)
+    return Status::error(asset.is_volume() ? "export: the volume asset has no mesh to draw; give one (--mesh)"
+                                           : "export: the asset has no mesh");
+  if (!(o.volume_reach >= 0.f) || !std::isfinite(o.volume_reach))
+    return Status::error("export: the volume reach must be a finite number of voxel sizes >= 0");
   if (asset.has_relief() && asset.relief_pages.size != asset.pages)
     return Status::error("export: the asset's relief pages do not match its atlas pages");
   return Status::ok();
 }
 
 // The GLB's images, in order: fallback, texels, positions, then per page cameras, tn, tm; then
-// the relief field and its seam crossings when the asset has heights (last, so that an asset
-// without heights exports as before). Each maker builds one image's raw data. The fallback comes
+// the relief field and its seam crossings when the asset has heights, or a volume asset's brick
+// table (last, so that an atlas asset without heights exports as before). Each maker builds one image's raw data. The fallback comes
 // right after the mesh's arrays in the binary chunk, so that the browser player draws it from the
 // file's first bytes (EXTENSION.md "Fallback texture").
 struct ImagePlan {
@@ -289,6 +324,7 @@ struct ImagePlan {
   size_t pages = 1;
   int relief_field = -1, relief_crossings = -1;
   size_t relief_crossing_count = 0;
+  int bricks = -1;  // a volume asset's brick table
 };
 
 // The sample pages' makers (empty images when the asset has no samples).
@@ -352,8 +388,10 @@ Result<std::vector<std::vector<uint8_t>>> encode_images(const ImagePlan& plan, i
   return out;
 }
 
-// The scene, the proxy mesh (its arrays into `bin`) and the fallback material.
-void mesh_json(const AssetView& asset, Bin* bin, json* gltf, GltfExportReport* rep) {
+// The scene, the proxy mesh (its arrays into `bin`) and the fallback material: the fallback
+// texture over the atlas uvs, or for a volume asset (`colours` not empty) its vertex colours.
+void mesh_json(const AssetView& asset, const MeshView& mesh, const std::vector<glm::vec3>& colours, Bin* bin,
+               json* gltf, GltfExportReport* rep) {
   json& g = *gltf;
   g["scene"] = 0;
   g["scenes"] = {{{"nodes", {0}}}};
@@ -361,29 +399,36 @@ void mesh_json(const AssetView& asset, Bin* bin, json* gltf, GltfExportReport* r
   for (const Camera& c : asset.cameras) up -= glm::dvec3(c.R[0][1], c.R[1][1], c.R[2][1]);  // -(row 1 of R)
   g["nodes"] = {{{"name", "proxy"}, {"mesh", 0}, {"matrix", up_to_y(up)}}};
   glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
-  for (const glm::vec3& p : asset.positions) {
+  for (const glm::vec3& p : mesh.positions) {
     lo = glm::min(lo, p);
     hi = glm::max(hi, p);
   }
-  const int v_pos = bin->add(asset.positions.data, asset.positions.size * sizeof(glm::vec3), kArrayBuffer);
-  const int v_uv = bin->add(asset.uvs.data, asset.uvs.size * sizeof(glm::vec2), kArrayBuffer);
-  const int v_idx = bin->add(asset.indices.data, asset.indices.size * sizeof(uint32_t), kElementArrayBuffer);
+  const bool volume = !colours.empty();
+  const int v_pos = bin->add(mesh.positions.data, mesh.positions.size * sizeof(glm::vec3), kArrayBuffer);
+  const int v_attr = volume ? bin->add(colours.data(), colours.size() * sizeof(glm::vec3), kArrayBuffer)
+                            : bin->add(mesh.uvs.data, mesh.uvs.size * sizeof(glm::vec2), kArrayBuffer);
+  const int v_idx = bin->add(mesh.indices.data, mesh.indices.size * sizeof(uint32_t), kElementArrayBuffer);
   rep->mesh_bytes = bin->bytes.size();
   uint32_t max_index = 0;
-  for (uint32_t i : asset.indices) max_index = std::max(max_index, i);
+  for (uint32_t i : mesh.indices) max_index = std::max(max_index, i);
+  json attr = {{"bufferView", v_attr}, {"componentType", kFloat}, {"count", mesh.positions.size},
+               {"type", volume ? "VEC3" : "VEC2"}};
   g["accessors"] = {
-      {{"bufferView", v_pos}, {"componentType", kFloat}, {"count", asset.positions.size}, {"type", "VEC3"},
+      {{"bufferView", v_pos}, {"componentType", kFloat}, {"count", mesh.positions.size}, {"type", "VEC3"},
        {"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}},
-      {{"bufferView", v_uv}, {"componentType", kFloat}, {"count", asset.uvs.size}, {"type", "VEC2"}},
-      {{"bufferView", v_idx}, {"componentType", kUnsignedInt}, {"count", asset.indices.size}, {"type", "SCALAR"},
+      attr,
+      {{"bufferView", v_idx}, {"componentType", kUnsignedInt}, {"count", mesh.indices.size}, {"type", "SCALAR"},
        {"min", {0}}, {"max", {max_index}}}};
   g["meshes"] = {{{"name", "proxy"},
-                  {"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}, {"indices", 2}, {"material", 0}}}}}};
+                  {"primitives", {{{"attributes", {{"POSITION", 0}, {volume ? "COLOR_0" : "TEXCOORD_0", 1}}},
+                                   {"indices", 2}, {"material", 0}}}}}};
+  json pbr = {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}};
+  if (!volume) pbr["baseColorTexture"] = {{"index", 0}};
   g["materials"] = {{{"name", "fallback"},
-                     {"pbrMetallicRoughness",
-                      {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}},
+                     {"pbrMetallicRoughness", pbr},
                      {"doubleSided", true},
                      {"extensions", {{"KHR_materials_unlit", json::object()}}}}};
+  if (volume) return;
   g["samplers"] = {{{"magFilter", kLinear}, {"minFilter", kLinear}, {"wrapS", kClampToEdge}, {"wrapT", kClampToEdge}}};
   g["textures"] = {{{"sampler", 0}, {"source", 0}}};
 }
@@ -400,6 +445,9 @@ json images_json(const std::vector<std::vector<uint8_t>>& encoded, const std::ve
     if (int(i) == plan.relief_field || int(i) == plan.relief_crossings) {
       name = int(i) == plan.relief_field ? "reliefField" : "reliefCrossings";
       rep->relief_png_bytes += png.size();
+    } else if (int(i) == plan.bricks) {
+      name = "voxelBricks";
+      rep->texel_png_bytes += png.size();
     } else if (i >= 3) {
       const size_t page = (i - 3) / 3;
       name = std::string((i - 3) % 3 == 0 ? "sampleCameras" : (i - 3) % 3 == 1 ? "sampleTn" : "sampleTm") + "_" +
@@ -461,6 +509,15 @@ json extension_json(const AssetView& asset, const GltfExportOptions& o, const Im
   const BlendOptions& b = o.fallback_blend;
   ext["blend"] = {{"mode", to_string(b.mode)}, {"weights", to_string(b.weighting)}, {"k", b.k}, {"fdiWidth", b.fdi_width}};
   if (plan.relief) ext["relief"] = relief_json(asset, plan);
+  if (asset.is_volume()) {
+    const VoxelGrid& grid = asset.voxel_grid;
+    ext["fallback"]["image"] = 0;
+    ext["volume"] = {{"origin", {grid.origin[0], grid.origin[1], grid.origin[2]}},
+                     {"voxelSize", grid.voxel_size},
+                     {"bricks", plan.bricks},
+                     {"brickCount", asset.voxel_bricks.size},
+                     {"reach", o.volume_reach}};
+  }
   json bake_options = json::object();
   for (const auto& kv : asset.bake_options) bake_options[kv.first] = kv.second;
   ext["source"] = {{"bytes", o.source_bytes}, {"formatVersion", kAssetFormatVersion}, {"bakeOptions", bake_options}};
@@ -485,6 +542,10 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
   plan.makers.push_back([&plan] { return std::move(plan.positions); });
   plan_sample_images(asset, o, &plan);
   plan_relief_images(asset, &plan);
+  if (asset.is_volume()) {
+    plan.bricks = int(plan.makers.size());
+    plan.makers.push_back([&asset] { return bricks_image(asset); });
+  }
   rep.sample_pages = int(plan.pages);
   std::vector<size_t> raw_bytes;
   auto encoded = encode_images(plan, o.png_level, &raw_bytes);
@@ -496,7 +557,10 @@ Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExpor
   json gltf;
   gltf["asset"] = {{"version", "2.0"}, {"generator", o.generator}};
   gltf["extensionsUsed"] = {"KHR_materials_unlit", kGltfExtensionName};
-  mesh_json(asset, &bin, &gltf, &rep);
+  const MeshView mesh = drawn_mesh(asset, o);
+  const std::vector<glm::vec3> colours =
+      asset.is_volume() ? fallback_colours(asset, plan.fallback, mesh, o.volume_reach) : std::vector<glm::vec3>{};
+  mesh_json(asset, mesh, colours, &bin, &gltf, &rep);
   gltf["images"] = images_json(*encoded, raw_bytes, plan, &bin, &rep);
   gltf["extensions"] = {{kGltfExtensionName, extension_json(asset, o, plan, rep)}};
   gltf["bufferViews"] = bin.views;

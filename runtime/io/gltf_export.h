@@ -20,6 +20,7 @@
 #include "runtime/asset.h"
 #include "runtime/blend.h"
 #include "runtime/progress.h"
+#include "runtime/rasterizer.h"
 #include "runtime/status.h"
 
 namespace machtex {
@@ -33,6 +34,10 @@ struct GltfExportOptions {
   int samples_per_row = 2048;       // sample images' width (EXTENSION.md fixes 2048)
   int rows_per_page = 4096;         // rows per sample image (at most 4096)
   uint64_t source_bytes = 0;        // the .mtex's size, recorded in the extension (0 = unknown)
+  // A volume asset's (EXTENSION.md "Volume assets"): the mesh the file is drawn with (empty: the
+  // asset's own; an atlas asset takes none), and the volume lookup's reach in voxel sizes.
+  MeshView mesh;
+  float volume_reach = RenderOptions{}.volume_reach;
   std::string generator = "machtex export";
 };
 
@@ -51,7 +56,10 @@ struct GltfExportReport {
 };
 
 // The GLB file's bytes. Errors: an asset the extension cannot hold (more than 2^32 samples, a
-// texel with more than 65535 samples, an atlas of more than 2^32 texels), a PNG or JSON failure.
+// texel with more than 65535 samples, an atlas of more than 2^32 texels), no mesh to draw, a mesh
+// given for an atlas asset, a reach that is negative or not finite, a PNG or JSON failure.
+// A volume asset exports with the record layout as its atlas, vertex colours for the fallback and
+// its brick table (EXTENSION.md "Volume assets").
 // Progress stages "fallback" and "images".
 Result<std::vector<uint8_t>> export_gltf(const AssetView& asset, const GltfExportOptions& options = {},
                                          GltfExportReport* report = nullptr, const ProgressFn& progress = {});

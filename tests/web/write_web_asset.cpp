@@ -12,12 +12,16 @@
 // overlaps the hole disc (crossings on texels no camera sees), a round recess, a ramp and a
 // raised strip along the chart's border (marches that leave the proxy), and `view` looks more
 // obliquely, so that the march moves texels by several texels.
+// With --volume the plane is square (128 x 128 texels, no gutter) and written as a volume asset
+// (runtime_fixtures.h volume_of_plane: texel (i, j) becomes the voxel holding its point), drawn on
+// its own plane mesh, whose margin of 4 texels lies off the band of voxels (the volume lookup's
+// reach, then holes).
 // With --relief-seams the same relief plane is split into two charts at column 96 with a seam map
 // that continues each across the split (the march crosses it, in the C++ runtime and in the
 // browser player), and DIR/plane-stop.mtex is the same asset without seam crossings (where the
 // march stops at the split).
 //
-//   write_web_asset DIR [--half | --relief | --relief-seams]
+//   write_web_asset DIR [--half | --relief | --relief-seams | --volume]
 //       -> DIR/plane.mtex (and DIR/plane-stop.mtex), DIR/cameras.json
 
 #include <algorithm>
@@ -35,7 +39,9 @@ namespace {
 
 constexpr int kWidth = 192, kHeight = 128, kMargin = 4, kGutter = 2;
 
-bool on_proxy(int i, int j) { return i >= kMargin && i < kWidth - kMargin && j >= kMargin && j < kHeight - kMargin; }
+bool on_proxy(int i, int j, int width = kWidth) {
+  return i >= kMargin && i < width - kMargin && j >= kMargin && j < kHeight - kMargin;
+}
 bool in_hole(int i, int j) { return (i - 70) * (i - 70) + (j - 60) * (j - 60) < 12 * 12; }
 
 }  // namespace
@@ -43,19 +49,22 @@ bool in_hole(int i, int j) { return (i - 70) * (i - 70) + (j - 60) * (j - 60) < 
 int main(int argc, char** argv) {
   using namespace machtex;
   const std::string flag = argc == 3 ? argv[2] : "";
-  if (argc < 2 || argc > 3 || (argc == 3 && flag != "--half" && flag != "--relief" && flag != "--relief-seams")) {
-    std::fprintf(stderr, "usage: %s DIR [--half | --relief | --relief-seams]\n", argv[0]);
+  if (argc < 2 || argc > 3 ||
+      (argc == 3 && flag != "--half" && flag != "--relief" && flag != "--relief-seams" && flag != "--volume")) {
+    std::fprintf(stderr, "usage: %s DIR [--half | --relief | --relief-seams | --volume]\n", argv[0]);
     return 2;
   }
   const std::string dir = argv[1];
   const bool seams = flag == "--relief-seams";
   const bool relief = flag == "--relief" || seams;
+  const bool volume = flag == "--volume";
   test::PlaneAssetSpec spec;
-  spec.width = kWidth;
+  spec.width = volume ? kHeight : kWidth;
   spec.height = kHeight;
   spec.encoding = flag == "--half" ? SampleEncoding::half : SampleEncoding::srgb8;
   spec.cameras = test::arc_cameras(12, 4.0, 50.0, 320, 240);
-  spec.on_proxy = on_proxy;
+  const int width = spec.width;
+  spec.on_proxy = [width](int i, int j) { return on_proxy(i, j, width); };
   spec.sees = [](int i, int j, int c) {
     if (in_hole(i, j)) return false;
     if (i < 20) return c == 3;                 // one camera
@@ -80,15 +89,19 @@ int main(int argc, char** argv) {
   // The tie: camera 7 moved to camera 4's mirror image about the plane x = x(column 44), so on
   // that column of the block seen by those two alone both have the same penalty.
   {
-    const glm::vec3 p = test::plane_point(44, 24, kWidth, kHeight);
+    const glm::vec3 p = test::plane_point(44, 24, spec.width, kHeight);
     glm::dvec3 centre = data.cameras[4].center();
     centre.x = 2.0 * p.x - centre.x;
     data.cameras[7] = look_at_camera("cam_7", 320, 240, 60.0, centre, glm::dvec3(p.x, 0.0, p.z), glm::dvec3(0, 0, 1));
   }
+  if (volume) {
+    data = test::volume_of_plane(data);
+    data.bake_options = {{"fixture", "plane"}, {"texture_space", "volume"}};
+  }
   // The gutter: off-proxy texels within kGutter of the chart repeat the nearest chart texel.
   std::vector<int> record_of(size_t(kWidth) * kHeight, -1);
   for (size_t r = 0; r < data.texels.size(); ++r) record_of[data.texels[r].texel] = int(r);
-  for (int j = 0; j < kHeight; ++j)
+  for (int j = 0; j < kHeight && !volume; ++j)
     for (int i = 0; i < kWidth; ++i) {
       if (on_proxy(i, j)) continue;
       const int si = std::min(std::max(i, kMargin), kWidth - kMargin - 1), sj = std::min(std::max(j, kMargin), kHeight - kMargin - 1);
@@ -131,8 +144,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", s.message().c_str());
     return 1;
   }
-  std::printf("%s/plane.mtex: %dx%d atlas, %zu texels, %zu gutter texels, %s%s; %s/cameras.json: camera 'view'\n", dir.c_str(),
-              kWidth, kHeight, data.texels.size(), data.gutter.size(), to_string(spec.encoding), relief ? ", heights" : "",
-              dir.c_str());
+  std::printf("%s/plane.mtex: %ux%u %s, %zu texels, %zu gutter texels, %s%s; %s/cameras.json: camera 'view'\n",
+              dir.c_str(), data.atlas_width, data.atlas_height, volume ? "record layout (a volume asset)" : "atlas",
+              data.texels.size(), data.gutter.size(), to_string(spec.encoding), relief ? ", heights" : "", dir.c_str());
   return 0;
 }

@@ -115,9 +115,10 @@ TEST(ExportCommand, BadInputGivesOneLineAndWritesNothing) {
 }
 
 // Volume assets (ASSET_FORMAT.md "Volume assets"): `machtex info` describes them, `render` and
-// `machtex-play` play them (a seam strategy too); `export` refuses them with one
-// line, a non-zero exit and nothing written.
-TEST(VolumeAssetTools, InfoDescribesOneExportRefusesIt) {
+// `machtex-play` play them (a seam strategy too), `export` writes them drawn on a mesh of one's
+// own (this one has none: without --mesh it is refused with one line, a non-zero exit and nothing
+// written), and --mesh on an atlas asset is refused.
+TEST(VolumeAssetTools, InfoDescribesOneExportDrawsItOnAMesh) {
   const std::string dir = test::scratch_dir();
   const std::string asset = dir + "/volume.mtex";
   ASSERT_TRUE(write_asset(asset, test::volume_asset(test::sphere_shell(5.f, glm::vec3(0.f)))));
@@ -126,12 +127,21 @@ TEST(VolumeAssetTools, InfoDescribesOneExportRefusesIt) {
   EXPECT_EQ(info.exit_code, 0) << info.err;
   EXPECT_NE(info.out.find("volume: "), std::string::npos) << info.out;
   EXPECT_NE(read_file(dir + "/info.json")->size(), 0u);
-  auto expect_refused = [&](const std::string& command, const std::string& needle, const std::string& out) {
-    const auto r = test::run_command(command);
-    test::expect_clean_failure(r, needle, out);
-    EXPECT_NE(r.err.find("volume.mtex"), std::string::npos) << r.err;
-  };
-  expect_refused(tool() + " export " + asset + " --out " + dir + "/web", "a volume asset", dir + "/web");
+  // The sphere's octahedron (volume_asset's grid: voxel (0, 0, 0) at (-1, -2, 0.5), 1 cm voxels).
+  std::ofstream(dir + "/octahedron.obj") << "v -0.95 -2 0.5\nv -1.05 -2 0.5\nv -1 -1.95 0.5\nv -1 -2.05 0.5\n"
+                                            "v -1 -2 0.55\nv -1 -2 0.45\n"
+                                            "f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+  const std::string exp = tool() + " export " + asset + " --out " + dir + "/web";
+  test::expect_clean_failure(test::run_command(exp), "no mesh to draw; give one (--mesh)", dir + "/web");
+  test::expect_clean_failure(test::run_command(exp + " --mesh " + dir + "/missing.obj"), "missing.obj", dir + "/web");
+  test::expect_clean_failure(test::run_command(exp + " --mesh " + dir + "/octahedron.obj --volume-reach -1"),
+                             "--volume-reach", dir + "/web");
+  const auto exported = test::run_command(exp + " --mesh " + dir + "/octahedron.obj");
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/web/scene.glb"));
+  test::expect_clean_failure(
+      test::run_command(tool() + " export " + write_fixture_asset(dir) + " --out " + dir + "/web2 --mesh " + dir + "/octahedron.obj"),
+      "--mesh plays volume assets only", dir + "/web2");
   // The seam strategies play over the voxels' neighbours.
   const auto played = test::run_command(std::string(MACHTEX_PLAYER) + " " + asset + " --cameras " + dir +
                                         "/cameras.json --mode fdi --seams smooth --out " + dir + "/play");

@@ -498,5 +498,102 @@ TEST(GltfExportRelief, WithoutHeightsNothingElseChanges) {
               gb.bin.size() == offset);
 }
 
+// A volume asset (EXTENSION.md "Volume assets"): the 24 x 24 plane as voxels, a block of it unseen.
+AssetData volume_fixture() {
+  test::PlaneAssetSpec spec;
+  spec.width = spec.height = 24;
+  spec.cameras = test::arc_cameras(4);
+  spec.sees = [](int i, int j, int c) { return !(i >= 10 && i < 14 && j >= 10 && j < 13) && (i + j + c) % 3 != 0; };
+  spec.sample = [](int i, int j, int c) {
+    test::SampleValue v;
+    v.t_n = glm::vec3(0.1f + 0.03f * float(i % 7), 0.2f + 0.02f * float(j % 5), 0.1f + 0.1f * float(c));
+    return v;
+  };
+  return test::volume_of_plane(test::make_plane_asset(spec));
+}
+
+TEST(GltfExportVolume, TheBricksTheRecordLayoutAndTheVertexColours) {
+  const Asset asset = Asset::from_data(volume_fixture());
+  const AssetView& a = asset.view();
+  ASSERT_TRUE(a.is_volume());
+  // Drawn on a mesh of its own: a triangle on three voxel centres (a seen one, one of the unseen
+  // block, which the fallback's hole fill colours) and a point far off the band.
+  const glm::vec3 far_off(5.f, 5.f, 5.f);
+  const size_t seen = 30, hole = [&] {
+    for (size_t r = 0; r < a.texels.size; ++r)
+      if (a.sample_offsets[r + 1] == a.sample_offsets[r]) return r;
+    return size_t(0);
+  }();
+  ASSERT_GT(a.sample_offsets[seen + 1], a.sample_offsets[seen]);
+  ASSERT_EQ(a.sample_offsets[hole + 1], a.sample_offsets[hole]);
+  auto centre = [&](size_t r) { return glm::vec3(a.texels[r].position[0], a.texels[r].position[1], a.texels[r].position[2]); };
+  const std::vector<glm::vec3> positions = {centre(seen), centre(hole), far_off};
+  const std::vector<uint32_t> indices = {0, 1, 2};
+  GltfExportOptions o;
+  o.mesh = {{positions.data(), positions.size()}, {}, {indices.data(), indices.size()}};
+  o.volume_reach = 1.5f;
+  auto bytes = export_gltf(a, o);
+  ASSERT_TRUE(bytes) << bytes.message();
+  const Glb g = parse_glb(*bytes);
+  const json& ext = g.gltf["extensions"][kGltfExtensionName];
+  EXPECT_EQ(ext["atlas"]["width"], kVolumeRowTexels);
+  EXPECT_EQ(ext["atlas"]["height"], a.atlas_height);
+  EXPECT_EQ(ext["atlas"]["pages"], 1);
+  EXPECT_EQ(ext["fallback"]["image"], 0);
+  EXPECT_FALSE(ext.contains("relief"));
+  const json& vol = ext["volume"];
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(vol["origin"][c].get<float>(), a.voxel_grid.origin[c]);
+  EXPECT_EQ(vol["voxelSize"].get<float>(), a.voxel_grid.voxel_size);
+  EXPECT_EQ(vol["reach"].get<float>(), 1.5f);
+  ASSERT_EQ(vol["brickCount"].get<size_t>(), a.voxel_bricks.size);
+  // The brick table: the VOXB bytes, one brick per row.
+  const PngData bricks = image(g, vol["bricks"].get<int>());
+  EXPECT_EQ(g.gltf["images"][vol["bricks"].get<int>()]["name"], "voxelBricks");
+  ASSERT_EQ(bricks.width, 20);
+  ASSERT_EQ(size_t(bricks.height), a.voxel_bricks.size);
+  ASSERT_EQ(bricks.channels * bricks.bit_depth, 32);
+  EXPECT_EQ(std::memcmp(bricks.bytes.data(), a.voxel_bricks.data, bricks.bytes.size()), 0);
+  // The mesh: positions and vertex colours, no uvs; the material has no texture.
+  const json& prim = g.gltf["meshes"][0]["primitives"][0];
+  EXPECT_FALSE(prim["attributes"].contains("TEXCOORD_0"));
+  ASSERT_TRUE(prim["attributes"].contains("COLOR_0"));
+  EXPECT_FALSE(g.gltf["materials"][0]["pbrMetallicRoughness"].contains("baseColorTexture"));
+  EXPECT_FALSE(g.gltf.contains("textures"));
+  const json& acc = g.gltf["accessors"][prim["attributes"]["COLOR_0"].get<int>()];
+  EXPECT_EQ(acc["type"], "VEC3");
+  ASSERT_EQ(acc["count"], 3);
+  const json& view = g.gltf["bufferViews"][acc["bufferView"].get<int>()];
+  glm::vec3 colour[3];
+  std::memcpy(colour, g.bin.data() + view["byteOffset"].get<size_t>(), sizeof colour);
+  // At a voxel's centre the lookup is that voxel's fallback colour: the fallback image's texel
+  // (its record), within its sRGB rounding; beyond the reach, mid grey.
+  const PngData fallback = image(g, 0);
+  ASSERT_EQ(fallback.width, int(kVolumeRowTexels));
+  for (int v = 0; v < 2; ++v) {
+    const size_t r = v == 0 ? seen : hole;
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(linear_to_srgb(colour[v][c]), fallback.bytes[3 * r + size_t(c)] / 255.0, 0.51 / 255.0) << v << " " << c;
+  }
+  EXPECT_EQ(colour[2], glm::vec3(0.2f));
+  // The texel table: every record seen (1) or a hole (2), none a gutter.
+  const PngData table = image(g, ext["images"]["texels"].get<int>());
+  const uint16_t* t = reinterpret_cast<const uint16_t*>(table.bytes.data());
+  for (size_t r = 0; r < a.texels.size; ++r) EXPECT_EQ(t[4 * r], a.sample_offsets[r + 1] == a.sample_offsets[r] ? 2 : 1);
+
+  // Without a mesh of its own the asset's mesh is drawn; an atlas asset takes no mesh of one's own.
+  auto own = export_gltf(a);
+  ASSERT_TRUE(own) << own.message();
+  EXPECT_EQ(parse_glb(*own).gltf["accessors"][0]["count"], a.positions.size);
+  const Asset atlas = Asset::from_data(fixture_asset(SampleEncoding::srgb8));
+  auto refused = export_gltf(atlas.view(), o);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.message().find("--mesh plays volume assets only"), std::string::npos) << refused.message();
+  o.mesh = {};
+  o.volume_reach = -1.f;
+  refused = export_gltf(a, o);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.message().find("reach"), std::string::npos) << refused.message();
+}
+
 }  // namespace
 }  // namespace machtex
