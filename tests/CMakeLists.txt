@@ -93,7 +93,8 @@ machtex_add_test_suite(demo bake/cli/demo LABEL cli TOOLS machtex machtex-play F
 # puppeteer-core (docs/browser.md "Play in a browser"). Fixtures: web_npm_ci installs the pinned npm
 # packages (runtime/web/tests/package-lock.json) into build/web-node; per case, an asset is exported by
 # `machtex export` (the demo's façade, after the fixture demo; a small synthetic plane with
-# gutters, holes and 12 cameras in srgb8 and in half, tests/web/write_web_asset.cpp) and the
+# gutters, holes and 12 cameras in srgb8 and in half, and the same plane as a volume asset,
+# tests/web/write_web_asset.cpp) and the
 # player renders one camera of it and dumps its blends and frames (runtime/web/tests/dump.mjs);
 # test_web compares them with blend_view and `machtex render`; the relief cases (the plane with
 # heights, the quick full demo's façade baked with relief) with march_relief + blend_view and
@@ -120,10 +121,12 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   add_executable(write_web_asset web/write_web_asset.cpp)
   target_link_libraries(write_web_asset PRIVATE machtex::runtime_io)
   target_include_directories(write_web_asset PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  foreach(_case plane8 plane16)
+  foreach(_case plane8 plane16 volume)
     set(_flag "")
     if(_case STREQUAL "plane16")
       set(_flag "--half")
+    elseif(_case STREQUAL "volume")
+      set(_flag "--volume")
     endif()
     add_test(NAME web_${_case}_asset COMMAND write_web_asset ${_web_scratch}/${_case} ${_flag})
     set_tests_properties(web_${_case}_asset PROPERTIES FIXTURES_SETUP web_${_case}_asset LABELS web)
@@ -131,7 +134,7 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
 
   # case|asset|data folder|camera file (relative to it)|camera|dump folder, for test_web.
   set(_web_cases "")
-  foreach(_case facade plane8 plane16)
+  foreach(_case facade plane8 plane16 volume)
     if(_case STREQUAL "facade")
       set(_asset ${MACHTEX_DEMO_DIR}/facade.mtex)
       set(_data ${MACHTEX_DEMO_DIR})

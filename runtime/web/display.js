@@ -5,6 +5,7 @@
 // renormalised), so that one frame matches `machtex render` whichever of them draws it.
 
 import {createProgram, kHeader} from './blend.js';
+import {VolumeLookup, kVolumeSampling} from './volume.js';
 
 // GLSL ES 3.00. machtexSampleView(view, uv, unseen): the view texture (a Blender view target,
 // alpha = texel state) at atlas uv (glTF's convention: (0, 0) the top-left corner), linear rgb;
@@ -71,6 +72,57 @@ void main() {
   o_colour = vec4(encode(s.r), encode(s.g), encode(s.b), u_coverageAlpha ? s.a : 1.0);
 }`;
 
+// A volume asset's mesh (EXTENSION.md "Drawing a volume asset"): the fragment's world point reads
+// the view through the grid (volume.js), sRGB-encoded as the display pass does.
+const kVolumeVertex = `${kHeader}
+uniform mat4 u_clip;
+layout(location = 0) in vec3 a_position;
+out vec3 v_world;
+void main() {
+  v_world = a_position;
+  gl_Position = u_clip * vec4(a_position, 1.0);
+}`;
+
+const kVolumeFragment = `${kHeader}
+uniform sampler2D u_view;     // the view's texture, one texel per record, alpha = state
+uniform vec3 u_unseen;
+uniform bool u_coverageAlpha;
+in vec3 v_world;
+out vec4 o_colour;
+${kViewSampling}
+${kVolumeSampling}
+float encode(float l) {
+  l = clamp(l, 0.0, 1.0);
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}
+
+void main() {
+  vec4 s = machtexSampleVolume(u_view, v_world, u_unseen);
+  o_colour = vec4(encode(s.r), encode(s.g), encode(s.b), u_coverageAlpha ? s.a : 1.0);
+}`;
+
+// A volume asset's fallback, as glTF viewers show it: COLOR_0 (linear rgb, interpolated in linear
+// light), unlit, sRGB-encoded.
+const kColourVertex = `${kHeader}
+uniform mat4 u_clip;
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_colour;
+out vec3 v_colour;
+void main() {
+  v_colour = a_colour;
+  gl_Position = u_clip * vec4(a_position, 1.0);
+}`;
+
+const kColourFragment = `${kHeader}
+in vec3 v_colour;
+out vec4 o_colour;
+float encode(float l) {
+  l = clamp(l, 0.0, 1.0);
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}
+
+void main() { o_colour = vec4(encode(v_colour.r), encode(v_colour.g), encode(v_colour.b), 1.0); }`;
+
 // The glTF's own material, as any glTF viewer shows it before the view-dependent data is in: the
 // fallback texture (SRGB8_ALPHA8, so that the bilinear filter works in linear light), clamped to
 // its edges, unlit (KHR_materials_unlit), sRGB-encoded.
@@ -98,27 +150,30 @@ uniform vec4 u_colour;
 out vec4 o_colour;
 void main() { o_colour = u_colour; }`;
 
-// The player's drawer: the proxy mesh ({positions, uvs, indices} in the asset's world frame) drawn
-// with a view texture through a world -> clip matrix, sRGB-encoded, or with the fallback texture
-// while the view-dependent data loads; and line segments (the capture cameras' frusta) over it.
-// dispose() frees what it made.
+// The player's drawer: the proxy mesh ({positions, uvs, indices} in the asset's world frame; a
+// volume asset's {positions, colours, indices}) drawn with a view texture through a world -> clip
+// matrix, sRGB-encoded, or with the fallback (texture, or vertex colours) while the
+// view-dependent data loads; and line segments (the capture cameras' frusta) over it. A volume
+// asset's mesh draws views once setVolume() has its grid. dispose() frees what it made.
 export class ProxyDisplay {
   constructor(gl, mesh) {
     this.gl = gl;
-    this.display = createProgram(gl, kDisplayVertex, kDisplayFragment, 'display pass');
+    this.isVolume = Boolean(mesh.colours);
+    this.display = this.isVolume ? null : createProgram(gl, kDisplayVertex, kDisplayFragment, 'display pass');
     this.lines = createProgram(gl, kLineVertex, kLineFragment, 'camera frusta');
+    this.volume = null;  // a VolumeLookup, from setVolume()
     this.buffers = [];
     this.meshVao = gl.createVertexArray();
     gl.bindVertexArray(this.meshVao);
-    const attribute = (name, values, size) => {
-      const buffer = this.buffer(gl.ARRAY_BUFFER, values);
-      const loc = gl.getAttribLocation(this.display.program, name);
+    // Fixed locations (the shaders' layout qualifiers): 0 the position, 1 the uv or the colour.
+    const attribute = (loc, values, size) => {
+      this.buffer(gl.ARRAY_BUFFER, values);
       gl.enableVertexAttribArray(loc);
       gl.vertexAttribPointer(loc, size, gl.FLOAT, false, 0, 0);
-      return buffer;
     };
-    attribute('a_position', mesh.positions, 3);
-    attribute('a_uv', mesh.uvs, 2);
+    attribute(0, mesh.positions, 3);
+    if (this.isVolume) attribute(1, mesh.colours, 3);
+    else attribute(1, mesh.uvs, 2);
     this.buffer(gl.ELEMENT_ARRAY_BUFFER, mesh.indices);
     this.indexCount = mesh.indices.length;
     gl.bindVertexArray(null);
@@ -128,11 +183,27 @@ export class ProxyDisplay {
     this.fallback = null;  // {program, texture} from setFallback() until dropFallback()
   }
 
+  // A volume asset's grid (readMachtexGltf's `volume`): its index uploaded (volume.js) and the
+  // program that draws views through it. Throws where the GPU cannot hold the index.
+  setVolume(volume) {
+    const gl = this.gl;
+    if (this.volume) this.volume.dispose();
+    if (this.display) gl.deleteProgram(this.display.program);
+    this.display = null;
+    this.volume = new VolumeLookup(gl, volume);
+    this.display = createProgram(gl, kVolumeVertex, kVolumeFragment, 'volume display pass');
+  }
+
   // The fallback texture, `image` (an ImageBitmap of the glTF's baseColorTexture, decoded without
-  // colour conversion), uploaded with the glTF's sampler (bilinear, clamp to edge).
+  // colour conversion), uploaded with the glTF's sampler (bilinear, clamp to edge). A volume
+  // asset's mesh has none: its fallback is its vertex colours (`image` unused).
   setFallback(image) {
     const gl = this.gl;
     this.dropFallback();
+    if (this.isVolume) {
+      this.fallback = {program: createProgram(gl, kColourVertex, kColourFragment, 'fallback colours'), texture: null};
+      return;
+    }
     const program = createProgram(gl, kDisplayVertex, kFallbackFragment, 'fallback texture');
     const texture = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, texture);
@@ -153,9 +224,11 @@ export class ProxyDisplay {
     gl.depthFunc(gl.LESS);
     gl.useProgram(program.program);
     gl.uniformMatrix4fv(program.uniforms.u_clip, false, clip);
-    gl.activeTexture(gl.TEXTURE0);
-    gl.bindTexture(gl.TEXTURE_2D, texture);
-    gl.uniform1i(program.uniforms.u_texture, 0);
+    if (texture) {
+      gl.activeTexture(gl.TEXTURE0);
+      gl.bindTexture(gl.TEXTURE_2D, texture);
+      gl.uniform1i(program.uniforms.u_texture, 0);
+    }
     gl.bindVertexArray(this.meshVao);
     gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
     gl.bindVertexArray(null);
@@ -164,7 +237,7 @@ export class ProxyDisplay {
   // Frees the fallback texture and its program (once the view-dependent frame is drawn).
   dropFallback() {
     if (!this.fallback) return;
-    this.gl.deleteTexture(this.fallback.texture);
+    if (this.fallback.texture) this.gl.deleteTexture(this.fallback.texture);
     this.gl.deleteProgram(this.fallback.program.program);
     this.fallback = null;
   }
@@ -190,6 +263,7 @@ export class ProxyDisplay {
     gl.uniform1i(this.display.uniforms.u_view, 0);
     gl.uniform3fv(this.display.uniforms.u_unseen, unseen);
     gl.uniform1i(this.display.uniforms.u_coverageAlpha, coverageAlpha ? 1 : 0);
+    if (this.volume) this.volume.bind(this.display.uniforms, 1);
     gl.bindVertexArray(this.meshVao);
     gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
     gl.bindVertexArray(null);
@@ -226,8 +300,10 @@ export class ProxyDisplay {
     for (const b of this.buffers) gl.deleteBuffer(b);
     gl.deleteVertexArray(this.meshVao);
     gl.deleteVertexArray(this.lineVao);
-    gl.deleteProgram(this.display.program);
+    if (this.display) gl.deleteProgram(this.display.program);
+    if (this.volume) this.volume.dispose();
     gl.deleteProgram(this.lines.program);
     this.buffers = [];
+    this.display = this.volume = null;
   }
 }

@@ -173,7 +173,7 @@ export function proxyByteEnd(gltf) {
     return Infinity;
   }
   const attrs = prim.attributes || {};
-  const accessors = [attrs.POSITION, attrs.TEXCOORD_0, prim.indices].filter((a) => a !== undefined).map((a) => element(gltf.accessors, a));
+  const accessors = [attrs.POSITION, attrs.TEXCOORD_0, attrs.COLOR_0, prim.indices].filter((a) => a !== undefined).map((a) => element(gltf.accessors, a));
   let end = 0;
   for (const index of [...accessors.map((acc) => acc && acc.bufferView), image && image.bufferView]) {
     const bv = element(gltf.bufferViews, index), offset = bv && (bv.byteOffset ?? 0);
@@ -190,9 +190,10 @@ export function proxyByteEnd(gltf) {
 export function readMachtexProxy(gltf, bin, name = 'scene.glb') {
   const fail = (what) => { throw new Error(`${name}: ${what}`); };
   const head = readHeader(gltf, fail);
-  const mesh = readProxy(gltf, bin, head.ext, fail);
+  const mesh = readProxy(gltf, bin, head, fail);
   const fallbackPng = fallbackImage(gltf, bin, head.ext, fail);
-  return {name, atlas: {width: head.W, height: head.H, pages: head.pages}, cameras: head.cameras, mesh, fallbackPng};
+  return {name, atlas: {width: head.W, height: head.H, pages: head.pages}, cameras: head.cameras, mesh, fallbackPng,
+          isVolume: Boolean(head.volume)};
 }
 
 // The same from a glTF already parsed: its JSON and its binary buffer 0 (a Uint8Array), as a
@@ -201,16 +202,18 @@ export async function readMachtexGltf(gltf, bin, name = 'scene.glb', progress = 
   const fail = (what) => { throw new Error(`${name}: ${what}`); };
   const head = readHeader(gltf, fail);
   const {ext, W, H, pages, rowsPerPage} = head;
-  const mesh = readProxy(gltf, bin, ext, fail);
+  const mesh = readProxy(gltf, bin, head, fail);
   const samplePages = ext.sampleCount === 0 ? 0 : Math.ceil(ext.sampleCount / (kSamplesPerRow * rowsPerPage));
   const sources = dataImageSources(gltf, bin, ext, samplePages, limits, fail);
+  if (head.volume) sources.bricks = imageBytes(gltf, bin, head.volume.image, 'volume.bricks', fail);
   const fallbackBytes = fallbackImage(gltf, bin, ext, fail);
   const relief = ext.relief === undefined ? null : readReliefHeader(gltf, bin, ext.relief, pages, fail);
   const images = await decodeImages(sources, fallbackBytes, relief, name, progress);
   checkImageSizes(images, head, samplePages, fail);
   const table = images.texels.data;
-  const maxCount = checkTexelTable(table, W, H, ext, fail);
+  const maxCount = checkTexelTable(table, W, H, ext, fail, Boolean(head.volume));
   checkSamples(images, head, samplePages, fail);
+  const volume = head.volume ? readVolume(images.bricks, head.volume, ext.texelCount, fail) : null;
 
   // Positions: three planes of float32 bytes (little-endian) -> xyz per texel.
   const texelTotal = W * H, pos = new Float32Array(4 * texelTotal);
@@ -226,7 +229,7 @@ export async function readMachtexGltf(gltf, bin, name = 'scene.glb', progress = 
     name, atlas: {width: W, height: H, pages}, encoding: ext.encoding, texelCount: ext.texelCount,
     sampleCount: ext.sampleCount, samplesPerRow: kSamplesPerRow, rowsPerPage, samplePages, maxSamplesPerTexel: maxCount,
     cameras: head.cameras, mesh, matrix, meshIndex: ext.mesh ?? 0, nodeIndex: ext.node ?? 0,
-    texels: table, positions: pos, fallback: images.fallback, relief: reliefData,
+    texels: table, positions: pos, fallback: images.fallback, relief: reliefData, volume,
     sampleCameras: images.sampleCameras.map((i) => i.data), sampleTn: images.sampleTn.map((i) => i.data),
     sampleTm: images.sampleTm.map((i) => i.data), sampleRows: images.sampleCameras.map((i) => i.height),
     defaults: {mode: blend.mode, weights: blend.weights, k: blend.k, fdiWidth: blend.fdiWidth},
@@ -256,7 +259,32 @@ function readHeader(gltf, fail) {
     if (names.has(c.name)) fail(`two cameras are named '${showString(c.name)}'`);
     names.add(c.name);
   }
-  return {ext, W, H, pages, half: ext.encoding === 'half', rowsPerPage, cameras};
+  const volume = ext.volume === undefined ? null : readVolumeHeader(ext, W, pages, fail);
+  return {ext, W, H, pages, half: ext.encoding === 'half', rowsPerPage, cameras, volume};
+}
+
+// The largest `volume.reach` this player takes: its lookup visits (2 ceil(reach) + 1)^3 voxels
+// per pixel off the band of voxels.
+export const kMaxVolumeReach = 8;
+
+// A volume asset's `volume` object (EXTENSION.md "Volume assets") and what it rules out: relief,
+// any records layout but 2048 wide in one page. The grid's numbers are float32, as VOXG's.
+function readVolumeHeader(ext, W, pages, fail) {
+  const v = ext.volume;
+  if (!v || typeof v !== 'object' || Array.isArray(v)) fail('volume must be an object');
+  if (ext.relief !== undefined) fail('a volume asset has no relief, and this one has both volume and relief');
+  if (W !== kSamplesPerRow || pages !== 1)
+    fail(`a volume asset's atlas is its records, ${kSamplesPerRow} wide in 1 page: this one is ${W} wide in ${pages} page(s)`);
+  if (!isNumArray(v.origin, 3)) fail('volume.origin must be 3 finite numbers');
+  if (!(typeof v.voxelSize === 'number' && v.voxelSize > 0 && Number.isFinite(v.voxelSize) && Math.fround(v.voxelSize) > 0))
+    fail('volume.voxelSize must be a positive number');
+  if (!isInt(v.bricks)) fail('volume.bricks (the brick table image) is missing');
+  if (!(isInt(v.brickCount) && v.brickCount >= 1)) fail(`volume.brickCount ${show(v.brickCount)} is not a positive integer`);
+  const reach = v.reach ?? 2;
+  if (!(typeof reach === 'number' && reach >= 0 && reach <= kMaxVolumeReach))
+    fail(`volume.reach ${show(v.reach)} is not a number of voxel sizes from 0 to ${kMaxVolumeReach}`);
+  return {origin: v.origin.map(Math.fround), voxelSize: Math.fround(v.voxelSize), image: v.bricks, brickCount: v.brickCount,
+          reach: Math.fround(reach)};
 }
 
 // The proxy: mesh `ext.mesh` (0), one triangle primitive with POSITION and TEXCOORD_0.
@@ -268,23 +296,29 @@ function proxyPrimitive(gltf, ext, fail) {
   return prim;
 }
 
-function readProxy(gltf, bin, ext, fail) {
-  const prim = proxyPrimitive(gltf, ext, fail);
+// For an atlas asset: POSITION and TEXCOORD_0 (`uvs`); for a volume asset (`head.volume`):
+// POSITION and COLOR_0 (`colours`, float32 linear rgb: the fallback at each vertex), no uvs.
+function readProxy(gltf, bin, head, fail) {
+  const prim = proxyPrimitive(gltf, head.ext, fail);
   if (prim.mode !== undefined && prim.mode !== 4) fail('the proxy primitive is not a triangle list');
   const attrs = prim.attributes || {};
-  if (attrs.POSITION === undefined || attrs.TEXCOORD_0 === undefined) fail('the proxy has no POSITION or TEXCOORD_0');
+  const second = head.volume ? 'COLOR_0' : 'TEXCOORD_0', size = head.volume ? 3 : 2;
+  if (attrs.POSITION === undefined || attrs[second] === undefined) fail(`the proxy has no POSITION or ${second}`);
   const positions = readAccessor(gltf, bin, attrs.POSITION, 'POSITION', fail);
-  const uvs = readAccessor(gltf, bin, attrs.TEXCOORD_0, 'TEXCOORD_0', fail);
-  if (!(positions instanceof Float32Array) || !(uvs instanceof Float32Array)) fail('POSITION and TEXCOORD_0 must be float');
+  const values = readAccessor(gltf, bin, attrs[second], second, fail);
+  if (!(positions instanceof Float32Array) || !(values instanceof Float32Array)) fail(`POSITION and ${second} must be float`);
   const vertexCount = positions.length / 3;
-  if (uvs.length !== 2 * vertexCount) fail('POSITION and TEXCOORD_0 differ in count');
+  if (!Number.isInteger(vertexCount)) fail('POSITION is not a list of 3-vectors');
+  if (values.length !== size * vertexCount) fail(`POSITION and ${second} differ in count`);
   let indices;
   if (prim.indices !== undefined) indices = Uint32Array.from(readAccessor(gltf, bin, prim.indices, 'indices', fail));
   else indices = Uint32Array.from({length: vertexCount}, (_, i) => i);
   if (indices.length % 3 !== 0) fail('the proxy index count is not a multiple of 3');
   for (const i of indices) if (i >= vertexCount) fail(`proxy index ${i} is out of range (${vertexCount} vertices)`);
   for (const v of positions) if (!Number.isFinite(v)) fail('the proxy has a non-finite vertex');
-  return {positions, uvs, indices};
+  if (!head.volume) return {positions, uvs: values, indices};
+  for (const v of values) if (!Number.isFinite(v)) fail('the proxy has a non-finite COLOR_0');
+  return {positions, colours: values, indices};
 }
 
 // The data images' PNG bytes, after the GPU's limits are checked on the extension's sizes.
@@ -313,7 +347,13 @@ function dataImageSources(gltf, bin, ext, samplePages, limits, fail) {
 }
 
 // The fallback texture's PNG bytes: material `fallback.material` (0)'s baseColorTexture.
+// A volume asset's is `fallback.image` instead, one texel per record (its material has no texture).
 function fallbackImageIndex(gltf, ext, fail) {
+  if (ext.volume !== undefined) {
+    const image = ext.fallback && ext.fallback.image;
+    if (!isInt(image)) fail('fallback.image (a volume asset\'s fallback blend) is missing');
+    return image;
+  }
   const materialIndex = (ext.fallback && ext.fallback.material) ?? 0;
   const material = element(gltf.materials, materialIndex);
   const texInfo = material && material.pbrMetallicRoughness && material.pbrMetallicRoughness.baseColorTexture;
@@ -360,7 +400,8 @@ function readReliefHeader(gltf, bin, r, pages, fail) {
 // Every PNG decoded (png.js), all at once; `progress(fraction)` after each.
 async function decodeImages(sources, fallbackBytes, relief, name, progress) {
   let done = 0;
-  const total = 3 + 3 * sources.sampleCameras.length + (relief ? 1 : 0) + (relief && relief.crossingBytes ? 1 : 0);
+  const total = 3 + 3 * sources.sampleCameras.length + (relief ? 1 : 0) + (relief && relief.crossingBytes ? 1 : 0) +
+      (sources.bricks ? 1 : 0);
   const decode = (bytes, what) => decodePng(bytes, `${name}: ${what}`).then((img) => {
     progress(++done / total);
     return img;
@@ -374,6 +415,7 @@ async function decodeImages(sources, fallbackBytes, relief, name, progress) {
     sampleTm: Promise.all(sources.sampleTm.map((b, i) => decode(b, `images.sampleTm[${i}]`))),
     field: relief ? decode(relief.fieldBytes, 'relief.field') : null,
     crossings: relief && relief.crossingBytes ? decode(relief.crossingBytes, 'relief.crossings') : null,
+    bricks: sources.bricks ? decode(sources.bricks, 'volume.bricks') : null,
   };
   // Every decode settles before the first failure is reported (no decode is left running).
   const keys = Object.keys(jobs), settled = await Promise.allSettled(keys.map((k) => jobs[k]));
@@ -388,9 +430,10 @@ const expectImage = (fail) => (img, what, w, h, channels, bits) => {
     fail(`${what} has ${img.channels} channel(s) at ${img.bitDepth} bits, expected ${channels} at ${bits}`);
 };
 
-function checkImageSizes(images, {ext, W, H, half, rowsPerPage}, samplePages, fail) {
+function checkImageSizes(images, {ext, W, H, half, rowsPerPage, volume}, samplePages, fail) {
   const expect = expectImage(fail);
   expect(images.texels, 'images.texels', W, H, 4, 16);
+  if (volume) expect(images.bricks, 'volume.bricks', 20, volume.brickCount, 4, 8);
   expect(images.positions, 'images.positions', W, 3 * H, 4, 8);
   const fallback = images.fallback;
   if (fallback.width !== W || fallback.height !== H) fail(`the fallback texture is ${fallback.width}x${fallback.height}, the atlas ${W}x${H}`);
@@ -405,12 +448,16 @@ function checkImageSizes(images, {ext, W, H, half, rowsPerPage}, samplePages, fa
   }
 }
 
-// The texel table against the counts; returns the largest sample count of a texel.
-function checkTexelTable(table, W, H, ext, fail) {
+// The texel table against the counts; returns the largest sample count of a texel. In a volume
+// asset (`volume`) texel r is record r: the first texelCount texels are valid and no other, and
+// none is a gutter.
+function checkTexelTable(table, W, H, ext, fail, volume = false) {
   const texelTotal = W * H;
   let valid = 0, seenSamples = 0, maxCount = 0;
   for (let i = 0; i < texelTotal; ++i) {
     const kind = table[4 * i];
+    if (volume && (kind === kKindGutter || (kind === kKindSeen || kind === kKindHole) !== i < ext.texelCount))
+      fail(`texel ${i} of a volume asset has kind ${kind}: its first texelCount (${ext.texelCount}) texels are the records, seen or holes, and no other is valid`);
     if (kind === kKindSeen) {
       const first = table[4 * i + 1] + table[4 * i + 2] * 65536, count = table[4 * i + 3];
       if (count === 0 || first + count > ext.sampleCount) fail(`texel (${i % W}, ${Math.floor(i / W)}) names samples outside 0..sampleCount`);
@@ -449,6 +496,45 @@ function checkSamples(images, {ext, half, rowsPerPage, cameras}, samplePages, fa
         }
     }
   }
+}
+
+// A volume asset's brick table (EXTENSION.md "Volume assets"), 80 bytes a brick, checked as
+// validate_voxel_bricks (runtime/voxel_index.cpp) checks it, its messages naming the brick:
+// returns {origin, voxelSize, reach, brickCount, coords (x, y, z per brick), first (its first
+// record), occupancy (16 words per brick: word c's low and high 32 bits, voxel (a, b, c) at bit
+// a + 8b of the 64)}.
+function readVolume(image, head, records, fail) {
+  const n = head.brickCount, bytes = image.data, dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const coords = new Int32Array(3 * n), first = new Uint32Array(n), occupancy = new Uint32Array(16 * n);
+  const limit = 2 ** 27;
+  let voxels = 0;
+  for (let i = 0; i < n; ++i) {
+    for (let c = 0; c < 3; ++c) coords[3 * i + c] = dv.getInt32(80 * i + 4 * c, true);
+    first[i] = dv.getUint32(80 * i + 12, true);
+    let count = 0;
+    for (let w = 0; w < 16; ++w) count += popcount32(occupancy[16 * i + w] = dv.getUint32(80 * i + 16 + 4 * w, true));
+    const [x, y, z] = coords.subarray(3 * i, 3 * i + 3), at = `voxel brick ${i}`;
+    if ([x, y, z].some((c) => c <= -limit || c >= limit)) fail(`${at} lies outside the grid's range (brick coordinates within +-2^27)`);
+    if (i > 0 && !brickLess(coords, i - 1, i)) fail(`voxel bricks are not strictly ascending by (z, y, x) at ${i}`);
+    if (count === 0) fail(`${at} holds no voxel`);
+    if (first[i] !== voxels) fail(`${at} starts at record ${first[i]}, after ${voxels} voxels`);
+    voxels += count;
+    if (voxels > records) break;
+  }
+  if (voxels !== records) fail(`voxel bricks hold ${voxels > records ? 'more than ' : ''}${voxels} voxels for ${records} texel records`);
+  return {origin: head.origin, voxelSize: head.voxelSize, reach: head.reach, brickCount: n, coords, first, occupancy};
+}
+
+function popcount32(v) {
+  v -= (v >>> 1) & 0x55555555;
+  v = (v & 0x33333333) + ((v >>> 2) & 0x33333333);
+  return (Math.imul((v + (v >>> 4)) & 0x0f0f0f0f, 0x01010101) >>> 24);
+}
+
+// Brick a before brick b (indices into coords) in (z, y, x) order.
+function brickLess(coords, a, b) {
+  for (const c of [2, 1, 0]) if (coords[3 * a + c] !== coords[3 * b + c]) return coords[3 * a + c] < coords[3 * b + c];
+  return false;
 }
 
 // The relief field: 11 planes of float32 bytes -> per texel (h, n) and (grad_x, grad_y), and the

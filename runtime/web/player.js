@@ -211,6 +211,7 @@ class Player {
   createGlObjects(display = null) {
     this.blender = new Blender(this.gl, this.data);
     this.display = display || new ProxyDisplay(this.gl, this.data.mesh);
+    if (this.data.volume) this.display.setVolume(this.data.volume);  // the grid's index (volume.js)
     if (this.lines) this.display.setLines(this.lines);
   }
 
@@ -283,8 +284,9 @@ class Player {
     if (!showUi) return;
     const {data, stats} = this;
     const relief = data.relief ? (this.blender.reliefOn(this.options) ? ', relief on' : ', relief off') : '';
+    const layout = data.volume ? `${data.texelCount.toLocaleString('en')} voxels` : `${data.atlas.width}×${data.atlas.height} atlas`;
     $('stats').textContent = `blend${relief} ${stats.lastMs.toFixed(1)} ms/view (mean ${(stats.totalMs / Math.max(stats.views, 1)).toFixed(1)} over ${stats.views}) · ` +
-        `${data.atlas.width}×${data.atlas.height} atlas, ${data.sampleCount.toLocaleString('en')} samples, ${data.cameras.length} cameras`;
+        `${layout}, ${data.sampleCount.toLocaleString('en')} samples, ${data.cameras.length} cameras`;
   }
 
   // The frame, sRGB RGBA8, top row first; alpha 255 where the pixel shows a seen texel, 128
@@ -344,6 +346,8 @@ function testHooks(player, {extra, stages}) {
       frame: player.view.frameSize(), blendMs: player.stats.lastMs, views: player.stats.views, fallbackFrameMs, viewFrameMs, stages,
       renderer: rendererName(gl), hasRelief: Boolean(data.relief), relief: player.blender ? player.blender.reliefOn(player.options) : null,
       restores: player.stats.restores,
+      volume: data.volume ? {origin: data.volume.origin, voxelSize: data.volume.voxelSize, reach: data.volume.reach,
+                             brickCount: data.volume.brickCount} : null,
       maxTextureSize: gl.getParameter(gl.MAX_TEXTURE_SIZE),
     }),
     // The blended view texture after the gutter pass, float32 RGBA (alpha = state), row 0 first.
@@ -390,8 +394,19 @@ function watchContext(player, canvas) {
 // The capture cameras, then those of the extra camera file that do not share a name with one.
 const allCameras = (own, extra) => [...own, ...extra.filter((c) => !own.some((d) => d.name === c.name))];
 
-// The fallback frame: the proxy drawn with the glTF's own texture (EXTENSION.md "Fallback
-// texture"), decoded by the browser off the main thread, while the rest of the file arrives and
+// The fallback texture of an atlas asset, decoded by the browser off the main thread; null where
+// it is not the atlas's size. A volume asset's fallback is its mesh's vertex colours: no image.
+async function fallbackBitmap(proxy) {
+  if (proxy.isVolume) return {close: () => {}};
+  const image = await createImageBitmap(new Blob([proxy.fallbackPng], {type: 'image/png'}),
+                                        {colorSpaceConversion: 'none', premultiplyAlpha: 'none'});
+  if (image.width === proxy.atlas.width && image.height === proxy.atlas.height) return image;
+  image.close();
+  return null;
+}
+
+// The fallback frame: the proxy drawn with the glTF's own material (EXTENSION.md "Fallback
+// texture"; a volume asset's vertex colours), while the rest of the file arrives and
 // its data images are decoded. Returns {view, display} for the player to go on with, or null
 // where nothing was drawn (a camera or size it cannot show yet, an image the browser does not
 // decode): the whole file's load then says what is wrong, if anything.
@@ -399,12 +414,11 @@ async function drawFallback(gl, canvas, proxy, {size, extraPromise, stages}) {
   if (typeof createImageBitmap !== 'function' || checkLimits(gl, {atlas: proxy.atlas, samplePages: 0})) return null;
   let display = null;
   try {
-    const image = await createImageBitmap(new Blob([proxy.fallbackPng], {type: 'image/png'}),
-                                          {colorSpaceConversion: 'none', premultiplyAlpha: 'none'});
+    const image = await fallbackBitmap(proxy);
     const wanted = params.get('camera');
     const start = wanted === null ? null : allCameras(proxy.cameras, await extraPromise).find((c) => c.name === wanted);
-    if (failed || start === undefined || image.width !== proxy.atlas.width || image.height !== proxy.atlas.height) {
-      image.close();
+    if (failed || start === undefined || !image) {
+      if (image) image.close();
       return null;
     }
     const view = new PlayerView(proxy, {size, bare: !showUi, start, canvas});

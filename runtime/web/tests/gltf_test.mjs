@@ -10,6 +10,9 @@ import path from 'node:path';
 import test from 'node:test';
 import {fileURLToPath} from 'node:url';
 import {loadMachtexGlb, readGlbHead} from '../mtex_gltf.js';
+import {decodePng} from '../png.js';
+import {layoutRecord, volumeLayout} from '../volume.js';
+import {volumeGlb} from './volume_glb.mjs';
 import {encodePng, glbBytes, readGlb, writeGlb} from '../../../tests/fuzz/js/glb_io.mjs';
 
 const corpus = path.join(path.dirname(fileURLToPath(import.meta.url)), '../../../tests/fuzz/corpus/glb');
@@ -100,4 +103,77 @@ test('the sample images of an asset without samples come one page each, of one r
     views[json.images[ext(json).images.sampleCameras[0]].bufferView] =
       encodePng({width: 4, height: 1, channels: 1, bitDepth: 16, data: new Uint16Array(4)});
   }), /^t.glb: images.sampleCameras\[0\] is 4x1, expected 2048x1$/);
+});
+
+// Volume assets (EXTENSION.md "Volume assets"): a volume made from a seed (volume_glb.mjs) loads
+// with its grid, and the loader refuses what validate_voxel_bricks refuses, naming the brick.
+const volumeOf = (name) => volumeGlb(fs.readFileSync(path.join(corpus, name)));
+async function editedVolume(name, edit) {
+  const {json, views} = readGlb(await volumeOf(name));
+  await edit(json, views);
+  const b = writeGlb(json, views);
+  return b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength);
+}
+// The brick table of a volume GLB's views, its bytes edited by `edit(DataView)` and written back.
+async function editBricks(json, views, edit) {
+  const view = json.images[ext(json).volume.bricks].bufferView;
+  const image = await decodePng(views[view], 'bricks');
+  edit(new DataView(image.data.buffer, image.data.byteOffset, image.data.byteLength));
+  views[view] = encodePng(image);
+}
+
+test('a volume asset loads with its grid, its vertex colours and no uvs', async () => {
+  const b = await volumeOf('export_srgb8.glb');
+  const d = await loadMachtexGlb(b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength), 'v.glb');
+  assert.equal(d.atlas.width, 2048);
+  assert.equal(d.volume.brickCount, 2);
+  assert.equal(d.mesh.uvs, undefined);
+  assert.equal(d.mesh.colours.length, d.mesh.positions.length);
+  assert.equal(d.fallback.width, 2048);
+  // Every record is found at its voxel through the GPU's layout, and nothing else is in the grid.
+  const layout = volumeLayout(d.volume, 256), seen = new Set();
+  for (let r = 0; r < d.texelCount; ++r) {
+    const v = [0, 1, 2].map((c) => Math.floor((d.positions[4 * r + c] - d.volume.origin[c]) / d.volume.voxelSize));
+    assert.equal(layoutRecord(layout, v), r);
+    seen.add(v.join(','));
+  }
+  let found = 0;
+  const [lo, dims] = [layout.brickMin.map((x) => 8 * x - 2), layout.brickDims.map((x) => 8 * x + 4)];
+  for (let z = lo[2]; z < lo[2] + dims[2]; ++z)
+    for (let y = lo[1]; y < lo[1] + dims[1]; ++y)
+      for (let x = lo[0]; x < lo[0] + dims[0]; ++x) found += layoutRecord(layout, [x, y, z]) >= 0;
+  assert.equal(found, seen.size);
+  assert.throws(() => volumeLayout(d.volume, 1), /span 2×1×1 bricks, more than this GPU's maximum 3D texture size \(1\) on a side/);
+  assert.throws(() => volumeLayout(d.volume, 8), /has 2 bricks, more than this GPU's 3D textures hold \(1 bricks of 8×8×8\)/);
+});
+
+test('a volume asset\'s brick table is checked as validate_voxel_bricks checks it', async () => {
+  const cases = [
+    [(dv) => dv.setInt32(80 + 8, 1 << 27, true), /^t.glb: voxel brick 1 lies outside the grid's range \(brick coordinates within \+-2\^27\)$/],
+    [(dv) => dv.setInt32(80, dv.getInt32(0, true), true), /^t.glb: voxel bricks are not strictly ascending by \(z, y, x\) at 1$/],
+    [(dv) => { for (let w = 0; w < 16; ++w) dv.setUint32(80 + 16 + 4 * w, 0, true); }, /^t.glb: voxel brick 1 holds no voxel$/],
+    [(dv) => dv.setUint32(80 + 12, 3, true), /^t.glb: voxel brick 1 starts at record 3, after \d+ voxels$/],
+    [(dv) => dv.setUint32(16 + 4 * 15, dv.getUint32(16 + 4 * 15, true) ^ 0x80000000, true), /^t.glb: voxel brick \d (starts at record \d+, after \d+ voxels|holds no voxel)$|^t.glb: voxel bricks hold (more than )?\d+ voxels for 96 texel records$/],
+  ];
+  for (const [edit, expected] of cases) await refused(await editedVolume('export_srgb8.glb', (json, views) => editBricks(json, views, edit)), expected);
+  await refused(await editedVolume('export_srgb8.glb', (json) => { ext(json).volume.brickCount = 3; }),
+                /^t.glb: volume.bricks is 20x2, expected 20x3$/);
+});
+
+test('a volume asset with relief, another layout, gutters or uvs is refused', async () => {
+  await refused(await editedVolume('srgb8.glb', (json) => { ext(json).relief = {}; }), /^t.glb: a volume asset has no relief/);
+  await refused(await editedVolume('srgb8.glb', (json) => { ext(json).atlas.pages = 2; ext(json).atlas.height = 2; }),
+                /^t.glb: a volume asset's atlas is its records, 2048 wide in 1 page: this one is 2048 wide in 2 page\(s\)$/);
+  await refused(await editedVolume('srgb8.glb', (json) => { ext(json).volume.voxelSize = 0; }), /^t.glb: volume.voxelSize must be a positive number$/);
+  await refused(await editedVolume('srgb8.glb', (json) => { ext(json).volume.reach = 100; }), /^t.glb: volume.reach 100 is not a number of voxel sizes from 0 to 8$/);
+  await refused(await editedVolume('srgb8.glb', (json) => {
+    const prim = json.meshes[0].primitives[0];
+    prim.attributes = {POSITION: prim.attributes.POSITION, TEXCOORD_0: prim.attributes.COLOR_0};
+  }), /^t.glb: the proxy has no POSITION or COLOR_0$/);
+  await refused(await editedVolume('srgb8.glb', (json, views) => {
+    const view = json.images[ext(json).images.texels].bufferView;
+    const texels = new Uint16Array(4 * 2048);
+    texels.set([3, 0, 0, 0], 0);
+    views[view] = encodePng({width: 2048, height: 1, channels: 4, bitDepth: 16, data: texels});
+  }), /^t.glb: texel 0 of a volume asset has kind 3/);
 });

@@ -3,12 +3,14 @@
 // `fallback`), then the view-dependent frame (`ready`). A recorder installed before the page
 // loads keeps every change of data-frame, in order, with the canvas's pixels at that moment
 // (WebGL's drawing buffer, preserved). Checked: the export puts the proxy and the fallback image
-// before the data images (EXTENSION.md "Fallback texture"); at a capture camera without the UI:
+// before the data images (EXTENSION.md "Fallback texture"; a volume asset's fallback blend, its
+// `fallback.image`, likewise); at a capture camera without the UI:
 //   - the states: loading, fallback, ready, nothing else, and the hook's two times in that order;
 //   - the fallback frame against the fallback texture on the mesh: the GLB's fallback PNG (png.js)
 //     drawn here on the proxy through the camera (perspective-correct uv, bilinear in linear
 //     light, clamped to the edges: the glTF's sampler), PSNR >= 40 dB over the pixels the
-//     proxy covers away from its silhouette, and the background where it does not;
+//     proxy covers away from its silhouette, and the background where it does not (a volume
+//     asset's mesh: its COLOR_0, perspective-correct in linear light);
 //   - the ready frame on the canvas is, byte for byte over the proxy, the frame readFrame() returns
 //     (the one dump.mjs hands test_web, which compares it with `machtex render`), and not the
 //     fallback frame;
@@ -67,21 +69,20 @@ async function recorded(page) {
 const srgbToLinear = (c) => (c <= 0.04045 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4);
 const linearToSrgb = (l) => (l <= 0.0031308 ? 12.92 * l : 1.055 * l ** (1 / 2.4) - 0.055);
 
-// The proxy drawn with `texture` (png.js's decoded fallback) through camera (K, R, t) into
-// width × height pixels, as a glTF viewer shows it: per pixel centre the nearest triangle,
-// perspective-correct uv, the texture bilinear in linear light with its edges clamped, encoded to
-// sRGB. Returns {rgb (Uint8Array, 3 per pixel), covered (Uint8Array, 1 where the proxy is)}.
-function drawFallbackHere(mesh, texture, K, R, t, width, height) {
+// The proxy's vertex attribute `values` (`n` per vertex) at every pixel centre of a width × height
+// frame through camera (K, R, t): the nearest triangle's, perspective-correct. Returns
+// {values (Float64Array, n per pixel), covered (Uint8Array, 1 where the proxy is)}.
+function rasterise(mesh, values, n, K, R, t, width, height) {
   const [fx, fy, cx, cy, skew] = K;
-  const {positions: P, uvs, indices} = mesh;
+  const {positions: P, indices} = mesh;
   const project = (i) => {
     const X = [P[3 * i], P[3 * i + 1], P[3 * i + 2]];
     const c = [0, 1, 2].map((r) => R[3 * r] * X[0] + R[3 * r + 1] * X[1] + R[3 * r + 2] * X[2] + t[r]);
     if (!(c[2] > 0.01)) throw new Error(`vertex ${i} is not in front of the camera: this check draws whole triangles only`);
-    return {u: (fx * c[0] + skew * c[1]) / c[2] + cx, v: fy * c[1] / c[2] + cy, z: c[2], s: uvs[2 * i], q: uvs[2 * i + 1]};
+    return {u: (fx * c[0] + skew * c[1]) / c[2] + cx, v: fy * c[1] / c[2] + cy, z: c[2], a: values.subarray(n * i, n * i + n)};
   };
   const depth = new Float64Array(width * height).fill(Infinity);
-  const uv = new Float64Array(2 * width * height), covered = new Uint8Array(width * height);
+  const out = new Float64Array(n * width * height), covered = new Uint8Array(width * height);
   for (let f = 0; f < indices.length; f += 3) {
     const [a, b, c] = [indices[f], indices[f + 1], indices[f + 2]].map(project);
     const area = (b.u - a.u) * (c.v - a.v) - (b.v - a.v) * (c.u - a.u);
@@ -99,22 +100,35 @@ function drawFallbackHere(mesh, texture, K, R, t, width, height) {
         if (z >= depth[p]) continue;
         depth[p] = z;
         covered[p] = 1;
-        uv[2 * p] = (wa * a.s / a.z + wb * b.s / b.z + wc * c.s / c.z) * z;
-        uv[2 * p + 1] = (wa * a.q / a.z + wb * b.q / b.z + wc * c.q / c.z) * z;
+        for (let k = 0; k < n; ++k) out[n * p + k] = (wa * a.a[k] / a.z + wb * b.a[k] / b.z + wc * c.a[k] / c.z) * z;
       }
   }
+  return {values: out, covered};
+}
+
+// The proxy drawn as a glTF viewer shows it, through camera (K, R, t) into width × height pixels:
+// with `texture` (png.js's decoded fallback) at the perspective-correct uv, bilinear in linear
+// light with its edges clamped; or, for a volume asset's mesh (mesh.colours), its COLOR_0
+// interpolated in linear light; encoded to sRGB. Returns {rgb (Uint8Array, 3 per pixel), covered}.
+function drawFallbackHere(mesh, texture, K, R, t, width, height) {
+  const volume = Boolean(mesh.colours);
+  const {values, covered} = rasterise(mesh, volume ? mesh.colours : mesh.uvs, volume ? 3 : 2, K, R, t, width, height);
   const {width: W, height: H, channels, data} = texture;
   const lin = Float64Array.from({length: 256}, (_, i) => srgbToLinear(i / 255));
   const rgb = new Uint8Array(3 * width * height);
   const clampX = (i) => Math.min(W - 1, Math.max(0, i)), clampY = (i) => Math.min(H - 1, Math.max(0, i));
+  const encode = (l) => Math.round(255 * linearToSrgb(Math.min(1, Math.max(0, l))));
   for (let p = 0; p < width * height; ++p) {
     if (!covered[p]) continue;
-    const tx = uv[2 * p] * W - 0.5, ty = uv[2 * p + 1] * H - 0.5;
+    if (volume) {
+      for (let ch = 0; ch < 3; ++ch) rgb[3 * p + ch] = encode(values[3 * p + ch]);
+      continue;
+    }
+    const tx = values[2 * p] * W - 0.5, ty = values[2 * p + 1] * H - 0.5;
     const ix = Math.floor(tx), iy = Math.floor(ty), ax = tx - ix, ay = ty - iy;
     for (let ch = 0; ch < 3; ++ch) {
       const at = (x, y) => lin[data[channels * (clampY(y) * W + clampX(x)) + ch]];
-      const l = (1 - ay) * ((1 - ax) * at(ix, iy) + ax * at(ix + 1, iy)) + ay * ((1 - ax) * at(ix, iy + 1) + ax * at(ix + 1, iy + 1));
-      rgb[3 * p + ch] = Math.round(255 * linearToSrgb(Math.min(1, Math.max(0, l))));
+      rgb[3 * p + ch] = encode((1 - ay) * ((1 - ax) * at(ix, iy) + ax * at(ix + 1, iy)) + ay * ((1 - ax) * at(ix, iy + 1) + ax * at(ix + 1, iy + 1)));
     }
   }
   return {rgb, covered};
@@ -161,7 +175,9 @@ run(async () => {
   };
   // The export's layout (EXTENSION.md "Fallback texture"): the proxy and the fallback image before
   // every data image in the binary chunk.
-  const fallbackIndex = head.json.textures[head.json.materials[0].pbrMetallicRoughness.baseColorTexture.index].source;
+  const ext = head.json.extensions.MACHTEX_view_dependent;
+  const fallbackIndex = ext.volume ? ext.fallback.image
+    : head.json.textures[head.json.materials[0].pbrMetallicRoughness.baseColorTexture.index].source;
   const firstData = Math.min(...head.json.images.filter((_, i) => i !== fallbackIndex)
     .map((image) => head.json.bufferViews[image.bufferView].byteOffset || 0));
   check('the GLB has the proxy and the fallback image before every data image', proxyEnd <= firstData,

@@ -58,7 +58,10 @@ function checkLoaded(d, progress) {
   const {positions, uvs, indices} = d.mesh, vertexCount = positions.length / 3;
   if (!(positions instanceof Float32Array) || !Number.isInteger(vertexCount) || !positions.every(Number.isFinite))
     return 'the proxy positions are not finite float triples';
-  if (!(uvs instanceof Float32Array) || uvs.length !== 2 * vertexCount) return 'the proxy uvs do not match its positions';
+  if (d.volume) {
+    const c = d.mesh.colours;
+    if (!(c instanceof Float32Array) || c.length !== 3 * vertexCount || !c.every(Number.isFinite)) return 'the volume colours do not match its positions';
+  } else if (!(uvs instanceof Float32Array) || uvs.length !== 2 * vertexCount) return 'the proxy uvs do not match its positions';
   if (!(indices instanceof Uint32Array) || indices.length % 3 !== 0 || !indices.every((i) => i < vertexCount))
     return 'the proxy indices are not triangles of its vertices';
   if (!Array.isArray(d.cameras) || d.cameras.length === 0 || new Set(d.cameras.map((c) => c.name)).size !== d.cameras.length)
@@ -153,8 +156,8 @@ async function checkEarly(early, decodePng, buffer, data) {
     const proxy = early.readMachtexProxy(head.json, prefix.subarray(head.binStart, Math.min(end, head.binStart + head.binLength)), kName);
     if (!data) return null;
     const same = (a, b) => a.length === b.length && a.every((v, i) => Object.is(v, b[i]));
-    const {positions, uvs, indices} = data.mesh;
-    if (!same(proxy.mesh.positions, positions) || !same(proxy.mesh.uvs, uvs) || !same(proxy.mesh.indices, indices))
+    const {positions, indices} = data.mesh, second = data.volume ? 'colours' : 'uvs';
+    if (!same(proxy.mesh.positions, positions) || !same(proxy.mesh[second], data.mesh[second]) || !same(proxy.mesh.indices, indices))
       return 'readMachtexProxy read another proxy mesh than the loader';
     if (proxy.atlas.width !== data.atlas.width || proxy.atlas.height !== data.atlas.height ||
         JSON.stringify(proxy.cameras) !== JSON.stringify(data.cameras))
