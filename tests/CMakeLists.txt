@@ -278,23 +278,23 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
   set_tests_properties(web_lint PROPERTIES FIXTURES_REQUIRED web LABELS web TIMEOUT 120
     ENVIRONMENT "MACHTEX_WEB_NODE=${_web_node}")
 
-  # The three.js plugin (runtime/web/three/, docs/browser.md "Play in a three.js app"): the façade and the relief façade
-  # rendered through it in a three.js scene (three_plugin.mjs --dump: the view texture and the
+  # The three.js plugin (runtime/web/three/, docs/browser.md "Play in a three.js app"): the façade, the relief façade
+  # and the volume plane rendered through it in a three.js scene (three_plugin.mjs --dump: the view texture and the
   # frame, which test_web compares with blend_view and `machtex render`), then its behaviour in an
   # app (--checks: two assets, a second camera in a second viewport, dispose() counted on the
   # context, a lost and restored context, bad files, resizing, lights and tone mapping).
   set(_web_three ${_web_scratch}/three)
-  set(_web_three_cases "three_facade|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_03|${_web_three}/facade_photo_03,three_facade_second|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_06|${_web_three}/facade_photo_06,three_facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_web_three}/facade_relief_path_006")
-  set(_web_three_exports "${MACHTEX_DEMO_DIR}/facade.mtex=${_web_scratch}/facade/export,${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex=${_frelief}/export")
+  set(_web_three_cases "three_facade|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_03|${_web_three}/facade_photo_03,three_facade_second|${MACHTEX_DEMO_DIR}/facade.mtex|${MACHTEX_DEMO_DIR}|capture/cameras.json|photo_06|${_web_three}/facade_photo_06,three_facade_relief|${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex|${MACHTEX_DEMO_FULL_DIR}|capture/path/cameras.json|path_006|${_web_three}/facade_relief_path_006,three_volume|${_web_scratch}/volume/plane.mtex|${_web_scratch}/volume|cameras.json|view|${_web_three}/volume_view")
+  set(_web_three_exports "${MACHTEX_DEMO_DIR}/facade.mtex=${_web_scratch}/facade/export,${MACHTEX_DEMO_FULL_DIR}/facade-relief.mtex=${_frelief}/export,${_web_scratch}/volume/plane.mtex=${_web_scratch}/volume/export")
   add_test(NAME web_three_dump
     COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/three_plugin.mjs --dump --cases ${_web_three_cases}
       --exports ${_web_three_exports})
-  set_tests_properties(web_three_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade;web_facade_relief"
+  set_tests_properties(web_three_dump PROPERTIES FIXTURES_REQUIRED "demo;web;web_facade;web_facade_relief;web_volume_asset;web_volume"
     FIXTURES_SETUP web_dump LABELS web TIMEOUT 900 ENVIRONMENT "${_web_env}")
   add_test(NAME web_three_plugin
     COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/three_plugin.mjs --checks --facade-export ${_web_scratch}/facade/export
-      --plane-export ${_web_scratch}/plane8/export --out ${_web_three}/checks)
-  set_tests_properties(web_three_plugin PROPERTIES FIXTURES_REQUIRED "web;web_facade;web_plane8" LABELS web TIMEOUT 900
+      --plane-export ${_web_scratch}/plane8/export --volume-export ${_web_scratch}/volume/export --out ${_web_three}/checks)
+  set_tests_properties(web_three_plugin PROPERTIES FIXTURES_REQUIRED "web;web_facade;web_plane8;web_volume" LABELS web TIMEOUT 900
     ENVIRONMENT "${_web_env}")
   # The npm package: its version is the project's, its files the player's (runtime/web/FILES) and
   # the plugin; `npm pack`, then the example app (examples/three) installed from the tarball into a

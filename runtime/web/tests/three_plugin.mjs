@@ -7,11 +7,13 @@
 //     DUMP/blend_three.f32 (the view texture, float32 RGBA, alpha = texel state), DUMP/frame_three.rgba
 //     (the frame, sRGB RGBA8, alpha 255 where the proxy is drawn, 0 elsewhere), DUMP/three.json
 //     and DUMP/frame_three.png. test_web compares them with blend_view and `machtex render`.
-//   node three_plugin.mjs --checks --facade-export DIR --plane-export DIR --out DIR
+//     A volume asset's case is the same (its view texture holds one texel per voxel record).
+//   node three_plugin.mjs --checks --facade-export DIR --plane-export DIR [--volume-export DIR] --out DIR
 //     the plugin in an app: two assets in one scene, a second camera in a second viewport, view
 //     caching, resizing, lights and tone mapping, dispose() counted on the context, a lost and
-//     restored context, {progressive: true} (the fallback texture first), bad files; each check
-//     prints ok or FAIL, and any FAIL fails the test.
+//     restored context, {progressive: true} (the fallback texture first), bad files; with
+//     --volume-export (write_web_asset --volume's export), a volume asset's
+//     vertex colours first, then its view; each check prints ok or FAIL, and any FAIL fails the test.
 
 import fs from 'node:fs';
 import path from 'node:path';
@@ -51,7 +53,7 @@ async function dump(browser, args) {
       await page.screenshot({path: path.join(c.out, 'frame_three.png')});
       const {blend, frame, ...report} = r;
       fs.writeFileSync(path.join(c.out, 'three.json'), JSON.stringify({...report, logs}, null, 2));
-      console.log(`${c.name}: ${c.camera}, view ${r.atlas.join('x')}, frame ${r.frameSize.join('x')}, ${r.views} blend(s), ` +
+      console.log(`${c.name}: ${c.camera}, ${r.volume ? 'volume, ' : ''}view ${r.atlas.join('x')}, frame ${r.frameSize.join('x')}, ${r.views} blend(s), ` +
                   `options ${JSON.stringify(r.options)}; wrote ${c.out}`);
       const errors = await page.evaluate(() => window.machtexThree.errors());
       if (errors.length) throw new Error(`${c.name}: console errors: ${errors.join('; ')}`);
@@ -118,8 +120,10 @@ async function checks(browser, args) {
   const out = args.out;
   fs.mkdirSync(out, {recursive: true});
   badFiles(path.join(args['facade-export'], 'scene.glb'), path.join(out, 'bad'));
-  const server = await serve({'/node_modules/': path.join(packages().dir, 'node_modules'), '/web/': path.join(here, '..'), '/test/': here,
-                              '/facade/': args['facade-export'], '/plane/': args['plane-export'], '/bad/': path.join(out, 'bad')});
+  const mounts = {'/node_modules/': path.join(packages().dir, 'node_modules'), '/web/': path.join(here, '..'), '/test/': here,
+                  '/facade/': args['facade-export'], '/plane/': args['plane-export'], '/bad/': path.join(out, 'bad')};
+  if (args['volume-export']) mounts['/volume/'] = args['volume-export'];
+  const server = await serve(mounts);
   const results = [];
   const check = (what, ok, detail) => {
     results.push(ok);
@@ -202,6 +206,7 @@ async function checks(browser, args) {
       console.log(`     from loadAsync: the fallback frame after ${r.ms.fallback} ms, the view-dependent frame after ${r.ms.view} ms ` +
                   `(a plain load's first frame after ${r.ms.plain} ms)`);
     });
+    if (args['volume-export']) await step('volume', async (page) => volumeChecks(page, check, (name, r) => png(page, name, r)));
     await step('bad files', async (page) => {
       const cases = [['/bad/plain.glb', 'has no MACHTEX_view_dependent extension'], ['/bad/corrupt.glb', 'images.texels'],
                      ['/bad/version9.glb', 'version 9']];
@@ -224,4 +229,22 @@ async function checks(browser, args) {
   const failed = results.filter((ok) => !ok).length;
   console.log(`${results.length - failed} passed, ${failed} failed; frames in ${out}`);
   if (failed) process.exit(1);
+}
+
+// A volume asset (write_web_asset --volume's), progressive: the glTF's own material
+// (GLTFLoader's vertex colours, linear light) first, then the view through the grid from its first
+// capture camera, as a plain load draws it; dispose() gives the vertex colours back and frees the
+// grid's textures.
+async function volumeChecks(page, check, png) {
+  const r = await page.evaluate(() => window.machtexThree.volume('/volume/scene.glb'));
+  await png('volume_fallback.png', r);
+  check('a volume asset, progressive: first its vertex colours (the glTF\'s own material, no uvs), in linear light',
+        !r.early.ready && r.early.vertexColours && r.early.noUvs && r.early.drawn > 0.1 && r.early.inRange === 1, r.early);
+  check('a volume asset: once `loaded` resolves, the view through the grid, the frame a plain load draws',
+        r.playing === true && r.isVolume && r.viewMaterial && r.drawn > 0.1 && r.lumaStd > 0.03 && r.sameAsPlain && r.errors.length === 0,
+        {playing: r.playing, isVolume: r.isVolume, viewMaterial: r.viewMaterial, drawn: r.drawn, lumaStd: r.lumaStd,
+         sameAsPlain: r.sameAsPlain, errors: r.errors});
+  check('a volume asset: dispose() gives the vertex colours back and frees the grid\'s two textures',
+        r.materialBack && r.fallbackDrawn > 0.1 && r.fallbackInRange === 1 && r.textures[1] === r.textures[0] + 2 && r.textures[2] === r.textures[0],
+        {fallbackDrawn: r.fallbackDrawn, inRange: r.fallbackInRange, textures: r.textures});
 }

@@ -1,7 +1,8 @@
 // A three.js GLTFLoader plugin for the glTF extension MACHTEX_view_dependent (EXTENSION.md): every
 // mesh that carries it gets a material whose map is the view's blended atlas, re-blended on the GPU
 // whenever a camera that renders it has moved, with the blend path of the machtex player
-// (../blend.js) and its sampling rule (../display.js kViewSampling). Usage:
+// (../blend.js) and its sampling rule (../display.js kViewSampling; a volume asset's, whose view
+// holds one texel per voxel, through the grid: ../volume.js kVolumeSampling). Usage:
 //
 //   const loader = new GLTFLoader();
 //   loader.register((parser) => new MachtexViewDependentPlugin(parser, {renderer}));
@@ -10,18 +11,20 @@
 //   const machtex = gltf.parser.plugins.MACHTEX_view_dependent;  // mode, weights, k, fdiWidth, relief
 //
 // Like three.js's own plugins it needs no other dependency, and a file it cannot play keeps the
-// glTF's own material (the export's fallback texture) with one console error naming the file.
+// glTF's own material (the export's fallback texture; a volume asset's, its vertex colours) with
+// one console error naming the file.
 // While it reads the extension's data (decodes its data images, uploads them), loadAsync waits;
 // with {progressive: true} it does not: the meshes show the glTF's own material until the
 // view-dependent one replaces it, and `loaded` resolves then (true, or false where it cannot play).
 
-import {ExternalTexture, Matrix4, MeshBasicMaterial, Vector3} from 'three';
+import {Data3DTexture, ExternalTexture, IntType, Matrix4, MeshBasicMaterial, NearestFilter, RedIntegerFormat, Vector3} from 'three';
 import {Blender, blendOptionError, checkLimits, defaultBlendOptions} from '../blend.js';
 import {intrinsicsFor} from '../camera.js';
 import {kViewSampling} from '../display.js';
 import {kExtension, readMachtexGltf} from '../mtex_gltf.js';
+import {kVolumeSampling, volumeLayout} from '../volume.js';
 
-const kProgramKey = 'machtex-view-dependent-1';
+const kProgramKey = 'machtex-view-dependent-1', kVolumeProgramKey = 'machtex-view-dependent-volume-1';
 const _position = new Vector3(), _inverse = new Matrix4();
 
 // The file a parser reads, for messages. three.js's GLTFLoader tells a plugin the file's folder
@@ -40,6 +43,37 @@ function fileLabel(parser) {
     }
   }
   return folder ? `the glTF file in ${folder}` : 'the glTF file';
+}
+
+// An R32I 3D texture of `values` (Int32Array, x fastest) that three.js uploads (and uploads again
+// after a restored context), read with texelFetch.
+function intTexture3d(values, [width, height, depth]) {
+  const t = new Data3DTexture(values, width, height, depth);
+  t.format = RedIntegerFormat;
+  t.type = IntType;
+  t.internalFormat = 'R32I';
+  t.minFilter = t.magFilter = NearestFilter;
+  t.generateMipmaps = false;
+  t.unpackAlignment = 4;
+  t.needsUpdate = true;
+  return t;
+}
+
+// A volume asset's grid as three.js uniforms: kVolumeSampling's, set as volume.js VolumeLookup.bind
+// sets them, with the index (volumeLayout: the brick map and the records) in three.js textures, as
+// three.js binds no 3D texture it did not make. Throws where the GPU cannot hold the index.
+function volumeUniforms(gl, volume) {
+  const layout = volumeLayout(volume, gl.getParameter(gl.MAX_3D_TEXTURE_SIZE));
+  return {
+    u_volumeBricks: {value: intTexture3d(layout.map, layout.brickDims)},
+    u_volumeRecords: {value: intTexture3d(layout.records, layout.recordSize)},
+    u_volumeOrigin: {value: new Vector3(...volume.origin)},
+    u_volumeVoxelSize: {value: volume.voxelSize},
+    u_volumeReach: {value: volume.reach},
+    u_volumeVoxelMin: {value: layout.brickMin.map((b) => 8 * b)},
+    u_volumeVoxelDims: {value: layout.brickDims.map((d) => 8 * d)},
+    u_volumeSlots: {value: layout.slots.slice(0, 2)},
+  };
 }
 
 // The objects of glTF mesh `meshIndex` in the loaded scenes.
@@ -86,6 +120,7 @@ export class MachtexViewDependentPlugin {
     this.map.generateMipmaps = false;
     this.unseen = {value: new Vector3(1, 0, 1)};  // linear rgb where no texel is coloured
     this.material = null;
+    this.volume = null;  // a volume asset's kVolumeSampling uniforms (volumeUniforms), from start()
     this.onLost = () => this.contextLost();
     this.onRestored = () => this.contextRestored();
   }
@@ -102,6 +137,7 @@ export class MachtexViewDependentPlugin {
   set relief(value) { this.setOption('relief', value); }
   get ready() { return this.blender !== null; }
   get hasRelief() { return Boolean(this.data && this.data.relief); }
+  get isVolume() { return Boolean(this.data && this.data.volume); }
   get cameras() { return this.data ? this.data.cameras.map((c) => c.name) : []; }
 
   // Every view re-blends with the new value when it is next rendered.
@@ -151,17 +187,26 @@ export class MachtexViewDependentPlugin {
     return gl;
   }
 
-  // The glTF's own material stays (the fallback texture); one message.
+  // The glTF's own material stays (the fallback texture, or a volume asset's vertex colours); one
+  // message.
   fail(e, label) {
     const text = e && e.message ? e.message : String(e);
     this.error = text.startsWith(label) ? text : `${label}: ${text}`;
     if (this.blender) this.blender.dispose();
     this.blender = null;
-    console.error(`${kExtension}: ${this.error}; showing the fallback texture`);
+    this.disposeVolume();
+    console.error(`${kExtension}: ${this.error}; showing the fallback ${this.isVolume ? 'vertex colours' : 'texture'}`);
+  }
+
+  // Frees a volume asset's index textures (three.js deletes them from the context).
+  disposeVolume() {
+    if (this.volume) for (const key of ['u_volumeBricks', 'u_volumeRecords']) this.volume[key].value.dispose();
+    this.volume = null;
   }
 
   start() {
     const gl = this.renderer.getContext();
+    if (this.data.volume) this.volume = volumeUniforms(gl, this.data.volume);
     this.blender = new Blender(gl, this.data);
     this.blender.blendProgram(this.options);  // the first view's program, compiled at load
     this.renderer.resetState();
@@ -175,23 +220,46 @@ export class MachtexViewDependentPlugin {
     canvas.addEventListener('webglcontextrestored', this.onRestored);
   }
 
-  // Unlit, as the export's own material (KHR_materials_unlit): the map's colour is linear light,
-  // sampled with kViewSampling, and the renderer encodes it for its output.
+  // Unlit, as the export's own material (KHR_materials_unlit): the view's colour is linear light,
+  // sampled as the player does (sampleAtlas, sampleVolume), and the renderer encodes it for its
+  // output.
   createMaterial(original) {
-    const material = new MeshBasicMaterial({map: this.map, side: original.side, name: `${original.name || 'proxy'} (machtex view)`});
+    const volume = this.volume !== null;
+    const material = new MeshBasicMaterial({map: volume ? null : this.map, side: original.side,
+                                            name: `${original.name || 'proxy'} (machtex view)`});
     material.toneMapped = this.toneMapped;
-    material.onBeforeCompile = (shader) => {
-      shader.uniforms.machtexUnseen = this.unseen;
-      const before = shader.fragmentShader;
-      shader.fragmentShader = before
-        .replace('#include <map_pars_fragment>', `#include <map_pars_fragment>\nuniform vec3 machtexUnseen;\n${kViewSampling}`)
-        .replace('#include <map_fragment>', 'diffuseColor.rgb *= machtexSampleView(map, vMapUv, machtexUnseen).rgb;');
-      if (!shader.fragmentShader.includes('machtexSampleView(map'))
-        console.error(`${kExtension}: this three.js's MeshBasicMaterial has no map_fragment chunk to replace: the view is not sampled as the player does`);
-    };
-    material.customProgramCacheKey = () => kProgramKey;
+    material.onBeforeCompile = (shader) => (volume ? this.sampleVolume(shader) : this.sampleAtlas(shader));
+    material.customProgramCacheKey = () => (volume ? kVolumeProgramKey : kProgramKey);
     material.onBeforeRender = (renderer, scene, camera, geometry, object) => this.beforeRender(renderer, camera, object);
     return material;
+  }
+
+  // An atlas asset: the map (the view) at the mesh's uv with kViewSampling.
+  sampleAtlas(shader) {
+    shader.uniforms.machtexUnseen = this.unseen;
+    shader.fragmentShader = shader.fragmentShader
+      .replace('#include <map_pars_fragment>', `#include <map_pars_fragment>\nuniform vec3 machtexUnseen;\n${kViewSampling}`)
+      .replace('#include <map_fragment>', 'diffuseColor.rgb *= machtexSampleView(map, vMapUv, machtexUnseen).rgb;');
+    if (!shader.fragmentShader.includes('machtexSampleView(map'))
+      console.error(`${kExtension}: this three.js's MeshBasicMaterial has no map_fragment chunk to replace: the view is not sampled as the player does`);
+  }
+
+  // A volume asset (EXTENSION.md "Drawing a volume asset"): the view at the fragment's point in the
+  // asset's world frame through the grid (kVolumeSampling). That frame is the mesh's own: node 0's
+  // matrix, which maps it to glTF's, is the object's matrix in three.js, so the point is the vertex
+  // position before the model matrix (as viewerOf takes the viewer into the same frame). The mesh
+  // has no uvs: the view is a uniform of its own, not the map.
+  sampleVolume(shader) {
+    Object.assign(shader.uniforms, this.volume, {machtexUnseen: this.unseen, machtexView: {value: this.map}});
+    const point = '#include <common>\nvarying vec3 vMachtexPoint;  // the asset\'s world frame';
+    shader.vertexShader = shader.vertexShader.replace('#include <common>', point)
+      .replace('#include <skinning_vertex>', '#include <skinning_vertex>\nvMachtexPoint = transformed;');
+    shader.fragmentShader = shader.fragmentShader.replace('#include <common>', point)
+      .replace('#include <map_pars_fragment>',
+               `#include <map_pars_fragment>\nuniform sampler2D machtexView;\nuniform vec3 machtexUnseen;\n${kViewSampling}\n${kVolumeSampling}`)
+      .replace('#include <map_fragment>', 'diffuseColor.rgb *= machtexSampleVolume(machtexView, vMachtexPoint, machtexUnseen).rgb;');
+    if (!shader.vertexShader.includes('vMachtexPoint = transformed') || !shader.fragmentShader.includes('machtexSampleVolume(machtexView'))
+      console.error(`${kExtension}: this three.js's MeshBasicMaterial lacks the chunks the volume lookup replaces: the view is not sampled as the player does`);
   }
 
   // The viewer, `camera`'s position in the asset's world frame (the mesh's own frame: its node's
@@ -322,6 +390,7 @@ export class MachtexViewDependentPlugin {
     for (const [mesh, original] of this.originals) mesh.material = original;
     this.originals.clear();
     if (this.material) this.material.dispose();
+    this.disposeVolume();
     this.map.dispose();
     this.map.sourceTexture = null;
     if (this.renderer) this.renderer.resetState();
