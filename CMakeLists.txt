@@ -69,6 +69,9 @@ foreach(_lib machtex_runtime_io machtex_geometry machtex_atlas machtex_bake mach
     install(TARGETS ${_lib} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   endif()
 endforeach()
+if(TARGET machtex_image_oiio)  # the image plugin, beside libmachtex_runtime_io.so (runtime/io)
+  install(TARGETS machtex_image_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 
 if(MACHTEX_BUILD_TESTS)
   enable_testing()

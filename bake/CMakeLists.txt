@@ -17,7 +17,7 @@ add_library(machtex_bake
 add_library(machtex::bake ALIAS machtex_bake)
 target_link_libraries(machtex_bake
   PUBLIC machtex_atlas machtex_geometry machtex_runtime machtex_runtime_io TBB::tbb
-  PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json)
 # The version recorded in every asset's bake options and in the parts of a sharded bake.
 target_compile_definitions(machtex_bake PRIVATE MACHTEX_VERSION="${PROJECT_VERSION}")
 

@@ -5,7 +5,8 @@
 // memory the caller bounds; a photo's strips and file handle are dropped once it is done
 // (release). The values are exactly load_photos' (photos.h): linear light (8/16-bit files taken
 // as sRGB-encoded unless their metadata says linear), RGB (grey replicated), and the last channel
-// of a 2- or 4-channel file its alpha, usable where >= 0.5. No OIIO type appears here.
+// of a 2- or 4-channel file its alpha, usable where >= 0.5. No OIIO type appears here: the cache
+// lives in the image plugin (runtime/io/detail/image_plugin.h), loaded with the first PhotoCache.
 
 #include <cstddef>
 #include <cstdint>

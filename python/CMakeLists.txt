@@ -102,6 +102,10 @@ foreach(_lib machtex_runtime machtex_runtime_io machtex_geometry machtex_atlas m
     endif()
   endif()
 endforeach()
+if(TARGET machtex_image_oiio)  # beside libmachtex_runtime_io.so, where it is looked for
+  install(TARGETS machtex_image_oiio LIBRARY DESTINATION ${_machtex_package_libs} COMPONENT python_package EXCLUDE_FROM_ALL)
+  set_target_properties(machtex_image_oiio PROPERTIES INSTALL_RPATH "${CMAKE_INSTALL_RPATH};$ORIGIN")
+endif()
 foreach(_tool machtex machtex-play)
   install(TARGETS ${_tool} RUNTIME DESTINATION ${_machtex_package_libs}/bin COMPONENT python_package EXCLUDE_FROM_ALL)
   set_target_properties(${_tool} PROPERTIES INSTALL_RPATH "${CMAKE_INSTALL_RPATH};$ORIGIN/..")

@@ -31,7 +31,25 @@ add_library(machtex_runtime_io
 add_library(machtex::runtime_io ALIAS machtex_runtime_io)
 target_link_libraries(machtex_runtime_io
   PUBLIC machtex_runtime
-  PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO ZLIB::ZLIB)
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
+
+# Image files through OpenImageIO in a module loaded on the first image read or write
+# (detail/image_plugin.h says why), built beside libmachtex_runtime_io.so, where image_io.cpp
+# looks for it. A static runtime_io links it in instead.
+if(NOT TARGET TBB::tbb)
+  find_package(TBB REQUIRED)
+endif()
+get_target_property(_runtime_io_type machtex_runtime_io TYPE)
+if(_runtime_io_type STREQUAL "SHARED_LIBRARY")
+  add_library(machtex_image_oiio MODULE image_oiio.cpp)
+  target_link_libraries(machtex_image_oiio PRIVATE machtex_runtime PkgConfig::OIIO TBB::tbb)
+  target_link_libraries(machtex_runtime_io PRIVATE ${CMAKE_DL_LIBS})
+  add_dependencies(machtex_runtime_io machtex_image_oiio)
+else()
+  target_sources(machtex_runtime_io PRIVATE image_oiio.cpp)
+  target_compile_definitions(machtex_runtime_io PRIVATE MACHTEX_IMAGE_OIIO_LINKED)
+  target_link_libraries(machtex_runtime_io PRIVATE PkgConfig::OIIO TBB::tbb)
+endif()
 
 add_executable(machtex-play player_main.cpp)
 target_link_libraries(machtex-play PRIVATE machtex_runtime machtex_runtime_io CLI11::CLI11)

@@ -1,7 +1,9 @@
 #pragma once
-// Image files through OpenImageIO, kept behind this header (no OIIO types outside). Its own small
-// library (machtex_image_io: OpenImageIO and the runtime's image type only), shared by the baker's
-// tools and by the player, which writes its frames through it.
+// Image files through OpenImageIO, kept behind this header (no OIIO types outside), shared by the
+// baker's tools and by the player, which writes its frames through it. OpenImageIO lives in a
+// plugin loaded on the first call (runtime/io/detail/image_plugin.h): a process that reads and
+// writes no image never maps it. Where the plugin cannot be loaded every call returns an error
+// naming the file, the plugin and why.
 // Reading decodes to linear-light float: 8/16-bit files are taken as sRGB-encoded unless their
 // metadata says linear; float formats are linear; alpha is never decoded. Writing encodes sRGB for
 // 8/16-bit formats and writes linear floats for EXR, through a temporary file renamed into place.

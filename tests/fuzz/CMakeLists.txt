@@ -20,9 +20,10 @@ if(MACHTEX_FUZZ)
   target_include_directories(machtex_fuzz_runtime PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(machtex_fuzz_runtime PUBLIC glm::glm Threads::Threads)
   add_library(machtex_fuzz_runtime_io STATIC ${_src}/runtime/io/camera_json.cpp ${_src}/runtime/io/image_io.cpp
-    ${_src}/runtime/io/png_data.cpp)
+    ${_src}/runtime/io/image_oiio.cpp ${_src}/runtime/io/png_data.cpp)
+  target_compile_definitions(machtex_fuzz_runtime_io PRIVATE MACHTEX_IMAGE_OIIO_LINKED)  # no plugin to load
   target_link_libraries(machtex_fuzz_runtime_io
-    PUBLIC machtex_fuzz_runtime ZLIB::ZLIB PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO)
+    PUBLIC machtex_fuzz_runtime ZLIB::ZLIB PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO TBB::tbb)
   add_library(machtex_fuzz_bake STATIC ${_src}/bake/part_file.cpp)
   target_link_libraries(machtex_fuzz_bake PUBLIC machtex_fuzz_runtime PRIVATE nlohmann_json::nlohmann_json)
   add_library(machtex_fuzz_cameras STATIC ${_src}/bake/cameras/formats.cpp ${_src}/bake/cameras/import.cpp)

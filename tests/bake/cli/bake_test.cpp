@@ -579,6 +579,41 @@ TEST(InfoCommand, SummarisesAnAssetAndItsHoles) {
   expect_clean_failure(test::run_command(std::string(MACHTEX_TOOL) + " info " + f.dir + "/missing.mtex"), "no such file", "");
 }
 
+// OpenImageIO is a plugin (runtime/io/detail/image_plugin.h) loaded on the first image read or
+// write: with MACHTEX_IMAGE_PLUGIN naming a file that is not there, or a library that is not the
+// plugin, the commands that touch no image work, and one that writes images says why it cannot,
+// in one line naming the file.
+TEST(ImagePlugin, LoadedOnlyWhenAnImageIsReadOrWritten) {
+  Fixture f = make_capture();
+  const std::string asset = f.dir + "/plane.mtex";
+  ASSERT_EQ(test::run_command(bake_cmd(f, f.proxy, f.cameras, asset)).exit_code, 0);
+  const std::string missing = f.dir + "/no-such-plugin.so";
+  const std::string not_plugin = std::string(MACHTEX_BINARY_DIR) + "/runtime/libmachtex_runtime.so";
+  ASSERT_TRUE(fs::exists(not_plugin));
+  const std::string tool = std::string(MACHTEX_TOOL);
+  for (const std::string& plugin : {missing, not_plugin}) {
+    SCOPED_TRACE(plugin);
+    const std::string env = "MACHTEX_IMAGE_PLUGIN=" + plugin + " ";
+    auto info = test::run_command(env + tool + " info " + asset);
+    EXPECT_EQ(info.exit_code, 0) << info.err;
+    auto exported = test::run_command(env + tool + " export " + asset + " --out " + f.dir + "/web --force");
+    EXPECT_EQ(exported.exit_code, 0) << exported.err;
+    auto render = test::run_command(env + tool + " render " + asset + " --cameras " + f.cameras + " --mode fdi --out " +
+                                    f.dir + "/render");
+    EXPECT_NE(render.exit_code, 0);
+    EXPECT_EQ(line_count(render.err), 1) << render.err;
+    EXPECT_NE(render.err.find(".png: image files: "), std::string::npos) << render.err;
+    EXPECT_NE(render.err.find(plugin), std::string::npos) << render.err;
+    EXPECT_NE(render.err.find(plugin == missing ? "cannot load the image plugin" : "is not this build's image plugin"),
+              std::string::npos)
+        << render.err;
+  }
+  // Without the variable the plugin beside libmachtex_runtime_io.so writes the frames.
+  auto render = test::run_command(tool + " render " + asset + " --cameras " + f.cameras + " --mode fdi --out " + f.dir +
+                                  "/render");
+  EXPECT_EQ(render.exit_code, 0) << render.err;
+}
+
 TEST(RenderCommand, BadBlendOptions) {
   Fixture f = make_capture();
   const std::string asset = f.dir + "/plane.mtex";
