@@ -9,7 +9,8 @@
 //   relief.glb    an 8x8 atlas of 2 pages with a relief field
 //   crossings.glb the same in two charts with seam crossings (crossesSeams)
 // With --machtex BIN it also writes export_srgb8.glb and export_half.glb, `machtex export` of a
-// tiny bake (the built-in flat scene, 3 photos of 64x48, 1 m texels: a 12x8 atlas), so that the
+// tiny bake (the built-in flat scene, 3 photos of 64x48, 1 m texels: a 12x8 atlas), and
+// export_volume.glb, the same scene baked as a volume asset (117 voxels in 4 bricks), so that the
 // corpus holds the real writer's output too. The files are the same byte for byte on every run.
 //
 //   node tests/fuzz/js/make_corpus.mjs tests/fuzz/corpus/glb [--machtex build/bake/machtex]
@@ -190,7 +191,7 @@ export function syntheticSeeds() {
   };
 }
 
-// `machtex export` of a tiny bake of the built-in flat scene, srgb8 and half.
+// `machtex export` of a tiny bake of the built-in flat scene, srgb8 and half, and as a volume asset.
 function exportSeeds(machtex) {
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'machtex-glb-corpus-'));
   const run = (...args) => execFileSync(machtex, ['--threads', '1', ...args], {cwd: dir, stdio: ['ignore', 'ignore', 'inherit']});
@@ -204,6 +205,10 @@ function exportSeeds(machtex) {
       run('export', `${encoding}.mtex`, '--out', `export_${encoding}`, '--png-level', '9');
       out[`export_${encoding}.glb`] = fs.readFileSync(path.join(dir, `export_${encoding}`, 'scene.glb'));
     }
+    run('bake', '--proxy', 'capture/proxy.obj', '--cameras', 'capture/cameras.json', '--out', 'volume.mtex',
+        '--texel-size', '1', '--exposure', 'off', '--texture-space', 'volume');
+    run('export', 'volume.mtex', '--out', 'export_volume', '--png-level', '9');
+    out['export_volume.glb'] = fs.readFileSync(path.join(dir, 'export_volume', 'scene.glb'));
     return out;
   } finally {
     fs.rmSync(dir, {recursive: true, force: true});
