@@ -45,6 +45,12 @@ vec4 machtexSampleView(sampler2D view, vec2 uv, vec3 unseen) {
 }
 `;
 
+// GLSL: encode(l), linear light -> the sRGB code value / 255 (IEC 61966-2-1), every drawer's output.
+const kEncodeSrgb = `float encode(float l) {
+  l = clamp(l, 0.0, 1.0);
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
+}`;
+
 const kDisplayVertex = `${kHeader}
 uniform mat4 u_clip;  // world -> clip: the pinhole camera (intrinsics, [R|t], near plane)
 layout(location = 0) in vec3 a_position;  // fixed locations: both programs draw the one mesh VAO
@@ -62,10 +68,7 @@ uniform bool u_coverageAlpha; // alpha = 1 where the nearest texel shows a seen 
 in vec2 v_uv;
 out vec4 o_colour;
 ${kViewSampling}
-float encode(float l) {  // linear -> sRGB (IEC 61966-2-1)
-  l = clamp(l, 0.0, 1.0);
-  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
-}
+${kEncodeSrgb}
 
 void main() {
   vec4 s = machtexSampleView(u_view, v_uv, u_unseen);
@@ -91,10 +94,7 @@ in vec3 v_world;
 out vec4 o_colour;
 ${kViewSampling}
 ${kVolumeSampling}
-float encode(float l) {
-  l = clamp(l, 0.0, 1.0);
-  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
-}
+${kEncodeSrgb}
 
 void main() {
   vec4 s = machtexSampleVolume(u_view, v_world, u_unseen);
@@ -116,10 +116,7 @@ void main() {
 const kColourFragment = `${kHeader}
 in vec3 v_colour;
 out vec4 o_colour;
-float encode(float l) {
-  l = clamp(l, 0.0, 1.0);
-  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
-}
+${kEncodeSrgb}
 
 void main() { o_colour = vec4(encode(v_colour.r), encode(v_colour.g), encode(v_colour.b), 1.0); }`;
 
@@ -130,10 +127,7 @@ const kFallbackFragment = `${kHeader}
 uniform sampler2D u_texture;
 in vec2 v_uv;
 out vec4 o_colour;
-float encode(float l) {
-  l = clamp(l, 0.0, 1.0);
-  return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
-}
+${kEncodeSrgb}
 
 void main() {
   vec3 c = texture(u_texture, v_uv).rgb;
