@@ -61,19 +61,27 @@ void main() {
   gl_Position = u_clip * vec4(a_position, 1.0);
 }`;
 
-const kDisplayFragment = `${kHeader}
-uniform sampler2D u_view;     // the view's atlas texture, alpha = state
+// A fragment shader that draws the view texture u_view, sRGB-encoded: `input` declares what the
+// vertex shader passes, `lookup` (GLSL, with `functions` before it) is the vec4(rgb, coverage) of
+// the fragment: an atlas asset's uv lookup (kViewSampling) or a volume asset's grid lookup.
+function viewFragment(input, functions, lookup) {
+  return `${kHeader}
+uniform sampler2D u_view;     // the view's texture (atlas texels or voxel records), alpha = state
 uniform vec3 u_unseen;        // linear rgb where no texel is coloured (rasterizer.h unseen_colour)
 uniform bool u_coverageAlpha; // alpha = 1 where the nearest texel shows a seen point, 0.5 elsewhere
-in vec2 v_uv;
+${input}
 out vec4 o_colour;
 ${kViewSampling}
+${functions}
 ${kEncodeSrgb}
 
 void main() {
-  vec4 s = machtexSampleView(u_view, v_uv, u_unseen);
+  vec4 s = ${lookup};
   o_colour = vec4(encode(s.r), encode(s.g), encode(s.b), u_coverageAlpha ? s.a : 1.0);
 }`;
+}
+
+const kDisplayFragment = viewFragment('in vec2 v_uv;', '', 'machtexSampleView(u_view, v_uv, u_unseen)');
 
 // A volume asset's mesh (EXTENSION.md "Drawing a volume asset"): the fragment's world point reads
 // the view through the grid (volume.js), sRGB-encoded as the display pass does.
@@ -86,20 +94,7 @@ void main() {
   gl_Position = u_clip * vec4(a_position, 1.0);
 }`;
 
-const kVolumeFragment = `${kHeader}
-uniform sampler2D u_view;     // the view's texture, one texel per record, alpha = state
-uniform vec3 u_unseen;
-uniform bool u_coverageAlpha;
-in vec3 v_world;
-out vec4 o_colour;
-${kViewSampling}
-${kVolumeSampling}
-${kEncodeSrgb}
-
-void main() {
-  vec4 s = machtexSampleVolume(u_view, v_world, u_unseen);
-  o_colour = vec4(encode(s.r), encode(s.g), encode(s.b), u_coverageAlpha ? s.a : 1.0);
-}`;
+const kVolumeFragment = viewFragment('in vec3 v_world;', kVolumeSampling, 'machtexSampleVolume(u_view, v_world, u_unseen)');
 
 // A volume asset's fallback, as glTF viewers show it: COLOR_0 (linear rgb, interpolated in linear
 // light), unlit, sRGB-encoded.
