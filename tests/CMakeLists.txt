@@ -255,6 +255,12 @@ if(MACHTEX_NODE_EXECUTABLE AND MACHTEX_NPM_EXECUTABLE AND MACHTEX_CHROMIUM_EXECU
       --out ${_web_scratch}/player_first_frame)
   set_tests_properties(web_player_first_frame PROPERTIES FIXTURES_REQUIRED "web;web_facade" LABELS web TIMEOUT 600
     ENVIRONMENT "${_web_env}")
+  # The same for the volume plane: its first frame is the mesh in its vertex colours.
+  add_test(NAME web_player_first_frame_volume
+    COMMAND ${MACHTEX_NODE_EXECUTABLE} ${_web_src}/tests/player_first_frame.mjs --export ${_web_scratch}/volume/export
+      --data ${_web_scratch}/volume --cameras cameras.json --camera view --out ${_web_scratch}/player_first_frame_volume)
+  set_tests_properties(web_player_first_frame_volume PROPERTIES FIXTURES_REQUIRED "web;web_volume_asset;web_volume"
+    LABELS web TIMEOUT 600 ENVIRONMENT "${_web_env}")
   add_test(NAME web_png_decoder COMMAND ${MACHTEX_NODE_EXECUTABLE} --test ${_web_src}/tests/png_test.mjs)
   set_tests_properties(web_png_decoder PROPERTIES LABELS web TIMEOUT 120)
   # The GLB loader (mtex_gltf.js) against broken files: minimal cases of what its fuzz harness

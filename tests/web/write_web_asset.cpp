@@ -14,8 +14,8 @@
 // obliquely, so that the march moves texels by several texels.
 // With --volume the plane is square (128 x 128 texels, no gutter) and written as a volume asset
 // (runtime_fixtures.h volume_of_plane: texel (i, j) becomes the voxel holding its point), drawn on
-// its own plane mesh, whose margin of 4 texels lies off the band of voxels (the volume lookup's
-// reach, then holes).
+// the same plane cut into 16 x 16 quads (its vertices inside the band of voxels get the export's
+// vertex colours; its margin of 4 texels lies off the band: the volume lookup's reach, then holes).
 // With --relief-seams the same relief plane is split into two charts at column 96 with a seam map
 // that continues each across the split (the march crosses it, in the C++ runtime and in the
 // browser player), and DIR/plane-stop.mtex is the same asset without seam crossings (where the
@@ -97,6 +97,18 @@ int main(int argc, char** argv) {
   if (volume) {
     data = test::volume_of_plane(data);
     data.bake_options = {{"fixture", "plane"}, {"texture_space", "volume"}};
+    constexpr int kCells = 16;
+    data.positions.clear();
+    data.indices.clear();
+    for (int j = 0; j <= kCells; ++j)
+      for (int i = 0; i <= kCells; ++i)
+        data.positions.push_back({-1.f + 2.f * float(i) / kCells, 0.f, 1.f - 2.f * float(j) / kCells});
+    for (int j = 0; j < kCells; ++j)
+      for (int i = 0; i < kCells; ++i) {
+        const uint32_t a = uint32_t(j * (kCells + 1) + i), b = a + 1, c = a + kCells + 1, d = c + 1;
+        data.indices.insert(data.indices.end(), {a, b, d, a, d, c});
+      }
+    data.uvs.assign(data.positions.size(), glm::vec2(0.f));
   }
   // The gutter: off-proxy texels within kGutter of the chart repeat the nearest chart texel.
   std::vector<int> record_of(size_t(kWidth) * kHeight, -1);
