@@ -452,11 +452,22 @@ void BandScorer::score_camera(const Sweep& s, const Grid& g, uint16_t c) {
         for (size_t i = 0; i < 6 * size_t(rw); ++i) colsum_[i] += q[i];
       }
     }
-    for (int ch = 0; ch < 6; ++ch) {
-      const uint32_t* col = colsum_.data() + size_t(ch) * rw;
-      uint32_t* p = prefix_.data() + size_t(ch) * (rw + 1);
-      p[0] = 0u;
-      for (int x = 0; x < rw; ++x) p[x + 1] = p[x] + col[x];
+    // The six channels' prefix sums side by side: six independent chains of additions, not one
+    // chain after another (the loop is bound by the adds' latency).
+    {
+      const uint32_t* col = colsum_.data();
+      uint32_t* p = prefix_.data();
+      const size_t cs = size_t(rw), ps = size_t(rw) + 1;
+      uint32_t a0 = 0u, a1 = 0u, a2 = 0u, a3 = 0u, a4 = 0u, a5 = 0u;
+      p[0] = p[ps] = p[2 * ps] = p[3 * ps] = p[4 * ps] = p[5 * ps] = 0u;
+      for (size_t x = 0; x < cs; ++x) {
+        p[x + 1] = a0 += col[x];
+        p[ps + x + 1] = a1 += col[cs + x];
+        p[2 * ps + x + 1] = a2 += col[2 * cs + x];
+        p[3 * ps + x + 1] = a3 += col[3 * cs + x];
+        p[4 * ps + x + 1] = a4 += col[4 * cs + x];
+        p[5 * ps + x + 1] = a5 += col[5 * cs + x];
+      }
     }
     const uint32_t* centre = row_of(y);
     for (int x = std::max(ix0, b.x0); x <= std::min(ix1 - 1, b.x1); ++x) {
