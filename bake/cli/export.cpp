@@ -33,6 +33,9 @@ namespace fs = std::filesystem;
 
 // The browser player blends at most this many cameras per texel (a fixed-size list in its shader).
 constexpr int kPlayerMaxK = 8;
+// Its volume lookup reaches at most this many voxel sizes off the band (it visits (2 ceil(r) + 1)^3
+// voxels; runtime/web/mtex_gltf.js kMaxVolumeReach).
+constexpr float kPlayerMaxReach = 8.f;
 
 struct ExportArgs {
   std::string asset, out, json, mode = to_string(BlendOptions{}.mode), keep_free = "0";
@@ -90,6 +93,9 @@ int run_export(const ExportArgs& args) {
   RenderOptions render;
   if (Status s = apply_volume_flags(args.volume, &render); !s) return report_error(cmd, s.message());
   o.volume_reach = render.volume_reach;
+  if (o.volume_reach > kPlayerMaxReach)
+    return report_error(cmd, "--volume-reach must be at most " + std::to_string(int(kPlayerMaxReach)) +
+                                 " for the browser player, not " + std::to_string(o.volume_reach));
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
