@@ -602,12 +602,12 @@ Result<std::unique_ptr<Far::TopologyRefiner>> build_refiner(const SubdivCage& ca
 // Whether PrimvarRefiner::Limit may compute tangents. It sizes its mask buffers for at most as
 // many faces per vertex as the last level's largest valence (the most edges at a vertex, or
 // corners of a face), which a manifold surface never exceeds. A vertex on an edge that more than
-// two faces share can have more faces than that, and its tangent masks (which weigh every face)
-// then write past the buffers (found by tests/fuzz/cage_fuzz). The position masks stay safe:
-// OpenSubdiv gives such vertices the crease or corner rule, whose position masks weigh no faces.
-// The bound here is the true one or below it, so a `true` is safe.
-bool limit_tangents_fit(const Far::TopologyRefiner& refiner, const Validated& tags) {
-  if (tags.book_faces == 0) return true;
+// two faces share can have more faces than that, and Catmull-Clark's tangent masks (which weigh
+// every face) then write past the buffers (found by tests/fuzz/cage_fuzz); Loop's weigh no faces.
+// The position masks stay safe: OpenSubdiv gives such vertices the crease or corner rule, whose
+// position masks weigh no faces. The bound here is the true one or below it, so a `true` is safe.
+bool limit_tangents_fit(const Far::TopologyRefiner& refiner, const SubdivOptions& options, const Validated& tags) {
+  if (tags.book_faces == 0 || options.scheme == SubdivScheme::loop) return true;
   const Far::TopologyLevel& last = refiner.GetLevel(refiner.GetMaxLevel());
   int valence = 0;
   for (int v = 0; v < last.GetNumVertices(); ++v) valence = std::max(valence, last.GetVertexEdges(v).size());
@@ -845,7 +845,7 @@ Result<Mesh> refine_cage(const SubdivCage& cage, const SubdivOptions& options, S
   Result<std::unique_ptr<Far::TopologyRefiner>> refiner = build_refiner(cage, options, tags, messages);
   if (!refiner) return refiner.status();
   bool tangents = options.limit && options.normals;
-  if (tangents && !limit_tangents_fit(**refiner, tags)) {
+  if (tangents && !limit_tangents_fit(**refiner, options, tags)) {
     tangents = false;
     log_warning("cage edge " + std::to_string(tags.book_a) + "-" + std::to_string(tags.book_b) + " is shared by " +
                 std::to_string(tags.book_faces) +

@@ -93,12 +93,15 @@ int run_export(const ExportArgs& args) {
   RenderOptions render;
   if (Status s = apply_volume_flags(args.volume, &render); !s) return report_error(cmd, s.message());
   o.volume_reach = render.volume_reach;
-  if (o.volume_reach > kPlayerMaxReach)
-    return report_error(cmd, "--volume-reach must be at most " + std::to_string(int(kPlayerMaxReach)) +
-                                 " for the browser player, not " + std::to_string(o.volume_reach));
 
   auto asset = Asset::read(args.asset);
   if (!asset) return report_error(cmd, asset.message());
+  if (asset->view().is_volume() && o.volume_reach > kPlayerMaxReach) {
+    char given[32];
+    std::snprintf(given, sizeof given, "%g", double(o.volume_reach));
+    return report_error(cmd, "--volume-reach must be at most " + std::to_string(int(kPlayerMaxReach)) +
+                                 " voxel sizes for the browser player, not " + given);
+  }
   Result<Mesh> mesh = Mesh{};
   if (!args.volume.mesh.empty()) {
     mesh = read_play_mesh(args.volume.mesh);

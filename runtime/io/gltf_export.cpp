@@ -304,6 +304,12 @@ Status check_exportable(const AssetView& asset, const GltfExportOptions& o) {
   if (mesh.positions.size == 0 || mesh.indices.size == 0)
     return Status::error(asset.is_volume() ? "export: the volume asset has no mesh to draw; give one (--mesh)"
                                            : "export: the asset has no mesh");
+  if (mesh.indices.size % 3 != 0)
+    return Status::error("export: the mesh has " + std::to_string(mesh.indices.size) + " indices, not triangles");
+  for (uint32_t i : mesh.indices)
+    if (i >= mesh.positions.size)
+      return Status::error("export: the mesh names vertex " + std::to_string(i) + " of " +
+                           std::to_string(mesh.positions.size));
   if (!(o.volume_reach >= 0.f) || !std::isfinite(o.volume_reach))
     return Status::error("export: the volume reach must be a finite number of voxel sizes >= 0");
   if (asset.has_relief() && asset.relief_pages.size != asset.pages)

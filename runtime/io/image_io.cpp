@@ -3,12 +3,16 @@
 
 #include "runtime/io/image_io.h"
 
-#include <dlfcn.h>
-
-#include <cstdlib>
 #include <mutex>
 
 #include "runtime/io/detail/image_plugin.h"
+
+#ifndef MACHTEX_IMAGE_OIIO_LINKED
+#include <dlfcn.h>
+
+#include <climits>
+#include <cstdlib>
+#endif
 
 namespace machtex {
 
@@ -16,16 +20,20 @@ namespace detail {
 
 namespace {
 
+#ifdef MACHTEX_IMAGE_OIIO_LINKED
+Result<const ImagePlugin*> load_plugin() { return machtex_image_plugin_v1(); }
+#else
 constexpr const char* kPluginFile = "libmachtex_image_oiio.so";
 constexpr const char* kPluginSymbol = "machtex_image_plugin_v1";
 
 // The plugin's file: MACHTEX_IMAGE_PLUGIN, else beside the library (or executable) holding this
-// code.
+// code, by its absolute path (the loader may have found it through a relative search path).
 std::string plugin_path() {
   if (const char* forced = std::getenv("MACHTEX_IMAGE_PLUGIN"); forced && *forced) return forced;
   Dl_info info{};
   if (dladdr(reinterpret_cast<void*>(&plugin_path), &info) && info.dli_fname) {
-    const std::string self = info.dli_fname;
+    char resolved[PATH_MAX];
+    const std::string self = realpath(info.dli_fname, resolved) ? resolved : info.dli_fname;
     const size_t slash = self.rfind('/');
     if (slash != std::string::npos) return self.substr(0, slash + 1) + kPluginFile;
   }
@@ -33,9 +41,6 @@ std::string plugin_path() {
 }
 
 Result<const ImagePlugin*> load_plugin() {
-#ifdef MACHTEX_IMAGE_OIIO_LINKED
-  return machtex_image_plugin_v1();
-#else
   const std::string path = plugin_path();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
@@ -46,12 +51,14 @@ Result<const ImagePlugin*> load_plugin() {
   using Entry = const ImagePlugin* (*)();
   auto entry = reinterpret_cast<Entry>(dlsym(handle, kPluginSymbol));
   const ImagePlugin* plugin = entry ? entry() : nullptr;
-  if (!plugin || plugin->version != kImagePluginVersion)
+  if (!plugin || plugin->version != kImagePluginVersion) {
+    dlclose(handle);
     return Status::error("image files: " + path + " is not this build's image plugin (no " + kPluginSymbol +
                          " of version " + std::to_string(kImagePluginVersion) + ")");
+  }
   return plugin;  // never unloaded: OpenImageIO keeps threads and statics until the process ends
-#endif
 }
+#endif
 
 }  // namespace
 

@@ -81,15 +81,15 @@ Status check_image_file(const std::string& path) {
   return Status::ok();
 }
 
-Status write_image_linear(const std::string& path, const Image& linear) {
+Status oiio_write_image_linear(const std::string& path, const Image& linear) {
   return write_pixels(path, linear, true);
 }
 
-Status write_image_raw8(const std::string& path, const Image& values) {
+Status oiio_write_image_raw8(const std::string& path, const Image& values) {
   return write_pixels(path, values, false);
 }
 
-Status read_image_size(const std::string& path, int* width, int* height) {
+Status oiio_read_image_size(const std::string& path, int* width, int* height) {
   MACHTEX_RETURN_IF_ERROR(check_image_file(path));
   auto in = OIIO::ImageInput::open(path);
   if (!in) return Status::error(path + ": cannot read image (" + OIIO::geterror() + ")");
@@ -99,7 +99,7 @@ Status read_image_size(const std::string& path, int* width, int* height) {
   return Status::ok();
 }
 
-Result<Image> read_image_linear(const std::string& path, int channels) {
+Result<Image> oiio_read_image_linear(const std::string& path, int channels) {
   MACHTEX_RETURN_IF_ERROR(check_image_file(path));
   // Colour exactly as stored: no premultiplication by alpha (PNG and TIFF store straight alpha;
   // OIIO would otherwise associate it, darkening or zeroing what lies under transparent pixels).
@@ -253,7 +253,7 @@ Status OiioPhotoStrips::read_rows(const std::string& path, int y0, int y1, float
   return Status::ok();
 }
 
-std::unique_ptr<detail::PhotoStrips> photo_strips(size_t memory_mb) {
+std::unique_ptr<detail::PhotoStrips> oiio_photo_strips(size_t memory_mb) {
   return std::make_unique<OiioPhotoStrips>(memory_mb);
 }
 
@@ -264,11 +264,11 @@ std::unique_ptr<detail::PhotoStrips> photo_strips(size_t memory_mb) {
 extern "C" const machtex::detail::ImagePlugin* machtex_image_plugin_v1() {
   static const machtex::detail::ImagePlugin plugin = [] {
     machtex::detail::ImagePlugin p;
-    p.read_image_linear = machtex::read_image_linear;
-    p.read_image_size = machtex::read_image_size;
-    p.write_image_linear = machtex::write_image_linear;
-    p.write_image_raw8 = machtex::write_image_raw8;
-    p.photo_strips = machtex::photo_strips;
+    p.read_image_linear = machtex::oiio_read_image_linear;
+    p.read_image_size = machtex::oiio_read_image_size;
+    p.write_image_linear = machtex::oiio_write_image_linear;
+    p.write_image_raw8 = machtex::oiio_write_image_raw8;
+    p.photo_strips = machtex::oiio_photo_strips;
     return p;
   }();
   return &plugin;

@@ -176,11 +176,19 @@ export class ProxyDisplay {
   // program that draws views through it. Throws where the GPU cannot hold the index.
   setVolume(volume) {
     const gl = this.gl;
+    // The new index and program first: where they throw, the drawer keeps what it had.
+    const lookup = new VolumeLookup(gl, volume);
+    let display;
+    try {
+      display = createProgram(gl, kVolumeVertex, kVolumeFragment, 'volume display pass');
+    } catch (e) {
+      lookup.dispose();
+      throw e;
+    }
     if (this.volume) this.volume.dispose();
     if (this.display) gl.deleteProgram(this.display.program);
-    this.display = null;
-    this.volume = new VolumeLookup(gl, volume);
-    this.display = createProgram(gl, kVolumeVertex, kVolumeFragment, 'volume display pass');
+    this.volume = lookup;
+    this.display = display;
   }
 
   // The fallback texture, `image` (an ImageBitmap of the glTF's baseColorTexture, decoded without

@@ -211,7 +211,12 @@ class Player {
   createGlObjects(display = null) {
     this.blender = new Blender(this.gl, this.data);
     this.display = display || new ProxyDisplay(this.gl, this.data.mesh);
-    if (this.data.volume) this.display.setVolume(this.data.volume);  // the grid's index (volume.js)
+    try {
+      if (this.data.volume) this.display.setVolume(this.data.volume);  // the grid's index (volume.js)
+    } catch (e) {
+      this.dispose();  // the blender and the drawer made above
+      throw e;
+    }
     if (this.lines) this.display.setLines(this.lines);
   }
 

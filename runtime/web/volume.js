@@ -16,12 +16,16 @@
 
 // The most cells the brick map may have: a dense map of a sparse grid, 4 bytes a cell (256 MiB).
 export const kMaxBrickMapCells = 2 ** 26;
+// The most bricks the record texture may hold: 512 cells (2 KiB) each, 256 MiB.
+export const kMaxRecordBricks = 2 ** 17;
 
 // The index as plain arrays, for `max3d` (the GPU's MAX_3D_TEXTURE_SIZE): {brickMin, brickDims,
 // map (Int32Array, x fastest), slots: [slotsX, slotsY, slotsZ], recordSize: [w, h, d],
 // records (Int32Array, x fastest)}. Throws an Error saying why where the GPU cannot hold it.
 export function volumeLayout(volume, max3d) {
   const {brickCount: n, coords, first, occupancy} = volume;
+  if (n > kMaxRecordBricks)
+    throw new Error(`The volume has ${n} bricks, more than the ${kMaxRecordBricks} this player's record texture holds (2 KiB each): it cannot show it.`);
   const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
   for (let i = 0; i < n; ++i)
     for (let c = 0; c < 3; ++c) {

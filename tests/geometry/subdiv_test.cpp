@@ -931,12 +931,24 @@ TEST(Subdiv, LimitOnAnEdgeOfManyFaces) {
     EXPECT_EQ(report.limit_normals, level == 0) << level;
     ASSERT_EQ(m->normals.size(), m->positions.size());
     for (const glm::vec3& n : m->normals) EXPECT_NEAR(glm::length(n), 1.f, 1e-4f);
-    // The limit positions do not depend on the normals: the same refinement without them.
-    o.normals = false;
-    auto plain = refine_cage(book, o);
-    ASSERT_TRUE(plain.is_ok()) << plain.message();
-    ASSERT_EQ(plain->positions.size(), m->positions.size());
-    for (size_t i = 0; i < m->positions.size(); ++i) EXPECT_EQ(plain->positions[i], m->positions[i]) << i;
+    // The limit positions do not depend on the normals: at level 0, where the tangents fit, the
+    // refinement with tangents gives the positions of the one without.
+    if (level == 0) {
+      o.normals = false;
+      auto plain = refine_cage(book, o);
+      ASSERT_TRUE(plain.is_ok()) << plain.message();
+      ASSERT_EQ(plain->positions.size(), m->positions.size());
+      for (size_t i = 0; i < m->positions.size(); ++i) EXPECT_EQ(plain->positions[i], m->positions[i]) << i;
+    }
+  }
+  // Loop's limit tangents weigh no faces: a triangle book keeps its limit normals.
+  {
+    SubdivOptions o;
+    o.scheme = SubdivScheme::loop;
+    o.level = 2;
+    SubdivReport report;
+    ASSERT_TRUE(refine_cage(book, o, &report).is_ok());
+    EXPECT_TRUE(report.limit_normals);
   }
   // The book edge is an infinitely sharp crease: its vertices' limit stays on the edge's line.
   SubdivOptions o;

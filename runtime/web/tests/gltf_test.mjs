@@ -11,7 +11,7 @@ import test from 'node:test';
 import {fileURLToPath} from 'node:url';
 import {loadMachtexGlb, readGlbHead} from '../mtex_gltf.js';
 import {decodePng} from '../png.js';
-import {layoutRecord, volumeLayout} from '../volume.js';
+import {kMaxRecordBricks, layoutRecord, volumeLayout} from '../volume.js';
 import {volumeGlb} from './volume_glb.mjs';
 import {encodePng, glbBytes, readGlb, writeGlb} from '../../../tests/fuzz/js/glb_io.mjs';
 
@@ -145,6 +145,11 @@ test('a volume asset loads with its grid, its vertex colours and no uvs', async 
   assert.equal(found, seen.size);
   assert.throws(() => volumeLayout(d.volume, 1), /span 2×1×1 bricks, more than this GPU's maximum 3D texture size \(1\) on a side/);
   assert.throws(() => volumeLayout(d.volume, 8), /has 2 bricks, more than this GPU's 3D textures hold \(1 bricks of 8×8×8\)/);
+  // More bricks than the record texture holds (2 KiB each): refused before any allocation.
+  const n = kMaxRecordBricks + 1, many = {brickCount: n, coords: new Int32Array(3 * n), first: new Uint32Array(n),
+                                           occupancy: new Uint32Array(16 * n)};
+  for (let i = 0; i < n; ++i) many.coords[3 * i] = i % 512, many.coords[3 * i + 1] = Math.floor(i / 512);
+  assert.throws(() => volumeLayout(many, 2048), /has 131073 bricks, more than the 131072 this player's record texture holds/);
 });
 
 test('a volume asset\'s brick table is checked as validate_voxel_bricks checks it', async () => {

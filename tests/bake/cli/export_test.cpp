@@ -137,7 +137,7 @@ TEST(VolumeAssetTools, InfoDescribesOneExportDrawsItOnAMesh) {
   test::expect_clean_failure(test::run_command(exp + " --mesh " + dir + "/octahedron.obj --volume-reach -1"),
                              "--volume-reach", dir + "/web");
   test::expect_clean_failure(test::run_command(exp + " --mesh " + dir + "/octahedron.obj --volume-reach 9"),
-                             "--volume-reach must be at most 8 for the browser player", dir + "/web");
+                             "--volume-reach must be at most 8 voxel sizes for the browser player, not 9", dir + "/web");
   const auto exported = test::run_command(exp + " --mesh " + dir + "/octahedron.obj");
   ASSERT_EQ(exported.exit_code, 0) << exported.err;
   EXPECT_TRUE(std::filesystem::exists(dir + "/web/scene.glb"));

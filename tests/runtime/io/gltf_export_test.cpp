@@ -588,6 +588,11 @@ TEST(GltfExportVolume, TheBricksTheRecordLayoutAndTheVertexColours) {
   auto refused = export_gltf(atlas.view(), o);
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.message().find("--mesh plays volume assets only"), std::string::npos) << refused.message();
+  const std::vector<uint32_t> bad_indices = {0, 1, 3};  // names a fourth vertex of three
+  o.mesh = {{positions.data(), positions.size()}, {}, {bad_indices.data(), bad_indices.size()}};
+  refused = export_gltf(a, o);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.message().find("names vertex 3 of 3"), std::string::npos) << refused.message();
   o.mesh = {};
   o.volume_reach = -1.f;
   refused = export_gltf(a, o);
