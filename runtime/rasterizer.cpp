@@ -215,33 +215,21 @@ struct TextureSampler {
   glm::vec3 sample(float u, float v, int, int, double, uint8_t* nearest_state) const { return sample(u, v, nearest_state); }
 };
 
-// A volume asset's blended voxels (runtime/voxel_index.h): the pixel's surface point, from its
-// depth on the camera ray through the pixel's centre, reads the 8 voxels around it trilinearly
-// over those that show their rgb, renormalised (TextureSampler's rule in 3D); the nearest of the 8
-// that the band holds classifies the pixel, and decides its colour where none shows rgb. A point
-// none of whose 8 is in the band takes the nearest voxel that shows rgb within `reach` voxels (its
-// state classifies the pixel); beyond, it is a hole (unseen_colour, kEmpty).
-struct VolumeSampler {
+// A volume asset's blended voxels (runtime/voxel_index.h) at a point of the grid: the 8 voxels
+// around it read trilinearly over those that show their rgb, renormalised (TextureSampler's rule in
+// 3D); the nearest of the 8 that the band holds classifies the point, and decides its colour where
+// none shows rgb. A point none of whose 8 is in the band takes the nearest voxel that shows rgb
+// within `reach` voxels (its state classifies the point); beyond, it is a hole (unseen_colour,
+// kEmpty).
+struct VolumeLookup {
   const ViewTexture& tex;
   glm::vec3 unseen;
   const VoxelIndex& index;
   double reach;  // voxels
-  // Pixel (x, y) at camera depth z shows the point start + z (base + (x + 0.5) ax + (y + 0.5) ay)
-  // in grid units (voxel (i, j, k) covers [i, i + 1)): the camera ray folded into the grid once.
-  glm::dvec3 start, base, ax, ay;
   VoxelIndex::BrickCache cache;  // per band: fill_band samples through its own copy
 
-  VolumeSampler(const ViewTexture& t, const glm::vec3& unseen_colour, const VoxelIndex& i, const VoxelGrid& grid,
-                double reach_voxels, const Camera& c)
-      : tex(t), unseen(unseen_colour), index(i), reach(reach_voxels) {
-    const double inv = 1.0 / double(grid.voxel_size);
-    const glm::dmat3 to_world = glm::transpose(c.R);
-    const glm::dvec3 origin(grid.origin[0], grid.origin[1], grid.origin[2]);
-    start = (-(to_world * c.t) - origin) * inv;
-    ax = inv * (to_world * glm::dvec3(1.0 / c.fx, 0, 0));
-    ay = inv * (to_world * glm::dvec3(-c.skew / (c.fx * c.fy), 1.0 / c.fy, 0));
-    base = inv * (to_world * glm::dvec3(-c.cx / c.fx + c.skew * c.cy / (c.fx * c.fy), -c.cy / c.fy, 1.0));
-  }
+  VolumeLookup(const ViewTexture& t, const glm::vec3& unseen_colour, const VoxelIndex& i, double reach_voxels)
+      : tex(t), unseen(unseen_colour), index(i), reach(reach_voxels) {}
 
   glm::vec3 value(size_t record) const {
     const uint8_t st = tex.state[record];
@@ -273,10 +261,7 @@ struct VolumeSampler {
     const int i = int(v);
     return i - (v < double(i));
   }
-  glm::vec3 sample(float, float, int x, int y, double z, uint8_t* nearest_state) {
-    return sample_grid(start + z * (base + (x + 0.5) * ax + (y + 0.5) * ay), nearest_state);
-  }
-  // The same at grid point g (voxel units).
+  // The rgb at grid point g (voxel units, voxel (i, j, k) covers [i, i + 1)) and its state.
   glm::vec3 sample_grid(const glm::dvec3& g, uint8_t* nearest_state) {
     const glm::dvec3 c = g - 0.5;  // trilinear between voxel centres
     const glm::ivec3 i0(floor_int(c.x), floor_int(c.y), floor_int(c.z));
@@ -320,6 +305,30 @@ struct VolumeSampler {
     }
     *nearest_state = uint8_t(ViewTexture::kEmpty);
     return unseen;
+  }
+};
+
+// The lookup at each pixel's surface point, from its depth on the camera ray through the pixel's
+// centre (render_volume_view).
+struct VolumeSampler : VolumeLookup {
+  // Pixel (x, y) at camera depth z shows the point start + z (base + (x + 0.5) ax + (y + 0.5) ay)
+  // in grid units: the camera ray folded into the grid once.
+  glm::dvec3 start, base, ax, ay;
+
+  VolumeSampler(const ViewTexture& t, const glm::vec3& unseen_colour, const VoxelIndex& i, const VoxelGrid& grid,
+                double reach_voxels, const Camera& c)
+      : VolumeLookup(t, unseen_colour, i, reach_voxels) {
+    const double inv = 1.0 / double(grid.voxel_size);
+    const glm::dmat3 to_world = glm::transpose(c.R);
+    const glm::dvec3 origin(grid.origin[0], grid.origin[1], grid.origin[2]);
+    start = (-(to_world * c.t) - origin) * inv;
+    ax = inv * (to_world * glm::dvec3(1.0 / c.fx, 0, 0));
+    ay = inv * (to_world * glm::dvec3(-c.skew / (c.fx * c.fy), 1.0 / c.fy, 0));
+    base = inv * (to_world * glm::dvec3(-c.cx / c.fx + c.skew * c.cy / (c.fx * c.fy), -c.cy / c.fy, 1.0));
+  }
+
+  glm::vec3 sample(float, float, int x, int y, double z, uint8_t* nearest_state) {
+    return sample_grid(start + z * (base + (x + 0.5) * ax + (y + 0.5) * ay), nearest_state);
   }
 };
 
@@ -497,16 +506,15 @@ void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera&
   draw(mesh, TextureSampler{texture, options.unseen_colour}, texture, camera, options, out);
 }
 
-glm::vec3 sample_volume(const ViewTexture& texture, const VoxelIndex& index, const VoxelGrid& grid,
-                        const glm::vec3& point, const RenderOptions& options, uint8_t* state) {
-  Camera unused;  // the sampler's ray, which sample_grid does not read
-  unused.fx = unused.fy = 1.0;
-  VolumeSampler sampler(texture, options.unseen_colour, index, grid, double(options.volume_reach), unused);
+std::vector<glm::vec3> sample_volume(const ViewTexture& texture, const VoxelIndex& index, const VoxelGrid& grid,
+                                     Span<glm::vec3> points, const RenderOptions& options) {
+  VolumeLookup lookup(texture, options.unseen_colour, index, double(options.volume_reach));
   const glm::dvec3 origin(grid.origin[0], grid.origin[1], grid.origin[2]);
-  uint8_t st = 0;
-  const glm::vec3 rgb = sampler.sample_grid((glm::dvec3(point) - origin) / double(grid.voxel_size), &st);
-  if (state) *state = st;
-  return rgb;
+  const double inv = 1.0 / double(grid.voxel_size);
+  std::vector<glm::vec3> out(points.size);
+  uint8_t state;
+  for (size_t i = 0; i < points.size; ++i) out[i] = lookup.sample_grid((glm::dvec3(points[i]) - origin) * inv, &state);
+  return out;
 }
 
 void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const VoxelIndex& index,

@@ -80,12 +80,11 @@ void render_view(const MeshView& mesh, const ViewTexture& texture, const Camera&
 void render_volume_view(const MeshView& mesh, const ViewTexture& texture, const VoxelIndex& index,
                         const VoxelGrid& grid, const Camera& camera, const RenderOptions& options, Frame* out);
 
-// What render_volume_view draws at the world point `point` (one pixel's rule, without a camera):
-// its linear rgb, and in `state` (optional) the texture state that classifies it (kEmpty beyond
-// options.volume_reach). For drawing a volume asset's blend at a mesh's vertices (the glTF
-// export's vertex colours) or at any point.
-glm::vec3 sample_volume(const ViewTexture& texture, const VoxelIndex& index, const VoxelGrid& grid,
-                        const glm::vec3& point, const RenderOptions& options = {}, uint8_t* state = nullptr);
+// What render_volume_view draws at each world point of `points` (one pixel's rule, without a
+// camera; options.unseen_colour beyond options.volume_reach), linear rgb: a volume asset's blend at
+// a mesh's vertices (the glTF export's vertex colours) or at any points.
+std::vector<glm::vec3> sample_volume(const ViewTexture& texture, const VoxelIndex& index, const VoxelGrid& grid,
+                                     Span<glm::vec3> points, const RenderOptions& options = {});
 
 // render_view of `mesh` for an atlas asset (its own mesh: mesh_view(asset)), render_volume_view
 // of `mesh` (any mesh of the surface) for a volume asset.

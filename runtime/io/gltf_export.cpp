@@ -276,14 +276,10 @@ PngData bricks_image(const AssetView& asset) {
 // (its holes filled), mid grey where it finds nothing.
 std::vector<glm::vec3> fallback_colours(const AssetView& asset, const ViewTexture& fallback, const MeshView& mesh,
                                         float reach) {
-  const VoxelIndex index(asset.voxel_bricks);
   RenderOptions ro;
   ro.unseen_colour = glm::vec3(kFallbackUnfilled);
   ro.volume_reach = reach;
-  std::vector<glm::vec3> out(mesh.positions.size);
-  for (size_t v = 0; v < out.size(); ++v)
-    out[v] = sample_volume(fallback, index, asset.voxel_grid, mesh.positions[v], ro);
-  return out;
+  return sample_volume(fallback, VoxelIndex(asset.voxel_bricks), asset.voxel_grid, mesh.positions, ro);
 }
 
 // What the extension cannot hold, or options it does not take: an error, or ok.
