@@ -51,15 +51,23 @@ const kEncodeSrgb = `float encode(float l) {
   return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1.0 / 2.4) - 0.055;
 }`;
 
-const kDisplayVertex = `${kHeader}
-uniform mat4 u_clip;  // world -> clip: the pinhole camera (intrinsics, [R|t], near plane)
-layout(location = 0) in vec3 a_position;  // fixed locations: both programs draw the one mesh VAO
-layout(location = 1) in vec2 a_uv;
-out vec2 v_uv;
+// A vertex shader that places the mesh's a_position through u_clip (world -> clip: the pinhole
+// camera, intrinsics, [R|t], near plane) and hands one value on to the fragment: `inputs` declares
+// the other attribute (fixed locations: every program draws the one mesh VAO), `output` the value,
+// `assign` sets it.
+function meshVertex(inputs, output, assign) {
+  return `${kHeader}
+uniform mat4 u_clip;
+layout(location = 0) in vec3 a_position;
+${inputs}
+${output}
 void main() {
-  v_uv = a_uv;
+  ${assign}
   gl_Position = u_clip * vec4(a_position, 1.0);
 }`;
+}
+
+const kDisplayVertex = meshVertex('layout(location = 1) in vec2 a_uv;', 'out vec2 v_uv;', 'v_uv = a_uv;');
 
 // A fragment shader that draws the view texture u_view, sRGB-encoded: `input` declares what the
 // vertex shader passes, `lookup` (GLSL, with `functions` before it) is the vec4(rgb, coverage) of
@@ -85,28 +93,13 @@ const kDisplayFragment = viewFragment('in vec2 v_uv;', '', 'machtexSampleView(u_
 
 // A volume asset's mesh (EXTENSION.md "Drawing a volume asset"): the fragment's world point reads
 // the view through the grid (volume.js), sRGB-encoded as the display pass does.
-const kVolumeVertex = `${kHeader}
-uniform mat4 u_clip;
-layout(location = 0) in vec3 a_position;
-out vec3 v_world;
-void main() {
-  v_world = a_position;
-  gl_Position = u_clip * vec4(a_position, 1.0);
-}`;
+const kVolumeVertex = meshVertex('', 'out vec3 v_world;', 'v_world = a_position;');
 
 const kVolumeFragment = viewFragment('in vec3 v_world;', kVolumeSampling, 'machtexSampleVolume(u_view, v_world, u_unseen)');
 
 // A volume asset's fallback, as glTF viewers show it: COLOR_0 (linear rgb, interpolated in linear
 // light), unlit, sRGB-encoded.
-const kColourVertex = `${kHeader}
-uniform mat4 u_clip;
-layout(location = 0) in vec3 a_position;
-layout(location = 1) in vec3 a_colour;
-out vec3 v_colour;
-void main() {
-  v_colour = a_colour;
-  gl_Position = u_clip * vec4(a_position, 1.0);
-}`;
+const kColourVertex = meshVertex('layout(location = 1) in vec3 a_colour;', 'out vec3 v_colour;', 'v_colour = a_colour;');
 
 const kColourFragment = `${kHeader}
 in vec3 v_colour;

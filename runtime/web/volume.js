@@ -188,15 +188,28 @@ function texture3d(gl, w, h, d, values) {
   return t;
 }
 
+// kVolumeSampling's uniforms but its two textures, as plain values (numbers and arrays) for
+// `volume` (readMachtexGltf's) and its volumeLayout: what VolumeLookup.bind sets, and what the
+// three.js plugin hands three.js.
+export function volumeUniformValues(volume, layout) {
+  return {
+    u_volumeOrigin: volume.origin,
+    u_volumeVoxelSize: volume.voxelSize,
+    u_volumeReach: volume.reach,
+    u_volumeVoxelMin: layout.brickMin.map((b) => 8 * b),
+    u_volumeVoxelDims: layout.brickDims.map((d) => 8 * d),
+    u_volumeSlots: layout.slots.slice(0, 2),
+  };
+}
+
 // The grid's index on the GPU (the brick map and the records, volumeLayout), for any program
 // that includes kVolumeSampling. `volume`: readMachtexGltf's `volume`. Throws an Error whose
 // message says why where the GPU cannot hold it. dispose() frees its textures.
 export class VolumeLookup {
   constructor(gl, volume) {
     this.gl = gl;
-    this.volume = volume;
     const layout = volumeLayout(volume, gl.getParameter(gl.MAX_3D_TEXTURE_SIZE));
-    this.layout = {brickMin: layout.brickMin, brickDims: layout.brickDims, slots: layout.slots};
+    this.values = volumeUniformValues(volume, layout);
     this.bricks = texture3d(gl, ...layout.brickDims, layout.map);
     this.records = texture3d(gl, ...layout.recordSize, layout.records);
   }
@@ -205,19 +218,19 @@ export class VolumeLookup {
   // map of WebGLUniformLocation by name) and binds the two textures to units `unit` and unit + 1.
   // The program must be in use.
   bind(uniforms, unit) {
-    const gl = this.gl, {brickMin, brickDims, slots} = this.layout, v = this.volume;
+    const gl = this.gl, v = this.values;
     gl.activeTexture(gl.TEXTURE0 + unit);
     gl.bindTexture(gl.TEXTURE_3D, this.bricks);
     gl.uniform1i(uniforms.u_volumeBricks, unit);
     gl.activeTexture(gl.TEXTURE0 + unit + 1);
     gl.bindTexture(gl.TEXTURE_3D, this.records);
     gl.uniform1i(uniforms.u_volumeRecords, unit + 1);
-    gl.uniform3fv(uniforms.u_volumeOrigin, v.origin);
-    gl.uniform1f(uniforms.u_volumeVoxelSize, v.voxelSize);
-    gl.uniform1f(uniforms.u_volumeReach, v.reach);
-    gl.uniform3iv(uniforms.u_volumeVoxelMin, brickMin.map((b) => 8 * b));
-    gl.uniform3iv(uniforms.u_volumeVoxelDims, brickDims.map((d) => 8 * d));
-    gl.uniform2iv(uniforms.u_volumeSlots, slots.slice(0, 2));
+    gl.uniform3fv(uniforms.u_volumeOrigin, v.u_volumeOrigin);
+    gl.uniform1f(uniforms.u_volumeVoxelSize, v.u_volumeVoxelSize);
+    gl.uniform1f(uniforms.u_volumeReach, v.u_volumeReach);
+    gl.uniform3iv(uniforms.u_volumeVoxelMin, v.u_volumeVoxelMin);
+    gl.uniform3iv(uniforms.u_volumeVoxelDims, v.u_volumeVoxelDims);
+    gl.uniform2iv(uniforms.u_volumeSlots, v.u_volumeSlots);
   }
 
   dispose() {

@@ -22,7 +22,7 @@ import {Blender, blendOptionError, checkLimits, defaultBlendOptions} from '../bl
 import {intrinsicsFor} from '../camera.js';
 import {kViewSampling} from '../display.js';
 import {kExtension, readMachtexGltf} from '../mtex_gltf.js';
-import {kVolumeSampling, volumeLayout} from '../volume.js';
+import {kVolumeSampling, volumeLayout, volumeUniformValues} from '../volume.js';
 
 const kProgramKey = 'machtex-view-dependent-1', kVolumeProgramKey = 'machtex-view-dependent-volume-1';
 const _position = new Vector3(), _inverse = new Matrix4();
@@ -59,21 +59,17 @@ function intTexture3d(values, [width, height, depth]) {
   return t;
 }
 
-// A volume asset's grid as three.js uniforms: kVolumeSampling's, set as volume.js VolumeLookup.bind
-// sets them, with the index (volumeLayout: the brick map and the records) in three.js textures, as
-// three.js binds no 3D texture it did not make. Throws where the GPU cannot hold the index.
+// A volume asset's grid as three.js uniforms: kVolumeSampling's (volume.js volumeUniformValues),
+// with the index (volumeLayout: the brick map and the records) in three.js textures, as three.js
+// binds no 3D texture it did not make. Throws where the GPU cannot hold the index.
 function volumeUniforms(gl, volume) {
   const layout = volumeLayout(volume, gl.getParameter(gl.MAX_3D_TEXTURE_SIZE));
-  return {
+  const uniforms = {
     u_volumeBricks: {value: intTexture3d(layout.map, layout.brickDims)},
     u_volumeRecords: {value: intTexture3d(layout.records, layout.recordSize)},
-    u_volumeOrigin: {value: new Vector3(...volume.origin)},
-    u_volumeVoxelSize: {value: volume.voxelSize},
-    u_volumeReach: {value: volume.reach},
-    u_volumeVoxelMin: {value: layout.brickMin.map((b) => 8 * b)},
-    u_volumeVoxelDims: {value: layout.brickDims.map((d) => 8 * d)},
-    u_volumeSlots: {value: layout.slots.slice(0, 2)},
   };
+  for (const [name, value] of Object.entries(volumeUniformValues(volume, layout))) uniforms[name] = {value};
+  return uniforms;
 }
 
 // The objects of glTF mesh `meshIndex` in the loaded scenes.
