@@ -3,8 +3,6 @@
 
 #include "runtime/io/image_io.h"
 
-#include <mutex>
-
 #include "runtime/io/detail/image_plugin.h"
 
 #ifndef MACHTEX_IMAGE_OIIO_LINKED
@@ -63,9 +61,7 @@ Result<const ImagePlugin*> load_plugin() {
 }  // namespace
 
 Result<const ImagePlugin*> image_plugin() {
-  static std::once_flag once;
-  static Result<const ImagePlugin*> plugin = Status::error("not loaded");
-  std::call_once(once, [] { plugin = load_plugin(); });
+  static const Result<const ImagePlugin*> plugin = load_plugin();  // once, thread-safe
   return plugin;
 }
 
