@@ -64,6 +64,21 @@ inline void append_plane_mesh(AssetData* d) {
   d->indices = {0, 1, 2, 0, 2, 3};
 }
 
+// The square [-1, 1]^2 of append_plane_mesh at height y with each edge cut into `cuts`: (cuts + 1)^2
+// vertices, row j at z = 1 - 2j / cuts, and 2 cuts^2 triangles wound as append_plane_mesh's.
+inline void cut_plane_mesh(int cuts, float y, std::vector<glm::vec3>* positions, std::vector<uint32_t>* indices) {
+  positions->clear();
+  indices->clear();
+  for (int j = 0; j <= cuts; ++j)
+    for (int i = 0; i <= cuts; ++i)
+      positions->push_back({-1.f + 2.f * float(i) / float(cuts), y, 1.f - 2.f * float(j) / float(cuts)});
+  for (int j = 0; j < cuts; ++j)
+    for (int i = 0; i < cuts; ++i) {
+      const uint32_t a = uint32_t(j * (cuts + 1) + i), b = a + 1, c = a + uint32_t(cuts) + 1, d = c + 1;
+      indices->insert(indices->end(), {a, b, d, a, d, c});
+    }
+}
+
 inline AssetData make_plane_asset(const PlaneAssetSpec& spec) {
   AssetData d;
   d.atlas_width = uint32_t(spec.width);

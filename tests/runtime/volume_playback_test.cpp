@@ -64,16 +64,7 @@ struct VoxelPlane {
 struct Square {
   std::vector<glm::vec3> positions;
   std::vector<uint32_t> indices;
-  Square(float y, int cuts) {
-    for (int j = 0; j <= cuts; ++j)
-      for (int i = 0; i <= cuts; ++i)
-        positions.push_back({-1.f + 2.f * float(i) / float(cuts), y, -1.f + 2.f * float(j) / float(cuts)});
-    for (int j = 0; j < cuts; ++j)
-      for (int i = 0; i < cuts; ++i) {
-        const uint32_t a = uint32_t(j * (cuts + 1) + i), b = a + 1, c = a + uint32_t(cuts) + 1, d = c + 1;
-        for (uint32_t v : {a, b, d, a, d, c}) indices.push_back(v);
-      }
-  }
+  Square(float y, int cuts) { test::cut_plane_mesh(cuts, y, &positions, &indices); }
   MeshView view() const { return {{positions.data(), positions.size()}, {}, {indices.data(), indices.size()}}; }
 };
 

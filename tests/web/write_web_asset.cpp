@@ -97,17 +97,7 @@ int main(int argc, char** argv) {
   if (volume) {
     data = test::volume_of_plane(data);
     data.bake_options = {{"fixture", "plane"}, {"texture_space", "volume"}};
-    constexpr int kCells = 16;
-    data.positions.clear();
-    data.indices.clear();
-    for (int j = 0; j <= kCells; ++j)
-      for (int i = 0; i <= kCells; ++i)
-        data.positions.push_back({-1.f + 2.f * float(i) / kCells, 0.f, 1.f - 2.f * float(j) / kCells});
-    for (int j = 0; j < kCells; ++j)
-      for (int i = 0; i < kCells; ++i) {
-        const uint32_t a = uint32_t(j * (kCells + 1) + i), b = a + 1, c = a + kCells + 1, d = c + 1;
-        data.indices.insert(data.indices.end(), {a, b, d, a, d, c});
-      }
+    test::cut_plane_mesh(16, 0.f, &data.positions, &data.indices);
     data.uvs.assign(data.positions.size(), glm::vec2(0.f));
   }
   // The gutter: off-proxy texels within kGutter of the chart repeat the nearest chart texel.
